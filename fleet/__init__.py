@@ -1,0 +1,1 @@
+"""Deliberation protocol, live fleet manager and the `fleet` command line."""

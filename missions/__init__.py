@@ -1,0 +1,1 @@
+"""Mission items, geodesy and ground-station file formats."""

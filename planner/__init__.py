@@ -1,0 +1,1 @@
+"""Floor plans, critical points, visibility and surveillance graphs, search plans."""

@@ -1,0 +1,54 @@
+"""Local east-north metre frames anchored at a WGS84 origin (pyproj azimuthal equidistant)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+import pyproj
+
+
+@dataclass(frozen=True)
+class GeoOrigin:
+    """WGS84 anchor of a local frame; `alt_m` is the home altitude (AMSL) when known."""
+
+    lat_deg: float
+    lon_deg: float
+    alt_m: float = 0.0
+
+    def to_json(self) -> dict:
+        return {"lat": self.lat_deg, "lon": self.lon_deg, "alt": self.alt_m}
+
+    @classmethod
+    def from_json(cls, d: dict) -> "GeoOrigin":
+        return cls(float(d["lat"]), float(d["lon"]), float(d.get("alt", 0.0)))
+
+
+@dataclass(frozen=True)
+class LocalFrame:
+    """x east, y north, metres, centred on `origin`."""
+
+    origin: GeoOrigin
+
+    @cached_property
+    def _transformer(self) -> pyproj.Transformer:
+        aeqd = pyproj.CRS.from_proj4(
+            f"+proj=aeqd +lat_0={self.origin.lat_deg} +lon_0={self.origin.lon_deg} "
+            "+x_0=0 +y_0=0 +ellps=WGS84 +units=m +no_defs"
+        )
+        return pyproj.Transformer.from_crs("EPSG:4326", aeqd, always_xy=True)
+
+    def to_local(self, lon_deg, lat_deg):
+        """WGS84 lon/lat (scalars or arrays) to local (x_m, y_m)."""
+        x, y = self._transformer.transform(np.asarray(lon_deg, float), np.asarray(lat_deg, float))
+        return x, y
+
+    def to_geo(self, x_m, y_m):
+        """Local (x_m, y_m) to WGS84 (lon_deg, lat_deg)."""
+        from pyproj.enums import TransformDirection
+
+        lon, lat = self._transformer.transform(
+            np.asarray(x_m, float), np.asarray(y_m, float), direction=TransformDirection.INVERSE
+        )
+        return lon, lat

@@ -1,0 +1,156 @@
+"""The `pursuit-plan/1` file: per-drone waypoints with `wait_for` synchronisation."""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from missions.geodesy import GeoOrigin
+from planner.errors import PlanFileError
+from planner.floorplan import Floor, floor_from_rings
+
+FORMAT = "pursuit-plan/1"
+
+
+@dataclass(frozen=True)
+class WaitFor:
+    """Do not leave this waypoint before `drone` has reached its waypoint index `waypoint`."""
+
+    drone: str
+    waypoint: int
+
+
+@dataclass(frozen=True)
+class Waypoint:
+    x: float
+    y: float
+    wait_for: tuple[WaitFor, ...] = ()
+
+
+@dataclass(frozen=True)
+class DronePlan:
+    id: str
+    waypoints: tuple[Waypoint, ...]
+
+    @property
+    def path_length_m(self) -> float:
+        w = self.waypoints
+        return sum(math.dist((a.x, a.y), (b.x, b.y)) for a, b in zip(w, w[1:]))
+
+
+@dataclass(frozen=True)
+class Plan:
+    environment: Floor
+    drones: tuple[DronePlan, ...]
+    origin: GeoOrigin | None = None
+    clearance_m: float = 0.3
+    sensor_range_m: float | None = None
+    speed_m_s: float = 1.0
+    altitude_m: float = 1.5
+    stats: dict = field(default_factory=dict)
+    extra: dict = field(default_factory=dict)
+
+    def drone(self, drone_id: str) -> DronePlan:
+        for d in self.drones:
+            if d.id == drone_id:
+                return d
+        raise KeyError(drone_id)
+
+    def to_json(self) -> dict:
+        out = {
+            "format": FORMAT,
+            "units": "m",
+            "origin": self.origin.to_json() if self.origin else None,
+            "environment": self.environment.to_json(),
+            "clearance_m": self.clearance_m,
+            "sensor_range_m": self.sensor_range_m,
+            "speed_m_s": self.speed_m_s,
+            "altitude_m": self.altitude_m,
+            "drones": [
+                {
+                    "id": d.id,
+                    "waypoints": [
+                        {
+                            "x": w.x,
+                            "y": w.y,
+                            "wait_for": [{"drone": c.drone, "waypoint": c.waypoint} for c in w.wait_for],
+                        }
+                        for w in d.waypoints
+                    ],
+                }
+                for d in self.drones
+            ],
+            "stats": self.stats,
+        }
+        out.update(self.extra)
+        return out
+
+
+_KNOWN_KEYS = {
+    "format", "units", "origin", "environment", "clearance_m", "sensor_range_m",
+    "speed_m_s", "altitude_m", "drones", "stats",
+}
+
+
+def plan_from_json(data: dict, source: str = "plan") -> Plan:
+    """Parse a decoded pursuit-plan/1 document; PlanFileError names the bad field."""
+    if not isinstance(data, dict) or data.get("format") != FORMAT:
+        raise PlanFileError(f"{source}: not a {FORMAT} file (format = {data.get('format') if isinstance(data, dict) else None!r})")
+    try:
+        env = data["environment"]
+        origin = GeoOrigin.from_json(data["origin"]) if data.get("origin") else None
+        floor = floor_from_rings(env["outer"], env.get("holes", []), origin=origin, name=source)
+        drones = []
+        ids = set()
+        for i, d in enumerate(data["drones"]):
+            wps = []
+            for k, w in enumerate(d["waypoints"]):
+                x, y = float(w["x"]), float(w["y"])
+                if not (math.isfinite(x) and math.isfinite(y)):
+                    raise PlanFileError(f"{source}: drones[{i}].waypoints[{k}]: coordinates not finite")
+                deps = tuple(WaitFor(str(c["drone"]), int(c["waypoint"])) for c in w.get("wait_for", []))
+                wps.append(Waypoint(x, y, deps))
+            if not wps:
+                raise PlanFileError(f"{source}: drones[{i}] has no waypoints")
+            if d["id"] in ids:
+                raise PlanFileError(f"{source}: drone id {d['id']!r} appears twice")
+            ids.add(str(d["id"]))
+            drones.append(DronePlan(str(d["id"]), tuple(wps)))
+        by_id = {d.id: d for d in drones}
+        for d in drones:
+            for k, w in enumerate(d.waypoints):
+                for c in w.wait_for:
+                    if c.drone not in by_id or not 0 <= c.waypoint < len(by_id[c.drone].waypoints):
+                        raise PlanFileError(
+                            f"{source}: drone {d.id} waypoint {k} waits for unknown ({c.drone}, {c.waypoint})"
+                        )
+        return Plan(
+            environment=floor,
+            drones=tuple(drones),
+            origin=origin,
+            clearance_m=float(data.get("clearance_m", 0.3)),
+            sensor_range_m=None if data.get("sensor_range_m") is None else float(data["sensor_range_m"]),
+            speed_m_s=float(data.get("speed_m_s", 1.0)),
+            altitude_m=float(data.get("altitude_m", 1.5)),
+            stats=dict(data.get("stats", {})),
+            extra={k: v for k, v in data.items() if k not in _KNOWN_KEYS},
+        )
+    except PlanFileError:
+        raise
+    except (KeyError, TypeError, ValueError) as exc:
+        raise PlanFileError(f"{source}: malformed {FORMAT} file: {type(exc).__name__} {exc}") from None
+
+
+def read_plan(path: str | Path) -> Plan:
+    path = Path(path)
+    try:
+        data = json.loads(path.read_text())
+    except (OSError, ValueError) as exc:
+        raise PlanFileError(f"{path}: cannot read plan: {exc}") from None
+    return plan_from_json(data, str(path))
+
+
+def write_plan(plan: Plan, path: str | Path) -> None:
+    Path(path).write_text(json.dumps(plan.to_json(), indent=1) + "\n")
