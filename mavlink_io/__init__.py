@@ -1,0 +1,3 @@
+"""MAVLink layer: sans-IO microservices (heartbeat, mission, command, telemetry), thin
+transports, a blocking ground-station client (`mavlink_io.client`) and a mock autopilot
+(`mavlink_io.mock`). pymavlink is used as the codec only."""
