@@ -2,19 +2,23 @@
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
 
+import numpy as np
 import shapely
 from shapely.geometry import Polygon
 
 from missions.geodesy import GeoOrigin
-from planner.errors import FloorPlanError
+from planner.floor_checks import RawFloor, RawRing, validate
+from planner.floor_formats import read_floor_document
 
 Point = tuple[float, float]
 Ring = tuple[Point, ...]
+
+SIMPLIFY_M = 0.03
+"""Default simplification tolerance: flattens 1 cm raster staircases, keeps real corners."""
 
 
 @dataclass(frozen=True)
@@ -48,11 +52,54 @@ def floor_from_rings(outer, holes=(), *, origin=None, name="floor") -> Floor:
     )
 
 
-def load_floor(path: str | Path, *, origin: GeoOrigin | None = None, simplify_m: float = 0.03) -> Floor:
-    """Load a floor plan file (local JSON metres)."""
-    path = Path(path)
-    try:
-        data = json.loads(path.read_text())
-    except (OSError, ValueError) as exc:
-        raise FloorPlanError(f"{path}: cannot read floor plan: {exc}") from None
-    return floor_from_rings(data["outer"], data.get("holes", []), origin=origin, name=path.stem)
+def floor_from_raw(raw: RawFloor, *, origin: GeoOrigin | None = None, name: str = "floor",
+                   simplify_m: float = SIMPLIFY_M) -> Floor:
+    """Validate and clean raw rings, simplify within `simplify_m` (0: not at all), re-validate."""
+    outer, holes = validate(raw)
+    if simplify_m > 0:
+        poly = Polygon(outer, holes).simplify(simplify_m, preserve_topology=True)
+        outer, holes = validate(
+            RawFloor(
+                raw.source,
+                RawRing(f"{raw.outer.label} simplified by {simplify_m:g} m", tuple(poly.exterior.coords)),
+                tuple(RawRing(f"{h.label} simplified by {simplify_m:g} m", tuple(r.coords))
+                      for h, r in zip(raw.holes, poly.interiors)),
+                scale=raw.scale,
+                frame=raw.frame,
+            )
+        )
+    return floor_from_rings(outer, holes, origin=origin, name=name)
+
+
+def checked_floor(outer, holes=(), *, origin: GeoOrigin | None = None, name: str = "floor",
+                  simplify_m: float = 0.0) -> Floor:
+    """A validated, cleaned Floor from rings given in code (metres); FloorPlanError names `name`."""
+    raw = RawFloor(
+        name,
+        RawRing("outer", tuple((float(x), float(y)) for x, y in outer)),
+        tuple(RawRing(f"holes[{k}]", tuple((float(x), float(y)) for x, y in h)) for k, h in enumerate(holes)),
+    )
+    return floor_from_raw(raw, origin=origin, name=name, simplify_m=simplify_m)
+
+
+def load_floor(path: str | Path, *, origin: GeoOrigin | None = None, simplify_m: float = SIMPLIFY_M) -> Floor:
+    """Load, validate and clean a floor plan file: local JSON (m/cm/mm), GeoJSON or WKT.
+
+    GeoJSON is projected around `origin` (default: the floor's centroid), recorded in
+    `Floor.origin`; for local files `origin` is only recorded. Bad input raises FloorPlanError
+    with one line naming file, ring and vertex.
+    """
+    raw, origin = read_floor_document(path, origin=origin)
+    return floor_from_raw(raw, origin=origin, name=Path(path).stem, simplify_m=simplify_m)
+
+
+def reflex_vertices(floor: Floor) -> tuple[Point, ...]:
+    """Vertices where the free space's interior angle exceeds pi (outer and hole rings)."""
+    out: list[Point] = []
+    for ring in (floor.outer, *floor.holes):
+        p = np.array(ring)
+        a = p - np.roll(p, 1, axis=0)
+        b = np.roll(p, -1, axis=0) - p
+        cross = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
+        out += [ring[i] for i in np.flatnonzero(cross < 0)]
+    return tuple(out)
