@@ -7,7 +7,9 @@ import importlib
 import sys
 
 # Each module defines `register(subparsers)`, adding a parser whose default `run(args) -> int`.
-COMMANDS = ()
+COMMANDS = (
+    "fleet.commands.missions",
+)
 
 
 def _errors() -> tuple[type[BaseException], ...]:

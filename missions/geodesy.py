@@ -5,8 +5,13 @@ from __future__ import annotations
 from dataclasses import dataclass
 from functools import cached_property
 
+import math
+
 import numpy as np
 import pyproj
+from pyproj.enums import TransformDirection
+
+from missions.errors import MissionInputError
 
 
 @dataclass(frozen=True)
@@ -46,9 +51,26 @@ class LocalFrame:
 
     def to_geo(self, x_m, y_m):
         """Local (x_m, y_m) to WGS84 (lon_deg, lat_deg)."""
-        from pyproj.enums import TransformDirection
-
         lon, lat = self._transformer.transform(
             np.asarray(x_m, float), np.asarray(y_m, float), direction=TransformDirection.INVERSE
         )
         return lon, lat
+
+
+def parse_origin(text: str, *, field: str = "--origin") -> GeoOrigin:
+    """`LAT,LON[,ALT]` in degrees and metres AMSL (the command-line form) to a GeoOrigin."""
+    parts = text.split(",")
+    try:
+        if len(parts) not in (2, 3):
+            raise ValueError
+        values = [float(p) for p in parts]
+    except ValueError:
+        raise MissionInputError(f"expected LAT,LON[,ALT] in degrees and metres, got {text!r}",
+                                field=field) from None
+    if not all(math.isfinite(v) for v in values):
+        raise MissionInputError(f"values must be finite, got {text!r}", field=field)
+    lat, lon = values[0], values[1]
+    if not (-90 < lat < 90 and -180 <= lon <= 180):
+        raise MissionInputError(f"latitude must lie in (-90, 90) and longitude in [-180, 180], "
+                                f"got {lat:g},{lon:g}", field=field)
+    return GeoOrigin(lat, lon, values[2] if len(values) == 3 else 0.0)

@@ -1,0 +1,38 @@
+"""`fleet missions PLAN.json --origin LAT,LON[,ALT] -o DIR`: mission files for an existing plan."""
+
+from __future__ import annotations
+
+import argparse
+
+from missions.export import write_missions
+from missions.geodesy import parse_origin
+from missions.mission import End, Firmware
+from planner.plan_file import read_plan
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser(
+        "missions",
+        help="write autopilot missions (.waypoints, .plan) and mission_map.json for a plan",
+        description="Write DIR/missions/<drone>.waypoints (QGC WPL 110), <drone>.plan "
+        "(QGroundControl) and mission_map.json for every drone of a pursuit-plan/1 file.",
+    )
+    p.add_argument("plan", metavar="PLAN.json", help="a pursuit-plan/1 file")
+    p.add_argument("--origin", metavar="LAT,LON[,ALT]",
+                   help="WGS84 origin of the plan's metres (needed when the plan has none; "
+                   "overrides the plan's); ALT: home altitude AMSL in metres")
+    p.add_argument("--firmware", choices=[f.value for f in Firmware], default=Firmware.ARDUPILOT.value,
+                   help="autopilot flavour (default: ardupilot; px4 has no home item)")
+    p.add_argument("--end", choices=[e.value for e in End], default=End.HOLD.value,
+                   help="after the last waypoint: hold (loiter), land or rtl (default: hold)")
+    p.add_argument("-o", "--outdir", required=True, metavar="DIR", help="output directory")
+    p.set_defaults(run=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    origin = parse_origin(args.origin) if args.origin else None
+    plan = read_plan(args.plan)
+    paths = write_missions(plan, args.outdir, origin=origin, firmware=args.firmware, end=args.end)
+    print(f"wrote {len(plan.drones)} missions ({args.firmware}, end {args.end}) to "
+          f"{paths[-1].parent}")
+    return 0

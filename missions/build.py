@@ -1,0 +1,72 @@
+"""From a `pursuit-plan/1` to one mission per drone, and the map of its seq numbers.
+
+Each drone's items: (ArduPilot: home at seq 0,) NAV_TAKEOFF at its first waypoint to the plan
+altitude, DO_CHANGE_SPEED to the plan speed, then a NAV_WAYPOINT for every plan waypoint
+(waypoint 0 included, so every plan waypoint has exactly one item that reaches it), followed by
+NAV_LOITER_UNLIM at every waypoint with a non-empty `wait_for` (a guard hold), and finally the
+end: LOITER_UNLIM (hold), NAV_LAND or NAV_RETURN_TO_LAUNCH.
+"""
+
+from __future__ import annotations
+
+from missions.errors import MissionInputError
+from missions.geodesy import GeoOrigin, LocalFrame
+from missions.items import (
+    ChangeSpeed, Home, Item, Land, LoiterUnlimited, Position, ReturnToLaunch, Takeoff, Waypoint,
+)
+from missions.mission import End, Firmware, Mission
+from missions.mission_map import DroneMap, Hold, MissionMap
+from planner.plan_file import DronePlan, Plan
+
+
+def _positions(frame: LocalFrame, drone: DronePlan, alt_m: float) -> list[Position]:
+    xs = [w.x for w in drone.waypoints]
+    ys = [w.y for w in drone.waypoints]
+    lons, lats = frame.to_geo(xs, ys)
+    return [Position.from_deg(float(lat), float(lon), alt_m) for lat, lon in zip(lats, lons)]
+
+
+def build_mission(drone: DronePlan, frame: LocalFrame, *, altitude_m: float, speed_m_s: float,
+                  firmware: Firmware, end: End) -> tuple[Mission, DroneMap]:
+    """One drone's mission and its map entry (file names `<drone>.waypoints` / `.plan`)."""
+    points = _positions(frame, drone, altitude_m)
+    start = points[0]
+    home = Home(Position(start.lat_e7, start.lon_e7, frame.origin.alt_m))
+    items: list[Item] = [Takeoff(start), ChangeSpeed(speed_m_s)]
+    base = 1 if firmware.has_home_item else 0
+    reach: list[int] = []
+    holds: list[Hold] = []
+    for k, (wp, pos) in enumerate(zip(drone.waypoints, points)):
+        reach.append(base + len(items))
+        items.append(Waypoint(pos))
+        if wp.wait_for:
+            seq = base + len(items)
+            holds.append(Hold(k, seq, seq + 1, wp.wait_for))
+            items.append(LoiterUnlimited(pos))
+    end_seq = base + len(items)
+    last = points[-1]
+    if end is End.HOLD:
+        items.append(LoiterUnlimited(last))
+    elif end is End.LAND:
+        items.append(Land(Position(last.lat_e7, last.lon_e7, 0.0)))
+    else:
+        items.append(ReturnToLaunch())
+    mission = Mission(drone.id, firmware, home, tuple(items))
+    entry = DroneMap(drone.id, base + len(items), tuple(reach), tuple(holds), end_seq,
+                     f"{drone.id}.waypoints", f"{drone.id}.plan")
+    return mission, entry
+
+
+def build_missions(plan: Plan, origin: GeoOrigin, *, firmware: Firmware = Firmware.ARDUPILOT,
+                   end: End = End.HOLD) -> tuple[tuple[Mission, ...], MissionMap]:
+    """Every drone's mission, in plan order, and the mission map; `origin` anchors plan metres."""
+    if not plan.altitude_m > 0:
+        raise MissionInputError(f"altitude must be positive, got {plan.altitude_m:g}", field="altitude_m")
+    if not plan.speed_m_s > 0:
+        raise MissionInputError(f"speed must be positive, got {plan.speed_m_s:g}", field="speed_m_s")
+    frame = LocalFrame(origin)
+    built = [build_mission(d, frame, altitude_m=plan.altitude_m, speed_m_s=plan.speed_m_s,
+                           firmware=firmware, end=end) for d in plan.drones]
+    mission_map = MissionMap(firmware, end, origin, plan.altitude_m, plan.speed_m_s,
+                             tuple(e for _, e in built))
+    return tuple(m for m, _ in built), mission_map

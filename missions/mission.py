@@ -1,0 +1,61 @@
+"""A drone's mission: typed items for one firmware flavour, and its wire form."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from enum import Enum
+
+from mavlink_io.enums import MavAutopilot
+from mavlink_io.mission_item import MissionItem
+from missions.items import Home, Item
+
+
+class Firmware(str, Enum):
+    """Autopilot flavour: ArduPilot missions start with the home item at seq 0, PX4's do not."""
+
+    ARDUPILOT = "ardupilot"
+    PX4 = "px4"
+
+    @property
+    def autopilot(self) -> MavAutopilot:
+        return MavAutopilot.ARDUPILOTMEGA if self is Firmware.ARDUPILOT else MavAutopilot.PX4
+
+    @property
+    def has_home_item(self) -> bool:
+        return self is Firmware.ARDUPILOT
+
+    @classmethod
+    def from_autopilot(cls, autopilot: int) -> "Firmware | None":
+        """The flavour for a HEARTBEAT `autopilot` value, None if neither."""
+        return {MavAutopilot.ARDUPILOTMEGA: cls.ARDUPILOT, MavAutopilot.PX4: cls.PX4}.get(autopilot)
+
+
+class End(str, Enum):
+    """What a drone does after its last plan waypoint."""
+
+    HOLD = "hold"
+    LAND = "land"
+    RTL = "rtl"
+
+
+@dataclass(frozen=True)
+class Mission:
+    """`items` exclude the home item; `vehicle_items` is what the vehicle stores, seq 0 first."""
+
+    drone: str
+    firmware: Firmware
+    home: Home
+    items: tuple[Item, ...]
+
+    @property
+    def vehicle_items(self) -> tuple[Item, ...]:
+        return ((self.home,) if self.firmware.has_home_item else ()) + self.items
+
+    @property
+    def first_item_seq(self) -> int:
+        """Vehicle seq of `items[0]`."""
+        return 1 if self.firmware.has_home_item else 0
+
+    def to_wire(self) -> list[MissionItem]:
+        """The MISSION_ITEM_INT list to upload, seq 0 first."""
+        return [item.to_wire(seq) for seq, item in enumerate(self.vehicle_items)]
