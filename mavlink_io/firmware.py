@@ -1,0 +1,96 @@
+"""Firmware quirks as small strategies chosen from the HEARTBEAT's autopilot field."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+from mavlink_io.enums import CopterMode, MavAutopilot, MavModeFlag, Px4AutoSubMode, Px4MainMode
+from mavlink_io.errors import MavlinkInputError
+from mavlink_io.mission_item import MavCmd, MavFrame, MissionItem
+
+
+class Firmware:
+    """Generic MAVLink autopilot: item 0 is a real item, modes are not decoded."""
+
+    name = "generic"
+    # Whether mission item 0 is the vehicle's home position rather than a flown item.
+    item0_is_home = False
+
+    def mode_name(self, base_mode: int, custom_mode: int) -> str:
+        return f"CUSTOM({custom_mode})" if base_mode & MavModeFlag.CUSTOM_MODE_ENABLED else "UNKNOWN"
+
+    def mode_args(self, name: str) -> tuple[int, int]:
+        """(base_mode, custom_mode) for MAV_CMD_DO_SET_MODE / SET_MODE."""
+        raise MavlinkInputError(f"mode {name!r}: cannot set modes on a {self.name} autopilot")
+
+    def mission_for_upload(self, items: Sequence[MissionItem], home: MissionItem | None = None) -> list[MissionItem]:
+        """The items to send, renumbered from 0."""
+        return [it.with_seq(i) for i, it in enumerate(items)]
+
+    def flown_items(self, downloaded: Sequence[MissionItem]) -> list[MissionItem]:
+        """The downloaded items without a home placeholder."""
+        return list(downloaded)
+
+
+class ArduPilot(Firmware):
+    """ArduPilot (Copter modes): item 0 is home, uploads are not atomic."""
+
+    name = "ardupilot"
+    item0_is_home = True
+
+    def mode_name(self, base_mode: int, custom_mode: int) -> str:
+        try:
+            return CopterMode(custom_mode).name
+        except ValueError:
+            return f"CUSTOM({custom_mode})"
+
+    def mode_args(self, name: str) -> tuple[int, int]:
+        try:
+            return int(MavModeFlag.CUSTOM_MODE_ENABLED), int(CopterMode[name.upper()])
+        except KeyError:
+            raise MavlinkInputError(f"mode {name!r}: not an ArduCopter mode ({', '.join(m.name for m in CopterMode)})") from None
+
+    def mission_for_upload(self, items: Sequence[MissionItem], home: MissionItem | None = None) -> list[MissionItem]:
+        """Prepends a home placeholder as item 0 (ArduPilot overwrites it with its home)."""
+        first = home or MissionItem(0, MavFrame.GLOBAL, MavCmd.NAV_WAYPOINT, 0, 1, 0, 0, 0, 0, 0, 0, 0.0)
+        return [first.with_seq(0)] + [it.with_seq(i + 1) for i, it in enumerate(items)]
+
+    def flown_items(self, downloaded: Sequence[MissionItem]) -> list[MissionItem]:
+        return [it.with_seq(i) for i, it in enumerate(downloaded[1:])]
+
+
+class Px4(Firmware):
+    """PX4: item 0 is a real item; custom_mode packs main and sub mode."""
+
+    name = "px4"
+
+    def mode_name(self, base_mode: int, custom_mode: int) -> str:
+        main, sub = (custom_mode >> 16) & 0xFF, (custom_mode >> 24) & 0xFF
+        try:
+            main_name = Px4MainMode(main).name
+        except ValueError:
+            return f"CUSTOM({custom_mode})"
+        if main == Px4MainMode.AUTO:
+            try:
+                return f"AUTO.{Px4AutoSubMode(sub).name}"
+            except ValueError:
+                return f"AUTO.{sub}"
+        return main_name
+
+    def mode_args(self, name: str) -> tuple[int, int]:
+        main_name, _, sub_name = name.upper().partition(".")
+        try:
+            main = Px4MainMode[main_name]
+            sub = Px4AutoSubMode[sub_name] if sub_name else 0
+        except KeyError:
+            raise MavlinkInputError(f"mode {name!r}: not a PX4 mode") from None
+        return int(MavModeFlag.CUSTOM_MODE_ENABLED), (main << 16) | (sub << 24)
+
+
+_BY_AUTOPILOT = {MavAutopilot.ARDUPILOTMEGA: ArduPilot(), MavAutopilot.PX4: Px4()}
+GENERIC = Firmware()
+
+
+def firmware_for(autopilot: int) -> Firmware:
+    """The strategy for the HEARTBEAT's `autopilot` value."""
+    return _BY_AUTOPILOT.get(autopilot, GENERIC)
