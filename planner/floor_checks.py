@@ -73,7 +73,8 @@ class CleanRing:
     index: tuple[int, ...]
 
 
-def check_finite(floor: RawFloor) -> None:
+def check_values(floor: RawFloor) -> None:
+    """Every coordinate finite, every ring with at least 3 distinct vertices."""
     for ring in (floor.outer, *floor.holes):
         for i, (x, y) in enumerate(ring.points):
             if not (math.isfinite(x) and math.isfinite(y)):
@@ -81,6 +82,9 @@ def check_finite(floor: RawFloor) -> None:
                 raise FloorPlanError(
                     f"{floor.source}: {ring.label}, vertex {i}: coordinate is {bad!r} (not a finite number)"
                 )
+        distinct = {(round(x / EPS_M), round(y / EPS_M)) for x, y in ring.points}
+        if len(distinct) < 3:
+            raise floor.fail(ring, f"only {len(distinct)} distinct vertices; a ring needs at least 3")
 
 
 def check_span(floor: RawFloor, *, max_span_m: float, min_span_m: float, hint_large: str, hint_small: str) -> None:
@@ -100,10 +104,10 @@ def clean_ring(ring: RawRing) -> CleanRing:
     changed = True
     while changed and len(idx) >= 3:
         changed = False
-        # duplicates of the previous vertex (cyclically: this also drops the closing duplicate)
-        dup = np.hypot(*(pts - np.roll(pts, 1, axis=0)).T) <= EPS_M
+        # duplicates of the next vertex (cyclically: this also drops the closing duplicate)
+        dup = np.hypot(*(pts - np.roll(pts, -1, axis=0)).T) <= EPS_M
         if dup.all():
-            dup[0] = False
+            dup[-1] = False
         if dup.any():
             keep = ~dup
             pts, idx, changed = pts[keep], [i for i, k in zip(idx, keep) if k], True
@@ -122,9 +126,6 @@ def clean_ring(ring: RawRing) -> CleanRing:
 
 def _check_ring(floor: RawFloor, ring: CleanRing) -> None:
     raw = ring.raw
-    distinct = {(round(x / EPS_M), round(y / EPS_M)) for x, y in raw.points}
-    if len(distinct) < 3:
-        raise floor.fail(raw, f"only {len(distinct)} distinct vertices; a ring needs at least 3")
     if len(ring.points) < 3:
         raise floor.fail(raw, "zero area: all vertices lie on one line")
     _check_simple(floor, ring)
@@ -141,7 +142,7 @@ def _check_simple(floor: RawFloor, ring: CleanRing) -> None:
     sel = i < j
     i, j = i[sel], j[sel]
     adjacent = (j == i + 1) | ((i == 0) & (j == n - 1))
-    for a, b in zip(i[adjacent], j[adjacent]):
+    for a, b in sorted(zip(i[adjacent], j[adjacent])):
         meet = segs[a].intersection(segs[b])
         if meet.length > 0:
             shared = b if b == a + 1 else a  # the vertex the two edges share
@@ -198,7 +199,7 @@ def _check_holes(floor: RawFloor, outer: CleanRing, holes: list[CleanRing]) -> N
 
 def validate(floor: RawFloor) -> tuple[tuple[Point, ...], tuple[tuple[Point, ...], ...]]:
     """Cleaned outer ring and holes of a valid floor (orientation not yet fixed)."""
-    check_finite(floor)
+    check_values(floor)
     outer = clean_ring(floor.outer)
     holes = [clean_ring(h) for h in floor.holes]
     for ring in (outer, *holes):

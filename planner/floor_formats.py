@@ -20,7 +20,7 @@ from shapely.geometry import MultiPolygon, Polygon
 
 from missions.geodesy import GeoOrigin, LocalFrame
 from planner.errors import FloorPlanError
-from planner.floor_checks import RawFloor, RawRing, check_finite, check_span
+from planner.floor_checks import RawFloor, RawRing, check_values, check_span
 
 UNITS_PER_M = {"m": 1.0, "cm": 100.0, "mm": 1000.0}
 
@@ -96,7 +96,7 @@ def parse_local(data, source: str) -> RawFloor:
     rings = [RawRing("outer", _coords(data["outer"], "outer", source))]
     rings += [RawRing(f"holes[{k}]", _coords(h, f"holes[{k}]", source)) for k, h in enumerate(holes)]
     raw = RawFloor(source, rings[0], tuple(rings[1:]), scale=scale)
-    check_finite(raw)
+    check_values(raw)
     raw = RawFloor(source, *_scaled(rings, 1.0 / scale), scale=scale)
     check_span(
         raw,
@@ -126,14 +126,15 @@ def parse_geojson(data: dict, source: str, *, origin: GeoOrigin | None = None) -
     gtype = geometry.get("type")
     coords = geometry.get("coordinates")
     if gtype == "MultiPolygon":
+        where = f"{source}: {path}" if path else source
         if not isinstance(coords, list) or not coords:
-            raise FloorPlanError(f"{source}: {path}: MultiPolygon without polygons")
+            raise FloorPlanError(f"{where}: MultiPolygon without polygons")
         if len(coords) > 1:
             raise FloorPlanError(
-                f"{source}: {path}: MultiPolygon of {len(coords)} parts: the floor must be one connected "
+                f"{where}: MultiPolygon of {len(coords)} parts: the floor must be one connected "
                 "area (several disconnected parts)"
             )
-        coords, path = coords[0], f"{path}.coordinates[0]"
+        coords, path = coords[0], f"{path}.coordinates[0]" if path else "coordinates[0]"
     else:
         path = f"{path}.coordinates" if path else "coordinates"
     if not isinstance(coords, list) or not coords:
@@ -144,7 +145,7 @@ def parse_geojson(data: dict, source: str, *, origin: GeoOrigin | None = None) -
         for k, r in enumerate(coords)
     ]
     geo = RawFloor(source, rings[0], tuple(rings[1:]))
-    check_finite(geo)
+    check_values(geo)
     for ring in rings:
         for i, (lon, lat) in enumerate(ring.points):
             if not (-180 <= lon <= 180 and -90 <= lat <= 90):
@@ -237,7 +238,7 @@ def parse_wkt(text: str, source: str) -> RawFloor:
         for k, r in enumerate([geom.exterior, *geom.interiors])
     ]
     raw = RawFloor(source, rings[0], tuple(rings[1:]))
-    check_finite(raw)
+    check_values(raw)
     check_span(
         raw,
         max_span_m=MAX_LOCAL_SPAN_M,
