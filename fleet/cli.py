@@ -10,6 +10,7 @@ import sys
 COMMANDS = (
     "fleet.commands.missions",
     "fleet.commands.inspect",
+    "fleet.commands.verify",
 )
 
 

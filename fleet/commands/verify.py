@@ -1,0 +1,52 @@
+"""`fleet verify PLAN.json`: the independent worst-case check of a plan or of flown tracks."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+
+from planner.floorplan import load_floor
+from planner.verifier import VerifierInputError, format_report, read_checkable, verify_plan, verify_tracks
+from planner.verifier.tracks import TrackSet
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser(
+        "verify",
+        help="check that a plan (or flown tracks) clears the floor against a worst-case evader",
+        description=(
+            "Rasterise the free space and follow an arbitrarily fast evader's contamination "
+            "along the plan under the nominal timing and seeded random timings (each segment's "
+            "speed scaled in [0.5, 1.5], wait_for respected). Exit 0 only if every timing "
+            "clears the floor, 1 if not, 2 on bad input."
+        ),
+    )
+    p.add_argument("plan", help="a pursuit-plan/1 or pursuit-tracks/1 JSON file")
+    p.add_argument("--floor", help="check against this floor plan instead of the file's environment")
+    p.add_argument("--seeds", type=int, default=5, metavar="N", help="number of seeded timings (default 5)")
+    p.add_argument("--seed", type=int, default=0, metavar="S", help="first seed (default 0): seeds S..S+N-1")
+    p.add_argument("--cell", type=float, metavar="M", help="raster cell size in metres (default: from the floor's area)")
+    p.add_argument("--json", action="store_true", help="print the report as JSON")
+    p.set_defaults(run=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    if args.seeds < 0:
+        raise VerifierInputError(f"--seeds must be 0 or more, not {args.seeds}")
+    subject = read_checkable(args.plan)
+    floor = load_floor(args.floor) if args.floor else None
+    started = time.perf_counter()
+    if isinstance(subject, TrackSet):
+        report = verify_tracks(floor or subject.environment, subject.tracks, cell_m=args.cell,
+                               sensor_range_m=subject.sensor_range_m)
+    else:
+        seeds = tuple(range(args.seed, args.seed + args.seeds))
+        report = verify_plan(subject, floor=floor, seeds=seeds, cell_m=args.cell)
+    elapsed = time.perf_counter() - started
+    if args.json:
+        print(json.dumps({**report.to_json(), "verify_time_s": round(elapsed, 4)}, indent=1))
+    else:
+        print("\n".join(format_report(report, args.plan)))
+        print(f"verification took {elapsed:.2f} s")
+    return 0 if report.cleared else 1

@@ -1,0 +1,42 @@
+"""`fleet verify`: an independent worst-case check that a plan clears the floor.
+
+Shares no visibility or contamination code with the planner. The free space is rasterised
+(`raster`), an arbitrarily fast evader's contamination spreads through unseen cells along
+wall-respecting links (`contamination`), each drone's view is an exact visibility test of
+every cell centre (`visibility`), plans become timed tracks under the nominal and seeded
+timings (`schedule`), and results are frozen dataclasses (`report`).
+
+Library API (pure functions over immutable data):
+
+    verify_plan(plan, *, floor=None, seeds=(0, 1, 2, 3, 4), cell_m=None) -> VerificationReport
+        `plan` a `planner.plan_file.Plan`; `floor` a `planner.floorplan.Floor` to check
+        against instead of `plan.environment`; one seeded timing per seed besides the
+        nominal one (only the nominal one when at most one drone moves); `cell_m` None
+        picks the cell size from the floor's area (5-25 cm).
+    verify_tracks(floor, tracks, *, cell_m=None, sensor_range_m=None) -> VerificationReport
+        `tracks` a sequence of `Track(drone, t_s, xy)`: timed positions, straight between
+        them (e.g. a `pursuit-tracks/1` log read with `read_checkable`).
+
+    VerificationReport: .cleared, .timings (TimingResult each), .cell_m, .cells,
+        .free_area_m2, .drones, .sensor_range_m, .problems (deadlock, waypoints or segments
+        outside the free space; then no timing is run), .notes, .deadlock, .to_json()
+    TimingResult: .name ("nominal", "seed S" or "tracks"), .seed, .cleared, .cleared_at_s,
+        .end_s, .samples, .contaminated_area_m2, .region_count, .regions (largest first:
+        ContaminatedRegion .area_m2, .point, .bbox), .contaminated_points
+
+Bad input raises `VerifierInputError` / `TracksFileError` (exit status 2) or the plan
+file's `PlanFileError`. Resolution caveat: a cell counts as seen when its centre is seen
+and as free when its centre is in the free space, so hiding places or passages narrower
+than about a cell can be missed; the cell size is in every report.
+"""
+
+from planner.verifier.checker import DEFAULT_SEEDS, verify_plan, verify_tracks
+from planner.verifier.errors import TracksFileError, VerifierInputError
+from planner.verifier.report import ContaminatedRegion, TimingResult, VerificationReport, format_report
+from planner.verifier.tracks import Track, TrackSet, read_checkable
+
+__all__ = [
+    "DEFAULT_SEEDS", "ContaminatedRegion", "TimingResult", "Track", "TrackSet", "TracksFileError",
+    "VerificationReport", "VerifierInputError", "format_report", "read_checkable", "verify_plan",
+    "verify_tracks",
+]

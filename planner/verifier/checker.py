@@ -1,0 +1,118 @@
+"""Checking plans and timed tracks against the worst-case evader."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import shapely
+from shapely.geometry import Polygon
+from shapely.validation import explain_validity
+
+from planner.floorplan import Floor
+from planner.plan_file import Plan
+from planner.verifier.contamination import sweep
+from planner.verifier.errors import VerifierInputError
+from planner.verifier.raster import Raster, auto_cell_m, build_raster
+from planner.verifier.report import TimingResult, VerificationReport, timing_result
+from planner.verifier.schedule import Deadlock, find_deadlock, moving_drones, plan_tracks, timings
+from planner.verifier.tracks import Track
+from planner.verifier.visibility import Walls, walls_of
+
+DEFAULT_SEEDS = (0, 1, 2, 3, 4)
+
+
+@dataclass(frozen=True, eq=False)
+class _Space:
+    polygon: Polygon
+    raster: Raster
+    walls: Walls
+
+
+def verify_plan(plan: Plan, *, floor: Floor | None = None, seeds: Sequence[int] = DEFAULT_SEEDS,
+                cell_m: float | None = None) -> VerificationReport:
+    """Check `plan` (on `floor` instead of its own environment if given) under the nominal
+    timing and one seeded timing per seed; with at most one moving drone every timing shows
+    the same sequence of views, so only the nominal one is run."""
+    if not plan.speed_m_s > 0:
+        raise VerifierInputError(f"plan speed_m_s must be positive, not {plan.speed_m_s}")
+    space = _space(floor or plan.environment, cell_m)
+    base = dict(cell_m=space.raster.cell_m, cells=space.raster.n, free_area_m2=space.polygon.area,
+                drones=len(plan.drones), sensor_range_m=plan.sensor_range_m)
+    problems = _plan_geometry_problems(plan, space.polygon)
+    cycle = find_deadlock(plan)
+    if cycle is not None:
+        problems += (f"deadlock: {Deadlock(cycle)}",)
+    if problems:
+        return VerificationReport(cleared=False, timings=(), problems=problems, deadlock=cycle, **base)
+    notes: tuple[str, ...] = ()
+    chosen = timings(tuple(seeds))
+    if moving_drones(plan) <= 1 and len(chosen) > 1:
+        chosen = chosen[:1]
+        notes = ("at most one drone moves, so every timing gives the same sequence of views: "
+                 "only the nominal timing is checked",)
+    results = tuple(
+        _check(space, plan_tracks(plan, t), t.name, t.seed, plan.sensor_range_m) for t in chosen
+    )
+    return VerificationReport(cleared=all(r.cleared for r in results), timings=results, notes=notes, **base)
+
+
+def verify_tracks(floor: Floor, tracks: Sequence[Track], *, cell_m: float | None = None,
+                  sensor_range_m: float | None = None) -> VerificationReport:
+    """Check timed trajectories (e.g. flown ones) on `floor`: one timing, named "tracks"."""
+    tracks = tuple(tracks)
+    if not tracks:
+        raise VerifierInputError("no tracks to verify")
+    space = _space(floor, cell_m)
+    base = dict(cell_m=space.raster.cell_m, cells=space.raster.n, free_area_m2=space.polygon.area,
+                drones=len(tracks), sensor_range_m=sensor_range_m)
+    problems = tuple(
+        p for t in tracks for p in _path_problems(t.drone, "track point", t.xy, space.polygon)
+    )
+    if problems:
+        return VerificationReport(cleared=False, timings=(), problems=problems, **base)
+    result = _check(space, tracks, "tracks", None, sensor_range_m)
+    return VerificationReport(cleared=result.cleared, timings=(result,), **base)
+
+
+def _check(space: _Space, tracks: tuple[Track, ...], name: str, seed: int | None,
+           sensor_range_m: float | None) -> TimingResult:
+    outcome = sweep(space.raster, space.walls, tracks, step_m=space.raster.cell_m, sensor_range_m=sensor_range_m)
+    return timing_result(name, seed, outcome, space.raster)
+
+
+def _space(floor: Floor, cell_m: float | None) -> _Space:
+    polygon = Polygon(floor.outer, floor.holes)  # our own copy, prepared below
+    if not polygon.is_valid or polygon.area <= 0:
+        raise VerifierInputError(f"floor {floor.name}: not a valid polygon ({explain_validity(polygon)})")
+    if cell_m is not None and not cell_m > 0:
+        raise VerifierInputError(f"cell size must be positive, not {cell_m}")
+    shapely.prepare(polygon)
+    raster = build_raster(polygon, cell_m or auto_cell_m(polygon))
+    if raster.n == 0:
+        raise VerifierInputError(f"floor {floor.name}: no cell of {raster.cell_m} m fits; use a smaller cell")
+    return _Space(polygon, raster, walls_of(polygon))
+
+
+def _plan_geometry_problems(plan: Plan, polygon: Polygon) -> tuple[str, ...]:
+    return tuple(
+        p for d in plan.drones
+        for p in _path_problems(d.id, "waypoint", tuple((w.x, w.y) for w in d.waypoints), polygon)
+    )
+
+
+def _path_problems(drone: str, what: str, points: tuple[tuple[float, float], ...], polygon: Polygon) -> list[str]:
+    """Points outside the free space's interior, segments leaving it (first few only)."""
+    pts = np.asarray(points, dtype=float)
+    out = [
+        f"{drone}: {what} {k} ({pts[k, 0]:.2f}, {pts[k, 1]:.2f}) is not inside the free space"
+        for k in np.flatnonzero(~shapely.contains_xy(polygon, pts[:, 0], pts[:, 1]))
+    ]
+    if len(pts) > 1:
+        segs = shapely.linestrings(np.stack((pts[:-1], pts[1:]), axis=1))
+        out += [
+            f"{drone}: segment {what} {k} -> {k + 1} leaves the free space"
+            for k in np.flatnonzero(~shapely.covers(polygon, segs))
+        ]
+    return out[:5]

@@ -1,0 +1,161 @@
+"""The free space as a grid of cells whose adjacency respects walls.
+
+A cell belongs to the free space when its centre lies in the interior of the polygon.
+Two of the 8 neighbouring cells are linked only when the segment joining their centres
+lies in the free space, so contamination never crosses a wall, however thin.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import shapely
+from shapely.geometry import Polygon
+
+from planner.verifier.errors import VerifierInputError
+
+# Aim for about this many cells; the cell size stays within the bounds below.
+TARGET_CELLS = 25_000
+MIN_CELL_M = 0.05
+MAX_CELL_M = 0.25
+# Hard limit keeping memory bounded when the user forces a tiny --cell.
+MAX_CELLS = 4_000_000
+
+# The 8 neighbour offsets (row, column); opposite directions are 7 - k apart.
+_OFFSETS = ((-1, -1), (-1, 0), (-1, 1), (0, -1), (0, 1), (1, -1), (1, 0), (1, 1))
+
+
+def auto_cell_m(polygon: Polygon) -> float:
+    """A cell size giving about TARGET_CELLS cells, clamped to [MIN_CELL_M, MAX_CELL_M]."""
+    size = math.sqrt(polygon.area / TARGET_CELLS)
+    return round(min(MAX_CELL_M, max(MIN_CELL_M, size)), 3)
+
+
+@dataclass(frozen=True, eq=False)
+class Raster:
+    """Free cells of a grid: centres `x`, `y` (m) and a neighbour table.
+
+    The grid has `rows` x `cols` square cells of side `cell_m`, cell (r, c) centred at
+    (x0 + (c + 0.5) cell_m, y0 + (r + 0.5) cell_m); `index[r, c]` numbers the free cells
+    0..n-1 and holds the sentinel n elsewhere. `neighbours[i]` holds the cells linked to
+    cell i, padded with n. Masks over cells have n + 1 entries, the last one False.
+    """
+
+    cell_m: float
+    x0: float
+    y0: float
+    index: np.ndarray
+    x: np.ndarray
+    y: np.ndarray
+    neighbours: np.ndarray
+
+    @property
+    def n(self) -> int:
+        return len(self.x)
+
+    @property
+    def cell_area_m2(self) -> float:
+        return self.cell_m * self.cell_m
+
+    def cells_in_polygon(self, ring: np.ndarray) -> np.ndarray:
+        """Indices of the free cells whose centre lies inside the closed ring (k + 1, 2).
+
+        Scanline parity over the ring's bounding box: each edge toggles, on every grid row
+        it crosses (half-open in y), the cells whose centre is right of the crossing.
+        """
+        h = self.cell_m
+        rows, cols = self.index.shape
+        fx = (ring[:, 0] - self.x0) / h - 0.5  # in units of cells, 0 at column 0's centre
+        fy = (ring[:, 1] - self.y0) / h - 0.5
+        r_lo = max(0, int(math.ceil(fy.min())))
+        r_hi = min(rows - 1, int(math.floor(fy.max())))
+        c_lo = max(0, int(math.ceil(fx.min())))
+        c_hi = min(cols - 1, int(math.floor(fx.max())))
+        if r_lo > r_hi or c_lo > c_hi:
+            return np.empty(0, dtype=np.int32)
+        y0, y1 = fy[:-1], fy[1:]
+        x0, x1 = fx[:-1], fx[1:]
+        lo, hi = np.minimum(y0, y1), np.maximum(y0, y1)
+        first = np.ceil(lo).astype(np.int64)  # rows with lo <= row < hi
+        count = np.maximum(0, np.ceil(hi).astype(np.int64) - first)
+        edge = np.repeat(np.arange(len(count)), count)
+        row = first[edge] + np.arange(len(edge)) - np.repeat(np.cumsum(count) - count, count)
+        keep = (row >= r_lo) & (row <= r_hi)
+        edge, row = edge[keep], row[keep]
+        cross = x0[edge] + (row - y0[edge]) * (x1[edge] - x0[edge]) / (y1[edge] - y0[edge])
+        width = c_hi - c_lo + 2
+        col = np.clip(np.ceil(cross).astype(np.int64) - c_lo, 0, width - 1)
+        toggles = np.bincount((row - r_lo) * width + col, minlength=(r_hi - r_lo + 1) * width)
+        inside = (np.cumsum(toggles.reshape(-1, width), axis=1)[:, :-1] & 1).astype(bool)
+        cells = self.index[r_lo:r_hi + 1, c_lo:c_hi + 1][inside]
+        return cells[cells < self.n]
+
+
+def build_raster(polygon: Polygon, cell_m: float) -> Raster:
+    """Rasterise `polygon` with square cells of side `cell_m` (m)."""
+    xmin, ymin, xmax, ymax = polygon.bounds
+    cols = int(math.ceil((xmax - xmin) / cell_m))
+    rows = int(math.ceil((ymax - ymin) / cell_m))
+    if rows * cols > MAX_CELLS:
+        raise VerifierInputError(
+            f"cell size {cell_m} m gives {rows * cols} grid cells over the floor's bounding box "
+            f"(limit {MAX_CELLS}); use a larger cell"
+        )
+    xs = xmin + (np.arange(cols) + 0.5) * cell_m
+    ys = ymin + (np.arange(rows) + 0.5) * cell_m
+    gx, gy = np.meshgrid(xs, ys)
+    inside = shapely.contains_xy(polygon, gx, gy)
+    n = int(inside.sum())
+    index = np.full((rows + 2, cols + 2), n, dtype=np.int32)  # padded with the sentinel
+    index[1:-1, 1:-1][inside] = np.arange(n, dtype=np.int32)
+    rr, cc = np.nonzero(inside)
+    neighbours = np.empty((n, 8), dtype=np.int32)
+    for k, (dr, dc) in enumerate(_OFFSETS):
+        neighbours[:, k] = index[rr + 1 + dr, cc + 1 + dc]
+    # Only links touching a cell near a wall can cross one; test those exactly.
+    near = np.append(_near_boundary(polygon, xmin, ymin, cell_m, rows, cols)[rr, cc], False)
+    x = gx[rr, cc]
+    y = gy[rr, cc]
+    for k in range(4, 8):  # each link once, then mirrored
+        other = neighbours[:, k].copy()
+        cand = np.flatnonzero((other < n) & (near[:-1] | near[other]))
+        if cand.size == 0:
+            continue
+        j = other[cand]
+        ends = np.stack((np.column_stack((x[cand], y[cand])), np.column_stack((x[j], y[j]))), axis=1)
+        cut = cand[~shapely.covers(polygon, shapely.linestrings(ends))]
+        neighbours[cut, k] = n
+        neighbours[other[cut], 7 - k] = n
+    index = np.ascontiguousarray(index[1:-1, 1:-1])
+    for arr in (index, x, y, neighbours):
+        arr.setflags(write=False)
+    return Raster(cell_m=cell_m, x0=xmin, y0=ymin, index=index, x=x, y=y, neighbours=neighbours)
+
+
+def _near_boundary(polygon: Polygon, xmin: float, ymin: float, cell_m: float, rows: int, cols: int) -> np.ndarray:
+    """Grid cells (rows x cols) within one cell of the polygon boundary."""
+    a, b = wall_segments(polygon)
+    steps = np.maximum(1, np.ceil(np.hypot(*(b - a).T) / (0.25 * cell_m)).astype(np.int64))
+    seg = np.repeat(np.arange(len(a)), steps + 1)
+    start = np.concatenate(([0], np.cumsum(steps + 1)[:-1]))
+    s = (np.arange(len(seg)) - start[seg]) / steps[seg]
+    p = a[seg] + s[:, None] * (b[seg] - a[seg])
+    c = np.floor((p[:, 0] - xmin) / cell_m).astype(np.int64)
+    r = np.floor((p[:, 1] - ymin) / cell_m).astype(np.int64)
+    mask = np.zeros((rows, cols), dtype=bool)
+    for dr in (-1, 0, 1):
+        for dc in (-1, 0, 1):
+            mask[np.clip(r + dr, 0, rows - 1), np.clip(c + dc, 0, cols - 1)] = True
+    return mask
+
+
+def wall_segments(polygon: Polygon) -> tuple[np.ndarray, np.ndarray]:
+    """Every boundary edge (outer ring and holes) as start and end points, two (m, 2) arrays."""
+    starts, ends = [], []
+    for ring in (polygon.exterior, *polygon.interiors):
+        pts = np.asarray(ring.coords)[:, :2]
+        starts.append(pts[:-1])
+        ends.append(pts[1:])
+    return np.concatenate(starts), np.concatenate(ends)

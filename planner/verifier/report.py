@@ -1,0 +1,117 @@
+"""Verification results (frozen dataclasses) and their text and JSON forms."""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from planner.verifier.contamination import SweepOutcome, components
+from planner.verifier.raster import Raster
+
+# Regions listed per timing, largest first.
+MAX_REGIONS = 5
+
+
+@dataclass(frozen=True)
+class ContaminatedRegion:
+    """A connected contaminated area: its size, a cell centre inside it, its bounding box."""
+
+    area_m2: float
+    point: tuple[float, float]
+    bbox: tuple[float, float, float, float]  # xmin, ymin, xmax, ymax (m)
+
+
+@dataclass(frozen=True)
+class TimingResult:
+    """One timing's outcome. Not cleared: `regions` holds the largest contaminated areas."""
+
+    name: str
+    seed: int | None
+    cleared: bool
+    cleared_at_s: float | None
+    end_s: float
+    samples: int
+    contaminated_area_m2: float
+    region_count: int = 0
+    regions: tuple[ContaminatedRegion, ...] = ()
+
+    @property
+    def contaminated_points(self) -> tuple[tuple[float, float], ...]:
+        return tuple(r.point for r in self.regions)
+
+
+@dataclass(frozen=True)
+class VerificationReport:
+    """`cleared` iff nothing blocks the plan and every timing clears the floor."""
+
+    cleared: bool
+    timings: tuple[TimingResult, ...]
+    cell_m: float
+    cells: int
+    free_area_m2: float
+    drones: int
+    sensor_range_m: float | None
+    problems: tuple[str, ...] = ()
+    notes: tuple[str, ...] = ()
+    deadlock: tuple[tuple[str, int], ...] | None = None
+
+    def to_json(self) -> dict:
+        out = asdict(self)
+        for t, src in zip(out["timings"], self.timings):
+            t["contaminated_points"] = [list(p) for p in src.contaminated_points]
+        return out
+
+
+def timing_result(name: str, seed: int | None, outcome: SweepOutcome, raster: Raster) -> TimingResult:
+    mask = outcome.contaminated
+    if outcome.cleared_at_s is not None:
+        return TimingResult(name, seed, True, outcome.cleared_at_s, outcome.end_s, outcome.samples, 0.0)
+    comps = sorted(components(mask, raster.neighbours), key=len, reverse=True)
+    regions = tuple(_region(c, raster) for c in comps[:MAX_REGIONS])
+    area = float(mask.sum()) * raster.cell_area_m2
+    return TimingResult(name, seed, False, None, outcome.end_s, outcome.samples, area, len(comps), regions)
+
+
+def _region(cells: np.ndarray, raster: Raster) -> ContaminatedRegion:
+    x, y = raster.x[cells], raster.y[cells]
+    centre = np.argmin((x - x.mean()) ** 2 + (y - y.mean()) ** 2)
+    h = raster.cell_m / 2
+    return ContaminatedRegion(
+        area_m2=len(cells) * raster.cell_area_m2,
+        point=(round(float(x[centre]), 3), round(float(y[centre]), 3)),
+        bbox=tuple(round(float(v), 3) for v in (x.min() - h, y.min() - h, x.max() + h, y.max() + h)),
+    )
+
+
+def format_report(report: VerificationReport, source: str) -> list[str]:
+    """Human-readable lines: the setting, one line per timing, the verdict."""
+    rng = "unlimited" if report.sensor_range_m is None else f"{report.sensor_range_m:g} m"
+    lines = [
+        f"{source}: {report.free_area_m2:.1f} m2 free space, {report.cells} cells of {report.cell_m:g} m, "
+        f"{report.drones} drone(s), sensor range {rng}"
+    ]
+    lines += [f"  note: {n}" for n in report.notes]
+    lines += [f"  problem: {p}" for p in report.problems]
+    for t in report.timings:
+        head = f"  {t.name:<9}"
+        if t.cleared:
+            lines.append(f"{head} cleared at t = {t.cleared_at_s:.2f} s ({t.samples} samples)")
+            continue
+        lines.append(
+            f"{head} NOT cleared: {t.contaminated_area_m2:.2f} m2 in {t.region_count} region(s) "
+            f"still contaminated at the end (t = {t.end_s:.2f} s, {t.samples} samples)"
+        )
+        for r in t.regions:
+            x0, y0, x1, y1 = r.bbox
+            lines.append(
+                f"      {r.area_m2:.2f} m2 around ({r.point[0]:.2f}, {r.point[1]:.2f}), "
+                f"box x {x0:.2f}..{x1:.2f}, y {y0:.2f}..{y1:.2f}"
+            )
+    if report.cleared:
+        lines.append(f"VERIFIED: every timing ({len(report.timings)}) clears the floor")
+    else:
+        failed = sum(not t.cleared for t in report.timings)
+        why = f"{failed} of {len(report.timings)} timings leave contamination" if report.timings else "see problems"
+        lines.append(f"NOT VERIFIED: {why}")
+    return lines

@@ -1,0 +1,74 @@
+"""Which cell centres a point sees: an exact visibility test, vectorised with numpy.
+
+Seen from a viewpoint q inside the free space, sort the wall vertices by angle. Between
+two consecutive vertex angles no wall ends, so along every ray of that angular interval
+the nearest wall is the same segment; one ray cast at the interval's middle finds it, and
+that segment clipped to the interval is one edge of q's visibility polygon (consecutive
+edges are joined along the rays through the vertices). The exact polygon costs
+O(vertices x walls); it is then rasterised by scanlines over its bounding box only.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from shapely.geometry import Polygon
+
+from planner.verifier.raster import Raster, wall_segments
+
+
+@dataclass(frozen=True, eq=False)
+class Walls:
+    """Wall segments `a[i]`-`b[i]` (m) and the distinct wall vertices."""
+
+    a: np.ndarray
+    b: np.ndarray
+    vertices: np.ndarray
+
+
+def walls_of(polygon: Polygon) -> Walls:
+    a, b = wall_segments(polygon)
+    return Walls(a=a, b=b, vertices=np.unique(a, axis=0))
+
+
+def visibility_ring(walls: Walls, q: tuple[float, float]) -> np.ndarray:
+    """The visibility polygon of q as a closed ring, (k + 1, 2) array; q in the interior."""
+    qx, qy = q
+    angles = np.unique(np.arctan2(walls.vertices[:, 1] - qy, walls.vertices[:, 0] - qx))
+    bounds = np.append(angles, angles[0] + 2 * np.pi)
+    mids = (bounds[:-1] + bounds[1:]) / 2
+    seg = _nearest_hit(walls, qx, qy, np.cos(mids), np.sin(mids))
+    a, e = walls.a[seg], walls.b[seg] - walls.a[seg]
+    wx, wy = a[:, 0] - qx, a[:, 1] - qy
+    ring = np.empty((2 * len(seg) + 1, 2))
+    for j, theta in enumerate((bounds[:-1], bounds[1:])):  # where the interval's rays meet the wall
+        dx, dy = np.cos(theta), np.sin(theta)
+        t = (wx * e[:, 1] - wy * e[:, 0]) / (dx * e[:, 1] - dy * e[:, 0])
+        ring[j:-1:2, 0] = qx + t * dx
+        ring[j:-1:2, 1] = qy + t * dy
+    ring[-1] = ring[0]
+    return ring
+
+
+def visible_cells(raster: Raster, walls: Walls, q: tuple[float, float], range_m: float | None = None) -> np.ndarray:
+    """Indices of the free cells whose centre q sees (within `range_m` if given)."""
+    cells = raster.cells_in_polygon(visibility_ring(walls, q))
+    if range_m is not None:
+        d2 = (raster.x[cells] - q[0]) ** 2 + (raster.y[cells] - q[1]) ** 2
+        cells = cells[d2 <= range_m * range_m]
+    return cells
+
+
+def _nearest_hit(walls: Walls, qx: float, qy: float, dx: np.ndarray, dy: np.ndarray) -> np.ndarray:
+    """Index of the wall segment each ray q + t (dx, dy), t > 0, meets first."""
+    ax, ay = walls.a[:, 0], walls.a[:, 1]
+    ex, ey = walls.b[:, 0] - ax, walls.b[:, 1] - ay
+    wx, wy = ax - qx, ay - qy
+    dxc, dyc = dx[:, None], dy[:, None]
+    denom = dxc * ey - dyc * ex
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = (wx * ey - wy * ex) / denom
+        u = (wx * dyc - wy * dxc) / denom
+    hit = (denom != 0) & (t > 0) & (u >= 0) & (u <= 1)
+    return np.where(hit, t, np.inf).argmin(axis=1)
