@@ -33,6 +33,7 @@ class Codec:
         self.dropped = 0
         self.rejected_unsigned = 0
         self.signing = signing
+        self._signing_time_unix_s = signing_time_unix_s
         if signing is not None:
             s = self._mav.signing
             s.secret_key = signing.key
@@ -48,6 +49,11 @@ class Codec:
     @property
     def compid(self) -> int:
         return self._mav.srcComponent
+
+    def fork(self) -> "Codec":
+        """A codec with the same identity and signing, for decoding another peer's stream."""
+        return Codec(self.sysid, self.compid, signing=self.signing,
+                     signing_time_unix_s=self._signing_time_unix_s)
 
     def encode(self, msg: Message) -> bytes:
         data = msg.pack(self._mav)

@@ -2,11 +2,8 @@
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-
 from mavlink_io.enums import CopterMode, MavAutopilot, MavModeFlag, Px4AutoSubMode, Px4MainMode
 from mavlink_io.errors import MavlinkInputError
-from mavlink_io.mission_item import MavCmd, MavFrame, MissionItem
 
 
 class Firmware:
@@ -22,14 +19,6 @@ class Firmware:
     def mode_args(self, name: str) -> tuple[int, int]:
         """(base_mode, custom_mode) for MAV_CMD_DO_SET_MODE / SET_MODE."""
         raise MavlinkInputError(f"mode {name!r}: cannot set modes on a {self.name} autopilot")
-
-    def mission_for_upload(self, items: Sequence[MissionItem], home: MissionItem | None = None) -> list[MissionItem]:
-        """The items to send, renumbered from 0."""
-        return [it.with_seq(i) for i, it in enumerate(items)]
-
-    def flown_items(self, downloaded: Sequence[MissionItem]) -> list[MissionItem]:
-        """The downloaded items without a home placeholder."""
-        return list(downloaded)
 
 
 class ArduPilot(Firmware):
@@ -49,14 +38,6 @@ class ArduPilot(Firmware):
             return int(MavModeFlag.CUSTOM_MODE_ENABLED), int(CopterMode[name.upper()])
         except KeyError:
             raise MavlinkInputError(f"mode {name!r}: not an ArduCopter mode ({', '.join(m.name for m in CopterMode)})") from None
-
-    def mission_for_upload(self, items: Sequence[MissionItem], home: MissionItem | None = None) -> list[MissionItem]:
-        """Prepends a home placeholder as item 0 (ArduPilot overwrites it with its home)."""
-        first = home or MissionItem(0, MavFrame.GLOBAL, MavCmd.NAV_WAYPOINT, 0, 1, 0, 0, 0, 0, 0, 0, 0.0)
-        return [first.with_seq(0)] + [it.with_seq(i + 1) for i, it in enumerate(items)]
-
-    def flown_items(self, downloaded: Sequence[MissionItem]) -> list[MissionItem]:
-        return [it.with_seq(i) for i, it in enumerate(downloaded[1:])]
 
 
 class Px4(Firmware):
