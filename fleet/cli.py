@@ -11,6 +11,7 @@ COMMANDS = (
     "fleet.commands.missions",
     "fleet.commands.inspect",
     "fleet.commands.verify",
+    "fleet.commands.sim",
 )
 
 

@@ -1,0 +1,106 @@
+"""`fleet sim`: mock ArduCopters served like SITL (TCP 127.0.0.1:5760 + 10*i, sysids 1..N)."""
+
+from __future__ import annotations
+
+import argparse
+import signal
+import sys
+import threading
+
+from mavlink_io.errors import MavlinkInputError
+from mavlink_io.mock.copter import CopterConfig
+from mavlink_io.mock.flight import Geo
+from mavlink_io.mock.runner import SimVehicle, Simulation, sitl_port
+from mavlink_io.signing import Signing, vehicle_signing
+from mavlink_io.transports import parse_connection
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser(
+        "sim",
+        help="run mock ArduCopter vehicles on TCP 127.0.0.1:5760+10*i like SITL",
+        description="Start N mock vehicles (sysids 1..N) in one process, each serving MAVLink on "
+        "TCP 127.0.0.1:(5760 + 10*i), optionally also sending UDP to a ground station. "
+        "Stops cleanly on Ctrl-C or SIGTERM.",
+    )
+    p.add_argument("--drones", type=int, default=1, metavar="N", help="number of vehicles (default 1)")
+    p.add_argument("--home", default="-35.363262,149.165237,584", metavar="LAT,LON,ALT",
+                   help="home of vehicle 1 in degrees and metres AMSL (default: CMAC, SITL's)")
+    p.add_argument("--spacing", type=float, default=3.0, metavar="M",
+                   help="each further vehicle's home is this many metres east (default 3)")
+    p.add_argument("--speedup", type=float, default=1.0, metavar="K", help="simulated time runs K times real time")
+    p.add_argument("--loss", type=float, default=0.0, metavar="P",
+                   help="drop each message with probability P in each direction")
+    p.add_argument("--signing-key", metavar="HEX", help="MAVLink 2 signing key, 64 hex digits")
+    p.add_argument("--out", metavar="udp:HOST:PORT", help="also send each vehicle's stream to this UDP port")
+    p.add_argument("--instance", type=int, metavar="I", help="start one vehicle alone as SITL instance I")
+    p.add_argument("--sysid", type=int, metavar="S", help="with --instance: its system id (default I+1)")
+    p.add_argument("--fast", action="store_true",
+                   help="turn ArduCopter realism off (no boot delays, no home item, no legacy requests)")
+    p.add_argument("--duration", type=float, metavar="SECONDS", help="stop after this many real seconds")
+    p.set_defaults(run=run)
+
+
+def _home(text: str) -> tuple[float, float, float]:
+    parts = text.split(",")
+    try:
+        values = [float(x) for x in parts]
+    except ValueError:
+        values = []
+    if len(values) != 3 or not (-90 <= values[0] <= 90 and -180 <= values[1] <= 180):
+        raise MavlinkInputError(f"--home {text!r}: expected LAT,LON,ALT in degrees and metres")
+    return values[0], values[1], values[2]
+
+
+def vehicles_from_args(args: argparse.Namespace) -> list[SimVehicle]:
+    if args.drones < 1 or args.drones > 254:
+        raise MavlinkInputError(f"--drones {args.drones}: must be 1..254")
+    if args.speedup <= 0:
+        raise MavlinkInputError(f"--speedup {args.speedup}: must be positive")
+    if not 0 <= args.loss < 1:
+        raise MavlinkInputError(f"--loss {args.loss}: must be in [0, 1)")
+    if args.sysid is not None and args.instance is None:
+        raise MavlinkInputError("--sysid needs --instance")
+    lat, lon, alt = _home(args.home)
+    out = parse_connection(args.out, udp="udpout") if args.out else None
+    if out is not None and out.kind != "udpout":
+        raise MavlinkInputError(f"--out {args.out!r}: expected udp:HOST:PORT or udpout:HOST:PORT")
+    if args.instance is not None:
+        if args.instance < 0:
+            raise MavlinkInputError(f"--instance {args.instance}: must be 0 or more")
+        sysid = args.sysid if args.sysid is not None else args.instance + 1
+        if not 1 <= sysid <= 254:
+            raise MavlinkInputError(f"--sysid {sysid}: must be 1..254")
+        slots = [(args.instance, sysid)]
+    else:
+        slots = [(i, i + 1) for i in range(args.drones)]
+    geo = Geo(lat, lon)
+    vehicles = []
+    for instance, sysid in slots:
+        hlat, hlon = geo.to_latlon(0.0, instance * args.spacing)
+        make = CopterConfig.fast if args.fast else (lambda sysid, **kw: CopterConfig(sysid=sysid, **kw))
+        cfg = make(sysid, home_lat_deg=hlat, home_lon_deg=hlon, home_alt_msl_m=alt)
+        vehicles.append(SimVehicle(cfg, sitl_port(instance), out))
+    return vehicles
+
+
+def run(args: argparse.Namespace) -> int:
+    vehicles = vehicles_from_args(args)
+    signing: Signing | None = None
+    if args.signing_key:
+        signing = vehicle_signing(Signing.from_hex(args.signing_key).key)
+    stop = threading.Event()
+    previous = {s: signal.signal(s, lambda *_: stop.set()) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        sim = Simulation(vehicles, speedup=args.speedup, loss=args.loss, signing=signing)
+        with sim:
+            for v in vehicles:
+                print(f"sysid {v.config.sysid}: {'  '.join(v.connection_strings())}", flush=True)
+            print(f"{len(vehicles)} mock vehicle(s) running"
+                  f"{' (signed)' if signing else ''}; Ctrl-C to stop", file=sys.stderr, flush=True)
+            stop.wait(args.duration)
+    finally:
+        for s, h in previous.items():
+            signal.signal(s, h)
+    print("stopped", file=sys.stderr)
+    return 0
