@@ -1,0 +1,153 @@
+#!/usr/bin/env bash
+# Start N ArduCopter SITL instances for Labyrinth, or stop the ones this script started.
+#
+#   launch_copters.sh N --home LAT,LON,ALT,HDG [--binary PATH] [--ids d1,d2,...]
+#                       [--run-dir DIR] [--model MODEL] [--speedup X] [--keep-eeprom]
+#   launch_copters.sh stop [--run-dir DIR]
+#
+# Instance i (0-based) runs with `-I i`, sysid i+1 (MAV_SYSID and SYSID_THISMAV), its
+# MAVLink SERIAL0 on TCP 5760+10*i without waiting for a client (`--serial0 tcp:0`), in
+# RUN_DIR/copter-i (eeprom, logs, stdout), in its own session (setsid) so it outlives this
+# script. PATH is the `arducopter` binary or `sim_vehicle.py`; without --binary the script
+# looks in $ARDUPILOT_HOME (build/sitl/bin/arducopter first, Tools/autotest/sim_vehicle.py
+# otherwise). Prints the `--vehicle` arguments for `fleet upload` / `fleet run`.
+set -euo pipefail
+
+here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
+prog="$(basename "$0")"
+run_dir="${PWD}/sitl-run"
+
+die() { echo "$prog: error: $*" >&2; exit 2; }
+usage() { sed -n '2,8p' "$0" | sed 's/^# \{0,1\}//' >&2; exit 2; }
+
+stop_all() {
+    [ -d "$run_dir" ] || die "no run directory $run_dir"
+    local stopped=0 f pid cmd
+    for f in "$run_dir"/copter-*/pid; do
+        [ -e "$f" ] || continue
+        pid="$(cat "$f")"
+        cmd="$(cat "${f%pid}command" 2>/dev/null || true)"
+        # only a live process that is still the one we started (pids get reused)
+        if kill -0 "$pid" 2>/dev/null && ps -p "$pid" -o command= | grep -qF -- "$cmd"; then
+            kill -TERM -- "-$pid" 2>/dev/null || kill -TERM "$pid" 2>/dev/null || true
+            for _ in $(seq 50); do kill -0 "$pid" 2>/dev/null || break; sleep 0.1; done
+            if kill -0 "$pid" 2>/dev/null; then
+                kill -KILL -- "-$pid" 2>/dev/null || kill -KILL "$pid" 2>/dev/null || true
+            fi
+            echo "stopped $(basename "$(dirname "$f")") (pid $pid)"
+            stopped=$((stopped + 1))
+        fi
+        rm -f "$f"
+    done
+    echo "$stopped instance(s) stopped"
+}
+
+[ $# -ge 1 ] || usage
+if [ "$1" = "stop" ]; then
+    shift
+    while [ $# -gt 0 ]; do
+        case "$1" in
+            --run-dir) [ $# -ge 2 ] || die "--run-dir needs a value"; run_dir="$2"; shift 2 ;;
+            *) die "unknown argument for stop: $1" ;;
+        esac
+    done
+    stop_all
+    exit 0
+fi
+
+count="$1"; shift
+[[ "$count" =~ ^[1-9][0-9]*$ ]] || die "N must be a positive integer, got '$count'"
+home="" binary="" ids="" model="+" speedup="1" wipe=1
+while [ $# -gt 0 ]; do
+    case "$1" in
+        --home|--binary|--ids|--run-dir|--model|--speedup)
+            [ $# -ge 2 ] || die "$1 needs a value" ;;&
+        --home) home="$2"; shift 2 ;;
+        --binary) binary="$2"; shift 2 ;;
+        --ids) ids="$2"; shift 2 ;;
+        --run-dir) run_dir="$2"; shift 2 ;;
+        --model) model="$2"; shift 2 ;;
+        --speedup) speedup="$2"; shift 2 ;;
+        --keep-eeprom) wipe=0; shift ;;
+        -h|--help) usage ;;
+        *) die "unknown argument: $1" ;;
+    esac
+done
+
+num='-?[0-9]+(\.[0-9]+)?'
+[[ "$home" =~ ^$num,$num,$num,$num$ ]] || die "--home must be LAT,LON,ALT,HDG (degrees, metres AMSL, degrees), got '$home'"
+[[ "$speedup" =~ ^[0-9]+(\.[0-9]+)?$ ]] || die "--speedup must be a positive number, got '$speedup'"
+
+if [ -n "$ids" ]; then
+    IFS=, read -r -a id_list <<< "$ids"
+    [ "${#id_list[@]}" -eq "$count" ] || die "--ids names ${#id_list[@]} drones but N is $count"
+else
+    id_list=(); for i in $(seq 1 "$count"); do id_list+=("d$i"); done
+fi
+
+if [ -z "$binary" ]; then
+    [ -n "${ARDUPILOT_HOME:-}" ] || die "give --binary PATH or set ARDUPILOT_HOME to your ArduPilot checkout"
+    if [ -x "$ARDUPILOT_HOME/build/sitl/bin/arducopter" ]; then
+        binary="$ARDUPILOT_HOME/build/sitl/bin/arducopter"
+    elif [ -f "$ARDUPILOT_HOME/Tools/autotest/sim_vehicle.py" ]; then
+        binary="$ARDUPILOT_HOME/Tools/autotest/sim_vehicle.py"
+    else
+        die "neither build/sitl/bin/arducopter nor Tools/autotest/sim_vehicle.py under ARDUPILOT_HOME=$ARDUPILOT_HOME (build with: ./waf configure --board sitl && ./waf copter)"
+    fi
+fi
+[ -f "$binary" ] || die "--binary: no such file: $binary"
+binary="$(cd "$(dirname "$binary")" && pwd)/$(basename "$binary")"
+
+# ArduPilot's own SITL copter defaults (sim_vehicle.py loads them itself).
+ap_home="${ARDUPILOT_HOME:-}"
+if [ -z "$ap_home" ] && [[ "$binary" == */build/sitl/bin/* ]]; then ap_home="${binary%/build/sitl/bin/*}"; fi
+ap_defaults=""
+if [ -n "$ap_home" ] && [ -f "$ap_home/Tools/autotest/default_params/copter.parm" ]; then
+    ap_defaults="$ap_home/Tools/autotest/default_params/copter.parm"
+fi
+
+mkdir -p "$run_dir"
+run_dir="$(cd "$run_dir" && pwd)"
+for f in "$run_dir"/copter-*/pid; do
+    [ -e "$f" ] && kill -0 "$(cat "$f")" 2>/dev/null && die "instances from an earlier start are still running: $prog stop --run-dir $run_dir"
+done
+
+vehicles=()
+for i in $(seq 0 $((count - 1))); do
+    dir="$run_dir/copter-$i"
+    mkdir -p "$dir"
+    sysid=$((i + 1))
+    port=$((5760 + 10 * i))
+    printf '# Labyrinth SITL instance %d (%s)\nMAV_SYSID %d\nSYSID_THISMAV %d\n' \
+        "$i" "${id_list[$i]}" "$sysid" "$sysid" > "$dir/sysid.parm"
+    if [[ "$binary" == *sim_vehicle.py ]]; then
+        args=(-v ArduCopter -f "$model" -I "$i" --sysid "$sysid" --no-mavproxy
+              "--custom-location=$home" --speedup "$speedup"
+              "--add-param-file=$here/labyrinth-copter.parm" "--add-param-file=$dir/sysid.parm"
+              -A "--serial0 tcp:0")
+        [ "$wipe" = 1 ] && args+=(-w)
+    else
+        defaults="$here/labyrinth-copter.parm,$dir/sysid.parm"
+        [ -n "$ap_defaults" ] && defaults="$ap_defaults,$defaults"
+        args=(--model "$model" --speedup "$speedup" --home "$home" -I "$i"
+              --serial0 tcp:0 --defaults "$defaults")
+        [ "$wipe" = 1 ] && args+=(-w)
+    fi
+    launcher=("$binary")
+    [[ "$binary" == *.py && ! -x "$binary" ]] && launcher=(python3 "$binary")
+    (
+        cd "$dir" || exit 1
+        setsid "${launcher[@]}" "${args[@]}" < /dev/null > "$dir/sitl.log" 2>&1 &
+        echo $! > "$dir/pid"
+    )
+    echo "$binary" > "$dir/command"
+    echo "started ${id_list[$i]}: instance $i, sysid $sysid, tcp:127.0.0.1:$port (pid $(cat "$dir/pid"), log $dir/sitl.log)"
+    vehicles+=("--vehicle ${id_list[$i]}=tcp:127.0.0.1:$port")
+done
+
+[ -z "$ap_defaults" ] && [[ "$binary" != *sim_vehicle.py ]] && \
+    echo "note: ArduPilot's default_params/copter.parm not found (set ARDUPILOT_HOME); using only Labyrinth's defaults" >&2
+echo "note: SITL listens on all interfaces (ArduPilot's TCP server binds INADDR_ANY); connect via 127.0.0.1 and firewall the ports on shared hosts" >&2
+echo "note: uploads are refused (NO_SPACE) for ~1 s after boot; arming needs ~40 s (EKF origin, GPS)" >&2
+echo "stop them with: $0 stop --run-dir $run_dir"
+echo "${vehicles[*]}"
