@@ -10,7 +10,8 @@ Ground side, `CommandSender` (one command, one target):
 
 Vehicle side, `CommandServer`: passes each command addressed to it to a handler returning a
 MAV_RESULT, and answers with COMMAND_ACK. A retransmission (confirmation > 0) of the command it
-answered last from that sender is answered again without running the handler twice.
+answered last from that sender (same id and parameters) is answered again without running the
+handler twice. Only one command per id can be outstanding per target: ACKs carry only the id.
 """
 
 from __future__ import annotations
@@ -141,7 +142,7 @@ class CommandServer:
         self.sysid, self.compid = sysid, compid
         self._handler = handler
         self._out: list[Message] = []
-        self._answered: dict[tuple[int, int], tuple[int, int]] = {}  # source -> (command, result)
+        self._answered: dict[tuple[int, int], tuple[int, tuple, int]] = {}  # source -> (command, params, result)
 
     def handle(self, msg: Message, now: float) -> None:
         if msg._type not in ("COMMAND_LONG", "COMMAND_INT"):
@@ -151,11 +152,11 @@ class CommandServer:
         cmd = _command_from(msg)
         previous = self._answered.get(cmd.source)
         if (msg._type == "COMMAND_LONG" and msg.confirmation > 0 and previous is not None
-                and previous[0] == cmd.command):
-            result = previous[1]
+                and previous[:2] == (cmd.command, cmd.params)):
+            result = previous[2]
         else:
             result = int(self._handler(cmd, now))
-            self._answered[cmd.source] = (cmd.command, result)
+            self._answered[cmd.source] = (cmd.command, cmd.params, result)
         self._out.append(mavlink.MAVLink_command_ack_message(
             cmd.command, result, 0, 0, cmd.source[0], cmd.source[1]))
 
