@@ -408,9 +408,9 @@ class MockCopter:
         nxt = nav.seq + 1
         if nxt < len(self.mission):
             self._begin_item(nxt, now)
-        else:
+        else:  # mission complete: stop at the last target and loiter there
             self.nav = None
-            self.hold_target = (self.body.north_m, self.body.east_m, self.body.up_m)
+            self.hold_target = nav.target or (self.body.north_m, self.body.east_m, self.body.up_m)
 
     def _fly_mission(self, dt: float, now: float) -> None:
         c = self.config

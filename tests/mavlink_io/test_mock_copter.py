@@ -1,0 +1,172 @@
+"""The mock ArduCopter against our ground machines, in memory, in virtual time."""
+
+import pytest
+
+from mavlink_io_helpers import VEHICLE, pair
+from mavlink_io.command import CommandSender
+from mavlink_io.enums import CopterMode, MavMissionResult, MavResult
+from mavlink_io.errors import MissionAckError
+from mavlink_io.heartbeat import LinkEventKind
+from mavlink_io.mission import MissionDownload, MissionUpload, SetCurrent
+from mavlink_io.mission_item import MavCmd, MissionItem
+from mavlink_io.mock.copter import CopterConfig, MockCopter
+from mavlink_io.mock.flight import Geo
+from mavlink_io.telemetry import Tracker
+
+
+def setup(config=None, **wire):
+    config = config or CopterConfig.fast()
+    copter = MockCopter(config, 0.0)
+    tracker = Tracker()
+    ground, vehicle, link = pair([copter], **wire)
+    ground.add(tracker)
+    return copter, tracker, ground, link
+
+
+def run(ground, link, op, until=60):
+    ground.add(op)
+    assert link.run_until(lambda: op.done, until_s=link.now + until)
+    return op
+
+
+def command(ground, link, cmd, *params):
+    return run(ground, link, CommandSender(VEHICLE, cmd, params))
+
+
+def mission(config, legs_ne, *, alt=10.0, extra=()):
+    geo = Geo(config.home_lat_deg, config.home_lon_deg)
+    items = [MissionItem.at(0, MavCmd.NAV_WAYPOINT, config.home_lat_deg, config.home_lon_deg, 0)] \
+        if config.item0_is_home else []
+    items.append(MissionItem.at(0, MavCmd.NAV_TAKEOFF, 0, 0, alt))
+    for cmd, n, e, params in legs_ne:
+        items.append(MissionItem.at(0, cmd, *geo.to_latlon(n, e), alt, params=params))
+    items += list(extra)
+    return [it.with_seq(i) for i, it in enumerate(items)]
+
+
+def test_arming_refused_until_position_estimate_then_auto_disarm():
+    cfg = CopterConfig(position_ready_after_s=3.0, auto_disarm_s=10.0)
+    copter, tracker, ground, link = setup(cfg)
+    assert command(ground, link, MavCmd.DO_SET_MODE, 1, CopterMode.GUIDED).error is None
+    refused = command(ground, link, MavCmd.COMPONENT_ARM_DISARM, 1)
+    assert refused.error.result == MavResult.FAILED
+    link.run_for(0.5)
+    assert "PreArm: Need Position Estimate" in [t.text for t in tracker.state(1).statustexts]
+    link.run_until(lambda: link.now >= 3.2, until_s=10)
+    armed_at = link.now
+    assert command(ground, link, MavCmd.COMPONENT_ARM_DISARM, 1).error is None
+    link.run_until(lambda: tracker.state(1).armed, until_s=link.now + 2)
+    link.run_until(lambda: not copter.armed, until_s=link.now + 20)
+    assert 9.5 <= link.now - armed_at <= 11.5
+    link.run_for(1.5)
+    assert not tracker.state(1).armed
+
+
+def test_upload_in_first_second_after_boot_is_refused_no_space():
+    cfg = CopterConfig.fast(refuse_upload_after_boot_s=1.0)
+    copter, tracker, ground, link = setup(cfg)
+    up = run(ground, link, MissionUpload(VEHICLE, mission(cfg, [])))
+    assert isinstance(up.error, MissionAckError) and up.error.code == MavMissionResult.NO_SPACE
+    link.run_for(1.0)
+    assert run(ground, link, MissionUpload(VEHICLE, mission(cfg, []))).error is None
+
+
+def test_flies_mission_reporting_each_item_and_lands():
+    cfg = CopterConfig()  # full ArduCopter realism
+    copter, tracker, ground, link = setup(cfg)
+    link.run_for(3.5)
+    items = mission(cfg, [(MavCmd.NAV_WAYPOINT, 30, 0, (0, 2, 0, 0)),
+                          (MavCmd.NAV_LOITER_TIME, 30, 30, (4, 0, 0, 0))],
+                    extra=[MissionItem.at(0, MavCmd.DO_CHANGE_SPEED, 0, 0, 0, params=(1, 10, -1, 0)),
+                           MissionItem.at(0, MavCmd.NAV_LAND, 0, 0, 0)])
+    assert run(ground, link, MissionUpload(VEHICLE, items)).error is None
+    dn = run(ground, link, MissionDownload(VEHICLE))
+    assert (dn.result[0].x, dn.result[0].y) == (round(cfg.home_lat_deg * 1e7), round(cfg.home_lon_deg * 1e7))
+    assert dn.result[2].param2 == 0.0  # ArduCopter does not store a waypoint's acceptance radius
+    assert command(ground, link, MavCmd.DO_SET_MODE, 1, CopterMode.AUTO).error is None
+    assert command(ground, link, MavCmd.COMPONENT_ARM_DISARM, 1).error is None
+    t0 = link.now
+    link.run_until(lambda: not copter.armed, until_s=t0 + 200)
+    link.run_for(1.0)
+    state = tracker.state(1)
+    assert state.items_reached == (1, 2, 3, 4, 5) and state.mode == "AUTO" and not copter.armed
+    # takeoff 10 m at 2.5 m/s, 30 m + 30 m at 5 m/s, 4 s loiter, back ~42 m at 10 m/s, land 10 m
+    assert 25 < link.now - t0 < 45
+    # NAV_LAND at 0/0 lands where the copter is: at the loiter point
+    assert copter.body.up_m == 0.0 and abs(copter.body.north_m - 30) < 0.1 and abs(copter.body.east_m - 30) < 0.1
+    assert state.lat_deg == pytest.approx(Geo(cfg.home_lat_deg, cfg.home_lon_deg).to_latlon(30, 30)[0], abs=1e-6)
+
+
+@pytest.mark.parametrize("command_supported", [True, False])
+def test_loiter_unlim_holds_until_current_moves_past(command_supported):
+    cfg = CopterConfig.fast(set_current_command=command_supported)
+    copter, tracker, ground, link = setup(cfg)
+    items = mission(cfg, [(MavCmd.NAV_LOITER_UNLIM, 10, 0, (0, 0, 0, 0)),
+                          (MavCmd.NAV_WAYPOINT, 10, 10, (0, 0, 0, 0))])
+    run(ground, link, MissionUpload(VEHICLE, items))
+    command(ground, link, MavCmd.DO_SET_MODE, 1, CopterMode.AUTO)
+    command(ground, link, MavCmd.COMPONENT_ARM_DISARM, 1)
+    link.run_for(60)
+    assert tracker.state(1).items_reached == (0, 1) and tracker.state(1).mission_seq == 1
+    assert abs(copter.body.north_m - 10) < 0.1
+    sc = run(ground, link, SetCurrent(VEHICLE, 2))
+    assert sc.error is None
+    link.run_for(10)
+    assert tracker.state(1).items_reached == (0, 1, 2) and abs(copter.body.east_m - 10) < 0.1
+
+
+def test_guided_takeoff_rtl_and_battery_failsafe():
+    cfg = CopterConfig.fast(battery_drain_pct_per_min=0.0)
+    copter, tracker, ground, link = setup(cfg)
+    command(ground, link, MavCmd.DO_SET_MODE, 1, CopterMode.GUIDED)
+    command(ground, link, MavCmd.COMPONENT_ARM_DISARM, 1)
+    assert command(ground, link, MavCmd.NAV_TAKEOFF, 0, 0, 0, 0, 0, 0, 8).error is None
+    link.run_for(5)
+    assert copter.body.up_m == pytest.approx(8.0)
+    copter.battery_failsafe(link.now)
+    link.run_for(2)
+    state = tracker.state(1)
+    assert state.mode == "RTL" and "Battery Failsafe" in [t.text for t in state.statustexts]
+    assert state.battery_remaining_pct < cfg.battery_failsafe_pct
+    link.run_until(lambda: not copter.armed, until_s=link.now + 60)
+    assert copter.landed and copter.body.up_m == 0.0
+
+
+def test_disarm_refused_in_flight_and_mode_not_armable():
+    copter, tracker, ground, link = setup()
+    command(ground, link, MavCmd.DO_SET_MODE, 1, CopterMode.RTL)
+    assert command(ground, link, MavCmd.COMPONENT_ARM_DISARM, 1).error.result == MavResult.FAILED
+    command(ground, link, MavCmd.DO_SET_MODE, 1, CopterMode.GUIDED)
+    command(ground, link, MavCmd.COMPONENT_ARM_DISARM, 1)
+    command(ground, link, MavCmd.NAV_TAKEOFF, 0, 0, 0, 0, 0, 0, 5)
+    link.run_for(3)
+    assert command(ground, link, MavCmd.COMPONENT_ARM_DISARM, 0).error.result == MavResult.FAILED
+    assert command(ground, link, 31337).error.result == MavResult.UNSUPPORTED
+
+
+def test_heartbeat_loss_and_recovery_reboot_and_stream_rates():
+    copter, tracker, ground, link = setup()
+    link.run_for(2)
+    tracker.events()
+    copter.stop_heartbeats()
+    link.run_for(5)
+    copter.resume_heartbeats()
+    link.run_for(2)
+    assert [e.kind for e in tracker.events()] == [LinkEventKind.LOST, LinkEventKind.REGAINED]
+    # 10 Hz GLOBAL_POSITION_INT on request
+    ground.keep_received = True
+    command(ground, link, MavCmd.SET_MESSAGE_INTERVAL, 33, 100_000)
+    ground.received.clear()
+    link.run_for(5)
+    n = sum(1 for m in ground.received if m.get_type() == "GLOBAL_POSITION_INT")
+    assert 48 <= n <= 52
+    run(ground, link, MissionUpload(VEHICLE, mission(copter.config, [])))
+    copter.reboot(link.now)
+    assert copter.mission and not copter.armed and copter.boot_s == link.now
+
+
+def test_refuse_missions_fault():
+    copter, tracker, ground, link = setup()
+    copter.refuse_missions()
+    up = run(ground, link, MissionUpload(VEHICLE, mission(copter.config, [])))
+    assert up.error.code == MavMissionResult.NO_SPACE
