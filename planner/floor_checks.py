@@ -129,8 +129,9 @@ def _check_ring(floor: RawFloor, ring: CleanRing) -> None:
     if len(ring.points) < 3:
         raise floor.fail(raw, "zero area: all vertices lie on one line")
     _check_simple(floor, ring)
-    if Polygon(ring.points).area < MIN_AREA_M2:
-        raise floor.fail(raw, f"zero area ({Polygon(ring.points).area:.3g} m2)")
+    area = Polygon(ring.points).area
+    if area < MIN_AREA_M2:
+        raise floor.fail(raw, f"zero area ({area:.3g} m2)")
 
 
 def _check_simple(floor: RawFloor, ring: CleanRing) -> None:

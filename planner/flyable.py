@@ -40,6 +40,8 @@ class Closure:
 
     passages: tuple[Passage, ...]
     unreachable_m2: float
+    cut_off_at: Point
+    """A point inside the unreachable part."""
     components: tuple[int, ...]
     """Indices into `FlyableSpace.components` behind the passages (empty: no drone fits there)."""
     clearance_m: float
@@ -51,6 +53,7 @@ class Closure:
         lost = f"{self.unreachable_m2:.1f} m2 unreachable"
         if not self.components:
             return f"space near {where}, about {wide} m wide ({limit}): no drone fits; {lost}"
+        lost += f" beyond, around ({self.cut_off_at[0]:.2f}, {self.cut_off_at[1]:.2f})"
         if len(self.passages) == 1:
             return f"door near {where}, about {wide} m wide ({limit}), closes; {lost}"
         return f"doors near {where}, about {wide} m wide ({limit}), close; {lost}"
@@ -107,6 +110,7 @@ def flyable_space(floor: Floor, clearance_m: float = CLEARANCE_M, *, start: Poin
                 f"{floor.name}: start ({start[0]:.2f}, {start[1]:.2f}) is not flyable: "
                 f"outside the floor or closer than {r:g} m to a wall"
             )
+    # What each component's disks cover; a hair over r so no numerical slivers stay along walls.
     sweeps = [c.buffer(r + ADJACENT_M / 10).intersection(free) for c in comps]
     residual = [g for g in _parts(free.difference(shapely.union_all(sweeps))) if g.area > ADJACENT_M**2]
     closures = _closures(free, comps, sweeps, residual, main, r, min_report_m2)
@@ -125,17 +129,18 @@ def _closures(free: Polygon, comps, sweeps, residual, main: int, r: float, min_r
     out = []
     reach = sweeps[main]
     for group in nx.connected_components(graph):
-        area = shapely.union_all([pieces[k] for k in group]).difference(reach).area
+        lost = shapely.union_all([pieces[k] for k in group]).difference(reach)
         behind = tuple(sorted(k for k in group if k < n))
-        if area < min_report_m2 and not behind:
+        if lost.area < min_report_m2 and not behind:
             continue
+        inside = (comps[behind[0]] if behind else lost).point_on_surface()
         contact = [
             sweeps[k].intersection(reach) if k < n else pieces[k]
             for k in group
             if shapely.dwithin(pieces[k], reach, ADJACENT_M)
         ]
         passages = _passages(free, contact or [pieces[k] for k in group])
-        out.append(Closure(passages, area, behind, r))
+        out.append(Closure(passages, lost.area, (round(inside.x, 6), round(inside.y, 6)), behind, r))
     return tuple(sorted(out, key=lambda c: -c.unreachable_m2))
 
 

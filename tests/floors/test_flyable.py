@@ -23,6 +23,7 @@ def test_narrow_door_closes(door_m, wall_m):
     assert door.width_m == pytest.approx(door_m, abs=0.03)
     assert closure.components == (1,)
     assert 15.5 < closure.unreachable_m2 < 16.5  # the other 4 m x 4 m room
+    assert space.components[1].contains(shapely.Point(closure.cut_off_at))
     text = closure.describe()
     assert text.startswith(f"door near ({4 + wall_m / 2:.2f}, 2.00)") and "narrower than 0.60 m" in text
 
@@ -39,6 +40,7 @@ def test_start_chooses_component():
     right = flyable_space(floor, 0.3, start=(6.2, 2.0))
     assert right.reachable.covers(shapely.Point(6.2, 2.0))
     assert right.closures[0].components == (1 - right.main,)
+    assert right.closures[0].cut_off_at[0] < 4  # the left room is the one cut off
     with pytest.raises(FloorPlanError, match="start .* is not flyable"):
         flyable_space(floor, 0.3, start=(0.1, 0.1))
 
