@@ -134,21 +134,22 @@ def _closures(free: Polygon, comps, sweeps, residual, main: int, r: float, min_r
         if lost.area < min_report_m2 and not behind:
             continue
         inside = (comps[behind[0]] if behind else lost).point_on_surface()
-        contact = [
-            sweeps[k].intersection(reach) if k < n else pieces[k]
-            for k in group
-            if shapely.dwithin(pieces[k], reach, ADJACENT_M)
-        ]
-        passages = _passages(free, contact or [pieces[k] for k in group])
+        contact = [_contact(pieces[k], reach) if k < n else pieces[k]
+                   for k in group if shapely.dwithin(pieces[k], reach, ADJACENT_M)]
+        passages = _passages(free, contact or [lost])
         out.append(Closure(passages, lost.area, (round(inside.x, 6), round(inside.y, 6)), behind, r))
     return tuple(sorted(out, key=lambda c: -c.unreachable_m2))
+
+
+def _contact(sweep, reach):
+    """Where two swept areas meet: their overlap, or the gap between them when they only touch."""
+    overlap = sweep.intersection(reach)
+    return overlap if overlap.area > 0 else shapely.shortest_line(sweep, reach)
 
 
 def _passages(free: Polygon, contact: list) -> tuple[Passage, ...]:
     """One passage per connected patch of the contact regions: its centre and estimated width."""
     patches = _parts(shapely.union_all([g.buffer(ADJACENT_M) for g in contact]))
-    if not patches:  # contact only along a line: use the points there
-        patches = [shapely.union_all(contact).buffer(ADJACENT_M)]
     out = []
     for patch in sorted(patches, key=lambda g: -g.area):
         c = patch.centroid

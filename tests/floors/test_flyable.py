@@ -39,6 +39,9 @@ def test_start_chooses_component():
     floor = narrow_door()
     right = flyable_space(floor, 0.3, start=(6.2, 2.0))
     assert right.reachable.covers(shapely.Point(6.2, 2.0))
+    assert right.component_at((6.2, 2.0)) == right.main
+    assert right.component_at((1.0, 2.0)) == 1 - right.main
+    assert right.component_at((4.1, 2.0)) is None  # in the door: too close to its jambs
     assert right.closures[0].components == (1 - right.main,)
     assert right.closures[0].cut_off_at[0] < 4  # the left room is the one cut off
     with pytest.raises(FloorPlanError, match="start .* is not flyable"):
