@@ -7,7 +7,13 @@ import json
 import time
 
 from planner.floorplan import load_floor
-from planner.verifier import VerifierInputError, format_report, read_checkable, verify_plan, verify_tracks
+from planner.verifier import (
+    VerifierInputError,
+    format_report,
+    read_checkable,
+    verify_plan,
+    verify_tracks,
+)
 from planner.verifier.tracks import TrackSet
 
 

@@ -32,7 +32,12 @@ than about a cell can be missed; the cell size is in every report.
 
 from planner.verifier.checker import DEFAULT_SEEDS, verify_plan, verify_tracks
 from planner.verifier.errors import TracksFileError, VerifierInputError
-from planner.verifier.report import ContaminatedRegion, TimingResult, VerificationReport, format_report
+from planner.verifier.report import (
+    ContaminatedRegion,
+    TimingResult,
+    VerificationReport,
+    format_report,
+)
 from planner.verifier.tracks import Track, TrackSet, read_checkable
 
 __all__ = [

@@ -16,11 +16,20 @@ from planner.verifier.contamination import sweep
 from planner.verifier.errors import VerifierInputError
 from planner.verifier.raster import Raster, auto_cell_m, build_raster
 from planner.verifier.report import TimingResult, VerificationReport, timing_result
-from planner.verifier.schedule import Deadlock, find_deadlock, moving_drones, plan_tracks, timings
+from planner.verifier.schedule import (
+    Deadlock,
+    find_deadlock,
+    moving_drones,
+    plan_tracks,
+    timings,
+)
 from planner.verifier.tracks import Track
 from planner.verifier.visibility import Walls, walls_of
 
 DEFAULT_SEEDS = (0, 1, 2, 3, 4)
+ONE_MOVER_NOTE = (
+    "at most one drone moves, so every timing gives the same sequence of views: only the nominal timing is checked"
+)
 
 
 @dataclass(frozen=True, eq=False)
@@ -38,8 +47,7 @@ def verify_plan(plan: Plan, *, floor: Floor | None = None, seeds: Sequence[int] 
     if not plan.speed_m_s > 0:
         raise VerifierInputError(f"plan speed_m_s must be positive, not {plan.speed_m_s}")
     space = _space(floor or plan.environment, cell_m)
-    base = dict(cell_m=space.raster.cell_m, cells=space.raster.n, free_area_m2=space.polygon.area,
-                drones=len(plan.drones), sensor_range_m=plan.sensor_range_m)
+    base = _setting(space, len(plan.drones), plan.sensor_range_m)
     problems = _plan_geometry_problems(plan, space.polygon)
     cycle = find_deadlock(plan)
     if cycle is not None:
@@ -50,8 +58,7 @@ def verify_plan(plan: Plan, *, floor: Floor | None = None, seeds: Sequence[int] 
     chosen = timings(tuple(seeds))
     if moving_drones(plan) <= 1 and len(chosen) > 1:
         chosen = chosen[:1]
-        notes = ("at most one drone moves, so every timing gives the same sequence of views: "
-                 "only the nominal timing is checked",)
+        notes = (ONE_MOVER_NOTE,)
     results = tuple(
         _check(space, plan_tracks(plan, t), t.name, t.seed, plan.sensor_range_m) for t in chosen
     )
@@ -65,8 +72,7 @@ def verify_tracks(floor: Floor, tracks: Sequence[Track], *, cell_m: float | None
     if not tracks:
         raise VerifierInputError("no tracks to verify")
     space = _space(floor, cell_m)
-    base = dict(cell_m=space.raster.cell_m, cells=space.raster.n, free_area_m2=space.polygon.area,
-                drones=len(tracks), sensor_range_m=sensor_range_m)
+    base = _setting(space, len(tracks), sensor_range_m)
     problems = tuple(
         p for t in tracks for p in _path_problems(t.drone, "track point", t.xy, space.polygon)
     )
@@ -74,6 +80,12 @@ def verify_tracks(floor: Floor, tracks: Sequence[Track], *, cell_m: float | None
         return VerificationReport(cleared=False, timings=(), problems=problems, **base)
     result = _check(space, tracks, "tracks", None, sensor_range_m)
     return VerificationReport(cleared=result.cleared, timings=(result,), **base)
+
+
+def _setting(space: _Space, drones: int, sensor_range_m: float | None) -> dict:
+    """The report fields describing what was checked."""
+    return {"cell_m": space.raster.cell_m, "cells": space.raster.n, "free_area_m2": space.polygon.area,
+            "drones": drones, "sensor_range_m": sensor_range_m}
 
 
 def _check(space: _Space, tracks: tuple[Track, ...], name: str, seed: int | None,

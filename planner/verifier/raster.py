@@ -22,6 +22,7 @@ MIN_CELL_M = 0.05
 MAX_CELL_M = 0.25
 # Hard limit keeping memory bounded when the user forces a tiny --cell.
 MAX_CELLS = 4_000_000
+GRID_SHIFT = 0.0123
 
 # The 8 neighbour offsets (row, column); opposite directions are 7 - k apart.
 _OFFSETS = ((-1, -1), (-1, 0), (-1, 1), (0, -1), (0, 1), (1, -1), (1, 0), (1, 1))
@@ -69,10 +70,10 @@ class Raster:
         rows, cols = self.index.shape
         fx = (ring[:, 0] - self.x0) / h - 0.5  # in units of cells, 0 at column 0's centre
         fy = (ring[:, 1] - self.y0) / h - 0.5
-        r_lo = max(0, int(math.ceil(fy.min())))
-        r_hi = min(rows - 1, int(math.floor(fy.max())))
-        c_lo = max(0, int(math.ceil(fx.min())))
-        c_hi = min(cols - 1, int(math.floor(fx.max())))
+        r_lo = max(0, math.ceil(fy.min()))
+        r_hi = min(rows - 1, math.floor(fy.max()))
+        c_lo = max(0, math.ceil(fx.min()))
+        c_hi = min(cols - 1, math.floor(fx.max()))
         if r_lo > r_hi or c_lo > c_hi:
             return np.empty(0, dtype=np.int32)
         y0, y1 = fy[:-1], fy[1:]
@@ -96,8 +97,11 @@ class Raster:
 def build_raster(polygon: Polygon, cell_m: float) -> Raster:
     """Rasterise `polygon` with square cells of side `cell_m` (m)."""
     xmin, ymin, xmax, ymax = polygon.bounds
-    cols = int(math.ceil((xmax - xmin) / cell_m))
-    rows = int(math.ceil((ymax - ymin) / cell_m))
+    # Shift the grid by an odd fraction of a cell: walls on round coordinates then never
+    # pass exactly through cell centres (where seen or not is a tie).
+    xmin, ymin = xmin - GRID_SHIFT * cell_m, ymin - GRID_SHIFT * cell_m
+    cols = math.ceil((xmax - xmin) / cell_m)
+    rows = math.ceil((ymax - ymin) / cell_m)
     if rows * cols > MAX_CELLS:
         raise VerifierInputError(
             f"cell size {cell_m} m gives {rows * cols} grid cells over the floor's bounding box "

@@ -71,13 +71,16 @@ def plan_tracks(plan: Plan, timing: Timing) -> tuple[Track, ...]:
             duration[(d.id, k)] = length / (plan.speed_m_s * scales[k])
     arrive: dict[Event, float] = {}
     leave: dict[Event, float] = {}
-    for drone, k in _arrival_order(plan):
+    for drone, k in _arrival_order(plan):  # each event after those it depends on
         if k == 0:
             arrive[(drone, 0)] = 0.0
-        else:
-            arrive[(drone, k)] = leave[(drone, k - 1)] + duration[(drone, k - 1)]
-        waits = plan.drone(drone).waypoints[k].wait_for
-        leave[(drone, k)] = max([arrive[(drone, k)], *(arrive[(c.drone, c.waypoint)] for c in waits)])
+            continue
+        waits = plan.drone(drone).waypoints[k - 1].wait_for
+        leave[(drone, k - 1)] = max([arrive[(drone, k - 1)], *(arrive[(c.drone, c.waypoint)] for c in waits)])
+        arrive[(drone, k)] = leave[(drone, k - 1)] + duration[(drone, k - 1)]
+    for d in plan.drones:  # the last waypoint is never left
+        last = (d.id, len(d.waypoints) - 1)
+        leave[last] = arrive[last]
     return tuple(_track(plan, d.id, arrive, leave) for d in plan.drones)
 
 
@@ -102,16 +105,16 @@ def _arrival_order(plan: Plan) -> list[Event]:
     """
     deps: dict[Event, list[Event]] = {}
     for d in plan.drones:
-        for k, w in enumerate(d.waypoints):
+        for k in range(len(d.waypoints)):
             deps[(d.id, k)] = [] if k == 0 else [(d.id, k - 1)] + [
                 (c.drone, c.waypoint) for c in d.waypoints[k - 1].wait_for
             ]
     order: list[Event] = []
     state: dict[Event, int] = {}  # 1 on the DFS stack, 2 done
-    for root in deps:
+    for root, root_deps in deps.items():
         if state.get(root):
             continue
-        stack = [(root, iter(deps[root]))]
+        stack = [(root, iter(root_deps))]
         state[root] = 1
         while stack:
             node, it = stack[-1]
