@@ -9,6 +9,7 @@ import sys
 # Each module defines `register(subparsers)`, adding a parser whose default `run(args) -> int`.
 COMMANDS = (
     "fleet.commands.missions",
+    "fleet.commands.upload",
     "fleet.commands.inspect",
     "fleet.commands.verify",
     "fleet.commands.sim",

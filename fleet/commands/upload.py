@@ -1,0 +1,86 @@
+"""`fleet upload OUTDIR --vehicle d1=tcp:127.0.0.1:5760 ...`: put every drone's mission on its
+vehicle and verify it by reading it back."""
+
+from __future__ import annotations
+
+import argparse
+
+from mavlink_io.mission import MissionTimeouts
+from missions.errors import MissionInputError
+from missions.upload import Target, upload_missions
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser(
+        "upload",
+        help="upload OUTDIR/missions to the vehicles and verify them by reading back",
+        description="Upload each drone's OUTDIR/missions/<drone>.waypoints (as written by "
+        "`fleet missions`) to its vehicle, download it back and compare item by item. Prints one "
+        "line per vehicle; exits 1 if any vehicle failed (its mission is then cleared).",
+    )
+    p.add_argument("outdir", metavar="OUTDIR", help="directory holding missions/mission_map.json")
+    p.add_argument("--vehicle", action="append", default=[], metavar="ID=CONNECTION",
+                   help="a drone and its own link, e.g. d1=tcp:127.0.0.1:5760 (repeat per drone)")
+    p.add_argument("--connect", metavar="CONNECTION",
+                   help="one link shared by all vehicles, e.g. udpin:0.0.0.0:14550 (with --sysid)")
+    p.add_argument("--sysid", action="append", default=[], metavar="ID=N[,ID=N...]",
+                   help="with --connect: each drone's MAVLink system id")
+    p.add_argument("--heartbeat-timeout", type=float, default=15.0, metavar="S",
+                   help="seconds to wait for each vehicle's heartbeat (default 15)")
+    p.add_argument("--retries", type=int, default=5, metavar="N",
+                   help="resends of each unanswered mission message before giving up (default 5; "
+                   "raise it on lossy radio links)")
+    p.set_defaults(run=run)
+
+
+def _pairs(values: list[str], option: str) -> list[tuple[str, str]]:
+    out = []
+    for value in values:
+        for part in value.split(",") if option == "--sysid" else [value]:
+            drone, sep, rest = part.partition("=")
+            if not sep or not drone.strip() or not rest.strip():
+                raise MissionInputError(f"expected ID=VALUE, got {part!r}", field=option)
+            out.append((drone.strip(), rest.strip()))
+    return out
+
+
+def targets_from_args(args: argparse.Namespace) -> list[Target]:
+    if args.connect is None:
+        if args.sysid:
+            raise MissionInputError("--sysid needs --connect", field="--sysid")
+        if not args.vehicle:
+            raise MissionInputError("give --vehicle ID=CONNECTION per drone, or --connect with --sysid",
+                                    field="--vehicle")
+        return [Target(d, conn) for d, conn in _pairs(args.vehicle, "--vehicle")]
+    if args.vehicle:
+        raise MissionInputError("use either --vehicle or --connect, not both", field="--connect")
+    targets = []
+    for drone, text in _pairs(args.sysid, "--sysid"):
+        try:
+            sysid = int(text)
+        except ValueError:
+            sysid = 0
+        if not 1 <= sysid <= 255:
+            raise MissionInputError(f"{drone}: sysid must be 1..255, got {text!r}", field="--sysid")
+        targets.append(Target(drone, args.connect, sysid))
+    if not targets:
+        raise MissionInputError("--connect needs --sysid ID=N for every drone", field="--sysid")
+    return targets
+
+
+def run(args: argparse.Namespace) -> int:
+    if not args.heartbeat_timeout > 0:
+        raise MissionInputError("must be positive", field="--heartbeat-timeout")
+    if not 0 <= args.retries <= 100:
+        raise MissionInputError("must be 0..100", field="--retries")
+    results = upload_missions(args.outdir, targets_from_args(args), heartbeat_timeout_s=args.heartbeat_timeout,
+                              timeouts=MissionTimeouts(retries=args.retries))
+    for r in results:
+        print(f"{r.drone}: {'OK' if r.ok else 'FAILED'}: {r.detail}", flush=True)
+    failed = [r.drone for r in results if not r.ok]
+    if failed:
+        print(f"upload FAILED for {len(failed)} of {len(results)} vehicles ({', '.join(failed)}): "
+              "the fleet does not hold this plan; do not fly it", flush=True)
+        return 1
+    print(f"all {len(results)} vehicles hold their missions (read back and verified)")
+    return 0

@@ -1,0 +1,197 @@
+"""Upload the missions of an output directory to the fleet and verify them by reading back.
+
+For each vehicle: wait for its heartbeat, check its firmware matches the missions' flavour,
+upload (retrying while ArduPilot answers NO_SPACE just after boot), download and compare item
+by item. A vehicle that failed after the upload began gets its mission cleared, so that no
+vehicle is left holding a partial or wrong mission that looks like ours.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+from mavlink_io.client import GroundSession
+from mavlink_io.enums import MavAutopilot, MavMissionResult
+from mavlink_io.errors import LinkTimeout, MavlinkIOError, MissionAckError
+from mavlink_io.mission import MissionTimeouts
+from mavlink_io.transports import parse_connection
+from missions.compare import mission_differences
+from missions.errors import MissionInputError
+from missions.export import MISSIONS_DIR
+from missions.mission import Firmware, Mission
+from missions.mission_map import FILENAME as MAP_FILENAME, MissionMap, read_mission_map
+from missions.wpl import read_wpl
+
+
+@dataclass(frozen=True)
+class Target:
+    """Where a drone's vehicle is: `sysid` None means the one autopilot heard on `connection`."""
+
+    drone: str
+    connection: str
+    sysid: int | None = None
+
+
+@dataclass(frozen=True)
+class VehicleResult:
+    drone: str
+    ok: bool
+    detail: str
+    sysid: int | None = None
+
+
+def load_missions(outdir: str | Path) -> tuple[MissionMap, dict[str, Mission]]:
+    """The mission map of OUTDIR/missions and every drone's `.waypoints`, checked against it."""
+    mdir = Path(outdir) / MISSIONS_DIR
+    mission_map = read_mission_map(mdir / MAP_FILENAME)
+    missions = {}
+    for entry in mission_map.drones:
+        path = mdir / entry.waypoints_file
+        mission = read_wpl(path, firmware=mission_map.firmware, drone=entry.drone)
+        if len(mission.to_wire()) != entry.mission_count:
+            raise MissionInputError(
+                f"holds {len(mission.to_wire())} vehicle items but {MAP_FILENAME} says "
+                f"{entry.mission_count}: rewrite both with `fleet missions`", source=str(path))
+        missions[entry.drone] = mission
+    return mission_map, missions
+
+
+def check_targets(mission_map: MissionMap, targets: Sequence[Target]) -> None:
+    """Every drone of the map has exactly one vehicle, connections parse, shared links name sysids."""
+    known = [d.drone for d in mission_map.drones]
+    seen: set[str] = set()
+    for t in targets:
+        if t.drone not in known:
+            raise MissionInputError(f"drone {t.drone!r} has no mission (drones: {', '.join(known)})",
+                                    field="--vehicle/--sysid")
+        if t.drone in seen:
+            raise MissionInputError(f"drone {t.drone!r} is given twice", field="--vehicle/--sysid")
+        seen.add(t.drone)
+        parse_connection(t.connection)
+    missing = [d for d in known if d not in seen]
+    if missing:
+        raise MissionInputError(f"no vehicle for {', '.join(missing)}: every drone of the plan needs one "
+                                "(a partial fleet cannot fly the plan)", field="--vehicle/--sysid")
+    by_connection: dict[str, list[Target]] = {}
+    for t in targets:
+        by_connection.setdefault(t.connection, []).append(t)
+    for conn, group in by_connection.items():
+        if len(group) > 1 and any(t.sysid is None for t in group):
+            raise MissionInputError(f"{len(group)} drones share {conn}: give each a sysid (--sysid ID=N)",
+                                    field="--sysid")
+        sysids = [t.sysid for t in group]
+        if len(set(sysids)) != len(sysids):
+            raise MissionInputError(f"two drones share sysid on {conn}", field="--sysid")
+
+
+def _autopilot_on_link(gcs: GroundSession, timeout_s: float) -> int:
+    def find() -> int | None:
+        for sysid, compid in gcs.vehicles():
+            s = gcs.state(sysid, compid)
+            if s is not None and s.link_ok and s.autopilot != MavAutopilot.INVALID:
+                return sysid
+        return None
+    if not gcs.link.run_until(lambda: find() is not None, timeout_s):
+        raise LinkTimeout("heartbeat", 0, timeout_s)
+    return find()
+
+
+class _Failed(Exception):
+    def __init__(self, reason: str, touched: bool):
+        super().__init__(reason)
+        self.touched = touched
+
+
+def _upload_verified(gcs: GroundSession, sysid: int, mission: Mission, *, timeouts: MissionTimeouts,
+                     no_space_retries: int, retry_wait_s: float) -> int:
+    items = mission.to_wire()
+    for attempt in range(no_space_retries + 1):
+        try:
+            gcs.upload_mission(sysid, items, timeouts=timeouts)
+            break
+        except MissionAckError as exc:
+            if exc.code != MavMissionResult.NO_SPACE or attempt == no_space_retries:
+                raise _Failed(f"vehicle refused the mission with {_result_name(exc.code)}"
+                              + (f" after {attempt + 1} tries" if attempt else ""), True) from None
+            gcs.pump(retry_wait_s)
+        except MavlinkIOError as exc:
+            raise _Failed(f"upload failed: {exc}", True) from None
+    try:
+        back = gcs.download_mission(sysid, timeouts=timeouts)
+    except MavlinkIOError as exc:
+        raise _Failed(f"uploaded but the read-back failed: {exc}", True) from None
+    diffs = mission_differences(items, back, item0_is_home=mission.firmware.has_home_item)
+    if diffs:
+        more = f" (+{len(diffs) - 1} more)" if len(diffs) > 1 else ""
+        raise _Failed(f"read-back differs: {diffs[0]}{more}", True)
+    return len(items)
+
+
+def _result_name(code: int) -> str:
+    try:
+        return MavMissionResult(code).name
+    except ValueError:
+        return f"result {code}"
+
+
+def _one(gcs: GroundSession, target: Target, mission: Mission, *, heartbeat_timeout_s: float,
+         timeouts: MissionTimeouts, no_space_retries: int, retry_wait_s: float) -> VehicleResult:
+    where = target.connection + (f" sysid {target.sysid}" if target.sysid is not None else "")
+    sysid = target.sysid
+    try:
+        if sysid is None:
+            sysid = _autopilot_on_link(gcs, heartbeat_timeout_s)
+        state = gcs.wait_heartbeat(sysid, heartbeat_timeout_s)
+        where = f"{target.connection} sysid {sysid}"
+        firmware = Firmware.from_autopilot(state.autopilot)
+        if firmware is not mission.firmware:
+            found = firmware.value if firmware else f"autopilot {state.autopilot}"
+            raise _Failed(f"vehicle runs {found} but the missions were written for "
+                          f"{mission.firmware.value} (rewrite them with `fleet missions --firmware`)", False)
+        n = _upload_verified(gcs, sysid, mission, timeouts=timeouts, no_space_retries=no_space_retries,
+                             retry_wait_s=retry_wait_s)
+        return VehicleResult(target.drone, True, f"{n} items uploaded and verified ({where})", sysid)
+    except LinkTimeout:
+        return VehicleResult(target.drone, False, f"no heartbeat within {heartbeat_timeout_s:g} s "
+                             f"({where}); nothing uploaded", sysid)
+    except _Failed as exc:
+        reason = f"{exc} ({where})"
+        if exc.touched:
+            try:
+                gcs.clear_mission(sysid, timeouts=timeouts)
+                reason += "; its mission was cleared"
+            except MavlinkIOError as clear_exc:
+                reason += f"; clearing failed too ({clear_exc}): the vehicle may hold a partial mission"
+        else:
+            reason += "; nothing uploaded"
+        return VehicleResult(target.drone, False, reason, sysid)
+
+
+def upload_missions(outdir: str | Path, targets: Sequence[Target], *, heartbeat_timeout_s: float = 15.0,
+                    timeouts: MissionTimeouts = MissionTimeouts(), no_space_retries: int = 5,
+                    retry_wait_s: float = 1.0,
+                    session: Callable[[str], GroundSession] = GroundSession) -> list[VehicleResult]:
+    """Upload and verify every drone's mission; one result per target, in the targets' order.
+
+    Input problems (files, ids, connection strings) raise before anything is sent."""
+    mission_map, missions = load_missions(outdir)
+    check_targets(mission_map, targets)
+    results: dict[str, VehicleResult] = {}
+    by_connection: dict[str, list[Target]] = {}
+    for t in targets:
+        by_connection.setdefault(t.connection, []).append(t)
+    for conn, group in by_connection.items():
+        try:
+            gcs = session(conn)
+        except MavlinkIOError as exc:
+            for t in group:
+                results[t.drone] = VehicleResult(t.drone, False, f"cannot connect: {exc}; nothing uploaded", t.sysid)
+            continue
+        with gcs:
+            for t in group:
+                results[t.drone] = _one(gcs, t, missions[t.drone], heartbeat_timeout_s=heartbeat_timeout_s,
+                                        timeouts=timeouts, no_space_retries=no_space_retries,
+                                        retry_wait_s=retry_wait_s)
+    return [results[t.drone] for t in targets]
