@@ -153,6 +153,7 @@ BAD_INPUTS: tuple[RawCase, ...] = (
     RawCase("holes_not_list", json.dumps({"outer": _SQ, "holes": {"a": 1}}), problem="expected a list of rings",
             where="holes"),
     RawCase("unknown_units", _local(_SQ, units="ft"), problem="units \"ft\" not supported"),
+    RawCase("units_not_text", _local(_SQ, units=["m"]), problem="units [\"m\"] not supported"),
     RawCase("empty_outer", _local([]), problem="only 0 distinct vertices", where="outer"),
     RawCase("two_vertices", _local([[0, 0], [5, 0], [0, 0]]), problem="only 2 distinct vertices", where="outer"),
     RawCase("nan_vertex", _local([[0, 0], [float("nan"), 0], [10, 8], [0, 8]]), problem="not a finite number",

@@ -82,7 +82,7 @@ def check_values(floor: RawFloor) -> None:
                 raise FloorPlanError(
                     f"{floor.source}: {ring.label}, vertex {i}: coordinate is {bad!r} (not a finite number)"
                 )
-        distinct = {(round(x / EPS_M), round(y / EPS_M)) for x, y in ring.points}
+        distinct = {(round(x, 6), round(y, 6)) for x, y in ring.points}  # to EPS_M
         if len(distinct) < 3:
             raise floor.fail(ring, f"only {len(distinct)} distinct vertices; a ring needs at least 3")
 
@@ -90,7 +90,8 @@ def check_values(floor: RawFloor) -> None:
 def check_span(floor: RawFloor, *, max_span_m: float, min_span_m: float, hint_large: str, hint_small: str) -> None:
     """The floor's bounding box must be between `min_span_m` (either side) and `max_span_m` (both)."""
     pts = np.array(floor.outer.points + tuple(p for h in floor.holes for p in h.points), float)
-    w, h = np.ptp(pts[:, 0]), np.ptp(pts[:, 1])
+    with np.errstate(over="ignore"):
+        w, h = np.ptp(pts[:, 0]), np.ptp(pts[:, 1])
     if max(w, h) > max_span_m:
         raise FloorPlanError(f"{floor.source}: floor spans {w / 1000:.3g} km x {h / 1000:.3g} km: {hint_large}")
     if max(w, h) < min_span_m:

@@ -87,7 +87,7 @@ def parse_local(data, source: str) -> RawFloor:
     if "outer" not in data:
         raise FloorPlanError(f"{source}: 'outer' missing: expected {_LOCAL_SCHEMA} or GeoJSON")
     units = data.get("units", "m")
-    if units not in UNITS_PER_M:
+    if not isinstance(units, str) or units not in UNITS_PER_M:
         raise FloorPlanError(f"{source}: units {_short(units)} not supported (use \"m\", \"cm\" or \"mm\")")
     scale = UNITS_PER_M[units]
     holes = data.get("holes", [])

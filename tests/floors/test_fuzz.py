@@ -1,6 +1,9 @@
 """Seeded random floors: the validator accepts exactly the valid polygons with non-touching rings."""
 
+import copy
 import json
+import random
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -80,3 +83,49 @@ def test_redundant_vertices_are_cleaned(name, tmp_path):
     assert again.polygon.equals(floor.polygon)
     assert len(again.outer) == len(floor.outer)
     assert sorted(map(len, again.holes)) == sorted(map(len, floor.holes))
+
+
+REPO = Path(__file__).resolve().parents[2]
+_ATOMS = [None, True, 0, 1.5, -3, "m", "cm", [], {}, [0, 0], [[0, 0], [1, 0], [1, 1]], float("nan"), 1e308,
+          "Polygon", "MultiPolygon", "Feature", [5.7, 45.1], 5.72451, 45.18851, 12.0]
+
+
+def _paths(value, path=()):
+    yield path
+    children = enumerate(value) if isinstance(value, list) else value.items() if isinstance(value, dict) else ()
+    for key, child in children:
+        yield from _paths(child, path + (key,))
+
+
+@pytest.mark.parametrize("example", ["generated/office-1-04.geojson", "generated/warehouse-1-07.json"])
+def test_mutated_documents_fail_cleanly(example, tmp_path):
+    """Random parts of a real document replaced or deleted: a valid floor or one FloorPlanError line."""
+    original = json.loads((REPO / "examples" / example).read_text())
+    paths = [p for p in _paths(original) if p]
+    rng = random.Random(example)
+    path = tmp_path / Path(example).name
+    outcomes = {"loaded": 0, "rejected": 0}
+    for _ in range(400):
+        doc = copy.deepcopy(original)
+        for _ in range(rng.randint(1, 3)):
+            *parents, last = rng.choice(paths)
+            try:
+                target = doc
+                for key in parents:
+                    target = target[key]
+                if isinstance(target, list) and rng.random() < 0.3:
+                    del target[last]
+                else:
+                    target[last] = copy.deepcopy(rng.choice(_ATOMS))
+            except (KeyError, IndexError, TypeError):
+                pass  # an earlier mutation removed this path
+        path.write_text(json.dumps(doc))
+        try:
+            floor = load_floor(path)
+        except FloorPlanError as exc:
+            assert "\n" not in str(exc) and str(exc).startswith(f"{path}: ")
+            outcomes["rejected"] += 1
+        else:
+            assert floor.polygon.is_valid
+            outcomes["loaded"] += 1
+    assert outcomes["rejected"] > 100 and outcomes["loaded"] > 10
