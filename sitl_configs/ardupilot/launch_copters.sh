@@ -2,7 +2,8 @@
 # Start N ArduCopter SITL instances for Labyrinth, or stop the ones this script started.
 #
 #   launch_copters.sh N --home LAT,LON,ALT,HDG [--binary PATH] [--ids d1,d2,...]
-#                       [--run-dir DIR] [--model MODEL] [--speedup X] [--keep-eeprom]
+#                       [--homes MISSIONS_DIR] [--run-dir DIR] [--model MODEL] [--speedup X]
+#                       [--keep-eeprom]
 #   launch_copters.sh stop [--run-dir DIR]
 #
 # Instance i (0-based) runs with `-I i`, sysid i+1 (MAV_SYSID and SYSID_THISMAV), its
@@ -10,7 +11,9 @@
 # RUN_DIR/copter-i (eeprom, logs, stdout), in its own session (setsid) so it outlives this
 # script. PATH is the `arducopter` binary or `sim_vehicle.py`; without --binary the script
 # looks in $ARDUPILOT_HOME (build/sitl/bin/arducopter first, Tools/autotest/sim_vehicle.py
-# otherwise). Prints the `--vehicle` arguments for `fleet upload` / `fleet run`.
+# otherwise). With --homes, instance i starts where drone ID_i's mission begins (row 0 of
+# MISSIONS_DIR/ID_i.waypoints, as written by `fleet missions`), heading HDG from --home.
+# Prints the `--vehicle` arguments for `fleet upload` / `fleet run`.
 set -euo pipefail
 
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
@@ -18,7 +21,7 @@ prog="$(basename "$0")"
 run_dir="${PWD}/sitl-run"
 
 die() { echo "$prog: error: $*" >&2; exit 2; }
-usage() { sed -n '2,8p' "$0" | sed 's/^# \{0,1\}//' >&2; exit 2; }
+usage() { sed -n '2,9p' "$0" | sed 's/^# \{0,1\}//' >&2; exit 2; }
 
 stop_all() {
     [ -d "$run_dir" ] || die "no run directory $run_dir"
@@ -57,14 +60,15 @@ fi
 
 count="$1"; shift
 [[ "$count" =~ ^[1-9][0-9]*$ ]] || die "N must be a positive integer, got '$count'"
-home="" binary="" ids="" model="+" speedup="1" wipe=1
+home="" binary="" ids="" homes="" model="+" speedup="1" wipe=1
 while [ $# -gt 0 ]; do
     case "$1" in
-        --home|--binary|--ids|--run-dir|--model|--speedup)
+        --home|--binary|--ids|--homes|--run-dir|--model|--speedup)
             [ $# -ge 2 ] || die "$1 needs a value" ;;&
         --home) home="$2"; shift 2 ;;
         --binary) binary="$2"; shift 2 ;;
         --ids) ids="$2"; shift 2 ;;
+        --homes) homes="$2"; shift 2 ;;
         --run-dir) run_dir="$2"; shift 2 ;;
         --model) model="$2"; shift 2 ;;
         --speedup) speedup="$2"; shift 2 ;;
@@ -84,6 +88,17 @@ if [ -n "$ids" ]; then
 else
     id_list=(); for i in $(seq 1 "$count"); do id_list+=("d$i"); done
 fi
+
+# Instance i's home: --home, or the home row of its drone's mission file.
+instance_home() {
+    local id="$1" file row
+    if [ -z "$homes" ]; then echo "$home"; return; fi
+    file="$homes/$id.waypoints"
+    [ -f "$file" ] || die "--homes: no mission file $file (wrong --ids?)"
+    row="$(awk -F'\t' 'NR == 2 && $1 == "0" { print $9 "," $10 "," $11 }' "$file")"
+    [[ "$row" =~ ^$num,$num,$num$ ]] || die "--homes: $file has no home row 0"
+    echo "$row,${home##*,}"
+}
 
 if [ -z "$binary" ]; then
     [ -n "${ARDUPILOT_HOME:-}" ] || die "give --binary PATH or set ARDUPILOT_HOME to your ArduPilot checkout"
@@ -112,24 +127,28 @@ for f in "$run_dir"/copter-*/pid; do
     [ -e "$f" ] && kill -0 "$(cat "$f")" 2>/dev/null && die "instances from an earlier start are still running: $prog stop --run-dir $run_dir"
 done
 
+home_list=()
+for id in "${id_list[@]}"; do home_list+=("$(instance_home "$id")"); done
+
 vehicles=()
 for i in $(seq 0 $((count - 1))); do
     dir="$run_dir/copter-$i"
     mkdir -p "$dir"
     sysid=$((i + 1))
     port=$((5760 + 10 * i))
+    ihome="${home_list[$i]}"
     printf '# Labyrinth SITL instance %d (%s)\nMAV_SYSID %d\nSYSID_THISMAV %d\n' \
         "$i" "${id_list[$i]}" "$sysid" "$sysid" > "$dir/sysid.parm"
     if [[ "$binary" == *sim_vehicle.py ]]; then
         args=(-v ArduCopter -f "$model" -I "$i" --sysid "$sysid" --no-mavproxy
-              "--custom-location=$home" --speedup "$speedup"
+              "--custom-location=$ihome" --speedup "$speedup"
               "--add-param-file=$here/labyrinth-copter.parm" "--add-param-file=$dir/sysid.parm"
               -A "--serial0 tcp:0")
         [ "$wipe" = 1 ] && args+=(-w)
     else
         defaults="$here/labyrinth-copter.parm,$dir/sysid.parm"
         [ -n "$ap_defaults" ] && defaults="$ap_defaults,$defaults"
-        args=(--model "$model" --speedup "$speedup" --home "$home" -I "$i"
+        args=(--model "$model" --speedup "$speedup" --home "$ihome" -I "$i"
               --serial0 tcp:0 --defaults "$defaults")
         [ "$wipe" = 1 ] && args+=(-w)
     fi
@@ -141,7 +160,7 @@ for i in $(seq 0 $((count - 1))); do
         echo $! > "$dir/pid"
     )
     echo "$binary" > "$dir/command"
-    echo "started ${id_list[$i]}: instance $i, sysid $sysid, tcp:127.0.0.1:$port (pid $(cat "$dir/pid"), log $dir/sitl.log)"
+    echo "started ${id_list[$i]}: instance $i, sysid $sysid, home $ihome, tcp:127.0.0.1:$port (pid $(cat "$dir/pid"), log $dir/sitl.log)"
     vehicles+=("--vehicle ${id_list[$i]}=tcp:127.0.0.1:$port")
 done
 

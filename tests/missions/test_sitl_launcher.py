@@ -149,3 +149,28 @@ def test_rejects_bad_arguments(tmp_path, args, message):
     assert res.returncode == 2
     assert message in res.stderr
     assert not list(tmp_path.glob("sitl-run/copter-*/pid"))
+
+
+def test_homes_from_mission_files(ardupilot, plan, tmp_path):
+    from missions.export import write_missions
+    from missions.wpl import read_wpl
+    from missions.mission import Firmware
+
+    write_missions(plan, tmp_path / "out")
+    mdir = tmp_path / "out" / "missions"
+    run_dir = tmp_path / "run"
+    res = _run(2, "--home", HOME, "--homes", mdir, "--run-dir", run_dir, env={"ARDUPILOT_HOME": str(ardupilot)})
+    try:
+        assert res.returncode == 0, res.stderr
+        for i, drone in enumerate(("d1", "d2")):
+            _, *argv = _args(run_dir, i)
+            home = read_wpl(mdir / f"{drone}.waypoints", firmware=Firmware.ARDUPILOT).home.position
+            lat, lon, alt, hdg = argv[argv.index("--home") + 1].split(",")
+            assert (round(float(lat) * 1e7), round(float(lon) * 1e7)) == (home.lat_e7, home.lon_e7)
+            assert float(alt) == home.alt_m and hdg == HOME.split(",")[-1]
+    finally:
+        assert _run("stop", "--run-dir", run_dir).returncode == 0
+    bad = _run(2, "--home", HOME, "--homes", mdir, "--ids", "d1,zz", "--run-dir", tmp_path / "run2",
+               env={"ARDUPILOT_HOME": str(ardupilot)})
+    assert bad.returncode == 2 and "no mission file" in bad.stderr
+    assert not list((tmp_path / "run2").glob("copter-*/pid"))   # nothing started
