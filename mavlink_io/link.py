@@ -2,16 +2,28 @@
 MAVLink time passes and sockets are read.
 
 Each peer (origin) gets its own decoder, so interleaved TCP clients never corrupt each other.
-`loss` drops incoming messages and outgoing packets at random; `cut` drops everything."""
+`faults` (mutable, per direction) drops or delays messages: `loss_in` / `loss_out`,
+`latency_in_s` / `latency_out_s` in machine time, and `cut` drops everything."""
 
 from __future__ import annotations
 
+import heapq
 import random
 import time
 from collections.abc import Callable, Hashable
+from dataclasses import dataclass
 
 from mavlink_io.codec import Codec, Message
 from mavlink_io.memory import Machine
+
+
+@dataclass
+class LinkFaults:
+    loss_in: float = 0.0
+    loss_out: float = 0.0
+    latency_in_s: float = 0.0
+    latency_out_s: float = 0.0
+    cut: bool = False
 
 
 class Link:
@@ -24,19 +36,21 @@ class Link:
         *,
         clock: Callable[[], float] = time.monotonic,
         speedup: float = 1.0,
-        loss: float = 0.0,
+        faults: LinkFaults | None = None,
         rng: random.Random | None = None,
     ):
         self.transport = transport
         self.codec = codec
         self.clock = clock
         self.speedup = speedup
-        self.loss = loss
+        self.faults = faults or LinkFaults()
         self.rng = rng or random.Random()
-        self.cut = False
         self.machines: list[Machine] = []
         self._decoders: dict[Hashable, Codec] = {}
         self._wants_origin: set[int] = set()
+        self._delayed_out: list[tuple[float, int, bytes]] = []
+        self._delayed_in: list[tuple[float, int, Message]] = []
+        self._n = 0
 
     def add(self, machine: Machine, *, with_origin: bool = False) -> Machine:
         """`with_origin`: call `machine.handle(msg, now, origin)` (e.g. a `Tracker`)."""
@@ -50,36 +64,58 @@ class Link:
             self.machines.remove(machine)
             self._wants_origin.discard(id(machine))
 
-    def _drop(self) -> bool:
-        return self.cut or (self.loss > 0 and self.rng.random() < self.loss)
+    def _drop(self, loss: float) -> bool:
+        return self.faults.cut or (loss > 0 and self.rng.random() < loss)
 
-    def send(self, msgs: list[Message]) -> None:
+    def send(self, msgs: list[Message], now: float) -> None:
+        f = self.faults
         for msg in msgs:
             data = self.codec.encode(msg)
-            if not self._drop():
+            if self._drop(f.loss_out):
+                continue
+            if f.latency_out_s > 0:
+                self._n += 1
+                heapq.heappush(self._delayed_out, (now + f.latency_out_s, self._n, data))
+            else:
                 self.transport.send(data)
 
     def flush(self, now: float) -> None:
+        while self._delayed_out and self._delayed_out[0][0] <= now:
+            self.transport.send(heapq.heappop(self._delayed_out)[2])
+        while self._delayed_in and self._delayed_in[0][0] <= now:
+            _, _, (msg, origin) = heapq.heappop(self._delayed_in)
+            self._deliver(msg, origin, now)
         for m in list(self.machines):
             out = m.poll(now)
             if out:
-                self.send(out)
+                self.send(out, now)
+
+    def _deliver(self, msg: Message, origin: Hashable, now: float) -> None:
+        for m in list(self.machines):
+            if id(m) in self._wants_origin:
+                m.handle(msg, now, origin)
+            else:
+                m.handle(msg, now)
 
     def dispatch(self, data: bytes, origin: Hashable, now: float) -> None:
         decoder = self._decoders.get(origin)
         if decoder is None:
             decoder = self._decoders[origin] = self.codec.fork()
+        f = self.faults
         for msg in decoder.decode(data):
-            if self._drop():
+            if self._drop(f.loss_in):
                 continue
-            for m in list(self.machines):
-                if id(m) in self._wants_origin:
-                    m.handle(msg, now, origin)
-                else:
-                    m.handle(msg, now)
+            if f.latency_in_s > 0:
+                self._n += 1
+                heapq.heappush(self._delayed_in, (now + f.latency_in_s, self._n, (msg, origin)))
+            else:
+                self._deliver(msg, origin, now)
 
     def next_deadline(self) -> float | None:
         times = [t for t in (m.next_deadline() for m in self.machines) if t is not None]
+        for q in (self._delayed_out, self._delayed_in):
+            if q:
+                times.append(q[0][0])
         return min(times, default=None)
 
     def step(self, max_wait_s: float) -> None:

@@ -100,7 +100,7 @@ class MockCopter:
         quirks = ServerQuirks(config.legacy_mission_requests, config.item0_is_home,
                               config.drop_waypoint_param2, config.refuse_upload_after_boot_s)
         self.missions = MissionServer(config.sysid, config.compid, quirks=quirks, boot_s=now,
-                                      home=self._home_item, set_current=self._set_current_msg,
+                                      home=self._home_item, set_current=self._set_current,
                                       on_change=self._mission_changed)
         self.commands = CommandServer(config.sysid, config.compid, self._command)
         self._boot(now)
@@ -305,13 +305,10 @@ class MockCopter:
         self._out.append(self._stream_msg(42))
         self.nav = _Nav(seq) if self.mode == CopterMode.AUTO and self.armed else None
 
-    def _set_current_msg(self, seq: int) -> bool:
-        return self._set_current(seq)
-
     def _set_current(self, seq: int) -> bool:
         if not 0 <= seq < len(self.mission):
             return False
-        self._begin_item(max(seq, self._first_item()) if self.config.item0_is_home else seq, self._t)
+        self._begin_item(max(seq, self._first_item()), self._t)
         return True
 
     def _mission_changed(self, mission_type: int) -> None:

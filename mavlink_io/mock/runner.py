@@ -3,7 +3,8 @@
 
 `VehicleRunner` drives one `MockCopter` in its own thread with a clock `speedup` times real
 time; `Simulation` starts and stops several. Faults are injected through `runner.inject(fn)`,
-which runs `fn(copter, now)` in the vehicle's thread, and `runner.link.cut`."""
+which runs `fn(copter, now)` in the vehicle's thread, and `runner.link.faults` (loss and
+latency per direction, link cut)."""
 
 from __future__ import annotations
 
@@ -15,7 +16,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from mavlink_io.codec import Codec
-from mavlink_io.link import Link, scaled_clock
+from mavlink_io.link import Link, LinkFaults, scaled_clock
 from mavlink_io.mock.copter import CopterConfig, MockCopter
 from mavlink_io.signing import Signing
 from mavlink_io.transports import Endpoint, Fanout, TcpServer, UdpOut
@@ -54,8 +55,8 @@ class VehicleRunner:
         cfg = vehicle.config
         clock = scaled_clock(speedup)
         codec = Codec(cfg.sysid, cfg.compid, signing=signing, signing_time_unix_s=time.time())
-        self.link = Link(self.transport, codec, clock=clock, speedup=speedup, loss=loss,
-                         rng=random.Random(seed))
+        self.link = Link(self.transport, codec, clock=clock, speedup=speedup,
+                         faults=LinkFaults(loss_in=loss, loss_out=loss), rng=random.Random(seed))
         self.copter = MockCopter(cfg, clock())
         self.link.add(self.copter)
         self._stop = threading.Event()

@@ -137,3 +137,26 @@ def test_fleet_sim_process_serves_sitl_port_and_stops_on_sigterm():
         if proc.poll() is None:
             proc.kill()
             proc.wait()
+
+
+def test_link_cut_restore_latency_and_duplicate_sysids():
+    port = free_udp_port()
+    out = Endpoint("udpout", "127.0.0.1", port)
+    twins = [SimVehicle(CopterConfig.fast(8), 0, out), SimVehicle(CopterConfig.fast(8), 0, out)]
+    with Simulation(twins) as sim, GroundSession(f"udpin:127.0.0.1:{port}", link_timeout_s=1.0) as gcs:
+        gcs.wait_heartbeat(8, 3)
+        gcs.pump(1.2)
+        kinds = [e.kind for e in gcs.events()]
+        assert kinds[:2] == [LinkEventKind.FOUND, LinkEventKind.DUPLICATE]
+        sim.runners[1].stop()
+        faults = sim.runners[0].link.faults
+        faults.cut = True
+        gcs.pump(1.5)
+        assert [e.kind for e in gcs.events()] == [LinkEventKind.LOST]
+        faults.cut = False
+        gcs.wait_heartbeat(8, 3)
+        assert [e.kind for e in gcs.events()] == [LinkEventKind.REGAINED]
+        faults.latency_out_s = faults.latency_in_s = 0.2
+        t0 = time.monotonic()
+        gcs.command(8, 511, (33, 200_000))
+        assert time.monotonic() - t0 >= 0.4
