@@ -14,9 +14,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from planner.verifier.raster import Raster
+from planner.verifier.raster import GridBlock, Raster
 from planner.verifier.tracks import Track
-from planner.verifier.visibility import Walls, visible_cells
+from planner.verifier.visibility import Walls, visible_block
 
 
 @dataclass(frozen=True, eq=False)
@@ -119,17 +119,15 @@ class _Views:
     def __init__(self, raster: Raster, walls: Walls, drones: int, range_m: float | None):
         self._raster, self._walls, self._range_m = raster, walls, range_m
         self._last: list[tuple[float, float] | None] = [None] * drones
-        self._cells: list[np.ndarray] = [np.empty(0, dtype=np.int32)] * drones
+        self._blocks: list[GridBlock | None] = [None] * drones
 
     def seen(self, positions: np.ndarray) -> np.ndarray:
-        out = np.zeros(self._raster.n + 1, dtype=bool)
         for i, (x, y) in enumerate(positions):
             q = (float(x), float(y))
             if q != self._last[i]:
-                self._cells[i] = visible_cells(self._raster, self._walls, q, self._range_m)
+                self._blocks[i] = visible_block(self._raster, self._walls, q, self._range_m)
                 self._last[i] = q
-            out[self._cells[i]] = True
-        return out
+        return self._raster.cells_mask(self._blocks)
 
 
 def _positions(track: Track, times: np.ndarray) -> np.ndarray:

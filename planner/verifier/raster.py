@@ -8,6 +8,7 @@ lies in the free space, so contamination never crosses a wall, however thin.
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
 from dataclasses import dataclass
 
 import numpy as np
@@ -40,7 +41,7 @@ class Raster:
 
     The grid has `rows` x `cols` square cells of side `cell_m`, cell (r, c) centred at
     (x0 + (c + 0.5) cell_m, y0 + (r + 0.5) cell_m); `index[r, c]` numbers the free cells
-    0..n-1 and holds the sentinel n elsewhere. `neighbours[i]` holds the cells linked to
+    0..n-1 and holds the sentinel n elsewhere; `flat[i]` is cell i's r * cols + c. `neighbours[i]` holds the cells linked to
     cell i, padded with n. Masks over cells have n + 1 entries, the last one False.
     """
 
@@ -48,6 +49,7 @@ class Raster:
     x0: float
     y0: float
     index: np.ndarray
+    flat: np.ndarray
     x: np.ndarray
     y: np.ndarray
     neighbours: np.ndarray
@@ -60,11 +62,11 @@ class Raster:
     def cell_area_m2(self) -> float:
         return self.cell_m * self.cell_m
 
-    def cells_in_polygon(self, ring: np.ndarray) -> np.ndarray:
-        """Indices of the free cells whose centre lies inside the closed ring (k + 1, 2).
+    def polygon_block(self, ring: np.ndarray) -> GridBlock:
+        """The grid cells whose centre lies inside the closed ring (k + 1, 2), free or not.
 
-        Scanline parity over the ring's bounding box: each edge toggles, on every grid row
-        it crosses (half-open in y), the cells whose centre is right of the crossing.
+        Scanline parity over the ring's bounding box: each edge toggles, in every grid
+        column it crosses (half-open in x), the cells whose centre is above the crossing.
         """
         h = self.cell_m
         rows, cols = self.index.shape
@@ -75,23 +77,48 @@ class Raster:
         c_lo = max(0, math.ceil(fx.min()))
         c_hi = min(cols - 1, math.floor(fx.max()))
         if r_lo > r_hi or c_lo > c_hi:
-            return np.empty(0, dtype=np.int32)
-        y0, y1 = fy[:-1], fy[1:]
+            return GridBlock(0, 0, np.zeros((0, 0), dtype=bool))
         x0, x1 = fx[:-1], fx[1:]
-        lo, hi = np.minimum(y0, y1), np.maximum(y0, y1)
-        first = np.ceil(lo).astype(np.int64)  # rows with lo <= row < hi
-        count = np.maximum(0, np.ceil(hi).astype(np.int64) - first)
+        y0, y1 = fy[:-1], fy[1:]
+        first = np.ceil(np.minimum(x0, x1)).astype(np.int64)  # columns with lo <= col < hi
+        count = np.maximum(0, np.ceil(np.maximum(x0, x1)).astype(np.int64) - first)
         edge = np.repeat(np.arange(len(count)), count)
-        row = first[edge] + np.arange(len(edge)) - np.repeat(np.cumsum(count) - count, count)
-        keep = (row >= r_lo) & (row <= r_hi)
-        edge, row = edge[keep], row[keep]
-        cross = x0[edge] + (row - y0[edge]) * (x1[edge] - x0[edge]) / (y1[edge] - y0[edge])
-        width = c_hi - c_lo + 2
-        col = np.clip(np.ceil(cross).astype(np.int64) - c_lo, 0, width - 1)
-        toggles = np.bincount((row - r_lo) * width + col, minlength=(r_hi - r_lo + 1) * width)
-        inside = (np.cumsum(toggles.reshape(-1, width), axis=1)[:, :-1] & 1).astype(bool)
-        cells = self.index[r_lo:r_hi + 1, c_lo:c_hi + 1][inside]
-        return cells[cells < self.n]
+        col = first[edge] + np.arange(len(edge)) - np.repeat(np.cumsum(count) - count, count)
+        keep = (col >= c_lo) & (col <= c_hi)
+        edge, col = edge[keep], col[keep]
+        cross = y0[edge] + (col - x0[edge]) * (y1[edge] - y0[edge]) / (x1[edge] - x0[edge])
+        width, height = c_hi - c_lo + 1, r_hi - r_lo + 2
+        row = np.clip(np.ceil(cross).astype(np.int64) - r_lo, 0, height - 1)
+        toggles = np.bincount(row * width + (col - c_lo), minlength=height * width).astype(np.uint8)
+        inside = np.bitwise_xor.accumulate(toggles.reshape(height, width), axis=0)[:-1] & 1
+        return GridBlock(r_lo, c_lo, inside.view(bool))
+
+    def block_centres(self, block: GridBlock) -> tuple[np.ndarray, np.ndarray]:
+        """x of the block's columns (1, w) and y of its rows (h, 1), to broadcast."""
+        rows, cols = block.mask.shape
+        x = self.x0 + (block.col + np.arange(cols) + 0.5) * self.cell_m
+        y = self.y0 + (block.row + np.arange(rows) + 0.5) * self.cell_m
+        return x[None, :], y[:, None]
+
+    def cells_mask(self, blocks: Iterable[GridBlock]) -> np.ndarray:
+        """Mask over the free cells (n + 1 entries) of the union of `blocks`."""
+        grid = np.zeros(self.index.shape, dtype=bool)
+        for b in blocks:
+            h, w = b.mask.shape
+            grid[b.row:b.row + h, b.col:b.col + w] |= b.mask
+        out = np.empty(self.n + 1, dtype=bool)
+        out[:-1] = grid.ravel()[self.flat]
+        out[-1] = False
+        return out
+
+
+@dataclass(frozen=True, eq=False)
+class GridBlock:
+    """A window of the grid: `mask[i, j]` is grid cell (row + i, col + j)."""
+
+    row: int
+    col: int
+    mask: np.ndarray
 
 
 def build_raster(polygon: Polygon, cell_m: float) -> Raster:
@@ -133,9 +160,10 @@ def build_raster(polygon: Polygon, cell_m: float) -> Raster:
         neighbours[cut, k] = n
         neighbours[other[cut], 7 - k] = n
     index = np.ascontiguousarray(index[1:-1, 1:-1])
-    for arr in (index, x, y, neighbours):
+    flat = rr * cols + cc
+    for arr in (index, flat, x, y, neighbours):
         arr.setflags(write=False)
-    return Raster(cell_m=cell_m, x0=xmin, y0=ymin, index=index, x=x, y=y, neighbours=neighbours)
+    return Raster(cell_m=cell_m, x0=xmin, y0=ymin, index=index, flat=flat, x=x, y=y, neighbours=neighbours)
 
 
 def _near_boundary(polygon: Polygon, xmin: float, ymin: float, cell_m: float, rows: int, cols: int) -> np.ndarray:

@@ -6,6 +6,7 @@ the nearest wall is the same segment; one ray cast at the interval's middle find
 that segment clipped to the interval is one edge of q's visibility polygon (consecutive
 edges are joined along the rays through the vertices). The exact polygon costs
 O(vertices x walls); it is then rasterised by scanlines over its bounding box only.
+A cell counts as seen when its centre is inside the polygon.
 """
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 from shapely.geometry import Polygon
 
-from planner.verifier.raster import Raster, wall_segments
+from planner.verifier.raster import GridBlock, Raster, wall_segments
 
 
 @dataclass(frozen=True, eq=False)
@@ -51,13 +52,13 @@ def visibility_ring(walls: Walls, q: tuple[float, float]) -> np.ndarray:
     return ring
 
 
-def visible_cells(raster: Raster, walls: Walls, q: tuple[float, float], range_m: float | None = None) -> np.ndarray:
-    """Indices of the free cells whose centre q sees (within `range_m` if given)."""
-    cells = raster.cells_in_polygon(visibility_ring(walls, q))
+def visible_block(raster: Raster, walls: Walls, q: tuple[float, float], range_m: float | None = None) -> GridBlock:
+    """The grid cells whose centre q sees (within `range_m` if given), as a grid window."""
+    block = raster.polygon_block(visibility_ring(walls, q))
     if range_m is not None:
-        d2 = (raster.x[cells] - q[0]) ** 2 + (raster.y[cells] - q[1]) ** 2
-        cells = cells[d2 <= range_m * range_m]
-    return cells
+        x, y = raster.block_centres(block)
+        block = GridBlock(block.row, block.col, block.mask & ((x - q[0]) ** 2 + (y - q[1]) ** 2 <= range_m**2))
+    return block
 
 
 def _nearest_hit(walls: Walls, qx: float, qy: float, dx: np.ndarray, dy: np.ndarray) -> np.ndarray:

@@ -14,7 +14,7 @@ from verifier_helpers import (
 from planner.verifier.contamination import components, spread
 from planner.verifier.errors import VerifierInputError
 from planner.verifier.raster import MAX_CELL_M, MIN_CELL_M, auto_cell_m, build_raster
-from planner.verifier.visibility import visible_cells, walls_of
+from planner.verifier.visibility import visible_block, walls_of
 
 FLOORS = {"L": l_corridor, "pillar": pillar_room, "rooms": three_room_corridor, "thin wall": thin_wall_rooms}
 
@@ -71,8 +71,7 @@ def test_visible_cells_match_a_brute_force_segment_test(index):
     for q in zip(r.x[picks] + 0.013, r.y[picks] + 0.007):  # off the cell centres' grid lines
         if not poly.contains(shapely.Point(q)):
             continue
-        seen = np.zeros(r.n, dtype=bool)
-        seen[visible_cells(r, walls, q)] = True
+        seen = r.cells_mask([visible_block(r, walls, q)])[:-1]
         sight = np.stack((np.broadcast_to(q, (r.n, 2)), np.column_stack((r.x, r.y))), axis=1)
         truth = shapely.covers(poly, shapely.linestrings(sight))
         # Only cells on a sight line grazing a vertex exactly may disagree.
@@ -82,7 +81,7 @@ def test_visible_cells_match_a_brute_force_segment_test(index):
 def test_sensor_range_cuts_the_view_to_a_disk():
     poly = l_corridor().polygon
     r = build_raster(poly, 0.1)
-    cells = visible_cells(r, walls_of(poly), (0.75, 0.75), range_m=2.0)
+    cells = r.cells_mask([visible_block(r, walls_of(poly), (0.75, 0.75), range_m=2.0)])[:-1]
     d = np.hypot(r.x[cells] - 0.75, r.y[cells] - 0.75)
     assert d.max() <= 2.0
     assert len(cells) > 0.9 * (np.hypot(r.x - 0.75, r.y - 0.75) <= 2.0).sum()
