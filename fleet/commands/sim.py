@@ -95,7 +95,8 @@ def run(args: argparse.Namespace) -> int:
         sim = Simulation(vehicles, speedup=args.speedup, loss=args.loss, signing=signing)
         with sim:
             for v in vehicles:
-                print(f"sysid {v.config.sysid}: {'  '.join(v.connection_strings())}", flush=True)
+                also = f"  (also to UDP; listen with {v.connection_strings()[1]})" if v.udp_out else ""
+                print(f"sysid {v.config.sysid}: {v.connection_strings()[0]}{also}", flush=True)
             print(f"{len(vehicles)} mock vehicle(s) running"
                   f"{' (signed)' if signing else ''}; Ctrl-C to stop", file=sys.stderr, flush=True)
             stop.wait(args.duration)
