@@ -51,11 +51,6 @@ class Mission:
     def vehicle_items(self) -> tuple[Item, ...]:
         return ((self.home,) if self.firmware.has_home_item else ()) + self.items
 
-    @property
-    def first_item_seq(self) -> int:
-        """Vehicle seq of `items[0]`."""
-        return 1 if self.firmware.has_home_item else 0
-
     def to_wire(self) -> list[MissionItem]:
         """The MISSION_ITEM_INT list to upload, seq 0 first."""
         return [item.to_wire(seq) for seq, item in enumerate(self.vehicle_items)]

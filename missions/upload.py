@@ -172,8 +172,10 @@ def _one(gcs: GroundSession, target: Target, mission: Mission, *, heartbeat_time
 def upload_missions(outdir: str | Path, targets: Sequence[Target], *, heartbeat_timeout_s: float = 15.0,
                     timeouts: MissionTimeouts = MissionTimeouts(), no_space_retries: int = 5,
                     retry_wait_s: float = 1.0,
-                    session: Callable[[str], GroundSession] = GroundSession) -> list[VehicleResult]:
+                    session: Callable[[str], GroundSession] = GroundSession,
+                    report: Callable[[VehicleResult], None] = lambda result: None) -> list[VehicleResult]:
     """Upload and verify every drone's mission; one result per target, in the targets' order.
+    `report` is called with each result as soon as it is known.
 
     Input problems (files, ids, connection strings) raise before anything is sent."""
     mission_map, missions = load_missions(outdir)
@@ -188,10 +190,12 @@ def upload_missions(outdir: str | Path, targets: Sequence[Target], *, heartbeat_
         except MavlinkIOError as exc:
             for t in group:
                 results[t.drone] = VehicleResult(t.drone, False, f"cannot connect: {exc}; nothing uploaded", t.sysid)
+                report(results[t.drone])
             continue
         with gcs:
             for t in group:
                 results[t.drone] = _one(gcs, t, missions[t.drone], heartbeat_timeout_s=heartbeat_timeout_s,
                                         timeouts=timeouts, no_space_retries=no_space_retries,
                                         retry_wait_s=retry_wait_s)
+                report(results[t.drone])
     return [results[t.drone] for t in targets]

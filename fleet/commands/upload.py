@@ -7,7 +7,7 @@ import argparse
 
 from mavlink_io.mission import MissionTimeouts
 from missions.errors import MissionInputError
-from missions.upload import Target, upload_missions
+from missions.upload import Target, VehicleResult, upload_missions
 
 
 def register(subparsers) -> None:
@@ -73,10 +73,15 @@ def run(args: argparse.Namespace) -> int:
         raise MissionInputError("must be positive", field="--heartbeat-timeout")
     if not 0 <= args.retries <= 100:
         raise MissionInputError("must be 0..100", field="--retries")
-    results = upload_missions(args.outdir, targets_from_args(args), heartbeat_timeout_s=args.heartbeat_timeout,
-                              timeouts=MissionTimeouts(retries=args.retries))
-    for r in results:
+    def report(r: VehicleResult) -> None:
         print(f"{r.drone}: {'OK' if r.ok else 'FAILED'}: {r.detail}", flush=True)
+
+    try:
+        results = upload_missions(args.outdir, targets_from_args(args), heartbeat_timeout_s=args.heartbeat_timeout,
+                                  timeouts=MissionTimeouts(retries=args.retries), report=report)
+    except KeyboardInterrupt:
+        print("upload interrupted: the fleet does not hold this plan; do not fly it", flush=True)
+        raise
     failed = [r.drone for r in results if not r.ok]
     if failed:
         print(f"upload FAILED for {len(failed)} of {len(results)} vehicles ({', '.join(failed)}): "
