@@ -84,3 +84,12 @@ def test_json_syntax_error_names_the_line(tmp_path):
     path.write_text('{\n  "fileType": "Plan",\n  "version": 1,,\n}\n')
     with pytest.raises(MissionInputError, match=rf"^{path}:3: not JSON"):
         read_qgc_plan(path)
+
+
+def test_round_trip_south_west(make_plan, tmp_path):
+    from missions.geodesy import GeoOrigin
+    origin = GeoOrigin(-33.4489, -70.6693, 570.0)
+    plan = make_plan(origin=origin)
+    for mission in build_missions(plan, origin, firmware=Firmware.PX4, end=End.LAND)[0]:
+        qgc = QgcPlan(mission, 1.0, 1.0, (building_fence(plan, LocalFrame(origin)),))
+        assert read_qgc_plan(write_qgc_plan(qgc, tmp_path / "m.plan"), drone=mission.drone) == qgc

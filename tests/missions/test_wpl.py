@@ -100,3 +100,30 @@ def test_errors_header_and_columns(missions, tmp_path):
         read_wpl(path, firmware=Firmware.PX4)
     with pytest.raises(MissionInputError, match="cannot read"):
         read_wpl(tmp_path / "missing.waypoints", firmware=Firmware.PX4)
+
+
+@pytest.mark.parametrize("origin_deg", [(-35.363262, 149.165237, 584.0), (40.7128, -74.006, 10.0),
+                                        (-0.0000001, -0.0000004, 0.0)])
+def test_round_trip_in_every_hemisphere(make_plan, tmp_path, origin_deg):
+    from missions.geodesy import GeoOrigin
+    origin = GeoOrigin(*origin_deg)
+    for mission in build_missions(make_plan(origin=origin), origin, end=End.RTL)[0]:
+        path = write_wpl(mission, tmp_path / f"{mission.drone}.waypoints")
+        assert read_wpl(path, firmware=Firmware.ARDUPILOT) == mission
+        loader = mavwp.MAVWPLoader()
+        loader.load(str(path))
+        assert [(round(w.x * 1e7), round(w.y * 1e7)) for w in loader.wpoints] == \
+               [(w.x, w.y) for w in [mission.home.to_wire(0)] + [i.to_wire(1) for i in mission.items]]
+
+
+def test_extreme_coordinates_are_written_exactly(tmp_path):
+    from missions.items import Home, Position, Waypoint
+    from missions.mission import Mission
+    points = [(-5, -1), (899999999, 1800000000), (-900000000, -1800000000), (0, 10000000), (-10000000, 7)]
+    mission = Mission("x", Firmware.PX4, Home(Position(0, 0, -12.25)),
+                      tuple(Waypoint(Position(lat, lon, 1e-3)) for lat, lon in points))
+    text = format_wpl(mission)
+    assert "\t-0.0000005\t-0.0000001\t" in text and "\t-180.0000000\t" in text
+    path = tmp_path / "x.waypoints"
+    path.write_text(text)
+    assert read_wpl(path, firmware=Firmware.PX4) == mission
