@@ -21,8 +21,8 @@ from planner.verifier.errors import VerifierInputError
 TARGET_CELLS = 25_000
 MIN_CELL_M = 0.05
 MAX_CELL_M = 0.25
-# Hard limit keeping memory bounded when the user forces a tiny --cell.
-MAX_CELLS = 4_000_000
+# Grid cells over the bounding box, at most: keeps memory bounded (about 40 bytes a cell).
+MAX_CELLS = 2_000_000
 GRID_SHIFT = 0.0123
 
 # The 8 neighbour offsets (row, column); opposite directions are 7 - k apart.
@@ -30,9 +30,12 @@ _OFFSETS = ((-1, -1), (-1, 0), (-1, 1), (0, -1), (0, 1), (1, -1), (1, 0), (1, 1)
 
 
 def auto_cell_m(polygon: Polygon) -> float:
-    """A cell size giving about TARGET_CELLS cells, clamped to [MIN_CELL_M, MAX_CELL_M]."""
-    size = math.sqrt(polygon.area / TARGET_CELLS)
-    return round(min(MAX_CELL_M, max(MIN_CELL_M, size)), 3)
+    """About TARGET_CELLS free cells, clamped to [MIN_CELL_M, MAX_CELL_M], then coarser if
+    the grid over the bounding box would exceed MAX_CELLS."""
+    size = min(MAX_CELL_M, max(MIN_CELL_M, math.sqrt(polygon.area / TARGET_CELLS)))
+    xmin, ymin, xmax, ymax = polygon.bounds
+    size = max(size, 1.01 * math.sqrt((xmax - xmin) * (ymax - ymin) / MAX_CELLS))
+    return math.ceil(size * 1000) / 1000  # whole millimetres
 
 
 @dataclass(frozen=True, eq=False)

@@ -15,6 +15,7 @@ from verifier_helpers import (
 from fleet.cli import main
 from planner.verifier import verify_plan
 from planner.verifier.schedule import Timing, plan_tracks
+from planner.verifier.tracks import TrackSet, tracks_to_json
 
 
 def run(capsys, *argv):
@@ -28,6 +29,12 @@ def test_good_plan_exits_0_and_says_when(tmp_path, capsys):
     status, out, _ = run(capsys, path, "--cell", "0.1")
     assert status == 0
     assert "VERIFIED" in out and "cleared at t = " in out and "only the nominal timing" in out
+
+
+def test_default_cell_size_comes_from_the_floor(tmp_path, capsys):
+    path = write(tmp_path, plan(l_corridor(), [(9.25, 0.75), (0.75, 0.75)]))
+    status, out, _ = run(capsys, path)
+    assert status == 0 and "cells of 0.05 m" in out
 
 
 def test_bad_plan_exits_1_and_says_what_stays(tmp_path, capsys):
@@ -64,14 +71,9 @@ def test_deadlock_exits_1_and_names_the_cycle(tmp_path, capsys):
 
 
 def _tracks_file(tmp_path, p, timing=None):
-    timing = timing or Timing("nominal")
-    doc = {
-        "format": "pursuit-tracks/1", "units": "m", "environment": p.environment.to_json(),
-        "drones": [{"id": t.drone, "track": [[s, x, y] for s, (x, y) in zip(t.t_s, t.xy)]}
-                   for t in plan_tracks(p, timing)],
-    }
+    flown = TrackSet(p.environment, plan_tracks(p, timing or Timing("nominal")))
     path = tmp_path / "tracks.json"
-    path.write_text(json.dumps(doc))
+    path.write_text(json.dumps(tracks_to_json(flown)))
     return str(path)
 
 

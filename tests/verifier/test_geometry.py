@@ -93,5 +93,7 @@ def test_cell_size_follows_the_floor_area_within_bounds():
     mid = Polygon([(0, 0), (40, 0), (40, 30), (0, 30)])
     assert auto_cell_m(small) == MIN_CELL_M and auto_cell_m(big) == MAX_CELL_M
     assert MIN_CELL_M < auto_cell_m(mid) < MAX_CELL_M
+    sparse = Polygon([(0, 0), (2000, 0), (2000, 1), (1, 1), (1, 2000), (0, 2000)])  # a huge thin L
+    assert build_raster(sparse, auto_cell_m(sparse)).n > 0
     with pytest.raises(VerifierInputError, match="use a larger cell"):
         build_raster(big, 0.01)

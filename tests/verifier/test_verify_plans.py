@@ -1,6 +1,8 @@
 """Known-good plans are accepted and known-bad ones rejected, for the reason expected."""
 
+import numpy as np
 import pytest
+from shapely.geometry import LineString, Point
 from verifier_helpers import (
     CELL_M,
     convex_room,
@@ -61,6 +63,18 @@ def test_pillar_room_not_cleared_by_one_drone_walking_round_it_twice():
     (nominal,) = report.timings
     assert nominal.contaminated_area_m2 > 1.0
     assert nominal.end_s == pytest.approx(40.0)  # the whole walk was followed
+
+
+def test_pillar_room_not_cleared_by_random_single_drone_tours():
+    room = pillar_room()
+    rng = np.random.default_rng(7)
+    for _ in range(4):
+        tour = [(1.0, 1.0)]
+        while len(tour) < 7:
+            q = tuple(rng.uniform(0.3, 7.7, 2))
+            if room.polygon.contains(Point(q)) and room.polygon.covers(LineString([tour[-1], q])):
+                tour.append(q)
+        assert not check(plan(room, tour)).cleared
 
 
 def test_two_drones_with_the_right_wait_clear_under_every_timing():
