@@ -2,10 +2,12 @@
 
 import numpy as np
 import pytest
-from shapely.geometry import LineString, Point
+from shapely.geometry import LineString, Point, box
+from shapely.ops import unary_union
 from verifier_helpers import (
     CELL_M,
     convex_room,
+    floor,
     l_corridor,
     pillar_room,
     plan,
@@ -14,7 +16,7 @@ from verifier_helpers import (
     three_room_corridor,
 )
 
-from planner.verifier import verify_plan
+from planner.verifier import Track, verify_plan, verify_tracks
 
 
 def check(p, **kw):
@@ -26,6 +28,23 @@ def test_convex_room_one_static_drone_clears_at_once():
     assert report.cleared
     (nominal,) = report.timings
     assert nominal.cleared_at_s == 0.0 and nominal.contaminated_area_m2 == 0.0
+
+
+def test_star_shaped_plus_cleared_at_once_from_its_centre_only():
+    plus = floor(unary_union([box(0, 4, 10, 6), box(4, 0, 6, 10)]))
+    assert check(plan(plus, [(5.0, 5.0)])).timings[0].cleared_at_s == 0.0
+    assert not check(plan(plus, [(5.0, 8.0)])).cleared
+
+
+def test_tracks_starting_late_wait_at_their_first_point():
+    corridor = l_corridor()
+    early = Track("d1", (0.0, 8.0), ((9.25, 0.75), (0.75, 0.75)))
+    late = Track("d2", (5.0, 6.0), ((0.75, 9.25), (0.75, 9.0)))  # sees the y leg throughout
+    report = verify_tracks(corridor, [early, late], cell_m=CELL_M)
+    (flown,) = report.timings
+    assert flown.name == "tracks" and flown.cleared and flown.cleared_at_s == 0.0
+    alone = verify_tracks(corridor, [early], cell_m=CELL_M)
+    assert alone.cleared and alone.timings[0].cleared_at_s > 6.0
 
 
 def test_l_corridor_cleared_by_moving_to_the_corner():
