@@ -95,7 +95,6 @@ class MockCopter:
     def __init__(self, config: CopterConfig, now: float):
         self.config = config
         self.geo = Geo(config.home_lat_deg, config.home_lon_deg)
-        self._rates = dict(config.rates_hz)
         self.heartbeat = HeartbeatEmitter(self._heartbeat_msg)
         quirks = ServerQuirks(config.legacy_mission_requests, config.item0_is_home,
                               config.drop_waypoint_param2, config.refuse_upload_after_boot_s)
@@ -124,6 +123,7 @@ class MockCopter:
         self._idle_since: float | None = None
         self._t = now
         self._next_tick = now
+        self._rates = dict(self.config.rates_hz)
         self._stream_due = {mid: now for mid in self._rates}
         self._out: list[Message] = []
 
@@ -247,6 +247,8 @@ class MockCopter:
 
     def _cmd_message_interval(self, cmd: Command, now: float) -> int:
         msg_id, interval_us = int(cmd.params[0]), cmd.params[1]
+        if msg_id not in DEFAULT_RATES_HZ:
+            return MavResult.UNSUPPORTED
         if interval_us == 0:
             hz = DEFAULT_RATES_HZ.get(msg_id, 0.0)
         else:
@@ -262,7 +264,7 @@ class MockCopter:
             self._out.append(mavlink.MAVLink_home_position_message(
                 lat, lon, int(alt * 1000), 0, 0, 0, [1, 0, 0, 0], 0, 0, 0))
             return MavResult.ACCEPTED
-        if int(cmd.params[0]) in self._rates or int(cmd.params[0]) in DEFAULT_RATES_HZ:
+        if int(cmd.params[0]) in DEFAULT_RATES_HZ:
             self._out.append(self._stream_msg(int(cmd.params[0])))
             return MavResult.ACCEPTED
         return MavResult.UNSUPPORTED

@@ -170,3 +170,17 @@ def test_refuse_missions_fault():
     copter.refuse_missions()
     up = run(ground, link, MissionUpload(VEHICLE, mission(copter.config, [])))
     assert up.error.code == MavMissionResult.NO_SPACE
+
+
+def test_reboot_command_keeps_mission_and_restarts_boot_checks():
+    cfg = CopterConfig(refuse_upload_after_boot_s=1.0, position_ready_after_s=2.0)
+    copter, tracker, ground, link = setup(cfg)
+    link.run_for(2.5)
+    assert run(ground, link, MissionUpload(VEHICLE, mission(cfg, []))).error is None
+    assert command(ground, link, MavCmd.PREFLIGHT_REBOOT_SHUTDOWN, 1).error is None
+    link.run_for(0.3)
+    assert copter.boot_s > 2.5 and len(copter.mission) == 2
+    assert command(ground, link, MavCmd.COMPONENT_ARM_DISARM, 1).error.result == MavResult.FAILED
+    up = run(ground, link, MissionUpload(VEHICLE, mission(cfg, [])))
+    assert up.error.code == MavMissionResult.NO_SPACE
+    assert command(ground, link, MavCmd.SET_MESSAGE_INTERVAL, 999, 1000).error.result == MavResult.UNSUPPORTED
