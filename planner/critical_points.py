@@ -1,0 +1,134 @@
+"""Critical points CP: reflex vertices of the free space moved into the flyable space, plus
+positions added where they are needed (a kernel point of a star-shaped floor, and points for
+regions that no critical point sees)."""
+
+from __future__ import annotations
+
+import enum
+from dataclasses import dataclass
+
+import numpy as np
+import shapely
+from shapely.geometry import Point, Polygon
+from shapely.ops import nearest_points
+
+from planner.shadows import Space
+from planner.visibility import visibility_polygon
+
+OFFSET_MARGIN_M = 0.05
+MERGE_DISTANCE_M = 0.05
+COVER_ROUNDS = 5
+MIN_UNSEEN_M2 = 1e-4
+
+
+class CriticalKind(enum.Enum):
+    REFLEX = "reflex"  # a reflex vertex moved along its bisector
+    KERNEL = "kernel"  # sees the whole floor (star-shaped floors)
+    COVER = "cover"  # added for a region no other critical point sees
+    START = "start"  # the user's start position
+
+
+@dataclass(frozen=True)
+class CriticalPoint:
+    x: float
+    y: float
+    kind: CriticalKind
+    vertex: tuple[float, float] | None = None  # the reflex vertex it was moved from
+
+    @property
+    def xy(self) -> tuple[float, float]:
+        return (self.x, self.y)
+
+
+def reflex_offsets(space: Space, flyable, clearance_m: float) -> list[CriticalPoint]:
+    """Each reflex vertex moved along its free-side bisector to clearance + margin, then
+    (when that spot is not flyable) to the nearest flyable point within a few clearances."""
+    a = space.walls.a
+    prev_i, next_i = space.neighbours
+    inner = flyable.buffer(-1e-3)
+    out = []
+    for i in space.reflex:
+        r, prv, nxt = a[i], a[prev_i[i]], a[next_i[i]]
+        d1 = (r - prv) / np.hypot(*(r - prv))
+        d2 = (nxt - r) / np.hypot(*(nxt - r))
+        bis = d1 - d2
+        if np.hypot(*bis) < 1e-9:
+            bis = np.array([-d1[1], d1[0]])
+        bis /= np.hypot(*bis)
+        p = r + (clearance_m + OFFSET_MARGIN_M) * bis
+        pt = Point(p)
+        if not inner.contains(pt):
+            if inner.is_empty:
+                continue
+            q = nearest_points(inner, pt)[0]
+            if q.distance(pt) > 3 * clearance_m + OFFSET_MARGIN_M:
+                continue
+            p = np.array(q.coords[0])
+        out.append(CriticalPoint(float(p[0]), float(p[1]), CriticalKind.REFLEX, (float(r[0]), float(r[1]))))
+    return out
+
+
+def kernel_point(space: Space, flyable) -> CriticalPoint | None:
+    """A flyable point that sees all of the free space, when the floor is star-shaped."""
+    if space.free.interiors:
+        return None
+    ring = np.asarray(space.free.exterior.coords)
+    minx, miny, maxx, maxy = space.free.bounds
+    big = 2 * max(maxx - minx, maxy - miny) + 1
+    kernel = space.free
+    for p, q in zip(ring[:-1], ring[1:]):
+        d = (q - p) / np.hypot(*(q - p))
+        n = np.array([-d[1], d[0]])  # left: the free side of a CCW ring
+        half = Polygon([p - big * d, q + big * d, q + big * d + big * n, p - big * d + big * n])
+        kernel = kernel.intersection(half)
+        if kernel.is_empty:
+            return None
+    region = kernel.intersection(flyable.buffer(-1e-3))
+    if region.is_empty or region.area <= 0:
+        return None
+    c = region.representative_point()
+    return CriticalPoint(c.x, c.y, CriticalKind.KERNEL)
+
+
+def critical_points(space: Space, flyable, clearance_m: float) -> tuple[CriticalPoint, ...]:
+    """CP for the free space `space` and the flyable region `flyable` (one component)."""
+    k = kernel_point(space, flyable)
+    if k is not None:
+        return (k,)
+    points = _dedupe(reflex_offsets(space, flyable, clearance_m))
+    inner = flyable.buffer(-1e-3)
+    seen = seen_by(space, points)
+    for _ in range(COVER_ROUNDS):
+        added = []
+        for region in unseen_regions(space, seen):
+            if seen.covers(region.representative_point()):
+                continue
+            spot = region.intersection(inner)
+            pt = spot.representative_point() if not spot.is_empty else nearest_points(inner, region)[0]
+            cp = CriticalPoint(pt.x, pt.y, CriticalKind.COVER)
+            if any(np.hypot(cp.x - q.x, cp.y - q.y) <= MERGE_DISTANCE_M for q in points + added):
+                continue
+            added.append(cp)
+            seen = seen.union(visibility_polygon(space.walls, cp.xy))
+        if not added:
+            break
+        points.extend(added)
+    return tuple(points)
+
+
+def unseen_regions(space: Space, seen) -> list[Polygon]:
+    """Parts of the free space outside `seen` (largest first), ignoring numerical slivers."""
+    parts = [g for g in shapely.get_parts(space.free.difference(seen)) if g.area > MIN_UNSEEN_M2]
+    return sorted(parts, key=lambda g: -g.area)
+
+
+def seen_by(space: Space, points) -> Polygon:
+    return shapely.union_all([visibility_polygon(space.walls, p.xy) for p in points]) if points else Polygon()
+
+
+def _dedupe(points: list[CriticalPoint]) -> list[CriticalPoint]:
+    kept: list[CriticalPoint] = []
+    for p in points:
+        if all(np.hypot(p.x - q.x, p.y - q.y) > MERGE_DISTANCE_M for q in kept):
+            kept.append(p)
+    return kept

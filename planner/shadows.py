@@ -1,0 +1,349 @@
+"""Shadow components (the unseen parts of the free space) and how they evolve along a move.
+
+The information state of a search is a label per shadow component: contaminated (the evader
+may be there) or clear. Following Guibas, LaValle et al., a move from q to q' maps labels
+conservatively: over a step, an arbitrarily fast evader can reach any point of the free space
+that is unseen at q or at q' and connected to where it was (the union U of both shadows), so a
+component at q' is contaminated iff its U-component holds a contaminated component at q. This
+is sound when every point seen from both q and q' is seen from the whole step: always in a
+simply connected floor (the triangle q, q', x lies in it), and with holes for steps shorter
+than the narrowest hole. Steps are bisected until each U-component pairs at most one component
+on each side that share a gap (the same reflex vertex, hidden edge on the same side): then the
+evader behind that gap can stay hidden for the whole step, and the step's map is exact.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+import shapely
+from shapely.geometry import Polygon
+
+from planner.visibility import Walls, ray_hits, visibility_polygon
+
+MIN_COMPONENT_AREA_M2 = 1e-6
+MIN_STEP_M = 0.01
+EVENT_BRACKET_M = 1e-4
+PROBE_M = 2e-3  # how far into a pocket its gap is probed  # samples this far either side of a visibility event
+GapKey = tuple[int, int, int]  # (viewpoint index, wall vertex index, hidden side +1/-1)
+
+
+@dataclass(frozen=True, eq=False)
+class Space:
+    """The free space with what shadow computations need, built once per floor."""
+
+    free: Polygon
+
+    def __post_init__(self):
+        object.__setattr__(self, "free", shapely.geometry.polygon.orient(self.free, 1.0))
+
+    @cached_property
+    def walls(self) -> Walls:
+        return Walls(self.free)
+
+    @cached_property
+    def reflex(self) -> np.ndarray:
+        """Indices (into `walls.a`) of the reflex vertices of the free space."""
+        idx = []
+        start = 0
+        for ring in [self.free.exterior, *self.free.interiors]:
+            pts = np.asarray(ring.coords)[:-1]
+            n = len(pts)
+            prev = np.roll(pts, 1, axis=0)
+            nxt = np.roll(pts, -1, axis=0)
+            cross = (pts[:, 0] - prev[:, 0]) * (nxt[:, 1] - pts[:, 1]) - (pts[:, 1] - prev[:, 1]) * (
+                nxt[:, 0] - pts[:, 0]
+            )
+            # Outer ring CCW, holes CW: the free space is on the left; a right turn is reflex.
+            idx.extend(start + i for i in np.nonzero(cross < 0)[0])
+            start += n
+        return np.asarray(idx, dtype=int)
+
+    @cached_property
+    def neighbours(self) -> tuple[np.ndarray, np.ndarray]:
+        """Previous and next vertex index of every wall vertex along its ring."""
+        prev, nxt = [], []
+        start = 0
+        for ring in [self.free.exterior, *self.free.interiors]:
+            n = len(ring.coords) - 1
+            ids = np.arange(start, start + n)
+            prev.append(np.roll(ids, 1))
+            nxt.append(np.roll(ids, -1))
+            start += n
+        return np.concatenate(prev), np.concatenate(nxt)
+
+    @cached_property
+    def event_rays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Rays (origin, unit direction, length) whose crossing may change the shadows' structure:
+        edge extensions beyond reflex vertices (a gap appears or vanishes) and bitangent
+        extensions between mutually visible reflex vertices (gaps merge or split)."""
+        a = self.walls.a
+        prev_i, next_i = self.neighbours
+        r_idx = self.reflex
+        origins, dirs = [], []
+        for i in r_idx:
+            for j in (prev_i[i], next_i[i]):
+                origins.append(a[i])
+                dirs.append(a[i] - a[j])
+        pairs = [(i, j) for k, i in enumerate(r_idx) for j in r_idx[k + 1 :]]
+        if pairs:
+            lines = shapely.linestrings([[a[i], a[j]] for i, j in pairs])
+            shapely.prepare(self.free)
+            visible = shapely.covers(self.free, lines)
+            for (i, j), vis in zip(pairs, visible):
+                if vis and self._tangent(i, j) and self._tangent(j, i):
+                    origins += [a[i], a[j]]
+                    dirs += [a[i] - a[j], a[j] - a[i]]
+        if not origins:
+            empty = np.zeros((0, 2))
+            return empty, empty, np.zeros(0)
+        o = np.asarray(origins, float)
+        d = np.asarray(dirs, float)
+        d /= np.hypot(d[:, 0], d[:, 1])[:, None]
+        start = o + 1e-9 * d
+        length = np.array([ray_hits(self.walls, s, np.array([np.arctan2(v[1], v[0])]))[0] for s, v in zip(start, d)])
+        return o, d, np.where(np.isfinite(length), length, 0.0)
+
+    def _tangent(self, i: int, j: int) -> bool:
+        """The line from vertex j through vertex i leaves both of i's edges on one side."""
+        a = self.walls.a
+        prev_i, next_i = self.neighbours
+        u = a[i] - a[j]
+        c1 = u[0] * (a[prev_i[i], 1] - a[i, 1]) - u[1] * (a[prev_i[i], 0] - a[i, 0])
+        c2 = u[0] * (a[next_i[i], 1] - a[i, 1]) - u[1] * (a[next_i[i], 0] - a[i, 0])
+        return c1 * c2 >= 0
+
+    def events_along(self, p0: np.ndarray, p1: np.ndarray) -> np.ndarray:
+        """Sorted parameters t in (0, 1) where the move p0 -> p1 crosses an event ray."""
+        o, d, length = self.event_rays
+        if len(o) == 0:
+            return np.zeros(0)
+        s = p1 - p0
+        den = s[0] * d[:, 1] - s[1] * d[:, 0]
+        w = o - p0
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = (w[:, 0] * d[:, 1] - w[:, 1] * d[:, 0]) / den
+            u = (w[:, 0] * s[1] - w[:, 1] * s[0]) / den
+        ok = (np.abs(den) > 1e-12) & (t > 0) & (t < 1) & (u > 0) & (u < length)
+        return np.unique(t[ok])
+
+    @cached_property
+    def max_step_m(self) -> float:
+        """Longest move over which the shadow-union rule is sound (half the narrowest hole)."""
+        widths = [_min_width(Polygon(r)) for r in self.free.interiors]
+        return min(widths) / 2 if widths else math.inf
+
+
+def _min_width(poly: Polygon) -> float:
+    hull = np.asarray(poly.convex_hull.exterior.coords)[:-1]
+    best = math.inf
+    for i in range(len(hull)):
+        e = hull[(i + 1) % len(hull)] - hull[i]
+        n = np.array([-e[1], e[0]]) / np.hypot(*e)
+        proj = (hull - hull[i]) @ n
+        best = min(best, proj.max() - proj.min())
+    return best
+
+
+@dataclass(frozen=True, eq=False)
+class Shadow:
+    """The shadow components of the free space not seen from any of `viewpoints`."""
+
+    viewpoints: tuple[tuple[float, float], ...]
+    components: tuple[Polygon, ...]
+    gaps: tuple[frozenset, ...]  # per component, the GapKeys bounding it
+
+    @cached_property
+    def tree(self) -> shapely.STRtree:
+        return shapely.STRtree(self.components)
+
+    @property
+    def all_mask(self) -> int:
+        return (1 << len(self.components)) - 1
+
+
+def shadow_at(space: Space, viewpoints) -> Shadow:
+    """Shadow components for drones at `viewpoints` (all strictly inside the free space)."""
+    viewpoints = tuple((float(x), float(y)) for x, y in viewpoints)
+    seen = [visibility_polygon(space.walls, p) for p in viewpoints]
+    unseen = space.free.difference(shapely.union_all(seen)) if seen else space.free
+    comps = [g for g in shapely.get_parts(unseen) if g.geom_type == "Polygon" and g.area > MIN_COMPONENT_AREA_M2]
+    comps.sort(key=lambda g: (round(g.centroid.x, 6), round(g.centroid.y, 6)))
+    gaps: list[set] = [set() for _ in comps]
+    if comps:
+        for k, p in enumerate(viewpoints):
+            for key, probe in _gap_probes(space, k, np.asarray(p)):
+                for i, c in enumerate(comps):
+                    if c.contains_properly(probe):
+                        gaps[i].add(key)
+                        break
+    return Shadow(viewpoints, tuple(comps), tuple(frozenset(g) for g in gaps))
+
+
+def _gap_probes(space: Space, k: int, p: np.ndarray):
+    """(GapKey, point just inside the pocket) for each reflex vertex that is a gap seen from p."""
+    a = space.walls.a
+    r_idx = space.reflex
+    if len(r_idx) == 0:
+        return []
+    r = a[r_idx]
+    rel = r - p
+    dist = np.hypot(rel[:, 0], rel[:, 1])
+    hit = ray_hits(space.walls, p, np.arctan2(rel[:, 1], rel[:, 0]))
+    visible = hit >= dist - 1e-7
+    prev_i, next_i = space.neighbours
+    cp = rel[:, 0] * (a[prev_i[r_idx], 1] - r[:, 1]) - rel[:, 1] * (a[prev_i[r_idx], 0] - r[:, 0])
+    cn = rel[:, 0] * (a[next_i[r_idx], 1] - r[:, 1]) - rel[:, 1] * (a[next_i[r_idx], 0] - r[:, 0])
+    gap = visible & (np.sign(cp) == np.sign(cn)) & (cp != 0)
+    out = []
+    for j in np.nonzero(gap)[0]:
+        u = rel[j] / dist[j]
+        side = 1 if cn[j] > 0 else -1
+        # The pocket starts as the wedge between the ray beyond r and the nearer hidden edge:
+        # probe along that wedge's bisector.
+        phi = min(_angle(u, a[prev_i[r_idx[j]]] - r[j]), _angle(u, a[next_i[r_idx[j]]] - r[j]))
+        n = side * np.array([-u[1], u[0]])
+        probe = shapely.Point(r[j] + PROBE_M * (np.cos(phi / 2) * u + np.sin(phi / 2) * n))
+        out.append(((k, int(r_idx[j]), side), probe))
+    return out
+
+
+def _angle(u: np.ndarray, v: np.ndarray) -> float:
+    return float(np.arccos(np.clip(u @ v / np.hypot(*v), -1.0, 1.0)))
+
+
+Relation = tuple[int, ...]  # per component at the start, bitmask of components reached at the end
+
+
+def step_relation(before: Shadow, after: Shadow) -> tuple[Relation, bool]:
+    """Map of one step by the shadow-union rule, and whether it is exact (see module doc)."""
+    nb, na = len(before.components), len(after.components)
+    parent = list(range(nb + na))
+
+    def find(i):
+        while parent[i] != i:
+            parent[i] = parent[parent[i]]
+            i = parent[i]
+        return i
+
+    pairs = []
+    if nb and na:
+        bi, ai = after.tree.query(np.asarray(before.components, dtype=object), predicate="intersects")
+        for i, j in zip(bi, ai):
+            if before.components[i].intersection(after.components[j]).area > MIN_COMPONENT_AREA_M2:
+                pairs.append((int(i), int(j)))
+                parent[find(int(i))] = find(nb + int(j))
+    groups: dict[int, list[int]] = {}
+    for i in range(nb + na):
+        groups.setdefault(find(i), []).append(i)
+    exact = True
+    for members in groups.values():
+        b = [m for m in members if m < nb]
+        a = [m - nb for m in members if m >= nb]
+        if len(b) > 1 or len(a) > 1 or (b and a and not (before.gaps[b[0]] & after.gaps[a[0]])):
+            exact = False
+            break
+    rel = [0] * nb
+    for members in groups.values():
+        mask = 0
+        for m in members:
+            if m >= nb:
+                mask |= 1 << (m - nb)
+        for m in members:
+            if m < nb:
+                rel[m] = mask
+    return tuple(rel), exact
+
+
+def compose(first: Relation, second: Relation) -> Relation:
+    out = []
+    for mask in first:
+        m = 0
+        j = 0
+        while mask:
+            if mask & 1:
+                m |= second[j]
+            mask >>= 1
+            j += 1
+        out.append(m)
+    return tuple(out)
+
+
+def apply(relation: Relation, contaminated: int) -> int:
+    """Labels after a move: the components reached from a contaminated one."""
+    out = 0
+    i = 0
+    while contaminated:
+        if contaminated & 1:
+            out |= relation[i]
+        contaminated >>= 1
+        i += 1
+    return out
+
+
+def move_relation(
+    space: Space, start: Shadow, end: Shadow, *, min_step_m: float = MIN_STEP_M, cache=None, check=None
+) -> Relation:
+    """Conservative (and, down to `min_step_m`, exact) label map for a straight single-drone move.
+
+    `start` and `end` are shadows of one viewpoint each; `cache` maps points to shadows;
+    `check()` is called before each new sample (it may raise to stop the work).
+    """
+    p0 = np.asarray(start.viewpoints[0])
+    p1 = np.asarray(end.viewpoints[0])
+    length = float(np.hypot(*(p1 - p0)))
+    cache = {} if cache is None else cache
+    min_step_m = min(min_step_m, space.max_step_m)
+
+    def shadow(t: float) -> Shadow:
+        q = tuple(np.round(p0 + t * (p1 - p0), 9))
+        if q not in cache:
+            if check is not None:
+                check()
+            cache[q] = shadow_at(space, [q])
+        return cache[q]
+
+    def refine(t0: float, s0: Shadow, t1: float, s1: Shadow) -> Relation:
+        rel, exact = step_relation(s0, s1)
+        seg = (t1 - t0) * length
+        if seg <= min_step_m or (exact and seg <= space.max_step_m):
+            return rel
+        tm = (t0 + t1) / 2
+        sm = shadow(tm)
+        return compose(refine(t0, s0, tm, sm), refine(tm, sm, t1, s1))
+
+    # Cut the move at every event (bracketed closely); between events the shadows keep their
+    # structure, so components are matched by their gaps; across an event the union rule is used.
+    cuts = [(0.0, False)]
+    half = EVENT_BRACKET_M / max(length, 1e-12)
+    for te in space.events_along(p0, p1):
+        lo, hi = max(te - half, 0.0), min(te + half, 1.0)
+        if lo > cuts[-1][0]:
+            cuts.append((lo, False))
+        cuts[-1] = (cuts[-1][0], True)  # the interval starting here holds an event
+        if hi < 1.0:
+            cuts.append((hi, False))
+    bounds = [t for t, _ in cuts] + [1.0]
+    samples = [start] + [shadow(t) for t in bounds[1:-1]] + [end]
+    rel: Relation | None = None
+    for k, (t0, has_event) in enumerate(cuts):
+        s0, s1, t1 = samples[k], samples[k + 1], bounds[k + 1]
+        step = None if has_event else match_by_gaps(s0, s1)
+        if step is None:
+            step = refine(t0, s0, t1, s1)
+        rel = step if rel is None else compose(rel, step)
+    return rel
+
+
+def match_by_gaps(before: Shadow, after: Shadow) -> Relation | None:
+    """Identity map between two shadows with the same structure (each component known by its
+    gaps), or None when the structures differ."""
+    if len(before.components) != len(after.components):
+        return None
+    index = {g: j for j, g in enumerate(after.gaps)}
+    if len(index) != len(after.gaps) or not all(before.gaps) or set(before.gaps) != set(index):
+        return None
+    return tuple(1 << index[g] for g in before.gaps)

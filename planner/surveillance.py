@@ -1,0 +1,125 @@
+"""The surveillance graph G_s: information states (position in G_v, contaminated shadow
+components there) linked by moves along G_v, searched with Dijkstra for the shortest path (in
+metres) to a state with nothing contaminated. Moves that recontaminate are kept: some floors
+can be cleared by one drone only by clearing an area twice.
+"""
+
+from __future__ import annotations
+
+import heapq
+import itertools
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import networkx as nx
+
+from planner.errors import NoPlanError, PlanningTimeout
+from planner.shadows import Relation, Shadow, Space, apply, move_relation, shadow_at
+
+MAX_STATES = 2_000_000
+
+
+@dataclass(frozen=True)
+class Budget:
+    """Time limit for a search, read from an injected clock (seconds)."""
+
+    clock: Callable[[], float]
+    deadline_s: float
+
+    def check(self) -> None:
+        if self.clock() > self.deadline_s:
+            raise PlanningTimeout("planning time limit reached")
+
+
+@dataclass
+class SurveillanceGraph:
+    """G_s built lazily over G_v: shadows per node and label maps per edge, cached."""
+
+    space: Space
+    gv: nx.Graph
+    shadows: dict[int, Shadow] = field(default_factory=dict)
+    relations: dict[tuple[int, int], Relation] = field(default_factory=dict)
+    sample_cache: dict = field(default_factory=dict)
+    budget: Budget | None = None
+
+    def shadow(self, node: int) -> Shadow:
+        if node not in self.shadows:
+            self.shadows[node] = shadow_at(self.space, [self.gv.nodes[node]["point"].xy])
+        return self.shadows[node]
+
+    def relation(self, u: int, v: int) -> Relation:
+        """Label map of the move u -> v (the reverse move's map is its transpose)."""
+        if (u, v) not in self.relations:
+            check = self.budget.check if self.budget else None
+            rel = move_relation(self.space, self.shadow(u), self.shadow(v), cache=self.sample_cache, check=check)
+            self.relations[(u, v)] = rel
+            self.relations[(v, u)] = _transpose(rel, len(self.shadow(v).components))
+        return self.relations[(u, v)]
+
+
+def _transpose(rel: Relation, n_after: int) -> Relation:
+    out = [0] * n_after
+    for i, mask in enumerate(rel):
+        for j in range(n_after):
+            if mask >> j & 1:
+                out[j] |= 1 << i
+    return tuple(out)
+
+
+@dataclass(frozen=True)
+class SearchResult:
+    path: tuple[int, ...]  # G_v nodes visited, start first
+    length_m: float
+    states_expanded: int
+    relations_computed: int
+
+
+def search(gs: SurveillanceGraph, starts: list[int]) -> SearchResult:
+    """Dijkstra over G_s from every start (everything contaminated) to a clear state."""
+    counter = itertools.count()
+    heap = []
+    best: dict[tuple[int, int], float] = {}
+    parent: dict[tuple[int, int], tuple[int, int] | None] = {}
+    for s in starts:
+        state = (s, gs.shadow(s).all_mask)
+        best[state] = 0.0
+        parent[state] = None
+        heapq.heappush(heap, (0.0, next(counter), state))
+    settled: dict[int, list[int]] = {}
+    expanded = 0
+    while heap:
+        cost, _, state = heapq.heappop(heap)
+        if cost > best.get(state, float("inf")):
+            continue
+        node, mask = state
+        masks = settled.setdefault(node, [])
+        if any(m & ~mask == 0 for m in masks):  # a state at least as clear was reached sooner
+            continue
+        masks.append(mask)
+        if mask == 0:
+            return SearchResult(_path(parent, state), cost, expanded, len(gs.relations) // 2)
+        expanded += 1
+        if gs.budget is not None:
+            gs.budget.check()
+        if len(best) > MAX_STATES:
+            raise PlanningTimeout(f"surveillance graph exceeds {MAX_STATES} states")
+        for nxt in gs.gv.neighbors(node):
+            new_mask = apply(gs.relation(node, nxt), mask)
+            new_state = (nxt, new_mask)
+            new_cost = cost + gs.gv.edges[node, nxt]["weight"]
+            if new_cost < best.get(new_state, float("inf")):
+                best[new_state] = new_cost
+                parent[new_state] = state
+                heapq.heappush(heap, (new_cost, next(counter), new_state))
+    raise NoPlanError(
+        f"no single-drone plan: every reachable information state keeps some area contaminated "
+        f"({expanded} states explored)"
+    )
+
+
+def _path(parent, state) -> tuple[int, ...]:
+    out = []
+    while state is not None:
+        out.append(state[0])
+        state = parent[state]
+    return tuple(reversed(out))

@@ -1,0 +1,76 @@
+"""Exact visibility polygons inside a polygon with holes, by angular ray casting (numpy).
+
+Rays are cast at every wall-vertex angle and just beside it (plus and minus a tiny angle); the nearest wall hit of
+each, joined in angular order, is the visibility polygon (up to `ANGLE_EPS_RAD` times the
+distance). Viewpoints must lie strictly inside the free space (drones keep a clearance).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+import shapely
+from shapely.geometry import Polygon
+
+ANGLE_EPS_RAD = 1e-7
+
+
+@dataclass(frozen=True, eq=False)
+class Walls:
+    """All wall segments of a free-space polygon, as arrays (start `a`, end `b`)."""
+
+    free: Polygon
+
+    @cached_property
+    def a(self) -> np.ndarray:
+        return np.concatenate([np.asarray(r.coords)[:-1] for r in self._rings])
+
+    @cached_property
+    def b(self) -> np.ndarray:
+        return np.concatenate([np.roll(np.asarray(r.coords)[:-1], -1, axis=0) for r in self._rings])
+
+    @property
+    def _rings(self):
+        return [self.free.exterior, *self.free.interiors]
+
+
+def ray_hits(walls: Walls, origin: np.ndarray, angles: np.ndarray) -> np.ndarray:
+    """Distance from `origin` to the nearest wall along each ray angle."""
+    d = np.stack([np.cos(angles), np.sin(angles)], axis=1)  # (R, 2)
+    e = walls.b - walls.a  # (M, 2)
+    w = walls.a - origin  # (M, 2)
+    # origin + t d = a + u e  ->  t = cross(w, e) / cross(d, e), u = cross(w, d) / cross(d, e)
+    den = d[:, None, 0] * e[None, :, 1] - d[:, None, 1] * e[None, :, 0]  # (R, M)
+    t_num = w[None, :, 0] * e[None, :, 1] - w[None, :, 1] * e[None, :, 0]
+    u_num = w[None, :, 0] * d[:, None, 1] - w[None, :, 1] * d[:, None, 0]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = t_num / den
+        u = u_num / den
+    ok = (np.abs(den) > 1e-15) & (t > 1e-12) & (u >= -1e-12) & (u <= 1 + 1e-12)
+    t = np.where(ok, t, np.inf)
+    return t.min(axis=1)
+
+
+def visibility_polygon(walls: Walls, viewpoint: tuple[float, float]) -> Polygon:
+    """The region of `walls.free` seen from `viewpoint` (which must be inside it)."""
+    p = np.asarray(viewpoint, float)
+    rel = walls.a - p
+    base = np.arctan2(rel[:, 1], rel[:, 0])
+    angles = np.sort(np.concatenate([base - ANGLE_EPS_RAD, base, base + ANGLE_EPS_RAD]))
+    dist = ray_hits(walls, p, angles)
+    if not np.all(np.isfinite(dist)):
+        raise ValueError(f"viewpoint {tuple(p)} is not inside the free space")
+    pts = p + dist[:, None] * np.stack([np.cos(angles), np.sin(angles)], axis=1)
+    poly = Polygon(pts)
+    if not poly.is_valid:
+        poly = shapely.make_valid(poly)
+        polys = [g for g in getattr(poly, "geoms", [poly]) if g.geom_type == "Polygon"]
+        poly = max(polys, key=lambda g: g.area)
+    return poly
+
+
+def sees(free: Polygon, a, b) -> bool:
+    """True when the straight segment from `a` to `b` lies in `free` (walls block sight)."""
+    return bool(free.covers(shapely.LineString([a, b])))
