@@ -21,10 +21,10 @@ from planner.verifier.visibility import Walls, visible_block
 
 @dataclass(frozen=True, eq=False)
 class SweepOutcome:
-    """`contaminated` (mask over cells, n + 1 entries) is what stays at the end."""
+    """`contaminated` (mask over cells, n + 1 entries) is what stays at the end; `samples`
+    counts the samples followed (up to the clearing one)."""
 
     cleared_at_s: float | None
-    start_s: float
     end_s: float
     samples: int
     contaminated: np.ndarray
@@ -56,10 +56,10 @@ def sweep(raster: Raster, walls: Walls, tracks: tuple[Track, ...], *, step_m: fl
     seen = views.seen(positions[0])
     contaminated = ~seen
     contaminated[n] = False
-    cleared_at = None if contaminated.any() else float(times[0])
+    start, end = float(times[0]), float(times[-1])
+    if not contaminated.any():
+        return SweepOutcome(start, end, 1, contaminated)
     for s in range(1, len(times)):
-        if cleared_at is not None:
-            break
         if np.array_equal(positions[s], positions[s - 1]):
             continue  # nothing moved: the contamination is already closed under spreading
         seen_next = views.seen(positions[s])
@@ -69,8 +69,8 @@ def sweep(raster: Raster, walls: Walls, tracks: tuple[Track, ...], *, step_m: fl
         contaminated &= ~seen_next
         seen = seen_next
         if not contaminated.any():
-            cleared_at = float(times[s])
-    return SweepOutcome(cleared_at, float(times[0]), float(times[-1]), len(times), contaminated)
+            return SweepOutcome(float(times[s]), end, s + 1, contaminated)
+    return SweepOutcome(None, end, len(times), contaminated)
 
 
 def spread(contaminated: np.ndarray, passable: np.ndarray, neighbours: np.ndarray) -> np.ndarray:

@@ -24,7 +24,8 @@ class ContaminatedRegion:
 
 @dataclass(frozen=True)
 class TimingResult:
-    """One timing's outcome. Not cleared: `regions` holds the largest contaminated areas."""
+    """One timing's outcome: `samples` followed (up to the clearing one), `end_s` the tracks'
+    last time. Not cleared: what stays at the end, `regions` its largest parts."""
 
     name: str
     seed: int | None
