@@ -5,6 +5,7 @@ and the real clock.
         state = gcs.wait_heartbeat(1, timeout_s=10)            # -> VehicleState
         gcs.upload_mission(1, items)                            # items: list[MissionItem]
         items_back = gcs.download_mission(1)                    # -> list[MissionItem]
+        errors = gcs.upload_missions({1: items, 2: other})      # concurrent -> {sysid: error|None}
         gcs.set_mode(1, "GUIDED"); gcs.arm(1); gcs.set_current(1, 3)
 
 One-shot helpers (open, wait for the heartbeat, transfer, close):
@@ -18,18 +19,18 @@ Items go to the vehicle exactly as given (renumbered 0..n-1): for ArduPilot, ite
 the home item (`firmware.item0_is_home`), and a download returns it as the vehicle's home.
 Errors: `LinkTimeout` (no heartbeat), `MissionAckError` (.code: MAV_MISSION_RESULT),
 `MissionTimeout`, `CommandRejected` (.result: MAV_RESULT), `CommandTimeout`,
-`ConnectionStringError` / `TransportError`; all are `MavlinkIOError`.
+`OperationTimeout`, `ConnectionStringError` / `TransportError`; all are `MavlinkIOError`.
 """
 
 from __future__ import annotations
 
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 
 from mavlink_io.codec import Codec, Message
 from mavlink_io.command import CommandSender
 from mavlink_io.enums import MavComponent
-from mavlink_io.errors import LinkTimeout
+from mavlink_io.errors import LinkTimeout, MavlinkIOError, OperationTimeout
 from mavlink_io.firmware import Firmware
 from mavlink_io.heartbeat import HeartbeatEmitter, LinkEvent, gcs_heartbeat
 from mavlink_io.link import Link
@@ -80,14 +81,21 @@ class GroundSession:
 
     def run(self, machine, timeout_s: float):
         """Drives one operation machine until it is done; raises its error."""
-        self.link.add(machine)
-        try:
-            self.link.run_until(lambda: machine.done, timeout_s)
-        finally:
-            self.link.remove(machine)
-        if machine.error is not None:
-            raise machine.error
+        (error,) = self.run_all([machine], timeout_s)
+        if error is not None:
+            raise error
         return machine.result
+
+    def run_all(self, machines: Sequence, timeout_s: float) -> list[MavlinkIOError | None]:
+        """Drives several operations at once (e.g. one per vehicle); their errors, in order."""
+        for m in machines:
+            self.link.add(m)
+        try:
+            self.link.run_until(lambda: all(m.done for m in machines), timeout_s)
+        finally:
+            for m in machines:
+                self.link.remove(m)
+        return [m.error if m.done else OperationTimeout(type(m).__name__, timeout_s) for m in machines]
 
     def wait_for(self, sysid: int, predicate: Callable[[VehicleState], bool], timeout_s: float,
                  what: str = "expected state", compid: int = 1) -> VehicleState:
@@ -125,6 +133,16 @@ class GroundSession:
                        timeouts: MissionTimeouts = MissionTimeouts()) -> None:
         op = MissionUpload((sysid, compid), items, mission_type, timeouts, own_sysid=self.sysid)
         self.run(op, self._op_timeout(timeouts, len(items)))
+
+    def upload_missions(self, missions: Mapping[int, Sequence[MissionItem]], *,
+                        mission_type: int = MissionType.MISSION,
+                        timeouts: MissionTimeouts = MissionTimeouts()) -> dict[int, MavlinkIOError | None]:
+        """Uploads to several vehicles at once: {sysid: items} -> {sysid: error or None}."""
+        ops = {sysid: MissionUpload((sysid, 1), items, mission_type, timeouts, own_sysid=self.sysid)
+               for sysid, items in missions.items()}
+        longest = max((len(items) for items in missions.values()), default=0)
+        errors = self.run_all(list(ops.values()), self._op_timeout(timeouts, longest))
+        return dict(zip(ops, errors))
 
     def download_mission(self, sysid: int, *, compid: int = 1, mission_type: int = MissionType.MISSION,
                          timeouts: MissionTimeouts = MissionTimeouts()) -> list[MissionItem]:

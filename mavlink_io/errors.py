@@ -37,6 +37,15 @@ class LinkTimeout(MavlinkIOError):
         self.timeout_s = timeout_s
 
 
+class OperationTimeout(MavlinkIOError):
+    """An operation did not finish within the time its driver allowed."""
+
+    def __init__(self, operation: str, timeout_s: float):
+        super().__init__(f"{operation} did not finish within {timeout_s:g} s")
+        self.operation = operation
+        self.timeout_s = timeout_s
+
+
 class ProtocolError(MavlinkIOError):
     """The remote side broke the protocol (unexpected message or sequence)."""
 

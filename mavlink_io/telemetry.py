@@ -51,6 +51,9 @@ class VehicleState:
     battery_voltage_v: float | None
     battery_current_a: float | None
     battery_remaining_pct: int | None
+    home_lat_deg: float | None
+    home_lon_deg: float | None
+    home_alt_msl_m: float | None
     mission_seq: int | None
     mission_total: int | None
     items_reached: tuple[int, ...]
@@ -64,7 +67,7 @@ class _Track:
     __slots__ = (
         "sysid", "compid", "firmware", "autopilot", "vehicle_type", "base_mode", "custom_mode",
         "system_status", "lat_e7", "lon_e7", "alt_mm", "rel_mm", "hdg_cdeg", "vx", "vy", "vz",
-        "local", "volt_mv", "curr_ca", "remaining", "mission_seq", "mission_total", "reached",
+        "local", "volt_mv", "curr_ca", "remaining", "home", "mission_seq", "mission_total", "reached",
         "texts", "signed", "has_heartbeat",
     )
 
@@ -76,6 +79,7 @@ class _Track:
         self.vx = self.vy = self.vz = None
         self.local = None
         self.volt_mv = self.curr_ca = self.remaining = None
+        self.home = None
         self.mission_seq = self.mission_total = None
         self.reached: list[int] = []
         self.texts: list[StatusText] = []
@@ -112,6 +116,10 @@ def _battery_status(t: _Track, m: Message, now: float) -> None:
             t.volt_mv = sum(cells)
 
 
+def _home_position(t: _Track, m: Message, now: float) -> None:
+    t.home = (m.latitude, m.longitude, m.altitude)
+
+
 def _mission_current(t: _Track, m: Message, now: float) -> None:
     t.mission_seq = m.seq
     total = getattr(m, "total", 0)
@@ -138,6 +146,7 @@ _HANDLERS = {
     "LOCAL_POSITION_NED": _local_position,
     "SYS_STATUS": _sys_status,
     "BATTERY_STATUS": _battery_status,
+    "HOME_POSITION": _home_position,
     "MISSION_CURRENT": _mission_current,
     "MISSION_ITEM_REACHED": _item_reached,
     "STATUSTEXT": _statustext,
@@ -146,7 +155,7 @@ _HANDLERS = {
 IGNORED = frozenset({
     "MISSION_ACK", "MISSION_COUNT", "MISSION_ITEM", "MISSION_ITEM_INT", "MISSION_REQUEST",
     "MISSION_REQUEST_INT", "COMMAND_ACK", "COMMAND_LONG", "COMMAND_INT", "ATTITUDE", "VFR_HUD",
-    "GPS_RAW_INT", "PARAM_VALUE", "TIMESYNC", "SYSTEM_TIME", "HOME_POSITION", "RADIO_STATUS",
+    "GPS_RAW_INT", "PARAM_VALUE", "TIMESYNC", "SYSTEM_TIME", "RADIO_STATUS",
 })
 
 
@@ -202,6 +211,7 @@ class Tracker:
             return None
         last = self.link.last_heard_s(sysid, compid)
         local = t.local or (None, None, None)
+        home = t.home or (None, None, None)
         return VehicleState(
             sysid=sysid, compid=compid, firmware=t.firmware.name, autopilot=t.autopilot,
             vehicle_type=t.vehicle_type, mode=t.firmware.mode_name(t.base_mode, t.custom_mode),
@@ -217,6 +227,8 @@ class Tracker:
             battery_voltage_v=None if t.volt_mv in (None, 65535) else t.volt_mv / 1000,
             battery_current_a=None if t.curr_ca in (None, -1) else t.curr_ca / 100,
             battery_remaining_pct=None if t.remaining in (None, -1) else t.remaining,
+            home_lat_deg=_opt(home[0], 1e-7), home_lon_deg=_opt(home[1], 1e-7),
+            home_alt_msl_m=_opt(home[2], 1e-3),
             mission_seq=t.mission_seq, mission_total=t.mission_total,
             items_reached=tuple(t.reached), statustexts=tuple(t.texts), signed=t.signed,
         )

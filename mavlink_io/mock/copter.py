@@ -260,14 +260,17 @@ class MockCopter:
         if int(cmd.params[0]) == 242:  # HOME_POSITION
             if not self.home_set:
                 return MavResult.FAILED
-            lat, lon, alt = self._home_item()
-            self._out.append(mavlink.MAVLink_home_position_message(
-                lat, lon, int(alt * 1000), 0, 0, 0, [1, 0, 0, 0], 0, 0, 0))
+            self._send_home()
             return MavResult.ACCEPTED
         if int(cmd.params[0]) in DEFAULT_RATES_HZ:
             self._out.append(self._stream_msg(int(cmd.params[0])))
             return MavResult.ACCEPTED
         return MavResult.UNSUPPORTED
+
+    def _send_home(self) -> None:
+        lat, lon, alt = self._home_item()
+        self._out.append(mavlink.MAVLink_home_position_message(
+            lat, lon, int(alt * 1000), 0, 0, 0, [1, 0, 0, 0], 0, 0, 0))
 
     def _cmd_reboot(self, cmd: Command, now: float) -> int:
         if self.armed:
@@ -341,6 +344,7 @@ class MockCopter:
         self._t = now
         if not self.home_set and self.position_ready:
             self.home_set = True
+            self._send_home()
         if self._pending_reboot:
             self._pending_reboot = False
             self.reboot(now)

@@ -52,7 +52,11 @@ def test_arming_refused_until_position_estimate_then_auto_disarm():
     assert refused.error.result == MavResult.FAILED
     link.run_for(0.5)
     assert "PreArm: Need Position Estimate" in [t.text for t in tracker.state(1).statustexts]
+    assert tracker.state(1).home_lat_deg is None
     link.run_until(lambda: link.now >= 3.2, until_s=10)
+    home = tracker.state(1)
+    assert (home.home_lat_deg, home.home_lon_deg, home.home_alt_msl_m) == pytest.approx(
+        (cfg.home_lat_deg, cfg.home_lon_deg, cfg.home_alt_msl_m))
     armed_at = link.now
     assert command(ground, link, MavCmd.COMPONENT_ARM_DISARM, 1).error is None
     link.run_until(lambda: tracker.state(1).armed, until_s=link.now + 2)

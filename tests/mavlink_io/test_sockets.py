@@ -9,9 +9,10 @@ import pytest
 
 from mavlink_io.client import GroundSession, download_mission, upload_mission
 from mavlink_io.enums import MavMissionResult, MavResult
-from mavlink_io.errors import CommandTimeout, LinkTimeout, MissionAckError, MissionTimeout
+from mavlink_io.errors import (CommandTimeout, LinkTimeout, MissionAckError, MissionTimeout,
+                               OperationTimeout)
 from mavlink_io.heartbeat import LinkEventKind
-from mavlink_io.mission import MissionTimeouts
+from mavlink_io.mission import MissionTimeouts, MissionUpload
 from mavlink_io.mock.copter import CopterConfig
 from mavlink_io.mock.runner import SimVehicle, Simulation
 from mavlink_io.signing import ground_signing, vehicle_signing
@@ -50,6 +51,11 @@ def test_several_vehicles_on_tcp_and_one_udp_port():
             # one link, three vehicles: each transfer reaches only its target
             gcs.upload_mission(2, waypoints(7))
             assert len(gcs.download_mission(2)) == 7 and len(gcs.download_mission(3)) == 22
+            errors = gcs.upload_missions({1: waypoints(30), 2: waypoints(31), 3: waypoints(32)})
+            assert errors == {1: None, 2: None, 3: None}
+            assert [len(r.copter.mission) for r in sim.runners] == [30, 31, 32]
+            with pytest.raises(OperationTimeout):
+                gcs.run(MissionUpload((1, 1), waypoints(100), own_sysid=255), timeout_s=0.01)
             gcs.set_mode(3, "GUIDED")
             gcs.arm(3)
             assert gcs.wait_for(3, lambda s: s.armed and s.mode == "GUIDED", 3).armed
