@@ -8,6 +8,7 @@ import sys
 
 # Each module defines `register(subparsers)`, adding a parser whose default `run(args) -> int`.
 COMMANDS = (
+    "fleet.commands.plan",
     "fleet.commands.missions",
     "fleet.commands.upload",
     "fleet.commands.inspect",

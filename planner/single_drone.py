@@ -2,16 +2,14 @@
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import networkx as nx
-import shapely
-from shapely.geometry import Point
 
 from planner.critical_points import CriticalKind, CriticalPoint, critical_points, seen_by, unseen_regions
-from planner.errors import NoPlanError, PlannerError
+from planner.errors import NoPlanError
 from planner.floorplan import Floor
+from planner.flyable import flyable_space
 from planner.shadows import Space
 from planner.surveillance import Budget, SearchResult, SurveillanceGraph, search
 from planner.visibility_graph import visibility_graph
@@ -29,21 +27,6 @@ class SingleDronePlan:
     flyable: object  # shapely geometry of the component flown in
 
 
-def flyable_component(floor: Floor, clearance_m: float, start=None):
-    """The free space eroded by the drone radius; the part containing `start`, else the largest."""
-    eroded = floor.polygon.buffer(-clearance_m)
-    parts = [g for g in shapely.get_parts(eroded) if g.area > 0]
-    if not parts:
-        raise PlannerError(f"no flyable space: the floor is narrower than the drone ({2 * clearance_m:.2f} m) everywhere")
-    if start is not None:
-        pt = Point(start)
-        for g in parts:
-            if g.covers(pt):
-                return g
-        raise PlannerError(f"start {start[0]:.2f},{start[1]:.2f} is not flyable (walls closer than {clearance_m} m, or outside)")
-    return max(parts, key=lambda g: g.area)
-
-
 def plan_single_drone(
     floor: Floor, *, clearance_m: float = 0.3, start: tuple[float, float] | None = None, budget: Budget | None = None
 ) -> SingleDronePlan:
@@ -52,7 +35,7 @@ def plan_single_drone(
     Without `start` every critical point is a candidate start (multi-source Dijkstra), which
     gives the start of the shortest plan. Raises NoPlanError when one drone cannot clear it.
     """
-    flyable = flyable_component(floor, clearance_m, start)
+    flyable = flyable_space(floor, clearance_m, start=start).reachable
     space = Space(floor.polygon)
     cps = list(critical_points(space, flyable, clearance_m))
     if start is not None:
@@ -74,7 +57,3 @@ def plan_single_drone(
     result = search(gs, starts)
     pts = tuple(gv.nodes[i]["point"].xy for i in result.path)
     return SingleDronePlan(pts, result.length_m, tuple(cps), gv, result, flyable)
-
-
-def path_length(points) -> float:
-    return sum(math.dist(a, b) for a, b in zip(points, points[1:]))

@@ -7,7 +7,6 @@ import itertools
 import math
 
 import networkx as nx
-import numpy as np
 import shapely
 
 from planner.critical_points import CriticalPoint
@@ -38,8 +37,3 @@ def edges_cross_walls(g: nx.Graph, free) -> list[tuple[int, int]]:
         if not free.covers(seg):
             bad.append((i, j))
     return bad
-
-
-def nearest_node(g: nx.Graph, xy) -> int:
-    pts = np.array([g.nodes[i]["point"].xy for i in g.nodes])
-    return int(np.argmin(np.hypot(pts[:, 0] - xy[0], pts[:, 1] - xy[1])))

@@ -1,0 +1,127 @@
+"""`fleet plan FLOOR -o OUTDIR`: plan a guaranteed search, verify it, write plan.json and plan.png."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from pathlib import Path
+
+from missions.geodesy import parse_origin
+from planner.errors import PlannerError
+from planner.floorplan import SIMPLIFY_M, load_floor
+from planner.flyable import CLEARANCE_M, flyable_space
+from planner.plan_file import write_plan
+from planner.planning import PlanOptions, make_plan
+from planner.render import render_plan
+from planner.verifier import format_report, verify_plan
+
+
+class PlanVerificationFailed(PlannerError):
+    """Our own plan failed the independent check: a planner bug."""
+
+    exit_code = 4
+
+
+def _number(kind: str, positive: bool = True):
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected {kind}, got {text!r}") from None
+        if not math.isfinite(value) or value < 0 or (positive and value == 0):
+            raise argparse.ArgumentTypeError(f"expected a {'positive' if positive else 'non-negative'} {kind}, got {text!r}")
+        return value
+
+    return parse
+
+
+def _xy(text: str) -> tuple[float, float]:
+    try:
+        x, y = (float(v) for v in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected X,Y in metres, got {text!r}") from None
+    if not (math.isfinite(x) and math.isfinite(y)):
+        raise argparse.ArgumentTypeError(f"expected finite X,Y, got {text!r}")
+    return (x, y)
+
+
+def _drones(text: str) -> int:
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number of drones, got {text!r}") from None
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"need at least one drone, got {n}")
+    return n
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser(
+        "plan",
+        help="plan a guaranteed search of a floor and verify it",
+        description="Plan how drones fly so that an evader hiding anywhere, arbitrarily fast and knowing the "
+        "plan, is necessarily seen. Writes OUTDIR/plan.json (pursuit-plan/1), OUTDIR/plan.png and "
+        "OUTDIR/planner_debug.json (critical points, visibility graph G_v, surveillance-graph search G_s); "
+        "with an origin also the missions. Exit 0 planned and verified, 1 no plan with these drones, "
+        "2 bad input, 3 time limit, 4 the plan failed its own verification (a bug).",
+    )
+    p.add_argument("floor", metavar="FLOOR", help="floor plan (local JSON metres, GeoJSON, WKT)")
+    p.add_argument("-o", "--out", required=True, metavar="OUTDIR", help="output folder")
+    p.add_argument("--drones", type=_drones, default=1, metavar="N", help="number of drones (default 1)")
+    p.add_argument("--start", type=_xy, metavar="X,Y", help="start position (default: the one giving the shortest plan)")
+    p.add_argument("--origin", metavar="LAT,LON[,ALT]", help="WGS84 origin of the local frame; also writes missions")
+    p.add_argument("--clearance", type=_number("radius in metres"), default=CLEARANCE_M, metavar="M",
+                   help=f"drone radius; doors narrower than twice this close (default {CLEARANCE_M})")
+    p.add_argument("--speed", type=_number("speed in m/s"), default=1.0, metavar="M_S", help="cruise speed (default 1.0)")
+    p.add_argument("--alt", type=_number("altitude in metres"), default=1.5, metavar="M", help="flight altitude (default 1.5)")
+    p.add_argument("--simplify", type=_number("tolerance in metres", positive=False), default=SIMPLIFY_M, metavar="M",
+                   help=f"wall simplification tolerance (default {SIMPLIFY_M})")
+    p.add_argument("--time-limit", type=_number("number of seconds"), default=60.0, metavar="S",
+                   help="planning time limit (default 60)")
+    p.add_argument("--firmware", choices=("ardupilot", "px4"), default="ardupilot", help="mission flavour (with an origin)")
+    p.add_argument("--no-verify", action="store_true", help="skip the independent verification")
+    p.set_defaults(run=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    origin = parse_origin(args.origin) if args.origin else None
+    floor = load_floor(args.floor, origin=origin, simplify_m=args.simplify)
+    out = Path(args.out)
+    for closure in flyable_space(floor, args.clearance, start=args.start).report():
+        print(f"note: {closure}", file=sys.stderr)
+    options = PlanOptions(
+        drones=args.drones, start=args.start, clearance_m=args.clearance, speed_m_s=args.speed,
+        altitude_m=args.alt, time_limit_s=args.time_limit, origin=origin,
+    )
+    outcome = make_plan(floor, options)
+    plan = outcome.plan
+    if not args.no_verify:
+        report = verify_plan(plan)
+        plan.stats["verified"] = report.cleared
+    out.mkdir(parents=True, exist_ok=True)
+    write_plan(plan, out / "plan.json")
+    (out / "planner_debug.json").write_text(json.dumps(outcome.debug, indent=1) + "\n")
+    render_plan(
+        plan, out / "plan.png", critical_points=[p.xy for p in outcome.route.critical_points],
+        flyable=outcome.route.flyable, title=f"{floor.name}: {plan.stats['path_length_m']:.1f} m, 1 drone",
+    )
+    written = [out / "plan.json", out / "plan.png", out / "planner_debug.json"]
+    if plan.origin is not None:
+        from missions.export import write_missions
+
+        written += write_missions(plan, out, firmware=args.firmware)
+    s = plan.stats
+    print(
+        f"planned {floor.name}: {s['drones']} drone, path {s['path_length_m']:.2f} m, "
+        f"makespan {s['makespan_s']:.1f} s, planning {s['planning_time_s']:.2f} s, "
+        f"{len(outcome.route.critical_points)} critical points, verified {s['verified']}"
+    )
+    for path in written:
+        print(f"wrote {path}")
+    if not args.no_verify and not report.cleared:
+        for line in format_report(report, str(out / "plan.json")):
+            print(line, file=sys.stderr)
+        raise PlanVerificationFailed("BUG: the plan failed its own verification (kept in OUTDIR for a report)")
+    return 0

@@ -1,0 +1,65 @@
+"""Pictures of plans: free space, holes, critical points, each drone's numbered route."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+from matplotlib.patches import PathPatch  # noqa: E402
+from matplotlib.path import Path as MplPath  # noqa: E402
+
+from planner.plan_file import Plan  # noqa: E402
+
+COLOURS = ("#d62728", "#1f77b4", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#e377c2", "#17becf")
+
+
+def _floor_patch(plan: Plan) -> PathPatch:
+    verts, codes = [], []
+    for ring in (plan.environment.outer, *plan.environment.holes):
+        pts = list(ring) + [ring[0]]
+        verts += pts
+        codes += [MplPath.MOVETO] + [MplPath.LINETO] * (len(pts) - 2) + [MplPath.CLOSEPOLY]
+    return PathPatch(MplPath(verts, codes), facecolor="#f4f1ea", edgecolor="#333333", lw=1.2)
+
+
+def render_plan(plan: Plan, path: str | Path, *, critical_points=(), flyable=None, title: str = "") -> None:
+    """Write a PNG (or SVG, by suffix) of `plan`; `critical_points` are (x, y) pairs."""
+    minx, miny, maxx, maxy = plan.environment.polygon.bounds
+    w, h = maxx - minx, maxy - miny
+    scale = 9.0 / max(w, h, 1e-9)
+    fig, ax = plt.subplots(figsize=(max(4.0, w * scale + 1.5), max(3.5, h * scale + 1.2)))
+    ax.add_patch(_floor_patch(plan))
+    if flyable is not None:
+        for g in getattr(flyable, "geoms", [flyable]):
+            x, y = g.exterior.xy
+            ax.plot(x, y, color="#bbbbbb", lw=0.6, ls="--")
+    if critical_points:
+        xs, ys = zip(*critical_points)
+        ax.scatter(xs, ys, s=14, c="#777777", marker="x", lw=1, label="critical points", zorder=3)
+    for k, drone in enumerate(plan.drones):
+        col = COLOURS[k % len(COLOURS)]
+        xs = [w_.x for w_ in drone.waypoints]
+        ys = [w_.y for w_ in drone.waypoints]
+        ax.plot(xs, ys, "-", color=col, lw=2, label=f"{drone.id} ({drone.path_length_m:.1f} m)", zorder=4)
+        ax.scatter(xs[:1], ys[:1], s=90, c=col, marker="*", zorder=5)
+        for i, (x, y) in enumerate(zip(xs, ys)):
+            hold = bool(drone.waypoints[i].wait_for)
+            ax.annotate(
+                f"{i}{'H' if hold else ''}", (x, y), textcoords="offset points", xytext=(4, 4),
+                fontsize=8, color=col, zorder=6,
+            )
+        ax.scatter(xs[1:], ys[1:], s=16, c=col, zorder=5)
+    ax.set_aspect("equal")
+    ax.set_xlim(minx - 0.05 * w - 0.2, maxx + 0.05 * w + 0.2)
+    ax.set_ylim(miny - 0.05 * h - 0.2, maxy + 0.05 * h + 0.2)
+    ax.set_xlabel("x east (m)")
+    ax.set_ylabel("y north (m)")
+    ax.legend(loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize=8, frameon=False)
+    if title:
+        ax.set_title(title, fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
