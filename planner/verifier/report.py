@@ -80,9 +80,13 @@ def _region(cells: np.ndarray, raster: Raster) -> ContaminatedRegion:
     h = raster.cell_m / 2
     return ContaminatedRegion(
         area_m2=len(cells) * raster.cell_area_m2,
-        point=(round(float(x[centre]), 3), round(float(y[centre]), 3)),
-        bbox=tuple(round(float(v), 3) for v in (x.min() - h, y.min() - h, x.max() + h, y.max() + h)),
+        point=(_mm(x[centre]), _mm(y[centre])),
+        bbox=(_mm(x.min() - h), _mm(y.min() - h), _mm(x.max() + h), _mm(y.max() + h)),
     )
+
+
+def _mm(v: float) -> float:
+    return round(float(v), 3) + 0.0  # + 0.0: no "-0.0"
 
 
 def format_report(report: VerificationReport, source: str) -> list[str]:
