@@ -8,7 +8,9 @@ vehicle is left holding a partial or wrong mission that looks like ours.
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable, Sequence
+from contextlib import ExitStack
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -23,6 +25,11 @@ from missions.export import MISSIONS_DIR
 from missions.mission import Firmware, Mission
 from missions.mission_map import FILENAME as MAP_FILENAME, MissionMap, read_mission_map
 from missions.wpl import read_wpl
+
+
+# A vehicle whose turn comes after the common heartbeat deadline still gets this long (its
+# heartbeats may be waiting in the socket; a live vehicle sends one every second).
+_HEARTBEAT_FLOOR_S = 2.0
 
 
 @dataclass(frozen=True)
@@ -136,14 +143,15 @@ def _result_name(code: int) -> str:
         return f"result {code}"
 
 
-def _one(gcs: GroundSession, target: Target, mission: Mission, *, heartbeat_timeout_s: float,
-         timeouts: MissionTimeouts, no_space_retries: int, retry_wait_s: float) -> VehicleResult:
+def _one(gcs: GroundSession, target: Target, mission: Mission, *, heartbeat_wait_s: float,
+         heartbeat_timeout_s: float, timeouts: MissionTimeouts, no_space_retries: int,
+         retry_wait_s: float) -> VehicleResult:
     where = target.connection + (f" sysid {target.sysid}" if target.sysid is not None else "")
     sysid = target.sysid
     try:
         if sysid is None:
-            sysid = _autopilot_on_link(gcs, heartbeat_timeout_s)
-        state = gcs.wait_heartbeat(sysid, heartbeat_timeout_s)
+            sysid = _autopilot_on_link(gcs, heartbeat_wait_s)
+        state = gcs.wait_heartbeat(sysid, heartbeat_wait_s)
         where = f"{target.connection} sysid {sysid}"
         firmware = Firmware.from_autopilot(state.autopilot)
         if firmware is not mission.firmware:
@@ -184,18 +192,23 @@ def upload_missions(outdir: str | Path, targets: Sequence[Target], *, heartbeat_
     by_connection: dict[str, list[Target]] = {}
     for t in targets:
         by_connection.setdefault(t.connection, []).append(t)
-    for conn, group in by_connection.items():
-        try:
-            gcs = session(conn)
-        except MavlinkIOError as exc:
-            for t in group:
-                results[t.drone] = VehicleResult(t.drone, False, f"cannot connect: {exc}; nothing uploaded", t.sysid)
-                report(results[t.drone])
-            continue
-        with gcs:
-            for t in group:
-                results[t.drone] = _one(gcs, t, missions[t.drone], heartbeat_timeout_s=heartbeat_timeout_s,
-                                        timeouts=timeouts, no_space_retries=no_space_retries,
+    with ExitStack() as stack:
+        # Open every link first, so that all vehicles' heartbeats arrive while others upload.
+        sessions: dict[str, GroundSession] = {}
+        for conn, group in by_connection.items():
+            try:
+                sessions[conn] = stack.enter_context(session(conn))
+            except MavlinkIOError as exc:
+                for t in group:
+                    results[t.drone] = VehicleResult(t.drone, False, f"cannot connect: {exc}; nothing uploaded",
+                                                     t.sysid)
+                    report(results[t.drone])
+        deadline = time.monotonic() + heartbeat_timeout_s
+        for conn, gcs in sessions.items():
+            for t in by_connection[conn]:
+                wait_s = max(deadline - time.monotonic(), _HEARTBEAT_FLOOR_S)
+                results[t.drone] = _one(gcs, t, missions[t.drone], heartbeat_wait_s=wait_s,
+                                        heartbeat_timeout_s=heartbeat_timeout_s, timeouts=timeouts, no_space_retries=no_space_retries,
                                         retry_wait_s=retry_wait_s)
                 report(results[t.drone])
     return [results[t.drone] for t in targets]
