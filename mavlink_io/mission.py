@@ -344,11 +344,12 @@ class ServerQuirks:
     item0_is_home: bool = True           # item 0 reads back as home (0/0/0 until set)
     drop_waypoint_param2: bool = True    # a waypoint's acceptance radius is not stored
     refuse_upload_after_boot_s: float = 1.0  # NO_SPACE for uploads this soon after boot
+    write_through: bool = True           # items replace stored ones as they arrive (not atomic)
     capacity: int = 1000
 
     @classmethod
     def none(cls) -> "ServerQuirks":
-        return cls(False, False, False, 0.0)
+        return cls(False, False, False, 0.0, False)
 
 
 @dataclass
@@ -470,8 +471,15 @@ class MissionServer:
             return
         if msg.seq != len(rx.items):
             return
-        rx.items.append(item_from_msg(msg))
+        item = item_from_msg(msg)
+        rx.items.append(item)
         rx.retries = 0
+        if self.quirks.write_through:  # a failed upload leaves a mix of old and new items
+            stored = self._lists[rx.mission_type]
+            if item.seq < len(stored):
+                stored[item.seq] = item
+            else:
+                stored.append(item)
         if len(rx.items) == rx.count:
             self._rx = None
             self._commit(src, rx.mission_type, rx.items)

@@ -67,6 +67,7 @@ class CopterConfig:
     item0_is_home: bool = True
     drop_waypoint_param2: bool = True
     refuse_upload_after_boot_s: float = 1.0
+    write_through_uploads: bool = True  # ArduPilot uploads are not atomic
     position_ready_after_s: float = 3.0
     auto_disarm_s: float = 10.0   # 0 disables
     allow_arming_in_auto: bool = True   # as with AUTO_OPTIONS bits 0 and 1 set
@@ -75,7 +76,8 @@ class CopterConfig:
     @classmethod
     def fast(cls, sysid: int = 1, **changes) -> "CopterConfig":
         base = dict(legacy_mission_requests=False, item0_is_home=False, drop_waypoint_param2=False,
-                    refuse_upload_after_boot_s=0.0, position_ready_after_s=0.0, auto_disarm_s=0.0)
+                    refuse_upload_after_boot_s=0.0, write_through_uploads=False,
+                    position_ready_after_s=0.0, auto_disarm_s=0.0)
         base.update(changes)
         return cls(sysid=sysid, **base)
 
@@ -97,7 +99,8 @@ class MockCopter:
         self.geo = Geo(config.home_lat_deg, config.home_lon_deg)
         self.heartbeat = HeartbeatEmitter(self._heartbeat_msg)
         quirks = ServerQuirks(config.legacy_mission_requests, config.item0_is_home,
-                              config.drop_waypoint_param2, config.refuse_upload_after_boot_s)
+                              config.drop_waypoint_param2, config.refuse_upload_after_boot_s,
+                              config.write_through_uploads)
         self.missions = MissionServer(config.sysid, config.compid, quirks=quirks, boot_s=now,
                                       home=self._home_item, set_current=self._set_current,
                                       on_change=self._mission_changed)

@@ -261,3 +261,19 @@ def test_clear_and_mission_types_are_separate():
     cl = ground.add(MissionClear(VEHICLE, MissionType.MISSION))
     link.run_until(lambda: cl.done, until_s=10)
     assert cl.error is None and srv.items() == [] and len(srv.items(MissionType.FENCE)) == 4
+
+
+@pytest.mark.parametrize("write_through", [True, False])
+def test_interrupted_upload_atomic_or_not(write_through):
+    quirks = ServerQuirks(False, False, False, 0.0, write_through)
+    srv = MissionServer(*VEHICLE, quirks=quirks, timeouts=MissionTimeouts(default_s=0.5, item_s=0.1, retries=1))
+    ground, vehicle, link = pair([srv])
+    old, new = waypoints(6), waypoints(6, lat0=40.0)
+    first = ground.add(MissionUpload(VEHICLE, old))
+    link.run_until(lambda: first.done, until_s=10)
+    second = ground.add(MissionUpload(VEHICLE, new))
+    link.run_until(lambda: srv._rx is not None and len(srv._rx.items) == 3, until_s=20)
+    ground.machines.remove(second)  # the ground station goes away mid-upload
+    link.run_for(2.0)
+    assert srv.next_deadline() is None  # the vehicle gave up (OPERATION_CANCELLED)
+    assert srv.items() == (new[:3] + old[3:] if write_through else old)
