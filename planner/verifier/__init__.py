@@ -15,7 +15,10 @@ Library API (pure functions over immutable data):
         picks the cell size from the floor's area (5-25 cm).
     verify_tracks(floor, tracks, *, cell_m=None, sensor_range_m=None) -> VerificationReport
         `tracks` a sequence of `Track(drone, t_s, xy)`: timed positions, straight between
-        them (e.g. a `pursuit-tracks/1` log read with `read_checkable`).
+        them, a drone waiting at its first point before its first time and staying at its
+        last point after (e.g. a `pursuit-tracks/1` log read with `read_checkable`, which
+        returns a `TrackSet(environment, tracks, sensor_range_m)` or a `Plan`;
+        `tracks_to_json(TrackSet)` writes one).
 
     VerificationReport: .cleared, .timings (TimingResult each), .cell_m, .cells,
         .free_area_m2, .drones, .sensor_range_m, .problems (deadlock, waypoints or segments
@@ -24,10 +27,14 @@ Library API (pure functions over immutable data):
         .end_s, .samples, .contaminated_area_m2, .region_count, .regions (largest first:
         ContaminatedRegion .area_m2, .point, .bbox), .contaminated_points
 
-Bad input raises `VerifierInputError` / `TracksFileError` (exit status 2) or the plan
-file's `PlanFileError`. Resolution caveat: a cell counts as seen when its centre is seen
-and as free when its centre is in the free space, so hiding places or passages narrower
-than about a cell can be missed; the cell size is in every report.
+Seeded timings scale each segment's speed by U(0.5, 1.5) from `numpy.random.default_rng(seed)`;
+they sample the timings a plan allows, they do not enumerate them. Bad input raises
+`VerifierInputError` / `TracksFileError` (exit status 2) or the plan file's `PlanFileError`.
+
+Resolution caveat: a cell counts as seen when its centre is seen and as free when its
+centre is in the free space, so hiding places or passages narrower than about a cell can
+be missed, and slivers thinner than a cell (raster staircase notches) may or may not show
+up as contaminated; the cell size is in every report.
 """
 
 from planner.verifier.checker import DEFAULT_SEEDS, verify_plan, verify_tracks
@@ -38,10 +45,10 @@ from planner.verifier.report import (
     VerificationReport,
     format_report,
 )
-from planner.verifier.tracks import Track, TrackSet, read_checkable
+from planner.verifier.tracks import Track, TrackSet, read_checkable, tracks_to_json
 
 __all__ = [
     "DEFAULT_SEEDS", "ContaminatedRegion", "TimingResult", "Track", "TrackSet", "TracksFileError",
-    "VerificationReport", "VerifierInputError", "format_report", "read_checkable", "verify_plan",
+    "VerificationReport", "VerifierInputError", "format_report", "read_checkable", "tracks_to_json", "verify_plan",
     "verify_tracks",
 ]
