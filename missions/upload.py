@@ -24,6 +24,7 @@ from missions.errors import MissionInputError
 from missions.export import MISSIONS_DIR
 from missions.mission import Firmware, Mission
 from missions.mission_map import FILENAME as MAP_FILENAME, MissionMap, read_mission_map
+from missions.qgc_plan import read_qgc_plan
 from missions.wpl import read_wpl
 
 
@@ -50,7 +51,9 @@ class VehicleResult:
 
 
 def load_missions(outdir: str | Path) -> tuple[MissionMap, dict[str, Mission]]:
-    """The mission map of OUTDIR/missions and every drone's `.waypoints`, checked against it."""
+    """The mission map of OUTDIR/missions and every drone's `.waypoints`, checked against the
+    map and against the drone's `.plan` when there is one (the file an operator may have
+    reviewed in QGroundControl must be the mission that flies)."""
     mdir = Path(outdir) / MISSIONS_DIR
     mission_map = read_mission_map(mdir / MAP_FILENAME)
     missions = {}
@@ -61,6 +64,13 @@ def load_missions(outdir: str | Path) -> tuple[MissionMap, dict[str, Mission]]:
             raise MissionInputError(
                 f"holds {len(mission.to_wire())} vehicle items but {MAP_FILENAME} says "
                 f"{entry.mission_count}: rewrite both with `fleet missions`", source=str(path))
+        plan_path = mdir / entry.plan_file
+        if plan_path.exists():
+            checked = read_qgc_plan(plan_path, drone=entry.drone).mission
+            if checked != mission:
+                raise MissionInputError(
+                    f"differs from {entry.waypoints_file}, which is what would be uploaded: edit one, "
+                    "then rewrite both with `fleet missions` (or remove the .plan)", source=str(plan_path))
         missions[entry.drone] = mission
     return mission_map, missions
 

@@ -224,3 +224,16 @@ def test_px4_flavour_uploads_without_home(plan, tmp_path, capsys):
         expected = read_wpl(tmp_path / "missions" / "d1.waypoints", firmware=Firmware.PX4).to_wire()
         stored = v1.server.items()
         assert stored == expected and stored[0].command == 22      # starts with NAV_TAKEOFF
+
+
+def test_plan_file_edited_apart_from_the_waypoints_is_refused(outdir):
+    import json
+    path = outdir / "missions" / "d1.plan"
+    doc = json.loads(path.read_text())
+    doc["mission"]["items"][3]["params"][4] += 1e-5          # someone moved a waypoint in QGC
+    path.write_text(json.dumps(doc))
+    with pytest.raises(MissionInputError, match=r"d1\.plan: differs from d1\.waypoints"):
+        upload_missions(outdir, [Target("d1", "tcp:127.0.0.1:1"), Target("d2", "tcp:127.0.0.1:2")])
+    path.unlink()                                              # without a .plan the .waypoints rule
+    with pytest.raises(MissionInputError, match="no vehicle for d2"):
+        upload_missions(outdir, [Target("d1", "tcp:127.0.0.1:1")])
