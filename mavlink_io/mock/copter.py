@@ -120,6 +120,7 @@ class MockCopter:
         self.speed_m_s = self.config.speed_m_s
         self.nav: _Nav | None = None
         self.current_seq = 0
+        self.mission_complete = False
         self.hold_target: tuple[float, float, float] | None = None
         self._failsafe = False
         self._pending_reboot = False
@@ -305,8 +306,11 @@ class MockCopter:
         return 1 if self.config.item0_is_home else 0
 
     def _start_mission(self, now: float, seq: int | None = None) -> None:
-        start = seq if seq is not None else max(self.current_seq, self._first_item())
-        self._begin_item(start, now)
+        """Resumes at the current item, or restarts a completed mission from its first item."""
+        if seq is None:
+            seq = self._first_item() if self.mission_complete else max(self.current_seq, self._first_item())
+        self.mission_complete = False
+        self._begin_item(seq, now)
 
     def _begin_item(self, seq: int, now: float) -> None:
         self.current_seq = seq
@@ -326,6 +330,10 @@ class MockCopter:
 
     def _reached(self, seq: int) -> None:
         self._out.append(mavlink.MAVLink_mission_item_reached_message(seq))
+
+    def _complete(self) -> None:
+        self.nav = None
+        self.mission_complete = True
 
     def _disarm(self, text: str) -> None:
         self.armed = False
@@ -415,7 +423,7 @@ class MockCopter:
         if nxt < len(self.mission):
             self._begin_item(nxt, now)
         else:  # mission complete: stop at the last target and loiter there
-            self.nav = None
+            self._complete()
             self.hold_target = nav.target or (self.body.north_m, self.body.east_m, self.body.up_m)
 
     def _fly_mission(self, dt: float, now: float) -> None:
@@ -423,7 +431,7 @@ class MockCopter:
         nav = self.nav
         items = self.mission
         if nav.seq >= len(items):
-            self.nav = None
+            self._complete()
             return
         item = items[nav.seq]
         cmd = item.command
@@ -443,14 +451,14 @@ class MockCopter:
         if cmd == MavCmd.NAV_RETURN_TO_LAUNCH:
             if self._fly_rtl(dt, now):
                 self._reached(nav.seq)
-                self.nav = None
+                self._complete()
             return
         if cmd == MavCmd.NAV_LAND:
             if nav.target is None:
                 nav.target = self._item_target(item)
             if self._fly_land(dt, now, nav.target[:2]):
                 self._reached(nav.seq)
-                self.nav = None
+                self._complete()
             return
         if not (MavCmd.NAV_WAYPOINT <= cmd <= MavCmd.NAV_TAKEOFF):
             self._reached(nav.seq)  # other DO_ / CONDITION_ items: nothing to fly

@@ -99,6 +99,10 @@ def test_flies_mission_reporting_each_item_and_lands():
     # NAV_LAND at 0/0 lands where the copter is: at the loiter point
     assert copter.body.up_m == 0.0 and abs(copter.body.north_m - 30) < 0.1 and abs(copter.body.east_m - 30) < 0.1
     assert state.lat_deg == pytest.approx(Geo(cfg.home_lat_deg, cfg.home_lon_deg).to_latlon(30, 30)[0], abs=1e-6)
+    # arming again restarts the completed mission from its first item (the takeoff)
+    assert command(ground, link, MavCmd.COMPONENT_ARM_DISARM, 1).error is None
+    link.run_for(2.0)
+    assert tracker.state(1).mission_seq == 1 and copter.body.up_m > 2.0
 
 
 @pytest.mark.parametrize("command_supported", [True, False])

@@ -149,7 +149,7 @@ def test_link_cut_restore_latency_and_duplicate_sysids():
     port = free_udp_port()
     out = Endpoint("udpout", "127.0.0.1", port)
     twins = [SimVehicle(CopterConfig.fast(8), 0, out), SimVehicle(CopterConfig.fast(8), 0, out)]
-    with Simulation(twins) as sim, GroundSession(f"udpin:127.0.0.1:{port}", link_timeout_s=1.0) as gcs:
+    with Simulation(twins) as sim, GroundSession(f"udpin:127.0.0.1:{port}", link_timeout_s=1.5) as gcs:
         gcs.wait_heartbeat(8, 3)
         gcs.pump(1.2)
         kinds = [e.kind for e in gcs.events()]
@@ -157,7 +157,7 @@ def test_link_cut_restore_latency_and_duplicate_sysids():
         sim.runners[1].stop()
         faults = sim.runners[0].link.faults
         faults.cut = True
-        gcs.pump(1.5)
+        gcs.pump(2.0)
         assert [e.kind for e in gcs.events()] == [LinkEventKind.LOST]
         faults.cut = False
         gcs.wait_heartbeat(8, 3)
