@@ -26,6 +26,7 @@ class CriticalKind(enum.Enum):
     KERNEL = "kernel"  # sees the whole floor (star-shaped floors)
     COVER = "cover"  # added for a region no other critical point sees
     START = "start"  # the user's start position
+    VIA = "via"  # a corner of the flyable space, joining critical points no straight flight joins
 
 
 @dataclass(frozen=True)

@@ -47,7 +47,7 @@ def plan_single_drone(
             f"no plan: {sum(g.area for g in unseen):.2f} m2 of the floor (e.g. near {c.x:.2f},{c.y:.2f}) "
             f"is seen from none of the flyable positions tried (a door narrower than {2 * clearance_m:.2f} m?)"
         )
-    gv = visibility_graph(tuple(cps), flyable)
+    cps, gv = visibility_graph(tuple(cps), flyable)
     if floor.holes:
         raise NoPlanError(
             f"no single-drone plan: the floor has {len(floor.holes)} hole(s), and the shadow behind a hole never disappears"
@@ -56,4 +56,4 @@ def plan_single_drone(
     starts = [0] if start is not None else list(gv.nodes)
     result = search(gs, starts)
     pts = tuple(gv.nodes[i]["point"].xy for i in result.path)
-    return SingleDronePlan(pts, result.length_m, tuple(cps), gv, result, flyable)
+    return SingleDronePlan(pts, result.length_m, cps, gv, result, flyable)

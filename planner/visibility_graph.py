@@ -9,11 +9,12 @@ import math
 import networkx as nx
 import shapely
 
-from planner.critical_points import CriticalPoint
+from planner.critical_points import CriticalKind, CriticalPoint
+
+VIA_MARGIN_M = 0.03
 
 
-def visibility_graph(points: tuple[CriticalPoint, ...], flyable) -> nx.Graph:
-    """Nodes 0..n-1 carry `point`; edges carry `weight` (metres)."""
+def _straight_graph(points: tuple[CriticalPoint, ...], flyable) -> nx.Graph:
     g = nx.Graph()
     for i, p in enumerate(points):
         g.add_node(i, point=p)
@@ -37,3 +38,46 @@ def edges_cross_walls(g: nx.Graph, free) -> list[tuple[int, int]]:
         if not free.covers(seg):
             bad.append((i, j))
     return bad
+
+
+def visibility_graph(points: tuple[CriticalPoint, ...], flyable) -> tuple[tuple[CriticalPoint, ...], nx.Graph]:
+    """G_v over `points` (all in the connected region `flyable`), made connected.
+
+    Nodes 0..n-1 carry `point`; edges carry `weight` (metres). Where no straight flyable
+    segment joins two parts of the graph (a passage barely wider than the drone), corners of
+    the flyable space on the shortest flyable route between them are added as VIA points.
+    Returns the (possibly extended) points and the graph.
+    """
+    g = _straight_graph(points, flyable)
+    if len(points) < 2 or nx.is_connected(g):
+        return points, g
+    via = _flyable_corners(flyable)
+    allpts = points + via
+    h = _straight_graph(allpts, flyable)
+    comps = list(nx.connected_components(g))
+    main = comps[0]
+    used: set[int] = set()
+    for other in comps[1:]:
+        dist, path = nx.multi_source_dijkstra(h, set(other), weight="weight")
+        best = min((n for n in main if n in path), key=dist.__getitem__, default=None)
+        if best is not None:
+            used.update(i for i in path[best] if i >= len(points))
+    extended = points + tuple(allpts[i] for i in sorted(used))
+    return extended, _straight_graph(extended, flyable)
+
+
+def _flyable_corners(flyable) -> tuple[CriticalPoint, ...]:
+    """Reflex corners of the flyable space shrunk by a small margin (where shortest routes bend)."""
+    inner = flyable.buffer(-VIA_MARGIN_M, quad_segs=2)
+    out = []
+    for part in shapely.get_parts(inner):
+        for ring in [part.exterior, *part.interiors]:
+            pts = list(ring.coords)[:-1]
+            ccw = ring.is_ccw
+            n = len(pts)
+            for k in range(n):
+                (ax, ay), (bx, by), (cx, cy) = pts[k - 1], pts[k], pts[(k + 1) % n]
+                cross = (bx - ax) * (cy - by) - (by - ay) * (cx - bx)
+                if (cross < 0) == ccw:  # turning away from the interior
+                    out.append(CriticalPoint(bx, by, CriticalKind.VIA))
+    return tuple(out)

@@ -1,0 +1,87 @@
+"""Plan (and verify) every floor in a folder; print per-floor results and a summary.
+
+    python benchmarks/plan_floors.py [FOLDER ...] [--time-limit S] [--limit N] [--no-verify]
+
+FOLDER defaults to ../shared/floorplans/houseexpo. Targets (2 cores): median planning time
+<= 1 s, p95 <= 10 s, no floor over 60 s, and every plan called clearing verifies.
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import sys
+import time
+from pathlib import Path
+
+from planner.errors import NoPlanError, PlannerError, PlanningTimeout
+from planner.floorplan import load_floor
+from planner.planning import PlanOptions, make_plan
+from planner.verifier import verify_plan
+
+
+def percentile(values: list[float], q: float) -> float:
+    values = sorted(values)
+    if not values:
+        return float("nan")
+    k = min(len(values) - 1, max(0, round(q * (len(values) - 1))))
+    return values[k]
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("folders", nargs="*", default=[str(Path(__file__).resolve().parents[1] / ".." / "shared" / "floorplans" / "houseexpo")])
+    ap.add_argument("--time-limit", type=float, default=60.0)
+    ap.add_argument("--limit", type=int, default=0, help="only the first N floors of each folder")
+    ap.add_argument("--no-verify", action="store_true")
+    args = ap.parse_args()
+    rows = []
+    print(f"{'floor':<36} {'result':<10} {'plan_s':>7} {'path_m':>7} {'verify_s':>8} verified")
+    for folder in args.folders:
+        files = sorted(Path(folder).glob("*.json"))
+        if args.limit:
+            files = files[: args.limit]
+        for f in files:
+            floor = load_floor(f)
+            t0 = time.perf_counter()
+            verified, path_m, vt = None, float("nan"), float("nan")
+            try:
+                outcome = make_plan(floor, PlanOptions(time_limit_s=args.time_limit))
+                result = "solved"
+                path_m = outcome.plan.stats["path_length_m"]
+            except NoPlanError:
+                result = "no-plan"
+            except PlanningTimeout:
+                result = "timeout"
+            except PlannerError as exc:
+                result = "error"
+                print(f"  {f.name}: {exc}", file=sys.stderr)
+            plan_s = time.perf_counter() - t0
+            if result == "solved" and not args.no_verify:
+                t1 = time.perf_counter()
+                verified = verify_plan(outcome.plan).cleared
+                vt = time.perf_counter() - t1
+            rows.append((f.stem, result, plan_s, path_m, vt, verified))
+            print(f"{f.stem[:36]:<36} {result:<10} {plan_s:7.2f} {path_m:7.2f} {vt:8.2f} {verified}", flush=True)
+    times = [r[2] for r in rows]
+    solved = [r for r in rows if r[1] == "solved"]
+    print()
+    print(f"floors {len(rows)}: solved with one drone {len(solved)}, no single-drone plan "
+          f"{sum(r[1] == 'no-plan' for r in rows)}, timeout {sum(r[1] == 'timeout' for r in rows)}, "
+          f"error {sum(r[1] == 'error' for r in rows)}")
+    print(f"planning time s: median {statistics.median(times):.3f}, p95 {percentile(times, 0.95):.3f}, "
+          f"max {max(times):.3f}")
+    if not args.no_verify:
+        bad = [r[0] for r in solved if not r[5]]
+        vts = [r[4] for r in solved]
+        print(f"verified {len(solved) - len(bad)}/{len(solved)} solved plans"
+              + (f"; FAILED: {', '.join(bad)}" if bad else "")
+              + (f"; verify time s median {statistics.median(vts):.3f} max {max(vts):.3f}" if vts else ""))
+    lengths = [r[3] for r in solved]
+    if lengths:
+        print(f"path length m (solved): median {statistics.median(lengths):.2f}, max {max(lengths):.2f}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
