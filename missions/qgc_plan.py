@@ -14,6 +14,7 @@ from pathlib import Path
 from mavlink_io.enums import MavType
 from mavlink_io.mission_item import MissionItem
 from missions.errors import MissionInputError
+from missions.json_lines import Path as JsonPath, line_of, value_lines
 from missions.items import Home, Item, ItemError, Position, file_frame, int_frame, item_from_wire
 from missions.mission import Firmware, Mission
 
@@ -90,11 +91,12 @@ def write_qgc_plan(plan: QgcPlan, path: str | Path) -> Path:
 class _Reader:
     """Walks a decoded document, naming the JSON path of whatever is wrong."""
 
-    def __init__(self, source: str):
+    def __init__(self, source: str, lines: dict[JsonPath, int]):
         self.source = source
+        self.lines = lines
 
     def fail(self, field: str, message: str):
-        raise MissionInputError(message, source=self.source, field=field)
+        raise MissionInputError(message, source=self.source, line=line_of(self.lines, field), field=field)
 
     def get(self, obj, key, field: str, kind):
         if not isinstance(obj, dict) or key not in obj:
@@ -121,9 +123,10 @@ class _Reader:
         return out
 
 
-def plan_from_document(doc, *, source: str, drone: str) -> QgcPlan:
-    """Parse a decoded `.plan` document; MissionInputError names the JSON path of the fault."""
-    r = _Reader(source)
+def plan_from_document(doc, *, source: str, drone: str, lines: dict[JsonPath, int] | None = None) -> QgcPlan:
+    """Parse a decoded `.plan` document; MissionInputError names the JSON path of the fault
+    (and its line, given the `value_lines` of the text)."""
+    r = _Reader(source, lines or {})
     if r.get(doc, "fileType", "fileType", str) != "Plan":
         r.fail("fileType", f"expected 'Plan', got {doc['fileType']!r}")
     if r.get(doc, "version", "version", int) != 1:
@@ -178,7 +181,8 @@ def read_qgc_plan(path: str | Path, *, drone: str | None = None) -> QgcPlan:
     """Read a `.plan` file; the drone id defaults to the file's stem."""
     path = Path(path)
     try:
-        doc = json.loads(path.read_text())
+        text = path.read_text()
+        doc = json.loads(text)
     except OSError as exc:
         raise MissionInputError(f"cannot read: {exc.strerror}", source=str(path)) from None
     except UnicodeDecodeError as exc:
@@ -186,4 +190,4 @@ def read_qgc_plan(path: str | Path, *, drone: str | None = None) -> QgcPlan:
     except json.JSONDecodeError as exc:
         raise MissionInputError(f"not JSON: {exc.msg} (column {exc.colno})", source=str(path),
                                 line=exc.lineno) from None
-    return plan_from_document(doc, source=str(path), drone=drone or path.stem)
+    return plan_from_document(doc, source=str(path), drone=drone or path.stem, lines=value_lines(text))

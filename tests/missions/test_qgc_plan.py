@@ -62,21 +62,23 @@ def _bad(tmp_path, qgc, edit):
     return path
 
 
-@pytest.mark.parametrize("edit, field", [
-    (lambda d: d.update(fileType="Mission"), "fileType"),
-    (lambda d: d["mission"].update(firmwareType=0), "mission.firmwareType"),
-    (lambda d: d["mission"]["items"][2].update(command=183), "mission.items[2].command"),
-    (lambda d: d["mission"]["items"][2]["params"].__setitem__(4, "47"), "mission.items[2].params[4]"),
-    (lambda d: d["mission"]["items"][0]["params"].__setitem__(0, 15), "mission.items[0].params[0]"),
-    (lambda d: d["mission"]["items"][3].update(type="ComplexItem"), "mission.items[3].type"),
-    (lambda d: d["mission"].pop("plannedHomePosition"), "mission.plannedHomePosition"),
+@pytest.mark.parametrize("edit, field, on_line", [
+    (lambda d: d.update(fileType="Mission"), "fileType", '"fileType": "Mission"'),
+    (lambda d: d["mission"].update(firmwareType=0), "mission.firmwareType", '"firmwareType": 0'),
+    (lambda d: d["mission"]["items"][2].update(command=183), "mission.items[2].command", '"command": 183'),
+    (lambda d: d["mission"]["items"][2]["params"].__setitem__(4, "47"), "mission.items[2].params[4]", '"47"'),
+    (lambda d: d["mission"]["items"][0]["params"].__setitem__(0, 15), "mission.items[0].params[0]", "15"),
+    (lambda d: d["mission"]["items"][3].update(type="ComplexItem"), "mission.items[3].type", '"ComplexItem"'),
+    (lambda d: d["mission"].pop("plannedHomePosition"), "mission.plannedHomePosition", '"mission": {'),
 ])
-def test_errors_name_the_field(qgc, tmp_path, edit, field):
+def test_errors_name_the_line_and_field(qgc, tmp_path, edit, field, on_line):
     path = _bad(tmp_path, qgc, edit)
     with pytest.raises(MissionInputError) as err:
         read_qgc_plan(path)
-    assert str(err.value).startswith(f"{path}: field {field}: ")
-    assert err.value.exit_code == 2
+    line = err.value.line
+    assert str(err.value).startswith(f"{path}:{line}: field {field}: ")
+    assert err.value.exit_code == 2 and err.value.field == field
+    assert on_line in path.read_text().splitlines()[line - 1]
 
 
 def test_json_syntax_error_names_the_line(tmp_path):
