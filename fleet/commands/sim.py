@@ -35,6 +35,8 @@ def register(subparsers) -> None:
     p.add_argument("--out", metavar="udp:HOST:PORT", help="also send each vehicle's stream to this UDP port")
     p.add_argument("--instance", type=int, metavar="I", help="start one vehicle alone as SITL instance I")
     p.add_argument("--sysid", type=int, metavar="S", help="with --instance: its system id (default I+1)")
+    p.add_argument("--firmware", choices=["ardupilot", "px4"], default="ardupilot",
+                   help="behave like ArduCopter (default) or PX4 on the wire")
     p.add_argument("--fast", action="store_true",
                    help="turn ArduCopter realism off (no boot delays, no home item, no legacy requests)")
     p.add_argument("--duration", type=float, metavar="SECONDS", help="stop after this many real seconds")
@@ -78,7 +80,12 @@ def vehicles_from_args(args: argparse.Namespace) -> list[SimVehicle]:
     vehicles = []
     for instance, sysid in slots:
         hlat, hlon = geo.to_latlon(0.0, instance * args.spacing)
-        make = CopterConfig.fast if args.fast else (lambda sysid, **kw: CopterConfig(sysid=sysid, **kw))
+        if args.firmware == "px4":
+            make = CopterConfig.px4
+        elif args.fast:
+            make = CopterConfig.fast
+        else:
+            make = lambda sysid, **kw: CopterConfig(sysid=sysid, **kw)  # noqa: E731
         cfg = make(sysid, home_lat_deg=hlat, home_lon_deg=hlon, home_alt_msl_m=alt)
         vehicles.append(SimVehicle(cfg, sitl_port(instance), out))
     return vehicles

@@ -10,7 +10,11 @@ on the ground, missions flown kinematically with MISSION_ITEM_REACHED per item.
 Faults: `stop_heartbeats`, `reboot`, `refuse_missions`, `battery_failsafe`; link faults are
 the transport's (see `memory.LossyWire` and `runner`).
 
-Mission items: ArduPilot numbering, item 0 is home and flying starts at item 1. DO_* items
+`CopterConfig.px4()` speaks PX4 instead: autopilot PX4, main/sub modes on the wire (AUTO.MISSION,
+AUTO.LOITER, AUTO.RTL, AUTO.LAND, and OFFBOARD for what ArduCopter calls GUIDED), item 0 a real
+item, _INT requests and atomic uploads.
+
+Mission items: with `item0_is_home` (ArduPilot) item 0 is home and flying starts at item 1. DO_* items
 take effect and are reached at once. NAV_LOITER_UNLIM is reported reached on arrival and holds
 until the current item is moved past it (DO_SET_MISSION_CURRENT or MISSION_SET_CURRENT).
 """
@@ -21,11 +25,11 @@ from dataclasses import dataclass, field
 
 from mavlink_io.codec import Message, mavlink
 from mavlink_io.command import Command, CommandServer
-from mavlink_io.enums import (CopterMode, MavAutopilot, MavModeFlag, MavResult, MavSeverity,
-                              MavState, MavType)
+from mavlink_io.enums import CopterMode, MavModeFlag, MavResult, MavSeverity, MavState, MavType
 from mavlink_io.heartbeat import HeartbeatEmitter
 from mavlink_io.mission import MissionServer, ServerQuirks
 from mavlink_io.mission_item import MavCmd, MissionItem, MissionType
+from mavlink_io.mock.flavours import FLAVOURS
 from mavlink_io.mock.flight import Body, Geo
 
 # Default stream rates (Hz) by message id.
@@ -49,6 +53,7 @@ class CopterConfig:
 
     sysid: int = 1
     compid: int = 1
+    firmware: str = "ardupilot"  # or "px4": PX4 modes on the wire
     home_lat_deg: float = -35.363262
     home_lon_deg: float = 149.165237
     home_alt_msl_m: float = 584.0
@@ -81,6 +86,11 @@ class CopterConfig:
         base.update(changes)
         return cls(sysid=sysid, **base)
 
+    @classmethod
+    def px4(cls, sysid: int = 1, **changes) -> "CopterConfig":
+        """PX4's observable behaviour: item 0 is a real item, _INT requests, atomic uploads."""
+        return cls.fast(sysid, **{"firmware": "px4", "position_ready_after_s": 3.0, **changes})
+
 
 @dataclass
 class _Nav:
@@ -96,6 +106,7 @@ class _Nav:
 class MockCopter:
     def __init__(self, config: CopterConfig, now: float):
         self.config = config
+        self.flavour = FLAVOURS[config.firmware]
         self.geo = Geo(config.home_lat_deg, config.home_lon_deg)
         self.heartbeat = HeartbeatEmitter(self._heartbeat_msg)
         quirks = ServerQuirks(config.legacy_mission_requests, config.item0_is_home,
@@ -177,7 +188,9 @@ class MockCopter:
             handler(self, msg, now)
 
     def _on_set_mode(self, msg: Message, now: float) -> None:
-        self._change_mode(msg.custom_mode, now)
+        mode = self.flavour.mode_from(msg.custom_mode)
+        if mode is not None:
+            self._change_mode(mode, now)
 
     def _on_request_data_stream(self, msg: Message, now: float) -> None:
         ids = _DATA_STREAMS.get(msg.req_stream_id, tuple(DEFAULT_RATES_HZ) if msg.req_stream_id == 0 else ())
@@ -215,7 +228,7 @@ class MockCopter:
         if self.armed:
             return MavResult.ACCEPTED
         if not self.position_ready:
-            self._text("PreArm: Need Position Estimate", MavSeverity.CRITICAL)
+            self._text(self.flavour.prearm_text, MavSeverity.CRITICAL)
             return MavResult.FAILED
         if self.mode not in _ARMABLE and not (self.mode == CopterMode.AUTO and self.config.allow_arming_in_auto):
             self._text("Arm: Mode not armable", MavSeverity.CRITICAL)
@@ -228,7 +241,8 @@ class MockCopter:
         return MavResult.ACCEPTED
 
     def _cmd_set_mode(self, cmd: Command, now: float) -> int:
-        return self._change_mode(int(cmd.params[1]), now)
+        mode = self.flavour.mode_from(int(cmd.params[1]))
+        return MavResult.DENIED if mode is None else self._change_mode(mode, now)
 
     def _cmd_takeoff(self, cmd: Command, now: float) -> int:
         if self.mode != CopterMode.GUIDED or not self.armed or not self.landed:
@@ -284,11 +298,7 @@ class MockCopter:
 
     # --- modes and mission ------------------------------------------------------------------
 
-    def _change_mode(self, custom_mode: int, now: float) -> int:
-        try:
-            mode = CopterMode(custom_mode)
-        except ValueError:
-            return MavResult.DENIED
+    def _change_mode(self, mode: CopterMode, now: float) -> int:
         if mode not in (CopterMode.GUIDED, CopterMode.AUTO, CopterMode.LOITER, CopterMode.RTL,
                         CopterMode.LAND, CopterMode.STABILIZE):
             return MavResult.UNSUPPORTED
@@ -498,8 +508,8 @@ class MockCopter:
             status = MavState.ACTIVE
         else:
             status = MavState.STANDBY if self.position_ready else MavState.BOOT
-        return mavlink.MAVLink_heartbeat_message(MavType.QUADROTOR, MavAutopilot.ARDUPILOTMEGA,
-                                                 int(base), int(self.mode), int(status), 3)
+        return mavlink.MAVLink_heartbeat_message(MavType.QUADROTOR, self.flavour.autopilot, int(base),
+                                                 self.flavour.custom_mode(self.mode), int(status), 3)
 
     def _stream_msg(self, msg_id: int) -> Message:
         c = self.config

@@ -1,0 +1,49 @@
+"""How the mock names its flight modes on the wire: ArduCopter custom modes or PX4 main/sub
+modes. Internally the mock always uses `CopterMode`."""
+
+from __future__ import annotations
+
+from mavlink_io.enums import CopterMode, MavAutopilot, Px4AutoSubMode, Px4MainMode
+
+
+class ArduCopterFlavour:
+    name = "ardupilot"
+    autopilot = MavAutopilot.ARDUPILOTMEGA
+    prearm_text = "PreArm: Need Position Estimate"
+
+    def custom_mode(self, mode: CopterMode) -> int:
+        return int(mode)
+
+    def mode_from(self, custom_mode: int) -> CopterMode | None:
+        try:
+            return CopterMode(custom_mode)
+        except ValueError:
+            return None
+
+
+def _px4(main: Px4MainMode, sub: int = 0) -> int:
+    return (int(main) << 16) | (int(sub) << 24)
+
+
+class Px4Flavour:
+    name = "px4"
+    autopilot = MavAutopilot.PX4
+    prearm_text = "Arming denied: Resolve system health failures first"
+    _TO_PX4 = {
+        CopterMode.STABILIZE: _px4(Px4MainMode.STABILIZED),
+        CopterMode.GUIDED: _px4(Px4MainMode.OFFBOARD),
+        CopterMode.AUTO: _px4(Px4MainMode.AUTO, Px4AutoSubMode.MISSION),
+        CopterMode.LOITER: _px4(Px4MainMode.AUTO, Px4AutoSubMode.LOITER),
+        CopterMode.RTL: _px4(Px4MainMode.AUTO, Px4AutoSubMode.RTL),
+        CopterMode.LAND: _px4(Px4MainMode.AUTO, Px4AutoSubMode.LAND),
+    }
+    _FROM_PX4 = {v: k for k, v in _TO_PX4.items()}
+
+    def custom_mode(self, mode: CopterMode) -> int:
+        return self._TO_PX4[mode]
+
+    def mode_from(self, custom_mode: int) -> CopterMode | None:
+        return self._FROM_PX4.get(custom_mode & 0xFFFF0000)
+
+
+FLAVOURS = {"ardupilot": ArduCopterFlavour(), "px4": Px4Flavour()}
