@@ -13,6 +13,7 @@ from pathlib import Path
 
 from missions.errors import MissionInputError
 from missions.geodesy import GeoOrigin
+from missions.json_lines import Path as JsonPath, line_of, value_lines
 from missions.mission import End, Firmware
 from planner.plan_file import WaitFor
 
@@ -98,10 +99,14 @@ class MissionMap:
         }
 
 
-def mission_map_from_json(data: dict, source: str = FILENAME) -> MissionMap:
-    """Parse a decoded mission map; MissionInputError names the bad field."""
+def mission_map_from_json(data: dict, source: str = FILENAME,
+                          lines: dict[JsonPath, int] | None = None) -> MissionMap:
+    """Parse a decoded mission map; MissionInputError names the bad field (and its line, given
+    the `value_lines` of the text)."""
+    lines = lines or {}
     if not isinstance(data, dict) or data.get("format") != FORMAT:
-        raise MissionInputError(f"not a {FORMAT} file", source=source, field="format")
+        raise MissionInputError(f"not a {FORMAT} file", source=source, line=line_of(lines, "format"),
+                                field="format")
     field = "format"
     try:
         field = "firmware"
@@ -127,7 +132,8 @@ def mission_map_from_json(data: dict, source: str = FILENAME) -> MissionMap:
                 holds, int(d["end_seq"]), str(d["files"]["waypoints"]), str(d["files"]["plan"]),
             ))
     except (KeyError, TypeError, ValueError) as exc:
-        raise MissionInputError(f"malformed: {type(exc).__name__} {exc}", source=source, field=field) from None
+        raise MissionInputError(f"malformed: {type(exc).__name__} {exc}", source=source,
+                                line=line_of(lines, field), field=field) from None
     return MissionMap(firmware, end, origin, altitude_m, speed_m_s, tuple(drones))
 
 
@@ -138,9 +144,10 @@ def write_mission_map(mission_map: MissionMap, path: str | Path) -> None:
 def read_mission_map(path: str | Path) -> MissionMap:
     path = Path(path)
     try:
-        data = json.loads(path.read_text())
+        text = path.read_text()
+        data = json.loads(text)
     except OSError as exc:
         raise MissionInputError(f"cannot read: {exc.strerror}", source=str(path)) from None
     except ValueError as exc:
         raise MissionInputError(f"not JSON: {exc}", source=str(path), line=getattr(exc, "lineno", None)) from None
-    return mission_map_from_json(data, str(path))
+    return mission_map_from_json(data, str(path), value_lines(text))

@@ -62,3 +62,13 @@ def test_fleet_missions_command(make_plan, tmp_path, capsys):
     assert read_mission_map(out / "missions" / "mission_map.json").firmware is Firmware.PX4
     assert main(["missions", str(tmp_path / "plan.json"), "--origin", "47.39", "-o", str(out)]) == 2
     assert "field --origin" in capsys.readouterr().err
+
+
+def test_mission_map_errors_name_line_and_field(plan, tmp_path):
+    write_missions(plan, tmp_path)
+    path = tmp_path / "missions" / "mission_map.json"
+    path.write_text(path.read_text().replace('"end": "hold"', '"end": "loop"'))
+    with pytest.raises(MissionInputError) as err:
+        read_mission_map(path)
+    assert err.value.field == "end" and '"end": "loop"' in path.read_text().splitlines()[err.value.line - 1]
+    assert str(err.value).startswith(f"{path}:{err.value.line}: field end: ")
