@@ -166,10 +166,9 @@ def _opt(v, scale):
 class Tracker:
     """Vehicle state of every non-GCS system heard on one link."""
 
-    def __init__(self, link_timeout_s: float = 3.5, *, keep_compids: frozenset[int] | None = None):
+    def __init__(self, link_timeout_s: float = 3.5):
         self.link = LinkMonitor(link_timeout_s)
         self._tracks: dict[tuple[int, int], _Track] = {}
-        self._keep = keep_compids
 
     def handle(self, msg: Message, now: float, origin: Hashable = None) -> None:
         handler = _HANDLERS.get(msg._type)
@@ -180,8 +179,6 @@ class Tracker:
         track = self._tracks.get(key)
         if track is None:
             if msg._type != "HEARTBEAT" or msg.type == MavType.GCS:
-                return
-            if self._keep is not None and key[1] not in self._keep:
                 return
             track = self._tracks[key] = _Track(*key)
         if msg._type == "HEARTBEAT":

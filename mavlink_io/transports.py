@@ -31,11 +31,6 @@ class Endpoint:
     device: str = ""
     baud: int = 57600
 
-    def __str__(self) -> str:
-        if self.kind == "serial":
-            return f"{self.device}:{self.baud}"
-        return f"{self.kind}:{self.host}:{self.port}"
-
 
 _ALIASES = {"udpin": "udpin", "udpout": "udpout", "tcp": "tcp", "tcpin": "tcpin"}
 

@@ -74,11 +74,10 @@ class VehicleRunner:
         """Runs `fn(copter, now)` in the vehicle's thread at its next step."""
         self._calls.put(fn)
 
-    def run(self, stop: threading.Event | None = None) -> None:
-        """Serves until `stop` (or `self.stop()`) is set."""
-        stop = stop or self._stop
+    def run(self) -> None:
+        """Serves until `stop()`."""
         try:
-            while not stop.is_set() and not self._stop.is_set():
+            while not self._stop.is_set():
                 while not self._calls.empty():
                     self._calls.get()(self.copter, self.link.clock())
                 self.link.step(0.05 * self.link.speedup)

@@ -179,6 +179,9 @@ def test_round_trip_under_loss_reordering_and_duplicates(seed):
     dn = ground.add(MissionDownload(VEHICLE, timeouts=t, own_sysid=255))
     assert link.run_until(lambda: dn.done, until_s=1200) and dn.error is None
     assert dn.result == items
+    sent = sum(w.sent for w in link.wires.values())
+    lost = sum(w.lost for w in link.wires.values())
+    assert 0.15 * sent < lost < 0.3 * sent  # the loss really happened
 
 
 @pytest.mark.parametrize("legacy", [False, True])
