@@ -22,8 +22,9 @@ from mavlink_io.transports import parse_connection
 from missions.compare import mission_differences
 from missions.errors import MissionInputError
 from missions.export import MISSIONS_DIR
+from missions.items import Land, LoiterUnlimited, ReturnToLaunch, Waypoint
 from missions.mission import Firmware, Mission
-from missions.mission_map import FILENAME as MAP_FILENAME, MissionMap, read_mission_map
+from missions.mission_map import FILENAME as MAP_FILENAME, DroneMap, MissionMap, read_mission_map
 from missions.qgc_plan import read_qgc_plan
 from missions.wpl import read_wpl
 
@@ -64,6 +65,7 @@ def load_missions(outdir: str | Path) -> tuple[MissionMap, dict[str, Mission]]:
             raise MissionInputError(
                 f"holds {len(mission.to_wire())} vehicle items but {MAP_FILENAME} says "
                 f"{entry.mission_count}: rewrite both with `fleet missions`", source=str(path))
+        _check_structure(mission, entry, str(path))
         plan_path = mdir / entry.plan_file
         if plan_path.exists():
             checked = read_qgc_plan(plan_path, drone=entry.drone).mission
@@ -73,6 +75,19 @@ def load_missions(outdir: str | Path) -> tuple[MissionMap, dict[str, Mission]]:
                     "then rewrite both with `fleet missions` (or remove the .plan)", source=str(plan_path))
         missions[entry.drone] = mission
     return mission_map, missions
+
+
+def _check_structure(mission: Mission, entry: DroneMap, source: str) -> None:
+    """The map's seq numbers still point at the items they name (the fleet manager relies on it)."""
+    items = mission.vehicle_items
+    expect = [(seq, Waypoint, f"reach_seq[{k}]") for k, seq in enumerate(entry.reach_seq)]
+    expect += [(h.seq, LoiterUnlimited, f"holds[{i}].seq") for i, h in enumerate(entry.holds)]
+    expect.append((entry.end_seq, (LoiterUnlimited, Land, ReturnToLaunch), "end_seq"))
+    for seq, kind, name in expect:
+        if not (0 <= seq < len(items) and isinstance(items[seq], kind)):
+            found = type(items[seq]).__name__ if 0 <= seq < len(items) else "nothing"
+            raise MissionInputError(f"item {seq} is {found}, but {MAP_FILENAME} {entry.drone}.{name} "
+                                    "says otherwise: rewrite both with `fleet missions`", source=source)
 
 
 def check_targets(mission_map: MissionMap, targets: Sequence[Target]) -> None:

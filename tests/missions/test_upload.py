@@ -237,3 +237,16 @@ def test_plan_file_edited_apart_from_the_waypoints_is_refused(outdir):
     path.unlink()                                              # without a .plan the .waypoints rule
     with pytest.raises(MissionInputError, match="no vehicle for d2"):
         upload_missions(outdir, [Target("d1", "tcp:127.0.0.1:1")])
+
+
+def test_waypoints_reordered_against_the_map_are_refused(outdir):
+    path = outdir / "missions" / "d1.waypoints"
+    lines = path.read_text().splitlines()
+    # swap the hold (row 5) and the waypoint after it (row 6), renumbering INDEX
+    a, b = lines[6].split("\t"), lines[7].split("\t")
+    a[0], b[0] = b[0], a[0]
+    lines[6], lines[7] = "\t".join(b), "\t".join(a)
+    path.write_text("\n".join(lines) + "\n")
+    (outdir / "missions" / "d1.plan").unlink()
+    with pytest.raises(MissionInputError, match=r"item 6 is LoiterUnlimited, but mission_map.json d1.reach_seq\[2\]"):
+        upload_missions(outdir, [Target("d1", "tcp:127.0.0.1:1"), Target("d2", "tcp:127.0.0.1:2")])
