@@ -16,7 +16,8 @@ def register(subparsers) -> None:
         help="upload OUTDIR/missions to the vehicles and verify them by reading back",
         description="Upload each drone's OUTDIR/missions/<drone>.waypoints (as written by "
         "`fleet missions`) to its vehicle, download it back and compare item by item. Prints one "
-        "line per vehicle; exits 1 if any vehicle failed (its mission is then cleared).",
+        "line per vehicle; exits 1 if any vehicle failed (a vehicle that failed once its upload had "
+        "begun has its mission cleared).",
     )
     p.add_argument("outdir", metavar="OUTDIR", help="directory holding missions/mission_map.json")
     p.add_argument("--vehicle", action="append", default=[], metavar="ID=CONNECTION",
@@ -26,7 +27,8 @@ def register(subparsers) -> None:
     p.add_argument("--sysid", action="append", default=[], metavar="ID=N[,ID=N...]",
                    help="with --connect: each drone's MAVLink system id")
     p.add_argument("--heartbeat-timeout", type=float, default=15.0, metavar="S",
-                   help="seconds to wait for each vehicle's heartbeat (default 15)")
+                   help="seconds to wait for the vehicles' heartbeats, counted from opening all links "
+                   "(default 15)")
     p.add_argument("--retries", type=int, default=5, metavar="N",
                    help="resends of each unanswered mission message before giving up (default 5; "
                    "raise it on lossy radio links)")
