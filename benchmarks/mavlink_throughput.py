@@ -102,8 +102,8 @@ def ingest(packets: list[bytes], vehicles: int) -> None:
 
 def upload(items: int) -> None:
     mission = [MissionItem.at(i, MavCmd.NAV_WAYPOINT, -35.36 + i * 1e-5, 149.16, 10) for i in range(items)]
-    timeouts = MissionTimeouts()
-    for loss in (0.0, 0.2):
+    for loss, timeouts in ((0.0, MissionTimeouts()), (0.2, MissionTimeouts()),
+                           (0.2, MissionTimeouts(item_s=0.05, retries=10))):
         vehicle = SimVehicle(CopterConfig.fast(1), 0)
         with Simulation([vehicle], loss=loss, seed=7) as sim:
             with GroundSession("tcp:127.0.0.1:%d" % sim.runners[0].tcp_address[1]) as gcs:
@@ -115,7 +115,8 @@ def upload(items: int) -> None:
                 except Exception as e:  # a figure, not a test: report the failure
                     outcome = f"failed after {time.perf_counter() - t0:.2f} s: {e}"
                 ok = sim.runners[0].copter.mission == mission
-        print(f"upload {items} items, loss {loss:.0%} each way, retries {timeouts.retries}: {outcome}"
+        print(f"upload {items} items, loss {loss:.0%} each way, item timeout {timeouts.item_s * 1000:.0f} ms,"
+              f" retries {timeouts.retries}: {outcome}"
               f"{'' if ok or 'failed' in outcome else ' (MISMATCH)'}")
 
 

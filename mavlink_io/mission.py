@@ -469,6 +469,9 @@ class MissionServer:
             if self._completed == (src, msg.mission_type, msg.seq + 1):
                 self._ack(src, MavMissionResult.ACCEPTED, msg.mission_type)
             return
+        if msg.seq == len(rx.items) - 1:  # our request was lost and the item resent: ask again
+            self._request(rx, len(rx.items), now)
+            return
         if msg.seq != len(rx.items):
             return
         item = item_from_msg(msg)

@@ -280,3 +280,15 @@ def test_interrupted_upload_atomic_or_not(write_through):
     link.run_for(2.0)
     assert srv.next_deadline() is None  # the vehicle gave up (OPERATION_CANCELLED)
     assert srv.items() == (new[:3] + old[3:] if write_through else old)
+
+
+def test_server_rerequests_when_the_previous_item_comes_again():
+    from mavlink_io.mission import item_to_int_msg
+    srv = plain_server()
+    srv.handle(from_ground(mavlink.MAVLink_mission_count_message(1, 1, 3, 0)), 0.0)
+    srv.poll(0.0)
+    srv.handle(from_ground(item_to_int_msg(waypoints(1)[0], VEHICLE)), 0.1)
+    assert srv.poll(0.1)[0].seq == 1
+    srv.handle(from_ground(item_to_int_msg(waypoints(1)[0], VEHICLE)), 0.15)  # request 1 was lost
+    (again,) = srv.poll(0.15)
+    assert (again.get_type(), again.seq) == ("MISSION_REQUEST_INT", 1)
