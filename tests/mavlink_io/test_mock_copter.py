@@ -211,3 +211,25 @@ def test_px4_flavour_modes_and_item0_flown():
     state = tracker.state(1)
     assert state.mode == "AUTO.MISSION" and state.items_reached == (0, 1)
     assert command(ground, link, MavCmd.DO_SET_MODE, 1, 99 << 16).error.result == MavResult.DENIED
+
+
+@pytest.mark.parametrize("ground_key,accepted", [(bytes(range(32)), True), (None, False), (bytes(32), False)])
+def test_signing_vehicle_in_memory(ground_key, accepted):
+    from mavlink_io.codec import Codec
+    from mavlink_io.errors import MissionTimeout
+    from mavlink_io.signing import ground_signing, vehicle_signing
+    cfg = CopterConfig.fast()
+    copter = MockCopter(cfg, 0.0)
+    tracker = Tracker()
+    ground_codec = Codec(255, 190, signing=None if ground_key is None else ground_signing(ground_key))
+    ground, vehicle, link = pair([copter], vehicle_codec=Codec(1, 1, signing=vehicle_signing(bytes(range(32)))),
+                                 ground_codec=ground_codec)
+    ground.add(tracker)
+    link.run_for(1.5)
+    assert tracker.state(1).link_ok  # telemetry is readable either way
+    up = run(ground, link, MissionUpload(VEHICLE, mission(cfg, [])))
+    if accepted:
+        assert up.error is None and len(copter.mission) == 1 and tracker.state(1).signed
+    else:
+        assert isinstance(up.error, MissionTimeout) and copter.mission == []
+        assert vehicle.codec.rejected_unsigned > 0
