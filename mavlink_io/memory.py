@@ -1,9 +1,11 @@
 """In-memory links for tests and benchmarks: nodes exchange real MAVLink bytes through wires
 that drop, delay, duplicate and reorder, in virtual time.
 
-    a, b = Node(Codec(255, 190)), Node(Codec(1, 1), [vehicle])
-    link = MemoryLink(a, b, LossyWire(random.Random(1), loss=0.2, jitter_s=0.05))
-    a.add(MissionUpload((1, 1), items)); link.run_until(lambda: upload.done, until_s=60)
+    rng = random.Random(1)
+    ground, vehicle = Node(Codec(255, 190)), Node(Codec(1, 1), [MockCopter(CopterConfig(), 0.0)])
+    link = MemoryLink(ground, vehicle, wire=lambda i, j: LossyWire(rng, loss=0.2, jitter_s=0.05))
+    upload = ground.add(MissionUpload((1, 1), items))
+    link.run_until(lambda: upload.done, until_s=60)
 """
 
 from __future__ import annotations
