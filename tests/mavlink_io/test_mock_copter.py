@@ -233,3 +233,36 @@ def test_signing_vehicle_in_memory(ground_key, accepted):
     else:
         assert isinstance(up.error, MissionTimeout) and copter.mission == []
         assert vehicle.codec.rejected_unsigned > 0
+
+
+def test_guided_goto_and_legacy_stream_requests():
+    from mavlink_io_helpers import mavlink
+    copter, tracker, ground, link = setup()
+    command(ground, link, MavCmd.DO_SET_MODE, 1, CopterMode.GUIDED)
+    command(ground, link, MavCmd.COMPONENT_ARM_DISARM, 1)
+    command(ground, link, MavCmd.NAV_TAKEOFF, 0, 0, 0, 0, 0, 0, 6)
+    link.run_for(4)
+    lat, lon = copter.geo.to_latlon(15.0, -5.0)
+
+    class Once:
+        """Sends one message on the next poll."""
+        def __init__(self, msg):
+            self.msg = msg
+        def handle(self, msg, now):
+            pass
+        def poll(self, now):
+            out, self.msg = ([self.msg] if self.msg else []), None
+            return out
+        def next_deadline(self):
+            return float("-inf") if self.msg else None
+
+    ground.add(Once(mavlink.MAVLink_set_position_target_global_int_message(
+        0, 1, 1, 6, 0b110111111000, round(lat * 1e7), round(lon * 1e7), 8.0, 0, 0, 0, 0, 0, 0, 0, 0)))
+    link.run_for(8)
+    assert (copter.body.north_m, copter.body.east_m, copter.body.up_m) == pytest.approx((15.0, -5.0, 8.0), abs=0.01)
+    ground.add(Once(mavlink.MAVLink_request_data_stream_message(1, 1, 2, 0, 0)))  # stop EXTENDED_STATUS
+    link.run_for(0.5)
+    ground.keep_received = True
+    link.run_for(3)
+    kinds = {m.get_type() for m in ground.received}
+    assert "SYS_STATUS" not in kinds and "GLOBAL_POSITION_INT" in kinds
