@@ -27,6 +27,7 @@ from planner.visibility import Walls, ray_hits, visibility_polygon
 MIN_COMPONENT_AREA_M2 = 1e-6
 MIN_STEP_M = 0.01
 EVENT_BRACKET_M = 1e-4
+TANGENT_TOLERANCE_RAD = 0.05
 PROBE_M = 2e-3  # how far into a pocket its gap is probed  # samples this far either side of a visibility event
 GapKey = tuple[int, int, int]  # (viewpoint index, wall vertex index, hidden side +1/-1)
 
@@ -108,13 +109,18 @@ class Space:
         return o, d, np.where(np.isfinite(length), length, 0.0)
 
     def _tangent(self, i: int, j: int) -> bool:
-        """The line from vertex j through vertex i leaves both of i's edges on one side."""
+        """The line from vertex j through vertex i leaves both of i's edges on one side, or
+        nearly so (within TANGENT_TOLERANCE_RAD: near-collinear walls must not hide an event)."""
         a = self.walls.a
         prev_i, next_i = self.neighbours
         u = a[i] - a[j]
         c1 = u[0] * (a[prev_i[i], 1] - a[i, 1]) - u[1] * (a[prev_i[i], 0] - a[i, 0])
         c2 = u[0] * (a[next_i[i], 1] - a[i, 1]) - u[1] * (a[next_i[i], 0] - a[i, 0])
-        return c1 * c2 >= 0
+        if c1 * c2 >= 0:
+            return True
+        sin1 = abs(c1) / (np.hypot(*u) * np.hypot(*(a[prev_i[i]] - a[i])))
+        sin2 = abs(c2) / (np.hypot(*u) * np.hypot(*(a[next_i[i]] - a[i])))
+        return min(sin1, sin2) < np.sin(TANGENT_TOLERANCE_RAD)
 
     def events_along(self, p0: np.ndarray, p1: np.ndarray) -> np.ndarray:
         """Sorted parameters t in (0, 1) where the move p0 -> p1 crosses an event ray."""
@@ -315,35 +321,17 @@ def move_relation(
         sm = shadow(tm)
         return compose(refine(t0, s0, tm, sm), refine(tm, sm, t1, s1))
 
-    # Cut the move at every event (bracketed closely); between events the shadows keep their
-    # structure, so components are matched by their gaps; across an event the union rule is used.
-    cuts = [(0.0, False)]
+    # Sample closely either side of every event; bisect wherever a step is not provably exact.
+    ts = [0.0]
     half = EVENT_BRACKET_M / max(length, 1e-12)
     for te in space.events_along(p0, p1):
-        lo, hi = max(te - half, 0.0), min(te + half, 1.0)
-        if lo > cuts[-1][0]:
-            cuts.append((lo, False))
-        cuts[-1] = (cuts[-1][0], True)  # the interval starting here holds an event
-        if hi < 1.0:
-            cuts.append((hi, False))
-    bounds = [t for t, _ in cuts] + [1.0]
-    samples = [start] + [shadow(t) for t in bounds[1:-1]] + [end]
+        for t in (te - half, te + half):
+            if ts[-1] + 1e-12 < t < 1.0:
+                ts.append(float(t))
+    ts.append(1.0)
+    samples = [start] + [shadow(t) for t in ts[1:-1]] + [end]
     rel: Relation | None = None
-    for k, (t0, has_event) in enumerate(cuts):
-        s0, s1, t1 = samples[k], samples[k + 1], bounds[k + 1]
-        step = None if has_event else match_by_gaps(s0, s1)
-        if step is None:
-            step = refine(t0, s0, t1, s1)
+    for t0, s0, t1, s1 in zip(ts, samples, ts[1:], samples[1:]):
+        step = refine(t0, s0, t1, s1)
         rel = step if rel is None else compose(rel, step)
     return rel
-
-
-def match_by_gaps(before: Shadow, after: Shadow) -> Relation | None:
-    """Identity map between two shadows with the same structure (each component known by its
-    gaps), or None when the structures differ."""
-    if len(before.components) != len(after.components):
-        return None
-    index = {g: j for j, g in enumerate(after.gaps)}
-    if len(index) != len(after.gaps) or not all(before.gaps) or set(before.gaps) != set(index):
-        return None
-    return tuple(1 << index[g] for g in before.gaps)

@@ -12,11 +12,13 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import networkx as nx
+import shapely
 
 from planner.errors import NoPlanError, PlanningTimeout
 from planner.shadows import Relation, Shadow, Space, apply, move_relation, shadow_at
 
 MAX_STATES = 2_000_000
+RECONTAMINATION_M2 = 1e-4
 
 
 @dataclass(frozen=True)
@@ -57,6 +59,16 @@ class SurveillanceGraph:
         return self.relations[(u, v)]
 
 
+    def contaminated_region(self, node: int, mask: int):
+        comps = self.shadow(node).components
+        return shapely.union_all([c for i, c in enumerate(comps) if mask >> i & 1])
+
+    def recontaminates(self, u: int, mask: int, v: int, new_mask: int) -> bool:
+        """True when the move u -> v makes some area contaminated that was clear before."""
+        grown = self.contaminated_region(v, new_mask).difference(self.contaminated_region(u, mask))
+        return grown.area > RECONTAMINATION_M2
+
+
 def _transpose(rel: Relation, n_after: int) -> Relation:
     out = [0] * n_after
     for i, mask in enumerate(rel):
@@ -74,8 +86,12 @@ class SearchResult:
     relations_computed: int
 
 
-def search(gs: SurveillanceGraph, starts: list[int]) -> SearchResult:
-    """Dijkstra over G_s from every start (everything contaminated) to a clear state."""
+def search(gs: SurveillanceGraph, starts: list[int], *, prune_recontamination: bool = False) -> SearchResult:
+    """Dijkstra over G_s from every start (everything contaminated) to a clear state.
+
+    `prune_recontamination` drops the moves that let a cleared area become contaminated again
+    (the paper's pruned exploration); a complete search keeps them.
+    """
     counter = itertools.count()
     heap = []
     best: dict[tuple[int, int], float] = {}
@@ -105,6 +121,8 @@ def search(gs: SurveillanceGraph, starts: list[int]) -> SearchResult:
             raise PlanningTimeout(f"surveillance graph exceeds {MAX_STATES} states")
         for nxt in gs.gv.neighbors(node):
             new_mask = apply(gs.relation(node, nxt), mask)
+            if prune_recontamination and gs.recontaminates(node, mask, nxt, new_mask):
+                continue
             new_state = (nxt, new_mask)
             new_cost = cost + gs.gv.edges[node, nxt]["weight"]
             if new_cost < best.get(new_state, float("inf")):
