@@ -46,17 +46,25 @@ def pillar_room(size_m: float = 8.0, pillar_m: float = 1.0) -> Floor:
     return _union("pillar_room", box(0, 0, size_m, size_m), holes=(box(c - h, c - h, c + h, c + h),))
 
 
-def pinwheel(arm_m: float = 5.0, bend_m: float = 4.0, width_m: float = 1.5) -> Floor:
-    """A 2 m junction with corridors east, north and west, each turning left out of its sight."""
+def pinwheel(leg_m: float = 5.0, width_m: float = 1.5) -> Floor:
+    """Three corridors from a 2 m junction (east, north, west), each turning twice (left, then
+    right): seeing round an arm's second turn loses sight of the junction, so while one drone
+    clears an arm, an evader can slip from a third arm into one already cleared: one drone
+    never clears it, two do."""
     j, w = 1.0, width_m / 2
-    far = j + arm_m
-    return _union(
-        "pinwheel",
-        box(-j, -j, j, j),
-        box(j - 0.1, -w, far, w), box(far - width_m, -w, far, w + bend_m),          # east, then north
-        box(-w, j - 0.1, w, far), box(-w - bend_m, far - width_m, w, far),          # north, then west
-        box(-far, -w, -j + 0.1, w), box(-far, -w - bend_m, -far + width_m, w),      # west, then south
-    )
+    east = [
+        box(j - 0.1, -w, j + leg_m, w),  # out of the junction
+        box(j + leg_m - width_m, -w, j + leg_m, w + leg_m),  # left (north)
+        box(j + leg_m - width_m, leg_m - w, j + 2 * leg_m, w + leg_m),  # right (east)
+    ]
+    arms = []
+    for quarter in (0, 1, 2):
+        for part in east:
+            pts = list(part.exterior.coords)
+            for _ in range(quarter):
+                pts = [(-y, x) for x, y in pts]
+            arms.append(Polygon(pts))
+    return _union("pinwheel", box(-j, -j, j, j), *arms)
 
 
 def rack_hall(width_m: float = 30.0, depth_m: float = 20.0, racks: int = 3, rack_m: float = 1.2,

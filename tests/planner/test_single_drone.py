@@ -1,0 +1,153 @@
+"""Single-drone planning: oracles, invariants on many floors, and every plan verified."""
+
+import itertools
+from pathlib import Path
+
+import pytest
+import shapely
+from shapely.geometry import Point
+
+from planner.catalogue import comb, convex_room, l_corridor, pillar_room, pinwheel, zigzag
+from planner.critical_points import CriticalKind
+from planner.errors import NoPlanError, PlanningTimeout
+from planner.floorplan import load_floor
+from planner.flyable import flyable_space
+from planner.planning import PlanOptions, make_plan
+from planner.shadows import Space, shadow_at
+from planner.single_drone import plan_single_drone
+from planner.surveillance import Budget, SurveillanceGraph, search
+from planner.verifier import verify_plan
+from planner.visibility_graph import edges_cross_walls, visibility_graph
+from planner.critical_points import critical_points
+
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
+SHARED = Path(__file__).resolve().parents[2] / ".." / "shared" / "floorplans" / "houseexpo"
+
+
+def _verified(floor, **kw):
+    outcome = make_plan(floor, PlanOptions(**kw))
+    report = verify_plan(outcome.plan)
+    assert report.cleared, [t.regions for t in report.timings]
+    return outcome
+
+
+def test_convex_room_one_position_no_motion():
+    outcome = _verified(convex_room())
+    assert len(outcome.plan.drones[0].waypoints) == 1
+    assert outcome.plan.stats["path_length_m"] == 0
+
+
+def test_star_shaped_l_needs_no_motion_and_sees_all_from_the_kernel():
+    outcome = _verified(l_corridor())
+    (wp,) = outcome.plan.drones[0].waypoints
+    space = Space(l_corridor().polygon)
+    assert shadow_at(space, [(wp.x, wp.y)]).components == ()
+
+
+def test_l_corridor_from_one_end_flies_to_the_corner():
+    floor = l_corridor(leg_m=8.0, width_m=1.5)
+    outcome = _verified(floor, start=(7.0, 0.75))
+    wps = outcome.plan.drones[0].waypoints
+    assert (wps[0].x, wps[0].y) == (7.0, 0.75)
+    last = (wps[-1].x, wps[-1].y)
+    assert last[0] < 1.5 and last[1] < 1.5  # in the corner square, the only place seeing both legs
+    assert 5.0 < outcome.plan.stats["path_length_m"] < 7.5
+
+
+def test_pillar_room_has_no_single_drone_plan():
+    with pytest.raises(NoPlanError, match="hole"):
+        plan_single_drone(pillar_room())
+
+
+def test_pillar_room_exhaustive_search_agrees():
+    """The fact about holes, rederived: the full surveillance-graph search finds no clear state."""
+    floor = pillar_room()
+    fly = flyable_space(floor, 0.3).reachable
+    space = Space(floor.polygon)
+    cps, gv = visibility_graph(critical_points(space, fly, 0.3), fly)
+    gs = SurveillanceGraph(space, gv)
+    with pytest.raises(NoPlanError, match="states explored"):
+        search(gs, list(gv.nodes))
+
+
+def test_pinwheel_has_no_single_drone_plan():
+    with pytest.raises(NoPlanError):
+        plan_single_drone(pinwheel())
+
+
+@pytest.mark.parametrize("floor", [comb(), zigzag()], ids=["comb", "zigzag"])
+def test_branching_corridors_cleared_and_verified(floor):
+    outcome = _verified(floor)
+    assert len(outcome.plan.drones[0].waypoints) >= 2
+
+
+def test_recontamination_needed(recontamination_floor_path):
+    floor = load_floor(recontamination_floor_path)
+    route = plan_single_drone(floor)
+    gs = SurveillanceGraph(Space(floor.polygon), route.gv)
+    with pytest.raises(NoPlanError):
+        search(gs, list(route.gv.nodes), prune_recontamination=True)
+    outcome = _verified(floor)
+    # the plan found really lets a cleared area be contaminated again on the way
+    gs = SurveillanceGraph(Space(floor.polygon), route.gv)
+    path = route.result.path
+    mask = gs.shadow(path[0]).all_mask
+    regrown = False
+    for u, v in zip(path, path[1:]):
+        from planner.shadows import apply
+
+        new = apply(gs.relation(u, v), mask)
+        regrown |= gs.recontaminates(u, mask, v, new)
+        mask = new
+    assert mask == 0 and regrown
+    assert outcome.plan.stats["path_length_m"] == pytest.approx(route.length_m, abs=1e-3)
+
+
+def test_time_limit_raises():
+    ticks = itertools.count()
+    clock = lambda: next(ticks) * 1.0  # noqa: E731  every reading one second later
+    floor = load_floor(EXAMPLES / "houseexpo" / "0a1b29dba355df2ab02630133187bfab.json")
+    with pytest.raises(PlanningTimeout):
+        plan_single_drone(floor, budget=Budget(clock, 5.0))
+
+
+def _floors():
+    floors = [comb(), zigzag(), l_corridor(), pinwheel()]
+    floors += [load_floor(p) for p in sorted(EXAMPLES.glob("*/*.json"))]
+    if SHARED.is_dir():
+        floors += [load_floor(p) for p in sorted(SHARED.glob("*.json"))[:40:4]]
+    return floors
+
+
+@pytest.mark.parametrize("floor", _floors(), ids=lambda f: f.name[:14])
+def test_invariants_cp_and_visibility_graph(floor):
+    fly = flyable_space(floor, 0.3).reachable
+    space = Space(floor.polygon)
+    cps, gv = visibility_graph(critical_points(space, fly, 0.3), fly)
+    shapely.prepare(fly)
+    for p in cps:
+        assert fly.covers(Point(p.xy)), p  # offsets (and added points) are flyable
+        if p.kind is CriticalKind.REFLEX:
+            assert floor.polygon.contains(Point(p.xy))
+    assert edges_cross_walls(gv, floor.polygon) == []
+    for i, j in gv.edges:
+        assert fly.covers(shapely.LineString([cps[i].xy, cps[j].xy]))
+    if len(cps) > 1 and not floor.holes:
+        import networkx as nx
+
+        assert nx.is_connected(gv)
+
+
+@pytest.mark.parametrize("path", sorted(EXAMPLES.glob("houseexpo/*.json")), ids=lambda p: p.stem[:12])
+def test_example_houses_planned_in_flyable_space_and_verified(path):
+    floor = load_floor(path)
+    try:
+        outcome = make_plan(floor, PlanOptions())
+    except NoPlanError:
+        pytest.skip("needs more than one drone")
+    fly = flyable_space(floor, 0.3).reachable
+    wps = [(w.x, w.y) for w in outcome.plan.drones[0].waypoints]
+    for a, b in zip(wps, wps[1:]):
+        assert fly.covers(shapely.LineString([a, b]))
+    assert fly.covers(Point(wps[0]))
+    assert verify_plan(outcome.plan).cleared

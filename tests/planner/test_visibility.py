@@ -1,0 +1,73 @@
+"""Visibility polygons and shadow components against geometric facts."""
+
+import numpy as np
+import pytest
+from shapely.geometry import Point
+
+from planner.catalogue import STANDARD_FLOORS, convex_room, l_corridor, pillar_room
+from planner.floorplan import load_floor
+from planner.shadows import Space, shadow_at
+from planner.visibility import Walls, visibility_polygon
+
+from pathlib import Path
+
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
+
+
+def _viewpoints(poly, n, seed=0):
+    rng = np.random.default_rng(seed)
+    inner = poly.buffer(-0.2)
+    x0, y0, x1, y1 = inner.bounds
+    out = []
+    while len(out) < n:
+        p = (rng.uniform(x0, x1), rng.uniform(y0, y1))
+        if inner.contains(Point(p)):
+            out.append(p)
+    return out
+
+
+def test_convex_room_sees_everything():
+    floor = convex_room()
+    v = visibility_polygon(Walls(floor.polygon), (1.0, 1.0))
+    assert v.area == pytest.approx(floor.polygon.area, rel=1e-9)
+    assert shadow_at(Space(floor.polygon), [(1.0, 1.0)]).components == ()
+
+
+def test_l_corridor_end_misses_other_leg():
+    floor = l_corridor(leg_m=8.0, width_m=1.5)
+    s = shadow_at(Space(floor.polygon), [(7.0, 0.75)])
+    assert len(s.components) == 1
+    (pocket,) = s.components
+    assert pocket.contains(Point(0.75, 7.0))  # the far end of the other leg
+    assert all(len(g) == 1 for g in s.gaps)  # one gap: the inner corner
+
+
+def test_pillar_hides_one_region():
+    floor = pillar_room()
+    s = shadow_at(Space(floor.polygon), [(1.0, 1.0)])
+    assert len(s.components) == 1
+    assert s.components[0].contains(Point(7.5, 7.5))  # straight behind the pillar
+    assert len(s.gaps[0]) == 2  # bounded by the rays past two pillar corners
+
+
+@pytest.mark.parametrize("name", sorted(STANDARD_FLOORS))
+def test_visibility_inside_free_space_and_contains_viewpoint(name):
+    floor = STANDARD_FLOORS[name]()
+    walls = Walls(floor.polygon)
+    for p in _viewpoints(floor.polygon, 15):
+        v = visibility_polygon(walls, p)
+        assert v.difference(floor.polygon).area < 1e-6
+        assert v.buffer(1e-9).contains(Point(p))
+
+
+@pytest.mark.parametrize("path", sorted(EXAMPLES.glob("*/*.json")), ids=lambda p: p.stem[:12])
+def test_shadow_plus_view_is_the_floor(path):
+    floor = load_floor(path)
+    space = Space(floor.polygon)
+    for p in _viewpoints(floor.polygon, 5, seed=1):
+        v = visibility_polygon(space.walls, p)
+        s = shadow_at(space, [p])
+        covered = sum(c.area for c in s.components) + v.area
+        assert covered == pytest.approx(floor.polygon.area, abs=1e-4)
+        for c in s.components:
+            assert c.intersection(v).area < 1e-6
