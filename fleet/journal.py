@@ -1,0 +1,154 @@
+"""`OUTDIR/run.jsonl`: everything a live run did, one JSON object a line, flushed as it happens.
+
+Every line has `t` (seconds, the coordinator's clock: wall time) and `kind`:
+
+    run      first line: format, plan file, environment, sensor_range_m, origin, vehicles, config
+    event    `event`: a coordinator input (telemetry in plan-local metres, command results, operator)
+    poll     the coordinator was polled and decided something; the `command` / `note` lines follow
+    command  `command`: what was sent to a vehicle
+    note     `note`: a decision or trouble (search started, reached, hold released, halted ...)
+    info     anything else the driver reports (pre-flight, upload results, the contamination report)
+
+Feeding a fresh coordinator the `event` and `poll` lines in order (`replay`) gives back the
+state of the run that wrote them: a restarted manager resumes from there. `flown_tracks` turns
+the journal into what was flown (`pursuit-tracks/1` tracks, seconds from the search's start).
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+from fleet.errors import FleetInputError
+from fleet.manager.coordinator import RunCoordinator
+from fleet.manager.events import event_from_json
+from planner.floorplan import floor_from_rings
+from planner.verifier.tracks import Track, TrackSet
+
+FORMAT = "labyrinth-run-journal/1"
+FILENAME = "run.jsonl"
+
+
+class Journal:
+    """Appends records to a journal file, flushing each one."""
+
+    def __init__(self, path: str | Path):
+        self.path = Path(path)
+        try:
+            self._file = self.path.open("a", encoding="utf-8")
+        except OSError as exc:
+            raise FleetInputError(f"{self.path}: cannot write the journal: {exc.strerror}") from None
+
+    def write(self, kind: str, t: float, **fields) -> None:
+        self._file.write(json.dumps({"t": t, "kind": kind, **fields}) + "\n")
+        self._file.flush()
+
+    def close(self) -> None:
+        self._file.close()
+
+    def __enter__(self) -> "Journal":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+def read_journal(path: str | Path) -> list[dict]:
+    """The records of a journal; a torn last line (the writer died mid-line) is dropped."""
+    path = Path(path)
+    try:
+        lines = path.read_text(encoding="utf-8").splitlines()
+    except OSError as exc:
+        raise FleetInputError(f"{path}: cannot read the journal: {exc.strerror}") from None
+    records = []
+    for n, line in enumerate(lines, start=1):
+        if not line.strip():
+            continue
+        try:
+            rec = json.loads(line)
+            if not isinstance(rec, dict) or "t" not in rec or "kind" not in rec:
+                raise ValueError("not a journal record")
+        except ValueError as exc:
+            if n == len(lines):
+                break
+            raise FleetInputError(f"{path}:{n}: bad journal line: {exc}") from None
+        records.append(rec)
+    if not records or records[0]["kind"] != "run" or records[0].get("format") != FORMAT:
+        raise FleetInputError(f"{path}: not a {FORMAT} file (its first line must be the run record)")
+    return records
+
+
+def replay(records: Iterable[dict], coordinator: RunCoordinator) -> None:
+    """Feeds the journaled events and polls to `coordinator` (its outputs are dropped: they
+    were executed by the run that wrote them)."""
+    for rec in records:
+        if rec["kind"] == "event":
+            coordinator.handle(event_from_json(rec["event"]), rec["t"])
+        elif rec["kind"] == "poll":
+            coordinator.poll(rec["t"])
+    coordinator.notes()
+
+
+@dataclass(frozen=True)
+class Flown:
+    """What a journal says was flown."""
+
+    tracks: TrackSet
+    search_started_t: float | None   # journal time of the search's t = 0
+    search_complete_s: float | None  # seconds after the start when every drone was done
+    lost: dict[str, float]           # drone -> seconds after the start it was last heard
+
+
+def _note_times(records: Sequence[dict], what: str) -> list[dict]:
+    return [r for r in records if r["kind"] == "note" and r["note"].get("what") == what]
+
+
+def flown_tracks(records: Sequence[dict], *, until_s: float | None = None) -> Flown:
+    """Each drone's positions from the search's start (its last position before the start at
+    t = 0), `until_s` seconds after the start at most, a lost drone's only until it was last
+    heard. Raises FleetInputError when the search never started."""
+    head = records[0]
+    started = _note_times(records, "search started")
+    if not started:
+        raise FleetInputError("the journal's search never started: nothing was flown")
+    t0 = started[0]["t"]
+    complete = _note_times(records, "search complete")
+    lost: dict[str, float] = {}
+    last_heard: dict[str, float] = {}
+    points: dict[str, list[tuple[float, float, float]]] = {d: [] for d in head["vehicles"]}
+    for r in records:
+        if r["kind"] != "event":
+            continue
+        ev = r["event"]
+        drone = ev.get("drone")
+        if drone not in points:
+            continue
+        if ev["type"] == "LinkLost" and r["t"] >= t0:
+            lost.setdefault(drone, max(last_heard.get(drone, t0), t0) - t0)
+        if ev["type"] in ("Position", "Status"):
+            last_heard[drone] = r["t"]
+        if ev["type"] != "Position" or drone in lost:
+            continue
+        t = max(r["t"] - t0, 0.0)
+        if until_s is not None and t > until_s:
+            continue
+        pts = points[drone]
+        if pts and t <= pts[-1][0]:
+            pts[-1] = (pts[-1][0], ev["x_m"], ev["y_m"])
+        else:
+            pts.append((t, ev["x_m"], ev["y_m"]))
+    tracks = tuple(Track(d, tuple(p[0] for p in pts), tuple((p[1], p[2]) for p in pts))
+                   for d, pts in points.items() if pts)
+    if not tracks:
+        raise FleetInputError("the journal holds no positions")
+    env = head["environment"]
+    floor = floor_from_rings(env["outer"], env.get("holes", []), name="journal")
+    return Flown(TrackSet(floor, tracks, head.get("sensor_range_m")), t0,
+                 complete[0]["t"] - t0 if complete else None, lost)
+
+
+def read_flown(path: str | Path) -> TrackSet:
+    """The tracks flown according to the journal at `path` (what `fleet verify` checks)."""
+    return flown_tracks(read_journal(path)).tracks

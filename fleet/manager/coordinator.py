@@ -1,0 +1,461 @@
+"""`RunCoordinator`: the live search as a sans-IO state machine.
+
+`handle(event, now)` takes telemetry, command results and operator actions (`events`);
+`poll(now)` returns the vehicle commands to execute; `next_deadline()` says when to poll
+again; `notes()` drains what it decided (for the journal and the display). `now` is any
+clock in seconds that keeps running across restarts (the driver uses wall time), so a
+coordinator fed the journal's events again reaches the same state (`fleet.journal`).
+
+Run phases:
+    STARTING  --every drone READY at its waypoint 0-->  SEARCHING  (t = 0 of the search)
+    SEARCHING --every drone reached its last waypoint-->  FINISHING --all landed--> DONE
+    SEARCHING <--pause / resume-->  PAUSED
+    SEARCHING --trouble the replanner does not resolve-->  HALTED  (every vehicle holds)
+    HALTED    --resume-->  SEARCHING;   any phase --abort-->  ABORTED
+Each drone: IDLE -> GUIDED -> ARMING -> CLIMBING -> STAGING (GoTo waypoint 0) -> READY ->
+STARTING (SetCurrent first item, AUTO) -> FLYING -> FINISHED -> ENDING -> LANDED.
+
+A plan waypoint k of drone D counts as reached only on evidence from the vehicle: its
+MISSION_ITEM_REACHED for `reach_seq[k]`, a position within `accept_radius_m` while it flies
+to that item, or its MISSION_CURRENT moving past that item by itself (we only ever move the
+current item from a hold to the item right after it, so a later current item means the
+vehicle got past k). Being told to go there is never evidence. A guard hold is released
+(SetCurrent to `resume_seq`) when the guard is at the hold item and every `wait_for` event
+has been reached.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, replace
+from enum import Enum
+from typing import Protocol
+
+from fleet.manager.events import (
+    Arm, Command, CommandDone, Event, GoTo, ItemReached, LinkLost, LinkRegained, MissionCurrent,
+    Note, Operator, OperatorAction, Position, SetCurrent, SetMode, Status, Takeoff, Trouble, TroubleKind,
+)
+from missions.mission_map import DroneMap, Hold, MissionMap
+
+
+class RunPhase(str, Enum):
+    STARTING = "starting"
+    SEARCHING = "searching"
+    PAUSED = "paused"
+    HALTED = "halted"
+    FINISHING = "finishing"
+    DONE = "done"
+    ABORTED = "aborted"
+
+
+class DronePhase(str, Enum):
+    IDLE = "idle"
+    GUIDED = "guided"
+    ARMING = "arming"
+    CLIMBING = "climbing"
+    STAGING = "staging"
+    READY = "ready"
+    STARTING = "starting"
+    FLYING = "flying"
+    FINISHED = "finished"
+    ENDING = "ending"
+    LANDED = "landed"
+
+
+class EndAction(str, Enum):
+    RTL = "rtl"
+    LAND = "land"
+    HOLD = "hold"
+
+
+@dataclass(frozen=True)
+class RunConfig:
+    altitude_m: float
+    accept_radius_m: float = 2.0   # the autopilot's waypoint radius (ArduPilot WPNAV_RADIUS)
+    end: EndAction = EndAction.RTL
+    retry_s: float = 1.0           # wait before resending a refused or unanswered command
+    max_start_retries: int = 3     # refusals of one start-up command before the run aborts
+    goto_resend_s: float = 2.0
+    stuck_after_s: float = 30.0    # flying, not holding, and not 0.5 m further for this long
+    low_battery_pct: int = 20
+    first_seq: int = 1             # the mission's first flown item (1: ArduPilot, item 0 is home)
+
+
+class Replanner(Protocol):
+    """Where re-planning plugs in (the deliberation protocol): called on every trouble during
+    the search; returns True if it resolved it (and issued what it needed through the
+    coordinator), False to let the coordinator halt and wait for the operator."""
+
+    def replan(self, trouble: Trouble, coordinator: "RunCoordinator", now: float) -> bool: ...
+
+
+class _Drone:
+    """Mutable per-drone record."""
+
+    def __init__(self, entry: DroneMap, waypoints: Sequence[tuple[float, float]]):
+        self.id = entry.drone
+        self.map = entry
+        self.waypoints = tuple(waypoints)
+        self.phase = DronePhase.IDLE
+        self.position: Position | None = None
+        self.status: Status | None = None
+        self.current_seq: int | None = None
+        self.reached: dict[int, float] = {}      # plan waypoint -> when the evidence came
+        self.released: set[int] = set()          # hold waypoints released
+        self.releasing: int | None = None        # hold waypoint whose release is in flight
+        self.following = False                   # saw the mission restart at its first items
+        self.lost = False
+        self.failures = 0
+        self.retry: tuple[float, Command] | None = None
+        self.goto_due: float | None = None
+        self.moved_at: float | None = None
+        self.anchor: tuple[float, float] | None = None
+        self.troubles: set[TroubleKind] = set()
+
+    @property
+    def hold(self) -> Hold | None:
+        """The unreleased hold the vehicle is at (its current item), if any."""
+        for h in self.map.holds:
+            if h.seq == self.current_seq and h.waypoint not in self.released:
+                return h
+        return None
+
+
+@dataclass(frozen=True)
+class DroneView:
+    """A snapshot of one drone for displays."""
+
+    drone: str
+    phase: DronePhase
+    lost: bool
+    position: Position | None
+    status: Status | None
+    current_seq: int | None
+    reached: int                 # plan waypoints reached
+    waypoints: int
+    holding: Hold | None
+
+
+class RunCoordinator:
+    def __init__(self, mission_map: MissionMap, waypoints: Mapping[str, Sequence[tuple[float, float]]],
+                 config: RunConfig, *, replanner: Replanner | None = None):
+        self.config = config
+        self.mission_map = mission_map
+        self.replanner = replanner
+        self.phase = RunPhase.STARTING
+        self.drones = {e.drone: _Drone(e, waypoints[e.drone]) for e in mission_map.drones}
+        self.search_started_s: float | None = None
+        self.search_cleared_s: float | None = None
+        self.halt: Trouble | None = None
+        self._phase_before_pause = RunPhase.SEARCHING
+        self._out: list[Command] = []
+        self._notes: list[Note | Trouble] = []
+        self._pending: dict[int, Command] = {}
+        self._next_id = 1
+        self._started = False
+
+    # --- outputs ----------------------------------------------------------------------------
+
+    def _send(self, cmd: Command) -> None:
+        cmd = replace(cmd, command_id=self._next_id)
+        self._next_id += 1
+        if not isinstance(cmd, GoTo):
+            self._pending[cmd.command_id] = cmd
+        self._out.append(cmd)
+
+    def _note(self, what: str, drone: str | None = None, detail: str = "") -> None:
+        self._notes.append(Note(what, drone, detail))
+
+    def notes(self) -> list[Note | Trouble]:
+        out, self._notes = self._notes, []
+        return out
+
+    def pending(self) -> list[Command]:
+        """Commands sent but not yet answered (a restarted driver sends them again)."""
+        return list(self._pending.values())
+
+    def view(self) -> list[DroneView]:
+        return [DroneView(d.id, d.phase, d.lost, d.position, d.status, d.current_seq, len(d.reached),
+                          len(d.waypoints), d.hold) for d in self.drones.values()]
+
+    def reached(self, drone: str) -> dict[int, float]:
+        """Plan waypoints of `drone` reached so far -> when the evidence arrived."""
+        return dict(self.drones[drone].reached)
+
+    @property
+    def finished(self) -> bool:
+        """Done, or aborted with every live vehicle down."""
+        return self.phase is RunPhase.DONE or (
+            self.phase is RunPhase.ABORTED and all(d.phase is not DronePhase.ENDING for d in self._live()))
+
+    # --- input ------------------------------------------------------------------------------
+
+    def handle(self, event: Event, now: float) -> None:
+        if isinstance(event, Operator):
+            return self._on_operator(event, now)
+        d = self.drones.get(event.drone)
+        if d is None:
+            return
+        _HANDLERS[type(event)](self, d, event, now)
+
+    def _on_position(self, d: _Drone, ev: Position, now: float) -> None:
+        d.position = ev
+        xy = (ev.x_m, ev.y_m)
+        if d.anchor is None or math.dist(d.anchor, xy) > 0.5:
+            d.anchor, d.moved_at = xy, now
+        if d.phase is DronePhase.CLIMBING and ev.alt_m >= 0.9 * self.config.altitude_m:
+            d.phase = DronePhase.STAGING
+            self._goto_start(d, now)
+        elif d.phase is DronePhase.STAGING and self._near(d, 0) and abs(ev.alt_m - self.config.altitude_m) < 0.5:
+            d.phase = DronePhase.READY
+            d.goto_due = None
+            self._note("ready", d.id, "at waypoint 0")
+        elif d.phase is DronePhase.FLYING and d.current_seq is not None:
+            k = d.map.waypoint_of_seq(d.current_seq)
+            if k is not None and self._near(d, k):
+                self._reach(d, k, now, "within the acceptance radius")
+
+    def _on_status(self, d: _Drone, ev: Status, now: float) -> None:
+        d.status = ev
+        if d.phase in (DronePhase.STARTING, DronePhase.FLYING) and not ev.armed \
+                and self.phase in (RunPhase.SEARCHING, RunPhase.PAUSED, RunPhase.HALTED):
+            self._trouble(d, TroubleKind.REBOOTED, now, f"disarmed in {ev.mode}")
+        if ev.battery_pct is not None and ev.battery_pct < self.config.low_battery_pct and ev.armed:
+            self._trouble(d, TroubleKind.LOW_BATTERY, now, f"{ev.battery_pct}%")
+        if d.phase is DronePhase.ENDING and not ev.armed:
+            d.phase = DronePhase.LANDED
+            self._note("landed", d.id)
+            if self.phase is RunPhase.FINISHING and all(x.phase is DronePhase.LANDED for x in self._live()):
+                self.phase = RunPhase.DONE
+                self._note("done")
+
+    def _on_item_reached(self, d: _Drone, ev: ItemReached, now: float) -> None:
+        if d.phase not in (DronePhase.STARTING, DronePhase.FLYING, DronePhase.FINISHED):
+            return
+        k = d.map.waypoint_of_seq(ev.seq)
+        if k is not None:
+            self._reach(d, k, now, f"MISSION_ITEM_REACHED {ev.seq}")
+
+    def _on_mission_current(self, d: _Drone, ev: MissionCurrent, now: float) -> None:
+        d.current_seq = ev.seq
+        if d.phase not in (DronePhase.STARTING, DronePhase.FLYING):
+            return
+        if ev.seq <= d.map.reach_seq[0]:
+            d.following = True
+        elif d.following and d.phase is DronePhase.FLYING:
+            for k, seq in enumerate(d.map.reach_seq):
+                if seq < ev.seq:
+                    self._reach(d, k, now, f"MISSION_CURRENT moved on to {ev.seq}")
+
+    def _on_link_lost(self, d: _Drone, ev: LinkLost, now: float) -> None:
+        d.lost = True
+        self._trouble(d, TroubleKind.LOST, now, "no heartbeat")
+
+    def _on_link_regained(self, d: _Drone, ev: LinkRegained, now: float) -> None:
+        d.lost = False
+        self._note("link regained", d.id)
+
+    def _on_command_done(self, d: _Drone, ev: CommandDone, now: float) -> None:
+        cmd = self._pending.pop(ev.command_id, None)
+        if cmd is None:
+            return
+        if not ev.ok:
+            self._on_refused(d, cmd, ev, now)
+            return
+        d.failures = 0
+        if isinstance(cmd, SetCurrent) and d.releasing is not None:
+            self._note("hold released", d.id, f"waypoint {d.releasing} (item {cmd.seq})")
+            d.released.add(d.releasing)
+            d.releasing = None
+        elif d.phase is DronePhase.GUIDED and isinstance(cmd, SetMode):
+            d.phase = DronePhase.ARMING
+            self._send(Arm(d.id))
+        elif d.phase is DronePhase.ARMING and isinstance(cmd, Arm):
+            d.phase = DronePhase.CLIMBING
+            self._send(Takeoff(d.id, self.config.altitude_m))
+        elif d.phase is DronePhase.STARTING and isinstance(cmd, SetCurrent):
+            self._send(SetMode(d.id, "AUTO"))
+        elif d.phase is DronePhase.STARTING and isinstance(cmd, SetMode) and cmd.mode == "AUTO":
+            d.phase = DronePhase.FLYING
+            d.moved_at = now
+            if len(d.waypoints) - 1 in d.reached:
+                d.phase = DronePhase.FINISHED
+                self._check_cleared(now)
+
+    def _on_refused(self, d: _Drone, cmd: Command, ev: CommandDone, now: float) -> None:
+        self._note("command failed", d.id, f"{type(cmd).__name__}: {ev.detail}")
+        if isinstance(cmd, SetCurrent) and d.releasing is not None:
+            d.releasing = None  # the release is decided again at the next poll after retry_s
+            d.retry = (now + self.config.retry_s, None)
+            return
+        d.failures += 1
+        if self.phase is RunPhase.STARTING and d.failures > self.config.max_start_retries:
+            self._abort(now, f"{d.id}: {type(cmd).__name__} failed {d.failures} times ({ev.detail})")
+            return
+        d.retry = (now + self.config.retry_s, cmd)
+
+    def _on_operator(self, ev: Operator, now: float) -> None:
+        self._note(f"operator {ev.action.value}", ev.drone)
+        if ev.action is OperatorAction.ABORT:
+            self._abort(now, "operator abort")
+        elif ev.action is OperatorAction.PAUSE and self.phase in (RunPhase.STARTING, RunPhase.SEARCHING):
+            self._phase_before_pause = self.phase
+            self.phase = RunPhase.PAUSED
+            self._hold_all()
+        elif ev.action is OperatorAction.RESUME and self.phase in (RunPhase.PAUSED, RunPhase.HALTED):
+            self.phase = self._phase_before_pause if self.phase is RunPhase.PAUSED else RunPhase.SEARCHING
+            self.halt = None
+            for d in self._live():
+                if d.phase in (DronePhase.FLYING, DronePhase.FINISHED, DronePhase.STARTING):
+                    self._send(SetMode(d.id, "AUTO"))
+                elif d.phase is DronePhase.STAGING:
+                    self._send(SetMode(d.id, "GUIDED"))
+                    d.goto_due = now
+            self._check_cleared(now)
+        elif ev.action is OperatorAction.RELEASE:
+            d = self.drones.get(ev.drone or "")
+            if d is None or d.hold is None:
+                self._note("nothing to release", ev.drone, "not at a hold")
+            elif d.releasing is None:
+                self._release(d, d.hold)
+
+    # --- decisions --------------------------------------------------------------------------
+
+    def _near(self, d: _Drone, k: int) -> bool:
+        p = d.position
+        return p is not None and math.dist((p.x_m, p.y_m), d.waypoints[k]) <= self.config.accept_radius_m
+
+    def _live(self) -> list[_Drone]:
+        return [d for d in self.drones.values() if not d.lost]
+
+    def _goto_start(self, d: _Drone, now: float) -> None:
+        x, y = d.waypoints[0]
+        self._send(GoTo(d.id, x, y, self.config.altitude_m))
+        d.goto_due = now + self.config.goto_resend_s
+
+    def _reach(self, d: _Drone, k: int, now: float, how: str) -> None:
+        if k in d.reached:
+            return
+        d.reached[k] = now
+        self._note("reached", d.id, f"waypoint {k} ({how})")
+        if k == len(d.waypoints) - 1 and d.phase is DronePhase.FLYING:
+            d.phase = DronePhase.FINISHED
+            self._check_cleared(now)
+
+    def _release(self, d: _Drone, hold: Hold) -> None:
+        d.releasing = hold.waypoint
+        self._send(SetCurrent(d.id, hold.resume_seq))
+
+    def _waits_met(self, hold: Hold) -> bool:
+        return all(w.waypoint in self.drones[w.drone].reached for w in hold.wait_for if w.drone in self.drones)
+
+    def _trouble(self, d: _Drone, kind: TroubleKind, now: float, detail: str) -> None:
+        if kind in d.troubles:
+            return
+        d.troubles.add(kind)
+        trouble = Trouble(d.id, kind, now, detail)
+        self._notes.append(trouble)
+        if self.phase is RunPhase.STARTING:
+            self._abort(now, f"{d.id} {kind.value} before the search started")
+        elif self.phase in (RunPhase.SEARCHING, RunPhase.PAUSED):
+            if self.replanner is None or not self.replanner.replan(trouble, self, now):
+                self.phase = RunPhase.HALTED
+                self.halt = trouble
+                self._note("halted", d.id, f"{kind.value}: every vehicle holds; waiting for the operator")
+                self._hold_all()
+
+    def _hold_all(self) -> None:
+        for d in self._live():
+            d.goto_due = None
+            if d.phase in (DronePhase.STARTING, DronePhase.FLYING, DronePhase.FINISHED, DronePhase.STAGING):
+                self._send(SetMode(d.id, "LOITER"))
+
+    def _abort(self, now: float, why: str) -> None:
+        if self.phase in (RunPhase.ABORTED, RunPhase.DONE):
+            return
+        self.phase = RunPhase.ABORTED
+        self._note("aborted", None, why)
+        mode = "LAND" if self.config.end is EndAction.LAND else "RTL"
+        for d in self._live():
+            d.retry = d.goto_due = None
+            if d.phase not in (DronePhase.IDLE, DronePhase.GUIDED, DronePhase.ARMING, DronePhase.LANDED):
+                self._send(SetMode(d.id, mode))
+                d.phase = DronePhase.ENDING
+
+    def _check_cleared(self, now: float) -> None:
+        if self.phase is not RunPhase.SEARCHING or any(d.phase is not DronePhase.FINISHED for d in self.drones.values()):
+            return
+        self.search_cleared_s = now
+        self._note("search complete", None, f"{now - self.search_started_s:.1f} s after the start")
+        self.phase = RunPhase.FINISHING
+        if self.config.end is EndAction.HOLD:
+            self.phase = RunPhase.DONE
+            return
+        mode = "LAND" if self.config.end is EndAction.LAND else "RTL"
+        for d in self._live():
+            self._send(SetMode(d.id, mode))
+            d.phase = DronePhase.ENDING
+
+    # --- time -------------------------------------------------------------------------------
+
+    def poll(self, now: float) -> list[Command]:
+        if not self._started:
+            self._started = True
+            for d in self.drones.values():
+                d.phase = DronePhase.GUIDED
+                self._send(SetMode(d.id, "GUIDED"))
+        for d in self._live():
+            if d.retry is not None and now >= d.retry[0]:
+                _, cmd = d.retry
+                d.retry = None
+                if cmd is not None and self.phase is not RunPhase.DONE:
+                    self._send(cmd)
+            if d.goto_due is not None and now >= d.goto_due and d.phase is DronePhase.STAGING \
+                    and self.phase is RunPhase.STARTING:
+                self._goto_start(d, now)
+        if self.phase is RunPhase.STARTING and all(d.phase is DronePhase.READY for d in self.drones.values()):
+            self._start_search(now)
+        if self.phase is RunPhase.SEARCHING:
+            for d in self._live():
+                hold = d.hold
+                if hold is not None and d.releasing is None and d.retry is None and self._waits_met(hold):
+                    self._release(d, hold)
+                if d.phase is DronePhase.FLYING and hold is None and d.moved_at is not None \
+                        and now - d.moved_at >= self.config.stuck_after_s:
+                    self._trouble(d, TroubleKind.STUCK, now, f"not 0.5 m further in {now - d.moved_at:.0f} s")
+        out, self._out = self._out, []
+        return out
+
+    def _start_search(self, now: float) -> None:
+        self.phase = RunPhase.SEARCHING
+        self.search_started_s = now
+        self._note("search started")
+        for d in self.drones.values():
+            d.phase = DronePhase.STARTING
+            d.reached[0] = now  # every drone is at its waypoint 0 at t = 0 (the plan's semantics)
+            self._send(SetCurrent(d.id, self.config.first_seq))
+
+    def next_deadline(self) -> float | None:
+        if self._out or not self._started:
+            return float("-inf")
+        times = []
+        for d in self._live():
+            if d.retry is not None:
+                times.append(d.retry[0])
+            if d.goto_due is not None:
+                times.append(d.goto_due)
+            if self.phase is RunPhase.SEARCHING and d.phase is DronePhase.FLYING and d.moved_at is not None:
+                times.append(d.moved_at + self.config.stuck_after_s)
+        return min(times, default=None)
+
+
+_HANDLERS = {
+    Position: RunCoordinator._on_position,
+    Status: RunCoordinator._on_status,
+    ItemReached: RunCoordinator._on_item_reached,
+    MissionCurrent: RunCoordinator._on_mission_current,
+    LinkLost: RunCoordinator._on_link_lost,
+    LinkRegained: RunCoordinator._on_link_regained,
+    CommandDone: RunCoordinator._on_command_done,
+}

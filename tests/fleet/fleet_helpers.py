@@ -1,0 +1,31 @@
+"""Plans built in code for the fleet manager's tests (the planner makes no guard holds yet)."""
+
+from __future__ import annotations
+
+from missions.build import build_missions
+from missions.geodesy import GeoOrigin
+from missions.mission_map import MissionMap
+from planner.floorplan import floor_from_rings
+from planner.plan_file import DronePlan, Plan, WaitFor, Waypoint
+
+# fleet sim's default home (vehicle 1); vehicle i is 3 m further east
+ORIGIN = GeoOrigin(-35.363262, 149.165237, 584.0)
+CELL_M = 0.5
+
+
+def ring_plan(guard_waits_for: int = 2, speed_m_s: float = 5.0) -> Plan:
+    """A 40 m square ring corridor, 8 m wide, round a 24 m block. d1 sweeps (4,4) -> (36,4) ->
+    (36,36); d2 guards the left and bottom legs from (4,4) until d1 has reached its waypoint
+    `guard_waits_for`, then flies to (20,4)."""
+    floor = floor_from_rings([(0, 0), (40, 0), (40, 40), (0, 40)], [[(8, 8), (32, 8), (32, 32), (8, 32)]])
+    d1 = DronePlan("d1", (Waypoint(4, 4), Waypoint(36, 4), Waypoint(36, 36)))
+    d2 = DronePlan("d2", (Waypoint(4, 4, (WaitFor("d1", guard_waits_for),)), Waypoint(20, 4)))
+    return Plan(floor, (d1, d2), origin=ORIGIN, speed_m_s=speed_m_s, altitude_m=3.0)
+
+
+def mission_map(plan: Plan) -> MissionMap:
+    return build_missions(plan, plan.origin)[1]
+
+
+def waypoints(plan: Plan) -> dict[str, list[tuple[float, float]]]:
+    return {d.id: [(w.x, w.y) for w in d.waypoints] for d in plan.drones}

@@ -1,0 +1,263 @@
+"""The RunCoordinator alone, fed scripted telemetry: start-up, hold releases only on real
+arrival, refusals, lost drones, the operator, the end, and replay from the journal."""
+
+from __future__ import annotations
+
+import pytest
+
+from fleet.journal import Journal, read_journal, replay
+from fleet.manager.coordinator import DronePhase, EndAction, RunConfig, RunCoordinator, RunPhase
+from fleet.manager.events import (
+    Arm, CommandDone, GoTo, ItemReached, LinkLost, MissionCurrent, Operator, OperatorAction, Position,
+    SetCurrent, SetMode, Status, Takeoff, Trouble, TroubleKind,
+)
+from fleet_helpers import mission_map, ring_plan, waypoints
+
+ALT = 3.0
+
+
+class Script:
+    """A coordinator, a clock, and every command it sent; answers commands on request."""
+
+    def __init__(self, plan=None, **config):
+        self.plan = plan or ring_plan()
+        self.map = mission_map(self.plan)
+        self.coord = RunCoordinator(self.map, waypoints(self.plan), RunConfig(altitude_m=ALT, **config))
+        self.now = 1000.0
+        self.sent = []
+        self.notes = []
+
+    def poll(self, dt: float = 0.1):
+        self.now += dt
+        out = self.coord.poll(self.now)
+        self.sent += out
+        self.notes += self.coord.notes()
+        return out
+
+    def send(self, event):
+        self.coord.handle(event, self.now)
+        self.notes += self.coord.notes()
+
+    def answer(self, cmds, ok=True, detail=""):
+        for c in cmds:
+            if not isinstance(c, GoTo):
+                self.send(CommandDone(c.drone, c.command_id, ok, detail))
+
+    def at(self, drone, x, y, alt=ALT):
+        self.send(Position(drone, x, y, alt))
+
+    def to_search(self, restart_seen: bool = True):
+        """Every drone through GUIDED, arm, takeoff and staging to the search's start (and,
+        with `restart_seen`, the vehicles' MISSION_CURRENT of their first item)."""
+        self.answer(self.poll())        # GUIDED
+        self.answer(self.poll())        # Arm
+        self.answer(self.poll())        # Takeoff
+        for d in self.plan.drones:
+            self.at(d.id, 0.0, 0.0)     # climbed over home: off to waypoint 0
+        goto = self.poll()
+        for d in self.plan.drones:
+            self.at(d.id, d.waypoints[0].x, d.waypoints[0].y)
+        self.answer(self.poll())        # search started: SetCurrent(first item)
+        self.answer(self.poll())        # AUTO
+        if restart_seen:
+            for d in self.plan.drones:
+                self.send(MissionCurrent(d.id, 1))
+        return goto
+
+    def of(self, kind, drone=None):
+        return [c for c in self.sent if isinstance(c, kind) and (drone is None or c.drone == drone)]
+
+    def what(self):
+        return [n.what for n in self.notes if not isinstance(n, Trouble)]
+
+
+def test_start_up_goes_guided_arm_takeoff_then_to_waypoint_zero_and_auto():
+    s = Script()
+    first = s.poll()
+    assert sorted((type(c), c.drone) for c in first) == [(SetMode, "d1"), (SetMode, "d2")]
+    assert all(c.mode == "GUIDED" for c in first)
+    s.answer(first)
+    assert [type(c) for c in s.poll()] == [Arm, Arm]
+    s.answer(s.of(Arm))
+    takeoffs = s.poll()
+    assert [(type(c), c.alt_m) for c in takeoffs] == [(Takeoff, ALT)] * 2
+    s.answer(takeoffs)
+    s.at("d1", 0, 0, alt=1.0)           # still climbing: nothing yet
+    assert s.poll() == []
+    s.at("d1", 0, 0)
+    s.at("d2", 3, 0)
+    gotos = s.poll()
+    assert sorted((c.drone, c.x_m, c.y_m) for c in gotos) == [("d1", 4, 4, ), ("d2", 4, 4)]
+    assert s.coord.phase is RunPhase.STARTING
+    assert s.poll(2.5) and len(s.of(GoTo)) == 4    # resent until it gets there
+    s.at("d1", 4, 4)
+    assert s.poll() == []                         # d2 is not at its start yet: nobody starts
+    s.at("d2", 4.5, 4)
+    starts = s.poll()
+    assert s.coord.phase is RunPhase.SEARCHING
+    assert [(type(c), c.seq) for c in starts] == [(SetCurrent, 1)] * 2
+    s.answer(starts)
+    autos = s.poll()
+    assert [c.mode for c in autos] == ["AUTO", "AUTO"]
+    s.answer(autos)
+    assert {v.drone: v.phase for v in s.coord.view()} == {"d1": DronePhase.FLYING, "d2": DronePhase.FLYING}
+
+
+def test_hold_released_only_after_the_explorer_really_arrived():
+    s = Script()
+    s.to_search()
+    d1, d2 = s.map.drone("d1"), s.map.drone("d2")
+    hold = d2.holds[0]
+    s.send(MissionCurrent("d2", hold.seq))       # the guard is at its hold
+    s.send(MissionCurrent("d1", d1.reach_seq[2]))  # the explorer is *told* to go to waypoint 2
+    s.at("d1", 36, 20)                           # ... and is on its way, 16 m off
+    s.send(ItemReached("d1", d1.reach_seq[1]))   # it reached waypoint 1 (not what d2 waits for)
+    for _ in range(20):
+        s.poll()
+    assert s.of(SetCurrent, "d2") == [c for c in s.of(SetCurrent, "d2") if c.seq == 1]
+    s.send(ItemReached("d1", d1.reach_seq[2]))
+    release = s.poll()
+    assert [(type(c), c.drone, c.seq) for c in release] == [(SetCurrent, "d2", hold.resume_seq)]
+    s.answer(release)
+    assert "hold released" in s.what()
+    assert s.coord.view()[1].holding is None
+
+
+@pytest.mark.parametrize("evidence", ["radius", "moved_on"])
+def test_position_in_the_acceptance_radius_or_moving_on_counts_as_arrival(evidence):
+    s = Script()
+    s.to_search()
+    d1, d2 = s.map.drone("d1"), s.map.drone("d2")
+    s.send(MissionCurrent("d2", d2.holds[0].seq))
+    s.send(MissionCurrent("d1", d1.reach_seq[2]))
+    s.at("d1", 36, 33.5)                         # 2.5 m off: not yet
+    assert not s.poll()
+    if evidence == "radius":
+        s.at("d1", 36, 34.5)
+    else:
+        s.send(MissionCurrent("d1", d1.end_seq))
+    assert [c.seq for c in s.poll()] == [d2.holds[0].resume_seq]
+
+
+def test_moving_on_is_no_evidence_before_the_vehicle_restarted_its_mission():
+    s = Script()
+    s.to_search(restart_seen=False)
+    d1, d2 = s.map.drone("d1"), s.map.drone("d2")
+    s.send(MissionCurrent("d2", d2.holds[0].seq))
+    s.send(MissionCurrent("d1", d1.end_seq))     # a stale current item from an earlier mission
+    assert not s.poll()
+    assert s.coord.reached("d1").keys() == {0}
+
+
+def test_refused_release_is_retried():
+    s = Script(retry_s=1.0)
+    s.to_search()
+    d1, d2 = s.map.drone("d1"), s.map.drone("d2")
+    s.send(MissionCurrent("d2", d2.holds[0].seq))
+    s.send(ItemReached("d1", d1.reach_seq[2]))
+    first = s.poll()
+    s.answer(first, ok=False, detail="DENIED")
+    assert s.poll(0.5) == []
+    again = s.poll(0.6)
+    assert [(c.drone, c.seq) for c in again] == [("d2", d2.holds[0].resume_seq)]
+    assert again[0].command_id != first[0].command_id
+
+
+def test_start_up_refusals_abort_the_run_after_the_retries():
+    s = Script(max_start_retries=2)
+    for _ in range(3):
+        cmds = s.poll(1.1)
+        s.answer([c for c in cmds if c.drone == "d1"], ok=False, detail="FAILED")
+    assert s.coord.phase is RunPhase.ABORTED
+    assert "aborted" in s.what()
+
+
+def test_lost_drone_halts_every_guard_and_waits_for_the_operator():
+    s = Script()
+    s.to_search()
+    d1, d2 = s.map.drone("d1"), s.map.drone("d2")
+    s.send(MissionCurrent("d2", d2.holds[0].seq))
+    s.send(LinkLost("d1"))
+    loiters = s.poll()
+    assert s.coord.phase is RunPhase.HALTED
+    assert s.coord.halt.kind is TroubleKind.LOST and s.coord.halt.drone == "d1"
+    assert [(c.drone, c.mode) for c in loiters] == [("d2", "LOITER")]
+    s.send(ItemReached("d1", d1.reach_seq[2]))   # late news from d1: still no release while halted
+    assert not [c for c in s.poll() if isinstance(c, SetCurrent)]
+    s.send(Operator(OperatorAction.RESUME))
+    resumed = s.poll()
+    assert [(type(c), c.drone) for c in resumed][:1] == [(SetMode, "d2")]
+    assert any(isinstance(c, SetCurrent) for c in resumed + s.poll())  # now the waits are met
+
+
+def test_operator_pause_resume_and_release_by_hand():
+    s = Script()
+    s.to_search()
+    d2 = s.map.drone("d2")
+    s.send(Operator(OperatorAction.PAUSE))
+    assert sorted(c.mode for c in s.poll()) == ["LOITER", "LOITER"]
+    assert s.coord.phase is RunPhase.PAUSED
+    s.send(Operator(OperatorAction.RELEASE, "d2"))
+    assert "nothing to release" in s.what()
+    s.send(MissionCurrent("d2", d2.holds[0].seq))
+    s.send(Operator(OperatorAction.RELEASE, "d2"))
+    assert [(type(c), c.seq) for c in s.poll()] == [(SetCurrent, d2.holds[0].resume_seq)]
+    s.send(Operator(OperatorAction.RESUME))
+    assert sorted(c.mode for c in s.poll()) == ["AUTO", "AUTO"]
+
+
+def test_search_complete_then_rtl_then_done():
+    s = Script(end=EndAction.RTL)
+    s.to_search()
+    d1, d2 = s.map.drone("d1"), s.map.drone("d2")
+    s.send(ItemReached("d1", d1.reach_seq[2]))
+    s.send(ItemReached("d2", d2.reach_seq[1]))
+    rtl = s.poll()
+    assert s.coord.phase is RunPhase.FINISHING and s.coord.search_cleared_s is not None
+    assert sorted(c.mode for c in rtl) == ["RTL", "RTL"]
+    s.send(Status("d1", "RTL", False, 80))
+    assert s.coord.phase is RunPhase.FINISHING
+    s.send(Status("d2", "RTL", False, 80))
+    assert s.coord.finished and s.coord.phase is RunPhase.DONE
+
+
+def test_disarm_in_flight_and_low_battery_are_troubles():
+    s = Script(low_battery_pct=20)
+    s.to_search()
+    s.send(Status("d2", "AUTO", True, 19))
+    assert s.coord.phase is RunPhase.HALTED and s.coord.halt.kind is TroubleKind.LOW_BATTERY
+    s.send(Operator(OperatorAction.RESUME))
+    s.send(Status("d1", "STABILIZE", False, 90))
+    assert s.coord.halt.kind is TroubleKind.REBOOTED
+
+
+def test_replaying_the_journal_gives_back_the_state(tmp_path):
+    s = Script()
+    path = tmp_path / "run.jsonl"
+    with Journal(path) as journal:
+        journal.write("run", s.now, format="labyrinth-run-journal/1")
+        original_handle, original_poll = s.coord.handle, s.coord.poll
+
+        def handle(event, now):
+            journal.write("event", now, event=event.to_json())
+            original_handle(event, now)
+
+        def poll(now):
+            out = original_poll(now)
+            if out:
+                journal.write("poll", now)
+            return out
+
+        s.coord.handle, s.coord.poll = handle, poll
+        s.to_search()
+        d1, d2 = s.map.drone("d1"), s.map.drone("d2")
+        s.send(MissionCurrent("d2", d2.holds[0].seq))
+        s.send(ItemReached("d1", d1.reach_seq[2]))
+        release = s.poll()                 # sent, not yet answered when the manager "dies"
+    fresh = RunCoordinator(s.map, waypoints(s.plan), RunConfig(altitude_m=ALT))
+    replay(read_journal(path), fresh)
+    assert fresh.phase is RunPhase.SEARCHING
+    assert fresh.reached("d1") == s.coord.reached("d1")
+    assert [(type(c), c.drone, c.seq, c.command_id) for c in fresh.pending()] == \
+        [(type(c), c.drone, c.seq, c.command_id) for c in release]
+    assert [v.phase for v in fresh.view()] == [v.phase for v in s.coord.view()]
