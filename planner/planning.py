@@ -7,7 +7,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 from missions.geodesy import GeoOrigin
-from planner.errors import PlannerError
+from planner.cooperation.team_planning import TeamPlan, plan_team
 from planner.floorplan import Floor
 from planner.plan_file import DronePlan, Plan, Waypoint
 from planner.single_drone import SingleDronePlan, plan_single_drone
@@ -16,7 +16,7 @@ from planner.surveillance import Budget
 
 @dataclass(frozen=True)
 class PlanOptions:
-    drones: int = 1
+    drones: int | None = 1  # None: the fewest the team planner reaches ("--drones auto")
     start: tuple[float, float] | None = None
     clearance_m: float = 0.3
     speed_m_s: float = 1.0
@@ -28,7 +28,7 @@ class PlanOptions:
 @dataclass(frozen=True)
 class PlanOutcome:
     plan: Plan
-    route: SingleDronePlan
+    route: SingleDronePlan | TeamPlan  # both give .critical_points and .flyable
     planning_time_s: float
     debug: dict = field(default_factory=dict)
 
@@ -36,7 +36,7 @@ class PlanOutcome:
 def make_plan(floor: Floor, options: PlanOptions, *, clock: Callable[[], float] = time.perf_counter) -> PlanOutcome:
     """Plan a search of `floor`; raises NoPlanError / PlanningTimeout (see planner.errors)."""
     if options.drones != 1:
-        raise PlannerError(f"--drones {options.drones}: only single-drone planning is available so far")
+        return make_team_plan(floor, options, clock=clock)
     t0 = clock()
     route = plan_single_drone(
         floor,
@@ -83,3 +83,61 @@ def debug_info(route: SingleDronePlan) -> dict:
             "length_m": round(route.length_m, 4),
         },
     }
+
+
+def make_team_plan(floor: Floor, options: PlanOptions, *, clock: Callable[[], float] = time.perf_counter) -> PlanOutcome:
+    """`options.drones` None (auto) or N > 1: the fewest drones the team planner reaches, at most N."""
+    t0 = clock()
+    team = plan_team(
+        floor, max_drones=options.drones, clearance_m=options.clearance_m, start=options.start,
+        budget=Budget(clock, t0 + options.time_limit_s),
+    )
+    elapsed = clock() - t0
+    plan = Plan(
+        environment=floor,
+        drones=team.drones,
+        origin=options.origin or floor.origin,
+        clearance_m=options.clearance_m,
+        speed_m_s=options.speed_m_s,
+        altitude_m=options.altitude_m,
+        stats={
+            "drones": len(team.drones),
+            "drones_lower_bound": team.lower_bound,
+            "drones_static_cover": team.upper_bound,
+            "method": team.method,
+            "path_length_m": round(team.length_m, 3),
+            "makespan_s": round(team.makespan_m / options.speed_m_s, 3),
+            "planning_time_s": round(elapsed, 3),
+            "verified": None,
+        },
+    )
+    return PlanOutcome(plan, team, elapsed, team_debug_info(team))
+
+
+def team_debug_info(team: TeamPlan) -> dict:
+    """CP, G_v, the static cover and each team size tried, as plain JSON."""
+    fs = team.structures
+    out = {
+        "critical_points": [
+            {"id": i, "x": round(p.x, 4), "y": round(p.y, 4), "kind": p.kind.value, "vertex": p.vertex}
+            for i, p in enumerate(fs.cps)
+        ],
+        "visibility_graph": {
+            "nodes": fs.gv.number_of_nodes(),
+            "edges": [[i, j, round(d["weight"], 4)] for i, j, d in fs.gv.edges(data=True)],
+        },
+        "static_cover": [[round(x, 4), round(y, 4)] for x, y in team.cover],
+        "attempts": [
+            {"drones": a.drones, "method": a.method, "outcome": a.outcome, "time_s": round(a.time_s, 3),
+             "detail": a.detail}
+            for a in team.attempts
+        ],
+    }
+    if team.search is not None:
+        out["team_search"] = {
+            "starts": list(team.search.starts),
+            "moves": [[m.drone, m.from_node, m.to_node] for m in team.search.moves],
+            "states_expanded": team.search.states_expanded,
+            "move_maps_computed": team.search.relations_computed,
+        }
+    return out

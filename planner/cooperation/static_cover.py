@@ -1,0 +1,33 @@
+"""Greedy static-guard cover: drones parked at critical points that together see the whole
+free space clear it at t = 0, so the cover size bounds the drones any floor needs."""
+
+from __future__ import annotations
+
+import shapely
+
+from planner.cooperation.structures import FloorStructures
+from planner.critical_points import MIN_UNSEEN_M2
+from planner.visibility import visibility_polygon
+
+
+def static_cover(fs: FloorStructures) -> tuple[int, ...]:
+    """G_v nodes whose visibility polygons cover the free space, chosen greedily (largest
+    unseen area first). NoPlanError cannot occur here: `floor_structures` checked coverage."""
+    polys = {n: visibility_polygon(fs.space.walls, fs.xy(n)) for n in fs.gv.nodes}
+    unseen = fs.space.free
+    chosen: list[int] = []
+    while unseen.area > MIN_UNSEEN_M2 and len(chosen) < len(polys):
+        gain = {n: unseen.intersection(p).area for n, p in polys.items() if n not in chosen}
+        best = max(sorted(gain), key=gain.__getitem__)
+        if gain[best] <= MIN_UNSEEN_M2:
+            break
+        chosen.append(best)
+        unseen = unseen.difference(polys[best])
+    parts = [g for g in shapely.get_parts(unseen) if g.area > MIN_UNSEEN_M2]
+    if parts:
+        # Slivers left by the greedy order: cover each with the node seeing most of it.
+        for part in parts:
+            best = max(sorted(polys), key=lambda n: polys[n].intersection(part).area)
+            if best not in chosen:
+                chosen.append(best)
+    return tuple(chosen)

@@ -1,0 +1,77 @@
+"""The structures a team plan is searched on (CP, G_v), built as for one drone."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import networkx as nx
+import numpy as np
+from shapely.geometry import Point
+
+from planner.critical_points import CriticalKind, CriticalPoint, critical_points, seen_by, unseen_regions
+from planner.errors import NoPlanError
+from planner.floorplan import Floor
+from planner.flyable import flyable_space
+from planner.shadows import Space
+from planner.visibility_graph import visibility_graph
+
+MITRE_MARGIN_M = 0.1
+
+
+@dataclass(frozen=True, eq=False)
+class FloorStructures:
+    """Free space, flyable region, critical points and G_v (node i carries `point` = cps[i])."""
+
+    floor: Floor
+    space: Space
+    flyable: object
+    cps: tuple[CriticalPoint, ...]
+    gv: nx.Graph
+
+    def xy(self, node: int) -> tuple[float, float]:
+        return self.gv.nodes[node]["point"].xy
+
+
+def floor_structures(floor: Floor, clearance_m: float, start: tuple[float, float] | None = None) -> FloorStructures:
+    """CP and G_v of `floor`; NoPlanError when some area is seen from no flyable position."""
+    flyable = flyable_space(floor, clearance_m, start=start).reachable
+    space = Space(floor.polygon)
+    cps = list(critical_points(space, flyable, clearance_m))
+    if start is not None:
+        cps.insert(0, CriticalPoint(float(start[0]), float(start[1]), CriticalKind.START))
+    unseen = unseen_regions(space, seen_by(space, cps))
+    if unseen:
+        c = unseen[0].representative_point()
+        raise NoPlanError(
+            f"no plan: {sum(g.area for g in unseen):.2f} m2 of the floor (e.g. near {c.x:.2f},{c.y:.2f}) "
+            f"is seen from none of the flyable positions tried (a door narrower than {2 * clearance_m:.2f} m?)"
+        )
+    cps, gv = visibility_graph(tuple(cps), flyable)
+    if gv.number_of_nodes() > 1 and not nx.is_connected(gv):
+        cps, gv = visibility_graph(tuple(cps) + mitre_offsets(space, flyable, clearance_m), flyable)
+    return FloorStructures(floor, space, flyable, tuple(cps), gv)
+
+
+def mitre_offsets(space: Space, flyable, clearance_m: float) -> tuple[CriticalPoint, ...]:
+    """Each reflex vertex moved along its bisector until it is clearance + margin from both of
+    its walls' lines: points from which a drone can fly past the corner on straight segments
+    (the plain offsets of a square pillar's corners are too close to its sides for that)."""
+    a = space.walls.a
+    prev_i, next_i = space.neighbours
+    inner = flyable.buffer(-1e-3)
+    out = []
+    for i in space.reflex:
+        r, prv, nxt = a[i], a[prev_i[i]], a[next_i[i]]
+        d1 = (r - prv) / np.hypot(*(r - prv))
+        d2 = (nxt - r) / np.hypot(*(nxt - r))
+        bis = d1 - d2
+        if np.hypot(*bis) < 1e-9:
+            continue
+        bis /= np.hypot(*bis)
+        sin_half = abs(d1[0] * bis[1] - d1[1] * bis[0])
+        if sin_half < 0.2:
+            continue
+        p = r + (clearance_m + MITRE_MARGIN_M) / sin_half * bis
+        if inner.contains(Point(p)):
+            out.append(CriticalPoint(float(p[0]), float(p[1]), CriticalKind.REFLEX, (float(r[0]), float(r[1]))))
+    return tuple(out)

@@ -1,0 +1,141 @@
+"""Fewest drones for a guaranteed search: one drone if it can, else a team search with 2, 3, ...
+drones (one moving at a time, the others holding as guards), else the static-guard cover,
+which always clears and bounds the count from above."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+from planner.cooperation.static_cover import static_cover
+from planner.cooperation.structures import FloorStructures, floor_structures
+from planner.cooperation.synchronise import drone_ids, synchronised_drones
+from planner.cooperation.team_search import StateCapReached, TeamGraph, TeamSearchExhausted, TeamSearchResult, team_search
+from planner.critical_points import CriticalPoint
+from planner.errors import NoPlanError, PlanningTimeout
+from planner.floorplan import Floor
+from planner.plan_file import DronePlan, Waypoint
+from planner.single_drone import plan_single_drone
+from planner.surveillance import Budget
+
+GREED_M_PER_M2 = 3.0
+MAX_TEAM_STATES = 200_000
+
+
+@dataclass(frozen=True)
+class Attempt:
+    """One team size tried: `outcome` is planned, no-plan, state-cap or timeout."""
+
+    drones: int
+    method: str
+    outcome: str
+    time_s: float
+    detail: str = ""
+
+
+@dataclass(frozen=True, eq=False)
+class TeamPlan:
+    drones: tuple[DronePlan, ...]
+    method: str  # single drone, team search, static cover
+    lower_bound: int
+    cover: tuple[tuple[float, float], ...]  # static-guard cover positions (its size: upper bound)
+    length_m: float  # metres flown by all drones
+    makespan_m: float  # metres flown one after the other (drones move one at a time)
+    attempts: tuple[Attempt, ...]
+    structures: FloorStructures
+    search: TeamSearchResult | None = None
+
+    @property
+    def upper_bound(self) -> int:
+        return len(self.cover)
+
+    @property
+    def critical_points(self) -> tuple[CriticalPoint, ...]:
+        return self.structures.cps
+
+    @property
+    def flyable(self):
+        return self.structures.flyable
+
+
+def plan_team(
+    floor: Floor,
+    *,
+    max_drones: int | None = None,
+    clearance_m: float = 0.3,
+    start: tuple[float, float] | None = None,
+    budget: Budget,
+    greed_m_per_m2: float = GREED_M_PER_M2,
+) -> TeamPlan:
+    """Plan with the fewest drones we reach, at most `max_drones` (None: no limit).
+
+    NoPlanError when `max_drones` is below what we reach (the message gives the bounds);
+    PlanningTimeout only if the budget ends before even the static cover is known.
+    """
+    clock = budget.clock
+    fs = floor_structures(floor, clearance_m, start)
+    cover_nodes = static_cover(fs)
+    cover = tuple(fs.xy(n) for n in cover_nodes)
+    lower = 2 if floor.holes else 1
+    limit = math.inf if max_drones is None else max_drones
+    attempts: list[Attempt] = []
+
+    def done(drones, method, length_m, makespan_m, search=None) -> TeamPlan:
+        return TeamPlan(tuple(drones), method, lower, cover, length_m, makespan_m, tuple(attempts), fs, search)
+
+    if limit < lower:
+        raise NoPlanError(f"{max_drones} drone(s) cannot clear {floor.name}: it has a hole, so at least 2 are needed")
+    if lower == 1 and len(cover) > 1:
+        t0 = clock()
+        try:
+            single = plan_single_drone(floor, clearance_m=clearance_m, start=start, budget=_share(budget))
+            attempts.append(Attempt(1, "single drone", "planned", clock() - t0))
+            wps = tuple(Waypoint(x, y) for x, y in single.waypoints)
+            return done([DronePlan("d1", wps)], "single drone", single.length_m, single.length_m)
+        except (NoPlanError, PlanningTimeout) as exc:
+            attempts.append(Attempt(1, "single drone", _kind(exc), clock() - t0, str(exc)))
+    starts_node = [0] if start is not None else sorted(fs.gv.nodes)
+    n = max(lower, 2)
+    while n < len(cover) and n <= limit:
+        t0 = clock()
+        tg = TeamGraph(fs, budget=_share(budget))
+        try:
+            result = team_search(
+                tg, [(v,) * n for v in starts_node], greed_m_per_m2=greed_m_per_m2, max_states=MAX_TEAM_STATES
+            )
+        except (TeamSearchExhausted, StateCapReached, PlanningTimeout) as exc:
+            attempts.append(Attempt(n, "team search", _kind(exc), clock() - t0, str(exc)))
+            n += 1
+            continue
+        attempts.append(Attempt(n, "team search", "planned", clock() - t0, f"{result.states_expanded} states"))
+        return done(synchronised_drones(fs, result.starts, result.moves), "team search", result.length_m,
+                    result.length_m, result)
+    if len(cover) <= limit:
+        attempts.append(Attempt(len(cover), "static cover", "planned", 0.0))
+        drones = [DronePlan(i, (Waypoint(x, y),)) for i, (x, y) in zip(drone_ids(len(cover)), cover)]
+        if start is not None and tuple(start) != cover[0]:
+            # d1 flies from the given start to its guard post; the posts' views cover the floor.
+            leg = math.dist(start, cover[0])
+            drones[0] = DronePlan("d1", (Waypoint(*start), drones[0].waypoints[0]))
+            return done(drones, "static cover", leg, leg)
+        return done(drones, "static cover", 0.0, 0.0)
+    tried = ", ".join(f"{a.drones} ({a.outcome})" for a in attempts)
+    raise NoPlanError(
+        f"{max_drones} drone(s) are not enough for {floor.name} as far as we can tell "
+        f"(tried {tried}; lower bound {lower}, static-guard cover {len(cover)})"
+    )
+
+
+def _share(budget: Budget) -> Budget:
+    """Half of the remaining time, so that larger teams still get a turn."""
+    now = budget.clock()
+    return Budget(budget.clock, now + max(budget.deadline_s - now, 0.0) / 2)
+
+
+def _kind(exc: Exception) -> str:
+    if isinstance(exc, PlanningTimeout):
+        return "timeout"
+    if isinstance(exc, StateCapReached):
+        return "state-cap"
+    return "no-plan"

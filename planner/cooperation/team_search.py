@@ -1,0 +1,149 @@
+"""Search over team information states: (node of each drone, contaminated components of the
+shadow of their joint view). One drone moves at a time along a G_v edge while the others hold
+still as guards, so every move's label map is sound (see `team_shadows`) and any timing that
+keeps the moves in order gives the same sequence of views. Moves that recontaminate are kept.
+"""
+
+from __future__ import annotations
+
+import heapq
+import itertools
+from dataclasses import dataclass, field
+
+from planner.cooperation.structures import FloorStructures
+from planner.cooperation.team_shadows import team_move_relation, team_shadow
+from planner.errors import NoPlanError, PlannerError
+from planner.shadows import Relation, Shadow, apply
+from planner.surveillance import Budget
+
+Positions = tuple[int, ...]  # G_v node of each drone
+
+
+class TeamSearchExhausted(NoPlanError):
+    """Every reachable team state keeps some area contaminated."""
+
+
+class StateCapReached(PlannerError):
+    """The team search met its state cap before finding a clear state (inconclusive)."""
+
+    exit_code = 3
+
+
+@dataclass(frozen=True)
+class Move:
+    drone: int
+    from_node: int
+    to_node: int
+
+
+@dataclass(frozen=True)
+class TeamSearchResult:
+    starts: Positions
+    moves: tuple[Move, ...]
+    length_m: float
+    states_expanded: int
+    relations_computed: int
+
+
+@dataclass
+class TeamGraph:
+    """Team surveillance graph over G_v, built lazily: shadows per team position, label maps
+    per (positions, mover, target)."""
+
+    fs: FloorStructures
+    budget: Budget | None = None
+    shadows: dict[Positions, Shadow] = field(default_factory=dict)
+    relations: dict[tuple[Positions, int, int], Relation] = field(default_factory=dict)
+    sample_cache: dict = field(default_factory=dict)
+
+    def shadow(self, pos: Positions) -> Shadow:
+        if pos not in self.shadows:
+            self.shadows[pos] = team_shadow(self.fs.space, tuple(self.fs.xy(n) for n in pos))
+        return self.shadows[pos]
+
+    def relation(self, pos: Positions, mover: int, target: int) -> Relation:
+        key = (pos, mover, target)
+        if key not in self.relations:
+            after = pos[:mover] + (target,) + pos[mover + 1 :]
+            check = self.budget.check if self.budget else None
+            rel = team_move_relation(
+                self.fs.space, self.shadow(pos), self.shadow(after), mover, cache=self.sample_cache, check=check
+            )
+            self.relations[key] = rel
+            self.relations[(after, mover, pos[mover])] = _transpose(rel, len(self.shadow(after).components))
+        return self.relations[key]
+
+
+def _transpose(rel: Relation, n_after: int) -> Relation:
+    out = [0] * n_after
+    for i, mask in enumerate(rel):
+        for j in range(n_after):
+            if mask >> j & 1:
+                out[j] |= 1 << i
+    return tuple(out)
+
+
+def team_search(
+    tg: TeamGraph, starts: list[Positions], *, greed_m_per_m2: float = 0.0, max_states: int = 200_000
+) -> TeamSearchResult:
+    """Best-first search from the `starts` (everything contaminated) to a team state with
+    nothing contaminated, ordered by metres flown by all drones plus `greed_m_per_m2` times the
+    contaminated area: 0 is Dijkstra (shortest total flight); larger values reach a clear state
+    after far fewer label maps, with a possibly longer plan."""
+
+    def priority(cost: float, pos: Positions, mask: int) -> float:
+        if not greed_m_per_m2:
+            return cost
+        comps = tg.shadow(pos).components
+        return cost + greed_m_per_m2 * sum(c.area for i, c in enumerate(comps) if mask >> i & 1)
+
+    counter = itertools.count()
+    heap: list = []
+    best: dict[tuple[Positions, int], float] = {}
+    parent: dict[tuple[Positions, int], tuple[tuple[Positions, int], Move] | None] = {}
+    for s in starts:
+        state = (s, tg.shadow(s).all_mask)
+        best[state] = 0.0
+        parent[state] = None
+        heapq.heappush(heap, (priority(0.0, *state), next(counter), 0.0, state))
+    settled: dict[Positions, list[int]] = {}
+    expanded = 0
+    gv = tg.fs.gv
+    while heap:
+        _, _, cost, state = heapq.heappop(heap)
+        if cost > best.get(state, float("inf")):
+            continue
+        pos, mask = state
+        masks = settled.setdefault(pos, [])
+        if any(m & ~mask == 0 for m in masks):
+            continue
+        masks.append(mask)
+        if mask == 0:
+            start, moves = _unwind(parent, state)
+            return TeamSearchResult(start, moves, cost, expanded, len(tg.relations) // 2)
+        expanded += 1
+        if tg.budget is not None:
+            tg.budget.check()
+        if len(best) > max_states:
+            raise StateCapReached(f"team search with {len(pos)} drones exceeds {max_states} states")
+        for mover, node in enumerate(pos):
+            for nxt in gv.neighbors(node):
+                new_pos = pos[:mover] + (nxt,) + pos[mover + 1 :]
+                new_state = (new_pos, apply(tg.relation(pos, mover, nxt), mask))
+                new_cost = cost + gv.edges[node, nxt]["weight"]
+                if new_cost < best.get(new_state, float("inf")):
+                    best[new_state] = new_cost
+                    parent[new_state] = (state, Move(mover, node, nxt))
+                    heapq.heappush(heap, (priority(new_cost, *new_state), next(counter), new_cost, new_state))
+    raise TeamSearchExhausted(
+        f"no {len(starts[0])}-drone plan from these starts: every reachable team state keeps some area "
+        f"contaminated ({expanded} states explored)"
+    )
+
+
+def _unwind(parent, state) -> tuple[Positions, tuple[Move, ...]]:
+    moves = []
+    while parent[state] is not None:
+        state, move = parent[state]
+        moves.append(move)
+    return state[0], tuple(reversed(moves))

@@ -1,0 +1,127 @@
+"""Team planning: static-cover bound, fewest drones on the oracle floors, every plan verified."""
+
+import time
+
+import pytest
+import shapely
+
+from planner import catalogue
+from planner.cooperation.static_cover import static_cover
+from planner.cooperation.structures import floor_structures
+from planner.cooperation.team_shadows import team_move_relation, team_shadow
+from planner.cooperation.team_planning import plan_team
+from planner.errors import NoPlanError
+from planner.surveillance import Budget
+from planner.planning import PlanOptions, make_plan
+from planner.visibility import visibility_polygon
+from planner.verifier import verify_plan
+from planner.verifier.schedule import moving_drones, plan_tracks, timings
+
+SEEDS = (0, 1, 2, 3)
+FLOORS = [catalogue.convex_room, catalogue.l_corridor, catalogue.pillar_room, catalogue.pinwheel,
+          catalogue.rack_hall, catalogue.comb]
+
+
+def verified(plan) -> bool:
+    report = verify_plan(plan, seeds=SEEDS)
+    return report.cleared and len(report.timings) == (1 + len(SEEDS) if moving_drones(plan) > 1 else 1)
+
+
+def one_mover_at_a_time(plan) -> bool:
+    """Under the nominal and seeded timings, no two drones are ever in flight together."""
+    for timing in timings(SEEDS):
+        flights = []
+        for track in plan_tracks(plan, timing):
+            for (t0, p0), (t1, p1) in zip(zip(track.t_s, track.xy), zip(track.t_s[1:], track.xy[1:])):
+                if p0 != p1:
+                    flights.append((t0, t1, track.drone))
+        flights.sort()
+        if any(b[0] < a[1] - 1e-9 and a[2] != b[2] for a, b in zip(flights, flights[1:])):
+            return False
+    return True
+
+
+@pytest.mark.parametrize("make_floor", FLOORS)
+def test_static_cover_sees_everything(make_floor):
+    fs = floor_structures(make_floor(), 0.3)
+    cover = static_cover(fs)
+    seen = shapely.union_all([visibility_polygon(fs.space.walls, fs.xy(n)) for n in cover])
+    assert fs.space.free.difference(seen).area < 1e-3
+    assert len(set(cover)) == len(cover)
+
+
+@pytest.mark.parametrize("make_floor", [catalogue.pillar_room, catalogue.rack_hall, catalogue.pinwheel])
+def test_static_cover_plan_verifies(make_floor):
+    floor = make_floor()
+    fs = floor_structures(floor, 0.3)
+    n = len(static_cover(fs))
+    outcome = make_plan(floor, PlanOptions(drones=None, time_limit_s=0.0))  # no time: the cover itself
+    assert outcome.plan.stats["method"] == "static cover" and len(outcome.plan.drones) == n
+    assert verify_plan(outcome.plan, seeds=SEEDS).cleared
+
+
+def test_pillar_room_needs_two():
+    floor = catalogue.pillar_room()
+    with pytest.raises(NoPlanError, match="hole"):
+        make_plan(floor, PlanOptions(drones=1))
+    with pytest.raises(NoPlanError, match="at least 2"):
+        plan_team(floor, max_drones=1, budget=Budget(time.perf_counter, time.perf_counter() + 60))
+    outcome = make_plan(floor, PlanOptions(drones=None))
+    assert outcome.plan.stats["drones"] == 2 == outcome.plan.stats["drones_lower_bound"]
+    assert verified(outcome.plan)
+
+
+def test_pinwheel_needs_two():
+    floor = catalogue.pinwheel()
+    with pytest.raises(NoPlanError):
+        make_plan(floor, PlanOptions(drones=1))
+    outcome = make_plan(floor, PlanOptions(drones=None))
+    stats = outcome.plan.stats
+    assert stats["drones"] == 2 < stats["drones_static_cover"]
+    assert outcome.debug["attempts"][0]["drones"] == 1 and outcome.debug["attempts"][0]["outcome"] == "no-plan"
+    assert verified(outcome.plan)
+    assert one_mover_at_a_time(outcome.plan)
+
+
+def test_rack_hall_cleared_by_two_with_synchronised_holds():
+    floor = catalogue.rack_hall()
+    outcome = make_plan(floor, PlanOptions(drones=2))
+    plan = outcome.plan
+    assert len(plan.drones) == 2 and plan.stats["method"] == "team search"
+    assert plan.stats["drones_static_cover"] > 2
+    assert verified(plan)
+    assert one_mover_at_a_time(plan)
+
+
+def test_pinwheel_both_drones_fly_with_holds():
+    plan = make_plan(catalogue.pinwheel(), PlanOptions(drones=2)).plan
+    assert all(len(d.waypoints) > 1 for d in plan.drones), "both drones fly"
+    assert any(w.wait_for for d in plan.drones for w in d.waypoints), "holds are synchronised"
+    assert one_mover_at_a_time(plan)
+
+
+def test_a_drone_limit_below_the_fewest_reached_is_refused():
+    with pytest.raises(NoPlanError, match="not enough"):
+        plan_team(catalogue.pinwheel(), max_drones=1, budget=Budget(time.perf_counter, time.perf_counter() + 60))
+
+
+def test_guards_must_not_move_in_a_team_move():
+    fs = floor_structures(catalogue.pillar_room(), 0.3)
+    a = team_shadow(fs.space, (fs.xy(0), fs.xy(1)))
+    b = team_shadow(fs.space, (fs.xy(2), fs.xy(3)))
+    with pytest.raises(ValueError):
+        team_move_relation(fs.space, a, b, 0)
+
+
+def test_a_guard_only_removes_contamination():
+    """With a guard watching, a move never leaves more area contaminated than without it."""
+    fs = floor_structures(catalogue.pinwheel(), 0.3)
+    u, v = next(iter(fs.gv.edges))
+    guard = fs.xy(next(n for n in fs.gv.nodes if n not in (u, v)))
+    alone = team_move_relation(fs.space, team_shadow(fs.space, (fs.xy(u),)), team_shadow(fs.space, (fs.xy(v),)), 0)
+    s0, s1 = team_shadow(fs.space, (fs.xy(u), guard)), team_shadow(fs.space, (fs.xy(v), guard))
+    guarded = team_move_relation(fs.space, s0, s1, 0)
+    end_alone = team_shadow(fs.space, (fs.xy(v),))
+    area_alone = sum(c.area for i, c in enumerate(end_alone.components) if any(m >> i & 1 for m in alone))
+    area_guarded = sum(c.area for i, c in enumerate(s1.components) if any(m >> i & 1 for m in guarded))
+    assert area_guarded <= area_alone + 1e-6
