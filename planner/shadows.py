@@ -22,7 +22,7 @@ import numpy as np
 import shapely
 from shapely.geometry import Polygon
 
-from planner.visibility import Walls, ray_hits, visibility_polygon
+from planner.visibility import Walls, cast_rays, ray_hits, visibility_polygon
 
 MIN_COMPONENT_AREA_M2 = 1e-6
 MIN_STEP_M = 0.01
@@ -174,6 +174,11 @@ class Shadow:
 def shadow_at(space: Space, viewpoints) -> Shadow:
     """Shadow components for drones at `viewpoints` (all strictly inside the free space)."""
     viewpoints = tuple((float(x), float(y)) for x, y in viewpoints)
+    if len(viewpoints) == 1 and not space.free.interiors:
+        pockets = _pockets(space, np.asarray(viewpoints[0]))
+        if pockets is not None:
+            pockets.sort(key=lambda kp: (round(kp[1].centroid.x, 6), round(kp[1].centroid.y, 6)))
+            return Shadow(viewpoints, tuple(p for _, p in pockets), tuple(frozenset([k]) for k, _ in pockets))
     seen = [visibility_polygon(space.walls, p) for p in viewpoints]
     unseen = space.free.difference(shapely.union_all(seen)) if seen else space.free
     comps = [g for g in shapely.get_parts(unseen) if g.geom_type == "Polygon" and g.area > MIN_COMPONENT_AREA_M2]
@@ -189,8 +194,10 @@ def shadow_at(space: Space, viewpoints) -> Shadow:
     return Shadow(viewpoints, tuple(comps), tuple(frozenset(g) for g in gaps))
 
 
-def _gap_probes(space: Space, k: int, p: np.ndarray):
-    """(GapKey, point just inside the pocket) for each reflex vertex that is a gap seen from p."""
+def _gaps(space: Space, p: np.ndarray):
+    """Reflex vertices that are gaps seen from p: (wall vertex index, hidden side, unit ray
+    direction, hidden neighbour index), the hidden neighbour being the end of the wall edge
+    that bounds the pocket next to the ray beyond the vertex."""
     a = space.walls.a
     r_idx = space.reflex
     if len(r_idx) == 0:
@@ -204,16 +211,62 @@ def _gap_probes(space: Space, k: int, p: np.ndarray):
     cp = rel[:, 0] * (a[prev_i[r_idx], 1] - r[:, 1]) - rel[:, 1] * (a[prev_i[r_idx], 0] - r[:, 0])
     cn = rel[:, 0] * (a[next_i[r_idx], 1] - r[:, 1]) - rel[:, 1] * (a[next_i[r_idx], 0] - r[:, 0])
     gap = visible & (np.sign(cp) == np.sign(cn)) & (cp != 0)
+    js = np.nonzero(gap)[0]
+    if len(js) == 0:
+        return []
+    u = rel[js] / dist[js, None]
+    ids = r_idx[js]
+    to_prev = a[prev_i[ids]] - a[ids]
+    to_next = a[next_i[ids]] - a[ids]
+    cos_prev = np.einsum("ij,ij->i", u, to_prev) / np.hypot(to_prev[:, 0], to_prev[:, 1])
+    cos_next = np.einsum("ij,ij->i", u, to_next) / np.hypot(to_next[:, 0], to_next[:, 1])
+    nearer = np.where(cos_prev > cos_next, prev_i[ids], next_i[ids])  # smaller angle to the ray
+    side = np.where(cn[js] > 0, 1, -1)
+    return [(int(i), int(s), uu, int(m)) for i, s, uu, m in zip(ids, side, u, nearer)]
+
+
+def _pockets(space: Space, p: np.ndarray) -> list[tuple[GapKey, Polygon]] | None:
+    """Shadow components seen from p in a simply connected floor, built directly: each gap's
+    pocket is bounded by its window (the ray beyond the gap vertex, up to the wall it hits) and
+    the wall chain from the vertex round to that wall. None when a pocket comes out invalid
+    (the caller then uses polygon overlay)."""
+    a = space.walls.a
+    n = len(a)
+    gaps = _gaps(space, p)
+    if not gaps:
+        return []
+    origins = np.array([a[i] + 1e-9 * u for i, _, u, _ in gaps])
+    dirs = np.array([u for _, _, u, _ in gaps])
+    dist, edge = cast_rays(space.walls, origins, dirs)
+    if np.any(edge < 0):
+        return None
+    rings, keys = [], []
+    for (i, side, u, nearer), d, k, o in zip(gaps, dist, edge, origins):
+        if nearer == (i + 1) % n:  # the pocket's wall chain runs forward along the ring
+            idx = (i + np.arange((k - i) % n + 1)) % n
+        else:
+            idx = (i - np.arange((i - k - 1) % n + 1)) % n
+        rings.append(np.vstack([a[idx], o + d * u]))
+        keys.append((0, i, side))
+    pockets = shapely.polygons(rings) if len({len(r) for r in rings}) == 1 else np.array(
+        [Polygon(r) for r in rings], dtype=object
+    )
+    if not shapely.is_valid(pockets).all():
+        return None
+    keep = shapely.area(pockets) > MIN_COMPONENT_AREA_M2
+    return [(key, poly) for key, poly, k in zip(keys, pockets, keep) if k]
+
+
+def _gap_probes(space: Space, k: int, p: np.ndarray):
+    """(GapKey, point just inside the pocket) for each reflex vertex that is a gap seen from p."""
+    a = space.walls.a
     out = []
-    for j in np.nonzero(gap)[0]:
-        u = rel[j] / dist[j]
-        side = 1 if cn[j] > 0 else -1
-        # The pocket starts as the wedge between the ray beyond r and the nearer hidden edge:
-        # probe along that wedge's bisector.
-        phi = min(_angle(u, a[prev_i[r_idx[j]]] - r[j]), _angle(u, a[next_i[r_idx[j]]] - r[j]))
+    for i, side, u, nearer in _gaps(space, p):
+        # The pocket starts as the wedge between the ray beyond the vertex and the nearer
+        # hidden edge: probe along that wedge's bisector.
+        phi = _angle(u, a[nearer] - a[i])
         n = side * np.array([-u[1], u[0]])
-        probe = shapely.Point(r[j] + PROBE_M * (np.cos(phi / 2) * u + np.sin(phi / 2) * n))
-        out.append(((k, int(r_idx[j]), side), probe))
+        out.append(((k, i, side), shapely.Point(a[i] + PROBE_M * (np.cos(phi / 2) * u + np.sin(phi / 2) * n))))
     return out
 
 
@@ -235,13 +288,18 @@ def step_relation(before: Shadow, after: Shadow) -> tuple[Relation, bool]:
             i = parent[i]
         return i
 
-    pairs = []
+    # With one viewpoint, two components bounded by the same gap both hold the wedge between
+    # the gap's hidden wall edge and the ray past it, so they overlap: no geometry needed.
+    single = len(before.viewpoints) == 1 and len(after.viewpoints) == 1
     if nb and na:
         bi, ai = after.tree.query(np.asarray(before.components, dtype=object), predicate="intersects")
-        for i, j in zip(bi, ai):
-            if before.components[i].intersection(after.components[j]).area > MIN_COMPONENT_AREA_M2:
-                pairs.append((int(i), int(j)))
-                parent[find(int(i))] = find(nb + int(j))
+        for i, j in zip(bi.tolist(), ai.tolist()):
+            if find(i) == find(nb + j):
+                continue
+            if (single and before.gaps[i] & after.gaps[j]) or (
+                before.components[i].intersection(after.components[j]).area > MIN_COMPONENT_AREA_M2
+            ):
+                parent[find(i)] = find(nb + j)
     groups: dict[int, list[int]] = {}
     for i in range(nb + na):
         groups.setdefault(find(i), []).append(i)

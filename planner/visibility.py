@@ -38,19 +38,26 @@ class Walls:
 
 def ray_hits(walls: Walls, origin: np.ndarray, angles: np.ndarray) -> np.ndarray:
     """Distance from `origin` to the nearest wall along each ray angle."""
-    d = np.stack([np.cos(angles), np.sin(angles)], axis=1)  # (R, 2)
+    return cast_rays(walls, origin, np.stack([np.cos(angles), np.sin(angles)], axis=1))[0]
+
+
+def cast_rays(walls: Walls, origins: np.ndarray, d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """For rays from `origins` ((2,) or (R, 2)) along unit directions `d` (R, 2): the distance
+    to the nearest wall and the index of the wall segment hit (-1 when nothing is hit)."""
     e = walls.b - walls.a  # (M, 2)
-    w = walls.a - origin  # (M, 2)
+    w = walls.a[None, :, :] - np.atleast_2d(origins)[:, None, :]  # (R or 1, M, 2)
     # origin + t d = a + u e  ->  t = cross(w, e) / cross(d, e), u = cross(w, d) / cross(d, e)
     den = d[:, None, 0] * e[None, :, 1] - d[:, None, 1] * e[None, :, 0]  # (R, M)
-    t_num = w[None, :, 0] * e[None, :, 1] - w[None, :, 1] * e[None, :, 0]
-    u_num = w[None, :, 0] * d[:, None, 1] - w[None, :, 1] * d[:, None, 0]
+    t_num = w[:, :, 0] * e[None, :, 1] - w[:, :, 1] * e[None, :, 0]
+    u_num = w[:, :, 0] * d[:, None, 1] - w[:, :, 1] * d[:, None, 0]
     with np.errstate(divide="ignore", invalid="ignore"):
         t = t_num / den
         u = u_num / den
     ok = (np.abs(den) > 1e-15) & (t > 1e-12) & (u >= -1e-12) & (u <= 1 + 1e-12)
     t = np.where(ok, t, np.inf)
-    return t.min(axis=1)
+    edge = t.argmin(axis=1)
+    dist = t[np.arange(len(t)), edge]
+    return dist, np.where(np.isfinite(dist), edge, -1)
 
 
 def visibility_polygon(walls: Walls, viewpoint: tuple[float, float]) -> Polygon:

@@ -71,3 +71,21 @@ def test_shadow_plus_view_is_the_floor(path):
         assert covered == pytest.approx(floor.polygon.area, abs=1e-4)
         for c in s.components:
             assert c.intersection(v).area < 1e-6
+
+
+@pytest.mark.parametrize("path", sorted(EXAMPLES.glob("houseexpo/*.json")), ids=lambda p: p.stem[:12])
+def test_direct_pockets_match_polygon_overlay(path, monkeypatch):
+    """Pockets built from windows and wall chains equal F minus V computed by overlay."""
+    import planner.shadows as shadows
+
+    floor = load_floor(path)
+    space = Space(floor.polygon)
+    points = _viewpoints(floor.polygon.buffer(-0.3), 12, seed=2)
+    direct = [shadow_at(space, [p]) for p in points]
+    monkeypatch.setattr(shadows, "_pockets", lambda *a: None)
+    overlay = [shadow_at(space, [p]) for p in points]
+    for d, o in zip(direct, overlay):
+        assert sum(c.area for c in d.components) == pytest.approx(sum(c.area for c in o.components), abs=1e-5)
+        for c in d.components:  # each direct pocket lies in one overlay component
+            assert max(c.intersection(g).area for g in o.components) == pytest.approx(c.area, rel=1e-6, abs=1e-7)
+        assert all(len(g) == 1 for g in d.gaps)
