@@ -42,7 +42,7 @@ def make_plan(floor: Floor, options: PlanOptions, *, clock: Callable[[], float] 
         floor,
         clearance_m=options.clearance_m,
         start=options.start,
-        budget=Budget(clock, t0 + options.time_limit_s),
+        budget=Budget(clock, t0 + options.time_limit_s, options.time_limit_s),
     )
     elapsed = clock() - t0
     origin = options.origin or floor.origin
@@ -90,7 +90,7 @@ def make_team_plan(floor: Floor, options: PlanOptions, *, clock: Callable[[], fl
     t0 = clock()
     team = plan_team(
         floor, max_drones=options.drones, clearance_m=options.clearance_m, start=options.start,
-        budget=Budget(clock, t0 + options.time_limit_s),
+        budget=Budget(clock, t0 + options.time_limit_s, options.time_limit_s),
     )
     elapsed = clock() - t0
     plan = Plan(

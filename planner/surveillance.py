@@ -27,10 +27,12 @@ class Budget:
 
     clock: Callable[[], float]
     deadline_s: float
+    limit_s: float | None = None  # for the message
 
     def check(self) -> None:
         if self.clock() > self.deadline_s:
-            raise PlanningTimeout("planning time limit reached")
+            limit = f" ({self.limit_s:g} s)" if self.limit_s is not None else ""
+            raise PlanningTimeout(f"planning time limit{limit} reached; allow more with --time-limit S")
 
 
 @dataclass

@@ -1,0 +1,83 @@
+"""`fleet plan` end to end: files written, exit statuses, one-line errors."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from fleet.cli import main
+from planner.catalogue import BAD_INPUTS, pillar_room
+from planner.plan_file import read_plan
+
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
+HOUSE = EXAMPLES / "houseexpo" / "1f99717550c31ae321ca2313edceedcc.json"
+
+
+def _floor_file(tmp_path, floor, name="floor.json"):
+    path = tmp_path / name
+    path.write_text(json.dumps({"units": "m", **floor.to_json()}))
+    return path
+
+
+def test_plan_writes_verified_plan_picture_and_debug(tmp_path, capsys):
+    out = tmp_path / "out"
+    assert main(["plan", str(HOUSE), "-o", str(out), "--speed", "2", "--alt", "2.5"]) == 0
+    plan = read_plan(out / "plan.json")
+    assert plan.stats["verified"] is True
+    assert plan.speed_m_s == 2.0 and plan.altitude_m == 2.5 and plan.origin is None
+    assert plan.stats["makespan_s"] == pytest.approx(plan.stats["path_length_m"] / 2, abs=1e-3)
+    assert (out / "plan.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    debug = json.loads((out / "planner_debug.json").read_text())
+    assert debug["critical_points"] and debug["visibility_graph"]["nodes"] == len(debug["critical_points"])
+    assert debug["surveillance_graph"]["route"][0] in range(len(debug["critical_points"]))
+    assert "verified True" in capsys.readouterr().out
+    assert main(["verify", str(out / "plan.json")]) == 0
+
+
+def test_plan_with_start_and_origin_writes_missions(tmp_path):
+    out = tmp_path / "out"
+    assert main(["plan", str(HOUSE), "-o", str(out), "--start", "1.5,1.5", "--origin", "45.1885,5.7245,210"]) == 0
+    plan = read_plan(out / "plan.json")
+    first = plan.drones[0].waypoints[0]
+    assert (first.x, first.y) == (1.5, 1.5)
+    assert plan.origin.lat_deg == 45.1885 and plan.origin.alt_m == 210
+    assert (out / "missions" / "d1.waypoints").read_text().startswith("QGC WPL 110")
+    assert (out / "missions" / "mission_map.json").exists()
+
+
+def test_no_single_drone_plan_exit_1(tmp_path, capsys):
+    path = _floor_file(tmp_path, pillar_room())
+    assert main(["plan", str(path), "-o", str(tmp_path / "out")]) == 1
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "no single-drone plan" in err and "hole" in err
+
+
+def test_start_outside_flyable_space_exit_2(tmp_path, capsys):
+    assert main(["plan", str(HOUSE), "-o", str(tmp_path / "out"), "--start", "0.11,0.11"]) == 2
+    assert capsys.readouterr().err.count("\n") == 1
+
+
+def test_time_limit_exit_3(tmp_path, capsys):
+    big = EXAMPLES / "houseexpo" / "0a1b29dba355df2ab02630133187bfab.json"
+    assert main(["plan", str(big), "-o", str(tmp_path / "out"), "--time-limit", "0.05"]) == 3
+    err = capsys.readouterr().err.splitlines()
+    assert err[-1] == "fleet plan: error: planning time limit (0.05 s) reached; allow more with --time-limit S"
+    assert all(line.startswith("note: ") for line in err[:-1])
+
+
+@pytest.mark.parametrize("case", BAD_INPUTS[::4], ids=lambda c: c.name)
+def test_bad_floor_exit_2_one_line(case, tmp_path, capsys):
+    path = case.write(tmp_path)
+    assert main(["plan", str(path), "-o", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith(f"fleet plan: error: {path}: ") and case.problem in err
+
+
+def test_bad_option_no_traceback():
+    run = subprocess.run(
+        [sys.executable, "-m", "fleet.cli", "plan", str(HOUSE), "-o", "x", "--clearance", "-1"],
+        capture_output=True, text=True,
+    )
+    assert run.returncode == 2 and "Traceback" not in run.stderr and "--clearance" in run.stderr
