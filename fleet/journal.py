@@ -17,6 +17,7 @@ the journal into what was flown (`pursuit-tracks/1` tracks, seconds from the sea
 from __future__ import annotations
 
 import json
+import math
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -107,14 +108,17 @@ def _note_times(records: Sequence[dict], what: str) -> list[dict]:
 
 def flown_tracks(records: Sequence[dict], *, until_s: float | None = None) -> Flown:
     """Each drone's positions from the search's start (its last position before the start at
-    t = 0), `until_s` seconds after the start at most, a lost drone's only until it was last
-    heard. Raises FleetInputError when the search never started."""
+    t = 0) to its end (every drone at its last waypoint: the flight home is no part of it),
+    `until_s` seconds after the start at most, a lost drone's only until it was last heard.
+    Raises FleetInputError when the search never started."""
     head = records[0]
     started = _note_times(records, "search started")
     if not started:
         raise FleetInputError("the journal's search never started: nothing was flown")
     t0 = started[0]["t"]
     complete = _note_times(records, "search complete")
+    if complete:
+        until_s = min(complete[0]["t"] - t0, until_s if until_s is not None else math.inf)
     lost: dict[str, float] = {}
     last_heard: dict[str, float] = {}
     points: dict[str, list[tuple[float, float, float]]] = {d: [] for d in head["vehicles"]}

@@ -108,10 +108,15 @@ class _Drone:
         self.lost = False
         self.failures = 0
         self.retry: tuple[float, Command] | None = None
+        self.release_after = float("-inf")       # a refused release is decided again from then
         self.goto_due: float | None = None
         self.moved_at: float | None = None
         self.anchor: tuple[float, float] | None = None
         self.troubles: set[TroubleKind] = set()
+
+    @property
+    def airborne(self) -> bool:
+        return self.position is not None and self.position.alt_m > 0.2
 
     @property
     def hold(self) -> Hold | None:
@@ -206,6 +211,7 @@ class RunCoordinator:
             d.anchor, d.moved_at = xy, now
         if d.phase is DronePhase.CLIMBING and ev.alt_m >= 0.9 * self.config.altitude_m:
             d.phase = DronePhase.STAGING
+            d.failures = 0
             self._goto_start(d, now)
         elif d.phase is DronePhase.STAGING and self._near(d, 0) and abs(ev.alt_m - self.config.altitude_m) < 0.5:
             d.phase = DronePhase.READY
@@ -286,13 +292,16 @@ class RunCoordinator:
     def _on_refused(self, d: _Drone, cmd: Command, ev: CommandDone, now: float) -> None:
         self._note("command failed", d.id, f"{type(cmd).__name__}: {ev.detail}")
         if isinstance(cmd, SetCurrent) and d.releasing is not None:
-            d.releasing = None  # the release is decided again at the next poll after retry_s
-            d.retry = (now + self.config.retry_s, None)
+            d.releasing = None
+            d.release_after = now + self.config.retry_s
             return
         d.failures += 1
         if self.phase is RunPhase.STARTING and d.failures > self.config.max_start_retries:
             self._abort(now, f"{d.id}: {type(cmd).__name__} failed {d.failures} times ({ev.detail})")
             return
+        if isinstance(cmd, Takeoff) and d.phase is DronePhase.CLIMBING and not d.airborne:
+            d.phase = DronePhase.ARMING  # it may have disarmed itself on the ground meanwhile
+            cmd = Arm(d.id)
         d.retry = (now + self.config.retry_s, cmd)
 
     def _on_operator(self, ev: Operator, now: float) -> None:
@@ -409,7 +418,7 @@ class RunCoordinator:
             if d.retry is not None and now >= d.retry[0]:
                 _, cmd = d.retry
                 d.retry = None
-                if cmd is not None and self.phase is not RunPhase.DONE:
+                if not (isinstance(cmd, Takeoff) and d.airborne):  # a resent take-off is refused once flying
                     self._send(cmd)
             if d.goto_due is not None and now >= d.goto_due and d.phase is DronePhase.STAGING \
                     and self.phase is RunPhase.STARTING:
@@ -418,8 +427,11 @@ class RunCoordinator:
             self._start_search(now)
         if self.phase is RunPhase.SEARCHING:
             for d in self._live():
+                if now >= d.release_after:
+                    d.release_after = float("-inf")  # a deadline only: decisions read the same
                 hold = d.hold
-                if hold is not None and d.releasing is None and d.retry is None and self._waits_met(hold):
+                if hold is not None and d.releasing is None and d.release_after == float("-inf") \
+                        and self._waits_met(hold):
                     self._release(d, hold)
                 if d.phase is DronePhase.FLYING and hold is None and d.moved_at is not None \
                         and now - d.moved_at >= self.config.stuck_after_s:
@@ -443,9 +455,12 @@ class RunCoordinator:
         for d in self._live():
             if d.retry is not None:
                 times.append(d.retry[0])
+            if d.release_after > float("-inf"):
+                times.append(d.release_after)
             if d.goto_due is not None:
                 times.append(d.goto_due)
-            if self.phase is RunPhase.SEARCHING and d.phase is DronePhase.FLYING and d.moved_at is not None:
+            if self.phase is RunPhase.SEARCHING and d.phase is DronePhase.FLYING and d.moved_at is not None \
+                    and d.hold is None and TroubleKind.STUCK not in d.troubles:
                 times.append(d.moved_at + self.config.stuck_after_s)
         return min(times, default=None)
 

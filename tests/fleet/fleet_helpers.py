@@ -29,3 +29,35 @@ def mission_map(plan: Plan) -> MissionMap:
 
 def waypoints(plan: Plan) -> dict[str, list[tuple[float, float]]]:
     return {d.id: [(w.x, w.y) for w in d.waypoints] for d in plan.drones}
+
+
+def write_outdir(outdir, plan: Plan) -> None:
+    """plan.json and missions/ as `fleet plan --origin` writes them."""
+    from missions.export import write_missions
+    from planner.plan_file import write_plan
+
+    outdir.mkdir(parents=True, exist_ok=True)
+    write_plan(plan, outdir / "plan.json")
+    write_missions(plan, outdir, origin=plan.origin)
+
+
+def sim_vehicles(n: int, *, east_m: float = 0.0):
+    """`n` realistic mock ArduCopters (fleet sim's defaults) on ephemeral TCP ports, homes 3 m
+    apart eastward from the plan origin (plus `east_m`)."""
+    from mavlink_io.mock.copter import CopterConfig
+    from mavlink_io.mock.flight import Geo
+    from mavlink_io.mock.runner import SimVehicle
+
+    geo = Geo(ORIGIN.lat_deg, ORIGIN.lon_deg)
+    out = []
+    for i in range(n):
+        lat, lon = geo.to_latlon(0.0, east_m + 3.0 * i)
+        out.append(SimVehicle(CopterConfig(sysid=i + 1, home_lat_deg=lat, home_lon_deg=lon,
+                                           home_alt_msl_m=ORIGIN.alt_m), 0))
+    return out
+
+
+def targets(sim, drones=("d1", "d2")):
+    from missions.upload import Target
+
+    return [Target(d, f"tcp:127.0.0.1:{r.tcp_address[1]}") for d, r in zip(drones, sim.runners)]

@@ -1,0 +1,120 @@
+"""`fleet run OUTDIR --vehicle d1=tcp:127.0.0.1:5760 ...`: fly a planned search live."""
+
+from __future__ import annotations
+
+import argparse
+import queue
+import sys
+import threading
+
+from fleet.commands.upload import targets_from_args
+from fleet.console import Console, parse_command
+from fleet.errors import FleetInputError
+from fleet.manager.coordinator import EndAction, RunPhase
+from fleet.manager.live import Outcome, RunOptions, describe_contamination, run_search
+from fleet.manager.preflight import PreflightLimits
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser(
+        "run",
+        help="fly the planned search of OUTDIR live: checks, upload, take-off, holds released on arrival",
+        description="Wait for every vehicle, run the pre-flight checks (refusing with a report if any "
+        "fails), upload and verify the missions, take off, bring every drone to its first waypoint, "
+        "start the missions together and release each guard hold once the drones it waits for have "
+        "really reached their waypoints; land or return at the end and check what was flown. "
+        "Everything goes to OUTDIR/run.jsonl; started again on the same OUTDIR, it resumes the run. "
+        "Operator commands on standard input, one a line: pause, resume, abort, release DRONE. "
+        "Exit 0 when the search ended and the flown tracks verify as cleared, 1 if not.",
+    )
+    p.add_argument("outdir", metavar="OUTDIR", help="directory with plan.json and missions/ (fleet plan --origin)")
+    p.add_argument("--vehicle", action="append", default=[], metavar="ID=CONNECTION",
+                   help="a drone and its own link, e.g. d1=tcp:127.0.0.1:5760 (repeat per drone)")
+    p.add_argument("--connect", metavar="CONNECTION", help="one link shared by all vehicles (with --sysid)")
+    p.add_argument("--sysid", action="append", default=[], metavar="ID=N[,ID=N...]",
+                   help="with --connect: each drone's MAVLink system id")
+    p.add_argument("--end", choices=[e.value for e in EndAction], default="rtl",
+                   help="what every vehicle does once the search is complete (default rtl)")
+    p.add_argument("--accept-radius", type=float, default=2.0, metavar="M",
+                   help="distance that counts as having reached a waypoint (the autopilot's, default 2)")
+    p.add_argument("--heartbeat-timeout", type=float, default=15.0, metavar="S",
+                   help="seconds to wait for every vehicle's heartbeat (default 15)")
+    p.add_argument("--preflight-timeout", type=float, default=30.0, metavar="S",
+                   help="seconds the pre-flight checks may take to pass (default 30)")
+    p.add_argument("--min-battery", type=int, default=50, metavar="PCT",
+                   help="refuse to start below this battery level (default 50)")
+    p.add_argument("--timeout", type=float, metavar="S", help="abort the run after this many seconds")
+    p.add_argument("--cell", type=float, metavar="M", help="raster cell of the journal checks (default: from the floor)")
+    p.add_argument("--console", action="store_true", help="show the live vehicle table (fleet console's view)")
+    p.set_defaults(run=run)
+
+
+def options_from_args(args: argparse.Namespace) -> RunOptions:
+    for name in ("accept_radius", "heartbeat_timeout", "preflight_timeout"):
+        if not getattr(args, name) > 0:
+            raise FleetInputError(f"--{name.replace('_', '-')} must be positive")
+    if args.timeout is not None and not args.timeout > 0:
+        raise FleetInputError("--timeout must be positive")
+    if not 0 <= args.min_battery <= 100:
+        raise FleetInputError("--min-battery must be 0..100")
+    return RunOptions(end=EndAction(args.end), accept_radius_m=args.accept_radius,
+                      heartbeat_timeout_s=args.heartbeat_timeout, preflight_timeout_s=args.preflight_timeout,
+                      limits=PreflightLimits(min_battery_pct=args.min_battery), timeout_s=args.timeout,
+                      cell_m=args.cell)
+
+
+def stdin_operator(stream=sys.stdin, show=print):
+    """Reads operator commands from `stream` in a thread; returns the function draining them."""
+    q: queue.SimpleQueue = queue.SimpleQueue()
+
+    def read() -> None:
+        try:
+            for line in stream:
+                if not line.strip():
+                    continue
+                try:
+                    q.put(parse_command(line))
+                except FleetInputError as exc:
+                    show(f"operator: {exc}")
+        except (OSError, ValueError):  # no readable standard input: no operator commands
+            return
+
+    threading.Thread(target=read, name="operator-input", daemon=True).start()
+
+    def drain() -> list:
+        out = []
+        while not q.empty():
+            out.append(q.get())
+        return out
+
+    return drain
+
+
+def print_outcome(outcome: Outcome, show=print) -> int:
+    """The closing lines; the exit status (0: ended and the flown tracks verify as cleared)."""
+    v = outcome.verification
+    if outcome.search_s is not None:
+        show(f"search complete {outcome.search_s:.1f} s after the start")
+    elif outcome.halt is not None:
+        show(f"search NOT complete: halted on {outcome.halt.drone} {outcome.halt.kind.value}")
+    else:
+        show(f"search NOT complete ({outcome.phase.value})")
+    if v is not None:
+        at = v.timings[0].end_s if v.timings else 0.0
+        show("journal check: " + ("CLEARED" if v.cleared else "NOT cleared"))
+        for line in describe_contamination(v, at):
+            show(line)
+    show(f"journal: {outcome.journal}")
+    return 0 if outcome.phase is RunPhase.DONE and v is not None and v.cleared else 1
+
+
+def run(args: argparse.Namespace) -> int:
+    targets = targets_from_args(args)
+    options = options_from_args(args)
+    console = Console(sys.stdout) if args.console else None
+    show = console.log if console else (lambda line: print(line, flush=True))
+    outcome = run_search(args.outdir, targets, options, operator=stdin_operator(show=show), show=show,
+                         view=console.draw if console else None)
+    if console:
+        console.close()
+    return print_outcome(outcome)

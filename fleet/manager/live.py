@@ -1,0 +1,535 @@
+"""The live run's thin I/O: MAVLink sessions, telemetry into coordinator events, coordinator
+commands into MAVLink operations, the journal, and the real clocks.
+
+    outcome = run_search(outdir, targets, RunOptions(...), operator=..., show=print)
+
+Order: open every link, find each drone's vehicle (heartbeat), pre-flight checks until all
+pass or `preflight_timeout_s` (then `PreflightRefused` with the report), upload and verify the
+missions (`missions.upload`), then the coordinator drives the run; every event, poll, command
+and decision goes to OUTDIR/run.jsonl. Started on an OUTDIR whose journal holds an unfinished
+run, it resumes it instead: no checks or upload, the journal is replayed into the coordinator
+and the commands that were in flight are sent again (a hold release the vehicle already
+carried out is not). When the run halts (a trouble nothing resolved), the contamination left
+is computed from the journal (`halt_report`) and shown; the run then waits for the operator.
+"""
+
+from __future__ import annotations
+
+import math
+import selectors
+import time
+from collections.abc import Callable, Sequence
+from contextlib import ExitStack
+from dataclasses import dataclass
+from pathlib import Path
+
+from fleet.errors import FleetInputError, PreflightRefused, RunFailed
+from fleet.journal import FILENAME, FORMAT, Journal, flown_tracks, read_journal, replay
+from fleet.manager.coordinator import EndAction, RunConfig, RunCoordinator, RunPhase
+from fleet.manager.events import (
+    Arm, Command, CommandDone, Event, GoTo, ItemReached, LinkLost, LinkRegained, MissionCurrent,
+    Note, Operator, OperatorAction, Position, SetCurrent, SetMode, Status, Takeoff, Trouble,
+)
+from fleet.manager.preflight import PreflightLimits, format_refusal, preflight_problems
+from mavlink_io.client import GroundSession
+from mavlink_io.codec import Message, mavlink
+from mavlink_io.command import CommandSender
+from mavlink_io.enums import MavAutopilot, MavModeFlag
+from mavlink_io.errors import MavlinkIOError, TransportError
+from mavlink_io.firmware import firmware_for
+from mavlink_io.heartbeat import LinkEventKind
+from mavlink_io.mission import SetCurrent as SetCurrentOp
+from mavlink_io.mission_item import MavCmd, MavFrame
+from missions.geodesy import LocalFrame
+from missions.mission_map import MissionMap
+from missions.upload import Target, VehicleResult, check_targets, load_missions, upload_missions
+from planner.plan_file import Plan, read_plan
+from planner.verifier import VerificationReport, verify_tracks
+
+# ArduCopter mode names (the coordinator's) as PX4 spells them.
+_PX4_MODES = {"GUIDED": "OFFBOARD", "AUTO": "AUTO.MISSION", "LOITER": "AUTO.LOITER", "RTL": "AUTO.RTL",
+              "LAND": "AUTO.LAND"}
+_POSITION_ONLY = 0b110111111000  # SET_POSITION_TARGET type_mask: use x, y, z only
+
+
+@dataclass(frozen=True)
+class RunOptions:
+    end: EndAction = EndAction.RTL
+    accept_radius_m: float = 2.0
+    heartbeat_timeout_s: float = 15.0
+    preflight_timeout_s: float = 30.0
+    limits: PreflightLimits = PreflightLimits()
+    link_timeout_s: float = 3.5
+    stuck_after_s: float = 30.0
+    low_battery_pct: int = 20
+    timeout_s: float | None = None   # abort the run after this long (seconds of wall time)
+    land_timeout_s: float = 120.0    # after the end or an abort, wait this long for touchdown
+    cell_m: float | None = None      # raster cell of the journal checks (None: from the floor)
+
+
+@dataclass(frozen=True)
+class Outcome:
+    phase: RunPhase
+    search_s: float | None           # start to every drone's last waypoint
+    halt: Trouble | None
+    verification: VerificationReport | None
+    journal: Path
+    resumed: bool
+
+
+# --- links ----------------------------------------------------------------------------------
+
+class Fleet:
+    """One `GroundSession` per distinct connection; each drone a sysid on one of them."""
+
+    def __init__(self, targets: Sequence[Target], *, link_timeout_s: float = 3.5,
+                 session: Callable[..., GroundSession] = GroundSession):
+        self.targets = list(targets)
+        self.sessions: dict[str, GroundSession] = {}
+        self._stack = ExitStack()
+        try:
+            for t in self.targets:
+                if t.connection not in self.sessions:
+                    self.sessions[t.connection] = self._stack.enter_context(
+                        session(t.connection, link_timeout_s=link_timeout_s))
+        except BaseException:
+            self._stack.close()
+            raise
+        self.sysids: dict[str, int] = {t.drone: t.sysid for t in self.targets if t.sysid is not None}
+        self.broken: dict[str, str] = {}  # connection -> why it can no longer send
+
+    def close(self) -> None:
+        self._stack.close()
+
+    def session(self, drone: str) -> GroundSession:
+        return self.sessions[next(t.connection for t in self.targets if t.drone == drone)]
+
+    def state(self, drone: str):
+        sysid = self.sysids.get(drone)
+        return None if sysid is None else self.session(drone).state(sysid)
+
+    def step(self, max_wait_s: float) -> None:
+        """Waits up to `max_wait_s` (less if a machine is due) for bytes on any link, then
+        steps every link."""
+        wait = max_wait_s
+        live = {c: s for c, s in self.sessions.items() if c not in self.broken}
+        for c, s in live.items():
+            self._guard(c, s.link.flush, s.link.clock())
+            deadline = s.link.next_deadline()
+            if deadline is not None:
+                wait = min(wait, deadline - s.link.clock())
+        if wait > 0:
+            with selectors.DefaultSelector() as sel:
+                for s in live.values():
+                    for f in s.link.transport.fileobjs():
+                        sel.register(f, selectors.EVENT_READ)
+                if sel.get_map():
+                    sel.select(wait)
+                else:
+                    time.sleep(wait)
+        for c, s in self.sessions.items():
+            if c in self.broken:  # nothing to read or send: only the heartbeat monitor's time runs
+                s.tracker.poll(s.link.clock())
+            else:
+                self._guard(c, s.link.step, 0.0)
+
+    def _guard(self, connection: str, fn, arg) -> None:
+        try:
+            fn(arg)
+        except TransportError as exc:
+            self.broken[connection] = str(exc)
+
+    def discover(self, timeout_s: float) -> list[str]:
+        """Finds every drone's heartbeat (a drone without a sysid: the one autopilot on its link);
+        returns the drones not heard."""
+        end = time.monotonic() + timeout_s
+        while True:
+            for t in self.targets:
+                if t.drone not in self.sysids:
+                    found = self._autopilots(t.connection)
+                    if len(found) == 1:
+                        self.sysids[t.drone] = found[0]
+            missing = [t.drone for t in self.targets if not self._alive(t.drone)]
+            if not missing or time.monotonic() >= end:
+                return missing
+            self.step(0.05)
+
+    def _autopilots(self, connection: str) -> list[int]:
+        gcs = self.sessions[connection]
+        return [sysid for sysid, compid in gcs.vehicles()
+                if (s := gcs.state(sysid, compid)) is not None and s.link_ok and s.autopilot != MavAutopilot.INVALID]
+
+    def _alive(self, drone: str) -> bool:
+        s = self.state(drone)
+        return s is not None and s.link_ok
+
+
+class _Borrowed:
+    """Lends an open session to `upload_missions` without letting it close it."""
+
+    def __init__(self, gcs: GroundSession):
+        self.gcs = gcs
+
+    def __enter__(self) -> GroundSession:
+        return self.gcs
+
+    def __exit__(self, *exc) -> None:
+        pass
+
+
+# --- telemetry into events ------------------------------------------------------------------
+
+class Observer:
+    """A machine on one link turning its vehicles' messages into coordinator events."""
+
+    def __init__(self, drones: dict[int, str], frame: LocalFrame):
+        self.drones = drones
+        self.frame = frame
+        self.events: list[Event] = []
+        self._status: dict[str, Status] = {}
+        self._battery: dict[str, int | None] = {}
+        self._position: dict[str, tuple[float, float, float]] = {}
+
+    def handle(self, msg: Message, now: float) -> None:
+        handler = _OBSERVED.get(msg._type)
+        drone = self.drones.get(msg._header.srcSystem)
+        if handler is not None and drone is not None and msg._header.srcComponent == 1:
+            handler(self, drone, msg)
+
+    def poll(self, now: float) -> list[Message]:
+        return []
+
+    def next_deadline(self) -> float | None:
+        return None
+
+    def drain(self) -> list[Event]:
+        out, self.events = self.events, []
+        return out
+
+    def _heartbeat(self, drone: str, m: Message) -> None:
+        mode = firmware_for(m.autopilot).mode_name(m.base_mode, m.custom_mode)
+        self._emit_status(drone, mode, bool(m.base_mode & MavModeFlag.SAFETY_ARMED))
+
+    def _sys_status(self, drone: str, m: Message) -> None:
+        self._battery[drone] = None if m.battery_remaining == -1 else m.battery_remaining
+        s = self._status.get(drone)
+        if s is not None:
+            self._emit_status(drone, s.mode, s.armed)
+
+    def _emit_status(self, drone: str, mode: str, armed: bool) -> None:
+        s = Status(drone, mode, armed, self._battery.get(drone))
+        if s != self._status.get(drone):
+            self._status[drone] = s
+            self.events.append(s)
+
+    def _global_position(self, drone: str, m: Message) -> None:
+        x, y = self.frame.to_local(m.lon / 1e7, m.lat / 1e7)
+        p = (round(float(x), 2), round(float(y), 2), round(m.relative_alt / 1000, 2))
+        if p != self._position.get(drone):
+            self._position[drone] = p
+            self.events.append(Position(drone, *p))
+
+    def _item_reached(self, drone: str, m: Message) -> None:
+        self.events.append(ItemReached(drone, m.seq))
+
+    def _mission_current(self, drone: str, m: Message) -> None:
+        self.events.append(MissionCurrent(drone, m.seq))
+
+
+_OBSERVED = {
+    "HEARTBEAT": Observer._heartbeat,
+    "SYS_STATUS": Observer._sys_status,
+    "GLOBAL_POSITION_INT": Observer._global_position,
+    "MISSION_ITEM_REACHED": Observer._item_reached,
+    "MISSION_CURRENT": Observer._mission_current,
+}
+# Everything else is left to the session's Tracker and operation machines.
+
+
+# --- commands into MAVLink operations -------------------------------------------------------
+
+class Executor:
+    """Runs coordinator commands as MAVLink operations; `done()` gives their results."""
+
+    def __init__(self, fleet: Fleet, frame: LocalFrame):
+        self.fleet = fleet
+        self.frame = frame
+        self._running: list[tuple[Command, GroundSession, object]] = []
+
+    def start(self, cmd: Command) -> CommandDone | None:
+        """Starts `cmd`; a result at once when it cannot even be sent."""
+        gcs = self.fleet.session(cmd.drone)
+        sysid = self.fleet.sysids[cmd.drone]
+        target = (sysid, 1)
+        try:
+            if isinstance(cmd, GoTo):
+                gcs.link.send([self._goto(cmd, sysid)], gcs.link.clock())
+                return None
+            if isinstance(cmd, SetCurrent):
+                op = SetCurrentOp(target, cmd.seq, own_sysid=gcs.sysid)
+            else:
+                number, params = self._command(cmd, gcs, sysid)
+                op = CommandSender(target, number, params, own_sysid=gcs.sysid)
+        except MavlinkIOError as exc:
+            return CommandDone(cmd.drone, cmd.command_id, False, str(exc))
+        gcs.link.add(op)
+        self._running.append((cmd, gcs, op))
+        return None
+
+    def _command(self, cmd: Command, gcs: GroundSession, sysid: int) -> tuple[int, tuple[float, ...]]:
+        if isinstance(cmd, SetMode):
+            firmware = gcs.firmware(sysid)
+            mode = _PX4_MODES.get(cmd.mode, cmd.mode) if firmware.name == "px4" else cmd.mode
+            return MavCmd.DO_SET_MODE, firmware.mode_args(mode)
+        if isinstance(cmd, Arm):
+            return MavCmd.COMPONENT_ARM_DISARM, (1,)
+        if isinstance(cmd, Takeoff):
+            return MavCmd.NAV_TAKEOFF, (0, 0, 0, math.nan, math.nan, math.nan, cmd.alt_m)
+        raise TypeError(f"not a vehicle command: {cmd!r}")
+
+    def _goto(self, cmd: GoTo, sysid: int) -> Message:
+        lon, lat = self.frame.to_geo(cmd.x_m, cmd.y_m)
+        return mavlink.MAVLink_set_position_target_global_int_message(
+            0, sysid, 1, MavFrame.GLOBAL_RELATIVE_ALT_INT, _POSITION_ONLY,
+            round(float(lat) * 1e7), round(float(lon) * 1e7), cmd.alt_m, 0, 0, 0, 0, 0, 0, 0, 0)
+
+    def done(self) -> list[CommandDone]:
+        out, still = [], []
+        for cmd, gcs, op in self._running:
+            if op.done:
+                gcs.link.remove(op)
+                out.append(CommandDone(cmd.drone, cmd.command_id, op.error is None,
+                                       "" if op.error is None else str(op.error)))
+            else:
+                still.append((cmd, gcs, op))
+        self._running = still
+        return out
+
+
+# --- the run --------------------------------------------------------------------------------
+
+def halt_report(records: Sequence[dict], *, cell_m: float | None = None) -> tuple[VerificationReport, float]:
+    """What the journal says is still contaminated: the flown tracks checked up to the moment
+    the first lost drone was last heard (or all of them), and that moment (s from the start)."""
+    flown = flown_tracks(records)
+    until = min(flown.lost.values(), default=None)
+    if until is not None:
+        flown = flown_tracks(records, until_s=until)
+    end = until if until is not None else max(t.t_s[-1] for t in flown.tracks.tracks)
+    report = verify_tracks(flown.tracks.environment, flown.tracks.tracks, cell_m=cell_m,
+                           sensor_range_m=flown.tracks.sensor_range_m)
+    return report, end
+
+
+def describe_contamination(report: VerificationReport, at_s: float) -> list[str]:
+    if report.problems:
+        return [f"the flown tracks cannot be checked: {p}" for p in report.problems]
+    t = report.timings[0]
+    if t.cleared:
+        return [f"at {at_s:.1f} s the floor was cleared (at {t.cleared_at_s:.1f} s)"]
+    lines = [f"at {at_s:.1f} s {t.contaminated_area_m2:.1f} m2 may hold the intruder, in {t.region_count} region(s):"]
+    for r in t.regions[:8]:
+        x0, y0, x1, y1 = r.bbox
+        lines.append(f"  {r.area_m2:.1f} m2 around ({r.point[0]:.1f}, {r.point[1]:.1f}), "
+                     f"box ({x0:.1f}, {y0:.1f})-({x1:.1f}, {y1:.1f})")
+    return lines
+
+
+def _describe(item: Note | Trouble, since: float | None, now: float) -> str:
+    t = f"{now - since:7.1f} s" if since is not None else "  start  "
+    if isinstance(item, Trouble):
+        return f"{t}  {item.drone}: TROUBLE {item.kind.value}: {item.detail}"
+    who = f"{item.drone}: " if item.drone else ""
+    return f"{t}  {who}{item.what}" + (f": {item.detail}" if item.detail else "")
+
+
+def _header(plan: Plan, mission_map: MissionMap, fleet: Fleet, options: RunOptions, outdir: Path) -> dict:
+    return dict(format=FORMAT, plan=str(outdir / "plan.json"), environment=plan.environment.to_json(),
+                sensor_range_m=plan.sensor_range_m, origin=mission_map.origin.to_json(),
+                altitude_m=mission_map.altitude_m,
+                vehicles={t.drone: {"connection": t.connection, "sysid": fleet.sysids.get(t.drone)}
+                          for t in fleet.targets},
+                config={"end": options.end.value, "accept_radius_m": options.accept_radius_m})
+
+
+def run_search(outdir: str | Path, targets: Sequence[Target], options: RunOptions = RunOptions(), *,
+               operator: Callable[[], list[Operator]] = lambda: [],
+               show: Callable[[str], None] = print,
+               view: Callable[[RunCoordinator, Fleet, float], None] | None = None,
+               clock: Callable[[], float] = time.time,
+               session: Callable[..., GroundSession] = GroundSession) -> Outcome:
+    """Flies the search of OUTDIR (plan.json and missions/) with `targets`; see the module doc."""
+    outdir = Path(outdir)
+    plan = read_plan(outdir / "plan.json")
+    mission_map, _ = load_missions(outdir)
+    check_targets(mission_map, targets)
+    missing = {d.id for d in plan.drones} ^ {d.drone for d in mission_map.drones}
+    if missing:
+        raise FleetInputError(f"{outdir}: plan.json and the missions name different drones ({', '.join(sorted(missing))})")
+    journal_path = outdir / FILENAME
+    records = read_journal(journal_path) if journal_path.exists() and journal_path.stat().st_size else None
+    frame = LocalFrame(mission_map.origin)
+    waypoints = {d.id: [(w.x, w.y) for w in d.waypoints] for d in plan.drones}
+    config = RunConfig(altitude_m=mission_map.altitude_m, accept_radius_m=options.accept_radius_m,
+                       end=options.end, stuck_after_s=options.stuck_after_s, low_battery_pct=options.low_battery_pct,
+                       first_seq=1 if mission_map.firmware.has_home_item else 0)
+    coord = RunCoordinator(mission_map, waypoints, config)
+    if records is not None:
+        replay(records, coord)
+        if coord.finished:
+            raise FleetInputError(f"{journal_path}: this run already ended ({coord.phase.value}); "
+                                  "move the journal away to fly the plan again")
+    fleet = Fleet(targets, link_timeout_s=options.link_timeout_s, session=session)
+    try:
+        missing_hb = fleet.discover(options.heartbeat_timeout_s)
+        if missing_hb:
+            raise PreflightRefused(f"no heartbeat within {options.heartbeat_timeout_s:g} s from "
+                                   f"{', '.join(missing_hb)}; nothing was flown")
+        for gcs in fleet.sessions.values():
+            drones = {fleet.sysids[t.drone]: t.drone for t in fleet.targets if fleet.session(t.drone) is gcs}
+            gcs.link.add(Observer(drones, frame))
+        if records is None:
+            _preflight(fleet, plan, mission_map, frame, options, show)
+            _upload(outdir, fleet, show)
+        with Journal(journal_path) as journal:
+            if records is None:
+                journal.write("run", clock(), **_header(plan, mission_map, fleet, options, outdir))
+            return _drive(coord, fleet, journal, frame, options, operator=operator, show=show, view=view,
+                          clock=clock, resumed=records is not None)
+    finally:
+        fleet.close()
+
+
+def _observed(fleet: Fleet) -> list[Event]:
+    events: list[Event] = []
+    for gcs in fleet.sessions.values():
+        for m in gcs.link.machines:
+            if isinstance(m, Observer):
+                events += m.drain()
+        for e in gcs.events():
+            drone = next((d for d, s in fleet.sysids.items() if s == e.sysid and fleet.session(d) is gcs), None)
+            if drone is not None and e.compid == 1 and e.kind in (LinkEventKind.LOST, LinkEventKind.REGAINED):
+                events.append(LinkLost(drone) if e.kind is LinkEventKind.LOST else LinkRegained(drone))
+    return events
+
+
+def _preflight(fleet: Fleet, plan: Plan, mission_map: MissionMap, frame: LocalFrame, options: RunOptions,
+               show: Callable[[str], None]) -> None:
+    """Keeps checking every vehicle (asking for HOME_POSITION while it is unknown) until all
+    pass; `PreflightRefused` with the report when `preflight_timeout_s` runs out."""
+    end = time.monotonic() + options.preflight_timeout_s
+    asked: dict[str, float] = {}
+    while True:
+        problems = {}
+        for d in plan.drones:
+            state = fleet.state(d.id)
+            xy = None
+            if state is not None and state.lat_deg is not None:
+                x, y = frame.to_local(state.lon_deg, state.lat_deg)
+                xy = (float(x), float(y))
+            problems[d.id] = preflight_problems(state, firmware=mission_map.firmware,
+                                                start_xy=(d.waypoints[0].x, d.waypoints[0].y),
+                                                position_xy=xy, limits=options.limits)
+            if state is not None and state.home_lat_deg is None and time.monotonic() >= asked.get(d.id, 0.0):
+                asked[d.id] = time.monotonic() + 1.0
+                gcs = fleet.session(d.id)
+                gcs.link.add(CommandSender((fleet.sysids[d.id], 1), MavCmd.REQUEST_MESSAGE, (242,),
+                                           own_sysid=gcs.sysid, retries=0))
+        if not any(problems.values()):
+            show(f"pre-flight checks passed for all {len(problems)} vehicles")
+            return
+        if time.monotonic() >= end:
+            raise PreflightRefused("\n".join(format_refusal(problems)))
+        fleet.step(0.05)
+        for gcs in fleet.sessions.values():
+            for m in [m for m in gcs.link.machines if isinstance(m, CommandSender) and m.done]:
+                gcs.link.remove(m)
+
+
+def _upload(outdir: Path, fleet: Fleet, show: Callable[[str], None]) -> None:
+    targets = [Target(t.drone, t.connection, fleet.sysids[t.drone]) for t in fleet.targets]
+
+    def report(r: VehicleResult) -> None:
+        show(f"{r.drone}: upload {'OK' if r.ok else 'FAILED'}: {r.detail}")
+
+    results = upload_missions(outdir, targets, session=lambda conn: _Borrowed(fleet.sessions[conn]), report=report)
+    failed = [r.drone for r in results if not r.ok]
+    if failed:
+        raise RunFailed(f"upload failed for {', '.join(failed)}: the fleet does not hold this plan; nothing was flown")
+    for gcs in fleet.sessions.values():  # upload traffic may have starved the heartbeat monitors
+        gcs.events()
+
+
+def _drive(coord: RunCoordinator, fleet: Fleet, journal: Journal, frame: LocalFrame, options: RunOptions, *,
+           operator, show, view, clock, resumed: bool) -> Outcome:
+    executor = Executor(fleet, frame)
+    started = time.monotonic()
+    ending_since: float | None = None
+
+    def handle(ev: Event) -> None:
+        now = clock()
+        journal.write("event", now, event=ev.to_json())
+        coord.handle(ev, now)
+        for item in coord.notes():
+            journal.write("note", now, note=item.to_json())
+            on_note(item, now)
+
+    def on_note(item: Note | Trouble, now: float) -> None:
+        show(_describe(item, coord.search_started_s, now))
+        if isinstance(item, Note) and item.what == "halted":
+            report, at_s = halt_report(read_journal(journal.path), cell_m=options.cell_m)
+            lines = describe_contamination(report, at_s)
+            journal.write("info", clock(), what="contamination", lines=lines)
+            for line in lines + ["waiting for the operator: resume, abort, or release DRONE"]:
+                show(line)
+
+    if resumed:
+        show(f"resuming the run journaled in {journal.path} ({coord.phase.value})")
+        fleet.step(0.0)
+        settle_end = time.monotonic() + 1.5
+        while time.monotonic() < settle_end:
+            fleet.step(0.05)
+            for ev in _observed(fleet):
+                handle(ev)
+        for cmd in coord.pending():
+            current = coord.drones[cmd.drone].current_seq
+            if isinstance(cmd, SetCurrent) and current is not None and current >= cmd.seq:
+                handle(CommandDone(cmd.drone, cmd.command_id, True, "carried out before the restart"))
+            else:
+                journal.write("command", clock(), command=cmd.to_json(), resent=True)
+                if (res := executor.start(cmd)) is not None:
+                    handle(res)
+    while not coord.finished:
+        fleet.step(0.02)
+        for ev in _observed(fleet) + executor.done() + list(operator()):
+            handle(ev)
+        now = clock()
+        if options.timeout_s is not None and time.monotonic() - started > options.timeout_s \
+                and coord.phase not in (RunPhase.ABORTED,):
+            show(f"the run took longer than {options.timeout_s:g} s: aborting")
+            handle(Operator(OperatorAction.ABORT))
+        if coord.phase in (RunPhase.ABORTED, RunPhase.FINISHING):
+            ending_since = ending_since or time.monotonic()
+            if time.monotonic() - ending_since > options.land_timeout_s:
+                show(f"gave up waiting {options.land_timeout_s:g} s for the vehicles to land")
+                break
+        cmds = coord.poll(now)
+        notes = coord.notes()
+        if cmds or notes:
+            journal.write("poll", now)
+        for cmd in cmds:
+            journal.write("command", now, command=cmd.to_json())
+            if (res := executor.start(cmd)) is not None:
+                handle(res)
+        for item in notes:
+            journal.write("note", now, note=item.to_json())
+            on_note(item, now)
+        if view is not None:
+            view(coord, fleet, now)
+    records = read_journal(journal.path)
+    verification = None
+    if coord.search_started_s is not None:
+        report, _ = halt_report(records, cell_m=options.cell_m)
+        verification = report
+    return Outcome(coord.phase, None if coord.search_cleared_s is None else coord.search_cleared_s - coord.search_started_s,
+                   coord.halt, verification, journal.path, resumed)

@@ -1,0 +1,146 @@
+"""`fleet run` end to end over loopback TCP against mock ArduCopters running faster than real
+time: the search clears and the journal verifies, with packet loss too; the guard's hold is
+released only after the explorer's arrival is in the journal; refusals; a drone killed
+mid-search; a manager restarted mid-run."""
+
+from __future__ import annotations
+
+import math
+import threading
+
+import pytest
+
+from fleet.cli import main
+from fleet.journal import flown_tracks, read_journal
+from fleet.manager.coordinator import EndAction, RunPhase
+from fleet.manager.events import Operator, OperatorAction, TroubleKind
+from fleet.manager.live import RunOptions, run_search
+from fleet_helpers import CELL_M, ring_plan, sim_vehicles, targets, write_outdir
+from mavlink_io.mock.runner import Simulation
+from planner.verifier import verify_tracks
+
+SPEEDUP = 20.0
+OPTIONS = RunOptions(end=EndAction.RTL, cell_m=CELL_M, timeout_s=60.0, heartbeat_timeout_s=10.0)
+
+
+@pytest.fixture
+def outdir(tmp_path):
+    write_outdir(tmp_path / "out", ring_plan())
+    return tmp_path / "out"
+
+
+def _notes(records, what=None):
+    return [r for r in records if r["kind"] == "note" and (what is None or r["note"].get("what") == what)]
+
+
+def _check_release_after_arrival(records, plan):
+    """The guard's release command comes after the explorer's arrival at (36, 36), item 5, is
+    on record: its MISSION_ITEM_REACHED, a position within 2 m, or its current item past 5."""
+    release = next(i for i, r in enumerate(records) if r["kind"] == "command"
+                   and r["command"]["type"] == "SetCurrent" and r["command"]["drone"] == "d2"
+                   and r["command"]["seq"] > 1)
+    target = (plan.drone("d1").waypoints[2].x, plan.drone("d1").waypoints[2].y)
+    arrived = [i for i, r in enumerate(records[:release]) if r["kind"] == "event"
+               and r["event"].get("drone") == "d1"
+               and ((r["event"]["type"] == "ItemReached" and r["event"]["seq"] == 5)
+                    or (r["event"]["type"] == "Position"
+                        and math.dist((r["event"]["x_m"], r["event"]["y_m"]), target) <= 2.0))]
+    assert arrived, "d2 was released before d1 was at its waypoint 2"
+    return release
+
+
+@pytest.mark.parametrize("loss", [0.0, 0.1])
+def test_two_drones_clear_the_ring_and_the_journal_verifies(outdir, loss):
+    lines = []
+    with Simulation(sim_vehicles(2), speedup=SPEEDUP, loss=loss, seed=7) as sim:
+        outcome = run_search(outdir, targets(sim), OPTIONS, show=lines.append)
+    assert outcome.phase is RunPhase.DONE, lines
+    assert outcome.search_s is not None and outcome.verification.cleared
+    records = read_journal(outdir / "run.jsonl")
+    _check_release_after_arrival(records, ring_plan())
+    flown = flown_tracks(records)
+    assert {t.drone for t in flown.tracks.tracks} == {"d1", "d2"}
+    # what was flown really went round: d1 ends near (36, 36), d2 near (20, 4) (the acceptance
+    # radius, plus up to one position report's flight: 5 m/s at 4 Hz)
+    ends = {t.drone: t.xy[-1] for t in flown.tracks.tracks}
+    assert math.dist(ends["d1"], (36, 36)) <= 3.5 and math.dist(ends["d2"], (20, 4)) <= 3.5
+    assert verify_tracks(flown.tracks.environment, flown.tracks.tracks, cell_m=CELL_M).cleared
+    assert len(_notes(records, "landed")) == 2
+
+
+def test_early_release_plan_flown_live_does_not_verify(tmp_path):
+    """The guard waiting for d1's waypoint 1 only leaves the left leg open: the manager does
+    what the plan says, and the journal check catches the plan's mistake."""
+    out = tmp_path / "early"
+    write_outdir(out, ring_plan(guard_waits_for=1))
+    with Simulation(sim_vehicles(2), speedup=SPEEDUP) as sim:
+        outcome = run_search(out, targets(sim), OPTIONS, show=lambda line: None)
+    assert outcome.phase is RunPhase.DONE
+    assert not outcome.verification.cleared
+    regions = outcome.verification.timings[0].regions
+    assert any(r.point[0] < 8 and 8 < r.point[1] < 32 for r in regions)  # the left leg
+
+
+def test_cli_refuses_a_vehicle_far_from_its_start(outdir, capsys):
+    with Simulation(sim_vehicles(2, east_m=500.0), speedup=SPEEDUP) as sim:
+        args = ["run", str(outdir), "--preflight-timeout", "2", "--heartbeat-timeout", "5"]
+        for t in targets(sim):
+            args += ["--vehicle", f"{t.drone}={t.connection}"]
+        status = main(args)
+        armed = [r.copter.armed for r in sim.runners]
+    err = capsys.readouterr().err
+    assert status == 3
+    assert "pre-flight checks failed for 2 of 2 vehicles" in err and "wrong vehicle or wrong origin" in err
+    assert not any(armed)
+    assert not (outdir / "run.jsonl").exists()
+
+
+def test_drone_killed_mid_search_halts_guards_and_reports_contamination(outdir):
+    lines = []
+    halted = threading.Event()
+    with Simulation(sim_vehicles(2), speedup=SPEEDUP) as sim:
+        def show(line):
+            lines.append(line)
+            if "d1: reached: waypoint 1" in line:
+                sim.runners[0].stop()           # d1 dies on its way to waypoint 2
+            if line.startswith("waiting for the operator"):
+                halted.set()
+
+        def operator():
+            return [Operator(OperatorAction.ABORT)] if halted.is_set() else []
+
+        outcome = run_search(outdir, targets(sim), OPTIONS, show=show, operator=operator)
+    assert outcome.halt is not None and outcome.halt.drone == "d1" and outcome.halt.kind is TroubleKind.LOST
+    assert outcome.phase is RunPhase.ABORTED
+    records = read_journal(outdir / "run.jsonl")
+    commands = [r["command"] for r in records if r["kind"] == "command"]
+    assert {"type": "SetMode", "drone": "d2", "mode": "LOITER"} in [
+        {k: c[k] for k in ("type", "drone", "mode")} for c in commands if c["type"] == "SetMode"]
+    assert not [c for c in commands if c["type"] == "SetCurrent" and c["drone"] == "d2" and c["seq"] > 1]
+    report = next(r for r in records if r["kind"] == "info" and r["what"] == "contamination")
+    assert "may hold the intruder" in report["lines"][0]
+    assert any("may hold the intruder" in line for line in lines)
+    assert not outcome.verification.cleared
+
+
+def test_manager_restarted_mid_run_resumes_from_the_journal(outdir):
+    class Crash(Exception):
+        pass
+
+    with Simulation(sim_vehicles(2), speedup=SPEEDUP) as sim:
+        def show(line):
+            if "d1: reached: waypoint 1" in line:
+                raise Crash
+
+        with pytest.raises(Crash):
+            run_search(outdir, targets(sim), OPTIONS, show=show)
+        before = read_journal(outdir / "run.jsonl")
+        assert not _notes(before, "hold released")
+        lines = []
+        outcome = run_search(outdir, targets(sim), OPTIONS, show=lines.append)
+    assert outcome.resumed and outcome.phase is RunPhase.DONE, lines
+    records = read_journal(outdir / "run.jsonl")
+    assert len([r for r in records if r["kind"] == "run"]) == 1
+    assert len(_notes(records, "search started")) == 1
+    _check_release_after_arrival(records, ring_plan())
+    assert outcome.verification.cleared
