@@ -14,6 +14,7 @@ COMMANDS = (
     "fleet.commands.inspect",
     "fleet.commands.verify",
     "fleet.commands.sim",
+    "fleet.commands.run",
 )
 
 
