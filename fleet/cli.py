@@ -15,6 +15,7 @@ COMMANDS = (
     "fleet.commands.verify",
     "fleet.commands.sim",
     "fleet.commands.run",
+    "fleet.commands.tracks",
 )
 
 

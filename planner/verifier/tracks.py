@@ -92,8 +92,13 @@ def tracks_to_json(tracks: TrackSet) -> dict:
 
 
 def read_checkable(path: str | Path) -> Plan | TrackSet:
-    """Read a pursuit-plan/1 or pursuit-tracks/1 file, told apart by its "format" key."""
+    """Read a pursuit-plan/1 or pursuit-tracks/1 file, told apart by its "format" key, or a
+    live run's journal (`run.jsonl`), whose flown tracks its owner `fleet.journal` reads."""
     path = Path(path)
+    if path.suffix == ".jsonl":
+        from fleet.journal import read_flown
+
+        return read_flown(path)
     try:
         data = json.loads(path.read_text())
     except (OSError, ValueError) as exc:
