@@ -22,13 +22,14 @@ import numpy as np
 import shapely
 from shapely.geometry import Polygon
 
-from planner.visibility import Walls, cast_rays, ray_hits, visibility_polygon
+from planner.visibility import Walls, cast_rays, ray_hits, visible_area, visibility_polygon
 
 MIN_COMPONENT_AREA_M2 = 1e-6
 MIN_STEP_M = 0.01
 EVENT_BRACKET_M = 1e-4
 TANGENT_TOLERANCE_RAD = 0.05
-PROBE_M = 2e-3  # how far into a pocket its gap is probed  # samples this far either side of a visibility event
+PROBE_M = 2e-3
+POCKET_AREA_TOLERANCE = 1e-6  # relative  # how far into a pocket its gap is probed  # samples this far either side of a visibility event
 GapKey = tuple[int, int, int]  # (viewpoint index, wall vertex index, hidden side +1/-1)
 
 
@@ -238,10 +239,10 @@ def _pockets(space: Space, p: np.ndarray) -> list[tuple[GapKey, Polygon]] | None
     origins = np.array([a[i] + 1e-9 * u for i, _, u, _ in gaps])
     dirs = np.array([u for _, _, u, _ in gaps])
     dist, edge = cast_rays(space.walls, origins, dirs)
-    if np.any(edge < 0):
-        return None
     rings, keys = [], []
     for (i, side, u, nearer), d, k, o in zip(gaps, dist, edge, origins):
+        if k < 0 or k == i or k == (i - 1) % n:  # no wall hit, or the window grazes its own wall
+            return None
         if nearer == (i + 1) % n:  # the pocket's wall chain runs forward along the ring
             idx = (i + np.arange((k - i) % n + 1)) % n
         else:
@@ -253,8 +254,11 @@ def _pockets(space: Space, p: np.ndarray) -> list[tuple[GapKey, Polygon]] | None
     )
     if not shapely.is_valid(pockets).all():
         return None
-    keep = shapely.area(pockets) > MIN_COMPONENT_AREA_M2
-    return [(key, poly) for key, poly, k in zip(keys, pockets, keep) if k]
+    areas = shapely.area(pockets)
+    # Pockets and view must tile the floor; anything else (degenerate rays) goes to overlay.
+    if abs(space.free.area - visible_area(space.walls, p) - areas.sum()) > POCKET_AREA_TOLERANCE * space.free.area:
+        return None
+    return [(key, poly) for key, poly, area in zip(keys, pockets, areas) if area > MIN_COMPONENT_AREA_M2]
 
 
 def _gap_probes(space: Space, k: int, p: np.ndarray):

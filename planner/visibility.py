@@ -60,8 +60,7 @@ def cast_rays(walls: Walls, origins: np.ndarray, d: np.ndarray) -> tuple[np.ndar
     return dist, np.where(np.isfinite(dist), edge, -1)
 
 
-def visibility_polygon(walls: Walls, viewpoint: tuple[float, float]) -> Polygon:
-    """The region of `walls.free` seen from `viewpoint` (which must be inside it)."""
+def _visibility_points(walls: Walls, viewpoint) -> np.ndarray:
     p = np.asarray(viewpoint, float)
     rel = walls.a - p
     base = np.arctan2(rel[:, 1], rel[:, 0])
@@ -69,13 +68,24 @@ def visibility_polygon(walls: Walls, viewpoint: tuple[float, float]) -> Polygon:
     dist = ray_hits(walls, p, angles)
     if not np.all(np.isfinite(dist)):
         raise ValueError(f"viewpoint {tuple(p)} is not inside the free space")
-    pts = p + dist[:, None] * np.stack([np.cos(angles), np.sin(angles)], axis=1)
-    poly = Polygon(pts)
+    return p + dist[:, None] * np.stack([np.cos(angles), np.sin(angles)], axis=1)
+
+
+def visibility_polygon(walls: Walls, viewpoint: tuple[float, float]) -> Polygon:
+    """The region of `walls.free` seen from `viewpoint` (which must be inside it)."""
+    poly = Polygon(_visibility_points(walls, viewpoint))
     if not poly.is_valid:
         poly = shapely.make_valid(poly)
         polys = [g for g in getattr(poly, "geoms", [poly]) if g.geom_type == "Polygon"]
         poly = max(polys, key=lambda g: g.area)
     return poly
+
+
+def visible_area(walls: Walls, viewpoint: tuple[float, float]) -> float:
+    """Area of the visibility polygon (shoelace over the ray hits, no polygon built)."""
+    pts = _visibility_points(walls, viewpoint)
+    x, y = pts[:, 0], pts[:, 1]
+    return float(abs(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1))) / 2)
 
 
 def sees(free: Polygon, a, b) -> bool:

@@ -89,3 +89,26 @@ def test_direct_pockets_match_polygon_overlay(path, monkeypatch):
         for c in d.components:  # each direct pocket lies in one overlay component
             assert max(c.intersection(g).area for g in o.components) == pytest.approx(c.area, rel=1e-6, abs=1e-7)
         assert all(len(g) == 1 for g in d.gaps)
+
+
+@pytest.mark.parametrize("path", sorted(EXAMPLES.glob("houseexpo/*.json")), ids=lambda p: p.stem[:12])
+def test_pockets_next_to_visibility_events(path, monkeypatch):
+    """Viewpoints a hair from event rays (near-collinear walls and vertices): the direct
+    pockets still cover exactly the unseen area (a pocket lost there would be unsound)."""
+    import planner.shadows as shadows
+
+    floor = load_floor(path)
+    space = Space(floor.polygon)
+    inner = floor.polygon.buffer(-0.05)
+    o, d, length = space.event_rays
+    rng = np.random.default_rng(3)
+    points = []
+    for k in rng.permutation(len(o))[:60]:
+        q = o[k] + d[k] * rng.uniform(0.05, 1.0) * length[k] + rng.choice([-1e-4, 1e-4]) * np.array([-d[k][1], d[k][0]])
+        if inner.contains(Point(q)):
+            points.append(tuple(q))
+    direct = [sum(c.area for c in shadow_at(space, [p]).components) for p in points]
+    monkeypatch.setattr(shadows, "_pockets", lambda *a: None)
+    overlay = [sum(c.area for c in shadow_at(space, [p]).components) for p in points]
+    assert len(points) > 10
+    assert direct == pytest.approx(overlay, abs=1e-4)
