@@ -16,6 +16,7 @@ COMMANDS = (
     "fleet.commands.sim",
     "fleet.commands.run",
     "fleet.commands.tracks",
+    "fleet.commands.console",
 )
 
 
