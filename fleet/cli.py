@@ -6,7 +6,13 @@ import argparse
 import importlib
 import sys
 
+from fleet.errors import FleetError
+from mavlink_io.errors import MavlinkIOError
+from missions.errors import MissionError
+from planner.errors import PlannerError
+
 # Each module defines `register(subparsers)`, adding a parser whose default `run(args) -> int`.
+# Each package's root error carries the exit status `exit_code`.
 COMMANDS = (
     "fleet.commands.plan",
     "fleet.commands.missions",
@@ -18,22 +24,6 @@ COMMANDS = (
     "fleet.commands.tracks",
     "fleet.commands.console",
 )
-
-
-def _errors() -> tuple[type[BaseException], ...]:
-    """Each package's root error; they carry `exit_code`."""
-    roots = []
-    for mod, name in (
-        ("planner.errors", "PlannerError"),
-        ("mavlink_io.errors", "MavlinkIOError"),
-        ("missions.errors", "MissionError"),
-        ("fleet.errors", "FleetError"),
-    ):
-        try:
-            roots.append(getattr(importlib.import_module(mod), name))
-        except (ImportError, AttributeError):
-            pass
-    return tuple(roots)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -50,14 +40,12 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
-    errors = _errors()
     try:
         return int(args.run(args) or 0)
-    except (
-        errors
-    ) as exc:  # the user's input or an unsolvable problem: one line, no traceback
+    except (PlannerError, MavlinkIOError, MissionError, FleetError) as exc:
+        # the user's input, a vehicle's refusal or an unsolvable problem: one line, no traceback
         print(f"fleet {args.command}: error: {exc}", file=sys.stderr)
-        return getattr(exc, "exit_code", 1)
+        return exc.exit_code
     except KeyboardInterrupt:
         print(f"fleet {args.command}: interrupted", file=sys.stderr)
         return 130
