@@ -14,7 +14,6 @@ from planner.floorplan import SIMPLIFY_M, load_floor
 from planner.flyable import CLEARANCE_M, flyable_space
 from planner.plan_file import write_plan
 from planner.planning import PlanOptions, make_plan
-from planner.render import render_plan
 from planner.verifier import format_report, verify_plan
 
 
@@ -103,6 +102,8 @@ def run(args: argparse.Namespace) -> int:
     out.mkdir(parents=True, exist_ok=True)
     write_plan(plan, out / "plan.json")
     (out / "planner_debug.json").write_text(json.dumps(outcome.debug, indent=1) + "\n")
+    from planner.render import render_plan  # matplotlib: only when a picture is drawn
+
     render_plan(
         plan, out / "plan.png", critical_points=[p.xy for p in outcome.route.critical_points],
         flyable=outcome.route.flyable, title=f"{floor.name}: {plan.stats['path_length_m']:.1f} m, 1 drone",
