@@ -99,7 +99,7 @@ class Flown:
     tracks: TrackSet
     search_started_t: float | None   # journal time of the search's t = 0
     search_complete_s: float | None  # seconds after the start when every drone was done
-    lost: dict[str, float]           # drone -> seconds after the start it was last heard
+    lost: dict[str, float]           # drone -> seconds after the start it was last heard (or rebooted)
 
 
 def _note_times(records: Sequence[dict], what: str) -> list[dict]:
@@ -109,7 +109,8 @@ def _note_times(records: Sequence[dict], what: str) -> list[dict]:
 def flown_tracks(records: Sequence[dict], *, until_s: float | None = None) -> Flown:
     """Each drone's positions from the search's start (its last position before the start at
     t = 0) to its end (every drone at its last waypoint: the flight home is no part of it),
-    `until_s` seconds after the start at most, a lost drone's only until it was last heard.
+    `until_s` seconds after the start at most, a lost drone's only until it was last heard
+    (a rebooted one's until its reboot was noticed).
     Raises FleetInputError when the search never started."""
     head = records[0]
     started = _note_times(records, "search started")
@@ -123,6 +124,8 @@ def flown_tracks(records: Sequence[dict], *, until_s: float | None = None) -> Fl
     last_heard: dict[str, float] = {}
     points: dict[str, list[tuple[float, float, float]]] = {d: [] for d in head["vehicles"]}
     for r in records:
+        if r["kind"] == "note" and r["note"].get("kind") == "rebooted" and r["t"] >= t0:
+            lost.setdefault(r["note"]["drone"], r["t"] - t0)  # it no longer flies its mission
         if r["kind"] != "event":
             continue
         ev = r["event"]

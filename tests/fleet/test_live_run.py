@@ -144,3 +144,22 @@ def test_manager_restarted_mid_run_resumes_from_the_journal(outdir):
     assert len(_notes(records, "search started")) == 1
     _check_release_after_arrival(records, ring_plan())
     assert outcome.verification.cleared
+
+
+def test_vehicle_rebooting_mid_search_halts_the_run(outdir):
+    lines = []
+    halted = threading.Event()
+    with Simulation(sim_vehicles(2), speedup=SPEEDUP) as sim:
+        def show(line):
+            lines.append(line)
+            if "d1: reached: waypoint 1" in line:
+                sim.runners[0].inject(lambda copter, now: copter.reboot(now))
+            if line.startswith("waiting for the operator"):
+                halted.set()
+
+        outcome = run_search(outdir, targets(sim), OPTIONS, show=show,
+                             operator=lambda: [Operator(OperatorAction.ABORT)] if halted.is_set() else [])
+    assert outcome.halt is not None and outcome.halt.drone == "d1"
+    assert outcome.halt.kind is TroubleKind.REBOOTED
+    assert outcome.phase is RunPhase.ABORTED
+    assert not outcome.verification.problems and not outcome.verification.cleared  # its flight home is cut
