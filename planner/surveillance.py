@@ -132,8 +132,8 @@ def search(gs: SurveillanceGraph, starts: list[int], *, prune_recontamination: b
                 parent[new_state] = state
                 heapq.heappush(heap, (new_cost, next(counter), new_state))
     raise NoPlanError(
-        f"no single-drone plan: every reachable information state keeps some area contaminated "
-        f"({expanded} states explored)"
+        f"no single-drone plan: from every start, every route over the {gs.gv.number_of_nodes()} critical "
+        f"points leaves some area contaminated ({expanded} states explored)"
     )
 
 
