@@ -99,19 +99,43 @@ class Flown:
     tracks: TrackSet
     search_started_t: float | None   # journal time of the search's t = 0
     search_complete_s: float | None  # seconds after the start when every drone was done
-    lost: dict[str, float]           # drone -> seconds after the start it was last heard (or rebooted)
+    lost: dict[str, float]           # drone -> seconds after the start its track ends (lost, rebooted)
 
 
 def _note_times(records: Sequence[dict], what: str) -> list[dict]:
     return [r for r in records if r["kind"] == "note" and r["note"].get("what") == what]
 
 
+def _cut_times(records: Sequence[dict], t0: float) -> dict[str, float]:
+    """Drone -> seconds after the start from which its positions no longer count: a lost one's
+    last report before the loss, a rebooted one's last airborne position before the reboot was
+    noticed (a rebooted vehicle is back on the ground)."""
+    cut: dict[str, float] = {}
+    last_heard: dict[str, float] = {}
+    last_airborne: dict[str, float] = {}
+    for r in records:
+        if r["kind"] == "note" and r["note"].get("kind") == "rebooted" and r["t"] >= t0:
+            drone = r["note"]["drone"]
+            cut.setdefault(drone, max(last_airborne.get(drone, t0), t0) - t0)
+        if r["kind"] != "event":
+            continue
+        ev = r["event"]
+        drone = ev.get("drone")
+        if ev["type"] == "LinkLost" and r["t"] >= t0:
+            cut.setdefault(drone, max(last_heard.get(drone, t0), t0) - t0)
+        elif ev["type"] in ("Position", "Status"):
+            last_heard[drone] = r["t"]
+            if ev["type"] == "Position" and ev["alt_m"] > 0.2:
+                last_airborne[drone] = r["t"]
+    return cut
+
+
 def flown_tracks(records: Sequence[dict], *, until_s: float | None = None) -> Flown:
     """Each drone's positions from the search's start (its last position before the start at
     t = 0) to its end (every drone at its last waypoint: the flight home is no part of it),
-    `until_s` seconds after the start at most, a lost drone's only until it was last heard
-    (a rebooted one's until its reboot was noticed).
-    Raises FleetInputError when the search never started."""
+    `until_s` seconds after the start at most; a lost drone's only until it was last heard, a
+    rebooted one's until its last airborne position. Raises FleetInputError when the search
+    never started."""
     head = records[0]
     started = _note_times(records, "search started")
     if not started:
@@ -120,26 +144,15 @@ def flown_tracks(records: Sequence[dict], *, until_s: float | None = None) -> Fl
     complete = _note_times(records, "search complete")
     if complete:
         until_s = min(complete[0]["t"] - t0, until_s if until_s is not None else math.inf)
-    lost: dict[str, float] = {}
-    last_heard: dict[str, float] = {}
+    lost = _cut_times(records, t0)
     points: dict[str, list[tuple[float, float, float]]] = {d: [] for d in head["vehicles"]}
     for r in records:
-        if r["kind"] == "note" and r["note"].get("kind") == "rebooted" and r["t"] >= t0:
-            lost.setdefault(r["note"]["drone"], r["t"] - t0)  # it no longer flies its mission
-        if r["kind"] != "event":
+        if r["kind"] != "event" or r["event"]["type"] != "Position":
             continue
         ev = r["event"]
-        drone = ev.get("drone")
-        if drone not in points:
-            continue
-        if ev["type"] == "LinkLost" and r["t"] >= t0:
-            lost.setdefault(drone, max(last_heard.get(drone, t0), t0) - t0)
-        if ev["type"] in ("Position", "Status"):
-            last_heard[drone] = r["t"]
-        if ev["type"] != "Position" or drone in lost:
-            continue
+        drone = ev["drone"]
         t = max(r["t"] - t0, 0.0)
-        if until_s is not None and t > until_s:
+        if drone not in points or t > lost.get(drone, math.inf) or (until_s is not None and t > until_s):
             continue
         pts = points[drone]
         if pts and t <= pts[-1][0]:
