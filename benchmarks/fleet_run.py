@@ -1,0 +1,144 @@
+"""Fleet manager figures.
+
+1. Overhead of a live run: `fleet run` (the library call) against mock ArduCopters on loopback
+   TCP at speedup K; the search's wall time (every drone at waypoint 0 to every drone at its
+   last waypoint) divided by the plan's nominal makespan / K. Wall times of the whole run
+   (pre-flight, upload, take-off, staging, search, landing) are printed beside it.
+2. Manager CPU per vehicle at 10 Hz telemetry: N vehicles' real MAVLink bytes (10 Hz
+   GLOBAL_POSITION_INT, 1 Hz HEARTBEAT, SYS_STATUS, MISSION_CURRENT) fed through the ground
+   Link (decoders, Tracker, liveness), the telemetry Observer, the journal (a real file,
+   flushed per event) and the coordinator, for N = 10, 50, 100. Sockets are left out: the
+   figure is the manager's own work, in % of one core per vehicle.
+
+    python benchmarks/fleet_run.py [--speedups 10,20,50] [--vehicles 10,50,100] [--seconds 10]
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import tempfile
+import time
+from pathlib import Path
+
+from fleet.journal import FORMAT, Journal
+from fleet.manager.coordinator import EndAction, RunConfig, RunCoordinator
+from fleet.manager.live import Observer, RunOptions, run_search
+from mavlink_io.client import GroundSession
+from mavlink_io.codec import Codec, mavlink
+from mavlink_io.mock.copter import CopterConfig
+from mavlink_io.mock.flight import Geo
+from mavlink_io.mock.runner import SimVehicle, Simulation
+from missions.build import build_missions
+from missions.export import write_missions
+from missions.geodesy import GeoOrigin, LocalFrame
+from missions.upload import Target
+from planner.floorplan import floor_from_rings
+from planner.plan_file import DronePlan, Plan, WaitFor, Waypoint, write_plan
+from planner.verifier.schedule import Timing, plan_tracks
+
+ORIGIN = GeoOrigin(-35.363262, 149.165237, 584.0)
+
+
+def ring_plan() -> Plan:
+    """Two drones round a 40 m ring corridor; the guard holds until the explorer is round."""
+    floor = floor_from_rings([(0, 0), (40, 0), (40, 40), (0, 40)], [[(8, 8), (32, 8), (32, 32), (8, 32)]])
+    d1 = DronePlan("d1", (Waypoint(4, 4), Waypoint(36, 4), Waypoint(36, 36)))
+    d2 = DronePlan("d2", (Waypoint(4, 4, (WaitFor("d1", 2),)), Waypoint(20, 4)))
+    return Plan(floor, (d1, d2), origin=ORIGIN, speed_m_s=5.0, altitude_m=3.0)
+
+
+def makespan_s(plan: Plan) -> float:
+    return max(t.t_s[-1] for t in plan_tracks(plan, Timing("nominal")))
+
+
+def overhead(speedup: float, workdir: Path) -> tuple[float, float, float]:
+    """(search wall s, makespan / speedup, whole run wall s) for one live run."""
+    plan = ring_plan()
+    out = workdir / f"k{speedup:g}"
+    out.mkdir()
+    write_plan(plan, out / "plan.json")
+    write_missions(plan, out, origin=ORIGIN)
+    geo = Geo(ORIGIN.lat_deg, ORIGIN.lon_deg)
+    vehicles = []
+    for i in range(2):
+        lat, lon = geo.to_latlon(0.0, 3.0 * i)
+        vehicles.append(SimVehicle(CopterConfig(sysid=i + 1, home_lat_deg=lat, home_lon_deg=lon,
+                                                home_alt_msl_m=ORIGIN.alt_m), 0))
+    with Simulation(vehicles, speedup=speedup) as sim:
+        targets = [Target(f"d{i + 1}", f"tcp:127.0.0.1:{r.tcp_address[1]}") for i, r in enumerate(sim.runners)]
+        started = time.perf_counter()
+        outcome = run_search(out, targets, RunOptions(end=EndAction.RTL, cell_m=0.5, timeout_s=120),
+                             show=lambda line: None)
+        whole = time.perf_counter() - started
+    if outcome.search_s is None or not outcome.verification.cleared:
+        raise SystemExit(f"speedup {speedup:g}: the run did not clear ({outcome.phase.value})")
+    return outcome.search_s, makespan_s(plan) / speedup, whole
+
+
+def telemetry_cpu(n: int, seconds: float, workdir: Path) -> float:
+    """% of one core per vehicle to follow `n` vehicles' 10 Hz telemetry."""
+    drones = tuple(DronePlan(f"d{i + 1}", (Waypoint(5.0 + i, 5.0), Waypoint(5.0 + i, 95.0))) for i in range(n))
+    floor = floor_from_rings([(0, 0), (n + 10, 0), (n + 10, 100), (0, 100)])
+    plan = Plan(floor, drones, origin=ORIGIN, speed_m_s=5.0, altitude_m=3.0)
+    mission_map = build_missions(plan, ORIGIN)[1]
+    coord = RunCoordinator(mission_map, {d.id: [(w.x, w.y) for w in d.waypoints] for d in drones},
+                           RunConfig(altitude_m=3.0))
+    frame = LocalFrame(ORIGIN)
+    codecs = [Codec(i + 1, 1) for i in range(n)]
+    ticks = []  # per 0.1 s: the bytes of every vehicle
+    for k in range(int(seconds * 10)):
+        t = k / 10
+        frame_bytes = []
+        for i, codec in enumerate(codecs):
+            x, y = 5.0 + i + math.cos(t), 50.0 + 40 * math.sin(t / 10)
+            lon, lat = frame.to_geo(x, y)
+            msgs = [mavlink.MAVLink_global_position_int_message(
+                int(t * 1000), round(float(lat) * 1e7), round(float(lon) * 1e7), 587000, 3000, 100, 0, 0, 9000)]
+            if k % 10 == 0:
+                msgs += [mavlink.MAVLink_heartbeat_message(2, 3, 217, 3, 4, 3),
+                         mavlink.MAVLink_sys_status_message(0, 0, 0, 200, 12000, 1500, 90, 0, 0, 0, 0, 0, 0),
+                         mavlink.MAVLink_mission_current_message(4, 7)]
+            frame_bytes.append(b"".join(codec.encode(m) for m in msgs))
+        ticks.append(frame_bytes)
+    with GroundSession("udpin:127.0.0.1:0") as gcs, Journal(workdir / f"cpu{n}.jsonl") as journal:
+        journal.write("run", 0.0, format=FORMAT)
+        observer = gcs.link.add(Observer({i + 1: f"d{i + 1}" for i in range(n)}, frame))
+        cpu0 = time.process_time()
+        for k, frame_bytes in enumerate(ticks):
+            now = k / 10
+            for i, data in enumerate(frame_bytes):
+                gcs.link.dispatch(data, ("127.0.0.1", 20000 + i), now)
+            gcs.link.flush(now)
+            for ev in observer.drain():
+                journal.write("event", now, event=ev.to_json())
+                coord.handle(ev, now)
+            for cmd in coord.poll(now):
+                journal.write("command", now, command=cmd.to_json())
+            coord.notes()
+        cpu = time.process_time() - cpu0
+    return 100.0 * cpu / seconds / n
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--speedups", default="10,20,50")
+    p.add_argument("--vehicles", default="10,50,100")
+    p.add_argument("--seconds", type=float, default=10.0, help="telemetry seconds per CPU figure")
+    args = p.parse_args()
+    with tempfile.TemporaryDirectory() as tmp:
+        work = Path(tmp)
+        print(f"live run overhead (ring plan, 2 drones, nominal makespan {makespan_s(ring_plan()):.1f} s):")
+        print(f"{'speedup':>8} {'search wall s':>14} {'makespan/K s':>13} {'ratio':>6} {'whole run s':>12}")
+        for k in (float(s) for s in args.speedups.split(",")):
+            search, ideal, whole = overhead(k, work)
+            print(f"{k:8g} {search:14.2f} {ideal:13.2f} {search / ideal:6.2f} {whole:12.2f}")
+        print("manager CPU following 10 Hz telemetry (Link + Tracker + Observer + journal + coordinator):")
+        print(f"{'vehicles':>8} {'% core / vehicle':>17} {'% core total':>13}")
+        for n in (int(s) for s in args.vehicles.split(",")):
+            per = telemetry_cpu(n, args.seconds, work)
+            print(f"{n:8d} {per:17.3f} {per * n:13.1f}")
+
+
+if __name__ == "__main__":
+    main()
