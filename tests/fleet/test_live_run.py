@@ -163,3 +163,21 @@ def test_vehicle_rebooting_mid_search_halts_the_run(outdir):
     assert outcome.halt.kind is TroubleKind.REBOOTED
     assert outcome.phase is RunPhase.ABORTED
     assert not outcome.verification.problems and not outcome.verification.cleared  # its flight home is cut
+
+
+def test_cli_run_prints_the_outcome_then_tracks_and_verify_read_the_journal(outdir, capsys, tmp_path):
+    with Simulation(sim_vehicles(2), speedup=SPEEDUP) as sim:
+        args = ["run", str(outdir), "--cell", str(CELL_M), "--timeout", "60"]
+        for t in targets(sim):
+            args += ["--vehicle", f"{t.drone}={t.connection}"]
+        assert main(args) == 0
+    out = capsys.readouterr().out
+    assert "d2: hold released: waypoint 0" in out and "journal check: CLEARED" in out
+    journal = outdir / "run.jsonl"
+    assert main(["verify", str(journal), "--cell", str(CELL_M)]) == 0
+    assert main(["tracks", str(journal), "-o", str(tmp_path / "tracks.json")]) == 0
+    assert main(["verify", str(tmp_path / "tracks.json"), "--cell", str(CELL_M)]) == 0
+    with Simulation(sim_vehicles(2), speedup=SPEEDUP) as sim:  # a finished run is not flown again
+        args = ["run", str(outdir)] + [f"--vehicle={t.drone}={t.connection}" for t in targets(sim)]
+        assert main(args) == 2
+    assert "already ended (done)" in capsys.readouterr().err
