@@ -7,9 +7,16 @@ that is unseen at q or at q' and connected to where it was (the union U of both 
 component at q' is contaminated iff its U-component holds a contaminated component at q. This
 is sound when every point seen from both q and q' is seen from the whole step: always in a
 simply connected floor (the triangle q, q', x lies in it), and with holes for steps shorter
-than the narrowest hole. Steps are bisected until each U-component pairs at most one component
-on each side that share a gap (the same reflex vertex, hidden edge on the same side): then the
-evader behind that gap can stay hidden for the whole step, and the step's map is exact.
+than the narrowest hole. A move is sampled either side of every visibility event it crosses
+(edge extensions and bitangents at reflex vertices, `Space.event_rays`), and steps are bisected
+until each U-component pairs at most one component on each side that share a gap (the same
+reflex vertex, hidden edge on the same side): then the evader behind that gap can stay hidden
+for the whole step, and the step's map is exact. Soundness never rests on the event list or on
+gaps, only on the union rule.
+
+With one viewpoint in a simply connected floor, components are built directly: each gap's
+pocket is bounded by its window and the wall chain behind it (checked to tile the floor with
+the view, else polygon overlay is used).
 """
 
 from __future__ import annotations
@@ -26,10 +33,10 @@ from planner.visibility import Walls, cast_rays, ray_hits, visible_area, visibil
 
 MIN_COMPONENT_AREA_M2 = 1e-6
 MIN_STEP_M = 0.01
-EVENT_BRACKET_M = 1e-4
-TANGENT_TOLERANCE_RAD = 0.05
-PROBE_M = 2e-3
-POCKET_AREA_TOLERANCE = 1e-6  # relative  # how far into a pocket its gap is probed  # samples this far either side of a visibility event
+EVENT_BRACKET_M = 1e-4  # samples this far either side of a visibility event
+TANGENT_TOLERANCE_RAD = 0.05  # near-tangent bitangents count as events too
+PROBE_M = 2e-3  # how far into a pocket its gap is probed
+POCKET_AREA_TOLERANCE = 1e-6  # relative: direct pockets and the view must tile the floor
 GapKey = tuple[int, int, int]  # (viewpoint index, wall vertex index, hidden side +1/-1)
 
 
