@@ -1,9 +1,13 @@
 """Plan (and verify) every floor in a folder; print per-floor results and a summary.
 
     python benchmarks/plan_floors.py [FOLDER ...] [--time-limit S] [--limit N] [--no-verify]
+    python benchmarks/plan_floors.py [FOLDER ...] --drones auto|N [...]
 
 FOLDER defaults to ../shared/floorplans/houseexpo. Targets (2 cores): median planning time
 <= 1 s, p95 <= 10 s, no floor over 60 s, and every plan called clearing verifies.
+With --drones (the team planner): per floor the drones used, the lower bound, the static-cover
+bound, planning time, makespan, verified; targets: every floor planned and verified, drones
+used at most half the static-cover bound in median, median planning time <= 2 s, p95 <= 20 s.
 """
 
 from __future__ import annotations
@@ -34,7 +38,10 @@ def main() -> int:
     ap.add_argument("--time-limit", type=float, default=60.0)
     ap.add_argument("--limit", type=int, default=0, help="only the first N floors of each folder")
     ap.add_argument("--no-verify", action="store_true")
+    ap.add_argument("--drones", help="auto or N: plan teams (see team_main)")
     args = ap.parse_args()
+    if args.drones is not None:
+        return team_main(args)
     rows = []
     print(f"{'floor':<36} {'result':<10} {'plan_s':>7} {'path_m':>7} {'verify_s':>8} verified")
     for folder in args.folders:
@@ -80,6 +87,58 @@ def main() -> int:
     lengths = [r[3] for r in solved]
     if lengths:
         print(f"path length m (solved): median {statistics.median(lengths):.2f}, max {max(lengths):.2f}")
+    return 0
+
+
+def team_main(args) -> int:
+    """The multi-drone case: fewest drones the team planner reaches (at most N)."""
+    drones = None if args.drones == "auto" else int(args.drones)
+    rows = []
+    print(f"{'floor':<36} {'result':<9} {'drones':>6} {'lower':>5} {'cover':>5} {'method':<13} "
+          f"{'plan_s':>7} {'makespan_s':>10} verified")
+    for folder in args.folders:
+        files = sorted(Path(folder).glob("*.json"))
+        if args.limit:
+            files = files[: args.limit]
+        for f in files:
+            floor = load_floor(f)
+            t0 = time.perf_counter()
+            n = lower = cover = None
+            method, makespan, verified = "-", float("nan"), None
+            try:
+                outcome = make_plan(floor, PlanOptions(drones=drones, time_limit_s=args.time_limit))
+                s = outcome.plan.stats
+                result, n, lower, cover = "planned", s["drones"], s["drones_lower_bound"], s["drones_static_cover"]
+                method, makespan = s["method"], s["makespan_s"]
+            except NoPlanError:
+                result = "no-plan"
+            except PlanningTimeout:
+                result = "timeout"
+            except PlannerError as exc:
+                result = "error"
+                print(f"  {f.name}: {exc}", file=sys.stderr)
+            plan_s = time.perf_counter() - t0
+            if result == "planned" and not args.no_verify:
+                verified = verify_plan(outcome.plan).cleared
+            rows.append((f.stem, result, n, lower, cover, method, plan_s, makespan, verified))
+            print(f"{f.stem[:36]:<36} {result:<9} {n or '-':>6} {lower or '-':>5} {cover or '-':>5} {method:<13} "
+                  f"{plan_s:7.2f} {makespan:10.1f} {verified}", flush=True)
+    planned = [r for r in rows if r[1] == "planned"]
+    times = [r[6] for r in rows]
+    print()
+    print(f"floors {len(rows)}: planned {len(planned)}, no-plan {sum(r[1] == 'no-plan' for r in rows)}, "
+          f"timeout {sum(r[1] == 'timeout' for r in rows)}, error {sum(r[1] == 'error' for r in rows)}")
+    if planned:
+        ratio = [r[2] / r[4] for r in planned]
+        by_method = {m: sum(r[5] == m for r in planned) for m in sorted({r[5] for r in planned})}
+        print(f"drones used: median {statistics.median(r[2] for r in planned)}, max {max(r[2] for r in planned)}; "
+              f"static cover: median {statistics.median(r[4] for r in planned)}, max {max(r[4] for r in planned)}; "
+              f"used/cover median {statistics.median(ratio):.2f}; by method {by_method}")
+    print(f"planning time s: median {statistics.median(times):.3f}, p95 {percentile(times, 0.95):.3f}, "
+          f"max {max(times):.3f}")
+    if not args.no_verify:
+        bad = [r[0] for r in planned if not r[8]]
+        print(f"verified {len(planned) - len(bad)}/{len(planned)} plans" + (f"; FAILED: {', '.join(bad)}" if bad else ""))
     return 0
 
 

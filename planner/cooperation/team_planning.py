@@ -1,6 +1,7 @@
-"""Fewest drones for a guaranteed search: one drone if it can, else a team search with 2, 3, ...
-drones (one moving at a time, the others holding as guards), else the static-guard cover,
-which always clears and bounds the count from above."""
+"""Fewest drones for a guaranteed search: one drone if it can; else, for 2, 3, ... drones, the
+team sweep (an explorer helped at delegation points by teammates that hold them) and, on small
+G_v, the joint team search (any drone may move next); else the static-guard cover, which
+always clears and bounds the count from above. Drones always move one at a time."""
 
 from __future__ import annotations
 
@@ -11,6 +12,7 @@ from dataclasses import dataclass
 from planner.cooperation.static_cover import static_cover
 from planner.cooperation.structures import FloorStructures, floor_structures
 from planner.cooperation.synchronise import drone_ids, synchronised_drones
+from planner.cooperation.sweep import Deliberation, SweepFailed, SweepResult, least_commitment, sweep
 from planner.cooperation.team_search import StateCapReached, TeamGraph, TeamSearchExhausted, TeamSearchResult, team_search
 from planner.critical_points import CriticalPoint
 from planner.errors import NoPlanError, PlanningTimeout
@@ -18,9 +20,11 @@ from planner.floorplan import Floor
 from planner.plan_file import DronePlan, Waypoint
 from planner.single_drone import plan_single_drone
 from planner.surveillance import Budget
+from planner.visibility import visibility_polygon
 
 GREED_M_PER_M2 = 3.0
 MAX_TEAM_STATES = 200_000
+MAX_JOINT_SEARCH_NODES = 16  # the joint search (any drone may move next) only on small G_v
 
 
 @dataclass(frozen=True)
@@ -45,6 +49,7 @@ class TeamPlan:
     attempts: tuple[Attempt, ...]
     structures: FloorStructures
     search: TeamSearchResult | None = None
+    sweep: SweepResult | None = None
 
     @property
     def upper_bound(self) -> int:
@@ -67,6 +72,7 @@ def plan_team(
     start: tuple[float, float] | None = None,
     budget: Budget,
     greed_m_per_m2: float = GREED_M_PER_M2,
+    deliberate: Deliberation = least_commitment,
 ) -> TeamPlan:
     """Plan with the fewest drones we reach, at most `max_drones` (None: no limit).
 
@@ -81,8 +87,8 @@ def plan_team(
     limit = math.inf if max_drones is None else max_drones
     attempts: list[Attempt] = []
 
-    def done(drones, method, length_m, makespan_m, search=None) -> TeamPlan:
-        return TeamPlan(tuple(drones), method, lower, cover, length_m, makespan_m, tuple(attempts), fs, search)
+    def done(drones, method, length_m, makespan_m, search=None, sweep=None) -> TeamPlan:
+        return TeamPlan(tuple(drones), method, lower, cover, length_m, makespan_m, tuple(attempts), fs, search, sweep)
 
     if limit < lower:
         raise NoPlanError(f"{max_drones} drone(s) cannot clear {floor.name}: it has a hole, so at least 2 are needed")
@@ -96,21 +102,34 @@ def plan_team(
         except (NoPlanError, PlanningTimeout) as exc:
             attempts.append(Attempt(1, "single drone", _kind(exc), clock() - t0, str(exc)))
     starts_node = [0] if start is not None else sorted(fs.gv.nodes)
+    sweep_start = 0 if start is not None else _widest_view(fs)
+    tg = TeamGraph(fs)
     n = max(lower, 2)
     while n < len(cover) and n <= limit:
         t0 = clock()
-        tg = TeamGraph(fs, budget=_share(budget))
+        tg.budget = _share(budget)
         try:
-            result = team_search(
-                tg, [(v,) * n for v in starts_node], greed_m_per_m2=greed_m_per_m2, max_states=MAX_TEAM_STATES
-            )
-        except (TeamSearchExhausted, StateCapReached, PlanningTimeout) as exc:
-            attempts.append(Attempt(n, "team search", _kind(exc), clock() - t0, str(exc)))
-            n += 1
-            continue
-        attempts.append(Attempt(n, "team search", "planned", clock() - t0, f"{result.states_expanded} states"))
-        return done(synchronised_drones(fs, result.starts, result.moves), "team search", result.length_m,
-                    result.length_m, result)
+            swept = sweep(tg, n, sweep_start, deliberate=deliberate)
+        except (SweepFailed, PlanningTimeout) as exc:
+            attempts.append(Attempt(n, "team sweep", _kind(exc), clock() - t0, str(exc)))
+        else:
+            attempts.append(Attempt(n, "team sweep", "planned", clock() - t0, f"{len(swept.help)} help requests"))
+            return done(synchronised_drones(fs, swept.starts, swept.moves), "team sweep", swept.length_m,
+                        swept.length_m, sweep=swept)
+        if fs.gv.number_of_nodes() <= MAX_JOINT_SEARCH_NODES:
+            t0 = clock()
+            joint = TeamGraph(fs, budget=_share(budget))
+            try:
+                result = team_search(
+                    joint, [(v,) * n for v in starts_node], greed_m_per_m2=greed_m_per_m2, max_states=MAX_TEAM_STATES
+                )
+            except (TeamSearchExhausted, StateCapReached, PlanningTimeout) as exc:
+                attempts.append(Attempt(n, "team search", _kind(exc), clock() - t0, str(exc)))
+            else:
+                attempts.append(Attempt(n, "team search", "planned", clock() - t0, f"{result.states_expanded} states"))
+                return done(synchronised_drones(fs, result.starts, result.moves), "team search", result.length_m,
+                            result.length_m, result)
+        n += 1
     if len(cover) <= limit:
         attempts.append(Attempt(len(cover), "static cover", "planned", 0.0))
         drones = [DronePlan(i, (Waypoint(x, y),)) for i, (x, y) in zip(drone_ids(len(cover)), cover)]
@@ -127,6 +146,11 @@ def plan_team(
     )
 
 
+def _widest_view(fs: FloorStructures) -> int:
+    """The G_v node that sees the most area (where the sweep starts)."""
+    return max(sorted(fs.gv.nodes), key=lambda n: visibility_polygon(fs.space.walls, fs.xy(n)).area)
+
+
 def _share(budget: Budget) -> Budget:
     """Half of the remaining time, so that larger teams still get a turn."""
     now = budget.clock()
@@ -138,4 +162,6 @@ def _kind(exc: Exception) -> str:
         return "timeout"
     if isinstance(exc, StateCapReached):
         return "state-cap"
+    if isinstance(exc, SweepFailed):
+        return "needs-more"
     return "no-plan"

@@ -11,7 +11,7 @@ import itertools
 from dataclasses import dataclass, field
 
 from planner.cooperation.structures import FloorStructures
-from planner.cooperation.team_shadows import team_move_relation, team_shadow
+from planner.cooperation.team_shadows import GuardedShadows, team_move_relation, team_shadow
 from planner.errors import NoPlanError, PlannerError
 from planner.shadows import Relation, Shadow, apply
 from planner.surveillance import Budget
@@ -54,7 +54,7 @@ class TeamGraph:
     budget: Budget | None = None
     shadows: dict[Positions, Shadow] = field(default_factory=dict)
     relations: dict[tuple[Positions, int, int], Relation] = field(default_factory=dict)
-    sample_cache: dict = field(default_factory=dict)
+    samples: GuardedShadows | None = None
 
     def shadow(self, pos: Positions) -> Shadow:
         if pos not in self.shadows:
@@ -66,8 +66,10 @@ class TeamGraph:
         if key not in self.relations:
             after = pos[:mover] + (target,) + pos[mover + 1 :]
             check = self.budget.check if self.budget else None
+            if self.samples is None:
+                self.samples = GuardedShadows(self.fs.space)
             rel = team_move_relation(
-                self.fs.space, self.shadow(pos), self.shadow(after), mover, cache=self.sample_cache, check=check
+                self.fs.space, self.shadow(pos), self.shadow(after), mover, shadows=self.samples, check=check
             )
             self.relations[key] = rel
             self.relations[(after, mover, pos[mover])] = _transpose(rel, len(self.shadow(after).components))

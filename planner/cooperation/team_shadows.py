@@ -3,11 +3,12 @@
 Soundness, extending `planner.shadows`: let U be the region unseen at q or at q' (shadows of
 the union of the mover's and the static guards' views). A point seen at both instants is seen
 by a guard (then during the whole step) or by the mover at both ends (then, as for one drone,
-during the whole step when it is simply connected or shorter than `space.max_step_m`). So the
-evader stays inside U during the step and the overlap relation of `step_relation` is a
-conservative map. Steps are cut at the mover's own visibility events and bisected until
-each step's map is exact or shorter than `min_step_m`; no step is matched by gaps alone,
-because guard boundaries add events that the mover's event rays do not list.
+during the whole step when the floor is simply connected or the step shorter than
+`space.max_step_m`). So the evader stays inside U during the step, and the overlap relation of
+`step_relation` (connectivity of U) is a conservative map whatever happens inside the step.
+Steps are only bisected for precision, until each step's map has no merge or split (or the
+step is shorter than `min_step_m`). Such a map may still call a component contaminated that in
+truth appeared clear where another vanished: conservative, never optimistic.
 """
 
 from __future__ import annotations
@@ -15,8 +16,20 @@ from __future__ import annotations
 from collections.abc import Callable
 
 import numpy as np
+import shapely
 
-from planner.shadows import EVENT_BRACKET_M, MIN_STEP_M, Relation, Shadow, Space, compose, shadow_at, step_relation
+from planner.shadows import (
+    MIN_COMPONENT_AREA_M2,
+    MIN_STEP_M,
+    Relation,
+    Shadow,
+    Space,
+    _gap_probes,
+    compose,
+    shadow_at,
+    step_relation,
+)
+from planner.visibility import visibility_polygon
 
 Point = tuple[float, float]
 
@@ -26,6 +39,51 @@ def team_shadow(space: Space, points: tuple[Point, ...]) -> Shadow:
     return shadow_at(space, points)
 
 
+class GuardedShadows:
+    """Shadows for one moving drone among static guards, reusing the guards' part: the region
+    they leave unseen and their gap probes are computed once per guard placement."""
+
+    def __init__(self, space: Space):
+        self.space = space
+        self._guards: dict = {}
+
+    def _guard_part(self, guards: tuple[tuple[int, Point], ...]):
+        if guards not in self._guards:
+            unique = sorted({p for _, p in guards})
+            seen = shapely.union_all([visibility_polygon(self.space.walls, p) for p in unique]) if unique else None
+            unseen = self.space.free.difference(seen) if seen is not None else self.space.free
+            shapely.prepare(unseen)
+            probes = [kp for k, p in guards for kp in _gap_probes(self.space, k, np.asarray(p))]
+            self._guards[guards] = (unseen, probes)
+        return self._guards[guards]
+
+    def shadow(self, points: tuple[Point, ...], mover: int) -> Shadow:
+        guards = tuple((k, p) for k, p in enumerate(points) if k != mover)
+        unseen, probes = self._guard_part(guards)
+        q = points[mover]
+        rest = unseen.difference(visibility_polygon(self.space.walls, q))
+        comps = [g for g in shapely.get_parts(rest) if g.geom_type == "Polygon" and g.area > MIN_COMPONENT_AREA_M2]
+        comps.sort(key=lambda g: (round(g.centroid.x, 6), round(g.centroid.y, 6)))
+        gaps: list[set] = [set() for _ in comps]
+        if comps:
+            for key, probe in [*probes, *_gap_probes(self.space, mover, np.asarray(q))]:
+                for i, c in enumerate(comps):
+                    if c.contains_properly(probe):
+                        gaps[i].add(key)
+                        break
+        return Shadow(tuple(points), tuple(comps), tuple(frozenset(g) for g in gaps))
+
+
+def _one_to_one(rel: Relation) -> bool:
+    """Each component reaches at most one, and is reached from at most one (no merge, no split)."""
+    hit = 0
+    for mask in rel:
+        if mask & (mask - 1) or mask & hit:
+            return False
+        hit |= mask
+    return True
+
+
 def team_move_relation(
     space: Space,
     start: Shadow,
@@ -33,48 +91,32 @@ def team_move_relation(
     mover: int,
     *,
     min_step_m: float = MIN_STEP_M,
-    cache: dict | None = None,
+    shadows: GuardedShadows | None = None,
     check: Callable[[], None] | None = None,
 ) -> Relation:
     """Conservative label map from `start` to `end`, shadows of the same team where only drone
     `mover` has a different viewpoint (the others are static guards)."""
-    p0 = np.asarray(start.viewpoints[mover])
-    p1 = np.asarray(end.viewpoints[mover])
-    others = start.viewpoints
     if any(a != b for k, (a, b) in enumerate(zip(start.viewpoints, end.viewpoints)) if k != mover):
         raise ValueError("team_move_relation: only the mover may change position")
+    p0 = np.asarray(start.viewpoints[mover])
+    p1 = np.asarray(end.viewpoints[mover])
     length = float(np.hypot(*(p1 - p0)))
-    cache = {} if cache is None else cache
+    shadows = shadows or GuardedShadows(space)
     min_step_m = min(min_step_m, space.max_step_m)
 
     def shadow(t: float) -> Shadow:
+        if check is not None:
+            check()
         q = tuple(float(v) for v in np.round(p0 + t * (p1 - p0), 9))
-        pts = others[:mover] + (q,) + others[mover + 1 :]
-        if pts not in cache:
-            if check is not None:
-                check()
-            cache[pts] = shadow_at(space, pts)
-        return cache[pts]
+        return shadows.shadow(start.viewpoints[:mover] + (q,) + start.viewpoints[mover + 1 :], mover)
 
     def refine(t0: float, s0: Shadow, t1: float, s1: Shadow) -> Relation:
         rel, exact = step_relation(s0, s1)
         seg = (t1 - t0) * length
-        if seg <= min_step_m or (exact and seg <= space.max_step_m):
+        if seg <= min_step_m or ((exact or _one_to_one(rel)) and seg <= space.max_step_m):
             return rel
         tm = (t0 + t1) / 2
         sm = shadow(tm)
         return compose(refine(t0, s0, tm, sm), refine(tm, sm, t1, s1))
 
-    bounds = [0.0]
-    half = EVENT_BRACKET_M / max(length, 1e-12)
-    for te in space.events_along(p0, p1):
-        for t in (te - half, te + half):
-            if bounds[-1] < t < 1.0:
-                bounds.append(float(t))
-    bounds.append(1.0)
-    samples = [start] + [shadow(t) for t in bounds[1:-1]] + [end]
-    rel: Relation | None = None
-    for k in range(len(bounds) - 1):
-        step = refine(bounds[k], samples[k], bounds[k + 1], samples[k + 1])
-        rel = step if rel is None else compose(rel, step)
-    return rel
+    return refine(0.0, start, 1.0, end)

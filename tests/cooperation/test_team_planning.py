@@ -9,7 +9,11 @@ from planner import catalogue
 from planner.cooperation.static_cover import static_cover
 from planner.cooperation.structures import floor_structures
 from planner.cooperation.team_shadows import team_move_relation, team_shadow
+from planner.cooperation.sweep import Role, SweepFailed, sweep
+from planner.cooperation.synchronise import synchronised_drones
 from planner.cooperation.team_planning import plan_team
+from planner.cooperation.team_search import TeamGraph
+from planner.plan_file import Plan
 from planner.errors import NoPlanError
 from planner.surveillance import Budget
 from planner.planning import PlanOptions, make_plan
@@ -87,17 +91,33 @@ def test_rack_hall_cleared_by_two_with_synchronised_holds():
     floor = catalogue.rack_hall()
     outcome = make_plan(floor, PlanOptions(drones=2))
     plan = outcome.plan
-    assert len(plan.drones) == 2 and plan.stats["method"] == "team search"
+    assert len(plan.drones) == 2 and plan.stats["method"] in ("team sweep", "team search")
     assert plan.stats["drones_static_cover"] > 2
     assert verified(plan)
     assert one_mover_at_a_time(plan)
 
 
-def test_pinwheel_both_drones_fly_with_holds():
-    plan = make_plan(catalogue.pinwheel(), PlanOptions(drones=2)).plan
+def test_sweep_helper_holds_the_delegation_point():
+    """From a corner of the rack hall the explorer gets stuck; the idle drone flies to the
+    delegation point and holds it (a synchronised hold), and the plan verifies."""
+    floor = catalogue.rack_hall()
+    fs = floor_structures(floor, 0.3)
+    swept = sweep(TeamGraph(fs), 2, 0)
+    assert len(swept.help) == 1
+    event = swept.help[0]
+    assert event.chosen is not None and event.chosen.role is Role.IDLE and event.chosen.drone == 1
+    assert event.chosen.route[-1] == event.request.node
+    plan = Plan(environment=floor, drones=synchronised_drones(fs, swept.starts, swept.moves))
     assert all(len(d.waypoints) > 1 for d in plan.drones), "both drones fly"
     assert any(w.wait_for for d in plan.drones for w in d.waypoints), "holds are synchronised"
     assert one_mover_at_a_time(plan)
+    assert verified(plan)
+
+
+def test_sweep_without_teammates_needs_another_drone():
+    fs = floor_structures(catalogue.rack_hall(), 0.3)
+    with pytest.raises(SweepFailed, match="not enough"):
+        sweep(TeamGraph(fs), 1, 0)
 
 
 def test_a_drone_limit_below_the_fewest_reached_is_refused():

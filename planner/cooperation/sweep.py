@@ -1,0 +1,147 @@
+"""The team sweep: one explorer clears what it can without recontamination (pruned
+exploration); at a delegation point it asks for help, and a teammate (idle first, then a guard
+whose post it can leave) flies there and holds it while the explorer goes on. Drones fly one at
+a time; the result is a move sequence for `synchronise`. Who helps is decided by a
+`Deliberation` (the protocol of `fleet.deliberation` in the offline planner)."""
+
+from __future__ import annotations
+
+import enum
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import networkx as nx
+
+from planner.cooperation.cuts import Cut, cut_at
+from planner.cooperation.delegation import Contamination, Delegation, explore
+from planner.cooperation.team_search import Move, Positions, TeamGraph
+from planner.errors import NoPlanError
+from planner.shadows import apply
+
+RECONTAMINATION_M2 = 1e-4
+
+
+class Role(enum.Enum):
+    """Least commitment order: idle, guard, explorer, stuck."""
+
+    IDLE = "idle"
+    GUARD = "guard"
+    EXPLORER = "explorer"
+    STUCK = "stuck"
+
+
+@dataclass(frozen=True)
+class HelpRequest:
+    """Type II help: hold `node` (the delegation point) so the explorer can go on."""
+
+    explorer: int
+    node: int
+    point: tuple[float, float]
+    contaminated_m2: float
+    round: int
+
+
+@dataclass(frozen=True)
+class Offer:
+    drone: int
+    role: Role
+    distance_m: float
+    recontaminated_m2: float
+    route: tuple[int, ...]  # G_v nodes, the drone's node first
+
+
+Deliberation = Callable[[HelpRequest, dict[int, Role], list[Offer]], Offer | None]
+
+
+def least_commitment(request: HelpRequest, roles: dict[int, Role], offers: list[Offer]) -> Offer | None:
+    """Idle drones before guards; among them no recontamination first, then the shortest flight."""
+    order = {Role.IDLE: 0, Role.GUARD: 1}
+    ranked = sorted(offers, key=lambda o: (o.recontaminated_m2 > RECONTAMINATION_M2, order.get(o.role, 2),
+                                           o.recontaminated_m2, o.distance_m, o.drone))
+    return ranked[0] if ranked else None
+
+
+class SweepFailed(NoPlanError):
+    """The team could not finish: more drones are needed (or the loop could not be broken)."""
+
+
+@dataclass(frozen=True)
+class HelpEvent:
+    request: HelpRequest
+    roles: dict
+    offers: tuple[Offer, ...]
+    chosen: Offer | None
+    cut: Cut
+
+
+@dataclass(frozen=True)
+class SweepResult:
+    starts: Positions
+    moves: tuple[Move, ...]
+    length_m: float
+    help: tuple[HelpEvent, ...]
+    delegations: tuple[Delegation, ...]
+
+
+def sweep(tg: TeamGraph, drones: int, start: int, *, deliberate: Deliberation = least_commitment,
+          max_rounds: int | None = None) -> SweepResult:
+    """Clear the floor with at most `drones`, all starting at G_v node `start`; SweepFailed when
+    the team needs one more drone."""
+    gv = tg.fs.gv
+    cont = Contamination(tg)
+    pos: Positions = (start,) * drones
+    mask = tg.shadow(pos).all_mask
+    roles = {0: Role.EXPLORER, **{k: Role.IDLE for k in range(1, drones)}}
+    moves: list[Move] = []
+    helps: list[HelpEvent] = []
+    delegations: list[Delegation] = []
+    length = 0.0
+    seen_requests: set = set()
+    max_rounds = max_rounds or 2 * gv.number_of_nodes() + 2 * drones
+    for rnd in range(max_rounds):
+        best, sinks = explore(tg, cont, pos, mask, 0)
+        delegations.append(best)
+        for a, b in zip(best.route, best.route[1:]):
+            moves.append(Move(0, a, b))
+            length += gv.edges[a, b]["weight"]
+        pos, mask = best.positions, best.mask
+        if best.clear:
+            return SweepResult((start,) * drones, tuple(moves), length, tuple(helps), tuple(delegations))
+        node = pos[0]
+        request = HelpRequest(0, node, tg.fs.xy(node), best.contaminated_m2, rnd)
+        key = (pos, mask)
+        if key in seen_requests:
+            raise SweepFailed(f"{drones} drones loop: the team returns to a state it already asked help in")
+        seen_requests.add(key)
+        offers = [_offer(tg, cont, pos, mask, k, node, roles[k]) for k in range(1, drones) if pos[k] != node]
+        offers = [o for o in offers if o is not None]
+        chosen = deliberate(request, dict(roles), offers)
+        helps.append(HelpEvent(request, dict(roles), tuple(offers), chosen, cut_at(tg.fs, node)))
+        if chosen is None:
+            raise SweepFailed(f"{drones} drones are not enough: no teammate can hold the delegation point "
+                              f"at {request.point[0]:.2f},{request.point[1]:.2f}")
+        for a, b in zip(chosen.route, chosen.route[1:]):
+            new_pos = pos[: chosen.drone] + (b,) + pos[chosen.drone + 1 :]
+            mask = apply(tg.relation(pos, chosen.drone, b), mask)
+            pos = new_pos
+            moves.append(Move(chosen.drone, a, b))
+            length += gv.edges[a, b]["weight"]
+        roles[chosen.drone] = Role.GUARD
+    raise SweepFailed(f"{drones} drones did not finish in {max_rounds} rounds")
+
+
+def _offer(tg: TeamGraph, cont: Contamination, pos: Positions, mask: int, k: int, target: int, role: Role) -> Offer | None:
+    """Drone k's offer to fly to `target` (shortest G_v route, others holding), with the area its
+    leaving would recontaminate; None if it cannot get there."""
+    gv = tg.fs.gv
+    try:
+        route = tuple(nx.shortest_path(gv, pos[k], target, weight="weight"))
+    except nx.NetworkXNoPath:
+        return None
+    p, m = pos, mask
+    for b in route[1:]:
+        m = apply(tg.relation(p, k, b), m)
+        p = p[:k] + (b,) + p[k + 1 :]
+    grown = cont.region(p, m).difference(cont.region(pos, mask)).area if m else 0.0
+    dist = sum(gv.edges[a, b]["weight"] for a, b in zip(route, route[1:]))
+    return Offer(k, Role.IDLE if role is Role.IDLE or grown <= RECONTAMINATION_M2 else Role.GUARD, dist, grown, route)
