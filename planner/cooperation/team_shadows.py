@@ -20,7 +20,6 @@ import shapely
 
 from planner.shadows import (
     MIN_COMPONENT_AREA_M2,
-    MIN_STEP_M,
     Relation,
     Shadow,
     Space,
@@ -32,6 +31,7 @@ from planner.shadows import (
 from planner.visibility import visibility_polygon
 
 Point = tuple[float, float]
+TEAM_MIN_STEP_M = 0.05  # coarser than one drone's: a team move's samples cost one difference each
 
 
 def team_shadow(space: Space, points: tuple[Point, ...]) -> Shadow:
@@ -90,7 +90,7 @@ def team_move_relation(
     end: Shadow,
     mover: int,
     *,
-    min_step_m: float = MIN_STEP_M,
+    min_step_m: float = TEAM_MIN_STEP_M,
     shadows: GuardedShadows | None = None,
     check: Callable[[], None] | None = None,
 ) -> Relation:

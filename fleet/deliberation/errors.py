@@ -1,0 +1,13 @@
+"""Errors of the deliberation protocol."""
+
+from fleet.errors import FleetError
+
+
+class DeliberationError(FleetError):
+    """Root of the deliberation protocol's errors."""
+
+    exit_code = 4
+
+
+class LocalProtocolError(DeliberationError):
+    """Our own side used the protocol wrongly (e.g. asked for help while idle)."""
