@@ -7,6 +7,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 from missions.geodesy import GeoOrigin
+from planner.cooperation.deliberate import ProtocolDeliberation
 from planner.cooperation.team_planning import TeamPlan, plan_team
 from planner.floorplan import Floor
 from planner.plan_file import DronePlan, Plan, Waypoint
@@ -31,6 +32,8 @@ class PlanOutcome:
     route: SingleDronePlan | TeamPlan  # both give .critical_points and .flyable
     planning_time_s: float
     debug: dict = field(default_factory=dict)
+    deliberation: tuple[dict, ...] = ()  # protocol log for deliberation.jsonl (team plans)
+    summary: tuple[str, ...] = ()  # who did what, for deliberation.txt
 
 
 def make_plan(floor: Floor, options: PlanOptions, *, clock: Callable[[], float] = time.perf_counter) -> PlanOutcome:
@@ -88,10 +91,17 @@ def debug_info(route: SingleDronePlan) -> dict:
 def make_team_plan(floor: Floor, options: PlanOptions, *, clock: Callable[[], float] = time.perf_counter) -> PlanOutcome:
     """`options.drones` None (auto) or N > 1: the fewest drones the team planner reaches, at most N."""
     t0 = clock()
+    log: list[dict] = []
+    summary: list[str] = []
+
+    def protocol(n: int) -> ProtocolDeliberation:
+        return ProtocolDeliberation(n, log, summary, log[-1]["t_s"] + 1.0 if log else 0.0)
+
     team = plan_team(
         floor, max_drones=options.drones, clearance_m=options.clearance_m, start=options.start,
-        budget=Budget(clock, t0 + options.time_limit_s, options.time_limit_s),
+        budget=Budget(clock, t0 + options.time_limit_s, options.time_limit_s), deliberate=protocol,
     )
+    summary.append(_team_summary(team))
     elapsed = clock() - t0
     plan = Plan(
         environment=floor,
@@ -111,7 +121,13 @@ def make_team_plan(floor: Floor, options: PlanOptions, *, clock: Callable[[], fl
             "verified": None,
         },
     )
-    return PlanOutcome(plan, team, elapsed, team_debug_info(team))
+    return PlanOutcome(plan, team, elapsed, team_debug_info(team), deliberation=tuple(log), summary=tuple(summary))
+
+
+def _team_summary(team: TeamPlan) -> str:
+    tried = "; ".join(f"{a.drones} drone(s) by {a.method}: {a.outcome}" for a in team.attempts)
+    return (f"result: {len(team.drones)} drone(s) by {team.method} (lower bound {team.lower_bound}, static-guard "
+            f"cover {team.upper_bound}); tried {tried}")
 
 
 def team_debug_info(team: TeamPlan) -> dict:

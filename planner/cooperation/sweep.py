@@ -11,6 +11,8 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import networkx as nx
+import numpy as np
+import shapely
 
 from planner.cooperation.cuts import Cut, cut_at
 from planner.cooperation.delegation import Contamination, Delegation, explore
@@ -48,6 +50,7 @@ class Offer:
     distance_m: float
     recontaminated_m2: float
     route: tuple[int, ...]  # G_v nodes, the drone's node first
+    recontaminated_points: int = 0  # critical points inside the recontaminated area
 
 
 Deliberation = Callable[[HelpRequest, dict[int, Role], list[Offer]], Offer | None]
@@ -142,6 +145,11 @@ def _offer(tg: TeamGraph, cont: Contamination, pos: Positions, mask: int, k: int
     for b in route[1:]:
         m = apply(tg.relation(p, k, b), m)
         p = p[:k] + (b,) + p[k + 1 :]
-    grown = cont.region(p, m).difference(cont.region(pos, mask)).area if m else 0.0
+    grown = cont.region(p, m).difference(cont.region(pos, mask)) if m else None
+    area = grown.area if grown is not None else 0.0
+    points = 0
+    if area > RECONTAMINATION_M2:
+        points = int(shapely.contains_xy(grown.buffer(1e-6), *np.asarray([tg.fs.xy(n) for n in gv.nodes]).T).sum())
     dist = sum(gv.edges[a, b]["weight"] for a, b in zip(route, route[1:]))
-    return Offer(k, Role.IDLE if role is Role.IDLE or grown <= RECONTAMINATION_M2 else Role.GUARD, dist, grown, route)
+    released = role is Role.IDLE or area <= RECONTAMINATION_M2
+    return Offer(k, Role.IDLE if released else Role.GUARD, dist, area, route, points)

@@ -72,10 +72,12 @@ def plan_team(
     start: tuple[float, float] | None = None,
     budget: Budget,
     greed_m_per_m2: float = GREED_M_PER_M2,
-    deliberate: Deliberation = least_commitment,
+    deliberate: Callable[[int], Deliberation] | None = None,
 ) -> TeamPlan:
     """Plan with the fewest drones we reach, at most `max_drones` (None: no limit).
 
+    `deliberate(n)` gives the sweep's help policy for a team of n (default: least commitment
+    directly; the offline planner passes the protocol, `ProtocolDeliberation`).
     NoPlanError when `max_drones` is below what we reach (the message gives the bounds);
     PlanningTimeout only if the budget ends before even the static cover is known.
     """
@@ -109,7 +111,7 @@ def plan_team(
         t0 = clock()
         tg.budget = _share(budget)
         try:
-            swept = sweep(tg, n, sweep_start, deliberate=deliberate)
+            swept = sweep(tg, n, sweep_start, deliberate=deliberate(n) if deliberate else least_commitment)
         except (SweepFailed, PlanningTimeout) as exc:
             attempts.append(Attempt(n, "team sweep", _kind(exc), clock() - t0, str(exc)))
         else:

@@ -1,0 +1,95 @@
+"""The offline planner's simulated team: the sweep's help decisions are taken by running the
+deliberation protocol (`fleet.deliberation`) among one agent per drone on the in-memory
+network. Every message goes to the log written as `deliberation.jsonl`, with a summary."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+
+from fleet.deliberation import Agent, AssistanceRequest, Cost, DroneNeeded, GiveUpCall, HelpFound, HelpType, Network
+from fleet.deliberation import Role as ProtocolRole
+from fleet.deliberation import TeamState
+from planner.cooperation.sweep import RECONTAMINATION_M2, HelpRequest, Offer, Role
+from planner.cooperation.synchronise import drone_ids
+
+ROLE = {Role.IDLE: ProtocolRole.IDLE, Role.GUARD: ProtocolRole.GUARD, Role.EXPLORER: ProtocolRole.EXPLORER,
+        Role.STUCK: ProtocolRole.STUCK}
+
+
+@dataclass
+class _Planned:
+    """A drone's capability as the planner computed it for this request."""
+
+    offer_: Offer | None
+    role: Role
+
+    def offer(self, request: AssistanceRequest, role: ProtocolRole) -> Cost | None:
+        if self.offer_ is None:
+            return None
+        return Cost(round(self.offer_.distance_m, 3), recontaminated=self.offer_.recontaminated_points)
+
+    def released(self) -> bool:
+        return self.offer_ is not None and self.offer_.recontaminated_m2 <= RECONTAMINATION_M2
+
+    def give_up(self, call: GiveUpCall):
+        return None  # planned teammates are never stuck: only the explorer asks
+
+
+@dataclass
+class ProtocolDeliberation:
+    """A `Deliberation` for the sweep that asks the protocol; keeps the log across rounds."""
+
+    drones: int
+    log: list[dict] = field(default_factory=list)
+    summary: list[str] = field(default_factory=list)
+    now_s: float = 0.0
+
+    def __post_init__(self):
+        self.ids = drone_ids(self.drones)
+        self.log.append({"event": "team", "drones": self.drones, "t_s": round(self.now_s, 6)})
+
+    def __call__(self, request: HelpRequest, roles: dict[int, Role], offers: list[Offer]) -> Offer | None:
+        by_drone = {o.drone: o for o in offers}
+        agents = [
+            Agent(self.ids[k], self.ids, _Planned(by_drone.get(k), roles[k]), role=ROLE[roles[k]])
+            for k in range(self.drones)
+        ]
+        net = Network(agents, now=self.now_s)
+        me = self.ids[request.explorer]
+        state = TeamState(contaminated=frozenset({f"{request.contaminated_m2:.2f} m2"}))
+        net.agents[me].request_help(HelpType.WATCH, (request.point,), state, net.now)
+        net.run()
+        self.log.extend(net.log)
+        self.now_s = net.now + 1.0
+        outcome = next((d for _, who, d in net.decisions if who == me and isinstance(d, (HelpFound, DroneNeeded))), None)
+        x, y = request.point
+        if isinstance(outcome, HelpFound):
+            helper = self.ids.index(outcome.helper)
+            chosen = by_drone[helper]
+            self.summary.append(
+                f"round {request.round}: {me} (explorer) stuck at delegation point ({x:.2f}, {y:.2f}), "
+                f"{request.contaminated_m2:.1f} m2 contaminated; {outcome.helper} ({roles[helper].value}) "
+                f"flies {chosen.distance_m:.1f} m and holds it")
+            self.log.append({"event": "help", "t_s": round(net.now, 6), "explorer": me, "helper": outcome.helper})
+            return chosen
+        reason = outcome.reason if isinstance(outcome, DroneNeeded) else "no decision"
+        self.summary.append(f"round {request.round}: {me} stuck at ({x:.2f}, {y:.2f}) and no teammate can help "
+                            f"({reason}): one more drone is needed")
+        self.log.append({"event": "drone needed", "t_s": round(net.now, 6), "reason": reason})
+        return None
+
+
+def write_deliberation(log: list[dict], summary: list[str], outdir: Path) -> list[Path]:
+    """`deliberation.jsonl` (every protocol message in order, team changes) and a summary."""
+    outdir.mkdir(parents=True, exist_ok=True)
+    jsonl = outdir / "deliberation.jsonl"
+    jsonl.write_text("".join(json.dumps(e) + "\n" for e in log))
+    text = outdir / "deliberation.txt"
+    text.write_text("\n".join(summary) + "\n")
+    return [jsonl, text]
+
+
+
