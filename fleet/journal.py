@@ -133,8 +133,10 @@ def _cut_times(records: Sequence[dict], t0: float) -> dict[str, float]:
 def flown_tracks(records: Sequence[dict], *, until_s: float | None = None) -> Flown:
     """Each drone's positions from the search's start (its last position before the start at
     t = 0) to its end (every drone at its last waypoint: the flight home is no part of it),
-    `until_s` seconds after the start at most; a lost drone's only until it was last heard, a
-    rebooted one's until its last airborne position. Raises FleetInputError when the search
+    `until_s` seconds after the start at most. A drone lost (until it was last heard) or
+    rebooted (until its last airborne position) stops watching, which tracks cannot say (a
+    track's drone stays at its last point), so every track ends there: what is checked is the
+    state at that moment, never better than the truth. Raises FleetInputError when the search
     never started."""
     head = records[0]
     started = _note_times(records, "search started")
@@ -145,6 +147,8 @@ def flown_tracks(records: Sequence[dict], *, until_s: float | None = None) -> Fl
     if complete:
         until_s = min(complete[0]["t"] - t0, until_s if until_s is not None else math.inf)
     lost = _cut_times(records, t0)
+    if lost:
+        until_s = min(min(lost.values()), until_s if until_s is not None else math.inf)
     points: dict[str, list[tuple[float, float, float]]] = {d: [] for d in head["vehicles"]}
     for r in records:
         if r["kind"] != "event" or r["event"]["type"] != "Position":
@@ -152,7 +156,7 @@ def flown_tracks(records: Sequence[dict], *, until_s: float | None = None) -> Fl
         ev = r["event"]
         drone = ev["drone"]
         t = max(r["t"] - t0, 0.0)
-        if drone not in points or t > lost.get(drone, math.inf) or (until_s is not None and t > until_s):
+        if drone not in points or (until_s is not None and t > until_s):
             continue
         pts = points[drone]
         if pts and t <= pts[-1][0]:

@@ -149,7 +149,7 @@ class Fleet:
                     found = self._autopilots(t.connection)
                     if len(found) == 1:
                         self.sysids[t.drone] = found[0]
-            missing = [t.drone for t in self.targets if not self._alive(t.drone)]
+            missing = [t.drone for t in self.targets if not self.alive(t.drone)]
             if not missing or time.monotonic() >= end:
                 return missing
             self.step(0.05)
@@ -159,7 +159,7 @@ class Fleet:
         return [sysid for sysid, compid in gcs.vehicles()
                 if (s := gcs.state(sysid, compid)) is not None and s.link_ok and s.autopilot != MavAutopilot.INVALID]
 
-    def _alive(self, drone: str) -> bool:
+    def alive(self, drone: str) -> bool:
         s = self.state(drone)
         return s is not None and s.link_ok
 
@@ -309,13 +309,10 @@ class Executor:
 # --- the run --------------------------------------------------------------------------------
 
 def halt_report(records: Sequence[dict], *, cell_m: float | None = None) -> tuple[VerificationReport, float]:
-    """What the journal says is still contaminated: the flown tracks checked up to the moment
-    the first lost drone was last heard (or all of them), and that moment (s from the start)."""
+    """What the journal says is still contaminated (`flown_tracks` checked: up to the moment
+    the first lost drone was last heard, if any), and that moment in s from the start."""
     flown = flown_tracks(records)
-    until = min(flown.lost.values(), default=None)
-    if until is not None:
-        flown = flown_tracks(records, until_s=until)
-    end = until if until is not None else max(t.t_s[-1] for t in flown.tracks.tracks)
+    end = min(flown.lost.values(), default=max(t.t_s[-1] for t in flown.tracks.tracks))
     report = verify_tracks(flown.tracks.environment, flown.tracks.tracks, cell_m=cell_m,
                            sensor_range_m=flown.tracks.sensor_range_m)
     return report, end
@@ -456,8 +453,16 @@ def _upload(outdir: Path, fleet: Fleet, show: Callable[[str], None]) -> None:
     failed = [r.drone for r in results if not r.ok]
     if failed:
         raise RunFailed(f"upload failed for {', '.join(failed)}: the fleet does not hold this plan; nothing was flown")
-    for gcs in fleet.sessions.values():  # upload traffic may have starved the heartbeat monitors
+    # Each upload blocks the other links: their heartbeat monitors see a gap (LOST, then
+    # REGAINED once the waiting bytes are read). Catch up, forget those, and check liveness.
+    end = time.monotonic() + 0.5
+    while time.monotonic() < end:
+        fleet.step(0.05)
+    for gcs in fleet.sessions.values():
         gcs.events()
+    silent = [t.drone for t in fleet.targets if not fleet.alive(t.drone)]
+    if silent:
+        raise RunFailed(f"no heartbeat from {', '.join(silent)} after the upload; nothing was flown")
 
 
 def _drive(coord: RunCoordinator, fleet: Fleet, journal: Journal, frame: LocalFrame, options: RunOptions, *,

@@ -181,3 +181,21 @@ def test_cli_run_prints_the_outcome_then_tracks_and_verify_read_the_journal(outd
         args = ["run", str(outdir)] + [f"--vehicle={t.drone}={t.connection}" for t in targets(sim)]
         assert main(args) == 2
     assert "already ended (done)" in capsys.readouterr().err
+
+
+def test_one_shared_udp_link_with_vehicles_told_apart_by_sysid(outdir):
+    import socket
+    from dataclasses import replace
+
+    from mavlink_io.transports import Endpoint
+    from missions.upload import Target
+
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    vehicles = [replace(v, tcp_port=None, udp_out=Endpoint("udpout", "127.0.0.1", port)) for v in sim_vehicles(2)]
+    with Simulation(vehicles, speedup=SPEEDUP) as sim:
+        link = f"udpin:127.0.0.1:{port}"
+        outcome = run_search(outdir, [Target("d1", link, 1), Target("d2", link, 2)], OPTIONS, show=lambda line: None)
+        assert all(not r.copter.armed for r in sim.runners)
+    assert outcome.phase is RunPhase.DONE and outcome.verification.cleared
