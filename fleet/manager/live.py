@@ -25,7 +25,7 @@ from pathlib import Path
 
 from fleet.errors import FleetInputError, PreflightRefused, RunFailed
 from fleet.journal import FILENAME, FORMAT, Journal, flown_tracks, read_journal, replay
-from fleet.manager.coordinator import EndAction, RunConfig, RunCoordinator, RunPhase
+from fleet.manager.coordinator import EndAction, Replanner, RunConfig, RunCoordinator, RunPhase
 from fleet.manager.events import (
     Arm, Command, CommandDone, Event, GoTo, ItemReached, LinkLost, LinkRegained, MissionCurrent,
     Note, Operator, OperatorAction, Position, SetCurrent, SetMode, Status, Takeoff, Trouble,
@@ -354,8 +354,11 @@ def run_search(outdir: str | Path, targets: Sequence[Target], options: RunOption
                show: Callable[[str], None] = print,
                view: Callable[[RunCoordinator, Fleet, float], None] | None = None,
                clock: Callable[[], float] = time.time,
-               session: Callable[..., GroundSession] = GroundSession) -> Outcome:
-    """Flies the search of OUTDIR (plan.json and missions/) with `targets`; see the module doc."""
+               session: Callable[..., GroundSession] = GroundSession,
+               replanner: Replanner | None = None) -> Outcome:
+    """Flies the search of OUTDIR (plan.json and missions/) with `targets`; see the module doc.
+    `replanner` (the deliberation protocol's seat) is asked first whenever a drone is in
+    trouble during the search; without one, or when it cannot help, the run halts."""
     outdir = Path(outdir)
     plan = read_plan(outdir / "plan.json")
     mission_map, _ = load_missions(outdir)
@@ -370,7 +373,7 @@ def run_search(outdir: str | Path, targets: Sequence[Target], options: RunOption
     config = RunConfig(altitude_m=mission_map.altitude_m, accept_radius_m=options.accept_radius_m,
                        end=options.end, stuck_after_s=options.stuck_after_s, low_battery_pct=options.low_battery_pct,
                        first_seq=1 if mission_map.firmware.has_home_item else 0)
-    coord = RunCoordinator(mission_map, waypoints, config)
+    coord = RunCoordinator(mission_map, waypoints, config, replanner=replanner)
     if records is not None:
         replay(records, coord)
         if coord.finished:

@@ -31,19 +31,20 @@ def waypoints(plan: Plan) -> dict[str, list[tuple[float, float]]]:
     return {d.id: [(w.x, w.y) for w in d.waypoints] for d in plan.drones}
 
 
-def write_outdir(outdir, plan: Plan) -> None:
+def write_outdir(outdir, plan: Plan, firmware: str = "ardupilot") -> None:
     """plan.json and missions/ as `fleet plan --origin` writes them."""
     from missions.export import write_missions
     from planner.plan_file import write_plan
 
     outdir.mkdir(parents=True, exist_ok=True)
     write_plan(plan, outdir / "plan.json")
-    write_missions(plan, outdir, origin=plan.origin)
+    write_missions(plan, outdir, origin=plan.origin, firmware=firmware)
 
 
-def sim_vehicles(n: int, *, east_m: float = 0.0):
-    """`n` realistic mock ArduCopters (fleet sim's defaults) on ephemeral TCP ports, homes 3 m
-    apart eastward from the plan origin (plus `east_m`)."""
+def sim_vehicles(n: int, *, east_m: float = 0.0, px4: bool = False, **changes):
+    """`n` realistic mock ArduCopters (fleet sim's defaults; `px4`: PX4's) on ephemeral TCP
+    ports, homes 3 m apart eastward from the plan origin (plus `east_m`); `changes` go to
+    their `CopterConfig`."""
     from mavlink_io.mock.copter import CopterConfig
     from mavlink_io.mock.flight import Geo
     from mavlink_io.mock.runner import SimVehicle
@@ -52,8 +53,9 @@ def sim_vehicles(n: int, *, east_m: float = 0.0):
     out = []
     for i in range(n):
         lat, lon = geo.to_latlon(0.0, east_m + 3.0 * i)
-        out.append(SimVehicle(CopterConfig(sysid=i + 1, home_lat_deg=lat, home_lon_deg=lon,
-                                           home_alt_msl_m=ORIGIN.alt_m), 0))
+        make = CopterConfig.px4 if px4 else (lambda sysid, **kw: CopterConfig(sysid=sysid, **kw))
+        out.append(SimVehicle(make(i + 1, home_lat_deg=lat, home_lon_deg=lon, home_alt_msl_m=ORIGIN.alt_m,
+                                   **changes), 0))
     return out
 
 

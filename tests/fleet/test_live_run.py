@@ -199,3 +199,18 @@ def test_one_shared_udp_link_with_vehicles_told_apart_by_sysid(outdir):
         outcome = run_search(outdir, [Target("d1", link, 1), Target("d2", link, 2)], OPTIONS, show=lambda line: None)
         assert all(not r.copter.armed for r in sim.runners)
     assert outcome.phase is RunPhase.DONE and outcome.verification.cleared
+
+
+def test_hold_released_with_mission_set_current_when_the_command_is_unsupported(outdir):
+    with Simulation(sim_vehicles(2, set_current_command=False), speedup=SPEEDUP) as sim:
+        outcome = run_search(outdir, targets(sim), OPTIONS, show=lambda line: None)
+    assert outcome.phase is RunPhase.DONE and outcome.verification.cleared
+    _check_release_after_arrival(read_journal(outdir / "run.jsonl"), ring_plan())
+
+
+def test_px4_vehicles_fly_the_px4_missions(tmp_path):
+    out = tmp_path / "px4"
+    write_outdir(out, ring_plan(), firmware="px4")
+    with Simulation(sim_vehicles(2, px4=True), speedup=SPEEDUP) as sim:
+        outcome = run_search(out, targets(sim), OPTIONS, show=lambda line: None)
+    assert outcome.phase is RunPhase.DONE and outcome.verification.cleared
