@@ -92,7 +92,7 @@ def explore(tg: TeamGraph, cont: Contamination, pos: Positions, mask: int, explo
         moved = False
         for nxt in gv.neighbors(node):
             np_ = p[:explorer] + (nxt,) + p[explorer + 1 :]
-            nm = apply(tg.relation(p, explorer, nxt), m)
+            nm = tg.move(p, explorer, nxt, m)
             if cont.recontaminates(p, m, np_, nm):
                 continue
             moved = True

@@ -125,7 +125,7 @@ def sweep(tg: TeamGraph, drones: int, start: int, *, deliberate: Deliberation = 
                               f"at {request.point[0]:.2f},{request.point[1]:.2f}")
         for a, b in zip(chosen.route, chosen.route[1:]):
             new_pos = pos[: chosen.drone] + (b,) + pos[chosen.drone + 1 :]
-            mask = apply(tg.relation(pos, chosen.drone, b), mask)
+            mask = tg.move(pos, chosen.drone, b, mask)
             pos = new_pos
             moves.append(Move(chosen.drone, a, b))
             length += gv.edges[a, b]["weight"]
@@ -143,7 +143,7 @@ def _offer(tg: TeamGraph, cont: Contamination, pos: Positions, mask: int, k: int
         return None
     p, m = pos, mask
     for b in route[1:]:
-        m = apply(tg.relation(p, k, b), m)
+        m = tg.move(p, k, b, m)
         p = p[:k] + (b,) + p[k + 1 :]
     grown = cont.region(p, m).difference(cont.region(pos, mask)) if m else None
     area = grown.area if grown is not None else 0.0

@@ -24,6 +24,7 @@ from planner.visibility import visibility_polygon
 
 GREED_M_PER_M2 = 3.0
 MAX_TEAM_STATES = 200_000
+SWEEP_STRATEGIES = ("factored", "sampled")  # team move maps: fast first, then finer
 MAX_JOINT_SEARCH_NODES = 16  # the joint search (any drone may move next) only on small G_v
 
 
@@ -105,17 +106,19 @@ def plan_team(
             attempts.append(Attempt(1, "single drone", _kind(exc), clock() - t0, str(exc)))
     starts_node = [0] if start is not None else sorted(fs.gv.nodes)
     sweep_start = 0 if start is not None else _widest_view(fs)
-    tg = TeamGraph(fs)
+    graphs = {strategy: TeamGraph(fs, strategy=strategy) for strategy in SWEEP_STRATEGIES}
     n = max(lower, 2)
     while n < len(cover) and n <= limit:
-        t0 = clock()
-        tg.budget = _share(budget)
-        try:
-            swept = sweep(tg, n, sweep_start, deliberate=deliberate(n) if deliberate else least_commitment)
-        except (SweepFailed, PlanningTimeout) as exc:
-            attempts.append(Attempt(n, "team sweep", _kind(exc), clock() - t0, str(exc)))
-        else:
-            attempts.append(Attempt(n, "team sweep", "planned", clock() - t0, f"{len(swept.help)} help requests"))
+        for strategy, tg in graphs.items():
+            t0 = clock()
+            tg.budget = _share(budget)
+            try:
+                swept = sweep(tg, n, sweep_start, deliberate=deliberate(n) if deliberate else least_commitment)
+            except (SweepFailed, PlanningTimeout) as exc:
+                attempts.append(Attempt(n, f"team sweep ({strategy})", _kind(exc), clock() - t0, str(exc)))
+                continue
+            attempts.append(Attempt(n, f"team sweep ({strategy})", "planned", clock() - t0,
+                                    f"{len(swept.help)} help requests"))
             return done(synchronised_drones(fs, swept.starts, swept.moves), "team sweep", swept.length_m,
                         swept.length_m, sweep=swept)
         if fs.gv.number_of_nodes() <= MAX_JOINT_SEARCH_NODES:

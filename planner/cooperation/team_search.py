@@ -11,10 +11,11 @@ import itertools
 from dataclasses import dataclass, field
 
 from planner.cooperation.structures import FloorStructures
-from planner.cooperation.team_shadows import GuardedShadows, team_move_relation, team_shadow
+from planner.cooperation.team_shadows import GuardedShadows, team_move_labels, team_shadow
+from planner.cooperation.factored import FactoredMaps
 from planner.errors import NoPlanError, PlannerError
 from planner.shadows import Relation, Shadow, apply
-from planner.surveillance import Budget
+from planner.surveillance import Budget, SurveillanceGraph
 
 Positions = tuple[int, ...]  # G_v node of each drone
 
@@ -55,6 +56,9 @@ class TeamGraph:
     shadows: dict[Positions, Shadow] = field(default_factory=dict)
     relations: dict[tuple[Positions, int, int], Relation] = field(default_factory=dict)
     samples: GuardedShadows | None = None
+    labels: dict[tuple[Positions, int, int, int], int] = field(default_factory=dict)
+    factored: FactoredMaps | None = None
+    strategy: str = "factored"  # or "sampled": label-aware bisection of each team move
 
     def shadow(self, pos: Positions) -> Shadow:
         if pos not in self.shadows:
@@ -66,14 +70,29 @@ class TeamGraph:
         if key not in self.relations:
             after = pos[:mover] + (target,) + pos[mover + 1 :]
             check = self.budget.check if self.budget else None
-            if self.samples is None:
-                self.samples = GuardedShadows(self.fs.space)
-            rel = team_move_relation(
-                self.fs.space, self.shadow(pos), self.shadow(after), mover, shadows=self.samples, check=check
-            )
+            if self.factored is None:
+                self.factored = FactoredMaps(self.fs.space, SurveillanceGraph(self.fs.space, self.fs.gv))
+            self.factored.single.budget = self.budget
+            rel = self.factored.relation(self.shadow(pos), self.shadow(after), mover, pos[mover], target)
             self.relations[key] = rel
             self.relations[(after, mover, pos[mover])] = _transpose(rel, len(self.shadow(after).components))
         return self.relations[key]
+
+
+    def move(self, pos: Positions, mover: int, target: int, mask: int) -> int:
+        """Contaminated mask after drone `mover` flies from its node to `target` (label-aware)."""
+        if self.strategy == "factored" or (pos, mover, target) in self.relations:
+            return apply(self.relation(pos, mover, target), mask)
+        key = (pos, mover, target, mask)
+        if key not in self.labels:
+            after = pos[:mover] + (target,) + pos[mover + 1 :]
+            if self.samples is None:
+                self.samples = GuardedShadows(self.fs.space)
+            check = self.budget.check if self.budget else None
+            self.labels[key] = team_move_labels(
+                self.fs.space, self.shadow(pos), self.shadow(after), mover, mask, shadows=self.samples, check=check
+            )
+        return self.labels[key]
 
 
 def _transpose(rel: Relation, n_after: int) -> Relation:
@@ -131,7 +150,7 @@ def team_search(
         for mover, node in enumerate(pos):
             for nxt in gv.neighbors(node):
                 new_pos = pos[:mover] + (nxt,) + pos[mover + 1 :]
-                new_state = (new_pos, apply(tg.relation(pos, mover, nxt), mask))
+                new_state = (new_pos, tg.move(pos, mover, nxt, mask))
                 new_cost = cost + gv.edges[node, nxt]["weight"]
                 if new_cost < best.get(new_state, float("inf")):
                     best[new_state] = new_cost

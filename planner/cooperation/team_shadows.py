@@ -24,6 +24,7 @@ from planner.shadows import (
     Shadow,
     Space,
     _gap_probes,
+    apply,
     compose,
     shadow_at,
     step_relation,
@@ -43,9 +44,11 @@ class GuardedShadows:
     """Shadows for one moving drone among static guards, reusing the guards' part: the region
     they leave unseen and their gap probes are computed once per guard placement."""
 
-    def __init__(self, space: Space):
+    def __init__(self, space: Space, *, max_samples: int = 50_000):
         self.space = space
         self._guards: dict = {}
+        self._samples: dict = {}
+        self.max_samples = max_samples
 
     def _guard_part(self, guards: tuple[tuple[int, Point], ...]):
         if guards not in self._guards:
@@ -58,6 +61,14 @@ class GuardedShadows:
         return self._guards[guards]
 
     def shadow(self, points: tuple[Point, ...], mover: int) -> Shadow:
+        key = (points, mover)
+        if key not in self._samples:
+            if len(self._samples) >= self.max_samples:
+                self._samples.clear()
+            self._samples[key] = self._shadow(points, mover)
+        return self._samples[key]
+
+    def _shadow(self, points: tuple[Point, ...], mover: int) -> Shadow:
         guards = tuple((k, p) for k, p in enumerate(points) if k != mover)
         unseen, probes = self._guard_part(guards)
         q = points[mover]
@@ -120,3 +131,61 @@ def team_move_relation(
         return compose(refine(t0, s0, tm, sm), refine(tm, sm, t1, s1))
 
     return refine(0.0, start, 1.0, end)
+
+
+def _settled(rel: Relation, contaminated: int, before: Shadow, after: Shadow) -> bool:
+    """A finer sampling would give the same labels: every component the map calls contaminated
+    overlaps a contaminated one that shares a gap with it (the evader behind that gap stays
+    hidden over the step, so the label is not an artefact of a long step)."""
+    reached = apply(rel, contaminated)
+    j = 0
+    while reached >> j:
+        if reached >> j & 1 and not any(
+            contaminated >> i & 1 and rel[i] >> j & 1 and before.gaps[i] & after.gaps[j] for i in range(len(rel))
+        ):
+            return False
+        j += 1
+    return True
+
+
+def team_move_labels(
+    space: Space,
+    start: Shadow,
+    end: Shadow,
+    mover: int,
+    contaminated: int,
+    *,
+    min_step_m: float = TEAM_MIN_STEP_M,
+    shadows: GuardedShadows | None = None,
+    check: Callable[[], None] | None = None,
+) -> int:
+    """Contaminated components of `end` after the move from `start` with `contaminated`: the
+    label-aware form of `team_move_relation`, bisecting only where the labels need it."""
+    if any(a != b for k, (a, b) in enumerate(zip(start.viewpoints, end.viewpoints)) if k != mover):
+        raise ValueError("team_move_labels: only the mover may change position")
+    if contaminated == 0:
+        return 0
+    p0 = np.asarray(start.viewpoints[mover])
+    p1 = np.asarray(end.viewpoints[mover])
+    length = float(np.hypot(*(p1 - p0)))
+    shadows = shadows or GuardedShadows(space)
+    min_step_m = min(min_step_m, space.max_step_m)
+
+    def shadow(t: float) -> Shadow:
+        if check is not None:
+            check()
+        q = tuple(float(v) for v in np.round(p0 + t * (p1 - p0), 9))
+        return shadows.shadow(start.viewpoints[:mover] + (q,) + start.viewpoints[mover + 1 :], mover)
+
+    def refine(t0: float, s0: Shadow, m0: int, t1: float, s1: Shadow) -> int:
+        if m0 == 0:
+            return 0
+        rel, exact = step_relation(s0, s1)
+        seg = (t1 - t0) * length
+        if seg <= min_step_m or (seg <= space.max_step_m and (exact or _one_to_one(rel) or _settled(rel, m0, s0, s1))):
+            return apply(rel, m0)
+        tm = (t0 + t1) / 2
+        sm = shadow(tm)
+        return refine(tm, sm, refine(t0, s0, m0, tm, sm), t1, s1)
+
+    return refine(0.0, start, contaminated, 1.0, end)

@@ -18,7 +18,7 @@ def test_the_protocol_picks_the_helper_and_logs_every_message(tmp_path):
     floor = catalogue.rack_hall()
     fs = floor_structures(floor, 0.3)
     team = ProtocolDeliberation(2)
-    swept = sweep(TeamGraph(fs), 2, 0, deliberate=team)
+    swept = sweep(TeamGraph(fs, strategy="sampled"), 2, 0, deliberate=team)
     assert [h.chosen.drone for h in swept.help] == [1]
     messages = [e for e in team.log if "type" in e]
     assert [e["type"] for e in messages] == ["RoleQuery", "RoleReply", "AssistanceRequest", "Offer", "Accept"]

@@ -102,7 +102,7 @@ def test_sweep_helper_holds_the_delegation_point():
     delegation point and holds it (a synchronised hold), and the plan verifies."""
     floor = catalogue.rack_hall()
     fs = floor_structures(floor, 0.3)
-    swept = sweep(TeamGraph(fs), 2, 0)
+    swept = sweep(TeamGraph(fs, strategy="sampled"), 2, 0)
     assert len(swept.help) == 1
     event = swept.help[0]
     assert event.chosen is not None and event.chosen.role is Role.IDLE and event.chosen.drone == 1
