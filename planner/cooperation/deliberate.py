@@ -50,6 +50,7 @@ class ProtocolDeliberation:
     def __post_init__(self):
         self.ids = drone_ids(self.drones)
         self.log.append({"event": "team", "drones": self.drones, "t_s": round(self.now_s, 6)})
+        self.summary.append(f"team of {self.drones}:")
 
     def __call__(self, request: HelpRequest, roles: dict[int, Role], offers: list[Offer]) -> Offer | None:
         by_drone = {o.drone: o for o in offers}

@@ -25,12 +25,12 @@ def test_the_protocol_picks_the_helper_and_logs_every_message(tmp_path):
     offer = messages[3]["content"]["cost"]
     assert offer["distance_m"] == pytest.approx(swept.help[0].chosen.distance_m, abs=1e-3)
     assert [e["t_s"] for e in messages] == sorted(e["t_s"] for e in messages)
-    assert "d2 (idle) flies" in team.summary[0]
+    assert team.summary[0] == "team of 2:" and "d2 (idle) flies" in team.summary[1]
     plan = Plan(environment=floor, drones=synchronised_drones(fs, swept.starts, swept.moves))
     assert verify_plan(plan, seeds=(0, 1, 2)).cleared
     jsonl, text = write_deliberation(team.log, team.summary, tmp_path)
     lines = [json.loads(x) for x in jsonl.read_text().splitlines()]
-    assert lines == team.log and text.read_text().startswith("round 0")
+    assert lines == team.log and text.read_text().startswith("team of 2:\nround 0")
 
 
 def test_a_lone_drone_is_told_one_more_is_needed():
