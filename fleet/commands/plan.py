@@ -46,7 +46,9 @@ def _xy(text: str) -> tuple[float, float]:
     return (x, y)
 
 
-def _drones(text: str) -> int:
+def _drones(text: str) -> int | None:
+    if text == "auto":  # cooperation: the fewest drones the team planner reaches
+        return None
     try:
         n = int(text)
     except ValueError:
@@ -68,7 +70,8 @@ def register(subparsers) -> None:
     )
     p.add_argument("floor", metavar="FLOOR", help="floor plan (local JSON metres, GeoJSON, WKT)")
     p.add_argument("-o", "--out", required=True, metavar="OUTDIR", help="output folder")
-    p.add_argument("--drones", type=_drones, default=1, metavar="N", help="number of drones (default 1)")
+    p.add_argument("--drones", type=_drones, default=1, metavar="N|auto",
+                   help="number of drones, or auto for the fewest the team planner reaches (default 1)")
     p.add_argument("--start", type=_xy, metavar="X,Y", help="start position (default: the one giving the shortest plan)")
     p.add_argument("--origin", metavar="LAT,LON[,ALT]", help="WGS84 origin of the local frame; also writes missions")
     p.add_argument("--clearance", type=_number("radius in metres"), default=CLEARANCE_M, metavar="M",
@@ -109,6 +112,10 @@ def run(args: argparse.Namespace) -> int:
         flyable=outcome.route.flyable, title=f"{floor.name}: {plan.stats['path_length_m']:.1f} m, 1 drone",
     )
     written = [out / "plan.json", out / "plan.png", out / "planner_debug.json"]
+    if outcome.deliberation:  # cooperation: the protocol log and who did what
+        from planner.cooperation.deliberate import write_deliberation
+
+        written += write_deliberation(list(outcome.deliberation), list(outcome.summary), out)
     if plan.origin is not None:
         from missions.export import write_missions
 
