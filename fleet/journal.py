@@ -130,10 +130,27 @@ def _cut_times(records: Sequence[dict], t0: float) -> dict[str, float]:
     return cut
 
 
+def _search_ends(records: Sequence[dict], t0: float, complete_t: float) -> dict[str, float]:
+    """Drone -> seconds after the start when it left the search: its first change of mode
+    reported after the search was complete or aborted (to RTL or LAND; it holds at its last
+    waypoint until then, so the positions reported until then are the search's)."""
+    mode_at: dict[str, str] = {}
+    ends: dict[str, float] = {}
+    for r in records:
+        if r["kind"] != "event" or r["event"]["type"] != "Status":
+            continue
+        ev = r["event"]
+        drone = ev["drone"]
+        if r["t"] > complete_t and drone in mode_at and ev["mode"] != mode_at[drone]:
+            ends.setdefault(drone, r["t"] - t0)
+        mode_at[drone] = ev["mode"]
+    return ends
+
+
 def flown_tracks(records: Sequence[dict], *, until_s: float | None = None) -> Flown:
     """Each drone's positions from the search's start (its last position before the start at
-    t = 0) to its end (every drone at its last waypoint: the flight home is no part of it),
-    `until_s` seconds after the start at most. A drone lost (until it was last heard) or
+    t = 0) to its end (at its last waypoint when every drone was: the flight home is no part
+    of it), `until_s` seconds after the start at most. A drone lost (until it was last heard) or
     rebooted (until its last airborne position) stops watching, which tracks cannot say (a
     track's drone stays at its last point), so every track ends there: what is checked is the
     state at that moment, never better than the truth. Raises FleetInputError when the search
@@ -144,8 +161,8 @@ def flown_tracks(records: Sequence[dict], *, until_s: float | None = None) -> Fl
         raise FleetInputError("the journal's search never started: nothing was flown")
     t0 = started[0]["t"]
     complete = _note_times(records, "search complete")
-    if complete:
-        until_s = min(complete[0]["t"] - t0, until_s if until_s is not None else math.inf)
+    over = complete or _note_times(records, "aborted")
+    ends = _search_ends(records, t0, over[0]["t"]) if over else {}
     lost = _cut_times(records, t0)
     if lost:
         until_s = min(min(lost.values()), until_s if until_s is not None else math.inf)
@@ -156,7 +173,7 @@ def flown_tracks(records: Sequence[dict], *, until_s: float | None = None) -> Fl
         ev = r["event"]
         drone = ev["drone"]
         t = max(r["t"] - t0, 0.0)
-        if drone not in points or (until_s is not None and t > until_s):
+        if drone not in points or (until_s is not None and t > until_s) or t > ends.get(drone, math.inf):
             continue
         pts = points[drone]
         if pts and t <= pts[-1][0]:

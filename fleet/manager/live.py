@@ -64,6 +64,7 @@ class RunOptions:
     low_battery_pct: int = 20
     timeout_s: float | None = None   # abort the run after this long (seconds of wall time)
     land_timeout_s: float = 120.0    # after the end or an abort, wait this long for touchdown
+    position_hz: float = 10.0        # GLOBAL_POSITION_INT rate asked of every vehicle (0: leave it)
     cell_m: float | None = None      # raster cell of the journal checks (None: from the floor)
 
 
@@ -388,6 +389,11 @@ def run_search(outdir: str | Path, targets: Sequence[Target], options: RunOption
         for gcs in fleet.sessions.values():
             drones = {fleet.sysids[t.drone]: t.drone for t in fleet.targets if fleet.session(t.drone) is gcs}
             gcs.link.add(Observer(drones, frame))
+        if options.position_hz > 0:
+            for t in fleet.targets:
+                gcs = fleet.session(t.drone)
+                gcs.link.add(CommandSender((fleet.sysids[t.drone], 1), MavCmd.SET_MESSAGE_INTERVAL,
+                                           (33, 1e6 / options.position_hz), own_sysid=gcs.sysid))
         if records is None:
             _preflight(fleet, plan, mission_map, frame, options, show)
             _upload(outdir, fleet, show)

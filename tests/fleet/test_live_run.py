@@ -6,6 +6,7 @@ mid-search; a manager restarted mid-run."""
 from __future__ import annotations
 
 import math
+from pathlib import Path
 import threading
 
 import pytest
@@ -214,3 +215,20 @@ def test_px4_vehicles_fly_the_px4_missions(tmp_path):
     with Simulation(sim_vehicles(2, px4=True), speedup=SPEEDUP) as sim:
         outcome = run_search(out, targets(sim), OPTIONS, show=lambda line: None)
     assert outcome.phase is RunPhase.DONE and outcome.verification.cleared
+
+
+@pytest.mark.parametrize("radius_m", [0.2, 2.0])
+def test_planner_office_plan_flown_live_verifies_only_with_a_tight_acceptance_radius(tmp_path, radius_m):
+    """`fleet plan` of the generated office-1-00 (one drone, 13 waypoints, some under a metre
+    apart at the doors), flown live: with a 0.2 m waypoint radius the journal verifies; with
+    ArduPilot's 2 m default the vehicle cuts through the rooms and the journal check says so."""
+    from planner.plan_file import read_plan
+
+    plan = read_plan(Path(__file__).parent / "data" / "office-1-00.plan.json")
+    out = tmp_path / "office"
+    write_outdir(out, plan)
+    options = RunOptions(end=EndAction.LAND, cell_m=0.1, timeout_s=60.0, accept_radius_m=radius_m)
+    with Simulation(sim_vehicles(1, accept_radius_m=radius_m), speedup=SPEEDUP) as sim:
+        outcome = run_search(out, targets(sim, ("d1",)), options, show=lambda line: None)
+    assert outcome.phase is RunPhase.DONE and not outcome.verification.problems
+    assert outcome.verification.cleared is (radius_m < 1.0)
