@@ -261,3 +261,34 @@ def test_replaying_the_journal_gives_back_the_state(tmp_path):
     assert [(type(c), c.drone, c.seq, c.command_id) for c in fresh.pending()] == \
         [(type(c), c.drone, c.seq, c.command_id) for c in release]
     assert [v.phase for v in fresh.view()] == [v.phase for v in s.coord.view()]
+
+
+def test_a_drone_not_moving_while_it_should_fly_is_stuck_but_a_holding_guard_is_not():
+    s = Script(stuck_after_s=5.0)
+    s.to_search()
+    d2 = s.map.drone("d2")
+    s.send(MissionCurrent("d2", d2.holds[0].seq))      # d2 holds: waiting is its job
+    s.send(MissionCurrent("d1", s.map.drone("d1").reach_seq[1]))
+    for _ in range(40):
+        s.at("d1", 10.0, 4.2)                        # d1 hovers on its way, less than 0.5 m apart
+        s.poll(0.1)
+    assert s.coord.phase is RunPhase.SEARCHING
+    deadline = s.coord.next_deadline()
+    assert deadline is not None and deadline > s.now
+    for _ in range(20):
+        s.at("d1", 10.2, 4.0)
+        s.poll(0.1)
+    troubles = [n for n in s.notes if isinstance(n, Trouble)]
+    assert [(t.drone, t.kind) for t in troubles] == [("d1", TroubleKind.STUCK)]
+    assert s.coord.phase is RunPhase.HALTED
+
+
+def test_torn_last_journal_line_is_dropped(tmp_path):
+    path = tmp_path / "run.jsonl"
+    with Journal(path) as j:
+        j.write("run", 1.0, format="labyrinth-run-journal/1")
+        j.write("event", 2.0, event=Position("d1", 1.0, 2.0, 3.0).to_json())
+    with path.open("a") as f:
+        f.write('{"t": 3.0, "kind": "ev')
+    records = read_journal(path)
+    assert [r["kind"] for r in records] == ["run", "event"]
