@@ -44,6 +44,8 @@ def register(subparsers) -> None:
     p.add_argument("--min-battery", type=int, default=50, metavar="PCT",
                    help="refuse to start below this battery level (default 50)")
     p.add_argument("--timeout", type=float, metavar="S", help="abort the run after this many seconds")
+    p.add_argument("--position-hz", type=float, default=10.0, metavar="HZ",
+                   help="position reports asked of every vehicle per second (default 10; 0 leaves them)")
     p.add_argument("--cell", type=float, metavar="M", help="raster cell of the journal checks (default: from the floor)")
     p.add_argument("--console", action="store_true", help="show the live vehicle table (fleet console's view)")
     p.set_defaults(run=run)
@@ -57,10 +59,12 @@ def options_from_args(args: argparse.Namespace) -> RunOptions:
         raise FleetInputError("--timeout must be positive")
     if not 0 <= args.min_battery <= 100:
         raise FleetInputError("--min-battery must be 0..100")
+    if not 0 <= args.position_hz <= 100:
+        raise FleetInputError("--position-hz must be 0..100")
     return RunOptions(end=EndAction(args.end), accept_radius_m=args.accept_radius,
                       heartbeat_timeout_s=args.heartbeat_timeout, preflight_timeout_s=args.preflight_timeout,
                       limits=PreflightLimits(min_battery_pct=args.min_battery), timeout_s=args.timeout,
-                      cell_m=args.cell)
+                      cell_m=args.cell, position_hz=args.position_hz)
 
 
 def stdin_operator(stream=sys.stdin, show=print):
