@@ -75,3 +75,15 @@ def mitre_offsets(space: Space, flyable, clearance_m: float) -> tuple[CriticalPo
         if inner.contains(Point(p)):
             out.append(CriticalPoint(float(p[0]), float(p[1]), CriticalKind.REFLEX, (float(r[0]), float(r[1]))))
     return tuple(out)
+
+
+def sparse_moves(fs: FloorStructures, *, nearest: int = 2) -> FloorStructures:
+    """The same structures with G_v thinned for team moves: a minimum spanning tree plus each
+    node's `nearest` shortest edges. Every kept edge is a G_v edge (so every move stays
+    flyable); short moves cross fewer visibility events, so their label maps are cheaper."""
+    g = fs.gv
+    h = nx.minimum_spanning_tree(g, weight="weight")
+    for n in g.nodes:
+        for m in sorted(g.neighbors(n), key=lambda m: (g.edges[n, m]["weight"], m))[:nearest]:
+            h.add_edge(n, m, **g.edges[n, m])
+    return FloorStructures(fs.floor, fs.space, fs.flyable, fs.cps, h)

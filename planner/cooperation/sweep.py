@@ -103,6 +103,10 @@ def sweep(tg: TeamGraph, drones: int, start: int, *, deliberate: Deliberation = 
     max_rounds = max_rounds or 2 * gv.number_of_nodes() + 2 * drones
     for rnd in range(max_rounds):
         best, sinks = explore(tg, cont, pos, mask, 0)
+        if not best.clear and len(best.route) == 1:
+            # No progress from here: go to the nearest other sink (a delegation point where a
+            # guard lets the explorer on), as the paper does.
+            best = next((d for d in sinks if len(d.route) > 1), best)
         delegations.append(best)
         for a, b in zip(best.route, best.route[1:]):
             moves.append(Move(0, a, b))

@@ -10,7 +10,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from planner.cooperation.static_cover import static_cover
-from planner.cooperation.structures import FloorStructures, floor_structures
+from planner.cooperation.structures import FloorStructures, floor_structures, sparse_moves
 from planner.cooperation.synchronise import drone_ids, synchronised_drones
 from planner.cooperation.sweep import Deliberation, SweepFailed, SweepResult, least_commitment, sweep
 from planner.cooperation.team_search import StateCapReached, TeamGraph, TeamSearchExhausted, TeamSearchResult, team_search
@@ -25,7 +25,8 @@ from planner.visibility import visibility_polygon
 GREED_M_PER_M2 = 3.0
 MAX_TEAM_STATES = 200_000
 SWEEP_STRATEGIES = ("factored", "sampled")  # team move maps: fast first, then finer
-MAX_JOINT_SEARCH_NODES = 16  # the joint search (any drone may move next) only on small G_v
+MAX_JOINT_SEARCH_NODES = 16
+SPARSE_MOVES_NODES = 24  # larger G_v: the sweep moves on a thinned G_v (`sparse_moves`)  # the joint search (any drone may move next) only on small G_v
 
 
 @dataclass(frozen=True)
@@ -106,7 +107,8 @@ def plan_team(
             attempts.append(Attempt(1, "single drone", _kind(exc), clock() - t0, str(exc)))
     starts_node = [0] if start is not None else sorted(fs.gv.nodes)
     sweep_start = 0 if start is not None else _widest_view(fs)
-    graphs = {strategy: TeamGraph(fs, strategy=strategy) for strategy in SWEEP_STRATEGIES}
+    moves_fs = sparse_moves(fs) if fs.gv.number_of_nodes() > SPARSE_MOVES_NODES else fs
+    graphs = {strategy: TeamGraph(moves_fs, strategy=strategy) for strategy in SWEEP_STRATEGIES}
     n = max(lower, 2)
     while n < len(cover) and n <= limit:
         for strategy, tg in graphs.items():
@@ -119,7 +121,7 @@ def plan_team(
                 continue
             attempts.append(Attempt(n, f"team sweep ({strategy})", "planned", clock() - t0,
                                     f"{len(swept.help)} help requests"))
-            return done(synchronised_drones(fs, swept.starts, swept.moves), "team sweep", swept.length_m,
+            return done(synchronised_drones(moves_fs, swept.starts, swept.moves), "team sweep", swept.length_m,
                         swept.length_m, sweep=swept)
         if fs.gv.number_of_nodes() <= MAX_JOINT_SEARCH_NODES:
             t0 = clock()

@@ -145,3 +145,16 @@ def test_a_guard_only_removes_contamination():
     area_alone = sum(c.area for i, c in enumerate(end_alone.components) if any(m >> i & 1 for m in alone))
     area_guarded = sum(c.area for i, c in enumerate(s1.components) if any(m >> i & 1 for m in guarded))
     assert area_guarded <= area_alone + 1e-6
+
+
+@pytest.mark.parametrize("make_floor", [catalogue.rack_hall, catalogue.pinwheel, catalogue.comb])
+def test_sparse_moves_keep_flyable_edges_and_connectivity(make_floor):
+    import networkx as nx
+
+    from planner.cooperation.structures import sparse_moves
+
+    fs = floor_structures(make_floor(), 0.3)
+    thin = sparse_moves(fs)
+    assert set(thin.gv.nodes) == set(fs.gv.nodes) and nx.is_connected(thin.gv)
+    assert all(fs.gv.has_edge(a, b) for a, b in thin.gv.edges)
+    assert thin.gv.number_of_edges() <= fs.gv.number_of_edges()
