@@ -110,16 +110,21 @@ class Console:
         self.log_lines.append(line)
         self._drawn_at = None  # show news at once
 
+    def _due(self) -> bool:
+        return self._drawn_at is None or self.clock() - self._drawn_at >= self.period_s
+
     def draw(self, coord, fleet, now: float) -> None:
-        self.title = f"Labyrinth fleet run: {coord.phase.value}"
-        self.draw_rows(rows_from_run(coord, fleet))
+        title = f"Labyrinth fleet run: {coord.phase.value}"
+        if self._due() or title != self.title:
+            self.title = title
+            self._drawn_at = None
+            self.draw_rows(rows_from_run(coord, fleet))
 
     def draw_rows(self, rows: list[Row]) -> None:
         self._rows = rows
-        t = self.clock()
-        if self._drawn_at is not None and t - self._drawn_at < self.period_s:
+        if not self._due():
             return
-        self._drawn_at = t
+        self._drawn_at = self.clock()
         self.stream.write("\x1b[H\x1b[2J" + render(self.title, rows, list(self.log_lines)) + "\n")
         self.stream.flush()
 

@@ -147,7 +147,7 @@ class Fleet:
         while True:
             for t in self.targets:
                 if t.drone not in self.sysids:
-                    found = self._autopilots(t.connection)
+                    found = self.autopilots(t.connection)
                     if len(found) == 1:
                         self.sysids[t.drone] = found[0]
             missing = [t.drone for t in self.targets if not self.alive(t.drone)]
@@ -155,7 +155,8 @@ class Fleet:
                 return missing
             self.step(0.05)
 
-    def _autopilots(self, connection: str) -> list[int]:
+    def autopilots(self, connection: str) -> list[int]:
+        """The sysids of the live autopilots heard on `connection`."""
         gcs = self.sessions[connection]
         return [sysid for sysid, compid in gcs.vehicles()
                 if (s := gcs.state(sysid, compid)) is not None and s.link_ok and s.autopilot != MavAutopilot.INVALID]
@@ -384,6 +385,11 @@ def run_search(outdir: str | Path, targets: Sequence[Target], options: RunOption
     try:
         missing_hb = fleet.discover(options.heartbeat_timeout_s)
         if missing_hb:
+            crowded = [t.connection for t in fleet.targets
+                       if t.drone in missing_hb and t.sysid is None and len(fleet.autopilots(t.connection)) > 1]
+            if crowded:
+                raise PreflightRefused(f"{crowded[0]}: several vehicles answer there; name each drone's "
+                                       "with --connect and --sysid ID=N; nothing was flown")
             raise PreflightRefused(f"no heartbeat within {options.heartbeat_timeout_s:g} s from "
                                    f"{', '.join(missing_hb)}; nothing was flown")
         for gcs in fleet.sessions.values():
