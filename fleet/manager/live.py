@@ -402,10 +402,12 @@ def run_search(outdir: str | Path, targets: Sequence[Target], options: RunOption
                                            (33, 1e6 / options.position_hz), own_sysid=gcs.sysid))
         if records is None:
             _preflight(fleet, plan, mission_map, frame, options, show)
-            _upload(outdir, fleet, show)
+            uploaded = _upload(outdir, fleet, show)
         with Journal(journal_path) as journal:
             if records is None:
                 journal.write("run", clock(), **_header(plan, mission_map, fleet, options, outdir))
+                journal.write("info", clock(), what="upload",
+                              results=[{"drone": r.drone, "ok": r.ok, "detail": r.detail} for r in uploaded])
             return _drive(coord, fleet, journal, frame, options, operator=operator, show=show, view=view,
                           clock=clock, resumed=records is not None)
     finally:
@@ -458,7 +460,7 @@ def _preflight(fleet: Fleet, plan: Plan, mission_map: MissionMap, frame: LocalFr
                 gcs.link.remove(m)
 
 
-def _upload(outdir: Path, fleet: Fleet, show: Callable[[str], None]) -> None:
+def _upload(outdir: Path, fleet: Fleet, show: Callable[[str], None]) -> list[VehicleResult]:
     targets = [Target(t.drone, t.connection, fleet.sysids[t.drone]) for t in fleet.targets]
 
     def report(r: VehicleResult) -> None:
@@ -478,6 +480,7 @@ def _upload(outdir: Path, fleet: Fleet, show: Callable[[str], None]) -> None:
     silent = [t.drone for t in fleet.targets if not fleet.alive(t.drone)]
     if silent:
         raise RunFailed(f"no heartbeat from {', '.join(silent)} after the upload; nothing was flown")
+    return results
 
 
 def _drive(coord: RunCoordinator, fleet: Fleet, journal: Journal, frame: LocalFrame, options: RunOptions, *,

@@ -58,6 +58,8 @@ def test_two_drones_clear_the_ring_and_the_journal_verifies(outdir, loss):
     assert outcome.phase is RunPhase.DONE, lines
     assert outcome.search_s is not None and outcome.verification.cleared
     records = read_journal(outdir / "run.jsonl")
+    upload = next(r for r in records if r["kind"] == "info" and r["what"] == "upload")
+    assert [(u["drone"], u["ok"]) for u in upload["results"]] == [("d1", True), ("d2", True)]
     _check_release_after_arrival(records, ring_plan())
     flown = flown_tracks(records)
     assert {t.drone for t in flown.tracks.tracks} == {"d1", "d2"}
