@@ -60,8 +60,10 @@ class Contamination:
 
 
 def explore(tg: TeamGraph, cont: Contamination, pos: Positions, mask: int, explorer: int,
-            *, max_states: int = 5_000) -> tuple[Delegation, list[Delegation]]:
-    """Pruned exploration by drone `explorer` from (pos, mask), the others static.
+            *, followers: tuple[int, ...] = (), max_states: int = 5_000) -> tuple[Delegation, list[Delegation]]:
+    """Pruned exploration by drone `explorer` from (pos, mask), the others static except the
+    `followers` (idle drones at the explorer's node), which fly each of its moves after it,
+    one after the other.
 
     Returns the best state reached (clear if possible, else least contaminated area, then
     shortest) and the sinks found (nearest first)."""
@@ -91,8 +93,10 @@ def explore(tg: TeamGraph, cont: Contamination, pos: Positions, mask: int, explo
         node = p[explorer]
         moved = False
         for nxt in gv.neighbors(node):
-            np_ = p[:explorer] + (nxt,) + p[explorer + 1 :]
-            nm = tg.move(p, explorer, nxt, m)
+            np_, nm = p, m
+            for k in (explorer, *followers):
+                nm = tg.move(np_, k, nxt, nm)
+                np_ = np_[:k] + (nxt,) + np_[k + 1 :]
             if cont.recontaminates(p, m, np_, nm):
                 continue
             moved = True

@@ -1,6 +1,6 @@
 """The team sweep: one explorer clears what it can without recontamination (pruned
-exploration); at a delegation point it asks for help, and a teammate (idle first, then a guard
-whose post it can leave) flies there and holds it while the explorer goes on. Drones fly one at
+exploration), the idle drones following it; at a delegation point it asks for help, and a
+teammate (idle first, then a guard whose post it can leave) holds it while the explorer goes on. Drones fly one at
 a time; the result is a move sequence for `synchronise`. Who helps is decided by a
 `Deliberation` (the protocol of `fleet.deliberation` in the offline planner)."""
 
@@ -102,15 +102,16 @@ def sweep(tg: TeamGraph, drones: int, start: int, *, deliberate: Deliberation = 
     seen_requests: set = set()
     max_rounds = max_rounds or 2 * gv.number_of_nodes() + 2 * drones
     for rnd in range(max_rounds):
-        best, sinks = explore(tg, cont, pos, mask, 0)
+        followers = tuple(k for k in range(1, drones) if roles[k] is Role.IDLE and pos[k] == pos[0])
+        best, sinks = explore(tg, cont, pos, mask, 0, followers=followers)
         if not best.clear and len(best.route) == 1:
             # No progress from here: go to the nearest other sink (a delegation point where a
             # guard lets the explorer on), as the paper does.
             best = next((d for d in sinks if len(d.route) > 1), best)
         delegations.append(best)
         for a, b in zip(best.route, best.route[1:]):
-            moves.append(Move(0, a, b))
-            length += gv.edges[a, b]["weight"]
+            moves.extend(Move(k, a, b) for k in (0, *followers))
+            length += gv.edges[a, b]["weight"] * (1 + len(followers))
         pos, mask = best.positions, best.mask
         if best.clear:
             return SweepResult((start,) * drones, tuple(moves), length, tuple(helps), tuple(delegations))
@@ -120,7 +121,7 @@ def sweep(tg: TeamGraph, drones: int, start: int, *, deliberate: Deliberation = 
         if key in seen_requests:
             raise SweepFailed(f"{drones} drones loop: the team returns to a state it already asked help in")
         seen_requests.add(key)
-        offers = [_offer(tg, cont, pos, mask, k, node, roles[k]) for k in range(1, drones) if pos[k] != node]
+        offers = [_offer(tg, cont, pos, mask, k, node, roles[k]) for k in range(1, drones)]
         offers = [o for o in offers if o is not None]
         chosen = deliberate(request, dict(roles), offers)
         helps.append(HelpEvent(request, dict(roles), tuple(offers), chosen, cut_at(tg.fs, node)))
