@@ -35,8 +35,8 @@ def register(subparsers) -> None:
                    help="with --connect: each drone's MAVLink system id")
     p.add_argument("--end", choices=[e.value for e in EndAction], default="rtl",
                    help="what every vehicle does once the search is complete (default rtl)")
-    p.add_argument("--accept-radius", type=float, default=2.0, metavar="M",
-                   help="distance that counts as having reached a waypoint (the autopilot's, default 2)")
+    p.add_argument("--accept-radius", type=float, default=0.3, metavar="M",
+                   help="distance that counts as having reached a waypoint: the autopilot's WP_RADIUS_M (default 0.3, as in sitl_configs)")
     p.add_argument("--heartbeat-timeout", type=float, default=15.0, metavar="S",
                    help="seconds to wait for every vehicle's heartbeat (default 15)")
     p.add_argument("--preflight-timeout", type=float, default=30.0, metavar="S",

@@ -55,7 +55,7 @@ _POSITION_ONLY = 0b110111111000  # SET_POSITION_TARGET type_mask: use x, y, z on
 @dataclass(frozen=True)
 class RunOptions:
     end: EndAction = EndAction.RTL
-    accept_radius_m: float = 2.0
+    accept_radius_m: float = 0.3
     heartbeat_timeout_s: float = 15.0
     preflight_timeout_s: float = 30.0
     limits: PreflightLimits = PreflightLimits()

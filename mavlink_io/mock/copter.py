@@ -61,7 +61,7 @@ class CopterConfig:
     climb_m_s: float = 2.5
     descent_m_s: float = 1.5
     land_speed_m_s: float = 0.5
-    accept_radius_m: float = 2.0
+    accept_radius_m: float = 0.3  # like sitl_configs (WP_RADIUS_M 0.3): indoor plans need it
     rtl_alt_m: float = 15.0
     tick_s: float = 0.1
     rates_hz: dict[int, float] = field(default_factory=lambda: dict(DEFAULT_RATES_HZ))

@@ -92,7 +92,7 @@ def test_start_up_goes_guided_arm_takeoff_then_to_waypoint_zero_and_auto():
     assert s.poll(2.5) and len(s.of(GoTo)) == 4    # resent until it gets there
     s.at("d1", 4, 4)
     assert s.poll() == []                         # d2 is not at its start yet: nobody starts
-    s.at("d2", 4.5, 4)
+    s.at("d2", 4.2, 4)                           # within the 0.3 m acceptance radius
     starts = s.poll()
     assert s.coord.phase is RunPhase.SEARCHING
     assert [(type(c), c.seq) for c in starts] == [(SetCurrent, 1)] * 2
@@ -133,7 +133,7 @@ def test_position_in_the_acceptance_radius_or_moving_on_counts_as_arrival(eviden
     s.at("d1", 36, 33.5)                         # 2.5 m off: not yet
     assert not s.poll()
     if evidence == "radius":
-        s.at("d1", 36, 34.5)
+        s.at("d1", 36, 35.8)                     # 0.2 m off: within the 0.3 m radius
     else:
         s.send(MissionCurrent("d1", d1.end_seq))
     assert [c.seq for c in s.poll()] == [d2.holds[0].resume_seq]
