@@ -87,9 +87,10 @@ class SweepResult:
 
 
 def sweep(tg: TeamGraph, drones: int, start: int, *, deliberate: Deliberation = least_commitment,
-          max_rounds: int | None = None) -> SweepResult:
+          convoy: bool = True, max_rounds: int | None = None) -> SweepResult:
     """Clear the floor with at most `drones`, all starting at G_v node `start`; SweepFailed when
-    the team needs one more drone."""
+    the team needs one more drone. `convoy`: idle drones follow the explorer (else they wait
+    at the start until they are asked)."""
     gv = tg.fs.gv
     cont = Contamination(tg)
     pos: Positions = (start,) * drones
@@ -102,7 +103,7 @@ def sweep(tg: TeamGraph, drones: int, start: int, *, deliberate: Deliberation = 
     seen_requests: set = set()
     max_rounds = max_rounds or 2 * gv.number_of_nodes() + 2 * drones
     for rnd in range(max_rounds):
-        followers = tuple(k for k in range(1, drones) if roles[k] is Role.IDLE and pos[k] == pos[0])
+        followers = tuple(k for k in range(1, drones) if convoy and roles[k] is Role.IDLE and pos[k] == pos[0])
         best, sinks = explore(tg, cont, pos, mask, 0, followers=followers)
         if not best.clear and len(best.route) == 1:
             # No progress from here: go to the nearest other sink (a delegation point where a

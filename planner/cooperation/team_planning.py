@@ -24,7 +24,8 @@ from planner.visibility import visibility_polygon
 
 GREED_M_PER_M2 = 3.0
 MAX_TEAM_STATES = 200_000
-SWEEP_STRATEGIES = ("factored", "sampled")  # team move maps: fast first, then finer
+# (team move maps, idle drones follow the explorer): fast first, then finer
+SWEEP_VARIANTS = (("factored", True), ("factored", False), ("sampled", False))
 MAX_JOINT_SEARCH_NODES = 16
 SPARSE_MOVES_NODES = 24  # larger G_v: the sweep moves on a thinned G_v (`sparse_moves`)  # the joint search (any drone may move next) only on small G_v
 
@@ -108,19 +109,21 @@ def plan_team(
     starts_node = [0] if start is not None else sorted(fs.gv.nodes)
     sweep_start = 0 if start is not None else _widest_view(fs)
     moves_fs = sparse_moves(fs) if fs.gv.number_of_nodes() > SPARSE_MOVES_NODES else fs
-    graphs = {strategy: TeamGraph(moves_fs, strategy=strategy) for strategy in SWEEP_STRATEGIES}
+    graphs = {strategy: TeamGraph(moves_fs, strategy=strategy) for strategy in ("factored", "sampled")}
     n = max(lower, 2)
     while n < len(cover) and n <= limit:
-        for strategy, tg in graphs.items():
+        for strategy, convoy in SWEEP_VARIANTS:
+            tg = graphs[strategy]
+            name = f"team sweep ({strategy}{', convoy' if convoy else ''})"
             t0 = clock()
             tg.budget = _share(budget)
             try:
-                swept = sweep(tg, n, sweep_start, deliberate=deliberate(n) if deliberate else least_commitment)
+                swept = sweep(tg, n, sweep_start, deliberate=deliberate(n) if deliberate else least_commitment,
+                              convoy=convoy)
             except (SweepFailed, PlanningTimeout) as exc:
-                attempts.append(Attempt(n, f"team sweep ({strategy})", _kind(exc), clock() - t0, str(exc)))
+                attempts.append(Attempt(n, name, _kind(exc), clock() - t0, str(exc)))
                 continue
-            attempts.append(Attempt(n, f"team sweep ({strategy})", "planned", clock() - t0,
-                                    f"{len(swept.help)} help requests"))
+            attempts.append(Attempt(n, name, "planned", clock() - t0, f"{len(swept.help)} help requests"))
             return done(synchronised_drones(moves_fs, swept.starts, swept.moves), "team sweep", swept.length_m,
                         swept.length_m, sweep=swept)
         if fs.gv.number_of_nodes() <= MAX_JOINT_SEARCH_NODES:
