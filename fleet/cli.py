@@ -23,6 +23,7 @@ COMMANDS = (
     "fleet.commands.run",
     "fleet.commands.tracks",
     "fleet.commands.console",
+    "fleet.commands.demo",
 )
 
 

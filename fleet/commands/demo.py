@@ -1,0 +1,87 @@
+"""`fleet demo`: the whole product on built-in defaults: plan a bundled floor that needs a team,
+start mock drones, fly the search live, verify the journal."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from fleet.commands.plan import _drones
+from fleet.commands.run import print_outcome, stdin_operator
+from fleet.console import Console
+from fleet.demo import DEFAULT_FLOOR, FALLBACK_FLOOR, demo_targets, demo_vehicles, plan_demo
+from fleet.errors import FleetInputError
+from fleet.journal import FILENAME as JOURNAL
+from fleet.manager.coordinator import EndAction, RunPhase
+from fleet.manager.live import RunOptions, run_search
+from fleet.plan_first import describe_plan
+from mavlink_io.mock.runner import Simulation
+from planner.verifier import format_report, read_checkable, verify_tracks
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser(
+        "demo",
+        help="plan a bundled floor, fly it live against mock drones, verify the journal",
+        description=f"Plan a bundled floor that needs a team (default {DEFAULT_FLOOR.name}; if the team "
+        f"planner finds no plan in time, the one-drone {FALLBACK_FLOOR.name}), write its missions at a "
+        "fixed origin, start one mock ArduCopter per drone on loopback TCP, fly the search live "
+        "(fleet run) faster than real time and check the journal (fleet verify). "
+        "Exit 0 only if the flown tracks verify as cleared.",
+    )
+    p.add_argument("--floor", type=Path, metavar="FLOOR", help="plan this floor instead of the bundled one")
+    p.add_argument("--drones", type=_drones, default=None, metavar="N|auto",
+                   help="number of drones, or auto for the fewest the team planner reaches (default auto)")
+    p.add_argument("--speedup", type=float, default=20.0, metavar="K",
+                   help="the mock drones' time runs K times real time (default 20)")
+    p.add_argument("--time-limit", type=float, default=30.0, metavar="S", help="planning time limit (default 30)")
+    p.add_argument("--timeout", type=float, default=120.0, metavar="S",
+                   help="abort the flight after this many seconds (default 120)")
+    p.add_argument("--no-console", action="store_true", help="plain log lines instead of the live vehicle table")
+    p.add_argument("-o", "--out", type=Path, metavar="OUTDIR",
+                   help="output folder (default: a new labyrinth-demo-* folder in the temp directory)")
+    p.set_defaults(run=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    for name in ("speedup", "time_limit", "timeout"):
+        if not getattr(args, name) > 0:
+            raise FleetInputError(f"--{name.replace('_', '-')} must be positive")
+    if args.out is not None and (args.out / JOURNAL).exists():
+        raise FleetInputError(f"{args.out}: holds a flown run ({JOURNAL}); give the demo a new -o OUTDIR")
+    started = time.monotonic()
+    outdir = args.out or Path(tempfile.mkdtemp(prefix="labyrinth-demo-"))
+    say = lambda line: print(line, flush=True)  # noqa: E731
+    choice = plan_demo(outdir, floor=args.floor, drones=args.drones, time_limit_s=args.time_limit, show=say)
+    plan = choice.outcome.plan
+    say(describe_plan(choice.outcome, choice.floor.name))
+    vehicles = demo_vehicles(plan)
+    console = None if args.no_console else Console(sys.stdout)
+    show = console.log if console else say
+    options = RunOptions(end=EndAction.LAND, timeout_s=args.timeout)
+    with Simulation(vehicles, speedup=args.speedup) as sim:
+        targets = demo_targets(plan, sim)
+        for t, v in zip(targets, vehicles):
+            say(f"{t.drone}: mock copter sysid {v.config.sysid} on {t.connection}")
+        outcome = run_search(outdir, targets, options, operator=stdin_operator(show=show), show=show,
+                             view=console.draw if console else None)
+    if console:
+        console.close()
+    flown_ok = print_outcome(outcome, show=say) == 0
+    verified = False
+    if outcome.verification is not None:  # the search started: fleet verify OUTDIR/run.jsonl, from the file alone
+        flown = read_checkable(outcome.journal)
+        report = verify_tracks(flown.environment, flown.tracks, sensor_range_m=flown.sensor_range_m)
+        for line in format_report(report, str(outcome.journal)):
+            say(line)
+        verified = report.cleared
+    say(f"floor: {choice.floor}" + (f" (fallback: {choice.fallback_reason})" if choice.fallback_reason else ""))
+    for path in (*choice.written, outcome.journal):
+        say(f"wrote {path}")
+    cleared = flown_ok and outcome.phase is RunPhase.DONE and verified
+    say(f"demo {'CLEARED' if cleared else 'NOT cleared'}: {len(plan.drones)} drone(s), "
+        f"{time.monotonic() - started:.1f} s wall, speedup {args.speedup:g}; everything is in {outdir}")
+    return 0 if cleared else 1

@@ -1,0 +1,96 @@
+"""`fleet demo`'s built-in defaults and mock fleet: a bundled floor that needs a team, planned
+with a fixed origin, flown live against in-process mock copters on loopback TCP.
+
+    choice = plan_demo(outdir, floor=None, drones=None, show=print)   # DemoPlan
+    with Simulation(demo_vehicles(choice.outcome.plan), speedup=20) as sim:
+        run_search(outdir, demo_targets(choice.outcome.plan, sim), ...)
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+from fleet.plan_first import plan_outdir
+from shapely.geometry import LineString, Point
+
+from mavlink_io.mock.copter import CopterConfig
+from mavlink_io.mock.runner import SimVehicle, Simulation
+from missions.geodesy import GeoOrigin, LocalFrame
+from missions.upload import Target
+from planner.errors import NoPlanError, PlanningTimeout
+from planner.plan_file import Plan
+from planner.planning import PlanOptions, PlanOutcome
+
+EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
+# a 24.6 x 16.5 m hall with 4 racks and an office wing: the team planner finds 3 drones in ~7 s
+DEFAULT_FLOOR = EXAMPLES / "generated" / "warehouse-1-07.json"
+# a HouseExpo flat without holes: one drone clears it, the fallback when no team plan comes in time
+FALLBACK_FLOOR = EXAMPLES / "houseexpo" / "1dfb7bd5d9a447175a9719096fbacea7.json"
+# fleet sim's default home (ArduPilot SITL's CMAC)
+DEMO_ORIGIN = GeoOrigin(-35.363262, 149.165237, 584.0)
+TEAM_TIME_LIMIT_S = 30.0
+# a home right on waypoint 0 gives no new position after the climb, and the manager waits for
+# one to count the drone at its start: home this far off it (more than the 0.3 m radius)
+HOME_OFFSET_M = 0.6
+
+
+@dataclass(frozen=True)
+class DemoPlan:
+    floor: Path
+    outcome: PlanOutcome
+    written: tuple[Path, ...]
+    fallback_reason: str | None  # why the single-drone fallback floor was planned instead
+
+
+def plan_demo(outdir: Path, *, floor: Path | None = None, drones: int | None = None,
+              time_limit_s: float = TEAM_TIME_LIMIT_S, show: Callable[[str], None] = print) -> DemoPlan:
+    """Plans `floor` (default DEFAULT_FLOOR) for `drones` (None: auto) into `outdir`. Only for
+    the default floor, a team planner that finds no plan within `time_limit_s` gives way to
+    FALLBACK_FLOOR with one drone."""
+    path = Path(floor) if floor is not None else DEFAULT_FLOOR
+    options = PlanOptions(drones=drones, origin=DEMO_ORIGIN, time_limit_s=time_limit_s)
+    show(f"planning {path} ({'auto' if drones is None else drones} drones, limit {time_limit_s:g} s)")
+    try:
+        outcome, written = plan_outdir(path, outdir, options)
+        return DemoPlan(path, outcome, tuple(written), None)
+    except (NoPlanError, PlanningTimeout) as exc:
+        if floor is not None:
+            raise
+        reason = f"no team plan for {path.name}: {exc}"
+    show(f"{reason}; falling back to the single-drone floor {FALLBACK_FLOOR}")
+    outcome, written = plan_outdir(FALLBACK_FLOOR, outdir, PlanOptions(drones=1, origin=DEMO_ORIGIN,
+                                                                        time_limit_s=time_limit_s))
+    return DemoPlan(FALLBACK_FLOOR, outcome, tuple(written), reason)
+
+
+def home_near(plan: Plan, xy: tuple[float, float], offset_m: float = HOME_OFFSET_M) -> tuple[float, float]:
+    """A point `offset_m` from `xy` inside the floor (kept off the walls by the clearance), so
+    that the drone is seen flying to its first waypoint after the climb."""
+    inner = plan.environment.polygon.buffer(-plan.clearance_m)
+    for k in range(16):
+        a = 2 * math.pi * k / 16
+        p = (xy[0] + offset_m * math.cos(a), xy[1] + offset_m * math.sin(a))
+        if inner.contains(Point(p)) and inner.contains(LineString([xy, p])):
+            return p
+    return xy
+
+
+def demo_vehicles(plan: Plan, origin: GeoOrigin = DEMO_ORIGIN) -> list[SimVehicle]:
+    """One ArduCopter-like mock per plan drone, sysids 1..N in plan order, each at home next
+    to its first waypoint (`home_near`), on an ephemeral loopback TCP port."""
+    frame = LocalFrame(origin)
+    out = []
+    for i, d in enumerate(plan.drones):
+        lon, lat = frame.to_geo(*home_near(plan, (d.waypoints[0].x, d.waypoints[0].y)))
+        cfg = CopterConfig(sysid=i + 1, home_lat_deg=float(lat), home_lon_deg=float(lon),
+                           home_alt_msl_m=origin.alt_m)
+        out.append(SimVehicle(cfg, 0))
+    return out
+
+
+def demo_targets(plan: Plan, sim: Simulation) -> list[Target]:
+    """The manager's link to each plan drone's mock (as `demo_vehicles` ordered them)."""
+    return [Target(d.id, f"tcp:127.0.0.1:{r.tcp_address[1]}") for d, r in zip(plan.drones, sim.runners)]

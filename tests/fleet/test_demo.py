@@ -1,0 +1,61 @@
+"""`fleet demo` end to end (planning, in-process mock copters on loopback TCP, the live run,
+the journal check) and `fleet run FLOOR` planning first, against mock vehicles."""
+
+from __future__ import annotations
+
+import json
+import time
+
+from fleet.cli import main
+from fleet.demo import DEMO_ORIGIN, demo_vehicles, home_near
+from fleet.journal import read_journal
+from missions.geodesy import LocalFrame
+from planner.plan_file import read_plan
+
+
+def test_demo_plans_flies_and_verifies_the_bundled_team_floor(tmp_path, capsys):
+    out = tmp_path / "demo"
+    started = time.monotonic()
+    status = main(["demo", "--no-console", "-o", str(out)])
+    wall_s = time.monotonic() - started
+    text = capsys.readouterr().out
+    assert status == 0, text
+    assert wall_s < 90
+    plan = read_plan(out / "plan.json")
+    assert len(plan.drones) >= 2  # the bundled floor needs a team
+    mission_map = json.loads((out / "missions" / "mission_map.json").read_text())
+    assert {d["id"] for d in mission_map["drones"]} == {d.id for d in plan.drones}
+    for d in plan.drones:
+        assert (out / "missions" / f"{d.id}.waypoints").is_file()
+    records = read_journal(out / "run.jsonl")
+    assert [n["note"]["what"] for n in records if n["kind"] == "note"].count("landed") == len(plan.drones)
+    assert "journal check: CLEARED" in text and "VERIFIED" in text and "demo CLEARED" in text
+    assert f"wrote {out / 'run.jsonl'}" in text
+    # the journal verifies again from the file alone
+    assert main(["verify", str(out / "run.jsonl")]) == 0
+
+
+def test_demo_refuses_an_outdir_that_holds_a_flown_run(tmp_path, capsys):
+    out = tmp_path / "used"
+    out.mkdir()
+    (out / "run.jsonl").write_text("{}\n")
+    assert main(["demo", "--no-console", "-o", str(out)]) == 2
+    assert "holds a flown run" in capsys.readouterr().err
+
+
+def test_mock_homes_sit_inside_the_floor_next_to_each_first_waypoint(tmp_path):
+    from planner.floorplan import load_floor
+    from planner.planning import PlanOptions, make_plan
+    from fleet.demo import FALLBACK_FLOOR
+    from shapely.geometry import Point
+
+    plan = make_plan(load_floor(FALLBACK_FLOOR), PlanOptions(origin=DEMO_ORIGIN)).plan
+    frame = LocalFrame(DEMO_ORIGIN)
+    vehicles = demo_vehicles(plan)
+    assert [v.config.sysid for v in vehicles] == list(range(1, len(plan.drones) + 1))
+    for d, v in zip(plan.drones, vehicles):
+        x, y = frame.to_local(v.config.home_lon_deg, v.config.home_lat_deg)
+        start = (d.waypoints[0].x, d.waypoints[0].y)
+        assert 0.3 < Point(start).distance(Point(float(x), float(y))) < 1.0
+        assert plan.environment.polygon.contains(Point(float(x), float(y)))
+        assert home_near(plan, start) != start
