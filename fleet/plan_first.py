@@ -1,14 +1,17 @@
 """Plan a floor into an OUTDIR that `fleet run` flies: plan.json (checked by the verifier),
 missions/ for an origin, and the team planner's deliberation log.
 
-    written = plan_outdir(floor_path, outdir, PlanOptions(drones=None, origin=origin))
+    outcome, written = plan_outdir(floor_path, outdir, PlanOptions(drones=None, origin=origin))
+    outdir = outdir_for_run(floor_path, None, options)   # `fleet run FLOOR`: plan first
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 
 from fleet.errors import FleetError, FleetInputError
+from fleet.journal import FILENAME as JOURNAL
 from missions.export import write_missions
 from planner.floorplan import load_floor
 from planner.plan_file import write_plan
@@ -54,3 +57,21 @@ def describe_plan(outcome: PlanOutcome, name: str) -> str:
     how = f" by {s['method']}" if s.get("method") else ""
     return (f"planned {name}: {s['drones']} drone(s){how}, path {s['path_length_m']:.1f} m, "
             f"makespan {s['makespan_s']:.1f} s, planning {s['planning_time_s']:.1f} s, verified {s['verified']}")
+
+
+def outdir_for_run(floor_path: str | Path, out: str | Path | None, options: PlanOptions,
+                   show: Callable[[str], None] = print) -> Path:
+    """`fleet run FLOOR`: plans into `out` (default FLOOR's folder / "<stem>-run") and returns
+    it; an OUTDIR that already journals a run keeps its plan, so the run resumes."""
+    floor_path = Path(floor_path)
+    outdir = Path(out) if out is not None else floor_path.with_name(f"{floor_path.stem}-run")
+    if (outdir / JOURNAL).exists():
+        show(f"{outdir} already journals a run of its plan: not planning {floor_path} again")
+        return outdir
+    drones = "auto" if options.drones is None else options.drones
+    show(f"planning {floor_path} for {drones} drone(s) into {outdir}")
+    outcome, written = plan_outdir(floor_path, outdir, options)
+    show(describe_plan(outcome, floor_path.name))
+    for path in written:
+        show(f"wrote {path}")
+    return outdir

@@ -6,13 +6,18 @@ import argparse
 import queue
 import sys
 import threading
+from pathlib import Path
 
+from fleet.commands.plan import _drones
 from fleet.commands.upload import targets_from_args
 from fleet.console import Console, parse_command
 from fleet.errors import FleetInputError
 from fleet.manager.coordinator import EndAction, RunPhase
 from fleet.manager.live import Outcome, RunOptions, describe_contamination, run_search
 from fleet.manager.preflight import PreflightLimits
+from fleet.plan_first import outdir_for_run
+from missions.geodesy import parse_origin
+from planner.planning import PlanOptions
 
 
 def register(subparsers) -> None:
@@ -27,7 +32,8 @@ def register(subparsers) -> None:
         "Operator commands on standard input, one a line: pause, resume, abort, release DRONE. "
         "Exit 0 when the search ended and the flown tracks verify as cleared, 1 if not.",
     )
-    p.add_argument("outdir", metavar="OUTDIR", help="directory with plan.json and missions/ (fleet plan --origin)")
+    p.add_argument("outdir", metavar="OUTDIR|FLOOR",
+                   help="directory with plan.json and missions/ (fleet plan --origin), or a floor file to plan first")
     p.add_argument("--vehicle", action="append", default=[], metavar="ID=CONNECTION",
                    help="a drone and its own link, e.g. d1=tcp:127.0.0.1:5760 (repeat per drone)")
     p.add_argument("--connect", metavar="CONNECTION", help="one link shared by all vehicles (with --sysid)")
@@ -48,7 +54,28 @@ def register(subparsers) -> None:
                    help="position reports asked of every vehicle per second (default 10; 0 leaves them)")
     p.add_argument("--cell", type=float, metavar="M", help="raster cell of the journal checks (default: from the floor)")
     p.add_argument("--console", action="store_true", help="show the live vehicle table (fleet console's view)")
+    # plan first: `fleet run FLOOR --drones auto --origin LAT,LON ...`
+    first = p.add_argument_group("planning first, when given a FLOOR instead of an OUTDIR")
+    first.add_argument("--drones", type=_drones, default=None, metavar="N|auto",
+                       help="number of drones, or auto for the fewest the team planner reaches (default auto)")
+    first.add_argument("--origin", metavar="LAT,LON[,ALT]", help="WGS84 origin of a local floor's frame")
+    first.add_argument("-o", "--out", metavar="OUTDIR", help="where to plan (default: FLOOR's folder/<name>-run)")
+    first.add_argument("--time-limit", type=float, default=60.0, metavar="S", help="planning time limit (default 60)")
     p.set_defaults(run=run)
+
+
+def plan_first(args: argparse.Namespace, show) -> str:
+    """The OUTDIR to fly: args.outdir itself, or, for a floor file, the folder it is planned into."""
+    if not Path(args.outdir).is_file():
+        if args.drones is not None or args.origin or args.out:
+            raise FleetInputError(f"{args.outdir}: --drones, --origin and -o plan a FLOOR file first; "
+                                  "this is not a file")
+        return args.outdir
+    if not args.time_limit > 0:
+        raise FleetInputError("--time-limit must be positive")
+    options = PlanOptions(drones=args.drones, origin=parse_origin(args.origin) if args.origin else None,
+                          time_limit_s=args.time_limit)
+    return str(outdir_for_run(args.outdir, args.out, options, show=show))
 
 
 def options_from_args(args: argparse.Namespace) -> RunOptions:
@@ -115,6 +142,7 @@ def print_outcome(outcome: Outcome, show=print) -> int:
 def run(args: argparse.Namespace) -> int:
     targets = targets_from_args(args)
     options = options_from_args(args)
+    args.outdir = plan_first(args, show=lambda line: print(line, flush=True))
     console = Console(sys.stdout) if args.console else None
     show = console.log if console else (lambda line: print(line, flush=True))
     outcome = run_search(args.outdir, targets, options, operator=stdin_operator(show=show), show=show,

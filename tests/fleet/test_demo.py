@@ -59,3 +59,43 @@ def test_mock_homes_sit_inside_the_floor_next_to_each_first_waypoint(tmp_path):
         assert 0.3 < Point(start).distance(Point(float(x), float(y))) < 1.0
         assert plan.environment.polygon.contains(Point(float(x), float(y)))
         assert home_near(plan, start) != start
+
+
+def _floor_file(tmp_path, floor):
+    path = tmp_path / f"{floor.name}.json"
+    path.write_text(json.dumps({"name": floor.name, "units": "m", **floor.to_json()}))
+    return path
+
+
+def test_run_given_a_floor_plans_first_then_flies_it_against_mock_vehicles(tmp_path, capsys):
+    from fleet_helpers import ORIGIN, sim_vehicles, targets
+    from mavlink_io.mock.runner import Simulation
+    from planner.catalogue import pinwheel
+
+    floor = _floor_file(tmp_path, pinwheel())  # one drone never clears it, two do
+    out = tmp_path / "planned"
+    origin = f"{ORIGIN.lat_deg},{ORIGIN.lon_deg},{ORIGIN.alt_m}"
+    with Simulation(sim_vehicles(2), speedup=20.0) as sim:
+        args = ["run", str(floor), "--drones", "auto", f"--origin={origin}", "-o", str(out), "--timeout", "60",
+                "--end", "land"]
+        for t in targets(sim):
+            args += ["--vehicle", f"{t.drone}={t.connection}"]
+        status = main(args)
+    text = capsys.readouterr().out
+    assert status == 0, text
+    plan = read_plan(out / "plan.json")
+    assert [d.id for d in plan.drones] == ["d1", "d2"]
+    assert (out / "missions" / "mission_map.json").is_file() and (out / "deliberation.jsonl").is_file()
+    assert f"planning {floor}" in text and "journal check: CLEARED" in text
+    assert main(["verify", str(out / "run.jsonl")]) == 0
+
+
+def test_run_given_a_floor_plans_next_to_it_and_needs_an_origin(tmp_path, capsys):
+    from planner.catalogue import pillar_room
+
+    floor = _floor_file(tmp_path, pillar_room())
+    assert main(["run", str(floor), "--vehicle", "d1=tcp:127.0.0.1:9"]) == 2
+    assert "needs --origin" in capsys.readouterr().err
+    assert not (tmp_path / "pillar_room-run" / "plan.json").exists()
+    assert main(["run", str(tmp_path), "--drones", "2", "--vehicle", "d1=tcp:127.0.0.1:9"]) == 2
+    assert "plan a FLOOR file first" in capsys.readouterr().err
