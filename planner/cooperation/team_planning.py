@@ -24,8 +24,8 @@ from planner.visibility import visibility_polygon
 
 GREED_M_PER_M2 = 3.0
 MAX_TEAM_STATES = 200_000
-# (team move maps, idle drones follow the explorer): fast first, then finer
-SWEEP_VARIANTS = (("factored", True), ("factored", False), ("sampled", False))
+# (team move maps, idle drones follow the explorer): fast maps first, then finer, then the convoy
+SWEEP_VARIANTS = (("factored", False), ("sampled", False), ("factored", True))
 MAX_JOINT_SEARCH_NODES = 16
 SPARSE_MOVES_NODES = 24  # larger G_v: the sweep moves on a thinned G_v (`sparse_moves`)  # the joint search (any drone may move next) only on small G_v
 
