@@ -32,6 +32,7 @@ FALLBACK_FLOOR = EXAMPLES / "houseexpo" / "1dfb7bd5d9a447175a9719096fbacea7.json
 # fleet sim's default home (ArduPilot SITL's CMAC)
 DEMO_ORIGIN = GeoOrigin(-35.363262, 149.165237, 584.0)
 TEAM_TIME_LIMIT_S = 30.0
+FALLBACK_TIME_LIMIT_S = 30.0  # the fallback floor plans in under a second
 # a home right on waypoint 0 gives no new position after the climb, and the manager waits for
 # one to count the drone at its start: home this far off it (more than the 0.3 m radius)
 HOME_OFFSET_M = 0.6
@@ -48,8 +49,8 @@ class DemoPlan:
 def plan_demo(outdir: Path, *, floor: Path | None = None, drones: int | None = None,
               time_limit_s: float = TEAM_TIME_LIMIT_S, show: Callable[[str], None] = print) -> DemoPlan:
     """Plans `floor` (default DEFAULT_FLOOR) for `drones` (None: auto) into `outdir`. Only for
-    the default floor, a team planner that finds no plan within `time_limit_s` gives way to
-    FALLBACK_FLOOR with one drone."""
+    the default floor, no plan with these drones within `time_limit_s` (NoPlanError,
+    PlanningTimeout) gives way to FALLBACK_FLOOR with one drone."""
     path = Path(floor) if floor is not None else DEFAULT_FLOOR
     options = PlanOptions(drones=drones, origin=DEMO_ORIGIN, time_limit_s=time_limit_s)
     show(f"planning {path} ({'auto' if drones is None else drones} drones, limit {time_limit_s:g} s)")
@@ -61,8 +62,8 @@ def plan_demo(outdir: Path, *, floor: Path | None = None, drones: int | None = N
             raise
         reason = f"no team plan for {path.name}: {exc}"
     show(f"{reason}; falling back to the single-drone floor {FALLBACK_FLOOR}")
-    outcome, written = plan_outdir(FALLBACK_FLOOR, outdir, PlanOptions(drones=1, origin=DEMO_ORIGIN,
-                                                                        time_limit_s=time_limit_s))
+    options = PlanOptions(drones=1, origin=DEMO_ORIGIN, time_limit_s=FALLBACK_TIME_LIMIT_S)
+    outcome, written = plan_outdir(FALLBACK_FLOOR, outdir, options)
     return DemoPlan(FALLBACK_FLOOR, outcome, tuple(written), reason)
 
 

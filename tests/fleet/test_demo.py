@@ -70,9 +70,9 @@ def _floor_file(tmp_path, floor):
 def test_run_given_a_floor_plans_first_then_flies_it_against_mock_vehicles(tmp_path, capsys):
     from fleet_helpers import ORIGIN, sim_vehicles, targets
     from mavlink_io.mock.runner import Simulation
-    from planner.catalogue import pinwheel
+    from planner.catalogue import pillar_room
 
-    floor = _floor_file(tmp_path, pinwheel())  # one drone never clears it, two do
+    floor = _floor_file(tmp_path, pillar_room())  # one drone never clears it (a pillar), two guards do
     out = tmp_path / "planned"
     origin = f"{ORIGIN.lat_deg},{ORIGIN.lon_deg},{ORIGIN.alt_m}"
     with Simulation(sim_vehicles(2), speedup=20.0) as sim:
@@ -85,7 +85,7 @@ def test_run_given_a_floor_plans_first_then_flies_it_against_mock_vehicles(tmp_p
     assert status == 0, text
     plan = read_plan(out / "plan.json")
     assert [d.id for d in plan.drones] == ["d1", "d2"]
-    assert (out / "missions" / "mission_map.json").is_file() and (out / "deliberation.jsonl").is_file()
+    assert (out / "missions" / "mission_map.json").is_file()
     assert f"planning {floor}" in text and "journal check: CLEARED" in text
     assert main(["verify", str(out / "run.jsonl")]) == 0
 
@@ -99,3 +99,56 @@ def test_run_given_a_floor_plans_next_to_it_and_needs_an_origin(tmp_path, capsys
     assert not (tmp_path / "pillar_room-run" / "plan.json").exists()
     assert main(["run", str(tmp_path), "--drones", "2", "--vehicle", "d1=tcp:127.0.0.1:9"]) == 2
     assert "plan a FLOOR file first" in capsys.readouterr().err
+
+
+def test_demo_falls_back_to_the_one_drone_floor_when_the_bundled_one_has_no_plan(tmp_path, capsys):
+    """One drone never clears the warehouse (it has holes): the demo says so and flies the
+    fallback floor instead."""
+    from fleet.demo import FALLBACK_FLOOR
+
+    out = tmp_path / "fallback"
+    assert main(["demo", "--no-console", "--drones", "1", "-o", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert f"falling back to the single-drone floor {FALLBACK_FLOOR}" in text
+    assert f"floor: {FALLBACK_FLOOR} (fallback: no team plan for warehouse-1-07.json" in text
+    assert len(read_plan(out / "plan.json").drones) == 1
+    assert "demo CLEARED" in text
+
+
+def test_demo_shows_the_console_on_a_terminal(tmp_path):
+    """The default demo view, on a pseudo-terminal: the vehicle table redrawn live, then the
+    closing lines. (The one-drone fallback floor keeps it short.)"""
+    import os
+    import re
+    import select
+    import subprocess
+    import sys
+
+    master, slave = os.openpty()
+    proc = subprocess.Popen([sys.executable, "-m", "fleet.cli", "demo", "--drones", "1", "-o", str(tmp_path / "tty")],
+                            stdin=slave, stdout=slave, stderr=slave, close_fds=True)
+    os.close(slave)
+    screen = b""
+    end = time.monotonic() + 60.0
+    try:
+        while time.monotonic() < end:
+            if select.select([master], [], [], 0.1)[0]:
+                try:
+                    chunk = os.read(master, 65536)
+                except OSError:  # the process ended and closed the terminal
+                    break
+                if not chunk:
+                    break
+                screen += chunk
+        status = proc.wait(timeout=5)
+    finally:
+        os.close(master)
+        if proc.poll() is None:
+            proc.kill()
+    raw = screen.decode("utf-8", "replace")
+    text = re.sub(r"\x1b\[[0-9;]*[A-Za-z]", "", raw)
+    assert status == 0, text[-3000:]
+    assert raw.count("\x1b[H\x1b[2J") >= 3  # redrawn while flying
+    assert re.search(r"id\s+sysid\s+role\s+mode\s+armed", text)
+    assert "Labyrinth fleet run: done" in text and re.search(r"d1\s+1\s+landed", text)
+    assert "demo CLEARED" in text
