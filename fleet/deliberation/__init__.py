@@ -14,16 +14,57 @@ a loop (clearing A recontaminated B, now clearing B would recontaminate A) or no
 means one more drone is needed.
 """
 
-from fleet.deliberation.agent import Agent, Capability, DroneNeeded, GaveUp, HelpFound, Assigned, Waiting
+from fleet.deliberation.agent import (
+    Agent,
+    Assigned,
+    Capability,
+    DroneNeeded,
+    GaveUp,
+    HelpFound,
+    Waiting,
+)
 from fleet.deliberation.errors import DeliberationError, LocalProtocolError
 from fleet.deliberation.messages import (
-    Accept, AssistanceRequest, Cost, EndOfTask, Envelope, GiveUpCall, HelpType, Offer, Refusal, Reject, Role,
-    RoleQuery, RoleReply, TeamState,
+    Accept,
+    AssistanceRequest,
+    Cost,
+    EndOfTask,
+    Envelope,
+    GiveUpCall,
+    HelpType,
+    Offer,
+    Refusal,
+    Reject,
+    Role,
+    RoleQuery,
+    RoleReply,
+    TeamState,
 )
 from fleet.deliberation.network import Network
 
 __all__ = [
-    "Accept", "Agent", "AssistanceRequest", "Assigned", "Capability", "Cost", "DeliberationError", "DroneNeeded",
-    "EndOfTask", "Envelope", "GaveUp", "GiveUpCall", "HelpFound", "HelpType", "LocalProtocolError", "Network",
-    "Offer", "Refusal", "Reject", "Role", "RoleQuery", "RoleReply", "TeamState", "Waiting",
+    "Accept",
+    "Agent",
+    "Assigned",
+    "AssistanceRequest",
+    "Capability",
+    "Cost",
+    "DeliberationError",
+    "DroneNeeded",
+    "EndOfTask",
+    "Envelope",
+    "GaveUp",
+    "GiveUpCall",
+    "HelpFound",
+    "HelpType",
+    "LocalProtocolError",
+    "Network",
+    "Offer",
+    "Refusal",
+    "Reject",
+    "Role",
+    "RoleQuery",
+    "RoleReply",
+    "TeamState",
+    "Waiting",
 ]

@@ -15,8 +15,23 @@ from typing import Protocol
 
 from fleet.deliberation.errors import LocalProtocolError
 from fleet.deliberation.messages import (
-    BROADCAST, Accept, AssistanceRequest, Cost, EndOfTask, Envelope, GiveUpCall, HelpType, Message, Offer, Point,
-    Refusal, Reject, Role, RoleQuery, RoleReply, TeamState,
+    BROADCAST,
+    Accept,
+    AssistanceRequest,
+    Cost,
+    EndOfTask,
+    Envelope,
+    GiveUpCall,
+    HelpType,
+    Message,
+    Offer,
+    Point,
+    Refusal,
+    Reject,
+    Role,
+    RoleQuery,
+    RoleReply,
+    TeamState,
 )
 
 REPLY_TIMEOUT_S = 2.0

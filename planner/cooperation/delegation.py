@@ -12,7 +12,6 @@ from dataclasses import dataclass
 import shapely
 
 from planner.cooperation.team_search import Positions, TeamGraph
-from planner.shadows import apply
 
 RECONTAMINATION_M2 = 1e-4
 

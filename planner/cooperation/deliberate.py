@@ -8,10 +8,18 @@ import json
 from dataclasses import dataclass, field
 from pathlib import Path
 
-
-from fleet.deliberation import Agent, AssistanceRequest, Cost, DroneNeeded, GiveUpCall, HelpFound, HelpType, Network
+from fleet.deliberation import (
+    Agent,
+    AssistanceRequest,
+    Cost,
+    DroneNeeded,
+    GiveUpCall,
+    HelpFound,
+    HelpType,
+    Network,
+    TeamState,
+)
 from fleet.deliberation import Role as ProtocolRole
-from fleet.deliberation import TeamState
 from planner.cooperation.sweep import RECONTAMINATION_M2, HelpRequest, Offer, Role
 from planner.cooperation.synchronise import drone_ids
 

@@ -8,7 +8,13 @@ import networkx as nx
 import numpy as np
 from shapely.geometry import Point
 
-from planner.critical_points import CriticalKind, CriticalPoint, critical_points, seen_by, unseen_regions
+from planner.critical_points import (
+    CriticalKind,
+    CriticalPoint,
+    critical_points,
+    seen_by,
+    unseen_regions,
+)
 from planner.errors import NoPlanError
 from planner.floorplan import Floor
 from planner.flyable import flyable_space

@@ -18,7 +18,6 @@ from planner.cooperation.cuts import Cut, cut_at
 from planner.cooperation.delegation import Contamination, Delegation, explore
 from planner.cooperation.team_search import Move, Positions, TeamGraph
 from planner.errors import NoPlanError
-from planner.shadows import apply
 
 RECONTAMINATION_M2 = 1e-4
 

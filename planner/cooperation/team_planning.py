@@ -10,10 +10,26 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from planner.cooperation.static_cover import static_cover
-from planner.cooperation.structures import FloorStructures, floor_structures, sparse_moves
+from planner.cooperation.structures import (
+    FloorStructures,
+    floor_structures,
+    sparse_moves,
+)
+from planner.cooperation.sweep import (
+    Deliberation,
+    SweepFailed,
+    SweepResult,
+    least_commitment,
+    sweep,
+)
 from planner.cooperation.synchronise import drone_ids, synchronised_drones
-from planner.cooperation.sweep import Deliberation, SweepFailed, SweepResult, least_commitment, sweep
-from planner.cooperation.team_search import StateCapReached, TeamGraph, TeamSearchExhausted, TeamSearchResult, team_search
+from planner.cooperation.team_search import (
+    StateCapReached,
+    TeamGraph,
+    TeamSearchExhausted,
+    TeamSearchResult,
+    team_search,
+)
 from planner.critical_points import CriticalPoint
 from planner.errors import NoPlanError, PlanningTimeout
 from planner.floorplan import Floor

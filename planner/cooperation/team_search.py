@@ -10,9 +10,13 @@ import heapq
 import itertools
 from dataclasses import dataclass, field
 
-from planner.cooperation.structures import FloorStructures
-from planner.cooperation.team_shadows import GuardedShadows, team_move_labels, team_shadow
 from planner.cooperation.factored import FactoredMaps
+from planner.cooperation.structures import FloorStructures
+from planner.cooperation.team_shadows import (
+    GuardedShadows,
+    team_move_labels,
+    team_shadow,
+)
 from planner.errors import NoPlanError, PlannerError
 from planner.shadows import Relation, Shadow, apply
 from planner.surveillance import Budget, SurveillanceGraph
@@ -69,7 +73,6 @@ class TeamGraph:
         key = (pos, mover, target)
         if key not in self.relations:
             after = pos[:mover] + (target,) + pos[mover + 1 :]
-            check = self.budget.check if self.budget else None
             if self.factored is None:
                 self.factored = FactoredMaps(self.fs.space, SurveillanceGraph(self.fs.space, self.fs.gv))
             self.factored.single.budget = self.budget

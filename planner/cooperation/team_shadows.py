@@ -25,7 +25,6 @@ from planner.shadows import (
     Space,
     _gap_probes,
     apply,
-    compose,
     shadow_at,
     step_relation,
 )
@@ -95,44 +94,6 @@ def _one_to_one(rel: Relation) -> bool:
     return True
 
 
-def team_move_relation(
-    space: Space,
-    start: Shadow,
-    end: Shadow,
-    mover: int,
-    *,
-    min_step_m: float = TEAM_MIN_STEP_M,
-    shadows: GuardedShadows | None = None,
-    check: Callable[[], None] | None = None,
-) -> Relation:
-    """Conservative label map from `start` to `end`, shadows of the same team where only drone
-    `mover` has a different viewpoint (the others are static guards)."""
-    if any(a != b for k, (a, b) in enumerate(zip(start.viewpoints, end.viewpoints)) if k != mover):
-        raise ValueError("team_move_relation: only the mover may change position")
-    p0 = np.asarray(start.viewpoints[mover])
-    p1 = np.asarray(end.viewpoints[mover])
-    length = float(np.hypot(*(p1 - p0)))
-    shadows = shadows or GuardedShadows(space)
-    min_step_m = min(min_step_m, space.max_step_m)
-
-    def shadow(t: float) -> Shadow:
-        if check is not None:
-            check()
-        q = tuple(float(v) for v in np.round(p0 + t * (p1 - p0), 9))
-        return shadows.shadow(start.viewpoints[:mover] + (q,) + start.viewpoints[mover + 1 :], mover)
-
-    def refine(t0: float, s0: Shadow, t1: float, s1: Shadow) -> Relation:
-        rel, exact = step_relation(s0, s1)
-        seg = (t1 - t0) * length
-        if seg <= min_step_m or ((exact or _one_to_one(rel)) and seg <= space.max_step_m):
-            return rel
-        tm = (t0 + t1) / 2
-        sm = shadow(tm)
-        return compose(refine(t0, s0, tm, sm), refine(tm, sm, t1, s1))
-
-    return refine(0.0, start, 1.0, end)
-
-
 def _settled(rel: Relation, contaminated: int, before: Shadow, after: Shadow) -> bool:
     """A finer sampling would give the same labels: every component the map calls contaminated
     overlaps a contaminated one that shares a gap with it (the evader behind that gap stays
@@ -160,7 +121,7 @@ def team_move_labels(
     check: Callable[[], None] | None = None,
 ) -> int:
     """Contaminated components of `end` after the move from `start` with `contaminated`: the
-    label-aware form of `team_move_relation`, bisecting only where the labels need it."""
+    shadow-union rule of the module doc, bisecting only where the labels need it."""
     if any(a != b for k, (a, b) in enumerate(zip(start.viewpoints, end.viewpoints)) if k != mover):
         raise ValueError("team_move_labels: only the mover may change position")
     if contaminated == 0:

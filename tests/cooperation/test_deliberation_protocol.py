@@ -6,8 +6,20 @@ from dataclasses import dataclass, field
 import pytest
 
 from fleet.deliberation import (
-    Agent, AssistanceRequest, Assigned, Cost, DroneNeeded, GaveUp, GiveUpCall, HelpFound, HelpType,
-    LocalProtocolError, Network, Role, TeamState, Waiting,
+    Agent,
+    Assigned,
+    AssistanceRequest,
+    Cost,
+    DroneNeeded,
+    GaveUp,
+    GiveUpCall,
+    HelpFound,
+    HelpType,
+    LocalProtocolError,
+    Network,
+    Role,
+    TeamState,
+    Waiting,
 )
 
 STATE = TeamState(cleared=frozenset({"cp1"}), contaminated=frozenset({"cp2"}))

@@ -8,18 +8,18 @@ import shapely
 from planner import catalogue
 from planner.cooperation.static_cover import static_cover
 from planner.cooperation.structures import floor_structures
-from planner.cooperation.team_shadows import team_move_relation, team_shadow
 from planner.cooperation.sweep import Role, SweepFailed, sweep
 from planner.cooperation.synchronise import synchronised_drones
 from planner.cooperation.team_planning import plan_team
 from planner.cooperation.team_search import TeamGraph
-from planner.plan_file import Plan
+from planner.cooperation.team_shadows import team_move_labels, team_shadow
 from planner.errors import NoPlanError
-from planner.surveillance import Budget
+from planner.plan_file import Plan
 from planner.planning import PlanOptions, make_plan
-from planner.visibility import visibility_polygon
+from planner.surveillance import Budget
 from planner.verifier import verify_plan
 from planner.verifier.schedule import moving_drones, plan_tracks, timings
+from planner.visibility import visibility_polygon
 
 SEEDS = (0, 1, 2, 3)
 FLOORS = [catalogue.convex_room, catalogue.l_corridor, catalogue.pillar_room, catalogue.pinwheel,
@@ -130,21 +130,22 @@ def test_guards_must_not_move_in_a_team_move():
     a = team_shadow(fs.space, (fs.xy(0), fs.xy(1)))
     b = team_shadow(fs.space, (fs.xy(2), fs.xy(3)))
     with pytest.raises(ValueError):
-        team_move_relation(fs.space, a, b, 0)
+        team_move_labels(fs.space, a, b, 0, a.all_mask)
 
 
 def test_a_guard_only_removes_contamination():
-    """With a guard watching, a move never leaves more area contaminated than without it."""
+    """With a guard watching, a move never leaves more area contaminated than without it,
+    by either team map (sampled labels, factored relation)."""
     fs = floor_structures(catalogue.pinwheel(), 0.3)
     u, v = next(iter(fs.gv.edges))
-    guard = fs.xy(next(n for n in fs.gv.nodes if n not in (u, v)))
-    alone = team_move_relation(fs.space, team_shadow(fs.space, (fs.xy(u),)), team_shadow(fs.space, (fs.xy(v),)), 0)
-    s0, s1 = team_shadow(fs.space, (fs.xy(u), guard)), team_shadow(fs.space, (fs.xy(v), guard))
-    guarded = team_move_relation(fs.space, s0, s1, 0)
-    end_alone = team_shadow(fs.space, (fs.xy(v),))
-    area_alone = sum(c.area for i, c in enumerate(end_alone.components) if any(m >> i & 1 for m in alone))
-    area_guarded = sum(c.area for i, c in enumerate(s1.components) if any(m >> i & 1 for m in guarded))
-    assert area_guarded <= area_alone + 1e-6
+    g = next(n for n in fs.gv.nodes if n not in (u, v))
+    alone0, alone1 = team_shadow(fs.space, (fs.xy(u),)), team_shadow(fs.space, (fs.xy(v),))
+    area = lambda shadow, mask: sum(c.area for i, c in enumerate(shadow.components) if mask >> i & 1)
+    baseline = area(alone1, team_move_labels(fs.space, alone0, alone1, 0, alone0.all_mask))
+    for strategy in ("sampled", "factored"):
+        tg = TeamGraph(fs, strategy=strategy)
+        mask = tg.move((u, g), 0, v, tg.shadow((u, g)).all_mask)
+        assert area(tg.shadow((v, g)), mask) <= baseline + 1e-6
 
 
 @pytest.mark.parametrize("make_floor", [catalogue.rack_hall, catalogue.pinwheel, catalogue.comb])
