@@ -52,7 +52,9 @@ class FactoredMaps:
             mask = 0
             for j in range(len(team_after.components)):
                 mi, mj = m_before[i], m_after[j]
-                if g_before[i] == g_after[j] and (mi is None or mj is None or single[mi] >> mj & 1):
+                gi, gj = g_before[i], g_after[j]
+                same_guard_part = gi is None or gj is None or gi == gj
+                if same_guard_part and (mi is None or mj is None or single[mi] >> mj & 1):
                     mask |= 1 << j
             out.append(mask)
         return tuple(out)
