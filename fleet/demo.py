@@ -2,7 +2,7 @@
 with a fixed origin, flown live against in-process mock copters on loopback TCP.
 
     choice = plan_demo(outdir, floor=None, drones=None, show=print)   # DemoPlan
-    with Simulation(demo_vehicles(choice.outcome.plan), speedup=20) as sim:
+    with demo_fleet(demo_vehicles(choice.outcome.plan), speedup=20) as sim:
         run_search(outdir, demo_targets(choice.outcome.plan, sim), ...)
 """
 
@@ -33,9 +33,13 @@ FALLBACK_FLOOR = EXAMPLES / "houseexpo" / "1dfb7bd5d9a447175a9719096fbacea7.json
 DEMO_ORIGIN = GeoOrigin(-35.363262, 149.165237, 584.0)
 TEAM_TIME_LIMIT_S = 30.0
 FALLBACK_TIME_LIMIT_S = 30.0  # the fallback floor plans in under a second
-# a home right on waypoint 0 gives no new position after the climb, and the manager waits for
-# one to count the drone at its start: home this far off it (more than the 0.3 m radius)
-HOME_OFFSET_M = 0.6
+# Each mock's home is set down next to its waypoint 0, as far as fits of these: on waypoint 0
+# itself no position changes after the climb, and the manager waits for one to count the drone
+# at its start (more than the 0.3 m radius). A short staging flight is also a race in the
+# manager: the first heartbeat after arming may come after the drone is ready, and the stale
+# "disarmed" status then reads as a reboot; heartbeats every 0.25 s (not 1 s) close it.
+HOME_OFFSETS_M = (3.0, 2.0, 1.0, 0.6)
+DEMO_HEARTBEAT_PERIOD_S = 0.25
 
 
 @dataclass(frozen=True)
@@ -67,15 +71,16 @@ def plan_demo(outdir: Path, *, floor: Path | None = None, drones: int | None = N
     return DemoPlan(FALLBACK_FLOOR, outcome, tuple(written), reason)
 
 
-def home_near(plan: Plan, xy: tuple[float, float], offset_m: float = HOME_OFFSET_M) -> tuple[float, float]:
-    """A point `offset_m` from `xy` inside the floor (kept off the walls by the clearance), so
-    that the drone is seen flying to its first waypoint after the climb."""
+def home_near(plan: Plan, xy: tuple[float, float]) -> tuple[float, float]:
+    """A home up to HOME_OFFSETS_M[0] from `xy`, inside the floor off the walls (the clearance)
+    with a straight flight to `xy`; `xy` itself when no offset fits."""
     inner = plan.environment.polygon.buffer(-plan.clearance_m)
-    for k in range(16):
-        a = 2 * math.pi * k / 16
-        p = (xy[0] + offset_m * math.cos(a), xy[1] + offset_m * math.sin(a))
-        if inner.contains(Point(p)) and inner.contains(LineString([xy, p])):
-            return p
+    for offset_m in HOME_OFFSETS_M:
+        for k in range(16):
+            a = 2 * math.pi * k / 16
+            p = (xy[0] + offset_m * math.cos(a), xy[1] + offset_m * math.sin(a))
+            if inner.contains(Point(p)) and inner.contains(LineString([xy, p])):
+                return p
     return xy
 
 
@@ -90,6 +95,14 @@ def demo_vehicles(plan: Plan, origin: GeoOrigin = DEMO_ORIGIN) -> list[SimVehicl
                            home_alt_msl_m=origin.alt_m)
         out.append(SimVehicle(cfg, 0))
     return out
+
+
+def demo_fleet(vehicles: list[SimVehicle], speedup: float) -> Simulation:
+    """The mocks, heartbeats every DEMO_HEARTBEAT_PERIOD_S, to run in a `with` block."""
+    sim = Simulation(vehicles, speedup=speedup)
+    for r in sim.runners:
+        r.copter.heartbeat.period_s = DEMO_HEARTBEAT_PERIOD_S
+    return sim
 
 
 def demo_targets(plan: Plan, sim: Simulation) -> list[Target]:

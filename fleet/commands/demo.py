@@ -12,13 +12,12 @@ from pathlib import Path
 from fleet.commands.plan import _drones
 from fleet.commands.run import print_outcome, stdin_operator
 from fleet.console import Console
-from fleet.demo import DEFAULT_FLOOR, FALLBACK_FLOOR, demo_targets, demo_vehicles, plan_demo
+from fleet.demo import DEFAULT_FLOOR, FALLBACK_FLOOR, demo_targets, demo_vehicles, plan_demo, demo_fleet
 from fleet.errors import FleetInputError
 from fleet.journal import FILENAME as JOURNAL
 from fleet.manager.coordinator import EndAction, RunPhase
 from fleet.manager.live import RunOptions, run_search
 from fleet.plan_first import describe_plan
-from mavlink_io.mock.runner import Simulation
 from planner.verifier import format_report, read_checkable, verify_tracks
 
 
@@ -62,7 +61,7 @@ def run(args: argparse.Namespace) -> int:
     console = None if args.no_console else Console(sys.stdout)
     show = console.log if console else say
     options = RunOptions(end=EndAction.LAND, timeout_s=args.timeout)
-    with Simulation(vehicles, speedup=args.speedup) as sim:
+    with demo_fleet(vehicles, args.speedup) as sim:
         targets = demo_targets(plan, sim)
         for t, v in zip(targets, vehicles):
             say(f"{t.drone}: mock copter sysid {v.config.sysid} on {t.connection}")

@@ -56,7 +56,7 @@ def test_mock_homes_sit_inside_the_floor_next_to_each_first_waypoint(tmp_path):
     for d, v in zip(plan.drones, vehicles):
         x, y = frame.to_local(v.config.home_lon_deg, v.config.home_lat_deg)
         start = (d.waypoints[0].x, d.waypoints[0].y)
-        assert 0.3 < Point(start).distance(Point(float(x), float(y))) < 1.0
+        assert 0.3 < Point(start).distance(Point(float(x), float(y))) <= 3.0 + 1e-6
         assert plan.environment.polygon.contains(Point(float(x), float(y)))
         assert home_near(plan, start) != start
 
