@@ -40,6 +40,9 @@ FALLBACK_TIME_LIMIT_S = 30.0  # the fallback floor plans in under a second
 # "disarmed" status then reads as a reboot; heartbeats every 0.25 s (not 1 s) close it.
 HOME_OFFSETS_M = (3.0, 2.0, 1.0, 0.6)
 DEMO_HEARTBEAT_PERIOD_S = 0.25
+# the waypoint radius of the mocks and of the manager: the fallback flat's doors are tight, and
+# at 0.3 m a corner cut now and then leaves a sliver the journal check rightly calls uncleared
+ACCEPT_RADIUS_M = 0.2
 
 
 @dataclass(frozen=True)
@@ -92,7 +95,7 @@ def demo_vehicles(plan: Plan, origin: GeoOrigin = DEMO_ORIGIN) -> list[SimVehicl
     for i, d in enumerate(plan.drones):
         lon, lat = frame.to_geo(*home_near(plan, (d.waypoints[0].x, d.waypoints[0].y)))
         cfg = CopterConfig(sysid=i + 1, home_lat_deg=float(lat), home_lon_deg=float(lon),
-                           home_alt_msl_m=origin.alt_m)
+                           home_alt_msl_m=origin.alt_m, accept_radius_m=ACCEPT_RADIUS_M)
         out.append(SimVehicle(cfg, 0))
     return out
 

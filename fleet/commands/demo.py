@@ -12,7 +12,7 @@ from pathlib import Path
 from fleet.commands.plan import _drones
 from fleet.commands.run import print_outcome, stdin_operator
 from fleet.console import Console
-from fleet.demo import DEFAULT_FLOOR, FALLBACK_FLOOR, demo_targets, demo_vehicles, plan_demo, demo_fleet
+from fleet.demo import ACCEPT_RADIUS_M, DEFAULT_FLOOR, FALLBACK_FLOOR, demo_targets, demo_vehicles, plan_demo, demo_fleet
 from fleet.errors import FleetInputError
 from fleet.journal import FILENAME as JOURNAL
 from fleet.manager.coordinator import EndAction, RunPhase
@@ -60,7 +60,7 @@ def run(args: argparse.Namespace) -> int:
     vehicles = demo_vehicles(plan)
     console = None if args.no_console else Console(sys.stdout)
     show = console.log if console else say
-    options = RunOptions(end=EndAction.LAND, timeout_s=args.timeout)
+    options = RunOptions(end=EndAction.LAND, timeout_s=args.timeout, accept_radius_m=ACCEPT_RADIUS_M)
     with demo_fleet(vehicles, args.speedup) as sim:
         targets = demo_targets(plan, sim)
         for t, v in zip(targets, vehicles):
