@@ -70,8 +70,8 @@ def register(subparsers) -> None:
     )
     p.add_argument("floor", metavar="FLOOR", help="floor plan (local JSON metres, GeoJSON, WKT)")
     p.add_argument("-o", "--out", required=True, metavar="OUTDIR", help="output folder")
-    p.add_argument("--drones", type=_drones, default=1, metavar="N|auto",
-                   help="number of drones, or auto for the fewest the team planner reaches (default 1)")
+    p.add_argument("--drones", type=_drones, default=None, metavar="N|auto",
+                   help="at most N drones, or auto (default): the fewest the team planner reaches")
     p.add_argument("--start", type=_xy, metavar="X,Y", help="start position (default: the one giving the shortest plan)")
     p.add_argument("--origin", metavar="LAT,LON[,ALT]", help="WGS84 origin of the local frame; also writes missions")
     p.add_argument("--clearance", type=_number("radius in metres"), default=CLEARANCE_M, metavar="M",
@@ -85,6 +85,10 @@ def register(subparsers) -> None:
     p.add_argument("--firmware", choices=("ardupilot", "px4"), default="ardupilot", help="mission flavour (with an origin)")
     p.add_argument("--no-verify", action="store_true", help="skip the independent verification")
     p.set_defaults(run=run)
+
+
+def _count(drones: int) -> str:
+    return f"{drones} drone{'s' if drones != 1 else ''}"
 
 
 def run(args: argparse.Namespace) -> int:
@@ -109,7 +113,8 @@ def run(args: argparse.Namespace) -> int:
 
     render_plan(
         plan, out / "plan.png", critical_points=[p.xy for p in outcome.route.critical_points],
-        flyable=outcome.route.flyable, title=f"{floor.name}: {plan.stats['path_length_m']:.1f} m, 1 drone",
+        flyable=outcome.route.flyable,
+        title=f"{floor.name}: {_count(len(plan.drones))}, {plan.stats['path_length_m']:.1f} m",
     )
     written = [out / "plan.json", out / "plan.png", out / "planner_debug.json"]
     if outcome.deliberation:  # cooperation: the protocol log and who did what
@@ -121,8 +126,12 @@ def run(args: argparse.Namespace) -> int:
 
         written += write_missions(plan, out, firmware=args.firmware)
     s = plan.stats
+    bounds = (
+        f" (lower bound {s['drones_lower_bound']}, static cover {s['drones_static_cover']})"
+        if "drones_static_cover" in s else ""
+    )
     print(
-        f"planned {floor.name}: {s['drones']} drone, path {s['path_length_m']:.2f} m, "
+        f"planned {floor.name}: {_count(s['drones'])}{bounds}, path {s['path_length_m']:.2f} m, "
         f"makespan {s['makespan_s']:.1f} s, planning {s['planning_time_s']:.2f} s, "
         f"{len(outcome.route.critical_points)} critical points, verified {s['verified']}"
     )

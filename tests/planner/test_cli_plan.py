@@ -23,7 +23,7 @@ def _floor_file(tmp_path, floor, name="floor.json"):
 
 def test_plan_writes_verified_plan_picture_and_debug(tmp_path, capsys):
     out = tmp_path / "out"
-    assert main(["plan", str(HOUSE), "-o", str(out), "--speed", "2", "--alt", "2.5"]) == 0
+    assert main(["plan", str(HOUSE), "-o", str(out), "--drones", "1", "--speed", "2", "--alt", "2.5"]) == 0
     plan = read_plan(out / "plan.json")
     assert plan.stats["verified"] is True
     assert plan.speed_m_s == 2.0 and plan.altitude_m == 2.5 and plan.origin is None
@@ -34,6 +34,15 @@ def test_plan_writes_verified_plan_picture_and_debug(tmp_path, capsys):
     assert debug["surveillance_graph"]["route"][0] in range(len(debug["critical_points"]))
     assert "verified True" in capsys.readouterr().out
     assert main(["verify", str(out / "plan.json")]) == 0
+
+
+def test_auto_tries_one_drone_first(tmp_path):
+    out = tmp_path / "out"
+    assert main(["plan", str(HOUSE), "-o", str(out)]) == 0
+    plan = read_plan(out / "plan.json")
+    assert plan.stats["method"] == "single drone" and len(plan.drones) == 1 and plan.stats["verified"]
+    debug = json.loads((out / "planner_debug.json").read_text())
+    assert debug["attempts"][0]["drones"] == 1
 
 
 def test_plan_with_start_and_origin_writes_missions(tmp_path):
@@ -49,9 +58,19 @@ def test_plan_with_start_and_origin_writes_missions(tmp_path):
 
 def test_no_single_drone_plan_exit_1(tmp_path, capsys):
     path = _floor_file(tmp_path, pillar_room())
-    assert main(["plan", str(path), "-o", str(tmp_path / "out")]) == 1
+    assert main(["plan", str(path), "-o", str(tmp_path / "out"), "--drones", "1"]) == 1
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "no single-drone plan" in err and "hole" in err
+
+
+def test_auto_is_the_default_and_plans_a_team_for_a_pillar_room(tmp_path, capsys):
+    path = _floor_file(tmp_path, pillar_room())
+    out = tmp_path / "out"
+    assert main(["plan", str(path), "-o", str(out)]) == 0
+    plan = read_plan(out / "plan.json")
+    assert len(plan.drones) == plan.stats["drones"] == 2 == plan.stats["drones_lower_bound"]
+    assert plan.stats["verified"] is True
+    assert "2 drones (lower bound 2, static cover" in capsys.readouterr().out
 
 
 def test_start_outside_flyable_space_exit_2(tmp_path, capsys):
@@ -61,7 +80,7 @@ def test_start_outside_flyable_space_exit_2(tmp_path, capsys):
 
 def test_time_limit_exit_3(tmp_path, capsys):
     big = EXAMPLES / "houseexpo" / "0a1b29dba355df2ab02630133187bfab.json"
-    assert main(["plan", str(big), "-o", str(tmp_path / "out"), "--time-limit", "0.05"]) == 3
+    assert main(["plan", str(big), "-o", str(tmp_path / "out"), "--drones", "1", "--time-limit", "0.05"]) == 3
     err = capsys.readouterr().err.splitlines()
     assert err[-1] == "fleet plan: error: planning time limit (0.05 s) reached; allow more with --time-limit S"
     assert all(line.startswith("note: ") for line in err[:-1])
