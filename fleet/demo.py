@@ -13,9 +13,9 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
-from fleet.plan_first import plan_outdir
 from shapely.geometry import LineString, Point
 
+from fleet.plan_first import plan_outdir
 from mavlink_io.mock.copter import CopterConfig
 from mavlink_io.mock.runner import SimVehicle, Simulation
 from missions.geodesy import GeoOrigin, LocalFrame

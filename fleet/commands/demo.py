@@ -12,10 +12,12 @@ from pathlib import Path
 from fleet.commands.plan import _drones
 from fleet.commands.run import print_outcome, stdin_operator
 from fleet.console import Console
-from fleet.demo import ACCEPT_RADIUS_M, DEFAULT_FLOOR, FALLBACK_FLOOR, demo_targets, demo_vehicles, plan_demo, demo_fleet
+from fleet.demo import (
+    ACCEPT_RADIUS_M, DEFAULT_FLOOR, FALLBACK_FLOOR, demo_fleet, demo_targets, demo_vehicles, plan_demo,
+)
 from fleet.errors import FleetInputError
 from fleet.journal import FILENAME as JOURNAL
-from fleet.manager.coordinator import EndAction, RunPhase
+from fleet.manager.coordinator import EndAction
 from fleet.manager.live import RunOptions, run_search
 from fleet.plan_first import describe_plan
 from planner.verifier import format_report, read_checkable, verify_tracks
@@ -80,7 +82,7 @@ def run(args: argparse.Namespace) -> int:
     say(f"floor: {choice.floor}" + (f" (fallback: {choice.fallback_reason})" if choice.fallback_reason else ""))
     for path in (*choice.written, outcome.journal):
         say(f"wrote {path}")
-    cleared = flown_ok and outcome.phase is RunPhase.DONE and verified
+    cleared = flown_ok and verified  # the run ended and the manager's check and fleet verify's agree
     say(f"demo {'CLEARED' if cleared else 'NOT cleared'}: {len(plan.drones)} drone(s), "
         f"{time.monotonic() - started:.1f} s wall, speedup {args.speedup:g}; everything is in {outdir}")
     return 0 if cleared else 1
