@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import networkx as nx
 import shapely
 
-from planner.cooperation.structures import FloorStructures
+from planner.structures import FloorStructures
 from planner.visibility import visibility_polygon
 
 

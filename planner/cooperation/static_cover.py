@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import shapely
 
-from planner.cooperation.structures import FloorStructures
+from planner.structures import FloorStructures
 from planner.critical_points import MIN_UNSEEN_M2
 from planner.visibility import visibility_polygon
 

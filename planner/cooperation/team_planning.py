@@ -10,7 +10,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from planner.cooperation.static_cover import static_cover
-from planner.cooperation.structures import (
+from planner.structures import (
     FloorStructures,
     floor_structures,
     sparse_moves,

@@ -11,7 +11,7 @@ import itertools
 from dataclasses import dataclass, field
 
 from planner.cooperation.factored import FactoredMaps
-from planner.cooperation.structures import FloorStructures
+from planner.structures import FloorStructures
 from planner.cooperation.team_shadows import (
     GuardedShadows,
     team_move_labels,

@@ -6,7 +6,7 @@ import pytest
 
 from planner import catalogue
 from planner.cooperation.cuts import CutKind, cut_at, divide, seen_nodes, simple_cut
-from planner.cooperation.structures import floor_structures
+from planner.structures import floor_structures
 
 
 @pytest.fixture(scope="module")

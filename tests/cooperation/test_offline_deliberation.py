@@ -6,7 +6,7 @@ import pytest
 
 from planner import catalogue
 from planner.cooperation.deliberate import ProtocolDeliberation, write_deliberation
-from planner.cooperation.structures import floor_structures
+from planner.structures import floor_structures
 from planner.cooperation.sweep import SweepFailed, sweep
 from planner.cooperation.synchronise import synchronised_drones
 from planner.cooperation.team_search import TeamGraph

@@ -7,7 +7,7 @@ import shapely
 
 from planner import catalogue
 from planner.cooperation.static_cover import static_cover
-from planner.cooperation.structures import floor_structures
+from planner.structures import floor_structures
 from planner.cooperation.sweep import Role, SweepFailed, sweep
 from planner.cooperation.synchronise import synchronised_drones
 from planner.cooperation.team_planning import plan_team
@@ -152,7 +152,7 @@ def test_a_guard_only_removes_contamination():
 def test_sparse_moves_keep_flyable_edges_and_connectivity(make_floor):
     import networkx as nx
 
-    from planner.cooperation.structures import sparse_moves
+    from planner.structures import sparse_moves
 
     fs = floor_structures(make_floor(), 0.3)
     thin = sparse_moves(fs)

@@ -1,4 +1,4 @@
-"""The structures a team plan is searched on (CP, G_v), built as for one drone."""
+"""The structures every plan is searched on: flyable space, critical points CP and G_v."""
 
 from __future__ import annotations
 
