@@ -113,6 +113,7 @@ class _Drone:
         self.moved_at: float | None = None
         self.anchor: tuple[float, float] | None = None
         self.troubles: set[TroubleKind] = set()
+        self.seen_armed = False                  # a heartbeat said armed (older ones may still come)
 
     @property
     def airborne(self) -> bool:
@@ -224,7 +225,10 @@ class RunCoordinator:
 
     def _on_status(self, d: _Drone, ev: Status, now: float) -> None:
         d.status = ev
-        if d.phase in (DronePhase.STARTING, DronePhase.FLYING) and not ev.armed \
+        d.seen_armed |= ev.armed
+        # Disarmed after it was seen armed: a reboot. A status from before arming can still
+        # arrive late (1 Hz heartbeats), and is no evidence of anything.
+        if d.phase in (DronePhase.STARTING, DronePhase.FLYING) and not ev.armed and d.seen_armed \
                 and self.phase in (RunPhase.SEARCHING, RunPhase.PAUSED, RunPhase.HALTED):
             self._trouble(d, TroubleKind.REBOOTED, now, f"disarmed in {ev.mode}")
         if ev.battery_pct is not None and ev.battery_pct < self.config.low_battery_pct and ev.armed:

@@ -227,8 +227,16 @@ def test_disarm_in_flight_and_low_battery_are_troubles():
     s.send(Status("d2", "AUTO", True, 19))
     assert s.coord.phase is RunPhase.HALTED and s.coord.halt.kind is TroubleKind.LOW_BATTERY
     s.send(Operator(OperatorAction.RESUME))
+    s.send(Status("d1", "AUTO", True, 90))
     s.send(Status("d1", "STABILIZE", False, 90))
     assert s.coord.halt.kind is TroubleKind.REBOOTED
+
+
+def test_a_late_status_from_before_arming_is_no_reboot():
+    s = Script()
+    s.to_search()
+    s.send(Status("d1", "GUIDED", False, 90))  # the last heartbeat before arming, delivered late
+    assert s.coord.phase is RunPhase.SEARCHING
 
 
 def test_replaying_the_journal_gives_back_the_state(tmp_path):
