@@ -20,7 +20,7 @@ from pathlib import Path
 
 from planner.errors import NoPlanError, PlannerError, PlanningTimeout
 from planner.floorplan import load_floor
-from planner.planning import PlanOptions, make_plan
+from planner.planning import PlanOptions, PlanOutcome, make_plan
 from planner.verifier import verify_plan
 
 
@@ -30,6 +30,30 @@ def percentile(values: list[float], q: float) -> float:
         return float("nan")
     k = min(len(values) - 1, max(0, round(q * (len(values) - 1))))
     return values[k]
+
+
+def floor_files(args) -> list[Path]:
+    files = []
+    for folder in args.folders:
+        found = sorted(Path(folder).glob("*.json"))
+        files += found[: args.limit] if args.limit else found
+    return files
+
+
+def timed_plan(path: Path, options: PlanOptions) -> tuple[str, PlanOutcome | None, float]:
+    """("ok" | "no-plan" | "timeout" | "error", the outcome, planning seconds) for one floor."""
+    floor = load_floor(path)
+    t0 = time.perf_counter()
+    try:
+        return "ok", make_plan(floor, options), time.perf_counter() - t0
+    except NoPlanError:
+        result = "no-plan"
+    except PlanningTimeout:
+        result = "timeout"
+    except PlannerError as exc:
+        result = "error"
+        print(f"  {path.name}: {exc}", file=sys.stderr)
+    return result, None, time.perf_counter() - t0
 
 
 def main() -> int:
@@ -44,32 +68,18 @@ def main() -> int:
         return team_main(args)
     rows = []
     print(f"{'floor':<36} {'result':<10} {'plan_s':>7} {'path_m':>7} {'verify_s':>8} verified")
-    for folder in args.folders:
-        files = sorted(Path(folder).glob("*.json"))
-        if args.limit:
-            files = files[: args.limit]
-        for f in files:
-            floor = load_floor(f)
-            t0 = time.perf_counter()
-            verified, path_m, vt = None, float("nan"), float("nan")
-            try:
-                outcome = make_plan(floor, PlanOptions(time_limit_s=args.time_limit))
-                result = "solved"
-                path_m = outcome.plan.stats["path_length_m"]
-            except NoPlanError:
-                result = "no-plan"
-            except PlanningTimeout:
-                result = "timeout"
-            except PlannerError as exc:
-                result = "error"
-                print(f"  {f.name}: {exc}", file=sys.stderr)
-            plan_s = time.perf_counter() - t0
-            if result == "solved" and not args.no_verify:
+    for f in floor_files(args):
+        result, outcome, plan_s = timed_plan(f, PlanOptions(time_limit_s=args.time_limit))
+        result = "solved" if result == "ok" else result
+        verified, path_m, vt = None, float("nan"), float("nan")
+        if outcome is not None:
+            path_m = outcome.plan.stats["path_length_m"]
+            if not args.no_verify:
                 t1 = time.perf_counter()
                 verified = verify_plan(outcome.plan).cleared
                 vt = time.perf_counter() - t1
-            rows.append((f.stem, result, plan_s, path_m, vt, verified))
-            print(f"{f.stem[:36]:<36} {result:<10} {plan_s:7.2f} {path_m:7.2f} {vt:8.2f} {verified}", flush=True)
+        rows.append((f.stem, result, plan_s, path_m, vt, verified))
+        print(f"{f.stem[:36]:<36} {result:<10} {plan_s:7.2f} {path_m:7.2f} {vt:8.2f} {verified}", flush=True)
     times = [r[2] for r in rows]
     solved = [r for r in rows if r[1] == "solved"]
     print()
@@ -96,33 +106,20 @@ def team_main(args) -> int:
     rows = []
     print(f"{'floor':<36} {'result':<9} {'drones':>6} {'lower':>5} {'cover':>5} {'method':<13} "
           f"{'plan_s':>7} {'makespan_s':>10} verified")
-    for folder in args.folders:
-        files = sorted(Path(folder).glob("*.json"))
-        if args.limit:
-            files = files[: args.limit]
-        for f in files:
-            floor = load_floor(f)
-            t0 = time.perf_counter()
-            n = lower = cover = None
-            method, makespan, verified = "-", float("nan"), None
-            try:
-                outcome = make_plan(floor, PlanOptions(drones=drones, time_limit_s=args.time_limit))
-                s = outcome.plan.stats
-                result, n, lower, cover = "planned", s["drones"], s["drones_lower_bound"], s["drones_static_cover"]
-                method, makespan = s["method"], s["makespan_s"]
-            except NoPlanError:
-                result = "no-plan"
-            except PlanningTimeout:
-                result = "timeout"
-            except PlannerError as exc:
-                result = "error"
-                print(f"  {f.name}: {exc}", file=sys.stderr)
-            plan_s = time.perf_counter() - t0
-            if result == "planned" and not args.no_verify:
+    for f in floor_files(args):
+        result, outcome, plan_s = timed_plan(f, PlanOptions(drones=drones, time_limit_s=args.time_limit))
+        result = "planned" if result == "ok" else result
+        n = lower = cover = None
+        method, makespan, verified = "-", float("nan"), None
+        if outcome is not None:
+            s = outcome.plan.stats
+            n, lower, cover = s["drones"], s["drones_lower_bound"], s["drones_static_cover"]
+            method, makespan = s["method"], s["makespan_s"]
+            if not args.no_verify:
                 verified = verify_plan(outcome.plan).cleared
-            rows.append((f.stem, result, n, lower, cover, method, plan_s, makespan, verified))
-            print(f"{f.stem[:36]:<36} {result:<9} {n or '-':>6} {lower or '-':>5} {cover or '-':>5} {method:<13} "
-                  f"{plan_s:7.2f} {makespan:10.1f} {verified}", flush=True)
+        rows.append((f.stem, result, n, lower, cover, method, plan_s, makespan, verified))
+        print(f"{f.stem[:36]:<36} {result:<9} {n or '-':>6} {lower or '-':>5} {cover or '-':>5} {method:<13} "
+              f"{plan_s:7.2f} {makespan:10.1f} {verified}", flush=True)
     planned = [r for r in rows if r[1] == "planned"]
     times = [r[6] for r in rows]
     print()

@@ -41,21 +41,28 @@ class CriticalPoint:
         return (self.x, self.y)
 
 
-def reflex_offsets(space: Space, flyable, clearance_m: float) -> list[CriticalPoint]:
-    """Each reflex vertex moved along its free-side bisector to clearance + margin, then
-    (when that spot is not flyable) to the nearest flyable point within a few clearances."""
+def reflex_bisectors(space: Space):
+    """For each reflex vertex: its position, the unit direction of its incoming wall, and the
+    unit bisector pointing into the free space (None when the walls are collinear)."""
     a = space.walls.a
     prev_i, next_i = space.neighbours
-    inner = flyable.buffer(-1e-3)
-    out = []
     for i in space.reflex:
         r, prv, nxt = a[i], a[prev_i[i]], a[next_i[i]]
         d1 = (r - prv) / np.hypot(*(r - prv))
         d2 = (nxt - r) / np.hypot(*(nxt - r))
         bis = d1 - d2
-        if np.hypot(*bis) < 1e-9:
+        norm = np.hypot(*bis)
+        yield r, d1, (bis / norm if norm >= 1e-9 else None)
+
+
+def reflex_offsets(space: Space, flyable, clearance_m: float) -> list[CriticalPoint]:
+    """Each reflex vertex moved along its free-side bisector to clearance + margin, then
+    (when that spot is not flyable) to the nearest flyable point within a few clearances."""
+    inner = flyable.buffer(-1e-3)
+    out = []
+    for r, d1, bis in reflex_bisectors(space):
+        if bis is None:
             bis = np.array([-d1[1], d1[0]])
-        bis /= np.hypot(*bis)
         p = r + (clearance_m + OFFSET_MARGIN_M) * bis
         pt = Point(p)
         if not inner.contains(pt):

@@ -5,13 +5,13 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import networkx as nx
-import numpy as np
 from shapely.geometry import Point
 
 from planner.critical_points import (
     CriticalKind,
     CriticalPoint,
     critical_points,
+    reflex_bisectors,
     seen_by,
     unseen_regions,
 )
@@ -62,18 +62,11 @@ def mitre_offsets(space: Space, flyable, clearance_m: float) -> tuple[CriticalPo
     """Each reflex vertex moved along its bisector until it is clearance + margin from both of
     its walls' lines: points from which a drone can fly past the corner on straight segments
     (the plain offsets of a square pillar's corners are too close to its sides for that)."""
-    a = space.walls.a
-    prev_i, next_i = space.neighbours
     inner = flyable.buffer(-1e-3)
     out = []
-    for i in space.reflex:
-        r, prv, nxt = a[i], a[prev_i[i]], a[next_i[i]]
-        d1 = (r - prv) / np.hypot(*(r - prv))
-        d2 = (nxt - r) / np.hypot(*(nxt - r))
-        bis = d1 - d2
-        if np.hypot(*bis) < 1e-9:
+    for r, d1, bis in reflex_bisectors(space):
+        if bis is None:
             continue
-        bis /= np.hypot(*bis)
         sin_half = abs(d1[0] * bis[1] - d1[1] * bis[0])
         if sin_half < 0.2:
             continue

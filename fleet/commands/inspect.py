@@ -4,21 +4,13 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 
+from fleet.commands.arguments import number
 from missions.geodesy import parse_origin
-from planner.flyable import CLEARANCE_M, FlyableSpace, flyable_space
 from planner.floorplan import SIMPLIFY_M, Floor, load_floor, reflex_vertices
+from planner.flyable import CLEARANCE_M, FlyableSpace, flyable_space
 
-
-def _metres(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected metres, got {text!r}") from None
-    if not (math.isfinite(value) and value >= 0):
-        raise argparse.ArgumentTypeError(f"expected a non-negative number of metres, got {text!r}")
-    return value
+_METRES = number("number of metres", positive=False)
 
 
 def register(subparsers) -> None:
@@ -30,9 +22,9 @@ def register(subparsers) -> None:
         "drone clearance. Bad input: one line naming file, ring and vertex; exit status 2.",
     )
     p.add_argument("floor", metavar="FLOOR", help="floor plan file")
-    p.add_argument("--clearance", type=_metres, default=CLEARANCE_M, metavar="M",
+    p.add_argument("--clearance", type=_METRES, default=CLEARANCE_M, metavar="M",
                    help=f"drone radius: the free space is eroded by it (default {CLEARANCE_M})")
-    p.add_argument("--simplify", type=_metres, default=SIMPLIFY_M, metavar="M",
+    p.add_argument("--simplify", type=_METRES, default=SIMPLIFY_M, metavar="M",
                    help=f"simplification tolerance, 0 for none (default {SIMPLIFY_M})")
     p.add_argument("--origin", metavar="LAT,LON[,ALT]",
                    help="WGS84 origin of the local frame (GeoJSON default: the floor's centroid)")

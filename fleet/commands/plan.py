@@ -8,6 +8,7 @@ import math
 import sys
 from pathlib import Path
 
+from fleet.commands.arguments import number
 from missions.geodesy import parse_origin
 from planner.errors import PlannerError
 from planner.floorplan import SIMPLIFY_M, load_floor
@@ -21,19 +22,6 @@ class PlanVerificationFailed(PlannerError):
     """Our own plan failed the independent check: a planner bug."""
 
     exit_code = 4
-
-
-def _number(kind: str, positive: bool = True):
-    def parse(text: str) -> float:
-        try:
-            value = float(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"expected {kind}, got {text!r}") from None
-        if not math.isfinite(value) or value < 0 or (positive and value == 0):
-            raise argparse.ArgumentTypeError(f"expected a {'positive' if positive else 'non-negative'} {kind}, got {text!r}")
-        return value
-
-    return parse
 
 
 def _xy(text: str) -> tuple[float, float]:
@@ -74,13 +62,13 @@ def register(subparsers) -> None:
                    help="at most N drones, or auto (default): the fewest the team planner reaches")
     p.add_argument("--start", type=_xy, metavar="X,Y", help="start position (default: the one giving the shortest plan)")
     p.add_argument("--origin", metavar="LAT,LON[,ALT]", help="WGS84 origin of the local frame; also writes missions")
-    p.add_argument("--clearance", type=_number("radius in metres"), default=CLEARANCE_M, metavar="M",
+    p.add_argument("--clearance", type=number("radius in metres"), default=CLEARANCE_M, metavar="M",
                    help=f"drone radius; doors narrower than twice this close (default {CLEARANCE_M})")
-    p.add_argument("--speed", type=_number("speed in m/s"), default=1.0, metavar="M_S", help="cruise speed (default 1.0)")
-    p.add_argument("--alt", type=_number("altitude in metres"), default=1.5, metavar="M", help="flight altitude (default 1.5)")
-    p.add_argument("--simplify", type=_number("tolerance in metres", positive=False), default=SIMPLIFY_M, metavar="M",
+    p.add_argument("--speed", type=number("speed in m/s"), default=1.0, metavar="M_S", help="cruise speed (default 1.0)")
+    p.add_argument("--alt", type=number("altitude in metres"), default=1.5, metavar="M", help="flight altitude (default 1.5)")
+    p.add_argument("--simplify", type=number("tolerance in metres", positive=False), default=SIMPLIFY_M, metavar="M",
                    help=f"wall simplification tolerance (default {SIMPLIFY_M})")
-    p.add_argument("--time-limit", type=_number("number of seconds"), default=60.0, metavar="S",
+    p.add_argument("--time-limit", type=number("number of seconds"), default=60.0, metavar="S",
                    help="planning time limit (default 60)")
     p.add_argument("--firmware", choices=("ardupilot", "px4"), default="ardupilot", help="mission flavour (with an origin)")
     p.add_argument("--no-verify", action="store_true", help="skip the independent verification")

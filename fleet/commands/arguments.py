@@ -1,0 +1,22 @@
+"""Argument types shared by the subcommands (argparse turns their errors into usage lines)."""
+
+from __future__ import annotations
+
+import argparse
+import math
+from collections.abc import Callable
+
+
+def number(kind: str, *, positive: bool = True) -> Callable[[str], float]:
+    """A finite number, positive (or with `positive=False` non-negative); `kind` names it in errors."""
+
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected {kind}, got {text!r}") from None
+        if not math.isfinite(value) or value < 0 or (positive and value == 0):
+            raise argparse.ArgumentTypeError(f"expected a {'positive' if positive else 'non-negative'} {kind}, got {text!r}")
+        return value
+
+    return parse
