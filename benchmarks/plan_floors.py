@@ -1,6 +1,6 @@
 """Plan (and verify) every floor in a folder; print per-floor results and a summary.
 
-    python benchmarks/plan_floors.py [FOLDER ...] [--time-limit S] [--limit N] [--no-verify]
+    python benchmarks/plan_floors.py [FOLDER ...] [--time-limit S] [--limit N] [--no-verify] [--recontamination]
     python benchmarks/plan_floors.py [FOLDER ...] --drones auto|N [...]
 
 FOLDER defaults to ../shared/floorplans/houseexpo. Targets (2 cores): median planning time
@@ -8,6 +8,8 @@ FOLDER defaults to ../shared/floorplans/houseexpo. Targets (2 cores): median pla
 With --drones (the team planner): per floor the drones used, the lower bound, the static-cover
 bound, planning time, makespan, verified; targets: every floor planned and verified, drones
 used at most half the static-cover bound in median, median planning time <= 2 s, p95 <= 20 s.
+--recontamination also counts, among one-drone plans of 3 or more waypoints, those the search
+finds no more once moves that recontaminate a cleared area are pruned.
 """
 
 from __future__ import annotations
@@ -21,6 +23,8 @@ from pathlib import Path
 from planner.errors import NoPlanError, PlannerError, PlanningTimeout
 from planner.floorplan import load_floor
 from planner.planning import PlanOptions, PlanOutcome, make_plan
+from planner.shadows import Space
+from planner.surveillance import SurveillanceGraph, search
 from planner.verifier import verify_plan
 
 
@@ -56,6 +60,17 @@ def timed_plan(path: Path, options: PlanOptions) -> tuple[str, PlanOutcome | Non
     return result, None, time.perf_counter() - t0
 
 
+def needs_recontamination(outcome: PlanOutcome) -> bool:
+    """True when the pruned search (no move may recontaminate a cleared area) finds no plan."""
+    route = outcome.route
+    gs = SurveillanceGraph(Space(outcome.plan.environment.polygon), route.gv)
+    try:
+        search(gs, list(route.gv.nodes), prune_recontamination=True)
+    except NoPlanError:
+        return True
+    return False
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("folders", nargs="*", default=[str(Path(__file__).resolve().parents[1] / ".." / "shared" / "floorplans" / "houseexpo")])
@@ -63,10 +78,11 @@ def main() -> int:
     ap.add_argument("--limit", type=int, default=0, help="only the first N floors of each folder")
     ap.add_argument("--no-verify", action="store_true")
     ap.add_argument("--drones", help="auto or N: plan teams (see team_main)")
+    ap.add_argument("--recontamination", action="store_true", help="count plans that need recontamination")
     args = ap.parse_args()
     if args.drones is not None:
         return team_main(args)
-    rows = []
+    rows, outcomes = [], []
     print(f"{'floor':<36} {'result':<10} {'plan_s':>7} {'path_m':>7} {'verify_s':>8} verified")
     for f in floor_files(args):
         result, outcome, plan_s = timed_plan(f, PlanOptions(time_limit_s=args.time_limit))
@@ -79,6 +95,8 @@ def main() -> int:
                 verified = verify_plan(outcome.plan).cleared
                 vt = time.perf_counter() - t1
         rows.append((f.stem, result, plan_s, path_m, vt, verified))
+        if outcome is not None:
+            outcomes.append(outcome)
         print(f"{f.stem[:36]:<36} {result:<10} {plan_s:7.2f} {path_m:7.2f} {vt:8.2f} {verified}", flush=True)
     times = [r[2] for r in rows]
     solved = [r for r in rows if r[1] == "solved"]
@@ -94,6 +112,9 @@ def main() -> int:
         print(f"verified {len(solved) - len(bad)}/{len(solved)} solved plans"
               + (f"; FAILED: {', '.join(bad)}" if bad else "")
               + (f"; verify time s median {statistics.median(vts):.3f} max {max(vts):.3f}" if vts else ""))
+    if args.recontamination:
+        counted = [needs_recontamination(o) for o in outcomes if len(o.route.waypoints) >= 3]
+        print(f"recontamination needed: {sum(counted)} of {len(counted)} one-drone plans with 3+ waypoints")
     lengths = [r[3] for r in solved]
     if lengths:
         print(f"path length m (solved): median {statistics.median(lengths):.2f}, max {max(lengths):.2f}")
