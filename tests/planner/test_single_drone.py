@@ -3,22 +3,22 @@
 import itertools
 from pathlib import Path
 
+import networkx as nx
 import pytest
 import shapely
 from shapely.geometry import Point
 
 from planner.catalogue import comb, convex_room, l_corridor, pillar_room, pinwheel, zigzag
-from planner.critical_points import CriticalKind
+from planner.critical_points import CriticalKind, critical_points
 from planner.errors import NoPlanError, PlanningTimeout
 from planner.floorplan import load_floor
 from planner.flyable import flyable_space
 from planner.planning import PlanOptions, make_plan
-from planner.shadows import Space, shadow_at
+from planner.shadows import Space, apply, shadow_at
 from planner.single_drone import plan_single_drone
 from planner.surveillance import Budget, SurveillanceGraph, search
 from planner.verifier import verify_plan
 from planner.visibility_graph import edges_cross_walls, visibility_graph
-from planner.critical_points import critical_points
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 SHARED = Path(__file__).resolve().parents[2] / ".." / "shared" / "floorplans" / "houseexpo"
@@ -94,8 +94,6 @@ def test_recontamination_needed(recontamination_floor_path):
     mask = gs.shadow(path[0]).all_mask
     regrown = False
     for u, v in zip(path, path[1:]):
-        from planner.shadows import apply
-
         new = apply(gs.relation(u, v), mask)
         regrown |= gs.recontaminates(u, mask, v, new)
         mask = new
@@ -133,8 +131,6 @@ def test_invariants_cp_and_visibility_graph(floor):
     for i, j in gv.edges:
         assert fly.covers(shapely.LineString([cps[i].xy, cps[j].xy]))
     if len(cps) > 1 and not floor.holes:
-        import networkx as nx
-
         assert nx.is_connected(gv)
 
 

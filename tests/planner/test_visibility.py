@@ -1,5 +1,7 @@
 """Visibility polygons and shadow components against geometric facts."""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 from shapely.geometry import Point
@@ -8,8 +10,6 @@ from planner.catalogue import STANDARD_FLOORS, convex_room, l_corridor, pillar_r
 from planner.floorplan import load_floor
 from planner.shadows import Space, shadow_at
 from planner.visibility import Walls, visibility_polygon
-
-from pathlib import Path
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 
