@@ -214,7 +214,9 @@ class RunCoordinator:
             d.phase = DronePhase.STAGING
             d.failures = 0
             self._goto_start(d, now)
-        elif d.phase is DronePhase.STAGING and self._near(d, 0) and abs(ev.alt_m - self.config.altitude_m) < 0.5:
+        # not `elif`: a drone that climbed over its waypoint 0 is ready on this very report (positions
+        # come only when they change, so none may follow)
+        if d.phase is DronePhase.STAGING and self._near(d, 0) and abs(ev.alt_m - self.config.altitude_m) < 0.5:
             d.phase = DronePhase.READY
             d.goto_due = None
             self._note("ready", d.id, "at waypoint 0")
