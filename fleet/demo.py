@@ -2,18 +2,16 @@
 with a fixed origin, flown live against in-process mock copters on loopback TCP.
 
     choice = plan_demo(outdir, floor=None, drones=None, show=print)   # DemoPlan
-    with demo_fleet(demo_vehicles(choice.outcome.plan), speedup=20) as sim:
+    with Simulation(demo_vehicles(choice.outcome.plan), speedup=20) as sim:
         run_search(outdir, demo_targets(choice.outcome.plan, sim), ...)
 """
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from importlib import resources
 from pathlib import Path
-
-from shapely.geometry import LineString, Point
 
 from fleet.plan_first import plan_outdir
 from mavlink_io.mock.copter import CopterConfig
@@ -24,22 +22,17 @@ from planner.errors import NoPlanError, PlanningTimeout
 from planner.plan_file import Plan
 from planner.planning import PlanOptions, PlanOutcome
 
-EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
+# the bundled floors, package data (fleet/data/README.md): found the same from a checkout and an install
+DATA = Path(resources.files("fleet") / "data")
 # a 24.6 x 16.5 m hall with 4 racks and an office wing: the team planner finds 3 drones in ~7 s
-DEFAULT_FLOOR = EXAMPLES / "generated" / "warehouse-1-07.json"
-# a HouseExpo flat without holes: one drone clears it, the fallback when no team plan comes in time
-FALLBACK_FLOOR = EXAMPLES / "houseexpo" / "1dfb7bd5d9a447175a9719096fbacea7.json"
+DEFAULT_FLOOR = DATA / "warehouse-1-07.json"
+# a HouseExpo flat without holes (MIT notice beside it): one drone clears it, the fallback when no
+# team plan comes in time
+FALLBACK_FLOOR = DATA / "houseexpo" / "1dfb7bd5d9a447175a9719096fbacea7.json"
 # fleet sim's default home (ArduPilot SITL's CMAC)
 DEMO_ORIGIN = GeoOrigin(-35.363262, 149.165237, 584.0)
 TEAM_TIME_LIMIT_S = 30.0
 FALLBACK_TIME_LIMIT_S = 30.0  # the fallback floor plans in under a second
-# Each mock's home is set down next to its waypoint 0, as far as fits of these: on waypoint 0
-# itself no position changes after the climb, and the manager waits for one to count the drone
-# at its start (more than the 0.3 m radius). A short staging flight is also a race in the
-# manager: the first heartbeat after arming may come after the drone is ready, and the stale
-# "disarmed" status then reads as a reboot; heartbeats every 0.25 s (not 1 s) close it.
-HOME_OFFSETS_M = (3.0, 2.0, 1.0, 0.6)
-DEMO_HEARTBEAT_PERIOD_S = 0.25
 # the waypoint radius of the mocks and of the manager: the fallback flat's doors are tight, and
 # at 0.3 m a corner cut now and then leaves a sliver the journal check rightly calls uncleared
 ACCEPT_RADIUS_M = 0.2
@@ -74,38 +67,17 @@ def plan_demo(outdir: Path, *, floor: Path | None = None, drones: int | None = N
     return DemoPlan(FALLBACK_FLOOR, outcome, tuple(written), reason)
 
 
-def home_near(plan: Plan, xy: tuple[float, float]) -> tuple[float, float]:
-    """A home up to HOME_OFFSETS_M[0] from `xy`, inside the floor off the walls (the clearance)
-    with a straight flight to `xy`; `xy` itself when no offset fits."""
-    inner = plan.environment.polygon.buffer(-plan.clearance_m)
-    for offset_m in HOME_OFFSETS_M:
-        for k in range(16):
-            a = 2 * math.pi * k / 16
-            p = (xy[0] + offset_m * math.cos(a), xy[1] + offset_m * math.sin(a))
-            if inner.contains(Point(p)) and inner.contains(LineString([xy, p])):
-                return p
-    return xy
-
-
 def demo_vehicles(plan: Plan, origin: GeoOrigin = DEMO_ORIGIN) -> list[SimVehicle]:
-    """One ArduCopter-like mock per plan drone, sysids 1..N in plan order, each at home next
-    to its first waypoint (`home_near`), on an ephemeral loopback TCP port."""
+    """One ArduCopter-like mock per plan drone, sysids 1..N in plan order, each at home on its
+    waypoint 0 (the plan's start), on an ephemeral loopback TCP port."""
     frame = LocalFrame(origin)
     out = []
     for i, d in enumerate(plan.drones):
-        lon, lat = frame.to_geo(*home_near(plan, (d.waypoints[0].x, d.waypoints[0].y)))
+        lon, lat = frame.to_geo(d.waypoints[0].x, d.waypoints[0].y)
         cfg = CopterConfig(sysid=i + 1, home_lat_deg=float(lat), home_lon_deg=float(lon),
                            home_alt_msl_m=origin.alt_m, accept_radius_m=ACCEPT_RADIUS_M)
         out.append(SimVehicle(cfg, 0))
     return out
-
-
-def demo_fleet(vehicles: list[SimVehicle], speedup: float) -> Simulation:
-    """The mocks, heartbeats every DEMO_HEARTBEAT_PERIOD_S, to run in a `with` block."""
-    sim = Simulation(vehicles, speedup=speedup)
-    for r in sim.runners:
-        r.copter.heartbeat.period_s = DEMO_HEARTBEAT_PERIOD_S
-    return sim
 
 
 def demo_targets(plan: Plan, sim: Simulation) -> list[Target]:

@@ -13,13 +13,14 @@ from fleet.commands.plan import _drones
 from fleet.commands.run import print_outcome, stdin_operator
 from fleet.console import Console
 from fleet.demo import (
-    ACCEPT_RADIUS_M, DEFAULT_FLOOR, FALLBACK_FLOOR, demo_fleet, demo_targets, demo_vehicles, plan_demo,
+    ACCEPT_RADIUS_M, DEFAULT_FLOOR, FALLBACK_FLOOR, demo_targets, demo_vehicles, plan_demo,
 )
 from fleet.errors import FleetInputError
 from fleet.journal import FILENAME as JOURNAL
 from fleet.manager.coordinator import EndAction
 from fleet.manager.live import RunOptions, run_search
 from fleet.plan_first import describe_plan
+from mavlink_io.mock.runner import Simulation
 from planner.verifier import format_report, read_checkable, verify_tracks
 
 
@@ -41,7 +42,9 @@ def register(subparsers) -> None:
     p.add_argument("--time-limit", type=float, default=30.0, metavar="S", help="planning time limit (default 30)")
     p.add_argument("--timeout", type=float, default=120.0, metavar="S",
                    help="abort the flight after this many seconds (default 120)")
-    p.add_argument("--no-console", action="store_true", help="plain log lines instead of the live vehicle table")
+    p.add_argument("--no-console", action="store_true",
+                   help="plain log lines instead of the live vehicle table (the default when standard "
+                   "output is not a terminal)")
     p.add_argument("-o", "--out", type=Path, metavar="OUTDIR",
                    help="output folder (default: a new labyrinth-demo-* folder in the temp directory)")
     p.set_defaults(run=run)
@@ -60,10 +63,14 @@ def run(args: argparse.Namespace) -> int:
     plan = choice.outcome.plan
     say(describe_plan(choice.outcome, choice.floor.name))
     vehicles = demo_vehicles(plan)
-    console = None if args.no_console else Console(sys.stdout)
+    console = None
+    if not args.no_console and sys.stdout.isatty():
+        console = Console(sys.stdout)
+    elif not args.no_console:
+        say("standard output is not a terminal: plain log lines instead of the live vehicle table")
     show = console.log if console else say
     options = RunOptions(end=EndAction.LAND, timeout_s=args.timeout, accept_radius_m=ACCEPT_RADIUS_M)
-    with demo_fleet(vehicles, args.speedup) as sim:
+    with Simulation(vehicles, speedup=args.speedup) as sim:
         targets = demo_targets(plan, sim)
         for t, v in zip(targets, vehicles):
             say(f"{t.drone}: mock copter sysid {v.config.sysid} on {t.connection}")

@@ -4,10 +4,11 @@ the journal check) and `fleet run FLOOR` planning first, against mock vehicles."
 from __future__ import annotations
 
 import json
+import math
 import time
 
 from fleet.cli import main
-from fleet.demo import DEMO_ORIGIN, demo_vehicles, home_near
+from fleet.demo import DEMO_ORIGIN, demo_vehicles
 from fleet.journal import read_journal
 from missions.geodesy import LocalFrame
 from planner.plan_file import read_plan
@@ -43,11 +44,10 @@ def test_demo_refuses_an_outdir_that_holds_a_flown_run(tmp_path, capsys):
     assert "holds a flown run" in capsys.readouterr().err
 
 
-def test_mock_homes_sit_inside_the_floor_next_to_each_first_waypoint(tmp_path):
+def test_mock_homes_sit_on_each_first_waypoint():
     from planner.floorplan import load_floor
     from planner.planning import PlanOptions, make_plan
     from fleet.demo import FALLBACK_FLOOR
-    from shapely.geometry import Point
 
     plan = make_plan(load_floor(FALLBACK_FLOOR), PlanOptions(origin=DEMO_ORIGIN)).plan
     frame = LocalFrame(DEMO_ORIGIN)
@@ -55,10 +55,34 @@ def test_mock_homes_sit_inside_the_floor_next_to_each_first_waypoint(tmp_path):
     assert [v.config.sysid for v in vehicles] == list(range(1, len(plan.drones) + 1))
     for d, v in zip(plan.drones, vehicles):
         x, y = frame.to_local(v.config.home_lon_deg, v.config.home_lat_deg)
-        start = (d.waypoints[0].x, d.waypoints[0].y)
-        assert 0.3 < Point(start).distance(Point(float(x), float(y))) <= 3.0 + 1e-6
-        assert plan.environment.polygon.contains(Point(float(x), float(y)))
-        assert home_near(plan, start) != start
+        assert math.dist((float(x), float(y)), (d.waypoints[0].x, d.waypoints[0].y)) < 0.01
+
+
+def test_demo_floors_are_package_data_with_houseexpos_notice():
+    """The floors `fleet demo` plans sit inside the `fleet` package (importlib.resources), and
+    pyproject's package data ships them, with HouseExpo's MIT notice beside its copy."""
+    import fnmatch
+    import tomllib
+    from importlib import resources
+    from pathlib import Path
+
+    from fleet.demo import DEFAULT_FLOOR, FALLBACK_FLOOR
+
+    package = Path(resources.files("fleet"))
+    root = package.parent
+    data = tomllib.loads((root / "pyproject.toml").read_text())["tool"]["setuptools"]["package-data"]
+
+    def shipped(path: Path) -> bool:
+        rel = path.relative_to(root)
+        module, name = ".".join(rel.parent.parts), rel.name
+        return any(fnmatch.fnmatch(name, pattern) for key in ("*", module) for pattern in data.get(key, ()))
+
+    notice = FALLBACK_FLOOR.parent / "LICENSE"
+    for path in (DEFAULT_FLOOR, FALLBACK_FLOOR, notice):
+        assert path.is_file() and path.is_relative_to(package), path
+        assert shipped(path), f"{path} is not package data"
+    assert notice.read_text().startswith("MIT License") and "Tingguang Li" in notice.read_text()
+    assert "HouseExpo" in json.loads(FALLBACK_FLOOR.read_text())["source"]
 
 
 def _floor_file(tmp_path, floor):
@@ -103,12 +127,13 @@ def test_run_given_a_floor_plans_next_to_it_and_needs_an_origin(tmp_path, capsys
 
 def test_demo_falls_back_to_the_one_drone_floor_when_the_bundled_one_has_no_plan(tmp_path, capsys):
     """One drone never clears the warehouse (it has holes): the demo says so and flies the
-    fallback floor instead."""
+    fallback floor instead. Standard output is no terminal here: plain lines, no console."""
     from fleet.demo import FALLBACK_FLOOR
 
     out = tmp_path / "fallback"
-    assert main(["demo", "--no-console", "--drones", "1", "-o", str(out)]) == 0
+    assert main(["demo", "--drones", "1", "-o", str(out)]) == 0
     text = capsys.readouterr().out
+    assert "standard output is not a terminal: plain log lines" in text and "\x1b[" not in text
     assert f"falling back to the single-drone floor {FALLBACK_FLOOR}" in text
     assert f"floor: {FALLBACK_FLOOR} (fallback: no team plan for warehouse-1-07.json" in text
     assert len(read_plan(out / "plan.json").drones) == 1
