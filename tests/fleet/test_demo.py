@@ -69,12 +69,12 @@ def test_demo_floors_are_package_data_with_houseexpos_notice():
     from fleet.demo import DEFAULT_FLOOR, FALLBACK_FLOOR
 
     package = Path(resources.files("fleet"))
-    root = package.parent
-    data = tomllib.loads((root / "pyproject.toml").read_text())["tool"]["setuptools"]["package-data"]
+    pyproject = Path(__file__).resolve().parents[2] / "pyproject.toml"
+    data = tomllib.loads(pyproject.read_text())["tool"]["setuptools"]["package-data"]
 
     def shipped(path: Path) -> bool:
-        rel = path.relative_to(root)
-        module, name = ".".join(rel.parent.parts), rel.name
+        rel = path.relative_to(package)
+        module, name = ".".join(("fleet", *rel.parent.parts)), rel.name
         return any(fnmatch.fnmatch(name, pattern) for key in ("*", module) for pattern in data.get(key, ()))
 
     notice = FALLBACK_FLOOR.parent / "LICENSE"
