@@ -6,8 +6,8 @@ conservatively: over a step, an arbitrarily fast evader can reach any point of t
 that is unseen at q or at q' and connected to where it was (the union U of both shadows), so a
 component at q' is contaminated iff its U-component holds a contaminated component at q. This
 is sound when every point seen from both q and q' is seen from the whole step: always in a
-simply connected floor (the triangle q, q', x lies in it), and with holes for steps shorter
-than the narrowest hole. A move is sampled either side of every visibility event it crosses
+simply connected floor (the triangle q, q', x lies in it); with holes a step is cut until no
+hole can hide such a point (`Space.step_sound`). A move is sampled either side of every visibility event it crosses
 (edge extensions and bitangents at reflex vertices, `Space.event_rays`), and steps are bisected
 until each U-component pairs at most one component on each side that share a gap (the same
 reflex vertex, hidden edge on the same side): then the evader behind that gap can stay hidden
@@ -29,10 +29,12 @@ import numpy as np
 import shapely
 from shapely.geometry import Polygon
 
-from planner.visibility import Walls, cast_rays, ray_hits, visible_area, visibility_polygon
+from planner.errors import PlannerError
+from planner.visibility import Walls, cast_rays, ray_hits, unseen_part, visible_area, visibility_polygon
 
 MIN_COMPONENT_AREA_M2 = 1e-6
 MIN_STEP_M = 0.01
+UNSOUND_STEP_M = 1e-6  # a hole that still fits beside a step this short is degenerate
 EVENT_BRACKET_M = 1e-4  # samples this far either side of a visibility event
 TANGENT_TOLERANCE_RAD = 0.05  # near-tangent bitangents count as events too
 PROBE_M = 2e-3  # how far into a pocket its gap is probed
@@ -145,21 +147,59 @@ class Space:
         return np.unique(t[ok])
 
     @cached_property
-    def max_step_m(self) -> float:
-        """Longest move over which the shadow-union rule is sound (half the narrowest hole)."""
-        widths = [_min_width(Polygon(r)) for r in self.free.interiors]
-        return min(widths) / 2 if widths else math.inf
+    def hole_hulls(self) -> tuple[np.ndarray, ...]:
+        """Convex-hull vertices of each hole (what decides whether a hole can hide a point)."""
+        return tuple(np.asarray(Polygon(r).convex_hull.exterior.coords)[:-1] for r in self.free.interiors)
 
+    def step_sound(self, before: "Shadow", after: "Shadow", mover: int = 0, watched: Polygon | None = None) -> bool:
+        """Whether every point of `watched` (default: the free space) that lies in neither
+        shadow is seen from the whole straight step of drone `mover` between the two.
 
-def _min_width(poly: Polygon) -> float:
-    hull = np.asarray(poly.convex_hull.exterior.coords)[:-1]
-    best = math.inf
-    for i in range(len(hull)):
-        e = hull[(i + 1) % len(hull)] - hull[i]
-        n = np.array([-e[1], e[0]]) / np.hypot(*e)
-        proj = (hull - hull[i]) @ n
-        best = min(best, proj.max() - proj.min())
-    return best
+        A point p seen from both ends q, q' but hidden at some instant has an obstacle inside
+        the triangle p, q, q' whose sides are free: a whole hole H. Then H lies on one side of
+        the line qq', within the angle alpha at q and beta at q' (largest angles between qq'
+        and H's hull), alpha + beta < pi, and p lies in the wedge beyond the apex of the
+        triangle on qq' with those angles. The step is sound when no hole fits such a triangle
+        or its wedge holds no point of `watched` outside both shadows."""
+        if not self.hole_hulls:
+            return True
+        q = np.asarray(before.viewpoints[mover])
+        q2 = np.asarray(after.viewpoints[mover])
+        d = q2 - q
+        length = float(np.hypot(*d))
+        if length == 0.0:
+            return True
+        u = d / length
+        n = np.array([-u[1], u[0]])
+        reach = 2.0 * float(np.hypot(*np.subtract(self.free.bounds[2:], self.free.bounds[:2]))) + length
+        wedges = []
+        for hull in self.hole_hulls:
+            rel = hull - q
+            x, y = rel @ u, rel @ n
+            if y.min() > 0:
+                side = 1.0
+            elif y.max() < 0:
+                side, y = -1.0, -y
+            else:
+                continue
+            alpha = float(np.arctan2(y, x).max())
+            beta = float(np.arctan2(y, length - x).max())
+            if alpha + beta >= math.pi - 1e-9:
+                continue
+            to_apex = length * math.sin(beta) / math.sin(alpha + beta)
+            apex = np.array([to_apex * math.cos(alpha), to_apex * math.sin(alpha)])
+            corners = [apex, apex + reach * np.array([math.cos(alpha), math.sin(alpha)]),
+                       apex + reach * np.array([-math.cos(beta), math.sin(beta)])]
+            wedges.append(Polygon([q + c[0] * u + side * c[1] * n for c in corners]))
+        if not wedges:
+            return True
+        hidden = shapely.union_all(wedges).intersection(self.free if watched is None else watched)
+        for shadow in (before, after):
+            if hidden.is_empty:
+                return True
+            for i in shadow.tree.query(hidden, predicate="intersects").tolist():
+                hidden = hidden.difference(shadow.components[i])
+        return hidden.area <= MIN_COMPONENT_AREA_M2
 
 
 @dataclass(frozen=True, eq=False)
@@ -187,8 +227,7 @@ def shadow_at(space: Space, viewpoints) -> Shadow:
         if pockets is not None:
             pockets.sort(key=lambda kp: (round(kp[1].centroid.x, 6), round(kp[1].centroid.y, 6)))
             return Shadow(viewpoints, tuple(p for _, p in pockets), tuple(frozenset([k]) for k, _ in pockets))
-    seen = [visibility_polygon(space.walls, p) for p in viewpoints]
-    unseen = space.free.difference(shapely.union_all(seen)) if seen else space.free
+    unseen = unseen_part(space.free, [visibility_polygon(space.walls, p) for p in viewpoints])
     comps = [g for g in shapely.get_parts(unseen) if g.geom_type == "Polygon" and g.area > MIN_COMPONENT_AREA_M2]
     comps.sort(key=lambda g: (round(g.centroid.x, 6), round(g.centroid.y, 6)))
     gaps: list[set] = [set() for _ in comps]
@@ -371,7 +410,6 @@ def move_relation(
     p1 = np.asarray(end.viewpoints[0])
     length = float(np.hypot(*(p1 - p0)))
     cache = {} if cache is None else cache
-    min_step_m = min(min_step_m, space.max_step_m)
 
     def shadow(t: float) -> Shadow:
         q = tuple(np.round(p0 + t * (p1 - p0), 9))
@@ -384,8 +422,10 @@ def move_relation(
     def refine(t0: float, s0: Shadow, t1: float, s1: Shadow) -> Relation:
         rel, exact = step_relation(s0, s1)
         seg = (t1 - t0) * length
-        if seg <= min_step_m or (exact and seg <= space.max_step_m):
+        if (exact or seg <= min_step_m) and space.step_sound(s0, s1):
             return rel
+        if seg <= UNSOUND_STEP_M:
+            raise PlannerError(f"a step of {seg:.1e} m near {tuple(s0.viewpoints[0])} still passes a hole: the floor is degenerate")
         tm = (t0 + t1) / 2
         sm = shadow(tm)
         return compose(refine(t0, s0, tm, sm), refine(tm, sm, t1, s1))

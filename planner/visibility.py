@@ -15,6 +15,7 @@ import shapely
 from shapely.geometry import Polygon
 
 ANGLE_EPS_RAD = 1e-7
+SEEN_SNAP_M = 1e-7  # views are closed up to this (see `unseen_part`)
 
 
 @dataclass(frozen=True, eq=False)
@@ -79,6 +80,16 @@ def visibility_polygon(walls: Walls, viewpoint: tuple[float, float]) -> Polygon:
         polys = [g for g in getattr(poly, "geoms", [poly]) if g.geom_type == "Polygon"]
         poly = max(polys, key=lambda g: g.area)
     return poly
+
+
+def unseen_part(region: Polygon, views) -> Polygon:
+    """`region` minus the `views`, each grown by `SEEN_SNAP_M`: ray hits along a wall carry
+    float error, and without the snap what is left holds zero-width slivers along walls that
+    join shadows which are apart."""
+    views = list(views)
+    if not views:
+        return region
+    return region.difference(shapely.union_all(views).buffer(SEEN_SNAP_M, join_style="mitre"))
 
 
 def visible_area(walls: Walls, viewpoint: tuple[float, float]) -> float:

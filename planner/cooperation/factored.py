@@ -17,7 +17,7 @@ import shapely
 
 from planner.shadows import Relation, Shadow, Space
 from planner.surveillance import SurveillanceGraph
-from planner.visibility import visibility_polygon
+from planner.visibility import unseen_part, visibility_polygon
 
 Point = tuple[float, float]
 
@@ -31,8 +31,7 @@ class FactoredMaps:
     def guard_components(self, guards: tuple[Point, ...]) -> tuple:
         key = tuple(sorted(set(guards)))
         if key not in self._guard_comps:
-            seen = shapely.union_all([visibility_polygon(self.space.walls, p) for p in key]) if key else None
-            unseen = self.space.free.difference(seen) if seen is not None else self.space.free
+            unseen = unseen_part(self.space.free, [visibility_polygon(self.space.walls, p) for p in key])
             comps = [g for g in shapely.get_parts(unseen) if g.geom_type == "Polygon" and g.area > 1e-9]
             for c in comps:
                 shapely.prepare(c)

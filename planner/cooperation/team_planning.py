@@ -1,7 +1,9 @@
-"""Fewest drones for a guaranteed search: one drone if it can; else, for 2, 3, ... drones, the
-team sweep (an explorer helped at delegation points by teammates that hold them) and, on small
-G_v, the joint team search (any drone may move next); else the static-guard cover, which
-always clears and bounds the count from above. Drones always move one at a time."""
+"""Fewest drones for a guaranteed search: one drone if it can; else the division by guards
+(static guards cut the floor into parts that explorers clear, `division`) and, for team sizes
+below it, the team sweep (an explorer helped at delegation points by teammates that hold them)
+and, on small G_v, the joint team search (any drone may move next); else the static-guard
+cover, which always clears and bounds the count from above. In sweeps and team searches drones
+move one at a time; in a division explorers of different parts fly at the same time."""
 
 from __future__ import annotations
 
@@ -9,6 +11,7 @@ import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
+from planner.cooperation.division import Division, divide
 from planner.cooperation.static_cover import static_cover
 from planner.structures import (
     FloorStructures,
@@ -69,6 +72,7 @@ class TeamPlan:
     structures: FloorStructures
     search: TeamSearchResult | None = None
     sweep: SweepResult | None = None
+    division: Division | None = None
 
     @property
     def upper_bound(self) -> int:
@@ -108,8 +112,9 @@ def plan_team(
     limit = math.inf if max_drones is None else max_drones
     attempts: list[Attempt] = []
 
-    def done(drones, method, length_m, makespan_m, search=None, sweep=None) -> TeamPlan:
-        return TeamPlan(tuple(drones), method, lower, cover, length_m, makespan_m, tuple(attempts), fs, search, sweep)
+    def done(drones, method, length_m, makespan_m, search=None, sweep=None, division=None) -> TeamPlan:
+        return TeamPlan(tuple(drones), method, lower, cover, length_m, makespan_m, tuple(attempts), fs, search, sweep,
+                        division)
 
     if limit < lower:
         raise NoPlanError(f"{max_drones} drone(s) cannot clear {floor.name}: it has a hole, so at least 2 are needed")
@@ -122,12 +127,29 @@ def plan_team(
             return done([DronePlan("d1", wps)], "single drone", single.length_m, single.length_m)
         except (NoPlanError, PlanningTimeout) as exc:
             attempts.append(Attempt(1, "single drone", _kind(exc), clock() - t0, str(exc)))
+    division = None
+    if len(cover) > 1 and start is None:
+        t0 = clock()
+        try:
+            division = divide(fs, max_drones=min(limit, len(cover) - 1), clearance_m=clearance_m, budget=_share(budget))
+        except (NoPlanError, PlanningTimeout) as exc:
+            attempts.append(Attempt(0, "division by guards", _kind(exc), clock() - t0, str(exc)))
+        else:
+            if max_drones is not None and max_drones > division.drones:
+                # Extra drones explore parts at the same time: same guards, more explorers.
+                division = divide(fs, max_drones=max_drones, explorers=1 + max_drones - division.drones,
+                                  clearance_m=clearance_m, budget=_share(budget))
+            attempts.append(Attempt(division.drones, "division by guards", "planned", clock() - t0,
+                                    f"{len(division.guards)} guards, {len(division.parts)} parts"))
     starts_node = [0] if start is not None else sorted(fs.gv.nodes)
     sweep_start = 0 if start is not None else _widest_view(fs)
     moves_fs = sparse_moves(fs) if fs.gv.number_of_nodes() > SPARSE_MOVES_NODES else fs
     graphs = {strategy: TeamGraph(moves_fs, strategy=strategy) for strategy in ("factored", "sampled")}
     n = max(lower, 2)
     while n < len(cover) and n <= limit:
+        if division is not None and division.drones <= n:
+            return done(division.drone_plans(), "division by guards", division.length_m, division.makespan_m,
+                        division=division)
         for strategy, convoy in SWEEP_VARIANTS:
             tg = graphs[strategy]
             name = f"team sweep ({strategy}{', convoy' if convoy else ''})"

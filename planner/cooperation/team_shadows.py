@@ -2,13 +2,13 @@
 
 Soundness, extending `planner.shadows`: let U be the region unseen at q or at q' (shadows of
 the union of the mover's and the static guards' views). A point seen at both instants is seen
-by a guard (then during the whole step) or by the mover at both ends (then, as for one drone,
-during the whole step when the floor is simply connected or the step shorter than
-`space.max_step_m`). So the evader stays inside U during the step, and the overlap relation of
-`step_relation` (connectivity of U) is a conservative map whatever happens inside the step.
-Steps are only bisected for precision, until each step's map has no merge or split (or the
-step is shorter than `min_step_m`). Such a map may still call a component contaminated that in
-truth appeared clear where another vanished: conservative, never optimistic.
+by a guard (then during the whole step) or by the mover at both ends (then during the whole
+step once `Space.step_sound` holds for the part the guards do not see). So the evader stays
+inside U during the step, and the overlap relation of `step_relation` (connectivity of U) is
+a conservative map whatever happens inside the step. Steps are bisected until sound, and
+further for precision until each step's map has no merge or split (or the step is shorter
+than `min_step_m`). Such a map may still call a component contaminated that in truth
+appeared clear where another vanished: conservative, never optimistic.
 """
 
 from __future__ import annotations
@@ -18,8 +18,10 @@ from collections.abc import Callable
 import numpy as np
 import shapely
 
+from planner.errors import PlannerError
 from planner.shadows import (
     MIN_COMPONENT_AREA_M2,
+    UNSOUND_STEP_M,
     Relation,
     Shadow,
     Space,
@@ -28,7 +30,7 @@ from planner.shadows import (
     shadow_at,
     step_relation,
 )
-from planner.visibility import visibility_polygon
+from planner.visibility import unseen_part, visibility_polygon
 
 Point = tuple[float, float]
 TEAM_MIN_STEP_M = 0.05  # coarser than one drone's: a team move's samples cost one difference each
@@ -52,8 +54,7 @@ class GuardedShadows:
     def _guard_part(self, guards: tuple[tuple[int, Point], ...]):
         if guards not in self._guards:
             unique = sorted({p for _, p in guards})
-            seen = shapely.union_all([visibility_polygon(self.space.walls, p) for p in unique]) if unique else None
-            unseen = self.space.free.difference(seen) if seen is not None else self.space.free
+            unseen = unseen_part(self.space.free, [visibility_polygon(self.space.walls, p) for p in unique])
             shapely.prepare(unseen)
             probes = [kp for k, p in guards for kp in _gap_probes(self.space, k, np.asarray(p))]
             self._guards[guards] = (unseen, probes)
@@ -67,11 +68,15 @@ class GuardedShadows:
             self._samples[key] = self._shadow(points, mover)
         return self._samples[key]
 
+    def unseen_by(self, guards: tuple[tuple[int, Point], ...]):
+        """The free space the guards (drone index, point) do not see."""
+        return self._guard_part(guards)[0]
+
     def _shadow(self, points: tuple[Point, ...], mover: int) -> Shadow:
         guards = tuple((k, p) for k, p in enumerate(points) if k != mover)
         unseen, probes = self._guard_part(guards)
         q = points[mover]
-        rest = unseen.difference(visibility_polygon(self.space.walls, q))
+        rest = unseen_part(unseen, [visibility_polygon(self.space.walls, q)])
         comps = [g for g in shapely.get_parts(rest) if g.geom_type == "Polygon" and g.area > MIN_COMPONENT_AREA_M2]
         comps.sort(key=lambda g: (round(g.centroid.x, 6), round(g.centroid.y, 6)))
         gaps: list[set] = [set() for _ in comps]
@@ -130,7 +135,8 @@ def team_move_labels(
     p1 = np.asarray(end.viewpoints[mover])
     length = float(np.hypot(*(p1 - p0)))
     shadows = shadows or GuardedShadows(space)
-    min_step_m = min(min_step_m, space.max_step_m)
+    guards = tuple((k, p) for k, p in enumerate(start.viewpoints) if k != mover)
+    watched = shadows.unseen_by(guards)
 
     def shadow(t: float) -> Shadow:
         if check is not None:
@@ -143,8 +149,11 @@ def team_move_labels(
             return 0
         rel, exact = step_relation(s0, s1)
         seg = (t1 - t0) * length
-        if seg <= min_step_m or (seg <= space.max_step_m and (exact or _one_to_one(rel) or _settled(rel, m0, s0, s1))):
+        precise = seg <= min_step_m or exact or _one_to_one(rel) or _settled(rel, m0, s0, s1)
+        if precise and space.step_sound(s0, s1, mover, watched):
             return apply(rel, m0)
+        if seg <= UNSOUND_STEP_M:
+            raise PlannerError(f"a step of {seg:.1e} m still passes a hole: the floor is degenerate")
         tm = (t0 + t1) / 2
         sm = shadow(tm)
         return refine(tm, sm, refine(t0, s0, m0, tm, sm), t1, s1)

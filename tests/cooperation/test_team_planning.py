@@ -87,14 +87,15 @@ def test_pinwheel_needs_two():
     assert one_mover_at_a_time(outcome.plan)
 
 
-def test_rack_hall_cleared_by_two_with_synchronised_holds():
+def test_rack_hall_cleared_by_two():
+    """A guard cuts the loops around the racks; the explorer clears the parts (the sweep with
+    synchronised holds, the other way to 2, is the next test)."""
     floor = catalogue.rack_hall()
     outcome = make_plan(floor, PlanOptions(drones=2))
     plan = outcome.plan
-    assert len(plan.drones) == 2 and plan.stats["method"] in ("team sweep", "team search")
+    assert len(plan.drones) == 2 and plan.stats["method"] == "division by guards"
     assert plan.stats["drones_static_cover"] > 2
     assert verified(plan)
-    assert one_mover_at_a_time(plan)
 
 
 def test_sweep_helper_holds_the_delegation_point():

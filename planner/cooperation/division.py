@@ -1,0 +1,206 @@
+"""Division by guards, the paper's complex cut made exact: static guards at G_v nodes whose
+views cut the unseen floor into parts, and explorers that clear the parts one by one.
+
+An evader inside a part P (a connected component of the floor the guards do not see) cannot
+leave P unseen: P is bounded by walls and by the guards' views, and the guards never move. So
+once P has been cleared it stays clear, whatever the explorers do next, and parts can be
+cleared in any order and at the same time by different explorers. A part is cleared either
+by a G_v node that sees it whole (one stop) or by a single-drone plan of P taken as a floor
+of its own (sound: inside P the explorer sees no more than the floor lets it). Guards are
+chosen greedily until no part encloses a hole and every part has a clearing route."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import networkx as nx
+import shapely
+from shapely.geometry import Polygon
+
+from planner.cooperation.synchronise import drone_ids
+from planner.errors import FloorPlanError, NoPlanError, PlanningTimeout
+from planner.floorplan import floor_from_rings
+from planner.plan_file import DronePlan, Waypoint
+from planner.single_drone import plan_single_drone
+from planner.structures import FloorStructures
+from planner.surveillance import Budget
+from planner.visibility import sees, unseen_part, visibility_polygon
+
+Point = tuple[float, float]
+MIN_PART_M2 = 1e-4  # smaller unseen slivers are no part (as the verifier's raster would not see them)
+SEES_WHOLE = 1 - 1e-6  # a node sees a part whole when it sees this share of its area
+
+
+@dataclass(frozen=True)
+class Part:
+    region: Polygon
+    route: tuple[Point, ...]  # explorer waypoints that clear it (one point: a node that sees it whole)
+    length_m: float
+
+
+@dataclass(frozen=True)
+class Division:
+    guards: tuple[Point, ...]
+    parts: tuple[Part, ...]
+    explorers: tuple[tuple[Point, ...], ...]  # waypoints per explorer, transit legs included
+
+    @property
+    def drones(self) -> int:
+        return len(self.guards) + len(self.explorers)
+
+    @property
+    def makespan_m(self) -> float:
+        return max((_length(r) for r in self.explorers), default=0.0)
+
+    @property
+    def length_m(self) -> float:
+        return sum(_length(r) for r in self.explorers)
+
+    def drone_plans(self) -> tuple[DronePlan, ...]:
+        """Explorers first (d1 ...), then the guards; every drone starts at its first waypoint."""
+        routes = [*self.explorers, *((g,) for g in self.guards)]
+        return tuple(DronePlan(i, tuple(Waypoint(x, y) for x, y in r)) for i, r in zip(drone_ids(len(routes)), routes))
+
+
+def divide(fs: FloorStructures, *, max_drones: float, explorers: int = 1, clearance_m: float,
+           budget: Budget) -> Division:
+    """Guards and explorer routes with at most `max_drones` drones (NoPlanError if the greedy
+    choice needs more); `explorers` share the parts to finish sooner."""
+    views = {n: visibility_polygon(fs.space.walls, fs.xy(n)) for n in sorted(fs.gv.nodes)}
+    guards: list[int] = []
+    cache: dict = {}
+    while len(guards) + explorers <= max_drones:
+        budget.check()
+        parts = _parts(fs, views, guards)
+        enclosing = [p for p in parts if p.interiors]
+        if not enclosing:
+            cleared = [_clear(fs, views, p, clearance_m, budget, cache) for p in parts]
+            failed = [p for p, c in zip(parts, cleared) if c is None]
+            if not failed:
+                posts = tuple(fs.xy(g) for g in guards)
+                return Division(posts, tuple(cleared), _share(fs, cleared, explorers))
+            target = max(failed, key=lambda p: p.area)
+        else:
+            target = None
+        guards.append(_next_guard(views, parts, guards, target))
+    raise NoPlanError(f"division by guards needs more than {max_drones:g} drones")
+
+
+def _parts(fs: FloorStructures, views: dict, guards: list[int]) -> list[Polygon]:
+    unseen = unseen_part(fs.space.free, [views[g] for g in guards])
+    return sorted((g for g in shapely.get_parts(unseen) if g.geom_type == "Polygon" and g.area > MIN_PART_M2),
+                  key=lambda g: -g.area)
+
+
+def _next_guard(views: dict, parts: list[Polygon], guards: list[int], target: Polygon | None) -> int:
+    """The node that leaves the fewest holes enclosed by the unseen floor, then sees the most
+    of it (of `target` alone when a part has no clearing route)."""
+    unseen = [target] if target is not None else parts
+
+    def score(n: int):
+        rest = [p.difference(views[n]) for p in parts]
+        enclosed = sum(len(g.interiors) for r in rest for g in shapely.get_parts(r) if g.geom_type == "Polygon")
+        return (enclosed if target is None else 0, -sum(views[n].intersection(p).area for p in unseen), n)
+
+    return min((n for n in views if n not in guards), key=score)
+
+
+def _clear(fs: FloorStructures, views: dict, part: Polygon, clearance_m: float, budget: Budget,
+           cache: dict) -> Part | None:
+    """How an explorer clears `part`: a stop at a node that sees it whole, else a single-drone
+    plan of the part as a floor (None: no route found)."""
+    key = part.wkb
+    if key not in cache:
+        cache[key] = _clear_uncached(fs, views, part, clearance_m, budget)
+    return cache[key]
+
+
+def _clear_uncached(fs, views, part, clearance_m, budget) -> Part | None:
+    for n, view in views.items():
+        if view.intersection(part).area >= SEES_WHOLE * part.area:
+            return Part(part, (fs.xy(n),), 0.0)
+    floor = floor_from_rings(part.exterior.coords[:-1], name="part")
+    try:
+        single = plan_single_drone(floor, clearance_m=clearance_m, budget=_half(budget))
+    except (NoPlanError, FloorPlanError, PlanningTimeout):
+        return None
+    if not all(fs.flyable.covers(shapely.Point(p)) for p in single.waypoints):
+        return None
+    return Part(part, tuple(single.waypoints), single.length_m)
+
+
+def _share(fs: FloorStructures, parts: list[Part], explorers: int) -> tuple[tuple[Point, ...], ...]:
+    """Parts handed out longest first to the explorer that would finish them soonest; each
+    explorer visits its parts nearest first along G_v."""
+    router = _Router(fs)
+    loads: list[list[Part]] = [[] for _ in range(explorers)]
+    for part in sorted(parts, key=lambda p: -p.length_m):
+        k = min(range(explorers), key=lambda e: (sum(p.length_m for p in loads[e]) + _spread(loads[e], part), e))
+        loads[k].append(part)
+    routes = []
+    for load in loads:
+        if not load:
+            continue
+        route = list(load[0].route)
+        rest = load[1:]
+        while rest:
+            nxt = min(rest, key=lambda p: router.distance(route[-1], p.route[0]))
+            rest.remove(nxt)
+            route += router.path(route[-1], nxt.route[0])[1:] + list(nxt.route[1:])
+        routes.append(_dedupe(route))
+    return tuple(routes)
+
+
+def _spread(load: list[Part], part: Part) -> float:
+    """Rough transit cost of adding `part` to an explorer's parts (straight-line distance)."""
+    return min((math.dist(p.route[-1], part.route[0]) for p in load), default=0.0)
+
+
+class _Router:
+    """Shortest flyable paths between points over G_v."""
+
+    def __init__(self, fs: FloorStructures):
+        self.fs = fs
+        self.gv = fs.gv
+
+    def _attach(self, g: nx.Graph, p: Point, name) -> None:
+        g.add_node(name)
+        for n in self.gv.nodes:
+            q = self.fs.xy(n)
+            if sees(self.fs.flyable, p, q):
+                g.add_edge(name, n, weight=math.dist(p, q))
+
+    def path(self, a: Point, b: Point) -> list[Point]:
+        if a == b:
+            return [a]
+        if sees(self.fs.flyable, a, b):
+            return [a, b]
+        g = self.gv.copy()
+        self._attach(g, a, "a")
+        self._attach(g, b, "b")
+        try:
+            nodes = nx.shortest_path(g, "a", "b", weight="weight")
+        except nx.NetworkXNoPath:
+            raise NoPlanError(f"no flyable path from {a[0]:.2f},{a[1]:.2f} to {b[0]:.2f},{b[1]:.2f}") from None
+        return [a, *(self.fs.xy(n) for n in nodes[1:-1]), b]
+
+    def distance(self, a: Point, b: Point) -> float:
+        return _length(self.path(a, b))
+
+
+def _dedupe(route: list[Point]) -> tuple[Point, ...]:
+    out = [route[0]]
+    for p in route[1:]:
+        if p != out[-1]:
+            out.append(p)
+    return tuple(out)
+
+
+def _length(route) -> float:
+    return sum(math.dist(a, b) for a, b in zip(route, route[1:]))
+
+
+def _half(budget: Budget) -> Budget:
+    now = budget.clock()
+    return Budget(budget.clock, now + max(budget.deadline_s - now, 0.0) / 2)
