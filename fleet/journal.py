@@ -2,16 +2,23 @@
 
 Every line has `t` (seconds, the coordinator's clock: wall time) and `kind`:
 
-    run      first line: format, plan file, environment, sensor_range_m, origin, vehicles, config
-    event    `event`: a coordinator input (telemetry in plan-local metres, command results, operator)
+    run      first line: format, plan file, environment, sensor_range_m, origin, vehicles, spares, config
+    event    `event`: a coordinator input (telemetry in plan-local metres, command results, operator,
+             `Replanned` with the new plan's file, mission map, waypoints and transit routes)
     poll     the coordinator was polled and decided something; the `command` / `note` lines follow
     command  `command`: what was sent to a vehicle
     note     `note`: a decision or trouble (search started, reached, hold released, halted ...)
-    info     anything else the driver reports (pre-flight, upload results, the contamination report)
+    deliberation  `message`: one protocol message of a live re-planning (from, to, t_s, type, content)
+    info     anything else the driver reports (pre-flight, upload results, re-plans, the contamination report)
 
 Feeding a fresh coordinator the `event` and `poll` lines in order (`replay`) gives back the
 state of the run that wrote them: a restarted manager resumes from there. `flown_tracks` turns
 the journal into what was flown (`pursuit-tracks/1` tracks, seconds from the search's start).
+
+After a re-plan the search starts again ("search started", plan N): the new plan clears the
+whole floor from scratch, so what is checked is its segment alone, from its start with every
+point contaminated, flown by its team. That is never better than the truth: whatever was
+cleared before can only help, and any contamination from before simply stays possible.
 """
 
 from __future__ import annotations
@@ -97,16 +104,17 @@ class Flown:
     """What a journal says was flown."""
 
     tracks: TrackSet
-    search_started_t: float | None   # journal time of the search's t = 0
+    search_started_t: float | None   # journal time of the search's t = 0 (of the last plan flown)
     search_complete_s: float | None  # seconds after the start when every drone was done
     lost: dict[str, float]           # drone -> seconds after the start its track ends (lost, rebooted)
+    plan_index: int = 1              # the plan of the segment checked (1: plan.json; N: replan-N)
 
 
 def _note_times(records: Sequence[dict], what: str) -> list[dict]:
     return [r for r in records if r["kind"] == "note" and r["note"].get("what") == what]
 
 
-def _cut_times(records: Sequence[dict], t0: float) -> dict[str, float]:
+def _cut_times(records: Sequence[dict], t0: float, drones: set[str]) -> dict[str, float]:
     """Drone -> seconds after the start from which its positions no longer count: a lost one's
     last report before the loss, a rebooted one's last airborne position before the reboot was
     noticed (a rebooted vehicle is back on the ground)."""
@@ -114,14 +122,15 @@ def _cut_times(records: Sequence[dict], t0: float) -> dict[str, float]:
     last_heard: dict[str, float] = {}
     last_airborne: dict[str, float] = {}
     for r in records:
-        if r["kind"] == "note" and r["note"].get("kind") == "rebooted" and r["t"] >= t0:
+        if r["kind"] == "note" and r["note"].get("kind") == "rebooted" and r["t"] >= t0 \
+                and r["note"]["drone"] in drones:
             drone = r["note"]["drone"]
             cut.setdefault(drone, max(last_airborne.get(drone, t0), t0) - t0)
         if r["kind"] != "event":
             continue
         ev = r["event"]
         drone = ev.get("drone")
-        if ev["type"] == "LinkLost" and r["t"] >= t0:
+        if ev["type"] == "LinkLost" and r["t"] >= t0 and drone in drones:
             cut.setdefault(drone, max(last_heard.get(drone, t0), t0) - t0)
         elif ev["type"] in ("Position", "Status"):
             last_heard[drone] = r["t"]
@@ -147,10 +156,20 @@ def _search_ends(records: Sequence[dict], t0: float, complete_t: float) -> dict[
     return ends
 
 
+def _segment(records: Sequence[dict], t0: float, head: dict) -> tuple[int, list[str]]:
+    """The plan flown from `t0` and its drones: the last re-plan before then, else the first."""
+    replans = [r["event"] for r in records if r["kind"] == "event" and r["event"]["type"] == "Replanned"
+               and r["t"] <= t0]
+    if not replans:
+        return 1, list(head["vehicles"])
+    return replans[-1]["index"], [d["id"] for d in replans[-1]["mission_map"]["drones"]]
+
+
 def flown_tracks(records: Sequence[dict], *, until_s: float | None = None) -> Flown:
     """Each drone's positions from the search's start (its last position before the start at
     t = 0) to its end (at its last waypoint when every drone was: the flight home is no part
-    of it), `until_s` seconds after the start at most. A drone lost (until it was last heard) or
+    of it), `until_s` seconds after the start at most; after re-plans, those of the last plan
+    flown from its own start (see the module doc). A drone lost (until it was last heard) or
     rebooted (until its last airborne position) stops watching, which tracks cannot say (a
     track's drone stays at its last point), so every track ends there: what is checked is the
     state at that moment, never better than the truth. Raises FleetInputError when the search
@@ -159,14 +178,15 @@ def flown_tracks(records: Sequence[dict], *, until_s: float | None = None) -> Fl
     started = _note_times(records, "search started")
     if not started:
         raise FleetInputError("the journal's search never started: nothing was flown")
-    t0 = started[0]["t"]
+    t0 = started[-1]["t"]
+    plan_index, drones = _segment(records, t0, head)
     complete = _note_times(records, "search complete")
     over = complete or _note_times(records, "aborted")
     ends = _search_ends(records, t0, over[0]["t"]) if over else {}
-    lost = _cut_times(records, t0)
+    lost = _cut_times(records, t0, set(drones))
     if lost:
         until_s = min(min(lost.values()), until_s if until_s is not None else math.inf)
-    points: dict[str, list[tuple[float, float, float]]] = {d: [] for d in head["vehicles"]}
+    points: dict[str, list[tuple[float, float, float]]] = {d: [] for d in drones}
     for r in records:
         if r["kind"] != "event" or r["event"]["type"] != "Position":
             continue
@@ -187,7 +207,7 @@ def flown_tracks(records: Sequence[dict], *, until_s: float | None = None) -> Fl
     env = head["environment"]
     floor = floor_from_rings(env["outer"], env.get("holes", []), name="journal")
     return Flown(TrackSet(floor, tracks, head.get("sensor_range_m")), t0,
-                 complete[0]["t"] - t0 if complete else None, lost)
+                 complete[0]["t"] - t0 if complete else None, lost, plan_index)
 
 
 def read_flown(path: str | Path) -> TrackSet:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import queue
+import re
 import sys
 import threading
 from pathlib import Path
@@ -17,7 +18,10 @@ from fleet.manager.live import Outcome, RunOptions, describe_contamination, run_
 from fleet.manager.preflight import PreflightLimits
 from fleet.plan_first import outdir_for_run
 from missions.geodesy import parse_origin
+from missions.upload import Target
 from planner.planning import PlanOptions
+
+_SPARE_NAME = re.compile(r"^[A-Za-z0-9_.-]+$")
 
 
 def register(subparsers) -> None:
@@ -29,6 +33,9 @@ def register(subparsers) -> None:
         "start the missions together and release each guard hold once the drones it waits for have "
         "really reached their waypoints; land or return at the end and check what was flown. "
         "Everything goes to OUTDIR/run.jsonl; started again on the same OUTDIR, it resumes the run. "
+        "When a drone of the team is lost, rebooted, low on battery or stuck, every vehicle holds, the "
+        "team deliberates and re-plans the floor (OUTDIR/replan-N/), a --spare joining when the team is "
+        "too small; without enough drones the run halts and reports what may be contaminated. "
         "Operator commands on standard input, one a line: pause, resume, abort, release DRONE. "
         "Exit 0 when the search ended and the flown tracks verify as cleared, 1 if not.",
     )
@@ -39,6 +46,11 @@ def register(subparsers) -> None:
     p.add_argument("--connect", metavar="CONNECTION", help="one link shared by all vehicles (with --sysid)")
     p.add_argument("--sysid", action="append", default=[], metavar="ID=N[,ID=N...]",
                    help="with --connect: each drone's MAVLink system id")
+    p.add_argument("--spare", action="append", default=[], metavar="[NAME=]CONNECTION",
+                   help="a spare vehicle, pre-flight checked and idle on the ground until the team needs it "
+                   "(repeat per spare; default names spare1, spare2, ...)")
+    p.add_argument("--no-replan", action="store_true",
+                   help="do not re-plan when a drone is in trouble: hold every vehicle and wait for the operator")
     p.add_argument("--end", choices=[e.value for e in EndAction], default="rtl",
                    help="what every vehicle does once the search is complete (default rtl)")
     p.add_argument("--accept-radius", type=float, default=0.3, metavar="M",
@@ -91,7 +103,20 @@ def options_from_args(args: argparse.Namespace) -> RunOptions:
     return RunOptions(end=EndAction(args.end), accept_radius_m=args.accept_radius,
                       heartbeat_timeout_s=args.heartbeat_timeout, preflight_timeout_s=args.preflight_timeout,
                       limits=PreflightLimits(min_battery_pct=args.min_battery), timeout_s=args.timeout,
-                      cell_m=args.cell, position_hz=args.position_hz)
+                      cell_m=args.cell, position_hz=args.position_hz, replan=not args.no_replan)
+
+
+def spares_from_args(args: argparse.Namespace) -> list[Target]:
+    """`--spare NAME=CONNECTION` or `--spare CONNECTION` (named spare1, spare2, ...)."""
+    out = []
+    for i, text in enumerate(args.spare, start=1):
+        name, sep, conn = text.partition("=")
+        if not sep or ":" in name:  # "tcp:127.0.0.1:5760" has no name
+            name, conn = f"spare{i}", text
+        if not _SPARE_NAME.match(name) or not conn:
+            raise FleetInputError(f"--spare {text!r}: give [NAME=]CONNECTION (NAME: letters, digits, '_', '.', '-')")
+        out.append(Target(name, conn))
+    return out
 
 
 def stdin_operator(stream=sys.stdin, show=print):
@@ -141,12 +166,13 @@ def print_outcome(outcome: Outcome, show=print) -> int:
 
 def run(args: argparse.Namespace) -> int:
     targets = targets_from_args(args)
+    spares = spares_from_args(args)
     options = options_from_args(args)
     args.outdir = plan_first(args, show=lambda line: print(line, flush=True))
     console = Console(sys.stdout) if args.console else None
     show = console.log if console else (lambda line: print(line, flush=True))
     outcome = run_search(args.outdir, targets, options, operator=stdin_operator(show=show), show=show,
-                         view=console.draw if console else None)
+                         view=console.draw if console else None, spares=spares)
     if console:
         console.close()
     return print_outcome(outcome)

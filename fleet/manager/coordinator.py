@@ -7,13 +7,22 @@ clock in seconds that keeps running across restarts (the driver uses wall time),
 coordinator fed the journal's events again reaches the same state (`fleet.journal`).
 
 Run phases:
-    STARTING  --every drone READY at its waypoint 0-->  SEARCHING  (t = 0 of the search)
-    SEARCHING --every drone reached its last waypoint-->  FINISHING --all landed--> DONE
-    SEARCHING <--pause / resume-->  PAUSED
-    SEARCHING --trouble the replanner does not resolve-->  HALTED  (every vehicle holds)
-    HALTED    --resume-->  SEARCHING;   any phase --abort-->  ABORTED
-Each drone: IDLE -> GUIDED -> ARMING -> CLIMBING -> STAGING (GoTo waypoint 0) -> READY ->
-STARTING (SetCurrent first item, AUTO) -> FLYING -> FINISHED -> ENDING -> LANDED.
+    STARTING   --every drone READY at its waypoint 0-->  SEARCHING  (t = 0 of the search)
+    SEARCHING  --every drone reached its last waypoint-->  FINISHING --all landed--> DONE
+    SEARCHING  <--pause / resume-->  PAUSED
+    SEARCHING  --trouble, re-planning on-->  REPLANNING  (every vehicle holds)
+    REPLANNING --Replanned-->  RESTAGING --every team drone READY at its new waypoint 0-->
+               SEARCHING (a new segment: t = 0 of the new plan)
+    REPLANNING --ReplanFailed-->  HALTED;  SEARCHING --trouble, re-planning off--> HALTED
+    HALTED     --resume-->  SEARCHING;   any phase --abort-->  ABORTED
+Each drone: IDLE -> GUIDED -> ARMING -> CLIMBING -> STAGING (GoTo its transit corners, then
+waypoint 0) -> READY -> STARTING (SetCurrent first item, AUTO) -> FLYING -> FINISHED ->
+ENDING -> LANDED. A spare stays IDLE on the ground until a `Replanned` gives it a mission.
+
+Re-planning happens outside: in REPLANNING, `replan_need()` says what the driver must plan
+for (the team still able to fly, the spares, where they are); the driver answers with a
+`Replanned` (the new missions are on the vehicles) or a `ReplanFailed` event. The drones of
+the new plan are the team ("active"); the others (lost, in trouble, not needed) are left out.
 
 A plan waypoint k of drone D counts as reached only on evidence from the vehicle: its
 MISSION_ITEM_REACHED for `reach_seq[k]`, a position within `accept_radius_m` while it flies
@@ -30,11 +39,11 @@ import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
 from enum import Enum
-from typing import Protocol
 
 from fleet.manager.events import (
     Arm, Command, CommandDone, Event, GoTo, ItemReached, LinkLost, LinkRegained, MissionCurrent,
-    Note, Operator, OperatorAction, Position, SetCurrent, SetMode, Status, Takeoff, Trouble, TroubleKind,
+    Note, Operator, OperatorAction, Position, ReplanFailed, Replanned, SetCurrent, SetMode, Status, Takeoff,
+    Trouble, TroubleKind,
 )
 from missions.mission_map import DroneMap, Hold, MissionMap
 
@@ -42,6 +51,8 @@ from missions.mission_map import DroneMap, Hold, MissionMap
 class RunPhase(str, Enum):
     STARTING = "starting"
     SEARCHING = "searching"
+    REPLANNING = "replanning"
+    RESTAGING = "restaging"
     PAUSED = "paused"
     HALTED = "halted"
     FINISHING = "finishing"
@@ -82,21 +93,28 @@ class RunConfig:
     first_seq: int = 1             # the mission's first flown item (1: ArduPilot, item 0 is home)
 
 
-class Replanner(Protocol):
-    """Where re-planning plugs in (the deliberation protocol): called on every trouble during
-    the search; returns True if it resolved it (and issued what it needed through the
-    coordinator), False to let the coordinator halt and wait for the operator."""
+@dataclass(frozen=True)
+class ReplanNeed:
+    """What re-planning number `serial` must plan for: plan `index`, the drones able to go on
+    (`team`, airborne, no trouble) and the `spares` on the ground, each with its position."""
 
-    def replan(self, trouble: Trouble, coordinator: "RunCoordinator", now: float) -> bool: ...
+    serial: int
+    index: int
+    troubles: tuple[Trouble, ...]
+    team: Mapping[str, tuple[float, float]]
+    spares: Mapping[str, tuple[float, float]]
 
 
 class _Drone:
     """Mutable per-drone record."""
 
-    def __init__(self, entry: DroneMap, waypoints: Sequence[tuple[float, float]]):
+    def __init__(self, entry: DroneMap, waypoints: Sequence[tuple[float, float]], *, spare: bool = False):
         self.id = entry.drone
         self.map = entry
         self.waypoints = tuple(waypoints)
+        self.spare = spare                       # on the ground, no mission yet
+        self.active = not spare                  # in the plan being flown
+        self.route: list[tuple[float, float]] = []  # transit corners still to fly before waypoint 0
         self.phase = DronePhase.IDLE
         self.position: Position | None = None
         self.status: Status | None = None
@@ -145,12 +163,18 @@ class DroneView:
 
 class RunCoordinator:
     def __init__(self, mission_map: MissionMap, waypoints: Mapping[str, Sequence[tuple[float, float]]],
-                 config: RunConfig, *, replanner: Replanner | None = None):
+                 config: RunConfig, *, spares: Sequence[str] = (), replan: bool = False):
         self.config = config
         self.mission_map = mission_map
-        self.replanner = replanner
+        self.replan = replan
         self.phase = RunPhase.STARTING
         self.drones = {e.drone: _Drone(e, waypoints[e.drone]) for e in mission_map.drones}
+        for s in spares:
+            self.drones[s] = _Drone(DroneMap(s, 0, (), (), 0, "", ""), (), spare=True)
+        self.plan_index = 1
+        self.replan_serial = 0
+        self.replan_troubles: list[Trouble] = []
+        self.segment_started_s: float | None = None
         self.search_started_s: float | None = None
         self.search_cleared_s: float | None = None
         self.halt: Trouble | None = None
@@ -198,8 +222,9 @@ class RunCoordinator:
     # --- input ------------------------------------------------------------------------------
 
     def handle(self, event: Event, now: float) -> None:
-        if isinstance(event, Operator):
-            return self._on_operator(event, now)
+        run_handler = _RUN_HANDLERS.get(type(event))
+        if run_handler is not None:
+            return run_handler(self, event, now)
         d = self.drones.get(event.drone)
         if d is None:
             return
@@ -214,9 +239,14 @@ class RunCoordinator:
             d.phase = DronePhase.STAGING
             d.failures = 0
             self._goto_start(d, now)
+        elif d.phase is DronePhase.STAGING and d.route \
+                and math.dist(xy, d.route[0]) <= max(self.config.accept_radius_m, 0.5):
+            d.route.pop(0)
+            self._goto_start(d, now)
         # not `elif`: a drone that climbed over its waypoint 0 is ready on this very report (positions
         # come only when they change, so none may follow)
-        if d.phase is DronePhase.STAGING and self._near(d, 0) and abs(ev.alt_m - self.config.altitude_m) < 0.5:
+        if d.phase is DronePhase.STAGING and not d.route and self._near(d, 0) \
+                and abs(ev.alt_m - self.config.altitude_m) < 0.5:
             d.phase = DronePhase.READY
             d.goto_due = None
             self._note("ready", d.id, "at waypoint 0")
@@ -230,15 +260,17 @@ class RunCoordinator:
         d.seen_armed |= ev.armed
         # Disarmed after it was seen armed: a reboot. A status from before arming can still
         # arrive late (1 Hz heartbeats), and is no evidence of anything.
-        if d.phase in (DronePhase.STARTING, DronePhase.FLYING) and not ev.armed and d.seen_armed \
-                and self.phase in (RunPhase.SEARCHING, RunPhase.PAUSED, RunPhase.HALTED):
+        restaging = self.phase is RunPhase.RESTAGING and d.phase in (DronePhase.STAGING, DronePhase.READY)
+        if (d.phase in (DronePhase.STARTING, DronePhase.FLYING) or restaging) and not ev.armed and d.seen_armed \
+                and self.phase in (RunPhase.SEARCHING, RunPhase.PAUSED, RunPhase.HALTED, RunPhase.REPLANNING,
+                                   RunPhase.RESTAGING):
             self._trouble(d, TroubleKind.REBOOTED, now, f"disarmed in {ev.mode}")
         if ev.battery_pct is not None and ev.battery_pct < self.config.low_battery_pct and ev.armed:
             self._trouble(d, TroubleKind.LOW_BATTERY, now, f"{ev.battery_pct}%")
         if d.phase is DronePhase.ENDING and not ev.armed:
             d.phase = DronePhase.LANDED
             self._note("landed", d.id)
-            if self.phase is RunPhase.FINISHING and all(x.phase is DronePhase.LANDED for x in self._live()):
+            if self.phase is RunPhase.FINISHING and not any(x.phase is DronePhase.ENDING for x in self._live()):
                 self.phase = RunPhase.DONE
                 self._note("done")
 
@@ -272,6 +304,9 @@ class RunCoordinator:
         cmd = self._pending.pop(ev.command_id, None)
         if cmd is None:
             return
+        if self.phase is RunPhase.REPLANNING:  # every vehicle holds: no start-up step goes on
+            d.releasing = None
+            return
         if not ev.ok:
             self._on_refused(d, cmd, ev, now)
             return
@@ -302,13 +337,46 @@ class RunCoordinator:
             d.release_after = now + self.config.retry_s
             return
         d.failures += 1
-        if self.phase is RunPhase.STARTING and d.failures > self.config.max_start_retries:
+        if self.phase in (RunPhase.STARTING, RunPhase.RESTAGING) and d.failures > self.config.max_start_retries:
             self._abort(now, f"{d.id}: {type(cmd).__name__} failed {d.failures} times ({ev.detail})")
             return
         if isinstance(cmd, Takeoff) and d.phase is DronePhase.CLIMBING and not d.airborne:
             d.phase = DronePhase.ARMING  # it may have disarmed itself on the ground meanwhile
             cmd = Arm(d.id)
         d.retry = (now + self.config.retry_s, cmd)
+
+    def _on_replanned(self, ev: Replanned, now: float) -> None:
+        if self.phase is not RunPhase.REPLANNING or ev.serial != self.replan_serial:
+            self._note("replan ignored", None, f"plan {ev.index} answers replan {ev.serial}, not the current one")
+            return
+        self.mission_map = ev.mission_map
+        self.plan_index = ev.index
+        team = {e.drone: e for e in ev.mission_map.drones}
+        for d in self.drones.values():
+            if d.id not in team:
+                if d.active and TroubleKind.LOW_BATTERY in d.troubles and not d.lost and d.airborne:
+                    self._end_flight(d)  # it goes home now
+                d.active = False
+                continue
+            d.map, d.waypoints, d.route = team[d.id], tuple(ev.waypoints[d.id]), list(ev.routes[d.id])
+            d.reached, d.released, d.releasing, d.following = {}, set(), None, False
+            d.current_seq = None
+            d.failures, d.retry, d.release_after, d.moved_at, d.anchor = 0, None, float("-inf"), None, None
+            d.active = True
+            self._send(SetMode(d.id, "GUIDED"))
+            if d.spare:  # joins: the start-up chain from the ground
+                d.spare = False
+                d.phase = DronePhase.GUIDED
+            else:
+                d.phase = DronePhase.STAGING
+                d.goto_due = now
+        self.phase = RunPhase.RESTAGING
+        self._note("replanned", None, f"plan {ev.index} ({ev.plan_file}): " + ", ".join(sorted(team)))
+
+    def _on_replan_failed(self, ev: ReplanFailed, now: float) -> None:
+        if self.phase is not RunPhase.REPLANNING or ev.serial != self.replan_serial:
+            return
+        self._halt(self.replan_troubles[-1], ev.reason)
 
     def _on_operator(self, ev: Operator, now: float) -> None:
         self._note(f"operator {ev.action.value}", ev.drone)
@@ -321,7 +389,7 @@ class RunCoordinator:
         elif ev.action is OperatorAction.RESUME and self.phase in (RunPhase.PAUSED, RunPhase.HALTED):
             self.phase = self._phase_before_pause if self.phase is RunPhase.PAUSED else RunPhase.SEARCHING
             self.halt = None
-            for d in self._live():
+            for d in self._team():
                 if d.phase in (DronePhase.FLYING, DronePhase.FINISHED, DronePhase.STARTING):
                     self._send(SetMode(d.id, "AUTO"))
                 elif d.phase is DronePhase.STAGING:
@@ -344,8 +412,12 @@ class RunCoordinator:
     def _live(self) -> list[_Drone]:
         return [d for d in self.drones.values() if not d.lost]
 
+    def _team(self) -> list[_Drone]:
+        """The live drones of the plan being flown."""
+        return [d for d in self._live() if d.active]
+
     def _goto_start(self, d: _Drone, now: float) -> None:
-        x, y = d.waypoints[0]
+        x, y = d.route[0] if d.route else d.waypoints[0]
         self._send(GoTo(d.id, x, y, self.config.altitude_m))
         d.goto_due = now + self.config.goto_resend_s
 
@@ -371,20 +443,50 @@ class RunCoordinator:
         d.troubles.add(kind)
         trouble = Trouble(d.id, kind, now, detail)
         self._notes.append(trouble)
+        if not d.active:  # a spare on the ground, or a drone already left out: no plan needs it
+            return
         if self.phase is RunPhase.STARTING:
             self._abort(now, f"{d.id} {kind.value} before the search started")
-        elif self.phase in (RunPhase.SEARCHING, RunPhase.PAUSED):
-            if self.replanner is None or not self.replanner.replan(trouble, self, now):
-                self.phase = RunPhase.HALTED
-                self.halt = trouble
-                self._note("halted", d.id, f"{kind.value}: every vehicle holds; waiting for the operator")
+        elif self.phase in (RunPhase.SEARCHING, RunPhase.PAUSED, RunPhase.RESTAGING, RunPhase.REPLANNING):
+            if self.replan:
+                self.phase = RunPhase.REPLANNING
+                self.replan_serial += 1
+                self.replan_troubles.append(trouble)
+                self._note("replanning", d.id, f"{kind.value}: every vehicle holds while the team deliberates")
                 self._hold_all()
+            else:
+                self._halt(trouble, kind.value)
+
+    def _halt(self, trouble: Trouble, why: str) -> None:
+        self.phase = RunPhase.HALTED
+        self.halt = trouble
+        self._note("halted", trouble.drone, f"{why}: every vehicle holds; waiting for the operator")
+        self._hold_all()
+
+    def replan_need(self) -> ReplanNeed | None:
+        """In REPLANNING: what to plan for (None otherwise)."""
+        if self.phase is not RunPhase.REPLANNING:
+            return None
+
+        def xy(d: _Drone) -> tuple[float, float]:
+            return (d.position.x_m, d.position.y_m)
+
+        able = [d for d in self._live() if not d.troubles and d.position is not None]
+        return ReplanNeed(self.replan_serial, self.plan_index + 1, tuple(self.replan_troubles),
+                          {d.id: xy(d) for d in able if not d.spare and d.airborne},
+                          {d.id: xy(d) for d in able if d.spare})
 
     def _hold_all(self) -> None:
         for d in self._live():
             d.goto_due = None
-            if d.phase in (DronePhase.STARTING, DronePhase.FLYING, DronePhase.FINISHED, DronePhase.STAGING):
+            d.retry = None
+            if d.phase in (DronePhase.STARTING, DronePhase.FLYING, DronePhase.FINISHED, DronePhase.STAGING,
+                           DronePhase.CLIMBING, DronePhase.READY):
                 self._send(SetMode(d.id, "LOITER"))
+
+    def _end_flight(self, d: _Drone) -> None:
+        self._send(SetMode(d.id, "LAND" if self.config.end is EndAction.LAND else "RTL"))
+        d.phase = DronePhase.ENDING
 
     def _abort(self, now: float, why: str) -> None:
         if self.phase in (RunPhase.ABORTED, RunPhase.DONE):
@@ -399,7 +501,8 @@ class RunCoordinator:
                 d.phase = DronePhase.ENDING
 
     def _check_cleared(self, now: float) -> None:
-        if self.phase is not RunPhase.SEARCHING or any(d.phase is not DronePhase.FINISHED for d in self.drones.values()):
+        team = [d for d in self.drones.values() if d.active]
+        if self.phase is not RunPhase.SEARCHING or any(d.phase is not DronePhase.FINISHED for d in team):
             return
         self.search_cleared_s = now
         self._note("search complete", None, f"{now - self.search_started_s:.1f} s after the start")
@@ -407,10 +510,12 @@ class RunCoordinator:
         if self.config.end is EndAction.HOLD:
             self.phase = RunPhase.DONE
             return
-        mode = "LAND" if self.config.end is EndAction.LAND else "RTL"
-        for d in self._live():
-            self._send(SetMode(d.id, mode))
-            d.phase = DronePhase.ENDING
+        for d in self._live():  # the team and whoever else is still up (left out, not needed)
+            if d.phase not in (DronePhase.IDLE, DronePhase.LANDED, DronePhase.ENDING) \
+                    and TroubleKind.REBOOTED not in d.troubles:
+                self._end_flight(d)
+        if not any(d.phase is DronePhase.ENDING for d in self._live()):
+            self.phase = RunPhase.DONE
 
     # --- time -------------------------------------------------------------------------------
 
@@ -418,8 +523,9 @@ class RunCoordinator:
         if not self._started:
             self._started = True
             for d in self.drones.values():
-                d.phase = DronePhase.GUIDED
-                self._send(SetMode(d.id, "GUIDED"))
+                if not d.spare:
+                    d.phase = DronePhase.GUIDED
+                    self._send(SetMode(d.id, "GUIDED"))
         for d in self._live():
             if d.retry is not None and now >= d.retry[0]:
                 _, cmd = d.retry
@@ -427,12 +533,13 @@ class RunCoordinator:
                 if not (isinstance(cmd, Takeoff) and d.airborne):  # a resent take-off is refused once flying
                     self._send(cmd)
             if d.goto_due is not None and now >= d.goto_due and d.phase is DronePhase.STAGING \
-                    and self.phase is RunPhase.STARTING:
+                    and self.phase in (RunPhase.STARTING, RunPhase.RESTAGING):
                 self._goto_start(d, now)
-        if self.phase is RunPhase.STARTING and all(d.phase is DronePhase.READY for d in self.drones.values()):
+        if self.phase in (RunPhase.STARTING, RunPhase.RESTAGING) \
+                and all(d.phase is DronePhase.READY for d in self.drones.values() if d.active):
             self._start_search(now)
         if self.phase is RunPhase.SEARCHING:
-            for d in self._live():
+            for d in self._team():
                 if now >= d.release_after:
                     d.release_after = float("-inf")  # a deadline only: decisions read the same
                 hold = d.hold
@@ -447,9 +554,13 @@ class RunCoordinator:
 
     def _start_search(self, now: float) -> None:
         self.phase = RunPhase.SEARCHING
-        self.search_started_s = now
-        self._note("search started")
+        if self.search_started_s is None:
+            self.search_started_s = now
+        self.segment_started_s = now
+        self._note("search started", None, "" if self.plan_index == 1 else f"plan {self.plan_index}")
         for d in self.drones.values():
+            if not d.active:
+                continue
             d.phase = DronePhase.STARTING
             d.reached[0] = now  # every drone is at its waypoint 0 at t = 0 (the plan's semantics)
             self._send(SetCurrent(d.id, self.config.first_seq))
@@ -465,7 +576,7 @@ class RunCoordinator:
                 times.append(d.release_after)
             if d.goto_due is not None:
                 times.append(d.goto_due)
-            if self.phase is RunPhase.SEARCHING and d.phase is DronePhase.FLYING and d.moved_at is not None \
+            if self.phase is RunPhase.SEARCHING and d.active and d.phase is DronePhase.FLYING and d.moved_at is not None \
                     and d.hold is None and TroubleKind.STUCK not in d.troubles:
                 times.append(d.moved_at + self.config.stuck_after_s)
         return min(times, default=None)
@@ -479,4 +590,9 @@ _HANDLERS = {
     LinkLost: RunCoordinator._on_link_lost,
     LinkRegained: RunCoordinator._on_link_regained,
     CommandDone: RunCoordinator._on_command_done,
+}
+_RUN_HANDLERS = {
+    Operator: RunCoordinator._on_operator,
+    Replanned: RunCoordinator._on_replanned,
+    ReplanFailed: RunCoordinator._on_replan_failed,
 }

@@ -1,14 +1,17 @@
 """What the `RunCoordinator` consumes (events) and produces (commands), as frozen dataclasses.
 
 Events come from vehicle telemetry (converted by the driver, positions already in the plan's
-local metres), from the driver's command execution (`CommandDone`) and from the operator.
-Every event and command has `to_json()` so that the journal can record it as it happens.
+local metres), from the driver's command execution (`CommandDone`), from the operator, and
+from the driver's re-planning (`Replanned` or `ReplanFailed`). Every event and command has `to_json()` so that the journal can record it as it happens.
 """
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, fields
 from enum import Enum
+
+from missions.mission_map import MissionMap, mission_map_from_json
 
 
 class _Json:
@@ -93,7 +96,48 @@ class Operator(_Json):
     drone: str | None = None
 
 
-Event = Position | Status | ItemReached | MissionCurrent | LinkLost | LinkRegained | CommandDone | Operator
+Point = tuple[float, float]
+
+
+@dataclass(frozen=True)
+class Replanned:
+    """The team has a new plan (number `index`, file `plan_file` relative to OUTDIR) whose
+    missions the vehicles named in `mission_map` now hold; each flies `routes[drone]` (transit
+    corners, plan-local metres) to its new waypoint 0 first. `serial`: the replan it answers."""
+
+    serial: int
+    index: int
+    plan_file: str
+    mission_map: MissionMap
+    waypoints: Mapping[str, tuple[Point, ...]]
+    routes: Mapping[str, tuple[Point, ...]]
+
+    def to_json(self) -> dict:
+        return {"type": "Replanned", "serial": self.serial, "index": self.index, "plan_file": self.plan_file,
+                "mission_map": self.mission_map.to_json(),
+                "waypoints": {d: [list(p) for p in w] for d, w in self.waypoints.items()},
+                "routes": {d: [list(p) for p in r] for d, r in self.routes.items()}}
+
+    @classmethod
+    def from_json(cls, data: dict) -> "Replanned":
+        def points(m: dict) -> dict[str, tuple[Point, ...]]:
+            return {d: tuple((float(x), float(y)) for x, y in pts) for d, pts in m.items()}
+        return cls(int(data["serial"]), int(data["index"]), str(data["plan_file"]),
+                   mission_map_from_json(data["mission_map"], "journal"), points(data["waypoints"]),
+                   points(data["routes"]))
+
+
+@dataclass(frozen=True)
+class ReplanFailed(_Json):
+    """No new plan for replan `serial` (the team is too small and no spare is left, or an
+    upload failed): the run halts."""
+
+    serial: int
+    reason: str
+
+
+Event = (Position | Status | ItemReached | MissionCurrent | LinkLost | LinkRegained | CommandDone | Operator
+         | Replanned | ReplanFailed)
 
 
 # --- commands -------------------------------------------------------------------------------
@@ -168,11 +212,13 @@ class Note(_Json):
 
 
 EVENT_TYPES = {cls.__name__: cls for cls in (Position, Status, ItemReached, MissionCurrent, LinkLost,
-                                              LinkRegained, CommandDone, Operator)}
+                                              LinkRegained, CommandDone, Operator, ReplanFailed)}
 
 
 def event_from_json(data: dict) -> Event:
     """The event a journal line's `event` holds."""
+    if data["type"] == "Replanned":
+        return Replanned.from_json(data)
     d = dict(data)
     cls = EVENT_TYPES[d.pop("type")]
     if cls is Operator:

@@ -9,8 +9,12 @@ missions (`missions.upload`), then the coordinator drives the run; every event, 
 and decision goes to OUTDIR/run.jsonl. Started on an OUTDIR whose journal holds an unfinished
 run, it resumes it instead: no checks or upload, the journal is replayed into the coordinator
 and the commands that were in flight are sent again (a hold release the vehicle already
-carried out is not). When the run halts (a trouble nothing resolved), the contamination left
-is computed from the journal (`halt_report`) and shown; the run then waits for the operator.
+carried out is not). When a drone of the team is in trouble, every vehicle holds and the run
+re-plans (`replanning.ReplanJob`: a fresh plan of the floor in a worker thread, the team's live
+deliberation journaled message by message, OUTDIR/replan-N/ written, its missions uploaded),
+spare vehicles (pre-flight checked, idle on the ground) joining when the team is too small.
+When the run halts (no re-planning, or none possible), the contamination left is computed from
+the journal (`halt_report`) and shown; the run then waits for the operator.
 """
 
 from __future__ import annotations
@@ -19,17 +23,19 @@ import math
 import selectors
 import time
 from collections.abc import Callable, Sequence
+from concurrent.futures import ThreadPoolExecutor
 from contextlib import ExitStack
 from dataclasses import dataclass
 from pathlib import Path
 
 from fleet.errors import FleetInputError, PreflightRefused, RunFailed
 from fleet.journal import FILENAME, FORMAT, Journal, flown_tracks, read_journal, replay
-from fleet.manager.coordinator import EndAction, Replanner, RunConfig, RunCoordinator, RunPhase
+from fleet.manager.coordinator import EndAction, RunConfig, RunCoordinator, RunPhase
 from fleet.manager.events import (
     Arm, Command, CommandDone, Event, GoTo, ItemReached, LinkLost, LinkRegained, MissionCurrent,
-    Note, Operator, OperatorAction, Position, SetCurrent, SetMode, Status, Takeoff, Trouble,
+    Note, Operator, OperatorAction, Position, Replanned, SetCurrent, SetMode, Status, Takeoff, Trouble,
 )
+from fleet.manager.replanning import ReplanContext, ReplanJob
 from fleet.manager.preflight import PreflightLimits, format_refusal, preflight_problems
 from mavlink_io.client import GroundSession
 from mavlink_io.codec import Message, mavlink
@@ -66,6 +72,8 @@ class RunOptions:
     land_timeout_s: float = 120.0    # after the end or an abort, wait this long for touchdown
     position_hz: float = 10.0        # GLOBAL_POSITION_INT rate asked of every vehicle (0: leave it)
     cell_m: float | None = None      # raster cell of the journal checks (None: from the floor)
+    replan: bool = True              # re-plan when a drone of the team is in trouble (else halt)
+    replan_time_limit_s: float = 30.0
 
 
 @dataclass(frozen=True)
@@ -342,12 +350,15 @@ def _describe(item: Note | Trouble, since: float | None, now: float) -> str:
     return f"{t}  {who}{item.what}" + (f": {item.detail}" if item.detail else "")
 
 
-def _header(plan: Plan, mission_map: MissionMap, fleet: Fleet, options: RunOptions, outdir: Path) -> dict:
+def _header(plan: Plan, mission_map: MissionMap, fleet: Fleet, options: RunOptions, outdir: Path,
+            spares: Sequence[Target]) -> dict:
+    spare_ids = {s.drone for s in spares}
     return dict(format=FORMAT, plan=str(outdir / "plan.json"), environment=plan.environment.to_json(),
                 sensor_range_m=plan.sensor_range_m, origin=mission_map.origin.to_json(),
                 altitude_m=mission_map.altitude_m,
                 vehicles={t.drone: {"connection": t.connection, "sysid": fleet.sysids.get(t.drone)}
-                          for t in fleet.targets},
+                          for t in fleet.targets if t.drone not in spare_ids},
+                spares={s.drone: {"connection": s.connection, "sysid": fleet.sysids.get(s.drone)} for s in spares},
                 config={"end": options.end.value, "accept_radius_m": options.accept_radius_m})
 
 
@@ -357,14 +368,18 @@ def run_search(outdir: str | Path, targets: Sequence[Target], options: RunOption
                view: Callable[[RunCoordinator, Fleet, float], None] | None = None,
                clock: Callable[[], float] = time.time,
                session: Callable[..., GroundSession] = GroundSession,
-               replanner: Replanner | None = None) -> Outcome:
-    """Flies the search of OUTDIR (plan.json and missions/) with `targets`; see the module doc.
-    `replanner` (the deliberation protocol's seat) is asked first whenever a drone is in
-    trouble during the search; without one, or when it cannot help, the run halts."""
+               spares: Sequence[Target] = ()) -> Outcome:
+    """Flies the search of OUTDIR (plan.json and missions/) with `targets`, `spares` idle on
+    the ground until the team needs them; see the module doc."""
     outdir = Path(outdir)
     plan = read_plan(outdir / "plan.json")
     mission_map, _ = load_missions(outdir)
     check_targets(mission_map, targets)
+    taken = {t.drone for t in targets}
+    for s in spares:
+        if s.drone in taken:
+            raise FleetInputError(f"spare {s.drone!r}: that name is already a drone or another spare")
+        taken.add(s.drone)
     missing = {d.id for d in plan.drones} ^ {d.drone for d in mission_map.drones}
     if missing:
         raise FleetInputError(f"{outdir}: plan.json and the missions name different drones ({', '.join(sorted(missing))})")
@@ -375,13 +390,13 @@ def run_search(outdir: str | Path, targets: Sequence[Target], options: RunOption
     config = RunConfig(altitude_m=mission_map.altitude_m, accept_radius_m=options.accept_radius_m,
                        end=options.end, stuck_after_s=options.stuck_after_s, low_battery_pct=options.low_battery_pct,
                        first_seq=1 if mission_map.firmware.has_home_item else 0)
-    coord = RunCoordinator(mission_map, waypoints, config, replanner=replanner)
+    coord = RunCoordinator(mission_map, waypoints, config, spares=[s.drone for s in spares], replan=options.replan)
     if records is not None:
         replay(records, coord)
         if coord.finished:
             raise FleetInputError(f"{journal_path}: this run already ended ({coord.phase.value}); "
                                   "move the journal away to fly the plan again")
-    fleet = Fleet(targets, link_timeout_s=options.link_timeout_s, session=session)
+    fleet = Fleet([*targets, *spares], link_timeout_s=options.link_timeout_s, session=session)
     try:
         missing_hb = fleet.discover(options.heartbeat_timeout_s)
         if missing_hb:
@@ -401,15 +416,18 @@ def run_search(outdir: str | Path, targets: Sequence[Target], options: RunOption
                 gcs.link.add(CommandSender((fleet.sysids[t.drone], 1), MavCmd.SET_MESSAGE_INTERVAL,
                                            (33, 1e6 / options.position_hz), own_sysid=gcs.sysid))
         if records is None:
-            _preflight(fleet, plan, mission_map, frame, options, show)
-            uploaded = _upload(outdir, fleet, show)
+            _preflight(fleet, plan, mission_map, frame, options, show, spares=[s.drone for s in spares])
+            uploaded = _upload(outdir, fleet, [t.drone for t in targets], show)
         with Journal(journal_path) as journal:
             if records is None:
-                journal.write("run", clock(), **_header(plan, mission_map, fleet, options, outdir))
+                journal.write("run", clock(), **_header(plan, mission_map, fleet, options, outdir, spares))
                 journal.write("info", clock(), what="upload",
                               results=[{"drone": r.drone, "ok": r.ok, "detail": r.detail} for r in uploaded])
+            context = ReplanContext(plan, mission_map, outdir,
+                                    lambda folder, drones: _upload(folder, fleet, drones, show, check=False),
+                                    options.replan_time_limit_s)
             return _drive(coord, fleet, journal, frame, options, operator=operator, show=show, view=view,
-                          clock=clock, resumed=records is not None)
+                          clock=clock, resumed=records is not None, context=context)
     finally:
         fleet.close()
 
@@ -428,26 +446,29 @@ def _observed(fleet: Fleet) -> list[Event]:
 
 
 def _preflight(fleet: Fleet, plan: Plan, mission_map: MissionMap, frame: LocalFrame, options: RunOptions,
-               show: Callable[[str], None]) -> None:
-    """Keeps checking every vehicle (asking for HOME_POSITION while it is unknown) until all
-    pass; `PreflightRefused` with the report when `preflight_timeout_s` runs out."""
+               show: Callable[[str], None], *, spares: Sequence[str] = ()) -> None:
+    """Keeps checking every vehicle, spares too (asking for HOME_POSITION while it is unknown)
+    until all pass; `PreflightRefused` with the report when `preflight_timeout_s` runs out. A
+    spare's distance is checked against the floor's centre (it has no start yet)."""
     end = time.monotonic() + options.preflight_timeout_s
     asked: dict[str, float] = {}
+    centre = plan.environment.polygon.centroid
+    starts = {d.id: (d.waypoints[0].x, d.waypoints[0].y) for d in plan.drones}
+    starts.update({s: (centre.x, centre.y) for s in spares})
     while True:
         problems = {}
-        for d in plan.drones:
-            state = fleet.state(d.id)
+        for drone, start_xy in starts.items():
+            state = fleet.state(drone)
             xy = None
             if state is not None and state.lat_deg is not None:
                 x, y = frame.to_local(state.lon_deg, state.lat_deg)
                 xy = (float(x), float(y))
-            problems[d.id] = preflight_problems(state, firmware=mission_map.firmware,
-                                                start_xy=(d.waypoints[0].x, d.waypoints[0].y),
-                                                position_xy=xy, limits=options.limits)
-            if state is not None and state.home_lat_deg is None and time.monotonic() >= asked.get(d.id, 0.0):
-                asked[d.id] = time.monotonic() + 1.0
-                gcs = fleet.session(d.id)
-                gcs.link.add(CommandSender((fleet.sysids[d.id], 1), MavCmd.REQUEST_MESSAGE, (242,),
+            problems[drone] = preflight_problems(state, firmware=mission_map.firmware, start_xy=start_xy,
+                                                 position_xy=xy, limits=options.limits)
+            if state is not None and state.home_lat_deg is None and time.monotonic() >= asked.get(drone, 0.0):
+                asked[drone] = time.monotonic() + 1.0
+                gcs = fleet.session(drone)
+                gcs.link.add(CommandSender((fleet.sysids[drone], 1), MavCmd.REQUEST_MESSAGE, (242,),
                                            own_sysid=gcs.sysid, retries=0))
         if not any(problems.values()):
             show(f"pre-flight checks passed for all {len(problems)} vehicles")
@@ -460,13 +481,19 @@ def _preflight(fleet: Fleet, plan: Plan, mission_map: MissionMap, frame: LocalFr
                 gcs.link.remove(m)
 
 
-def _upload(outdir: Path, fleet: Fleet, show: Callable[[str], None]) -> list[VehicleResult]:
-    targets = [Target(t.drone, t.connection, fleet.sysids[t.drone]) for t in fleet.targets]
+def _upload(outdir: Path, fleet: Fleet, drones: Sequence[str], show: Callable[[str], None], *,
+            check: bool = True) -> list[VehicleResult]:
+    """Uploads OUTDIR's missions to `drones`. `check`: before the run, a failure or a vehicle
+    silent afterwards is `RunFailed`; during it (a re-plan) the results are returned and the
+    link events of the gap are left to the caller (`_silent_after_upload`)."""
+    targets = [Target(t.drone, t.connection, fleet.sysids[t.drone]) for t in fleet.targets if t.drone in drones]
 
     def report(r: VehicleResult) -> None:
         show(f"{r.drone}: upload {'OK' if r.ok else 'FAILED'}: {r.detail}")
 
     results = upload_missions(outdir, targets, session=lambda conn: _Borrowed(fleet.sessions[conn]), report=report)
+    if not check:
+        return results
     failed = [r.drone for r in results if not r.ok]
     if failed:
         raise RunFailed(f"upload failed for {', '.join(failed)}: the fleet does not hold this plan; nothing was flown")
@@ -483,9 +510,31 @@ def _upload(outdir: Path, fleet: Fleet, show: Callable[[str], None]) -> list[Veh
     return results
 
 
+def _silent_after_upload(fleet: Fleet, coord: RunCoordinator) -> list[Event]:
+    """After an upload mid-run: catch up on the links, forget the heartbeat gaps the blocking
+    transfer caused, and report as lost every drone still silent."""
+    end = time.monotonic() + 0.5
+    while time.monotonic() < end:
+        fleet.step(0.05)
+    for gcs in fleet.sessions.values():
+        gcs.events()
+    return [LinkLost(d) for d, x in coord.drones.items() if not x.lost and not fleet.alive(d)]
+
+
 def _drive(coord: RunCoordinator, fleet: Fleet, journal: Journal, frame: LocalFrame, options: RunOptions, *,
-           operator, show, view, clock, resumed: bool) -> Outcome:
+           operator, show, view, clock, resumed: bool, context: ReplanContext) -> Outcome:
+    with ThreadPoolExecutor(max_workers=1, thread_name_prefix="replan") as pool:
+        try:
+            return _drive_loop(coord, fleet, journal, frame, options, operator=operator, show=show, view=view,
+                               clock=clock, resumed=resumed, context=context, pool=pool)
+        finally:
+            pool.shutdown(wait=False, cancel_futures=True)
+
+
+def _drive_loop(coord: RunCoordinator, fleet: Fleet, journal: Journal, frame: LocalFrame, options: RunOptions, *,
+                operator, show, view, clock, resumed: bool, context: ReplanContext, pool) -> Outcome:
     executor = Executor(fleet, frame)
+    job: ReplanJob | None = None
     started = time.monotonic()
     ending_since: float | None = None
 
@@ -536,6 +585,18 @@ def _drive(coord: RunCoordinator, fleet: Fleet, journal: Journal, frame: LocalFr
             if time.monotonic() - ending_since > options.land_timeout_s:
                 show(f"gave up waiting {options.land_timeout_s:g} s for the vehicles to land")
                 break
+        need = coord.replan_need()
+        if need is None:
+            job = None
+        elif job is None or job.need.serial != need.serial:
+            job = ReplanJob(need, context, pool)
+        if job is not None and (answer := job.step(clock(), journal.write, show)) is not None:
+            job = None
+            handle(answer)
+            if isinstance(answer, Replanned):
+                for ev in _silent_after_upload(fleet, coord):
+                    handle(ev)
+            now = clock()
         cmds = coord.poll(now)
         notes = coord.notes()
         if cmds or notes:

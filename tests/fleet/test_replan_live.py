@@ -1,0 +1,111 @@
+"""Re-planning live, end to end over loopback TCP against mock ArduCopters running faster than
+real time: a drone killed mid-search, the team deliberates (journaled), uploads a fresh plan of
+the floor and finishes; with a spare joining when the team is too small; and without one the
+run halts and names what may be contaminated."""
+
+from __future__ import annotations
+
+import threading
+
+from fleet.cli import main
+from fleet.journal import flown_tracks, read_journal
+from fleet.manager.coordinator import EndAction, RunPhase
+from fleet.manager.events import Operator, OperatorAction, TroubleKind
+from fleet.manager.live import RunOptions, run_search
+from fleet_helpers import CELL_M, ORIGIN, ring_plan, sim_vehicles, targets, write_outdir
+from mavlink_io.mock.runner import Simulation
+from missions.upload import Target
+from planner.plan_file import DronePlan, Plan, WaitFor, Waypoint
+from planner.verifier import verify_tracks
+
+SPEEDUP = 20.0
+OPTIONS = RunOptions(end=EndAction.RTL, cell_m=CELL_M, timeout_s=90.0, heartbeat_timeout_s=10.0)
+
+
+def three_drone_ring() -> Plan:
+    """ring_plan's two drones and a third (d3) that flies up the left leg."""
+    two = ring_plan()
+    d3 = DronePlan("d3", (Waypoint(4, 12), Waypoint(4, 36)))
+    return Plan(two.environment, (*two.drones, d3), origin=ORIGIN, speed_m_s=5.0, altitude_m=3.0)
+
+
+def _kill_on(sim, index, line_start):
+    def show(line):
+        show.lines.append(line)
+        if line_start in line and not show.killed:
+            show.killed = True
+            sim.runners[index].stop()
+    show.lines, show.killed = [], False
+    return show
+
+
+def _deliberation(records):
+    return [r["message"] for r in records if r["kind"] == "deliberation"]
+
+
+def test_drone_killed_the_others_replan_and_the_journal_verifies(tmp_path):
+    out = tmp_path / "out"
+    write_outdir(out, three_drone_ring())
+    with Simulation(sim_vehicles(3), speedup=SPEEDUP) as sim:
+        show = _kill_on(sim, 0, "d1: reached: waypoint 1")
+        outcome = run_search(out, targets(sim, ("d1", "d2", "d3")), OPTIONS, show=show)
+    assert outcome.phase is RunPhase.DONE, show.lines
+    assert outcome.verification.cleared
+    records = read_journal(out / "run.jsonl")
+    replanned = [r["event"] for r in records if r["kind"] == "event" and r["event"]["type"] == "Replanned"]
+    assert len(replanned) == 1 and replanned[0]["plan_file"] == "replan-2/plan.json"
+    team = {d["id"] for d in replanned[0]["mission_map"]["drones"]}
+    assert "d1" not in team and team <= {"d2", "d3"}
+    assert (out / "replan-2" / "plan.json").exists() and (out / "replan-2" / "missions" / "mission_map.json").exists()
+    messages = _deliberation(records)
+    assert {m["type"] for m in messages} >= {"RoleQuery", "RoleReply", "AssistanceRequest", "Offer"}
+    assert all({"from", "to", "t_s", "content"} <= set(m) for m in messages)
+    assert "d1" not in {m["from"] for m in messages} | {m["to"] for m in messages}
+    # what is checked: the second plan's segment, by its team, and it clears on its own
+    flown = flown_tracks(records)
+    assert flown.plan_index == 2 and {t.drone for t in flown.tracks.tracks} == team
+    assert verify_tracks(flown.tracks.environment, flown.tracks.tracks, cell_m=CELL_M).cleared
+    assert main(["verify", str(out / "run.jsonl"), "--cell", str(CELL_M)]) == 0
+
+
+def test_spare_joins_when_the_team_is_too_small(tmp_path):
+    out = tmp_path / "out"
+    write_outdir(out, ring_plan())
+    with Simulation(sim_vehicles(3), speedup=SPEEDUP) as sim:
+        show = _kill_on(sim, 0, "d1: reached: waypoint 1")
+        t = targets(sim, ("d1", "d2", "s1"))
+        outcome = run_search(out, t[:2], OPTIONS, show=show, spares=[Target("s1", t[2].connection)])
+        spare_flew = sim.runners[2].copter.armed or any("s1: landed" in line for line in show.lines)
+    assert outcome.phase is RunPhase.DONE, show.lines
+    assert outcome.verification.cleared and spare_flew
+    records = read_journal(out / "run.jsonl")
+    assert records[0]["spares"]["s1"]["connection"] == t[2].connection
+    replan = next(r for r in records if r["kind"] == "info" and r["what"] == "replan")
+    assert replan["joined"] == ["s1"] and set(replan["team"]) == {"d2", "s1"}
+    # the lone d2 found no teammate; the spare joined and offered
+    offers = [m for m in _deliberation(records) if m["type"] == "Offer"]
+    assert [m["from"] for m in offers] == ["s1"]
+
+
+def test_no_spare_and_too_few_drones_halts_and_reports_contamination(tmp_path):
+    out = tmp_path / "out"
+    write_outdir(out, ring_plan())
+    halted = threading.Event()
+    with Simulation(sim_vehicles(2), speedup=SPEEDUP) as sim:
+        kill = _kill_on(sim, 0, "d1: reached: waypoint 1")
+
+        def show(line):
+            kill(line)
+            if line.startswith("waiting for the operator"):
+                halted.set()
+
+        outcome = run_search(out, targets(sim), OPTIONS, show=show,
+                             operator=lambda: [Operator(OperatorAction.ABORT)] if halted.is_set() else [])
+    assert outcome.halt is not None and outcome.halt.kind is TroubleKind.LOST and outcome.phase is RunPhase.ABORTED
+    records = read_journal(out / "run.jsonl")
+    failed = next(r["event"] for r in records if r["kind"] == "event" and r["event"]["type"] == "ReplanFailed")
+    assert failed["reason"].startswith("no plan for the drones left and the spares: d2 has no teammate")
+    assert not _deliberation(records)  # alone, d2 has nobody to ask
+    report = next(r for r in records if r["kind"] == "info" and r["what"] == "contamination")
+    assert "may hold the intruder" in report["lines"][0]
+    assert not outcome.verification.cleared
