@@ -1,7 +1,8 @@
 """`MockCopter`: a simulated ArduCopter speaking MAVLink, a sans-IO machine like the others.
 
 `handle(msg, now)` takes decoded messages; `poll(now)` advances the flight to `now` (in
-`tick_s` steps) and returns what the vehicle sends; `next_deadline()` says when to poll again.
+`tick_s` steps) and returns what the vehicle sends (polled late, every streamed sample that fell
+due meanwhile, each as of its own tick); `next_deadline()` says when to poll again.
 Behaviour ground stations notice (see `CopterConfig`): 1 Hz heartbeat with ArduCopter custom
 modes (GUIDED, AUTO, LOITER, RTL, LAND), streamed GLOBAL_POSITION_INT, LOCAL_POSITION_NED,
 SYS_STATUS and MISSION_CURRENT (SET_MESSAGE_INTERVAL / REQUEST_DATA_STREAM change the rates),
@@ -536,17 +537,26 @@ class MockCopter:
         raise ValueError(f"no stream for message id {msg_id}")
 
     def poll(self, now: float) -> list[Message]:
+        streamed: list[Message] = []
         while self._next_tick <= now:
             self._step(self.config.tick_s, self._next_tick)
             self._next_tick += self.config.tick_s
+            if self._next_tick <= now:  # polled late: the samples due by this tick, as they were then
+                streamed += self._streams_due(self._t)
         self._t = now
         out = self.heartbeat.poll(now) + self.missions.poll(now) + self.commands.poll(now)
-        for mid, due in list(self._stream_due.items()):
-            if now >= due:
-                out.append(self._stream_msg(mid))
-                self._stream_due[mid] = max(due + 1.0 / self._rates[mid], now)
-        out += self._out
+        out += streamed + self._streams_due(now) + self._out
         self._out = []
+        return out
+
+    def _streams_due(self, t: float) -> list[Message]:
+        """The streamed messages due by `t` (at most one of each: the state changes by ticks),
+        reading the state now."""
+        out = []
+        for mid, due in list(self._stream_due.items()):
+            if t >= due:
+                out.append(self._stream_msg(mid))
+                self._stream_due[mid] = max(due + 1.0 / self._rates[mid], t)
         return out
 
     def next_deadline(self) -> float | None:
