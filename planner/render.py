@@ -1,4 +1,6 @@
-"""Pictures of plans: free space, holes, critical points, each drone's numbered route."""
+"""Pictures of plans: free space, holes, critical points, each drone's numbered route, and for
+teams the guard posts, the views that cut the floor (held while the others search) and the
+parts they cut it into."""
 
 from __future__ import annotations
 
@@ -25,13 +27,24 @@ def _floor_patch(plan: Plan) -> PathPatch:
     return PathPatch(MplPath(verts, codes), facecolor="#f4f1ea", edgecolor="#333333", lw=1.2)
 
 
-def render_plan(plan: Plan, path: str | Path, *, critical_points=(), flyable=None, title: str = "") -> None:
-    """Write a PNG (or SVG, by suffix) of `plan`; `critical_points` are (x, y) pairs."""
+def render_plan(plan: Plan, path: str | Path, *, critical_points=(), flyable=None, title: str = "",
+                cuts=(), parts=()) -> None:
+    """Write a PNG (or SVG, by suffix) of `plan`; `critical_points` are (x, y) pairs, `cuts`
+    the views held at cut points and `parts` the regions they cut the floor into (polygons)."""
     minx, miny, maxx, maxy = plan.environment.polygon.bounds
     w, h = maxx - minx, maxy - miny
     scale = 9.0 / max(w, h, 1e-9)
     fig, ax = plt.subplots(figsize=(max(4.0, w * scale + 1.5), max(3.5, h * scale + 1.2)))
     ax.add_patch(_floor_patch(plan))
+    for i, view in enumerate(cuts):
+        for g in getattr(view, "geoms", [view]):
+            ax.fill(*g.exterior.xy, facecolor="#9ecae1", alpha=0.35, edgecolor="#3182bd", lw=0.8, ls="-.",
+                    label="held view (cut)" if i == 0 else None, zorder=1)
+    for i, part in enumerate(parts):
+        for g in getattr(part, "geoms", [part]):
+            ax.plot(*g.exterior.xy, color="#756bb1", lw=0.8, ls=":", label="part" if i == 0 else None, zorder=2)
+        c = part.representative_point()
+        ax.annotate(f"P{i + 1}", (c.x, c.y), fontsize=7, color="#756bb1", ha="center", zorder=2)
     if flyable is not None:
         for g in getattr(flyable, "geoms", [flyable]):
             x, y = g.exterior.xy
@@ -45,6 +58,10 @@ def render_plan(plan: Plan, path: str | Path, *, critical_points=(), flyable=Non
         ys = [w_.y for w_ in drone.waypoints]
         ax.plot(xs, ys, "-", color=col, lw=2, label=f"{drone.id} ({drone.path_length_m:.1f} m)", zorder=4)
         ax.scatter(xs[:1], ys[:1], s=90, c=col, marker="*", zorder=5)
+        if len(xs) == 1 and len(plan.drones) > 1:  # a guard: holds its post for the whole search
+            ax.scatter(xs, ys, s=260, facecolors="none", edgecolors=col, lw=1.5, zorder=5)
+            ax.annotate(f"{drone.id} guard", (xs[0], ys[0]), textcoords="offset points", xytext=(6, -12),
+                        fontsize=8, color=col, zorder=6)
         for i, (x, y) in enumerate(zip(xs, ys)):
             hold = bool(drone.waypoints[i].wait_for)
             ax.annotate(

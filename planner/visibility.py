@@ -89,7 +89,7 @@ def unseen_part(region: Polygon, views) -> Polygon:
     views = list(views)
     if not views:
         return region
-    return region.difference(shapely.union_all(views).buffer(SEEN_SNAP_M, join_style="mitre"))
+    return region.difference(shapely.union_all(views).buffer(SEEN_SNAP_M, quad_segs=1))
 
 
 def visible_area(walls: Walls, viewpoint: tuple[float, float]) -> float:

@@ -10,6 +10,7 @@ from pathlib import Path
 
 from fleet.commands.arguments import number
 from missions.geodesy import parse_origin
+from planner.cooperation.team_planning import TeamPlan
 from planner.errors import PlannerError
 from planner.floorplan import SIMPLIFY_M, load_floor
 from planner.flyable import CLEARANCE_M, flyable_space
@@ -99,9 +100,11 @@ def run(args: argparse.Namespace) -> int:
     (out / "planner_debug.json").write_text(json.dumps(outcome.debug, indent=1) + "\n")
     from planner.render import render_plan  # matplotlib: only when a picture is drawn
 
+    team = outcome.route if isinstance(outcome.route, TeamPlan) else None
+
     render_plan(
         plan, out / "plan.png", critical_points=[p.xy for p in outcome.route.critical_points],
-        flyable=outcome.route.flyable,
+        flyable=outcome.route.flyable, cuts=team.cut_views() if team else (), parts=team.parts if team else (),
         title=f"{floor.name}: {_count(len(plan.drones))}, {plan.stats['path_length_m']:.1f} m",
     )
     written = [out / "plan.json", out / "plan.png", out / "planner_debug.json"]

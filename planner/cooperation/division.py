@@ -12,10 +12,12 @@ chosen greedily until no part encloses a hole and every part has a clearing rout
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import networkx as nx
 import shapely
+import shapely.ops
 from shapely.geometry import Polygon
 
 from planner.cooperation.synchronise import drone_ids
@@ -29,7 +31,9 @@ from planner.visibility import sees, unseen_part, visibility_polygon
 
 Point = tuple[float, float]
 MIN_PART_M2 = 1e-4  # smaller unseen slivers are no part (as the verifier's raster would not see them)
-SEES_WHOLE = 1 - 1e-6  # a node sees a part whole when it sees this share of its area
+PINCH_M = 1e-4  # channels narrower than twice this, along a guard's view, are closed
+SEES_WHOLE = 1 - 1e-6
+SIGHT_STEP_M = 0.25  # a part's route must see all of it from points this far apart (a sanity check)  # a node sees a part whole when it sees this share of its area
 
 
 @dataclass(frozen=True)
@@ -41,9 +45,14 @@ class Part:
 
 @dataclass(frozen=True)
 class Division:
+    guard_nodes: tuple[int, ...]  # G_v nodes of the guard posts
     guards: tuple[Point, ...]
     parts: tuple[Part, ...]
     explorers: tuple[tuple[Point, ...], ...]  # waypoints per explorer, transit legs included
+
+    def with_explorers(self, fs: FloorStructures, explorers: int) -> Division:
+        """The same guards and parts shared among `explorers`."""
+        return Division(self.guard_nodes, self.guards, self.parts, _share(fs, list(self.parts), explorers))
 
     @property
     def drones(self) -> int:
@@ -57,20 +66,24 @@ class Division:
     def length_m(self) -> float:
         return sum(_length(r) for r in self.explorers)
 
-    def drone_plans(self) -> tuple[DronePlan, ...]:
-        """Explorers first (d1 ...), then the guards; every drone starts at its first waypoint."""
-        routes = [*self.explorers, *((g,) for g in self.guards)]
+    def drone_plans(self, holders: Sequence[int] | None = None) -> tuple[DronePlan, ...]:
+        """Explorers first (d1 ...), then the guards, guard post i held by drone `holders[i]`
+        (default: in order); every drone starts at its first waypoint."""
+        e = len(self.explorers)
+        holders = list(holders) if holders is not None else list(range(e, self.drones))
+        routes: list[tuple[Point, ...]] = [*self.explorers, *([()] * len(self.guards))]
+        for post, k in zip(self.guards, holders):
+            routes[k] = (post,)
         return tuple(DronePlan(i, tuple(Waypoint(x, y) for x, y in r)) for i, r in zip(drone_ids(len(routes)), routes))
 
 
-def divide(fs: FloorStructures, *, max_drones: float, explorers: int = 1, clearance_m: float,
-           budget: Budget) -> Division:
-    """Guards and explorer routes with at most `max_drones` drones (NoPlanError if the greedy
-    choice needs more); `explorers` share the parts to finish sooner."""
+def divide(fs: FloorStructures, *, max_drones: float, clearance_m: float, budget: Budget) -> Division:
+    """Guards and one explorer's route with at most `max_drones` drones (NoPlanError if the
+    greedy choice needs more)."""
     views = {n: visibility_polygon(fs.space.walls, fs.xy(n)) for n in sorted(fs.gv.nodes)}
     guards: list[int] = []
     cache: dict = {}
-    while len(guards) + explorers <= max_drones:
+    while len(guards) + 1 <= max_drones:
         budget.check()
         parts = _parts(fs, views, guards)
         enclosing = [p for p in parts if p.interiors]
@@ -79,7 +92,7 @@ def divide(fs: FloorStructures, *, max_drones: float, explorers: int = 1, cleara
             failed = [p for p, c in zip(parts, cleared) if c is None]
             if not failed:
                 posts = tuple(fs.xy(g) for g in guards)
-                return Division(posts, tuple(cleared), _share(fs, cleared, explorers))
+                return Division(tuple(guards), posts, tuple(cleared), _share(fs, cleared, 1))
             target = max(failed, key=lambda p: p.area)
         else:
             target = None
@@ -120,14 +133,48 @@ def _clear_uncached(fs, views, part, clearance_m, budget) -> Part | None:
     for n, view in views.items():
         if view.intersection(part).area >= SEES_WHOLE * part.area:
             return Part(part, (fs.xy(n),), 0.0)
-    floor = floor_from_rings(part.exterior.coords[:-1], name="part")
+    floor = _part_floor(part)
+    if floor is None:
+        return None
     try:
         single = plan_single_drone(floor, clearance_m=clearance_m, budget=_half(budget))
     except (NoPlanError, FloorPlanError, PlanningTimeout):
         return None
-    if not all(fs.flyable.covers(shapely.Point(p)) for p in single.waypoints):
+    route = tuple(single.waypoints)
+    seen = shapely.union_all([visibility_polygon(fs.space.walls, p) for p in _along(route, SIGHT_STEP_M)])
+    if not all(fs.flyable.covers(shapely.Point(p)) for p in route) or part.difference(seen).area > MIN_PART_M2:
         return None
-    return Part(part, tuple(single.waypoints), single.length_m)
+    return Part(part, route, single.length_m)
+
+
+def _along(route, step_m: float) -> list[Point]:
+    """Points along `route` at most `step_m` apart (for the check that it sees its part)."""
+    out = [route[0]]
+    for a, b in zip(route, route[1:]):
+        k = max(1, math.ceil(math.dist(a, b) / step_m))
+        out += [(a[0] + (b[0] - a[0]) * i / k, a[1] + (b[1] - a[1]) * i / k) for i in range(1, k + 1)]
+    return out
+
+
+def _part_floor(part: Polygon):
+    """The part as a floor of its own. Where a guard's view grazes an obstacle, the part
+    reaches around it through a channel of float width, which the guard sees: the channel is
+    closed (opening by `PINCH_M`) and the obstacle joined to the part's outline by a slit
+    there, so the part stays one simply connected floor. None if it encloses a hole."""
+    clean = part.buffer(-PINCH_M, join_style="mitre").buffer(PINCH_M, join_style="mitre")
+    if clean.geom_type != "Polygon" or clean.is_empty:
+        return None
+    for ring in clean.interiors:
+        a, b = shapely.ops.nearest_points(shapely.LinearRing(ring), clean.exterior)
+        if a.distance(b) > 4 * PINCH_M:
+            return None  # a real hole inside the part
+        clean = clean.difference(shapely.LineString([a, b]).buffer(a.distance(b) / 2 + PINCH_M, cap_style="flat"))
+    if clean.geom_type != "Polygon" or clean.interiors:
+        return None
+    try:
+        return floor_from_rings(clean.exterior.coords[:-1], name="part")
+    except (ValueError, FloorPlanError):
+        return None
 
 
 def _share(fs: FloorStructures, parts: list[Part], explorers: int) -> tuple[tuple[Point, ...], ...]:

@@ -20,6 +20,9 @@ from planner.structures import (
 )
 from planner.cooperation.sweep import (
     Deliberation,
+    HelpRequest,
+    Offer,
+    Role,
     SweepFailed,
     SweepResult,
     least_commitment,
@@ -78,6 +81,21 @@ class TeamPlan:
     def upper_bound(self) -> int:
         return len(self.cover)
 
+    def cut_views(self) -> tuple:
+        """What the picture draws as cuts: the views held at the guard posts of a division, or
+        at the delegation points where the sweep asked for help."""
+        if self.division is not None:
+            nodes = self.division.guard_nodes
+        elif self.sweep is not None:
+            nodes = tuple(h.request.node for h in self.sweep.help if h.chosen is not None)
+        else:
+            return ()
+        return tuple(visibility_polygon(self.structures.space.walls, self.structures.xy(n)) for n in nodes)
+
+    @property
+    def parts(self) -> tuple:
+        return tuple(p.region for p in self.division.parts) if self.division is not None else ()
+
     @property
     def critical_points(self) -> tuple[CriticalPoint, ...]:
         return self.structures.cps
@@ -128,17 +146,18 @@ def plan_team(
         except (NoPlanError, PlanningTimeout) as exc:
             attempts.append(Attempt(1, "single drone", _kind(exc), clock() - t0, str(exc)))
     division = None
+    fewest = math.inf  # drones the division needs (extra ones explore at the same time)
     if len(cover) > 1 and start is None:
         t0 = clock()
         try:
             division = divide(fs, max_drones=min(limit, len(cover) - 1), clearance_m=clearance_m, budget=_share(budget))
         except (NoPlanError, PlanningTimeout) as exc:
-            attempts.append(Attempt(0, "division by guards", _kind(exc), clock() - t0, str(exc)))
+            attempts.append(Attempt(min(limit, len(cover) - 1), "division by guards", _kind(exc), clock() - t0, str(exc)))
         else:
+            fewest = division.drones
             if max_drones is not None and max_drones > division.drones:
                 # Extra drones explore parts at the same time: same guards, more explorers.
-                division = divide(fs, max_drones=max_drones, explorers=1 + max_drones - division.drones,
-                                  clearance_m=clearance_m, budget=_share(budget))
+                division = division.with_explorers(fs, 1 + max_drones - division.drones)
             attempts.append(Attempt(division.drones, "division by guards", "planned", clock() - t0,
                                     f"{len(division.guards)} guards, {len(division.parts)} parts"))
     starts_node = [0] if start is not None else sorted(fs.gv.nodes)
@@ -147,8 +166,9 @@ def plan_team(
     graphs = {strategy: TeamGraph(moves_fs, strategy=strategy) for strategy in ("factored", "sampled")}
     n = max(lower, 2)
     while n < len(cover) and n <= limit:
-        if division is not None and division.drones <= n:
-            return done(division.drone_plans(), "division by guards", division.length_m, division.makespan_m,
+        if n >= fewest:
+            holders = _hold_posts(division, deliberate(division.drones) if deliberate else least_commitment)
+            return done(division.drone_plans(holders), "division by guards", division.length_m, division.makespan_m,
                         division=division)
         for strategy, convoy in SWEEP_VARIANTS:
             tg = graphs[strategy]
@@ -192,6 +212,25 @@ def plan_team(
         f"{max_drones} drone(s) are not enough for {floor.name} as far as we can tell "
         f"(tried {tried}; lower bound {lower}, static-guard cover {len(cover)})"
     )
+
+
+def _hold_posts(division: Division, deliberate: Deliberation) -> list[int]:
+    """Who holds each guard post, asked of the team as the paper does: the first explorer
+    requests Type II help at each post in turn (the part left to clear as the contaminated
+    area), and the idle drones offer the flight from the explorer's start."""
+    explorers = len(division.explorers)
+    roles = {k: Role.EXPLORER if k < explorers else Role.IDLE for k in range(division.drones)}
+    start = division.explorers[0][0]
+    left_m2 = sum(p.region.area for p in division.parts)
+    holders = []
+    for rnd, (node, post) in enumerate(zip(division.guard_nodes, division.guards)):
+        offers = [Offer(k, Role.IDLE, math.dist(start, post), 0.0, ()) for k, r in roles.items() if r is Role.IDLE]
+        chosen = deliberate(HelpRequest(0, node, post, left_m2, rnd), dict(roles), offers)
+        if chosen is None:
+            raise SweepFailed(f"no teammate holds the guard post at {post[0]:.2f},{post[1]:.2f}")
+        roles[chosen.drone] = Role.GUARD
+        holders.append(chosen.drone)
+    return holders
 
 
 def _widest_view(fs: FloorStructures) -> int:
