@@ -89,18 +89,25 @@ class Outcome:
 # --- links ----------------------------------------------------------------------------------
 
 class Fleet:
-    """One `GroundSession` per distinct connection; each drone a sysid on one of them."""
+    """One `GroundSession` per distinct connection; each drone a sysid on one of them. The
+    drones in `optional` (lost before a restart) may have a link that no longer opens: they
+    are left out (never heard, never sent to)."""
 
     def __init__(self, targets: Sequence[Target], *, link_timeout_s: float = 3.5,
-                 session: Callable[..., GroundSession] = GroundSession):
+                 session: Callable[..., GroundSession] = GroundSession, optional: frozenset[str] = frozenset()):
         self.targets = list(targets)
         self.sessions: dict[str, GroundSession] = {}
         self._stack = ExitStack()
         try:
             for t in self.targets:
                 if t.connection not in self.sessions:
-                    self.sessions[t.connection] = self._stack.enter_context(
-                        session(t.connection, link_timeout_s=link_timeout_s))
+                    try:
+                        self.sessions[t.connection] = self._stack.enter_context(
+                            session(t.connection, link_timeout_s=link_timeout_s))
+                    except MavlinkIOError:
+                        if not all(u.drone in optional for u in self.targets if u.connection == t.connection):
+                            raise
+            self.targets = [t for t in self.targets if t.connection in self.sessions]
         except BaseException:
             self._stack.close()
             raise
@@ -148,9 +155,9 @@ class Fleet:
         except TransportError as exc:
             self.broken[connection] = str(exc)
 
-    def discover(self, timeout_s: float) -> list[str]:
+    def discover(self, timeout_s: float, *, optional: frozenset[str] = frozenset()) -> list[str]:
         """Finds every drone's heartbeat (a drone without a sysid: the one autopilot on its link);
-        returns the drones not heard."""
+        returns the drones not heard, waiting for none of the `optional` ones."""
         end = time.monotonic() + timeout_s
         while True:
             for t in self.targets:
@@ -158,7 +165,7 @@ class Fleet:
                     found = self.autopilots(t.connection)
                     if len(found) == 1:
                         self.sysids[t.drone] = found[0]
-            missing = [t.drone for t in self.targets if not self.alive(t.drone)]
+            missing = [t.drone for t in self.targets if not self.alive(t.drone) and t.drone not in optional]
             if not missing or time.monotonic() >= end:
                 return missing
             self.step(0.05)
@@ -396,9 +403,11 @@ def run_search(outdir: str | Path, targets: Sequence[Target], options: RunOption
         if coord.finished:
             raise FleetInputError(f"{journal_path}: this run already ended ({coord.phase.value}); "
                                   "move the journal away to fly the plan again")
-    fleet = Fleet([*targets, *spares], link_timeout_s=options.link_timeout_s, session=session)
+    # a resumed run does not wait for the drones it already lost
+    lost = frozenset(d for d, x in coord.drones.items() if x.lost) if records is not None else frozenset()
+    fleet = Fleet([*targets, *spares], link_timeout_s=options.link_timeout_s, session=session, optional=lost)
     try:
-        missing_hb = fleet.discover(options.heartbeat_timeout_s)
+        missing_hb = fleet.discover(options.heartbeat_timeout_s, optional=lost)
         if missing_hb:
             crowded = [t.connection for t in fleet.targets
                        if t.drone in missing_hb and t.sysid is None and len(fleet.autopilots(t.connection)) > 1]
@@ -408,10 +417,11 @@ def run_search(outdir: str | Path, targets: Sequence[Target], options: RunOption
             raise PreflightRefused(f"no heartbeat within {options.heartbeat_timeout_s:g} s from "
                                    f"{', '.join(missing_hb)}; nothing was flown")
         for gcs in fleet.sessions.values():
-            drones = {fleet.sysids[t.drone]: t.drone for t in fleet.targets if fleet.session(t.drone) is gcs}
+            drones = {fleet.sysids[t.drone]: t.drone for t in fleet.targets
+                      if fleet.session(t.drone) is gcs and t.drone in fleet.sysids}
             gcs.link.add(Observer(drones, frame))
         if options.position_hz > 0:
-            for t in fleet.targets:
+            for t in [t for t in fleet.targets if t.drone in fleet.sysids]:
                 gcs = fleet.session(t.drone)
                 gcs.link.add(CommandSender((fleet.sysids[t.drone], 1), MavCmd.SET_MESSAGE_INTERVAL,
                                            (33, 1e6 / options.position_hz), own_sysid=gcs.sysid))
@@ -564,6 +574,8 @@ def _drive_loop(coord: RunCoordinator, fleet: Fleet, journal: Journal, frame: Lo
             for ev in _observed(fleet):
                 handle(ev)
         for cmd in coord.pending():
+            if coord.drones[cmd.drone].lost:
+                continue
             current = coord.drones[cmd.drone].current_seq
             if isinstance(cmd, SetCurrent) and current is not None and current >= cmd.seq:
                 handle(CommandDone(cmd.drone, cmd.command_id, True, "carried out before the restart"))

@@ -109,3 +109,32 @@ def test_no_spare_and_too_few_drones_halts_and_reports_contamination(tmp_path):
     report = next(r for r in records if r["kind"] == "info" and r["what"] == "contamination")
     assert "may hold the intruder" in report["lines"][0]
     assert not outcome.verification.cleared
+
+
+def test_manager_restarted_after_a_replan_resumes_the_new_plan(tmp_path):
+    class Crash(Exception):
+        pass
+
+    out = tmp_path / "out"
+    write_outdir(out, three_drone_ring())
+    with Simulation(sim_vehicles(3), speedup=SPEEDUP) as sim:
+        kill = _kill_on(sim, 0, "d1: reached: waypoint 1")
+
+        def show(line):
+            kill(line)
+            if "replanned: plan 2" in line:
+                raise Crash
+
+        t = targets(sim, ("d1", "d2", "d3"))
+        try:
+            run_search(out, t, OPTIONS, show=show)
+        except Crash:
+            pass
+        lines = []
+        outcome = run_search(out, t, OPTIONS, show=lines.append)  # d1's link no longer opens
+    assert outcome.resumed and outcome.phase is RunPhase.DONE, lines
+    assert outcome.verification.cleared
+    records = read_journal(out / "run.jsonl")
+    assert len([r for r in records if r["kind"] == "run"]) == 1
+    assert len([r for r in records if r["kind"] == "event" and r["event"]["type"] == "Replanned"]) == 1
+    assert flown_tracks(records).plan_index == 2
