@@ -1,13 +1,22 @@
 """The live fleet manager.
 
     events       frozen dataclasses: what the coordinator consumes (Position in plan metres,
-                 Status, ItemReached, MissionCurrent, LinkLost/Regained, CommandDone, Operator)
-                 and emits (SetMode, Arm, Takeoff, GoTo, SetCurrent; Note, Trouble)
-    coordinator  `RunCoordinator(mission_map, waypoints, RunConfig, replanner=None)`: the run
-                 as a sans-IO machine, `handle(event, now)`, `poll(now) -> commands`,
-                 `next_deadline()`, `notes()`, `view()`, `pending()`; `Replanner` is where
-                 the deliberation protocol plugs in (called on every trouble in the search)
+                 Status, ItemReached, MissionCurrent, LinkLost/Regained, CommandDone, Operator,
+                 Replanned / ReplanFailed) and emits (SetMode, Arm, Takeoff, GoTo, SetCurrent;
+                 Note, Trouble)
+    coordinator  `RunCoordinator(mission_map, waypoints, RunConfig, spares=(), replan=False)`:
+                 the run as a sans-IO machine, `handle(event, now)`, `poll(now) -> commands`,
+                 `next_deadline()`, `notes()`, `view()`, `pending()`; on a trouble in the
+                 search with `replan`, every vehicle holds and `replan_need()` says what to
+                 plan for until a `Replanned` (new missions on the vehicles) or `ReplanFailed`
+    replan       pure re-planning: `plan_floor` (a fresh team plan of the floor),
+                 `transit_route` (a flyable route to a new first waypoint), `assign` (slots to
+                 vehicles, wait_for renamed)
+    takeover     `Takeover`: the team's live deliberation (fleet.deliberation agents, one per
+                 vehicle of the team, spares joining one at a time) over who takes over
+    replanning   `ReplanJob`: the driver's side of one re-plan (worker thread, deliberation,
+                 OUTDIR/replan-N/, upload)
     preflight    `preflight_problems(state, ...)`: pure pre-flight checks
-    live         `run_search(outdir, targets, RunOptions, ...) -> Outcome`: the thin driver
-                 (links, telemetry `Observer`, command `Executor`, journal, halt reports)
+    live         `run_search(outdir, targets, RunOptions, spares=...) -> Outcome`: the thin
+                 driver (links, telemetry `Observer`, command `Executor`, journal, halt reports)
 """

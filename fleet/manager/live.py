@@ -326,8 +326,9 @@ class Executor:
 # --- the run --------------------------------------------------------------------------------
 
 def halt_report(records: Sequence[dict], *, cell_m: float | None = None) -> tuple[VerificationReport, float]:
-    """What the journal says is still contaminated (`flown_tracks` checked: up to the moment
-    the first lost drone was last heard, if any), and that moment in s from the start."""
+    """What the journal says is still contaminated (`flown_tracks` checked: the last plan's
+    segment, up to the moment its first lost drone was last heard, if any), and that moment in
+    s from that segment's start."""
     flown = flown_tracks(records)
     end = min(flown.lost.values(), default=max(t.t_s[-1] for t in flown.tracks.tracks))
     report = verify_tracks(flown.tracks.environment, flown.tracks.tracks, cell_m=cell_m,

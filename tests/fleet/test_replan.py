@@ -12,6 +12,7 @@ from fleet.journal import Journal, read_journal, replay
 from fleet.manager.coordinator import DronePhase, RunConfig, RunCoordinator, RunPhase
 from fleet.manager.events import (
     Arm, CommandDone, GoTo, ItemReached, LinkLost, MissionCurrent, Position, ReplanFailed, Replanned, SetCurrent, SetMode,
+    Status,
     Takeoff, Trouble, TroubleKind,
 )
 from fleet.manager.replan import assign, plan_floor, transit_costs, transit_route
@@ -218,3 +219,15 @@ def test_transit_routes_stay_flyable_and_slots_go_to_the_nearest_vehicles():
     assert set(routes) == {"a", "b"}
     waits = {w.drone for d in plan.drones for wp in d.waypoints for w in wp.wait_for}
     assert waits <= {"a", "b"}
+
+
+def test_low_battery_drone_left_out_of_the_new_plan_goes_home_and_the_end_waits_for_it():
+    s = Script()
+    s.to_search()
+    s.send(Status("d1", "AUTO", True, 15))
+    assert s.coord.phase is RunPhase.REPLANNING and s.coord.replan_troubles[-1].kind is TroubleKind.LOW_BATTERY
+    assert "d1" not in s.coord.replan_need().team  # in trouble: not asked to fly on
+    s.answer(s.poll())
+    s.send(replanned())
+    assert [c.mode for c in s.poll() if isinstance(c, SetMode) and c.drone == "d1"] == ["RTL"]
+    assert s.coord.drones["d1"].phase is DronePhase.ENDING and not s.coord.drones["d1"].active

@@ -6,6 +6,7 @@ run halts and names what may be contaminated."""
 from __future__ import annotations
 
 import threading
+import time
 
 from fleet.cli import main
 from fleet.journal import flown_tracks, read_journal
@@ -68,23 +69,42 @@ def test_drone_killed_the_others_replan_and_the_journal_verifies(tmp_path):
     assert main(["verify", str(out / "run.jsonl"), "--cell", str(CELL_M)]) == 0
 
 
-def test_spare_joins_when_the_team_is_too_small(tmp_path):
+def _kill_when_journaled(sim, index, journal, drone, waypoint):
+    """A thread that stops vehicle `index` once the journal has `drone` at `waypoint`."""
+    needle = f'"what": "reached", "drone": "{drone}", "detail": "waypoint {waypoint} '
+
+    def watch():
+        for _ in range(3000):  # 60 s at most
+            if journal.exists() and needle in journal.read_text():
+                sim.runners[index].stop()
+                return
+            time.sleep(0.02)
+
+    thread = threading.Thread(target=watch, daemon=True)
+    thread.start()
+    return thread
+
+
+def test_spare_joins_when_the_team_is_too_small(tmp_path, capsys):
     out = tmp_path / "out"
     write_outdir(out, ring_plan())
     with Simulation(sim_vehicles(3), speedup=SPEEDUP) as sim:
-        show = _kill_on(sim, 0, "d1: reached: waypoint 1")
-        t = targets(sim, ("d1", "d2", "s1"))
-        outcome = run_search(out, t[:2], OPTIONS, show=show, spares=[Target("s1", t[2].connection)])
-        spare_flew = sim.runners[2].copter.armed or any("s1: landed" in line for line in show.lines)
-    assert outcome.phase is RunPhase.DONE, show.lines
-    assert outcome.verification.cleared and spare_flew
+        t = targets(sim, ("d1", "d2", "spare"))
+        watcher = _kill_when_journaled(sim, 0, out / "run.jsonl", "d1", 1)
+        args = ["run", str(out), "--cell", str(CELL_M), "--timeout", "90", "--spare", t[2].connection]
+        status = main(args + [f"--vehicle={x.drone}={x.connection}" for x in t[:2]])
+        watcher.join(1.0)
+    printed = capsys.readouterr().out
+    assert status == 0, printed
+    assert "spare1: landed" in printed and "journal check: CLEARED" in printed
     records = read_journal(out / "run.jsonl")
-    assert records[0]["spares"]["s1"]["connection"] == t[2].connection
+    assert records[0]["spares"]["spare1"]["connection"] == t[2].connection
     replan = next(r for r in records if r["kind"] == "info" and r["what"] == "replan")
-    assert replan["joined"] == ["s1"] and set(replan["team"]) == {"d2", "s1"}
+    assert replan["joined"] == ["spare1"] and set(replan["team"]) == {"d2", "spare1"}
     # the lone d2 found no teammate; the spare joined and offered
     offers = [m for m in _deliberation(records) if m["type"] == "Offer"]
-    assert [m["from"] for m in offers] == ["s1"]
+    assert [m["from"] for m in offers] == ["spare1"]
+    assert {t.drone for t in flown_tracks(records).tracks.tracks} == {"d2", "spare1"}
 
 
 def test_no_spare_and_too_few_drones_halts_and_reports_contamination(tmp_path):
