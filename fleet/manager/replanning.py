@@ -1,4 +1,4 @@
-"""The driver's side of one re-planning: plan in a worker thread (real clock, no I/O), then
+"""The driver's side of one re-planning: plan and verify in a worker thread (real clock, no I/O), then
 the team's live deliberation (`Takeover`, on the coordinator's clock), then the new plan's
 files in OUTDIR/replan-N/ and the upload of its missions; the result is the coordinator's
 `Replanned` or `ReplanFailed` event.
@@ -24,6 +24,7 @@ from missions.mission_map import MissionMap
 from missions.upload import VehicleResult, load_missions
 from planner.errors import PlannerError
 from planner.plan_file import Plan, write_plan
+from planner.verifier import verify_plan
 
 
 @dataclass(frozen=True)
@@ -46,6 +47,8 @@ def _plan_and_cost(context: ReplanContext, positions: Mapping[str, tuple[float, 
                          time_limit_s=context.time_limit_s, clock=time.perf_counter)
     if isinstance(planned, str):
         return planned, {}
+    if not verify_plan(planned.plan).cleared:  # as for the first plan: never fly an unchecked plan
+        return "the fresh plan failed its own verification (a planner bug)", {}
     try:
         return planned, transit_costs(planned, positions)
     except PlannerError as exc:
