@@ -306,6 +306,8 @@ class RunCoordinator:
             return
         if self.phase is RunPhase.REPLANNING:  # every vehicle holds: no start-up step goes on
             d.releasing = None
+            if not ev.ok and isinstance(cmd, SetMode) and cmd.mode == "LOITER":
+                d.retry = (now + self.config.retry_s, cmd)  # holding is not optional
             return
         if not ev.ok:
             self._on_refused(d, cmd, ev, now)
@@ -454,6 +456,10 @@ class RunCoordinator:
                 self.replan_troubles.append(trouble)
                 self._note("replanning", d.id, f"{kind.value}: every vehicle holds while the team deliberates")
                 self._hold_all()
+                for x in self._live():  # what was still to be resent belongs to the plan given up
+                    x.retry = None
+                    if x.phase is DronePhase.CLIMBING:  # a spare taking off for the plan given up
+                        self._send(SetMode(x.id, "LOITER"))
             else:
                 self._halt(trouble, kind.value)
 
@@ -479,9 +485,7 @@ class RunCoordinator:
     def _hold_all(self) -> None:
         for d in self._live():
             d.goto_due = None
-            d.retry = None
-            if d.phase in (DronePhase.STARTING, DronePhase.FLYING, DronePhase.FINISHED, DronePhase.STAGING,
-                           DronePhase.CLIMBING, DronePhase.READY):
+            if d.phase in (DronePhase.STARTING, DronePhase.FLYING, DronePhase.FINISHED, DronePhase.STAGING):
                 self._send(SetMode(d.id, "LOITER"))
 
     def _end_flight(self, d: _Drone) -> None:

@@ -231,3 +231,16 @@ def test_low_battery_drone_left_out_of_the_new_plan_goes_home_and_the_end_waits_
     s.send(replanned())
     assert [c.mode for c in s.poll() if isinstance(c, SetMode) and c.drone == "d1"] == ["RTL"]
     assert s.coord.drones["d1"].phase is DronePhase.ENDING and not s.coord.drones["d1"].active
+
+
+def test_a_refused_hold_is_asked_again_while_re_planning_and_nothing_else_goes_on():
+    s = Script()
+    s.to_search()
+    s.send(LinkLost("d1"))
+    loiter = s.poll()
+    s.answer([])
+    for c in loiter:
+        s.send(CommandDone(c.drone, c.command_id, False, "DENIED"))
+    assert s.poll(0.5) == []
+    again = s.poll(1.0)
+    assert [(type(c), c.drone, c.mode) for c in again] == [(SetMode, "d2", "LOITER")]
