@@ -105,33 +105,39 @@ def critical_points(space: Space, flyable, clearance_m: float) -> tuple[Critical
         return (k,)
     points = _dedupe(reflex_offsets(space, flyable, clearance_m))
     inner = flyable.buffer(-1e-3)
-    seen = seen_by(space, points)
+    rest = unseen_from(space, points)
     for _ in range(COVER_ROUNDS):
         added = []
-        for region in unseen_regions(space, seen):
-            if seen.covers(region.representative_point()):
-                continue
+        for region in unseen_regions(rest):
             spot = region.intersection(inner)
             pt = spot.representative_point() if not spot.is_empty else nearest_points(inner, region)[0]
             cp = CriticalPoint(pt.x, pt.y, CriticalKind.COVER)
             if any(np.hypot(cp.x - q.x, cp.y - q.y) <= MERGE_DISTANCE_M for q in points + added):
                 continue
             added.append(cp)
-            seen = seen.union(visibility_polygon(space.walls, cp.xy))
+            rest = rest.difference(visibility_polygon(space.walls, cp.xy))
         if not added:
             break
         points.extend(added)
     return tuple(points)
 
 
-def unseen_regions(space: Space, seen) -> list[Polygon]:
-    """Parts of the free space outside `seen` (largest first), ignoring numerical slivers."""
-    parts = [g for g in shapely.get_parts(space.free.difference(seen)) if g.area > MIN_UNSEEN_M2]
+def unseen_regions(rest) -> list[Polygon]:
+    """The parts of `rest` (largest first), ignoring numerical slivers."""
+    parts = [g for g in shapely.get_parts(rest) if g.area > MIN_UNSEEN_M2]
     return sorted(parts, key=lambda g: -g.area)
 
 
-def seen_by(space: Space, points) -> Polygon:
-    return shapely.union_all([visibility_polygon(space.walls, p.xy) for p in points]) if points else Polygon()
+def unseen_from(space: Space, points):
+    """The free space none of `points` sees (views taken away one by one, largest first:
+    faster than their union)."""
+    views = sorted((visibility_polygon(space.walls, p.xy) for p in points), key=lambda v: -v.area)
+    rest = space.free
+    for view in views:
+        if rest.is_empty:
+            break
+        rest = rest.difference(view)
+    return rest
 
 
 def _dedupe(points: list[CriticalPoint]) -> list[CriticalPoint]:

@@ -12,7 +12,7 @@ from planner.critical_points import (
     CriticalPoint,
     critical_points,
     reflex_bisectors,
-    seen_by,
+    unseen_from,
     unseen_regions,
 )
 from planner.errors import NoPlanError
@@ -45,7 +45,7 @@ def floor_structures(floor: Floor, clearance_m: float, start: tuple[float, float
     cps = list(critical_points(space, flyable, clearance_m))
     if start is not None:
         cps.insert(0, CriticalPoint(float(start[0]), float(start[1]), CriticalKind.START))
-    unseen = unseen_regions(space, seen_by(space, cps))
+    unseen = unseen_regions(unseen_from(space, cps))
     if unseen:
         c = unseen[0].representative_point()
         raise NoPlanError(

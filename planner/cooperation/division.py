@@ -141,10 +141,14 @@ def _clear_uncached(fs, views, part, clearance_m, budget) -> Part | None:
     except (NoPlanError, FloorPlanError, PlanningTimeout):
         return None
     route = tuple(single.waypoints)
-    seen = shapely.union_all([visibility_polygon(fs.space.walls, p) for p in _along(route, SIGHT_STEP_M)])
-    if not all(fs.flyable.covers(shapely.Point(p)) for p in route) or part.difference(seen).area > MIN_PART_M2:
+    if not all(fs.flyable.covers(shapely.Point(p)) for p in route):
         return None
-    return Part(part, route, single.length_m)
+    unseen = part
+    for p in _along(route, SIGHT_STEP_M):
+        unseen = unseen.difference(visibility_polygon(fs.space.walls, p))
+        if unseen.area <= MIN_PART_M2:
+            return Part(part, route, single.length_m)
+    return None
 
 
 def _along(route, step_m: float) -> list[Point]:

@@ -3,6 +3,8 @@ free space clear it at t = 0, so the cover size bounds the drones any floor need
 
 from __future__ import annotations
 
+import heapq
+
 import shapely
 
 from planner.structures import FloorStructures
@@ -16,10 +18,16 @@ def static_cover(fs: FloorStructures) -> tuple[int, ...]:
     polys = {n: visibility_polygon(fs.space.walls, fs.xy(n)) for n in fs.gv.nodes}
     unseen = fs.space.free
     chosen: list[int] = []
-    while unseen.area > MIN_UNSEEN_M2 and len(chosen) < len(polys):
-        gain = {n: unseen.intersection(p).area for n, p in polys.items() if n not in chosen}
-        best = max(sorted(gain), key=gain.__getitem__)
-        if gain[best] <= MIN_UNSEEN_M2:
+    # Lazy greedy: a node's gain only shrinks as the cover grows, so a stale gain bounds it.
+    heap = [(-p.area, n) for n, p in sorted(polys.items())]
+    heapq.heapify(heap)
+    while heap and unseen.area > MIN_UNSEEN_M2:
+        _, best = heapq.heappop(heap)
+        gain = unseen.intersection(polys[best]).area
+        if heap and gain < -heap[0][0]:
+            heapq.heappush(heap, (-gain, best))
+            continue
+        if gain <= MIN_UNSEEN_M2:
             break
         chosen.append(best)
         unseen = unseen.difference(polys[best])
