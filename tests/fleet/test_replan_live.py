@@ -8,6 +8,8 @@ from __future__ import annotations
 import threading
 import time
 
+import pytest
+
 from fleet.cli import main
 from fleet.journal import flown_tracks, read_journal
 from fleet.manager.coordinator import EndAction, RunPhase
@@ -30,12 +32,17 @@ def three_drone_ring() -> Plan:
     return Plan(two.environment, (*two.drones, d3), origin=ORIGIN, speed_m_s=5.0, altitude_m=3.0)
 
 
-def _kill_on(sim, index, line_start):
+def _kill_on(sim, index, line_start, how="lost"):
+    """A `show` that, on the first line containing `line_start`, stops vehicle `index` (lost)
+    or power-cycles it (rebooted: back on the ground, disarmed, still talking)."""
     def show(line):
         show.lines.append(line)
         if line_start in line and not show.killed:
             show.killed = True
-            sim.runners[index].stop()
+            if how == "lost":
+                sim.runners[index].stop()
+            else:
+                sim.runners[index].inject(lambda copter, now: copter.reboot(now))
     show.lines, show.killed = [], False
     return show
 
@@ -44,13 +51,15 @@ def _deliberation(records):
     return [r["message"] for r in records if r["kind"] == "deliberation"]
 
 
-def test_drone_killed_the_others_replan_and_the_journal_verifies(tmp_path):
+@pytest.mark.parametrize("how", ["lost", "rebooted"])
+def test_drone_killed_the_others_replan_and_the_journal_verifies(tmp_path, how):
     out = tmp_path / "out"
     write_outdir(out, three_drone_ring())
     with Simulation(sim_vehicles(3), speedup=SPEEDUP) as sim:
-        show = _kill_on(sim, 0, "d1: reached: waypoint 1")
+        show = _kill_on(sim, 0, "d1: reached: waypoint 1", how)
         outcome = run_search(out, targets(sim, ("d1", "d2", "d3")), OPTIONS, show=show)
     assert outcome.phase is RunPhase.DONE, show.lines
+    assert any(f"d1: TROUBLE {how}" in line for line in show.lines)
     assert outcome.verification.cleared
     records = read_journal(out / "run.jsonl")
     replanned = [r["event"] for r in records if r["kind"] == "event" and r["event"]["type"] == "Replanned"]
