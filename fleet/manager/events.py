@@ -119,7 +119,7 @@ class Replanned:
                 "routes": {d: [list(p) for p in r] for d, r in self.routes.items()}}
 
     @classmethod
-    def from_json(cls, data: dict) -> "Replanned":
+    def from_json(cls, data: dict) -> Replanned:
         def points(m: dict) -> dict[str, tuple[Point, ...]]:
             return {d: tuple((float(x), float(y)) for x, y in pts) for d, pts in m.items()}
         return cls(int(data["serial"]), int(data["index"]), str(data["plan_file"]),

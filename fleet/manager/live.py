@@ -35,8 +35,8 @@ from fleet.manager.events import (
     Arm, Command, CommandDone, Event, GoTo, ItemReached, LinkLost, LinkRegained, MissionCurrent,
     Note, Operator, OperatorAction, Position, Replanned, SetCurrent, SetMode, Status, Takeoff, Trouble,
 )
-from fleet.manager.replanning import ReplanContext, ReplanJob
 from fleet.manager.preflight import PreflightLimits, format_refusal, preflight_problems
+from fleet.manager.replanning import ReplanContext, ReplanJob
 from mavlink_io.client import GroundSession
 from mavlink_io.codec import Message, mavlink
 from mavlink_io.command import CommandSender

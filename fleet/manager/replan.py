@@ -105,7 +105,7 @@ def transit_route(flyable, start: Point, goal: Point) -> tuple[Point, ...]:
 
 def route_length_m(start: Point, route: Sequence[Point], goal: Point) -> float:
     pts = [start, *route, goal]
-    return sum(math.dist(a, b) for a, b in zip(pts, pts[1:]))
+    return sum(math.dist(a, b) for a, b in itertools.pairwise(pts))
 
 
 def transit_costs(replan: TeamReplan, positions: Mapping[str, Point]) -> dict[tuple[str, str], tuple[tuple[Point, ...], float]]:

@@ -49,7 +49,7 @@ class TakeoverResult:
 
 
 class _Capability:
-    def __init__(self, takeover: "Takeover", drone: str):
+    def __init__(self, takeover: Takeover, drone: str):
         self.takeover = takeover
         self.drone = drone
 

@@ -11,9 +11,8 @@ import shapely
 from fleet.journal import Journal, read_journal, replay
 from fleet.manager.coordinator import DronePhase, RunConfig, RunCoordinator, RunPhase
 from fleet.manager.events import (
-    Arm, CommandDone, GoTo, ItemReached, LinkLost, MissionCurrent, Position, ReplanFailed, Replanned, SetCurrent, SetMode,
-    Status,
-    Takeoff, Trouble, TroubleKind,
+    Arm, CommandDone, GoTo, ItemReached, LinkLost, MissionCurrent, Position, ReplanFailed, Replanned, SetCurrent,
+    SetMode, Status, Takeoff, Trouble, TroubleKind,
 )
 from fleet.manager.replan import assign, plan_floor, transit_costs, transit_route
 from fleet.manager.takeover import Takeover

@@ -17,8 +17,7 @@ from fleet.manager.events import Operator, OperatorAction, TroubleKind
 from fleet.manager.live import RunOptions, run_search
 from fleet_helpers import CELL_M, ORIGIN, ring_plan, sim_vehicles, targets, write_outdir
 from mavlink_io.mock.runner import Simulation
-from missions.upload import Target
-from planner.plan_file import DronePlan, Plan, WaitFor, Waypoint
+from planner.plan_file import DronePlan, Plan, Waypoint
 from planner.verifier import verify_tracks
 
 SPEEDUP = 20.0
