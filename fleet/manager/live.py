@@ -46,6 +46,7 @@ from mavlink_io.firmware import firmware_for
 from mavlink_io.heartbeat import LinkEventKind
 from mavlink_io.mission import SetCurrent as SetCurrentOp
 from mavlink_io.mission_item import MavCmd, MavFrame
+from mavlink_io.transports import parse_connection
 from missions.geodesy import LocalFrame
 from missions.mission_map import MissionMap
 from missions.upload import Target, VehicleResult, check_targets, load_missions, upload_missions
@@ -387,6 +388,10 @@ def run_search(outdir: str | Path, targets: Sequence[Target], options: RunOption
     for s in spares:
         if s.drone in taken:
             raise FleetInputError(f"spare {s.drone!r}: that name is already a drone or another spare")
+        if any(t.connection == s.connection for t in [*targets, *spares] if t is not s):
+            raise FleetInputError(f"spare {s.drone!r}: {s.connection} is another vehicle's link; "
+                                  "a spare needs a link of its own")
+        parse_connection(s.connection)
         taken.add(s.drone)
     missing = {d.id for d in plan.drones} ^ {d.drone for d in mission_map.drones}
     if missing:

@@ -166,3 +166,17 @@ def test_manager_restarted_after_a_replan_resumes_the_new_plan(tmp_path):
     assert len([r for r in records if r["kind"] == "run"]) == 1
     assert len([r for r in records if r["kind"] == "event" and r["event"]["type"] == "Replanned"]) == 1
     assert flown_tracks(records).plan_index == 2
+
+
+@pytest.mark.parametrize("spare, message", [
+    ("d2=tcp:127.0.0.1:9", "spare 'd2': that name is already a drone"),
+    ("tcp:127.0.0.1:7", "a spare needs a link of its own"),
+    ("bad name=tcp:127.0.0.1:9", "give [NAME=]CONNECTION"),
+])
+def test_cli_refuses_bad_spares_before_connecting(tmp_path, capsys, spare, message):
+    out = tmp_path / "out"
+    write_outdir(out, ring_plan())
+    args = ["run", str(out), "--vehicle", "d1=tcp:127.0.0.1:7", "--vehicle", "d2=tcp:127.0.0.1:8", "--spare", spare]
+    assert main(args) == 2
+    assert message in capsys.readouterr().err
+    assert not (out / "run.jsonl").exists()
