@@ -24,7 +24,7 @@ from planner.planning import PlanOptions, PlanOutcome
 
 # the bundled floors, package data (fleet/data/README.md): found the same from a checkout and an install
 DATA = Path(resources.files("fleet") / "data")
-# a 24.6 x 16.5 m hall with 4 racks and an office wing: the team planner finds 3 drones in ~7 s
+# a 24.6 x 16.5 m hall with 4 racks (holes: one drone never clears it) and an office wing
 DEFAULT_FLOOR = DATA / "warehouse-1-07.json"
 # a HouseExpo flat without holes (MIT notice beside it): one drone clears it, the fallback when no
 # team plan comes in time
