@@ -111,18 +111,21 @@ class Takeover:
             if self.members and not self.joined:
                 self._round(now)
         for _ in range(MAX_DELIVERIES):
-            if self._decide(now):
-                break
-            out = [env for a in self._agents.values() for env in a.poll(now)]
-            if not out:
-                break  # waiting for an answer until an agent's deadline
-            for env in out:
-                log.append(env)
-                receivers = [d for d in self._agents if d != env.sender] if env.receiver == BROADCAST else [env.receiver]
-                for r in receivers:
-                    if r in self._agents:
-                        self._agents[r].handle(env, now)
+            decided = self._decide(now)
+            out = self._deliver(now)  # after a decision: its accept and rejects
+            log += out
+            if decided or not out:
+                break  # decided, or waiting for an answer until an agent's deadline
         return log
+
+    def _deliver(self, now: float) -> list[Envelope]:
+        out = [env for a in self._agents.values() for env in a.poll(now)]
+        for env in out:
+            receivers = [d for d in self._agents if d != env.sender] if env.receiver == BROADCAST else [env.receiver]
+            for r in receivers:
+                if r in self._agents:
+                    self._agents[r].handle(env, now)
+        return out
 
     def _decide(self, now: float) -> bool:
         """Reads the requester's decision; True once the result is known."""

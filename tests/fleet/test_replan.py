@@ -181,14 +181,16 @@ def test_takeover_asks_the_team_first_then_adds_spares_one_at_a_time():
                       contaminated=frozenset({"cp0"}))
     log = enough.poll(10.0)
     assert enough.result.helper == "d3" and enough.result.joined == () and enough.result.team == ("d2", "d3")
-    assert [type(e.message).__name__ for e in log] == ["RoleQuery", "RoleReply", "AssistanceRequest", "Offer",
-                                                        "Accept"][:len(log)]
+    assert [(type(e.message).__name__, e.sender, e.receiver) for e in log] == [
+        ("RoleQuery", "d2", "d3"), ("RoleReply", "d3", "d2"), ("AssistanceRequest", "d2", "d3"), ("Offer", "d3", "d2"),
+        ("Accept", "d2", "d3")]
     assert log[2].message.state.contaminated == frozenset({"cp0"}) and all(e.time_s == 10.0 for e in log)
     two_more = Takeover(team=("d2",), spares=("s1", "s2"), needed=3, costs=costs, trouble=TROUBLE,
                         contaminated=frozenset())
     log = two_more.poll(10.0)
     assert two_more.result.joined == ("s1", "s2") and two_more.result.helper == "s2"  # the cheaper offer
     assert [e.sender for e in log if type(e.message).__name__ == "Refusal"] == ["s1"]  # 2 were not enough
+    assert [(type(e.message).__name__, e.receiver) for e in log[-2:]] == [("Reject", "s1"), ("Accept", "s2")]
     none = Takeover(team=("d2",), spares=(), needed=2, costs=costs, trouble=TROUBLE, contaminated=frozenset())
     none.poll(10.0)
     assert none.result.failure and none.result.team == ()

@@ -67,7 +67,7 @@ def test_drone_killed_the_others_replan_and_the_journal_verifies(tmp_path, how):
     assert "d1" not in team and team <= {"d2", "d3"}
     assert (out / "replan-2" / "plan.json").exists() and (out / "replan-2" / "missions" / "mission_map.json").exists()
     messages = _deliberation(records)
-    assert {m["type"] for m in messages} >= {"RoleQuery", "RoleReply", "AssistanceRequest", "Offer"}
+    assert {m["type"] for m in messages} >= {"RoleQuery", "RoleReply", "AssistanceRequest", "Offer", "Accept"}
     assert all({"from", "to", "t_s", "content"} <= set(m) for m in messages)
     assert "d1" not in {m["from"] for m in messages} | {m["to"] for m in messages}
     # what is checked: the second plan's segment, by its team, and it clears on its own
