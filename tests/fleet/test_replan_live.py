@@ -139,7 +139,10 @@ def test_no_spare_and_too_few_drones_halts_and_reports_contamination(tmp_path):
     assert not outcome.verification.cleared
 
 
-def test_manager_restarted_after_a_replan_resumes_the_new_plan(tmp_path):
+@pytest.mark.parametrize("crash_on", ["d1: replanning", "replanned: plan 2"])
+def test_manager_restarted_during_or_after_a_replan_resumes_it(tmp_path, crash_on):
+    """Crashed while the team re-plans (the restarted manager re-plans from the journal), or
+    right after the new plan was uploaded (it flies the new plan)."""
     class Crash(Exception):
         pass
 
@@ -150,7 +153,7 @@ def test_manager_restarted_after_a_replan_resumes_the_new_plan(tmp_path):
 
         def show(line):
             kill(line)
-            if "replanned: plan 2" in line:
+            if crash_on in line:
                 raise Crash
 
         t = targets(sim, ("d1", "d2", "d3"))
