@@ -13,6 +13,7 @@ from fleet.deliberation import (
     AssistanceRequest,
     Cost,
     DroneNeeded,
+    GaveUp,
     GiveUpCall,
     HelpFound,
     HelpType,
@@ -29,7 +30,8 @@ ROLE = {Role.IDLE: ProtocolRole.IDLE, Role.GUARD: ProtocolRole.GUARD, Role.EXPLO
 
 @dataclass
 class _Planned:
-    """A drone's capability as the planner computed it for this request."""
+    """A drone's capability as the planner computed it for this request. A guard that cannot
+    leave its post without recontaminating is stuck: it only helps by giving its task up."""
 
     offer_: Offer | None
     role: Role
@@ -42,8 +44,15 @@ class _Planned:
     def released(self) -> bool:
         return self.offer_ is not None and self.offer_.recontaminated_m2 <= RECONTAMINATION_M2
 
+    @property
+    def stuck(self) -> bool:
+        return self.role is Role.GUARD and not self.released()
+
     def give_up(self, call: GiveUpCall):
-        return None  # planned teammates are never stuck: only the explorer asks
+        if not self.stuck:
+            return None
+        cost = Cost(round(self.offer_.distance_m, 3), recontaminated=self.offer_.recontaminated_points)
+        return cost, frozenset(str(n) for n in self.offer_.lost)
 
 
 @dataclass
@@ -54,6 +63,7 @@ class ProtocolDeliberation:
     log: list[dict] = field(default_factory=list)
     summary: list[str] = field(default_factory=list)
     now_s: float = 0.0
+    record: list = field(default_factory=list)  # the explorer's (cleared, recontaminated) per give-up
 
     def __post_init__(self):
         self.ids = drone_ids(self.drones)
@@ -62,26 +72,32 @@ class ProtocolDeliberation:
 
     def __call__(self, request: HelpRequest, roles: dict[int, Role], offers: list[Offer]) -> Offer | None:
         by_drone = {o.drone: o for o in offers}
+        planned = {k: _Planned(by_drone.get(k), roles[k]) for k in range(self.drones)}
         agents = [
-            Agent(self.ids[k], self.ids, _Planned(by_drone.get(k), roles[k]), role=ROLE[roles[k]])
+            Agent(self.ids[k], self.ids, planned[k], role=ProtocolRole.STUCK if planned[k].stuck else ROLE[roles[k]])
             for k in range(self.drones)
         ]
         net = Network(agents, now=self.now_s)
         me = self.ids[request.explorer]
-        state = TeamState(contaminated=frozenset({f"{request.contaminated_m2:.2f} m2"}))
+        net.agents[me].record = self.record
+        state = TeamState(cleared=frozenset(str(n) for n in request.cleared),
+                          contaminated=frozenset({f"{request.contaminated_m2:.2f} m2"}))
         net.agents[me].request_help(HelpType.WATCH, (request.point,), state, net.now)
         net.run()
         self.log.extend(net.log)
         self.now_s = net.now + 1.0
         outcome = next((d for _, who, d in net.decisions if who == me and isinstance(d, (HelpFound, DroneNeeded))), None)
+        gave_up = {who for _, who, d in net.decisions if isinstance(d, GaveUp)}
         x, y = request.point
         if isinstance(outcome, HelpFound):
             helper = self.ids.index(outcome.helper)
             chosen = by_drone[helper]
+            how = (f"gives up its post ({chosen.recontaminated_m2:.1f} m2 recontaminated), flies"
+                   if outcome.helper in gave_up else "flies")
             self.summary.append(
                 f"round {request.round}: {me} (explorer) stuck at delegation point ({x:.2f}, {y:.2f}), "
                 f"{request.contaminated_m2:.1f} m2 contaminated; {outcome.helper} ({roles[helper].value}) "
-                f"flies {chosen.distance_m:.1f} m and holds it")
+                f"{how} {chosen.distance_m:.1f} m and holds it")
             self.log.append({"event": "help", "t_s": round(net.now, 6), "explorer": me, "helper": outcome.helper})
             return chosen
         reason = outcome.reason if isinstance(outcome, DroneNeeded) else "no decision"

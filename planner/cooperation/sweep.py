@@ -40,6 +40,7 @@ class HelpRequest:
     point: tuple[float, float]
     contaminated_m2: float
     round: int
+    cleared: frozenset[int] = frozenset()  # G_v nodes outside the contaminated area
 
 
 @dataclass(frozen=True)
@@ -50,6 +51,7 @@ class Offer:
     recontaminated_m2: float
     route: tuple[int, ...]  # G_v nodes, the drone's node first
     recontaminated_points: int = 0  # critical points inside the recontaminated area
+    lost: frozenset[int] = frozenset()  # those G_v nodes
 
 
 Deliberation = Callable[[HelpRequest, dict[int, Role], list[Offer]], Offer | None]
@@ -116,7 +118,7 @@ def sweep(tg: TeamGraph, drones: int, start: int, *, deliberate: Deliberation = 
         if best.clear:
             return SweepResult((start,) * drones, tuple(moves), length, tuple(helps), tuple(delegations))
         node = pos[0]
-        request = HelpRequest(0, node, tg.fs.xy(node), best.contaminated_m2, rnd)
+        request = HelpRequest(0, node, tg.fs.xy(node), best.contaminated_m2, rnd, _nodes_outside(tg, cont.region(pos, mask)))
         key = (pos, mask)
         if key in seen_requests:
             raise SweepFailed(f"{drones} drones loop: the team returns to a state it already asked help in")
@@ -152,9 +154,18 @@ def _offer(tg: TeamGraph, cont: Contamination, pos: Positions, mask: int, k: int
         p = p[:k] + (b,) + p[k + 1 :]
     grown = cont.region(p, m).difference(cont.region(pos, mask)) if m else None
     area = grown.area if grown is not None else 0.0
-    points = 0
+    lost = frozenset()
     if area > RECONTAMINATION_M2:
-        points = int(shapely.contains_xy(grown.buffer(1e-6), *np.asarray([tg.fs.xy(n) for n in gv.nodes]).T).sum())
+        lost = frozenset(gv.nodes) - _nodes_outside(tg, grown.buffer(1e-6))
     dist = sum(gv.edges[a, b]["weight"] for a, b in zip(route, route[1:]))
     released = role is Role.IDLE or area <= RECONTAMINATION_M2
-    return Offer(k, Role.IDLE if released else Role.GUARD, dist, area, route, points)
+    return Offer(k, Role.IDLE if released else Role.GUARD, dist, area, route, len(lost), lost)
+
+
+def _nodes_outside(tg: TeamGraph, region) -> frozenset[int]:
+    """The G_v nodes not inside `region` (how the protocol names areas)."""
+    nodes = sorted(tg.fs.gv.nodes)
+    if region is None or region.is_empty:
+        return frozenset(nodes)
+    inside = shapely.contains_xy(region, *np.asarray([tg.fs.xy(n) for n in nodes]).T)
+    return frozenset(n for n, i in zip(nodes, inside) if not i)

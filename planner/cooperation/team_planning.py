@@ -161,7 +161,7 @@ def plan_team(
             attempts.append(Attempt(division.drones, "division by guards", "planned", clock() - t0,
                                     f"{len(division.guards)} guards, {len(division.parts)} parts"))
     starts_node = [0] if start is not None else sorted(fs.gv.nodes)
-    sweep_start = 0 if start is not None else _widest_view(fs)
+    sweep_start = 0 if start is not None else widest_view(fs)
     moves_fs = sparse_moves(fs) if fs.gv.number_of_nodes() > SPARSE_MOVES_NODES else fs
     graphs = {strategy: TeamGraph(moves_fs, strategy=strategy) for strategy in ("factored", "sampled")}
     n = max(lower, 2)
@@ -233,7 +233,7 @@ def _hold_posts(division: Division, deliberate: Deliberation) -> list[int]:
     return holders
 
 
-def _widest_view(fs: FloorStructures) -> int:
+def widest_view(fs: FloorStructures) -> int:
     """The G_v node that sees the most area (where the sweep starts)."""
     return max(sorted(fs.gv.nodes), key=lambda n: visibility_polygon(fs.space.walls, fs.xy(n)).area)
 
