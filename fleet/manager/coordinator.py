@@ -96,7 +96,8 @@ class RunConfig:
 @dataclass(frozen=True)
 class ReplanNeed:
     """What re-planning number `serial` must plan for: plan `index`, the drones able to go on
-    (`team`, airborne, no trouble) and the `spares` on the ground, each with its position."""
+    (`team`, airborne, no trouble) and the `spares` (on the ground, no trouble: the spares not
+    needed yet, or one that joined and had not taken off), each with its position."""
 
     serial: int
     index: int
@@ -366,8 +367,8 @@ class RunCoordinator:
             d.failures, d.retry, d.release_after, d.moved_at, d.anchor = 0, None, float("-inf"), None, None
             d.active = True
             self._send(SetMode(d.id, "GUIDED"))
-            if d.spare:  # joins: the start-up chain from the ground
-                d.spare = False
+            d.spare = False
+            if not d.airborne:  # a spare joining (or one that had not taken off yet): from the ground
                 d.phase = DronePhase.GUIDED
             else:
                 d.phase = DronePhase.STAGING
@@ -479,8 +480,8 @@ class RunCoordinator:
 
         able = [d for d in self._live() if not d.troubles and d.position is not None]
         return ReplanNeed(self.replan_serial, self.plan_index + 1, tuple(self.replan_troubles),
-                          {d.id: xy(d) for d in able if not d.spare and d.airborne},
-                          {d.id: xy(d) for d in able if d.spare})
+                          {d.id: xy(d) for d in able if d.airborne},
+                          {d.id: xy(d) for d in able if not d.airborne and d.phase is not DronePhase.LANDED})
 
     def _hold_all(self) -> None:
         for d in self._live():

@@ -245,3 +245,15 @@ def test_a_refused_hold_is_asked_again_while_re_planning_and_nothing_else_goes_o
     assert s.poll(0.5) == []
     again = s.poll(1.0)
     assert [(type(c), c.drone, c.mode) for c in again] == [(SetMode, "d2", "LOITER")]
+
+
+def test_a_spare_still_on_the_ground_when_the_team_re_plans_again_counts_as_a_spare():
+    s = Script()
+    s.to_search()
+    s.send(LinkLost("d1"))
+    s.poll()
+    s.send(replanned())
+    s.answer(s.poll())  # s1 was told GUIDED; it is still on the ground (arming) when d2 is lost
+    s.send(LinkLost("d2"))
+    need = s.coord.replan_need()
+    assert need.serial == 2 and need.index == 3 and dict(need.team) == {} and set(need.spares) == {"s1"}
