@@ -386,6 +386,16 @@ def compose(first: Relation, second: Relation) -> Relation:
     return tuple(out)
 
 
+def transpose(rel: Relation, n_after: int) -> Relation:
+    """The map of the reverse move: j reaches i iff i reached j."""
+    out = [0] * n_after
+    for i, mask in enumerate(rel):
+        for j in range(n_after):
+            if mask >> j & 1:
+                out[j] |= 1 << i
+    return tuple(out)
+
+
 def apply(relation: Relation, contaminated: int) -> int:
     """Labels after a move: the components reached from a contaminated one."""
     out = 0

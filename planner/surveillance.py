@@ -15,7 +15,7 @@ import networkx as nx
 import shapely
 
 from planner.errors import NoPlanError, PlanningTimeout
-from planner.shadows import Relation, Shadow, Space, apply, move_relation, shadow_at
+from planner.shadows import Relation, Shadow, Space, apply, move_relation, shadow_at, transpose
 
 MAX_STATES = 2_000_000
 RECONTAMINATION_M2 = 1e-4
@@ -57,7 +57,7 @@ class SurveillanceGraph:
             check = self.budget.check if self.budget else None
             rel = move_relation(self.space, self.shadow(u), self.shadow(v), cache=self.sample_cache, check=check)
             self.relations[(u, v)] = rel
-            self.relations[(v, u)] = _transpose(rel, len(self.shadow(v).components))
+            self.relations[(v, u)] = transpose(rel, len(self.shadow(v).components))
         return self.relations[(u, v)]
 
 
@@ -69,15 +69,6 @@ class SurveillanceGraph:
         """True when the move u -> v makes some area contaminated that was clear before."""
         grown = self.contaminated_region(v, new_mask).difference(self.contaminated_region(u, mask))
         return grown.area > RECONTAMINATION_M2
-
-
-def _transpose(rel: Relation, n_after: int) -> Relation:
-    out = [0] * n_after
-    for i, mask in enumerate(rel):
-        for j in range(n_after):
-            if mask >> j & 1:
-                out[j] |= 1 << i
-    return tuple(out)
 
 
 @dataclass(frozen=True)

@@ -18,7 +18,7 @@ from planner.cooperation.team_shadows import (
     team_shadow,
 )
 from planner.errors import NoPlanError, PlannerError
-from planner.shadows import Relation, Shadow, apply
+from planner.shadows import Relation, Shadow, apply, transpose
 from planner.surveillance import Budget, SurveillanceGraph
 
 Positions = tuple[int, ...]  # G_v node of each drone
@@ -78,7 +78,7 @@ class TeamGraph:
             self.factored.single.budget = self.budget
             rel = self.factored.relation(self.shadow(pos), self.shadow(after), mover, pos[mover], target)
             self.relations[key] = rel
-            self.relations[(after, mover, pos[mover])] = _transpose(rel, len(self.shadow(after).components))
+            self.relations[(after, mover, pos[mover])] = transpose(rel, len(self.shadow(after).components))
         return self.relations[key]
 
 
@@ -96,15 +96,6 @@ class TeamGraph:
                 self.fs.space, self.shadow(pos), self.shadow(after), mover, mask, shadows=self.samples, check=check
             )
         return self.labels[key]
-
-
-def _transpose(rel: Relation, n_after: int) -> Relation:
-    out = [0] * n_after
-    for i, mask in enumerate(rel):
-        for j in range(n_after):
-            if mask >> j & 1:
-                out[j] |= 1 << i
-    return tuple(out)
 
 
 def team_search(
