@@ -405,6 +405,10 @@ def run_search(outdir: str | Path, targets: Sequence[Target], options: RunOption
                        first_seq=1 if mission_map.firmware.has_home_item else 0)
     coord = RunCoordinator(mission_map, waypoints, config, spares=[s.drone for s in spares], replan=options.replan)
     if records is not None:
+        missing = sorted(set(records[0].get("spares", {})) - {s.drone for s in spares})
+        if missing:
+            raise FleetInputError(f"{journal_path}: the run being resumed has spare(s) {', '.join(missing)}: "
+                                  "give them again with --spare NAME=CONNECTION")
         replay(records, coord)
         if coord.finished:
             raise FleetInputError(f"{journal_path}: this run already ended ({coord.phase.value}); "
