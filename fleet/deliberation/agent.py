@@ -220,7 +220,10 @@ class Agent:
             self._send(BROADCAST, GiveUpCall(self._request_id, state), now)
             self._deadline = now + self.timeout_s
             return
-        self._conclude(DroneNeeded("no teammate can help and not every drone is stuck (some did not answer)"))
+        if len(self._replies) == len(self.mates):
+            self._conclude(DroneNeeded("every teammate answered and none can help"))
+        else:
+            self._conclude(DroneNeeded("no teammate can help and not every drone is stuck (some did not answer)"))
 
     def _on_answer(self, sender: str, msg: Offer | Refusal, now: float) -> None:
         if self.phase not in (Phase.ASK, Phase.GIVE_UP) or msg.request_id != self._request_id:
