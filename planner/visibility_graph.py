@@ -12,6 +12,7 @@ import shapely
 from planner.critical_points import CriticalKind, CriticalPoint
 
 VIA_MARGIN_M = 0.03
+VIA_SIMPLIFY_M = 0.005
 
 
 def _straight_graph(points: tuple[CriticalPoint, ...], flyable) -> nx.Graph:
@@ -68,7 +69,9 @@ def visibility_graph(points: tuple[CriticalPoint, ...], flyable) -> tuple[tuple[
 
 def _flyable_corners(flyable) -> tuple[CriticalPoint, ...]:
     """Reflex corners of the flyable space shrunk by a small margin (where shortest routes bend)."""
-    inner = flyable.buffer(-VIA_MARGIN_M, quad_segs=2)
+    # Simplified (vertices kept are vertices of the shrunk space): each rounded corner of the
+    # flyable space gives a few VIA points, not one per arc vertex.
+    inner = flyable.buffer(-VIA_MARGIN_M, quad_segs=2).simplify(VIA_SIMPLIFY_M)
     out = []
     for part in shapely.get_parts(inner):
         for ring in [part.exterior, *part.interiors]:
