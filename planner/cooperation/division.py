@@ -32,7 +32,6 @@ from planner.visibility import sees, unseen_part, visibility_polygon
 Point = tuple[float, float]
 MIN_PART_M2 = 1e-4  # smaller unseen slivers are no part (as the verifier's raster would not see them)
 PINCH_M = 1e-4  # channels narrower than twice this, along a guard's view, are closed
-SEES_WHOLE = 1 - 1e-6
 SIGHT_STEP_M = 0.25  # a part's route must see all of it from points this far apart (a sanity check)  # a node sees a part whole when it sees this share of its area
 
 
@@ -77,9 +76,10 @@ class Division:
         return tuple(DronePlan(i, tuple(Waypoint(x, y) for x, y in r)) for i, r in zip(drone_ids(len(routes)), routes))
 
 
-def divide(fs: FloorStructures, *, max_drones: float, clearance_m: float, budget: Budget) -> Division:
+def divide(fs: FloorStructures, *, max_drones: float, clearance_m: float, budget: Budget,
+           min_guards: int = 0) -> Division:
     """Guards and one explorer's route with at most `max_drones` drones (NoPlanError if the
-    greedy choice needs more)."""
+    greedy choice needs more); `min_guards` 1 when one drone is known not to clear the floor."""
     views = {n: visibility_polygon(fs.space.walls, fs.xy(n)) for n in sorted(fs.gv.nodes)}
     guards: list[int] = []
     cache: dict = {}
@@ -87,7 +87,7 @@ def divide(fs: FloorStructures, *, max_drones: float, clearance_m: float, budget
         budget.check()
         parts = _parts(fs, views, guards)
         enclosing = [p for p in parts if p.interiors]
-        if not enclosing:
+        if not enclosing and len(guards) >= min_guards:
             cleared = [_clear(fs, views, p, clearance_m, budget, cache) for p in parts]
             failed = [p for p, c in zip(parts, cleared) if c is None]
             if not failed:
@@ -95,7 +95,7 @@ def divide(fs: FloorStructures, *, max_drones: float, clearance_m: float, budget
                 return Division(tuple(guards), posts, tuple(cleared), _share(fs, cleared, 1))
             target = max(failed, key=lambda p: p.area)
         else:
-            target = None
+            target = parts[0] if not enclosing and parts else None
         guards.append(_next_guard(views, parts, guards, target))
     raise NoPlanError(f"division by guards needs more than {max_drones:g} drones")
 
@@ -131,7 +131,7 @@ def _clear(fs: FloorStructures, views: dict, part: Polygon, clearance_m: float, 
 
 def _clear_uncached(fs, views, part, clearance_m, budget) -> Part | None:
     for n, view in views.items():
-        if view.intersection(part).area >= SEES_WHOLE * part.area:
+        if part.area - view.intersection(part).area <= MIN_PART_M2:
             return Part(part, (fs.xy(n),), 0.0)
     floor = _part_floor(part)
     if floor is None:

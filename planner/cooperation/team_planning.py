@@ -150,7 +150,9 @@ def plan_team(
     if len(cover) > 1 and start is None:
         t0 = clock()
         try:
-            division = divide(fs, max_drones=min(limit, len(cover) - 1), clearance_m=clearance_m, budget=_share(budget))
+            single_failed = any(a.drones == 1 and a.outcome == "no-plan" for a in attempts)
+            division = divide(fs, max_drones=min(limit, len(cover) - 1), clearance_m=clearance_m, budget=_share(budget),
+                              min_guards=int(single_failed))
         except (NoPlanError, PlanningTimeout) as exc:
             attempts.append(Attempt(min(limit, len(cover) - 1), "division by guards", _kind(exc), clock() - t0, str(exc)))
         else:
