@@ -59,6 +59,21 @@ def sim_vehicles(n: int, *, east_m: float = 0.0, px4: bool = False, **changes):
     return out
 
 
+def vehicles_on_starts(plan: Plan):
+    """One mock ArduCopter per drone of `plan`, homed exactly on its waypoint 0."""
+    from mavlink_io.mock.copter import CopterConfig
+    from mavlink_io.mock.runner import SimVehicle
+    from missions.geodesy import LocalFrame
+
+    frame = LocalFrame(ORIGIN)
+    out = []
+    for i, d in enumerate(plan.drones):
+        lon, lat = frame.to_geo(d.waypoints[0].x, d.waypoints[0].y)
+        out.append(SimVehicle(CopterConfig(sysid=i + 1, home_lat_deg=float(lat), home_lon_deg=float(lon),
+                                           home_alt_msl_m=ORIGIN.alt_m), 0))
+    return out
+
+
 def targets(sim, drones=("d1", "d2")):
     from missions.upload import Target
 

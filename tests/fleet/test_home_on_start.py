@@ -12,10 +12,8 @@ from fleet.manager.coordinator import DronePhase, EndAction, RunConfig, RunCoord
 from fleet.manager.events import CommandDone, GoTo, Position, SetCurrent
 from fleet.manager.live import RunOptions, run_search
 from fleet.journal import flown_tracks, read_journal
-from fleet_helpers import CELL_M, ORIGIN, mission_map, ring_plan, targets, waypoints, write_outdir
-from mavlink_io.mock.copter import CopterConfig
-from mavlink_io.mock.runner import SimVehicle, Simulation
-from missions.geodesy import LocalFrame
+from fleet_helpers import CELL_M, mission_map, ring_plan, targets, vehicles_on_starts, waypoints, write_outdir
+from mavlink_io.mock.runner import Simulation
 from planner.verifier import verify_tracks
 
 ALT_M = 1.5  # the plans' default altitude: the climb's report at 90 % of it is already within 0.5 m
@@ -48,12 +46,7 @@ def test_mocks_homed_exactly_on_waypoint_zero_fly_the_search_over_loopback(tmp_p
     plan = dataclasses.replace(ring_plan(), altitude_m=ALT_M)
     out = tmp_path / "out"
     write_outdir(out, plan)
-    frame = LocalFrame(ORIGIN)
-    vehicles = []
-    for i, d in enumerate(plan.drones):
-        lon, lat = frame.to_geo(d.waypoints[0].x, d.waypoints[0].y)
-        vehicles.append(SimVehicle(CopterConfig(sysid=i + 1, home_lat_deg=float(lat), home_lon_deg=float(lon),
-                                                home_alt_msl_m=ORIGIN.alt_m), 0))
+    vehicles = vehicles_on_starts(plan)
     lines = []
     options = RunOptions(end=EndAction.LAND, cell_m=CELL_M, timeout_s=30.0)
     with Simulation(vehicles, speedup=20.0) as sim:

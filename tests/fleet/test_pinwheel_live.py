@@ -14,10 +14,8 @@ from contextlib import contextmanager
 from fleet.journal import flown_tracks, read_journal
 from fleet.manager.coordinator import EndAction, RunPhase
 from fleet.manager.live import RunOptions, run_search
-from fleet_helpers import ORIGIN, targets, write_outdir
-from mavlink_io.mock.copter import CopterConfig
-from mavlink_io.mock.runner import SimVehicle, Simulation
-from missions.geodesy import LocalFrame
+from fleet_helpers import ORIGIN, targets, vehicles_on_starts, write_outdir
+from mavlink_io.mock.runner import Simulation
 from planner.catalogue import pinwheel
 from planner.plan_file import DronePlan, Plan, Waypoint
 from planner.verifier import verify_plan, verify_tracks
@@ -62,12 +60,7 @@ def test_pinwheel_flown_by_lagging_mocks_verifies_like_the_plan(tmp_path):
     assert verify_plan(plan).cleared
     out = tmp_path / "out"
     write_outdir(out, plan)
-    frame = LocalFrame(ORIGIN)
-    vehicles = []
-    for i, d in enumerate(plan.drones):
-        lon, lat = frame.to_geo(d.waypoints[0].x, d.waypoints[0].y)
-        vehicles.append(SimVehicle(CopterConfig(sysid=i + 1, home_lat_deg=float(lat), home_lon_deg=float(lon),
-                                                home_alt_msl_m=ORIGIN.alt_m), 0))
+    vehicles = vehicles_on_starts(plan)
     lines = []
     with Simulation(vehicles, speedup=20.0) as sim, _starved(sim.runners, stall_s=0.04, every_s=0.05):
         outcome = run_search(out, targets(sim), RunOptions(end=EndAction.LAND, timeout_s=60.0), show=lines.append)
