@@ -4,7 +4,10 @@ Each drone's items: (ArduPilot: home at seq 0,) NAV_TAKEOFF at its first waypoin
 altitude, DO_CHANGE_SPEED to the plan speed, then a NAV_WAYPOINT for every plan waypoint
 (waypoint 0 included, so every plan waypoint has exactly one item that reaches it), followed by
 NAV_LOITER_UNLIM at every waypoint with a non-empty `wait_for` (a guard hold), and finally the
-end: LOITER_UNLIM (hold), NAV_LAND or NAV_RETURN_TO_LAUNCH.
+end: LOITER_UNLIM (hold), NAV_LAND or NAV_RETURN_TO_LAUNCH. Waypoints after the first carry a
+hold time (`DWELL_S` by default): the guarantee needs each drone really at its waypoints, and
+an autopilot that turns as soon as it is inside its acceptance radius may stop short of a
+point that peeks round a corner.
 """
 
 from __future__ import annotations
@@ -18,6 +21,8 @@ from missions.mission import End, Firmware, Mission
 from missions.mission_map import DroneMap, Hold, MissionMap
 from planner.plan_file import DronePlan, Plan
 
+DWELL_S = 1.0
+
 
 def _positions(frame: LocalFrame, drone: DronePlan, alt_m: float) -> list[Position]:
     xs = [w.x for w in drone.waypoints]
@@ -27,8 +32,9 @@ def _positions(frame: LocalFrame, drone: DronePlan, alt_m: float) -> list[Positi
 
 
 def build_mission(drone: DronePlan, frame: LocalFrame, *, altitude_m: float, speed_m_s: float,
-                  firmware: Firmware, end: End) -> tuple[Mission, DroneMap]:
-    """One drone's mission and its map entry (file names `<drone>.waypoints` / `.plan`)."""
+                  firmware: Firmware, end: End, dwell_s: float = 0.0) -> tuple[Mission, DroneMap]:
+    """One drone's mission and its map entry (file names `<drone>.waypoints` / `.plan`); every
+    waypoint after the first that is not a guard hold gets a hold of `dwell_s`."""
     points = _positions(frame, drone, altitude_m)
     start = points[0]
     home = Home(Position(start.lat_e7, start.lon_e7, frame.origin.alt_m))
@@ -38,7 +44,7 @@ def build_mission(drone: DronePlan, frame: LocalFrame, *, altitude_m: float, spe
     holds: list[Hold] = []
     for k, (wp, pos) in enumerate(zip(drone.waypoints, points)):
         reach.append(base + len(items))
-        items.append(Waypoint(pos))
+        items.append(Waypoint(pos, dwell_s if k > 0 and not wp.wait_for else 0.0))
         if wp.wait_for:
             seq = base + len(items)
             holds.append(Hold(k, seq, seq + 1, wp.wait_for))
@@ -58,15 +64,17 @@ def build_mission(drone: DronePlan, frame: LocalFrame, *, altitude_m: float, spe
 
 
 def build_missions(plan: Plan, origin: GeoOrigin, *, firmware: Firmware = Firmware.ARDUPILOT,
-                   end: End = End.HOLD) -> tuple[tuple[Mission, ...], MissionMap]:
+                   end: End = End.HOLD, dwell_s: float = DWELL_S) -> tuple[tuple[Mission, ...], MissionMap]:
     """Every drone's mission, in plan order, and the mission map; `origin` anchors plan metres."""
+    if not dwell_s >= 0:
+        raise MissionInputError(f"dwell must be 0 or more seconds, got {dwell_s:g}", field="dwell_s")
     if not plan.altitude_m > 0:
         raise MissionInputError(f"altitude must be positive, got {plan.altitude_m:g}", field="altitude_m")
     if not plan.speed_m_s > 0:
         raise MissionInputError(f"speed must be positive, got {plan.speed_m_s:g}", field="speed_m_s")
     frame = LocalFrame(origin)
     built = [build_mission(d, frame, altitude_m=plan.altitude_m, speed_m_s=plan.speed_m_s,
-                           firmware=firmware, end=end) for d in plan.drones]
+                           firmware=firmware, end=end, dwell_s=dwell_s) for d in plan.drones]
     mission_map = MissionMap(firmware, end, origin, plan.altitude_m, plan.speed_m_s,
                              tuple(e for _, e in built))
     return tuple(m for m, _ in built), mission_map

@@ -5,7 +5,7 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
-from missions.build import build_missions
+from missions.build import DWELL_S, build_missions
 from missions.errors import MissionInputError
 from missions.geodesy import GeoOrigin, LocalFrame
 from missions.mission import End, Firmware
@@ -35,12 +35,13 @@ def building_fence(plan: Plan, frame: LocalFrame) -> Ring:
 
 def write_missions(plan: Plan, outdir: str | Path, *, origin: GeoOrigin | None = None,
                    firmware: Firmware | str = Firmware.ARDUPILOT,
-                   end: End | str = End.HOLD) -> list[Path]:
+                   end: End | str = End.HOLD, dwell_s: float = DWELL_S) -> list[Path]:
     """Write `OUTDIR/missions/<drone>.waypoints` and `<drone>.plan` for every drone, and
     `OUTDIR/missions/mission_map.json`; return the written paths (map last).
 
     `origin` (if given) anchors the plan's local metres, else `plan.origin`; neither is a
-    MissionInputError. `firmware`: "ardupilot" | "px4"; `end`: "hold" | "land" | "rtl".
+    MissionInputError. `firmware`: "ardupilot" | "px4"; `end`: "hold" | "land" | "rtl";
+    `dwell_s`: hold time at each waypoint after the first (see `missions.build`).
     """
     firmware = _enum(Firmware, firmware, "firmware")
     end = _enum(End, end, "end")
@@ -51,7 +52,7 @@ def write_missions(plan: Plan, outdir: str | Path, *, origin: GeoOrigin | None =
         if not _SAFE_ID.match(d.id):
             raise MissionInputError(f"drone id {d.id!r} cannot name a file "
                                     "(letters, digits, '_', '.', '-')", field="drones.id")
-    missions, mission_map = build_missions(plan, origin, firmware=firmware, end=end)
+    missions, mission_map = build_missions(plan, origin, firmware=firmware, end=end, dwell_s=dwell_s)
     fence = building_fence(plan, LocalFrame(origin))
     out = Path(outdir) / MISSIONS_DIR
     try:

@@ -83,9 +83,14 @@ class Takeoff(_Located):
 
 @dataclass(frozen=True)
 class Waypoint(_Located):
-    """Fly to `position` and continue (no hold time, default acceptance radius)."""
+    """Fly to `position`, stay there `hold_s` seconds (param1; a copter holds the point itself,
+    so it settles on it instead of turning inside its acceptance radius), and continue."""
 
+    hold_s: float = 0.0
     command: ClassVar[MavCmd] = MavCmd.NAV_WAYPOINT
+
+    def _params(self) -> tuple[float, float, float, float]:
+        return (float(self.hold_s), 0.0, 0.0, 0.0)
 
 
 @dataclass(frozen=True)
@@ -165,6 +170,11 @@ def item_from_wire(item: MissionItem, *, home: bool = False) -> Item:
         if item.frame not in _LOCATED_FRAMES:
             raise ItemError("frame", f"frame {item.frame} is not relative to home "
                                      f"(use {int(MavFrame.GLOBAL_RELATIVE_ALT)})")
+        if cls is Waypoint:
+            if not item.param1 >= 0:
+                raise ItemError("param1", f"hold time must be 0 or more seconds, got {item.param1:g}")
+            _check_params(item, (item.param1, 0.0, 0.0, 0.0))
+            return Waypoint(Position(item.x, item.y, float(item.z)), float(item.param1))
         _check_params(item, (0.0, 0.0, 0.0, 0.0))
         return cls(Position(item.x, item.y, float(item.z)))
     if item.command == MavCmd.DO_CHANGE_SPEED:

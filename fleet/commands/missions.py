@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import argparse
 
+from fleet.commands.arguments import number
+from missions.build import DWELL_S
 from missions.export import write_missions
 from missions.geodesy import parse_origin
 from missions.mission import End, Firmware
@@ -25,6 +27,8 @@ def register(subparsers) -> None:
                    help="autopilot flavour (default: ardupilot; px4 has no home item)")
     p.add_argument("--end", choices=[e.value for e in End], default=End.HOLD.value,
                    help="after the last waypoint: hold (loiter), land or rtl (default: hold)")
+    p.add_argument("--dwell", type=number("time in seconds", positive=False), default=DWELL_S, metavar="S",
+                   help=f"hold time at each waypoint after the first, so the drone settles on it (default {DWELL_S:g})")
     p.add_argument("-o", "--outdir", required=True, metavar="DIR", help="output directory")
     p.set_defaults(run=run)
 
@@ -32,7 +36,8 @@ def register(subparsers) -> None:
 def run(args: argparse.Namespace) -> int:
     origin = parse_origin(args.origin) if args.origin else None
     plan = read_plan(args.plan)
-    paths = write_missions(plan, args.outdir, origin=origin, firmware=args.firmware, end=args.end)
+    paths = write_missions(plan, args.outdir, origin=origin, firmware=args.firmware, end=args.end,
+                           dwell_s=args.dwell)
     print(f"wrote {len(plan.drones)} missions ({args.firmware}, end {args.end}) to "
           f"{paths[-1].parent}")
     return 0

@@ -9,6 +9,7 @@ import sys
 from pathlib import Path
 
 from fleet.commands.arguments import number
+from missions.build import DWELL_S
 from missions.geodesy import parse_origin
 from planner.cooperation.team_planning import TeamPlan
 from planner.errors import PlannerError
@@ -72,6 +73,8 @@ def register(subparsers) -> None:
     p.add_argument("--time-limit", type=number("number of seconds"), default=60.0, metavar="S",
                    help="planning time limit (default 60)")
     p.add_argument("--firmware", choices=("ardupilot", "px4"), default="ardupilot", help="mission flavour (with an origin)")
+    p.add_argument("--dwell", type=number("time in seconds", positive=False), default=DWELL_S, metavar="S",
+                   help=f"missions: hold time at each waypoint after the first, so the drone settles on it (default {DWELL_S:g})")
     p.add_argument("--no-verify", action="store_true", help="skip the independent verification")
     p.set_defaults(run=run)
 
@@ -115,7 +118,7 @@ def run(args: argparse.Namespace) -> int:
     if plan.origin is not None:
         from missions.export import write_missions
 
-        written += write_missions(plan, out, firmware=args.firmware)
+        written += write_missions(plan, out, firmware=args.firmware, dwell_s=args.dwell)
     s = plan.stats
     bounds = (
         f" (lower bound {s['drones_lower_bound']}, static cover {s['drones_static_cover']})"
