@@ -19,6 +19,9 @@ OFFSET_MARGIN_M = 0.05
 MERGE_DISTANCE_M = 0.05
 COVER_ROUNDS = 5
 MIN_UNSEEN_M2 = 1e-4
+VIEW_SEARCH_M = 2.0  # how far from an unseen region a viewpoint is searched for
+VIEW_GRID_M = 0.2
+MAX_VIEW_CANDIDATES = 60
 
 
 class CriticalKind(enum.Enum):
@@ -106,11 +109,20 @@ def critical_points(space: Space, flyable, clearance_m: float) -> tuple[Critical
     points = _dedupe(reflex_offsets(space, flyable, clearance_m))
     inner = flyable.buffer(-1e-3)
     rest = unseen_from(space, points)
+    hopeless: set = set()  # regions the grid search found no view into (not searched again)
     for _ in range(COVER_ROUNDS):
         added = []
         for region in unseen_regions(rest):
             spot = region.intersection(inner)
             pt = spot.representative_point() if not spot.is_empty else nearest_points(inner, region)[0]
+            key = (round(region.centroid.x, 3), round(region.centroid.y, 3))
+            if key not in hopeless and (
+                visibility_polygon(space.walls, (pt.x, pt.y)).intersection(region).area <= MIN_UNSEEN_M2
+            ):
+                best = _best_view(space, inner, region)
+                if best is None:
+                    hopeless.add(key)
+                pt = best or pt
             cp = CriticalPoint(pt.x, pt.y, CriticalKind.COVER)
             if any(np.hypot(cp.x - q.x, cp.y - q.y) <= MERGE_DISTANCE_M for q in points + added):
                 continue
@@ -120,6 +132,23 @@ def critical_points(space: Space, flyable, clearance_m: float) -> tuple[Critical
             break
         points.extend(added)
     return tuple(points)
+
+
+def _best_view(space: Space, inner, region: Polygon) -> Point | None:
+    """Where no nearby point sees into `region` (a slot along a wall, a room behind a narrow
+    door), the flyable grid point within `VIEW_SEARCH_M` that sees the most of it; None if
+    none sees any."""
+    minx, miny, maxx, maxy = region.buffer(VIEW_SEARCH_M).bounds
+    xs, ys = np.meshgrid(np.arange(minx, maxx, VIEW_GRID_M), np.arange(miny, maxy, VIEW_GRID_M))
+    x, y = xs.ravel(), ys.ravel()
+    ok = shapely.contains_xy(inner, x, y)
+    cands = sorted(zip(x[ok], y[ok]), key=lambda p: region.distance(Point(p)))[:MAX_VIEW_CANDIDATES]
+    best, gain = None, MIN_UNSEEN_M2
+    for p in cands:
+        g = visibility_polygon(space.walls, (float(p[0]), float(p[1]))).intersection(region).area
+        if g > gain:
+            best, gain = Point(p), g
+    return best
 
 
 def unseen_regions(rest) -> list[Polygon]:
