@@ -11,15 +11,25 @@ import shapely
 
 from planner.critical_points import CriticalKind, CriticalPoint
 
-VIA_MARGIN_M = 0.03
-VIA_SIMPLIFY_M = 0.005
+VIA_MARGIN_M = 0.005  # chords of the flyable space's rounded corners stay inside this
+VIA_REACH_M = 2.0
 
 
-def _straight_graph(points: tuple[CriticalPoint, ...], flyable) -> nx.Graph:
+def _straight_graph(points: tuple[CriticalPoint, ...], flyable, *, hops_from: int | None = None,
+                    reach_m: float = math.inf) -> nx.Graph:
+    """Edges between every two `points` a straight flyable segment joins; with `hops_from`,
+    two points from that index on (VIA corners) are only tried when at most `reach_m` apart."""
     g = nx.Graph()
     for i, p in enumerate(points):
         g.add_node(i, point=p)
-    pairs = list(itertools.combinations(range(len(points)), 2))
+    if hops_from is None:
+        pairs = list(itertools.combinations(range(len(points)), 2))
+    else:
+        pairs = list(itertools.combinations(range(hops_from), 2))
+        pairs += [(i, j) for i in range(hops_from) for j in range(hops_from, len(points))]
+        geoms = shapely.points([p.xy for p in points[hops_from:]])
+        a, b = shapely.STRtree(geoms).query(geoms, predicate="dwithin", distance=reach_m)
+        pairs += [(hops_from + int(i), hops_from + int(j)) for i, j in zip(a, b) if i < j]
     if not pairs:
         return g
     lines = shapely.linestrings([[points[i].xy, points[j].xy] for i, j in pairs])
@@ -54,7 +64,7 @@ def visibility_graph(points: tuple[CriticalPoint, ...], flyable) -> tuple[tuple[
         return points, g
     via = _flyable_corners(flyable)
     allpts = points + via
-    h = _straight_graph(allpts, flyable)
+    h = _straight_graph(allpts, flyable, hops_from=len(points), reach_m=VIA_REACH_M)  # routes bend at corners
     comps = list(nx.connected_components(g))
     main = comps[0]
     used: set[int] = set()
@@ -69,9 +79,7 @@ def visibility_graph(points: tuple[CriticalPoint, ...], flyable) -> tuple[tuple[
 
 def _flyable_corners(flyable) -> tuple[CriticalPoint, ...]:
     """Reflex corners of the flyable space shrunk by a small margin (where shortest routes bend)."""
-    # Simplified (vertices kept are vertices of the shrunk space): each rounded corner of the
-    # flyable space gives a few VIA points, not one per arc vertex.
-    inner = flyable.buffer(-VIA_MARGIN_M, quad_segs=2).simplify(VIA_SIMPLIFY_M)
+    inner = flyable.buffer(-VIA_MARGIN_M, quad_segs=2)
     out = []
     for part in shapely.get_parts(inner):
         for ring in [part.exterior, *part.interiors]:
