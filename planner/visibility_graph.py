@@ -27,9 +27,10 @@ def _straight_graph(points: tuple[CriticalPoint, ...], flyable, *, hops_from: in
     else:
         pairs = list(itertools.combinations(range(hops_from), 2))
         pairs += [(i, j) for i in range(hops_from) for j in range(hops_from, len(points))]
-        geoms = shapely.points([p.xy for p in points[hops_from:]])
-        a, b = shapely.STRtree(geoms).query(geoms, predicate="dwithin", distance=reach_m)
-        pairs += [(hops_from + int(i), hops_from + int(j)) for i, j in zip(a, b) if i < j]
+        if len(points) > hops_from:
+            geoms = shapely.points([p.xy for p in points[hops_from:]])
+            a, b = shapely.STRtree(geoms).query(geoms, predicate="dwithin", distance=reach_m)
+            pairs += [(hops_from + int(i), hops_from + int(j)) for i, j in zip(a, b) if i < j]
     if not pairs:
         return g
     lines = shapely.linestrings([[points[i].xy, points[j].xy] for i, j in pairs])
@@ -64,15 +65,25 @@ def visibility_graph(points: tuple[CriticalPoint, ...], flyable) -> tuple[tuple[
         return points, g
     via = _flyable_corners(flyable)
     allpts = points + via
-    h = _straight_graph(allpts, flyable, hops_from=len(points), reach_m=VIA_REACH_M)  # routes bend at corners
+    # Corner-to-corner flights are first tried only between near corners (fast); every pair is
+    # tried where that finds no route (a long straight leg between two corners).
+    graphs = iter((lambda: _straight_graph(allpts, flyable, hops_from=len(points), reach_m=VIA_REACH_M),
+                   lambda: _straight_graph(allpts, flyable)))
+    h = next(graphs)()
     comps = list(nx.connected_components(g))
     main = comps[0]
     used: set[int] = set()
     for other in comps[1:]:
-        dist, path = nx.multi_source_dijkstra(h, set(other), weight="weight")
-        best = min((n for n in main if n in path), key=dist.__getitem__, default=None)
-        if best is not None:
-            used.update(i for i in path[best] if i >= len(points))
+        while True:
+            dist, path = nx.multi_source_dijkstra(h, set(other), weight="weight")
+            best = min((n for n in main if n in path), key=dist.__getitem__, default=None)
+            if best is not None:
+                used.update(i for i in path[best] if i >= len(points))
+                break
+            more = next(graphs, None)
+            if more is None:
+                break
+            h = more()
     extended = points + tuple(allpts[i] for i in sorted(used))
     return extended, _straight_graph(extended, flyable)
 

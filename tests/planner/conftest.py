@@ -7,4 +7,4 @@ DATA = Path(__file__).parent / "data"
 
 @pytest.fixture
 def recontamination_floor_path() -> Path:
-    return DATA / "f96a56c72984907a11d3eacd7cc7515e.json"
+    return DATA / "18ba005a3e803acdb2a601310c6bf99e.json"
