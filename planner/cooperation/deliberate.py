@@ -82,7 +82,8 @@ class ProtocolDeliberation:
         net.agents[me].record = self.record
         state = TeamState(cleared=frozenset(str(n) for n in request.cleared),
                           contaminated=frozenset({f"{request.contaminated_m2:.2f} m2"}))
-        net.agents[me].request_help(HelpType.WATCH, (request.point,), state, net.now)
+        kind = HelpType.CLEAR_PART if request.clear_part else HelpType.WATCH
+        net.agents[me].request_help(kind, (request.point,), state, net.now)
         net.run()
         self.log.extend(net.log)
         self.now_s = net.now + 1.0
@@ -95,9 +96,9 @@ class ProtocolDeliberation:
             how = (f"gives up its post ({chosen.recontaminated_m2:.1f} m2 recontaminated), flies"
                    if outcome.helper in gave_up else "flies")
             self.summary.append(
-                f"round {request.round}: {me} (explorer) stuck at delegation point ({x:.2f}, {y:.2f}), "
+                f"round {request.round}: {me} (explorer) needs help at ({x:.2f}, {y:.2f}), "
                 f"{request.contaminated_m2:.1f} m2 contaminated; {outcome.helper} ({roles[helper].value}) "
-                f"{how} {chosen.distance_m:.1f} m and holds it")
+                f"{how} {chosen.distance_m:.1f} m and " + ("clears the part from there" if request.clear_part else "holds it"))
             self.log.append({"event": "help", "t_s": round(net.now, 6), "explorer": me, "helper": outcome.helper})
             return chosen
         reason = outcome.reason if isinstance(outcome, DroneNeeded) else "no decision"

@@ -32,6 +32,7 @@ from planner.visibility import sees, unseen_part, visibility_polygon
 Point = tuple[float, float]
 MIN_PART_M2 = 1e-4  # smaller unseen slivers are no part (as the verifier's raster would not see them)
 PINCH_M = 1e-4  # channels narrower than twice this, along a guard's view, are closed
+ROUTE_TOLERANCE_M = 1e-6
 SIGHT_STEP_M = 0.25  # a part's route must see all of it from points this far apart (a sanity check)  # a node sees a part whole when it sees this share of its area
 
 
@@ -65,15 +66,15 @@ class Division:
     def length_m(self) -> float:
         return sum(_length(r) for r in self.explorers)
 
-    def drone_plans(self, holders: Sequence[int] | None = None) -> tuple[DronePlan, ...]:
-        """Explorers first (d1 ...), then the guards, guard post i held by drone `holders[i]`
-        (default: in order); every drone starts at its first waypoint."""
-        e = len(self.explorers)
-        holders = list(holders) if holders is not None else list(range(e, self.drones))
-        routes: list[tuple[Point, ...]] = [*self.explorers, *([()] * len(self.guards))]
-        for post, k in zip(self.guards, holders):
-            routes[k] = (post,)
-        return tuple(DronePlan(i, tuple(Waypoint(x, y) for x, y in r)) for i, r in zip(drone_ids(len(routes)), routes))
+    def drone_plans(self, assigned: Sequence[int] | None = None) -> tuple[DronePlan, ...]:
+        """The explorers' routes, then the guard posts, route i flown by drone `assigned[i]`
+        (default: in that order); every drone starts at its first waypoint."""
+        routes = [*self.explorers, *((g,) for g in self.guards)]
+        order = list(assigned) if assigned is not None else list(range(len(routes)))
+        by_drone: list[tuple[Point, ...]] = [()] * len(routes)
+        for route, k in zip(routes, order):
+            by_drone[k] = route
+        return tuple(DronePlan(i, tuple(Waypoint(x, y) for x, y in r)) for i, r in zip(drone_ids(len(routes)), by_drone))
 
 
 def divide(fs: FloorStructures, *, max_drones: float, clearance_m: float, budget: Budget,
@@ -214,18 +215,21 @@ class _Router:
     def __init__(self, fs: FloorStructures):
         self.fs = fs
         self.gv = fs.gv
+        # Route points on the flyable boundary (a part's own erosion runs along it) must not
+        # lose every straight flight to float error.
+        self.flyable = fs.flyable.buffer(ROUTE_TOLERANCE_M)
 
     def _attach(self, g: nx.Graph, p: Point, name) -> None:
         g.add_node(name)
         for n in self.gv.nodes:
             q = self.fs.xy(n)
-            if sees(self.fs.flyable, p, q):
+            if sees(self.flyable, p, q):
                 g.add_edge(name, n, weight=math.dist(p, q))
 
     def path(self, a: Point, b: Point) -> list[Point]:
         if a == b:
             return [a]
-        if sees(self.fs.flyable, a, b):
+        if sees(self.flyable, a, b):
             return [a, b]
         g = self.gv.copy()
         self._attach(g, a, "a")

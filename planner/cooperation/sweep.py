@@ -41,6 +41,7 @@ class HelpRequest:
     contaminated_m2: float
     round: int
     cleared: frozenset[int] = frozenset()  # G_v nodes outside the contaminated area
+    clear_part: bool = False  # Type I help (clear an independent part from `point`), else Type II (hold `point`)
 
 
 @dataclass(frozen=True)

@@ -169,8 +169,8 @@ def plan_team(
     n = max(lower, 2)
     while n < len(cover) and n <= limit:
         if n >= fewest:
-            holders = _hold_posts(division, deliberate(division.drones) if deliberate else least_commitment)
-            return done(division.drone_plans(holders), "division by guards", division.length_m, division.makespan_m,
+            assigned = _hold_posts(division, deliberate(division.drones) if deliberate else least_commitment)
+            return done(division.drone_plans(assigned), "division by guards", division.length_m, division.makespan_m,
                         division=division)
         for strategy, convoy in SWEEP_VARIANTS:
             tg = graphs[strategy]
@@ -217,22 +217,25 @@ def plan_team(
 
 
 def _hold_posts(division: Division, deliberate: Deliberation) -> list[int]:
-    """Who holds each guard post, asked of the team as the paper does: the first explorer
-    requests Type II help at each post in turn (the part left to clear as the contaminated
-    area), and the idle drones offer the flight from the explorer's start."""
-    explorers = len(division.explorers)
-    roles = {k: Role.EXPLORER if k < explorers else Role.IDLE for k in range(division.drones)}
+    """Which drone flies each route of the division (explorers, then guard posts), asked of
+    the team as the paper does: the first explorer requests Type I help (clear an independent
+    part) for every other explorer's parts, then Type II help (hold a point) at each guard
+    post, with what is left to clear as the contaminated area; the idle drones offer the
+    flight from the explorer's start."""
+    roles = {k: Role.EXPLORER if k == 0 else Role.IDLE for k in range(division.drones)}
     start = division.explorers[0][0]
     left_m2 = sum(p.region.area for p in division.parts)
-    holders = []
-    for rnd, (node, post) in enumerate(zip(division.guard_nodes, division.guards)):
-        offers = [Offer(k, Role.IDLE, math.dist(start, post), 0.0, ()) for k, r in roles.items() if r is Role.IDLE]
-        chosen = deliberate(HelpRequest(0, node, post, left_m2, rnd), dict(roles), offers)
+    asks = [(-1, route[0], True) for route in division.explorers[1:]]
+    asks += [(node, post, False) for node, post in zip(division.guard_nodes, division.guards)]
+    drones = [0]
+    for rnd, (node, point, clear_part) in enumerate(asks):
+        offers = [Offer(k, Role.IDLE, math.dist(start, point), 0.0, ()) for k, r in roles.items() if r is Role.IDLE]
+        chosen = deliberate(HelpRequest(0, node, point, left_m2, rnd, clear_part=clear_part), dict(roles), offers)
         if chosen is None:
-            raise SweepFailed(f"no teammate holds the guard post at {post[0]:.2f},{post[1]:.2f}")
-        roles[chosen.drone] = Role.GUARD
-        holders.append(chosen.drone)
-    return holders
+            raise SweepFailed(f"no teammate takes the route from {point[0]:.2f},{point[1]:.2f}")
+        roles[chosen.drone] = Role.EXPLORER if clear_part else Role.GUARD
+        drones.append(chosen.drone)
+    return drones
 
 
 def widest_view(fs: FloorStructures) -> int:
