@@ -65,6 +65,8 @@ def test_extra_drones_explore_parts_at_the_same_time_and_finish_sooner():
     assert len(fewest.plan.drones) == 2 and len(more.plan.drones) == 3
     assert len(more.route.division.explorers) == 2
     assert more.plan.stats["makespan_s"] < 0.8 * fewest.plan.stats["makespan_s"]
+    helps = [e["content"]["help"] for e in more.deliberation if e.get("type") == "AssistanceRequest"]
+    assert "I" in helps and "II" in helps  # the second explorer by Type I help, the guard by Type II
     report = verify_plan(more.plan, seeds=SEEDS)  # explorers fly at once: every seeded timing clears
     assert report.cleared and len(report.timings) == (1 + len(SEEDS) if moving_drones(more.plan) > 1 else 1)
 
