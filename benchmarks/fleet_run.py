@@ -2,7 +2,8 @@
 
 1. Overhead of a live run: `fleet run` (the library call) against mock ArduCopters on loopback
    TCP at speedup K; the search's wall time (every drone at waypoint 0 to every drone at its
-   last waypoint) divided by the plan's nominal makespan / K. Wall times of the whole run
+   last waypoint) divided by the plan's nominal makespan / K (missions written without waypoint
+   holds, `--dwell 0`, which the nominal timing does not have). Wall times of the whole run
    (pre-flight, upload, take-off, staging, search, landing) are printed beside it.
 2. Manager CPU per vehicle at 10 Hz telemetry: N vehicles' real MAVLink bytes (10 Hz
    GLOBAL_POSITION_INT, 1 Hz HEARTBEAT, SYS_STATUS, MISSION_CURRENT) fed through the ground
@@ -58,7 +59,7 @@ def overhead(speedup: float, workdir: Path) -> tuple[float, float, float]:
     out = workdir / f"k{speedup:g}"
     out.mkdir()
     write_plan(plan, out / "plan.json")
-    write_missions(plan, out, origin=ORIGIN)
+    write_missions(plan, out, origin=ORIGIN, dwell_s=0.0)  # the nominal timing has no waypoint holds
     geo = Geo(ORIGIN.lat_deg, ORIGIN.lon_deg)
     vehicles = []
     for i in range(2):
