@@ -12,7 +12,7 @@ import shapely
 from planner.critical_points import CriticalKind, CriticalPoint
 
 VIA_MARGIN_M = 0.005  # chords of the flyable space's rounded corners stay inside this
-VIA_REACH_M = 2.0
+VIA_REACH_M = (2.0,)  # corner-to-corner reaches tried before every pair
 
 
 def _straight_graph(points: tuple[CriticalPoint, ...], flyable, *, hops_from: int | None = None,
@@ -67,8 +67,8 @@ def visibility_graph(points: tuple[CriticalPoint, ...], flyable) -> tuple[tuple[
     allpts = points + via
     # Corner-to-corner flights are first tried only between near corners (fast); every pair is
     # tried where that finds no route (a long straight leg between two corners).
-    graphs = iter((lambda: _straight_graph(allpts, flyable, hops_from=len(points), reach_m=VIA_REACH_M),
-                   lambda: _straight_graph(allpts, flyable)))
+    graphs = iter([lambda r=r: _straight_graph(allpts, flyable, hops_from=len(points), reach_m=r) for r in VIA_REACH_M]
+                  + [lambda: _straight_graph(allpts, flyable)])
     h = next(graphs)()
     comps = list(nx.connected_components(g))
     main = comps[0]
@@ -86,6 +86,12 @@ def visibility_graph(points: tuple[CriticalPoint, ...], flyable) -> tuple[tuple[
             h = more()
     extended = points + tuple(allpts[i] for i in sorted(used))
     return extended, _straight_graph(extended, flyable)
+
+
+def cornered_graph(points: tuple[CriticalPoint, ...], flyable) -> nx.Graph:
+    """Straight flights between `points` and the flyable space's corners (near corners only),
+    for routes through passages that no straight flight between `points` crosses."""
+    return _straight_graph(points + _flyable_corners(flyable), flyable, hops_from=len(points), reach_m=VIA_REACH_M[-1])
 
 
 def _flyable_corners(flyable) -> tuple[CriticalPoint, ...]:

@@ -28,6 +28,7 @@ from planner.single_drone import plan_single_drone
 from planner.structures import FloorStructures
 from planner.surveillance import Budget
 from planner.visibility import sees, unseen_part, visibility_polygon
+from planner.visibility_graph import cornered_graph
 
 Point = tuple[float, float]
 MIN_PART_M2 = 1e-4  # smaller unseen slivers are no part (as the verifier's raster would not see them)
@@ -218,11 +219,14 @@ class _Router:
         # Route points on the flyable boundary (a part's own erosion runs along it) must not
         # lose every straight flight to float error.
         self.flyable = fs.flyable.buffer(ROUTE_TOLERANCE_M)
+        self._with_corners: nx.Graph | None = None
 
     def _attach(self, g: nx.Graph, p: Point, name) -> None:
         g.add_node(name)
-        for n in self.gv.nodes:
-            q = self.fs.xy(n)
+        for n in g.nodes:
+            if n in ("a", "b"):
+                continue
+            q = g.nodes[n]["point"].xy
             if sees(self.flyable, p, q):
                 g.add_edge(name, n, weight=math.dist(p, q))
 
@@ -231,14 +235,22 @@ class _Router:
             return [a]
         if sees(self.flyable, a, b):
             return [a, b]
-        g = self.gv.copy()
-        self._attach(g, a, "a")
-        self._attach(g, b, "b")
-        try:
-            nodes = nx.shortest_path(g, "a", "b", weight="weight")
-        except nx.NetworkXNoPath:
-            raise NoPlanError(f"no flyable path from {a[0]:.2f},{a[1]:.2f} to {b[0]:.2f},{b[1]:.2f}") from None
-        return [a, *(self.fs.xy(n) for n in nodes[1:-1]), b]
+        for graph in (self.gv, self._cornered()):
+            g = graph.copy()
+            self._attach(g, a, "a")
+            self._attach(g, b, "b")
+            try:
+                nodes = nx.shortest_path(g, "a", "b", weight="weight")
+            except nx.NetworkXNoPath:
+                continue
+            return [a, *(g.nodes[n]["point"].xy for n in nodes[1:-1]), b]
+        raise NoPlanError(f"no flyable path from {a[0]:.2f},{a[1]:.2f} to {b[0]:.2f},{b[1]:.2f}")
+
+    def _cornered(self) -> nx.Graph:
+        """G_v with the flyable space's corners (for points in narrow passages no node sees)."""
+        if self._with_corners is None:
+            self._with_corners = cornered_graph(self.fs.cps, self.fs.flyable)
+        return self._with_corners
 
     def distance(self, a: Point, b: Point) -> float:
         return _length(self.path(a, b))
