@@ -33,8 +33,8 @@ from planner.visibility_graph import cornered_graph
 Point = tuple[float, float]
 MIN_PART_M2 = 1e-4  # smaller unseen slivers are no part (as the verifier's raster would not see them)
 PINCH_M = 1e-4  # channels narrower than twice this, along a guard's view, are closed
-ROUTE_TOLERANCE_M = 1e-6
-SIGHT_STEP_M = 0.25  # a part's route must see all of it from points this far apart (a sanity check)  # a node sees a part whole when it sees this share of its area
+ROUTE_TOLERANCE_M = 1e-6  # route points on the flyable boundary keep their straight flights
+SIGHT_STEP_M = 0.25  # a part's route must see all of it from points this far apart (a sanity check)
 
 
 @dataclass(frozen=True)
