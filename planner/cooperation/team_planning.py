@@ -70,7 +70,7 @@ class TeamPlan:
     lower_bound: int
     cover: tuple[tuple[float, float], ...]  # static-guard cover positions (its size: upper bound)
     length_m: float  # metres flown by all drones
-    makespan_m: float  # metres of the longest flight in time (sweeps: all moves one after the other; division: the longest explorer)
+    makespan_m: float  # longest flight in time (sweep: all moves in turn; division: longest explorer)
     attempts: tuple[Attempt, ...]
     structures: FloorStructures
     search: TeamSearchResult | None = None
