@@ -46,6 +46,7 @@ from planner.visibility import visibility_polygon
 
 GREED_M_PER_M2 = 3.0
 MAX_TEAM_STATES = 200_000
+SINGLE_SHARE = 0.75  # of the time limit, for the one-drone attempt
 # (team move maps, idle drones follow the explorer): fast maps first, then finer, then the convoy
 SWEEP_VARIANTS = (("factored", False), ("sampled", False), ("factored", True))
 MAX_JOINT_SEARCH_NODES = 16
@@ -139,7 +140,9 @@ def plan_team(
     if lower == 1 and len(cover) > 1:
         t0 = clock()
         try:
-            single = plan_single_drone(floor, clearance_m=clearance_m, start=start, budget=_share(budget))
+            # One drone is the best outcome: it gets most of the time (a division is quick).
+            single = plan_single_drone(floor, clearance_m=clearance_m, start=start,
+                                       budget=_share(budget, SINGLE_SHARE))
             attempts.append(Attempt(1, "single drone", "planned", clock() - t0))
             wps = tuple(Waypoint(x, y) for x, y in single.waypoints)
             return done([DronePlan("d1", wps)], "single drone", single.length_m, single.length_m)
@@ -243,10 +246,10 @@ def widest_view(fs: FloorStructures) -> int:
     return max(sorted(fs.gv.nodes), key=lambda n: visibility_polygon(fs.space.walls, fs.xy(n)).area)
 
 
-def _share(budget: Budget) -> Budget:
-    """Half of the remaining time, so that larger teams still get a turn."""
+def _share(budget: Budget, fraction: float = 0.5) -> Budget:
+    """A `fraction` of the remaining time (half by default), so that larger teams still get a turn."""
     now = budget.clock()
-    return Budget(budget.clock, now + max(budget.deadline_s - now, 0.0) / 2)
+    return Budget(budget.clock, now + max(budget.deadline_s - now, 0.0) * fraction)
 
 
 def _kind(exc: Exception) -> str:
