@@ -3,9 +3,10 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import networkx as nx
-from shapely.geometry import Point
+from shapely.geometry import Point, Polygon
 
 from planner.critical_points import (
     CriticalKind,
@@ -19,6 +20,7 @@ from planner.errors import NoPlanError
 from planner.floorplan import Floor
 from planner.flyable import flyable_space
 from planner.shadows import Space
+from planner.visibility import visibility_polygon
 from planner.visibility_graph import visibility_graph
 
 MITRE_MARGIN_M = 0.1
@@ -36,6 +38,11 @@ class FloorStructures:
 
     def xy(self, node: int) -> tuple[float, float]:
         return self.gv.nodes[node]["point"].xy
+
+    @cached_property
+    def views(self) -> dict[int, Polygon]:
+        """The visibility polygon of every G_v node (the cover, the cuts and the division share them)."""
+        return {n: visibility_polygon(self.space.walls, self.xy(n)) for n in sorted(self.gv.nodes)}
 
 
 def floor_structures(floor: Floor, clearance_m: float, start: tuple[float, float] | None = None) -> FloorStructures:

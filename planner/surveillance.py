@@ -29,6 +29,11 @@ class Budget:
     deadline_s: float
     limit_s: float | None = None  # for the message
 
+    def share(self, fraction: float = 0.5) -> "Budget":
+        """A budget for `fraction` of the time left (half by default), so later attempts get a turn."""
+        now = self.clock()
+        return Budget(self.clock, now + max(self.deadline_s - now, 0.0) * fraction, self.limit_s)
+
     def check(self) -> None:
         if self.clock() > self.deadline_s:
             limit = f" ({self.limit_s:g} s)" if self.limit_s is not None else ""
@@ -101,10 +106,8 @@ def search(gs: SurveillanceGraph, starts: list[int], *, prune_recontamination: b
         if cost > best.get(state, float("inf")):
             continue
         node, mask = state
-        masks = settled.setdefault(node, [])
-        if any(m & ~mask == 0 for m in masks):  # a state at least as clear was reached sooner
+        if not settle(settled, node, mask):
             continue
-        masks.append(mask)
         if mask == 0:
             return SearchResult(_path(parent, state), cost, expanded, len(gs.relations) // 2)
         expanded += 1
@@ -126,6 +129,16 @@ def search(gs: SurveillanceGraph, starts: list[int], *, prune_recontamination: b
         f"no single-drone plan: from every start, every route over the {gs.gv.number_of_nodes()} critical "
         f"points leaves some area contaminated ({expanded} states explored)"
     )
+
+
+def settle(settled: dict, position, mask: int) -> bool:
+    """Record a state popped from a best-first search; False when a state at the same position
+    at least as clear (its contaminated set a subset of `mask`) was settled sooner."""
+    masks = settled.setdefault(position, [])
+    if any(m & ~mask == 0 for m in masks):
+        return False
+    masks.append(mask)
+    return True
 
 
 def _path(parent, state) -> tuple[int, ...]:

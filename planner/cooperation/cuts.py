@@ -14,7 +14,6 @@ import networkx as nx
 import shapely
 
 from planner.structures import FloorStructures
-from planner.visibility import visibility_polygon
 
 
 class CutKind(enum.Enum):
@@ -39,7 +38,7 @@ def simple_cut(gv: nx.Graph, node: int) -> tuple[frozenset[int], ...]:
 
 def seen_nodes(fs: FloorStructures, node: int) -> frozenset[int]:
     """G_v nodes visible from `node` (itself excluded)."""
-    view = visibility_polygon(fs.space.walls, fs.xy(node)).buffer(1e-9)
+    view = fs.views[node].buffer(1e-9)
     shapely.prepare(view)
     return frozenset(n for n in fs.gv.nodes if n != node and view.covers(shapely.Point(fs.xy(n))))
 

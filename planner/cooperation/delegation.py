@@ -12,6 +12,7 @@ from dataclasses import dataclass
 import shapely
 
 from planner.cooperation.team_search import Positions, TeamGraph
+from planner.surveillance import settle
 
 RECONTAMINATION_M2 = 1e-4
 
@@ -80,10 +81,8 @@ def explore(tg: TeamGraph, cont: Contamination, pos: Positions, mask: int, explo
         if cost > best_cost[state]:
             continue
         p, m = state
-        masks = settled.setdefault(p, [])
-        if any(x & ~m == 0 for x in masks):
+        if not settle(settled, p, m):
             continue
-        masks.append(m)
         reached.append((cost, state))
         if m == 0:
             break

@@ -53,7 +53,7 @@ class Division:
 
     def with_explorers(self, fs: FloorStructures, explorers: int) -> Division:
         """The same guards and parts shared among `explorers`."""
-        return Division(self.guard_nodes, self.guards, self.parts, _share(fs, list(self.parts), explorers))
+        return Division(self.guard_nodes, self.guards, self.parts, _hand_out(fs, list(self.parts), explorers))
 
     @property
     def drones(self) -> int:
@@ -82,28 +82,27 @@ def divide(fs: FloorStructures, *, max_drones: float, clearance_m: float, budget
            min_guards: int = 0) -> Division:
     """Guards and one explorer's route with at most `max_drones` drones (NoPlanError if the
     greedy choice needs more); `min_guards` 1 when one drone is known not to clear the floor."""
-    views = {n: visibility_polygon(fs.space.walls, fs.xy(n)) for n in sorted(fs.gv.nodes)}
     guards: list[int] = []
     cache: dict = {}
     while len(guards) + 1 <= max_drones:
         budget.check()
-        parts = _parts(fs, views, guards)
+        parts = _parts(fs, guards)
         enclosing = [p for p in parts if p.interiors]
         if not enclosing and len(guards) >= min_guards:
-            cleared = [_clear(fs, views, p, clearance_m, budget, cache) for p in parts]
+            cleared = [_clear(fs, p, clearance_m, budget, cache) for p in parts]
             failed = [p for p, c in zip(parts, cleared) if c is None]
             if not failed:
                 posts = tuple(fs.xy(g) for g in guards)
-                return Division(tuple(guards), posts, tuple(cleared), _share(fs, cleared, 1))
+                return Division(tuple(guards), posts, tuple(cleared), _hand_out(fs, cleared, 1))
             target = max(failed, key=lambda p: p.area)
         else:
             target = parts[0] if not enclosing and parts else None
-        guards.append(_next_guard(views, parts, guards, target))
+        guards.append(_next_guard(fs.views, parts, guards, target))
     raise NoPlanError(f"division by guards needs more than {max_drones:g} drones")
 
 
-def _parts(fs: FloorStructures, views: dict, guards: list[int]) -> list[Polygon]:
-    unseen = unseen_part(fs.space.free, [views[g] for g in guards])
+def _parts(fs: FloorStructures, guards: list[int]) -> list[Polygon]:
+    unseen = unseen_part(fs.space.free, [fs.views[g] for g in guards])
     return sorted((g for g in shapely.get_parts(unseen) if g.geom_type == "Polygon" and g.area > MIN_PART_M2),
                   key=lambda g: -g.area)
 
@@ -121,25 +120,25 @@ def _next_guard(views: dict, parts: list[Polygon], guards: list[int], target: Po
     return min((n for n in views if n not in guards), key=score)
 
 
-def _clear(fs: FloorStructures, views: dict, part: Polygon, clearance_m: float, budget: Budget,
+def _clear(fs: FloorStructures, part: Polygon, clearance_m: float, budget: Budget,
            cache: dict) -> Part | None:
     """How an explorer clears `part`: a stop at a node that sees it whole, else a single-drone
     plan of the part as a floor (None: no route found)."""
     key = part.wkb
     if key not in cache:
-        cache[key] = _clear_uncached(fs, views, part, clearance_m, budget)
+        cache[key] = _clear_uncached(fs, part, clearance_m, budget)
     return cache[key]
 
 
-def _clear_uncached(fs, views, part, clearance_m, budget) -> Part | None:
-    for n, view in views.items():
+def _clear_uncached(fs, part, clearance_m, budget) -> Part | None:
+    for n, view in fs.views.items():
         if part.area - view.intersection(part).area <= MIN_PART_M2:
             return Part(part, (fs.xy(n),), 0.0)
     floor = _part_floor(part)
     if floor is None:
         return None
     try:
-        single = plan_single_drone(floor, clearance_m=clearance_m, budget=_half(budget))
+        single = plan_single_drone(floor, clearance_m=clearance_m, budget=budget.share())
     except (NoPlanError, FloorPlanError, PlanningTimeout):
         return None
     route = tuple(single.waypoints)
@@ -183,7 +182,7 @@ def _part_floor(part: Polygon):
         return None
 
 
-def _share(fs: FloorStructures, parts: list[Part], explorers: int) -> tuple[tuple[Point, ...], ...]:
+def _hand_out(fs: FloorStructures, parts: list[Part], explorers: int) -> tuple[tuple[Point, ...], ...]:
     """Parts handed out longest first to the explorer that would finish them soonest; each
     explorer visits its parts nearest first along G_v."""
     router = _Router(fs)
@@ -268,6 +267,3 @@ def _length(route) -> float:
     return sum(math.dist(a, b) for a, b in zip(route, route[1:]))
 
 
-def _half(budget: Budget) -> Budget:
-    now = budget.clock()
-    return Budget(budget.clock, now + max(budget.deadline_s - now, 0.0) / 2)

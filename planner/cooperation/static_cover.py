@@ -9,13 +9,12 @@ import shapely
 
 from planner.structures import FloorStructures
 from planner.critical_points import MIN_UNSEEN_M2
-from planner.visibility import visibility_polygon
 
 
 def static_cover(fs: FloorStructures) -> tuple[int, ...]:
     """G_v nodes whose visibility polygons cover the free space, chosen greedily (largest
     unseen area first). NoPlanError cannot occur here: `floor_structures` checked coverage."""
-    polys = {n: visibility_polygon(fs.space.walls, fs.xy(n)) for n in fs.gv.nodes}
+    polys = fs.views
     unseen = fs.space.free
     chosen: list[int] = []
     # Lazy greedy: a node's gain only shrinks as the cover grows, so a stale gain bounds it.

@@ -42,7 +42,6 @@ from planner.floorplan import Floor
 from planner.plan_file import DronePlan, Waypoint
 from planner.single_drone import plan_single_drone
 from planner.surveillance import Budget
-from planner.visibility import visibility_polygon
 
 GREED_M_PER_M2 = 3.0
 MAX_TEAM_STATES = 200_000
@@ -91,7 +90,7 @@ class TeamPlan:
             nodes = tuple(h.request.node for h in self.sweep.help if h.chosen is not None)
         else:
             return ()
-        return tuple(visibility_polygon(self.structures.space.walls, self.structures.xy(n)) for n in nodes)
+        return tuple(self.structures.views[n] for n in nodes)
 
     @property
     def parts(self) -> tuple:
@@ -142,7 +141,7 @@ def plan_team(
         try:
             # One drone is the best outcome: it gets most of the time (a division is quick).
             single = plan_single_drone(floor, clearance_m=clearance_m, start=start,
-                                       budget=_share(budget, SINGLE_SHARE))
+                                       budget=budget.share(SINGLE_SHARE))
             attempts.append(Attempt(1, "single drone", "planned", clock() - t0))
             wps = tuple(Waypoint(x, y) for x, y in single.waypoints)
             return done([DronePlan("d1", wps)], "single drone", single.length_m, single.length_m)
@@ -154,7 +153,7 @@ def plan_team(
         t0 = clock()
         try:
             single_failed = any(a.drones == 1 and a.outcome == "no-plan" for a in attempts)
-            division = divide(fs, max_drones=min(limit, len(cover) - 1), clearance_m=clearance_m, budget=_share(budget),
+            division = divide(fs, max_drones=min(limit, len(cover) - 1), clearance_m=clearance_m, budget=budget.share(),
                               min_guards=int(single_failed))
         except (NoPlanError, PlanningTimeout) as exc:
             attempts.append(Attempt(min(limit, len(cover) - 1), "division by guards", _kind(exc), clock() - t0, str(exc)))
@@ -179,7 +178,7 @@ def plan_team(
             tg = graphs[strategy]
             name = f"team sweep ({strategy}{', convoy' if convoy else ''})"
             t0 = clock()
-            tg.budget = _share(budget)
+            tg.budget = budget.share()
             try:
                 swept = sweep(tg, n, sweep_start, deliberate=deliberate(n) if deliberate else least_commitment,
                               convoy=convoy)
@@ -191,7 +190,7 @@ def plan_team(
                         swept.length_m, sweep=swept)
         if fs.gv.number_of_nodes() <= MAX_JOINT_SEARCH_NODES:
             t0 = clock()
-            joint = TeamGraph(fs, budget=_share(budget))
+            joint = TeamGraph(fs, budget=budget.share())
             try:
                 result = team_search(
                     joint, [(v,) * n for v in starts_node], greed_m_per_m2=greed_m_per_m2, max_states=MAX_TEAM_STATES
@@ -243,13 +242,7 @@ def _hold_posts(division: Division, deliberate: Deliberation) -> list[int]:
 
 def widest_view(fs: FloorStructures) -> int:
     """The G_v node that sees the most area (where the sweep starts)."""
-    return max(sorted(fs.gv.nodes), key=lambda n: visibility_polygon(fs.space.walls, fs.xy(n)).area)
-
-
-def _share(budget: Budget, fraction: float = 0.5) -> Budget:
-    """A `fraction` of the remaining time (half by default), so that larger teams still get a turn."""
-    now = budget.clock()
-    return Budget(budget.clock, now + max(budget.deadline_s - now, 0.0) * fraction)
+    return max(sorted(fs.gv.nodes), key=lambda n: fs.views[n].area)
 
 
 def _kind(exc: Exception) -> str:

@@ -19,7 +19,7 @@ from planner.cooperation.team_shadows import (
 )
 from planner.errors import NoPlanError, PlannerError
 from planner.shadows import Relation, Shadow, apply, transpose
-from planner.surveillance import Budget, SurveillanceGraph
+from planner.surveillance import Budget, SurveillanceGraph, settle
 
 Positions = tuple[int, ...]  # G_v node of each drone
 
@@ -129,10 +129,8 @@ def team_search(
         if cost > best.get(state, float("inf")):
             continue
         pos, mask = state
-        masks = settled.setdefault(pos, [])
-        if any(m & ~mask == 0 for m in masks):
+        if not settle(settled, pos, mask):
             continue
-        masks.append(mask)
         if mask == 0:
             start, moves = _unwind(parent, state)
             return TeamSearchResult(start, moves, cost, expanded, len(tg.relations) // 2)
