@@ -12,7 +12,7 @@ import shapely
 from planner.critical_points import CriticalKind, CriticalPoint
 
 VIA_MARGIN_M = 0.005  # chords of the flyable space's rounded corners stay inside this
-VIA_REACH_M = (2.0,)  # corner-to-corner reaches tried before every pair
+VIA_REACH_M = 2.0  # corner-to-corner flights tried this far apart before every pair
 
 
 def _straight_graph(points: tuple[CriticalPoint, ...], flyable, *, hops_from: int | None = None,
@@ -63,35 +63,39 @@ def visibility_graph(points: tuple[CriticalPoint, ...], flyable) -> tuple[tuple[
     g = _straight_graph(points, flyable)
     if len(points) < 2 or nx.is_connected(g):
         return points, g
-    via = _flyable_corners(flyable)
-    allpts = points + via
+    allpts = points + _flyable_corners(flyable)
     # Corner-to-corner flights are first tried only between near corners (fast); every pair is
     # tried where that finds no route (a long straight leg between two corners).
-    graphs = iter([lambda r=r: _straight_graph(allpts, flyable, hops_from=len(points), reach_m=r) for r in VIA_REACH_M]
-                  + [lambda: _straight_graph(allpts, flyable)])
-    h = next(graphs)()
+    h = _near_graph(allpts, len(points), flyable)
+    full = False
     comps = list(nx.connected_components(g))
     main = comps[0]
     used: set[int] = set()
     for other in comps[1:]:
-        while True:
-            dist, path = nx.multi_source_dijkstra(h, set(other), weight="weight")
-            best = min((n for n in main if n in path), key=dist.__getitem__, default=None)
-            if best is not None:
-                used.update(i for i in path[best] if i >= len(points))
-                break
-            more = next(graphs, None)
-            if more is None:
-                break
-            h = more()
+        path = _route(h, other, main)
+        if path is None and not full:
+            h, full = _straight_graph(allpts, flyable), True
+            path = _route(h, other, main)
+        used.update(i for i in path or () if i >= len(points))
     extended = points + tuple(allpts[i] for i in sorted(used))
     return extended, _straight_graph(extended, flyable)
+
+
+def _route(h: nx.Graph, sources: set[int], targets: set[int]) -> list[int] | None:
+    """The shortest path in `h` from `sources` to any of `targets` (None if there is none)."""
+    dist, path = nx.multi_source_dijkstra(h, sources, weight="weight")
+    best = min((n for n in targets if n in path), key=dist.__getitem__, default=None)
+    return None if best is None else path[best]
+
+
+def _near_graph(points: tuple[CriticalPoint, ...], corners_from: int, flyable) -> nx.Graph:
+    return _straight_graph(points, flyable, hops_from=corners_from, reach_m=VIA_REACH_M)
 
 
 def cornered_graph(points: tuple[CriticalPoint, ...], flyable) -> nx.Graph:
     """Straight flights between `points` and the flyable space's corners (near corners only),
     for routes through passages that no straight flight between `points` crosses."""
-    return _straight_graph(points + _flyable_corners(flyable), flyable, hops_from=len(points), reach_m=VIA_REACH_M[-1])
+    return _near_graph(points + _flyable_corners(flyable), len(points), flyable)
 
 
 def _flyable_corners(flyable) -> tuple[CriticalPoint, ...]:
