@@ -98,21 +98,27 @@ def test_cli_refuses_a_vehicle_far_from_its_start(outdir, capsys):
     assert not (outdir / "run.jsonl").exists()
 
 
-def test_drone_killed_mid_search_halts_guards_and_reports_contamination(outdir):
+def _run_with_trouble(outdir, trouble) -> tuple:
+    """A live run where `trouble(sim)` strikes once d1 reached waypoint 1, and the operator
+    aborts as soon as the run waits for them; (outcome, printed lines)."""
     lines = []
     halted = threading.Event()
     with Simulation(sim_vehicles(2), speedup=SPEEDUP) as sim:
         def show(line):
             lines.append(line)
             if "d1: reached: waypoint 1" in line:
-                sim.runners[0].stop()           # d1 dies on its way to waypoint 2
+                trouble(sim)
             if line.startswith("waiting for the operator"):
                 halted.set()
 
-        def operator():
-            return [Operator(OperatorAction.ABORT)] if halted.is_set() else []
+        outcome = run_search(outdir, targets(sim), OPTIONS, show=show,
+                             operator=lambda: [Operator(OperatorAction.ABORT)] if halted.is_set() else [])
+    return outcome, lines
 
-        outcome = run_search(outdir, targets(sim), OPTIONS, show=show, operator=operator)
+
+def test_drone_killed_mid_search_halts_guards_and_reports_contamination(outdir):
+    # d1 dies on its way to waypoint 2
+    outcome, lines = _run_with_trouble(outdir, lambda sim: sim.runners[0].stop())
     assert outcome.halt is not None and outcome.halt.drone == "d1" and outcome.halt.kind is TroubleKind.LOST
     assert outcome.phase is RunPhase.ABORTED
     records = read_journal(outdir / "run.jsonl")
@@ -150,18 +156,7 @@ def test_manager_restarted_mid_run_resumes_from_the_journal(outdir):
 
 
 def test_vehicle_rebooting_mid_search_halts_the_run(outdir):
-    lines = []
-    halted = threading.Event()
-    with Simulation(sim_vehicles(2), speedup=SPEEDUP) as sim:
-        def show(line):
-            lines.append(line)
-            if "d1: reached: waypoint 1" in line:
-                sim.runners[0].inject(lambda copter, now: copter.reboot(now))
-            if line.startswith("waiting for the operator"):
-                halted.set()
-
-        outcome = run_search(outdir, targets(sim), OPTIONS, show=show,
-                             operator=lambda: [Operator(OperatorAction.ABORT)] if halted.is_set() else [])
+    outcome, _ = _run_with_trouble(outdir, lambda sim: sim.runners[0].inject(lambda copter, now: copter.reboot(now)))
     assert outcome.halt is not None and outcome.halt.drone == "d1"
     assert outcome.halt.kind is TroubleKind.REBOOTED
     assert outcome.phase is RunPhase.ABORTED
