@@ -36,6 +36,11 @@ def percentile(values: list[float], q: float) -> float:
     return values[k]
 
 
+def print_times(times: list[float]) -> None:
+    print(f"planning time s: median {statistics.median(times):.3f}, p95 {percentile(times, 0.95):.3f}, "
+          f"max {max(times):.3f}")
+
+
 def floor_files(args) -> list[Path]:
     files = []
     for folder in args.folders:
@@ -104,8 +109,7 @@ def main() -> int:
     print(f"floors {len(rows)}: solved with one drone {len(solved)}, no single-drone plan "
           f"{sum(r[1] == 'no-plan' for r in rows)}, timeout {sum(r[1] == 'timeout' for r in rows)}, "
           f"error {sum(r[1] == 'error' for r in rows)}")
-    print(f"planning time s: median {statistics.median(times):.3f}, p95 {percentile(times, 0.95):.3f}, "
-          f"max {max(times):.3f}")
+    print_times(times)
     if not args.no_verify:
         bad = [r[0] for r in solved if not r[5]]
         vts = [r[4] for r in solved]
@@ -152,8 +156,7 @@ def team_main(args) -> int:
         print(f"drones used: median {statistics.median(r[2] for r in planned)}, max {max(r[2] for r in planned)}; "
               f"static cover: median {statistics.median(r[4] for r in planned)}, max {max(r[4] for r in planned)}; "
               f"used/cover median {statistics.median(ratio):.2f}; by method {by_method}")
-    print(f"planning time s: median {statistics.median(times):.3f}, p95 {percentile(times, 0.95):.3f}, "
-          f"max {max(times):.3f}")
+    print_times(times)
     if not args.no_verify:
         bad = [r[0] for r in planned if not r[8]]
         print(f"verified {len(planned) - len(bad)}/{len(planned)} plans" + (f"; FAILED: {', '.join(bad)}" if bad else ""))
