@@ -218,6 +218,10 @@ class Shadow:
     def all_mask(self) -> int:
         return (1 << len(self.components)) - 1
 
+    def region(self, mask: int):
+        """The union of the components in `mask` (the contaminated area, for a label mask)."""
+        return shapely.union_all([c for i, c in enumerate(self.components) if mask >> i & 1])
+
 
 def shadow_at(space: Space, viewpoints) -> Shadow:
     """Shadow components for drones at `viewpoints` (all strictly inside the free space)."""

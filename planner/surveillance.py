@@ -12,7 +12,6 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import networkx as nx
-import shapely
 
 from planner.errors import NoPlanError, PlanningTimeout
 from planner.shadows import Relation, Shadow, Space, apply, move_relation, shadow_at, transpose
@@ -67,8 +66,7 @@ class SurveillanceGraph:
 
 
     def contaminated_region(self, node: int, mask: int):
-        comps = self.shadow(node).components
-        return shapely.union_all([c for i, c in enumerate(comps) if mask >> i & 1])
+        return self.shadow(node).region(mask)
 
     def recontaminates(self, u: int, mask: int, v: int, new_mask: int) -> bool:
         """True when the move u -> v makes some area contaminated that was clear before."""

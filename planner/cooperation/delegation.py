@@ -9,7 +9,6 @@ import heapq
 import itertools
 from dataclasses import dataclass
 
-import shapely
 
 from planner.cooperation.team_search import Positions, TeamGraph
 from planner.surveillance import settle
@@ -45,8 +44,7 @@ class Contamination:
     def region(self, pos: Positions, mask: int):
         key = (pos, mask)
         if key not in self._regions:
-            comps = self.tg.shadow(pos).components
-            self._regions[key] = shapely.union_all([c for i, c in enumerate(comps) if mask >> i & 1])
+            self._regions[key] = self.tg.shadow(pos).region(mask)
         return self._regions[key]
 
     def area(self, pos: Positions, mask: int) -> float:
