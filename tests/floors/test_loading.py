@@ -20,7 +20,8 @@ GENERATED_ORIGIN = GeoOrigin(45.1885, 5.7245)
 def shared_floors():
     if not SHARED.is_dir():
         return []
-    return sorted(SHARED.glob("*/*.json")) + sorted(SHARED.glob("*/*.geojson"))
+    floors = sorted(SHARED.glob("*/*.json")) + sorted(SHARED.glob("*/*.geojson"))
+    return [p for p in floors if not p.name.endswith(".plan.json")]  # witnesses/ holds plans too
 
 
 def assert_well_formed(floor):
