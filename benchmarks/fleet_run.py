@@ -22,19 +22,21 @@ import tempfile
 import time
 from pathlib import Path
 
-from fleet.journal import FORMAT, Journal
-from fleet.manager.coordinator import EndAction, RunConfig, RunCoordinator
-from fleet.manager.live import Observer, RunOptions, run_search
+from fleet.manager.bridge import Observer
+from fleet.manager.coordinator import RunCoordinator
+from fleet.manager.journal import FORMAT, Journal
+from fleet.manager.live import RunOptions, run_search
+from fleet.manager.run_state import EndAction, RunConfig
 from mavlink_io.client import GroundSession
 from mavlink_io.codec import Codec, mavlink
 from mavlink_io.mock.copter import CopterConfig
 from mavlink_io.mock.flight import Geo
-from mavlink_io.mock.runner import SimVehicle, Simulation
+from mavlink_io.mock.runner import Simulation, SimVehicle
 from missions.build import build_missions
 from missions.export import write_missions
-from missions.geodesy import GeoOrigin, LocalFrame
 from missions.upload import Target
-from planner.floorplan import floor_from_rings
+from planner.floors.floorplan import floor_from_rings
+from planner.floors.geodesy import GeoOrigin, LocalFrame
 from planner.plan_file import DronePlan, Plan, WaitFor, Waypoint, write_plan
 from planner.verifier.schedule import Timing, plan_tracks
 
@@ -64,13 +66,15 @@ def overhead(speedup: float, workdir: Path) -> tuple[float, float, float]:
     vehicles = []
     for i in range(2):
         lat, lon = geo.to_latlon(0.0, 3.0 * i)
-        vehicles.append(SimVehicle(CopterConfig(sysid=i + 1, home_lat_deg=lat, home_lon_deg=lon,
-                                                home_alt_msl_m=ORIGIN.alt_m), 0))
+        vehicles.append(
+            SimVehicle(CopterConfig(sysid=i + 1, home_lat_deg=lat, home_lon_deg=lon, home_alt_msl_m=ORIGIN.alt_m), 0)
+        )
     with Simulation(vehicles, speedup=speedup) as sim:
         targets = [Target(f"d{i + 1}", f"tcp:127.0.0.1:{r.tcp_address[1]}") for i, r in enumerate(sim.runners)]
         started = time.perf_counter()
-        outcome = run_search(out, targets, RunOptions(end=EndAction.RTL, cell_m=0.5, timeout_s=120),
-                             show=lambda line: None)
+        outcome = run_search(
+            out, targets, RunOptions(end=EndAction.RTL, cell_m=0.5, timeout_s=120), show=lambda line: None
+        )
         whole = time.perf_counter() - started
     if outcome.search_s is None or not outcome.verification.cleared:
         raise SystemExit(f"speedup {speedup:g}: the run did not clear ({outcome.phase.value})")
@@ -83,8 +87,9 @@ def telemetry_cpu(n: int, seconds: float, workdir: Path) -> float:
     floor = floor_from_rings([(0, 0), (n + 10, 0), (n + 10, 100), (0, 100)])
     plan = Plan(floor, drones, origin=ORIGIN, speed_m_s=5.0, altitude_m=3.0)
     mission_map = build_missions(plan, ORIGIN)[1]
-    coord = RunCoordinator(mission_map, {d.id: [(w.x, w.y) for w in d.waypoints] for d in drones},
-                           RunConfig(altitude_m=3.0))
+    coord = RunCoordinator(
+        mission_map, {d.id: [(w.x, w.y) for w in d.waypoints] for d in drones}, RunConfig(altitude_m=3.0)
+    )
     frame = LocalFrame(ORIGIN)
     codecs = [Codec(i + 1, 1) for i in range(n)]
     ticks = []  # per 0.1 s: the bytes of every vehicle
@@ -94,12 +99,17 @@ def telemetry_cpu(n: int, seconds: float, workdir: Path) -> float:
         for i, codec in enumerate(codecs):
             x, y = 5.0 + i + math.cos(t), 50.0 + 40 * math.sin(t / 10)
             lon, lat = frame.to_geo(x, y)
-            msgs = [mavlink.MAVLink_global_position_int_message(
-                int(t * 1000), round(float(lat) * 1e7), round(float(lon) * 1e7), 587000, 3000, 100, 0, 0, 9000)]
+            msgs = [
+                mavlink.MAVLink_global_position_int_message(
+                    int(t * 1000), round(float(lat) * 1e7), round(float(lon) * 1e7), 587000, 3000, 100, 0, 0, 9000
+                )
+            ]
             if k % 10 == 0:
-                msgs += [mavlink.MAVLink_heartbeat_message(2, 3, 217, 3, 4, 3),
-                         mavlink.MAVLink_sys_status_message(0, 0, 0, 200, 12000, 1500, 90, 0, 0, 0, 0, 0, 0),
-                         mavlink.MAVLink_mission_current_message(4, 7)]
+                msgs += [
+                    mavlink.MAVLink_heartbeat_message(2, 3, 217, 3, 4, 3),
+                    mavlink.MAVLink_sys_status_message(0, 0, 0, 200, 12000, 1500, 90, 0, 0, 0, 0, 0, 0),
+                    mavlink.MAVLink_mission_current_message(4, 7),
+                ]
             frame_bytes.append(b"".join(codec.encode(m) for m in msgs))
         ticks.append(frame_bytes)
     with GroundSession("udpin:127.0.0.1:0") as gcs, Journal(workdir / f"cpu{n}.jsonl") as journal:

@@ -4,8 +4,8 @@ upload time over loopback.
     python benchmarks/mavlink_throughput.py [--vehicles 50] [--seconds 60] [--items 200]
 
 1. Records `--seconds` of virtual flight of `--vehicles` mock copters (every packet they send,
-   in time order, mission upload and arming included), then decodes the same packets (one per datagram, as on a UDP port) with
-   pymavlink's `parse_buffer` alone, and with our Codec + Tracker (vehicle state of all of them).
+   in time order, mission upload and arming included), then decodes the same packets (one per datagram, as on a
+   UDP port) with pymavlink's `parse_buffer` alone, and with our Codec + Tracker (vehicle state of all of them).
 2. Uploads `--items` waypoints to a mock vehicle on TCP loopback, at 0 % and 20 % loss.
 """
 
@@ -25,7 +25,7 @@ from mavlink_io.mission import MissionTimeouts, MissionUpload
 from mavlink_io.mission_item import MavCmd, MissionItem
 from mavlink_io.mock.copter import CopterConfig, MockCopter
 from mavlink_io.mock.flight import Geo
-from mavlink_io.mock.runner import SimVehicle, Simulation
+from mavlink_io.mock.runner import Simulation, SimVehicle
 from mavlink_io.telemetry import Tracker
 
 
@@ -49,15 +49,16 @@ def record(vehicles: int, seconds: float) -> list[bytes]:
         cfg = CopterConfig.fast(sysid, home_lat_deg=-35.3632 + sysid * 1e-4)
         geo = Geo(cfg.home_lat_deg, cfg.home_lon_deg)
         items = [MissionItem.at(0, MavCmd.NAV_TAKEOFF, 0, 0, 10)]
-        items += [MissionItem.at(0, MavCmd.NAV_WAYPOINT, *geo.to_latlon(20 * (k % 2), 10 * k), 10)
-                  for k in range(20)]
+        items += [MissionItem.at(0, MavCmd.NAV_WAYPOINT, *geo.to_latlon(20 * (k % 2), 10 * k), 10) for k in range(20)]
         ground = Node(Codec(255, 190))
         link = MemoryLink(ground, Recorder(Codec(sysid, 1), [MockCopter(cfg, 0.0)], log))
-        for op in (MissionUpload((sysid, 1), items),
-                   CommandSender((sysid, 1), MavCmd.DO_SET_MODE, (1, CopterMode.AUTO)),
-                   CommandSender((sysid, 1), MavCmd.COMPONENT_ARM_DISARM, (1,))):
+        for op in (
+            MissionUpload((sysid, 1), items),
+            CommandSender((sysid, 1), MavCmd.DO_SET_MODE, (1, CopterMode.AUTO)),
+            CommandSender((sysid, 1), MavCmd.COMPONENT_ARM_DISARM, (1,)),
+        ):
             ground.add(op)
-            link.run_until(lambda: op.done, until_s=seconds)
+            link.run_until(lambda op=op: op.done, until_s=seconds)
         link.run_until(lambda: False, until_s=seconds)
     log.sort(key=lambda entry: (entry[0], entry[1]))
     return [packet for _, _, packet in log]
@@ -102,11 +103,14 @@ def ingest(packets: list[bytes], vehicles: int) -> None:
 
 def upload(items: int) -> None:
     mission = [MissionItem.at(i, MavCmd.NAV_WAYPOINT, -35.36 + i * 1e-5, 149.16, 10) for i in range(items)]
-    for loss, timeouts in ((0.0, MissionTimeouts()), (0.2, MissionTimeouts()),
-                           (0.2, MissionTimeouts(item_s=0.05, retries=10))):
+    for loss, timeouts in (
+        (0.0, MissionTimeouts()),
+        (0.2, MissionTimeouts()),
+        (0.2, MissionTimeouts(item_s=0.05, retries=10)),
+    ):
         vehicle = SimVehicle(CopterConfig.fast(1), 0)
         with Simulation([vehicle], loss=loss, seed=7) as sim:
-            with GroundSession("tcp:127.0.0.1:%d" % sim.runners[0].tcp_address[1]) as gcs:
+            with GroundSession(f"tcp:127.0.0.1:{sim.runners[0].tcp_address[1]}") as gcs:
                 gcs.wait_heartbeat(1, 10)
                 t0 = time.perf_counter()
                 try:
@@ -115,9 +119,11 @@ def upload(items: int) -> None:
                 except Exception as e:  # a figure, not a test: report the failure
                     outcome = f"failed after {time.perf_counter() - t0:.2f} s: {e}"
                 ok = sim.runners[0].copter.mission == mission
-        print(f"upload {items} items, loss {loss:.0%} each way, item timeout {timeouts.item_s * 1000:.0f} ms,"
-              f" retries {timeouts.retries}: {outcome}"
-              f"{'' if ok or 'failed' in outcome else ' (MISMATCH)'}")
+        print(
+            f"upload {items} items, loss {loss:.0%} each way, item timeout {timeouts.item_s * 1000:.0f} ms,"
+            f" retries {timeouts.retries}: {outcome}"
+            f"{'' if ok or 'failed' in outcome else ' (MISMATCH)'}"
+        )
 
 
 def main() -> None:

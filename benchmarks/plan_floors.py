@@ -21,7 +21,7 @@ import time
 from pathlib import Path
 
 from planner.errors import NoPlanError, PlannerError, PlanningTimeout
-from planner.floorplan import load_floor
+from planner.floors.floorplan import load_floor
 from planner.planning import PlanOptions, PlanOutcome, make_plan
 from planner.shadows import Space
 from planner.surveillance import SurveillanceGraph, search
@@ -37,8 +37,10 @@ def percentile(values: list[float], q: float) -> float:
 
 
 def print_times(times: list[float]) -> None:
-    print(f"planning time s: median {statistics.median(times):.3f}, p95 {percentile(times, 0.95):.3f}, "
-          f"max {max(times):.3f}")
+    print(
+        f"planning time s: median {statistics.median(times):.3f}, p95 {percentile(times, 0.95):.3f}, "
+        f"max {max(times):.3f}"
+    )
 
 
 def floor_files(args) -> list[Path]:
@@ -78,7 +80,11 @@ def needs_recontamination(outcome: PlanOutcome) -> bool:
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("folders", nargs="*", default=[str(Path(__file__).resolve().parents[1] / ".." / "shared" / "floorplans" / "houseexpo")])
+    ap.add_argument(
+        "folders",
+        nargs="*",
+        default=[str(Path(__file__).resolve().parents[1] / ".." / "shared" / "floorplans" / "houseexpo")],
+    )
     ap.add_argument("--time-limit", type=float, default=60.0)
     ap.add_argument("--limit", type=int, default=0, help="only the first N floors of each folder")
     ap.add_argument("--no-verify", action="store_true")
@@ -106,16 +112,20 @@ def main() -> int:
     times = [r[2] for r in rows]
     solved = [r for r in rows if r[1] == "solved"]
     print()
-    print(f"floors {len(rows)}: solved with one drone {len(solved)}, no single-drone plan "
-          f"{sum(r[1] == 'no-plan' for r in rows)}, timeout {sum(r[1] == 'timeout' for r in rows)}, "
-          f"error {sum(r[1] == 'error' for r in rows)}")
+    print(
+        f"floors {len(rows)}: solved with one drone {len(solved)}, no single-drone plan "
+        f"{sum(r[1] == 'no-plan' for r in rows)}, timeout {sum(r[1] == 'timeout' for r in rows)}, "
+        f"error {sum(r[1] == 'error' for r in rows)}"
+    )
     print_times(times)
     if not args.no_verify:
         bad = [r[0] for r in solved if not r[5]]
         vts = [r[4] for r in solved]
-        print(f"verified {len(solved) - len(bad)}/{len(solved)} solved plans"
-              + (f"; FAILED: {', '.join(bad)}" if bad else "")
-              + (f"; verify time s median {statistics.median(vts):.3f} max {max(vts):.3f}" if vts else ""))
+        print(
+            f"verified {len(solved) - len(bad)}/{len(solved)} solved plans"
+            + (f"; FAILED: {', '.join(bad)}" if bad else "")
+            + (f"; verify time s median {statistics.median(vts):.3f} max {max(vts):.3f}" if vts else "")
+        )
     if args.recontamination:
         counted = [needs_recontamination(o) for o in outcomes if len(o.route.waypoints) >= 3]
         print(f"recontamination needed: {sum(counted)} of {len(counted)} one-drone plans with 3+ waypoints")
@@ -129,8 +139,10 @@ def team_main(args) -> int:
     """The multi-drone case: fewest drones the team planner reaches (at most N)."""
     drones = None if args.drones == "auto" else int(args.drones)
     rows = []
-    print(f"{'floor':<36} {'result':<9} {'drones':>6} {'lower':>5} {'cover':>5} {'method':<13} "
-          f"{'plan_s':>7} {'makespan_s':>10} verified")
+    print(
+        f"{'floor':<36} {'result':<9} {'drones':>6} {'lower':>5} {'cover':>5} {'method':<13} "
+        f"{'plan_s':>7} {'makespan_s':>10} verified"
+    )
     for f in floor_files(args):
         result, outcome, plan_s = timed_plan(f, PlanOptions(drones=drones, time_limit_s=args.time_limit))
         result = "planned" if result == "ok" else result
@@ -143,23 +155,32 @@ def team_main(args) -> int:
             if not args.no_verify:
                 verified = verify_plan(outcome.plan).cleared
         rows.append((f.stem, result, n, lower, cover, method, plan_s, makespan, verified))
-        print(f"{f.stem[:36]:<36} {result:<9} {n or '-':>6} {lower or '-':>5} {cover or '-':>5} {method:<13} "
-              f"{plan_s:7.2f} {makespan:10.1f} {verified}", flush=True)
+        print(
+            f"{f.stem[:36]:<36} {result:<9} {n or '-':>6} {lower or '-':>5} {cover or '-':>5} {method:<13} "
+            f"{plan_s:7.2f} {makespan:10.1f} {verified}",
+            flush=True,
+        )
     planned = [r for r in rows if r[1] == "planned"]
     times = [r[6] for r in rows]
     print()
-    print(f"floors {len(rows)}: planned {len(planned)}, no-plan {sum(r[1] == 'no-plan' for r in rows)}, "
-          f"timeout {sum(r[1] == 'timeout' for r in rows)}, error {sum(r[1] == 'error' for r in rows)}")
+    print(
+        f"floors {len(rows)}: planned {len(planned)}, no-plan {sum(r[1] == 'no-plan' for r in rows)}, "
+        f"timeout {sum(r[1] == 'timeout' for r in rows)}, error {sum(r[1] == 'error' for r in rows)}"
+    )
     if planned:
         ratio = [r[2] / r[4] for r in planned]
         by_method = {m: sum(r[5] == m for r in planned) for m in sorted({r[5] for r in planned})}
-        print(f"drones used: median {statistics.median(r[2] for r in planned)}, max {max(r[2] for r in planned)}; "
-              f"static cover: median {statistics.median(r[4] for r in planned)}, max {max(r[4] for r in planned)}; "
-              f"used/cover median {statistics.median(ratio):.2f}; by method {by_method}")
+        print(
+            f"drones used: median {statistics.median(r[2] for r in planned)}, max {max(r[2] for r in planned)}; "
+            f"static cover: median {statistics.median(r[4] for r in planned)}, max {max(r[4] for r in planned)}; "
+            f"used/cover median {statistics.median(ratio):.2f}; by method {by_method}"
+        )
     print_times(times)
     if not args.no_verify:
         bad = [r[0] for r in planned if not r[8]]
-        print(f"verified {len(planned) - len(bad)}/{len(planned)} plans" + (f"; FAILED: {', '.join(bad)}" if bad else ""))
+        print(
+            f"verified {len(planned) - len(bad)}/{len(planned)} plans" + (f"; FAILED: {', '.join(bad)}" if bad else "")
+        )
     return 0
 
 

@@ -21,7 +21,7 @@ import numpy as np
 import shapely
 from shapely.geometry import LineString, Point, Polygon
 
-from planner.floorplan import Floor, floor_from_rings
+from planner.floors.floorplan import Floor, floor_from_rings
 from planner.plan_file import DronePlan, Plan, Waypoint
 from planner.verifier import verify_plan
 
@@ -112,8 +112,10 @@ def main() -> None:
         static_t.append(dt_static)
         tour_t.append(dt_tour)
         length = sum(shapely.distance(Point(a), Point(b)) for a, b in itertools.pairwise(path))
-        print(f"{f.stem[:8]} {poly.area:7.1f} {static.cells:6d} {static.cell_m:6.3f} {dt_static:8.3f} "
-              f"{static.cleared!s:>7} {length:7.1f} {dt_tour:7.3f} {moving.timings[0].samples:7d}")
+        print(
+            f"{f.stem[:8]} {poly.area:7.1f} {static.cells:6d} {static.cell_m:6.3f} {dt_static:8.3f} "
+            f"{static.cleared!s:>7} {length:7.1f} {dt_tour:7.3f} {moving.timings[0].samples:7d}"
+        )
     print(summary("HouseExpo, 1 static drone", static_t))
     print(summary("HouseExpo, 1 drone touring up to 8 vertex offsets", tour_t))
     if skipped:
@@ -129,16 +131,21 @@ def warehouse(path: Path, seeds: tuple[int, ...]) -> None:
     corners = vertex_offsets(poly, 0.5)
     for drones in (2, 3):
         report, dt = timed(make_plan(floor, [[c] for c in corners[:drones]]), seeds)
-        print(f"{path.name}: {poly.area:.0f} m2, {report.cells} cells of {report.cell_m} m, "
-              f"{drones} static drones: {dt:.3f} s, cleared {report.cleared}")
+        print(
+            f"{path.name}: {poly.area:.0f} m2, {report.cells} cells of {report.cell_m} m, "
+            f"{drones} static drones: {dt:.3f} s, cleared {report.cleared}"
+        )
     # Three drones, each touring 3 corner offsets from its own starting corner.
     k = max(1, len(corners) // 3)
-    paths = [tour(poly, corners[i * k:] + corners[:i * k], stops=3) for i in range(3)]
+    paths = [tour(poly, corners[i * k :] + corners[: i * k], stops=3) for i in range(3)]
     report, dt = timed(make_plan(floor, paths), seeds)
     samples = sum(t.samples for t in report.timings)
     length = sum(LineString(p).length for p in paths if len(p) > 1)
-    print(f"{path.name}: 3 drones flying {length:.0f} m in all, {len(report.timings)} timings, "
-          f"{samples} samples: {dt:.3f} s, cleared {report.cleared}")
+    print(
+        f"{path.name}: 3 drones flying {length:.0f} m in all, {len(report.timings)} timings, "
+        f"{samples} samples: {dt:.3f} s, cleared {report.cleared}"
+    )
+
 
 if __name__ == "__main__":
     main()

@@ -47,10 +47,18 @@ def parse_command(line: str) -> Operator:
 
 
 def _cells(r: Row) -> tuple[str, ...]:
-    return (r.drone, "-" if r.sysid is None else str(r.sysid), r.role, r.mode,
-            "-" if r.armed is None else ("yes" if r.armed else "no"),
-            "-" if r.battery_pct is None else f"{r.battery_pct}%", r.position, r.item, r.hold,
-            "-" if r.heartbeat_age_s is None else f"{r.heartbeat_age_s:.1f} s")
+    return (
+        r.drone,
+        "-" if r.sysid is None else str(r.sysid),
+        r.role,
+        r.mode,
+        "-" if r.armed is None else ("yes" if r.armed else "no"),
+        "-" if r.battery_pct is None else f"{r.battery_pct}%",
+        r.position,
+        r.item,
+        r.hold,
+        "-" if r.heartbeat_age_s is None else f"{r.heartbeat_age_s:.1f} s",
+    )
 
 
 def render(title: str, rows: Sequence[Row], log: Sequence[str], *, width: int = 100) -> str:
@@ -63,8 +71,15 @@ def render(title: str, rows: Sequence[Row], log: Sequence[str], *, width: int = 
     return "\n".join(lines)
 
 
-def row_from_state(drone: str, state: VehicleState | None, *, role: str = "-", position: str | None = None,
-                   hold: str = "-", now: float | None = None) -> Row:
+def row_from_state(
+    drone: str,
+    state: VehicleState | None,
+    *,
+    role: str = "-",
+    position: str | None = None,
+    hold: str = "-",
+    now: float | None = None,
+) -> Row:
     """A row from telemetry alone (what any MAVLink vehicle gives)."""
     if state is None:
         return Row(drone, None, role, "-", None, None, position or "-", "-", hold, None)
@@ -74,8 +89,18 @@ def row_from_state(drone: str, state: VehicleState | None, *, role: str = "-", p
             position += f" {state.alt_rel_m:.1f} m"
     item = "-" if state.mission_seq is None else f"{state.mission_seq}/{state.mission_total or '?'}"
     age = None if now is None or state.last_heartbeat_s is None else max(0.0, now - state.last_heartbeat_s)
-    return Row(drone, state.sysid, role, state.mode if state.link_ok else f"{state.mode} (LOST)",
-               state.armed, state.battery_remaining_pct, position, item, hold, age)
+    return Row(
+        drone,
+        state.sysid,
+        role,
+        state.mode if state.link_ok else f"{state.mode} (LOST)",
+        state.armed,
+        state.battery_remaining_pct,
+        position,
+        item,
+        hold,
+        age,
+    )
 
 
 def rows_from_run(coord, fleet) -> list[Row]:
@@ -87,10 +112,16 @@ def rows_from_run(coord, fleet) -> list[Row]:
         p = v.position
         pos = "-" if p is None else f"({p.x_m:.1f}, {p.y_m:.1f}) {p.alt_m:.1f} m"
         role = "lost" if v.lost else ("guard" if v.holding else v.phase.value)
-        hold = "-" if v.holding is None else "waits for " + ", ".join(
-            f"{w.drone}#{w.waypoint}" for w in v.holding.wait_for)
-        rows.append(row_from_state(v.drone, state, role=f"{role} {v.reached}/{v.waypoints}", position=pos,
-                                   hold=hold, now=gcs.link.clock()))
+        hold = (
+            "-"
+            if v.holding is None
+            else "waits for " + ", ".join(f"{w.drone}#{w.waypoint}" for w in v.holding.wait_for)
+        )
+        rows.append(
+            row_from_state(
+                v.drone, state, role=f"{role} {v.reached}/{v.waypoints}", position=pos, hold=hold, now=gcs.link.clock()
+            )
+        )
     return rows
 
 

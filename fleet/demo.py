@@ -15,10 +15,10 @@ from pathlib import Path
 
 from fleet.plan_first import plan_outdir
 from mavlink_io.mock.copter import CopterConfig
-from mavlink_io.mock.runner import SimVehicle, Simulation
-from missions.geodesy import GeoOrigin, LocalFrame
+from mavlink_io.mock.runner import Simulation, SimVehicle
 from missions.upload import Target
 from planner.errors import NoPlanError, PlanningTimeout
+from planner.floors.geodesy import GeoOrigin, LocalFrame
 from planner.plan_file import Plan
 from planner.planning import PlanOptions, PlanOutcome
 
@@ -46,8 +46,14 @@ class DemoPlan:
     fallback_reason: str | None  # why the single-drone fallback floor was planned instead
 
 
-def plan_demo(outdir: Path, *, floor: Path | None = None, drones: int | None = None,
-              time_limit_s: float = TEAM_TIME_LIMIT_S, show: Callable[[str], None] = print) -> DemoPlan:
+def plan_demo(
+    outdir: Path,
+    *,
+    floor: Path | None = None,
+    drones: int | None = None,
+    time_limit_s: float = TEAM_TIME_LIMIT_S,
+    show: Callable[[str], None] = print,
+) -> DemoPlan:
     """Plans `floor` (default DEFAULT_FLOOR) for `drones` (None: auto) into `outdir`. Only for
     the default floor, no plan with these drones within `time_limit_s` (NoPlanError,
     PlanningTimeout) gives way to FALLBACK_FLOOR with one drone."""
@@ -74,8 +80,13 @@ def demo_vehicles(plan: Plan, origin: GeoOrigin = DEMO_ORIGIN) -> list[SimVehicl
     out = []
     for i, d in enumerate(plan.drones):
         lon, lat = frame.to_geo(d.waypoints[0].x, d.waypoints[0].y)
-        cfg = CopterConfig(sysid=i + 1, home_lat_deg=float(lat), home_lon_deg=float(lon),
-                           home_alt_msl_m=origin.alt_m, accept_radius_m=ACCEPT_RADIUS_M)
+        cfg = CopterConfig(
+            sysid=i + 1,
+            home_lat_deg=float(lat),
+            home_lon_deg=float(lon),
+            home_alt_msl_m=origin.alt_m,
+            accept_radius_m=ACCEPT_RADIUS_M,
+        )
         out.append(SimVehicle(cfg, 0))
     return out
 

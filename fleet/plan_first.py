@@ -11,9 +11,9 @@ from collections.abc import Callable
 from pathlib import Path
 
 from fleet.errors import FleetError, FleetInputError
-from fleet.journal import FILENAME as JOURNAL
+from fleet.manager.journal import FILENAME as JOURNAL
 from missions.export import write_missions
-from planner.floorplan import load_floor
+from planner.floors.floorplan import load_floor
 from planner.plan_file import write_plan
 from planner.planning import PlanOptions, PlanOutcome, make_plan
 from planner.verifier import verify_plan
@@ -25,8 +25,9 @@ class PlanRejected(FleetError):
     exit_code = 4
 
 
-def plan_outdir(floor_path: str | Path, outdir: str | Path, options: PlanOptions,
-                *, verify: bool = True) -> tuple[PlanOutcome, list[Path]]:
+def plan_outdir(
+    floor_path: str | Path, outdir: str | Path, options: PlanOptions, *, verify: bool = True
+) -> tuple[PlanOutcome, list[Path]]:
     """Plans `floor_path` with `options` (which need an origin, or a GeoJSON floor that has
     one) and writes OUTDIR; returns the outcome and the written paths. Planner errors
     (no plan, time limit, bad floor) propagate; a plan the verifier rejects is `PlanRejected`."""
@@ -55,12 +56,15 @@ def plan_outdir(floor_path: str | Path, outdir: str | Path, options: PlanOptions
 def describe_plan(outcome: PlanOutcome, name: str) -> str:
     s = outcome.plan.stats
     how = f" by {s['method']}" if s.get("method") else ""
-    return (f"planned {name}: {s['drones']} drone(s){how}, path {s['path_length_m']:.1f} m, "
-            f"makespan {s['makespan_s']:.1f} s, planning {s['planning_time_s']:.1f} s, verified {s['verified']}")
+    return (
+        f"planned {name}: {s['drones']} drone(s){how}, path {s['path_length_m']:.1f} m, "
+        f"makespan {s['makespan_s']:.1f} s, planning {s['planning_time_s']:.1f} s, verified {s['verified']}"
+    )
 
 
-def outdir_for_run(floor_path: str | Path, out: str | Path | None, options: PlanOptions,
-                   show: Callable[[str], None] = print) -> Path:
+def outdir_for_run(
+    floor_path: str | Path, out: str | Path | None, options: PlanOptions, show: Callable[[str], None] = print
+) -> Path:
     """`fleet run FLOOR`: plans into `out` (default FLOOR's folder / "<stem>-run") and returns
     it; an OUTDIR that already journals a run keeps its plan, so the run resumes."""
     floor_path = Path(floor_path)

@@ -65,7 +65,7 @@ class GroundSession:
     def close(self) -> None:
         self.link.transport.close()
 
-    def __enter__(self) -> "GroundSession":
+    def __enter__(self) -> GroundSession:
         return self
 
     def __exit__(self, *exc) -> None:
@@ -97,11 +97,18 @@ class GroundSession:
                 self.link.remove(m)
         return [m.error if m.done else OperationTimeout(type(m).__name__, timeout_s) for m in machines]
 
-    def wait_for(self, sysid: int, predicate: Callable[[VehicleState], bool], timeout_s: float,
-                 what: str = "expected state", compid: int = 1) -> VehicleState:
+    def wait_for(
+        self,
+        sysid: int,
+        predicate: Callable[[VehicleState], bool],
+        timeout_s: float,
+        what: str = "expected state",
+        compid: int = 1,
+    ) -> VehicleState:
         def ok() -> bool:
             s = self.tracker.state(sysid, compid)
             return s is not None and predicate(s)
+
         if not self.link.run_until(ok, timeout_s):
             raise LinkTimeout(what, sysid, timeout_s)
         return self.state(sysid, compid)
@@ -128,44 +135,76 @@ class GroundSession:
     def _op_timeout(self, timeouts: MissionTimeouts, n: int) -> float:
         return (timeouts.default_s + (n + 1) * timeouts.item_s) * (timeouts.retries + 1) + 5.0
 
-    def upload_mission(self, sysid: int, items: Sequence[MissionItem], *, compid: int = 1,
-                       mission_type: int = MissionType.MISSION,
-                       timeouts: MissionTimeouts = MissionTimeouts()) -> None:
+    def upload_mission(
+        self,
+        sysid: int,
+        items: Sequence[MissionItem],
+        *,
+        compid: int = 1,
+        mission_type: int = MissionType.MISSION,
+        timeouts: MissionTimeouts = MissionTimeouts(),
+    ) -> None:
         op = MissionUpload((sysid, compid), items, mission_type, timeouts, own_sysid=self.sysid)
         self.run(op, self._op_timeout(timeouts, len(items)))
 
-    def upload_missions(self, missions: Mapping[int, Sequence[MissionItem]], *,
-                        mission_type: int = MissionType.MISSION,
-                        timeouts: MissionTimeouts = MissionTimeouts()) -> dict[int, MavlinkIOError | None]:
+    def upload_missions(
+        self,
+        missions: Mapping[int, Sequence[MissionItem]],
+        *,
+        mission_type: int = MissionType.MISSION,
+        timeouts: MissionTimeouts = MissionTimeouts(),
+    ) -> dict[int, MavlinkIOError | None]:
         """Uploads to several vehicles at once: {sysid: items} -> {sysid: error or None}."""
-        ops = {sysid: MissionUpload((sysid, 1), items, mission_type, timeouts, own_sysid=self.sysid)
-               for sysid, items in missions.items()}
+        ops = {
+            sysid: MissionUpload((sysid, 1), items, mission_type, timeouts, own_sysid=self.sysid)
+            for sysid, items in missions.items()
+        }
         longest = max((len(items) for items in missions.values()), default=0)
         errors = self.run_all(list(ops.values()), self._op_timeout(timeouts, longest))
         return dict(zip(ops, errors))
 
-    def download_mission(self, sysid: int, *, compid: int = 1, mission_type: int = MissionType.MISSION,
-                         timeouts: MissionTimeouts = MissionTimeouts()) -> list[MissionItem]:
+    def download_mission(
+        self,
+        sysid: int,
+        *,
+        compid: int = 1,
+        mission_type: int = MissionType.MISSION,
+        timeouts: MissionTimeouts = MissionTimeouts(),
+    ) -> list[MissionItem]:
         op = MissionDownload((sysid, compid), mission_type, timeouts, own_sysid=self.sysid)
         return self.run(op, self._op_timeout(timeouts, 2000))
 
-    def clear_mission(self, sysid: int, *, compid: int = 1, mission_type: int = MissionType.MISSION,
-                      timeouts: MissionTimeouts = MissionTimeouts()) -> None:
-        self.run(MissionClear((sysid, compid), mission_type, timeouts, own_sysid=self.sysid),
-                 self._op_timeout(timeouts, 0))
+    def clear_mission(
+        self,
+        sysid: int,
+        *,
+        compid: int = 1,
+        mission_type: int = MissionType.MISSION,
+        timeouts: MissionTimeouts = MissionTimeouts(),
+    ) -> None:
+        self.run(
+            MissionClear((sysid, compid), mission_type, timeouts, own_sysid=self.sysid), self._op_timeout(timeouts, 0)
+        )
 
-    def set_current(self, sysid: int, seq: int, *, compid: int = 1,
-                    timeouts: MissionTimeouts = MissionTimeouts()) -> None:
-        self.run(SetCurrent((sysid, compid), seq, timeouts, own_sysid=self.sysid),
-                 2 * self._op_timeout(timeouts, 0))
+    def set_current(
+        self, sysid: int, seq: int, *, compid: int = 1, timeouts: MissionTimeouts = MissionTimeouts()
+    ) -> None:
+        self.run(SetCurrent((sysid, compid), seq, timeouts, own_sysid=self.sysid), 2 * self._op_timeout(timeouts, 0))
 
     # --- commands ---------------------------------------------------------------------------
 
-    def command(self, sysid: int, command: int, params: Sequence[float] = (), *, compid: int = 1,
-                timeout_s: float = 1.5, retries: int = 5) -> Message:
+    def command(
+        self,
+        sysid: int,
+        command: int,
+        params: Sequence[float] = (),
+        *,
+        compid: int = 1,
+        timeout_s: float = 1.5,
+        retries: int = 5,
+    ) -> Message:
         """Sends a COMMAND_LONG until acknowledged; returns the ACCEPTED COMMAND_ACK."""
-        op = CommandSender((sysid, compid), command, params, timeout_s=timeout_s, retries=retries,
-                           own_sysid=self.sysid)
+        op = CommandSender((sysid, compid), command, params, timeout_s=timeout_s, retries=retries, own_sysid=self.sysid)
         return self.run(op, timeout_s * (retries + 1) + op.in_progress_timeout_s + 1.0)
 
     def set_mode(self, sysid: int, mode: str, *, compid: int = 1) -> None:
@@ -183,18 +222,31 @@ def _session(connection: str, signing_key: bytes | None) -> GroundSession:
     return GroundSession(connection, signing=None if signing_key is None else ground_signing(signing_key))
 
 
-def upload_mission(connection: str, sysid: int, items: Sequence[MissionItem], *,
-                   mission_type: int = MissionType.MISSION, heartbeat_timeout_s: float = 10.0,
-                   timeouts: MissionTimeouts = MissionTimeouts(), signing_key: bytes | None = None) -> None:
+def upload_mission(
+    connection: str,
+    sysid: int,
+    items: Sequence[MissionItem],
+    *,
+    mission_type: int = MissionType.MISSION,
+    heartbeat_timeout_s: float = 10.0,
+    timeouts: MissionTimeouts = MissionTimeouts(),
+    signing_key: bytes | None = None,
+) -> None:
     """Opens `connection`, waits for `sysid`'s heartbeat, uploads `items`, closes."""
     with _session(connection, signing_key) as gcs:
         gcs.wait_heartbeat(sysid, heartbeat_timeout_s)
         gcs.upload_mission(sysid, items, mission_type=mission_type, timeouts=timeouts)
 
 
-def download_mission(connection: str, sysid: int, *, mission_type: int = MissionType.MISSION,
-                     heartbeat_timeout_s: float = 10.0, timeouts: MissionTimeouts = MissionTimeouts(),
-                     signing_key: bytes | None = None) -> list[MissionItem]:
+def download_mission(
+    connection: str,
+    sysid: int,
+    *,
+    mission_type: int = MissionType.MISSION,
+    heartbeat_timeout_s: float = 10.0,
+    timeouts: MissionTimeouts = MissionTimeouts(),
+    signing_key: bytes | None = None,
+) -> list[MissionItem]:
     """Opens `connection`, waits for `sysid`'s heartbeat, downloads its items, closes."""
     with _session(connection, signing_key) as gcs:
         gcs.wait_heartbeat(sysid, heartbeat_timeout_s)

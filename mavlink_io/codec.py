@@ -50,10 +50,9 @@ class Codec:
     def compid(self) -> int:
         return self._mav.srcComponent
 
-    def fork(self) -> "Codec":
+    def fork(self) -> Codec:
         """A codec with the same identity and signing, for decoding another peer's stream."""
-        return Codec(self.sysid, self.compid, signing=self.signing,
-                     signing_time_unix_s=self._signing_time_unix_s)
+        return Codec(self.sysid, self.compid, signing=self.signing, signing_time_unix_s=self._signing_time_unix_s)
 
     def encode(self, msg: Message) -> bytes:
         data = msg.pack(self._mav)

@@ -38,10 +38,15 @@ class Command:
 def _command_from(msg: Message) -> Command:
     src = (msg._header.srcSystem, msg._header.srcComponent)
     if msg._type == "COMMAND_INT":
-        return Command(msg.command, (msg.param1, msg.param2, msg.param3, msg.param4,
-                                     float(msg.x), float(msg.y), msg.z), src, msg.frame)
-    return Command(msg.command, (msg.param1, msg.param2, msg.param3, msg.param4,
-                                 msg.param5, msg.param6, msg.param7), src)
+        return Command(
+            msg.command,
+            (msg.param1, msg.param2, msg.param3, msg.param4, float(msg.x), float(msg.y), msg.z),
+            src,
+            msg.frame,
+        )
+    return Command(
+        msg.command, (msg.param1, msg.param2, msg.param3, msg.param4, msg.param5, msg.param6, msg.param7), src
+    )
 
 
 class CommandSender:
@@ -85,8 +90,8 @@ class CommandSender:
         p = self._params
         if self._use_int:
             return mavlink.MAVLink_command_int_message(
-                ts, tc, self._frame, self.command, 0, 1, p[0], p[1], p[2], p[3],
-                int(p[4]), int(p[5]), p[6])
+                ts, tc, self._frame, self.command, 0, 1, p[0], p[1], p[2], p[3], int(p[4]), int(p[5]), p[6]
+            )
         return mavlink.MAVLink_command_long_message(ts, tc, self.command, self._confirmation, *p)
 
     def handle(self, msg: Message, now: float) -> None:
@@ -151,14 +156,17 @@ class CommandServer:
             return
         cmd = _command_from(msg)
         previous = self._answered.get(cmd.source)
-        if (msg._type == "COMMAND_LONG" and msg.confirmation > 0 and previous is not None
-                and previous[:2] == (cmd.command, cmd.params)):
+        if (
+            msg._type == "COMMAND_LONG"
+            and msg.confirmation > 0
+            and previous is not None
+            and previous[:2] == (cmd.command, cmd.params)
+        ):
             result = previous[2]
         else:
             result = int(self._handler(cmd, now))
             self._answered[cmd.source] = (cmd.command, cmd.params, result)
-        self._out.append(mavlink.MAVLink_command_ack_message(
-            cmd.command, result, 0, 0, cmd.source[0], cmd.source[1]))
+        self._out.append(mavlink.MAVLink_command_ack_message(cmd.command, result, 0, 0, cmd.source[0], cmd.source[1]))
 
     def poll(self, now: float) -> list[Message]:
         out, self._out = self._out, []

@@ -37,7 +37,9 @@ class ArduPilot(Firmware):
         try:
             return int(MavModeFlag.CUSTOM_MODE_ENABLED), int(CopterMode[name.upper()])
         except KeyError:
-            raise MavlinkInputError(f"mode {name!r}: not an ArduCopter mode ({', '.join(m.name for m in CopterMode)})") from None
+            raise MavlinkInputError(
+                f"mode {name!r}: not an ArduCopter mode ({', '.join(m.name for m in CopterMode)})"
+            ) from None
 
 
 class Px4(Firmware):

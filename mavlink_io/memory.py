@@ -28,8 +28,15 @@ class LossyWire:
     """One direction of a link: each packet is lost with `loss`, duplicated with `duplicate`,
     and delivered after `latency_s` plus a uniform jitter in [0, jitter_s) (which reorders)."""
 
-    def __init__(self, rng: random.Random | None = None, *, loss: float = 0.0, duplicate: float = 0.0,
-                 latency_s: float = 0.0, jitter_s: float = 0.0):
+    def __init__(
+        self,
+        rng: random.Random | None = None,
+        *,
+        loss: float = 0.0,
+        duplicate: float = 0.0,
+        latency_s: float = 0.0,
+        jitter_s: float = 0.0,
+    ):
         self.rng = rng or random.Random(0)
         self.loss, self.duplicate = loss, duplicate
         self.latency_s, self.jitter_s = latency_s, jitter_s
@@ -103,11 +110,11 @@ class MemoryLink:
         now = self.now
         for i, node in enumerate(self.nodes):
             for data in node.poll(now):
-                for (a, b), w in self.wires.items():
+                for (a, _), w in self.wires.items():
                     if a == i:
                         w.send(data, now)
         delivered = False
-        for (a, b), w in self.wires.items():
+        for (_, b), w in self.wires.items():
             for data in w.deliver(now):
                 self.nodes[b].receive(data, now)
                 delivered = True

@@ -55,16 +55,42 @@ class MissionTimeouts:
 
 def item_to_int_msg(item: MissionItem, target: tuple[int, int]) -> Message:
     return mavlink.MAVLink_mission_item_int_message(
-        target[0], target[1], item.seq, item.frame, item.command, item.current,
-        item.autocontinue, item.param1, item.param2, item.param3, item.param4,
-        item.x, item.y, item.z, item.mission_type)
+        target[0],
+        target[1],
+        item.seq,
+        item.frame,
+        item.command,
+        item.current,
+        item.autocontinue,
+        item.param1,
+        item.param2,
+        item.param3,
+        item.param4,
+        item.x,
+        item.y,
+        item.z,
+        item.mission_type,
+    )
 
 
 def item_to_float_msg(item: MissionItem, target: tuple[int, int]) -> Message:
     return mavlink.MAVLink_mission_item_message(
-        target[0], target[1], item.seq, item.frame, item.command, item.current,
-        item.autocontinue, item.param1, item.param2, item.param3, item.param4,
-        item.x / 1e7, item.y / 1e7, item.z, item.mission_type)
+        target[0],
+        target[1],
+        item.seq,
+        item.frame,
+        item.command,
+        item.current,
+        item.autocontinue,
+        item.param1,
+        item.param2,
+        item.param3,
+        item.param4,
+        item.x / 1e7,
+        item.y / 1e7,
+        item.z,
+        item.mission_type,
+    )
 
 
 def item_from_msg(msg: Message) -> MissionItem:
@@ -73,9 +99,21 @@ def item_from_msg(msg: Message) -> MissionItem:
         x, y = msg.x, msg.y
     else:
         x, y = round(msg.x * 1e7), round(msg.y * 1e7)
-    return MissionItem(msg.seq, msg.frame, msg.command, msg.current, msg.autocontinue,
-                       msg.param1, msg.param2, msg.param3, msg.param4, x, y, msg.z,
-                       msg.mission_type)
+    return MissionItem(
+        msg.seq,
+        msg.frame,
+        msg.command,
+        msg.current,
+        msg.autocontinue,
+        msg.param1,
+        msg.param2,
+        msg.param3,
+        msg.param4,
+        x,
+        y,
+        msg.z,
+        msg.mission_type,
+    )
 
 
 def _for_us(msg: Message, own_sysid: int | None) -> bool:
@@ -100,8 +138,9 @@ class _Transfer:
 
     operation = ""
 
-    def __init__(self, target: tuple[int, int], mission_type: int, timeouts: MissionTimeouts,
-                 own_sysid: int | None = None):
+    def __init__(
+        self, target: tuple[int, int], mission_type: int, timeouts: MissionTimeouts, own_sysid: int | None = None
+    ):
         self.target = target
         self.own_sysid = own_sysid
         self.mission_type = int(mission_type)
@@ -138,9 +177,11 @@ class _Transfer:
 
     def _from_target(self, msg: Message) -> bool:
         h = msg._header
-        return ((h.srcSystem, h.srcComponent) == self.target
-                and _for_us(msg, self.own_sysid)
-                and getattr(msg, "mission_type", self.mission_type) == self.mission_type)
+        return (
+            (h.srcSystem, h.srcComponent) == self.target
+            and _for_us(msg, self.own_sysid)
+            and getattr(msg, "mission_type", self.mission_type) == self.mission_type
+        )
 
     def _start(self, now: float) -> None:
         raise NotImplementedError
@@ -179,16 +220,27 @@ class MissionUpload(_Transfer):
 
     operation = "upload"
 
-    def __init__(self, target, items: Sequence[MissionItem], mission_type: int = MissionType.MISSION,
-                 timeouts: MissionTimeouts = MissionTimeouts(), *, own_sysid: int | None = None):
+    def __init__(
+        self,
+        target,
+        items: Sequence[MissionItem],
+        mission_type: int = MissionType.MISSION,
+        timeouts: MissionTimeouts = MissionTimeouts(),
+        *,
+        own_sysid: int | None = None,
+    ):
         super().__init__(target, mission_type, timeouts, own_sysid)
         self.items = [replace(it, seq=i, mission_type=self.mission_type) for i, it in enumerate(items)]
         self._highest = -1
 
     def _start(self, now):
         self.phase = Phase.WAIT_REQUEST
-        self._send(mavlink.MAVLink_mission_count_message(*self.target, len(self.items), self.mission_type),
-                   now, self.timeouts.default_s, "MISSION_REQUEST")
+        self._send(
+            mavlink.MAVLink_mission_count_message(*self.target, len(self.items), self.mission_type),
+            now,
+            self.timeouts.default_s,
+            "MISSION_REQUEST",
+        )
 
     def _timeout_for_last(self):
         return self.timeouts.default_s if self._highest < 0 else self.timeouts.item_s
@@ -201,16 +253,18 @@ class MissionUpload(_Transfer):
                 progress = seq > self._highest
                 self._highest = max(self._highest, seq)
                 waiting = "MISSION_ACK" if seq == len(self.items) - 1 else "MISSION_REQUEST"
-                self._send(item_to_int_msg(self.items[seq], self.target), now,
-                           self.timeouts.item_s, waiting, progress)
+                self._send(item_to_int_msg(self.items[seq], self.target), now, self.timeouts.item_s, waiting, progress)
         elif kind == "MISSION_ACK" and self.phase is Phase.WAIT_REQUEST:
             if msg.type != MavMissionResult.ACCEPTED:
                 self._fail(MissionAckError(self.operation, msg.type))
             elif self._highest == len(self.items) - 1:
                 self._finish()
             else:
-                self._fail(MissionTransferError(
-                    self.operation, f"vehicle accepted after {self._highest + 1} of {len(self.items)} items"))
+                self._fail(
+                    MissionTransferError(
+                        self.operation, f"vehicle accepted after {self._highest + 1} of {len(self.items)} items"
+                    )
+                )
 
 
 class MissionDownload(_Transfer):
@@ -218,9 +272,15 @@ class MissionDownload(_Transfer):
 
     operation = "download"
 
-    def __init__(self, target, mission_type: int = MissionType.MISSION,
-                 timeouts: MissionTimeouts = MissionTimeouts(), *, legacy_requests: bool = False,
-                 own_sysid: int | None = None):
+    def __init__(
+        self,
+        target,
+        mission_type: int = MissionType.MISSION,
+        timeouts: MissionTimeouts = MissionTimeouts(),
+        *,
+        legacy_requests: bool = False,
+        own_sysid: int | None = None,
+    ):
         super().__init__(target, mission_type, timeouts, own_sysid)
         self._legacy = legacy_requests
         self._items: list[MissionItem] = []
@@ -228,8 +288,12 @@ class MissionDownload(_Transfer):
 
     def _start(self, now):
         self.phase = Phase.WAIT_COUNT
-        self._send(mavlink.MAVLink_mission_request_list_message(*self.target, self.mission_type),
-                   now, self.timeouts.default_s, "MISSION_COUNT")
+        self._send(
+            mavlink.MAVLink_mission_request_list_message(*self.target, self.mission_type),
+            now,
+            self.timeouts.default_s,
+            "MISSION_COUNT",
+        )
 
     def _request(self, seq: int, now: float) -> None:
         cls = mavlink.MAVLink_mission_request_message if self._legacy else mavlink.MAVLink_mission_request_int_message
@@ -267,14 +331,24 @@ class MissionClear(_Transfer):
 
     operation = "clear"
 
-    def __init__(self, target, mission_type: int = MissionType.MISSION,
-                 timeouts: MissionTimeouts = MissionTimeouts(), *, own_sysid: int | None = None):
+    def __init__(
+        self,
+        target,
+        mission_type: int = MissionType.MISSION,
+        timeouts: MissionTimeouts = MissionTimeouts(),
+        *,
+        own_sysid: int | None = None,
+    ):
         super().__init__(target, mission_type, timeouts, own_sysid)
 
     def _start(self, now):
         self.phase = Phase.WAIT_ACK
-        self._send(mavlink.MAVLink_mission_clear_all_message(*self.target, self.mission_type),
-                   now, self.timeouts.default_s, "MISSION_ACK")
+        self._send(
+            mavlink.MAVLink_mission_clear_all_message(*self.target, self.mission_type),
+            now,
+            self.timeouts.default_s,
+            "MISSION_ACK",
+        )
 
     def _on(self, msg, now):
         if msg._type == "MISSION_ACK" and self.phase is Phase.WAIT_ACK:
@@ -289,13 +363,19 @@ class SetCurrent(_Transfer):
 
     operation = "set current"
 
-    def __init__(self, target, seq: int, timeouts: MissionTimeouts = MissionTimeouts(), *,
-                 own_sysid: int | None = None):
+    def __init__(
+        self, target, seq: int, timeouts: MissionTimeouts = MissionTimeouts(), *, own_sysid: int | None = None
+    ):
         super().__init__(target, MissionType.MISSION, timeouts, own_sysid)
         self.seq = seq
         self._command: CommandSender | None = CommandSender(
-            target, MavCmd.DO_SET_MISSION_CURRENT, (seq,), timeout_s=timeouts.default_s,
-            retries=timeouts.retries, own_sysid=own_sysid)
+            target,
+            MavCmd.DO_SET_MISSION_CURRENT,
+            (seq,),
+            timeout_s=timeouts.default_s,
+            retries=timeouts.retries,
+            own_sysid=own_sysid,
+        )
 
     def _from_target(self, msg):
         h = msg._header
@@ -313,8 +393,12 @@ class SetCurrent(_Transfer):
                     self._finish()
                 elif getattr(error, "result", None) == MavResult.UNSUPPORTED:
                     self.phase = Phase.WAIT_CURRENT
-                    self._send(mavlink.MAVLink_mission_set_current_message(*self.target, self.seq),
-                               now, self.timeouts.default_s, "MISSION_CURRENT")
+                    self._send(
+                        mavlink.MAVLink_mission_set_current_message(*self.target, self.seq),
+                        now,
+                        self.timeouts.default_s,
+                        "MISSION_CURRENT",
+                    )
                 else:
                     self._fail(error)
         elif msg._type == "MISSION_CURRENT" and self.phase is Phase.WAIT_CURRENT and msg.seq == self.seq:
@@ -340,15 +424,15 @@ class SetCurrent(_Transfer):
 class ServerQuirks:
     """ArduCopter behaviour ground stations notice; `ServerQuirks.none()` for plain spec."""
 
-    legacy_requests: bool = True         # MISSION_REQUEST unless the uploader used the _INT form
-    item0_is_home: bool = True           # item 0 reads back as home (0/0/0 until set)
-    drop_waypoint_param2: bool = True    # a waypoint's acceptance radius is not stored
+    legacy_requests: bool = True  # MISSION_REQUEST unless the uploader used the _INT form
+    item0_is_home: bool = True  # item 0 reads back as home (0/0/0 until set)
+    drop_waypoint_param2: bool = True  # a waypoint's acceptance radius is not stored
     refuse_upload_after_boot_s: float = 1.0  # NO_SPACE for uploads this soon after boot
-    write_through: bool = True           # items replace stored ones as they arrive (not atomic)
+    write_through: bool = True  # items replace stored ones as they arrive (not atomic)
     capacity: int = 1000
 
     @classmethod
-    def none(cls) -> "ServerQuirks":
+    def none(cls) -> ServerQuirks:
         return cls(False, False, False, 0.0, False)
 
 
@@ -443,8 +527,11 @@ class MissionServer:
             return self._ack(src, MavMissionResult.DENIED, mtype)
         if mtype not in self._lists:
             return self._ack(src, MavMissionResult.UNSUPPORTED, mtype)
-        if (self.refuse_uploads or msg.count > self.quirks.capacity
-                or now - self.boot_s < self.quirks.refuse_upload_after_boot_s):
+        if (
+            self.refuse_uploads
+            or msg.count > self.quirks.capacity
+            or now - self.boot_s < self.quirks.refuse_upload_after_boot_s
+        ):
             self._rx = None
             return self._ack(src, MavMissionResult.NO_SPACE, mtype)
         self._completed = None

@@ -86,12 +86,20 @@ class MissionItem:
         frame: int = MavFrame.GLOBAL_RELATIVE_ALT_INT,
         params: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0),
         mission_type: int = MissionType.MISSION,
-    ) -> "MissionItem":
+    ) -> MissionItem:
         """An item at a position given in degrees and metres (autocontinue on, not current)."""
         return cls(
-            seq, frame, command, 0, 1, *params,
-            round(lat_deg * 1e7), round(lon_deg * 1e7), alt_m, mission_type,
+            seq,
+            frame,
+            command,
+            0,
+            1,
+            *params,
+            round(lat_deg * 1e7),
+            round(lon_deg * 1e7),
+            alt_m,
+            mission_type,
         )
 
-    def with_seq(self, seq: int) -> "MissionItem":
+    def with_seq(self, seq: int) -> MissionItem:
         return replace(self, seq=seq)

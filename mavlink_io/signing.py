@@ -9,18 +9,20 @@ from dataclasses import dataclass, field
 from mavlink_io.errors import SigningKeyError
 
 # Messages a signing vehicle refuses unless they are correctly signed: commands and mission writes.
-PROTECTED_MSG_IDS = frozenset({
-    75,   # COMMAND_INT
-    76,   # COMMAND_LONG
-    39,   # MISSION_ITEM
-    73,   # MISSION_ITEM_INT
-    44,   # MISSION_COUNT
-    45,   # MISSION_CLEAR_ALL
-    41,   # MISSION_SET_CURRENT
-    11,   # SET_MODE
-    66,   # REQUEST_DATA_STREAM
-    256,  # SETUP_SIGNING
-})
+PROTECTED_MSG_IDS = frozenset(
+    {
+        75,  # COMMAND_INT
+        76,  # COMMAND_LONG
+        39,  # MISSION_ITEM
+        73,  # MISSION_ITEM_INT
+        44,  # MISSION_COUNT
+        45,  # MISSION_CLEAR_ALL
+        41,  # MISSION_SET_CURRENT
+        11,  # SET_MODE
+        66,  # REQUEST_DATA_STREAM
+        256,  # SETUP_SIGNING
+    }
+)
 
 
 @dataclass(frozen=True)
@@ -37,7 +39,7 @@ class Signing:
             raise SigningKeyError(f"signing key must be 32 bytes, got {len(self.key)}")
 
     @classmethod
-    def from_hex(cls, text: str, **kwargs) -> "Signing":
+    def from_hex(cls, text: str, **kwargs) -> Signing:
         try:
             key = bytes.fromhex(text.strip())
         except ValueError:

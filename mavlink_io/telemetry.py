@@ -65,10 +65,33 @@ class _Track:
     """Mutable per-vehicle record behind the snapshots (kept cheap to update)."""
 
     __slots__ = (
-        "sysid", "compid", "firmware", "autopilot", "vehicle_type", "base_mode", "custom_mode",
-        "system_status", "lat_e7", "lon_e7", "alt_mm", "rel_mm", "hdg_cdeg", "vx", "vy", "vz",
-        "local", "volt_mv", "curr_ca", "remaining", "home", "mission_seq", "mission_total", "reached",
-        "texts", "signed", "has_heartbeat",
+        "sysid",
+        "compid",
+        "firmware",
+        "autopilot",
+        "vehicle_type",
+        "base_mode",
+        "custom_mode",
+        "system_status",
+        "lat_e7",
+        "lon_e7",
+        "alt_mm",
+        "rel_mm",
+        "hdg_cdeg",
+        "vx",
+        "vy",
+        "vz",
+        "local",
+        "volt_mv",
+        "curr_ca",
+        "remaining",
+        "home",
+        "mission_seq",
+        "mission_total",
+        "reached",
+        "texts",
+        "signed",
+        "has_heartbeat",
     )
 
     def __init__(self, sysid: int, compid: int):
@@ -152,11 +175,26 @@ _HANDLERS = {
     "STATUSTEXT": _statustext,
 }
 # Types we deliberately do not track here (the mission and command machines consume them).
-IGNORED = frozenset({
-    "MISSION_ACK", "MISSION_COUNT", "MISSION_ITEM", "MISSION_ITEM_INT", "MISSION_REQUEST",
-    "MISSION_REQUEST_INT", "COMMAND_ACK", "COMMAND_LONG", "COMMAND_INT", "ATTITUDE", "VFR_HUD",
-    "GPS_RAW_INT", "PARAM_VALUE", "TIMESYNC", "SYSTEM_TIME", "RADIO_STATUS",
-})
+IGNORED = frozenset(
+    {
+        "MISSION_ACK",
+        "MISSION_COUNT",
+        "MISSION_ITEM",
+        "MISSION_ITEM_INT",
+        "MISSION_REQUEST",
+        "MISSION_REQUEST_INT",
+        "COMMAND_ACK",
+        "COMMAND_LONG",
+        "COMMAND_INT",
+        "ATTITUDE",
+        "VFR_HUD",
+        "GPS_RAW_INT",
+        "PARAM_VALUE",
+        "TIMESYNC",
+        "SYSTEM_TIME",
+        "RADIO_STATUS",
+    }
+)
 
 
 def _opt(v, scale):
@@ -210,22 +248,39 @@ class Tracker:
         local = t.local or (None, None, None)
         home = t.home or (None, None, None)
         return VehicleState(
-            sysid=sysid, compid=compid, firmware=t.firmware.name, autopilot=t.autopilot,
-            vehicle_type=t.vehicle_type, mode=t.firmware.mode_name(t.base_mode, t.custom_mode),
-            base_mode=t.base_mode, custom_mode=t.custom_mode,
-            armed=bool(t.base_mode & MavModeFlag.SAFETY_ARMED), system_status=t.system_status,
-            link_ok=self.link.alive(sysid, compid), last_heartbeat_s=last,
+            sysid=sysid,
+            compid=compid,
+            firmware=t.firmware.name,
+            autopilot=t.autopilot,
+            vehicle_type=t.vehicle_type,
+            mode=t.firmware.mode_name(t.base_mode, t.custom_mode),
+            base_mode=t.base_mode,
+            custom_mode=t.custom_mode,
+            armed=bool(t.base_mode & MavModeFlag.SAFETY_ARMED),
+            system_status=t.system_status,
+            link_ok=self.link.alive(sysid, compid),
+            last_heartbeat_s=last,
             heartbeat_age_s=None if last is None or now is None else now - last,
-            lat_deg=_opt(t.lat_e7, 1e-7), lon_deg=_opt(t.lon_e7, 1e-7),
-            alt_msl_m=_opt(t.alt_mm, 1e-3), alt_rel_m=_opt(t.rel_mm, 1e-3),
+            lat_deg=_opt(t.lat_e7, 1e-7),
+            lon_deg=_opt(t.lon_e7, 1e-7),
+            alt_msl_m=_opt(t.alt_mm, 1e-3),
+            alt_rel_m=_opt(t.rel_mm, 1e-3),
             heading_deg=None if t.hdg_cdeg in (None, 65535) else t.hdg_cdeg / 100,
-            vn_m_s=_opt(t.vx, 0.01), ve_m_s=_opt(t.vy, 0.01), vd_m_s=_opt(t.vz, 0.01),
-            local_north_m=local[0], local_east_m=local[1], local_down_m=local[2],
+            vn_m_s=_opt(t.vx, 0.01),
+            ve_m_s=_opt(t.vy, 0.01),
+            vd_m_s=_opt(t.vz, 0.01),
+            local_north_m=local[0],
+            local_east_m=local[1],
+            local_down_m=local[2],
             battery_voltage_v=None if t.volt_mv in (None, 65535) else t.volt_mv / 1000,
             battery_current_a=None if t.curr_ca in (None, -1) else t.curr_ca / 100,
             battery_remaining_pct=None if t.remaining in (None, -1) else t.remaining,
-            home_lat_deg=_opt(home[0], 1e-7), home_lon_deg=_opt(home[1], 1e-7),
+            home_lat_deg=_opt(home[0], 1e-7),
+            home_lon_deg=_opt(home[1], 1e-7),
             home_alt_msl_m=_opt(home[2], 1e-3),
-            mission_seq=t.mission_seq, mission_total=t.mission_total,
-            items_reached=tuple(t.reached), statustexts=tuple(t.texts), signed=t.signed,
+            mission_seq=t.mission_seq,
+            mission_total=t.mission_total,
+            items_reached=tuple(t.reached),
+            statustexts=tuple(t.texts),
+            signed=t.signed,
         )

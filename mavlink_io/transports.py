@@ -41,21 +41,24 @@ def parse_connection(text: str, *, udp: str = "udpin") -> Endpoint:
     `udp:` means `udp` ("udpin" for a --master, "udpout" for an --out, as in MAVProxy)."""
     s = text.strip()
     if s.startswith("/") or s.upper().startswith("COM") or s.startswith("serial:"):
-        dev = s[len("serial:"):] if s.startswith("serial:") else s
+        dev = s[len("serial:") :] if s.startswith("serial:") else s
         for sep in (",", ":"):
             if sep in dev:
                 dev, _, baud_text = dev.rpartition(sep)
                 try:
                     baud = int(baud_text)
                 except ValueError:
-                    raise ConnectionStringError(f"connection {text!r}: baud rate {baud_text!r} is not a number") from None
+                    raise ConnectionStringError(
+                        f"connection {text!r}: baud rate {baud_text!r} is not a number"
+                    ) from None
                 return Endpoint("serial", device=dev, baud=baud)
         return Endpoint("serial", device=dev)
     scheme, sep, rest = s.partition(":")
     kind = udp if scheme.lower() == "udp" else _ALIASES.get(scheme.lower())
     if not sep or kind is None:
         raise ConnectionStringError(
-            f"connection {text!r}: expected udpin:, udpout:, udp:, tcp:, tcpin:HOST:PORT or /dev/PORT:BAUD")
+            f"connection {text!r}: expected udpin:, udpout:, udp:, tcp:, tcpin:HOST:PORT or /dev/PORT:BAUD"
+        )
     host, sep, port_text = rest.rpartition(":")
     if not sep:
         host, port_text = "", rest

@@ -13,12 +13,20 @@ point that peeks round a corner.
 from __future__ import annotations
 
 from missions.errors import MissionInputError
-from missions.geodesy import GeoOrigin, LocalFrame
 from missions.items import (
-    ChangeSpeed, Home, Item, Land, LoiterUnlimited, Position, ReturnToLaunch, Takeoff, Waypoint,
+    ChangeSpeed,
+    Home,
+    Item,
+    Land,
+    LoiterUnlimited,
+    Position,
+    ReturnToLaunch,
+    Takeoff,
+    Waypoint,
 )
 from missions.mission import End, Firmware, Mission
 from missions.mission_map import DroneMap, Hold, MissionMap
+from planner.floors.geodesy import GeoOrigin, LocalFrame
 from planner.plan_file import DronePlan, Plan
 
 DWELL_S = 1.0
@@ -31,8 +39,16 @@ def _positions(frame: LocalFrame, drone: DronePlan, alt_m: float) -> list[Positi
     return [Position.from_deg(float(lat), float(lon), alt_m) for lat, lon in zip(lats, lons)]
 
 
-def build_mission(drone: DronePlan, frame: LocalFrame, *, altitude_m: float, speed_m_s: float,
-                  firmware: Firmware, end: End, dwell_s: float = 0.0) -> tuple[Mission, DroneMap]:
+def build_mission(
+    drone: DronePlan,
+    frame: LocalFrame,
+    *,
+    altitude_m: float,
+    speed_m_s: float,
+    firmware: Firmware,
+    end: End,
+    dwell_s: float = 0.0,
+) -> tuple[Mission, DroneMap]:
     """One drone's mission and its map entry (file names `<drone>.waypoints` / `.plan`); every
     waypoint after the first that is not a guard hold gets a hold of `dwell_s`."""
     points = _positions(frame, drone, altitude_m)
@@ -58,13 +74,20 @@ def build_mission(drone: DronePlan, frame: LocalFrame, *, altitude_m: float, spe
     else:
         items.append(ReturnToLaunch())
     mission = Mission(drone.id, firmware, home, tuple(items))
-    entry = DroneMap(drone.id, base + len(items), tuple(reach), tuple(holds), end_seq,
-                     f"{drone.id}.waypoints", f"{drone.id}.plan")
+    entry = DroneMap(
+        drone.id, base + len(items), tuple(reach), tuple(holds), end_seq, f"{drone.id}.waypoints", f"{drone.id}.plan"
+    )
     return mission, entry
 
 
-def build_missions(plan: Plan, origin: GeoOrigin, *, firmware: Firmware = Firmware.ARDUPILOT,
-                   end: End = End.HOLD, dwell_s: float = DWELL_S) -> tuple[tuple[Mission, ...], MissionMap]:
+def build_missions(
+    plan: Plan,
+    origin: GeoOrigin,
+    *,
+    firmware: Firmware = Firmware.ARDUPILOT,
+    end: End = End.HOLD,
+    dwell_s: float = DWELL_S,
+) -> tuple[tuple[Mission, ...], MissionMap]:
     """Every drone's mission, in plan order, and the mission map; `origin` anchors plan metres."""
     if not dwell_s >= 0:
         raise MissionInputError(f"dwell must be 0 or more seconds, got {dwell_s:g}", field="dwell_s")
@@ -73,8 +96,11 @@ def build_missions(plan: Plan, origin: GeoOrigin, *, firmware: Firmware = Firmwa
     if not plan.speed_m_s > 0:
         raise MissionInputError(f"speed must be positive, got {plan.speed_m_s:g}", field="speed_m_s")
     frame = LocalFrame(origin)
-    built = [build_mission(d, frame, altitude_m=plan.altitude_m, speed_m_s=plan.speed_m_s,
-                           firmware=firmware, end=end, dwell_s=dwell_s) for d in plan.drones]
-    mission_map = MissionMap(firmware, end, origin, plan.altitude_m, plan.speed_m_s,
-                             tuple(e for _, e in built))
+    built = [
+        build_mission(
+            d, frame, altitude_m=plan.altitude_m, speed_m_s=plan.speed_m_s, firmware=firmware, end=end, dwell_s=dwell_s
+        )
+        for d in plan.drones
+    ]
+    mission_map = MissionMap(firmware, end, origin, plan.altitude_m, plan.speed_m_s, tuple(e for _, e in built))
     return tuple(m for m, _ in built), mission_map

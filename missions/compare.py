@@ -55,8 +55,7 @@ def item_differences(sent: MissionItem, got: MissionItem, *, is_home: bool = Fal
     return out
 
 
-def mission_differences(sent: Sequence[MissionItem], got: Sequence[MissionItem], *,
-                        item0_is_home: bool) -> list[str]:
+def mission_differences(sent: Sequence[MissionItem], got: Sequence[MissionItem], *, item0_is_home: bool) -> list[str]:
     """Every difference, as 'item SEQ (COMMAND): what', or the count mismatch."""
     if len(got) != len(sent):
         return [f"vehicle holds {len(got)} items, expected {len(sent)}"]

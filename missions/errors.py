@@ -14,12 +14,10 @@ class MissionInputError(MissionError):
 
     exit_code = 2
 
-    def __init__(self, message: str, *, source: str | None = None, line: int | None = None,
-                 field: str | None = None):
+    def __init__(self, message: str, *, source: str | None = None, line: int | None = None, field: str | None = None):
         where = ":".join(str(p) for p in (source, line) if p is not None)
         what = f"field {field}: " if field else ""
         super().__init__(f"{where}: {what}{message}" if where else f"{what}{message}")
         self.source = source
         self.line = line
         self.field = field
-

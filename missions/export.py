@@ -7,11 +7,12 @@ from pathlib import Path
 
 from missions.build import DWELL_S, build_missions
 from missions.errors import MissionInputError
-from missions.geodesy import GeoOrigin, LocalFrame
 from missions.mission import End, Firmware
-from missions.mission_map import FILENAME as MAP_FILENAME, write_mission_map
+from missions.mission_map import FILENAME as MAP_FILENAME
+from missions.mission_map import write_mission_map
 from missions.qgc_plan import QgcPlan, Ring, write_qgc_plan
 from missions.wpl import write_wpl
+from planner.floors.geodesy import GeoOrigin, LocalFrame
 from planner.plan_file import Plan
 
 MISSIONS_DIR = "missions"
@@ -33,9 +34,15 @@ def building_fence(plan: Plan, frame: LocalFrame) -> Ring:
     return tuple((float(lat), float(lon)) for lat, lon in zip(lats, lons))
 
 
-def write_missions(plan: Plan, outdir: str | Path, *, origin: GeoOrigin | None = None,
-                   firmware: Firmware | str = Firmware.ARDUPILOT,
-                   end: End | str = End.HOLD, dwell_s: float = DWELL_S) -> list[Path]:
+def write_missions(
+    plan: Plan,
+    outdir: str | Path,
+    *,
+    origin: GeoOrigin | None = None,
+    firmware: Firmware | str = Firmware.ARDUPILOT,
+    end: End | str = End.HOLD,
+    dwell_s: float = DWELL_S,
+) -> list[Path]:
     """Write `OUTDIR/missions/<drone>.waypoints` and `<drone>.plan` for every drone, and
     `OUTDIR/missions/mission_map.json`; return the written paths (map last).
 
@@ -50,8 +57,9 @@ def write_missions(plan: Plan, outdir: str | Path, *, origin: GeoOrigin | None =
         raise MissionInputError("the plan has no origin: give --origin LAT,LON[,ALT]", field="origin")
     for d in plan.drones:
         if not _SAFE_ID.match(d.id):
-            raise MissionInputError(f"drone id {d.id!r} cannot name a file "
-                                    "(letters, digits, '_', '.', '-')", field="drones.id")
+            raise MissionInputError(
+                f"drone id {d.id!r} cannot name a file (letters, digits, '_', '.', '-')", field="drones.id"
+            )
     missions, mission_map = build_missions(plan, origin, firmware=firmware, end=end, dwell_s=dwell_s)
     fence = building_fence(plan, LocalFrame(origin))
     out = Path(outdir) / MISSIONS_DIR

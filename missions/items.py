@@ -8,7 +8,7 @@ altitude is AMSL.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import ClassVar, Union
+from typing import ClassVar
 
 from mavlink_io.mission_item import MavCmd, MavFrame, MissionItem
 
@@ -39,7 +39,7 @@ class Position:
     alt_m: float
 
     @classmethod
-    def from_deg(cls, lat_deg: float, lon_deg: float, alt_m: float) -> "Position":
+    def from_deg(cls, lat_deg: float, lon_deg: float, alt_m: float) -> Position:
         return cls(round(lat_deg * 1e7), round(lon_deg * 1e7), float(alt_m))
 
     @property
@@ -62,8 +62,9 @@ class _Located:
 
     def to_wire(self, seq: int) -> MissionItem:
         p = self.position
-        return MissionItem(seq, self.frame, self.command, int(seq == 0), 1, *self._params(),
-                           p.lat_e7, p.lon_e7, p.alt_m)
+        return MissionItem(
+            seq, self.frame, self.command, int(seq == 0), 1, *self._params(), p.lat_e7, p.lon_e7, p.alt_m
+        )
 
 
 @dataclass(frozen=True)
@@ -118,8 +119,20 @@ class ChangeSpeed:
     _THROTTLE_UNCHANGED: ClassVar[float] = -1.0
 
     def to_wire(self, seq: int) -> MissionItem:
-        return MissionItem(seq, self.frame, self.command, int(seq == 0), 1, self._GROUND_SPEED,
-                           float(self.speed_m_s), self._THROTTLE_UNCHANGED, 0.0, 0, 0, 0.0)
+        return MissionItem(
+            seq,
+            self.frame,
+            self.command,
+            int(seq == 0),
+            1,
+            self._GROUND_SPEED,
+            float(self.speed_m_s),
+            self._THROTTLE_UNCHANGED,
+            0.0,
+            0,
+            0,
+            0.0,
+        )
 
 
 @dataclass(frozen=True)
@@ -130,11 +143,10 @@ class ReturnToLaunch:
     frame: ClassVar[MavFrame] = MavFrame.MISSION
 
     def to_wire(self, seq: int) -> MissionItem:
-        return MissionItem(seq, self.frame, self.command, int(seq == 0), 1,
-                           0.0, 0.0, 0.0, 0.0, 0, 0, 0.0)
+        return MissionItem(seq, self.frame, self.command, int(seq == 0), 1, 0.0, 0.0, 0.0, 0.0, 0, 0, 0.0)
 
 
-Item = Union[Home, Takeoff, Waypoint, LoiterUnlimited, Land, ChangeSpeed, ReturnToLaunch]
+Item = Home | Takeoff | Waypoint | LoiterUnlimited | Land | ChangeSpeed | ReturnToLaunch
 
 _LOCATED = {cls.command: cls for cls in (Takeoff, Waypoint, LoiterUnlimited, Land)}
 _LOCATED_FRAMES = {MavFrame.GLOBAL_RELATIVE_ALT, MavFrame.GLOBAL_RELATIVE_ALT_INT}
@@ -153,8 +165,9 @@ def _check_params(item: MissionItem, expected: tuple[float, ...]) -> None:
     got = (item.param1, item.param2, item.param3, item.param4)
     for i, (g, e) in enumerate(zip(got, expected), start=1):
         if g != e:
-            raise ItemError(f"param{i}", f"{MavCmd(item.command).name} with param{i} = {g:g} "
-                                         f"is not supported (expected {e:g})")
+            raise ItemError(
+                f"param{i}", f"{MavCmd(item.command).name} with param{i} = {g:g} is not supported (expected {e:g})"
+            )
 
 
 def item_from_wire(item: MissionItem, *, home: bool = False) -> Item:
@@ -168,8 +181,9 @@ def item_from_wire(item: MissionItem, *, home: bool = False) -> Item:
     cls = _LOCATED.get(item.command)
     if cls is not None:
         if item.frame not in _LOCATED_FRAMES:
-            raise ItemError("frame", f"frame {item.frame} is not relative to home "
-                                     f"(use {int(MavFrame.GLOBAL_RELATIVE_ALT)})")
+            raise ItemError(
+                "frame", f"frame {item.frame} is not relative to home (use {int(MavFrame.GLOBAL_RELATIVE_ALT)})"
+            )
         if cls is Waypoint:
             if not item.param1 >= 0:
                 raise ItemError("param1", f"hold time must be 0 or more seconds, got {item.param1:g}")

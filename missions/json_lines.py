@@ -34,7 +34,7 @@ def value_lines(text: str) -> dict[Path, int]:
         while text[i] != closer:
             if opener == "{":
                 key, i = json.decoder.scanstring(text, i + 1)
-                i = value(skip(i) + 1, path + (key,))       # after the ':'
+                i = value(skip(i) + 1, path + (key,))  # after the ':'
             else:
                 i = value(i, path + (n,))
             n += 1

@@ -25,7 +25,7 @@ class Firmware(str, Enum):
         return self is Firmware.ARDUPILOT
 
     @classmethod
-    def from_autopilot(cls, autopilot: int) -> "Firmware | None":
+    def from_autopilot(cls, autopilot: int) -> Firmware | None:
         """The flavour for a HEARTBEAT `autopilot` value, None if neither."""
         return {MavAutopilot.ARDUPILOTMEGA: cls.ARDUPILOT, MavAutopilot.PX4: cls.PX4}.get(autopilot)
 

@@ -12,9 +12,10 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from missions.errors import MissionInputError
-from missions.geodesy import GeoOrigin
-from missions.json_lines import Path as JsonPath, line_of, value_lines
+from missions.json_lines import Path as JsonPath
+from missions.json_lines import line_of, value_lines
 from missions.mission import End, Firmware
+from planner.floors.geodesy import GeoOrigin
 from planner.plan_file import WaitFor
 
 FORMAT = "labyrinth-mission-map/1"
@@ -99,14 +100,12 @@ class MissionMap:
         }
 
 
-def mission_map_from_json(data: dict, source: str = FILENAME,
-                          lines: dict[JsonPath, int] | None = None) -> MissionMap:
+def mission_map_from_json(data: dict, source: str = FILENAME, lines: dict[JsonPath, int] | None = None) -> MissionMap:
     """Parse a decoded mission map; MissionInputError names the bad field (and its line, given
     the `value_lines` of the text)."""
     lines = lines or {}
     if not isinstance(data, dict) or data.get("format") != FORMAT:
-        raise MissionInputError(f"not a {FORMAT} file", source=source, line=line_of(lines, "format"),
-                                field="format")
+        raise MissionInputError(f"not a {FORMAT} file", source=source, line=line_of(lines, "format"), field="format")
     field = "format"
     try:
         field = "firmware"
@@ -123,17 +122,29 @@ def mission_map_from_json(data: dict, source: str = FILENAME,
         for i, d in enumerate(data["drones"]):
             field = f"drones[{i}]"
             holds = tuple(
-                Hold(int(h["waypoint"]), int(h["seq"]), int(h["resume_seq"]),
-                     tuple(WaitFor(str(w["drone"]), int(w["waypoint"])) for w in h["wait_for"]))
+                Hold(
+                    int(h["waypoint"]),
+                    int(h["seq"]),
+                    int(h["resume_seq"]),
+                    tuple(WaitFor(str(w["drone"]), int(w["waypoint"])) for w in h["wait_for"]),
+                )
                 for h in d["holds"]
             )
-            drones.append(DroneMap(
-                str(d["id"]), int(d["mission_count"]), tuple(int(s) for s in d["reach_seq"]),
-                holds, int(d["end_seq"]), str(d["files"]["waypoints"]), str(d["files"]["plan"]),
-            ))
+            drones.append(
+                DroneMap(
+                    str(d["id"]),
+                    int(d["mission_count"]),
+                    tuple(int(s) for s in d["reach_seq"]),
+                    holds,
+                    int(d["end_seq"]),
+                    str(d["files"]["waypoints"]),
+                    str(d["files"]["plan"]),
+                )
+            )
     except (KeyError, TypeError, ValueError) as exc:
-        raise MissionInputError(f"malformed: {type(exc).__name__} {exc}", source=source,
-                                line=line_of(lines, field), field=field) from None
+        raise MissionInputError(
+            f"malformed: {type(exc).__name__} {exc}", source=source, line=line_of(lines, field), field=field
+        ) from None
     return MissionMap(firmware, end, origin, altitude_m, speed_m_s, tuple(drones))
 
 

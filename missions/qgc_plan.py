@@ -14,8 +14,9 @@ from pathlib import Path
 from mavlink_io.enums import MavType
 from mavlink_io.mission_item import MissionItem
 from missions.errors import MissionInputError
-from missions.json_lines import Path as JsonPath, line_of, value_lines
 from missions.items import Home, Item, ItemError, Position, file_frame, int_frame, item_from_wire
+from missions.json_lines import Path as JsonPath
+from missions.json_lines import line_of, value_lines
 from missions.mission import Firmware, Mission
 
 GROUND_STATION = "Labyrinth"
@@ -48,8 +49,7 @@ def _simple_item(typed: Item, jump_id: int) -> dict:
         "type": "SimpleItem",
     }
     if hasattr(typed, "position"):
-        item.update({"AMSLAltAboveTerrain": None, "Altitude": wire.z,
-                     "AltitudeMode": ALTITUDE_MODE_RELATIVE})
+        item.update({"AMSLAltAboveTerrain": None, "Altitude": wire.z, "AltitudeMode": ALTITUDE_MODE_RELATIVE})
     return dict(sorted(item.items()))
 
 
@@ -102,9 +102,13 @@ class _Reader:
         if not isinstance(obj, dict) or key not in obj:
             self.fail(field, "missing")
         value = obj[key]
-        ok = (isinstance(value, (int, float)) and not isinstance(value, bool)) if kind is float \
-            else (isinstance(value, int) and not isinstance(value, bool)) if kind is int \
+        ok = (
+            (isinstance(value, (int, float)) and not isinstance(value, bool))
+            if kind is float
+            else (isinstance(value, int) and not isinstance(value, bool))
+            if kind is int
             else isinstance(value, kind)
+        )
         if not ok:
             self.fail(field, f"expected {kind.__name__}, got {type(value).__name__}")
         return float(value) if kind is float else value
@@ -138,23 +142,28 @@ def plan_from_document(doc, *, source: str, drone: str, lines: dict[JsonPath, in
     firmware = Firmware.from_autopilot(autopilot)
     if firmware is None:
         r.fail("mission.firmwareType", f"expected 3 (ArduPilot) or 12 (PX4), got {autopilot}")
-    lat, lon, alt = r.number_list(r.get(m, "plannedHomePosition", "mission.plannedHomePosition", list),
-                                  "mission.plannedHomePosition", 3)
+    lat, lon, alt = r.number_list(
+        r.get(m, "plannedHomePosition", "mission.plannedHomePosition", list), "mission.plannedHomePosition", 3
+    )
     home = Home(Position.from_deg(lat, lon, alt))
     items = []
     for i, raw in enumerate(r.get(m, "items", "mission.items", list)):
         field = f"mission.items[{i}]"
         if r.get(raw, "type", f"{field}.type", str) != "SimpleItem":
             r.fail(f"{field}.type", f"only SimpleItem is supported, got {raw['type']!r}")
-        params = r.number_list(r.get(raw, "params", f"{field}.params", list), f"{field}.params", 7,
-                               allow_null=True)
+        params = r.number_list(r.get(raw, "params", f"{field}.params", list), f"{field}.params", 7, allow_null=True)
         if math.isnan(params[4]) or math.isnan(params[5]) or math.isnan(params[6]):
             r.fail(f"{field}.params", "latitude, longitude and altitude must be numbers")
         wire = MissionItem(
-            i + 1, int_frame(r.get(raw, "frame", f"{field}.frame", int)),
-            r.get(raw, "command", f"{field}.command", int), 0,
+            i + 1,
+            int_frame(r.get(raw, "frame", f"{field}.frame", int)),
+            r.get(raw, "command", f"{field}.command", int),
+            0,
             int(r.get(raw, "autoContinue", f"{field}.autoContinue", bool)),
-            *params[:4], round(params[4] * 1e7), round(params[5] * 1e7), params[6],
+            *params[:4],
+            round(params[4] * 1e7),
+            round(params[5] * 1e7),
+            params[6],
         )
         try:
             items.append(item_from_wire(wire))
@@ -188,6 +197,7 @@ def read_qgc_plan(path: str | Path, *, drone: str | None = None) -> QgcPlan:
     except UnicodeDecodeError as exc:
         raise MissionInputError(f"not text: {exc}", source=str(path)) from None
     except json.JSONDecodeError as exc:
-        raise MissionInputError(f"not JSON: {exc.msg} (column {exc.colno})", source=str(path),
-                                line=exc.lineno) from None
+        raise MissionInputError(
+            f"not JSON: {exc.msg} (column {exc.colno})", source=str(path), line=exc.lineno
+        ) from None
     return plan_from_document(doc, source=str(path), drone=drone or path.stem, lines=value_lines(text))

@@ -24,10 +24,10 @@ from missions.errors import MissionInputError
 from missions.export import MISSIONS_DIR
 from missions.items import Land, LoiterUnlimited, ReturnToLaunch, Waypoint
 from missions.mission import Firmware, Mission
-from missions.mission_map import FILENAME as MAP_FILENAME, DroneMap, MissionMap, read_mission_map
+from missions.mission_map import FILENAME as MAP_FILENAME
+from missions.mission_map import DroneMap, MissionMap, read_mission_map
 from missions.qgc_plan import read_qgc_plan
 from missions.wpl import read_wpl
-
 
 # A vehicle whose turn comes after the common heartbeat deadline still gets this long (its
 # heartbeats may be waiting in the socket; a live vehicle sends one every second).
@@ -64,7 +64,9 @@ def load_missions(outdir: str | Path) -> tuple[MissionMap, dict[str, Mission]]:
         if len(mission.to_wire()) != entry.mission_count:
             raise MissionInputError(
                 f"holds {len(mission.to_wire())} vehicle items but {MAP_FILENAME} says "
-                f"{entry.mission_count}: rewrite both with `fleet missions`", source=str(path))
+                f"{entry.mission_count}: rewrite both with `fleet missions`",
+                source=str(path),
+            )
         _check_structure(mission, entry, str(path))
         plan_path = mdir / entry.plan_file
         if plan_path.exists():
@@ -72,7 +74,9 @@ def load_missions(outdir: str | Path) -> tuple[MissionMap, dict[str, Mission]]:
             if checked != mission:
                 raise MissionInputError(
                     f"differs from {entry.waypoints_file}, which is what would be uploaded: edit one, "
-                    "then rewrite both with `fleet missions` (or remove the .plan)", source=str(plan_path))
+                    "then rewrite both with `fleet missions` (or remove the .plan)",
+                    source=str(plan_path),
+                )
         missions[entry.drone] = mission
     return mission_map, missions
 
@@ -86,8 +90,11 @@ def _check_structure(mission: Mission, entry: DroneMap, source: str) -> None:
     for seq, kind, name in expect:
         if not (0 <= seq < len(items) and isinstance(items[seq], kind)):
             found = type(items[seq]).__name__ if 0 <= seq < len(items) else "nothing"
-            raise MissionInputError(f"item {seq} is {found}, but {MAP_FILENAME} {entry.drone}.{name} "
-                                    "says otherwise: rewrite both with `fleet missions`", source=source)
+            raise MissionInputError(
+                f"item {seq} is {found}, but {MAP_FILENAME} {entry.drone}.{name} "
+                "says otherwise: rewrite both with `fleet missions`",
+                source=source,
+            )
 
 
 def check_targets(mission_map: MissionMap, targets: Sequence[Target]) -> None:
@@ -96,23 +103,28 @@ def check_targets(mission_map: MissionMap, targets: Sequence[Target]) -> None:
     seen: set[str] = set()
     for t in targets:
         if t.drone not in known:
-            raise MissionInputError(f"drone {t.drone!r} has no mission (drones: {', '.join(known)})",
-                                    field="--vehicle/--sysid")
+            raise MissionInputError(
+                f"drone {t.drone!r} has no mission (drones: {', '.join(known)})", field="--vehicle/--sysid"
+            )
         if t.drone in seen:
             raise MissionInputError(f"drone {t.drone!r} is given twice", field="--vehicle/--sysid")
         seen.add(t.drone)
         parse_connection(t.connection)
     missing = [d for d in known if d not in seen]
     if missing:
-        raise MissionInputError(f"no vehicle for {', '.join(missing)}: every drone of the plan needs one "
-                                "(a partial fleet cannot fly the plan)", field="--vehicle/--sysid")
+        raise MissionInputError(
+            f"no vehicle for {', '.join(missing)}: every drone of the plan needs one "
+            "(a partial fleet cannot fly the plan)",
+            field="--vehicle/--sysid",
+        )
     by_connection: dict[str, list[Target]] = {}
     for t in targets:
         by_connection.setdefault(t.connection, []).append(t)
     for conn, group in by_connection.items():
         if len(group) > 1 and any(t.sysid is None for t in group):
-            raise MissionInputError(f"{len(group)} drones share {conn}: give each a sysid (--sysid ID=N)",
-                                    field="--sysid")
+            raise MissionInputError(
+                f"{len(group)} drones share {conn}: give each a sysid (--sysid ID=N)", field="--sysid"
+            )
         sysids = [t.sysid for t in group]
         if len(set(sysids)) != len(sysids):
             raise MissionInputError(f"two drones share sysid on {conn}", field="--sysid")
@@ -125,6 +137,7 @@ def _autopilot_on_link(gcs: GroundSession, timeout_s: float) -> int:
             if s is not None and s.link_ok and s.autopilot != MavAutopilot.INVALID:
                 return sysid
         return None
+
     if not gcs.link.run_until(lambda: find() is not None, timeout_s):
         raise LinkTimeout("heartbeat", 0, timeout_s)
     return find()
@@ -136,8 +149,15 @@ class _Failed(Exception):
         self.touched = touched
 
 
-def _upload_verified(gcs: GroundSession, sysid: int, mission: Mission, *, timeouts: MissionTimeouts,
-                     no_space_retries: int, retry_wait_s: float) -> int:
+def _upload_verified(
+    gcs: GroundSession,
+    sysid: int,
+    mission: Mission,
+    *,
+    timeouts: MissionTimeouts,
+    no_space_retries: int,
+    retry_wait_s: float,
+) -> int:
     items = mission.to_wire()
     for attempt in range(no_space_retries + 1):
         try:
@@ -145,8 +165,11 @@ def _upload_verified(gcs: GroundSession, sysid: int, mission: Mission, *, timeou
             break
         except MissionAckError as exc:
             if exc.code != MavMissionResult.NO_SPACE or attempt == no_space_retries:
-                raise _Failed(f"vehicle refused the mission with {_result_name(exc.code)}"
-                              + (f" after {attempt + 1} tries" if attempt else ""), True) from None
+                raise _Failed(
+                    f"vehicle refused the mission with {_result_name(exc.code)}"
+                    + (f" after {attempt + 1} tries" if attempt else ""),
+                    True,
+                ) from None
             gcs.pump(retry_wait_s)
         except MavlinkIOError as exc:
             raise _Failed(f"upload failed: {exc}", True) from None
@@ -168,9 +191,17 @@ def _result_name(code: int) -> str:
         return f"result {code}"
 
 
-def _one(gcs: GroundSession, target: Target, mission: Mission, *, heartbeat_wait_s: float,
-         heartbeat_timeout_s: float, timeouts: MissionTimeouts, no_space_retries: int,
-         retry_wait_s: float) -> VehicleResult:
+def _one(
+    gcs: GroundSession,
+    target: Target,
+    mission: Mission,
+    *,
+    heartbeat_wait_s: float,
+    heartbeat_timeout_s: float,
+    timeouts: MissionTimeouts,
+    no_space_retries: int,
+    retry_wait_s: float,
+) -> VehicleResult:
     where = target.connection + (f" sysid {target.sysid}" if target.sysid is not None else "")
     sysid = target.sysid
     try:
@@ -181,14 +212,19 @@ def _one(gcs: GroundSession, target: Target, mission: Mission, *, heartbeat_wait
         firmware = Firmware.from_autopilot(state.autopilot)
         if firmware is not mission.firmware:
             found = firmware.value if firmware else f"autopilot {state.autopilot}"
-            raise _Failed(f"vehicle runs {found} but the missions were written for "
-                          f"{mission.firmware.value} (rewrite them with `fleet missions --firmware`)", False)
-        n = _upload_verified(gcs, sysid, mission, timeouts=timeouts, no_space_retries=no_space_retries,
-                             retry_wait_s=retry_wait_s)
+            raise _Failed(
+                f"vehicle runs {found} but the missions were written for "
+                f"{mission.firmware.value} (rewrite them with `fleet missions --firmware`)",
+                False,
+            )
+        n = _upload_verified(
+            gcs, sysid, mission, timeouts=timeouts, no_space_retries=no_space_retries, retry_wait_s=retry_wait_s
+        )
         return VehicleResult(target.drone, True, f"{n} items uploaded and verified ({where})", sysid)
     except LinkTimeout:
-        return VehicleResult(target.drone, False, f"no heartbeat within {heartbeat_timeout_s:g} s "
-                             f"({where}); nothing uploaded", sysid)
+        return VehicleResult(
+            target.drone, False, f"no heartbeat within {heartbeat_timeout_s:g} s ({where}); nothing uploaded", sysid
+        )
     except _Failed as exc:
         reason = f"{exc} ({where})"
         if exc.touched:
@@ -202,11 +238,17 @@ def _one(gcs: GroundSession, target: Target, mission: Mission, *, heartbeat_wait
         return VehicleResult(target.drone, False, reason, sysid)
 
 
-def upload_missions(outdir: str | Path, targets: Sequence[Target], *, heartbeat_timeout_s: float = 15.0,
-                    timeouts: MissionTimeouts = MissionTimeouts(), no_space_retries: int = 5,
-                    retry_wait_s: float = 1.0,
-                    session: Callable[[str], GroundSession] = GroundSession,
-                    report: Callable[[VehicleResult], None] = lambda result: None) -> list[VehicleResult]:
+def upload_missions(
+    outdir: str | Path,
+    targets: Sequence[Target],
+    *,
+    heartbeat_timeout_s: float = 15.0,
+    timeouts: MissionTimeouts = MissionTimeouts(),
+    no_space_retries: int = 5,
+    retry_wait_s: float = 1.0,
+    session: Callable[[str], GroundSession] = GroundSession,
+    report: Callable[[VehicleResult], None] = lambda result: None,
+) -> list[VehicleResult]:
     """Upload and verify every drone's mission; one result per target, in the targets' order.
     `report` is called with each result as soon as it is known.
 
@@ -225,15 +267,23 @@ def upload_missions(outdir: str | Path, targets: Sequence[Target], *, heartbeat_
                 sessions[conn] = stack.enter_context(session(conn))
             except MavlinkIOError as exc:
                 for t in group:
-                    results[t.drone] = VehicleResult(t.drone, False, f"cannot connect: {exc}; nothing uploaded",
-                                                     t.sysid)
+                    results[t.drone] = VehicleResult(
+                        t.drone, False, f"cannot connect: {exc}; nothing uploaded", t.sysid
+                    )
                     report(results[t.drone])
         deadline = time.monotonic() + heartbeat_timeout_s
         for conn, gcs in sessions.items():
             for t in by_connection[conn]:
                 wait_s = max(deadline - time.monotonic(), _HEARTBEAT_FLOOR_S)
-                results[t.drone] = _one(gcs, t, missions[t.drone], heartbeat_wait_s=wait_s,
-                                        heartbeat_timeout_s=heartbeat_timeout_s, timeouts=timeouts, no_space_retries=no_space_retries,
-                                        retry_wait_s=retry_wait_s)
+                results[t.drone] = _one(
+                    gcs,
+                    t,
+                    missions[t.drone],
+                    heartbeat_wait_s=wait_s,
+                    heartbeat_timeout_s=heartbeat_timeout_s,
+                    timeouts=timeouts,
+                    no_space_retries=no_space_retries,
+                    retry_wait_s=retry_wait_s,
+                )
                 report(results[t.drone])
     return [results[t.drone] for t in targets]

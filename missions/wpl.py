@@ -15,8 +15,20 @@ from missions.items import ItemError, file_frame, int_frame, item_from_wire
 from missions.mission import Firmware, Mission
 
 HEADER = "QGC WPL 110"
-COLUMNS = ("INDEX", "CURRENT_WP", "COORD_FRAME", "COMMAND", "PARAM1", "PARAM2", "PARAM3", "PARAM4",
-           "LATITUDE", "LONGITUDE", "ALTITUDE", "AUTOCONTINUE")
+COLUMNS = (
+    "INDEX",
+    "CURRENT_WP",
+    "COORD_FRAME",
+    "COMMAND",
+    "PARAM1",
+    "PARAM2",
+    "PARAM3",
+    "PARAM4",
+    "LATITUDE",
+    "LONGITUDE",
+    "ALTITUDE",
+    "AUTOCONTINUE",
+)
 
 
 def _e7(value: int) -> str:
@@ -33,11 +45,22 @@ def _num(value: float) -> str:
 
 
 def format_row(item: MissionItem) -> str:
-    return "\t".join((
-        str(item.seq), str(item.current), str(file_frame(item.frame)), str(item.command),
-        _num(item.param1), _num(item.param2), _num(item.param3), _num(item.param4),
-        _e7(item.x), _e7(item.y), _num(item.z), str(item.autocontinue),
-    ))
+    return "\t".join(
+        (
+            str(item.seq),
+            str(item.current),
+            str(file_frame(item.frame)),
+            str(item.command),
+            _num(item.param1),
+            _num(item.param2),
+            _num(item.param3),
+            _num(item.param4),
+            _e7(item.x),
+            _e7(item.y),
+            _num(item.z),
+            str(item.autocontinue),
+        )
+    )
 
 
 def format_wpl(mission: Mission) -> str:
@@ -51,31 +74,42 @@ def _parse_row(fields: list[str], source: str, line: int) -> MissionItem:
         try:
             return int(fields[i])
         except ValueError:
-            raise MissionInputError(f"not an integer: {fields[i]!r}", source=source, line=line,
-                                    field=COLUMNS[i]) from None
+            raise MissionInputError(
+                f"not an integer: {fields[i]!r}", source=source, line=line, field=COLUMNS[i]
+            ) from None
 
     def number(i: int) -> float:
         try:
             return float(fields[i])
         except ValueError:
-            raise MissionInputError(f"not a number: {fields[i]!r}", source=source, line=line,
-                                    field=COLUMNS[i]) from None
+            raise MissionInputError(
+                f"not a number: {fields[i]!r}", source=source, line=line, field=COLUMNS[i]
+            ) from None
 
     def degrees_e7(i: int, limit: float) -> int:
         v = number(i)
         if not -limit <= v <= limit:
-            raise MissionInputError(f"{v!r} is outside [-{limit:g}, {limit:g}]", source=source,
-                                    line=line, field=COLUMNS[i])
+            raise MissionInputError(
+                f"{v!r} is outside [-{limit:g}, {limit:g}]", source=source, line=line, field=COLUMNS[i]
+            )
         return round(v * 1e7)
 
     for i in (1, 11):
         if fields[i] not in ("0", "1"):
-            raise MissionInputError(f"must be 0 or 1, got {fields[i]!r}", source=source, line=line,
-                                    field=COLUMNS[i])
+            raise MissionInputError(f"must be 0 or 1, got {fields[i]!r}", source=source, line=line, field=COLUMNS[i])
     return MissionItem(
-        integer(0), int_frame(integer(2)), integer(3), integer(1), integer(11),
-        number(4), number(5), number(6), number(7),
-        degrees_e7(8, 90), degrees_e7(9, 180), number(10),
+        integer(0),
+        int_frame(integer(2)),
+        integer(3),
+        integer(1),
+        integer(11),
+        number(4),
+        number(5),
+        number(6),
+        number(7),
+        degrees_e7(8, 90),
+        degrees_e7(9, 180),
+        number(10),
     )
 
 
@@ -93,18 +127,21 @@ def parse_wpl(text: str, *, source: str, drone: str, firmware: Firmware) -> Miss
         fields = raw.strip().split("\t") if "\t" in raw else raw.split()
         fields = [f.strip() for f in fields]
         if len(fields) != len(COLUMNS):
-            raise MissionInputError(f"expected {len(COLUMNS)} tab-separated columns, got {len(fields)}",
-                                    source=source, line=line_no)
+            raise MissionInputError(
+                f"expected {len(COLUMNS)} tab-separated columns, got {len(fields)}", source=source, line=line_no
+            )
         wire = _parse_row(fields, source, line_no)
         expected_seq = 0 if home is None else len(items) + 1
         if wire.seq != expected_seq:
-            raise MissionInputError(f"expected {expected_seq}, got {wire.seq}", source=source,
-                                    line=line_no, field="INDEX")
+            raise MissionInputError(
+                f"expected {expected_seq}, got {wire.seq}", source=source, line=line_no, field="INDEX"
+            )
         try:
             typed = item_from_wire(wire, home=home is None)
         except ItemError as exc:
-            raise MissionInputError(str(exc), source=source, line=line_no,
-                                    field=COLUMNS[_WIRE_COLUMN[exc.field]]) from None
+            raise MissionInputError(
+                str(exc), source=source, line=line_no, field=COLUMNS[_WIRE_COLUMN[exc.field]]
+            ) from None
         if home is None:
             home = typed
         else:

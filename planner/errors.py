@@ -13,6 +13,16 @@ class FloorPlanError(PlannerError):
     exit_code = 2
 
 
+class OriginError(PlannerError):
+    """A geodetic origin given by the user (`LAT,LON[,ALT]`) is malformed or out of range."""
+
+    exit_code = 2
+
+    def __init__(self, message: str, *, field: str | None = None):
+        super().__init__(f"field {field}: {message}" if field else message)
+        self.field = field
+
+
 class PlanFileError(PlannerError):
     """A pursuit-plan/1 file is unreadable or malformed."""
 

@@ -7,9 +7,9 @@ import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from missions.geodesy import GeoOrigin
 from planner.errors import PlanFileError
-from planner.floorplan import Floor, floor_from_rings
+from planner.floors.floorplan import Floor, floor_from_rings
+from planner.floors.geodesy import GeoOrigin
 
 FORMAT = "pursuit-plan/1"
 
@@ -89,15 +89,25 @@ class Plan:
 
 
 _KNOWN_KEYS = {
-    "format", "units", "origin", "environment", "clearance_m", "sensor_range_m",
-    "speed_m_s", "altitude_m", "drones", "stats",
+    "format",
+    "units",
+    "origin",
+    "environment",
+    "clearance_m",
+    "sensor_range_m",
+    "speed_m_s",
+    "altitude_m",
+    "drones",
+    "stats",
 }
 
 
 def plan_from_json(data: dict, source: str = "plan") -> Plan:
     """Parse a decoded pursuit-plan/1 document; PlanFileError names the bad field."""
     if not isinstance(data, dict) or data.get("format") != FORMAT:
-        raise PlanFileError(f"{source}: not a {FORMAT} file (format = {data.get('format') if isinstance(data, dict) else None!r})")
+        raise PlanFileError(
+            f"{source}: not a {FORMAT} file (format = {data.get('format') if isinstance(data, dict) else None!r})"
+        )
     try:
         env = data["environment"]
         origin = GeoOrigin.from_json(data["origin"]) if data.get("origin") else None

@@ -6,10 +6,10 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
-from missions.geodesy import GeoOrigin
 from planner.cooperation.deliberate import ProtocolDeliberation
 from planner.cooperation.team_planning import TeamPlan, plan_team
-from planner.floorplan import Floor
+from planner.floors.floorplan import Floor
+from planner.floors.geodesy import GeoOrigin
 from planner.plan_file import DronePlan, Plan, Waypoint
 from planner.single_drone import SingleDronePlan, plan_single_drone
 from planner.surveillance import Budget
@@ -88,7 +88,9 @@ def debug_info(route: SingleDronePlan) -> dict:
     }
 
 
-def make_team_plan(floor: Floor, options: PlanOptions, *, clock: Callable[[], float] = time.perf_counter) -> PlanOutcome:
+def make_team_plan(
+    floor: Floor, options: PlanOptions, *, clock: Callable[[], float] = time.perf_counter
+) -> PlanOutcome:
     """`options.drones` None (auto) or N > 1: the fewest drones the team planner reaches, at most N."""
     t0 = clock()
     log: list[dict] = []
@@ -98,8 +100,12 @@ def make_team_plan(floor: Floor, options: PlanOptions, *, clock: Callable[[], fl
         return ProtocolDeliberation(n, log, summary, log[-1]["t_s"] + 1.0 if log else 0.0)
 
     team = plan_team(
-        floor, max_drones=options.drones, clearance_m=options.clearance_m, start=options.start,
-        budget=Budget(clock, t0 + options.time_limit_s, options.time_limit_s), deliberate=protocol,
+        floor,
+        max_drones=options.drones,
+        clearance_m=options.clearance_m,
+        start=options.start,
+        budget=Budget(clock, t0 + options.time_limit_s, options.time_limit_s),
+        deliberate=protocol,
     )
     summary.append(_team_summary(team))
     elapsed = clock() - t0
@@ -126,8 +132,10 @@ def make_team_plan(floor: Floor, options: PlanOptions, *, clock: Callable[[], fl
 
 def _team_summary(team: TeamPlan) -> str:
     tried = "; ".join(f"{a.drones} drone(s) by {a.method}: {a.outcome}" for a in team.attempts)
-    return (f"result: {len(team.drones)} drone(s) by {team.method} (lower bound {team.lower_bound}, static-guard "
-            f"cover {team.upper_bound}); tried {tried}")
+    return (
+        f"result: {len(team.drones)} drone(s) by {team.method} (lower bound {team.lower_bound}, static-guard "
+        f"cover {team.upper_bound}); tried {tried}"
+    )
 
 
 def team_debug_info(team: TeamPlan) -> dict:
@@ -144,8 +152,13 @@ def team_debug_info(team: TeamPlan) -> dict:
         },
         "static_cover": [[round(x, 4), round(y, 4)] for x, y in team.cover],
         "attempts": [
-            {"drones": a.drones, "method": a.method, "outcome": a.outcome, "time_s": round(a.time_s, 3),
-             "detail": a.detail}
+            {
+                "drones": a.drones,
+                "method": a.method,
+                "outcome": a.outcome,
+                "time_s": round(a.time_s, 3),
+                "detail": a.detail,
+            }
             for a in team.attempts
         ],
     }
@@ -161,15 +174,32 @@ def team_debug_info(team: TeamPlan) -> dict:
             "start": team.sweep.starts[0],
             "moves": [[m.drone, m.from_node, m.to_node] for m in team.sweep.moves],
             "delegation_points": [
-                {"node": d.route[-1], "route": list(d.route), "length_m": round(d.length_m, 3),
-                 "contaminated_m2": round(d.contaminated_m2, 3), "sink": d.sink, "clear": d.clear}
+                {
+                    "node": d.route[-1],
+                    "route": list(d.route),
+                    "length_m": round(d.length_m, 3),
+                    "contaminated_m2": round(d.contaminated_m2, 3),
+                    "sink": d.sink,
+                    "clear": d.clear,
+                }
                 for d in team.sweep.delegations
             ],
             "help": [
-                {"round": h.request.round, "at": h.request.node, "helper": None if h.chosen is None else h.chosen.drone,
-                 "offers": [{"drone": o.drone, "role": o.role.value, "distance_m": round(o.distance_m, 3),
-                             "recontaminated_m2": round(o.recontaminated_m2, 4)} for o in h.offers],
-                 "cut": {"kind": h.cut.kind.value, "parts": [sorted(p) for p in h.cut.parts]}}
+                {
+                    "round": h.request.round,
+                    "at": h.request.node,
+                    "helper": None if h.chosen is None else h.chosen.drone,
+                    "offers": [
+                        {
+                            "drone": o.drone,
+                            "role": o.role.value,
+                            "distance_m": round(o.distance_m, 3),
+                            "recontaminated_m2": round(o.recontaminated_m2, 4),
+                        }
+                        for o in h.offers
+                    ],
+                    "cut": {"kind": h.cut.kind.value, "parts": [sorted(p) for p in h.cut.parts]},
+                }
                 for h in team.sweep.help
             ],
         }

@@ -27,8 +27,9 @@ def _floor_patch(plan: Plan) -> PathPatch:
     return PathPatch(MplPath(verts, codes), facecolor="#f4f1ea", edgecolor="#333333", lw=1.2)
 
 
-def render_plan(plan: Plan, path: str | Path, *, critical_points=(), flyable=None, title: str = "",
-                cuts=(), parts=()) -> None:
+def render_plan(
+    plan: Plan, path: str | Path, *, critical_points=(), flyable=None, title: str = "", cuts=(), parts=()
+) -> None:
     """Write a PNG (or SVG, by suffix) of `plan`; `critical_points` are (x, y) pairs, `cuts`
     the views held at cut points and `parts` the regions they cut the floor into (polygons)."""
     minx, miny, maxx, maxy = plan.environment.polygon.bounds
@@ -38,8 +39,16 @@ def render_plan(plan: Plan, path: str | Path, *, critical_points=(), flyable=Non
     ax.add_patch(_floor_patch(plan))
     for i, view in enumerate(cuts):
         for g in getattr(view, "geoms", [view]):
-            ax.fill(*g.exterior.xy, facecolor="#9ecae1", alpha=0.35, edgecolor="#3182bd", lw=0.8, ls="-.",
-                    label="held view (cut)" if i == 0 else None, zorder=1)
+            ax.fill(
+                *g.exterior.xy,
+                facecolor="#9ecae1",
+                alpha=0.35,
+                edgecolor="#3182bd",
+                lw=0.8,
+                ls="-.",
+                label="held view (cut)" if i == 0 else None,
+                zorder=1,
+            )
     for i, part in enumerate(parts):
         for g in getattr(part, "geoms", [part]):
             ax.plot(*g.exterior.xy, color="#756bb1", lw=0.8, ls=":", label="part" if i == 0 else None, zorder=2)
@@ -60,13 +69,25 @@ def render_plan(plan: Plan, path: str | Path, *, critical_points=(), flyable=Non
         ax.scatter(xs[:1], ys[:1], s=90, c=col, marker="*", zorder=5)
         if len(xs) == 1 and len(plan.drones) > 1:  # a guard: holds its post for the whole search
             ax.scatter(xs, ys, s=260, facecolors="none", edgecolors=col, lw=1.5, zorder=5)
-            ax.annotate(f"{drone.id} guard", (xs[0], ys[0]), textcoords="offset points", xytext=(6, -12),
-                        fontsize=8, color=col, zorder=6)
+            ax.annotate(
+                f"{drone.id} guard",
+                (xs[0], ys[0]),
+                textcoords="offset points",
+                xytext=(6, -12),
+                fontsize=8,
+                color=col,
+                zorder=6,
+            )
         for i, (x, y) in enumerate(zip(xs, ys)):
             hold = bool(drone.waypoints[i].wait_for)
             ax.annotate(
-                f"{i}{'H' if hold else ''}", (x, y), textcoords="offset points", xytext=(4, 4),
-                fontsize=8, color=col, zorder=6,
+                f"{i}{'H' if hold else ''}",
+                (x, y),
+                textcoords="offset points",
+                xytext=(4, 4),
+                fontsize=8,
+                color=col,
+                zorder=6,
             )
         ax.scatter(xs[1:], ys[1:], s=16, c=col, zorder=5)
     ax.set_aspect("equal")

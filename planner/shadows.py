@@ -30,7 +30,7 @@ import shapely
 from shapely.geometry import Polygon
 
 from planner.errors import PlannerError
-from planner.visibility import Walls, cast_rays, ray_hits, unseen_part, visible_area, visibility_polygon
+from planner.visibility import Walls, cast_rays, ray_hits, unseen_part, visibility_polygon, visible_area
 
 MIN_COMPONENT_AREA_M2 = 1e-6
 MIN_STEP_M = 0.01
@@ -151,7 +151,7 @@ class Space:
         """Convex-hull vertices of each hole (what decides whether a hole can hide a point)."""
         return tuple(np.asarray(Polygon(r).convex_hull.exterior.coords)[:-1] for r in self.free.interiors)
 
-    def step_sound(self, before: "Shadow", after: "Shadow", mover: int = 0, watched: Polygon | None = None) -> bool:
+    def step_sound(self, before: Shadow, after: Shadow, mover: int = 0, watched: Polygon | None = None) -> bool:
         """Whether every point of `watched` (default: the free space) that lies in neither
         shadow is seen from the whole straight step of drone `mover` between the two.
 
@@ -188,8 +188,11 @@ class Space:
                 continue
             to_apex = length * math.sin(beta) / math.sin(alpha + beta)
             apex = np.array([to_apex * math.cos(alpha), to_apex * math.sin(alpha)])
-            corners = [apex, apex + reach * np.array([math.cos(alpha), math.sin(alpha)]),
-                       apex + reach * np.array([-math.cos(beta), math.sin(beta)])]
+            corners = [
+                apex,
+                apex + reach * np.array([math.cos(alpha), math.sin(alpha)]),
+                apex + reach * np.array([-math.cos(beta), math.sin(beta)]),
+            ]
             wedges.append(Polygon([q + c[0] * u + side * c[1] * n for c in corners]))
         if not wedges:
             return True
@@ -299,8 +302,10 @@ def _pockets(space: Space, p: np.ndarray) -> list[tuple[GapKey, Polygon]] | None
             idx = (i - np.arange((i - k - 1) % n + 1)) % n
         rings.append(np.vstack([a[idx], o + d * u]))
         keys.append((0, i, side))
-    pockets = shapely.polygons(rings) if len({len(r) for r in rings}) == 1 else np.array(
-        [Polygon(r) for r in rings], dtype=object
+    pockets = (
+        shapely.polygons(rings)
+        if len({len(r) for r in rings}) == 1
+        else np.array([Polygon(r) for r in rings], dtype=object)
     )
     if not shapely.is_valid(pockets).all():
         return None
@@ -439,7 +444,9 @@ def move_relation(
         if (exact or seg <= min_step_m) and space.step_sound(s0, s1):
             return rel
         if seg <= UNSOUND_STEP_M:
-            raise PlannerError(f"a step of {seg:.1e} m near {tuple(s0.viewpoints[0])} still passes a hole: the floor is degenerate")
+            raise PlannerError(
+                f"a step of {seg:.1e} m near {tuple(s0.viewpoints[0])} still passes a hole: the floor is degenerate"
+            )
         tm = (t0 + t1) / 2
         sm = shadow(tm)
         return compose(refine(t0, s0, tm, sm), refine(tm, sm, t1, s1))

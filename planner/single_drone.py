@@ -8,7 +8,7 @@ import networkx as nx
 
 from planner.critical_points import CriticalPoint
 from planner.errors import NoPlanError
-from planner.floorplan import Floor
+from planner.floors.floorplan import Floor
 from planner.structures import floor_structures
 from planner.surveillance import Budget, SearchResult, SurveillanceGraph, search
 
@@ -36,7 +36,8 @@ def plan_single_drone(
     fs = floor_structures(floor, clearance_m, start)
     if floor.holes:
         raise NoPlanError(
-            f"no single-drone plan: the floor has {len(floor.holes)} hole(s), and the shadow behind a hole never disappears"
+            f"no single-drone plan: the floor has {len(floor.holes)} hole(s), "
+            "and the shadow behind a hole never disappears"
         )
     gs = SurveillanceGraph(fs.space, fs.gv, budget=budget)
     starts = [0] if start is not None else list(fs.gv.nodes)

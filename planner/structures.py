@@ -17,8 +17,8 @@ from planner.critical_points import (
     unseen_regions,
 )
 from planner.errors import NoPlanError
-from planner.floorplan import Floor
-from planner.flyable import flyable_space
+from planner.floors.floorplan import Floor
+from planner.floors.flyable import flyable_space
 from planner.shadows import Space
 from planner.visibility import visibility_polygon
 from planner.visibility_graph import visibility_graph

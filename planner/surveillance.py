@@ -28,7 +28,7 @@ class Budget:
     deadline_s: float
     limit_s: float | None = None  # for the message
 
-    def share(self, fraction: float = 0.5) -> "Budget":
+    def share(self, fraction: float = 0.5) -> Budget:
         """A budget for `fraction` of the time left (half by default), so later attempts get a turn."""
         now = self.clock()
         return Budget(self.clock, now + max(self.deadline_s - now, 0.0) * fraction, self.limit_s)
@@ -63,7 +63,6 @@ class SurveillanceGraph:
             self.relations[(u, v)] = rel
             self.relations[(v, u)] = transpose(rel, len(self.shadow(v).components))
         return self.relations[(u, v)]
-
 
     def contaminated_region(self, node: int, mask: int):
         return self.shadow(node).region(mask)

@@ -15,8 +15,9 @@ VIA_MARGIN_M = 0.005  # chords of the flyable space's rounded corners stay insid
 VIA_REACH_M = 2.0  # corner-to-corner flights tried this far apart before every pair
 
 
-def _straight_graph(points: tuple[CriticalPoint, ...], flyable, *, hops_from: int | None = None,
-                    reach_m: float = math.inf) -> nx.Graph:
+def _straight_graph(
+    points: tuple[CriticalPoint, ...], flyable, *, hops_from: int | None = None, reach_m: float = math.inf
+) -> nx.Graph:
     """Edges between every two `points` a straight flyable segment joins; with `hops_from`,
     two points from that index on (VIA corners) are only tried when at most `reach_m` apart."""
     g = nx.Graph()

@@ -16,7 +16,9 @@ def number(kind: str, *, positive: bool = True) -> Callable[[str], float]:
         except ValueError:
             raise argparse.ArgumentTypeError(f"expected {kind}, got {text!r}") from None
         if not math.isfinite(value) or value < 0 or (positive and value == 0):
-            raise argparse.ArgumentTypeError(f"expected a {'positive' if positive else 'non-negative'} {kind}, got {text!r}")
+            raise argparse.ArgumentTypeError(
+                f"expected a {'positive' if positive else 'non-negative'} {kind}, got {text!r}"
+            )
         return value
 
     return parse

@@ -10,7 +10,7 @@ from fleet.commands.run import stdin_operator
 from fleet.console import Console, row_from_state
 from fleet.errors import FleetInputError
 from fleet.manager.events import Operator, OperatorAction
-from fleet.manager.live import Fleet
+from fleet.manager.vehicles import Fleet
 from mavlink_io.command import CommandSender
 from mavlink_io.errors import MavlinkIOError
 from mavlink_io.mission import SetCurrent
@@ -31,8 +31,13 @@ def register(subparsers) -> None:
         "LOITER), resume (all AUTO), abort (all RTL), release SYSID (move that vehicle's current "
         "mission item one past its hold).",
     )
-    p.add_argument("--connect", action="append", required=True, metavar="CONNECTION",
-                   help="a link, e.g. tcp:127.0.0.1:5760 or udpin:0.0.0.0:14550 (repeat for more)")
+    p.add_argument(
+        "--connect",
+        action="append",
+        required=True,
+        metavar="CONNECTION",
+        help="a link, e.g. tcp:127.0.0.1:5760 or udpin:0.0.0.0:14550 (repeat for more)",
+    )
     p.add_argument("--duration", type=float, metavar="S", help="stop after this many seconds")
     p.set_defaults(run=run)
 
@@ -56,8 +61,12 @@ class _Operations:
             for gcs, sysid in self.vehicles():
                 state = gcs.state(sysid)
                 if str(sysid) == op.drone and state is not None and state.mission_seq is not None:
-                    self._start(gcs, sysid, f"release: item {state.mission_seq + 1}",
-                                SetCurrent((sysid, 1), state.mission_seq + 1, own_sysid=gcs.sysid))
+                    self._start(
+                        gcs,
+                        sysid,
+                        f"release: item {state.mission_seq + 1}",
+                        SetCurrent((sysid, 1), state.mission_seq + 1, own_sysid=gcs.sysid),
+                    )
                     return
             self.log(f"release {op.drone}: no vehicle with that sysid and a current item")
             return
@@ -69,8 +78,12 @@ class _Operations:
             except MavlinkIOError as exc:
                 self.log(f"sysid {sysid}: {exc}")
                 continue
-            self._start(gcs, sysid, f"{op.action.value}: {mode}",
-                        CommandSender((sysid, 1), MavCmd.DO_SET_MODE, args, own_sysid=gcs.sysid))
+            self._start(
+                gcs,
+                sysid,
+                f"{op.action.value}: {mode}",
+                CommandSender((sysid, 1), MavCmd.DO_SET_MODE, args, own_sysid=gcs.sysid),
+            )
 
     def _start(self, gcs, sysid: int, what: str, machine) -> None:
         gcs.link.add(machine)

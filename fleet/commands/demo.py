@@ -13,15 +13,21 @@ from fleet.commands.plan import _drones
 from fleet.commands.run import print_outcome, stdin_operator
 from fleet.console import Console
 from fleet.demo import (
-    ACCEPT_RADIUS_M, DEFAULT_FLOOR, FALLBACK_FLOOR, demo_targets, demo_vehicles, plan_demo,
+    ACCEPT_RADIUS_M,
+    DEFAULT_FLOOR,
+    FALLBACK_FLOOR,
+    demo_targets,
+    demo_vehicles,
+    plan_demo,
 )
 from fleet.errors import FleetInputError
-from fleet.journal import FILENAME as JOURNAL
-from fleet.manager.coordinator import EndAction
+from fleet.manager.journal import FILENAME as JOURNAL
+from fleet.manager.journal import read_checkable
 from fleet.manager.live import RunOptions, run_search
+from fleet.manager.run_state import EndAction
 from fleet.plan_first import describe_plan
 from mavlink_io.mock.runner import Simulation
-from planner.verifier import format_report, read_checkable, verify_tracks
+from planner.verifier import format_report, verify_tracks
 
 
 def register(subparsers) -> None:
@@ -35,18 +41,40 @@ def register(subparsers) -> None:
         "Exit 0 only if the flown tracks verify as cleared.",
     )
     p.add_argument("--floor", type=Path, metavar="FLOOR", help="plan this floor instead of the bundled one")
-    p.add_argument("--drones", type=_drones, default=None, metavar="N|auto",
-                   help="number of drones, or auto for the fewest the team planner reaches (default auto)")
-    p.add_argument("--speedup", type=float, default=20.0, metavar="K",
-                   help="the mock drones' time runs K times real time (default 20)")
+    p.add_argument(
+        "--drones",
+        type=_drones,
+        default=None,
+        metavar="N|auto",
+        help="number of drones, or auto for the fewest the team planner reaches (default auto)",
+    )
+    p.add_argument(
+        "--speedup",
+        type=float,
+        default=20.0,
+        metavar="K",
+        help="the mock drones' time runs K times real time (default 20)",
+    )
     p.add_argument("--time-limit", type=float, default=30.0, metavar="S", help="planning time limit (default 30)")
-    p.add_argument("--timeout", type=float, default=120.0, metavar="S",
-                   help="abort the flight after this many seconds (default 120)")
-    p.add_argument("--no-console", action="store_true",
-                   help="plain log lines instead of the live vehicle table (the default when standard "
-                   "output is not a terminal)")
-    p.add_argument("-o", "--out", type=Path, metavar="OUTDIR",
-                   help="output folder (default: a new labyrinth-demo-* folder in the temp directory)")
+    p.add_argument(
+        "--timeout",
+        type=float,
+        default=120.0,
+        metavar="S",
+        help="abort the flight after this many seconds (default 120)",
+    )
+    p.add_argument(
+        "--no-console",
+        action="store_true",
+        help="plain log lines instead of the live vehicle table (the default when standard output is not a terminal)",
+    )
+    p.add_argument(
+        "-o",
+        "--out",
+        type=Path,
+        metavar="OUTDIR",
+        help="output folder (default: a new labyrinth-demo-* folder in the temp directory)",
+    )
     p.set_defaults(run=run)
 
 
@@ -74,8 +102,14 @@ def run(args: argparse.Namespace) -> int:
         targets = demo_targets(plan, sim)
         for t, v in zip(targets, vehicles):
             say(f"{t.drone}: mock copter sysid {v.config.sysid} on {t.connection}")
-        outcome = run_search(outdir, targets, options, operator=stdin_operator(show=show), show=show,
-                             view=console.draw if console else None)
+        outcome = run_search(
+            outdir,
+            targets,
+            options,
+            operator=stdin_operator(show=show),
+            show=show,
+            view=console.draw if console else None,
+        )
     if console:
         console.close()
     flown_ok = print_outcome(outcome, show=say) == 0
@@ -90,6 +124,8 @@ def run(args: argparse.Namespace) -> int:
     for path in (*choice.written, outcome.journal):
         say(f"wrote {path}")
     cleared = flown_ok and verified  # the run ended and the manager's check and fleet verify's agree
-    say(f"demo {'CLEARED' if cleared else 'NOT cleared'}: {len(plan.drones)} drone(s), "
-        f"{time.monotonic() - started:.1f} s wall, speedup {args.speedup:g}; everything is in {outdir}")
+    say(
+        f"demo {'CLEARED' if cleared else 'NOT cleared'}: {len(plan.drones)} drone(s), "
+        f"{time.monotonic() - started:.1f} s wall, speedup {args.speedup:g}; everything is in {outdir}"
+    )
     return 0 if cleared else 1

@@ -6,9 +6,9 @@ import argparse
 import json
 
 from fleet.commands.arguments import number
-from missions.geodesy import parse_origin
-from planner.floorplan import SIMPLIFY_M, Floor, load_floor, reflex_vertices
-from planner.flyable import CLEARANCE_M, FlyableSpace, flyable_space
+from planner.floors.floorplan import SIMPLIFY_M, Floor, load_floor, reflex_vertices
+from planner.floors.flyable import CLEARANCE_M, FlyableSpace, flyable_space
+from planner.floors.geodesy import parse_origin
 
 _METRES = number("number of metres", positive=False)
 
@@ -22,12 +22,25 @@ def register(subparsers) -> None:
         "drone clearance. Bad input: one line naming file, ring and vertex; exit status 2.",
     )
     p.add_argument("floor", metavar="FLOOR", help="floor plan file")
-    p.add_argument("--clearance", type=_METRES, default=CLEARANCE_M, metavar="M",
-                   help=f"drone radius: the free space is eroded by it (default {CLEARANCE_M})")
-    p.add_argument("--simplify", type=_METRES, default=SIMPLIFY_M, metavar="M",
-                   help=f"simplification tolerance, 0 for none (default {SIMPLIFY_M})")
-    p.add_argument("--origin", metavar="LAT,LON[,ALT]",
-                   help="WGS84 origin of the local frame (GeoJSON default: the floor's centroid)")
+    p.add_argument(
+        "--clearance",
+        type=_METRES,
+        default=CLEARANCE_M,
+        metavar="M",
+        help=f"drone radius: the free space is eroded by it (default {CLEARANCE_M})",
+    )
+    p.add_argument(
+        "--simplify",
+        type=_METRES,
+        default=SIMPLIFY_M,
+        metavar="M",
+        help=f"simplification tolerance, 0 for none (default {SIMPLIFY_M})",
+    )
+    p.add_argument(
+        "--origin",
+        metavar="LAT,LON[,ALT]",
+        help="WGS84 origin of the local frame (GeoJSON default: the floor's centroid)",
+    )
     p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     p.set_defaults(run=run)
 
@@ -71,8 +84,9 @@ def run(args: argparse.Namespace) -> int:
     print(f"bbox       x {x0:.2f} .. {x1:.2f}, y {y0:.2f} .. {y1:.2f} m ({x1 - x0:.2f} x {y1 - y0:.2f} m)")
     where = f"lat {o['lat']:.7f}, lon {o['lon']:.7f}, alt {o['alt']:g} m" if o else "none (local metres)"
     print(f"origin     {where}")
-    print(f"flyable    {s['flyable_m2']:.2f} m2 in {s['flyable_components']} part(s) "
-          f"at clearance {s['clearance_m']:g} m")
+    print(
+        f"flyable    {s['flyable_m2']:.2f} m2 in {s['flyable_components']} part(s) at clearance {s['clearance_m']:g} m"
+    )
     print(f"closed     {'none' if not s['closed'] else len(s['closed'])}")
     for line in s["closed"]:
         print(f"  {line}")

@@ -7,8 +7,8 @@ import argparse
 from fleet.commands.arguments import number
 from missions.build import DWELL_S
 from missions.export import write_missions
-from missions.geodesy import parse_origin
 from missions.mission import End, Firmware
+from planner.floors.geodesy import parse_origin
 from planner.plan_file import read_plan
 
 
@@ -20,15 +20,31 @@ def register(subparsers) -> None:
         "(QGroundControl) and mission_map.json for every drone of a pursuit-plan/1 file.",
     )
     p.add_argument("plan", metavar="PLAN.json", help="a pursuit-plan/1 file")
-    p.add_argument("--origin", metavar="LAT,LON[,ALT]",
-                   help="WGS84 origin of the plan's metres (needed when the plan has none; "
-                   "overrides the plan's); ALT: home altitude AMSL in metres")
-    p.add_argument("--firmware", choices=[f.value for f in Firmware], default=Firmware.ARDUPILOT.value,
-                   help="autopilot flavour (default: ardupilot; px4 has no home item)")
-    p.add_argument("--end", choices=[e.value for e in End], default=End.HOLD.value,
-                   help="after the last waypoint: hold (loiter), land or rtl (default: hold)")
-    p.add_argument("--dwell", type=number("time in seconds", positive=False), default=DWELL_S, metavar="S",
-                   help=f"hold time at each waypoint after the first, so the drone settles on it (default {DWELL_S:g})")
+    p.add_argument(
+        "--origin",
+        metavar="LAT,LON[,ALT]",
+        help="WGS84 origin of the plan's metres (needed when the plan has none; "
+        "overrides the plan's); ALT: home altitude AMSL in metres",
+    )
+    p.add_argument(
+        "--firmware",
+        choices=[f.value for f in Firmware],
+        default=Firmware.ARDUPILOT.value,
+        help="autopilot flavour (default: ardupilot; px4 has no home item)",
+    )
+    p.add_argument(
+        "--end",
+        choices=[e.value for e in End],
+        default=End.HOLD.value,
+        help="after the last waypoint: hold (loiter), land or rtl (default: hold)",
+    )
+    p.add_argument(
+        "--dwell",
+        type=number("time in seconds", positive=False),
+        default=DWELL_S,
+        metavar="S",
+        help=f"hold time at each waypoint after the first, so the drone settles on it (default {DWELL_S:g})",
+    )
     p.add_argument("-o", "--outdir", required=True, metavar="DIR", help="output directory")
     p.set_defaults(run=run)
 
@@ -36,8 +52,6 @@ def register(subparsers) -> None:
 def run(args: argparse.Namespace) -> int:
     origin = parse_origin(args.origin) if args.origin else None
     plan = read_plan(args.plan)
-    paths = write_missions(plan, args.outdir, origin=origin, firmware=args.firmware, end=args.end,
-                           dwell_s=args.dwell)
-    print(f"wrote {len(plan.drones)} missions ({args.firmware}, end {args.end}) to "
-          f"{paths[-1].parent}")
+    paths = write_missions(plan, args.outdir, origin=origin, firmware=args.firmware, end=args.end, dwell_s=args.dwell)
+    print(f"wrote {len(plan.drones)} missions ({args.firmware}, end {args.end}) to {paths[-1].parent}")
     return 0

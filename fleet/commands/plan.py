@@ -10,11 +10,11 @@ from pathlib import Path
 
 from fleet.commands.arguments import number
 from missions.build import DWELL_S
-from missions.geodesy import parse_origin
 from planner.cooperation.team_planning import TeamPlan
 from planner.errors import PlannerError
-from planner.floorplan import SIMPLIFY_M, load_floor
-from planner.flyable import CLEARANCE_M, flyable_space
+from planner.floors.floorplan import SIMPLIFY_M, load_floor
+from planner.floors.flyable import CLEARANCE_M, flyable_space
+from planner.floors.geodesy import parse_origin
 from planner.plan_file import write_plan
 from planner.planning import PlanOptions, make_plan
 from planner.verifier import format_report, verify_plan
@@ -60,21 +60,54 @@ def register(subparsers) -> None:
     )
     p.add_argument("floor", metavar="FLOOR", help="floor plan (local JSON metres, GeoJSON, WKT)")
     p.add_argument("-o", "--out", required=True, metavar="OUTDIR", help="output folder")
-    p.add_argument("--drones", type=_drones, default=None, metavar="N|auto",
-                   help="at most N drones, or auto (default): the fewest the team planner reaches")
-    p.add_argument("--start", type=_xy, metavar="X,Y", help="start position (default: the one giving the shortest plan)")
+    p.add_argument(
+        "--drones",
+        type=_drones,
+        default=None,
+        metavar="N|auto",
+        help="at most N drones, or auto (default): the fewest the team planner reaches",
+    )
+    p.add_argument(
+        "--start", type=_xy, metavar="X,Y", help="start position (default: the one giving the shortest plan)"
+    )
     p.add_argument("--origin", metavar="LAT,LON[,ALT]", help="WGS84 origin of the local frame; also writes missions")
-    p.add_argument("--clearance", type=number("radius in metres"), default=CLEARANCE_M, metavar="M",
-                   help=f"drone radius; doors narrower than twice this close (default {CLEARANCE_M})")
-    p.add_argument("--speed", type=number("speed in m/s"), default=1.0, metavar="M_S", help="cruise speed (default 1.0)")
-    p.add_argument("--alt", type=number("altitude in metres"), default=1.5, metavar="M", help="flight altitude (default 1.5)")
-    p.add_argument("--simplify", type=number("tolerance in metres", positive=False), default=SIMPLIFY_M, metavar="M",
-                   help=f"wall simplification tolerance (default {SIMPLIFY_M})")
-    p.add_argument("--time-limit", type=number("number of seconds"), default=60.0, metavar="S",
-                   help="planning time limit (default 60)")
-    p.add_argument("--firmware", choices=("ardupilot", "px4"), default="ardupilot", help="mission flavour (with an origin)")
-    p.add_argument("--dwell", type=number("time in seconds", positive=False), default=DWELL_S, metavar="S",
-                   help=f"missions: hold time at each waypoint after the first, so the drone settles on it (default {DWELL_S:g})")
+    p.add_argument(
+        "--clearance",
+        type=number("radius in metres"),
+        default=CLEARANCE_M,
+        metavar="M",
+        help=f"drone radius; doors narrower than twice this close (default {CLEARANCE_M})",
+    )
+    p.add_argument(
+        "--speed", type=number("speed in m/s"), default=1.0, metavar="M_S", help="cruise speed (default 1.0)"
+    )
+    p.add_argument(
+        "--alt", type=number("altitude in metres"), default=1.5, metavar="M", help="flight altitude (default 1.5)"
+    )
+    p.add_argument(
+        "--simplify",
+        type=number("tolerance in metres", positive=False),
+        default=SIMPLIFY_M,
+        metavar="M",
+        help=f"wall simplification tolerance (default {SIMPLIFY_M})",
+    )
+    p.add_argument(
+        "--time-limit",
+        type=number("number of seconds"),
+        default=60.0,
+        metavar="S",
+        help="planning time limit (default 60)",
+    )
+    p.add_argument(
+        "--firmware", choices=("ardupilot", "px4"), default="ardupilot", help="mission flavour (with an origin)"
+    )
+    p.add_argument(
+        "--dwell",
+        type=number("time in seconds", positive=False),
+        default=DWELL_S,
+        metavar="S",
+        help=f"missions: hold time at each waypoint after the first, so the drone settles on it (default {DWELL_S:g})",
+    )
     p.add_argument("--no-verify", action="store_true", help="skip the independent verification")
     p.set_defaults(run=run)
 
@@ -90,8 +123,13 @@ def run(args: argparse.Namespace) -> int:
     for closure in flyable_space(floor, args.clearance, start=args.start).report():
         print(f"note: {closure}", file=sys.stderr)
     options = PlanOptions(
-        drones=args.drones, start=args.start, clearance_m=args.clearance, speed_m_s=args.speed,
-        altitude_m=args.alt, time_limit_s=args.time_limit, origin=origin,
+        drones=args.drones,
+        start=args.start,
+        clearance_m=args.clearance,
+        speed_m_s=args.speed,
+        altitude_m=args.alt,
+        time_limit_s=args.time_limit,
+        origin=origin,
     )
     outcome = make_plan(floor, options)
     plan = outcome.plan
@@ -106,8 +144,12 @@ def run(args: argparse.Namespace) -> int:
     team = outcome.route if isinstance(outcome.route, TeamPlan) else None
 
     render_plan(
-        plan, out / "plan.png", critical_points=[p.xy for p in outcome.route.critical_points],
-        flyable=outcome.route.flyable, cuts=team.cut_views() if team else (), parts=team.parts if team else (),
+        plan,
+        out / "plan.png",
+        critical_points=[p.xy for p in outcome.route.critical_points],
+        flyable=outcome.route.flyable,
+        cuts=team.cut_views() if team else (),
+        parts=team.parts if team else (),
         title=f"{floor.name}: {_count(len(plan.drones))}, {plan.stats['path_length_m']:.1f} m",
     )
     written = [out / "plan.json", out / "plan.png", out / "planner_debug.json"]
@@ -122,7 +164,8 @@ def run(args: argparse.Namespace) -> int:
     s = plan.stats
     bounds = (
         f" (lower bound {s['drones_lower_bound']}, static cover {s['drones_static_cover']})"
-        if "drones_static_cover" in s else ""
+        if "drones_static_cover" in s
+        else ""
     )
     print(
         f"planned {floor.name}: {_count(s['drones'])}{bounds}, path {s['path_length_m']:.2f} m, "

@@ -13,12 +13,13 @@ from fleet.commands.plan import _drones
 from fleet.commands.upload import targets_from_args
 from fleet.console import Console, parse_command
 from fleet.errors import FleetInputError
-from fleet.manager.coordinator import EndAction, RunPhase
-from fleet.manager.live import Outcome, RunOptions, describe_contamination, run_search
+from fleet.manager.halt import describe_contamination
+from fleet.manager.live import Outcome, RunOptions, run_search
 from fleet.manager.preflight import PreflightLimits
+from fleet.manager.run_state import EndAction, RunPhase
 from fleet.plan_first import outdir_for_run
-from missions.geodesy import parse_origin
 from missions.upload import Target
+from planner.floors.geodesy import parse_origin
 from planner.planning import PlanOptions
 
 _SPARE_NAME = re.compile(r"^[A-Za-z0-9_.-]+$")
@@ -39,37 +40,97 @@ def register(subparsers) -> None:
         "Operator commands on standard input, one a line: pause, resume, abort, release DRONE. "
         "Exit 0 when the search ended and the flown tracks verify as cleared, 1 if not.",
     )
-    p.add_argument("outdir", metavar="OUTDIR|FLOOR",
-                   help="directory with plan.json and missions/ (fleet plan --origin), or a floor file to plan first")
-    p.add_argument("--vehicle", action="append", default=[], metavar="ID=CONNECTION",
-                   help="a drone and its own link, e.g. d1=tcp:127.0.0.1:5760 (repeat per drone)")
+    p.add_argument(
+        "outdir",
+        metavar="OUTDIR|FLOOR",
+        help="directory with plan.json and missions/ (fleet plan --origin), or a floor file to plan first",
+    )
+    p.add_argument(
+        "--vehicle",
+        action="append",
+        default=[],
+        metavar="ID=CONNECTION",
+        help="a drone and its own link, e.g. d1=tcp:127.0.0.1:5760 (repeat per drone)",
+    )
     p.add_argument("--connect", metavar="CONNECTION", help="one link shared by all vehicles (with --sysid)")
-    p.add_argument("--sysid", action="append", default=[], metavar="ID=N[,ID=N...]",
-                   help="with --connect: each drone's MAVLink system id")
-    p.add_argument("--spare", action="append", default=[], metavar="[NAME=]CONNECTION",
-                   help="a spare vehicle, pre-flight checked and idle on the ground until the team needs it "
-                   "(repeat per spare; default names spare1, spare2, ...)")
-    p.add_argument("--no-replan", action="store_true",
-                   help="do not re-plan when a drone is in trouble: hold every vehicle and wait for the operator")
-    p.add_argument("--end", choices=[e.value for e in EndAction], default="rtl",
-                   help="what every vehicle does once the search is complete (default rtl)")
-    p.add_argument("--accept-radius", type=float, default=0.3, metavar="M",
-                   help="distance that counts as having reached a waypoint: the autopilot's WP_RADIUS_M (default 0.3, as in sitl_configs)")
-    p.add_argument("--heartbeat-timeout", type=float, default=15.0, metavar="S",
-                   help="seconds to wait for every vehicle's heartbeat (default 15)")
-    p.add_argument("--preflight-timeout", type=float, default=30.0, metavar="S",
-                   help="seconds the pre-flight checks may take to pass (default 30)")
-    p.add_argument("--min-battery", type=int, default=50, metavar="PCT",
-                   help="refuse to start below this battery level (default 50)")
+    p.add_argument(
+        "--sysid",
+        action="append",
+        default=[],
+        metavar="ID=N[,ID=N...]",
+        help="with --connect: each drone's MAVLink system id",
+    )
+    p.add_argument(
+        "--spare",
+        action="append",
+        default=[],
+        metavar="[NAME=]CONNECTION",
+        help="a spare vehicle, pre-flight checked and idle on the ground until the team needs it "
+        "(repeat per spare; default names spare1, spare2, ...)",
+    )
+    p.add_argument(
+        "--no-replan",
+        action="store_true",
+        help="do not re-plan when a drone is in trouble: hold every vehicle and wait for the operator",
+    )
+    p.add_argument(
+        "--end",
+        choices=[e.value for e in EndAction],
+        default="rtl",
+        help="what every vehicle does once the search is complete (default rtl)",
+    )
+    p.add_argument(
+        "--accept-radius",
+        type=float,
+        default=0.3,
+        metavar="M",
+        help=(
+            "distance that counts as having reached a waypoint: "
+            "the autopilot's WP_RADIUS_M (default 0.3, as in sitl_configs)"
+        ),
+    )
+    p.add_argument(
+        "--heartbeat-timeout",
+        type=float,
+        default=15.0,
+        metavar="S",
+        help="seconds to wait for every vehicle's heartbeat (default 15)",
+    )
+    p.add_argument(
+        "--preflight-timeout",
+        type=float,
+        default=30.0,
+        metavar="S",
+        help="seconds the pre-flight checks may take to pass (default 30)",
+    )
+    p.add_argument(
+        "--min-battery",
+        type=int,
+        default=50,
+        metavar="PCT",
+        help="refuse to start below this battery level (default 50)",
+    )
     p.add_argument("--timeout", type=float, metavar="S", help="abort the run after this many seconds")
-    p.add_argument("--position-hz", type=float, default=10.0, metavar="HZ",
-                   help="position reports asked of every vehicle per second (default 10; 0 leaves them)")
-    p.add_argument("--cell", type=float, metavar="M", help="raster cell of the journal checks (default: from the floor)")
+    p.add_argument(
+        "--position-hz",
+        type=float,
+        default=10.0,
+        metavar="HZ",
+        help="position reports asked of every vehicle per second (default 10; 0 leaves them)",
+    )
+    p.add_argument(
+        "--cell", type=float, metavar="M", help="raster cell of the journal checks (default: from the floor)"
+    )
     p.add_argument("--console", action="store_true", help="show the live vehicle table (fleet console's view)")
     # plan first: `fleet run FLOOR --drones auto --origin LAT,LON ...`
     first = p.add_argument_group("planning first, when given a FLOOR instead of an OUTDIR")
-    first.add_argument("--drones", type=_drones, default=None, metavar="N|auto",
-                       help="number of drones, or auto for the fewest the team planner reaches (default auto)")
+    first.add_argument(
+        "--drones",
+        type=_drones,
+        default=None,
+        metavar="N|auto",
+        help="number of drones, or auto for the fewest the team planner reaches (default auto)",
+    )
     first.add_argument("--origin", metavar="LAT,LON[,ALT]", help="WGS84 origin of a local floor's frame")
     first.add_argument("-o", "--out", metavar="OUTDIR", help="where to plan (default: FLOOR's folder/<name>-run)")
     first.add_argument("--time-limit", type=float, default=60.0, metavar="S", help="planning time limit (default 60)")
@@ -80,13 +141,15 @@ def plan_first(args: argparse.Namespace, show) -> str:
     """The OUTDIR to fly: args.outdir itself, or, for a floor file, the folder it is planned into."""
     if not Path(args.outdir).is_file():
         if args.drones is not None or args.origin or args.out:
-            raise FleetInputError(f"{args.outdir}: --drones, --origin and -o plan a FLOOR file first; "
-                                  "this is not a file")
+            raise FleetInputError(
+                f"{args.outdir}: --drones, --origin and -o plan a FLOOR file first; this is not a file"
+            )
         return args.outdir
     if not args.time_limit > 0:
         raise FleetInputError("--time-limit must be positive")
-    options = PlanOptions(drones=args.drones, origin=parse_origin(args.origin) if args.origin else None,
-                          time_limit_s=args.time_limit)
+    options = PlanOptions(
+        drones=args.drones, origin=parse_origin(args.origin) if args.origin else None, time_limit_s=args.time_limit
+    )
     return str(outdir_for_run(args.outdir, args.out, options, show=show))
 
 
@@ -100,10 +163,17 @@ def options_from_args(args: argparse.Namespace) -> RunOptions:
         raise FleetInputError("--min-battery must be 0..100")
     if not 0 <= args.position_hz <= 100:
         raise FleetInputError("--position-hz must be 0..100")
-    return RunOptions(end=EndAction(args.end), accept_radius_m=args.accept_radius,
-                      heartbeat_timeout_s=args.heartbeat_timeout, preflight_timeout_s=args.preflight_timeout,
-                      limits=PreflightLimits(min_battery_pct=args.min_battery), timeout_s=args.timeout,
-                      cell_m=args.cell, position_hz=args.position_hz, replan=not args.no_replan)
+    return RunOptions(
+        end=EndAction(args.end),
+        accept_radius_m=args.accept_radius,
+        heartbeat_timeout_s=args.heartbeat_timeout,
+        preflight_timeout_s=args.preflight_timeout,
+        limits=PreflightLimits(min_battery_pct=args.min_battery),
+        timeout_s=args.timeout,
+        cell_m=args.cell,
+        position_hz=args.position_hz,
+        replan=not args.no_replan,
+    )
 
 
 def spares_from_args(args: argparse.Namespace) -> list[Target]:
@@ -171,8 +241,15 @@ def run(args: argparse.Namespace) -> int:
     args.outdir = plan_first(args, show=lambda line: print(line, flush=True))
     console = Console(sys.stdout) if args.console else None
     show = console.log if console else (lambda line: print(line, flush=True))
-    outcome = run_search(args.outdir, targets, options, operator=stdin_operator(show=show), show=show,
-                         view=console.draw if console else None, spares=spares)
+    outcome = run_search(
+        args.outdir,
+        targets,
+        options,
+        operator=stdin_operator(show=show),
+        show=show,
+        view=console.draw if console else None,
+        spares=spares,
+    )
     if console:
         console.close()
     return print_outcome(outcome)

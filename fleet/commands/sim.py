@@ -10,7 +10,7 @@ import threading
 from mavlink_io.errors import MavlinkInputError
 from mavlink_io.mock.copter import CopterConfig
 from mavlink_io.mock.flight import Geo
-from mavlink_io.mock.runner import SimVehicle, Simulation, sitl_port
+from mavlink_io.mock.runner import Simulation, SimVehicle, sitl_port
 from mavlink_io.signing import Signing, vehicle_signing
 from mavlink_io.transports import parse_connection
 
@@ -24,21 +24,38 @@ def register(subparsers) -> None:
         "Stops cleanly on Ctrl-C or SIGTERM.",
     )
     p.add_argument("--drones", type=int, default=1, metavar="N", help="number of vehicles (default 1)")
-    p.add_argument("--home", default="-35.363262,149.165237,584", metavar="LAT,LON,ALT",
-                   help="home of vehicle 1 in degrees and metres AMSL (default: CMAC, SITL's)")
-    p.add_argument("--spacing", type=float, default=3.0, metavar="M",
-                   help="each further vehicle's home is this many metres east (default 3)")
+    p.add_argument(
+        "--home",
+        default="-35.363262,149.165237,584",
+        metavar="LAT,LON,ALT",
+        help="home of vehicle 1 in degrees and metres AMSL (default: CMAC, SITL's)",
+    )
+    p.add_argument(
+        "--spacing",
+        type=float,
+        default=3.0,
+        metavar="M",
+        help="each further vehicle's home is this many metres east (default 3)",
+    )
     p.add_argument("--speedup", type=float, default=1.0, metavar="K", help="simulated time runs K times real time")
-    p.add_argument("--loss", type=float, default=0.0, metavar="P",
-                   help="drop each message with probability P in each direction")
+    p.add_argument(
+        "--loss", type=float, default=0.0, metavar="P", help="drop each message with probability P in each direction"
+    )
     p.add_argument("--signing-key", metavar="HEX", help="MAVLink 2 signing key, 64 hex digits")
     p.add_argument("--out", metavar="udp:HOST:PORT", help="also send each vehicle's stream to this UDP port")
     p.add_argument("--instance", type=int, metavar="I", help="start one vehicle alone as SITL instance I")
     p.add_argument("--sysid", type=int, metavar="S", help="with --instance: its system id (default I+1)")
-    p.add_argument("--firmware", choices=["ardupilot", "px4"], default="ardupilot",
-                   help="behave like ArduCopter (default) or PX4 on the wire")
-    p.add_argument("--fast", action="store_true",
-                   help="turn ArduCopter realism off (no boot delays, no home item, no legacy requests)")
+    p.add_argument(
+        "--firmware",
+        choices=["ardupilot", "px4"],
+        default="ardupilot",
+        help="behave like ArduCopter (default) or PX4 on the wire",
+    )
+    p.add_argument(
+        "--fast",
+        action="store_true",
+        help="turn ArduCopter realism off (no boot delays, no home item, no legacy requests)",
+    )
     p.add_argument("--duration", type=float, metavar="SECONDS", help="stop after this many real seconds")
     p.set_defaults(run=run)
 
@@ -104,8 +121,11 @@ def run(args: argparse.Namespace) -> int:
             for v in vehicles:
                 also = f"  (also to UDP; listen with {v.connection_strings()[1]})" if v.udp_out else ""
                 print(f"sysid {v.config.sysid}: {v.connection_strings()[0]}{also}", flush=True)
-            print(f"{len(vehicles)} mock vehicle(s) running"
-                  f"{' (signed)' if signing else ''}; Ctrl-C to stop", file=sys.stderr, flush=True)
+            print(
+                f"{len(vehicles)} mock vehicle(s) running{' (signed)' if signing else ''}; Ctrl-C to stop",
+                file=sys.stderr,
+                flush=True,
+            )
             stop.wait(args.duration)
     finally:
         for s, h in previous.items():

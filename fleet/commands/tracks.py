@@ -7,7 +7,7 @@ import json
 from pathlib import Path
 
 from fleet.errors import FleetInputError
-from fleet.journal import flown_tracks, read_journal
+from fleet.manager.journal import flown_tracks, read_journal
 from planner.verifier import tracks_to_json
 
 

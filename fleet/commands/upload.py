@@ -20,18 +20,39 @@ def register(subparsers) -> None:
         "begun has its mission cleared).",
     )
     p.add_argument("outdir", metavar="OUTDIR", help="directory holding missions/mission_map.json")
-    p.add_argument("--vehicle", action="append", default=[], metavar="ID=CONNECTION",
-                   help="a drone and its own link, e.g. d1=tcp:127.0.0.1:5760 (repeat per drone)")
-    p.add_argument("--connect", metavar="CONNECTION",
-                   help="one link shared by all vehicles, e.g. udpin:0.0.0.0:14550 (with --sysid)")
-    p.add_argument("--sysid", action="append", default=[], metavar="ID=N[,ID=N...]",
-                   help="with --connect: each drone's MAVLink system id")
-    p.add_argument("--heartbeat-timeout", type=float, default=15.0, metavar="S",
-                   help="seconds to wait for the vehicles' heartbeats, counted from opening all links "
-                   "(default 15)")
-    p.add_argument("--retries", type=int, default=5, metavar="N",
-                   help="resends of each unanswered mission message before giving up (default 5; "
-                   "raise it on lossy radio links)")
+    p.add_argument(
+        "--vehicle",
+        action="append",
+        default=[],
+        metavar="ID=CONNECTION",
+        help="a drone and its own link, e.g. d1=tcp:127.0.0.1:5760 (repeat per drone)",
+    )
+    p.add_argument(
+        "--connect",
+        metavar="CONNECTION",
+        help="one link shared by all vehicles, e.g. udpin:0.0.0.0:14550 (with --sysid)",
+    )
+    p.add_argument(
+        "--sysid",
+        action="append",
+        default=[],
+        metavar="ID=N[,ID=N...]",
+        help="with --connect: each drone's MAVLink system id",
+    )
+    p.add_argument(
+        "--heartbeat-timeout",
+        type=float,
+        default=15.0,
+        metavar="S",
+        help="seconds to wait for the vehicles' heartbeats, counted from opening all links (default 15)",
+    )
+    p.add_argument(
+        "--retries",
+        type=int,
+        default=5,
+        metavar="N",
+        help="resends of each unanswered mission message before giving up (default 5; raise it on lossy radio links)",
+    )
     p.set_defaults(run=run)
 
 
@@ -51,8 +72,9 @@ def targets_from_args(args: argparse.Namespace) -> list[Target]:
         if args.sysid:
             raise MissionInputError("--sysid needs --connect", field="--sysid")
         if not args.vehicle:
-            raise MissionInputError("give --vehicle ID=CONNECTION per drone, or --connect with --sysid",
-                                    field="--vehicle")
+            raise MissionInputError(
+                "give --vehicle ID=CONNECTION per drone, or --connect with --sysid", field="--vehicle"
+            )
         return [Target(d, conn) for d, conn in _pairs(args.vehicle, "--vehicle")]
     if args.vehicle:
         raise MissionInputError("use either --vehicle or --connect, not both", field="--connect")
@@ -75,19 +97,28 @@ def run(args: argparse.Namespace) -> int:
         raise MissionInputError("must be positive", field="--heartbeat-timeout")
     if not 0 <= args.retries <= 100:
         raise MissionInputError("must be 0..100", field="--retries")
+
     def report(r: VehicleResult) -> None:
         print(f"{r.drone}: {'OK' if r.ok else 'FAILED'}: {r.detail}", flush=True)
 
     try:
-        results = upload_missions(args.outdir, targets_from_args(args), heartbeat_timeout_s=args.heartbeat_timeout,
-                                  timeouts=MissionTimeouts(retries=args.retries), report=report)
+        results = upload_missions(
+            args.outdir,
+            targets_from_args(args),
+            heartbeat_timeout_s=args.heartbeat_timeout,
+            timeouts=MissionTimeouts(retries=args.retries),
+            report=report,
+        )
     except KeyboardInterrupt:
         print("upload interrupted: the fleet does not hold this plan; do not fly it", flush=True)
         raise
     failed = [r.drone for r in results if not r.ok]
     if failed:
-        print(f"upload FAILED for {len(failed)} of {len(results)} vehicles ({', '.join(failed)}): "
-              "the fleet does not hold this plan; do not fly it", flush=True)
+        print(
+            f"upload FAILED for {len(failed)} of {len(results)} vehicles ({', '.join(failed)}): "
+            "the fleet does not hold this plan; do not fly it",
+            flush=True,
+        )
         return 1
     print(f"all {len(results)} vehicles hold their missions (read back and verified)")
     return 0

@@ -6,14 +6,9 @@ import argparse
 import json
 import time
 
-from planner.floorplan import load_floor
-from planner.verifier import (
-    VerifierInputError,
-    format_report,
-    read_checkable,
-    verify_plan,
-    verify_tracks,
-)
+from fleet.manager.journal import read_checkable
+from planner.floors.floorplan import load_floor
+from planner.verifier import VerifierInputError, format_report, verify_plan, verify_tracks
 from planner.verifier.tracks import TrackSet
 
 
@@ -32,7 +27,9 @@ def register(subparsers) -> None:
     p.add_argument("--floor", help="check against this floor plan instead of the file's environment")
     p.add_argument("--seeds", type=int, default=5, metavar="N", help="number of seeded timings (default 5)")
     p.add_argument("--seed", type=int, default=0, metavar="S", help="first seed (default 0): seeds S..S+N-1")
-    p.add_argument("--cell", type=float, metavar="M", help="raster cell size in metres (default: from the floor's area)")
+    p.add_argument(
+        "--cell", type=float, metavar="M", help="raster cell size in metres (default: from the floor's area)"
+    )
     p.add_argument("--json", action="store_true", help="print the report as JSON")
     p.set_defaults(run=run)
 
@@ -44,8 +41,9 @@ def run(args: argparse.Namespace) -> int:
     floor = load_floor(args.floor) if args.floor else None
     started = time.perf_counter()
     if isinstance(subject, TrackSet):
-        report = verify_tracks(floor or subject.environment, subject.tracks, cell_m=args.cell,
-                               sensor_range_m=subject.sensor_range_m)
+        report = verify_tracks(
+            floor or subject.environment, subject.tracks, cell_m=args.cell, sensor_range_m=subject.sensor_range_m
+        )
     else:
         seeds = tuple(range(args.seed, args.seed + args.seeds))
         report = verify_plan(subject, floor=floor, seeds=seeds, cell_m=args.cell)

@@ -4,7 +4,7 @@
 `poll(now)` returns the vehicle commands to execute; `next_deadline()` says when to poll
 again; `notes()` drains what it decided (for the journal and the display). `now` is any
 clock in seconds that keeps running across restarts (the driver uses wall time), so a
-coordinator fed the journal's events again reaches the same state (`fleet.journal`).
+coordinator fed the journal's events again reaches the same state (`fleet.manager.journal`).
 
 Run phases:
     STARTING   --every drone READY at its waypoint 0-->  SEARCHING  (t = 0 of the search)
@@ -37,141 +37,60 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, replace
-from enum import Enum
+from dataclasses import replace
 
 from fleet.manager.events import (
-    Arm, Command, CommandDone, Event, GoTo, ItemReached, LinkLost, LinkRegained, MissionCurrent,
-    Note, Operator, OperatorAction, Position, ReplanFailed, Replanned, SetCurrent, SetMode, Status, Takeoff,
-    Trouble, TroubleKind,
+    Arm,
+    Command,
+    CommandDone,
+    Event,
+    GoTo,
+    ItemReached,
+    LinkLost,
+    LinkRegained,
+    MissionCurrent,
+    Note,
+    Operator,
+    OperatorAction,
+    Position,
+    ReplanFailed,
+    Replanned,
+    SetCurrent,
+    SetMode,
+    Status,
+    Takeoff,
+    Trouble,
+    TroubleKind,
+)
+from fleet.manager.run_state import (
+    DronePhase,
+    DroneRecord,
+    DroneView,
+    EndAction,
+    ReplanNeed,
+    RunConfig,
+    RunPhase,
 )
 from missions.mission_map import DroneMap, Hold, MissionMap
 
 
-class RunPhase(str, Enum):
-    STARTING = "starting"
-    SEARCHING = "searching"
-    REPLANNING = "replanning"
-    RESTAGING = "restaging"
-    PAUSED = "paused"
-    HALTED = "halted"
-    FINISHING = "finishing"
-    DONE = "done"
-    ABORTED = "aborted"
-
-
-class DronePhase(str, Enum):
-    IDLE = "idle"
-    GUIDED = "guided"
-    ARMING = "arming"
-    CLIMBING = "climbing"
-    STAGING = "staging"
-    READY = "ready"
-    STARTING = "starting"
-    FLYING = "flying"
-    FINISHED = "finished"
-    ENDING = "ending"
-    LANDED = "landed"
-
-
-class EndAction(str, Enum):
-    RTL = "rtl"
-    LAND = "land"
-    HOLD = "hold"
-
-
-@dataclass(frozen=True)
-class RunConfig:
-    altitude_m: float
-    accept_radius_m: float = 0.3   # the autopilot's waypoint radius (ArduPilot WP_RADIUS_M, as in sitl_configs)
-    end: EndAction = EndAction.RTL
-    retry_s: float = 1.0           # wait before resending a refused or unanswered command
-    max_start_retries: int = 3     # refusals of one start-up command before the run aborts
-    goto_resend_s: float = 2.0
-    stuck_after_s: float = 30.0    # flying, not holding, and not 0.5 m further for this long
-    low_battery_pct: int = 20
-    first_seq: int = 1             # the mission's first flown item (1: ArduPilot, item 0 is home)
-
-
-@dataclass(frozen=True)
-class ReplanNeed:
-    """What re-planning number `serial` must plan for: plan `index`, the drones able to go on
-    (`team`, airborne, no trouble) and the `spares` (on the ground, no trouble: the spares not
-    needed yet, or one that joined and had not taken off), each with its position."""
-
-    serial: int
-    index: int
-    troubles: tuple[Trouble, ...]
-    team: Mapping[str, tuple[float, float]]
-    spares: Mapping[str, tuple[float, float]]
-
-
-class _Drone:
-    """Mutable per-drone record."""
-
-    def __init__(self, entry: DroneMap, waypoints: Sequence[tuple[float, float]], *, spare: bool = False):
-        self.id = entry.drone
-        self.map = entry
-        self.waypoints = tuple(waypoints)
-        self.spare = spare                       # on the ground, no mission yet
-        self.active = not spare                  # in the plan being flown
-        self.route: list[tuple[float, float]] = []  # transit corners still to fly before waypoint 0
-        self.phase = DronePhase.IDLE
-        self.position: Position | None = None
-        self.status: Status | None = None
-        self.current_seq: int | None = None
-        self.reached: dict[int, float] = {}      # plan waypoint -> when the evidence came
-        self.released: set[int] = set()          # hold waypoints released
-        self.releasing: int | None = None        # hold waypoint whose release is in flight
-        self.following = False                   # saw the mission restart at its first items
-        self.lost = False
-        self.failures = 0
-        self.retry: tuple[float, Command] | None = None
-        self.release_after = float("-inf")       # a refused release is decided again from then
-        self.goto_due: float | None = None
-        self.moved_at: float | None = None
-        self.anchor: tuple[float, float] | None = None
-        self.troubles: set[TroubleKind] = set()
-        self.seen_armed = False                  # a heartbeat said armed (older ones may still come)
-
-    @property
-    def airborne(self) -> bool:
-        return self.position is not None and self.position.alt_m > 0.2
-
-    @property
-    def hold(self) -> Hold | None:
-        """The unreleased hold the vehicle is at (its current item), if any."""
-        for h in self.map.holds:
-            if h.seq == self.current_seq and h.waypoint not in self.released:
-                return h
-        return None
-
-
-@dataclass(frozen=True)
-class DroneView:
-    """A snapshot of one drone for displays."""
-
-    drone: str
-    phase: DronePhase
-    lost: bool
-    position: Position | None
-    status: Status | None
-    current_seq: int | None
-    reached: int                 # plan waypoints reached
-    waypoints: int
-    holding: Hold | None
-
-
 class RunCoordinator:
-    def __init__(self, mission_map: MissionMap, waypoints: Mapping[str, Sequence[tuple[float, float]]],
-                 config: RunConfig, *, spares: Sequence[str] = (), replan: bool = False):
+    def __init__(
+        self,
+        mission_map: MissionMap,
+        waypoints: Mapping[str, Sequence[tuple[float, float]]],
+        config: RunConfig,
+        *,
+        spares: Sequence[str] = (),
+        replan: bool = False,
+    ):
         self.config = config
         self.mission_map = mission_map
         self.replan = replan
         self.phase = RunPhase.STARTING
-        self.drones = {e.drone: _Drone(e, waypoints[e.drone]) for e in mission_map.drones}
+        self.drones = {e.drone: DroneRecord(e, waypoints[e.drone]) for e in mission_map.drones}
         for s in spares:
-            self.drones[s] = _Drone(DroneMap(s, 0, (), (), 0, "", ""), (), spare=True)
+            self.drones[s] = DroneRecord(DroneMap(s, 0, (), (), 0, "", ""), (), spare=True)
         self.plan_index = 1
         self.replan_serial = 0
         self.replan_troubles: list[Trouble] = []
@@ -207,8 +126,12 @@ class RunCoordinator:
         return list(self._pending.values())
 
     def view(self) -> list[DroneView]:
-        return [DroneView(d.id, d.phase, d.lost, d.position, d.status, d.current_seq, len(d.reached),
-                          len(d.waypoints), d.hold) for d in self.drones.values()]
+        return [
+            DroneView(
+                d.id, d.phase, d.lost, d.position, d.status, d.current_seq, len(d.reached), len(d.waypoints), d.hold
+            )
+            for d in self.drones.values()
+        ]
 
     def reached(self, drone: str) -> dict[int, float]:
         """Plan waypoints of `drone` reached so far -> when the evidence arrived."""
@@ -218,7 +141,8 @@ class RunCoordinator:
     def finished(self) -> bool:
         """Done, or aborted with every live vehicle down."""
         return self.phase is RunPhase.DONE or (
-            self.phase is RunPhase.ABORTED and all(d.phase is not DronePhase.ENDING for d in self._live()))
+            self.phase is RunPhase.ABORTED and all(d.phase is not DronePhase.ENDING for d in self._live())
+        )
 
     # --- input ------------------------------------------------------------------------------
 
@@ -231,7 +155,7 @@ class RunCoordinator:
             return
         _HANDLERS[type(event)](self, d, event, now)
 
-    def _on_position(self, d: _Drone, ev: Position, now: float) -> None:
+    def _on_position(self, d: DroneRecord, ev: Position, now: float) -> None:
         d.position = ev
         xy = (ev.x_m, ev.y_m)
         if d.anchor is None or math.dist(d.anchor, xy) > 0.5:
@@ -240,14 +164,21 @@ class RunCoordinator:
             d.phase = DronePhase.STAGING
             d.failures = 0
             self._goto_start(d, now)
-        elif d.phase is DronePhase.STAGING and d.route \
-                and math.dist(xy, d.route[0]) <= max(self.config.accept_radius_m, 0.5):
+        elif (
+            d.phase is DronePhase.STAGING
+            and d.route
+            and math.dist(xy, d.route[0]) <= max(self.config.accept_radius_m, 0.5)
+        ):
             d.route.pop(0)
             self._goto_start(d, now)
         # not `elif`: a drone that climbed over its waypoint 0 is ready on this very report (positions
         # come only when they change, so none may follow)
-        if d.phase is DronePhase.STAGING and not d.route and self._near(d, 0) \
-                and abs(ev.alt_m - self.config.altitude_m) < 0.5:
+        if (
+            d.phase is DronePhase.STAGING
+            and not d.route
+            and self._near(d, 0)
+            and abs(ev.alt_m - self.config.altitude_m) < 0.5
+        ):
             d.phase = DronePhase.READY
             d.goto_due = None
             self._note("ready", d.id, "at waypoint 0")
@@ -256,15 +187,19 @@ class RunCoordinator:
             if k is not None and self._near(d, k):
                 self._reach(d, k, now, "within the acceptance radius")
 
-    def _on_status(self, d: _Drone, ev: Status, now: float) -> None:
+    def _on_status(self, d: DroneRecord, ev: Status, now: float) -> None:
         d.status = ev
         d.seen_armed |= ev.armed
         # Disarmed after it was seen armed: a reboot. A status from before arming can still
         # arrive late (1 Hz heartbeats), and is no evidence of anything.
         restaging = self.phase is RunPhase.RESTAGING and d.phase in (DronePhase.STAGING, DronePhase.READY)
-        if (d.phase in (DronePhase.STARTING, DronePhase.FLYING) or restaging) and not ev.armed and d.seen_armed \
-                and self.phase in (RunPhase.SEARCHING, RunPhase.PAUSED, RunPhase.HALTED, RunPhase.REPLANNING,
-                                   RunPhase.RESTAGING):
+        if (
+            (d.phase in (DronePhase.STARTING, DronePhase.FLYING) or restaging)
+            and not ev.armed
+            and d.seen_armed
+            and self.phase
+            in (RunPhase.SEARCHING, RunPhase.PAUSED, RunPhase.HALTED, RunPhase.REPLANNING, RunPhase.RESTAGING)
+        ):
             self._trouble(d, TroubleKind.REBOOTED, now, f"disarmed in {ev.mode}")
         if ev.battery_pct is not None and ev.battery_pct < self.config.low_battery_pct and ev.armed:
             self._trouble(d, TroubleKind.LOW_BATTERY, now, f"{ev.battery_pct}%")
@@ -275,14 +210,14 @@ class RunCoordinator:
                 self.phase = RunPhase.DONE
                 self._note("done")
 
-    def _on_item_reached(self, d: _Drone, ev: ItemReached, now: float) -> None:
+    def _on_item_reached(self, d: DroneRecord, ev: ItemReached, now: float) -> None:
         if d.phase not in (DronePhase.STARTING, DronePhase.FLYING, DronePhase.FINISHED):
             return
         k = d.map.waypoint_of_seq(ev.seq)
         if k is not None:
             self._reach(d, k, now, f"MISSION_ITEM_REACHED {ev.seq}")
 
-    def _on_mission_current(self, d: _Drone, ev: MissionCurrent, now: float) -> None:
+    def _on_mission_current(self, d: DroneRecord, ev: MissionCurrent, now: float) -> None:
         d.current_seq = ev.seq
         if d.phase not in (DronePhase.STARTING, DronePhase.FLYING):
             return
@@ -293,15 +228,15 @@ class RunCoordinator:
                 if seq < ev.seq:
                     self._reach(d, k, now, f"MISSION_CURRENT moved on to {ev.seq}")
 
-    def _on_link_lost(self, d: _Drone, ev: LinkLost, now: float) -> None:
+    def _on_link_lost(self, d: DroneRecord, ev: LinkLost, now: float) -> None:
         d.lost = True
         self._trouble(d, TroubleKind.LOST, now, "no heartbeat")
 
-    def _on_link_regained(self, d: _Drone, ev: LinkRegained, now: float) -> None:
+    def _on_link_regained(self, d: DroneRecord, ev: LinkRegained, now: float) -> None:
         d.lost = False
         self._note("link regained", d.id)
 
-    def _on_command_done(self, d: _Drone, ev: CommandDone, now: float) -> None:
+    def _on_command_done(self, d: DroneRecord, ev: CommandDone, now: float) -> None:
         cmd = self._pending.pop(ev.command_id, None)
         if cmd is None:
             return
@@ -333,7 +268,7 @@ class RunCoordinator:
                 d.phase = DronePhase.FINISHED
                 self._check_cleared(now)
 
-    def _on_refused(self, d: _Drone, cmd: Command, ev: CommandDone, now: float) -> None:
+    def _on_refused(self, d: DroneRecord, cmd: Command, ev: CommandDone, now: float) -> None:
         self._note("command failed", d.id, f"{type(cmd).__name__}: {ev.detail}")
         if isinstance(cmd, SetCurrent) and d.releasing is not None:
             d.releasing = None
@@ -408,23 +343,23 @@ class RunCoordinator:
 
     # --- decisions --------------------------------------------------------------------------
 
-    def _near(self, d: _Drone, k: int) -> bool:
+    def _near(self, d: DroneRecord, k: int) -> bool:
         p = d.position
         return p is not None and math.dist((p.x_m, p.y_m), d.waypoints[k]) <= self.config.accept_radius_m
 
-    def _live(self) -> list[_Drone]:
+    def _live(self) -> list[DroneRecord]:
         return [d for d in self.drones.values() if not d.lost]
 
-    def _team(self) -> list[_Drone]:
+    def _team(self) -> list[DroneRecord]:
         """The live drones of the plan being flown."""
         return [d for d in self._live() if d.active]
 
-    def _goto_start(self, d: _Drone, now: float) -> None:
+    def _goto_start(self, d: DroneRecord, now: float) -> None:
         x, y = d.route[0] if d.route else d.waypoints[0]
         self._send(GoTo(d.id, x, y, self.config.altitude_m))
         d.goto_due = now + self.config.goto_resend_s
 
-    def _reach(self, d: _Drone, k: int, now: float, how: str) -> None:
+    def _reach(self, d: DroneRecord, k: int, now: float, how: str) -> None:
         if k in d.reached:
             return
         d.reached[k] = now
@@ -433,14 +368,14 @@ class RunCoordinator:
             d.phase = DronePhase.FINISHED
             self._check_cleared(now)
 
-    def _release(self, d: _Drone, hold: Hold) -> None:
+    def _release(self, d: DroneRecord, hold: Hold) -> None:
         d.releasing = hold.waypoint
         self._send(SetCurrent(d.id, hold.resume_seq))
 
     def _waits_met(self, hold: Hold) -> bool:
         return all(w.waypoint in self.drones[w.drone].reached for w in hold.wait_for if w.drone in self.drones)
 
-    def _trouble(self, d: _Drone, kind: TroubleKind, now: float, detail: str) -> None:
+    def _trouble(self, d: DroneRecord, kind: TroubleKind, now: float, detail: str) -> None:
         if kind in d.troubles:
             return
         d.troubles.add(kind)
@@ -475,13 +410,17 @@ class RunCoordinator:
         if self.phase is not RunPhase.REPLANNING:
             return None
 
-        def xy(d: _Drone) -> tuple[float, float]:
+        def xy(d: DroneRecord) -> tuple[float, float]:
             return (d.position.x_m, d.position.y_m)
 
         able = [d for d in self._live() if not d.troubles and d.position is not None]
-        return ReplanNeed(self.replan_serial, self.plan_index + 1, tuple(self.replan_troubles),
-                          {d.id: xy(d) for d in able if d.airborne},
-                          {d.id: xy(d) for d in able if not d.airborne and d.phase is not DronePhase.LANDED})
+        return ReplanNeed(
+            self.replan_serial,
+            self.plan_index + 1,
+            tuple(self.replan_troubles),
+            {d.id: xy(d) for d in able if d.airborne},
+            {d.id: xy(d) for d in able if not d.airborne and d.phase is not DronePhase.LANDED},
+        )
 
     def _hold_all(self) -> None:
         for d in self._live():
@@ -489,7 +428,7 @@ class RunCoordinator:
             if d.phase in (DronePhase.STARTING, DronePhase.FLYING, DronePhase.FINISHED, DronePhase.STAGING):
                 self._send(SetMode(d.id, "LOITER"))
 
-    def _end_flight(self, d: _Drone) -> None:
+    def _end_flight(self, d: DroneRecord) -> None:
         self._send(SetMode(d.id, "LAND" if self.config.end is EndAction.LAND else "RTL"))
         d.phase = DronePhase.ENDING
 
@@ -516,8 +455,10 @@ class RunCoordinator:
             self.phase = RunPhase.DONE
             return
         for d in self._live():  # the team and whoever else is still up (left out, not needed)
-            if d.phase not in (DronePhase.IDLE, DronePhase.LANDED, DronePhase.ENDING) \
-                    and TroubleKind.REBOOTED not in d.troubles:
+            if (
+                d.phase not in (DronePhase.IDLE, DronePhase.LANDED, DronePhase.ENDING)
+                and TroubleKind.REBOOTED not in d.troubles
+            ):
                 self._end_flight(d)
         if not any(d.phase is DronePhase.ENDING for d in self._live()):
             self.phase = RunPhase.DONE
@@ -537,22 +478,35 @@ class RunCoordinator:
                 d.retry = None
                 if not (isinstance(cmd, Takeoff) and d.airborne):  # a resent take-off is refused once flying
                     self._send(cmd)
-            if d.goto_due is not None and now >= d.goto_due and d.phase is DronePhase.STAGING \
-                    and self.phase in (RunPhase.STARTING, RunPhase.RESTAGING):
+            if (
+                d.goto_due is not None
+                and now >= d.goto_due
+                and d.phase is DronePhase.STAGING
+                and self.phase in (RunPhase.STARTING, RunPhase.RESTAGING)
+            ):
                 self._goto_start(d, now)
-        if self.phase in (RunPhase.STARTING, RunPhase.RESTAGING) \
-                and all(d.phase is DronePhase.READY for d in self.drones.values() if d.active):
+        if self.phase in (RunPhase.STARTING, RunPhase.RESTAGING) and all(
+            d.phase is DronePhase.READY for d in self.drones.values() if d.active
+        ):
             self._start_search(now)
         if self.phase is RunPhase.SEARCHING:
             for d in self._team():
                 if now >= d.release_after:
                     d.release_after = float("-inf")  # a deadline only: decisions read the same
                 hold = d.hold
-                if hold is not None and d.releasing is None and d.release_after == float("-inf") \
-                        and self._waits_met(hold):
+                if (
+                    hold is not None
+                    and d.releasing is None
+                    and d.release_after == float("-inf")
+                    and self._waits_met(hold)
+                ):
                     self._release(d, hold)
-                if d.phase is DronePhase.FLYING and hold is None and d.moved_at is not None \
-                        and now - d.moved_at >= self.config.stuck_after_s:
+                if (
+                    d.phase is DronePhase.FLYING
+                    and hold is None
+                    and d.moved_at is not None
+                    and now - d.moved_at >= self.config.stuck_after_s
+                ):
                     self._trouble(d, TroubleKind.STUCK, now, f"not 0.5 m further in {now - d.moved_at:.0f} s")
         out, self._out = self._out, []
         return out
@@ -581,8 +535,14 @@ class RunCoordinator:
                 times.append(d.release_after)
             if d.goto_due is not None:
                 times.append(d.goto_due)
-            if self.phase is RunPhase.SEARCHING and d.active and d.phase is DronePhase.FLYING and d.moved_at is not None \
-                    and d.hold is None and TroubleKind.STUCK not in d.troubles:
+            if (
+                self.phase is RunPhase.SEARCHING
+                and d.active
+                and d.phase is DronePhase.FLYING
+                and d.moved_at is not None
+                and d.hold is None
+                and TroubleKind.STUCK not in d.troubles
+            ):
                 times.append(d.moved_at + self.config.stuck_after_s)
         return min(times, default=None)
 

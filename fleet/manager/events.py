@@ -2,7 +2,8 @@
 
 Events come from vehicle telemetry (converted by the driver, positions already in the plan's
 local metres), from the driver's command execution (`CommandDone`), from the operator, and
-from the driver's re-planning (`Replanned` or `ReplanFailed`). Every event and command has `to_json()` so that the journal can record it as it happens.
+from the driver's re-planning (`Replanned` or `ReplanFailed`). Every event and command has `to_json()`
+so that the journal can record it as it happens.
 """
 
 from __future__ import annotations
@@ -24,6 +25,7 @@ class _Json:
 
 
 # --- events ---------------------------------------------------------------------------------
+
 
 @dataclass(frozen=True)
 class Position(_Json):
@@ -84,9 +86,9 @@ class CommandDone(_Json):
 
 
 class OperatorAction(str, Enum):
-    PAUSE = "pause"      # every vehicle holds where it is
-    RESUME = "resume"    # go on with the search
-    ABORT = "abort"      # every vehicle ends (RTL or land)
+    PAUSE = "pause"  # every vehicle holds where it is
+    RESUME = "resume"  # go on with the search
+    ABORT = "abort"  # every vehicle ends (RTL or land)
     RELEASE = "release"  # release `drone`'s current hold by hand
 
 
@@ -113,18 +115,29 @@ class Replanned:
     routes: Mapping[str, tuple[Point, ...]]
 
     def to_json(self) -> dict:
-        return {"type": "Replanned", "serial": self.serial, "index": self.index, "plan_file": self.plan_file,
-                "mission_map": self.mission_map.to_json(),
-                "waypoints": {d: [list(p) for p in w] for d, w in self.waypoints.items()},
-                "routes": {d: [list(p) for p in r] for d, r in self.routes.items()}}
+        return {
+            "type": "Replanned",
+            "serial": self.serial,
+            "index": self.index,
+            "plan_file": self.plan_file,
+            "mission_map": self.mission_map.to_json(),
+            "waypoints": {d: [list(p) for p in w] for d, w in self.waypoints.items()},
+            "routes": {d: [list(p) for p in r] for d, r in self.routes.items()},
+        }
 
     @classmethod
     def from_json(cls, data: dict) -> Replanned:
         def points(m: dict) -> dict[str, tuple[Point, ...]]:
             return {d: tuple((float(x), float(y)) for x, y in pts) for d, pts in m.items()}
-        return cls(int(data["serial"]), int(data["index"]), str(data["plan_file"]),
-                   mission_map_from_json(data["mission_map"], "journal"), points(data["waypoints"]),
-                   points(data["routes"]))
+
+        return cls(
+            int(data["serial"]),
+            int(data["index"]),
+            str(data["plan_file"]),
+            mission_map_from_json(data["mission_map"], "journal"),
+            points(data["waypoints"]),
+            points(data["routes"]),
+        )
 
 
 @dataclass(frozen=True)
@@ -136,11 +149,22 @@ class ReplanFailed(_Json):
     reason: str
 
 
-Event = (Position | Status | ItemReached | MissionCurrent | LinkLost | LinkRegained | CommandDone | Operator
-         | Replanned | ReplanFailed)
+Event = (
+    Position
+    | Status
+    | ItemReached
+    | MissionCurrent
+    | LinkLost
+    | LinkRegained
+    | CommandDone
+    | Operator
+    | Replanned
+    | ReplanFailed
+)
 
 
 # --- commands -------------------------------------------------------------------------------
+
 
 @dataclass(frozen=True)
 class SetMode(_Json):
@@ -187,11 +211,12 @@ Command = SetMode | Arm | Takeoff | GoTo | SetCurrent
 
 # --- what the coordinator reports -----------------------------------------------------------
 
+
 class TroubleKind(str, Enum):
-    LOST = "lost"              # no heartbeat for the link timeout
-    STUCK = "stuck"            # no progress while it should be flying
+    LOST = "lost"  # no heartbeat for the link timeout
+    STUCK = "stuck"  # no progress while it should be flying
     LOW_BATTERY = "low_battery"
-    REBOOTED = "rebooted"      # disarmed (or back on the ground) while it should be flying
+    REBOOTED = "rebooted"  # disarmed (or back on the ground) while it should be flying
 
 
 @dataclass(frozen=True)
@@ -211,8 +236,20 @@ class Note(_Json):
     detail: str = ""
 
 
-EVENT_TYPES = {cls.__name__: cls for cls in (Position, Status, ItemReached, MissionCurrent, LinkLost,
-                                              LinkRegained, CommandDone, Operator, ReplanFailed)}
+EVENT_TYPES = {
+    cls.__name__: cls
+    for cls in (
+        Position,
+        Status,
+        ItemReached,
+        MissionCurrent,
+        LinkLost,
+        LinkRegained,
+        CommandDone,
+        Operator,
+        ReplanFailed,
+    )
+}
 
 
 def event_from_json(data: dict) -> Event:
@@ -224,4 +261,3 @@ def event_from_json(data: dict) -> Event:
     if cls is Operator:
         d["action"] = OperatorAction(d["action"])
     return cls(**d)
-

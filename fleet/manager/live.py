@@ -19,44 +19,43 @@ the journal (`halt_report`) and shown; the run then waits for the operator.
 
 from __future__ import annotations
 
-import math
-import selectors
 import time
 from collections.abc import Callable, Sequence
 from concurrent.futures import ThreadPoolExecutor
-from contextlib import ExitStack
 from dataclasses import dataclass
 from pathlib import Path
 
 from fleet.errors import FleetInputError, PreflightRefused, RunFailed
-from fleet.journal import FILENAME, FORMAT, Journal, flown_tracks, read_journal, replay
-from fleet.manager.coordinator import EndAction, RunConfig, RunCoordinator, RunPhase
+from fleet.manager.bridge import Executor, Observer
+from fleet.manager.coordinator import RunCoordinator
 from fleet.manager.events import (
-    Arm, Command, CommandDone, Event, GoTo, ItemReached, LinkLost, LinkRegained, MissionCurrent,
-    Note, Operator, OperatorAction, Position, Replanned, SetCurrent, SetMode, Status, Takeoff, Trouble,
+    CommandDone,
+    Event,
+    LinkLost,
+    LinkRegained,
+    Note,
+    Operator,
+    OperatorAction,
+    Replanned,
+    SetCurrent,
+    Trouble,
 )
+from fleet.manager.halt import describe_contamination, halt_report
+from fleet.manager.journal import FILENAME, FORMAT, Journal, read_journal, replay
 from fleet.manager.preflight import PreflightLimits, format_refusal, preflight_problems
 from fleet.manager.replanning import ReplanContext, ReplanJob
+from fleet.manager.run_state import EndAction, RunConfig, RunPhase
+from fleet.manager.vehicles import Borrowed, Fleet
 from mavlink_io.client import GroundSession
-from mavlink_io.codec import Message, mavlink
 from mavlink_io.command import CommandSender
-from mavlink_io.enums import MavAutopilot, MavModeFlag
-from mavlink_io.errors import MavlinkIOError, TransportError
-from mavlink_io.firmware import firmware_for
 from mavlink_io.heartbeat import LinkEventKind
-from mavlink_io.mission import SetCurrent as SetCurrentOp
-from mavlink_io.mission_item import MavCmd, MavFrame
+from mavlink_io.mission_item import MavCmd
 from mavlink_io.transports import parse_connection
-from missions.geodesy import LocalFrame
 from missions.mission_map import MissionMap
 from missions.upload import Target, VehicleResult, check_targets, load_missions, upload_missions
+from planner.floors.geodesy import LocalFrame
 from planner.plan_file import Plan, read_plan
-from planner.verifier import VerificationReport, verify_tracks
-
-# ArduCopter mode names (the coordinator's) as PX4 spells them.
-_PX4_MODES = {"GUIDED": "OFFBOARD", "AUTO": "AUTO.MISSION", "LOITER": "AUTO.LOITER", "RTL": "AUTO.RTL",
-              "LAND": "AUTO.LAND"}
-_POSITION_ONLY = 0b110111111000  # SET_POSITION_TARGET type_mask: use x, y, z only
+from planner.verifier import VerificationReport
 
 
 @dataclass(frozen=True)
@@ -69,286 +68,25 @@ class RunOptions:
     link_timeout_s: float = 3.5
     stuck_after_s: float = 30.0
     low_battery_pct: int = 20
-    timeout_s: float | None = None   # abort the run after this long (seconds of wall time)
-    land_timeout_s: float = 120.0    # after the end or an abort, wait this long for touchdown
-    position_hz: float = 10.0        # GLOBAL_POSITION_INT rate asked of every vehicle (0: leave it)
-    cell_m: float | None = None      # raster cell of the journal checks (None: from the floor)
-    replan: bool = True              # re-plan when a drone of the team is in trouble (else halt)
+    timeout_s: float | None = None  # abort the run after this long (seconds of wall time)
+    land_timeout_s: float = 120.0  # after the end or an abort, wait this long for touchdown
+    position_hz: float = 10.0  # GLOBAL_POSITION_INT rate asked of every vehicle (0: leave it)
+    cell_m: float | None = None  # raster cell of the journal checks (None: from the floor)
+    replan: bool = True  # re-plan when a drone of the team is in trouble (else halt)
     replan_time_limit_s: float = 30.0
 
 
 @dataclass(frozen=True)
 class Outcome:
     phase: RunPhase
-    search_s: float | None           # start to every drone's last waypoint
+    search_s: float | None  # start to every drone's last waypoint
     halt: Trouble | None
     verification: VerificationReport | None
     journal: Path
     resumed: bool
 
 
-# --- links ----------------------------------------------------------------------------------
-
-class Fleet:
-    """One `GroundSession` per distinct connection; each drone a sysid on one of them. The
-    drones in `optional` (lost before a restart) may have a link that no longer opens: they
-    are left out (never heard, never sent to)."""
-
-    def __init__(self, targets: Sequence[Target], *, link_timeout_s: float = 3.5,
-                 session: Callable[..., GroundSession] = GroundSession, optional: frozenset[str] = frozenset()):
-        self.targets = list(targets)
-        self.sessions: dict[str, GroundSession] = {}
-        self._stack = ExitStack()
-        try:
-            for t in self.targets:
-                if t.connection not in self.sessions:
-                    try:
-                        self.sessions[t.connection] = self._stack.enter_context(
-                            session(t.connection, link_timeout_s=link_timeout_s))
-                    except MavlinkIOError:
-                        if not all(u.drone in optional for u in self.targets if u.connection == t.connection):
-                            raise
-            self.targets = [t for t in self.targets if t.connection in self.sessions]
-        except BaseException:
-            self._stack.close()
-            raise
-        self.sysids: dict[str, int] = {t.drone: t.sysid for t in self.targets if t.sysid is not None}
-        self.broken: dict[str, str] = {}  # connection -> why it can no longer send
-
-    def close(self) -> None:
-        self._stack.close()
-
-    def session(self, drone: str) -> GroundSession:
-        return self.sessions[next(t.connection for t in self.targets if t.drone == drone)]
-
-    def state(self, drone: str):
-        sysid = self.sysids.get(drone)
-        return None if sysid is None else self.session(drone).state(sysid)
-
-    def step(self, max_wait_s: float) -> None:
-        """Waits up to `max_wait_s` (less if a machine is due) for bytes on any link, then
-        steps every link."""
-        wait = max_wait_s
-        live = {c: s for c, s in self.sessions.items() if c not in self.broken}
-        for c, s in live.items():
-            self._guard(c, s.link.flush, s.link.clock())
-            deadline = s.link.next_deadline()
-            if deadline is not None:
-                wait = min(wait, deadline - s.link.clock())
-        if wait > 0:
-            with selectors.DefaultSelector() as sel:
-                for s in live.values():
-                    for f in s.link.transport.fileobjs():
-                        sel.register(f, selectors.EVENT_READ)
-                if sel.get_map():
-                    sel.select(wait)
-                else:
-                    time.sleep(wait)
-        for c, s in self.sessions.items():
-            if c in self.broken:  # nothing to read or send: only the heartbeat monitor's time runs
-                s.tracker.poll(s.link.clock())
-            else:
-                self._guard(c, s.link.step, 0.0)
-
-    def _guard(self, connection: str, fn, arg) -> None:
-        try:
-            fn(arg)
-        except TransportError as exc:
-            self.broken[connection] = str(exc)
-
-    def discover(self, timeout_s: float, *, optional: frozenset[str] = frozenset()) -> list[str]:
-        """Finds every drone's heartbeat (a drone without a sysid: the one autopilot on its link);
-        returns the drones not heard, waiting for none of the `optional` ones."""
-        end = time.monotonic() + timeout_s
-        while True:
-            for t in self.targets:
-                if t.drone not in self.sysids:
-                    found = self.autopilots(t.connection)
-                    if len(found) == 1:
-                        self.sysids[t.drone] = found[0]
-            missing = [t.drone for t in self.targets if not self.alive(t.drone) and t.drone not in optional]
-            if not missing or time.monotonic() >= end:
-                return missing
-            self.step(0.05)
-
-    def autopilots(self, connection: str) -> list[int]:
-        """The sysids of the live autopilots heard on `connection`."""
-        gcs = self.sessions[connection]
-        return [sysid for sysid, compid in gcs.vehicles()
-                if (s := gcs.state(sysid, compid)) is not None and s.link_ok and s.autopilot != MavAutopilot.INVALID]
-
-    def alive(self, drone: str) -> bool:
-        s = self.state(drone)
-        return s is not None and s.link_ok
-
-
-class _Borrowed:
-    """Lends an open session to `upload_missions` without letting it close it."""
-
-    def __init__(self, gcs: GroundSession):
-        self.gcs = gcs
-
-    def __enter__(self) -> GroundSession:
-        return self.gcs
-
-    def __exit__(self, *exc) -> None:
-        pass
-
-
-# --- telemetry into events ------------------------------------------------------------------
-
-class Observer:
-    """A machine on one link turning its vehicles' messages into coordinator events."""
-
-    def __init__(self, drones: dict[int, str], frame: LocalFrame):
-        self.drones = drones
-        self.frame = frame
-        self.events: list[Event] = []
-        self._status: dict[str, Status] = {}
-        self._battery: dict[str, int | None] = {}
-        self._position: dict[str, tuple[float, float, float]] = {}
-
-    def handle(self, msg: Message, now: float) -> None:
-        handler = _OBSERVED.get(msg._type)
-        drone = self.drones.get(msg._header.srcSystem)
-        if handler is not None and drone is not None and msg._header.srcComponent == 1:
-            handler(self, drone, msg)
-
-    def poll(self, now: float) -> list[Message]:
-        return []
-
-    def next_deadline(self) -> float | None:
-        return None
-
-    def drain(self) -> list[Event]:
-        out, self.events = self.events, []
-        return out
-
-    def _heartbeat(self, drone: str, m: Message) -> None:
-        mode = firmware_for(m.autopilot).mode_name(m.base_mode, m.custom_mode)
-        self._emit_status(drone, mode, bool(m.base_mode & MavModeFlag.SAFETY_ARMED))
-
-    def _sys_status(self, drone: str, m: Message) -> None:
-        self._battery[drone] = None if m.battery_remaining == -1 else m.battery_remaining
-        s = self._status.get(drone)
-        if s is not None:
-            self._emit_status(drone, s.mode, s.armed)
-
-    def _emit_status(self, drone: str, mode: str, armed: bool) -> None:
-        s = Status(drone, mode, armed, self._battery.get(drone))
-        if s != self._status.get(drone):
-            self._status[drone] = s
-            self.events.append(s)
-
-    def _global_position(self, drone: str, m: Message) -> None:
-        x, y = self.frame.to_local(m.lon / 1e7, m.lat / 1e7)
-        p = (round(float(x), 2), round(float(y), 2), round(m.relative_alt / 1000, 2))
-        if p != self._position.get(drone):
-            self._position[drone] = p
-            self.events.append(Position(drone, *p))
-
-    def _item_reached(self, drone: str, m: Message) -> None:
-        self.events.append(ItemReached(drone, m.seq))
-
-    def _mission_current(self, drone: str, m: Message) -> None:
-        self.events.append(MissionCurrent(drone, m.seq))
-
-
-_OBSERVED = {
-    "HEARTBEAT": Observer._heartbeat,
-    "SYS_STATUS": Observer._sys_status,
-    "GLOBAL_POSITION_INT": Observer._global_position,
-    "MISSION_ITEM_REACHED": Observer._item_reached,
-    "MISSION_CURRENT": Observer._mission_current,
-}
-# Everything else is left to the session's Tracker and operation machines.
-
-
-# --- commands into MAVLink operations -------------------------------------------------------
-
-class Executor:
-    """Runs coordinator commands as MAVLink operations; `done()` gives their results."""
-
-    def __init__(self, fleet: Fleet, frame: LocalFrame):
-        self.fleet = fleet
-        self.frame = frame
-        self._running: list[tuple[Command, GroundSession, object]] = []
-
-    def start(self, cmd: Command) -> CommandDone | None:
-        """Starts `cmd`; a result at once when it cannot even be sent."""
-        gcs = self.fleet.session(cmd.drone)
-        sysid = self.fleet.sysids[cmd.drone]
-        target = (sysid, 1)
-        try:
-            if isinstance(cmd, GoTo):
-                gcs.link.send([self._goto(cmd, sysid)], gcs.link.clock())
-                return None
-            if isinstance(cmd, SetCurrent):
-                op = SetCurrentOp(target, cmd.seq, own_sysid=gcs.sysid)
-            else:
-                number, params = self._command(cmd, gcs, sysid)
-                op = CommandSender(target, number, params, own_sysid=gcs.sysid)
-        except MavlinkIOError as exc:
-            return CommandDone(cmd.drone, cmd.command_id, False, str(exc))
-        gcs.link.add(op)
-        self._running.append((cmd, gcs, op))
-        return None
-
-    def _command(self, cmd: Command, gcs: GroundSession, sysid: int) -> tuple[int, tuple[float, ...]]:
-        if isinstance(cmd, SetMode):
-            firmware = gcs.firmware(sysid)
-            mode = _PX4_MODES.get(cmd.mode, cmd.mode) if firmware.name == "px4" else cmd.mode
-            return MavCmd.DO_SET_MODE, firmware.mode_args(mode)
-        if isinstance(cmd, Arm):
-            return MavCmd.COMPONENT_ARM_DISARM, (1,)
-        if isinstance(cmd, Takeoff):
-            return MavCmd.NAV_TAKEOFF, (0, 0, 0, math.nan, math.nan, math.nan, cmd.alt_m)
-        raise TypeError(f"not a vehicle command: {cmd!r}")
-
-    def _goto(self, cmd: GoTo, sysid: int) -> Message:
-        lon, lat = self.frame.to_geo(cmd.x_m, cmd.y_m)
-        return mavlink.MAVLink_set_position_target_global_int_message(
-            0, sysid, 1, MavFrame.GLOBAL_RELATIVE_ALT_INT, _POSITION_ONLY,
-            round(float(lat) * 1e7), round(float(lon) * 1e7), cmd.alt_m, 0, 0, 0, 0, 0, 0, 0, 0)
-
-    def done(self) -> list[CommandDone]:
-        out, still = [], []
-        for cmd, gcs, op in self._running:
-            if op.done:
-                gcs.link.remove(op)
-                out.append(CommandDone(cmd.drone, cmd.command_id, op.error is None,
-                                       "" if op.error is None else str(op.error)))
-            else:
-                still.append((cmd, gcs, op))
-        self._running = still
-        return out
-
-
-# --- the run --------------------------------------------------------------------------------
-
-def halt_report(records: Sequence[dict], *, cell_m: float | None = None) -> tuple[VerificationReport, float]:
-    """What the journal says is still contaminated (`flown_tracks` checked: the last plan's
-    segment, up to the moment its first lost drone was last heard, if any), and that moment in
-    s from that segment's start."""
-    flown = flown_tracks(records)
-    end = min(flown.lost.values(), default=max(t.t_s[-1] for t in flown.tracks.tracks))
-    report = verify_tracks(flown.tracks.environment, flown.tracks.tracks, cell_m=cell_m,
-                           sensor_range_m=flown.tracks.sensor_range_m)
-    return report, end
-
-
-def describe_contamination(report: VerificationReport, at_s: float) -> list[str]:
-    if report.problems:
-        return [f"the flown tracks cannot be checked: {p}" for p in report.problems]
-    t = report.timings[0]
-    if t.cleared:
-        return [f"at {at_s:.1f} s the floor was cleared (at {t.cleared_at_s:.1f} s)"]
-    lines = [f"at {at_s:.1f} s {t.contaminated_area_m2:.1f} m2 may hold the intruder, in {t.region_count} region(s):"]
-    for r in t.regions[:8]:
-        x0, y0, x1, y1 = r.bbox
-        lines.append(f"  {r.area_m2:.1f} m2 around ({r.point[0]:.1f}, {r.point[1]:.1f}), "
-                     f"box ({x0:.1f}, {y0:.1f})-({x1:.1f}, {y1:.1f})")
-    return lines
+# --- the run ---------------------------------------------------------------------------------
 
 
 def _describe(item: Note | Trouble, since: float | None, now: float) -> str:
@@ -359,25 +97,39 @@ def _describe(item: Note | Trouble, since: float | None, now: float) -> str:
     return f"{t}  {who}{item.what}" + (f": {item.detail}" if item.detail else "")
 
 
-def _header(plan: Plan, mission_map: MissionMap, fleet: Fleet, options: RunOptions, outdir: Path,
-            spares: Sequence[Target]) -> dict:
+def _header(
+    plan: Plan, mission_map: MissionMap, fleet: Fleet, options: RunOptions, outdir: Path, spares: Sequence[Target]
+) -> dict:
     spare_ids = {s.drone for s in spares}
-    return dict(format=FORMAT, plan=str(outdir / "plan.json"), environment=plan.environment.to_json(),
-                sensor_range_m=plan.sensor_range_m, origin=mission_map.origin.to_json(),
-                altitude_m=mission_map.altitude_m,
-                vehicles={t.drone: {"connection": t.connection, "sysid": fleet.sysids.get(t.drone)}
-                          for t in fleet.targets if t.drone not in spare_ids},
-                spares={s.drone: {"connection": s.connection, "sysid": fleet.sysids.get(s.drone)} for s in spares},
-                config={"end": options.end.value, "accept_radius_m": options.accept_radius_m})
+    return dict(
+        format=FORMAT,
+        plan=str(outdir / "plan.json"),
+        environment=plan.environment.to_json(),
+        sensor_range_m=plan.sensor_range_m,
+        origin=mission_map.origin.to_json(),
+        altitude_m=mission_map.altitude_m,
+        vehicles={
+            t.drone: {"connection": t.connection, "sysid": fleet.sysids.get(t.drone)}
+            for t in fleet.targets
+            if t.drone not in spare_ids
+        },
+        spares={s.drone: {"connection": s.connection, "sysid": fleet.sysids.get(s.drone)} for s in spares},
+        config={"end": options.end.value, "accept_radius_m": options.accept_radius_m},
+    )
 
 
-def run_search(outdir: str | Path, targets: Sequence[Target], options: RunOptions = RunOptions(), *,
-               operator: Callable[[], list[Operator]] = lambda: [],
-               show: Callable[[str], None] = print,
-               view: Callable[[RunCoordinator, Fleet, float], None] | None = None,
-               clock: Callable[[], float] = time.time,
-               session: Callable[..., GroundSession] = GroundSession,
-               spares: Sequence[Target] = ()) -> Outcome:
+def run_search(
+    outdir: str | Path,
+    targets: Sequence[Target],
+    options: RunOptions = RunOptions(),
+    *,
+    operator: Callable[[], list[Operator]] = lambda: [],
+    show: Callable[[str], None] = print,
+    view: Callable[[RunCoordinator, Fleet, float], None] | None = None,
+    clock: Callable[[], float] = time.time,
+    session: Callable[..., GroundSession] = GroundSession,
+    spares: Sequence[Target] = (),
+) -> Outcome:
     """Flies the search of OUTDIR (plan.json and missions/) with `targets`, `spares` idle on
     the ground until the team needs them; see the module doc."""
     outdir = Path(outdir)
@@ -389,65 +141,111 @@ def run_search(outdir: str | Path, targets: Sequence[Target], options: RunOption
         if s.drone in taken:
             raise FleetInputError(f"spare {s.drone!r}: that name is already a drone or another spare")
         if any(t.connection == s.connection for t in [*targets, *spares] if t is not s):
-            raise FleetInputError(f"spare {s.drone!r}: {s.connection} is another vehicle's link; "
-                                  "a spare needs a link of its own")
+            raise FleetInputError(
+                f"spare {s.drone!r}: {s.connection} is another vehicle's link; a spare needs a link of its own"
+            )
         parse_connection(s.connection)
         taken.add(s.drone)
     missing = {d.id for d in plan.drones} ^ {d.drone for d in mission_map.drones}
     if missing:
-        raise FleetInputError(f"{outdir}: plan.json and the missions name different drones ({', '.join(sorted(missing))})")
+        raise FleetInputError(
+            f"{outdir}: plan.json and the missions name different drones ({', '.join(sorted(missing))})"
+        )
     journal_path = outdir / FILENAME
     records = read_journal(journal_path) if journal_path.exists() and journal_path.stat().st_size else None
     frame = LocalFrame(mission_map.origin)
     waypoints = {d.id: [(w.x, w.y) for w in d.waypoints] for d in plan.drones}
-    config = RunConfig(altitude_m=mission_map.altitude_m, accept_radius_m=options.accept_radius_m,
-                       end=options.end, stuck_after_s=options.stuck_after_s, low_battery_pct=options.low_battery_pct,
-                       first_seq=1 if mission_map.firmware.has_home_item else 0)
+    config = RunConfig(
+        altitude_m=mission_map.altitude_m,
+        accept_radius_m=options.accept_radius_m,
+        end=options.end,
+        stuck_after_s=options.stuck_after_s,
+        low_battery_pct=options.low_battery_pct,
+        first_seq=1 if mission_map.firmware.has_home_item else 0,
+    )
     coord = RunCoordinator(mission_map, waypoints, config, spares=[s.drone for s in spares], replan=options.replan)
     if records is not None:
         missing = sorted(set(records[0].get("spares", {})) - {s.drone for s in spares})
         if missing:
-            raise FleetInputError(f"{journal_path}: the run being resumed has spare(s) {', '.join(missing)}: "
-                                  "give them again with --spare NAME=CONNECTION")
+            raise FleetInputError(
+                f"{journal_path}: the run being resumed has spare(s) {', '.join(missing)}: "
+                "give them again with --spare NAME=CONNECTION"
+            )
         replay(records, coord)
         if coord.finished:
-            raise FleetInputError(f"{journal_path}: this run already ended ({coord.phase.value}); "
-                                  "move the journal away to fly the plan again")
+            raise FleetInputError(
+                f"{journal_path}: this run already ended ({coord.phase.value}); "
+                "move the journal away to fly the plan again"
+            )
     # a resumed run does not wait for the drones it already lost
     lost = frozenset(d for d, x in coord.drones.items() if x.lost) if records is not None else frozenset()
     fleet = Fleet([*targets, *spares], link_timeout_s=options.link_timeout_s, session=session, optional=lost)
     try:
         missing_hb = fleet.discover(options.heartbeat_timeout_s, optional=lost)
         if missing_hb:
-            crowded = [t.connection for t in fleet.targets
-                       if t.drone in missing_hb and t.sysid is None and len(fleet.autopilots(t.connection)) > 1]
+            crowded = [
+                t.connection
+                for t in fleet.targets
+                if t.drone in missing_hb and t.sysid is None and len(fleet.autopilots(t.connection)) > 1
+            ]
             if crowded:
-                raise PreflightRefused(f"{crowded[0]}: several vehicles answer there; name each drone's "
-                                       "with --connect and --sysid ID=N; nothing was flown")
-            raise PreflightRefused(f"no heartbeat within {options.heartbeat_timeout_s:g} s from "
-                                   f"{', '.join(missing_hb)}; nothing was flown")
+                raise PreflightRefused(
+                    f"{crowded[0]}: several vehicles answer there; name each drone's "
+                    "with --connect and --sysid ID=N; nothing was flown"
+                )
+            raise PreflightRefused(
+                f"no heartbeat within {options.heartbeat_timeout_s:g} s from {', '.join(missing_hb)}; nothing was flown"
+            )
         for gcs in fleet.sessions.values():
-            drones = {fleet.sysids[t.drone]: t.drone for t in fleet.targets
-                      if fleet.session(t.drone) is gcs and t.drone in fleet.sysids}
+            drones = {
+                fleet.sysids[t.drone]: t.drone
+                for t in fleet.targets
+                if fleet.session(t.drone) is gcs and t.drone in fleet.sysids
+            }
             gcs.link.add(Observer(drones, frame))
         if options.position_hz > 0:
             for t in [t for t in fleet.targets if t.drone in fleet.sysids]:
                 gcs = fleet.session(t.drone)
-                gcs.link.add(CommandSender((fleet.sysids[t.drone], 1), MavCmd.SET_MESSAGE_INTERVAL,
-                                           (33, 1e6 / options.position_hz), own_sysid=gcs.sysid))
+                gcs.link.add(
+                    CommandSender(
+                        (fleet.sysids[t.drone], 1),
+                        MavCmd.SET_MESSAGE_INTERVAL,
+                        (33, 1e6 / options.position_hz),
+                        own_sysid=gcs.sysid,
+                    )
+                )
         if records is None:
             _preflight(fleet, plan, mission_map, frame, options, show, spares=[s.drone for s in spares])
             uploaded = _upload(outdir, fleet, [t.drone for t in targets], show)
         with Journal(journal_path) as journal:
             if records is None:
                 journal.write("run", clock(), **_header(plan, mission_map, fleet, options, outdir, spares))
-                journal.write("info", clock(), what="upload",
-                              results=[{"drone": r.drone, "ok": r.ok, "detail": r.detail} for r in uploaded])
-            context = ReplanContext(plan, mission_map, outdir,
-                                    lambda folder, drones: _upload(folder, fleet, drones, show, check=False),
-                                    options.replan_time_limit_s)
-            return _drive(coord, fleet, journal, frame, options, operator=operator, show=show, view=view,
-                          clock=clock, resumed=records is not None, context=context)
+                journal.write(
+                    "info",
+                    clock(),
+                    what="upload",
+                    results=[{"drone": r.drone, "ok": r.ok, "detail": r.detail} for r in uploaded],
+                )
+            context = ReplanContext(
+                plan,
+                mission_map,
+                outdir,
+                lambda folder, drones: _upload(folder, fleet, drones, show, check=False),
+                options.replan_time_limit_s,
+            )
+            return _drive(
+                coord,
+                fleet,
+                journal,
+                frame,
+                options,
+                operator=operator,
+                show=show,
+                view=view,
+                clock=clock,
+                resumed=records is not None,
+                context=context,
+            )
     finally:
         fleet.close()
 
@@ -465,8 +263,16 @@ def _observed(fleet: Fleet) -> list[Event]:
     return events
 
 
-def _preflight(fleet: Fleet, plan: Plan, mission_map: MissionMap, frame: LocalFrame, options: RunOptions,
-               show: Callable[[str], None], *, spares: Sequence[str] = ()) -> None:
+def _preflight(
+    fleet: Fleet,
+    plan: Plan,
+    mission_map: MissionMap,
+    frame: LocalFrame,
+    options: RunOptions,
+    show: Callable[[str], None],
+    *,
+    spares: Sequence[str] = (),
+) -> None:
     """Keeps checking every vehicle, spares too (asking for HOME_POSITION while it is unknown)
     until all pass; `PreflightRefused` with the report when `preflight_timeout_s` runs out. A
     spare's distance is checked against the floor's centre (it has no start yet)."""
@@ -483,13 +289,17 @@ def _preflight(fleet: Fleet, plan: Plan, mission_map: MissionMap, frame: LocalFr
             if state is not None and state.lat_deg is not None:
                 x, y = frame.to_local(state.lon_deg, state.lat_deg)
                 xy = (float(x), float(y))
-            problems[drone] = preflight_problems(state, firmware=mission_map.firmware, start_xy=start_xy,
-                                                 position_xy=xy, limits=options.limits)
+            problems[drone] = preflight_problems(
+                state, firmware=mission_map.firmware, start_xy=start_xy, position_xy=xy, limits=options.limits
+            )
             if state is not None and state.home_lat_deg is None and time.monotonic() >= asked.get(drone, 0.0):
                 asked[drone] = time.monotonic() + 1.0
                 gcs = fleet.session(drone)
-                gcs.link.add(CommandSender((fleet.sysids[drone], 1), MavCmd.REQUEST_MESSAGE, (242,),
-                                           own_sysid=gcs.sysid, retries=0))
+                gcs.link.add(
+                    CommandSender(
+                        (fleet.sysids[drone], 1), MavCmd.REQUEST_MESSAGE, (242,), own_sysid=gcs.sysid, retries=0
+                    )
+                )
         if not any(problems.values()):
             show(f"pre-flight checks passed for all {len(problems)} vehicles")
             return
@@ -501,8 +311,9 @@ def _preflight(fleet: Fleet, plan: Plan, mission_map: MissionMap, frame: LocalFr
                 gcs.link.remove(m)
 
 
-def _upload(outdir: Path, fleet: Fleet, drones: Sequence[str], show: Callable[[str], None], *,
-            check: bool = True) -> list[VehicleResult]:
+def _upload(
+    outdir: Path, fleet: Fleet, drones: Sequence[str], show: Callable[[str], None], *, check: bool = True
+) -> list[VehicleResult]:
     """Uploads OUTDIR's missions to `drones`. `check`: before the run, a failure or a vehicle
     silent afterwards is `RunFailed`; during it (a re-plan) the results are returned and the
     link events of the gap are left to the caller (`_silent_after_upload`)."""
@@ -511,7 +322,7 @@ def _upload(outdir: Path, fleet: Fleet, drones: Sequence[str], show: Callable[[s
     def report(r: VehicleResult) -> None:
         show(f"{r.drone}: upload {'OK' if r.ok else 'FAILED'}: {r.detail}")
 
-    results = upload_missions(outdir, targets, session=lambda conn: _Borrowed(fleet.sessions[conn]), report=report)
+    results = upload_missions(outdir, targets, session=lambda conn: Borrowed(fleet.sessions[conn]), report=report)
     if not check:
         return results
     failed = [r.drone for r in results if not r.ok]
@@ -541,18 +352,55 @@ def _silent_after_upload(fleet: Fleet, coord: RunCoordinator) -> list[Event]:
     return [LinkLost(d) for d, x in coord.drones.items() if not x.lost and not fleet.alive(d)]
 
 
-def _drive(coord: RunCoordinator, fleet: Fleet, journal: Journal, frame: LocalFrame, options: RunOptions, *,
-           operator, show, view, clock, resumed: bool, context: ReplanContext) -> Outcome:
+def _drive(
+    coord: RunCoordinator,
+    fleet: Fleet,
+    journal: Journal,
+    frame: LocalFrame,
+    options: RunOptions,
+    *,
+    operator,
+    show,
+    view,
+    clock,
+    resumed: bool,
+    context: ReplanContext,
+) -> Outcome:
     with ThreadPoolExecutor(max_workers=1, thread_name_prefix="replan") as pool:
         try:
-            return _drive_loop(coord, fleet, journal, frame, options, operator=operator, show=show, view=view,
-                               clock=clock, resumed=resumed, context=context, pool=pool)
+            return _drive_loop(
+                coord,
+                fleet,
+                journal,
+                frame,
+                options,
+                operator=operator,
+                show=show,
+                view=view,
+                clock=clock,
+                resumed=resumed,
+                context=context,
+                pool=pool,
+            )
         finally:
             pool.shutdown(wait=False, cancel_futures=True)
 
 
-def _drive_loop(coord: RunCoordinator, fleet: Fleet, journal: Journal, frame: LocalFrame, options: RunOptions, *,
-                operator, show, view, clock, resumed: bool, context: ReplanContext, pool) -> Outcome:
+def _drive_loop(
+    coord: RunCoordinator,
+    fleet: Fleet,
+    journal: Journal,
+    frame: LocalFrame,
+    options: RunOptions,
+    *,
+    operator,
+    show,
+    view,
+    clock,
+    resumed: bool,
+    context: ReplanContext,
+    pool,
+) -> Outcome:
     executor = Executor(fleet, frame)
     job: ReplanJob | None = None
     started = time.monotonic()
@@ -598,8 +446,11 @@ def _drive_loop(coord: RunCoordinator, fleet: Fleet, journal: Journal, frame: Lo
         for ev in _observed(fleet) + executor.done() + list(operator()):
             handle(ev)
         now = clock()
-        if options.timeout_s is not None and time.monotonic() - started > options.timeout_s \
-                and coord.phase not in (RunPhase.ABORTED,):
+        if (
+            options.timeout_s is not None
+            and time.monotonic() - started > options.timeout_s
+            and coord.phase not in (RunPhase.ABORTED,)
+        ):
             show(f"the run took longer than {options.timeout_s:g} s: aborting")
             handle(Operator(OperatorAction.ABORT))
         if coord.phase in (RunPhase.ABORTED, RunPhase.FINISHING):
@@ -637,5 +488,11 @@ def _drive_loop(coord: RunCoordinator, fleet: Fleet, journal: Journal, frame: Lo
     if coord.search_started_s is not None:
         report, _ = halt_report(records, cell_m=options.cell_m)
         verification = report
-    return Outcome(coord.phase, None if coord.search_cleared_s is None else coord.search_cleared_s - coord.search_started_s,
-                   coord.halt, verification, journal.path, resumed)
+    return Outcome(
+        coord.phase,
+        None if coord.search_cleared_s is None else coord.search_cleared_s - coord.search_started_s,
+        coord.halt,
+        verification,
+        journal.path,
+        resumed,
+    )

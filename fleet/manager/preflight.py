@@ -21,9 +21,14 @@ class PreflightLimits:
     max_distance_to_start_m: float = 100.0  # vehicle to its waypoint 0 (wrong vehicle or origin)
 
 
-def preflight_problems(state: VehicleState | None, *, firmware: Firmware,
-                       start_xy: tuple[float, float], position_xy: tuple[float, float] | None,
-                       limits: PreflightLimits = PreflightLimits()) -> list[str]:
+def preflight_problems(
+    state: VehicleState | None,
+    *,
+    firmware: Firmware,
+    start_xy: tuple[float, float],
+    position_xy: tuple[float, float] | None,
+    limits: PreflightLimits = PreflightLimits(),
+) -> list[str]:
     """Why this vehicle may not start (empty: it may). `position_xy` is its position in the
     plan's local metres, None when unknown."""
     if state is None or not state.link_ok:
@@ -46,8 +51,10 @@ def preflight_problems(state: VehicleState | None, *, firmware: Firmware,
     else:
         far = math.dist(position_xy, start_xy)
         if far > limits.max_distance_to_start_m:
-            problems.append(f"{far:.0f} m from its start waypoint (limit {limits.max_distance_to_start_m:g} m): "
-                            "wrong vehicle or wrong origin?")
+            problems.append(
+                f"{far:.0f} m from its start waypoint (limit {limits.max_distance_to_start_m:g} m): "
+                "wrong vehicle or wrong origin?"
+            )
     if state.mode.startswith(("UNKNOWN", "CUSTOM")):
         problems.append(f"mode {state.mode} not understood")
     return problems

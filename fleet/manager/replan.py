@@ -25,7 +25,7 @@ from shapely.geometry import Point as ShapelyPoint
 from shapely.ops import nearest_points
 
 from planner.errors import NoPlanError, PlannerError
-from planner.floorplan import Floor
+from planner.floors.floorplan import Floor
 from planner.plan_file import DronePlan, Plan, WaitFor, Waypoint
 from planner.planning import PlanOptions, make_team_plan
 
@@ -47,14 +47,27 @@ class TeamReplan:
         return len(self.plan.drones)
 
 
-def plan_floor(floor: Floor, *, max_drones: int, altitude_m: float, speed_m_s: float, clearance_m: float = 0.3,
-               time_limit_s: float = 30.0, clock: Callable[[], float] = time.perf_counter) -> TeamReplan | str:
+def plan_floor(
+    floor: Floor,
+    *,
+    max_drones: int,
+    altitude_m: float,
+    speed_m_s: float,
+    clearance_m: float = 0.3,
+    time_limit_s: float = 30.0,
+    clock: Callable[[], float] = time.perf_counter,
+) -> TeamReplan | str:
     """The fewest drones the team planner reaches for `floor`, at most `max_drones`; the reason
     (a string) when there is no such plan."""
     if max_drones < 1:
         return "no drone is left to fly"
-    options = PlanOptions(drones=max_drones, clearance_m=clearance_m, speed_m_s=speed_m_s,
-                          altitude_m=altitude_m, time_limit_s=time_limit_s)
+    options = PlanOptions(
+        drones=max_drones,
+        clearance_m=clearance_m,
+        speed_m_s=speed_m_s,
+        altitude_m=altitude_m,
+        time_limit_s=time_limit_s,
+    )
     try:
         outcome = make_team_plan(floor, options, clock=clock)
     except NoPlanError as exc:
@@ -85,8 +98,12 @@ def transit_route(flyable, start: Point, goal: Point) -> tuple[Point, ...]:
     hair, edges where the straight segment stays flyable."""
     a, b = _inside(flyable, start), _inside(flyable, goal)
     inner = flyable.buffer(-INSIDE_MARGIN_M).simplify(INSIDE_MARGIN_M)
-    corners = [c for part in shapely.get_parts(inner) for ring in (part.exterior, *part.interiors)
-               for c in list(ring.coords)[:-1]]
+    corners = [
+        c
+        for part in shapely.get_parts(inner)
+        for ring in (part.exterior, *part.interiors)
+        for c in list(ring.coords)[:-1]
+    ]
     pts = [a, b, *((float(x), float(y)) for x, y in corners)]
     pairs = list(itertools.combinations(range(len(pts)), 2))
     shapely.prepare(flyable)
@@ -97,10 +114,13 @@ def transit_route(flyable, start: Point, goal: Point) -> tuple[Point, ...]:
     try:
         path = nx.shortest_path(g, 0, 1, weight="weight")
     except nx.NetworkXNoPath:
-        raise NoPlanError(f"no flyable route from ({start[0]:.1f}, {start[1]:.1f}) "
-                          f"to ({goal[0]:.1f}, {goal[1]:.1f})") from None
+        raise NoPlanError(
+            f"no flyable route from ({start[0]:.1f}, {start[1]:.1f}) to ({goal[0]:.1f}, {goal[1]:.1f})"
+        ) from None
     route = [pts[i] for i in path]
-    return tuple(p for i, p in enumerate(route) if not (i == 0 and p == start) and not (i == len(route) - 1 and p == goal))
+    return tuple(
+        p for i, p in enumerate(route) if not (i == 0 and p == start) and not (i == len(route) - 1 and p == goal)
+    )
 
 
 def route_length_m(start: Point, route: Sequence[Point], goal: Point) -> float:
@@ -108,7 +128,9 @@ def route_length_m(start: Point, route: Sequence[Point], goal: Point) -> float:
     return sum(math.dist(a, b) for a, b in itertools.pairwise(pts))
 
 
-def transit_costs(replan: TeamReplan, positions: Mapping[str, Point]) -> dict[tuple[str, str], tuple[tuple[Point, ...], float]]:
+def transit_costs(
+    replan: TeamReplan, positions: Mapping[str, Point]
+) -> dict[tuple[str, str], tuple[tuple[Point, ...], float]]:
     """(vehicle, slot) -> (transit route, its length in metres) for every vehicle and slot."""
     out = {}
     for vehicle, pos in positions.items():
@@ -119,8 +141,9 @@ def transit_costs(replan: TeamReplan, positions: Mapping[str, Point]) -> dict[tu
     return out
 
 
-def assign(replan: TeamReplan, vehicles: Sequence[str],
-           costs: Mapping[tuple[str, str], tuple[tuple[Point, ...], float]]) -> tuple[Plan, dict[str, tuple[Point, ...]]]:
+def assign(
+    replan: TeamReplan, vehicles: Sequence[str], costs: Mapping[tuple[str, str], tuple[tuple[Point, ...], float]]
+) -> tuple[Plan, dict[str, tuple[Point, ...]]]:
     """The plan flown by `vehicles` (at least as many as slots): each slot given to a vehicle
     so that the longest transit, then the total, is least; drones renamed to their vehicles
     (wait_for too). Returns the plan and each vehicle's transit route."""
@@ -143,8 +166,13 @@ def assign(replan: TeamReplan, vehicles: Sequence[str],
             best.append(v)
     name = dict(zip(slots, best))
     drones = tuple(
-        DronePlan(name[d.id], tuple(Waypoint(w.x, w.y, tuple(WaitFor(name[f.drone], f.waypoint) for f in w.wait_for))
-                                    for w in d.waypoints))
-        for d in replan.plan.drones)
+        DronePlan(
+            name[d.id],
+            tuple(
+                Waypoint(w.x, w.y, tuple(WaitFor(name[f.drone], f.waypoint) for f in w.wait_for)) for w in d.waypoints
+            ),
+        )
+        for d in replan.plan.drones
+    )
     plan = replace(replan.plan, drones=drones)
     return plan, {name[s]: costs[(name[s], s)][0] for s in slots}

@@ -15,9 +15,9 @@ from concurrent.futures import Executor, Future
 from dataclasses import dataclass, replace
 from pathlib import Path
 
-from fleet.manager.coordinator import ReplanNeed
 from fleet.manager.events import ReplanFailed, Replanned
 from fleet.manager.replan import TeamReplan, assign, plan_floor, transit_costs
+from fleet.manager.run_state import ReplanNeed
 from fleet.manager.takeover import Takeover
 from missions.export import write_missions
 from missions.mission_map import MissionMap
@@ -42,9 +42,15 @@ class ReplanContext:
 def _plan_and_cost(context: ReplanContext, positions: Mapping[str, tuple[float, float]]):
     """In the worker thread: the fresh plan (or why there is none) and the transit costs."""
     mm = context.mission_map
-    planned = plan_floor(context.plan.environment, max_drones=len(positions), altitude_m=mm.altitude_m,
-                         speed_m_s=mm.speed_m_s, clearance_m=context.plan.clearance_m,
-                         time_limit_s=context.time_limit_s, clock=time.perf_counter)
+    planned = plan_floor(
+        context.plan.environment,
+        max_drones=len(positions),
+        altitude_m=mm.altitude_m,
+        speed_m_s=mm.speed_m_s,
+        clearance_m=context.plan.clearance_m,
+        time_limit_s=context.time_limit_s,
+        clock=time.perf_counter,
+    )
     if isinstance(planned, str):
         return planned, {}
     if not verify_plan(planned.plan).cleared:  # as for the first plan: never fly an unchecked plan
@@ -65,23 +71,45 @@ class ReplanJob:
         self.planned: TeamReplan | str | None = None
         self.costs: dict = {}
 
-    def step(self, now: float, write: Callable[..., None], show: Callable[[str], None]) -> Replanned | ReplanFailed | None:
+    def step(
+        self, now: float, write: Callable[..., None], show: Callable[[str], None]
+    ) -> Replanned | ReplanFailed | None:
         if self.takeover is None:
             if not self.future.done():
                 return None
             self.planned, self.costs = self.future.result()
             planned = self.planned
             needed = planned.drones_needed if isinstance(planned, TeamReplan) else None
-            write("info", now, what="replan planning", serial=self.need.serial, index=self.need.index,
-                  drones_needed=needed, detail=planned if isinstance(planned, str) else
-                  f"{planned.plan.stats.get('method')}, {planned.planning_time_s:.2f} s")
-            show(f"replan {self.need.index}: " + (f"the floor needs {needed} drone(s) ({len(self.need.team)} "
-                 f"flying, {len(self.need.spares)} spare)" if needed else f"no plan: {planned}"))
-            costs = {v: min((c for (w, _), (_, c) in self.costs.items() if w == v), default=0.0)
-                     for v in self.positions}
-            self.takeover = Takeover(team=sorted(self.need.team), spares=sorted(self.need.spares), needed=needed,
-                                     costs=costs, trouble=self.need.troubles[-1],
-                                     contaminated=planned.areas if isinstance(planned, TeamReplan) else frozenset())
+            write(
+                "info",
+                now,
+                what="replan planning",
+                serial=self.need.serial,
+                index=self.need.index,
+                drones_needed=needed,
+                detail=planned
+                if isinstance(planned, str)
+                else f"{planned.plan.stats.get('method')}, {planned.planning_time_s:.2f} s",
+            )
+            show(
+                f"replan {self.need.index}: "
+                + (
+                    f"the floor needs {needed} drone(s) ({len(self.need.team)} flying, {len(self.need.spares)} spare)"
+                    if needed
+                    else f"no plan: {planned}"
+                )
+            )
+            costs = {
+                v: min((c for (w, _), (_, c) in self.costs.items() if w == v), default=0.0) for v in self.positions
+            }
+            self.takeover = Takeover(
+                team=sorted(self.need.team),
+                spares=sorted(self.need.spares),
+                needed=needed,
+                costs=costs,
+                trouble=self.need.troubles[-1],
+                contaminated=planned.areas if isinstance(planned, TeamReplan) else frozenset(),
+            )
         for env in self.takeover.poll(now):
             write("deliberation", now, message=env.to_json())
         result = self.takeover.result
@@ -99,18 +127,36 @@ class ReplanJob:
         folder = ctx.outdir / f"replan-{index}"
         folder.mkdir(parents=True, exist_ok=True)
         write_plan(plan, folder / "plan.json")
-        write_missions(plan, folder, origin=ctx.mission_map.origin, firmware=ctx.mission_map.firmware,
-                       end=ctx.mission_map.end)
+        write_missions(
+            plan, folder, origin=ctx.mission_map.origin, firmware=ctx.mission_map.firmware, end=ctx.mission_map.end
+        )
         mission_map, _ = load_missions(folder)
         flying = [d.id for d in plan.drones]
         plan_file = f"{folder.name}/plan.json"
-        write("info", now, what="replan", serial=self.need.serial, index=index, plan=plan_file, helper=helper,
-              joined=list(joined), team=flying, routes={d: [list(p) for p in r] for d, r in routes.items()})
-        show(f"replan {index}: {helper} takes over from {self.need.troubles[-1].drone}; "
-             f"flying {', '.join(flying)}" + (f" (spare {', '.join(joined)} joins)" if joined else ""))
+        write(
+            "info",
+            now,
+            what="replan",
+            serial=self.need.serial,
+            index=index,
+            plan=plan_file,
+            helper=helper,
+            joined=list(joined),
+            team=flying,
+            routes={d: [list(p) for p in r] for d, r in routes.items()},
+        )
+        show(
+            f"replan {index}: {helper} takes over from {self.need.troubles[-1].drone}; "
+            f"flying {', '.join(flying)}" + (f" (spare {', '.join(joined)} joins)" if joined else "")
+        )
         results = ctx.upload(folder, flying)
-        write("info", now, what="upload", plan=plan_file,
-              results=[{"drone": r.drone, "ok": r.ok, "detail": r.detail} for r in results])
+        write(
+            "info",
+            now,
+            what="upload",
+            plan=plan_file,
+            results=[{"drone": r.drone, "ok": r.ok, "detail": r.detail} for r in results],
+        )
         failed = [r.drone for r in results if not r.ok]
         if failed:
             return ReplanFailed(self.need.serial, f"upload of plan {index} failed for {', '.join(failed)}")

@@ -1,6 +1,6 @@
 """Who takes over after a trouble: the deliberation protocol run live by the team (sans-IO).
 
-One `fleet.deliberation.Agent` per live vehicle of the team, all holding their positions
+One `planner.deliberation.Agent` per live vehicle of the team, all holding their positions
 (guards), driven by the coordinator's clock. The first of the team asks for Type I help
 (clear the part of the drone in trouble; everything counts as contaminated again); a drone
 offers when the team as it stands is enough for the fresh plan (`needed` drones), at the cost
@@ -19,7 +19,8 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
-from fleet.deliberation import (
+from fleet.manager.events import Trouble
+from planner.deliberation import (
     Agent,
     AssistanceRequest,
     Cost,
@@ -31,8 +32,7 @@ from fleet.deliberation import (
     Role,
     TeamState,
 )
-from fleet.deliberation.messages import BROADCAST
-from fleet.manager.events import Trouble
+from planner.deliberation.messages import BROADCAST
 
 MAX_DELIVERIES = 10_000
 
@@ -67,8 +67,16 @@ class _Capability:
 
 
 class Takeover:
-    def __init__(self, *, team: Sequence[str], spares: Sequence[str], needed: int | None,
-                 costs: Mapping[str, float], trouble: Trouble, contaminated: frozenset[str]):
+    def __init__(
+        self,
+        *,
+        team: Sequence[str],
+        spares: Sequence[str],
+        needed: int | None,
+        costs: Mapping[str, float],
+        trouble: Trouble,
+        contaminated: frozenset[str],
+    ):
         self.needed = needed
         self.costs = dict(costs)
         self.trouble = trouble
@@ -83,8 +91,9 @@ class Takeover:
     def _round(self, now: float) -> None:
         """(Re)start the deliberation over the current members."""
         team = tuple(self.members)
-        self._agents = {d: Agent(d, team, _Capability(self, d), role=Role.IDLE if d in self.joined else Role.GUARD)
-                        for d in team}
+        self._agents = {
+            d: Agent(d, team, _Capability(self, d), role=Role.IDLE if d in self.joined else Role.GUARD) for d in team
+        }
         requester = self._agents[team[0]]
         requester.role = Role.EXPLORER
         requester.request_help(HelpType.CLEAR_PART, (), self.state, now)
@@ -138,8 +147,11 @@ class Takeover:
         elif isinstance(decision, DroneNeeded) and len(self.members) == 1 and self.needed == 1:
             self.result = TakeoverResult(tuple(self.members), tuple(self.joined), self.members[0])  # alone, enough
         elif isinstance(decision, DroneNeeded) and not self._join_spare(now):
-            why = (f"the floor needs {self.needed} drones, {len(self.members)} can fly"
-                   if self.needed is not None else "no plan for the drones left and the spares")
+            why = (
+                f"the floor needs {self.needed} drones, {len(self.members)} can fly"
+                if self.needed is not None
+                else "no plan for the drones left and the spares"
+            )
             self.result = TakeoverResult((), tuple(self.joined), None, f"{why}: {decision.reason}")
         return self.result is not None
 

@@ -35,15 +35,14 @@ from mavlink_io.mock.flight import Body, Geo
 
 # Default stream rates (Hz) by message id.
 DEFAULT_RATES_HZ = {
-    33: 4.0,   # GLOBAL_POSITION_INT
-    32: 4.0,   # LOCAL_POSITION_NED
-    1: 1.0,    # SYS_STATUS
-    42: 1.0,   # MISSION_CURRENT
+    33: 4.0,  # GLOBAL_POSITION_INT
+    32: 4.0,  # LOCAL_POSITION_NED
+    1: 1.0,  # SYS_STATUS
+    42: 1.0,  # MISSION_CURRENT
 }
 # REQUEST_DATA_STREAM stream ids -> message ids (0 = all).
 _DATA_STREAMS = {2: (1, 42), 6: (33, 32)}
-_ARMABLE = (CopterMode.GUIDED, CopterMode.LOITER, CopterMode.STABILIZE, CopterMode.ALT_HOLD,
-            CopterMode.POSHOLD)
+_ARMABLE = (CopterMode.GUIDED, CopterMode.LOITER, CopterMode.STABILIZE, CopterMode.ALT_HOLD, CopterMode.POSHOLD)
 _FORCE_DISARM = 21196
 
 
@@ -75,20 +74,26 @@ class CopterConfig:
     refuse_upload_after_boot_s: float = 1.0
     write_through_uploads: bool = True  # ArduPilot uploads are not atomic
     position_ready_after_s: float = 3.0
-    auto_disarm_s: float = 10.0   # 0 disables
-    allow_arming_in_auto: bool = True   # as with AUTO_OPTIONS bits 0 and 1 set
-    set_current_command: bool = True    # False: DO_SET_MISSION_CURRENT answers UNSUPPORTED
+    auto_disarm_s: float = 10.0  # 0 disables
+    allow_arming_in_auto: bool = True  # as with AUTO_OPTIONS bits 0 and 1 set
+    set_current_command: bool = True  # False: DO_SET_MISSION_CURRENT answers UNSUPPORTED
 
     @classmethod
-    def fast(cls, sysid: int = 1, **changes) -> "CopterConfig":
-        base = dict(legacy_mission_requests=False, item0_is_home=False, drop_waypoint_param2=False,
-                    refuse_upload_after_boot_s=0.0, write_through_uploads=False,
-                    position_ready_after_s=0.0, auto_disarm_s=0.0)
+    def fast(cls, sysid: int = 1, **changes) -> CopterConfig:
+        base = dict(
+            legacy_mission_requests=False,
+            item0_is_home=False,
+            drop_waypoint_param2=False,
+            refuse_upload_after_boot_s=0.0,
+            write_through_uploads=False,
+            position_ready_after_s=0.0,
+            auto_disarm_s=0.0,
+        )
         base.update(changes)
         return cls(sysid=sysid, **base)
 
     @classmethod
-    def px4(cls, sysid: int = 1, **changes) -> "CopterConfig":
+    def px4(cls, sysid: int = 1, **changes) -> CopterConfig:
         """PX4's observable behaviour: item 0 is a real item, _INT requests, atomic uploads."""
         return cls.fast(sysid, **{"firmware": "px4", "position_ready_after_s": 3.0, **changes})
 
@@ -110,12 +115,22 @@ class MockCopter:
         self.flavour = FLAVOURS[config.firmware]
         self.geo = Geo(config.home_lat_deg, config.home_lon_deg)
         self.heartbeat = HeartbeatEmitter(self._heartbeat_msg)
-        quirks = ServerQuirks(config.legacy_mission_requests, config.item0_is_home,
-                              config.drop_waypoint_param2, config.refuse_upload_after_boot_s,
-                              config.write_through_uploads)
-        self.missions = MissionServer(config.sysid, config.compid, quirks=quirks, boot_s=now,
-                                      home=self._home_item, set_current=self._set_current,
-                                      on_change=self._mission_changed)
+        quirks = ServerQuirks(
+            config.legacy_mission_requests,
+            config.item0_is_home,
+            config.drop_waypoint_param2,
+            config.refuse_upload_after_boot_s,
+            config.write_through_uploads,
+        )
+        self.missions = MissionServer(
+            config.sysid,
+            config.compid,
+            quirks=quirks,
+            boot_s=now,
+            home=self._home_item,
+            set_current=self._set_current,
+            on_change=self._mission_changed,
+        )
         self.commands = CommandServer(config.sysid, config.compid, self._command)
         self._boot(now)
 
@@ -288,8 +303,9 @@ class MockCopter:
 
     def _send_home(self) -> None:
         lat, lon, alt = self._home_item()
-        self._out.append(mavlink.MAVLink_home_position_message(
-            lat, lon, int(alt * 1000), 0, 0, 0, [1, 0, 0, 0], 0, 0, 0))
+        self._out.append(
+            mavlink.MAVLink_home_position_message(lat, lon, int(alt * 1000), 0, 0, 0, [1, 0, 0, 0], 0, 0, 0)
+        )
 
     def _cmd_reboot(self, cmd: Command, now: float) -> int:
         if self.armed:
@@ -300,8 +316,14 @@ class MockCopter:
     # --- modes and mission ------------------------------------------------------------------
 
     def _change_mode(self, mode: CopterMode, now: float) -> int:
-        if mode not in (CopterMode.GUIDED, CopterMode.AUTO, CopterMode.LOITER, CopterMode.RTL,
-                        CopterMode.LAND, CopterMode.STABILIZE):
+        if mode not in (
+            CopterMode.GUIDED,
+            CopterMode.AUTO,
+            CopterMode.LOITER,
+            CopterMode.RTL,
+            CopterMode.LAND,
+            CopterMode.STABILIZE,
+        ):
             return MavResult.UNSUPPORTED
         if mode == CopterMode.AUTO and len(self.mission) <= (1 if self.config.item0_is_home else 0):
             self._text("Mission empty", MavSeverity.WARNING)
@@ -509,8 +531,9 @@ class MockCopter:
             status = MavState.ACTIVE
         else:
             status = MavState.STANDBY if self.position_ready else MavState.BOOT
-        return mavlink.MAVLink_heartbeat_message(MavType.QUADROTOR, self.flavour.autopilot, int(base),
-                                                 self.flavour.custom_mode(self.mode), int(status), 3)
+        return mavlink.MAVLink_heartbeat_message(
+            MavType.QUADROTOR, self.flavour.autopilot, int(base), self.flavour.custom_mode(self.mode), int(status), 3
+        )
 
     def _stream_msg(self, msg_id: int) -> Message:
         c = self.config
@@ -519,18 +542,26 @@ class MockCopter:
         if msg_id == 33:
             lat, lon = self.geo.to_latlon(b.north_m, b.east_m)
             return mavlink.MAVLink_global_position_int_message(
-                t_ms, round(lat * 1e7), round(lon * 1e7), int((c.home_alt_msl_m + b.up_m) * 1000),
-                int(b.up_m * 1000), int(b.vn_m_s * 100), int(b.ve_m_s * 100), int(-b.vu_m_s * 100),
-                int(b.heading_deg() * 100))
+                t_ms,
+                round(lat * 1e7),
+                round(lon * 1e7),
+                int((c.home_alt_msl_m + b.up_m) * 1000),
+                int(b.up_m * 1000),
+                int(b.vn_m_s * 100),
+                int(b.ve_m_s * 100),
+                int(-b.vu_m_s * 100),
+                int(b.heading_deg() * 100),
+            )
         if msg_id == 32:
             return mavlink.MAVLink_local_position_ned_message(
-                t_ms, b.north_m, b.east_m, -b.up_m, b.vn_m_s, b.ve_m_s, -b.vu_m_s)
+                t_ms, b.north_m, b.east_m, -b.up_m, b.vn_m_s, b.ve_m_s, -b.vu_m_s
+            )
         if msg_id == 1:
             volts = 10.5 + 2.1 * self.battery_pct / 100
             current = 1500 if self.armed else 50
             return mavlink.MAVLink_sys_status_message(
-                0x20000F, 0x20000F, 0x20000F, 200, int(volts * 1000), current, int(self.battery_pct),
-                0, 0, 0, 0, 0, 0)
+                0x20000F, 0x20000F, 0x20000F, 200, int(volts * 1000), current, int(self.battery_pct), 0, 0, 0, 0, 0, 0
+            )
         if msg_id == 42:
             total = len(self.mission)
             return mavlink.MAVLink_mission_current_message(self.current_seq, total)

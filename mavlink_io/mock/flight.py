@@ -18,13 +18,11 @@ class Geo:
 
     def to_ne(self, lat_deg: float, lon_deg: float) -> tuple[float, float]:
         k = math.pi / 180 * EARTH_RADIUS_M
-        return ((lat_deg - self.lat0_deg) * k,
-                (lon_deg - self.lon0_deg) * k * math.cos(math.radians(self.lat0_deg)))
+        return ((lat_deg - self.lat0_deg) * k, (lon_deg - self.lon0_deg) * k * math.cos(math.radians(self.lat0_deg)))
 
     def to_latlon(self, north_m: float, east_m: float) -> tuple[float, float]:
         k = math.pi / 180 * EARTH_RADIUS_M
-        return (self.lat0_deg + north_m / k,
-                self.lon0_deg + east_m / (k * math.cos(math.radians(self.lat0_deg))))
+        return (self.lat0_deg + north_m / k, self.lon0_deg + east_m / (k * math.cos(math.radians(self.lat0_deg))))
 
 
 @dataclass
@@ -36,8 +34,9 @@ class Body:
     ve_m_s: float = 0.0
     vu_m_s: float = 0.0
 
-    def move_toward(self, target: tuple[float, float, float], speed_m_s: float, climb_m_s: float,
-                    descent_m_s: float, dt_s: float) -> None:
+    def move_toward(
+        self, target: tuple[float, float, float], speed_m_s: float, climb_m_s: float, descent_m_s: float, dt_s: float
+    ) -> None:
         """One step toward (north, east, up); lands exactly on the target when within a step."""
         dn, de, du = target[0] - self.north_m, target[1] - self.east_m, target[2] - self.up_m
         dist = math.hypot(dn, de)

@@ -43,8 +43,15 @@ class SimVehicle:
 
 
 class VehicleRunner:
-    def __init__(self, vehicle: SimVehicle, *, speedup: float = 1.0, loss: float = 0.0,
-                 signing: Signing | None = None, seed: int | None = None):
+    def __init__(
+        self,
+        vehicle: SimVehicle,
+        *,
+        speedup: float = 1.0,
+        loss: float = 0.0,
+        signing: Signing | None = None,
+        seed: int | None = None,
+    ):
         self.vehicle = vehicle
         transports = []
         if vehicle.tcp_port is not None:
@@ -55,8 +62,14 @@ class VehicleRunner:
         cfg = vehicle.config
         clock = scaled_clock(speedup)
         codec = Codec(cfg.sysid, cfg.compid, signing=signing, signing_time_unix_s=time.time())
-        self.link = Link(self.transport, codec, clock=clock, speedup=speedup,
-                         faults=LinkFaults(loss_in=loss, loss_out=loss), rng=random.Random(seed))
+        self.link = Link(
+            self.transport,
+            codec,
+            clock=clock,
+            speedup=speedup,
+            faults=LinkFaults(loss_in=loss, loss_out=loss),
+            rng=random.Random(seed),
+        )
         self.copter = MockCopter(cfg, clock())
         self.link.add(self.copter)
         self._stop = threading.Event()
@@ -84,9 +97,8 @@ class VehicleRunner:
         finally:
             self.transport.close()
 
-    def start(self) -> "VehicleRunner":
-        self._thread = threading.Thread(target=self.run, name=f"mock-vehicle-{self.vehicle.config.sysid}",
-                                        daemon=True)
+    def start(self) -> VehicleRunner:
+        self._thread = threading.Thread(target=self.run, name=f"mock-vehicle-{self.vehicle.config.sysid}", daemon=True)
         self._thread.start()
         return self
 
@@ -109,7 +121,7 @@ class Simulation:
                 r.transport.close()
             raise
 
-    def start(self) -> "Simulation":
+    def start(self) -> Simulation:
         for r in self.runners:
             r.start()
         return self
@@ -120,7 +132,7 @@ class Simulation:
         for r in self.runners:
             r.stop()
 
-    def __enter__(self) -> "Simulation":
+    def __enter__(self) -> Simulation:
         return self.start()
 
     def __exit__(self, *exc) -> None:

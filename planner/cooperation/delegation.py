@@ -9,7 +9,6 @@ import heapq
 import itertools
 from dataclasses import dataclass
 
-
 from planner.cooperation.team_search import Positions, TeamGraph
 from planner.surveillance import settle
 
@@ -57,8 +56,16 @@ class Contamination:
         return self.region(new_pos, new_mask).difference(self.region(pos, mask)).area > RECONTAMINATION_M2
 
 
-def explore(tg: TeamGraph, cont: Contamination, pos: Positions, mask: int, explorer: int,
-            *, followers: tuple[int, ...] = (), max_states: int = 5_000) -> tuple[Delegation, list[Delegation]]:
+def explore(
+    tg: TeamGraph,
+    cont: Contamination,
+    pos: Positions,
+    mask: int,
+    explorer: int,
+    *,
+    followers: tuple[int, ...] = (),
+    max_states: int = 5_000,
+) -> tuple[Delegation, list[Delegation]]:
     """Pruned exploration by drone `explorer` from (pos, mask), the others static except the
     `followers` (idle drones at the explorer's node), which fly each of its moves after it,
     one after the other.
@@ -115,4 +122,6 @@ def explore(tg: TeamGraph, cont: Contamination, pos: Positions, mask: int, explo
 
     sink_states = {s for _, s in sinks}
     best = min(reached, key=lambda cs: (cont.area(*cs[1]), cs[0]))
-    return delegation(best[0], best[1], best[1] in sink_states), [delegation(c, s, True) for c, s in sorted(sinks, key=lambda cs: cs[0])]
+    return delegation(best[0], best[1], best[1] in sink_states), [
+        delegation(c, s, True) for c, s in sorted(sinks, key=lambda cs: cs[0])
+    ]

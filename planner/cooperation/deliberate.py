@@ -1,5 +1,5 @@
 """The offline planner's simulated team: the sweep's help decisions are taken by running the
-deliberation protocol (`fleet.deliberation`) among one agent per drone on the in-memory
+deliberation protocol (`planner.deliberation`) among one agent per drone on the in-memory
 network. Every message goes to the log written as `deliberation.jsonl`, with a summary."""
 
 from __future__ import annotations
@@ -8,7 +8,9 @@ import json
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from fleet.deliberation import (
+from planner.cooperation.sweep import RECONTAMINATION_M2, HelpRequest, Offer, Role
+from planner.cooperation.synchronise import drone_ids
+from planner.deliberation import (
     Agent,
     AssistanceRequest,
     Cost,
@@ -20,12 +22,14 @@ from fleet.deliberation import (
     Network,
     TeamState,
 )
-from fleet.deliberation import Role as ProtocolRole
-from planner.cooperation.sweep import RECONTAMINATION_M2, HelpRequest, Offer, Role
-from planner.cooperation.synchronise import drone_ids
+from planner.deliberation import Role as ProtocolRole
 
-ROLE = {Role.IDLE: ProtocolRole.IDLE, Role.GUARD: ProtocolRole.GUARD, Role.EXPLORER: ProtocolRole.EXPLORER,
-        Role.STUCK: ProtocolRole.STUCK}
+ROLE = {
+    Role.IDLE: ProtocolRole.IDLE,
+    Role.GUARD: ProtocolRole.GUARD,
+    Role.EXPLORER: ProtocolRole.EXPLORER,
+    Role.STUCK: ProtocolRole.STUCK,
+}
 
 
 @dataclass
@@ -80,30 +84,41 @@ class ProtocolDeliberation:
         net = Network(agents, now=self.now_s)
         me = self.ids[request.explorer]
         net.agents[me].record = self.record
-        state = TeamState(cleared=frozenset(str(n) for n in request.cleared),
-                          contaminated=frozenset({f"{request.contaminated_m2:.2f} m2"}))
+        state = TeamState(
+            cleared=frozenset(str(n) for n in request.cleared),
+            contaminated=frozenset({f"{request.contaminated_m2:.2f} m2"}),
+        )
         kind = HelpType.CLEAR_PART if request.clear_part else HelpType.WATCH
         net.agents[me].request_help(kind, (request.point,), state, net.now)
         net.run()
         self.log.extend(net.log)
         self.now_s = net.now + 1.0
-        outcome = next((d for _, who, d in net.decisions if who == me and isinstance(d, (HelpFound, DroneNeeded))), None)
+        outcome = next(
+            (d for _, who, d in net.decisions if who == me and isinstance(d, (HelpFound, DroneNeeded))), None
+        )
         gave_up = {who for _, who, d in net.decisions if isinstance(d, GaveUp)}
         x, y = request.point
         if isinstance(outcome, HelpFound):
             helper = self.ids.index(outcome.helper)
             chosen = by_drone[helper]
-            how = (f"gives up its post ({chosen.recontaminated_m2:.1f} m2 recontaminated), flies"
-                   if outcome.helper in gave_up else "flies")
+            how = (
+                f"gives up its post ({chosen.recontaminated_m2:.1f} m2 recontaminated), flies"
+                if outcome.helper in gave_up
+                else "flies"
+            )
             self.summary.append(
                 f"round {request.round}: {me} (explorer) needs help at ({x:.2f}, {y:.2f}), "
                 f"{request.contaminated_m2:.1f} m2 contaminated; {outcome.helper} ({roles[helper].value}) "
-                f"{how} {chosen.distance_m:.1f} m and " + ("clears the part from there" if request.clear_part else "holds it"))
+                f"{how} {chosen.distance_m:.1f} m and "
+                + ("clears the part from there" if request.clear_part else "holds it")
+            )
             self.log.append({"event": "help", "t_s": round(net.now, 6), "explorer": me, "helper": outcome.helper})
             return chosen
         reason = outcome.reason if isinstance(outcome, DroneNeeded) else "no decision"
-        self.summary.append(f"round {request.round}: {me} stuck at ({x:.2f}, {y:.2f}) and no teammate can help "
-                            f"({reason}): one more drone is needed")
+        self.summary.append(
+            f"round {request.round}: {me} stuck at ({x:.2f}, {y:.2f}) and no teammate can help "
+            f"({reason}): one more drone is needed"
+        )
         self.log.append({"event": "drone needed", "t_s": round(net.now, 6), "reason": reason})
         return None
 
@@ -116,6 +131,3 @@ def write_deliberation(log: list[dict], summary: list[str], outdir: Path) -> lis
     text = outdir / "deliberation.txt"
     text.write_text("\n".join(summary) + "\n")
     return [jsonl, text]
-
-
-

@@ -22,7 +22,7 @@ from shapely.geometry import Polygon
 
 from planner.cooperation.synchronise import drone_ids
 from planner.errors import FloorPlanError, NoPlanError, PlanningTimeout
-from planner.floorplan import floor_from_rings
+from planner.floors.floorplan import floor_from_rings
 from planner.plan_file import DronePlan, Waypoint
 from planner.single_drone import plan_single_drone
 from planner.structures import FloorStructures
@@ -75,11 +75,14 @@ class Division:
         by_drone: list[tuple[Point, ...]] = [()] * len(routes)
         for route, k in zip(routes, order):
             by_drone[k] = route
-        return tuple(DronePlan(i, tuple(Waypoint(x, y) for x, y in r)) for i, r in zip(drone_ids(len(routes)), by_drone))
+        return tuple(
+            DronePlan(i, tuple(Waypoint(x, y) for x, y in r)) for i, r in zip(drone_ids(len(routes)), by_drone)
+        )
 
 
-def divide(fs: FloorStructures, *, max_drones: float, clearance_m: float, budget: Budget,
-           min_guards: int = 0) -> Division:
+def divide(
+    fs: FloorStructures, *, max_drones: float, clearance_m: float, budget: Budget, min_guards: int = 0
+) -> Division:
     """Guards and one explorer's route with at most `max_drones` drones (NoPlanError if the
     greedy choice needs more); `min_guards` 1 when one drone is known not to clear the floor."""
     guards: list[int] = []
@@ -103,8 +106,10 @@ def divide(fs: FloorStructures, *, max_drones: float, clearance_m: float, budget
 
 def _parts(fs: FloorStructures, guards: list[int]) -> list[Polygon]:
     unseen = unseen_part(fs.space.free, [fs.views[g] for g in guards])
-    return sorted((g for g in shapely.get_parts(unseen) if g.geom_type == "Polygon" and g.area > MIN_PART_M2),
-                  key=lambda g: -g.area)
+    return sorted(
+        (g for g in shapely.get_parts(unseen) if g.geom_type == "Polygon" and g.area > MIN_PART_M2),
+        key=lambda g: -g.area,
+    )
 
 
 def _next_guard(views: dict, parts: list[Polygon], guards: list[int], target: Polygon | None) -> int:
@@ -120,8 +125,7 @@ def _next_guard(views: dict, parts: list[Polygon], guards: list[int], target: Po
     return min((n for n in views if n not in guards), key=score)
 
 
-def _clear(fs: FloorStructures, part: Polygon, clearance_m: float, budget: Budget,
-           cache: dict) -> Part | None:
+def _clear(fs: FloorStructures, part: Polygon, clearance_m: float, budget: Budget, cache: dict) -> Part | None:
     """How an explorer clears `part`: a stop at a node that sees it whole, else a single-drone
     plan of the part as a floor (None: no route found)."""
     key = part.wkb
@@ -265,5 +269,3 @@ def _dedupe(route: list[Point]) -> tuple[Point, ...]:
 
 def _length(route) -> float:
     return sum(math.dist(a, b) for a, b in zip(route, route[1:]))
-
-

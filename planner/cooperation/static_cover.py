@@ -7,8 +7,8 @@ import heapq
 
 import shapely
 
-from planner.structures import FloorStructures
 from planner.critical_points import MIN_UNSEEN_M2
+from planner.structures import FloorStructures
 
 
 def static_cover(fs: FloorStructures) -> tuple[int, ...]:

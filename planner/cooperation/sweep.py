@@ -2,7 +2,7 @@
 exploration), the idle drones following it; at a delegation point it asks for help, and a
 teammate (idle first, then a guard whose post it can leave) holds it while the explorer goes on. Drones fly one at
 a time; the result is a move sequence for `synchronise`. Who helps is decided by a
-`Deliberation` (the protocol of `fleet.deliberation` in the offline planner)."""
+`Deliberation` (the protocol of `planner.deliberation` in the offline planner)."""
 
 from __future__ import annotations
 
@@ -61,8 +61,16 @@ Deliberation = Callable[[HelpRequest, dict[int, Role], list[Offer]], Offer | Non
 def least_commitment(request: HelpRequest, roles: dict[int, Role], offers: list[Offer]) -> Offer | None:
     """Idle drones before guards; among them no recontamination first, then the shortest flight."""
     order = {Role.IDLE: 0, Role.GUARD: 1}
-    ranked = sorted(offers, key=lambda o: (o.recontaminated_m2 > RECONTAMINATION_M2, order.get(o.role, 2),
-                                           o.recontaminated_m2, o.distance_m, o.drone))
+    ranked = sorted(
+        offers,
+        key=lambda o: (
+            o.recontaminated_m2 > RECONTAMINATION_M2,
+            order.get(o.role, 2),
+            o.recontaminated_m2,
+            o.distance_m,
+            o.drone,
+        ),
+    )
     return ranked[0] if ranked else None
 
 
@@ -88,8 +96,15 @@ class SweepResult:
     delegations: tuple[Delegation, ...]
 
 
-def sweep(tg: TeamGraph, drones: int, start: int, *, deliberate: Deliberation = least_commitment,
-          convoy: bool = True, max_rounds: int | None = None) -> SweepResult:
+def sweep(
+    tg: TeamGraph,
+    drones: int,
+    start: int,
+    *,
+    deliberate: Deliberation = least_commitment,
+    convoy: bool = True,
+    max_rounds: int | None = None,
+) -> SweepResult:
     """Clear the floor with at most `drones`, all starting at G_v node `start`; SweepFailed when
     the team needs one more drone. `convoy`: idle drones follow the explorer (else they wait
     at the start until they are asked)."""
@@ -119,7 +134,9 @@ def sweep(tg: TeamGraph, drones: int, start: int, *, deliberate: Deliberation = 
         if best.clear:
             return SweepResult((start,) * drones, tuple(moves), length, tuple(helps), tuple(delegations))
         node = pos[0]
-        request = HelpRequest(0, node, tg.fs.xy(node), best.contaminated_m2, rnd, _nodes_outside(tg, cont.region(pos, mask)))
+        request = HelpRequest(
+            0, node, tg.fs.xy(node), best.contaminated_m2, rnd, _nodes_outside(tg, cont.region(pos, mask))
+        )
         key = (pos, mask)
         if key in seen_requests:
             raise SweepFailed(f"{drones} drones loop: the team returns to a state it already asked help in")
@@ -129,8 +146,10 @@ def sweep(tg: TeamGraph, drones: int, start: int, *, deliberate: Deliberation = 
         chosen = deliberate(request, dict(roles), offers)
         helps.append(HelpEvent(request, dict(roles), tuple(offers), chosen, cut_at(tg.fs, node)))
         if chosen is None:
-            raise SweepFailed(f"{drones} drones are not enough: no teammate can hold the delegation point "
-                              f"at {request.point[0]:.2f},{request.point[1]:.2f}")
+            raise SweepFailed(
+                f"{drones} drones are not enough: no teammate can hold the delegation point "
+                f"at {request.point[0]:.2f},{request.point[1]:.2f}"
+            )
         for a, b in zip(chosen.route, chosen.route[1:]):
             new_pos = pos[: chosen.drone] + (b,) + pos[chosen.drone + 1 :]
             mask = tg.move(pos, chosen.drone, b, mask)
@@ -141,7 +160,9 @@ def sweep(tg: TeamGraph, drones: int, start: int, *, deliberate: Deliberation = 
     raise SweepFailed(f"{drones} drones did not finish in {max_rounds} rounds")
 
 
-def _offer(tg: TeamGraph, cont: Contamination, pos: Positions, mask: int, k: int, target: int, role: Role) -> Offer | None:
+def _offer(
+    tg: TeamGraph, cont: Contamination, pos: Positions, mask: int, k: int, target: int, role: Role
+) -> Offer | None:
     """Drone k's offer to fly to `target` (shortest G_v route, others holding), with the area its
     leaving would recontaminate; None if it cannot get there."""
     gv = tg.fs.gv

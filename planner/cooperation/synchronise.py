@@ -4,9 +4,9 @@ that respects `wait_for` shows the evader the same sequence of views as the sear
 
 from __future__ import annotations
 
-from planner.structures import FloorStructures
 from planner.cooperation.team_search import Move, Positions
 from planner.plan_file import DronePlan, WaitFor, Waypoint
+from planner.structures import FloorStructures
 
 
 def drone_ids(n: int) -> tuple[str, ...]:

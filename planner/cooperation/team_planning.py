@@ -13,11 +13,6 @@ from dataclasses import dataclass
 
 from planner.cooperation.division import Division, divide
 from planner.cooperation.static_cover import static_cover
-from planner.structures import (
-    FloorStructures,
-    floor_structures,
-    sparse_moves,
-)
 from planner.cooperation.sweep import (
     Deliberation,
     HelpRequest,
@@ -38,9 +33,14 @@ from planner.cooperation.team_search import (
 )
 from planner.critical_points import CriticalPoint
 from planner.errors import NoPlanError, PlanningTimeout
-from planner.floorplan import Floor
+from planner.floors.floorplan import Floor
 from planner.plan_file import DronePlan, Waypoint
 from planner.single_drone import plan_single_drone
+from planner.structures import (
+    FloorStructures,
+    floor_structures,
+    sparse_moves,
+)
 from planner.surveillance import Budget
 
 GREED_M_PER_M2 = 3.0
@@ -49,7 +49,9 @@ SINGLE_SHARE = 0.75  # of the time limit, for the one-drone attempt
 # (team move maps, idle drones follow the explorer): fast maps first, then finer, then the convoy
 SWEEP_VARIANTS = (("factored", False), ("sampled", False), ("factored", True))
 MAX_JOINT_SEARCH_NODES = 16
-SPARSE_MOVES_NODES = 24  # larger G_v: the sweep moves on a thinned G_v (`sparse_moves`)  # the joint search (any drone may move next) only on small G_v
+# the joint search (any drone may move next) only on small G_v; on a larger one the sweep moves on a
+# thinned G_v (`sparse_moves`)
+SPARSE_MOVES_NODES = 24
 
 
 @dataclass(frozen=True)
@@ -131,8 +133,9 @@ def plan_team(
     attempts: list[Attempt] = []
 
     def done(drones, method, length_m, makespan_m, search=None, sweep=None, division=None) -> TeamPlan:
-        return TeamPlan(tuple(drones), method, lower, cover, length_m, makespan_m, tuple(attempts), fs, search, sweep,
-                        division)
+        return TeamPlan(
+            tuple(drones), method, lower, cover, length_m, makespan_m, tuple(attempts), fs, search, sweep, division
+        )
 
     if limit < lower:
         raise NoPlanError(f"{max_drones} drone(s) cannot clear {floor.name}: it has a hole, so at least 2 are needed")
@@ -140,8 +143,7 @@ def plan_team(
         t0 = clock()
         try:
             # One drone is the best outcome: it gets most of the time (a division is quick).
-            single = plan_single_drone(floor, clearance_m=clearance_m, start=start,
-                                       budget=budget.share(SINGLE_SHARE))
+            single = plan_single_drone(floor, clearance_m=clearance_m, start=start, budget=budget.share(SINGLE_SHARE))
             attempts.append(Attempt(1, "single drone", "planned", clock() - t0))
             wps = tuple(Waypoint(x, y) for x, y in single.waypoints)
             return done([DronePlan("d1", wps)], "single drone", single.length_m, single.length_m)
@@ -153,17 +155,31 @@ def plan_team(
         t0 = clock()
         try:
             single_failed = any(a.drones == 1 and a.outcome == "no-plan" for a in attempts)
-            division = divide(fs, max_drones=min(limit, len(cover) - 1), clearance_m=clearance_m, budget=budget.share(),
-                              min_guards=int(single_failed))
+            division = divide(
+                fs,
+                max_drones=min(limit, len(cover) - 1),
+                clearance_m=clearance_m,
+                budget=budget.share(),
+                min_guards=int(single_failed),
+            )
         except (NoPlanError, PlanningTimeout) as exc:
-            attempts.append(Attempt(min(limit, len(cover) - 1), "division by guards", _kind(exc), clock() - t0, str(exc)))
+            attempts.append(
+                Attempt(min(limit, len(cover) - 1), "division by guards", _kind(exc), clock() - t0, str(exc))
+            )
         else:
             fewest = division.drones
             if max_drones is not None and max_drones > division.drones:
                 # Extra drones explore parts at the same time: same guards, more explorers.
                 division = division.with_explorers(fs, 1 + max_drones - division.drones)
-            attempts.append(Attempt(division.drones, "division by guards", "planned", clock() - t0,
-                                    f"{len(division.guards)} guards, {len(division.parts)} parts"))
+            attempts.append(
+                Attempt(
+                    division.drones,
+                    "division by guards",
+                    "planned",
+                    clock() - t0,
+                    f"{len(division.guards)} guards, {len(division.parts)} parts",
+                )
+            )
     starts_node = [0] if start is not None else sorted(fs.gv.nodes)
     sweep_start = 0 if start is not None else widest_view(fs)
     moves_fs = sparse_moves(fs) if fs.gv.number_of_nodes() > SPARSE_MOVES_NODES else fs
@@ -172,22 +188,33 @@ def plan_team(
     while n < len(cover) and n <= limit:
         if n >= fewest:
             assigned = _hold_posts(division, deliberate(division.drones) if deliberate else least_commitment)
-            return done(division.drone_plans(assigned), "division by guards", division.length_m, division.makespan_m,
-                        division=division)
+            return done(
+                division.drone_plans(assigned),
+                "division by guards",
+                division.length_m,
+                division.makespan_m,
+                division=division,
+            )
         for strategy, convoy in SWEEP_VARIANTS:
             tg = graphs[strategy]
             name = f"team sweep ({strategy}{', convoy' if convoy else ''})"
             t0 = clock()
             tg.budget = budget.share()
             try:
-                swept = sweep(tg, n, sweep_start, deliberate=deliberate(n) if deliberate else least_commitment,
-                              convoy=convoy)
+                swept = sweep(
+                    tg, n, sweep_start, deliberate=deliberate(n) if deliberate else least_commitment, convoy=convoy
+                )
             except (SweepFailed, PlanningTimeout) as exc:
                 attempts.append(Attempt(n, name, _kind(exc), clock() - t0, str(exc)))
                 continue
             attempts.append(Attempt(n, name, "planned", clock() - t0, f"{len(swept.help)} help requests"))
-            return done(synchronised_drones(moves_fs, swept.starts, swept.moves), "team sweep", swept.length_m,
-                        swept.length_m, sweep=swept)
+            return done(
+                synchronised_drones(moves_fs, swept.starts, swept.moves),
+                "team sweep",
+                swept.length_m,
+                swept.length_m,
+                sweep=swept,
+            )
         if fs.gv.number_of_nodes() <= MAX_JOINT_SEARCH_NODES:
             t0 = clock()
             joint = TeamGraph(fs, budget=budget.share())
@@ -199,8 +226,13 @@ def plan_team(
                 attempts.append(Attempt(n, "team search", _kind(exc), clock() - t0, str(exc)))
             else:
                 attempts.append(Attempt(n, "team search", "planned", clock() - t0, f"{result.states_expanded} states"))
-                return done(synchronised_drones(fs, result.starts, result.moves), "team search", result.length_m,
-                            result.length_m, result)
+                return done(
+                    synchronised_drones(fs, result.starts, result.moves),
+                    "team search",
+                    result.length_m,
+                    result.length_m,
+                    result,
+                )
         n += 1
     if len(cover) <= limit:
         attempts.append(Attempt(len(cover), "static cover", "planned", 0.0))

@@ -11,7 +11,6 @@ import itertools
 from dataclasses import dataclass, field
 
 from planner.cooperation.factored import FactoredMaps
-from planner.structures import FloorStructures
 from planner.cooperation.team_shadows import (
     GuardedShadows,
     team_move_labels,
@@ -19,6 +18,7 @@ from planner.cooperation.team_shadows import (
 )
 from planner.errors import NoPlanError, PlannerError
 from planner.shadows import Relation, Shadow, apply, transpose
+from planner.structures import FloorStructures
 from planner.surveillance import Budget, SurveillanceGraph, settle
 
 Positions = tuple[int, ...]  # G_v node of each drone
@@ -80,7 +80,6 @@ class TeamGraph:
             self.relations[key] = rel
             self.relations[(after, mover, pos[mover])] = transpose(rel, len(self.shadow(after).components))
         return self.relations[key]
-
 
     def move(self, pos: Positions, mover: int, target: int, mask: int) -> int:
         """Contaminated mask after drone `mover` flies from its node to `target` (label-aware)."""

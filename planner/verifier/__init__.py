@@ -9,7 +9,7 @@ timings (`schedule`), and results are frozen dataclasses (`report`).
 Library API (pure functions over immutable data):
 
     verify_plan(plan, *, floor=None, seeds=(0, 1, 2, 3, 4), cell_m=None) -> VerificationReport
-        `plan` a `planner.plan_file.Plan`; `floor` a `planner.floorplan.Floor` to check
+        `plan` a `planner.plan_file.Plan`; `floor` a `planner.floors.floorplan.Floor` to check
         against instead of `plan.environment`; one seeded timing per seed besides the
         nominal one (only the nominal one when at most one drone moves); `cell_m` None
         picks the cell size from the floor's area (5-25 cm).
@@ -48,7 +48,17 @@ from planner.verifier.report import (
 from planner.verifier.tracks import Track, TrackSet, read_checkable, tracks_to_json
 
 __all__ = [
-    "DEFAULT_SEEDS", "ContaminatedRegion", "TimingResult", "Track", "TrackSet", "TracksFileError",
-    "VerificationReport", "VerifierInputError", "format_report", "read_checkable", "tracks_to_json", "verify_plan",
+    "DEFAULT_SEEDS",
+    "ContaminatedRegion",
+    "TimingResult",
+    "Track",
+    "TrackSet",
+    "TracksFileError",
+    "VerificationReport",
+    "VerifierInputError",
+    "format_report",
+    "read_checkable",
+    "tracks_to_json",
+    "verify_plan",
     "verify_tracks",
 ]

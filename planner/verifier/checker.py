@@ -10,7 +10,7 @@ import shapely
 from shapely.geometry import Polygon
 from shapely.validation import explain_validity
 
-from planner.floorplan import Floor
+from planner.floors.floorplan import Floor
 from planner.plan_file import Plan
 from planner.verifier.contamination import sweep
 from planner.verifier.errors import VerifierInputError
@@ -39,8 +39,9 @@ class _Space:
     walls: Walls
 
 
-def verify_plan(plan: Plan, *, floor: Floor | None = None, seeds: Sequence[int] = DEFAULT_SEEDS,
-                cell_m: float | None = None) -> VerificationReport:
+def verify_plan(
+    plan: Plan, *, floor: Floor | None = None, seeds: Sequence[int] = DEFAULT_SEEDS, cell_m: float | None = None
+) -> VerificationReport:
     """Check `plan` (on `floor` instead of its own environment if given) under the nominal
     timing and one seeded timing per seed; with at most one moving drone every timing shows
     the same sequence of views, so only the nominal one is run."""
@@ -59,23 +60,20 @@ def verify_plan(plan: Plan, *, floor: Floor | None = None, seeds: Sequence[int] 
     if moving_drones(plan) <= 1 and len(chosen) > 1:
         chosen = chosen[:1]
         notes = (ONE_MOVER_NOTE,)
-    results = tuple(
-        _check(space, plan_tracks(plan, t), t.name, t.seed, plan.sensor_range_m) for t in chosen
-    )
+    results = tuple(_check(space, plan_tracks(plan, t), t.name, t.seed, plan.sensor_range_m) for t in chosen)
     return VerificationReport(cleared=all(r.cleared for r in results), timings=results, notes=notes, **base)
 
 
-def verify_tracks(floor: Floor, tracks: Sequence[Track], *, cell_m: float | None = None,
-                  sensor_range_m: float | None = None) -> VerificationReport:
+def verify_tracks(
+    floor: Floor, tracks: Sequence[Track], *, cell_m: float | None = None, sensor_range_m: float | None = None
+) -> VerificationReport:
     """Check timed trajectories (e.g. flown ones) on `floor`: one timing, named "tracks"."""
     tracks = tuple(tracks)
     if not tracks:
         raise VerifierInputError("no tracks to verify")
     space = _space(floor, cell_m)
     base = _setting(space, len(tracks), sensor_range_m)
-    problems = tuple(
-        p for t in tracks for p in _path_problems(t.drone, "track point", t.xy, space.polygon)
-    )
+    problems = tuple(p for t in tracks for p in _path_problems(t.drone, "track point", t.xy, space.polygon))
     if problems:
         return VerificationReport(cleared=False, timings=(), problems=problems, **base)
     result = _check(space, tracks, "tracks", None, sensor_range_m)
@@ -84,12 +82,18 @@ def verify_tracks(floor: Floor, tracks: Sequence[Track], *, cell_m: float | None
 
 def _setting(space: _Space, drones: int, sensor_range_m: float | None) -> dict:
     """The report fields describing what was checked."""
-    return {"cell_m": space.raster.cell_m, "cells": space.raster.n, "free_area_m2": space.polygon.area,
-            "drones": drones, "sensor_range_m": sensor_range_m}
+    return {
+        "cell_m": space.raster.cell_m,
+        "cells": space.raster.n,
+        "free_area_m2": space.polygon.area,
+        "drones": drones,
+        "sensor_range_m": sensor_range_m,
+    }
 
 
-def _check(space: _Space, tracks: tuple[Track, ...], name: str, seed: int | None,
-           sensor_range_m: float | None) -> TimingResult:
+def _check(
+    space: _Space, tracks: tuple[Track, ...], name: str, seed: int | None, sensor_range_m: float | None
+) -> TimingResult:
     outcome = sweep(space.raster, space.walls, tracks, step_m=space.raster.cell_m, sensor_range_m=sensor_range_m)
     return timing_result(name, seed, outcome, space.raster)
 
@@ -109,7 +113,8 @@ def _space(floor: Floor, cell_m: float | None) -> _Space:
 
 def _plan_geometry_problems(plan: Plan, polygon: Polygon) -> tuple[str, ...]:
     return tuple(
-        p for d in plan.drones
+        p
+        for d in plan.drones
         for p in _path_problems(d.id, "waypoint", tuple((w.x, w.y) for w in d.waypoints), polygon)
     )
 

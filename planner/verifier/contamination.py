@@ -46,8 +46,9 @@ def sample_times(tracks: tuple[Track, ...], step_m: float) -> np.ndarray:
     return np.append(times, breaks[-1])
 
 
-def sweep(raster: Raster, walls: Walls, tracks: tuple[Track, ...], *, step_m: float,
-          sensor_range_m: float | None = None) -> SweepOutcome:
+def sweep(
+    raster: Raster, walls: Walls, tracks: tuple[Track, ...], *, step_m: float, sensor_range_m: float | None = None
+) -> SweepOutcome:
     """Follow the contamination along `tracks` from their first to their last time."""
     times = sample_times(tracks, step_m)
     positions = np.stack([_positions(t, times) for t in tracks], axis=1)  # samples x drones x 2
@@ -134,4 +135,3 @@ def _positions(track: Track, times: np.ndarray) -> np.ndarray:
     t = np.asarray(track.t_s)
     xy = np.asarray(track.xy)
     return np.column_stack((np.interp(times, t, xy[:, 0]), np.interp(times, t, xy[:, 1])))
-

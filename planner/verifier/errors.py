@@ -11,4 +11,3 @@ class VerifierInputError(PlannerError):
 
 class TracksFileError(VerifierInputError):
     """A pursuit-tracks/1 file is unreadable or malformed."""
-

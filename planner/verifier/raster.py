@@ -44,8 +44,8 @@ class Raster:
 
     The grid has `rows` x `cols` square cells of side `cell_m`, cell (r, c) centred at
     (x0 + (c + 0.5) cell_m, y0 + (r + 0.5) cell_m); `index[r, c]` numbers the free cells
-    0..n-1 and holds the sentinel n elsewhere; `flat[i]` is cell i's r * cols + c. `neighbours[i]` holds the cells linked to
-    cell i, padded with n. Masks over cells have n + 1 entries, the last one False.
+    0..n-1 and holds the sentinel n elsewhere; `flat[i]` is cell i's r * cols + c. `neighbours[i]` holds the
+    cells linked to cell i, padded with n. Masks over cells have n + 1 entries, the last one False.
     """
 
     cell_m: float
@@ -108,7 +108,7 @@ class Raster:
         grid = np.zeros(self.index.shape, dtype=bool)
         for b in blocks:
             h, w = b.mask.shape
-            grid[b.row:b.row + h, b.col:b.col + w] |= b.mask
+            grid[b.row : b.row + h, b.col : b.col + w] |= b.mask
         out = np.empty(self.n + 1, dtype=bool)
         out[:-1] = grid.ravel()[self.flat]
         out[-1] = False

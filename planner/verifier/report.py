@@ -92,10 +92,12 @@ def _mm(v: float) -> float:
 def format_report(report: VerificationReport, source: str) -> list[str]:
     """Human-readable lines: the setting, one line per timing, the verdict."""
     rng = "unlimited" if report.sensor_range_m is None else f"{report.sensor_range_m:g} m"
-    lines = [(
-        f"{source}: {report.free_area_m2:.1f} m2 free space, {report.cells} cells of {report.cell_m:g} m, "
-        f"{report.drones} drone(s), sensor range {rng}"
-    )]
+    lines = [
+        (
+            f"{source}: {report.free_area_m2:.1f} m2 free space, {report.cells} cells of {report.cell_m:g} m, "
+            f"{report.drones} drone(s), sensor range {rng}"
+        )
+    ]
     lines += [f"  note: {n}" for n in report.notes]
     lines += [f"  problem: {p}" for p in report.problems]
     for t in report.timings:

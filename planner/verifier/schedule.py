@@ -41,9 +41,7 @@ def timings(seeds: tuple[int, ...]) -> tuple[Timing, ...]:
 
 def moving_drones(plan: Plan) -> int:
     """How many drones ever leave their first position."""
-    return sum(
-        any((w.x, w.y) != (d.waypoints[0].x, d.waypoints[0].y) for w in d.waypoints) for d in plan.drones
-    )
+    return sum(any((w.x, w.y) != (d.waypoints[0].x, d.waypoints[0].y) for w in d.waypoints) for d in plan.drones)
 
 
 def find_deadlock(plan: Plan) -> tuple[Event, ...] | None:
@@ -106,9 +104,9 @@ def _arrival_order(plan: Plan) -> list[Event]:
     deps: dict[Event, list[Event]] = {}
     for d in plan.drones:
         for k in range(len(d.waypoints)):
-            deps[(d.id, k)] = [] if k == 0 else [(d.id, k - 1)] + [
-                (c.drone, c.waypoint) for c in d.waypoints[k - 1].wait_for
-            ]
+            deps[(d.id, k)] = (
+                [] if k == 0 else [(d.id, k - 1)] + [(c.drone, c.waypoint) for c in d.waypoints[k - 1].wait_for]
+            )
     order: list[Event] = []
     state: dict[Event, int] = {}  # 1 on the DFS stack, 2 done
     for root, root_deps in deps.items():
@@ -125,7 +123,7 @@ def _arrival_order(plan: Plan) -> list[Event]:
                 order.append(node)
             elif state.get(nxt) == 1:
                 path = [n for n, _ in stack]
-                raise Deadlock(tuple(path[path.index(nxt):]))
+                raise Deadlock(tuple(path[path.index(nxt) :]))
             elif not state.get(nxt):
                 state[nxt] = 1
                 stack.append((nxt, iter(deps[nxt])))

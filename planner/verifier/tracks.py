@@ -17,7 +17,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from planner.errors import PlanFileError
-from planner.floorplan import Floor, floor_from_rings
+from planner.floors.floorplan import Floor, floor_from_rings
 from planner.plan_file import Plan, plan_from_json
 from planner.verifier.errors import TracksFileError
 
@@ -85,20 +85,14 @@ def tracks_to_json(tracks: TrackSet) -> dict:
         "units": "m",
         "environment": tracks.environment.to_json(),
         "sensor_range_m": tracks.sensor_range_m,
-        "drones": [
-            {"id": t.drone, "track": [[ts, x, y] for ts, (x, y) in zip(t.t_s, t.xy)]} for t in tracks.tracks
-        ],
+        "drones": [{"id": t.drone, "track": [[ts, x, y] for ts, (x, y) in zip(t.t_s, t.xy)]} for t in tracks.tracks],
     }
 
 
 def read_checkable(path: str | Path) -> Plan | TrackSet:
-    """Read a pursuit-plan/1 or pursuit-tracks/1 file, told apart by its "format" key, or a
-    live run's journal (`run.jsonl`), whose flown tracks its owner `fleet.journal` reads."""
+    """Read a pursuit-plan/1 or pursuit-tracks/1 file, told apart by its "format" key. (A live
+    run's journal is the fleet's to read: `fleet.manager.journal.read_checkable` turns it into tracks.)"""
     path = Path(path)
-    if path.suffix == ".jsonl":
-        from fleet.journal import read_flown
-
-        return read_flown(path)
     try:
         data = json.loads(path.read_text())
     except (OSError, ValueError) as exc:

@@ -4,8 +4,8 @@ import itertools
 
 import pytest
 
-from planner import catalogue
 from planner.cooperation.cuts import CutKind, cut_at, divide, seen_nodes, simple_cut
+from planner.floors import catalogue
 from planner.structures import floor_structures
 
 
@@ -28,8 +28,11 @@ def separates(fs, cut) -> bool:
 
 def test_simple_cut_at_an_arm_entrance_splits_off_the_arm(pinwheel):
     ends = far_end_nodes(pinwheel)
-    entrance = next(n for n in pinwheel.gv.nodes if len(simple_cut(pinwheel.gv, n)) > 1
-                    and any(len(p) < 4 and p & set(ends) for p in simple_cut(pinwheel.gv, n)))
+    entrance = next(
+        n
+        for n in pinwheel.gv.nodes
+        if len(simple_cut(pinwheel.gv, n)) > 1 and any(len(p) < 4 and p & set(ends) for p in simple_cut(pinwheel.gv, n))
+    )
     cut = cut_at(pinwheel, entrance)
     assert cut.kind is CutKind.SIMPLE and len(cut.parts) == 2
     assert len(cut.parts[1]) < len(cut.parts[0]) and len(cut.parts[1] & set(ends)) == 1
@@ -38,8 +41,12 @@ def test_simple_cut_at_an_arm_entrance_splits_off_the_arm(pinwheel):
 
 def test_complex_cut_at_the_junction_gives_the_three_arms(pinwheel):
     ends = far_end_nodes(pinwheel)
-    junction = min(pinwheel.gv.nodes, key=lambda n: len(set(pinwheel.gv.nodes) - seen_nodes(pinwheel, n) - {n}) if
-                   len(simple_cut(pinwheel.gv, n)) == 1 else 99)
+    junction = min(
+        pinwheel.gv.nodes,
+        key=lambda n: (
+            len(set(pinwheel.gv.nodes) - seen_nodes(pinwheel, n) - {n}) if len(simple_cut(pinwheel.gv, n)) == 1 else 99
+        ),
+    )
     assert len(simple_cut(pinwheel.gv, junction)) == 1, "removing the junction point alone does not split G_v"
     cut = cut_at(pinwheel, junction)
     assert cut.kind is CutKind.COMPLEX and len(cut.parts) == 3

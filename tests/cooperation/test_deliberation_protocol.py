@@ -5,7 +5,7 @@ from dataclasses import dataclass, field
 
 import pytest
 
-from fleet.deliberation import (
+from planner.deliberation import (
     Agent,
     Assigned,
     AssistanceRequest,
@@ -43,7 +43,11 @@ class Script:
         return self.released_guard
 
     def give_up(self, call: GiveUpCall):
-        return None if self.give_up_cost_m is None else (Cost(self.give_up_cost_m, recontaminated=len(self.lost)), self.lost)
+        return (
+            None
+            if self.give_up_cost_m is None
+            else (Cost(self.give_up_cost_m, recontaminated=len(self.lost)), self.lost)
+        )
 
 
 def team(*members: tuple[str, Role, Script], **kw) -> Network:
@@ -62,8 +66,9 @@ def requests_to(net: Network) -> list[str]:
 
 
 def test_idle_drones_are_asked_before_guards():
-    net = team(("d1", Role.EXPLORER, Script()), ("d2", Role.GUARD, Script(cost_m=1.0)),
-               ("d3", Role.IDLE, Script(cost_m=9.0)))
+    net = team(
+        ("d1", Role.EXPLORER, Script()), ("d2", Role.GUARD, Script(cost_m=1.0)), ("d3", Role.IDLE, Script(cost_m=9.0))
+    )
     decisions = ask(net)
     assert requests_to(net) == ["d3"], "the guard is not even asked while an idle drone helps"
     assert decisions == [HelpFound("d1/1/idle", "d3", Cost(9.0))]
@@ -74,8 +79,12 @@ def test_idle_drones_are_asked_before_guards():
 
 
 def test_guards_are_asked_when_no_idle_drone_can_help_and_the_cheapest_wins():
-    net = team(("d1", Role.EXPLORER, Script()), ("d2", Role.IDLE, Script(cost_m=None)),
-               ("d3", Role.GUARD, Script(cost_m=7.0)), ("d4", Role.GUARD, Script(cost_m=3.0)))
+    net = team(
+        ("d1", Role.EXPLORER, Script()),
+        ("d2", Role.IDLE, Script(cost_m=None)),
+        ("d3", Role.GUARD, Script(cost_m=7.0)),
+        ("d4", Role.GUARD, Script(cost_m=3.0)),
+    )
     decisions = ask(net)
     assert requests_to(net) == ["d2", "d3", "d4"]
     assert decisions == [HelpFound("d1/1/guard", "d4", Cost(3.0))]
@@ -132,8 +141,12 @@ def test_alone_or_nobody_able_means_one_more_drone():
 
 
 def test_a_lost_drone_does_not_block_the_team():
-    net = team(("d1", Role.EXPLORER, Script()), ("d2", Role.IDLE, Script(cost_m=1.0)),
-               ("d3", Role.GUARD, Script(cost_m=2.0)), drop=lambda env, to: to == "d2")
+    net = team(
+        ("d1", Role.EXPLORER, Script()),
+        ("d2", Role.IDLE, Script(cost_m=1.0)),
+        ("d3", Role.GUARD, Script(cost_m=2.0)),
+        drop=lambda env, to: to == "d2",
+    )
     decisions = ask(net)
     assert decisions == [HelpFound("d1/1/guard", "d3", Cost(2.0))]
     assert net.now >= 2.0, "waited for the reply timeout"

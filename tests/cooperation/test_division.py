@@ -5,9 +5,9 @@ from pathlib import Path
 
 import shapely
 
-from planner import catalogue
 from planner.cooperation.division import divide
-from planner.floorplan import load_floor
+from planner.floors import catalogue
+from planner.floors.floorplan import load_floor
 from planner.planning import PlanOptions, make_plan
 from planner.structures import floor_structures
 from planner.surveillance import Budget

@@ -5,15 +5,15 @@ from pathlib import Path
 
 import pytest
 
-from planner import catalogue
 from planner.cooperation.deliberate import ProtocolDeliberation, write_deliberation
-from planner.structures import floor_structures
 from planner.cooperation.sweep import SweepFailed, sweep
 from planner.cooperation.synchronise import synchronised_drones
 from planner.cooperation.team_planning import widest_view
 from planner.cooperation.team_search import TeamGraph
-from planner.floorplan import load_floor
+from planner.floors import catalogue
+from planner.floors.floorplan import load_floor
 from planner.plan_file import Plan
+from planner.structures import floor_structures
 from planner.verifier import verify_plan
 
 
@@ -59,10 +59,10 @@ def test_all_stuck_is_resolved_by_a_guard_giving_up_its_task():
     swept = sweep(TeamGraph(fs), 2, widest_view(fs), deliberate=team, convoy=False)
     types = [e.get("type") for e in team.log]
     call = types.index("GiveUpCall")
-    assert types[call + 1:call + 3] == ["Offer", "Accept"]  # the stuck guard offers to give up, accepted
+    assert types[call + 1 : call + 3] == ["Offer", "Accept"]  # the stuck guard offers to give up, accepted
     offer = team.log[call + 1]["content"]
     assert offer["recontaminates"], "giving up names the areas that become contaminated again"
-    assert "RoleQuery" in types[call + 3:] and "AssistanceRequest" in types[call + 3:]  # asked again, now idle
+    assert "RoleQuery" in types[call + 3 :] and "AssistanceRequest" in types[call + 3 :]  # asked again, now idle
     assert any("gives up its post" in line for line in team.summary)
     plan = Plan(environment=floor, drones=synchronised_drones(fs, swept.starts, swept.moves))
     assert verify_plan(plan, seeds=(0, 1, 2)).cleared

@@ -5,25 +5,31 @@ import time
 import pytest
 import shapely
 
-from planner import catalogue
 from planner.cooperation.static_cover import static_cover
-from planner.structures import floor_structures
 from planner.cooperation.sweep import Role, SweepFailed, sweep
 from planner.cooperation.synchronise import synchronised_drones
 from planner.cooperation.team_planning import plan_team
 from planner.cooperation.team_search import TeamGraph
 from planner.cooperation.team_shadows import team_move_labels, team_shadow
 from planner.errors import NoPlanError
+from planner.floors import catalogue
 from planner.plan_file import Plan
 from planner.planning import PlanOptions, make_plan
+from planner.structures import floor_structures
 from planner.surveillance import Budget
 from planner.verifier import verify_plan
 from planner.verifier.schedule import moving_drones, plan_tracks, timings
 from planner.visibility import visibility_polygon
 
 SEEDS = (0, 1, 2, 3)
-FLOORS = [catalogue.convex_room, catalogue.l_corridor, catalogue.pillar_room, catalogue.pinwheel,
-          catalogue.rack_hall, catalogue.comb]
+FLOORS = [
+    catalogue.convex_room,
+    catalogue.l_corridor,
+    catalogue.pillar_room,
+    catalogue.pinwheel,
+    catalogue.rack_hall,
+    catalogue.comb,
+]
 
 
 def verified(plan) -> bool:
@@ -141,7 +147,10 @@ def test_a_guard_only_removes_contamination():
     u, v = next(iter(fs.gv.edges))
     g = next(n for n in fs.gv.nodes if n not in (u, v))
     alone0, alone1 = team_shadow(fs.space, (fs.xy(u),)), team_shadow(fs.space, (fs.xy(v),))
-    area = lambda shadow, mask: sum(c.area for i, c in enumerate(shadow.components) if mask >> i & 1)
+
+    def area(shadow, mask):
+        return sum(c.area for i, c in enumerate(shadow.components) if mask >> i & 1)
+
     baseline = area(alone1, team_move_labels(fs.space, alone0, alone1, 0, alone0.all_mask))
     for strategy in ("sampled", "factored"):
         tg = TeamGraph(fs, strategy=strategy)

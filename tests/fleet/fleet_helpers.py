@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 from missions.build import build_missions
-from missions.geodesy import GeoOrigin
 from missions.mission_map import MissionMap
-from planner.floorplan import floor_from_rings
+from planner.floors.floorplan import floor_from_rings
+from planner.floors.geodesy import GeoOrigin
 from planner.plan_file import DronePlan, Plan, WaitFor, Waypoint
 
 # fleet sim's default home (vehicle 1); vehicle i is 3 m further east
@@ -54,8 +54,9 @@ def sim_vehicles(n: int, *, east_m: float = 0.0, px4: bool = False, **changes):
     for i in range(n):
         lat, lon = geo.to_latlon(0.0, east_m + 3.0 * i)
         make = CopterConfig.px4 if px4 else (lambda sysid, **kw: CopterConfig(sysid=sysid, **kw))
-        out.append(SimVehicle(make(i + 1, home_lat_deg=lat, home_lon_deg=lon, home_alt_msl_m=ORIGIN.alt_m,
-                                   **changes), 0))
+        out.append(
+            SimVehicle(make(i + 1, home_lat_deg=lat, home_lon_deg=lon, home_alt_msl_m=ORIGIN.alt_m, **changes), 0)
+        )
     return out
 
 
@@ -63,14 +64,20 @@ def vehicles_on_starts(plan: Plan):
     """One mock ArduCopter per drone of `plan`, homed exactly on its waypoint 0."""
     from mavlink_io.mock.copter import CopterConfig
     from mavlink_io.mock.runner import SimVehicle
-    from missions.geodesy import LocalFrame
+    from planner.floors.geodesy import LocalFrame
 
     frame = LocalFrame(ORIGIN)
     out = []
     for i, d in enumerate(plan.drones):
         lon, lat = frame.to_geo(d.waypoints[0].x, d.waypoints[0].y)
-        out.append(SimVehicle(CopterConfig(sysid=i + 1, home_lat_deg=float(lat), home_lon_deg=float(lon),
-                                           home_alt_msl_m=ORIGIN.alt_m), 0))
+        out.append(
+            SimVehicle(
+                CopterConfig(
+                    sysid=i + 1, home_lat_deg=float(lat), home_lon_deg=float(lon), home_alt_msl_m=ORIGIN.alt_m
+                ),
+                0,
+            )
+        )
     return out
 
 

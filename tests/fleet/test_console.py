@@ -11,11 +11,11 @@ import sys
 import time
 
 import pytest
+from fleet_helpers import ring_plan, sim_vehicles, targets, write_outdir
 
 from fleet.console import Row, parse_command, render
 from fleet.errors import FleetInputError
 from fleet.manager.events import Operator, OperatorAction
-from fleet_helpers import ring_plan, sim_vehicles, targets, write_outdir
 from mavlink_io.enums import CopterMode
 from mavlink_io.mock.runner import Simulation
 
@@ -27,8 +27,9 @@ class Pty:
 
     def __init__(self, *args: str):
         self.master, slave = os.openpty()
-        self.proc = subprocess.Popen([sys.executable, "-m", "fleet.cli", *args], stdin=slave, stdout=slave,
-                                     stderr=slave, close_fds=True)
+        self.proc = subprocess.Popen(
+            [sys.executable, "-m", "fleet.cli", *args], stdin=slave, stdout=slave, stderr=slave, close_fds=True
+        )
         os.close(slave)
         self.text = ""
 
@@ -81,8 +82,10 @@ def test_parse_command():
 
 
 def test_render_lines_up_columns_and_shows_the_log():
-    rows = [Row("d1", 1, "flying 2/3", "AUTO", True, 80, "(1.0, 2.0) 3.0 m", "4/7", "-", 0.4),
-            Row("d22", None, "lost", "-", None, None, "-", "-", "waits for d1#2", None)]
+    rows = [
+        Row("d1", 1, "flying 2/3", "AUTO", True, 80, "(1.0, 2.0) 3.0 m", "4/7", "-", 0.4),
+        Row("d22", None, "lost", "-", None, None, "-", "-", "waits for d1#2", None),
+    ]
     text = render("title", rows, ["  0.0 s  search started"])
     lines = text.splitlines()
     header = next(line for line in lines if line.startswith("id"))
@@ -98,7 +101,7 @@ def test_run_console_shows_vehicles_and_reacts_to_pause_and_abort(tmp_path):
         for t in targets(sim):
             args += ["--vehicle", f"{t.drone}={t.connection}"]
         term = Pty(*args)
-        term.expect(r"d2\s+2\s+guard")                 # d2 holds for d1
+        term.expect(r"d2\s+2\s+guard")  # d2 holds for d1
         term.expect(r"d1\s+1\s+flying")
         term.send("pause")
         term.expect(r"run: paused")

@@ -4,14 +4,28 @@ arrival, refusals, lost drones, the operator, the end, and replay from the journ
 from __future__ import annotations
 
 import pytest
-
-from fleet.journal import Journal, read_journal, replay
-from fleet.manager.coordinator import DronePhase, EndAction, RunConfig, RunCoordinator, RunPhase
-from fleet.manager.events import (
-    Arm, CommandDone, GoTo, ItemReached, LinkLost, MissionCurrent, Operator, OperatorAction, Position,
-    SetCurrent, SetMode, Status, Takeoff, Trouble, TroubleKind,
-)
 from fleet_helpers import mission_map, ring_plan, waypoints
+
+from fleet.manager.coordinator import RunCoordinator
+from fleet.manager.events import (
+    Arm,
+    CommandDone,
+    GoTo,
+    ItemReached,
+    LinkLost,
+    MissionCurrent,
+    Operator,
+    OperatorAction,
+    Position,
+    SetCurrent,
+    SetMode,
+    Status,
+    Takeoff,
+    Trouble,
+    TroubleKind,
+)
+from fleet.manager.journal import Journal, read_journal, replay
+from fleet.manager.run_state import DronePhase, EndAction, RunConfig, RunPhase
 
 ALT = 3.0
 
@@ -49,16 +63,16 @@ class Script:
     def to_search(self, restart_seen: bool = True):
         """Every drone through GUIDED, arm, takeoff and staging to the search's start (and,
         with `restart_seen`, the vehicles' MISSION_CURRENT of their first item)."""
-        self.answer(self.poll())        # GUIDED
-        self.answer(self.poll())        # Arm
-        self.answer(self.poll())        # Takeoff
+        self.answer(self.poll())  # GUIDED
+        self.answer(self.poll())  # Arm
+        self.answer(self.poll())  # Takeoff
         for d in self.plan.drones:
-            self.at(d.id, 0.0, 0.0)     # climbed over home: off to waypoint 0
+            self.at(d.id, 0.0, 0.0)  # climbed over home: off to waypoint 0
         goto = self.poll()
         for d in self.plan.drones:
             self.at(d.id, d.waypoints[0].x, d.waypoints[0].y)
-        self.answer(self.poll())        # search started: SetCurrent(first item)
-        self.answer(self.poll())        # AUTO
+        self.answer(self.poll())  # search started: SetCurrent(first item)
+        self.answer(self.poll())  # AUTO
         if restart_seen:
             for d in self.plan.drones:
                 self.send(MissionCurrent(d.id, 1))
@@ -82,17 +96,24 @@ def test_start_up_goes_guided_arm_takeoff_then_to_waypoint_zero_and_auto():
     takeoffs = s.poll()
     assert [(type(c), c.alt_m) for c in takeoffs] == [(Takeoff, ALT)] * 2
     s.answer(takeoffs)
-    s.at("d1", 0, 0, alt=1.0)           # still climbing: nothing yet
+    s.at("d1", 0, 0, alt=1.0)  # still climbing: nothing yet
     assert s.poll() == []
     s.at("d1", 0, 0)
     s.at("d2", 3, 0)
     gotos = s.poll()
-    assert sorted((c.drone, c.x_m, c.y_m) for c in gotos) == [("d1", 4, 4, ), ("d2", 4, 4)]
+    assert sorted((c.drone, c.x_m, c.y_m) for c in gotos) == [
+        (
+            "d1",
+            4,
+            4,
+        ),
+        ("d2", 4, 4),
+    ]
     assert s.coord.phase is RunPhase.STARTING
-    assert s.poll(2.5) and len(s.of(GoTo)) == 4    # resent until it gets there
+    assert s.poll(2.5) and len(s.of(GoTo)) == 4  # resent until it gets there
     s.at("d1", 4, 4)
-    assert s.poll() == []                         # d2 is not at its start yet: nobody starts
-    s.at("d2", 4.2, 4)                           # within the 0.3 m acceptance radius
+    assert s.poll() == []  # d2 is not at its start yet: nobody starts
+    s.at("d2", 4.2, 4)  # within the 0.3 m acceptance radius
     starts = s.poll()
     assert s.coord.phase is RunPhase.SEARCHING
     assert [(type(c), c.seq) for c in starts] == [(SetCurrent, 1)] * 2
@@ -108,10 +129,10 @@ def test_hold_released_only_after_the_explorer_really_arrived():
     s.to_search()
     d1, d2 = s.map.drone("d1"), s.map.drone("d2")
     hold = d2.holds[0]
-    s.send(MissionCurrent("d2", hold.seq))       # the guard is at its hold
+    s.send(MissionCurrent("d2", hold.seq))  # the guard is at its hold
     s.send(MissionCurrent("d1", d1.reach_seq[2]))  # the explorer is *told* to go to waypoint 2
-    s.at("d1", 36, 20)                           # ... and is on its way, 16 m off
-    s.send(ItemReached("d1", d1.reach_seq[1]))   # it reached waypoint 1 (not what d2 waits for)
+    s.at("d1", 36, 20)  # ... and is on its way, 16 m off
+    s.send(ItemReached("d1", d1.reach_seq[1]))  # it reached waypoint 1 (not what d2 waits for)
     for _ in range(20):
         s.poll()
     assert s.of(SetCurrent, "d2") == [c for c in s.of(SetCurrent, "d2") if c.seq == 1]
@@ -130,10 +151,10 @@ def test_position_in_the_acceptance_radius_or_moving_on_counts_as_arrival(eviden
     d1, d2 = s.map.drone("d1"), s.map.drone("d2")
     s.send(MissionCurrent("d2", d2.holds[0].seq))
     s.send(MissionCurrent("d1", d1.reach_seq[2]))
-    s.at("d1", 36, 33.5)                         # 2.5 m off: not yet
+    s.at("d1", 36, 33.5)  # 2.5 m off: not yet
     assert not s.poll()
     if evidence == "radius":
-        s.at("d1", 36, 35.8)                     # 0.2 m off: within the 0.3 m radius
+        s.at("d1", 36, 35.8)  # 0.2 m off: within the 0.3 m radius
     else:
         s.send(MissionCurrent("d1", d1.end_seq))
     assert [c.seq for c in s.poll()] == [d2.holds[0].resume_seq]
@@ -144,7 +165,7 @@ def test_moving_on_is_no_evidence_before_the_vehicle_restarted_its_mission():
     s.to_search(restart_seen=False)
     d1, d2 = s.map.drone("d1"), s.map.drone("d2")
     s.send(MissionCurrent("d2", d2.holds[0].seq))
-    s.send(MissionCurrent("d1", d1.end_seq))     # a stale current item from an earlier mission
+    s.send(MissionCurrent("d1", d1.end_seq))  # a stale current item from an earlier mission
     assert not s.poll()
     assert s.coord.reached("d1").keys() == {0}
 
@@ -182,7 +203,7 @@ def test_lost_drone_halts_every_guard_and_waits_for_the_operator():
     assert s.coord.phase is RunPhase.HALTED
     assert s.coord.halt.kind is TroubleKind.LOST and s.coord.halt.drone == "d1"
     assert [(c.drone, c.mode) for c in loiters] == [("d2", "LOITER")]
-    s.send(ItemReached("d1", d1.reach_seq[2]))   # late news from d1: still no release while halted
+    s.send(ItemReached("d1", d1.reach_seq[2]))  # late news from d1: still no release while halted
     assert not [c for c in s.poll() if isinstance(c, SetCurrent)]
     s.send(Operator(OperatorAction.RESUME))
     resumed = s.poll()
@@ -261,13 +282,14 @@ def test_replaying_the_journal_gives_back_the_state(tmp_path):
         d1, d2 = s.map.drone("d1"), s.map.drone("d2")
         s.send(MissionCurrent("d2", d2.holds[0].seq))
         s.send(ItemReached("d1", d1.reach_seq[2]))
-        release = s.poll()                 # sent, not yet answered when the manager "dies"
+        release = s.poll()  # sent, not yet answered when the manager "dies"
     fresh = RunCoordinator(s.map, waypoints(s.plan), RunConfig(altitude_m=ALT))
     replay(read_journal(path), fresh)
     assert fresh.phase is RunPhase.SEARCHING
     assert fresh.reached("d1") == s.coord.reached("d1")
-    assert [(type(c), c.drone, c.seq, c.command_id) for c in fresh.pending()] == \
-        [(type(c), c.drone, c.seq, c.command_id) for c in release]
+    assert [(type(c), c.drone, c.seq, c.command_id) for c in fresh.pending()] == [
+        (type(c), c.drone, c.seq, c.command_id) for c in release
+    ]
     assert [v.phase for v in fresh.view()] == [v.phase for v in s.coord.view()]
 
 
@@ -275,10 +297,10 @@ def test_a_drone_not_moving_while_it_should_fly_is_stuck_but_a_holding_guard_is_
     s = Script(stuck_after_s=5.0)
     s.to_search()
     d2 = s.map.drone("d2")
-    s.send(MissionCurrent("d2", d2.holds[0].seq))      # d2 holds: waiting is its job
+    s.send(MissionCurrent("d2", d2.holds[0].seq))  # d2 holds: waiting is its job
     s.send(MissionCurrent("d1", s.map.drone("d1").reach_seq[1]))
     for _ in range(40):
-        s.at("d1", 10.0, 4.2)                        # d1 hovers on its way, less than 0.5 m apart
+        s.at("d1", 10.0, 4.2)  # d1 hovers on its way, less than 0.5 m apart
         s.poll(0.1)
     assert s.coord.phase is RunPhase.SEARCHING
     deadline = s.coord.next_deadline()

@@ -9,8 +9,8 @@ import time
 
 from fleet.cli import main
 from fleet.demo import DEMO_ORIGIN, demo_vehicles
-from fleet.journal import read_journal
-from missions.geodesy import LocalFrame
+from fleet.manager.journal import read_journal
+from planner.floors.geodesy import LocalFrame
 from planner.plan_file import read_plan
 
 
@@ -45,9 +45,9 @@ def test_demo_refuses_an_outdir_that_holds_a_flown_run(tmp_path, capsys):
 
 
 def test_mock_homes_sit_on_each_first_waypoint():
-    from planner.floorplan import load_floor
-    from planner.planning import PlanOptions, make_plan
     from fleet.demo import FALLBACK_FLOOR
+    from planner.floors.floorplan import load_floor
+    from planner.planning import PlanOptions, make_plan
 
     plan = make_plan(load_floor(FALLBACK_FLOOR), PlanOptions(origin=DEMO_ORIGIN)).plan
     frame = LocalFrame(DEMO_ORIGIN)
@@ -93,15 +93,27 @@ def _floor_file(tmp_path, floor):
 
 def test_run_given_a_floor_plans_first_then_flies_it_against_mock_vehicles(tmp_path, capsys):
     from fleet_helpers import ORIGIN, sim_vehicles, targets
+
     from mavlink_io.mock.runner import Simulation
-    from planner.catalogue import pillar_room
+    from planner.floors.catalogue import pillar_room
 
     floor = _floor_file(tmp_path, pillar_room())  # one drone never clears it (a pillar), two guards do
     out = tmp_path / "planned"
     origin = f"{ORIGIN.lat_deg},{ORIGIN.lon_deg},{ORIGIN.alt_m}"
     with Simulation(sim_vehicles(2), speedup=20.0) as sim:
-        args = ["run", str(floor), "--drones", "auto", f"--origin={origin}", "-o", str(out), "--timeout", "60",
-                "--end", "land"]
+        args = [
+            "run",
+            str(floor),
+            "--drones",
+            "auto",
+            f"--origin={origin}",
+            "-o",
+            str(out),
+            "--timeout",
+            "60",
+            "--end",
+            "land",
+        ]
         for t in targets(sim):
             args += ["--vehicle", f"{t.drone}={t.connection}"]
         status = main(args)
@@ -115,7 +127,7 @@ def test_run_given_a_floor_plans_first_then_flies_it_against_mock_vehicles(tmp_p
 
 
 def test_run_given_a_floor_plans_next_to_it_and_needs_an_origin(tmp_path, capsys):
-    from planner.catalogue import pillar_room
+    from planner.floors.catalogue import pillar_room
 
     floor = _floor_file(tmp_path, pillar_room())
     assert main(["run", str(floor), "--vehicle", "d1=tcp:127.0.0.1:9"]) == 2
@@ -150,8 +162,13 @@ def test_demo_shows_the_console_on_a_terminal(tmp_path):
     import sys
 
     master, slave = os.openpty()
-    proc = subprocess.Popen([sys.executable, "-m", "fleet.cli", "demo", "--drones", "1", "-o", str(tmp_path / "tty")],
-                            stdin=slave, stdout=slave, stderr=slave, close_fds=True)
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "fleet.cli", "demo", "--drones", "1", "-o", str(tmp_path / "tty")],
+        stdin=slave,
+        stdout=slave,
+        stderr=slave,
+        close_fds=True,
+    )
     os.close(slave)
     screen = b""
     end = time.monotonic() + 60.0

@@ -8,11 +8,13 @@ from __future__ import annotations
 import dataclasses
 import math
 
-from fleet.manager.coordinator import DronePhase, EndAction, RunConfig, RunCoordinator, RunPhase
-from fleet.manager.events import CommandDone, GoTo, Position, SetCurrent
-from fleet.manager.live import RunOptions, run_search
-from fleet.journal import flown_tracks, read_journal
 from fleet_helpers import CELL_M, mission_map, ring_plan, targets, vehicles_on_starts, waypoints, write_outdir
+
+from fleet.manager.coordinator import RunCoordinator
+from fleet.manager.events import CommandDone, GoTo, Position, SetCurrent
+from fleet.manager.journal import flown_tracks, read_journal
+from fleet.manager.live import RunOptions, run_search
+from fleet.manager.run_state import DronePhase, EndAction, RunConfig, RunPhase
 from mavlink_io.mock.runner import Simulation
 from planner.verifier import verify_tracks
 
@@ -54,8 +56,11 @@ def test_mocks_homed_exactly_on_waypoint_zero_fly_the_search_over_loopback(tmp_p
     assert outcome.phase is RunPhase.DONE, lines
     records = read_journal(out / "run.jsonl")
     for d in plan.drones:  # the mock really started on its waypoint 0
-        first = next(r["event"] for r in records if r["kind"] == "event" and r["event"]["type"] == "Position"
-                     and r["event"]["drone"] == d.id)
+        first = next(
+            r["event"]
+            for r in records
+            if r["kind"] == "event" and r["event"]["type"] == "Position" and r["event"]["drone"] == d.id
+        )
         assert math.dist((first["x_m"], first["y_m"]), (d.waypoints[0].x, d.waypoints[0].y)) < 0.05
     ready = [r["note"]["drone"] for r in records if r["kind"] == "note" and r["note"]["what"] == "ready"]
     assert sorted(ready) == ["d1", "d2"]

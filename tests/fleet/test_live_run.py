@@ -6,17 +6,17 @@ mid-search; a manager restarted mid-run."""
 from __future__ import annotations
 
 import math
-from pathlib import Path
 import threading
+from pathlib import Path
 
 import pytest
+from fleet_helpers import CELL_M, ring_plan, sim_vehicles, targets, write_outdir
 
 from fleet.cli import main
-from fleet.journal import flown_tracks, read_journal
-from fleet.manager.coordinator import EndAction, RunPhase
 from fleet.manager.events import Operator, OperatorAction, TroubleKind
+from fleet.manager.journal import flown_tracks, read_journal
 from fleet.manager.live import RunOptions, run_search
-from fleet_helpers import CELL_M, ring_plan, sim_vehicles, targets, write_outdir
+from fleet.manager.run_state import EndAction, RunPhase
 from mavlink_io.mock.runner import Simulation
 from planner.verifier import verify_tracks
 
@@ -37,15 +37,25 @@ def _notes(records, what=None):
 def _check_release_after_arrival(records, plan):
     """The guard's release command comes after the explorer's arrival at (36, 36), item 5, is
     on record: its MISSION_ITEM_REACHED, a position within 2 m, or its current item past 5."""
-    release = next(i for i, r in enumerate(records) if r["kind"] == "command"
-                   and r["command"]["type"] == "SetCurrent" and r["command"]["drone"] == "d2"
-                   and r["command"]["seq"] > 1)
+    release = next(
+        i
+        for i, r in enumerate(records)
+        if r["kind"] == "command"
+        and r["command"]["type"] == "SetCurrent"
+        and r["command"]["drone"] == "d2"
+        and r["command"]["seq"] > 1
+    )
     target = (plan.drone("d1").waypoints[2].x, plan.drone("d1").waypoints[2].y)
-    arrived = [i for i, r in enumerate(records[:release]) if r["kind"] == "event"
-               and r["event"].get("drone") == "d1"
-               and ((r["event"]["type"] == "ItemReached" and r["event"]["seq"] == 5)
-                    or (r["event"]["type"] == "Position"
-                        and math.dist((r["event"]["x_m"], r["event"]["y_m"]), target) <= 2.0))]
+    arrived = [
+        i
+        for i, r in enumerate(records[:release])
+        if r["kind"] == "event"
+        and r["event"].get("drone") == "d1"
+        and (
+            (r["event"]["type"] == "ItemReached" and r["event"]["seq"] == 5)
+            or (r["event"]["type"] == "Position" and math.dist((r["event"]["x_m"], r["event"]["y_m"]), target) <= 2.0)
+        )
+    ]
     assert arrived, "d2 was released before d1 was at its waypoint 2"
     return release
 
@@ -104,6 +114,7 @@ def _run_with_trouble(outdir, trouble) -> tuple:
     lines = []
     halted = threading.Event()
     with Simulation(sim_vehicles(2), speedup=SPEEDUP) as sim:
+
         def show(line):
             lines.append(line)
             if "d1: reached: waypoint 1" in line:
@@ -111,8 +122,13 @@ def _run_with_trouble(outdir, trouble) -> tuple:
             if line.startswith("waiting for the operator"):
                 halted.set()
 
-        outcome = run_search(outdir, targets(sim), OPTIONS, show=show,
-                             operator=lambda: [Operator(OperatorAction.ABORT)] if halted.is_set() else [])
+        outcome = run_search(
+            outdir,
+            targets(sim),
+            OPTIONS,
+            show=show,
+            operator=lambda: [Operator(OperatorAction.ABORT)] if halted.is_set() else [],
+        )
     return outcome, lines
 
 
@@ -124,7 +140,8 @@ def test_drone_killed_mid_search_halts_guards_and_reports_contamination(outdir):
     records = read_journal(outdir / "run.jsonl")
     commands = [r["command"] for r in records if r["kind"] == "command"]
     assert {"type": "SetMode", "drone": "d2", "mode": "LOITER"} in [
-        {k: c[k] for k in ("type", "drone", "mode")} for c in commands if c["type"] == "SetMode"]
+        {k: c[k] for k in ("type", "drone", "mode")} for c in commands if c["type"] == "SetMode"
+    ]
     assert not [c for c in commands if c["type"] == "SetCurrent" and c["drone"] == "d2" and c["seq"] > 1]
     report = next(r for r in records if r["kind"] == "info" and r["what"] == "contamination")
     assert "may hold the intruder" in report["lines"][0]
@@ -137,6 +154,7 @@ def test_manager_restarted_mid_run_resumes_from_the_journal(outdir):
         pass
 
     with Simulation(sim_vehicles(2), speedup=SPEEDUP) as sim:
+
         def show(line):
             if "d1: reached: waypoint 1" in line:
                 raise Crash

@@ -11,20 +11,32 @@ import threading
 import time
 from contextlib import contextmanager
 
-from fleet.journal import flown_tracks, read_journal
-from fleet.manager.coordinator import EndAction, RunPhase
-from fleet.manager.live import RunOptions, run_search
 from fleet_helpers import ORIGIN, targets, vehicles_on_starts, write_outdir
+
+from fleet.manager.journal import flown_tracks, read_journal
+from fleet.manager.live import RunOptions, run_search
+from fleet.manager.run_state import EndAction, RunPhase
 from mavlink_io.mock.runner import Simulation
-from planner.catalogue import pinwheel
+from planner.floors.catalogue import pinwheel
 from planner.plan_file import DronePlan, Plan, Waypoint
 from planner.verifier import verify_plan, verify_tracks
 
 # the team planner's plan for the pinwheel (division by guards): d2 holds the junction while d1
 # peeks round the second corner of each arm in turn (6: the east arm's, 11: the north arm's)
-SWEEP = ((-5.753, -4.497), (-4.747, -0.503), (-0.753, 0.503), (-0.753, -0.503), (0.753, -0.503),
-         (4.747, 0.503), (5.753, 4.497), (4.747, 0.503), (0.753, -0.503), (0.503, 0.753),
-         (-0.503, 4.747), (-4.497, 5.753))
+SWEEP = (
+    (-5.753, -4.497),
+    (-4.747, -0.503),
+    (-0.753, 0.503),
+    (-0.753, -0.503),
+    (0.753, -0.503),
+    (4.747, 0.503),
+    (5.753, 4.497),
+    (4.747, 0.503),
+    (0.753, -0.503),
+    (0.503, 0.753),
+    (-0.503, 4.747),
+    (-4.497, 5.753),
+)
 GUARD = (0.753, -0.503)
 
 

@@ -7,16 +7,30 @@ from __future__ import annotations
 import math
 
 import shapely
-
-from fleet.journal import Journal, read_journal, replay
-from fleet.manager.coordinator import DronePhase, RunConfig, RunCoordinator, RunPhase
-from fleet.manager.events import (
-    Arm, CommandDone, GoTo, ItemReached, LinkLost, MissionCurrent, Position, ReplanFailed, Replanned, SetCurrent,
-    SetMode, Status, Takeoff, Trouble, TroubleKind,
-)
-from fleet.manager.replan import assign, plan_floor, transit_costs, transit_route
-from fleet.manager.takeover import Takeover
 from fleet_helpers import ORIGIN, mission_map, ring_plan, waypoints
+
+from fleet.manager.coordinator import RunCoordinator
+from fleet.manager.events import (
+    Arm,
+    CommandDone,
+    GoTo,
+    ItemReached,
+    LinkLost,
+    MissionCurrent,
+    Position,
+    ReplanFailed,
+    Replanned,
+    SetCurrent,
+    SetMode,
+    Status,
+    Takeoff,
+    Trouble,
+    TroubleKind,
+)
+from fleet.manager.journal import Journal, read_journal, replay
+from fleet.manager.replan import assign, plan_floor, transit_costs, transit_route
+from fleet.manager.run_state import DronePhase, RunConfig, RunPhase
+from fleet.manager.takeover import Takeover
 from missions.build import build_missions
 from planner.plan_file import DronePlan, Plan, WaitFor, Waypoint
 
@@ -27,8 +41,9 @@ TROUBLE = Trouble("d1", TroubleKind.LOST, 5.0)
 class Script:
     def __init__(self, spares=("s1",)):
         self.plan = ring_plan()
-        self.coord = RunCoordinator(mission_map(self.plan), waypoints(self.plan), RunConfig(altitude_m=ALT),
-                                    spares=spares, replan=True)
+        self.coord = RunCoordinator(
+            mission_map(self.plan), waypoints(self.plan), RunConfig(altitude_m=ALT), spares=spares, replan=True
+        )
         self.now = 1000.0
         self.sent = []
         self.notes = []
@@ -81,8 +96,14 @@ def second_plan() -> Plan:
 
 def replanned(serial=1) -> Replanned:
     plan = second_plan()
-    return Replanned(serial, 2, "replan-2/plan.json", build_missions(plan, ORIGIN)[1], waypoints(plan),
-                     {"d2": ((36.0, 4.0),), "s1": ()})
+    return Replanned(
+        serial,
+        2,
+        "replan-2/plan.json",
+        build_missions(plan, ORIGIN)[1],
+        waypoints(plan),
+        {"d2": ((36.0, 4.0),), "s1": ()},
+    )
 
 
 def test_a_lost_drone_holds_everyone_and_asks_for_a_plan_of_the_team_left_and_the_spares():
@@ -167,8 +188,9 @@ def test_replan_failed_halts_and_replay_from_the_journal_gives_the_same_state(tm
                 j.write("poll", now)
             else:
                 j.write("event", now, event=ev.to_json())
-    fresh = RunCoordinator(mission_map(t.plan), waypoints(t.plan), RunConfig(altitude_m=ALT), spares=("s1",),
-                           replan=True)
+    fresh = RunCoordinator(
+        mission_map(t.plan), waypoints(t.plan), RunConfig(altitude_m=ALT), spares=("s1",), replan=True
+    )
     replay(read_journal(path), fresh)
     assert fresh.phase is RunPhase.RESTAGING and fresh.plan_index == 2
     assert fresh.drones["d2"].route == [(36.0, 4.0)] and fresh.drones["s1"].active
@@ -177,16 +199,22 @@ def test_replan_failed_halts_and_replay_from_the_journal_gives_the_same_state(tm
 
 def test_takeover_asks_the_team_first_then_adds_spares_one_at_a_time():
     costs = {"d2": 3.0, "d3": 5.0, "s1": 9.0, "s2": 4.0}
-    enough = Takeover(team=("d2", "d3"), spares=("s1",), needed=2, costs=costs, trouble=TROUBLE,
-                      contaminated=frozenset({"cp0"}))
+    enough = Takeover(
+        team=("d2", "d3"), spares=("s1",), needed=2, costs=costs, trouble=TROUBLE, contaminated=frozenset({"cp0"})
+    )
     log = enough.poll(10.0)
     assert enough.result.helper == "d3" and enough.result.joined == () and enough.result.team == ("d2", "d3")
     assert [(type(e.message).__name__, e.sender, e.receiver) for e in log] == [
-        ("RoleQuery", "d2", "d3"), ("RoleReply", "d3", "d2"), ("AssistanceRequest", "d2", "d3"), ("Offer", "d3", "d2"),
-        ("Accept", "d2", "d3")]
+        ("RoleQuery", "d2", "d3"),
+        ("RoleReply", "d3", "d2"),
+        ("AssistanceRequest", "d2", "d3"),
+        ("Offer", "d3", "d2"),
+        ("Accept", "d2", "d3"),
+    ]
     assert log[2].message.state.contaminated == frozenset({"cp0"}) and all(e.time_s == 10.0 for e in log)
-    two_more = Takeover(team=("d2",), spares=("s1", "s2"), needed=3, costs=costs, trouble=TROUBLE,
-                        contaminated=frozenset())
+    two_more = Takeover(
+        team=("d2",), spares=("s1", "s2"), needed=3, costs=costs, trouble=TROUBLE, contaminated=frozenset()
+    )
     log = two_more.poll(10.0)
     assert two_more.result.joined == ("s1", "s2") and two_more.result.helper == "s2"  # the cheaper offer
     assert [e.sender for e in log if type(e.message).__name__ == "Refusal"] == ["s1"]  # 2 were not enough
@@ -194,8 +222,9 @@ def test_takeover_asks_the_team_first_then_adds_spares_one_at_a_time():
     none = Takeover(team=("d2",), spares=(), needed=2, costs=costs, trouble=TROUBLE, contaminated=frozenset())
     none.poll(10.0)
     assert none.result.failure and none.result.team == ()
-    no_plan = Takeover(team=("d2", "d3"), spares=(), needed=None, costs=costs, trouble=TROUBLE,
-                       contaminated=frozenset())
+    no_plan = Takeover(
+        team=("d2", "d3"), spares=(), needed=None, costs=costs, trouble=TROUBLE, contaminated=frozenset()
+    )
     log = no_plan.poll(10.0)
     assert no_plan.result.failure and {type(e.message).__name__ for e in log} >= {"Refusal"}
 

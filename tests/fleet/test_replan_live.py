@@ -9,13 +9,13 @@ import threading
 import time
 
 import pytest
+from fleet_helpers import CELL_M, ORIGIN, ring_plan, sim_vehicles, targets, write_outdir
 
 from fleet.cli import main
-from fleet.journal import flown_tracks, read_journal
-from fleet.manager.coordinator import EndAction, RunPhase
 from fleet.manager.events import Operator, OperatorAction, TroubleKind
+from fleet.manager.journal import flown_tracks, read_journal
 from fleet.manager.live import RunOptions, run_search
-from fleet_helpers import CELL_M, ORIGIN, ring_plan, sim_vehicles, targets, write_outdir
+from fleet.manager.run_state import EndAction, RunPhase
 from mavlink_io.mock.runner import Simulation
 from planner.plan_file import DronePlan, Plan, Waypoint
 from planner.verifier import verify_tracks
@@ -34,6 +34,7 @@ def three_drone_ring() -> Plan:
 def _kill_on(sim, index, line_start, how="lost"):
     """A `show` that, on the first line containing `line_start`, stops vehicle `index` (lost)
     or power-cycles it (rebooted: back on the ground, disarmed, still talking)."""
+
     def show(line):
         show.lines.append(line)
         if line_start in line and not show.killed:
@@ -42,6 +43,7 @@ def _kill_on(sim, index, line_start, how="lost"):
                 sim.runners[index].stop()
             else:
                 sim.runners[index].inject(lambda copter, now: copter.reboot(now))
+
     show.lines, show.killed = [], False
     return show
 
@@ -127,8 +129,13 @@ def test_no_spare_and_too_few_drones_halts_and_reports_contamination(tmp_path):
             if line.startswith("waiting for the operator"):
                 halted.set()
 
-        outcome = run_search(out, targets(sim), OPTIONS, show=show,
-                             operator=lambda: [Operator(OperatorAction.ABORT)] if halted.is_set() else [])
+        outcome = run_search(
+            out,
+            targets(sim),
+            OPTIONS,
+            show=show,
+            operator=lambda: [Operator(OperatorAction.ABORT)] if halted.is_set() else [],
+        )
     assert outcome.halt is not None and outcome.halt.kind is TroubleKind.LOST and outcome.phase is RunPhase.ABORTED
     records = read_journal(out / "run.jsonl")
     failed = next(r["event"] for r in records if r["kind"] == "event" and r["event"]["type"] == "ReplanFailed")
@@ -143,6 +150,7 @@ def test_no_spare_and_too_few_drones_halts_and_reports_contamination(tmp_path):
 def test_manager_restarted_during_or_after_a_replan_resumes_it(tmp_path, crash_on):
     """Crashed while the team re-plans (the restarted manager re-plans from the journal), or
     right after the new plan was uploaded (it flies the new plan)."""
+
     class Crash(Exception):
         pass
 
@@ -171,11 +179,14 @@ def test_manager_restarted_during_or_after_a_replan_resumes_it(tmp_path, crash_o
     assert flown_tracks(records).plan_index == 2
 
 
-@pytest.mark.parametrize("spare, message", [
-    ("d2=tcp:127.0.0.1:9", "spare 'd2': that name is already a drone"),
-    ("tcp:127.0.0.1:7", "a spare needs a link of its own"),
-    ("bad name=tcp:127.0.0.1:9", "give [NAME=]CONNECTION"),
-])
+@pytest.mark.parametrize(
+    "spare, message",
+    [
+        ("d2=tcp:127.0.0.1:9", "spare 'd2': that name is already a drone"),
+        ("tcp:127.0.0.1:7", "a spare needs a link of its own"),
+        ("bad name=tcp:127.0.0.1:9", "give [NAME=]CONNECTION"),
+    ],
+)
 def test_cli_refuses_bad_spares_before_connecting(tmp_path, capsys, spare, message):
     out = tmp_path / "out"
     write_outdir(out, ring_plan())

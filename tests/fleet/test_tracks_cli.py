@@ -5,19 +5,25 @@ from __future__ import annotations
 
 import json
 
-from fleet.cli import main
-from fleet.journal import FORMAT, Journal
-from fleet.manager.events import LinkLost, Note, Position
 from fleet_helpers import ring_plan
-from planner.verifier import read_checkable
+
+from fleet.cli import main
+from fleet.manager.events import LinkLost, Note, Position
+from fleet.manager.journal import FORMAT, Journal, read_checkable
 
 
 def write_run(path, d1_route, d2_route, *, lose_d1_at=None, start=100.0):
     """A journal as `fleet run` writes it, with the two drones' positions at 1 s steps."""
     plan = ring_plan()
     with Journal(path) as j:
-        j.write("run", start, format=FORMAT, environment=plan.environment.to_json(), sensor_range_m=None,
-                vehicles={"d1": {}, "d2": {}})
+        j.write(
+            "run",
+            start,
+            format=FORMAT,
+            environment=plan.environment.to_json(),
+            sensor_range_m=None,
+            vehicles={"d1": {}, "d2": {}},
+        )
         j.write("event", start - 1, event=Position("d1", *d1_route[0], 3.0).to_json())
         j.write("event", start - 1, event=Position("d2", *d2_route[0], 3.0).to_json())
         j.write("note", start, note=Note("search started").to_json())
@@ -64,7 +70,7 @@ def test_a_drone_lost_midway_leaves_contamination(tmp_path):
     write_run(run, D1, D2, lose_d1_at=10)
     tracks = read_checkable(run)
     d1 = next(t for t in tracks.tracks if t.drone == "d1")
-    assert d1.t_s[-1] == 9.0                       # nothing after it was lost
+    assert d1.t_s[-1] == 9.0  # nothing after it was lost
     assert main(["verify", str(run), "--cell", "0.5"]) == 1
 
 

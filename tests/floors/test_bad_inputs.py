@@ -6,9 +6,9 @@ import sys
 import pytest
 
 from fleet.cli import main
-from planner.catalogue import BAD_INPUTS
 from planner.errors import FloorPlanError
-from planner.floorplan import load_floor
+from planner.floors.catalogue import BAD_INPUTS
+from planner.floors.floorplan import load_floor
 
 
 @pytest.mark.parametrize("case", BAD_INPUTS, ids=lambda c: c.name)
@@ -53,8 +53,9 @@ def test_console_no_traceback(name, tmp_path):
     """The real process: exit status 2 and exactly one stderr line, no traceback."""
     case = next(c for c in BAD_INPUTS if c.name == name)
     path = case.write(tmp_path)
-    proc = subprocess.run([sys.executable, "-m", "fleet.cli", "inspect", str(path)],
-                          capture_output=True, text=True, timeout=60)
+    proc = subprocess.run(
+        [sys.executable, "-m", "fleet.cli", "inspect", str(path)], capture_output=True, text=True, timeout=60
+    )
     assert proc.returncode == 2
     assert proc.stdout == ""
     assert proc.stderr.count("\n") == 1 and "Traceback" not in proc.stderr
@@ -62,8 +63,9 @@ def test_console_no_traceback(name, tmp_path):
 
 
 def test_bad_clearance_is_input_error(tmp_path, capsys):
-    from planner.catalogue import convex_room
     import json
+
+    from planner.floors.catalogue import convex_room
 
     path = tmp_path / "room.json"
     path.write_text(json.dumps(convex_room().to_json()))

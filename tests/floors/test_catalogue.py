@@ -4,9 +4,9 @@ import pytest
 import shapely
 from shapely.geometry import LineString
 
-from planner.catalogue import STANDARD_FLOORS, l_corridor, pillar_room, pinwheel, rack_hall
-from planner.flyable import flyable_space
-from planner.floorplan import Floor, reflex_vertices
+from planner.floors.catalogue import STANDARD_FLOORS, l_corridor, pillar_room, pinwheel, rack_hall
+from planner.floors.floorplan import Floor, reflex_vertices
+from planner.floors.flyable import flyable_space
 
 
 @pytest.mark.parametrize("name", sorted(STANDARD_FLOORS))

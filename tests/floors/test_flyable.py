@@ -4,10 +4,10 @@ import pytest
 import shapely
 from shapely import box
 
-from planner.catalogue import STANDARD_FLOORS, narrow_door
 from planner.errors import FloorPlanError
-from planner.floorplan import checked_floor
-from planner.flyable import flyable_space
+from planner.floors.catalogue import STANDARD_FLOORS, narrow_door
+from planner.floors.floorplan import checked_floor
+from planner.floors.flyable import flyable_space
 
 
 @pytest.mark.parametrize("wall_m", [0.1, 0.2, 0.5])

@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 from shapely.geometry import Polygon
 
-from planner.catalogue import STANDARD_FLOORS
 from planner.errors import FloorPlanError
-from planner.floorplan import load_floor
+from planner.floors.catalogue import STANDARD_FLOORS
+from planner.floors.floorplan import load_floor
 
 
 def disjoint_valid(outer, holes) -> bool:
@@ -23,7 +23,7 @@ def disjoint_valid(outer, holes) -> bool:
     if not all(p.is_valid and p.area > 0 and shell.contains(p) for p in polys):
         return False
     rings = [shell.exterior] + [p.exterior for p in polys]
-    return all(not a.intersects(b) for k, a in enumerate(rings) for b in rings[k + 1:])
+    return all(not a.intersects(b) for k, a in enumerate(rings) for b in rings[k + 1 :])
 
 
 @pytest.mark.parametrize("grid", [False, True], ids=["real", "grid"])
@@ -86,8 +86,28 @@ def test_redundant_vertices_are_cleaned(name, tmp_path):
 
 
 REPO = Path(__file__).resolve().parents[2]
-_ATOMS = [None, True, 0, 1.5, -3, "m", "cm", [], {}, [0, 0], [[0, 0], [1, 0], [1, 1]], float("nan"), 1e308,
-          "Polygon", "MultiPolygon", "Feature", [5.7, 45.1], 5.72451, 45.18851, 12.0]
+_ATOMS = [
+    None,
+    True,
+    0,
+    1.5,
+    -3,
+    "m",
+    "cm",
+    [],
+    {},
+    [0, 0],
+    [[0, 0], [1, 0], [1, 1]],
+    float("nan"),
+    1e308,
+    "Polygon",
+    "MultiPolygon",
+    "Feature",
+    [5.7, 45.1],
+    5.72451,
+    45.18851,
+    12.0,
+]
 
 
 def _paths(value, path=()):

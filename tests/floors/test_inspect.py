@@ -4,7 +4,7 @@ import json
 from pathlib import Path
 
 from fleet.cli import main
-from planner.catalogue import narrow_door
+from planner.floors.catalogue import narrow_door
 
 REPO = Path(__file__).resolve().parents[2]
 

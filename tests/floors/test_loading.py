@@ -6,10 +6,10 @@ from pathlib import Path
 import pytest
 from shapely.geometry import Point, Polygon
 
-from missions.geodesy import GeoOrigin, LocalFrame
-from planner.catalogue import CLEANABLE_INPUTS
-from planner.floor_checks import RawRing, clean_ring
-from planner.floorplan import load_floor
+from planner.floors.catalogue import CLEANABLE_INPUTS
+from planner.floors.checks import RawRing, clean_ring
+from planner.floors.floorplan import load_floor
+from planner.floors.geodesy import GeoOrigin, LocalFrame
 
 REPO = Path(__file__).resolve().parents[2]
 EXAMPLES = sorted((REPO / "examples").glob("*/*.json")) + sorted((REPO / "examples").glob("*/*.geojson"))

@@ -4,7 +4,7 @@ from pathlib import Path
 
 import pytest
 
-from planner.floorplan import load_floor, reflex_vertices
+from planner.floors.floorplan import load_floor, reflex_vertices
 
 REPO = Path(__file__).resolve().parents[2]
 SHARED = REPO.parent / "shared" / "floorplans" / "houseexpo"

@@ -13,19 +13,27 @@ VEHICLE = (1, 1)
 
 
 def waypoints(n: int, lat0: float = 47.397742, lon0: float = 8.545594) -> list[MissionItem]:
-    return [MissionItem.at(i, MavCmd.NAV_WAYPOINT, lat0 + i * 1e-5, lon0 - i * 2e-5, 10.0 + i % 7,
-                           params=(float(i % 3), 2.0, 0.0, float(i % 360)))
-            for i in range(n)]
+    return [
+        MissionItem.at(
+            i,
+            MavCmd.NAV_WAYPOINT,
+            lat0 + i * 1e-5,
+            lon0 - i * 2e-5,
+            10.0 + i % 7,
+            params=(float(i % 3), 2.0, 0.0, float(i % 360)),
+        )
+        for i in range(n)
+    ]
 
 
-def pair(vehicle_machines, *, loss=0.0, duplicate=0.0, jitter_s=0.0, seed=1, vehicle_codec=None,
-         ground_codec=None):
+def pair(vehicle_machines, *, loss=0.0, duplicate=0.0, jitter_s=0.0, seed=1, vehicle_codec=None, ground_codec=None):
     """(ground node, vehicle node, link) wired through lossy wires with one seeded rng."""
     rng = random.Random(seed)
     ground = Node(ground_codec or Codec(*GCS))
     vehicle = Node(vehicle_codec or Codec(*VEHICLE), list(vehicle_machines))
-    link = MemoryLink(ground, vehicle, wire=lambda i, j: LossyWire(
-        rng, loss=loss, duplicate=duplicate, jitter_s=jitter_s))
+    link = MemoryLink(
+        ground, vehicle, wire=lambda i, j: LossyWire(rng, loss=loss, duplicate=duplicate, jitter_s=jitter_s)
+    )
     return ground, vehicle, link
 
 

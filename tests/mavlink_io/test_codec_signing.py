@@ -25,7 +25,7 @@ def test_round_trip_byte_by_byte_and_sequence_numbers():
     data = tx.encode(heartbeat()) + tx.encode(arm())
     got = []
     for i in range(len(data)):
-        got += rx.decode(data[i:i + 1])
+        got += rx.decode(data[i : i + 1])
     assert types(got) == ["HEARTBEAT", "COMMAND_LONG"]
     assert [m.get_seq() for m in got] == [0, 1] and got[0].get_srcSystem() == 7
 
@@ -44,7 +44,10 @@ def test_signing_vehicle_accepts_signed_refuses_unsigned_commands():
     signed_gcs = Codec(255, 190, signing=ground_signing(KEY))
     plain_gcs = Codec(254, 190)
     wrong_gcs = Codec(253, 190, signing=ground_signing(OTHER_KEY))
-    assert types(vehicle.decode(signed_gcs.encode(heartbeat()) + signed_gcs.encode(arm()))) == ["HEARTBEAT", "COMMAND_LONG"]
+    assert types(vehicle.decode(signed_gcs.encode(heartbeat()) + signed_gcs.encode(arm()))) == [
+        "HEARTBEAT",
+        "COMMAND_LONG",
+    ]
     assert types(vehicle.decode(plain_gcs.encode(heartbeat()) + plain_gcs.encode(arm()))) == ["HEARTBEAT"]
     assert types(vehicle.decode(wrong_gcs.encode(arm()))) == []
     assert vehicle.rejected_unsigned == 2

@@ -1,6 +1,6 @@
 import pytest
-
 from mavlink_io_helpers import VEHICLE, from_ground, from_vehicle, mavlink, pair
+
 from mavlink_io.command import CommandSender, CommandServer
 from mavlink_io.enums import MavResult
 from mavlink_io.errors import CommandRejected, CommandTimeout
@@ -20,8 +20,7 @@ def test_sender_retries_with_increasing_confirmation_then_times_out():
 
 
 def test_sender_in_progress_waits_without_resending():
-    s = CommandSender(VEHICLE, MavCmd.NAV_TAKEOFF, (0, 0, 0, 0, 0, 0, 10), timeout_s=1.0,
-                      in_progress_timeout_s=5.0)
+    s = CommandSender(VEHICLE, MavCmd.NAV_TAKEOFF, (0, 0, 0, 0, 0, 0, 10), timeout_s=1.0, in_progress_timeout_s=5.0)
     s.poll(0.0)
     s.handle(ack(MavCmd.NAV_TAKEOFF, MavResult.IN_PROGRESS, 40), 0.5)
     assert s.progress == 40 and s.poll(1.2) == [] and s.next_deadline() == 5.5
@@ -29,8 +28,9 @@ def test_sender_in_progress_waits_without_resending():
     assert s.done and s.error is None and s.result.result == MavResult.ACCEPTED
 
 
-@pytest.mark.parametrize("result", [MavResult.DENIED, MavResult.UNSUPPORTED, MavResult.FAILED,
-                                    MavResult.TEMPORARILY_REJECTED])
+@pytest.mark.parametrize(
+    "result", [MavResult.DENIED, MavResult.UNSUPPORTED, MavResult.FAILED, MavResult.TEMPORARILY_REJECTED]
+)
 def test_sender_rejection_carries_result(result):
     s = CommandSender(VEHICLE, MavCmd.DO_SET_MODE, (1, 4))
     s.poll(0.0)
@@ -56,7 +56,10 @@ def test_command_int_form():
 def test_server_answers_retransmission_without_rerunning():
     calls = []
     srv = CommandServer(1, 1, lambda cmd, now: calls.append(cmd) or MavResult.ACCEPTED)
-    long = lambda conf: from_ground(mavlink.MAVLink_command_long_message(1, 1, 400, conf, 1, 0, 0, 0, 0, 0, 0))
+
+    def long(conf):
+        return from_ground(mavlink.MAVLink_command_long_message(1, 1, 400, conf, 1, 0, 0, 0, 0, 0, 0))
+
     srv.handle(long(0), 0.0)
     srv.handle(long(1), 1.5)
     srv.handle(from_ground(mavlink.MAVLink_command_long_message(2, 1, 400, 0, 1, 0, 0, 0, 0, 0, 0)), 2.0)

@@ -4,6 +4,7 @@ messages never crash a machine."""
 import random
 
 from mavlink_io_helpers import VEHICLE, waypoints
+
 from mavlink_io.codec import Codec, mavlink
 from mavlink_io.command import CommandSender
 from mavlink_io.mission import MissionDownload, MissionServer, MissionUpload, SetCurrent
@@ -25,15 +26,37 @@ def random_message(rng):
         lambda: mavlink.MAVLink_mission_clear_all_message(*target, mtype),
         lambda: mavlink.MAVLink_mission_set_current_message(*target, seq),
         lambda: mavlink.MAVLink_mission_current_message(seq),
-        lambda: mavlink.MAVLink_mission_item_int_message(*target, seq, item.frame, rng.choice([16, 17, 19, 20, 21, 22, 178, 9999]),
-                                                         0, 1, rng.uniform(-10, 10), 0, 0, 0, item.x, item.y, rng.uniform(-5, 50), mtype),
+        lambda: mavlink.MAVLink_mission_item_int_message(
+            *target,
+            seq,
+            item.frame,
+            rng.choice([16, 17, 19, 20, 21, 22, 178, 9999]),
+            0,
+            1,
+            rng.uniform(-10, 10),
+            0,
+            0,
+            0,
+            item.x,
+            item.y,
+            rng.uniform(-5, 50),
+            mtype,
+        ),
         lambda: mavlink.MAVLink_mission_item_message(*target, seq, 3, 16, 0, 1, 0, 0, 0, 0, 47.0, 8.0, 10.0, mtype),
-        lambda: mavlink.MAVLink_command_long_message(*target, rng.choice([176, 400, 22, 224, 300, 511, 512, 246, 1]),
-                                                     rng.randrange(0, 3), *[rng.choice([0.0, 1.0, 3.0, -1.0, 1e9]) for _ in range(7)]),
+        lambda: mavlink.MAVLink_command_long_message(
+            *target,
+            rng.choice([176, 400, 22, 224, 300, 511, 512, 246, 1]),
+            rng.randrange(0, 3),
+            *[rng.choice([0.0, 1.0, 3.0, -1.0, 1e9]) for _ in range(7)],
+        ),
         lambda: mavlink.MAVLink_command_ack_message(rng.choice([176, 400, 224]), rng.randrange(0, 7), 0, 0, *target),
-        lambda: mavlink.MAVLink_heartbeat_message(rng.choice([2, 6]), rng.choice([3, 12, 8]), rng.randrange(256), rng.randrange(20), 3, 3),
+        lambda: mavlink.MAVLink_heartbeat_message(
+            rng.choice([2, 6]), rng.choice([3, 12, 8]), rng.randrange(256), rng.randrange(20), 3, 3
+        ),
         lambda: mavlink.MAVLink_set_mode_message(target[0], 1, rng.randrange(30)),
-        lambda: mavlink.MAVLink_request_data_stream_message(*target, rng.randrange(13), rng.randrange(50), rng.randrange(2)),
+        lambda: mavlink.MAVLink_request_data_stream_message(
+            *target, rng.randrange(13), rng.randrange(50), rng.randrange(2)
+        ),
     ]
     return rng.choice(makers)()
 
@@ -45,7 +68,7 @@ def test_codec_survives_corruption():
     rx = Codec(255, 190)
     decoded = 0
     for _ in range(300):
-        data = bytearray(stream[rng.randrange(len(stream)):][:rng.randrange(1, 200)])
+        data = bytearray(stream[rng.randrange(len(stream)) :][: rng.randrange(1, 200)])
         for _ in range(rng.randrange(4)):
             if data:
                 data[rng.randrange(len(data))] = rng.randrange(256)
@@ -57,10 +80,16 @@ def test_codec_survives_corruption():
 def test_machines_survive_random_messages():
     rng = random.Random(12)
     codec_v, codec_g = Codec(1, 1), Codec(255, 190)
-    for round_ in range(20):
-        machines = [MissionServer(1, 1), MockCopter(CopterConfig(), 0.0), Tracker(),
-                    MissionUpload(VEHICLE, waypoints(4), own_sysid=255), MissionDownload(VEHICLE, own_sysid=255),
-                    SetCurrent(VEHICLE, 2, own_sysid=255), CommandSender(VEHICLE, 400, (1,), own_sysid=255)]
+    for _ in range(20):
+        machines = [
+            MissionServer(1, 1),
+            MockCopter(CopterConfig(), 0.0),
+            Tracker(),
+            MissionUpload(VEHICLE, waypoints(4), own_sysid=255),
+            MissionDownload(VEHICLE, own_sysid=255),
+            SetCurrent(VEHICLE, 2, own_sysid=255),
+            CommandSender(VEHICLE, 400, (1,), own_sysid=255),
+        ]
         now = 0.0
         for _ in range(200):
             now += rng.uniform(0, 0.5)

@@ -1,10 +1,14 @@
 import pytest
-
 from mavlink_io_helpers import from_vehicle, mavlink
+
 from mavlink_io.heartbeat import HeartbeatEmitter, LinkEventKind, LinkMonitor, gcs_heartbeat
 
-FOUND, LOST, REGAINED, DUPLICATE = (LinkEventKind.FOUND, LinkEventKind.LOST, LinkEventKind.REGAINED,
-                                    LinkEventKind.DUPLICATE)
+FOUND, LOST, REGAINED, DUPLICATE = (
+    LinkEventKind.FOUND,
+    LinkEventKind.LOST,
+    LinkEventKind.REGAINED,
+    LinkEventKind.DUPLICATE,
+)
 
 
 def hb(sysid=1, autopilot=3, mav_type=2):
@@ -21,20 +25,18 @@ def test_emitter_period_and_switch_off():
 
 # (time, message or None for a poll, origin) -> expected events
 TABLE = [
-    ("found then lost after 3.5 s", [(0.0, hb(), "a"), (3.4, None, None), (3.5, None, None)],
-     [FOUND, LOST]),
-    ("heartbeats keep it alive", [(0.0, hb(), "a"), (3.0, hb(), "a"), (6.0, hb(), "a"), (6.4, None, None)],
-     [FOUND]),
-    ("lost then regained", [(0.0, hb(), "a"), (4.0, None, None), (5.0, hb(), "a")],
-     [FOUND, LOST, REGAINED]),
-    ("same sysid from a second origin", [(0.0, hb(), "a"), (0.5, hb(), "b"), (0.7, hb(), "a")],
-     [FOUND, DUPLICATE]),
-    ("same sysid, other autopilot", [(0.0, hb(), None), (0.5, hb(autopilot=12), None)],
-     [FOUND, DUPLICATE]),
+    ("found then lost after 3.5 s", [(0.0, hb(), "a"), (3.4, None, None), (3.5, None, None)], [FOUND, LOST]),
+    ("heartbeats keep it alive", [(0.0, hb(), "a"), (3.0, hb(), "a"), (6.0, hb(), "a"), (6.4, None, None)], [FOUND]),
+    ("lost then regained", [(0.0, hb(), "a"), (4.0, None, None), (5.0, hb(), "a")], [FOUND, LOST, REGAINED]),
+    ("same sysid from a second origin", [(0.0, hb(), "a"), (0.5, hb(), "b"), (0.7, hb(), "a")], [FOUND, DUPLICATE]),
+    ("same sysid, other autopilot", [(0.0, hb(), None), (0.5, hb(autopilot=12), None)], [FOUND, DUPLICATE]),
     ("two vehicles are two systems", [(0.0, hb(1), "a"), (0.1, hb(2), "b")], [FOUND, FOUND]),
     ("ground stations are ignored", [(0.0, hb(255, 8, 6), "g")], []),
-    ("moving to a new origin after a loss is no duplicate",
-     [(0.0, hb(), "a"), (4.0, None, None), (4.5, hb(), "b")], [FOUND, LOST, REGAINED]),
+    (
+        "moving to a new origin after a loss is no duplicate",
+        [(0.0, hb(), "a"), (4.0, None, None), (4.5, hb(), "b")],
+        [FOUND, LOST, REGAINED],
+    ),
 ]
 
 

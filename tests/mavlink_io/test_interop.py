@@ -8,6 +8,7 @@ import time
 import pytest
 
 mavsdk = pytest.importorskip("mavsdk")
+from mavlink_io_helpers import waypoints  # noqa: E402
 from mavsdk import ComponentType, Configuration, Mavsdk  # noqa: E402
 from mavsdk.plugins.mission_raw import MissionItem as RawItem  # noqa: E402
 from mavsdk.plugins.mission_raw import MissionRaw  # noqa: E402
@@ -17,8 +18,7 @@ from mavsdk.plugins.telemetry_server import Heading, Position, TelemetryServer, 
 
 from mavlink_io.client import GroundSession  # noqa: E402
 from mavlink_io.mock.copter import CopterConfig  # noqa: E402
-from mavlink_io.mock.runner import SimVehicle, Simulation  # noqa: E402
-from mavlink_io_helpers import waypoints  # noqa: E402
+from mavlink_io.mock.runner import Simulation, SimVehicle  # noqa: E402
 
 
 def free_tcp_port():
@@ -28,8 +28,21 @@ def free_tcp_port():
 
 
 def raw(item):
-    return RawItem(item.seq, item.frame, item.command, item.current, item.autocontinue, item.param1,
-                   item.param2, item.param3, item.param4, item.x, item.y, item.z, item.mission_type)
+    return RawItem(
+        item.seq,
+        item.frame,
+        item.command,
+        item.current,
+        item.autocontinue,
+        item.param1,
+        item.param2,
+        item.param3,
+        item.param4,
+        item.x,
+        item.y,
+        item.z,
+        item.mission_type,
+    )
 
 
 def wait(predicate, timeout_s=5.0):
@@ -61,7 +74,9 @@ def test_mavsdk_ground_station_flies_our_mock_autopilot():
             back = MissionRaw(system).download_mission()
             assert len(back) == 12
             assert (back[0].x, back[0].y) == (round(cfg.home_lat_deg * 1e7), round(cfg.home_lon_deg * 1e7))
-            assert [(b.x, b.y, b.command, b.param2) for b in back[1:]] == [(i.x, i.y, i.command, 0.0) for i in items[1:]]
+            assert [(b.x, b.y, b.command, b.param2) for b in back[1:]] == [
+                (i.x, i.y, i.command, 0.0) for i in items[1:]
+            ]
         finally:
             gcs.destroy()
 
@@ -79,7 +94,9 @@ def test_our_ground_station_against_mavsdk_autopilot():
         with GroundSession(f"tcp:127.0.0.1:{port}") as gcs:
             gcs.wait_heartbeat(1, 5)
             for _ in range(5):
-                telemetry.publish_position(Position(47.397742, 8.545594, 488.0, 12.5), VelocityNed(1.0, 0.0, 0.0), Heading(90.0))
+                telemetry.publish_position(
+                    Position(47.397742, 8.545594, 488.0, 12.5), VelocityNed(1.0, 0.0, 0.0), Heading(90.0)
+                )
                 gcs.pump(0.1)
             state = gcs.state(1)
             assert (state.lat_deg, state.lon_deg, state.alt_rel_m) == pytest.approx((47.397742, 8.545594, 12.5))

@@ -1,10 +1,18 @@
 import pytest
-
 from mavlink_io_helpers import GCS, VEHICLE, from_ground, from_vehicle, mavlink, pair, waypoints
+
 from mavlink_io.enums import MavMissionResult, MavResult
 from mavlink_io.errors import MissionAckError, MissionTimeout, MissionTransferError
-from mavlink_io.mission import (MissionClear, MissionDownload, MissionServer, MissionTimeouts,
-                                MissionUpload, Phase, ServerQuirks, SetCurrent)
+from mavlink_io.mission import (
+    MissionClear,
+    MissionDownload,
+    MissionServer,
+    MissionTimeouts,
+    MissionUpload,
+    Phase,
+    ServerQuirks,
+    SetCurrent,
+)
 from mavlink_io.mission_item import MavCmd, MissionType
 
 
@@ -13,6 +21,7 @@ def plain_server(**kw):
 
 
 # --- ground-side machines alone: transition tables -------------------------------------------
+
 
 def test_upload_transitions():
     up = MissionUpload(VEHICLE, waypoints(2), own_sysid=255)
@@ -34,8 +43,15 @@ def test_upload_transitions():
     assert up.phase is Phase.DONE and up.error is None and up.next_deadline() is None
 
 
-@pytest.mark.parametrize("code", [MavMissionResult.NO_SPACE, MavMissionResult.DENIED,
-                                  MavMissionResult.INVALID_SEQUENCE, MavMissionResult.OPERATION_CANCELLED])
+@pytest.mark.parametrize(
+    "code",
+    [
+        MavMissionResult.NO_SPACE,
+        MavMissionResult.DENIED,
+        MavMissionResult.INVALID_SEQUENCE,
+        MavMissionResult.OPERATION_CANCELLED,
+    ],
+)
 def test_upload_error_ack_carries_code(code):
     up = MissionUpload(VEHICLE, waypoints(3))
     up.poll(0.0)
@@ -73,6 +89,7 @@ def test_download_transitions_ignore_duplicates_and_reack():
     assert (r0.get_type(), r0.seq) == ("MISSION_REQUEST_INT", 0)
     wp = waypoints(2)
     from mavlink_io.mission import item_to_float_msg, item_to_int_msg
+
     dn.handle(from_vehicle(item_to_int_msg(wp[1], GCS)), 0.15)  # out of order: ignored
     assert dn.poll(0.15) == []
     dn.handle(from_vehicle(item_to_float_msg(wp[0], GCS)), 0.2)  # legacy form accepted
@@ -100,7 +117,12 @@ def test_set_current_falls_back_to_message_on_unsupported():
     sc = SetCurrent(VEHICLE, 4)
     (cmd,) = sc.poll(0.0)
     assert cmd.get_type() == "COMMAND_LONG" and cmd.command == MavCmd.DO_SET_MISSION_CURRENT and cmd.param1 == 4
-    sc.handle(from_vehicle(mavlink.MAVLink_command_ack_message(MavCmd.DO_SET_MISSION_CURRENT, MavResult.UNSUPPORTED, 0, 0, 255, 190)), 0.1)
+    sc.handle(
+        from_vehicle(
+            mavlink.MAVLink_command_ack_message(MavCmd.DO_SET_MISSION_CURRENT, MavResult.UNSUPPORTED, 0, 0, 255, 190)
+        ),
+        0.1,
+    )
     (msg,) = sc.poll(0.1)
     assert msg.get_type() == "MISSION_SET_CURRENT" and msg.seq == 4
     sc.handle(from_vehicle(mavlink.MAVLink_mission_current_message(3)), 0.2)
@@ -112,11 +134,17 @@ def test_set_current_falls_back_to_message_on_unsupported():
 def test_set_current_denied_is_an_error():
     sc = SetCurrent(VEHICLE, 4)
     sc.poll(0.0)
-    sc.handle(from_vehicle(mavlink.MAVLink_command_ack_message(MavCmd.DO_SET_MISSION_CURRENT, MavResult.DENIED, 0, 0, 255, 190)), 0.1)
+    sc.handle(
+        from_vehicle(
+            mavlink.MAVLink_command_ack_message(MavCmd.DO_SET_MISSION_CURRENT, MavResult.DENIED, 0, 0, 255, 190)
+        ),
+        0.1,
+    )
     assert sc.phase is Phase.FAILED and sc.error.result == MavResult.DENIED
 
 
 # --- vehicle side alone -----------------------------------------------------------------------
+
 
 def test_server_requests_legacy_until_uploader_uses_int():
     srv = MissionServer(*VEHICLE, quirks=ServerQuirks(refuse_upload_after_boot_s=0))
@@ -124,6 +152,7 @@ def test_server_requests_legacy_until_uploader_uses_int():
     (r0,) = srv.poll(0.0)
     assert r0.get_type() == "MISSION_REQUEST" and r0.target_system == 255
     from mavlink_io.mission import item_to_int_msg
+
     srv.handle(from_ground(item_to_int_msg(waypoints(1)[0], VEHICLE)), 0.1)
     (r1,) = srv.poll(0.1)
     assert r1.get_type() == "MISSION_REQUEST_INT" and r1.seq == 1
@@ -154,6 +183,7 @@ def test_server_cancels_a_stalled_upload():
 
 
 # --- ground against vehicle in memory ---------------------------------------------------------
+
 
 @pytest.mark.parametrize("n", [0, 1, 100, 700])
 def test_round_trip(n):
@@ -186,8 +216,9 @@ def test_round_trip_under_loss_reordering_and_duplicates(seed):
 
 @pytest.mark.parametrize("legacy", [False, True])
 def test_both_request_forms_round_trip(legacy):
-    srv = MissionServer(*VEHICLE, quirks=ServerQuirks(item0_is_home=False, drop_waypoint_param2=False,
-                                                      refuse_upload_after_boot_s=0))
+    srv = MissionServer(
+        *VEHICLE, quirks=ServerQuirks(item0_is_home=False, drop_waypoint_param2=False, refuse_upload_after_boot_s=0)
+    )
     ground, vehicle, link = pair([srv])
     ground.keep_received = vehicle.keep_received = True
     items = waypoints(5)
@@ -206,8 +237,9 @@ def test_both_request_forms_round_trip(legacy):
 
 
 def test_ardupilot_readback_quirks():
-    srv = MissionServer(*VEHICLE, quirks=ServerQuirks(refuse_upload_after_boot_s=0),
-                        home=lambda: (473977420, 85455940, 488.0))
+    srv = MissionServer(
+        *VEHICLE, quirks=ServerQuirks(refuse_upload_after_boot_s=0), home=lambda: (473977420, 85455940, 488.0)
+    )
     ground, _, link = pair([srv])
     items = waypoints(3)
     up = ground.add(MissionUpload(VEHICLE, items))
@@ -234,6 +266,7 @@ def test_refused_upload_raises_no_space_and_keeps_old_mission():
 def test_second_uploader_is_denied_while_first_runs():
     from mavlink_io.codec import Codec
     from mavlink_io.memory import MemoryLink, Node
+
     srv = plain_server()
     a, b, v = Node(Codec(255, 190)), Node(Codec(254, 190)), Node(Codec(*VEHICLE), [srv])
     link = MemoryLink(a, b, v)
@@ -284,6 +317,7 @@ def test_interrupted_upload_atomic_or_not(write_through):
 
 def test_server_rerequests_when_the_previous_item_comes_again():
     from mavlink_io.mission import item_to_int_msg
+
     srv = plain_server()
     srv.handle(from_ground(mavlink.MAVLink_mission_count_message(1, 1, 3, 0)), 0.0)
     srv.poll(0.0)

@@ -1,8 +1,8 @@
 """The mock ArduCopter against our ground machines, in memory, in virtual time."""
 
 import pytest
-
 from mavlink_io_helpers import VEHICLE, pair
+
 from mavlink_io.command import CommandSender
 from mavlink_io.enums import CopterMode, MavMissionResult, MavResult
 from mavlink_io.errors import MissionAckError
@@ -35,8 +35,11 @@ def command(ground, link, cmd, *params):
 
 def mission(config, legs_ne, *, alt=10.0, extra=()):
     geo = Geo(config.home_lat_deg, config.home_lon_deg)
-    items = [MissionItem.at(0, MavCmd.NAV_WAYPOINT, config.home_lat_deg, config.home_lon_deg, 0)] \
-        if config.item0_is_home else []
+    items = (
+        [MissionItem.at(0, MavCmd.NAV_WAYPOINT, config.home_lat_deg, config.home_lon_deg, 0)]
+        if config.item0_is_home
+        else []
+    )
     items.append(MissionItem.at(0, MavCmd.NAV_TAKEOFF, 0, 0, alt))
     for cmd, n, e, params in legs_ne:
         items.append(MissionItem.at(0, cmd, *geo.to_latlon(n, e), alt, params=params))
@@ -56,7 +59,8 @@ def test_arming_refused_until_position_estimate_then_auto_disarm():
     link.run_until(lambda: link.now >= 3.2, until_s=10)
     home = tracker.state(1)
     assert (home.home_lat_deg, home.home_lon_deg, home.home_alt_msl_m) == pytest.approx(
-        (cfg.home_lat_deg, cfg.home_lon_deg, cfg.home_alt_msl_m))
+        (cfg.home_lat_deg, cfg.home_lon_deg, cfg.home_alt_msl_m)
+    )
     armed_at = link.now
     assert command(ground, link, MavCmd.COMPONENT_ARM_DISARM, 1).error is None
     link.run_until(lambda: tracker.state(1).armed, until_s=link.now + 2)
@@ -79,10 +83,14 @@ def test_flies_mission_reporting_each_item_and_lands():
     cfg = CopterConfig()  # full ArduCopter realism
     copter, tracker, ground, link = setup(cfg)
     link.run_for(3.5)
-    items = mission(cfg, [(MavCmd.NAV_WAYPOINT, 30, 0, (0, 2, 0, 0)),
-                          (MavCmd.NAV_LOITER_TIME, 30, 30, (4, 0, 0, 0))],
-                    extra=[MissionItem.at(0, MavCmd.DO_CHANGE_SPEED, 0, 0, 0, params=(1, 10, -1, 0)),
-                           MissionItem.at(0, MavCmd.NAV_LAND, 0, 0, 0)])
+    items = mission(
+        cfg,
+        [(MavCmd.NAV_WAYPOINT, 30, 0, (0, 2, 0, 0)), (MavCmd.NAV_LOITER_TIME, 30, 30, (4, 0, 0, 0))],
+        extra=[
+            MissionItem.at(0, MavCmd.DO_CHANGE_SPEED, 0, 0, 0, params=(1, 10, -1, 0)),
+            MissionItem.at(0, MavCmd.NAV_LAND, 0, 0, 0),
+        ],
+    )
     assert run(ground, link, MissionUpload(VEHICLE, items)).error is None
     dn = run(ground, link, MissionDownload(VEHICLE))
     assert (dn.result[0].x, dn.result[0].y) == (round(cfg.home_lat_deg * 1e7), round(cfg.home_lon_deg * 1e7))
@@ -109,8 +117,7 @@ def test_flies_mission_reporting_each_item_and_lands():
 def test_loiter_unlim_holds_until_current_moves_past(command_supported):
     cfg = CopterConfig.fast(set_current_command=command_supported)
     copter, tracker, ground, link = setup(cfg)
-    items = mission(cfg, [(MavCmd.NAV_LOITER_UNLIM, 10, 0, (0, 0, 0, 0)),
-                          (MavCmd.NAV_WAYPOINT, 10, 10, (0, 0, 0, 0))])
+    items = mission(cfg, [(MavCmd.NAV_LOITER_UNLIM, 10, 0, (0, 0, 0, 0)), (MavCmd.NAV_WAYPOINT, 10, 10, (0, 0, 0, 0))])
     run(ground, link, MissionUpload(VEHICLE, items))
     command(ground, link, MavCmd.DO_SET_MODE, 1, CopterMode.AUTO)
     command(ground, link, MavCmd.COMPONENT_ARM_DISARM, 1)
@@ -218,12 +225,14 @@ def test_signing_vehicle_in_memory(ground_key, accepted):
     from mavlink_io.codec import Codec
     from mavlink_io.errors import MissionTimeout
     from mavlink_io.signing import ground_signing, vehicle_signing
+
     cfg = CopterConfig.fast()
     copter = MockCopter(cfg, 0.0)
     tracker = Tracker()
     ground_codec = Codec(255, 190, signing=None if ground_key is None else ground_signing(ground_key))
-    ground, vehicle, link = pair([copter], vehicle_codec=Codec(1, 1, signing=vehicle_signing(bytes(range(32)))),
-                                 ground_codec=ground_codec)
+    ground, vehicle, link = pair(
+        [copter], vehicle_codec=Codec(1, 1, signing=vehicle_signing(bytes(range(32)))), ground_codec=ground_codec
+    )
     ground.add(tracker)
     link.run_for(1.5)
     assert tracker.state(1).link_ok  # telemetry is readable either way
@@ -237,6 +246,7 @@ def test_signing_vehicle_in_memory(ground_key, accepted):
 
 def test_guided_goto_and_legacy_stream_requests():
     from mavlink_io_helpers import mavlink
+
     copter, tracker, ground, link = setup()
     command(ground, link, MavCmd.DO_SET_MODE, 1, CopterMode.GUIDED)
     command(ground, link, MavCmd.COMPONENT_ARM_DISARM, 1)
@@ -246,18 +256,27 @@ def test_guided_goto_and_legacy_stream_requests():
 
     class Once:
         """Sends one message on the next poll."""
+
         def __init__(self, msg):
             self.msg = msg
+
         def handle(self, msg, now):
             pass
+
         def poll(self, now):
             out, self.msg = ([self.msg] if self.msg else []), None
             return out
+
         def next_deadline(self):
             return float("-inf") if self.msg else None
 
-    ground.add(Once(mavlink.MAVLink_set_position_target_global_int_message(
-        0, 1, 1, 6, 0b110111111000, round(lat * 1e7), round(lon * 1e7), 8.0, 0, 0, 0, 0, 0, 0, 0, 0)))
+    ground.add(
+        Once(
+            mavlink.MAVLink_set_position_target_global_int_message(
+                0, 1, 1, 6, 0b110111111000, round(lat * 1e7), round(lon * 1e7), 8.0, 0, 0, 0, 0, 0, 0, 0, 0
+            )
+        )
+    )
     link.run_for(8)
     assert (copter.body.north_m, copter.body.east_m, copter.body.up_m) == pytest.approx((15.0, -5.0, 8.0), abs=0.01)
     ground.add(Once(mavlink.MAVLink_request_data_stream_message(1, 1, 2, 0, 0)))  # stop EXTENDED_STATUS

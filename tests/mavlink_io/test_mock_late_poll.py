@@ -8,12 +8,13 @@ from __future__ import annotations
 
 import math
 
+from mavlink_io_helpers import from_ground
+
 from mavlink_io.codec import Codec, mavlink
 from mavlink_io.enums import CopterMode
 from mavlink_io.mission_item import MavCmd, MavFrame
 from mavlink_io.mock.copter import CopterConfig, MockCopter
 from mavlink_io.mock.flight import Geo
-from mavlink_io_helpers import from_ground
 
 _POSITION_ONLY = 0b110111111000  # SET_POSITION_TARGET type_mask: x, y, z only
 
@@ -41,9 +42,29 @@ def _flying_north(speed_m_s: float) -> tuple[MockCopter, float]:
         now = round(now + 0.05, 2)
         _received(copter, now)
     lat, lon = Geo(cfg.home_lat_deg, cfg.home_lon_deg).to_latlon(100.0, 0.0)
-    copter.handle(from_ground(mavlink.MAVLink_set_position_target_global_int_message(
-        0, 1, 1, MavFrame.GLOBAL_RELATIVE_ALT_INT, _POSITION_ONLY, round(lat * 1e7), round(lon * 1e7), 5.0,
-        0, 0, 0, 0, 0, 0, 0, 0)), now)
+    copter.handle(
+        from_ground(
+            mavlink.MAVLink_set_position_target_global_int_message(
+                0,
+                1,
+                1,
+                MavFrame.GLOBAL_RELATIVE_ALT_INT,
+                _POSITION_ONLY,
+                round(lat * 1e7),
+                round(lon * 1e7),
+                5.0,
+                0,
+                0,
+                0,
+                0,
+                0,
+                0,
+                0,
+                0,
+            )
+        ),
+        now,
+    )
     _received(copter, now)
     return copter, now
 
@@ -61,8 +82,9 @@ def test_a_late_poll_sends_each_sample_due_meanwhile_with_its_own_tick_state():
     for m in positions:  # each sample where the copter was at its own time
         north_m = geo.to_ne(m.lat / 1e7, m.lon / 1e7)[0]
         assert math.isclose(north_m - north0, speed_m_s * (m.time_boot_ms / 1000 - start), abs_tol=0.6)
-    assert math.isclose(geo.to_ne(positions[-1].lat / 1e7, positions[-1].lon / 1e7)[0], copter.body.north_m,
-                        abs_tol=0.05)
+    assert math.isclose(
+        geo.to_ne(positions[-1].lat / 1e7, positions[-1].lon / 1e7)[0], copter.body.north_m, abs_tol=0.05
+    )
     status = [m for m in late if m.get_type() == "SYS_STATUS"]
     assert 1 <= len(status) <= 3  # every stream catches up at its own rate
 

@@ -6,18 +6,17 @@ import sys
 import time
 
 import pytest
+from mavlink_io_helpers import waypoints
 
 from mavlink_io.client import GroundSession, download_mission, upload_mission
 from mavlink_io.enums import MavMissionResult, MavResult
-from mavlink_io.errors import (CommandTimeout, LinkTimeout, MissionAckError, MissionTimeout,
-                               OperationTimeout)
+from mavlink_io.errors import CommandTimeout, LinkTimeout, MissionAckError, MissionTimeout, OperationTimeout
 from mavlink_io.heartbeat import LinkEventKind
 from mavlink_io.mission import MissionTimeouts, MissionUpload
 from mavlink_io.mock.copter import CopterConfig
-from mavlink_io.mock.runner import SimVehicle, Simulation
+from mavlink_io.mock.runner import Simulation, SimVehicle
 from mavlink_io.signing import ground_signing, vehicle_signing
 from mavlink_io.transports import Endpoint
-from mavlink_io_helpers import waypoints
 
 KEY = bytes(range(100, 132))
 
@@ -29,7 +28,7 @@ def free_udp_port():
 
 
 def tcp(runner):
-    return "tcp:127.0.0.1:%d" % runner.tcp_address[1]
+    return f"tcp:127.0.0.1:{runner.tcp_address[1]}"
 
 
 def test_several_vehicles_on_tcp_and_one_udp_port():
@@ -127,9 +126,24 @@ def test_unsigned_vehicle_refused_by_strict_ground():
 
 def test_fleet_sim_process_serves_sitl_port_and_stops_on_sigterm():
     instance = 331  # TCP 127.0.0.1:9070, away from the SITL ports other tests may use
-    proc = subprocess.Popen([sys.executable, "-m", "fleet.cli", "sim", "--instance", str(instance),
-                             "--sysid", "7", "--fast", "--speedup", "2"],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "fleet.cli",
+            "sim",
+            "--instance",
+            str(instance),
+            "--sysid",
+            "7",
+            "--fast",
+            "--speedup",
+            "2",
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     try:
         line = proc.stdout.readline()
         assert line.startswith("sysid 7: tcp:127.0.0.1:9070"), line + proc.stderr.read()

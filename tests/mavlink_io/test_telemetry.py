@@ -1,6 +1,6 @@
 import pytest
-
 from mavlink_io_helpers import from_vehicle, mavlink
+
 from mavlink_io.enums import CopterMode, MavAutopilot, MavModeFlag
 from mavlink_io.errors import MavlinkInputError
 from mavlink_io.firmware import ArduPilot, Px4, firmware_for
@@ -19,8 +19,15 @@ def test_ardupilot_modes_by_name_round_trip(mode):
     assert ArduPilot().mode_name(base, custom) == mode and custom == CopterMode[mode]
 
 
-@pytest.mark.parametrize("name,custom", [("POSCTL", 3 << 16), ("AUTO.MISSION", (4 << 16) | (4 << 24)),
-                                         ("AUTO.LOITER", (4 << 16) | (3 << 24)), ("OFFBOARD", 6 << 16)])
+@pytest.mark.parametrize(
+    "name,custom",
+    [
+        ("POSCTL", 3 << 16),
+        ("AUTO.MISSION", (4 << 16) | (4 << 24)),
+        ("AUTO.LOITER", (4 << 16) | (3 << 24)),
+        ("OFFBOARD", 6 << 16),
+    ],
+)
 def test_px4_main_and_sub_modes(name, custom):
     assert Px4().mode_name(1, custom) == name and Px4().mode_args(name) == (1, custom)
 
@@ -37,15 +44,23 @@ def test_tracker_builds_typed_state_for_each_vehicle():
     assert t.state(1) is None  # nothing before a heartbeat
     t.handle(hb(CopterMode.GUIDED), 0.0)
     t.handle(hb((4 << 16) | (4 << 24), MavAutopilot.PX4, sysid=2), 0.0)
-    t.handle(from_vehicle(mavlink.MAVLink_global_position_int_message(
-        1000, 473977420, 85455940, 500500, 12000, 150, -20, 30, 9000)), 0.1)
+    t.handle(
+        from_vehicle(
+            mavlink.MAVLink_global_position_int_message(1000, 473977420, 85455940, 500500, 12000, 150, -20, 30, 9000)
+        ),
+        0.1,
+    )
     t.handle(from_vehicle(mavlink.MAVLink_local_position_ned_message(1000, 1.5, -2.0, -12.0, 0, 0, 0)), 0.1)
     t.handle(from_vehicle(mavlink.MAVLink_sys_status_message(0, 0, 0, 0, 12150, 1230, 77, 0, 0, 0, 0, 0, 0)), 0.1)
     t.handle(from_vehicle(mavlink.MAVLink_mission_current_message(3, 9)), 0.2)
     t.handle(from_vehicle(mavlink.MAVLink_mission_item_reached_message(2)), 0.2)
     t.handle(from_vehicle(mavlink.MAVLink_statustext_message(2, b"PreArm: Need Position Estimate")), 0.3)
-    t.handle(from_vehicle(mavlink.MAVLink_battery_status_message(
-        0, 0, 0, 0, [4000, 4000, 4100] + [65535] * 7, 900, 0, 0, 55), 2), 0.3)
+    t.handle(
+        from_vehicle(
+            mavlink.MAVLink_battery_status_message(0, 0, 0, 0, [4000, 4000, 4100] + [65535] * 7, 900, 0, 0, 55), 2
+        ),
+        0.3,
+    )
     s = t.state(1, now=1.0)
     assert (s.firmware, s.mode, s.armed, s.heartbeat_age_s, s.link_ok) == ("ardupilot", "GUIDED", True, 1.0, True)
     assert (s.lat_deg, s.lon_deg, s.alt_msl_m, s.alt_rel_m) == pytest.approx((47.397742, 8.545594, 500.5, 12.0))
@@ -55,7 +70,12 @@ def test_tracker_builds_typed_state_for_each_vehicle():
     assert (s.mission_seq, s.mission_total, s.items_reached) == (3, 9, (2,))
     assert s.statustexts[0].text == "PreArm: Need Position Estimate" and s.statustexts[0].severity == 2
     px4 = t.state(2)
-    assert (px4.firmware, px4.mode, px4.battery_voltage_v, px4.battery_remaining_pct) == ("px4", "AUTO.MISSION", 12.1, 55)
+    assert (px4.firmware, px4.mode, px4.battery_voltage_v, px4.battery_remaining_pct) == (
+        "px4",
+        "AUTO.MISSION",
+        12.1,
+        55,
+    )
     assert t.systems() == [(1, 1), (2, 1)]
 
 

@@ -5,21 +5,35 @@ import time
 import pytest
 
 from mavlink_io.errors import ConnectionStringError, TransportError
-from mavlink_io.transports import (Endpoint, Fanout, TcpClient, TcpServer, UdpIn, UdpOut,
-                                   open_transport, parse_connection)
+from mavlink_io.transports import (
+    Endpoint,
+    Fanout,
+    TcpClient,
+    TcpServer,
+    UdpIn,
+    UdpOut,
+    open_transport,
+    parse_connection,
+)
 
 
-@pytest.mark.parametrize("text,expected", [
-    ("udpin:0.0.0.0:14550", Endpoint("udpin", "0.0.0.0", 14550)),
-    ("udp:127.0.0.1:14550", Endpoint("udpin", "127.0.0.1", 14550)),
-    ("udpin::14550", Endpoint("udpin", "0.0.0.0", 14550)),
-    ("udpout:127.0.0.1:14551", Endpoint("udpout", "127.0.0.1", 14551)),
-    ("tcp:127.0.0.1:5760", Endpoint("tcp", "127.0.0.1", 5760)),
-    ("tcpin:0.0.0.0:5763", Endpoint("tcpin", "0.0.0.0", 5763)),
-    ("/dev/ttyUSB0:57600", Endpoint("serial", device="/dev/ttyUSB0", baud=57600)),
-    ("/dev/ttyACM0,115200", Endpoint("serial", device="/dev/ttyACM0", baud=115200)),
-    ("/dev/serial/by-id/usb-Hex_ProfiCNC_CubeOrange-if00", Endpoint("serial", device="/dev/serial/by-id/usb-Hex_ProfiCNC_CubeOrange-if00")),
-])
+@pytest.mark.parametrize(
+    "text,expected",
+    [
+        ("udpin:0.0.0.0:14550", Endpoint("udpin", "0.0.0.0", 14550)),
+        ("udp:127.0.0.1:14550", Endpoint("udpin", "127.0.0.1", 14550)),
+        ("udpin::14550", Endpoint("udpin", "0.0.0.0", 14550)),
+        ("udpout:127.0.0.1:14551", Endpoint("udpout", "127.0.0.1", 14551)),
+        ("tcp:127.0.0.1:5760", Endpoint("tcp", "127.0.0.1", 5760)),
+        ("tcpin:0.0.0.0:5763", Endpoint("tcpin", "0.0.0.0", 5763)),
+        ("/dev/ttyUSB0:57600", Endpoint("serial", device="/dev/ttyUSB0", baud=57600)),
+        ("/dev/ttyACM0,115200", Endpoint("serial", device="/dev/ttyACM0", baud=115200)),
+        (
+            "/dev/serial/by-id/usb-Hex_ProfiCNC_CubeOrange-if00",
+            Endpoint("serial", device="/dev/serial/by-id/usb-Hex_ProfiCNC_CubeOrange-if00"),
+        ),
+    ],
+)
 def test_parse_connection(text, expected):
     assert parse_connection(text) == expected
 
@@ -28,8 +42,19 @@ def test_udp_means_udpout_for_outputs():
     assert parse_connection("udp:127.0.0.1:14550", udp="udpout").kind == "udpout"
 
 
-@pytest.mark.parametrize("text", ["", "14550", "http://x:1", "tcp:127.0.0.1", "tcp:127.0.0.1:x",
-                                  "tcp::5760", "udpout:1.2.3.4:70000", "/dev/ttyUSB0:fast"])
+@pytest.mark.parametrize(
+    "text",
+    [
+        "",
+        "14550",
+        "http://x:1",
+        "tcp:127.0.0.1",
+        "tcp:127.0.0.1:x",
+        "tcp::5760",
+        "udpout:1.2.3.4:70000",
+        "/dev/ttyUSB0:fast",
+    ],
+)
 def test_bad_connection_strings(text):
     with pytest.raises(ConnectionStringError) as info:
         parse_connection(text)

@@ -5,9 +5,9 @@ import pytest
 from mavlink_io.mission_item import MavCmd, MavFrame
 from missions.build import build_missions
 from missions.errors import MissionInputError
-from missions.geodesy import LocalFrame
 from missions.items import Home
 from missions.mission import End, Firmware
+from planner.floors.geodesy import LocalFrame
 
 
 def _local(frame, item):
@@ -30,7 +30,7 @@ def test_missions_follow_the_plan_and_the_map(plan, origin, firmware, end):
         if base:
             assert isinstance(mission.vehicle_items[0], Home)
             assert wire[0].frame == MavFrame.GLOBAL_INT and wire[0].z == origin.alt_m
-        assert cmds[base:base + 2] == [MavCmd.NAV_TAKEOFF, MavCmd.DO_CHANGE_SPEED]
+        assert cmds[base : base + 2] == [MavCmd.NAV_TAKEOFF, MavCmd.DO_CHANGE_SPEED]
         assert wire[base].z == plan.altitude_m
         assert wire[base + 1].param2 == plan.speed_m_s
         # every plan waypoint is reached by exactly one NAV_WAYPOINT, in order, at its position
@@ -54,8 +54,9 @@ def test_missions_follow_the_plan_and_the_map(plan, origin, firmware, end):
         assert (wire[base].x, wire[base].y) == (wire[entry.reach_seq[0]].x, wire[entry.reach_seq[0]].y)
         last = wire[entry.end_seq]
         assert entry.end_seq == len(wire) - 1
-        expected = {End.HOLD: MavCmd.NAV_LOITER_UNLIM, End.LAND: MavCmd.NAV_LAND,
-                    End.RTL: MavCmd.NAV_RETURN_TO_LAUNCH}[end]
+        expected = {End.HOLD: MavCmd.NAV_LOITER_UNLIM, End.LAND: MavCmd.NAV_LAND, End.RTL: MavCmd.NAV_RETURN_TO_LAUNCH}[
+            end
+        ]
         assert last.command == expected
         if end is not End.RTL:
             final = wire[entry.reach_seq[-1]]

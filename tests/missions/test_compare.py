@@ -19,19 +19,23 @@ def test_identical_and_rounded_read_backs_match(wire):
     back = [replace(wire[0], x=1, y=2, z=3.0)]
     for it in wire[1:]:
         frame = MavFrame.GLOBAL_RELATIVE_ALT if it.frame == MavFrame.GLOBAL_RELATIVE_ALT_INT else MavFrame.GLOBAL
-        back.append(replace(it, frame=frame, z=round(it.z * 100) / 100 + 0.004, current=0,
-                            param2=it.param2 * (1 + 1e-7)))
+        back.append(
+            replace(it, frame=frame, z=round(it.z * 100) / 100 + 0.004, current=0, param2=it.param2 * (1 + 1e-7))
+        )
     assert mission_differences(wire, back, item0_is_home=True) == []
 
 
-@pytest.mark.parametrize("change, expected", [
-    (dict(x=+2), "position"),
-    (dict(z=+0.02), "altitude"),
-    (dict(frame=MavFrame.GLOBAL_INT), "frame"),
-    (dict(param1=1.0), "param1 1"),
-    (dict(command=MavCmd.NAV_LOITER_UNLIM), "command NAV_LOITER_UNLIM, expected NAV_WAYPOINT"),
-    (dict(autocontinue=0), "autocontinue 0"),
-])
+@pytest.mark.parametrize(
+    "change, expected",
+    [
+        (dict(x=+2), "position"),
+        (dict(z=+0.02), "altitude"),
+        (dict(frame=MavFrame.GLOBAL_INT), "frame"),
+        (dict(param1=1.0), "param1 1"),
+        (dict(command=MavCmd.NAV_LOITER_UNLIM), "command NAV_LOITER_UNLIM, expected NAV_WAYPOINT"),
+        (dict(autocontinue=0), "autocontinue 0"),
+    ],
+)
 def test_real_differences_are_named(wire, change, expected):
     k = 4  # a NAV_WAYPOINT
     assert wire[k].command == MavCmd.NAV_WAYPOINT
@@ -44,7 +48,8 @@ def test_real_differences_are_named(wire, change, expected):
 
 def test_count_and_home(wire):
     assert mission_differences(wire, wire[:-1], item0_is_home=True) == [
-        f"vehicle holds {len(wire) - 1} items, expected {len(wire)}"]
+        f"vehicle holds {len(wire) - 1} items, expected {len(wire)}"
+    ]
     moved_home = [replace(wire[0], x=wire[0].x + 100)] + wire[1:]
     assert mission_differences(wire, moved_home, item0_is_home=True) == []
     assert mission_differences(wire, moved_home, item0_is_home=False)[0].startswith("item 0 (NAV_WAYPOINT): position")

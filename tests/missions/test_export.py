@@ -16,7 +16,8 @@ def test_write_missions_files_agree_with_the_map(plan, tmp_path):
     paths = write_missions(plan, tmp_path, firmware="px4", end="land")
     mdir = tmp_path / "missions"
     assert sorted(p.name for p in paths) == sorted(
-        ["d1.waypoints", "d1.plan", "d2.waypoints", "d2.plan", "mission_map.json"])
+        ["d1.waypoints", "d1.plan", "d2.waypoints", "d2.plan", "mission_map.json"]
+    )
     assert all(p.parent == mdir and p.exists() for p in paths)
     mmap = read_mission_map(mdir / "mission_map.json")
     assert mmap.firmware is Firmware.PX4 and mmap.origin == plan.origin
@@ -56,8 +57,23 @@ def test_fleet_missions_command(make_plan, tmp_path, capsys):
     out = tmp_path / "out"
     assert main(["missions", str(tmp_path / "plan.json"), "-o", str(out)]) == 2
     assert "no origin" in capsys.readouterr().err
-    assert main(["missions", str(tmp_path / "plan.json"), "--origin", "47.39,8.54,488",
-                 "--firmware", "px4", "--end", "rtl", "-o", str(out)]) == 0
+    assert (
+        main(
+            [
+                "missions",
+                str(tmp_path / "plan.json"),
+                "--origin",
+                "47.39,8.54,488",
+                "--firmware",
+                "px4",
+                "--end",
+                "rtl",
+                "-o",
+                str(out),
+            ]
+        )
+        == 0
+    )
     assert "wrote 2 missions" in capsys.readouterr().out
     assert read_mission_map(out / "missions" / "mission_map.json").firmware is Firmware.PX4
     assert main(["missions", str(tmp_path / "plan.json"), "--origin", "47.39", "-o", str(out)]) == 2

@@ -10,8 +10,14 @@ def test_lines_of_every_value():
         lines = value_lines(text)
         rows = text.splitlines()
         assert lines[()] == 1
-        for path, value in [(("a",), 1), (("b", 1, "c"), "x,]}"), (("b", 1, "d", 1), 2.5e-3),
-                            (("b", 0), True), (("e",), {}), (("f",), [])]:
+        for path, value in [
+            (("a",), 1),
+            (("b", 1, "c"), "x,]}"),
+            (("b", 1, "d", 1), 2.5e-3),
+            (("b", 0), True),
+            (("e",), {}),
+            (("f",), []),
+        ]:
             assert json.dumps(value) in rows[lines[path] - 1]
         assert len(lines) == 11
 

@@ -6,9 +6,9 @@ from shapely.geometry import LinearRing
 from missions.build import build_missions
 from missions.errors import MissionInputError
 from missions.export import building_fence
-from missions.geodesy import LocalFrame
 from missions.mission import End, Firmware
 from missions.qgc_plan import QgcPlan, plan_document, read_qgc_plan, write_qgc_plan
+from planner.floors.geodesy import LocalFrame
 
 
 @pytest.fixture
@@ -40,7 +40,7 @@ def test_document_has_the_qgc_layout(qgc):
     (poly,) = fence["polygons"]
     assert poly["inclusion"] is True and poly["version"] == 1 and len(poly["polygon"]) == 4
     ring = LinearRing([(lon, lat) for lat, lon in poly["polygon"]])
-    assert not ring.is_ccw                                   # QGC: clockwise on the map
+    assert not ring.is_ccw  # QGC: clockwise on the map
 
 
 @pytest.mark.parametrize("firmware", list(Firmware))
@@ -62,15 +62,18 @@ def _bad(tmp_path, qgc, edit):
     return path
 
 
-@pytest.mark.parametrize("edit, field, on_line", [
-    (lambda d: d.update(fileType="Mission"), "fileType", '"fileType": "Mission"'),
-    (lambda d: d["mission"].update(firmwareType=0), "mission.firmwareType", '"firmwareType": 0'),
-    (lambda d: d["mission"]["items"][2].update(command=183), "mission.items[2].command", '"command": 183'),
-    (lambda d: d["mission"]["items"][2]["params"].__setitem__(4, "47"), "mission.items[2].params[4]", '"47"'),
-    (lambda d: d["mission"]["items"][0]["params"].__setitem__(0, 15), "mission.items[0].params[0]", "15"),
-    (lambda d: d["mission"]["items"][3].update(type="ComplexItem"), "mission.items[3].type", '"ComplexItem"'),
-    (lambda d: d["mission"].pop("plannedHomePosition"), "mission.plannedHomePosition", '"mission": {'),
-])
+@pytest.mark.parametrize(
+    "edit, field, on_line",
+    [
+        (lambda d: d.update(fileType="Mission"), "fileType", '"fileType": "Mission"'),
+        (lambda d: d["mission"].update(firmwareType=0), "mission.firmwareType", '"firmwareType": 0'),
+        (lambda d: d["mission"]["items"][2].update(command=183), "mission.items[2].command", '"command": 183'),
+        (lambda d: d["mission"]["items"][2]["params"].__setitem__(4, "47"), "mission.items[2].params[4]", '"47"'),
+        (lambda d: d["mission"]["items"][0]["params"].__setitem__(0, 15), "mission.items[0].params[0]", "15"),
+        (lambda d: d["mission"]["items"][3].update(type="ComplexItem"), "mission.items[3].type", '"ComplexItem"'),
+        (lambda d: d["mission"].pop("plannedHomePosition"), "mission.plannedHomePosition", '"mission": {'),
+    ],
+)
 def test_errors_name_the_line_and_field(qgc, tmp_path, edit, field, on_line):
     path = _bad(tmp_path, qgc, edit)
     with pytest.raises(MissionInputError) as err:
@@ -89,7 +92,8 @@ def test_json_syntax_error_names_the_line(tmp_path):
 
 
 def test_round_trip_south_west(make_plan, tmp_path):
-    from missions.geodesy import GeoOrigin
+    from planner.floors.geodesy import GeoOrigin
+
     origin = GeoOrigin(-33.4489, -70.6693, 570.0)
     plan = make_plan(origin=origin)
     for mission in build_missions(plan, origin, firmware=Firmware.PX4, end=End.LAND)[0]:

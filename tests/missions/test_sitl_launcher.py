@@ -28,8 +28,9 @@ def _fake(path: Path) -> Path:
 def _run(*args, env=None, cwd=None):
     full_env = {k: v for k, v in os.environ.items() if k != "ARDUPILOT_HOME"}
     full_env.update(env or {})
-    return subprocess.run(["bash", str(SCRIPT), *map(str, args)], capture_output=True, text=True,
-                          env=full_env, cwd=cwd, timeout=30)
+    return subprocess.run(
+        ["bash", str(SCRIPT), *map(str, args)], capture_output=True, text=True, env=full_env, cwd=cwd, timeout=30
+    )
 
 
 def _args(run_dir: Path, i: int) -> list[str]:
@@ -63,13 +64,13 @@ def ardupilot(tmp_path):
 
 def test_starts_instances_prints_vehicles_and_stops(ardupilot, tmp_path):
     run_dir = tmp_path / "run"
-    res = _run(3, "--home", HOME, "--ids", "a,b,c", "--run-dir", run_dir,
-               env={"ARDUPILOT_HOME": str(ardupilot)})
+    res = _run(3, "--home", HOME, "--ids", "a,b,c", "--run-dir", run_dir, env={"ARDUPILOT_HOME": str(ardupilot)})
     assert res.returncode == 0, res.stderr
     pids = []
     try:
         assert res.stdout.splitlines()[-1] == (
-            "--vehicle a=tcp:127.0.0.1:5760 --vehicle b=tcp:127.0.0.1:5770 --vehicle c=tcp:127.0.0.1:5780")
+            "--vehicle a=tcp:127.0.0.1:5760 --vehicle b=tcp:127.0.0.1:5770 --vehicle c=tcp:127.0.0.1:5780"
+        )
         for i in range(3):
             d = run_dir / f"copter-{i}"
             pids.append(int((d / "pid").read_text()))
@@ -86,7 +87,7 @@ def test_starts_instances_prints_vehicles_and_stops(ardupilot, tmp_path):
             ]
             sysid = (d / "sysid.parm").read_text()
             assert f"MAV_SYSID {i + 1}\n" in sysid and f"SYSID_THISMAV {i + 1}\n" in sysid
-            assert os.getsid(pids[-1]) == pids[-1]      # its own session: survives our exit
+            assert os.getsid(pids[-1]) == pids[-1]  # its own session: survives our exit
         assert all(_alive(p) for p in pids)
         again = _run(1, "--home", HOME, "--run-dir", run_dir, env={"ARDUPILOT_HOME": str(ardupilot)})
         assert again.returncode == 2 and "still running" in again.stderr
@@ -99,7 +100,7 @@ def test_starts_instances_prints_vehicles_and_stops(ardupilot, tmp_path):
             break
         time.sleep(0.05)
     assert not any(_alive(p) for p in pids)
-    assert all((run_dir / f"copter-{i}" / "stopped.txt").exists() for i in range(3))   # SIGTERM, cleanly
+    assert all((run_dir / f"copter-{i}" / "stopped.txt").exists() for i in range(3))  # SIGTERM, cleanly
 
 
 def test_sim_vehicle_when_no_binary_is_built(tmp_path):
@@ -135,17 +136,20 @@ def test_binary_option_without_ardupilot_home(tmp_path):
         assert _run("stop", "--run-dir", run_dir).returncode == 0
 
 
-@pytest.mark.parametrize("args, message", [
-    (["0", "--home", HOME], "N must be a positive integer"),
-    (["2", "--home", "1,2,3"], "--home must be LAT,LON,ALT,HDG"),
-    (["2", "--home", HOME, "--ids", "a"], "--ids names 1 drones but N is 2"),
-    (["1", "--home", HOME], "ARDUPILOT_HOME"),
-    (["1", "--home", HOME, "--binary", "/nonexistent/arducopter"], "no such file"),
-    (["1", "--home", HOME, "--frobnicate"], "unknown argument"),
-    (["1", "--home"], "--home needs a value"),
-])
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["0", "--home", HOME], "N must be a positive integer"),
+        (["2", "--home", "1,2,3"], "--home must be LAT,LON,ALT,HDG"),
+        (["2", "--home", HOME, "--ids", "a"], "--ids names 1 drones but N is 2"),
+        (["1", "--home", HOME], "ARDUPILOT_HOME"),
+        (["1", "--home", HOME, "--binary", "/nonexistent/arducopter"], "no such file"),
+        (["1", "--home", HOME, "--frobnicate"], "unknown argument"),
+        (["1", "--home"], "--home needs a value"),
+    ],
+)
 def test_rejects_bad_arguments(tmp_path, args, message):
-    res = _run(*args, cwd=tmp_path)             # default run directory: ./sitl-run
+    res = _run(*args, cwd=tmp_path)  # default run directory: ./sitl-run
     assert res.returncode == 2
     assert message in res.stderr
     assert not list(tmp_path.glob("sitl-run/copter-*/pid"))
@@ -153,8 +157,8 @@ def test_rejects_bad_arguments(tmp_path, args, message):
 
 def test_homes_from_mission_files(ardupilot, plan, tmp_path):
     from missions.export import write_missions
-    from missions.wpl import read_wpl
     from missions.mission import Firmware
+    from missions.wpl import read_wpl
 
     write_missions(plan, tmp_path / "out")
     mdir = tmp_path / "out" / "missions"
@@ -170,7 +174,17 @@ def test_homes_from_mission_files(ardupilot, plan, tmp_path):
             assert float(alt) == home.alt_m and hdg == HOME.split(",")[-1]
     finally:
         assert _run("stop", "--run-dir", run_dir).returncode == 0
-    bad = _run(2, "--home", HOME, "--homes", mdir, "--ids", "d1,zz", "--run-dir", tmp_path / "run2",
-               env={"ARDUPILOT_HOME": str(ardupilot)})
+    bad = _run(
+        2,
+        "--home",
+        HOME,
+        "--homes",
+        mdir,
+        "--ids",
+        "d1,zz",
+        "--run-dir",
+        tmp_path / "run2",
+        env={"ARDUPILOT_HOME": str(ardupilot)},
+    )
     assert bad.returncode == 2 and "no mission file" in bad.stderr
-    assert not list((tmp_path / "run2").glob("copter-*/pid"))   # nothing started
+    assert not list((tmp_path / "run2").glob("copter-*/pid"))  # nothing started

@@ -29,7 +29,7 @@ def test_layout_home_row_and_seven_decimals(missions):
     assert all(len(r) == 12 for r in rows)
     assert [int(r[0]) for r in rows] == list(range(len(rows)))
     home = rows[0]
-    assert home[1:4] == ["1", "0", "16"]                     # current, GLOBAL, NAV_WAYPOINT
+    assert home[1:4] == ["1", "0", "16"]  # current, GLOBAL, NAV_WAYPOINT
     assert float(home[10]) == missions[0].home.position.alt_m
     for r in rows:
         for col in (8, 9):
@@ -49,7 +49,8 @@ def test_pymavlink_loader_reads_our_files(missions, tmp_path):
             assert round(got.x * 1e7) == w.x and round(got.y * 1e7) == w.y
             assert got.z == pytest.approx(w.z)
             assert (got.param1, got.param2, got.param3, got.param4) == pytest.approx(
-                (w.param1, w.param2, w.param3, w.param4))
+                (w.param1, w.param2, w.param3, w.param4)
+            )
 
 
 def test_reads_space_separated_and_comment_lines(missions, tmp_path):
@@ -71,16 +72,19 @@ def _corrupt(tmp_path, mission, line_no, col, value):
     return path
 
 
-@pytest.mark.parametrize("line_no, col, value, field", [
-    (4, 8, "47.3x", "LATITUDE"),
-    (5, 9, "200.0", "LONGITUDE"),
-    (3, 4, "1", "PARAM1"),                 # takeoff with a pitch we do not write
-    (6, 3, "183", "COMMAND"),              # DO_SET_SERVO is not ours
-    (6, 2, "0", "COORD_FRAME"),            # absolute altitude
-    (5, 0, "9", "INDEX"),
-    (7, 11, "2", "AUTOCONTINUE"),
-    (2, 3, "22", "COMMAND"),               # home that is not a waypoint
-])
+@pytest.mark.parametrize(
+    "line_no, col, value, field",
+    [
+        (4, 8, "47.3x", "LATITUDE"),
+        (5, 9, "200.0", "LONGITUDE"),
+        (3, 4, "1", "PARAM1"),  # takeoff with a pitch we do not write
+        (6, 3, "183", "COMMAND"),  # DO_SET_SERVO is not ours
+        (6, 2, "0", "COORD_FRAME"),  # absolute altitude
+        (5, 0, "9", "INDEX"),
+        (7, 11, "2", "AUTOCONTINUE"),
+        (2, 3, "22", "COMMAND"),  # home that is not a waypoint
+    ],
+)
 def test_errors_name_line_and_field(missions, tmp_path, line_no, col, value, field):
     path = _corrupt(tmp_path, missions[0], line_no, col, value)
     with pytest.raises(MissionInputError) as err:
@@ -102,26 +106,34 @@ def test_errors_header_and_columns(missions, tmp_path):
         read_wpl(tmp_path / "missing.waypoints", firmware=Firmware.PX4)
 
 
-@pytest.mark.parametrize("origin_deg", [(-35.363262, 149.165237, 584.0), (40.7128, -74.006, 10.0),
-                                        (-0.0000001, -0.0000004, 0.0)])
+@pytest.mark.parametrize(
+    "origin_deg", [(-35.363262, 149.165237, 584.0), (40.7128, -74.006, 10.0), (-0.0000001, -0.0000004, 0.0)]
+)
 def test_round_trip_in_every_hemisphere(make_plan, tmp_path, origin_deg):
-    from missions.geodesy import GeoOrigin
+    from planner.floors.geodesy import GeoOrigin
+
     origin = GeoOrigin(*origin_deg)
     for mission in build_missions(make_plan(origin=origin), origin, end=End.RTL)[0]:
         path = write_wpl(mission, tmp_path / f"{mission.drone}.waypoints")
         assert read_wpl(path, firmware=Firmware.ARDUPILOT) == mission
         loader = mavwp.MAVWPLoader()
         loader.load(str(path))
-        assert [(round(w.x * 1e7), round(w.y * 1e7)) for w in loader.wpoints] == \
-               [(w.x, w.y) for w in [mission.home.to_wire(0)] + [i.to_wire(1) for i in mission.items]]
+        assert [(round(w.x * 1e7), round(w.y * 1e7)) for w in loader.wpoints] == [
+            (w.x, w.y) for w in [mission.home.to_wire(0)] + [i.to_wire(1) for i in mission.items]
+        ]
 
 
 def test_extreme_coordinates_are_written_exactly(tmp_path):
     from missions.items import Home, Position, Waypoint
     from missions.mission import Mission
+
     points = [(-5, -1), (899999999, 1800000000), (-900000000, -1800000000), (0, 10000000), (-10000000, 7)]
-    mission = Mission("x", Firmware.PX4, Home(Position(0, 0, -12.25)),
-                      tuple(Waypoint(Position(lat, lon, 1e-3)) for lat, lon in points))
+    mission = Mission(
+        "x",
+        Firmware.PX4,
+        Home(Position(0, 0, -12.25)),
+        tuple(Waypoint(Position(lat, lon, 1e-3)) for lat, lon in points),
+    )
     text = format_wpl(mission)
     assert "\t-0.0000005\t-0.0000001\t" in text and "\t-180.0000000\t" in text
     path = tmp_path / "x.waypoints"

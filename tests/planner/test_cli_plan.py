@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 
 from fleet.cli import main
-from planner.catalogue import BAD_INPUTS, pillar_room
+from planner.floors.catalogue import BAD_INPUTS, pillar_room
 from planner.plan_file import read_plan
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
@@ -97,6 +97,7 @@ def test_bad_floor_exit_2_one_line(case, tmp_path, capsys):
 def test_bad_option_no_traceback():
     run = subprocess.run(
         [sys.executable, "-m", "fleet.cli", "plan", str(HOUSE), "-o", "x", "--clearance", "-1"],
-        capture_output=True, text=True,
+        capture_output=True,
+        text=True,
     )
     assert run.returncode == 2 and "Traceback" not in run.stderr and "--clearance" in run.stderr

@@ -8,11 +8,11 @@ import pytest
 import shapely
 from shapely.geometry import Point
 
-from planner.catalogue import comb, convex_room, l_corridor, pillar_room, pinwheel, zigzag
 from planner.critical_points import CriticalKind, critical_points
 from planner.errors import NoPlanError, PlanningTimeout
-from planner.floorplan import load_floor
-from planner.flyable import flyable_space
+from planner.floors.catalogue import comb, convex_room, l_corridor, pillar_room, pinwheel, zigzag
+from planner.floors.floorplan import load_floor
+from planner.floors.flyable import flyable_space
 from planner.planning import PlanOptions, make_plan
 from planner.shadows import Space, apply, shadow_at
 from planner.single_drone import plan_single_drone

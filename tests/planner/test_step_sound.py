@@ -3,13 +3,16 @@ point that both ends see."""
 
 import shapely
 
-from planner.floorplan import floor_from_rings
+from planner.floors.floorplan import floor_from_rings
 from planner.shadows import Space, shadow_at
 
 
 def room_with_pillar(x0, y0, x1, y1, size=10.0):
-    return Space(floor_from_rings([(0, 0), (size, 0), (size, size), (0, size)],
-                                  [[(x0, y0), (x1, y0), (x1, y1), (x0, y1)]]).polygon)
+    return Space(
+        floor_from_rings(
+            [(0, 0), (size, 0), (size, size), (0, size)], [[(x0, y0), (x1, y0), (x1, y1), (x0, y1)]]
+        ).polygon
+    )
 
 
 def sound(space, a, b):

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 from shapely.geometry import Point
 
-from planner.catalogue import STANDARD_FLOORS, convex_room, l_corridor, pillar_room
-from planner.floorplan import load_floor
+from planner.floors.catalogue import STANDARD_FLOORS, convex_room, l_corridor, pillar_room
+from planner.floors.floorplan import load_floor
 from planner.shadows import Space, shadow_at
 from planner.visibility import Walls, visibility_polygon
 

@@ -90,18 +90,36 @@ def test_tracks_file_is_verified_as_flown(tmp_path, capsys):
         assert status == (0 if cleared else 1)
 
 
-@pytest.mark.parametrize("content, message", [
-    (None, "cannot read plan"),
-    ("{not json", "cannot read plan"),
-    ('{"format": "something/1"}', "not a pursuit-plan/1 file"),
-    ('{"format": "pursuit-plan/1", "environment": {"outer": [[0, 0], [1, 0], [1, 1]]}}', "malformed"),
-    (('{"format": "pursuit-tracks/1", "environment": {"outer": [[0, 0], [4, 0], [4, 4], [0, 4]]},'
-      ' "drones": [{"id": "d1", "track": [[1, 1, 1], [0, 2, 2]]}]}'), "times must increase"),
-    (('{"format": "pursuit-tracks/1", "environment": {"outer": [[0, 0], [4, 0], [4, 4], [0, 4]]},'
-      ' "drones": [{"id": "d1", "track": [[0, 1]]}]}'), "expected finite [t_s, x, y]"),
-    (('{"format": "pursuit-tracks/1", "environment": {"outer": [[0, 0], [4, 4], [4, 0], [0, 4]]},'
-      ' "drones": [{"id": "d1", "track": [[0, 1, 1]]}]}'), "not a valid polygon"),
-])
+@pytest.mark.parametrize(
+    "content, message",
+    [
+        (None, "cannot read plan"),
+        ("{not json", "cannot read plan"),
+        ('{"format": "something/1"}', "not a pursuit-plan/1 file"),
+        ('{"format": "pursuit-plan/1", "environment": {"outer": [[0, 0], [1, 0], [1, 1]]}}', "malformed"),
+        (
+            (
+                '{"format": "pursuit-tracks/1", "environment": {"outer": [[0, 0], [4, 0], [4, 4], [0, 4]]},'
+                ' "drones": [{"id": "d1", "track": [[1, 1, 1], [0, 2, 2]]}]}'
+            ),
+            "times must increase",
+        ),
+        (
+            (
+                '{"format": "pursuit-tracks/1", "environment": {"outer": [[0, 0], [4, 0], [4, 4], [0, 4]]},'
+                ' "drones": [{"id": "d1", "track": [[0, 1]]}]}'
+            ),
+            "expected finite [t_s, x, y]",
+        ),
+        (
+            (
+                '{"format": "pursuit-tracks/1", "environment": {"outer": [[0, 0], [4, 4], [4, 0], [0, 4]]},'
+                ' "drones": [{"id": "d1", "track": [[0, 1, 1]]}]}'
+            ),
+            "not a valid polygon",
+        ),
+    ],
+)
 def test_bad_input_exits_2_with_one_line(tmp_path, capsys, content, message):
     path = tmp_path / "in.json"
     if content is not None:
@@ -111,8 +129,9 @@ def test_bad_input_exits_2_with_one_line(tmp_path, capsys, content, message):
     assert err.count("\n") == 1 and err.startswith("fleet verify: error: ") and message in err
 
 
-@pytest.mark.parametrize("option", [["--cell", "-1"], ["--cell", "0.0001"], ["--seeds", "-1"],
-                                    ["--floor", "/nonexistent/floor.json"]])
+@pytest.mark.parametrize(
+    "option", [["--cell", "-1"], ["--cell", "0.0001"], ["--seeds", "-1"], ["--floor", "/nonexistent/floor.json"]]
+)
 def test_bad_options_exit_2_with_one_line(tmp_path, capsys, option):
     path = write(tmp_path, plan(convex_room(), [(1.0, 1.0)]))
     status, _, err = run(capsys, path, *option)

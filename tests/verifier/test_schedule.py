@@ -9,8 +9,10 @@ from planner.verifier.schedule import Timing, find_deadlock, plan_tracks, timing
 
 
 def _at(track, t):
-    return (float(np.interp(t, track.t_s, [p[0] for p in track.xy])),
-            float(np.interp(t, track.t_s, [p[1] for p in track.xy])))
+    return (
+        float(np.interp(t, track.t_s, [p[0] for p in track.xy])),
+        float(np.interp(t, track.t_s, [p[1] for p in track.xy])),
+    )
 
 
 def test_nominal_timing_flies_at_plan_speed_and_waits():

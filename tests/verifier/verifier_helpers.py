@@ -8,7 +8,7 @@ from pathlib import Path
 from shapely.geometry import Polygon, box
 from shapely.ops import unary_union
 
-from planner.floorplan import Floor, floor_from_rings
+from planner.floors.floorplan import Floor, floor_from_rings
 from planner.plan_file import DronePlan, Plan, WaitFor, Waypoint, write_plan
 
 CELL_M = 0.1  # coarse enough to keep the suite fast, fine for these floors
@@ -67,10 +67,13 @@ def plan(environment: Floor, *drones, sensor_range_m=None, speed_m_s=1.0) -> Pla
     return Plan(
         environment=environment,
         drones=tuple(
-            DronePlan(f"d{i + 1}", tuple(
-                Waypoint(w[0], w[1], tuple(WaitFor(d, k) for d, k in (w[2] if len(w) > 2 else ())))
-                for w in waypoints
-            ))
+            DronePlan(
+                f"d{i + 1}",
+                tuple(
+                    Waypoint(w[0], w[1], tuple(WaitFor(d, k) for d, k in (w[2] if len(w) > 2 else ())))
+                    for w in waypoints
+                ),
+            )
             for i, waypoints in enumerate(drones)
         ),
         sensor_range_m=sensor_range_m,

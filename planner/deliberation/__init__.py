@@ -14,7 +14,7 @@ a loop (clearing A recontaminated B, now clearing B would recontaminate A) or no
 means one more drone is needed.
 """
 
-from fleet.deliberation.agent import (
+from planner.deliberation.agent import (
     Agent,
     Assigned,
     Capability,
@@ -23,8 +23,8 @@ from fleet.deliberation.agent import (
     HelpFound,
     Waiting,
 )
-from fleet.deliberation.errors import DeliberationError, LocalProtocolError
-from fleet.deliberation.messages import (
+from planner.deliberation.errors import DeliberationError, LocalProtocolError
+from planner.deliberation.messages import (
     Accept,
     AssistanceRequest,
     Cost,
@@ -40,7 +40,7 @@ from fleet.deliberation.messages import (
     RoleReply,
     TeamState,
 )
-from fleet.deliberation.network import Network
+from planner.deliberation.network import Network
 
 __all__ = [
     "Accept",

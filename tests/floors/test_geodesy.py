@@ -2,14 +2,14 @@ import numpy as np
 import pyproj
 import pytest
 
-from missions.errors import MissionInputError
-from missions.geodesy import GeoOrigin, LocalFrame, parse_origin
+from planner.errors import OriginError
+from planner.floors.geodesy import GeoOrigin, LocalFrame, parse_origin
 
 ORIGINS = [
     GeoOrigin(47.3977419, 8.545594, 488.0),
-    GeoOrigin(-35.363262, 149.165237, 584.0),   # ArduPilot SITL default (CMAC)
-    GeoOrigin(69.68, 18.87),                    # high latitude
-    GeoOrigin(0.0001, 179.9995),                # equator, next to the antimeridian
+    GeoOrigin(-35.363262, 149.165237, 584.0),  # ArduPilot SITL default (CMAC)
+    GeoOrigin(69.68, 18.87),  # high latitude
+    GeoOrigin(0.0001, 179.9995),  # equator, next to the antimeridian
 ]
 
 
@@ -51,7 +51,7 @@ def test_parse_origin():
 
 @pytest.mark.parametrize("text", ["47.5", "47.5,8,1,2", "north,8", "95,8", "47,181", "nan,8"])
 def test_parse_origin_rejects(text):
-    with pytest.raises(MissionInputError) as err:
+    with pytest.raises(OriginError) as err:
         parse_origin(text)
     assert err.value.exit_code == 2
     assert "--origin" in str(err.value)

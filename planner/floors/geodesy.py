@@ -2,16 +2,15 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from functools import cached_property
-
-import math
 
 import numpy as np
 import pyproj
 from pyproj.enums import TransformDirection
 
-from missions.errors import MissionInputError
+from planner.errors import OriginError
 
 
 @dataclass(frozen=True)
@@ -26,7 +25,7 @@ class GeoOrigin:
         return {"lat": self.lat_deg, "lon": self.lon_deg, "alt": self.alt_m}
 
     @classmethod
-    def from_json(cls, d: dict) -> "GeoOrigin":
+    def from_json(cls, d: dict) -> GeoOrigin:
         return cls(float(d["lat"]), float(d["lon"]), float(d.get("alt", 0.0)))
 
 
@@ -65,12 +64,12 @@ def parse_origin(text: str, *, field: str = "--origin") -> GeoOrigin:
             raise ValueError
         values = [float(p) for p in parts]
     except ValueError:
-        raise MissionInputError(f"expected LAT,LON[,ALT] in degrees and metres, got {text!r}",
-                                field=field) from None
+        raise OriginError(f"expected LAT,LON[,ALT] in degrees and metres, got {text!r}", field=field) from None
     if not all(math.isfinite(v) for v in values):
-        raise MissionInputError(f"values must be finite, got {text!r}", field=field)
+        raise OriginError(f"values must be finite, got {text!r}", field=field)
     lat, lon = values[0], values[1]
     if not (-90 < lat < 90 and -180 <= lon <= 180):
-        raise MissionInputError(f"latitude must lie in (-90, 90) and longitude in [-180, 180], "
-                                f"got {lat:g},{lon:g}", field=field)
+        raise OriginError(
+            f"latitude must lie in (-90, 90) and longitude in [-180, 180], got {lat:g},{lon:g}", field=field
+        )
     return GeoOrigin(lat, lon, values[2] if len(values) == 3 else 0.0)

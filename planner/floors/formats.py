@@ -18,9 +18,9 @@ import shapely
 import shapely.wkt
 from shapely.geometry import MultiPolygon, Polygon
 
-from missions.geodesy import GeoOrigin, LocalFrame
 from planner.errors import FloorPlanError
-from planner.floor_checks import RawFloor, RawRing, check_values, check_span
+from planner.floors.checks import RawFloor, RawRing, check_span, check_values
+from planner.floors.geodesy import GeoOrigin, LocalFrame
 
 UNITS_PER_M = {"m": 1.0, "cm": 100.0, "mm": 1000.0}
 
@@ -88,7 +88,7 @@ def parse_local(data, source: str) -> RawFloor:
         raise FloorPlanError(f"{source}: 'outer' missing: expected {_LOCAL_SCHEMA} or GeoJSON")
     units = data.get("units", "m")
     if not isinstance(units, str) or units not in UNITS_PER_M:
-        raise FloorPlanError(f"{source}: units {_short(units)} not supported (use \"m\", \"cm\" or \"mm\")")
+        raise FloorPlanError(f'{source}: units {_short(units)} not supported (use "m", "cm" or "mm")')
     scale = UNITS_PER_M[units]
     holes = data.get("holes", [])
     if not isinstance(holes, list):
@@ -102,7 +102,7 @@ def parse_local(data, source: str) -> RawFloor:
         raw,
         max_span_m=MAX_LOCAL_SPAN_M,
         min_span_m=MIN_SPAN_M,
-        hint_large=f"coordinates plainly not {units} (set \"units\")",
+        hint_large=f'coordinates plainly not {units} (set "units")',
         hint_small=_small_hint(raw),
     )
     return raw
@@ -140,8 +140,9 @@ def parse_geojson(data: dict, source: str, *, origin: GeoOrigin | None = None) -
     if not isinstance(coords, list) or not coords:
         raise FloorPlanError(f"{source}: {path}: expected a list of rings [[[lon, lat], ...], ...]")
     rings = [
-        RawRing(f"{path}[{k}]" + (" (outer ring)" if k == 0 else " (hole)"),
-                _coords(r, f"{path}[{k}]", source, dims=(2, 3)))
+        RawRing(
+            f"{path}[{k}]" + (" (outer ring)" if k == 0 else " (hole)"), _coords(r, f"{path}[{k}]", source, dims=(2, 3))
+        )
         for k, r in enumerate(coords)
     ]
     geo = RawFloor(source, rings[0], tuple(rings[1:]))
@@ -192,8 +193,10 @@ def _polygon_geometry(data: dict, source: str) -> tuple[str, dict]:
         if not isinstance(features, list):
             raise FloorPlanError(f"{source}: FeatureCollection without a 'features' list")
         polys = [
-            k for k, f in enumerate(features)
-            if isinstance(f, dict) and isinstance(f.get("geometry"), dict)
+            k
+            for k, f in enumerate(features)
+            if isinstance(f, dict)
+            and isinstance(f.get("geometry"), dict)
             and f["geometry"].get("type") in ("Polygon", "MultiPolygon")
         ]
         if not polys:

@@ -1,9 +1,9 @@
 """Errors of the deliberation protocol."""
 
-from fleet.errors import FleetError
+from planner.errors import PlannerError
 
 
-class DeliberationError(FleetError):
+class DeliberationError(PlannerError):
     """Root of the deliberation protocol's errors."""
 
     exit_code = 4

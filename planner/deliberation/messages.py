@@ -109,8 +109,13 @@ class Envelope:
     message: Message = field(compare=False)
 
     def to_json(self) -> dict:
-        return {"t_s": round(self.time_s, 6), "from": self.sender, "to": self.receiver,
-                "type": type(self.message).__name__, "content": _plain(self.message)}
+        return {
+            "t_s": round(self.time_s, 6),
+            "from": self.sender,
+            "to": self.receiver,
+            "type": type(self.message).__name__,
+            "content": _plain(self.message),
+        }
 
 
 def _plain(value):
@@ -123,5 +128,3 @@ def _plain(value):
     if isinstance(value, (tuple, list)):
         return [_plain(v) for v in value]
     return value
-
-

@@ -7,15 +7,21 @@ import heapq
 import itertools
 from collections.abc import Callable
 
-from fleet.deliberation.agent import Agent, Decision
-from fleet.deliberation.messages import BROADCAST, Envelope
+from planner.deliberation.agent import Agent, Decision
+from planner.deliberation.messages import BROADCAST, Envelope
 
 MAX_STEPS = 100_000
 
 
 class Network:
-    def __init__(self, agents: list[Agent], *, latency_s: float = 0.01, now: float = 0.0,
-                 drop: Callable[[Envelope, str], bool] | None = None):
+    def __init__(
+        self,
+        agents: list[Agent],
+        *,
+        latency_s: float = 0.01,
+        now: float = 0.0,
+        drop: Callable[[Envelope, str], bool] | None = None,
+    ):
         self.agents = {a.id: a for a in agents}
         self.latency_s = latency_s
         self.now = now

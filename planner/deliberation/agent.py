@@ -13,8 +13,8 @@ from collections import deque
 from dataclasses import dataclass
 from typing import Protocol
 
-from fleet.deliberation.errors import LocalProtocolError
-from fleet.deliberation.messages import (
+from planner.deliberation.errors import LocalProtocolError
+from planner.deliberation.messages import (
     BROADCAST,
     Accept,
     AssistanceRequest,
@@ -100,8 +100,15 @@ class Phase(enum.Enum):
 class Agent:
     """The protocol engine for drone `drone_id` in `team` (every drone id, itself included)."""
 
-    def __init__(self, drone_id: str, team: tuple[str, ...], capability: Capability, *, role: Role = Role.IDLE,
-                 reply_timeout_s: float = REPLY_TIMEOUT_S):
+    def __init__(
+        self,
+        drone_id: str,
+        team: tuple[str, ...],
+        capability: Capability,
+        *,
+        role: Role = Role.IDLE,
+        reply_timeout_s: float = REPLY_TIMEOUT_S,
+    ):
         self.id = drone_id
         self.mates = tuple(d for d in team if d != drone_id)
         self.capability = capability
@@ -245,7 +252,9 @@ class Agent:
         offer = self._offers[winner]
         if self.phase is Phase.GIVE_UP:
             cleared = self._need[2].cleared
-            if any(prev_lost & cleared and offer.recontaminates & prev_cleared for prev_cleared, prev_lost in self.record):
+            if any(
+                prev_lost & cleared and offer.recontaminates & prev_cleared for prev_cleared, prev_lost in self.record
+            ):
                 for mate in sorted(self._offers):
                     self._send(mate, Reject(self._request_id), now)
                 self._conclude(DroneNeeded("loop: clearing one area recontaminates another and back"))

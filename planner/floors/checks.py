@@ -13,10 +13,11 @@ from dataclasses import dataclass
 
 import numpy as np
 import shapely
-from shapely.geometry import Point as ShapelyPoint, Polygon
+from shapely.geometry import Point as ShapelyPoint
+from shapely.geometry import Polygon
 
-from missions.geodesy import LocalFrame
 from planner.errors import FloorPlanError
+from planner.floors.geodesy import LocalFrame
 
 Point = tuple[float, float]
 

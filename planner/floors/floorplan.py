@@ -10,9 +10,9 @@ import numpy as np
 import shapely
 from shapely.geometry import Polygon
 
-from missions.geodesy import GeoOrigin
-from planner.floor_checks import RawFloor, RawRing, validate
-from planner.floor_formats import read_floor_document
+from planner.floors.checks import RawFloor, RawRing, validate
+from planner.floors.formats import read_floor_document
+from planner.floors.geodesy import GeoOrigin
 
 Point = tuple[float, float]
 Ring = tuple[Point, ...]
@@ -52,8 +52,9 @@ def floor_from_rings(outer, holes=(), *, origin=None, name="floor") -> Floor:
     )
 
 
-def floor_from_raw(raw: RawFloor, *, origin: GeoOrigin | None = None, name: str = "floor",
-                   simplify_m: float = SIMPLIFY_M) -> Floor:
+def floor_from_raw(
+    raw: RawFloor, *, origin: GeoOrigin | None = None, name: str = "floor", simplify_m: float = SIMPLIFY_M
+) -> Floor:
     """Validate and clean raw rings, simplify within `simplify_m` (0: not at all), re-validate."""
     outer, holes = validate(raw)
     if simplify_m > 0:
@@ -62,8 +63,10 @@ def floor_from_raw(raw: RawFloor, *, origin: GeoOrigin | None = None, name: str 
             RawFloor(
                 raw.source,
                 RawRing(f"{raw.outer.label} simplified by {simplify_m:g} m", tuple(poly.exterior.coords)),
-                tuple(RawRing(f"{h.label} simplified by {simplify_m:g} m", tuple(r.coords))
-                      for h, r in zip(raw.holes, poly.interiors)),
+                tuple(
+                    RawRing(f"{h.label} simplified by {simplify_m:g} m", tuple(r.coords))
+                    for h, r in zip(raw.holes, poly.interiors)
+                ),
                 scale=raw.scale,
                 frame=raw.frame,
             )
@@ -71,8 +74,9 @@ def floor_from_raw(raw: RawFloor, *, origin: GeoOrigin | None = None, name: str 
     return floor_from_rings(outer, holes, origin=origin, name=name)
 
 
-def checked_floor(outer, holes=(), *, origin: GeoOrigin | None = None, name: str = "floor",
-                  simplify_m: float = 0.0) -> Floor:
+def checked_floor(
+    outer, holes=(), *, origin: GeoOrigin | None = None, name: str = "floor", simplify_m: float = 0.0
+) -> Floor:
     """A validated, cleaned Floor from rings given in code (metres); FloorPlanError names `name`."""
     raw = RawFloor(
         name,

@@ -12,10 +12,11 @@ from dataclasses import dataclass
 
 import networkx as nx
 import shapely
-from shapely.geometry import MultiPolygon, Point as ShapelyPoint, Polygon
+from shapely.geometry import MultiPolygon, Polygon
+from shapely.geometry import Point as ShapelyPoint
 
 from planner.errors import FloorPlanError
-from planner.floorplan import Floor
+from planner.floors.floorplan import Floor
 
 Point = tuple[float, float]
 
@@ -88,8 +89,9 @@ def _parts(geom) -> list[Polygon]:
     return [g for g in shapely.get_parts(geom) if isinstance(g, Polygon) and not g.is_empty and g.area > 0]
 
 
-def flyable_space(floor: Floor, clearance_m: float = CLEARANCE_M, *, start: Point | None = None,
-                  min_report_m2: float = MIN_REPORT_M2) -> FlyableSpace:
+def flyable_space(
+    floor: Floor, clearance_m: float = CLEARANCE_M, *, start: Point | None = None, min_report_m2: float = MIN_REPORT_M2
+) -> FlyableSpace:
     """Erode `floor` by `clearance_m`; the searched component holds `start` (default: largest)."""
     if not clearance_m > 0:
         raise FloorPlanError(f"clearance must be positive, got {clearance_m!r} m")
@@ -134,8 +136,11 @@ def _closures(free: Polygon, comps, sweeps, residual, main: int, r: float, min_r
         if lost.area < min_report_m2 and not behind:
             continue
         inside = (comps[behind[0]] if behind else lost).point_on_surface()
-        contact = [_contact(pieces[k], reach) if k < n else pieces[k]
-                   for k in group if shapely.dwithin(pieces[k], reach, ADJACENT_M)]
+        contact = [
+            _contact(pieces[k], reach) if k < n else pieces[k]
+            for k in group
+            if shapely.dwithin(pieces[k], reach, ADJACENT_M)
+        ]
         passages = _passages(free, contact or [lost])
         out.append(Closure(passages, lost.area, (round(inside.x, 6), round(inside.y, 6)), behind, r))
     return tuple(sorted(out, key=lambda c: -c.unreachable_m2))

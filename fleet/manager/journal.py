@@ -32,8 +32,10 @@ from pathlib import Path
 from fleet.errors import FleetInputError
 from fleet.manager.coordinator import RunCoordinator
 from fleet.manager.events import event_from_json
-from planner.floorplan import floor_from_rings
+from planner.floors.floorplan import floor_from_rings
+from planner.plan_file import Plan
 from planner.verifier.tracks import Track, TrackSet
+from planner.verifier.tracks import read_checkable as read_plan_or_tracks
 
 FORMAT = "labyrinth-run-journal/1"
 FILENAME = "run.jsonl"
@@ -56,7 +58,7 @@ class Journal:
     def close(self) -> None:
         self._file.close()
 
-    def __enter__(self) -> "Journal":
+    def __enter__(self) -> Journal:
         return self
 
     def __exit__(self, *exc) -> None:
@@ -104,10 +106,10 @@ class Flown:
     """What a journal says was flown."""
 
     tracks: TrackSet
-    search_started_t: float | None   # journal time of the search's t = 0 (of the last plan flown)
+    search_started_t: float | None  # journal time of the search's t = 0 (of the last plan flown)
     search_complete_s: float | None  # seconds after the start when every drone was done
-    lost: dict[str, float]           # drone -> seconds after the start its track ends (lost, rebooted)
-    plan_index: int = 1              # the plan of the segment checked (1: plan.json; N: replan-N)
+    lost: dict[str, float]  # drone -> seconds after the start its track ends (lost, rebooted)
+    plan_index: int = 1  # the plan of the segment checked (1: plan.json; N: replan-N)
 
 
 def _note_times(records: Sequence[dict], what: str) -> list[dict]:
@@ -122,8 +124,12 @@ def _cut_times(records: Sequence[dict], t0: float, drones: set[str]) -> dict[str
     last_heard: dict[str, float] = {}
     last_airborne: dict[str, float] = {}
     for r in records:
-        if r["kind"] == "note" and r["note"].get("kind") == "rebooted" and r["t"] >= t0 \
-                and r["note"]["drone"] in drones:
+        if (
+            r["kind"] == "note"
+            and r["note"].get("kind") == "rebooted"
+            and r["t"] >= t0
+            and r["note"]["drone"] in drones
+        ):
             drone = r["note"]["drone"]
             cut.setdefault(drone, max(last_airborne.get(drone, t0), t0) - t0)
         if r["kind"] != "event":
@@ -158,8 +164,9 @@ def _search_ends(records: Sequence[dict], t0: float, complete_t: float) -> dict[
 
 def _segment(records: Sequence[dict], t0: float, head: dict) -> tuple[int, list[str]]:
     """The plan flown from `t0` and its drones: the last re-plan before then, else the first."""
-    replans = [r["event"] for r in records if r["kind"] == "event" and r["event"]["type"] == "Replanned"
-               and r["t"] <= t0]
+    replans = [
+        r["event"] for r in records if r["kind"] == "event" and r["event"]["type"] == "Replanned" and r["t"] <= t0
+    ]
     if not replans:
         return 1, list(head["vehicles"])
     return replans[-1]["index"], [d["id"] for d in replans[-1]["mission_map"]["drones"]]
@@ -200,16 +207,30 @@ def flown_tracks(records: Sequence[dict], *, until_s: float | None = None) -> Fl
             pts[-1] = (pts[-1][0], ev["x_m"], ev["y_m"])
         else:
             pts.append((t, ev["x_m"], ev["y_m"]))
-    tracks = tuple(Track(d, tuple(p[0] for p in pts), tuple((p[1], p[2]) for p in pts))
-                   for d, pts in points.items() if pts)
+    tracks = tuple(
+        Track(d, tuple(p[0] for p in pts), tuple((p[1], p[2]) for p in pts)) for d, pts in points.items() if pts
+    )
     if not tracks:
         raise FleetInputError("the journal holds no positions")
     env = head["environment"]
     floor = floor_from_rings(env["outer"], env.get("holes", []), name="journal")
-    return Flown(TrackSet(floor, tracks, head.get("sensor_range_m")), t0,
-                 complete[0]["t"] - t0 if complete else None, lost, plan_index)
+    return Flown(
+        TrackSet(floor, tracks, head.get("sensor_range_m")),
+        t0,
+        complete[0]["t"] - t0 if complete else None,
+        lost,
+        plan_index,
+    )
 
 
 def read_flown(path: str | Path) -> TrackSet:
     """The tracks flown according to the journal at `path` (what `fleet verify` checks)."""
     return flown_tracks(read_journal(path)).tracks
+
+
+def read_checkable(path: str | Path) -> Plan | TrackSet:
+    """What `fleet verify` checks: a live run's journal (`*.jsonl`) as the tracks it flew, or a
+    pursuit-plan/1 or pursuit-tracks/1 file as the verifier reads it."""
+    if Path(path).suffix == ".jsonl":
+        return read_flown(path)
+    return read_plan_or_tracks(path)

@@ -1,0 +1,125 @@
+"""The live run's state types: run and drone phases, the run's configuration, the per-drone
+record the coordinator keeps, the snapshot displays read, and what a re-plan must plan for."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from enum import Enum
+
+from fleet.manager.events import Command, Position, Status, Trouble, TroubleKind
+from missions.mission_map import DroneMap, Hold
+
+
+class RunPhase(str, Enum):
+    STARTING = "starting"
+    SEARCHING = "searching"
+    REPLANNING = "replanning"
+    RESTAGING = "restaging"
+    PAUSED = "paused"
+    HALTED = "halted"
+    FINISHING = "finishing"
+    DONE = "done"
+    ABORTED = "aborted"
+
+
+class DronePhase(str, Enum):
+    IDLE = "idle"
+    GUIDED = "guided"
+    ARMING = "arming"
+    CLIMBING = "climbing"
+    STAGING = "staging"
+    READY = "ready"
+    STARTING = "starting"
+    FLYING = "flying"
+    FINISHED = "finished"
+    ENDING = "ending"
+    LANDED = "landed"
+
+
+class EndAction(str, Enum):
+    RTL = "rtl"
+    LAND = "land"
+    HOLD = "hold"
+
+
+@dataclass(frozen=True)
+class RunConfig:
+    altitude_m: float
+    accept_radius_m: float = 0.3  # the autopilot's waypoint radius (ArduPilot WP_RADIUS_M, as in sitl_configs)
+    end: EndAction = EndAction.RTL
+    retry_s: float = 1.0  # wait before resending a refused or unanswered command
+    max_start_retries: int = 3  # refusals of one start-up command before the run aborts
+    goto_resend_s: float = 2.0
+    stuck_after_s: float = 30.0  # flying, not holding, and not 0.5 m further for this long
+    low_battery_pct: int = 20
+    first_seq: int = 1  # the mission's first flown item (1: ArduPilot, item 0 is home)
+
+
+@dataclass(frozen=True)
+class ReplanNeed:
+    """What re-planning number `serial` must plan for: plan `index`, the drones able to go on
+    (`team`, airborne, no trouble) and the `spares` (on the ground, no trouble: the spares not
+    needed yet, or one that joined and had not taken off), each with its position."""
+
+    serial: int
+    index: int
+    troubles: tuple[Trouble, ...]
+    team: Mapping[str, tuple[float, float]]
+    spares: Mapping[str, tuple[float, float]]
+
+
+class DroneRecord:
+    """What the coordinator knows of one drone (mutable, the coordinator's own)."""
+
+    def __init__(self, entry: DroneMap, waypoints: Sequence[tuple[float, float]], *, spare: bool = False):
+        self.id = entry.drone
+        self.map = entry
+        self.waypoints = tuple(waypoints)
+        self.spare = spare  # on the ground, no mission yet
+        self.active = not spare  # in the plan being flown
+        self.route: list[tuple[float, float]] = []  # transit corners still to fly before waypoint 0
+        self.phase = DronePhase.IDLE
+        self.position: Position | None = None
+        self.status: Status | None = None
+        self.current_seq: int | None = None
+        self.reached: dict[int, float] = {}  # plan waypoint -> when the evidence came
+        self.released: set[int] = set()  # hold waypoints released
+        self.releasing: int | None = None  # hold waypoint whose release is in flight
+        self.following = False  # saw the mission restart at its first items
+        self.lost = False
+        self.failures = 0
+        self.retry: tuple[float, Command] | None = None
+        self.release_after = float("-inf")  # a refused release is decided again from then
+        self.goto_due: float | None = None
+        self.moved_at: float | None = None
+        self.anchor: tuple[float, float] | None = None
+        self.troubles: set[TroubleKind] = set()
+        self.seen_armed = False  # a heartbeat said armed (older ones may still come)
+
+    @property
+    def airborne(self) -> bool:
+        return self.position is not None and self.position.alt_m > 0.2
+
+    @property
+    def hold(self) -> Hold | None:
+        """The unreleased hold the vehicle is at (its current item), if any."""
+        for h in self.map.holds:
+            if h.seq == self.current_seq and h.waypoint not in self.released:
+                return h
+        return None
+
+
+@dataclass(frozen=True)
+class DroneView:
+    """A snapshot of one drone for displays."""
+
+    drone: str
+    phase: DronePhase
+    lost: bool
+    position: Position | None
+    status: Status | None
+    current_seq: int | None
+    reached: int  # plan waypoints reached
+    waypoints: int
+    holding: Hold | None
