@@ -23,7 +23,7 @@ from planner.plan_file import Plan
 from planner.planning import PlanOptions, PlanOutcome
 
 # the bundled floors, package data (fleet/data/README.md): found the same from a checkout and an install
-DATA = Path(resources.files("fleet") / "data")
+DATA = Path(str(resources.files("fleet") / "data"))
 # a 24.6 x 16.5 m hall with 4 racks (holes: one drone never clears it) and an office wing
 DEFAULT_FLOOR = DATA / "warehouse-1-07.json"
 # a HouseExpo flat without holes (MIT notice beside it): one drone clears it, the fallback when no
@@ -93,4 +93,11 @@ def demo_vehicles(plan: Plan, origin: GeoOrigin = DEMO_ORIGIN) -> list[SimVehicl
 
 def demo_targets(plan: Plan, sim: Simulation) -> list[Target]:
     """The manager's link to each plan drone's mock (as `demo_vehicles` ordered them)."""
-    return [Target(d.id, f"tcp:127.0.0.1:{r.tcp_address[1]}") for d, r in zip(plan.drones, sim.runners)]
+    return [Target(d.id, f"tcp:127.0.0.1:{_tcp_port(r)}") for d, r in zip(plan.drones, sim.runners)]
+
+
+def _tcp_port(runner) -> int:
+    address = runner.tcp_address
+    if address is None:
+        raise ValueError("a demo mock serves TCP")
+    return address[1]

@@ -111,7 +111,9 @@ class GroundSession:
 
         if not self.link.run_until(ok, timeout_s):
             raise LinkTimeout(what, sysid, timeout_s)
-        return self.state(sysid, compid)
+        state = self.state(sysid, compid)
+        assert state is not None  # run_until just saw it
+        return state
 
     def wait_heartbeat(self, sysid: int, timeout_s: float = 10.0, compid: int = 1) -> VehicleState:
         return self.wait_for(sysid, lambda s: s.link_ok, timeout_s, "heartbeat", compid)

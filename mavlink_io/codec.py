@@ -5,13 +5,15 @@ refused by signing are counted and dropped, never raised."""
 
 from __future__ import annotations
 
+from typing import TypeAlias
+
 from pymavlink.dialects.v20 import ardupilotmega as dialect
 
 from mavlink_io.signing import Signing
 
 # The message classes and constructors, for the machines that build messages.
 mavlink = dialect
-Message = dialect.MAVLink_message
+Message: TypeAlias = dialect.MAVLink_message
 
 # Signing timestamps count 10 us units since 2015-01-01 00:00 UTC.
 SIGNING_EPOCH_UNIX_S = 1420070400

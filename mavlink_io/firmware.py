@@ -70,7 +70,7 @@ class Px4(Firmware):
         return int(MavModeFlag.CUSTOM_MODE_ENABLED), (main << 16) | (sub << 24)
 
 
-_BY_AUTOPILOT = {MavAutopilot.ARDUPILOTMEGA: ArduPilot(), MavAutopilot.PX4: Px4()}
+_BY_AUTOPILOT: dict[int, Firmware] = {MavAutopilot.ARDUPILOTMEGA: ArduPilot(), MavAutopilot.PX4: Px4()}
 GENERIC = Firmware()
 
 

@@ -93,7 +93,7 @@ class Link:
     def _deliver(self, msg: Message, origin: Hashable, now: float) -> None:
         for m in list(self.machines):
             if id(m) in self._wants_origin:
-                m.handle(msg, now, origin)
+                m.handle(msg, now, origin)  # type: ignore[call-arg]  # registered with wants_origin
             else:
                 m.handle(msg, now)
 

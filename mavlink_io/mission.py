@@ -409,7 +409,7 @@ class SetCurrent(_Transfer):
             if self.phase is Phase.NEW:
                 self._start(now)
             out = self._command.poll(now)
-            if self._command.done:
+            if self._command.done and self._command.error is not None:
                 self._fail(self._command.error)
             return out
         return super().poll(now)

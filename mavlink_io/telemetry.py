@@ -100,10 +100,11 @@ class _Track:
         self.autopilot = self.vehicle_type = self.base_mode = self.custom_mode = self.system_status = 0
         self.lat_e7 = self.lon_e7 = self.alt_mm = self.rel_mm = self.hdg_cdeg = None
         self.vx = self.vy = self.vz = None
-        self.local = None
+        self.local: tuple[float, float, float] | None = None
         self.volt_mv = self.curr_ca = self.remaining = None
-        self.home = None
-        self.mission_seq = self.mission_total = None
+        self.home: tuple[int, int, int] | None = None
+        self.mission_seq: int | None = None
+        self.mission_total: int | None = None
         self.reached: list[int] = []
         self.texts: list[StatusText] = []
         self.signed = False

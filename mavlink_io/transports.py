@@ -141,7 +141,7 @@ class UdpIn(_Base):
                 pass
 
     def _on_readable(self, sock) -> list[Packet]:
-        out = []
+        out: list[Packet] = []
         while True:
             try:
                 data, addr = sock.recvfrom(65535)
@@ -177,7 +177,7 @@ class UdpOut(_Base):
             pass
 
     def _on_readable(self, sock) -> list[Packet]:
-        out = []
+        out: list[Packet] = []
         while True:
             try:
                 data = sock.recv(65535)

@@ -33,7 +33,7 @@ def _param_equal(a: float, b: float) -> bool:
 
 def item_differences(sent: MissionItem, got: MissionItem, *, is_home: bool = False) -> list[str]:
     """What differs between two items beyond rounding (empty: the same item)."""
-    out = []
+    out: list[str] = []
     if got.command != sent.command:
         return [f"command {_name(got.command)}, expected {_name(sent.command)}"]
     if is_home:

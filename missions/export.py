@@ -50,8 +50,8 @@ def write_missions(
     MissionInputError. `firmware`: "ardupilot" | "px4"; `end`: "hold" | "land" | "rtl";
     `dwell_s`: hold time at each waypoint after the first (see `missions.build`).
     """
-    firmware = _enum(Firmware, firmware, "firmware")
-    end = _enum(End, end, "end")
+    firmware_ = _enum(Firmware, firmware, "firmware")
+    end_ = _enum(End, end, "end")
     origin = origin or plan.origin
     if origin is None:
         raise MissionInputError("the plan has no origin: give --origin LAT,LON[,ALT]", field="origin")
@@ -60,7 +60,7 @@ def write_missions(
             raise MissionInputError(
                 f"drone id {d.id!r} cannot name a file (letters, digits, '_', '.', '-')", field="drones.id"
             )
-    missions, mission_map = build_missions(plan, origin, firmware=firmware, end=end, dwell_s=dwell_s)
+    missions, mission_map = build_missions(plan, origin, firmware=firmware_, end=end_, dwell_s=dwell_s)
     fence = building_fence(plan, LocalFrame(origin))
     out = Path(outdir) / MISSIONS_DIR
     try:

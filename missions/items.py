@@ -13,11 +13,11 @@ from typing import ClassVar
 from mavlink_io.mission_item import MavCmd, MavFrame, MissionItem
 
 # MISSION_ITEM (file) frames and their MISSION_ITEM_INT (wire) equivalents.
-_INT_FRAME = {
+_INT_FRAME: dict[int, int] = {
     MavFrame.GLOBAL: MavFrame.GLOBAL_INT,
     MavFrame.GLOBAL_RELATIVE_ALT: MavFrame.GLOBAL_RELATIVE_ALT_INT,
 }
-_FILE_FRAME = {v: k for k, v in _INT_FRAME.items()}
+_FILE_FRAME: dict[int, int] = {v: k for k, v in _INT_FRAME.items()}
 
 
 def int_frame(frame: int) -> int:
@@ -148,7 +148,9 @@ class ReturnToLaunch:
 
 Item = Home | Takeoff | Waypoint | LoiterUnlimited | Land | ChangeSpeed | ReturnToLaunch
 
-_LOCATED = {cls.command: cls for cls in (Takeoff, Waypoint, LoiterUnlimited, Land)}
+_LOCATED: dict[int, type[Takeoff | Waypoint | LoiterUnlimited | Land]] = {
+    cls.command: cls for cls in (Takeoff, Waypoint, LoiterUnlimited, Land)
+}
 _LOCATED_FRAMES = {MavFrame.GLOBAL_RELATIVE_ALT, MavFrame.GLOBAL_RELATIVE_ALT_INT}
 _HOME_FRAMES = {MavFrame.GLOBAL, MavFrame.GLOBAL_INT}
 

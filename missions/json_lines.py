@@ -33,7 +33,7 @@ def value_lines(text: str) -> dict[Path, int]:
         n = 0
         while text[i] != closer:
             if opener == "{":
-                key, i = json.decoder.scanstring(text, i + 1)
+                key, i = json.decoder.scanstring(text, i + 1)  # type: ignore[attr-defined]  # public, not in typeshed
                 i = value(skip(i) + 1, path + (key,))  # after the ':'
             else:
                 i = value(i, path + (n,))

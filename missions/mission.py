@@ -27,7 +27,8 @@ class Firmware(str, Enum):
     @classmethod
     def from_autopilot(cls, autopilot: int) -> Firmware | None:
         """The flavour for a HEARTBEAT `autopilot` value, None if neither."""
-        return {MavAutopilot.ARDUPILOTMEGA: cls.ARDUPILOT, MavAutopilot.PX4: cls.PX4}.get(autopilot)
+        flavours: dict[int, Firmware] = {MavAutopilot.ARDUPILOTMEGA: cls.ARDUPILOT, MavAutopilot.PX4: cls.PX4}
+        return flavours.get(autopilot)
 
 
 class End(str, Enum):

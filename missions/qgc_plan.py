@@ -10,6 +10,7 @@ import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
+from typing import NoReturn
 
 from mavlink_io.enums import MavType
 from mavlink_io.mission_item import MissionItem
@@ -95,7 +96,7 @@ class _Reader:
         self.source = source
         self.lines = lines
 
-    def fail(self, field: str, message: str):
+    def fail(self, field: str, message: str) -> NoReturn:
         raise MissionInputError(message, source=self.source, line=line_of(self.lines, field), field=field)
 
     def get(self, obj, key, field: str, kind):
@@ -160,7 +161,10 @@ def plan_from_document(doc, *, source: str, drone: str, lines: dict[JsonPath, in
             r.get(raw, "command", f"{field}.command", int),
             0,
             int(r.get(raw, "autoContinue", f"{field}.autoContinue", bool)),
-            *params[:4],
+            params[0],
+            params[1],
+            params[2],
+            params[3],
             round(params[4] * 1e7),
             round(params[5] * 1e7),
             params[6],
@@ -170,20 +174,24 @@ def plan_from_document(doc, *, source: str, drone: str, lines: dict[JsonPath, in
         except ItemError as exc:
             name = exc.field if exc.field in ("command", "frame") else f"params[{int(exc.field[-1]) - 1}]"
             r.fail(f"{field}.{name}", str(exc))
-    fences = []
+    fences: list[Ring] = []
     fence = doc.get("geoFence", {"polygons": []})
     for i, poly in enumerate(r.get(fence, "polygons", "geoFence.polygons", list)):
         field = f"geoFence.polygons[{i}]"
         if not r.get(poly, "inclusion", f"{field}.inclusion", bool):
             continue
         points = r.get(poly, "polygon", f"{field}.polygon", list)
-        fences.append(tuple(tuple(r.number_list(p, f"{field}.polygon[{j}]", 2)) for j, p in enumerate(points)))
+        fences.append(tuple(_xy(r.number_list(p, f"{field}.polygon[{j}]", 2)) for j, p in enumerate(points)))
     return QgcPlan(
         Mission(drone, firmware, home, tuple(items)),
         r.get(m, "cruiseSpeed", "mission.cruiseSpeed", float),
         r.get(m, "hoverSpeed", "mission.hoverSpeed", float),
         tuple(fences),
     )
+
+
+def _xy(values: list[float]) -> tuple[float, float]:
+    return (values[0], values[1])
 
 
 def read_qgc_plan(path: str | Path, *, drone: str | None = None) -> QgcPlan:

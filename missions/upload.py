@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable, Sequence
-from contextlib import ExitStack
+from contextlib import AbstractContextManager, ExitStack
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -84,6 +84,7 @@ def load_missions(outdir: str | Path) -> tuple[MissionMap, dict[str, Mission]]:
 def _check_structure(mission: Mission, entry: DroneMap, source: str) -> None:
     """The map's seq numbers still point at the items they name (the fleet manager relies on it)."""
     items = mission.vehicle_items
+    expect: list[tuple[int, type | tuple[type, ...], str]]
     expect = [(seq, Waypoint, f"reach_seq[{k}]") for k, seq in enumerate(entry.reach_seq)]
     expect += [(h.seq, LoiterUnlimited, f"holds[{i}].seq") for i, h in enumerate(entry.holds)]
     expect.append((entry.end_seq, (LoiterUnlimited, Land, ReturnToLaunch), "end_seq"))
@@ -140,7 +141,9 @@ def _autopilot_on_link(gcs: GroundSession, timeout_s: float) -> int:
 
     if not gcs.link.run_until(lambda: find() is not None, timeout_s):
         raise LinkTimeout("heartbeat", 0, timeout_s)
-    return find()
+    sysid = find()
+    assert sysid is not None  # run_until just saw it
+    return sysid
 
 
 class _Failed(Exception):
@@ -227,7 +230,7 @@ def _one(
         )
     except _Failed as exc:
         reason = f"{exc} ({where})"
-        if exc.touched:
+        if exc.touched and sysid is not None:
             try:
                 gcs.clear_mission(sysid, timeouts=timeouts)
                 reason += "; its mission was cleared"
@@ -246,7 +249,7 @@ def upload_missions(
     timeouts: MissionTimeouts = MissionTimeouts(),
     no_space_retries: int = 5,
     retry_wait_s: float = 1.0,
-    session: Callable[[str], GroundSession] = GroundSession,
+    session: Callable[[str], AbstractContextManager[GroundSession]] = GroundSession,
     report: Callable[[VehicleResult], None] = lambda result: None,
 ) -> list[VehicleResult]:
     """Upload and verify every drone's mission; one result per target, in the targets' order.

@@ -11,7 +11,7 @@ from pathlib import Path
 
 from mavlink_io.mission_item import MissionItem
 from missions.errors import MissionInputError
-from missions.items import ItemError, file_frame, int_frame, item_from_wire
+from missions.items import Home, Item, ItemError, file_frame, int_frame, item_from_wire
 from missions.mission import Firmware, Mission
 
 HEADER = "QGC WPL 110"
@@ -119,8 +119,8 @@ def parse_wpl(text: str, *, source: str, drone: str, firmware: Firmware) -> Miss
     if not lines or lines[0].strip() != HEADER:
         got = lines[0].strip() if lines else ""
         raise MissionInputError(f"expected header {HEADER!r}, got {got!r}", source=source, line=1)
-    home = None
-    items = []
+    home: Home | None = None
+    items: list[Item] = []
     for line_no, raw in enumerate(lines[1:], start=2):
         if not raw.strip() or raw.lstrip().startswith("#"):
             continue
@@ -142,7 +142,7 @@ def parse_wpl(text: str, *, source: str, drone: str, firmware: Firmware) -> Miss
             raise MissionInputError(
                 str(exc), source=source, line=line_no, field=COLUMNS[_WIRE_COLUMN[exc.field]]
             ) from None
-        if home is None:
+        if home is None and isinstance(typed, Home):  # row 0 is read as home
             home = typed
         else:
             items.append(typed)

@@ -111,7 +111,7 @@ def critical_points(space: Space, flyable, clearance_m: float) -> tuple[Critical
     rest = unseen_from(space, points)
     hopeless: set = set()  # regions the grid search found no view into (not searched again)
     for _ in range(COVER_ROUNDS):
-        added = []
+        added: list[CriticalPoint] = []
         for region in unseen_regions(rest):
             spot = region.intersection(inner)
             pt = spot.representative_point() if not spot.is_empty else nearest_points(inner, region)[0]

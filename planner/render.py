@@ -63,22 +63,22 @@ def render_plan(
         ax.scatter(xs, ys, s=14, c="#777777", marker="x", lw=1, label="critical points", zorder=3)
     for k, drone in enumerate(plan.drones):
         col = COLOURS[k % len(COLOURS)]
-        xs = [w_.x for w_ in drone.waypoints]
-        ys = [w_.y for w_ in drone.waypoints]
-        ax.plot(xs, ys, "-", color=col, lw=2, label=f"{drone.id} ({drone.path_length_m:.1f} m)", zorder=4)
-        ax.scatter(xs[:1], ys[:1], s=90, c=col, marker="*", zorder=5)
-        if len(xs) == 1 and len(plan.drones) > 1:  # a guard: holds its post for the whole search
-            ax.scatter(xs, ys, s=260, facecolors="none", edgecolors=col, lw=1.5, zorder=5)
+        route_x = [w_.x for w_ in drone.waypoints]
+        route_y = [w_.y for w_ in drone.waypoints]
+        ax.plot(route_x, route_y, "-", color=col, lw=2, label=f"{drone.id} ({drone.path_length_m:.1f} m)", zorder=4)
+        ax.scatter(route_x[:1], route_y[:1], s=90, c=col, marker="*", zorder=5)
+        if len(route_x) == 1 and len(plan.drones) > 1:  # a guard: holds its post for the whole search
+            ax.scatter(route_x, route_y, s=260, facecolors="none", edgecolors=col, lw=1.5, zorder=5)
             ax.annotate(
                 f"{drone.id} guard",
-                (xs[0], ys[0]),
+                (route_x[0], route_y[0]),
                 textcoords="offset points",
                 xytext=(6, -12),
                 fontsize=8,
                 color=col,
                 zorder=6,
             )
-        for i, (x, y) in enumerate(zip(xs, ys)):
+        for i, (x, y) in enumerate(zip(route_x, route_y)):
             hold = bool(drone.waypoints[i].wait_for)
             ax.annotate(
                 f"{i}{'H' if hold else ''}",

@@ -58,7 +58,7 @@ class Space:
     @cached_property
     def reflex(self) -> np.ndarray:
         """Indices (into `walls.a`) of the reflex vertices of the free space."""
-        idx = []
+        idx: list[int] = []
         start = 0
         for ring in [self.free.exterior, *self.free.interiors]:
             pts = np.asarray(ring.coords)[:-1]
@@ -69,7 +69,7 @@ class Space:
                 nxt[:, 0] - pts[:, 0]
             )
             # Outer ring CCW, holes CW: the free space is on the left; a right turn is reflex.
-            idx.extend(start + i for i in np.nonzero(cross < 0)[0])
+            idx.extend(start + int(i) for i in np.nonzero(cross < 0)[0])
             start += n
         return np.asarray(idx, dtype=int)
 
@@ -311,7 +311,10 @@ def _pockets(space: Space, p: np.ndarray) -> list[tuple[GapKey, Polygon]] | None
         return None
     areas = shapely.area(pockets)
     # Pockets and view must tile the floor; anything else (degenerate rays) goes to overlay.
-    if abs(space.free.area - visible_area(space.walls, p) - areas.sum()) > POCKET_AREA_TOLERANCE * space.free.area:
+    if (
+        abs(space.free.area - visible_area(space.walls, (float(p[0]), float(p[1]))) - areas.sum())
+        > POCKET_AREA_TOLERANCE * space.free.area
+    ):
         return None
     return [(key, poly) for key, poly, area in zip(keys, pockets, areas) if area > MIN_COMPONENT_AREA_M2]
 
@@ -464,4 +467,5 @@ def move_relation(
     for t0, s0, t1, s1 in zip(ts, samples, ts[1:], samples[1:]):
         step = refine(t0, s0, t1, s1)
         rel = step if rel is None else compose(rel, step)
+    assert rel is not None  # ts holds at least the two ends: one step at least
     return rel

@@ -7,6 +7,7 @@ from functools import cached_property
 
 import networkx as nx
 from shapely.geometry import Point, Polygon
+from shapely.geometry.base import BaseGeometry
 
 from planner.critical_points import (
     CriticalKind,
@@ -32,7 +33,7 @@ class FloorStructures:
 
     floor: Floor
     space: Space
-    flyable: object
+    flyable: BaseGeometry  # where the drone's centre may fly (a Polygon or MultiPolygon)
     cps: tuple[CriticalPoint, ...]
     gv: nx.Graph
 
@@ -49,17 +50,17 @@ def floor_structures(floor: Floor, clearance_m: float, start: tuple[float, float
     """CP and G_v of `floor`; NoPlanError when some area is seen from no flyable position."""
     flyable = flyable_space(floor, clearance_m, start=start).reachable
     space = Space(floor.polygon)
-    cps = list(critical_points(space, flyable, clearance_m))
+    found = list(critical_points(space, flyable, clearance_m))
     if start is not None:
-        cps.insert(0, CriticalPoint(float(start[0]), float(start[1]), CriticalKind.START))
-    unseen = unseen_regions(unseen_from(space, cps))
+        found.insert(0, CriticalPoint(float(start[0]), float(start[1]), CriticalKind.START))
+    unseen = unseen_regions(unseen_from(space, found))
     if unseen:
         c = unseen[0].representative_point()
         raise NoPlanError(
             f"no plan: {sum(g.area for g in unseen):.2f} m2 of the floor (e.g. near {c.x:.2f},{c.y:.2f}) "
             f"is seen from none of the flyable positions tried (a door narrower than {2 * clearance_m:.2f} m?)"
         )
-    cps, gv = visibility_graph(tuple(cps), flyable)
+    cps, gv = visibility_graph(tuple(found), flyable)
     if gv.number_of_nodes() > 1 and not nx.is_connected(gv):
         cps, gv = visibility_graph(tuple(cps) + mitre_offsets(space, flyable, clearance_m), flyable)
     return FloorStructures(floor, space, flyable, tuple(cps), gv)

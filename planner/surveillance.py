@@ -88,7 +88,7 @@ def search(gs: SurveillanceGraph, starts: list[int], *, prune_recontamination: b
     (the paper's pruned exploration); a complete search keeps them.
     """
     counter = itertools.count()
-    heap = []
+    heap: list[tuple] = []
     best: dict[tuple[int, int], float] = {}
     parent: dict[tuple[int, int], tuple[int, int] | None] = {}
     for s in starts:

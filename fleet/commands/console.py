@@ -106,7 +106,7 @@ def run(args: argparse.Namespace) -> int:
     fleet = Fleet([Target(f"link{i}", conn) for i, conn in enumerate(args.connect)])
     ops = _Operations(fleet, console.log)
     operator = stdin_operator(show=console.log)
-    seen: set[tuple[str, int]] = set()
+    seen: set[tuple[int, int]] = set()  # (id of the session, sysid)
     end = None if args.duration is None else time.monotonic() + args.duration
     try:
         while end is None or time.monotonic() < end:

@@ -22,7 +22,7 @@ from fleet.demo import (
 )
 from fleet.errors import FleetInputError
 from fleet.manager.journal import FILENAME as JOURNAL
-from fleet.manager.journal import read_checkable
+from fleet.manager.journal import read_flown
 from fleet.manager.live import RunOptions, run_search
 from fleet.manager.run_state import EndAction
 from fleet.plan_first import describe_plan
@@ -115,7 +115,7 @@ def run(args: argparse.Namespace) -> int:
     flown_ok = print_outcome(outcome, show=say) == 0
     verified = False
     if outcome.verification is not None:  # the search started: fleet verify OUTDIR/run.jsonl, from the file alone
-        flown = read_checkable(outcome.journal)
+        flown = read_flown(outcome.journal)
         report = verify_tracks(flown.environment, flown.tracks, sensor_range_m=flown.sensor_range_m)
         for line in format_report(report, str(outcome.journal)):
             say(line)

@@ -120,13 +120,14 @@ class Executor:
     def __init__(self, fleet: Fleet, frame: LocalFrame):
         self.fleet = fleet
         self.frame = frame
-        self._running: list[tuple[Command, GroundSession, object]] = []
+        self._running: list[tuple[Command, GroundSession, SetCurrentOp | CommandSender]] = []
 
     def start(self, cmd: Command) -> CommandDone | None:
         """Starts `cmd`; a result at once when it cannot even be sent."""
         gcs = self.fleet.session(cmd.drone)
         sysid = self.fleet.sysids[cmd.drone]
         target = (sysid, 1)
+        op: SetCurrentOp | CommandSender
         try:
             if isinstance(cmd, GoTo):
                 gcs.link.send([self._goto(cmd, sysid)], gcs.link.clock())

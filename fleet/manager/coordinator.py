@@ -36,8 +36,9 @@ has been reached.
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import replace
+from typing import Any
 
 from fleet.manager.events import (
     Arm,
@@ -150,7 +151,7 @@ class RunCoordinator:
         run_handler = _RUN_HANDLERS.get(type(event))
         if run_handler is not None:
             return run_handler(self, event, now)
-        d = self.drones.get(event.drone)
+        d = self.drones.get(getattr(event, "drone", None) or "")
         if d is None:
             return
         _HANDLERS[type(event)](self, d, event, now)
@@ -335,11 +336,11 @@ class RunCoordinator:
                     d.goto_due = now
             self._check_cleared(now)
         elif ev.action is OperatorAction.RELEASE:
-            d = self.drones.get(ev.drone or "")
-            if d is None or d.hold is None:
+            held = self.drones.get(ev.drone or "")
+            if held is None or held.hold is None:
                 self._note("nothing to release", ev.drone, "not at a hold")
-            elif d.releasing is None:
-                self._release(d, d.hold)
+            elif held.releasing is None:
+                self._release(held, held.hold)
 
     # --- decisions --------------------------------------------------------------------------
 
@@ -411,6 +412,7 @@ class RunCoordinator:
             return None
 
         def xy(d: DroneRecord) -> tuple[float, float]:
+            assert d.position is not None  # only asked of drones with a position
             return (d.position.x_m, d.position.y_m)
 
         able = [d for d in self._live() if not d.troubles and d.position is not None]
@@ -449,7 +451,8 @@ class RunCoordinator:
         if self.phase is not RunPhase.SEARCHING or any(d.phase is not DronePhase.FINISHED for d in team):
             return
         self.search_cleared_s = now
-        self._note("search complete", None, f"{now - self.search_started_s:.1f} s after the start")
+        since = now - (self.search_started_s if self.search_started_s is not None else now)
+        self._note("search complete", None, f"{since:.1f} s after the start")
         self.phase = RunPhase.FINISHING
         if self.config.end is EndAction.HOLD:
             self.phase = RunPhase.DONE
@@ -547,7 +550,7 @@ class RunCoordinator:
         return min(times, default=None)
 
 
-_HANDLERS = {
+_HANDLERS: dict[type, Callable[[RunCoordinator, DroneRecord, Any, float], None]] = {
     Position: RunCoordinator._on_position,
     Status: RunCoordinator._on_status,
     ItemReached: RunCoordinator._on_item_reached,
@@ -556,7 +559,7 @@ _HANDLERS = {
     LinkRegained: RunCoordinator._on_link_regained,
     CommandDone: RunCoordinator._on_command_done,
 }
-_RUN_HANDLERS = {
+_RUN_HANDLERS: dict[type, Callable[[RunCoordinator, Any, float], None]] = {
     Operator: RunCoordinator._on_operator,
     Replanned: RunCoordinator._on_replanned,
     ReplanFailed: RunCoordinator._on_replan_failed,

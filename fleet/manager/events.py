@@ -18,7 +18,7 @@ from missions.mission_map import MissionMap, mission_map_from_json
 class _Json:
     def to_json(self) -> dict:
         out = {"type": type(self).__name__}
-        for f in fields(self):
+        for f in fields(self):  # type: ignore[arg-type]  # every subclass is a dataclass
             v = getattr(self, f.name)
             out[f.name] = v.value if isinstance(v, Enum) else v
         return out

@@ -165,10 +165,10 @@ def run_search(
     )
     coord = RunCoordinator(mission_map, waypoints, config, spares=[s.drone for s in spares], replan=options.replan)
     if records is not None:
-        missing = sorted(set(records[0].get("spares", {})) - {s.drone for s in spares})
-        if missing:
+        spares_missing = sorted(set(records[0].get("spares", {})) - {s.drone for s in spares})
+        if spares_missing:
             raise FleetInputError(
-                f"{journal_path}: the run being resumed has spare(s) {', '.join(missing)}: "
+                f"{journal_path}: the run being resumed has spare(s) {', '.join(spares_missing)}: "
                 "give them again with --spare NAME=CONNECTION"
             )
         replay(records, coord)
@@ -488,9 +488,10 @@ def _drive_loop(
     if coord.search_started_s is not None:
         report, _ = halt_report(records, cell_m=options.cell_m)
         verification = report
+    t0, t1 = coord.search_started_s, coord.search_cleared_s
     return Outcome(
         coord.phase,
-        None if coord.search_cleared_s is None else coord.search_cleared_s - coord.search_started_s,
+        None if t0 is None or t1 is None else t1 - t0,
         coord.halt,
         verification,
         journal.path,

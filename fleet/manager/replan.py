@@ -156,14 +156,16 @@ def assign(
         lengths = [costs[(v, s)][1] for v, s in zip(chosen, slots)]
         return (max(lengths, default=0.0), sum(lengths))
 
+    best: Sequence[str]
     if len(vehicles) <= MAX_EXACT_ASSIGNMENT:
         best = min(itertools.permutations(vehicles, len(slots)), key=key)
     else:  # greedy: each slot in turn to the nearest vehicle left
-        left, best = list(vehicles), []
+        left, greedy = list(vehicles), []
         for s in slots:
             v = min(left, key=lambda v: costs[(v, s)][1])
             left.remove(v)
-            best.append(v)
+            greedy.append(v)
+        best = greedy
     name = dict(zip(slots, best))
     drones = tuple(
         DronePlan(

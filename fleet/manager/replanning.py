@@ -122,6 +122,7 @@ class ReplanJob:
 
     def _fly(self, team: Sequence[str], helper: str | None, joined: Sequence[str], now: float, write, show):
         ctx, index = self.context, self.need.index
+        assert isinstance(self.planned, TeamReplan)  # the team decided to fly it: a plan was found
         plan, routes = assign(self.planned, team, self.costs)
         plan = replace(plan, origin=ctx.mission_map.origin, sensor_range_m=ctx.plan.sensor_range_m)
         folder = ctx.outdir / f"replan-{index}"

@@ -22,7 +22,9 @@ until the current item is moved past it (DO_SET_MISSION_CURRENT or MISSION_SET_C
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any
 
 from mavlink_io.codec import Message, mavlink
 from mavlink_io.command import Command, CommandServer
@@ -80,7 +82,7 @@ class CopterConfig:
 
     @classmethod
     def fast(cls, sysid: int = 1, **changes) -> CopterConfig:
-        base = dict(
+        base: dict[str, Any] = dict(
             legacy_mission_requests=False,
             item0_is_home=False,
             drop_waypoint_param2=False,
@@ -104,7 +106,7 @@ class _Nav:
 
     seq: int
     arrived: bool = False
-    hold_until: float | None = None
+    hold_until: float = 0.0  # set on arrival
     target: tuple[float, float, float] | None = None
     landing: bool = False
 
@@ -452,6 +454,7 @@ class MockCopter:
 
     def _advance(self, now: float) -> None:
         nav = self.nav
+        assert nav is not None  # only called while flying a mission item
         nxt = nav.seq + 1
         if nxt < len(self.mission):
             self._begin_item(nxt, now)
@@ -462,6 +465,7 @@ class MockCopter:
     def _fly_mission(self, dt: float, now: float) -> None:
         c = self.config
         nav = self.nav
+        assert nav is not None  # only called while flying a mission item
         items = self.mission
         if nav.seq >= len(items):
             self._complete()
@@ -606,7 +610,7 @@ _MESSAGE_TABLE = {
     "REQUEST_DATA_STREAM": MockCopter._on_request_data_stream,
     "SET_POSITION_TARGET_GLOBAL_INT": MockCopter._on_position_target,
 }
-_COMMAND_TABLE = {
+_COMMAND_TABLE: dict[int, Callable[[MockCopter, Command, float], int]] = {
     MavCmd.COMPONENT_ARM_DISARM: MockCopter._cmd_arm,
     MavCmd.DO_SET_MODE: MockCopter._cmd_set_mode,
     MavCmd.NAV_TAKEOFF: MockCopter._cmd_takeoff,

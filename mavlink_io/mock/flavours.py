@@ -3,7 +3,19 @@ modes. Internally the mock always uses `CopterMode`."""
 
 from __future__ import annotations
 
+from typing import Protocol
+
 from mavlink_io.enums import CopterMode, MavAutopilot, Px4AutoSubMode, Px4MainMode
+
+
+class Flavour(Protocol):
+    name: str
+    autopilot: MavAutopilot
+    prearm_text: str
+
+    def custom_mode(self, mode: CopterMode) -> int: ...
+
+    def mode_from(self, custom_mode: int) -> CopterMode | None: ...
 
 
 class ArduCopterFlavour:
@@ -46,4 +58,4 @@ class Px4Flavour:
         return self._FROM_PX4.get(custom_mode & 0xFFFF0000)
 
 
-FLAVOURS = {"ardupilot": ArduCopterFlavour(), "px4": Px4Flavour()}
+FLAVOURS: dict[str, Flavour] = {"ardupilot": ArduCopterFlavour(), "px4": Px4Flavour()}

@@ -53,7 +53,7 @@ class VehicleRunner:
         seed: int | None = None,
     ):
         self.vehicle = vehicle
-        transports = []
+        transports: list[TcpServer | UdpOut] = []
         if vehicle.tcp_port is not None:
             transports.append(TcpServer(vehicle.host, vehicle.tcp_port))
         if vehicle.udp_out is not None:

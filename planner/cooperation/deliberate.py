@@ -53,7 +53,7 @@ class _Planned:
         return self.role is Role.GUARD and not self.released()
 
     def give_up(self, call: GiveUpCall):
-        if not self.stuck:
+        if not self.stuck or self.offer_ is None:  # no route of its own: nothing to give up for
             return None
         cost = Cost(round(self.offer_.distance_m, 3), recontaminated=self.offer_.recontaminated_points)
         return cost, frozenset(str(n) for n in self.offer_.lost)

@@ -92,8 +92,9 @@ def divide(
         parts = _parts(fs, guards)
         enclosing = [p for p in parts if p.interiors]
         if not enclosing and len(guards) >= min_guards:
-            cleared = [_clear(fs, p, clearance_m, budget, cache) for p in parts]
-            failed = [p for p, c in zip(parts, cleared) if c is None]
+            attempts = [_clear(fs, p, clearance_m, budget, cache) for p in parts]
+            cleared = [c for c in attempts if c is not None]
+            failed = [p for p, c in zip(parts, attempts) if c is None]
             if not failed:
                 posts = tuple(fs.xy(g) for g in guards)
                 return Division(tuple(guards), posts, tuple(cleared), _hand_out(fs, cleared, 1))

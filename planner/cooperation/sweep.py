@@ -141,8 +141,7 @@ def sweep(
         if key in seen_requests:
             raise SweepFailed(f"{drones} drones loop: the team returns to a state it already asked help in")
         seen_requests.add(key)
-        offers = [_offer(tg, cont, pos, mask, k, node, roles[k]) for k in range(1, drones)]
-        offers = [o for o in offers if o is not None]
+        offers = [o for k in range(1, drones) if (o := _offer(tg, cont, pos, mask, k, node, roles[k])) is not None]
         chosen = deliberate(request, dict(roles), offers)
         helps.append(HelpEvent(request, dict(roles), tuple(offers), chosen, cut_at(tg.fs, node)))
         if chosen is None:
@@ -176,8 +175,8 @@ def _offer(
         p = p[:k] + (b,) + p[k + 1 :]
     grown = cont.region(p, m).difference(cont.region(pos, mask)) if m else None
     area = grown.area if grown is not None else 0.0
-    lost = frozenset()
-    if area > RECONTAMINATION_M2:
+    lost: frozenset = frozenset()
+    if grown is not None and area > RECONTAMINATION_M2:
         lost = frozenset(gv.nodes) - _nodes_outside(tg, grown.buffer(1e-6))
     dist = sum(gv.edges[a, b]["weight"] for a, b in zip(route, route[1:]))
     released = role is Role.IDLE or area <= RECONTAMINATION_M2

@@ -164,7 +164,7 @@ def plan_team(
             )
         except (NoPlanError, PlanningTimeout) as exc:
             attempts.append(
-                Attempt(min(limit, len(cover) - 1), "division by guards", _kind(exc), clock() - t0, str(exc))
+                Attempt(int(min(limit, len(cover) - 1)), "division by guards", _kind(exc), clock() - t0, str(exc))
             )
         else:
             fewest = division.drones
@@ -186,7 +186,7 @@ def plan_team(
     graphs = {strategy: TeamGraph(moves_fs, strategy=strategy) for strategy in ("factored", "sampled")}
     n = max(lower, 2)
     while n < len(cover) and n <= limit:
-        if n >= fewest:
+        if division is not None and n >= fewest:
             assigned = _hold_posts(division, deliberate(division.drones) if deliberate else least_commitment)
             return done(
                 division.drone_plans(assigned),

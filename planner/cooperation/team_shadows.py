@@ -141,7 +141,8 @@ def team_move_labels(
     def shadow(t: float) -> Shadow:
         if check is not None:
             check()
-        q = tuple(float(v) for v in np.round(p0 + t * (p1 - p0), 9))
+        x, y = np.round(p0 + t * (p1 - p0), 9)
+        q = (float(x), float(y))
         return shadows.shadow(start.viewpoints[:mover] + (q,) + start.viewpoints[mover + 1 :], mover)
 
     def refine(t0: float, s0: Shadow, m0: int, t1: float, s1: Shadow) -> int:

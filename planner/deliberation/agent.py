@@ -10,8 +10,9 @@ from __future__ import annotations
 
 import enum
 from collections import deque
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Protocol
+from typing import Any, Protocol
 
 from planner.deliberation.errors import LocalProtocolError
 from planner.deliberation.messages import (
@@ -128,7 +129,7 @@ class Agent:
         self._offered: dict[str, tuple[str, HelpType | None]] = {}  # request id -> (requester, help or give-up)
         self._requests: dict[str, AssistanceRequest] = {}
         self.record: list[tuple[frozenset[str], frozenset[str]]] = []  # (cleared, recontaminated) per give-up
-        self._handlers = {
+        self._handlers: dict[type, Callable[[str, Any, float], None]] = {
             RoleQuery: self._on_role_query,
             RoleReply: self._on_role_reply,
             AssistanceRequest: self._on_request,
@@ -200,7 +201,7 @@ class Agent:
 
     def _ask_next(self, now: float) -> None:
         """Ask the next role in least-commitment order that has drones; else wait or give up."""
-        help, watch, state = self._need
+        help, watch, state = self._needed()
         while self._stage < len(ASK_ORDER):
             role = ASK_ORDER[self._stage]
             self._stage += 1
@@ -251,7 +252,7 @@ class Agent:
         winner = min(sorted(self._offers), key=lambda d: self._offers[d].cost.key())
         offer = self._offers[winner]
         if self.phase is Phase.GIVE_UP:
-            cleared = self._need[2].cleared
+            cleared = self._needed()[2].cleared
             if any(
                 prev_lost & cleared and offer.recontaminates & prev_cleared for prev_cleared, prev_lost in self.record
             ):
@@ -284,6 +285,11 @@ class Agent:
             self._ask_next(now)
         elif self.phase in (Phase.ASK, Phase.GIVE_UP):
             self._choose(now)
+
+    def _needed(self) -> tuple[HelpType, tuple[Point, ...], TeamState]:
+        if self._need is None:
+            raise LocalProtocolError(f"{self.id}: no help request in progress")
+        return self._need
 
     def _conclude(self, decision: Decision) -> None:
         self.phase, self._deadline, self._need = Phase.NONE, None, self._need

@@ -128,7 +128,7 @@ class _Views:
             if q != self._last[i]:
                 self._blocks[i] = visible_block(self._raster, self._walls, q, self._range_m)
                 self._last[i] = q
-        return self._raster.cells_mask(self._blocks)
+        return self._raster.cells_mask(b for b in self._blocks if b is not None)
 
 
 def _positions(track: Track, times: np.ndarray) -> np.ndarray:
