@@ -53,10 +53,9 @@ class MissionTimeouts:
     retries: int = 5
 
 
-def item_to_int_msg(item: MissionItem, target: tuple[int, int]) -> Message:
-    return mavlink.MAVLink_mission_item_int_message(
-        target[0],
-        target[1],
+def _head(item: MissionItem) -> tuple:
+    """The fields both item messages carry before the position, in wire order."""
+    return (
         item.seq,
         item.frame,
         item.command,
@@ -66,30 +65,16 @@ def item_to_int_msg(item: MissionItem, target: tuple[int, int]) -> Message:
         item.param2,
         item.param3,
         item.param4,
-        item.x,
-        item.y,
-        item.z,
-        item.mission_type,
     )
+
+
+def item_to_int_msg(item: MissionItem, target: tuple[int, int]) -> Message:
+    return mavlink.MAVLink_mission_item_int_message(*target, *_head(item), item.x, item.y, item.z, item.mission_type)
 
 
 def item_to_float_msg(item: MissionItem, target: tuple[int, int]) -> Message:
     return mavlink.MAVLink_mission_item_message(
-        target[0],
-        target[1],
-        item.seq,
-        item.frame,
-        item.command,
-        item.current,
-        item.autocontinue,
-        item.param1,
-        item.param2,
-        item.param3,
-        item.param4,
-        item.x / 1e7,
-        item.y / 1e7,
-        item.z,
-        item.mission_type,
+        *target, *_head(item), item.x / 1e7, item.y / 1e7, item.z, item.mission_type
     )
 
 

@@ -10,7 +10,7 @@ import threading
 from pathlib import Path
 
 from fleet.commands.plan import _drones
-from fleet.commands.upload import targets_from_args
+from fleet.commands.upload import add_vehicle_arguments, targets_from_args
 from fleet.console import Console, parse_command
 from fleet.errors import FleetInputError
 from fleet.manager.halt import describe_contamination
@@ -45,21 +45,7 @@ def register(subparsers) -> None:
         metavar="OUTDIR|FLOOR",
         help="directory with plan.json and missions/ (fleet plan --origin), or a floor file to plan first",
     )
-    p.add_argument(
-        "--vehicle",
-        action="append",
-        default=[],
-        metavar="ID=CONNECTION",
-        help="a drone and its own link, e.g. d1=tcp:127.0.0.1:5760 (repeat per drone)",
-    )
-    p.add_argument("--connect", metavar="CONNECTION", help="one link shared by all vehicles (with --sysid)")
-    p.add_argument(
-        "--sysid",
-        action="append",
-        default=[],
-        metavar="ID=N[,ID=N...]",
-        help="with --connect: each drone's MAVLink system id",
-    )
+    add_vehicle_arguments(p)
     p.add_argument(
         "--spare",
         action="append",

@@ -10,16 +10,8 @@ from missions.errors import MissionInputError
 from missions.upload import Target, VehicleResult, upload_missions
 
 
-def register(subparsers) -> None:
-    p = subparsers.add_parser(
-        "upload",
-        help="upload OUTDIR/missions to the vehicles and verify them by reading back",
-        description="Upload each drone's OUTDIR/missions/<drone>.waypoints (as written by "
-        "`fleet missions`) to its vehicle, download it back and compare item by item. Prints one "
-        "line per vehicle; exits 1 if any vehicle failed (a vehicle that failed once its upload had "
-        "begun has its mission cleared).",
-    )
-    p.add_argument("outdir", metavar="OUTDIR", help="directory holding missions/mission_map.json")
+def add_vehicle_arguments(p: argparse.ArgumentParser) -> None:
+    """--vehicle ID=CONNECTION per drone, or --connect with --sysid (read by `targets_from_args`)."""
     p.add_argument(
         "--vehicle",
         action="append",
@@ -39,6 +31,19 @@ def register(subparsers) -> None:
         metavar="ID=N[,ID=N...]",
         help="with --connect: each drone's MAVLink system id",
     )
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser(
+        "upload",
+        help="upload OUTDIR/missions to the vehicles and verify them by reading back",
+        description="Upload each drone's OUTDIR/missions/<drone>.waypoints (as written by "
+        "`fleet missions`) to its vehicle, download it back and compare item by item. Prints one "
+        "line per vehicle; exits 1 if any vehicle failed (a vehicle that failed once its upload had "
+        "begun has its mission cleared).",
+    )
+    p.add_argument("outdir", metavar="OUTDIR", help="directory holding missions/mission_map.json")
+    add_vehicle_arguments(p)
     p.add_argument(
         "--heartbeat-timeout",
         type=float,

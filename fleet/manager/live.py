@@ -233,19 +233,24 @@ def run_search(
                 lambda folder, drones: _upload(folder, fleet, drones, show, check=False),
                 options.replan_time_limit_s,
             )
-            return _drive(
-                coord,
-                fleet,
-                journal,
-                frame,
-                options,
-                operator=operator,
-                show=show,
-                view=view,
-                clock=clock,
-                resumed=records is not None,
-                context=context,
-            )
+            with ThreadPoolExecutor(max_workers=1, thread_name_prefix="replan") as pool:
+                try:
+                    return _drive(
+                        coord,
+                        fleet,
+                        journal,
+                        frame,
+                        options,
+                        operator=operator,
+                        show=show,
+                        view=view,
+                        clock=clock,
+                        resumed=records is not None,
+                        context=context,
+                        pool=pool,
+                    )
+                finally:
+                    pool.shutdown(wait=False, cancel_futures=True)
     finally:
         fleet.close()
 
@@ -353,40 +358,6 @@ def _silent_after_upload(fleet: Fleet, coord: RunCoordinator) -> list[Event]:
 
 
 def _drive(
-    coord: RunCoordinator,
-    fleet: Fleet,
-    journal: Journal,
-    frame: LocalFrame,
-    options: RunOptions,
-    *,
-    operator,
-    show,
-    view,
-    clock,
-    resumed: bool,
-    context: ReplanContext,
-) -> Outcome:
-    with ThreadPoolExecutor(max_workers=1, thread_name_prefix="replan") as pool:
-        try:
-            return _drive_loop(
-                coord,
-                fleet,
-                journal,
-                frame,
-                options,
-                operator=operator,
-                show=show,
-                view=view,
-                clock=clock,
-                resumed=resumed,
-                context=context,
-                pool=pool,
-            )
-        finally:
-            pool.shutdown(wait=False, cancel_futures=True)
-
-
-def _drive_loop(
     coord: RunCoordinator,
     fleet: Fleet,
     journal: Journal,

@@ -28,21 +28,7 @@ def free_tcp_port():
 
 
 def raw(item):
-    return RawItem(
-        item.seq,
-        item.frame,
-        item.command,
-        item.current,
-        item.autocontinue,
-        item.param1,
-        item.param2,
-        item.param3,
-        item.param4,
-        item.x,
-        item.y,
-        item.z,
-        item.mission_type,
-    )
+    return RawItem(*dataclasses.astuple(item))  # MissionItem's fields are MAVSDK RawItem's, in order
 
 
 def wait(predicate, timeout_s=5.0):
