@@ -1,6 +1,7 @@
-"""Mission items, geodesy and ground-station file formats.
+"""Missions (layer 4 of 5; README, Layout): mission items and ground-station file formats,
+from a plan (`planner.plan_file`) to the vehicles (`mavlink_io`). Local frames come from
+`planner.floors.geodesy`. Imports only downward: `planner`, `mavlink_io`.
 
-- `geodesy`: local east-north metres <-> WGS84 (`LocalFrame`), `parse_origin("LAT,LON[,ALT]")`.
 - `items`, `mission`: typed mission items, `Mission` per drone and firmware, wire conversion.
 - `build`: plan -> missions and `mission_map` (plan waypoints -> vehicle seq, guard holds).
 - `wpl`, `qgc_plan`: QGC WPL 110 `.waypoints` and QGroundControl `.plan`, written and read.

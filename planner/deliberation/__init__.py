@@ -1,5 +1,8 @@
 """The deliberation protocol: how a team of drones decides who helps whom (sans-IO).
 
+Layer 2 of 5 (README, Layout), below the planner's search and the live manager that both use it;
+it imports only `planner.errors` (no MAVLink, no floors, no fleet).
+
 One `Agent` per drone: `handle(envelope, now)`, `poll(now) -> [Envelope]`, `next_deadline()`,
 `next_decision()`; the owner calls `request_help(...)` when its drone is stuck at a delegation
 point and `finish_task(...)` when its exploration is done. What a drone can offer comes from an
