@@ -1,9 +1,22 @@
-"""Firmware quirks as small strategies chosen from the HEARTBEAT's autopilot field."""
+"""Firmware quirks as small strategies chosen from the HEARTBEAT's autopilot field.
+
+Ground code asks for what it wants a vehicle to do in *flight intents* (`INTENTS`), and
+`Firmware.mode_for(intent)` names the firmware's mode for it:
+
+    GUIDED  fly to the position targets the ground station sends
+    AUTO    fly the uploaded mission
+    HOLD    stop and hold position and altitude with no pilot (ArduCopter BRAKE: its LOITER
+            is a pilot mode and descends without RC; PX4 Hold, AUTO.LOITER)
+    RTL     return to launch
+    LAND    land where it is
+"""
 
 from __future__ import annotations
 
 from mavlink_io.enums import CopterMode, MavAutopilot, MavModeFlag, Px4AutoSubMode, Px4MainMode
 from mavlink_io.errors import MavlinkInputError
+
+INTENTS = ("GUIDED", "AUTO", "HOLD", "RTL", "LAND")
 
 
 class Firmware:
@@ -12,6 +25,12 @@ class Firmware:
     name = "generic"
     # Whether mission item 0 is the vehicle's home position rather than a flown item.
     item0_is_home = False
+    # The firmware's mode for each flight intent (a name not listed is taken as a mode name).
+    intent_modes: dict[str, str] = {}
+
+    def mode_for(self, intent: str) -> str:
+        """The mode name of this firmware for a flight intent (or for a mode name itself)."""
+        return self.intent_modes.get(intent, intent)
 
     def mode_name(self, base_mode: int, custom_mode: int) -> str:
         return f"CUSTOM({custom_mode})" if base_mode & MavModeFlag.CUSTOM_MODE_ENABLED else "UNKNOWN"
@@ -26,6 +45,7 @@ class ArduPilot(Firmware):
 
     name = "ardupilot"
     item0_is_home = True
+    intent_modes = {"HOLD": "BRAKE"}
 
     def mode_name(self, base_mode: int, custom_mode: int) -> str:
         try:
@@ -46,6 +66,13 @@ class Px4(Firmware):
     """PX4: item 0 is a real item; custom_mode packs main and sub mode."""
 
     name = "px4"
+    intent_modes = {
+        "GUIDED": "OFFBOARD",
+        "AUTO": "AUTO.MISSION",
+        "HOLD": "AUTO.LOITER",
+        "RTL": "AUTO.RTL",
+        "LAND": "AUTO.LAND",
+    }
 
     def mode_name(self, base_mode: int, custom_mode: int) -> str:
         main, sub = (custom_mode >> 16) & 0xFF, (custom_mode >> 24) & 0xFF

@@ -17,9 +17,8 @@ from mavlink_io.mission import SetCurrent
 from mavlink_io.mission_item import MavCmd
 from missions.upload import Target
 
-# What each operator action asks of every vehicle (ArduCopter mode names; PX4 spelled below).
-_MODES = {OperatorAction.PAUSE: "LOITER", OperatorAction.RESUME: "AUTO", OperatorAction.ABORT: "RTL"}
-_PX4 = {"LOITER": "AUTO.LOITER", "AUTO": "AUTO.MISSION", "RTL": "AUTO.RTL"}
+# What each operator action asks of every vehicle (flight intents, `mavlink_io.firmware`).
+_MODES = {OperatorAction.PAUSE: "HOLD", OperatorAction.RESUME: "AUTO", OperatorAction.ABORT: "RTL"}
 
 
 def register(subparsers) -> None:
@@ -28,8 +27,8 @@ def register(subparsers) -> None:
         help="live table of every MAVLink vehicle heard, with pause / resume / abort / release",
         description="Show every vehicle heard on the links (sysid, mode, armed, battery, position, "
         "current item, heartbeat age) and the event log. Commands on standard input: pause (all "
-        "LOITER), resume (all AUTO), abort (all RTL), release SYSID (move that vehicle's current "
-        "mission item one past its hold).",
+        "hold where they are: ArduCopter BRAKE, PX4 Hold), resume (all AUTO), abort (all RTL), "
+        "release SYSID (move that vehicle's current mission item one past its hold).",
     )
     p.add_argument(
         "--connect",
@@ -74,7 +73,7 @@ class _Operations:
         for gcs, sysid in self.vehicles():
             firmware = gcs.firmware(sysid)
             try:
-                args = firmware.mode_args(_PX4.get(mode, mode) if firmware.name == "px4" else mode)
+                args = firmware.mode_args(firmware.mode_for(mode))
             except MavlinkIOError as exc:
                 self.log(f"sysid {sysid}: {exc}")
                 continue

@@ -30,14 +30,6 @@ from mavlink_io.mission import SetCurrent as SetCurrentOp
 from mavlink_io.mission_item import MavCmd, MavFrame
 from planner.floors.geodesy import LocalFrame
 
-# ArduCopter mode names (the coordinator's) as PX4 spells them.
-_PX4_MODES = {
-    "GUIDED": "OFFBOARD",
-    "AUTO": "AUTO.MISSION",
-    "LOITER": "AUTO.LOITER",
-    "RTL": "AUTO.RTL",
-    "LAND": "AUTO.LAND",
-}
 _POSITION_ONLY = 0b110111111000  # SET_POSITION_TARGET type_mask: use x, y, z only
 
 
@@ -146,8 +138,7 @@ class Executor:
     def _command(self, cmd: Command, gcs: GroundSession, sysid: int) -> tuple[int, tuple[float, ...]]:
         if isinstance(cmd, SetMode):
             firmware = gcs.firmware(sysid)
-            mode = _PX4_MODES.get(cmd.mode, cmd.mode) if firmware.name == "px4" else cmd.mode
-            return MavCmd.DO_SET_MODE, firmware.mode_args(mode)
+            return MavCmd.DO_SET_MODE, firmware.mode_args(firmware.mode_for(cmd.mode))
         if isinstance(cmd, Arm):
             return MavCmd.COMPONENT_ARM_DISARM, (1,)
         if isinstance(cmd, Takeoff):

@@ -243,7 +243,7 @@ class RunCoordinator:
             return
         if self.phase is RunPhase.REPLANNING:  # every vehicle holds: no start-up step goes on
             d.releasing = None
-            if not ev.ok and isinstance(cmd, SetMode) and cmd.mode == "LOITER":
+            if not ev.ok and isinstance(cmd, SetMode) and cmd.mode == "HOLD":
                 d.retry = (now + self.config.retry_s, cmd)  # holding is not optional
             return
         if not ev.ok:
@@ -396,7 +396,7 @@ class RunCoordinator:
                 for x in self._live():  # what was still to be resent belongs to the plan given up
                     x.retry = None
                     if x.phase is DronePhase.CLIMBING:  # a spare taking off for the plan given up
-                        self._send(SetMode(x.id, "LOITER"))
+                        self._send(SetMode(x.id, "HOLD"))
             else:
                 self._halt(trouble, kind.value)
 
@@ -428,7 +428,7 @@ class RunCoordinator:
         for d in self._live():
             d.goto_due = None
             if d.phase in (DronePhase.STARTING, DronePhase.FLYING, DronePhase.FINISHED, DronePhase.STAGING):
-                self._send(SetMode(d.id, "LOITER"))
+                self._send(SetMode(d.id, "HOLD"))
 
     def _end_flight(self, d: DroneRecord) -> None:
         self._send(SetMode(d.id, "LAND" if self.config.end is EndAction.LAND else "RTL"))

@@ -169,7 +169,7 @@ Event = (
 @dataclass(frozen=True)
 class SetMode(_Json):
     drone: str
-    mode: str  # the ArduCopter mode name: GUIDED, AUTO, LOITER, RTL, LAND
+    mode: str  # a flight intent (`mavlink_io.firmware`): GUIDED, AUTO, HOLD, RTL, LAND
     command_id: int = 0
 
 

@@ -322,6 +322,7 @@ class MockCopter:
             CopterMode.GUIDED,
             CopterMode.AUTO,
             CopterMode.LOITER,
+            CopterMode.BRAKE,
             CopterMode.RTL,
             CopterMode.LAND,
             CopterMode.STABILIZE,
@@ -523,7 +524,14 @@ class MockCopter:
 
     def _heartbeat_msg(self) -> Message:
         base = MavModeFlag.CUSTOM_MODE_ENABLED | MavModeFlag.STABILIZE_ENABLED
-        if self.mode in (CopterMode.GUIDED, CopterMode.AUTO, CopterMode.RTL, CopterMode.LAND, CopterMode.LOITER):
+        if self.mode in (
+            CopterMode.GUIDED,
+            CopterMode.AUTO,
+            CopterMode.RTL,
+            CopterMode.LAND,
+            CopterMode.LOITER,
+            CopterMode.BRAKE,
+        ):
             base |= MavModeFlag.GUIDED_ENABLED
         if self.mode == CopterMode.AUTO:
             base |= MavModeFlag.AUTO_ENABLED

@@ -45,7 +45,7 @@ class Px4Flavour:
         CopterMode.STABILIZE: _px4(Px4MainMode.STABILIZED),
         CopterMode.GUIDED: _px4(Px4MainMode.OFFBOARD),
         CopterMode.AUTO: _px4(Px4MainMode.AUTO, Px4AutoSubMode.MISSION),
-        CopterMode.LOITER: _px4(Px4MainMode.AUTO, Px4AutoSubMode.LOITER),
+        CopterMode.BRAKE: _px4(Px4MainMode.AUTO, Px4AutoSubMode.LOITER),  # Hold: keeps position and altitude
         CopterMode.RTL: _px4(Px4MainMode.AUTO, Px4AutoSubMode.RTL),
         CopterMode.LAND: _px4(Px4MainMode.AUTO, Px4AutoSubMode.LAND),
     }

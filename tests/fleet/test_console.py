@@ -105,7 +105,7 @@ def test_run_console_shows_vehicles_and_reacts_to_pause_and_abort(tmp_path):
         term.expect(r"d1\s+1\s+flying")
         term.send("pause")
         term.expect(r"run: paused")
-        assert wait_until(lambda: all(r.copter.mode == CopterMode.LOITER for r in sim.runners))
+        assert wait_until(lambda: all(r.copter.mode == CopterMode.BRAKE for r in sim.runners))
         term.send("abort")
         status = term.wait()
         modes = [r.copter.mode for r in sim.runners]

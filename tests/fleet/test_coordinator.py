@@ -202,7 +202,7 @@ def test_lost_drone_halts_every_guard_and_waits_for_the_operator():
     loiters = s.poll()
     assert s.coord.phase is RunPhase.HALTED
     assert s.coord.halt.kind is TroubleKind.LOST and s.coord.halt.drone == "d1"
-    assert [(c.drone, c.mode) for c in loiters] == [("d2", "LOITER")]
+    assert [(c.drone, c.mode) for c in loiters] == [("d2", "HOLD")]
     s.send(ItemReached("d1", d1.reach_seq[2]))  # late news from d1: still no release while halted
     assert not [c for c in s.poll() if isinstance(c, SetCurrent)]
     s.send(Operator(OperatorAction.RESUME))
@@ -216,7 +216,7 @@ def test_operator_pause_resume_and_release_by_hand():
     s.to_search()
     d2 = s.map.drone("d2")
     s.send(Operator(OperatorAction.PAUSE))
-    assert sorted(c.mode for c in s.poll()) == ["LOITER", "LOITER"]
+    assert sorted(c.mode for c in s.poll()) == ["HOLD", "HOLD"]
     assert s.coord.phase is RunPhase.PAUSED
     s.send(Operator(OperatorAction.RELEASE, "d2"))
     assert "nothing to release" in s.what()

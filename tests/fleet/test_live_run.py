@@ -139,7 +139,7 @@ def test_drone_killed_mid_search_halts_guards_and_reports_contamination(outdir):
     assert outcome.phase is RunPhase.ABORTED
     records = read_journal(outdir / "run.jsonl")
     commands = [r["command"] for r in records if r["kind"] == "command"]
-    assert {"type": "SetMode", "drone": "d2", "mode": "LOITER"} in [
+    assert {"type": "SetMode", "drone": "d2", "mode": "HOLD"} in [
         {k: c[k] for k in ("type", "drone", "mode")} for c in commands if c["type"] == "SetMode"
     ]
     assert not [c for c in commands if c["type"] == "SetCurrent" and c["drone"] == "d2" and c["seq"] > 1]

@@ -115,7 +115,7 @@ def test_a_lost_drone_holds_everyone_and_asks_for_a_plan_of_the_team_left_and_th
     s.send(LinkLost("d1"))
     assert s.coord.phase is RunPhase.REPLANNING and "replanning" in s.what()
     out = s.poll()
-    assert [(type(c), c.drone, c.mode) for c in out] == [(SetMode, "d2", "LOITER")]
+    assert [(type(c), c.drone, c.mode) for c in out] == [(SetMode, "d2", "HOLD")]
     need = s.coord.replan_need()
     assert need.serial == 1 and need.index == 2 and need.troubles[-1].drone == "d1"
     assert dict(need.team) == {"d2": (4.0, 4.0)} and dict(need.spares) == {"s1": (6.0, 0.0)}
@@ -273,7 +273,7 @@ def test_a_refused_hold_is_asked_again_while_re_planning_and_nothing_else_goes_o
         s.send(CommandDone(c.drone, c.command_id, False, "DENIED"))
     assert s.poll(0.5) == []
     again = s.poll(1.0)
-    assert [(type(c), c.drone, c.mode) for c in again] == [(SetMode, "d2", "LOITER")]
+    assert [(type(c), c.drone, c.mode) for c in again] == [(SetMode, "d2", "HOLD")]
 
 
 def test_a_spare_still_on_the_ground_when_the_team_re_plans_again_counts_as_a_spare():

@@ -87,3 +87,18 @@ def test_tracker_link_lost_and_duplicate_sysid():
     assert [e.kind.value for e in t.events()] == ["found", "duplicate"]
     t.poll(4.0)
     assert [e.kind.value for e in t.events()] == ["lost"] and not t.state(1).link_ok
+
+
+@pytest.mark.parametrize(
+    "firmware,intent,mode",
+    [
+        (ArduPilot(), "HOLD", "BRAKE"),  # LOITER is a pilot mode: it descends without RC
+        (ArduPilot(), "GUIDED", "GUIDED"),
+        (Px4(), "HOLD", "AUTO.LOITER"),
+        (Px4(), "GUIDED", "OFFBOARD"),
+        (Px4(), "AUTO", "AUTO.MISSION"),
+    ],
+)
+def test_flight_intents_name_each_firmwares_mode(firmware, intent, mode):
+    assert firmware.mode_for(intent) == mode
+    firmware.mode_args(firmware.mode_for(intent))  # a mode the firmware knows
