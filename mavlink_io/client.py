@@ -37,12 +37,15 @@ from mavlink_io.link import Link
 from mavlink_io.mission import MissionClear, MissionDownload, MissionTimeouts, MissionUpload, SetCurrent
 from mavlink_io.mission_item import MavCmd, MissionItem, MissionType
 from mavlink_io.signing import Signing, ground_signing
+from mavlink_io.streams import DEFAULT_RATES_HZ, StreamRequester
 from mavlink_io.telemetry import Tracker, VehicleState
 from mavlink_io.transports import open_transport
 
 
 class GroundSession:
-    """A ground station (sysid 255 by default) on one link; many vehicles told apart by sysid."""
+    """A ground station (sysid 255 by default) on one link; many vehicles told apart by sysid.
+    It asks every vehicle heard for `streams` (`mavlink_io.streams`): ArduPilot sends none
+    unasked."""
 
     def __init__(
         self,
@@ -53,6 +56,7 @@ class GroundSession:
         signing: Signing | None = None,
         link_timeout_s: float = 3.5,
         clock: Callable[[], float] = time.monotonic,
+        streams: Mapping[int, float] | None = DEFAULT_RATES_HZ,
     ):
         self.sysid = sysid
         self.tracker = Tracker(link_timeout_s)
@@ -61,6 +65,10 @@ class GroundSession:
         self.link = Link(transport, codec, clock=clock)
         self.link.add(HeartbeatEmitter(gcs_heartbeat))
         self.link.add(self.tracker, with_origin=True)
+        # every vehicle heard is asked for its telemetry (`streams`: message id -> Hz; None: never)
+        self.streams = None if streams is None else StreamRequester(streams, own_sysid=sysid, own_compid=compid)
+        if self.streams is not None:
+            self.link.add(self.streams)
 
     def close(self) -> None:
         self.link.transport.close()

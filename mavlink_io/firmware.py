@@ -27,6 +27,18 @@ class Firmware:
     item0_is_home = False
     # The firmware's mode for each flight intent (a name not listed is taken as a mode name).
     intent_modes: dict[str, str] = {}
+    # Readiness to arm, as a ground station judges it before flight:
+    # the intent whose mode the pre-arm checks are asked in (None: leave the mode alone),
+    arming_intent: str | None = None
+    # whether SYS_STATUS's pre-arm bit, GPS_RAW_INT and EKF_STATUS_REPORT must all be heard,
+    reports_readiness = False
+    # EKF_STATUS_REPORT flags that must be set, and flags that must not (None: not checked),
+    ekf_ready_flags: int | None = None
+    ekf_unready_flags = 0
+    # whether it answers MAV_CMD_RUN_PREARM_CHECKS with its failing checks as STATUSTEXTs,
+    runs_prearm_checks = False
+    # and how its STATUSTEXTs about failing checks begin.
+    prearm_text_prefixes: tuple[str, ...] = ("PreArm:", "Arm:")
 
     def mode_for(self, intent: str) -> str:
         """The mode name of this firmware for a flight intent (or for a mode name itself)."""
@@ -46,6 +58,16 @@ class ArduPilot(Firmware):
     name = "ardupilot"
     item0_is_home = True
     intent_modes = {"HOLD": "BRAKE"}
+    # ArduCopter's pre-arm checks depend on the mode (STABILIZE passes without a position
+    # estimate): ask them in GUIDED, the mode the fleet manager arms in.
+    arming_intent = "GUIDED"
+    reports_readiness = True
+    # attitude, horizontal and vertical velocity, absolute horizontal and vertical position,
+    # predicted absolute horizontal position (what ArduCopter needs to arm: 0x33f when SITL is
+    # ready); not constant-position mode (0x80) nor uninitialised (0x400)
+    ekf_ready_flags = 0x237
+    ekf_unready_flags = 0x480
+    runs_prearm_checks = True
 
     def mode_name(self, base_mode: int, custom_mode: int) -> str:
         try:
@@ -73,6 +95,7 @@ class Px4(Firmware):
         "RTL": "AUTO.RTL",
         "LAND": "AUTO.LAND",
     }
+    prearm_text_prefixes = ("Preflight", "Arming denied")
 
     def mode_name(self, base_mode: int, custom_mode: int) -> str:
         main, sub = (custom_mode >> 16) & 0xFF, (custom_mode >> 24) & 0xFF

@@ -59,6 +59,11 @@ class VehicleState:
     items_reached: tuple[int, ...]
     statustexts: tuple[StatusText, ...]
     signed: bool
+    # readiness: GPS_RAW_INT fix_type, EKF_STATUS_REPORT flags, SYS_STATUS's pre-arm check bit
+    # (None: not reported; ArduPilot's bit follows the checks of the current mode)
+    gps_fix_type: int | None = None
+    ekf_flags: int | None = None
+    prearm_ok: bool | None = None
 
 
 class _Track:
@@ -92,6 +97,9 @@ class _Track:
         "texts",
         "signed",
         "has_heartbeat",
+        "gps_fix",
+        "ekf_flags",
+        "prearm_ok",
     )
 
     def __init__(self, sysid: int, compid: int):
@@ -109,6 +117,9 @@ class _Track:
         self.texts: list[StatusText] = []
         self.signed = False
         self.has_heartbeat = False
+        self.gps_fix: int | None = None
+        self.ekf_flags: int | None = None
+        self.prearm_ok: bool | None = None
 
 
 def _heartbeat(t: _Track, m: Message, now: float) -> None:
@@ -120,6 +131,8 @@ def _heartbeat(t: _Track, m: Message, now: float) -> None:
 
 
 def _global_position(t: _Track, m: Message, now: float) -> None:
+    if m.lat == 0 and m.lon == 0:  # ArduPilot before its first GPS fix: no position yet
+        return
     t.lat_e7, t.lon_e7, t.alt_mm, t.rel_mm = m.lat, m.lon, m.alt, m.relative_alt
     t.vx, t.vy, t.vz, t.hdg_cdeg = m.vx, m.vy, m.vz, m.hdg
 
@@ -128,8 +141,21 @@ def _local_position(t: _Track, m: Message, now: float) -> None:
     t.local = (m.x, m.y, m.z)
 
 
+_PREARM_CHECK = 0x10000000  # MAV_SYS_STATUS_PREARM_CHECK
+
+
 def _sys_status(t: _Track, m: Message, now: float) -> None:
     t.volt_mv, t.curr_ca, t.remaining = m.voltage_battery, m.current_battery, m.battery_remaining
+    if m.onboard_control_sensors_present & _PREARM_CHECK:
+        t.prearm_ok = bool(m.onboard_control_sensors_health & _PREARM_CHECK)
+
+
+def _gps_raw(t: _Track, m: Message, now: float) -> None:
+    t.gps_fix = m.fix_type
+
+
+def _ekf_status(t: _Track, m: Message, now: float) -> None:
+    t.ekf_flags = m.flags
 
 
 def _battery_status(t: _Track, m: Message, now: float) -> None:
@@ -169,6 +195,8 @@ _HANDLERS = {
     "GLOBAL_POSITION_INT": _global_position,
     "LOCAL_POSITION_NED": _local_position,
     "SYS_STATUS": _sys_status,
+    "GPS_RAW_INT": _gps_raw,
+    "EKF_STATUS_REPORT": _ekf_status,
     "BATTERY_STATUS": _battery_status,
     "HOME_POSITION": _home_position,
     "MISSION_CURRENT": _mission_current,
@@ -189,7 +217,6 @@ IGNORED = frozenset(
         "COMMAND_INT",
         "ATTITUDE",
         "VFR_HUD",
-        "GPS_RAW_INT",
         "PARAM_VALUE",
         "TIMESYNC",
         "SYSTEM_TIME",
@@ -284,4 +311,7 @@ class Tracker:
             items_reached=tuple(t.reached),
             statustexts=tuple(t.texts),
             signed=t.signed,
+            gps_fix_type=t.gps_fix,
+            ekf_flags=t.ekf_flags,
+            prearm_ok=t.prearm_ok,
         )

@@ -323,6 +323,9 @@ class Fanout:
         for t in self.transports:
             t.send(data)
 
+    def fileobjs(self) -> list:
+        return [f for t in self.transports for f in t.fileobjs()]
+
     def receive(self, timeout_s: float) -> list[Packet]:
         sel = selectors.DefaultSelector()
         try:

@@ -85,9 +85,11 @@ def register(subparsers) -> None:
     p.add_argument(
         "--preflight-timeout",
         type=float,
-        default=30.0,
+        default=90.0,
         metavar="S",
-        help="seconds the pre-flight checks may take to pass (default 30)",
+        help="seconds to wait for every vehicle to be ready to fly (pre-arm checks, GPS, estimator: "
+        "a cold ArduCopter SITL boot takes about 42 s of its time); then refuse with the "
+        "autopilot's own reasons (default 90)",
     )
     p.add_argument(
         "--min-battery",

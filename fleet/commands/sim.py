@@ -6,11 +6,13 @@ import argparse
 import signal
 import sys
 import threading
+from dataclasses import replace
 
 from mavlink_io.errors import MavlinkInputError
 from mavlink_io.mock.copter import CopterConfig
 from mavlink_io.mock.flight import Geo
-from mavlink_io.mock.runner import Simulation, SimVehicle, sitl_port
+from mavlink_io.mock.runner import Simulation, SimVehicle, sitl_extra_ports, sitl_port
+from mavlink_io.mock.warmup import SITL_READY_S
 from mavlink_io.signing import Signing, vehicle_signing
 from mavlink_io.transports import parse_connection
 
@@ -20,8 +22,10 @@ def register(subparsers) -> None:
         "sim",
         help="run mock ArduCopter vehicles on TCP 127.0.0.1:5760+10*i like SITL",
         description="Start N mock vehicles (sysids 1..N) in one process, each serving MAVLink on "
-        "TCP 127.0.0.1:(5760 + 10*i), optionally also sending UDP to a ground station. "
-        "Stops cleanly on Ctrl-C or SIGTERM.",
+        "TCP 127.0.0.1:(5760 + 10*i) and, like SITL's SERIAL1 and SERIAL2, on 5762 + 10*i and "
+        "5763 + 10*i, optionally also sending UDP to a ground station. Like ArduCopter, they "
+        "stream telemetry on a port only once a ground station asks there, and refuse to arm "
+        "until their estimator has warmed up (--warmup). Stops cleanly on Ctrl-C or SIGTERM.",
     )
     p.add_argument("--drones", type=int, default=1, metavar="N", help="number of vehicles (default 1)")
     p.add_argument(
@@ -56,6 +60,13 @@ def register(subparsers) -> None:
         action="store_true",
         help="turn ArduCopter realism off (no boot delays, no home item, no legacy requests)",
     )
+    p.add_argument(
+        "--warmup",
+        type=float,
+        metavar="S",
+        help=f"simulated seconds after boot before arming is accepted (default {SITL_READY_S:g}, "
+        "ArduCopter SITL's from a wiped eeprom; 0 with --fast)",
+    )
     p.add_argument("--duration", type=float, metavar="SECONDS", help="stop after this many real seconds")
     p.set_defaults(run=run)
 
@@ -78,6 +89,8 @@ def vehicles_from_args(args: argparse.Namespace) -> list[SimVehicle]:
         raise MavlinkInputError(f"--speedup {args.speedup}: must be positive")
     if not 0 <= args.loss < 1:
         raise MavlinkInputError(f"--loss {args.loss}: must be in [0, 1)")
+    if args.warmup is not None and not args.warmup >= 0:
+        raise MavlinkInputError(f"--warmup {args.warmup}: must be 0 or more seconds")
     if args.sysid is not None and args.instance is None:
         raise MavlinkInputError("--sysid needs --instance")
     lat, lon, alt = _home(args.home)
@@ -104,7 +117,9 @@ def vehicles_from_args(args: argparse.Namespace) -> list[SimVehicle]:
         else:
             make = lambda sysid, **kw: CopterConfig(sysid=sysid, **kw)  # noqa: E731
         cfg = make(sysid, home_lat_deg=hlat, home_lon_deg=hlon, home_alt_msl_m=alt)
-        vehicles.append(SimVehicle(cfg, sitl_port(instance), out))
+        if args.warmup is not None:
+            cfg = replace(cfg, position_ready_after_s=args.warmup)
+        vehicles.append(SimVehicle(cfg, sitl_port(instance), out, extra_ports=sitl_extra_ports(instance)))
     return vehicles
 
 

@@ -80,6 +80,8 @@ class Observer:
             self.events.append(s)
 
     def _global_position(self, drone: str, m: Message) -> None:
+        if m.lat == 0 and m.lon == 0:  # no position yet (ArduPilot before its first GPS fix)
+            return
         x, y = self.frame.to_local(m.lon / 1e7, m.lat / 1e7)
         p = (round(float(x), 2), round(float(y), 2), round(m.relative_alt / 1000, 2))
         if p != self._position.get(drone):

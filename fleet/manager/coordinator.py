@@ -186,7 +186,7 @@ class RunCoordinator:
         elif d.phase is DronePhase.FLYING and d.current_seq is not None:
             k = d.map.waypoint_of_seq(d.current_seq)
             if k is not None and self._near(d, k):
-                self._reach(d, k, now, "within the acceptance radius")
+                self._reach(d, k, now, "within the acceptance radius", settled=False)
 
     def _on_status(self, d: DroneRecord, ev: Status, now: float) -> None:
         d.status = ev
@@ -360,12 +360,15 @@ class RunCoordinator:
         self._send(GoTo(d.id, x, y, self.config.altitude_m))
         d.goto_due = now + self.config.goto_resend_s
 
-    def _reach(self, d: DroneRecord, k: int, now: float, how: str) -> None:
-        if k in d.reached:
-            return
-        d.reached[k] = now
-        self._note("reached", d.id, f"waypoint {k} ({how})")
-        if k == len(d.waypoints) - 1 and d.phase is DronePhase.FLYING:
+    def _reach(self, d: DroneRecord, k: int, now: float, how: str, *, settled: bool = True) -> None:
+        """Waypoint k reached. The last one finishes the drone only on the vehicle's word
+        (`settled`: MISSION_ITEM_REACHED, after its hold, or its mission moving on): a position
+        inside the acceptance radius may still be short of a point that peeks round a corner,
+        and the flown tracks checked end when the search does."""
+        if k not in d.reached:
+            d.reached[k] = now
+            self._note("reached", d.id, f"waypoint {k} ({how})")
+        if k == len(d.waypoints) - 1 and d.phase is DronePhase.FLYING and settled:
             d.phase = DronePhase.FINISHED
             self._check_cleared(now)
 

@@ -42,14 +42,14 @@ from fleet.manager.events import (
 )
 from fleet.manager.halt import describe_contamination, halt_report
 from fleet.manager.journal import FILENAME, FORMAT, Journal, read_journal, replay
-from fleet.manager.preflight import PreflightLimits, format_refusal, preflight_problems
+from fleet.manager.preflight import PreflightLimits
+from fleet.manager.readying import await_ready
 from fleet.manager.replanning import ReplanContext, ReplanJob
 from fleet.manager.run_state import EndAction, RunConfig, RunPhase
 from fleet.manager.vehicles import Borrowed, Fleet
 from mavlink_io.client import GroundSession
-from mavlink_io.command import CommandSender
 from mavlink_io.heartbeat import LinkEventKind
-from mavlink_io.mission_item import MavCmd
+from mavlink_io.streams import GLOBAL_POSITION_INT
 from mavlink_io.transports import parse_connection
 from missions.mission_map import MissionMap
 from missions.upload import Target, VehicleResult, check_targets, load_missions, upload_missions
@@ -63,14 +63,14 @@ class RunOptions:
     end: EndAction = EndAction.RTL
     accept_radius_m: float = 0.3
     heartbeat_timeout_s: float = 15.0
-    preflight_timeout_s: float = 30.0
+    preflight_timeout_s: float = 90.0  # a cold ArduCopter SITL boot needs ~42 s of its time to be ready
     limits: PreflightLimits = PreflightLimits()
     link_timeout_s: float = 3.5
     stuck_after_s: float = 30.0
     low_battery_pct: int = 20
     timeout_s: float | None = None  # abort the run after this long (seconds of wall time)
     land_timeout_s: float = 120.0  # after the end or an abort, wait this long for touchdown
-    position_hz: float = 10.0  # GLOBAL_POSITION_INT rate asked of every vehicle (0: leave it)
+    position_hz: float = 10.0  # GLOBAL_POSITION_INT rate asked of every vehicle (0: the session's default)
     cell_m: float | None = None  # raster cell of the journal checks (None: from the floor)
     replan: bool = True  # re-plan when a drone of the team is in trouble (else halt)
     replan_time_limit_s: float = 30.0
@@ -203,19 +203,22 @@ def run_search(
                 if fleet.session(t.drone) is gcs and t.drone in fleet.sysids
             }
             gcs.link.add(Observer(drones, frame))
-        if options.position_hz > 0:
-            for t in [t for t in fleet.targets if t.drone in fleet.sysids]:
-                gcs = fleet.session(t.drone)
-                gcs.link.add(
-                    CommandSender(
-                        (fleet.sysids[t.drone], 1),
-                        MavCmd.SET_MESSAGE_INTERVAL,
-                        (33, 1e6 / options.position_hz),
-                        own_sysid=gcs.sysid,
-                    )
-                )
+            if options.position_hz > 0 and gcs.streams is not None:
+                gcs.streams.set_rate(GLOBAL_POSITION_INT, options.position_hz)
         if records is None:
-            _preflight(fleet, plan, mission_map, frame, options, show, spares=[s.drone for s in spares])
+            # a spare's distance is checked against the floor's centre (it has no start yet)
+            centre = plan.environment.polygon.centroid
+            starts = {d.id: (d.waypoints[0].x, d.waypoints[0].y) for d in plan.drones}
+            starts.update({s.drone: (centre.x, centre.y) for s in spares})
+            await_ready(
+                fleet,
+                starts,
+                firmware=mission_map.firmware,
+                frame=frame,
+                timeout_s=options.preflight_timeout_s,
+                limits=options.limits,
+                show=show,
+            )
             uploaded = _upload(outdir, fleet, [t.drone for t in targets], show)
         with Journal(journal_path) as journal:
             if records is None:
@@ -266,54 +269,6 @@ def _observed(fleet: Fleet) -> list[Event]:
             if drone is not None and e.compid == 1 and e.kind in (LinkEventKind.LOST, LinkEventKind.REGAINED):
                 events.append(LinkLost(drone) if e.kind is LinkEventKind.LOST else LinkRegained(drone))
     return events
-
-
-def _preflight(
-    fleet: Fleet,
-    plan: Plan,
-    mission_map: MissionMap,
-    frame: LocalFrame,
-    options: RunOptions,
-    show: Callable[[str], None],
-    *,
-    spares: Sequence[str] = (),
-) -> None:
-    """Keeps checking every vehicle, spares too (asking for HOME_POSITION while it is unknown)
-    until all pass; `PreflightRefused` with the report when `preflight_timeout_s` runs out. A
-    spare's distance is checked against the floor's centre (it has no start yet)."""
-    end = time.monotonic() + options.preflight_timeout_s
-    asked: dict[str, float] = {}
-    centre = plan.environment.polygon.centroid
-    starts = {d.id: (d.waypoints[0].x, d.waypoints[0].y) for d in plan.drones}
-    starts.update({s: (centre.x, centre.y) for s in spares})
-    while True:
-        problems = {}
-        for drone, start_xy in starts.items():
-            state = fleet.state(drone)
-            xy = None
-            if state is not None and state.lat_deg is not None:
-                x, y = frame.to_local(state.lon_deg, state.lat_deg)
-                xy = (float(x), float(y))
-            problems[drone] = preflight_problems(
-                state, firmware=mission_map.firmware, start_xy=start_xy, position_xy=xy, limits=options.limits
-            )
-            if state is not None and state.home_lat_deg is None and time.monotonic() >= asked.get(drone, 0.0):
-                asked[drone] = time.monotonic() + 1.0
-                gcs = fleet.session(drone)
-                gcs.link.add(
-                    CommandSender(
-                        (fleet.sysids[drone], 1), MavCmd.REQUEST_MESSAGE, (242,), own_sysid=gcs.sysid, retries=0
-                    )
-                )
-        if not any(problems.values()):
-            show(f"pre-flight checks passed for all {len(problems)} vehicles")
-            return
-        if time.monotonic() >= end:
-            raise PreflightRefused("\n".join(format_refusal(problems)))
-        fleet.step(0.05)
-        for gcs in fleet.sessions.values():
-            for m in [m for m in gcs.link.machines if isinstance(m, CommandSender) and m.done]:
-                gcs.link.remove(m)
 
 
 def _upload(

@@ -2,12 +2,18 @@
 
 `handle(msg, now)` takes decoded messages; `poll(now)` advances the flight to `now` (in
 `tick_s` steps) and returns what the vehicle sends (polled late, every streamed sample that fell
-due meanwhile, each as of its own tick); `next_deadline()` says when to poll again.
-Behaviour ground stations notice (see `CopterConfig`): 1 Hz heartbeat with ArduCopter custom
-modes (GUIDED, AUTO, LOITER, RTL, LAND), streamed GLOBAL_POSITION_INT, LOCAL_POSITION_NED,
-SYS_STATUS and MISSION_CURRENT (SET_MESSAGE_INTERVAL / REQUEST_DATA_STREAM change the rates),
-arming refused with "PreArm: Need Position Estimate" until the estimate is ready, auto-disarm
-on the ground, missions flown kinematically with MISSION_ITEM_REACHED per item.
+due meanwhile, each as of its own tick); `next_deadline()` says when to poll again. A vehicle
+with several ports (`channels`, like SITL's SERIAL0..2) takes `channel=k` in all three: stream
+requests apply to the port they came in on, everything else goes out on every port.
+Behaviour ground stations notice (see `CopterConfig`; each default is what ArduCopter 4.8 SITL
+was seen to do): 1 Hz heartbeat with ArduCopter custom modes (GUIDED, AUTO, LOITER, BRAKE, RTL,
+LAND); nothing streamed until asked on that port (SET_MESSAGE_INTERVAL, REQUEST_DATA_STREAM;
+`mock.streams`: SYS_STATUS, GPS_RAW_INT, ATTITUDE, GLOBAL_POSITION_INT, LOCAL_POSITION_NED,
+MISSION_CURRENT, VFR_HUD, BATTERY_STATUS, EKF_STATUS_REPORT); a boot warm-up (`mock.warmup`)
+during which arming is refused with the failing check ("Arm: Need Position Estimate"),
+reported every 30 s and on MAV_CMD_RUN_PREARM_CHECKS ("PreArm: ..."); LOITER, a pilot mode,
+descends without RC, BRAKE holds; auto-disarm on the ground; missions flown kinematically
+with MISSION_ITEM_REACHED per item, except NAV_TAKEOFF and NAV_LOITER_UNLIM (never completes).
 Faults: `stop_heartbeats`, `reboot`, `refuse_missions`, `battery_failsafe`; link faults are
 the transport's (see `memory.LossyWire` and `runner`).
 
@@ -16,15 +22,15 @@ AUTO.LOITER, AUTO.RTL, AUTO.LAND, and OFFBOARD for what ArduCopter calls GUIDED)
 item, _INT requests and atomic uploads.
 
 Mission items: with `item0_is_home` (ArduPilot) item 0 is home and flying starts at item 1. DO_* items
-take effect and are reached at once. NAV_LOITER_UNLIM is reported reached on arrival and holds
-until the current item is moved past it (DO_SET_MISSION_CURRENT or MISSION_SET_CURRENT).
+take effect and are reached at once. NAV_LOITER_UNLIM holds until the current item is moved past
+it (DO_SET_MISSION_CURRENT or MISSION_SET_CURRENT); with `reached_on_arrival` (PX4) it is
+reported reached on arrival, and NAV_TAKEOFF when done.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, field
-from typing import Any
+from dataclasses import dataclass
 
 from mavlink_io.codec import Message, mavlink
 from mavlink_io.command import Command, CommandServer
@@ -32,72 +38,14 @@ from mavlink_io.enums import CopterMode, MavModeFlag, MavResult, MavSeverity, Ma
 from mavlink_io.heartbeat import HeartbeatEmitter
 from mavlink_io.mission import MissionServer, ServerQuirks
 from mavlink_io.mission_item import MavCmd, MissionItem, MissionType
+from mavlink_io.mock.config import CopterConfig
 from mavlink_io.mock.flavours import FLAVOURS
 from mavlink_io.mock.flight import Body, Geo
+from mavlink_io.mock.streams import DATA_STREAMS, MISSION_CURRENT, STREAMED_HZ, ChannelStreams, telemetry
+from mavlink_io.mock.warmup import Warmup
 
-# Default stream rates (Hz) by message id.
-DEFAULT_RATES_HZ = {
-    33: 4.0,  # GLOBAL_POSITION_INT
-    32: 4.0,  # LOCAL_POSITION_NED
-    1: 1.0,  # SYS_STATUS
-    42: 1.0,  # MISSION_CURRENT
-}
-# REQUEST_DATA_STREAM stream ids -> message ids (0 = all).
-_DATA_STREAMS = {2: (1, 42), 6: (33, 32)}
 _ARMABLE = (CopterMode.GUIDED, CopterMode.LOITER, CopterMode.STABILIZE, CopterMode.ALT_HOLD, CopterMode.POSHOLD)
 _FORCE_DISARM = 21196
-
-
-@dataclass(frozen=True)
-class CopterConfig:
-    """One mock vehicle. The realism switches default to ArduCopter's behaviour; `fast()` turns
-    them off for quick tests."""
-
-    sysid: int = 1
-    compid: int = 1
-    firmware: str = "ardupilot"  # or "px4": PX4 modes on the wire
-    home_lat_deg: float = -35.363262
-    home_lon_deg: float = 149.165237
-    home_alt_msl_m: float = 584.0
-    speed_m_s: float = 5.0
-    climb_m_s: float = 2.5
-    descent_m_s: float = 1.5
-    land_speed_m_s: float = 0.5
-    accept_radius_m: float = 0.3  # like sitl_configs (WP_RADIUS_M 0.3): indoor plans need it
-    rtl_alt_m: float = 15.0
-    tick_s: float = 0.1
-    rates_hz: dict[int, float] = field(default_factory=lambda: dict(DEFAULT_RATES_HZ))
-    battery_drain_pct_per_min: float = 2.0
-    battery_failsafe_pct: int = 15
-    # realism switches
-    legacy_mission_requests: bool = True
-    item0_is_home: bool = True
-    drop_waypoint_param2: bool = True
-    refuse_upload_after_boot_s: float = 1.0
-    write_through_uploads: bool = True  # ArduPilot uploads are not atomic
-    position_ready_after_s: float = 3.0
-    auto_disarm_s: float = 10.0  # 0 disables
-    allow_arming_in_auto: bool = True  # as with AUTO_OPTIONS bits 0 and 1 set
-    set_current_command: bool = True  # False: DO_SET_MISSION_CURRENT answers UNSUPPORTED
-
-    @classmethod
-    def fast(cls, sysid: int = 1, **changes) -> CopterConfig:
-        base: dict[str, Any] = dict(
-            legacy_mission_requests=False,
-            item0_is_home=False,
-            drop_waypoint_param2=False,
-            refuse_upload_after_boot_s=0.0,
-            write_through_uploads=False,
-            position_ready_after_s=0.0,
-            auto_disarm_s=0.0,
-        )
-        base.update(changes)
-        return cls(sysid=sysid, **base)
-
-    @classmethod
-    def px4(cls, sysid: int = 1, **changes) -> CopterConfig:
-        """PX4's observable behaviour: item 0 is a real item, _INT requests, atomic uploads."""
-        return cls.fast(sysid, **{"firmware": "px4", "position_ready_after_s": 3.0, **changes})
 
 
 @dataclass
@@ -112,10 +60,13 @@ class _Nav:
 
 
 class MockCopter:
-    def __init__(self, config: CopterConfig, now: float):
+    def __init__(self, config: CopterConfig, now: float, *, channels: int = 1):
         self.config = config
         self.flavour = FLAVOURS[config.firmware]
         self.geo = Geo(config.home_lat_deg, config.home_lon_deg)
+        self.warmup = Warmup(config.position_ready_after_s)
+        self.home_alt_msl_m = config.home_alt_msl_m
+        self._channel_count = channels
         self.heartbeat = HeartbeatEmitter(self._heartbeat_msg)
         quirks = ServerQuirks(
             config.legacy_mission_requests,
@@ -156,13 +107,40 @@ class MockCopter:
         self._idle_since: float | None = None
         self._t = now
         self._next_tick = now
-        self._rates = dict(self.config.rates_hz)
-        self._stream_due = {mid: now for mid in self._rates}
-        self._out: list[Message] = []
+        self._next_report = now + self.config.prearm_report_s
+        # each port's stream rates (a reboot forgets what was asked); what goes out on each port
+        self._streams = [
+            ChannelStreams(self.config.unasked_rates_hz if k == 0 else {}, now) for k in range(self._channel_count)
+        ]
+        self._queues: list[list[Message]] = [[] for _ in range(self._channel_count)]
+        self._channel = 0  # the port the message being handled came in on
+        self._out: list[Message] = []  # for every port
+
+    # --- what the streams read (`mock.streams.Source`) ------------------------------------
 
     @property
-    def position_ready(self) -> bool:
-        return self._t - self.boot_s >= self.config.position_ready_after_s
+    def since_boot_s(self) -> float:
+        return self._t - self.boot_s
+
+    @property
+    def has_position(self) -> bool:
+        return self.warmup.has_position(self.since_boot_s)
+
+    @property
+    def gps_fix_type(self) -> int:
+        return self.warmup.gps_fix_type(self.since_boot_s)
+
+    @property
+    def ekf_flags(self) -> int:
+        return self.warmup.ekf_flags(self.since_boot_s)
+
+    @property
+    def prearm_ok(self) -> bool:
+        return self.warmup.failing_check(self.since_boot_s, self.mode) is None
+
+    @property
+    def mission_count(self) -> int:
+        return len(self.mission)
 
     def _text(self, text: str, severity: int = MavSeverity.INFO) -> None:
         self._out.append(mavlink.MAVLink_statustext_message(severity, text.encode()[:50]))
@@ -198,7 +176,8 @@ class MockCopter:
 
     # --- incoming ---------------------------------------------------------------------------
 
-    def handle(self, msg: Message, now: float) -> None:
+    def handle(self, msg: Message, now: float, channel: int = 0) -> None:
+        self._channel = channel
         self.missions.handle(msg, now)
         self.commands.handle(msg, now)
         handler = _MESSAGE_TABLE.get(msg._type)
@@ -211,22 +190,13 @@ class MockCopter:
             self._change_mode(mode, now)
 
     def _on_request_data_stream(self, msg: Message, now: float) -> None:
-        ids = _DATA_STREAMS.get(msg.req_stream_id, tuple(DEFAULT_RATES_HZ) if msg.req_stream_id == 0 else ())
-        for mid in ids:
-            self._set_rate(mid, msg.req_message_rate if msg.start_stop else 0.0, now)
+        for mid in DATA_STREAMS.get(msg.req_stream_id, ()):
+            self._streams[self._channel].set_rate(mid, msg.req_message_rate if msg.start_stop else 0.0, now)
 
     def _on_position_target(self, msg: Message, now: float) -> None:
         if self.mode == CopterMode.GUIDED and self.armed and not self.landed:
             n, e = self.geo.to_ne(msg.lat_int / 1e7, msg.lon_int / 1e7)
             self.hold_target = (n, e, msg.alt)
-
-    def _set_rate(self, msg_id: int, hz: float, now: float) -> None:
-        if hz > 0:
-            self._rates[msg_id] = hz
-            self._stream_due[msg_id] = now
-        else:
-            self._rates.pop(msg_id, None)
-            self._stream_due.pop(msg_id, None)
 
     # --- commands ---------------------------------------------------------------------------
 
@@ -245,8 +215,9 @@ class MockCopter:
             return MavResult.ACCEPTED
         if self.armed:
             return MavResult.ACCEPTED
-        if not self.position_ready:
-            self._text(self.flavour.prearm_text, MavSeverity.CRITICAL)
+        failing = self.warmup.failing_check(self.since_boot_s, self.mode)
+        if failing is not None:
+            self._text(self.flavour.refusal(failing, arming=True), MavSeverity.CRITICAL)
             return MavResult.FAILED
         if self.mode not in _ARMABLE and not (self.mode == CopterMode.AUTO and self.config.allow_arming_in_auto):
             self._text("Arm: Mode not armable", MavSeverity.CRITICAL)
@@ -283,14 +254,23 @@ class MockCopter:
 
     def _cmd_message_interval(self, cmd: Command, now: float) -> int:
         msg_id, interval_us = int(cmd.params[0]), cmd.params[1]
-        if msg_id not in DEFAULT_RATES_HZ:
+        if msg_id not in STREAMED_HZ:
             return MavResult.UNSUPPORTED
         if interval_us == 0:
-            hz = DEFAULT_RATES_HZ.get(msg_id, 0.0)
+            hz = STREAMED_HZ[msg_id]
         else:
             hz = 0.0 if interval_us < 0 else 1e6 / interval_us
-        self._set_rate(msg_id, hz, now)
+        self._streams[self._channel].set_rate(msg_id, hz, now)
         return MavResult.ACCEPTED
+
+    def _cmd_run_prearm_checks(self, cmd: Command, now: float) -> int:
+        self._report_prearm()
+        return MavResult.ACCEPTED
+
+    def _report_prearm(self) -> None:
+        failing = self.warmup.failing_check(self.since_boot_s, self.mode)
+        if failing is not None and not self.armed:
+            self._text(self.flavour.refusal(failing, arming=False), MavSeverity.CRITICAL)
 
     def _cmd_request_message(self, cmd: Command, now: float) -> int:
         if int(cmd.params[0]) == 242:  # HOME_POSITION
@@ -298,8 +278,8 @@ class MockCopter:
                 return MavResult.FAILED
             self._send_home()
             return MavResult.ACCEPTED
-        if int(cmd.params[0]) in DEFAULT_RATES_HZ:
-            self._out.append(self._stream_msg(int(cmd.params[0])))
+        if int(cmd.params[0]) in STREAMED_HZ:
+            self._queues[self._channel].append(telemetry(int(cmd.params[0]), self))
             return MavResult.ACCEPTED
         return MavResult.UNSUPPORTED
 
@@ -332,7 +312,9 @@ class MockCopter:
             self._text("Mission empty", MavSeverity.WARNING)
             return MavResult.FAILED
         self.mode = mode
-        self.hold_target = (self.body.north_m, self.body.east_m, self.body.up_m)
+        # LOITER flies the pilot's sticks: with no RC the throttle is low and it comes down
+        descends = mode == CopterMode.LOITER and self.config.loiter_needs_rc
+        self.hold_target = (self.body.north_m, self.body.east_m, 0.0 if descends else self.body.up_m)
         self.nav = None
         if mode == CopterMode.AUTO and self.armed:
             self._start_mission(now)
@@ -350,7 +332,7 @@ class MockCopter:
 
     def _begin_item(self, seq: int, now: float) -> None:
         self.current_seq = seq
-        self._out.append(self._stream_msg(42))
+        self._out.append(telemetry(MISSION_CURRENT, self))
         self.nav = _Nav(seq) if self.mode == CopterMode.AUTO and self.armed else None
 
     def _set_current(self, seq: int) -> bool:
@@ -374,6 +356,7 @@ class MockCopter:
     def _disarm(self, text: str) -> None:
         self.armed = False
         self.body.hold()
+        self.current_seq = 0  # ArduCopter's MISSION_CURRENT goes back to 0 on disarming
         self._text(text)
 
     def _touchdown(self, now: float) -> None:
@@ -389,9 +372,12 @@ class MockCopter:
     def _step(self, dt: float, now: float) -> None:
         c = self.config
         self._t = now
-        if not self.home_set and self.position_ready:
+        if not self.home_set and self.warmup.home_set(self.since_boot_s):
             self.home_set = True
             self._send_home()
+        if c.prearm_report_s and now >= self._next_report:
+            self._next_report = now + c.prearm_report_s
+            self._report_prearm()
         if self._pending_reboot:
             self._pending_reboot = False
             self.reboot(now)
@@ -420,6 +406,8 @@ class MockCopter:
         elif self.hold_target is not None:
             self.landed = False
             self.body.move_toward(self.hold_target, self.speed_m_s, c.climb_m_s, c.descent_m_s, dt)
+            if self.hold_target[2] <= 0 and self.body.up_m <= 0:  # came down (LOITER without RC)
+                self.landed = True
 
     def _fly_land(self, dt: float, now: float, at_ne: tuple[float, float]) -> bool:
         """Descends over `at_ne` (flying there first); True on touchdown."""
@@ -483,7 +471,8 @@ class MockCopter:
             self.landed = False
             b.move_toward((b.north_m, b.east_m, item.z), self.speed_m_s, c.climb_m_s, c.descent_m_s, dt)
             if b.up_m >= item.z - 0.05:
-                self._reached(nav.seq)
+                if c.reached_on_arrival:
+                    self._reached(nav.seq)
                 self._advance(now)
             return
         if cmd == MavCmd.NAV_RETURN_TO_LAUNCH:
@@ -510,7 +499,7 @@ class MockCopter:
             if b.distance_to(nav.target) > radius:
                 return
             nav.arrived = True
-            if cmd == MavCmd.NAV_LOITER_UNLIM:
+            if cmd == MavCmd.NAV_LOITER_UNLIM and c.reached_on_arrival:
                 self._reached(nav.seq)
             hold = item.param1 if cmd in (MavCmd.NAV_WAYPOINT, MavCmd.NAV_LOITER_TIME) else 0.0
             nav.hold_until = now + hold
@@ -539,73 +528,38 @@ class MockCopter:
             base |= MavModeFlag.SAFETY_ARMED
         if self._failsafe:
             status = MavState.CRITICAL
-        elif self.armed:
+        elif self.armed and not self.landed:
             status = MavState.ACTIVE
         else:
-            status = MavState.STANDBY if self.position_ready else MavState.BOOT
+            status = MavState.BOOT if self.warmup.booting(self.since_boot_s) else MavState.STANDBY
         return mavlink.MAVLink_heartbeat_message(
             MavType.QUADROTOR, self.flavour.autopilot, int(base), self.flavour.custom_mode(self.mode), int(status), 3
         )
 
-    def _stream_msg(self, msg_id: int) -> Message:
-        c = self.config
-        b = self.body
-        t_ms = int((self._t - self.boot_s) * 1000) & 0xFFFFFFFF
-        if msg_id == 33:
-            lat, lon = self.geo.to_latlon(b.north_m, b.east_m)
-            return mavlink.MAVLink_global_position_int_message(
-                t_ms,
-                round(lat * 1e7),
-                round(lon * 1e7),
-                int((c.home_alt_msl_m + b.up_m) * 1000),
-                int(b.up_m * 1000),
-                int(b.vn_m_s * 100),
-                int(b.ve_m_s * 100),
-                int(-b.vu_m_s * 100),
-                int(b.heading_deg() * 100),
-            )
-        if msg_id == 32:
-            return mavlink.MAVLink_local_position_ned_message(
-                t_ms, b.north_m, b.east_m, -b.up_m, b.vn_m_s, b.ve_m_s, -b.vu_m_s
-            )
-        if msg_id == 1:
-            volts = 10.5 + 2.1 * self.battery_pct / 100
-            current = 1500 if self.armed else 50
-            return mavlink.MAVLink_sys_status_message(
-                0x20000F, 0x20000F, 0x20000F, 200, int(volts * 1000), current, int(self.battery_pct), 0, 0, 0, 0, 0, 0
-            )
-        if msg_id == 42:
-            total = len(self.mission)
-            return mavlink.MAVLink_mission_current_message(self.current_seq, total)
-        raise ValueError(f"no stream for message id {msg_id}")
+    def poll(self, now: float, channel: int = 0) -> list[Message]:
+        self._catch_up(now)
+        out, self._queues[channel] = self._queues[channel], []
+        return out
 
-    def poll(self, now: float) -> list[Message]:
-        streamed: list[Message] = []
+    def _catch_up(self, now: float) -> None:
+        """Flies to `now` and queues what every port is due (a no-op if done for `now`)."""
+        streamed: list[list[Message]] = [[] for _ in self._streams]
         while self._next_tick <= now:
             self._step(self.config.tick_s, self._next_tick)
             self._next_tick += self.config.tick_s
             if self._next_tick <= now:  # polled late: the samples due by this tick, as they were then
-                streamed += self._streams_due(self._t)
+                for k, ch in enumerate(self._streams):
+                    streamed[k] += [telemetry(mid, self) for mid in ch.take_due(self._t)]
         self._t = now
         out = self.heartbeat.poll(now) + self.missions.poll(now) + self.commands.poll(now)
-        out += streamed + self._streams_due(now) + self._out
+        for k, ch in enumerate(self._streams):
+            self._queues[k] += out + streamed[k] + [telemetry(mid, self) for mid in ch.take_due(now)] + self._out
         self._out = []
-        return out
 
-    def _streams_due(self, t: float) -> list[Message]:
-        """The streamed messages due by `t` (at most one of each: the state changes by ticks),
-        reading the state now."""
-        out = []
-        for mid, due in list(self._stream_due.items()):
-            if t >= due:
-                out.append(self._stream_msg(mid))
-                self._stream_due[mid] = max(due + 1.0 / self._rates[mid], t)
-        return out
-
-    def next_deadline(self) -> float | None:
-        if self._out:
+    def next_deadline(self, channel: int = 0) -> float | None:
+        if self._out or self._queues[channel]:
             return float("-inf")
-        times = [self._next_tick, *self._stream_due.values()]
+        times = [self._next_tick, *self._streams[channel].due.values()]
         for m in (self.heartbeat, self.missions, self.commands):
             t = m.next_deadline()
             if t is not None:
@@ -627,4 +581,5 @@ _COMMAND_TABLE: dict[int, Callable[[MockCopter, Command, float], int]] = {
     MavCmd.SET_MESSAGE_INTERVAL: MockCopter._cmd_message_interval,
     MavCmd.REQUEST_MESSAGE: MockCopter._cmd_request_message,
     MavCmd.PREFLIGHT_REBOOT_SHUTDOWN: MockCopter._cmd_reboot,
+    MavCmd.RUN_PREARM_CHECKS: MockCopter._cmd_run_prearm_checks,
 }

@@ -17,11 +17,18 @@ class Flavour(Protocol):
 
     def mode_from(self, custom_mode: int) -> CopterMode | None: ...
 
+    def refusal(self, check: str, *, arming: bool) -> str:
+        """The STATUSTEXT for a failing pre-arm `check`: answering an arm command, or reported."""
+        ...
+
 
 class ArduCopterFlavour:
     name = "ardupilot"
     autopilot = MavAutopilot.ARDUPILOTMEGA
     prearm_text = "PreArm: Need Position Estimate"
+
+    def refusal(self, check: str, *, arming: bool) -> str:
+        return f"{'Arm' if arming else 'PreArm'}: {check}"  # as ArduCopter 4.8 words both
 
     def custom_mode(self, mode: CopterMode) -> int:
         return int(mode)
@@ -50,6 +57,9 @@ class Px4Flavour:
         CopterMode.LAND: _px4(Px4MainMode.AUTO, Px4AutoSubMode.LAND),
     }
     _FROM_PX4 = {v: k for k, v in _TO_PX4.items()}
+
+    def refusal(self, check: str, *, arming: bool) -> str:
+        return self.prearm_text
 
     def custom_mode(self, mode: CopterMode) -> int:
         return self._TO_PX4[mode]

@@ -3,11 +3,12 @@
 #
 #   launch_copters.sh N --home LAT,LON,ALT,HDG [--binary PATH] [--ids d1,d2,...]
 #                       [--homes MISSIONS_DIR] [--run-dir DIR] [--model MODEL] [--speedup X]
-#                       [--keep-eeprom]
+#                       [--instance K] [--keep-eeprom]
 #   launch_copters.sh stop [--run-dir DIR]
 #
-# Instance i (0-based) runs with `-I i`, sysid i+1 (MAV_SYSID and SYSID_THISMAV), its
-# MAVLink SERIAL0 on TCP 5760+10*i without waiting for a client (`--serial0 tcp:0`), in
+# Copter i (0-based) is SITL instance K+i (K: --instance, default 0): `-I K+i`, sysid i+1
+# (MAV_SYSID and SYSID_THISMAV), MAVLink SERIAL0 on TCP 5760+10*(K+i) (SERIAL1, SERIAL2 on
+# 5762+10*(K+i), 5763+10*(K+i)) without waiting for a client (`--serial0 tcp:0`), in
 # RUN_DIR/copter-i (eeprom, logs, stdout), in its own session (setsid) so it outlives this
 # script. PATH is the `arducopter` binary or `sim_vehicle.py`; without --binary the script
 # looks in $ARDUPILOT_HOME (build/sitl/bin/arducopter first, Tools/autotest/sim_vehicle.py
@@ -60,10 +61,10 @@ fi
 
 count="$1"; shift
 [[ "$count" =~ ^[1-9][0-9]*$ ]] || die "N must be a positive integer, got '$count'"
-home="" binary="" ids="" homes="" model="+" speedup="1" wipe=1
+home="" binary="" ids="" homes="" model="+" speedup="1" wipe=1 first=0
 while [ $# -gt 0 ]; do
     case "$1" in
-        --home|--binary|--ids|--homes|--run-dir|--model|--speedup)
+        --home|--binary|--ids|--homes|--run-dir|--model|--speedup|--instance)
             [ $# -ge 2 ] || die "$1 needs a value" ;;&
         --home) home="$2"; shift 2 ;;
         --binary) binary="$2"; shift 2 ;;
@@ -72,6 +73,7 @@ while [ $# -gt 0 ]; do
         --run-dir) run_dir="$2"; shift 2 ;;
         --model) model="$2"; shift 2 ;;
         --speedup) speedup="$2"; shift 2 ;;
+        --instance) first="$2"; shift 2 ;;
         --keep-eeprom) wipe=0; shift ;;
         -h|--help) usage ;;
         *) die "unknown argument: $1" ;;
@@ -81,6 +83,8 @@ done
 num='-?[0-9]+(\.[0-9]+)?'
 [[ "$home" =~ ^$num,$num,$num,$num$ ]] || die "--home must be LAT,LON,ALT,HDG (degrees, metres AMSL, degrees), got '$home'"
 [[ "$speedup" =~ ^[0-9]+(\.[0-9]+)?$ ]] || die "--speedup must be a positive number, got '$speedup'"
+[[ "$first" =~ ^[0-9]+$ ]] && [ $((5763 + 10 * (first + count - 1))) -le 65535 ] || \
+    die "--instance must be an instance number 0..$(( (65535 - 5763) / 10 - count + 1 )), got '$first'"
 
 if [ -n "$ids" ]; then
     IFS=, read -r -a id_list <<< "$ids"
@@ -135,12 +139,13 @@ for i in $(seq 0 $((count - 1))); do
     dir="$run_dir/copter-$i"
     mkdir -p "$dir"
     sysid=$((i + 1))
-    port=$((5760 + 10 * i))
+    instance=$((first + i))
+    port=$((5760 + 10 * instance))
     ihome="${home_list[$i]}"
     printf '# Labyrinth SITL instance %d (%s)\nMAV_SYSID %d\nSYSID_THISMAV %d\n' \
         "$i" "${id_list[$i]}" "$sysid" "$sysid" > "$dir/sysid.parm"
     if [[ "$binary" == *sim_vehicle.py ]]; then
-        args=(-v ArduCopter -f "$model" -I "$i" --sysid "$sysid" --no-mavproxy
+        args=(-v ArduCopter -f "$model" -I "$instance" --sysid "$sysid" --no-mavproxy
               "--custom-location=$ihome" --speedup "$speedup"
               "--add-param-file=$here/labyrinth-copter.parm" "--add-param-file=$dir/sysid.parm"
               -A "--serial0 tcp:0")
@@ -148,7 +153,7 @@ for i in $(seq 0 $((count - 1))); do
     else
         defaults="$here/labyrinth-copter.parm,$dir/sysid.parm"
         [ -n "$ap_defaults" ] && defaults="$ap_defaults,$defaults"
-        args=(--model "$model" --speedup "$speedup" --home "$ihome" -I "$i"
+        args=(--model "$model" --speedup "$speedup" --home "$ihome" -I "$instance"
               --serial0 tcp:0 --defaults "$defaults")
         [ "$wipe" = 1 ] && args+=(-w)
     fi
@@ -160,7 +165,7 @@ for i in $(seq 0 $((count - 1))); do
         echo $! > "$dir/pid"
     )
     echo "$binary" > "$dir/command"
-    echo "started ${id_list[$i]}: instance $i, sysid $sysid, home $ihome, tcp:127.0.0.1:$port (pid $(cat "$dir/pid"), log $dir/sitl.log)"
+    echo "started ${id_list[$i]}: instance $instance, sysid $sysid, home $ihome, tcp:127.0.0.1:$port (pid $(cat "$dir/pid"), log $dir/sitl.log)"
     vehicles+=("--vehicle ${id_list[$i]}=tcp:127.0.0.1:$port")
 done
 

@@ -41,10 +41,14 @@ def write_outdir(outdir, plan: Plan, firmware: str = "ardupilot") -> None:
     write_missions(plan, outdir, origin=plan.origin, firmware=firmware)
 
 
+# the mocks' boot warm-up in the tests (SITL's, fleet sim's default, is 41.5 s)
+WARMUP_S = 3.0
+
+
 def sim_vehicles(n: int, *, east_m: float = 0.0, px4: bool = False, **changes):
-    """`n` realistic mock ArduCopters (fleet sim's defaults; `px4`: PX4's) on ephemeral TCP
-    ports, homes 3 m apart eastward from the plan origin (plus `east_m`); `changes` go to
-    their `CopterConfig`."""
+    """`n` realistic mock ArduCopters (fleet sim's defaults but a warm-up of WARMUP_S; `px4`:
+    PX4's) on ephemeral TCP ports, homes 3 m apart eastward from the plan origin (plus
+    `east_m`); `changes` go to their `CopterConfig`."""
     from mavlink_io.mock.copter import CopterConfig
     from mavlink_io.mock.flight import Geo
     from mavlink_io.mock.runner import SimVehicle
@@ -54,6 +58,8 @@ def sim_vehicles(n: int, *, east_m: float = 0.0, px4: bool = False, **changes):
     for i in range(n):
         lat, lon = geo.to_latlon(0.0, east_m + 3.0 * i)
         make = CopterConfig.px4 if px4 else (lambda sysid, **kw: CopterConfig(sysid=sysid, **kw))
+        if not px4:
+            changes.setdefault("position_ready_after_s", WARMUP_S)
         out.append(
             SimVehicle(make(i + 1, home_lat_deg=lat, home_lon_deg=lon, home_alt_msl_m=ORIGIN.alt_m, **changes), 0)
         )
@@ -73,7 +79,11 @@ def vehicles_on_starts(plan: Plan):
         out.append(
             SimVehicle(
                 CopterConfig(
-                    sysid=i + 1, home_lat_deg=float(lat), home_lon_deg=float(lon), home_alt_msl_m=ORIGIN.alt_m
+                    sysid=i + 1,
+                    home_lat_deg=float(lat),
+                    home_lon_deg=float(lon),
+                    home_alt_msl_m=ORIGIN.alt_m,
+                    position_ready_after_s=WARMUP_S,
                 ),
                 0,
             )

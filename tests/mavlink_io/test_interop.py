@@ -48,6 +48,9 @@ def test_mavsdk_ground_station_flies_our_mock_autopilot():
             system = gcs.first_autopilot(5.0)
             assert system is not None and system.get_system_id() == 1
             telemetry = Telemetry(system)
+            # like ArduCopter, the mock streams nothing until a ground station asks for it
+            telemetry.set_rate_position(4.0)
+            telemetry.set_rate_battery(1.0)
             assert wait(lambda: telemetry.position().latitude_deg == pytest.approx(cfg.home_lat_deg, abs=1e-6))
             assert telemetry.position().absolute_altitude_m == pytest.approx(cfg.home_alt_msl_m, abs=0.01)
             assert wait(lambda: telemetry.battery().remaining_percent == pytest.approx(100.0))

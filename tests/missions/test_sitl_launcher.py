@@ -122,6 +122,20 @@ def test_sim_vehicle_when_no_binary_is_built(tmp_path):
         assert _run("stop", "--run-dir", run_dir).returncode == 0
 
 
+def test_instance_option_moves_every_port(ardupilot, tmp_path):
+    run_dir = tmp_path / "run"
+    res = _run(2, "--home", HOME, "--instance", "40", "--run-dir", run_dir, env={"ARDUPILOT_HOME": str(ardupilot)})
+    try:
+        assert res.returncode == 0, res.stderr
+        assert res.stdout.splitlines()[-1] == "--vehicle d1=tcp:127.0.0.1:6160 --vehicle d2=tcp:127.0.0.1:6170"
+        for i in range(2):
+            _, *argv = _args(run_dir, i)
+            assert argv[argv.index("-I") + 1] == str(40 + i)
+            assert f"MAV_SYSID {i + 1}\n" in (run_dir / f"copter-{i}" / "sysid.parm").read_text()
+    finally:
+        assert _run("stop", "--run-dir", run_dir).returncode == 0
+
+
 def test_binary_option_without_ardupilot_home(tmp_path):
     binary = _fake(tmp_path / "bin" / "arducopter")
     run_dir = tmp_path / "run"
@@ -146,6 +160,8 @@ def test_binary_option_without_ardupilot_home(tmp_path):
         (["1", "--home", HOME, "--binary", "/nonexistent/arducopter"], "no such file"),
         (["1", "--home", HOME, "--frobnicate"], "unknown argument"),
         (["1", "--home"], "--home needs a value"),
+        (["2", "--home", HOME, "--instance", "x"], "--instance must be an instance number"),
+        (["2", "--home", HOME, "--instance", "5977"], "--instance must be an instance number 0..5976"),
     ],
 )
 def test_rejects_bad_arguments(tmp_path, args, message):

@@ -1,0 +1,71 @@
+"""`CopterConfig`: one mock vehicle's settings. The realism switches default to what ArduCopter
+4.8 SITL does (see `mock.copter`); `fast()` turns them off for quick tests, `px4()` speaks PX4."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+from mavlink_io.mock.warmup import SITL_READY_S
+
+# What `CopterConfig.fast()` streams unasked on the first port (message id -> Hz).
+UNASKED_RATES_HZ = {33: 4.0, 32: 4.0, 1: 1.0, 42: 1.0}
+
+
+@dataclass(frozen=True)
+class CopterConfig:
+    """One mock vehicle. The realism switches default to ArduCopter's behaviour; `fast()` turns
+    them off for quick tests."""
+
+    sysid: int = 1
+    compid: int = 1
+    firmware: str = "ardupilot"  # or "px4": PX4 modes on the wire
+    home_lat_deg: float = -35.363262
+    home_lon_deg: float = 149.165237
+    home_alt_msl_m: float = 584.0
+    speed_m_s: float = 5.0
+    climb_m_s: float = 2.5
+    descent_m_s: float = 1.5
+    land_speed_m_s: float = 0.5
+    accept_radius_m: float = 0.3  # like sitl_configs (WP_RADIUS_M 0.3): indoor plans need it
+    rtl_alt_m: float = 15.0
+    tick_s: float = 0.1
+    unasked_rates_hz: dict[int, float] = field(default_factory=dict)  # streamed on port 0 unasked
+    battery_drain_pct_per_min: float = 2.0
+    battery_failsafe_pct: int = 15
+    # realism switches
+    legacy_mission_requests: bool = True
+    item0_is_home: bool = True
+    drop_waypoint_param2: bool = True
+    refuse_upload_after_boot_s: float = 1.0
+    write_through_uploads: bool = True  # ArduPilot uploads are not atomic
+    position_ready_after_s: float = SITL_READY_S  # the boot warm-up (`mock.warmup`); tests shorten it
+    prearm_report_s: float = 30.0  # "PreArm: ..." while a check fails (0: only when asked)
+    loiter_needs_rc: bool = True  # LOITER without RC descends (throttle low), as ArduCopter's does
+    reached_on_arrival: bool = False  # MISSION_ITEM_REACHED for NAV_TAKEOFF and NAV_LOITER_UNLIM (PX4)
+    auto_disarm_s: float = 10.0  # 0 disables
+    allow_arming_in_auto: bool = True  # as with AUTO_OPTIONS bits 0 and 1 set
+    set_current_command: bool = True  # False: DO_SET_MISSION_CURRENT answers UNSUPPORTED
+
+    @classmethod
+    def fast(cls, sysid: int = 1, **changes) -> CopterConfig:
+        base: dict[str, Any] = dict(
+            legacy_mission_requests=False,
+            item0_is_home=False,
+            drop_waypoint_param2=False,
+            refuse_upload_after_boot_s=0.0,
+            write_through_uploads=False,
+            position_ready_after_s=0.0,
+            prearm_report_s=0.0,
+            loiter_needs_rc=False,
+            reached_on_arrival=True,
+            unasked_rates_hz=dict(UNASKED_RATES_HZ),
+            auto_disarm_s=0.0,
+        )
+        base.update(changes)
+        return cls(sysid=sysid, **base)
+
+    @classmethod
+    def px4(cls, sysid: int = 1, **changes) -> CopterConfig:
+        """PX4's observable behaviour: item 0 is a real item, _INT requests, atomic uploads."""
+        return cls.fast(sysid, **{"firmware": "px4", "position_ready_after_s": 3.0, **changes})
