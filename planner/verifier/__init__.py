@@ -27,6 +27,10 @@ Library API (pure functions over immutable data):
         .end_s, .samples, .contaminated_area_m2, .region_count, .regions (largest first:
         ContaminatedRegion .area_m2, .point, .bbox), .contaminated_points
 
+For live views: `checker.space_of(floor, cell_m)` is the space a check runs on, and
+`contamination.Sweep` follows the same contamination as tracks grow, point by point (one
+pass over whole tracks, `sweep`, is built on it, so both give the same result).
+
 Seeded timings scale each segment's speed by U(0.5, 1.5) from `numpy.random.default_rng(seed)`;
 they sample the timings a plan allows, they do not enumerate them. Bad input raises
 `VerifierInputError` / `TracksFileError` (exit status 2) or the plan file's `PlanFileError`.

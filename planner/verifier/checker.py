@@ -33,7 +33,9 @@ ONE_MOVER_NOTE = (
 
 
 @dataclass(frozen=True, eq=False)
-class _Space:
+class Space:
+    """What a check runs on: the floor's polygon (prepared), its raster and its walls."""
+
     polygon: Polygon
     raster: Raster
     walls: Walls
@@ -47,7 +49,7 @@ def verify_plan(
     the same sequence of views, so only the nominal one is run."""
     if not plan.speed_m_s > 0:
         raise VerifierInputError(f"plan speed_m_s must be positive, not {plan.speed_m_s}")
-    space = _space(floor or plan.environment, cell_m)
+    space = space_of(floor or plan.environment, cell_m)
     base = _setting(space, len(plan.drones), plan.sensor_range_m)
     problems = _plan_geometry_problems(plan, space.polygon)
     cycle = find_deadlock(plan)
@@ -71,7 +73,7 @@ def verify_tracks(
     tracks = tuple(tracks)
     if not tracks:
         raise VerifierInputError("no tracks to verify")
-    space = _space(floor, cell_m)
+    space = space_of(floor, cell_m)
     base = _setting(space, len(tracks), sensor_range_m)
     problems = tuple(p for t in tracks for p in _path_problems(t.drone, "track point", t.xy, space.polygon))
     if problems:
@@ -80,7 +82,7 @@ def verify_tracks(
     return VerificationReport(cleared=result.cleared, timings=(result,), **base)
 
 
-def _setting(space: _Space, drones: int, sensor_range_m: float | None) -> dict:
+def _setting(space: Space, drones: int, sensor_range_m: float | None) -> dict:
     """The report fields describing what was checked."""
     return {
         "cell_m": space.raster.cell_m,
@@ -92,13 +94,14 @@ def _setting(space: _Space, drones: int, sensor_range_m: float | None) -> dict:
 
 
 def _check(
-    space: _Space, tracks: tuple[Track, ...], name: str, seed: int | None, sensor_range_m: float | None
+    space: Space, tracks: tuple[Track, ...], name: str, seed: int | None, sensor_range_m: float | None
 ) -> TimingResult:
     outcome = sweep(space.raster, space.walls, tracks, step_m=space.raster.cell_m, sensor_range_m=sensor_range_m)
     return timing_result(name, seed, outcome, space.raster)
 
 
-def _space(floor: Floor, cell_m: float | None) -> _Space:
+def space_of(floor: Floor, cell_m: float | None) -> Space:
+    """The space `verify_plan` and `verify_tracks` check `floor` on (`cell_m` None: from its area)."""
     polygon = Polygon(floor.outer, floor.holes)  # our own copy, prepared below
     if not polygon.is_valid or polygon.area <= 0:
         raise VerifierInputError(f"floor {floor.name}: not a valid polygon ({explain_validity(polygon)})")
@@ -108,7 +111,7 @@ def _space(floor: Floor, cell_m: float | None) -> _Space:
     raster = build_raster(polygon, cell_m or auto_cell_m(polygon))
     if raster.n == 0:
         raise VerifierInputError(f"floor {floor.name}: no cell of {raster.cell_m} m fits; use a smaller cell")
-    return _Space(polygon, raster, walls_of(polygon))
+    return Space(polygon, raster, walls_of(polygon))
 
 
 def _plan_geometry_problems(plan: Plan, polygon: Polygon) -> tuple[str, ...]:

@@ -30,13 +30,147 @@ class SweepOutcome:
     contaminated: np.ndarray
 
 
-def sample_times(tracks: tuple[Track, ...], step_m: float) -> np.ndarray:
-    """Times from the first to the last track time such that no drone moves more than
-    `step_m` between consecutive ones; every track time is included."""
-    breaks = np.unique(np.concatenate([np.asarray(t.t_s) for t in tracks]))
+def sweep(
+    raster: Raster, walls: Walls, tracks: tuple[Track, ...], *, step_m: float, sensor_range_m: float | None = None
+) -> SweepOutcome:
+    """Follow the contamination along `tracks` from their first to their last time."""
+    follow = Sweep(raster, walls, len(tracks), step_m=step_m, sensor_range_m=sensor_range_m)
+    for i, t in enumerate(tracks):
+        for ts, xy in zip(t.t_s, t.xy):
+            follow.add(i, ts, xy)
+    follow.advance()
+    assert follow.contaminated is not None
+    return SweepOutcome(follow.cleared_at_s, follow.end_s, follow.samples, follow.contaminated)
+
+
+class Sweep:
+    """The sweep followed as the tracks grow: `add` a drone's next point (times increasing),
+    `advance(before_s)` follows the contamination through every track time before then (all
+    of them by default). However the tracks are split into calls, the samples and the steps
+    are those of one pass over the whole tracks, so the result is the same.
+
+    Samples: every track time, and between two consecutive ones as many evenly spaced times
+    as keep every drone within `step_m` of its last sampled position. A drone is at its first
+    point before its first time and stays at its last point after its last time, so following
+    needs a point of every drone. Points after the last time followed may still be replaced
+    (`add` at the same time) or dropped (`cut`)."""
+
+    def __init__(
+        self, raster: Raster, walls: Walls, drones: int, *, step_m: float, sensor_range_m: float | None = None
+    ):
+        self._n = raster.n
+        self._neighbours = raster.neighbours
+        self._step_m = step_m
+        self._views = _Views(raster, walls, drones, sensor_range_m)
+        self._t: list[list[float]] = [[] for _ in range(drones)]
+        self._xy: list[list[tuple[float, float]]] = [[] for _ in range(drones)]
+        self._followed_s: float | None = None  # the last sample followed
+        self._positions: np.ndarray | None = None  # drones x 2 at that sample
+        self._seen: np.ndarray | None = None
+        self.contaminated: np.ndarray | None = None  # mask over cells (n + 1); None before the first sample
+        self.cleared_at_s: float | None = None
+        self.samples = 0
+
+    @property
+    def end_s(self) -> float:
+        """The last track time so far."""
+        return max(t[-1] for t in self._t if t)
+
+    @property
+    def followed_s(self) -> float | None:
+        return self._followed_s
+
+    def add(self, drone: int, t_s: float, xy: tuple[float, float]) -> None:
+        """The drone's next point; at its last point's time it replaces that point."""
+        times, points = self._t[drone], self._xy[drone]
+        if self._followed_s is not None and t_s <= self._followed_s:
+            raise ValueError(f"track point at {t_s} s: the sweep already followed the tracks to {self._followed_s} s")
+        if times and t_s < times[-1]:
+            raise ValueError(f"track point at {t_s} s: before the drone's last point ({times[-1]} s)")
+        if times and t_s == times[-1]:
+            points[-1] = xy
+        else:
+            times.append(t_s)
+            points.append(xy)
+
+    def cut(self, at_s: float) -> None:
+        """Drops every point after `at_s` (none may have been followed)."""
+        if self._followed_s is not None and at_s < self._followed_s:
+            raise ValueError(f"cut at {at_s} s: the sweep already followed the tracks to {self._followed_s} s")
+        for times, points in zip(self._t, self._xy):
+            keep = int(np.searchsorted(times, at_s, side="right"))
+            del times[keep:], points[keep:]
+
+    def advance(self, before_s: float | None = None) -> None:
+        """Follows every track time before `before_s` (None: every one); once nothing is
+        contaminated it stays so (the evader has nowhere to be) and nothing more is followed."""
+        if self.cleared_at_s is not None:
+            return
+        if not all(self._t):
+            raise ValueError("every drone needs a track point before the sweep can follow")
+        breaks = np.unique(np.concatenate([np.asarray(t) for t in self._t]))
+        lo = self._followed_s
+        keep = np.ones(len(breaks), dtype=bool) if lo is None else breaks > lo
+        if before_s is not None:
+            keep &= breaks < before_s
+        breaks = breaks[keep]
+        if breaks.size == 0:
+            return
+        if lo is not None:
+            breaks = np.concatenate(([lo], breaks))
+        times = _subdivide(breaks, np.stack([self._at(i, breaks) for i in range(len(self._t))]), self._step_m)
+        positions = np.stack([self._at(i, times) for i in range(len(self._t))], axis=1)  # samples x drones x 2
+        if lo is None:
+            self._start(float(times[0]), positions[0])
+        for s in range(1, len(times)):
+            if self.cleared_at_s is not None:
+                break
+            self._step(float(times[s]), positions[s])
+        self._followed_s = float(times[-1])
+        self._forget()
+
+    def _at(self, drone: int, times: np.ndarray) -> np.ndarray:
+        t = np.asarray(self._t[drone])
+        xy = np.asarray(self._xy[drone])
+        return np.column_stack((np.interp(times, t, xy[:, 0]), np.interp(times, t, xy[:, 1])))
+
+    def _start(self, t_s: float, positions: np.ndarray) -> None:
+        """The first sample: every free cell not seen is contaminated."""
+        self._seen = self._views.seen(positions)
+        self.contaminated = ~self._seen
+        self.contaminated[self._n] = False
+        self._positions = positions
+        self.samples = 1
+        if not self.contaminated.any():
+            self.cleared_at_s = t_s
+
+    def _step(self, t_s: float, positions: np.ndarray) -> None:
+        assert self.contaminated is not None and self._seen is not None and self._positions is not None
+        self.samples += 1
+        if np.array_equal(positions, self._positions):
+            return  # nothing moved: the contamination is already closed under spreading
+        seen_next = self._views.seen(positions)
+        passable = ~(self._seen & seen_next)
+        passable[self._n] = False
+        contaminated = spread(self.contaminated, passable, self._neighbours)
+        contaminated &= ~seen_next
+        self.contaminated, self._seen, self._positions = contaminated, seen_next, positions
+        if not contaminated.any():
+            self.cleared_at_s = t_s
+
+    def _forget(self) -> None:
+        """Drops the points no later sample needs (each drone keeps its last one followed)."""
+        assert self._followed_s is not None
+        for times, points in zip(self._t, self._xy):
+            first = max(0, int(np.searchsorted(times, self._followed_s, side="right")) - 1)
+            del times[:first], points[:first]
+
+
+def _subdivide(breaks: np.ndarray, pos: np.ndarray, step_m: float) -> np.ndarray:
+    """Sample times from `breaks[0]` to `breaks[-1]` (every break included) such that no drone
+    moves more than `step_m` between consecutive ones; `pos` is drones x breaks x 2."""
     if len(breaks) == 1:
         return breaks
-    pos = np.stack([_positions(t, breaks) for t in tracks])  # drones x breaks x 2
     moved = np.linalg.norm(np.diff(pos, axis=1), axis=2).max(axis=0)
     pieces = np.maximum(1, np.ceil(moved / step_m)).astype(np.int64)
     owner = np.repeat(np.arange(len(pieces)), pieces)
@@ -44,34 +178,6 @@ def sample_times(tracks: tuple[Track, ...], step_m: float) -> np.ndarray:
     frac = (np.arange(len(owner)) - first[owner]) / pieces[owner]
     times = breaks[owner] + frac * (breaks[owner + 1] - breaks[owner])
     return np.append(times, breaks[-1])
-
-
-def sweep(
-    raster: Raster, walls: Walls, tracks: tuple[Track, ...], *, step_m: float, sensor_range_m: float | None = None
-) -> SweepOutcome:
-    """Follow the contamination along `tracks` from their first to their last time."""
-    times = sample_times(tracks, step_m)
-    positions = np.stack([_positions(t, times) for t in tracks], axis=1)  # samples x drones x 2
-    views = _Views(raster, walls, len(tracks), sensor_range_m)
-    n = raster.n
-    seen = views.seen(positions[0])
-    contaminated = ~seen
-    contaminated[n] = False
-    start, end = float(times[0]), float(times[-1])
-    if not contaminated.any():
-        return SweepOutcome(start, end, 1, contaminated)
-    for s in range(1, len(times)):
-        if np.array_equal(positions[s], positions[s - 1]):
-            continue  # nothing moved: the contamination is already closed under spreading
-        seen_next = views.seen(positions[s])
-        passable = ~(seen & seen_next)
-        passable[n] = False
-        contaminated = spread(contaminated, passable, raster.neighbours)
-        contaminated &= ~seen_next
-        seen = seen_next
-        if not contaminated.any():
-            return SweepOutcome(float(times[s]), end, s + 1, contaminated)
-    return SweepOutcome(None, end, len(times), contaminated)
 
 
 def spread(contaminated: np.ndarray, passable: np.ndarray, neighbours: np.ndarray) -> np.ndarray:
@@ -129,9 +235,3 @@ class _Views:
                 self._blocks[i] = visible_block(self._raster, self._walls, q, self._range_m)
                 self._last[i] = q
         return self._raster.cells_mask(b for b in self._blocks if b is not None)
-
-
-def _positions(track: Track, times: np.ndarray) -> np.ndarray:
-    t = np.asarray(track.t_s)
-    xy = np.asarray(track.xy)
-    return np.column_stack((np.interp(times, t, xy[:, 0]), np.interp(times, t, xy[:, 1])))
