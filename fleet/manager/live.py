@@ -114,7 +114,14 @@ def _header(
             if t.drone not in spare_ids
         },
         spares={s.drone: {"connection": s.connection, "sysid": fleet.sysids.get(s.drone)} for s in spares},
-        config={"end": options.end.value, "accept_radius_m": options.accept_radius_m},
+        config={
+            "end": options.end.value,
+            "accept_radius_m": options.accept_radius_m,
+            # what else a replay of the journal needs to decide as the run did (fleet view)
+            "replan": options.replan,
+            "stuck_after_s": options.stuck_after_s,
+            "low_battery_pct": options.low_battery_pct,
+        },
     )
 
 

@@ -45,8 +45,8 @@ def sweep(
 
 class Sweep:
     """The sweep followed as the tracks grow: `add` a drone's next point (times increasing),
-    `advance(before_s)` follows the contamination through every track time before then (all
-    of them by default). However the tracks are split into calls, the samples and the steps
+    `advance(until_s)` follows the contamination through every track time up to then (all of
+    them by default). However the tracks are split into calls, the samples and the steps
     are those of one pass over the whole tracks, so the result is the same.
 
     Samples: every track time, and between two consecutive ones as many evenly spaced times
@@ -101,8 +101,8 @@ class Sweep:
             keep = int(np.searchsorted(times, at_s, side="right"))
             del times[keep:], points[keep:]
 
-    def advance(self, before_s: float | None = None) -> None:
-        """Follows every track time before `before_s` (None: every one); once nothing is
+    def advance(self, until_s: float | None = None) -> None:
+        """Follows every track time up to `until_s` (None: every one); once nothing is
         contaminated it stays so (the evader has nowhere to be) and nothing more is followed."""
         if self.cleared_at_s is not None:
             return
@@ -111,8 +111,8 @@ class Sweep:
         breaks = np.unique(np.concatenate([np.asarray(t) for t in self._t]))
         lo = self._followed_s
         keep = np.ones(len(breaks), dtype=bool) if lo is None else breaks > lo
-        if before_s is not None:
-            keep &= breaks < before_s
+        if until_s is not None:
+            keep &= breaks <= until_s
         breaks = breaks[keep]
         if breaks.size == 0:
             return

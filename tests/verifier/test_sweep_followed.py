@@ -59,7 +59,7 @@ def test_points_followed_cannot_change():
     follow.add(0, 0.0, (0.75, 0.75))
     follow.add(0, 1.0, (2.5, 0.75))
     follow.add(0, 1.0, (3.0, 0.75))  # the same time: replaces the point not yet followed
-    follow.advance(1.0)
+    follow.advance(0.5)
     assert follow.followed_s == 0.0
     follow.add(0, 2.0, (3.0, 1.0))
     follow.cut(1.0)  # drops the point at 2 s
