@@ -24,6 +24,7 @@ COMMANDS = (
     "fleet.commands.tracks",
     "fleet.commands.console",
     "fleet.commands.demo",
+    "fleet.commands.view",
 )
 
 

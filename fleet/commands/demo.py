@@ -10,7 +10,7 @@ import time
 from pathlib import Path
 
 from fleet.commands.plan import _drones
-from fleet.commands.run import print_outcome, stdin_operator
+from fleet.commands.run import add_web_options, check_web_options, print_outcome, run_hooks, start_web
 from fleet.console import Console
 from fleet.demo import (
     ACCEPT_RADIUS_M,
@@ -68,6 +68,7 @@ def register(subparsers) -> None:
         action="store_true",
         help="plain log lines instead of the live vehicle table (the default when standard output is not a terminal)",
     )
+    add_web_options(p)
     p.add_argument(
         "-o",
         "--out",
@@ -84,6 +85,7 @@ def run(args: argparse.Namespace) -> int:
             raise FleetInputError(f"--{name.replace('_', '-')} must be positive")
     if args.out is not None and (args.out / JOURNAL).exists():
         raise FleetInputError(f"{args.out}: holds a flown run ({JOURNAL}); give the demo a new -o OUTDIR")
+    check_web_options(args)
     started = time.monotonic()
     outdir = args.out or Path(tempfile.mkdtemp(prefix="labyrinth-demo-"))
     say = lambda line: print(line, flush=True)  # noqa: E731
@@ -91,6 +93,7 @@ def run(args: argparse.Namespace) -> int:
     plan = choice.outcome.plan
     say(describe_plan(choice.outcome, choice.floor.name))
     vehicles = demo_vehicles(plan)
+    web = start_web(args, outdir, say)
     console = None
     if not args.no_console and sys.stdout.isatty():
         console = Console(sys.stdout)
@@ -98,6 +101,7 @@ def run(args: argparse.Namespace) -> int:
         say("standard output is not a terminal: plain log lines instead of the live vehicle table")
     show = console.log if console else say
     options = RunOptions(end=EndAction.LAND, timeout_s=args.timeout, accept_radius_m=ACCEPT_RADIUS_M)
+    operator, view = run_hooks(console, web, show)
     with Simulation(vehicles, speedup=args.speedup) as sim:
         targets = demo_targets(plan, sim)
         for t, v in zip(targets, vehicles):
@@ -106,9 +110,9 @@ def run(args: argparse.Namespace) -> int:
             outdir,
             targets,
             options,
-            operator=stdin_operator(show=show),
+            operator=operator,
             show=show,
-            view=console.draw if console else None,
+            view=view,
         )
     if console:
         console.close()
@@ -128,4 +132,6 @@ def run(args: argparse.Namespace) -> int:
         f"demo {'CLEARED' if cleared else 'NOT cleared'}: {len(plan.drones)} drone(s), "
         f"{time.monotonic() - started:.1f} s wall, speedup {args.speedup:g}; everything is in {outdir}"
     )
+    if web is not None:
+        web.linger(args.web_linger, show=say)
     return 0 if cleared else 1

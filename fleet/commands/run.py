@@ -18,6 +18,7 @@ from fleet.manager.live import Outcome, RunOptions, run_search
 from fleet.manager.preflight import PreflightLimits
 from fleet.manager.run_state import EndAction, RunPhase
 from fleet.plan_first import outdir_for_run
+from fleet.web.live import LiveWeb, parse_address, require_aiohttp
 from missions.upload import Target
 from planner.floors.geodesy import parse_origin
 from planner.planning import PlanOptions
@@ -110,6 +111,7 @@ def register(subparsers) -> None:
         "--cell", type=float, metavar="M", help="raster cell of the journal checks (default: from the floor)"
     )
     p.add_argument("--console", action="store_true", help="show the live vehicle table (fleet console's view)")
+    add_web_options(p)
     # plan first: `fleet run FLOOR --drones auto --origin LAT,LON ...`
     first = p.add_argument_group("planning first, when given a FLOOR instead of an OUTDIR")
     first.add_argument(
@@ -204,6 +206,59 @@ def stdin_operator(stream=sys.stdin, show=print):
     return drain
 
 
+def add_web_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--web",
+        metavar="[HOST:]PORT",
+        help="serve the live map of the search on http://HOST:PORT/ (host 127.0.0.1 unless given; "
+        "port 0: any free one); its buttons need the token printed at the start. Needs aiohttp: "
+        "pip install 'labyrinth[web]'",
+    )
+    p.add_argument(
+        "--web-linger",
+        type=float,
+        metavar="S",
+        help="with --web: keep showing the end of the run for S seconds (default: until Ctrl-C)",
+    )
+
+
+def check_web_options(args: argparse.Namespace) -> None:
+    """Fails fast (before planning or connecting) on a bad --web or a missing aiohttp."""
+    if args.web is None:
+        if args.web_linger is not None:
+            raise FleetInputError("--web-linger goes with --web")
+        return
+    parse_address(args.web)
+    require_aiohttp()
+    if args.web_linger is not None and not args.web_linger >= 0:
+        raise FleetInputError("--web-linger must be 0 or more")
+
+
+def start_web(args: argparse.Namespace, outdir, show) -> LiveWeb | None:
+    """The web view of the run about to be flown in `outdir`, serving (None without --web)."""
+    if args.web is None:
+        return None
+    web = LiveWeb(outdir, parse_address(args.web), cell_m=getattr(args, "cell", None))
+    show(f"web view: {web.start()}")
+    show(f"operator token: {web.token} (for the page's buttons; or POST /api/command with header X-Labyrinth-Token)")
+    return web
+
+
+def run_hooks(console: Console | None, web: LiveWeb | None, show):
+    """The run's `operator` (standard input, and the page's buttons) and `view` hooks."""
+    typed = stdin_operator(show=show)
+    draws = [hook for hook in (console.draw if console else None, web.observe if web else None) if hook]
+
+    def operator() -> list:
+        return typed() + (web.operator() if web else [])
+
+    def view(coord, fleet, now: float) -> None:
+        for draw in draws:
+            draw(coord, fleet, now)
+
+    return operator, (view if draws else None)
+
+
 def print_outcome(outcome: Outcome, show=print) -> int:
     """The closing lines; the exit status (0: ended and the flown tracks verify as cleared)."""
     v = outcome.verification
@@ -226,18 +281,19 @@ def run(args: argparse.Namespace) -> int:
     targets = targets_from_args(args)
     spares = spares_from_args(args)
     options = options_from_args(args)
-    args.outdir = plan_first(args, show=lambda line: print(line, flush=True))
+    check_web_options(args)
+    say = lambda line: print(line, flush=True)  # noqa: E731
+    args.outdir = plan_first(args, show=say)
+    web = start_web(args, args.outdir, say)
     console = Console(sys.stdout) if args.console else None
-    show = console.log if console else (lambda line: print(line, flush=True))
-    outcome = run_search(
-        args.outdir,
-        targets,
-        options,
-        operator=stdin_operator(show=show),
-        show=show,
-        view=console.draw if console else None,
-        spares=spares,
-    )
-    if console:
-        console.close()
-    return print_outcome(outcome)
+    show = console.log if console else say
+    operator, view = run_hooks(console, web, show)
+    try:
+        outcome = run_search(args.outdir, targets, options, operator=operator, show=show, view=view, spares=spares)
+    finally:
+        if console:
+            console.close()
+    status = print_outcome(outcome)
+    if web is not None:
+        web.linger(args.web_linger, show=say)
+    return status

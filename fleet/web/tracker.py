@@ -111,12 +111,14 @@ class RunTracker:
         n, t_s = len(self.events), _r(t - self.t_start)
         self.events.append({"n": n, "t_s": t_s, "kind": kind, "what": what, "drone": drone, "detail": detail})
 
-    def update(self) -> None:
+    def update(self, now: float | None = None) -> None:
+        """Follows the contamination to the newest record (or to journal time `now`, every
+        record up to then fed), to the end once the run is over."""
         if self.contamination is not None:
             if self.coord is not None and self.coord.finished:
                 self.contamination.finish()
             else:
-                self.contamination.update()
+                self.contamination.update(now)
 
     def finish(self) -> None:
         """No record is to come: follow the contamination to the end."""

@@ -1,0 +1,76 @@
+"""`fleet view OUTDIR --web [HOST:]PORT | --export replay.html`: replay a search from its journal."""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+from fleet.errors import FleetInputError
+from fleet.manager.journal import FILENAME, read_journal
+from fleet.web.live import parse_address, require_aiohttp
+from fleet.web.view import RunView
+
+# A replay's frames: about this many over the run, each at least MIN and at most MAX apart.
+FRAMES = 1500
+MIN_FRAME_S, MAX_FRAME_S = 0.05, 2.0
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser(
+        "view",
+        help="replay a search from OUTDIR/run.jsonl in a browser (--web), or write it as one HTML file (--export)",
+        description="Replay the search journaled in OUTDIR/run.jsonl: the map with the drones, their "
+        "routes and guard posts, and the area that may still hide the intruder (the journal check's), "
+        "with a time slider and play/pause. --web serves it (a search still being flown keeps "
+        "growing on the page); --export writes one self-contained HTML file that opens with no server.",
+    )
+    p.add_argument("outdir", type=Path, metavar="OUTDIR", help="the folder of a run (plan.json, missions/, run.jsonl)")
+    p.add_argument(
+        "--web", metavar="[HOST:]PORT", help="serve the replay on http://HOST:PORT/ (host 127.0.0.1 unless given)"
+    )
+    p.add_argument("--export", type=Path, metavar="FILE.html", help="write the replay as one self-contained HTML file")
+    p.add_argument("--cell", type=float, metavar="M", help="raster cell of the contamination (default: from the floor)")
+    p.set_defaults(run=run)
+
+
+def frame_s(records: list[dict]) -> float:
+    duration = records[-1]["t"] - records[0]["t"]
+    return min(MAX_FRAME_S, max(MIN_FRAME_S, duration / FRAMES))
+
+
+def run(args: argparse.Namespace) -> int:
+    if args.web is None and args.export is None:
+        raise FleetInputError("give --web [HOST:]PORT to serve the replay, or --export FILE.html to write it")
+    address = parse_address(args.web) if args.web is not None else None
+    if address is not None:
+        require_aiohttp()
+    journal = args.outdir / FILENAME
+    if not journal.is_file():
+        raise FleetInputError(f"{journal}: no journal here (fleet run or fleet demo writes it)")
+    view = RunView(args.outdir, frame_s=frame_s(read_journal(journal)), cell_m=args.cell)
+    view.refresh()
+    if args.export is not None:
+        from fleet.web.export import replay_html
+
+        if not view.finished:
+            view.close()  # what the journal holds so far
+        try:
+            args.export.write_text(replay_html(view), encoding="utf-8")
+        except OSError as exc:
+            raise FleetInputError(f"{args.export}: cannot write: {exc.strerror}") from None
+        print(f"wrote {args.export} ({len(view.frames)} frames, {view.frames[-1]['t_s']:.1f} s of the run)")
+    if address is not None:
+        from fleet.web.server import WebServer
+
+        server = WebServer(view, address)
+        print(f"replay of {journal}: {server.start()}" + ("" if view.finished else " (the run goes on: it grows)"))
+        print("Ctrl-C to stop", flush=True)
+        try:
+            while True:
+                time.sleep(1.0)
+        except KeyboardInterrupt:
+            pass
+        finally:
+            server.stop()
+    return 0

@@ -1,0 +1,248 @@
+// Labyrinth's web view: the map of a search, live (Server-Sent Events) or replayed (a timeline
+// from the server, or embedded in a self-contained export). No library, no network but its own.
+"use strict";
+
+const COLOURS = ["#d62728", "#1f77b4", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#e377c2", "#17becf"];
+const SVG = "http://www.w3.org/2000/svg";
+const $ = (id) => document.getElementById(id);
+const L = { updates: 0, history: [], state: null, mode: null, timeline: null, lastStatus: null };
+window.labyrinth = L; // what the page shows, for people in a console and for the browser tests
+
+let frame = null; // {minx, maxy, pad}: local metres to SVG units
+const colour = {};
+
+function esc(s) {
+  return String(s).replace(/[&<>"']/g, (c) => ({ "&": "&amp;", "<": "&lt;", ">": "&gt;", '"': "&quot;", "'": "&#39;" })[c]);
+}
+function fmt(v, digits = 1, unit = "") {
+  return v === null || v === undefined ? "-" : `${Number(v).toFixed(digits)}${unit}`;
+}
+function X(x) { return (x - frame.minx + frame.pad).toFixed(3); }
+function Y(y) { return (frame.maxy - y + frame.pad).toFixed(3); }
+function ringPath(ring) {
+  return ring.length ? "M" + ring.map((p) => `${X(p[0])} ${Y(p[1])}`).join("L") + "Z" : "";
+}
+function polygonPath(poly) { return ringPath(poly.outer) + (poly.holes || []).map(ringPath).join(""); }
+
+function setFloor(floor) {
+  const xs = floor.outer.map((p) => p[0]), ys = floor.outer.map((p) => p[1]);
+  const minx = Math.min(...xs), maxx = Math.max(...xs), miny = Math.min(...ys), maxy = Math.max(...ys);
+  const pad = 0.04 * Math.max(maxx - minx, maxy - miny, 1);
+  frame = { minx, maxy, pad, w: maxx - minx + 2 * pad, h: maxy - miny + 2 * pad, size: Math.max(maxx - minx, maxy - miny) };
+  const map = $("map");
+  map.setAttribute("viewBox", `0 0 ${frame.w.toFixed(3)} ${frame.h.toFixed(3)}`);
+  $("floor").innerHTML = `<path d="${polygonPath(floor)}" fill="#f4f1ea" fill-rule="evenodd" stroke="#333" stroke-width="${(frame.size / 300).toFixed(3)}"/>`;
+}
+
+function droneColour(id) {
+  if (!(id in colour)) colour[id] = COLOURS[Object.keys(colour).length % COLOURS.length];
+  return colour[id];
+}
+
+function draw(st) {
+  L.state = st;
+  if (!frame) setFloor(st.floor);
+  const u = frame.size / 100; // one "unit" of marks, in metres
+  $("contaminated").innerHTML = st.contaminated.regions
+    .map((r) => `<path d="${polygonPath(r)}" fill="#d62728" fill-opacity="0.45" fill-rule="evenodd" stroke="#d62728" stroke-width="${(u / 8).toFixed(3)}"/>`)
+    .join("");
+  $("views").innerHTML = st.posts.filter((p) => p.held)
+    .map((p) => `<path d="${polygonPath(p.view)}" fill="#3182bd" fill-opacity="0.18" fill-rule="evenodd" stroke="#3182bd" stroke-dasharray="${u} ${u / 2}" stroke-width="${(u / 6).toFixed(3)}"/>`)
+    .join("");
+  $("routes").innerHTML = st.routes.map((r) => {
+    const c = droneColour(r.drone);
+    const pts = r.waypoints.map((p) => `${X(p[0])},${Y(p[1])}`).join(" ");
+    const transit = r.transit.length ? `<polyline points="${r.transit.map((p) => `${X(p[0])},${Y(p[1])}`).join(" ")}" fill="none" stroke="${c}" stroke-dasharray="${u} ${u}" stroke-width="${(u / 4).toFixed(3)}"/>` : "";
+    const dots = r.waypoints.map((p, k) => `<circle cx="${X(p[0])}" cy="${Y(p[1])}" r="${(u / 2.5).toFixed(3)}" fill="${r.reached.includes(k) ? c : "#fff"}" stroke="${c}" stroke-width="${(u / 8).toFixed(3)}"/>`).join("");
+    return `<g class="route" data-drone="${esc(r.drone)}"><polyline points="${pts}" fill="none" stroke="${c}" stroke-opacity="0.55" stroke-width="${(u / 3).toFixed(3)}"/>${transit}${dots}</g>`;
+  }).join("");
+  $("posts").innerHTML = st.posts.map((p) => `<circle class="post" data-drone="${esc(p.drone)}" cx="${X(p.x_m)}" cy="${Y(p.y_m)}" r="${(1.6 * u).toFixed(3)}" fill="none" stroke="${p.held ? "#3182bd" : "#333"}" stroke-width="${(u / 3).toFixed(3)}"><title>${esc(p.drone)} guard post (waypoint ${p.waypoint})${p.wait_for.length ? ", waits for " + esc(p.wait_for.join(", ")) : ""}</title></circle>`).join("");
+  $("drones").innerHTML = st.drones.filter((d) => d.x_m !== null).map((d) => {
+    const c = droneColour(d.id), x = X(d.x_m), y = Y(d.y_m), r = (1.1 * u).toFixed(3);
+    const fill = d.role === "spare" || d.role === "idle" ? "#fff" : c;
+    const mark = d.role === "stuck" ? `<path d="M${x - r} ${y - r}L${+x + +r} ${+y + +r}M${x - r} ${+y + +r}L${+x + +r} ${y - r}" stroke="#000" stroke-width="${(u / 3).toFixed(3)}"/>` : "";
+    return `<g class="drone" data-id="${esc(d.id)}" data-role="${esc(d.role)}" data-x="${d.x_m}" data-y="${d.y_m}"><circle cx="${x}" cy="${y}" r="${r}" fill="${fill}" stroke="${c}" stroke-width="${(u / 2.5).toFixed(3)}"/>${mark}<text x="${(+x + 1.5 * u).toFixed(3)}" y="${(+y - 1.2 * u).toFixed(3)}" font-size="${(2.6 * u).toFixed(3)}" fill="#111">${esc(d.id)} ${esc(d.role)}</text></g>`;
+  }).join("");
+  drawPanel(st);
+}
+
+function drawPanel(st) {
+  const phase = $("phase");
+  phase.textContent = st.phase;
+  phase.className = "badge " + st.phase;
+  $("clock").textContent = fmt(st.t_s, 1, " s");
+  $("search").textContent = fmt(st.search_s, 1, " s");
+  const area = $("area");
+  area.textContent = `${fmt(st.contaminated.area_m2, 1)} m²`;
+  area.dataset.areaM2 = st.contaminated.area_m2;
+  const c = st.contaminated;
+  const cleared = $("cleared");
+  cleared.className = st.cleared ? "ok" : c.problem ? "bad" : "";
+  cleared.textContent = st.cleared ? "CLEARED" : c.problem ? `cannot check: ${c.problem}` : c.cut_s !== null && c.cut_s !== undefined ? `as at ${fmt(c.cut_s, 1)} s, when a drone was last heard` : "";
+  const live = L.mode === "live";
+  $("drones-table").querySelector("tbody").innerHTML = st.drones.map((d) => `<tr data-id="${esc(d.id)}">
+    <td style="color:${droneColour(d.id)}">${esc(d.id)}</td><td class="role-${esc(d.role)}">${esc(d.role)}</td>
+    <td>${esc(d.mode ?? "-")}${d.lost ? " (LOST)" : ""}</td><td>${fmt(d.battery_pct, 0, "%")}</td><td>${fmt(d.link_age_s, 1, " s")}</td>
+    <td>${d.x_m === null ? "-" : `${fmt(d.x_m)}, ${fmt(d.y_m)} @ ${fmt(d.alt_m)} m`}</td><td>${d.reached}/${d.waypoints}</td>
+    <td>${live && d.holding ? `<button data-command="release ${esc(d.id)}" title="waits for ${esc(d.holding.join(", "))}">release</button>` : ""}</td></tr>`).join("");
+  if (L.mode !== "export") {
+    const last = L.history[L.history.length - 1];
+    if (!last || last[0] !== st.t_s) L.history.push([st.t_s, st.contaminated.area_m2]);
+  }
+  drawChart();
+}
+
+function drawChart() {
+  const h = L.history.filter((p) => p[0] !== null);
+  if (h.length < 2) return;
+  const t0 = h[0][0], t1 = h[h.length - 1][0] || 1, amax = Math.max(...h.map((p) => p[1]), 1e-9);
+  const pts = h.map((p) => `${((300 * (p[0] - t0)) / (t1 - t0 || 1)).toFixed(1)},${(78 - (76 * p[1]) / amax).toFixed(1)}`).join(" ");
+  $("chart").innerHTML = `<polyline points="${pts}" fill="none" stroke="#d62728" stroke-width="1.5"/>`;
+}
+
+function addEvent(ev) {
+  const li = document.createElement("li");
+  li.className = ev.kind;
+  li.textContent = `${fmt(ev.t_s, 1, " s")}  ${ev.drone ? ev.drone + ": " : ""}${ev.what}${ev.detail ? ": " + ev.detail : ""}`;
+  const list = $("events");
+  list.insertBefore(li, list.firstChild);
+  while (list.children.length > 300) list.removeChild(list.lastChild);
+}
+
+// --- live -------------------------------------------------------------------------------------
+
+function startLive() {
+  L.mode = "live";
+  const hash = new URLSearchParams(location.hash.slice(1));
+  if (hash.get("token")) $("token").value = hash.get("token");
+  document.body.addEventListener("click", (e) => {
+    const cmd = e.target.closest("button[data-command]");
+    if (cmd) command(cmd.dataset.command);
+  });
+  const source = new EventSource("api/events");
+  source.addEventListener("state", (e) => {
+    L.updates += 1;
+    const st = JSON.parse(e.data);
+    draw(st);
+    $("link").textContent = "live";
+    if (st.finished && L.mode === "live") {
+      source.close();
+      L.mode = "ended";
+      document.body.classList.add("replay");
+      loadTimeline(true);
+    }
+  });
+  source.addEventListener("note", (e) => addEvent(JSON.parse(e.data)));
+  source.addEventListener("error", () => { $("link").textContent = "no connection to the run"; });
+}
+
+async function command(text) {
+  const status = $("status");
+  status.textContent = `${text}: sending`;
+  try {
+    const resp = await fetch("api/command", {
+      method: "POST",
+      headers: { "Content-Type": "application/json", "X-Labyrinth-Token": $("token").value.trim() },
+      body: JSON.stringify({ command: text }),
+    });
+    const body = await resp.json();
+    L.lastStatus = { command: text, status: resp.status, body };
+    status.className = resp.ok ? "ok" : "bad";
+    status.textContent = resp.ok ? `${text}: accepted` : `${text}: refused (${resp.status}): ${body.error}`;
+  } catch (err) {
+    L.lastStatus = { command: text, status: 0, body: { error: String(err) } };
+    status.className = "bad";
+    status.textContent = `${text}: ${err}`;
+  }
+}
+
+// --- replay -----------------------------------------------------------------------------------
+
+function expand(tl, f) {
+  const st = Object.assign({}, f, { floor: tl.floor, routes: tl.shared.routes[f.routes], posts: tl.shared.posts[f.posts] });
+  st.contaminated = Object.assign({}, f.contaminated, { regions: tl.shared.regions[f.contaminated.regions] });
+  return st;
+}
+
+let playing = null;
+
+function showFrame(i) {
+  const tl = L.timeline;
+  if (!tl || !tl.frames.length) return;
+  i = Math.max(0, Math.min(i, tl.frames.length - 1));
+  $("slider").value = i;
+  const st = expand(tl, tl.frames[i]);
+  L.history = tl.frames.slice(0, i + 1).map((f) => [f.t_s, f.contaminated.area_m2]);
+  draw(st);
+  $("replay-time").textContent = `${fmt(st.t_s, 1)} / ${fmt(tl.frames[tl.frames.length - 1].t_s, 1)} s`;
+  const list = $("events");
+  list.innerHTML = "";
+  tl.events.slice(0, st.events).slice(-300).forEach(addEvent);
+}
+
+function startReplay(tl, fromServer) {
+  L.mode = fromServer === null ? "export" : L.mode === "ended" ? "ended" : "replay";
+  document.body.classList.add("replay");
+  L.timeline = tl;
+  frame = null;
+  setFloor(tl.floor);
+  $("replay").hidden = false;
+  const slider = $("slider");
+  slider.max = Math.max(0, tl.frames.length - 1);
+  slider.oninput = () => { stop(); showFrame(+slider.value); };
+  $("play").onclick = () => (playing ? stop() : play());
+  showFrame(L.mode === "ended" ? tl.frames.length - 1 : 0);
+  $("link").textContent = fromServer === null ? "replay (exported)" : "replay";
+}
+
+function play() {
+  const tl = L.timeline, slider = $("slider");
+  if (+slider.value >= tl.frames.length - 1) slider.value = 0;
+  $("play").textContent = "Pause";
+  const tick = () => {
+    const i = +slider.value + 1;
+    if (i >= tl.frames.length) { if (tl.finished) stop(); return; }
+    showFrame(i);
+  };
+  playing = setInterval(tick, (1000 * tl.frame_s) / +$("speed").value);
+  $("speed").onchange = () => { if (playing) { stop(); play(); } };
+}
+
+function stop() {
+  if (playing) clearInterval(playing);
+  playing = null;
+  $("play").textContent = "Play";
+}
+
+async function loadTimeline(atEnd) {
+  const resp = await fetch("api/timeline");
+  const tl = await resp.json();
+  startReplay(tl, true);
+  if (atEnd) showFrame(tl.frames.length - 1);
+  if (!tl.finished) setTimeout(() => growTimeline(), 1000);
+}
+
+async function growTimeline() {
+  // a replay of a search still being flown: fetch the whole timeline again as it grows
+  const resp = await fetch("api/timeline");
+  const tl = await resp.json();
+  const at = +$("slider").value, follow = at >= L.timeline.frames.length - 1;
+  L.timeline = tl;
+  $("slider").max = Math.max(0, tl.frames.length - 1);
+  if (!playing) showFrame(follow ? tl.frames.length - 1 : at);
+  if (!tl.finished) setTimeout(growTimeline, 1000);
+}
+
+function boot() {
+  const embedded = $("timeline-data");
+  if (embedded) {
+    startReplay(JSON.parse(embedded.textContent), null);
+    return;
+  }
+  fetch("api/state")
+    .then((r) => r.json())
+    .then((st) => (st.mode === "live" ? startLive() : loadTimeline(false)))
+    .catch((err) => { $("link").textContent = `cannot reach the server: ${err}`; });
+}
+
+boot();
