@@ -111,9 +111,9 @@ class WebServer:
         app.router.add_get("/api/timeline", self._timeline)
         app.router.add_get("/api/events", self._events)
         app.router.add_post("/api/command", self._command)
-        self._runner = web.AppRunner(app, handle_signals=False, access_log=None)
+        self._runner = web.AppRunner(app, handle_signals=False, access_log=None, shutdown_timeout=0.5)
         await self._runner.setup()
-        site = web.TCPSite(self._runner, self.host, self.port, shutdown_timeout=0.5)
+        site = web.TCPSite(self._runner, self.host, self.port)
         await site.start()
         self.port = self._runner.addresses[0][1]
 
