@@ -1,0 +1,227 @@
+"""The web view in a real browser: headless Debian Chromium driven by Playwright, against a real
+`fleet demo --web` (mock copters on loopback) and `fleet view`. The page must draw the floor
+and the drones, update at 5 Hz or more, show the contaminated area shrink as the demo flies and
+vanish at the end; its buttons must work with the token and be refused without it; the replay
+must scrub and play, served or exported as one file."""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import shutil
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import pytest
+from web_helpers import wait_for
+
+CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
+if not os.path.exists(CHROMIUM):
+    pytest.skip(
+        "no browser: the browser tests need Debian's chromium (apt-get install -y chromium)", allow_module_level=True
+    )
+sync_api = pytest.importorskip(
+    "playwright.sync_api", reason="the browser tests need playwright (pip install playwright)"
+)
+pytest.importorskip("aiohttp")
+
+from fleet.cli import main  # noqa: E402
+from fleet.manager.journal import read_journal  # noqa: E402
+
+# what works on these machines (no network but loopback; Playwright gives a fresh profile)
+FLAGS = [
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+]
+SPEEDUP = "3"  # slow enough to press buttons while the demo flies
+
+
+class Fleet:
+    """A CLI command in a subprocess, its output collected as it comes."""
+
+    def __init__(self, *argv: str):
+        self.proc = subprocess.Popen(
+            [sys.executable, "-m", "fleet.cli", *argv], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True
+        )
+        self.lines: list[str] = []
+        threading.Thread(target=self._read, daemon=True).start()
+
+    def _read(self) -> None:
+        assert self.proc.stdout is not None
+        for line in self.proc.stdout:
+            self.lines.append(line.rstrip("\n"))
+
+    def find(self, pattern: str, timeout_s: float = 60.0) -> re.Match:
+        def found():
+            if self.proc.poll() is not None and not any(re.search(pattern, x) for x in self.lines):
+                raise AssertionError(f"fleet exited {self.proc.returncode}:\n" + "\n".join(self.lines))
+            return next((m for x in self.lines if (m := re.search(pattern, x))), None)
+
+        return wait_for(found, timeout_s, f"{pattern!r} in the output")
+
+    def stop(self) -> None:
+        if self.proc.poll() is None:
+            self.proc.terminate()
+            self.proc.wait(timeout=10)
+
+
+@pytest.fixture(scope="module")
+def browser():
+    with sync_api.sync_playwright() as p:
+        b = p.chromium.launch(executable_path=CHROMIUM, headless=True, args=FLAGS)
+        yield b
+        b.close()
+
+
+@pytest.fixture(scope="module")
+def demo(tmp_path_factory):
+    out = tmp_path_factory.mktemp("browser") / "demo"
+    fleet = Fleet(
+        "demo", "--no-console", "--speedup", SPEEDUP, "--web", "127.0.0.1:0", "--web-linger", "300", "-o", str(out)
+    )
+    url = fleet.find(r"web view: (http://\S+)#token=(\S+)")
+    fleet.url, fleet.token, fleet.out = url.group(1), url.group(2), out
+    yield fleet
+    fleet.stop()
+
+
+@pytest.fixture(scope="module")
+def page(browser, demo):
+    page = browser.new_page(viewport={"width": 1400, "height": 800})
+    errors: list[str] = []
+    page.on("pageerror", lambda e: errors.append(str(e)))
+    page.goto(demo.url)  # no token in the URL: the buttons' tests type it
+    yield page
+    assert not errors, errors
+    page.close()
+
+
+def _phase(page) -> str:
+    return page.inner_text("#phase")
+
+
+def test_page_draws_the_floor_and_the_drones_live(page, demo):
+    plan = json.loads((demo.out / "plan.json").read_text())
+    page.wait_for_selector("#floor path")
+    assert len(page.get_attribute("#floor path", "d")) > 50
+    page.wait_for_function(f"document.querySelectorAll('#drones g.drone').length === {len(plan['drones'])}")
+    boxes = page.evaluate(
+        """() => {
+        const f = document.querySelector('#floor path').getBBox();
+        return [...document.querySelectorAll('#drones g.drone circle')].map((c) => {
+            const b = c.getBBox(), x = b.x + b.width / 2, y = b.y + b.height / 2;
+            return x >= f.x && x <= f.x + f.width && y >= f.y && y <= f.y + f.height;
+        });
+    }"""
+    )
+    assert boxes == [True] * len(plan["drones"])  # every drone drawn on the floor
+    ids = page.eval_on_selector_all("#drones g.drone", "gs => gs.map(g => g.dataset.id)")
+    assert sorted(ids) == sorted(d["id"] for d in plan["drones"])
+    roles = page.eval_on_selector_all("#drones-table tbody td:nth-child(2)", "tds => tds.map(t => t.textContent)")
+    assert set(roles) <= {"explorer", "guard", "idle", "stuck", "spare"}
+    before = page.evaluate("labyrinth.updates")
+    time.sleep(2.0)
+    rate_hz = (page.evaluate("labyrinth.updates") - before) / 2.0
+    assert rate_hz >= 5, f"{rate_hz} updates a second"
+
+
+def test_buttons_work_with_the_token_and_fail_without_it(page, demo):
+    assert _phase(page) in ("starting", "searching"), "the demo flew too fast to command it"
+
+    def press(button: str, token: str) -> dict:
+        page.fill("#token", token)
+        page.evaluate("labyrinth.lastStatus = null")
+        page.click(f"#controls button[data-command={button}]")
+        page.wait_for_function("labyrinth.lastStatus !== null")
+        return page.evaluate("labyrinth.lastStatus")
+
+    assert press("pause", "")["status"] == 403
+    assert "refused (403)" in page.inner_text("#status")
+    assert press("abort", "not-the-token")["status"] == 403
+    time.sleep(0.5)
+    assert _phase(page) in ("starting", "searching")  # neither paused nor aborted
+    assert press("pause", demo.token)["status"] == 200
+    page.wait_for_function("document.querySelector('#phase').textContent === 'paused'")
+    assert press("resume", "wrong")["status"] == 403
+    time.sleep(0.5)
+    assert _phase(page) == "paused"
+    assert press("resume", demo.token)["status"] == 200
+    page.wait_for_function("document.querySelector('#phase').textContent !== 'paused'")
+    events = page.inner_text("#events")
+    assert "operator pause" in events and "operator resume" in events
+    journal = read_journal(demo.out / "run.jsonl")
+    ops = [r["event"]["action"] for r in journal if r["kind"] == "event" and r["event"]["type"] == "Operator"]
+    assert ops == ["pause", "resume"]  # what was refused never reached the run
+
+
+def test_contaminated_area_shrinks_as_the_demo_flies_and_is_empty_at_the_end(page, demo):
+    page.wait_for_function("document.querySelector('#phase').textContent === 'done'", timeout=180_000)
+    page.wait_for_function("labyrinth.mode === 'ended' && labyrinth.timeline !== null")
+    history = page.evaluate("labyrinth.history")  # the whole run, frame by frame
+    areas = [a for _, a in history]
+    assert areas[0] > 100 and areas[-1] == 0
+    falls = sum(b < a for a, b in zip(areas, areas[1:]))
+    rises = sum(b > a for a, b in zip(areas, areas[1:]))
+    assert falls >= 3 and falls > rises
+    assert len([a for a in areas if 0 < a < areas[0]]) >= 3  # seen on its way down, not only at the ends
+    assert page.get_attribute("#area", "data-area-m2") == "0"
+    assert page.locator("#contaminated path").count() == 0
+    assert page.inner_text("#cleared") == "CLEARED"
+    demo.find(r"demo CLEARED")
+
+
+def _slide(page, where: str) -> None:
+    page.evaluate(
+        "(() => { const s = document.querySelector('#slider'); "
+        f"s.value = {where}; s.dispatchEvent(new Event('input')); }})()"
+    )
+
+
+def _check_replay(page, floor_area_m2: float) -> None:
+    page.wait_for_function("document.querySelector('#slider').max > 10")
+    _slide(page, "0")
+    assert float(page.get_attribute("#area", "data-area-m2")) > 0.9 * floor_area_m2
+    page.click("#play")
+    page.wait_for_function("+document.querySelector('#slider').value >= 5")
+    page.click("#play")  # pause
+    held = page.evaluate("+document.querySelector('#slider').value")
+    time.sleep(0.5)
+    assert page.evaluate("+document.querySelector('#slider').value") == held
+    _slide(page, "s.max")
+    assert page.get_attribute("#area", "data-area-m2") == "0" and page.inner_text("#cleared") == "CLEARED"
+    assert page.locator("#drones g.drone").count() >= 2 and len(page.get_attribute("#floor path", "d")) > 50
+
+
+def test_fleet_view_replays_the_run_served_and_exported(browser, demo, tmp_path):
+    demo.find(r"demo CLEARED", timeout_s=180)
+    import shapely
+
+    floor = json.loads((demo.out / "plan.json").read_text())["environment"]
+    area = shapely.Polygon(floor["outer"], floor["holes"]).area
+    view = Fleet("view", str(demo.out), "--web", "127.0.0.1:0")
+    try:
+        url = view.find(r"replay of .*: (http://\S+)").group(1)
+        page = browser.new_page(viewport={"width": 1400, "height": 800})
+        page.goto(url)
+        _check_replay(page, area)
+        page.close()
+    finally:
+        view.stop()
+    export = tmp_path / "replay.html"
+    assert main(["view", str(demo.out), "--export", str(export)]) == 0
+    page = browser.new_page(viewport={"width": 1400, "height": 800})
+    requests: list[str] = []
+    page.on("request", lambda r: requests.append(r.url))
+    page.goto(Path(export).as_uri())
+    _check_replay(page, area)
+    assert all(u.startswith(("file:", "data:")) for u in requests), requests  # opens with no server
+    page.close()
