@@ -14,6 +14,7 @@ from fleet.web.view import RunView
 # A replay's frames: about this many over the run, each at least MIN and at most MAX apart.
 FRAMES = 1500
 MIN_FRAME_S, MAX_FRAME_S = 0.05, 2.0
+LIVE_FRAME_S = 0.5  # for a search still being flown
 
 
 def register(subparsers) -> None:
@@ -50,6 +51,9 @@ def run(args: argparse.Namespace) -> int:
         raise FleetInputError(f"{journal}: no journal here (fleet run or fleet demo writes it)")
     view = RunView(args.outdir, frame_s=frame_s(read_journal(journal)), cell_m=args.cell)
     view.refresh()
+    if not view.finished and address is not None and view.frame_s < LIVE_FRAME_S:
+        view = RunView(args.outdir, frame_s=LIVE_FRAME_S, cell_m=args.cell)  # a search going on: it grows
+        view.refresh()
     if args.export is not None:
         from fleet.web.export import replay_html
 

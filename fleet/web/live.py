@@ -36,8 +36,12 @@ def parse_address(text: str) -> tuple[str, int]:
     return host, int(port)
 
 
+def have_aiohttp() -> bool:
+    return importlib.util.find_spec("aiohttp") is not None
+
+
 def require_aiohttp(option: str = "--web") -> None:
-    if importlib.util.find_spec("aiohttp") is None:
+    if not have_aiohttp():
         raise FleetInputError(f"{option} needs aiohttp, which is not installed: {INSTALL}")
 
 

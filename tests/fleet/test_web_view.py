@@ -276,3 +276,11 @@ def test_addresses():
     for bad in ("", "x", ":80", "1.2.3.4:99999"):
         with pytest.raises(FleetInputError):
             parse_address(bad)
+
+
+def test_web_without_aiohttp_says_how_to_install_it(monkeypatch, capsys):
+    import fleet.web.live
+
+    monkeypatch.setattr(fleet.web.live, "have_aiohttp", lambda: False)
+    assert main(["demo", "--web", "8765"]) == 2
+    assert "pip install 'labyrinth[web]'" in capsys.readouterr().err

@@ -82,7 +82,7 @@ function drawPanel(st) {
   const live = L.mode === "live";
   $("drones-table").querySelector("tbody").innerHTML = st.drones.map((d) => `<tr data-id="${esc(d.id)}">
     <td style="color:${droneColour(d.id)}">${esc(d.id)}</td><td class="role-${esc(d.role)}">${esc(d.role)}</td>
-    <td>${esc(d.mode ?? "-")}${d.lost ? " (LOST)" : ""}</td><td>${fmt(d.battery_pct, 0, "%")}</td><td>${fmt(d.link_age_s, 1, " s")}</td>
+    <td>${esc(d.mode ?? "-")}${d.lost ? " (LOST)" : ""}</td><td>${fmt(d.battery_pct, 0, "%")}</td><td>${d.link_age_s !== null && L.mode !== "live" ? "≤ " : ""}${fmt(d.link_age_s, 1, " s")}</td>
     <td>${d.x_m === null ? "-" : `${fmt(d.x_m)}, ${fmt(d.y_m)} @ ${fmt(d.alt_m)} m`}</td><td>${d.reached}/${d.waypoints}</td>
     <td>${live && d.holding ? `<button data-command="release ${esc(d.id)}" title="waits for ${esc(d.holding.join(", "))}">release</button>` : ""}</td></tr>`).join("");
   if (L.mode !== "export") {
