@@ -203,20 +203,23 @@ def test_page_commands_reach_a_live_run(tmp_path):
     def phase():
         return get(base + "api/state")[1]["phase"]
 
+    def holding(drone):
+        return next(d["holding"] for d in get(base + "api/state")[1]["drones"] if d["id"] == drone)
+
     def operate():
         wait_for(lambda: phase() == "starting", what="the run to start")
         answers["bad"] = post(base, "pause", "not-the-token")
         answers["pause"] = post(base, "pause", token)
         answers["paused"] = wait_for(lambda: phase() == "paused", what="the run to pause")
         answers["resume"] = post(base, "resume", token)
-        wait_for(lambda: phase() == "searching", what="the search")
+        wait_for(lambda: holding("d2"), what="d2 at its hold")  # (the page shows its release button then)
         answers["release"] = post(base, "release d2", token)
 
     landing = replace(OPTIONS, end=EndAction.LAND)
     helper = threading.Thread(target=operate, daemon=True)
     helper.start()
     try:
-        with Simulation(sim_vehicles(2), speedup=5.0) as sim:
+        with Simulation(sim_vehicles(2), speedup=3.0) as sim:  # slow enough to release d2 early
             outcome = run_search(
                 out, targets(sim), landing, operator=web.operator, view=web.observe, show=lambda s: None
             )
