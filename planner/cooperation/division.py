@@ -20,6 +20,7 @@ import shapely
 import shapely.ops
 from shapely.geometry import Polygon
 
+from planner.cooperation.guard_posts import unseen_parts
 from planner.cooperation.synchronise import drone_ids
 from planner.errors import FloorPlanError, NoPlanError, PlanningTimeout
 from planner.floors.floorplan import floor_from_rings
@@ -27,11 +28,11 @@ from planner.plan_file import DronePlan, Waypoint
 from planner.single_drone import plan_single_drone
 from planner.structures import FloorStructures
 from planner.surveillance import Budget
-from planner.visibility import sees, unseen_part, visibility_polygon
+from planner.visibility import sees, visibility_polygon
 from planner.visibility_graph import cornered_graph
 
 Point = tuple[float, float]
-MIN_PART_M2 = 1e-4  # smaller unseen slivers are no part (as the verifier's raster would not see them)
+MIN_PART_M2 = 1e-4  # a route leaving less of its part unseen clears it (as the verifier's raster would)
 PINCH_M = 1e-4  # channels narrower than twice this, along a guard's view, are closed
 ROUTE_TOLERANCE_M = 1e-6  # route points on the flyable boundary keep their straight flights
 SIGHT_STEP_M = 0.25  # a part's route must see all of it from points this far apart (a sanity check)
@@ -46,14 +47,13 @@ class Part:
 
 @dataclass(frozen=True)
 class Division:
-    guard_nodes: tuple[int, ...]  # G_v nodes of the guard posts
-    guards: tuple[Point, ...]
+    guards: tuple[Point, ...]  # guard posts (flyable points, G_v nodes or not)
     parts: tuple[Part, ...]
     explorers: tuple[tuple[Point, ...], ...]  # waypoints per explorer, transit legs included
 
     def with_explorers(self, fs: FloorStructures, explorers: int) -> Division:
         """The same guards and parts shared among `explorers`."""
-        return Division(self.guard_nodes, self.guards, self.parts, _hand_out(fs, list(self.parts), explorers))
+        return Division(self.guards, self.parts, _hand_out(fs, list(self.parts), explorers))
 
     @property
     def drones(self) -> int:
@@ -89,28 +89,46 @@ def divide(
     cache: dict = {}
     while len(guards) + 1 <= max_drones:
         budget.check()
-        parts = _parts(fs, guards)
+        parts = list(unseen_parts(fs.space.free, [fs.views[g] for g in guards]))
         enclosing = [p for p in parts if p.interiors]
         if not enclosing and len(guards) >= min_guards:
-            attempts = [_clear(fs, p, clearance_m, budget, cache) for p in parts]
-            cleared = [c for c in attempts if c is not None]
-            failed = [p for p, c in zip(parts, attempts) if c is None]
-            if not failed:
-                posts = tuple(fs.xy(g) for g in guards)
-                return Division(tuple(guards), posts, tuple(cleared), _hand_out(fs, cleared, 1))
-            target = max(failed, key=lambda p: p.area)
+            cleared, failed = clear_parts(fs, parts, clearance_m, budget, cache)
+            if failed is None:
+                return Division(tuple(fs.xy(g) for g in guards), tuple(cleared), _hand_out(fs, cleared, 1))
+            target = failed
         else:
             target = parts[0] if not enclosing and parts else None
         guards.append(_next_guard(fs.views, parts, guards, target))
     raise NoPlanError(f"division by guards needs more than {max_drones:g} drones")
 
 
-def _parts(fs: FloorStructures, guards: list[int]) -> list[Polygon]:
-    unseen = unseen_part(fs.space.free, [fs.views[g] for g in guards])
-    return sorted(
-        (g for g in shapely.get_parts(unseen) if g.geom_type == "Polygon" and g.area > MIN_PART_M2),
-        key=lambda g: -g.area,
-    )
+def division_at(
+    fs: FloorStructures,
+    guards: Sequence[Point],
+    parts: Sequence[Polygon],
+    clearance_m: float,
+    budget: Budget,
+    cache: dict,
+    router: Router | None = None,
+) -> Division | None:
+    """The division with guards at `guards` (flyable points) whose unseen `parts` (largest
+    first) enclose no hole; None when some part has no clearing route."""
+    cleared, failed = clear_parts(fs, parts, clearance_m, budget, cache)
+    if failed is not None:
+        return None
+    return Division(tuple(guards), tuple(cleared), _hand_out(fs, cleared, 1, router))
+
+
+def clear_parts(fs, parts, clearance_m: float, budget: Budget, cache: dict) -> tuple[list[Part], Polygon | None]:
+    """How explorers clear `parts` (largest first), up to the first part with no route (the
+    largest that has none, returned second; None when every part has one)."""
+    cleared = []
+    for p in parts:
+        c = _clear(fs, p, clearance_m, budget, cache)
+        if c is None:
+            return cleared, p
+        cleared.append(c)
+    return cleared, None
 
 
 def _next_guard(views: dict, parts: list[Polygon], guards: list[int], target: Polygon | None) -> int:
@@ -187,10 +205,12 @@ def _part_floor(part: Polygon):
         return None
 
 
-def _hand_out(fs: FloorStructures, parts: list[Part], explorers: int) -> tuple[tuple[Point, ...], ...]:
+def _hand_out(
+    fs: FloorStructures, parts: list[Part], explorers: int, router: Router | None = None
+) -> tuple[tuple[Point, ...], ...]:
     """Parts handed out longest first to the explorer that would finish them soonest; each
     explorer visits its parts nearest first along G_v."""
-    router = _Router(fs)
+    router = router or Router(fs)
     loads: list[list[Part]] = [[] for _ in range(explorers)]
     for part in sorted(parts, key=lambda p: -p.length_m):
         k = min(range(explorers), key=lambda e: (sum(p.length_m for p in loads[e]) + _spread(loads[e], part), e))
@@ -214,8 +234,8 @@ def _spread(load: list[Part], part: Part) -> float:
     return min((math.dist(p.route[-1], part.route[0]) for p in load), default=0.0)
 
 
-class _Router:
-    """Shortest flyable paths between points over G_v."""
+class Router:
+    """Shortest flyable paths between points over G_v (each pair's path computed once)."""
 
     def __init__(self, fs: FloorStructures):
         self.fs = fs
@@ -223,18 +243,27 @@ class _Router:
         # Route points on the flyable boundary (a part's own erosion runs along it) must not
         # lose every straight flight to float error.
         self.flyable = fs.flyable.buffer(ROUTE_TOLERANCE_M)
+        shapely.prepare(self.flyable)
         self._with_corners: nx.Graph | None = None
+        self._paths: dict[tuple[Point, Point], list[Point]] = {}
 
     def _attach(self, g: nx.Graph, p: Point, name) -> None:
         g.add_node(name)
-        for n in g.nodes:
-            if n in ("a", "b"):
-                continue
-            q = g.nodes[n]["point"].xy
-            if sees(self.flyable, p, q):
+        nodes = [n for n in g.nodes if n not in ("a", "b")]
+        qs = [g.nodes[n]["point"].xy for n in nodes]
+        if not qs:
+            return
+        ok = shapely.covers(self.flyable, shapely.linestrings([[p, q] for q in qs]))
+        for n, q, good in zip(nodes, qs, ok):
+            if good:
                 g.add_edge(name, n, weight=math.dist(p, q))
 
     def path(self, a: Point, b: Point) -> list[Point]:
+        if (a, b) not in self._paths:
+            self._paths[(a, b)] = self._path(a, b)
+        return self._paths[(a, b)]
+
+    def _path(self, a: Point, b: Point) -> list[Point]:
         if a == b:
             return [a]
         if sees(self.flyable, a, b):

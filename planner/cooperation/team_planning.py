@@ -12,6 +12,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from planner.cooperation.division import Division, divide
+from planner.cooperation.fewest_guards import fewer_guards
 from planner.cooperation.static_cover import static_cover
 from planner.cooperation.sweep import (
     Deliberation,
@@ -42,6 +43,7 @@ from planner.structures import (
     sparse_moves,
 )
 from planner.surveillance import Budget
+from planner.visibility import visibility_polygon
 
 GREED_M_PER_M2 = 3.0
 MAX_TEAM_STATES = 200_000
@@ -87,12 +89,10 @@ class TeamPlan:
         """What the picture draws as cuts: the views held at the guard posts of a division, or
         at the delegation points where the sweep asked for help."""
         if self.division is not None:
-            nodes = self.division.guard_nodes
-        elif self.sweep is not None:
-            nodes = tuple(h.request.node for h in self.sweep.help if h.chosen is not None)
-        else:
-            return ()
-        return tuple(self.structures.views[n] for n in nodes)
+            return tuple(visibility_polygon(self.structures.space.walls, g) for g in self.division.guards)
+        if self.sweep is not None:
+            return tuple(self.structures.views[h.request.node] for h in self.sweep.help if h.chosen is not None)
+        return ()
 
     @property
     def parts(self) -> tuple:
@@ -168,9 +168,6 @@ def plan_team(
             )
         else:
             fewest = division.drones
-            if max_drones is not None and max_drones > division.drones:
-                # Extra drones explore parts at the same time: same guards, more explorers.
-                division = division.with_explorers(fs, 1 + max_drones - division.drones)
             attempts.append(
                 Attempt(
                     division.drones,
@@ -180,6 +177,13 @@ def plan_team(
                     f"{len(division.guards)} guards, {len(division.parts)} parts",
                 )
             )
+    if len(cover) > 1 and start is None:
+        fewer = _fewer_guards(fs, attempts, lower, min(fewest - 1, limit, len(cover) - 1), clearance_m, budget)
+        if fewer is not None:
+            division, fewest = fewer, fewer.drones
+    if division is not None and max_drones is not None and max_drones > division.drones:
+        # Extra drones explore parts at the same time: same guards, more explorers.
+        division = division.with_explorers(fs, 1 + max_drones - division.drones)
     starts_node = [0] if start is not None else sorted(fs.gv.nodes)
     sweep_start = 0 if start is not None else widest_view(fs)
     moves_fs = sparse_moves(fs) if fs.gv.number_of_nodes() > SPARSE_MOVES_NODES else fs
@@ -250,6 +254,23 @@ def plan_team(
     )
 
 
+def _fewer_guards(
+    fs: FloorStructures, attempts: list[Attempt], lower: int, drones: float, clearance_m: float, budget: Budget
+) -> Division | None:
+    """A division with at most `drones` drones (and at least `lower`) over guard posts off
+    G_v too (`fewest_guards`); the attempt goes to `attempts`."""
+    guards = range(max(1, lower - 1), int(drones))
+    if not guards:
+        return None
+    t0 = budget.clock()
+    found = fewer_guards(fs, guards=guards, clearance_m=clearance_m, budget=budget.share())
+    outcome = "planned" if found.division else "timeout" if found.timed_out else "no-plan"
+    n = len(found.division.guards) + 1 if found.division else guards.stop
+    detail = f"{found.sets_tried} guard sets of {found.posts} posts planned, guard counts {list(found.sizes)}"
+    attempts.append(Attempt(n, "division by guards (posts)", outcome, budget.clock() - t0, detail))
+    return found.division
+
+
 def _hold_posts(division: Division, deliberate: Deliberation) -> list[int]:
     """Which drone flies each route of the division (explorers, then guard posts), asked of
     the team as the paper does: the first explorer requests Type I help (clear an independent
@@ -260,7 +281,7 @@ def _hold_posts(division: Division, deliberate: Deliberation) -> list[int]:
     start = division.explorers[0][0]
     left_m2 = sum(p.region.area for p in division.parts)
     asks = [(-1, route[0], True) for route in division.explorers[1:]]
-    asks += [(node, post, False) for node, post in zip(division.guard_nodes, division.guards)]
+    asks += [(-1, post, False) for post in division.guards]
     drones = [0]
     for rnd, (node, point, clear_part) in enumerate(asks):
         offers = [Offer(k, Role.IDLE, math.dist(start, point), 0.0, ()) for k, r in roles.items() if r is Role.IDLE]
