@@ -20,13 +20,14 @@ work and within the budget's share, and the shortest explorer flight is kept.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import shapely
 from shapely.geometry import Polygon
 
 from planner.cooperation.division import Division, Router, division_at
-from planner.cooperation.guard_posts import PostViews, unseen_parts
+from planner.cooperation.guard_posts import Point, PostViews, unseen_parts
 from planner.errors import PlanningTimeout
 from planner.structures import FloorStructures
 from planner.surveillance import Budget
@@ -34,8 +35,9 @@ from planner.surveillance import Budget
 BEAM = 4  # sets of k - 1 posts extended to size k
 EXTEND = 24  # posts tried as the k-th guard of each set in the beam
 ATTEMPT_SHARE = 0.25  # of the search's time left, for one set's parts
-IMPROVE_SETS = 3  # working sets of the fewest guards compared for a shorter flight
-IMPROVE_TRIES = 12  # sets tried after the first working one, at most
+IMPROVE_SETS = 2  # working sets, after the first, compared for a shorter flight
+IMPROVE_TRIES = 8  # sets tried after the first working one, at most
+SPREAD_M = 2.0  # sets compared for a shorter flight have some post this far from those tried
 TOUCH_M = 1e-6  # a view this close to a hole reaches it
 
 
@@ -61,47 +63,76 @@ def fewer_guards(
     """The division with the fewest guards in `guards` found among the candidate posts, with
     the shortest explorer flight among the few working sets of that size compared."""
     posts = posts or PostViews.of(fs)
-    cache: dict = {}
-    router = Router(fs)
-    tried = 0
+    trial = _Trial(fs, posts, clearance_m, budget)
     sizes: list[int] = []
+    beam: list[tuple[int, ...]] = []
     try:
-        beam: list[tuple[int, ...]] = [()]
         for k in range(1, guards.stop):
             budget.check()
-            sets, beam = _sets_of(posts, beam, budget) if k > 1 else (_singles(posts, budget), _first_beam(posts))
+            if k == 1:
+                sets = _singles(posts, budget, range(len(posts.posts))) if guards.start <= 1 else []
+                beam = _first_beam(posts) if guards.stop > 2 else []
+            else:
+                sets, beam = _sets_of(posts, beam, budget)
             if k < guards.start:
                 continue
             sizes.append(k)
-            best: Division | None = None
-            working = after = 0
-            for chosen, parts in sets:
-                if best is not None and (working > IMPROVE_SETS or after >= IMPROVE_TRIES):
-                    break
-                tried += 1
-                after += best is not None
-                found = division_at(
-                    fs, [posts.posts[i] for i in chosen], parts, clearance_m, budget.share(ATTEMPT_SHARE), cache, router
-                )
-                if found is not None:
-                    working += 1
-                    if best is None or found.makespan_m < best.makespan_m - 1e-9:
-                        best = found
-            if best is not None:
-                return GuardSearch(best, len(posts.posts), tried, tuple(sizes), False)
+            trial.run(sets)
+            if trial.best is not None:
+                return trial.result(sizes, False)
     except PlanningTimeout:
-        return GuardSearch(None, len(posts.posts), tried, tuple(sizes), True)
-    return GuardSearch(None, len(posts.posts), tried, tuple(sizes), False)
+        return trial.result(sizes, True)
+    return trial.result(sizes, False)
+
+
+class _Trial:
+    """Guard sets tried in turn: the first that works, then up to `IMPROVE_SETS` more of
+    them, none with every post within `SPREAD_M` of a set tried before (near posts give near
+    routes), for the shortest explorer flight."""
+
+    def __init__(self, fs: FloorStructures, posts: PostViews, clearance_m: float, budget: Budget):
+        self.fs, self.posts, self.clearance_m, self.budget = fs, posts, clearance_m, budget
+        self.cache: dict = {}
+        self.router = Router(fs)
+        self.best: Division | None = None
+        self.tried = 0
+        self._working = 0
+        self._after = 0
+        self._done: list[list[Point]] = []
+
+    def run(self, sets: list[Candidate]) -> None:
+        for chosen, parts in sets:
+            if self.best is not None and (self._working > IMPROVE_SETS or self._after >= IMPROVE_TRIES):
+                return
+            points = [self.posts.posts[i] for i in chosen]
+            if self.best is not None and any(_near(points, done) for done in self._done):
+                continue
+            self._done.append(points)
+            self.tried += 1
+            self._after += self.best is not None
+            share = self.budget.share(ATTEMPT_SHARE)
+            found = division_at(self.fs, points, parts, self.clearance_m, share, self.cache, self.router)
+            if found is not None:
+                self._working += 1
+                if self.best is None or found.makespan_m < self.best.makespan_m - 1e-9:
+                    self.best = found
+
+    def result(self, sizes: list[int], timed_out: bool) -> GuardSearch:
+        return GuardSearch(self.best, len(self.posts.posts), self.tried, tuple(sizes), timed_out and self.best is None)
+
+
+def _near(a: list[Point], b: list[Point]) -> bool:
+    return len(a) == len(b) and all(min(math.dist(p, q) for q in b) <= SPREAD_M for p in a)
 
 
 Candidate = tuple[tuple[int, ...], tuple[Polygon, ...]]  # post indices, the parts they leave unseen
 
 
-def _singles(posts: PostViews, budget: Budget) -> list[Candidate]:
-    """One-guard sets that leave no hole enclosed, smallest largest part first."""
+def _singles(posts: PostViews, budget: Budget, indices: range) -> list[Candidate]:
+    """One-guard sets among `indices` that leave no hole enclosed, smallest largest part first."""
     holes = _holes(posts.fs)
     out = []
-    for i in range(len(posts.posts)):
+    for i in indices:
         budget.check()
         view = posts.view(i)
         if holes and not shapely.dwithin(view, holes, TOUCH_M).all():

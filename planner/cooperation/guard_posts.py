@@ -25,7 +25,7 @@ from planner.visibility import unseen_part, visibility_polygon
 
 Point = tuple[float, float]
 INSET_M = 0.01  # posts this far inside the flyable space's boundary
-SPACING_M = 0.5  # between posts along that boundary (longer on large floors, see MAX_POSTS)
+SPACING_M = 1.0  # between posts along that boundary (longer on large floors, see MAX_POSTS)
 MAX_POSTS = 800  # boundary posts per floor at most
 MIN_PART_M2 = 1e-4  # as in `division`: smaller unseen slivers are no part
 
@@ -75,6 +75,14 @@ class PostViews:
         posts = [p for _, p in node_posts]
         posts += [p for p in boundary_posts(fs) if all(math.dist(p, q) > INSET_M for q in posts[: len(node_posts)])]
         return cls(fs, tuple(posts), {i: n for i, (n, _) in enumerate(node_posts)})
+
+    @property
+    def at_nodes(self) -> range:
+        return range(len(self.nodes))
+
+    @property
+    def off_nodes(self) -> range:
+        return range(len(self.nodes), len(self.posts))
 
     def view(self, i: int) -> Polygon:
         node = self.nodes.get(i)
