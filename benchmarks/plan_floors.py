@@ -135,29 +135,40 @@ def main() -> int:
     return 0
 
 
+def print_lower_bound(name: str, planned: list) -> None:
+    """How close the team floors (planned with 2 or more drones) of one floor set come to the
+    lower bound: how many are at it, and the drones above it (median and maximum)."""
+    team = [r for r in planned if r[2] > 1]
+    above = [r[2] - r[3] for r in team]
+    print(
+        f"floor set {name}: {sum(a == 0 for a in above)} of {len(team)} team floors at the lower bound; "
+        f"drones above it: median {statistics.median(above) if above else 0:g}, max {max(above, default=0)}"
+    )
+
+
 def team_main(args) -> int:
     """The multi-drone case: fewest drones the team planner reaches (at most N)."""
     drones = None if args.drones == "auto" else int(args.drones)
     rows = []
     print(
         f"{'floor':<36} {'result':<9} {'drones':>6} {'lower':>5} {'cover':>5} {'method':<13} "
-        f"{'plan_s':>7} {'makespan_s':>10} verified"
+        f"{'plan_s':>7} {'makespan_s':>10} verified  smaller team"
     )
     for f in floor_files(args):
         result, outcome, plan_s = timed_plan(f, PlanOptions(drones=drones, time_limit_s=args.time_limit))
         result = "planned" if result == "ok" else result
         n = lower = cover = None
-        method, makespan, verified = "-", float("nan"), None
+        method, makespan, verified, smaller = "-", float("nan"), None, ""
         if outcome is not None:
             s = outcome.plan.stats
             n, lower, cover = s["drones"], s["drones_lower_bound"], s["drones_static_cover"]
-            method, makespan = s["method"], s["makespan_s"]
+            method, makespan, smaller = s["method"], s["makespan_s"], s["smaller_team"].split(";")[0]
             if not args.no_verify:
                 verified = verify_plan(outcome.plan).cleared
-        rows.append((f.stem, result, n, lower, cover, method, plan_s, makespan, verified))
+        rows.append((f.stem, result, n, lower, cover, method, plan_s, makespan, verified, f.parent))
         print(
             f"{f.stem[:36]:<36} {result:<9} {n or '-':>6} {lower or '-':>5} {cover or '-':>5} {method:<13} "
-            f"{plan_s:7.2f} {makespan:10.1f} {verified}",
+            f"{plan_s:7.2f} {makespan:10.1f} {str(verified):<9} {smaller}",
             flush=True,
         )
     planned = [r for r in rows if r[1] == "planned"]
@@ -175,6 +186,8 @@ def team_main(args) -> int:
             f"static cover: median {statistics.median(r[4] for r in planned)}, max {max(r[4] for r in planned)}; "
             f"used/cover median {statistics.median(ratio):.2f}; by method {by_method}"
         )
+    for folder in sorted({r[9] for r in rows}):
+        print_lower_bound(folder.name, [r for r in planned if r[9] == folder])
     print_times(times)
     if not args.no_verify:
         bad = [r[0] for r in planned if not r[8]]

@@ -119,6 +119,8 @@ def make_team_plan(
         stats={
             "drones": len(team.drones),
             "drones_lower_bound": team.lower_bound,
+            "drones_above_lower_bound": len(team.drones) - team.lower_bound,
+            "smaller_team": team.smaller_team,
             "drones_static_cover": team.upper_bound,
             "method": team.method,
             "path_length_m": round(team.length_m, 3),
@@ -134,7 +136,7 @@ def _team_summary(team: TeamPlan) -> str:
     tried = "; ".join(f"{a.drones} drone(s) by {a.method}: {a.outcome}" for a in team.attempts)
     return (
         f"result: {len(team.drones)} drone(s) by {team.method} (lower bound {team.lower_bound}, static-guard "
-        f"cover {team.upper_bound}); tried {tried}"
+        f"cover {team.upper_bound}); tried {tried}; a smaller team: {team.smaller_team}"
     )
 
 

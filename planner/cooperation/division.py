@@ -122,7 +122,7 @@ def division_at(
 def clear_parts(fs, parts, clearance_m: float, budget: Budget, cache: dict) -> tuple[list[Part], Polygon | None]:
     """How explorers clear `parts` (largest first), up to the first part with no route (the
     largest that has none, returned second; None when every part has one)."""
-    cleared = []
+    cleared: list[Part] = []
     for p in parts:
         c = _clear(fs, p, clearance_m, budget, cache)
         if c is None:

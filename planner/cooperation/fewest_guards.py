@@ -131,7 +131,7 @@ Candidate = tuple[tuple[int, ...], tuple[Polygon, ...]]  # post indices, the par
 def _singles(posts: PostViews, budget: Budget, indices: range) -> list[Candidate]:
     """One-guard sets among `indices` that leave no hole enclosed, smallest largest part first."""
     holes = _holes(posts.fs)
-    out = []
+    out: list[Candidate] = []
     for i in indices:
         budget.check()
         view = posts.view(i)

@@ -8,7 +8,7 @@ move one at a time; in a division explorers of different parts fly at the same t
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 from planner.cooperation.division import Division, divide
@@ -84,6 +84,10 @@ class TeamPlan:
     @property
     def upper_bound(self) -> int:
         return len(self.cover)
+
+    @property
+    def smaller_team(self) -> str:
+        return smaller_team(len(self.drones), self.lower_bound, self.attempts)
 
     def cut_views(self) -> tuple:
         """What the picture draws as cuts: the views held at the guard posts of a division, or
@@ -247,10 +251,24 @@ def plan_team(
             drones[0] = DronePlan("d1", (Waypoint(*start), drones[0].waypoints[0]))
             return done(drones, "static cover", leg, leg)
         return done(drones, "static cover", 0.0, 0.0)
-    tried = ", ".join(f"{a.drones} ({a.outcome})" for a in attempts)
+    tried = ", ".join(f"{a.drones} by {a.method} ({a.outcome})" for a in attempts)
     raise NoPlanError(
-        f"{max_drones} drone(s) are not enough for {floor.name} as far as we can tell "
-        f"(tried {tried}; lower bound {lower}, static-guard cover {len(cover)})"
+        f"found no plan for {floor.name} with at most {max_drones} drone(s) (tried {tried}); that does not "
+        f"prove {max_drones} too few: only the lower bound {lower} is proved ({LOWER_BOUND[lower]}), and the "
+        f"static-guard cover takes {len(cover)}"
+    )
+
+
+LOWER_BOUND = {1: "a search needs a drone", 2: "with a hole, the shadow behind it never vanishes for one drone"}
+
+
+def smaller_team(drones: int, lower: int, attempts: Sequence[Attempt]) -> str:
+    """Whether a team smaller than `drones` is ruled out (and by what) or only not found."""
+    if drones <= lower:
+        return f"ruled out: {LOWER_BOUND[lower]}" if drones > 1 else "none: one drone is the fewest"
+    tried = "; ".join(f"{a.drones} by {a.method}: {a.outcome}" for a in attempts if a.drones < drones)
+    return (
+        f"not found (not ruled out: only {lower} is proved, {LOWER_BOUND[lower]}); tried {tried or 'no smaller team'}"
     )
 
 
@@ -265,7 +283,7 @@ def _fewer_guards(
     t0 = budget.clock()
     found = fewer_guards(fs, guards=guards, clearance_m=clearance_m, budget=budget.share())
     outcome = "planned" if found.division else "timeout" if found.timed_out else "no-plan"
-    n = len(found.division.guards) + 1 if found.division else guards.stop
+    n = len(found.division.guards) + 1 if found.division else guards.start + 1  # the smallest team tried
     detail = f"{found.sets_tried} guard sets of {found.posts} posts planned, guard counts {list(found.sizes)}"
     attempts.append(Attempt(n, "division by guards (posts)", outcome, budget.clock() - t0, detail))
     return found.division

@@ -127,9 +127,13 @@ def test_sweep_without_teammates_needs_another_drone():
         sweep(TeamGraph(fs), 1, 0)
 
 
-def test_a_drone_limit_below_the_fewest_reached_is_refused():
-    with pytest.raises(NoPlanError, match="not enough"):
+def test_a_drone_limit_below_the_fewest_reached_is_refused_without_claiming_a_proof():
+    """One drone finds no plan of the pinwheel; the refusal says so, and that only the lower
+    bound (1 here: no hole) is proved, not that one drone is too few."""
+    with pytest.raises(NoPlanError, match="found no plan") as refused:
         plan_team(catalogue.pinwheel(), max_drones=1, budget=Budget(time.perf_counter, time.perf_counter() + 60))
+    assert "does not prove 1 too few" in str(refused.value) and "lower bound 1 is proved" in str(refused.value)
+    assert "not enough" not in str(refused.value)
 
 
 def test_guards_must_not_move_in_a_team_move():
