@@ -6,8 +6,10 @@
 FOLDER defaults to ../shared/floorplans/houseexpo. Targets (2 cores): median planning time
 <= 1 s, p95 <= 10 s, no floor over 60 s, and every plan called clearing verifies.
 With --drones (the team planner): per floor the drones used, the lower bound, the static-cover
-bound, planning time, makespan, verified; targets: every floor planned and verified, drones
-used at most half the static-cover bound in median, median planning time <= 2 s, p95 <= 20 s.
+bound, planning time, makespan, verified, and whether a smaller team was ruled out or only not
+found; per floor set, how many team floors (2 or more drones) are at the lower bound and the
+drones above it (median, max). Targets: every floor planned and verified, drones used at most
+half the static-cover bound in median, median planning time <= 2 s, p95 <= 20 s.
 --recontamination also counts, among one-drone plans of 3 or more waypoints, those the search
 finds no more once moves that recontaminate a cleared area are pruned.
 """
