@@ -146,7 +146,8 @@ def test_state_api_and_replay_times(demo):
         _, first = get(base + "api/state?t=0")
         assert first["t_s"] == 0 and not first["cleared"]
         assert first["contaminated"]["area_m2"] > 0.9 * plan_area(st["floor"])
-        areas = [get(base + f"api/state?t={t}")[1]["contaminated"]["area_m2"] for t in np.arange(0, st["t_s"], 0.5)]
+        times = [*np.arange(0, st["t_s"], 0.5), st["t_s"]]
+        areas = [get(base + f"api/state?t={t}")[1]["contaminated"]["area_m2"] for t in times]
         assert areas[0] > min(areas) and areas[-1] == 0  # it shrinks as the search goes
         assert get(base + "api/state?t=soon")[0] == 400
         _, tl = get(base + "api/timeline")
