@@ -266,6 +266,11 @@ def smaller_team(drones: int, lower: int, attempts: Sequence[Attempt]) -> str:
     """Whether a team smaller than `drones` is ruled out (and by what) or only not found."""
     if drones <= lower:
         return f"ruled out: {LOWER_BOUND[lower]}" if drones > 1 else "none: one drone is the fewest"
+    found = min(
+        (a for a in attempts if a.outcome == "planned" and a.drones < drones), key=lambda a: a.drones, default=None
+    )
+    if found is not None:
+        return f"found: {found.drones} by {found.method}; the others explore parts at the same time, to end sooner"
     tried = "; ".join(f"{a.drones} by {a.method}: {a.outcome}" for a in attempts if a.drones < drones)
     return (
         f"not found (not ruled out: only {lower} is proved, {LOWER_BOUND[lower]}); tried {tried or 'no smaller team'}"

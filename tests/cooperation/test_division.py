@@ -64,6 +64,7 @@ def test_extra_drones_explore_parts_at_the_same_time_and_finish_sooner():
     more = make_plan(floor, PlanOptions(drones=3))
     assert len(fewest.plan.drones) == 2 and len(more.plan.drones) == 3
     assert len(more.route.division.explorers) == 2
+    assert more.plan.stats["smaller_team"].startswith("found: 2 by division by guards")  # 3 by choice
     assert more.plan.stats["makespan_s"] < 0.8 * fewest.plan.stats["makespan_s"]
     helps = [e["content"]["help"] for e in more.deliberation if e.get("type") == "AssistanceRequest"]
     assert "I" in helps and "II" in helps  # the second explorer by Type I help, the guard by Type II
