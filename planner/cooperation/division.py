@@ -1,5 +1,6 @@
-"""Division by guards, the paper's complex cut made exact: static guards at G_v nodes whose
-views cut the unseen floor into parts, and explorers that clear the parts one by one.
+"""Division by guards, the paper's complex cut made exact: static guards (at G_v nodes here,
+at any flyable post in `fewest_guards`) whose views cut the unseen floor into parts, and
+explorers that clear the parts one by one.
 
 An evader inside a part P (a connected component of the floor the guards do not see) cannot
 leave P unseen: P is bounded by walls and by the guards' views, and the guards never move. So
@@ -113,6 +114,8 @@ def division_at(
 ) -> Division | None:
     """The division with guards at `guards` (flyable points) whose unseen `parts` (largest
     first) enclose no hole; None when some part has no clearing route."""
+    if not parts:
+        return None  # the guards see everything: a static cover, planned as such
     cleared, failed = clear_parts(fs, parts, clearance_m, budget, cache)
     if failed is not None:
         return None
