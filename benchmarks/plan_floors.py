@@ -6,7 +6,7 @@
 FOLDER defaults to ../shared/floorplans/houseexpo. Targets (2 cores): median planning time
 <= 1 s, p95 <= 10 s, no floor over 60 s, and every plan called clearing verifies.
 With --drones (the team planner): per floor the drones used, the lower bound, the static-cover
-bound, planning time, makespan, verified, and whether a smaller team was ruled out or only not
+bound, planning time, metres flown, makespan, verified, and whether a smaller team was ruled out or only not
 found; per floor set, how many team floors (2 or more drones) are at the lower bound and the
 drones above it (median, max). Targets: every floor planned and verified, drones used at most
 half the static-cover bound in median, median planning time <= 2 s, p95 <= 20 s.
@@ -48,7 +48,7 @@ def print_times(times: list[float]) -> None:
 def floor_files(args) -> list[Path]:
     files = []
     for folder in args.folders:
-        found = sorted(Path(folder).glob("*.json"))
+        found = sorted(p for p in Path(folder).glob("*.json") if not p.name.endswith(".plan.json"))  # witnesses
         files += found[: args.limit] if args.limit else found
     return files
 
@@ -154,23 +154,24 @@ def team_main(args) -> int:
     rows = []
     print(
         f"{'floor':<36} {'result':<9} {'drones':>6} {'lower':>5} {'cover':>5} {'method':<13} "
-        f"{'plan_s':>7} {'makespan_s':>10} verified  smaller team"
+        f"{'plan_s':>7} {'path_m':>7} {'makespan_s':>10} verified  smaller team"
     )
     for f in floor_files(args):
         result, outcome, plan_s = timed_plan(f, PlanOptions(drones=drones, time_limit_s=args.time_limit))
         result = "planned" if result == "ok" else result
         n = lower = cover = None
-        method, makespan, verified, smaller = "-", float("nan"), None, ""
+        method, path_m, makespan, verified, smaller = "-", float("nan"), float("nan"), None, ""
         if outcome is not None:
             s = outcome.plan.stats
             n, lower, cover = s["drones"], s["drones_lower_bound"], s["drones_static_cover"]
-            method, makespan, smaller = s["method"], s["makespan_s"], s["smaller_team"].split(";")[0]
+            method, path_m, makespan = s["method"], s["path_length_m"], s["makespan_s"]
+            smaller = s["smaller_team"].split(";")[0]
             if not args.no_verify:
                 verified = verify_plan(outcome.plan).cleared
         rows.append((f.stem, result, n, lower, cover, method, plan_s, makespan, verified, f.parent))
         print(
             f"{f.stem[:36]:<36} {result:<9} {n or '-':>6} {lower or '-':>5} {cover or '-':>5} {method:<13} "
-            f"{plan_s:7.2f} {makespan:10.1f} {str(verified):<9} {smaller}",
+            f"{plan_s:7.2f} {path_m:7.1f} {makespan:10.1f} {str(verified):<9} {smaller}",
             flush=True,
         )
     planned = [r for r in rows if r[1] == "planned"]
@@ -189,7 +190,7 @@ def team_main(args) -> int:
             f"used/cover median {statistics.median(ratio):.2f}; by method {by_method}"
         )
     for folder in sorted({r[9] for r in rows}):
-        print_lower_bound(folder.name, [r for r in planned if r[9] == folder])
+        print_lower_bound(str(folder), [r for r in planned if r[9] == folder])
     print_times(times)
     if not args.no_verify:
         bad = [r[0] for r in planned if not r[8]]
