@@ -146,7 +146,7 @@ def sweep(
         helps.append(HelpEvent(request, dict(roles), tuple(offers), chosen, cut_at(tg.fs, node)))
         if chosen is None:
             raise SweepFailed(
-                f"{drones} drones are not enough: no teammate can hold the delegation point "
+                f"{drones} drones are not enough for this sweep: no teammate can hold the delegation point "
                 f"at {request.point[0]:.2f},{request.point[1]:.2f}"
             )
         for a, b in zip(chosen.route, chosen.route[1:]):

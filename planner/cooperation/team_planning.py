@@ -259,6 +259,13 @@ def plan_team(
     )
 
 
+OUTCOME = {
+    "planned": "planned",
+    "no-plan": "no plan found",
+    "needs-more": "the sweep asked for one more drone",
+    "state-cap": "state cap reached",
+    "timeout": "time limit reached",
+}
 LOWER_BOUND = {1: "a search needs a drone", 2: "with a hole, the shadow behind it never vanishes for one drone"}
 
 
@@ -271,7 +278,7 @@ def smaller_team(drones: int, lower: int, attempts: Sequence[Attempt]) -> str:
     )
     if found is not None:
         return f"found: {found.drones} by {found.method}; the others explore parts at the same time, to end sooner"
-    tried = "; ".join(f"{a.drones} by {a.method}: {a.outcome}" for a in attempts if a.drones < drones)
+    tried = "; ".join(f"{a.drones} by {a.method}: {OUTCOME[a.outcome]}" for a in attempts if a.drones < drones)
     return (
         f"not found (not ruled out: only {lower} is proved, {LOWER_BOUND[lower]}); tried {tried or 'no smaller team'}"
     )

@@ -87,4 +87,4 @@ def test_a_plan_above_the_lower_bound_says_a_smaller_team_was_not_found_only():
     team = plan_team(catalogue.pinwheel(), budget=budget())
     assert len(team.drones) == 2 == team.lower_bound + 1
     assert team.smaller_team.startswith("not found (not ruled out: only 1 is proved")
-    assert "1 by single drone: no-plan" in team.smaller_team
+    assert "1 by single drone: no plan found" in team.smaller_team
