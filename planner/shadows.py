@@ -288,7 +288,9 @@ def _pockets(space: Space, p: np.ndarray) -> list[tuple[GapKey, Polygon]] | None
     n = len(a)
     gaps = _gaps(space, p)
     if not gaps:
-        return []
+        # Nothing hidden, unless a gap was missed: from a point on the line of a wall, that wall
+        # is seen edge-on and its corner fails the gap test. The view must fill the floor.
+        return [] if _tiles(space, p, 0.0) else None
     origins = np.array([a[i] + 1e-9 * u for i, _, u, _ in gaps])
     dirs = np.array([u for _, _, u, _ in gaps])
     dist, edge = cast_rays(space.walls, origins, dirs)
@@ -310,13 +312,16 @@ def _pockets(space: Space, p: np.ndarray) -> list[tuple[GapKey, Polygon]] | None
     if not shapely.is_valid(pockets).all():
         return None
     areas = shapely.area(pockets)
-    # Pockets and view must tile the floor; anything else (degenerate rays) goes to overlay.
-    if (
-        abs(space.free.area - visible_area(space.walls, (float(p[0]), float(p[1]))) - areas.sum())
-        > POCKET_AREA_TOLERANCE * space.free.area
-    ):
+    if not _tiles(space, p, float(areas.sum())):
         return None
     return [(key, poly) for key, poly, area in zip(keys, pockets, areas) if area > MIN_COMPONENT_AREA_M2]
+
+
+def _tiles(space: Space, p: np.ndarray, pockets_m2: float) -> bool:
+    """Whether the view from p and pockets of `pockets_m2` tile the floor; anything else
+    (degenerate rays, missed gaps) goes to polygon overlay."""
+    seen_m2 = visible_area(space.walls, (float(p[0]), float(p[1])))
+    return abs(space.free.area - seen_m2 - pockets_m2) <= POCKET_AREA_TOLERANCE * space.free.area
 
 
 def _gap_probes(space: Space, k: int, p: np.ndarray):
