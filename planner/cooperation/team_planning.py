@@ -11,6 +11,8 @@ import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
+import networkx as nx
+
 from planner.cooperation.division import Division, divide
 from planner.cooperation.fewest_guards import fewer_guards
 from planner.cooperation.static_cover import static_cover
@@ -244,13 +246,18 @@ def plan_team(
         n += 1
     if len(cover) <= limit:
         attempts.append(Attempt(len(cover), "static cover", "planned", 0.0))
-        drones = [DronePlan(i, (Waypoint(x, y),)) for i, (x, y) in zip(drone_ids(len(cover)), cover)]
-        if start is not None and tuple(start) != cover[0]:
-            # d1 flies from the given start to its guard post; the posts' views cover the floor.
-            leg = math.dist(start, cover[0])
-            drones[0] = DronePlan("d1", (Waypoint(*start), drones[0].waypoints[0]))
-            return done(drones, "static cover", leg, leg)
-        return done(drones, "static cover", 0.0, 0.0)
+        if start is None:
+            drones = [DronePlan(i, (Waypoint(x, y),)) for i, (x, y) in zip(drone_ids(len(cover)), cover)]
+            return done(drones, "static cover", 0.0, 0.0)
+        # d1 flies along G_v from the given start (node 0) to the nearest post; the posts' views
+        # cover the floor once every drone holds its post.
+        dist, paths = nx.single_source_dijkstra(fs.gv, 0, weight="weight")
+        first = min(cover_nodes, key=lambda n: (dist.get(n, math.inf), n))
+        posts = [first] + [n for n in cover_nodes if n != first]
+        route = tuple(Waypoint(*fs.xy(n)) for n in paths[first])
+        drones = [DronePlan(i, (Waypoint(*fs.xy(n)),)) for i, n in zip(drone_ids(len(posts)), posts)]
+        drones[0] = DronePlan("d1", route)
+        return done(drones, "static cover", dist[first], dist[first])
     tried = ", ".join(f"{a.drones} by {a.method} ({a.outcome})" for a in attempts)
     raise NoPlanError(
         f"found no plan for {floor.name} with at most {max_drones} drone(s) (tried {tried}); that does not "
