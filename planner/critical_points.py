@@ -5,6 +5,7 @@ regions that no critical point sees)."""
 from __future__ import annotations
 
 import enum
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -22,6 +23,8 @@ MIN_UNSEEN_M2 = 1e-4
 VIEW_SEARCH_M = 2.0  # how far from an unseen region a viewpoint is searched for
 VIEW_GRID_M = 0.2
 MAX_VIEW_CANDIDATES = 60
+
+Check = Callable[[], None] | None  # called now and then; raises to stop the work (a time limit)
 
 
 class CriticalKind(enum.Enum):
@@ -101,25 +104,28 @@ def kernel_point(space: Space, flyable) -> CriticalPoint | None:
     return CriticalPoint(c.x, c.y, CriticalKind.KERNEL)
 
 
-def critical_points(space: Space, flyable, clearance_m: float) -> tuple[CriticalPoint, ...]:
-    """CP for the free space `space` and the flyable region `flyable` (one component)."""
+def critical_points(space: Space, flyable, clearance_m: float, *, check: Check = None) -> tuple[CriticalPoint, ...]:
+    """CP for the free space `space` and the flyable region `flyable` (one component);
+    `check()` is called between views computed (it may raise to stop the work)."""
     k = kernel_point(space, flyable)
     if k is not None:
         return (k,)
     points = _dedupe(reflex_offsets(space, flyable, clearance_m))
     inner = flyable.buffer(-1e-3)
-    rest = unseen_from(space, points)
+    rest = unseen_from(space, points, check=check)
     hopeless: set = set()  # regions the grid search found no view into (not searched again)
     for _ in range(COVER_ROUNDS):
         added: list[CriticalPoint] = []
         for region in unseen_regions(rest):
+            if check is not None:
+                check()
             spot = region.intersection(inner)
             pt = spot.representative_point() if not spot.is_empty else nearest_points(inner, region)[0]
             key = (round(region.centroid.x, 3), round(region.centroid.y, 3))
             if key not in hopeless and (
                 visibility_polygon(space.walls, (pt.x, pt.y)).intersection(region).area <= MIN_UNSEEN_M2
             ):
-                best = _best_view(space, inner, region)
+                best = _best_view(space, inner, region, check)
                 if best is None:
                     hopeless.add(key)
                 pt = best or pt
@@ -134,7 +140,7 @@ def critical_points(space: Space, flyable, clearance_m: float) -> tuple[Critical
     return tuple(points)
 
 
-def _best_view(space: Space, inner, region: Polygon) -> Point | None:
+def _best_view(space: Space, inner, region: Polygon, check: Check = None) -> Point | None:
     """Where no nearby point sees into `region` (a slot along a wall, a room behind a narrow
     door), the flyable grid point within `VIEW_SEARCH_M` that sees the most of it; None if
     none sees any."""
@@ -145,6 +151,8 @@ def _best_view(space: Space, inner, region: Polygon) -> Point | None:
     cands = sorted(zip(x[ok], y[ok]), key=lambda p: region.distance(Point(p)))[:MAX_VIEW_CANDIDATES]
     best, gain = None, MIN_UNSEEN_M2
     for p in cands:
+        if check is not None:
+            check()
         g = visibility_polygon(space.walls, (float(p[0]), float(p[1]))).intersection(region).area
         if g > gain:
             best, gain = Point(p), g
@@ -157,14 +165,20 @@ def unseen_regions(rest) -> list[Polygon]:
     return sorted(parts, key=lambda g: -g.area)
 
 
-def unseen_from(space: Space, points):
+def unseen_from(space: Space, points, *, check: Check = None):
     """The free space none of `points` sees (views taken away one by one, largest first:
     faster than their union)."""
-    views = sorted((visibility_polygon(space.walls, p.xy) for p in points), key=lambda v: -v.area)
+    views = []
+    for p in points:
+        if check is not None:
+            check()
+        views.append(visibility_polygon(space.walls, p.xy))
     rest = space.free
-    for view in views:
+    for view in sorted(views, key=lambda v: -v.area):
         if rest.is_empty:
             break
+        if check is not None:
+            check()
         rest = rest.difference(view)
     return rest
 

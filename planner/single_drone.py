@@ -33,7 +33,7 @@ def plan_single_drone(
     Without `start` every critical point is a candidate start (multi-source Dijkstra), which
     gives the start of the shortest plan. Raises NoPlanError when one drone cannot clear it.
     """
-    fs = floor_structures(floor, clearance_m, start)
+    fs = floor_structures(floor, clearance_m, start, check=budget.check if budget else None)
     if floor.holes:
         raise NoPlanError(
             f"no single-drone plan: the floor has {len(floor.holes)} hole(s), "

@@ -10,6 +10,7 @@ from shapely.geometry import Point, Polygon
 from shapely.geometry.base import BaseGeometry
 
 from planner.critical_points import (
+    Check,
     CriticalKind,
     CriticalPoint,
     critical_points,
@@ -41,28 +42,41 @@ class FloorStructures:
         return self.gv.nodes[node]["point"].xy
 
     @cached_property
+    def _views(self) -> dict[int, Polygon]:
+        return {}
+
+    def view(self, node: int) -> Polygon:
+        """The visibility polygon of a G_v node, computed once (the cover, the cuts and the division share them)."""
+        if node not in self._views:
+            self._views[node] = visibility_polygon(self.space.walls, self.xy(node))
+        return self._views[node]
+
+    @cached_property
     def views(self) -> dict[int, Polygon]:
-        """The visibility polygon of every G_v node (the cover, the cuts and the division share them)."""
-        return {n: visibility_polygon(self.space.walls, self.xy(n)) for n in sorted(self.gv.nodes)}
+        """The visibility polygon of every G_v node."""
+        return {n: self.view(n) for n in sorted(self.gv.nodes)}
 
 
-def floor_structures(floor: Floor, clearance_m: float, start: tuple[float, float] | None = None) -> FloorStructures:
-    """CP and G_v of `floor`; NoPlanError when some area is seen from no flyable position."""
+def floor_structures(
+    floor: Floor, clearance_m: float, start: tuple[float, float] | None = None, *, check: Check = None
+) -> FloorStructures:
+    """CP and G_v of `floor`; NoPlanError when some area is seen from no flyable position.
+    `check()` is called all along (a time limit's: it raises PlanningTimeout)."""
     flyable = flyable_space(floor, clearance_m, start=start).reachable
     space = Space(floor.polygon)
-    found = list(critical_points(space, flyable, clearance_m))
+    found = list(critical_points(space, flyable, clearance_m, check=check))
     if start is not None:
         found.insert(0, CriticalPoint(float(start[0]), float(start[1]), CriticalKind.START))
-    unseen = unseen_regions(unseen_from(space, found))
+    unseen = unseen_regions(unseen_from(space, found, check=check))
     if unseen:
         c = unseen[0].representative_point()
         raise NoPlanError(
             f"no plan: {sum(g.area for g in unseen):.2f} m2 of the floor (e.g. near {c.x:.2f},{c.y:.2f}) "
             f"is seen from none of the flyable positions tried (a door narrower than {2 * clearance_m:.2f} m?)"
         )
-    cps, gv = visibility_graph(tuple(found), flyable)
+    cps, gv = visibility_graph(tuple(found), flyable, check=check)
     if gv.number_of_nodes() > 1 and not nx.is_connected(gv):
-        cps, gv = visibility_graph(tuple(cps) + mitre_offsets(space, flyable, clearance_m), flyable)
+        cps, gv = visibility_graph(tuple(cps) + mitre_offsets(space, flyable, clearance_m), flyable, check=check)
     return FloorStructures(floor, space, flyable, tuple(cps), gv)
 
 

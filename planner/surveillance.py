@@ -33,8 +33,13 @@ class Budget:
         now = self.clock()
         return Budget(self.clock, now + max(self.deadline_s - now, 0.0) * fraction, self.limit_s)
 
+    @property
+    def expired(self) -> bool:
+        return self.clock() >= self.deadline_s
+
     def check(self) -> None:
-        if self.clock() > self.deadline_s:
+        """Raises PlanningTimeout once the deadline has passed (called in every planning loop)."""
+        if self.expired:
             limit = f" ({self.limit_s:g} s)" if self.limit_s is not None else ""
             raise PlanningTimeout(f"planning time limit{limit} reached; allow more with --time-limit S")
 
@@ -52,6 +57,8 @@ class SurveillanceGraph:
 
     def shadow(self, node: int) -> Shadow:
         if node not in self.shadows:
+            if self.budget is not None:
+                self.budget.check()
             self.shadows[node] = shadow_at(self.space, [self.gv.nodes[node]["point"].xy])
         return self.shadows[node]
 

@@ -13,7 +13,7 @@ chosen greedily until no part encloses a hole and every part has a clearing rout
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import networkx as nx
@@ -95,11 +95,13 @@ def divide(
         if not enclosing and len(guards) >= min_guards:
             cleared, failed = clear_parts(fs, parts, clearance_m, budget, cache)
             if failed is None:
-                return Division(tuple(fs.xy(g) for g in guards), tuple(cleared), _hand_out(fs, cleared, 1))
+                return Division(
+                    tuple(fs.xy(g) for g in guards), tuple(cleared), _hand_out(fs, cleared, 1, Router(fs, budget.check))
+                )
             target = failed
         else:
             target = parts[0] if not enclosing and parts else None
-        guards.append(_next_guard(fs.views, parts, guards, target))
+        guards.append(_next_guard(fs.views, parts, guards, target, budget.check))
     raise NoPlanError(f"division by guards needs more than {max_drones:g} drones")
 
 
@@ -119,7 +121,7 @@ def division_at(
     cleared, failed = clear_parts(fs, parts, clearance_m, budget, cache)
     if failed is not None:
         return None
-    return Division(tuple(guards), tuple(cleared), _hand_out(fs, cleared, 1, router))
+    return Division(tuple(guards), tuple(cleared), _hand_out(fs, cleared, 1, router or Router(fs, budget.check)))
 
 
 def clear_parts(fs, parts, clearance_m: float, budget: Budget, cache: dict) -> tuple[list[Part], Polygon | None]:
@@ -134,12 +136,15 @@ def clear_parts(fs, parts, clearance_m: float, budget: Budget, cache: dict) -> t
     return cleared, None
 
 
-def _next_guard(views: dict, parts: list[Polygon], guards: list[int], target: Polygon | None) -> int:
+def _next_guard(
+    views: dict, parts: list[Polygon], guards: list[int], target: Polygon | None, check: Callable[[], None]
+) -> int:
     """The node that leaves the fewest holes enclosed by the unseen floor, then sees the most
     of it (of `target` alone when a part has no clearing route)."""
     unseen = [target] if target is not None else parts
 
     def score(n: int):
+        check()
         rest = [p.difference(views[n]) for p in parts]
         enclosed = sum(len(g.interiors) for r in rest for g in shapely.get_parts(r) if g.geom_type == "Polygon")
         return (enclosed if target is None else 0, -sum(views[n].intersection(p).area for p in unseen), n)
@@ -157,6 +162,7 @@ def _clear(fs: FloorStructures, part: Polygon, clearance_m: float, budget: Budge
 
 
 def _clear_uncached(fs, part, clearance_m, budget) -> Part | None:
+    budget.check()
     for n, view in fs.views.items():
         if part.area - view.intersection(part).area <= MIN_PART_M2:
             return Part(part, (fs.xy(n),), 0.0)
@@ -172,6 +178,7 @@ def _clear_uncached(fs, part, clearance_m, budget) -> Part | None:
         return None
     unseen = part
     for p in _along(route, SIGHT_STEP_M):
+        budget.check()
         unseen = unseen.difference(visibility_polygon(fs.space.walls, p))
         if unseen.area <= MIN_PART_M2:
             return Part(part, route, single.length_m)
@@ -240,8 +247,9 @@ def _spread(load: list[Part], part: Part) -> float:
 class Router:
     """Shortest flyable paths between points over G_v (each pair's path computed once)."""
 
-    def __init__(self, fs: FloorStructures):
+    def __init__(self, fs: FloorStructures, check: Callable[[], None] | None = None):
         self.fs = fs
+        self.check = check
         self.gv = fs.gv
         # Route points on the flyable boundary (a part's own erosion runs along it) must not
         # lose every straight flight to float error.
@@ -269,6 +277,8 @@ class Router:
     def _path(self, a: Point, b: Point) -> list[Point]:
         if a == b:
             return [a]
+        if self.check is not None:
+            self.check()
         if sees(self.flyable, a, b):
             return [a, b]
         for graph in (self.gv, self._cornered()):
@@ -285,7 +295,7 @@ class Router:
     def _cornered(self) -> nx.Graph:
         """G_v with the flyable space's corners (for points in narrow passages no node sees)."""
         if self._with_corners is None:
-            self._with_corners = cornered_graph(self.fs.cps, self.fs.flyable)
+            self._with_corners = cornered_graph(self.fs.cps, self.fs.flyable, check=self.check)
         return self._with_corners
 
     def distance(self, a: Point, b: Point) -> float:

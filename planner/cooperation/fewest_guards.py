@@ -93,7 +93,7 @@ class _Trial:
     def __init__(self, fs: FloorStructures, posts: PostViews, clearance_m: float, budget: Budget):
         self.fs, self.posts, self.clearance_m, self.budget = fs, posts, clearance_m, budget
         self.cache: dict = {}
-        self.router = Router(fs)
+        self.router = Router(fs, budget.check)
         self.best: Division | None = None
         self.tried = 0
         self._working = 0

@@ -7,20 +7,27 @@ import heapq
 
 import shapely
 
-from planner.critical_points import MIN_UNSEEN_M2
+from planner.critical_points import MIN_UNSEEN_M2, Check
 from planner.structures import FloorStructures
 
 
-def static_cover(fs: FloorStructures) -> tuple[int, ...]:
+def static_cover(fs: FloorStructures, *, check: Check = None) -> tuple[int, ...]:
     """G_v nodes whose visibility polygons cover the free space, chosen greedily (largest
-    unseen area first). NoPlanError cannot occur here: `floor_structures` checked coverage."""
-    polys = fs.views
+    unseen area first). NoPlanError cannot occur here: `floor_structures` checked coverage.
+    `check()` is called at each step (it may raise to stop the work)."""
+    polys = {}
+    for n in sorted(fs.gv.nodes):
+        if check is not None:
+            check()
+        polys[n] = fs.view(n)
     unseen = fs.space.free
     chosen: list[int] = []
     # Lazy greedy: a node's gain only shrinks as the cover grows, so a stale gain bounds it.
     heap = [(-p.area, n) for n, p in sorted(polys.items())]
     heapq.heapify(heap)
     while heap and unseen.area > MIN_UNSEEN_M2:
+        if check is not None:
+            check()
         _, best = heapq.heappop(heap)
         gain = unseen.intersection(polys[best]).area
         if heap and gain < -heap[0][0]:

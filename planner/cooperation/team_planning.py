@@ -131,8 +131,8 @@ def plan_team(
     PlanningTimeout only if the budget ends before even the static cover is known.
     """
     clock = budget.clock
-    fs = floor_structures(floor, clearance_m, start)
-    cover_nodes = static_cover(fs)
+    fs = floor_structures(floor, clearance_m, start, check=budget.check)
+    cover_nodes = static_cover(fs, check=budget.check)
     cover = tuple(fs.xy(n) for n in cover_nodes)
     lower = 2 if floor.holes else 1
     limit = math.inf if max_drones is None else max_drones
@@ -196,7 +196,7 @@ def plan_team(
     graphs = {strategy: TeamGraph(moves_fs, strategy=strategy) for strategy in ("factored", "sampled")}
     n = max(lower, 2)
     while n < len(cover) and n <= limit:
-        if division is not None and n >= fewest:
+        if division is not None and (n >= fewest or budget.expired):
             assigned = _hold_posts(division, deliberate(division.drones) if deliberate else least_commitment)
             return done(
                 division.drone_plans(assigned),
@@ -205,7 +205,11 @@ def plan_team(
                 division.makespan_m,
                 division=division,
             )
+        if budget.expired:  # out of time: the static cover (below) is the plan
+            break
         for strategy, convoy in SWEEP_VARIANTS:
+            if budget.expired:
+                break
             tg = graphs[strategy]
             name = f"team sweep ({strategy}{', convoy' if convoy else ''})"
             t0 = clock()
@@ -225,7 +229,7 @@ def plan_team(
                 swept.length_m,
                 sweep=swept,
             )
-        if fs.gv.number_of_nodes() <= MAX_JOINT_SEARCH_NODES:
+        if fs.gv.number_of_nodes() <= MAX_JOINT_SEARCH_NODES and not budget.expired:
             t0 = clock()
             joint = TeamGraph(fs, budget=budget.share())
             try:

@@ -66,6 +66,8 @@ class TeamGraph:
 
     def shadow(self, pos: Positions) -> Shadow:
         if pos not in self.shadows:
+            if self.budget is not None:
+                self.budget.check()
             self.shadows[pos] = team_shadow(self.fs.space, tuple(self.fs.xy(n) for n in pos))
         return self.shadows[pos]
 

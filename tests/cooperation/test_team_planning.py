@@ -5,13 +5,14 @@ import time
 import pytest
 import shapely
 
+from planner.cooperation import team_planning
 from planner.cooperation.static_cover import static_cover
 from planner.cooperation.sweep import Role, SweepFailed, sweep
 from planner.cooperation.synchronise import synchronised_drones
 from planner.cooperation.team_planning import plan_team
 from planner.cooperation.team_search import TeamGraph
 from planner.cooperation.team_shadows import team_move_labels, team_shadow
-from planner.errors import NoPlanError
+from planner.errors import NoPlanError, PlanningTimeout
 from planner.floors import catalogue
 from planner.plan_file import Plan
 from planner.planning import PlanOptions, make_plan
@@ -61,13 +62,27 @@ def test_static_cover_sees_everything(make_floor):
 
 
 @pytest.mark.parametrize("make_floor", [catalogue.pillar_room, catalogue.rack_hall, catalogue.pinwheel])
-def test_static_cover_plan_verifies(make_floor):
+def test_static_cover_plan_verifies(make_floor, monkeypatch):
+    """Time running out once the static cover is known: the cover itself is the plan."""
     floor = make_floor()
     fs = floor_structures(floor, 0.3)
     n = len(static_cover(fs))
-    outcome = make_plan(floor, PlanOptions(drones=None, time_limit_s=0.0))  # no time: the cover itself
+    now = [0.0]
+
+    def cover_then_out_of_time(fs, **kw):
+        nodes = static_cover(fs, **kw)
+        now[0] = 1e9
+        return nodes
+
+    monkeypatch.setattr(team_planning, "static_cover", cover_then_out_of_time)
+    outcome = make_plan(floor, PlanOptions(drones=None, time_limit_s=60.0), clock=lambda: now[0])
     assert outcome.plan.stats["method"] == "static cover" and len(outcome.plan.drones) == n
     assert verify_plan(outcome.plan, seeds=SEEDS).cleared
+
+
+def test_no_time_at_all_is_a_timeout():
+    with pytest.raises(PlanningTimeout, match=r"time limit \(0 s\)"):
+        make_plan(catalogue.pillar_room(), PlanOptions(drones=None, time_limit_s=0.0))
 
 
 def test_pillar_room_needs_two():
