@@ -15,6 +15,7 @@ from missions.errors import MissionInputError
 from missions.json_lines import Path as JsonPath
 from missions.json_lines import line_of, value_lines
 from missions.mission import End, Firmware
+from planner.floors import json_text
 from planner.floors.geodesy import GeoOrigin
 from planner.plan_file import WaitFor
 
@@ -156,7 +157,7 @@ def read_mission_map(path: str | Path) -> MissionMap:
     path = Path(path)
     try:
         text = path.read_text()
-        data = json.loads(text)
+        data = json_text.loads(text)
     except OSError as exc:
         raise MissionInputError(f"cannot read: {exc.strerror}", source=str(path)) from None
     except ValueError as exc:

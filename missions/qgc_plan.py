@@ -19,6 +19,7 @@ from missions.items import Home, Item, ItemError, Position, file_frame, int_fram
 from missions.json_lines import Path as JsonPath
 from missions.json_lines import line_of, value_lines
 from missions.mission import Firmware, Mission
+from planner.floors import json_text
 
 GROUND_STATION = "Labyrinth"
 ALTITUDE_MODE_RELATIVE = 1  # QGC AltitudeMode: relative to home
@@ -199,7 +200,7 @@ def read_qgc_plan(path: str | Path, *, drone: str | None = None) -> QgcPlan:
     path = Path(path)
     try:
         text = path.read_text()
-        doc = json.loads(text)
+        doc = json_text.loads(text)
     except OSError as exc:
         raise MissionInputError(f"cannot read: {exc.strerror}", source=str(path)) from None
     except UnicodeDecodeError as exc:

@@ -8,6 +8,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from planner.errors import PlanFileError
+from planner.floors import json_text
 from planner.floors.floorplan import Floor, floor_from_rings
 from planner.floors.geodesy import GeoOrigin
 
@@ -156,7 +157,7 @@ def plan_from_json(data: dict, source: str = "plan") -> Plan:
 def read_plan(path: str | Path) -> Plan:
     path = Path(path)
     try:
-        data = json.loads(path.read_text())
+        data = json_text.loads(path.read_text())
     except (OSError, ValueError) as exc:
         raise PlanFileError(f"{path}: cannot read plan: {exc}") from None
     return plan_from_json(data, str(path))

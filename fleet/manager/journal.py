@@ -32,6 +32,7 @@ from pathlib import Path
 from fleet.errors import FleetInputError
 from fleet.manager.coordinator import RunCoordinator
 from fleet.manager.events import event_from_json
+from planner.floors import json_text
 from planner.floors.floorplan import floor_from_rings
 from planner.plan_file import Plan
 from planner.verifier.tracks import Track, TrackSet
@@ -77,7 +78,7 @@ def read_journal(path: str | Path) -> list[dict]:
         if not line.strip():
             continue
         try:
-            rec = json.loads(line)
+            rec = json_text.loads(line)
             if not isinstance(rec, dict) or "t" not in rec or "kind" not in rec:
                 raise ValueError("not a journal record")
         except ValueError as exc:

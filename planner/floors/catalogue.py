@@ -163,6 +163,13 @@ def _lonlat(ring_m, dx=0.0):
 BAD_INPUTS: tuple[RawCase, ...] = (
     RawCase("not_json", '{"outer": [[0, 0], [1, 0]', problem="not JSON", where="line 1"),
     RawCase("not_object", "[[0, 0], [1, 0], [1, 1]]", problem="expected a JSON object"),
+    RawCase("deep_nesting", "[" * 100_000 + "]" * 100_000, problem="nested more than 64 levels", where="line 1"),
+    RawCase(
+        "deep_outer",
+        '{"outer": ' + "[" * 1000 + "]" * 1000 + "}",
+        problem="nested more than 64 levels",
+        where="column 74",
+    ),
     RawCase("missing_outer", json.dumps({"units": "m", "holes": []}), problem="'outer' missing"),
     RawCase("outer_not_list", json.dumps({"outer": 5}), problem="expected a list", where="outer"),
     RawCase(

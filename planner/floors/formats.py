@@ -19,6 +19,7 @@ import shapely.wkt
 from shapely.geometry import MultiPolygon, Polygon
 
 from planner.errors import FloorPlanError
+from planner.floors import json_text
 from planner.floors.checks import RawFloor, RawRing, check_span, check_values
 from planner.floors.geodesy import GeoOrigin, LocalFrame
 
@@ -50,7 +51,7 @@ def read_floor_document(path: str | Path, *, origin: GeoOrigin | None = None) ->
     if path.suffix.lower() == ".wkt" or head.startswith(("POLYGON", "MULTIPOLYGON")):
         return parse_wkt(text, source), origin
     try:
-        data = json.loads(text)
+        data = json_text.loads(text)
     except json.JSONDecodeError as exc:
         raise FloorPlanError(f"{source}: not JSON: {exc.msg} at line {exc.lineno} column {exc.colno}") from None
     if isinstance(data, dict) and "type" in data and "outer" not in data:

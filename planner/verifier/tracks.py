@@ -11,12 +11,12 @@ first time and stays at its last point after the last time.
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
 
 from planner.errors import PlanFileError
+from planner.floors import json_text
 from planner.floors.floorplan import Floor, floor_from_rings
 from planner.plan_file import Plan, plan_from_json
 from planner.verifier.errors import TracksFileError
@@ -94,7 +94,7 @@ def read_checkable(path: str | Path) -> Plan | TrackSet:
     run's journal is the fleet's to read: `fleet.manager.journal.read_checkable` turns it into tracks.)"""
     path = Path(path)
     try:
-        data = json.loads(path.read_text())
+        data = json_text.loads(path.read_text())
     except (OSError, ValueError) as exc:
         raise PlanFileError(f"{path}: cannot read plan: {exc}") from None
     if isinstance(data, dict) and data.get("format") == FORMAT:
