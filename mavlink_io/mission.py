@@ -38,7 +38,7 @@ from mavlink_io.codec import Message, mavlink
 from mavlink_io.command import CommandSender
 from mavlink_io.enums import MavMissionResult, MavResult
 from mavlink_io.errors import MavlinkIOError, MissionAckError, MissionTimeout, MissionTransferError
-from mavlink_io.mission_item import MavCmd, MavFrame, MissionItem, MissionType
+from mavlink_io.mission_item import MavCmd, MavFrame, MissionItem, MissionType, e7
 
 _ITEM_TYPES = ("MISSION_ITEM_INT", "MISSION_ITEM")
 _REQUEST_TYPES = ("MISSION_REQUEST_INT", "MISSION_REQUEST")
@@ -83,7 +83,7 @@ def item_from_msg(msg: Message) -> MissionItem:
     if msg._type == "MISSION_ITEM_INT":
         x, y = msg.x, msg.y
     else:
-        x, y = round(msg.x * 1e7), round(msg.y * 1e7)
+        x, y = e7(msg.x), e7(msg.y)
     return MissionItem(
         msg.seq,
         msg.frame,

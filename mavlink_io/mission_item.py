@@ -3,8 +3,20 @@ values we use."""
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, replace
 from enum import IntEnum
+
+UNSET_E7 = 2**31 - 1
+"""INT32_MAX: MISSION_ITEM_INT's x/y for "no value", where legacy MISSION_ITEM sends NaN."""
+
+
+def e7(deg: float) -> int:
+    """Degrees as MISSION_ITEM_INT's int32 x/y (degrees * 1e7); NaN, infinities and values past
+    int32 (no latitude or longitude) become UNSET_E7."""
+    if not math.isfinite(deg) or abs(deg) * 1e7 >= UNSET_E7:
+        return UNSET_E7
+    return round(deg * 1e7)
 
 
 class MavCmd(IntEnum):

@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 
-from mavlink_io.mission_item import MavCmd, MissionItem
+from mavlink_io.mission_item import UNSET_E7, MavCmd, MissionItem
 from missions.items import int_frame
 
 ALT_TOLERANCE_M = 0.011
@@ -23,6 +23,12 @@ def _name(command: int) -> str:
         return MavCmd(command).name
     except ValueError:
         return str(command)
+
+
+def _position(item: MissionItem) -> str:
+    if UNSET_E7 in (item.x, item.y):
+        return "none (NaN or out of range)"
+    return f"{item.x / 1e7:.7f},{item.y / 1e7:.7f}"
 
 
 def _param_equal(a: float, b: float) -> bool:
@@ -49,7 +55,7 @@ def item_differences(sent: MissionItem, got: MissionItem, *, is_home: bool = Fal
     if int_frame(got.frame) != int_frame(sent.frame):
         out.append(f"frame {got.frame}, expected {sent.frame}")
     if abs(got.x - sent.x) > E7_TOLERANCE or abs(got.y - sent.y) > E7_TOLERANCE:
-        out.append(f"position {got.x / 1e7:.7f},{got.y / 1e7:.7f}, expected {sent.x / 1e7:.7f},{sent.y / 1e7:.7f}")
+        out.append(f"position {_position(got)}, expected {_position(sent)}")
     if not abs(got.z - sent.z) <= ALT_TOLERANCE_M:
         out.append(f"altitude {got.z:g} m, expected {sent.z:g} m")
     return out
