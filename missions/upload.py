@@ -2,8 +2,10 @@
 
 For each vehicle: wait for its heartbeat, check its firmware matches the missions' flavour,
 upload (retrying while ArduPilot answers NO_SPACE just after boot), download and compare item
-by item. A vehicle that failed after the upload began gets its mission cleared, so that no
-vehicle is left holding a partial or wrong mission that looks like ours.
+by item. A transfer lost to timeouts (ours, or the vehicle's: it cancels) starts again from
+the beginning, `tries` times in all, and the result says how many it took. A vehicle that
+failed after the upload began gets its mission cleared, so that no vehicle is left holding a
+partial or wrong mission that looks like ours.
 """
 
 from __future__ import annotations
@@ -16,7 +18,7 @@ from pathlib import Path
 
 from mavlink_io.client import GroundSession
 from mavlink_io.enums import MavAutopilot, MavMissionResult
-from mavlink_io.errors import LinkTimeout, MavlinkIOError, MissionAckError
+from mavlink_io.errors import LinkTimeout, MavlinkIOError, MissionAckError, MissionTimeout, MissionTransferError
 from mavlink_io.mission import MissionTimeouts
 from mavlink_io.transports import parse_connection
 from missions.compare import mission_differences
@@ -32,6 +34,7 @@ from missions.wpl import read_wpl
 # A vehicle whose turn comes after the common heartbeat deadline still gets this long (its
 # heartbeats may be waiting in the socket; a live vehicle sends one every second).
 _HEARTBEAT_FLOOR_S = 2.0
+TRANSFER_TRIES = 3  # each transfer lost to timeouts or the vehicle's cancel is started again, this many in all
 
 
 @dataclass(frozen=True)
@@ -152,6 +155,18 @@ class _Failed(Exception):
         self.touched = touched
 
 
+def _lost(exc: MavlinkIOError) -> bool:
+    """A transfer that died of lost messages (our timeout, or the vehicle's: it cancels), worth
+    starting again from the beginning."""
+    if isinstance(exc, MissionAckError):
+        return exc.code == MavMissionResult.OPERATION_CANCELLED
+    return isinstance(exc, (MissionTimeout, MissionTransferError))
+
+
+def _tries(n: int) -> str:
+    return f" after {n} tries" if n > 1 else ""
+
+
 def _upload_verified(
     gcs: GroundSession,
     sysid: int,
@@ -160,31 +175,44 @@ def _upload_verified(
     timeouts: MissionTimeouts,
     no_space_retries: int,
     retry_wait_s: float,
-) -> int:
+    tries: int,
+) -> tuple[int, int, int]:
+    """Upload, read back and compare; each transfer lost to timeouts is started again, up to
+    `tries` times in all. Returns the item count and the upload and read-back transfers started."""
     items = mission.to_wire()
-    for attempt in range(no_space_retries + 1):
+    transfers = no_space = lost = reads = 0
+    while True:
+        transfers += 1
         try:
             gcs.upload_mission(sysid, items, timeouts=timeouts)
             break
         except MissionAckError as exc:
-            if exc.code != MavMissionResult.NO_SPACE or attempt == no_space_retries:
+            if exc.code == MavMissionResult.NO_SPACE and no_space < no_space_retries:
+                no_space += 1
+                gcs.pump(retry_wait_s)
+                continue
+            if not (_lost(exc) and lost + 1 < tries):
                 raise _Failed(
-                    f"vehicle refused the mission with {_result_name(exc.code)}"
-                    + (f" after {attempt + 1} tries" if attempt else ""),
-                    True,
+                    f"vehicle refused the mission with {_result_name(exc.code)}{_tries(transfers)}", True
                 ) from None
-            gcs.pump(retry_wait_s)
+            lost += 1
         except MavlinkIOError as exc:
-            raise _Failed(f"upload failed: {exc}", True) from None
-    try:
-        back = gcs.download_mission(sysid, timeouts=timeouts)
-    except MavlinkIOError as exc:
-        raise _Failed(f"uploaded but the read-back failed: {exc}", True) from None
+            if not (_lost(exc) and lost + 1 < tries):
+                raise _Failed(f"upload failed{_tries(transfers)}: {exc}", True) from None
+            lost += 1
+    while True:
+        reads += 1
+        try:
+            back = gcs.download_mission(sysid, timeouts=timeouts)
+            break
+        except MavlinkIOError as exc:
+            if not (_lost(exc) and reads < tries):
+                raise _Failed(f"uploaded but the read-back failed{_tries(reads)}: {exc}", True) from None
     diffs = mission_differences(items, back, item0_is_home=mission.firmware.has_home_item)
     if diffs:
         more = f" (+{len(diffs) - 1} more)" if len(diffs) > 1 else ""
         raise _Failed(f"read-back differs: {diffs[0]}{more}", True)
-    return len(items)
+    return len(items), transfers, reads
 
 
 def _result_name(code: int) -> str:
@@ -204,6 +232,7 @@ def _one(
     timeouts: MissionTimeouts,
     no_space_retries: int,
     retry_wait_s: float,
+    tries: int,
 ) -> VehicleResult:
     where = target.connection + (f" sysid {target.sysid}" if target.sysid is not None else "")
     sysid = target.sysid
@@ -220,10 +249,17 @@ def _one(
                 f"{mission.firmware.value} (rewrite them with `fleet missions --firmware`)",
                 False,
             )
-        n = _upload_verified(
-            gcs, sysid, mission, timeouts=timeouts, no_space_retries=no_space_retries, retry_wait_s=retry_wait_s
+        n, uploads, reads = _upload_verified(
+            gcs,
+            sysid,
+            mission,
+            timeouts=timeouts,
+            no_space_retries=no_space_retries,
+            retry_wait_s=retry_wait_s,
+            tries=tries,
         )
-        return VehicleResult(target.drone, True, f"{n} items uploaded and verified ({where})", sysid)
+        took = "".join(f"; {what} took {k} tries" for what, k in (("upload", uploads), ("read-back", reads)) if k > 1)
+        return VehicleResult(target.drone, True, f"{n} items uploaded and verified ({where}){took}", sysid)
     except LinkTimeout:
         return VehicleResult(
             target.drone, False, f"no heartbeat within {heartbeat_timeout_s:g} s ({where}); nothing uploaded", sysid
@@ -231,14 +267,23 @@ def _one(
     except _Failed as exc:
         reason = f"{exc} ({where})"
         if exc.touched and sysid is not None:
-            try:
-                gcs.clear_mission(sysid, timeouts=timeouts)
-                reason += "; its mission was cleared"
-            except MavlinkIOError as clear_exc:
-                reason += f"; clearing failed too ({clear_exc}): the vehicle may hold a partial mission"
+            reason += _clear(gcs, sysid, timeouts, tries)
         else:
             reason += "; nothing uploaded"
         return VehicleResult(target.drone, False, reason, sysid)
+
+
+def _clear(gcs: GroundSession, sysid: int, timeouts: MissionTimeouts, tries: int) -> str:
+    """Clears the vehicle's mission (started again when lost, `tries` times in all); what to add to the reason."""
+    attempt = 1
+    while True:
+        try:
+            gcs.clear_mission(sysid, timeouts=timeouts)
+            return "; its mission was cleared"
+        except MavlinkIOError as exc:
+            if not (_lost(exc) and attempt < tries):
+                return f"; clearing failed too ({exc}): the vehicle may hold a partial mission"
+            attempt += 1
 
 
 def upload_missions(
@@ -249,6 +294,7 @@ def upload_missions(
     timeouts: MissionTimeouts = MissionTimeouts(),
     no_space_retries: int = 5,
     retry_wait_s: float = 1.0,
+    tries: int = TRANSFER_TRIES,
     session: Callable[[str], AbstractContextManager[GroundSession]] = GroundSession,
     report: Callable[[VehicleResult], None] = lambda result: None,
 ) -> list[VehicleResult]:
@@ -287,6 +333,7 @@ def upload_missions(
                     timeouts=timeouts,
                     no_space_retries=no_space_retries,
                     retry_wait_s=retry_wait_s,
+                    tries=tries,
                 )
                 report(results[t.drone])
     return [results[t.drone] for t in targets]

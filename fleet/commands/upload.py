@@ -7,7 +7,7 @@ import argparse
 
 from mavlink_io.mission import MissionTimeouts
 from missions.errors import MissionInputError
-from missions.upload import Target, VehicleResult, upload_missions
+from missions.upload import TRANSFER_TRIES, Target, VehicleResult, upload_missions
 
 
 def add_vehicle_arguments(p: argparse.ArgumentParser) -> None:
@@ -58,6 +58,13 @@ def register(subparsers) -> None:
         metavar="N",
         help="resends of each unanswered mission message before giving up (default 5; raise it on lossy radio links)",
     )
+    p.add_argument(
+        "--tries",
+        type=int,
+        default=TRANSFER_TRIES,
+        metavar="N",
+        help=f"start a transfer lost to timeouts again, N times in all (default {TRANSFER_TRIES})",
+    )
     p.set_defaults(run=run)
 
 
@@ -102,6 +109,8 @@ def run(args: argparse.Namespace) -> int:
         raise MissionInputError("must be positive", field="--heartbeat-timeout")
     if not 0 <= args.retries <= 100:
         raise MissionInputError("must be 0..100", field="--retries")
+    if not 1 <= args.tries <= 100:
+        raise MissionInputError("must be 1..100", field="--tries")
 
     def report(r: VehicleResult) -> None:
         print(f"{r.drone}: {'OK' if r.ok else 'FAILED'}: {r.detail}", flush=True)
@@ -112,6 +121,7 @@ def run(args: argparse.Namespace) -> int:
             targets_from_args(args),
             heartbeat_timeout_s=args.heartbeat_timeout,
             timeouts=MissionTimeouts(retries=args.retries),
+            tries=args.tries,
             report=report,
         )
     except KeyboardInterrupt:

@@ -78,6 +78,17 @@ def test_upload_through_packet_loss(outdir, capsys):
             assert _same_items(_stored(runner), _flown(outdir, drone))
 
 
+def test_upload_through_30_percent_loss_starts_lost_transfers_again(outdir, capsys):
+    """At 30 % loss each way a vehicle often cancels after its own timeouts (1 two-drone upload
+    in 3 failed so); each lost transfer is started again and the line says how many tries."""
+    with _sim(loss=0.3, seed=3) as sim:
+        code = main(["upload", str(outdir), *_vehicle_args(sim), "--heartbeat-timeout", "10", "--tries", "6"])
+        out = capsys.readouterr().out
+        assert code == 0, out
+        for drone, runner in zip(("d1", "d2"), sim.runners):
+            assert _same_items(_stored(runner), _flown(outdir, drone))
+
+
 def test_a_vehicle_rejecting_the_mission_fails_and_is_cleared(outdir):
     with _sim() as sim:
         targets = [
