@@ -47,17 +47,11 @@ def boundary_posts(fs: FloorStructures, *, spacing_m: float = SPACING_M, max_pos
 
 @dataclass(frozen=True)
 class Single:
-    """What one guard at `post` leaves unseen: `parts` (largest first) enclosing `enclosed` holes."""
+    """What one guard leaves unseen: `parts` (largest first) enclosing `enclosed` holes."""
 
-    post: Point
-    node: int | None  # the G_v node at the post, if it is one
     view: Polygon
     parts: tuple[Polygon, ...]
     enclosed: int
-
-    @property
-    def largest_m2(self) -> float:
-        return self.parts[0].area if self.parts else 0.0
 
 
 @dataclass
@@ -67,6 +61,7 @@ class PostViews:
     fs: FloorStructures
     posts: tuple[Point, ...] = ()
     nodes: dict[int, int] = field(default_factory=dict)  # post index -> G_v node
+    _views: dict[int, Polygon] = field(default_factory=dict)
     _singles: dict[int, Single] = field(default_factory=dict)
 
     @classmethod
@@ -88,14 +83,15 @@ class PostViews:
         node = self.nodes.get(i)
         if node is not None:
             return self.fs.views[node]
-        return self.single(i).view
+        if i not in self._views:
+            self._views[i] = visibility_polygon(self.fs.space.walls, self.posts[i])
+        return self._views[i]
 
     def single(self, i: int) -> Single:
         if i not in self._singles:
-            node = self.nodes.get(i)
-            view = self.fs.views[node] if node is not None else visibility_polygon(self.fs.space.walls, self.posts[i])
+            view = self.view(i)
             parts = unseen_parts(self.fs.space.free, [view])
-            self._singles[i] = Single(self.posts[i], node, view, parts, sum(len(p.interiors) for p in parts))
+            self._singles[i] = Single(view, parts, sum(len(p.interiors) for p in parts))
         return self._singles[i]
 
 
