@@ -71,7 +71,7 @@ def fewer_guards(
             budget.check()
             if k == 1:
                 sets = _singles(posts, budget, range(len(posts.posts))) if guards.start <= 1 else []
-                beam = _first_beam(posts) if guards.stop > 2 else []
+                beam = _first_beam(posts, budget) if guards.stop > 2 else []
             else:
                 sets, beam = _sets_of(posts, beam, budget)
             if k < guards.start:
@@ -144,10 +144,15 @@ def _singles(posts: PostViews, budget: Budget, indices: range) -> list[Candidate
     return out
 
 
-def _first_beam(posts: PostViews) -> list[tuple[int, ...]]:
-    """The single posts to extend into pairs: those that see most."""
-    ranked = sorted(range(len(posts.posts)), key=lambda i: (-posts.view(i).area, i))
-    return [(i,) for i in ranked[:BEAM]]
+def _first_beam(posts: PostViews, budget: Budget) -> list[tuple[int, ...]]:
+    """The single posts to extend into pairs: those that leave the fewest holes enclosed,
+    then the least unseen."""
+    scored = []
+    for i in range(len(posts.posts)):
+        budget.check()
+        s = posts.single(i)
+        scored.append((s.enclosed, sum(p.area for p in s.parts), i))
+    return [(i,) for _, _, i in sorted(scored)[:BEAM]]
 
 
 def _sets_of(
