@@ -218,8 +218,7 @@ class GroundSession:
         return self.run(op, timeout_s * (retries + 1) + op.in_progress_timeout_s + 1.0)
 
     def set_mode(self, sysid: int, mode: str, *, compid: int = 1) -> None:
-        base, custom = self.firmware(sysid, compid).mode_args(mode)
-        self.command(sysid, MavCmd.DO_SET_MODE, (base, custom), compid=compid)
+        self.command(sysid, MavCmd.DO_SET_MODE, self.firmware(sysid, compid).mode_args(mode), compid=compid)
 
     def arm(self, sysid: int, *, compid: int = 1) -> None:
         self.command(sysid, MavCmd.COMPONENT_ARM_DISARM, (1,), compid=compid)

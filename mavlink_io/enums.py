@@ -84,6 +84,19 @@ class MavSeverity(IntEnum):
     DEBUG = 7
 
 
+class MavParamType(IntEnum):
+    UINT8 = 1
+    INT8 = 2
+    UINT16 = 3
+    INT16 = 4
+    UINT32 = 5
+    INT32 = 6
+    UINT64 = 7
+    INT64 = 8
+    REAL32 = 9
+    REAL64 = 10
+
+
 class MavComponent(IntEnum):
     ALL = 0
     AUTOPILOT1 = 1

@@ -3,7 +3,8 @@
 Ground code asks for what it wants a vehicle to do in *flight intents* (`INTENTS`), and
 `Firmware.mode_for(intent)` names the firmware's mode for it:
 
-    GUIDED  fly to the position targets the ground station sends
+    GUIDED  fly to the position targets the ground station sends (PX4: Hold, targets by
+            MAV_CMD_DO_REPOSITION)
     AUTO    fly the uploaded mission
     HOLD    stop and hold position and altitude with no pilot (ArduCopter BRAKE: its LOITER
             is a pilot mode and descends without RC; PX4 Hold, AUTO.LOITER)
@@ -13,10 +14,14 @@ Ground code asks for what it wants a vehicle to do in *flight intents* (`INTENTS
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+
 from mavlink_io.enums import CopterMode, MavAutopilot, MavModeFlag, Px4AutoSubMode, Px4MainMode
 from mavlink_io.errors import MavlinkInputError
 
 INTENTS = ("GUIDED", "AUTO", "HOLD", "RTL", "LAND")
+# float32 parameters come back a little off (NAV_ACC_RAD 0.3 reads 0.30000001).
+_PARAM_SLACK = 1e-4
 
 
 class Firmware:
@@ -39,6 +44,15 @@ class Firmware:
     runs_prearm_checks = False
     # and how its STATUSTEXTs about failing checks begin.
     prearm_text_prefixes: tuple[str, ...] = ("PreArm:", "Arm:")
+    # PARAM_VALUE carries integer parameters as their bytes rather than cast to float.
+    param_bytewise = False
+    # Fly to a point by MAV_CMD_DO_REPOSITION (acknowledged, altitude AMSL) rather than by
+    # SET_POSITION_TARGET_GLOBAL_INT (GUIDED mode, altitude above home).
+    reposition_by_command = False
+    # How long after its upload the autopilot may still reject a mission by STATUSTEXT.
+    mission_check_s = 0.0
+    # The parameters `parameter_problems` judges (pre-flight reads them).
+    checked_parameters: tuple[str, ...] = ()
 
     def mode_for(self, intent: str) -> str:
         """The mode name of this firmware for a flight intent (or for a mode name itself)."""
@@ -47,9 +61,24 @@ class Firmware:
     def mode_name(self, base_mode: int, custom_mode: int) -> str:
         return f"CUSTOM({custom_mode})" if base_mode & MavModeFlag.CUSTOM_MODE_ENABLED else "UNKNOWN"
 
-    def mode_args(self, name: str) -> tuple[int, int]:
-        """(base_mode, custom_mode) for MAV_CMD_DO_SET_MODE / SET_MODE."""
+    def mode_args(self, name: str) -> tuple[int, ...]:
+        """The parameters of MAV_CMD_DO_SET_MODE (base mode, custom mode, ...) for mode `name`."""
         raise MavlinkInputError(f"mode {name!r}: cannot set modes on a {self.name} autopilot")
+
+    def takeoff_alt(self, alt_m: float, home_alt_msl_m: float) -> float:
+        """MAV_CMD_NAV_TAKEOFF's param7 for a climb to `alt_m` above home."""
+        return alt_m
+
+    def rejects_mission(self, text: str) -> bool:
+        """Whether a STATUSTEXT says the autopilot will not fly the mission it holds."""
+        return False
+
+    def parameter_problems(
+        self, values: Mapping[str, float], *, altitude_m: float, accept_radius_m: float
+    ) -> list[str]:
+        """Why these parameter values would make a plan flown at `altitude_m` fail or lose its
+        guarantee (waypoints counted reached within `accept_radius_m`); one line each."""
+        return []
 
 
 class ArduPilot(Firmware):
@@ -75,7 +104,7 @@ class ArduPilot(Firmware):
         except ValueError:
             return f"CUSTOM({custom_mode})"
 
-    def mode_args(self, name: str) -> tuple[int, int]:
+    def mode_args(self, name: str) -> tuple[int, ...]:
         try:
             return int(MavModeFlag.CUSTOM_MODE_ENABLED), int(CopterMode[name.upper()])
         except KeyError:
@@ -85,17 +114,32 @@ class ArduPilot(Firmware):
 
 
 class Px4(Firmware):
-    """PX4: item 0 is a real item; custom_mode packs main and sub mode."""
+    """PX4: item 0 is a real item; custom_mode packs main and sub mode (DO_SET_MODE takes them
+    apart, in param2 and param3); GUIDED is Hold flown to points by DO_REPOSITION (OFFBOARD
+    needs a setpoint stream); take-off and reposition altitudes are AMSL; it checks a
+    mission's feasibility after the upload and says so only in a STATUSTEXT ("Mission
+    rejected: ..."), refusing AUTO.MISSION afterwards."""
 
     name = "px4"
     intent_modes = {
-        "GUIDED": "OFFBOARD",
+        "GUIDED": "AUTO.LOITER",
         "AUTO": "AUTO.MISSION",
         "HOLD": "AUTO.LOITER",
         "RTL": "AUTO.RTL",
         "LAND": "AUTO.LAND",
     }
     prearm_text_prefixes = ("Preflight", "Arming denied")
+    param_bytewise = True
+    reposition_by_command = True
+    mission_check_s = 1.0
+    checked_parameters = ("NAV_ACC_RAD", "MIS_TAKEOFF_ALT", "RTL_RETURN_ALT")
+    # PX4's mission feasibility checks (navigator's MissionFeasibilityChecker) begin so.
+    _REJECTIONS = (
+        "Mission rejected",
+        "Geofence violation for waypoint",
+        "First waypoint too far",
+        "Distance between waypoints too far",
+    )
 
     def mode_name(self, base_mode: int, custom_mode: int) -> str:
         main, sub = (custom_mode >> 16) & 0xFF, (custom_mode >> 24) & 0xFF
@@ -110,14 +154,48 @@ class Px4(Firmware):
                 return f"AUTO.{sub}"
         return main_name
 
-    def mode_args(self, name: str) -> tuple[int, int]:
+    def mode_args(self, name: str) -> tuple[int, ...]:
         main_name, _, sub_name = name.upper().partition(".")
         try:
             main = Px4MainMode[main_name]
             sub = Px4AutoSubMode[sub_name] if sub_name else 0
         except KeyError:
             raise MavlinkInputError(f"mode {name!r}: not a PX4 mode") from None
-        return int(MavModeFlag.CUSTOM_MODE_ENABLED), (main << 16) | (sub << 24)
+        return int(MavModeFlag.CUSTOM_MODE_ENABLED), int(main), int(sub)
+
+    def takeoff_alt(self, alt_m: float, home_alt_msl_m: float) -> float:
+        return home_alt_msl_m + alt_m
+
+    def rejects_mission(self, text: str) -> bool:
+        return text.startswith(self._REJECTIONS)
+
+    def parameter_problems(
+        self, values: Mapping[str, float], *, altitude_m: float, accept_radius_m: float
+    ) -> list[str]:
+        out = []
+        acc = values.get("NAV_ACC_RAD")
+        if acc is not None and acc > altitude_m - 1.0 + _PARAM_SLACK:
+            out.append(
+                f"NAV_ACC_RAD {acc:g} m: PX4 rejects a take-off to {altitude_m:g} m unless it is at least "
+                f"1 m above NAV_ACC_RAD ('Mission rejected: Takeoff altitude too low!'); set it to at most "
+                f"{altitude_m - 1.0:g} (sitl_configs/px4 sets 0.3)"
+            )
+        elif acc is not None and acc > accept_radius_m + _PARAM_SLACK:
+            out.append(
+                f"NAV_ACC_RAD {acc:g} m is wider than the waypoint radius the plan needs ({accept_radius_m:g} m): "
+                "PX4 would turn before the peek points; set it to at most that"
+            )
+        for name, what in (
+            ("MIS_TAKEOFF_ALT", "PX4 climbs at least that high on take-off"),
+            ("RTL_RETURN_ALT", "a return to launch (the end, an abort, a lost link) would climb to it"),
+        ):
+            v = values.get(name)
+            if v is not None and v > altitude_m + _PARAM_SLACK:
+                out.append(
+                    f"{name} {v:g} m is above the flight altitude {altitude_m:g} m: {what}; "
+                    f"set it to at most {altitude_m:g} (sitl_configs/px4)"
+                )
+        return out
 
 
 _BY_AUTOPILOT: dict[int, Firmware] = {MavAutopilot.ARDUPILOTMEGA: ArduPilot(), MavAutopilot.PX4: Px4()}

@@ -454,6 +454,8 @@ class MissionServer:
         self.timeouts = timeouts
         self.boot_s = boot_s
         self.refuse_uploads = False  # fault injection: NO_SPACE for every upload
+        # The firmware's verdict on each item received (MAV_MISSION_RESULT; not ACCEPTED ends the upload).
+        self.check_item: Callable[[MissionItem], int] | None = None
         self._home = home
         self._set_current = set_current
         self._on_change = on_change
@@ -547,6 +549,9 @@ class MissionServer:
         if msg.seq != len(rx.items):
             return
         item = item_from_msg(msg)
+        if self.check_item is not None and (code := self.check_item(item)) != MavMissionResult.ACCEPTED:
+            self._rx = None
+            return self._ack(src, code, rx.mission_type)
         rx.items.append(item)
         rx.retries = 0
         if self.quirks.write_through:  # a failed upload leaves a mix of old and new items

@@ -10,6 +10,18 @@ from mavlink_io.mock.warmup import SITL_READY_S
 
 # What `CopterConfig.fast()` streams unasked on the first port (message id -> Hz).
 UNASKED_RATES_HZ = {33: 4.0, 32: 4.0, 1: 1.0, 42: 1.0}
+# What PX4's ground-station link streams unasked of what the mock builds (ATTITUDE and
+# LOCAL_POSITION_NED are 50 Hz on PX4: fewer here, to spare the CPU; 242 HOME_POSITION).
+PX4_RATES_HZ = {33: 50.0, 32: 4.0, 30: 4.0, 1: 1.0, 24: 1.0, 42: 10.0, 74: 4.0, 147: 0.5, 242: 0.5}
+# What sitl_configs/px4/px4-rc.params sets (a test keeps the two equal).
+PX4_LAUNCHER_PARAMS = {
+    "NAV_ACC_RAD": 0.3,
+    "MIS_TAKEOFF_ALT": 1.0,
+    "RTL_RETURN_ALT": 1.5,
+    "RTL_DESCEND_ALT": 1.5,
+    "MPC_XY_CRUISE": 1.0,
+    "SIM_BAT_DRAIN": 1200.0,
+}
 
 
 @dataclass(frozen=True)
@@ -46,6 +58,7 @@ class CopterConfig:
     auto_disarm_s: float = 10.0  # 0 disables
     allow_arming_in_auto: bool = True  # as with AUTO_OPTIONS bits 0 and 1 set
     set_current_command: bool = True  # False: DO_SET_MISSION_CURRENT answers UNSUPPORTED
+    params: dict[str, float] = field(default_factory=dict)  # over the firmware's defaults (PX4: `mock.px4`)
 
     @classmethod
     def fast(cls, sysid: int = 1, **changes) -> CopterConfig:
@@ -67,5 +80,19 @@ class CopterConfig:
 
     @classmethod
     def px4(cls, sysid: int = 1, **changes) -> CopterConfig:
-        """PX4's observable behaviour: item 0 is a real item, _INT requests, atomic uploads."""
-        return cls.fast(sysid, **{"firmware": "px4", "position_ready_after_s": 3.0, **changes})
+        """PX4 v1.12 SIH as `sitl_configs/px4/launch_px4.sh` starts it (`mock.px4.Px4Copter`
+        flies it): item 0 a real item, requested with MISSION_REQUEST until the uploader sends
+        MISSION_ITEM_INT, atomic uploads, a position 7 s after boot, disarmed 10 s after arming
+        on the ground (COM_DISARM_PRFLT), no MISSION_ITEM_REACHED for NAV_LOITER_UNLIM, PX4's
+        streams unasked, the launcher's parameters (`params={}`: PX4's own defaults)."""
+        base: dict[str, Any] = dict(
+            firmware="px4",
+            legacy_mission_requests=True,
+            position_ready_after_s=7.0,
+            auto_disarm_s=10.0,
+            reached_on_arrival=False,
+            climb_m_s=0.6,  # SIH: 1.4 m about 8 s after the take-off command
+            unasked_rates_hz=dict(PX4_RATES_HZ),
+            params=dict(PX4_LAUNCHER_PARAMS),
+        )
+        return cls.fast(sysid, **{**base, **changes})

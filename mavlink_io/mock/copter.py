@@ -17,13 +17,13 @@ with MISSION_ITEM_REACHED per item, except NAV_TAKEOFF and NAV_LOITER_UNLIM (nev
 Faults: `stop_heartbeats`, `reboot`, `refuse_missions`, `battery_failsafe`; link faults are
 the transport's (see `memory.LossyWire` and `runner`).
 
-`CopterConfig.px4()` speaks PX4 instead: autopilot PX4, main/sub modes on the wire (AUTO.MISSION,
-AUTO.LOITER, AUTO.RTL, AUTO.LAND, and OFFBOARD for what ArduCopter calls GUIDED), item 0 a real
-item, _INT requests and atomic uploads.
+`CopterConfig.px4()` with `mock.px4.Px4Copter` (the subclass `mock.px4.make_copter` picks for it)
+is PX4 instead: main/sub modes on the wire, item 0 a real item, atomic uploads, PX4's take-off,
+reposition, mission check, streams and failsafes (see that module).
 
 Mission items: with `item0_is_home` (ArduPilot) item 0 is home and flying starts at item 1. DO_* items
 take effect and are reached at once. NAV_LOITER_UNLIM holds until the current item is moved past
-it (DO_SET_MISSION_CURRENT or MISSION_SET_CURRENT); with `reached_on_arrival` (PX4) it is
+it (DO_SET_MISSION_CURRENT or MISSION_SET_CURRENT); with `reached_on_arrival` (`fast()`) it is
 reported reached on arrival, and NAV_TAKEOFF when done.
 """
 
@@ -284,10 +284,11 @@ class MockCopter:
         return MavResult.UNSUPPORTED
 
     def _send_home(self) -> None:
+        self._out.append(self._home_msg())
+
+    def _home_msg(self) -> Message:
         lat, lon, alt = self._home_item()
-        self._out.append(
-            mavlink.MAVLink_home_position_message(lat, lon, int(alt * 1000), 0, 0, 0, [1, 0, 0, 0], 0, 0, 0)
-        )
+        return mavlink.MAVLink_home_position_message(lat, lon, int(alt * 1000), 0, 0, 0, [1, 0, 0, 0], 0, 0, 0)
 
     def _cmd_reboot(self, cmd: Command, now: float) -> int:
         if self.armed:
@@ -549,12 +550,16 @@ class MockCopter:
             self._next_tick += self.config.tick_s
             if self._next_tick <= now:  # polled late: the samples due by this tick, as they were then
                 for k, ch in enumerate(self._streams):
-                    streamed[k] += [telemetry(mid, self) for mid in ch.take_due(self._t)]
+                    streamed[k] += self._telemetry(ch.take_due(self._t))
         self._t = now
         out = self.heartbeat.poll(now) + self.missions.poll(now) + self.commands.poll(now)
         for k, ch in enumerate(self._streams):
-            self._queues[k] += out + streamed[k] + [telemetry(mid, self) for mid in ch.take_due(now)] + self._out
+            self._queues[k] += out + streamed[k] + self._telemetry(ch.take_due(now)) + self._out
         self._out = []
+
+    def _telemetry(self, msg_ids: list[int]) -> list[Message]:
+        """The streamed messages due (a firmware may hold some back, or stream more kinds)."""
+        return [telemetry(mid, self) for mid in msg_ids]
 
     def next_deadline(self, channel: int = 0) -> float | None:
         if self._out or self._queues[channel]:

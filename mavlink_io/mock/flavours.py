@@ -1,11 +1,14 @@
 """How the mock names its flight modes on the wire: ArduCopter custom modes or PX4 main/sub
-modes. Internally the mock always uses `CopterMode`."""
+modes. Internally the mock always uses `CopterMode`. PX4's own parameter defaults live here
+too (those of PX4 v1.12's SIH quadrotor, as read back from it)."""
 
 from __future__ import annotations
 
 from typing import Protocol
 
-from mavlink_io.enums import CopterMode, MavAutopilot, Px4AutoSubMode, Px4MainMode
+from mavlink_io.enums import CopterMode, MavAutopilot, MavParamType, Px4AutoSubMode, Px4MainMode
+
+_REAL, _INT = MavParamType.REAL32, MavParamType.INT32
 
 
 class Flavour(Protocol):
@@ -40,7 +43,7 @@ class ArduCopterFlavour:
             return None
 
 
-def _px4(main: Px4MainMode, sub: int = 0) -> int:
+def _px4(main: int, sub: int = 0) -> int:
     return (int(main) << 16) | (int(sub) << 24)
 
 
@@ -49,7 +52,9 @@ class Px4Flavour:
     autopilot = MavAutopilot.PX4
     prearm_text = "Arming denied: Resolve system health failures first"
     _TO_PX4 = {
-        CopterMode.STABILIZE: _px4(Px4MainMode.STABILIZED),
+        CopterMode.STABILIZE: _px4(Px4MainMode.MANUAL),  # PX4 boots in MANUAL
+        CopterMode.ALT_HOLD: _px4(Px4MainMode.ALTCTL),
+        CopterMode.POSHOLD: _px4(Px4MainMode.POSCTL),
         CopterMode.GUIDED: _px4(Px4MainMode.OFFBOARD),
         CopterMode.AUTO: _px4(Px4MainMode.AUTO, Px4AutoSubMode.MISSION),
         CopterMode.BRAKE: _px4(Px4MainMode.AUTO, Px4AutoSubMode.LOITER),  # Hold: keeps position and altitude
@@ -57,6 +62,24 @@ class Px4Flavour:
         CopterMode.LAND: _px4(Px4MainMode.AUTO, Px4AutoSubMode.LAND),
     }
     _FROM_PX4 = {v: k for k, v in _TO_PX4.items()}
+    TAKEOFF = _px4(Px4MainMode.AUTO, Px4AutoSubMode.TAKEOFF)
+    # PX4 v1.12 SIH quadrotor (airframe 10040) defaults, as PARAM_VALUE gave them.
+    DEFAULT_PARAMS: dict[str, tuple[float, int]] = {
+        "NAV_ACC_RAD": (2.0, _REAL),
+        "NAV_MC_ALT_RAD": (0.8, _REAL),
+        "MIS_TAKEOFF_ALT": (2.5, _REAL),
+        "RTL_RETURN_ALT": (30.0, _REAL),
+        "RTL_DESCEND_ALT": (10.0, _REAL),
+        "MPC_XY_CRUISE": (5.0, _REAL),
+        "NAV_DLL_ACT": (0, _INT),
+        "NAV_RCL_ACT": (2, _INT),
+        "COM_RCL_EXCEPT": (0, _INT),
+        "COM_DL_LOSS_T": (10, _INT),
+        "COM_RC_IN_MODE": (1, _INT),
+        "COM_DISARM_PRFLT": (10.0, _REAL),
+        "SIM_BAT_DRAIN": (60.0, _REAL),
+        "SIM_BAT_MIN_PCT": (50.0, _REAL),
+    }
 
     def refusal(self, check: str, *, arming: bool) -> str:
         return self.prearm_text
@@ -66,6 +89,11 @@ class Px4Flavour:
 
     def mode_from(self, custom_mode: int) -> CopterMode | None:
         return self._FROM_PX4.get(custom_mode & 0xFFFF0000)
+
+    def mode_from_command(self, main: int, sub: int) -> CopterMode | None:
+        """The mode of DO_SET_MODE's param2 (main) and param3 (sub), each read as a byte."""
+        main, sub = main & 0xFF, sub & 0xFF  # PX4's commander casts them to uint8_t
+        return self._FROM_PX4.get(_px4(main, sub if main == Px4MainMode.AUTO else 0))
 
 
 FLAVOURS: dict[str, Flavour] = {"ardupilot": ArduCopterFlavour(), "px4": Px4Flavour()}

@@ -21,6 +21,7 @@ from dataclasses import dataclass
 from mavlink_io.codec import Codec, Message
 from mavlink_io.link import Link, LinkFaults, scaled_clock
 from mavlink_io.mock.copter import CopterConfig, MockCopter
+from mavlink_io.mock.px4 import make_copter
 from mavlink_io.signing import Signing
 from mavlink_io.transports import Endpoint, Fanout, TcpServer, UdpOut
 
@@ -95,7 +96,7 @@ class VehicleRunner:
             faults=LinkFaults(loss_in=loss, loss_out=loss),
             rng=random.Random(seed),
         )
-        self.copter = MockCopter(cfg, clock(), channels=1 + len(vehicle.extra_ports))
+        self.copter = make_copter(cfg, clock(), channels=1 + len(vehicle.extra_ports), speedup=speedup)
         self.link.add(self.copter)
         self.ports: list[Link] = []
         try:

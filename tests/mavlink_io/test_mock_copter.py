@@ -267,25 +267,6 @@ def test_reboot_command_keeps_mission_and_restarts_boot_checks():
     assert command(ground, link, MavCmd.SET_MESSAGE_INTERVAL, 999, 1000).error.result == MavResult.UNSUPPORTED
 
 
-def test_px4_flavour_modes_and_item0_flown():
-    cfg = CopterConfig.px4(position_ready_after_s=0.0)
-    copter, tracker, ground, link = setup(cfg)
-    link.run_for(1.0)
-    state = tracker.state(1)
-    assert (state.firmware, state.mode) == ("px4", "STABILIZED")
-    items = mission(cfg, [(MavCmd.NAV_WAYPOINT, 10, 0, (0, 0, 0, 0))])
-    assert run(ground, link, MissionUpload(VEHICLE, items)).error is None
-    dn = run(ground, link, MissionDownload(VEHICLE))
-    assert dn.result == items  # PX4: item 0 is a real item, every field kept
-    base, custom = tracker.firmware(1).mode_args("AUTO.MISSION")
-    assert command(ground, link, MavCmd.DO_SET_MODE, base, custom).error is None
-    assert command(ground, link, MavCmd.COMPONENT_ARM_DISARM, 1).error is None
-    link.run_for(20)
-    state = tracker.state(1)
-    assert state.mode == "AUTO.MISSION" and state.items_reached == (0, 1)
-    assert command(ground, link, MavCmd.DO_SET_MODE, 1, 99 << 16).error.result == MavResult.DENIED
-
-
 @pytest.mark.parametrize("ground_key,accepted", [(bytes(range(32)), True), (None, False), (bytes(32), False)])
 def test_signing_vehicle_in_memory(ground_key, accepted):
     from mavlink_io.codec import Codec

@@ -20,16 +20,14 @@ def test_ardupilot_modes_by_name_round_trip(mode):
 
 
 @pytest.mark.parametrize(
-    "name,custom",
-    [
-        ("POSCTL", 3 << 16),
-        ("AUTO.MISSION", (4 << 16) | (4 << 24)),
-        ("AUTO.LOITER", (4 << 16) | (3 << 24)),
-        ("OFFBOARD", 6 << 16),
-    ],
+    "name,main,sub",
+    [("POSCTL", 3, 0), ("AUTO.MISSION", 4, 4), ("AUTO.LOITER", 4, 3), ("OFFBOARD", 6, 0)],
 )
-def test_px4_main_and_sub_modes(name, custom):
-    assert Px4().mode_name(1, custom) == name and Px4().mode_args(name) == (1, custom)
+def test_px4_main_and_sub_modes(name, main, sub):
+    """HEARTBEAT packs them in custom_mode; DO_SET_MODE takes them apart (param2 main, param3 sub),
+    as PX4's commander reads them: a packed custom_mode there is cast to main mode 0 and ignored."""
+    assert Px4().mode_name(1, (main << 16) | (sub << 24)) == name
+    assert Px4().mode_args(name) == (1, main, sub)
 
 
 def test_unknown_mode_names_are_input_errors():
@@ -95,7 +93,7 @@ def test_tracker_link_lost_and_duplicate_sysid():
         (ArduPilot(), "HOLD", "BRAKE"),  # LOITER is a pilot mode: it descends without RC
         (ArduPilot(), "GUIDED", "GUIDED"),
         (Px4(), "HOLD", "AUTO.LOITER"),
-        (Px4(), "GUIDED", "OFFBOARD"),
+        (Px4(), "GUIDED", "AUTO.LOITER"),  # OFFBOARD needs a setpoint stream: Hold, then DO_REPOSITION
         (Px4(), "AUTO", "AUTO.MISSION"),
     ],
 )
