@@ -2,8 +2,9 @@
 
 For each vehicle: wait for its heartbeat, check its firmware matches the missions' flavour,
 upload (retrying while ArduPilot answers NO_SPACE just after boot), download and compare item
-by item. A transfer lost to timeouts (ours, or the vehicle's: it cancels) starts again from
-the beginning, `tries` times in all, and the result says how many it took. A vehicle that
+by item, and give an autopilot that checks missions after accepting them (PX4) the time to
+say it rejects them. A transfer lost to timeouts (ours, or the vehicle's: it cancels) starts
+again from the beginning, `tries` times in all, and the result says how many it took. A vehicle that
 failed after the upload began gets its mission cleared, so that no vehicle is left holding a
 partial or wrong mission that looks like ours.
 """
@@ -180,6 +181,7 @@ def _upload_verified(
     """Upload, read back and compare; each transfer lost to timeouts is started again, up to
     `tries` times in all. Returns the item count and the upload and read-back transfers started."""
     items = mission.to_wire()
+    started = gcs.link.clock()
     transfers = no_space = lost = reads = 0
     while True:
         transfers += 1
@@ -200,6 +202,7 @@ def _upload_verified(
             if not (_lost(exc) and lost + 1 < tries):
                 raise _Failed(f"upload failed{_tries(transfers)}: {exc}", True) from None
             lost += 1
+    accepted = gcs.link.clock()
     while True:
         reads += 1
         try:
@@ -212,7 +215,19 @@ def _upload_verified(
     if diffs:
         more = f" (+{len(diffs) - 1} more)" if len(diffs) > 1 else ""
         raise _Failed(f"read-back differs: {diffs[0]}{more}", True)
+    _check_not_rejected(gcs, sysid, started, accepted)
     return len(items), transfers, reads
+
+
+def _check_not_rejected(gcs: GroundSession, sysid: int, started: float, accepted: float) -> None:
+    """Some autopilots accept the transfer and only then check the mission, saying so in a
+    STATUSTEXT (PX4: "Mission rejected: Takeoff altitude too low!"): wait for that check."""
+    firmware = gcs.firmware(sysid)
+    gcs.pump(max(0.0, accepted + firmware.mission_check_s - gcs.link.clock()))
+    texts = state.statustexts if (state := gcs.state(sysid)) is not None else ()
+    said = [t.text for t in texts if t.at_s >= started and firmware.rejects_mission(t.text)]
+    if said:
+        raise _Failed(f"the autopilot rejected the mission after the upload: {said[-1]!r}", True)
 
 
 def _result_name(code: int) -> str:

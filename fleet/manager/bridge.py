@@ -4,9 +4,11 @@ coordinator commands into MAVLink operations (`Executor`)."""
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 from fleet.manager.events import (
     Arm,
+    AutopilotText,
     Command,
     CommandDone,
     Event,
@@ -23,14 +25,15 @@ from fleet.manager.vehicles import Fleet
 from mavlink_io.client import GroundSession
 from mavlink_io.codec import Message, mavlink
 from mavlink_io.command import CommandSender
-from mavlink_io.enums import MavModeFlag
+from mavlink_io.enums import MavModeFlag, MavSeverity
 from mavlink_io.errors import MavlinkIOError
-from mavlink_io.firmware import firmware_for
+from mavlink_io.firmware import Firmware, firmware_for
 from mavlink_io.mission import SetCurrent as SetCurrentOp
 from mavlink_io.mission_item import MavCmd, MavFrame
 from planner.floors.geodesy import LocalFrame
 
 _POSITION_ONLY = 0b110111111000  # SET_POSITION_TARGET type_mask: use x, y, z only
+_REPOSITION_CHANGE_MODE = 1  # MAV_DO_REPOSITION_FLAGS_CHANGE_MODE
 
 
 # --- telemetry into events ------------------------------------------------------------------
@@ -46,6 +49,7 @@ class Observer:
         self._status: dict[str, Status] = {}
         self._battery: dict[str, int | None] = {}
         self._position: dict[str, tuple[float, float, float]] = {}
+        self._firmware: dict[str, Firmware] = {}
 
     def handle(self, msg: Message, now: float) -> None:
         handler = _OBSERVED.get(msg._type)
@@ -63,8 +67,13 @@ class Observer:
         out, self.events = self.events, []
         return out
 
+    def mission_uploaded(self) -> None:
+        """The vehicles now hold our missions: what they said before was about older ones."""
+        self.events = [replace(e, mission_rejected=False) if isinstance(e, AutopilotText) else e for e in self.events]
+
     def _heartbeat(self, drone: str, m: Message) -> None:
-        mode = firmware_for(m.autopilot).mode_name(m.base_mode, m.custom_mode)
+        firmware = self._firmware[drone] = firmware_for(m.autopilot)
+        mode = firmware.mode_name(m.base_mode, m.custom_mode)
         self._emit_status(drone, mode, bool(m.base_mode & MavModeFlag.SAFETY_ARMED))
 
     def _sys_status(self, drone: str, m: Message) -> None:
@@ -94,6 +103,13 @@ class Observer:
     def _mission_current(self, drone: str, m: Message) -> None:
         self.events.append(MissionCurrent(drone, m.seq))
 
+    def _statustext(self, drone: str, m: Message) -> None:
+        text = m.text if isinstance(m.text, str) else m.text.decode("utf-8", "replace")
+        firmware = self._firmware.get(drone, firmware_for(0))
+        rejected = firmware.rejects_mission(text)
+        if m.severity <= MavSeverity.WARNING or rejected:
+            self.events.append(AutopilotText(drone, int(m.severity), text, rejected))
+
 
 _OBSERVED = {
     "HEARTBEAT": Observer._heartbeat,
@@ -101,6 +117,7 @@ _OBSERVED = {
     "GLOBAL_POSITION_INT": Observer._global_position,
     "MISSION_ITEM_REACHED": Observer._item_reached,
     "MISSION_CURRENT": Observer._mission_current,
+    "STATUSTEXT": Observer._statustext,
 }
 # Everything else is left to the session's Tracker and operation machines.
 
@@ -121,13 +138,16 @@ class Executor:
         gcs = self.fleet.session(cmd.drone)
         sysid = self.fleet.sysids[cmd.drone]
         target = (sysid, 1)
+        firmware = gcs.firmware(sysid)
         op: SetCurrentOp | CommandSender
         try:
-            if isinstance(cmd, GoTo):
+            if isinstance(cmd, GoTo) and not firmware.reposition_by_command:
                 gcs.link.send([self._goto(cmd, sysid)], gcs.link.clock())
                 return None
             if isinstance(cmd, SetCurrent):
                 op = SetCurrentOp(target, cmd.seq, own_sysid=gcs.sysid)
+            elif isinstance(cmd, GoTo):
+                op = self._reposition(cmd, gcs, sysid)
             else:
                 number, params = self._command(cmd, gcs, sysid)
                 op = CommandSender(target, number, params, own_sysid=gcs.sysid)
@@ -138,14 +158,22 @@ class Executor:
         return None
 
     def _command(self, cmd: Command, gcs: GroundSession, sysid: int) -> tuple[int, tuple[float, ...]]:
+        firmware = gcs.firmware(sysid)
         if isinstance(cmd, SetMode):
-            firmware = gcs.firmware(sysid)
             return MavCmd.DO_SET_MODE, firmware.mode_args(firmware.mode_for(cmd.mode))
         if isinstance(cmd, Arm):
             return MavCmd.COMPONENT_ARM_DISARM, (1,)
         if isinstance(cmd, Takeoff):
-            return MavCmd.NAV_TAKEOFF, (0, 0, 0, math.nan, math.nan, math.nan, cmd.alt_m)
+            alt = firmware.takeoff_alt(cmd.alt_m, self._home_alt_msl_m(gcs, sysid))
+            return MavCmd.NAV_TAKEOFF, (0, 0, 0, math.nan, math.nan, math.nan, alt)
         raise TypeError(f"not a vehicle command: {cmd!r}")
+
+    @staticmethod
+    def _home_alt_msl_m(gcs: GroundSession, sysid: int) -> float:
+        state = gcs.state(sysid)
+        if state is None or state.home_alt_msl_m is None:
+            raise MavlinkIOError("no HOME_POSITION yet: its altitude AMSL is needed")
+        return state.home_alt_msl_m
 
     def _goto(self, cmd: GoTo, sysid: int) -> Message:
         lon, lat = self.frame.to_geo(cmd.x_m, cmd.y_m)
@@ -166,6 +194,19 @@ class Executor:
             0,
             0,
             0,
+        )
+
+    def _reposition(self, cmd: GoTo, gcs: GroundSession, sysid: int) -> CommandSender:
+        """DO_REPOSITION (COMMAND_INT, AMSL, switching to the firmware's hold mode) to `cmd`'s
+        point; the one it replaces, if still unanswered, is dropped."""
+        for old in [r for r in self._running if isinstance(r[0], GoTo) and r[0].drone == cmd.drone]:
+            gcs.link.remove(old[2])
+            self._running.remove(old)
+        lon, lat = self.frame.to_geo(cmd.x_m, cmd.y_m)
+        alt = self._home_alt_msl_m(gcs, sysid) + cmd.alt_m
+        params = (-1, _REPOSITION_CHANGE_MODE, 0, math.nan, round(float(lat) * 1e7), round(float(lon) * 1e7), alt)
+        return CommandSender(
+            (sysid, 1), MavCmd.DO_REPOSITION, params, use_int=True, frame=MavFrame.GLOBAL, own_sysid=gcs.sysid
         )
 
     def done(self) -> list[CommandDone]:

@@ -31,6 +31,10 @@ current item from a hold to the item right after it, so a later current item mea
 vehicle got past k). Being told to go there is never evidence. A guard hold is released
 (SetCurrent to `resume_seq`) when the guard is at the hold item and every `wait_for` event
 has been reached.
+
+The autopilot's own words (`AutopilotText`: WARNING or worse) are noted as they come; one
+saying it will not fly its mission (PX4's "Mission rejected: ...") is trouble at once
+(`mission rejected`), before the search started an abort, rather than a later "stuck".
 """
 
 from __future__ import annotations
@@ -42,6 +46,7 @@ from typing import Any
 
 from fleet.manager.events import (
     Arm,
+    AutopilotText,
     Command,
     CommandDone,
     Event,
@@ -228,6 +233,11 @@ class RunCoordinator:
             for k, seq in enumerate(d.map.reach_seq):
                 if seq < ev.seq:
                     self._reach(d, k, now, f"MISSION_CURRENT moved on to {ev.seq}")
+
+    def _on_text(self, d: DroneRecord, ev: AutopilotText, now: float) -> None:
+        self._note("autopilot", d.id, ev.text)
+        if ev.mission_rejected and not d.spare:
+            self._trouble(d, TroubleKind.MISSION_REJECTED, now, ev.text)
 
     def _on_link_lost(self, d: DroneRecord, ev: LinkLost, now: float) -> None:
         d.lost = True
@@ -558,6 +568,7 @@ _HANDLERS: dict[type, Callable[[RunCoordinator, DroneRecord, Any, float], None]]
     Status: RunCoordinator._on_status,
     ItemReached: RunCoordinator._on_item_reached,
     MissionCurrent: RunCoordinator._on_mission_current,
+    AutopilotText: RunCoordinator._on_text,
     LinkLost: RunCoordinator._on_link_lost,
     LinkRegained: RunCoordinator._on_link_regained,
     CommandDone: RunCoordinator._on_command_done,

@@ -64,6 +64,17 @@ class MissionCurrent(_Json):
 
 
 @dataclass(frozen=True)
+class AutopilotText(_Json):
+    """A STATUSTEXT worth the operator's eyes (WARNING or worse, or one saying the autopilot
+    will not fly its mission: `mission_rejected`, as the firmware strategy reads it)."""
+
+    drone: str
+    severity: int
+    text: str
+    mission_rejected: bool = False
+
+
+@dataclass(frozen=True)
 class LinkLost(_Json):
     """No heartbeat for the link timeout."""
 
@@ -154,6 +165,7 @@ Event = (
     | Status
     | ItemReached
     | MissionCurrent
+    | AutopilotText
     | LinkLost
     | LinkRegained
     | CommandDone
@@ -216,6 +228,7 @@ class TroubleKind(str, Enum):
     LOST = "lost"  # no heartbeat for the link timeout
     STUCK = "stuck"  # no progress while it should be flying
     LOW_BATTERY = "low_battery"
+    MISSION_REJECTED = "mission rejected"  # the autopilot said it will not fly its mission
     REBOOTED = "rebooted"  # disarmed (or back on the ground) while it should be flying
 
 
@@ -243,6 +256,7 @@ EVENT_TYPES = {
         Status,
         ItemReached,
         MissionCurrent,
+        AutopilotText,
         LinkLost,
         LinkRegained,
         CommandDone,

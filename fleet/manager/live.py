@@ -225,8 +225,14 @@ def run_search(
                 timeout_s=options.preflight_timeout_s,
                 limits=options.limits,
                 show=show,
+                altitude_m=mission_map.altitude_m,
+                accept_radius_m=options.accept_radius_m,
             )
             uploaded = _upload(outdir, fleet, [t.drone for t in targets], show)
+            for gcs in fleet.sessions.values():
+                for m in gcs.link.machines:
+                    if isinstance(m, Observer):
+                        m.mission_uploaded()
         with Journal(journal_path) as journal:
             if records is None:
                 journal.write("run", clock(), **_header(plan, mission_map, fleet, options, outdir, spares))

@@ -20,6 +20,7 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 from mavlink_io.enums import MavState
+from mavlink_io.firmware import Firmware as Autopilot
 from mavlink_io.firmware import firmware_for
 from mavlink_io.telemetry import VehicleState
 from missions.mission import Firmware
@@ -117,6 +118,22 @@ def autopilot_reasons(state: VehicleState | None, now: float) -> list[str]:
     if not said or now - said[-1].at_s > REASONS_FRESH_S:
         return []
     return list(dict.fromkeys(t.text for t in said if t.at_s >= said[-1].at_s - REPORT_SPREAD_S))
+
+
+def parameter_problems(
+    firmware: Autopilot,
+    values: Mapping[str, float],
+    missing: Sequence[str],
+    *,
+    altitude_m: float,
+    accept_radius_m: float,
+) -> list[Problem]:
+    """Why the parameters read from a vehicle (PARAM_REQUEST_READ) would make the mission fail
+    (empty: they would not); `missing` are those it did not answer for. Mistakes all: a
+    parameter does not change by waiting."""
+    texts = [f"no answer for parameter {name} (PARAM_REQUEST_READ)" for name in missing]
+    texts += firmware.parameter_problems(values, altitude_m=altitude_m, accept_radius_m=accept_radius_m)
+    return [Problem(text, False) for text in texts]
 
 
 def format_refusal(problems: Mapping[str, Sequence[Problem]], reasons: Mapping[str, Sequence[str]]) -> list[str]:

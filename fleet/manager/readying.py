@@ -1,9 +1,13 @@
 """The pre-flight stage's thin I/O: waits until every vehicle is ready to fly, or refuses.
 
-    await_ready(fleet, starts, firmware=..., frame=..., timeout_s=90, limits=..., show=print)
+    await_ready(fleet, starts, firmware=..., frame=..., timeout_s=90, limits=..., show=print,
+                altitude_m=..., accept_radius_m=...)
 
-Every vehicle (spares too) is checked with `preflight.preflight_problems` until all pass. While
-one is not ready, it is asked for what the checks read: HOME_POSITION while home is unknown,
+Every vehicle (spares too) is checked with `preflight.preflight_problems` until all pass, and
+its parameters that the firmware strategy names are read once (PARAM_REQUEST_READ) and judged
+by `preflight.parameter_problems` (PX4: NAV_ACC_RAD, MIS_TAKEOFF_ALT, RTL_RETURN_ALT against
+the flight altitude and waypoint radius). While one is not ready, it is asked for what the
+checks read: HOME_POSITION while home is unknown,
 its arming mode (ArduPilot: GUIDED, whose pre-arm checks are the ones that matter) and its
 failing checks (MAV_CMD_RUN_PREARM_CHECKS, answered with "PreArm: ..." STATUSTEXTs). A vehicle
 that keeps a mistake for `settle_s` is refused at once; otherwise the refusal comes when
@@ -16,10 +20,19 @@ import time
 from collections.abc import Callable, Mapping
 
 from fleet.errors import PreflightRefused
-from fleet.manager.preflight import PreflightLimits, Problem, autopilot_reasons, format_refusal, preflight_problems
+from fleet.manager.preflight import (
+    PreflightLimits,
+    Problem,
+    autopilot_reasons,
+    format_refusal,
+    parameter_problems,
+    preflight_problems,
+)
 from fleet.manager.vehicles import Fleet
 from mavlink_io.command import CommandSender
+from mavlink_io.firmware import firmware_for
 from mavlink_io.mission_item import MavCmd
+from mavlink_io.params import ParamRead
 from mavlink_io.telemetry import VehicleState
 from missions.mission import Firmware
 from planner.floors.geodesy import LocalFrame
@@ -39,12 +52,16 @@ def await_ready(
     timeout_s: float,
     limits: PreflightLimits,
     show: Callable[[str], None],
+    altitude_m: float,
+    accept_radius_m: float,
     settle_s: float = 5.0,
 ) -> None:
-    """Returns once every drone of `starts` (drone -> the plan point it must be near) passes;
-    `PreflightRefused` with the report otherwise."""
+    """Returns once every drone of `starts` (drone -> the plan point it must be near) passes,
+    its parameters fit for a flight at `altitude_m` with waypoints reached within
+    `accept_radius_m`; `PreflightRefused` with the report otherwise."""
     end = time.monotonic() + timeout_s
     asked: dict[tuple[str, str], float] = {}
+    reads: dict[str, ParamRead] = {}
     mistaken_since: dict[str, float] = {}
     while True:
         problems: dict[str, list[Problem]] = {}
@@ -52,7 +69,7 @@ def await_ready(
             state = fleet.state(drone)
             problems[drone] = preflight_problems(
                 state, firmware=firmware, start_xy=start_xy, position_xy=_local(state, frame), limits=limits
-            )
+            ) + _parameters(fleet, drone, reads, altitude_m, accept_radius_m)
             if problems[drone] and state is not None and state.link_ok:
                 _ask(fleet, drone, state, asked)
         now = time.monotonic()
@@ -71,6 +88,28 @@ def await_ready(
         for gcs in fleet.sessions.values():
             for m in [m for m in gcs.link.machines if isinstance(m, CommandSender) and m.done]:
                 gcs.link.remove(m)
+
+
+def _parameters(
+    fleet: Fleet, drone: str, reads: dict[str, ParamRead], altitude_m: float, accept_radius_m: float
+) -> list[Problem]:
+    """Reads the parameters the vehicle's firmware wants checked (once, from its first
+    heartbeat on), then judges them."""
+    state = fleet.state(drone)
+    if state is None or not state.link_ok:
+        return []
+    firmware = firmware_for(state.autopilot)
+    read = reads.get(drone)
+    if read is None:
+        names = firmware.checked_parameters
+        read = reads[drone] = ParamRead((state.sysid, 1), names, bytewise=firmware.param_bytewise)
+        fleet.session(drone).link.add(read)
+    if not read.done:
+        return [Problem("parameters not read yet", True)]
+    fleet.session(drone).link.remove(read)
+    return parameter_problems(
+        firmware, read.values, read.missing, altitude_m=altitude_m, accept_radius_m=accept_radius_m
+    )
 
 
 def _local(state: VehicleState | None, frame: LocalFrame) -> tuple[float, float] | None:
