@@ -21,43 +21,12 @@ here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 prog="$(basename "$0")"
 run_dir="${PWD}/sitl-run"
 
-die() { echo "$prog: error: $*" >&2; exit 2; }
+# shellcheck source=../launch_common.sh
+. "$here/../launch_common.sh"
 usage() { sed -n '2,9p' "$0" | sed 's/^# \{0,1\}//' >&2; exit 2; }
 
-stop_all() {
-    [ -d "$run_dir" ] || die "no run directory $run_dir"
-    local stopped=0 f pid cmd
-    for f in "$run_dir"/copter-*/pid; do
-        [ -e "$f" ] || continue
-        pid="$(cat "$f")"
-        cmd="$(cat "${f%pid}command" 2>/dev/null || true)"
-        # only a live process that is still the one we started (pids get reused)
-        if kill -0 "$pid" 2>/dev/null && ps -p "$pid" -o command= | grep -qF -- "$cmd"; then
-            kill -TERM -- "-$pid" 2>/dev/null || kill -TERM "$pid" 2>/dev/null || true
-            for _ in $(seq 50); do kill -0 "$pid" 2>/dev/null || break; sleep 0.1; done
-            if kill -0 "$pid" 2>/dev/null; then
-                kill -KILL -- "-$pid" 2>/dev/null || kill -KILL "$pid" 2>/dev/null || true
-            fi
-            echo "stopped $(basename "$(dirname "$f")") (pid $pid)"
-            stopped=$((stopped + 1))
-        fi
-        rm -f "$f"
-    done
-    echo "$stopped instance(s) stopped"
-}
-
 [ $# -ge 1 ] || usage
-if [ "$1" = "stop" ]; then
-    shift
-    while [ $# -gt 0 ]; do
-        case "$1" in
-            --run-dir) [ $# -ge 2 ] || die "--run-dir needs a value"; run_dir="$2"; shift 2 ;;
-            *) die "unknown argument for stop: $1" ;;
-        esac
-    done
-    stop_all
-    exit 0
-fi
+[ "$1" = "stop" ] && { shift; stop_command copter "$@"; }
 
 count="$1"; shift
 [[ "$count" =~ ^[1-9][0-9]*$ ]] || die "N must be a positive integer, got '$count'"
@@ -80,27 +49,18 @@ while [ $# -gt 0 ]; do
     esac
 done
 
-num='-?[0-9]+(\.[0-9]+)?'
 [[ "$home" =~ ^$num,$num,$num,$num$ ]] || die "--home must be LAT,LON,ALT,HDG (degrees, metres AMSL, degrees), got '$home'"
 [[ "$speedup" =~ ^[0-9]+(\.[0-9]+)?$ ]] || die "--speedup must be a positive number, got '$speedup'"
 [[ "$first" =~ ^[0-9]+$ ]] && [ $((5763 + 10 * (first + count - 1))) -le 65535 ] || \
     die "--instance must be an instance number 0..$(( (65535 - 5763) / 10 - count + 1 )), got '$first'"
 
-if [ -n "$ids" ]; then
-    IFS=, read -r -a id_list <<< "$ids"
-    [ "${#id_list[@]}" -eq "$count" ] || die "--ids names ${#id_list[@]} drones but N is $count"
-else
-    id_list=(); for i in $(seq 1 "$count"); do id_list+=("d$i"); done
-fi
+drone_ids "$count" "$ids"
 
 # Instance i's home: --home, or the home row of its drone's mission file.
 instance_home() {
-    local id="$1" file row
+    local row
     if [ -z "$homes" ]; then echo "$home"; return; fi
-    file="$homes/$id.waypoints"
-    [ -f "$file" ] || die "--homes: no mission file $file (wrong --ids?)"
-    row="$(awk -F'\t' 'NR == 2 && $1 == "0" { print $9 "," $10 "," $11 }' "$file")"
-    [[ "$row" =~ ^$num,$num,$num$ ]] || die "--homes: $file has no home row 0"
+    row="$(mission_home "$homes" "$1")" || exit 2
     echo "$row,${home##*,}"
 }
 
@@ -127,9 +87,7 @@ fi
 
 mkdir -p "$run_dir"
 run_dir="$(cd "$run_dir" && pwd)"
-for f in "$run_dir"/copter-*/pid; do
-    [ -e "$f" ] && kill -0 "$(cat "$f")" 2>/dev/null && die "instances from an earlier start are still running: $prog stop --run-dir $run_dir"
-done
+refuse_running copter
 
 home_list=()
 for id in "${id_list[@]}"; do home_list+=("$(instance_home "$id")"); done

@@ -1,0 +1,92 @@
+"""A one-drone floor flown on a real PX4 SITL (PX4 v1.12 with SIH physics, from
+../shared/sitl/px4 or $PX4_SITL_DIR), the way a user does it: `fleet plan`, `fleet missions
+--firmware px4`, `sitl_configs/px4/launch_px4.sh`, then at once `fleet run` (its pre-flight waits
+for the position and reads PX4's parameters back) and `fleet verify` of the journal. Skipped,
+with the reason, when the binary is absent. The SITL runs in a temporary folder and is stopped
+at the end, whatever happened."""
+
+from __future__ import annotations
+
+import fcntl
+import json
+import os
+import socket
+import subprocess
+from pathlib import Path
+
+import pytest
+
+from fleet.cli import main
+from fleet.manager.journal import read_journal
+from planner.floors.catalogue import zigzag
+
+REPO = Path(__file__).resolve().parents[2]
+LAUNCHER = REPO / "sitl_configs" / "px4" / "launch_px4.sh"
+PX4_DIR = Path(os.environ.get("PX4_SITL_DIR") or REPO.parent / "shared" / "sitl" / "px4")
+ORIGIN = "45.1885,5.7245,212"  # SIH's magnetic field is set for Grenoble
+
+
+def _held(lock: Path) -> bool:
+    """Whether a running PX4 holds its instance lock (the file itself outlives it)."""
+    try:
+        with lock.open("r+b") as f:
+            fcntl.lockf(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except FileNotFoundError:
+        return False
+    except OSError:
+        return True
+    return False
+
+
+def _free_instance() -> int:
+    """A PX4 instance number other runs are unlikely to use: its lock not held, its UDP port free."""
+    for i in range(41, 50):
+        if _held(Path(f"/tmp/px4_lock-{i}")):
+            continue
+        with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+            try:
+                s.bind(("127.0.0.1", 18570 + i))
+            except OSError:
+                continue
+        return i
+    pytest.skip("no free PX4 instance among 41..49 (/tmp/px4_lock-I or UDP 18570+I in use)")
+
+
+@pytest.fixture
+def px4_sitl(tmp_path):
+    if not (PX4_DIR / "bin" / "px4").is_file():
+        pytest.skip(f"no PX4 SITL at {PX4_DIR} (set PX4_SITL_DIR to a build with bin/px4 and etc/)")
+    run_dir = tmp_path / "px4-run"
+    yield run_dir, _free_instance()
+    subprocess.run(["bash", str(LAUNCHER), "stop", "--run-dir", str(run_dir)], capture_output=True, timeout=30)
+
+
+def test_one_drone_zigzag_at_1_5_m_flies_on_px4_and_verifies(px4_sitl, tmp_path, capsys):
+    run_dir, instance = px4_sitl
+    floor, out = tmp_path / "zigzag.json", tmp_path / "out"
+    floor.write_text(json.dumps(zigzag().to_json()))
+    assert main(["plan", str(floor), "-o", str(out), "--drones", "1", "--alt", "1.5"]) == 0
+    assert main(["missions", str(out / "plan.json"), "--origin", ORIGIN, "--firmware", "px4", "-o", str(out)]) == 0
+    launch = subprocess.run(
+        ["bash", str(LAUNCHER), "1", "--home", ORIGIN, "--homes", str(out / "missions"), "--px4", str(PX4_DIR)]
+        + ["--run-dir", str(run_dir), "--instance", str(instance)],
+        capture_output=True,
+        text=True,
+        timeout=30,
+    )
+    assert launch.returncode == 0, launch.stderr
+    assert launch.stdout.splitlines()[-1] == f"--connect udpin:127.0.0.1:14550 --sysid d1={instance + 1}"
+    capsys.readouterr()
+    # One process talks to this instance, so its own port will do (PX4 answers the first
+    # ground station it hears; udpin:127.0.0.1:14550 would hear other users' instances too).
+    link = f"d1=udpout:127.0.0.1:{18570 + instance}"
+    status = main(["run", str(out), "--vehicle", link, "--timeout", "150", "--preflight-timeout", "60"])
+    printed = capsys.readouterr().out
+    assert status == 0, printed + (run_dir / f"px4-{instance}" / "px4.log").read_text()[-3000:]
+    assert "pre-flight checks passed for all 1 vehicles" in printed and "journal check: CLEARED" in printed
+    records = read_journal(out / "run.jsonl")
+    modes = {r["event"]["mode"] for r in records if r["kind"] == "event" and r["event"]["type"] == "Status"}
+    assert {"AUTO.TAKEOFF", "AUTO.LOITER", "AUTO.MISSION", "AUTO.RTL"} <= modes
+    highest = max(r["event"]["alt_m"] for r in records if r["kind"] == "event" and r["event"]["type"] == "Position")
+    assert highest < 2.0  # indoors: take-off, mission and return all at about 1.5 m
+    assert main(["verify", str(out / "run.jsonl")]) == 0
