@@ -48,6 +48,7 @@ class Journal:
     def __init__(self, path: str | Path):
         self.path = Path(path)
         try:
+            _drop_torn_tail(self.path)
             self._file = self.path.open("a", encoding="utf-8")
         except OSError as exc:
             raise FleetInputError(f"{self.path}: cannot write the journal: {exc.strerror}") from None
@@ -64,6 +65,17 @@ class Journal:
 
     def __exit__(self, *exc) -> None:
         self.close()
+
+
+def _drop_torn_tail(path: Path) -> None:
+    """A manager killed mid-write leaves a last line without its newline: drop it (as
+    `read_journal` does), so that a resumed run's lines start on lines of their own."""
+    if not path.exists():
+        return
+    data = path.read_bytes()
+    if data and not data.endswith(b"\n"):
+        with path.open("r+b") as f:
+            f.truncate(data.rfind(b"\n") + 1)
 
 
 def read_journal(path: str | Path) -> list[dict]:
