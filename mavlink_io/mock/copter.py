@@ -29,6 +29,7 @@ reported reached on arrival, and NAV_TAKEOFF when done.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -57,6 +58,12 @@ class _Nav:
     hold_until: float = 0.0  # set on arrival
     target: tuple[float, float, float] | None = None
     landing: bool = False
+
+
+def _whole(param: float) -> int | None:
+    """A command parameter read as a whole number (an id, a seq, a mode); None for NaN or
+    infinity, which ArduPilot refuses there."""
+    return int(param) if math.isfinite(param) else None
 
 
 class MockCopter:
@@ -230,12 +237,15 @@ class MockCopter:
         return MavResult.ACCEPTED
 
     def _cmd_set_mode(self, cmd: Command, now: float) -> int:
-        mode = self.flavour.mode_from(int(cmd.params[1]))
+        custom = _whole(cmd.params[1])
+        mode = None if custom is None else self.flavour.mode_from(custom)
         return MavResult.DENIED if mode is None else self._change_mode(mode, now)
 
     def _cmd_takeoff(self, cmd: Command, now: float) -> int:
         if self.mode != CopterMode.GUIDED or not self.armed or not self.landed:
             return MavResult.FAILED
+        if not math.isfinite(cmd.params[6]):
+            return MavResult.DENIED
         self.landed = False
         self.hold_target = (self.body.north_m, self.body.east_m, cmd.params[6])
         return MavResult.ACCEPTED
@@ -243,19 +253,24 @@ class MockCopter:
     def _cmd_set_current(self, cmd: Command, now: float) -> int:
         if not self.config.set_current_command:
             return MavResult.UNSUPPORTED
-        return MavResult.ACCEPTED if self._set_current(int(cmd.params[0])) else MavResult.DENIED
+        seq = _whole(cmd.params[0])
+        return MavResult.ACCEPTED if seq is not None and self._set_current(seq) else MavResult.DENIED
 
     def _cmd_mission_start(self, cmd: Command, now: float) -> int:
         if self.mode != CopterMode.AUTO or not self.armed:
             return MavResult.DENIED
-        first = int(cmd.params[0])
+        first = _whole(cmd.params[0])
+        if first is None:
+            return MavResult.DENIED
         self._start_mission(now, first if first > 0 else None)
         return MavResult.ACCEPTED
 
     def _cmd_message_interval(self, cmd: Command, now: float) -> int:
-        msg_id, interval_us = int(cmd.params[0]), cmd.params[1]
-        if msg_id not in STREAMED_HZ:
+        msg_id, interval_us = _whole(cmd.params[0]), cmd.params[1]
+        if msg_id is None or msg_id not in STREAMED_HZ:
             return MavResult.UNSUPPORTED
+        if math.isnan(interval_us):
+            return MavResult.DENIED
         if interval_us == 0:
             hz = STREAMED_HZ[msg_id]
         else:
@@ -273,13 +288,14 @@ class MockCopter:
             self._text(self.flavour.refusal(failing, arming=False), MavSeverity.CRITICAL)
 
     def _cmd_request_message(self, cmd: Command, now: float) -> int:
-        if int(cmd.params[0]) == 242:  # HOME_POSITION
+        msg_id = _whole(cmd.params[0])
+        if msg_id == 242:  # HOME_POSITION
             if not self.home_set:
                 return MavResult.FAILED
             self._send_home()
             return MavResult.ACCEPTED
-        if int(cmd.params[0]) in STREAMED_HZ:
-            self._queues[self._channel].append(telemetry(int(cmd.params[0]), self))
+        if msg_id is not None and msg_id in STREAMED_HZ:
+            self._queues[self._channel].append(telemetry(msg_id, self))
             return MavResult.ACCEPTED
         return MavResult.UNSUPPORTED
 
