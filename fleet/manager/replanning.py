@@ -22,8 +22,9 @@ from fleet.manager.takeover import Takeover
 from missions.export import write_missions
 from missions.mission_map import MissionMap
 from missions.upload import VehicleResult, load_missions
-from planner.errors import PlannerError
+from planner.errors import PlannerError, PlanningTimeout
 from planner.plan_file import Plan, write_plan
+from planner.surveillance import Budget
 from planner.verifier import verify_plan
 
 
@@ -39,16 +40,23 @@ class ReplanContext:
     time_limit_s: float = 30.0
 
 
+PLANNING_SHARE = 0.75  # of the re-planning time limit, for the plan; the check and the transit routes get the rest
+WATCHDOG_SLACK = 1.1  # a re-plan not decided by the limit + 10 % fails: the drones are holding meanwhile
+
+
 def _plan_and_cost(context: ReplanContext, positions: Mapping[str, tuple[float, float]]):
-    """In the worker thread: the fresh plan (or why there is none) and the transit costs."""
+    """In the worker thread: the fresh plan (or why there is none) and the transit costs,
+    within `context.time_limit_s` in all."""
     mm = context.mission_map
+    limit = context.time_limit_s
+    budget = Budget(time.perf_counter, time.perf_counter() + limit, limit)
     planned = plan_floor(
         context.plan.environment,
         max_drones=len(positions),
         altitude_m=mm.altitude_m,
         speed_m_s=mm.speed_m_s,
         clearance_m=context.plan.clearance_m,
-        time_limit_s=context.time_limit_s,
+        time_limit_s=limit * PLANNING_SHARE,
         clock=time.perf_counter,
     )
     if isinstance(planned, str):
@@ -56,7 +64,9 @@ def _plan_and_cost(context: ReplanContext, positions: Mapping[str, tuple[float, 
     if not verify_plan(planned.plan).cleared:  # as for the first plan: never fly an unchecked plan
         return "the fresh plan failed its own verification (a planner bug)", {}
     try:
-        return planned, transit_costs(planned, positions)
+        return planned, transit_costs(planned, positions, check=budget.check)
+    except PlanningTimeout:
+        return f"the transit routes took longer than the re-planning time limit ({limit:g} s)", {}
     except PlannerError as exc:
         return f"no transit route: {exc}", {}
 
@@ -67,6 +77,7 @@ class ReplanJob:
         self.context = context
         self.positions = {**need.team, **need.spares}
         self.future: Future = pool.submit(_plan_and_cost, context, self.positions)
+        self.started: float | None = None  # the coordinator's time of the first step
         self.takeover: Takeover | None = None
         self.planned: TeamReplan | str | None = None
         self.costs: dict = {}
@@ -75,7 +86,16 @@ class ReplanJob:
         self, now: float, write: Callable[..., None], show: Callable[[str], None]
     ) -> Replanned | ReplanFailed | None:
         if self.takeover is None:
+            self.started = now if self.started is None else self.started
             if not self.future.done():
+                waited = now - self.started
+                if waited > self.context.time_limit_s * WATCHDOG_SLACK:
+                    self.future.cancel()
+                    return ReplanFailed(
+                        self.need.serial,
+                        f"re-planning did not finish within {waited:.0f} s "
+                        f"(limit {self.context.time_limit_s:g} s): every vehicle holds",
+                    )
                 return None
             self.planned, self.costs = self.future.result()
             planned = self.planned
