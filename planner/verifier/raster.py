@@ -23,7 +23,10 @@ MIN_CELL_M = 0.05
 MAX_CELL_M = 0.25
 # Grid cells over the bounding box, at most: keeps memory bounded (about 40 bytes a cell).
 MAX_CELLS = 2_000_000
-GRID_SHIFT = 0.0123
+# The grid is shifted by these fractions of a cell, different in x and y: walls through round
+# coordinates, axis-parallel or at 45 degrees (or slopes 2, 1/2), then never pass exactly
+# through cell centres, where seen or not is a tie.
+GRID_SHIFT_X, GRID_SHIFT_Y = 0.0123, 0.0371
 
 # The 8 neighbour offsets (row, column); opposite directions are 7 - k apart.
 _OFFSETS = ((-1, -1), (-1, 0), (-1, 1), (0, -1), (0, 1), (1, -1), (1, 0), (1, 1))
@@ -127,9 +130,7 @@ class GridBlock:
 def build_raster(polygon: Polygon, cell_m: float) -> Raster:
     """Rasterise `polygon` with square cells of side `cell_m` (m)."""
     xmin, ymin, xmax, ymax = polygon.bounds
-    # Shift the grid by an odd fraction of a cell: walls on round coordinates then never
-    # pass exactly through cell centres (where seen or not is a tie).
-    xmin, ymin = xmin - GRID_SHIFT * cell_m, ymin - GRID_SHIFT * cell_m
+    xmin, ymin = xmin - GRID_SHIFT_X * cell_m, ymin - GRID_SHIFT_Y * cell_m
     cols = math.ceil((xmax - xmin) / cell_m)
     rows = math.ceil((ymax - ymin) / cell_m)
     if rows * cols > MAX_CELLS:

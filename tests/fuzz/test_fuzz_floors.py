@@ -8,7 +8,7 @@ from __future__ import annotations
 import json
 import math
 
-from hypothesis import event, given
+from hypothesis import event, example, given
 from hypothesis import strategies as st
 
 from fleet.cli import main
@@ -67,6 +67,9 @@ def floor_files(draw):
 
 
 @given(floor_files())
+# Found by this fuzzer: a triangle whose 45-degree wall ran through the verifier's cell
+# centres (the grid was shifted alike in x and y), so its plan "failed" verification (exit 4).
+@example(("wkt", ".wkt", b"POLYGON ((0 0, 5 1, 11 7, 0 0))"))
 def test_inspect_and_plan_any_floor_file(tmp_path_factory, capsys, case):
     kind, suffix, data = case
     tmp = tmp_path_factory.mktemp("floor")
