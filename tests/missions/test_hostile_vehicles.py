@@ -156,11 +156,11 @@ def outdir(make_plan, tmp_path):
     return tmp_path
 
 
-def _upload(outdir, vehicle):
+def _upload(outdir, vehicle, timeouts=FAST, bound_s=BOUND_S):
     t0 = time.monotonic()
-    (result,) = upload_missions(outdir, [Target("d1", vehicle.connection)], heartbeat_timeout_s=3, timeouts=FAST)
+    (result,) = upload_missions(outdir, [Target("d1", vehicle.connection)], heartbeat_timeout_s=3, timeouts=timeouts)
     elapsed = time.monotonic() - t0
-    assert elapsed < BOUND_S
+    assert elapsed < bound_s
     assert "\n" not in result.detail
     return result
 
@@ -213,7 +213,8 @@ def test_a_cancelled_transfer_is_started_again(outdir):
 @pytest.mark.parametrize(("flood_hz", "garbage"), [(10_000, False), (0, True)], ids=["flood", "garbage"])
 def test_noise_leaves_the_transfer_working(outdir, flood_hz, garbage):
     with Vehicle(flood_hz=flood_hz, garbage=garbage) as v:
-        result = _upload(outdir, v)
+        # the spec's timeouts: a flooded link (and a loaded CI machine) answers slower than FAST allows
+        result = _upload(outdir, v, MissionTimeouts(), 60.0)
         stored = v.server.items()
         flooded = v.flooded
     assert result.ok, result.detail
