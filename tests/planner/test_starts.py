@@ -3,7 +3,7 @@
 Starts are the convex corners of the flyable space (dead ends, bay ends, room corners: where a
 drone needs the flyable space's own corners to get out, which sit on the lines of walls) and a
 grid across it, thinned evenly to a few per floor so the suite stays quick. `python
-tests/fuzz/fuzz_starts.py` runs the dense grid.
+tests/fuzz/run_fuzz.py --only starts` runs a dense grid.
 """
 
 from __future__ import annotations
