@@ -157,6 +157,10 @@ def parse_geojson(data: dict, source: str, *, origin: GeoOrigin | None = None) -
                 )
     if origin is None:
         c = Polygon(rings[0].points).centroid
+        lon0, lat0, lon1, lat1 = shapely.MultiPoint(rings[0].points).bounds
+        if c.is_empty or not (lon0 <= c.x <= lon1 and lat0 <= c.y <= lat1):
+            # a ring of (nearly) zero area, e.g. crossing itself: its centroid can be anywhere
+            c = shapely.Point((lon0 + lon1) / 2, (lat0 + lat1) / 2)
         origin = GeoOrigin(lat_deg=float(c.y), lon_deg=float(c.x))
     frame = LocalFrame(origin)
     local = []

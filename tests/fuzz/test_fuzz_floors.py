@@ -70,6 +70,16 @@ def floor_files(draw):
 # Found by this fuzzer: a triangle whose 45-degree wall ran through the verifier's cell
 # centres (the grid was shifted alike in x and y), so its plan "failed" verification (exit 4).
 @example(("wkt", ".wkt", b"POLYGON ((0 0, 5 1, 11 7, 0 0))"))
+# Found by this fuzzer: a GeoJSON ring crossing itself into (nearly) zero area put its
+# centroid, the default origin, hundreds of thousands of degrees away (pyproj CRSError).
+@example(
+    (
+        "geojson",
+        ".geojson",
+        b'{"type": "Polygon", "coordinates": [[[5.724578, 45.18859], [5.724539, 45.188554], '
+        b"[5.72463, 45.188536], [5.724565, 45.188527], [5.724578, 45.18859]]]}",
+    )
+)
 def test_inspect_and_plan_any_floor_file(tmp_path_factory, capsys, case):
     kind, suffix, data = case
     tmp = tmp_path_factory.mktemp("floor")
