@@ -33,6 +33,7 @@ class CriticalKind(enum.Enum):
     COVER = "cover"  # added for a region no other critical point sees
     START = "start"  # the user's start position
     VIA = "via"  # a corner of the flyable space, joining critical points no straight flight joins
+    ROUTE = "route"  # a waypoint of a composed plan (`planner.composition`)
 
 
 @dataclass(frozen=True)

@@ -1,16 +1,25 @@
-"""One drone: floor -> flyable space -> CP -> G_v -> G_s search -> a clearing plan."""
+"""One drone: floor -> flyable space -> CP -> G_v -> G_s search -> a clearing plan; on large
+floors with rooms, a composed plan (`planner.composition`) first."""
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import networkx as nx
 
-from planner.critical_points import CriticalPoint
+from planner.composition import CompositionFailed, ComposedRoute, compose, local_routes
+from planner.critical_points import CriticalKind, CriticalPoint
 from planner.errors import NoPlanError
 from planner.floors.floorplan import Floor
+from planner.floors.flyable import flyable_space
+from planner.regions import decompose
+from planner.shadows import Space
 from planner.structures import floor_structures
 from planner.surveillance import Budget, SearchResult, SurveillanceGraph, search
+from planner.views import ViewCache
+
+COMPOSE_REFLEX = 40  # floors with more reflex vertices than this are composed from their rooms first
 
 
 @dataclass(frozen=True)
@@ -23,24 +32,89 @@ class SingleDronePlan:
     gv: nx.Graph
     result: SearchResult
     flyable: object  # shapely geometry of the component flown in
+    composed: ComposedRoute | None = None
 
 
 def plan_single_drone(
-    floor: Floor, *, clearance_m: float = 0.3, start: tuple[float, float] | None = None, budget: Budget | None = None
+    floor: Floor,
+    *,
+    clearance_m: float = 0.3,
+    start: tuple[float, float] | None = None,
+    budget: Budget | None = None,
+    mapper: Callable = map,
+    progress: Callable[[int, int], None] | None = None,
 ) -> SingleDronePlan:
     """Shortest single-drone route that clears `floor` against the worst-case evader.
 
     Without `start` every critical point is a candidate start (multi-source Dijkstra), which
     gives the start of the shortest plan. Raises NoPlanError when one drone cannot clear it.
+    Large floors with rooms are composed from the rooms' local plans (`mapper` runs those, e.g.
+    on worker processes); where the composed tour fails, the exact search runs.
     """
-    fs = floor_structures(floor, clearance_m, start, check=budget.check if budget else None)
     if floor.holes:
         raise NoPlanError(
             f"no single-drone plan: the floor has {len(floor.holes)} hole(s), "
             "and the shadow behind a hole never disappears"
         )
+    space = Space(floor.polygon)
+    if len(space.reflex) > COMPOSE_REFLEX:
+        try:
+            return plan_composed(floor, space, clearance_m, start, budget, mapper, progress)
+        except CompositionFailed:
+            pass
+    return plan_exact(floor, clearance_m=clearance_m, start=start, budget=budget)
+
+
+def plan_exact(
+    floor: Floor, *, clearance_m: float = 0.3, start: tuple[float, float] | None = None, budget: Budget | None = None
+) -> SingleDronePlan:
+    """The exact G_s search over the whole floor."""
+    fs = floor_structures(floor, clearance_m, start, check=budget.check if budget else None)
+    if floor.holes:
+        raise NoPlanError(f"no single-drone plan: the floor has {len(floor.holes)} hole(s)")
     gs = SurveillanceGraph(fs.space, fs.gv, budget=budget)
     starts = [0] if start is not None else list(fs.gv.nodes)
     result = search(gs, starts)
     pts = tuple(fs.xy(i) for i in result.path)
     return SingleDronePlan(pts, result.length_m, fs.cps, fs.gv, result, fs.flyable)
+
+
+def room_route(floor: Floor, start: tuple[float, float], clearance_m: float) -> tuple[tuple[float, float], ...]:
+    """A room's local plan (module level, so worker processes can run it)."""
+    return plan_single_drone(floor, clearance_m=clearance_m, start=start).waypoints
+
+
+def plan_composed(
+    floor: Floor,
+    space: Space,
+    clearance_m: float,
+    start: tuple[float, float] | None,
+    budget: Budget | None,
+    mapper: Callable = map,
+    progress: Callable[[int, int], None] | None = None,
+) -> SingleDronePlan:
+    flyable = flyable_space(floor, clearance_m, start=start).reachable
+    regions = decompose(space, flyable, clearance_m)
+    if not regions.rooms:
+        raise CompositionFailed("no rooms behind doors")
+    routes = local_routes(regions, clearance_m, room_route, mapper)
+    composed = compose(
+        space,
+        flyable,
+        regions,
+        routes,
+        clearance_m=clearance_m,
+        start=start,
+        budget=budget,
+        views=ViewCache(space),
+        progress=progress,
+    )
+    pts = composed.waypoints
+    cps = tuple(CriticalPoint(x, y, CriticalKind.ROUTE) for x, y in pts)
+    gv = nx.Graph()
+    for i, p in enumerate(cps):
+        gv.add_node(i, point=p)
+    for i in range(len(pts) - 1):
+        gv.add_edge(i, i + 1, weight=((pts[i][0] - pts[i + 1][0]) ** 2 + (pts[i][1] - pts[i + 1][1]) ** 2) ** 0.5)
+    result = SearchResult(tuple(range(len(pts))), composed.length_m, 0, composed.steps_checked)
+    return SingleDronePlan(pts, composed.length_m, cps, gv, result, flyable, composed)

@@ -1,0 +1,380 @@
+"""Composed single-drone plans for large floors: rooms cleared by local plans, glued along a
+route that an exact conservative check follows from start to end.
+
+The floor F is cut at its doors into dead-end rooms and a core (`planner.regions`). Each room's
+local problem, "clear this room from just inside its door", is solved once per room shape by
+the exact planner (passed in as `local_plan`: the G_s search of `planner.surveillance`) on the
+room taken as a floor of its own, and re-used for every room of that shape. A greedy tour then
+glues them: from where the drone is, it takes the nearest room (or core viewpoint) whose visit
+clears something and lets nothing clear become contaminated again, flies there along the
+shortest flyable path it knows, and flies the room's local route.
+
+Soundness. The composition only proposes; what makes the plan clearing is the check it passes,
+which follows the worst-case contamination C (the region where the evader may be) along the
+whole route with the shadow-union rule of `planner.shadows`, on polygons:
+
+* at the start, C = F minus the view from the start;
+* over a straight step q -> q', an arbitrarily fast evader can be anywhere unseen at q or at q'
+  and connected there to where it was: in a simply connected floor a point seen from both q and
+  q' is seen from the whole step (the triangle q, q', x lies in F), so every unseen evader path
+  stays in Z = F minus (V(q) and V(q')), and C' = (the components of Z that meet C) minus V(q');
+* a step whose C' is larger than C is bisected (down to `MIN_STEP_M`) before it is accepted:
+  finer steps only make C' smaller, both stay conservative.
+
+Local plans never enter the argument except through the route they add: a room is clear when the
+check says so. The plan is returned only if C is empty at the end; otherwise the composition
+fails (`CompositionFailed`) and the caller falls back to the exact search. Only simply connected
+floors are composed (one drone never clears a floor with a hole). The independent verifier
+(`planner.verifier`) still checks every plan `fleet plan` writes.
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+import shapely
+from shapely.geometry import Point as ShapelyPoint
+from shapely.geometry import Polygon
+
+from planner.critical_points import critical_points
+from planner.errors import NoPlanError
+from planner.floors.floorplan import Floor, floor_from_rings
+from planner.regions import Regions, Room
+from planner.shadows import Space
+from planner.surveillance import Budget
+from planner.views import ViewCache
+
+Point = tuple[float, float]
+LocalPlan = Callable[[Floor, Point, float], tuple[Point, ...]]
+MIN_AREA_M2 = 1e-4  # contamination smaller than this is a numerical sliver
+MIN_STEP_M = 0.05
+MAX_BISECTIONS = 6
+MAX_TRIES = 8  # candidate visits simulated per tour stop
+MAX_STOPS_PER_TASK = 3
+SHAPE_DECIMALS = 3
+
+
+class CompositionFailed(NoPlanError):
+    """The composed tour did not clear the floor (the exact search may still)."""
+
+
+@dataclass(frozen=True)
+class ComposedRoute:
+    waypoints: tuple[Point, ...]
+    length_m: float
+    rooms: int
+    shapes: int  # distinct room shapes planned
+    steps_checked: int
+
+
+@dataclass(frozen=True)
+class _Task:
+    route: tuple[Point, ...]  # flown in order; route[0] is where the visit starts
+    region: Polygon | None  # the room (None: a core viewpoint)
+    door: Point | None  # outside point of the room's door (transit goes through it)
+
+
+def local_routes(regions: Regions, clearance_m: float, local_plan: LocalPlan, mapper=map) -> list[tuple[Point, ...]]:
+    """Each room's local route (from its door point), planned once per shape; `mapper` runs the
+    distinct shapes' plans (`map`, or a pool's map for parallel workers)."""
+    keys, frames = [], []
+    for room in regions.rooms:
+        key, frame = _shape_key(room)
+        keys.append(key)
+        frames.append(frame)
+    distinct = sorted(set(keys))
+    jobs = [(k, clearance_m) for k in distinct]
+    planned = dict(zip(distinct, mapper(_plan_shape(local_plan), jobs)))
+    out = []
+    for key, frame in zip(keys, frames):
+        route = planned[key]
+        if route is None:
+            raise CompositionFailed("a room has no local plan")
+        out.append(tuple(frame.to_world(p) for p in route))
+    return out
+
+
+class _plan_shape:
+    """Picklable job: plan one normalised room shape (door point at the origin)."""
+
+    def __init__(self, local_plan: LocalPlan):
+        self.local_plan = local_plan
+
+    def __call__(self, job) -> tuple[Point, ...] | None:
+        key, _clearance = job
+        ring, start = key
+        try:
+            floor = floor_from_rings(ring, name="room")
+            return tuple(self.local_plan(floor, start, _clearance))
+        except NoPlanError:
+            return None
+
+
+@dataclass(frozen=True)
+class _Frame:
+    origin: Point
+    cos: float
+    sin: float
+
+    def to_world(self, p: Point) -> Point:
+        x, y = p
+        return (self.origin[0] + self.cos * x - self.sin * y, self.origin[1] + self.sin * x + self.cos * y)
+
+    def to_local(self, p: Point) -> Point:
+        x, y = p[0] - self.origin[0], p[1] - self.origin[1]
+        return (self.cos * x + self.sin * y, -self.sin * x + self.cos * y)
+
+
+def _shape_key(room: Room):
+    """The room in a frame with its door point at the origin and the door along +x, rounded,
+    its ring starting at its lowest vertex: equal keys are the same room up to a rigid move."""
+    (ax, ay), (bx, by) = room.door
+    px, py = room.door_point
+    # Orient the door so that the room is on its left.
+    cross = (bx - ax) * (py - ay) - (by - ay) * (px - ax)
+    if cross < 0:
+        ax, ay, bx, by = bx, by, ax, ay
+    angle = math.atan2(by - ay, bx - ax)
+    frame = _Frame(room.door_point, math.cos(angle), math.sin(angle))
+    ring = [frame.to_local(p) for p in list(room.polygon.exterior.coords)[:-1]]
+    ring = [(round(x, SHAPE_DECIMALS) + 0.0, round(y, SHAPE_DECIMALS) + 0.0) for x, y in ring]
+    k = min(range(len(ring)), key=lambda i: ring[i])
+    ring = ring[k:] + ring[:k]
+    return (tuple(ring), (0.0, 0.0)), frame
+
+
+def compose(
+    space: Space,
+    flyable,
+    regions: Regions,
+    routes: list[tuple[Point, ...]],
+    *,
+    clearance_m: float,
+    start: Point | None,
+    budget: Budget | None,
+    views: ViewCache,
+    progress: Callable[[int, int], None] | None = None,
+) -> ComposedRoute:
+    """The greedy tour over the rooms' local `routes` (and the core's viewpoints), checked."""
+    if space.free.interiors:
+        raise CompositionFailed("a floor with holes is not composed")
+    core_points = _core_points(regions, flyable, clearance_m)
+    tasks = [_Task(r, room.polygon, room.outside_point) for room, r in zip(regions.rooms, routes)]
+    tasks += [_Task((p,), None, None) for p in core_points]
+    router = _Router(flyable, [p for t in tasks for p in t.route] + [room.outside_point for room in regions.rooms])
+    check = _Check(space, views, budget)
+    first = _first_task(tasks, space) if start is None else None
+    here: Point = start if start is not None else tasks[first].route[0]
+    route: list[Point] = [here]
+    contaminated = check.start(here)
+    pending = set(range(len(tasks)))
+    if first is not None:
+        contaminated = check.follow(tasks[first].route, contaminated, Polygon())
+        route += list(tasks[first].route[1:])
+        here = route[-1]
+        pending.discard(first)
+    rooms_total = len(regions.rooms)
+    room_tree = shapely.STRtree([t.region for t in tasks if t.region is not None])
+    stops = 0
+    while contaminated.area > MIN_AREA_M2:
+        if budget is not None:
+            budget.check()
+        stops += 1
+        if stops > MAX_STOPS_PER_TASK * len(tasks):
+            raise CompositionFailed("the tour goes round in circles")
+        pending = {i for i in pending if _useful(tasks[i], contaminated, views)}
+        if not pending:
+            pending = {i for i in range(len(tasks)) if _useful(tasks[i], contaminated, views)}
+            if not pending:
+                raise CompositionFailed("the tour has nothing left to visit but the floor is not clear")
+        clear = _clear_rooms(room_tree, contaminated)
+        if progress is not None:
+            progress(len(clear), rooms_total)
+        protected = shapely.union_all([room_tree.geometries[k] for k in sorted(clear)]) if clear else Polygon()
+        order = sorted(pending, key=lambda i: (tasks[i].region is None, math.dist(here, tasks[i].route[0]), i))
+        chosen = None
+        for i in order[:MAX_TRIES]:
+            path = router.path(here, tasks[i].route[0], via=tasks[i].door)
+            legs = path + list(tasks[i].route[1:])
+            after = check.follow(legs, contaminated, protected)
+            now_clear = _clear_rooms(room_tree, after)
+            gained = len(now_clear) > len(clear) or (
+                tasks[i].region is None and after.area < contaminated.area - MIN_AREA_M2
+            )
+            if clear <= now_clear and gained:
+                chosen = (i, legs, after)
+                break
+        if chosen is None:
+            raise CompositionFailed("every next visit the tour tried lets a cleared room be contaminated again")
+        i, legs, contaminated = chosen
+        route += legs[1:]
+        here = route[-1]
+        pending.discard(i)
+    if progress is not None:
+        progress(rooms_total, rooms_total)
+    waypoints = _dedupe(route)
+    length = sum(math.dist(a, b) for a, b in zip(waypoints, waypoints[1:]))
+    return ComposedRoute(waypoints, length, rooms_total, 0, check.steps)
+
+
+def _core_points(regions: Regions, flyable, clearance_m: float) -> list[Point]:
+    """Viewpoints of the core: its critical points as a floor of its own (with the doors shut)."""
+    core = regions.core
+    if core.geom_type != "Polygon" or core.is_empty:
+        return []
+    core_fly = flyable.intersection(core)
+    parts = [g for g in shapely.get_parts(core_fly) if g.geom_type == "Polygon" and g.area > MIN_AREA_M2]
+    if not parts:
+        return []
+    fly = max(parts, key=lambda g: g.area)
+    return [p.xy for p in critical_points(Space(core), fly, clearance_m)]
+
+
+def _first_task(tasks: list[_Task], space: Space) -> int:
+    """Start at an end of the floor: the room farthest from the room farthest from the centre
+    (the two ends of the region tree's longest path, roughly)."""
+    rooms = [i for i, t in enumerate(tasks) if t.region is not None] or list(range(len(tasks)))
+    c = space.free.centroid
+    far = max(rooms, key=lambda i: (math.dist((c.x, c.y), tasks[i].route[0]), -i))
+    return max(rooms, key=lambda i: (math.dist(tasks[far].route[0], tasks[i].route[0]), -i))
+
+
+def _clear_rooms(room_tree: shapely.STRtree, contaminated) -> set[int]:
+    """Indices (in the tree) of the rooms holding no contamination."""
+    rooms = room_tree.geometries
+    touched = set(room_tree.query(contaminated, predicate="intersects").tolist()) if not contaminated.is_empty else set()
+    dirty = {k for k in touched if rooms[k].intersection(contaminated).area > MIN_AREA_M2}
+    return set(range(len(rooms))) - dirty
+
+
+def _useful(task: _Task, contaminated, views: ViewCache) -> bool:
+    """Whether the visit would see contaminated area."""
+    if task.region is not None:
+        return task.region.intersection(contaminated).area > MIN_AREA_M2
+    return views.view(task.route[0]).intersection(contaminated).area > MIN_AREA_M2
+
+
+class _Check:
+    """The shadow-union rule on polygons along a route (see the module docstring)."""
+
+    def __init__(self, space: Space, views: ViewCache, budget: Budget | None):
+        self.free = space.free
+        self.views = views
+        self.budget = budget
+        self.steps = 0
+
+    def start(self, p: Point):
+        return self._unseen(self.free, self.views.view(p))
+
+    def follow(self, route, contaminated, protected):
+        """C after flying `route` from `contaminated`; steps that let contamination into
+        `protected` (the rooms clear before) are bisected first."""
+        for a, b in zip(route, route[1:]):
+            contaminated = self._step(a, b, contaminated, protected, 0)
+        return contaminated
+
+    def _step(self, q: Point, q2: Point, c, protected, depth: int):
+        if self.budget is not None:
+            self.budget.check()
+        self.steps += 1
+        if c.is_empty or c.area <= MIN_AREA_M2:
+            return c
+        vq, vq2 = self.views.view(q), self.views.view(q2)
+        passable = self._unseen(self.free, vq.intersection(vq2))
+        reach = [g for g in shapely.get_parts(passable) if g.intersects(c) and g.intersection(c).area > MIN_AREA_M2]
+        after = self._unseen(shapely.union_all(reach), vq2) if reach else Polygon()
+        if depth < MAX_BISECTIONS and math.dist(q, q2) > 2 * MIN_STEP_M and not protected.is_empty:
+            if after.difference(c).intersection(protected).area > MIN_AREA_M2:
+                m = ((q[0] + q2[0]) / 2, (q[1] + q2[1]) / 2)
+                finer = self._step(m, q2, self._step(q, m, c, protected, depth + 1), protected, depth + 1)
+                if finer.area <= after.area:
+                    return finer
+        return after
+
+    @staticmethod
+    def _unseen(region, view):
+        from planner.visibility import unseen_part
+
+        return unseen_part(region, [view])
+
+
+class _Router:
+    """Shortest flyable paths among a fixed set of points, with straight flights tested lazily
+    (A* over the points, each node's flights tested at once when it is expanded)."""
+
+    def __init__(self, flyable, points: list[Point]):
+        self.flyable = flyable.buffer(1e-6)
+        shapely.prepare(self.flyable)
+        self.points = list(dict.fromkeys(points))
+        self.xy = np.asarray(self.points, dtype=float)
+        self.index = {p: i for i, p in enumerate(self.points)}
+        self._edges: dict[int, np.ndarray] = {}
+
+    def straight(self, a: Point, b: Point) -> bool:
+        return a == b or bool(self.flyable.covers(shapely.LineString([a, b])))
+
+    def path(self, a: Point, b: Point, *, via: Point | None = None) -> list[Point]:
+        if self.straight(a, b):
+            return [a, b]
+        if via is not None and via != a and self.straight(via, b):
+            return self._search(a, via) + [b]
+        return self._search(a, b)
+
+    def _node(self, p: Point) -> int:
+        if p not in self.index:
+            self.index[p] = len(self.points)
+            self.points.append(p)
+            self.xy = np.vstack([self.xy, np.asarray(p, dtype=float)[None, :]])
+            self._edges.clear()
+        return self.index[p]
+
+    def _flights(self, i: int) -> np.ndarray:
+        if i not in self._edges:
+            p = self.xy[i]
+            lines = shapely.linestrings(np.stack([np.broadcast_to(p, self.xy.shape), self.xy], axis=1))
+            ok = shapely.covers(self.flyable, lines)
+            ok[i] = False
+            self._edges[i] = np.flatnonzero(ok)
+        return self._edges[i]
+
+    def _search(self, a: Point, b: Point) -> list[Point]:
+        s, t = self._node(a), self._node(b)
+        goal = self.xy[t]
+        dist = {s: 0.0}
+        parent: dict[int, int] = {}
+        heap = [(float(np.hypot(*(self.xy[s] - goal))), s)]
+        done: set[int] = set()
+        while heap:
+            _, u = heapq.heappop(heap)
+            if u in done:
+                continue
+            if u == t:
+                out = [t]
+                while out[-1] != s:
+                    out.append(parent[out[-1]])
+                return [self.points[k] for k in reversed(out)]
+            done.add(u)
+            nbrs = self._flights(u)
+            d = dist[u] + np.hypot(*(self.xy[nbrs] - self.xy[u]).T)
+            for v, dv in zip(nbrs.tolist(), d.tolist()):
+                if dv < dist.get(v, math.inf):
+                    dist[v] = dv
+                    parent[v] = u
+                    heapq.heappush(heap, (dv + float(np.hypot(*(self.xy[v] - goal))), v))
+        raise CompositionFailed(f"no flyable path known from {a[0]:.2f},{a[1]:.2f} to {b[0]:.2f},{b[1]:.2f}")
+
+
+def _dedupe(route: list[Point]) -> tuple[Point, ...]:
+    out = [route[0]]
+    for p in route[1:]:
+        if math.dist(p, out[-1]) > 1e-9:
+            out.append(p)
+    return tuple(out)
+
+
+def contains(poly: Polygon, p: Point) -> bool:
+    return bool(poly.contains(ShapelyPoint(p)))
