@@ -37,7 +37,6 @@ from dataclasses import dataclass
 
 import numpy as np
 import shapely
-from shapely.geometry import Point as ShapelyPoint
 from shapely.geometry import Polygon
 
 from planner.critical_points import critical_points
@@ -47,6 +46,7 @@ from planner.regions import Regions, Room
 from planner.shadows import Space
 from planner.surveillance import Budget
 from planner.views import ViewCache
+from planner.visibility import SEEN_SNAP_M
 
 Point = tuple[float, float]
 LocalPlan = Callable[[Floor, Point, float], tuple[Point, ...]]
@@ -55,6 +55,7 @@ MIN_STEP_M = 0.05
 MAX_BISECTIONS = 6
 MAX_TRIES = 8  # candidate visits simulated per tour stop
 MAX_STOPS_PER_TASK = 3
+NEAR_POINTS = 16  # transit flights are tried to this many nearest points first
 SHAPE_DECIMALS = 3
 
 
@@ -74,7 +75,7 @@ class ComposedRoute:
 @dataclass(frozen=True)
 class _Task:
     route: tuple[Point, ...]  # flown in order; route[0] is where the visit starts
-    region: Polygon | None  # the room (None: a core viewpoint)
+    room: int | None  # index of the room (None: a core viewpoint)
     door: Point | None  # outside point of the room's door (transit goes through it)
 
 
@@ -163,62 +164,52 @@ def compose(
     if space.free.interiors:
         raise CompositionFailed("a floor with holes is not composed")
     core_points = _core_points(regions, flyable, clearance_m)
-    tasks = [_Task(r, room.polygon, room.outside_point) for room, r in zip(regions.rooms, routes)]
+    tasks = [_Task(r, k, room.outside_point) for k, (room, r) in enumerate(zip(regions.rooms, routes))]
     tasks += [_Task((p,), None, None) for p in core_points]
     router = _Router(flyable, [p for t in tasks for p in t.route] + [room.outside_point for room in regions.rooms])
-    check = _Check(space, views, budget)
+    check = _Check(space, regions, views, budget)
     first = _first_task(tasks, space) if start is None else None
     here: Point = start if start is not None else tasks[first].route[0]
     route: list[Point] = [here]
-    contaminated = check.start(here)
-    pending = set(range(len(tasks)))
+    state = check.start(here)
     if first is not None:
-        contaminated = check.follow(tasks[first].route, contaminated, Polygon())
+        state = check.follow(tasks[first].route, state)
         route += list(tasks[first].route[1:])
         here = route[-1]
-        pending.discard(first)
-    rooms_total = len(regions.rooms)
-    room_tree = shapely.STRtree([t.region for t in tasks if t.region is not None])
-    stops = 0
-    while contaminated.area > MIN_AREA_M2:
+    total = len(regions.rooms)
+    for _stop in range(MAX_STOPS_PER_TASK * len(tasks) + 1):
+        if state.area <= MIN_AREA_M2:
+            break
         if budget is not None:
             budget.check()
-        stops += 1
-        if stops > MAX_STOPS_PER_TASK * len(tasks):
-            raise CompositionFailed("the tour goes round in circles")
-        pending = {i for i in pending if _useful(tasks[i], contaminated, views)}
-        if not pending:
-            pending = {i for i in range(len(tasks)) if _useful(tasks[i], contaminated, views)}
-            if not pending:
-                raise CompositionFailed("the tour has nothing left to visit but the floor is not clear")
-        clear = _clear_rooms(room_tree, contaminated)
+        useful = [i for i, t in enumerate(tasks) if check.useful(t, state)]
+        if not useful:
+            raise CompositionFailed("the tour has nothing left to visit but the floor is not clear")
         if progress is not None:
-            progress(len(clear), rooms_total)
-        protected = shapely.union_all([room_tree.geometries[k] for k in sorted(clear)]) if clear else Polygon()
-        order = sorted(pending, key=lambda i: (tasks[i].region is None, math.dist(here, tasks[i].route[0]), i))
+            progress(total - len(state.dirty), total)
+        order = sorted(useful, key=lambda i: (tasks[i].room is None, math.dist(here, tasks[i].route[0]), i))
         chosen = None
         for i in order[:MAX_TRIES]:
-            path = router.path(here, tasks[i].route[0], via=tasks[i].door)
-            legs = path + list(tasks[i].route[1:])
-            after = check.follow(legs, contaminated, protected)
-            now_clear = _clear_rooms(room_tree, after)
-            gained = len(now_clear) > len(clear) or (
-                tasks[i].region is None and after.area < contaminated.area - MIN_AREA_M2
+            legs = router.path(here, tasks[i].route[0], via=tasks[i].door) + list(tasks[i].route[1:])
+            after = check.follow(legs, state)
+            gained = len(after.dirty) < len(state.dirty) or (
+                tasks[i].room is None and after.area < state.area - MIN_AREA_M2
             )
-            if clear <= now_clear and gained:
-                chosen = (i, legs, after)
+            if after.dirty <= state.dirty and gained:
+                chosen = (legs, after)
                 break
         if chosen is None:
             raise CompositionFailed("every next visit the tour tried lets a cleared room be contaminated again")
-        i, legs, contaminated = chosen
+        legs, state = chosen
         route += legs[1:]
         here = route[-1]
-        pending.discard(i)
+    else:
+        raise CompositionFailed("the tour goes round in circles")
     if progress is not None:
-        progress(rooms_total, rooms_total)
+        progress(total, total)
     waypoints = _dedupe(route)
     length = sum(math.dist(a, b) for a, b in zip(waypoints, waypoints[1:]))
-    return ComposedRoute(waypoints, length, rooms_total, 0, check.steps)
+    return ComposedRoute(waypoints, length, total, len(set(routes)), check.steps)
 
 
 def _core_points(regions: Regions, flyable, clearance_m: float) -> list[Point]:
@@ -237,69 +228,97 @@ def _core_points(regions: Regions, flyable, clearance_m: float) -> list[Point]:
 def _first_task(tasks: list[_Task], space: Space) -> int:
     """Start at an end of the floor: the room farthest from the room farthest from the centre
     (the two ends of the region tree's longest path, roughly)."""
-    rooms = [i for i, t in enumerate(tasks) if t.region is not None] or list(range(len(tasks)))
+    rooms = [i for i, t in enumerate(tasks) if t.room is not None] or list(range(len(tasks)))
     c = space.free.centroid
     far = max(rooms, key=lambda i: (math.dist((c.x, c.y), tasks[i].route[0]), -i))
     return max(rooms, key=lambda i: (math.dist(tasks[far].route[0], tasks[i].route[0]), -i))
 
 
-def _clear_rooms(room_tree: shapely.STRtree, contaminated) -> set[int]:
-    """Indices (in the tree) of the rooms holding no contamination."""
-    rooms = room_tree.geometries
-    touched = set(room_tree.query(contaminated, predicate="intersects").tolist()) if not contaminated.is_empty else set()
-    dirty = {k for k in touched if rooms[k].intersection(contaminated).area > MIN_AREA_M2}
-    return set(range(len(rooms))) - dirty
+@dataclass(frozen=True, eq=False)
+class _State:
+    """Contamination C as its parts, and the rooms it holds."""
 
+    parts: tuple[Polygon, ...]
+    dirty: frozenset[int]
 
-def _useful(task: _Task, contaminated, views: ViewCache) -> bool:
-    """Whether the visit would see contaminated area."""
-    if task.region is not None:
-        return task.region.intersection(contaminated).area > MIN_AREA_M2
-    return views.view(task.route[0]).intersection(contaminated).area > MIN_AREA_M2
+    @property
+    def area(self) -> float:
+        return float(sum(p.area for p in self.parts))
 
 
 class _Check:
     """The shadow-union rule on polygons along a route (see the module docstring)."""
 
-    def __init__(self, space: Space, views: ViewCache, budget: Budget | None):
+    def __init__(self, space: Space, regions: Regions, views: ViewCache, budget: Budget | None):
         self.free = space.free
+        shapely.prepare(self.free)
         self.views = views
         self.budget = budget
+        self.rooms = [r.polygon.buffer(-1e-6) for r in regions.rooms]
+        self.room_tree = shapely.STRtree(self.rooms) if self.rooms else None
         self.steps = 0
 
-    def start(self, p: Point):
-        return self._unseen(self.free, self.views.view(p))
+    def start(self, p: Point) -> _State:
+        return self._state(_parts(self.free.difference(self.views.snapped(p))))
 
-    def follow(self, route, contaminated, protected):
-        """C after flying `route` from `contaminated`; steps that let contamination into
-        `protected` (the rooms clear before) are bisected first."""
+    def useful(self, task: _Task, state: _State) -> bool:
+        """Whether the visit would see contaminated area."""
+        if task.room is not None:
+            return task.room in state.dirty
+        view = self.views.view(task.route[0])
+        return sum(view.intersection(p).area for p in state.parts if p.intersects(view)) > MIN_AREA_M2
+
+    def follow(self, route, state: _State) -> _State:
+        """C after flying `route`; a step that lets contamination into a room clear before it
+        is bisected first."""
         for a, b in zip(route, route[1:]):
-            contaminated = self._step(a, b, contaminated, protected, 0)
-        return contaminated
+            state = self._step(a, b, state, 0)
+        return state
 
-    def _step(self, q: Point, q2: Point, c, protected, depth: int):
+    def _state(self, parts: list[Polygon]) -> _State:
+        dirty: set[int] = set()
+        if parts and self.room_tree is not None:
+            pi, ri = self.room_tree.query(np.asarray(parts, dtype=object), predicate="intersects")
+            reps = shapely.point_on_surface(np.asarray(parts, dtype=object))
+            inside = shapely.contains(np.asarray(self.rooms, dtype=object)[ri], reps[pi])
+            for i, r, rep_in in zip(pi.tolist(), ri.tolist(), inside.tolist()):
+                if r not in dirty and (rep_in or parts[i].intersection(self.rooms[r]).area > MIN_AREA_M2):
+                    dirty.add(r)
+        return _State(tuple(parts), frozenset(dirty))
+
+    def _step(self, q: Point, q2: Point, state: _State, depth: int) -> _State:
         if self.budget is not None:
             self.budget.check()
         self.steps += 1
-        if c.is_empty or c.area <= MIN_AREA_M2:
-            return c
-        vq, vq2 = self.views.view(q), self.views.view(q2)
-        passable = self._unseen(self.free, vq.intersection(vq2))
-        reach = [g for g in shapely.get_parts(passable) if g.intersects(c) and g.intersection(c).area > MIN_AREA_M2]
-        after = self._unseen(shapely.union_all(reach), vq2) if reach else Polygon()
-        if depth < MAX_BISECTIONS and math.dist(q, q2) > 2 * MIN_STEP_M and not protected.is_empty:
-            if after.difference(c).intersection(protected).area > MIN_AREA_M2:
-                m = ((q[0] + q2[0]) / 2, (q[1] + q2[1]) / 2)
-                finer = self._step(m, q2, self._step(q, m, c, protected, depth + 1), protected, depth + 1)
-                if finer.area <= after.area:
-                    return finer
+        if not state.parts:
+            return state
+        vq2 = self.views.view(q2)
+        seen = self.views.view(q).intersection(vq2).buffer(SEEN_SNAP_M, quad_segs=1)
+        passable = _parts(self.free.difference(seen))
+        tree = shapely.STRtree(passable)
+        reached: set[int] = set()
+        for c in state.parts:
+            hits = tree.query(c.representative_point(), predicate="intersects").tolist()
+            if not hits:  # on a boundary by float error: every overlapping part
+                hits = [k for k in tree.query(c, predicate="intersects").tolist()
+                        if passable[k].intersection(c).area > MIN_AREA_M2]
+            reached.update(hits)
+        snapped = self.views.snapped(q2)
+        out: list[Polygon] = []
+        for k in sorted(reached):
+            g = passable[k]
+            out += _parts(g.difference(snapped)) if g.intersects(vq2) else [g]
+        after = self._state(out)
+        if after.dirty - state.dirty and depth < MAX_BISECTIONS and math.dist(q, q2) > 2 * MIN_STEP_M:
+            m = ((q[0] + q2[0]) / 2, (q[1] + q2[1]) / 2)
+            finer = self._step(m, q2, self._step(q, m, state, depth + 1), depth + 1)
+            if len(finer.dirty) <= len(after.dirty) and finer.area <= after.area:
+                return finer
         return after
 
-    @staticmethod
-    def _unseen(region, view):
-        from planner.visibility import unseen_part
 
-        return unseen_part(region, [view])
+def _parts(geom) -> list[Polygon]:
+    return [g for g in shapely.get_parts(geom) if g.geom_type == "Polygon" and g.area > MIN_AREA_M2]
 
 
 class _Router:
@@ -312,7 +331,7 @@ class _Router:
         self.points = list(dict.fromkeys(points))
         self.xy = np.asarray(self.points, dtype=float)
         self.index = {p: i for i, p in enumerate(self.points)}
-        self._edges: dict[int, np.ndarray] = {}
+        self._edges: dict[tuple[int, int | None], np.ndarray] = {}
 
     def straight(self, a: Point, b: Point) -> bool:
         return a == b or bool(self.flyable.covers(shapely.LineString([a, b])))
@@ -332,17 +351,25 @@ class _Router:
             self._edges.clear()
         return self.index[p]
 
-    def _flights(self, i: int) -> np.ndarray:
-        if i not in self._edges:
-            p = self.xy[i]
-            lines = shapely.linestrings(np.stack([np.broadcast_to(p, self.xy.shape), self.xy], axis=1))
-            ok = shapely.covers(self.flyable, lines)
-            ok[i] = False
-            self._edges[i] = np.flatnonzero(ok)
-        return self._edges[i]
+    def _flights(self, i: int, near: int | None) -> np.ndarray:
+        """The points a straight flight from point i reaches (among its `near` nearest, or all)."""
+        key = (i, near)
+        if key not in self._edges:
+            d = np.hypot(*(self.xy - self.xy[i]).T)
+            cand = np.argsort(d, kind="stable")[1 : near + 1] if near is not None else np.flatnonzero(d > 0)
+            lines = shapely.linestrings(np.stack([np.broadcast_to(self.xy[i], (len(cand), 2)), self.xy[cand]], axis=1))
+            self._edges[key] = cand[shapely.covers(self.flyable, lines)]
+        return self._edges[key]
 
     def _search(self, a: Point, b: Point) -> list[Point]:
+        """Flights to near points first (fast); every point where that finds no path."""
         s, t = self._node(a), self._node(b)
+        return self._astar(s, t, NEAR_POINTS) or self._astar(s, t, None) or self._no_path(a, b)
+
+    def _no_path(self, a: Point, b: Point) -> list[Point]:
+        raise CompositionFailed(f"no flyable path known from {a[0]:.2f},{a[1]:.2f} to {b[0]:.2f},{b[1]:.2f}")
+
+    def _astar(self, s: int, t: int, near: int | None) -> list[Point] | None:
         goal = self.xy[t]
         dist = {s: 0.0}
         parent: dict[int, int] = {}
@@ -358,14 +385,20 @@ class _Router:
                     out.append(parent[out[-1]])
                 return [self.points[k] for k in reversed(out)]
             done.add(u)
-            nbrs = self._flights(u)
+            nbrs = self._flights(u, near)
+            if near is not None and u != t and math.dist(self.points[u], self.points[t]) > 0:
+                nbrs = np.union1d(nbrs, self._flights_to(u, t))
             d = dist[u] + np.hypot(*(self.xy[nbrs] - self.xy[u]).T)
             for v, dv in zip(nbrs.tolist(), d.tolist()):
                 if dv < dist.get(v, math.inf):
                     dist[v] = dv
                     parent[v] = u
                     heapq.heappush(heap, (dv + float(np.hypot(*(self.xy[v] - goal))), v))
-        raise CompositionFailed(f"no flyable path known from {a[0]:.2f},{a[1]:.2f} to {b[0]:.2f},{b[1]:.2f}")
+        return None
+
+    def _flights_to(self, u: int, t: int) -> np.ndarray:
+        ok = self.straight(self.points[u], self.points[t])
+        return np.asarray([t] if ok else [], dtype=int)
 
 
 def _dedupe(route: list[Point]) -> tuple[Point, ...]:
@@ -374,7 +407,3 @@ def _dedupe(route: list[Point]) -> tuple[Point, ...]:
         if math.dist(p, out[-1]) > 1e-9:
             out.append(p)
     return tuple(out)
-
-
-def contains(poly: Polygon, p: Point) -> bool:
-    return bool(poly.contains(ShapelyPoint(p)))

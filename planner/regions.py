@@ -87,7 +87,7 @@ def decompose(space: Space, flyable, clearance_m: float) -> Regions:
     shapely.prepare(inner)
     for poly, door in candidates:
         probe = poly.buffer(-1e-6)
-        if any(probe.intersects(c) for c in tree_items):
+        if tree_items and shapely.intersects(np.asarray(tree_items, dtype=object), probe).any():
             continue
         room = _room(poly, door, inner, clearance_m)
         if room is not None:
@@ -139,6 +139,8 @@ def _room(poly: Polygon, door, inner, clearance_m: float) -> Room | None:
             area = visible_area(walls, q)
             if area > best_area * (1 + 1e-6) + 1e-9:
                 best, best_area = q, area
+            if area >= poly.area * (1 - 1e-9):
+                break  # sees the whole room: no deeper point sees more
         d += ENTRY_STEP_M
     out = (mx - (clearance_m + MARGIN_M) * nx_, my - (clearance_m + MARGIN_M) * ny_)
     if best is None or not inner.contains(Point(out)):

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 
 import networkx as nx
 
-from planner.composition import CompositionFailed, ComposedRoute, compose, local_routes
+from planner.composition import ComposedRoute, CompositionFailed, compose, local_routes
 from planner.critical_points import CriticalKind, CriticalPoint
 from planner.errors import NoPlanError
 from planner.floors.floorplan import Floor
@@ -106,7 +106,7 @@ def plan_composed(
         clearance_m=clearance_m,
         start=start,
         budget=budget,
-        views=ViewCache(space),
+        views=ViewCache(space, regions),
         progress=progress,
     )
     pts = composed.waypoints

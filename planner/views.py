@@ -1,21 +1,94 @@
-"""Visibility polygons of many viewpoints on one large floor, computed once each."""
+"""Visibility polygons of many viewpoints on one large floor, each computed once and only
+against the walls it can see.
+
+Rooms are dead ends behind doors (`planner.regions`), so every sight line that leaves a room
+crosses its door: from a point in room j only j's walls and the walls meeting the cone from
+the point through j's door can be seen (or stop a ray); from a point in the core, the core's
+walls and, in each room i, the walls meeting the cone through i's door. Casting rays against
+that subset gives the same visibility polygon as against every wall: any ray's nearest wall
+lies in the subset, and so does every vertex the polygon turns at.
+"""
 
 from __future__ import annotations
 
+import numpy as np
+import shapely
+
+from planner.regions import Regions
 from planner.shadows import Space
-from planner.visibility import visibility_polygon
+from planner.visibility import SEEN_SNAP_M, WallSegments, visibility_polygon
 
 Point = tuple[float, float]
+SIMPLIFY_M = 1e-9
 
 
 class ViewCache:
     """`view(p)`: the region of the free space seen from p, cached by point."""
 
-    def __init__(self, space: Space):
+    def __init__(self, space: Space, regions: Regions | None = None):
         self.space = space
         self._views: dict[Point, object] = {}
+        self._snapped: dict[Point, object] = {}
+        walls = space.walls
+        self._a, self._b = walls.a, walls.b
+        rooms = regions.rooms if regions is not None else ()
+        self._rooms = shapely.STRtree([r.polygon.buffer(1e-7) for r in rooms]) if rooms else None
+        self._doors = np.asarray([r.door for r in rooms], dtype=float).reshape(-1, 2, 2)
+        self._owner = np.full(len(self._a), -1)
+        self._lines = shapely.linestrings(np.stack([self._a, self._b], axis=1))
+        self._wall_tree = shapely.STRtree(self._lines)
+        self._reach = float(np.hypot(*np.subtract(space.free.bounds[2:], space.free.bounds[:2]))) * 2 + 1
+        if self._rooms is not None:
+            mids = shapely.points((self._a + self._b) / 2)
+            wall, room = self._rooms.query(mids, predicate="within")
+            self._owner[wall] = room
 
     def view(self, p: Point):
         if p not in self._views:
-            self._views[p] = visibility_polygon(self.space.walls, p)
+            # Rays beside each vertex hit the same walls: drop the collinear points they leave.
+            self._views[p] = shapely.simplify(visibility_polygon(self._walls_for(p), p), SIMPLIFY_M)
         return self._views[p]
+
+    def snapped(self, p: Point):
+        """The view grown by `SEEN_SNAP_M` (what `unseen_part` takes away)."""
+        if p not in self._snapped:
+            self._snapped[p] = self.view(p).buffer(SEEN_SNAP_M, quad_segs=1)
+        return self._snapped[p]
+
+    def _walls_for(self, p: Point):
+        if self._rooms is None:
+            return self.space.walls
+        inside = self._rooms.query(shapely.Point(p), predicate="intersects")
+        if len(inside) > 1:
+            return self.space.walls
+        q = np.asarray(p, dtype=float)
+        if len(inside) == 1:
+            j = int(inside[0])
+            cone = self._cones(q, self._doors[j : j + 1])[0]
+            if cone is None:
+                return self.space.walls
+            keep = self._owner == j
+            keep[self._wall_tree.query(cone, predicate="intersects")] = True
+        else:
+            cones = self._cones(q, self._doors)
+            if any(c is None for c in cones):
+                return self.space.walls
+            keep = self._owner == -1
+            room_walls = np.flatnonzero(~keep)
+            hit = shapely.intersects(self._lines[room_walls], np.asarray(cones, dtype=object)[self._owner[room_walls]])
+            keep[room_walls[hit]] = True
+        return WallSegments(self._a[keep], self._b[keep])
+
+    def _cones(self, q: np.ndarray, doors: np.ndarray) -> list:
+        """For each door (a, b): the region beyond it seen through it from q (None when q is on
+        the door's line)."""
+        a, b = doors[:, 0], doors[:, 1]
+        da, db = a - q, b - q
+        cross = da[:, 0] * db[:, 1] - da[:, 1] * db[:, 0]
+        na = np.hypot(da[:, 0], da[:, 1])[:, None]
+        nb = np.hypot(db[:, 0], db[:, 1])[:, None]
+        far_a = a + self._reach * da / na
+        far_b = b + self._reach * db / nb
+        rings = np.stack([a, b, far_b, far_a], axis=1)
+        polys = shapely.polygons(rings)
+        return [None if abs(c) < 1e-12 else g for c, g in zip(cross.tolist(), polys)]

@@ -37,12 +37,20 @@ class Walls:
         return [self.free.exterior, *self.free.interiors]
 
 
-def ray_hits(walls: Walls, origin: np.ndarray, angles: np.ndarray) -> np.ndarray:
+@dataclass(frozen=True, eq=False)
+class WallSegments:
+    """Some of a floor's wall segments (start `a`, end `b`): those a viewpoint may see, say."""
+
+    a: np.ndarray
+    b: np.ndarray
+
+
+def ray_hits(walls: Walls | WallSegments, origin: np.ndarray, angles: np.ndarray) -> np.ndarray:
     """Distance from `origin` to the nearest wall along each ray angle."""
     return cast_rays(walls, origin, np.stack([np.cos(angles), np.sin(angles)], axis=1))[0]
 
 
-def cast_rays(walls: Walls, origins: np.ndarray, d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def cast_rays(walls: Walls | WallSegments, origins: np.ndarray, d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """For rays from `origins` ((2,) or (R, 2)) along unit directions `d` (R, 2): the distance
     to the nearest wall and the index of the wall segment hit (-1 when nothing is hit)."""
     e = walls.b - walls.a  # (M, 2)
@@ -61,7 +69,7 @@ def cast_rays(walls: Walls, origins: np.ndarray, d: np.ndarray) -> tuple[np.ndar
     return dist, np.where(np.isfinite(dist), edge, -1)
 
 
-def _visibility_points(walls: Walls, viewpoint) -> np.ndarray:
+def _visibility_points(walls: Walls | WallSegments, viewpoint) -> np.ndarray:
     p = np.asarray(viewpoint, float)
     rel = walls.a - p
     base = np.arctan2(rel[:, 1], rel[:, 0])
@@ -72,8 +80,9 @@ def _visibility_points(walls: Walls, viewpoint) -> np.ndarray:
     return p + dist[:, None] * np.stack([np.cos(angles), np.sin(angles)], axis=1)
 
 
-def visibility_polygon(walls: Walls, viewpoint: tuple[float, float]) -> Polygon:
-    """The region of `walls.free` seen from `viewpoint` (which must be inside it)."""
+def visibility_polygon(walls: Walls | WallSegments, viewpoint: tuple[float, float]) -> Polygon:
+    """The region of `walls.free` seen from `viewpoint` (which must be inside it); with
+    `WallSegments`, the region those walls leave in sight."""
     poly = Polygon(_visibility_points(walls, viewpoint))
     if not poly.is_valid:
         poly = shapely.make_valid(poly)
