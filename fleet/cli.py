@@ -11,36 +11,50 @@ from mavlink_io.errors import MavlinkIOError
 from missions.errors import MissionError
 from planner.errors import PlannerError
 
-# Each module defines `register(subparsers)`, adding a parser whose default `run(args) -> int`.
-# Each package's root error carries the exit status `exit_code`.
-COMMANDS = (
-    "fleet.commands.plan",
-    "fleet.commands.missions",
-    "fleet.commands.upload",
-    "fleet.commands.inspect",
-    "fleet.commands.verify",
-    "fleet.commands.sim",
-    "fleet.commands.run",
-    "fleet.commands.tracks",
-    "fleet.commands.console",
-    "fleet.commands.demo",
-    "fleet.commands.view",
-)
+# Each command lives in `fleet/commands/<name>.py`, whose `register(subparsers, help)` adds its
+# parser with the default `run(args) -> int`. Only the command given is imported, so `fleet --help`
+# and short commands start fast. Each package's root error carries the exit status `exit_code`.
+COMMANDS = {
+    "plan": "plan a guaranteed search of a floor and verify it",
+    "missions": "write autopilot missions (.waypoints, .plan) and mission_map.json for a plan",
+    "upload": "upload OUTDIR/missions to the vehicles and verify them by reading back",
+    "inspect": "validate a floor plan and summarise it",
+    "verify": "check that a plan (or flown tracks) clears the floor against a worst-case evader",
+    "sim": "run mock ArduCopter vehicles on TCP 127.0.0.1:5760+10*i like SITL",
+    "run": "fly the planned search of OUTDIR live: checks, upload, take-off, holds released on arrival",
+    "tracks": "export the trajectories a live run flew (from its journal) as pursuit-tracks/1",
+    "console": "live table of every MAVLink vehicle heard, with pause / resume / abort / release",
+    "demo": "plan a bundled floor, fly it live against mock drones, verify the journal",
+    "view": "replay a search from OUTDIR/run.jsonl in a browser (--web), or write it as one HTML file (--export)",
+}
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(command: str | None = None) -> argparse.ArgumentParser:
+    """The CLI parser; only `command`'s module is imported (None: every one, for tests)."""
     parser = argparse.ArgumentParser(
         prog="fleet",
         description="Labyrinth: plan, verify, upload and fly guaranteed drone searches of buildings.",
     )
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    for name in COMMANDS:
-        importlib.import_module(name).register(sub)
+    for name, help_text in COMMANDS.items():
+        if command is None or name == command:
+            importlib.import_module(f"fleet.commands.{name}").register(sub, help_text)
+        else:
+            sub.add_parser(name, help=help_text, add_help=False)
     return parser
 
 
+def _command(argv: list[str]) -> str:
+    """The command named in `argv` ("" when none is: the top-level help or a usage error)."""
+    for arg in argv:
+        if not arg.startswith("-"):
+            return arg if arg in COMMANDS else ""
+    return ""
+
+
 def main(argv: list[str] | None = None) -> int:
-    parser = build_parser()
+    argv = sys.argv[1:] if argv is None else argv
+    parser = build_parser(_command(argv))
     args = parser.parse_args(argv)
     try:
         return int(args.run(args) or 0)

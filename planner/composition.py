@@ -49,6 +49,7 @@ from planner.views import ViewCache
 from planner.visibility import SEEN_SNAP_M
 
 Point = tuple[float, float]
+Progress = Callable[[str, int, int], None]  # (phase, done, total)
 LocalPlan = Callable[[Floor, Point, float], tuple[Point, ...]]
 MIN_AREA_M2 = 1e-4  # contamination smaller than this is a numerical sliver
 MIN_STEP_M = 0.05
@@ -158,24 +159,22 @@ def compose(
     start: Point | None,
     budget: Budget | None,
     views: ViewCache,
-    progress: Callable[[int, int], None] | None = None,
+    mapper: Callable = map,
+    progress: Progress | None = None,
 ) -> ComposedRoute:
-    """The greedy tour over the rooms' local `routes` (and the core's viewpoints), checked."""
+    """The greedy tour over the rooms' local `routes` (and the core's viewpoints), checked;
+    `mapper` computes the views of the tour's candidate stops ahead (on workers, say)."""
     if space.free.interiors:
         raise CompositionFailed("a floor with holes is not composed")
     core_points = _core_points(regions, flyable, clearance_m)
     tasks = [_Task(r, k, room.outside_point) for k, (room, r) in enumerate(zip(regions.rooms, routes))]
     tasks += [_Task((p,), None, None) for p in core_points]
     router = _Router(flyable, [p for t in tasks for p in t.route] + [room.outside_point for room in regions.rooms])
+    views.prefetch([p for t in tasks for p in t.route] + [room.outside_point for room in regions.rooms], mapper)
     check = _Check(space, regions, views, budget)
-    first = _first_task(tasks, space) if start is None else None
-    here: Point = start if start is not None else tasks[first].route[0]
-    route: list[Point] = [here]
-    state = check.start(here)
-    if first is not None:
-        state = check.follow(tasks[first].route, state)
-        route += list(tasks[first].route[1:])
-        here = route[-1]
+    route: list[Point] = [start] if start is not None else list(tasks[_first_task(tasks, space)].route)
+    state = check.follow(route, check.start(route[0]))
+    here = route[-1]
     total = len(regions.rooms)
     for _stop in range(MAX_STOPS_PER_TASK * len(tasks) + 1):
         if state.area <= MIN_AREA_M2:
@@ -186,7 +185,7 @@ def compose(
         if not useful:
             raise CompositionFailed("the tour has nothing left to visit but the floor is not clear")
         if progress is not None:
-            progress(total - len(state.dirty), total)
+            progress("rooms cleared", total - len(state.dirty), total)
         order = sorted(useful, key=lambda i: (tasks[i].room is None, math.dist(here, tasks[i].route[0]), i))
         chosen = None
         for i in order[:MAX_TRIES]:
@@ -206,7 +205,7 @@ def compose(
     else:
         raise CompositionFailed("the tour goes round in circles")
     if progress is not None:
-        progress(total, total)
+        progress("rooms cleared", total, total)
     waypoints = _dedupe(route)
     length = sum(math.dist(a, b) for a, b in zip(waypoints, waypoints[1:]))
     return ComposedRoute(waypoints, length, total, len(set(routes)), check.steps)
@@ -300,8 +299,11 @@ class _Check:
         for c in state.parts:
             hits = tree.query(c.representative_point(), predicate="intersects").tolist()
             if not hits:  # on a boundary by float error: every overlapping part
-                hits = [k for k in tree.query(c, predicate="intersects").tolist()
-                        if passable[k].intersection(c).area > MIN_AREA_M2]
+                hits = [
+                    k
+                    for k in tree.query(c, predicate="intersects").tolist()
+                    if passable[k].intersection(c).area > MIN_AREA_M2
+                ]
             reached.update(hits)
         snapped = self.views.snapped(q2)
         out: list[Polygon] = []

@@ -6,6 +6,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
+from planner.composition import Progress
 from planner.cooperation.deliberate import ProtocolDeliberation
 from planner.cooperation.team_planning import TeamPlan, plan_team
 from planner.floors.floorplan import Floor
@@ -36,16 +37,27 @@ class PlanOutcome:
     summary: tuple[str, ...] = ()  # who did what, for deliberation.txt
 
 
-def make_plan(floor: Floor, options: PlanOptions, *, clock: Callable[[], float] = time.perf_counter) -> PlanOutcome:
-    """Plan a search of `floor`; raises NoPlanError / PlanningTimeout (see planner.errors)."""
+def make_plan(
+    floor: Floor,
+    options: PlanOptions,
+    *,
+    clock: Callable[[], float] = time.perf_counter,
+    mapper: Callable = map,
+    progress: Progress | None = None,
+) -> PlanOutcome:
+    """Plan a search of `floor`; raises NoPlanError / PlanningTimeout (see planner.errors).
+    `mapper` runs independent tasks (a worker pool's map); `progress(phase, done, total)` hears
+    how far a long plan is."""
     if options.drones != 1:
-        return make_team_plan(floor, options, clock=clock)
+        return make_team_plan(floor, options, clock=clock, mapper=mapper, progress=progress)
     t0 = clock()
     route = plan_single_drone(
         floor,
         clearance_m=options.clearance_m,
         start=options.start,
         budget=Budget(clock, t0 + options.time_limit_s, options.time_limit_s),
+        mapper=mapper,
+        progress=progress,
     )
     elapsed = clock() - t0
     origin = options.origin or floor.origin
@@ -89,7 +101,12 @@ def debug_info(route: SingleDronePlan) -> dict:
 
 
 def make_team_plan(
-    floor: Floor, options: PlanOptions, *, clock: Callable[[], float] = time.perf_counter
+    floor: Floor,
+    options: PlanOptions,
+    *,
+    clock: Callable[[], float] = time.perf_counter,
+    mapper: Callable = map,
+    progress: Progress | None = None,
 ) -> PlanOutcome:
     """`options.drones` None (auto) or N > 1: the fewest drones the team planner reaches, at most N."""
     t0 = clock()
@@ -106,6 +123,8 @@ def make_team_plan(
         start=options.start,
         budget=Budget(clock, t0 + options.time_limit_s, options.time_limit_s),
         deliberate=protocol,
+        mapper=mapper,
+        progress=progress,
     )
     summary.append(_team_summary(team))
     elapsed = clock() - t0

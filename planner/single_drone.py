@@ -8,7 +8,7 @@ from dataclasses import dataclass
 
 import networkx as nx
 
-from planner.composition import ComposedRoute, CompositionFailed, compose, local_routes
+from planner.composition import ComposedRoute, CompositionFailed, Progress, compose, local_routes
 from planner.critical_points import CriticalKind, CriticalPoint
 from planner.errors import NoPlanError
 from planner.floors.floorplan import Floor
@@ -42,7 +42,7 @@ def plan_single_drone(
     start: tuple[float, float] | None = None,
     budget: Budget | None = None,
     mapper: Callable = map,
-    progress: Callable[[int, int], None] | None = None,
+    progress: Progress | None = None,
 ) -> SingleDronePlan:
     """Shortest single-drone route that clears `floor` against the worst-case evader.
 
@@ -91,8 +91,9 @@ def plan_composed(
     start: tuple[float, float] | None,
     budget: Budget | None,
     mapper: Callable = map,
-    progress: Callable[[int, int], None] | None = None,
+    progress: Progress | None = None,
 ) -> SingleDronePlan:
+    """The composed plan (see `planner.composition`); CompositionFailed where its tour fails."""
     flyable = flyable_space(floor, clearance_m, start=start).reachable
     regions = decompose(space, flyable, clearance_m)
     if not regions.rooms:
@@ -107,6 +108,7 @@ def plan_composed(
         start=start,
         budget=budget,
         views=ViewCache(space, regions),
+        mapper=mapper,
         progress=progress,
     )
     pts = composed.waypoints

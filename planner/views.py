@@ -11,6 +11,8 @@ lies in the subset, and so does every vertex the polygon turns at.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 import shapely
 
@@ -20,6 +22,7 @@ from planner.visibility import SEEN_SNAP_M, WallSegments, visibility_polygon
 
 Point = tuple[float, float]
 SIMPLIFY_M = 1e-9
+CHUNK = 16  # views per task when they are computed ahead
 
 
 class ViewCache:
@@ -45,9 +48,15 @@ class ViewCache:
 
     def view(self, p: Point):
         if p not in self._views:
-            # Rays beside each vertex hit the same walls: drop the collinear points they leave.
-            self._views[p] = shapely.simplify(visibility_polygon(self._walls_for(p), p), SIMPLIFY_M)
+            self._views[p] = _views_of([(self._walls_for(p), p)])[0]
         return self._views[p]
+
+    def prefetch(self, points, mapper: Callable = map) -> None:
+        """Compute the views of `points` at once, in chunks run by `mapper` (a pool's map)."""
+        todo = [p for p in dict.fromkeys(points) if p not in self._views]
+        jobs = [[(self._walls_for(p), p) for p in todo[k : k + CHUNK]] for k in range(0, len(todo), CHUNK)]
+        for job, polys in zip(jobs, mapper(_views_of, jobs)):
+            self._views.update(zip((p for _, p in job), polys))
 
     def snapped(self, p: Point):
         """The view grown by `SEEN_SNAP_M` (what `unseen_part` takes away)."""
@@ -92,3 +101,9 @@ class ViewCache:
         rings = np.stack([a, b, far_b, far_a], axis=1)
         polys = shapely.polygons(rings)
         return [None if abs(c) < 1e-12 else g for c, g in zip(cross.tolist(), polys)]
+
+
+def _views_of(job) -> list:
+    """The views of (walls, point) pairs; rays beside each vertex hit the same walls, so the
+    collinear points they leave are dropped."""
+    return [shapely.simplify(visibility_polygon(walls, p), SIMPLIFY_M) for walls, p in job]

@@ -22,3 +22,18 @@ def number(kind: str, *, positive: bool = True) -> Callable[[str], float]:
         return value
 
     return parse
+
+
+def add_worker_arguments(p: argparse.ArgumentParser) -> None:
+    """--workers N and --scheduler ADDRESS: where independent planning and checking tasks run."""
+    p.add_argument(
+        "--workers",
+        type=int,
+        metavar="N",
+        help="local worker processes for independent tasks (default: the number of cores; 1: none)",
+    )
+    p.add_argument(
+        "--scheduler",
+        metavar="tcp://HOST:8786",
+        help="run independent tasks on this Dask distributed scheduler instead (needs labyrinth[dask])",
+    )

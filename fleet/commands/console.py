@@ -21,10 +21,10 @@ from missions.upload import Target
 _MODES = {OperatorAction.PAUSE: "HOLD", OperatorAction.RESUME: "AUTO", OperatorAction.ABORT: "RTL"}
 
 
-def register(subparsers) -> None:
+def register(subparsers, help_text: str) -> None:
     p = subparsers.add_parser(
         "console",
-        help="live table of every MAVLink vehicle heard, with pause / resume / abort / release",
+        help=help_text,
         description="Show every vehicle heard on the links (sysid, mode, armed, battery, position, "
         "current item, heartbeat age) and the event log. Commands on standard input: pause (all "
         "hold where they are: ArduCopter BRAKE, PX4 Hold), resume (all AUTO), abort (all RTL), "

@@ -30,10 +30,10 @@ from mavlink_io.mock.runner import Simulation
 from planner.verifier import format_report, verify_tracks
 
 
-def register(subparsers) -> None:
+def register(subparsers, help_text: str) -> None:
     p = subparsers.add_parser(
         "demo",
-        help="plan a bundled floor, fly it live against mock drones, verify the journal",
+        help=help_text,
         description=f"Plan a bundled floor that needs a team (default {DEFAULT_FLOOR.name}; if the team "
         f"planner finds no plan in time, the one-drone {FALLBACK_FLOOR.name}), write its missions at a "
         "fixed origin, start one mock ArduCopter per drone on loopback TCP, fly the search live "

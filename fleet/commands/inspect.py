@@ -13,10 +13,10 @@ from planner.floors.geodesy import parse_origin
 _METRES = number("number of metres", positive=False)
 
 
-def register(subparsers) -> None:
+def register(subparsers, help_text: str) -> None:
     p = subparsers.add_parser(
         "inspect",
-        help="validate a floor plan and summarise it",
+        help=help_text,
         description="Load FLOOR (local JSON in m/cm/mm, GeoJSON or WKT), clean and validate it, and print "
         "vertices, reflex vertices, holes, area, bounding box, origin and the doors closed by the "
         "drone clearance. Bad input: one line naming file, ring and vertex; exit status 2.",

@@ -12,10 +12,10 @@ from planner.floors.geodesy import parse_origin
 from planner.plan_file import read_plan
 
 
-def register(subparsers) -> None:
+def register(subparsers, help_text: str) -> None:
     p = subparsers.add_parser(
         "missions",
-        help="write autopilot missions (.waypoints, .plan) and mission_map.json for a plan",
+        help=help_text,
         description="Write DIR/missions/<drone>.waypoints (QGC WPL 110), <drone>.plan "
         "(QGroundControl) and mission_map.json for every drone of a pursuit-plan/1 file.",
     )

@@ -8,7 +8,9 @@ import math
 import sys
 from pathlib import Path
 
-from fleet.commands.arguments import number
+from fleet.commands.arguments import add_worker_arguments, number
+from fleet.progress import ProgressBars
+from fleet.workers import Workers
 from missions.build import DWELL_S
 from planner.cooperation.team_planning import TeamPlan
 from planner.errors import PlannerError
@@ -48,10 +50,10 @@ def _drones(text: str) -> int | None:
     return n
 
 
-def register(subparsers) -> None:
+def register(subparsers, help_text: str) -> None:
     p = subparsers.add_parser(
         "plan",
-        help="plan a guaranteed search of a floor and verify it",
+        help=help_text,
         description="Plan how drones fly so that an evader hiding anywhere, arbitrarily fast and knowing the "
         "plan, is necessarily seen. Writes OUTDIR/plan.json (pursuit-plan/1), OUTDIR/plan.png and "
         "OUTDIR/planner_debug.json (critical points, visibility graph G_v, surveillance-graph search G_s); "
@@ -109,6 +111,8 @@ def register(subparsers) -> None:
         help=f"missions: hold time at each waypoint after the first, so the drone settles on it (default {DWELL_S:g})",
     )
     p.add_argument("--no-verify", action="store_true", help="skip the independent verification")
+    add_worker_arguments(p)
+    p.add_argument("-q", "--quiet", action="store_true", help="no progress bars on the terminal")
     p.set_defaults(run=run)
 
 
@@ -131,11 +135,16 @@ def run(args: argparse.Namespace) -> int:
         time_limit_s=args.time_limit,
         origin=origin,
     )
-    outcome = make_plan(floor, options)
-    plan = outcome.plan
-    if not args.no_verify:
-        report = verify_plan(plan)
-        plan.stats["verified"] = report.cleared
+    bars = ProgressBars(enabled=not args.quiet)
+    with Workers(args.workers, args.scheduler) as pool:
+        try:
+            outcome = make_plan(floor, options, mapper=pool.map, progress=bars)
+        finally:
+            bars.close()
+        plan = outcome.plan
+        if not args.no_verify:
+            report = verify_plan(plan, mapper=pool.map)
+            plan.stats["verified"] = report.cleared
     out.mkdir(parents=True, exist_ok=True)
     write_plan(plan, out / "plan.json")
     (out / "planner_debug.json").write_text(json.dumps(outcome.debug, indent=1) + "\n")

@@ -26,10 +26,10 @@ from planner.planning import PlanOptions
 _SPARE_NAME = re.compile(r"^[A-Za-z0-9_.-]+$")
 
 
-def register(subparsers) -> None:
+def register(subparsers, help_text: str) -> None:
     p = subparsers.add_parser(
         "run",
-        help="fly the planned search of OUTDIR live: checks, upload, take-off, holds released on arrival",
+        help=help_text,
         description="Wait for every vehicle, run the pre-flight checks (refusing with a report if any "
         "fails), upload and verify the missions, take off, bring every drone to its first waypoint, "
         "start the missions together and release each guard hold once the drones it waits for have "

@@ -17,10 +17,10 @@ from mavlink_io.signing import Signing, vehicle_signing
 from mavlink_io.transports import parse_connection
 
 
-def register(subparsers) -> None:
+def register(subparsers, help_text: str) -> None:
     p = subparsers.add_parser(
         "sim",
-        help="run mock ArduCopter vehicles on TCP 127.0.0.1:5760+10*i like SITL",
+        help=help_text,
         description="Start N mock vehicles (sysids 1..N) in one process, each serving MAVLink on "
         "TCP 127.0.0.1:(5760 + 10*i) and, like SITL's SERIAL1 and SERIAL2, on 5762 + 10*i and "
         "5763 + 10*i, optionally also sending UDP to a ground station. Like ArduCopter, they "

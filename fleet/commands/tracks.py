@@ -11,10 +11,10 @@ from fleet.manager.journal import flown_tracks, read_journal
 from planner.verifier import tracks_to_json
 
 
-def register(subparsers) -> None:
+def register(subparsers, help_text: str) -> None:
     p = subparsers.add_parser(
         "tracks",
-        help="export the trajectories a live run flew (from its journal) as pursuit-tracks/1",
+        help=help_text,
         description="Read OUTDIR/run.jsonl and write every drone's flown positions in the plan's local "
         "metres, time in seconds from the start of the search, from the start to the end of the "
         "search (a lost drone's until it was last heard), as a pursuit-tracks/1 file that "

@@ -33,10 +33,10 @@ def add_vehicle_arguments(p: argparse.ArgumentParser) -> None:
     )
 
 
-def register(subparsers) -> None:
+def register(subparsers, help_text: str) -> None:
     p = subparsers.add_parser(
         "upload",
-        help="upload OUTDIR/missions to the vehicles and verify them by reading back",
+        help=help_text,
         description="Upload each drone's OUTDIR/missions/<drone>.waypoints (as written by "
         "`fleet missions`) to its vehicle, download it back and compare item by item. Prints one "
         "line per vehicle; exits 1 if any vehicle failed (a vehicle that failed once its upload had "

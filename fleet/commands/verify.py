@@ -6,16 +6,18 @@ import argparse
 import json
 import time
 
+from fleet.commands.arguments import add_worker_arguments
 from fleet.manager.journal import read_checkable
+from fleet.workers import Workers
 from planner.floors.floorplan import load_floor
 from planner.verifier import VerifierInputError, format_report, verify_plan, verify_tracks
 from planner.verifier.tracks import TrackSet
 
 
-def register(subparsers) -> None:
+def register(subparsers, help_text: str) -> None:
     p = subparsers.add_parser(
         "verify",
-        help="check that a plan (or flown tracks) clears the floor against a worst-case evader",
+        help=help_text,
         description=(
             "Rasterise the free space and follow an arbitrarily fast evader's contamination "
             "along the plan under the nominal timing and seeded random timings (each segment's "
@@ -31,6 +33,7 @@ def register(subparsers) -> None:
         "--cell", type=float, metavar="M", help="raster cell size in metres (default: from the floor's area)"
     )
     p.add_argument("--json", action="store_true", help="print the report as JSON")
+    add_worker_arguments(p)
     p.set_defaults(run=run)
 
 
@@ -46,7 +49,8 @@ def run(args: argparse.Namespace) -> int:
         )
     else:
         seeds = tuple(range(args.seed, args.seed + args.seeds))
-        report = verify_plan(subject, floor=floor, seeds=seeds, cell_m=args.cell)
+        with Workers(args.workers, args.scheduler) as pool:
+            report = verify_plan(subject, floor=floor, seeds=seeds, cell_m=args.cell, mapper=pool.map)
     elapsed = time.perf_counter() - started
     if args.json:
         print(json.dumps({**report.to_json(), "verify_time_s": round(elapsed, 4)}, indent=1))

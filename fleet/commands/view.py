@@ -17,10 +17,10 @@ MIN_FRAME_S, MAX_FRAME_S = 0.05, 2.0
 LIVE_FRAME_S = 0.5  # for a search still being flown
 
 
-def register(subparsers) -> None:
+def register(subparsers, help_text: str) -> None:
     p = subparsers.add_parser(
         "view",
-        help="replay a search from OUTDIR/run.jsonl in a browser (--web), or write it as one HTML file (--export)",
+        help=help_text,
         description="Replay the search journaled in OUTDIR/run.jsonl: the map with the drones, their "
         "routes and guard posts, and the area that may still hide the intruder (the journal check's), "
         "with a time slider and play/pause. --web serves it (a search still being flown keeps "

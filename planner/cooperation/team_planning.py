@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 import networkx as nx
 
+from planner.composition import Progress
 from planner.cooperation.division import Division, divide
 from planner.cooperation.fewest_guards import fewer_guards
 from planner.cooperation.static_cover import static_cover
@@ -122,6 +123,8 @@ def plan_team(
     budget: Budget,
     greed_m_per_m2: float = GREED_M_PER_M2,
     deliberate: Callable[[int], Deliberation] | None = None,
+    mapper: Callable = map,
+    progress: Progress | None = None,
 ) -> TeamPlan:
     """Plan with the fewest drones we reach, at most `max_drones` (None: no limit).
 
@@ -149,7 +152,14 @@ def plan_team(
         t0 = clock()
         try:
             # One drone is the best outcome: it gets most of the time (a division is quick).
-            single = plan_single_drone(floor, clearance_m=clearance_m, start=start, budget=budget.share(SINGLE_SHARE))
+            single = plan_single_drone(
+                floor,
+                clearance_m=clearance_m,
+                start=start,
+                budget=budget.share(SINGLE_SHARE),
+                mapper=mapper,
+                progress=progress,
+            )
             attempts.append(Attempt(1, "single drone", "planned", clock() - t0))
             wps = tuple(Waypoint(x, y) for x, y in single.waypoints)
             return done([DronePlan("d1", wps)], "single drone", single.length_m, single.length_m)

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -42,11 +42,17 @@ class Space:
 
 
 def verify_plan(
-    plan: Plan, *, floor: Floor | None = None, seeds: Sequence[int] = DEFAULT_SEEDS, cell_m: float | None = None
+    plan: Plan,
+    *,
+    floor: Floor | None = None,
+    seeds: Sequence[int] = DEFAULT_SEEDS,
+    cell_m: float | None = None,
+    mapper: Callable = map,
 ) -> VerificationReport:
     """Check `plan` (on `floor` instead of its own environment if given) under the nominal
     timing and one seeded timing per seed; with at most one moving drone every timing shows
-    the same sequence of views, so only the nominal one is run."""
+    the same sequence of views, so only the nominal one is run. `mapper` (a pool's map) computes
+    the views of each timing's samples ahead, in parallel."""
     if not plan.speed_m_s > 0:
         raise VerifierInputError(f"plan speed_m_s must be positive, not {plan.speed_m_s}")
     space = space_of(floor or plan.environment, cell_m)
@@ -62,7 +68,9 @@ def verify_plan(
     if moving_drones(plan) <= 1 and len(chosen) > 1:
         chosen = chosen[:1]
         notes = (ONE_MOVER_NOTE,)
-    results = tuple(_check(space, plan_tracks(plan, t), t.name, t.seed, plan.sensor_range_m) for t in chosen)
+    results = tuple(
+        _check(space, plan_tracks(plan, t), t.name, t.seed, plan.sensor_range_m, mapper) for t in chosen
+    )
     return VerificationReport(cleared=all(r.cleared for r in results), timings=results, notes=notes, **base)
 
 
@@ -94,9 +102,16 @@ def _setting(space: Space, drones: int, sensor_range_m: float | None) -> dict:
 
 
 def _check(
-    space: Space, tracks: tuple[Track, ...], name: str, seed: int | None, sensor_range_m: float | None
+    space: Space,
+    tracks: tuple[Track, ...],
+    name: str,
+    seed: int | None,
+    sensor_range_m: float | None,
+    mapper: Callable = map,
 ) -> TimingResult:
-    outcome = sweep(space.raster, space.walls, tracks, step_m=space.raster.cell_m, sensor_range_m=sensor_range_m)
+    outcome = sweep(
+        space.raster, space.walls, tracks, step_m=space.raster.cell_m, sensor_range_m=sensor_range_m, mapper=mapper
+    )
     return timing_result(name, seed, outcome, space.raster)
 
 

@@ -10,13 +10,19 @@ stays so (the evader has nowhere to be), and the sweep stops.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from collections.abc import Callable
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from planner.verifier.raster import GridBlock, Raster
 from planner.verifier.tracks import Track
 from planner.verifier.visibility import Walls, visible_block
+
+PREFETCH_CHUNK = 48  # sample views per task when they are computed ahead (on worker processes)
+_EMPTY = np.zeros(0, dtype=np.int64)
+_EMPTY_F = np.zeros(0)
+_EMPTY_N = np.zeros((0, 8), dtype=np.int32)
 
 
 @dataclass(frozen=True, eq=False)
@@ -31,10 +37,17 @@ class SweepOutcome:
 
 
 def sweep(
-    raster: Raster, walls: Walls, tracks: tuple[Track, ...], *, step_m: float, sensor_range_m: float | None = None
+    raster: Raster,
+    walls: Walls,
+    tracks: tuple[Track, ...],
+    *,
+    step_m: float,
+    sensor_range_m: float | None = None,
+    mapper: Callable = map,
 ) -> SweepOutcome:
-    """Follow the contamination along `tracks` from their first to their last time."""
-    follow = Sweep(raster, walls, len(tracks), step_m=step_m, sensor_range_m=sensor_range_m)
+    """Follow the contamination along `tracks` from their first to their last time; `mapper`
+    (a pool's map, say) computes the views of the samples ahead when it is not `map`."""
+    follow = Sweep(raster, walls, len(tracks), step_m=step_m, sensor_range_m=sensor_range_m, mapper=mapper)
     for i, t in enumerate(tracks):
         for ts, xy in zip(t.t_s, t.xy):
             follow.add(i, ts, xy)
@@ -56,8 +69,16 @@ class Sweep:
     (`add` at the same time) or dropped (`cut`)."""
 
     def __init__(
-        self, raster: Raster, walls: Walls, drones: int, *, step_m: float, sensor_range_m: float | None = None
+        self,
+        raster: Raster,
+        walls: Walls,
+        drones: int,
+        *,
+        step_m: float,
+        sensor_range_m: float | None = None,
+        mapper: Callable = map,
     ):
+        self._mapper = mapper
         self._n = raster.n
         self._neighbours = raster.neighbours
         self._step_m = step_m
@@ -120,6 +141,8 @@ class Sweep:
             breaks = np.concatenate(([lo], breaks))
         times = _subdivide(breaks, np.stack([self._at(i, breaks) for i in range(len(self._t))]), self._step_m)
         positions = np.stack([self._at(i, times) for i in range(len(self._t))], axis=1)  # samples x drones x 2
+        if self._mapper is not map:
+            self._views.prefetch(positions, self._mapper)
         if lo is None:
             self._start(float(times[0]), positions[0])
         for s in range(1, len(times)):
@@ -227,11 +250,29 @@ class _Views:
         self._raster, self._walls, self._range_m = raster, walls, range_m
         self._last: list[tuple[float, float] | None] = [None] * drones
         self._blocks: list[GridBlock | None] = [None] * drones
+        self._known: dict[tuple[float, float], GridBlock] = {}
+
+    def prefetch(self, positions: np.ndarray, mapper: Callable) -> None:
+        """Compute the view of every distinct position in `positions` (samples x drones x 2) at
+        once, in chunks run by `mapper` (views computed before are forgotten)."""
+        points = list(dict.fromkeys((float(x), float(y)) for x, y in positions.reshape(-1, 2)))
+        light = replace(self._raster, flat=_EMPTY, x=_EMPTY_F, y=_EMPTY_F, neighbours=_EMPTY_N)
+        chunks = [points[k : k + PREFETCH_CHUNK] for k in range(0, len(points), PREFETCH_CHUNK)]
+        jobs = [(light, self._walls, chunk, self._range_m) for chunk in chunks]
+        self._known = {}
+        for chunk, blocks in zip(chunks, mapper(_blocks_of, jobs)):
+            self._known.update(zip(chunk, blocks))
 
     def seen(self, positions: np.ndarray) -> np.ndarray:
         for i, (x, y) in enumerate(positions):
             q = (float(x), float(y))
             if q != self._last[i]:
-                self._blocks[i] = visible_block(self._raster, self._walls, q, self._range_m)
+                known = self._known.get(q)
+                self._blocks[i] = known or visible_block(self._raster, self._walls, q, self._range_m)
                 self._last[i] = q
         return self._raster.cells_mask(b for b in self._blocks if b is not None)
+
+
+def _blocks_of(job) -> list[GridBlock]:
+    raster, walls, points, range_m = job
+    return [visible_block(raster, walls, q, range_m) for q in points]
