@@ -14,8 +14,9 @@ class ProgressBars:
     """A `progress(phase, done, total)` callback for the planner; `enabled=False` (`--quiet`)
     shows nothing."""
 
-    def __init__(self, enabled: bool = True, stream=None):
+    def __init__(self, enabled: bool = True, stream=None, *, delay_s: float = DELAY_S):
         self.enabled = enabled
+        self.delay_s = delay_s
         self.stream = stream if stream is not None else sys.stderr
         self._bars: dict[str, tqdm] = {}
 
@@ -25,10 +26,12 @@ class ProgressBars:
         bar = self._bars.get(phase)
         if bar is None:
             # disable=None: tqdm shows nothing unless the stream is a terminal
-            bar = tqdm(total=total, desc=phase, delay=DELAY_S, disable=None, file=self.stream, leave=False)
+            bar = tqdm(total=total, desc=phase, delay=self.delay_s, disable=None, file=self.stream, leave=False)
             self._bars[phase] = bar
         bar.total = total
         bar.update(done - bar.n)
+        if done >= total:
+            bar.refresh()  # the last figure, whatever the refresh interval
 
     def close(self) -> None:
         for bar in self._bars.values():

@@ -172,7 +172,13 @@ def compose(
     router = _Router(flyable, [p for t in tasks for p in t.route] + [room.outside_point for room in regions.rooms])
     views.prefetch([p for t in tasks for p in t.route] + [room.outside_point for room in regions.rooms], mapper)
     check = _Check(space, regions, views, budget)
-    route: list[Point] = [start] if start is not None else list(tasks[_first_task(tasks, space)].route)
+    # The tour starts at an end of the floor (from `start`, it flies there first).
+    first = tasks[_first_task(tasks, space)]
+    route = (
+        list(first.route)
+        if start is None
+        else router.path(start, first.route[0], via=first.door) + list(first.route[1:])
+    )
     state = check.follow(route, check.start(route[0]))
     here = route[-1]
     total = len(regions.rooms)
