@@ -68,9 +68,7 @@ def verify_plan(
     if moving_drones(plan) <= 1 and len(chosen) > 1:
         chosen = chosen[:1]
         notes = (ONE_MOVER_NOTE,)
-    results = tuple(
-        _check(space, plan_tracks(plan, t), t.name, t.seed, plan.sensor_range_m, mapper) for t in chosen
-    )
+    results = tuple(_check(space, plan_tracks(plan, t), t.name, t.seed, plan.sensor_range_m, mapper) for t in chosen)
     return VerificationReport(cleared=all(r.cleared for r in results), timings=results, notes=notes, **base)
 
 

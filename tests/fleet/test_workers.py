@@ -35,7 +35,9 @@ def test_plans_on_worker_processes_are_the_plans_made_here():
 
 def test_a_dask_cluster_on_loopback_plans_and_verifies():
     distributed = pytest.importorskip("dask.distributed", reason="dask[distributed] is not installed")
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, host="127.0.0.1", dashboard_address=None) as cluster:
+    with distributed.LocalCluster(
+        n_workers=2, threads_per_worker=1, host="127.0.0.1", dashboard_address=None
+    ) as cluster:
         floor = corridor_office(8)
         with Workers(scheduler=cluster.scheduler_address) as pool:
             assert pool.map(_square, [2, 3]) == [4, 9]
