@@ -1,4 +1,5 @@
 """Floor geometry, below the search: floor plans in (`floorplan`, `formats`, `checks`), the
 flyable space a drone's centre may use (`flyable`), local east-north frames anchored in WGS84
-(`geodesy`), and the catalogue of standard test floors (`catalogue`). Imports only
+(`geodesy`), the catalogue of standard test floors (`catalogue`), and generated corridor offices and
+warehouses of any size (`buildings`). Imports only
 `planner.errors`."""
