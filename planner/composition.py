@@ -39,10 +39,9 @@ import numpy as np
 import shapely
 from shapely.geometry import Polygon
 
-from planner.critical_points import critical_points
 from planner.errors import NoPlanError
 from planner.floors.floorplan import Floor, floor_from_rings
-from planner.regions import Regions, Room
+from planner.regions import Regions, Room, core_points
 from planner.shadows import Space
 from planner.surveillance import Budget
 from planner.views import ViewCache
@@ -166,22 +165,36 @@ def compose(
     `mapper` computes the views of the tour's candidate stops ahead (on workers, say)."""
     if space.free.interiors:
         raise CompositionFailed("a floor with holes is not composed")
-    core_points = _core_points(regions, flyable, clearance_m)
+    core = [p.xy for p in core_points(regions, flyable, clearance_m, budget.check if budget else None)]
     tasks = [_Task(r, k, room.outside_point) for k, (room, r) in enumerate(zip(regions.rooms, routes))]
-    tasks += [_Task((p,), None, None) for p in core_points]
+    tasks += [_Task((p,), None, None) for p in core]
     router = _Router(flyable, [p for t in tasks for p in t.route] + [room.outside_point for room in regions.rooms])
     views.prefetch([p for t in tasks for p in t.route] + [room.outside_point for room in regions.rooms], mapper)
     check = _Check(space, regions, views, budget)
-    # The tour starts at an end of the floor (from `start`, it flies there first).
-    first = tasks[_first_task(tasks, space)]
+    failed: CompositionFailed | None = None
+    # The tour starts at an end of the floor (from `start`, it flies there first); if the tour
+    # from one end fails, from the other.
+    for first in _ends(tasks, space):
+        try:
+            route = _tour(tasks, first, start, router, check, budget, progress, len(regions.rooms))
+        except CompositionFailed as exc:
+            failed = exc
+            continue
+        waypoints = _dedupe(route)
+        length = sum(math.dist(a, b) for a, b in zip(waypoints, waypoints[1:]))
+        return ComposedRoute(waypoints, length, len(regions.rooms), len(set(routes)), check.steps)
+    raise failed or CompositionFailed("no room to start from")
+
+
+def _tour(tasks, first: int, start, router, check, budget, progress, total: int) -> list[Point]:
+    """The greedy tour from task `first` (see the module docstring); CompositionFailed if it
+    cannot go on without letting a cleared room be contaminated again."""
+    task = tasks[first]
     route = (
-        list(first.route)
-        if start is None
-        else router.path(start, first.route[0], via=first.door) + list(first.route[1:])
+        list(task.route) if start is None else router.path(start, task.route[0], via=task.door) + list(task.route[1:])
     )
     state = check.follow(route, check.start(route[0]))
     here = route[-1]
-    total = len(regions.rooms)
     for _stop in range(MAX_STOPS_PER_TASK * len(tasks) + 1):
         if state.area <= MIN_AREA_M2:
             break
@@ -212,31 +225,17 @@ def compose(
         raise CompositionFailed("the tour goes round in circles")
     if progress is not None:
         progress("rooms cleared", total, total)
-    waypoints = _dedupe(route)
-    length = sum(math.dist(a, b) for a, b in zip(waypoints, waypoints[1:]))
-    return ComposedRoute(waypoints, length, total, len(set(routes)), check.steps)
+    return route
 
 
-def _core_points(regions: Regions, flyable, clearance_m: float) -> list[Point]:
-    """Viewpoints of the core: its critical points as a floor of its own (with the doors shut)."""
-    core = regions.core
-    if core.geom_type != "Polygon" or core.is_empty:
-        return []
-    core_fly = flyable.intersection(core)
-    parts = [g for g in shapely.get_parts(core_fly) if g.geom_type == "Polygon" and g.area > MIN_AREA_M2]
-    if not parts:
-        return []
-    fly = max(parts, key=lambda g: g.area)
-    return [p.xy for p in critical_points(Space(core), fly, clearance_m)]
-
-
-def _first_task(tasks: list[_Task], space: Space) -> int:
-    """Start at an end of the floor: the room farthest from the room farthest from the centre
-    (the two ends of the region tree's longest path, roughly)."""
+def _ends(tasks: list[_Task], space: Space) -> list[int]:
+    """The ends of the floor: the room farthest from the room farthest from the centre, and
+    that one (the two ends of the region tree's longest path, roughly)."""
     rooms = [i for i, t in enumerate(tasks) if t.room is not None] or list(range(len(tasks)))
     c = space.free.centroid
     far = max(rooms, key=lambda i: (math.dist((c.x, c.y), tasks[i].route[0]), -i))
-    return max(rooms, key=lambda i: (math.dist(tasks[far].route[0], tasks[i].route[0]), -i))
+    other = max(rooms, key=lambda i: (math.dist(tasks[far].route[0], tasks[i].route[0]), -i))
+    return list(dict.fromkeys([other, far]))
 
 
 @dataclass(frozen=True, eq=False)
@@ -319,7 +318,10 @@ class _Check:
         after = self._state(out)
         if after.dirty - state.dirty and depth < MAX_BISECTIONS and math.dist(q, q2) > 2 * MIN_STEP_M:
             m = ((q[0] + q2[0]) / 2, (q[1] + q2[1]) / 2)
-            finer = self._step(m, q2, self._step(q, m, state, depth + 1), depth + 1)
+            try:
+                finer = self._step(m, q2, self._step(q, m, state, depth + 1), depth + 1)
+            except ValueError:  # a midpoint on the boundary has no view: the coarse step stands
+                return after
             if len(finer.dirty) <= len(after.dirty) and finer.area <= after.area:
                 return finer
         return after

@@ -34,6 +34,7 @@ class CriticalKind(enum.Enum):
     START = "start"  # the user's start position
     VIA = "via"  # a corner of the flyable space, joining critical points no straight flight joins
     ROUTE = "route"  # a waypoint of a composed plan (`planner.composition`)
+    DOOR = "door"  # just inside or just outside a room's door (`planner.regions`)
 
 
 @dataclass(frozen=True)

@@ -1,12 +1,12 @@
 """Region decomposition: a floor cut at its doors into dead-end rooms and the core between them.
 
 A door is a chord of the free space F between two reflex vertices of one ring, at most
-`MAX_DOOR_M` long, lying inside F. Such a chord splits F in two; the side without holes and
-at most `MAX_ROOM_SHARE` of F's area is a dead end: an evader inside it can leave only
-through the door. The maximal dead ends that do not overlap are the rooms (a room inside a
-room belongs to the outer one, whose own floor can be decomposed in turn); the rest of F is
-the core. Rooms and core form a tree (the region graph): the core joined to each room by its
-door.
+`MAX_DOOR_M` long, lying inside F. Such a chord splits F in two; the side without holes (on a
+hole's ring: the side that is not the hole) and at most `MAX_ROOM_SHARE` of F's area is a
+dead end: an evader inside it can leave only through the door. The maximal dead ends that do
+not overlap are the rooms (a room inside a room belongs to the outer one, whose own floor can
+be decomposed in turn); the rest of F is the core. The region graph joins the core to each
+room by its door.
 
 For each room, `door_point` is a flyable point just inside it, on the door's axis, that sees
 as much of the room as such a point can, and `outside_point` a flyable point just outside
@@ -22,6 +22,7 @@ import numpy as np
 import shapely
 from shapely.geometry import LineString, Point, Polygon
 
+from planner.critical_points import CriticalPoint, critical_points
 from planner.shadows import Space
 from planner.visibility import Walls, visible_area
 
@@ -106,14 +107,15 @@ def _dead_end(rings, starts, ring_of, i: int, j: int, free: Polygon) -> Polygon 
     ring = rings[k]
     lo, hi = sorted((i - int(starts[k]), j - int(starts[k])))
     sides = [Polygon(ring[lo : hi + 1]), Polygon(np.vstack([ring[hi:], ring[: lo + 1]]))]
-    holes = [Polygon(r) for r in rings[1:]] if k == 0 else []
+    others = [Polygon(r) for m, r in enumerate(rings[1:], start=1) if m != k]
     best = None
     for side in sides:
         if not side.is_valid or side.area <= 0:
             continue
-        if k != 0:
-            continue  # a chord between two vertices of a hole cuts off no dead end of F
-        if any(side.contains(h.representative_point()) for h in holes):
+        if any(side.contains(h.representative_point()) for h in others):
+            continue
+        # On a hole's ring, one side is the dead end and the other wraps the hole itself.
+        if k != 0 and not free.contains(side.representative_point()):
             continue
         if best is None or side.area < best.area:
             best = side
@@ -146,3 +148,14 @@ def _room(poly: Polygon, door, inner, clearance_m: float) -> Room | None:
     if best is None or not inner.contains(Point(out)):
         return None
     return Room(poly, door, (float(best[0]), float(best[1])), (float(out[0]), float(out[1])))
+
+
+def core_points(regions: Regions, flyable, clearance_m: float, check=None) -> list[CriticalPoint]:
+    """Viewpoints of the core: its critical points as a floor of its own (every door shut)."""
+    core = regions.core
+    if core.geom_type != "Polygon" or core.is_empty:
+        return []
+    parts = [g for g in shapely.get_parts(flyable.intersection(core)) if g.geom_type == "Polygon" and g.area > 1e-4]
+    if not parts:
+        return []
+    return list(critical_points(Space(core), max(parts, key=lambda g: g.area), clearance_m, check=check))

@@ -21,7 +21,9 @@ from planner.critical_points import (
 from planner.errors import NoPlanError
 from planner.floors.floorplan import Floor
 from planner.floors.flyable import flyable_space
+from planner.regions import core_points, decompose
 from planner.shadows import Space
+from planner.views import ViewCache
 from planner.visibility import visibility_polygon
 from planner.visibility_graph import visibility_graph
 
@@ -37,9 +39,17 @@ class FloorStructures:
     flyable: BaseGeometry  # where the drone's centre may fly (a Polygon or MultiPolygon)
     cps: tuple[CriticalPoint, ...]
     gv: nx.Graph
+    view_cache: ViewCache | None = None  # views culled at the rooms' doors (`room_structures`)
 
     def xy(self, node: int) -> tuple[float, float]:
         return self.gv.nodes[node]["point"].xy
+
+    def view_at(self, p: tuple[float, float]) -> Polygon:
+        """The visibility polygon of any point of the free space (culled at the doors with a
+        `view_cache`)."""
+        if self.view_cache is not None:
+            return self.view_cache.view(p)
+        return visibility_polygon(self.space.walls, p)
 
     @cached_property
     def _views(self) -> dict[int, Polygon]:
@@ -48,7 +58,7 @@ class FloorStructures:
     def view(self, node: int) -> Polygon:
         """The visibility polygon of a G_v node, computed once (the cover, the cuts and the division share them)."""
         if node not in self._views:
-            self._views[node] = visibility_polygon(self.space.walls, self.xy(node))
+            self._views[node] = self.view_at(self.xy(node))
         return self._views[node]
 
     @cached_property
@@ -78,6 +88,34 @@ def floor_structures(
     if gv.number_of_nodes() > 1 and not nx.is_connected(gv):
         cps, gv = visibility_graph(tuple(cps) + mitre_offsets(space, flyable, clearance_m), flyable, check=check)
     return FloorStructures(floor, space, flyable, tuple(cps), gv)
+
+
+def room_structures(
+    floor: Floor, clearance_m: float, start: tuple[float, float] | None = None, *, check: Check = None
+) -> FloorStructures | None:
+    """Structures for a large floor of rooms behind doors (None when it has no room): CP are
+    the core's critical points (the floor with every door shut) and every room's door point
+    and the point outside its door, so G_v stays small; a room that no door point sees whole
+    is planned as a part of its own (`planner.cooperation.division`). Views are culled at the
+    doors (`planner.views`)."""
+    flyable = flyable_space(floor, clearance_m, start=start).reachable
+    space = Space(floor.polygon)
+    regions = decompose(space, flyable, clearance_m)
+    if not regions.rooms:
+        return None
+    found = [CriticalPoint(float(start[0]), float(start[1]), CriticalKind.START)] if start is not None else []
+    found += core_points(regions, flyable, clearance_m, check)
+    for room in regions.rooms:
+        found += [
+            CriticalPoint(*room.door_point, CriticalKind.DOOR),
+            CriticalPoint(*room.outside_point, CriticalKind.DOOR),
+        ]
+    # Round the core's corners on straight flights (the plain offsets hug them too closely).
+    found += mitre_offsets(Space(regions.core), flyable, clearance_m) if regions.core.geom_type == "Polygon" else ()
+    cps, gv = visibility_graph(tuple(found), flyable, check=check)
+    if gv.number_of_nodes() > 1 and not nx.is_connected(gv):
+        return None
+    return FloorStructures(floor, space, flyable, tuple(cps), gv, ViewCache(space, regions))
 
 
 def mitre_offsets(space: Space, flyable, clearance_m: float) -> tuple[CriticalPoint, ...]:

@@ -29,7 +29,7 @@ from planner.plan_file import DronePlan, Waypoint
 from planner.single_drone import plan_single_drone
 from planner.structures import FloorStructures
 from planner.surveillance import Budget
-from planner.visibility import sees, visibility_polygon
+from planner.visibility import sees
 from planner.visibility_graph import cornered_graph
 
 Point = tuple[float, float]
@@ -177,9 +177,9 @@ def _clear_uncached(fs, part, clearance_m, budget) -> Part | None:
     if not all(fs.flyable.covers(shapely.Point(p)) for p in route):
         return None
     unseen = part
-    for p in _along(route, SIGHT_STEP_M):
+    for p in [*route, *_along(route, SIGHT_STEP_M)]:  # the stops first: they usually see it all
         budget.check()
-        unseen = unseen.difference(visibility_polygon(fs.space.walls, p))
+        unseen = unseen.difference(fs.view_at(p))
         if unseen.area <= MIN_PART_M2:
             return Part(part, route, single.length_m)
     return None

@@ -39,10 +39,12 @@ from planner.critical_points import CriticalPoint
 from planner.errors import NoPlanError, PlanningTimeout
 from planner.floors.floorplan import Floor
 from planner.plan_file import DronePlan, Waypoint
-from planner.single_drone import plan_single_drone
+from planner.shadows import Space
+from planner.single_drone import COMPOSE_REFLEX, plan_single_drone
 from planner.structures import (
     FloorStructures,
     floor_structures,
+    room_structures,
     sparse_moves,
 )
 from planner.surveillance import Budget
@@ -134,7 +136,11 @@ def plan_team(
     PlanningTimeout only if the budget ends before even the static cover is known.
     """
     clock = budget.clock
-    fs = floor_structures(floor, clearance_m, start, check=budget.check)
+    # A large floor of rooms behind doors gets small structures (its core and its doors).
+    large = len(Space(floor.polygon).reflex) > COMPOSE_REFLEX
+    fs = (room_structures(floor, clearance_m, start, check=budget.check) if large else None) or floor_structures(
+        floor, clearance_m, start, check=budget.check
+    )
     cover_nodes = static_cover(fs, check=budget.check)
     cover = tuple(fs.xy(n) for n in cover_nodes)
     lower = 2 if floor.holes else 1
