@@ -36,6 +36,7 @@ Point = tuple[float, float]
 MIN_PART_M2 = 1e-4  # a route leaving less of its part unseen clears it (as the verifier's raster would)
 PINCH_M = 1e-4  # channels narrower than twice this, along a guard's view, are closed
 ROUTE_TOLERANCE_M = 1e-6  # route points on the flyable boundary keep their straight flights
+HAND_OUT_NEAR = 4  # parts whose flights are compared for the next one an explorer visits
 SIGHT_STEP_M = 0.25  # a part's route must see all of it from points this far apart (a sanity check)
 
 
@@ -232,7 +233,9 @@ def _hand_out(
         route = list(load[0].route)
         rest = load[1:]
         while rest:
-            nxt = min(rest, key=lambda p: router.distance(route[-1], p.route[0]))
+            # The nearest by flight among the few nearest in a straight line (a flight costs a search).
+            near = sorted(rest, key=lambda p: math.dist(route[-1], p.route[0]))[:HAND_OUT_NEAR]
+            nxt = min(near, key=lambda p: router.distance(route[-1], p.route[0]))
             rest.remove(nxt)
             route += router.path(route[-1], nxt.route[0])[1:] + list(nxt.route[1:])
         routes.append(_dedupe(route))
@@ -281,8 +284,8 @@ class Router:
             self.check()
         if sees(self.flyable, a, b):
             return [a, b]
-        for graph in (self.gv, self._cornered()):
-            g = graph.copy()
+        for graph_of in (lambda: self.gv, self._cornered):  # the corners only where G_v has no path
+            g = graph_of().copy()
             self._attach(g, a, "a")
             self._attach(g, b, "b")
             try:
