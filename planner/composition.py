@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import heapq
 import math
+import time
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -39,7 +40,7 @@ import numpy as np
 import shapely
 from shapely.geometry import Polygon
 
-from planner.errors import NoPlanError
+from planner.errors import FloorPlanError, NoPlanError, PlanningTimeout
 from planner.floors.floorplan import Floor, floor_from_rings
 from planner.regions import Regions, Room, core_points
 from planner.shadows import Space
@@ -49,7 +50,7 @@ from planner.visibility import SEEN_SNAP_M
 
 Point = tuple[float, float]
 Progress = Callable[[str, int, int], None]  # (phase, done, total)
-LocalPlan = Callable[[Floor, Point, float], tuple[Point, ...]]
+LocalPlan = Callable[[Floor, Point, float, Budget | None], tuple[Point, ...]]
 MIN_AREA_M2 = 1e-4  # contamination smaller than this is a numerical sliver
 MIN_STEP_M = 0.05
 MAX_BISECTIONS = 6
@@ -79,39 +80,38 @@ class _Task:
     door: Point | None  # outside point of the room's door (transit goes through it)
 
 
-def local_routes(regions: Regions, clearance_m: float, local_plan: LocalPlan, mapper=map) -> list[tuple[Point, ...]]:
-    """Each room's local route (from its door point), planned once per shape; `mapper` runs the
-    distinct shapes' plans (`map`, or a pool's map for parallel workers)."""
+def local_routes(
+    regions: Regions, clearance_m: float, local_plan: LocalPlan, mapper: Callable = map, budget: Budget | None = None
+) -> list[tuple[Point, ...] | None]:
+    """Each room's local route (from its door point; None where none was found in time), planned
+    once per shape; `mapper` runs the distinct shapes' plans (`map`, or a pool's map)."""
     keys, frames = [], []
     for room in regions.rooms:
         key, frame = _shape_key(room)
         keys.append(key)
         frames.append(frame)
     distinct = sorted(set(keys))
-    jobs = [(k, clearance_m) for k in distinct]
-    planned = dict(zip(distinct, mapper(_plan_shape(local_plan), jobs)))
-    out = []
-    for key, frame in zip(keys, frames):
-        route = planned[key]
-        if route is None:
-            raise CompositionFailed("a room has no local plan")
-        out.append(tuple(frame.to_world(p) for p in route))
-    return out
+    left_s = None if budget is None else max(0.0, budget.deadline_s - budget.clock())
+    planned = dict(zip(distinct, mapper(_plan_shape(local_plan), [(k, clearance_m, left_s) for k in distinct])))
+    return [
+        None if planned[key] is None else tuple(frame.to_world(p) for p in planned[key])
+        for key, frame in zip(keys, frames)
+    ]
 
 
 class _plan_shape:
-    """Picklable job: plan one normalised room shape (door point at the origin)."""
+    """Picklable job: plan one normalised room shape (door point at the origin) within the
+    seconds left (on a worker's own clock)."""
 
     def __init__(self, local_plan: LocalPlan):
         self.local_plan = local_plan
 
     def __call__(self, job) -> tuple[Point, ...] | None:
-        key, _clearance = job
-        ring, start = key
+        (ring, start), clearance_m, left_s = job
+        budget = None if left_s is None else Budget(time.perf_counter, time.perf_counter() + left_s, left_s)
         try:
-            floor = floor_from_rings(ring, name="room")
-            return tuple(self.local_plan(floor, start, _clearance))
-        except NoPlanError:
+            return tuple(self.local_plan(floor_from_rings(ring, name="room"), start, clearance_m, budget))
+        except (NoPlanError, PlanningTimeout, FloorPlanError):
             return None
 
 

@@ -7,19 +7,21 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import networkx as nx
+import shapely
 
 from planner.composition import ComposedRoute, CompositionFailed, Progress, compose, local_routes
 from planner.critical_points import CriticalKind, CriticalPoint
-from planner.errors import NoPlanError
+from planner.errors import NoPlanError, PlanningTimeout
 from planner.floors.floorplan import Floor
 from planner.floors.flyable import flyable_space
-from planner.regions import decompose
+from planner.regions import Regions, decompose
 from planner.shadows import Space
 from planner.structures import floor_structures
 from planner.surveillance import Budget, SearchResult, SurveillanceGraph, search
 from planner.views import ViewCache
 
 COMPOSE_REFLEX = 40  # floors with more reflex vertices than this are composed from their rooms first
+COMPOSE_SHARE = 0.5  # of the time left, for the composed plan
 
 
 @dataclass(frozen=True)
@@ -59,8 +61,10 @@ def plan_single_drone(
     space = Space(floor.polygon)
     if len(space.reflex) > COMPOSE_REFLEX:
         try:
-            return plan_composed(floor, space, clearance_m, start, budget, mapper, progress)
-        except CompositionFailed:
+            # Half the time at most, so the exact search still gets its turn where the tour fails.
+            share = budget.share(COMPOSE_SHARE) if budget is not None else None
+            return plan_composed(floor, space, clearance_m, start, share, mapper, progress)
+        except (CompositionFailed, PlanningTimeout):
             pass
     return plan_exact(floor, clearance_m=clearance_m, start=start, budget=budget)
 
@@ -79,9 +83,11 @@ def plan_exact(
     return SingleDronePlan(pts, result.length_m, fs.cps, fs.gv, result, fs.flyable)
 
 
-def room_route(floor: Floor, start: tuple[float, float], clearance_m: float) -> tuple[tuple[float, float], ...]:
+def room_route(
+    floor: Floor, start: tuple[float, float], clearance_m: float, budget: Budget | None
+) -> tuple[tuple[float, float], ...]:
     """A room's local plan (module level, so worker processes can run it)."""
-    return plan_single_drone(floor, clearance_m=clearance_m, start=start).waypoints
+    return plan_single_drone(floor, clearance_m=clearance_m, start=start, budget=budget).waypoints
 
 
 def plan_composed(
@@ -98,7 +104,15 @@ def plan_composed(
     regions = decompose(space, flyable, clearance_m)
     if not regions.rooms:
         raise CompositionFailed("no rooms behind doors")
-    routes = local_routes(regions, clearance_m, room_route, mapper)
+    planned = local_routes(regions, clearance_m, room_route, mapper, budget)
+    # A room without a local plan is left in the core (whose viewpoints the tour visits).
+    kept = [k for k, r in enumerate(planned) if r is not None]
+    if not kept:
+        raise CompositionFailed("no room has a local plan")
+    if len(kept) < len(regions.rooms):
+        rooms = tuple(regions.rooms[k] for k in kept)
+        regions = Regions(rooms, space.free.difference(shapely.union_all([r.polygon for r in rooms])))
+    routes = [r for r in planned if r is not None]
     composed = compose(
         space,
         flyable,

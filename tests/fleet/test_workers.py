@@ -26,9 +26,9 @@ def test_worker_processes_map_like_map():
 
 def test_plans_on_worker_processes_are_the_plans_made_here():
     floor = corridor_office(16)
-    here = make_plan(floor, PlanOptions())
+    here = make_plan(floor, PlanOptions(time_limit_s=600))
     with Workers(2) as pool:
-        there = make_plan(floor, PlanOptions(), mapper=pool.map)
+        there = make_plan(floor, PlanOptions(time_limit_s=600), mapper=pool.map)
         assert verify_plan(there.plan, mapper=pool.map).cleared
     assert there.plan.drones == here.plan.drones
 
@@ -41,9 +41,9 @@ def test_a_dask_cluster_on_loopback_plans_and_verifies():
         floor = corridor_office(8)
         with Workers(scheduler=cluster.scheduler_address) as pool:
             assert pool.map(_square, [2, 3]) == [4, 9]
-            outcome = make_plan(floor, PlanOptions(), mapper=pool.map)
+            outcome = make_plan(floor, PlanOptions(time_limit_s=600), mapper=pool.map)
             assert verify_plan(outcome.plan, mapper=pool.map).cleared
-    assert outcome.plan.drones == make_plan(floor, PlanOptions()).plan.drones
+    assert outcome.plan.drones == make_plan(floor, PlanOptions(time_limit_s=600)).plan.drones
 
 
 def test_an_unreachable_scheduler_is_one_line_exit_2(tmp_path, capsys):
