@@ -36,7 +36,7 @@ Point = tuple[float, float]
 MIN_PART_M2 = 1e-4  # a route leaving less of its part unseen clears it (as the verifier's raster would)
 PINCH_M = 1e-4  # channels narrower than twice this, along a guard's view, are closed
 ROUTE_TOLERANCE_M = 1e-6  # route points on the flyable boundary keep their straight flights
-HAND_OUT_NEAR = 4  # parts whose flights are compared for the next one an explorer visits
+HAND_OUT_NEAR = 8  # parts whose flights are compared for the next one an explorer visits
 SIGHT_STEP_M = 0.25  # a part's route must see all of it from points this far apart (a sanity check)
 
 
@@ -233,8 +233,13 @@ def _hand_out(
         route = list(load[0].route)
         rest = load[1:]
         while rest:
-            # The nearest by flight among the few nearest in a straight line (a flight costs a search).
-            near = sorted(rest, key=lambda p: math.dist(route[-1], p.route[0]))[:HAND_OUT_NEAR]
+            # Among many parts, the nearest by flight of the few nearest in a straight line (a
+            # flight costs a search).
+            near = (
+                rest
+                if len(rest) <= HAND_OUT_NEAR
+                else sorted(rest, key=lambda p: math.dist(route[-1], p.route[0]))[:HAND_OUT_NEAR]
+            )
             nxt = min(near, key=lambda p: router.distance(route[-1], p.route[0]))
             rest.remove(nxt)
             route += router.path(route[-1], nxt.route[0])[1:] + list(nxt.route[1:])

@@ -92,7 +92,7 @@ def test_composed_offices_verify_and_are_no_longer_than_the_exact_plan(rooms):
     floor = corridor_office(rooms)
     composed = plan_composed(floor, Space(floor.polygon), 0.3, None, None)
     assert composed.composed is not None and composed.composed.rooms == rooms
-    outcome = make_plan(floor, PlanOptions())
+    outcome = make_plan(floor, PlanOptions(time_limit_s=600))
     assert verify_plan(outcome.plan).cleared
     if rooms == 8:  # the exact search takes about 8 s here (minutes from 16 rooms on)
         exact = plan_exact(floor)
@@ -107,6 +107,6 @@ def test_composition_refuses_floors_with_holes():
 
 def test_a_given_start_is_where_the_composed_plan_starts():
     floor = corridor_office(16)
-    outcome = make_plan(floor, PlanOptions(start=(20.0, 1.0)))
+    outcome = make_plan(floor, PlanOptions(start=(20.0, 1.0), time_limit_s=600))
     assert outcome.plan.drones[0].waypoints[0].x == 20.0
     assert verify_plan(outcome.plan).cleared

@@ -97,3 +97,45 @@ def test_cell_size_follows_the_floor_area_within_bounds():
     assert build_raster(sparse, auto_cell_m(sparse)).n > 0
     with pytest.raises(VerifierInputError, match="use a larger cell"):
         build_raster(big, 0.01)
+
+
+def test_visibility_rings_match_every_ray_against_every_wall():
+    """The rays met only by the walls whose angular span holds them give the ring that casting
+    each ray against every wall gives (offices, a loop, a rack warehouse)."""
+    import random
+
+    import numpy as np
+    from shapely.geometry import Point, Polygon
+
+    from planner.floors.buildings import corridor_office, warehouse
+    from planner.verifier import visibility
+
+    def every_wall(walls, qx, qy, dx, dy):
+        ax, ay = walls.a[:, 0], walls.a[:, 1]
+        ex, ey = walls.b[:, 0] - ax, walls.b[:, 1] - ay
+        wx, wy = ax - qx, ay - qy
+        denom = dx[:, None] * ey - dy[:, None] * ex
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = (wx * ey - wy * ex) / denom
+            u = (wx * dy[:, None] - wy * dx[:, None]) / denom
+        return np.where((denom != 0) & (t > 0) & (u >= 0) & (u <= 1), t, np.inf).argmin(axis=1)
+
+    rng = random.Random(7)
+    for floor in (corridor_office(16), corridor_office(8, loop=True), warehouse()):
+        polygon = Polygon(floor.outer, floor.holes)
+        walls = visibility.walls_of(polygon)
+        inner = polygon.buffer(-0.3)
+        minx, miny, maxx, maxy = inner.bounds
+        seen = 0
+        while seen < 25:
+            q = (rng.uniform(minx, maxx), rng.uniform(miny, maxy))
+            if not inner.contains(Point(q)):
+                continue
+            seen += 1
+            fast = Polygon(visibility.visibility_ring(walls, q))
+            original, visibility._nearest_hit = visibility._nearest_hit, every_wall
+            try:
+                slow = Polygon(visibility.visibility_ring(walls, q))
+            finally:
+                visibility._nearest_hit = original
+            assert fast.symmetric_difference(slow).area < 1e-9, (floor.name, q)
