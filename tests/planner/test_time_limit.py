@@ -2,8 +2,10 @@
 points, G_v and static cover alone take far longer than the limit, ends with PlanningTimeout
 (exit 3) within the limit + 10 %; `fleet run FLOOR` plans under the same limit.
 
-The office is built here until the corridor-office generator lands: 24 rooms of 4 m on each
-side of a 2 m corridor, 1 m doors in 0.2 m walls.
+The office is built here: 24 rooms of 4 m on each side of a 2 m corridor, openings of 1.8 m in
+0.2 m walls: wider than a door (`planner.regions.MAX_DOOR_M`), so the floor is not composed
+from its rooms (which plans `planner.floors.buildings` offices in seconds) and the exact
+search runs.
 """
 
 from __future__ import annotations
@@ -22,7 +24,7 @@ SLACK = 1.10  # the limit + 10 %
 
 
 def corridor_office(rooms_per_side: int = 24, room_m: float = 4.0, corridor_m: float = 2.0) -> Floor:
-    door_m, wall_m = 1.0, 0.2
+    door_m, wall_m = 1.8, 0.2
     parts = [box(0, 0, rooms_per_side * room_m, corridor_m)]
     for k in range(rooms_per_side):
         x0, cx = k * room_m, k * room_m + room_m / 2
