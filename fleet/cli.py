@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
 
 from fleet.errors import FleetError
@@ -65,6 +66,19 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"fleet {args.command}: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:
+        # the reader went away (`fleet plan ... | head`): stop quietly, as the Unix tools do
+        _quiet_stdout()
+        return 141
+
+
+def _quiet_stdout() -> None:
+    """Points stdout at /dev/null, so that the interpreter's final flush raises nothing more."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError):  # no real stdout (tests capture it): nothing to flush
+        pass
 
 
 if __name__ == "__main__":

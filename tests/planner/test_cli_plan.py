@@ -101,3 +101,16 @@ def test_bad_option_no_traceback():
         text=True,
     )
     assert run.returncode == 2 and "Traceback" not in run.stderr and "--clearance" in run.stderr
+
+
+def test_a_reader_that_goes_away_ends_the_command_quietly(tmp_path):
+    """`fleet plan ... | head`: the closed pipe ends the command with 141 (SIGPIPE's status), no traceback."""
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "fleet.cli", "plan", str(HOUSE), "-o", str(tmp_path / "out")],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+    )
+    proc.stdout.close()  # the reader is gone before the command writes its summary
+    err = proc.stderr.read().decode()
+    assert proc.wait(timeout=120) == 141
+    assert "Traceback" not in err and "BrokenPipeError" not in err
