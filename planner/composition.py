@@ -21,7 +21,9 @@ whole route with the shadow-union rule of `planner.shadows`, on polygons:
 * a step whose C' is larger than C is bisected (down to `MIN_STEP_M`) before it is accepted:
   finer steps only make C' smaller, both stay conservative.
 
-Local plans never enter the argument except through the route they add: a room is clear when the
+The views may be clipped to a window round the viewpoint (`planner.views`): seeing less only
+makes C larger, so the rule stays conservative. Local plans never enter the argument except
+through the route they add: a room is clear when the
 check says so. The plan is returned only if C is empty at the end; otherwise the composition
 fails (`CompositionFailed`) and the caller falls back to the exact search. Only simply connected
 floors are composed (one drone never clears a floor with a hole). The independent verifier

@@ -22,6 +22,7 @@ from planner.views import ViewCache
 
 COMPOSE_REFLEX = 40  # floors with more reflex vertices than this are composed from their rooms first
 COMPOSE_SHARE = 0.5  # of the time left, for the composed plan
+VIEW_WINDOW_M = 15.0  # the composed plan's check sees this far along either axis (conservative)
 
 
 @dataclass(frozen=True)
@@ -121,7 +122,7 @@ def plan_composed(
         clearance_m=clearance_m,
         start=start,
         budget=budget,
-        views=ViewCache(space, regions),
+        views=ViewCache(space, regions, window_m=VIEW_WINDOW_M),
         mapper=mapper,
         progress=progress,
     )

@@ -7,6 +7,13 @@ the point through j's door can be seen (or stop a ray); from a point in the core
 walls and, in each room i, the walls meeting the cone through i's door. Casting rays against
 that subset gives the same visibility polygon as against every wall: any ray's nearest wall
 lies in the subset, and so does every vertex the polygon turns at.
+
+With `window_m`, a view is the part of the visibility polygon within that distance of the
+viewpoint along either axis (the square's sides are cast against as walls too): exactly the
+visibility polygon clipped to the square, since a sight line inside the convex square meets
+no wall outside it. A clipped view sees less than the drone does, so whatever follows
+contamination with clipped views stays conservative, and a view then costs what the walls
+near it cost, not the whole floor.
 """
 
 from __future__ import annotations
@@ -28,8 +35,9 @@ CHUNK = 16  # views per task when they are computed ahead
 class ViewCache:
     """`view(p)`: the region of the free space seen from p, cached by point."""
 
-    def __init__(self, space: Space, regions: Regions | None = None):
+    def __init__(self, space: Space, regions: Regions | None = None, *, window_m: float | None = None):
         self.space = space
+        self.window_m = window_m
         self._views: dict[Point, object] = {}
         self._snapped: dict[Point, object] = {}
         walls = space.walls
@@ -65,6 +73,19 @@ class ViewCache:
         return self._snapped[p]
 
     def _walls_for(self, p: Point):
+        walls = self._culled(p)
+        if self.window_m is None:
+            return walls
+        x, y, r = p[0], p[1], self.window_m
+        window = shapely.box(x - r, y - r, x + r, y + r)
+        lines = shapely.linestrings(np.stack([walls.a, walls.b], axis=1))
+        near = shapely.intersects(lines, window)
+        corners = np.array([(x - r, y - r), (x + r, y - r), (x + r, y + r), (x - r, y + r)])
+        return WallSegments(
+            np.vstack([walls.a[near], corners]), np.vstack([walls.b[near], np.roll(corners, -1, axis=0)])
+        )
+
+    def _culled(self, p: Point):
         if self._rooms is None:
             return self.space.walls
         inside = self._rooms.query(shapely.Point(p), predicate="intersects")
