@@ -21,6 +21,9 @@ from mavlink_io.mock.runner import Simulation
 from planner.verifier import verify_tracks
 
 SPEEDUP = 20.0
+# The tests that expect a flawed plan to fail fly slower: at 20x a manager slowed by a loaded
+# machine releases holds late in simulated time, which can hide the flaw they look for.
+FLAW_SPEEDUP = 8.0
 OPTIONS = RunOptions(end=EndAction.RTL, cell_m=CELL_M, timeout_s=60.0, heartbeat_timeout_s=10.0)
 
 
@@ -86,7 +89,7 @@ def test_early_release_plan_flown_live_does_not_verify(tmp_path):
     what the plan says, and the journal check catches the plan's mistake."""
     out = tmp_path / "early"
     write_outdir(out, ring_plan(guard_waits_for=1))
-    with Simulation(sim_vehicles(2), speedup=SPEEDUP) as sim:
+    with Simulation(sim_vehicles(2), speedup=FLAW_SPEEDUP) as sim:
         outcome = run_search(out, targets(sim), OPTIONS, show=lambda line: None)
     assert outcome.phase is RunPhase.DONE
     assert not outcome.verification.cleared
@@ -243,7 +246,7 @@ def test_planner_office_plan_flown_live_verifies_only_with_a_tight_acceptance_ra
     out = tmp_path / "office"
     write_outdir(out, plan)
     options = RunOptions(end=EndAction.LAND, cell_m=0.1, timeout_s=60.0, accept_radius_m=radius_m)
-    with Simulation(sim_vehicles(1, accept_radius_m=radius_m), speedup=SPEEDUP) as sim:
+    with Simulation(sim_vehicles(1, accept_radius_m=radius_m), speedup=FLAW_SPEEDUP) as sim:
         outcome = run_search(out, targets(sim, ("d1",)), options, show=lambda line: None)
     assert outcome.phase is RunPhase.DONE and not outcome.verification.problems
     assert outcome.verification.cleared is (radius_m < 1.0)
