@@ -169,7 +169,8 @@ def main() -> int:
             text=True,
             cwd=ROOT,
         )
-        print("\n".join(line for line in done.stdout.splitlines() if not line.startswith(" ") and ":" in line))
+        summary = done.stdout.split("\n\n", 1)[-1]  # the lines after the per-floor table
+        print(summary.rstrip())
     return 0
 
 
