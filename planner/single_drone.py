@@ -20,7 +20,8 @@ from planner.structures import floor_structures
 from planner.surveillance import Budget, SearchResult, SurveillanceGraph, search
 from planner.views import ViewCache
 
-COMPOSE_REFLEX = 40  # floors with more reflex vertices than this are composed from their rooms first
+COMPOSE_REFLEX = 24  # floors with more reflex vertices than this are composed from their rooms first,
+MIN_ROOMS = 8  # when they have this many rooms behind doors (a house's few rooms: the exact search)
 COMPOSE_SHARE = 0.5  # of the time left, for the composed plan
 VIEW_WINDOW_M = 15.0  # the composed plan's check sees this far along either axis (conservative)
 
@@ -103,8 +104,8 @@ def plan_composed(
     """The composed plan (see `planner.composition`); CompositionFailed where its tour fails."""
     flyable = flyable_space(floor, clearance_m, start=start).reachable
     regions = decompose(space, flyable, clearance_m)
-    if not regions.rooms:
-        raise CompositionFailed("no rooms behind doors")
+    if len(regions.rooms) < MIN_ROOMS:
+        raise CompositionFailed(f"{len(regions.rooms)} rooms behind doors: too few to compose")
     planned = local_routes(regions, clearance_m, room_route, mapper, budget)
     # A room without a local plan is left in the core (whose viewpoints the tour visits).
     kept = [k for k, r in enumerate(planned) if r is not None]

@@ -91,9 +91,14 @@ def floor_structures(
 
 
 def room_structures(
-    floor: Floor, clearance_m: float, start: tuple[float, float] | None = None, *, check: Check = None
+    floor: Floor,
+    clearance_m: float,
+    start: tuple[float, float] | None = None,
+    *,
+    check: Check = None,
+    min_rooms: int = 1,
 ) -> FloorStructures | None:
-    """Structures for a large floor of rooms behind doors (None when it has no room): CP are
+    """Structures for a large floor of rooms behind doors (None with fewer than `min_rooms`): CP are
     the core's critical points (the floor with every door shut) and every room's door point
     and the point outside its door, so G_v stays small; a room that no door point sees whole
     is planned as a part of its own (`planner.cooperation.division`). Views are culled at the
@@ -101,7 +106,7 @@ def room_structures(
     flyable = flyable_space(floor, clearance_m, start=start).reachable
     space = Space(floor.polygon)
     regions = decompose(space, flyable, clearance_m)
-    if not regions.rooms:
+    if len(regions.rooms) < min_rooms:
         return None
     found = [CriticalPoint(float(start[0]), float(start[1]), CriticalKind.START)] if start is not None else []
     found += core_points(regions, flyable, clearance_m, check)

@@ -40,7 +40,7 @@ from planner.errors import NoPlanError, PlanningTimeout
 from planner.floors.floorplan import Floor
 from planner.plan_file import DronePlan, Waypoint
 from planner.shadows import Space
-from planner.single_drone import COMPOSE_REFLEX, plan_single_drone
+from planner.single_drone import MIN_ROOMS, plan_single_drone
 from planner.structures import (
     FloorStructures,
     floor_structures,
@@ -51,6 +51,7 @@ from planner.surveillance import Budget
 from planner.visibility import visibility_polygon
 
 GREED_M_PER_M2 = 3.0
+LARGE_REFLEX = 40  # floors with more reflex vertices (and MIN_ROOMS rooms) get `room_structures`
 MAX_TEAM_STATES = 200_000
 SINGLE_SHARE = 0.75  # of the time limit, for the one-drone attempt
 # (team move maps, idle drones follow the explorer): fast maps first, then finer, then the convoy
@@ -137,10 +138,10 @@ def plan_team(
     """
     clock = budget.clock
     # A large floor of rooms behind doors gets small structures (its core and its doors).
-    large = len(Space(floor.polygon).reflex) > COMPOSE_REFLEX
-    fs = (room_structures(floor, clearance_m, start, check=budget.check) if large else None) or floor_structures(
-        floor, clearance_m, start, check=budget.check
-    )
+    large = len(Space(floor.polygon).reflex) > LARGE_REFLEX
+    fs = (
+        room_structures(floor, clearance_m, start, check=budget.check, min_rooms=MIN_ROOMS) if large else None
+    ) or floor_structures(floor, clearance_m, start, check=budget.check)
     cover_nodes = static_cover(fs, check=budget.check)
     cover = tuple(fs.xy(n) for n in cover_nodes)
     lower = 2 if floor.holes else 1
