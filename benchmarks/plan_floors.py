@@ -2,6 +2,7 @@
 
     python benchmarks/plan_floors.py [FOLDER ...] [--time-limit S] [--limit N] [--no-verify] [--recontamination]
     python benchmarks/plan_floors.py [FOLDER ...] --drones auto|N [...]
+    python benchmarks/plan_floors.py [FOLDER ...] --sensor-range [M ...] [...]
 
 FOLDER defaults to ../shared/floorplans/houseexpo. Targets (2 cores): median planning time
 <= 1 s, p95 <= 10 s, no floor over 60 s, and every plan called clearing verifies.
@@ -12,6 +13,13 @@ drones above it (median, max). Targets: every floor planned and verified, drones
 half the static-cover bound in median, median planning time <= 2 s, p95 <= 20 s.
 --recontamination also counts, among one-drone plans of 3 or more waypoints, those the search
 finds no more once moves that recontaminate a cleared area are pruned.
+--sensor-range plans teams (--drones, default auto) for each sensor range given in metres
+("unlimited" for none; with no value: unlimited, 8, 4 and 2), FOLDER defaulting to
+../shared/floorplans/houseexpo and ../shared/floorplans/generated: per floor and range the
+drones, the static cover at that range, metres flown, planning time (wall and CPU: the CPU time
+is steadier on a shared machine) and verified at that range; per floor set and range the
+medians, the floors above their static cover (there should be none) and how many verified.
+Targets on HouseExpo at 4 m: median planning time <= 3 s, every floor that has a plan verified.
 """
 
 from __future__ import annotations
@@ -45,9 +53,13 @@ def print_times(times: list[float]) -> None:
     )
 
 
+SHARED_FLOORS = Path(__file__).resolve().parents[1] / ".." / "shared" / "floorplans"
+
+
 def floor_files(args) -> list[Path]:
     files = []
-    for folder in args.folders:
+    default = ["houseexpo", "generated"] if args.sensor_range is not None else ["houseexpo"]
+    for folder in args.folders or [str(SHARED_FLOORS / name) for name in default]:
         found = sorted(p for p in Path(folder).glob("*.json") if not p.name.endswith(".plan.json"))  # witnesses
         files += found[: args.limit] if args.limit else found
     return files
@@ -82,17 +94,16 @@ def needs_recontamination(outcome: PlanOutcome) -> bool:
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument(
-        "folders",
-        nargs="*",
-        default=[str(Path(__file__).resolve().parents[1] / ".." / "shared" / "floorplans" / "houseexpo")],
-    )
+    ap.add_argument("folders", nargs="*", default=None)
     ap.add_argument("--time-limit", type=float, default=60.0)
     ap.add_argument("--limit", type=int, default=0, help="only the first N floors of each folder")
     ap.add_argument("--no-verify", action="store_true")
     ap.add_argument("--drones", help="auto or N: plan teams (see team_main)")
     ap.add_argument("--recontamination", action="store_true", help="count plans that need recontamination")
+    ap.add_argument("--sensor-range", nargs="*", metavar="M", help="plan at each range (see range_main)")
     args = ap.parse_args()
+    if args.sensor_range is not None:
+        return range_main(args)
     if args.drones is not None:
         return team_main(args)
     rows, outcomes = [], []
@@ -197,6 +208,69 @@ def team_main(args) -> int:
         print(
             f"verified {len(planned) - len(bad)}/{len(planned)} plans" + (f"; FAILED: {', '.join(bad)}" if bad else "")
         )
+    return 0
+
+
+def ranges_of(values: list[str]) -> list[float | None]:
+    if not values:
+        return [None, 8.0, 4.0, 2.0]
+    return [None if v == "unlimited" else float(v) for v in values]
+
+
+def range_main(args) -> int:
+    """Teams at each sensor range: per floor and range, then per floor set and range."""
+    drones = None if args.drones in (None, "auto") else int(args.drones)
+    ranges = ranges_of(args.sensor_range)
+    files = floor_files(args)
+    rows = []
+    print(
+        f"{'floor':<36} {'range':>9} {'result':<9} {'drones':>6} {'cover':>5} {'method':<18} "
+        f"{'route_m':>7} {'plan_s':>7} {'cpu_s':>7} verified"
+    )
+    for f in files:
+        for rng in ranges:
+            options = PlanOptions(drones=drones, time_limit_s=args.time_limit, sensor_range_m=rng)
+            cpu0 = time.process_time()
+            result, outcome, plan_s = timed_plan(f, options)
+            cpu_s = time.process_time() - cpu0
+            n = cover = None
+            method, route_m, verified = "-", float("nan"), None
+            if outcome is not None:
+                s = outcome.plan.stats
+                n, cover, route_m = s["drones"], s.get("drones_static_cover", 1), s["path_length_m"]
+                method = s.get("method", "single drone")
+                if not args.no_verify:
+                    verified = verify_plan(outcome.plan).cleared
+            name = "unlimited" if rng is None else f"{rng:g} m"
+            rows.append((f.parent.name, name, result, n, cover, route_m, plan_s, cpu_s, verified))
+            print(
+                f"{f.stem[:36]:<36} {name:>9} {result:<9} {n or '-':>6} {cover or '-':>5} {method[:18]:<18} "
+                f"{route_m:7.1f} {plan_s:7.2f} {cpu_s:7.2f} {verified}",
+                flush=True,
+            )
+    print()
+    for folder in sorted({r[0] for r in rows}):
+        for rng in ranges:
+            name = "unlimited" if rng is None else f"{rng:g} m"
+            mine = [r for r in rows if r[0] == folder and r[1] == name]
+            ok = [r for r in mine if r[2] == "ok"]
+            line = f"{folder} at {name}: {len(ok)}/{len(mine)} planned"
+            if ok:
+                line += (
+                    f"; drones median {statistics.median(r[3] for r in ok):g} max {max(r[3] for r in ok)}, "
+                    f"static cover median {statistics.median(r[4] for r in ok):g}, "
+                    f"above the cover {sum(r[3] > r[4] for r in ok)}; "
+                    f"route m median {statistics.median(r[5] for r in ok):.1f}"
+                )
+            times = [r[6] for r in mine]
+            cpus = [r[7] for r in mine]
+            line += (
+                f"; planning s median {statistics.median(times):.2f} p95 {percentile(times, 0.95):.2f} "
+                f"max {max(times):.2f} (CPU median {statistics.median(cpus):.2f})"
+            )
+            if not args.no_verify:
+                line += f"; verified {sum(bool(r[8]) for r in ok)}/{len(ok)}"
+            print(line)
     return 0
 
 

@@ -52,14 +52,17 @@ def plan_demo(
     floor: Path | None = None,
     drones: int | None = None,
     time_limit_s: float = TEAM_TIME_LIMIT_S,
+    sensor_range_m: float | None = None,
     show: Callable[[str], None] = print,
 ) -> DemoPlan:
-    """Plans `floor` (default DEFAULT_FLOOR) for `drones` (None: auto) into `outdir`. Only for
-    the default floor, no plan with these drones within `time_limit_s` (NoPlanError,
-    PlanningTimeout) gives way to FALLBACK_FLOOR with one drone."""
+    """Plans `floor` (default DEFAULT_FLOOR) for `drones` (None: auto) seeing within
+    `sensor_range_m` (None: unlimited) into `outdir`. Only for the default floor, no plan with
+    these drones within `time_limit_s` (NoPlanError, PlanningTimeout) gives way to
+    FALLBACK_FLOOR with one drone (and the same range)."""
     path = Path(floor) if floor is not None else DEFAULT_FLOOR
-    options = PlanOptions(drones=drones, origin=DEMO_ORIGIN, time_limit_s=time_limit_s)
-    show(f"planning {path} ({'auto' if drones is None else drones} drones, limit {time_limit_s:g} s)")
+    options = PlanOptions(drones=drones, origin=DEMO_ORIGIN, time_limit_s=time_limit_s, sensor_range_m=sensor_range_m)
+    sensing = "" if sensor_range_m is None else f", sensor range {sensor_range_m:g} m"
+    show(f"planning {path} ({'auto' if drones is None else drones} drones{sensing}, limit {time_limit_s:g} s)")
     try:
         outcome, written = plan_outdir(path, outdir, options)
         return DemoPlan(path, outcome, tuple(written), None)
@@ -68,7 +71,9 @@ def plan_demo(
             raise
         reason = f"no team plan for {path.name}: {exc}"
     show(f"{reason}; falling back to the single-drone floor {FALLBACK_FLOOR}")
-    options = PlanOptions(drones=1, origin=DEMO_ORIGIN, time_limit_s=FALLBACK_TIME_LIMIT_S)
+    options = PlanOptions(
+        drones=1, origin=DEMO_ORIGIN, time_limit_s=FALLBACK_TIME_LIMIT_S, sensor_range_m=sensor_range_m
+    )
     outcome, written = plan_outdir(FALLBACK_FLOOR, outdir, options)
     return DemoPlan(FALLBACK_FLOOR, outcome, tuple(written), reason)
 

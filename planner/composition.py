@@ -22,8 +22,13 @@ whole route with the shadow-union rule of `planner.shadows`, on polygons:
   finer steps only make C' smaller, both stay conservative.
 
 The views may be clipped to a window round the viewpoint (`planner.views`): seeing less only
-makes C larger, so the rule stays conservative. Local plans never enter the argument except
-through the route they add: a room is clear when the
+makes C larger, so the rule stays conservative. With a sensor range the views V are those within
+range (`Space.view`, culled the same way by `planner.views`), and the rule holds as it is: a point
+within range of both q and q' is within range of the whole step (the distance to a point is
+convex along a segment). Rooms' local plans and the core's viewpoints are made for the same
+range.
+
+Local plans never enter the argument except through the route they add: a room is clear when the
 check says so. The plan is returned only if C is empty at the end; otherwise the composition
 fails (`CompositionFailed`) and the caller falls back to the exact search. Only simply connected
 floors are composed (one drone never clears a floor with a hole). The independent verifier
@@ -167,7 +172,8 @@ def compose(
     `mapper` computes the views of the tour's candidate stops ahead (on workers, say)."""
     if space.free.interiors:
         raise CompositionFailed("a floor with holes is not composed")
-    core = [p.xy for p in core_points(regions, flyable, clearance_m, budget.check if budget else None)]
+    tick = budget.check if budget else None
+    core = [p.xy for p in core_points(regions, flyable, clearance_m, tick, space.sensor_range_m)]
     tasks = [_Task(r, k, room.outside_point) for k, (room, r) in enumerate(zip(regions.rooms, routes))]
     tasks += [_Task((p,), None, None) for p in core]
     router = _Router(flyable, [p for t in tasks for p in t.route] + [room.outside_point for room in regions.rooms])

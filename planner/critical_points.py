@@ -1,10 +1,17 @@
 """Critical points CP: reflex vertices of the free space moved into the flyable space, plus
 positions added where they are needed (a kernel point of a star-shaped floor, and points for
-regions that no critical point sees)."""
+regions that no critical point sees).
+
+With a sensor range R (`Space.sensor_range_m`) views end at R: a kernel point must also lie
+within R of every wall vertex (then of every point of the floor), and a room wider than 2R gets
+cover points inside it: flyable points of a grid R / 3 apart, each in turn the one that sees
+the most of what is still unseen (a greedy cover), until every point of the floor is seen."""
 
 from __future__ import annotations
 
 import enum
+import heapq
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -14,11 +21,12 @@ from shapely.geometry import Point, Polygon
 from shapely.ops import nearest_points
 
 from planner.shadows import Space
-from planner.visibility import visibility_polygon
+from planner.visibility import RANGE_INNER, range_disk
 
 OFFSET_MARGIN_M = 0.05
 MERGE_DISTANCE_M = 0.05
 COVER_ROUNDS = 5
+RANGE_GRID_PER_R = 3  # with a sensor range, cover points are picked on a grid of R / this
 MIN_UNSEEN_M2 = 1e-4
 VIEW_SEARCH_M = 2.0  # how far from an unseen region a viewpoint is searched for
 VIEW_GRID_M = 0.2
@@ -85,7 +93,8 @@ def reflex_offsets(space: Space, flyable, clearance_m: float) -> list[CriticalPo
 
 
 def kernel_point(space: Space, flyable) -> CriticalPoint | None:
-    """A flyable point that sees all of the free space, when the floor is star-shaped."""
+    """A flyable point that sees all of the free space, when the floor is star-shaped (and
+    lies within the sensor range of all of it)."""
     if space.free.interiors:
         return None
     ring = np.asarray(space.free.exterior.coords)
@@ -99,6 +108,14 @@ def kernel_point(space: Space, flyable) -> CriticalPoint | None:
         kernel = kernel.intersection(half)
         if kernel.is_empty:
             return None
+    if space.sensor_range_m is not None:
+        # The farthest point of a polygon from any point is one of its vertices; within
+        # R * RANGE_INNER of them all, the clipped view (see `planner.visibility`) holds the floor.
+        reach = space.sensor_range_m * RANGE_INNER
+        for v in ring[:-1]:
+            kernel = kernel.intersection(range_disk((float(v[0]), float(v[1])), reach))
+            if kernel.is_empty:
+                return None
     region = kernel.intersection(flyable.buffer(-1e-3))
     if region.is_empty or region.area <= 0:
         return None
@@ -116,6 +133,10 @@ def critical_points(space: Space, flyable, clearance_m: float, *, check: Check =
     inner = flyable.buffer(-1e-3)
     rest = unseen_from(space, points, check=check)
     hopeless: set = set()  # regions the grid search found no view into (not searched again)
+    if space.sensor_range_m is not None and unseen_regions(rest):
+        for cp in range_cover(space, inner, rest, check):
+            points.append(cp)
+            rest = rest.difference(space.view(cp.xy))
     for _ in range(COVER_ROUNDS):
         added: list[CriticalPoint] = []
         for region in unseen_regions(rest):
@@ -124,9 +145,7 @@ def critical_points(space: Space, flyable, clearance_m: float, *, check: Check =
             spot = region.intersection(inner)
             pt = spot.representative_point() if not spot.is_empty else nearest_points(inner, region)[0]
             key = (round(region.centroid.x, 3), round(region.centroid.y, 3))
-            if key not in hopeless and (
-                visibility_polygon(space.walls, (pt.x, pt.y)).intersection(region).area <= MIN_UNSEEN_M2
-            ):
+            if key not in hopeless and (space.view((pt.x, pt.y)).intersection(region).area <= MIN_UNSEEN_M2):
                 best = _best_view(space, inner, region, check)
                 if best is None:
                     hopeless.add(key)
@@ -135,11 +154,43 @@ def critical_points(space: Space, flyable, clearance_m: float, *, check: Check =
             if any(np.hypot(cp.x - q.x, cp.y - q.y) <= MERGE_DISTANCE_M for q in points + added):
                 continue
             added.append(cp)
-            rest = rest.difference(visibility_polygon(space.walls, cp.xy))
+            rest = rest.difference(space.view(cp.xy))
         if not added:
             break
         points.extend(added)
     return tuple(points)
+
+
+def range_cover(space: Space, inner, rest, check: Check = None) -> list[CriticalPoint]:
+    """Grid points (`RANGE_GRID_PER_R` per range) in `inner` within range of `rest`, chosen
+    greedily, most newly seen first, until they see all of `rest` that they can (lazily: a
+    point's gain only shrinks as others are chosen, so a stale gain bounds it)."""
+    rng = float(space.sensor_range_m or 0.0)
+    step = max(VIEW_GRID_M, rng / RANGE_GRID_PER_R)
+    minx, miny, maxx, maxy = rest.buffer(rng).intersection(inner).bounds
+    xs, ys = np.meshgrid(np.arange(minx + step / 2, maxx, step), np.arange(miny + step / 2, maxy, step))
+    x, y = xs.ravel(), ys.ravel()
+    ok = shapely.contains_xy(inner, x, y)
+    cands = shapely.points(np.column_stack([x[ok], y[ok]]))
+    cands = cands[shapely.dwithin(cands, rest, rng)]
+    heap = [(-math.pi * rng**2, i) for i in range(len(cands))]
+    views: dict[int, Polygon] = {}
+    chosen: list[CriticalPoint] = []
+    while heap and rest.area > MIN_UNSEEN_M2:
+        _, i = heapq.heappop(heap)
+        if i not in views:
+            if check is not None:
+                check()
+            views[i] = space.view((cands[i].x, cands[i].y))
+        gain = views[i].intersection(rest).area
+        if heap and gain < -heap[0][0]:
+            heapq.heappush(heap, (-gain, i))
+            continue
+        if gain <= MIN_UNSEEN_M2:
+            break
+        chosen.append(CriticalPoint(cands[i].x, cands[i].y, CriticalKind.COVER))
+        rest = rest.difference(views[i])
+    return chosen
 
 
 def _best_view(space: Space, inner, region: Polygon, check: Check = None) -> Point | None:
@@ -155,7 +206,7 @@ def _best_view(space: Space, inner, region: Polygon, check: Check = None) -> Poi
     for p in cands:
         if check is not None:
             check()
-        g = visibility_polygon(space.walls, (float(p[0]), float(p[1]))).intersection(region).area
+        g = space.view((float(p[0]), float(p[1]))).intersection(region).area
         if g > gain:
             best, gain = Point(p), g
     return best
@@ -174,7 +225,7 @@ def unseen_from(space: Space, points, *, check: Check = None):
     for p in points:
         if check is not None:
             check()
-        views.append(visibility_polygon(space.walls, p.xy))
+        views.append(space.view(p.xy))
     rest = space.free
     for view in sorted(views, key=lambda v: -v.area):
         if rest.is_empty:

@@ -25,6 +25,7 @@ class PlanOptions:
     altitude_m: float = 1.5
     time_limit_s: float = 60.0
     origin: GeoOrigin | None = None
+    sensor_range_m: float | None = None  # a drone sees within this of its centre (None: unlimited)
 
 
 @dataclass(frozen=True)
@@ -58,6 +59,7 @@ def make_plan(
         budget=Budget(clock, t0 + options.time_limit_s, options.time_limit_s),
         mapper=mapper,
         progress=progress,
+        sensor_range_m=options.sensor_range_m,
     )
     elapsed = clock() - t0
     origin = options.origin or floor.origin
@@ -66,6 +68,7 @@ def make_plan(
         drones=(DronePlan("d1", tuple(Waypoint(x, y) for x, y in route.waypoints)),),
         origin=origin,
         clearance_m=options.clearance_m,
+        sensor_range_m=options.sensor_range_m,
         speed_m_s=options.speed_m_s,
         altitude_m=options.altitude_m,
         stats={
@@ -125,6 +128,7 @@ def make_team_plan(
         deliberate=protocol,
         mapper=mapper,
         progress=progress,
+        sensor_range_m=options.sensor_range_m,
     )
     summary.append(_team_summary(team))
     elapsed = clock() - t0
@@ -133,6 +137,7 @@ def make_team_plan(
         drones=team.drones,
         origin=options.origin or floor.origin,
         clearance_m=options.clearance_m,
+        sensor_range_m=options.sensor_range_m,
         speed_m_s=options.speed_m_s,
         altitude_m=options.altitude_m,
         stats={

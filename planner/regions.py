@@ -150,12 +150,16 @@ def _room(poly: Polygon, door, inner, clearance_m: float) -> Room | None:
     return Room(poly, door, (float(best[0]), float(best[1])), (float(out[0]), float(out[1])))
 
 
-def core_points(regions: Regions, flyable, clearance_m: float, check=None) -> list[CriticalPoint]:
-    """Viewpoints of the core: its critical points as a floor of its own (every door shut)."""
+def core_points(
+    regions: Regions, flyable, clearance_m: float, check=None, sensor_range_m: float | None = None
+) -> list[CriticalPoint]:
+    """Viewpoints of the core: its critical points as a floor of its own (every door shut), for
+    drones seeing within `sensor_range_m`."""
     core = regions.core
     if core.geom_type != "Polygon" or core.is_empty:
         return []
     parts = [g for g in shapely.get_parts(flyable.intersection(core)) if g.geom_type == "Polygon" and g.area > 1e-4]
     if not parts:
         return []
-    return list(critical_points(Space(core), max(parts, key=lambda g: g.area), clearance_m, check=check))
+    fly = max(parts, key=lambda g: g.area)
+    return list(critical_points(Space(core, sensor_range_m), fly, clearance_m, check=check))

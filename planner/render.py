@@ -1,6 +1,7 @@
 """Pictures of plans: free space, holes, critical points, each drone's numbered route, and for
 teams the guard posts, the views that cut the floor (held while the others search) and the
-parts they cut it into."""
+parts they cut it into. With a sensor range, a circle of that radius round every guard post
+and every waypoint a drone peeks from (the held views come clipped to the range)."""
 
 from __future__ import annotations
 
@@ -10,7 +11,7 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
-from matplotlib.patches import PathPatch  # noqa: E402
+from matplotlib.patches import Circle, PathPatch  # noqa: E402
 from matplotlib.path import Path as MplPath  # noqa: E402
 
 from planner.plan_file import Plan  # noqa: E402
@@ -27,6 +28,25 @@ def _floor_patch(plan: Plan) -> PathPatch:
     return PathPatch(MplPath(verts, codes), facecolor="#f4f1ea", edgecolor="#333333", lw=1.2)
 
 
+def _range_circles(ax, floor, xs, ys, range_m: float, colour: str, *, guard: bool, first: bool) -> None:
+    """The sensor range round each of a drone's waypoints (bolder round a guard's post), clipped to the floor."""
+    for i, (x, y) in enumerate(zip(xs, ys)):
+        circle = ax.add_patch(
+            Circle(
+                (x, y),
+                range_m,
+                fill=False,
+                edgecolor=colour,
+                lw=1.2 if guard else 0.6,
+                ls="-" if guard else ":",
+                alpha=0.8 if guard else 0.6,
+                label=f"sensor range {range_m:g} m" if first and i == 0 else None,
+                zorder=3,
+            )
+        )
+        circle.set_clip_path(floor)
+
+
 def render_plan(
     plan: Plan, path: str | Path, *, critical_points=(), flyable=None, title: str = "", cuts=(), parts=()
 ) -> None:
@@ -36,7 +56,8 @@ def render_plan(
     w, h = maxx - minx, maxy - miny
     scale = 9.0 / max(w, h, 1e-9)
     fig, ax = plt.subplots(figsize=(max(4.0, w * scale + 1.5), max(3.5, h * scale + 1.2)))
-    ax.add_patch(_floor_patch(plan))
+    floor = _floor_patch(plan)
+    ax.add_patch(floor)
     for i, view in enumerate(cuts):
         for g in getattr(view, "geoms", [view]):
             ax.fill(
@@ -89,7 +110,9 @@ def render_plan(
                 color=col,
                 zorder=6,
             )
-        ax.scatter(xs[1:], ys[1:], s=16, c=col, zorder=5)
+        ax.scatter(route_x[1:], route_y[1:], s=16, c=col, zorder=5)
+        if plan.sensor_range_m is not None:
+            _range_circles(ax, floor, route_x, route_y, plan.sensor_range_m, col, guard=len(route_x) == 1, first=k == 0)
     ax.set_aspect("equal")
     ax.set_xlim(minx - 0.05 * w - 0.2, maxx + 0.05 * w + 0.2)
     ax.set_ylim(miny - 0.05 * h - 0.2, maxy + 0.05 * h + 0.2)

@@ -14,9 +14,22 @@ reflex vertex, hidden edge on the same side): then the evader behind that gap ca
 for the whole step, and the step's map is exact. Soundness never rests on the event list or on
 gaps, only on the union rule.
 
-With one viewpoint in a simply connected floor, components are built directly: each gap's
-pocket is bounded by its window and the wall chain behind it (checked to tile the floor with
-the view, else polygon overlay is used).
+With a sensor range R (`Space.sensor_range_m`) a drone sees a point when it is in sight and
+within R of its centre. The union rule stays sound: the distance to a point is convex along a
+straight step, so a point within R of both ends is within R of the whole step, and a point seen
+from both ends can only be hidden in between by sight, which `Space.step_sound` rules out as
+before. Views are clipped to a polygon inscribed in the range disk (`planner.visibility`), a
+part of what the sensor sees, so shadows are never smaller than the truth. Shadows now also
+end on range circles: a move is also sampled either side of the range events it crosses (the
+circle passing a wall vertex or touching a wall edge in sight, `Space.range_events_along`), and
+a U-component pairing two components with no gap in common is exact when they share a point
+farther than R from the whole step (an evader there is never seen). Range events the list
+misses (the circle passing the end of a window) are found by the bisection; soundness, again,
+rests on the union rule alone.
+
+With one viewpoint in a simply connected floor whose view the range does not cut, components
+are built directly: each gap's pocket is bounded by its window and the wall chain behind it
+(checked to tile the floor with the view, else polygon overlay is used).
 """
 
 from __future__ import annotations
@@ -30,7 +43,16 @@ import shapely
 from shapely.geometry import Polygon
 
 from planner.errors import PlannerError
-from planner.visibility import Walls, cast_rays, ray_hits, unseen_part, visibility_polygon, visible_area
+from planner.visibility import (
+    Walls,
+    cast_rays,
+    range_disk,
+    ray_hits,
+    unseen_part,
+    visibility_polygon,
+    visible_area,
+    within_range,
+)
 
 MIN_COMPONENT_AREA_M2 = 1e-6
 MIN_STEP_M = 0.01
@@ -44,9 +66,11 @@ GapKey = tuple[int, int, int]  # (viewpoint index, wall vertex index, hidden sid
 
 @dataclass(frozen=True, eq=False)
 class Space:
-    """The free space with what shadow computations need, built once per floor."""
+    """The free space with what shadow computations need, built once per floor; a drone there
+    sees within `sensor_range_m` of its centre (None: as far as its line of sight goes)."""
 
     free: Polygon
+    sensor_range_m: float | None = None
 
     def __post_init__(self):
         object.__setattr__(self, "free", shapely.geometry.polygon.orient(self.free, 1.0))
@@ -54,6 +78,10 @@ class Space:
     @cached_property
     def walls(self) -> Walls:
         return Walls(self.free)
+
+    def view(self, viewpoint) -> Polygon:
+        """What a drone at `viewpoint` sees (in sight and in range)."""
+        return visibility_polygon(self.walls, (float(viewpoint[0]), float(viewpoint[1])), self.sensor_range_m)
 
     @cached_property
     def reflex(self) -> np.ndarray:
@@ -133,10 +161,12 @@ class Space:
         return min(sin1, sin2) < np.sin(TANGENT_TOLERANCE_RAD)
 
     def events_along(self, p0: np.ndarray, p1: np.ndarray) -> np.ndarray:
-        """Sorted parameters t in (0, 1) where the move p0 -> p1 crosses an event ray."""
+        """Sorted parameters t in (0, 1) where the move p0 -> p1 crosses an event ray, or (with
+        a sensor range) a range event (`range_events_along`)."""
         o, d, length = self.event_rays
+        ranged = self.range_events_along(p0, p1) if self.sensor_range_m is not None else np.zeros(0)
         if len(o) == 0:
-            return np.zeros(0)
+            return ranged
         s = p1 - p0
         den = s[0] * d[:, 1] - s[1] * d[:, 0]
         w = o - p0
@@ -144,7 +174,45 @@ class Space:
             t = (w[:, 0] * d[:, 1] - w[:, 1] * d[:, 0]) / den
             u = (w[:, 0] * s[1] - w[:, 1] * s[0]) / den
         ok = (np.abs(den) > 1e-12) & (t > 0) & (t < 1) & (u > 0) & (u < length)
-        return np.unique(t[ok])
+        return np.union1d(t[ok], ranged)
+
+    @cached_property
+    def range_corners(self) -> np.ndarray:
+        """The corners of the range polygon round the origin (see `planner.visibility`)."""
+        return np.asarray(range_disk((0.0, 0.0), float(self.sensor_range_m or 0.0)).exterior.coords)[:-1]
+
+    def range_events_along(self, p0: np.ndarray, p1: np.ndarray) -> np.ndarray:
+        """Sorted parameters t in (0, 1) where the range polygon of a drone flying p0 -> p1
+        passes a wall vertex (an edge of the polygon crosses it) or touches a wall edge (a
+        corner of the polygon crosses it), at a point the drone sees there: where a shadow
+        may gain or lose a piece bounded by the range."""
+        c = self.range_corners
+        a, b = self.walls.a, self.walls.b
+        # Wall vertex v on the polygon's edge c_k c_k+1 round q(t): q(t) on the edge (v - c_k+1, v - c_k),
+        # and corner c_k on the wall a b: q(t) on (a - c_k, b - c_k).
+        starts = np.concatenate([a[:, None, :] - np.roll(c, -1, axis=0)[None], a[:, None, :] - c[None]])
+        starts = starts.reshape(-1, 2)
+        ends = np.concatenate([(a[:, None, :] - c[None]), b[:, None, :] - c[None]]).reshape(-1, 2)
+        targets = np.concatenate([np.repeat(a, len(c), axis=0), np.zeros((len(a) * len(c), 2))])
+        corner = np.concatenate([np.zeros(len(a) * len(c), dtype=bool), np.ones(len(a) * len(c), dtype=bool)])
+        offsets = np.concatenate([np.zeros((len(a) * len(c), 2)), np.tile(c, (len(a), 1))])
+        s = p1 - p0
+        e = ends - starts
+        w = starts - p0
+        den = s[0] * e[:, 1] - s[1] * e[:, 0]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = (w[:, 0] * e[:, 1] - w[:, 1] * e[:, 0]) / den
+            u = (w[:, 0] * s[1] - w[:, 1] * s[0]) / den
+        ok = (np.abs(den) > 1e-15) & (t > 0) & (t < 1) & (u >= 0) & (u <= 1)
+        if not ok.any():
+            return np.zeros(0)
+        t = t[ok]
+        origin = p0 + t[:, None] * s
+        target = np.where(corner[ok, None], origin + offsets[ok], targets[ok])
+        rel = target - origin
+        dist = np.hypot(rel[:, 0], rel[:, 1])
+        hit, _ = cast_rays(self.walls, origin, rel / np.maximum(dist, 1e-12)[:, None])
+        return np.unique(t[hit >= dist - 1e-6])
 
     @cached_property
     def hole_hulls(self) -> tuple[np.ndarray, ...]:
@@ -229,12 +297,16 @@ class Shadow:
 def shadow_at(space: Space, viewpoints) -> Shadow:
     """Shadow components for drones at `viewpoints` (all strictly inside the free space)."""
     viewpoints = tuple((float(x), float(y)) for x, y in viewpoints)
-    if len(viewpoints) == 1 and not space.free.interiors:
+    if (
+        len(viewpoints) == 1
+        and not space.free.interiors
+        and within_range(space.walls, viewpoints[0], space.sensor_range_m)
+    ):
         pockets = _pockets(space, np.asarray(viewpoints[0]))
         if pockets is not None:
             pockets.sort(key=lambda kp: (round(kp[1].centroid.x, 6), round(kp[1].centroid.y, 6)))
             return Shadow(viewpoints, tuple(p for _, p in pockets), tuple(frozenset([k]) for k, _ in pockets))
-    unseen = unseen_part(space.free, [visibility_polygon(space.walls, p) for p in viewpoints])
+    unseen = unseen_part(space.free, [space.view(p) for p in viewpoints])
     comps = [g for g in shapely.get_parts(unseen) if g.geom_type == "Polygon" and g.area > MIN_COMPONENT_AREA_M2]
     comps.sort(key=lambda g: (round(g.centroid.x, 6), round(g.centroid.y, 6)))
     gaps: list[set] = [set() for _ in comps]
@@ -344,8 +416,9 @@ def _angle(u: np.ndarray, v: np.ndarray) -> float:
 Relation = tuple[int, ...]  # per component at the start, bitmask of components reached at the end
 
 
-def step_relation(before: Shadow, after: Shadow) -> tuple[Relation, bool]:
-    """Map of one step by the shadow-union rule, and whether it is exact (see module doc)."""
+def step_relation(before: Shadow, after: Shadow, range_m: float | None = None) -> tuple[Relation, bool]:
+    """Map of one step by the shadow-union rule, and whether it is exact (see module doc);
+    `range_m` the drones' sensor range (it lets out-of-range evaders prove a link exact)."""
     nb, na = len(before.components), len(after.components)
     parent = list(range(nb + na))
 
@@ -374,9 +447,13 @@ def step_relation(before: Shadow, after: Shadow) -> tuple[Relation, bool]:
     for members in groups.values():
         b = [m for m in members if m < nb]
         a = [m - nb for m in members if m >= nb]
-        if len(b) > 1 or len(a) > 1 or (b and a and not (before.gaps[b[0]] & after.gaps[a[0]])):
+        if len(b) > 1 or len(a) > 1:
             exact = False
             break
+        if b and a and not (before.gaps[b[0]] & after.gaps[a[0]]):
+            if range_m is None or not _out_of_range(before, after, b[0], a[0], range_m):
+                exact = False
+                break
     rel = [0] * nb
     for members in groups.values():
         mask = 0
@@ -387,6 +464,21 @@ def step_relation(before: Shadow, after: Shadow) -> tuple[Relation, bool]:
             if m < nb:
                 rel[m] = mask
     return tuple(rel), exact
+
+
+def _out_of_range(before: Shadow, after: Shadow, i: int, j: int, range_m: float) -> bool:
+    """Whether components i (before) and j (after) share a point that no moving drone's range
+    polygon reaches during its step: an evader there is never seen (the static drones did not
+    see it at the start), so no finer step drops the link i -> j."""
+    moved = [(p, q) for p, q in zip(before.viewpoints, after.viewpoints) if p != q]
+    both = before.components[i].intersection(after.components[j])
+    if not moved:
+        return both.area > MIN_COMPONENT_AREA_M2
+    # The range polygon is convex: over the step it sweeps the hull of its two ends.
+    reach = shapely.union_all(
+        [shapely.convex_hull(shapely.union(range_disk(p, range_m), range_disk(q, range_m))) for p, q in moved]
+    )
+    return both.difference(reach).area > MIN_COMPONENT_AREA_M2
 
 
 def compose(first: Relation, second: Relation) -> Relation:
@@ -447,7 +539,7 @@ def move_relation(
         return cache[q]
 
     def refine(t0: float, s0: Shadow, t1: float, s1: Shadow) -> Relation:
-        rel, exact = step_relation(s0, s1)
+        rel, exact = step_relation(s0, s1, space.sensor_range_m)
         seg = (t1 - t0) * length
         if (exact or seg <= min_step_m) and space.step_sound(s0, s1):
             return rel

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from functools import partial
 
 import networkx as nx
 import shapely
@@ -47,8 +48,10 @@ def plan_single_drone(
     budget: Budget | None = None,
     mapper: Callable = map,
     progress: Progress | None = None,
+    sensor_range_m: float | None = None,
 ) -> SingleDronePlan:
-    """Shortest single-drone route that clears `floor` against the worst-case evader.
+    """Shortest single-drone route that clears `floor` against the worst-case evader, for a
+    drone that sees within `sensor_range_m` (None: as far as its line of sight).
 
     Without `start` every critical point is a candidate start (multi-source Dijkstra), which
     gives the start of the shortest plan. Raises NoPlanError when one drone cannot clear it.
@@ -60,7 +63,7 @@ def plan_single_drone(
             f"no single-drone plan: the floor has {len(floor.holes)} hole(s), "
             "and the shadow behind a hole never disappears"
         )
-    space = Space(floor.polygon)
+    space = Space(floor.polygon, sensor_range_m)
     if len(space.reflex) > COMPOSE_REFLEX:
         try:
             # Half the time at most, so the exact search still gets its turn where the tour fails.
@@ -68,14 +71,20 @@ def plan_single_drone(
             return plan_composed(floor, space, clearance_m, start, share, mapper, progress)
         except (CompositionFailed, PlanningTimeout):
             pass
-    return plan_exact(floor, clearance_m=clearance_m, start=start, budget=budget)
+    return plan_exact(floor, clearance_m=clearance_m, start=start, budget=budget, sensor_range_m=sensor_range_m)
 
 
 def plan_exact(
-    floor: Floor, *, clearance_m: float = 0.3, start: tuple[float, float] | None = None, budget: Budget | None = None
+    floor: Floor,
+    *,
+    clearance_m: float = 0.3,
+    start: tuple[float, float] | None = None,
+    budget: Budget | None = None,
+    sensor_range_m: float | None = None,
 ) -> SingleDronePlan:
     """The exact G_s search over the whole floor."""
-    fs = floor_structures(floor, clearance_m, start, check=budget.check if budget else None)
+    check = budget.check if budget else None
+    fs = floor_structures(floor, clearance_m, start, check=check, sensor_range_m=sensor_range_m)
     if floor.holes:
         raise NoPlanError(f"no single-drone plan: the floor has {len(floor.holes)} hole(s)")
     gs = SurveillanceGraph(fs.space, fs.gv, budget=budget)
@@ -86,10 +95,15 @@ def plan_exact(
 
 
 def room_route(
-    floor: Floor, start: tuple[float, float], clearance_m: float, budget: Budget | None
+    floor: Floor,
+    start: tuple[float, float],
+    clearance_m: float,
+    budget: Budget | None,
+    sensor_range_m: float | None = None,
 ) -> tuple[tuple[float, float], ...]:
     """A room's local plan (module level, so worker processes can run it)."""
-    return plan_single_drone(floor, clearance_m=clearance_m, start=start, budget=budget).waypoints
+    plan = plan_single_drone(floor, clearance_m=clearance_m, start=start, budget=budget, sensor_range_m=sensor_range_m)
+    return plan.waypoints
 
 
 def plan_composed(
@@ -106,7 +120,8 @@ def plan_composed(
     regions = decompose(space, flyable, clearance_m)
     if len(regions.rooms) < MIN_ROOMS:
         raise CompositionFailed(f"{len(regions.rooms)} rooms behind doors: too few to compose")
-    planned = local_routes(regions, clearance_m, room_route, mapper, budget)
+    local = partial(room_route, sensor_range_m=space.sensor_range_m)  # rooms seen with the same range
+    planned = local_routes(regions, clearance_m, local, mapper, budget)
     # A room without a local plan is left in the core (whose viewpoints the tour visits).
     kept = [k for k, r in enumerate(planned) if r is not None]
     if not kept:

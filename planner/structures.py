@@ -24,7 +24,6 @@ from planner.floors.flyable import flyable_space
 from planner.regions import core_points, decompose
 from planner.shadows import Space
 from planner.views import ViewCache
-from planner.visibility import visibility_polygon
 from planner.visibility_graph import visibility_graph
 
 MITRE_MARGIN_M = 0.1
@@ -45,11 +44,11 @@ class FloorStructures:
         return self.gv.nodes[node]["point"].xy
 
     def view_at(self, p: tuple[float, float]) -> Polygon:
-        """The visibility polygon of any point of the free space (culled at the doors with a
-        `view_cache`)."""
+        """What a drone at any point of the free space sees (in sight and in range; culled at
+        the doors with a `view_cache`)."""
         if self.view_cache is not None:
             return self.view_cache.view(p)
-        return visibility_polygon(self.space.walls, p)
+        return self.space.view(p)
 
     @cached_property
     def _views(self) -> dict[int, Polygon]:
@@ -68,12 +67,18 @@ class FloorStructures:
 
 
 def floor_structures(
-    floor: Floor, clearance_m: float, start: tuple[float, float] | None = None, *, check: Check = None
+    floor: Floor,
+    clearance_m: float,
+    start: tuple[float, float] | None = None,
+    *,
+    check: Check = None,
+    sensor_range_m: float | None = None,
 ) -> FloorStructures:
-    """CP and G_v of `floor`; NoPlanError when some area is seen from no flyable position.
-    `check()` is called all along (a time limit's: it raises PlanningTimeout)."""
+    """CP and G_v of `floor` for drones seeing within `sensor_range_m` (None: unlimited);
+    NoPlanError when some area is seen from no flyable position. `check()` is called all
+    along (a time limit's: it raises PlanningTimeout)."""
     flyable = flyable_space(floor, clearance_m, start=start).reachable
-    space = Space(floor.polygon)
+    space = Space(floor.polygon, sensor_range_m)
     found = list(critical_points(space, flyable, clearance_m, check=check))
     if start is not None:
         found.insert(0, CriticalPoint(float(start[0]), float(start[1]), CriticalKind.START))
@@ -97,6 +102,7 @@ def room_structures(
     *,
     check: Check = None,
     min_rooms: int = 1,
+    sensor_range_m: float | None = None,
 ) -> FloorStructures | None:
     """Structures for a large floor of rooms behind doors (None with fewer than `min_rooms`): CP are
     the core's critical points (the floor with every door shut) and every room's door point
@@ -104,12 +110,12 @@ def room_structures(
     is planned as a part of its own (`planner.cooperation.division`). Views are culled at the
     doors (`planner.views`)."""
     flyable = flyable_space(floor, clearance_m, start=start).reachable
-    space = Space(floor.polygon)
+    space = Space(floor.polygon, sensor_range_m)
     regions = decompose(space, flyable, clearance_m)
     if len(regions.rooms) < min_rooms:
         return None
     found = [CriticalPoint(float(start[0]), float(start[1]), CriticalKind.START)] if start is not None else []
-    found += core_points(regions, flyable, clearance_m, check)
+    found += core_points(regions, flyable, clearance_m, check, sensor_range_m)
     for room in regions.rooms:
         found += [
             CriticalPoint(*room.door_point, CriticalKind.DOOR),

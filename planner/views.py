@@ -13,7 +13,8 @@ viewpoint along either axis (the square's sides are cast against as walls too): 
 visibility polygon clipped to the square, since a sight line inside the convex square meets
 no wall outside it. A clipped view sees less than the drone does, so whatever follows
 contamination with clipped views stays conservative, and a view then costs what the walls
-near it cost, not the whole floor.
+near it cost, not the whole floor. With a sensor range R the window is at most R wide each
+way, which leaves every view as it is (the range polygon lies inside that square).
 """
 
 from __future__ import annotations
@@ -33,11 +34,14 @@ CHUNK = 16  # views per task when they are computed ahead
 
 
 class ViewCache:
-    """`view(p)`: the region of the free space seen from p, cached by point."""
+    """`view(p)`: the region of the free space seen from p (within the space's sensor range),
+    cached by point."""
 
     def __init__(self, space: Space, regions: Regions | None = None, *, window_m: float | None = None):
         self.space = space
-        self.window_m = window_m
+        rng = space.sensor_range_m
+        # The range polygon lies in the square of its radius: a window that size changes no view.
+        self.window_m = rng if rng is not None and (window_m is None or rng < window_m) else window_m
         self._views: dict[Point, object] = {}
         self._snapped: dict[Point, object] = {}
         walls = space.walls
@@ -56,15 +60,16 @@ class ViewCache:
 
     def view(self, p: Point):
         if p not in self._views:
-            self._views[p] = _views_of([(self._walls_for(p), p)])[0]
+            self._views[p] = _views_of([(self._walls_for(p), p, self.space.sensor_range_m)])[0]
         return self._views[p]
 
     def prefetch(self, points, mapper: Callable = map) -> None:
         """Compute the views of `points` at once, in chunks run by `mapper` (a pool's map)."""
         todo = [p for p in dict.fromkeys(points) if p not in self._views]
-        jobs = [[(self._walls_for(p), p) for p in todo[k : k + CHUNK]] for k in range(0, len(todo), CHUNK)]
+        rng = self.space.sensor_range_m
+        jobs = [[(self._walls_for(p), p, rng) for p in todo[k : k + CHUNK]] for k in range(0, len(todo), CHUNK)]
         for job, polys in zip(jobs, mapper(_views_of, jobs)):
-            self._views.update(zip((p for _, p in job), polys))
+            self._views.update(zip((p for _, p, _ in job), polys))
 
     def snapped(self, p: Point):
         """The view grown by `SEEN_SNAP_M` (what `unseen_part` takes away)."""
@@ -125,6 +130,6 @@ class ViewCache:
 
 
 def _views_of(job) -> list:
-    """The views of (walls, point) pairs; rays beside each vertex hit the same walls, so the
-    collinear points they leave are dropped."""
-    return [shapely.simplify(visibility_polygon(walls, p), SIMPLIFY_M) for walls, p in job]
+    """The views of (walls, point, sensor range) triples; rays beside each vertex hit the same
+    walls, so the collinear points they leave are dropped."""
+    return [shapely.simplify(visibility_polygon(walls, p, rng), SIMPLIFY_M) for walls, p, rng in job]

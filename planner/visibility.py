@@ -3,10 +3,16 @@
 Rays are cast at every wall-vertex angle and just beside it (plus and minus a tiny angle); the nearest wall hit of
 each, joined in angular order, is the visibility polygon (up to `ANGLE_EPS_RAD` times the
 distance). Viewpoints must lie strictly inside the free space (drones keep a clearance).
+
+A sensor range R (`range_m`) clips a view to the disk of radius R round the viewpoint (2D, at
+flight altitude), taken as the inscribed polygon of `range_disk`: the planner's view is then a
+subset of what the sensor sees (by at most R (1 - cos(pi / (4 RANGE_QUAD_SEGS))), 2 % of R),
+so whatever it calls seen is seen, and shadows are never smaller than the truth.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -16,6 +22,9 @@ from shapely.geometry import Polygon
 
 ANGLE_EPS_RAD = 1e-7
 SEEN_SNAP_M = 1e-7  # views are closed up to this (see `unseen_part`)
+END_SLACK_M = 1e-9
+RANGE_QUAD_SEGS = 4  # the range disk as an inscribed 16-gon
+RANGE_INNER = math.cos(math.pi / (4 * RANGE_QUAD_SEGS))  # its inradius over R: what it surely holds
 
 
 @dataclass(frozen=True, eq=False)
@@ -62,7 +71,10 @@ def cast_rays(walls: Walls | WallSegments, origins: np.ndarray, d: np.ndarray) -
     with np.errstate(divide="ignore", invalid="ignore"):
         t = t_num / den
         u = u_num / den
-    ok = (np.abs(den) > 1e-15) & (t > 1e-12) & (u >= -1e-12) & (u <= 1 + 1e-12)
+    # A ray through a wall vertex hits an edge ending there within END_SLACK_M (in metres, so
+    # that a tiny edge, such as a snapped view leaves, does not let it slip through).
+    slack = 1e-12 + END_SLACK_M / np.hypot(e[:, 0], e[:, 1])
+    ok = (np.abs(den) > 1e-15) & (t > 1e-12) & (u >= -slack) & (u <= 1 + slack)
     t = np.where(ok, t, np.inf)
     edge = t.argmin(axis=1)
     dist = t[np.arange(len(t)), edge]
@@ -80,15 +92,49 @@ def _visibility_points(walls: Walls | WallSegments, viewpoint) -> np.ndarray:
     return p + dist[:, None] * np.stack([np.cos(angles), np.sin(angles)], axis=1)
 
 
-def visibility_polygon(walls: Walls | WallSegments, viewpoint: tuple[float, float]) -> Polygon:
-    """The region of `walls.free` seen from `viewpoint` (which must be inside it); with
-    `WallSegments`, the region those walls leave in sight."""
-    poly = Polygon(_visibility_points(walls, viewpoint))
+def visibility_polygon(
+    walls: Walls | WallSegments, viewpoint: tuple[float, float], range_m: float | None = None
+) -> Polygon:
+    """The region of `walls.free` seen from `viewpoint` (which must be inside it), within
+    `range_m` of it if given (see the module doc); with `WallSegments`, the region those walls
+    leave in sight."""
+    pts = _visibility_points(walls, viewpoint)
+    poly = _largest(Polygon(pts))
+    if range_m is None or _reach(pts, viewpoint) <= range_m * RANGE_INNER:
+        return poly
+    return in_range(poly, viewpoint, range_m)
+
+
+def within_range(walls: Walls | WallSegments, viewpoint: tuple[float, float], range_m: float | None) -> bool:
+    """Whether all that `viewpoint` has in sight lies in its range polygon (then its view is
+    the line-of-sight view: a view is star-shaped, so its farthest point is a vertex)."""
+    return range_m is None or _reach(_visibility_points(walls, viewpoint), viewpoint) <= range_m * RANGE_INNER
+
+
+def _reach(pts: np.ndarray, viewpoint) -> float:
+    return float(np.hypot(*(pts - np.asarray(viewpoint, float)).T).max())
+
+
+def range_disk(viewpoint: tuple[float, float], range_m: float) -> Polygon:
+    """The disk of radius `range_m` round `viewpoint` as its inscribed polygon (inside the disk)."""
+    return Polygon(np.asarray(viewpoint, float) + range_m * _UNIT_DISK)
+
+
+_UNIT_DISK = np.asarray(shapely.Point(0.0, 0.0).buffer(1.0, quad_segs=RANGE_QUAD_SEGS).exterior.coords)
+
+
+def in_range(view: Polygon, viewpoint: tuple[float, float], range_m: float) -> Polygon:
+    """`view` (star-shaped from `viewpoint`) clipped to the range disk: star-shaped again, one polygon."""
+    return _largest(view.intersection(range_disk(viewpoint, range_m)))
+
+
+def _largest(poly) -> Polygon:
+    if poly.geom_type == "Polygon" and poly.is_valid:
+        return poly
     if not poly.is_valid:
         poly = shapely.make_valid(poly)
-        polys = [g for g in getattr(poly, "geoms", [poly]) if g.geom_type == "Polygon"]
-        poly = max(polys, key=lambda g: g.area)
-    return poly
+    polys = [g for g in getattr(poly, "geoms", [poly]) if g.geom_type == "Polygon"]
+    return max(polys, key=lambda g: g.area) if polys else Polygon()
 
 
 def unseen_part(region: Polygon, views) -> Polygon:

@@ -37,3 +37,15 @@ def add_worker_arguments(p: argparse.ArgumentParser) -> None:
         metavar="tcp://HOST:8786",
         help="run independent tasks on this Dask distributed scheduler instead (needs labyrinth[dask])",
     )
+
+
+def add_sensor_range(p: argparse.ArgumentParser | argparse._ArgumentGroup) -> None:
+    """`--sensor-range M`: the planner's `sensor_range_m` (unset: a drone sees along its whole line of sight)."""
+    p.add_argument(
+        "--sensor-range",
+        type=number("range in metres"),
+        default=None,
+        metavar="M",
+        help="a drone recognises a person only within M metres of its centre, at flight altitude "
+        "(default: along its whole line of sight)",
+    )

@@ -9,6 +9,7 @@ import tempfile
 import time
 from pathlib import Path
 
+from fleet.commands.arguments import add_sensor_range
 from fleet.commands.plan import _drones
 from fleet.commands.run import add_web_options, check_web_options, print_outcome, run_hooks, start_web
 from fleet.console import Console
@@ -56,6 +57,7 @@ def register(subparsers, help_text: str) -> None:
         help="the mock drones' time runs K times real time (default 20)",
     )
     p.add_argument("--time-limit", type=float, default=30.0, metavar="S", help="planning time limit (default 30)")
+    add_sensor_range(p)
     p.add_argument(
         "--timeout",
         type=float,
@@ -89,7 +91,14 @@ def run(args: argparse.Namespace) -> int:
     started = time.monotonic()
     outdir = args.out or Path(tempfile.mkdtemp(prefix="labyrinth-demo-"))
     say = lambda line: print(line, flush=True)  # noqa: E731
-    choice = plan_demo(outdir, floor=args.floor, drones=args.drones, time_limit_s=args.time_limit, show=say)
+    choice = plan_demo(
+        outdir,
+        floor=args.floor,
+        drones=args.drones,
+        time_limit_s=args.time_limit,
+        sensor_range_m=args.sensor_range,
+        show=say,
+    )
     plan = choice.outcome.plan
     say(describe_plan(choice.outcome, choice.floor.name))
     vehicles = demo_vehicles(plan)

@@ -8,7 +8,7 @@ import math
 import sys
 from pathlib import Path
 
-from fleet.commands.arguments import add_worker_arguments, number
+from fleet.commands.arguments import add_sensor_range, add_worker_arguments, number
 from fleet.progress import ProgressBars
 from fleet.workers import Workers
 from missions.build import DWELL_S
@@ -100,6 +100,7 @@ def register(subparsers, help_text: str) -> None:
         metavar="S",
         help="planning time limit (default 60)",
     )
+    add_sensor_range(p)
     p.add_argument(
         "--firmware", choices=("ardupilot", "px4"), default="ardupilot", help="mission flavour (with an origin)"
     )
@@ -134,6 +135,7 @@ def run(args: argparse.Namespace) -> int:
         altitude_m=args.alt,
         time_limit_s=args.time_limit,
         origin=origin,
+        sensor_range_m=args.sensor_range,
     )
     bars = ProgressBars(enabled=not args.quiet)
     with Workers(args.workers, args.scheduler) as pool:
@@ -159,7 +161,8 @@ def run(args: argparse.Namespace) -> int:
         flyable=outcome.route.flyable,
         cuts=team.cut_views() if team else (),
         parts=team.parts if team else (),
-        title=f"{floor.name}: {_count(len(plan.drones))}, {plan.stats['path_length_m']:.1f} m",
+        title=f"{floor.name}: {_count(len(plan.drones))}, {plan.stats['path_length_m']:.1f} m"
+        + ("" if plan.sensor_range_m is None else f", sensor range {plan.sensor_range_m:g} m"),
     )
     written = [out / "plan.json", out / "plan.png", out / "planner_debug.json"]
     if outcome.deliberation:  # cooperation: the protocol log and who did what
@@ -177,8 +180,9 @@ def run(args: argparse.Namespace) -> int:
         if "drones_static_cover" in s
         else ""
     )
+    sensing = "" if plan.sensor_range_m is None else f", sensor range {plan.sensor_range_m:g} m"
     print(
-        f"planned {floor.name}: {_count(s['drones'])}{bounds}, path {s['path_length_m']:.2f} m, "
+        f"planned {floor.name}{sensing}: {_count(s['drones'])}{bounds}, path {s['path_length_m']:.2f} m, "
         f"makespan {s['makespan_s']:.1f} s, planning {s['planning_time_s']:.2f} s, "
         f"{len(outcome.route.critical_points)} critical points, verified {s['verified']}"
     )

@@ -9,6 +9,7 @@ import sys
 import threading
 from pathlib import Path
 
+from fleet.commands.arguments import add_sensor_range
 from fleet.commands.plan import _drones
 from fleet.commands.upload import add_vehicle_arguments, targets_from_args
 from fleet.console import Console, parse_command
@@ -124,21 +125,25 @@ def register(subparsers, help_text: str) -> None:
     first.add_argument("--origin", metavar="LAT,LON[,ALT]", help="WGS84 origin of a local floor's frame")
     first.add_argument("-o", "--out", metavar="OUTDIR", help="where to plan (default: FLOOR's folder/<name>-run)")
     first.add_argument("--time-limit", type=float, default=60.0, metavar="S", help="planning time limit (default 60)")
+    add_sensor_range(first)
     p.set_defaults(run=run)
 
 
 def plan_first(args: argparse.Namespace, show) -> str:
     """The OUTDIR to fly: args.outdir itself, or, for a floor file, the folder it is planned into."""
     if not Path(args.outdir).is_file():
-        if args.drones is not None or args.origin or args.out:
+        if args.drones is not None or args.origin or args.out or args.sensor_range is not None:
             raise FleetInputError(
-                f"{args.outdir}: --drones, --origin and -o plan a FLOOR file first; this is not a file"
+                f"{args.outdir}: --drones, --origin, --sensor-range and -o plan a FLOOR file first; this is not a file"
             )
         return args.outdir
     if not args.time_limit > 0:
         raise FleetInputError("--time-limit must be positive")
     options = PlanOptions(
-        drones=args.drones, origin=parse_origin(args.origin) if args.origin else None, time_limit_s=args.time_limit
+        drones=args.drones,
+        origin=parse_origin(args.origin) if args.origin else None,
+        time_limit_s=args.time_limit,
+        sensor_range_m=args.sensor_range,
     )
     return str(outdir_for_run(args.outdir, args.out, options, show=show))
 

@@ -56,9 +56,10 @@ def plan_floor(
     clearance_m: float = 0.3,
     time_limit_s: float = 30.0,
     clock: Callable[[], float] = time.perf_counter,
+    sensor_range_m: float | None = None,
 ) -> TeamReplan | str:
-    """The fewest drones the team planner reaches for `floor`, at most `max_drones`; the reason
-    (a string) when there is no such plan."""
+    """The fewest drones the team planner reaches for `floor`, at most `max_drones`, seeing
+    within `sensor_range_m` (None: unlimited); the reason (a string) when there is no such plan."""
     if max_drones < 1:
         return "no drone is left to fly"
     options = PlanOptions(
@@ -67,6 +68,7 @@ def plan_floor(
         speed_m_s=speed_m_s,
         altitude_m=altitude_m,
         time_limit_s=time_limit_s,
+        sensor_range_m=sensor_range_m,
     )
     try:
         outcome = make_team_plan(floor, options, clock=clock)

@@ -58,6 +58,7 @@ def _plan_and_cost(context: ReplanContext, positions: Mapping[str, tuple[float, 
         clearance_m=context.plan.clearance_m,
         time_limit_s=limit * PLANNING_SHARE,
         clock=time.perf_counter,
+        sensor_range_m=context.plan.sensor_range_m,
     )
     if isinstance(planned, str):
         return planned, {}

@@ -8,7 +8,9 @@ once P has been cleared it stays clear, whatever the explorers do next, and part
 cleared in any order and at the same time by different explorers. A part is cleared either
 by a G_v node that sees it whole (one stop) or by a single-drone plan of P taken as a floor
 of its own (sound: inside P the explorer sees no more than the floor lets it). Guards are
-chosen greedily until no part encloses a hole and every part has a clearing route."""
+chosen greedily until no part encloses a hole and every part has a clearing route. With a
+sensor range, views end at the range (`Space.view`): parts are also bounded by the guards'
+range polygons, and each part's plan is made for the same range."""
 
 from __future__ import annotations
 
@@ -171,7 +173,9 @@ def _clear_uncached(fs, part, clearance_m, budget) -> Part | None:
     if floor is None:
         return None
     try:
-        single = plan_single_drone(floor, clearance_m=clearance_m, budget=budget.share())
+        single = plan_single_drone(
+            floor, clearance_m=clearance_m, budget=budget.share(), sensor_range_m=fs.space.sensor_range_m
+        )
     except (NoPlanError, FloorPlanError, PlanningTimeout):
         return None
     route = tuple(single.waypoints)

@@ -17,7 +17,7 @@ import shapely
 
 from planner.shadows import Relation, Shadow, Space
 from planner.surveillance import SurveillanceGraph
-from planner.visibility import unseen_part, visibility_polygon
+from planner.visibility import unseen_part
 
 Point = tuple[float, float]
 
@@ -31,7 +31,7 @@ class FactoredMaps:
     def guard_components(self, guards: tuple[Point, ...]) -> tuple:
         key = tuple(sorted(set(guards)))
         if key not in self._guard_comps:
-            unseen = unseen_part(self.space.free, [visibility_polygon(self.space.walls, p) for p in key])
+            unseen = unseen_part(self.space.free, [self.space.view(p) for p in key])
             comps = [g for g in shapely.get_parts(unseen) if g.geom_type == "Polygon" and g.area > 1e-9]
             for c in comps:
                 shapely.prepare(c)

@@ -104,6 +104,7 @@ class _Trial:
         for chosen, parts in sets:
             if self.best is not None and (self._working > IMPROVE_SETS or self._after >= IMPROVE_TRIES):
                 return
+            self.budget.check()  # each set's parts cost a plan each, even once its own share is spent
             points = [self.posts.posts[i] for i in chosen]
             if self.best is not None and any(_near(points, done) for done in self._done):
                 continue

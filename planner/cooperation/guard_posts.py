@@ -21,7 +21,7 @@ import shapely
 from shapely.geometry import Polygon
 
 from planner.structures import FloorStructures
-from planner.visibility import unseen_part, visibility_polygon
+from planner.visibility import unseen_part
 
 Point = tuple[float, float]
 INSET_M = 0.01  # posts this far inside the flyable space's boundary
@@ -84,7 +84,7 @@ class PostViews:
         if node is not None:
             return self.fs.views[node]
         if i not in self._views:
-            self._views[i] = visibility_polygon(self.fs.space.walls, self.posts[i])
+            self._views[i] = self.fs.view_at(self.posts[i])
         return self._views[i]
 
     def single(self, i: int) -> Single:

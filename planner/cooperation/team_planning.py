@@ -48,7 +48,6 @@ from planner.structures import (
     sparse_moves,
 )
 from planner.surveillance import Budget
-from planner.visibility import visibility_polygon
 
 GREED_M_PER_M2 = 3.0
 LARGE_REFLEX = 40  # floors with more reflex vertices (and MIN_ROOMS rooms) get `room_structures`
@@ -99,7 +98,7 @@ class TeamPlan:
         """What the picture draws as cuts: the views held at the guard posts of a division, or
         at the delegation points where the sweep asked for help."""
         if self.division is not None:
-            return tuple(visibility_polygon(self.structures.space.walls, g) for g in self.division.guards)
+            return tuple(self.structures.space.view(g) for g in self.division.guards)
         if self.sweep is not None:
             return tuple(self.structures.views[h.request.node] for h in self.sweep.help if h.chosen is not None)
         return ()
@@ -128,8 +127,10 @@ def plan_team(
     deliberate: Callable[[int], Deliberation] | None = None,
     mapper: Callable = map,
     progress: Progress | None = None,
+    sensor_range_m: float | None = None,
 ) -> TeamPlan:
-    """Plan with the fewest drones we reach, at most `max_drones` (None: no limit).
+    """Plan with the fewest drones we reach, at most `max_drones` (None: no limit), for drones
+    seeing within `sensor_range_m` (None: unlimited; every part below honours it).
 
     `deliberate(n)` gives the sweep's help policy for a team of n (default: least commitment
     directly; the offline planner passes the protocol, `ProtocolDeliberation`).
@@ -139,9 +140,14 @@ def plan_team(
     clock = budget.clock
     # A large floor of rooms behind doors gets small structures (its core and its doors).
     large = len(Space(floor.polygon).reflex) > LARGE_REFLEX
-    fs = (
-        room_structures(floor, clearance_m, start, check=budget.check, min_rooms=MIN_ROOMS) if large else None
-    ) or floor_structures(floor, clearance_m, start, check=budget.check)
+    rooms = (
+        room_structures(
+            floor, clearance_m, start, check=budget.check, min_rooms=MIN_ROOMS, sensor_range_m=sensor_range_m
+        )
+        if large
+        else None
+    )
+    fs = rooms or floor_structures(floor, clearance_m, start, check=budget.check, sensor_range_m=sensor_range_m)
     cover_nodes = static_cover(fs, check=budget.check)
     cover = tuple(fs.xy(n) for n in cover_nodes)
     lower = 2 if floor.holes else 1
@@ -166,6 +172,7 @@ def plan_team(
                 budget=budget.share(SINGLE_SHARE),
                 mapper=mapper,
                 progress=progress,
+                sensor_range_m=sensor_range_m,
             )
             attempts.append(Attempt(1, "single drone", "planned", clock() - t0))
             wps = tuple(Waypoint(x, y) for x, y in single.waypoints)

@@ -3,7 +3,8 @@
 Soundness, extending `planner.shadows`: let U be the region unseen at q or at q' (shadows of
 the union of the mover's and the static guards' views). A point seen at both instants is seen
 by a guard (then during the whole step) or by the mover at both ends (then during the whole
-step once `Space.step_sound` holds for the part the guards do not see). So the evader stays
+step once `Space.step_sound` holds for the part the guards do not see; with a sensor range,
+a point within range of both ends is within range of the whole step). So the evader stays
 inside U during the step, and the overlap relation of `step_relation` (connectivity of U) is
 a conservative map whatever happens inside the step. Steps are bisected until sound, and
 further for precision until each step's map has no merge or split (or the step is shorter
@@ -30,7 +31,7 @@ from planner.shadows import (
     shadow_at,
     step_relation,
 )
-from planner.visibility import unseen_part, visibility_polygon
+from planner.visibility import unseen_part
 
 Point = tuple[float, float]
 TEAM_MIN_STEP_M = 0.05  # coarser than one drone's: a team move's samples cost one difference each
@@ -54,7 +55,7 @@ class GuardedShadows:
     def _guard_part(self, guards: tuple[tuple[int, Point], ...]):
         if guards not in self._guards:
             unique = sorted({p for _, p in guards})
-            unseen = unseen_part(self.space.free, [visibility_polygon(self.space.walls, p) for p in unique])
+            unseen = unseen_part(self.space.free, [self.space.view(p) for p in unique])
             shapely.prepare(unseen)
             probes = [kp for k, p in guards for kp in _gap_probes(self.space, k, np.asarray(p))]
             self._guards[guards] = (unseen, probes)
@@ -76,7 +77,7 @@ class GuardedShadows:
         guards = tuple((k, p) for k, p in enumerate(points) if k != mover)
         unseen, probes = self._guard_part(guards)
         q = points[mover]
-        rest = unseen_part(unseen, [visibility_polygon(self.space.walls, q)])
+        rest = unseen_part(unseen, [self.space.view(q)])
         comps = [g for g in shapely.get_parts(rest) if g.geom_type == "Polygon" and g.area > MIN_COMPONENT_AREA_M2]
         comps.sort(key=lambda g: (round(g.centroid.x, 6), round(g.centroid.y, 6)))
         gaps: list[set] = [set() for _ in comps]
@@ -148,7 +149,7 @@ def team_move_labels(
     def refine(t0: float, s0: Shadow, m0: int, t1: float, s1: Shadow) -> int:
         if m0 == 0:
             return 0
-        rel, exact = step_relation(s0, s1)
+        rel, exact = step_relation(s0, s1, space.sensor_range_m)
         seg = (t1 - t0) * length
         precise = seg <= min_step_m or exact or _one_to_one(rel) or _settled(rel, m0, s0, s1)
         if precise and space.step_sound(s0, s1, mover, watched):

@@ -57,7 +57,8 @@ def visibility_ring(walls: Walls, q: tuple[float, float]) -> np.ndarray:
 
 
 def visible_block(raster: Raster, walls: Walls, q: tuple[float, float], range_m: float | None = None) -> GridBlock:
-    """The grid cells whose centre q sees (within `range_m` if given), as a grid window."""
+    """The grid cells whose centre q sees (and, with `range_m`, lies within range_m of q,
+    the boundary included), as a grid window."""
     block = raster.polygon_block(visibility_ring(walls, q))
     if range_m is not None:
         x, y = raster.block_centres(block)

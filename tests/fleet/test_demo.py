@@ -194,3 +194,34 @@ def test_demo_shows_the_console_on_a_terminal(tmp_path):
     assert re.search(r"id\s+sysid\s+role\s+mode\s+armed", text)
     assert "Labyrinth fleet run: done" in text and re.search(r"d1\s+1\s+landed", text)
     assert "demo CLEARED" in text
+
+
+def test_run_and_demo_plan_for_a_sensor_range_and_check_the_flight_at_it(tmp_path, capsys):
+    """`fleet run FLOOR --sensor-range` and `fleet demo --sensor-range`: the plan is made for
+    the range (a 10 x 3 m room seen from one stop, but not within 2 m), written with it, and the
+    flown journal checks at it."""
+    from fleet_helpers import ORIGIN, sim_vehicles, targets
+
+    from mavlink_io.mock.runner import Simulation
+    from planner.floors.catalogue import convex_room
+
+    floor = _floor_file(tmp_path, convex_room(10.0, 3.0))
+    out = tmp_path / "planned"
+    origin = f"{ORIGIN.lat_deg},{ORIGIN.lon_deg},{ORIGIN.alt_m}"
+    with Simulation(sim_vehicles(1), speedup=20.0) as sim:
+        args = ["run", str(floor), "--drones", "1", "--sensor-range", "2", f"--origin={origin}", "-o", str(out)]
+        args += ["--timeout", "60", "--end", "land"]
+        for t in targets(sim):
+            args += ["--vehicle", f"{t.drone}={t.connection}"]
+        assert main(args) == 0, capsys.readouterr().out
+    plan = read_plan(out / "plan.json")
+    assert plan.sensor_range_m == 2.0 and len(plan.drones[0].waypoints) > 1
+    assert "journal check: CLEARED" in capsys.readouterr().out
+    assert main(["verify", str(out / "run.jsonl")]) == 0
+    assert "sensor range 2 m" in capsys.readouterr().out
+
+    demo = tmp_path / "demo"
+    assert main(["demo", "--floor", str(floor), "--drones", "1", "--sensor-range", "2", "-o", str(demo)]) == 0
+    text = capsys.readouterr().out
+    assert "sensor range 2 m" in text and "demo CLEARED" in text
+    assert read_plan(demo / "plan.json").sensor_range_m == 2.0

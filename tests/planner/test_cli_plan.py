@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 
 from fleet.cli import main
-from planner.floors.catalogue import BAD_INPUTS, pillar_room
+from planner.floors.catalogue import BAD_INPUTS, convex_room, pillar_room
 from planner.plan_file import read_plan
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
@@ -114,3 +114,24 @@ def test_a_reader_that_goes_away_ends_the_command_quietly(tmp_path):
     err = proc.stderr.read().decode()
     assert proc.wait(timeout=120) == 141
     assert "Traceback" not in err and "BrokenPipeError" not in err
+
+
+def test_sensor_range_is_planned_for_written_and_verified(tmp_path, capsys):
+    path = _floor_file(tmp_path, convex_room(10.0, 3.0))
+    out = tmp_path / "out"
+    assert main(["plan", str(path), "-o", str(out), "--sensor-range", "2"]) == 0
+    plan = read_plan(out / "plan.json")
+    assert plan.sensor_range_m == 2.0 and plan.stats["verified"] is True
+    assert len(plan.drones[0].waypoints) > 1  # one stop sees the room, but not within 2 m
+    assert "sensor range 2 m:" in capsys.readouterr().out
+    assert main(["verify", str(out / "plan.json")]) == 0
+    assert "sensor range 2 m" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("value", ["0", "-1", "inf", "two"])
+def test_bad_sensor_range_exit_2(value, tmp_path, capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(["plan", str(HOUSE), "-o", str(tmp_path / "out"), "--sensor-range", value])
+    assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert "--sensor-range" in err and "range in metres" in err and "Traceback" not in err
