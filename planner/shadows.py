@@ -20,12 +20,13 @@ straight step, so a point within R of both ends is within R of the whole step, a
 from both ends can only be hidden in between by sight, which `Space.step_sound` rules out as
 before. Views are clipped to a polygon inscribed in the range disk (`planner.visibility`), a
 part of what the sensor sees, so shadows are never smaller than the truth. Shadows now also
-end on range circles: a move is also sampled either side of the range events it crosses (the
-circle passing a wall vertex or touching a wall edge in sight, `Space.range_events_along`), and
-a U-component pairing two components with no gap in common is exact when they share a point
-farther than R from the whole step (an evader there is never seen). Range events the list
-misses (the circle passing the end of a window) are found by the bisection; soundness, again,
-rests on the union rule alone.
+end on range circles, and a move crosses range events besides visibility events: it is also
+sampled either side of those where the range polygon passes a reflex vertex in sight
+(`Space.range_events_along`), and the others (the polygon touching a wall, passing a convex
+corner or a window's end) are found by the bisection, which goes on while a step is not
+exact. With a range, a U-component pairing two components with no gap in common is exact
+when they share a point that the range polygon never reaches during the step (an evader
+there is never seen). Soundness, again, rests on the union rule alone.
 
 With one viewpoint in a simply connected floor whose view the range does not cut, components
 are built directly: each gap's pocket is bounded by its window and the wall chain behind it
@@ -182,22 +183,20 @@ class Space:
         return np.asarray(range_disk((0.0, 0.0), float(self.sensor_range_m or 0.0)).exterior.coords)[:-1]
 
     def range_events_along(self, p0: np.ndarray, p1: np.ndarray) -> np.ndarray:
-        """Sorted parameters t in (0, 1) where the range polygon of a drone flying p0 -> p1
-        passes a wall vertex (an edge of the polygon crosses it) or touches a wall edge (a
-        corner of the polygon crosses it), at a point the drone sees there: where a shadow
-        may gain or lose a piece bounded by the range."""
+        """Sorted parameters t in (0, 1) where an edge of the range polygon of a drone flying
+        p0 -> p1 passes a reflex wall vertex it sees: where the pocket behind that vertex joins
+        or leaves the floor beyond the range. (The polygon touching a wall or passing a convex
+        corner is left to the bisection: sampling those too was measured to cost more samples
+        than it saves.)"""
         c = self.range_corners
-        a, b = self.walls.a, self.walls.b
-        # Wall vertex v on the polygon's edge c_k c_k+1 round q(t): q(t) on the edge (v - c_k+1, v - c_k),
-        # and corner c_k on the wall a b: q(t) on (a - c_k, b - c_k).
-        starts = np.concatenate([a[:, None, :] - np.roll(c, -1, axis=0)[None], a[:, None, :] - c[None]])
-        starts = starts.reshape(-1, 2)
-        ends = np.concatenate([(a[:, None, :] - c[None]), b[:, None, :] - c[None]]).reshape(-1, 2)
-        targets = np.concatenate([np.repeat(a, len(c), axis=0), np.zeros((len(a) * len(c), 2))])
-        corner = np.concatenate([np.zeros(len(a) * len(c), dtype=bool), np.ones(len(a) * len(c), dtype=bool)])
-        offsets = np.concatenate([np.zeros((len(a) * len(c), 2)), np.tile(c, (len(a), 1))])
+        v = self.walls.a[self.reflex]
+        if len(v) == 0:
+            return np.zeros(0)
+        # v on the polygon's edge c_k c_k+1 round q(t): q(t) on the segment (v - c_k+1, v - c_k).
+        starts = (v[:, None, :] - np.roll(c, -1, axis=0)[None]).reshape(-1, 2)
+        e = (v[:, None, :] - c[None]).reshape(-1, 2) - starts
+        target = np.repeat(v, len(c), axis=0)
         s = p1 - p0
-        e = ends - starts
         w = starts - p0
         den = s[0] * e[:, 1] - s[1] * e[:, 0]
         with np.errstate(divide="ignore", invalid="ignore"):
@@ -208,8 +207,7 @@ class Space:
             return np.zeros(0)
         t = t[ok]
         origin = p0 + t[:, None] * s
-        target = np.where(corner[ok, None], origin + offsets[ok], targets[ok])
-        rel = target - origin
+        rel = target[ok] - origin
         dist = np.hypot(rel[:, 0], rel[:, 1])
         hit, _ = cast_rays(self.walls, origin, rel / np.maximum(dist, 1e-12)[:, None])
         return np.unique(t[hit >= dist - 1e-6])

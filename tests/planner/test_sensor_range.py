@@ -15,19 +15,17 @@ from planner.shadows import Space, apply, move_relation, shadow_at
 from planner.structures import floor_structures
 from planner.surveillance import SurveillanceGraph
 from planner.verifier import verify_plan
-from planner.visibility import RANGE_INNER, unseen_part, visibility_polygon
+from planner.visibility import RANGE_INNER, range_disk, unseen_part, visibility_polygon
 
 
 def _points(poly, n, seed=0):
-    rng = np.random.default_rng(seed)
-    inner = poly.buffer(-0.3)
-    x0, y0, x1, y1 = inner.bounds
-    out = []
-    while len(out) < n:
-        p = (float(rng.uniform(x0, x1)), float(rng.uniform(y0, y1)))
-        if inner.contains(Point(p)):
-            out.append(p)
-    return out
+    """`n` points of `poly` at least 0.3 m from its walls, picked at random among a 0.17 m grid's."""
+    x0, y0, x1, y1 = poly.bounds
+    xs, ys = np.meshgrid(np.arange(x0 + 0.01, x1, 0.17), np.arange(y0 + 0.02, y1, 0.17))
+    grid = np.column_stack([xs.ravel(), ys.ravel()])
+    grid = grid[shapely.contains_xy(poly.buffer(-0.3), grid[:, 0], grid[:, 1])]
+    picks = np.random.default_rng(seed).choice(len(grid), n, replace=False)
+    return [(float(x), float(y)) for x, y in grid[picks]]
 
 
 @pytest.mark.parametrize("floor", [l_corridor(), comb(), zigzag()], ids=lambda f: f.name)
@@ -53,19 +51,28 @@ def test_ranged_shadow_and_view_tile_the_floor(floor):
         assert all(c.intersection(view).area < 1e-6 for c in s.components)
 
 
-def test_shadow_structure_changes_only_at_range_events_in_a_convex_room():
-    """No sight events in a convex room: between two consecutive range events, the number of
-    shadow components stays the same."""
-    space = Space(convex_room(10.0, 3.0).polygon, 2.0)
-    p0, p1 = np.array([0.5, 0.4]), np.array([9.3, 2.5])
-    events = space.events_along(p0, p1)
-    assert len(events) >= 4
-    bounds = np.concatenate([[0.0], events, [1.0]])
-    for lo, hi in zip(bounds, bounds[1:]):
-        if hi - lo < 1e-3:
-            continue
-        counts = {len(shadow_at(space, [p0 + t * (p1 - p0)]).components) for t in np.linspace(lo, hi, 7)[1:-1]}
-        assert len(counts) == 1, (lo, hi, counts)
+def test_range_events_are_where_the_range_polygon_passes_a_reflex_vertex():
+    """Each event lies where the L's inner corner is on the edge of the range polygon, and
+    every time the corner enters or leaves the polygon along the move there is an event."""
+    floor = l_corridor(8.0, 1.5)
+    space = Space(floor.polygon, 2.0)
+    corner = Point(1.5, 1.5)
+    # into range along the east leg, out of it up the north leg, never at the far end
+    for p0, p1, n in [((6.0, 0.75), (0.75, 0.75), 1), ((0.75, 0.75), (0.75, 7.0), 1), ((6.0, 0.75), (7.5, 1.0), 0)]:
+        p0, p1 = np.asarray(p0), np.asarray(p1)
+        assert len(_checked_range_events(space, corner, p0, p1)) == n
+
+
+def _checked_range_events(space, corner, p0, p1):
+    events = space.range_events_along(p0, p1)
+    for t in events:
+        rim = range_disk(tuple(p0 + t * (p1 - p0)), 2.0).exterior
+        assert rim.distance(corner) < 1e-9
+    ts = np.linspace(0.0, 1.0, 2001)
+    inside = np.array([range_disk(tuple(p0 + t * (p1 - p0)), 2.0).contains(corner) for t in ts])
+    flips = ts[1:][inside[1:] != inside[:-1]]
+    assert len(flips) == len(events) and np.allclose(flips, events, atol=1e-3)
+    return events
 
 
 def test_sweeping_a_narrow_room_clears_it_and_a_wide_one_stays_contaminated():
