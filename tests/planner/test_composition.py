@@ -110,3 +110,22 @@ def test_a_given_start_is_where_the_composed_plan_starts():
     outcome = make_plan(floor, PlanOptions(start=(20.0, 1.0), time_limit_s=600))
     assert outcome.plan.drones[0].waypoints[0].x == 20.0
     assert verify_plan(outcome.plan).cleared
+
+
+def test_composed_plans_honour_a_sensor_range():
+    """Rooms seen from their doors at 4.5 m: the composed route verifies at that range. At
+    3.5 m the drone in a room no longer sees across the corridor, so every tour lets a cleared
+    room be contaminated again: the composition refuses (the exact search takes over), and the
+    route composed for unlimited sight does not clear at 3.5 m."""
+    from planner.plan_file import DronePlan, Plan, Waypoint
+
+    floor = corridor_office(16)
+
+    def flown(route, range_m):
+        drone = DronePlan("d1", tuple(Waypoint(x, y) for x, y in route.waypoints))
+        return verify_plan(Plan(floor, (drone,), sensor_range_m=range_m)).cleared
+
+    assert flown(plan_composed(floor, Space(floor.polygon, 4.5), 0.3, None, None), 4.5)
+    with pytest.raises(CompositionFailed):
+        plan_composed(floor, Space(floor.polygon, 3.5), 0.3, None, None)
+    assert not flown(plan_composed(floor, Space(floor.polygon), 0.3, None, None), 3.5)
