@@ -37,9 +37,9 @@ def _range_circles(ax, floor, xs, ys, range_m: float, colour: str, *, guard: boo
                 range_m,
                 fill=False,
                 edgecolor=colour,
-                lw=1.2 if guard else 0.6,
+                lw=1.2 if guard else 0.7,
                 ls="-" if guard else ":",
-                alpha=0.8 if guard else 0.6,
+                alpha=0.8 if guard else 0.45,
                 label=f"sensor range {range_m:g} m" if first and i == 0 else None,
                 zorder=3,
             )

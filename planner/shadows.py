@@ -37,7 +37,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from functools import cached_property
+from functools import cached_property, lru_cache
 
 import numpy as np
 import shapely
@@ -46,12 +46,14 @@ from shapely.geometry import Polygon
 from planner.errors import PlannerError
 from planner.visibility import (
     Walls,
+    WallSegments,
     cast_rays,
     range_disk,
     ray_hits,
     unseen_part,
     visibility_polygon,
     visible_area,
+    walls_in_square,
     within_range,
 )
 
@@ -82,7 +84,22 @@ class Space:
 
     def view(self, viewpoint) -> Polygon:
         """What a drone at `viewpoint` sees (in sight and in range)."""
-        return visibility_polygon(self.walls, (float(viewpoint[0]), float(viewpoint[1])), self.sensor_range_m)
+        p = (float(viewpoint[0]), float(viewpoint[1]))
+        return visibility_polygon(self.sight_walls(p), p, self.sensor_range_m)
+
+    def sight_walls(self, viewpoint) -> Walls | WallSegments:
+        """The walls that can bound what a drone at `viewpoint` sees: all of them, or with a
+        range R those inside the square of side 2R round it (`walls_in_square`: the range
+        polygon lies inside the square, so no view within range changes)."""
+        if self.sensor_range_m is None:
+            return self.walls
+        return self._sight_walls((float(viewpoint[0]), float(viewpoint[1])))
+
+    @cached_property
+    def _sight_walls(self):
+        """`walls_in_square` for the range, remembered for the last points asked (a shadow asks thrice)."""
+        rng = float(self.sensor_range_m or 0.0)
+        return lru_cache(maxsize=64)(lambda p: walls_in_square(self.walls, p, rng))
 
     @cached_property
     def reflex(self) -> np.ndarray:
@@ -295,27 +312,29 @@ class Shadow:
 def shadow_at(space: Space, viewpoints) -> Shadow:
     """Shadow components for drones at `viewpoints` (all strictly inside the free space)."""
     viewpoints = tuple((float(x), float(y)) for x, y in viewpoints)
-    if (
-        len(viewpoints) == 1
-        and not space.free.interiors
-        and within_range(space.walls, viewpoints[0], space.sensor_range_m)
-    ):
-        pockets = _pockets(space, np.asarray(viewpoints[0]))
-        if pockets is not None:
-            pockets.sort(key=lambda kp: (round(kp[1].centroid.x, 6), round(kp[1].centroid.y, 6)))
-            return Shadow(viewpoints, tuple(p for _, p in pockets), tuple(frozenset([k]) for k, _ in pockets))
+    if len(viewpoints) == 1 and not space.free.interiors:
+        p = viewpoints[0]
+        if within_range(space.sight_walls(p), p, space.sensor_range_m):
+            pockets = _pockets(space, np.asarray(p))
+            if pockets is not None:
+                pockets.sort(key=lambda kp: (round(kp[1].centroid.x, 6), round(kp[1].centroid.y, 6)))
+                return Shadow(viewpoints, tuple(p for _, p in pockets), tuple(frozenset([k]) for k, _ in pockets))
     unseen = unseen_part(space.free, [space.view(p) for p in viewpoints])
     comps = [g for g in shapely.get_parts(unseen) if g.geom_type == "Polygon" and g.area > MIN_COMPONENT_AREA_M2]
     comps.sort(key=lambda g: (round(g.centroid.x, 6), round(g.centroid.y, 6)))
+    probes = [kp for k, p in enumerate(viewpoints) for kp in _gap_probes(space, k, np.asarray(p))] if comps else []
+    return Shadow(viewpoints, tuple(comps), gap_labels(comps, probes))
+
+
+def gap_labels(comps: list[Polygon], probes: list[tuple[GapKey, shapely.Point]]) -> tuple[frozenset, ...]:
+    """Per component, the GapKeys whose probe point lies inside it (the components are apart,
+    so each probe lies in one at most)."""
     gaps: list[set] = [set() for _ in comps]
-    if comps:
-        for k, p in enumerate(viewpoints):
-            for key, probe in _gap_probes(space, k, np.asarray(p)):
-                for i, c in enumerate(comps):
-                    if c.contains_properly(probe):
-                        gaps[i].add(key)
-                        break
-    return Shadow(viewpoints, tuple(comps), tuple(frozenset(g) for g in gaps))
+    if comps and probes:
+        inside, owner = shapely.STRtree(comps).query([q for _, q in probes], predicate="within")
+        for i, c in zip(inside.tolist(), owner.tolist()):
+            gaps[c].add(probes[i][0])
+    return tuple(frozenset(g) for g in gaps)
 
 
 def _gaps(space: Space, p: np.ndarray):
@@ -329,7 +348,7 @@ def _gaps(space: Space, p: np.ndarray):
     r = a[r_idx]
     rel = r - p
     dist = np.hypot(rel[:, 0], rel[:, 1])
-    hit = ray_hits(space.walls, p, np.arctan2(rel[:, 1], rel[:, 0]))
+    hit = ray_hits(space.sight_walls(p), p, np.arctan2(rel[:, 1], rel[:, 0]))
     visible = hit >= dist - 1e-7
     prev_i, next_i = space.neighbours
     cp = rel[:, 0] * (a[prev_i[r_idx], 1] - r[:, 1]) - rel[:, 1] * (a[prev_i[r_idx], 0] - r[:, 0])
@@ -394,21 +413,23 @@ def _tiles(space: Space, p: np.ndarray, pockets_m2: float) -> bool:
     return abs(space.free.area - seen_m2 - pockets_m2) <= POCKET_AREA_TOLERANCE * space.free.area
 
 
-def _gap_probes(space: Space, k: int, p: np.ndarray):
+def _gap_probes(space: Space, k: int, p: np.ndarray) -> list[tuple[GapKey, shapely.Point]]:
     """(GapKey, point just inside the pocket) for each reflex vertex that is a gap seen from p."""
+    gaps = _gaps(space, p)
+    if not gaps:
+        return []
     a = space.walls.a
-    out = []
-    for i, side, u, nearer in _gaps(space, p):
-        # The pocket starts as the wedge between the ray beyond the vertex and the nearer
-        # hidden edge: probe along that wedge's bisector.
-        phi = _angle(u, a[nearer] - a[i])
-        n = side * np.array([-u[1], u[0]])
-        out.append(((k, i, side), shapely.Point(a[i] + PROBE_M * (np.cos(phi / 2) * u + np.sin(phi / 2) * n))))
-    return out
-
-
-def _angle(u: np.ndarray, v: np.ndarray) -> float:
-    return float(np.arccos(np.clip(u @ v / np.hypot(*v), -1.0, 1.0)))
+    i = np.array([g[0] for g in gaps])
+    side = np.array([g[1] for g in gaps], dtype=float)
+    u = np.array([g[2] for g in gaps])
+    hidden = a[np.array([g[3] for g in gaps])] - a[i]
+    # The pocket starts as the wedge between the ray beyond the vertex and the nearer hidden
+    # edge: probe along that wedge's bisector.
+    cos = np.clip(np.einsum("ij,ij->i", u, hidden) / np.hypot(hidden[:, 0], hidden[:, 1]), -1.0, 1.0)
+    half = np.arccos(cos) / 2
+    n = side[:, None] * np.stack([-u[:, 1], u[:, 0]], axis=1)
+    probes = shapely.points(a[i] + PROBE_M * (np.cos(half)[:, None] * u + np.sin(half)[:, None] * n))
+    return [((k, int(v), int(sd)), q) for v, sd, q in zip(i, side, probes)]
 
 
 Relation = tuple[int, ...]  # per component at the start, bitmask of components reached at the end

@@ -26,7 +26,7 @@ import shapely
 
 from planner.regions import Regions
 from planner.shadows import Space
-from planner.visibility import SEEN_SNAP_M, WallSegments, visibility_polygon
+from planner.visibility import SEEN_SNAP_M, WallSegments, visibility_polygon, walls_in_square
 
 Point = tuple[float, float]
 SIMPLIFY_M = 1e-9
@@ -81,14 +81,7 @@ class ViewCache:
         walls = self._culled(p)
         if self.window_m is None:
             return walls
-        x, y, r = p[0], p[1], self.window_m
-        window = shapely.box(x - r, y - r, x + r, y + r)
-        lines = shapely.linestrings(np.stack([walls.a, walls.b], axis=1))
-        near = shapely.intersects(lines, window)
-        corners = np.array([(x - r, y - r), (x + r, y - r), (x + r, y + r), (x - r, y + r)])
-        return WallSegments(
-            np.vstack([walls.a[near], corners]), np.vstack([walls.b[near], np.roll(corners, -1, axis=0)])
-        )
+        return walls_in_square(walls, p, self.window_m)
 
     def _culled(self, p: Point):
         if self._rooms is None:

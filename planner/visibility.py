@@ -54,6 +54,32 @@ class WallSegments:
     b: np.ndarray
 
 
+def walls_in_square(walls: Walls | WallSegments, centre: tuple[float, float], half_m: float) -> WallSegments:
+    """The walls clipped to the square of half-side `half_m` round `centre`, and the square's
+    sides: what a viewpoint at `centre` sees against them is its view clipped to the square
+    (sight lines inside the convex square meet no wall outside it, and every point where a
+    wall leaves the square is a wall end, so a ray is cast at it)."""
+    lo = np.asarray(centre, float) - half_m
+    hi = np.asarray(centre, float) + half_m
+    a, b = walls.a, walls.b
+    near = (np.minimum(a, b) <= hi).all(axis=1) & (np.maximum(a, b) >= lo).all(axis=1)  # boxes meet the square
+    a, d = a[near], b[near] - a[near]
+    # Liang-Barsky: the parameters where each segment enters and leaves the square.
+    t0, t1 = np.zeros(len(a)), np.ones(len(a))
+    for k in (0, 1):
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ta, tb = (lo[k] - a[:, k]) / d[:, k], (hi[k] - a[:, k]) / d[:, k]
+        flat = d[:, k] == 0
+        inside = (a[:, k] >= lo[k]) & (a[:, k] <= hi[k])
+        t0 = np.where(flat, np.where(inside, t0, np.inf), np.maximum(t0, np.minimum(ta, tb)))
+        t1 = np.where(flat, np.where(inside, t1, -np.inf), np.minimum(t1, np.maximum(ta, tb)))
+    keep = t0 < t1
+    square = np.array([lo, (hi[0], lo[1]), hi, (lo[0], hi[1])])
+    starts = a[keep] + t0[keep, None] * d[keep]
+    ends = a[keep] + t1[keep, None] * d[keep]
+    return WallSegments(np.vstack([starts, square]), np.vstack([ends, np.roll(square, -1, axis=0)]))
+
+
 def ray_hits(walls: Walls | WallSegments, origin: np.ndarray, angles: np.ndarray) -> np.ndarray:
     """Distance from `origin` to the nearest wall along each ray angle."""
     return cast_rays(walls, origin, np.stack([np.cos(angles), np.sin(angles)], axis=1))[0]
@@ -83,7 +109,8 @@ def cast_rays(walls: Walls | WallSegments, origins: np.ndarray, d: np.ndarray) -
 
 def _visibility_points(walls: Walls | WallSegments, viewpoint) -> np.ndarray:
     p = np.asarray(viewpoint, float)
-    rel = walls.a - p
+    # A ring's wall ends are the next walls' starts; loose segments need rays at both ends.
+    rel = (walls.a if isinstance(walls, Walls) else np.concatenate([walls.a, walls.b])) - p
     base = np.arctan2(rel[:, 1], rel[:, 0])
     angles = np.sort(np.concatenate([base - ANGLE_EPS_RAD, base, base + ANGLE_EPS_RAD]))
     dist = ray_hits(walls, p, angles)

@@ -28,6 +28,7 @@ from planner.shadows import (
     Space,
     _gap_probes,
     apply,
+    gap_labels,
     shadow_at,
     step_relation,
 )
@@ -80,14 +81,8 @@ class GuardedShadows:
         rest = unseen_part(unseen, [self.space.view(q)])
         comps = [g for g in shapely.get_parts(rest) if g.geom_type == "Polygon" and g.area > MIN_COMPONENT_AREA_M2]
         comps.sort(key=lambda g: (round(g.centroid.x, 6), round(g.centroid.y, 6)))
-        gaps: list[set] = [set() for _ in comps]
-        if comps:
-            for key, probe in [*probes, *_gap_probes(self.space, mover, np.asarray(q))]:
-                for i, c in enumerate(comps):
-                    if c.contains_properly(probe):
-                        gaps[i].add(key)
-                        break
-        return Shadow(tuple(points), tuple(comps), tuple(frozenset(g) for g in gaps))
+        probes = [*probes, *_gap_probes(self.space, mover, np.asarray(q))] if comps else []
+        return Shadow(tuple(points), tuple(comps), gap_labels(comps, probes))
 
 
 def _one_to_one(rel: Relation) -> bool:

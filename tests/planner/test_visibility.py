@@ -4,12 +4,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import shapely
 from shapely.geometry import Point
 
 from planner.floors.catalogue import STANDARD_FLOORS, convex_room, l_corridor, pillar_room
 from planner.floors.floorplan import load_floor
 from planner.shadows import Space, shadow_at
-from planner.visibility import Walls, visibility_polygon
+from planner.visibility import Walls, visibility_polygon, walls_in_square
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 
@@ -112,3 +113,17 @@ def test_pockets_next_to_visibility_events(path, monkeypatch):
     overlay = [sum(c.area for c in shadow_at(space, [p]).components) for p in points]
     assert len(points) > 10
     assert direct == pytest.approx(overlay, abs=1e-4)
+
+
+@pytest.mark.parametrize("name", sorted(STANDARD_FLOORS))
+def test_walls_clipped_to_a_square_give_the_view_clipped_to_it(name):
+    """What a sensor range (and a window) casts against: the walls inside a square round the
+    viewpoint and its sides give exactly the view clipped to the square."""
+    floor = STANDARD_FLOORS[name]()
+    walls = Walls(floor.polygon)
+    for half in (0.7, 2.0, 3.5):
+        for p in _viewpoints(floor.polygon, 8, seed=2):
+            square = shapely.box(p[0] - half, p[1] - half, p[0] + half, p[1] + half)
+            want = visibility_polygon(walls, p).intersection(square)
+            got = visibility_polygon(walls_in_square(walls, p, half), p)
+            assert got.symmetric_difference(want).area < 1e-6, (p, half)  # up to the rays beside vertices
