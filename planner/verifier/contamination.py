@@ -175,7 +175,10 @@ class Sweep:
         seen_next = self._views.seen(positions)
         passable = ~(self._seen & seen_next)
         passable[self._n] = False
-        contaminated = spread(self.contaminated, passable, self._neighbours)
+        # A free cell linked to a contaminated one is contaminated too or was seen at the last
+        # sample (the contamination is closed under spreading through what was unseen there), so
+        # the contamination enters new cells only through cells seen then and not now.
+        contaminated = spread(self.contaminated, passable, self._neighbours, entry=self._seen)
         contaminated &= ~seen_next
         self.contaminated, self._seen, self._positions = contaminated, seen_next, positions
         if not contaminated.any():
@@ -203,14 +206,18 @@ def _subdivide(breaks: np.ndarray, pos: np.ndarray, step_m: float) -> np.ndarray
     return np.append(times, breaks[-1])
 
 
-def spread(contaminated: np.ndarray, passable: np.ndarray, neighbours: np.ndarray) -> np.ndarray:
+def spread(
+    contaminated: np.ndarray, passable: np.ndarray, neighbours: np.ndarray, entry: np.ndarray | None = None
+) -> np.ndarray:
     """`contaminated` grown to every passable cell linked to it through passable cells.
 
-    Masks have n + 1 entries (the sentinel last, False in both). The work is proportional
-    to the passable uncontaminated cells plus the cells newly reached.
+    Masks have n + 1 entries (the sentinel last, False in both). `entry`, when given, holds
+    every passable uncontaminated cell linked to a contaminated one (the growth starts there).
+    The work is proportional to the passable uncontaminated cells (those in `entry`) plus the
+    cells newly reached.
     """
     grow = passable & ~contaminated
-    cand = np.flatnonzero(grow)
+    cand = np.flatnonzero(grow if entry is None else grow & entry)
     if cand.size == 0:
         return contaminated
     front = cand[contaminated[neighbours[cand]].any(axis=1)]

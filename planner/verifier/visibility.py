@@ -72,7 +72,8 @@ def _nearest_hit(walls: Walls, qx: float, qy: float, dx: np.ndarray, dy: np.ndar
     A ray can meet only the walls whose angular span seen from q holds its angle: rays are
     sorted by angle and each wall is paired with the rays inside its span (found by binary
     search, a span that wraps round split in two), so the work is about the walls plus the
-    pairs, not the walls times the rays."""
+    pairs, not the walls times the rays; each ray's nearest pair is found without sorting
+    the pairs (`minimum.at`)."""
     phi = np.arctan2(dy, dx)
     order = np.argsort(phi)
     sphi = phi[order]
@@ -97,11 +98,15 @@ def _nearest_hit(walls: Walls, qx: float, qy: float, dx: np.ndarray, dy: np.ndar
         t = (wx * ey - wy * ex) / denom
         u = (wx * rdy - wy * rdx) / denom
     t = np.where((denom != 0) & (t > 0) & (u >= 0) & (u <= 1), t, np.inf)
-    by_ray = np.lexsort((t, ray))  # by ray, nearest first
-    first = np.ones(len(by_ray), dtype=bool)
-    first[1:] = ray[by_ray][1:] != ray[by_ray][:-1]
+    nearest = np.full(len(dx), np.inf)
+    np.minimum.at(nearest, ray, t)
+    # Among the walls met at that distance, the first pair's (the span not wrapped first, then by index).
+    first = np.full(len(dx), len(wall))
+    tie = np.flatnonzero(t == nearest[ray])
+    np.minimum.at(first, ray[tie], tie)
     seg = np.zeros(len(dx), dtype=np.int64)
-    seg[ray[by_ray][first]] = wall[by_ray][first]
+    paired = first < len(wall)
+    seg[paired] = wall[first[paired]]
     return seg
 
 
