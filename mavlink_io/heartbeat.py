@@ -33,6 +33,10 @@ class HeartbeatEmitter:
     def handle(self, msg: Message, now: float) -> None:
         """Heartbeats do not react to incoming messages."""
 
+    def reset(self) -> None:
+        """The next poll sends one (e.g. right after a boot)."""
+        self._due = None
+
     def poll(self, now: float) -> list[Message]:
         if not self.enabled:
             self._due = None

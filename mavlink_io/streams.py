@@ -7,7 +7,8 @@ link of ours: `StreamRequester` is a sans-IO machine on a ground link that, for 
 autopilot heard, sends MAV_CMD_SET_MESSAGE_INTERVAL for each wanted message.
 
     per vehicle (sysid, compid), per wanted message:
-      heard HEARTBEAT, message not seen for `stale_s`, not asked for `retry_s`  -> ask again
+      heard HEARTBEAT, message not seen for `stale_s` (at least 2.5 periods), not asked for
+      `retry_s` (doubling while it does not come)  -> ask again
       COMMAND_ACK(SET_MESSAGE_INTERVAL) UNSUPPORTED/DENIED/FAILED, or `legacy_after`
       requests never acknowledged  -> that vehicle is asked with REQUEST_DATA_STREAM instead
         (older firmware), for the stream groups holding the wanted messages
@@ -49,6 +50,7 @@ DATA_STREAM_OF = {
     EKF_STATUS_REPORT: 12,
 }
 _REFUSED = (MavResult.UNSUPPORTED, MavResult.DENIED, MavResult.FAILED)
+SILENT_S = 3.0  # no heartbeat for this long: the vehicle is not asked
 
 
 @dataclass
@@ -60,7 +62,7 @@ class _Vehicle:
     unanswered: int = 0
     refused: bool = False
     legacy: bool = False
-    silent: bool = False  # no heartbeat for `stale_s`: not asked until heard again
+    silent: bool = False  # no heartbeat for SILENT_S: not asked until heard again
 
 
 class StreamRequester:
@@ -72,7 +74,7 @@ class StreamRequester:
         *,
         own_sysid: int = 255,
         own_compid: int = 190,
-        stale_s: float = 3.0,
+        stale_s: float = 1.5,
         retry_s: float = 2.0,
         legacy_after: int = 3,
     ):
@@ -117,7 +119,7 @@ class StreamRequester:
     def poll(self, now: float) -> list[Message]:
         out: list[Message] = []
         for (sysid, compid), v in self._vehicles.items():
-            v.silent = now - v.heard_s > self.stale_s
+            v.silent = now - v.heard_s > SILENT_S
             if v.silent:
                 continue
             due = [mid for mid in self.rates_hz if now >= self._due(v, mid)]
@@ -156,7 +158,8 @@ class StreamRequester:
         """When to ask for `mid` again: once it is stale, backing off while it does not come
         (a message the vehicle does not have)."""
         backoff = self.retry_s * 2 ** min(v.tries.get(mid, 0), 4)
-        return max(v.seen.get(mid, float("-inf")) + self.stale_s, v.asked.get(mid, float("-inf")) + backoff)
+        stale = max(self.stale_s, 2.5 / self.rates_hz[mid])  # a few periods late, not a mere jitter
+        return max(v.seen.get(mid, float("-inf")) + stale, v.asked.get(mid, float("-inf")) + backoff)
 
     def next_deadline(self) -> float | None:
         times = [self._due(v, mid) for v in self._vehicles.values() if not v.silent for mid in self.rates_hz]

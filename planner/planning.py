@@ -13,13 +13,16 @@ from planner.floors.floorplan import Floor
 from planner.floors.geodesy import GeoOrigin
 from planner.plan_file import DronePlan, Plan, Waypoint
 from planner.single_drone import SingleDronePlan, plan_single_drone
+from planner.starts import min_gap, separate_starts
 from planner.surveillance import Budget
+from planner.verifier import verify_plan
 
 
 @dataclass(frozen=True)
 class PlanOptions:
     drones: int | None = 1  # None: the fewest the team planner reaches ("--drones auto")
     start: tuple[float, float] | None = None
+    team_starts: tuple[tuple[float, float], ...] = ()  # the other drones' starts (`planner.starts`)
     clearance_m: float = 0.3
     speed_m_s: float = 1.0
     altitude_m: float = 1.5
@@ -131,7 +134,6 @@ def make_team_plan(
         sensor_range_m=options.sensor_range_m,
     )
     summary.append(_team_summary(team))
-    elapsed = clock() - t0
     plan = Plan(
         environment=floor,
         drones=team.drones,
@@ -149,11 +151,26 @@ def make_team_plan(
             "method": team.method,
             "path_length_m": round(team.length_m, 3),
             "makespan_s": round(team.makespan_m / options.speed_m_s, 3),
-            "planning_time_s": round(elapsed, 3),
             "verified": None,
         },
     )
+    starts = ((options.start,) if options.start is not None else ()) + options.team_starts
+    plan = separate_starts(
+        plan,
+        team.flyable,
+        starts=starts if len(plan.drones) > 1 else (),
+        min_gap_m=min_gap(options.clearance_m),
+        judge=_judge,
+    )
+    elapsed = clock() - t0
+    plan.stats["planning_time_s"] = round(elapsed, 3)
     return PlanOutcome(plan, team, elapsed, team_debug_info(team), deliberation=tuple(log), summary=tuple(summary))
+
+
+def _judge(plan: Plan) -> tuple[bool, float | None]:
+    """Does `plan` clear, and how close do its drones come (nominal timing)?"""
+    report = verify_plan(plan)
+    return report.cleared, None if report.separation is None else report.separation.distance_m
 
 
 def _team_summary(team: TeamPlan) -> str:

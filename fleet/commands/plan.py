@@ -70,7 +70,13 @@ def register(subparsers, help_text: str) -> None:
         help="at most N drones, or auto (default): the fewest the team planner reaches",
     )
     p.add_argument(
-        "--start", type=_xy, metavar="X,Y", help="start position (default: the one giving the shortest plan)"
+        "--start",
+        type=_xy,
+        action="append",
+        default=[],
+        metavar="X,Y",
+        help="where the first drone starts (default: the start giving the shortest plan); the others "
+        "start near it, 2 x clearance + 0.5 m apart, or give --start once per drone",
     )
     p.add_argument("--origin", metavar="LAT,LON[,ALT]", help="WGS84 origin of the local frame; also writes missions")
     p.add_argument(
@@ -125,11 +131,13 @@ def run(args: argparse.Namespace) -> int:
     origin = parse_origin(args.origin) if args.origin else None
     floor = load_floor(args.floor, origin=origin, simplify_m=args.simplify)
     out = Path(args.out)
-    for closure in flyable_space(floor, args.clearance, start=args.start).report():
+    start = args.start[0] if args.start else None
+    for closure in flyable_space(floor, args.clearance, start=start).report():
         print(f"note: {closure}", file=sys.stderr)
     options = PlanOptions(
         drones=args.drones,
-        start=args.start,
+        start=start,
+        team_starts=tuple(args.start[1:]),
         clearance_m=args.clearance,
         speed_m_s=args.speed,
         altitude_m=args.alt,

@@ -16,6 +16,7 @@ from fleet.manager.events import (
     ItemReached,
     MissionCurrent,
     Position,
+    Rebooted,
     SetCurrent,
     SetMode,
     Status,
@@ -25,7 +26,7 @@ from fleet.manager.vehicles import Fleet
 from mavlink_io.client import GroundSession
 from mavlink_io.codec import Message, mavlink
 from mavlink_io.command import CommandSender
-from mavlink_io.enums import MavModeFlag, MavSeverity
+from mavlink_io.enums import MavModeFlag, MavSeverity, MavState
 from mavlink_io.errors import MavlinkIOError
 from mavlink_io.firmware import Firmware, firmware_for
 from mavlink_io.mission import SetCurrent as SetCurrentOp
@@ -34,6 +35,7 @@ from planner.floors.geodesy import LocalFrame
 
 _POSITION_ONLY = 0b110111111000  # SET_POSITION_TARGET type_mask: use x, y, z only
 _REPOSITION_CHANGE_MODE = 1  # MAV_DO_REPOSITION_FLAGS_CHANGE_MODE
+_REBOOT_MS = 1000  # the vehicle's time since boot going back more than this: it restarted
 
 
 # --- telemetry into events ------------------------------------------------------------------
@@ -50,6 +52,8 @@ class Observer:
         self._battery: dict[str, int | None] = {}
         self._position: dict[str, tuple[float, float, float]] = {}
         self._firmware: dict[str, Firmware] = {}
+        self._boot_ms: dict[str, int] = {}
+        self._up: dict[str, bool] = {}  # its heartbeat said it was past booting
 
     def handle(self, msg: Message, now: float) -> None:
         handler = _OBSERVED.get(msg._type)
@@ -72,6 +76,10 @@ class Observer:
         self.events = [replace(e, mission_rejected=False) if isinstance(e, AutopilotText) else e for e in self.events]
 
     def _heartbeat(self, drone: str, m: Message) -> None:
+        booting = m.system_status in (MavState.UNINIT, MavState.BOOT)
+        if booting and self._up.get(drone):  # booting again: it restarted
+            self.events.append(Rebooted(drone))
+        self._up[drone] = not booting
         firmware = self._firmware[drone] = firmware_for(m.autopilot)
         mode = firmware.mode_name(m.base_mode, m.custom_mode)
         self._emit_status(drone, mode, bool(m.base_mode & MavModeFlag.SAFETY_ARMED))
@@ -89,6 +97,9 @@ class Observer:
             self.events.append(s)
 
     def _global_position(self, drone: str, m: Message) -> None:
+        if m.time_boot_ms + _REBOOT_MS < self._boot_ms.get(drone, 0):
+            self.events.append(Rebooted(drone))
+        self._boot_ms[drone] = m.time_boot_ms
         if m.lat == 0 and m.lon == 0:  # no position yet (ArduPilot before its first GPS fix)
             return
         x, y = self.frame.to_local(m.lon / 1e7, m.lat / 1e7)

@@ -28,9 +28,15 @@ A plan waypoint k of drone D counts as reached only on evidence from the vehicle
 MISSION_ITEM_REACHED for `reach_seq[k]`, a position within `accept_radius_m` while it flies
 to that item, or its MISSION_CURRENT moving past that item by itself (we only ever move the
 current item from a hold to the item right after it, so a later current item means the
-vehicle got past k). Being told to go there is never evidence. A guard hold is released
-(SetCurrent to `resume_seq`) when the guard is at the hold item and every `wait_for` event
-has been reached.
+vehicle got past k). Being told to go there is never evidence, and neither is waited for what
+ArduCopter never sends (MISSION_ITEM_REACHED for NAV_TAKEOFF, or for NAV_LOITER_UNLIM, which
+never completes). A guard hold is released (SetCurrent to `resume_seq`) when the guard's
+MISSION_CURRENT is the hold item, its position within `accept_radius_m` of it, and every
+`wait_for` event has been reached. A guard at its hold is never "stuck".
+
+A drone disarmed while it should fly is in trouble: REBOOTED if it is seen booting again
+(`Rebooted`) within `disarm_grace_s`, else LANDED (on the ground: ArduCopter's LOITER
+without RC comes down by itself) or CRASHED (disarmed in the air).
 
 The autopilot's own words (`AutopilotText`: WARNING or worse) are noted as they come; one
 saying it will not fly its mission (PX4's "Mission rejected: ...") is trouble at once
@@ -45,6 +51,7 @@ from dataclasses import replace
 from typing import Any
 
 from fleet.manager.events import (
+    DISARMED,
     Arm,
     AutopilotText,
     Command,
@@ -59,6 +66,7 @@ from fleet.manager.events import (
     Operator,
     OperatorAction,
     Position,
+    Rebooted,
     ReplanFailed,
     Replanned,
     SetCurrent,
@@ -190,23 +198,21 @@ class RunCoordinator:
             self._note("ready", d.id, "at waypoint 0")
         elif d.phase is DronePhase.FLYING and d.current_seq is not None:
             k = d.map.waypoint_of_seq(d.current_seq)
+            if k is None and d.hold is not None:  # holding at a guard post: its waypoint
+                k = d.hold.waypoint
             if k is not None and self._near(d, k):
                 self._reach(d, k, now, "within the acceptance radius", settled=False)
 
     def _on_status(self, d: DroneRecord, ev: Status, now: float) -> None:
         d.status = ev
         d.seen_armed |= ev.armed
-        # Disarmed after it was seen armed: a reboot. A status from before arming can still
-        # arrive late (1 Hz heartbeats), and is no evidence of anything.
-        restaging = self.phase is RunPhase.RESTAGING and d.phase in (DronePhase.STAGING, DronePhase.READY)
-        if (
-            (d.phase in (DronePhase.STARTING, DronePhase.FLYING) or restaging)
-            and not ev.armed
-            and d.seen_armed
-            and self.phase
-            in (RunPhase.SEARCHING, RunPhase.PAUSED, RunPhase.HALTED, RunPhase.REPLANNING, RunPhase.RESTAGING)
-        ):
-            self._trouble(d, TroubleKind.REBOOTED, now, f"disarmed in {ev.mode}")
+        # Disarmed after it was seen armed, while it should fly: it landed, crashed or rebooted,
+        # which `disarm_grace_s` tells apart (`_judge_disarm`). A status from before arming can
+        # still arrive late (1 Hz heartbeats), and is no evidence of anything.
+        if ev.armed:
+            d.disarmed_at = None
+        elif self._should_fly(d) and d.seen_armed and d.disarmed_at is None and not d.troubles & DISARMED:
+            d.disarmed_at = now
         if ev.battery_pct is not None and ev.battery_pct < self.config.low_battery_pct and ev.armed:
             self._trouble(d, TroubleKind.LOW_BATTERY, now, f"{ev.battery_pct}%")
         if d.phase is DronePhase.ENDING and not ev.armed:
@@ -215,6 +221,32 @@ class RunCoordinator:
             if self.phase is RunPhase.FINISHING and not any(x.phase is DronePhase.ENDING for x in self._live()):
                 self.phase = RunPhase.DONE
                 self._note("done")
+
+    def _should_fly(self, d: DroneRecord) -> bool:
+        restaging = self.phase is RunPhase.RESTAGING and d.phase in (DronePhase.STAGING, DronePhase.READY)
+        return (d.phase in (DronePhase.STARTING, DronePhase.FLYING) or restaging) and self.phase in (
+            RunPhase.SEARCHING,
+            RunPhase.PAUSED,
+            RunPhase.HALTED,
+            RunPhase.REPLANNING,
+            RunPhase.RESTAGING,
+        )
+
+    def _on_rebooted(self, d: DroneRecord, ev: Rebooted, now: float) -> None:
+        if d.disarmed_at is not None or (d.seen_armed and self._should_fly(d)):
+            d.disarmed_at = None
+            self._trouble(d, TroubleKind.REBOOTED, now, "it restarted (booting again)")
+
+    def _judge_disarm(self, d: DroneRecord, now: float) -> None:
+        """A disarm in flight with no reboot seen within the grace: on the ground it landed (an
+        ArduCopter in LOITER without RC comes down by itself), in the air it crashed."""
+        d.disarmed_at = None
+        alt = d.position.alt_m if d.position is not None else 0.0
+        mode = d.status.mode if d.status is not None else "?"
+        if alt <= self.config.ground_alt_m:
+            self._trouble(d, TroubleKind.LANDED, now, f"disarmed on the ground in {mode}: it landed")
+        else:
+            self._trouble(d, TroubleKind.CRASHED, now, f"disarmed {alt:.1f} m above home in {mode}: it crashed")
 
     def _on_item_reached(self, d: DroneRecord, ev: ItemReached, now: float) -> None:
         if d.phase not in (DronePhase.STARTING, DronePhase.FLYING, DronePhase.FINISHED):
@@ -392,10 +424,11 @@ class RunCoordinator:
     def _trouble(self, d: DroneRecord, kind: TroubleKind, now: float, detail: str) -> None:
         if kind in d.troubles:
             return
+        known = kind in DISARMED and bool(d.troubles & DISARMED)  # a reboot after the disarm it caused
         d.troubles.add(kind)
         trouble = Trouble(d.id, kind, now, detail)
         self._notes.append(trouble)
-        if not d.active:  # a spare on the ground, or a drone already left out: no plan needs it
+        if not d.active or known:  # a spare, a drone left out, or one already dealt with: nothing more
             return
         if self.phase is RunPhase.STARTING:
             self._abort(now, f"{d.id} {kind.value} before the search started")
@@ -471,10 +504,7 @@ class RunCoordinator:
             self.phase = RunPhase.DONE
             return
         for d in self._live():  # the team and whoever else is still up (left out, not needed)
-            if (
-                d.phase not in (DronePhase.IDLE, DronePhase.LANDED, DronePhase.ENDING)
-                and TroubleKind.REBOOTED not in d.troubles
-            ):
+            if d.phase not in (DronePhase.IDLE, DronePhase.LANDED, DronePhase.ENDING) and not d.troubles & DISARMED:
                 self._end_flight(d)
         if not any(d.phase is DronePhase.ENDING for d in self._live()):
             self.phase = RunPhase.DONE
@@ -489,6 +519,8 @@ class RunCoordinator:
                     d.phase = DronePhase.GUIDED
                     self._send(SetMode(d.id, "GUIDED"))
         for d in self._live():
+            if d.disarmed_at is not None and now >= d.disarmed_at + self.config.disarm_grace_s:
+                self._judge_disarm(d, now)
             if d.retry is not None and now >= d.retry[0]:
                 _, cmd = d.retry
                 d.retry = None
@@ -514,6 +546,7 @@ class RunCoordinator:
                     hold is not None
                     and d.releasing is None
                     and d.release_after == float("-inf")
+                    and self._near(d, hold.waypoint)  # at the hold item, and at its post
                     and self._waits_met(hold)
                 ):
                     self._release(d, hold)
@@ -547,6 +580,8 @@ class RunCoordinator:
         for d in self._live():
             if d.retry is not None:
                 times.append(d.retry[0])
+            if d.disarmed_at is not None:
+                times.append(d.disarmed_at + self.config.disarm_grace_s)
             if d.release_after > float("-inf"):
                 times.append(d.release_after)
             if d.goto_due is not None:
@@ -569,6 +604,7 @@ _HANDLERS: dict[type, Callable[[RunCoordinator, DroneRecord, Any, float], None]]
     ItemReached: RunCoordinator._on_item_reached,
     MissionCurrent: RunCoordinator._on_mission_current,
     AutopilotText: RunCoordinator._on_text,
+    Rebooted: RunCoordinator._on_rebooted,
     LinkLost: RunCoordinator._on_link_lost,
     LinkRegained: RunCoordinator._on_link_regained,
     CommandDone: RunCoordinator._on_command_done,

@@ -75,6 +75,13 @@ class AutopilotText(_Json):
 
 
 @dataclass(frozen=True)
+class Rebooted(_Json):
+    """The vehicle restarted: its heartbeat says it is booting again, or its clock since boot went back."""
+
+    drone: str
+
+
+@dataclass(frozen=True)
 class LinkLost(_Json):
     """No heartbeat for the link timeout."""
 
@@ -166,6 +173,7 @@ Event = (
     | ItemReached
     | MissionCurrent
     | AutopilotText
+    | Rebooted
     | LinkLost
     | LinkRegained
     | CommandDone
@@ -229,7 +237,13 @@ class TroubleKind(str, Enum):
     STUCK = "stuck"  # no progress while it should be flying
     LOW_BATTERY = "low_battery"
     MISSION_REJECTED = "mission rejected"  # the autopilot said it will not fly its mission
-    REBOOTED = "rebooted"  # disarmed (or back on the ground) while it should be flying
+    REBOOTED = "rebooted"  # its boot clock went back while it should be flying
+    LANDED = "landed"  # disarmed on the ground while it should be flying (ArduCopter LOITER without RC)
+    CRASHED = "crashed"  # disarmed in the air: motors stopped, it fell
+
+
+# the troubles that leave a vehicle disarmed: it is out of the search and is not sent home
+DISARMED = frozenset({TroubleKind.REBOOTED, TroubleKind.LANDED, TroubleKind.CRASHED})
 
 
 @dataclass(frozen=True)
@@ -257,6 +271,7 @@ EVENT_TYPES = {
         ItemReached,
         MissionCurrent,
         AutopilotText,
+        Rebooted,
         LinkLost,
         LinkRegained,
         CommandDone,

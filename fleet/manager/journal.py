@@ -31,7 +31,7 @@ from pathlib import Path
 
 from fleet.errors import FleetInputError
 from fleet.manager.coordinator import RunCoordinator
-from fleet.manager.events import event_from_json
+from fleet.manager.events import DISARMED, event_from_json
 from planner.floors import json_text
 from planner.floors.floorplan import floor_from_rings
 from planner.plan_file import Plan
@@ -129,20 +129,18 @@ def _note_times(records: Sequence[dict], what: str) -> list[dict]:
     return [r for r in records if r["kind"] == "note" and r["note"].get("what") == what]
 
 
+_DISARMED = {k.value for k in DISARMED}
+
+
 def _cut_times(records: Sequence[dict], t0: float, drones: set[str]) -> dict[str, float]:
     """Drone -> seconds after the start from which its positions no longer count: a lost one's
-    last report before the loss, a rebooted one's last airborne position before the reboot was
-    noticed (a rebooted vehicle is back on the ground)."""
+    last report before the loss, a disarmed one's (rebooted, landed, crashed) last airborne
+    position before that was noticed (it is on the ground, or falling)."""
     cut: dict[str, float] = {}
     last_heard: dict[str, float] = {}
     last_airborne: dict[str, float] = {}
     for r in records:
-        if (
-            r["kind"] == "note"
-            and r["note"].get("kind") == "rebooted"
-            and r["t"] >= t0
-            and r["note"]["drone"] in drones
-        ):
+        if r["kind"] == "note" and r["note"].get("kind") in _DISARMED and r["t"] >= t0 and r["note"]["drone"] in drones:
             drone = r["note"]["drone"]
             cut.setdefault(drone, max(last_airborne.get(drone, t0), t0) - t0)
         if r["kind"] != "event":

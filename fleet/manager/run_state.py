@@ -52,6 +52,8 @@ class RunConfig:
     max_start_retries: int = 3  # refusals of one start-up command before the run aborts
     goto_resend_s: float = 2.0
     stuck_after_s: float = 30.0  # flying, not holding, and not 0.5 m further for this long
+    disarm_grace_s: float = 3.0  # a disarm in flight is told apart from a reboot for this long
+    ground_alt_m: float = 0.3  # disarmed below this above home: on the ground (landed), else in the air
     low_battery_pct: int = 20
     first_seq: int = 1  # the mission's first flown item (1: ArduPilot, item 0 is home)
 
@@ -96,6 +98,7 @@ class DroneRecord:
         self.anchor: tuple[float, float] | None = None
         self.troubles: set[TroubleKind] = set()
         self.seen_armed = False  # a heartbeat said armed (older ones may still come)
+        self.disarmed_at: float | None = None  # disarmed in flight: a landing or crash unless a reboot shows
 
     @property
     def airborne(self) -> bool:

@@ -174,8 +174,10 @@ class MockCopter:
         self.missions.refuse_uploads = refuse
 
     def reboot(self, now: float) -> None:
-        """Power cycle: disarmed on the ground at home, mission kept, transfers forgotten."""
+        """Power cycle: disarmed on the ground at home, mission kept, transfers forgotten; its
+        first heartbeat, at once, says it is booting."""
         self.missions.reset(now)
+        self.heartbeat.reset()
         self._boot(now)
 
     def battery_failsafe(self, now: float) -> None:

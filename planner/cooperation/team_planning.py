@@ -181,7 +181,7 @@ def plan_team(
             attempts.append(Attempt(1, "single drone", _kind(exc), clock() - t0, str(exc)))
     division = None
     fewest = math.inf  # drones the division needs (extra ones explore at the same time)
-    if len(cover) > 1 and start is None:
+    if len(cover) > 1:  # with a `start`, the drones fly to their posts from there (`planner.starts`)
         t0 = clock()
         try:
             single_failed = any(a.drones == 1 and a.outcome == "no-plan" for a in attempts)

@@ -23,6 +23,7 @@ from planner.verifier.schedule import (
     plan_tracks,
     timings,
 )
+from planner.verifier.separation import closest_approach
 from planner.verifier.tracks import Track
 from planner.verifier.visibility import Walls, walls_of
 
@@ -68,8 +69,15 @@ def verify_plan(
     if moving_drones(plan) <= 1 and len(chosen) > 1:
         chosen = chosen[:1]
         notes = (ONE_MOVER_NOTE,)
-    results = tuple(_check(space, plan_tracks(plan, t), t.name, t.seed, plan.sensor_range_m, mapper) for t in chosen)
-    return VerificationReport(cleared=all(r.cleared for r in results), timings=results, notes=notes, **base)
+    tracks = [plan_tracks(plan, t) for t in chosen]
+    results = tuple(_check(space, tr, t.name, t.seed, plan.sensor_range_m, mapper) for t, tr in zip(chosen, tracks))
+    return VerificationReport(
+        cleared=all(r.cleared for r in results),
+        timings=results,
+        notes=notes,
+        separation=closest_approach(tracks[0]),
+        **base,
+    )
 
 
 def verify_tracks(
@@ -85,7 +93,7 @@ def verify_tracks(
     if problems:
         return VerificationReport(cleared=False, timings=(), problems=problems, **base)
     result = _check(space, tracks, "tracks", None, sensor_range_m)
-    return VerificationReport(cleared=result.cleared, timings=(result,), **base)
+    return VerificationReport(cleared=result.cleared, timings=(result,), separation=closest_approach(tracks), **base)
 
 
 def _setting(space: Space, drones: int, sensor_range_m: float | None) -> dict:

@@ -8,6 +8,7 @@ import numpy as np
 
 from planner.verifier.contamination import SweepOutcome, components
 from planner.verifier.raster import Raster
+from planner.verifier.separation import Separation
 
 # Regions listed per timing, largest first.
 MAX_REGIONS = 5
@@ -56,6 +57,7 @@ class VerificationReport:
     problems: tuple[str, ...] = ()
     notes: tuple[str, ...] = ()
     deadlock: tuple[tuple[str, int], ...] | None = None
+    separation: Separation | None = None  # the drones' closest approach (plans: nominal timing)
 
     def to_json(self) -> dict:
         out = asdict(self)
@@ -115,6 +117,13 @@ def format_report(report: VerificationReport, source: str) -> list[str]:
                 f"      {r.area_m2:.2f} m2 around ({r.point[0]:.2f}, {r.point[1]:.2f}), "
                 f"box x {x0:.2f}..{x1:.2f}, y {y0:.2f}..{y1:.2f}"
             )
+    if report.separation is not None:
+        sep = report.separation
+        timing = "" if report.timings and report.timings[0].name == "tracks" else " (nominal timing)"
+        lines.append(
+            f"  closest approach: {sep.drones[0]} and {sep.drones[1]} {sep.distance_m:.2f} m apart "
+            f"at t = {sep.t_s:.2f} s{timing}"
+        )
     if report.cleared:
         lines.append(f"VERIFIED: every timing ({len(report.timings)}) clears the floor")
     else:

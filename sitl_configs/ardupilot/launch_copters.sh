@@ -91,6 +91,13 @@ refuse_running copter
 
 home_list=()
 for id in "${id_list[@]}"; do home_list+=("$(instance_home "$id")"); done
+# SITL that cannot bind its port exits at once: refuse before starting anything
+for i in $(seq 0 $((count - 1))); do
+    port=$((5760 + 10 * (first + i)))
+    if (exec 3<>"/dev/tcp/127.0.0.1/$port") 2>/dev/null; then
+        die "TCP 127.0.0.1:$port (instance $((first + i))) is in use, by another SITL or fleet sim? choose other instances with --instance K"
+    fi
+done
 
 vehicles=()
 for i in $(seq 0 $((count - 1))); do

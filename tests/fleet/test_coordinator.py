@@ -17,6 +17,7 @@ from fleet.manager.events import (
     Operator,
     OperatorAction,
     Position,
+    Rebooted,
     SetCurrent,
     SetMode,
     Status,
@@ -250,7 +251,31 @@ def test_disarm_in_flight_and_low_battery_are_troubles():
     s.send(Operator(OperatorAction.RESUME))
     s.send(Status("d1", "AUTO", True, 90))
     s.send(Status("d1", "STABILIZE", False, 90))
+    assert s.coord.phase is RunPhase.SEARCHING  # a landing, a crash or a reboot: not told yet
+    s.send(Rebooted("d1"))  # booting again
     assert s.coord.halt.kind is TroubleKind.REBOOTED
+
+
+@pytest.mark.parametrize(
+    "alt, kind, detail",
+    [
+        (0.05, TroubleKind.LANDED, "disarmed on the ground in LOITER: it landed"),
+        (2.4, TroubleKind.CRASHED, "disarmed 2.4 m above home in LOITER: it crashed"),
+    ],
+)
+def test_disarm_in_flight_is_a_landing_or_a_crash_not_a_reboot(alt, kind, detail):
+    s = Script()
+    s.to_search()
+    s.send(Status("d1", "AUTO", True, 90))
+    s.at("d1", 10.0, 4.0, alt)
+    s.send(Status("d1", "LOITER", False, 90))
+    s.poll(1.0)
+    assert s.coord.phase is RunPhase.SEARCHING
+    s.poll(2.5)  # no reboot seen within the grace
+    assert s.coord.phase is RunPhase.HALTED
+    assert (s.coord.halt.kind, s.coord.halt.detail) == (kind, detail)
+    s.send(Rebooted("d1"))  # a reboot noticed later is noted, not a second halt
+    assert [n.kind for n in s.notes if isinstance(n, Trouble)] == [kind, TroubleKind.REBOOTED]
 
 
 def test_a_late_status_from_before_arming_is_no_reboot():

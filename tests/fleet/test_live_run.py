@@ -238,13 +238,17 @@ def test_px4_vehicles_fly_the_px4_missions(tmp_path):
 @pytest.mark.parametrize("radius_m", [0.2, 2.0])
 def test_planner_office_plan_flown_live_verifies_only_with_a_tight_acceptance_radius(tmp_path, radius_m):
     """`fleet plan` of the generated office-1-00 (one drone, 13 waypoints, some under a metre
-    apart at the doors), flown live: with a 0.2 m waypoint radius the journal verifies; with
-    ArduPilot's 2 m default the vehicle cuts through the rooms and the journal check says so."""
-    from planner.plan_file import read_plan
+    apart at the doors), flown live without waypoint holds: with a 0.2 m waypoint radius the
+    journal verifies; with ArduPilot's 2 m default the vehicle cuts through the rooms and the
+    journal check says so (a hold at each waypoint would bring it onto the point)."""
+    from missions.export import write_missions
+    from planner.plan_file import read_plan, write_plan
 
     plan = read_plan(Path(__file__).parent / "data" / "office-1-00.plan.json")
     out = tmp_path / "office"
-    write_outdir(out, plan)
+    out.mkdir()
+    write_plan(plan, out / "plan.json")
+    write_missions(plan, out, origin=plan.origin, dwell_s=0.0)
     options = RunOptions(end=EndAction.LAND, cell_m=0.1, timeout_s=60.0, accept_radius_m=radius_m)
     with Simulation(sim_vehicles(1, accept_radius_m=radius_m), speedup=FLAW_SPEEDUP) as sim:
         outcome = run_search(out, targets(sim, ("d1",)), options, show=lambda line: None)

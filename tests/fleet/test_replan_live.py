@@ -67,6 +67,16 @@ def test_drone_killed_the_others_replan_and_the_journal_verifies(tmp_path, how):
     assert len(replanned) == 1 and replanned[0]["plan_file"] == "replan-2/plan.json"
     team = {d["id"] for d in replanned[0]["mission_map"]["drones"]}
     assert "d1" not in team and team <= {"d2", "d3"}
+    # every vehicle held where it was while the team deliberated: BRAKE, which keeps its altitude
+    # (LOITER, a pilot mode, would have brought it down with no RC)
+    since = next(i for i, r in enumerate(records) if r["kind"] == "note" and r["note"].get("what") == "replanning")
+    until = next(i for i, r in enumerate(records) if r["kind"] == "event" and r["event"]["type"] == "Replanned")
+    held = [r["event"] for r in records[since:until] if r["kind"] == "event" and r["event"].get("drone") in team]
+    assert {e["mode"] for e in held if e["type"] == "Status"} <= {"AUTO", "BRAKE"}
+    last = {
+        e["drone"]: e for e in (r["event"] for r in records[:until] if r["kind"] == "event") if e["type"] == "Position"
+    }
+    assert all(last[d]["alt_m"] > 2.5 for d in team)  # plan altitude 3 m
     assert (out / "replan-2" / "plan.json").exists() and (out / "replan-2" / "missions" / "mission_map.json").exists()
     messages = _deliberation(records)
     assert {m["type"] for m in messages} >= {"RoleQuery", "RoleReply", "AssistanceRequest", "Offer", "Accept"}

@@ -1,6 +1,7 @@
 """`fleet plan` end to end: files written, exit statuses, one-line errors."""
 
 import json
+import math
 import subprocess
 import sys
 from pathlib import Path
@@ -34,6 +35,22 @@ def test_plan_writes_verified_plan_picture_and_debug(tmp_path, capsys):
     assert debug["surveillance_graph"]["route"][0] in range(len(debug["critical_points"]))
     assert "verified True" in capsys.readouterr().out
     assert main(["verify", str(out / "plan.json")]) == 0
+
+
+def test_team_starts_apart_from_one_start_or_one_per_drone(tmp_path, capsys):
+    from planner.floors.catalogue import rack_hall
+
+    floor = _floor_file(tmp_path, rack_hall())
+    assert main(["plan", str(floor), "-o", str(tmp_path / "one"), "--start", "1,1"]) == 0
+    starts = [(d.waypoints[0].x, d.waypoints[0].y) for d in read_plan(tmp_path / "one" / "plan.json").drones]
+    assert (1.0, 1.0) in starts and len(starts) == 2 and math.dist(*starts) >= 1.1
+    assert main(["plan", str(floor), "-o", str(tmp_path / "two"), "--start", "1,1", "--start", "5,1"]) == 0
+    plan = read_plan(tmp_path / "two" / "plan.json")
+    assert [(d.waypoints[0].x, d.waypoints[0].y) for d in plan.drones] == [(1.0, 1.0), (5.0, 1.0)]
+    assert plan.stats["verified"] is True
+    capsys.readouterr()
+    assert main(["plan", str(floor), "-o", str(tmp_path / "bad"), "--start", "1,1", "--start", "1.5,1"]) == 2
+    assert "0.50 m apart: drones need 1.10 m" in capsys.readouterr().err
 
 
 def test_auto_tries_one_drone_first(tmp_path):

@@ -90,6 +90,16 @@ def test_tracks_file_is_verified_as_flown(tmp_path, capsys):
         assert status == (0 if cleared else 1)
 
 
+def test_closest_approach_of_the_drones_is_reported_for_plans_and_tracks(tmp_path, capsys):
+    """ring_two_drones: both start on (1, 1); as flown in the nominal timing they are 0 m
+    apart at t = 0, which a team of real copters must never be."""
+    p = ring_two_drones(guard_waits_for=2)
+    status, out, _ = run(capsys, write(tmp_path, p), "--cell", "0.1")
+    assert "closest approach: d1 and d2 0.00 m apart at t = 0.00 s (nominal timing)" in out
+    status, out, _ = run(capsys, _tracks_file(tmp_path, p), "--cell", "0.1")
+    assert "closest approach: d1 and d2 0.00 m apart at t = 0.00 s\n" in out
+
+
 @pytest.mark.parametrize(
     "content, message",
     [

@@ -69,3 +69,15 @@ def test_a_longer_chain_of_waits_is_no_deadlock():
     assert find_deadlock(p) is None
     d1, d2, _ = plan_tracks(p, Timing("nominal"))
     assert d1.t_s[1] == pytest.approx(d2.t_s[1]) == pytest.approx(4.0)
+
+
+def test_closest_approach_is_exact_between_samples():
+    from planner.verifier.separation import closest_approach
+    from planner.verifier.tracks import Track
+
+    a = Track("a", (0.0, 10.0), ((0.0, 0.0), (10.0, 0.0)))
+    b = Track("b", (0.0, 10.0), ((10.0, 1.0), (0.0, 1.0)))  # they pass 1 m apart at t = 5
+    waiting = Track("c", (20.0,), ((3.0, 4.0),))  # at its only point all along
+    sep = closest_approach([a, b, waiting])
+    assert (sep.distance_m, sep.t_s, sep.drones) == (pytest.approx(1.0), pytest.approx(5.0), ("a", "b"))
+    assert closest_approach([a]) is None
