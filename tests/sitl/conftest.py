@@ -1,0 +1,43 @@
+"""Real ArduCopter SITL for the tests: the binary from $ARDUPILOT_HOME or ../shared/sitl/ardupilot
+(skipped with the reason otherwise), started through the project's launcher at speed-up 5 into
+the test's own (writable) directory, on SITL instance numbers whose ports are free, and always
+stopped at the end."""
+
+import sys
+from pathlib import Path
+
+import pytest
+
+from fleet.sitl import SitlFleet, SitlUnavailable, find_ardupilot
+
+sys.path.insert(0, str(Path(__file__).parent))
+
+SPEEDUP = 5.0
+ORIGIN = "45.1885,5.7245,200"
+HOME = ORIGIN + ",0"
+
+
+@pytest.fixture(scope="session")
+def ardupilot():
+    try:
+        return find_ardupilot()
+    except SitlUnavailable as exc:
+        pytest.skip(str(exc))
+
+
+@pytest.fixture
+def sitl(ardupilot, tmp_path):
+    """`launch(drones, homes_dir=None, home=HOME)` starts one SITL copter per drone (at most 3
+    at once in these tests); every one started is stopped when the test ends."""
+    started: list[SitlFleet] = []
+
+    def launch(drones, *, homes_dir=None, home=HOME):
+        fleet = SitlFleet.launch(
+            ardupilot, drones, tmp_path / f"sitl-{len(started)}", home=home, homes_dir=homes_dir, speedup=SPEEDUP
+        )
+        started.append(fleet)
+        return fleet
+
+    yield launch
+    for fleet in started:
+        fleet.stop()
