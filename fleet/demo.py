@@ -2,18 +2,20 @@
 with a fixed origin, flown live against in-process mock copters on loopback TCP.
 
     choice = plan_demo(outdir, floor=None, drones=None, show=print)   # DemoPlan
-    with Simulation(demo_vehicles(choice.outcome.plan), speedup=20) as sim:
-        run_search(outdir, demo_targets(choice.outcome.plan, sim), ...)
+    with demo_fleet(choice.outcome.plan, outdir, speedup=20, ardupilot=None, show=print) as targets:
+        run_search(outdir, targets, ...)       # mock copters; with `ardupilot` (find_sitl()) real SITL
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 
 from fleet.plan_first import plan_outdir
+from fleet.sitl import SitlFleet, find_ardupilot, find_launcher
 from mavlink_io.mock.copter import CopterConfig
 from mavlink_io.mock.runner import Simulation, SimVehicle
 from missions.upload import Target
@@ -36,6 +38,8 @@ FALLBACK_TIME_LIMIT_S = 30.0  # the fallback floor plans in under a second
 # the waypoint radius of the mocks and of the manager: the fallback flat's doors are tight, and
 # at 0.3 m a corner cut now and then leaves a sliver the journal check rightly calls uncleared
 ACCEPT_RADIUS_M = 0.2
+# on SITL: the copters' WP_RADIUS_M (sitl_configs/ardupilot/labyrinth-copter.parm)
+SITL_ACCEPT_RADIUS_M = 0.3
 
 
 @dataclass(frozen=True)
@@ -106,3 +110,37 @@ def _tcp_port(runner) -> int:
     if address is None:
         raise ValueError("a demo mock serves TCP")
     return address[1]
+
+
+def find_sitl() -> Path:
+    """The ArduPilot folder with a built SITL copter, after checking the launcher is here too;
+    `fleet.sitl.SitlUnavailable` (one line: what is missing and where it looked) otherwise."""
+    ardupilot = find_ardupilot()
+    find_launcher()
+    return ardupilot
+
+
+@contextmanager
+def demo_fleet(
+    plan: Plan, outdir: Path, *, speedup: float, ardupilot: Path | None, show: Callable[[str], None]
+) -> Iterator[list[Target]]:
+    """The demo's copters, one per plan drone, each at home on its waypoint 0, for as long as
+    the block runs: mock ArduCopters in this process, or (`ardupilot`) real SITL copters started
+    by the project's launcher into OUTDIR/sitl, stopped at the end."""
+    if ardupilot is None:
+        vehicles = demo_vehicles(plan)
+        with Simulation(vehicles, speedup=speedup) as sim:
+            targets = demo_targets(plan, sim)
+            for t, v in zip(targets, vehicles):
+                show(f"{t.drone}: mock copter sysid {v.config.sysid} on {t.connection}")
+            yield targets
+        return
+    o = DEMO_ORIGIN
+    drones = [d.id for d in plan.drones]
+    home = f"{o.lat_deg},{o.lon_deg},{o.alt_m},0"
+    with SitlFleet.launch(
+        ardupilot, drones, outdir / "sitl", home=home, homes_dir=outdir / "missions", speedup=speedup
+    ) as sitl:
+        for t in sitl.targets:
+            show(f"{t.drone}: ArduCopter SITL on {t.connection} (speed-up {speedup:g}, log in {outdir / 'sitl'})")
+        yield sitl.targets

@@ -48,7 +48,7 @@ def find_ardupilot() -> Path:
     """The ArduPilot folder holding a built SITL copter: $ARDUPILOT_HOME, else ../shared/sitl/
     ardupilot next to a checkout; SitlUnavailable (one line, with where it looked) otherwise."""
     env = os.environ.get("ARDUPILOT_HOME")
-    places = [Path(env)] if env else [root / SHARED for root in _roots()]
+    places = [Path(env)] if env else [(root / SHARED).resolve() for root in _roots()]
     for place in places:
         if (place / BINARY).is_file():
             return place.resolve()

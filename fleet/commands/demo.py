@@ -17,8 +17,9 @@ from fleet.demo import (
     ACCEPT_RADIUS_M,
     DEFAULT_FLOOR,
     FALLBACK_FLOOR,
-    demo_targets,
-    demo_vehicles,
+    SITL_ACCEPT_RADIUS_M,
+    demo_fleet,
+    find_sitl,
     plan_demo,
 )
 from fleet.errors import FleetInputError
@@ -27,7 +28,6 @@ from fleet.manager.journal import read_flown
 from fleet.manager.live import RunOptions, run_search
 from fleet.manager.run_state import EndAction
 from fleet.plan_first import describe_plan
-from mavlink_io.mock.runner import Simulation
 from planner.verifier import format_report, verify_tracks
 
 
@@ -52,9 +52,14 @@ def register(subparsers, help_text: str) -> None:
     p.add_argument(
         "--speedup",
         type=float,
-        default=20.0,
         metavar="K",
-        help="the mock drones' time runs K times real time (default 20)",
+        help="the drones' time runs K times real time (default 20 for the mocks, 5 on SITL)",
+    )
+    p.add_argument(
+        "--sitl",
+        action="store_true",
+        help="fly real ArduCopter SITL copters instead of mocks (the binary from $ARDUPILOT_HOME or "
+        "../shared/sitl/ardupilot, started by sitl_configs/ardupilot/launch_copters.sh into OUTDIR/sitl)",
     )
     p.add_argument("--time-limit", type=float, default=30.0, metavar="S", help="planning time limit (default 30)")
     add_sensor_range(p)
@@ -82,6 +87,9 @@ def register(subparsers, help_text: str) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.speedup is None:
+        args.speedup = 5.0 if args.sitl else 20.0
+    ardupilot = find_sitl() if args.sitl else None  # refused in one line, before anything is planned
     for name in ("speedup", "time_limit", "timeout"):
         if not getattr(args, name) > 0:
             raise FleetInputError(f"--{name.replace('_', '-')} must be positive")
@@ -101,7 +109,6 @@ def run(args: argparse.Namespace) -> int:
     )
     plan = choice.outcome.plan
     say(describe_plan(choice.outcome, choice.floor.name))
-    vehicles = demo_vehicles(plan)
     web = start_web(args, outdir, say)
     console = None
     if not args.no_console and sys.stdout.isatty():
@@ -109,12 +116,10 @@ def run(args: argparse.Namespace) -> int:
     elif not args.no_console:
         say("standard output is not a terminal: plain log lines instead of the live vehicle table")
     show = console.log if console else say
-    options = RunOptions(end=EndAction.LAND, timeout_s=args.timeout, accept_radius_m=ACCEPT_RADIUS_M)
+    radius_m = SITL_ACCEPT_RADIUS_M if args.sitl else ACCEPT_RADIUS_M
+    options = RunOptions(end=EndAction.LAND, timeout_s=args.timeout, accept_radius_m=radius_m)
     operator, view = run_hooks(console, web, show)
-    with Simulation(vehicles, speedup=args.speedup) as sim:
-        targets = demo_targets(plan, sim)
-        for t, v in zip(targets, vehicles):
-            say(f"{t.drone}: mock copter sysid {v.config.sysid} on {t.connection}")
+    with demo_fleet(plan, outdir, speedup=args.speedup, ardupilot=ardupilot, show=say) as targets:
         outcome = run_search(
             outdir,
             targets,

@@ -44,6 +44,15 @@ def test_demo_refuses_an_outdir_that_holds_a_flown_run(tmp_path, capsys):
     assert "holds a flown run" in capsys.readouterr().err
 
 
+def test_demo_on_sitl_refuses_in_one_line_without_a_sitl_binary(tmp_path, capsys, monkeypatch):
+    monkeypatch.setenv("ARDUPILOT_HOME", str(tmp_path / "no-ardupilot"))
+    assert main(["demo", "--sitl", "-o", str(tmp_path / "demo")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and err.startswith("fleet demo: error: no ArduCopter SITL binary")
+    assert "no-ardupilot/build/sitl/bin/arducopter" in err and "ARDUPILOT_HOME" in err
+    assert not (tmp_path / "demo").exists()  # nothing planned
+
+
 def test_mock_homes_sit_on_each_first_waypoint():
     from fleet.demo import FALLBACK_FLOOR
     from planner.floors.floorplan import load_floor

@@ -119,3 +119,11 @@ def test_manager_restarted_mid_run_resumes(tmp_path, sitl, capsys):
     assert any(line.startswith("resuming the run journaled in") for line in lines)
     records = read_journal(out / "run.jsonl")
     assert len([r for r in records if r["kind"] == "run"]) == 1 and len(_notes(records, "search started")) == 1
+
+
+def test_demo_on_sitl(tmp_path, ardupilot, capsys, monkeypatch):
+    monkeypatch.setenv("ARDUPILOT_HOME", str(ardupilot))
+    assert main(["demo", "--sitl", "--no-console", "-o", str(tmp_path / "demo")]) == 0
+    printed = capsys.readouterr().out
+    assert "ArduCopter SITL on tcp:127.0.0.1:" in printed and "demo CLEARED" in printed
+    assert not list((tmp_path / "demo" / "sitl").glob("copter-*/pid"))  # every copter stopped
