@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import os
+import re
 import sys
 
 from fleet.errors import FleetError
@@ -53,8 +54,20 @@ def _command(argv: list[str]) -> str:
     return ""
 
 
+def _negative_values(argv: list[str]) -> list[str]:
+    """`--origin -35.36,149.16` as `--origin=-35.36,149.16`: argparse takes a value that starts
+    with "-" and is not a plain number for an option (southern latitudes, western longitudes)."""
+    out: list[str] = []
+    for tok in argv:
+        if out and out[-1].startswith("--") and "=" not in out[-1] and re.match(r"-\d", tok):
+            out[-1] = f"{out[-1]}={tok}"
+        else:
+            out.append(tok)
+    return out
+
+
 def main(argv: list[str] | None = None) -> int:
-    argv = sys.argv[1:] if argv is None else argv
+    argv = _negative_values(sys.argv[1:] if argv is None else list(argv))
     parser = build_parser(_command(argv))
     args = parser.parse_args(argv)
     try:

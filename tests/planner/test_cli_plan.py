@@ -152,3 +152,11 @@ def test_bad_sensor_range_exit_2(value, tmp_path, capsys):
     assert exc.value.code == 2
     err = capsys.readouterr().err
     assert "--sensor-range" in err and "range in metres" in err and "Traceback" not in err
+
+
+def test_southern_and_western_origins_parse_like_any_other(tmp_path):
+    """`--origin -35.36,...` (CMAC, SITL's default home): argparse alone takes it for an option."""
+    out = tmp_path / "out"
+    assert main(["plan", str(HOUSE), "-o", str(out), "--drones", "1", "--origin", "-35.363262,-149.165237,584"]) == 0
+    plan = read_plan(out / "plan.json")
+    assert (plan.origin.lat_deg, plan.origin.lon_deg) == (-35.363262, -149.165237)
