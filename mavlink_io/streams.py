@@ -157,7 +157,7 @@ class StreamRequester:
     def _due(self, v: _Vehicle, mid: int) -> float:
         """When to ask for `mid` again: once it is stale, backing off while it does not come
         (a message the vehicle does not have)."""
-        backoff = self.retry_s * 2 ** min(v.tries.get(mid, 0), 4)
+        backoff = self.retry_s * 2 ** min(max(v.tries.get(mid, 0) - 1, 0), 4)
         stale = max(self.stale_s, 2.5 / self.rates_hz[mid])  # a few periods late, not a mere jitter
         return max(v.seen.get(mid, float("-inf")) + stale, v.asked.get(mid, float("-inf")) + backoff)
 
