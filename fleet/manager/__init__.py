@@ -10,8 +10,8 @@ coordinator  `RunCoordinator(mission_map, waypoints, RunConfig, spares=(), repla
              search with `replan`, every vehicle holds and `replan_need()` says what to
              plan for until a `Replanned` (new missions on the vehicles) or `ReplanFailed`
 replan       pure re-planning: `plan_floor` (a fresh team plan of the floor),
-             `transit_route` (a flyable route to a new first waypoint), `assign` (slots to
-             vehicles, wait_for renamed)
+             `transit_costs` (flyable routes to the new first waypoints, `planner.floors.transit`),
+             `assign` (slots to vehicles, wait_for renamed)
 takeover     `Takeover`: the team's live deliberation (planner.deliberation agents, one per
              vehicle of the team, spares joining one at a time) over who takes over
 replanning   `ReplanJob`: the driver's side of one re-plan (worker thread, deliberation,

@@ -7,8 +7,8 @@ again (what was cleared may be recontaminated while the team re-stages), and the
 clears the floor from scratch, so the worst-case evader is caught whatever happened before.
 
     planned = plan_floor(floor, max_drones=4, altitude_m=3, speed_m_s=5, clock=time.perf_counter)
-    routes = {d: transit_route(planned.flyable, pos, first_wp) ...}
-    plan, routes = assign(planned, positions)        # slots -> vehicles, wait_for renamed
+    costs = transit_costs(planned, positions)       # (vehicle, slot) -> flyable route, length
+    plan, routes = assign(planned, vehicles, costs)  # slots -> vehicles, wait_for renamed
 """
 
 from __future__ import annotations

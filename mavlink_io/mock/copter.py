@@ -351,13 +351,14 @@ class MockCopter:
 
     def _begin_item(self, seq: int, now: float) -> None:
         self.current_seq = seq
-        self._out.append(telemetry(MISSION_CURRENT, self))
         self.nav = _Nav(seq) if self.mode == CopterMode.AUTO and self.armed else None
 
     def _set_current(self, seq: int) -> bool:
         if not 0 <= seq < len(self.mission):
             return False
         self._begin_item(max(seq, self._first_item()), self._t)
+        # ArduCopter says MISSION_CURRENT unasked only here, not as the mission moves on
+        self._out.append(telemetry(MISSION_CURRENT, self))
         return True
 
     def _mission_changed(self, mission_type: int) -> None:

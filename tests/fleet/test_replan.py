@@ -28,10 +28,11 @@ from fleet.manager.events import (
     TroubleKind,
 )
 from fleet.manager.journal import Journal, read_journal, replay
-from fleet.manager.replan import assign, plan_floor, transit_costs, transit_route
+from fleet.manager.replan import assign, plan_floor, transit_costs
 from fleet.manager.run_state import DronePhase, RunConfig, RunPhase
 from fleet.manager.takeover import Takeover
 from missions.build import build_missions
+from planner.floors.transit import transit_route
 from planner.plan_file import DronePlan, Plan, WaitFor, Waypoint
 
 ALT = 3.0
