@@ -145,6 +145,24 @@ def test_hold_released_only_after_the_explorer_really_arrived():
     assert s.coord.view()[1].holding is None
 
 
+def test_hold_released_only_with_the_guard_at_its_post_as_well():
+    """ArduCopter sends no MISSION_ITEM_REACHED for NAV_LOITER_UNLIM: the guard's arrival is its
+    MISSION_CURRENT at the hold and its position within the acceptance radius of the post."""
+    s = Script()
+    s.to_search()
+    d1, d2 = s.map.drone("d1"), s.map.drone("d2")
+    s.at("d2", 4, 6)  # pushed 2 m off its post (4, 4)
+    s.send(MissionCurrent("d2", d2.holds[0].seq))
+    s.send(ItemReached("d1", d1.reach_seq[2]))  # what the guard waits for happened
+    for _ in range(10):
+        s.poll()
+    assert not [c for c in s.of(SetCurrent, "d2") if c.seq == d2.holds[0].resume_seq]
+    assert "stuck" not in [n.kind.value for n in s.notes if isinstance(n, Trouble)]
+    s.at("d2", 4.1, 4.1)  # back at its post
+    s.poll()
+    assert [c.seq for c in s.of(SetCurrent, "d2")][-1] == d2.holds[0].resume_seq
+
+
 @pytest.mark.parametrize("evidence", ["radius", "moved_on"])
 def test_position_in_the_acceptance_radius_or_moving_on_counts_as_arrival(evidence):
     s = Script()
