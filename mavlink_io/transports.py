@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import selectors
 import socket
+import time
 from collections.abc import Hashable, Sequence
 from dataclasses import dataclass
 
@@ -32,6 +33,7 @@ class Endpoint:
     baud: int = 57600
 
 
+_RECONNECT_S = 0.1  # between tries of a refused TCP connection
 _ALIASES = {"udpin": "udpin", "udpout": "udpout", "tcp": "tcp", "tcpin": "tcpin"}
 
 
@@ -190,12 +192,22 @@ class UdpOut(_Base):
 
 
 class TcpClient(_Base):
+    """A TCP connection to a vehicle. A refused connection is tried again for up to
+    `connect_timeout_s`: a SITL started a moment ago may not be listening yet."""
+
     def __init__(self, host: str, port: int, connect_timeout_s: float = 5.0):
         super().__init__()
-        try:
-            self.sock = socket.create_connection((host, port), timeout=connect_timeout_s)
-        except OSError as e:
-            raise TransportError(f"tcp:{host}:{port}: {e.strerror or e}") from None
+        end = time.monotonic() + connect_timeout_s
+        while True:
+            try:
+                self.sock = socket.create_connection((host, port), timeout=max(0.1, end - time.monotonic()))
+                break
+            except ConnectionRefusedError as e:
+                if time.monotonic() + _RECONNECT_S >= end:
+                    raise TransportError(f"tcp:{host}:{port}: {e.strerror or e}") from None
+                time.sleep(_RECONNECT_S)
+            except OSError as e:
+                raise TransportError(f"tcp:{host}:{port}: {e.strerror or e}") from None
         self.sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
         self.sock.setblocking(False)
         self.target = (host, port)

@@ -1,5 +1,6 @@
 """Connection strings, and one suite that every socket transport passes over loopback."""
 
+import threading
 import time
 
 import pytest
@@ -124,7 +125,23 @@ def test_errors_name_the_endpoint():
         TcpServer("127.0.0.1", port)
     server.close()
     with pytest.raises(TransportError, match=f"tcp:127.0.0.1:{port}"):
-        TcpClient("127.0.0.1", port)
+        TcpClient("127.0.0.1", port, connect_timeout_s=0.3)
+
+
+def test_a_tcp_client_waits_for_a_vehicle_that_is_still_starting():
+    """SITL listens a moment after its launcher returns: a refused connection is tried again."""
+    probe = TcpServer("127.0.0.1", 0)
+    port = probe.address[1]
+    probe.close()
+    servers = []
+    starter = threading.Timer(0.4, lambda: servers.append(TcpServer("127.0.0.1", port)))
+    starter.start()
+    t0 = time.monotonic()
+    client = TcpClient("127.0.0.1", port)
+    assert 0.3 < time.monotonic() - t0 < 3.0
+    starter.join()
+    client.close()
+    servers[0].close()
 
 
 def test_serial_without_pyserial_is_a_clear_error():

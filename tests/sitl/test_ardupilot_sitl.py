@@ -90,11 +90,11 @@ def test_autopilot_killed_mid_search_and_a_spare_joins(tmp_path, sitl):
     options = RunOptions(end=EndAction.LAND, timeout_s=float(RUN_TIMEOUT_S))
     outcome = run_search(out, team.targets, options, show=show, spares=[Target("spare1", spare.targets[0].connection)])
     assert killed.is_set() and outcome.phase is RunPhase.DONE, lines
-    assert any(f"{explorer}: TROUBLE lost" in line for line in lines)
+    assert any(f"{explorer}: TROUBLE lost" in line for line in lines), lines
     records = read_journal(out / "run.jsonl")
     replanned = [r["event"] for r in records if r["kind"] == "event" and r["event"]["type"] == "Replanned"]
-    assert replanned and "spare1" in {d["id"] for d in replanned[-1]["mission_map"]["drones"]}
-    assert outcome.verification.cleared
+    assert replanned and "spare1" in {d["id"] for d in replanned[-1]["mission_map"]["drones"]}, lines
+    assert outcome.verification.cleared, lines
     assert main(["verify", str(out / "run.jsonl")]) == 0
 
 
