@@ -12,9 +12,7 @@ from fleet.sitl import SitlFleet, SitlUnavailable, find_ardupilot
 
 sys.path.insert(0, str(Path(__file__).parent))
 
-SPEEDUP = 5.0
-ORIGIN = "45.1885,5.7245,200"
-HOME = ORIGIN + ",0"
+from sitl_site import HOME, SPEEDUP  # noqa: E402
 
 
 @pytest.fixture(scope="session")

@@ -10,7 +10,7 @@ import sys
 import threading
 from pathlib import Path
 
-from conftest import ORIGIN
+from sitl_site import ORIGIN
 
 from fleet.cli import main
 from fleet.manager.journal import read_journal
