@@ -82,7 +82,8 @@ ap_home="${ARDUPILOT_HOME:-}"
 if [ -z "$ap_home" ] && [[ "$binary" == */build/sitl/bin/* ]]; then ap_home="${binary%/build/sitl/bin/*}"; fi
 ap_defaults=""
 if [ -n "$ap_home" ] && [ -f "$ap_home/Tools/autotest/default_params/copter.parm" ]; then
-    ap_defaults="$ap_home/Tools/autotest/default_params/copter.parm"
+    # absolute: SITL runs in its instance's directory (ARDUPILOT_HOME=../shared/... is relative)
+    ap_defaults="$(cd "$ap_home/Tools/autotest/default_params" && pwd)/copter.parm"
 fi
 
 mkdir -p "$run_dir"
@@ -132,6 +133,19 @@ for i in $(seq 0 $((count - 1))); do
     echo "$binary" > "$dir/command"
     echo "started ${id_list[$i]}: instance $instance, sysid $sysid, home $ihome, tcp:127.0.0.1:$port (pid $(cat "$dir/pid"), log $dir/sitl.log)"
     vehicles+=("--vehicle ${id_list[$i]}=tcp:127.0.0.1:$port")
+done
+
+# SITL that cannot load its defaults or parameters PANICs at once and spins without a heartbeat:
+# stop them all and say why, rather than leave `fleet run` to time out
+for _ in $(seq 15); do
+    for i in $(seq 0 $((count - 1))); do
+        log="$run_dir/copter-$i/sitl.log"
+        if grep -q "PANIC" "$log" 2>/dev/null || ! kill -0 "$(cat "$run_dir/copter-$i/pid")" 2>/dev/null; then
+            stop_instances copter > /dev/null
+            die "copter-$i did not start: $(grep -m1 "PANIC" "$log" 2>/dev/null || tail -n1 "$log" 2>/dev/null) (log $log)"
+        fi
+    done
+    sleep 0.1
 done
 
 [ -z "$ap_defaults" ] && [[ "$binary" != *sim_vehicle.py ]] && \

@@ -103,6 +103,36 @@ def test_starts_instances_prints_vehicles_and_stops(ardupilot, tmp_path):
     assert all((run_dir / f"copter-{i}" / "stopped.txt").exists() for i in range(3))  # SIGTERM, cleanly
 
 
+def test_a_relative_ardupilot_home_still_finds_its_defaults(ardupilot, tmp_path):
+    """SITL runs in its instance's folder: a relative ARDUPILOT_HOME (the README's
+    `../shared/sitl/ardupilot`) must reach it as an absolute path."""
+    run_dir = tmp_path / "run"
+    res = _run(1, "--home", HOME, "--run-dir", run_dir, env={"ARDUPILOT_HOME": "ardupilot"}, cwd=tmp_path)
+    try:
+        assert res.returncode == 0, res.stderr
+        _, *argv = _args(run_dir, 0)
+        defaults = argv[argv.index("--defaults") + 1].split(",")
+        assert defaults[0] == str(ardupilot / "Tools/autotest/default_params/copter.parm")
+    finally:
+        assert _run("stop", "--run-dir", run_dir).returncode == 0
+
+
+def test_an_instance_that_panics_at_start_stops_them_all_and_says_why(ardupilot, tmp_path):
+    """What SITL does with a defaults file it cannot read: PANIC, then spin without a heartbeat."""
+    (ardupilot / "build/sitl/bin/arducopter").write_text(
+        "#!/usr/bin/env bash\n"
+        'echo $$ > "$PWD/self.pid"\n'
+        'if [ "$(basename "$PWD")" = copter-1 ]; then echo "PANIC: Failed to load defaults from x.parm"; fi\n'
+        "while true; do sleep 0.05; done\n"
+    )
+    run_dir = tmp_path / "run"
+    res = _run(2, "--home", HOME, "--run-dir", run_dir, env={"ARDUPILOT_HOME": str(ardupilot)})
+    assert res.returncode == 2
+    assert "copter-1 did not start: PANIC: Failed to load defaults from x.parm" in res.stderr
+    pids = [int(p.read_text()) for p in run_dir.glob("copter-*/self.pid")]
+    assert len(pids) == 2 and not any(_alive(p) for p in pids)
+
+
 def test_sim_vehicle_when_no_binary_is_built(tmp_path):
     root = tmp_path / "ardupilot"
     _fake(root / "Tools" / "autotest" / "sim_vehicle.py")
