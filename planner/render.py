@@ -7,14 +7,12 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+from matplotlib.patches import Circle, PathPatch
+from matplotlib.path import Path as MplPath
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-from matplotlib.patches import Circle, PathPatch  # noqa: E402
-from matplotlib.path import Path as MplPath  # noqa: E402
-
-from planner.plan_file import Plan  # noqa: E402
+from planner.plan_file import Plan
 
 COLOURS = ("#d62728", "#1f77b4", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#e377c2", "#17becf")
 
@@ -55,7 +53,10 @@ def render_plan(
     minx, miny, maxx, maxy = plan.environment.polygon.bounds
     w, h = maxx - minx, maxy - miny
     scale = 9.0 / max(w, h, 1e-9)
-    fig, ax = plt.subplots(figsize=(max(4.0, w * scale + 1.5), max(3.5, h * scale + 1.2)))
+    # matplotlib's object API: no pyplot (slower to import, and global figure state)
+    fig = Figure(figsize=(max(4.0, w * scale + 1.5), max(3.5, h * scale + 1.2)))
+    FigureCanvasAgg(fig)
+    ax = fig.add_subplot()
     floor = _floor_patch(plan)
     ax.add_patch(floor)
     for i, view in enumerate(cuts):
@@ -123,4 +124,3 @@ def render_plan(
         ax.set_title(title, fontsize=10)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
-    plt.close(fig)

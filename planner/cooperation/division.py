@@ -27,6 +27,7 @@ from planner.cooperation.guard_posts import unseen_parts
 from planner.cooperation.synchronise import drone_ids
 from planner.errors import FloorPlanError, NoPlanError, PlanningTimeout
 from planner.floors.floorplan import floor_from_rings
+from planner.floors.transit import TransitGraph
 from planner.plan_file import DronePlan, Waypoint
 from planner.single_drone import plan_single_drone
 from planner.structures import FloorStructures
@@ -268,6 +269,7 @@ class Router:
         self.flyable = fs.flyable.buffer(ROUTE_TOLERANCE_M)
         shapely.prepare(self.flyable)
         self._with_corners: nx.Graph | None = None
+        self._transit: TransitGraph | None = None
         self._paths: dict[tuple[Point, Point], list[Point]] = {}
 
     def _attach(self, g: nx.Graph, p: Point, name) -> None:
@@ -302,7 +304,13 @@ class Router:
             except nx.NetworkXNoPath:
                 continue
             return [a, *(g.nodes[n]["point"].xy for n in nodes[1:-1]), b]
-        raise NoPlanError(f"no flyable path from {a[0]:.2f},{a[1]:.2f} to {b[0]:.2f},{b[1]:.2f}")
+        # the near corners can miss a way round (a door between two rooms' corners): every corner
+        if self._transit is None:
+            self._transit = TransitGraph(self.fs.flyable, check=self.check)
+        try:
+            return [a, *self._transit.route(a, b), b]
+        except NoPlanError:
+            raise NoPlanError(f"no flyable path from {a[0]:.2f},{a[1]:.2f} to {b[0]:.2f},{b[1]:.2f}") from None
 
     def _cornered(self) -> nx.Graph:
         """G_v with the flyable space's corners (for points in narrow passages no node sees)."""
