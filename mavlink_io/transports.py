@@ -115,19 +115,25 @@ class _Base:
         self.close()
 
 
+def _bound(kind: int, scheme: str, host: str, port: int) -> socket.socket:
+    """A non-blocking socket bound to `host:port` (TransportError naming the endpoint)."""
+    sock = socket.socket(socket.AF_INET, kind)
+    sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+    try:
+        sock.bind((host, port))
+    except OSError as e:
+        sock.close()
+        raise TransportError(f"{scheme}:{host}:{port}: {e.strerror}") from None
+    sock.setblocking(False)
+    return sock
+
+
 class UdpIn(_Base):
     """Bound UDP socket; sends to every peer it has heard from."""
 
     def __init__(self, host: str, port: int):
         super().__init__()
-        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-        self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
-        try:
-            self.sock.bind((host, port))
-        except OSError as e:
-            self.sock.close()
-            raise TransportError(f"udpin:{host}:{port}: {e.strerror}") from None
-        self.sock.setblocking(False)
+        self.sock = _bound(socket.SOCK_DGRAM, "udpin", host, port)
         self.peers: list[tuple[str, int]] = []
         self._register(self.sock)
 
@@ -245,15 +251,8 @@ class TcpServer(_Base):
 
     def __init__(self, host: str, port: int):
         super().__init__()
-        self.listener = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
-        self.listener.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
-        try:
-            self.listener.bind((host, port))
-        except OSError as e:
-            self.listener.close()
-            raise TransportError(f"tcpin:{host}:{port}: {e.strerror}") from None
+        self.listener = _bound(socket.SOCK_STREAM, "tcpin", host, port)
         self.listener.listen(8)
-        self.listener.setblocking(False)
         self.clients: dict[socket.socket, tuple[str, int]] = {}
         self._register(self.listener)
 

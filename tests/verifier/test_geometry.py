@@ -5,6 +5,7 @@ import pytest
 import shapely
 from shapely.geometry import Polygon
 from verifier_helpers import (
+    every_wall,
     l_corridor,
     pillar_room,
     thin_wall_rooms,
@@ -104,21 +105,10 @@ def test_visibility_rings_match_every_ray_against_every_wall():
     each ray against every wall gives (offices, a loop, a rack warehouse)."""
     import random
 
-    import numpy as np
     from shapely.geometry import Point, Polygon
 
     from planner.floors.buildings import corridor_office, warehouse
     from planner.verifier import visibility
-
-    def every_wall(walls, qx, qy, dx, dy):
-        ax, ay = walls.a[:, 0], walls.a[:, 1]
-        ex, ey = walls.b[:, 0] - ax, walls.b[:, 1] - ay
-        wx, wy = ax - qx, ay - qy
-        denom = dx[:, None] * ey - dy[:, None] * ex
-        with np.errstate(divide="ignore", invalid="ignore"):
-            t = (wx * ey - wy * ex) / denom
-            u = (wx * dy[:, None] - wy * dx[:, None]) / denom
-        return np.where((denom != 0) & (t > 0) & (u >= 0) & (u <= 1), t, np.inf).argmin(axis=1)
 
     rng = random.Random(7)
     for floor in (corridor_office(16), corridor_office(8, loop=True), warehouse()):

@@ -11,6 +11,7 @@ import shapely
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from shapely.geometry import Polygon
+from verifier_helpers import every_wall
 
 from planner.floors.buildings import corridor_office, warehouse
 from planner.floors.catalogue import STANDARD_FLOORS
@@ -18,18 +19,6 @@ from planner.verifier import contamination, visibility
 from planner.verifier.contamination import sweep
 from planner.verifier.raster import auto_cell_m, build_raster
 from planner.verifier.tracks import Track
-
-
-def _every_wall(walls, qx, qy, dx, dy):
-    """Each ray against every wall (the first wall on a tie)."""
-    ax, ay = walls.a[:, 0], walls.a[:, 1]
-    ex, ey = walls.b[:, 0] - ax, walls.b[:, 1] - ay
-    wx, wy = ax - qx, ay - qy
-    denom = dx[:, None] * ey - dy[:, None] * ex
-    with np.errstate(divide="ignore", invalid="ignore"):
-        t = (wx * ey - wy * ex) / denom
-        u = (wx * dy[:, None] - wy * dx[:, None]) / denom
-    return np.where((denom != 0) & (t > 0) & (u >= 0) & (u <= 1), t, np.inf).argmin(axis=1)
 
 
 def _tracks(polygon: Polygon, drones: int, legs: int, seed: int) -> tuple[Track, ...]:
@@ -70,7 +59,7 @@ def _both(polygon: Polygon, tracks, cell_m: float, range_m: float | None = None)
         with pytest.MonkeyPatch.context() as patch:
             patch.setattr(contamination, "spread", recording)
             if not local:
-                patch.setattr(visibility, "_nearest_hit", _every_wall)
+                patch.setattr(visibility, "_nearest_hit", every_wall)
             outcome = sweep(raster, walls, tracks, step_m=cell_m, sensor_range_m=range_m)
         runs.append((steps, outcome))
     (steps_l, out_l), (steps_g, out_g) = runs

@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import numpy as np
 from shapely.geometry import Polygon, box
 from shapely.ops import unary_union
 
@@ -104,3 +105,15 @@ def ring_two_drones(guard_waits_for: int) -> Plan:
         [(1, 1), (9, 1), (9, 9)],
         [(1, 1, [("d1", guard_waits_for)]), (1.8, 1.8), (0.2, 0.2), (1.8, 1.8), (1, 1), (5, 1)],
     )
+
+
+def every_wall(walls, qx, qy, dx, dy):
+    """The verifier's `_nearest_hit` by brute force: each ray against every wall (the first wall on a tie)."""
+    ax, ay = walls.a[:, 0], walls.a[:, 1]
+    ex, ey = walls.b[:, 0] - ax, walls.b[:, 1] - ay
+    wx, wy = ax - qx, ay - qy
+    denom = dx[:, None] * ey - dy[:, None] * ex
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = (wx * ey - wy * ex) / denom
+        u = (wx * dy[:, None] - wy * dx[:, None]) / denom
+    return np.where((denom != 0) & (t > 0) & (u >= 0) & (u <= 1), t, np.inf).argmin(axis=1)
