@@ -102,7 +102,10 @@ def kernel_point(space: Space, flyable) -> CriticalPoint | None:
     big = 2 * max(maxx - minx, maxy - miny) + 1
     kernel = space.free
     for p, q in zip(ring[:-1], ring[1:]):
-        d = (q - p) / np.hypot(*(q - p))
+        length = np.hypot(*(q - p))
+        if length == 0:  # a repeated vertex (a room cut out of a floor may have one)
+            continue
+        d = (q - p) / length
         n = np.array([-d[1], d[0]])  # left: the free side of a CCW ring
         half = Polygon([p - big * d, q + big * d, q + big * d + big * n, p - big * d + big * n])
         kernel = kernel.intersection(half)

@@ -6,7 +6,7 @@ from pathlib import Path
 import networkx as nx
 import pytest
 import shapely
-from shapely.geometry import Point
+from shapely.geometry import Point, Polygon
 
 from planner.critical_points import CriticalKind, critical_points
 from planner.errors import NoPlanError, PlanningTimeout
@@ -42,6 +42,17 @@ def test_star_shaped_l_needs_no_motion_and_sees_all_from_the_kernel():
     (wp,) = outcome.plan.drones[0].waypoints
     space = Space(l_corridor().polygon)
     assert shadow_at(space, [(wp.x, wp.y)]).components == ()
+
+
+def test_a_repeated_vertex_leaves_the_kernel_as_it_was():
+    """A room cut out of a floor may repeat a vertex: its zero-length edge once made NaN half-planes
+    (a GEOSException from a 2 m range benchmark on office-1-04)."""
+    floor = l_corridor()
+    ring = list(floor.polygon.exterior.coords)
+    twice = Polygon([*ring[:3], ring[2], *ring[3:]])
+    flyable = flyable_space(floor, 0.3).reachable
+    (k,) = critical_points(Space(twice), flyable, 0.3)
+    assert k.kind is CriticalKind.KERNEL and Space(floor.polygon).view(k.xy).area == pytest.approx(floor.polygon.area)
 
 
 def test_l_corridor_from_one_end_flies_to_the_corner():
