@@ -102,10 +102,7 @@ def kernel_point(space: Space, flyable) -> CriticalPoint | None:
     big = 2 * max(maxx - minx, maxy - miny) + 1
     kernel = space.free
     for p, q in zip(ring[:-1], ring[1:]):
-        length = np.hypot(*(q - p))
-        if length == 0:  # a repeated vertex (a room cut out of a floor may have one)
-            continue
-        d = (q - p) / length
+        d = (q - p) / np.hypot(*(q - p))
         n = np.array([-d[1], d[0]])  # left: the free side of a CCW ring
         half = Polygon([p - big * d, q + big * d, q + big * d + big * n, p - big * d + big * n])
         kernel = kernel.intersection(half)

@@ -76,7 +76,9 @@ class Space:
     sensor_range_m: float | None = None
 
     def __post_init__(self):
-        object.__setattr__(self, "free", shapely.geometry.polygon.orient(self.free, 1.0))
+        # a repeated vertex (a room cut out of a floor may have one) would hide a reflex vertex
+        free = shapely.remove_repeated_points(self.free, 0.0)
+        object.__setattr__(self, "free", shapely.geometry.polygon.orient(free, 1.0))
 
     @cached_property
     def walls(self) -> Walls:

@@ -55,6 +55,17 @@ def test_a_repeated_vertex_leaves_the_kernel_as_it_was():
     assert k.kind is CriticalKind.KERNEL and Space(floor.polygon).view(k.xy).area == pytest.approx(floor.polygon.area)
 
 
+@pytest.mark.parametrize("floor", [comb(), pillar_room(), zigzag()], ids=lambda f: f.name)
+def test_a_repeated_vertex_hides_no_reflex_vertex(floor):
+    rings = [list(floor.polygon.exterior.coords), *(list(h.coords) for h in floor.polygon.interiors)]
+    twice = Polygon(
+        [p for p in rings[0][:-1] for _ in (0, 1)], [[p for p in h[:-1] for _ in (0, 1)] for h in rings[1:]]
+    )
+    plain, doubled = Space(floor.polygon), Space(twice)
+    assert len(doubled.reflex) == len(plain.reflex) > 0
+    assert sorted(map(tuple, doubled.walls.a[doubled.reflex])) == sorted(map(tuple, plain.walls.a[plain.reflex]))
+
+
 def test_l_corridor_from_one_end_flies_to_the_corner():
     floor = l_corridor(leg_m=8.0, width_m=1.5)
     outcome = _verified(floor, start=(7.0, 0.75))
