@@ -21,7 +21,7 @@ from shapely.geometry import Point, Polygon
 from shapely.ops import nearest_points
 
 from planner.shadows import Space
-from planner.visibility import RANGE_INNER, range_disk
+from planner.visibility import RANGE_INNER, overlay, range_disk
 
 OFFSET_MARGIN_M = 0.05
 MERGE_DISTANCE_M = 0.05
@@ -182,14 +182,14 @@ def range_cover(space: Space, inner, rest, check: Check = None) -> list[Critical
             if check is not None:
                 check()
             views[i] = space.view((cands[i].x, cands[i].y))
-        gain = views[i].intersection(rest).area
+        gain = overlay(shapely.intersection, views[i], rest).area
         if heap and gain < -heap[0][0]:
             heapq.heappush(heap, (-gain, i))
             continue
         if gain <= MIN_UNSEEN_M2:
             break
         chosen.append(CriticalPoint(cands[i].x, cands[i].y, CriticalKind.COVER))
-        rest = rest.difference(views[i])
+        rest = overlay(shapely.difference, rest, views[i])
     return chosen
 
 

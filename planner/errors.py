@@ -39,3 +39,10 @@ class PlanningTimeout(PlannerError):
     """Planning did not finish within the time limit."""
 
     exit_code = 3
+
+
+class GeometryError(PlannerError):
+    """The geometry library (shapely/GEOS) failed on this floor: a defect of ours to report,
+    not a fault of the floor."""
+
+    exit_code = 4

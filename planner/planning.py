@@ -2,13 +2,17 @@
 
 from __future__ import annotations
 
+import functools
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
+import shapely.errors
+
 from planner.composition import Progress
 from planner.cooperation.deliberate import ProtocolDeliberation
 from planner.cooperation.team_planning import TeamPlan, plan_team
+from planner.errors import GeometryError
 from planner.floors.floorplan import Floor
 from planner.floors.geodesy import GeoOrigin
 from planner.plan_file import DronePlan, Plan, Waypoint
@@ -41,6 +45,24 @@ class PlanOutcome:
     summary: tuple[str, ...] = ()  # who did what, for deliberation.txt
 
 
+def _geometry_errors(plan_fn):
+    """A GEOS failure that the planner's own fallbacks (`visibility.overlay`) did not absorb
+    becomes a one-line GeometryError rather than a traceback."""
+
+    @functools.wraps(plan_fn)
+    def planned(floor: Floor, *args, **kwargs):
+        try:
+            return plan_fn(floor, *args, **kwargs)
+        except shapely.errors.GEOSException as exc:
+            raise GeometryError(
+                f"the geometry library failed while planning {floor.name or 'this floor'} ({exc}); "
+                "please report it with the floor file"
+            ) from None
+
+    return planned
+
+
+@_geometry_errors
 def make_plan(
     floor: Floor,
     options: PlanOptions,
@@ -106,6 +128,7 @@ def debug_info(route: SingleDronePlan) -> dict:
     }
 
 
+@_geometry_errors
 def make_team_plan(
     floor: Floor,
     options: PlanOptions,

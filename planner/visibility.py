@@ -164,6 +164,20 @@ def _largest(poly) -> Polygon:
     return max(polys, key=lambda g: g.area) if polys else Polygon()
 
 
+OVERLAY_GRID_M = 1e-7  # the snap-rounding grid when GEOS's floating overlay gives up
+
+
+def overlay(op, a, b):
+    """`op(a, b)` for a shapely overlay (`shapely.intersection`, `shapely.difference`): many
+    views of nearly coincident edges can make GEOS's floating-point overlay fail ("Unable to
+    determine overlay result geometry dimension"); then it is done again with snap-rounding on a
+    0.1 micrometre grid, which always succeeds and moves no edge further than that."""
+    try:
+        return op(a, b)
+    except shapely.errors.GEOSException:
+        return op(a, b, grid_size=OVERLAY_GRID_M)
+
+
 def unseen_part(region: Polygon, views) -> Polygon:
     """`region` minus the `views`, each grown by `SEEN_SNAP_M`: ray hits along a wall carry
     float error, and without the snap what is left holds zero-width slivers along walls that

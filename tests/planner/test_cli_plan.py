@@ -160,3 +160,18 @@ def test_southern_and_western_origins_parse_like_any_other(tmp_path):
     assert main(["plan", str(HOUSE), "-o", str(out), "--drones", "1", "--origin", "-35.363262,-149.165237,584"]) == 0
     plan = read_plan(out / "plan.json")
     assert (plan.origin.lat_deg, plan.origin.lon_deg) == (-35.363262, -149.165237)
+
+
+def test_a_geometry_library_failure_is_one_line_exit_4(tmp_path, capsys, monkeypatch):
+    import shapely.errors
+
+    import planner.planning
+
+    def fails(*args, **kwargs):
+        raise shapely.errors.GEOSException("TopologyException: side location conflict")
+
+    monkeypatch.setattr(planner.planning, "plan_single_drone", fails)
+    assert main(["plan", str(HOUSE), "-o", str(tmp_path / "out"), "--drones", "1"]) == 4
+    err = capsys.readouterr().err
+    assert "the geometry library failed while planning" in err and "side location conflict" in err
+    assert "Traceback" not in err and len(err.strip().splitlines()) == 1

@@ -5,12 +5,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 import shapely
-from shapely.geometry import Point
+from shapely.geometry import GeometryCollection, Point, Polygon, box
 
 from planner.floors.catalogue import STANDARD_FLOORS, convex_room, l_corridor, pillar_room
 from planner.floors.floorplan import load_floor
 from planner.shadows import Space, shadow_at
-from planner.visibility import Walls, visibility_polygon, walls_in_square
+from planner.visibility import Walls, overlay, visibility_polygon, walls_in_square
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 
@@ -127,3 +127,15 @@ def test_walls_clipped_to_a_square_give_the_view_clipped_to_it(name):
             want = visibility_polygon(walls, p).intersection(square)
             got = visibility_polygon(walls_in_square(walls, p, half), p)
             assert got.symmetric_difference(want).area < 1e-6, (p, half)  # up to the rays beside vertices
+
+
+def test_overlay_survives_what_geos_gives_up_on():
+    """GEOS cannot intersect an empty polygon with a collection (what the range cover met on
+    warehouse-1-13 at 2 m: an empty view against what was left to see); snap-rounded, it can."""
+    rest = GeometryCollection([box(0, 0, 1, 1), box(2, 2, 3, 3)])
+    with pytest.raises(shapely.errors.GEOSException):
+        shapely.intersection(Polygon(), rest)
+    assert overlay(shapely.intersection, Polygon(), rest).is_empty
+    assert overlay(shapely.difference, rest, box(0, 0, 1, 1)).equals(box(2, 2, 3, 3))
+    a, b = box(0, 0, 2, 2), Point(2, 2).buffer(1.0)
+    assert overlay(shapely.intersection, a, b).equals(a.intersection(b))  # no failure: the plain overlay
