@@ -190,9 +190,10 @@ def make_team_plan(
     return PlanOutcome(plan, team, elapsed, team_debug_info(team), deliberation=tuple(log), summary=tuple(summary))
 
 
-def _judge(plan: Plan) -> tuple[bool, float | None]:
-    """Does `plan` clear, and how close do its drones come (nominal timing)?"""
-    report = verify_plan(plan)
+def _judge(plan: Plan, full: bool) -> tuple[bool, float | None]:
+    """Does `plan` clear (under the nominal timing, or `full`: every timing the verifier tries),
+    and how close do its drones come over the nominal timing?"""
+    report = verify_plan(plan) if full else verify_plan(plan, seeds=())
     return report.cleared, None if report.separation is None else report.separation.distance_m
 
 

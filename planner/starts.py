@@ -2,7 +2,7 @@
 default) from every other drone's, in the flyable space, so that real copters do not take off
 from one spot. The plan's semantics put every drone at its waypoint 0 at t = 0.
 
-    plan = separate_starts(plan, flyable, starts=[(1, 1)], min_gap_m=1.1, judge=check)
+    plan = separate_starts(plan, flyable, starts=[(1, 1)], min_gap_m=1.1, judge=verifier)
 
 `starts` are the launch points asked for (`--start`, once, or once per drone): drone i starts
 at `starts[i]`; the drones without one are placed near the first launch point (or, with none
@@ -14,10 +14,12 @@ its waypoint 0:
   waypoint 0 waits for all of them. Sound: when the old plan starts, every drone is where it
   started before and nothing is less contaminated than the old plan assumed;
 - otherwise (team sweeps put the whole team on one point) starts at its launch point instead
-  of its old waypoint 0 and flies on from there. That changes what it sees, so `judge(plan)`
-  (the verifier: cleared, and the drones' closest approach over the nominal timing) decides;
-  further launch points are tried until one clears with the drones never closer than
-  `min_gap_m`, else the clearing one where they come closest the least.
+  of its old waypoint 0 and flies on from there. That changes what it sees, so the verifier
+  decides: `judge(plan, full)` says whether the plan clears and how close the drones come over
+  the nominal timing (`full`: under every timing the verifier tries; asked only of the plan
+  about to be returned, as each timing costs as much as the nominal one). Further launch points
+  are tried until one clears with the drones never closer than `min_gap_m`, else the clearing
+  one where they come closest the least.
 `NoPlanError` when no launch points near enough keep the plan clearing.
 """
 
@@ -56,7 +58,7 @@ def separate_starts(
     *,
     starts: Sequence[Point] = (),
     min_gap_m: float,
-    judge: Callable[[Plan], tuple[bool, float | None]],
+    judge: Callable[[Plan, bool], tuple[bool, float | None]],
 ) -> Plan:
     """`plan` with every drone starting at least `min_gap_m` from every other (see the module)."""
     n = len(plan.drones)
@@ -101,10 +103,11 @@ def separate_starts(
     tried = {i: [launches[i]] for i in moved}
     best: tuple[float, Plan] | None = None
     for _ in range(TRIES):
-        cleared, apart_m = judge(candidate)
+        cleared, apart_m = judge(candidate, False)
         if cleared and (apart_m is None or apart_m >= min_gap_m):
-            return candidate
-        if cleared and (best is None or (apart_m or 0.0) > best[0]):
+            if judge(candidate, True)[0]:
+                return candidate
+        elif cleared and (best is None or (apart_m or 0.0) > best[0]):
             best = (apart_m or 0.0, candidate)
         changed = False
         for i in (i for i in moved if i >= fixed):  # each drone that starts elsewhere: another launch point
@@ -116,7 +119,7 @@ def separate_starts(
         if not changed:
             break
         candidate = _with_launches(plan, launches, shared, flyable)
-    if best is not None:
+    if best is not None and judge(best[1], True)[0]:
         return best[1]  # clearing, though the drones pass closer than at their starts
     names = ", ".join(plan.drones[i].id for i in moved)
     hint = f"start {names} nearer the others" if any(i < fixed for i in moved) else "give each drone a --start"

@@ -55,7 +55,9 @@ def test_one_start_per_drone_is_where_each_starts():
 def test_a_plan_already_apart_is_left_alone():
     floor = catalogue.rack_hall()
     plan = make_plan(floor, PlanOptions(drones=None)).plan
-    again = separate_starts(plan, flyable_space(floor, 0.3).reachable, min_gap_m=GAP, judge=lambda p: (True, None))
+    again = separate_starts(
+        plan, flyable_space(floor, 0.3).reachable, min_gap_m=GAP, judge=lambda p, full: (True, None)
+    )
     assert again is plan
 
 
@@ -66,7 +68,7 @@ def test_gathering_waits_for_every_drone_at_its_old_start():
     plan = make_plan(floor, PlanOptions(drones=None)).plan  # division: starts far apart
     fly = flyable_space(floor, 0.3).reachable
 
-    def never(p):
+    def never(p, full):
         raise AssertionError("gathering alone needs no judge")
 
     moved = separate_starts(plan, fly, starts=[(15.0, 2.0)], min_gap_m=GAP, judge=never)
@@ -100,4 +102,24 @@ def test_no_clearing_start_nearby_is_a_no_plan_error():
     together = tuple(replace(d, waypoints=(Waypoint(1.0, 1.0), *d.waypoints[1:])) for d in plan.drones)
     shared = replace(plan, drones=together)  # the whole team on one point, as team sweeps plan it
     with pytest.raises(NoPlanError, match="start where a teammate does"):
-        separate_starts(shared, flyable_space(floor, 0.3).reachable, min_gap_m=GAP, judge=lambda p: (False, None))
+        separate_starts(shared, flyable_space(floor, 0.3).reachable, min_gap_m=GAP, judge=lambda p, full: (False, None))
+
+
+def test_every_timing_is_checked_only_for_the_plan_returned():
+    """Launch points are screened on the nominal timing; the full check (every seeded timing, as
+    costly each) only for one about to be returned, and a failed full check means trying on."""
+    floor = catalogue.rack_hall()
+    plan = make_plan(floor, PlanOptions(drones=None, start=(1.0, 1.0))).plan
+    together = tuple(replace(d, waypoints=(Waypoint(1.0, 1.0), *d.waypoints[1:])) for d in plan.drones)
+    shared = replace(plan, drones=together)
+    asked: list[bool] = []
+    answers = iter([(True, GAP / 2), (True, GAP), (True, GAP)])  # too close; apart; apart
+    fulls = iter([False, True])  # the first apart one fails under some timing
+
+    def judge(p, full):
+        asked.append(full)
+        return (next(fulls), None) if full else next(answers)
+
+    chosen = separate_starts(shared, flyable_space(floor, 0.3).reachable, min_gap_m=GAP, judge=judge)
+    assert asked == [False, False, True, False, True]
+    assert chosen.drones != shared.drones
