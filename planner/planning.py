@@ -75,7 +75,7 @@ def make_plan(
     `mapper` runs independent tasks (a worker pool's map); `progress(phase, done, total)` hears
     how far a long plan is."""
     if options.drones != 1:
-        return make_team_plan(floor, options, clock=clock, mapper=mapper, progress=progress)
+        return _team_plan(floor, options, clock=clock, mapper=mapper, progress=progress)
     t0 = clock()
     route = plan_single_drone(
         floor,
@@ -128,8 +128,7 @@ def debug_info(route: SingleDronePlan) -> dict:
     }
 
 
-@_geometry_errors
-def make_team_plan(
+def _team_plan(
     floor: Floor,
     options: PlanOptions,
     *,
@@ -188,6 +187,9 @@ def make_team_plan(
     elapsed = clock() - t0
     plan.stats["planning_time_s"] = round(elapsed, 3)
     return PlanOutcome(plan, team, elapsed, team_debug_info(team), deliberation=tuple(log), summary=tuple(summary))
+
+
+make_team_plan = _geometry_errors(_team_plan)
 
 
 def _judge(plan: Plan, full: bool) -> tuple[bool, float | None]:

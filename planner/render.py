@@ -7,7 +7,6 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.patches import Circle, PathPatch
 from matplotlib.path import Path as MplPath
@@ -53,9 +52,8 @@ def render_plan(
     minx, miny, maxx, maxy = plan.environment.polygon.bounds
     w, h = maxx - minx, maxy - miny
     scale = 9.0 / max(w, h, 1e-9)
-    # matplotlib's object API: no pyplot (slower to import, and global figure state)
+    # matplotlib's object API: no pyplot and its global figure state
     fig = Figure(figsize=(max(4.0, w * scale + 1.5), max(3.5, h * scale + 1.2)))
-    FigureCanvasAgg(fig)
     ax = fig.add_subplot()
     floor = _floor_patch(plan)
     ax.add_patch(floor)
