@@ -11,7 +11,8 @@ shortest flyable path it knows, and flies the room's local route.
 
 Soundness. The composition only proposes; what makes the plan clearing is the check it passes,
 which follows the worst-case contamination C (the region where the evader may be) along the
-whole route with the shadow-union rule of `planner.shadows`, on polygons:
+whole route with the shadow-union rule of `planner.shadows`, on polygons (`planner.route_check`
+does it on tiles of the floor, so a step costs what it sees):
 
 * at the start, C = F minus the view from the start;
 * over a straight step q -> q', an arbitrarily fast evader can be anywhere unseen at q or at q'
@@ -45,22 +46,18 @@ from dataclasses import dataclass
 
 import numpy as np
 import shapely
-from shapely.geometry import Polygon
 
 from planner.errors import FloorPlanError, NoPlanError, PlanningTimeout
 from planner.floors.floorplan import Floor, floor_from_rings
 from planner.regions import Regions, Room, core_points
+from planner.route_check import MIN_AREA_M2, RouteCheck, State
 from planner.shadows import Space
 from planner.surveillance import Budget
 from planner.views import ViewCache
-from planner.visibility import SEEN_SNAP_M
 
 Point = tuple[float, float]
 Progress = Callable[[str, int, int], None]  # (phase, done, total)
 LocalPlan = Callable[[Floor, Point, float, Budget | None], tuple[Point, ...]]
-MIN_AREA_M2 = 1e-4  # contamination smaller than this is a numerical sliver
-MIN_STEP_M = 0.05
-MAX_BISECTIONS = 6
 MAX_TRIES = 8  # candidate visits simulated per tour stop
 MAX_STOPS_PER_TASK = 3
 NEAR_POINTS = 16  # transit flights are tried to this many nearest points first
@@ -178,7 +175,7 @@ def compose(
     tasks += [_Task((p,), None, None) for p in core]
     router = _Router(flyable, [p for t in tasks for p in t.route] + [room.outside_point for room in regions.rooms])
     views.prefetch([p for t in tasks for p in t.route] + [room.outside_point for room in regions.rooms], mapper)
-    check = _Check(space, regions, views, budget)
+    check = RouteCheck(space, regions, views, budget)
     failed: CompositionFailed | None = None
     # The tour starts at an end of the floor (from `start`, it flies there first); if the tour
     # from one end fails, from the other.
@@ -208,7 +205,7 @@ def _tour(tasks, first: int, start, router, check, budget, progress, total: int)
             break
         if budget is not None:
             budget.check()
-        useful = [i for i, t in enumerate(tasks) if check.useful(t, state)]
+        useful = [i for i, t in enumerate(tasks) if _useful(check, t, state)]
         if not useful:
             raise CompositionFailed("the tour has nothing left to visit but the floor is not clear")
         if progress is not None:
@@ -246,97 +243,11 @@ def _ends(tasks: list[_Task], space: Space) -> list[int]:
     return list(dict.fromkeys([other, far]))
 
 
-@dataclass(frozen=True, eq=False)
-class _State:
-    """Contamination C as its parts, and the rooms it holds."""
-
-    parts: tuple[Polygon, ...]
-    dirty: frozenset[int]
-
-    @property
-    def area(self) -> float:
-        return float(sum(p.area for p in self.parts))
-
-
-class _Check:
-    """The shadow-union rule on polygons along a route (see the module docstring)."""
-
-    def __init__(self, space: Space, regions: Regions, views: ViewCache, budget: Budget | None):
-        self.free = space.free
-        shapely.prepare(self.free)
-        self.views = views
-        self.budget = budget
-        self.rooms = [r.polygon.buffer(-1e-6) for r in regions.rooms]
-        self.room_tree = shapely.STRtree(self.rooms) if self.rooms else None
-        self.steps = 0
-
-    def start(self, p: Point) -> _State:
-        return self._state(_parts(self.free.difference(self.views.snapped(p))))
-
-    def useful(self, task: _Task, state: _State) -> bool:
-        """Whether the visit would see contaminated area."""
-        if task.room is not None:
-            return task.room in state.dirty
-        view = self.views.view(task.route[0])
-        return sum(view.intersection(p).area for p in state.parts if p.intersects(view)) > MIN_AREA_M2
-
-    def follow(self, route, state: _State) -> _State:
-        """C after flying `route`; a step that lets contamination into a room clear before it
-        is bisected first."""
-        for a, b in zip(route, route[1:]):
-            state = self._step(a, b, state, 0)
-        return state
-
-    def _state(self, parts: list[Polygon]) -> _State:
-        dirty: set[int] = set()
-        if parts and self.room_tree is not None:
-            pi, ri = self.room_tree.query(np.asarray(parts, dtype=object), predicate="intersects")
-            reps = shapely.point_on_surface(np.asarray(parts, dtype=object))
-            inside = shapely.contains(np.asarray(self.rooms, dtype=object)[ri], reps[pi])
-            for i, r, rep_in in zip(pi.tolist(), ri.tolist(), inside.tolist()):
-                if r not in dirty and (rep_in or parts[i].intersection(self.rooms[r]).area > MIN_AREA_M2):
-                    dirty.add(r)
-        return _State(tuple(parts), frozenset(dirty))
-
-    def _step(self, q: Point, q2: Point, state: _State, depth: int) -> _State:
-        if self.budget is not None:
-            self.budget.check()
-        self.steps += 1
-        if not state.parts:
-            return state
-        vq2 = self.views.view(q2)
-        seen = self.views.view(q).intersection(vq2).buffer(SEEN_SNAP_M, quad_segs=1)
-        passable = _parts(self.free.difference(seen))
-        tree = shapely.STRtree(passable)
-        reached: set[int] = set()
-        for c in state.parts:
-            hits = tree.query(c.representative_point(), predicate="intersects").tolist()
-            if not hits:  # on a boundary by float error: every overlapping part
-                hits = [
-                    k
-                    for k in tree.query(c, predicate="intersects").tolist()
-                    if passable[k].intersection(c).area > MIN_AREA_M2
-                ]
-            reached.update(hits)
-        snapped = self.views.snapped(q2)
-        out: list[Polygon] = []
-        for k in sorted(reached):
-            g = passable[k]
-            out += _parts(g.difference(snapped)) if g.intersects(vq2) else [g]
-        after = self._state(out)
-        if after.dirty - state.dirty and depth < MAX_BISECTIONS and math.dist(q, q2) > 2 * MIN_STEP_M:
-            m = ((q[0] + q2[0]) / 2, (q[1] + q2[1]) / 2)
-            try:
-                finer = self._step(m, q2, self._step(q, m, state, depth + 1), depth + 1)
-            except ValueError:  # a midpoint on the boundary has no view: the coarse step stands
-                return after
-            if len(finer.dirty) <= len(after.dirty) and finer.area <= after.area:
-                return finer
-        return after
-
-
-def _parts(geom) -> list[Polygon]:
-    return [g for g in shapely.get_parts(geom) if g.geom_type == "Polygon" and g.area > MIN_AREA_M2]
+def _useful(check: RouteCheck, task: _Task, state: State) -> bool:
+    """Whether the visit would see contaminated area."""
+    if task.room is not None:
+        return task.room in state.dirty
+    return check.contaminated_area(check.views.view(task.route[0]), state) > MIN_AREA_M2
 
 
 class _Router:

@@ -7,17 +7,18 @@ import random
 import pytest
 import shapely
 
-from planner.composition import CompositionFailed, _Check
+from planner.composition import CompositionFailed
 from planner.floors.buildings import corridor_office, warehouse
 from planner.floors.catalogue import comb, convex_room
 from planner.floors.flyable import flyable_space
 from planner.planning import PlanOptions, make_plan
 from planner.regions import decompose
+from planner.route_check import MAX_BISECTIONS, MIN_AREA_M2, RouteCheck
 from planner.shadows import Space
 from planner.single_drone import plan_composed, plan_exact
 from planner.verifier import verify_plan
 from planner.views import ViewCache
-from planner.visibility import visibility_polygon
+from planner.visibility import SEEN_SNAP_M, visibility_polygon
 
 
 def _regions(floor, clearance_m=0.3):
@@ -75,7 +76,7 @@ def test_culled_views_equal_full_views():
 def test_the_check_rejects_a_route_that_leaves_rooms_behind():
     floor = corridor_office(8)
     space, _, regions = _regions(floor)
-    check = _Check(space, regions, ViewCache(space, regions), None)
+    check = RouteCheck(space, regions, ViewCache(space, regions), None)
     # along the corridor only: every room keeps contamination
     corridor = [(0.5, 1.0), (14.5, 1.0)]
     state = check.follow(corridor, check.start(corridor[0]))
@@ -85,6 +86,49 @@ def test_the_check_rejects_a_route_that_leaves_rooms_behind():
     room = regions.rooms[0]
     state = check.follow([room.outside_point, room.door_point, room.outside_point], check.start(room.outside_point))
     assert 0 not in state.dirty and len(state.dirty) == 7
+
+
+def _whole_floor_step(space, views, contaminated, q, q2):
+    """The rule over the whole floor at once: the components of F minus (V(q) and V(q')) that
+    meet C, minus V(q')."""
+    seen = views.view(q).intersection(views.view(q2)).buffer(SEEN_SNAP_M, quad_segs=1)
+    passable = [g for g in shapely.get_parts(space.free.difference(seen)) if g.area > MIN_AREA_M2]
+    reached = [g for g in passable if g.intersection(contaminated).area > MIN_AREA_M2]
+    return shapely.union_all(reached).difference(views.snapped(q2))
+
+
+def _dirty(rooms, contaminated):
+    return {k for k, r in enumerate(rooms) if r.polygon.intersection(contaminated).area > 2 * MIN_AREA_M2}
+
+
+@pytest.mark.parametrize(("rooms", "cell_m", "seed"), [(16, 4.0, 1), (16, 2.5, 2), (24, 6.0, 3)])
+def test_the_tiled_check_finds_what_the_whole_floor_rule_finds(rooms, cell_m, seed):
+    """Step by step along a composed route and along random flights (which let rooms be
+    contaminated again), the tiled check's contamination is the whole-floor rule's: the same
+    rooms contaminated, the same area, and wherever one says clear, so does the other."""
+    floor = corridor_office(rooms)
+    space, flyable, regions = _regions(floor)
+    views = ViewCache(space, regions, window_m=15.0)
+    check = RouteCheck(space, regions, views, None, cell_m)
+    rng = random.Random(seed)
+    minx, miny, maxx, maxy = flyable.bounds
+    wander = [regions.rooms[0].door_point]
+    while len(wander) < 14:
+        p = (rng.uniform(minx, maxx), rng.uniform(miny, maxy))
+        if flyable.covers(shapely.LineString([wander[-1], p])):
+            wander.append(p)
+    composed = list(plan_composed(floor, space, 0.3, None, None).waypoints)
+    for route in (wander, composed):
+        state = check.start(route[0])
+        whole = space.free.difference(views.snapped(route[0]))
+        for q, q2 in zip(route, route[1:]):
+            state = check._step(q, q2, state, MAX_BISECTIONS)  # one step, not bisected
+            whole = _whole_floor_step(space, views, whole, q, q2)
+            assert state.area == pytest.approx(whole.area, abs=1e-3)
+            assert state.dirty == _dirty(regions.rooms, whole)
+        assert (state.area <= MIN_AREA_M2) == (whole.area <= MIN_AREA_M2)
+    assert state.area <= MIN_AREA_M2  # the composed route clears
+    assert check.follow(wander, check.start(wander[0])).dirty  # the random one does not
 
 
 @pytest.mark.parametrize("rooms", [8, 16])
