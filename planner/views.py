@@ -84,28 +84,45 @@ class ViewCache:
         return walls_in_square(walls, p, self.window_m)
 
     def _culled(self, p: Point):
+        """The walls p may see: within the window (the walls `walls_in_square` keeps), and
+        behind a door only those in the cone through it."""
+        q = np.asarray(p, dtype=float)
+        near = self._near(q)
         if self._rooms is None:
-            return self.space.walls
+            return self._subset(near)
         inside = self._rooms.query(shapely.Point(p), predicate="intersects")
         if len(inside) > 1:
-            return self.space.walls
-        q = np.asarray(p, dtype=float)
+            return self._subset(near)
         if len(inside) == 1:
             j = int(inside[0])
             cone = self._cones(q, self._doors[j : j + 1])[0]
             if cone is None:
-                return self.space.walls
+                return self._subset(near)
             keep = self._owner == j
             keep[self._wall_tree.query(cone, predicate="intersects")] = True
+            keep &= near
         else:
-            cones = self._cones(q, self._doors)
+            room_walls = np.flatnonzero(near & (self._owner >= 0))
+            rooms = np.unique(self._owner[room_walls])
+            cones = self._cones(q, self._doors[rooms])
             if any(c is None for c in cones):
-                return self.space.walls
-            keep = self._owner == -1
-            room_walls = np.flatnonzero(~keep)
-            hit = shapely.intersects(self._lines[room_walls], np.asarray(cones, dtype=object)[self._owner[room_walls]])
-            keep[room_walls[hit]] = True
+                return self._subset(near)
+            cone_of = np.empty(len(self._doors), dtype=object)
+            cone_of[rooms] = cones
+            keep = near & (self._owner == -1)
+            keep[room_walls[shapely.intersects(self._lines[room_walls], cone_of[self._owner[room_walls]])]] = True
         return WallSegments(self._a[keep], self._b[keep])
+
+    def _near(self, q: np.ndarray) -> np.ndarray:
+        """The walls whose boxes meet the window round q (without a window, every wall)."""
+        if self.window_m is None:
+            return np.ones(len(self._a), dtype=bool)
+        lo, hi = q - self.window_m, q + self.window_m
+        a, b = self._a, self._b
+        return (np.minimum(a, b) <= hi).all(axis=1) & (np.maximum(a, b) >= lo).all(axis=1)
+
+    def _subset(self, near: np.ndarray):
+        return self.space.walls if self.window_m is None else WallSegments(self._a[near], self._b[near])
 
     def _cones(self, q: np.ndarray, doors: np.ndarray) -> list:
         """For each door (a, b): the region beyond it seen through it from q (None when q is on

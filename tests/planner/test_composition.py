@@ -18,7 +18,7 @@ from planner.shadows import Space
 from planner.single_drone import plan_composed, plan_exact
 from planner.verifier import verify_plan
 from planner.views import ViewCache
-from planner.visibility import SEEN_SNAP_M, visibility_polygon
+from planner.visibility import SEEN_SNAP_M, visibility_polygon, walls_in_square
 
 
 def _regions(floor, clearance_m=0.3):
@@ -57,6 +57,7 @@ def test_bays_of_a_comb_are_rooms_and_a_convex_room_has_none():
 
 
 def test_culled_views_equal_full_views():
+    """Culled at the doors, with or without a window, a view is the one cast against every wall."""
     floor = corridor_office(16)
     space, _, regions = _regions(floor)
     views = ViewCache(space, regions)
@@ -68,9 +69,12 @@ def test_culled_views_equal_full_views():
         p = (rng.uniform(minx, maxx), rng.uniform(miny, maxy))
         if inner.contains(shapely.Point(p)):
             points.append(p)
+    windowed = ViewCache(space, regions, window_m=5.0)
     for p in points:
         full = visibility_polygon(space.walls, p)
         assert views.view(p).symmetric_difference(full).area < 1e-9, p
+        clipped = visibility_polygon(walls_in_square(space.walls, p, 5.0), p)  # every wall, in the window
+        assert windowed.view(p).symmetric_difference(clipped).area < 1e-9, p
 
 
 def test_the_check_rejects_a_route_that_leaves_rooms_behind():
