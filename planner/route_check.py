@@ -117,14 +117,16 @@ class RouteCheck:
 
     def _inner(self, *geoms) -> tuple[int, int, int, int]:
         """The cells (i0, j0, i1, j1, inclusive) of the box round `geoms`, with a margin."""
-        bounds = np.asarray([g.bounds for g in geoms if not g.is_empty], dtype=float)
-        x0, y0 = bounds[:, :2].min(axis=0) - BOX_MARGIN_M
-        x1, y1 = bounds[:, 2:].max(axis=0) + BOX_MARGIN_M
-        i0 = int(np.clip(np.searchsorted(self.xs, x0, side="right") - 1, 0, self.cols - 1))
-        j0 = int(np.clip(np.searchsorted(self.ys, y0, side="right") - 1, 0, self.rows - 1))
-        i1 = int(np.clip(np.searchsorted(self.xs, x1, side="left") - 1, 0, self.cols - 1))
-        j1 = int(np.clip(np.searchsorted(self.ys, y1, side="left") - 1, 0, self.rows - 1))
-        return i0, j0, max(i0, i1), max(j0, j1)
+        bounds = [g.bounds for g in geoms if not g.is_empty]
+        x0 = min(b[0] for b in bounds) - BOX_MARGIN_M
+        y0 = min(b[1] for b in bounds) - BOX_MARGIN_M
+        x1 = max(b[2] for b in bounds) + BOX_MARGIN_M
+        y1 = max(b[3] for b in bounds) + BOX_MARGIN_M
+        i0 = min(max(int(np.searchsorted(self.xs, x0, side="right")) - 1, 0), self.cols - 1)
+        j0 = min(max(int(np.searchsorted(self.ys, y0, side="right")) - 1, 0), self.rows - 1)
+        i1 = min(max(int(np.searchsorted(self.xs, x1, side="left")) - 1, i0), self.cols - 1)
+        j1 = min(max(int(np.searchsorted(self.ys, y1, side="left")) - 1, j0), self.rows - 1)
+        return i0, j0, i1, j1
 
     def _grown(self, cells: tuple[int, int, int, int]) -> tuple[int, int, int, int]:
         i0, j0, i1, j1 = cells
@@ -135,6 +137,12 @@ class RouteCheck:
         i, j = self.cell[:, 0], self.cell[:, 1]
         return (i >= i0) & (i <= i1) & (j >= j0) & (j <= j1)
 
+    def _clip(self, cells: tuple[int, int, int, int]):
+        """F within the box of `cells` (F itself where they are every cell)."""
+        if cells == (0, 0, self.cols - 1, self.rows - 1):
+            return self.free
+        return self.free.intersection(self._box(cells))
+
     def _box(self, cells: tuple[int, int, int, int]) -> Polygon:
         i0, j0, i1, j1 = cells
         return shapely.box(self.xs[i0], self.ys[j0], self.xs[i1 + 1], self.ys[j1 + 1])
@@ -144,7 +152,7 @@ class RouteCheck:
     def start(self, p: Point) -> State:
         snapped = self.views.snapped(p)
         inner = self._inner(snapped)
-        local = self.free.intersection(self._box(inner))
+        local = self._clip(inner)
         outside = np.flatnonzero(~self._in(inner)).tolist()
         return self._state(frozenset(outside), _parts(local.difference(snapped)))
 
@@ -188,7 +196,7 @@ class RouteCheck:
         inner = self._inner(seen, snapped)
         grown = self._grown(inner)
         in_inner, in_local = self._in(inner), self._in(grown)
-        comps = _parts(self.free.intersection(self._box(grown)).difference(seen))
+        comps = _parts(self._clip(grown).difference(seen))
         after = self._state(*self._reach(comps, in_inner, in_local, grown, seen, state, inner, vq2, snapped))
         if after.dirty - state.dirty and depth < MAX_BISECTIONS and math.dist(q, q2) > 2 * MIN_STEP_M:
             m = ((q[0] + q2[0]) / 2, (q[1] + q2[1]) / 2)
@@ -212,8 +220,8 @@ class RouteCheck:
             """(i, node) for each connected contaminated geoms[i]: the node holding its
             representative point or, where it may be cut by what is seen, every node it overlaps."""
             xy = shapely.get_coordinates(reps)
-            near = np.flatnonzero((box[0] < xy[:, 0]) & (xy[:, 0] < box[2]) & (box[1] < xy[:, 1]) & (xy[:, 1] < box[3]))
-            far = np.setdiff1d(np.arange(len(geoms)), near)
+            inside = (box[0] < xy[:, 0]) & (xy[:, 0] < box[2]) & (box[1] < xy[:, 1]) & (xy[:, 1] < box[3])
+            near, far = np.flatnonzero(inside), np.flatnonzero(~inside)
             gi, ci = tree.query(reps[near], predicate="intersects")
             pairs = list(zip(near[gi].tolist(), ci.tolist()))
             gi, ti = self.tile_tree.query(reps[far], predicate="intersects")
@@ -256,7 +264,12 @@ class RouteCheck:
                 if v not in reached:
                     reached.add(v)
                     todo.append(v)
-        kept = shapely.intersection(comps[sorted(u for u in reached if u < n)], self._box(inner))
+        kept = comps[sorted(u for u in reached if u < n)]
+        box = self._box(inner)
+        x0, y0, x1, y1 = box.bounds
+        b = shapely.bounds(kept).reshape(-1, 4)
+        out = (b[:, 0] < x0) | (b[:, 1] < y0) | (b[:, 2] > x1) | (b[:, 3] > y1)  # reach past the inner box
+        kept[out] = shapely.intersection(kept[out], box)
         seen_now = shapely.intersects(kept, vq2)
         kept[seen_now] = shapely.difference(kept[seen_now], snapped)
         pieces = [g for k in kept for g in _parts(k)]
