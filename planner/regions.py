@@ -108,18 +108,17 @@ def _dead_end(rings, starts, ring_of, i: int, j: int, free: Polygon) -> Polygon 
     lo, hi = sorted((i - int(starts[k]), j - int(starts[k])))
     sides = [Polygon(ring[lo : hi + 1]), Polygon(np.vstack([ring[hi:], ring[: lo + 1]]))]
     others = [Polygon(r) for m, r in enumerate(rings[1:], start=1) if m != k]
-    best = None
-    for side in sides:
-        if not side.is_valid or side.area <= 0:
+    # The smaller side first: the other (most of the floor) is checked only where it fails.
+    for side in sorted(sides, key=lambda g: g.area):
+        if side.area <= 0 or not side.is_valid:
             continue
         if any(side.contains(h.representative_point()) for h in others):
             continue
         # On a hole's ring, one side is the dead end and the other wraps the hole itself.
         if k != 0 and not free.contains(side.representative_point()):
             continue
-        if best is None or side.area < best.area:
-            best = side
-    return shapely.geometry.polygon.orient(best, 1.0) if best is not None else None
+        return shapely.geometry.polygon.orient(side, 1.0)
+    return None
 
 
 def _room(poly: Polygon, door, inner, clearance_m: float) -> Room | None:
