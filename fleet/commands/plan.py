@@ -158,7 +158,7 @@ def run(args: argparse.Namespace) -> int:
     out.mkdir(parents=True, exist_ok=True)
     write_plan(plan, out / "plan.json")
     (out / "planner_debug.json").write_text(json.dumps(outcome.debug, indent=1) + "\n")
-    from planner.render import render_plan  # matplotlib: only when a picture is drawn
+    from planner.render import render_plan  # Pillow: only when a picture is drawn
 
     team = outcome.route if isinstance(outcome.route, TeamPlan) else None
 
