@@ -4,8 +4,10 @@ shown only once the phase has lasted `DELAY_S`, and only when standard error is 
 from __future__ import annotations
 
 import sys
+from typing import TYPE_CHECKING
 
-from tqdm import tqdm
+if TYPE_CHECKING:
+    from tqdm import tqdm
 
 DELAY_S = 2.0
 
@@ -25,6 +27,8 @@ class ProgressBars:
             return
         bar = self._bars.get(phase)
         if bar is None:
+            from tqdm import tqdm  # loaded with the first bar: short commands start without it
+
             # disable=None: tqdm shows nothing unless the stream is a terminal
             bar = tqdm(total=total, desc=phase, delay=self.delay_s, disable=None, file=self.stream, leave=False)
             self._bars[phase] = bar

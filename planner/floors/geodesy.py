@@ -5,12 +5,14 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from functools import cached_property
+from typing import TYPE_CHECKING
 
 import numpy as np
-import pyproj
-from pyproj.enums import TransformDirection
 
 from planner.errors import OriginError
+
+if TYPE_CHECKING:
+    import pyproj
 
 
 @dataclass(frozen=True)
@@ -37,6 +39,8 @@ class LocalFrame:
 
     @cached_property
     def _transformer(self) -> pyproj.Transformer:
+        import pyproj  # only where a frame is used: a plan without an origin never loads it
+
         aeqd = pyproj.CRS.from_proj4(
             f"+proj=aeqd +lat_0={self.origin.lat_deg} +lon_0={self.origin.lon_deg} "
             "+x_0=0 +y_0=0 +ellps=WGS84 +units=m +no_defs"
@@ -50,9 +54,7 @@ class LocalFrame:
 
     def to_geo(self, x_m, y_m):
         """Local (x_m, y_m) to WGS84 (lon_deg, lat_deg)."""
-        lon, lat = self._transformer.transform(
-            np.asarray(x_m, float), np.asarray(y_m, float), direction=TransformDirection.INVERSE
-        )
+        lon, lat = self._transformer.transform(np.asarray(x_m, float), np.asarray(y_m, float), direction="INVERSE")
         return lon, lat
 
 
