@@ -71,7 +71,9 @@ def plan_single_drone(
             return plan_composed(floor, space, clearance_m, start, share, mapper, progress)
         except (CompositionFailed, PlanningTimeout):
             pass
-    return plan_exact(floor, clearance_m=clearance_m, start=start, budget=budget, sensor_range_m=sensor_range_m)
+    return plan_exact(
+        floor, clearance_m=clearance_m, start=start, budget=budget, sensor_range_m=sensor_range_m, mapper=mapper
+    )
 
 
 def plan_exact(
@@ -81,14 +83,18 @@ def plan_exact(
     start: tuple[float, float] | None = None,
     budget: Budget | None = None,
     sensor_range_m: float | None = None,
+    mapper: Callable = map,
 ) -> SingleDronePlan:
-    """The exact G_s search over the whole floor."""
+    """The exact G_s search over the whole floor; from every start, the label maps of all G_v
+    edges are needed, so `mapper` (worker processes) computes them ahead."""
     check = budget.check if budget else None
     fs = floor_structures(floor, clearance_m, start, check=check, sensor_range_m=sensor_range_m)
     if floor.holes:
         raise NoPlanError(f"no single-drone plan: the floor has {len(floor.holes)} hole(s)")
     gs = SurveillanceGraph(fs.space, fs.gv, budget=budget)
     starts = [0] if start is not None else list(fs.gv.nodes)
+    if start is None and mapper is not map:
+        gs.prefetch_relations(mapper)
     result = search(gs, starts)
     pts = tuple(fs.xy(i) for i in result.path)
     return SingleDronePlan(pts, result.length_m, fs.cps, fs.gv, result, fs.flyable)

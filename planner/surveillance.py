@@ -2,12 +2,16 @@
 components there) linked by moves along G_v, searched with Dijkstra for the shortest path (in
 metres) to a state with nothing contaminated. Moves that recontaminate are kept: some floors
 can be cleared by one drone only by clearing an area twice.
+
+A search from every critical point expands each of them at cost 0, so it computes the label
+map of every G_v edge: `prefetch_relations` computes them all at once on worker processes.
 """
 
 from __future__ import annotations
 
 import heapq
 import itertools
+import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -17,6 +21,7 @@ from planner.errors import NoPlanError, PlanningTimeout
 from planner.shadows import Relation, Shadow, Space, apply, move_relation, shadow_at, transpose
 
 MAX_STATES = 2_000_000
+PREFETCH_CHUNK = 4  # G_v edges per task when the label maps are computed ahead
 RECONTAMINATION_M2 = 1e-4
 
 
@@ -71,6 +76,32 @@ class SurveillanceGraph:
             self.relations[(v, u)] = transpose(rel, len(self.shadow(v).components))
         return self.relations[(u, v)]
 
+    def prefetch_relations(self, mapper: Callable) -> None:
+        """The label map of every G_v edge not known yet, in chunks run by `mapper` (a pool's
+        map) within the time left; the tasks carry the shadows, so their labels are these."""
+        edges = [(u, v) for u, v in self.gv.edges if (u, v) not in self.relations]
+        if len(edges) <= 1:
+            return
+        for u, v in edges:
+            self.shadow(u), self.shadow(v)
+        left_s = None if self.budget is None else max(0.0, self.budget.deadline_s - self.budget.clock())
+        limit_s = None if self.budget is None else self.budget.limit_s
+        chunks = [edges[k : k + PREFETCH_CHUNK] for k in range(0, len(edges), PREFETCH_CHUNK)]
+        jobs = [
+            (
+                self.space.free,
+                self.space.sensor_range_m,
+                [(self.shadows[u], self.shadows[v]) for u, v in c],
+                left_s,
+                limit_s,
+            )
+            for c in chunks
+        ]
+        for chunk, rels in zip(chunks, mapper(_relations_of, jobs)):
+            for (u, v), rel in zip(chunk, rels):
+                self.relations[(u, v)] = rel
+                self.relations[(v, u)] = transpose(rel, len(self.shadows[v].components))
+
     def contaminated_region(self, node: int, mask: int):
         return self.shadow(node).region(mask)
 
@@ -78,6 +109,16 @@ class SurveillanceGraph:
         """True when the move u -> v makes some area contaminated that was clear before."""
         grown = self.contaminated_region(v, new_mask).difference(self.contaminated_region(u, mask))
         return grown.area > RECONTAMINATION_M2
+
+
+def _relations_of(job) -> list[Relation]:
+    """A prefetch task: the label maps of moves between given shadows, within the seconds
+    left on this worker's own clock (module level, so worker processes can run it)."""
+    free, sensor_range_m, pairs, left_s, limit_s = job
+    space = Space(free, sensor_range_m)
+    check = None if left_s is None else Budget(time.perf_counter, time.perf_counter() + left_s, limit_s).check
+    cache: dict = {}
+    return [move_relation(space, s0, s1, cache=cache, check=check) for s0, s1 in pairs]
 
 
 @dataclass(frozen=True)

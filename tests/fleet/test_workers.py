@@ -11,6 +11,7 @@ from fleet.cli import COMMANDS, build_parser, main
 from fleet.progress import ProgressBars
 from fleet.workers import Workers
 from planner.floors.buildings import corridor_office
+from planner.errors import PlanningTimeout
 from planner.planning import PlanOptions, make_plan
 from planner.verifier import verify_plan
 
@@ -31,6 +32,30 @@ def test_plans_on_worker_processes_are_the_plans_made_here():
         there = make_plan(floor, PlanOptions(time_limit_s=600), mapper=pool.map)
         assert verify_plan(there.plan, mapper=pool.map).cleared
     assert there.plan.drones == here.plan.drones
+
+
+def test_label_maps_computed_ahead_on_workers_are_the_lazy_ones():
+    """From every start the search needs every G_v edge's map: worker processes compute them
+    ahead, from the shadows they are sent, and give the maps (and plan) computed here."""
+    from pathlib import Path
+
+    from planner.floors.floorplan import load_floor
+    from planner.single_drone import plan_exact
+    from planner.structures import floor_structures
+    from planner.surveillance import Budget, SurveillanceGraph
+
+    house = Path(__file__).resolve().parents[2] / "examples" / "houseexpo" / "1dfb7bd5d9a447175a9719096fbacea7.json"
+    floor = load_floor(house)
+    fs = floor_structures(floor, 0.3, None)
+    here, ahead = SurveillanceGraph(fs.space, fs.gv), SurveillanceGraph(fs.space, fs.gv)
+    with Workers(2) as pool:
+        ahead.prefetch_relations(pool.map)
+        assert len(ahead.relations) == 2 * fs.gv.number_of_edges() > 40
+        assert all(ahead.relations[(u, v)] == here.relation(u, v) for u, v in ahead.relations)
+        assert plan_exact(floor, mapper=pool.map).waypoints == plan_exact(floor).waypoints
+        late = SurveillanceGraph(fs.space, fs.gv, shadows=dict(here.shadows), budget=Budget(lambda: 1.0, 0.5, 30.0))
+        with pytest.raises(PlanningTimeout, match="30 s"):  # the workers keep to the time left
+            late.prefetch_relations(pool.map)
 
 
 def test_a_dask_cluster_on_loopback_plans_and_verifies():
