@@ -93,8 +93,8 @@ def plan_exact(
         raise NoPlanError(f"no single-drone plan: the floor has {len(floor.holes)} hole(s)")
     gs = SurveillanceGraph(fs.space, fs.gv, budget=budget)
     starts = [0] if start is not None else list(fs.gv.nodes)
-    if start is None and mapper is not map:
-        gs.prefetch_relations(mapper)
+    if start is None and mapper is not map and all(gs.shadow(n).components for n in starts):
+        gs.prefetch_relations(mapper)  # (a start that sees everything ends the search at once)
     result = search(gs, starts)
     pts = tuple(fs.xy(i) for i in result.path)
     return SingleDronePlan(pts, result.length_m, fs.cps, fs.gv, result, fs.flyable)
