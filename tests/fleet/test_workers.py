@@ -10,8 +10,8 @@ import pytest
 from fleet.cli import COMMANDS, build_parser, main
 from fleet.progress import ProgressBars
 from fleet.workers import Workers
-from planner.floors.buildings import corridor_office
 from planner.errors import PlanningTimeout
+from planner.floors.buildings import corridor_office
 from planner.planning import PlanOptions, make_plan
 from planner.verifier import verify_plan
 
