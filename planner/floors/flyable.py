@@ -25,6 +25,8 @@ ADJACENT_M = 1e-4
 """Pieces of free space closer than this touch (walls are far thicker)."""
 MIN_REPORT_M2 = 0.1
 """Smaller unreachable pieces (room corners a disk cannot fill) are not reported."""
+SURE = 1e-9
+"""Relative margin: a group of pieces this much under MIN_REPORT_M2 loses less than it."""
 
 
 @dataclass(frozen=True)
@@ -123,16 +125,21 @@ def _closures(free: Polygon, comps, sweeps, residual, main: int, r: float, min_r
     """Group what hangs off the main component: swept areas and leftover pieces that touch."""
     pieces = list(sweeps) + list(residual)
     n = len(comps)
+    others = [k for k in range(len(pieces)) if k != main]  # the main sweep's edges are not followed
+    rest = [pieces[k] for k in others]
     graph = nx.Graph()
-    graph.add_nodes_from(range(len(pieces)))
-    a, b = shapely.STRtree(pieces).query(pieces, predicate="dwithin", distance=ADJACENT_M)
-    graph.add_edges_from((int(i), int(j)) for i, j in zip(a, b) if i < j)
-    graph.remove_node(main)
+    graph.add_nodes_from(others)
+    a, b = shapely.STRtree(rest).query(rest, predicate="dwithin", distance=ADJACENT_M)
+    graph.add_edges_from((others[i], others[j]) for i, j in zip(a.tolist(), b.tolist()) if i < j)
     out = []
     reach = sweeps[main]
     for group in nx.connected_components(graph):
-        lost = shapely.union_all([pieces[k] for k in group]).difference(reach)
         behind = tuple(sorted(k for k in group if k < n))
+        # What is lost lies in the group's pieces: smaller ones are dropped without the overlay
+        # (the ~4 corners of every room; subtracting the floor-wide reach from each was 0.24 s).
+        if not behind and sum(pieces[k].area for k in group) < min_report_m2 * (1 - SURE):
+            continue
+        lost = shapely.union_all([pieces[k] for k in group]).difference(reach)
         if lost.area < min_report_m2 and not behind:
             continue
         inside = (comps[behind[0]] if behind else lost).point_on_surface()

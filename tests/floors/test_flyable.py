@@ -5,9 +5,10 @@ import shapely
 from shapely import box
 
 from planner.errors import FloorPlanError
+from planner.floors.buildings import corridor_office
 from planner.floors.catalogue import STANDARD_FLOORS, narrow_door
 from planner.floors.floorplan import checked_floor
-from planner.floors.flyable import flyable_space
+from planner.floors.flyable import MIN_REPORT_M2, flyable_space
 
 
 @pytest.mark.parametrize("wall_m", [0.1, 0.2, 0.5])
@@ -56,6 +57,27 @@ def test_narrow_closet_reported_as_no_drone_fits():
     assert "no drone fits" in closure.describe()
     assert closure.passages[0].width_m == pytest.approx(0.4, abs=0.02)
     assert 0.7 < closure.unreachable_m2 < 0.9
+
+
+def _closet():
+    room = shapely.union_all([box(0, 0, 4, 4), box(3.9, 1, 6, 1.4), box(1, 3.9, 1.3, 4.05)])
+    return checked_floor(room.exterior.coords[:-1], name="closet")
+
+
+def _office():
+    return corridor_office(24)
+
+
+@pytest.mark.parametrize("clearance_m", [0.2, 0.3, 0.45])
+@pytest.mark.parametrize("make", [*STANDARD_FLOORS.values(), _closet, _office])
+def test_small_pieces_are_dropped_as_their_overlay_would_drop_them(make, clearance_m):
+    """Pieces too small to report are dropped before the reach is subtracted from them: the
+    closures are those of the overlay on every piece, less those losing under MIN_REPORT_M2."""
+    floor = make()
+    every = flyable_space(floor, clearance_m, min_report_m2=0.0).closures
+    kept = tuple(c for c in every if c.components or c.unreachable_m2 >= MIN_REPORT_M2)
+    assert flyable_space(floor, clearance_m).closures == kept
+    assert len(every) >= len(kept)
 
 
 def test_nothing_flyable():
