@@ -31,6 +31,7 @@ MIN_UNSEEN_M2 = 1e-4
 VIEW_SEARCH_M = 2.0  # how far from an unseen region a viewpoint is searched for
 VIEW_GRID_M = 0.2
 MAX_VIEW_CANDIDATES = 60
+KERNEL_SLACK_M = 1e-6  # far above the overlays' rounding: an empty widened kernel is empty
 
 Check = Callable[[], None] | None  # called now and then; raises to stop the work (a time limit)
 
@@ -98,16 +99,14 @@ def kernel_point(space: Space, flyable) -> CriticalPoint | None:
     if space.free.interiors:
         return None
     ring = np.asarray(space.free.exterior.coords)
-    minx, miny, maxx, maxy = space.free.bounds
-    big = 2 * max(maxx - minx, maxy - miny) + 1
-    kernel = space.free
-    for p, q in zip(ring[:-1], ring[1:]):
-        d = (q - p) / np.hypot(*(q - p))
-        n = np.array([-d[1], d[0]])  # left: the free side of a CCW ring
-        half = Polygon([p - big * d, q + big * d, q + big * d + big * n, p - big * d + big * n])
-        kernel = kernel.intersection(half)
-        if kernel.is_empty:
-            return None
+    bounds = space.free.bounds
+    # The kernel lies in the walls' half-planes; where even their intersection, each widened by
+    # KERNEL_SLACK_M, is empty (most floors), the overlays on the whole floor are not needed.
+    if _cut(shapely.box(*bounds).buffer(KERNEL_SLACK_M, join_style="mitre"), ring, bounds, KERNEL_SLACK_M) is None:
+        return None
+    kernel = _cut(space.free, ring, bounds)
+    if kernel is None:
+        return None
     if space.sensor_range_m is not None:
         # The farthest point of a polygon from any point is one of its vertices; within
         # R * RANGE_INNER of them all, the clipped view (see `planner.visibility`) holds the floor.
@@ -121,6 +120,21 @@ def kernel_point(space: Space, flyable) -> CriticalPoint | None:
         return None
     c = region.representative_point()
     return CriticalPoint(c.x, c.y, CriticalKind.KERNEL)
+
+
+def _cut(region, ring: np.ndarray, bounds, slack_m: float = 0.0):
+    """`region` within the free side of each edge of the CCW `ring` (moved `slack_m` out), or
+    None once that is empty."""
+    minx, miny, maxx, maxy = bounds
+    big = 2 * max(maxx - minx, maxy - miny) + 1
+    for p, q in zip(ring[:-1], ring[1:]):
+        d = (q - p) / np.hypot(*(q - p))
+        n = np.array([-d[1], d[0]])  # left: the free side of a CCW ring
+        a, b = p - slack_m * n, q - slack_m * n
+        region = region.intersection(Polygon([a - big * d, b + big * d, b + big * d + big * n, a - big * d + big * n]))
+        if region.is_empty:
+            return None
+    return region
 
 
 def critical_points(space: Space, flyable, clearance_m: float, *, check: Check = None) -> tuple[CriticalPoint, ...]:
