@@ -31,7 +31,6 @@ MIN_UNSEEN_M2 = 1e-4
 VIEW_SEARCH_M = 2.0  # how far from an unseen region a viewpoint is searched for
 VIEW_GRID_M = 0.2
 MAX_VIEW_CANDIDATES = 60
-KERNEL_SLACK_M = 1e-6  # far above the overlays' rounding: an empty widened kernel is empty
 
 Check = Callable[[], None] | None  # called now and then; raises to stop the work (a time limit)
 
@@ -99,14 +98,15 @@ def kernel_point(space: Space, flyable) -> CriticalPoint | None:
     if space.free.interiors:
         return None
     ring = np.asarray(space.free.exterior.coords)
-    bounds = space.free.bounds
-    # The kernel lies in the walls' half-planes; where even their intersection, each widened by
-    # KERNEL_SLACK_M, is empty (most floors), the overlays on the whole floor are not needed.
-    if _cut(shapely.box(*bounds).buffer(KERNEL_SLACK_M, join_style="mitre"), ring, bounds, KERNEL_SLACK_M) is None:
-        return None
-    kernel = _cut(space.free, ring, bounds)
-    if kernel is None:
-        return None
+    # A convex floor is its own kernel (an office's core, its doors shut: 197 overlays of the
+    # whole core with half-planes that hold it took 0.13 s on 96 rooms).
+    kernel = space.free if not len(space.reflex) else _kernel(space.free, ring)
+    return None if kernel is None else _point_in(kernel, space, flyable)
+
+
+def _point_in(kernel, space: Space, flyable) -> CriticalPoint | None:
+    """A flyable point of `kernel` (within the sensor range of every wall vertex), or None."""
+    ring = np.asarray(space.free.exterior.coords)
     if space.sensor_range_m is not None:
         # The farthest point of a polygon from any point is one of its vertices; within
         # R * RANGE_INNER of them all, the clipped view (see `planner.visibility`) holds the floor.
@@ -122,19 +122,18 @@ def kernel_point(space: Space, flyable) -> CriticalPoint | None:
     return CriticalPoint(c.x, c.y, CriticalKind.KERNEL)
 
 
-def _cut(region, ring: np.ndarray, bounds, slack_m: float = 0.0):
-    """`region` within the free side of each edge of the CCW `ring` (moved `slack_m` out), or
-    None once that is empty."""
-    minx, miny, maxx, maxy = bounds
+def _kernel(free: Polygon, ring: np.ndarray):
+    """`free` within the free side of each edge of its CCW `ring`, or None once that is empty."""
+    minx, miny, maxx, maxy = free.bounds
     big = 2 * max(maxx - minx, maxy - miny) + 1
+    kernel = free
     for p, q in zip(ring[:-1], ring[1:]):
         d = (q - p) / np.hypot(*(q - p))
         n = np.array([-d[1], d[0]])  # left: the free side of a CCW ring
-        a, b = p - slack_m * n, q - slack_m * n
-        region = region.intersection(Polygon([a - big * d, b + big * d, b + big * d + big * n, a - big * d + big * n]))
-        if region.is_empty:
+        kernel = kernel.intersection(Polygon([p - big * d, q + big * d, q + big * d + big * n, p - big * d + big * n]))
+        if kernel.is_empty:
             return None
-    return region
+    return kernel
 
 
 def critical_points(space: Space, flyable, clearance_m: float, *, check: Check = None) -> tuple[CriticalPoint, ...]:

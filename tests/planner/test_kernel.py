@@ -1,49 +1,50 @@
-"""The kernel point's cheap test: the walls' widened half-planes, cut from a box, are empty
-exactly where the overlays on the floor itself find no kernel."""
+"""Kernel points: a convex floor is taken as its own kernel, which is what cutting it by every
+wall's half-plane gives."""
 
 from pathlib import Path
 
 import numpy as np
 import pytest
-import shapely
 
-from planner.critical_points import KERNEL_SLACK_M, _cut
+from planner.critical_points import CriticalKind, _kernel, _point_in, kernel_point
 from planner.floors.buildings import corridor_office
 from planner.floors.catalogue import STANDARD_FLOORS
 from planner.floors.floorplan import checked_floor, load_floor
+from planner.floors.flyable import flyable_space
+from planner.regions import decompose
 from planner.shadows import Space
 
 EXAMPLES = sorted((Path(__file__).resolve().parents[2] / "examples").glob("*/*.json"))
 
 
-def _thin_star(h: float):
-    """Two wedges pointing at each other, their tips h apart: a kernel h high."""
-    return checked_floor([(0, 0), (2, 1), (4, 0), (4, 4), (2, 1 + h), (0, 4)], name=f"thin-star-{h:g}")
+def _spaces():
+    """Floors, an office's core (its doors shut) and rooms, with and without a sensor range."""
+    floors = [make() for make in STANDARD_FLOORS.values()] + [load_floor(p) for p in EXAMPLES]
+    floors.append(checked_floor([(0, 0), (2, 0.5), (4, 0), (4, 4), (2, 3.5), (0, 4)], name="bowtie"))
+    office = corridor_office(8)
+    flyable = flyable_space(office).reachable
+    regions = decompose(Space(office.polygon), flyable, 0.3)
+    out = [(f.polygon, flyable_space(f).reachable) for f in floors]
+    out += [(regions.core, flyable)] + [(r.polygon, flyable) for r in regions.rooms[:2]]
+    return [(Space(poly, rng), fly) for poly, fly in out for rng in (None, 4.0)]
 
 
-def _floors():
-    yield from (make() for make in STANDARD_FLOORS.values())
-    yield from (_thin_star(h) for h in (1.0, 1e-3, 1e-5))
-    yield corridor_office(8)
-    yield from (load_floor(p) for p in EXAMPLES)
+@pytest.mark.parametrize(("space", "flyable"), _spaces())
+def test_a_kernel_point_is_the_one_every_half_plane_gives(space, flyable):
+    point = kernel_point(space, flyable)
+    if space.free.interiors:
+        assert point is None
+        return
+    kernel = _kernel(space.free, np.asarray(space.free.exterior.coords))
+    if not len(space.reflex):  # convex: every half-plane holds the floor
+        assert kernel is not None and kernel.normalize().equals_exact(space.free.normalize(), 1e-9)
+    reference = None if kernel is None else _point_in(kernel, space, flyable)
+    assert (point is None) == (reference is None)
+    if point is not None:
+        assert point.kind is CriticalKind.KERNEL
+        assert np.allclose(point.xy, reference.xy, rtol=0, atol=1e-9)
 
 
-def _cheap_and_exact(floor):
-    space = Space(floor.polygon)
-    ring = np.asarray(space.free.exterior.coords)
-    bounds = space.free.bounds
-    box = shapely.box(*bounds).buffer(KERNEL_SLACK_M, join_style="mitre")
-    return _cut(box, ring, bounds, KERNEL_SLACK_M), _cut(space.free, ring, bounds)
-
-
-@pytest.mark.parametrize("floor", list(_floors()), ids=lambda f: f.name)
-def test_the_widened_half_planes_are_empty_where_the_floor_has_no_kernel(floor):
-    cheap, kernel = _cheap_and_exact(floor)
-    assert (cheap is None) == (kernel is None)
-    if kernel is not None:
-        assert kernel.difference(cheap).area < 1e-12  # the widened kernel holds the kernel
-
-
-def test_floors_with_and_without_a_kernel_are_among_those_checked():
-    assert _cheap_and_exact(_thin_star(1e-5))[1] is not None
-    assert _cheap_and_exact(corridor_office(8))[1] is None
+def test_convex_and_star_shaped_floors_are_among_those_checked():
+    kinds = {(bool(len(s.reflex)), kernel_point(s, f) is not None) for s, f in _spaces()}
+    assert {(False, True), (True, True), (True, False)} <= kinds
