@@ -70,6 +70,7 @@ class RouteCheck:
         self.views = views
         self.budget = budget
         self.steps = 0
+        self._clips: dict[tuple[int, int, int, int], Polygon] = {}
         self.rooms = np.asarray([r.polygon.buffer(-1e-6) for r in regions.rooms], dtype=object)
         self.room_area = shapely.area(self.rooms) if len(self.rooms) else np.zeros(0)
         self.room_tree = shapely.STRtree(self.rooms) if len(self.rooms) else None
@@ -138,10 +139,13 @@ class RouteCheck:
         return (i >= i0) & (i <= i1) & (j >= j0) & (j <= j1)
 
     def _clip(self, cells: tuple[int, int, int, int]):
-        """F within the box of `cells` (F itself where they are every cell)."""
+        """F within the box of `cells` (F itself where they are every cell), kept: a tour
+        returns to the same boxes (office-96: 96 boxes in 190 steps)."""
         if cells == (0, 0, self.cols - 1, self.rows - 1):
             return self.free
-        return self.free.intersection(self._box(cells))
+        if cells not in self._clips:
+            self._clips[cells] = self.free.intersection(self._box(cells))
+        return self._clips[cells]
 
     def _box(self, cells: tuple[int, int, int, int]) -> Polygon:
         i0, j0, i1, j1 = cells
