@@ -141,5 +141,5 @@ class ViewCache:
 
 def _views_of(job) -> list:
     """The views of (walls, point, sensor range) triples; rays beside each vertex hit the same
-    walls, so the collinear points they leave are dropped."""
-    return [shapely.simplify(visibility_polygon(walls, p, rng), SIMPLIFY_M) for walls, p, rng in job]
+    walls, so the collinear points they leave are dropped (and the repeated ones before)."""
+    return [shapely.simplify(visibility_polygon(walls, p, rng, distinct=True), SIMPLIFY_M) for walls, p, rng in job]

@@ -107,11 +107,13 @@ def cast_rays(walls: Walls | WallSegments, origins: np.ndarray, d: np.ndarray) -
     return dist, np.where(np.isfinite(dist), edge, -1)
 
 
-def _visibility_points(walls: Walls | WallSegments, viewpoint) -> np.ndarray:
+def _visibility_points(walls: Walls | WallSegments, viewpoint, distinct: bool = False) -> np.ndarray:
     p = np.asarray(viewpoint, float)
     # A ring's wall ends are the next walls' starts; loose segments need rays at both ends.
     rel = (walls.a if isinstance(walls, Walls) else np.concatenate([walls.a, walls.b])) - p
     base = np.arctan2(rel[:, 1], rel[:, 0])
+    if distinct:  # a ray per angle: the same points less their repeats (a joint ends two segments)
+        base = np.unique(base)
     angles = np.sort(np.concatenate([base - ANGLE_EPS_RAD, base, base + ANGLE_EPS_RAD]))
     dist = ray_hits(walls, p, angles)
     if not np.all(np.isfinite(dist)):
@@ -120,12 +122,12 @@ def _visibility_points(walls: Walls | WallSegments, viewpoint) -> np.ndarray:
 
 
 def visibility_polygon(
-    walls: Walls | WallSegments, viewpoint: tuple[float, float], range_m: float | None = None
+    walls: Walls | WallSegments, viewpoint: tuple[float, float], range_m: float | None = None, *, distinct=False
 ) -> Polygon:
     """The region of `walls.free` seen from `viewpoint` (which must be inside it), within
     `range_m` of it if given (see the module doc); with `WallSegments`, the region those walls
-    leave in sight."""
-    pts = _visibility_points(walls, viewpoint)
+    leave in sight. `distinct`: without the points that repeat their predecessor."""
+    pts = _visibility_points(walls, viewpoint, distinct)
     poly = _largest(Polygon(pts))
     if range_m is None or _reach(pts, viewpoint) <= range_m * RANGE_INNER:
         return poly

@@ -129,6 +129,21 @@ def test_walls_clipped_to_a_square_give_the_view_clipped_to_it(name):
             assert got.symmetric_difference(want).area < 1e-6, (p, half)  # up to the rays beside vertices
 
 
+@pytest.mark.parametrize("name", sorted(STANDARD_FLOORS))
+def test_a_ray_per_distinct_angle_leaves_the_simplified_view_as_it_is(name):
+    """Loose segments repeat every joint (the end of one, the start of the next): casting one
+    ray per angle drops only repeated points, so the simplified view is the same, exactly."""
+    floor = STANDARD_FLOORS[name]()
+    walls = Walls(floor.polygon)
+    for half in (0.7, 2.0, 50.0):
+        for p in _viewpoints(floor.polygon, 8, seed=4):
+            segments = walls_in_square(walls, p, half)
+            raw = visibility_polygon(segments, p)
+            once = visibility_polygon(segments, p, distinct=True)
+            assert len(once.exterior.coords) < len(raw.exterior.coords)  # there were repeats
+            assert shapely.simplify(once, 1e-9).equals_exact(shapely.simplify(raw, 1e-9), 0), (p, half)
+
+
 def test_overlay_survives_what_geos_gives_up_on():
     """GEOS cannot intersect an empty polygon with a collection (what the range cover met on
     warehouse-1-13 at 2 m: an empty view against what was left to see); snap-rounded, it can."""
