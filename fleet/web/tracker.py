@@ -243,7 +243,7 @@ class RunTracker:
             if not shapely.contains_xy(space.polygon, x, y):
                 self._views[key] = {"outer": [], "holes": []}
             else:
-                view = Polygon(visibility_ring(space.walls, (x, y))).buffer(0)
+                view = Polygon(visibility_ring(space.walls, (x, y))[0]).buffer(0)
                 if self.plan.sensor_range_m is not None:
                     view = view.intersection(Point(x, y).buffer(self.plan.sensor_range_m))
                 parts = getattr(view, "geoms", [view])

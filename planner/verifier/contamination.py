@@ -17,7 +17,7 @@ import numpy as np
 
 from planner.verifier.raster import GridBlock, Raster
 from planner.verifier.tracks import Track
-from planner.verifier.visibility import Walls, visible_block
+from planner.verifier.visibility import Guess, Walls, visible_block
 
 PREFETCH_CHUNK = 48  # sample views per task when they are computed ahead (on worker processes)
 _EMPTY = np.zeros(0, dtype=np.int64)
@@ -251,18 +251,20 @@ def components(mask: np.ndarray, neighbours: np.ndarray) -> list[np.ndarray]:
 
 
 class _Views:
-    """Union of the drones' views, recomputing only the drones that moved."""
+    """Union of the drones' views, recomputing only the drones that moved (each from the
+    guess its last view gives)."""
 
     def __init__(self, raster: Raster, walls: Walls, drones: int, range_m: float | None):
         self._raster, self._walls, self._range_m = raster, walls, range_m
         self._last: list[tuple[float, float] | None] = [None] * drones
         self._blocks: list[GridBlock | None] = [None] * drones
+        self._guesses: list[Guess | None] = [None] * drones
         self._known: dict[tuple[float, float], GridBlock] = {}
 
     def prefetch(self, positions: np.ndarray, mapper: Callable) -> None:
         """Compute the view of every distinct position in `positions` (samples x drones x 2) at
-        once, in chunks run by `mapper` (views computed before are forgotten)."""
-        points = list(dict.fromkeys((float(x), float(y)) for x, y in positions.reshape(-1, 2)))
+        once, drone by drone, in chunks run by `mapper` (views computed before are forgotten)."""
+        points = list(dict.fromkeys((float(x), float(y)) for x, y in positions.transpose(1, 0, 2).reshape(-1, 2)))
         light = replace(self._raster, flat=_EMPTY, x=_EMPTY_F, y=_EMPTY_F, neighbours=_EMPTY_N)
         chunks = [points[k : k + PREFETCH_CHUNK] for k in range(0, len(points), PREFETCH_CHUNK)]
         jobs = [(light, self._walls, chunk, self._range_m) for chunk in chunks]
@@ -275,11 +277,20 @@ class _Views:
             q = (float(x), float(y))
             if q != self._last[i]:
                 known = self._known.get(q)
-                self._blocks[i] = known or visible_block(self._raster, self._walls, q, self._range_m)
+                if known is None:
+                    known, self._guesses[i] = visible_block(
+                        self._raster, self._walls, q, self._range_m, self._guesses[i]
+                    )
+                self._blocks[i] = known
                 self._last[i] = q
         return self._raster.cells_mask(b for b in self._blocks if b is not None)
 
 
 def _blocks_of(job) -> list[GridBlock]:
+    """The views of a chunk of points, each from the guess the one before gives."""
     raster, walls, points, range_m = job
-    return [visible_block(raster, walls, q, range_m) for q in points]
+    blocks, guess = [], None
+    for q in points:
+        block, guess = visible_block(raster, walls, q, range_m, guess)
+        blocks.append(block)
+    return blocks

@@ -72,7 +72,7 @@ def test_visible_cells_match_a_brute_force_segment_test(index):
     for q in zip(r.x[picks] + 0.013, r.y[picks] + 0.007):  # off the cell centres' grid lines
         if not poly.contains(shapely.Point(q)):
             continue
-        seen = r.cells_mask([visible_block(r, walls, q)])[:-1]
+        seen = r.cells_mask([visible_block(r, walls, q)[0]])[:-1]
         sight = np.stack((np.broadcast_to(q, (r.n, 2)), np.column_stack((r.x, r.y))), axis=1)
         truth = shapely.covers(poly, shapely.linestrings(sight))
         # Only cells on a sight line grazing a vertex exactly may disagree.
@@ -82,7 +82,7 @@ def test_visible_cells_match_a_brute_force_segment_test(index):
 def test_sensor_range_cuts_the_view_to_a_disk():
     poly = l_corridor().polygon
     r = build_raster(poly, 0.1)
-    cells = r.cells_mask([visible_block(r, walls_of(poly), (0.75, 0.75), range_m=2.0)])[:-1]
+    cells = r.cells_mask([visible_block(r, walls_of(poly), (0.75, 0.75), range_m=2.0)[0]])[:-1]
     d = np.hypot(r.x[cells] - 0.75, r.y[cells] - 0.75)
     assert d.max() <= 2.0
     assert len(cells) > 0.9 * (np.hypot(r.x - 0.75, r.y - 0.75) <= 2.0).sum()
@@ -122,10 +122,10 @@ def test_visibility_rings_match_every_ray_against_every_wall():
             if not inner.contains(Point(q)):
                 continue
             seen += 1
-            fast = Polygon(visibility.visibility_ring(walls, q))
+            fast = Polygon(visibility.visibility_ring(walls, q)[0])
             original, visibility._nearest_hit = visibility._nearest_hit, every_wall
             try:
-                slow = Polygon(visibility.visibility_ring(walls, q))
+                slow = Polygon(visibility.visibility_ring(walls, q)[0])
             finally:
                 visibility._nearest_hit = original
             assert fast.symmetric_difference(slow).area < 1e-9, (floor.name, q)

@@ -32,7 +32,7 @@ def test_verifier_and_planner_see_the_same_cells_within_range(name, range_m):
         if not inner.contains(Point(q)):
             continue
         checked += 1
-        seen = raster.cells_mask([visible_block(raster, walls, q, range_m)])[:-1]
+        seen = raster.cells_mask([visible_block(raster, walls, q, range_m)[0]])[:-1]
         d = np.hypot(raster.x - q[0], raster.y - q[1])
         assert d[seen].max() <= range_m  # the verifier: within R of the drone's centre, inclusive
         view = space.view(q)

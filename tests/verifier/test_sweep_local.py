@@ -1,7 +1,8 @@
 """The verifier's local work gives exactly what the global work gives, sample by sample:
 contamination that grows only from the cells seen at the last sample (not from every unseen
-cell), and each ray's nearest wall found among the walls whose angular span holds it (not
-every wall), on catalogue, fuzz-like and office floors, for one and two drones."""
+cell), and each ray's nearest wall found among the walls whose angular span holds it and
+that it can reach from the walls tried first (not every wall), on catalogue, fuzz-like and
+office floors, for one and two drones."""
 
 from __future__ import annotations
 
@@ -58,7 +59,10 @@ def _both(polygon: Polygon, tracks, cell_m: float, range_m: float | None = None)
 
         with pytest.MonkeyPatch.context() as patch:
             patch.setattr(contamination, "spread", recording)
-            if not local:
+            if local:  # cull rays with walls wherever a ray could be culled (not only on large floors)
+                patch.setattr(visibility, "CULL_PAIRS_PER_RAY", 0)
+                patch.setattr(visibility, "CLOSE_WALLS", 2)
+            else:
                 patch.setattr(visibility, "_nearest_hit", every_wall)
             outcome = sweep(raster, walls, tracks, step_m=cell_m, sensor_range_m=range_m)
         runs.append((steps, outcome))
