@@ -19,6 +19,7 @@ changes how fast a view is found, never the view.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -175,17 +176,19 @@ def _nearest_hit(
     c = _cast(walls, qx, qy, dx, dy)
     n, m = len(c.lo), len(dx)
     if tried is None or int((c.stop - c.first).sum()) <= CULL_PAIRS_PER_RAY * m:
-        nearest, first = _meet(c, np.arange(n), None, None, None)
+        nearest, first = _meet(c, np.arange(n))
     else:
         near = _nearest_distance(walls, c)
         by_distance = np.argsort(near)
-        close, far = np.sort(by_distance[:CLOSE_WALLS]), np.sort(by_distance[CLOSE_WALLS:])
-        nearest, first = _meet(c, close, None, None, None)
+        far = by_distance[CLOSE_WALLS:]
+        level = _levels(len(far))
+        thresholds = near[far[np.flatnonzero(np.diff(level)) + 1]]  # each level's nearest wall
+        nearest, first = _meet(c, by_distance[:CLOSE_WALLS])
         reach = np.minimum(nearest, _met(c, tried))
         done = np.isfinite(reach[c.order])  # over the sorted rays
         if (~done).sum() <= RETRY_MIN_SHARE * m:
             done[:] = True
-        nearest, first = _merge(nearest, first, *_meet(c, far, done, near, reach))
+        nearest, first = _merge(nearest, first, *_meet(c, far, done, _Cull(near, reach, thresholds, level)))
         for stride in RETRY_STRIDES:
             if done.all():
                 break
@@ -193,7 +196,7 @@ def _nearest_hit(
             tried = np.full((2, m), -1, dtype=np.int64)
             tried[:, c.order] = _beside(np.where(done, first[c.order] % n, -1))
             reach = np.minimum(reach, _met(c, tried))
-            nearest, first = _merge(nearest, first, *_meet(c, far, now, near, reach))
+            nearest, first = _merge(nearest, first, *_meet(c, far, now, _Cull(near, reach, thresholds, level)))
             done |= now
     seg = np.zeros(m, dtype=np.int64)
     paired = first < 2 * n
@@ -201,42 +204,64 @@ def _nearest_hit(
     return seg
 
 
+@dataclass(frozen=True)
+class _Cull:
+    """Walls' distances from q less the margin, rays' reach, and the walls' levels (as
+    `_levels`) with each level's least distance (from level 1)."""
+
+    near: np.ndarray
+    reach: np.ndarray
+    thresholds: np.ndarray
+    level: np.ndarray
+
+
+@functools.cache
+def _levels(k: int) -> np.ndarray:
+    """The level of each of k walls sorted by distance: LEVEL_WALLS in level 0, then
+    LEVEL_GROWTH times as many in each next level."""
+    sizes: list[int] = []
+    total = 0
+    while total < k:
+        sizes.append(min(k - total, int(LEVEL_WALLS * LEVEL_GROWTH ** len(sizes))))
+        total += sizes[-1]
+    out = np.repeat(np.arange(len(sizes)), sizes)
+    out.setflags(write=False)
+    return out
+
+
 def _meet(
-    c: _Cast, ws: np.ndarray, rays: np.ndarray | None, near: np.ndarray | None, reach: np.ndarray | None
+    c: _Cast, ws: np.ndarray, rays: np.ndarray | None = None, cull: _Cull | None = None
 ) -> tuple[np.ndarray, np.ndarray]:
     """Per ray, the distance to the nearest of the walls `ws` it meets and the first such
     wall, as wall + n for a pair in a wrapped part (inf and 2n: none paired), for the rays
     of `rays` (a mask over the rays sorted by angle; None: all).
 
-    With `near` and `reach`, a pair is culled when the wall's distance from q exceeds the
-    ray's reach, and walls are paired only with the rays that reach them: walls are put in
-    levels by distance (the nearest LEVEL_WALLS, then LEVEL_GROWTH times as many each level)
-    and a level's walls with the rays reaching its nearest wall, found from prefix counts
-    of those rays over the sorted rays."""
+    With `cull` (`ws` sorted by distance), a pair is culled when the wall's distance from q
+    exceeds the ray's reach, and a level's walls are paired only with the rays reaching
+    its nearest wall, found from prefix counts of those rays over the sorted rays."""
     n, m = len(c.lo), len(c.sphi)
-    if near is None or reach is None or rays is None:
+    if cull is None or rays is None:
         starts, stops = c.first[:, ws].ravel(), c.stop[:, ws].ravel()
         sorted_ray = c.order
     else:
-        k = len(ws)
-        cuts = (LEVEL_WALLS * LEVEL_GROWTH ** np.arange(np.log(max(k, 1)) / np.log(LEVEL_GROWTH))).astype(np.int64)
-        thresholds = np.sort(near[ws])[np.unique(cuts[cuts < k])]
-        level = np.searchsorted(thresholds, near[ws], side="right")
-        members = np.empty((len(thresholds) + 1, m), dtype=bool)
+        levels = len(cull.thresholds) + 1
+        members = np.empty((levels, m), dtype=bool)
         members[0] = rays
-        members[1:] = rays & (reach[c.order] >= thresholds[:, None])
-        before = np.zeros((len(members), m + 1), dtype=np.int64)
+        members[1:] = rays & (cull.reach[c.order] >= cull.thresholds[:, None])
+        before = np.zeros((levels, m + 1), dtype=np.int64)
         np.cumsum(members, axis=1, out=before[:, 1:])
-        offset = np.concatenate(([0], np.cumsum(before[:, -1])[:-1]))[level]
-        starts = (before[level, c.first[:, ws]] + offset).ravel()
-        stops = (before[level, c.stop[:, ws]] + offset).ravel()
-        sorted_ray = c.order[np.nonzero(members)[1]]
+        flat = before.ravel()
+        row = cull.level * (m + 1)
+        offset = np.concatenate(([0], np.cumsum(before[:, -1])[:-1]))[cull.level]
+        starts = (flat[row + c.first[:, ws]] + offset).ravel()
+        stops = (flat[row + c.stop[:, ws]] + offset).ravel()
+        sorted_ray = np.tile(c.order, levels)[members.ravel()]
     counts = stops - starts
+    wall = np.repeat(np.concatenate((ws, ws)), counts)
     key = np.repeat(np.concatenate((ws, ws + n)), counts)
-    wall = key % n
     ray = sorted_ray[_ranges(starts, stops)]
-    if near is not None and reach is not None:
-        keep = near[wall] <= reach[ray]
+    if cull is not None:
+        keep = cull.near[wall] <= cull.reach[ray]
         wall, ray, key = wall[keep], ray[keep], key[keep]
     rdx, rdy = c.dx[ray], c.dy[ray]
     denom = rdx * c.ey[wall] - rdy * c.ex[wall]
