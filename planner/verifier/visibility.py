@@ -38,14 +38,14 @@ CULL_PAIRS_PER_RAY = 12  # culling pays when the rays are paired with more walls
 CLOSE_WALLS = 32  # the walls nearest q, paired with every ray to bound how far each reaches
 LEVEL_WALLS = 16  # walls farther out are paired by distance in levels: the nearest 16 of them,
 LEVEL_GROWTH = 2.0  # then twice as many each level
-RETRY_STRIDES = (8, 1)  # rays bounded by no wall tried are done in rounds: every 8th, then the rest,
-RETRY_MIN_SHARE = 1 / 16  # when they are more than this share of the rays
+RETRY_MIN_SHARE = 1 / 16  # when more rays than this reach no wall tried, they are done after the others
 
 
 @dataclass(frozen=True, eq=False)
 class Walls:
     """Wall segments `a[i]`-`b[i]` (m), their vectors `b - a` as `ex`, `ey` and their
-    lengths (m), and the distinct wall vertices."""
+    lengths (m), and the distinct wall vertices; `vertex_wall[v]` and `b_wall[i]` are a
+    wall starting at vertex v and at b[i]."""
 
     a: np.ndarray
     b: np.ndarray
@@ -53,6 +53,8 @@ class Walls:
     ey: np.ndarray
     length: np.ndarray
     vertices: np.ndarray
+    vertex_wall: np.ndarray
+    b_wall: np.ndarray
 
 
 @dataclass(frozen=True, eq=False)
@@ -68,24 +70,29 @@ class Guess:
 def walls_of(polygon: Polygon) -> Walls:
     a, b = wall_segments(polygon)
     ex, ey = b[:, 0] - a[:, 0], b[:, 1] - a[:, 1]
-    return Walls(a=a, b=b, ex=ex, ey=ey, length=np.hypot(ex, ey), vertices=np.unique(a, axis=0))
+    vertices, inverse = np.unique(np.concatenate((a, b)), axis=0, return_inverse=True)  # each b is some a
+    vertex_wall = np.empty(len(vertices), dtype=np.int64)
+    vertex_wall[inverse[: len(a)]] = np.arange(len(a))
+    return Walls(a, b, ex, ey, np.hypot(ex, ey), vertices, vertex_wall, vertex_wall[inverse[len(a) :]])
 
 
 def visibility_ring(walls: Walls, q: tuple[float, float], guess: Guess | None = None) -> tuple[np.ndarray, Guess]:
     """The visibility polygon of q as a closed ring, (k + 1, 2) array (q in the interior),
     and the guess it gives for nearby viewpoints; `guess` only makes it faster."""
     qx, qy = q
-    angles, first = np.unique(np.arctan2(walls.vertices[:, 1] - qy, walls.vertices[:, 0] - qx), return_index=True)
+    wall_angles = np.arctan2(walls.a[:, 1] - qy, walls.a[:, 0] - qx)  # of each wall's start
+    angles, first = np.unique(wall_angles[walls.vertex_wall], return_index=True)
     last = np.roll(first, -1)  # the vertex ending each interval
     bounds = np.append(angles, angles[0] + 2 * np.pi)
     mids = (bounds[:-1] + bounds[1:]) / 2
     tried = None if guess is None else np.stack((guess.after[first], guess.before[last]))
-    seg = _nearest_hit(walls, qx, qy, np.cos(mids), np.sin(mids), tried)
+    seg = _nearest_hit(walls, qx, qy, np.cos(mids), np.sin(mids), tried, wall_angles)
     ex, ey = walls.ex[seg], walls.ey[seg]
     wx, wy = walls.a[seg, 0] - qx, walls.a[seg, 1] - qy
     ring = np.empty((2 * len(seg) + 1, 2))
-    for j, theta in enumerate((bounds[:-1], bounds[1:])):  # where the interval's rays meet the wall
-        dx, dy = np.cos(theta), np.sin(theta)
+    cos, sin = np.cos(bounds), np.sin(bounds)
+    for j in range(2):  # where the rays of the interval's first (j = 0) and last bound meet the wall
+        dx, dy = cos[j : len(seg) + j], sin[j : len(seg) + j]
         t = (wx * ey - wy * ex) / (dx * ey - dy * ex)
         ring[j:-1:2, 0] = qx + t * dx
         ring[j:-1:2, 1] = qy + t * dy
@@ -138,12 +145,14 @@ class _Cast:
     stop: np.ndarray
 
 
-def _cast(walls: Walls, qx: float, qy: float, dx: np.ndarray, dy: np.ndarray) -> _Cast:
+def _cast(walls: Walls, qx: float, qy: float, dx: np.ndarray, dy: np.ndarray, ta: np.ndarray | None) -> _Cast:
+    """`ta`: the angle of each wall's start seen from q, if known."""
     phi = np.arctan2(dy, dx)
     order = np.argsort(phi)
     sphi = phi[order]
-    ta = np.arctan2(walls.a[:, 1] - qy, walls.a[:, 0] - qx)
-    tb = np.arctan2(walls.b[:, 1] - qy, walls.b[:, 0] - qx)
+    if ta is None:
+        ta = np.arctan2(walls.a[:, 1] - qy, walls.a[:, 0] - qx)
+    tb = ta[walls.b_wall]
     d = np.mod(tb - ta + np.pi, 2 * np.pi) - np.pi  # signed span, |d| < pi for a wall not through q
     lo = np.where(d >= 0, ta, tb) - SPAN_EPS_RAD
     hi = lo + np.abs(d) + 2 * SPAN_EPS_RAD
@@ -157,7 +166,13 @@ def _cast(walls: Walls, qx: float, qy: float, dx: np.ndarray, dy: np.ndarray) ->
 
 
 def _nearest_hit(
-    walls: Walls, qx: float, qy: float, dx: np.ndarray, dy: np.ndarray, tried: np.ndarray | None = None
+    walls: Walls,
+    qx: float,
+    qy: float,
+    dx: np.ndarray,
+    dy: np.ndarray,
+    tried: np.ndarray | None = None,
+    wall_angles: np.ndarray | None = None,
 ) -> np.ndarray:
     """Index of the wall segment each ray q + t (dx, dy), t > 0, meets first.
 
@@ -168,12 +183,14 @@ def _nearest_hit(
     the pairs (`minimum.at`). On a tie, the lowest wall paired in its span's unwrapped part,
     else in its wrapped part.
 
+    `wall_angles`: the angle of each wall's start seen from q, if known.
+
     With `tried` (k x rays wall indices, -1 none: walls likely met) and many pairs per ray,
     a ray is not paired with the walls farther from q than it reaches (see `_meet`): the
     nearest it meets among the CLOSE_WALLS walls nearest q (paired with every ray first)
-    and its tried walls. When many rays reach no wall so, they are done in rounds, trying
-    the walls met by their nearest neighbours in angle among the rays done before."""
-    c = _cast(walls, qx, qy, dx, dy)
+    and its tried walls. When many rays reach no wall so, they are done after the others,
+    trying the walls met by their nearest neighbours in angle among those."""
+    c = _cast(walls, qx, qy, dx, dy, wall_angles)
     n, m = len(c.lo), len(dx)
     if tried is None or int((c.stop - c.first).sum()) <= CULL_PAIRS_PER_RAY * m:
         nearest, first = _meet(c, np.arange(n))
@@ -189,15 +206,11 @@ def _nearest_hit(
         if (~done).sum() <= RETRY_MIN_SHARE * m:
             done[:] = True
         nearest, first = _merge(nearest, first, *_meet(c, far, done, _Cull(near, reach, thresholds, level)))
-        for stride in RETRY_STRIDES:
-            if done.all():
-                break
-            now = ~done & (np.cumsum(~done) % stride == 0)
+        if not done.all():  # the rest try the walls their nearest done neighbours in angle met
             tried = np.full((2, m), -1, dtype=np.int64)
             tried[:, c.order] = _beside(np.where(done, first[c.order] % n, -1))
             reach = np.minimum(reach, _met(c, tried))
-            nearest, first = _merge(nearest, first, *_meet(c, far, now, _Cull(near, reach, thresholds, level)))
-            done |= now
+            nearest, first = _merge(nearest, first, *_meet(c, far, ~done, _Cull(near, reach, thresholds, level)))
     seg = np.zeros(m, dtype=np.int64)
     paired = first < 2 * n
     seg[paired] = first[paired] % n

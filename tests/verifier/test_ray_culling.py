@@ -92,8 +92,8 @@ def test_culled_rings_match_every_ray_against_every_wall():
     seen = []
     real = visibility._nearest_hit
 
-    def both(walls, qx, qy, dx, dy, tried=None):
-        seg = real(walls, qx, qy, dx, dy, tried)
+    def both(walls, qx, qy, dx, dy, tried=None, wall_angles=None):
+        seg = real(walls, qx, qy, dx, dy, tried, wall_angles)
         seen.append(np.array_equal(seg, every_wall(walls, qx, qy, dx, dy)))
         return seg
 

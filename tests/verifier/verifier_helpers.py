@@ -107,9 +107,9 @@ def ring_two_drones(guard_waits_for: int) -> Plan:
     )
 
 
-def every_wall(walls, qx, qy, dx, dy, tried=None):
+def every_wall(walls, qx, qy, dx, dy, tried=None, wall_angles=None):
     """The verifier's `_nearest_hit` by brute force: each ray against every wall (the first wall on a tie);
-    the walls `tried` first by the verifier are ignored."""
+    the walls `tried` first by the verifier and the angles it knows are ignored."""
     ax, ay = walls.a[:, 0], walls.a[:, 1]
     ex, ey = walls.b[:, 0] - ax, walls.b[:, 1] - ay
     wx, wy = ax - qx, ay - qy
