@@ -10,7 +10,7 @@ import shapely
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from shapely.geometry import Polygon
-from verifier_helpers import every_wall
+from verifier_helpers import every_wall, grid_floor, grid_rings
 
 from planner.floors.buildings import corridor_office, warehouse
 from planner.floors.catalogue import STANDARD_FLOORS
@@ -132,20 +132,13 @@ def test_culled_rings_equal_the_exhaustive_ones_on_the_catalogue(name):
     _rings_agree(polygon, _walk(polygon, 40, 4, step_m=0.15))
 
 
-grid_rings = st.lists(st.tuples(st.integers(0, 12), st.integers(0, 10)), min_size=3, max_size=9)
-
-
 @settings(max_examples=30, deadline=None, derandomize=True)
 @given(grid_rings, st.integers(0, 3))
 def test_culled_rings_equal_the_exhaustive_ones_on_fuzzed_floors(ring, seed):
     """Near-valid floors from the floor fuzzer's grid (vertices that coincide, line up), and
     viewpoints on the grid's lines (rays through vertices, walls seen edge-on)."""
-    polygon = shapely.make_valid(Polygon(ring))
-    parts = [g for g in shapely.get_parts(polygon) if g.geom_type == "Polygon" and g.area > 2.0]
-    if not parts:
-        return
-    polygon = shapely.geometry.polygon.orient(max(parts, key=lambda g: g.area).simplify(0), 1.0)
-    if not polygon.is_valid or polygon.buffer(-0.05).is_empty:
+    polygon = grid_floor(ring, 2.0)
+    if polygon is None:
         return
     points = _walk(polygon, 25, seed, step_m=0.2)
     on_lines = [(float(round(x)), y) for x, y in points] + [(x, float(round(y))) for x, y in points]

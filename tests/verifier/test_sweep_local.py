@@ -12,7 +12,7 @@ import shapely
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from shapely.geometry import Polygon
-from verifier_helpers import every_wall
+from verifier_helpers import every_wall, grid_floor, grid_rings
 
 from planner.floors.buildings import corridor_office, warehouse
 from planner.floors.catalogue import STANDARD_FLOORS
@@ -92,18 +92,11 @@ def test_local_sweep_matches_the_global_one_on_offices_and_a_warehouse():
     assert grew  # some contamination stays: the sweeps were compared on growing contamination too
 
 
-grid_rings = st.lists(st.tuples(st.integers(0, 12), st.integers(0, 10)), min_size=3, max_size=9)
-
-
 @settings(max_examples=25, deadline=None, derandomize=True)
 @given(grid_rings, st.integers(0, 3))
 def test_local_sweep_matches_the_global_one_on_fuzzed_floors(ring, seed):
     """Near-valid floors from the floor fuzzer's grid (vertices that coincide, line up)."""
-    polygon = shapely.make_valid(Polygon(ring))
-    parts = [g for g in shapely.get_parts(polygon) if g.geom_type == "Polygon" and g.area > 4.0]
-    if not parts:
-        return
-    polygon = shapely.geometry.polygon.orient(max(parts, key=lambda g: g.area).simplify(0), 1.0)
-    if not polygon.is_valid or polygon.buffer(-0.05).is_empty:
+    polygon = grid_floor(ring, 4.0)
+    if polygon is None:
         return
     _both(polygon, _tracks(polygon, 1 + seed % 2, 3, seed), 0.2)

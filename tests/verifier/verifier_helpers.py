@@ -6,6 +6,8 @@ import json
 from pathlib import Path
 
 import numpy as np
+import shapely
+from hypothesis import strategies as st
 from shapely.geometry import Polygon, box
 from shapely.ops import unary_union
 
@@ -118,3 +120,20 @@ def every_wall(walls, qx, qy, dx, dy, tried=None, wall_angles=None):
         t = (wx * ey - wy * ex) / denom
         u = (wx * dy[:, None] - wy * dx[:, None]) / denom
     return np.where((denom != 0) & (t > 0) & (u >= 0) & (u <= 1), t, np.inf).argmin(axis=1)
+
+
+# Near-valid floors from the floor fuzzer's grid (vertices that coincide, line up).
+grid_rings = st.lists(st.tuples(st.integers(0, 12), st.integers(0, 10)), min_size=3, max_size=9)
+
+
+def grid_floor(ring, min_area_m2: float) -> Polygon | None:
+    """The largest valid part of the ring's polygon, counter-clockwise, if above min_area_m2
+    and thicker than 0.1 m; else None."""
+    polygon = shapely.make_valid(Polygon(ring))
+    parts = [g for g in shapely.get_parts(polygon) if g.geom_type == "Polygon" and g.area > min_area_m2]
+    if not parts:
+        return None
+    polygon = shapely.geometry.polygon.orient(max(parts, key=lambda g: g.area).simplify(0), 1.0)
+    if not polygon.is_valid or polygon.buffer(-0.05).is_empty:
+        return None
+    return polygon
