@@ -233,11 +233,16 @@ class RouteCheck:
             pairs += zip(far[gi[keep]].tolist(), (n + ti[keep]).tolist())
             hit = np.zeros(len(geoms), dtype=bool)
             hit[[i for i, _ in pairs]] = True
-            for i in np.flatnonzero(cut | ~hit).tolist():
-                g = geoms[i]
-                pairs += [(i, k) for k in tree.query(g, predicate="intersects").tolist() if _overlap(comps[k], g)]
-                outer = [t for t in self.tile_tree.query(g, predicate="intersects").tolist() if not in_inner[t]]
-                pairs += [(i, n + t) for t in outer if _overlap(self.tiles[t], g)]
+            loose = np.flatnonzero(cut | ~hit)
+            if len(loose):
+                some = geoms[loose]
+                gi, ci = tree.query(some, predicate="intersects")
+                ok = _overlap(comps[ci], some[gi])
+                pairs += zip(loose[gi[ok]].tolist(), ci[ok].tolist())
+                gi, ti = self.tile_tree.query(some, predicate="intersects")
+                gi, ti = gi[~in_inner[ti]], ti[~in_inner[ti]]
+                ok = _overlap(self.tiles[ti], some[gi])
+                pairs += zip(loose[gi[ok]].tolist(), (n + ti[ok]).tolist())
             return pairs
 
         links: dict[int, list[int]] = {}
@@ -280,8 +285,9 @@ class RouteCheck:
         return frozenset(u - n for u in reached if u >= n), pieces
 
 
-def _overlap(a, b) -> bool:
-    return a.intersection(b).area > MIN_AREA_M2
+def _overlap(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Pairwise: whether a[k] and b[k] share more than a sliver."""
+    return shapely.area(shapely.intersection(a, b)) > MIN_AREA_M2
 
 
 def _parts(geom) -> list[Polygon]:
