@@ -23,7 +23,7 @@ FLOOR, WALL, CUT, CUT_EDGE = "#f4f1ea", "#333333", "#9ecae1", "#3182bd"
 PART, FLYABLE, CRITICAL = "#756bb1", "#bbbbbb", "#777777"
 SS = 2  # drawn at SS x the size, then reduced
 PLAN_PX = 900  # the floor's longer side, in the final picture
-MARGIN_PX, LEGEND_PX, TITLE_PX = 30, 230, 34
+MARGIN_PX, LEGEND_PX, TITLE_PX, ROW_PX = 30, 230, 34, 18
 
 XY = tuple[float, float]
 
@@ -126,7 +126,8 @@ def render_plan(
     minx, miny, maxx, maxy = env.polygon.bounds
     scale = PLAN_PX / max(maxx - minx, maxy - miny, 1e-9)
     plan_w, plan_h = math.ceil((maxx - minx) * scale), math.ceil((maxy - miny) * scale)
-    size = (plan_w + 2 * MARGIN_PX + LEGEND_PX, plan_h + 2 * MARGIN_PX + TITLE_PX + 20)
+    rows = len(plan.drones) + sum(map(bool, (cuts, parts, flyable is not None, critical_points, plan.sensor_range_m)))
+    size = (plan_w + 2 * MARGIN_PX + LEGEND_PX, max(plan_h, ROW_PX * rows) + 2 * MARGIN_PX + TITLE_PX + 20)
     c = _Canvas((minx, miny, maxx, maxy), size, MARGIN_PX, MARGIN_PX + TITLE_PX)
     floor_mask = c.mask([env.outer], env.holes)
     c.image.paste(Image.new("RGB", c.image.size, FLOOR), (0, 0), floor_mask)
@@ -204,7 +205,7 @@ def _range_circles(c: _Canvas, plan: Plan, floor_mask: Image.Image) -> None:
 
 def _legend(c: _Canvas, rows: list[tuple[str, str, str]], left_px: int, top_px: int) -> None:
     for i, (colour, kind, text) in enumerate(rows):
-        x, y = SS * left_px, SS * (top_px + 18 * i + 8)
+        x, y = SS * left_px, SS * (top_px + ROW_PX * i + 8)
         if kind == "area":
             c.draw.rectangle([x, y - 5 * SS, x + 20 * SS, y + 5 * SS], fill=CUT, outline=colour)
         elif kind == "cross":
