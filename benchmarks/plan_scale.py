@@ -126,9 +126,11 @@ def main() -> int:
         kind, size, workers = args.case
         print(json.dumps(run_case(kind, int(size), int(workers), args.exact)))
         return 0
-    sizes = [int(s) for s in args.sizes.split(",") if s]
-    loops = [int(s) for s in args.loops.split(",") if s]
+    sizes = [int(s) for s in args.sizes.split(",") if s and int(s) > 0]
+    loops = [int(s) for s in args.loops.split(",") if s and int(s) > 0]  # none: "" or 0
     workers = [int(w) for w in args.workers.split(",") if w]
+    if any(n % 4 for n in loops):
+        ap.error(f"--loops: corridor loops need a multiple of 4 rooms, not {args.loops}")
     rows = []
     for w in workers:
         rows += [child("office", n, w, exact=n <= args.exact_up_to and w == workers[0]) for n in sizes]
