@@ -93,7 +93,7 @@ def decompose(space: Space, flyable, clearance_m: float) -> Regions:
         room = _room(poly, door, inner, clearance_m)
         if room is not None:
             chosen.append(room)
-            tree_items.append(poly.buffer(-1e-6))
+            tree_items.append(probe)
     if not chosen:
         return Regions((), free)
     core = free.difference(shapely.union_all([r.polygon for r in chosen]))
