@@ -395,11 +395,9 @@ def _pockets(space: Space, p: np.ndarray) -> list[tuple[GapKey, Polygon]] | None
             idx = (i - np.arange((i - k - 1) % n + 1)) % n
         rings.append(np.vstack([a[idx], o + d * u]))
         keys.append((0, i, side))
-    pockets = (
-        shapely.polygons(rings)
-        if len({len(r) for r in rings}) == 1
-        else np.array([Polygon(r) for r in rings], dtype=object)
-    )
+    # all rings at once (each closed by linearrings), however many vertices each has
+    ring_of = np.repeat(np.arange(len(rings)), [len(r) for r in rings])
+    pockets = shapely.polygons(shapely.linearrings(np.vstack(rings), indices=ring_of))
     if not shapely.is_valid(pockets).all():
         return None
     areas = shapely.area(pockets)
