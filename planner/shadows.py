@@ -51,6 +51,7 @@ from planner.visibility import (
     range_disk,
     ray_hits,
     unseen_part,
+    vertex_sight,
     visibility_polygon,
     visible_area,
     walls_in_square,
@@ -339,10 +340,11 @@ def gap_labels(comps: list[Polygon], probes: list[tuple[GapKey, shapely.Point]])
     return tuple(frozenset(g) for g in gaps)
 
 
-def _gaps(space: Space, p: np.ndarray):
+def _gaps(space: Space, p: np.ndarray, hit: np.ndarray | None = None):
     """Reflex vertices that are gaps seen from p: (wall vertex index, hidden side, unit ray
     direction, hidden neighbour index), the hidden neighbour being the end of the wall edge
-    that bounds the pocket next to the ray beyond the vertex."""
+    that bounds the pocket next to the ray beyond the vertex. `hit`: the sight walls' nearest
+    hit along the ray through each reflex vertex, when already cast."""
     a = space.walls.a
     r_idx = space.reflex
     if len(r_idx) == 0:
@@ -350,7 +352,8 @@ def _gaps(space: Space, p: np.ndarray):
     r = a[r_idx]
     rel = r - p
     dist = np.hypot(rel[:, 0], rel[:, 1])
-    hit = ray_hits(space.sight_walls(p), p, np.arctan2(rel[:, 1], rel[:, 0]))
+    if hit is None:
+        hit = ray_hits(space.sight_walls(p), p, np.arctan2(rel[:, 1], rel[:, 0]))
     visible = hit >= dist - 1e-7
     prev_i, next_i = space.neighbours
     cp = rel[:, 0] * (a[prev_i[r_idx], 1] - r[:, 1]) - rel[:, 1] * (a[prev_i[r_idx], 0] - r[:, 0])
@@ -377,11 +380,16 @@ def _pockets(space: Space, p: np.ndarray) -> list[tuple[GapKey, Polygon]] | None
     (the caller then uses polygon overlay)."""
     a = space.walls.a
     n = len(a)
-    gaps = _gaps(space, p)
+    if space.sensor_range_m is None:  # the sight walls are all walls: one cast for gaps and tiling
+        hits, seen_m2 = vertex_sight(space.walls, (float(p[0]), float(p[1])))
+        gaps = _gaps(space, p, hits[space.reflex])
+    else:
+        seen_m2 = visible_area(space.walls, (float(p[0]), float(p[1])))
+        gaps = _gaps(space, p)
     if not gaps:
         # Nothing hidden, unless a gap was missed: from a point on the line of a wall, that wall
         # is seen edge-on and its corner fails the gap test. The view must fill the floor.
-        return [] if _tiles(space, p, 0.0) else None
+        return [] if _tiles(space, seen_m2, 0.0) else None
     origins = np.array([a[i] + 1e-9 * u for i, _, u, _ in gaps])
     dirs = np.array([u for _, _, u, _ in gaps])
     dist, edge = cast_rays(space.walls, origins, dirs)
@@ -401,15 +409,14 @@ def _pockets(space: Space, p: np.ndarray) -> list[tuple[GapKey, Polygon]] | None
     if not shapely.is_valid(pockets).all():
         return None
     areas = shapely.area(pockets)
-    if not _tiles(space, p, float(areas.sum())):
+    if not _tiles(space, seen_m2, float(areas.sum())):
         return None
     return [(key, poly) for key, poly, area in zip(keys, pockets, areas) if area > MIN_COMPONENT_AREA_M2]
 
 
-def _tiles(space: Space, p: np.ndarray, pockets_m2: float) -> bool:
-    """Whether the view from p and pockets of `pockets_m2` tile the floor; anything else
-    (degenerate rays, missed gaps) goes to polygon overlay."""
-    seen_m2 = visible_area(space.walls, (float(p[0]), float(p[1])))
+def _tiles(space: Space, seen_m2: float, pockets_m2: float) -> bool:
+    """Whether a view of `seen_m2` (the line-of-sight view) and pockets of `pockets_m2` tile the
+    floor; anything else (degenerate rays, missed gaps) goes to polygon overlay."""
     return abs(space.free.area - seen_m2 - pockets_m2) <= POCKET_AREA_TOLERANCE * space.free.area
 
 

@@ -192,9 +192,25 @@ def unseen_part(region: Polygon, views) -> Polygon:
 
 def visible_area(walls: Walls, viewpoint: tuple[float, float]) -> float:
     """Area of the visibility polygon (shoelace over the ray hits, no polygon built)."""
-    pts = _visibility_points(walls, viewpoint)
-    x, y = pts[:, 0], pts[:, 1]
-    return float(abs(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1))) / 2)
+    return vertex_sight(walls, viewpoint)[1]
+
+
+def vertex_sight(walls: Walls, viewpoint: tuple[float, float]) -> tuple[np.ndarray, float]:
+    """One cast for two uses: the distance to the nearest wall along the ray through each wall
+    vertex `walls.a[i]`, and the area of the visibility polygon (the rays of `visibility_polygon`:
+    through each vertex and either side of it)."""
+    p = np.asarray(viewpoint, float)
+    rel = walls.a - p
+    base = np.arctan2(rel[:, 1], rel[:, 0])
+    angles = np.concatenate([base - ANGLE_EPS_RAD, base, base + ANGLE_EPS_RAD])
+    dist = ray_hits(walls, p, angles)
+    if not np.all(np.isfinite(dist)):
+        raise ValueError(f"viewpoint {tuple(p)} is not inside the free space")
+    order = np.argsort(angles, kind="stable")
+    theta, reach = angles[order], dist[order]
+    x, y = p[0] + reach * np.cos(theta), p[1] + reach * np.sin(theta)
+    area = float(abs(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1))) / 2)
+    return dist[len(base) : 2 * len(base)], area
 
 
 def sees(free: Polygon, a, b) -> bool:

@@ -10,7 +10,7 @@ from shapely.geometry import GeometryCollection, Point, Polygon, box
 from planner.floors.catalogue import STANDARD_FLOORS, convex_room, l_corridor, pillar_room
 from planner.floors.floorplan import load_floor
 from planner.shadows import Space, shadow_at
-from planner.visibility import Walls, overlay, visibility_polygon, walls_in_square
+from planner.visibility import Walls, overlay, ray_hits, vertex_sight, visibility_polygon, walls_in_square
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 
@@ -154,3 +154,16 @@ def test_overlay_survives_what_geos_gives_up_on():
     assert overlay(shapely.difference, rest, box(0, 0, 1, 1)).equals(box(2, 2, 3, 3))
     a, b = box(0, 0, 2, 2), Point(2, 2).buffer(1.0)
     assert overlay(shapely.intersection, a, b).equals(a.intersection(b))  # no failure: the plain overlay
+
+
+@pytest.mark.parametrize("name", sorted(STANDARD_FLOORS))
+def test_one_cast_gives_the_vertex_hits_and_the_view_area(name):
+    """`vertex_sight`: the hit along the ray through each wall vertex (what the gap test casts)
+    and the area of the visibility polygon, from one cast."""
+    space = Space(STANDARD_FLOORS[name]().polygon)
+    for p in _viewpoints(space.free, 8, seed=3):
+        hits, area = vertex_sight(space.walls, p)
+        rel = space.walls.a - np.asarray(p)
+        assert np.allclose(hits, ray_hits(space.walls, np.asarray(p), np.arctan2(rel[:, 1], rel[:, 0])), atol=1e-12)
+        assert (hits <= np.hypot(rel[:, 0], rel[:, 1]) + 1e-9).all()  # no ray passes its vertex
+        assert area == pytest.approx(visibility_polygon(space.walls, p).area, rel=1e-9)
