@@ -322,8 +322,8 @@ def shadow_at(space: Space, viewpoints) -> Shadow:
             if pockets is not None:
                 c = shapely.get_coordinates(shapely.centroid([poly for _, poly in pockets])) if pockets else []
                 order = sorted(range(len(pockets)), key=lambda i: (round(c[i][0], 6), round(c[i][1], 6)))
-                comps = tuple(pockets[i][1] for i in order)
-                return Shadow(viewpoints, comps, tuple(frozenset([pockets[i][0]]) for i in order))
+                pocket_polys = tuple(pockets[i][1] for i in order)
+                return Shadow(viewpoints, pocket_polys, tuple(frozenset([pockets[i][0]]) for i in order))
     unseen = unseen_part(space.free, [space.view(p) for p in viewpoints])
     comps = [g for g in shapely.get_parts(unseen) if g.geom_type == "Polygon" and g.area > MIN_COMPONENT_AREA_M2]
     comps.sort(key=lambda g: (round(g.centroid.x, 6), round(g.centroid.y, 6)))
