@@ -40,7 +40,6 @@ from __future__ import annotations
 
 import heapq
 import math
-import time
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -95,7 +94,7 @@ def local_routes(
         keys.append(key)
         frames.append(frame)
     distinct = sorted(set(keys))
-    left_s = None if budget is None else max(0.0, budget.deadline_s - budget.clock())
+    left_s = None if budget is None else budget.left_s()
     planned = dict(zip(distinct, mapper(_plan_shape(local_plan), [(k, clearance_m, left_s) for k in distinct])))
     return [
         None if planned[key] is None else tuple(frame.to_world(p) for p in planned[key])
@@ -112,7 +111,7 @@ class _plan_shape:
 
     def __call__(self, job) -> tuple[Point, ...] | None:
         (ring, start), clearance_m, left_s = job
-        budget = None if left_s is None else Budget(time.perf_counter, time.perf_counter() + left_s, left_s)
+        budget = Budget.on_worker(left_s, left_s)
         try:
             return tuple(self.local_plan(floor_from_rings(ring, name="room"), start, clearance_m, budget))
         except (NoPlanError, PlanningTimeout, FloorPlanError):

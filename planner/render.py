@@ -95,16 +95,14 @@ class _Canvas:
         x, y = self.px(xy)
         self.text((x + SS * offset_px[0], y + SS * offset_px[1]), text, colour, size_px, anchor="ld")
 
-    def overlay(self, polygons: Sequence, fill: tuple[int, int, int, int], clip=None) -> None:
-        """Fill `polygons` (shapely) translucently; only inside `clip`'s mask when given."""
+    def overlay(self, polygons: Sequence, fill: tuple[int, int, int, int]) -> None:
+        """Fill `polygons` (shapely) translucently."""
         layer = Image.new("RGBA", self.image.size, (0, 0, 0, 0))
         d = ImageDraw.Draw(layer)
         for poly in polygons:
             for g in getattr(poly, "geoms", [poly]):
                 if g.geom_type == "Polygon" and not g.is_empty:
                     d.polygon(self.pts(g.exterior.coords), fill=fill)
-        if clip is not None:
-            layer.putalpha(Image.composite(layer.getchannel("A"), Image.new("L", layer.size, 0), clip))
         self.image.paste(layer, (0, 0), layer)
 
     def mask(self, rings: Sequence[Sequence], holes: Sequence[Sequence]) -> Image.Image:

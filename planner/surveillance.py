@@ -35,8 +35,17 @@ class Budget:
 
     def share(self, fraction: float = 0.5) -> Budget:
         """A budget for `fraction` of the time left (half by default), so later attempts get a turn."""
-        now = self.clock()
-        return Budget(self.clock, now + max(self.deadline_s - now, 0.0) * fraction, self.limit_s)
+        return Budget(self.clock, self.clock() + self.left_s() * fraction, self.limit_s)
+
+    def left_s(self) -> float:
+        """Seconds to the deadline (0 once it has passed)."""
+        return max(self.deadline_s - self.clock(), 0.0)
+
+    @staticmethod
+    def on_worker(left_s: float | None, limit_s: float | None) -> Budget | None:
+        """A budget of `left_s` seconds (None: no limit) on the clock of the process running a
+        task: a worker's clock, on this machine or a Dask worker's, does not compare with ours."""
+        return None if left_s is None else Budget(time.perf_counter, time.perf_counter() + left_s, limit_s)
 
     @property
     def expired(self) -> bool:
@@ -82,9 +91,9 @@ class SurveillanceGraph:
         edges = [(u, v) for u, v in self.gv.edges if (u, v) not in self.relations]
         if len(edges) <= 1:
             return
-        for u, v in edges:
-            self.shadow(u), self.shadow(v)
-        left_s = None if self.budget is None else max(0.0, self.budget.deadline_s - self.budget.clock())
+        for node in {n for edge in edges for n in edge}:
+            self.shadow(node)  # here, within this budget: the tasks get them made
+        left_s = None if self.budget is None else self.budget.left_s()
         limit_s = None if self.budget is None else self.budget.limit_s
         chunks = [edges[k : k + PREFETCH_CHUNK] for k in range(0, len(edges), PREFETCH_CHUNK)]
         jobs = [
@@ -116,7 +125,8 @@ def _relations_of(job) -> list[Relation]:
     left on this worker's own clock (module level, so worker processes can run it)."""
     free, sensor_range_m, pairs, left_s, limit_s = job
     space = Space(free, sensor_range_m)
-    check = None if left_s is None else Budget(time.perf_counter, time.perf_counter() + left_s, limit_s).check
+    budget = Budget.on_worker(left_s, limit_s)
+    check = None if budget is None else budget.check
     cache: dict = {}
     return [move_relation(space, s0, s1, cache=cache, check=check) for s0, s1 in pairs]
 

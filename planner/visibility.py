@@ -107,18 +107,32 @@ def cast_rays(walls: Walls | WallSegments, origins: np.ndarray, d: np.ndarray) -
     return dist, np.where(np.isfinite(dist), edge, -1)
 
 
-def _visibility_points(walls: Walls | WallSegments, viewpoint, distinct: bool = False) -> np.ndarray:
+def _vertex_rays(walls: Walls | WallSegments, viewpoint, distinct: bool = False):
+    """The rays through each wall vertex and either side of it: the viewpoint, the angles (in
+    three blocks: each vertex's angle less ANGLE_EPS_RAD, the angle, the angle plus it) and the
+    distance to the nearest wall along each."""
     p = np.asarray(viewpoint, float)
     # A ring's wall ends are the next walls' starts; loose segments need rays at both ends.
     rel = (walls.a if isinstance(walls, Walls) else np.concatenate([walls.a, walls.b])) - p
     base = np.arctan2(rel[:, 1], rel[:, 0])
     if distinct:  # a ray per angle: the same points less their repeats (a joint ends two segments)
         base = np.unique(base)
-    angles = np.sort(np.concatenate([base - ANGLE_EPS_RAD, base, base + ANGLE_EPS_RAD]))
+    angles = np.concatenate([base - ANGLE_EPS_RAD, base, base + ANGLE_EPS_RAD])
     dist = ray_hits(walls, p, angles)
     if not np.all(np.isfinite(dist)):
         raise ValueError(f"viewpoint {tuple(p)} is not inside the free space")
-    return p + dist[:, None] * np.stack([np.cos(angles), np.sin(angles)], axis=1)
+    return p, angles, dist
+
+
+def _ring_points(p: np.ndarray, angles: np.ndarray, dist: np.ndarray) -> np.ndarray:
+    """The ray hits in angle order: the visibility polygon's vertices."""
+    order = np.argsort(angles, kind="stable")
+    theta = angles[order]
+    return p + dist[order, None] * np.stack([np.cos(theta), np.sin(theta)], axis=1)
+
+
+def _visibility_points(walls: Walls | WallSegments, viewpoint, distinct: bool = False) -> np.ndarray:
+    return _ring_points(*_vertex_rays(walls, viewpoint, distinct))
 
 
 def visibility_polygon(
@@ -197,20 +211,13 @@ def visible_area(walls: Walls, viewpoint: tuple[float, float]) -> float:
 
 def vertex_sight(walls: Walls, viewpoint: tuple[float, float]) -> tuple[np.ndarray, float]:
     """One cast for two uses: the distance to the nearest wall along the ray through each wall
-    vertex `walls.a[i]`, and the area of the visibility polygon (the rays of `visibility_polygon`:
-    through each vertex and either side of it)."""
-    p = np.asarray(viewpoint, float)
-    rel = walls.a - p
-    base = np.arctan2(rel[:, 1], rel[:, 0])
-    angles = np.concatenate([base - ANGLE_EPS_RAD, base, base + ANGLE_EPS_RAD])
-    dist = ray_hits(walls, p, angles)
-    if not np.all(np.isfinite(dist)):
-        raise ValueError(f"viewpoint {tuple(p)} is not inside the free space")
-    order = np.argsort(angles, kind="stable")
-    theta, reach = angles[order], dist[order]
-    x, y = p[0] + reach * np.cos(theta), p[1] + reach * np.sin(theta)
+    vertex `walls.a[i]`, and the area of the visibility polygon (whose rays those are)."""
+    p, angles, dist = _vertex_rays(walls, viewpoint)
+    pts = _ring_points(p, angles, dist)
+    x, y = pts[:, 0], pts[:, 1]
     area = float(abs(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1))) / 2)
-    return dist[len(base) : 2 * len(base)], area
+    n = len(walls.a)
+    return dist[n : 2 * n], area
 
 
 def sees(free: Polygon, a, b) -> bool:
