@@ -109,7 +109,9 @@ class _Track:
         self.lat_e7 = self.lon_e7 = self.alt_mm = self.rel_mm = self.hdg_cdeg = None
         self.vx = self.vy = self.vz = None
         self.local: tuple[float, float, float] | None = None
-        self.volt_mv = self.curr_ca = self.remaining = None
+        self.volt_mv: int | None = None
+        self.curr_ca: int | None = None
+        self.remaining: int | None = None
         self.home: tuple[int, int, int] | None = None
         self.mission_seq: int | None = None
         self.mission_total: int | None = None

@@ -143,43 +143,43 @@ class Space:
         a = self.walls.a
         prev_i, next_i = self.neighbours
         r_idx = self.reflex
-        origins, dirs = [], []
-        for i in r_idx:
-            for j in (prev_i[i], next_i[i]):
-                origins.append(a[i])
-                dirs.append(a[i] - a[j])
-        pairs = [(i, j) for k, i in enumerate(r_idx) for j in r_idx[k + 1 :]]
-        if pairs:
-            lines = shapely.linestrings([[a[i], a[j]] for i, j in pairs])
+        # each reflex vertex's two edges, extended beyond it
+        ends = np.stack([prev_i[r_idx], next_i[r_idx]], axis=1).ravel()
+        origins = [np.repeat(r_idx, 2)]
+        towards = [ends]
+        i, j = np.triu_indices(len(r_idx), 1)
+        i, j = r_idx[i], r_idx[j]
+        if len(i):
             shapely.prepare(self.free)
-            visible = shapely.covers(self.free, lines)
-            for (i, j), vis in zip(pairs, visible):
-                if vis and self._tangent(i, j) and self._tangent(j, i):
-                    origins += [a[i], a[j]]
-                    dirs += [a[i] - a[j], a[j] - a[i]]
-        if not origins:
+            visible = shapely.covers(self.free, shapely.linestrings(np.stack([a[i], a[j]], axis=1)))
+            bitangent = visible & self._tangent(i, j) & self._tangent(j, i)
+            i, j = i[bitangent], j[bitangent]
+            origins.append(np.stack([i, j], axis=1).ravel())  # both extensions of each bitangent
+            towards.append(np.stack([j, i], axis=1).ravel())
+        at, away = np.concatenate(origins), np.concatenate(towards)
+        if len(at) == 0:
             empty = np.zeros((0, 2))
             return empty, empty, np.zeros(0)
-        o = np.asarray(origins, float)
-        d = np.asarray(dirs, float)
+        o = a[at]
+        d = o - a[away]
         d /= np.hypot(d[:, 0], d[:, 1])[:, None]
-        start = o + 1e-9 * d
-        length = np.array([ray_hits(self.walls, s, np.array([np.arctan2(v[1], v[0])]))[0] for s, v in zip(start, d)])
+        length, _ = cast_rays(self.walls, o + 1e-9 * d, d)
         return o, d, np.where(np.isfinite(length), length, 0.0)
 
-    def _tangent(self, i: int, j: int) -> bool:
-        """The line from vertex j through vertex i leaves both of i's edges on one side, or
-        nearly so (within TANGENT_TOLERANCE_RAD: near-collinear walls must not hide an event)."""
+    def _tangent(self, i: np.ndarray, j: np.ndarray) -> np.ndarray:
+        """Per pair, whether the line from vertex j through vertex i leaves both of i's edges on
+        one side, or nearly so (within TANGENT_TOLERANCE_RAD: near-collinear walls must not hide
+        an event)."""
         a = self.walls.a
         prev_i, next_i = self.neighbours
         u = a[i] - a[j]
-        c1 = u[0] * (a[prev_i[i], 1] - a[i, 1]) - u[1] * (a[prev_i[i], 0] - a[i, 0])
-        c2 = u[0] * (a[next_i[i], 1] - a[i, 1]) - u[1] * (a[next_i[i], 0] - a[i, 0])
-        if c1 * c2 >= 0:
-            return True
-        sin1 = abs(c1) / (np.hypot(*u) * np.hypot(*(a[prev_i[i]] - a[i])))
-        sin2 = abs(c2) / (np.hypot(*u) * np.hypot(*(a[next_i[i]] - a[i])))
-        return min(sin1, sin2) < np.sin(TANGENT_TOLERANCE_RAD)
+        to_prev, to_next = a[prev_i[i]] - a[i], a[next_i[i]] - a[i]
+        c1 = u[:, 0] * to_prev[:, 1] - u[:, 1] * to_prev[:, 0]
+        c2 = u[:, 0] * to_next[:, 1] - u[:, 1] * to_next[:, 0]
+        norm = np.hypot(u[:, 0], u[:, 1])
+        sin1 = np.abs(c1) / (norm * np.hypot(to_prev[:, 0], to_prev[:, 1]))
+        sin2 = np.abs(c2) / (norm * np.hypot(to_next[:, 0], to_next[:, 1]))
+        return (c1 * c2 >= 0) | (np.minimum(sin1, sin2) < np.sin(TANGENT_TOLERANCE_RAD))
 
     def events_along(self, p0: np.ndarray, p1: np.ndarray) -> np.ndarray:
         """Sorted parameters t in (0, 1) where the move p0 -> p1 crosses an event ray, or (with
@@ -320,8 +320,8 @@ def shadow_at(space: Space, viewpoints) -> Shadow:
         if within_range(space.sight_walls(p), p, space.sensor_range_m):
             pockets = _pockets(space, np.asarray(p))
             if pockets is not None:
-                c = shapely.get_coordinates(shapely.centroid([poly for _, poly in pockets])) if pockets else []
-                order = sorted(range(len(pockets)), key=lambda i: (round(c[i][0], 6), round(c[i][1], 6)))
+                c = np.round(shapely.get_coordinates(shapely.centroid([poly for _, poly in pockets])), 6)
+                order = np.lexsort((c[:, 1], c[:, 0])).tolist() if pockets else []
                 pocket_polys = tuple(pockets[i][1] for i in order)
                 return Shadow(viewpoints, pocket_polys, tuple(frozenset([pockets[i][0]]) for i in order))
     unseen = unseen_part(space.free, [space.view(p) for p in viewpoints])
@@ -392,22 +392,24 @@ def _pockets(space: Space, p: np.ndarray) -> list[tuple[GapKey, Polygon]] | None
         # Nothing hidden, unless a gap was missed: from a point on the line of a wall, that wall
         # is seen edge-on and its corner fails the gap test. The view must fill the floor.
         return [] if _tiles(space, seen_m2, 0.0) else None
-    origins = np.array([a[i] + 1e-9 * u for i, _, u, _ in gaps])
     dirs = np.array([u for _, _, u, _ in gaps])
+    origins = a[[i for i, _, _, _ in gaps]] + 1e-9 * dirs
     dist, edge = cast_rays(space.walls, origins, dirs)
-    rings, keys = [], []
-    for (i, side, u, nearer), d, k, o in zip(gaps, dist, edge, origins):
+    # Each ring: the wall chain's vertices (indices into `a`), then its window's far end (index
+    # n + g into the window ends after `a`); all rings at once, each closed by linearrings.
+    chains, keys = [], []
+    for g, ((i, side, _, nearer), k) in enumerate(zip(gaps, edge.tolist())):
         if k < 0 or k == i or k == (i - 1) % n:  # no wall hit, or the window grazes its own wall
             return None
         if nearer == (i + 1) % n:  # the pocket's wall chain runs forward along the ring
             idx = (i + np.arange((k - i) % n + 1)) % n
         else:
             idx = (i - np.arange((i - k - 1) % n + 1)) % n
-        rings.append(np.vstack([a[idx], o + d * u]))
+        chains.append(np.append(idx, n + g))
         keys.append((0, i, side))
-    # all rings at once (each closed by linearrings), however many vertices each has
-    ring_of = np.repeat(np.arange(len(rings)), [len(r) for r in rings])
-    pockets = shapely.polygons(shapely.linearrings(np.vstack(rings), indices=ring_of))
+    points = np.vstack([a, origins + dist[:, None] * dirs])
+    ring_of = np.repeat(np.arange(len(chains)), [len(c) for c in chains])
+    pockets = shapely.polygons(shapely.linearrings(points[np.concatenate(chains)], indices=ring_of))
     if not shapely.is_valid(pockets).all():
         return None
     areas = shapely.area(pockets)

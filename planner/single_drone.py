@@ -17,7 +17,7 @@ from planner.floors.floorplan import Floor
 from planner.floors.flyable import flyable_space
 from planner.regions import Regions, decompose
 from planner.shadows import Space
-from planner.structures import floor_structures
+from planner.structures import FloorStructures, floor_structures
 from planner.surveillance import Budget, SearchResult, SurveillanceGraph, search
 from planner.views import ViewCache
 
@@ -49,9 +49,11 @@ def plan_single_drone(
     mapper: Callable = map,
     progress: Progress | None = None,
     sensor_range_m: float | None = None,
+    structures: FloorStructures | None = None,
 ) -> SingleDronePlan:
     """Shortest single-drone route that clears `floor` against the worst-case evader, for a
-    drone that sees within `sensor_range_m` (None: as far as its line of sight).
+    drone that sees within `sensor_range_m` (None: as far as its line of sight); `structures`:
+    the floor's `floor_structures` for these arguments, when the caller has them already.
 
     Without `start` every critical point is a candidate start (multi-source Dijkstra), which
     gives the start of the shortest plan. Raises NoPlanError when one drone cannot clear it.
@@ -63,7 +65,7 @@ def plan_single_drone(
             f"no single-drone plan: the floor has {len(floor.holes)} hole(s), "
             "and the shadow behind a hole never disappears"
         )
-    space = Space(floor.polygon, sensor_range_m)
+    space = structures.space if structures is not None else Space(floor.polygon, sensor_range_m)
     if len(space.reflex) > COMPOSE_REFLEX:
         try:
             # Half the time at most, so the exact search still gets its turn where the tour fails.
@@ -72,7 +74,13 @@ def plan_single_drone(
         except (CompositionFailed, PlanningTimeout):
             pass
     return plan_exact(
-        floor, clearance_m=clearance_m, start=start, budget=budget, sensor_range_m=sensor_range_m, mapper=mapper
+        floor,
+        clearance_m=clearance_m,
+        start=start,
+        budget=budget,
+        sensor_range_m=sensor_range_m,
+        mapper=mapper,
+        structures=structures,
     )
 
 
@@ -84,11 +92,13 @@ def plan_exact(
     budget: Budget | None = None,
     sensor_range_m: float | None = None,
     mapper: Callable = map,
+    structures: FloorStructures | None = None,
 ) -> SingleDronePlan:
     """The exact G_s search over the whole floor; from every start, the label maps of all G_v
-    edges are needed, so `mapper` (worker processes) computes them ahead."""
+    edges are needed, so `mapper` (worker processes) computes them ahead. `structures`: as
+    for `plan_single_drone`."""
     check = budget.check if budget else None
-    fs = floor_structures(floor, clearance_m, start, check=check, sensor_range_m=sensor_range_m)
+    fs = structures or floor_structures(floor, clearance_m, start, check=check, sensor_range_m=sensor_range_m)
     if floor.holes:
         raise NoPlanError(f"no single-drone plan: the floor has {len(floor.holes)} hole(s)")
     gs = SurveillanceGraph(fs.space, fs.gv, budget=budget)

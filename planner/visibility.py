@@ -27,18 +27,36 @@ RANGE_QUAD_SEGS = 4  # the range disk as an inscribed 16-gon
 RANGE_INNER = math.cos(math.pi / (4 * RANGE_QUAD_SEGS))  # its inradius over R: what it surely holds
 
 
+class _Segments:
+    """What a ray cast needs of segments from `a` to `b`, worked out once per set of them."""
+
+    a: np.ndarray
+    b: np.ndarray
+
+    @cached_property
+    def e(self) -> np.ndarray:
+        return self.b - self.a
+
+    @cached_property
+    def end_slack(self) -> np.ndarray:
+        """How far beyond its ends (in its own parameter) a ray still hits each segment: a ray
+        through a wall vertex hits an edge ending there within END_SLACK_M (in metres, so
+        that a tiny edge, such as a snapped view leaves, does not let it slip through)."""
+        return 1e-12 + END_SLACK_M / np.hypot(self.e[:, 0], self.e[:, 1])
+
+
 @dataclass(frozen=True, eq=False)
-class Walls:
+class Walls(_Segments):
     """All wall segments of a free-space polygon, as arrays (start `a`, end `b`)."""
 
     free: Polygon
 
     @cached_property
-    def a(self) -> np.ndarray:
+    def a(self) -> np.ndarray:  # type: ignore[override]
         return np.concatenate([np.asarray(r.coords)[:-1] for r in self._rings])
 
     @cached_property
-    def b(self) -> np.ndarray:
+    def b(self) -> np.ndarray:  # type: ignore[override]
         return np.concatenate([np.roll(np.asarray(r.coords)[:-1], -1, axis=0) for r in self._rings])
 
     @property
@@ -47,7 +65,7 @@ class Walls:
 
 
 @dataclass(frozen=True, eq=False)
-class WallSegments:
+class WallSegments(_Segments):
     """Some of a floor's wall segments (start `a`, end `b`): those a viewpoint may see, say."""
 
     a: np.ndarray
@@ -82,24 +100,31 @@ def walls_in_square(walls: Walls | WallSegments, centre: tuple[float, float], ha
 
 def ray_hits(walls: Walls | WallSegments, origin: np.ndarray, angles: np.ndarray) -> np.ndarray:
     """Distance from `origin` to the nearest wall along each ray angle."""
-    return cast_rays(walls, origin, np.stack([np.cos(angles), np.sin(angles)], axis=1))[0]
+    return cast_rays(walls, origin, _directions(angles))[0]
+
+
+def _directions(angles: np.ndarray) -> np.ndarray:
+    return np.stack([np.cos(angles), np.sin(angles)], axis=1)
 
 
 def cast_rays(walls: Walls | WallSegments, origins: np.ndarray, d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """For rays from `origins` ((2,) or (R, 2)) along unit directions `d` (R, 2): the distance
     to the nearest wall and the index of the wall segment hit (-1 when nothing is hit)."""
-    e = walls.b - walls.a  # (M, 2)
-    w = walls.a[None, :, :] - np.atleast_2d(origins)[:, None, :]  # (R or 1, M, 2)
+    e = walls.e  # (M, 2)
     # origin + t d = a + u e  ->  t = cross(w, e) / cross(d, e), u = cross(w, d) / cross(d, e)
+    if np.ndim(origins) == 1:  # one origin: w and cross(w, e) are the same for every ray
+        w = walls.a - origins  # (M, 2)
+        t_num = w[:, 0] * e[:, 1] - w[:, 1] * e[:, 0]  # (M,)
+        u_num = w[None, :, 0] * d[:, None, 1] - w[None, :, 1] * d[:, None, 0]
+    else:
+        w = walls.a[None, :, :] - origins[:, None, :]  # (R, M, 2)
+        t_num = w[:, :, 0] * e[None, :, 1] - w[:, :, 1] * e[None, :, 0]
+        u_num = w[:, :, 0] * d[:, None, 1] - w[:, :, 1] * d[:, None, 0]
     den = d[:, None, 0] * e[None, :, 1] - d[:, None, 1] * e[None, :, 0]  # (R, M)
-    t_num = w[:, :, 0] * e[None, :, 1] - w[:, :, 1] * e[None, :, 0]
-    u_num = w[:, :, 0] * d[:, None, 1] - w[:, :, 1] * d[:, None, 0]
     with np.errstate(divide="ignore", invalid="ignore"):
         t = t_num / den
         u = u_num / den
-    # A ray through a wall vertex hits an edge ending there within END_SLACK_M (in metres, so
-    # that a tiny edge, such as a snapped view leaves, does not let it slip through).
-    slack = 1e-12 + END_SLACK_M / np.hypot(e[:, 0], e[:, 1])
+    slack = walls.end_slack
     ok = (np.abs(den) > 1e-15) & (t > 1e-12) & (u >= -slack) & (u <= 1 + slack)
     t = np.where(ok, t, np.inf)
     edge = t.argmin(axis=1)
@@ -109,8 +134,8 @@ def cast_rays(walls: Walls | WallSegments, origins: np.ndarray, d: np.ndarray) -
 
 def _vertex_rays(walls: Walls | WallSegments, viewpoint, distinct: bool = False):
     """The rays through each wall vertex and either side of it: the viewpoint, the angles (in
-    three blocks: each vertex's angle less ANGLE_EPS_RAD, the angle, the angle plus it) and the
-    distance to the nearest wall along each."""
+    three blocks: each vertex's angle less ANGLE_EPS_RAD, the angle, the angle plus it), their
+    unit directions and the distance to the nearest wall along each."""
     p = np.asarray(viewpoint, float)
     # A ring's wall ends are the next walls' starts; loose segments need rays at both ends.
     rel = (walls.a if isinstance(walls, Walls) else np.concatenate([walls.a, walls.b])) - p
@@ -118,17 +143,17 @@ def _vertex_rays(walls: Walls | WallSegments, viewpoint, distinct: bool = False)
     if distinct:  # a ray per angle: the same points less their repeats (a joint ends two segments)
         base = np.unique(base)
     angles = np.concatenate([base - ANGLE_EPS_RAD, base, base + ANGLE_EPS_RAD])
-    dist = ray_hits(walls, p, angles)
+    d = _directions(angles)
+    dist = cast_rays(walls, p, d)[0]
     if not np.all(np.isfinite(dist)):
         raise ValueError(f"viewpoint {tuple(p)} is not inside the free space")
-    return p, angles, dist
+    return p, angles, d, dist
 
 
-def _ring_points(p: np.ndarray, angles: np.ndarray, dist: np.ndarray) -> np.ndarray:
+def _ring_points(p: np.ndarray, angles: np.ndarray, d: np.ndarray, dist: np.ndarray) -> np.ndarray:
     """The ray hits in angle order: the visibility polygon's vertices."""
     order = np.argsort(angles, kind="stable")
-    theta = angles[order]
-    return p + dist[order, None] * np.stack([np.cos(theta), np.sin(theta)], axis=1)
+    return p + dist[order, None] * d[order]
 
 
 def _visibility_points(walls: Walls | WallSegments, viewpoint, distinct: bool = False) -> np.ndarray:
@@ -212,10 +237,10 @@ def visible_area(walls: Walls, viewpoint: tuple[float, float]) -> float:
 def vertex_sight(walls: Walls, viewpoint: tuple[float, float]) -> tuple[np.ndarray, float]:
     """One cast for two uses: the distance to the nearest wall along the ray through each wall
     vertex `walls.a[i]`, and the area of the visibility polygon (whose rays those are)."""
-    p, angles, dist = _vertex_rays(walls, viewpoint)
-    pts = _ring_points(p, angles, dist)
+    p, angles, d, dist = _vertex_rays(walls, viewpoint)
+    pts = _ring_points(p, angles, d, dist)
     x, y = pts[:, 0], pts[:, 1]
-    area = float(abs(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1))) / 2)
+    area = float(abs(x[:-1] @ y[1:] + x[-1] * y[0] - (y[:-1] @ x[1:] + y[-1] * x[0])) / 2)
     n = len(walls.a)
     return dist[n : 2 * n], area
 

@@ -173,6 +173,7 @@ def plan_team(
                 mapper=mapper,
                 progress=progress,
                 sensor_range_m=sensor_range_m,
+                structures=None if rooms else fs,
             )
             attempts.append(Attempt(1, "single drone", "planned", clock() - t0))
             wps = tuple(Waypoint(x, y) for x, y in single.waypoints)
