@@ -18,6 +18,7 @@ are planned by `plan_floors.py` (one drone; team with --drones auto for generate
 from __future__ import annotations
 
 import argparse
+import compileall
 import json
 import math
 import resource
@@ -153,6 +154,10 @@ def main() -> int:
     print("offices with a corridor loop (a hole: a team), and the 60 x 40 m warehouse with 20 racks:")
     print_rows([child("loop", n, workers[0], exact=False) for n in loops] + [child("warehouse", 20, workers[0], False)])
     print()
+    # The CLI as a user runs it: `pip install` compiles the modules' bytecode; in a checkout where
+    # Python may not write it (PYTHONDONTWRITEBYTECODE), every start would compile them again.
+    for package in ("planner", "fleet", "missions", "mavlink_io"):
+        compileall.compile_dir(ROOT / package, quiet=1)
     with tempfile.TemporaryDirectory() as tmp:
         fleet = [sys.executable, "-m", "fleet.cli"]
         print(f"fleet --help: {best_wall([*fleet, '--help'], 5):.3f} s wall (best of 5)")
