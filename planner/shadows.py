@@ -182,8 +182,9 @@ class Space:
         return (c1 * c2 >= 0) | (np.minimum(sin1, sin2) < np.sin(TANGENT_TOLERANCE_RAD))
 
     def events_along(self, p0: np.ndarray, p1: np.ndarray) -> np.ndarray:
-        """Sorted parameters t in (0, 1) where the move p0 -> p1 crosses an event ray, or (with
-        a sensor range) a range event (`range_events_along`)."""
+        """Parameters t in (0, 1), in increasing order (a repeat where two events coincide), where
+        the move p0 -> p1 crosses an event ray, or (with a sensor range) a range event
+        (`range_events_along`)."""
         o, d, length = self.event_rays
         ranged = self.range_events_along(p0, p1) if self.sensor_range_m is not None else np.zeros(0)
         if len(o) == 0:
@@ -195,7 +196,7 @@ class Space:
             t = (w[:, 0] * d[:, 1] - w[:, 1] * d[:, 0]) / den
             u = (w[:, 0] * s[1] - w[:, 1] * s[0]) / den
         ok = (np.abs(den) > 1e-12) & (t > 0) & (t < 1) & (u > 0) & (u < length)
-        return np.union1d(t[ok], ranged)
+        return np.sort(np.concatenate([t[ok], ranged]))
 
     @cached_property
     def range_corners(self) -> np.ndarray:
@@ -342,28 +343,33 @@ def gap_labels(comps: list[Polygon], probes: list[tuple[GapKey, shapely.Point]])
     return tuple(frozenset(g) for g in gaps)
 
 
-def _gaps(space: Space, p: np.ndarray, hit: np.ndarray | None = None):
-    """Reflex vertices that are gaps seen from p: (wall vertex index, hidden side, unit ray
-    direction, hidden neighbour index), the hidden neighbour being the end of the wall edge
-    that bounds the pocket next to the ray beyond the vertex. `hit`: the sight walls' nearest
-    hit along the ray through each reflex vertex, when already cast."""
+@dataclass(frozen=True)
+class _Gaps:
+    """The reflex vertices that are gaps seen from a point, as arrays: the wall vertex index,
+    the hidden side (+1/-1), the unit ray direction, and the hidden neighbour index (the end of
+    the wall edge that bounds the pocket next to the ray beyond the vertex)."""
+
+    vertex: np.ndarray
+    side: np.ndarray
+    u: np.ndarray
+    hidden: np.ndarray
+
+
+def _gaps(space: Space, p: np.ndarray, hit: np.ndarray | None = None) -> _Gaps:
+    """The gaps seen from p; `hit`: the sight walls' nearest hit along the ray through each
+    reflex vertex, when already cast."""
     a = space.walls.a
     r_idx = space.reflex
-    if len(r_idx) == 0:
-        return []
     r = a[r_idx]
     rel = r - p
     dist = np.hypot(rel[:, 0], rel[:, 1])
     if hit is None:
-        hit = ray_hits(space.sight_walls(p), p, np.arctan2(rel[:, 1], rel[:, 0]))
+        hit = ray_hits(space.sight_walls(p), p, np.arctan2(rel[:, 1], rel[:, 0])) if len(r_idx) else dist
     visible = hit >= dist - 1e-7
     prev_i, next_i = space.neighbours
     cp = rel[:, 0] * (a[prev_i[r_idx], 1] - r[:, 1]) - rel[:, 1] * (a[prev_i[r_idx], 0] - r[:, 0])
     cn = rel[:, 0] * (a[next_i[r_idx], 1] - r[:, 1]) - rel[:, 1] * (a[next_i[r_idx], 0] - r[:, 0])
-    gap = visible & (np.sign(cp) == np.sign(cn)) & (cp != 0)
-    js = np.nonzero(gap)[0]
-    if len(js) == 0:
-        return []
+    js = np.nonzero(visible & (np.sign(cp) == np.sign(cn)) & (cp != 0))[0]
     u = rel[js] / dist[js, None]
     ids = r_idx[js]
     to_prev = a[prev_i[ids]] - a[ids]
@@ -371,8 +377,7 @@ def _gaps(space: Space, p: np.ndarray, hit: np.ndarray | None = None):
     cos_prev = np.einsum("ij,ij->i", u, to_prev) / np.hypot(to_prev[:, 0], to_prev[:, 1])
     cos_next = np.einsum("ij,ij->i", u, to_next) / np.hypot(to_next[:, 0], to_next[:, 1])
     nearer = np.where(cos_prev > cos_next, prev_i[ids], next_i[ids])  # smaller angle to the ray
-    side = np.where(cn[js] > 0, 1, -1)
-    return [(int(i), int(s), uu, int(m)) for i, s, uu, m in zip(ids, side, u, nearer)]
+    return _Gaps(ids, np.where(cn[js] > 0, 1, -1), u, nearer)
 
 
 def _pockets(space: Space, p: np.ndarray) -> list[tuple[GapKey, Polygon]] | None:
@@ -388,33 +393,31 @@ def _pockets(space: Space, p: np.ndarray) -> list[tuple[GapKey, Polygon]] | None
     else:
         seen_m2 = visible_area(space.walls, (float(p[0]), float(p[1])))
         gaps = _gaps(space, p)
-    if not gaps:
+    i = gaps.vertex
+    if len(i) == 0:
         # Nothing hidden, unless a gap was missed: from a point on the line of a wall, that wall
         # is seen edge-on and its corner fails the gap test. The view must fill the floor.
         return [] if _tiles(space, seen_m2, 0.0) else None
-    dirs = np.array([u for _, _, u, _ in gaps])
-    origins = a[[i for i, _, _, _ in gaps]] + 1e-9 * dirs
-    dist, edge = cast_rays(space.walls, origins, dirs)
-    # Each ring: the wall chain's vertices (indices into `a`), then its window's far end (index
-    # n + g into the window ends after `a`); all rings at once, each closed by linearrings.
-    chains, keys = [], []
-    for g, ((i, side, _, nearer), k) in enumerate(zip(gaps, edge.tolist())):
-        if k < 0 or k == i or k == (i - 1) % n:  # no wall hit, or the window grazes its own wall
-            return None
-        if nearer == (i + 1) % n:  # the pocket's wall chain runs forward along the ring
-            idx = (i + np.arange((k - i) % n + 1)) % n
-        else:
-            idx = (i - np.arange((i - k - 1) % n + 1)) % n
-        chains.append(np.append(idx, n + g))
-        keys.append((0, i, side))
-    points = np.vstack([a, origins + dist[:, None] * dirs])
-    ring_of = np.repeat(np.arange(len(chains)), [len(c) for c in chains])
-    pockets = shapely.polygons(shapely.linearrings(points[np.concatenate(chains)], indices=ring_of))
+    origins = a[i] + 1e-9 * gaps.u
+    dist, k = cast_rays(space.walls, origins, gaps.u)
+    if ((k < 0) | (k == i) | (k == (i - 1) % n)).any():  # no wall hit, or a window grazes its own wall
+        return None
+    # Each ring: the wall chain from the gap vertex round to the wall hit (forward along the
+    # ring or backward, towards the hidden neighbour), then the window's far end (index n + g
+    # into the window ends after `a`); all rings at once, each closed by linearrings.
+    forward = gaps.hidden == (i + 1) % n
+    chain = np.where(forward, (k - i) % n + 1, (i - k - 1) % n + 1)
+    ring_of = np.repeat(np.arange(len(i)), chain + 1)
+    pos = np.arange(len(ring_of)) - np.repeat(np.cumsum(chain + 1) - (chain + 1), chain + 1)
+    idx = np.where(pos < chain[ring_of], (i[ring_of] + np.where(forward, 1, -1)[ring_of] * pos) % n, n + ring_of)
+    points = np.vstack([a, origins + dist[:, None] * gaps.u])
+    pockets = shapely.polygons(shapely.linearrings(points[idx], indices=ring_of))
     if not shapely.is_valid(pockets).all():
         return None
     areas = shapely.area(pockets)
     if not _tiles(space, seen_m2, float(areas.sum())):
         return None
+    keys = [(0, v, sd) for v, sd in zip(i.tolist(), gaps.side.tolist())]
     return [(key, poly) for key, poly, area in zip(keys, pockets, areas) if area > MIN_COMPONENT_AREA_M2]
 
 
@@ -427,20 +430,18 @@ def _tiles(space: Space, seen_m2: float, pockets_m2: float) -> bool:
 def _gap_probes(space: Space, k: int, p: np.ndarray) -> list[tuple[GapKey, shapely.Point]]:
     """(GapKey, point just inside the pocket) for each reflex vertex that is a gap seen from p."""
     gaps = _gaps(space, p)
-    if not gaps:
+    if len(gaps.vertex) == 0:
         return []
     a = space.walls.a
-    i = np.array([g[0] for g in gaps])
-    side = np.array([g[1] for g in gaps], dtype=float)
-    u = np.array([g[2] for g in gaps])
-    hidden = a[np.array([g[3] for g in gaps])] - a[i]
+    i, u = gaps.vertex, gaps.u
+    hidden = a[gaps.hidden] - a[i]
     # The pocket starts as the wedge between the ray beyond the vertex and the nearer hidden
     # edge: probe along that wedge's bisector.
     cos = np.clip(np.einsum("ij,ij->i", u, hidden) / np.hypot(hidden[:, 0], hidden[:, 1]), -1.0, 1.0)
     half = np.arccos(cos) / 2
-    n = side[:, None] * np.stack([-u[:, 1], u[:, 0]], axis=1)
+    n = gaps.side[:, None] * np.stack([-u[:, 1], u[:, 0]], axis=1)
     probes = shapely.points(a[i] + PROBE_M * (np.cos(half)[:, None] * u + np.sin(half)[:, None] * n))
-    return [((k, int(v), int(sd)), q) for v, sd, q in zip(i, side, probes)]
+    return [((k, v, sd), q) for v, sd, q in zip(i.tolist(), gaps.side.tolist(), probes)]
 
 
 Relation = tuple[int, ...]  # per component at the start, bitmask of components reached at the end
