@@ -12,7 +12,7 @@ from planner.floors.buildings import corridor_office, warehouse
 from planner.floors.catalogue import comb, convex_room
 from planner.floors.flyable import flyable_space
 from planner.planning import PlanOptions, make_plan
-from planner.regions import decompose
+from planner.regions import Regions, decompose
 from planner.route_check import MAX_BISECTIONS, MIN_AREA_M2, RouteCheck
 from planner.shadows import Space
 from planner.single_drone import plan_composed, plan_exact
@@ -133,6 +133,26 @@ def test_the_tiled_check_finds_what_the_whole_floor_rule_finds(rooms, cell_m, se
         assert (state.area <= MIN_AREA_M2) == (whole.area <= MIN_AREA_M2)
     assert state.area <= MIN_AREA_M2  # the composed route clears
     assert check.follow(wander, check.start(wander[0])).dirty  # the random one does not
+
+
+@pytest.mark.parametrize("held", ["tile", "piece"])
+def test_a_contaminated_area_cut_in_two_by_a_view_stays_contaminated_on_both_sides(held):
+    """A drone in a niche off a 20 m corridor sees a band across it: a contaminated tile or
+    piece spanning the corridor is cut in two, and its representative point (x = 10) tells only
+    the far side; the near side (x < 4) must stay contaminated too, as the whole-floor rule says."""
+    corridor = shapely.box(0, 0, 20, 2)
+    space = Space(corridor.union(shapely.box(3, -1.5, 5, 0)))
+    regions = Regions((), space.free)
+    views = ViewCache(space, regions)
+    check = RouteCheck(space, regions, views, None, cell_m=50.0)  # one tile: the whole floor
+    q = (4.0, -1.2)
+    state = check._state(frozenset([0]), []) if held == "tile" else check._state(frozenset(), [corridor])
+    after = check._step(q, q, state, MAX_BISECTIONS)
+    whole = _whole_floor_step(space, views, space.free if held == "tile" else corridor, q, q)
+    sides = sorted(shapely.get_parts(whole), key=lambda g: g.centroid.x)
+    assert len(sides) == 2 and sides[0].bounds[2] < 4.0 < sides[1].bounds[0]  # the scene is as described
+    assert views.view(q).disjoint(shapely.Point(10, 1))
+    assert after.area == pytest.approx(whole.area, abs=1e-3)
 
 
 @pytest.mark.parametrize("rooms", [8, 16])
