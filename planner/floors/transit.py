@@ -8,8 +8,10 @@ import math
 from collections.abc import Callable, Sequence
 
 import networkx as nx
+import numpy as np
 import shapely
 from shapely.geometry import Point as ShapelyPoint
+from shapely.geometry.polygon import orient
 from shapely.ops import nearest_points
 
 from planner.errors import NoPlanError
@@ -30,9 +32,13 @@ def _inside(flyable, p: Point) -> Point:
 
 
 class TransitGraph:
-    """Straight flyable flights between the corners of the flyable region shrunk by a hair,
-    built once per re-plan (testing every pair of corners is the costly part); routes attach
-    their two ends to it. `check()` is called between batches of segments (a time limit's)."""
+    """Straight flyable flights between the reflex corners of the flyable region shrunk by a
+    hair, built once per re-plan; routes attach their two ends to it. A shortest route bends
+    only round reflex corners, and a flight it takes to or from a corner is tangent there (both
+    of the corner's walls on one side of it), so only those pairs are tested (testing a flight
+    is the costly part; the routes are within millimetres of the graph over every corner's:
+    `tests/planner/test_transit.py`). `check()` is called between batches of segments (a
+    time limit's)."""
 
     BATCH = 20_000
 
@@ -41,16 +47,38 @@ class TransitGraph:
         self.check = check
         self._ends: dict[str, Point] = {}
         inner = flyable.buffer(-INSIDE_MARGIN_M).simplify(INSIDE_MARGIN_M)
-        self.corners = [
-            (float(x), float(y))
-            for part in shapely.get_parts(inner)
-            for ring in (part.exterior, *part.interiors)
-            for x, y in list(ring.coords)[:-1]
-        ]
+        corners, before, after = [], [], []
+        for part in shapely.get_parts(inner):
+            part = orient(part, 1.0)  # the region on the left of every ring
+            for ring in (part.exterior, *part.interiors):
+                pts = np.asarray(ring.coords)[:-1]
+                prev, nxt = np.roll(pts, 1, axis=0), np.roll(pts, -1, axis=0)
+                turn = (pts[:, 0] - prev[:, 0]) * (nxt[:, 1] - pts[:, 1]) - (pts[:, 1] - prev[:, 1]) * (
+                    nxt[:, 0] - pts[:, 0]
+                )
+                reflex = turn < 0  # a right turn: a wall's corner juts into the region
+                corners.append(pts[reflex])
+                before.append(prev[reflex])
+                after.append(nxt[reflex])
+        self._at = np.concatenate(corners) if corners else np.zeros((0, 2))
+        self._before = np.concatenate(before) if before else np.zeros((0, 2))
+        self._after = np.concatenate(after) if after else np.zeros((0, 2))
+        self.corners = [(float(x), float(y)) for x, y in self._at]
         shapely.prepare(flyable)
         self.graph = nx.Graph()
         self.graph.add_nodes_from(range(len(self.corners)))
-        self._join(list(itertools.combinations(range(len(self.corners)), 2)), self.corners)
+        i, j = np.triu_indices(len(self.corners), 1)
+        keep = self._tangent(i, self._at[j]) & self._tangent(j, self._at[i])
+        self._join(list(zip(i[keep].tolist(), j[keep].tolist())), self.corners)
+
+    def _tangent(self, corner: np.ndarray, other: np.ndarray) -> np.ndarray:
+        """Per pair, whether the line from `other` through the corner leaves the corner's two
+        neighbours on one side (or on the line)."""
+        c = self._at[corner]
+        d = c - other
+        side_a = d[:, 0] * (self._before[corner, 1] - c[:, 1]) - d[:, 1] * (self._before[corner, 0] - c[:, 0])
+        side_b = d[:, 0] * (self._after[corner, 1] - c[:, 1]) - d[:, 1] * (self._after[corner, 0] - c[:, 0])
+        return side_a * side_b >= 0
 
     def _join(self, pairs: list[tuple], points: Sequence[Point]) -> None:
         """Adds the pairs (indices into `points`, or a name and an index) a straight flyable flight joins."""
@@ -71,7 +99,10 @@ class TransitGraph:
         """The points of a shortest flyable route from `start` to `goal`, both left out (an end
         just outside the flyable region is joined to its nearest flyable point, which is kept)."""
         self._ends = {"a": _inside(self.flyable, start), "b": _inside(self.flyable, goal)}
-        pairs = [("a", "b")] + [(e, i) for e in ("a", "b") for i in range(len(self.corners))]
+        every = np.arange(len(self.corners))
+        pairs: list[tuple] = [("a", "b")]
+        for e in ("a", "b"):
+            pairs += [(e, int(i)) for i in every[self._tangent(every, np.asarray(self._ends[e]))]]
         try:
             self._join(pairs, self.corners)
             try:
