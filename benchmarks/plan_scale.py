@@ -44,9 +44,16 @@ def run_case(kind: str, size: int, workers: int, exact: bool) -> dict:
     floor = warehouse() if kind == "warehouse" else corridor_office(size, loop=kind == "loop")
     drones = 1 if kind == "office" else None
     row: dict = {"floor": floor.name, "kind": kind, "rooms": size, "workers": workers}
+    tour: list[float] = []  # the times of the composed tour's first and latest progress reports
+
+    def progress(phase: str, done: int, total: int) -> None:
+        now = time.perf_counter()
+        tour[:] = [tour[0] if tour else now, now]
+
     with Workers(workers) as pool:
         t0 = time.perf_counter()
-        outcome = make_plan(floor, PlanOptions(drones=drones, time_limit_s=600.0), mapper=pool.map)
+        options = PlanOptions(drones=drones, time_limit_s=600.0)
+        outcome = make_plan(floor, options, mapper=pool.map, progress=progress)
         t1 = time.perf_counter()
         report = verify_plan(outcome.plan, mapper=pool.map)
         t2 = time.perf_counter()
@@ -58,6 +65,7 @@ def run_case(kind: str, size: int, workers: int, exact: bool) -> dict:
         route_m=s["path_length_m"],
         method=s.get("method", "composed" if getattr(outcome.route, "composed", None) else "exact"),
         verified=report.cleared,
+        tour_s=tour[-1] - tour[0] if tour else 0.0,
     )
     if exact:
         t3 = time.perf_counter()
@@ -149,6 +157,12 @@ def main() -> int:
             f"96 rooms, 2 workers against 1: plan {a['plan_s'] / b['plan_s']:.2f} x, verify "
             f"{a['verify_s'] / b['verify_s']:.2f} x, total "
             f"{(a['plan_s'] + a['verify_s']) / (b['plan_s'] + b['verify_s']):.2f} x"
+        )
+        print(
+            f"  serial: the composed tour and its route check, {a['tour_s']:.2f} of {a['plan_s']:.2f} s planning "
+            f"with 1 worker, {b['tour_s']:.2f} of {b['plan_s']:.2f} s with 2 (each step of the check starts from "
+            "the contamination the last one left, and the tour's next stop is chosen from it); the rooms' local "
+            "plans, the stops' views and the verifier's samples run on the workers"
         )
     print()
     print("offices with a corridor loop (a hole: a team), and the 60 x 40 m warehouse with 20 racks:")
