@@ -12,6 +12,7 @@ point that peeks round a corner.
 
 from __future__ import annotations
 
+from missions.dwell import DWELL_S
 from missions.errors import MissionInputError
 from missions.items import (
     ChangeSpeed,
@@ -28,8 +29,6 @@ from missions.mission import End, Firmware, Mission
 from missions.mission_map import DroneMap, Hold, MissionMap
 from planner.floors.geodesy import GeoOrigin, LocalFrame
 from planner.plan_file import DronePlan, Plan
-
-DWELL_S = 1.0
 
 
 def _positions(frame: LocalFrame, drone: DronePlan, alt_m: float) -> list[Position]:

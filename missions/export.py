@@ -5,7 +5,8 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
-from missions.build import DWELL_S, build_missions
+from missions.build import build_missions
+from missions.dwell import DWELL_S
 from missions.errors import MissionInputError
 from missions.mission import End, Firmware
 from missions.mission_map import FILENAME as MAP_FILENAME

@@ -6,11 +6,10 @@ import functools
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import shapely.errors
 
-from planner.composition import Progress
-from planner.cooperation.deliberate import ProtocolDeliberation
 from planner.cooperation.team_planning import TeamPlan, plan_team
 from planner.errors import GeometryError
 from planner.floors.floorplan import Floor
@@ -20,6 +19,10 @@ from planner.single_drone import SingleDronePlan, plan_single_drone
 from planner.starts import min_gap, separate_starts
 from planner.surveillance import Budget
 from planner.verifier import verify_plan
+
+if TYPE_CHECKING:
+    from planner.composition import Progress
+    from planner.cooperation.deliberate import ProtocolDeliberation
 
 
 @dataclass(frozen=True)
@@ -142,6 +145,8 @@ def _team_plan(
     summary: list[str] = []
 
     def protocol(n: int) -> ProtocolDeliberation:
+        from planner.cooperation.deliberate import ProtocolDeliberation  # with the team methods
+
         return ProtocolDeliberation(n, log, summary, log[-1]["t_s"] + 1.0 if log else 0.0)
 
     team = plan_team(

@@ -6,20 +6,21 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 from functools import partial
+from typing import TYPE_CHECKING
 
 import networkx as nx
 import shapely
 
-from planner.composition import ComposedRoute, CompositionFailed, Progress, compose, local_routes
 from planner.critical_points import CriticalKind, CriticalPoint
 from planner.errors import NoPlanError, PlanningTimeout
 from planner.floors.floorplan import Floor
 from planner.floors.flyable import flyable_space
-from planner.regions import Regions, decompose
 from planner.shadows import Space
 from planner.structures import FloorStructures, floor_structures
 from planner.surveillance import Budget, SearchResult, SurveillanceGraph, search
-from planner.views import ViewCache
+
+if TYPE_CHECKING:  # the composed plan loads only for a large floor (`plan_composed`)
+    from planner.composition import ComposedRoute, Progress
 
 COMPOSE_REFLEX = 24  # floors with more reflex vertices than this are composed from their rooms first,
 MIN_ROOMS = 8  # when they have this many rooms behind doors (a house's few rooms: the exact search)
@@ -67,6 +68,8 @@ def plan_single_drone(
         )
     space = structures.space if structures is not None else Space(floor.polygon, sensor_range_m)
     if len(space.reflex) > COMPOSE_REFLEX:
+        from planner.composition import CompositionFailed
+
         try:
             # Half the time at most, so the exact search still gets its turn where the tour fails.
             share = budget.share(COMPOSE_SHARE) if budget is not None else None
@@ -132,6 +135,10 @@ def plan_composed(
     progress: Progress | None = None,
 ) -> SingleDronePlan:
     """The composed plan (see `planner.composition`); CompositionFailed where its tour fails."""
+    from planner.composition import CompositionFailed, compose, local_routes
+    from planner.regions import Regions, decompose
+    from planner.views import ViewCache
+
     flyable = flyable_space(floor, clearance_m, start=start).reachable
     regions = decompose(space, flyable, clearance_m)
     if len(regions.rooms) < MIN_ROOMS:

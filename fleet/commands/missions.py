@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 
 from fleet.commands.arguments import number
-from missions.build import DWELL_S
+from missions.dwell import DWELL_S
 from missions.export import write_missions
 from missions.mission import End, Firmware
 from planner.floors.geodesy import parse_origin

@@ -11,7 +11,7 @@ from pathlib import Path
 from fleet.commands.arguments import add_sensor_range, add_worker_arguments, number
 from fleet.progress import ProgressBars
 from fleet.workers import Workers
-from missions.build import DWELL_S
+from missions.dwell import DWELL_S
 from planner.cooperation.team_planning import TeamPlan
 from planner.errors import PlannerError
 from planner.floors.floorplan import SIMPLIFY_M, load_floor

@@ -4,9 +4,13 @@ that respects `wait_for` shows the evader the same sequence of views as the sear
 
 from __future__ import annotations
 
-from planner.cooperation.team_search import Move, Positions
+from typing import TYPE_CHECKING
+
 from planner.plan_file import DronePlan, WaitFor, Waypoint
 from planner.structures import FloorStructures
+
+if TYPE_CHECKING:
+    from planner.cooperation.team_search import Move, Positions
 
 
 def drone_ids(n: int) -> tuple[str, ...]:

@@ -10,31 +10,12 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import networkx as nx
 
-from planner.composition import Progress
-from planner.cooperation.division import Division, divide
-from planner.cooperation.fewest_guards import fewer_guards
 from planner.cooperation.static_cover import static_cover
-from planner.cooperation.sweep import (
-    Deliberation,
-    HelpRequest,
-    Offer,
-    Role,
-    SweepFailed,
-    SweepResult,
-    least_commitment,
-    sweep,
-)
 from planner.cooperation.synchronise import drone_ids, synchronised_drones
-from planner.cooperation.team_search import (
-    StateCapReached,
-    TeamGraph,
-    TeamSearchExhausted,
-    TeamSearchResult,
-    team_search,
-)
 from planner.critical_points import CriticalPoint
 from planner.errors import NoPlanError, PlanningTimeout
 from planner.floors.floorplan import Floor
@@ -48,6 +29,12 @@ from planner.structures import (
     sparse_moves,
 )
 from planner.surveillance import Budget
+
+if TYPE_CHECKING:  # the team methods load when one drone does not do (`_team_methods`)
+    from planner.composition import Progress
+    from planner.cooperation.division import Division
+    from planner.cooperation.sweep import Deliberation, SweepResult
+    from planner.cooperation.team_search import TeamSearchResult
 
 GREED_M_PER_M2 = 3.0
 LARGE_REFLEX = 40  # floors with more reflex vertices (and MIN_ROOMS rooms) get `room_structures`
@@ -180,6 +167,11 @@ def plan_team(
             return done([DronePlan("d1", wps)], "single drone", single.length_m, single.length_m)
         except (NoPlanError, PlanningTimeout) as exc:
             attempts.append(Attempt(1, "single drone", _kind(exc), clock() - t0, str(exc)))
+    # One drone does not do: the team methods, loaded only now (a house's plan never needs them).
+    from planner.cooperation.division import divide
+    from planner.cooperation.sweep import SweepFailed, least_commitment, sweep
+    from planner.cooperation.team_search import StateCapReached, TeamGraph, TeamSearchExhausted, team_search
+
     division = None
     fewest = math.inf  # drones the division needs (extra ones explore at the same time)
     if len(cover) > 1:  # with a `start`, the drones fly to their posts from there (`planner.starts`)
@@ -325,6 +317,8 @@ def _fewer_guards(
 ) -> Division | None:
     """A division with at most `drones` drones (and at least `lower`) over guard posts off
     G_v too (`fewest_guards`); the attempt goes to `attempts`."""
+    from planner.cooperation.fewest_guards import fewer_guards
+
     guards = range(max(1, lower - 1), int(drones))
     if not guards:
         return None
@@ -343,6 +337,8 @@ def _hold_posts(division: Division, deliberate: Deliberation) -> list[int]:
     part) for every other explorer's parts, then Type II help (hold a point) at each guard
     post, with what is left to clear as the contaminated area; the idle drones offer the
     flight from the explorer's start."""
+    from planner.cooperation.sweep import HelpRequest, Offer, Role, SweepFailed
+
     roles = {k: Role.EXPLORER if k == 0 else Role.IDLE for k in range(division.drones)}
     start = division.explorers[0][0]
     left_m2 = sum(p.region.area for p in division.parts)
@@ -365,6 +361,9 @@ def widest_view(fs: FloorStructures) -> int:
 
 
 def _kind(exc: Exception) -> str:
+    from planner.cooperation.sweep import SweepFailed
+    from planner.cooperation.team_search import StateCapReached
+
     if isinstance(exc, PlanningTimeout):
         return "timeout"
     if isinstance(exc, StateCapReached):

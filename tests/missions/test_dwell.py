@@ -4,7 +4,8 @@ dwell in param1, which survives the wire and the ground-station files."""
 import pytest
 
 from mavlink_io.mission_item import MavCmd
-from missions.build import DWELL_S, build_missions
+from missions.build import build_missions
+from missions.dwell import DWELL_S
 from missions.errors import MissionInputError
 from missions.items import Waypoint, item_from_wire
 from missions.wpl import read_wpl, write_wpl
