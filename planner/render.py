@@ -22,6 +22,7 @@ COLOURS = ("#d62728", "#1f77b4", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#e
 FLOOR, WALL, CUT, CUT_EDGE = "#f4f1ea", "#333333", "#9ecae1", "#3182bd"
 PART, FLYABLE, CRITICAL = "#756bb1", "#bbbbbb", "#777777"
 SS = 2  # drawn at SS x the size, then reduced
+PNG_COMPRESS_LEVEL = 3  # zlib: half the time of the default 6, for a file about a quarter larger
 PLAN_PX = 900  # the floor's longer side, in the final picture
 MARGIN_PX, LEGEND_PX, TITLE_PX, ROW_PX = 30, 230, 34, 18
 
@@ -179,7 +180,7 @@ def render_plan(
     _scale_bar(c, scale, MARGIN_PX, MARGIN_PX + TITLE_PX + plan_h + 12)
     if title:
         c.text((SS * MARGIN_PX, SS * 10), title, "#000000", 14)
-    c.image.reduce(SS).save(path)
+    c.image.reduce(SS).save(path, compress_level=PNG_COMPRESS_LEVEL)
 
 
 def _range_circles(c: _Canvas, plan: Plan, floor_mask: Image.Image) -> None:
