@@ -322,7 +322,7 @@ def shadow_at(space: Space, viewpoints) -> Shadow:
             pockets = _pockets(space, np.asarray(p))
             if pockets is not None:
                 c = np.round(shapely.get_coordinates(shapely.centroid([poly for _, poly in pockets])), 6)
-                order = np.lexsort((c[:, 1], c[:, 0])).tolist() if pockets else []
+                order = np.lexsort((c[:, 1], c[:, 0])).tolist()
                 pocket_polys = tuple(pockets[i][1] for i in order)
                 return Shadow(viewpoints, pocket_polys, tuple(frozenset([pockets[i][0]]) for i in order))
     unseen = unseen_part(space.free, [space.view(p) for p in viewpoints])

@@ -30,7 +30,7 @@ from planner.structures import (
 )
 from planner.surveillance import Budget
 
-if TYPE_CHECKING:  # the team methods load when one drone does not do (`_team_methods`)
+if TYPE_CHECKING:  # the team methods load in `plan_team` when one drone does not do
     from planner.composition import Progress
     from planner.cooperation.division import Division
     from planner.cooperation.sweep import Deliberation, SweepResult
