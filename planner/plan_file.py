@@ -48,6 +48,8 @@ class Plan:
     origin: GeoOrigin | None = None
     clearance_m: float = 0.3
     sensor_range_m: float | None = None
+    # how far a drone may be from where the plan puts it (0: a point plan; see planner.robust)
+    position_error_m: float = 0.0
     speed_m_s: float = 1.0
     altitude_m: float = 1.5
     stats: dict = field(default_factory=dict)
@@ -67,6 +69,7 @@ class Plan:
             "environment": self.environment.to_json(),
             "clearance_m": self.clearance_m,
             "sensor_range_m": self.sensor_range_m,
+            "position_error_m": self.position_error_m,
             "speed_m_s": self.speed_m_s,
             "altitude_m": self.altitude_m,
             "drones": [
@@ -96,6 +99,7 @@ _KNOWN_KEYS = {
     "environment",
     "clearance_m",
     "sensor_range_m",
+    "position_error_m",
     "speed_m_s",
     "altitude_m",
     "drones",
@@ -137,12 +141,16 @@ def plan_from_json(data: dict, source: str = "plan") -> Plan:
                         raise PlanFileError(
                             f"{source}: drone {d.id} waypoint {k} waits for unknown ({c.drone}, {c.waypoint})"
                         )
+        position_error_m = float(data.get("position_error_m", 0.0))
+        if not (math.isfinite(position_error_m) and position_error_m >= 0.0):
+            raise PlanFileError(f"{source}: position_error_m must be a finite number >= 0, not {position_error_m}")
         return Plan(
             environment=floor,
             drones=tuple(drones),
             origin=origin,
             clearance_m=float(data.get("clearance_m", 0.3)),
             sensor_range_m=None if data.get("sensor_range_m") is None else float(data["sensor_range_m"]),
+            position_error_m=position_error_m,
             speed_m_s=float(data.get("speed_m_s", 1.0)),
             altitude_m=float(data.get("altitude_m", 1.5)),
             stats=dict(data.get("stats", {})),

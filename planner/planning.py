@@ -36,6 +36,7 @@ class PlanOptions:
     time_limit_s: float = 60.0
     origin: GeoOrigin | None = None
     sensor_range_m: float | None = None  # a drone sees within this of its centre (None: unlimited)
+    position_error_m: float = 0.0  # a drone may be anywhere within this of its planned position (0: points)
 
 
 @dataclass(frozen=True)
@@ -97,6 +98,7 @@ def make_plan(
         origin=origin,
         clearance_m=options.clearance_m,
         sensor_range_m=options.sensor_range_m,
+        position_error_m=options.position_error_m,
         speed_m_s=options.speed_m_s,
         altitude_m=options.altitude_m,
         stats={
@@ -167,6 +169,7 @@ def _team_plan(
         origin=options.origin or floor.origin,
         clearance_m=options.clearance_m,
         sensor_range_m=options.sensor_range_m,
+        position_error_m=options.position_error_m,
         speed_m_s=options.speed_m_s,
         altitude_m=options.altitude_m,
         stats={
