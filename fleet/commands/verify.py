@@ -32,6 +32,15 @@ def register(subparsers, help_text: str) -> None:
     p.add_argument(
         "--cell", type=float, metavar="M", help="raster cell size in metres (default: from the floor's area)"
     )
+    p.add_argument(
+        "--position-error",
+        type=float,
+        metavar="M",
+        help=(
+            "check a plan with each drone anywhere flyable within M metres of where the plan puts it "
+            "(default: the plan's position_error_m); tracks are checked on the positions flown"
+        ),
+    )
     p.add_argument("--json", action="store_true", help="print the report as JSON")
     add_worker_arguments(p)
     p.set_defaults(run=run)
@@ -40,7 +49,13 @@ def register(subparsers, help_text: str) -> None:
 def run(args: argparse.Namespace) -> int:
     if args.seeds < 0:
         raise VerifierInputError(f"--seeds must be 0 or more, not {args.seeds}")
+    if args.position_error is not None and not args.position_error >= 0:
+        raise VerifierInputError(f"--position-error must be 0 or more metres, not {args.position_error}")
     subject = read_checkable(args.plan)
+    if args.position_error is not None and isinstance(subject, TrackSet):
+        raise VerifierInputError(
+            f"{args.plan}: --position-error is for plans; tracks are checked on the positions flown"
+        )
     floor = load_floor(args.floor) if args.floor else None
     started = time.perf_counter()
     if isinstance(subject, TrackSet):
@@ -50,7 +65,14 @@ def run(args: argparse.Namespace) -> int:
     else:
         seeds = tuple(range(args.seed, args.seed + args.seeds))
         with Workers(args.workers, args.scheduler) as pool:
-            report = verify_plan(subject, floor=floor, seeds=seeds, cell_m=args.cell, mapper=pool.map)
+            report = verify_plan(
+                subject,
+                floor=floor,
+                seeds=seeds,
+                cell_m=args.cell,
+                position_error_m=args.position_error,
+                mapper=pool.map,
+            )
     elapsed = time.perf_counter() - started
     if args.json:
         print(json.dumps({**report.to_json(), "verify_time_s": round(elapsed, 4)}, indent=1))

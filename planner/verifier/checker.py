@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
@@ -16,6 +17,7 @@ from planner.verifier.contamination import sweep
 from planner.verifier.errors import VerifierInputError
 from planner.verifier.raster import Raster, auto_cell_m, build_raster
 from planner.verifier.report import TimingResult, VerificationReport, timing_result
+from planner.verifier.robust_views import min_wall_distance_m
 from planner.verifier.schedule import (
     Deadlock,
     find_deadlock,
@@ -48,17 +50,25 @@ def verify_plan(
     floor: Floor | None = None,
     seeds: Sequence[int] = DEFAULT_SEEDS,
     cell_m: float | None = None,
+    position_error_m: float | None = None,
     mapper: Callable = map,
 ) -> VerificationReport:
     """Check `plan` (on `floor` instead of its own environment if given) under the nominal
     timing and one seeded timing per seed; with at most one moving drone every timing shows
-    the same sequence of views, so only the nominal one is run. `mapper` (a pool's map) computes
-    the views of each timing's samples ahead, in parallel."""
+    the same sequence of views, so only the nominal one is run. Each drone may be anywhere
+    flyable within `position_error_m` of where the plan puts it (None: the plan's own
+    `position_error_m`; see `robust_views`). `mapper` (a pool's map) computes the views of
+    each timing's samples ahead, in parallel."""
     if not plan.speed_m_s > 0:
         raise VerifierInputError(f"plan speed_m_s must be positive, not {plan.speed_m_s}")
+    error_m = plan.position_error_m if position_error_m is None else position_error_m
+    if not (math.isfinite(error_m) and error_m >= 0):
+        raise VerifierInputError(f"position error must be a finite number >= 0 m, not {error_m}")
     space = space_of(floor or plan.environment, cell_m)
-    base = _setting(space, len(plan.drones), plan.sensor_range_m)
+    base = _setting(space, len(plan.drones), plan.sensor_range_m, error_m)
     problems = _plan_geometry_problems(plan, space.polygon)
+    if not problems and error_m > 0:
+        problems = _too_close_problems(plan, space, error_m)
     cycle = find_deadlock(plan)
     if cycle is not None:
         problems += (f"deadlock: {Deadlock(cycle)}",)
@@ -70,7 +80,9 @@ def verify_plan(
         chosen = chosen[:1]
         notes = (ONE_MOVER_NOTE,)
     tracks = [plan_tracks(plan, t) for t in chosen]
-    results = tuple(_check(space, tr, t.name, t.seed, plan.sensor_range_m, mapper) for t, tr in zip(chosen, tracks))
+    results = tuple(
+        _check(space, tr, t.name, t.seed, plan.sensor_range_m, error_m, mapper) for t, tr in zip(chosen, tracks)
+    )
     return VerificationReport(
         cleared=all(r.cleared for r in results),
         timings=results,
@@ -83,7 +95,8 @@ def verify_plan(
 def verify_tracks(
     floor: Floor, tracks: Sequence[Track], *, cell_m: float | None = None, sensor_range_m: float | None = None
 ) -> VerificationReport:
-    """Check timed trajectories (e.g. flown ones) on `floor`: one timing, named "tracks"."""
+    """Check timed trajectories (e.g. flown ones) on `floor`: one timing, named "tracks",
+    on the positions themselves (no position error)."""
     tracks = tuple(tracks)
     if not tracks:
         raise VerifierInputError("no tracks to verify")
@@ -96,7 +109,7 @@ def verify_tracks(
     return VerificationReport(cleared=result.cleared, timings=(result,), separation=closest_approach(tracks), **base)
 
 
-def _setting(space: Space, drones: int, sensor_range_m: float | None) -> dict:
+def _setting(space: Space, drones: int, sensor_range_m: float | None, position_error_m: float = 0.0) -> dict:
     """The report fields describing what was checked."""
     return {
         "cell_m": space.raster.cell_m,
@@ -104,6 +117,7 @@ def _setting(space: Space, drones: int, sensor_range_m: float | None) -> dict:
         "free_area_m2": space.polygon.area,
         "drones": drones,
         "sensor_range_m": sensor_range_m,
+        "position_error_m": position_error_m,
     }
 
 
@@ -113,10 +127,17 @@ def _check(
     name: str,
     seed: int | None,
     sensor_range_m: float | None,
+    error_m: float = 0.0,
     mapper: Callable = map,
 ) -> TimingResult:
     outcome = sweep(
-        space.raster, space.walls, tracks, step_m=space.raster.cell_m, sensor_range_m=sensor_range_m, mapper=mapper
+        space.raster,
+        space.walls,
+        tracks,
+        step_m=space.raster.cell_m,
+        sensor_range_m=sensor_range_m,
+        error_m=error_m,
+        mapper=mapper,
     )
     return timing_result(name, seed, outcome, space.raster)
 
@@ -157,3 +178,34 @@ def _path_problems(drone: str, what: str, points: tuple[tuple[float, float], ...
             for k in np.flatnonzero(~shapely.covers(polygon, segs))
         ]
     return out[:5]
+
+
+def _too_close_problems(plan: Plan, space: Space, error_m: float) -> tuple[str, ...]:
+    """Waypoints and legs nearer a wall than the robust views allow (`robust_views`: the
+    polygon holding a drone's positions is sound there only with d^2 - 2 d delta >= M^2 -
+    (c - step)^2), first few per drone."""
+    clearance_m = max(0.0, plan.clearance_m - space.raster.cell_m)
+    least = min_wall_distance_m(error_m, clearance_m)
+    boundary = space.polygon.boundary
+    why = (
+        f"less than the {least:.3f} m a position error of {error_m:g} m needs at a clearance of {plan.clearance_m:g} m"
+    )
+    out: list[str] = []
+    for d in plan.drones:
+        pts = np.array([(w.x, w.y) for w in d.waypoints], dtype=float)
+        mine: list[str] = []
+        dist = shapely.distance(shapely.points(pts), boundary)
+        mine += [
+            f"{d.id}: waypoint {k} ({pts[k, 0]:.2f}, {pts[k, 1]:.2f}) is {dist[k]:.3f} m from a wall, {why}"
+            for k in np.flatnonzero(dist < least)
+        ]
+        if len(pts) > 1:
+            legs = shapely.linestrings(np.stack((pts[:-1], pts[1:]), axis=1))
+            leg_dist = shapely.distance(legs, boundary)
+            for k in np.flatnonzero((leg_dist < least) & (dist[:-1] >= least) & (dist[1:] >= least)):
+                x, y = shapely.get_coordinates(shapely.shortest_line(legs[k], boundary))[0]
+                mine.append(
+                    f"{d.id}: leg {k} -> {k + 1} passes {leg_dist[k]:.3f} m from a wall at ({x:.2f}, {y:.2f}), {why}"
+                )
+        out += mine[:5]
+    return tuple(out)

@@ -4,7 +4,9 @@ The evader is arbitrarily fast: contamination fills every unseen cell connected 
 contaminated one. Steps are conservative: over a step from drone positions Q to Q' the
 evader may cross every cell unseen at Q or unseen at Q' (F minus (V(Q) and V(Q'))), then
 what is seen at Q' is cleared. Every drone moves at most `step_m` within a step. At the
-first sample, every free cell not seen is contaminated. Once nothing is contaminated it
+first sample, every free cell not seen is contaminated. With a position error M > 0 a
+drone's view is what it sees from anywhere within M of its sampled position
+(`robust_views`, which argues why the step rule still holds). Once nothing is contaminated it
 stays so (the evader has nowhere to be), and the sweep stops.
 """
 
@@ -16,8 +18,9 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from planner.verifier.raster import GridBlock, Raster
+from planner.verifier.robust_views import Sight, robust_block
 from planner.verifier.tracks import Track
-from planner.verifier.visibility import Guess, Walls, visible_block
+from planner.verifier.visibility import Guess, Walls
 
 PREFETCH_CHUNK = 48  # sample views per task when they are computed ahead (on worker processes)
 _EMPTY = np.zeros(0, dtype=np.int64)
@@ -43,11 +46,15 @@ def sweep(
     *,
     step_m: float,
     sensor_range_m: float | None = None,
+    error_m: float = 0.0,
     mapper: Callable = map,
 ) -> SweepOutcome:
-    """Follow the contamination along `tracks` from their first to their last time; `mapper`
-    (a pool's map, say) computes the views of the samples ahead when it is not `map`."""
-    follow = Sweep(raster, walls, len(tracks), step_m=step_m, sensor_range_m=sensor_range_m, mapper=mapper)
+    """Follow the contamination along `tracks` from their first to their last time, each drone
+    anywhere within `error_m` of its track; `mapper` (a pool's map, say) computes the views
+    of the samples ahead when it is not `map`."""
+    follow = Sweep(
+        raster, walls, len(tracks), step_m=step_m, sensor_range_m=sensor_range_m, error_m=error_m, mapper=mapper
+    )
     for i, t in enumerate(tracks):
         for ts, xy in zip(t.t_s, t.xy):
             follow.add(i, ts, xy)
@@ -76,13 +83,14 @@ class Sweep:
         *,
         step_m: float,
         sensor_range_m: float | None = None,
+        error_m: float = 0.0,
         mapper: Callable = map,
     ):
         self._mapper = mapper
         self._n = raster.n
         self._neighbours = raster.neighbours
         self._step_m = step_m
-        self._views = _Views(raster, walls, drones, sensor_range_m)
+        self._views = _Views(raster, walls, drones, Sight(sensor_range_m, error_m))
         self._t: list[list[float]] = [[] for _ in range(drones)]
         self._xy: list[list[tuple[float, float]]] = [[] for _ in range(drones)]
         self._followed_s: float | None = None  # the last sample followed
@@ -252,13 +260,13 @@ def components(mask: np.ndarray, neighbours: np.ndarray) -> list[np.ndarray]:
 
 class _Views:
     """Union of the drones' views, recomputing only the drones that moved (each from the
-    guess its last view gives)."""
+    guesses its last view gives)."""
 
-    def __init__(self, raster: Raster, walls: Walls, drones: int, range_m: float | None):
-        self._raster, self._walls, self._range_m = raster, walls, range_m
+    def __init__(self, raster: Raster, walls: Walls, drones: int, sight: Sight):
+        self._raster, self._walls, self._sight = raster, walls, sight
         self._last: list[tuple[float, float] | None] = [None] * drones
         self._blocks: list[GridBlock | None] = [None] * drones
-        self._guesses: list[Guess | None] = [None] * drones
+        self._guesses: list[list[Guess | None]] = [[] for _ in range(drones)]
         self._known: dict[tuple[float, float], GridBlock] = {}
 
     def prefetch(self, positions: np.ndarray, mapper: Callable) -> None:
@@ -267,7 +275,7 @@ class _Views:
         points = list(dict.fromkeys((float(x), float(y)) for x, y in positions.transpose(1, 0, 2).reshape(-1, 2)))
         light = replace(self._raster, flat=_EMPTY, x=_EMPTY_F, y=_EMPTY_F, neighbours=_EMPTY_N)
         chunks = [points[k : k + PREFETCH_CHUNK] for k in range(0, len(points), PREFETCH_CHUNK)]
-        jobs = [(light, self._walls, chunk, self._range_m) for chunk in chunks]
+        jobs = [(light, self._walls, chunk, self._sight) for chunk in chunks]
         self._known = {}
         for chunk, blocks in zip(chunks, mapper(_blocks_of, jobs)):
             self._known.update(zip(chunk, blocks))
@@ -278,19 +286,18 @@ class _Views:
             if q != self._last[i]:
                 known = self._known.get(q)
                 if known is None:
-                    known, self._guesses[i] = visible_block(
-                        self._raster, self._walls, q, self._range_m, self._guesses[i]
-                    )
+                    known, self._guesses[i] = robust_block(self._raster, self._walls, q, self._sight, self._guesses[i])
                 self._blocks[i] = known
                 self._last[i] = q
         return self._raster.cells_mask(b for b in self._blocks if b is not None)
 
 
 def _blocks_of(job) -> list[GridBlock]:
-    """The views of a chunk of points, each from the guess the one before gives."""
-    raster, walls, points, range_m = job
-    blocks, guess = [], None
+    """The views of a chunk of points, each from the guesses the one before gives."""
+    raster, walls, points, sight = job
+    blocks: list[GridBlock] = []
+    guesses: list[Guess | None] = []
     for q in points:
-        block, guess = visible_block(raster, walls, q, range_m, guess)
+        block, guesses = robust_block(raster, walls, q, sight, guesses)
         blocks.append(block)
     return blocks

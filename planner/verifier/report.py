@@ -54,6 +54,7 @@ class VerificationReport:
     free_area_m2: float
     drones: int
     sensor_range_m: float | None
+    position_error_m: float = 0.0  # each drone anywhere flyable within this of its plan (0: on it)
     problems: tuple[str, ...] = ()
     notes: tuple[str, ...] = ()
     deadlock: tuple[tuple[str, int], ...] | None = None
@@ -97,7 +98,7 @@ def format_report(report: VerificationReport, source: str) -> list[str]:
     lines = [
         (
             f"{source}: {report.free_area_m2:.1f} m2 free space, {report.cells} cells of {report.cell_m:g} m, "
-            f"{report.drones} drone(s), sensor range {rng}"
+            f"{report.drones} drone(s), sensor range {rng}, position error {report.position_error_m:g} m"
         )
     ]
     lines += [f"  note: {n}" for n in report.notes]

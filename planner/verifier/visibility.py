@@ -45,7 +45,8 @@ RETRY_MIN_SHARE = 1 / 16  # when more rays than this reach no wall tried, they a
 class Walls:
     """Wall segments `a[i]`-`b[i]` (m), their vectors `b - a` as `ex`, `ey` and their
     lengths (m), and the distinct wall vertices; `vertex_wall[v]` and `b_wall[i]` are a
-    wall starting at vertex v and at b[i]."""
+    wall starting at vertex v and at b[i]. `hole[i]` is the hole whose ring wall i is on
+    (-1: the outer ring), `hole_vertex[h]` a vertex of hole h."""
 
     a: np.ndarray
     b: np.ndarray
@@ -55,6 +56,8 @@ class Walls:
     vertices: np.ndarray
     vertex_wall: np.ndarray
     b_wall: np.ndarray
+    hole: np.ndarray
+    hole_vertex: np.ndarray
 
 
 @dataclass(frozen=True, eq=False)
@@ -73,7 +76,12 @@ def walls_of(polygon: Polygon) -> Walls:
     vertices, inverse = np.unique(np.concatenate((a, b)), axis=0, return_inverse=True)  # each b is some a
     vertex_wall = np.empty(len(vertices), dtype=np.int64)
     vertex_wall[inverse[: len(a)]] = np.arange(len(a))
-    return Walls(a, b, ex, ey, np.hypot(ex, ey), vertices, vertex_wall, vertex_wall[inverse[len(a) :]])
+    sizes = [len(r.coords) - 1 for r in polygon.interiors]
+    hole = np.repeat(np.arange(-1, len(sizes)), [len(polygon.exterior.coords) - 1, *sizes])
+    hole_vertex = np.array([r.coords[0][:2] for r in polygon.interiors]).reshape(-1, 2)
+    return Walls(
+        a, b, ex, ey, np.hypot(ex, ey), vertices, vertex_wall, vertex_wall[inverse[len(a) :]], hole, hole_vertex
+    )
 
 
 def visibility_ring(walls: Walls, q: tuple[float, float], guess: Guess | None = None) -> tuple[np.ndarray, Guess]:
