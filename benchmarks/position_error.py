@@ -1,6 +1,6 @@
 """What robustness to a position error costs, and whether perturbed plans still clear.
 
-    python benchmarks/position_error.py [FOLDER] [--errors M ...] [--limit N] [--drones 1|N|auto]
+    python benchmarks/position_error.py [FOLDER] [--errors M ...] [--limit N] [--drones auto|N]
         [--time-limit S] [--trials K] [--seed S] [--seeds N] [--no-robust-check]
 
 FOLDER defaults to ../shared/floorplans; its houseexpo/, generated/ and witnesses/ JSON floors
@@ -179,7 +179,7 @@ def main() -> int:
     ap.add_argument("folder", nargs="?", type=Path, default=SHARED_FLOORS)
     ap.add_argument("--errors", type=float, nargs="+", default=[0.0, 0.1, 0.3], metavar="M")
     ap.add_argument("--limit", type=int, default=0, help="only the first N floors of each floor set")
-    ap.add_argument("--drones", default="1", help="1, N or auto (the team planner's fewest)")
+    ap.add_argument("--drones", default="auto", help="auto (default: the team planner's fewest) or N")
     ap.add_argument("--time-limit", type=float, default=60.0)
     ap.add_argument("--trials", type=int, default=5, help="perturbed trials per plan (at least 5)")
     ap.add_argument("--seed", type=int, default=0)

@@ -8,21 +8,26 @@ timings (`schedule`), and results are frozen dataclasses (`report`).
 
 Library API (pure functions over immutable data):
 
-    verify_plan(plan, *, floor=None, seeds=(0, 1, 2, 3, 4), cell_m=None) -> VerificationReport
+    verify_plan(plan, *, floor=None, seeds=(0, 1, 2, 3, 4), cell_m=None, position_error_m=None)
+        -> VerificationReport
         `plan` a `planner.plan_file.Plan`; `floor` a `planner.floors.floorplan.Floor` to check
         against instead of `plan.environment`; one seeded timing per seed besides the
         nominal one (only the nominal one when at most one drone moves); `cell_m` None
-        picks the cell size from the floor's area (5-25 cm).
+        picks the cell size from the floor's area (5-25 cm); `position_error_m` M (None: the
+        plan's own): each drone anywhere flyable within M of where the plan puts it, a cell
+        seen only when seen from every such position (`robust_views`, which proves it); a
+        waypoint or leg too near a wall for that is a problem.
     verify_tracks(floor, tracks, *, cell_m=None, sensor_range_m=None) -> VerificationReport
         `tracks` a sequence of `Track(drone, t_s, xy)`: timed positions, straight between
         them, a drone waiting at its first point before its first time and staying at its
         last point after (e.g. a `pursuit-tracks/1` log read with `read_checkable`, which
         returns a `TrackSet(environment, tracks, sensor_range_m)` or a `Plan`;
-        `tracks_to_json(TrackSet)` writes one).
+        `tracks_to_json(TrackSet)` writes one). Tracks are checked on their own positions.
 
     VerificationReport: .cleared, .timings (TimingResult each), .cell_m, .cells,
-        .free_area_m2, .drones, .sensor_range_m, .problems (deadlock, waypoints or segments
-        outside the free space; then no timing is run), .notes, .deadlock, .to_json()
+        .free_area_m2, .drones, .sensor_range_m, .position_error_m, .problems (deadlock,
+        waypoints or segments outside the free space or too near a wall for the position
+        error; then no timing is run), .notes, .deadlock, .to_json()
     TimingResult: .name ("nominal", "seed S" or "tracks"), .seed, .cleared, .cleared_at_s,
         .end_s, .samples, .contaminated_area_m2, .region_count, .regions (largest first:
         ContaminatedRegion .area_m2, .point, .bbox), .contaminated_points
