@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from importlib import resources
 from pathlib import Path
 
@@ -57,14 +57,21 @@ def plan_demo(
     drones: int | None = None,
     time_limit_s: float = TEAM_TIME_LIMIT_S,
     sensor_range_m: float | None = None,
+    position_error_m: float = 0.0,
     show: Callable[[str], None] = print,
 ) -> DemoPlan:
     """Plans `floor` (default DEFAULT_FLOOR) for `drones` (None: auto) seeing within
-    `sensor_range_m` (None: unlimited) into `outdir`. Only for the default floor, no plan with
-    these drones within `time_limit_s` (NoPlanError, PlanningTimeout) gives way to
-    FALLBACK_FLOOR with one drone (and the same range)."""
+    `sensor_range_m` (None: unlimited), robust to `position_error_m`, into `outdir`. Only for
+    the default floor, no plan with these drones within `time_limit_s` (NoPlanError,
+    PlanningTimeout) gives way to FALLBACK_FLOOR with one drone (and the same range and error)."""
     path = Path(floor) if floor is not None else DEFAULT_FLOOR
-    options = PlanOptions(drones=drones, origin=DEMO_ORIGIN, time_limit_s=time_limit_s, sensor_range_m=sensor_range_m)
+    options = PlanOptions(
+        drones=drones,
+        origin=DEMO_ORIGIN,
+        time_limit_s=time_limit_s,
+        sensor_range_m=sensor_range_m,
+        position_error_m=position_error_m,
+    )
     sensing = "" if sensor_range_m is None else f", sensor range {sensor_range_m:g} m"
     show(f"planning {path} ({'auto' if drones is None else drones} drones{sensing}, limit {time_limit_s:g} s)")
     try:
@@ -75,9 +82,7 @@ def plan_demo(
             raise
         reason = f"no team plan for {path.name}: {exc}"
     show(f"{reason}; falling back to the single-drone floor {FALLBACK_FLOOR}")
-    options = PlanOptions(
-        drones=1, origin=DEMO_ORIGIN, time_limit_s=FALLBACK_TIME_LIMIT_S, sensor_range_m=sensor_range_m
-    )
+    options = replace(options, drones=1, time_limit_s=FALLBACK_TIME_LIMIT_S)
     outcome, written = plan_outdir(FALLBACK_FLOOR, outdir, options)
     return DemoPlan(FALLBACK_FLOOR, outcome, tuple(written), reason)
 

@@ -51,8 +51,13 @@ class Firmware:
     reposition_by_command = False
     # How long after its upload the autopilot may still reject a mission by STATUSTEXT.
     mission_check_s = 0.0
-    # The parameters `parameter_problems` judges (pre-flight reads them).
+    # The parameters `parameter_problems` judges (pre-flight reads them), and for some the
+    # older name to read when the vehicle does not answer for the new one (-> the new name's
+    # value: the old one's value times `factor`).
     checked_parameters: tuple[str, ...] = ()
+    older_names: Mapping[str, tuple[str, float]] = {}
+    # The parameter holding the waypoint acceptance radius (metres), None: not known.
+    waypoint_radius_parameter: str | None = None
 
     def mode_for(self, intent: str) -> str:
         """The mode name of this firmware for a flight intent (or for a mode name itself)."""
@@ -74,11 +79,25 @@ class Firmware:
         return False
 
     def parameter_problems(
-        self, values: Mapping[str, float], *, altitude_m: float, accept_radius_m: float
+        self, values: Mapping[str, float], *, altitude_m: float, accept_radius_m: float, position_error_m: float
     ) -> list[str]:
         """Why these parameter values would make a plan flown at `altitude_m` fail or lose its
-        guarantee (waypoints counted reached within `accept_radius_m`); one line each."""
-        return []
+        guarantee (waypoints counted reached within `accept_radius_m`; a plan that holds for
+        drones anywhere within `position_error_m` of their points, 0: a point plan); one line each."""
+        return self.radius_problems(values, position_error_m)
+
+    def radius_problems(self, values: Mapping[str, float], position_error_m: float) -> list[str]:
+        """A waypoint radius wider than the plan's position error M: the autopilot would count a
+        waypoint reached (and turn) farther from it than the plan allows. A point plan (M = 0)
+        promises nothing under position error, and is not judged so."""
+        name = self.waypoint_radius_parameter
+        radius = values.get(name) if name is not None else None
+        if radius is None or position_error_m <= 0 or radius <= position_error_m + _PARAM_SLACK:
+            return []
+        return [
+            f"{name} {radius:g} m is wider than the plan's position error {position_error_m:g} m: the autopilot "
+            f"would count a waypoint reached up to {radius:g} m from it; set {name} to at most {position_error_m:g}"
+        ]
 
 
 class ArduPilot(Firmware):
@@ -97,6 +116,10 @@ class ArduPilot(Firmware):
     ekf_ready_flags = 0x237
     ekf_unready_flags = 0x480
     runs_prearm_checks = True
+    # ArduCopter 4.7 and later: WP_RADIUS_M in metres; older firmware WPNAV_RADIUS in centimetres.
+    checked_parameters = ("WP_RADIUS_M",)
+    older_names = {"WP_RADIUS_M": ("WPNAV_RADIUS", 0.01)}
+    waypoint_radius_parameter = "WP_RADIUS_M"
 
     def mode_name(self, base_mode: int, custom_mode: int) -> str:
         try:
@@ -133,6 +156,7 @@ class Px4(Firmware):
     reposition_by_command = True
     mission_check_s = 1.0
     checked_parameters = ("NAV_ACC_RAD", "MIS_TAKEOFF_ALT", "RTL_RETURN_ALT")
+    waypoint_radius_parameter = "NAV_ACC_RAD"
     # PX4's mission feasibility checks (navigator's MissionFeasibilityChecker) begin so.
     _REJECTIONS = (
         "Mission rejected",
@@ -170,7 +194,7 @@ class Px4(Firmware):
         return text.startswith(self._REJECTIONS)
 
     def parameter_problems(
-        self, values: Mapping[str, float], *, altitude_m: float, accept_radius_m: float
+        self, values: Mapping[str, float], *, altitude_m: float, accept_radius_m: float, position_error_m: float
     ) -> list[str]:
         out = []
         acc = values.get("NAV_ACC_RAD")
@@ -180,6 +204,8 @@ class Px4(Firmware):
                 f"1 m above NAV_ACC_RAD ('Mission rejected: Takeoff altitude too low!'); set it to at most "
                 f"{altitude_m - 1.0:g} (sitl_configs/px4 sets 0.3)"
             )
+        elif position_error_m > 0:
+            out += self.radius_problems(values, position_error_m)
         elif acc is not None and acc > accept_radius_m + _PARAM_SLACK:
             out.append(
                 f"NAV_ACC_RAD {acc:g} m is wider than the waypoint radius the plan needs ({accept_radius_m:g} m): "

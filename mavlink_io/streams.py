@@ -28,6 +28,7 @@ from mavlink_io.mission_item import MavCmd
 
 SYS_STATUS, GPS_RAW_INT, ATTITUDE, GLOBAL_POSITION_INT, MISSION_CURRENT = 1, 24, 30, 33, 42
 VFR_HUD, BATTERY_STATUS, EKF_STATUS_REPORT = 74, 147, 193
+SIMSTATE = 164  # ardupilotmega: the simulated true position, from ArduPilot SITL only
 
 # What our ground stations read, in messages per second of the vehicle's time: position,
 # battery and mission progress (the console, the fleet manager) and readiness (pre-flight).

@@ -6,6 +6,8 @@ import argparse
 import math
 from collections.abc import Callable
 
+from fleet.errors import FleetInputError
+
 
 def number(kind: str, *, positive: bool = True) -> Callable[[str], float]:
     """A finite number, positive (or with `positive=False` non-negative); `kind` names it in errors."""
@@ -49,3 +51,29 @@ def add_sensor_range(p: argparse.ArgumentParser | argparse._ArgumentGroup) -> No
         help="a drone recognises a person only within M metres of its centre, at flight altitude "
         "(default: along its whole line of sight)",
     )
+
+
+DEFAULT_POSITION_ERROR_M = 0.3  # the missions' waypoint radius (WP_RADIUS_M 0.3 in sitl_configs)
+
+
+def add_position_error(p: argparse.ArgumentParser | argparse._ArgumentGroup) -> None:
+    """`--position-error M`: the planner's `position_error_m` (unset: `position_error`'s default)."""
+    p.add_argument(
+        "--position-error",
+        type=float,
+        default=None,
+        metavar="M",
+        help="plan for drones anywhere within M metres of their points, at waypoints, guard posts "
+        f"and along every leg (default {DEFAULT_POSITION_ERROR_M:g}, the missions' waypoint radius; "
+        "0: point plans)",
+    )
+
+
+def position_error(value: float | None) -> float:
+    """`--position-error`'s value, its default when unset; a negative or non-finite one is
+    FleetInputError (one line)."""
+    if value is None:
+        return DEFAULT_POSITION_ERROR_M
+    if not (math.isfinite(value) and value >= 0):
+        raise FleetInputError(f"--position-error must be 0 or more metres, got {value:g}")
+    return value

@@ -9,7 +9,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from fleet.commands.arguments import add_sensor_range
+from fleet.commands.arguments import add_position_error, add_sensor_range, position_error
 from fleet.commands.plan import _drones
 from fleet.commands.run import add_web_options, check_web_options, print_outcome, run_hooks, start_web
 from fleet.console import Console
@@ -63,6 +63,7 @@ def register(subparsers, help_text: str) -> None:
     )
     p.add_argument("--time-limit", type=float, default=30.0, metavar="S", help="planning time limit (default 30)")
     add_sensor_range(p)
+    add_position_error(p)
     p.add_argument(
         "--timeout",
         type=float,
@@ -93,6 +94,7 @@ def run(args: argparse.Namespace) -> int:
     for name in ("speedup", "time_limit", "timeout"):
         if not getattr(args, name) > 0:
             raise FleetInputError(f"--{name.replace('_', '-')} must be positive")
+    position_error_m = position_error(args.position_error)
     if args.out is not None and (args.out / JOURNAL).exists():
         raise FleetInputError(f"{args.out}: holds a flown run ({JOURNAL}); give the demo a new -o OUTDIR")
     check_web_options(args)
@@ -105,6 +107,7 @@ def run(args: argparse.Namespace) -> int:
         drones=args.drones,
         time_limit_s=args.time_limit,
         sensor_range_m=args.sensor_range,
+        position_error_m=position_error_m,
         show=say,
     )
     plan = choice.outcome.plan

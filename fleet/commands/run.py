@@ -9,7 +9,7 @@ import sys
 import threading
 from pathlib import Path
 
-from fleet.commands.arguments import add_sensor_range
+from fleet.commands.arguments import add_position_error, add_sensor_range, position_error
 from fleet.commands.plan import _drones
 from fleet.commands.upload import add_vehicle_arguments, targets_from_args
 from fleet.console import Console, parse_command
@@ -126,15 +126,23 @@ def register(subparsers, help_text: str) -> None:
     first.add_argument("-o", "--out", metavar="OUTDIR", help="where to plan (default: FLOOR's folder/<name>-run)")
     first.add_argument("--time-limit", type=float, default=60.0, metavar="S", help="planning time limit (default 60)")
     add_sensor_range(first)
+    add_position_error(first)
     p.set_defaults(run=run)
 
 
 def plan_first(args: argparse.Namespace, show) -> str:
     """The OUTDIR to fly: args.outdir itself, or, for a floor file, the folder it is planned into."""
     if not Path(args.outdir).is_file():
-        if args.drones is not None or args.origin or args.out or args.sensor_range is not None:
+        if (
+            args.drones is not None
+            or args.origin
+            or args.out
+            or args.sensor_range is not None
+            or args.position_error is not None
+        ):
             raise FleetInputError(
-                f"{args.outdir}: --drones, --origin, --sensor-range and -o plan a FLOOR file first; this is not a file"
+                f"{args.outdir}: --drones, --origin, --sensor-range, --position-error and -o plan a FLOOR file "
+                "first; this is not a file"
             )
         return args.outdir
     if not args.time_limit > 0:
@@ -144,6 +152,7 @@ def plan_first(args: argparse.Namespace, show) -> str:
         origin=parse_origin(args.origin) if args.origin else None,
         time_limit_s=args.time_limit,
         sensor_range_m=args.sensor_range,
+        position_error_m=position_error(args.position_error),
     )
     return str(outdir_for_run(args.outdir, args.out, options, show=show))
 

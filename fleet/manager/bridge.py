@@ -21,6 +21,7 @@ from fleet.manager.events import (
     SetMode,
     Status,
     Takeoff,
+    TruePosition,
 )
 from fleet.manager.vehicles import Fleet
 from mavlink_io.client import GroundSession
@@ -36,6 +37,7 @@ from planner.floors.geodesy import LocalFrame
 _POSITION_ONLY = 0b110111111000  # SET_POSITION_TARGET type_mask: use x, y, z only
 _REPOSITION_CHANGE_MODE = 1  # MAV_DO_REPOSITION_FLAGS_CHANGE_MODE
 _REBOOT_MS = 1000  # the vehicle's time since boot going back more than this: it restarted
+_STILL_REPORT_S = 0.5  # an unchanged position is reported again after this long of the vehicle's time
 
 
 # --- telemetry into events ------------------------------------------------------------------
@@ -50,7 +52,9 @@ class Observer:
         self.events: list[Event] = []
         self._status: dict[str, Status] = {}
         self._battery: dict[str, int | None] = {}
-        self._position: dict[str, tuple[float, float, float]] = {}
+        self._position: dict[str, tuple[float, float, float, float]] = {}
+        self._reported_s: dict[str, float] = {}  # vehicle time of the last Position
+        self._true: dict[str, tuple[float, float]] = {}
         self._firmware: dict[str, Firmware] = {}
         self._boot_ms: dict[str, int] = {}
         self._up: dict[str, bool] = {}  # its heartbeat said it was past booting
@@ -103,10 +107,23 @@ class Observer:
         if m.lat == 0 and m.lon == 0:  # no position yet (ArduPilot before its first GPS fix)
             return
         x, y = self.frame.to_local(m.lon / 1e7, m.lat / 1e7)
-        p = (round(float(x), 2), round(float(y), 2), round(m.relative_alt / 1000, 2))
-        if p != self._position.get(drone):
+        speed = round(math.hypot(m.vx, m.vy) / 100, 2)
+        p = (round(float(x), 2), round(float(y), 2), round(m.relative_alt / 1000, 2), speed)
+        t_s = m.time_boot_ms / 1000
+        # unchanged, it is reported again now and then: settling is judged on the vehicle's clock
+        if p != self._position.get(drone) or not 0 <= t_s - self._reported_s.get(drone, -math.inf) < _STILL_REPORT_S:
             self._position[drone] = p
-            self.events.append(Position(drone, *p))
+            self._reported_s[drone] = t_s
+            self.events.append(Position(drone, *p, time_s=t_s))
+
+    def _simstate(self, drone: str, m: Message) -> None:
+        if m.lat == 0 and m.lng == 0:
+            return
+        x, y = self.frame.to_local(m.lng / 1e7, m.lat / 1e7)
+        p = (round(float(x), 2), round(float(y), 2))
+        if p != self._true.get(drone):
+            self._true[drone] = p
+            self.events.append(TruePosition(drone, *p))
 
     def _item_reached(self, drone: str, m: Message) -> None:
         self.events.append(ItemReached(drone, m.seq))
@@ -126,6 +143,7 @@ _OBSERVED = {
     "HEARTBEAT": Observer._heartbeat,
     "SYS_STATUS": Observer._sys_status,
     "GLOBAL_POSITION_INT": Observer._global_position,
+    "SIMSTATE": Observer._simstate,
     "MISSION_ITEM_REACHED": Observer._item_reached,
     "MISSION_CURRENT": Observer._mission_current,
     "STATUSTEXT": Observer._statustext,

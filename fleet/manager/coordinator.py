@@ -31,8 +31,15 @@ current item from a hold to the item right after it, so a later current item mea
 vehicle got past k). Being told to go there is never evidence, and neither is waited for what
 ArduCopter never sends (MISSION_ITEM_REACHED for NAV_TAKEOFF, or for NAV_LOITER_UNLIM, which
 never completes). A guard hold is released (SetCurrent to `resume_seq`) when the guard's
-MISSION_CURRENT is the hold item, its position within `accept_radius_m` of it, and every
-`wait_for` event has been reached. A guard at its hold is never "stuck".
+MISSION_CURRENT is the hold item, it is at its post, and every `wait_for` event has been
+reached. A guard at its hold is never "stuck".
+
+"At" a point, for a plan robust to a position error M > 0 (`RunConfig.position_error_m`): within
+M of it and settled (its reported speed below `settle_speed_m_s` for `settle_s` of the vehicle's
+own clock). That is what readiness at waypoint 0 and holding a guard post (its waypoint
+reached, its hold released) need: a drone still moving, or farther than M, is not where the
+plan's views hold. A point plan (M = 0) promises nothing off its points and keeps the
+acceptance radius, unsettled.
 
 A drone disarmed while it should fly is in trouble: REBOOTED if it is seen booting again
 (`Rebooted`) within `disarm_grace_s`, else LANDED (on the ground: ArduCopter's LOITER
@@ -75,6 +82,7 @@ from fleet.manager.events import (
     Takeoff,
     Trouble,
     TroubleKind,
+    TruePosition,
 )
 from fleet.manager.run_state import (
     DronePhase,
@@ -170,7 +178,9 @@ class RunCoordinator:
         _HANDLERS[type(event)](self, d, event, now)
 
     def _on_position(self, d: DroneRecord, ev: Position, now: float) -> None:
+        prev = d.position
         d.position = ev
+        self._settling(d, prev, ev)
         xy = (ev.x_m, ev.y_m)
         if d.anchor is None or math.dist(d.anchor, xy) > 0.5:
             d.anchor, d.moved_at = xy, now
@@ -190,7 +200,7 @@ class RunCoordinator:
         if (
             d.phase is DronePhase.STAGING
             and not d.route
-            and self._near(d, 0)
+            and self._at(d, 0)
             and abs(ev.alt_m - self.config.altitude_m) < 0.5
         ):
             d.phase = DronePhase.READY
@@ -200,8 +210,13 @@ class RunCoordinator:
             k = d.map.waypoint_of_seq(d.current_seq)
             if k is None and d.hold is not None:  # holding at a guard post: its waypoint
                 k = d.hold.waypoint
-            if k is not None and self._near(d, k):
+            if k is not None and self._is_post(d, k) and self._at(d, k):
+                self._reach(d, k, now, f"settled within {self.config.position_error_m:g} m of its post", settled=False)
+            elif k is not None and not self._is_post(d, k) and self._near(d, k):
                 self._reach(d, k, now, "within the acceptance radius", settled=False)
+
+    def _on_true_position(self, d: DroneRecord, ev: TruePosition, now: float) -> None:
+        """The simulator's truth is journaled, never decided on: the vehicle does not know it."""
 
     def _on_status(self, d: DroneRecord, ev: Status, now: float) -> None:
         d.status = ev
@@ -252,7 +267,7 @@ class RunCoordinator:
         if d.phase not in (DronePhase.STARTING, DronePhase.FLYING, DronePhase.FINISHED):
             return
         k = d.map.waypoint_of_seq(ev.seq)
-        if k is not None:
+        if k is not None and not self._is_post(d, k):  # a post counts once the drone holds it (`_at`)
             self._reach(d, k, now, f"MISSION_ITEM_REACHED {ev.seq}")
 
     def _on_mission_current(self, d: DroneRecord, ev: MissionCurrent, now: float) -> None:
@@ -263,7 +278,8 @@ class RunCoordinator:
             d.following = True
         elif d.following and d.phase is DronePhase.FLYING:
             for k, seq in enumerate(d.map.reach_seq):
-                if seq < ev.seq:
+                hold = d.map.hold_at(k) if self._is_post(d, k) else None
+                if (hold.seq if hold is not None else seq) < ev.seq:  # a post: moved on past its hold
                     self._reach(d, k, now, f"MISSION_CURRENT moved on to {ev.seq}")
 
     def _on_text(self, d: DroneRecord, ev: AutopilotText, now: float) -> None:
@@ -389,6 +405,33 @@ class RunCoordinator:
     def _near(self, d: DroneRecord, k: int) -> bool:
         p = d.position
         return p is not None and math.dist((p.x_m, p.y_m), d.waypoints[k]) <= self.config.accept_radius_m
+
+    def _settling(self, d: DroneRecord, prev: Position | None, ev: Position) -> None:
+        """Keeps when (on the vehicle's clock) the drone last became slow; a clock going back
+        (a reboot) starts it again."""
+        if ev.speed_m_s is None or ev.time_s is None:
+            d.slow_since = None
+        elif ev.speed_m_s >= self.config.settle_speed_m_s:
+            d.slow_since = None
+        elif d.slow_since is None or (prev is not None and prev.time_s is not None and ev.time_s < prev.time_s):
+            d.slow_since = ev.time_s
+
+    def _at(self, d: DroneRecord, k: int) -> bool:
+        """At plan waypoint k as the plan needs it (see the module doc): within the position
+        error M and settled; for a point plan, within the acceptance radius."""
+        m = self.config.position_error_m
+        if m <= 0:
+            return self._near(d, k)
+        p = d.position
+        if p is None or math.dist((p.x_m, p.y_m), d.waypoints[k]) > m:
+            return False
+        if p.speed_m_s is None or p.time_s is None:  # a journal from before speeds were recorded
+            return True
+        return d.slow_since is not None and p.time_s - d.slow_since >= self.config.settle_s
+
+    def _is_post(self, d: DroneRecord, k: int) -> bool:
+        """Waypoint k is a guard post of a robust plan (reached only once held: `_at`)."""
+        return self.config.position_error_m > 0 and d.map.hold_at(k) is not None
 
     def _live(self) -> list[DroneRecord]:
         return [d for d in self.drones.values() if not d.lost]
@@ -546,7 +589,7 @@ class RunCoordinator:
                     hold is not None
                     and d.releasing is None
                     and d.release_after == float("-inf")
-                    and self._near(d, hold.waypoint)  # at the hold item, and at its post
+                    and self._at(d, hold.waypoint)  # at the hold item, and at its post
                     and self._waits_met(hold)
                 ):
                     self._release(d, hold)
@@ -600,6 +643,7 @@ class RunCoordinator:
 
 _HANDLERS: dict[type, Callable[[RunCoordinator, DroneRecord, Any, float], None]] = {
     Position: RunCoordinator._on_position,
+    TruePosition: RunCoordinator._on_true_position,
     Status: RunCoordinator._on_status,
     ItemReached: RunCoordinator._on_item_reached,
     MissionCurrent: RunCoordinator._on_mission_current,

@@ -29,12 +29,26 @@ class _Json:
 
 @dataclass(frozen=True)
 class Position(_Json):
-    """Where a drone is: plan-local metres (x east, y north) and altitude above home."""
+    """Where a drone is by its own estimate: plan-local metres (x east, y north), altitude
+    above home, horizontal speed, and the vehicle's time since boot of the report (None in
+    journals from before they were recorded)."""
 
     drone: str
     x_m: float
     y_m: float
     alt_m: float
+    speed_m_s: float | None = None
+    time_s: float | None = None
+
+
+@dataclass(frozen=True)
+class TruePosition(_Json):
+    """Where a simulated drone really is (ArduPilot SITL's SIMSTATE), plan-local metres: the
+    journal keeps these as a track of their own; the coordinator decides on `Position`s."""
+
+    drone: str
+    x_m: float
+    y_m: float
 
 
 @dataclass(frozen=True)
@@ -169,6 +183,7 @@ class ReplanFailed(_Json):
 
 Event = (
     Position
+    | TruePosition
     | Status
     | ItemReached
     | MissionCurrent
@@ -267,6 +282,7 @@ EVENT_TYPES = {
     cls.__name__: cls
     for cls in (
         Position,
+        TruePosition,
         Status,
         ItemReached,
         MissionCurrent,

@@ -20,7 +20,7 @@ the journal (`halt_report`) and shown; the run then waits for the operator.
 from __future__ import annotations
 
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
@@ -48,8 +48,10 @@ from fleet.manager.replanning import ReplanContext, ReplanJob
 from fleet.manager.run_state import EndAction, RunConfig, RunPhase
 from fleet.manager.vehicles import Borrowed, Fleet
 from mavlink_io.client import GroundSession
+from mavlink_io.command import CommandSender
 from mavlink_io.heartbeat import LinkEventKind
-from mavlink_io.streams import GLOBAL_POSITION_INT
+from mavlink_io.mission_item import MavCmd
+from mavlink_io.streams import DEFAULT_RATES_HZ, GLOBAL_POSITION_INT, SIMSTATE
 from mavlink_io.transports import parse_connection
 from missions.mission_map import MissionMap
 from missions.upload import Target, VehicleResult, check_targets, load_missions, upload_missions
@@ -117,6 +119,7 @@ def _header(
         config={
             "end": options.end.value,
             "accept_radius_m": options.accept_radius_m,
+            "position_error_m": plan.position_error_m,
             # what else a replay of the journal needs to decide as the run did (fleet view)
             "replan": options.replan,
             "stuck_after_s": options.stuck_after_s,
@@ -169,6 +172,7 @@ def run_search(
         stuck_after_s=options.stuck_after_s,
         low_battery_pct=options.low_battery_pct,
         first_seq=1 if mission_map.firmware.has_home_item else 0,
+        position_error_m=plan.position_error_m,
     )
     coord = RunCoordinator(mission_map, waypoints, config, spares=[s.drone for s in spares], replan=options.replan)
     if records is not None:
@@ -212,6 +216,7 @@ def run_search(
             gcs.link.add(Observer(drones, frame))
             if options.position_hz > 0 and gcs.streams is not None:
                 gcs.streams.set_rate(GLOBAL_POSITION_INT, options.position_hz)
+            _ask_true_positions(fleet, gcs, drones, options.position_hz or DEFAULT_RATES_HZ[GLOBAL_POSITION_INT])
         if records is None:
             # a spare's distance is checked against the floor's centre (it has no start yet)
             centre = plan.environment.polygon.centroid
@@ -227,6 +232,7 @@ def run_search(
                 show=show,
                 altitude_m=mission_map.altitude_m,
                 accept_radius_m=options.accept_radius_m,
+                position_error_m=plan.position_error_m,
             )
             uploaded = _upload(outdir, fleet, [t.drone for t in targets], show)
             for gcs in fleet.sessions.values():
@@ -269,6 +275,15 @@ def run_search(
                     pool.shutdown(wait=False, cancel_futures=True)
     finally:
         fleet.close()
+
+
+def _ask_true_positions(fleet: Fleet, gcs: GroundSession, drones: Mapping[int, str], hz: float) -> None:
+    """Asks every ArduPilot vehicle on `gcs` for SIMSTATE, the simulated true position, once:
+    SITL streams it (journaled as `TruePosition`), real autopilots refuse and nothing follows."""
+    for sysid in drones:
+        if gcs.firmware(sysid).name == "ardupilot":
+            params = (SIMSTATE, 1e6 / hz)
+            gcs.link.add(CommandSender((sysid, 1), MavCmd.SET_MESSAGE_INTERVAL, params, own_sysid=gcs.sysid, retries=0))
 
 
 def _observed(fleet: Fleet) -> list[Event]:

@@ -127,13 +127,28 @@ def parameter_problems(
     *,
     altitude_m: float,
     accept_radius_m: float,
+    position_error_m: float = 0.0,
 ) -> list[Problem]:
     """Why the parameters read from a vehicle (PARAM_REQUEST_READ) would make the mission fail
-    (empty: they would not); `missing` are those it did not answer for. Mistakes all: a
-    parameter does not change by waiting."""
+    or lose its guarantee for a plan at `position_error_m` (empty: they would not); `missing`
+    are those it did not answer for (under any of their names). Mistakes all: a parameter does
+    not change by waiting."""
     texts = [f"no answer for parameter {name} (PARAM_REQUEST_READ)" for name in missing]
-    texts += firmware.parameter_problems(values, altitude_m=altitude_m, accept_radius_m=accept_radius_m)
+    texts += firmware.parameter_problems(
+        values, altitude_m=altitude_m, accept_radius_m=accept_radius_m, position_error_m=position_error_m
+    )
     return [Problem(text, False) for text in texts]
+
+
+def point_plan_note(firmware: Autopilot, values: Mapping[str, float]) -> str | None:
+    """For a point plan (position error 0): the line saying its waypoint radius is not judged."""
+    name = firmware.waypoint_radius_parameter
+    if name is None or name not in values:
+        return None
+    return (
+        f"{name} {values[name]:g} m not checked: the plan is a point plan (position_error_m 0), "
+        "which promises nothing for drones off its points"
+    )
 
 
 def format_refusal(problems: Mapping[str, Sequence[Problem]], reasons: Mapping[str, Sequence[str]]) -> list[str]:

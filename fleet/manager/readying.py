@@ -1,12 +1,14 @@
 """The pre-flight stage's thin I/O: waits until every vehicle is ready to fly, or refuses.
 
     await_ready(fleet, starts, firmware=..., frame=..., timeout_s=90, limits=..., show=print,
-                altitude_m=..., accept_radius_m=...)
+                altitude_m=..., accept_radius_m=..., position_error_m=...)
 
 Every vehicle (spares too) is checked with `preflight.preflight_problems` until all pass, and
 its parameters that the firmware strategy names are read once (PARAM_REQUEST_READ) and judged
 by `preflight.parameter_problems` (PX4: NAV_ACC_RAD, MIS_TAKEOFF_ALT, RTL_RETURN_ALT against
-the flight altitude and waypoint radius). While one is not ready, it is asked for what the
+the flight altitude and waypoint radius; ArduCopter: WP_RADIUS_M, or WPNAV_RADIUS in cm before
+4.7; either autopilot's waypoint radius no wider than the plan's position error M when M > 0).
+While one is not ready, it is asked for what the
 checks read: HOME_POSITION while home is unknown,
 its arming mode (ArduPilot: GUIDED, whose pre-arm checks are the ones that matter) and its
 failing checks (MAV_CMD_RUN_PREARM_CHECKS, answered with "PreArm: ..." STATUSTEXTs). A vehicle
@@ -26,10 +28,12 @@ from fleet.manager.preflight import (
     autopilot_reasons,
     format_refusal,
     parameter_problems,
+    point_plan_note,
     preflight_problems,
 )
 from fleet.manager.vehicles import Fleet
 from mavlink_io.command import CommandSender
+from mavlink_io.firmware import Firmware as Autopilot
 from mavlink_io.firmware import firmware_for
 from mavlink_io.mission_item import MavCmd
 from mavlink_io.params import ParamRead
@@ -54,14 +58,16 @@ def await_ready(
     show: Callable[[str], None],
     altitude_m: float,
     accept_radius_m: float,
+    position_error_m: float = 0.0,
     settle_s: float = 5.0,
 ) -> None:
     """Returns once every drone of `starts` (drone -> the plan point it must be near) passes,
     its parameters fit for a flight at `altitude_m` with waypoints reached within
-    `accept_radius_m`; `PreflightRefused` with the report otherwise."""
+    `accept_radius_m` and a plan at `position_error_m`; `PreflightRefused` with the report
+    otherwise."""
     end = time.monotonic() + timeout_s
     asked: dict[tuple[str, str], float] = {}
-    reads: dict[str, ParamRead] = {}
+    reads: dict[str, _Reads] = {}
     mistaken_since: dict[str, float] = {}
     while True:
         problems: dict[str, list[Problem]] = {}
@@ -69,7 +75,7 @@ def await_ready(
             state = fleet.state(drone)
             problems[drone] = preflight_problems(
                 state, firmware=firmware, start_xy=start_xy, position_xy=_local(state, frame), limits=limits
-            ) + _parameters(fleet, drone, reads, altitude_m, accept_radius_m)
+            ) + _parameters(fleet, drone, reads, altitude_m, accept_radius_m, position_error_m)
             if problems[drone] and state is not None and state.link_ok:
                 _ask(fleet, drone, state, asked)
         now = time.monotonic()
@@ -79,6 +85,10 @@ def await_ready(
             else:
                 mistaken_since.pop(drone, None)
         if not any(problems.values()):
+            if position_error_m <= 0:
+                notes = {n for r in reads.values() if (n := point_plan_note(r.firmware, r.values)) is not None}
+                for note in sorted(notes):
+                    show(note)
             show(f"pre-flight checks passed for all {len(problems)} vehicles")
             return
         if now >= end or any(now - t >= settle_s for t in mistaken_since.values()):
@@ -90,25 +100,68 @@ def await_ready(
                 gcs.link.remove(m)
 
 
+class _Reads:
+    """One vehicle's parameter reads: its firmware's names, then the older names of those it
+    did not answer for."""
+
+    def __init__(self, fleet: Fleet, drone: str, firmware: Autopilot, sysid: int):
+        self.fleet, self.drone, self.firmware, self.sysid = fleet, drone, firmware, sysid
+        self.values: dict[str, float] = {}
+        self.missing: list[str] = []
+        self._older: dict[str, str] = {}  # older name -> the name it stands for
+        self._read = self._start(firmware.checked_parameters)
+
+    def _start(self, names) -> ParamRead:
+        read = ParamRead((self.sysid, 1), names, bytewise=self.firmware.param_bytewise)
+        self.fleet.session(self.drone).link.add(read)
+        return read
+
+    @property
+    def done(self) -> bool:
+        """Steps the reads; True once every name was answered under one of its names, or not at all."""
+        read = self._read
+        if read is None:
+            return True
+        if not read.done:
+            return False
+        self.fleet.session(self.drone).link.remove(read)
+        for name, value in read.values.items():
+            new = self._older.get(name)
+            if new is None:
+                self.values[name] = value
+            else:  # in the new name's units
+                self.values[new] = value * self.firmware.older_names[new][1]
+        older = {self.firmware.older_names[n][0]: n for n in read.missing if n in self.firmware.older_names}
+        self.missing += [self._older.get(n, n) for n in read.missing if n not in self.firmware.older_names]
+        self._older, self._read = older, (self._start(tuple(older)) if older else None)
+        return self._read is None
+
+
 def _parameters(
-    fleet: Fleet, drone: str, reads: dict[str, ParamRead], altitude_m: float, accept_radius_m: float
+    fleet: Fleet,
+    drone: str,
+    reads: dict[str, _Reads],
+    altitude_m: float,
+    accept_radius_m: float,
+    position_error_m: float,
 ) -> list[Problem]:
     """Reads the parameters the vehicle's firmware wants checked (once, from its first
     heartbeat on), then judges them."""
     state = fleet.state(drone)
     if state is None or not state.link_ok:
         return []
-    firmware = firmware_for(state.autopilot)
     read = reads.get(drone)
     if read is None:
-        names = firmware.checked_parameters
-        read = reads[drone] = ParamRead((state.sysid, 1), names, bytewise=firmware.param_bytewise)
-        fleet.session(drone).link.add(read)
+        read = reads[drone] = _Reads(fleet, drone, firmware_for(state.autopilot), state.sysid)
     if not read.done:
         return [Problem("parameters not read yet", True)]
-    fleet.session(drone).link.remove(read)
     return parameter_problems(
-        firmware, read.values, read.missing, altitude_m=altitude_m, accept_radius_m=accept_radius_m
+        read.firmware,
+        read.values,
+        read.missing,
+        altitude_m=altitude_m,
+        accept_radius_m=accept_radius_m,
+        position_error_m=position_error_m,
     )
 
 

@@ -52,9 +52,11 @@ def plan_floor(
     time_limit_s: float = 30.0,
     clock: Callable[[], float] = time.perf_counter,
     sensor_range_m: float | None = None,
+    position_error_m: float = 0.0,
 ) -> TeamReplan | str:
     """The fewest drones the team planner reaches for `floor`, at most `max_drones`, seeing
-    within `sensor_range_m` (None: unlimited); the reason (a string) when there is no such plan."""
+    within `sensor_range_m` (None: unlimited), robust to `position_error_m` (the first plan's);
+    the reason (a string) when there is no such plan."""
     if max_drones < 1:
         return "no drone is left to fly"
     options = PlanOptions(
@@ -64,6 +66,7 @@ def plan_floor(
         altitude_m=altitude_m,
         time_limit_s=time_limit_s,
         sensor_range_m=sensor_range_m,
+        position_error_m=position_error_m,
     )
     try:
         outcome = make_team_plan(floor, options, clock=clock)

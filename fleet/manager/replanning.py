@@ -59,6 +59,7 @@ def _plan_and_cost(context: ReplanContext, positions: Mapping[str, tuple[float, 
         time_limit_s=limit * PLANNING_SHARE,
         clock=time.perf_counter,
         sensor_range_m=context.plan.sensor_range_m,
+        position_error_m=context.plan.position_error_m,
     )
     if isinstance(planned, str):
         return planned, {}

@@ -56,6 +56,12 @@ class RunConfig:
     ground_alt_m: float = 0.3  # disarmed below this above home: on the ground (landed), else in the air
     low_battery_pct: int = 20
     first_seq: int = 1  # the mission's first flown item (1: ArduPilot, item 0 is home)
+    # The plan holds for drones anywhere within this of their points (0: a point plan). When it
+    # is positive, a drone is ready at its waypoint 0, or holding its guard post, only within it
+    # and settled: slower than `settle_speed_m_s` for `settle_s` of its own clock.
+    position_error_m: float = 0.0
+    settle_speed_m_s: float = 0.1
+    settle_s: float = 1.0
 
 
 @dataclass(frozen=True)
@@ -96,6 +102,7 @@ class DroneRecord:
         self.goto_due: float | None = None
         self.moved_at: float | None = None
         self.anchor: tuple[float, float] | None = None
+        self.slow_since: float | None = None  # vehicle time since when it has been slow (settling)
         self.troubles: set[TroubleKind] = set()
         self.seen_armed = False  # a heartbeat said armed (older ones may still come)
         self.disarmed_at: float | None = None  # disarmed in flight: a landing or crash unless a reboot shows

@@ -59,6 +59,9 @@ class CopterConfig:
     allow_arming_in_auto: bool = True  # as with AUTO_OPTIONS bits 0 and 1 set
     set_current_command: bool = True  # False: DO_SET_MISSION_CURRENT answers UNSUPPORTED
     params: dict[str, float] = field(default_factory=dict)  # over the firmware's defaults (PX4: `mock.px4`)
+    # where the copter really is (SIMSTATE, as SITL sends it) relative to its own estimate, which
+    # it flies onto the targets and reports (GLOBAL_POSITION_INT): metres north, east
+    true_offset_m: tuple[float, float] = (0.0, 0.0)
 
     @classmethod
     def fast(cls, sysid: int = 1, **changes) -> CopterConfig:

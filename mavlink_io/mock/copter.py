@@ -35,7 +35,7 @@ from dataclasses import dataclass
 
 from mavlink_io.codec import Message, mavlink
 from mavlink_io.command import Command, CommandServer
-from mavlink_io.enums import CopterMode, MavModeFlag, MavResult, MavSeverity, MavState, MavType
+from mavlink_io.enums import CopterMode, MavModeFlag, MavParamType, MavResult, MavSeverity, MavState, MavType
 from mavlink_io.heartbeat import HeartbeatEmitter
 from mavlink_io.mission import MissionServer, ServerQuirks
 from mavlink_io.mission_item import MavCmd, MissionItem, MissionType
@@ -44,6 +44,7 @@ from mavlink_io.mock.flavours import FLAVOURS
 from mavlink_io.mock.flight import Body, Geo
 from mavlink_io.mock.streams import DATA_STREAMS, MISSION_CURRENT, STREAMED_HZ, ChannelStreams, telemetry
 from mavlink_io.mock.warmup import Warmup
+from mavlink_io.params import ParamServer
 
 _ARMABLE = (CopterMode.GUIDED, CopterMode.LOITER, CopterMode.STABILIZE, CopterMode.ALT_HOLD, CopterMode.POSHOLD)
 _FORCE_DISARM = 21196
@@ -66,9 +67,23 @@ def _whole(param: float) -> int | None:
     return int(param) if math.isfinite(param) else None
 
 
+def ardupilot_params(config: CopterConfig) -> ParamServer:
+    """ArduCopter 4.8's parameters the ground reads: WP_RADIUS_M (metres, float; before 4.7
+    WPNAV_RADIUS in centimetres) and MAV_SYSID, over `config.params`."""
+    table = {
+        "WP_RADIUS_M": (config.accept_radius_m, MavParamType.REAL32),
+        "MAV_SYSID": (config.sysid, MavParamType.INT16),
+    }
+    for name, value in config.params.items():
+        table[name] = (value, table.get(name, (0.0, MavParamType.REAL32))[1])
+    return ParamServer(config.sysid, config.compid, table, bytewise=False)
+
+
 class MockCopter:
-    def __init__(self, config: CopterConfig, now: float, *, channels: int = 1):
+    def __init__(self, config: CopterConfig, now: float, *, channels: int = 1, params: ParamServer | None = None):
         self.config = config
+        self.params = params if params is not None else ardupilot_params(config)
+        self.true_offset_m = config.true_offset_m
         self.flavour = FLAVOURS[config.firmware]
         self.geo = Geo(config.home_lat_deg, config.home_lon_deg)
         self.warmup = Warmup(config.position_ready_after_s)
@@ -124,6 +139,13 @@ class MockCopter:
         self._out: list[Message] = []  # for every port
 
     # --- what the streams read (`mock.streams.Source`) ------------------------------------
+
+    @property
+    def waypoint_radius_m(self) -> float:
+        """Where a waypoint counts as reached: ArduCopter's WP_RADIUS_M (PX4's mock keeps the
+        config's radius)."""
+        value = self.params.get("WP_RADIUS_M")
+        return self.config.accept_radius_m if value is None else value
 
     @property
     def since_boot_s(self) -> float:
@@ -189,6 +211,7 @@ class MockCopter:
         self._channel = channel
         self.missions.handle(msg, now)
         self.commands.handle(msg, now)
+        self.params.handle(msg, now)
         handler = _MESSAGE_TABLE.get(msg._type)
         if handler is not None and getattr(msg, "target_system", self.config.sysid) == self.config.sysid:
             handler(self, msg, now)
@@ -515,7 +538,7 @@ class MockCopter:
         if not nav.arrived:
             self.landed = False
             b.move_toward(nav.target, self.speed_m_s, c.climb_m_s, c.descent_m_s, dt)
-            radius = item.param2 if cmd == MavCmd.NAV_WAYPOINT and item.param2 > 0 else c.accept_radius_m
+            radius = item.param2 if cmd == MavCmd.NAV_WAYPOINT and item.param2 > 0 else self.waypoint_radius_m
             if b.distance_to(nav.target) > radius:
                 return
             nav.arrived = True
@@ -571,7 +594,7 @@ class MockCopter:
                 for k, ch in enumerate(self._streams):
                     streamed[k] += self._telemetry(ch.take_due(self._t))
         self._t = now
-        out = self.heartbeat.poll(now) + self.missions.poll(now) + self.commands.poll(now)
+        out = self.heartbeat.poll(now) + self.missions.poll(now) + self.commands.poll(now) + self.params.poll(now)
         for k, ch in enumerate(self._streams):
             self._queues[k] += out + streamed[k] + self._telemetry(ch.take_due(now)) + self._out
         self._out = []
@@ -584,7 +607,7 @@ class MockCopter:
         if self._out or self._queues[channel]:
             return float("-inf")
         times = [self._next_tick, *self._streams[channel].due.values()]
-        for m in (self.heartbeat, self.missions, self.commands):
+        for m in (self.heartbeat, self.missions, self.commands, self.params):
             t = m.next_deadline()
             if t is not None:
                 times.append(t)

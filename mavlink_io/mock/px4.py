@@ -88,13 +88,13 @@ class Px4Copter(MockCopter):
             table[name] = (value, table.get(name, (0.0, MavParamType.REAL32))[1])
         if speedup != 1.0:
             table["COM_DL_LOSS_T"] = (round(speedup * 10), MavParamType.INT32)
-        self.params = ParamServer(config.sysid, config.compid, table, bytewise=True)
+        params = self.params = ParamServer(config.sysid, config.compid, table, bytewise=True)
         config = replace(
             config,
             rtl_alt_m=self._param("RTL_RETURN_ALT"),
             battery_drain_pct_per_min=100 * 60 / self._param("SIM_BAT_DRAIN"),
         )
-        super().__init__(config, now, channels=channels)
+        super().__init__(config, now, channels=channels, params=params)
         self.warmup = _Px4Warmup(config.position_ready_after_s)
         self.missions.check_item = self._check_item
 
@@ -115,20 +115,11 @@ class Px4Copter(MockCopter):
 
     def handle(self, msg: Message, now: float, channel: int = 0) -> None:
         super().handle(msg, now, channel)
-        self.params.handle(msg, now)
         if msg._type == "HEARTBEAT" and msg.type == MavType.GCS:
             self._gcs_heard_s = now
             if self._datalink_lost:
                 self._datalink_lost = False
                 self._text("Data link regained")
-
-    def poll(self, now: float, channel: int = 0) -> list[Message]:
-        return super().poll(now, channel) + (self.params.poll(now) if channel == 0 else [])
-
-    def next_deadline(self, channel: int = 0) -> float | None:
-        own = self.params.next_deadline() if channel == 0 else None
-        base = super().next_deadline(channel)
-        return base if own is None else own if base is None else min(base, own)
 
     # --- commands ---------------------------------------------------------------------------
 

@@ -16,6 +16,7 @@ from mavlink_io.mock.flight import Body, Geo
 
 SYS_STATUS, GPS_RAW_INT, ATTITUDE, LOCAL_POSITION_NED, GLOBAL_POSITION_INT = 1, 24, 30, 32, 33
 MISSION_CURRENT, VFR_HUD, BATTERY_STATUS, EKF_STATUS_REPORT = 42, 74, 147, 193
+SIMSTATE = 164  # ardupilotmega: SITL's simulated true position (SITL only, in EXTRA1)
 # What SITL sends of the ALL stream that ground stations read, and a default rate for each.
 STREAMED_HZ: Mapping[int, float] = {
     SYS_STATUS: 1.0,
@@ -27,13 +28,14 @@ STREAMED_HZ: Mapping[int, float] = {
     VFR_HUD: 4.0,
     BATTERY_STATUS: 1.0,
     EKF_STATUS_REPORT: 1.0,
+    SIMSTATE: 4.0,
 }
 # REQUEST_DATA_STREAM groups as ArduPilot fills them (0: all)
 DATA_STREAMS: Mapping[int, tuple[int, ...]] = {
     0: tuple(STREAMED_HZ),
     2: (SYS_STATUS, GPS_RAW_INT, MISSION_CURRENT),  # EXTENDED_STATUS
     6: (GLOBAL_POSITION_INT, LOCAL_POSITION_NED),  # POSITION
-    10: (ATTITUDE,),  # EXTRA1
+    10: (ATTITUDE, SIMSTATE),  # EXTRA1
     11: (VFR_HUD,),  # EXTRA2
     12: (BATTERY_STATUS, EKF_STATUS_REPORT),  # EXTRA3
 }
@@ -105,6 +107,9 @@ class Source(Protocol):
     @property
     def prearm_ok(self) -> bool: ...
 
+    @property
+    def true_offset_m(self) -> tuple[float, float]: ...
+
 
 def telemetry(msg_id: int, v: Source) -> Message:
     b = v.body
@@ -122,6 +127,12 @@ def telemetry(msg_id: int, v: Source) -> Message:
             int(-b.vu_m_s * 100),
             int(b.heading_deg() * 100),
         )
+    if msg_id == SIMSTATE:  # where the copter really is: its estimate (the body) off by the true offset
+        dn, de = v.true_offset_m
+        lat, lon = v.geo.to_latlon(b.north_m + dn, b.east_m + de)
+        yaw = math.radians(b.heading_deg())
+        lat_e7, lon_e7 = round(lat * 1e7), round(lon * 1e7)
+        return mavlink.MAVLink_simstate_message(0.0, 0.0, yaw, 0.0, 0.0, -9.81, 0.0, 0.0, 0.0, lat_e7, lon_e7)
     if msg_id == LOCAL_POSITION_NED:
         return mavlink.MAVLink_local_position_ned_message(
             t_ms, b.north_m, b.east_m, -b.up_m, b.vn_m_s, b.ve_m_s, -b.vu_m_s
