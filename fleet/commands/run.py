@@ -292,6 +292,7 @@ def print_outcome(outcome: Outcome, show=print) -> int:
 
 
 def run(args: argparse.Namespace) -> int:
+    position_error(args.position_error)  # a bad M is refused first, in one line
     targets = targets_from_args(args)
     spares = spares_from_args(args)
     options = options_from_args(args)

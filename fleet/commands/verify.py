@@ -7,7 +7,7 @@ import json
 import time
 
 from fleet.commands.arguments import add_worker_arguments
-from fleet.manager.journal import read_checkable
+from fleet.manager.journal import TrackKind, read_checkable
 from fleet.workers import Workers
 from planner.floors.floorplan import load_floor
 from planner.verifier import VerifierInputError, format_report, verify_plan, verify_tracks
@@ -33,6 +33,13 @@ def register(subparsers, help_text: str) -> None:
         "--cell", type=float, metavar="M", help="raster cell size in metres (default: from the floor's area)"
     )
     p.add_argument("--json", action="store_true", help="print the report as JSON")
+    p.add_argument(
+        "--track",
+        choices=[k.value for k in TrackKind],
+        default=TrackKind.REPORTED.value,
+        help="of a run's journal: the positions the vehicles reported (their own estimates), or where "
+        "simulated ones really were (ArduPilot SITL's SIMSTATE) (default reported)",
+    )
     add_worker_arguments(p)
     p.set_defaults(run=run)
 
@@ -40,7 +47,7 @@ def register(subparsers, help_text: str) -> None:
 def run(args: argparse.Namespace) -> int:
     if args.seeds < 0:
         raise VerifierInputError(f"--seeds must be 0 or more, not {args.seeds}")
-    subject = read_checkable(args.plan)
+    subject = read_checkable(args.plan, TrackKind(args.track))
     floor = load_floor(args.floor) if args.floor else None
     started = time.perf_counter()
     if isinstance(subject, TrackSet):

@@ -407,14 +407,19 @@ class RunCoordinator:
         return p is not None and math.dist((p.x_m, p.y_m), d.waypoints[k]) <= self.config.accept_radius_m
 
     def _settling(self, d: DroneRecord, prev: Position | None, ev: Position) -> None:
-        """Keeps when (on the vehicle's clock) the drone last became slow; a clock going back
-        (a reboot) starts it again."""
-        if ev.speed_m_s is None or ev.time_s is None:
+        """Keeps when (on the vehicle's clock) and where the drone last became slow and still:
+        moving faster than `settle_speed_m_s`, or farther than it moves in `settle_s` at that
+        speed, or its clock going back (a reboot), starts it again."""
+        cfg = self.config
+        xy = (ev.x_m, ev.y_m)
+        if ev.speed_m_s is None or ev.time_s is None or ev.speed_m_s >= cfg.settle_speed_m_s:
             d.slow_since = None
-        elif ev.speed_m_s >= self.config.settle_speed_m_s:
-            d.slow_since = None
-        elif d.slow_since is None or (prev is not None and prev.time_s is not None and ev.time_s < prev.time_s):
-            d.slow_since = ev.time_s
+        elif (
+            d.slow_since is None
+            or (prev is not None and prev.time_s is not None and ev.time_s < prev.time_s)
+            or math.dist(d.slow_since[1], xy) > cfg.settle_speed_m_s * cfg.settle_s
+        ):
+            d.slow_since = (ev.time_s, xy)
 
     def _at(self, d: DroneRecord, k: int) -> bool:
         """At plan waypoint k as the plan needs it (see the module doc): within the position
@@ -427,7 +432,7 @@ class RunCoordinator:
             return False
         if p.speed_m_s is None or p.time_s is None:  # a journal from before speeds were recorded
             return True
-        return d.slow_since is not None and p.time_s - d.slow_since >= self.config.settle_s
+        return d.slow_since is not None and p.time_s - d.slow_since[0] >= self.config.settle_s
 
     def _is_post(self, d: DroneRecord, k: int) -> bool:
         """Waypoint k is a guard post of a robust plan (reached only once held: `_at`)."""

@@ -13,7 +13,11 @@ Every line has `t` (seconds, the coordinator's clock: wall time) and `kind`:
 
 Feeding a fresh coordinator the `event` and `poll` lines in order (`replay`) gives back the
 state of the run that wrote them: a restarted manager resumes from there. `flown_tracks` turns
-the journal into what was flown (`pursuit-tracks/1` tracks, seconds from the search's start).
+the journal into what was flown (`pursuit-tracks/1` tracks, seconds from the search's start):
+by default the positions the vehicles reported (`Position`: each autopilot's own estimate,
+which it keeps on the waypoints), or with `TrackKind.TRUE` where simulated vehicles really
+were (`TruePosition`, from ArduPilot SITL's SIMSTATE), so that a plan robust to a position
+error is judged where the drones really flew.
 
 After a re-plan the search starts again ("search started", plan N): the new plan clears the
 whole floor from scratch, so what is checked is its segment alone, from its start with every
@@ -27,6 +31,7 @@ import json
 import math
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
+from enum import Enum
 from pathlib import Path
 
 from fleet.errors import FleetInputError
@@ -40,6 +45,16 @@ from planner.verifier.tracks import read_checkable as read_plan_or_tracks
 
 FORMAT = "labyrinth-run-journal/1"
 FILENAME = "run.jsonl"
+
+
+class TrackKind(str, Enum):
+    """Which positions of a journal make the flown tracks."""
+
+    REPORTED = "reported"  # the vehicles' own estimates (GLOBAL_POSITION_INT: `Position`)
+    TRUE = "true"  # the simulator's truth (SITL's SIMSTATE: `TruePosition`)
+
+
+_TRACK_EVENTS = {TrackKind.REPORTED: "Position", TrackKind.TRUE: "TruePosition"}
 
 
 class Journal:
@@ -183,7 +198,9 @@ def _segment(records: Sequence[dict], t0: float, head: dict) -> tuple[int, list[
     return replans[-1]["index"], [d["id"] for d in replans[-1]["mission_map"]["drones"]]
 
 
-def flown_tracks(records: Sequence[dict], *, until_s: float | None = None) -> Flown:
+def flown_tracks(
+    records: Sequence[dict], *, until_s: float | None = None, track: TrackKind = TrackKind.REPORTED
+) -> Flown:
     """Each drone's positions from the search's start (its last position before the start at
     t = 0) to its end (at its last waypoint when every drone was: the flight home is no part
     of it), `until_s` seconds after the start at most; after re-plans, those of the last plan
@@ -191,7 +208,7 @@ def flown_tracks(records: Sequence[dict], *, until_s: float | None = None) -> Fl
     rebooted (until its last airborne position) stops watching, which tracks cannot say (a
     track's drone stays at its last point), so every track ends there: what is checked is the
     state at that moment, never better than the truth. Raises FleetInputError when the search
-    never started."""
+    never started, or when it holds no positions of the `track` kind."""
     head = records[0]
     started = _note_times(records, "search started")
     if not started:
@@ -205,8 +222,9 @@ def flown_tracks(records: Sequence[dict], *, until_s: float | None = None) -> Fl
     if lost:
         until_s = min(min(lost.values()), until_s if until_s is not None else math.inf)
     points: dict[str, list[tuple[float, float, float]]] = {d: [] for d in drones}
+    wanted = _TRACK_EVENTS[track]
     for r in records:
-        if r["kind"] != "event" or r["event"]["type"] != "Position":
+        if r["kind"] != "event" or r["event"]["type"] != wanted:
             continue
         ev = r["event"]
         drone = ev["drone"]
@@ -221,6 +239,8 @@ def flown_tracks(records: Sequence[dict], *, until_s: float | None = None) -> Fl
     tracks = tuple(
         Track(d, tuple(p[0] for p in pts), tuple((p[1], p[2]) for p in pts)) for d, pts in points.items() if pts
     )
+    if not tracks and track is TrackKind.TRUE:
+        raise FleetInputError("the journal holds no true positions (SIMSTATE: only ArduPilot SITL sends them)")
     if not tracks:
         raise FleetInputError("the journal holds no positions")
     env = head["environment"]
@@ -234,14 +254,17 @@ def flown_tracks(records: Sequence[dict], *, until_s: float | None = None) -> Fl
     )
 
 
-def read_flown(path: str | Path) -> TrackSet:
+def read_flown(path: str | Path, track: TrackKind = TrackKind.REPORTED) -> TrackSet:
     """The tracks flown according to the journal at `path` (what `fleet verify` checks)."""
-    return flown_tracks(read_journal(path)).tracks
+    return flown_tracks(read_journal(path), track=track).tracks
 
 
-def read_checkable(path: str | Path) -> Plan | TrackSet:
-    """What `fleet verify` checks: a live run's journal (`*.jsonl`) as the tracks it flew, or a
-    pursuit-plan/1 or pursuit-tracks/1 file as the verifier reads it."""
+def read_checkable(path: str | Path, track: TrackKind = TrackKind.REPORTED) -> Plan | TrackSet:
+    """What `fleet verify` checks: a live run's journal (`*.jsonl`) as the tracks it flew (its
+    `track`), or a pursuit-plan/1 or pursuit-tracks/1 file as the verifier reads it (reported
+    tracks only)."""
     if Path(path).suffix == ".jsonl":
-        return read_flown(path)
+        return read_flown(path, track)
+    if track is not TrackKind.REPORTED:
+        raise FleetInputError(f"{path}: --track {track.value} is for a live run's journal (run.jsonl)")
     return read_plan_or_tracks(path)

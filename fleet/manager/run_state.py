@@ -102,7 +102,8 @@ class DroneRecord:
         self.goto_due: float | None = None
         self.moved_at: float | None = None
         self.anchor: tuple[float, float] | None = None
-        self.slow_since: float | None = None  # vehicle time since when it has been slow (settling)
+        # vehicle time since when, and where, it has been slow and still (settling)
+        self.slow_since: tuple[float, tuple[float, float]] | None = None
         self.troubles: set[TroubleKind] = set()
         self.seen_armed = False  # a heartbeat said armed (older ones may still come)
         self.disarmed_at: float | None = None  # disarmed in flight: a landing or crash unless a reboot shows
