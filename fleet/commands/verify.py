@@ -7,7 +7,7 @@ import json
 import time
 
 from fleet.commands.arguments import add_worker_arguments
-from fleet.manager.journal import read_checkable
+from fleet.manager.journal import TrackKind, read_checkable
 from fleet.workers import Workers
 from planner.floors.floorplan import load_floor
 from planner.verifier import VerifierInputError, format_report, verify_plan, verify_tracks
@@ -42,6 +42,13 @@ def register(subparsers, help_text: str) -> None:
         ),
     )
     p.add_argument("--json", action="store_true", help="print the report as JSON")
+    p.add_argument(
+        "--track",
+        choices=[k.value for k in TrackKind],
+        default=TrackKind.REPORTED.value,
+        help="of a run's journal: the positions the vehicles reported (their own estimates), or where "
+        "simulated ones really were (ArduPilot SITL's SIMSTATE) (default reported)",
+    )
     add_worker_arguments(p)
     p.set_defaults(run=run)
 
@@ -51,7 +58,7 @@ def run(args: argparse.Namespace) -> int:
         raise VerifierInputError(f"--seeds must be 0 or more, not {args.seeds}")
     if args.position_error is not None and not args.position_error >= 0:
         raise VerifierInputError(f"--position-error must be 0 or more metres, not {args.position_error}")
-    subject = read_checkable(args.plan)
+    subject = read_checkable(args.plan, TrackKind(args.track))
     if args.position_error is not None and isinstance(subject, TrackSet):
         raise VerifierInputError(
             f"{args.plan}: --position-error is for plans; tracks are checked on the positions flown"
