@@ -109,7 +109,7 @@ class _Reads:
         self.values: dict[str, float] = {}
         self.missing: list[str] = []
         self._older: dict[str, str] = {}  # older name -> the name it stands for
-        self._read = self._start(firmware.checked_parameters)
+        self._read: ParamRead | None = self._start(firmware.checked_parameters)
 
     def _start(self, names) -> ParamRead:
         read = ParamRead((self.sysid, 1), names, bytewise=self.firmware.param_bytewise)

@@ -134,7 +134,8 @@ def robust_block(
     poly = error_polygon(walls, q, sight.error_m)
     if len(poly) == 0:
         return _NONE, list(guesses)
-    blocks, out = [], []
+    blocks: list[GridBlock] = []
+    out: list[Guess | None] = []
     for k, v in enumerate(poly):
         block, guess = visible_block(
             raster, walls, (float(v[0]), float(v[1])), sight.range_m, guesses[k] if k < len(guesses) else None
