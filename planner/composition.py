@@ -169,7 +169,9 @@ def compose(
     if space.free.interiors:
         raise CompositionFailed("a floor with holes is not composed")
     tick = budget.check if budget else None
-    core = [p.xy for p in core_points(regions, flyable, clearance_m, tick, space.sensor_range_m)]
+    core = [
+        p.xy for p in core_points(regions, flyable, clearance_m, tick, space.sensor_range_m, space.position_error_m)
+    ]
     tasks = [_Task(r, k, room.outside_point) for k, (room, r) in enumerate(zip(regions.rooms, routes))]
     tasks += [_Task((p,), None, None) for p in core]
     router = _Router(flyable, [p for t in tasks for p in t.route] + [room.outside_point for room in regions.rooms])

@@ -35,6 +35,12 @@ class NoPlanError(PlannerError):
     exit_code = 1
 
 
+class PositionErrorError(PlannerError):
+    """A nominal position lies too close to a wall for its position error (`planner.robust`)."""
+
+    exit_code = 1
+
+
 class PlanningTimeout(PlannerError):
     """Planning did not finish within the time limit."""
 

@@ -15,6 +15,7 @@ from planner.errors import GeometryError
 from planner.floors.floorplan import Floor
 from planner.floors.geodesy import GeoOrigin
 from planner.plan_file import DronePlan, Plan, Waypoint
+from planner.robust import nominal_clearance_m
 from planner.single_drone import SingleDronePlan, plan_single_drone
 from planner.starts import min_gap, separate_starts
 from planner.surveillance import Budget
@@ -83,12 +84,13 @@ def make_plan(
     t0 = clock()
     route = plan_single_drone(
         floor,
-        clearance_m=options.clearance_m,
+        clearance_m=nominal_clearance_m(options.clearance_m, options.position_error_m),
         start=options.start,
         budget=Budget(clock, t0 + options.time_limit_s, options.time_limit_s),
         mapper=mapper,
         progress=progress,
         sensor_range_m=options.sensor_range_m,
+        position_error_m=options.position_error_m,
     )
     elapsed = clock() - t0
     origin = options.origin or floor.origin
@@ -154,13 +156,14 @@ def _team_plan(
     team = plan_team(
         floor,
         max_drones=options.drones,
-        clearance_m=options.clearance_m,
+        clearance_m=nominal_clearance_m(options.clearance_m, options.position_error_m),
         start=options.start,
         budget=Budget(clock, t0 + options.time_limit_s, options.time_limit_s),
         deliberate=protocol,
         mapper=mapper,
         progress=progress,
         sensor_range_m=options.sensor_range_m,
+        position_error_m=options.position_error_m,
     )
     summary.append(_team_summary(team))
     plan = Plan(

@@ -150,7 +150,12 @@ def _room(poly: Polygon, door, inner, clearance_m: float) -> Room | None:
 
 
 def core_points(
-    regions: Regions, flyable, clearance_m: float, check=None, sensor_range_m: float | None = None
+    regions: Regions,
+    flyable,
+    clearance_m: float,
+    check=None,
+    sensor_range_m: float | None = None,
+    position_error_m: float = 0.0,
 ) -> list[CriticalPoint]:
     """Viewpoints of the core: its critical points as a floor of its own (every door shut), for
     drones seeing within `sensor_range_m`."""
@@ -161,4 +166,4 @@ def core_points(
     if not parts:
         return []
     fly = max(parts, key=lambda g: g.area)
-    return list(critical_points(Space(core, sensor_range_m), fly, clearance_m, check=check))
+    return list(critical_points(Space(core, sensor_range_m, position_error_m), fly, clearance_m, check=check))

@@ -36,6 +36,7 @@ are built directly: each gap's pocket is bounded by its window and the wall chai
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import cached_property, lru_cache
 
@@ -43,6 +44,7 @@ import numpy as np
 import shapely
 from shapely.geometry import Polygon
 
+from planner import robust
 from planner.errors import PlannerError
 from planner.visibility import (
     Walls,
@@ -71,10 +73,13 @@ GapKey = tuple[int, int, int]  # (viewpoint index, wall vertex index, hidden sid
 @dataclass(frozen=True, eq=False)
 class Space:
     """The free space with what shadow computations need, built once per floor; a drone there
-    sees within `sensor_range_m` of its centre (None: as far as its line of sight goes)."""
+    sees within `sensor_range_m` of its centre (None: as far as its line of sight goes), and
+    with `position_error_m` M > 0 only what it sees from everywhere within M of its nominal
+    position (`planner.robust`: views, probes and steps are then robust)."""
 
     free: Polygon
     sensor_range_m: float | None = None
+    position_error_m: float = 0.0
 
     def __post_init__(self):
         # a repeated vertex (a room cut out of a floor may have one) would hide a reflex vertex
@@ -86,9 +91,76 @@ class Space:
         return Walls(self.free)
 
     def view(self, viewpoint) -> Polygon:
-        """What a drone at `viewpoint` sees (in sight and in range)."""
+        """What a drone at `viewpoint` sees (in sight and in range; with a position error,
+        from everywhere it may be)."""
         p = (float(viewpoint[0]), float(viewpoint[1]))
+        if self.position_error_m > 0.0:
+            return self._robust_view(p)
         return visibility_polygon(self.sight_walls(p), p, self.sensor_range_m)
+
+    def error_corners(self, viewpoint) -> np.ndarray:
+        """The corners of the polygon round every position a drone at `viewpoint` may take
+        (`planner.robust.error_polygon`)."""
+        return self._error_corners((float(viewpoint[0]), float(viewpoint[1])))
+
+    @cached_property
+    def _error_corners(self):
+        return lru_cache(maxsize=256)(lambda p: robust.error_polygon(self.walls, p, self.position_error_m))
+
+    @cached_property
+    def _robust_view(self):
+        """The robust view of a point, remembered for the last points asked."""
+
+        def view(p: tuple[float, float]) -> Polygon:
+            walls = self.sight_walls(p)  # with a range: those within it of every corner too
+            return self.robust_view_against(p, walls, [(v, walls, None) for v in self.error_corners(p)])
+
+        return lru_cache(maxsize=64)(view)
+
+    def robust_view_against(self, p: tuple[float, float], walls: Walls | WallSegments, sights: Sequence) -> Polygon:
+        """The robust view of `p` (`planner.robust.robust_view`) with sight blocked by `walls`
+        (every wall p may see; with a range, all those within it); `sights` holds, per corner
+        of p's error polygon, (corner, the walls it may see, their reflex vertices or None:
+        all), from which the gaps' windows are found."""
+        win_a, win_b = self.windows(sights)
+        corners = np.asarray([v for v, _, _ in sights], float)
+        return robust.robust_view(
+            p, walls, win_a, win_b, self.sensor_range_m, self.error_reach_m, corners, self.hole_points, self.reach_m
+        )
+
+    def windows(self, sights: Sequence) -> tuple[np.ndarray, np.ndarray]:
+        """The window of every gap seen from each (corner, walls, reflex vertices) of `sights`
+        (grazing ones included): the segment from the gap's vertex away from the corner up to
+        the wall it meets, as start and end arrays."""
+        starts, ends = [], []
+        a = self.walls.a
+        for v, walls, reflex in sights:
+            gaps = _gaps(self, np.asarray(v, float), grazing=True, reflex=reflex, walls=walls)
+            if len(gaps.vertex) == 0:
+                continue
+            origins = a[gaps.vertex] + 1e-9 * gaps.u
+            dist, _ = cast_rays(walls, origins, gaps.u)
+            far = np.where(np.isfinite(dist), dist, self.reach_m)
+            starts.append(a[gaps.vertex])
+            ends.append(origins + far[:, None] * gaps.u)
+        if not starts:
+            return np.zeros((0, 2)), np.zeros((0, 2))
+        return np.concatenate(starts), np.concatenate(ends)
+
+    @property
+    def error_reach_m(self) -> float:
+        """How far from its nominal position a corner of `error_corners` may be."""
+        return robust.corner_reach_m(self.position_error_m)
+
+    @cached_property
+    def hole_points(self) -> np.ndarray:
+        """One vertex of each hole (a hole's cone, `planner.robust.hole_cone`, starts there)."""
+        return np.asarray([r.coords[0] for r in self.free.interiors], float).reshape(-1, 2)
+
+    @cached_property
+    def reach_m(self) -> float:
+        """Farther than any two points of the floor are apart."""
+        return 2.0 * float(np.hypot(*np.subtract(self.free.bounds[2:], self.free.bounds[:2]))) + 1.0
 
     def sight_walls(self, viewpoint) -> Walls | WallSegments:
         """The walls that can bound what a drone at `viewpoint` sees: all of them, or with a
@@ -100,8 +172,9 @@ class Space:
 
     @cached_property
     def _sight_walls(self):
-        """`walls_in_square` for the range, remembered for the last points asked (a shadow asks thrice)."""
-        rng = float(self.sensor_range_m or 0.0)
+        """`walls_in_square` for the range (and the error polygon round a point), remembered
+        for the last points asked (a shadow asks thrice)."""
+        rng = float(self.sensor_range_m or 0.0) + (self.error_reach_m if self.position_error_m else 0.0)
         return lru_cache(maxsize=64)(lambda p: walls_in_square(self.walls, p, rng))
 
     @cached_property
@@ -247,7 +320,8 @@ class Space:
         the line qq', within the angle alpha at q and beta at q' (largest angles between qq'
         and H's hull), alpha + beta < pi, and p lies in the wedge beyond the apex of the
         triangle on qq' with those angles. The step is sound when no hole fits such a triangle
-        or its wedge holds no point of `watched` outside both shadows."""
+        or its wedge holds no point of `watched` outside both shadows. With a position error
+        the triangle is the hull of the tube round the step and p (`planner.robust.step_danger`)."""
         if not self.hole_hulls:
             return True
         q = np.asarray(before.viewpoints[mover])
@@ -256,6 +330,9 @@ class Space:
         length = float(np.hypot(*d))
         if length == 0.0:
             return True
+        if self.position_error_m > 0.0:
+            zones = robust.step_danger(np.stack([q, q2]), self.position_error_m, self.hole_hulls, self.reach_m)
+            return self._hidden_clear(zones, before, after, watched)
         u = d / length
         n = np.array([-u[1], u[0]])
         reach = 2.0 * float(np.hypot(*np.subtract(self.free.bounds[2:], self.free.bounds[:2]))) + length
@@ -281,6 +358,11 @@ class Space:
                 apex + reach * np.array([-math.cos(beta), math.sin(beta)]),
             ]
             wedges.append(Polygon([q + c[0] * u + side * c[1] * n for c in corners]))
+        return self._hidden_clear(wedges, before, after, watched)
+
+    def _hidden_clear(self, wedges: list[Polygon], before: Shadow, after: Shadow, watched: Polygon | None) -> bool:
+        """Whether the `wedges` (where a hole may hide a point mid-step) hold no point of
+        `watched` outside both shadows."""
         if not wedges:
             return True
         hidden = shapely.union_all(wedges).intersection(self.free if watched is None else watched)
@@ -316,7 +398,7 @@ class Shadow:
 def shadow_at(space: Space, viewpoints) -> Shadow:
     """Shadow components for drones at `viewpoints` (all strictly inside the free space)."""
     viewpoints = tuple((float(x), float(y)) for x, y in viewpoints)
-    if len(viewpoints) == 1 and not space.free.interiors:
+    if len(viewpoints) == 1 and not space.free.interiors and space.position_error_m == 0.0:
         p = viewpoints[0]
         if within_range(space.sight_walls(p), p, space.sensor_range_m):
             pockets = _pockets(space, np.asarray(p))
@@ -328,8 +410,21 @@ def shadow_at(space: Space, viewpoints) -> Shadow:
     unseen = unseen_part(space.free, [space.view(p) for p in viewpoints])
     comps = [g for g in shapely.get_parts(unseen) if g.geom_type == "Polygon" and g.area > MIN_COMPONENT_AREA_M2]
     comps.sort(key=lambda g: (round(g.centroid.x, 6), round(g.centroid.y, 6)))
-    probes = [kp for k, p in enumerate(viewpoints) for kp in _gap_probes(space, k, np.asarray(p))] if comps else []
+    probes = (
+        [kp for k, p in enumerate(viewpoints) for q in _sight_points(space, p) for kp in _gap_probes(space, k, q)]
+        if comps
+        else []
+    )
     return Shadow(viewpoints, tuple(comps), gap_labels(comps, probes))
+
+
+def _sight_points(space: Space, p: tuple[float, float]) -> list[np.ndarray]:
+    """Where a drone at `p` may see from: p itself, or with a position error the corners of
+    its error polygon (a gap seen from a corner bounds a robust shadow: that shadow holds the
+    corner's)."""
+    if space.position_error_m > 0.0:
+        return list(space.error_corners(p))
+    return [np.asarray(p)]
 
 
 def gap_labels(comps: list[Polygon], probes: list[tuple[GapKey, shapely.Point]]) -> tuple[frozenset, ...]:
@@ -355,21 +450,36 @@ class _Gaps:
     hidden: np.ndarray
 
 
-def _gaps(space: Space, p: np.ndarray, hit: np.ndarray | None = None) -> _Gaps:
+def _gaps(
+    space: Space,
+    p: np.ndarray,
+    hit: np.ndarray | None = None,
+    *,
+    grazing: bool = False,
+    reflex: np.ndarray | None = None,
+    walls: Walls | WallSegments | None = None,
+) -> _Gaps:
     """The gaps seen from p; `hit`: the sight walls' nearest hit along the ray through each
-    reflex vertex, when already cast."""
+    reflex vertex, when already cast. `grazing`: also the vertices one of whose walls lies
+    along the sight line (every vertex a sight line from p may graze); `reflex`: only these
+    reflex vertices; `walls`: what blocks sight (default: `space.sight_walls(p)`)."""
     a = space.walls.a
-    r_idx = space.reflex
+    r_idx = space.reflex if reflex is None else reflex
     r = a[r_idx]
     rel = r - p
     dist = np.hypot(rel[:, 0], rel[:, 1])
     if hit is None:
-        hit = ray_hits(space.sight_walls(p), p, np.arctan2(rel[:, 1], rel[:, 0])) if len(r_idx) else dist
+        sight = space.sight_walls(p) if walls is None else walls
+        hit = ray_hits(sight, p, np.arctan2(rel[:, 1], rel[:, 0])) if len(r_idx) else dist
     visible = hit >= dist - 1e-7
     prev_i, next_i = space.neighbours
     cp = rel[:, 0] * (a[prev_i[r_idx], 1] - r[:, 1]) - rel[:, 1] * (a[prev_i[r_idx], 0] - r[:, 0])
     cn = rel[:, 0] * (a[next_i[r_idx], 1] - r[:, 1]) - rel[:, 1] * (a[next_i[r_idx], 0] - r[:, 0])
-    js = np.nonzero(visible & (np.sign(cp) == np.sign(cn)) & (cp != 0))[0]
+    if grazing:
+        one_side = (np.sign(cp) * np.sign(cn) >= 0) & ((cp != 0) | (cn != 0))
+    else:
+        one_side = (np.sign(cp) == np.sign(cn)) & (cp != 0)
+    js = np.nonzero(visible & one_side)[0]
     u = rel[js] / dist[js, None]
     ids = r_idx[js]
     to_prev = a[prev_i[ids]] - a[ids]
@@ -447,9 +557,12 @@ def _gap_probes(space: Space, k: int, p: np.ndarray) -> list[tuple[GapKey, shape
 Relation = tuple[int, ...]  # per component at the start, bitmask of components reached at the end
 
 
-def step_relation(before: Shadow, after: Shadow, range_m: float | None = None) -> tuple[Relation, bool]:
+def step_relation(
+    before: Shadow, after: Shadow, range_m: float | None = None, reach_m: float = 0.0
+) -> tuple[Relation, bool]:
     """Map of one step by the shadow-union rule, and whether it is exact (see module doc);
-    `range_m` the drones' sensor range (it lets out-of-range evaders prove a link exact)."""
+    `range_m` the drones' sensor range (it lets out-of-range evaders prove a link exact), and
+    `reach_m` how far a drone may be from its nominal position."""
     nb, na = len(before.components), len(after.components)
     parent = list(range(nb + na))
 
@@ -482,7 +595,7 @@ def step_relation(before: Shadow, after: Shadow, range_m: float | None = None) -
             exact = False
             break
         if b and a and not (before.gaps[b[0]] & after.gaps[a[0]]):
-            if range_m is None or not _out_of_range(before, after, b[0], a[0], range_m):
+            if range_m is None or not _out_of_range(before, after, b[0], a[0], range_m, reach_m):
                 exact = False
                 break
     rel = [0] * nb
@@ -497,7 +610,7 @@ def step_relation(before: Shadow, after: Shadow, range_m: float | None = None) -
     return tuple(rel), exact
 
 
-def _out_of_range(before: Shadow, after: Shadow, i: int, j: int, range_m: float) -> bool:
+def _out_of_range(before: Shadow, after: Shadow, i: int, j: int, range_m: float, reach_m: float = 0.0) -> bool:
     """Whether components i (before) and j (after) share a point that no moving drone's range
     polygon reaches during its step: an evader there is never seen (the static drones did not
     see it at the start), so no finer step drops the link i -> j."""
@@ -505,9 +618,11 @@ def _out_of_range(before: Shadow, after: Shadow, i: int, j: int, range_m: float)
     both = before.components[i].intersection(after.components[j])
     if not moved:
         return both.area > MIN_COMPONENT_AREA_M2
-    # The range polygon is convex: over the step it sweeps the hull of its two ends.
+    # The range polygon is convex: over the step it sweeps the hull of its two ends (grown by
+    # how far a drone may be from its nominal position, `reach_m`).
+    r = range_m + reach_m
     reach = shapely.union_all(
-        [shapely.convex_hull(shapely.union(range_disk(p, range_m), range_disk(q, range_m))) for p, q in moved]
+        [shapely.convex_hull(shapely.union(range_disk(p, r), range_disk(q, r))) for p, q in moved]
     )
     return both.difference(reach).area > MIN_COMPONENT_AREA_M2
 
@@ -570,7 +685,7 @@ def move_relation(
         return cache[q]
 
     def refine(t0: float, s0: Shadow, t1: float, s1: Shadow) -> Relation:
-        rel, exact = step_relation(s0, s1, space.sensor_range_m)
+        rel, exact = step_relation(s0, s1, space.sensor_range_m, space.error_reach_m if space.position_error_m else 0.0)
         seg = (t1 - t0) * length
         if (exact or seg <= min_step_m) and space.step_sound(s0, s1):
             return rel

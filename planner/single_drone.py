@@ -51,9 +51,12 @@ def plan_single_drone(
     progress: Progress | None = None,
     sensor_range_m: float | None = None,
     structures: FloorStructures | None = None,
+    position_error_m: float = 0.0,
 ) -> SingleDronePlan:
     """Shortest single-drone route that clears `floor` against the worst-case evader, for a
-    drone that sees within `sensor_range_m` (None: as far as its line of sight); `structures`:
+    drone that sees within `sensor_range_m` (None: as far as its line of sight) and may be
+    anywhere within `position_error_m` of its route (`planner.robust`; `clearance_m` is then
+    where its nominal route keeps from the walls); `structures`:
     the floor's `floor_structures` for these arguments, when the caller has them already.
 
     Without `start` every critical point is a candidate start (multi-source Dijkstra), which
@@ -66,7 +69,7 @@ def plan_single_drone(
             f"no single-drone plan: the floor has {len(floor.holes)} hole(s), "
             "and the shadow behind a hole never disappears"
         )
-    space = structures.space if structures is not None else Space(floor.polygon, sensor_range_m)
+    space = structures.space if structures is not None else Space(floor.polygon, sensor_range_m, position_error_m)
     if len(space.reflex) > COMPOSE_REFLEX:
         from planner.composition import CompositionFailed
 
@@ -84,6 +87,7 @@ def plan_single_drone(
         sensor_range_m=sensor_range_m,
         mapper=mapper,
         structures=structures,
+        position_error_m=space.position_error_m,
     )
 
 
@@ -96,12 +100,15 @@ def plan_exact(
     sensor_range_m: float | None = None,
     mapper: Callable = map,
     structures: FloorStructures | None = None,
+    position_error_m: float = 0.0,
 ) -> SingleDronePlan:
     """The exact G_s search over the whole floor; from every start, the label maps of all G_v
     edges are needed, so `mapper` (worker processes) computes them ahead. `structures`: as
     for `plan_single_drone`."""
     check = budget.check if budget else None
-    fs = structures or floor_structures(floor, clearance_m, start, check=check, sensor_range_m=sensor_range_m)
+    fs = structures or floor_structures(
+        floor, clearance_m, start, check=check, sensor_range_m=sensor_range_m, position_error_m=position_error_m
+    )
     if floor.holes:
         raise NoPlanError(f"no single-drone plan: the floor has {len(floor.holes)} hole(s)")
     gs = SurveillanceGraph(fs.space, fs.gv, budget=budget)
@@ -119,9 +126,17 @@ def room_route(
     clearance_m: float,
     budget: Budget | None,
     sensor_range_m: float | None = None,
+    position_error_m: float = 0.0,
 ) -> tuple[tuple[float, float], ...]:
     """A room's local plan (module level, so worker processes can run it)."""
-    plan = plan_single_drone(floor, clearance_m=clearance_m, start=start, budget=budget, sensor_range_m=sensor_range_m)
+    plan = plan_single_drone(
+        floor,
+        clearance_m=clearance_m,
+        start=start,
+        budget=budget,
+        sensor_range_m=sensor_range_m,
+        position_error_m=position_error_m,
+    )
     return plan.waypoints
 
 
@@ -143,7 +158,8 @@ def plan_composed(
     regions = decompose(space, flyable, clearance_m)
     if len(regions.rooms) < MIN_ROOMS:
         raise CompositionFailed(f"{len(regions.rooms)} rooms behind doors: too few to compose")
-    local = partial(room_route, sensor_range_m=space.sensor_range_m)  # rooms seen with the same range
+    # rooms seen with the same range and position error
+    local = partial(room_route, sensor_range_m=space.sensor_range_m, position_error_m=space.position_error_m)
     planned = local_routes(regions, clearance_m, local, mapper, budget)
     # A room without a local plan is left in the core (whose viewpoints the tour visits).
     kept = [k for k, r in enumerate(planned) if r is not None]

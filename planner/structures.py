@@ -73,12 +73,13 @@ def floor_structures(
     *,
     check: Check = None,
     sensor_range_m: float | None = None,
+    position_error_m: float = 0.0,
 ) -> FloorStructures:
     """CP and G_v of `floor` for drones seeing within `sensor_range_m` (None: unlimited);
     NoPlanError when some area is seen from no flyable position. `check()` is called all
     along (a time limit's: it raises PlanningTimeout)."""
     flyable = flyable_space(floor, clearance_m, start=start).reachable
-    space = Space(floor.polygon, sensor_range_m)
+    space = Space(floor.polygon, sensor_range_m, position_error_m)
     found = list(critical_points(space, flyable, clearance_m, check=check))
     if start is not None:
         found.insert(0, CriticalPoint(float(start[0]), float(start[1]), CriticalKind.START))
@@ -103,6 +104,7 @@ def room_structures(
     check: Check = None,
     min_rooms: int = 1,
     sensor_range_m: float | None = None,
+    position_error_m: float = 0.0,
 ) -> FloorStructures | None:
     """Structures for a large floor of rooms behind doors (None with fewer than `min_rooms`): CP are
     the core's critical points (the floor with every door shut) and every room's door point
@@ -110,12 +112,12 @@ def room_structures(
     is planned as a part of its own (`planner.cooperation.division`). Views are culled at the
     doors (`planner.views`)."""
     flyable = flyable_space(floor, clearance_m, start=start).reachable
-    space = Space(floor.polygon, sensor_range_m)
+    space = Space(floor.polygon, sensor_range_m, position_error_m)
     regions = decompose(space, flyable, clearance_m)
     if len(regions.rooms) < min_rooms:
         return None
     found = [CriticalPoint(float(start[0]), float(start[1]), CriticalKind.START)] if start is not None else []
-    found += core_points(regions, flyable, clearance_m, check, sensor_range_m)
+    found += core_points(regions, flyable, clearance_m, check, sensor_range_m, position_error_m)
     for room in regions.rooms:
         found += [
             CriticalPoint(*room.door_point, CriticalKind.DOOR),

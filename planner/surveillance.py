@@ -100,6 +100,7 @@ class SurveillanceGraph:
             (
                 self.space.free,
                 self.space.sensor_range_m,
+                self.space.position_error_m,
                 [(self.shadows[u], self.shadows[v]) for u, v in c],
                 left_s,
                 limit_s,
@@ -123,8 +124,8 @@ class SurveillanceGraph:
 def _relations_of(job) -> list[Relation]:
     """A prefetch task: the label maps of moves between given shadows, within the seconds
     left on this worker's own clock (module level, so worker processes can run it)."""
-    free, sensor_range_m, pairs, left_s, limit_s = job
-    space = Space(free, sensor_range_m)
+    free, sensor_range_m, position_error_m, pairs, left_s, limit_s = job
+    space = Space(free, sensor_range_m, position_error_m)
     budget = Budget.on_worker(left_s, limit_s)
     check = None if budget is None else budget.check
     cache: dict = {}

@@ -15,18 +15,24 @@ no wall outside it. A clipped view sees less than the drone does, so whatever fo
 contamination with clipped views stays conservative, and a view then costs what the walls
 near it cost, not the whole floor. With a sensor range R the window is at most R wide each
 way, which leaves every view as it is (the range polygon lies inside that square).
+
+With a position error (`Space.position_error_m`) a view is the robust one
+(`planner.robust.robust_view`): the views of the error polygon's corners, each against the
+walls that corner may see, intersected, less the holes' cones.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import dataclass
 
 import numpy as np
 import shapely
 
+from planner import robust
 from planner.regions import Regions
 from planner.shadows import Space
-from planner.visibility import SEEN_SNAP_M, WallSegments, visibility_polygon, walls_in_square
+from planner.visibility import SEEN_SNAP_M, Walls, WallSegments, visibility_polygon, walls_in_square
 
 Point = tuple[float, float]
 SIMPLIFY_M = 1e-9
@@ -60,16 +66,35 @@ class ViewCache:
 
     def view(self, p: Point):
         if p not in self._views:
-            self._views[p] = _views_of([(self._walls_for(p), p, self.space.sensor_range_m)])[0]
+            self._views[p] = _views_of([self._task(p)])[0]
         return self._views[p]
 
     def prefetch(self, points, mapper: Callable = map) -> None:
         """Compute the views of `points` at once, in chunks run by `mapper` (a pool's map)."""
         todo = [p for p in dict.fromkeys(points) if p not in self._views]
-        rng = self.space.sensor_range_m
-        jobs = [[(self._walls_for(p), p, rng) for p in todo[k : k + CHUNK]] for k in range(0, len(todo), CHUNK)]
+        jobs = [[self._task(p) for p in todo[k : k + CHUNK]] for k in range(0, len(todo), CHUNK)]
         for job, polys in zip(jobs, mapper(_views_of, jobs)):
-            self._views.update(zip((p for _, p, _ in job), polys))
+            self._views.update(zip((t.point for t in job), polys))
+
+    def _task(self, p: Point) -> _ViewTask:
+        space = self.space
+        if space.position_error_m <= 0.0:
+            return _ViewTask(p, self._walls_for(p), space.sensor_range_m)
+        # The windows of the gaps each corner sees, found here; the view itself on a worker.
+        reflex, prev = space.reflex, space.neighbours[0]
+        sights = []
+        for x, y in space.error_corners(p):
+            v = (float(x), float(y))
+            keep = self._keep(v)
+            sights.append((v, self._walls_for(v), reflex[keep[reflex] | keep[prev[reflex]]]))
+        win_a, win_b = space.windows(sights)
+        corners = np.asarray([v for v, _, _ in sights])
+        return _ViewTask(
+            p,
+            self._walls_for(p),
+            space.sensor_range_m,
+            (win_a, win_b, space.error_reach_m, corners, space.hole_points, space.reach_m),
+        )
 
     def snapped(self, p: Point):
         """The view grown by `SEEN_SNAP_M` (what `unseen_part` takes away)."""
@@ -84,20 +109,27 @@ class ViewCache:
         return walls_in_square(walls, p, self.window_m)
 
     def _culled(self, p: Point):
-        """The walls p may see: within the window (the walls `walls_in_square` keeps), and
+        """The walls p may see (`_keep`)."""
+        keep = self._keep(p)
+        if self.window_m is None and keep.all():
+            return self.space.walls
+        return WallSegments(self._a[keep], self._b[keep])
+
+    def _keep(self, p: Point) -> np.ndarray:
+        """Which walls p may see: within the window (the walls `walls_in_square` keeps), and
         behind a door only those in the cone through it."""
         q = np.asarray(p, dtype=float)
         near = self._near(q)
         if self._rooms is None:
-            return self._subset(near)
+            return near
         inside = self._rooms.query(shapely.Point(p), predicate="intersects")
         if len(inside) > 1:
-            return self._subset(near)
+            return near
         if len(inside) == 1:
             j = int(inside[0])
             cone = self._cones(q, self._doors[j : j + 1])[0]
             if cone is None:
-                return self._subset(near)
+                return near
             keep = self._owner == j
             keep[self._wall_tree.query(cone, predicate="intersects")] = True
             keep &= near
@@ -106,12 +138,12 @@ class ViewCache:
             rooms = np.unique(self._owner[room_walls])
             cones = self._cones(q, self._doors[rooms])
             if any(c is None for c in cones):
-                return self._subset(near)
+                return near
             cone_of = np.empty(len(self._doors), dtype=object)
             cone_of[rooms] = cones
             keep = near & (self._owner == -1)
             keep[room_walls[shapely.intersects(self._lines[room_walls], cone_of[self._owner[room_walls]])]] = True
-        return WallSegments(self._a[keep], self._b[keep])
+        return keep
 
     def _near(self, q: np.ndarray) -> np.ndarray:
         """The walls whose boxes meet the window round q (without a window, every wall)."""
@@ -120,9 +152,6 @@ class ViewCache:
         lo, hi = q - self.window_m, q + self.window_m
         a, b = self._a, self._b
         return (np.minimum(a, b) <= hi).all(axis=1) & (np.maximum(a, b) >= lo).all(axis=1)
-
-    def _subset(self, near: np.ndarray):
-        return self.space.walls if self.window_m is None else WallSegments(self._a[near], self._b[near])
 
     def _cones(self, q: np.ndarray, doors: np.ndarray) -> list:
         """For each door (a, b): the region beyond it seen through it from q (None when q is on
@@ -139,7 +168,27 @@ class ViewCache:
         return [None if abs(c) < 1e-12 else g for c, g in zip(cross.tolist(), polys)]
 
 
-def _views_of(job) -> list:
-    """The views of (walls, point, sensor range) triples; rays beside each vertex hit the same
-    walls, so the collinear points they leave are dropped (and the repeated ones before)."""
-    return [shapely.simplify(visibility_polygon(walls, p, rng, distinct=True), SIMPLIFY_M) for walls, p, rng in job]
+@dataclass(frozen=True, eq=False)
+class _ViewTask:
+    """What one view needs: the point, the walls it may see and the range; for a robust view
+    also (the windows' starts and ends, the corners' reach, the corners, the holes' points and
+    the cones' reach) for `planner.robust.robust_view`."""
+
+    point: Point
+    walls: Walls | WallSegments
+    range_m: float | None
+    robust: tuple | None = None
+
+
+def _views_of(job: list[_ViewTask]) -> list:
+    """The views of a chunk of tasks; rays beside each vertex hit the same walls, so the
+    collinear points they leave are dropped (and the repeated ones before)."""
+    out = []
+    for t in job:
+        if t.robust is None:
+            view = visibility_polygon(t.walls, t.point, t.range_m, distinct=True)
+        else:
+            win_a, win_b, corner_reach, corners, holes, reach = t.robust
+            view = robust.robust_view(t.point, t.walls, win_a, win_b, t.range_m, corner_reach, corners, holes, reach)
+        out.append(shapely.simplify(view, SIMPLIFY_M))
+    return out

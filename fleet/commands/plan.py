@@ -8,7 +8,13 @@ import math
 import sys
 from pathlib import Path
 
-from fleet.commands.arguments import add_sensor_range, add_worker_arguments, number
+from fleet.commands.arguments import (
+    add_position_error,
+    add_sensor_range,
+    add_worker_arguments,
+    number,
+    position_error,
+)
 from fleet.progress import ProgressBars
 from fleet.workers import Workers
 from missions.dwell import DWELL_S
@@ -107,6 +113,7 @@ def register(subparsers, help_text: str) -> None:
         help="planning time limit (default 60)",
     )
     add_sensor_range(p)
+    add_position_error(p)
     p.add_argument(
         "--firmware", choices=("ardupilot", "px4"), default="ardupilot", help="mission flavour (with an origin)"
     )
@@ -128,6 +135,7 @@ def _count(drones: int) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
+    position_error_m = position_error(args.position_error)  # a bad M is refused first, in one line
     origin = parse_origin(args.origin) if args.origin else None
     floor = load_floor(args.floor, origin=origin, simplify_m=args.simplify)
     out = Path(args.out)
@@ -144,6 +152,7 @@ def run(args: argparse.Namespace) -> int:
         time_limit_s=args.time_limit,
         origin=origin,
         sensor_range_m=args.sensor_range,
+        position_error_m=position_error_m,
     )
     bars = ProgressBars(enabled=not args.quiet)
     with Workers(args.workers, args.scheduler) as pool:
@@ -189,6 +198,7 @@ def run(args: argparse.Namespace) -> int:
         else ""
     )
     sensing = "" if plan.sensor_range_m is None else f", sensor range {plan.sensor_range_m:g} m"
+    sensing += f", position error {plan.position_error_m:g} m"
     print(
         f"planned {floor.name}{sensing}: {_count(s['drones'])}{bounds}, path {s['path_length_m']:.2f} m, "
         f"makespan {s['makespan_s']:.1f} s, planning {s['planning_time_s']:.2f} s, "

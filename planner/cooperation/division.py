@@ -175,7 +175,11 @@ def _clear_uncached(fs, part, clearance_m, budget) -> Part | None:
         return None
     try:
         single = plan_single_drone(
-            floor, clearance_m=clearance_m, budget=budget.share(), sensor_range_m=fs.space.sensor_range_m
+            floor,
+            clearance_m=clearance_m,
+            budget=budget.share(),
+            sensor_range_m=fs.space.sensor_range_m,
+            position_error_m=fs.space.position_error_m,
         )
     except (NoPlanError, FloorPlanError, PlanningTimeout):
         return None

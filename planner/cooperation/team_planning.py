@@ -115,6 +115,7 @@ def plan_team(
     mapper: Callable = map,
     progress: Progress | None = None,
     sensor_range_m: float | None = None,
+    position_error_m: float = 0.0,
 ) -> TeamPlan:
     """Plan with the fewest drones we reach, at most `max_drones` (None: no limit), for drones
     seeing within `sensor_range_m` (None: unlimited; every part below honours it).
@@ -129,12 +130,25 @@ def plan_team(
     large = len(Space(floor.polygon).reflex) > LARGE_REFLEX
     rooms = (
         room_structures(
-            floor, clearance_m, start, check=budget.check, min_rooms=MIN_ROOMS, sensor_range_m=sensor_range_m
+            floor,
+            clearance_m,
+            start,
+            check=budget.check,
+            min_rooms=MIN_ROOMS,
+            sensor_range_m=sensor_range_m,
+            position_error_m=position_error_m,
         )
         if large
         else None
     )
-    fs = rooms or floor_structures(floor, clearance_m, start, check=budget.check, sensor_range_m=sensor_range_m)
+    fs = rooms or floor_structures(
+        floor,
+        clearance_m,
+        start,
+        check=budget.check,
+        sensor_range_m=sensor_range_m,
+        position_error_m=position_error_m,
+    )
     cover_nodes = static_cover(fs, check=budget.check)
     cover = tuple(fs.xy(n) for n in cover_nodes)
     lower = 2 if floor.holes else 1
@@ -161,6 +175,7 @@ def plan_team(
                 progress=progress,
                 sensor_range_m=sensor_range_m,
                 structures=None if rooms else fs,
+                position_error_m=position_error_m,
             )
             attempts.append(Attempt(1, "single drone", "planned", clock() - t0))
             wps = tuple(Waypoint(x, y) for x, y in single.waypoints)

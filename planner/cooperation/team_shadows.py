@@ -144,7 +144,7 @@ def team_move_labels(
     def refine(t0: float, s0: Shadow, m0: int, t1: float, s1: Shadow) -> int:
         if m0 == 0:
             return 0
-        rel, exact = step_relation(s0, s1, space.sensor_range_m)
+        rel, exact = step_relation(s0, s1, space.sensor_range_m, space.error_reach_m if space.position_error_m else 0.0)
         seg = (t1 - t0) * length
         precise = seg <= min_step_m or exact or _one_to_one(rel) or _settled(rel, m0, s0, s1)
         if precise and space.step_sound(s0, s1, mover, watched):
