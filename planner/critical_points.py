@@ -105,12 +105,19 @@ def kernel_point(space: Space, flyable) -> CriticalPoint | None:
 
 
 def _point_in(kernel, space: Space, flyable) -> CriticalPoint | None:
-    """A flyable point of `kernel` (within the sensor range of every wall vertex), or None."""
+    """A flyable point of `kernel` (within the sensor range of every wall vertex), or None.
+    With a position error M the point keeps M inside the (convex) kernel and M within the
+    range, so every position the drone may take sees the whole floor."""
     ring = np.asarray(space.free.exterior.coords)
+    error_m = space.position_error_m
+    if error_m > 0.0:
+        kernel = kernel.buffer(-error_m)
     if space.sensor_range_m is not None:
         # The farthest point of a polygon from any point is one of its vertices; within
         # R * RANGE_INNER of them all, the clipped view (see `planner.visibility`) holds the floor.
-        reach = space.sensor_range_m * RANGE_INNER
+        reach = space.sensor_range_m * RANGE_INNER - error_m
+        if reach <= 0.0:
+            return None
         for v in ring[:-1]:
             kernel = kernel.intersection(range_disk((float(v[0]), float(v[1])), reach))
             if kernel.is_empty:

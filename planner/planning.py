@@ -11,7 +11,7 @@ from typing import TYPE_CHECKING
 import shapely.errors
 
 from planner.cooperation.team_planning import TeamPlan, plan_team
-from planner.errors import GeometryError
+from planner.errors import GeometryError, NoPlanError
 from planner.floors.floorplan import Floor
 from planner.floors.geodesy import GeoOrigin
 from planner.plan_file import DronePlan, Plan, Waypoint
@@ -52,12 +52,21 @@ class PlanOutcome:
 
 def _geometry_errors(plan_fn):
     """A GEOS failure that the planner's own fallbacks (`visibility.overlay`) did not absorb
-    becomes a one-line GeometryError rather than a traceback."""
+    becomes a one-line GeometryError rather than a traceback; a NoPlanError at a position
+    error says so."""
 
     @functools.wraps(plan_fn)
     def planned(floor: Floor, *args, **kwargs):
         try:
             return plan_fn(floor, *args, **kwargs)
+        except NoPlanError as exc:
+            error_m = args[0].position_error_m if args else 0.0
+            if error_m <= 0.0:
+                raise
+            raise NoPlanError(
+                f"{exc}, for drones anywhere within their position error of {error_m:g} m "
+                "(a point plan, position error 0, may exist)"
+            ) from None
         except shapely.errors.GEOSException as exc:
             raise GeometryError(
                 f"the geometry library failed while planning {floor.name or 'this floor'} ({exc}); "

@@ -101,3 +101,25 @@ def test_negative_position_error_on_plan_is_one_line_and_exit_2(tmp_path, capsys
     assert capsys.readouterr().err.strip().splitlines() == [
         "fleet plan: error: --position-error must be 0 or more metres, got -1"
     ]
+
+
+def test_no_robust_plan_says_so_in_one_line_naming_the_error(tmp_path, capsys):
+    # a 1 m corridor bent round a corner: a drone 0.3 m off its points cannot keep 0.3 m from walls
+    floor = tmp_path / "bend.json"
+    ring = [[0, 0], [6, 0], [6, 6], [5, 6], [5, 1], [0, 1]]
+    floor.write_text(json.dumps({"units": "m", "outer": ring}))
+    code = main(["plan", str(floor), "-o", str(tmp_path / "o"), "--drones", "1", "--position-error", "0.45"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code != 0 and len(err) == 1
+    assert "position error of 0.45 m" in err[0]
+
+
+@pytest.mark.parametrize("arm_m", [0.7, 0.8, 0.9])
+def test_a_kernel_point_keeps_the_position_error_inside_the_kernel(arm_m):
+    # A narrow L: its kernel is the arm_m square at the bend; a point there sees both arms only
+    # while the drone stays in it.
+    ring = [(0, 0), (8, 0), (8, arm_m), (arm_m, arm_m), (arm_m, 8), (0, 8)]
+    plan = make_plan(floor_from_rings(ring, name="narrow L"), PlanOptions(drones=1, position_error_m=0.3)).plan
+    (only,) = plan.drones[0].waypoints
+    assert 0.3 < only.x < arm_m - 0.3 and 0.3 < only.y < arm_m - 0.3
+    assert verify_plan(plan, seeds=()).cleared
