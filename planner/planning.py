@@ -63,10 +63,7 @@ def _geometry_errors(plan_fn):
             error_m = args[0].position_error_m if args else 0.0
             if error_m <= 0.0:
                 raise
-            raise NoPlanError(
-                f"{exc}, for drones anywhere within their position error of {error_m:g} m "
-                "(a point plan, position error 0, may exist)"
-            ) from None
+            raise NoPlanError(f"{exc}, for drones anywhere within {error_m:g} m of their points") from None
         except shapely.errors.GEOSException as exc:
             raise GeometryError(
                 f"the geometry library failed while planning {floor.name or 'this floor'} ({exc}); "

@@ -111,7 +111,7 @@ def test_no_robust_plan_says_so_in_one_line_naming_the_error(tmp_path, capsys):
     code = main(["plan", str(floor), "-o", str(tmp_path / "o"), "--drones", "1", "--position-error", "0.45"])
     err = capsys.readouterr().err.strip().splitlines()
     assert code != 0 and len(err) == 1
-    assert "position error of 0.45 m" in err[0]
+    assert "for drones anywhere within 0.45 m of their points" in err[0]
 
 
 @pytest.mark.parametrize("arm_m", [0.7, 0.8, 0.9])
