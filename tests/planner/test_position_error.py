@@ -104,10 +104,20 @@ def test_negative_position_error_on_plan_is_one_line_and_exit_2(tmp_path, capsys
 
 
 def test_no_robust_plan_says_so_in_one_line_naming_the_error(tmp_path, capsys):
-    # a 1 m corridor bent round a corner: a drone 0.3 m off its points cannot keep 0.3 m from walls
-    floor = tmp_path / "bend.json"
-    ring = [[0, 0], [6, 0], [6, 6], [5, 6], [5, 1], [0, 1]]
+    # A 2 m corridor with two pairs of 4 x 4 m rooms off 1.2 m doors: one drone clears it by
+    # peeking into each room from its door line (a point plan); 0.45 m back from that line the
+    # room's corners beside the door are hidden, and inside the room the corridor is.
+    floor = tmp_path / "comb.json"
+    top, bottom = [], []
+    for cx in (3.0, 9.0):
+        for y0, sign, side in ((2.0, 1, top), (0.0, -1, bottom)):
+            y1, y2 = y0 + sign * 0.2, y0 + sign * 4.2
+            side += [[cx - 0.6, y0], [cx - 0.6, y1], [cx - 2, y1], [cx - 2, y2], [cx + 2, y2], [cx + 2, y1]]
+            side += [[cx + 0.6, y1], [cx + 0.6, y0]]
+    ring = [[0, 0], [0, 2], *top, [12, 2], [12, 0], *reversed(bottom)]
     floor.write_text(json.dumps({"units": "m", "outer": ring}))
+    assert main(["plan", str(floor), "-o", str(tmp_path / "p"), "--drones", "1", "--position-error", "0"]) == 0
+    capsys.readouterr()
     code = main(["plan", str(floor), "-o", str(tmp_path / "o"), "--drones", "1", "--position-error", "0.45"])
     err = capsys.readouterr().err.strip().splitlines()
     assert code != 0 and len(err) == 1
