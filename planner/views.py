@@ -31,6 +31,7 @@ from planner.visibility import SEEN_SNAP_M, WallSegments, visibility_polygon, wa
 Point = tuple[float, float]
 SIMPLIFY_M = 1e-9
 CHUNK = 16  # views per task when they are computed ahead
+CONE_ARC_POINTS = 5  # a door cone's far side: 4 edges round its circle, each under a quarter turn
 
 
 class ViewCache:
@@ -126,15 +127,17 @@ class ViewCache:
 
     def _cones(self, q: np.ndarray, doors: np.ndarray) -> list:
         """For each door (a, b): the region beyond it seen through it from q (None when q is on
-        the door's line)."""
+        the door's line), out to `_reach` from q in every direction. Its far side is a polygon
+        round that circle, not one chord from ray to ray: near its door the wedge is wide, and
+        such a chord passes close to q and leaves out walls that stop the rays beyond it."""
         a, b = doors[:, 0], doors[:, 1]
         da, db = a - q, b - q
         cross = da[:, 0] * db[:, 1] - da[:, 1] * db[:, 0]
-        na = np.hypot(da[:, 0], da[:, 1])[:, None]
-        nb = np.hypot(db[:, 0], db[:, 1])[:, None]
-        far_a = a + self._reach * da / na
-        far_b = b + self._reach * db / nb
-        rings = np.stack([a, b, far_b, far_a], axis=1)
+        spread = np.arctan2(cross, (da * db).sum(axis=1))  # from ray a to ray b, under half a turn
+        angles = np.arctan2(da[:, 1], da[:, 0])[:, None] + spread[:, None] * np.linspace(1, 0, CONE_ARC_POINTS)
+        radius = self._reach / np.cos(spread / (2 * (CONE_ARC_POINTS - 1)))  # circumscribes the circle
+        far = q + radius[:, None, None] * np.stack([np.cos(angles), np.sin(angles)], axis=2)
+        rings = np.concatenate([a[:, None], b[:, None], far], axis=1)  # a, b, beyond b ... beyond a
         polys = shapely.polygons(rings)
         return [None if abs(c) < 1e-12 else g for c, g in zip(cross.tolist(), polys)]
 

@@ -10,12 +10,13 @@ import shapely
 from planner.composition import CompositionFailed
 from planner.floors.buildings import corridor_office, warehouse
 from planner.floors.catalogue import comb, convex_room
+from planner.floors.floorplan import load_floor
 from planner.floors.flyable import flyable_space
 from planner.planning import PlanOptions, make_plan
 from planner.regions import Regions, decompose
 from planner.route_check import MAX_BISECTIONS, MIN_AREA_M2, RouteCheck
 from planner.shadows import Space
-from planner.single_drone import plan_composed, plan_exact
+from planner.single_drone import VIEW_WINDOW_M, plan_composed, plan_exact
 from planner.verifier import verify_plan
 from planner.views import ViewCache
 from planner.visibility import SEEN_SNAP_M, visibility_polygon, walls_in_square
@@ -75,6 +76,40 @@ def test_culled_views_equal_full_views():
         assert views.view(p).symmetric_difference(full).area < 1e-9, p
         clipped = visibility_polygon(walls_in_square(space.walls, p, 5.0), p)  # every wall, in the window
         assert windowed.view(p).symmetric_difference(clipped).area < 1e-9, p
+
+
+@pytest.mark.parametrize("window_m", [15.0, None])
+def test_views_just_beside_a_door_are_the_views_against_every_wall(window_m):
+    """2 cm either side of a door's line the cone through the door is almost a half-plane; the
+    walls it meets are still all kept. (Its far side was one chord from ray to ray, which passed
+    a few metres away and left out the walls beyond: windowed views saw through them, up to
+    370 m2 too much on this 180 m2 floor, and rays without a window escaped the floor.)"""
+    floor = corridor_office(10, door_m=1.5)
+    space, _, regions = _regions(floor)
+    views = ViewCache(space, regions, window_m=window_m)
+    for room in regions.rooms:
+        (ax, ay), (bx, by) = room.door
+        normal = (ay - by, bx - ax)
+        scale = 0.02 / math.hypot(*normal)
+        for side in (-1, 1):
+            p = ((ax + bx) / 2 + side * scale * normal[0], (ay + by) / 2 + side * scale * normal[1])
+            walls = space.walls if window_m is None else walls_in_square(space.walls, p, window_m)
+            assert views.view(p).symmetric_difference(visibility_polygon(walls, p)).area < 1e-9, p
+
+
+def test_the_check_rejects_a_tour_that_skips_a_room(office_10_path):
+    """The composed tour of ten rooms behind 1.5 m doors, less its visit to any one room, leaves
+    that room contaminated (the check with the 15 m window once cleared room 7 unvisited, from the
+    views of bisection points beside a door)."""
+    floor = load_floor(office_10_path)
+    space, _, regions = _regions(floor)
+    route = plan_composed(floor, space, 0.3, None, None).waypoints
+    check = RouteCheck(space, regions, ViewCache(space, regions, window_m=VIEW_WINDOW_M), None)
+    assert len(regions.rooms) == 10
+    for k, room in enumerate(regions.rooms):
+        inside = room.polygon.buffer(0.05)
+        skipped = [p for p in route if not inside.contains(shapely.Point(p))]
+        assert k in check.follow(skipped, check.start(skipped[0])).dirty, k
 
 
 def test_the_check_rejects_a_route_that_leaves_rooms_behind():
