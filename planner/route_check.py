@@ -63,7 +63,28 @@ class State:
 
 
 class RouteCheck:
-    """The shadow-union rule along routes, over the tiles of one floor (see the module docstring)."""
+    """The shadow-union rule along routes, over the tiles of one floor (see the module docstring).
+
+    What a result rests on besides the tiling argument:
+
+    * Views never see too much: `views.view(p)` lies inside what p truly sees. `ViewCache`
+      culls walls by the window and by the cones through doors, which needs rooms that are
+      dead ends open only at their door segment (`planner.regions`), and cones that reach past
+      every wall (a cone from a point beside its door is almost a half-plane; issue 23).
+    * The floor is simply connected: a point seen from both ends of a step is then seen from
+      all of it. With holes the rule needs samples along the step (the composition refuses
+      holes). A sensor range or the square window keeps this (both distances are convex).
+    * Steps are straight flights inside F between the given waypoints, flown by a point: no
+      position error (`position_error_m` 0) and no corner cut short by an autopilot.
+    * The evader is anywhere and arbitrarily fast, so timing and dwell do not matter; one
+      drone flies the route (teams are checked elsewhere).
+    * Contamination under `MIN_AREA_M2` is a numerical sliver and is dropped, and the views
+      are closed up by `SEEN_SNAP_M` (as the verifier does); tiles meeting at a point only
+      are not adjacent.
+    * A bisection point with no view (on a wall) keeps the coarse step: coarse steps are sound
+      too, finer ones only make C smaller.
+    * The floor given is the one the plan is verified on (the same simplified walls).
+    """
 
     def __init__(self, space: Space, regions: Regions, views: ViewCache, budget: Budget | None, cell_m: float = CELL_M):
         self.free = space.free
