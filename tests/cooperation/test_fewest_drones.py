@@ -11,10 +11,11 @@ from planner.cooperation.fewest_guards import fewer_guards
 from planner.cooperation.guard_posts import PostViews, boundary_posts
 from planner.cooperation.team_planning import plan_team
 from planner.floors import catalogue
+from planner.floors.buildings import corridor_office
 from planner.floors.floorplan import load_floor
 from planner.plan_file import Plan, read_plan
 from planner.planning import PlanOptions, make_plan
-from planner.structures import floor_structures
+from planner.structures import floor_structures, room_structures
 from planner.surveillance import Budget
 from planner.verifier import verify_plan
 
@@ -68,6 +69,23 @@ def test_boundary_posts_are_flyable_and_spread_along_the_flyable_edge():
     edge = fs.flyable.boundary
     assert max(edge.distance(shapely.Point(p)) for p in posts) < 0.02
     assert len(posts) >= int(edge.length / 1.0) - len(fs.floor.holes) - 1
+
+
+def test_posts_just_off_a_door_line_have_the_views_cast_on_every_wall():
+    """Where the flyable edge runs through a door, boundary posts lie 0.31 m from every wall but
+    a few cm off the line of the corridor's wall (the door's line). On a floor of rooms the views
+    are culled at the doors, and those views were cast against too few walls: their rays left
+    the floor, and `fewer_guards` stopped with "viewpoint ... is not inside the free space"."""
+    floor = corridor_office(16, door_m=1.5)
+    fs = room_structures(floor, 0.3)
+    assert fs is not None and fs.view_cache is not None
+    posts = PostViews.of(fs)
+    near = [i for i in posts.off_nodes if min(abs(posts.posts[i][1]), abs(posts.posts[i][1] - 2.0)) < 0.05]
+    assert len(near) >= 3
+    for i in near:
+        p = posts.posts[i]
+        assert floor.polygon.exterior.distance(shapely.Point(p)) > 0.3
+        assert posts.view(i).symmetric_difference(fs.space.view(p)).area < 1e-9, p
 
 
 def test_sets_of_two_guards_grow_from_a_beam_of_single_posts():
