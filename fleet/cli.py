@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import importlib.metadata
 import os
 import re
 import sys
@@ -31,12 +32,21 @@ COMMANDS = {
 }
 
 
+def _version() -> str:
+    """The installed package's version (pyproject.toml's, from the package metadata)."""
+    try:
+        return importlib.metadata.version("labyrinth")
+    except importlib.metadata.PackageNotFoundError:  # run from a checkout that was never installed
+        return "unknown (not installed)"
+
+
 def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     """The CLI parser; only `command`'s module is imported (None: every one, for tests)."""
     parser = argparse.ArgumentParser(
         prog="fleet",
         description="Labyrinth: plan, verify, upload and fly guaranteed drone searches of buildings.",
     )
+    parser.add_argument("--version", action="version", version=f"%(prog)s {_version()}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for name, help_text in COMMANDS.items():
         if command is None or name == command:

@@ -3,6 +3,14 @@
 from __future__ import annotations
 
 
+def with_field(message: str, field: str | None) -> str:
+    """`message` about `field`: a command-line option reads "--vehicle: ...", a file's field
+    "field units: ..." (nothing added without a field, or when the message starts with it)."""
+    if not field or message.startswith(field):
+        return message
+    return f"{field}: {message}" if field.startswith("-") else f"field {field}: {message}"
+
+
 class MissionError(Exception):
     """Root of the missions package's errors."""
 
@@ -16,8 +24,8 @@ class MissionInputError(MissionError):
 
     def __init__(self, message: str, *, source: str | None = None, line: int | None = None, field: str | None = None):
         where = ":".join(str(p) for p in (source, line) if p is not None)
-        what = f"field {field}: " if field else ""
-        super().__init__(f"{where}: {what}{message}" if where else f"{what}{message}")
+        what = with_field(message, field)
+        super().__init__(f"{where}: {what}" if where else what)
         self.source = source
         self.line = line
         self.field = field

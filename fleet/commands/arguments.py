@@ -3,8 +3,14 @@
 from __future__ import annotations
 
 import argparse
+import json
 import math
+import sys
 from collections.abc import Callable
+from pathlib import Path
+
+from planner.errors import OriginError
+from planner.floors.geodesy import GeoOrigin, parse_origin
 
 
 def number(kind: str, *, positive: bool = True) -> Callable[[str], float]:
@@ -22,6 +28,30 @@ def number(kind: str, *, positive: bool = True) -> Callable[[str], float]:
         return value
 
     return parse
+
+
+def origin_option(text: str | None) -> GeoOrigin | None:
+    """`--origin LAT,LON[,ALT]` (None: not given); a bad one is an `OriginError` "--origin: ..."."""
+    if text is None:
+        return None
+    try:
+        return parse_origin(text, field="")
+    except OriginError as exc:
+        raise OriginError(f"--origin: {exc}") from None
+
+
+def note_floor_units(path: str | Path) -> None:
+    """Says on stderr that a local JSON floor without "units" is read in metres (the rule of
+    `planner.floors.formats`); nothing for other floors, or files the loader will refuse."""
+    path = Path(path)
+    if path.suffix.lower() == ".wkt":
+        return
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, ValueError):
+        return
+    if isinstance(data, dict) and "outer" in data and "units" not in data:
+        print(f'note: {path}: no "units": coordinates read as metres (add "units": "m", "cm" or "mm")', file=sys.stderr)
 
 
 def add_worker_arguments(p: argparse.ArgumentParser) -> None:
@@ -49,3 +79,42 @@ def add_sensor_range(p: argparse.ArgumentParser | argparse._ArgumentGroup) -> No
         help="a drone recognises a person only within M metres of its centre, at flight altitude "
         "(default: along its whole line of sight)",
     )
+
+
+class _OldSpelling(argparse.Action):
+    """Stores like the option it renames; said on stderr when the old spelling is the one typed."""
+
+    def __init__(self, *args, hidden: tuple[str, ...] = (), **kwargs):
+        super().__init__(*args, **kwargs)
+        self.hidden = hidden
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        if option_string in self.hidden:
+            print(
+                f"{parser.prog}: note: {option_string} is now {self.option_strings[-1]} "
+                "(the old spelling goes in the next release)",
+                file=sys.stderr,
+            )
+        setattr(namespace, self.dest, values)
+
+
+def add_renamed(
+    p: argparse.ArgumentParser | argparse._ArgumentGroup, *names: str, old: tuple[str, ...], **kwargs
+) -> argparse.Action:
+    """An option spelled `names`, still accepting its `old` spellings for one release: they parse,
+    but --help and usage errors show `names` alone."""
+    action = p.add_argument(*names, *old, action=_OldSpelling, hidden=old, **kwargs)
+    action.option_strings = list(names)
+    return action
+
+
+def add_output(
+    p: argparse.ArgumentParser | argparse._ArgumentGroup,
+    *,
+    help: str,
+    metavar: str = "OUTDIR",
+    old: tuple[str, ...] = (),
+    **kwargs,
+) -> argparse.Action:
+    """`-o/--out`: where a command writes (the same name in every command; `old` spellings hidden)."""
+    return add_renamed(p, "-o", "--out", old=old, metavar=metavar, help=help, **kwargs)

@@ -5,10 +5,9 @@ from __future__ import annotations
 import argparse
 import json
 
-from fleet.commands.arguments import number
+from fleet.commands.arguments import note_floor_units, number, origin_option
 from planner.floors.floorplan import SIMPLIFY_M, Floor, load_floor, reflex_vertices
 from planner.floors.flyable import CLEARANCE_M, FlyableSpace, flyable_space
-from planner.floors.geodesy import parse_origin
 
 _METRES = number("number of metres", positive=False)
 
@@ -67,9 +66,10 @@ def summary(floor: Floor, unsimplified: Floor, space: FlyableSpace, simplify_m: 
 
 
 def run(args: argparse.Namespace) -> int:
-    origin = parse_origin(args.origin) if args.origin else None
+    origin = origin_option(args.origin)
     floor = load_floor(args.floor, origin=origin, simplify_m=args.simplify)
     unsimplified = load_floor(args.floor, origin=origin, simplify_m=0.0) if args.simplify else floor
+    note_floor_units(args.floor)
     s = summary(floor, unsimplified, flyable_space(floor, args.clearance), args.simplify)
     if args.json:
         print(json.dumps(s))

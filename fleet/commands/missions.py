@@ -4,11 +4,10 @@ from __future__ import annotations
 
 import argparse
 
-from fleet.commands.arguments import number
+from fleet.commands.arguments import add_output, number, origin_option
 from missions.dwell import DWELL_S
 from missions.export import write_missions
 from missions.mission import End, Firmware
-from planner.floors.geodesy import parse_origin
 from planner.plan_file import read_plan
 
 
@@ -36,7 +35,9 @@ def register(subparsers, help_text: str) -> None:
         "--end",
         choices=[e.value for e in End],
         default=End.HOLD.value,
-        help="after the last waypoint: hold (loiter), land or rtl (default: hold)",
+        help="what each drone does after its last waypoint: hold (default: it stays there, as the plan "
+        "requires while teammates still search, until fleet run ends the whole search, landing by "
+        "default), land, or rtl (flies straight home: through walls indoors)",
     )
     p.add_argument(
         "--dwell",
@@ -45,13 +46,13 @@ def register(subparsers, help_text: str) -> None:
         metavar="S",
         help=f"hold time at each waypoint after the first, so the drone settles on it (default {DWELL_S:g})",
     )
-    p.add_argument("-o", "--outdir", required=True, metavar="DIR", help="output directory")
+    add_output(p, required=True, old=("--outdir",), help="output folder (its missions/ subfolder)")
     p.set_defaults(run=run)
 
 
 def run(args: argparse.Namespace) -> int:
-    origin = parse_origin(args.origin) if args.origin else None
+    origin = origin_option(args.origin)
     plan = read_plan(args.plan)
-    paths = write_missions(plan, args.outdir, origin=origin, firmware=args.firmware, end=args.end, dwell_s=args.dwell)
+    paths = write_missions(plan, args.out, origin=origin, firmware=args.firmware, end=args.end, dwell_s=args.dwell)
     print(f"wrote {len(plan.drones)} missions ({args.firmware}, end {args.end}) to {paths[-1].parent}")
     return 0

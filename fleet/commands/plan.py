@@ -8,7 +8,7 @@ import math
 import sys
 from pathlib import Path
 
-from fleet.commands.arguments import add_sensor_range, add_worker_arguments, number
+from fleet.commands.arguments import add_sensor_range, add_worker_arguments, note_floor_units, number, origin_option
 from fleet.progress import ProgressBars
 from fleet.workers import Workers
 from missions.dwell import DWELL_S
@@ -16,7 +16,6 @@ from planner.cooperation.team_planning import TeamPlan
 from planner.errors import PlannerError
 from planner.floors.floorplan import SIMPLIFY_M, load_floor
 from planner.floors.flyable import CLEARANCE_M, flyable_space
-from planner.floors.geodesy import parse_origin
 from planner.plan_file import write_plan
 from planner.planning import PlanOptions, make_plan
 from planner.verifier import format_report, verify_plan
@@ -108,7 +107,10 @@ def register(subparsers, help_text: str) -> None:
     )
     add_sensor_range(p)
     p.add_argument(
-        "--firmware", choices=("ardupilot", "px4"), default="ardupilot", help="mission flavour (with an origin)"
+        "--firmware",
+        choices=("ardupilot", "px4"),
+        default="ardupilot",
+        help="mission flavour, with an origin (default ardupilot; px4 has no home item)",
     )
     p.add_argument(
         "--dwell",
@@ -128,8 +130,9 @@ def _count(drones: int) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
-    origin = parse_origin(args.origin) if args.origin else None
+    origin = origin_option(args.origin)
     floor = load_floor(args.floor, origin=origin, simplify_m=args.simplify)
+    note_floor_units(args.floor)
     out = Path(args.out)
     start = args.start[0] if args.start else None
     for closure in flyable_space(floor, args.clearance, start=start).report():

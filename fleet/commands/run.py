@@ -9,7 +9,7 @@ import sys
 import threading
 from pathlib import Path
 
-from fleet.commands.arguments import add_sensor_range
+from fleet.commands.arguments import add_sensor_range, note_floor_units, origin_option
 from fleet.commands.plan import _drones
 from fleet.commands.upload import add_vehicle_arguments, targets_from_args
 from fleet.console import Console, parse_command
@@ -21,7 +21,6 @@ from fleet.manager.run_state import EndAction, RunPhase
 from fleet.plan_first import outdir_for_run
 from fleet.web.live import LiveWeb, parse_address, require_aiohttp
 from missions.upload import Target
-from planner.floors.geodesy import parse_origin
 from planner.planning import PlanOptions
 
 _SPARE_NAME = re.compile(r"^[A-Za-z0-9_.-]+$")
@@ -64,8 +63,9 @@ def register(subparsers, help_text: str) -> None:
     p.add_argument(
         "--end",
         choices=[e.value for e in EndAction],
-        default="rtl",
-        help="what every vehicle does once the search is complete (default rtl)",
+        default=EndAction.LAND.value,
+        help="what every vehicle does once the whole search is complete: land where it is (default "
+        f"{EndAction.LAND.value}), rtl (flies straight home: through walls indoors) or hold",
     )
     p.add_argument(
         "--accept-radius",
@@ -141,10 +141,11 @@ def plan_first(args: argparse.Namespace, show) -> str:
         raise FleetInputError("--time-limit must be positive")
     options = PlanOptions(
         drones=args.drones,
-        origin=parse_origin(args.origin) if args.origin else None,
+        origin=origin_option(args.origin),
         time_limit_s=args.time_limit,
         sensor_range_m=args.sensor_range,
     )
+    note_floor_units(args.outdir)
     return str(outdir_for_run(args.outdir, args.out, options, show=show))
 
 

@@ -8,6 +8,7 @@ import sys
 import threading
 from dataclasses import replace
 
+from fleet.commands.arguments import add_renamed
 from mavlink_io.errors import MavlinkInputError
 from mavlink_io.mock.copter import CopterConfig
 from mavlink_io.mock.flight import Geo
@@ -46,7 +47,9 @@ def register(subparsers, help_text: str) -> None:
         "--loss", type=float, default=0.0, metavar="P", help="drop each message with probability P in each direction"
     )
     p.add_argument("--signing-key", metavar="HEX", help="MAVLink 2 signing key, 64 hex digits")
-    p.add_argument("--out", metavar="udp:HOST:PORT", help="also send each vehicle's stream to this UDP port")
+    add_renamed(
+        p, "--udp-out", old=("--out",), metavar="udp:HOST:PORT", help="also send each vehicle's stream to this UDP port"
+    )
     p.add_argument("--instance", type=int, metavar="I", help="start one vehicle alone as SITL instance I")
     p.add_argument("--sysid", type=int, metavar="S", help="with --instance: its system id (default I+1)")
     p.add_argument(
@@ -94,9 +97,9 @@ def vehicles_from_args(args: argparse.Namespace) -> list[SimVehicle]:
     if args.sysid is not None and args.instance is None:
         raise MavlinkInputError("--sysid needs --instance")
     lat, lon, alt = _home(args.home)
-    out = parse_connection(args.out, udp="udpout") if args.out else None
+    out = parse_connection(args.udp_out, udp="udpout") if args.udp_out else None
     if out is not None and out.kind != "udpout":
-        raise MavlinkInputError(f"--out {args.out!r}: expected udp:HOST:PORT or udpout:HOST:PORT")
+        raise MavlinkInputError(f"--udp-out {args.udp_out!r}: expected udp:HOST:PORT or udpout:HOST:PORT")
     if args.instance is not None:
         if args.instance < 0:
             raise MavlinkInputError(f"--instance {args.instance}: must be 0 or more")

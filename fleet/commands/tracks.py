@@ -6,6 +6,7 @@ import argparse
 import json
 from pathlib import Path
 
+from fleet.commands.arguments import add_output
 from fleet.errors import FleetInputError
 from fleet.manager.journal import flown_tracks, read_journal
 from planner.verifier import tracks_to_json
@@ -21,18 +22,18 @@ def register(subparsers, help_text: str) -> None:
         "`fleet verify` and other tools can check.",
     )
     p.add_argument("journal", metavar="RUN.jsonl", help="the journal of a `fleet run`")
-    p.add_argument("-o", "--output", required=True, metavar="TRACKS.json", help="file to write")
+    add_output(p, required=True, metavar="TRACKS.json", old=("--output",), help="file to write")
     p.set_defaults(run=run)
 
 
 def run(args: argparse.Namespace) -> int:
     flown = flown_tracks(read_journal(args.journal))
     try:
-        Path(args.output).write_text(json.dumps(tracks_to_json(flown.tracks), indent=1) + "\n")
+        Path(args.out).write_text(json.dumps(tracks_to_json(flown.tracks), indent=1) + "\n")
     except OSError as exc:
-        raise FleetInputError(f"{args.output}: cannot write: {exc.strerror}") from None
+        raise FleetInputError(f"{args.out}: cannot write: {exc.strerror}") from None
     points = sum(len(t.t_s) for t in flown.tracks.tracks)
     span = max(t.t_s[-1] for t in flown.tracks.tracks)
     lost = "".join(f"; {d} lost at {t:.1f} s" for d, t in flown.lost.items())
-    print(f"{len(flown.tracks.tracks)} drones, {points} points over {span:.1f} s written to {args.output}{lost}")
+    print(f"{len(flown.tracks.tracks)} drones, {points} points over {span:.1f} s written to {args.out}{lost}")
     return 0

@@ -4,9 +4,12 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 import time
+from pathlib import Path
 
-from fleet.commands.arguments import add_worker_arguments
+from fleet.commands.arguments import add_worker_arguments, note_floor_units
+from fleet.manager.journal import FILENAME as JOURNAL
 from fleet.manager.journal import read_checkable
 from fleet.workers import Workers
 from planner.floors.floorplan import load_floor
@@ -25,7 +28,9 @@ def register(subparsers, help_text: str) -> None:
             "clears the floor, 1 if not, 2 on bad input."
         ),
     )
-    p.add_argument("plan", help="a pursuit-plan/1 or pursuit-tracks/1 JSON file")
+    p.add_argument(
+        "plan", help="a pursuit-plan/1 or pursuit-tracks/1 JSON file, a run's run.jsonl, or an OUTDIR of fleet plan"
+    )
     p.add_argument("--floor", help="check against this floor plan instead of the file's environment")
     p.add_argument("--seeds", type=int, default=5, metavar="N", help="number of seeded timings (default 5)")
     p.add_argument("--seed", type=int, default=0, metavar="S", help="first seed (default 0): seeds S..S+N-1")
@@ -37,11 +42,31 @@ def register(subparsers, help_text: str) -> None:
     p.set_defaults(run=run)
 
 
+def checked_file(given: str) -> str:
+    """The file to check: `given`, or for a folder (fleet plan's OUTDIR) its plan.json, said on stderr."""
+    folder = Path(given)
+    if not folder.is_dir():
+        return given
+    plan = folder / "plan.json"
+    if not plan.is_file():
+        raise VerifierInputError(
+            f"{folder}: a folder without plan.json; give a pursuit-plan/1 or pursuit-tracks/1 file, "
+            "a run's run.jsonl, or the OUTDIR of fleet plan"
+        )
+    flown = folder / JOURNAL
+    also = f" (the flights it holds: fleet verify {flown})" if flown.is_file() else ""
+    print(f"{folder} is a folder: verifying its plan, {plan}{also}", file=sys.stderr)
+    return str(plan)
+
+
 def run(args: argparse.Namespace) -> int:
     if args.seeds < 0:
         raise VerifierInputError(f"--seeds must be 0 or more, not {args.seeds}")
+    args.plan = checked_file(args.plan)
     subject = read_checkable(args.plan)
     floor = load_floor(args.floor) if args.floor else None
+    if args.floor:
+        note_floor_units(args.floor)
     started = time.perf_counter()
     if isinstance(subject, TrackSet):
         report = verify_tracks(

@@ -60,7 +60,7 @@ from planner.verifier import VerificationReport
 
 @dataclass(frozen=True)
 class RunOptions:
-    end: EndAction = EndAction.RTL
+    end: EndAction = EndAction.LAND  # indoors, RTL flies straight home through walls
     accept_radius_m: float = 0.3
     heartbeat_timeout_s: float = 15.0
     preflight_timeout_s: float = 90.0  # a cold ArduCopter SITL boot needs ~42 s of its time to be ready

@@ -47,7 +47,7 @@ class EndAction(str, Enum):
 class RunConfig:
     altitude_m: float
     accept_radius_m: float = 0.3  # the autopilot's waypoint radius (ArduPilot WP_RADIUS_M, as in sitl_configs)
-    end: EndAction = EndAction.RTL
+    end: EndAction = EndAction.LAND  # indoors, RTL flies straight home through walls
     retry_s: float = 1.0  # wait before resending a refused or unanswered command
     max_start_retries: int = 3  # refusals of one start-up command before the run aborts
     goto_resend_s: float = 2.0

@@ -252,7 +252,7 @@ def test_transit_routes_stay_flyable_and_slots_go_to_the_nearest_vehicles():
     assert waits <= {"a", "b"}
 
 
-def test_low_battery_drone_left_out_of_the_new_plan_goes_home_and_the_end_waits_for_it():
+def test_low_battery_drone_left_out_of_the_new_plan_lands_and_the_end_waits_for_it():
     s = Script()
     s.to_search()
     s.send(Status("d1", "AUTO", True, 15))
@@ -260,7 +260,7 @@ def test_low_battery_drone_left_out_of_the_new_plan_goes_home_and_the_end_waits_
     assert "d1" not in s.coord.replan_need().team  # in trouble: not asked to fly on
     s.answer(s.poll())
     s.send(replanned())
-    assert [c.mode for c in s.poll() if isinstance(c, SetMode) and c.drone == "d1"] == ["RTL"]
+    assert [c.mode for c in s.poll() if isinstance(c, SetMode) and c.drone == "d1"] == ["LAND"]  # the default end
     assert s.coord.drones["d1"].phase is DronePhase.ENDING and not s.coord.drones["d1"].active
 
 

@@ -39,7 +39,7 @@ def test_json_summary_geojson_origin(capsys):
 
 def test_doors_closed_by_clearance(capsys, tmp_path):
     path = tmp_path / "two_rooms.json"
-    path.write_text(json.dumps(narrow_door(door_m=0.5).to_json()))
+    path.write_text(json.dumps({"units": "m", **narrow_door(door_m=0.5).to_json()}))
     s = json.loads(inspect(capsys, path, "--json"))
     assert s["flyable_components"] == 2 and len(s["closed"]) == 1
     assert s["closed"][0].startswith("door near (4.10, 2.00), about 0.50 m wide (narrower than 0.60 m)")

@@ -77,7 +77,7 @@ def test_fleet_missions_command(make_plan, tmp_path, capsys):
     assert "wrote 2 missions" in capsys.readouterr().out
     assert read_mission_map(out / "missions" / "mission_map.json").firmware is Firmware.PX4
     assert main(["missions", str(tmp_path / "plan.json"), "--origin", "47.39", "-o", str(out)]) == 2
-    assert "field --origin" in capsys.readouterr().err
+    assert "error: --origin: expected LAT,LON" in capsys.readouterr().err
 
 
 def test_mission_map_errors_name_line_and_field(plan, tmp_path):
