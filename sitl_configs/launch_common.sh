@@ -24,6 +24,20 @@ mission_home() {
     echo "$row"
 }
 
+# listen_scope PORT: where a TCP server listens on PORT, from /proc/net/tcp{,6}: "loopback"
+# (127.0.0.1 or ::1 only), "all" (0.0.0.0 or ::), "other" (some other address) or "none".
+listen_scope() {
+    local addrs
+    addrs="$(awk -v port="$(printf '%04X' "$1")" \
+        'FNR > 1 && $4 == "0A" { split($2, a, ":"); if (a[2] == port) print a[1] }' \
+        /proc/net/tcp /proc/net/tcp6 2>/dev/null || true)"
+    if [ -z "$addrs" ]; then echo none
+    elif grep -qE '^0+$' <<< "$addrs"; then echo all
+    elif ! grep -qvE '^(0100007F|0{24}01000000)$' <<< "$addrs"; then echo loopback
+    else echo other
+    fi
+}
+
 # refuse_running PREFIX: stops the script when RUN_DIR/PREFIX-*/pid names a live process.
 refuse_running() {
     local f

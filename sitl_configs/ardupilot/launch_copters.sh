@@ -150,7 +150,20 @@ done
 
 [ -z "$ap_defaults" ] && [[ "$binary" != *sim_vehicle.py ]] && \
     echo "note: ArduPilot's default_params/copter.parm not found (set ARDUPILOT_HOME); using only Labyrinth's defaults" >&2
-echo "note: SITL listens on all interfaces (ArduPilot's TCP server binds INADDR_ANY); connect via 127.0.0.1 and firewall the ports on shared hosts" >&2
+# Say where the instances really listen (stock ArduPilot's TCP server binds INADDR_ANY, a patched
+# one 127.0.0.1), once each has opened its SERIAL0 port (within a second of its start)
+for _ in $(seq 50); do
+    scopes=""
+    for i in $(seq 0 $((count - 1))); do scopes+=" $(listen_scope $((5760 + 10 * (first + i))))"; done
+    [[ "$scopes" == *none* ]] || break
+    sleep 0.1
+done
+case "$scopes" in
+    *all*) echo "note: SITL listens on all interfaces (ArduPilot's TCP server binds INADDR_ANY); connect via 127.0.0.1 and firewall ports $((5760 + 10 * first))-$((5763 + 10 * (first + count - 1))) on shared hosts" >&2 ;;
+    *other*) echo "note: SITL listens on an address other than 127.0.0.1 (see ss -ltnp); connect via 127.0.0.1" >&2 ;;
+    *none*) echo "note: SITL had not opened all its TCP ports yet: where it listens was not checked (stock ArduPilot binds all interfaces)" >&2 ;;
+    *) echo "note: SITL listens on 127.0.0.1 only" >&2 ;;
+esac
 echo "note: uploads are refused (NO_SPACE) for ~1 s after boot; arming needs ~40 s (EKF origin, GPS)" >&2
 echo "stop them with: $0 stop --run-dir $run_dir"
 echo "${vehicles[*]}"
