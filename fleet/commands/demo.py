@@ -11,7 +11,7 @@ from pathlib import Path
 
 from fleet.commands.arguments import add_sensor_range
 from fleet.commands.plan import _drones
-from fleet.commands.run import add_web_options, check_web_options, print_outcome, run_hooks, start_web
+from fleet.commands.run import add_verbose, add_web_options, check_web_options, print_outcome, run_hooks, start_web
 from fleet.console import Console
 from fleet.demo import (
     ACCEPT_RADIUS_M,
@@ -76,6 +76,7 @@ def register(subparsers, help_text: str) -> None:
         help="plain log lines instead of the live vehicle table (the default when standard output is not a terminal)",
     )
     add_web_options(p)
+    add_verbose(p)
     p.add_argument(
         "-o",
         "--out",
@@ -117,7 +118,7 @@ def run(args: argparse.Namespace) -> int:
         say("standard output is not a terminal: plain log lines instead of the live vehicle table")
     show = console.log if console else say
     radius_m = SITL_ACCEPT_RADIUS_M if args.sitl else ACCEPT_RADIUS_M
-    options = RunOptions(end=EndAction.LAND, timeout_s=args.timeout, accept_radius_m=radius_m)
+    options = RunOptions(end=EndAction.LAND, timeout_s=args.timeout, accept_radius_m=radius_m, verbose=args.verbose)
     operator, view = run_hooks(console, web, show)
     with demo_fleet(plan, outdir, speedup=args.speedup, ardupilot=ardupilot, show=say) as targets:
         outcome = run_search(

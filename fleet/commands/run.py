@@ -112,6 +112,7 @@ def register(subparsers, help_text: str) -> None:
         "--cell", type=float, metavar="M", help="raster cell of the journal checks (default: from the floor)"
     )
     p.add_argument("--console", action="store_true", help="show the live vehicle table (fleet console's view)")
+    add_verbose(p)
     add_web_options(p)
     # plan first: `fleet run FLOOR --drones auto --origin LAT,LON ...`
     first = p.add_argument_group("planning first, when given a FLOOR instead of an OUTDIR")
@@ -169,6 +170,7 @@ def options_from_args(args: argparse.Namespace) -> RunOptions:
         cell_m=args.cell,
         position_hz=args.position_hz,
         replan=not args.no_replan,
+        verbose=args.verbose,
     )
 
 
@@ -225,6 +227,16 @@ def add_web_options(p: argparse.ArgumentParser) -> None:
         type=float,
         metavar="S",
         help="with --web: keep showing the end of the run for S seconds (default: until Ctrl-C)",
+    )
+
+
+def add_verbose(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "-v",
+        "--verbose",
+        action="store_true",
+        help="keep the autopilots' warm-up texts (PreArm: ...) in the event log and the journal "
+        "(default: one warm-up status line per vehicle and change)",
     )
 
 

@@ -23,6 +23,7 @@ from fleet.manager.events import (
     Takeoff,
 )
 from fleet.manager.vehicles import Fleet
+from fleet.manager.warmup import without_warmup
 from mavlink_io.client import GroundSession
 from mavlink_io.codec import Message, mavlink
 from mavlink_io.command import CommandSender
@@ -74,6 +75,10 @@ class Observer:
     def mission_uploaded(self) -> None:
         """The vehicles now hold our missions: what they said before was about older ones."""
         self.events = [replace(e, mission_rejected=False) if isinstance(e, AutopilotText) else e for e in self.events]
+
+    def forget_warmup(self) -> None:
+        """The vehicles are ready: the pre-arm texts of their warm-up, told by `await_ready`, go."""
+        self.events = without_warmup(self.events, self._firmware)
 
     def _heartbeat(self, drone: str, m: Message) -> None:
         booting = m.system_status in (MavState.UNINIT, MavState.BOOT)

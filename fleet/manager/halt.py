@@ -21,12 +21,18 @@ def halt_report(records: Sequence[dict], *, cell_m: float | None = None) -> tupl
 
 
 def describe_contamination(report: VerificationReport, at_s: float) -> list[str]:
+    """What the check of the flown tracks found, for the terminal: when they cleared the floor,
+    or what may still hide the intruder; `at_s`: where the tracks checked end, both in s from
+    the start (of the search, or of the re-plan being flown)."""
     if report.problems:
         return [f"the flown tracks cannot be checked: {p}" for p in report.problems]
     t = report.timings[0]
     if t.cleared:
-        return [f"at {at_s:.1f} s the floor was cleared (at {t.cleared_at_s:.1f} s)"]
-    lines = [f"at {at_s:.1f} s {t.contaminated_area_m2:.1f} m2 may hold the intruder, in {t.region_count} region(s):"]
+        return [f"the floor was cleared {t.cleared_at_s:.1f} s after the start (flown tracks checked to {at_s:.1f} s)"]
+    lines = [
+        f"{t.contaminated_area_m2:.1f} m2 may hold the intruder, in {t.region_count} region(s), where the "
+        f"flown tracks end ({at_s:.1f} s after the start):"
+    ]
     for r in t.regions[:8]:
         x0, y0, x1, y1 = r.bbox
         lines.append(

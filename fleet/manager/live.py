@@ -74,6 +74,7 @@ class RunOptions:
     cell_m: float | None = None  # raster cell of the journal checks (None: from the floor)
     replan: bool = True  # re-plan when a drone of the team is in trouble (else halt)
     replan_time_limit_s: float = 30.0
+    verbose: bool = False  # keep the autopilots' warm-up texts (PreArm: ...) in the log and journal
 
 
 @dataclass(frozen=True)
@@ -233,6 +234,8 @@ def run_search(
                 for m in gcs.link.machines:
                     if isinstance(m, Observer):
                         m.mission_uploaded()
+                        if not options.verbose:
+                            m.forget_warmup()
         with Journal(journal_path) as journal:
             if records is None:
                 journal.write("run", clock(), **_header(plan, mission_map, fleet, options, outdir, spares))

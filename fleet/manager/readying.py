@@ -29,6 +29,7 @@ from fleet.manager.preflight import (
     preflight_problems,
 )
 from fleet.manager.vehicles import Fleet
+from fleet.manager.warmup import WarmupLines
 from mavlink_io.command import CommandSender
 from mavlink_io.firmware import firmware_for
 from mavlink_io.mission_item import MavCmd
@@ -58,9 +59,11 @@ def await_ready(
 ) -> None:
     """Returns once every drone of `starts` (drone -> the plan point it must be near) passes,
     its parameters fit for a flight at `altitude_m` with waypoints reached within
-    `accept_radius_m`; `PreflightRefused` with the report otherwise."""
+    `accept_radius_m`; `PreflightRefused` with the report otherwise. A warming-up vehicle's
+    pre-arm texts are told as one line each time what it waits for changes."""
     end = time.monotonic() + timeout_s
     asked: dict[tuple[str, str], float] = {}
+    warmup = WarmupLines(show)
     reads: dict[str, ParamRead] = {}
     mistaken_since: dict[str, float] = {}
     while True:
@@ -72,6 +75,7 @@ def await_ready(
             ) + _parameters(fleet, drone, reads, altitude_m, accept_radius_m)
             if problems[drone] and state is not None and state.link_ok:
                 _ask(fleet, drone, state, asked)
+                warmup.tell(drone, autopilot_reasons(state, fleet.session(drone).link.clock()))
         now = time.monotonic()
         for drone, found in problems.items():
             if any(not p.waiting for p in found):

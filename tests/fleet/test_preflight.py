@@ -11,6 +11,7 @@ import pytest
 from fleet_helpers import ring_plan, sim_vehicles, targets, write_outdir
 
 from fleet.errors import PreflightRefused
+from fleet.manager.journal import read_journal
 from fleet.manager.live import RunOptions, run_search
 from fleet.manager.preflight import readiness_problems
 from fleet.manager.run_state import EndAction, RunPhase
@@ -51,6 +52,11 @@ def test_run_waits_out_the_warmup_and_flies(tmp_path):
     assert outcome.phase is RunPhase.DONE and outcome.verification.cleared
     assert time.monotonic() - started > 1.5  # 20 s of the mocks' time at 10x: it waited
     assert not any("Arm: command" in line for line in lines)  # arming was never refused
+    # the warm-up's pre-arm texts: one status line per vehicle and change, not errors in the log
+    assert any(line.startswith("d1 warming up (not an error), waits for: ") for line in lines)
+    assert not any("PreArm:" in line for line in lines)
+    journaled = [r["event"] for r in read_journal(out / "run.jsonl") if r["kind"] == "event"]
+    assert not any("PreArm:" in e.get("text", "") for e in journaled)
 
 
 def test_refused_at_the_timeout_with_the_autopilots_own_words(tmp_path):
