@@ -14,7 +14,10 @@ from dataclasses import dataclass
 
 from fleet.errors import FleetInputError
 from fleet.manager.events import Operator, OperatorAction
+from fleet.manager.run_state import DronePhase
+from mavlink_io.firmware import firmware_for
 from mavlink_io.telemetry import VehicleState
+from planner.floors.geodesy import LocalFrame
 
 
 @dataclass(frozen=True)
@@ -71,6 +74,21 @@ def render(title: str, rows: Sequence[Row], log: Sequence[str], *, width: int = 
     return "\n".join(lines)
 
 
+def local_position(x_m: float, y_m: float, alt_m: float | None) -> str:
+    """A position in the plan's local metres, as every table shows it."""
+    x, y = (round(v, 1) + 0.0 for v in (x_m, y_m))  # + 0.0: no "-0.0"
+    return f"({x:.1f}, {y:.1f})" + ("" if alt_m is None else f" {alt_m:.1f} m")
+
+
+def mission_item(seq: int | None, items: int | None, first_seq: int) -> str:
+    """`k/n`: the vehicle flies the k-th of its mission's n items (home excluded, so n/n is the
+    last; 0: before the first, or the vehicle's reset after landing); `first_seq`: the seq of the
+    first of them (1 when item 0 is home, as on ArduPilot)."""
+    if seq is None or items == 0:  # no mission
+        return "-"
+    return f"{max(0, seq - first_seq + 1)}/{items or '?'}"
+
+
 def row_from_state(
     drone: str,
     state: VehicleState | None,
@@ -79,15 +97,24 @@ def row_from_state(
     position: str | None = None,
     hold: str = "-",
     now: float | None = None,
+    frame: LocalFrame | None = None,
+    item: str | None = None,
 ) -> Row:
-    """A row from telemetry alone (what any MAVLink vehicle gives)."""
+    """A row from telemetry alone (what any MAVLink vehicle gives); positions in `frame`'s
+    metres when given, else latitude and longitude."""
     if state is None:
         return Row(drone, None, role, "-", None, None, position or "-", "-", hold, None)
-    if position is None:
+    if position is None and state.lat_deg is not None and state.lon_deg is not None and frame is not None:
+        x, y = frame.to_local(state.lon_deg, state.lat_deg)
+        position = local_position(float(x), float(y), state.alt_rel_m)
+    elif position is None:
         position = "-" if state.lat_deg is None else f"{state.lat_deg:.6f}, {state.lon_deg:.6f}"
         if state.alt_rel_m is not None:
             position += f" {state.alt_rel_m:.1f} m"
-    item = "-" if state.mission_seq is None else f"{state.mission_seq}/{state.mission_total or '?'}"
+    if item is None:
+        # MISSION_CURRENT's total excludes home (MAVLink): the mission's own items
+        first = 1 if firmware_for(state.autopilot).item0_is_home else 0
+        item = mission_item(state.mission_seq, state.mission_total, first)
     age = None if now is None or state.last_heartbeat_s is None else max(0.0, now - state.last_heartbeat_s)
     return Row(
         drone,
@@ -110,7 +137,12 @@ def rows_from_run(coord, fleet) -> list[Row]:
         state = fleet.state(v.drone)
         gcs = fleet.session(v.drone)
         p = v.position
-        pos = "-" if p is None else f"({p.x_m:.1f}, {p.y_m:.1f}) {p.alt_m:.1f} m"
+        pos = "-" if p is None else local_position(p.x_m, p.y_m, p.alt_m)
+        first = coord.config.first_seq
+        items = coord.drones[v.drone].map.mission_count - first  # home excluded
+        seq = v.current_seq if state is None or state.mission_seq is None else state.mission_seq
+        if v.phase in (DronePhase.ENDING, DronePhase.LANDED) and v.reached == v.waypoints:
+            seq = first + items - 1  # flown to its end (the vehicle resets it on landing)
         role = "lost" if v.lost else ("guard" if v.holding else v.phase.value)
         hold = (
             "-"
@@ -119,7 +151,13 @@ def rows_from_run(coord, fleet) -> list[Row]:
         )
         rows.append(
             row_from_state(
-                v.drone, state, role=f"{role} {v.reached}/{v.waypoints}", position=pos, hold=hold, now=gcs.link.clock()
+                v.drone,
+                state,
+                role=f"{role} {v.reached}/{v.waypoints}",
+                position=pos,
+                hold=hold,
+                now=gcs.link.clock(),
+                item=mission_item(seq, items, first),
             )
         )
     return rows

@@ -274,7 +274,8 @@ def _one(
             tries=tries,
         )
         took = "".join(f"; {what} took {k} tries" for what, k in (("upload", uploads), ("read-back", reads)) if k > 1)
-        return VehicleResult(target.drone, True, f"{n} items uploaded and verified ({where}){took}", sysid)
+        items = f"{n - 1} mission items and home" if mission.firmware.has_home_item else f"{n} mission items"
+        return VehicleResult(target.drone, True, f"{items} uploaded and verified ({where}){took}", sysid)
     except LinkTimeout:
         return VehicleResult(
             target.drone, False, f"no heartbeat within {heartbeat_timeout_s:g} s ({where}); nothing uploaded", sysid

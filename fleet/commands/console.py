@@ -5,8 +5,10 @@ from __future__ import annotations
 import argparse
 import sys
 import time
+from collections.abc import Mapping
 
 from fleet.commands.run import stdin_operator
+from fleet.commands.upload import id_pairs
 from fleet.console import Console, row_from_state
 from fleet.errors import FleetInputError
 from fleet.manager.events import Operator, OperatorAction
@@ -15,7 +17,8 @@ from mavlink_io.command import CommandSender
 from mavlink_io.errors import MavlinkIOError
 from mavlink_io.mission import SetCurrent
 from mavlink_io.mission_item import MavCmd
-from missions.upload import Target
+from missions.upload import Target, load_missions
+from planner.floors.geodesy import LocalFrame
 
 # What each operator action asks of every vehicle (flight intents, `mavlink_io.firmware`).
 _MODES = {OperatorAction.PAUSE: "HOLD", OperatorAction.RESUME: "AUTO", OperatorAction.ABORT: "RTL"}
@@ -25,17 +28,40 @@ def register(subparsers, help_text: str) -> None:
     p = subparsers.add_parser(
         "console",
         help=help_text,
-        description="Show every vehicle heard on the links (sysid, mode, armed, battery, position, "
-        "current item, heartbeat age) and the event log. Commands on standard input: pause (all "
-        "hold where they are: ArduCopter BRAKE, PX4 Hold), resume (all AUTO), abort (all RTL), "
-        "release SYSID (move that vehicle's current mission item one past its hold).",
+        description="Show every vehicle heard on the links (id, sysid, mode, armed, battery, position, "
+        "current item of its mission, home excluded, heartbeat age) and the event log. Named as "
+        "fleet run names them (--vehicle ID=CONNECTION, or --sysid ID=N on a --connect link) and, "
+        "given the OUTDIR being flown, placed in its plan's metres, the table reads as fleet run's. "
+        "Commands on standard input: pause (all hold where they are: ArduCopter BRAKE, PX4 Hold), "
+        "resume (all AUTO), abort (all RTL), release ID or SYSID (move that vehicle's current "
+        "mission item one past its hold).",
+    )
+    p.add_argument(
+        "outdir",
+        nargs="?",
+        metavar="OUTDIR",
+        help="the plan being flown (missions/mission_map.json): positions in its local metres, not lat/lon",
     )
     p.add_argument(
         "--connect",
         action="append",
-        required=True,
+        default=[],
         metavar="CONNECTION",
         help="a link, e.g. tcp:127.0.0.1:5760 or udpin:0.0.0.0:14550 (repeat for more)",
+    )
+    p.add_argument(
+        "--vehicle",
+        action="append",
+        default=[],
+        metavar="ID=CONNECTION",
+        help="a drone and its own link, as fleet run takes it (repeat per drone)",
+    )
+    p.add_argument(
+        "--sysid",
+        action="append",
+        default=[],
+        metavar="ID=N[,ID=N...]",
+        help="the drone ids of the vehicles heard on --connect links, as fleet run takes them",
     )
     p.add_argument("--duration", type=float, metavar="S", help="stop after this many seconds")
     p.set_defaults(run=run)
@@ -44,10 +70,20 @@ def register(subparsers, help_text: str) -> None:
 class _Operations:
     """Operator actions as MAVLink operations on every vehicle of a `Fleet`."""
 
-    def __init__(self, fleet: Fleet, log):
+    def __init__(self, fleet: Fleet, log, names: Mapping[tuple[str, int], str]):
         self.fleet = fleet
         self.log = log
+        self.names = names  # (connection, sysid) -> drone id
         self._running: list = []
+
+    def name(self, gcs, sysid: int) -> str | None:
+        """The vehicle's drone id (None when it has none)."""
+        conn = next((c for c, s in self.fleet.sessions.items() if s is gcs), "")
+        return self.names.get((conn, sysid), self.names.get(("", sysid)))
+
+    def label(self, gcs, sysid: int) -> str:
+        name = self.name(gcs, sysid)
+        return f"sysid {sysid}" if name is None else f"{name} (sysid {sysid})"
 
     def vehicles(self):
         for gcs in self.fleet.sessions.values():
@@ -59,7 +95,11 @@ class _Operations:
         if op.action is OperatorAction.RELEASE:
             for gcs, sysid in self.vehicles():
                 state = gcs.state(sysid)
-                if str(sysid) == op.drone and state is not None and state.mission_seq is not None:
+                if (
+                    op.drone in (str(sysid), self.name(gcs, sysid))
+                    and state is not None
+                    and state.mission_seq is not None
+                ):
                     self._start(
                         gcs,
                         sysid,
@@ -67,7 +107,7 @@ class _Operations:
                         SetCurrent((sysid, 1), state.mission_seq + 1, own_sysid=gcs.sysid),
                     )
                     return
-            self.log(f"release {op.drone}: no vehicle with that sysid and a current item")
+            self.log(f"release {op.drone}: no vehicle with that id or sysid and a current item")
             return
         mode = _MODES[op.action]
         for gcs, sysid in self.vehicles():
@@ -75,7 +115,7 @@ class _Operations:
             try:
                 args = firmware.mode_args(firmware.mode_for(mode))
             except MavlinkIOError as exc:
-                self.log(f"sysid {sysid}: {exc}")
+                self.log(f"{self.label(gcs, sysid)}: {exc}")
                 continue
             self._start(
                 gcs,
@@ -87,23 +127,39 @@ class _Operations:
     def _start(self, gcs, sysid: int, what: str, machine) -> None:
         gcs.link.add(machine)
         self._running.append((gcs, sysid, what, machine))
-        self.log(f"sysid {sysid}: {what} sent")
+        self.log(f"{self.label(gcs, sysid)}: {what} sent")
 
     def collect(self) -> None:
         for entry in [e for e in self._running if e[3].done]:
             gcs, sysid, what, m = entry
             gcs.link.remove(m)
             self._running.remove(entry)
-            self.log(f"sysid {sysid}: {what} {'accepted' if m.error is None else f'failed: {m.error}'}")
+            self.log(f"{self.label(gcs, sysid)}: {what} {'accepted' if m.error is None else f'failed: {m.error}'}")
+
+
+def names_from_args(args: argparse.Namespace) -> tuple[list[str], dict[tuple[str, int], str], dict[str, str]]:
+    """The links to open, the drone ids of vehicles by (link, sysid) (link "": any --connect
+    link), and of the vehicle alone on a --vehicle link."""
+    if not args.connect and not args.vehicle:
+        raise FleetInputError("give --connect CONNECTION or --vehicle ID=CONNECTION (repeat for more)")
+    by_sysid: dict[tuple[str, int], str] = {}
+    for drone, text in id_pairs(args.sysid, "--sysid"):
+        if not text.isdigit() or not 1 <= int(text) <= 255:
+            raise FleetInputError(f"--sysid {drone}={text}: sysid must be 1..255")
+        by_sysid[("", int(text))] = drone
+    by_link = {conn: drone for drone, conn in id_pairs(args.vehicle, "--vehicle")}
+    return [*args.connect, *by_link], by_sysid, by_link
 
 
 def run(args: argparse.Namespace) -> int:
     if args.duration is not None and not args.duration > 0:
         raise FleetInputError("--duration must be positive")
+    links, names, by_link = names_from_args(args)
+    frame = LocalFrame(load_missions(args.outdir)[0].origin) if args.outdir else None
     console = Console(sys.stdout)
-    console.title = "Labyrinth fleet console: " + ", ".join(args.connect)
-    fleet = Fleet([Target(f"link{i}", conn) for i, conn in enumerate(args.connect)])
-    ops = _Operations(fleet, console.log)
+    console.title = "Labyrinth fleet console: " + ", ".join(links)
+    fleet = Fleet([Target(f"link{i}", conn) for i, conn in enumerate(links)])
+    ops = _Operations(fleet, console.log, names)
     operator = stdin_operator(show=console.log)
     seen: set[tuple[int, int]] = set()  # (id of the session, sysid)
     end = None if args.duration is None else time.monotonic() + args.duration
@@ -115,10 +171,14 @@ def run(args: argparse.Namespace) -> int:
             ops.collect()
             rows = []
             for gcs, sysid in ops.vehicles():
+                conn = next(c for c, s in fleet.sessions.items() if s is gcs)
+                if conn in by_link and (conn, sysid) not in names:
+                    names[(conn, sysid)] = by_link[conn]  # the vehicle on a --vehicle link
                 if (id(gcs), sysid) not in seen:
                     seen.add((id(gcs), sysid))
-                    console.log(f"sysid {sysid}: heard")
-                rows.append(row_from_state(str(sysid), gcs.state(sysid), now=gcs.link.clock()))
+                    console.log(f"{ops.label(gcs, sysid)}: heard")
+                name = ops.name(gcs, sysid) or str(sysid)
+                rows.append(row_from_state(name, gcs.state(sysid), now=gcs.link.clock(), frame=frame))
             console.draw_rows(rows)
     finally:
         console.close()

@@ -68,7 +68,8 @@ def register(subparsers, help_text: str) -> None:
     p.set_defaults(run=run)
 
 
-def _pairs(values: list[str], option: str) -> list[tuple[str, str]]:
+def id_pairs(values: list[str], option: str) -> list[tuple[str, str]]:
+    """`ID=VALUE` options (--sysid also comma-separated) as (id, value) pairs."""
     out = []
     for value in values:
         for part in value.split(",") if option == "--sysid" else [value]:
@@ -87,11 +88,11 @@ def targets_from_args(args: argparse.Namespace) -> list[Target]:
             raise MissionInputError(
                 "give --vehicle ID=CONNECTION per drone, or --connect with --sysid", field="--vehicle"
             )
-        return [Target(d, conn) for d, conn in _pairs(args.vehicle, "--vehicle")]
+        return [Target(d, conn) for d, conn in id_pairs(args.vehicle, "--vehicle")]
     if args.vehicle:
         raise MissionInputError("use either --vehicle or --connect, not both", field="--connect")
     targets = []
-    for drone, text in _pairs(args.sysid, "--sysid"):
+    for drone, text in id_pairs(args.sysid, "--sysid"):
         try:
             sysid = int(text)
         except ValueError:

@@ -147,7 +147,8 @@ class MockCopter:
 
     @property
     def mission_count(self) -> int:
-        return len(self.mission)
+        """MISSION_CURRENT's total: the mission's items, home excluded (as ArduCopter and MAVLink say)."""
+        return max(0, len(self.mission) - self._first_item())
 
     def _text(self, text: str, severity: int = MavSeverity.INFO) -> None:
         self._out.append(mavlink.MAVLink_statustext_message(severity, text.encode()[:50]))

@@ -124,3 +124,31 @@ def test_console_alone_shows_any_vehicle_and_commands_it():
         assert sim.runners[0].copter.mode == CopterMode.RTL
         term.proc.terminate()
         term.wait()
+
+
+def test_console_names_vehicles_and_places_them_as_fleet_run_does(tmp_path):
+    out = tmp_path / "out"
+    write_outdir(out, ring_plan())
+    with Simulation(sim_vehicles(2), speedup=5.0) as sim:
+        one, two = (t.connection for t in targets(sim))
+        term = Pty("console", str(out), "--vehicle", f"d1={one}", "--connect", two, "--sysid", "d2=2")
+        term.expect(r"d1 \(sysid 1\): heard")
+        term.expect(r"d2 \(sysid 2\): heard")
+        # in the plan's metres (vehicle 2 stands 3 m east of vehicle 1, on the plan's origin)
+        term.expect(r"\nd1\s+1\s+-\s+STABILIZE\s+no\s+100%\s+\(0\.0, 0\.0\)")
+        term.expect(r"\nd2\s+2\s+-\s+STABILIZE\s+no\s+100%\s+\(3\.0, 0\.0\)")
+        term.send("abort")
+        term.expect(r"d2 \(sysid 2\): abort: RTL accepted")
+        term.proc.terminate()
+        term.wait()
+
+
+def test_console_needs_a_link():
+    status = subprocess.run(
+        [sys.executable, "-m", "fleet.cli", "console", "--duration", "1"], capture_output=True, text=True, timeout=30
+    )
+    assert status.returncode == 2
+    assert (
+        status.stderr
+        == "fleet console: error: give --connect CONNECTION or --vehicle ID=CONNECTION (repeat for more)\n"
+    )

@@ -159,6 +159,8 @@ def test_flies_mission_reporting_each_item_and_lands():
     dn = run(ground, link, MissionDownload(VEHICLE))
     assert (dn.result[0].x, dn.result[0].y) == (round(cfg.home_lat_deg * 1e7), round(cfg.home_lon_deg * 1e7))
     assert dn.result[2].param2 == 0.0  # ArduCopter does not store a waypoint's acceptance radius
+    link.run_for(1.0)
+    assert tracker.state(1).mission_total == len(items) - 1  # MISSION_CURRENT's total excludes home
     assert command(ground, link, MavCmd.DO_SET_MODE, 1, CopterMode.AUTO).error is None
     assert command(ground, link, MavCmd.COMPONENT_ARM_DISARM, 1).error is None
     t0 = link.now

@@ -63,7 +63,7 @@ def test_clean_upload_of_two_vehicles(outdir, capsys):
         code = main(["upload", str(outdir), *_vehicle_args(sim), "--heartbeat-timeout", "5"])
         out = capsys.readouterr().out
         assert code == 0, out
-        assert "d1: OK: 9 items uploaded and verified" in out and "d2: OK" in out
+        assert "d1: OK: 8 mission items and home uploaded and verified" in out and "d2: OK" in out
         assert "all 2 vehicles hold their missions" in out
         for drone, runner in zip(("d1", "d2"), sim.runners):
             assert _same_items(_stored(runner), _flown(outdir, drone))
@@ -279,7 +279,7 @@ def test_px4_flavour_uploads_without_home(plan, tmp_path, capsys):
         )
         out = capsys.readouterr().out
         assert code == 0, out
-        assert "d1: OK: 8 items uploaded and verified" in out
+        assert "d1: OK: 8 mission items uploaded and verified" in out
         from missions.mission import Firmware
 
         expected = read_wpl(tmp_path / "missions" / "d1.waypoints", firmware=Firmware.PX4).to_wire()
