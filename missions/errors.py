@@ -4,11 +4,13 @@ from __future__ import annotations
 
 
 def with_field(message: str, field: str | None) -> str:
-    """`message` about `field`: a command-line option reads "--vehicle: ...", a file's field
-    "field units: ..." (nothing added without a field, or when the message starts with it)."""
-    if not field or message.startswith(field):
+    """`message` about `field`: a command-line option reads "--vehicle: ..." (nothing added when
+    the message names it), a file's field "field units: ..."."""
+    if not field:
         return message
-    return f"{field}: {message}" if field.startswith("-") else f"field {field}: {message}"
+    if field.startswith("-"):
+        return message if field in message else f"{field}: {message}"
+    return f"field {field}: {message}"
 
 
 class MissionError(Exception):

@@ -77,7 +77,12 @@ def register(subparsers, help_text: str) -> None:
         help="where the first drone starts (default: the start giving the shortest plan); the others "
         "start near it, 2 x clearance + 0.5 m apart, or give --start once per drone",
     )
-    p.add_argument("--origin", metavar="LAT,LON[,ALT]", help="WGS84 origin of the local frame; also writes missions")
+    p.add_argument(
+        "--origin",
+        metavar="LAT,LON[,ALT]",
+        help="WGS84 origin of the local frame; also writes missions, each drone holding after its last "
+        "waypoint (as fleet missions --end hold, its default)",
+    )
     p.add_argument(
         "--clearance",
         type=number("radius in metres"),

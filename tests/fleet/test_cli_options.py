@@ -62,6 +62,7 @@ def test_end_defaults_are_safe_indoors_and_shown():
     # a mission's end: hold where the plan leaves the drone (a guard stays put) until the run ends
     assert build_parser("missions").parse_args(["missions", "p.json", "-o", "x"]).end == "hold"
     assert "hold (default:" in _help("missions")
+    assert "(as fleet missions --end hold, its default)" in _help("plan")  # plan --origin writes them so
 
 
 def test_plan_firmware_default_is_shown():
@@ -72,6 +73,13 @@ def test_option_errors_name_the_option_without_field():
     assert str(MissionInputError("give one", field="--vehicle")) == "--vehicle: give one"
     assert str(MissionInputError("bad", field="units", source="f.json", line=3)) == "f.json:3: field units: bad"
     assert str(MissionInputError("--sysid needs --connect", field="--sysid")) == "--sysid needs --connect"
+    assert str(MissionInputError("give --vehicle ID=CONN", field="--vehicle")) == "give --vehicle ID=CONN"
+
+
+def test_upload_without_vehicles_is_one_line_naming_the_options(tmp_path, capsys):
+    assert main(["upload", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert err == "fleet upload: error: give --vehicle ID=CONNECTION per drone, or --connect with --sysid\n"
 
 
 def test_bad_origin_is_one_line_naming_the_option(tmp_path, capsys):
