@@ -1,4 +1,4 @@
-"""`fleet missions PLAN.json --origin LAT,LON[,ALT] -o DIR`: mission files for an existing plan."""
+"""`fleet missions PLAN.json --origin LAT,LON[,ALT] -o OUTDIR`: mission files for an existing plan."""
 
 from __future__ import annotations
 
@@ -15,7 +15,7 @@ def register(subparsers, help_text: str) -> None:
     p = subparsers.add_parser(
         "missions",
         help=help_text,
-        description="Write DIR/missions/<drone>.waypoints (QGC WPL 110), <drone>.plan "
+        description="Write OUTDIR/missions/<drone>.waypoints (QGC WPL 110), <drone>.plan "
         "(QGroundControl) and mission_map.json for every drone of a pursuit-plan/1 file.",
     )
     p.add_argument("plan", metavar="PLAN.json", help="a pursuit-plan/1 file")
