@@ -28,7 +28,7 @@ COMMANDS = {
     "tracks": "export the trajectories a live run flew (from its journal) as pursuit-tracks/1",
     "console": "live table of every MAVLink vehicle heard, with pause / resume / abort / release",
     "demo": "plan a bundled floor, fly it live against mock drones, verify the journal",
-    "view": "replay a search from OUTDIR/run.jsonl in a browser (--web), or write it as one HTML file (--export)",
+    "view": "replay a search from OUTDIR/run.jsonl in a browser (--web), or write it as one HTML file (-o)",
 }
 
 

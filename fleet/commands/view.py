@@ -1,4 +1,4 @@
-"""`fleet view OUTDIR --web [HOST:]PORT | --export replay.html`: replay a search from its journal."""
+"""`fleet view OUTDIR --web [HOST:]PORT | -o replay.html`: replay a search from its journal."""
 
 from __future__ import annotations
 
@@ -6,6 +6,7 @@ import argparse
 import time
 from pathlib import Path
 
+from fleet.commands.arguments import add_output
 from fleet.errors import FleetInputError
 from fleet.manager.journal import FILENAME, read_journal
 from fleet.web.live import parse_address, require_aiohttp
@@ -24,13 +25,15 @@ def register(subparsers, help_text: str) -> None:
         description="Replay the search journaled in OUTDIR/run.jsonl: the map with the drones, their "
         "routes and guard posts, and the area that may still hide the intruder (the journal check's), "
         "with a time slider and play/pause. --web serves it (a search still being flown keeps "
-        "growing on the page); --export writes one self-contained HTML file that opens with no server.",
+        "growing on the page); -o/--out writes one self-contained HTML file that opens with no server.",
     )
     p.add_argument("outdir", type=Path, metavar="OUTDIR", help="the folder of a run (plan.json, missions/, run.jsonl)")
     p.add_argument(
         "--web", metavar="[HOST:]PORT", help="serve the replay on http://HOST:PORT/ (host 127.0.0.1 unless given)"
     )
-    p.add_argument("--export", type=Path, metavar="FILE.html", help="write the replay as one self-contained HTML file")
+    add_output(
+        p, old=("--export",), type=Path, metavar="FILE.html", help="write the replay as one self-contained HTML file"
+    )
     p.add_argument("--cell", type=float, metavar="M", help="raster cell of the contamination (default: from the floor)")
     p.set_defaults(run=run)
 
@@ -41,8 +44,8 @@ def frame_s(records: list[dict]) -> float:
 
 
 def run(args: argparse.Namespace) -> int:
-    if args.web is None and args.export is None:
-        raise FleetInputError("give --web [HOST:]PORT to serve the replay, or --export FILE.html to write it")
+    if args.web is None and args.out is None:
+        raise FleetInputError("give --web [HOST:]PORT to serve the replay, or -o FILE.html to write it")
     address = parse_address(args.web) if args.web is not None else None
     if address is not None:
         require_aiohttp()
@@ -54,16 +57,16 @@ def run(args: argparse.Namespace) -> int:
     if not view.finished and address is not None and view.frame_s < LIVE_FRAME_S:
         view = RunView(args.outdir, frame_s=LIVE_FRAME_S, cell_m=args.cell)  # a search going on: it grows
         view.refresh()
-    if args.export is not None:
+    if args.out is not None:
         from fleet.web.export import replay_html
 
         if not view.finished:
             view.close()  # what the journal holds so far
         try:
-            args.export.write_text(replay_html(view), encoding="utf-8")
+            args.out.write_text(replay_html(view), encoding="utf-8")
         except OSError as exc:
-            raise FleetInputError(f"{args.export}: cannot write: {exc.strerror}") from None
-        print(f"wrote {args.export} ({len(view.frames)} frames, {view.frames[-1]['t_s']:.1f} s of the run)")
+            raise FleetInputError(f"{args.out}: cannot write: {exc.strerror}") from None
+        print(f"wrote {args.out} ({len(view.frames)} frames, {view.frames[-1]['t_s']:.1f} s of the run)")
     if address is not None:
         from fleet.web.server import WebServer
 

@@ -1,4 +1,4 @@
-"""`fleet view OUTDIR --export replay.html`: one self-contained file, the page with its script,
+"""`fleet view OUTDIR -o replay.html`: one self-contained file, the page with its script,
 its styles and the run's timeline inside, that opens in a browser with no server."""
 
 from __future__ import annotations

@@ -33,7 +33,7 @@ def test_fleet_version(capsys):
     assert capsys.readouterr().out.strip() == "fleet 0.1.0"
 
 
-@pytest.mark.parametrize("command", ["plan", "missions", "tracks", "run", "demo"])
+@pytest.mark.parametrize("command", ["plan", "missions", "tracks", "run", "demo", "view"])
 def test_every_command_that_writes_takes_dash_o_out(command):
     out = next(a for a in _sub(command)._actions if a.dest == "out")
     assert out.option_strings == ["-o", "--out"]
@@ -41,11 +41,16 @@ def test_every_command_that_writes_takes_dash_o_out(command):
 
 @pytest.mark.parametrize(
     ("command", "old", "first"),
-    [("missions", "--outdir", ["plan.json"]), ("tracks", "--output", ["run.jsonl"]), ("sim", "--out", [])],
+    [
+        ("missions", "--outdir", ["plan.json"]),
+        ("tracks", "--output", ["run.jsonl"]),
+        ("view", "--export", ["out"]),
+        ("sim", "--out", []),
+    ],
 )
 def test_old_output_spellings_still_parse_but_are_hidden(command, old, first, capsys):
     args = build_parser(command).parse_args([command, *first, old, "udp:127.0.0.1:14550"])
-    assert (args.udp_out if command == "sim" else args.out) == "udp:127.0.0.1:14550"
+    assert str(args.udp_out if command == "sim" else args.out) == "udp:127.0.0.1:14550"
     assert f"note: {old} is now" in capsys.readouterr().err
     assert old + " " not in _help(command)
 
