@@ -9,7 +9,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from fleet.commands.arguments import add_sensor_range
+from fleet.commands.arguments import add_output, add_sensor_range
 from fleet.commands.plan import _drones
 from fleet.commands.run import add_verbose, add_web_options, check_web_options, print_outcome, run_hooks, start_web
 from fleet.console import Console
@@ -77,13 +77,7 @@ def register(subparsers, help_text: str) -> None:
     )
     add_web_options(p)
     add_verbose(p)
-    p.add_argument(
-        "-o",
-        "--out",
-        type=Path,
-        metavar="OUTDIR",
-        help="output folder (default: a new labyrinth-demo-* folder in the temp directory)",
-    )
+    add_output(p, type=Path, help="output folder (default: a new labyrinth-demo-* folder in the temp directory)")
     p.set_defaults(run=run)
 
 

@@ -8,7 +8,14 @@ import math
 import sys
 from pathlib import Path
 
-from fleet.commands.arguments import add_sensor_range, add_worker_arguments, note_floor_units, number, origin_option
+from fleet.commands.arguments import (
+    add_output,
+    add_sensor_range,
+    add_worker_arguments,
+    note_floor_units,
+    number,
+    origin_option,
+)
 from fleet.progress import ProgressBars
 from fleet.workers import Workers
 from missions.dwell import DWELL_S
@@ -60,7 +67,7 @@ def register(subparsers, help_text: str) -> None:
         "2 bad input, 3 time limit, 4 the plan failed its own verification (a bug).",
     )
     p.add_argument("floor", metavar="FLOOR", help="floor plan (local JSON metres, GeoJSON, WKT)")
-    p.add_argument("-o", "--out", required=True, metavar="OUTDIR", help="output folder")
+    add_output(p, required=True, help="output folder")
     p.add_argument(
         "--drones",
         type=_drones,

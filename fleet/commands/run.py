@@ -9,7 +9,7 @@ import sys
 import threading
 from pathlib import Path
 
-from fleet.commands.arguments import add_sensor_range, note_floor_units, origin_option
+from fleet.commands.arguments import add_output, add_sensor_range, note_floor_units, origin_option
 from fleet.commands.plan import _drones
 from fleet.commands.upload import add_vehicle_arguments, targets_from_args
 from fleet.console import Console, parse_command
@@ -124,7 +124,7 @@ def register(subparsers, help_text: str) -> None:
         help="number of drones, or auto for the fewest the team planner reaches (default auto)",
     )
     first.add_argument("--origin", metavar="LAT,LON[,ALT]", help="WGS84 origin of a local floor's frame")
-    first.add_argument("-o", "--out", metavar="OUTDIR", help="where to plan (default: FLOOR's folder/<name>-run)")
+    add_output(first, help="where to plan (default: FLOOR's folder/<name>-run)")
     first.add_argument("--time-limit", type=float, default=60.0, metavar="S", help="planning time limit (default 60)")
     add_sensor_range(first)
     p.set_defaults(run=run)
