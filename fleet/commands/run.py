@@ -9,7 +9,14 @@ import sys
 import threading
 from pathlib import Path
 
-from fleet.commands.arguments import add_position_error, add_sensor_range, position_error
+from fleet.commands.arguments import (
+    add_output,
+    add_position_error,
+    add_sensor_range,
+    note_floor_units,
+    origin_option,
+    position_error,
+)
 from fleet.commands.plan import _drones
 from fleet.commands.upload import add_vehicle_arguments, targets_from_args
 from fleet.console import Console, parse_command
@@ -21,7 +28,6 @@ from fleet.manager.run_state import EndAction, RunPhase
 from fleet.plan_first import outdir_for_run
 from fleet.web.live import LiveWeb, parse_address, require_aiohttp
 from missions.upload import Target
-from planner.floors.geodesy import parse_origin
 from planner.planning import PlanOptions
 
 _SPARE_NAME = re.compile(r"^[A-Za-z0-9_.-]+$")
@@ -64,8 +70,9 @@ def register(subparsers, help_text: str) -> None:
     p.add_argument(
         "--end",
         choices=[e.value for e in EndAction],
-        default="rtl",
-        help="what every vehicle does once the search is complete (default rtl)",
+        default=EndAction.LAND.value,
+        help="what every vehicle does once the whole search is complete: land where it is (default "
+        f"{EndAction.LAND.value}), rtl (flies straight home: through walls indoors) or hold",
     )
     p.add_argument(
         "--accept-radius",
@@ -112,6 +119,7 @@ def register(subparsers, help_text: str) -> None:
         "--cell", type=float, metavar="M", help="raster cell of the journal checks (default: from the floor)"
     )
     p.add_argument("--console", action="store_true", help="show the live vehicle table (fleet console's view)")
+    add_verbose(p)
     add_web_options(p)
     # plan first: `fleet run FLOOR --drones auto --origin LAT,LON ...`
     first = p.add_argument_group("planning first, when given a FLOOR instead of an OUTDIR")
@@ -123,7 +131,7 @@ def register(subparsers, help_text: str) -> None:
         help="number of drones, or auto for the fewest the team planner reaches (default auto)",
     )
     first.add_argument("--origin", metavar="LAT,LON[,ALT]", help="WGS84 origin of a local floor's frame")
-    first.add_argument("-o", "--out", metavar="OUTDIR", help="where to plan (default: FLOOR's folder/<name>-run)")
+    add_output(first, help="where to plan (default: FLOOR's folder/<name>-run)")
     first.add_argument("--time-limit", type=float, default=60.0, metavar="S", help="planning time limit (default 60)")
     add_sensor_range(first)
     add_position_error(first)
@@ -149,11 +157,12 @@ def plan_first(args: argparse.Namespace, show) -> str:
         raise FleetInputError("--time-limit must be positive")
     options = PlanOptions(
         drones=args.drones,
-        origin=parse_origin(args.origin) if args.origin else None,
+        origin=origin_option(args.origin),
         time_limit_s=args.time_limit,
         sensor_range_m=args.sensor_range,
         position_error_m=position_error(args.position_error),
     )
+    note_floor_units(args.outdir)
     return str(outdir_for_run(args.outdir, args.out, options, show=show))
 
 
@@ -177,6 +186,7 @@ def options_from_args(args: argparse.Namespace) -> RunOptions:
         cell_m=args.cell,
         position_hz=args.position_hz,
         replan=not args.no_replan,
+        verbose=args.verbose,
     )
 
 
@@ -233,6 +243,16 @@ def add_web_options(p: argparse.ArgumentParser) -> None:
         type=float,
         metavar="S",
         help="with --web: keep showing the end of the run for S seconds (default: until Ctrl-C)",
+    )
+
+
+def add_verbose(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "-v",
+        "--verbose",
+        action="store_true",
+        help="keep the autopilots' warm-up texts (PreArm: ...) in the event log and the journal "
+        "(default: one warm-up status line per vehicle and change)",
     )
 
 

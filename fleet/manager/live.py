@@ -62,7 +62,7 @@ from planner.verifier import VerificationReport
 
 @dataclass(frozen=True)
 class RunOptions:
-    end: EndAction = EndAction.RTL
+    end: EndAction = EndAction.LAND  # indoors, RTL flies straight home through walls
     accept_radius_m: float = 0.3
     heartbeat_timeout_s: float = 15.0
     preflight_timeout_s: float = 90.0  # a cold ArduCopter SITL boot needs ~42 s of its time to be ready
@@ -76,6 +76,7 @@ class RunOptions:
     cell_m: float | None = None  # raster cell of the journal checks (None: from the floor)
     replan: bool = True  # re-plan when a drone of the team is in trouble (else halt)
     replan_time_limit_s: float = 30.0
+    verbose: bool = False  # keep the autopilots' warm-up texts (PreArm: ...) in the log and journal
 
 
 @dataclass(frozen=True)
@@ -239,6 +240,8 @@ def run_search(
                 for m in gcs.link.machines:
                     if isinstance(m, Observer):
                         m.mission_uploaded()
+                        if not options.verbose:
+                            m.forget_warmup()
         with Journal(journal_path) as journal:
             if records is None:
                 journal.write("run", clock(), **_header(plan, mission_map, fleet, options, outdir, spares))

@@ -32,6 +32,7 @@ from fleet.manager.preflight import (
     preflight_problems,
 )
 from fleet.manager.vehicles import Fleet
+from fleet.manager.warmup import WarmupLines
 from mavlink_io.command import CommandSender
 from mavlink_io.firmware import Firmware as Autopilot
 from mavlink_io.firmware import firmware_for
@@ -64,9 +65,11 @@ def await_ready(
     """Returns once every drone of `starts` (drone -> the plan point it must be near) passes,
     its parameters fit for a flight at `altitude_m` with waypoints reached within
     `accept_radius_m` and a plan at `position_error_m`; `PreflightRefused` with the report
-    otherwise."""
+    otherwise. A warming-up vehicle's pre-arm texts are told as one line each time what it
+    waits for changes."""
     end = time.monotonic() + timeout_s
     asked: dict[tuple[str, str], float] = {}
+    warmup = WarmupLines(show)
     reads: dict[str, _Reads] = {}
     mistaken_since: dict[str, float] = {}
     while True:
@@ -78,6 +81,7 @@ def await_ready(
             ) + _parameters(fleet, drone, reads, altitude_m, accept_radius_m, position_error_m)
             if problems[drone] and state is not None and state.link_ok:
                 _ask(fleet, drone, state, asked)
+                warmup.tell(drone, autopilot_reasons(state, fleet.session(drone).link.clock()))
         now = time.monotonic()
         for drone, found in problems.items():
             if any(not p.waiting for p in found):
