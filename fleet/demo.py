@@ -28,15 +28,15 @@ from planner.planning import PlanOptions, PlanOutcome
 DATA = Path(str(resources.files("fleet") / "data"))
 # a 24.6 x 16.5 m hall with 4 racks (holes: one drone never clears it) and an office wing
 DEFAULT_FLOOR = DATA / "warehouse-1-07.json"
-# a HouseExpo flat without holes (MIT notice beside it): one drone clears it, the fallback when no
-# team plan comes in time
-FALLBACK_FLOOR = DATA / "houseexpo" / "1dfb7bd5d9a447175a9719096fbacea7.json"
+# a HouseExpo kitchen and living room without holes (MIT notice beside it): one drone clears it
+# for drones anywhere within 0.3 m of their points, the fallback when no team plan comes in time
+FALLBACK_FLOOR = DATA / "houseexpo" / "1f99717550c31ae321ca2313edceedcc.json"
 # fleet sim's default home (ArduPilot SITL's CMAC)
 DEMO_ORIGIN = GeoOrigin(-35.363262, 149.165237, 584.0)
 TEAM_TIME_LIMIT_S = 30.0
-FALLBACK_TIME_LIMIT_S = 30.0  # the fallback floor plans in under a second
-# the waypoint radius of the mocks and of the manager: the fallback flat's doors are tight, and
-# at 0.3 m a corner cut now and then leaves a sliver the journal check rightly calls uncleared
+FALLBACK_TIME_LIMIT_S = 30.0  # the fallback floor plans in about 2 s at 0.3 m
+# the waypoint radius of the mocks and of the manager: within the default position error
+# (0.3 m), as the pre-flight check asks of a plan at that error
 ACCEPT_RADIUS_M = 0.2
 # on SITL: the copters' WP_RADIUS_M (sitl_configs/ardupilot/labyrinth-copter.parm)
 SITL_ACCEPT_RADIUS_M = 0.3

@@ -4,8 +4,10 @@ regions that no critical point sees).
 
 With a sensor range R (`Space.sensor_range_m`) views end at R: a kernel point must also lie
 within R of every wall vertex (then of every point of the floor), and a room wider than 2R gets
-cover points inside it: flyable points of a grid R / 3 apart, each in turn the one that sees
-the most of what is still unseen (a greedy cover), until every point of the floor is seen."""
+cover points inside it: flyable points of a grid R / 3 apart, and the same points moved to the
+middle of the flyable space across them (`_centred`: a sweep down a room or a corridor keeps
+its frontier only from there, the more so within a position error), each in turn the one that
+sees the most of what is still unseen (a greedy cover), until every point of the floor is seen."""
 
 from __future__ import annotations
 
@@ -183,15 +185,28 @@ def critical_points(space: Space, flyable, clearance_m: float, *, check: Check =
 
 def range_cover(space: Space, inner, rest, check: Check = None) -> list[CriticalPoint]:
     """Grid points (`RANGE_GRID_PER_R` per range) in `inner` within range of `rest`, chosen
-    greedily, most newly seen first, until they see all of `rest` that they can (lazily: a
-    point's gain only shrinks as others are chosen, so a stale gain bounds it)."""
+    greedily, most newly seen first, until they see all of `rest` that they can; and a second
+    such cover of the grid's points moved to the middle of `inner` across them (`_centred`: the
+    centre lines from which a sweep down a room or corridor keeps its frontier, the more so
+    within a position error). More points only add routes to the search."""
     rng = float(space.sensor_range_m or 0.0)
     step = max(VIEW_GRID_M, rng / RANGE_GRID_PER_R)
     minx, miny, maxx, maxy = rest.buffer(rng).intersection(inner).bounds
     xs, ys = np.meshgrid(np.arange(minx + step / 2, maxx, step), np.arange(miny + step / 2, maxy, step))
     x, y = xs.ravel(), ys.ravel()
     ok = shapely.contains_xy(inner, x, y)
-    cands = shapely.points(np.column_stack([x[ok], y[ok]]))
+    grid = np.column_stack([x[ok], y[ok]])
+    chosen = _greedy_cover(space, grid, rest, check)
+    centred = _greedy_cover(space, _centred(inner, grid), rest, check)
+    return chosen + [c for c in centred if all(math.dist(c.xy, q.xy) > MERGE_DISTANCE_M for q in chosen)]
+
+
+def _greedy_cover(space: Space, pts: np.ndarray, rest, check: Check = None) -> list[CriticalPoint]:
+    """Points of `pts` within range of `rest`, chosen greedily, most newly seen first, until
+    they see all of `rest` that they can (lazily: a point's gain only shrinks as others are
+    chosen, so a stale gain bounds it)."""
+    rng = float(space.sensor_range_m or 0.0)
+    cands = shapely.points(pts)
     cands = cands[shapely.dwithin(cands, rest, rng)]
     heap = [(-math.pi * rng**2, i) for i in range(len(cands))]
     views: dict[int, Polygon] = {}
@@ -211,6 +226,31 @@ def range_cover(space: Space, inner, rest, check: Check = None) -> list[Critical
         chosen.append(CriticalPoint(cands[i].x, cands[i].y, CriticalKind.COVER))
         rest = overlay(shapely.difference, rest, views[i])
     return chosen
+
+
+def _centred(inner, pts: np.ndarray) -> np.ndarray:
+    """For each point of `pts` in `inner`, the middle of the chord of `inner` through it away
+    from its nearest boundary point (the centre line of a corridor or a room across it); the
+    points whose middle is not inside `inner` are left out."""
+    if len(pts) == 0:
+        return pts.reshape(0, 2)
+    edge = inner.boundary
+    near = shapely.get_coordinates(shapely.get_point(shapely.shortest_line(shapely.points(pts), edge), 1))
+    away = pts - near
+    length = np.hypot(away[:, 0], away[:, 1])
+    keep = length > 1e-9
+    near, away = near[keep], away[keep] / length[keep, None]
+    reach = float(np.hypot(*np.subtract(inner.bounds[2:], inner.bounds[:2]))) + 1.0
+    rays = shapely.linestrings(np.stack([near + 1e-6 * away, near + reach * away], axis=1))
+    out = []
+    for q, hits in zip(near, shapely.intersection(rays, edge)):
+        coords = shapely.get_coordinates(hits)
+        if len(coords) == 0:
+            continue
+        far = coords[np.argmin(np.hypot(*(coords - q).T))]
+        out.append((q + far) / 2)
+    mids = np.array(out).reshape(-1, 2)
+    return mids[shapely.contains_xy(inner, mids[:, 0], mids[:, 1])] if len(mids) else mids
 
 
 def _best_view(space: Space, inner, region: Polygon, check: Check = None) -> Point | None:

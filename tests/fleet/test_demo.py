@@ -219,7 +219,7 @@ def test_run_and_demo_plan_for_a_sensor_range_and_check_the_flight_at_it(tmp_pat
     origin = f"{ORIGIN.lat_deg},{ORIGIN.lon_deg},{ORIGIN.alt_m}"
     with Simulation(sim_vehicles(1), speedup=20.0) as sim:
         args = ["run", str(floor), "--drones", "1", "--sensor-range", "2", f"--origin={origin}", "-o", str(out)]
-        args += ["--timeout", "60", "--end", "land"]
+        args += ["--timeout", "60", "--end", "land", "--time-limit", "120"]
         for t in targets(sim):
             args += ["--vehicle", f"{t.drone}={t.connection}"]
         assert main(args) == 0, capsys.readouterr().out
@@ -230,7 +230,8 @@ def test_run_and_demo_plan_for_a_sensor_range_and_check_the_flight_at_it(tmp_pat
     assert "sensor range 2 m" in capsys.readouterr().out
 
     demo = tmp_path / "demo"
-    assert main(["demo", "--floor", str(floor), "--drones", "1", "--sensor-range", "2", "-o", str(demo)]) == 0
+    args = ["demo", "--floor", str(floor), "--drones", "1", "--sensor-range", "2", "--time-limit", "120"]
+    assert main([*args, "-o", str(demo)]) == 0
     text = capsys.readouterr().out
     assert "sensor range 2 m" in text and "demo CLEARED" in text
     assert read_plan(demo / "plan.json").sensor_range_m == 2.0

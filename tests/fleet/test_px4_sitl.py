@@ -86,7 +86,8 @@ def test_one_drone_zigzag_at_1_5_m_flies_on_px4_and_verifies(px4_sitl, tmp_path,
     assert "pre-flight checks passed for all 1 vehicles" in printed and "journal check: CLEARED" in printed
     records = read_journal(out / "run.jsonl")
     modes = {r["event"]["mode"] for r in records if r["kind"] == "event" and r["event"]["type"] == "Status"}
-    assert {"AUTO.TAKEOFF", "AUTO.LOITER", "AUTO.MISSION", "AUTO.RTL"} <= modes
+    # fleet run ends with a landing where the mission ends (--end land, the default indoors)
+    assert {"AUTO.TAKEOFF", "AUTO.LOITER", "AUTO.MISSION", "AUTO.LAND"} <= modes and "AUTO.RTL" not in modes
     highest = max(r["event"]["alt_m"] for r in records if r["kind"] == "event" and r["event"]["type"] == "Position")
-    assert highest < 2.0  # indoors: take-off, mission and return all at about 1.5 m
+    assert highest < 2.0  # indoors: take-off and mission at about 1.5 m
     assert main(["verify", str(out / "run.jsonl")]) == 0

@@ -140,7 +140,7 @@ def test_sensor_range_is_planned_for_written_and_verified(tmp_path, capsys):
     plan = read_plan(out / "plan.json")
     assert plan.sensor_range_m == 2.0 and plan.stats["verified"] is True
     assert len(plan.drones[0].waypoints) > 1  # one stop sees the room, but not within 2 m
-    assert "sensor range 2 m:" in capsys.readouterr().out
+    assert "sensor range 2 m, position error 0.3 m:" in capsys.readouterr().out
     assert main(["verify", str(out / "plan.json")]) == 0
     assert "sensor range 2 m" in capsys.readouterr().out
 

@@ -21,7 +21,7 @@ from planner.floors.catalogue import rack_hall
 from planner.plan_file import read_plan
 
 DATA = Path(__file__).resolve().parents[2] / "fleet" / "data"
-FLAT = DATA / "houseexpo" / "1dfb7bd5d9a447175a9719096fbacea7.json"  # one drone clears it
+FLAT = DATA / "houseexpo" / "1f99717550c31ae321ca2313edceedcc.json"  # one drone clears it
 RUN_TIMEOUT_S = "240"
 
 
