@@ -1,14 +1,15 @@
 """What robustness to a position error costs, and whether perturbed plans still clear.
 
     python benchmarks/position_error.py [FOLDER] [--errors M ...] [--limit N] [--drones auto|N]
-        [--time-limit S] [--trials K] [--seed S] [--seeds N] [--no-robust-check]
+        [--time-limit S] [--trials K] [--seed S] [--seeds N] [--no-robust-check] [--move R]
 
 FOLDER defaults to ../shared/floorplans; its houseexpo/, generated/ and witnesses/ JSON floors
 are planned (a folder without those is planned as it is; --limit N: the first N of each). For
 each M of --errors (default 0, 0.1 and 0.3 m) every floor is planned with
 `PlanOptions(position_error_m=M)` and the plan checked by the verifier at its own M (robust,
 unless --no-robust-check). Then, --trials times per plan (default 5, seeded from --seed),
-every waypoint is moved by M in a uniformly random direction and the moved plan is checked by
+every waypoint is moved by M (or by --move R: R = 0.3 shows what becomes of point plans) in a
+uniformly random direction and the moved plan is checked by
 the verifier at M = 0 (the nominal timing and --seeds seeded ones, default 5): a trial clears
 when that check does. A moved waypoint must stay flyable (at least the plan's clearance from
 the walls, as the verifier's model has it): a direction that leaves it closer is drawn again,
@@ -116,9 +117,11 @@ def run_floor(path: Path, error_m: float, args: argparse.Namespace, seeds: tuple
     plan = outcome.plan
     robust = None if args.no_robust_check else verify_plan(plan, seeds=seeds).cleared
     rng = np.random.default_rng([args.seed, int(round(error_m * 1000)), *path.stem.encode()])
+    move_m = error_m if args.move is None else args.move
+    trials = args.trials if move_m > 0 else 0
     cleared = outside = stuck = 0
-    for _ in range(args.trials if error_m > 0 else 0):
-        moved, left = perturbed(plan, error_m, rng)
+    for _ in range(trials):
+        moved, left = perturbed(plan, move_m, rng)
         stuck += left
         report = verify_plan(moved, seeds=seeds, position_error_m=0.0)
         cleared += report.cleared
@@ -132,7 +135,7 @@ def run_floor(path: Path, error_m: float, args: argparse.Namespace, seeds: tuple
         plan_s,
         robust,
         cleared,
-        args.trials if error_m > 0 else 0,
+        trials,
         outside,
         stuck,
     )
@@ -185,9 +188,14 @@ def main() -> int:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--seeds", type=int, default=5, help="seeded timings per verification besides the nominal one")
     ap.add_argument("--no-robust-check", action="store_true", help="do not verify each plan at its own M")
+    ap.add_argument(
+        "--move", type=float, metavar="R", help="move every plan's waypoints by R (default: by the plan's own M)"
+    )
     args = ap.parse_args()
     if args.trials < 5:
         ap.error(f"--trials must be at least 5, not {args.trials}")
+    if args.move is not None and not (math.isfinite(args.move) and args.move >= 0):
+        ap.error("--move must be a finite number >= 0")
     if any(not (math.isfinite(m) and m >= 0) for m in args.errors):
         ap.error("--errors must be finite numbers >= 0")
     seeds = tuple(range(args.seeds))
