@@ -26,6 +26,8 @@ from fleet.errors import FleetError
 from missions.upload import Target
 
 LAUNCHER = Path("sitl_configs") / "ardupilot" / "launch_copters.sh"
+# SITL that wanders: wind, turbulence and GPS noise (a `launch(params=...)` file)
+WIND_GPS_NOISE = Path(__file__).resolve().parents[1] / "sitl_configs" / "ardupilot" / "wind-gps-noise.parm"
 BINARY = Path("build") / "sitl" / "bin" / "arducopter"
 SHARED = Path("..") / "shared" / "sitl" / "ardupilot"  # next to a checkout (CI has it)
 FIRST_INSTANCE = 100  # far above the instances people start by hand (0, 1, 2 ...)
@@ -109,9 +111,11 @@ class SitlFleet:
         homes_dir: Path | None = None,
         speedup: float = 5.0,
         first_instance: int = FIRST_INSTANCE,
+        params: Path | None = None,
     ) -> SitlFleet:
         """Starts one copter per drone (homes: row 0 of `homes_dir/<drone>.waypoints`, else
-        `home` "LAT,LON,ALT,HDG"), and returns at once: the copters boot meanwhile."""
+        `home` "LAT,LON,ALT,HDG"; `params`: a parameter file loaded after Labyrinth's, e.g.
+        `WIND_GPS_NOISE`), and returns at once: the copters boot meanwhile."""
         launcher = find_launcher()
         instance = free_instances(len(drones), first_instance)
         instances = range(instance, instance + len(drones))
@@ -120,6 +124,8 @@ class SitlFleet:
         args += ["--speedup", f"{speedup:g}", "--instance", str(instance)]
         if homes_dir is not None:
             args += ["--homes", str(homes_dir)]
+        if params is not None:
+            args += ["--params", str(params)]
         env = dict(os.environ, ARDUPILOT_HOME=str(ardupilot))
         done = subprocess.run(["bash", str(launcher), *args], capture_output=True, text=True, env=env, timeout=60)
         fleet = cls(launcher, Path(run_dir), [], done.stdout + done.stderr, instances)

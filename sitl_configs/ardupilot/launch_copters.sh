@@ -3,7 +3,7 @@
 #
 #   launch_copters.sh N --home LAT,LON,ALT,HDG [--binary PATH] [--ids d1,d2,...]
 #                       [--homes MISSIONS_DIR] [--run-dir DIR] [--model MODEL] [--speedup X]
-#                       [--instance K] [--keep-eeprom]
+#                       [--instance K] [--params FILE] [--keep-eeprom]
 #   launch_copters.sh stop [--run-dir DIR]
 #
 # Copter i (0-based) is SITL instance K+i (K: --instance, default 0): `-I K+i`, sysid i+1
@@ -14,6 +14,8 @@
 # looks in $ARDUPILOT_HOME (build/sitl/bin/arducopter first, Tools/autotest/sim_vehicle.py
 # otherwise). With --homes, instance i starts where drone ID_i's mission begins (row 0 of
 # MISSIONS_DIR/ID_i.waypoints, as written by `fleet missions`), heading HDG from --home.
+# --params FILE: more parameters for every instance, loaded after Labyrinth's defaults (e.g.
+# sitl_configs/ardupilot/wind-gps-noise.parm: wind, turbulence and GPS noise).
 # Prints the `--vehicle` arguments for `fleet upload` / `fleet run`.
 set -euo pipefail
 
@@ -30,10 +32,10 @@ usage() { sed -n '2,9p' "$0" | sed 's/^# \{0,1\}//' >&2; exit 2; }
 
 count="$1"; shift
 [[ "$count" =~ ^[1-9][0-9]*$ ]] || die "N must be a positive integer, got '$count'"
-home="" binary="" ids="" homes="" model="+" speedup="1" wipe=1 first=0
+home="" binary="" ids="" homes="" model="+" speedup="1" wipe=1 first=0 params=""
 while [ $# -gt 0 ]; do
     case "$1" in
-        --home|--binary|--ids|--homes|--run-dir|--model|--speedup|--instance)
+        --home|--binary|--ids|--homes|--run-dir|--model|--speedup|--instance|--params)
             [ $# -ge 2 ] || die "$1 needs a value" ;;&
         --home) home="$2"; shift 2 ;;
         --binary) binary="$2"; shift 2 ;;
@@ -43,6 +45,7 @@ while [ $# -gt 0 ]; do
         --model) model="$2"; shift 2 ;;
         --speedup) speedup="$2"; shift 2 ;;
         --instance) first="$2"; shift 2 ;;
+        --params) params="$2"; shift 2 ;;
         --keep-eeprom) wipe=0; shift ;;
         -h|--help) usage ;;
         *) die "unknown argument: $1" ;;
@@ -55,6 +58,10 @@ done
     die "--instance must be an instance number 0..$(( (65535 - 5763) / 10 - count + 1 )), got '$first'"
 
 drone_ids "$count" "$ids"
+if [ -n "$params" ]; then
+    [ -f "$params" ] || die "--params: no such file: $params"
+    params="$(cd "$(dirname "$params")" && pwd)/$(basename "$params")"  # SITL runs in its own directory
+fi
 
 # Instance i's home: --home, or the home row of its drone's mission file.
 instance_home() {
@@ -115,9 +122,11 @@ for i in $(seq 0 $((count - 1))); do
               "--custom-location=$ihome" --speedup "$speedup"
               "--add-param-file=$here/labyrinth-copter.parm" "--add-param-file=$dir/sysid.parm"
               -A "--serial0 tcp:0")
+        [ -n "$params" ] && args+=("--add-param-file=$params")
         [ "$wipe" = 1 ] && args+=(-w)
     else
         defaults="$here/labyrinth-copter.parm,$dir/sysid.parm"
+        [ -n "$params" ] && defaults="$defaults,$params"
         [ -n "$ap_defaults" ] && defaults="$ap_defaults,$defaults"
         args=(--model "$model" --speedup "$speedup" --home "$ihome" -I "$instance"
               --serial0 tcp:0 --defaults "$defaults")
