@@ -94,8 +94,8 @@ def _fleet(*args: str) -> subprocess.CompletedProcess:
 
 
 def _verdict(done: subprocess.CompletedProcess) -> str:
-    lines = [line for line in done.stdout.splitlines() if "CLEARED" in line or "NOT" in line or "contaminated" in line]
-    return f"exit {done.returncode}: " + (lines[0].strip() if lines else (done.stdout + done.stderr).strip()[-120:])
+    said = [line for line in done.stdout.splitlines() if "VERIFIED" in line]
+    return f"exit {done.returncode}: " + (said[0] if said else (done.stdout + done.stderr).strip().splitlines()[-1])
 
 
 def fly(
