@@ -68,6 +68,14 @@ def register(subparsers, help_text: str) -> None:
         help="do not re-plan when a drone is in trouble: hold every vehicle and wait for the operator",
     )
     p.add_argument(
+        "--replan-time-limit",
+        type=float,
+        default=30.0,
+        metavar="S",
+        help="seconds a re-plan may take (plan, check and transit routes; the vehicles hold meanwhile), "
+        "then it fails and every guard holds for the operator (default 30)",
+    )
+    p.add_argument(
         "--end",
         choices=[e.value for e in EndAction],
         default=EndAction.LAND.value,
@@ -167,7 +175,7 @@ def plan_first(args: argparse.Namespace, show) -> str:
 
 
 def options_from_args(args: argparse.Namespace) -> RunOptions:
-    for name in ("accept_radius", "heartbeat_timeout", "preflight_timeout"):
+    for name in ("accept_radius", "heartbeat_timeout", "preflight_timeout", "replan_time_limit"):
         if not getattr(args, name) > 0:
             raise FleetInputError(f"--{name.replace('_', '-')} must be positive")
     if args.timeout is not None and not args.timeout > 0:
@@ -186,6 +194,7 @@ def options_from_args(args: argparse.Namespace) -> RunOptions:
         cell_m=args.cell,
         position_hz=args.position_hz,
         replan=not args.no_replan,
+        replan_time_limit_s=args.replan_time_limit,
         verbose=args.verbose,
     )
 

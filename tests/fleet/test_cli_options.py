@@ -113,3 +113,15 @@ def test_verify_a_folder_without_a_plan_is_one_line(tmp_path, capsys):
     assert main(["verify", str(tmp_path)]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "Errno" not in err and "a folder without plan.json" in err
+
+
+def test_run_takes_the_replan_time_limit(tmp_path, capsys):
+    from fleet.commands.run import options_from_args
+
+    args = _sub("run").parse_args([str(tmp_path), "--vehicle", "d1=tcp:127.0.0.1:5760", "--replan-time-limit", "120"])
+    assert options_from_args(args).replan_time_limit_s == 120.0
+    default = _sub("run").parse_args([str(tmp_path), "--vehicle", "d1=tcp:127.0.0.1:5760"])
+    assert options_from_args(default).replan_time_limit_s == RunOptions().replan_time_limit_s
+    assert "re-plan may take" in _help("run") and "(default 30)" in _help("run")
+    assert main(["run", str(tmp_path), "--vehicle", "d1=tcp:127.0.0.1:5760", "--replan-time-limit", "0"]) == 2
+    assert capsys.readouterr().err.strip().endswith("--replan-time-limit must be positive")
