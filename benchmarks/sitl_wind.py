@@ -2,13 +2,14 @@
 the reported and on the true tracks.
 
     python benchmarks/sitl_wind.py [--floor FLOOR] [--errors M ...] [--runs team fault]
-        [--speedup K] [--kill-after S] [--params FILE] [-o OUTDIR]
+        [--speedup K] [--kill-after S] [--replan-time-limit S] [--params FILE] [-o OUTDIR]
 
 Needs the SITL binary ($ARDUPILOT_HOME, or ../shared/sitl/ardupilot). FLOOR defaults to the
 rack hall the SITL tests fly (`planner.floors.catalogue.rack_hall`), started from (1, 1). For
 each M of --errors (default 0.3, the default robust plan, and 0, a point plan) and each run:
 `team` flies the plan; `fault` kills the explorer's SITL (SIGKILL) --kill-after seconds of
-wall time into the search (default 3) with a spare on the ground that may join. Every copter
+wall time into the search (default 3) with a spare on the ground that may join (the re-plan
+within `fleet run --replan-time-limit`, default 30 s as there). Every copter
 loads --params (default sitl_configs/ardupilot/wind-gps-noise.parm: SIM_WIND_SPD 3,
 SIM_WIND_TURB 1.5, SIM_GPS1_NOISE 0.3) after Labyrinth's own defaults.
 
@@ -99,7 +100,16 @@ def _verdict(done: subprocess.CompletedProcess) -> str:
 
 
 def fly(
-    ardupilot: Path, floor: Path, m: float, run: str, out: Path, *, speedup: float, kill_after_s: float, params: Path
+    ardupilot: Path,
+    floor: Path,
+    m: float,
+    run: str,
+    out: Path,
+    *,
+    speedup: float,
+    kill_after_s: float,
+    replan_s: float,
+    params: Path,
 ) -> dict:
     """Plans `floor` at position error `m`, flies it on SITL (`run`: team or fault) and judges it."""
     shutil.rmtree(out, ignore_errors=True)  # a journal left there would be resumed
@@ -115,7 +125,7 @@ def fly(
     )
     fleets = [team]
     try:
-        args = ["run", str(out), "--end", "land", "--timeout", "400"]
+        args = ["run", str(out), "--end", "land", "--timeout", "400", "--replan-time-limit", f"{replan_s:g}"]
         args += [a for t in team.targets for a in ("--vehicle", f"{t.drone}={t.connection}")]
         killed = ""
         if run == "fault":
@@ -175,6 +185,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--runs", nargs="+", choices=["team", "fault"], default=["team", "fault"])
     p.add_argument("--speedup", type=float, default=5.0)
     p.add_argument("--kill-after", type=float, default=3.0)
+    p.add_argument("--replan-time-limit", type=float, default=30.0)
     p.add_argument("--params", type=Path, default=WIND_GPS_NOISE)
     p.add_argument("-o", "--out", type=Path, default=Path("sitl-wind"))
     args = p.parse_args(argv)
@@ -189,7 +200,15 @@ def main(argv: Sequence[str] | None = None) -> int:
         for m in args.errors:
             out = args.out / f"{run}-m{m:g}"
             r = fly(
-                ardupilot, floor, m, run, out, speedup=args.speedup, kill_after_s=args.kill_after, params=args.params
+                ardupilot,
+                floor,
+                m,
+                run,
+                out,
+                speedup=args.speedup,
+                kill_after_s=args.kill_after,
+                replan_s=args.replan_time_limit,
+                params=args.params,
             )
             print(json.dumps(r), flush=True)
             results.append(r)

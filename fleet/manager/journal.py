@@ -208,7 +208,8 @@ def flown_tracks(
     rebooted (until its last airborne position) stops watching, which tracks cannot say (a
     track's drone stays at its last point), so every track ends there: what is checked is the
     state at that moment, never better than the truth. Raises FleetInputError when the search
-    never started, or when it holds no positions of the `track` kind."""
+    never started, or when it holds no positions of the `track` kind (true ones: of any drone of
+    the segment)."""
     head = records[0]
     started = _note_times(records, "search started")
     if not started:
@@ -241,6 +242,12 @@ def flown_tracks(
     )
     if not tracks and track is TrackKind.TRUE:
         raise FleetInputError("the journal holds no true positions (SIMSTATE: only ArduPilot SITL sends them)")
+    untold = [d for d, pts in points.items() if not pts]
+    if untold and track is TrackKind.TRUE:  # checked without them, the team would be judged a drone short
+        raise FleetInputError(
+            f"the journal holds no true positions of {', '.join(untold)} (SIMSTATE: only ArduPilot SITL sends "
+            "them): where the team really flew cannot be checked"
+        )
     if not tracks:
         raise FleetInputError("the journal holds no positions")
     env = head["environment"]

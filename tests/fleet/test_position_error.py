@@ -246,3 +246,20 @@ def test_negative_position_error_is_one_line_and_exit_2(tmp_path, capsys, comman
 def test_position_error_plans_a_floor_only(tmp_path, capsys):
     assert main(["run", str(tmp_path), "--vehicle", "d1=tcp:127.0.0.1:9", "--position-error", "0.2"]) == 2
     assert "--position-error" in capsys.readouterr().err
+
+
+def test_true_track_check_refuses_a_team_member_without_true_positions(tmp_path, capsys):
+    """One vehicle sent no SIMSTATE (a real drone beside SITL ones): its true track is unknown,
+    so `--track true` says so rather than judge the team without it."""
+    out = tmp_path / "out"
+    write_outdir(out, dataclasses.replace(ring_plan(), position_error_m=0.3))
+    with Simulation(sim_vehicles(2, true_offset_m=(0.0, 0.1)), speedup=SPEEDUP) as sim:
+        args = ["run", str(out), "--cell", str(CELL_M), "--timeout", "60", "--end", "hold"]
+        assert main(args + [f"--vehicle={t.drone}={t.connection}" for t in targets(sim)]) == 0
+    journal = out / "run.jsonl"
+    lines = [line for line in journal.read_text().splitlines() if not ('"TruePosition"' in line and '"d2"' in line)]
+    journal.write_text("\n".join(lines) + "\n")
+    capsys.readouterr()
+    assert main(["verify", str(journal), "--cell", str(CELL_M), "--track", "true"]) == 2
+    assert "no true positions of d2 (SIMSTATE" in capsys.readouterr().err
+    assert main(["verify", str(journal), "--cell", str(CELL_M)]) == 0  # the reported track is all there
