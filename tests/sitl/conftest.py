@@ -25,13 +25,20 @@ def ardupilot():
 
 @pytest.fixture
 def sitl(ardupilot, tmp_path):
-    """`launch(drones, homes_dir=None, home=HOME)` starts one SITL copter per drone (at most 3
-    at once in these tests); every one started is stopped when the test ends."""
+    """`launch(drones, homes_dir=None, home=HOME, params=None)` starts one SITL copter per drone
+    (at most 3 at once in these tests; `params`: a parameter file more, e.g. wind); every one
+    started is stopped when the test ends."""
     started: list[SitlFleet] = []
 
-    def launch(drones, *, homes_dir=None, home=HOME):
+    def launch(drones, *, homes_dir=None, home=HOME, params=None):
         fleet = SitlFleet.launch(
-            ardupilot, drones, tmp_path / f"sitl-{len(started)}", home=home, homes_dir=homes_dir, speedup=SPEEDUP
+            ardupilot,
+            drones,
+            tmp_path / f"sitl-{len(started)}",
+            home=home,
+            homes_dir=homes_dir,
+            speedup=SPEEDUP,
+            params=params,
         )
         started.append(fleet)
         return fleet

@@ -4,15 +4,16 @@ judged where the drones really flew: the simulator's true positions (SIMSTATE)."
 
 from __future__ import annotations
 
+import bisect
 import json
 import math
 import statistics
 
-from sitl_site import HOME, ORIGIN, SPEEDUP
+from sitl_site import ORIGIN
 
 from fleet.cli import main
 from fleet.manager.journal import TrackKind, flown_tracks, read_journal
-from fleet.sitl import WIND_GPS_NOISE, SitlFleet
+from fleet.sitl import WIND_GPS_NOISE
 from planner.floors.catalogue import rack_hall
 from planner.plan_file import read_plan
 
@@ -25,29 +26,20 @@ def _apart_m(records: list[dict]) -> list[float]:
     for track in flown_tracks(records, track=TrackKind.TRUE).tracks.tracks:
         r = reported[track.drone]
         for t, p in zip(track.t_s, track.xy):
-            k = max(i for i, s in enumerate(r.t_s) if s <= t) if t >= r.t_s[0] else 0
-            out.append(math.dist(p, r.xy[k]))
+            out.append(math.dist(p, r.xy[max(bisect.bisect_right(r.t_s, t) - 1, 0)]))
     return out
 
 
-def test_team_in_wind_and_gps_error_clears_on_the_true_track(tmp_path, ardupilot, capsys):
+def test_team_in_wind_and_gps_error_clears_on_the_true_track(tmp_path, sitl, capsys):
     floor = tmp_path / "rack_hall.json"
     floor.write_text(json.dumps({"units": "m", **rack_hall().to_json()}))
     out = tmp_path / "out"
     assert main(["plan", str(floor), "-o", str(out), "--origin", ORIGIN, "--start", "1,1"]) == 0
     plan = read_plan(out / "plan.json")
     assert plan.position_error_m == 0.3 and len(plan.drones) == 2
-    with SitlFleet.launch(
-        ardupilot,
-        [d.id for d in plan.drones],
-        tmp_path / "sitl",
-        home=HOME,
-        homes_dir=out / "missions",
-        speedup=SPEEDUP,
-        params=WIND_GPS_NOISE,
-    ) as fleet:
-        vehicles = [a for t in fleet.targets for a in ("--vehicle", f"{t.drone}={t.connection}")]
-        status = main(["run", str(out), *vehicles, "--end", "land", "--timeout", "240"])
+    fleet = sitl([d.id for d in plan.drones], homes_dir=out / "missions", params=WIND_GPS_NOISE)
+    vehicles = [a for t in fleet.targets for a in ("--vehicle", f"{t.drone}={t.connection}")]
+    status = main(["run", str(out), *vehicles, "--end", "land", "--timeout", "240"])
     printed = capsys.readouterr().out
     assert status == 0 and "journal check: CLEARED" in printed, printed
     records = read_journal(out / "run.jsonl")
