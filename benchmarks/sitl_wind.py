@@ -17,8 +17,9 @@ Per run: whether `fleet run` ended cleared (its exit status and journal check), 
 run.jsonl --track reported` and `--track true`, and over the checked segment of the journal
 (the last plan flown, from its start): the largest distance of a true position from the planned
 route (the drone's waypoints as a polyline), the worst of the closest true approaches to each
-waypoint, and the largest distance between the true and the reported position (the
-autopilot's estimate error, at each true sample, the reported track interpolated).
+waypoint (when the search was complete), and the largest distance between the true and the
+reported position (the autopilot's estimate error, at each true sample, the reported track
+interpolated).
 """
 
 from __future__ import annotations
@@ -54,7 +55,7 @@ class Deviation:
     """How far the truth strayed, in metres, over a journal's checked segment."""
 
     from_route_m: float  # largest distance of a true position from the drone's planned route
-    from_waypoint_m: float  # worst over the waypoints of the true track's closest approach
+    from_waypoint_m: float | None  # worst over the waypoints of the true track's closest approach (None: not all flown)
     true_vs_reported_m: float  # largest distance between the true and the reported position
 
 
@@ -87,7 +88,8 @@ def deviation(records: Sequence[dict], outdir: Path) -> Deviation:
         if track.drone in reported:
             r = reported[track.drone]
             estimate = max(estimate, max(math.dist(p, _at(r, t)) for t, p in zip(track.t_s, track.xy)))
-    return Deviation(round(from_route, 2), round(from_waypoint, 2), round(estimate, 2))
+    flown_all = true.search_complete_s is not None
+    return Deviation(round(from_route, 2), round(from_waypoint, 2) if flown_all else None, round(estimate, 2))
 
 
 def _fleet(*args: str) -> subprocess.CompletedProcess:
