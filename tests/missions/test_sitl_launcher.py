@@ -117,6 +117,32 @@ def test_a_relative_ardupilot_home_still_finds_its_defaults(ardupilot, tmp_path)
         assert _run("stop", "--run-dir", run_dir).returncode == 0
 
 
+def test_params_file_loads_last_for_every_instance(ardupilot, tmp_path):
+    """`--params FILE` (e.g. wind-gps-noise.parm), relative to where the launcher runs, reaches
+    every instance as an absolute path after Labyrinth's own defaults."""
+    (tmp_path / "wind.parm").write_text("SIM_WIND_SPD 3\n")
+    run_dir = tmp_path / "run"
+    res = _run(
+        2,
+        "--home",
+        HOME,
+        "--run-dir",
+        run_dir,
+        "--params",
+        "wind.parm",
+        env={"ARDUPILOT_HOME": str(ardupilot)},
+        cwd=tmp_path,
+    )
+    try:
+        assert res.returncode == 0, res.stderr
+        for i in range(2):
+            _, *argv = _args(run_dir, i)
+            defaults = argv[argv.index("--defaults") + 1].split(",")
+            assert defaults[-2:] == [str(run_dir / f"copter-{i}" / "sysid.parm"), str(tmp_path / "wind.parm")]
+    finally:
+        assert _run("stop", "--run-dir", run_dir).returncode == 0
+
+
 def test_an_instance_that_panics_at_start_stops_them_all_and_says_why(ardupilot, tmp_path):
     """What SITL does with a defaults file it cannot read: PANIC, then spin without a heartbeat."""
     (ardupilot / "build/sitl/bin/arducopter").write_text(
@@ -192,6 +218,8 @@ def test_binary_option_without_ardupilot_home(tmp_path):
         (["1", "--home"], "--home needs a value"),
         (["2", "--home", HOME, "--instance", "x"], "--instance must be an instance number"),
         (["2", "--home", HOME, "--instance", "5977"], "--instance must be an instance number 0..5976"),
+        (["1", "--home", HOME, "--params", "nowhere.parm"], "--params: no such file: nowhere.parm"),
+        (["1", "--home", HOME, "--params"], "--params needs a value"),
     ],
 )
 def test_rejects_bad_arguments(tmp_path, args, message):
