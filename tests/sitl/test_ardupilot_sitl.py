@@ -23,6 +23,7 @@ from planner.plan_file import read_plan
 DATA = Path(__file__).resolve().parents[2] / "fleet" / "data"
 FLAT = DATA / "houseexpo" / "1dfb7bd5d9a447175a9719096fbacea7.json"  # one drone clears it
 RUN_TIMEOUT_S = "240"
+REPLAN_S = 120.0
 
 
 def _plan(tmp_path, floor: Path, *options: str) -> Path:
@@ -87,7 +88,9 @@ def test_autopilot_killed_mid_search_and_a_spare_joins(tmp_path, sitl):
             killed.set()
             team.kill(explorer)
 
-    options = RunOptions(end=EndAction.LAND, timeout_s=float(RUN_TIMEOUT_S))
+    # a robust (M = 0.3) plan of the rack hall from scratch takes ~40 s on a busy 2-core host:
+    # more than the default re-plan limit (30 s, 22.5 s of it planning) leaves the planner
+    options = RunOptions(end=EndAction.LAND, timeout_s=float(RUN_TIMEOUT_S), replan_time_limit_s=REPLAN_S)
     outcome = run_search(out, team.targets, options, show=show, spares=[Target("spare1", spare.targets[0].connection)])
     assert killed.is_set() and outcome.phase is RunPhase.DONE, lines
     assert any(f"{explorer}: TROUBLE lost" in line for line in lines), lines
