@@ -26,7 +26,7 @@ from fleet.errors import FleetError
 from missions.upload import Target
 
 LAUNCHER = Path("sitl_configs") / "ardupilot" / "launch_copters.sh"
-# SITL that wanders: wind, turbulence and GPS noise (a `launch(params=...)` file)
+# SITL that wanders: wind, turbulence and a GPS bias (a `launch(params=...)` file)
 WIND_GPS_NOISE = Path(__file__).resolve().parents[1] / "sitl_configs" / "ardupilot" / "wind-gps-noise.parm"
 BINARY = Path("build") / "sitl" / "bin" / "arducopter"
 SHARED = Path("..") / "shared" / "sitl" / "ardupilot"  # next to a checkout (CI has it)

@@ -15,7 +15,7 @@
 # otherwise). With --homes, instance i starts where drone ID_i's mission begins (row 0 of
 # MISSIONS_DIR/ID_i.waypoints, as written by `fleet missions`), heading HDG from --home.
 # --params FILE: more parameters for every instance, loaded after Labyrinth's defaults (e.g.
-# sitl_configs/ardupilot/wind-gps-noise.parm: wind, turbulence and GPS noise).
+# sitl_configs/ardupilot/wind-gps-noise.parm: wind, turbulence and GPS error).
 # Prints the `--vehicle` arguments for `fleet upload` / `fleet run`.
 set -euo pipefail
 
