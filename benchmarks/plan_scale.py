@@ -31,6 +31,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 SHARED = ROOT / ".." / "shared" / "floorplans"
 HOUSE = ROOT / "examples" / "houseexpo" / "1dfb7bd5d9a447175a9719096fbacea7.json"
+FLAT = ROOT / "examples" / "houseexpo" / "1f99717550c31ae321ca2313edceedcc.json"
 
 
 def run_case(kind: str, size: int, workers: int, exact: bool) -> dict:
@@ -114,7 +115,7 @@ def best_wall(cmd: list[str], repeat: int) -> float:
     best = math.inf
     for _ in range(repeat):
         t0 = time.perf_counter()
-        subprocess.run(cmd, capture_output=True, check=False, cwd=ROOT)
+        subprocess.run(cmd, capture_output=True, check=True, cwd=ROOT)
         best = min(best, time.perf_counter() - t0)
     return best
 
@@ -175,8 +176,11 @@ def main() -> int:
     with tempfile.TemporaryDirectory() as tmp:
         fleet = [sys.executable, "-m", "fleet.cli"]
         print(f"fleet --help: {best_wall([*fleet, '--help'], 5):.3f} s wall (best of 5)")
-        house = best_wall([*fleet, "plan", str(HOUSE), "-o", tmp, "--quiet"], 3)
-        print(f"fleet plan {HOUSE.name} (4 rooms), plan + verify + files: {house:.3f} s wall (best of 3)")
+        # a point plan, as the figure was first taken (at the default 0.3 m it has no one-drone plan)
+        house = best_wall([*fleet, "plan", str(HOUSE), "-o", tmp, "--quiet", "--position-error", "0"], 3)
+        print(f"fleet plan {HOUSE.name} (4 rooms, point plan), plan + verify + files: {house:.3f} s wall (best of 3)")
+        flat = best_wall([*fleet, "plan", str(FLAT), "-o", tmp, "--quiet"], 3)
+        print(f"fleet plan {FLAT.name} (2 rooms, at 0.3 m), plan + verify + files: {flat:.3f} s wall (best of 3)")
     if args.no_small:
         return 0
     for folder in args.folders:
