@@ -50,6 +50,7 @@ from planner.visibility import (
     Walls,
     WallSegments,
     cast_rays,
+    fan_hits,
     range_disk,
     ray_hits,
     unseen_part,
@@ -113,39 +114,58 @@ class Space:
 
         def view(p: tuple[float, float]) -> Polygon:
             walls = self.sight_walls(p)  # with a range: those within it of every corner too
-            return self.robust_view_against(p, walls, [(v, walls, None) for v in self.error_corners(p)])
+            gaps, _ = self.corner_gaps(p)
+            win_a, win_b = self._windows_of(gaps, walls)
+            return robust.robust_view(
+                p,
+                walls,
+                win_a,
+                win_b,
+                self.sensor_range_m,
+                self.error_reach_m,
+                self.error_corners(p),
+                self.hole_points,
+                self.reach_m,
+            )
 
         return lru_cache(maxsize=64)(view)
 
-    def robust_view_against(self, p: tuple[float, float], walls: Walls | WallSegments, sights: Sequence) -> Polygon:
-        """The robust view of `p` (`planner.robust.robust_view`) with sight blocked by `walls`
-        (every wall p may see; with a range, all those within it); `sights` holds, per corner
-        of p's error polygon, (corner, the walls it may see, their reflex vertices or None:
-        all), from which the gaps' windows are found."""
-        win_a, win_b = self.windows(sights)
-        corners = np.asarray([v for v, _, _ in sights], float)
-        return robust.robust_view(
-            p, walls, win_a, win_b, self.sensor_range_m, self.error_reach_m, corners, self.hole_points, self.reach_m
-        )
+    def corner_gaps(self, viewpoint) -> tuple[_Gaps, np.ndarray]:
+        """The gaps (grazing ones included) seen from the corners of the error polygon round
+        `viewpoint` against its sight walls, all corners at once, and which are gaps proper
+        (not grazing); remembered for the last points asked (its view and its probes ask)."""
+        return self._corner_gaps((float(viewpoint[0]), float(viewpoint[1])))
+
+    @cached_property
+    def _corner_gaps(self):
+        def gaps(p: tuple[float, float]) -> tuple[_Gaps, np.ndarray]:
+            return _gaps_from(self, self.error_corners(p), self.sight_walls(p))
+
+        return lru_cache(maxsize=64)(gaps)
 
     def windows(self, sights: Sequence) -> tuple[np.ndarray, np.ndarray]:
         """The window of every gap seen from each (corner, walls, reflex vertices) of `sights`
         (grazing ones included): the segment from the gap's vertex away from the corner up to
         the wall it meets, as start and end arrays."""
         starts, ends = [], []
-        a = self.walls.a
         for v, walls, reflex in sights:
             gaps = _gaps(self, np.asarray(v, float), grazing=True, reflex=reflex, walls=walls)
-            if len(gaps.vertex) == 0:
-                continue
-            origins = a[gaps.vertex] + 1e-9 * gaps.u
-            dist, _ = cast_rays(walls, origins, gaps.u)
-            far = np.where(np.isfinite(dist), dist, self.reach_m)
-            starts.append(a[gaps.vertex])
-            ends.append(origins + far[:, None] * gaps.u)
+            start, end = self._windows_of(gaps, walls)
+            starts.append(start)
+            ends.append(end)
         if not starts:
             return np.zeros((0, 2)), np.zeros((0, 2))
         return np.concatenate(starts), np.concatenate(ends)
+
+    def _windows_of(self, gaps: _Gaps, walls: Walls | WallSegments) -> tuple[np.ndarray, np.ndarray]:
+        """The windows of `gaps` (seen from anywhere) against `walls`, as start and end arrays."""
+        if len(gaps.vertex) == 0:
+            return np.zeros((0, 2)), np.zeros((0, 2))
+        a = self.walls.a
+        origins = a[gaps.vertex] + 1e-9 * gaps.u
+        dist, _ = cast_rays(walls, origins, gaps.u)
+        far = np.where(np.isfinite(dist), dist, self.reach_m)
+        return a[gaps.vertex], origins + far[:, None] * gaps.u
 
     @property
     def error_reach_m(self) -> float:
@@ -410,21 +430,21 @@ def shadow_at(space: Space, viewpoints) -> Shadow:
     unseen = unseen_part(space.free, [space.view(p) for p in viewpoints])
     comps = [g for g in shapely.get_parts(unseen) if g.geom_type == "Polygon" and g.area > MIN_COMPONENT_AREA_M2]
     comps.sort(key=lambda g: (round(g.centroid.x, 6), round(g.centroid.y, 6)))
-    probes = (
-        [kp for k, p in enumerate(viewpoints) for q in _sight_points(space, p) for kp in _gap_probes(space, k, q)]
-        if comps
-        else []
-    )
+    probes = [kp for k, p in enumerate(viewpoints) for kp in _sight_probes(space, k, p)] if comps else []
     return Shadow(viewpoints, tuple(comps), gap_labels(comps, probes))
 
 
-def _sight_points(space: Space, p: tuple[float, float]) -> list[np.ndarray]:
-    """Where a drone at `p` may see from: p itself, or with a position error the corners of
-    its error polygon (a gap seen from a corner bounds a robust shadow: that shadow holds the
-    corner's)."""
-    if space.position_error_m > 0.0:
-        return list(space.error_corners(p))
-    return [np.asarray(p)]
+def _sight_probes(space: Space, k: int, p: tuple[float, float]) -> list[tuple[GapKey, shapely.Point]]:
+    """The gap probes of drone k at `p`: of the gaps seen from p itself, or with a position
+    error from the corners of its error polygon (a gap seen from a corner bounds a robust
+    shadow: that shadow holds the corner's). Without a range the corners' sight walls are
+    all walls, so their gaps are those the view was built from."""
+    if space.position_error_m <= 0.0:
+        return _gap_probes(space, k, np.asarray(p))
+    if space.sensor_range_m is None:
+        gaps, strict = space.corner_gaps(p)
+        return _probes(space, k, _subset(gaps, strict))
+    return [kp for q in space.error_corners(p) for kp in _gap_probes(space, k, q)]
 
 
 def gap_labels(comps: list[Polygon], probes: list[tuple[GapKey, shapely.Point]]) -> tuple[frozenset, ...]:
@@ -463,23 +483,45 @@ def _gaps(
     reflex vertex, when already cast. `grazing`: also the vertices one of whose walls lies
     along the sight line (every vertex a sight line from p may graze); `reflex`: only these
     reflex vertices; `walls`: what blocks sight (default: `space.sight_walls(p)`)."""
-    a = space.walls.a
     r_idx = space.reflex if reflex is None else reflex
-    r = a[r_idx]
-    rel = r - p
+    rel = space.walls.a[r_idx] - p
     dist = np.hypot(rel[:, 0], rel[:, 1])
     if hit is None:
         sight = space.sight_walls(p) if walls is None else walls
         hit = ray_hits(sight, p, np.arctan2(rel[:, 1], rel[:, 0])) if len(r_idx) else dist
-    visible = hit >= dist - 1e-7
+    gaps, strict = _gaps_of(space, r_idx, rel, dist, hit >= dist - 1e-7)
+    return gaps if grazing else _subset(gaps, strict)
+
+
+def _gaps_from(space: Space, points: np.ndarray, walls: Walls | WallSegments) -> tuple[_Gaps, np.ndarray]:
+    """`_gaps` (grazing ones included) from each of `points` (k x 2) against `walls`, in one
+    cast, point after point, and which are gaps proper."""
+    r_idx = space.reflex
+    rel = space.walls.a[r_idx][None] - points[:, None]  # (k, r, 2)
+    dist = np.hypot(rel[..., 0], rel[..., 1])
+    hit = fan_hits(walls, points, np.arctan2(rel[..., 1], rel[..., 0])) if len(r_idx) else dist
+    visible = (hit >= dist - 1e-7).ravel()
+    return _gaps_of(space, np.tile(r_idx, len(points)), rel.reshape(-1, 2), dist.ravel(), visible)
+
+
+def _subset(gaps: _Gaps, keep: np.ndarray) -> _Gaps:
+    return _Gaps(gaps.vertex[keep], gaps.side[keep], gaps.u[keep], gaps.hidden[keep])
+
+
+def _gaps_of(
+    space: Space, r_idx: np.ndarray, rel: np.ndarray, dist: np.ndarray, visible: np.ndarray
+) -> tuple[_Gaps, np.ndarray]:
+    """The gaps among reflex vertices `r_idx` at offsets `rel` (and distances `dist`) from the
+    point they are seen from, `visible` saying which are in sight: grazing ones included, and
+    whether each is a gap proper (both walls on one side of the sight line)."""
+    a = space.walls.a
+    r = a[r_idx]
     prev_i, next_i = space.neighbours
     cp = rel[:, 0] * (a[prev_i[r_idx], 1] - r[:, 1]) - rel[:, 1] * (a[prev_i[r_idx], 0] - r[:, 0])
     cn = rel[:, 0] * (a[next_i[r_idx], 1] - r[:, 1]) - rel[:, 1] * (a[next_i[r_idx], 0] - r[:, 0])
-    if grazing:
-        one_side = (np.sign(cp) * np.sign(cn) >= 0) & ((cp != 0) | (cn != 0))
-    else:
-        one_side = (np.sign(cp) == np.sign(cn)) & (cp != 0)
+    one_side = (np.sign(cp) * np.sign(cn) >= 0) & ((cp != 0) | (cn != 0))
     js = np.nonzero(visible & one_side)[0]
+    strict = (np.sign(cp[js]) == np.sign(cn[js])) & (cp[js] != 0)
     u = rel[js] / dist[js, None]
     ids = r_idx[js]
     to_prev = a[prev_i[ids]] - a[ids]
@@ -487,7 +529,7 @@ def _gaps(
     cos_prev = np.einsum("ij,ij->i", u, to_prev) / np.hypot(to_prev[:, 0], to_prev[:, 1])
     cos_next = np.einsum("ij,ij->i", u, to_next) / np.hypot(to_next[:, 0], to_next[:, 1])
     nearer = np.where(cos_prev > cos_next, prev_i[ids], next_i[ids])  # smaller angle to the ray
-    return _Gaps(ids, np.where(cn[js] > 0, 1, -1), u, nearer)
+    return _Gaps(ids, np.where(cn[js] > 0, 1, -1), u, nearer), strict
 
 
 def _pockets(space: Space, p: np.ndarray) -> list[tuple[GapKey, Polygon]] | None:
@@ -539,7 +581,11 @@ def _tiles(space: Space, seen_m2: float, pockets_m2: float) -> bool:
 
 def _gap_probes(space: Space, k: int, p: np.ndarray) -> list[tuple[GapKey, shapely.Point]]:
     """(GapKey, point just inside the pocket) for each reflex vertex that is a gap seen from p."""
-    gaps = _gaps(space, p)
+    return _probes(space, k, _gaps(space, p))
+
+
+def _probes(space: Space, k: int, gaps: _Gaps) -> list[tuple[GapKey, shapely.Point]]:
+    """(GapKey of drone k, point just inside the pocket) for each of `gaps`."""
     if len(gaps.vertex) == 0:
         return []
     a = space.walls.a

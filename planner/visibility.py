@@ -104,7 +104,36 @@ def ray_hits(walls: Walls | WallSegments, origin: np.ndarray, angles: np.ndarray
 
 
 def _directions(angles: np.ndarray) -> np.ndarray:
-    return np.stack([np.cos(angles), np.sin(angles)], axis=1)
+    return np.stack([np.cos(angles), np.sin(angles)], axis=-1)
+
+
+FAN_CHUNK = 2_000_000  # ray-wall pairs per block of `fan_hits`
+
+
+def fan_hits(walls: Walls | WallSegments, origins: np.ndarray, angles: np.ndarray) -> np.ndarray:
+    """`ray_hits` from each of `origins` (k x 2) along its row of `angles` (k x r), all at
+    once (the same arithmetic as one `cast_rays` per origin): the distances, k x r."""
+    if angles.size == 0:
+        return np.zeros(angles.shape)
+    per = max(1, FAN_CHUNK // (angles.shape[1] * max(1, len(walls.a))))
+    return np.concatenate(
+        [_fan_block(walls, origins[k : k + per], angles[k : k + per]) for k in range(0, len(origins), per)]
+    )
+
+
+def _fan_block(walls: Walls | WallSegments, origins: np.ndarray, angles: np.ndarray) -> np.ndarray:
+    d = _directions(angles)  # (k, r, 2)
+    e = walls.e  # (M, 2)
+    w = walls.a[None, :, :] - origins[:, None, :]  # (k, M, 2)
+    t_num = w[:, :, 0] * e[None, :, 1] - w[:, :, 1] * e[None, :, 0]  # (k, M)
+    u_num = w[:, None, :, 0] * d[:, :, None, 1] - w[:, None, :, 1] * d[:, :, None, 0]  # (k, r, M)
+    den = d[:, :, None, 0] * e[None, None, :, 1] - d[:, :, None, 1] * e[None, None, :, 0]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = t_num[:, None, :] / den
+        u = u_num / den
+    slack = walls.end_slack
+    ok = (np.abs(den) > 1e-15) & (t > 1e-12) & (u >= -slack) & (u <= 1 + slack)
+    return np.where(ok, t, np.inf).min(axis=2)
 
 
 def cast_rays(walls: Walls | WallSegments, origins: np.ndarray, d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

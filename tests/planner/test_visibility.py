@@ -167,3 +167,20 @@ def test_one_cast_gives_the_vertex_hits_and_the_view_area(name):
         assert np.allclose(hits, ray_hits(space.walls, np.asarray(p), np.arctan2(rel[:, 1], rel[:, 0])), atol=1e-12)
         assert (hits <= np.hypot(rel[:, 0], rel[:, 1]) + 1e-9).all()  # no ray passes its vertex
         assert area == pytest.approx(visibility_polygon(space.walls, p).area, rel=1e-9)
+
+
+@pytest.mark.parametrize("path", sorted((EXAMPLES / "houseexpo").glob("*.json"))[:2])
+def test_the_corners_gaps_in_one_cast_are_each_corners_own(path):
+    """The error polygon's corners are cast at together (`Space.corner_gaps`): the same gaps,
+    grazing or not, as one cast per corner."""
+    from planner.shadows import _gaps
+
+    free = load_floor(path).polygon
+    space = Space(free, position_error_m=0.3)
+    for p in _viewpoints(free.buffer(-0.35), 5):
+        gaps, strict = space.corner_gaps(p)
+        per = [_gaps(space, v, grazing=True) for v in space.error_corners(p)]
+        assert np.array_equal(gaps.vertex, np.concatenate([g.vertex for g in per]))
+        assert np.array_equal(gaps.u, np.concatenate([g.u for g in per]))
+        proper = np.concatenate([_gaps(space, v).vertex for v in space.error_corners(p)])
+        assert np.array_equal(gaps.vertex[strict], proper)
