@@ -178,6 +178,36 @@ def robust_view(
     return _largest(seen)
 
 
+def fan_sides(vertex: np.ndarray, u: np.ndarray, wall: np.ndarray) -> np.ndarray:
+    """Which windows `robust_view` needs, of windows from wall vertices `vertex` along unit
+    directions `u` (away from corners of one error polygon P), each up to the wall `wall` it
+    meets (-1: none): all but those inside a run, in angle round their vertex, ending on one wall.
+
+    The windows at a vertex w point into the cone C = {t (w - k) : k in P, t >= 0}, which is
+    pointed (w is outside P), and q, in P, lies in w - C, apart from w + C but for w. Take a run
+    of windows [w, e_a], ..., [w, e_b] (in angle) whose ends all lie on one wall s: the fan
+    polygon F = (w, e_a, ..., e_b) lies in w + C and is bounded by its two outer windows and
+    its chain e_a ... e_b, which lies on s. A sight line from q that meets a window of the run
+    enters F from outside, so it first meets F's boundary: an outer window, or the wall s.
+    Keeping the outer two windows of every run blocks what all of them block, so the robust
+    view is the same."""
+    keep = np.ones(len(vertex), dtype=bool)
+    if len(vertex) < 3:
+        return keep
+    groups, g = np.unique(vertex, return_inverse=True)
+    mid = np.zeros((len(groups), 2))
+    np.add.at(mid, g, u)
+    m = mid[g]
+    angle = np.arctan2(m[:, 0] * u[:, 1] - m[:, 1] * u[:, 0], m[:, 0] * u[:, 0] + m[:, 1] * u[:, 1])
+    order = np.lexsort((angle, g))
+    gs, ws = g[order], wall[order]
+    same = (gs[1:] == gs[:-1]) & (ws[1:] == ws[:-1]) & (ws[1:] >= 0)  # sorted window i+1 continues i's run
+    inner = np.zeros(len(order), dtype=bool)
+    inner[1:-1] = same[:-1] & same[1:]
+    keep[order[inner]] = False
+    return keep
+
+
 def step_danger(ends: np.ndarray, error_m: float, hulls: Sequence[np.ndarray], reach_m: float) -> list[Polygon]:
     """Per hole (the corners of its convex hull) that could lie wholly inside conv(T + x) for
     some x, T the tube of radius `error_m` round the step `ends` (2 x 2): the region of such x

@@ -115,12 +115,13 @@ class Space:
         def view(p: tuple[float, float]) -> Polygon:
             walls = self.sight_walls(p)  # with a range: those within it of every corner too
             gaps, _ = self.corner_gaps(p)
-            win_a, win_b = self._windows_of(gaps, walls)
+            win_a, win_b, hit = self._windows_of(gaps, walls)
+            keep = robust.fan_sides(gaps.vertex, gaps.u, hit)
             return robust.robust_view(
                 p,
                 walls,
-                win_a,
-                win_b,
+                win_a[keep],
+                win_b[keep],
                 self.sensor_range_m,
                 self.error_reach_m,
                 self.error_corners(p),
@@ -150,22 +151,23 @@ class Space:
         starts, ends = [], []
         for v, walls, reflex in sights:
             gaps = _gaps(self, np.asarray(v, float), grazing=True, reflex=reflex, walls=walls)
-            start, end = self._windows_of(gaps, walls)
+            start, end, _ = self._windows_of(gaps, walls)
             starts.append(start)
             ends.append(end)
         if not starts:
             return np.zeros((0, 2)), np.zeros((0, 2))
         return np.concatenate(starts), np.concatenate(ends)
 
-    def _windows_of(self, gaps: _Gaps, walls: Walls | WallSegments) -> tuple[np.ndarray, np.ndarray]:
-        """The windows of `gaps` (seen from anywhere) against `walls`, as start and end arrays."""
+    def _windows_of(self, gaps: _Gaps, walls: Walls | WallSegments) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The windows of `gaps` (seen from anywhere) against `walls`: start and end arrays,
+        and the index of the wall each ends on (-1: none)."""
         if len(gaps.vertex) == 0:
-            return np.zeros((0, 2)), np.zeros((0, 2))
+            return np.zeros((0, 2)), np.zeros((0, 2)), np.zeros(0, dtype=int)
         a = self.walls.a
         origins = a[gaps.vertex] + 1e-9 * gaps.u
-        dist, _ = cast_rays(walls, origins, gaps.u)
+        dist, hit = cast_rays(walls, origins, gaps.u)
         far = np.where(np.isfinite(dist), dist, self.reach_m)
-        return a[gaps.vertex], origins + far[:, None] * gaps.u
+        return a[gaps.vertex], origins + far[:, None] * gaps.u, hit
 
     @property
     def error_reach_m(self) -> float:

@@ -9,6 +9,7 @@ import pytest
 from shapely.geometry import LineString, Point, Polygon
 
 from fleet.cli import main
+from planner import robust
 from planner.floors.floorplan import floor_from_rings
 from planner.plan_file import Plan, read_plan
 from planner.planning import PlanOptions, make_plan
@@ -133,3 +134,13 @@ def test_a_kernel_point_keeps_the_position_error_inside_the_kernel(arm_m):
     (only,) = plan.drones[0].waypoints
     assert 0.3 < only.x < arm_m - 0.3 and 0.3 < only.y < arm_m - 0.3
     assert verify_plan(plan, seeds=()).cleared
+
+
+def test_of_a_fan_of_windows_ending_on_one_wall_only_the_outer_two_are_kept():
+    # Seven windows from one vertex, in angle order: the first five end on wall 4, then one on
+    # wall 2, one on no wall; a second vertex's two windows both stay (a run of two).
+    angles = np.array([0.3, 0.1, 0.2, 0.0, 0.4, 0.5, 0.6, 1.0, 1.1])
+    u = np.stack([np.cos(angles), np.sin(angles)], axis=1)
+    vertex = np.array([7, 7, 7, 7, 7, 7, 7, 9, 9])
+    wall = np.array([4, 4, 4, 4, 4, 2, -1, 5, 5])
+    assert robust.fan_sides(vertex, u, wall).tolist() == [False, False, False, True, True, True, True, True, True]
