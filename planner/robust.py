@@ -163,9 +163,10 @@ def robust_view(
     a corner v does not has a wall vertex w that the sight line from v to some point y of
     [q, x] grazes first, and [q, x] crosses w's window from v at y. Less one cone per hole
     (`hole_cone` of one vertex of each, `hole_points`, within `reach_m`), and with a range R
-    kept within R - `corner_reach` of q (then within R of every corner)."""
+    kept within R - `corner_reach` of q (then within R of every corner). Windows cross one
+    another, so rays are cast through their crossings too (`crossings`)."""
     sight = WallSegments(np.concatenate([walls.a, window_a]), np.concatenate([walls.b, window_b]))
-    seen = visibility_polygon(sight, q, None, distinct=True)
+    seen = visibility_polygon(sight, q, None, distinct=True, through=crossings(window_a, window_b))
     if range_m is not None:
         if range_m <= corner_reach:
             return Polygon()
@@ -206,6 +207,18 @@ def fan_sides(vertex: np.ndarray, u: np.ndarray, wall: np.ndarray) -> np.ndarray
     inner[1:-1] = same[:-1] & same[1:]
     keep[order[inner]] = False
     return keep
+
+
+def crossings(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Where the segments from `a` to `b` (n x 2 each) cross one another inside both (m x 2)."""
+    e = b - a
+    den = e[:, None, 0] * e[None, :, 1] - e[:, None, 1] * e[None, :, 0]  # cross(e_i, e_j)
+    w = a[None, :, :] - a[:, None, :]  # a_j - a_i
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = (w[..., 0] * e[None, :, 1] - w[..., 1] * e[None, :, 0]) / den  # along segment i
+        s = (w[..., 0] * e[:, None, 1] - w[..., 1] * e[:, None, 0]) / den  # along segment j
+    i, j = np.nonzero(np.triu((np.abs(den) > 1e-15) & (t > 0) & (t < 1) & (s > 0) & (s < 1), 1))
+    return a[i] + t[i, j, None] * e[i]
 
 
 def step_danger(ends: np.ndarray, error_m: float, hulls: Sequence[np.ndarray], reach_m: float) -> list[Polygon]:

@@ -161,13 +161,15 @@ def cast_rays(walls: Walls | WallSegments, origins: np.ndarray, d: np.ndarray) -
     return dist, np.where(np.isfinite(dist), edge, -1)
 
 
-def _vertex_rays(walls: Walls | WallSegments, viewpoint, distinct: bool = False):
-    """The rays through each wall vertex and either side of it: the viewpoint, the angles (in
-    three blocks: each vertex's angle less ANGLE_EPS_RAD, the angle, the angle plus it), their
-    unit directions and the distance to the nearest wall along each."""
+def _vertex_rays(walls: Walls | WallSegments, viewpoint, distinct: bool = False, through: np.ndarray | None = None):
+    """The rays through each wall vertex (and each point of `through`) and either side of it:
+    the viewpoint, the angles (in three blocks: each vertex's angle less ANGLE_EPS_RAD, the
+    angle, the angle plus it), their unit directions and the distance to the nearest wall
+    along each."""
     p = np.asarray(viewpoint, float)
     # A ring's wall ends are the next walls' starts; loose segments need rays at both ends.
-    rel = (walls.a if isinstance(walls, Walls) else np.concatenate([walls.a, walls.b])) - p
+    ends = [walls.a] if isinstance(walls, Walls) else [walls.a, walls.b]
+    rel = np.concatenate(ends if through is None else [*ends, through]) - p
     base = np.arctan2(rel[:, 1], rel[:, 0])
     if distinct:  # a ray per angle: the same points less their repeats (a joint ends two segments)
         base = np.unique(base)
@@ -185,17 +187,26 @@ def _ring_points(p: np.ndarray, angles: np.ndarray, d: np.ndarray, dist: np.ndar
     return p + dist[order, None] * d[order]
 
 
-def _visibility_points(walls: Walls | WallSegments, viewpoint, distinct: bool = False) -> np.ndarray:
-    return _ring_points(*_vertex_rays(walls, viewpoint, distinct))
+def _visibility_points(
+    walls: Walls | WallSegments, viewpoint, distinct: bool = False, through: np.ndarray | None = None
+) -> np.ndarray:
+    return _ring_points(*_vertex_rays(walls, viewpoint, distinct, through))
 
 
 def visibility_polygon(
-    walls: Walls | WallSegments, viewpoint: tuple[float, float], range_m: float | None = None, *, distinct=False
+    walls: Walls | WallSegments,
+    viewpoint: tuple[float, float],
+    range_m: float | None = None,
+    *,
+    distinct=False,
+    through: np.ndarray | None = None,
 ) -> Polygon:
     """The region of `walls.free` seen from `viewpoint` (which must be inside it), within
     `range_m` of it if given (see the module doc); with `WallSegments`, the region those walls
-    leave in sight. `distinct`: without the points that repeat their predecessor."""
-    pts = _visibility_points(walls, viewpoint, distinct)
+    leave in sight. `distinct`: without the points that repeat their predecessor. `through`:
+    more points to cast rays at, where the nearest wall may change at no wall's end (where
+    segments cross: without them the view is cut short there, by a chord inside it)."""
+    pts = _visibility_points(walls, viewpoint, distinct, through)
     poly = _largest(Polygon(pts))
     if range_m is None or _reach(pts, viewpoint) <= range_m * RANGE_INNER:
         return poly

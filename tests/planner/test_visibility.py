@@ -184,3 +184,18 @@ def test_the_corners_gaps_in_one_cast_are_each_corners_own(path):
         assert np.array_equal(gaps.u, np.concatenate([g.u for g in per]))
         proper = np.concatenate([_gaps(space, v).vertex for v in space.error_corners(p)])
         assert np.array_equal(gaps.vertex[strict], proper)
+
+
+def test_a_view_past_two_crossing_segments_reaches_their_crossing():
+    # Two windows crossing in an X above the viewpoint: the view's edge rises to the crossing
+    # (5, 5.5), above the chord between the windows' near ends.
+    from planner.robust import crossings
+    from planner.visibility import WallSegments
+
+    box_a = np.array([(0, 0), (10, 0), (10, 10), (0, 10)], float)
+    win_a = np.array([(3, 5), (3, 6)], float)
+    win_b = np.array([(7, 6), (7, 5)], float)
+    assert crossings(win_a, win_b).tolist() == [[5.0, 5.5]]
+    sight = WallSegments(np.vstack([box_a, win_a]), np.vstack([np.roll(box_a, -1, axis=0), win_b]))
+    view = visibility_polygon(sight, (5.0, 1.0), distinct=True, through=crossings(win_a, win_b))
+    assert view.contains(Point(5.0, 5.4)) and not view.contains(Point(5.0, 5.6))
