@@ -129,7 +129,7 @@ class Space:
                 self.reach_m,
             )
 
-        return lru_cache(maxsize=64)(view)
+        return lru_cache(maxsize=512)(view)
 
     def corner_gaps(self, viewpoint) -> tuple[_Gaps, np.ndarray]:
         """The gaps (grazing ones included) seen from the corners of the error polygon round
@@ -142,7 +142,7 @@ class Space:
         def gaps(p: tuple[float, float]) -> tuple[_Gaps, np.ndarray]:
             return _gaps_from(self, self.error_corners(p), self.sight_walls(p))
 
-        return lru_cache(maxsize=64)(gaps)
+        return lru_cache(maxsize=512)(gaps)
 
     def windows(self, sights: Sequence) -> tuple[np.ndarray, np.ndarray]:
         """The window of every gap seen from each (corner, walls, reflex vertices) of `sights`
