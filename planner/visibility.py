@@ -130,10 +130,15 @@ def _fan_block(walls: Walls | WallSegments, origins: np.ndarray, angles: np.ndar
     den = d[:, :, None, 0] * e[None, None, :, 1] - d[:, :, None, 1] * e[None, None, :, 0]
     with np.errstate(divide="ignore", invalid="ignore"):
         t = t_num[:, None, :] / den
-        u = u_num / den
+        u = np.divide(u_num, den, out=u_num)
     slack = walls.end_slack
-    ok = (np.abs(den) > 1e-15) & (t > 1e-12) & (u >= -slack) & (u <= 1 + slack)
-    return np.where(ok, t, np.inf).min(axis=2)
+    # the misses of `cast_rays` (where den is ~0, t or u may be nan: those count as misses there too)
+    miss = np.abs(den) <= 1e-15
+    miss |= t <= 1e-12
+    miss |= u < -slack
+    miss |= u > 1 + slack
+    t[miss] = np.inf
+    return t.min(axis=2)
 
 
 def cast_rays(walls: Walls | WallSegments, origins: np.ndarray, d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
