@@ -131,14 +131,19 @@ def _fan_block(walls: Walls | WallSegments, origins: np.ndarray, angles: np.ndar
     with np.errstate(divide="ignore", invalid="ignore"):
         t = t_num[:, None, :] / den
         u = np.divide(u_num, den, out=u_num)
-    slack = walls.end_slack
-    # the misses of `cast_rays` (where den is ~0, t or u may be nan: those count as misses there too)
+    _drop_misses(t, u, den, walls.end_slack)
+    return t.min(axis=2)
+
+
+def _drop_misses(t: np.ndarray, u: np.ndarray, den: np.ndarray, slack: np.ndarray) -> None:
+    """Set to inf, in place, the ray parameters `t` of rays that miss their segment: parallel
+    (den ~ 0, where t and u may be nan), behind the origin, or beyond the segment's ends (its
+    parameter `u` outside [0, 1] by more than its `slack`)."""
     miss = np.abs(den) <= 1e-15
     miss |= t <= 1e-12
     miss |= u < -slack
     miss |= u > 1 + slack
     t[miss] = np.inf
-    return t.min(axis=2)
 
 
 def cast_rays(walls: Walls | WallSegments, origins: np.ndarray, d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -157,10 +162,8 @@ def cast_rays(walls: Walls | WallSegments, origins: np.ndarray, d: np.ndarray) -
     den = d[:, None, 0] * e[None, :, 1] - d[:, None, 1] * e[None, :, 0]  # (R, M)
     with np.errstate(divide="ignore", invalid="ignore"):
         t = t_num / den
-        u = u_num / den
-    slack = walls.end_slack
-    ok = (np.abs(den) > 1e-15) & (t > 1e-12) & (u >= -slack) & (u <= 1 + slack)
-    t = np.where(ok, t, np.inf)
+        u = np.divide(u_num, den, out=u_num)
+    _drop_misses(t, u, den, walls.end_slack)
     edge = t.argmin(axis=1)
     dist = t[np.arange(len(t)), edge]
     return dist, np.where(np.isfinite(dist), edge, -1)
