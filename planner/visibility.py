@@ -104,7 +104,46 @@ def ray_hits(walls: Walls | WallSegments, origin: np.ndarray, angles: np.ndarray
 
 
 def _directions(angles: np.ndarray) -> np.ndarray:
-    return np.stack([np.cos(angles), np.sin(angles)], axis=1)
+    return np.stack([np.cos(angles), np.sin(angles)], axis=-1)
+
+
+FAN_CHUNK = 2_000_000  # ray-wall pairs per block of `fan_hits`
+
+
+def fan_hits(walls: Walls | WallSegments, origins: np.ndarray, angles: np.ndarray) -> np.ndarray:
+    """`ray_hits` from each of `origins` (k x 2) along its row of `angles` (k x r), all at
+    once (the same arithmetic as one `cast_rays` per origin): the distances, k x r."""
+    if angles.size == 0:
+        return np.zeros(angles.shape)
+    per = max(1, FAN_CHUNK // (angles.shape[1] * max(1, len(walls.a))))
+    return np.concatenate(
+        [_fan_block(walls, origins[k : k + per], angles[k : k + per]) for k in range(0, len(origins), per)]
+    )
+
+
+def _fan_block(walls: Walls | WallSegments, origins: np.ndarray, angles: np.ndarray) -> np.ndarray:
+    d = _directions(angles)  # (k, r, 2)
+    e = walls.e  # (M, 2)
+    w = walls.a[None, :, :] - origins[:, None, :]  # (k, M, 2)
+    t_num = w[:, :, 0] * e[None, :, 1] - w[:, :, 1] * e[None, :, 0]  # (k, M)
+    u_num = w[:, None, :, 0] * d[:, :, None, 1] - w[:, None, :, 1] * d[:, :, None, 0]  # (k, r, M)
+    den = d[:, :, None, 0] * e[None, None, :, 1] - d[:, :, None, 1] * e[None, None, :, 0]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = t_num[:, None, :] / den
+        u = np.divide(u_num, den, out=u_num)
+    _drop_misses(t, u, den, walls.end_slack)
+    return t.min(axis=2)
+
+
+def _drop_misses(t: np.ndarray, u: np.ndarray, den: np.ndarray, slack: np.ndarray) -> None:
+    """Set to inf, in place, the ray parameters `t` of rays that miss their segment: parallel
+    (den ~ 0, where t and u may be nan), behind the origin, or beyond the segment's ends (its
+    parameter `u` outside [0, 1] by more than its `slack`)."""
+    miss = np.abs(den) <= 1e-15
+    miss |= t <= 1e-12
+    miss |= u < -slack
+    miss |= u > 1 + slack
+    t[miss] = np.inf
 
 
 def cast_rays(walls: Walls | WallSegments, origins: np.ndarray, d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -123,22 +162,22 @@ def cast_rays(walls: Walls | WallSegments, origins: np.ndarray, d: np.ndarray) -
     den = d[:, None, 0] * e[None, :, 1] - d[:, None, 1] * e[None, :, 0]  # (R, M)
     with np.errstate(divide="ignore", invalid="ignore"):
         t = t_num / den
-        u = u_num / den
-    slack = walls.end_slack
-    ok = (np.abs(den) > 1e-15) & (t > 1e-12) & (u >= -slack) & (u <= 1 + slack)
-    t = np.where(ok, t, np.inf)
+        u = np.divide(u_num, den, out=u_num)
+    _drop_misses(t, u, den, walls.end_slack)
     edge = t.argmin(axis=1)
     dist = t[np.arange(len(t)), edge]
     return dist, np.where(np.isfinite(dist), edge, -1)
 
 
-def _vertex_rays(walls: Walls | WallSegments, viewpoint, distinct: bool = False):
-    """The rays through each wall vertex and either side of it: the viewpoint, the angles (in
-    three blocks: each vertex's angle less ANGLE_EPS_RAD, the angle, the angle plus it), their
-    unit directions and the distance to the nearest wall along each."""
+def _vertex_rays(walls: Walls | WallSegments, viewpoint, distinct: bool = False, through: np.ndarray | None = None):
+    """The rays through each wall vertex (and each point of `through`) and either side of it:
+    the viewpoint, the angles (in three blocks: each vertex's angle less ANGLE_EPS_RAD, the
+    angle, the angle plus it), their unit directions and the distance to the nearest wall
+    along each."""
     p = np.asarray(viewpoint, float)
     # A ring's wall ends are the next walls' starts; loose segments need rays at both ends.
-    rel = (walls.a if isinstance(walls, Walls) else np.concatenate([walls.a, walls.b])) - p
+    ends = [walls.a] if isinstance(walls, Walls) else [walls.a, walls.b]
+    rel = np.concatenate(ends if through is None else [*ends, through]) - p
     base = np.arctan2(rel[:, 1], rel[:, 0])
     if distinct:  # a ray per angle: the same points less their repeats (a joint ends two segments)
         base = np.unique(base)
@@ -156,17 +195,26 @@ def _ring_points(p: np.ndarray, angles: np.ndarray, d: np.ndarray, dist: np.ndar
     return p + dist[order, None] * d[order]
 
 
-def _visibility_points(walls: Walls | WallSegments, viewpoint, distinct: bool = False) -> np.ndarray:
-    return _ring_points(*_vertex_rays(walls, viewpoint, distinct))
+def _visibility_points(
+    walls: Walls | WallSegments, viewpoint, distinct: bool = False, through: np.ndarray | None = None
+) -> np.ndarray:
+    return _ring_points(*_vertex_rays(walls, viewpoint, distinct, through))
 
 
 def visibility_polygon(
-    walls: Walls | WallSegments, viewpoint: tuple[float, float], range_m: float | None = None, *, distinct=False
+    walls: Walls | WallSegments,
+    viewpoint: tuple[float, float],
+    range_m: float | None = None,
+    *,
+    distinct=False,
+    through: np.ndarray | None = None,
 ) -> Polygon:
     """The region of `walls.free` seen from `viewpoint` (which must be inside it), within
     `range_m` of it if given (see the module doc); with `WallSegments`, the region those walls
-    leave in sight. `distinct`: without the points that repeat their predecessor."""
-    pts = _visibility_points(walls, viewpoint, distinct)
+    leave in sight. `distinct`: without the points that repeat their predecessor. `through`:
+    more points to cast rays at, where the nearest wall may change at no wall's end (where
+    segments cross: without them the view is cut short there, by a chord inside it)."""
+    pts = _visibility_points(walls, viewpoint, distinct, through)
     poly = _largest(Polygon(pts))
     if range_m is None or _reach(pts, viewpoint) <= range_m * RANGE_INNER:
         return poly
