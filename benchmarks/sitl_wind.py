@@ -9,7 +9,7 @@ rack hall the SITL tests fly (`planner.floors.catalogue.rack_hall`), started fro
 each M of --errors (default 0.3, the default robust plan, and 0, a point plan) and each run:
 `team` flies the plan; `fault` kills the explorer's SITL (SIGKILL) --kill-after seconds of
 wall time into the search (default 3) with a spare on the ground that may join (the re-plan
-within `fleet run --replan-time-limit`, default 30 s as there). Every copter
+within `fleet run --replan-time-limit`, default 60 s as there). Every copter
 loads --params (default sitl_configs/ardupilot/wind-gps-noise.parm: SIM_WIND_SPD 3,
 SIM_WIND_TURB 1.5, SIM_GPS1_NOISE 0.3) after Labyrinth's own defaults.
 
@@ -187,7 +187,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--runs", nargs="+", choices=["team", "fault"], default=["team", "fault"])
     p.add_argument("--speedup", type=float, default=5.0)
     p.add_argument("--kill-after", type=float, default=3.0)
-    p.add_argument("--replan-time-limit", type=float, default=30.0)
+    p.add_argument("--replan-time-limit", type=float, default=60.0)
     p.add_argument("--params", type=Path, default=WIND_GPS_NOISE)
     p.add_argument("-o", "--out", type=Path, default=Path("sitl-wind"))
     args = p.parse_args(argv)

@@ -70,10 +70,10 @@ def register(subparsers, help_text: str) -> None:
     p.add_argument(
         "--replan-time-limit",
         type=float,
-        default=30.0,
+        default=60.0,
         metavar="S",
         help="seconds a re-plan may take (plan, check and transit routes; the vehicles hold meanwhile), "
-        "then it fails and every guard holds for the operator (default 30)",
+        "then it fails and every guard holds for the operator (default 60)",
     )
     p.add_argument(
         "--end",

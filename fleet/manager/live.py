@@ -75,7 +75,7 @@ class RunOptions:
     position_hz: float = 10.0  # GLOBAL_POSITION_INT rate asked of every vehicle (0: the session's default)
     cell_m: float | None = None  # raster cell of the journal checks (None: from the floor)
     replan: bool = True  # re-plan when a drone of the team is in trouble (else halt)
-    replan_time_limit_s: float = 30.0
+    replan_time_limit_s: float = 60.0  # a robust re-plan of a rack hall took 17-49 s on a busy 2-core host
     verbose: bool = False  # keep the autopilots' warm-up texts (PreArm: ...) in the log and journal
 
 
