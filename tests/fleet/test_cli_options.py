@@ -122,6 +122,6 @@ def test_run_takes_the_replan_time_limit(tmp_path, capsys):
     assert options_from_args(args).replan_time_limit_s == 120.0
     default = _sub("run").parse_args([str(tmp_path), "--vehicle", "d1=tcp:127.0.0.1:5760"])
     assert options_from_args(default).replan_time_limit_s == RunOptions().replan_time_limit_s
-    assert "re-plan may take" in _help("run") and "(default 30)" in _help("run")
+    assert "re-plan may take" in _help("run") and "(default 60)" in _help("run")
     assert main(["run", str(tmp_path), "--vehicle", "d1=tcp:127.0.0.1:5760", "--replan-time-limit", "0"]) == 2
     assert capsys.readouterr().err.strip().endswith("--replan-time-limit must be positive")
