@@ -18,6 +18,7 @@ from collections.abc import Mapping
 
 from mavlink_io.enums import CopterMode, MavAutopilot, MavModeFlag, Px4AutoSubMode, Px4MainMode
 from mavlink_io.errors import MavlinkInputError
+from mavlink_io.failsafes import ARDUCOPTER_FAILSAFES, PX4_FAILSAFES, Failsafe
 
 INTENTS = ("GUIDED", "AUTO", "HOLD", "RTL", "LAND")
 # float32 parameters come back a little off (NAV_ACC_RAD 0.3 reads 0.30000001).
@@ -58,6 +59,9 @@ class Firmware:
     older_names: Mapping[str, tuple[str, float]] = {}
     # The parameter holding the waypoint acceptance radius (metres), None: not known.
     waypoint_radius_parameter: str | None = None
+    # Failsafe actions pre-flight reads too (not answered for: not judged) and refuses when
+    # one flies home (`failsafes.returning_problems`).
+    failsafes: tuple[Failsafe, ...] = ()
 
     def mode_for(self, intent: str) -> str:
         """The mode name of this firmware for a flight intent (or for a mode name itself)."""
@@ -120,6 +124,7 @@ class ArduPilot(Firmware):
     checked_parameters = ("WP_RADIUS_M",)
     older_names = {"WP_RADIUS_M": ("WPNAV_RADIUS", 0.01)}
     waypoint_radius_parameter = "WP_RADIUS_M"
+    failsafes = ARDUCOPTER_FAILSAFES
 
     def mode_name(self, base_mode: int, custom_mode: int) -> str:
         try:
@@ -157,6 +162,7 @@ class Px4(Firmware):
     mission_check_s = 1.0
     checked_parameters = ("NAV_ACC_RAD", "MIS_TAKEOFF_ALT", "RTL_RETURN_ALT")
     waypoint_radius_parameter = "NAV_ACC_RAD"
+    failsafes = PX4_FAILSAFES
     # PX4's mission feasibility checks (navigator's MissionFeasibilityChecker) begin so.
     _REJECTIONS = (
         "Mission rejected",

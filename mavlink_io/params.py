@@ -7,6 +7,9 @@ Ground side, `ParamRead` (some parameters of one target, by name):
     WAITING  --timeout, none left--------------> DONE     `missing` names those never answered
 A vehicle stays silent about a name it does not have, so a missing name is an answer too.
 
+`ParamWrite` (some values to set): PARAM_SET for each, again after a timeout for those whose
+PARAM_VALUE echo has not come (or came with another value), until its retries run out.
+
 Vehicle side, `ParamServer`: a table of name -> (value, type) answering PARAM_REQUEST_READ (by
 name or index), PARAM_REQUEST_LIST and PARAM_SET.
 
@@ -107,6 +110,66 @@ class ParamRead:
         self._tries += 1
         self._deadline = now + self.timeout_s
         return [mavlink.MAVLink_param_request_read_message(*self.target, n.encode(), -1) for n in self.missing]
+
+    def next_deadline(self) -> float | None:
+        if self.done:
+            return None
+        return float("-inf") if self._deadline is None else self._deadline
+
+
+class ParamWrite:
+    """Sets `values` (name -> (value, MAV_PARAM_TYPE)) on `target`; `echoed` holds what the
+    vehicle answered each PARAM_SET with, `unconfirmed` the names it did not confirm once `done`."""
+
+    def __init__(
+        self,
+        target: tuple[int, int],
+        values: Mapping[str, tuple[float, int]],
+        *,
+        bytewise: bool,
+        timeout_s: float = 1.0,
+        retries: int = 3,
+    ):
+        self.target = target
+        self.values = dict(values)
+        self.bytewise = bytewise
+        self.timeout_s = timeout_s
+        self.retries = retries
+        self.echoed: dict[str, float] = {}
+        self.done = not self.values
+        self._tries = 0
+        self._deadline: float | None = None
+
+    @property
+    def unconfirmed(self) -> tuple[str, ...]:
+        return tuple(n for n, (v, _) in self.values.items() if self.echoed.get(n) != float(v))
+
+    def handle(self, msg: Message, now: float) -> None:
+        if self.done or msg._type != "PARAM_VALUE":
+            return
+        if (msg._header.srcSystem, msg._header.srcComponent) != self.target:
+            return
+        name = _name(msg)
+        if name in self.values:
+            self.echoed[name] = decode_value(msg.param_value, msg.param_type, bytewise=self.bytewise)
+            if not self.unconfirmed:
+                self.done = True
+                self._deadline = None
+
+    def poll(self, now: float) -> list[Message]:
+        if self.done or (self._deadline is not None and now < self._deadline):
+            return []
+        if self._tries > self.retries:
+            self.done = True
+            self._deadline = None
+            return []
+        self._tries += 1
+        self._deadline = now + self.timeout_s
+        return [
+            mavlink.MAVLink_param_set_message(*self.target, n.encode(), encode_value(v, t, bytewise=self.bytewise), t)
+            for n in self.unconfirmed
+            for v, t in (self.values[n],)
+        ]
 
     def next_deadline(self) -> float | None:
         if self.done:

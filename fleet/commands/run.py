@@ -75,6 +75,13 @@ def register(subparsers, help_text: str) -> None:
         f"{EndAction.LAND.value}), rtl (flies straight home: through walls indoors) or hold",
     )
     p.add_argument(
+        "--set-failsafes",
+        action="store_true",
+        help="before flight, set each failsafe action that would fly home (ArduCopter BATT_FS_LOW_ACT, "
+        "BATT_FS_CRT_ACT, FS_THR_ENABLE, FS_GCS_ENABLE, FS_DR_ENABLE; PX4 COM_LOW_BAT_ACT, NAV_DLL_ACT, "
+        "NAV_RCL_ACT) to land, and read it back; without it pre-flight refuses them, naming each",
+    )
+    p.add_argument(
         "--accept-radius",
         type=float,
         default=0.3,
@@ -187,6 +194,7 @@ def options_from_args(args: argparse.Namespace) -> RunOptions:
         position_hz=args.position_hz,
         replan=not args.no_replan,
         verbose=args.verbose,
+        set_failsafes=args.set_failsafes,
     )
 
 

@@ -77,6 +77,13 @@ class RunOptions:
     replan: bool = True  # re-plan when a drone of the team is in trouble (else halt)
     replan_time_limit_s: float = 30.0
     verbose: bool = False  # keep the autopilots' warm-up texts (PreArm: ...) in the log and journal
+    set_failsafes: bool = False  # pre-flight sets failsafes that would fly home to land (else refuses)
+
+
+RTL_WARNING = (
+    "warning: --end rtl indoors: at the end every drone returns to launch in a straight line, through "
+    "the walls between (at RTL_ALT_M or RTL_RETURN_ALT); --end land lands each where it ends"
+)
 
 
 @dataclass(frozen=True)
@@ -162,6 +169,8 @@ def run_search(
         raise FleetInputError(
             f"{outdir}: plan.json and the missions name different drones ({', '.join(sorted(missing))})"
         )
+    if options.end is EndAction.RTL:
+        show(RTL_WARNING)
     journal_path = outdir / FILENAME
     records = read_journal(journal_path) if journal_path.exists() and journal_path.stat().st_size else None
     frame = LocalFrame(mission_map.origin)
@@ -234,6 +243,7 @@ def run_search(
                 altitude_m=mission_map.altitude_m,
                 accept_radius_m=options.accept_radius_m,
                 position_error_m=plan.position_error_m,
+                set_failsafes=options.set_failsafes,
             )
             uploaded = _upload(outdir, fleet, [t.drone for t in targets], show)
             for gcs in fleet.sessions.values():

@@ -20,6 +20,7 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 from mavlink_io.enums import MavState
+from mavlink_io.failsafes import returning_problems
 from mavlink_io.firmware import Firmware as Autopilot
 from mavlink_io.firmware import firmware_for
 from mavlink_io.telemetry import VehicleState
@@ -129,14 +130,15 @@ def parameter_problems(
     accept_radius_m: float,
     position_error_m: float = 0.0,
 ) -> list[Problem]:
-    """Why the parameters read from a vehicle (PARAM_REQUEST_READ) would make the mission fail
-    or lose its guarantee for a plan at `position_error_m` (empty: they would not); `missing`
-    are those it did not answer for (under any of their names). Mistakes all: a parameter does
-    not change by waiting."""
+    """Why the parameters read from a vehicle (PARAM_REQUEST_READ) would make the mission fail,
+    lose its guarantee for a plan at `position_error_m` or fly a failsafe home through the
+    walls (empty: they would not); `missing` are those it did not answer for (under any of
+    their names). Mistakes all: a parameter does not change by waiting."""
     texts = [f"no answer for parameter {name} (PARAM_REQUEST_READ)" for name in missing]
     texts += firmware.parameter_problems(
         values, altitude_m=altitude_m, accept_radius_m=accept_radius_m, position_error_m=position_error_m
     )
+    texts += returning_problems(firmware.failsafes, values)
     return [Problem(text, False) for text in texts]
 
 

@@ -1,13 +1,15 @@
 """The pre-flight stage's thin I/O: waits until every vehicle is ready to fly, or refuses.
 
     await_ready(fleet, starts, firmware=..., frame=..., timeout_s=90, limits=..., show=print,
-                altitude_m=..., accept_radius_m=..., position_error_m=...)
+                altitude_m=..., accept_radius_m=..., position_error_m=..., set_failsafes=False)
 
 Every vehicle (spares too) is checked with `preflight.preflight_problems` until all pass, and
 its parameters that the firmware strategy names are read once (PARAM_REQUEST_READ) and judged
 by `preflight.parameter_problems` (PX4: NAV_ACC_RAD, MIS_TAKEOFF_ALT, RTL_RETURN_ALT against
 the flight altitude and waypoint radius; ArduCopter: WP_RADIUS_M, or WPNAV_RADIUS in cm before
-4.7; either autopilot's waypoint radius no wider than the plan's position error M when M > 0).
+4.7; either autopilot's waypoint radius no wider than the plan's position error M when M > 0)
+and its failsafe actions (`mavlink_io.failsafes`: refused when one flies home, through the
+walls; with `set_failsafes` each such one is set to land by PARAM_SET, then read back).
 While one is not ready, it is asked for what the
 checks read: HOME_POSITION while home is unknown,
 its arming mode (ArduPilot: GUIDED, whose pre-arm checks are the ones that matter) and its
@@ -34,10 +36,11 @@ from fleet.manager.preflight import (
 from fleet.manager.vehicles import Fleet
 from fleet.manager.warmup import WarmupLines
 from mavlink_io.command import CommandSender
+from mavlink_io.failsafes import Failsafe
 from mavlink_io.firmware import Firmware as Autopilot
 from mavlink_io.firmware import firmware_for
 from mavlink_io.mission_item import MavCmd
-from mavlink_io.params import ParamRead
+from mavlink_io.params import ParamRead, ParamWrite
 from mavlink_io.telemetry import VehicleState
 from missions.mission import Firmware
 from planner.floors.geodesy import LocalFrame
@@ -60,11 +63,13 @@ def await_ready(
     altitude_m: float,
     accept_radius_m: float,
     position_error_m: float = 0.0,
+    set_failsafes: bool = False,
     settle_s: float = 5.0,
 ) -> None:
     """Returns once every drone of `starts` (drone -> the plan point it must be near) passes,
     its parameters fit for a flight at `altitude_m` with waypoints reached within
-    `accept_radius_m` and a plan at `position_error_m`; `PreflightRefused` with the report
+    `accept_radius_m` and a plan at `position_error_m`, its failsafes landing rather than
+    flying home (`set_failsafes`: set so, then read back); `PreflightRefused` with the report
     otherwise. A warming-up vehicle's pre-arm texts are told as one line each time what it
     waits for changes."""
     end = time.monotonic() + timeout_s
@@ -78,7 +83,7 @@ def await_ready(
             state = fleet.state(drone)
             problems[drone] = preflight_problems(
                 state, firmware=firmware, start_xy=start_xy, position_xy=_local(state, frame), limits=limits
-            ) + _parameters(fleet, drone, reads, altitude_m, accept_radius_m, position_error_m)
+            ) + _parameters(fleet, drone, reads, altitude_m, accept_radius_m, position_error_m, set_failsafes, show)
             if problems[drone] and state is not None and state.link_ok:
                 _ask(fleet, drone, state, asked)
                 warmup.tell(drone, autopilot_reasons(state, fleet.session(drone).link.clock()))
@@ -105,15 +110,32 @@ def await_ready(
 
 
 class _Reads:
-    """One vehicle's parameter reads: its firmware's names, then the older names of those it
-    did not answer for."""
+    """One vehicle's parameter reads: its firmware's names and failsafes, then the older names
+    of those it did not answer for; with `set_failsafes`, then PARAM_SET of each failsafe that
+    flies home to its indoor value, and a read back of those (`set_problems`: what did not take)."""
 
-    def __init__(self, fleet: Fleet, drone: str, firmware: Autopilot, sysid: int):
+    def __init__(
+        self,
+        fleet: Fleet,
+        drone: str,
+        firmware: Autopilot,
+        sysid: int,
+        *,
+        set_failsafes: bool,
+        show: Callable[[str], None],
+    ):
         self.fleet, self.drone, self.firmware, self.sysid = fleet, drone, firmware, sysid
         self.values: dict[str, float] = {}
         self.missing: list[str] = []
+        self.set_problems: list[str] = []
+        self._show = show
+        self._set_failsafes = set_failsafes
         self._older: dict[str, str] = {}  # older name -> the name it stands for
-        self._read: ParamRead | None = self._start(firmware.checked_parameters)
+        self._optional = {f.name for f in firmware.failsafes}  # not answered for: not judged
+        self._write: ParamWrite | None = None
+        self._set: dict[str, Failsafe] = {}  # written, being read back
+        names = (*firmware.checked_parameters, *(f.name for f in firmware.failsafes))
+        self._read: ParamRead | None = self._start(names)
 
     def _start(self, names) -> ParamRead:
         read = ParamRead((self.sysid, 1), names, bytewise=self.firmware.param_bytewise)
@@ -122,13 +144,23 @@ class _Reads:
 
     @property
     def done(self) -> bool:
-        """Steps the reads; True once every name was answered under one of its names, or not at all."""
+        """Steps the reads and writes; True once every name was answered under one of its
+        names, or not at all, and the failsafes to set were set and read back."""
+        if self._write is not None:
+            if not self._write.done:
+                return False
+            self.fleet.session(self.drone).link.remove(self._write)
+            self._write, self._read = None, self._start(tuple(self._set))
         read = self._read
         if read is None:
             return True
         if not read.done:
             return False
         self.fleet.session(self.drone).link.remove(read)
+        if self._set:
+            self._read = None
+            self._check_set(read)
+            return True
         for name, value in read.values.items():
             new = self._older.get(name)
             if new is None:
@@ -136,9 +168,33 @@ class _Reads:
             else:  # in the new name's units
                 self.values[new] = value * self.firmware.older_names[new][1]
         older = {self.firmware.older_names[n][0]: n for n in read.missing if n in self.firmware.older_names}
-        self.missing += [self._older.get(n, n) for n in read.missing if n not in self.firmware.older_names]
+        unanswered = [n for n in read.missing if n not in self.firmware.older_names and n not in self._optional]
+        self.missing += [self._older.get(n, n) for n in unanswered]
         self._older, self._read = older, (self._start(tuple(older)) if older else None)
-        return self._read is None
+        if self._read is None and self._set_failsafes:
+            self._set_returning()
+        return self._read is None and self._write is None
+
+    def _set_returning(self) -> None:
+        """PARAM_SET of each failsafe that flies home, to its indoor value."""
+        read = self.values
+        self._set = {f.name: f for f in self.firmware.failsafes if f.name in read and int(read[f.name]) in f.returns}
+        if self._set:
+            wanted = {n: (float(f.indoor), f.param_type) for n, f in self._set.items()}
+            self._write = ParamWrite((self.sysid, 1), wanted, bytewise=self.firmware.param_bytewise)
+            self.fleet.session(self.drone).link.add(self._write)
+
+    def _check_set(self, read: ParamRead) -> None:
+        """Compares the read back with what was set."""
+        for name, f in self._set.items():
+            was, now = self.values[name], read.values.get(name)
+            if now is not None and int(now) == f.indoor:
+                self._show(f"{self.drone}: set {name} {was:g} ({f.meaning(was)}) -> {f.indoor} ({f.meaning(f.indoor)})")
+                self.values[name] = now
+            else:
+                said = "no answer" if now is None else f"{now:g}"
+                self.set_problems.append(f"{name}: set to {f.indoor} ({f.meaning(f.indoor)}), reads back {said}")
+        self._set = {}
 
 
 def _parameters(
@@ -148,18 +204,22 @@ def _parameters(
     altitude_m: float,
     accept_radius_m: float,
     position_error_m: float,
+    set_failsafes: bool,
+    show: Callable[[str], None],
 ) -> list[Problem]:
     """Reads the parameters the vehicle's firmware wants checked (once, from its first
-    heartbeat on), then judges them."""
+    heartbeat on; with `set_failsafes` sets those that would fly home), then judges them."""
     state = fleet.state(drone)
     if state is None or not state.link_ok:
         return []
     read = reads.get(drone)
     if read is None:
-        read = reads[drone] = _Reads(fleet, drone, firmware_for(state.autopilot), state.sysid)
+        read = reads[drone] = _Reads(
+            fleet, drone, firmware_for(state.autopilot), state.sysid, set_failsafes=set_failsafes, show=show
+        )
     if not read.done:
         return [Problem("parameters not read yet", True)]
-    return parameter_problems(
+    return [Problem(text, False) for text in read.set_problems] + parameter_problems(
         read.firmware,
         read.values,
         read.missing,

@@ -21,6 +21,16 @@ PX4_LAUNCHER_PARAMS = {
     "RTL_DESCEND_ALT": 1.5,
     "MPC_XY_CRUISE": 1.0,
     "SIM_BAT_DRAIN": 1200.0,
+    "COM_LOW_BAT_ACT": 2.0,
+    "NAV_RCL_ACT": 3.0,
+}
+# What sitl_configs/ardupilot/labyrinth-copter.parm sets of the parameters the mock models
+# (a test keeps the two equal); WP_RADIUS_M is `CopterConfig.accept_radius_m`.
+ARDUPILOT_LAUNCHER_PARAMS = {
+    "BATT_FS_LOW_ACT": 1.0,
+    "BATT_FS_CRT_ACT": 1.0,
+    "FS_THR_ENABLE": 3.0,
+    "FS_DR_ENABLE": 1.0,
 }
 
 
@@ -58,7 +68,8 @@ class CopterConfig:
     auto_disarm_s: float = 10.0  # 0 disables
     allow_arming_in_auto: bool = True  # as with AUTO_OPTIONS bits 0 and 1 set
     set_current_command: bool = True  # False: DO_SET_MISSION_CURRENT answers UNSUPPORTED
-    params: dict[str, float] = field(default_factory=dict)  # over the firmware's defaults (PX4: `mock.px4`)
+    # over the firmware's defaults (`mock.flavours`): by default what sitl_configs sets ({}: stock)
+    params: dict[str, float] = field(default_factory=lambda: dict(ARDUPILOT_LAUNCHER_PARAMS))
     # where the copter really is (SIMSTATE, as SITL sends it) relative to its own estimate, which
     # it flies onto the targets and reports (GLOBAL_POSITION_INT): metres north, east
     true_offset_m: tuple[float, float] = (0.0, 0.0)

@@ -40,7 +40,7 @@ from mavlink_io.heartbeat import HeartbeatEmitter
 from mavlink_io.mission import MissionServer, ServerQuirks
 from mavlink_io.mission_item import MavCmd, MissionItem, MissionType
 from mavlink_io.mock.config import CopterConfig
-from mavlink_io.mock.flavours import FLAVOURS
+from mavlink_io.mock.flavours import FLAVOURS, ArduCopterFlavour
 from mavlink_io.mock.flight import Body, Geo
 from mavlink_io.mock.streams import DATA_STREAMS, MISSION_CURRENT, STREAMED_HZ, ChannelStreams, telemetry
 from mavlink_io.mock.warmup import Warmup
@@ -69,10 +69,12 @@ def _whole(param: float) -> int | None:
 
 def ardupilot_params(config: CopterConfig) -> ParamServer:
     """ArduCopter 4.8's parameters the ground reads: WP_RADIUS_M (metres, float; before 4.7
-    WPNAV_RADIUS in centimetres) and MAV_SYSID, over `config.params`."""
+    WPNAV_RADIUS in centimetres), MAV_SYSID and the failsafe actions (SITL's defaults), over
+    `config.params`."""
     table = {
         "WP_RADIUS_M": (config.accept_radius_m, MavParamType.REAL32),
         "MAV_SYSID": (config.sysid, MavParamType.INT16),
+        **ArduCopterFlavour.DEFAULT_PARAMS,
     }
     for name, value in config.params.items():
         table[name] = (value, table.get(name, (0.0, MavParamType.REAL32))[1])

@@ -1,6 +1,7 @@
 """How the mock names its flight modes on the wire: ArduCopter custom modes or PX4 main/sub
-modes. Internally the mock always uses `CopterMode`. PX4's own parameter defaults live here
-too (those of PX4 v1.12's SIH quadrotor, as read back from it)."""
+modes. Internally the mock always uses `CopterMode`. The firmwares' own parameter defaults live
+here too (those of ArduCopter 4.8 SITL with ArduPilot's copter.parm, and of PX4 v1.12's SIH
+quadrotor, as read back from them)."""
 
 from __future__ import annotations
 
@@ -8,7 +9,7 @@ from typing import Protocol
 
 from mavlink_io.enums import CopterMode, MavAutopilot, MavParamType, Px4AutoSubMode, Px4MainMode
 
-_REAL, _INT = MavParamType.REAL32, MavParamType.INT32
+_REAL, _INT, _I8 = MavParamType.REAL32, MavParamType.INT32, MavParamType.INT8
 
 
 class Flavour(Protocol):
@@ -29,6 +30,15 @@ class ArduCopterFlavour:
     name = "ardupilot"
     autopilot = MavAutopilot.ARDUPILOTMEGA
     prearm_text = "PreArm: Need Position Estimate"
+    # ArduCopter 4.8 SITL's failsafes with ArduPilot's Tools/autotest/default_params/copter.parm
+    # (PARAM_REQUEST_LIST; FS_THR_ENABLE 1 is also the firmware's own default).
+    DEFAULT_PARAMS: dict[str, tuple[float, int]] = {
+        "BATT_FS_LOW_ACT": (0, _I8),
+        "BATT_FS_CRT_ACT": (0, _I8),
+        "FS_THR_ENABLE": (1, _I8),
+        "FS_GCS_ENABLE": (0, _I8),
+        "FS_DR_ENABLE": (2, _I8),
+    }
 
     def refusal(self, check: str, *, arming: bool) -> str:
         return f"{'Arm' if arming else 'PreArm'}: {check}"  # as ArduCopter 4.8 words both
@@ -71,6 +81,7 @@ class Px4Flavour:
         "RTL_RETURN_ALT": (30.0, _REAL),
         "RTL_DESCEND_ALT": (10.0, _REAL),
         "MPC_XY_CRUISE": (5.0, _REAL),
+        "COM_LOW_BAT_ACT": (0, _INT),
         "NAV_DLL_ACT": (0, _INT),
         "NAV_RCL_ACT": (2, _INT),
         "COM_RCL_EXCEPT": (0, _INT),

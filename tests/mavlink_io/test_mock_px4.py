@@ -211,16 +211,19 @@ def test_parameters_read_bytewise():
     assert 0 < wrong.values["COM_DL_LOSS_T"] < 1e-40  # ArduPilot's encoding misreads PX4's integers
 
 
-def test_datalink_loss_in_hold_returns_home_and_is_regained():
-    """No ground-station heartbeat for COM_DL_LOSS_T (10 s) while flying, no RC ever: RTL."""
-    copter, tracker, heard, ground, link = setup(position_ready_after_s=0.0)
+@pytest.mark.parametrize(("params", "action"), [({}, "AUTO.RTL"), (None, "AUTO.LAND")])
+def test_datalink_loss_in_hold_takes_the_rc_loss_action_and_is_regained(params, action):
+    """No ground-station heartbeat for COM_DL_LOSS_T (10 s) while flying, no RC ever: NAV_RCL_ACT,
+    PX4's 2 (return) or the launcher's 3 (land)."""
+    changes = {} if params is None else {"params": params}
+    copter, tracker, heard, ground, link = setup(position_ready_after_s=0.0, **changes)
     beat = ground.add(HeartbeatEmitter(gcs_heartbeat))
     airborne(ground, link, tracker)
     beat.enabled = False
     link.run_for(9.0)
     assert tracker.state(1).mode == "AUTO.LOITER"
     link.run_for(2.5)
-    assert tracker.state(1).mode == "AUTO.RTL"
+    assert tracker.state(1).mode == action
     beat.enabled = True
     link.run_for(2.0)
     assert "Data link regained" in texts(tracker)
