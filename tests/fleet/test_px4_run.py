@@ -42,8 +42,9 @@ def outdir(tmp_path):
 
 def test_px4_defaults_are_refused_before_anything_flies(outdir):
     """PX4's own NAV_ACC_RAD (2 m), MIS_TAKEOFF_ALT (2.5 m) and RTL_RETURN_ALT (30 m) would make
-    a 1.5 m mission fail: read by PARAM_REQUEST_READ and refused as mistakes (once they have
-    stood for the pre-flight's settling time, not at its timeout), each named."""
+    a 1.5 m mission fail, and its NAV_RCL_ACT (2, return) fly home through the walls: read by
+    PARAM_REQUEST_READ and refused as mistakes (once they have stood for the pre-flight's
+    settling time, not at its timeout), each named."""
     with Simulation(sim_vehicles(1, px4=True, position_ready_after_s=0.0, params={}), speedup=SPEEDUP) as sim:
         started = time.monotonic()
         with pytest.raises(PreflightRefused) as refused:
@@ -54,6 +55,7 @@ def test_px4_defaults_are_refused_before_anything_flies(outdir):
     assert "NAV_ACC_RAD 2 m: PX4 rejects a take-off to 1.5 m" in text
     assert "MIS_TAKEOFF_ALT 2.5 m is above the flight altitude 1.5 m" in text
     assert "RTL_RETURN_ALT 30 m is above the flight altitude 1.5 m" in text
+    assert "NAV_RCL_ACT 2 (return) on losing RC (and, on v1.12, all links)" in text
     assert not (outdir / "run.jsonl").exists()
 
 

@@ -1,11 +1,11 @@
-"""The parameter protocol: `ParamRead` against `ParamServer`, in memory, lossy or not."""
+"""The parameter protocol: `ParamRead` and `ParamWrite` against `ParamServer`, in memory, lossy or not."""
 
 import pytest
 from mavlink_io_helpers import VEHICLE, from_ground, pair
 
 from mavlink_io.codec import mavlink
 from mavlink_io.enums import MavParamType
-from mavlink_io.params import ParamRead, ParamServer, decode_value, encode_value
+from mavlink_io.params import ParamRead, ParamServer, ParamWrite, decode_value, encode_value
 
 TABLE = {"NAV_ACC_RAD": (0.3, MavParamType.REAL32), "COM_DL_LOSS_T": (10, MavParamType.INT32)}
 
@@ -45,3 +45,15 @@ def test_server_answers_by_index_list_and_set():
         ("COM_DL_LOSS_T", 1, 2),
     ]
     assert server.get("COM_DL_LOSS_T") == 30 and server.get("UNKNOWN") is None
+
+
+@pytest.mark.parametrize("loss", [0.0, 0.3])
+def test_write_over_a_lossy_link_is_confirmed_by_its_echo(loss):
+    server = ParamServer(*VEHICLE, TABLE, bytewise=True)
+    ground, vehicle, link = pair([server], loss=loss, seed=4)
+    wanted = {"COM_DL_LOSS_T": (3, MavParamType.INT32), "NOPE": (1, MavParamType.INT32)}
+    write = ground.add(ParamWrite(VEHICLE, wanted, bytewise=True, retries=6))
+    assert link.run_until(lambda: write.done, until_s=30)
+    assert server.get("COM_DL_LOSS_T") == 3 and write.echoed == {"COM_DL_LOSS_T": 3.0}
+    assert write.unconfirmed == ("NOPE",)
+    assert write.next_deadline() is None and write.poll(link.now) == []
