@@ -14,8 +14,9 @@ during which arming is refused with the failing check ("Arm: Need Position Estim
 reported every 30 s and on MAV_CMD_RUN_PREARM_CHECKS ("PreArm: ..."); LOITER, a pilot mode,
 descends without RC, BRAKE holds; auto-disarm on the ground; missions flown kinematically
 with MISSION_ITEM_REACHED per item, except NAV_TAKEOFF and NAV_LOITER_UNLIM (never completes).
-Faults: `stop_heartbeats`, `reboot`, `refuse_missions`, `battery_failsafe`; link faults are
-the transport's (see `memory.LossyWire` and `runner`).
+Faults: `stop_heartbeats`, `reboot`, `refuse_missions`, `battery_failsafe` (the action
+BATT_FS_LOW_ACT says: SITL's 0 none, the launcher's 1 land, 2 RTL); link faults are the
+transport's (see `memory.LossyWire` and `runner`).
 
 `CopterConfig.px4()` with `mock.px4.Px4Copter` (the subclass `mock.px4.make_copter` picks for it)
 is PX4 instead: main/sub modes on the wire, item 0 a real item, atomic uploads, PX4's take-off,
@@ -59,6 +60,10 @@ class _Nav:
     hold_until: float = 0.0  # set on arrival
     target: tuple[float, float, float] | None = None
     landing: bool = False
+
+
+# BATT_FS_LOW_ACT: 1 land, 2 RTL, 7 brake or land (SmartRTL and terminate are not modelled).
+_BATTERY_ACTIONS = {1: CopterMode.LAND, 2: CopterMode.RTL, 7: CopterMode.BRAKE}
 
 
 def _whole(param: float) -> int | None:
@@ -204,6 +209,10 @@ class MockCopter:
         self.missions.reset(now)
         self.heartbeat.reset()
         self._boot(now)
+
+    def _battery_failsafe_mode(self) -> CopterMode | None:
+        """The mode BATT_FS_LOW_ACT asks for (None: none, or an action not modelled)."""
+        return _BATTERY_ACTIONS.get(int(self.params.get("BATT_FS_LOW_ACT") or 0))
 
     def battery_failsafe(self, now: float) -> None:
         self.battery_pct = min(self.battery_pct, self.config.battery_failsafe_pct - 1)
@@ -433,8 +442,9 @@ class MockCopter:
             if not self._failsafe and self.battery_pct < c.battery_failsafe_pct:
                 self._failsafe = True
                 self._text("Battery Failsafe", MavSeverity.CRITICAL)
-                if not self.landed:
-                    self._change_mode(CopterMode.RTL, now)
+                mode = self._battery_failsafe_mode()
+                if not self.landed and mode is not None:
+                    self._change_mode(mode, now)
         if not self.armed:
             self.body.hold()
             return

@@ -24,8 +24,10 @@ Where it differs from the ArduCopter mock, as the SITL does:
   HOME_POSITION every 2 s; SET_MESSAGE_INTERVAL FAILED for MISSION_CURRENT and unknown messages;
 - STANDBY from its first heartbeat, the pre-arm bit set, home 1 s after the position;
 - ground-station heartbeats missing for COM_DL_LOSS_T seconds while flying in a mission, Hold
-  or take-off: with no RC either and NAV_DLL_ACT 0, the RC-loss action (NAV_RCL_ACT: RTL)
-  unless COM_RCL_EXCEPT exempts the mode; "Data link regained" when they come back.
+  or take-off: with no RC either and NAV_DLL_ACT 0, the RC-loss action (NAV_RCL_ACT: PX4's 2
+  RTL, the launcher's 3 land) unless COM_RCL_EXCEPT exempts the mode; "Data link regained"
+  when they come back;
+- a low battery takes COM_LOW_BAT_ACT (PX4's 0 only warns, the launcher's 2 lands).
 """
 
 from __future__ import annotations
@@ -51,6 +53,7 @@ _NEED_POSITION = (CopterMode.AUTO, CopterMode.BRAKE, CopterMode.RTL, CopterMode.
 _HOLD = CopterMode.BRAKE
 _LINK_LOSS_MODES = {1: CopterMode.BRAKE, 2: CopterMode.RTL, 3: CopterMode.LAND}  # NAV_DLL_ACT / NAV_RCL_ACT
 _RCL_EXCEPT = {CopterMode.AUTO: 1, CopterMode.BRAKE: 2}  # COM_RCL_EXCEPT bits: mission, hold
+_LOW_BATTERY_MODES = {1: CopterMode.RTL, 2: CopterMode.LAND}  # COM_LOW_BAT_ACT
 _REPOSITION_CHANGE_MODE = 1
 _HOME_POSITION = 242
 _HOME_AFTER_POSITION_S = 1.0
@@ -103,6 +106,10 @@ class Px4Copter(MockCopter):
         if value is None:
             raise KeyError(name)
         return value
+
+    def _battery_failsafe_mode(self) -> CopterMode | None:
+        """COM_LOW_BAT_ACT at the low level: 1 return, 2 land (0 and 3 only warn there)."""
+        return _LOW_BATTERY_MODES.get(int(self._param("COM_LOW_BAT_ACT")))
 
     def _boot(self, now: float) -> None:
         super()._boot(now)

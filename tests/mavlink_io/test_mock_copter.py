@@ -198,8 +198,13 @@ def test_loiter_unlim_holds_until_current_moves_past(command_supported):
     assert tracker.state(1).items_reached == (2,) and abs(copter.body.east_m - 10) < 0.1
 
 
-def test_guided_takeoff_rtl_and_battery_failsafe():
-    cfg = CopterConfig.fast(battery_drain_pct_per_min=0.0)
+@pytest.mark.parametrize(
+    ("params", "mode"),
+    [({"BATT_FS_LOW_ACT": 2}, "RTL"), (None, "LAND"), ({}, "GUIDED")],
+    ids=["rtl", "launcher-land", "stock-none"],
+)
+def test_guided_takeoff_and_battery_failsafe_as_batt_fs_low_act_says(params, mode):
+    cfg = CopterConfig.fast(battery_drain_pct_per_min=0.0, **({} if params is None else {"params": params}))
     copter, tracker, ground, link = setup(cfg)
     command(ground, link, MavCmd.DO_SET_MODE, 1, CopterMode.GUIDED)
     command(ground, link, MavCmd.COMPONENT_ARM_DISARM, 1)
@@ -209,10 +214,11 @@ def test_guided_takeoff_rtl_and_battery_failsafe():
     copter.battery_failsafe(link.now)
     link.run_for(2)
     state = tracker.state(1)
-    assert state.mode == "RTL" and "Battery Failsafe" in [t.text for t in state.statustexts]
+    assert state.mode == mode and "Battery Failsafe" in [t.text for t in state.statustexts]
     assert state.battery_remaining_pct < cfg.battery_failsafe_pct
-    link.run_until(lambda: not copter.armed, until_s=link.now + 60)
-    assert copter.landed and copter.body.up_m == 0.0
+    if mode != "GUIDED":
+        link.run_until(lambda: not copter.armed, until_s=link.now + 60)
+        assert copter.landed and copter.body.up_m == 0.0
 
 
 def test_disarm_refused_in_flight_and_mode_not_armable():

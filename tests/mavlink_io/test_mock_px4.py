@@ -240,3 +240,15 @@ def test_streams_and_message_intervals():
     del heard.types[:]
     link.run_for(2.0)
     assert 15 <= heard.types.count("GLOBAL_POSITION_INT") <= 25
+
+
+@pytest.mark.parametrize(("params", "action"), [({}, "AUTO.LOITER"), (None, "AUTO.LAND")])
+def test_low_battery_takes_com_low_bat_act(params, action):
+    """PX4's 0 only warns; the launcher's 2 lands."""
+    changes = {} if params is None else {"params": params}
+    copter, tracker, heard, ground, link = setup(position_ready_after_s=0.0, **changes)
+    ground.add(HeartbeatEmitter(gcs_heartbeat))
+    airborne(ground, link, tracker)
+    copter.battery_failsafe(link.now)
+    link.run_for(1.0)
+    assert tracker.state(1).mode == action
