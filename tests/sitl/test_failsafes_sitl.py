@@ -1,7 +1,8 @@
 """Failsafes on real ArduCopter SITL: its stock parameters (ArduPilot's own copter.parm, as
 sim_vehicle.py loads them) fly home on losing RC (FS_THR_ENABLE 1) and when the EKF starts
 dead reckoning (FS_DR_ENABLE 2), and pre-flight refuses them, naming each; `--set-failsafes`
-sets them to land on the firmware itself; the launcher's labyrinth-copter.parm passes."""
+sets them to land on the firmware itself; the launcher's labyrinth-copter.parm passes. The
+mock's stock failsafes are SITL's."""
 
 from __future__ import annotations
 
@@ -19,6 +20,8 @@ from fleet.manager.preflight import PreflightLimits
 from fleet.manager.readying import await_ready
 from fleet.manager.vehicles import Fleet
 from fleet.sitl import BINARY, free_instances
+from mavlink_io.mock.flavours import ArduCopterFlavour
+from mavlink_io.params import ParamRead
 from missions.mission import Firmware
 from missions.upload import Target
 from planner.floors.geodesy import LocalFrame, parse_origin
@@ -47,19 +50,31 @@ def stock_copter(ardupilot, tmp_path):
         proc.wait(timeout=10)
 
 
-def _ready(target: Target, *, set_failsafes: bool = False) -> list[str]:
-    """Pre-flight of one vehicle for a 1.5 m flight; the lines it showed."""
-    shown: list[str] = []
+def _fleet(target: Target) -> Fleet:
     deadline = time.monotonic() + 20
     while True:  # the TCP port opens a moment after the process starts
         try:
-            fleet = Fleet([target])
-            break
+            return Fleet([target])
         except Exception:
             if time.monotonic() > deadline:
                 raise
             time.sleep(0.5)
-    with closing(fleet):
+
+
+def _read(target: Target, names) -> dict[str, float]:
+    with closing(_fleet(target)) as fleet:
+        assert not fleet.discover(20.0)
+        read = ParamRead((fleet.sysids[target.drone], 1), names, bytewise=False)
+        fleet.session(target.drone).link.add(read)
+        while not read.done:
+            fleet.step(0.05)
+    return read.values
+
+
+def _ready(target: Target, *, set_failsafes: bool = False) -> list[str]:
+    """Pre-flight of one vehicle for a 1.5 m flight; the lines it showed."""
+    shown: list[str] = []
+    with closing(_fleet(target)) as fleet:
         assert not fleet.discover(20.0)
         await_ready(
             fleet,
@@ -83,6 +98,8 @@ def test_stock_failsafes_are_refused_naming_them_then_set(stock_copter):
     assert "FS_THR_ENABLE 1 (always RTL) on losing RC" in text
     assert "FS_DR_ENABLE 2 (RTL) when the EKF starts dead reckoning" in text
     assert "BATT_FS" not in text and "FS_GCS_ENABLE" not in text  # stock 0: no action
+    stock = ArduCopterFlavour.DEFAULT_PARAMS
+    assert _read(stock_copter, stock) == {n: v for n, (v, _) in stock.items()}  # what the mock models
     shown = _ready(stock_copter, set_failsafes=True)
     assert "d1: set FS_THR_ENABLE 1 (always RTL) -> 3 (always land)" in shown
     assert "d1: set FS_DR_ENABLE 2 (RTL) -> 1 (land)" in shown
