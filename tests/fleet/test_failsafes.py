@@ -11,6 +11,8 @@ from pathlib import Path
 import pytest
 from fleet_helpers import CELL_M, ring_plan, sim_vehicles, targets, write_outdir
 
+from fleet.cli import build_parser
+from fleet.commands.run import options_from_args
 from fleet.errors import PreflightRefused
 from fleet.manager.live import RTL_WARNING, RunOptions, run_search
 from fleet.manager.preflight import parameter_problems
@@ -20,6 +22,7 @@ from mavlink_io.firmware import ArduPilot, Px4
 from mavlink_io.mock.config import ARDUPILOT_LAUNCHER_PARAMS, PX4_LAUNCHER_PARAMS
 from mavlink_io.mock.flavours import ArduCopterFlavour, Px4Flavour
 from mavlink_io.mock.runner import Simulation
+from mavlink_io.params import ParamServer
 
 SPEEDUP = 20.0
 OPTIONS = RunOptions(end=EndAction.LAND, cell_m=CELL_M, timeout_s=60.0, heartbeat_timeout_s=10.0)
@@ -81,8 +84,6 @@ def test_set_failsafes_sets_them_to_land_reads_them_back_and_flies(outdir):
 
 def test_a_failsafe_that_does_not_take_is_refused(outdir, monkeypatch):
     """A vehicle that answers PARAM_SET with its old value (a read-only or clamped parameter)."""
-    from mavlink_io.params import ParamServer
-
     handle = ParamServer.handle
 
     def stubborn(self, msg, now):
@@ -126,3 +127,9 @@ def test_end_rtl_warns_before_preflight(outdir):
     _, lines = _refusal(outdir, options, params={})
     assert lines[0] == RTL_WARNING
     assert "through the walls" in RTL_WARNING
+
+
+def test_the_run_option_reaches_the_preflight():
+    parse = build_parser("run").parse_args
+    assert options_from_args(parse(["run", "out", "--set-failsafes"])).set_failsafes
+    assert not options_from_args(parse(["run", "out"])).set_failsafes
