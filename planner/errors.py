@@ -52,3 +52,7 @@ class GeometryError(PlannerError):
     not a fault of the floor."""
 
     exit_code = 4
+
+
+class VenueError(FloorPlanError):
+    """A building's data (IMDF or OSM indoor) is inconsistent: one line naming the feature id."""
