@@ -1,15 +1,24 @@
-"""`fleet inspect FLOOR`: validate a floor plan and summarise it, with the doors the clearance closes."""
+"""`fleet inspect FLOOR`: validate a floor plan and summarise it, with the doors the clearance closes;
+for a building (IMDF folder or zip, OSM indoor XML) its levels, units by category, openings and
+connectors."""
 
 from __future__ import annotations
 
 import argparse
 import json
+from collections import Counter
+from pathlib import Path
 
 from fleet.commands.arguments import note_floor_units, number, origin_option
+from planner.errors import VenueError
+from planner.floors.building import Building, level_floor
+from planner.floors.doors import DOOR_M, infer_doors
 from planner.floors.floorplan import SIMPLIFY_M, Floor, load_floor, reflex_vertices
 from planner.floors.flyable import CLEARANCE_M, FlyableSpace, flyable_space
+from planner.floors.venues import is_venue, read_building
 
 _METRES = number("number of metres", positive=False)
+_WIDTH = number("number of metres")
 
 
 def register(subparsers, help_text: str) -> None:
@@ -18,9 +27,29 @@ def register(subparsers, help_text: str) -> None:
         help=help_text,
         description="Load FLOOR (local JSON in m/cm/mm, GeoJSON or WKT), clean and validate it, and print "
         "vertices, reflex vertices, holes, area, bounding box, origin and the doors closed by the "
-        "drone clearance. Bad input: one line naming file, ring and vertex; exit status 2.",
+        "drone clearance. A building (IMDF folder or zip, OSM indoor .osm/.xml or a folder of them): "
+        "its levels, units by category, openings and connectors. Bad input: one line naming file, "
+        "ring and vertex (or feature id); exit status 2.",
     )
-    p.add_argument("floor", metavar="FLOOR", help="floor plan file")
+    p.add_argument("floor", metavar="FLOOR", help="floor plan file, IMDF folder or zip, or OSM XML")
+    p.add_argument(
+        "--doors",
+        choices=["infer"],
+        help="building data without openings: put a door in each wall a walkway shares with a room "
+        "or another walkway",
+    )
+    p.add_argument(
+        "--door-width",
+        type=_WIDTH,
+        default=DOOR_M,
+        metavar="W",
+        help=f"width of an inferred door in metres (default {DOOR_M})",
+    )
+    p.add_argument(
+        "--levels-out",
+        metavar="DIR",
+        help="building: write each level's floor to DIR/level-ORDINAL.json (local JSON, metres)",
+    )
     p.add_argument(
         "--clearance",
         type=_METRES,
@@ -67,6 +96,8 @@ def summary(floor: Floor, unsimplified: Floor, space: FlyableSpace, simplify_m: 
 
 def run(args: argparse.Namespace) -> int:
     origin = origin_option(args.origin)
+    if is_venue(args.floor):
+        return run_building(args, read_building(args.floor, origin=origin, simplify_m=args.simplify))
     floor = load_floor(args.floor, origin=origin, simplify_m=args.simplify)
     unsimplified = load_floor(args.floor, origin=origin, simplify_m=0.0) if args.simplify else floor
     note_floor_units(args.floor)
@@ -90,4 +121,85 @@ def run(args: argparse.Namespace) -> int:
     print(f"closed     {'none' if not s['closed'] else len(s['closed'])}")
     for line in s["closed"]:
         print(f"  {line}")
+    return 0
+
+
+def building_summary(building: Building, made: dict[str, int] | None, *, simplify_m: float) -> dict:
+    """The facts `fleet inspect` prints for a building, as plain data; `made`: doors inferred by level."""
+    levels = []
+    for lv in building.levels:
+        lf = level_floor(building, lv, simplify_m=simplify_m)
+        levels.append(
+            {
+                "id": lv.id,
+                "ordinal": lv.ordinal,
+                "name": lv.name,
+                "elevation_m": lv.elevation_m,
+                "units": dict(Counter(c for _, c in {(u.id, u.category) for u in lv.units}).most_common()),
+                "openings": sum(not o.inferred for o in lv.openings),
+                "doors_inferred": (made or {}).get(lv.id, 0),
+                "fixtures": len(lv.fixtures),
+                "floor_m2": lf.floor.polygon.area,
+                "floor_holes": len(lf.floor.holes),
+                "units_unreached": list(lf.unreached),
+            }
+        )
+    return {
+        "building": building.name,
+        "source": building.source,
+        "origin": building.origin.to_json() if building.origin else None,
+        "levels": levels,
+        "units": dict(Counter(c for _, _, c in {(u.level_id, u.id, u.category) for lv in building.levels for u in lv.units}).most_common()),
+        "openings": sum(lv["openings"] for lv in levels),
+        "doors_inferred": None if made is None else sum(made.values()),
+        "connectors": [
+            {
+                "id": c.id,
+                "category": c.category,
+                "levels": [building.level(i).name for i in c.level_ids],
+                "units": list(c.unit_ids),
+                "inferred": c.inferred,
+            }
+            for c in building.connectors
+        ],
+    }
+
+
+def run_building(args: argparse.Namespace, building: Building) -> int:
+    made: dict[str, int] | None = None
+    if args.doors == "infer":
+        opened = infer_doors(building, door_m=args.door_width)
+        made = {
+            lv.id: len(new.openings) - len(lv.openings) for lv, new in zip(building.levels, opened.levels)
+        }
+        building = opened
+    elif building.needs_openings:
+        raise VenueError(f"{building.source}: the data has no openings (doors): give --doors infer to put them in")
+    s = building_summary(building, made, simplify_m=args.simplify)
+    if args.levels_out:
+        out = Path(args.levels_out)
+        out.mkdir(parents=True, exist_ok=True)
+        for lv in building.levels:
+            floor = level_floor(building, lv, simplify_m=args.simplify).floor
+            (out / f"level-{lv.ordinal}.json").write_text(json.dumps({"units": "m", **floor.to_json()}))
+    if args.json:
+        print(json.dumps(s))
+        return 0
+    print(f"building   {s['source']} ({s['building']}): {len(s['levels'])} level(s)")
+    for lv in s["levels"]:
+        units = ", ".join(f"{k} {v}" for k, v in lv["units"].items())
+        doors = f" + {lv['doors_inferred']} inferred" if made is not None else ""
+        print(
+            f"level      {lv['ordinal']} {lv['name']!r} at {lv['elevation_m']:g} m: {sum(lv['units'].values())} units "
+            f"({units}); openings {lv['openings']}{doors}; floor {lv['floor_m2']:.1f} m2, {lv['floor_holes']} holes, "
+            f"{len(lv['units_unreached'])} units unreached"
+        )
+    print(f"units      {', '.join(f'{k} {v}' for k, v in s['units'].items())}")
+    inferred = "" if made is None else f"; {s['doors_inferred']} doors inferred ({args.door_width:g} m wide)"
+    print(f"openings   {s['openings']} in the data{inferred}")
+    by_kind = Counter(c["category"] for c in s["connectors"])
+    print(f"connectors {len(s['connectors'])} ({', '.join(f'{k} {v}' for k, v in by_kind.items()) or 'none'})")
+    for c in s["connectors"]:
+        how = ", from stacked footprints" if c["inferred"] else ""
+        print(f"  {c['category']} {c['id']}: levels {' - '.join(c['levels'])}{how}")
     return 0
