@@ -135,7 +135,7 @@ def building_summary(building: Building, made: dict[str, int] | None, *, simplif
                 "ordinal": lv.ordinal,
                 "name": lv.name,
                 "elevation_m": lv.elevation_m,
-                "units": dict(Counter(c for _, c in {(u.id, u.category) for u in lv.units}).most_common()),
+                "units": _by_category({(u.id, u.category) for u in lv.units}),
                 "openings": sum(not o.inferred for o in lv.openings),
                 "doors_inferred": (made or {}).get(lv.id, 0),
                 "fixtures": len(lv.fixtures),
@@ -149,7 +149,7 @@ def building_summary(building: Building, made: dict[str, int] | None, *, simplif
         "source": building.source,
         "origin": building.origin.to_json() if building.origin else None,
         "levels": levels,
-        "units": dict(Counter(c for _, _, c in {(u.level_id, u.id, u.category) for lv in building.levels for u in lv.units}).most_common()),
+        "units": _by_category({(u.level_id + "/" + u.id, u.category) for lv in building.levels for u in lv.units}),
         "openings": sum(lv["openings"] for lv in levels),
         "doors_inferred": None if made is None else sum(made.values()),
         "connectors": [
@@ -163,6 +163,11 @@ def building_summary(building: Building, made: dict[str, int] | None, *, simplif
             for c in building.connectors
         ],
     }
+
+
+def _by_category(units: set[tuple[str, str]]) -> dict[str, int]:
+    """Unit counts by category (a unit in several parts counted once), most first."""
+    return dict(sorted(Counter(c for _, c in units).items(), key=lambda kv: (-kv[1], kv[0])))
 
 
 def run_building(args: argparse.Namespace, building: Building) -> int:

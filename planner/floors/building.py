@@ -160,7 +160,7 @@ def _polygons(geom) -> list[Polygon]:
 
 def stacked_connectors(levels: tuple[Level, ...], *, overlap: float = 0.3) -> tuple[Connector, ...]:
     """Connectors where units of one connector category lie over each other on neighbouring levels
-    (sharing at least `overlap` of the smaller footprint)."""
+    (sharing at least `overlap` of the smaller footprint), other than one unit on both."""
     out: list[Connector] = []
     ordered = sorted(levels, key=lambda lv: lv.ordinal)
     for low, high in zip(ordered, ordered[1:]):
@@ -175,6 +175,8 @@ def stacked_connectors(levels: tuple[Level, ...], *, overlap: float = 0.3) -> tu
             for ua in a:
                 for k in tree.query(ua.polygon, predicate="intersects"):
                     ub = b[int(k)]
+                    if ub.id == ua.id:
+                        continue  # one feature on both levels: a connector of its own already
                     shared = ua.polygon.intersection(ub.polygon).area
                     if shared >= overlap * min(ua.polygon.area, ub.polygon.area):
                         out.append(
