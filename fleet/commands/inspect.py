@@ -35,8 +35,7 @@ def register(subparsers, help_text: str) -> None:
     p.add_argument(
         "--doors",
         choices=["infer"],
-        help="building data without openings: put a door in each wall a walkway shares with a room "
-        "or another walkway",
+        help="building data without openings: put a door in each wall a walkway shares with a room or another walkway",
     )
     p.add_argument(
         "--door-width",
@@ -174,9 +173,7 @@ def run_building(args: argparse.Namespace, building: Building) -> int:
     made: dict[str, int] | None = None
     if args.doors == "infer":
         opened = infer_doors(building, door_m=args.door_width)
-        made = {
-            lv.id: len(new.openings) - len(lv.openings) for lv, new in zip(building.levels, opened.levels)
-        }
+        made = {lv.id: len(new.openings) - len(lv.openings) for lv, new in zip(building.levels, opened.levels)}
         building = opened
     elif building.needs_openings:
         raise VenueError(f"{building.source}: the data has no openings (doors): give --doors infer to put them in")

@@ -19,7 +19,9 @@ WALKWAY = "walkway"
 def infer_doors(building: Building, *, door_m: float = DOOR_M, gap_m: float = GAP_M) -> Building:
     """The building with `infer_level_doors` added to every level drawn from units."""
     levels = tuple(
-        lv if lv.floor is not None else dataclasses.replace(lv, openings=lv.openings + infer_level_doors(lv, door_m=door_m, gap_m=gap_m))
+        lv
+        if lv.floor is not None
+        else dataclasses.replace(lv, openings=lv.openings + infer_level_doors(lv, door_m=door_m, gap_m=gap_m))
         for lv in building.levels
     )
     return dataclasses.replace(building, levels=levels)
@@ -27,7 +29,8 @@ def infer_doors(building: Building, *, door_m: float = DOOR_M, gap_m: float = GA
 
 def infer_level_doors(level: Level, *, door_m: float = DOOR_M, gap_m: float = GAP_M) -> tuple[Opening, ...]:
     """A `door_m` door in the middle of the longest stretch of boundary each walkway shares (within
-    `gap_m`) with a room or another walkway, on the room's side; none where that stretch is shorter."""
+    `gap_m`) with a room or another walkway, on the room's side; none where that stretch, less the
+    `gap_m` it may run round each corner, is shorter than the door."""
     units = [u for u in level.units if u.walkable]
     tree = shapely.STRtree([u.polygon for u in units])
     out: list[Opening] = []
@@ -45,7 +48,7 @@ def infer_level_doors(level: Level, *, door_m: float = DOOR_M, gap_m: float = GA
             if not pieces:
                 continue
             wall = max(pieces, key=lambda g: g.length)
-            if wall.length < door_m:
+            if wall.length - 2 * gap_m < door_m:  # the stretch runs up to `gap_m` round each corner
                 continue
             mid = wall.length / 2
             line = substring(wall, mid - door_m / 2, mid + door_m / 2)

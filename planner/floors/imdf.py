@@ -58,7 +58,9 @@ def read_imdf(path: str | Path, *, origin: GeoOrigin | None = None) -> Building:
             raise VenueError(f"{source}: {_name(feature)}: coordinates are not lon/lat (IMDF is WGS84)")
         out = shapely.transform(geom, lambda xy: np.column_stack(frame.to_local(xy[:, 0], xy[:, 1])))
         if out.distance(shapely.Point(0, 0)) > MAX_GEO_SPAN_M:
-            raise VenueError(f"{source}: {_name(feature)}: {out.distance(shapely.Point(0, 0)) / 1000:.3g} km from the origin")
+            raise VenueError(
+                f"{source}: {_name(feature)}: {out.distance(shapely.Point(0, 0)) / 1000:.3g} km from the origin"
+            )
         return out
 
     by_key: dict[tuple[str, int], str] = {}
@@ -84,7 +86,9 @@ def read_imdf(path: str | Path, *, origin: GeoOrigin | None = None) -> Building:
         if lid not in units:
             raise VenueError(f"{source}: unit {fid}: on no level (level_id {lid!r} is no level)")
         for poly in _polygon_parts(local(f)):
-            units[lid].append(Unit(fid, str(props.get("category") or "unspecified"), lid, poly, _label(props.get("name"))))
+            units[lid].append(
+                Unit(fid, str(props.get("category") or "unspecified"), lid, poly, _label(props.get("name")))
+            )
     for lid, us in units.items():
         if not us:
             raise VenueError(f"{source}: level {lid} ({level_meta[lid][1]}): no units")
@@ -133,7 +137,9 @@ def read_imdf(path: str | Path, *, origin: GeoOrigin | None = None) -> Building:
     return Building(name, source, levels, connectors, origin)
 
 
-def _relationship_connectors(docs: dict[str, list[dict]], levels: tuple[Level, ...], source: str) -> tuple[Connector, ...]:
+def _relationship_connectors(
+    docs: dict[str, list[dict]], levels: tuple[Level, ...], source: str
+) -> tuple[Connector, ...]:
     known = {_id(f, source) for kind in FEATURE_TYPES for f in docs.get(kind, [])}
     unit_at = {u.id: u for lv in levels for u in lv.units}
     out: list[Connector] = []
@@ -148,7 +154,9 @@ def _relationship_connectors(docs: dict[str, list[dict]], levels: tuple[Level, .
         us = [unit_at[i] for i in ids if i in unit_at]
         if category in CONNECTOR_CATEGORIES and len({u.level_id for u in us}) >= 2:
             out.append(
-                Connector(fid, category, tuple(u.level_id for u in us), tuple(u.id for u in us), tuple(u.polygon for u in us))
+                Connector(
+                    fid, category, tuple(u.level_id for u in us), tuple(u.id for u in us), tuple(u.polygon for u in us)
+                )
             )
     return tuple(out)
 
