@@ -158,9 +158,7 @@ def test_no_openings_refused_then_inferred(tmp_path, capsys):
 
 def test_inferred_doors_lie_on_the_shared_wall():
     b = read_imdf(IMDF)
-    b = b.__class__(
-        **{**b.__dict__, "levels": tuple(lv.__class__(**{**lv.__dict__, "openings": ()}) for lv in b.levels)}
-    )
+    b = dataclasses.replace(b, levels=tuple(dataclasses.replace(lv, openings=()) for lv in b.levels))
     doors = infer_doors(b, door_m=0.9).levels[0].openings
     assert sorted(d.id for d in doors) == [
         "door:walkway-0|room-a-0",
