@@ -5,8 +5,8 @@ from __future__ import annotations
 import dataclasses
 
 import shapely
-from shapely.geometry import LineString
-from shapely.ops import linemerge, substring
+from shapely.geometry import LineString, Polygon
+from shapely.ops import substring
 
 from planner.floors.building import GAP_M, Building, Level, Opening
 
@@ -14,6 +14,9 @@ DOOR_M = 0.9
 """Width of an inferred door."""
 
 WALKWAY = "walkway"
+
+STRAIGHT_M = 0.05
+"""Edges that bend less than this are one straight wall (drawn data puts vertices along walls)."""
 
 
 def infer_doors(building: Building, *, door_m: float = DOOR_M, gap_m: float = GAP_M) -> Building:
@@ -29,8 +32,8 @@ def infer_doors(building: Building, *, door_m: float = DOOR_M, gap_m: float = GA
 
 def infer_level_doors(level: Level, *, door_m: float = DOOR_M, gap_m: float = GAP_M) -> tuple[Opening, ...]:
     """A `door_m` door in the middle of the longest stretch of boundary each walkway shares (within
-    `gap_m`) with a room or another walkway, on the room's side; none where that stretch, less the
-    `gap_m` it may run round each corner, is shorter than the door."""
+    `gap_m`) with a room or another walkway, on the room's side (a straight stretch: none round a
+    corner); none where that stretch is shorter than the door."""
     units = [u for u in level.units if u.walkable]
     tree = shapely.STRtree([u.polygon for u in units])
     out: list[Opening] = []
@@ -42,13 +45,11 @@ def infer_level_doors(level: Level, *, door_m: float = DOOR_M, gap_m: float = GA
             u = units[k]
             if k == i or (u.category == WALKWAY and k < i):
                 continue
-            shared = u.polygon.boundary.intersection(near)
-            merged = linemerge(_lines(shared)) if not shared.is_empty else shared
-            pieces = [g for g in getattr(merged, "geoms", [merged]) if isinstance(g, LineString) and g.length > 0]
+            pieces = _straight_pieces(u.polygon, near)
             if not pieces:
                 continue
             wall = max(pieces, key=lambda g: g.length)
-            if wall.length - 2 * gap_m < door_m:  # the stretch runs up to `gap_m` round each corner
+            if wall.length < door_m:
                 continue
             mid = wall.length / 2
             line = substring(wall, mid - door_m / 2, mid + door_m / 2)
@@ -56,12 +57,13 @@ def infer_level_doors(level: Level, *, door_m: float = DOOR_M, gap_m: float = GA
     return tuple(out)
 
 
-def _lines(geom) -> list[LineString]:
-    parts = getattr(geom, "geoms", [geom])
+def _straight_pieces(polygon: Polygon, near) -> list[LineString]:
+    """The stretches of the polygon's edges inside `near`, collinear edges joined first."""
+    plain = polygon.simplify(STRAIGHT_M, preserve_topology=True)
     out: list[LineString] = []
-    for g in parts:
-        if isinstance(g, LineString):
-            out.append(g)
-        elif hasattr(g, "geoms"):
-            out += _lines(g)
+    for ring in (plain.exterior, *plain.interiors):
+        coords = list(ring.coords)
+        for a, b in zip(coords, coords[1:]):
+            inside = LineString([a, b]).intersection(near)
+            out += [g for g in getattr(inside, "geoms", [inside]) if isinstance(g, LineString) and g.length > 0]
     return out

@@ -8,11 +8,12 @@ import zipfile
 from pathlib import Path
 
 import pytest
+from shapely.geometry import Point, Polygon
 
 from fleet.cli import main
 from planner.errors import VenueError
-from planner.floors.building import level_floor
-from planner.floors.doors import infer_doors
+from planner.floors.building import Level, Unit, level_floor
+from planner.floors.doors import infer_doors, infer_level_doors
 from planner.floors.imdf import read_imdf
 from planner.floors.osm_indoor import parse_levels, read_osm
 from planner.floors.venues import read_building
@@ -214,3 +215,11 @@ def test_floor_file_is_a_one_level_building():
     b = read_building(Path(__file__).resolve().parents[2] / "examples/generated/office-1-04.json")
     (lv,) = b.levels
     assert lv.floor is not None and level_floor(b, lv).floor is lv.floor and not b.needs_openings
+
+
+def test_inferred_door_is_straight_where_the_shared_wall_turns_a_corner():
+    walkway = Unit("w", "walkway", "0", Polygon([(0, 0), (2, 0), (2, 2), (0, 2)]))
+    room = Unit("r", "room", "0", Polygon([(2, 0), (4, 0), (4, 4), (0, 4), (0, 2), (2, 2)]))  # round its corner
+    (door,) = infer_level_doors(Level("0", 0, "0", 0.0, (walkway, room)))
+    (a, b) = door.line.coords
+    assert door.line.length == pytest.approx(0.9) and Point(a).distance(Point(b)) == pytest.approx(0.9)
