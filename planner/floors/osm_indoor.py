@@ -1,8 +1,9 @@
 """OpenStreetMap XML with Simple Indoor Tagging, read into a `Building` in local metres.
 
 Closed ways tagged `indoor=room|corridor|area` are units (corridor and area: walkways; rooms with
-`stairs=*` stairs, with `highway=elevator` elevators), `indoor=wall` ways are walls, `indoor=level`
-ways name the levels. An element's levels are its `level=` ("1;2", "0-3") and `repeat_on=`, or
+`stairs=*` stairs, with `highway=elevator` elevators, as are `highway=elevator` ways without
+`indoor`; toilets restrooms, `.male`/`.female`/`.unisex` as IMDF has them), `indoor=wall` ways
+are walls, `indoor=level` ways name the levels. An element's levels are its `level=` ("1;2", "0-3") and `repeat_on=`, or
 `min_level`..`max_level`. Door nodes (`door=*`) on a unit's way are openings. One unit on several
 levels with a connector category is a connector between them. Nodes may be given apart or inline
 in the ways' `nd` (Overpass `out geom`).
@@ -88,7 +89,11 @@ def read_osm(path: str | Path, *, origin: GeoOrigin | None = None) -> Building:
                     nodes.setdefault(ref, (float(nd.get("lon", "nan")), float(nd.get("lat", "nan"))))
                 refs.append(ref)
             ways[f"way/{el.get('id')}"] = (refs, _tags(el))
-    indoor = {wid: (refs, tags) for wid, (refs, tags) in ways.items() if tags.get("indoor")}
+    indoor = {
+        wid: (refs, tags)
+        for wid, (refs, tags) in ways.items()
+        if tags.get("indoor") or tags.get("highway") == "elevator"
+    }
     if not indoor:
         raise VenueError(f"{source}: no indoor=* ways (Simple Indoor Tagging)")
     lonlat = np.array([nodes[r] for refs, _ in indoor.values() for r in refs if r in nodes])
@@ -110,7 +115,7 @@ def read_osm(path: str | Path, *, origin: GeoOrigin | None = None) -> Building:
     openings: dict[int, list[Opening]] = {}
     connectors: list[Connector] = []
     for wid, (refs, tags) in indoor.items():
-        kind = tags["indoor"]
+        kind = tags.get("indoor", "room")
         levels = _levels(tags, wid)
         if kind not in ("room", "corridor", "area", "wall", "level", "yes"):
             continue
@@ -189,7 +194,8 @@ def _category(kind: str, tags: dict[str, str]) -> str:
     if tags.get("highway") == "elevator" or tags.get("room") == "elevator":
         return "elevator"
     if tags.get("amenity") == "toilets" or tags.get("room") == "toilets":
-        return "restroom"
+        sex = [k for k in ("unisex", "male", "female") if tags.get(k) == "yes"]
+        return f"restroom.{sex[0]}" if sex else "restroom"
     return "walkway" if kind in ("corridor", "area") else "room"
 
 

@@ -223,3 +223,15 @@ def test_inferred_door_is_straight_where_the_shared_wall_turns_a_corner():
     (door,) = infer_level_doors(Level("0", 0, "0", 0.0, (walkway, room)))
     (a, b) = door.line.coords
     assert door.line.length == pytest.approx(0.9) and Point(a).distance(Point(b)) == pytest.approx(0.9)
+
+
+def test_osm_elevator_way_without_indoor_and_restrooms(tmp_path):
+    text = OSM.read_text().replace(
+        '<tag k="indoor" v="room"/><tag k="stairs" v="yes"/>', '<tag k="highway" v="elevator"/>'
+    )
+    text = text.replace('<tag k="name" v="Store"/>', '<tag k="amenity" v="toilets"/><tag k="female" v="yes"/>')
+    path = tmp_path / "lift.osm"
+    path.write_text(text)
+    b = read_osm(path)
+    assert sorted(u.category for u in b.levels[1].units) == ["elevator", "restroom.female", "room", "walkway"]
+    assert [(c.id, c.category, c.level_ids) for c in b.connectors] == [("way/102", "elevator", ("0", "1"))]
