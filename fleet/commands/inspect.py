@@ -10,15 +10,13 @@ from collections import Counter
 from pathlib import Path
 
 from fleet.commands.arguments import note_floor_units, number, origin_option
-from planner.errors import VenueError
+from fleet.commands.venue_options import add_venue_arguments, opened_building
 from planner.floors.building import Building, level_floor
-from planner.floors.doors import DOOR_M, infer_doors
 from planner.floors.floorplan import SIMPLIFY_M, Floor, load_floor, reflex_vertices
 from planner.floors.flyable import CLEARANCE_M, FlyableSpace, flyable_space
 from planner.floors.venues import is_venue, read_building
 
 _METRES = number("number of metres", positive=False)
-_WIDTH = number("number of metres")
 
 
 def register(subparsers, help_text: str) -> None:
@@ -32,18 +30,7 @@ def register(subparsers, help_text: str) -> None:
         "ring and vertex (or feature id); exit status 2.",
     )
     p.add_argument("floor", metavar="FLOOR", help="floor plan file, IMDF folder or zip, or OSM XML")
-    p.add_argument(
-        "--doors",
-        choices=["infer"],
-        help="building data without openings: put a door in each wall a walkway shares with a room or another walkway",
-    )
-    p.add_argument(
-        "--door-width",
-        type=_WIDTH,
-        default=DOOR_M,
-        metavar="W",
-        help=f"width of an inferred door in metres (default {DOOR_M})",
-    )
+    add_venue_arguments(p, level=False)
     p.add_argument(
         "--levels-out",
         metavar="DIR",
@@ -170,13 +157,7 @@ def _by_category(units: set[tuple[str, str]]) -> dict[str, int]:
 
 
 def run_building(args: argparse.Namespace, building: Building) -> int:
-    made: dict[str, int] | None = None
-    if args.doors == "infer":
-        opened = infer_doors(building, door_m=args.door_width)
-        made = {lv.id: len(new.openings) - len(lv.openings) for lv, new in zip(building.levels, opened.levels)}
-        building = opened
-    elif building.needs_openings:
-        raise VenueError(f"{building.source}: the data has no openings (doors): give --doors infer to put them in")
+    building, made = opened_building(args, building)
     s = building_summary(building, made, simplify_m=args.simplify)
     if args.levels_out:
         out = Path(args.levels_out)

@@ -18,6 +18,7 @@ from fleet.commands.arguments import (
     origin_option,
     position_error,
 )
+from fleet.commands.venue_options import add_venue_arguments, level_floor_of
 from fleet.progress import ProgressBars
 from fleet.workers import Workers
 from missions.dwell import DWELL_S
@@ -25,6 +26,7 @@ from planner.cooperation.team_planning import TeamPlan
 from planner.errors import PlannerError
 from planner.floors.floorplan import SIMPLIFY_M, load_floor
 from planner.floors.flyable import CLEARANCE_M, flyable_space
+from planner.floors.venues import is_venue
 from planner.plan_file import write_plan
 from planner.planning import PlanOptions, make_plan
 from planner.verifier import format_report, verify_plan
@@ -68,8 +70,11 @@ def register(subparsers, help_text: str) -> None:
         "with an origin also the missions. Exit 0 planned and verified, 1 no plan with these drones, "
         "2 bad input, 3 time limit, 4 the plan failed its own verification (a bug).",
     )
-    p.add_argument("floor", metavar="FLOOR", help="floor plan (local JSON metres, GeoJSON, WKT)")
+    p.add_argument(
+        "floor", metavar="FLOOR", help="floor plan (local JSON metres, GeoJSON, WKT), or a building (IMDF, OSM XML)"
+    )
     add_output(p, required=True, help="output folder")
+    add_venue_arguments(p, level=True)
     p.add_argument(
         "--drones",
         type=_drones,
@@ -147,8 +152,11 @@ def _count(drones: int) -> str:
 def run(args: argparse.Namespace) -> int:
     position_error_m = position_error(args.position_error)  # a bad M is refused first, in one line
     origin = origin_option(args.origin)
-    floor = load_floor(args.floor, origin=origin, simplify_m=args.simplify)
-    note_floor_units(args.floor)
+    if is_venue(args.floor):
+        floor = level_floor_of(args, args.floor, origin=origin, simplify_m=args.simplify)
+    else:
+        floor = load_floor(args.floor, origin=origin, simplify_m=args.simplify)
+        note_floor_units(args.floor)
     out = Path(args.out)
     start = args.start[0] if args.start else None
     for closure in flyable_space(floor, args.clearance, start=start).report():

@@ -235,3 +235,16 @@ def test_osm_elevator_way_without_indoor_and_restrooms(tmp_path):
     b = read_osm(path)
     assert sorted(u.category for u in b.levels[1].units) == ["elevator", "restroom.female", "room", "walkway"]
     assert [(c.id, c.category, c.level_ids) for c in b.connectors] == [("way/102", "elevator", ("0", "1"))]
+
+
+def test_plan_one_level_of_a_building(tmp_path, capsys):
+    assert main(["plan", str(IMDF), "-o", str(tmp_path / "a")]) == 2
+    assert capsys.readouterr().err == f"fleet plan: error: {IMDF}: 2 levels: choose one with --level (0, 1)\n"
+    assert main(["plan", str(IMDF), "-o", str(tmp_path / "b"), "--level", "3"]) == 2
+    assert capsys.readouterr().err == f"fleet plan: error: {IMDF}: no level 3 (levels 0, 1)\n"
+    argv = ["plan", str(IMDF), "-o", str(tmp_path / "c"), "--level", "1", "--position-error", "0", "--quiet"]
+    assert main(argv) == 0
+    out = capsys.readouterr().out
+    assert out.startswith("planned Two-level test venue level L1, position error 0 m: 1 drone") and "verified True" in out
+    plan = json.loads((tmp_path / "c" / "plan.json").read_text())
+    assert plan["environment"]["outer"]
