@@ -14,6 +14,7 @@ from fleet.cli import main
 from planner.errors import VenueError
 from planner.floors.building import Level, Unit, level_floor
 from planner.floors.doors import infer_doors, infer_level_doors
+from planner.floors.flyable import flyable_space
 from planner.floors.imdf import read_imdf
 from planner.floors.osm_indoor import parse_levels, read_osm
 from planner.floors.venues import read_building
@@ -245,6 +246,25 @@ def test_plan_one_level_of_a_building(tmp_path, capsys):
     argv = ["plan", str(IMDF), "-o", str(tmp_path / "c"), "--level", "1", "--position-error", "0", "--quiet"]
     assert main(argv) == 0
     out = capsys.readouterr().out
-    assert out.startswith("planned Two-level test venue level L1, position error 0 m: 1 drone") and "verified True" in out
+    assert (
+        out.startswith("planned Two-level test venue level L1, position error 0 m: 1 drone") and "verified True" in out
+    )
     plan = json.loads((tmp_path / "c" / "plan.json").read_text())
     assert plan["environment"]["outer"]
+
+
+def test_real_osm_excerpt_inferred_doors_open_every_room():
+    """Eleven OSM ways of the osmtoimdf building (ODbL, see the NOTICE beside them): no openings in
+    the data; every inferred door is a straight 0.9 m and opens its room to the drones."""
+    b = read_osm(DATA / "osmtoimdf-level5-excerpt.osm")
+    assert b.needs_openings
+    opened = infer_doors(b)
+    (lv,) = opened.levels
+    assert len(lv.openings) == 12
+    for d in lv.openings:
+        (a, z) = d.line.coords
+        assert Point(a).distance(Point(z)) == pytest.approx(0.9)
+    lf = level_floor(opened, lv)
+    assert lf.unreached == ()
+    space = flyable_space(lf.floor)
+    assert len(space.components) == 1 and space.report() == ()
