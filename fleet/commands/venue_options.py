@@ -60,6 +60,7 @@ def level_floor_of(args: argparse.Namespace, path: str, *, origin: GeoOrigin | N
     if made is not None:
         print(f"note: level {level.ordinal}: {made[level.id]} doors inferred", file=sys.stderr)
     if lf.unreached:
-        left = len(set(lf.unreached))
-        print(f"note: level {level.ordinal}: {left} units left out (no door into the floor)", file=sys.stderr)
+        print(
+            f"note: level {level.ordinal}: {len(lf.unreached)} units left out (no door into the floor)", file=sys.stderr
+        )
     return lf.floor

@@ -143,7 +143,7 @@ def level_floor(
     if not parts:
         raise VenueError(f"{building.source}: level {level.id} ({level.name}): no free space left of its units")
     keep = parts[0]
-    unreached = tuple(u.id for u, s in zip(units, shrunk) if s.is_empty or not keep.intersects(s))
+    unreached = tuple(dict.fromkeys(u.id for u, s in zip(units, shrunk) if s.is_empty or not keep.intersects(s)))
     floor = checked_floor(
         keep.exterior.coords[:-1],
         [r.coords[:-1] for r in keep.interiors],

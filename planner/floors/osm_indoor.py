@@ -79,14 +79,14 @@ def read_osm(path: str | Path, *, origin: GeoOrigin | None = None) -> Building:
         except OSError as exc:
             raise FloorPlanError(f"{f}: cannot read: {exc.strerror or exc}") from None
         for el in root.iter("node"):
-            nodes[el.get("id", "")] = (float(el.get("lon", "nan")), float(el.get("lat", "nan")))
+            _add_node(nodes, el.get("id", ""), el, f)
             node_tags[el.get("id", "")] = _tags(el)
         for el in root.iter("way"):
             refs = []
             for nd in el.iter("nd"):
                 ref = nd.get("ref", "")
-                if nd.get("lat") is not None:
-                    nodes.setdefault(ref, (float(nd.get("lon", "nan")), float(nd.get("lat", "nan"))))
+                if nd.get("lat") is not None and ref not in nodes:
+                    _add_node(nodes, ref, nd, f)
                 refs.append(ref)
             ways[f"way/{el.get('id')}"] = (refs, _tags(el))
     indoor = {
@@ -171,6 +171,19 @@ def read_osm(path: str | Path, *, origin: GeoOrigin | None = None) -> Building:
         for o in sorted(units)
     )
     return Building(path.stem, source, built, tuple(connectors) + stacked_connectors(built), origin)
+
+
+def _add_node(nodes: dict[str, tuple[float, float]], ref: str, el: ET.Element, source: Path) -> None:
+    """The node's lon/lat, refused unless both are numbers in range (a node without them is left out)."""
+    if el.get("lat") is None or el.get("lon") is None:
+        return
+    try:
+        lon, lat = float(el.get("lon", "")), float(el.get("lat", ""))
+    except ValueError:
+        raise VenueError(f"{source}: node/{ref}: lat/lon are not numbers") from None
+    if not (-180 <= lon <= 180 and -90 <= lat <= 90):
+        raise VenueError(f"{source}: node/{ref}: ({lon:g}, {lat:g}) is not lon/lat")
+    nodes[ref] = (lon, lat)
 
 
 def _tags(el: ET.Element) -> dict[str, str]:

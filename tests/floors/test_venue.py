@@ -268,3 +268,17 @@ def test_real_osm_excerpt_inferred_doors_open_every_room():
     assert lf.unreached == ()
     space = flyable_space(lf.floor)
     assert len(space.components) == 1 and space.report() == ()
+
+
+@pytest.mark.parametrize(
+    ("node", "message"),
+    [
+        ('lat="45.18850000" lon="east"', "node/1: lat/lon are not numbers"),
+        ('lat="45.1885" lon="572.45"', "is not lon/lat"),
+    ],
+)
+def test_osm_bad_node_one_line(node, message, tmp_path):
+    path = tmp_path / "bad.osm"
+    path.write_text(OSM.read_text().replace('lat="45.18850000" lon="5.72450000"', node, 1))
+    with pytest.raises(VenueError, match=message):
+        read_osm(path)
