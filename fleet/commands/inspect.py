@@ -175,7 +175,7 @@ def run_building(args: argparse.Namespace, building: Building) -> int:
         print(
             f"level      {lv['ordinal']} {lv['name']!r} at {lv['elevation_m']:g} m: {sum(lv['units'].values())} units "
             f"({units}); openings {lv['openings']}{doors}; floor {lv['floor_m2']:.1f} m2, {lv['floor_holes']} holes, "
-            f"{len(lv['units_unreached'])} units unreached"
+            f"{len(lv['units_unreached'])} units left out"
         )
     print(f"units      {', '.join(f'{k} {v}' for k, v in s['units'].items())}")
     inferred = "" if made is None else f"; {s['doors_inferred']} doors inferred ({args.door_width:g} m wide)"

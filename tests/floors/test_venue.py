@@ -130,7 +130,7 @@ def test_inspect_building_lines(capsys):
     out = capsys.readouterr().out.splitlines()
     assert out[0] == f"building   {IMDF} (Two-level test venue): 2 level(s)"
     assert out[1].startswith("level      0 'L0' at 0 m: 4 units (room 2, stairs 1, walkway 1); openings 3; floor 7")
-    assert out[1].endswith(", 1 holes, 0 units unreached")
+    assert out[1].endswith(", 1 holes, 0 units left out")
     assert out[3:] == [
         "units      room 4, stairs 2, walkway 2",
         "openings   6 in the data",
