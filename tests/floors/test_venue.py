@@ -14,6 +14,7 @@ from fleet.cli import main
 from planner.errors import VenueError
 from planner.floors.building import Level, Unit, level_floor
 from planner.floors.doors import infer_doors, infer_level_doors
+from planner.floors.floorplan import load_floor
 from planner.floors.flyable import flyable_space
 from planner.floors.imdf import read_imdf
 from planner.floors.osm_indoor import parse_levels, read_osm
@@ -282,3 +283,11 @@ def test_osm_bad_node_one_line(node, message, tmp_path):
     path.write_text(OSM.read_text().replace('lat="45.18850000" lon="5.72450000"', node, 1))
     with pytest.raises(VenueError, match=message):
         read_osm(path)
+
+
+def test_levels_out_writes_floors_that_load(tmp_path, capsys):
+    assert main(["inspect", str(IMDF), "--levels-out", str(tmp_path / "levels"), "--json"]) == 0
+    s = json.loads(capsys.readouterr().out)
+    for lv in s["levels"]:
+        floor = load_floor(tmp_path / "levels" / f"level-{lv['ordinal']}.json")
+        assert floor.polygon.area == pytest.approx(lv["floor_m2"], rel=1e-3)
