@@ -37,7 +37,7 @@ FLAT = ROOT / "examples" / "houseexpo" / "1f99717550c31ae321ca2313edceedcc.json"
 def run_case(kind: str, size: int, workers: int, exact: bool) -> dict:
     """Plan and verify one generated floor in this process; a JSON-able row."""
     from fleet.workers import Workers
-    from planner.floors.buildings import corridor_office, warehouse
+    from planner.floors.generated import corridor_office, warehouse
     from planner.planning import PlanOptions, make_plan
     from planner.single_drone import plan_exact
     from planner.verifier import verify_plan

@@ -18,8 +18,8 @@ import time
 
 import shapely
 
-from planner.floors.buildings import corridor_office, warehouse
 from planner.floors.flyable import flyable_space
+from planner.floors.generated import corridor_office, warehouse
 from planner.floors.transit import TransitGraph
 
 

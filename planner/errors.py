@@ -36,7 +36,7 @@ class NoPlanError(PlannerError):
 
 
 class PositionErrorError(PlannerError):
-    """A nominal position lies too close to a wall for its position error (`planner.robust`)."""
+    """A nominal position lies too close to a wall for its position error (`planner.geometry.robust`)."""
 
     exit_code = 1
 

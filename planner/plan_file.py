@@ -48,7 +48,7 @@ class Plan:
     origin: GeoOrigin | None = None
     clearance_m: float = 0.3
     sensor_range_m: float | None = None
-    # how far a drone may be from where the plan puts it (0: a point plan; see planner.robust)
+    # how far a drone may be from where the plan puts it (0: a point plan; see planner.geometry.robust)
     position_error_m: float = 0.0
     speed_m_s: float = 1.0
     altitude_m: float = 1.5

@@ -14,15 +14,15 @@ from planner.cooperation.team_planning import TeamPlan, plan_team
 from planner.errors import GeometryError, NoPlanError
 from planner.floors.floorplan import Floor
 from planner.floors.geodesy import GeoOrigin
+from planner.geometry.robust import nominal_clearance_m
 from planner.plan_file import DronePlan, Plan, Waypoint
-from planner.robust import nominal_clearance_m
+from planner.search.surveillance import Budget
 from planner.single_drone import SingleDronePlan, plan_single_drone
 from planner.starts import min_gap, separate_starts
-from planner.surveillance import Budget
 from planner.verifier import verify_plan
 
 if TYPE_CHECKING:
-    from planner.composition import Progress
+    from planner.composed.composition import Progress
     from planner.cooperation.deliberate import ProtocolDeliberation
 
 

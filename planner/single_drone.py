@@ -1,5 +1,5 @@
 """One drone: floor -> flyable space -> CP -> G_v -> G_s search -> a clearing plan; on large
-floors with rooms, a composed plan (`planner.composition`) first."""
+floors with rooms, a composed plan (`planner.composed.composition`) first."""
 
 from __future__ import annotations
 
@@ -11,16 +11,16 @@ from typing import TYPE_CHECKING
 import networkx as nx
 import shapely
 
-from planner.critical_points import CriticalKind, CriticalPoint
+from planner.composed.structures import FloorStructures, floor_structures
 from planner.errors import NoPlanError, PlanningTimeout
 from planner.floors.floorplan import Floor
 from planner.floors.flyable import flyable_space
-from planner.shadows import Space
-from planner.structures import FloorStructures, floor_structures
-from planner.surveillance import Budget, SearchResult, SurveillanceGraph, search
+from planner.search.critical_points import CriticalKind, CriticalPoint
+from planner.search.shadows import Space
+from planner.search.surveillance import Budget, SearchResult, SurveillanceGraph, search
 
 if TYPE_CHECKING:  # the composed plan loads only for a large floor (`plan_composed`)
-    from planner.composition import ComposedRoute, Progress
+    from planner.composed.composition import ComposedRoute, Progress
 
 COMPOSE_REFLEX = 24  # floors with more reflex vertices than this are composed from their rooms first,
 MIN_ROOMS = 8  # when they have this many rooms behind doors (a house's few rooms: the exact search)
@@ -55,7 +55,7 @@ def plan_single_drone(
 ) -> SingleDronePlan:
     """Shortest single-drone route that clears `floor` against the worst-case evader, for a
     drone that sees within `sensor_range_m` (None: as far as its line of sight) and may be
-    anywhere within `position_error_m` of its route (`planner.robust`; `clearance_m` is then
+    anywhere within `position_error_m` of its route (`planner.geometry.robust`; `clearance_m` is then
     where its nominal route keeps from the walls); `structures`:
     the floor's `floor_structures` for these arguments, when the caller has them already.
 
@@ -71,7 +71,7 @@ def plan_single_drone(
         )
     space = structures.space if structures is not None else Space(floor.polygon, sensor_range_m, position_error_m)
     if len(space.reflex) > COMPOSE_REFLEX:
-        from planner.composition import CompositionFailed
+        from planner.composed.composition import CompositionFailed
 
         try:
             # Half the time at most, so the exact search still gets its turn where the tour fails.
@@ -149,10 +149,10 @@ def plan_composed(
     mapper: Callable = map,
     progress: Progress | None = None,
 ) -> SingleDronePlan:
-    """The composed plan (see `planner.composition`); CompositionFailed where its tour fails."""
-    from planner.composition import CompositionFailed, compose, local_routes
-    from planner.regions import Regions, decompose
-    from planner.views import ViewCache
+    """The composed plan (see `planner.composed.composition`); CompositionFailed where its tour fails."""
+    from planner.composed.composition import CompositionFailed, compose, local_routes
+    from planner.composed.regions import Regions, decompose
+    from planner.composed.views import ViewCache
 
     flyable = flyable_space(floor, clearance_m, start=start).reachable
     regions = decompose(space, flyable, clearance_m)

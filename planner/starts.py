@@ -37,8 +37,8 @@ from shapely.geometry import Point as ShapelyPoint
 from planner.errors import FloorPlanError, NoPlanError
 from planner.floors.transit import transit_route
 from planner.plan_file import DronePlan, Plan, WaitFor, Waypoint
+from planner.points import Point
 
-Point = tuple[float, float]
 EXTRA_GAP_M = 0.5  # between two drones' disks at their starts
 SAME_M = 1e-6
 RINGS = 6  # rings of candidate launch points around a point, `min_gap_m` apart

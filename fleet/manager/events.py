@@ -13,6 +13,7 @@ from dataclasses import dataclass, fields
 from enum import Enum
 
 from missions.mission_map import MissionMap, mission_map_from_json
+from planner.points import Point
 
 
 class _Json:
@@ -128,9 +129,6 @@ class OperatorAction(str, Enum):
 class Operator(_Json):
     action: OperatorAction
     drone: str | None = None
-
-
-Point = tuple[float, float]
 
 
 @dataclass(frozen=True)

@@ -23,8 +23,8 @@ from planner.floors.floorplan import Floor
 from planner.floors.transit import TransitGraph, route_length_m
 from planner.plan_file import DronePlan, Plan, WaitFor, Waypoint
 from planner.planning import PlanOptions, make_team_plan
+from planner.points import Point
 
-Point = tuple[float, float]
 MAX_EXACT_ASSIGNMENT = 7  # slots assigned by trying every permutation up to this many drones
 
 

@@ -24,7 +24,7 @@ from missions.mission_map import MissionMap
 from missions.upload import VehicleResult, load_missions
 from planner.errors import PlannerError, PlanningTimeout
 from planner.plan_file import Plan, write_plan
-from planner.surveillance import Budget
+from planner.search.surveillance import Budget
 from planner.verifier import verify_plan
 
 

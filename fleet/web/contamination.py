@@ -35,7 +35,7 @@ from planner.verifier.contamination import Sweep
 
 AIRBORNE_M = 0.2  # what flown_tracks counts as airborne (the coordinator's rule)
 
-Point = tuple[float, float, float]  # t_s, x, y
+TimedPoint = tuple[float, float, float]  # t_s, x_m, y_m
 
 
 @dataclass(frozen=True)
@@ -56,8 +56,8 @@ class _Segment:
     def __init__(self, space: Space, t0: float, starts: dict[str, tuple[float, float]], rng: float | None):
         self.space, self.t0, self.rng = space, t0, rng
         self.index = {d: i for i, d in enumerate(starts)}
-        self.points: dict[str, list[Point]] = {d: [(0.0, x, y)] for d, (x, y) in starts.items()}  # as journaled
-        self.last: dict[str, Point] = {d: pts[0] for d, pts in self.points.items()}  # the sweep's, held too
+        self.points: dict[str, list[TimedPoint]] = {d: [(0.0, x, y)] for d, (x, y) in starts.items()}  # as journaled
+        self.last: dict[str, TimedPoint] = {d: pts[0] for d, pts in self.points.items()}  # the sweep's, held too
         self.final: set[str] = set()  # no more points will come: ended, lost, rebooted
         self.cuts: dict[str, float] = {}  # drone lost or rebooted -> where it was last heard (airborne)
         self.cut_s: float | None = None  # the earliest of those: every track ends there

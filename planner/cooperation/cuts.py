@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import networkx as nx
 import shapely
 
-from planner.structures import FloorStructures
+from planner.composed.structures import FloorStructures
 
 
 class CutKind(enum.Enum):

@@ -10,7 +10,7 @@ import itertools
 from dataclasses import dataclass
 
 from planner.cooperation.team_search import Positions, TeamGraph
-from planner.surveillance import settle
+from planner.search.surveillance import settle
 
 RECONTAMINATION_M2 = 1e-4
 

@@ -23,19 +23,19 @@ import shapely
 import shapely.ops
 from shapely.geometry import Polygon
 
+from planner.composed.structures import FloorStructures
 from planner.cooperation.guard_posts import unseen_parts
 from planner.cooperation.synchronise import drone_ids
 from planner.errors import FloorPlanError, NoPlanError, PlanningTimeout
 from planner.floors.floorplan import floor_from_rings
 from planner.floors.transit import TransitGraph
+from planner.geometry.visibility import sees
 from planner.plan_file import DronePlan, Waypoint
+from planner.points import Point
+from planner.search.surveillance import Budget
+from planner.search.visibility_graph import cornered_graph
 from planner.single_drone import plan_single_drone
-from planner.structures import FloorStructures
-from planner.surveillance import Budget
-from planner.visibility import sees
-from planner.visibility_graph import cornered_graph
 
-Point = tuple[float, float]
 MIN_PART_M2 = 1e-4  # a route leaving less of its part unseen clears it (as the verifier's raster would)
 PINCH_M = 1e-4  # channels narrower than twice this, along a guard's view, are closed
 ROUTE_TOLERANCE_M = 1e-6  # route points on the flyable boundary keep their straight flights

@@ -20,10 +20,10 @@ import numpy as np
 import shapely
 from shapely.geometry import Polygon
 
-from planner.structures import FloorStructures
-from planner.visibility import unseen_part
+from planner.composed.structures import FloorStructures
+from planner.geometry.visibility import unseen_part
+from planner.points import Point
 
-Point = tuple[float, float]
 INSET_M = 0.01  # posts this far inside the flyable space's boundary
 SPACING_M = 1.0  # between posts along that boundary (longer on large floors, see MAX_POSTS)
 MAX_POSTS = 800  # boundary posts per floor at most

@@ -7,8 +7,8 @@ import heapq
 
 import shapely
 
-from planner.critical_points import MIN_UNSEEN_M2, Check
-from planner.structures import FloorStructures
+from planner.composed.structures import FloorStructures
+from planner.search.critical_points import MIN_UNSEEN_M2, Check
 
 
 def static_cover(fs: FloorStructures, *, check: Check = None) -> tuple[int, ...]:

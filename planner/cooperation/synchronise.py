@@ -6,8 +6,8 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
+from planner.composed.structures import FloorStructures
 from planner.plan_file import DronePlan, WaitFor, Waypoint
-from planner.structures import FloorStructures
 
 if TYPE_CHECKING:
     from planner.cooperation.team_search import Move, Positions

@@ -14,24 +14,24 @@ from typing import TYPE_CHECKING
 
 import networkx as nx
 
-from planner.cooperation.static_cover import static_cover
-from planner.cooperation.synchronise import drone_ids, synchronised_drones
-from planner.critical_points import CriticalPoint
-from planner.errors import NoPlanError, PlanningTimeout
-from planner.floors.floorplan import Floor
-from planner.plan_file import DronePlan, Waypoint
-from planner.shadows import Space
-from planner.single_drone import MIN_ROOMS, plan_single_drone
-from planner.structures import (
+from planner.composed.structures import (
     FloorStructures,
     floor_structures,
     room_structures,
     sparse_moves,
 )
-from planner.surveillance import Budget
+from planner.cooperation.static_cover import static_cover
+from planner.cooperation.synchronise import drone_ids, synchronised_drones
+from planner.errors import NoPlanError, PlanningTimeout
+from planner.floors.floorplan import Floor
+from planner.plan_file import DronePlan, Waypoint
+from planner.search.critical_points import CriticalPoint
+from planner.search.shadows import Space
+from planner.search.surveillance import Budget
+from planner.single_drone import MIN_ROOMS, plan_single_drone
 
 if TYPE_CHECKING:  # the team methods load in `plan_team` when one drone does not do
-    from planner.composition import Progress
+    from planner.composed.composition import Progress
     from planner.cooperation.division import Division
     from planner.cooperation.sweep import Deliberation, SweepResult
     from planner.cooperation.team_search import TeamSearchResult

@@ -10,6 +10,7 @@ import heapq
 import itertools
 from dataclasses import dataclass, field
 
+from planner.composed.structures import FloorStructures
 from planner.cooperation.factored import FactoredMaps
 from planner.cooperation.team_shadows import (
     GuardedShadows,
@@ -17,9 +18,8 @@ from planner.cooperation.team_shadows import (
     team_shadow,
 )
 from planner.errors import NoPlanError, PlannerError
-from planner.shadows import Relation, Shadow, apply, transpose
-from planner.structures import FloorStructures
-from planner.surveillance import Budget, SurveillanceGraph, settle
+from planner.search.shadows import Relation, Shadow, apply, transpose
+from planner.search.surveillance import Budget, SurveillanceGraph, settle
 
 Positions = tuple[int, ...]  # G_v node of each drone
 

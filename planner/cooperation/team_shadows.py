@@ -1,6 +1,6 @@
 """Label maps for a team move: one drone flies a straight segment while the others hold still.
 
-Soundness, extending `planner.shadows`: let U be the region unseen at q or at q' (shadows of
+Soundness, extending `planner.search.shadows`: let U be the region unseen at q or at q' (shadows of
 the union of the mover's and the static guards' views). A point seen at both instants is seen
 by a guard (then during the whole step) or by the mover at both ends (then during the whole
 step once `Space.step_sound` holds for the part the guards do not see; with a sensor range,
@@ -20,7 +20,9 @@ import numpy as np
 import shapely
 
 from planner.errors import PlannerError
-from planner.shadows import (
+from planner.geometry.visibility import unseen_part
+from planner.points import Point
+from planner.search.shadows import (
     MIN_COMPONENT_AREA_M2,
     UNSOUND_STEP_M,
     Relation,
@@ -32,9 +34,7 @@ from planner.shadows import (
     shadow_at,
     step_relation,
 )
-from planner.visibility import unseen_part
 
-Point = tuple[float, float]
 TEAM_MIN_STEP_M = 0.05  # coarser than one drone's: a team move's samples cost one difference each
 
 

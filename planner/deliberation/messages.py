@@ -5,7 +5,8 @@ from __future__ import annotations
 import enum
 from dataclasses import dataclass, field, fields
 
-Point = tuple[float, float]
+from planner.points import Point
+
 BROADCAST = "*"
 
 

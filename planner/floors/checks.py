@@ -18,8 +18,7 @@ from shapely.geometry import Polygon
 
 from planner.errors import FloorPlanError
 from planner.floors.geodesy import LocalFrame
-
-Point = tuple[float, float]
+from planner.points import Point
 
 EPS_M = 1e-6
 """Two vertices closer than this are duplicates; a vertex this close to its neighbours' line is collinear."""

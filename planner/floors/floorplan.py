@@ -13,8 +13,8 @@ from shapely.geometry import Polygon
 from planner.floors.checks import RawFloor, RawRing, validate
 from planner.floors.formats import read_floor_document
 from planner.floors.geodesy import GeoOrigin
+from planner.points import Point
 
-Point = tuple[float, float]
 Ring = tuple[Point, ...]
 
 SIMPLIFY_M = 0.03

@@ -17,8 +17,7 @@ from shapely.geometry import Point as ShapelyPoint
 
 from planner.errors import FloorPlanError
 from planner.floors.floorplan import Floor
-
-Point = tuple[float, float]
+from planner.points import Point
 
 CLEARANCE_M = 0.3
 ADJACENT_M = 1e-4

@@ -15,8 +15,7 @@ from shapely.geometry.polygon import orient
 from shapely.ops import nearest_points
 
 from planner.errors import NoPlanError
-
-Point = tuple[float, float]
+from planner.points import Point
 
 INSIDE_MARGIN_M = 0.02
 

@@ -43,9 +43,9 @@ they sample the timings a plan allows, they do not enumerate them. Bad input rai
 Sensor range (`sensor_range_m` of a plan or a tracks file; None: unlimited): a drone at q sees
 a cell when the cell's centre is in its line of sight and within sensor_range_m of q (2D, at
 flight altitude, the boundary included). The planner uses the same rule on the same geometry
-with its range disk taken as an inscribed polygon (`planner.visibility`), so all the planner
+with its range disk taken as an inscribed polygon (`planner.geometry.visibility`), so all the planner
 calls seen is seen here, and here a rim of at most 2 % of the range is seen besides
-(tests/verifier/test_range_semantics.py).
+(tests/planner/verifier/test_range_semantics.py).
 
 Resolution caveat: a cell counts as seen when its centre is seen and as free when its
 centre is in the free space, so hiding places or passages narrower than about a cell can

@@ -15,7 +15,7 @@ from fleet.manager.replan import plan_floor, transit_costs
 from fleet.manager.replanning import ReplanContext, ReplanJob
 from fleet.manager.run_state import ReplanNeed
 from planner.errors import PlanningTimeout
-from planner.surveillance import Budget
+from planner.search.surveillance import Budget
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "planner"))
 from test_time_limit import SLACK, corridor_office  # noqa: E402

@@ -11,7 +11,7 @@ from fleet.cli import COMMANDS, build_parser, main
 from fleet.progress import ProgressBars
 from fleet.workers import Workers
 from planner.errors import PlanningTimeout
-from planner.floors.buildings import corridor_office
+from planner.floors.generated import corridor_office
 from planner.planning import PlanOptions, make_plan
 from planner.verifier import verify_plan
 
@@ -39,10 +39,10 @@ def test_label_maps_computed_ahead_on_workers_are_the_lazy_ones():
     ahead, from the shadows they are sent, and give the maps (and plan) computed here."""
     from pathlib import Path
 
+    from planner.composed.structures import floor_structures
     from planner.floors.floorplan import load_floor
+    from planner.search.surveillance import Budget, SurveillanceGraph
     from planner.single_drone import plan_exact
-    from planner.structures import floor_structures
-    from planner.surveillance import Budget, SurveillanceGraph
 
     house = Path(__file__).resolve().parents[2] / "examples" / "houseexpo" / "1dfb7bd5d9a447175a9719096fbacea7.json"
     floor = load_floor(house)

@@ -7,19 +7,19 @@ import random
 import pytest
 import shapely
 
-from planner.composition import CompositionFailed
-from planner.floors.buildings import corridor_office, warehouse
+from planner.composed.composition import CompositionFailed
+from planner.composed.regions import Regions, decompose
+from planner.composed.route_check import MAX_BISECTIONS, MIN_AREA_M2, RouteCheck
+from planner.composed.views import ViewCache
 from planner.floors.catalogue import comb, convex_room
 from planner.floors.floorplan import load_floor
 from planner.floors.flyable import flyable_space
+from planner.floors.generated import corridor_office, warehouse
+from planner.geometry.visibility import SEEN_SNAP_M, visibility_polygon, walls_in_square
 from planner.planning import PlanOptions, make_plan
-from planner.regions import Regions, decompose
-from planner.route_check import MAX_BISECTIONS, MIN_AREA_M2, RouteCheck
-from planner.shadows import Space
+from planner.search.shadows import Space
 from planner.single_drone import VIEW_WINDOW_M, plan_composed, plan_exact
 from planner.verifier import verify_plan
-from planner.views import ViewCache
-from planner.visibility import SEEN_SNAP_M, visibility_polygon, walls_in_square
 
 
 def _regions(floor, clearance_m=0.3):

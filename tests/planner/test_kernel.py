@@ -6,13 +6,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from planner.critical_points import CriticalKind, _kernel, _point_in, kernel_point
-from planner.floors.buildings import corridor_office
+from planner.composed.regions import decompose
 from planner.floors.catalogue import STANDARD_FLOORS
 from planner.floors.floorplan import checked_floor, load_floor
 from planner.floors.flyable import flyable_space
-from planner.regions import decompose
-from planner.shadows import Space
+from planner.floors.generated import corridor_office
+from planner.search.critical_points import CriticalKind, _kernel, _point_in, kernel_point
+from planner.search.shadows import Space
 
 EXAMPLES = sorted((Path(__file__).resolve().parents[2] / "examples").glob("*/*.json"))
 

@@ -9,12 +9,12 @@ import pytest
 from shapely.geometry import LineString, Point, Polygon
 
 from fleet.cli import main
-from planner import robust
 from planner.floors.floorplan import floor_from_rings
+from planner.geometry import robust
+from planner.geometry.robust import nominal_clearance_m
 from planner.plan_file import Plan, read_plan
 from planner.planning import PlanOptions, make_plan
-from planner.robust import nominal_clearance_m
-from planner.shadows import Space
+from planner.search.shadows import Space
 from planner.verifier import verify_plan
 
 # A U: two arms joined at the bottom. A point plan peeks into each arm from the exact corner of

@@ -6,16 +6,16 @@ import pytest
 import shapely
 from shapely.geometry import Point
 
-from planner.critical_points import CriticalKind, critical_points, unseen_from, unseen_regions
+from planner.composed.structures import floor_structures
 from planner.errors import NoPlanError
 from planner.floors.catalogue import comb, convex_room, l_corridor, zigzag
 from planner.floors.flyable import flyable_space
+from planner.geometry.visibility import RANGE_INNER, range_disk, unseen_part, visibility_polygon
 from planner.planning import PlanOptions, make_plan
-from planner.shadows import Space, apply, move_relation, shadow_at
-from planner.structures import floor_structures
-from planner.surveillance import SurveillanceGraph
+from planner.search.critical_points import CriticalKind, critical_points, unseen_from, unseen_regions
+from planner.search.shadows import Space, apply, move_relation, shadow_at
+from planner.search.surveillance import SurveillanceGraph
 from planner.verifier import verify_plan
-from planner.visibility import RANGE_INNER, range_disk, unseen_part, visibility_polygon
 
 
 def _points(poly, n, seed=0):

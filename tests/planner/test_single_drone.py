@@ -8,17 +8,17 @@ import pytest
 import shapely
 from shapely.geometry import Point, Polygon
 
-from planner.critical_points import CriticalKind, critical_points
 from planner.errors import NoPlanError, PlanningTimeout
 from planner.floors.catalogue import comb, convex_room, l_corridor, pillar_room, pinwheel, zigzag
 from planner.floors.floorplan import load_floor
 from planner.floors.flyable import flyable_space
 from planner.planning import PlanOptions, make_plan
-from planner.shadows import Space, apply, shadow_at
+from planner.search.critical_points import CriticalKind, critical_points
+from planner.search.shadows import Space, apply, shadow_at
+from planner.search.surveillance import Budget, SurveillanceGraph, search
+from planner.search.visibility_graph import edges_cross_walls, visibility_graph
 from planner.single_drone import plan_single_drone
-from planner.surveillance import Budget, SurveillanceGraph, search
 from planner.verifier import verify_plan
-from planner.visibility_graph import edges_cross_walls, visibility_graph
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 SHARED = Path(__file__).resolve().parents[2] / ".." / "shared" / "floorplans" / "houseexpo"

@@ -15,10 +15,10 @@ import shapely
 from planner.errors import NoPlanError
 from planner.floors.catalogue import STANDARD_FLOORS, comb, pillar_room, zigzag
 from planner.floors.flyable import flyable_space
+from planner.geometry.visibility import visible_area
 from planner.planning import PlanOptions, make_plan
-from planner.shadows import Space, shadow_at
+from planner.search.shadows import Space, shadow_at
 from planner.verifier import verify_plan
-from planner.visibility import visible_area
 
 INSET_M = 0.05  # starts this far inside the flyable space's boundary
 PER_FLOOR = {"pillar_room": 4, "rack_hall": 3, "pinwheel": 3}  # team floors: each plan costs seconds

@@ -4,7 +4,7 @@ point that both ends see."""
 import shapely
 
 from planner.floors.floorplan import floor_from_rings
-from planner.shadows import Space, shadow_at
+from planner.search.shadows import Space, shadow_at
 
 
 def room_with_pillar(x0, y0, x1, y1, size=10.0):

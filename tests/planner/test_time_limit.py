@@ -3,8 +3,8 @@ points, G_v and static cover alone take far longer than the limit, ends with Pla
 (exit 3) within the limit + 10 %; `fleet run FLOOR` plans under the same limit.
 
 The office is built here: 24 rooms of 4 m on each side of a 2 m corridor, openings of 1.8 m in
-0.2 m walls: wider than a door (`planner.regions.MAX_DOOR_M`), so the floor is not composed
-from its rooms (which plans `planner.floors.buildings` offices in seconds) and the exact
+0.2 m walls: wider than a door (`planner.composed.regions.MAX_DOOR_M`), so the floor is not composed
+from its rooms (which plans `planner.floors.generated` offices in seconds) and the exact
 search runs.
 """
 

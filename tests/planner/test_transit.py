@@ -10,9 +10,9 @@ import networkx as nx
 import pytest
 import shapely
 
-from planner.floors.buildings import corridor_office, warehouse
 from planner.floors.floorplan import load_floor
 from planner.floors.flyable import flyable_space
+from planner.floors.generated import corridor_office, warehouse
 from planner.floors.transit import INSIDE_MARGIN_M, TransitGraph, route_length_m
 
 HOUSE = Path(__file__).parents[2] / "examples" / "houseexpo" / "0a1b29dba355df2ab02630133187bfab.json"

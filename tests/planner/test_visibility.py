@@ -9,8 +9,8 @@ from shapely.geometry import GeometryCollection, Point, Polygon, box
 
 from planner.floors.catalogue import STANDARD_FLOORS, convex_room, l_corridor, pillar_room
 from planner.floors.floorplan import load_floor
-from planner.shadows import Space, shadow_at
-from planner.visibility import Walls, overlay, ray_hits, vertex_sight, visibility_polygon, walls_in_square
+from planner.geometry.visibility import Walls, overlay, ray_hits, vertex_sight, visibility_polygon, walls_in_square
+from planner.search.shadows import Space, shadow_at
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 
@@ -77,7 +77,7 @@ def test_shadow_plus_view_is_the_floor(path):
 @pytest.mark.parametrize("path", sorted(EXAMPLES.glob("houseexpo/*.json")), ids=lambda p: p.stem[:12])
 def test_direct_pockets_match_polygon_overlay(path, monkeypatch):
     """Pockets built from windows and wall chains equal F minus V computed by overlay."""
-    import planner.shadows as shadows
+    import planner.search.shadows as shadows
 
     floor = load_floor(path)
     space = Space(floor.polygon)
@@ -96,7 +96,7 @@ def test_direct_pockets_match_polygon_overlay(path, monkeypatch):
 def test_pockets_next_to_visibility_events(path, monkeypatch):
     """Viewpoints a hair from event rays (near-collinear walls and vertices): the direct
     pockets still cover exactly the unseen area (a pocket lost there would be unsound)."""
-    import planner.shadows as shadows
+    import planner.search.shadows as shadows
 
     floor = load_floor(path)
     space = Space(floor.polygon)
@@ -173,7 +173,7 @@ def test_one_cast_gives_the_vertex_hits_and_the_view_area(name):
 def test_the_corners_gaps_in_one_cast_are_each_corners_own(path):
     """The error polygon's corners are cast at together (`Space.corner_gaps`): the same gaps,
     grazing or not, as one cast per corner."""
-    from planner.shadows import _gaps
+    from planner.search.shadows import _gaps
 
     free = load_floor(path).polygon
     space = Space(free, position_error_m=0.3)
@@ -189,8 +189,8 @@ def test_the_corners_gaps_in_one_cast_are_each_corners_own(path):
 def test_a_view_past_two_crossing_segments_reaches_their_crossing():
     # Two windows crossing in an X above the viewpoint: the view's edge rises to the crossing
     # (5, 5.5), above the chord between the windows' near ends.
-    from planner.robust import crossings
-    from planner.visibility import WallSegments
+    from planner.geometry.robust import crossings
+    from planner.geometry.visibility import WallSegments
 
     box_a = np.array([(0, 0), (10, 0), (10, 10), (0, 10)], float)
     win_a = np.array([(3, 5), (3, 6)], float)

@@ -3,16 +3,10 @@
 the test's own (writable) directory, on SITL instance numbers whose ports are free, and always
 stopped at the end."""
 
-import sys
-from pathlib import Path
-
 import pytest
+from sitl_site import HOME, SPEEDUP
 
 from fleet.sitl import SitlFleet, SitlUnavailable, find_ardupilot
-
-sys.path.insert(0, str(Path(__file__).parent))
-
-from sitl_site import HOME, SPEEDUP  # noqa: E402
 
 
 @pytest.fixture(scope="session")
