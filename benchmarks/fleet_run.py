@@ -32,7 +32,7 @@ from fleet.manager.bridge import Observer
 from fleet.manager.coordinator import RunCoordinator
 from fleet.manager.journal import FORMAT, Journal
 from fleet.manager.live import RunOptions, run_search
-from fleet.manager.run_state import EndAction, RunConfig
+from fleet.manager.run_state import RunConfig
 from fleet.sitl import SitlFleet, find_ardupilot
 from mavlink_io.client import GroundSession
 from mavlink_io.codec import Codec, mavlink
@@ -40,6 +40,7 @@ from mavlink_io.mock.copter import CopterConfig
 from mavlink_io.mock.runner import Simulation, SimVehicle
 from missions.build import build_missions
 from missions.export import write_missions
+from missions.mission import End
 from missions.upload import Target
 from planner.floors.floorplan import floor_from_rings
 from planner.floors.geodesy import GeoOrigin, LocalFrame
@@ -83,9 +84,7 @@ def overhead(
     write_missions(plan, out, origin=ORIGIN, dwell_s=0.0)  # the nominal timing has no waypoint holds
     with _copters(plan, out, speedup, sitl) as targets:
         started = time.perf_counter()
-        outcome = run_search(
-            out, targets, RunOptions(end=EndAction.RTL, cell_m=0.5, timeout_s=300), show=lambda line: None
-        )
+        outcome = run_search(out, targets, RunOptions(end=End.RTL, cell_m=0.5, timeout_s=300), show=lambda line: None)
         whole = time.perf_counter() - started
     if outcome.search_s is None or not outcome.verification.cleared:
         raise SystemExit(f"speedup {speedup:g}: the run did not clear ({outcome.phase.value})")

@@ -26,8 +26,8 @@ from fleet.errors import FleetInputError
 from fleet.manager.journal import FILENAME as JOURNAL
 from fleet.manager.journal import read_flown
 from fleet.manager.live import RunOptions, run_search
-from fleet.manager.run_state import EndAction
 from fleet.plan_first import describe_plan
+from missions.mission import End
 from planner.verifier import format_report, verify_tracks
 
 
@@ -115,7 +115,7 @@ def run(args: argparse.Namespace) -> int:
         say("standard output is not a terminal: plain log lines instead of the live vehicle table")
     show = console.log if console else say
     radius_m = SITL_ACCEPT_RADIUS_M if args.sitl else ACCEPT_RADIUS_M
-    options = RunOptions(end=EndAction.LAND, timeout_s=args.timeout, accept_radius_m=radius_m, verbose=args.verbose)
+    options = RunOptions(end=End.LAND, timeout_s=args.timeout, accept_radius_m=radius_m, verbose=args.verbose)
     operator, view = run_hooks(console, web, show)
     with demo_fleet(plan, outdir, speedup=args.speedup, ardupilot=ardupilot, show=say) as targets:
         outcome = run_search(

@@ -24,9 +24,10 @@ from fleet.errors import FleetInputError
 from fleet.manager.halt import describe_contamination
 from fleet.manager.live import Outcome, RunOptions, run_search
 from fleet.manager.preflight import PreflightLimits
-from fleet.manager.run_state import EndAction, RunPhase
+from fleet.manager.run_state import RunPhase
 from fleet.plan_first import outdir_for_run
 from fleet.web.live import LiveWeb, parse_address, require_aiohttp
+from missions.mission import End
 from missions.upload import Target
 from planner.planning import PlanOptions
 
@@ -77,10 +78,10 @@ def register(subparsers, help_text: str) -> None:
     )
     p.add_argument(
         "--end",
-        choices=[e.value for e in EndAction],
-        default=EndAction.LAND.value,
+        choices=[e.value for e in End],
+        default=End.LAND.value,
         help="what every vehicle does once the whole search is complete: land where it is (default "
-        f"{EndAction.LAND.value}), rtl (flies straight home: through walls indoors) or hold",
+        f"{End.LAND.value}), rtl (flies straight home: through walls indoors) or hold",
     )
     p.add_argument(
         "--set-failsafes",
@@ -192,7 +193,7 @@ def options_from_args(args: argparse.Namespace) -> RunOptions:
     if not 0 <= args.position_hz <= 100:
         raise FleetInputError("--position-hz must be 0..100")
     return RunOptions(
-        end=EndAction(args.end),
+        end=End(args.end),
         accept_radius_m=args.accept_radius,
         heartbeat_timeout_s=args.heartbeat_timeout,
         preflight_timeout_s=args.preflight_timeout,

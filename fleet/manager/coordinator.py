@@ -84,15 +84,8 @@ from fleet.manager.events import (
     TroubleKind,
     TruePosition,
 )
-from fleet.manager.run_state import (
-    DronePhase,
-    DroneRecord,
-    DroneView,
-    EndAction,
-    ReplanNeed,
-    RunConfig,
-    RunPhase,
-)
+from fleet.manager.run_state import DronePhase, DroneRecord, DroneView, ReplanNeed, RunConfig, RunPhase
+from missions.mission import End
 from missions.mission_map import DroneMap, Hold, MissionMap
 
 
@@ -525,7 +518,7 @@ class RunCoordinator:
                 self._send(SetMode(d.id, "HOLD"))
 
     def _end_flight(self, d: DroneRecord) -> None:
-        self._send(SetMode(d.id, "LAND" if self.config.end is EndAction.LAND else "RTL"))
+        self._send(SetMode(d.id, "LAND" if self.config.end is End.LAND else "RTL"))
         d.phase = DronePhase.ENDING
 
     def _abort(self, now: float, why: str) -> None:
@@ -533,7 +526,7 @@ class RunCoordinator:
             return
         self.phase = RunPhase.ABORTED
         self._note("aborted", None, why)
-        mode = "LAND" if self.config.end is EndAction.LAND else "RTL"
+        mode = "LAND" if self.config.end is End.LAND else "RTL"
         for d in self._live():
             d.retry = d.goto_due = None
             if d.phase not in (DronePhase.IDLE, DronePhase.GUIDED, DronePhase.ARMING, DronePhase.LANDED):
@@ -548,7 +541,7 @@ class RunCoordinator:
         since = now - (self.search_started_s if self.search_started_s is not None else now)
         self._note("search complete", None, f"{since:.1f} s after the start")
         self.phase = RunPhase.FINISHING
-        if self.config.end is EndAction.HOLD:
+        if self.config.end is End.HOLD:
             self.phase = RunPhase.DONE
             return
         for d in self._live():  # the team and whoever else is still up (left out, not needed)

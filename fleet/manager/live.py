@@ -45,7 +45,7 @@ from fleet.manager.journal import FILENAME, FORMAT, Journal, read_journal, repla
 from fleet.manager.preflight import PreflightLimits
 from fleet.manager.readying import await_ready
 from fleet.manager.replanning import ReplanContext, ReplanJob
-from fleet.manager.run_state import EndAction, RunConfig, RunPhase
+from fleet.manager.run_state import RunConfig, RunPhase
 from fleet.manager.vehicles import Borrowed, Fleet
 from mavlink_io.client import GroundSession
 from mavlink_io.command import CommandSender
@@ -53,6 +53,7 @@ from mavlink_io.heartbeat import LinkEventKind
 from mavlink_io.mission_item import MavCmd
 from mavlink_io.streams import DEFAULT_RATES_HZ, GLOBAL_POSITION_INT, SIMSTATE
 from mavlink_io.transports import parse_connection
+from missions.mission import End
 from missions.mission_map import MissionMap
 from missions.upload import Target, VehicleResult, check_targets, load_missions, upload_missions
 from planner.floors.geodesy import LocalFrame
@@ -62,7 +63,7 @@ from planner.verifier import VerificationReport
 
 @dataclass(frozen=True)
 class RunOptions:
-    end: EndAction = EndAction.LAND  # indoors, RTL flies straight home through walls
+    end: End = End.LAND  # indoors, RTL flies straight home through walls
     accept_radius_m: float = 0.3
     heartbeat_timeout_s: float = 15.0
     preflight_timeout_s: float = 90.0  # a cold ArduCopter SITL boot needs ~42 s of its time to be ready
@@ -169,7 +170,7 @@ def run_search(
         raise FleetInputError(
             f"{outdir}: plan.json and the missions name different drones ({', '.join(sorted(missing))})"
         )
-    if options.end is EndAction.RTL:
+    if options.end is End.RTL:
         show(RTL_WARNING)
     journal_path = outdir / FILENAME
     records = read_journal(journal_path) if journal_path.exists() and journal_path.stat().st_size else None

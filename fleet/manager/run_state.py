@@ -8,6 +8,7 @@ from dataclasses import dataclass
 from enum import Enum
 
 from fleet.manager.events import Command, Position, Status, Trouble, TroubleKind
+from missions.mission import End
 from missions.mission_map import DroneMap, Hold
 
 
@@ -37,17 +38,11 @@ class DronePhase(str, Enum):
     LANDED = "landed"
 
 
-class EndAction(str, Enum):
-    RTL = "rtl"
-    LAND = "land"
-    HOLD = "hold"
-
-
 @dataclass(frozen=True)
 class RunConfig:
     altitude_m: float
     accept_radius_m: float = 0.3  # the autopilot's waypoint radius (ArduPilot WP_RADIUS_M, as in sitl_configs)
-    end: EndAction = EndAction.LAND  # indoors, RTL flies straight home through walls
+    end: End = End.LAND  # indoors, RTL flies straight home through walls
     retry_s: float = 1.0  # wait before resending a refused or unanswered command
     max_start_retries: int = 3  # refusals of one start-up command before the run aborts
     goto_resend_s: float = 2.0

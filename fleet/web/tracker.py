@@ -21,9 +21,10 @@ from shapely.geometry import Point, Polygon
 
 from fleet.manager.coordinator import RunCoordinator
 from fleet.manager.events import Replanned, event_from_json
-from fleet.manager.run_state import DronePhase, DroneRecord, EndAction, RunConfig, RunPhase
+from fleet.manager.run_state import DronePhase, DroneRecord, RunConfig, RunPhase
 from fleet.web.contamination import Contamination, LiveContamination
 from fleet.web.regions import mask_polygons, polygon_json
+from missions.mission import End
 from missions.mission_map import read_mission_map
 from planner.plan_file import WaitFor, read_plan
 from planner.verifier.visibility import visibility_ring
@@ -95,7 +96,7 @@ class RunTracker:
             altitude_m=head["altitude_m"],
             accept_radius_m=config.get("accept_radius_m", 0.3),
             position_error_m=config.get("position_error_m", 0.0),
-            end=EndAction(config.get("end", "rtl")),
+            end=End(config.get("end", "rtl")),
             first_seq=1 if self.mission_map.firmware.has_home_item else 0,
             **tuning,
         )

@@ -6,8 +6,9 @@ import pytest
 
 from fleet.cli import build_parser, main
 from fleet.manager.live import RunOptions
-from fleet.manager.run_state import EndAction, RunConfig
+from fleet.manager.run_state import RunConfig
 from missions.errors import MissionInputError
+from missions.mission import End
 from planner.floors.catalogue import convex_room
 
 
@@ -62,7 +63,7 @@ def test_sim_stream_option_is_udp_out_not_an_output_folder():
 def test_end_defaults_are_safe_indoors_and_shown():
     # the run's end: land where each drone is (rtl flies straight home, through walls indoors)
     assert build_parser("run").parse_args(["run", "out"]).end == "land"
-    assert RunOptions().end is EndAction.LAND and RunConfig(altitude_m=2.0).end is EndAction.LAND
+    assert RunOptions().end is End.LAND and RunConfig(altitude_m=2.0).end is End.LAND
     assert "(default land)" in _help("run")
     # a mission's end: hold where the plan leaves the drone (a guard stays put) until the run ends
     assert build_parser("missions").parse_args(["missions", "p.json", "-o", "x"]).end == "hold"

@@ -26,7 +26,8 @@ from fleet.manager.events import (
     TroubleKind,
 )
 from fleet.manager.journal import Journal, read_journal, replay
-from fleet.manager.run_state import DronePhase, EndAction, RunConfig, RunPhase
+from fleet.manager.run_state import DronePhase, RunConfig, RunPhase
+from missions.mission import End
 
 ALT = 3.0
 
@@ -247,7 +248,7 @@ def test_operator_pause_resume_and_release_by_hand():
 
 
 def test_search_complete_then_rtl_then_done():
-    s = Script(end=EndAction.RTL)
+    s = Script(end=End.RTL)
     s.to_search()
     d1, d2 = s.map.drone("d1"), s.map.drone("d2")
     s.send(ItemReached("d1", d1.reach_seq[2]))

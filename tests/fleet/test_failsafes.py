@@ -16,16 +16,17 @@ from fleet.commands.run import options_from_args
 from fleet.errors import PreflightRefused
 from fleet.manager.live import RTL_WARNING, RunOptions, run_search
 from fleet.manager.preflight import parameter_problems
-from fleet.manager.run_state import EndAction, RunPhase
+from fleet.manager.run_state import RunPhase
 from mavlink_io.failsafes import ARDUCOPTER_FAILSAFES
 from mavlink_io.firmware import ArduPilot, Px4
 from mavlink_io.mock.config import ARDUPILOT_LAUNCHER_PARAMS, PX4_LAUNCHER_PARAMS
 from mavlink_io.mock.flavours import ArduCopterFlavour, Px4Flavour
 from mavlink_io.mock.runner import Simulation
 from mavlink_io.params import ParamServer
+from missions.mission import End
 
 SPEEDUP = 20.0
-OPTIONS = RunOptions(end=EndAction.LAND, cell_m=CELL_M, timeout_s=60.0, heartbeat_timeout_s=10.0)
+OPTIONS = RunOptions(end=End.LAND, cell_m=CELL_M, timeout_s=60.0, heartbeat_timeout_s=10.0)
 PARM = Path(__file__).resolve().parents[2] / "sitl_configs" / "ardupilot" / "labyrinth-copter.parm"
 
 
@@ -123,7 +124,7 @@ def test_the_ardupilot_parameter_file_is_what_the_mock_models():
 
 
 def test_end_rtl_warns_before_preflight(outdir):
-    options = RunOptions(**{**OPTIONS.__dict__, "end": EndAction.RTL})
+    options = RunOptions(**{**OPTIONS.__dict__, "end": End.RTL})
     _, lines = _refusal(outdir, options, params={})
     assert lines[0] == RTL_WARNING
     assert "through the walls" in RTL_WARNING

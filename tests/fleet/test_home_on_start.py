@@ -14,8 +14,9 @@ from fleet.manager.coordinator import RunCoordinator
 from fleet.manager.events import CommandDone, GoTo, Position, SetCurrent
 from fleet.manager.journal import flown_tracks, read_journal
 from fleet.manager.live import RunOptions, run_search
-from fleet.manager.run_state import DronePhase, EndAction, RunConfig, RunPhase
+from fleet.manager.run_state import DronePhase, RunConfig, RunPhase
 from mavlink_io.mock.runner import Simulation
+from missions.mission import End
 from planner.verifier import verify_tracks
 
 ALT_M = 1.5  # the plans' default altitude: the climb's report at 90 % of it is already within 0.5 m
@@ -50,7 +51,7 @@ def test_mocks_homed_exactly_on_waypoint_zero_fly_the_search_over_loopback(tmp_p
     write_outdir(out, plan)
     vehicles = vehicles_on_starts(plan)
     lines = []
-    options = RunOptions(end=EndAction.LAND, cell_m=CELL_M, timeout_s=30.0)
+    options = RunOptions(end=End.LAND, cell_m=CELL_M, timeout_s=30.0)
     with Simulation(vehicles, speedup=20.0) as sim:
         outcome = run_search(out, targets(sim), options, show=lines.append)
     assert outcome.phase is RunPhase.DONE, lines

@@ -16,15 +16,16 @@ from fleet.cli import main
 from fleet.manager.events import Operator, OperatorAction, TroubleKind
 from fleet.manager.journal import flown_tracks, read_journal
 from fleet.manager.live import RunOptions, run_search
-from fleet.manager.run_state import EndAction, RunPhase
+from fleet.manager.run_state import RunPhase
 from mavlink_io.mock.runner import Simulation
+from missions.mission import End
 from planner.verifier import verify_tracks
 
 SPEEDUP = 20.0
 # The tests that expect a flawed plan to fail fly slower: at 20x a manager slowed by a loaded
 # machine releases holds late in simulated time, which can hide the flaw they look for.
 FLAW_SPEEDUP = 8.0
-OPTIONS = RunOptions(end=EndAction.RTL, cell_m=CELL_M, timeout_s=60.0, heartbeat_timeout_s=10.0)
+OPTIONS = RunOptions(end=End.RTL, cell_m=CELL_M, timeout_s=60.0, heartbeat_timeout_s=10.0)
 
 
 @pytest.fixture
@@ -249,7 +250,7 @@ def test_planner_office_plan_flown_live_verifies_only_with_a_tight_acceptance_ra
     out.mkdir()
     write_plan(plan, out / "plan.json")
     write_missions(plan, out, origin=plan.origin, dwell_s=0.0)
-    options = RunOptions(end=EndAction.LAND, cell_m=0.1, timeout_s=60.0, accept_radius_m=radius_m)
+    options = RunOptions(end=End.LAND, cell_m=0.1, timeout_s=60.0, accept_radius_m=radius_m)
     with Simulation(sim_vehicles(1, accept_radius_m=radius_m), speedup=FLAW_SPEEDUP) as sim:
         outcome = run_search(out, targets(sim, ("d1",)), options, show=lambda line: None)
     assert outcome.phase is RunPhase.DONE and not outcome.verification.problems

@@ -15,8 +15,9 @@ from fleet_helpers import ORIGIN, targets, vehicles_on_starts, write_outdir
 
 from fleet.manager.journal import flown_tracks, read_journal
 from fleet.manager.live import RunOptions, run_search
-from fleet.manager.run_state import EndAction, RunPhase
+from fleet.manager.run_state import RunPhase
 from mavlink_io.mock.runner import Simulation
+from missions.mission import End
 from planner.floors.catalogue import pinwheel
 from planner.plan_file import DronePlan, Plan, Waypoint
 from planner.verifier import verify_plan, verify_tracks
@@ -75,7 +76,7 @@ def test_pinwheel_flown_by_lagging_mocks_verifies_like_the_plan(tmp_path):
     vehicles = vehicles_on_starts(plan)
     lines = []
     with Simulation(vehicles, speedup=20.0) as sim, _starved(sim.runners, stall_s=0.04, every_s=0.05):
-        outcome = run_search(out, targets(sim), RunOptions(end=EndAction.LAND, timeout_s=60.0), show=lines.append)
+        outcome = run_search(out, targets(sim), RunOptions(end=End.LAND, timeout_s=60.0), show=lines.append)
     assert outcome.phase is RunPhase.DONE, lines
     flown = flown_tracks(read_journal(out / "run.jsonl"))
     track = next(t for t in flown.tracks.tracks if t.drone == "d1")

@@ -14,11 +14,12 @@ from fleet.errors import PreflightRefused
 from fleet.manager.journal import read_journal
 from fleet.manager.live import RunOptions, run_search
 from fleet.manager.preflight import readiness_problems
-from fleet.manager.run_state import EndAction, RunPhase
+from fleet.manager.run_state import RunPhase
 from mavlink_io.enums import MavAutopilot
 from mavlink_io.mock.runner import Simulation
 from mavlink_io.mock.warmup import EKF_CONST_POS, EKF_READY, SITL_READY_S
 from mavlink_io.telemetry import VehicleState
+from missions.mission import End
 
 _FIELDS = {f.name: None for f in dataclasses.fields(VehicleState)}
 
@@ -44,7 +45,7 @@ def test_ardupilot_is_ready_only_with_a_fix_an_absolute_position_and_its_prearm_
 def test_run_waits_out_the_warmup_and_flies(tmp_path):
     out = tmp_path / "out"
     write_outdir(out, ring_plan())
-    options = RunOptions(end=EndAction.HOLD, timeout_s=60.0, preflight_timeout_s=30.0)
+    options = RunOptions(end=End.HOLD, timeout_s=60.0, preflight_timeout_s=30.0)
     lines: list[str] = []
     with Simulation(sim_vehicles(2, position_ready_after_s=20.0), speedup=10.0) as sim:
         started = time.monotonic()

@@ -15,15 +15,16 @@ from fleet.errors import PreflightRefused
 from fleet.manager.events import AutopilotText, TroubleKind
 from fleet.manager.journal import read_journal
 from fleet.manager.live import RunOptions, run_search
-from fleet.manager.run_state import EndAction, RunPhase
+from fleet.manager.run_state import RunPhase
 from mavlink_io.enums import MavSeverity
 from mavlink_io.mock.runner import Simulation
+from missions.mission import End
 from missions.upload import upload_missions
 from planner.floors.floorplan import floor_from_rings
 from planner.plan_file import DronePlan, Plan, Waypoint
 
 SPEEDUP = 20.0
-OPTIONS = RunOptions(end=EndAction.LAND, cell_m=CELL_M, timeout_s=60.0, heartbeat_timeout_s=10.0)
+OPTIONS = RunOptions(end=End.LAND, cell_m=CELL_M, timeout_s=60.0, heartbeat_timeout_s=10.0)
 
 
 def corridor_plan(alt_m: float = 1.5) -> Plan:

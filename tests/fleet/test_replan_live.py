@@ -15,13 +15,14 @@ from fleet.cli import main
 from fleet.manager.events import Operator, OperatorAction, TroubleKind
 from fleet.manager.journal import flown_tracks, read_journal
 from fleet.manager.live import RunOptions, run_search
-from fleet.manager.run_state import EndAction, RunPhase
+from fleet.manager.run_state import RunPhase
 from mavlink_io.mock.runner import Simulation
+from missions.mission import End
 from planner.plan_file import DronePlan, Plan, Waypoint
 from planner.verifier import verify_tracks
 
 SPEEDUP = 20.0
-OPTIONS = RunOptions(end=EndAction.RTL, cell_m=CELL_M, timeout_s=90.0, heartbeat_timeout_s=10.0)
+OPTIONS = RunOptions(end=End.RTL, cell_m=CELL_M, timeout_s=90.0, heartbeat_timeout_s=10.0)
 
 
 def three_drone_ring() -> Plan:

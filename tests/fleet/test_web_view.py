@@ -21,18 +21,19 @@ from fleet.manager.events import Operator, OperatorAction
 from fleet.manager.halt import halt_report
 from fleet.manager.journal import flown_tracks, read_journal
 from fleet.manager.live import RunOptions, run_search
-from fleet.manager.run_state import EndAction, RunPhase
+from fleet.manager.run_state import RunPhase
 from fleet.web.contamination import LiveContamination
 from fleet.web.live import LiveWeb, parse_address
 from fleet.web.regions import mask_polygons
 from fleet.web.view import RunView
 from mavlink_io.mock.runner import Simulation
+from missions.mission import End
 from planner.verifier import verify_tracks
 
 pytest.importorskip("aiohttp")
 from fleet.web.server import WebServer  # noqa: E402
 
-OPTIONS = RunOptions(end=EndAction.RTL, cell_m=CELL_M, timeout_s=60.0, heartbeat_timeout_s=10.0)
+OPTIONS = RunOptions(end=End.RTL, cell_m=CELL_M, timeout_s=60.0, heartbeat_timeout_s=10.0)
 
 
 @pytest.fixture(scope="module")
@@ -50,7 +51,7 @@ def halted(tmp_path_factory):
     out = tmp_path_factory.mktemp("web") / "halted"
     write_outdir(out, ring_plan())
     waiting = threading.Event()
-    options = RunOptions(end=EndAction.LAND, cell_m=CELL_M, timeout_s=60.0, heartbeat_timeout_s=10.0, replan=False)
+    options = RunOptions(end=End.LAND, cell_m=CELL_M, timeout_s=60.0, heartbeat_timeout_s=10.0, replan=False)
     with Simulation(sim_vehicles(2), speedup=20.0) as sim:
 
         def show(line):
@@ -216,7 +217,7 @@ def test_page_commands_reach_a_live_run(tmp_path):
         wait_for(lambda: holding("d2"), what="d2 at its hold")  # (the page shows its release button then)
         answers["release"] = post(base, "release d2", token)
 
-    landing = replace(OPTIONS, end=EndAction.LAND)
+    landing = replace(OPTIONS, end=End.LAND)
     helper = threading.Thread(target=operate, daemon=True)
     helper.start()
     try:

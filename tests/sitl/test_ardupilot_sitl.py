@@ -15,7 +15,8 @@ from sitl_site import ORIGIN
 from fleet.cli import main
 from fleet.manager.journal import read_journal
 from fleet.manager.live import RunOptions, run_search
-from fleet.manager.run_state import EndAction, RunPhase
+from fleet.manager.run_state import RunPhase
+from missions.mission import End
 from missions.upload import Target
 from planner.floors.catalogue import rack_hall
 from planner.plan_file import read_plan
@@ -90,7 +91,7 @@ def test_autopilot_killed_mid_search_and_a_spare_joins(tmp_path, sitl):
 
     # a robust (M = 0.3) plan of the rack hall from scratch takes ~40 s on a busy 2-core host:
     # more than the default re-plan limit (30 s, 22.5 s of it planning) leaves the planner
-    options = RunOptions(end=EndAction.LAND, timeout_s=float(RUN_TIMEOUT_S), replan_time_limit_s=REPLAN_S)
+    options = RunOptions(end=End.LAND, timeout_s=float(RUN_TIMEOUT_S), replan_time_limit_s=REPLAN_S)
     outcome = run_search(out, team.targets, options, show=show, spares=[Target("spare1", spare.targets[0].connection)])
     assert killed.is_set() and outcome.phase is RunPhase.DONE, lines
     assert any(f"{explorer}: TROUBLE lost" in line for line in lines), lines
