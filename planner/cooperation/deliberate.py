@@ -8,7 +8,7 @@ import json
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from planner.cooperation.sweep import RECONTAMINATION_M2, HelpRequest, Offer, Role
+from planner.cooperation.sweep import RECONTAMINATION_M2, Bid, HelpRequest
 from planner.cooperation.synchronise import drone_ids
 from planner.deliberation import (
     Agent,
@@ -20,16 +20,9 @@ from planner.deliberation import (
     HelpFound,
     HelpType,
     Network,
+    Role,
     TeamState,
 )
-from planner.deliberation import Role as ProtocolRole
-
-ROLE = {
-    Role.IDLE: ProtocolRole.IDLE,
-    Role.GUARD: ProtocolRole.GUARD,
-    Role.EXPLORER: ProtocolRole.EXPLORER,
-    Role.STUCK: ProtocolRole.STUCK,
-}
 
 
 @dataclass
@@ -37,26 +30,26 @@ class _Planned:
     """A drone's capability as the planner computed it for this request. A guard that cannot
     leave its post without recontaminating is stuck: it only helps by giving its task up."""
 
-    offer_: Offer | None
+    bid: Bid | None
     role: Role
 
-    def offer(self, request: AssistanceRequest, role: ProtocolRole) -> Cost | None:
-        if self.offer_ is None:
+    def offer(self, request: AssistanceRequest, role: Role) -> Cost | None:
+        if self.bid is None:
             return None
-        return Cost(round(self.offer_.distance_m, 3), recontaminated=self.offer_.recontaminated_points)
+        return Cost(round(self.bid.distance_m, 3), recontaminated=self.bid.recontaminated_points)
 
     def released(self) -> bool:
-        return self.offer_ is not None and self.offer_.recontaminated_m2 <= RECONTAMINATION_M2
+        return self.bid is not None and self.bid.recontaminated_m2 <= RECONTAMINATION_M2
 
     @property
     def stuck(self) -> bool:
         return self.role is Role.GUARD and not self.released()
 
     def give_up(self, call: GiveUpCall):
-        if not self.stuck or self.offer_ is None:  # no route of its own: nothing to give up for
+        if not self.stuck or self.bid is None:  # no route of its own: nothing to give up for
             return None
-        cost = Cost(round(self.offer_.distance_m, 3), recontaminated=self.offer_.recontaminated_points)
-        return cost, frozenset(str(n) for n in self.offer_.lost)
+        cost = Cost(round(self.bid.distance_m, 3), recontaminated=self.bid.recontaminated_points)
+        return cost, frozenset(str(n) for n in self.bid.lost)
 
 
 @dataclass
@@ -74,11 +67,11 @@ class ProtocolDeliberation:
         self.log.append({"event": "team", "drones": self.drones, "t_s": round(self.now_s, 6)})
         self.summary.append(f"team of {self.drones}:")
 
-    def __call__(self, request: HelpRequest, roles: dict[int, Role], offers: list[Offer]) -> Offer | None:
+    def __call__(self, request: HelpRequest, roles: dict[int, Role], offers: list[Bid]) -> Bid | None:
         by_drone = {o.drone: o for o in offers}
         planned = {k: _Planned(by_drone.get(k), roles[k]) for k in range(self.drones)}
         agents = [
-            Agent(self.ids[k], self.ids, planned[k], role=ProtocolRole.STUCK if planned[k].stuck else ROLE[roles[k]])
+            Agent(self.ids[k], self.ids, planned[k], role=Role.STUCK if planned[k].stuck else roles[k])
             for k in range(self.drones)
         ]
         net = Network(agents, now=self.now_s)

@@ -6,7 +6,6 @@ a time; the result is a move sequence for `synchronise`. Who helps is decided by
 
 from __future__ import annotations
 
-import enum
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -17,18 +16,10 @@ import shapely
 from planner.cooperation.cuts import Cut, cut_at
 from planner.cooperation.delegation import Contamination, Delegation, explore
 from planner.cooperation.team_search import Move, Positions, TeamGraph
+from planner.deliberation import Role
 from planner.errors import NoPlanError
 
 RECONTAMINATION_M2 = 1e-4
-
-
-class Role(enum.Enum):
-    """Least commitment order: idle, guard, explorer, stuck."""
-
-    IDLE = "idle"
-    GUARD = "guard"
-    EXPLORER = "explorer"
-    STUCK = "stuck"
 
 
 @dataclass(frozen=True)
@@ -45,7 +36,10 @@ class HelpRequest:
 
 
 @dataclass(frozen=True)
-class Offer:
+class Bid:
+    """A drone's answer to a help request, as the planner prices it: its route there and what
+    leaving its own post would recontaminate (the protocol's `Offer` carries the cost)."""
+
     drone: int
     role: Role
     distance_m: float
@@ -55,10 +49,10 @@ class Offer:
     lost: frozenset[int] = frozenset()  # those G_v nodes
 
 
-Deliberation = Callable[[HelpRequest, dict[int, Role], list[Offer]], Offer | None]
+Deliberation = Callable[[HelpRequest, dict[int, Role], list[Bid]], Bid | None]
 
 
-def least_commitment(request: HelpRequest, roles: dict[int, Role], offers: list[Offer]) -> Offer | None:
+def least_commitment(request: HelpRequest, roles: dict[int, Role], offers: list[Bid]) -> Bid | None:
     """Idle drones before guards; among them no recontamination first, then the shortest flight."""
     order = {Role.IDLE: 0, Role.GUARD: 1}
     ranked = sorted(
@@ -82,8 +76,8 @@ class SweepFailed(NoPlanError):
 class HelpEvent:
     request: HelpRequest
     roles: dict
-    offers: tuple[Offer, ...]
-    chosen: Offer | None
+    offers: tuple[Bid, ...]
+    chosen: Bid | None
     cut: Cut
 
 
@@ -161,7 +155,7 @@ def sweep(
 
 def _offer(
     tg: TeamGraph, cont: Contamination, pos: Positions, mask: int, k: int, target: int, role: Role
-) -> Offer | None:
+) -> Bid | None:
     """Drone k's offer to fly to `target` (shortest G_v route, others holding), with the area its
     leaving would recontaminate; None if it cannot get there."""
     gv = tg.fs.gv
@@ -180,7 +174,7 @@ def _offer(
         lost = frozenset(gv.nodes) - _nodes_outside(tg, grown.buffer(1e-6))
     dist = sum(gv.edges[a, b]["weight"] for a, b in zip(route, route[1:]))
     released = role is Role.IDLE or area <= RECONTAMINATION_M2
-    return Offer(k, Role.IDLE if released else Role.GUARD, dist, area, route, len(lost), lost)
+    return Bid(k, Role.IDLE if released else Role.GUARD, dist, area, route, len(lost), lost)
 
 
 def _nodes_outside(tg: TeamGraph, region) -> frozenset[int]:

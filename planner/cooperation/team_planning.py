@@ -352,7 +352,8 @@ def _hold_posts(division: Division, deliberate: Deliberation) -> list[int]:
     part) for every other explorer's parts, then Type II help (hold a point) at each guard
     post, with what is left to clear as the contaminated area; the idle drones offer the
     flight from the explorer's start."""
-    from planner.cooperation.sweep import HelpRequest, Offer, Role, SweepFailed
+    from planner.cooperation.sweep import Bid, HelpRequest, SweepFailed
+    from planner.deliberation import Role
 
     roles = {k: Role.EXPLORER if k == 0 else Role.IDLE for k in range(division.drones)}
     start = division.explorers[0][0]
@@ -361,7 +362,7 @@ def _hold_posts(division: Division, deliberate: Deliberation) -> list[int]:
     asks += [(-1, post, False) for post in division.guards]
     drones = [0]
     for rnd, (node, point, clear_part) in enumerate(asks):
-        offers = [Offer(k, Role.IDLE, math.dist(start, point), 0.0, ()) for k, r in roles.items() if r is Role.IDLE]
+        offers = [Bid(k, Role.IDLE, math.dist(start, point), 0.0, ()) for k, r in roles.items() if r is Role.IDLE]
         chosen = deliberate(HelpRequest(0, node, point, left_m2, rnd, clear_part=clear_part), dict(roles), offers)
         if chosen is None:
             raise SweepFailed(f"no teammate takes the route from {point[0]:.2f},{point[1]:.2f}")

@@ -8,11 +8,12 @@ import shapely
 from planner.composed.structures import floor_structures
 from planner.cooperation import team_planning
 from planner.cooperation.static_cover import static_cover
-from planner.cooperation.sweep import Role, SweepFailed, sweep
+from planner.cooperation.sweep import SweepFailed, sweep
 from planner.cooperation.synchronise import synchronised_drones
 from planner.cooperation.team_planning import plan_team
 from planner.cooperation.team_search import TeamGraph
 from planner.cooperation.team_shadows import team_move_labels, team_shadow
+from planner.deliberation import Role
 from planner.errors import NoPlanError, PlanningTimeout
 from planner.floors import catalogue
 from planner.geometry.visibility import visibility_polygon
