@@ -70,6 +70,7 @@ from fleet.manager.events import (
     LinkRegained,
     MissionCurrent,
     Note,
+    NoteKind,
     Operator,
     OperatorAction,
     Position,
@@ -129,7 +130,7 @@ class RunCoordinator:
             self._pending[cmd.command_id] = cmd
         self._out.append(cmd)
 
-    def _note(self, what: str, drone: str | None = None, detail: str = "") -> None:
+    def _note(self, what: NoteKind, drone: str | None = None, detail: str = "") -> None:
         self._notes.append(Note(what, drone, detail))
 
     def notes(self) -> list[Note | Trouble]:
@@ -198,7 +199,7 @@ class RunCoordinator:
         ):
             d.phase = DronePhase.READY
             d.goto_due = None
-            self._note("ready", d.id, "at waypoint 0")
+            self._note(NoteKind.READY, d.id, "at waypoint 0")
         elif d.phase is DronePhase.FLYING and d.current_seq is not None:
             k = d.map.waypoint_of_seq(d.current_seq)
             if k is None and d.hold is not None:  # holding at a guard post: its waypoint
@@ -225,10 +226,10 @@ class RunCoordinator:
             self._trouble(d, TroubleKind.LOW_BATTERY, now, f"{ev.battery_pct}%")
         if d.phase is DronePhase.ENDING and not ev.armed:
             d.phase = DronePhase.LANDED
-            self._note("landed", d.id)
+            self._note(NoteKind.LANDED, d.id)
             if self.phase is RunPhase.FINISHING and not any(x.phase is DronePhase.ENDING for x in self._live()):
                 self.phase = RunPhase.DONE
-                self._note("done")
+                self._note(NoteKind.DONE)
 
     def _should_fly(self, d: DroneRecord) -> bool:
         restaging = self.phase is RunPhase.RESTAGING and d.phase in (DronePhase.STAGING, DronePhase.READY)
@@ -276,7 +277,7 @@ class RunCoordinator:
                     self._reach(d, k, now, f"MISSION_CURRENT moved on to {ev.seq}")
 
     def _on_text(self, d: DroneRecord, ev: AutopilotText, now: float) -> None:
-        self._note("autopilot", d.id, ev.text)
+        self._note(NoteKind.AUTOPILOT, d.id, ev.text)
         if ev.mission_rejected and not d.spare:
             self._trouble(d, TroubleKind.MISSION_REJECTED, now, ev.text)
 
@@ -286,7 +287,7 @@ class RunCoordinator:
 
     def _on_link_regained(self, d: DroneRecord, ev: LinkRegained, now: float) -> None:
         d.lost = False
-        self._note("link regained", d.id)
+        self._note(NoteKind.LINK_REGAINED, d.id)
 
     def _on_command_done(self, d: DroneRecord, ev: CommandDone, now: float) -> None:
         cmd = self._pending.pop(ev.command_id, None)
@@ -302,7 +303,7 @@ class RunCoordinator:
             return
         d.failures = 0
         if isinstance(cmd, SetCurrent) and d.releasing is not None:
-            self._note("hold released", d.id, f"waypoint {d.releasing} (item {cmd.seq})")
+            self._note(NoteKind.HOLD_RELEASED, d.id, f"waypoint {d.releasing} (item {cmd.seq})")
             d.released.add(d.releasing)
             d.releasing = None
         elif d.phase is DronePhase.GUIDED and isinstance(cmd, SetMode):
@@ -321,7 +322,7 @@ class RunCoordinator:
                 self._check_cleared(now)
 
     def _on_refused(self, d: DroneRecord, cmd: Command, ev: CommandDone, now: float) -> None:
-        self._note("command failed", d.id, f"{type(cmd).__name__}: {ev.detail}")
+        self._note(NoteKind.COMMAND_FAILED, d.id, f"{type(cmd).__name__}: {ev.detail}")
         if isinstance(cmd, SetCurrent) and d.releasing is not None:
             d.releasing = None
             d.release_after = now + self.config.retry_s
@@ -337,7 +338,9 @@ class RunCoordinator:
 
     def _on_replanned(self, ev: Replanned, now: float) -> None:
         if self.phase is not RunPhase.REPLANNING or ev.serial != self.replan_serial:
-            self._note("replan ignored", None, f"plan {ev.index} answers replan {ev.serial}, not the current one")
+            self._note(
+                NoteKind.REPLAN_IGNORED, None, f"plan {ev.index} answers replan {ev.serial}, not the current one"
+            )
             return
         self.mission_map = ev.mission_map
         self.plan_index = ev.index
@@ -361,7 +364,7 @@ class RunCoordinator:
                 d.phase = DronePhase.STAGING
                 d.goto_due = now
         self.phase = RunPhase.RESTAGING
-        self._note("replanned", None, f"plan {ev.index} ({ev.plan_file}): " + ", ".join(sorted(team)))
+        self._note(NoteKind.REPLANNED, None, f"plan {ev.index} ({ev.plan_file}): " + ", ".join(sorted(team)))
 
     def _on_replan_failed(self, ev: ReplanFailed, now: float) -> None:
         if self.phase is not RunPhase.REPLANNING or ev.serial != self.replan_serial:
@@ -369,7 +372,7 @@ class RunCoordinator:
         self._halt(self.replan_troubles[-1], ev.reason)
 
     def _on_operator(self, ev: Operator, now: float) -> None:
-        self._note(f"operator {ev.action.value}", ev.drone)
+        self._note(NoteKind.operator(ev.action), ev.drone)
         if ev.action is OperatorAction.ABORT:
             self._abort(now, "operator abort")
         elif ev.action is OperatorAction.PAUSE and self.phase in (RunPhase.STARTING, RunPhase.SEARCHING):
@@ -389,7 +392,7 @@ class RunCoordinator:
         elif ev.action is OperatorAction.RELEASE:
             held = self.drones.get(ev.drone or "")
             if held is None or held.hold is None:
-                self._note("nothing to release", ev.drone, "not at a hold")
+                self._note(NoteKind.NOTHING_TO_RELEASE, ev.drone, "not at a hold")
             elif held.releasing is None:
                 self._release(held, held.hold)
 
@@ -450,7 +453,7 @@ class RunCoordinator:
         and the flown tracks checked end when the search does."""
         if k not in d.reached:
             d.reached[k] = now
-            self._note("reached", d.id, f"waypoint {k} ({how})")
+            self._note(NoteKind.REACHED, d.id, f"waypoint {k} ({how})")
         if k == len(d.waypoints) - 1 and d.phase is DronePhase.FLYING and settled:
             d.phase = DronePhase.FINISHED
             self._check_cleared(now)
@@ -478,7 +481,7 @@ class RunCoordinator:
                 self.phase = RunPhase.REPLANNING
                 self.replan_serial += 1
                 self.replan_troubles.append(trouble)
-                self._note("replanning", d.id, f"{kind.value}: every vehicle holds while the team deliberates")
+                self._note(NoteKind.REPLANNING, d.id, f"{kind.value}: every vehicle holds while the team deliberates")
                 self._hold_all()
                 for x in self._live():  # what was still to be resent belongs to the plan given up
                     x.retry = None
@@ -490,7 +493,7 @@ class RunCoordinator:
     def _halt(self, trouble: Trouble, why: str) -> None:
         self.phase = RunPhase.HALTED
         self.halt = trouble
-        self._note("halted", trouble.drone, f"{why}: every vehicle holds; waiting for the operator")
+        self._note(NoteKind.HALTED, trouble.drone, f"{why}: every vehicle holds; waiting for the operator")
         self._hold_all()
 
     def replan_need(self) -> ReplanNeed | None:
@@ -525,7 +528,7 @@ class RunCoordinator:
         if self.phase in (RunPhase.ABORTED, RunPhase.DONE):
             return
         self.phase = RunPhase.ABORTED
-        self._note("aborted", None, why)
+        self._note(NoteKind.ABORTED, None, why)
         mode = "LAND" if self.config.end is End.LAND else "RTL"
         for d in self._live():
             d.retry = d.goto_due = None
@@ -539,7 +542,7 @@ class RunCoordinator:
             return
         self.search_cleared_s = now
         since = now - (self.search_started_s if self.search_started_s is not None else now)
-        self._note("search complete", None, f"{since:.1f} s after the start")
+        self._note(NoteKind.SEARCH_COMPLETE, None, f"{since:.1f} s after the start")
         self.phase = RunPhase.FINISHING
         if self.config.end is End.HOLD:
             self.phase = RunPhase.DONE
@@ -606,7 +609,7 @@ class RunCoordinator:
         if self.search_started_s is None:
             self.search_started_s = now
         self.segment_started_s = now
-        self._note("search started", None, "" if self.plan_index == 1 else f"plan {self.plan_index}")
+        self._note(NoteKind.SEARCH_STARTED, None, "" if self.plan_index == 1 else f"plan {self.plan_index}")
         for d in self.drones.values():
             if not d.active:
                 continue

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass, fields
-from enum import Enum
+from enum import Enum, StrEnum
 
 from missions.mission_map import MissionMap, mission_map_from_json
 from planner.points import Point
@@ -267,11 +267,40 @@ class Trouble(_Json):
     detail: str = ""
 
 
+class NoteKind(StrEnum):
+    """What a coordinator note says happened (journaled as the value)."""
+
+    READY = "ready"  # at waypoint 0, within the position error
+    LANDED = "landed"
+    DONE = "done"  # every drone has landed
+    AUTOPILOT = "autopilot"  # a text from the autopilot, in `detail`
+    LINK_REGAINED = "link regained"
+    HOLD_RELEASED = "hold released"
+    COMMAND_FAILED = "command failed"
+    REPLAN_IGNORED = "replan ignored"  # it answers an older re-plan
+    REPLANNED = "replanned"
+    OPERATOR_PAUSE = "operator pause"
+    OPERATOR_RESUME = "operator resume"
+    OPERATOR_ABORT = "operator abort"
+    OPERATOR_RELEASE = "operator release"
+    NOTHING_TO_RELEASE = "nothing to release"
+    REACHED = "reached"
+    REPLANNING = "replanning"
+    HALTED = "halted"  # every vehicle holds, waiting for the operator
+    ABORTED = "aborted"
+    SEARCH_COMPLETE = "search complete"
+    SEARCH_STARTED = "search started"
+
+    @classmethod
+    def operator(cls, action: OperatorAction) -> NoteKind:
+        return cls(f"operator {action.value}")
+
+
 @dataclass(frozen=True)
 class Note(_Json):
     """A coordinator decision worth journaling and showing (`what` names it)."""
 
-    what: str
+    what: NoteKind
     drone: str | None = None
     detail: str = ""
 

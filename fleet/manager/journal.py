@@ -36,7 +36,7 @@ from pathlib import Path
 
 from fleet.errors import FleetInputError
 from fleet.manager.coordinator import RunCoordinator
-from fleet.manager.events import DISARMED, event_from_json
+from fleet.manager.events import DISARMED, NoteKind, event_from_json
 from planner.floors import json_text
 from planner.floors.floorplan import floor_from_rings
 from planner.plan_file import Plan
@@ -140,7 +140,7 @@ class Flown:
     plan_index: int = 1  # the plan of the segment checked (1: plan.json; N: replan-N)
 
 
-def _note_times(records: Sequence[dict], what: str) -> list[dict]:
+def _note_times(records: Sequence[dict], what: NoteKind) -> list[dict]:
     return [r for r in records if r["kind"] == "note" and r["note"].get("what") == what]
 
 
@@ -211,13 +211,13 @@ def flown_tracks(
     never started, or when it holds no positions of the `track` kind (true ones: of any drone of
     the segment)."""
     head = records[0]
-    started = _note_times(records, "search started")
+    started = _note_times(records, NoteKind.SEARCH_STARTED)
     if not started:
         raise FleetInputError("the journal's search never started: nothing was flown")
     t0 = started[-1]["t"]
     plan_index, drones = _segment(records, t0, head)
-    complete = _note_times(records, "search complete")
-    over = complete or _note_times(records, "aborted")
+    complete = _note_times(records, NoteKind.SEARCH_COMPLETE)
+    over = complete or _note_times(records, NoteKind.ABORTED)
     ends = _search_ends(records, t0, over[0]["t"]) if over else {}
     lost = _cut_times(records, t0, set(drones))
     if lost:

@@ -34,6 +34,7 @@ from fleet.manager.events import (
     LinkLost,
     LinkRegained,
     Note,
+    NoteKind,
     Operator,
     OperatorAction,
     Replanned,
@@ -384,7 +385,7 @@ def _drive(
 
     def on_note(item: Note | Trouble, now: float) -> None:
         show(_describe(item, coord.search_started_s, now))
-        if isinstance(item, Note) and item.what == "halted":
+        if isinstance(item, Note) and item.what is NoteKind.HALTED:
             report, at_s = halt_report(read_journal(journal.path), cell_m=options.cell_m)
             lines = describe_contamination(report, at_s)
             journal.write("info", clock(), what="contamination", lines=lines)

@@ -29,6 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 import shapely
 
+from fleet.manager.events import NoteKind
 from planner.floors.floorplan import floor_from_rings
 from planner.verifier.checker import Space, space_of
 from planner.verifier.contamination import Sweep
@@ -124,9 +125,9 @@ class LiveContamination:
         self._newest_t = max(self._newest_t, t)
         if rec["kind"] == "note":
             note = rec["note"]
-            if note.get("what") == "search started":
+            if note.get("what") == NoteKind.SEARCH_STARTED:
                 self._start(t)
-            elif note.get("what") in ("search complete", "aborted") and self._over_t is None:
+            elif note.get("what") in (NoteKind.SEARCH_COMPLETE, NoteKind.ABORTED) and self._over_t is None:
                 self._over_t = t
             elif note.get("kind") == "rebooted":
                 self._cut(note["drone"], t, self._last_airborne)
