@@ -41,6 +41,7 @@ from mavlink_io.mock.runner import Simulation, SimVehicle
 from missions.build import build_missions
 from missions.export import write_missions
 from missions.mission import End
+from missions.outdir import Outdir
 from missions.upload import Target
 from planner.floors.floorplan import floor_from_rings
 from planner.floors.geodesy import GeoOrigin, LocalFrame
@@ -80,7 +81,7 @@ def overhead(
     plan = plan or ring_plan()
     out = workdir / f"{'sitl' if sitl else 'mock'}-{len(plan.drones)}-k{speedup:g}"
     out.mkdir()
-    write_plan(plan, out / "plan.json")
+    write_plan(plan, Outdir(out).plan)
     write_missions(plan, out, origin=ORIGIN, dwell_s=0.0)  # the nominal timing has no waypoint holds
     with _copters(plan, out, speedup, sitl) as targets:
         started = time.perf_counter()
@@ -97,7 +98,9 @@ def _copters(plan: Plan, out: Path, speedup: float, sitl: Path | None) -> Iterat
     if sitl is not None:
         home = f"{ORIGIN.lat_deg},{ORIGIN.lon_deg},{ORIGIN.alt_m},0"
         drones = [d.id for d in plan.drones]
-        with SitlFleet.launch(sitl, drones, out / "sitl", home=home, homes_dir=out / "missions", speedup=speedup) as f:
+        with SitlFleet.launch(
+            sitl, drones, Outdir(out).sitl, home=home, homes_dir=Outdir(out).missions, speedup=speedup
+        ) as f:
             yield f.targets
         return
     frame = LocalFrame(ORIGIN)

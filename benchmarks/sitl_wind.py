@@ -41,6 +41,7 @@ from shapely.geometry import LineString, Point
 
 from fleet.manager.journal import TrackKind, flown_tracks, read_journal
 from fleet.sitl import WIND_GPS_NOISE, SitlFleet, find_ardupilot
+from missions.outdir import Outdir
 from planner.floors.catalogue import rack_hall
 from planner.plan_file import read_plan
 from planner.verifier.tracks import Track
@@ -62,7 +63,7 @@ class Deviation:
 def planned_routes(records: Sequence[dict], outdir: Path, plan_index: int) -> dict[str, list[tuple[float, float]]]:
     """Each drone's waypoints in the plan of the checked segment (1: plan.json, N: replan N)."""
     if plan_index == 1:
-        return {d.id: [(w.x, w.y) for w in d.waypoints] for d in read_plan(outdir / "plan.json").drones}
+        return {d.id: [(w.x, w.y) for w in d.waypoints] for d in read_plan(Outdir(outdir).plan).drones}
     replanned = [r["event"] for r in records if r["kind"] == "event" and r["event"]["type"] == "Replanned"]
     last = [e for e in replanned if e["index"] == plan_index][-1]
     return {d: [(float(x), float(y)) for x, y in pts] for d, pts in last["waypoints"].items()}
@@ -120,10 +121,16 @@ def fly(
     )
     if planned.returncode != 0:
         return {"run": run, "m": m, "plan": (planned.stdout + planned.stderr).strip().splitlines()[-1:]}
-    plan = read_plan(out / "plan.json")
+    plan = read_plan(Outdir(out).plan)
     drones = [d.id for d in plan.drones]
     team = SitlFleet.launch(
-        ardupilot, drones, out / "sitl", home=ORIGIN + ",0", homes_dir=out / "missions", speedup=speedup, params=params
+        ardupilot,
+        drones,
+        Outdir(out).sitl,
+        home=ORIGIN + ",0",
+        homes_dir=Outdir(out).missions,
+        speedup=speedup,
+        params=params,
     )
     fleets = [team]
     try:
@@ -157,7 +164,7 @@ def fly(
         for f in fleets:
             f.stop()
     (out / "run.log").write_text("\n".join(lines) + "\n")
-    journal = out / "run.jsonl"
+    journal = Outdir(out).journal
     result = {
         "run": run,
         "m": m,

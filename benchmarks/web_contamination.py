@@ -26,11 +26,12 @@ from pathlib import Path
 import numpy as np
 
 from fleet.demo import DEFAULT_FLOOR, DEMO_ORIGIN
-from fleet.manager.journal import FILENAME, FORMAT
+from fleet.manager.journal import FORMAT
 from fleet.web.contamination import LiveContamination
 from fleet.web.regions import mask_polygons, polygon_json
 from fleet.web.view import RunView
 from missions.export import write_missions
+from missions.outdir import PLAN_FILE, Outdir
 from planner.floors.floorplan import load_floor
 from planner.plan_file import DronePlan, Plan, Waypoint, write_plan
 from planner.planning import PlanOptions, make_plan
@@ -64,7 +65,7 @@ def journal(route: np.ndarray, drones: int, seconds: float, hz: float, plan: Pla
             t=T0 - 1.0,
             kind="run",
             format=FORMAT,
-            plan="plan.json",
+            plan=PLAN_FILE,
             environment=env,
             sensor_range_m=None,
             origin=DEMO_ORIGIN.to_json(),
@@ -127,7 +128,7 @@ def cost(records: list[dict], hz: float, *, polygons: bool) -> tuple[float, int,
 def server_cost(records: list[dict], hz: float, outdir: Path) -> tuple[float, int]:
     """CPU seconds of the web server's refreshes (journal appended as it would be written)."""
     view = RunView(outdir, frame_s=0.5)
-    path = outdir / FILENAME
+    path = Outdir(outdir).journal
     n = 0
     cpu = time.process_time()
     with path.open("w") as f:
@@ -169,7 +170,7 @@ def main() -> None:
     )
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp)
-        write_plan(plan, out / "plan.json")
+        write_plan(plan, Outdir(out).plan)
         write_missions(plan, out)
         cpu, n = server_cost(records, args.hz, out)
     print(

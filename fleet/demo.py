@@ -18,6 +18,7 @@ from fleet.plan_first import plan_outdir
 from fleet.sitl import SitlFleet, find_ardupilot, find_launcher
 from mavlink_io.mock.copter import CopterConfig
 from mavlink_io.mock.runner import Simulation, SimVehicle
+from missions.outdir import Outdir
 from missions.upload import Target
 from planner.errors import NoPlanError, PlanningTimeout
 from planner.floors.geodesy import GeoOrigin, LocalFrame
@@ -144,7 +145,7 @@ def demo_fleet(
     drones = [d.id for d in plan.drones]
     home = f"{o.lat_deg},{o.lon_deg},{o.alt_m},0"
     with SitlFleet.launch(
-        ardupilot, drones, outdir / "sitl", home=home, homes_dir=outdir / "missions", speedup=speedup
+        ardupilot, drones, Outdir(outdir).sitl, home=home, homes_dir=Outdir(outdir).missions, speedup=speedup
     ) as sitl:
         for t in sitl.targets:
             show(f"{t.drone}: ArduCopter SITL on {t.connection} (speed-up {speedup:g}, log in {outdir / 'sitl'})")

@@ -11,8 +11,8 @@ from collections.abc import Callable
 from pathlib import Path
 
 from fleet.errors import FleetError, FleetInputError
-from fleet.manager.journal import FILENAME as JOURNAL
 from missions.export import write_missions
+from missions.outdir import Outdir
 from planner.floors.floorplan import load_floor
 from planner.plan_file import write_plan
 from planner.planning import PlanOptions, PlanOutcome, make_plan
@@ -43,8 +43,8 @@ def plan_outdir(
             raise PlanRejected(f"{floor_path}: the plan failed its own verification; nothing was flown")
     out = Path(outdir)
     out.mkdir(parents=True, exist_ok=True)
-    write_plan(plan, out / "plan.json")
-    written = [out / "plan.json"]
+    write_plan(plan, Outdir(out).plan)
+    written = [Outdir(out).plan]
     if outcome.deliberation:
         from planner.cooperation.deliberate import write_deliberation
 
@@ -69,7 +69,7 @@ def outdir_for_run(
     it; an OUTDIR that already journals a run keeps its plan, so the run resumes."""
     floor_path = Path(floor_path)
     outdir = Path(out) if out is not None else floor_path.with_name(f"{floor_path.stem}-run")
-    if (outdir / JOURNAL).exists():
+    if Outdir(outdir).journal.exists():
         show(f"{outdir} already journals a run of its plan: not planning {floor_path} again")
         return outdir
     drones = "auto" if options.drones is None else options.drones

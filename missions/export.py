@@ -11,12 +11,12 @@ from missions.errors import MissionInputError
 from missions.mission import End, Firmware
 from missions.mission_map import FILENAME as MAP_FILENAME
 from missions.mission_map import write_mission_map
+from missions.outdir import Outdir
 from missions.qgc_plan import QgcPlan, Ring, write_qgc_plan
 from missions.wpl import write_wpl
 from planner.floors.geodesy import GeoOrigin, LocalFrame
 from planner.plan_file import Plan
 
-MISSIONS_DIR = "missions"
 _SAFE_ID = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
 
 
@@ -63,7 +63,7 @@ def write_missions(
             )
     missions, mission_map = build_missions(plan, origin, firmware=firmware_, end=end_, dwell_s=dwell_s)
     fence = building_fence(plan, LocalFrame(origin))
-    out = Path(outdir) / MISSIONS_DIR
+    out = Outdir(Path(outdir)).missions
     try:
         out.mkdir(parents=True, exist_ok=True)
         written = []

@@ -24,11 +24,11 @@ from mavlink_io.mission import MissionTimeouts
 from mavlink_io.transports import parse_connection
 from missions.compare import mission_differences
 from missions.errors import MissionInputError
-from missions.export import MISSIONS_DIR
 from missions.items import Land, LoiterUnlimited, ReturnToLaunch, Waypoint
 from missions.mission import Firmware, Mission
 from missions.mission_map import FILENAME as MAP_FILENAME
 from missions.mission_map import DroneMap, MissionMap, read_mission_map
+from missions.outdir import Outdir
 from missions.qgc_plan import read_qgc_plan
 from missions.wpl import read_wpl
 
@@ -59,7 +59,7 @@ def load_missions(outdir: str | Path) -> tuple[MissionMap, dict[str, Mission]]:
     """The mission map of OUTDIR/missions and every drone's `.waypoints`, checked against the
     map and against the drone's `.plan` when there is one (the file an operator may have
     reviewed in QGroundControl must be the mission that flies)."""
-    mdir = Path(outdir) / MISSIONS_DIR
+    mdir = Outdir(Path(outdir)).missions
     mission_map = read_mission_map(mdir / MAP_FILENAME)
     missions = {}
     for entry in mission_map.drones:

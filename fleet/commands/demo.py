@@ -23,11 +23,11 @@ from fleet.demo import (
     plan_demo,
 )
 from fleet.errors import FleetInputError
-from fleet.manager.journal import FILENAME as JOURNAL
 from fleet.manager.journal import read_flown
 from fleet.manager.live import RunOptions, run_search
 from fleet.plan_first import describe_plan
 from missions.mission import End
+from missions.outdir import JOURNAL_FILE, Outdir
 from planner.verifier import format_report, verify_tracks
 
 
@@ -90,8 +90,8 @@ def run(args: argparse.Namespace) -> int:
         if not getattr(args, name) > 0:
             raise FleetInputError(f"--{name.replace('_', '-')} must be positive")
     position_error_m = position_error(args.position_error)
-    if args.out is not None and (args.out / JOURNAL).exists():
-        raise FleetInputError(f"{args.out}: holds a flown run ({JOURNAL}); give the demo a new -o OUTDIR")
+    if args.out is not None and Outdir(args.out).journal.exists():
+        raise FleetInputError(f"{args.out}: holds a flown run ({JOURNAL_FILE}); give the demo a new -o OUTDIR")
     check_web_options(args)
     started = time.monotonic()
     outdir = args.out or Path(tempfile.mkdtemp(prefix="labyrinth-demo-"))

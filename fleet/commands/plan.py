@@ -22,6 +22,7 @@ from fleet.commands.venue_options import add_venue_arguments, level_floor_of
 from fleet.progress import ProgressBars
 from fleet.workers import Workers
 from missions.dwell import DWELL_S
+from missions.outdir import Outdir
 from planner.cooperation.team_planning import TeamPlan
 from planner.errors import PlannerError
 from planner.floors.floorplan import SIMPLIFY_M, load_floor
@@ -184,15 +185,16 @@ def run(args: argparse.Namespace) -> int:
             report = verify_plan(plan, mapper=pool.map)
             plan.stats["verified"] = report.cleared
     out.mkdir(parents=True, exist_ok=True)
-    write_plan(plan, out / "plan.json")
-    (out / "planner_debug.json").write_text(json.dumps(outcome.debug, indent=1) + "\n")
+    files = Outdir(out)
+    write_plan(plan, files.plan)
+    files.debug.write_text(json.dumps(outcome.debug, indent=1) + "\n")
     from planner.render import render_plan  # Pillow: only when a picture is drawn
 
     team = outcome.route if isinstance(outcome.route, TeamPlan) else None
 
     render_plan(
         plan,
-        out / "plan.png",
+        files.picture,
         critical_points=[p.xy for p in outcome.route.critical_points],
         flyable=outcome.route.flyable,
         cuts=team.cut_views() if team else (),
@@ -200,7 +202,7 @@ def run(args: argparse.Namespace) -> int:
         title=f"{floor.name}: {_count(len(plan.drones))}, {plan.stats['path_length_m']:.1f} m"
         + ("" if plan.sensor_range_m is None else f", sensor range {plan.sensor_range_m:g} m"),
     )
-    written = [out / "plan.json", out / "plan.png", out / "planner_debug.json"]
+    written = [files.plan, files.picture, files.debug]
     if outcome.deliberation:  # cooperation: the protocol log and who did what
         from planner.cooperation.deliberate import write_deliberation
 
@@ -226,7 +228,7 @@ def run(args: argparse.Namespace) -> int:
     for path in written:
         print(f"wrote {path}")
     if not args.no_verify and not report.cleared:
-        for line in format_report(report, str(out / "plan.json")):
+        for line in format_report(report, str(files.plan)):
             print(line, file=sys.stderr)
         raise PlanVerificationFailed("BUG: the plan failed its own verification (kept in OUTDIR for a report)")
     return 0

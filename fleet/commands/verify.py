@@ -9,9 +9,9 @@ import time
 from pathlib import Path
 
 from fleet.commands.arguments import add_worker_arguments, note_floor_units
-from fleet.manager.journal import FILENAME as JOURNAL
 from fleet.manager.journal import TrackKind, read_checkable
 from fleet.workers import Workers
+from missions.outdir import Outdir
 from planner.floors.floorplan import load_floor
 from planner.verifier import VerifierInputError, format_report, verify_plan, verify_tracks
 from planner.verifier.tracks import TrackSet
@@ -63,13 +63,14 @@ def checked_file(given: str) -> str:
     folder = Path(given)
     if not folder.is_dir():
         return given
-    plan = folder / "plan.json"
+    files = Outdir(folder)
+    plan = files.plan
     if not plan.is_file():
         raise VerifierInputError(
             f"{folder}: a folder without plan.json; give a pursuit-plan/1 or pursuit-tracks/1 file, "
             "a run's run.jsonl, or the OUTDIR of fleet plan"
         )
-    flown = folder / JOURNAL
+    flown = files.journal
     also = f" (the flights it holds: fleet verify {flown})" if flown.is_file() else ""
     print(f"{folder} is a folder: verifying its plan, {plan}{also}", file=sys.stderr)
     return str(plan)

@@ -8,9 +8,10 @@ from pathlib import Path
 
 from fleet.commands.arguments import add_output
 from fleet.errors import FleetInputError
-from fleet.manager.journal import FILENAME, read_journal
+from fleet.manager.journal import read_journal
 from fleet.web.live import parse_address, require_aiohttp
 from fleet.web.view import RunView
+from missions.outdir import Outdir
 
 # A replay's frames: about this many over the run, each at least MIN and at most MAX apart.
 FRAMES = 1500
@@ -49,7 +50,7 @@ def run(args: argparse.Namespace) -> int:
     address = parse_address(args.web) if args.web is not None else None
     if address is not None:
         require_aiohttp()
-    journal = args.outdir / FILENAME
+    journal = Outdir(args.outdir).journal
     if not journal.is_file():
         raise FleetInputError(f"{journal}: no journal here (fleet run or fleet demo writes it)")
     view = RunView(args.outdir, frame_s=frame_s(read_journal(journal)), cell_m=args.cell)

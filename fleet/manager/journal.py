@@ -44,7 +44,6 @@ from planner.verifier.tracks import Track, TrackSet
 from planner.verifier.tracks import read_checkable as read_plan_or_tracks
 
 FORMAT = "labyrinth-run-journal/1"
-FILENAME = "run.jsonl"
 
 
 class TrackKind(str, Enum):

@@ -42,7 +42,7 @@ from fleet.manager.events import (
     Trouble,
 )
 from fleet.manager.halt import describe_contamination, halt_report
-from fleet.manager.journal import FILENAME, FORMAT, Journal, read_journal, replay
+from fleet.manager.journal import FORMAT, Journal, read_journal, replay
 from fleet.manager.preflight import PreflightLimits
 from fleet.manager.readying import await_ready
 from fleet.manager.replanning import ReplanContext, ReplanJob
@@ -56,6 +56,7 @@ from mavlink_io.streams import DEFAULT_RATES_HZ, GLOBAL_POSITION_INT, SIMSTATE
 from mavlink_io.transports import parse_connection
 from missions.mission import End
 from missions.mission_map import MissionMap
+from missions.outdir import Outdir
 from missions.upload import Target, VehicleResult, check_targets, load_missions, upload_missions
 from planner.floors.geodesy import LocalFrame
 from planner.plan_file import Plan, read_plan
@@ -115,7 +116,7 @@ def _header(
     spare_ids = {s.drone for s in spares}
     return dict(
         format=FORMAT,
-        plan=str(outdir / "plan.json"),
+        plan=str(Outdir(outdir).plan),
         environment=plan.environment.to_json(),
         sensor_range_m=plan.sensor_range_m,
         origin=mission_map.origin.to_json(),
@@ -153,7 +154,7 @@ def run_search(
     """Flies the search of OUTDIR (plan.json and missions/) with `targets`, `spares` idle on
     the ground until the team needs them; see the module doc."""
     outdir = Path(outdir)
-    plan = read_plan(outdir / "plan.json")
+    plan = read_plan(Outdir(outdir).plan)
     mission_map, _ = load_missions(outdir)
     check_targets(mission_map, targets)
     taken = {t.drone for t in targets}
@@ -173,7 +174,7 @@ def run_search(
         )
     if options.end is End.RTL:
         show(RTL_WARNING)
-    journal_path = outdir / FILENAME
+    journal_path = Outdir(outdir).journal
     records = read_journal(journal_path) if journal_path.exists() and journal_path.stat().st_size else None
     frame = LocalFrame(mission_map.origin)
     waypoints = {d.id: [(w.x, w.y) for w in d.waypoints] for d in plan.drones}

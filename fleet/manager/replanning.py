@@ -21,6 +21,7 @@ from fleet.manager.run_state import ReplanNeed
 from fleet.manager.takeover import Takeover
 from missions.export import write_missions
 from missions.mission_map import MissionMap
+from missions.outdir import Outdir
 from missions.upload import VehicleResult, load_missions
 from planner.errors import PlannerError, PlanningTimeout
 from planner.plan_file import Plan, write_plan
@@ -149,7 +150,7 @@ class ReplanJob:
         plan = replace(plan, origin=ctx.mission_map.origin, sensor_range_m=ctx.plan.sensor_range_m)
         folder = ctx.outdir / f"replan-{index}"
         folder.mkdir(parents=True, exist_ok=True)
-        write_plan(plan, folder / "plan.json")
+        write_plan(plan, Outdir(folder).plan)
         write_missions(
             plan, folder, origin=ctx.mission_map.origin, firmware=ctx.mission_map.firmware, end=ctx.mission_map.end
         )

@@ -26,6 +26,7 @@ from fleet.web.contamination import Contamination, LiveContamination
 from fleet.web.regions import mask_polygons, polygon_json
 from missions.mission import End
 from missions.mission_map import read_mission_map
+from missions.outdir import PLAN_FILE, Outdir
 from planner.plan_file import WaitFor, read_plan
 from planner.verifier.visibility import visibility_ring
 
@@ -42,8 +43,8 @@ def _r(v: float | None, digits: int = 2) -> float | None:
 class RunTracker:
     def __init__(self, outdir: str | Path, *, cell_m: float | None = None):
         self.outdir = Path(outdir)
-        self.plan = read_plan(self.outdir / "plan.json")
-        self.mission_map = read_mission_map(self.outdir / "missions" / "mission_map.json")
+        self.plan = read_plan(Outdir(self.outdir).plan)
+        self.mission_map = read_mission_map(Outdir(self.outdir).mission_map)
         self.floor = self.plan.environment
         self._floor_json = self.floor.to_json()
         self._cell_m = cell_m
@@ -53,7 +54,7 @@ class RunTracker:
         self.t_start: float | None = None  # the journal's first record
         self.t_last: float | None = None
         self.heard: dict[str, float] = {}  # drone -> its last Position or Status record
-        self.plan_file = "plan.json"
+        self.plan_file = PLAN_FILE
         self._regions: tuple[tuple[int, int, int], list[dict]] | None = None  # (mask version, polygons)
         self._views: dict[tuple[float, float], dict] = {}
 

@@ -20,8 +20,9 @@ from collections.abc import Callable, Mapping
 from pathlib import Path
 
 from fleet.errors import FleetInputError
-from fleet.manager.journal import FILENAME, FORMAT
+from fleet.manager.journal import FORMAT
 from fleet.web.tracker import RunTracker
+from missions.outdir import Outdir
 
 # Parts of a frame that change seldom: written once in a timeline, frames name them by key.
 SHARED = ("regions", "routes", "posts")
@@ -66,7 +67,7 @@ class RunView:
     def __init__(self, outdir: str | Path, *, frame_s: float = 0.5, cell_m: float | None = None):
         self.outdir = Path(outdir)
         self.tracker = RunTracker(self.outdir, cell_m=cell_m)
-        self.tail = JournalTail(self.outdir / FILENAME)
+        self.tail = JournalTail(Outdir(self.outdir).journal)
         self.frame_s = frame_s
         self.frames: list[dict] = []
         self.link_ages: Callable[[], Mapping[str, float] | None] = lambda: None

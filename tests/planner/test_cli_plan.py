@@ -136,7 +136,8 @@ def test_a_reader_that_goes_away_ends_the_command_quietly(tmp_path):
 def test_sensor_range_is_planned_for_written_and_verified(tmp_path, capsys):
     path = _floor_file(tmp_path, convex_room(10.0, 3.0))
     out = tmp_path / "out"
-    assert main(["plan", str(path), "-o", str(out), "--sensor-range", "2"]) == 0
+    # (a time limit a loaded 2-core host cannot hit: the one-drone search takes about 22 s alone)
+    assert main(["plan", str(path), "-o", str(out), "--sensor-range", "2", "--time-limit", "600"]) == 0
     plan = read_plan(out / "plan.json")
     assert plan.sensor_range_m == 2.0 and plan.stats["verified"] is True
     assert len(plan.drones[0].waypoints) > 1  # one stop sees the room, but not within 2 m
