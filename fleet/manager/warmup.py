@@ -38,11 +38,13 @@ def without_warmup(events: Sequence[Event], firmwares: Mapping[str, Firmware]) -
     return [
         e
         for e in events
-        if not (
-            isinstance(e, AutopilotText)
-            and e.text.startswith(firmwares.get(e.drone, firmware_for(0)).prearm_text_prefixes)
-        )
+        if not (isinstance(e, AutopilotText) and is_warmup(e.text, firmwares.get(e.drone, firmware_for(0))))
     ]
+
+
+def is_warmup(text: str, firmware: Firmware) -> bool:
+    """A pre-arm text of the autopilot's warm-up ("PreArm: ...", PX4's "Preflight ...")."""
+    return text.startswith(firmware.prearm_text_prefixes)
 
 
 def check_name(text: str) -> str:
@@ -52,10 +54,14 @@ def check_name(text: str) -> str:
     return next((name for word, name in _CHECKS if word in low), said)
 
 
+def check_names(texts: Sequence[str]) -> tuple[str, ...]:
+    """The distinct checks `texts` are about, in order: ("EKF", "position estimate")."""
+    return tuple(dict.fromkeys(check_name(t) for t in texts))
+
+
 def warmup_line(drone: str, texts: Sequence[str], waited_s: float) -> str:
     """One status line of a vehicle warming up, from its latest warm-up texts (not empty)."""
-    names = ", ".join(dict.fromkeys(check_name(t) for t in texts))
-    return f"{drone} warming up (not an error), waits for: {names} ({waited_s:.0f} s)"
+    return f"{drone} warming up (not an error), waits for: {', '.join(check_names(texts))} ({waited_s:.0f} s)"
 
 
 class WarmupLines:
@@ -69,7 +75,7 @@ class WarmupLines:
 
     def tell(self, drone: str, texts: Sequence[str]) -> None:
         """`texts`: the vehicle's latest pre-arm reports (empty: none fresh, nothing to tell)."""
-        names = tuple(dict.fromkeys(check_name(t) for t in texts))
+        names = check_names(texts)
         if names and self._names.get(drone) != names:
             self._names[drone] = names
             self.show(warmup_line(drone, texts, self.clock() - self.started_s))

@@ -20,10 +20,24 @@ import shapely
 from shapely.geometry import Point, Polygon
 
 from fleet.manager.coordinator import RunCoordinator
-from fleet.manager.events import Replanned, event_from_json
+from fleet.manager.events import (
+    AutopilotText,
+    ItemReached,
+    LinkRegained,
+    MissionCurrent,
+    NoteKind,
+    Position,
+    Rebooted,
+    Replanned,
+    Status,
+    TruePosition,
+    event_from_json,
+)
 from fleet.manager.run_state import DronePhase, DroneRecord, RunConfig, RunPhase
+from fleet.manager.warmup import check_names, is_warmup
 from fleet.web.contamination import Contamination, LiveContamination
 from fleet.web.regions import mask_polygons, polygon_json
+from mavlink_io.firmware import firmware_for
 from missions.mission import End
 from missions.mission_map import read_mission_map
 from missions.outdir import PLAN_FILE, Outdir
@@ -34,6 +48,9 @@ from planner.verifier.visibility import visibility_ring
 EXPLORER, GUARD, IDLE, STUCK, SPARE = "explorer", "guard", "idle", "stuck", "spare"
 _FLYING = (DronePhase.STARTING, DronePhase.FLYING)
 _SEARCH = (RunPhase.SEARCHING, RunPhase.PAUSED, RunPhase.HALTED, RunPhase.REPLANNING)
+# What a vehicle sends: each of these tells its link was alive then (heartbeats are not journaled).
+_HEARD = (Position, TruePosition, Status, ItemReached, MissionCurrent, AutopilotText, Rebooted, LinkRegained)
+WARMING_UP = "warming up (not an error)"
 
 
 def _r(v: float | None, digits: int = 2) -> float | None:
@@ -53,7 +70,9 @@ class RunTracker:
         self.events: list[dict] = []
         self.t_start: float | None = None  # the journal's first record
         self.t_last: float | None = None
-        self.heard: dict[str, float] = {}  # drone -> its last Position or Status record
+        self.heard: dict[str, float] = {}  # drone -> the last record of something it sent
+        self._warmup: dict[str, list[str]] = {}  # drone -> its warm-up texts, each once
+        self._firmware = firmware_for(self.mission_map.firmware.autopilot)
         self.plan_file = PLAN_FILE
         self._regions: tuple[tuple[int, int, int], list[dict]] | None = None  # (mask version, polygons)
         self._views: dict[tuple[float, float], dict] = {}
@@ -73,8 +92,10 @@ class RunTracker:
         if kind == "event":
             ev = event_from_json(rec["event"])
             drone = getattr(ev, "drone", None)
-            if rec["event"]["type"] in ("Position", "Status") and drone is not None:
+            if isinstance(ev, _HEARD) and drone is not None:
                 self.heard[drone] = t
+            if isinstance(ev, Rebooted):
+                self._warmup.pop(ev.drone, None)
             if isinstance(ev, Replanned):
                 self.plan_file = ev.plan_file
             self.coord.handle(ev, t)
@@ -86,6 +107,9 @@ class RunTracker:
             note = rec["note"]
             trouble = note.get("type") == "Trouble"
             what = f"TROUBLE {note['kind']}" if trouble else note.get("what", "")
+            if what == NoteKind.AUTOPILOT and note.get("drone") and is_warmup(note.get("detail", ""), self._firmware):
+                self._warmup_text(t, note["drone"], note["detail"])
+                return
             self._event(t, "trouble" if trouble else "note", what, note.get("drone"), note.get("detail", ""))
         elif kind == "info":
             self._event(t, "info", rec.get("what", ""), None, _info_detail(rec))
@@ -108,6 +132,15 @@ class RunTracker:
         )
         self.contamination = LiveContamination(head, cell_m=self._cell_m)
         self.t_start = self.t_last = head["t"]
+
+    def _warmup_text(self, t: float, drone: str, text: str) -> None:
+        """A warm-up text folded as the terminal folds them (`fleet.manager.warmup`): one line
+        each time the checks the vehicle waits for grow, repeats dropped."""
+        texts = self._warmup.setdefault(drone, [])
+        names = check_names(texts)
+        texts.append(text)
+        if check_names(texts) != names:
+            self._event(t, "info", WARMING_UP, drone, f"waits for: {', '.join(check_names(texts))}")
 
     def _event(self, t: float, kind: str, what: str, drone: str | None, detail: str) -> None:
         assert self.t_start is not None

@@ -25,6 +25,7 @@ from fleet.manager.run_state import RunPhase
 from fleet.web.contamination import LiveContamination
 from fleet.web.live import LiveWeb, parse_address
 from fleet.web.regions import mask_polygons
+from fleet.web.tracker import WARMING_UP, RunTracker
 from fleet.web.view import RunView
 from mavlink_io.mock.runner import Simulation
 from missions.mission import End
@@ -110,6 +111,46 @@ def test_a_lost_drone_leaves_what_the_halt_report_says(halted):
     assert not report.cleared and state.cut_s == pytest.approx(at_s)
     assert state.area_m2 == pytest.approx(report.timings[0].contaminated_area_m2)
     assert not state.cleared and state.area_m2 > 100  # most of the ring
+
+
+def _note(t, what, drone, detail=""):
+    return {"t": t, "kind": "note", "note": {"type": "Note", "what": what, "drone": drone, "detail": detail}}
+
+
+def test_warmup_texts_are_folded_as_the_terminal_folds_them(demo):
+    """18 "PreArm: ..." texts, as a cold autopilot repeats them, are a line per drone each time
+    the checks it waits for grow (fleet.manager.warmup's names), each at its own journal time."""
+    records = read_journal(demo / "run.jsonl")
+    t0 = records[0]["t"]
+    texts = ["PreArm: EKF attitude is bad", "PreArm: Need Position Estimate", "PreArm: Accels inconsistent"]
+    warm = [_note(t0 + 0.1 + k, "autopilot", f"d{k % 2 + 1}", texts[(k // 2) % 2 + (k >= 12)]) for k in range(18)]
+    tracker = RunTracker(demo)
+    for rec in [records[0], *warm, _note(t0 + 20, "autopilot", "d1", "Crash: Disarming")]:
+        tracker.feed(rec)
+    lines = [(e["t_s"], e["drone"], e["what"], e["detail"]) for e in tracker.events]
+    assert lines == [
+        (0.1, "d1", WARMING_UP, "waits for: EKF"),
+        (1.1, "d2", WARMING_UP, "waits for: EKF"),
+        (2.1, "d1", WARMING_UP, "waits for: EKF, position estimate"),
+        (3.1, "d2", WARMING_UP, "waits for: EKF, position estimate"),
+        (14.1, "d1", WARMING_UP, "waits for: EKF, position estimate, accelerometers"),
+        (15.1, "d2", WARMING_UP, "waits for: EKF, position estimate, accelerometers"),
+        (20.0, "d1", "autopilot", "Crash: Disarming"),  # not a warm-up text: kept as it is
+    ]
+
+
+def test_link_age_is_since_the_vehicle_last_sent_anything(demo):
+    """A guard standing still sends no new position, but its MISSION_CURRENT and the rest keep
+    coming: its link is as young as the last of them."""
+    records = read_journal(demo / "run.jsonl")
+    tracker = RunTracker(demo)
+    for rec in records:
+        tracker.feed(rec)
+    t = tracker.t_last
+    tracker.feed({"t": t + 5.0, "kind": "event", "event": {"type": "MissionCurrent", "drone": "d2", "seq": 4}})
+    tracker.feed({"t": t + 6.0, "kind": "poll"})
+    ages = {d["id"]: d["link_age_s"] for d in tracker.state(t + 6.0)["drones"]}
+    assert ages["d2"] == 1.0 and ages["d1"] >= 6.0
 
 
 def test_regions_are_exactly_the_contaminated_cells(halted):
