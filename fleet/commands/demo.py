@@ -125,6 +125,7 @@ def run(args: argparse.Namespace) -> int:
             operator=operator,
             show=show,
             view=view,
+            preflight=web.preflight if web else None,
         )
     if console:
         console.close()

@@ -342,7 +342,16 @@ def run(args: argparse.Namespace) -> int:
     show = console.log if console else say
     operator, view = run_hooks(console, web, show)
     try:
-        outcome = run_search(args.outdir, targets, options, operator=operator, show=show, view=view, spares=spares)
+        outcome = run_search(
+            args.outdir,
+            targets,
+            options,
+            operator=operator,
+            show=show,
+            view=view,
+            spares=spares,
+            preflight=web.preflight if web else None,
+        )
     finally:
         if console:
             console.close()

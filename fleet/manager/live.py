@@ -44,7 +44,7 @@ from fleet.manager.events import (
 from fleet.manager.halt import describe_contamination, halt_report
 from fleet.manager.journal import FORMAT, Journal, read_journal, replay
 from fleet.manager.preflight import PreflightLimits
-from fleet.manager.readying import await_ready
+from fleet.manager.readying import Readiness, await_ready
 from fleet.manager.replanning import ReplanContext, ReplanJob
 from fleet.manager.run_state import RunConfig, RunPhase
 from fleet.manager.vehicles import Borrowed, Fleet
@@ -150,9 +150,11 @@ def run_search(
     clock: Callable[[], float] = time.time,
     session: Callable[..., GroundSession] = GroundSession,
     spares: Sequence[Target] = (),
+    preflight: Callable[[Mapping[str, Readiness]], None] | None = None,
 ) -> Outcome:
     """Flies the search of OUTDIR (plan.json and missions/) with `targets`, `spares` idle on
-    the ground until the team needs them; see the module doc."""
+    the ground until the team needs them; see the module doc. `preflight` is given each
+    vehicle's `Readiness` while the pre-flight checks wait (the journal starts after them)."""
     outdir = Path(outdir)
     plan = read_plan(Outdir(outdir).plan)
     mission_map, _ = load_missions(outdir)
@@ -247,6 +249,7 @@ def run_search(
                 accept_radius_m=options.accept_radius_m,
                 position_error_m=plan.position_error_m,
                 set_failsafes=options.set_failsafes,
+                watch=preflight,
             )
             uploaded = _upload(outdir, fleet, [t.drone for t in targets], show)
             for gcs in fleet.sessions.values():

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable, Mapping
+from dataclasses import dataclass
 
 from fleet.errors import PreflightRefused
 from fleet.manager.preflight import (
@@ -34,7 +35,7 @@ from fleet.manager.preflight import (
     preflight_problems,
 )
 from fleet.manager.vehicles import Fleet
-from fleet.manager.warmup import WarmupLines
+from fleet.manager.warmup import WarmupLines, check_names
 from mavlink_io.command import CommandSender
 from mavlink_io.failsafes import Failsafe
 from mavlink_io.firmware import Firmware as Autopilot
@@ -51,6 +52,17 @@ _ASK_MODE_S = 2.0
 _ASK_CHECKS_S = 5.0
 
 
+@dataclass(frozen=True)
+class Readiness:
+    """One vehicle in the pre-flight stage, as `await_ready` last saw it (its `watch` hook)."""
+
+    drone: str
+    position_xy: tuple[float, float] | None  # plan-local metres, None until its first fix
+    alt_m: float | None  # above home
+    problems: tuple[str, ...]  # our reasons it may not start yet (empty: ready)
+    autopilot: tuple[str, ...]  # the checks its own pre-arm texts name ("EKF", "position estimate")
+
+
 def await_ready(
     fleet: Fleet,
     starts: Mapping[str, tuple[float, float]],
@@ -65,13 +77,14 @@ def await_ready(
     position_error_m: float = 0.0,
     set_failsafes: bool = False,
     settle_s: float = 5.0,
+    watch: Callable[[Mapping[str, Readiness]], None] | None = None,
 ) -> None:
     """Returns once every drone of `starts` (drone -> the plan point it must be near) passes,
     its parameters fit for a flight at `altitude_m` with waypoints reached within
     `accept_radius_m` and a plan at `position_error_m`, its failsafes landing rather than
     flying home (`set_failsafes`: set so, then read back); `PreflightRefused` with the report
     otherwise. A warming-up vehicle's pre-arm texts are told as one line each time what it
-    waits for changes."""
+    waits for changes; `watch` is given every vehicle's `Readiness` at each check."""
     end = time.monotonic() + timeout_s
     asked: dict[tuple[str, str], float] = {}
     warmup = WarmupLines(show)
@@ -87,6 +100,8 @@ def await_ready(
             if problems[drone] and state is not None and state.link_ok:
                 _ask(fleet, drone, state, asked)
                 warmup.tell(drone, autopilot_reasons(state, fleet.session(drone).link.clock()))
+        if watch is not None:
+            watch({d: _readiness(fleet, d, found, frame) for d, found in problems.items()})
         now = time.monotonic()
         for drone, found in problems.items():
             if any(not p.waiting for p in found):
@@ -227,6 +242,14 @@ def _parameters(
         accept_radius_m=accept_radius_m,
         position_error_m=position_error_m,
     )
+
+
+def _readiness(fleet: Fleet, drone: str, problems: list[Problem], frame: LocalFrame) -> Readiness:
+    state = fleet.state(drone)
+    reasons = autopilot_reasons(state, fleet.session(drone).link.clock()) if problems else []
+    alt_m = None if state is None else state.alt_rel_m
+    texts = tuple(p.text for p in problems)
+    return Readiness(drone, _local(state, frame), alt_m, texts, check_names(reasons))
 
 
 def _local(state: VehicleState | None, frame: LocalFrame) -> tuple[float, float] | None:

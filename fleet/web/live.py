@@ -2,12 +2,13 @@
 
     web = LiveWeb(outdir, parse_address("8765"))
     print(web.start())                      # the page's URL, with the operator token
-    run_search(outdir, ..., operator=web.operator, view=web.observe)
+    run_search(outdir, ..., operator=web.operator, view=web.observe, preflight=web.preflight)
     web.linger(None)                        # keep showing the end of the run until Ctrl-C
 
 The page's commands reach the run as the console's do: `Operator` events drained by the
-run's `operator` hook. The run's `view` hook gives each vehicle's heartbeat age; everything
-else the page shows comes from OUTDIR/run.jsonl, read as it is written (`RunView`).
+run's `operator` hook. The run's `view` hook gives each vehicle's heartbeat age and its
+`preflight` hook what each vehicle waits for before the journal starts; everything else the
+page shows comes from OUTDIR/run.jsonl, read as it is written (`RunView`).
 """
 
 from __future__ import annotations
@@ -16,10 +17,12 @@ import importlib.util
 import queue
 import secrets
 import time
+from collections.abc import Mapping
 from pathlib import Path
 
 from fleet.errors import FleetInputError
 from fleet.manager.events import Operator
+from fleet.manager.readying import Readiness
 from fleet.web.view import RunView
 
 DEFAULT_HOST = "127.0.0.1"
@@ -56,6 +59,7 @@ class LiveWeb:
         self._observed = float("-inf")
         self.view = RunView(outdir, frame_s=0.5, cell_m=cell_m)
         self.view.link_ages = lambda: self._ages
+        self.view.readiness = {}  # the pre-flight stage, until the journal starts
         self.server = WebServer(self.view, address, token=self.token, command=self._commands.put)
         self.url = ""
 
@@ -70,6 +74,10 @@ class LiveWeb:
         while not self._commands.empty():
             out.append(self._commands.get())
         return out
+
+    def preflight(self, readiness: Mapping[str, Readiness]) -> None:
+        """The run's `preflight` hook: each vehicle's pre-flight state, for the page."""
+        self.view.readiness = dict(readiness)
 
     def observe(self, coord, fleet, now: float) -> None:
         """The run's `view` hook: each vehicle's heartbeat age, at most every OBSERVE_S."""

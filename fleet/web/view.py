@@ -5,7 +5,10 @@
     view.state()                             # the /api/state document now
     view.state(t_s=12.0)                     # ... as it was 12 s after the run's start
     view.timeline(since=0)                   # the frames, shared parts written once (replays)
+    view.readiness = {...}                   # a live run's pre-flight stage (before the journal)
 
+Before the journal starts, a live run's `readiness` (`fleet.manager.readying.Readiness`) gives
+the state its drones, where they stand, and a `waiting` line: what each vehicle waits for.
 Frames are taken every `frame_s` seconds of journal time, each once every record up to its
 time has been read, so a replay shows at time t what the journal said at time t.
 """
@@ -21,7 +24,8 @@ from pathlib import Path
 
 from fleet.errors import FleetInputError
 from fleet.manager.journal import FORMAT
-from fleet.web.tracker import RunTracker
+from fleet.manager.readying import Readiness
+from fleet.web.tracker import IDLE, RunTracker
 from missions.outdir import Outdir
 
 # Parts of a frame that change seldom: written once in a timeline, frames name them by key.
@@ -73,6 +77,8 @@ class RunView:
         self.link_ages: Callable[[], Mapping[str, float] | None] = lambda: None
         self.clock: Callable[[], float] = time.time
         self.finished = False  # the run is over: the journal will not grow
+        self.readiness: Mapping[str, Readiness] | None = None  # a live run's pre-flight stage
+        self._waiting_since: float | None = None
 
     def refresh(self) -> bool:
         """Reads what the journal gained; True if it gained anything."""
@@ -116,9 +122,21 @@ class RunView:
                 raise ValueError("t must be a finite number of seconds")
             times = [f["t_s"] for f in self.frames]
             return self.frames[max(0, bisect.bisect_right(times, t_s) - 1)]
+        if self.tracker.t_last is None and self.readiness is not None:
+            return self._preflight(self.tracker.state(), self.readiness)
         if self.finished or self.tracker.t_last is None:
             return self.tracker.state()
         return self.tracker.state(max(self.clock(), self.tracker.t_last), self.link_ages())
+
+    def _preflight(self, doc: dict, readiness: Mapping[str, Readiness]) -> dict:
+        """The pre-flight stage: the drones where they stand, and what each waits for."""
+        now = self.clock()
+        if self._waiting_since is None:
+            self._waiting_since = now
+        waypoints = {d.id: len(d.waypoints) for d in self.tracker.plan.drones}
+        doc["drones"] = [_standing(r, waypoints.get(r.drone, 0)) for r in readiness.values()]
+        doc["waiting"] = waiting_line(readiness, now - self._waiting_since)
+        return doc
 
     def timeline(self, since: int = 0) -> dict:
         """Frames from number `since` on; the parts they share are written once (`shared`:
@@ -145,3 +163,45 @@ class RunView:
             "finished": self.finished,
             "frame_s": self.frame_s,
         }
+
+
+def _standing(r: Readiness, waypoints: int) -> dict:
+    xy = r.position_xy
+    return {
+        "id": r.drone,
+        "x_m": None if xy is None else round(xy[0], 2),
+        "y_m": None if xy is None else round(xy[1], 2),
+        "alt_m": None if r.alt_m is None else round(r.alt_m, 2),
+        "role": IDLE,
+        "mode": None,
+        "armed": None,
+        "battery_pct": None,
+        "link_age_s": None,
+        "lost": False,
+        "phase": "preflight",
+        "reached": 0,
+        "waypoints": waypoints,
+        "holding": None,
+        "troubles": [],
+        "waits_for": _waits_for(r),
+    }
+
+
+def _waits_for(r: Readiness) -> list[str]:
+    """What a vehicle waits for, shortly: its autopilot's checks, else our reasons (no detail)."""
+    return list(r.autopilot) or [p.split(" (", 1)[0] for p in r.problems]
+
+
+def waiting_line(readiness: Mapping[str, Readiness], waited_s: float) -> str:
+    """ "pre-flight checks 12 s, 0/2 ready: waiting for d1, d2: EKF / position estimate"."""
+    if not readiness:
+        return f"pre-flight checks {waited_s:.0f} s: looking for the vehicles (heartbeats)"
+    groups: dict[str, list[str]] = {}
+    for r in readiness.values():
+        if r.problems:
+            groups.setdefault(" / ".join(_waits_for(r)), []).append(r.drone)
+    ready = len(readiness) - sum(len(d) for d in groups.values())
+    head = f"pre-flight checks {waited_s:.0f} s, {ready}/{len(readiness)} ready"
+    if not groups:
+        return f"{head}: uploading the missions"
+    return f"{head}: " + "; ".join(f"waiting for {', '.join(d)}: {what}" for what, d in groups.items())

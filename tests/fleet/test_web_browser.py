@@ -128,10 +128,52 @@ def test_page_draws_the_floor_and_the_drones_live(page, demo):
     assert sorted(ids) == sorted(d["id"] for d in plan["drones"])
     roles = page.eval_on_selector_all("#drones-table tbody td:nth-child(2)", "tds => tds.map(t => t.textContent)")
     assert set(roles) <= {"explorer", "guard", "idle", "stuck", "spare"}
+    page.wait_for_function("document.querySelector('#phase').textContent !== 'preflight'")  # the run's own updates
     before = page.evaluate("labyrinth.updates")
     time.sleep(2.0)
     rate_hz = (page.evaluate("labyrinth.updates") - before) / 2.0
     assert rate_hz >= 5, f"{rate_hz} updates a second"
+
+
+def test_chart_starts_at_the_journal_start_and_has_axes(browser, demo):
+    """A page opened mid-run charts the area from the journal's start, with labelled axes."""
+    late = browser.new_page(viewport={"width": 1400, "height": 800})
+    try:
+        late.goto(demo.url)
+        late.wait_for_function("labyrinth.history.length >= 2 && labyrinth.state.t_s > 1.5")
+        assert late.evaluate("labyrinth.history[0][0]") < 0.6  # the first frame, not the page's opening
+        labels = late.eval_on_selector_all("#chart text", "ts => ts.map(t => t.textContent)")
+        assert "0 m²" in labels and any(x.endswith(" s") for x in labels) and len(labels) >= 4
+    finally:
+        late.close()
+
+
+def test_preflight_page_has_the_drones_and_what_they_wait_for(browser, tmp_path):
+    """Before the journal starts (a cold SITL: tens of seconds), the page draws the drones
+    where they stand and says what each vehicle waits for."""
+    from fleet_helpers import ring_plan, write_outdir
+
+    from fleet.manager.readying import Readiness
+    from fleet.web.server import WebServer
+    from fleet.web.view import RunView
+
+    write_outdir(tmp_path, ring_plan())
+    view = RunView(tmp_path)
+    view.readiness = {
+        "d1": Readiness("d1", (1.0, 1.0), 0.0, ("no position estimate or home yet",), ("EKF",)),
+        "d2": Readiness("d2", (3.0, 1.0), 0.0, ("no position estimate or home yet",), ("EKF",)),
+    }
+    server = WebServer(view, ("127.0.0.1", 0), token="t", command=lambda op: None)
+    page = browser.new_page(viewport={"width": 1400, "height": 800})
+    try:
+        page.goto(server.start())
+        page.wait_for_function("document.querySelectorAll('#drones g.drone').length === 2")
+        assert _phase(page) == "preflight"
+        assert "0/2 ready: waiting for d1, d2: EKF" in page.inner_text("#waiting")
+        assert "waits for EKF" in page.inner_text("#drones-table tbody")
+    finally:
+        page.close()
+        server.stop()
 
 
 def test_buttons_work_with_the_token_and_fail_without_it(page, demo):
@@ -188,6 +230,10 @@ def _slide(page, where: str) -> None:
 
 def _check_replay(page, floor_area_m2: float) -> None:
     page.wait_for_function("document.querySelector('#slider').max > 10")
+    # it opens at the end, the drones drawn and placed, not at an empty frame 0
+    assert page.evaluate("+document.querySelector('#slider').value === +document.querySelector('#slider').max")
+    assert page.locator("#drones g.drone").count() >= 2
+    assert " m" in page.inner_text("#drones-table tbody td:nth-child(6)")
     _slide(page, "0")
     assert float(page.get_attribute("#area", "data-area-m2")) > 0.9 * floor_area_m2
     page.click("#play")

@@ -287,6 +287,41 @@ def test_page_commands_reach_a_live_run(tmp_path):
         web.linger(0)
 
 
+def test_preflight_shows_the_drones_where_they_stand_and_what_they_wait_for(tmp_path):
+    """Before the journal starts (the pre-flight checks, tens of seconds with a cold SITL), the
+    state has the drones at their positions and a line of what each vehicle waits for."""
+    out = tmp_path / "out"
+    plan = ring_plan()
+    write_outdir(out, plan)
+    view = RunView(out)
+    view.readiness = {}
+    assert "looking for the vehicles" in view.state()["waiting"]
+    seen: list[dict] = []
+
+    def watch(readiness):
+        view.readiness = readiness
+        seen.append(view.state())
+
+    with Simulation(sim_vehicles(2), speedup=20.0) as sim:
+        run_search(out, targets(sim), OPTIONS, show=lambda s: None, preflight=watch)
+    assert {s["phase"] for s in seen} == {"preflight"}
+    waiting = [s["waiting"] for s in seen]
+    assert any(re.search(r"0/2 ready: waiting for d1\b.*\bd2\b", w) for w in waiting), waiting[:3]
+    assert waiting[-1].endswith("2/2 ready: uploading the missions")
+    placed = [s for s in seen if all(d["x_m"] is not None for d in s["drones"])]
+    assert placed and [d["id"] for d in placed[-1]["drones"]] == ["d1", "d2"]
+    records = read_journal(out / "run.jsonl")
+    for d in placed[-1]["drones"]:
+        first = next(
+            r["event"]
+            for r in records
+            if r["kind"] == "event" and r["event"] == {**r["event"], "type": "Position", "drone": d["id"]}
+        )
+        assert np.hypot(d["x_m"] - first["x_m"], d["y_m"] - first["y_m"]) < 0.5  # where it stands
+    view.refresh()  # the journal has started: the run's own state
+    assert "waiting" not in view.state() and view.state()["phase"] != "preflight"
+
+
 def test_export_is_one_self_contained_file(demo, tmp_path, capsys):
     path = tmp_path / "replay.html"
     assert main(["view", str(demo), "--export", str(path)]) == 0

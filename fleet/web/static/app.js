@@ -61,7 +61,7 @@ function draw(st) {
     const c = droneColour(d.id), x = X(d.x_m), y = Y(d.y_m), r = (1.1 * u).toFixed(3);
     const fill = d.role === "spare" || d.role === "idle" ? "#fff" : c;
     const mark = d.role === "stuck" ? `<path d="M${x - r} ${y - r}L${+x + +r} ${+y + +r}M${x - r} ${+y + +r}L${+x + +r} ${y - r}" stroke="#000" stroke-width="${(u / 3).toFixed(3)}"/>` : "";
-    return `<g class="drone" data-id="${esc(d.id)}" data-role="${esc(d.role)}" data-x="${d.x_m}" data-y="${d.y_m}"><circle cx="${x}" cy="${y}" r="${r}" fill="${fill}" stroke="${c}" stroke-width="${(u / 2.5).toFixed(3)}"/>${mark}<text x="${(+x + 1.5 * u).toFixed(3)}" y="${(+y - 1.2 * u).toFixed(3)}" font-size="${(2.6 * u).toFixed(3)}" fill="#111">${esc(d.id)} ${esc(d.role)}</text></g>`;
+    return `<g class="drone" data-id="${esc(d.id)}" data-role="${esc(d.role)}" data-x="${d.x_m}" data-y="${d.y_m}"><circle cx="${x}" cy="${y}" r="${r}" fill="${fill}" stroke="${c}" stroke-width="${(u / 2.5).toFixed(3)}"/>${mark}<text class="label" x="${(+x + 1.5 * u).toFixed(3)}" y="${(+y - 1.2 * u).toFixed(3)}" font-size="${(2.2 * u).toFixed(3)}" fill="#111" stroke="#fff" stroke-width="${(u / 2).toFixed(3)}" paint-order="stroke">${esc(d.id)} ${esc(d.role)}</text></g>`;
   }).join("");
   drawPanel(st);
 }
@@ -71,6 +71,9 @@ function drawPanel(st) {
   phase.textContent = st.phase;
   phase.className = "badge " + st.phase;
   $("clock").textContent = fmt(st.t_s, 1, " s");
+  const waiting = $("waiting");
+  waiting.hidden = !st.waiting;
+  waiting.textContent = st.waiting || "";
   $("search").textContent = fmt(st.search_s, 1, " s");
   const area = $("area");
   area.textContent = `${fmt(st.contaminated.area_m2, 1)} m²`;
@@ -82,7 +85,7 @@ function drawPanel(st) {
   const live = L.mode === "live";
   $("drones-table").querySelector("tbody").innerHTML = st.drones.map((d) => `<tr data-id="${esc(d.id)}">
     <td style="color:${droneColour(d.id)}">${esc(d.id)}</td><td class="role-${esc(d.role)}">${esc(d.role)}</td>
-    <td>${esc(d.mode ?? "-")}${d.lost ? " (LOST)" : ""}</td><td>${fmt(d.battery_pct, 0, "%")}</td><td>${d.link_age_s !== null && L.mode !== "live" ? "≤ " : ""}${fmt(d.link_age_s, 1, " s")}</td>
+    <td>${d.waits_for ? (d.waits_for.length ? "waits for " + esc(d.waits_for.join(", ")) : "ready") : esc(d.mode ?? "-")}${d.lost ? " (LOST)" : ""}</td><td>${fmt(d.battery_pct, 0, "%")}</td><td>${d.link_age_s !== null && L.mode !== "live" ? "≤ " : ""}${fmt(d.link_age_s, 1, " s")}</td>
     <td>${d.x_m === null ? "-" : `${fmt(d.x_m)}, ${fmt(d.y_m)} @ ${fmt(d.alt_m)} m`}</td><td>${d.reached}/${d.waypoints}</td>
     <td>${live && d.holding ? `<button data-command="release ${esc(d.id)}" title="waits for ${esc(d.holding.join(", "))}">release</button>` : ""}</td></tr>`).join("");
   if (L.mode !== "export") {
@@ -93,11 +96,20 @@ function drawPanel(st) {
 }
 
 function drawChart() {
+  // area (m²) over journal time (s): the plot in [X0, 296] x [4, Y0] of a 300 x 100 box, labelled axes
   const h = L.history.filter((p) => p[0] !== null);
   if (h.length < 2) return;
-  const t0 = h[0][0], t1 = h[h.length - 1][0] || 1, amax = Math.max(...h.map((p) => p[1]), 1e-9);
-  const pts = h.map((p) => `${((300 * (p[0] - t0)) / (t1 - t0 || 1)).toFixed(1)},${(78 - (76 * p[1]) / amax).toFixed(1)}`).join(" ");
-  $("chart").innerHTML = `<polyline points="${pts}" fill="none" stroke="#d62728" stroke-width="1.5"/>`;
+  const X0 = 40, Y0 = 80, t0 = Math.min(0, h[0][0]), t1 = Math.max(h[h.length - 1][0], t0 + 1);
+  const amax = Math.max(...h.map((p) => p[1]), 1e-9);
+  const px = (t) => (X0 + ((296 - X0) * (t - t0)) / (t1 - t0)).toFixed(1);
+  const py = (a) => (Y0 - ((Y0 - 4) * a) / amax).toFixed(1);
+  const pts = h.map((p) => `${px(p[0])},${py(p[1])}`).join(" ");
+  const text = (x, y, anchor, s) => `<text x="${x}" y="${y}" text-anchor="${anchor}" font-size="9" fill="#555">${esc(s)}</text>`;
+  $("chart").innerHTML = `<path d="M${X0} 4V${Y0}H296" fill="none" stroke="#999" stroke-width="0.8"/>` +
+    text(X0 - 3, 10, "end", `${amax.toFixed(0)} m²`) + text(X0 - 3, Y0, "end", "0 m²") +
+    text(X0, Y0 + 11, "start", `${t0.toFixed(0)} s`) + text(296, Y0 + 11, "end", `${t1.toFixed(1)} s`) +
+    text((X0 + 296) / 2, Y0 + 11, "middle", "time since the run's start") +
+    `<polyline points="${pts}" fill="none" stroke="#d62728" stroke-width="1.5"/>`;
 }
 
 function addEvent(ev) {
@@ -129,11 +141,21 @@ function startLive() {
       source.close();
       L.mode = "ended";
       document.body.classList.add("replay");
-      loadTimeline(true);
+      loadTimeline();
     }
   });
   source.addEventListener("note", (e) => addEvent(JSON.parse(e.data)));
+  seedHistory();
   source.addEventListener("error", () => { $("link").textContent = "no connection to the run"; });
+}
+
+async function seedHistory() {
+  // the chart from the journal's start, not from when the page was opened
+  const tl = await (await fetch("api/timeline")).json();
+  const early = tl.frames.map((f) => [f.t_s, f.contaminated.area_m2]);
+  const last = early.length ? early[early.length - 1][0] : -Infinity;
+  L.history = early.concat(L.history.filter((p) => p[0] !== null && p[0] > last));
+  drawChart();
 }
 
 async function command(text) {
@@ -191,7 +213,7 @@ function startReplay(tl, fromServer) {
   slider.max = Math.max(0, tl.frames.length - 1);
   slider.oninput = () => { stop(); showFrame(+slider.value); };
   $("play").onclick = () => (playing ? stop() : play());
-  showFrame(L.mode === "ended" ? tl.frames.length - 1 : 0);
+  showFrame(tl.frames.length - 1); // the end, drones drawn; Play starts from the beginning
   $("link").textContent = fromServer === null ? "replay (exported)" : "replay";
 }
 
@@ -214,11 +236,10 @@ function stop() {
   $("play").textContent = "Play";
 }
 
-async function loadTimeline(atEnd) {
+async function loadTimeline() {
   const resp = await fetch("api/timeline");
   const tl = await resp.json();
   startReplay(tl, true);
-  if (atEnd) showFrame(tl.frames.length - 1);
   if (!tl.finished) setTimeout(() => growTimeline(), 1000);
 }
 
@@ -241,7 +262,7 @@ function boot() {
   }
   fetch("api/state")
     .then((r) => r.json())
-    .then((st) => (st.mode === "live" ? startLive() : loadTimeline(false)))
+    .then((st) => (st.mode === "live" ? startLive() : loadTimeline()))
     .catch((err) => { $("link").textContent = `cannot reach the server: ${err}`; });
 }
 
