@@ -234,6 +234,14 @@ def _check_replay(page, floor_area_m2: float) -> None:
     assert page.evaluate("+document.querySelector('#slider').value === +document.querySelector('#slider').max")
     assert page.locator("#drones g.drone").count() >= 2
     assert " m" in page.inner_text("#drones-table tbody td:nth-child(6)")
+    labels_free = page.evaluate(
+        """() => [...document.querySelectorAll('#drones text.label')].map((t) => {
+            const b = t.getBBox(), m = (x, y) => [x + frame.minx - frame.pad, frame.maxy + frame.pad - y];
+            return [[b.x, b.y], [b.x + b.width, b.y], [b.x, b.y + b.height], [b.x + b.width, b.y + b.height]]
+                .every(([x, y]) => free(...m(x, y)));
+        })"""
+    )
+    assert labels_free == [True] * len(labels_free) and labels_free  # no label over a rack or a wall
     _slide(page, "0")
     assert float(page.get_attribute("#area", "data-area-m2")) > 0.9 * floor_area_m2
     page.click("#play")

@@ -28,10 +28,35 @@ function setFloor(floor) {
   const xs = floor.outer.map((p) => p[0]), ys = floor.outer.map((p) => p[1]);
   const minx = Math.min(...xs), maxx = Math.max(...xs), miny = Math.min(...ys), maxy = Math.max(...ys);
   const pad = 0.04 * Math.max(maxx - minx, maxy - miny, 1);
-  frame = { minx, maxy, pad, w: maxx - minx + 2 * pad, h: maxy - miny + 2 * pad, size: Math.max(maxx - minx, maxy - miny) };
+  frame = { floor, minx, maxy, pad, w: maxx - minx + 2 * pad, h: maxy - miny + 2 * pad, size: Math.max(maxx - minx, maxy - miny) };
   const map = $("map");
   map.setAttribute("viewBox", `0 0 ${frame.w.toFixed(3)} ${frame.h.toFixed(3)}`);
   $("floor").innerHTML = `<path d="${polygonPath(floor)}" fill="#f4f1ea" fill-rule="evenodd" stroke="#333" stroke-width="${(frame.size / 300).toFixed(3)}"/>`;
+}
+
+function inRing(ring, x, y) {
+  let inside = false;
+  for (let i = 0, j = ring.length - 1; i < ring.length; j = i++) {
+    const [xi, yi] = ring[i], [xj, yj] = ring[j];
+    if (yi > y !== yj > y && x < ((xj - xi) * (y - yi)) / (yj - yi) + xi) inside = !inside;
+  }
+  return inside;
+}
+function free(x, y) {
+  const f = frame.floor;
+  return inRing(f.outer, x, y) && !(f.holes || []).some((h) => inRing(h, x, y));
+}
+
+function labelPlace(x, y, w, h, u, taken) {
+  // where a drone's label goes, in metres: the first of four corners around it whose box lies on
+  // the free floor (not over a rack or a wall) and clear of the labels already placed
+  const corners = [[1.5 * u, 1.2 * u], [-1.5 * u - w, 1.2 * u], [1.5 * u, -1.2 * u - h], [-1.5 * u - w, -1.2 * u - h]];
+  const boxes = corners.map(([dx, dy]) => ({ x0: x + dx, y0: y + dy, x1: x + dx + w, y1: y + dy + h }));
+  const clear = (b) => [[b.x0, b.y0], [b.x1, b.y0], [b.x0, b.y1], [b.x1, b.y1], [(b.x0 + b.x1) / 2, (b.y0 + b.y1) / 2]].every(([px, py]) => free(px, py)) &&
+    !taken.some((t) => b.x0 < t.x1 && t.x0 < b.x1 && b.y0 < t.y1 && t.y0 < b.y1);
+  const box = boxes.find(clear) || boxes[0];
+  taken.push(box);
+  return box;
 }
 
 function droneColour(id) {
@@ -57,11 +82,14 @@ function draw(st) {
     return `<g class="route" data-drone="${esc(r.drone)}"><polyline points="${pts}" fill="none" stroke="${c}" stroke-opacity="0.55" stroke-width="${(u / 3).toFixed(3)}"/>${transit}${dots}</g>`;
   }).join("");
   $("posts").innerHTML = st.posts.map((p) => `<circle class="post" data-drone="${esc(p.drone)}" cx="${X(p.x_m)}" cy="${Y(p.y_m)}" r="${(1.6 * u).toFixed(3)}" fill="none" stroke="${p.held ? "#3182bd" : "#333"}" stroke-width="${(u / 3).toFixed(3)}"><title>${esc(p.drone)} guard post (waypoint ${p.waypoint})${p.wait_for.length ? ", waits for " + esc(p.wait_for.join(", ")) : ""}</title></circle>`).join("");
+  const taken = [];
   $("drones").innerHTML = st.drones.filter((d) => d.x_m !== null).map((d) => {
     const c = droneColour(d.id), x = X(d.x_m), y = Y(d.y_m), r = (1.1 * u).toFixed(3);
+    const label = `${d.id} ${d.role}`, size = 2.2 * u;
+    const at = labelPlace(d.x_m, d.y_m, 0.6 * size * label.length, size, u, taken);
     const fill = d.role === "spare" || d.role === "idle" ? "#fff" : c;
     const mark = d.role === "stuck" ? `<path d="M${x - r} ${y - r}L${+x + +r} ${+y + +r}M${x - r} ${+y + +r}L${+x + +r} ${y - r}" stroke="#000" stroke-width="${(u / 3).toFixed(3)}"/>` : "";
-    return `<g class="drone" data-id="${esc(d.id)}" data-role="${esc(d.role)}" data-x="${d.x_m}" data-y="${d.y_m}"><circle cx="${x}" cy="${y}" r="${r}" fill="${fill}" stroke="${c}" stroke-width="${(u / 2.5).toFixed(3)}"/>${mark}<text class="label" x="${(+x + 1.5 * u).toFixed(3)}" y="${(+y - 1.2 * u).toFixed(3)}" font-size="${(2.2 * u).toFixed(3)}" fill="#111" stroke="#fff" stroke-width="${(u / 2).toFixed(3)}" paint-order="stroke">${esc(d.id)} ${esc(d.role)}</text></g>`;
+    return `<g class="drone" data-id="${esc(d.id)}" data-role="${esc(d.role)}" data-x="${d.x_m}" data-y="${d.y_m}"><circle cx="${x}" cy="${y}" r="${r}" fill="${fill}" stroke="${c}" stroke-width="${(u / 2.5).toFixed(3)}"/>${mark}<text class="label" x="${X(at.x0)}" y="${(+Y(at.y0) - 0.2 * size).toFixed(3)}" font-size="${size.toFixed(3)}" fill="#111" stroke="#fff" stroke-width="${(u / 2).toFixed(3)}" paint-order="stroke">${esc(label)}</text></g>`;
   }).join("");
   drawPanel(st);
 }
