@@ -39,6 +39,7 @@ class _Canvas:
         self.left, self.top = SS * left_px, SS * top_px
         self.image = Image.new("RGB", (SS * size_px[0], SS * size_px[1]), "white")
         self.draw = ImageDraw.Draw(self.image)
+        self.taken: list[tuple[float, float, float, float]] = []  # labels' and marks' boxes, in pixels
 
     def px(self, xy: XY) -> XY:
         return (self.left + (xy[0] - self.minx) * self.scale, self.top + (self.maxy - xy[1]) * self.scale)
@@ -72,6 +73,8 @@ class _Canvas:
     def dot(self, xy: XY, radius_px: float, fill: str | None, outline: str | None = None, width_px: float = 1) -> None:
         x, y = self.px(xy)
         r = SS * radius_px
+        if fill is not None:
+            self.taken.append((x - r, y - r, x + r, y + r))
         self.draw.ellipse([x - r, y - r, x + r, y + r], fill=fill, outline=outline, width=max(1, round(SS * width_px)))
 
     def cross(self, xy: XY, radius_px: float, colour: str) -> None:
@@ -82,6 +85,11 @@ class _Canvas:
 
     def star(self, xy: XY, radius_px: float, colour: str) -> None:
         x, y = self.px(xy)
+        self.star_px(x, y, radius_px, colour)
+        r = SS * radius_px
+        self.taken.append((x - r, y - r, x + r, y + r))
+
+    def star_px(self, x: float, y: float, radius_px: float, colour: str) -> None:
         pts = []
         for k in range(10):
             r = SS * radius_px * (1.0 if k % 2 == 0 else 0.42)
@@ -92,9 +100,26 @@ class _Canvas:
     def text(self, xy_px: XY, text: str, colour: str, size_px: int, anchor: str = "la") -> None:
         self.draw.text(xy_px, text, fill=colour, font=self.font(size_px), anchor=anchor)
 
-    def label(self, xy: XY, text: str, colour: str, offset_px: XY = (4, -4), size_px: int = 11) -> None:
+    def label(
+        self, xy: XY, text: str, colour: str, offset_px: XY = (4, -4), size_px: int = 11
+    ) -> tuple[float, float, float, float]:
+        """A label by `xy`: at `offset_px` (x right, y down), else the first of the mirrored and
+        farther offsets whose box is clear of the labels and marks drawn; its box, in pixels."""
         x, y = self.px(xy)
-        self.text((x + SS * offset_px[0], y + SS * offset_px[1]), text, colour, size_px, anchor="ld")
+        font = self.font(size_px)
+        ox, oy = abs(offset_px[0]), abs(offset_px[1])
+        first = (1 if offset_px[0] >= 0 else -1, 1 if offset_px[1] >= 0 else -1)
+        signs = [first] + [s for s in ((1, -1), (-1, -1), (1, 1), (-1, 1)) if s != first]
+        spots = []
+        for far in (1.0, 2.5, 4.5):
+            for sx, sy in signs:
+                at = (x + SS * sx * ox * far, y + SS * sy * oy * far)
+                anchor = ("l" if sx > 0 else "r") + ("a" if sy > 0 else "d")
+                spots.append((at, anchor, self.draw.textbbox(at, text, font=font, anchor=anchor)))
+        at, anchor, box = next((spot for spot in spots if not any(_overlap(spot[2], t) for t in self.taken)), spots[0])
+        self.draw.text(at, text, fill=colour, font=font, anchor=anchor, stroke_width=SS, stroke_fill="white")
+        self.taken.append(box)
+        return box
 
     def overlay(self, polygons: Sequence, fill: tuple[int, int, int, int]) -> None:
         """Fill `polygons` (shapely) translucently."""
@@ -125,7 +150,11 @@ def render_plan(
     minx, miny, maxx, maxy = env.polygon.bounds
     scale = PLAN_PX / max(maxx - minx, maxy - miny, 1e-9)
     plan_w, plan_h = math.ceil((maxx - minx) * scale), math.ceil((maxy - miny) * scale)
-    rows = len(plan.drones) + sum(map(bool, (cuts, parts, flyable is not None, critical_points, plan.sensor_range_m)))
+    rows = (
+        len(plan.drones)
+        + bool(plan.drones)
+        + sum(map(bool, (cuts, parts, flyable is not None, critical_points, plan.sensor_range_m)))
+    )
     size = (plan_w + 2 * MARGIN_PX + LEGEND_PX, max(plan_h, ROW_PX * rows) + 2 * MARGIN_PX + TITLE_PX + 20)
     c = _Canvas((minx, miny, maxx, maxy), size, MARGIN_PX, MARGIN_PX + TITLE_PX)
     floor_mask = c.mask([env.outer], env.holes)
@@ -158,6 +187,7 @@ def render_plan(
     if plan.sensor_range_m is not None:
         _range_circles(c, plan, floor_mask)
         legend.append((WALL, "ring", f"sensor range {plan.sensor_range_m:g} m"))
+    guards = {d.id for d in plan.drones if len(d.waypoints) == 1 and len(plan.drones) > 1}  # hold a post throughout
     for k, drone in enumerate(plan.drones):
         col = COLOURS[k % len(COLOURS)]
         route = [(w.x, w.y) for w in drone.waypoints]
@@ -165,22 +195,32 @@ def render_plan(
             c.line(route, col, 2.2)
         for xy in route[1:]:
             c.dot(xy, 2.6, col)
-        guard = len(route) == 1 and len(plan.drones) > 1
-        if guard:  # holds its post for the whole search
+        if drone.id in guards:
             c.dot(route[0], 9, None, outline=col, width_px=1.6)
-            c.label(route[0], f"{drone.id} guard", col, offset_px=(8, 16))
         c.star(route[0], 7.5, col)
+        legend.append(
+            (col, "route", f"{drone.id} ({drone.path_length_m:.1f} m)" + (", guard" if drone.id in guards else ""))
+        )
+    for k, drone in enumerate(plan.drones):  # labels last: clear of every route's marks
+        col = COLOURS[k % len(COLOURS)]
+        if drone.id in guards:
+            c.label((drone.waypoints[0].x, drone.waypoints[0].y), f"{drone.id} guard", col, offset_px=(8, 16))
         labels: dict[tuple[float, float], list[str]] = {}  # a point passed twice gets one label, "4,8"
-        for i, (xy, w) in enumerate(zip(route, drone.waypoints)):
-            labels.setdefault((round(xy[0], 3), round(xy[1], 3)), []).append(f"{i}{'H' if w.wait_for else ''}")
+        for i, w in enumerate(drone.waypoints):
+            labels.setdefault((round(w.x, 3), round(w.y, 3)), []).append(f"{i}{'H' if w.wait_for else ''}")
         for xy, names in labels.items():
             c.label(xy, ",".join(names), col)
-        legend.append((col, "route", f"{drone.id} ({drone.path_length_m:.1f} m)" + (", guard" if guard else "")))
+    if plan.drones:
+        legend.append((WALL, "star", "start (waypoint 0)"))
     _legend(c, legend, MARGIN_PX + plan_w + 20, MARGIN_PX + TITLE_PX)
     _scale_bar(c, scale, MARGIN_PX, MARGIN_PX + TITLE_PX + plan_h + 12)
     if title:
         c.text((SS * MARGIN_PX, SS * 10), title, "#000000", 14)
     c.image.reduce(SS).save(path, compress_level=PNG_COMPRESS_LEVEL)
+
+
+def _overlap(a: tuple[float, float, float, float], b: tuple[float, float, float, float]) -> bool:
+    return a[0] < b[2] and b[0] < a[2] and a[1] < b[3] and b[1] < a[3]
 
 
 def _range_circles(c: _Canvas, plan: Plan, floor_mask: Image.Image) -> None:
@@ -210,6 +250,8 @@ def _legend(c: _Canvas, rows: list[tuple[str, str, str]], left_px: int, top_px: 
         elif kind == "cross":
             c.draw.line([(x + 6 * SS, y - 4 * SS), (x + 14 * SS, y + 4 * SS)], fill=colour, width=SS)
             c.draw.line([(x + 6 * SS, y + 4 * SS), (x + 14 * SS, y - 4 * SS)], fill=colour, width=SS)
+        elif kind == "star":
+            c.star_px(x + 10 * SS, y, 6, colour)
         elif kind == "ring":
             c.draw.ellipse([x + 4 * SS, y - 6 * SS, x + 16 * SS, y + 6 * SS], outline=colour, width=SS)
         else:

@@ -55,3 +55,25 @@ def test_sensor_range_circles_are_clipped_to_the_floor(tmp_path):
     # The circle of radius 1.5 m round (7, 7) crosses the wall at x = 8: drawn inside only.
     assert _drawn(image, 7.0 + 1.5 * 0.6, 7.0 - 1.5 * 0.8, "#e9a8a7")  # red at 45 % on the floor colour
     assert _near(_pixel(image, 7.0 + 1.5, 7.0), "#ffffff", tol=3)  # that circle's point beyond the wall
+
+
+def test_waypoint_labels_of_a_cluster_do_not_pile_up():
+    """Six waypoints a few centimetres apart: each label finds a spot clear of the others and
+    of the marks (every label can be read, "3" too)."""
+    canvas = render._Canvas((0.0, 0.0, 8.0, 8.0), (1200, 1000), render.MARGIN_PX, render.MARGIN_PX)
+    points = [(4.0 + 0.04 * k, 4.0 + 0.03 * (k % 2)) for k in range(6)]
+    for xy in points:
+        canvas.dot(xy, 2.6, "#d62728")
+    boxes = [canvas.label(xy, str(k), "#d62728") for k, xy in enumerate(points)]
+    for i, a in enumerate(boxes):
+        assert not any(render._overlap(a, b) for b in boxes[i + 1 :]), i
+        assert not any(render._overlap(a, canvas.taken[j]) for j in range(len(points)))  # no dot hidden
+
+
+def test_the_start_star_has_a_legend_row(tmp_path):
+    path = tmp_path / "plan.png"
+    render.render_plan(_plan(), path)
+    image = Image.open(path)
+    left = render.MARGIN_PX + render.PLAN_PX + 20
+    row_y = render.MARGIN_PX + render.TITLE_PX + render.ROW_PX + 8  # the row after d1's route
+    assert _near(image.getpixel((left + 10, row_y))[:3], render.WALL)
