@@ -4,6 +4,8 @@ coordinator commands into MAVLink operations (`Executor`)."""
 from __future__ import annotations
 
 import math
+import time
+from collections.abc import Callable
 from dataclasses import replace
 
 from fleet.manager.events import (
@@ -47,10 +49,11 @@ _STILL_REPORT_S = 0.5  # an unchanged position is reported again after this long
 class Observer:
     """A machine on one link turning its vehicles' messages into coordinator events."""
 
-    def __init__(self, drones: dict[int, str], frame: LocalFrame):
+    def __init__(self, drones: dict[int, str], frame: LocalFrame, clock: Callable[[], float] = time.time):
         self.drones = drones
         self.frame = frame
-        self.events: list[Event] = []
+        self.clock = clock  # the journal's clock: when each event was heard
+        self.heard: list[tuple[float, Event]] = []
         self._status: dict[str, Status] = {}
         self._battery: dict[str, int | None] = {}
         self._position: dict[str, tuple[float, float, float, float]] = {}
@@ -72,22 +75,29 @@ class Observer:
     def next_deadline(self) -> float | None:
         return None
 
-    def drain(self) -> list[Event]:
-        out, self.events = self.events, []
+    def drain(self) -> list[tuple[float, Event]]:
+        """The events since the last drain, each with when it was heard (`clock`)."""
+        out, self.heard = self.heard, []
         return out
 
     def mission_uploaded(self) -> None:
         """The vehicles now hold our missions: what they said before was about older ones."""
-        self.events = [replace(e, mission_rejected=False) if isinstance(e, AutopilotText) else e for e in self.events]
+        self.heard = [
+            (t, replace(e, mission_rejected=False) if isinstance(e, AutopilotText) else e) for t, e in self.heard
+        ]
 
     def forget_warmup(self) -> None:
         """The vehicles are ready: the pre-arm texts of their warm-up, told by `await_ready`, go."""
-        self.events = without_warmup(self.events, self._firmware)
+        kept = {id(e) for e in without_warmup([e for _, e in self.heard], self._firmware)}
+        self.heard = [(t, e) for t, e in self.heard if id(e) in kept]
+
+    def _emit(self, event: Event) -> None:
+        self.heard.append((self.clock(), event))
 
     def _heartbeat(self, drone: str, m: Message) -> None:
         booting = m.system_status in (MavState.UNINIT, MavState.BOOT)
         if booting and self._up.get(drone):  # booting again: it restarted
-            self.events.append(Rebooted(drone))
+            self._emit(Rebooted(drone))
         self._up[drone] = not booting
         firmware = self._firmware[drone] = firmware_for(m.autopilot)
         mode = firmware.mode_name(m.base_mode, m.custom_mode)
@@ -103,11 +113,11 @@ class Observer:
         s = Status(drone, mode, armed, self._battery.get(drone))
         if s != self._status.get(drone):
             self._status[drone] = s
-            self.events.append(s)
+            self._emit(s)
 
     def _global_position(self, drone: str, m: Message) -> None:
         if m.time_boot_ms + _REBOOT_MS < self._boot_ms.get(drone, 0):
-            self.events.append(Rebooted(drone))
+            self._emit(Rebooted(drone))
         self._boot_ms[drone] = m.time_boot_ms
         if m.lat == 0 and m.lon == 0:  # no position yet (ArduPilot before its first GPS fix)
             return
@@ -119,7 +129,7 @@ class Observer:
         if p != self._position.get(drone) or not 0 <= t_s - self._reported_s.get(drone, -math.inf) < _STILL_REPORT_S:
             self._position[drone] = p
             self._reported_s[drone] = t_s
-            self.events.append(Position(drone, *p, time_s=t_s))
+            self._emit(Position(drone, *p, time_s=t_s))
 
     def _simstate(self, drone: str, m: Message) -> None:
         if m.lat == 0 and m.lng == 0:
@@ -128,20 +138,20 @@ class Observer:
         p = (round(float(x), 2), round(float(y), 2))
         if p != self._true.get(drone):
             self._true[drone] = p
-            self.events.append(TruePosition(drone, *p))
+            self._emit(TruePosition(drone, *p))
 
     def _item_reached(self, drone: str, m: Message) -> None:
-        self.events.append(ItemReached(drone, m.seq))
+        self._emit(ItemReached(drone, m.seq))
 
     def _mission_current(self, drone: str, m: Message) -> None:
-        self.events.append(MissionCurrent(drone, m.seq))
+        self._emit(MissionCurrent(drone, m.seq))
 
     def _statustext(self, drone: str, m: Message) -> None:
         text = m.text if isinstance(m.text, str) else m.text.decode("utf-8", "replace")
         firmware = self._firmware.get(drone, firmware_for(0))
         rejected = firmware.rejects_mission(text)
         if m.severity <= MavSeverity.WARNING or rejected:
-            self.events.append(AutopilotText(drone, int(m.severity), text, rejected))
+            self._emit(AutopilotText(drone, int(m.severity), text, rejected))
 
 
 _OBSERVED = {

@@ -4,7 +4,8 @@ Every line has `t` (seconds, the coordinator's clock: wall time) and `kind`:
 
     run      first line: format, plan file, environment, sensor_range_m, origin, vehicles, spares, config
     event    `event`: a coordinator input (telemetry in plan-local metres, command results, operator,
-             `Replanned` with the new plan's file, mission map, waypoints and transit routes)
+             `Replanned` with the new plan's file, mission map, waypoints and transit routes);
+             `heard`: when the vehicle said it, if well before `t` (the pre-flight stage's telemetry)
     poll     the coordinator was polled and decided something; the `command` / `note` lines follow
     command  `command`: what was sent to a vehicle
     note     `note`: a decision or trouble (search started, reached, hold released, halted ...)

@@ -83,6 +83,10 @@ class RunOptions:
     set_failsafes: bool = False  # pre-flight sets failsafes that would fly home to land (else refuses)
 
 
+# An event heard this much before it is journaled (the pre-flight stage's, kept until the journal
+# starts) says when it was heard: `heard`, on the journal's clock.
+HEARD_LATE_S = 0.5
+
 RTL_WARNING = (
     "warning: --end rtl indoors: at the end every drone returns to launch in a straight line, through "
     "the walls between (at RTL_ALT_M or RTL_RETURN_ALT); --end land lands each where it ends"
@@ -228,7 +232,7 @@ def run_search(
                 for t in fleet.targets
                 if fleet.session(t.drone) is gcs and t.drone in fleet.sysids
             }
-            gcs.link.add(Observer(drones, frame))
+            gcs.link.add(Observer(drones, frame, clock))
             if options.position_hz > 0 and gcs.streams is not None:
                 gcs.streams.set_rate(GLOBAL_POSITION_INT, options.position_hz)
             _ask_true_positions(fleet, gcs, drones, options.position_hz or DEFAULT_RATES_HZ[GLOBAL_POSITION_INT])
@@ -305,8 +309,9 @@ def _ask_true_positions(fleet: Fleet, gcs: GroundSession, drones: Mapping[int, s
             gcs.link.add(CommandSender((sysid, 1), MavCmd.SET_MESSAGE_INTERVAL, params, own_sysid=gcs.sysid, retries=0))
 
 
-def _observed(fleet: Fleet) -> list[Event]:
-    events: list[Event] = []
+def _observed(fleet: Fleet) -> list[tuple[float | None, Event]]:
+    """What the vehicles said since the last call, each with when it was heard (None: now)."""
+    events: list[tuple[float | None, Event]] = []
     for gcs in fleet.sessions.values():
         for m in gcs.link.machines:
             if isinstance(m, Observer):
@@ -314,7 +319,7 @@ def _observed(fleet: Fleet) -> list[Event]:
         for e in gcs.events():
             drone = next((d for d, s in fleet.sysids.items() if s == e.sysid and fleet.session(d) is gcs), None)
             if drone is not None and e.compid == 1 and e.kind in (LinkEventKind.LOST, LinkEventKind.REGAINED):
-                events.append(LinkLost(drone) if e.kind is LinkEventKind.LOST else LinkRegained(drone))
+                events.append((None, LinkLost(drone) if e.kind is LinkEventKind.LOST else LinkRegained(drone)))
     return events
 
 
@@ -379,9 +384,10 @@ def _drive(
     started = time.monotonic()
     ending_since: float | None = None
 
-    def handle(ev: Event) -> None:
+    def handle(ev: Event, heard: float | None = None) -> None:
         now = clock()
-        journal.write("event", now, event=ev.to_json())
+        late = {} if heard is None or now - heard < HEARD_LATE_S else {"heard": heard}
+        journal.write("event", now, event=ev.to_json(), **late)
         coord.handle(ev, now)
         for item in coord.notes():
             journal.write("note", now, note=item.to_json())
@@ -402,8 +408,8 @@ def _drive(
         settle_end = time.monotonic() + 1.5
         while time.monotonic() < settle_end:
             fleet.step(0.05)
-            for ev in _observed(fleet):
-                handle(ev)
+            for heard, ev in _observed(fleet):
+                handle(ev, heard)
         for cmd in coord.pending():
             if coord.drones[cmd.drone].lost:
                 continue
@@ -416,7 +422,9 @@ def _drive(
                     handle(res)
     while not coord.finished:
         fleet.step(0.02)
-        for ev in _observed(fleet) + executor.done() + list(operator()):
+        for heard, ev in _observed(fleet):
+            handle(ev, heard)
+        for ev in executor.done() + list(operator()):
             handle(ev)
         now = clock()
         if (

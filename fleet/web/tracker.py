@@ -8,11 +8,14 @@
 The coordinator is replayed from the journal (the rule `fleet.manager.journal.replay` resumes
 runs by: event and poll lines in order), which gives the run's phase and each drone's progress
 and holds as the run that wrote them had them; the contamination is the journal check's
-(`LiveContamination`); the event list is the journal's notes and reports.
+(`LiveContamination`); the event list is the journal's notes and reports, each at its journal
+time (a vehicle's words from before the journal: when they were heard, before the start), the
+autopilots' warm-up texts folded as the terminal folds them.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from pathlib import Path
 
@@ -73,6 +76,7 @@ class RunTracker:
         self.heard: dict[str, float] = {}  # drone -> the last record of something it sent
         self._warmup: dict[str, list[str]] = {}  # drone -> its warm-up texts, each once
         self._firmware = firmware_for(self.mission_map.firmware.autopilot)
+        self._said: tuple[float, float] = (-math.inf, -math.inf)  # the last event's (t, heard)
         self.plan_file = PLAN_FILE
         self._regions: tuple[tuple[int, int, int], list[dict]] | None = None  # (mask version, polygons)
         self._views: dict[tuple[float, float], dict] = {}
@@ -90,6 +94,7 @@ class RunTracker:
         assert self.contamination is not None
         self.contamination.feed(rec)
         if kind == "event":
+            self._said = (t, rec.get("heard", t))
             ev = event_from_json(rec["event"])
             drone = getattr(ev, "drone", None)
             if isinstance(ev, _HEARD) and drone is not None:
@@ -104,6 +109,8 @@ class RunTracker:
             self.coord.poll(t)
             self.coord.notes()
         elif kind == "note":
+            if t == self._said[0]:  # a note of the event just before: stamped when that was heard
+                t = self._said[1]
             note = rec["note"]
             trouble = note.get("type") == "Trouble"
             what = f"TROUBLE {note['kind']}" if trouble else note.get("what", "")

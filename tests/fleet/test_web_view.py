@@ -139,6 +139,27 @@ def test_warmup_texts_are_folded_as_the_terminal_folds_them(demo):
     ]
 
 
+def test_what_the_vehicles_said_before_the_journal_is_stamped_when_heard(tmp_path, demo):
+    """The pre-flight stage's telemetry is journaled once the run starts; each such event says
+    when it was heard, and the event list stamps its notes then (before the start), not all at
+    the journal's start."""
+    out = tmp_path / "out"
+    write_outdir(out, ring_plan())
+    with Simulation(sim_vehicles(2), speedup=20.0) as sim:
+        run_search(out, targets(sim), OPTIONS, show=lambda s: None)
+    records = read_journal(out / "run.jsonl")
+    late = [r for r in records if "heard" in r]
+    assert late and all(r["heard"] < records[0]["t"] < r["t"] for r in late[:3])  # heard in pre-flight
+    t0 = read_journal(demo / "run.jsonl")[0]["t"]
+    tracker = RunTracker(demo)
+    tracker.feed(read_journal(demo / "run.jsonl")[0])
+    for k, text in enumerate(["PreArm: EKF attitude is bad", "Crash: Disarming"]):
+        said = {"type": "AutopilotText", "drone": "d1", "severity": 2, "text": text, "mission_rejected": False}
+        tracker.feed({"t": t0 + 0.01, "kind": "event", "event": said, "heard": t0 - 20 + k})
+        tracker.feed(_note(t0 + 0.01, "autopilot", "d1", text))
+    assert [e["t_s"] for e in tracker.events] == [-20.0, -19.0]
+
+
 def test_link_age_is_since_the_vehicle_last_sent_anything(demo):
     """A guard standing still sends no new position, but its MISSION_CURRENT and the rest keep
     coming: its link is as young as the last of them."""
