@@ -171,6 +171,9 @@ def test_preflight_page_has_the_drones_and_what_they_wait_for(browser, tmp_path)
         assert _phase(page) == "preflight"
         assert "0/2 ready: waiting for d1, d2: EKF" in page.inner_text("#waiting")
         assert "waits for EKF" in page.inner_text("#drones-table tbody")
+        # a label leaves the corner a route crosses for the next one on the free floor
+        box = page.evaluate("labelPlace(4, 4, 1.5, 0.8, 0.4, [], [[[4, 4], [8, 8]]])")
+        assert box["x1"] < 4 and box["y0"] > 4
     finally:
         page.close()
         server.stop()

@@ -47,14 +47,30 @@ function free(x, y) {
   return inRing(f.outer, x, y) && !(f.holes || []).some((h) => inRing(h, x, y));
 }
 
-function labelPlace(x, y, w, h, u, taken) {
-  // where a drone's label goes, in metres: the first of four corners around it whose box lies on
-  // the free floor (not over a rack or a wall) and clear of the labels already placed
+function crosses(b, [x0, y0], [x1, y1]) {
+  // whether the segment (x0, y0)-(x1, y1) meets box b (clipped to it, Liang-Barsky)
+  let t0 = 0, t1 = 1;
+  const dx = x1 - x0, dy = y1 - y0;
+  for (const [p, q] of [[-dx, x0 - b.x0], [dx, b.x1 - x0], [-dy, y0 - b.y0], [dy, b.y1 - y0]]) {
+    if (p === 0) { if (q < 0) return false; continue; }
+    const r = q / p;
+    if (p < 0) t0 = Math.max(t0, r); else t1 = Math.min(t1, r);
+    if (t0 > t1) return false;
+  }
+  return true;
+}
+
+function labelPlace(x, y, w, h, u, taken, segments) {
+  // where a drone's label goes, in metres: of four corners around it, the first whose box lies on
+  // the free floor (not over a rack or a wall), clear of the labels placed and of the routes
   const corners = [[1.5 * u, 1.2 * u], [-1.5 * u - w, 1.2 * u], [1.5 * u, -1.2 * u - h], [-1.5 * u - w, -1.2 * u - h]];
   const boxes = corners.map(([dx, dy]) => ({ x0: x + dx, y0: y + dy, x1: x + dx + w, y1: y + dy + h }));
-  const clear = (b) => [[b.x0, b.y0], [b.x1, b.y0], [b.x0, b.y1], [b.x1, b.y1], [(b.x0 + b.x1) / 2, (b.y0 + b.y1) / 2]].every(([px, py]) => free(px, py)) &&
-    !taken.some((t) => b.x0 < t.x1 && t.x0 < b.x1 && b.y0 < t.y1 && t.y0 < b.y1);
-  const box = boxes.find(clear) || boxes[0];
+  const cost = (b) =>
+    4 * ![[b.x0, b.y0], [b.x1, b.y0], [b.x0, b.y1], [b.x1, b.y1], [(b.x0 + b.x1) / 2, (b.y0 + b.y1) / 2]].every(([px, py]) => free(px, py)) +
+    2 * taken.some((t) => b.x0 < t.x1 && t.x0 < b.x1 && b.y0 < t.y1 && t.y0 < b.y1) +
+    segments.some(([a, c]) => crosses(b, a, c));
+  const costs = boxes.map(cost);
+  const box = boxes[costs.indexOf(Math.min(...costs))];
   taken.push(box);
   return box;
 }
@@ -83,10 +99,11 @@ function draw(st) {
   }).join("");
   $("posts").innerHTML = st.posts.map((p) => `<circle class="post" data-drone="${esc(p.drone)}" cx="${X(p.x_m)}" cy="${Y(p.y_m)}" r="${(1.6 * u).toFixed(3)}" fill="none" stroke="${p.held ? "#3182bd" : "#333"}" stroke-width="${(u / 3).toFixed(3)}"><title>${esc(p.drone)} guard post (waypoint ${p.waypoint})${p.wait_for.length ? ", waits for " + esc(p.wait_for.join(", ")) : ""}</title></circle>`).join("");
   const taken = [];
+  const segments = st.routes.flatMap((r) => [r.waypoints, r.transit].flatMap((line) => line.slice(1).map((p, k) => [line[k], p])));
   $("drones").innerHTML = st.drones.filter((d) => d.x_m !== null).map((d) => {
     const c = droneColour(d.id), x = X(d.x_m), y = Y(d.y_m), r = (1.1 * u).toFixed(3);
     const label = `${d.id} ${d.role}`, size = 2.2 * u;
-    const at = labelPlace(d.x_m, d.y_m, 0.6 * size * label.length, size, u, taken);
+    const at = labelPlace(d.x_m, d.y_m, 0.6 * size * label.length, size, u, taken, segments);
     const fill = d.role === "spare" || d.role === "idle" ? "#fff" : c;
     const mark = d.role === "stuck" ? `<path d="M${x - r} ${y - r}L${+x + +r} ${+y + +r}M${x - r} ${+y + +r}L${+x + +r} ${y - r}" stroke="#000" stroke-width="${(u / 3).toFixed(3)}"/>` : "";
     return `<g class="drone" data-id="${esc(d.id)}" data-role="${esc(d.role)}" data-x="${d.x_m}" data-y="${d.y_m}"><circle cx="${x}" cy="${y}" r="${r}" fill="${fill}" stroke="${c}" stroke-width="${(u / 2.5).toFixed(3)}"/>${mark}<text class="label" x="${X(at.x0)}" y="${(+Y(at.y0) - 0.2 * size).toFixed(3)}" font-size="${size.toFixed(3)}" fill="#111" stroke="#fff" stroke-width="${(u / 2).toFixed(3)}" paint-order="stroke">${esc(label)}</text></g>`;
