@@ -129,12 +129,16 @@ class RunView:
         return self.tracker.state(max(self.clock(), self.tracker.t_last), self.link_ages())
 
     def _preflight(self, doc: dict, readiness: Mapping[str, Readiness]) -> dict:
-        """The pre-flight stage: the drones where they stand, and what each waits for."""
+        """The pre-flight stage: the drones where they stand, what each waits for, the plan's routes."""
         now = self.clock()
         if self._waiting_since is None:
             self._waiting_since = now
         waypoints = {d.id: len(d.waypoints) for d in self.tracker.plan.drones}
         doc["drones"] = [_standing(r, waypoints.get(r.drone, 0)) for r in readiness.values()]
+        doc["routes"] = [
+            {"drone": d.id, "waypoints": [[w.x, w.y] for w in d.waypoints], "reached": [], "transit": []}
+            for d in self.tracker.plan.drones
+        ]
         doc["waiting"] = waiting_line(readiness, now - self._waiting_since)
         return doc
 

@@ -331,6 +331,7 @@ def test_preflight_shows_the_drones_where_they_stand_and_what_they_wait_for(tmp_
     assert waiting[-1].endswith("2/2 ready: uploading the missions")
     placed = [s for s in seen if all(d["x_m"] is not None for d in s["drones"])]
     assert placed and [d["id"] for d in placed[-1]["drones"]] == ["d1", "d2"]
+    assert [len(r["waypoints"]) for r in placed[-1]["routes"]] == [len(d.waypoints) for d in plan.drones]
     records = read_journal(out / "run.jsonl")
     for d in placed[-1]["drones"]:
         first = next(

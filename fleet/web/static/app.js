@@ -130,7 +130,7 @@ function drawPanel(st) {
   const live = L.mode === "live";
   $("drones-table").querySelector("tbody").innerHTML = st.drones.map((d) => `<tr data-id="${esc(d.id)}">
     <td style="color:${droneColour(d.id)}">${esc(d.id)}</td><td class="role-${esc(d.role)}">${esc(d.role)}</td>
-    <td>${d.waits_for ? (d.waits_for.length ? "waits for " + esc(d.waits_for.join(", ")) : "ready") : esc(d.mode ?? "-")}${d.lost ? " (LOST)" : ""}</td><td>${fmt(d.battery_pct, 0, "%")}</td><td>${d.link_age_s !== null && L.mode !== "live" ? "≤ " : ""}${fmt(d.link_age_s, 1, " s")}</td>
+    <td${d.waits_for ? ' class="waits"' : ""}>${d.waits_for ? (d.waits_for.length ? "waits for " + esc(d.waits_for.join(", ")) : "ready") : esc(d.mode ?? "-")}${d.lost ? " (LOST)" : ""}</td><td>${fmt(d.battery_pct, 0, "%")}</td><td>${d.link_age_s !== null && L.mode !== "live" ? "≤ " : ""}${fmt(d.link_age_s, 1, " s")}</td>
     <td>${d.x_m === null ? "-" : `${fmt(d.x_m)}, ${fmt(d.y_m)} @ ${fmt(d.alt_m)} m`}</td><td>${d.reached}/${d.waypoints}</td>
     <td>${live && d.holding ? `<button data-command="release ${esc(d.id)}" title="waits for ${esc(d.holding.join(", "))}">release</button>` : ""}</td></tr>`).join("");
   if (L.mode !== "export") {
