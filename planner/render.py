@@ -110,13 +110,17 @@ class _Canvas:
         ox, oy = abs(offset_px[0]), abs(offset_px[1])
         first = (1 if offset_px[0] >= 0 else -1, 1 if offset_px[1] >= 0 else -1)
         signs = [first] + [s for s in ((1, -1), (-1, -1), (1, 1), (-1, 1)) if s != first]
-        spots = []
-        for far in (1.0, 2.5, 4.5):
-            for sx, sy in signs:
-                at = (x + SS * sx * ox * far, y + SS * sy * oy * far)
-                anchor = ("l" if sx > 0 else "r") + ("a" if sy > 0 else "d")
-                spots.append((at, anchor, self.draw.textbbox(at, text, font=font, anchor=anchor)))
-        at, anchor, box = next((spot for spot in spots if not any(_overlap(spot[2], t) for t in self.taken)), spots[0])
+
+        def spots():
+            for far in (1.0, 2.5, 4.5):
+                for sx, sy in signs:
+                    at = (x + SS * sx * ox * far, y + SS * sy * oy * far)
+                    anchor = ("l" if sx > 0 else "r") + ("a" if sy > 0 else "d")
+                    yield at, anchor, self.draw.textbbox(at, text, font=font, anchor=anchor)
+
+        at, anchor, box = next(
+            (spot for spot in spots() if not any(_overlap(spot[2], t) for t in self.taken)), next(spots())
+        )
         self.draw.text(at, text, fill=colour, font=font, anchor=anchor, stroke_width=SS, stroke_fill="white")
         self.taken.append(box)
         return box
