@@ -148,37 +148,6 @@ def test_chart_starts_at_the_journal_start_and_has_axes(browser, demo):
         late.close()
 
 
-def test_preflight_page_has_the_drones_and_what_they_wait_for(browser, tmp_path):
-    """Before the journal starts (a cold SITL: tens of seconds), the page draws the drones
-    where they stand and says what each vehicle waits for."""
-    from fleet_helpers import ring_plan, write_outdir
-
-    from fleet.manager.readying import Readiness
-    from fleet.web.server import WebServer
-    from fleet.web.view import RunView
-
-    write_outdir(tmp_path, ring_plan())
-    view = RunView(tmp_path)
-    view.readiness = {
-        "d1": Readiness("d1", (1.0, 1.0), 0.0, ("no position estimate or home yet",), ("EKF",)),
-        "d2": Readiness("d2", (3.0, 1.0), 0.0, ("no position estimate or home yet",), ("EKF",)),
-    }
-    server = WebServer(view, ("127.0.0.1", 0), token="t", command=lambda op: None)
-    page = browser.new_page(viewport={"width": 1400, "height": 800})
-    try:
-        page.goto(server.start())
-        page.wait_for_function("document.querySelectorAll('#drones g.drone').length === 2")
-        assert _phase(page) == "preflight"
-        assert "0/2 ready: waiting for d1, d2: EKF" in page.inner_text("#waiting")
-        assert "waits for EKF" in page.inner_text("#drones-table tbody")
-        # a label leaves the corner a route crosses for the next one on the free floor
-        box = page.evaluate("labelPlace(4, 4, 1.5, 0.8, 0.4, [], [[[4, 4], [8, 8]]])")
-        assert box["x1"] < 4 and box["y0"] > 4
-    finally:
-        page.close()
-        server.stop()
-
-
 def test_buttons_work_with_the_token_and_fail_without_it(page, demo):
     assert _phase(page) in ("starting", "searching"), "the demo flew too fast to command it"
 
@@ -282,3 +251,34 @@ def test_fleet_view_replays_the_run_served_and_exported(browser, demo, tmp_path)
     _check_replay(page, area)
     assert all(u.startswith(("file:", "data:")) for u in requests), requests  # opens with no server
     page.close()
+
+
+def test_preflight_page_has_the_drones_and_what_they_wait_for(browser, tmp_path):
+    """Before the journal starts (a cold SITL: tens of seconds), the page draws the drones
+    where they stand and says what each vehicle waits for."""
+    from fleet_helpers import ring_plan, write_outdir
+
+    from fleet.manager.readying import Readiness
+    from fleet.web.server import WebServer
+    from fleet.web.view import RunView
+
+    write_outdir(tmp_path, ring_plan())
+    view = RunView(tmp_path)
+    view.readiness = {
+        "d1": Readiness("d1", (1.0, 1.0), 0.0, ("no position estimate or home yet",), ("EKF",)),
+        "d2": Readiness("d2", (3.0, 1.0), 0.0, ("no position estimate or home yet",), ("EKF",)),
+    }
+    server = WebServer(view, ("127.0.0.1", 0), token="t", command=lambda op: None)
+    page = browser.new_page(viewport={"width": 1400, "height": 800})
+    try:
+        page.goto(server.start())
+        page.wait_for_function("document.querySelectorAll('#drones g.drone').length === 2")
+        assert _phase(page) == "preflight"
+        assert "0/2 ready: waiting for d1, d2: EKF" in page.inner_text("#waiting")
+        assert "waits for EKF" in page.inner_text("#drones-table tbody")
+        # a label leaves the corner a route crosses for the next one on the free floor
+        box = page.evaluate("labelPlace(4, 4, 1.5, 0.8, 0.4, [], [[[4, 4], [8, 8]]])")
+        assert box["x1"] < 4 and box["y0"] > 4
+    finally:
+        page.close()
+        server.stop()
