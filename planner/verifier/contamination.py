@@ -48,12 +48,20 @@ def sweep(
     sensor_range_m: float | None = None,
     error_m: float = 0.0,
     mapper: Callable = map,
+    portals: np.ndarray | None = None,
 ) -> SweepOutcome:
     """Follow the contamination along `tracks` from their first to their last time, each drone
     anywhere within `error_m` of its track; `mapper` (a pool's map, say) computes the views
-    of the samples ahead when it is not `map`."""
+    of the samples ahead when it is not `map`; `portals` (see `Sweep`)."""
     follow = Sweep(
-        raster, walls, len(tracks), step_m=step_m, sensor_range_m=sensor_range_m, error_m=error_m, mapper=mapper
+        raster,
+        walls,
+        len(tracks),
+        step_m=step_m,
+        sensor_range_m=sensor_range_m,
+        error_m=error_m,
+        mapper=mapper,
+        portals=portals,
     )
     for i, t in enumerate(tracks):
         for ts, xy in zip(t.t_s, t.xy):
@@ -73,7 +81,12 @@ class Sweep:
     as keep every drone within `step_m` of its last sampled position. A drone is at its first
     point before its first time and stays at its last point after its last time, so following
     needs a point of every drone. Points after the last time followed may still be replaced
-    (`add` at the same time) or dropped (`cut`)."""
+    (`add` at the same time) or dropped (`cut`).
+
+    `portals` (a mask over cells, n + 1 entries) marks pass-through cells: never seen, they let
+    contamination through within a step but hold none of their own (an evader cannot stay on
+    them), so they are clean after every sample (`planner.verifier.portals` joins the landings
+    of a building's stairs and lifts through them)."""
 
     def __init__(
         self,
@@ -85,8 +98,10 @@ class Sweep:
         sensor_range_m: float | None = None,
         error_m: float = 0.0,
         mapper: Callable = map,
+        portals: np.ndarray | None = None,
     ):
         self._mapper = mapper
+        self._portals = portals
         self._n = raster.n
         self._neighbours = raster.neighbours
         self._step_m = step_m
@@ -167,9 +182,11 @@ class Sweep:
 
     def _start(self, t_s: float, positions: np.ndarray) -> None:
         """The first sample: every free cell not seen is contaminated."""
-        self._seen = self._views.seen(positions)
+        self._seen = self._seen_at(positions)
         self.contaminated = ~self._seen
         self.contaminated[self._n] = False
+        if self._portals is not None:
+            self.contaminated[self._portals] = False
         self._positions = positions
         self.samples = 1
         if not self.contaminated.any():
@@ -180,17 +197,27 @@ class Sweep:
         self.samples += 1
         if np.array_equal(positions, self._positions):
             return  # nothing moved: the contamination is already closed under spreading
-        seen_next = self._views.seen(positions)
+        seen_next = self._seen_at(positions)
         passable = ~(self._seen & seen_next)
         passable[self._n] = False
         # A free cell linked to a contaminated one is contaminated too or was seen at the last
         # sample (the contamination is closed under spreading through what was unseen there), so
-        # the contamination enters new cells only through cells seen then and not now.
-        contaminated = spread(self.contaminated, passable, self._neighbours, entry=self._seen)
+        # the contamination enters new cells only through cells seen then and not now, or
+        # through the portal cells, which hold none.
+        entry = self._seen if self._portals is None else self._seen | self._portals
+        contaminated = spread(self.contaminated, passable, self._neighbours, entry=entry)
         contaminated &= ~seen_next
+        if self._portals is not None:
+            contaminated[self._portals] = False
         self.contaminated, self._seen, self._positions = contaminated, seen_next, positions
         if not contaminated.any():
             self.cleared_at_s = t_s
+
+    def _seen_at(self, positions: np.ndarray) -> np.ndarray:
+        seen = self._views.seen(positions)
+        if self._portals is not None:
+            seen[self._portals] = False
+        return seen
 
     def _forget(self) -> None:
         """Drops the points no later sample needs (each drone keeps its last one followed)."""

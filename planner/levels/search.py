@@ -1,0 +1,236 @@
+"""A building's search: every level planned on its own, its portal landings held throughout.
+
+Soundness. A guard is posted on each level where its view, robust to the position error and
+within the sensor range, covers landings of the portals there; guards stand from t = 0 to the
+end. Then no landing cell of any level is ever unseen, so no contamination passes between
+levels (a portal's landings are joined only through unseen cells), and the building is clear
+once every level is. Each level's remaining free space, its landings taken out (they are
+seen throughout), is planned as a floor of its own, part by part when taking them out splits
+it: a part's plan clears it against the worst-case evader, and the landings, seen throughout,
+let nothing into it, while removing them only took walls out of the drones' sight.
+`planner.verifier.building` checks the whole, levels and portals together.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, replace
+
+import numpy as np
+import shapely
+from shapely.geometry import Polygon
+
+from planner.building_plan import BuildingPlan, Landing, LevelPlan, Portal
+from planner.errors import NoPlanError
+from planner.floors.building import Building, Level, level_floor
+from planner.floors.floorplan import Floor, checked_floor
+from planner.geometry.robust import nominal_clearance_m
+from planner.plan_file import DronePlan, Plan, WaitFor, Waypoint
+from planner.planning import PlanOptions, make_plan
+from planner.search.shadows import Space
+
+MIN_LANDING_M2 = 0.05  # a landing's part in a level's free space smaller than this is no landing
+MIN_PART_M2 = 0.5  # a piece of a level left by its landings smaller than this is seen by their guards
+POST_SPACING_M = 0.4  # candidate guard posts round a landing
+POST_REACH_M = 4.0  # ... within this of it
+COVER_SLACK_M2 = 1e-3  # a landing counts as covered with less than this unseen
+
+
+@dataclass(frozen=True)
+class LevelJob:
+    """One piece of a level to plan (picklable, for a worker)."""
+
+    level: str
+    part: int
+    floor: Floor
+    options: PlanOptions
+
+
+def portals_of(building: Building, floors: dict[str, Floor]) -> tuple[Portal, ...]:
+    """The building's connectors as portals: their landings' parts in the levels' free space,
+    where at least two levels keep one."""
+    out = []
+    for c in building.connectors:
+        landings = []
+        for level_id, footprint in zip(c.level_ids, c.footprints):
+            if level_id not in floors:
+                continue
+            part = footprint.intersection(floors[level_id].polygon)
+            pieces = [g for g in shapely.get_parts(part) if isinstance(g, Polygon) and g.area >= MIN_LANDING_M2]
+            landings += [Landing(level_id, Polygon(g.exterior)) for g in pieces]
+        if len({a.level for a in landings}) >= 2:
+            out.append(Portal(c.id, c.category, tuple(landings)))
+    return tuple(out)
+
+
+def landing_guards(floor: Floor, landings: Sequence[Polygon], options: PlanOptions) -> list[tuple[float, float]]:
+    """Posts whose robust views together cover every landing (greedily, largest gain first);
+    NoPlanError when a landing cannot be covered from within `POST_REACH_M` of it."""
+    if not landings:
+        return []
+    clearance = nominal_clearance_m(options.clearance_m, options.position_error_m)
+    flyable = floor.polygon.buffer(-clearance)
+    space = Space(floor.polygon, options.sensor_range_m, options.position_error_m)
+    todo = shapely.union_all([a.buffer(0) for a in landings]).intersection(floor.polygon)
+    candidates = _candidates(flyable, todo)
+    views: dict[tuple[float, float], Polygon] = {}
+    posts: list[tuple[float, float]] = []
+    while todo.area > COVER_SLACK_M2:
+        best, gain = None, 0.0
+        for q in candidates:
+            if q not in views:
+                views[q] = space.view(q)
+            g = views[q].intersection(todo).area
+            if g > gain:
+                best, gain = q, g
+        if best is None or gain <= COVER_SLACK_M2:
+            x, y = todo.representative_point().coords[0]
+            raise NoPlanError(
+                f"{floor.name}: no guard post sees the stair or lift landing near ({x:.1f}, {y:.1f}) "
+                f"({todo.area:.2f} m2 unseen)"
+            )
+        posts.append(best)
+        todo = todo.difference(views[best])
+    return posts
+
+
+def _candidates(flyable, todo) -> list[tuple[float, float]]:
+    """Grid points `POST_SPACING_M` apart in the flyable space within `POST_REACH_M` of the landings,
+    the landings' own representative points first."""
+    region = flyable.intersection(todo.buffer(POST_REACH_M))
+    firsts = []
+    for g in shapely.get_parts(flyable.intersection(todo)):
+        if not g.is_empty:
+            p = g.representative_point()
+            firsts.append((round(p.x, 3), round(p.y, 3)))
+    if region.is_empty:
+        return firsts
+    xmin, ymin, xmax, ymax = region.bounds
+    xs = np.arange(xmin + POST_SPACING_M / 2, xmax, POST_SPACING_M)
+    ys = np.arange(ymin + POST_SPACING_M / 2, ymax, POST_SPACING_M)
+    gx, gy = np.meshgrid(xs, ys)
+    inside = shapely.contains_xy(region, gx, gy)
+    grid = [(round(float(x), 3), round(float(y), 3)) for x, y in zip(gx[inside], gy[inside])]
+    return list(dict.fromkeys(firsts + grid))
+
+
+def level_parts(floor: Floor, landings: Sequence[Polygon]) -> list[Floor]:
+    """The level's free space with its landings taken out, as valid floors, largest first."""
+    if not landings:
+        return [floor]
+    rest = floor.polygon.difference(shapely.union_all(list(landings)))
+    out = []
+    for k, g in enumerate(sorted(shapely.get_parts(rest), key=lambda g: g.area, reverse=True)):
+        if not isinstance(g, Polygon) or g.area < MIN_PART_M2:
+            continue
+        out.append(
+            checked_floor(
+                g.exterior.coords[:-1],
+                [r.coords[:-1] for r in g.interiors],
+                origin=floor.origin,
+                name=f"{floor.name} part {k + 1}",
+            )
+        )
+    return out
+
+
+def _plan_part(job: LevelJob) -> tuple[str, int, Plan]:
+    return job.level, job.part, make_plan(job.floor, job.options).plan
+
+
+def plan_building(
+    building: Building,
+    options: PlanOptions,
+    *,
+    levels: Sequence[Level] | None = None,
+    mapper: Callable = map,
+    clock: Callable[[], float] = time.perf_counter,
+) -> BuildingPlan:
+    """Plan every level (or `levels`) of `building`, the parts of all levels as independent jobs
+    on `mapper`; raises NoPlanError naming the level when one has none."""
+    t0 = clock()
+    chosen = tuple(levels) if levels is not None else building.levels
+    floors = {lv.id: level_floor(building, lv).floor for lv in chosen}
+    portals = portals_of(building, floors)
+    jobs: list[LevelJob] = []
+    guards: dict[str, list[tuple[float, float]]] = {}
+    for lv in chosen:
+        mine = [a.footprint for p in portals for a in p.landings if a.level == lv.id]
+        guards[lv.id] = landing_guards(floors[lv.id], mine, options)
+        seen = [a.buffer(0) for a in mine]
+        for k, part in enumerate(level_parts(floors[lv.id], seen)):
+            jobs.append(LevelJob(lv.id, k, part, replace(options, start=None, team_starts=())))
+    planned: dict[str, list[Plan]] = {lv.id: [] for lv in chosen}
+    try:
+        for level_id, _, plan in mapper(_plan_part, jobs):
+            planned[level_id].append(plan)
+    except NoPlanError as exc:
+        raise NoPlanError(f"{building.name}: {exc}") from None
+    out_levels = []
+    stats_levels = []
+    for lv in chosen:
+        drones: list[DronePlan] = []
+        for plan in planned[lv.id]:
+            drones += _renamed(plan.drones, f"L{lv.ordinal}d", len(drones))
+        team = len(drones)
+        drones += [
+            DronePlan(f"L{lv.ordinal}d{team + k + 1}", (Waypoint(x, y),)) for k, (x, y) in enumerate(guards[lv.id])
+        ]
+        length = sum(d.path_length_m for d in drones)
+        level_plan = Plan(
+            environment=floors[lv.id],
+            drones=tuple(drones),
+            origin=options.origin or building.origin,
+            clearance_m=options.clearance_m,
+            sensor_range_m=options.sensor_range_m,
+            position_error_m=options.position_error_m,
+            speed_m_s=options.speed_m_s,
+            altitude_m=options.altitude_m,  # above the level, where the drone takes off
+            stats={
+                "drones": len(drones),
+                "searchers": team,
+                "landing_guards": len(guards[lv.id]),
+                "parts": len(planned[lv.id]),
+                "path_length_m": round(length, 3),
+                "verified": None,
+            },
+        )
+        out_levels.append(LevelPlan(lv.id, lv.ordinal, lv.name, lv.elevation_m, level_plan))
+        stats_levels.append({"level": lv.id, "drones": len(drones), "landing_guards": len(guards[lv.id])})
+    return BuildingPlan(
+        building.name,
+        tuple(out_levels),
+        portals,
+        options.origin or building.origin,
+        {
+            "drones": sum(len(lv.plan.drones) for lv in out_levels),
+            "landing_guards": sum(len(g) for g in guards.values()),
+            "levels": stats_levels,
+            "planning_time_s": round(clock() - t0, 3),
+            "verified": None,
+        },
+    )
+
+
+def _renamed(drones: Sequence[DronePlan], prefix: str, first: int) -> list[DronePlan]:
+    """Drones renamed `prefix` + 1, 2, ... from `first` + 1 on, their waits following."""
+    names = {d.id: f"{prefix}{first + k + 1}" for k, d in enumerate(drones)}
+    return [
+        DronePlan(
+            names[d.id],
+            tuple(
+                replace(w, wait_for=tuple(WaitFor(names[c.drone], c.waypoint) for c in w.wait_for)) for w in d.waypoints
+            ),
+        )
+        for d in drones
+    ]
+
+
+def summary_line(plan: BuildingPlan) -> str:
+    """Drones per level and in all, in one line."""
+    per = ", ".join(
+        f"level {lv.name}: {lv.plan.stats.get('drones')} ({lv.plan.stats.get('landing_guards')} at landings)"
+        for lv in plan.levels
+    )
+    return f"{plan.drones} drones in all ({per})"
