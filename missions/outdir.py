@@ -9,6 +9,7 @@ from pathlib import Path
 from missions.mission_map import FILENAME as MISSION_MAP_FILE
 
 PLAN_FILE = "plan.json"
+BUILDING_PLAN_FILE = "building_plan.json"
 JOURNAL_FILE = "run.jsonl"
 MISSIONS_DIR = "missions"
 
@@ -20,6 +21,15 @@ class Outdir:
     @property
     def plan(self) -> Path:
         return self.root / PLAN_FILE
+
+    @property
+    def building_plan(self) -> Path:
+        """A building's plan: every level's, and the portals between them."""
+        return self.root / BUILDING_PLAN_FILE
+
+    def level(self, ordinal: int) -> Outdir:
+        """A building plan's folder for one level (its plan.json, plan.png, missions/)."""
+        return Outdir(self.root / "levels" / str(ordinal))
 
     @property
     def picture(self) -> Path:

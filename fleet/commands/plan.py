@@ -18,7 +18,8 @@ from fleet.commands.arguments import (
     origin_option,
     position_error,
 )
-from fleet.commands.venue_options import add_venue_arguments, level_floor_of
+from fleet.commands.venue_options import add_venue_arguments, chosen_level_floor, opened_building
+from fleet.errors import FleetInputError
 from fleet.progress import ProgressBars
 from fleet.workers import Workers
 from missions.dwell import DWELL_S
@@ -27,7 +28,7 @@ from planner.cooperation.team_planning import TeamPlan
 from planner.errors import PlannerError
 from planner.floors.floorplan import SIMPLIFY_M, load_floor
 from planner.floors.flyable import CLEARANCE_M, flyable_space
-from planner.floors.venues import is_venue
+from planner.floors.venues import is_venue, read_building
 from planner.plan_file import write_plan
 from planner.planning import PlanOptions, make_plan
 from planner.verifier import format_report, verify_plan
@@ -150,22 +151,11 @@ def _count(drones: int) -> str:
     return f"{drones} drone{'s' if drones != 1 else ''}"
 
 
-def run(args: argparse.Namespace) -> int:
-    position_error_m = position_error(args.position_error)  # a bad M is refused first, in one line
-    origin = origin_option(args.origin)
-    if is_venue(args.floor):
-        floor = level_floor_of(args, args.floor, origin=origin, simplify_m=args.simplify)
-    else:
-        floor = load_floor(args.floor, origin=origin, simplify_m=args.simplify)
-        note_floor_units(args.floor)
-    out = Path(args.out)
-    start = args.start[0] if args.start else None
-    for closure in flyable_space(floor, args.clearance, start=start).report():
-        print(f"note: {closure}", file=sys.stderr)
-    options = PlanOptions(
+def _options(args: argparse.Namespace, origin, position_error_m: float, start=None) -> PlanOptions:
+    return PlanOptions(
         drones=args.drones,
         start=start,
-        team_starts=tuple(args.start[1:]),
+        team_starts=tuple(args.start[1:]) if args.start else (),
         clearance_m=args.clearance,
         speed_m_s=args.speed,
         altitude_m=args.alt,
@@ -174,6 +164,34 @@ def run(args: argparse.Namespace) -> int:
         sensor_range_m=args.sensor_range,
         position_error_m=position_error_m,
     )
+
+
+def _plan_building(args: argparse.Namespace, building, origin, position_error_m: float) -> int:
+    """Every level of a building (no --level given): `plan_building.run_building`."""
+    if args.start:
+        raise FleetInputError("--start names a point on one level: give --level with it")
+    from fleet.commands.plan_building import run_building
+
+    with Workers(args.workers, args.scheduler) as pool:
+        return run_building(args, building, _options(args, origin, position_error_m), pool.map)
+
+
+def run(args: argparse.Namespace) -> int:
+    position_error_m = position_error(args.position_error)  # a bad M is refused first, in one line
+    origin = origin_option(args.origin)
+    if is_venue(args.floor):
+        building, made = opened_building(args, read_building(args.floor, origin=origin, simplify_m=args.simplify))
+        if args.level is None and len(building.levels) > 1:
+            return _plan_building(args, building, origin, position_error_m)
+        floor = chosen_level_floor(args, building, made, simplify_m=args.simplify)
+    else:
+        floor = load_floor(args.floor, origin=origin, simplify_m=args.simplify)
+        note_floor_units(args.floor)
+    out = Path(args.out)
+    start = args.start[0] if args.start else None
+    for closure in flyable_space(floor, args.clearance, start=start).report():
+        print(f"note: {closure}", file=sys.stderr)
+    options = _options(args, origin, position_error_m, start)
     bars = ProgressBars(enabled=not args.quiet)
     with Workers(args.workers, args.scheduler) as pool:
         try:

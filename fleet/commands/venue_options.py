@@ -49,6 +49,14 @@ def opened_building(args: argparse.Namespace, building: Building) -> tuple[Build
 def level_floor_of(args: argparse.Namespace, path: str, *, origin: GeoOrigin | None, simplify_m: float) -> Floor:
     """The Floor of `--level` of the building at `path`, saying on stderr what it made and left out."""
     building, made = opened_building(args, read_building(path, origin=origin, simplify_m=simplify_m))
+    return chosen_level_floor(args, building, made, simplify_m=simplify_m)
+
+
+def chosen_level_floor(
+    args: argparse.Namespace, building: Building, made: dict[str, int] | None, *, simplify_m: float
+) -> Floor:
+    """The Floor of `--level` (of the one level there is, without it), saying what it made and left out."""
+    path = building.source
     ordinals = [lv.ordinal for lv in building.levels]
     if args.level is None and len(ordinals) > 1:
         raise VenueError(f"{path}: {len(ordinals)} levels: choose one with --level ({', '.join(map(str, ordinals))})")

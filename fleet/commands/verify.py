@@ -12,8 +12,11 @@ from fleet.commands.arguments import add_worker_arguments, note_floor_units
 from fleet.manager.journal import TrackKind, read_checkable
 from fleet.workers import Workers
 from missions.outdir import Outdir
+from planner.building_plan import FORMAT as BUILDING_FORMAT
+from planner.building_plan import read_building_plan
 from planner.floors.floorplan import load_floor
 from planner.verifier import VerifierInputError, format_report, verify_plan, verify_tracks
+from planner.verifier.building import format_building_report, verify_building
 from planner.verifier.tracks import TrackSet
 
 
@@ -29,7 +32,8 @@ def register(subparsers, help_text: str) -> None:
         ),
     )
     p.add_argument(
-        "plan", help="a pursuit-plan/1 or pursuit-tracks/1 JSON file, a run's run.jsonl, or an OUTDIR of fleet plan"
+        "plan",
+        help="a pursuit-plan/1, pursuit-building-plan/1 or pursuit-tracks/1 JSON file, a run's run.jsonl, or an OUTDIR of fleet plan",
     )
     p.add_argument("--floor", help="check against this floor plan instead of the file's environment")
     p.add_argument("--seeds", type=int, default=5, metavar="N", help="number of seeded timings (default 5)")
@@ -65,6 +69,9 @@ def checked_file(given: str) -> str:
         return given
     files = Outdir(folder)
     plan = files.plan
+    if not plan.is_file() and files.building_plan.is_file():
+        print(f"{folder} is a folder: verifying its building plan, {files.building_plan}", file=sys.stderr)
+        return str(files.building_plan)
     if not plan.is_file():
         raise VerifierInputError(
             f"{folder}: a folder without plan.json; give a pursuit-plan/1 or pursuit-tracks/1 file, "
@@ -82,6 +89,8 @@ def run(args: argparse.Namespace) -> int:
     if args.position_error is not None and not args.position_error >= 0:
         raise VerifierInputError(f"--position-error must be 0 or more metres, not {args.position_error}")
     args.plan = checked_file(args.plan)
+    if _format_of(args.plan) == BUILDING_FORMAT:
+        return _verify_building(args)
     subject = read_checkable(args.plan, TrackKind(args.track))
     if args.position_error is not None and isinstance(subject, TrackSet):
         raise VerifierInputError(
@@ -111,5 +120,33 @@ def run(args: argparse.Namespace) -> int:
         print(json.dumps({**report.to_json(), "verify_time_s": round(elapsed, 4)}, indent=1))
     else:
         print("\n".join(format_report(report, args.plan)))
+        print(f"verification took {elapsed:.2f} s")
+    return 0 if report.cleared else 1
+
+
+def _format_of(path: str) -> str | None:
+    """The `format` a JSON file names (None: not JSON, or none named; the readers then say why)."""
+    try:
+        data = json.loads(Path(path).read_text())
+    except (OSError, ValueError):
+        return None
+    return data.get("format") if isinstance(data, dict) else None
+
+
+def _verify_building(args: argparse.Namespace) -> int:
+    """A pursuit-building-plan/1 file: every level at once, the portals joining them."""
+    if args.floor or args.position_error is not None:
+        raise VerifierInputError(f"{args.plan}: --floor and --position-error are for one floor's plan")
+    plan = read_building_plan(args.plan)
+    started = time.perf_counter()
+    with Workers(args.workers, args.scheduler) as pool:
+        report = verify_building(
+            plan, seeds=tuple(range(args.seed, args.seed + args.seeds)), cell_m=args.cell, mapper=pool.map
+        )
+    elapsed = time.perf_counter() - started
+    if args.json:
+        print(json.dumps({**report.report.to_json(), "verify_time_s": round(elapsed, 4)}, indent=1))
+    else:
+        print("\n".join(format_building_report(report, args.plan)))
         print(f"verification took {elapsed:.2f} s")
     return 0 if report.cleared else 1
