@@ -33,7 +33,8 @@ def register(subparsers, help_text: str) -> None:
     )
     p.add_argument(
         "plan",
-        help="a pursuit-plan/1, pursuit-building-plan/1 or pursuit-tracks/1 JSON file, a run's run.jsonl, or an OUTDIR of fleet plan",
+        help="a pursuit-plan/1, pursuit-building-plan/1 or pursuit-tracks/1 JSON file, a run's run.jsonl, "
+        "or an OUTDIR of fleet plan",
     )
     p.add_argument("--floor", help="check against this floor plan instead of the file's environment")
     p.add_argument("--seeds", type=int, default=5, metavar="N", help="number of seeded timings (default 5)")
