@@ -240,8 +240,6 @@ def test_osm_elevator_way_without_indoor_and_restrooms(tmp_path):
 
 
 def test_plan_one_level_of_a_building(tmp_path, capsys):
-    assert main(["plan", str(IMDF), "-o", str(tmp_path / "a")]) == 2
-    assert capsys.readouterr().err == f"fleet plan: error: {IMDF}: 2 levels: choose one with --level (0, 1)\n"
     assert main(["plan", str(IMDF), "-o", str(tmp_path / "b"), "--level", "3"]) == 2
     assert capsys.readouterr().err == f"fleet plan: error: {IMDF}: no level 3 (levels 0, 1)\n"
     argv = ["plan", str(IMDF), "-o", str(tmp_path / "c"), "--level", "1", "--position-error", "0", "--quiet"]
@@ -291,3 +289,23 @@ def test_levels_out_writes_floors_that_load(tmp_path, capsys):
     for lv in s["levels"]:
         floor = load_floor(tmp_path / "levels" / f"level-{lv['ordinal']}.json")
         assert floor.polygon.area == pytest.approx(lv["floor_m2"], rel=1e-3)
+
+
+def test_plan_every_level_of_a_building_and_verify_it(tmp_path, capsys):
+    """Without --level: every level, its stair landings held, verified through the stairs."""
+    out = tmp_path / "all"
+    assert main(["plan", str(IMDF), "-o", str(out), "--position-error", "0", "--quiet"]) == 0
+    text = capsys.readouterr().out
+    assert text.startswith("planned Two-level test venue: 2 levels, 1 portals (stairs, lifts), ")
+    assert "(1 at landings)" in text and "verified True" in text
+    building = json.loads((out / "building_plan.json").read_text())
+    assert building["format"] == "pursuit-building-plan/1" and building["stats"]["verified"] is True
+    assert [lv["ordinal"] for lv in building["levels"]] == [0, 1]
+    for lv in building["levels"]:
+        level_plan = json.loads((out / "levels" / str(lv["ordinal"]) / "plan.json").read_text())
+        assert level_plan["drones"] == lv["plan"]["drones"]
+        assert (out / "levels" / str(lv["ordinal"]) / "plan.png").is_file()
+    assert main(["verify", str(out), "--seeds", "1"]) == 0
+    assert "VERIFIED: every timing (2) clears every level, through the portals" in capsys.readouterr().out
+    assert main(["plan", str(IMDF), "-o", str(tmp_path / "s"), "--start", "1,1"]) == 2
+    assert "--start names a point on one level: give --level with it" in capsys.readouterr().err
