@@ -4,6 +4,7 @@ without a corridor loop) and rack warehouses, any size.
     corridor_office(96)             # 48 rooms each side of one straight 2 m corridor, no hole
     corridor_office(48, loop=True)  # a ring corridor round a block of rooms: one hole
     warehouse()                     # a 60 x 40 m hall with 20 racks (holes)
+    office_building(5, 48)          # 5 levels of office-48, two stairwells and a lift through all
 
 Rooms are `room_w_m` wide along the corridor and `room_d_m` deep, behind `wall_m` walls, each
 with one `door_m` door in the middle of its corridor wall.
@@ -11,8 +12,11 @@ with one `door_m` door in the middle of its corridor wall.
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 from shapely import box, unary_union
 
+from planner.floors.building import LEVEL_HEIGHT_M, Building, Connector, Level, Unit
 from planner.floors.floorplan import Floor, checked_floor
 
 CORRIDOR_M = 2.0
@@ -120,3 +124,47 @@ def _shift(poly, dx: float):
     from shapely import affinity
 
     return affinity.translate(poly, xoff=dx)
+
+
+def office_building(levels: int, rooms: int, **office) -> Building:
+    """`levels` storeys of `corridor_office(rooms, **office)` (straight corridor), joined through
+    all of them by two stairwells, the first room north of the corridor and the last south of
+    it, and a lift, the middle room north: their footprints are those rooms on every level."""
+    if levels < 2:
+        raise ValueError(f"office_building: at least 2 levels, not {levels}")
+    floor = corridor_office(rooms, **office)
+    corridor_m = office.get("corridor_m", CORRIDOR_M)
+    room_w_m, room_d_m, wall_m = (
+        office.get(k, v) for k, v in (("room_w_m", ROOM_W_M), ("room_d_m", ROOM_D_M), ("wall_m", WALL_M))
+    )
+    per_row = rooms // 2
+    pitch = room_w_m + wall_m
+
+    def room(k: int, north: bool):
+        x0 = wall_m + k * pitch
+        if north:
+            return box(x0, corridor_m + wall_m, x0 + room_w_m, corridor_m + wall_m + room_d_m)
+        return box(x0, -wall_m - room_d_m, x0 + room_w_m, -wall_m)
+
+    cores = (
+        ("stairs", "stairs-west", room(0, True)),
+        ("stairs", "stairs-east", room(per_row - 1, False)),
+        ("elevator", "lift", room(per_row // 2, True)),
+    )
+    ids = tuple(f"L{i}" for i in range(levels))
+    built = tuple(
+        Level(
+            ids[i],
+            i,
+            str(i),
+            i * LEVEL_HEIGHT_M,
+            (Unit(f"{ids[i]}-floor", "walkway", ids[i], floor.polygon),),
+            floor=replace(floor, name=f"{floor.name} level {i}"),
+        )
+        for i in range(levels)
+    )
+    connectors = tuple(
+        Connector(name, category, ids, tuple(f"{lv}-{name}" for lv in ids), (foot,) * levels)
+        for category, name, foot in cores
+    )
+    return Building(f"{floor.name} x {levels} levels", f"office_building({levels}, {rooms})", built, connectors)

@@ -3,11 +3,12 @@
 Soundness. A guard is posted on each level where its view, robust to the position error and
 within the sensor range, covers landings of the portals there; guards stand from t = 0 to the
 end. Then no landing cell of any level is ever unseen, so no contamination passes between
-levels (a portal's landings are joined only through unseen cells), and the building is clear
-once every level is. Each level's remaining free space, its landings taken out (they are
-seen throughout), is planned as a floor of its own, part by part when taking them out splits
-it: a part's plan clears it against the worst-case evader, and the landings, seen throughout,
-let nothing into it, while removing them only took walls out of the drones' sight.
+levels (a portal's landings are joined only through unseen cells), and each level is on its
+own as its floor plan is. Its plan, searched on that floor, clears it against the worst-case
+evader; the guards only add to what is seen, and more seen at every moment leaves less
+contaminated (the step rule's passable set shrinks and its cleared set grows), so the level
+is clear when its plan is, and the building when every level is. Levels start independently:
+a level not yet searched lets nothing through its held landings.
 `planner.verifier.building` checks the whole, levels and portals together.
 """
 
@@ -24,14 +25,13 @@ from shapely.geometry import Polygon
 from planner.building_plan import BuildingPlan, Landing, LevelPlan, Portal
 from planner.errors import NoPlanError
 from planner.floors.building import Building, Level, level_floor
-from planner.floors.floorplan import Floor, checked_floor
+from planner.floors.floorplan import Floor
 from planner.geometry.robust import nominal_clearance_m
 from planner.plan_file import DronePlan, Plan, WaitFor, Waypoint
 from planner.planning import PlanOptions, make_plan
 from planner.search.shadows import Space
 
 MIN_LANDING_M2 = 0.05  # a landing's part in a level's free space smaller than this is no landing
-MIN_PART_M2 = 0.5  # a piece of a level left by its landings smaller than this is seen by their guards
 POST_SPACING_M = 0.4  # candidate guard posts round a landing
 POST_REACH_M = 4.0  # ... within this of it
 COVER_SLACK_M2 = 1e-3  # a landing counts as covered with less than this unseen
@@ -39,10 +39,9 @@ COVER_SLACK_M2 = 1e-3  # a landing counts as covered with less than this unseen
 
 @dataclass(frozen=True)
 class LevelJob:
-    """One piece of a level to plan (picklable, for a worker)."""
+    """One level to plan (picklable, for a worker)."""
 
     level: str
-    part: int
     floor: Floor
     options: PlanOptions
 
@@ -115,28 +114,8 @@ def _candidates(flyable, todo) -> list[tuple[float, float]]:
     return list(dict.fromkeys(firsts + grid))
 
 
-def level_parts(floor: Floor, landings: Sequence[Polygon]) -> list[Floor]:
-    """The level's free space with its landings taken out, as valid floors, largest first."""
-    if not landings:
-        return [floor]
-    rest = floor.polygon.difference(shapely.union_all(list(landings)))
-    out = []
-    for k, g in enumerate(sorted(shapely.get_parts(rest), key=lambda g: g.area, reverse=True)):
-        if not isinstance(g, Polygon) or g.area < MIN_PART_M2:
-            continue
-        out.append(
-            checked_floor(
-                g.exterior.coords[:-1],
-                [r.coords[:-1] for r in g.interiors],
-                origin=floor.origin,
-                name=f"{floor.name} part {k + 1}",
-            )
-        )
-    return out
-
-
-def _plan_part(job: LevelJob) -> tuple[str, int, Plan]:
-    return job.level, job.part, make_plan(job.floor, job.options).plan
+def _plan_level(job: LevelJob) -> tuple[str, Plan]:
+    return job.level, make_plan(job.floor, job.options).plan
 
 
 def plan_building(
@@ -147,8 +126,8 @@ def plan_building(
     mapper: Callable = map,
     clock: Callable[[], float] = time.perf_counter,
 ) -> BuildingPlan:
-    """Plan every level (or `levels`) of `building`, the parts of all levels as independent jobs
-    on `mapper`; raises NoPlanError naming the level when one has none."""
+    """Plan every level (or `levels`) of `building`, the levels as independent jobs on `mapper`;
+    raises NoPlanError naming the building when a level has none."""
     t0 = clock()
     chosen = tuple(levels) if levels is not None else building.levels
     floors = {lv.id: level_floor(building, lv).floor for lv in chosen}
@@ -158,21 +137,17 @@ def plan_building(
     for lv in chosen:
         mine = [a.footprint for p in portals for a in p.landings if a.level == lv.id]
         guards[lv.id] = landing_guards(floors[lv.id], mine, options)
-        seen = [a.buffer(0) for a in mine]
-        for k, part in enumerate(level_parts(floors[lv.id], seen)):
-            jobs.append(LevelJob(lv.id, k, part, replace(options, start=None, team_starts=())))
-    planned: dict[str, list[Plan]] = {lv.id: [] for lv in chosen}
+        jobs.append(LevelJob(lv.id, floors[lv.id], replace(options, start=None, team_starts=())))
+    planned: dict[str, Plan] = {}
     try:
-        for level_id, _, plan in mapper(_plan_part, jobs):
-            planned[level_id].append(plan)
+        for level_id, plan in mapper(_plan_level, jobs):
+            planned[level_id] = plan
     except NoPlanError as exc:
         raise NoPlanError(f"{building.name}: {exc}") from None
     out_levels = []
     stats_levels = []
     for lv in chosen:
-        drones: list[DronePlan] = []
-        for plan in planned[lv.id]:
-            drones += _renamed(plan.drones, f"L{lv.ordinal}d", len(drones))
+        drones = _renamed(planned[lv.id].drones, f"L{lv.ordinal}d", 0)
         team = len(drones)
         drones += [
             DronePlan(f"L{lv.ordinal}d{team + k + 1}", (Waypoint(x, y),)) for k, (x, y) in enumerate(guards[lv.id])
@@ -191,7 +166,7 @@ def plan_building(
                 "drones": len(drones),
                 "searchers": team,
                 "landing_guards": len(guards[lv.id]),
-                "parts": len(planned[lv.id]),
+                "method": planned[lv.id].stats.get("method", "one drone"),
                 "path_length_m": round(length, 3),
                 "verified": None,
             },
