@@ -447,9 +447,14 @@ def _gap_probes(space: Space, k: int, p: np.ndarray) -> list[tuple[GapKey, shape
 Relation = tuple[int, ...]  # per component at the start, bitmask of components reached at the end
 
 
-def step_relation(before: Shadow, after: Shadow, range_m: float | None = None) -> tuple[Relation, bool]:
+def step_relation(
+    before: Shadow, after: Shadow, range_m: float | None = None, apart_m: float = 0.0
+) -> tuple[Relation, bool]:
     """Map of one step by the shadow-union rule, and whether it is exact (see module doc);
-    `range_m` the drones' sensor range (it lets out-of-range evaders prove a link exact)."""
+    `range_m` the drones' sensor range (it lets out-of-range evaders prove a link exact).
+    With `apart_m` > 0 the map also links any two components (of either shadow) closer than
+    that, for a plan that no seen strip narrower than `apart_m` keeps clear;
+    whether the step is exact is judged without those links (a finer step keeps them)."""
     nb, na = len(before.components), len(after.components)
     parent = list(range(nb + na))
 
@@ -485,6 +490,14 @@ def step_relation(before: Shadow, after: Shadow, range_m: float | None = None) -
             if range_m is None or not _out_of_range(before, after, b[0], a[0], range_m):
                 exact = False
                 break
+    if apart_m > 0 and nb + na > 1:
+        comps = np.asarray(before.components + after.components, dtype=object)
+        near_i, near_j = shapely.STRtree(comps).query(comps, predicate="dwithin", distance=apart_m)
+        for i, j in zip(near_i.tolist(), near_j.tolist()):
+            parent[find(i)] = find(j)
+        groups = {}
+        for i in range(nb + na):
+            groups.setdefault(find(i), []).append(i)
     rel = [0] * nb
     for members in groups.values():
         mask = 0
@@ -549,9 +562,17 @@ def apply(relation: Relation, contaminated: int) -> int:
 
 
 def move_relation(
-    space: Space, start: Shadow, end: Shadow, *, min_step_m: float = MIN_STEP_M, cache=None, check=None
+    space: Space,
+    start: Shadow,
+    end: Shadow,
+    *,
+    min_step_m: float = MIN_STEP_M,
+    apart_m: float = 0.0,
+    cache=None,
+    check=None,
 ) -> Relation:
-    """Conservative (and, down to `min_step_m`, exact) label map for a straight single-drone move.
+    """Conservative (and, down to `min_step_m`, exact) label map for a straight single-drone
+    move, that links components closer than `apart_m` at either end of any step (`step_relation`).
 
     `start` and `end` are shadows of one viewpoint each; `cache` maps points to shadows;
     `check()` is called before each new sample (it may raise to stop the work).
@@ -570,7 +591,7 @@ def move_relation(
         return cache[q]
 
     def refine(t0: float, s0: Shadow, t1: float, s1: Shadow) -> Relation:
-        rel, exact = step_relation(s0, s1, space.sensor_range_m)
+        rel, exact = step_relation(s0, s1, space.sensor_range_m, apart_m)
         seg = (t1 - t0) * length
         if (exact or seg <= min_step_m) and space.step_sound(s0, s1):
             return rel

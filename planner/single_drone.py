@@ -17,7 +17,7 @@ from planner.floors.floorplan import Floor
 from planner.floors.flyable import flyable_space
 from planner.shadows import Space
 from planner.structures import FloorStructures, floor_structures
-from planner.surveillance import Budget, SearchResult, SurveillanceGraph, search
+from planner.surveillance import Budget, SearchResult, SurveillanceGraph, search, separation_m
 
 if TYPE_CHECKING:  # the composed plan loads only for a large floor (`plan_composed`)
     from planner.composition import ComposedRoute, Progress
@@ -104,7 +104,7 @@ def plan_exact(
     fs = structures or floor_structures(floor, clearance_m, start, check=check, sensor_range_m=sensor_range_m)
     if floor.holes:
         raise NoPlanError(f"no single-drone plan: the floor has {len(floor.holes)} hole(s)")
-    gs = SurveillanceGraph(fs.space, fs.gv, budget=budget)
+    gs = SurveillanceGraph(fs.space, fs.gv, budget=budget, apart_m=separation_m(floor.polygon))
     starts = [0] if start is not None else list(fs.gv.nodes)
     if start is None and mapper is not map and all(gs.shadow(n).components for n in starts):
         gs.prefetch_relations(mapper)  # (a start that sees everything ends the search at once)

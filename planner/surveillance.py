@@ -19,10 +19,14 @@ import networkx as nx
 
 from planner.errors import NoPlanError, PlanningTimeout
 from planner.shadows import Relation, Shadow, Space, apply, move_relation, shadow_at, transpose
+from planner.verifier.raster import auto_cell_m
 
 MAX_STATES = 2_000_000
 PREFETCH_CHUNK = 4  # G_v edges per task when the label maps are computed ahead
 RECONTAMINATION_M2 = 1e-4
+# A shadow counts as clear only while a seen strip this many cells of the verifier's default
+# raster wide parts it from contamination (see `separation_m`).
+SEPARATION_CELLS = 2.0
 
 
 @dataclass(frozen=True)
@@ -58,9 +62,20 @@ class Budget:
             raise PlanningTimeout(f"planning time limit{limit} reached; allow more with --time-limit S")
 
 
+def separation_m(free) -> float:
+    """How wide a seen strip must be to keep a shadow clear beside a contaminated one on the
+    free space `free`: SEPARATION_CELLS cells of the raster the verifier checks it on by
+    default. The worst case holds a thinner strip (it may narrow to nothing just as the
+    contaminated side vanishes), but only for a drone exactly on its route, and a raster of
+    cells linked to their 8 neighbours lets the contamination across a strip narrower than
+    sqrt(2) cells."""
+    return SEPARATION_CELLS * auto_cell_m(free)
+
+
 @dataclass
 class SurveillanceGraph:
-    """G_s built lazily over G_v: shadows per node and label maps per edge, cached."""
+    """G_s built lazily over G_v: shadows per node and label maps per edge, cached; a map
+    links components closer than `apart_m` (0: only those the union rule links)."""
 
     space: Space
     gv: nx.Graph
@@ -68,6 +83,7 @@ class SurveillanceGraph:
     relations: dict[tuple[int, int], Relation] = field(default_factory=dict)
     sample_cache: dict = field(default_factory=dict)
     budget: Budget | None = None
+    apart_m: float = 0.0
 
     def shadow(self, node: int) -> Shadow:
         if node not in self.shadows:
@@ -80,7 +96,9 @@ class SurveillanceGraph:
         """Label map of the move u -> v (the reverse move's map is its transpose)."""
         if (u, v) not in self.relations:
             check = self.budget.check if self.budget else None
-            rel = move_relation(self.space, self.shadow(u), self.shadow(v), cache=self.sample_cache, check=check)
+            rel = move_relation(
+                self.space, self.shadow(u), self.shadow(v), apart_m=self.apart_m, cache=self.sample_cache, check=check
+            )
             self.relations[(u, v)] = rel
             self.relations[(v, u)] = transpose(rel, len(self.shadow(v).components))
         return self.relations[(u, v)]
@@ -103,6 +121,7 @@ class SurveillanceGraph:
                 [(self.shadows[u], self.shadows[v]) for u, v in c],
                 left_s,
                 limit_s,
+                self.apart_m,
             )
             for c in chunks
         ]
@@ -123,12 +142,12 @@ class SurveillanceGraph:
 def _relations_of(job) -> list[Relation]:
     """A prefetch task: the label maps of moves between given shadows, within the seconds
     left on this worker's own clock (module level, so worker processes can run it)."""
-    free, sensor_range_m, pairs, left_s, limit_s = job
+    free, sensor_range_m, pairs, left_s, limit_s, apart_m = job
     space = Space(free, sensor_range_m)
     budget = Budget.on_worker(left_s, limit_s)
     check = None if budget is None else budget.check
     cache: dict = {}
-    return [move_relation(space, s0, s1, cache=cache, check=check) for s0, s1 in pairs]
+    return [move_relation(space, s0, s1, apart_m=apart_m, cache=cache, check=check) for s0, s1 in pairs]
 
 
 @dataclass(frozen=True)
