@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import importlib.metadata
 import os
 import re
 import sys
@@ -27,8 +28,16 @@ COMMANDS = {
     "tracks": "export the trajectories a live run flew (from its journal) as pursuit-tracks/1",
     "console": "live table of every MAVLink vehicle heard, with pause / resume / abort / release",
     "demo": "plan a bundled floor, fly it live against mock drones, verify the journal",
-    "view": "replay a search from OUTDIR/run.jsonl in a browser (--web), or write it as one HTML file (--export)",
+    "view": "replay a search from OUTDIR/run.jsonl in a browser (--web), or write it as one HTML file (-o)",
 }
+
+
+def _version() -> str:
+    """The installed package's version (pyproject.toml's, from the package metadata)."""
+    try:
+        return importlib.metadata.version("labyrinth")
+    except importlib.metadata.PackageNotFoundError:  # run from a checkout that was never installed
+        return "unknown (not installed)"
 
 
 def build_parser(command: str | None = None) -> argparse.ArgumentParser:
@@ -37,6 +46,7 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
         prog="fleet",
         description="Labyrinth: plan, verify, upload and fly guaranteed drone searches of buildings.",
     )
+    parser.add_argument("--version", action="version", version=f"%(prog)s {_version()}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for name, help_text in COMMANDS.items():
         if command is None or name == command:

@@ -11,10 +11,11 @@ from typing import TYPE_CHECKING
 import shapely.errors
 
 from planner.cooperation.team_planning import TeamPlan, plan_team
-from planner.errors import GeometryError
+from planner.errors import GeometryError, NoPlanError
 from planner.floors.floorplan import Floor
 from planner.floors.geodesy import GeoOrigin
 from planner.plan_file import DronePlan, Plan, Waypoint
+from planner.robust import nominal_clearance_m
 from planner.single_drone import SingleDronePlan, plan_single_drone
 from planner.starts import min_gap, separate_starts
 from planner.surveillance import Budget
@@ -51,12 +52,18 @@ class PlanOutcome:
 
 def _geometry_errors(plan_fn):
     """A GEOS failure that the planner's own fallbacks (`visibility.overlay`) did not absorb
-    becomes a one-line GeometryError rather than a traceback."""
+    becomes a one-line GeometryError rather than a traceback; a NoPlanError at a position
+    error says so."""
 
     @functools.wraps(plan_fn)
     def planned(floor: Floor, *args, **kwargs):
         try:
             return plan_fn(floor, *args, **kwargs)
+        except NoPlanError as exc:
+            error_m = args[0].position_error_m if args else 0.0
+            if error_m <= 0.0:
+                raise
+            raise NoPlanError(f"{exc}, for drones anywhere within {error_m:g} m of their points") from None
         except shapely.errors.GEOSException as exc:
             raise GeometryError(
                 f"the geometry library failed while planning {floor.name or 'this floor'} ({exc}); "
@@ -83,12 +90,13 @@ def make_plan(
     t0 = clock()
     route = plan_single_drone(
         floor,
-        clearance_m=options.clearance_m,
+        clearance_m=nominal_clearance_m(options.clearance_m, options.position_error_m),
         start=options.start,
         budget=Budget(clock, t0 + options.time_limit_s, options.time_limit_s),
         mapper=mapper,
         progress=progress,
         sensor_range_m=options.sensor_range_m,
+        position_error_m=options.position_error_m,
     )
     elapsed = clock() - t0
     origin = options.origin or floor.origin
@@ -154,13 +162,14 @@ def _team_plan(
     team = plan_team(
         floor,
         max_drones=options.drones,
-        clearance_m=options.clearance_m,
+        clearance_m=nominal_clearance_m(options.clearance_m, options.position_error_m),
         start=options.start,
         budget=Budget(clock, t0 + options.time_limit_s, options.time_limit_s),
         deliberate=protocol,
         mapper=mapper,
         progress=progress,
         sensor_range_m=options.sensor_range_m,
+        position_error_m=options.position_error_m,
     )
     summary.append(_team_summary(team))
     plan = Plan(

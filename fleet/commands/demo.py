@@ -9,9 +9,9 @@ import tempfile
 import time
 from pathlib import Path
 
-from fleet.commands.arguments import add_sensor_range
+from fleet.commands.arguments import add_output, add_position_error, add_sensor_range, position_error
 from fleet.commands.plan import _drones
-from fleet.commands.run import add_web_options, check_web_options, print_outcome, run_hooks, start_web
+from fleet.commands.run import add_verbose, add_web_options, check_web_options, print_outcome, run_hooks, start_web
 from fleet.console import Console
 from fleet.demo import (
     ACCEPT_RADIUS_M,
@@ -63,6 +63,7 @@ def register(subparsers, help_text: str) -> None:
     )
     p.add_argument("--time-limit", type=float, default=30.0, metavar="S", help="planning time limit (default 30)")
     add_sensor_range(p)
+    add_position_error(p)
     p.add_argument(
         "--timeout",
         type=float,
@@ -76,13 +77,8 @@ def register(subparsers, help_text: str) -> None:
         help="plain log lines instead of the live vehicle table (the default when standard output is not a terminal)",
     )
     add_web_options(p)
-    p.add_argument(
-        "-o",
-        "--out",
-        type=Path,
-        metavar="OUTDIR",
-        help="output folder (default: a new labyrinth-demo-* folder in the temp directory)",
-    )
+    add_verbose(p)
+    add_output(p, type=Path, help="output folder (default: a new labyrinth-demo-* folder in the temp directory)")
     p.set_defaults(run=run)
 
 
@@ -93,6 +89,7 @@ def run(args: argparse.Namespace) -> int:
     for name in ("speedup", "time_limit", "timeout"):
         if not getattr(args, name) > 0:
             raise FleetInputError(f"--{name.replace('_', '-')} must be positive")
+    position_error_m = position_error(args.position_error)
     if args.out is not None and (args.out / JOURNAL).exists():
         raise FleetInputError(f"{args.out}: holds a flown run ({JOURNAL}); give the demo a new -o OUTDIR")
     check_web_options(args)
@@ -105,6 +102,7 @@ def run(args: argparse.Namespace) -> int:
         drones=args.drones,
         time_limit_s=args.time_limit,
         sensor_range_m=args.sensor_range,
+        position_error_m=position_error_m,
         show=say,
     )
     plan = choice.outcome.plan
@@ -117,7 +115,7 @@ def run(args: argparse.Namespace) -> int:
         say("standard output is not a terminal: plain log lines instead of the live vehicle table")
     show = console.log if console else say
     radius_m = SITL_ACCEPT_RADIUS_M if args.sitl else ACCEPT_RADIUS_M
-    options = RunOptions(end=EndAction.LAND, timeout_s=args.timeout, accept_radius_m=radius_m)
+    options = RunOptions(end=EndAction.LAND, timeout_s=args.timeout, accept_radius_m=radius_m, verbose=args.verbose)
     operator, view = run_hooks(console, web, show)
     with demo_fleet(plan, outdir, speedup=args.speedup, ardupilot=ardupilot, show=say) as targets:
         outcome = run_search(

@@ -8,7 +8,16 @@ import math
 import sys
 from pathlib import Path
 
-from fleet.commands.arguments import add_sensor_range, add_worker_arguments, number
+from fleet.commands.arguments import (
+    add_output,
+    add_position_error,
+    add_sensor_range,
+    add_worker_arguments,
+    note_floor_units,
+    number,
+    origin_option,
+    position_error,
+)
 from fleet.progress import ProgressBars
 from fleet.workers import Workers
 from missions.dwell import DWELL_S
@@ -16,7 +25,6 @@ from planner.cooperation.team_planning import TeamPlan
 from planner.errors import PlannerError
 from planner.floors.floorplan import SIMPLIFY_M, load_floor
 from planner.floors.flyable import CLEARANCE_M, flyable_space
-from planner.floors.geodesy import parse_origin
 from planner.plan_file import write_plan
 from planner.planning import PlanOptions, make_plan
 from planner.verifier import format_report, verify_plan
@@ -61,7 +69,7 @@ def register(subparsers, help_text: str) -> None:
         "2 bad input, 3 time limit, 4 the plan failed its own verification (a bug).",
     )
     p.add_argument("floor", metavar="FLOOR", help="floor plan (local JSON metres, GeoJSON, WKT)")
-    p.add_argument("-o", "--out", required=True, metavar="OUTDIR", help="output folder")
+    add_output(p, required=True, help="output folder")
     p.add_argument(
         "--drones",
         type=_drones,
@@ -78,7 +86,12 @@ def register(subparsers, help_text: str) -> None:
         help="where the first drone starts (default: the start giving the shortest plan); the others "
         "start near it, 2 x clearance + 0.5 m apart, or give --start once per drone",
     )
-    p.add_argument("--origin", metavar="LAT,LON[,ALT]", help="WGS84 origin of the local frame; also writes missions")
+    p.add_argument(
+        "--origin",
+        metavar="LAT,LON[,ALT]",
+        help="WGS84 origin of the local frame; also writes missions, each drone holding after its last "
+        "waypoint (as fleet missions --end hold, its default)",
+    )
     p.add_argument(
         "--clearance",
         type=number("radius in metres"),
@@ -107,8 +120,12 @@ def register(subparsers, help_text: str) -> None:
         help="planning time limit (default 60)",
     )
     add_sensor_range(p)
+    add_position_error(p)
     p.add_argument(
-        "--firmware", choices=("ardupilot", "px4"), default="ardupilot", help="mission flavour (with an origin)"
+        "--firmware",
+        choices=("ardupilot", "px4"),
+        default="ardupilot",
+        help="mission flavour, with an origin (default ardupilot; px4 has no home item)",
     )
     p.add_argument(
         "--dwell",
@@ -128,8 +145,10 @@ def _count(drones: int) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
-    origin = parse_origin(args.origin) if args.origin else None
+    position_error_m = position_error(args.position_error)  # a bad M is refused first, in one line
+    origin = origin_option(args.origin)
     floor = load_floor(args.floor, origin=origin, simplify_m=args.simplify)
+    note_floor_units(args.floor)
     out = Path(args.out)
     start = args.start[0] if args.start else None
     for closure in flyable_space(floor, args.clearance, start=start).report():
@@ -144,6 +163,7 @@ def run(args: argparse.Namespace) -> int:
         time_limit_s=args.time_limit,
         origin=origin,
         sensor_range_m=args.sensor_range,
+        position_error_m=position_error_m,
     )
     bars = ProgressBars(enabled=not args.quiet)
     with Workers(args.workers, args.scheduler) as pool:
@@ -189,6 +209,7 @@ def run(args: argparse.Namespace) -> int:
         else ""
     )
     sensing = "" if plan.sensor_range_m is None else f", sensor range {plan.sensor_range_m:g} m"
+    sensing += f", position error {plan.position_error_m:g} m"
     print(
         f"planned {floor.name}{sensing}: {_count(s['drones'])}{bounds}, path {s['path_length_m']:.2f} m, "
         f"makespan {s['makespan_s']:.1f} s, planning {s['planning_time_s']:.2f} s, "
