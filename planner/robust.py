@@ -55,7 +55,12 @@ from shapely.geometry import Polygon
 from planner.errors import PositionErrorError
 from planner.visibility import Walls, WallSegments, in_range, visibility_polygon
 
-SIDES = 12  # P is a 12-gon: its corners are 3.5 % of M beyond the disk
+# P is the verifier's polygon (`planner.verifier.robust_views`: an 8-gon, its corners 8 % of M
+# beyond the disk, cut alike): what the planner counts seen from all of P the verifier counts
+# seen too. Views from two polygons that both hold the disk can differ by square metres where a
+# sight line grazes a wall: with a 12-gon, 9 of 60 seeded simply connected floors' plans at
+# M = 0.3 failed verification (benchmarks/exact_sound.py).
+SIDES = 8
 DELTA_M = 1e-6  # P keeps this far from the walls it is cut by
 NOMINAL_MARGIN_M = 0.002  # nominal positions keep M + this from the walls
 MAX_FAN_STEP_RAD = math.pi / 6  # a cone is drawn as a fan of sectors no wider than this
@@ -86,7 +91,7 @@ def error_polygon(walls: Walls | WallSegments, q: Sequence[float], error_m: floa
         raise PositionErrorError(
             f"({p[0]:.3f}, {p[1]:.3f}) is {d[k]:.3f} m from a wall: its {error_m:g} m error disk leaves the free space"
         )
-    for s in np.flatnonzero(d < error_m / math.cos(math.pi / SIDES)):
+    for s in np.flatnonzero(d <= error_m / math.cos(math.pi / SIDES)):
         poly = _clip(poly, nearest[s], off[s] / d[s], DELTA_M)
     return poly
 
