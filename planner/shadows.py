@@ -62,6 +62,7 @@ from planner.visibility import (
 
 MIN_COMPONENT_AREA_M2 = 1e-6
 MIN_STEP_M = 0.01
+CROSSING_M = 1e-5  # `Apart`: a segment crosses a seen strip when this much of it lies outside both shadows
 UNSOUND_STEP_M = 1e-6  # a hole that still fits beside a step this short is degenerate
 EVENT_BRACKET_M = 1e-4  # samples this far either side of a visibility event
 TANGENT_TOLERANCE_RAD = 0.05  # near-tangent bitangents count as events too
@@ -557,15 +558,69 @@ def _gap_probes(space: Space, k: int, p: np.ndarray) -> list[tuple[GapKey, shape
 Relation = tuple[int, ...]  # per component at the start, bitmask of components reached at the end
 
 
+@dataclass(frozen=True, eq=False)
+class Apart:
+    """How far apart a seen strip must keep two shadow components for them to count as apart:
+    a segment in the free space `free` shorter than `distance_m` from one to the other joins
+    them. (A check on a raster of cells linked to their 8 neighbours where the segment between
+    their centres lies in the free space lets contamination cross any strip that such a
+    segment, at most sqrt(2) cells long, crosses.)
+    Two components that touch at a wall vertex (a drone near a corner, its error disk astride
+    both wall lines, hides both sides) are joined only when such a segment crosses the seen
+    wedge between them there, not when it runs through the wall or along it."""
+
+    free: Polygon
+    distance_m: float
+
+    @cached_property
+    def _corners(self) -> shapely.STRtree:
+        """The wall vertices, indexed."""
+        return shapely.STRtree(shapely.points(shapely.get_coordinates(self.free)))
+
+    def joins(self, x: Polygon, y: Polygon) -> bool:
+        """Whether a segment in the free space shorter than `distance_m` (d) joins x and y
+        across a seen point: tried between the boundary points, every d / 4, of each within d
+        of the other and farther than d / 8 from any wall vertex. (Where x and y meet at a
+        vertex, each comes to it only within rounding, so a segment from right beside it may
+        pass the vertex on either side; from farther out it runs through the wedge between
+        them, in the free space, only where the wedge is narrower than a half-turn, and so
+        may a link of the raster.)"""
+        d = self.distance_m
+        xs, ys = self._points_near(x, y), self._points_near(y, x)
+        if len(xs) == 0 or len(ys) == 0:
+            return False
+        gap = np.hypot(xs[:, None, 0] - ys[None, :, 0], xs[:, None, 1] - ys[None, :, 1])
+        i, j = np.nonzero(gap < d)
+        segs = shapely.linestrings(np.stack([xs[i], ys[j]], axis=1))
+        shapely.prepare(self.free)
+        segs = segs[shapely.covers(self.free, segs)]
+        return bool((shapely.length(shapely.difference(segs, shapely.union(x, y))) > CROSSING_M).any())
+
+    def _points_near(self, x: Polygon, y: Polygon) -> np.ndarray:
+        """The boundary points of x, every d / 4, within d of y and farther than d / 8 from
+        every wall vertex."""
+        d = self.distance_m
+        x0, y0, x1, y1 = y.bounds
+        near = shapely.clip_by_rect(x.exterior, x0 - d, y0 - d, x1 + d, y1 + d)
+        shapely.prepare(y)
+        pts = shapely.points(shapely.get_coordinates(shapely.segmentize(near, d / 4)))
+        pts = pts[shapely.dwithin(y, pts, d)]
+        beside, _ = self._corners.query(pts, predicate="dwithin", distance=d / 8)
+        return shapely.get_coordinates(np.delete(pts, beside))
+
+
 def step_relation(
-    before: Shadow, after: Shadow, range_m: float | None = None, reach_m: float = 0.0, apart_m: float = 0.0
+    before: Shadow,
+    after: Shadow,
+    range_m: float | None = None,
+    reach_m: float = 0.0,
+    apart: Apart | None = None,
 ) -> tuple[Relation, bool]:
     """Map of one step by the shadow-union rule, and whether it is exact (see module doc);
     `range_m` the drones' sensor range (it lets out-of-range evaders prove a link exact), and
-    `reach_m` how far a drone may be from its nominal position.
-    With `apart_m` > 0 the map also links any two components (of either shadow) closer than
-    that, for a plan that no seen strip narrower than `apart_m` keeps clear;
-    whether the step is exact is judged without those links (a finer step keeps them)."""
+    `reach_m` how far a drone may be from its nominal position. With `apart` the map also links
+    the components (of either shadow) that `apart` joins across a thin seen strip; whether the
+    step is exact is judged without those links (a finer step keeps them)."""
     nb, na = len(before.components), len(after.components)
     parent = list(range(nb + na))
 
@@ -601,11 +656,12 @@ def step_relation(
             if range_m is None or not _out_of_range(before, after, b[0], a[0], range_m, reach_m):
                 exact = False
                 break
-    if apart_m > 0 and nb + na > 1:
-        comps = np.asarray(before.components + after.components, dtype=object)
-        near_i, near_j = shapely.STRtree(comps).query(comps, predicate="dwithin", distance=apart_m)
+    if apart is not None and nb + na > 1:
+        comps = before.components + after.components
+        near_i, near_j = shapely.STRtree(comps).query(comps, predicate="dwithin", distance=apart.distance_m)
         for i, j in zip(near_i.tolist(), near_j.tolist()):
-            parent[find(i)] = find(j)
+            if i < j and find(i) != find(j) and apart.joins(comps[i], comps[j]):
+                parent[find(i)] = find(j)
         groups = {}
         for i in range(nb + na):
             groups.setdefault(find(i), []).append(i)
@@ -680,12 +736,13 @@ def move_relation(
     end: Shadow,
     *,
     min_step_m: float = MIN_STEP_M,
-    apart_m: float = 0.0,
+    apart: Apart | None = None,
     cache=None,
     check=None,
 ) -> Relation:
     """Conservative (and, down to `min_step_m`, exact) label map for a straight single-drone
-    move, that links components closer than `apart_m` at either end of any step (`step_relation`).
+    move; with `apart` it also links the components of either end of any step that `apart`
+    joins.
 
     `start` and `end` are shadows of one viewpoint each; `cache` maps points to shadows;
     `check()` is called before each new sample (it may raise to stop the work).
@@ -694,6 +751,7 @@ def move_relation(
     p1 = np.asarray(end.viewpoints[0])
     length = float(np.hypot(*(p1 - p0)))
     cache = {} if cache is None else cache
+    reach_m = space.error_reach_m if space.position_error_m else 0.0
 
     def shadow(t: float) -> Shadow:
         q = tuple(np.round(p0 + t * (p1 - p0), 9))
@@ -704,8 +762,7 @@ def move_relation(
         return cache[q]
 
     def refine(t0: float, s0: Shadow, t1: float, s1: Shadow) -> Relation:
-        reach_m = space.error_reach_m if space.position_error_m else 0.0
-        rel, exact = step_relation(s0, s1, space.sensor_range_m, reach_m, apart_m)
+        rel, exact = step_relation(s0, s1, space.sensor_range_m, reach_m, apart)
         seg = (t1 - t0) * length
         if (exact or seg <= min_step_m) and space.step_sound(s0, s1):
             return rel

@@ -15,7 +15,7 @@ from planner.critical_points import CriticalKind, CriticalPoint
 from planner.errors import NoPlanError, PlanningTimeout
 from planner.floors.floorplan import Floor
 from planner.floors.flyable import flyable_space
-from planner.shadows import Space
+from planner.shadows import Apart, Space
 from planner.structures import FloorStructures, floor_structures
 from planner.surveillance import Budget, SearchResult, SurveillanceGraph, search, separation_m
 
@@ -111,7 +111,7 @@ def plan_exact(
     )
     if floor.holes:
         raise NoPlanError(f"no single-drone plan: the floor has {len(floor.holes)} hole(s)")
-    gs = SurveillanceGraph(fs.space, fs.gv, budget=budget, apart_m=separation_m(floor.polygon))
+    gs = SurveillanceGraph(fs.space, fs.gv, budget=budget, apart=Apart(fs.space.free, separation_m(floor.polygon)))
     starts = [0] if start is not None else list(fs.gv.nodes)
     if start is None and mapper is not map and all(gs.shadow(n).components for n in starts):
         gs.prefetch_relations(mapper)  # (a start that sees everything ends the search at once)

@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 import networkx as nx
 
 from planner.errors import NoPlanError, PlanningTimeout
-from planner.shadows import Relation, Shadow, Space, apply, move_relation, shadow_at, transpose
+from planner.shadows import Apart, Relation, Shadow, Space, apply, move_relation, shadow_at, transpose
 from planner.verifier.raster import auto_cell_m
 
 MAX_STATES = 2_000_000
@@ -74,8 +74,8 @@ def separation_m(free) -> float:
 
 @dataclass
 class SurveillanceGraph:
-    """G_s built lazily over G_v: shadows per node and label maps per edge, cached; a map
-    links components closer than `apart_m` (0: only those the union rule links)."""
+    """G_s built lazily over G_v: shadows per node and label maps per edge, cached; with
+    `apart` a map also links the components it joins across a thin seen strip."""
 
     space: Space
     gv: nx.Graph
@@ -83,7 +83,7 @@ class SurveillanceGraph:
     relations: dict[tuple[int, int], Relation] = field(default_factory=dict)
     sample_cache: dict = field(default_factory=dict)
     budget: Budget | None = None
-    apart_m: float = 0.0
+    apart: Apart | None = None
 
     def shadow(self, node: int) -> Shadow:
         if node not in self.shadows:
@@ -97,7 +97,7 @@ class SurveillanceGraph:
         if (u, v) not in self.relations:
             check = self.budget.check if self.budget else None
             rel = move_relation(
-                self.space, self.shadow(u), self.shadow(v), apart_m=self.apart_m, cache=self.sample_cache, check=check
+                self.space, self.shadow(u), self.shadow(v), apart=self.apart, cache=self.sample_cache, check=check
             )
             self.relations[(u, v)] = rel
             self.relations[(v, u)] = transpose(rel, len(self.shadow(v).components))
@@ -122,7 +122,7 @@ class SurveillanceGraph:
                 [(self.shadows[u], self.shadows[v]) for u, v in c],
                 left_s,
                 limit_s,
-                self.apart_m,
+                self.apart,
             )
             for c in chunks
         ]
@@ -143,12 +143,12 @@ class SurveillanceGraph:
 def _relations_of(job) -> list[Relation]:
     """A prefetch task: the label maps of moves between given shadows, within the seconds
     left on this worker's own clock (module level, so worker processes can run it)."""
-    free, sensor_range_m, position_error_m, pairs, left_s, limit_s, apart_m = job
+    free, sensor_range_m, position_error_m, pairs, left_s, limit_s, apart = job
     space = Space(free, sensor_range_m, position_error_m)
     budget = Budget.on_worker(left_s, limit_s)
     check = None if budget is None else budget.check
     cache: dict = {}
-    return [move_relation(space, s0, s1, apart_m=apart_m, cache=cache, check=check) for s0, s1 in pairs]
+    return [move_relation(space, s0, s1, apart=apart, cache=cache, check=check) for s0, s1 in pairs]
 
 
 @dataclass(frozen=True)
