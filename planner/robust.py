@@ -6,9 +6,12 @@ nominal position of the moment (an autopilot's acceptance radius, an indoor posi
 estimate's drift). A point x counts as seen only if it is seen from every such position (and
 within the sensor range R of each). Point plans are M = 0.
 
-Positions. Nominal positions keep at least M + `NOMINAL_MARGIN_M` from every wall (the
-planner flies in the free space eroded by max(clearance, M + margin)), so the disk D(q, M) and
-the tube of radius M round every leg lie strictly inside the free space F.
+Positions. Nominal positions keep at least R + `NOMINAL_MARGIN_M` from every wall, R = M /
+cos(pi / SIDES) the circumradius of P below (the planner flies in the free space eroded by
+max(clearance, R + margin)), so the disk D(q, M) and the tube of radius M round every leg lie
+strictly inside the free space F, and no wall cuts P at a nominal position. (A P cut by both
+walls of a corner hugs them: it hides both sides of the corner, and the two shadows meet at
+its vertex across a seen wedge of nearly a half-turn, which a raster check may cross.)
 
 A polygon round the disk. P(q) is the regular `SIDES`-gon circumscribing D(q, M), cut by the
 half-plane {y : (y - n_s) . u_s >= `DELTA_M`} of every wall segment s that comes within its
@@ -62,7 +65,7 @@ from planner.visibility import Walls, WallSegments, in_range, visibility_polygon
 # M = 0.3 failed verification (benchmarks/exact_sound.py).
 SIDES = 8
 DELTA_M = 1e-6  # P keeps this far from the walls it is cut by
-NOMINAL_MARGIN_M = 0.002  # nominal positions keep M + this from the walls
+NOMINAL_MARGIN_M = 0.002  # nominal positions keep P's circumradius + this from the walls
 MAX_FAN_STEP_RAD = math.pi / 6  # a cone is drawn as a fan of sectors no wider than this
 _UNIT = np.stack(
     [np.cos(np.arange(SIDES) * 2 * math.pi / SIDES), np.sin(np.arange(SIDES) * 2 * math.pi / SIDES)], axis=1
@@ -70,9 +73,9 @@ _UNIT = np.stack(
 
 
 def nominal_clearance_m(clearance_m: float, error_m: float) -> float:
-    """How far from the walls nominal positions must stay: the drone's own clearance, and the
-    error disk plus `NOMINAL_MARGIN_M` (see the module doc)."""
-    return clearance_m if error_m <= 0.0 else max(clearance_m, error_m + NOMINAL_MARGIN_M)
+    """How far from the walls nominal positions must stay: the drone's own clearance, and P's
+    circumradius plus `NOMINAL_MARGIN_M` (see the module doc)."""
+    return clearance_m if error_m <= 0.0 else max(clearance_m, corner_reach_m(error_m) + NOMINAL_MARGIN_M)
 
 
 def error_polygon(walls: Walls | WallSegments, q: Sequence[float], error_m: float) -> np.ndarray:
