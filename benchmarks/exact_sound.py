@@ -4,7 +4,7 @@
         [--time-limit S] [--clearance M]
 
 Without FOLDER the floors are the seeded simply connected families of
-tests/planner/simple_floors.py (--families, default all; seeds 0 to N-1, default 10); with
+planner.floors.families (--families, default all; seeds 0 to N-1, default 10); with
 FOLDER its *.json floors. For each M of --errors (default 0 and 0.3 m) every floor is planned
 by `plan_exact` (nominal clearance for M, --time-limit S per plan, default 20 s) and the plan
 checked by `verify_plan` at M. Per floor: the outcome (verified, FAILED with the area left, no
@@ -16,21 +16,17 @@ from __future__ import annotations
 
 import argparse
 import statistics
-import sys
 import time
 from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests" / "planner"))
-
-from simple_floors import FAMILIES, simple_floor  # noqa: E402
-
-from planner.errors import NoPlanError, PlanningTimeout  # noqa: E402
-from planner.floors.floorplan import Floor, load_floor  # noqa: E402
-from planner.plan_file import DronePlan, Plan, Waypoint  # noqa: E402
-from planner.robust import nominal_clearance_m  # noqa: E402
-from planner.single_drone import plan_exact  # noqa: E402
-from planner.surveillance import Budget  # noqa: E402
-from planner.verifier import verify_plan  # noqa: E402
+from planner.errors import NoPlanError, PlanningTimeout
+from planner.floors.families import FAMILIES, simple_floor
+from planner.floors.floorplan import Floor, load_floor
+from planner.plan_file import DronePlan, Plan, Waypoint
+from planner.robust import nominal_clearance_m
+from planner.single_drone import plan_exact
+from planner.surveillance import Budget
+from planner.verifier import verify_plan
 
 
 def floors(folder: str | None, families: list[str], seeds: int) -> list[Floor]:

@@ -1,5 +1,7 @@
-"""Seeded simply connected floors of families nobody tuned the exact search on, and an exact
-check of a one-drone route by the shadow-union rule on polygon overlay (no raster).
+"""Seeded simply connected floors of families nobody tuned the exact search on, for property
+tests and benchmarks (tests/planner/test_exact_sound.py, benchmarks/exact_sound.py).
+
+    simple_floor("spiral", 3)       # the same floor for the same family and seed
 
 Families: C and U shapes with long reflex walls, spirals, combs, zig-zag corridors, star-ish
 polygons and random orthogonal polygons; all in metres, corridors at least about 1.2 m wide.
@@ -14,10 +16,7 @@ import shapely
 from shapely.geometry import LineString, Polygon, box
 
 from planner.floors.floorplan import Floor, checked_floor
-from planner.shadows import Space
-from planner.visibility import unseen_part
 
-SLIVER_M = 1e-6  # unseen parts thinner than twice this are rounding (a wall seen edge-on)
 FAMILIES = ("c_shape", "spiral", "comb", "zigzag", "starish", "orthogonal")
 
 
@@ -127,31 +126,3 @@ _BUILDERS = {
     "starish": _starish,
     "orthogonal": _orthogonal,
 }
-
-
-def route_leaves_m2(floor: Floor, waypoints, step_m: float = 0.05) -> float:
-    """The area an arbitrarily fast evader may still hold after one drone flies `waypoints`,
-    by the union rule over steps of at most `step_m` on exact shadow polygons (overlay of the
-    floor and the view; no labels, gaps or pockets; parts thinner than 2 SLIVER_M dropped): a step from q to q' lets the evader reach
-    every part of (unseen at q) or (unseen at q') that meets the contamination, a superset of
-    the truth in a simply connected floor."""
-    space = Space(floor.polygon)
-
-    def unseen(q) -> list[Polygon]:
-        parts = shapely.get_parts(unseen_part(space.free, [space.view(q)]))
-        return [g for g in parts if not shapely.buffer(g, -SLIVER_M).is_empty]
-
-    points = [tuple(waypoints[0])]
-    for a, b in zip(waypoints, waypoints[1:]):
-        n = max(1, math.ceil(math.dist(a, b) / step_m))
-        points += [(a[0] + (b[0] - a[0]) * s / n, a[1] + (b[1] - a[1]) * s / n) for s in range(1, n + 1)]
-    before = unseen(points[0])
-    dirty = shapely.union_all(before)
-    for q in points[1:]:
-        if dirty.is_empty:
-            return 0.0
-        after = unseen(q)
-        reach = [c for c in shapely.get_parts(shapely.union_all(before + after)) if c.intersection(dirty).area > 1e-9]
-        dirty = shapely.union_all(reach).intersection(shapely.union_all(after)) if reach else Polygon()
-        before = after
-    return float(dirty.area)
