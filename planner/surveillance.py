@@ -16,6 +16,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import networkx as nx
+from shapely.geometry import Polygon
 
 from planner.errors import NoPlanError, PlanningTimeout
 from planner.shadows import Apart, Relation, Shadow, Space, apply, move_relation, shadow_at, transpose
@@ -24,8 +25,8 @@ from planner.verifier.raster import auto_cell_m
 MAX_STATES = 2_000_000
 PREFETCH_CHUNK = 4  # G_v edges per task when the label maps are computed ahead
 RECONTAMINATION_M2 = 1e-4
-# A shadow counts as clear only while a seen strip this many cells of the verifier's default
-# raster wide parts it from contamination (see `separation_m`).
+# Shadow components that a segment in the free space this many cells of the verifier's default
+# raster long joins count as one (see `separation_m`).
 SEPARATION_CELLS = 2.0
 
 
@@ -62,13 +63,13 @@ class Budget:
             raise PlanningTimeout(f"planning time limit{limit} reached; allow more with --time-limit S")
 
 
-def separation_m(free) -> float:
+def separation_m(free: Polygon) -> float:
     """How wide a seen strip must be to keep a shadow clear beside a contaminated one on the
-    free space `free`: SEPARATION_CELLS cells of the raster the verifier checks it on by
-    default. The worst case holds a thinner strip (it may narrow to nothing just as the
-    contaminated side vanishes), but only for a drone exactly on its route, and a raster of
-    cells linked to their 8 neighbours lets the contamination across a strip narrower than
-    sqrt(2) cells."""
+    free space `free` (`planner.shadows.Apart`): SEPARATION_CELLS cells of the raster the
+    verifier checks it on by default. The worst case holds a thinner strip (it may narrow to
+    nothing just as the contaminated side vanishes), but only for a drone exactly on its
+    route; a raster of cells linked to their 8 neighbours lets the contamination across a
+    strip narrower than sqrt(2) cells, and the verifier's steps move a drone up to a cell."""
     return SEPARATION_CELLS * auto_cell_m(free)
 
 
