@@ -62,7 +62,6 @@ from planner.visibility import (
 
 MIN_COMPONENT_AREA_M2 = 1e-6
 MIN_STEP_M = 0.01
-CROSSING_M = 1e-5  # `Apart`: a segment crosses a seen strip when this much of it lies outside both shadows
 UNSOUND_STEP_M = 1e-6  # a hole that still fits beside a step this short is degenerate
 EVENT_BRACKET_M = 1e-4  # samples this far either side of a visibility event
 TANGENT_TOLERANCE_RAD = 0.05  # near-tangent bitangents count as events too
@@ -567,7 +566,7 @@ class Apart:
     segment, at most sqrt(2) cells long, crosses.)
     Two components that touch at a wall vertex (a drone near a corner, its error disk astride
     both wall lines, hides both sides) are joined only when such a segment crosses the seen
-    wedge between them there, not when it runs through the wall or along it."""
+    wedge between them there, not when it runs through the wall."""
 
     free: Polygon
     distance_m: float
@@ -578,23 +577,23 @@ class Apart:
         return shapely.STRtree(shapely.points(shapely.get_coordinates(self.free)))
 
     def joins(self, x: Polygon, y: Polygon) -> bool:
-        """Whether a segment in the free space shorter than `distance_m` (d) joins x and y
-        across a seen point: tried between the boundary points, every d / 4, of each within d
-        of the other and farther than d / 8 from any wall vertex. (Where x and y meet at a
-        vertex, each comes to it only within rounding, so a segment from right beside it may
-        pass the vertex on either side; from farther out it runs through the wedge between
-        them, in the free space, only where the wedge is narrower than a half-turn, and so
-        may a link of the raster.)"""
+        """Whether a segment in the free space shorter than `distance_m` (d) joins x and y:
+        tried between the boundary points, every d / 4, of each within d of the other and
+        farther than d / 8 from any wall vertex. (Where x and y meet at a vertex, each comes
+        to it only within rounding, so a segment from right beside it may pass the vertex on
+        either side; from farther out it runs through the wedge between them, in the free
+        space, only where the wedge is narrower than a half-turn, and so may a link of the
+        raster.)"""
         d = self.distance_m
         xs, ys = self._points_near(x, y), self._points_near(y, x)
         if len(xs) == 0 or len(ys) == 0:
             return False
         gap = np.hypot(xs[:, None, 0] - ys[None, :, 0], xs[:, None, 1] - ys[None, :, 1])
         i, j = np.nonzero(gap < d)
-        segs = shapely.linestrings(np.stack([xs[i], ys[j]], axis=1))
+        if len(i) == 0:
+            return False
         shapely.prepare(self.free)
-        segs = segs[shapely.covers(self.free, segs)]
-        return bool((shapely.length(shapely.difference(segs, shapely.union(x, y))) > CROSSING_M).any())
+        return bool(shapely.covers(self.free, shapely.linestrings(np.stack([xs[i], ys[j]], axis=1))).any())
 
     def _points_near(self, x: Polygon, y: Polygon) -> np.ndarray:
         """The boundary points of x, every d / 4, within d of y and farther than d / 8 from
