@@ -62,6 +62,7 @@ from planner.visibility import (
 
 MIN_COMPONENT_AREA_M2 = 1e-6
 MIN_STEP_M = 0.01
+JOIN_TRIES = 8  # `Apart`: segments tried per pair of shadow components
 UNSOUND_STEP_M = 1e-6  # a hole that still fits beside a step this short is degenerate
 EVENT_BRACKET_M = 1e-4  # samples this far either side of a visibility event
 TANGENT_TOLERANCE_RAD = 0.05  # near-tangent bitangents count as events too
@@ -576,22 +577,39 @@ class Apart:
         """The wall vertices, indexed."""
         return shapely.STRtree(shapely.points(shapely.get_coordinates(self.free)))
 
+    @cached_property
+    def _known(self) -> dict[tuple[int, int], tuple[Polygon, Polygon, bool]]:
+        """`joins` answers by the pair's ids (the pair kept, so the ids stay theirs): a
+        sample's shadow takes part in two steps, a node's in every move from or to it."""
+        return {}
+
     def joins(self, x: Polygon, y: Polygon) -> bool:
+        """Whether x and y count as one (`_joins`), remembered."""
+        key = (id(x), id(y))
+        if key not in self._known:
+            self._known[key] = (x, y, self._joins(x, y))
+        return self._known[key][2]
+
+    def _joins(self, x: Polygon, y: Polygon) -> bool:
         """Whether a segment in the free space shorter than `distance_m` (d) joins x and y:
-        tried between the boundary points, every d / 4, of each within d of the other and
-        farther than d / 8 from any wall vertex. (Where x and y meet at a vertex, each comes
-        to it only within rounding, so a segment from right beside it may pass the vertex on
-        either side; from farther out it runs through the wedge between them, in the free
-        space, only where the wedge is narrower than a half-turn, and so may a link of the
-        raster.)"""
+        tried as the JOIN_TRIES shortest between the boundary points, every d / 4, of each
+        within d of the other and farther than d / 8 from any wall vertex.
+        (Where x and y meet at a vertex, each comes to it only within rounding, so a segment
+        from right beside it may pass the vertex on either side; from farther out it runs
+        through the wedge between them, in the free space, only where the wedge is narrower
+        than a half-turn, and so may a link of the raster.)"""
         d = self.distance_m
         xs, ys = self._points_near(x, y), self._points_near(y, x)
         if len(xs) == 0 or len(ys) == 0:
             return False
         gap = np.hypot(xs[:, None, 0] - ys[None, :, 0], xs[:, None, 1] - ys[None, :, 1])
-        i, j = np.nonzero(gap < d)
-        if len(i) == 0:
+        # the shortest segments: across a strip, or round the vertex of a wedge
+        flat = gap.ravel()
+        order = np.argpartition(flat, JOIN_TRIES)[:JOIN_TRIES] if flat.size > JOIN_TRIES else np.arange(flat.size)
+        order = order[flat[order] < d]
+        if len(order) == 0:
             return False
+        i, j = np.unravel_index(order, gap.shape)
         shapely.prepare(self.free)
         return bool(shapely.covers(self.free, shapely.linestrings(np.stack([xs[i], ys[j]], axis=1))).any())
 
