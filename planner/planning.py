@@ -12,7 +12,7 @@ import shapely.errors
 
 from planner.cooperation.team_planning import TeamPlan, plan_team
 from planner.errors import GeometryError, NoPlanError
-from planner.floors.floorplan import Floor
+from planner.floors.floorplan import Floor, reflex_vertices
 from planner.floors.geodesy import GeoOrigin
 from planner.plan_file import DronePlan, Plan, Waypoint
 from planner.robust import nominal_clearance_m
@@ -90,7 +90,7 @@ def make_plan(
     t0 = clock()
     route = plan_single_drone(
         floor,
-        clearance_m=nominal_clearance_m(options.clearance_m, options.position_error_m),
+        clearance_m=nominal_clearance_m(options.clearance_m, options.position_error_m, bool(reflex_vertices(floor))),
         start=options.start,
         budget=Budget(clock, t0 + options.time_limit_s, options.time_limit_s),
         mapper=mapper,
@@ -162,7 +162,7 @@ def _team_plan(
     team = plan_team(
         floor,
         max_drones=options.drones,
-        clearance_m=nominal_clearance_m(options.clearance_m, options.position_error_m),
+        clearance_m=nominal_clearance_m(options.clearance_m, options.position_error_m, bool(reflex_vertices(floor))),
         start=options.start,
         budget=Budget(clock, t0 + options.time_limit_s, options.time_limit_s),
         deliberate=protocol,

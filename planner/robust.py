@@ -11,7 +11,8 @@ cos(pi / SIDES) the circumradius of P below (the planner flies in the free space
 max(clearance, R + margin)), so the disk D(q, M) and the tube of radius M round every leg lie
 strictly inside the free space F, and no wall cuts P at a nominal position. (A P cut by both
 walls of a corner hugs them: it hides both sides of the corner, and the two shadows meet at
-its vertex across a seen wedge of nearly a half-turn, which a raster check may cross.)
+its vertex across a seen wedge of nearly a half-turn, which a raster check may cross. A floor
+without a reflex vertex has no such corner: there nominal positions keep M + margin.)
 
 A polygon round the disk. P(q) is the regular `SIDES`-gon circumscribing D(q, M), cut by the
 half-plane {y : (y - n_s) . u_s >= `DELTA_M`} of every wall segment s that comes within its
@@ -72,10 +73,13 @@ _UNIT = np.stack(
 ) / math.cos(math.pi / SIDES)
 
 
-def nominal_clearance_m(clearance_m: float, error_m: float) -> float:
+def nominal_clearance_m(clearance_m: float, error_m: float, reflex: bool = True) -> float:
     """How far from the walls nominal positions must stay: the drone's own clearance, and P's
-    circumradius plus `NOMINAL_MARGIN_M` (see the module doc)."""
-    return clearance_m if error_m <= 0.0 else max(clearance_m, corner_reach_m(error_m) + NOMINAL_MARGIN_M)
+    circumradius plus `NOMINAL_MARGIN_M` (see the module doc); on a floor without a reflex
+    vertex (`reflex` False), where no corner hides anything, M plus the margin."""
+    if error_m <= 0.0:
+        return clearance_m
+    return max(clearance_m, (corner_reach_m(error_m) if reflex else error_m) + NOMINAL_MARGIN_M)
 
 
 def error_polygon(walls: Walls | WallSegments, q: Sequence[float], error_m: float) -> np.ndarray:
