@@ -175,9 +175,10 @@ def robust_view(
     a corner v does not has a wall vertex w that the sight line from v to some point y of
     [q, x] grazes first, and [q, x] crosses w's window from v at y. Less one cone per hole
     (`hole_cone` of one vertex of each, `hole_points`, within `reach_m`), and with a range R
-    kept within R - `corner_reach` of q (then within R of every corner)."""
+    kept within R - `corner_reach` of q (then within R of every corner). Windows cross one
+    another, so rays are cast through their crossings too (`crossings`)."""
     sight = WallSegments(np.concatenate([walls.a, window_a]), np.concatenate([walls.b, window_b]))
-    seen = visibility_polygon(sight, q, None, distinct=True)
+    seen = visibility_polygon(sight, q, None, distinct=True, through=crossings(window_a, window_b))
     if range_m is not None:
         if range_m <= corner_reach:
             return Polygon()
@@ -188,6 +189,48 @@ def robust_view(
         if meet:
             seen = seen.difference(shapely.union_all(meet))
     return _largest(seen)
+
+
+def fan_sides(vertex: np.ndarray, u: np.ndarray, wall: np.ndarray) -> np.ndarray:
+    """Which windows `robust_view` needs, of windows from wall vertices `vertex` along unit
+    directions `u` (away from corners of one error polygon P), each up to the wall `wall` it
+    meets (-1: none): all but those inside a run, in angle round their vertex, ending on one wall.
+
+    The windows at a vertex w point into the cone C = {t (w - k) : k in P, t >= 0}, which is
+    pointed (w is outside P), and q, in P, lies in w - C, apart from w + C but for w. Take a run
+    of windows [w, e_a], ..., [w, e_b] (in angle) whose ends all lie on one wall s: the fan
+    polygon F = (w, e_a, ..., e_b) lies in w + C and is bounded by its two outer windows and
+    its chain e_a ... e_b, which lies on s. A sight line from q that meets a window of the run
+    enters F from outside, so it first meets F's boundary: an outer window, or the wall s.
+    Keeping the outer two windows of every run blocks what all of them block, so the robust
+    view is the same."""
+    keep = np.ones(len(vertex), dtype=bool)
+    if len(vertex) < 3:
+        return keep
+    groups, g = np.unique(vertex, return_inverse=True)
+    mid = np.zeros((len(groups), 2))
+    np.add.at(mid, g, u)
+    m = mid[g]
+    angle = np.arctan2(m[:, 0] * u[:, 1] - m[:, 1] * u[:, 0], m[:, 0] * u[:, 0] + m[:, 1] * u[:, 1])
+    order = np.lexsort((angle, g))
+    gs, ws = g[order], wall[order]
+    same = (gs[1:] == gs[:-1]) & (ws[1:] == ws[:-1]) & (ws[1:] >= 0)  # sorted window i+1 continues i's run
+    inner = np.zeros(len(order), dtype=bool)
+    inner[1:-1] = same[:-1] & same[1:]
+    keep[order[inner]] = False
+    return keep
+
+
+def crossings(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Where the segments from `a` to `b` (n x 2 each) cross one another inside both (m x 2)."""
+    e = b - a
+    den = e[:, None, 0] * e[None, :, 1] - e[:, None, 1] * e[None, :, 0]  # cross(e_i, e_j)
+    w = a[None, :, :] - a[:, None, :]  # a_j - a_i
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = (w[..., 0] * e[None, :, 1] - w[..., 1] * e[None, :, 0]) / den  # along segment i
+        s = (w[..., 0] * e[:, None, 1] - w[..., 1] * e[:, None, 0]) / den  # along segment j
+    i, j = np.nonzero(np.triu((np.abs(den) > 1e-15) & (t > 0) & (t < 1) & (s > 0) & (s < 1), 1))
+    return a[i] + t[i, j, None] * e[i]
 
 
 def step_danger(ends: np.ndarray, error_m: float, hulls: Sequence[np.ndarray], reach_m: float) -> list[Polygon]:

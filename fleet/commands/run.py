@@ -70,10 +70,10 @@ def register(subparsers, help_text: str) -> None:
     p.add_argument(
         "--replan-time-limit",
         type=float,
-        default=30.0,
+        default=60.0,
         metavar="S",
         help="seconds a re-plan may take (plan, check and transit routes; the vehicles hold meanwhile), "
-        "then it fails and every guard holds for the operator (default 30)",
+        "then it fails and every guard holds for the operator (default 60)",
     )
     p.add_argument(
         "--end",
@@ -81,6 +81,13 @@ def register(subparsers, help_text: str) -> None:
         default=EndAction.LAND.value,
         help="what every vehicle does once the whole search is complete: land where it is (default "
         f"{EndAction.LAND.value}), rtl (flies straight home: through walls indoors) or hold",
+    )
+    p.add_argument(
+        "--set-failsafes",
+        action="store_true",
+        help="before flight, set each failsafe action that would fly home (ArduCopter BATT_FS_LOW_ACT, "
+        "BATT_FS_CRT_ACT, FS_THR_ENABLE, FS_GCS_ENABLE, FS_DR_ENABLE; PX4 COM_LOW_BAT_ACT, NAV_DLL_ACT, "
+        "NAV_RCL_ACT) to land, and read it back; without it pre-flight refuses them, naming each",
     )
     p.add_argument(
         "--accept-radius",
@@ -196,6 +203,7 @@ def options_from_args(args: argparse.Namespace) -> RunOptions:
         replan=not args.no_replan,
         replan_time_limit_s=args.replan_time_limit,
         verbose=args.verbose,
+        set_failsafes=args.set_failsafes,
     )
 
 
