@@ -11,13 +11,13 @@ from typing import TYPE_CHECKING
 import networkx as nx
 import shapely
 
-from planner.composed.structures import FloorStructures, floor_structures
+from planner.search.critical_points import CriticalKind, CriticalPoint
 from planner.errors import NoPlanError, PlanningTimeout
 from planner.floors.floorplan import Floor
 from planner.floors.flyable import flyable_space
-from planner.search.critical_points import CriticalKind, CriticalPoint
-from planner.search.shadows import Space
-from planner.search.surveillance import Budget, SearchResult, SurveillanceGraph, search
+from planner.search.shadows import Apart, Space
+from planner.composed.structures import FloorStructures, floor_structures
+from planner.search.surveillance import Budget, SearchResult, SurveillanceGraph, search, separation_m
 
 if TYPE_CHECKING:  # the composed plan loads only for a large floor (`plan_composed`)
     from planner.composed.composition import ComposedRoute, Progress
@@ -111,7 +111,7 @@ def plan_exact(
     )
     if floor.holes:
         raise NoPlanError(f"no single-drone plan: the floor has {len(floor.holes)} hole(s)")
-    gs = SurveillanceGraph(fs.space, fs.gv, budget=budget)
+    gs = SurveillanceGraph(fs.space, fs.gv, budget=budget, apart=Apart(fs.space.free, separation_m(floor.polygon)))
     starts = [0] if start is not None else list(fs.gv.nodes)
     if start is None and mapper is not map and all(gs.shadow(n).components for n in starts):
         gs.prefetch_relations(mapper)  # (a start that sees everything ends the search at once)

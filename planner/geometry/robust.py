@@ -6,9 +6,13 @@ nominal position of the moment (an autopilot's acceptance radius, an indoor posi
 estimate's drift). A point x counts as seen only if it is seen from every such position (and
 within the sensor range R of each). Point plans are M = 0.
 
-Positions. Nominal positions keep at least M + `NOMINAL_MARGIN_M` from every wall (the
-planner flies in the free space eroded by max(clearance, M + margin)), so the disk D(q, M) and
-the tube of radius M round every leg lie strictly inside the free space F.
+Positions. Nominal positions keep at least R + `NOMINAL_MARGIN_M` from every wall, R = M /
+cos(pi / SIDES) the circumradius of P below (the planner flies in the free space eroded by
+max(clearance, R + margin)), so the disk D(q, M) and the tube of radius M round every leg lie
+strictly inside the free space F, and no wall cuts P at a nominal position. (A P cut by both
+walls of a corner hugs them: it hides both sides of the corner, and the two shadows meet at
+its vertex across a seen wedge of nearly a half-turn, which a raster check may cross. A floor
+without a reflex vertex has no such corner: there nominal positions keep M + margin.)
 
 A polygon round the disk. P(q) is the regular `SIDES`-gon circumscribing D(q, M), cut by the
 half-plane {y : (y - n_s) . u_s >= `DELTA_M`} of every wall segment s that comes within its
@@ -55,19 +59,27 @@ from shapely.geometry import Polygon
 from planner.errors import PositionErrorError
 from planner.geometry.visibility import Walls, WallSegments, in_range, visibility_polygon
 
-SIDES = 12  # P is a 12-gon: its corners are 3.5 % of M beyond the disk
+# P is the verifier's polygon (`planner.verifier.robust_views`: an 8-gon, its corners 8 % of M
+# beyond the disk, cut alike): what the planner counts seen from all of P the verifier counts
+# seen too. Views from two polygons that both hold the disk can differ by square metres where a
+# sight line grazes a wall: with a 12-gon, 9 of 60 seeded simply connected floors' plans at
+# M = 0.3 failed verification (benchmarks/exact_sound.py).
+SIDES = 8
 DELTA_M = 1e-6  # P keeps this far from the walls it is cut by
-NOMINAL_MARGIN_M = 0.002  # nominal positions keep M + this from the walls
+NOMINAL_MARGIN_M = 0.002  # nominal positions keep P's circumradius + this from the walls
 MAX_FAN_STEP_RAD = math.pi / 6  # a cone is drawn as a fan of sectors no wider than this
 _UNIT = np.stack(
     [np.cos(np.arange(SIDES) * 2 * math.pi / SIDES), np.sin(np.arange(SIDES) * 2 * math.pi / SIDES)], axis=1
 ) / math.cos(math.pi / SIDES)
 
 
-def nominal_clearance_m(clearance_m: float, error_m: float) -> float:
-    """How far from the walls nominal positions must stay: the drone's own clearance, and the
-    error disk plus `NOMINAL_MARGIN_M` (see the module doc)."""
-    return clearance_m if error_m <= 0.0 else max(clearance_m, error_m + NOMINAL_MARGIN_M)
+def nominal_clearance_m(clearance_m: float, error_m: float, reflex: bool = True) -> float:
+    """How far from the walls nominal positions must stay: the drone's own clearance, and P's
+    circumradius plus `NOMINAL_MARGIN_M` (see the module doc); on a floor without a reflex
+    vertex (`reflex` False), where no corner hides anything, M plus the margin."""
+    if error_m <= 0.0:
+        return clearance_m
+    return max(clearance_m, (corner_reach_m(error_m) if reflex else error_m) + NOMINAL_MARGIN_M)
 
 
 def error_polygon(walls: Walls | WallSegments, q: Sequence[float], error_m: float) -> np.ndarray:
@@ -86,7 +98,7 @@ def error_polygon(walls: Walls | WallSegments, q: Sequence[float], error_m: floa
         raise PositionErrorError(
             f"({p[0]:.3f}, {p[1]:.3f}) is {d[k]:.3f} m from a wall: its {error_m:g} m error disk leaves the free space"
         )
-    for s in np.flatnonzero(d < error_m / math.cos(math.pi / SIDES)):
+    for s in np.flatnonzero(d <= error_m / math.cos(math.pi / SIDES)):
         poly = _clip(poly, nearest[s], off[s] / d[s], DELTA_M)
     return poly
 
