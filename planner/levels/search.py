@@ -163,8 +163,10 @@ def plan_building(
             speed_m_s=options.speed_m_s,
             altitude_m=options.altitude_m,  # above the level, where the drone takes off
             stats={
+                **planned[lv.id].stats,
                 "drones": len(drones),
                 "searchers": team,
+                "searchers_lower_bound": planned[lv.id].stats.get("drones_lower_bound", 1),
                 "landing_guards": len(guards[lv.id]),
                 "method": planned[lv.id].stats.get("method", "one drone"),
                 "path_length_m": round(length, 3),
@@ -172,7 +174,14 @@ def plan_building(
             },
         )
         out_levels.append(LevelPlan(lv.id, lv.ordinal, lv.name, lv.elevation_m, level_plan))
-        stats_levels.append({"level": lv.id, "drones": len(drones), "landing_guards": len(guards[lv.id])})
+        stats_levels.append(
+            {
+                "level": lv.id,
+                "drones": len(drones),
+                "landing_guards": len(guards[lv.id]),
+                "searchers_lower_bound": level_plan.stats["searchers_lower_bound"],
+            }
+        )
     return BuildingPlan(
         building.name,
         tuple(out_levels),
@@ -181,6 +190,8 @@ def plan_building(
         {
             "drones": sum(len(lv.plan.drones) for lv in out_levels),
             "landing_guards": sum(len(g) for g in guards.values()),
+            # each level is searched by its own drones and must be cleared: its lower bound holds
+            "drones_lower_bound": sum(s["searchers_lower_bound"] for s in stats_levels),
             "levels": stats_levels,
             "planning_time_s": round(clock() - t0, 3),
             "verified": None,
@@ -203,9 +214,10 @@ def _renamed(drones: Sequence[DronePlan], prefix: str, first: int) -> list[Drone
 
 
 def summary_line(plan: BuildingPlan) -> str:
-    """Drones per level and in all, in one line."""
+    """Drones per level and in all, with the lower bound, in one line."""
     per = ", ".join(
         f"level {lv.name}: {lv.plan.stats.get('drones')} ({lv.plan.stats.get('landing_guards')} at landings)"
         for lv in plan.levels
     )
-    return f"{plan.drones} drones in all ({per})"
+    bound = plan.stats.get("drones_lower_bound")
+    return f"{plan.drones} drones in all, lower bound {bound} ({per})"
