@@ -16,7 +16,7 @@ from planner.building_plan import FORMAT as BUILDING_FORMAT
 from planner.building_plan import read_building_plan
 from planner.floors.floorplan import load_floor
 from planner.verifier import VerifierInputError, format_report, verify_plan, verify_tracks
-from planner.verifier.building import format_building_report, verify_building
+from planner.verifier.building import format_building_report, verify_building, verify_building_tracks
 from planner.verifier.tracks import TrackSet
 
 
@@ -59,6 +59,12 @@ def register(subparsers, help_text: str) -> None:
         help="of a run's journal: the positions the vehicles reported (their own estimates), or where "
         "simulated ones really were (ArduPilot SITL's SIMSTATE) (default reported)",
     )
+    p.add_argument(
+        "--flown",
+        action="store_true",
+        help="of a building plan: check what each level's team flew (OUTDIR/levels/N/run.jsonl, the --track "
+        "positions) together, through the stairs and lifts, instead of the plan",
+    )
     add_worker_arguments(p)
     p.set_defaults(run=run)
 
@@ -92,6 +98,8 @@ def run(args: argparse.Namespace) -> int:
     args.plan = checked_file(args.plan)
     if _format_of(args.plan) == BUILDING_FORMAT:
         return _verify_building(args)
+    if args.flown:
+        raise VerifierInputError(f"{args.plan}: --flown is for a building plan (building_plan.json)")
     subject = read_checkable(args.plan, TrackKind(args.track))
     if args.position_error is not None and isinstance(subject, TrackSet):
         raise VerifierInputError(
@@ -140,10 +148,19 @@ def _verify_building(args: argparse.Namespace) -> int:
         raise VerifierInputError(f"{args.plan}: --floor and --position-error are for one floor's plan")
     plan = read_building_plan(args.plan)
     started = time.perf_counter()
-    with Workers(args.workers, args.scheduler) as pool:
-        report = verify_building(
-            plan, seeds=tuple(range(args.seed, args.seed + args.seeds)), cell_m=args.cell, mapper=pool.map
-        )
+    if args.flown:
+        folder = Outdir(Path(args.plan).parent)
+        journals = {lv.id: folder.level(lv.ordinal).journal for lv in plan.levels}
+        flown = {lv: read_checkable(j, TrackKind(args.track)) for lv, j in journals.items() if j.is_file()}
+        if not flown:
+            raise VerifierInputError(f"{folder.root}: no level holds a flown run (levels/N/run.jsonl)")
+        tracks = {lv: t.tracks for lv, t in flown.items() if isinstance(t, TrackSet)}
+        report = verify_building_tracks(plan, tracks, cell_m=args.cell)
+    else:
+        with Workers(args.workers, args.scheduler) as pool:
+            report = verify_building(
+                plan, seeds=tuple(range(args.seed, args.seed + args.seeds)), cell_m=args.cell, mapper=pool.map
+            )
     elapsed = time.perf_counter() - started
     if args.json:
         print(json.dumps({**report.report.to_json(), "verify_time_s": round(elapsed, 4)}, indent=1))

@@ -14,7 +14,7 @@ level's part of the space; every level's plan starts at t = 0.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -193,11 +193,45 @@ def verify_building(
     notes: tuple[str, ...] = ()
     if sum(moving_drones(lv.plan) for lv in plan.levels) <= 1 and len(chosen) > 1:
         chosen, notes = chosen[:1], ("at most one drone moves: only the nominal timing is checked",)
-    results, region_levels, worst = [], [], {lv.id: 0.0 for lv in plan.levels}
+    runs = []
     for t in chosen:
         tracks = tuple(
             _shifted_track(tr, bs.layout.shift[lv.id]) for lv in plan.levels for tr in plan_tracks(lv.plan, t)
         )
+        runs.append((t.name, t.seed, tracks))
+    return _judged(plan, bs, runs, sensor_range_m, error_m, notes, base, mapper)
+
+
+def verify_building_tracks(
+    plan: BuildingPlan, flown: Mapping[str, Sequence[Track]], *, cell_m: float | None = None
+) -> BuildingReport:
+    """Check what was flown on each level (level id -> its tracks, from that level's search
+    start; e.g. each level's `fleet run` journal) in the building plan's space, the portals
+    joining the levels: one timing, "tracks", on the positions themselves."""
+    unknown = set(flown) - {lv.id for lv in plan.levels}
+    if unknown:
+        raise VerifierInputError(f"tracks for levels the building plan has not: {', '.join(sorted(unknown))}")
+    bs = building_space(plan, cell_m)
+    ranges = {lv.plan.sensor_range_m for lv in plan.levels}
+    sensor_range_m = ranges.pop() if len(ranges) == 1 else None
+    tracks = tuple(_shifted_track(tr, bs.layout.shift[lv]) for lv, trs in flown.items() for tr in trs)
+    base: dict = {
+        "cell_m": bs.space.raster.cell_m,
+        "cells": bs.space.raster.n - int(bs.portals.sum()),
+        "free_area_m2": sum(Polygon(lv.plan.environment.outer, lv.plan.environment.holes).area for lv in plan.levels),
+        "drones": len(tracks),
+        "sensor_range_m": sensor_range_m,
+        "position_error_m": 0.0,
+    }
+    missing = [lv.id for lv in plan.levels if lv.id not in flown]
+    notes = (f"no tracks of level(s) {', '.join(missing)}: nobody watches there",) if missing else ()
+    return _judged(plan, bs, [("tracks", None, tracks)], sensor_range_m, 0.0, notes, base, map)
+
+
+def _judged(plan, bs, runs, sensor_range_m, error_m, notes, base, mapper) -> BuildingReport:
+    """Each run (name, seed, tracks in the laid-out space) followed through the building."""
+    results, region_levels, worst = [], [], {lv.id: 0.0 for lv in plan.levels}
+    for name, seed, tracks in runs:
         outcome = sweep(
             bs.space.raster,
             bs.space.walls,
@@ -208,21 +242,14 @@ def verify_building(
             mapper=mapper,
             portals=bs.portals,
         )
-        result = timing_result(t.name, t.seed, outcome, bs.space.raster)
+        result = timing_result(name, seed, outcome, bs.space.raster)
+        xs = bs.space.raster.x[np.flatnonzero(outcome.contaminated[:-1])]
         for lv_id, (a, b) in bs.layout.x_range.items():
-            xs = bs.space.raster.x[np.flatnonzero(outcome.contaminated[:-1])]
-            area = float(((xs >= a) & (xs <= b)).sum()) * bs.space.raster.cell_area_m2
-            worst[lv_id] = max(worst[lv_id], area)
+            worst[lv_id] = max(worst[lv_id], float(((xs >= a) & (xs <= b)).sum()) * bs.space.raster.cell_area_m2)
         local, levels = _local_regions(result, bs.layout)
         results.append(local)
         region_levels.append(levels)
-    report = VerificationReport(
-        cleared=all(r.cleared for r in results),
-        timings=tuple(results),
-        notes=notes,
-        separation=None,
-        **base,
-    )
+    report = VerificationReport(cleared=all(r.cleared for r in results), timings=tuple(results), notes=notes, **base)
     return BuildingReport(report, tuple(region_levels), tuple(worst.items()), len(plan.portals), bs.landing_cells)
 
 

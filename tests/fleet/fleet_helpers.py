@@ -66,13 +66,14 @@ def sim_vehicles(n: int, *, east_m: float = 0.0, px4: bool = False, **changes):
     return out
 
 
-def vehicles_on_starts(plan: Plan):
-    """One mock ArduCopter per drone of `plan`, homed exactly on its waypoint 0."""
+def vehicles_on_starts(plan: Plan, origin: GeoOrigin = ORIGIN):
+    """One mock ArduCopter per drone of `plan`, homed exactly on its waypoint 0 (of a plan
+    whose local frame is round `origin`)."""
     from mavlink_io.mock.copter import CopterConfig
     from mavlink_io.mock.runner import SimVehicle
     from planner.floors.geodesy import LocalFrame
 
-    frame = LocalFrame(ORIGIN)
+    frame = LocalFrame(origin)
     out = []
     for i, d in enumerate(plan.drones):
         lon, lat = frame.to_geo(d.waypoints[0].x, d.waypoints[0].y)
@@ -82,7 +83,7 @@ def vehicles_on_starts(plan: Plan):
                     sysid=i + 1,
                     home_lat_deg=float(lat),
                     home_lon_deg=float(lon),
-                    home_alt_msl_m=ORIGIN.alt_m,
+                    home_alt_msl_m=origin.alt_m,
                     position_ready_after_s=WARMUP_S,
                 ),
                 0,

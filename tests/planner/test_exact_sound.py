@@ -11,8 +11,8 @@ from shapely.geometry import Polygon, box
 from planner.errors import NoPlanError
 from planner.floors.families import FAMILIES, simple_floor
 from planner.floors.floorplan import Floor, load_floor
-from planner.plan_file import DronePlan, Plan, Waypoint
 from planner.geometry.robust import nominal_clearance_m
+from planner.plan_file import DronePlan, Plan, Waypoint
 from planner.search.shadows import Apart, Space
 from planner.single_drone import plan_exact
 from planner.verifier import verify_plan
