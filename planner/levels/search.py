@@ -26,6 +26,7 @@ from planner.building_plan import BuildingPlan, Landing, LevelPlan, Portal
 from planner.errors import NoPlanError
 from planner.floors.building import Building, Level, level_floor
 from planner.floors.floorplan import Floor
+from planner.floors.geodesy import GeoOrigin
 from planner.geometry.robust import nominal_clearance_m
 from planner.plan_file import DronePlan, Plan, WaitFor, Waypoint
 from planner.planning import PlanOptions, make_plan
@@ -156,7 +157,7 @@ def plan_building(
         level_plan = Plan(
             environment=floors[lv.id],
             drones=tuple(drones),
-            origin=options.origin or building.origin,
+            origin=_on_level(options.origin or building.origin, lv.elevation_m),
             clearance_m=options.clearance_m,
             sensor_range_m=options.sensor_range_m,
             position_error_m=options.position_error_m,
@@ -197,6 +198,11 @@ def plan_building(
             "verified": None,
         },
     )
+
+
+def _on_level(origin: GeoOrigin | None, elevation_m: float) -> GeoOrigin | None:
+    """The building's anchor raised to the level: its drones take off there (homes AMSL)."""
+    return None if origin is None else replace(origin, alt_m=origin.alt_m + elevation_m)
 
 
 def _renamed(drones: Sequence[DronePlan], prefix: str, first: int) -> list[DronePlan]:

@@ -301,6 +301,10 @@ def test_plan_every_level_of_a_building_and_verify_it(tmp_path, capsys):
     building = json.loads((out / "building_plan.json").read_text())
     assert building["format"] == "pursuit-building-plan/1" and building["stats"]["verified"] is True
     assert [lv["ordinal"] for lv in building["levels"]] == [0, 1]
+    # each level's drones take off on it: its plan's anchor (their homes) is raised to the level
+    low, high = (lv["plan"]["origin"]["alt"] for lv in building["levels"])
+    assert high - low == pytest.approx(building["levels"][1]["elevation_m"] - building["levels"][0]["elevation_m"])
+    assert building["levels"][1]["elevation_m"] > building["levels"][0]["elevation_m"]
     for lv in building["levels"]:
         level_plan = json.loads((out / "levels" / str(lv["ordinal"]) / "plan.json").read_text())
         assert level_plan["drones"] == lv["plan"]["drones"]
