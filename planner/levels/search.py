@@ -40,10 +40,11 @@ COVER_SLACK_M2 = 1e-3  # a landing counts as covered with less than this unseen
 
 @dataclass(frozen=True)
 class LevelJob:
-    """One level to plan (picklable, for a worker)."""
+    """One level to plan and its landings to hold (picklable, for a worker)."""
 
     level: str
     floor: Floor
+    landings: tuple[Polygon, ...]
     options: PlanOptions
 
 
@@ -78,12 +79,14 @@ def landing_guards(floor: Floor, landings: Sequence[Polygon], options: PlanOptio
     posts: list[tuple[float, float]] = []
     while todo.area > COVER_SLACK_M2:
         best, gain = None, 0.0
-        for q in candidates:
+        for q in candidates:  # the landings' own points first: one of them often sees all
             if q not in views:
                 views[q] = space.view(q)
             g = views[q].intersection(todo).area
             if g > gain:
                 best, gain = q, g
+            if gain >= todo.area - COVER_SLACK_M2:
+                break
         if best is None or gain <= COVER_SLACK_M2:
             x, y = todo.representative_point().coords[0]
             raise NoPlanError(
@@ -115,8 +118,9 @@ def _candidates(flyable, todo) -> list[tuple[float, float]]:
     return list(dict.fromkeys(firsts + grid))
 
 
-def _plan_level(job: LevelJob) -> tuple[str, Plan]:
-    return job.level, make_plan(job.floor, job.options).plan
+def _plan_level(job: LevelJob) -> tuple[str, Plan, list[tuple[float, float]]]:
+    guards = landing_guards(job.floor, job.landings, job.options)
+    return job.level, make_plan(job.floor, job.options).plan, guards
 
 
 def plan_building(
@@ -137,12 +141,11 @@ def plan_building(
     guards: dict[str, list[tuple[float, float]]] = {}
     for lv in chosen:
         mine = [a.footprint for p in portals for a in p.landings if a.level == lv.id]
-        guards[lv.id] = landing_guards(floors[lv.id], mine, options)
-        jobs.append(LevelJob(lv.id, floors[lv.id], replace(options, start=None, team_starts=())))
+        jobs.append(LevelJob(lv.id, floors[lv.id], tuple(mine), replace(options, start=None, team_starts=())))
     planned: dict[str, Plan] = {}
     try:
-        for level_id, plan in mapper(_plan_level, jobs):
-            planned[level_id] = plan
+        for level_id, plan, posts in mapper(_plan_level, jobs):
+            planned[level_id], guards[level_id] = plan, posts
     except NoPlanError as exc:
         raise NoPlanError(f"{building.name}: {exc}") from None
     out_levels = []
