@@ -415,10 +415,13 @@ class ServerQuirks:
     refuse_upload_after_boot_s: float = 1.0  # NO_SPACE for uploads this soon after boot
     write_through: bool = True  # items replace stored ones as they arrive (not atomic)
     capacity: int = 1000
+    # AC_PolyFence_loader: a fence is polygons of 3-255 vertices, each vertex's param1 its count
+    # (else MAV_MISSION_ERROR), read back in frame GLOBAL with only command, param1, lat and lon.
+    ardupilot_fence: bool = True
 
     @classmethod
     def none(cls) -> ServerQuirks:
-        return cls(False, False, False, 0.0, False)
+        return cls(False, False, False, 0.0, False, ardupilot_fence=False)
 
 
 @dataclass
@@ -472,6 +475,13 @@ class MissionServer:
     def readback(self, mission_type: int = MissionType.MISSION) -> list[MissionItem]:
         """The list as a download returns it."""
         items = self._lists[mission_type]
+        if mission_type == MissionType.FENCE and self.quirks.ardupilot_fence:
+            return [
+                MissionItem(
+                    it.seq, MavFrame.GLOBAL, it.command, 0, 0, it.param1, 0, 0, 0, it.x, it.y, 0, it.mission_type
+                )
+                for it in items
+            ]
         if mission_type != MissionType.MISSION:
             return list(items)
         q = self.quirks
@@ -562,6 +572,8 @@ class MissionServer:
                 stored.append(item)
         if len(rx.items) == rx.count:
             self._rx = None
+            if rx.mission_type == MissionType.FENCE and self.quirks.ardupilot_fence and not _valid_fence(rx.items):
+                return self._ack(src, MavMissionResult.ERROR, rx.mission_type)
             self._commit(src, rx.mission_type, rx.items)
         else:
             self._request(rx, len(rx.items), now)
@@ -610,6 +622,25 @@ class MissionServer:
         if self._out:
             return float("-inf")
         return self._rx.deadline if self._rx is not None else None
+
+
+_POLYGON_VERTICES = (MavCmd.NAV_FENCE_POLYGON_VERTEX_INCLUSION, MavCmd.NAV_FENCE_POLYGON_VERTEX_EXCLUSION)
+
+
+def _valid_fence(items: list[MissionItem]) -> bool:
+    """AC_PolyFence_loader::validate_fence for polygons: runs of one kind, each as long as every
+    vertex's param1 says, 3 to 255."""
+    i = 0
+    while i < len(items):
+        head = items[i]
+        n = int(head.param1)
+        if head.command not in _POLYGON_VERTICES or head.param1 != n or not 3 <= n <= 255:
+            return False
+        run = items[i : i + n]
+        if len(run) != n or any(it.command != head.command or it.param1 != head.param1 for it in run):
+            return False
+        i += n
+    return True
 
 
 _SERVER_TABLE: dict[str, Callable] = {

@@ -114,6 +114,66 @@ class ParamRead:
         return float("-inf") if self._deadline is None else self._deadline
 
 
+class ParamWrite:
+    """Sets `values` (name -> (value, MAV_PARAM_TYPE)) on `target`, resending PARAM_SET until the
+    vehicle's PARAM_VALUE echoes each value; `missing` names those never confirmed once `done`."""
+
+    def __init__(
+        self,
+        target: tuple[int, int],
+        values: Mapping[str, tuple[float, int]],
+        *,
+        bytewise: bool,
+        timeout_s: float = 1.0,
+        retries: int = 3,
+    ):
+        self.target = target
+        self.wanted = {n: (float(v), int(t)) for n, (v, t) in values.items()}
+        self.bytewise = bytewise
+        self.timeout_s = timeout_s
+        self.retries = retries
+        self.confirmed: set[str] = set()
+        self.done = not self.wanted
+        self._tries = 0
+        self._deadline: float | None = None
+
+    @property
+    def missing(self) -> tuple[str, ...]:
+        return tuple(n for n in self.wanted if n not in self.confirmed)
+
+    def handle(self, msg: Message, now: float) -> None:
+        if self.done or msg._type != "PARAM_VALUE" or (msg._header.srcSystem, msg._header.srcComponent) != self.target:
+            return
+        name = _name(msg)
+        if name in self.wanted:
+            value, ptype = self.wanted[name]
+            if decode_value(msg.param_value, msg.param_type, bytewise=self.bytewise) == value:
+                self.confirmed.add(name)
+                if not self.missing:
+                    self.done = True
+                    self._deadline = None
+
+    def poll(self, now: float) -> list[Message]:
+        if self.done or (self._deadline is not None and now < self._deadline):
+            return []
+        if self._tries > self.retries:
+            self.done = True
+            self._deadline = None
+            return []
+        self._tries += 1
+        self._deadline = now + self.timeout_s
+        return [
+            mavlink.MAVLink_param_set_message(*self.target, n.encode(), encode_value(v, t, bytewise=self.bytewise), t)
+            for n in self.missing
+            for v, t in [self.wanted[n]]
+        ]
+
+    def next_deadline(self) -> float | None:
+        if self.done:
+            return None
+        return float("-inf") if self._deadline is None else self._deadline
+
+
 class ParamServer:
     """The vehicle's parameters (name -> (value, MAV_PARAM_TYPE)), answered on the wire."""
 

@@ -8,6 +8,8 @@ from pathlib import Path
 from missions.build import build_missions
 from missions.dwell import DWELL_S
 from missions.errors import MissionInputError
+from missions.fence import FILENAME as FENCE_FILENAME
+from missions.fence import build_fence, write_fence
 from missions.mission import End, Firmware
 from missions.mission_map import FILENAME as MAP_FILENAME
 from missions.mission_map import write_mission_map
@@ -45,7 +47,7 @@ def write_missions(
     dwell_s: float = DWELL_S,
 ) -> list[Path]:
     """Write `OUTDIR/missions/<drone>.waypoints` and `<drone>.plan` for every drone, and
-    `OUTDIR/missions/mission_map.json`; return the written paths (map last).
+    `OUTDIR/missions/mission_map.json`, and the vehicles' geofence `fence.json`; return the written paths (map last).
 
     `origin` (if given) anchors the plan's local metres, else `plan.origin`; neither is a
     MissionInputError. `firmware`: "ardupilot" | "px4"; `end`: "hold" | "land" | "rtl";
@@ -63,6 +65,7 @@ def write_missions(
             )
     missions, mission_map = build_missions(plan, origin, firmware=firmware_, end=end_, dwell_s=dwell_s)
     fence = building_fence(plan, LocalFrame(origin))
+    vehicle_fence = build_fence(plan, LocalFrame(origin))
     out = Path(outdir) / MISSIONS_DIR
     try:
         out.mkdir(parents=True, exist_ok=True)
@@ -71,6 +74,7 @@ def write_missions(
             written.append(write_wpl(mission, out / entry.waypoints_file))
             qgc = QgcPlan(mission, plan.speed_m_s, plan.speed_m_s, (fence,))
             written.append(write_qgc_plan(qgc, out / entry.plan_file))
+        written.append(write_fence(vehicle_fence, out / FENCE_FILENAME))
         write_mission_map(mission_map, out / MAP_FILENAME)
     except OSError as exc:
         raise MissionInputError(f"cannot write: {exc.strerror or exc}", source=str(out)) from None

@@ -18,13 +18,17 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from mavlink_io.client import GroundSession
-from mavlink_io.enums import MavAutopilot, MavMissionResult
+from mavlink_io.enums import MavAutopilot, MavMissionResult, MavParamType
 from mavlink_io.errors import LinkTimeout, MavlinkIOError, MissionAckError, MissionTimeout, MissionTransferError
 from mavlink_io.mission import MissionTimeouts
+from mavlink_io.mission_item import MissionItem, MissionType
+from mavlink_io.params import ParamWrite
 from mavlink_io.transports import parse_connection
 from missions.compare import mission_differences
 from missions.errors import MissionInputError
 from missions.export import MISSIONS_DIR
+from missions.fence import FILENAME as FENCE_FILENAME
+from missions.fence import fence_differences, read_fence
 from missions.items import Land, LoiterUnlimited, ReturnToLaunch, Waypoint
 from missions.mission import Firmware, Mission
 from missions.mission_map import FILENAME as MAP_FILENAME
@@ -230,6 +234,50 @@ def _check_not_rejected(gcs: GroundSession, sysid: int, started: float, accepted
         raise _Failed(f"the autopilot rejected the mission after the upload: {said[-1]!r}", True)
 
 
+# ArduCopter (AC_Fence.cpp): FENCE_TYPE bit 2 is the polygon fences, FENCE_ACTION 4 "Brake or Land".
+ARDUPILOT_FENCE_PARAMS = {
+    "FENCE_TYPE": (4.0, MavParamType.INT8),
+    "FENCE_ACTION": (4.0, MavParamType.INT8),
+    "FENCE_ENABLE": (1.0, MavParamType.INT8),
+}
+
+
+def _upload_fence(
+    gcs: GroundSession, sysid: int, items: list[MissionItem], *, timeouts: MissionTimeouts, tries: int
+) -> None:
+    """Upload the fence, read it back, compare, and enable it (ArduPilot parameters)."""
+    for attempt in range(1, tries + 1):
+        try:
+            gcs.upload_mission(sysid, items, mission_type=MissionType.FENCE, timeouts=timeouts)
+            back = gcs.download_mission(sysid, mission_type=MissionType.FENCE, timeouts=timeouts)
+            break
+        except MissionAckError as exc:
+            if not (_lost(exc) and attempt < tries):
+                raise _Failed(
+                    f"vehicle refused the fence with {_result_name(exc.code)}{_tries(attempt)}", True
+                ) from None
+        except MavlinkIOError as exc:
+            if not (_lost(exc) and attempt < tries):
+                raise _Failed(f"fence upload failed{_tries(attempt)}: {exc}", True) from None
+    diffs = fence_differences(items, back)
+    if diffs:
+        more = f" (+{len(diffs) - 1} more)" if len(diffs) > 1 else ""
+        raise _Failed(f"fence read-back differs: {diffs[0]}{more}", True)
+    write = ParamWrite(
+        (sysid, 1),
+        ARDUPILOT_FENCE_PARAMS,
+        bytewise=gcs.firmware(sysid).param_bytewise,
+        retries=timeouts.retries * tries,  # as many resends as a lost transfer gets in all
+    )
+    gcs.link.add(write)
+    try:
+        gcs.link.run_until(lambda: write.done, (write.retries + 2) * write.timeout_s)
+    finally:
+        gcs.link.remove(write)
+    if write.missing:
+        raise _Failed(f"fence uploaded but not enabled: no echo of {', '.join(write.missing)}", True)
+
+
 def _result_name(code: int) -> str:
     try:
         return MavMissionResult(code).name
@@ -248,6 +296,7 @@ def _one(
     no_space_retries: int,
     retry_wait_s: float,
     tries: int,
+    fence: list[MissionItem] | None = None,
 ) -> VehicleResult:
     where = target.connection + (f" sysid {target.sysid}" if target.sysid is not None else "")
     sysid = target.sysid
@@ -273,9 +322,13 @@ def _one(
             retry_wait_s=retry_wait_s,
             tries=tries,
         )
+        fenced = ""
+        if fence is not None and mission.firmware is Firmware.ARDUPILOT:
+            _upload_fence(gcs, sysid, fence, timeouts=timeouts, tries=tries)
+            fenced = f", fence of {len(fence)} vertices uploaded, verified and enabled"
         took = "".join(f"; {what} took {k} tries" for what, k in (("upload", uploads), ("read-back", reads)) if k > 1)
         items = f"{n - 1} mission items and home" if mission.firmware.has_home_item else f"{n} mission items"
-        return VehicleResult(target.drone, True, f"{items} uploaded and verified ({where}){took}", sysid)
+        return VehicleResult(target.drone, True, f"{items} uploaded and verified{fenced} ({where}){took}", sysid)
     except LinkTimeout:
         return VehicleResult(
             target.drone, False, f"no heartbeat within {heartbeat_timeout_s:g} s ({where}); nothing uploaded", sysid
@@ -313,12 +366,25 @@ def upload_missions(
     tries: int = TRANSFER_TRIES,
     session: Callable[[str], AbstractContextManager[GroundSession]] = GroundSession,
     report: Callable[[VehicleResult], None] = lambda result: None,
+    fence: bool = True,
 ) -> list[VehicleResult]:
     """Upload and verify every drone's mission; one result per target, in the targets' order.
     `report` is called with each result as soon as it is known.
 
+    `fence`: also put OUTDIR/missions/fence.json on every ArduPilot vehicle, read it back and
+    enable it (FENCE_TYPE polygon, FENCE_ACTION brake or land, FENCE_ENABLE).
+
     Input problems (files, ids, connection strings) raise before anything is sent."""
     mission_map, missions = load_missions(outdir)
+    fence_items = None
+    if fence:
+        fence_path = Path(outdir) / MISSIONS_DIR / FENCE_FILENAME
+        if not fence_path.exists():
+            raise MissionInputError(
+                "no fence.json: rewrite the missions with `fleet missions`, or upload with --no-fence",
+                source=str(fence_path),
+            )
+        fence_items = read_fence(fence_path).items()
     check_targets(mission_map, targets)
     results: dict[str, VehicleResult] = {}
     by_connection: dict[str, list[Target]] = {}
@@ -350,6 +416,7 @@ def upload_missions(
                     no_space_retries=no_space_retries,
                     retry_wait_s=retry_wait_s,
                     tries=tries,
+                    fence=fence_items,
                 )
                 report(results[t.drone])
     return [results[t.drone] for t in targets]

@@ -18,7 +18,7 @@ from fleet.commands.arguments import (
     position_error,
 )
 from fleet.commands.plan import _drones
-from fleet.commands.upload import add_vehicle_arguments, targets_from_args
+from fleet.commands.upload import add_fence_argument, add_vehicle_arguments, targets_from_args
 from fleet.console import Console, parse_command
 from fleet.errors import FleetInputError
 from fleet.manager.halt import describe_contamination
@@ -62,6 +62,7 @@ def register(subparsers, help_text: str) -> None:
         help="a spare vehicle, pre-flight checked and idle on the ground until the team needs it "
         "(repeat per spare; default names spare1, spare2, ...)",
     )
+    add_fence_argument(p)
     p.add_argument(
         "--no-replan",
         action="store_true",
@@ -195,6 +196,7 @@ def options_from_args(args: argparse.Namespace) -> RunOptions:
         position_hz=args.position_hz,
         replan=not args.no_replan,
         replan_time_limit_s=args.replan_time_limit,
+        fence=not args.no_fence,
         verbose=args.verbose,
     )
 

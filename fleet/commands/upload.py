@@ -33,6 +33,16 @@ def add_vehicle_arguments(p: argparse.ArgumentParser) -> None:
     )
 
 
+def add_fence_argument(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--no-fence",
+        action="store_true",
+        help="do not put the building's geofence (OUTDIR/missions/fence.json) on the ArduPilot vehicles; "
+        "by default each gets it, read back, with FENCE_ENABLE 1, FENCE_TYPE 4 (polygons), "
+        "FENCE_ACTION 4 (brake or land)",
+    )
+
+
 def register(subparsers, help_text: str) -> None:
     p = subparsers.add_parser(
         "upload",
@@ -65,6 +75,7 @@ def register(subparsers, help_text: str) -> None:
         metavar="N",
         help=f"start a transfer lost to timeouts again, N times in all (default {TRANSFER_TRIES})",
     )
+    add_fence_argument(p)
     p.set_defaults(run=run)
 
 
@@ -124,6 +135,7 @@ def run(args: argparse.Namespace) -> int:
             timeouts=MissionTimeouts(retries=args.retries),
             tries=args.tries,
             report=report,
+            fence=not args.no_fence,
         )
     except KeyboardInterrupt:
         print("upload interrupted: the fleet does not hold this plan; do not fly it", flush=True)

@@ -76,6 +76,7 @@ class RunOptions:
     cell_m: float | None = None  # raster cell of the journal checks (None: from the floor)
     replan: bool = True  # re-plan when a drone of the team is in trouble (else halt)
     replan_time_limit_s: float = 60.0  # a robust re-plan of a rack hall took 17-49 s on a busy 2-core host
+    fence: bool = True  # put the building's geofence on every ArduPilot vehicle with its mission
     verbose: bool = False  # keep the autopilots' warm-up texts (PreArm: ...) in the log and journal
 
 
@@ -235,7 +236,7 @@ def run_search(
                 accept_radius_m=options.accept_radius_m,
                 position_error_m=plan.position_error_m,
             )
-            uploaded = _upload(outdir, fleet, [t.drone for t in targets], show)
+            uploaded = _upload(outdir, fleet, [t.drone for t in targets], show, fence=options.fence)
             for gcs in fleet.sessions.values():
                 for m in gcs.link.machines:
                     if isinstance(m, Observer):
@@ -255,7 +256,7 @@ def run_search(
                 plan,
                 mission_map,
                 outdir,
-                lambda folder, drones: _upload(folder, fleet, drones, show, check=False),
+                lambda folder, drones: _upload(folder, fleet, drones, show, check=False, fence=options.fence),
                 options.replan_time_limit_s,
             )
             with ThreadPoolExecutor(max_workers=1, thread_name_prefix="replan") as pool:
@@ -303,7 +304,13 @@ def _observed(fleet: Fleet) -> list[Event]:
 
 
 def _upload(
-    outdir: Path, fleet: Fleet, drones: Sequence[str], show: Callable[[str], None], *, check: bool = True
+    outdir: Path,
+    fleet: Fleet,
+    drones: Sequence[str],
+    show: Callable[[str], None],
+    *,
+    check: bool = True,
+    fence: bool = True,
 ) -> list[VehicleResult]:
     """Uploads OUTDIR's missions to `drones`. `check`: before the run, a failure or a vehicle
     silent afterwards is `RunFailed`; during it (a re-plan) the results are returned and the
@@ -313,7 +320,9 @@ def _upload(
     def report(r: VehicleResult) -> None:
         show(f"{r.drone}: upload {'OK' if r.ok else 'FAILED'}: {r.detail}")
 
-    results = upload_missions(outdir, targets, session=lambda conn: Borrowed(fleet.sessions[conn]), report=report)
+    results = upload_missions(
+        outdir, targets, session=lambda conn: Borrowed(fleet.sessions[conn]), report=report, fence=fence
+    )
     if not check:
         return results
     failed = [r.drone for r in results if not r.ok]

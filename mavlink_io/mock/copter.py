@@ -73,6 +73,10 @@ def ardupilot_params(config: CopterConfig) -> ParamServer:
     table = {
         "WP_RADIUS_M": (config.accept_radius_m, MavParamType.REAL32),
         "MAV_SYSID": (config.sysid, MavParamType.INT16),
+        # the fence parameters as stock ArduCopter 4.8 SITL boots (AC_Fence.cpp defaults)
+        "FENCE_ENABLE": (0, MavParamType.INT8),
+        "FENCE_TYPE": (7, MavParamType.INT8),
+        "FENCE_ACTION": (1, MavParamType.INT8),
     }
     for name, value in config.params.items():
         table[name] = (value, table.get(name, (0.0, MavParamType.REAL32))[1])
