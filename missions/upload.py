@@ -274,8 +274,8 @@ def _upload_fence(
         gcs.link.run_until(lambda: write.done, (write.retries + 2) * write.timeout_s)
     finally:
         gcs.link.remove(write)
-    if write.missing:
-        raise _Failed(f"fence uploaded but not enabled: no echo of {', '.join(write.missing)}", True)
+    if write.unconfirmed:
+        raise _Failed(f"fence uploaded but not enabled: no echo of {', '.join(write.unconfirmed)}", True)
 
 
 def _result_name(code: int) -> str:

@@ -78,6 +78,13 @@ class RunOptions:
     replan_time_limit_s: float = 60.0  # a robust re-plan of a rack hall took 17-49 s on a busy 2-core host
     fence: bool = True  # put the building's geofence on every ArduPilot vehicle with its mission
     verbose: bool = False  # keep the autopilots' warm-up texts (PreArm: ...) in the log and journal
+    set_failsafes: bool = False  # pre-flight sets failsafes that would fly home to land (else refuses)
+
+
+RTL_WARNING = (
+    "warning: --end rtl indoors: at the end every drone returns to launch in a straight line, through "
+    "the walls between (at RTL_ALT_M or RTL_RETURN_ALT); --end land lands each where it ends"
+)
 
 
 @dataclass(frozen=True)
@@ -163,6 +170,8 @@ def run_search(
         raise FleetInputError(
             f"{outdir}: plan.json and the missions name different drones ({', '.join(sorted(missing))})"
         )
+    if options.end is EndAction.RTL:
+        show(RTL_WARNING)
     journal_path = outdir / FILENAME
     records = read_journal(journal_path) if journal_path.exists() and journal_path.stat().st_size else None
     frame = LocalFrame(mission_map.origin)
@@ -235,6 +244,7 @@ def run_search(
                 altitude_m=mission_map.altitude_m,
                 accept_radius_m=options.accept_radius_m,
                 position_error_m=plan.position_error_m,
+                set_failsafes=options.set_failsafes,
             )
             uploaded = _upload(outdir, fleet, [t.drone for t in targets], show, fence=options.fence)
             for gcs in fleet.sessions.values():
