@@ -409,15 +409,17 @@ class SetCurrent(_Transfer):
 class ServerQuirks:
     """ArduCopter behaviour ground stations notice; `ServerQuirks.none()` for plain spec."""
 
-    legacy_requests: bool = True  # MISSION_REQUEST unless the uploader used the _INT form
+    legacy_requests: bool = True  # items requested with MISSION_REQUEST (ArduCopter 4.8: always)
     item0_is_home: bool = True  # item 0 reads back as home (0/0/0 until set)
     drop_waypoint_param2: bool = True  # a waypoint's acceptance radius is not stored
     refuse_upload_after_boot_s: float = 1.0  # NO_SPACE for uploads this soon after boot
-    write_through: bool = True  # items replace stored ones as they arrive (not atomic)
+    write_through: bool = True  # mission items replace stored ones as they arrive (fences: atomic)
     capacity: int = 1000
     # AC_PolyFence_loader: a fence is polygons of 3-255 vertices, each vertex's param1 its count
     # (else MAV_MISSION_ERROR), read back in frame GLOBAL with only command, param1, lat and lon.
     ardupilot_fence: bool = True
+    # PX4 v1.12: MISSION_REQUEST_INT once the uploader sent a MISSION_ITEM_INT (ArduCopter never switches)
+    int_requests_after_int_item: bool = False
 
     @classmethod
     def none(cls) -> ServerQuirks:
@@ -506,7 +508,8 @@ class MissionServer:
         self._reply(mavlink.MAVLink_mission_ack_message(to[0], to[1], code, mission_type))
 
     def _request(self, rx: _Receiving, seq: int, now: float) -> None:
-        legacy = self.quirks.legacy_requests and rx.partner not in self._int_partners
+        q = self.quirks
+        legacy = q.legacy_requests and not (q.int_requests_after_int_item and rx.partner in self._int_partners)
         cls = mavlink.MAVLink_mission_request_message if legacy else mavlink.MAVLink_mission_request_int_message
         self._reply(cls(rx.partner[0], rx.partner[1], seq, rx.mission_type))
         rx.deadline = now + (self.timeouts.default_s if seq == 0 else self.timeouts.item_s)
@@ -564,7 +567,7 @@ class MissionServer:
             return self._ack(src, code, rx.mission_type)
         rx.items.append(item)
         rx.retries = 0
-        if self.quirks.write_through:  # a failed upload leaves a mix of old and new items
+        if self.quirks.write_through and rx.mission_type == MissionType.MISSION:  # a failed upload leaves a mix
             stored = self._lists[rx.mission_type]
             if item.seq < len(stored):
                 stored[item.seq] = item

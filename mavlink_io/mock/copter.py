@@ -107,6 +107,7 @@ class MockCopter:
             config.drop_waypoint_param2,
             config.refuse_upload_after_boot_s,
             config.write_through_uploads,
+            int_requests_after_int_item=config.firmware == "px4",
         )
         self.missions = MissionServer(
             config.sysid,

@@ -146,8 +146,11 @@ def test_set_current_denied_is_an_error():
 # --- vehicle side alone -----------------------------------------------------------------------
 
 
-def test_server_requests_legacy_until_uploader_uses_int():
-    srv = MissionServer(*VEHICLE, quirks=ServerQuirks(refuse_upload_after_boot_s=0))
+@pytest.mark.parametrize(("px4", "second"), [(False, "MISSION_REQUEST"), (True, "MISSION_REQUEST_INT")])
+def test_server_requests_legacy_arducopter_always_px4_until_uploader_uses_int(px4, second):
+    """ArduCopter 4.8 SITL asks every item with MISSION_REQUEST; PX4 v1.12 switches after a MISSION_ITEM_INT."""
+    quirks = ServerQuirks(refuse_upload_after_boot_s=0, int_requests_after_int_item=px4)
+    srv = MissionServer(*VEHICLE, quirks=quirks)
     srv.handle(from_ground(mavlink.MAVLink_mission_count_message(1, 1, 2, 0)), 0.0)
     (r0,) = srv.poll(0.0)
     assert r0.get_type() == "MISSION_REQUEST" and r0.target_system == 255
@@ -155,7 +158,7 @@ def test_server_requests_legacy_until_uploader_uses_int():
 
     srv.handle(from_ground(item_to_int_msg(waypoints(1)[0], VEHICLE)), 0.1)
     (r1,) = srv.poll(0.1)
-    assert r1.get_type() == "MISSION_REQUEST_INT" and r1.seq == 1
+    assert r1.get_type() == second and r1.seq == 1
 
 
 def test_server_refuses_upload_right_after_boot():
@@ -216,9 +219,10 @@ def test_round_trip_under_loss_reordering_and_duplicates(seed):
 
 @pytest.mark.parametrize("legacy", [False, True])
 def test_both_request_forms_round_trip(legacy):
-    srv = MissionServer(
-        *VEHICLE, quirks=ServerQuirks(item0_is_home=False, drop_waypoint_param2=False, refuse_upload_after_boot_s=0)
+    quirks = ServerQuirks(
+        item0_is_home=False, drop_waypoint_param2=False, refuse_upload_after_boot_s=0, int_requests_after_int_item=True
     )
+    srv = MissionServer(*VEHICLE, quirks=quirks)
     ground, vehicle, link = pair([srv])
     ground.keep_received = vehicle.keep_received = True
     items = waypoints(5)
