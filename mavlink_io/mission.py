@@ -418,12 +418,13 @@ class ServerQuirks:
     # AC_PolyFence_loader: a fence is polygons of 3-255 vertices, each vertex's param1 its count
     # (else MAV_MISSION_ERROR), read back in frame GLOBAL with only command, param1, lat and lon.
     ardupilot_fence: bool = True
+    fence_capacity: int = 70  # ArduCopter 4.8 SITL: more is NO_SPACE ("Only 70 items are supported")
     # PX4 v1.12: MISSION_REQUEST_INT once the uploader sent a MISSION_ITEM_INT (ArduCopter never switches)
     int_requests_after_int_item: bool = False
 
     @classmethod
     def none(cls) -> ServerQuirks:
-        return cls(False, False, False, 0.0, False, ardupilot_fence=False)
+        return cls(False, False, False, 0.0, False, ardupilot_fence=False, fence_capacity=1000)
 
 
 @dataclass
@@ -529,7 +530,7 @@ class MissionServer:
             return self._ack(src, MavMissionResult.UNSUPPORTED, mtype)
         if (
             self.refuse_uploads
-            or msg.count > self.quirks.capacity
+            or msg.count > (self.quirks.fence_capacity if mtype == MissionType.FENCE else self.quirks.capacity)
             or now - self.boot_s < self.quirks.refuse_upload_after_boot_s
         ):
             self._rx = None

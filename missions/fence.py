@@ -26,6 +26,7 @@ from planner.plan_file import Plan
 FILENAME = "fence.json"
 FORMAT = "labyrinth-fence/1"
 MAX_POLYGON_VERTICES = 255  # param1 is stored as a uint8; fewer than 3 is refused
+MAX_FENCE_ITEMS = 70  # ArduCopter 4.8 SITL: "Only 70 items are supported" (the fence storage, 8 bytes an item)
 MIN_POLYGON_VERTICES = 3
 INCLUSION = MavCmd.NAV_FENCE_POLYGON_VERTEX_INCLUSION
 EXCLUSION = MavCmd.NAV_FENCE_POLYGON_VERTEX_EXCLUSION
@@ -40,6 +41,7 @@ class Fence:
 
     inclusion: tuple[LatLonE7, ...]
     exclusions: tuple[tuple[LatLonE7, ...], ...] = ()
+    dropped: int = 0  # holes left out: the vehicle holds no more items
 
     def items(self) -> list[MissionItem]:
         """The fence as the mission protocol carries it (seq in order)."""
@@ -70,6 +72,7 @@ class Fence:
             "format": FORMAT,
             "inclusion": [list(v) for v in self.inclusion],
             "exclusions": [[list(v) for v in r] for r in self.exclusions],
+            "dropped": self.dropped,
         }
 
 
@@ -81,32 +84,48 @@ def _signed_area(ring: Sequence[XY]) -> float:
     return 0.5 * sum(a[0] * b[1] - b[0] * a[1] for a, b in zip(ring, list(ring[1:]) + [ring[0]]))
 
 
+def _candidates(pts: list[XY], grow: bool) -> list[tuple[float, list[XY]]]:
+    """The rings one step simpler, each with the area it changes: a vertex dropped where that
+    only grows (`grow`) or only shrinks the polygon; growing, also two convex vertices replaced
+    by the point where their outer edges meet."""
+    n = len(pts)
+    sign = 1.0 if _signed_area(pts) > 0 else -1.0
+    out = []
+    for i in range(n):
+        a, b, c, d = pts[i - 1], pts[i], pts[(i + 1) % n], pts[(i + 2) % n]
+        turn = sign * _cross(a, b, c)  # > 0: b is convex, dropping it shrinks the polygon
+        if (turn < 0) == grow and n > MIN_POLYGON_VERTICES:
+            out.append((abs(turn) / 2, pts[:i] + pts[i + 1 :]))
+        if grow and n > MIN_POLYGON_VERTICES and turn > 0 and sign * _cross(b, c, d) > 0:
+            r, q = (b[0] - a[0], b[1] - a[1]), (c[0] - d[0], c[1] - d[1])
+            den = r[0] * q[1] - r[1] * q[0]
+            if abs(den) < 1e-12:
+                continue
+            t = ((d[0] - a[0]) * q[1] - (d[1] - a[1]) * q[0]) / den
+            u = ((d[0] - a[0]) * r[1] - (d[1] - a[1]) * r[0]) / den
+            if t >= 1 and u >= 1:  # the edges a-b and d-c, extended past b and c, meet at x
+                x = (a[0] + t * r[0], a[1] + t * r[1])
+                area = abs((b[0] - x[0]) * (c[1] - x[1]) - (b[1] - x[1]) * (c[0] - x[0])) / 2
+                ring = [x if k == i else p for k, p in enumerate(pts) if k != (i + 1) % n]
+                out.append((area, ring))
+    return out
+
+
 def simplify_ring(ring: Sequence[XY], max_vertices: int, *, grow: bool) -> tuple[XY, ...]:
-    """`ring` with at most `max_vertices` vertices, dropping the vertex that changes the area
-    least each time, among those whose removal only grows (`grow`) or only shrinks the polygon
-    and keeps it simple; MissionInputError when no such vertex is left."""
+    """`ring` with at most `max_vertices` vertices, only growing (`grow`: the outline) or only
+    shrinking (a hole) the polygon, the smallest change of area first; () for a hole that
+    cannot be (it is left out)."""
     pts = list(ring)
-    ccw = _signed_area(pts) > 0
     while len(pts) > max_vertices:
-        best: tuple[float, int] | None = None
-        for i, v in enumerate(pts):
-            p, n = pts[i - 1], pts[(i + 1) % len(pts)]
-            turn = _cross(p, v, n) * (1 if ccw else -1)  # > 0: convex vertex, removing it shrinks
-            if (turn > 1e-12 and grow) or (turn < -1e-12 and not grow):
-                continue
-            rest = pts[:i] + pts[i + 1 :]
-            if len(rest) < MIN_POLYGON_VERTICES or not Polygon(rest).is_valid:
-                continue
-            if best is None or abs(turn) < best[0]:
-                best = (abs(turn), i)
-        if best is None:
-            kind = "outline" if grow else "hole"
+        simpler = sorted(_candidates(pts, grow), key=lambda c: c[0])
+        step = next((r for _, r in simpler if Polygon(r).is_valid), None)
+        if step is None:
+            if not grow:
+                return ()
             raise MissionInputError(
-                f"the {kind} of {len(ring)} vertices cannot be simplified to {max_vertices} without "
-                f"{'cutting into' if grow else 'growing into'} the free space",
-                field="fence",
+                f"the outline of {len(ring)} vertices cannot be fenced in {max_vertices} vertices", field="fence"
             )
-        del pts[best[1]]
+        pts = step
     return tuple(pts)
 
 
@@ -126,27 +145,40 @@ def check_legs(inclusion: Sequence[XY], exclusions: Sequence[Sequence[XY]], plan
 
 
 def build_fence(
-    plan: Plan, frame: LocalFrame, *, max_vertices: int = MAX_POLYGON_VERTICES, max_items: int | None = None
+    plan: Plan, frame: LocalFrame, *, max_vertices: int = MAX_POLYGON_VERTICES, max_items: int = MAX_FENCE_ITEMS
 ) -> Fence:
-    """The plan's floor as a fence within `max_vertices` per polygon and `max_items` in all
-    (the outline gives way first); legs are checked inside the simplified fence."""
+    """The plan's floor as a fence within `max_vertices` per polygon and `max_items` in all:
+    the outline keeps its vertices if the holes fit beside it, else gets half the items; the
+    holes, largest first, share the rest (3 vertices each at least; those left over are
+    `dropped`). Every planned leg is checked inside the fence as the vehicle will hold it."""
     env = plan.environment
-    holes = [simplify_ring(h, max_vertices, grow=False) for h in env.holes]
-    outline_budget = max_vertices
-    if max_items is not None:
-        outline_budget = min(max_vertices, max_items - sum(len(h) for h in holes))
-        if outline_budget < MIN_POLYGON_VERTICES:
-            raise MissionInputError(
-                f"{len(holes)} holes leave no room for the outline in {max_items} fence items", field="fence"
-            )
-    outline = simplify_ring(env.outer, outline_budget, grow=True)
-    check_legs(outline, holes, plan)
+    budget = max(max_items // 2, max_items - sum(len(h) for h in env.holes))
+    outline = simplify_ring(env.outer, min(max_vertices, budget), grow=True)
+    left = max_items - len(outline)
+    kept: dict[int, tuple[XY, ...]] = {}
+    order = sorted(range(len(env.holes)), key=lambda k: -abs(_signed_area(env.holes[k])))
+    for m, k in enumerate(order):
+        share = max(MIN_POLYGON_VERTICES, left // (len(order) - m))
+        if share > left:
+            break
+        hole = simplify_ring(env.holes[k], min(max_vertices, share), grow=False)
+        if hole:
+            kept[k] = hole
+            left -= len(hole)
+    fence = Fence(_geo(frame, outline), tuple(_geo(frame, kept[k]) for k in sorted(kept)), len(env.holes) - len(kept))
+    # the vertices as the vehicle holds them (1e-7 degrees: within 6 mm) must not cut a leg
+    check_legs(_local(frame, fence.inclusion), [_local(frame, r) for r in fence.exclusions], plan)
+    return fence
 
-    def geo(ring: Sequence[XY]) -> tuple[LatLonE7, ...]:
-        lons, lats = frame.to_geo([p[0] for p in ring], [p[1] for p in ring])
-        return tuple((round(float(la) * 1e7), round(float(lo) * 1e7)) for la, lo in zip(lats, lons))
 
-    return Fence(geo(outline), tuple(geo(h) for h in holes))
+def _geo(frame: LocalFrame, ring: Sequence[XY]) -> tuple[LatLonE7, ...]:
+    lons, lats = frame.to_geo([p[0] for p in ring], [p[1] for p in ring])
+    return tuple((round(float(la) * 1e7), round(float(lo) * 1e7)) for la, lo in zip(lats, lons))
+
+
+def _local(frame: LocalFrame, ring: Sequence[LatLonE7]) -> list[XY]:
+    xs, ys = frame.to_local([lon / 1e7 for _, lon in ring], [lat / 1e7 for lat, _ in ring])
+    return [(float(x), float(y)) for x, y in zip(xs, ys)]
 
 
 def fence_differences(sent: Sequence[MissionItem], back: Sequence[MissionItem]) -> list[str]:
@@ -169,6 +201,6 @@ def read_fence(path: Path) -> Fence:
         if doc.get("format") != FORMAT:
             raise ValueError(f"not a {FORMAT} file")
         ring = lambda r: tuple((int(a), int(b)) for a, b in r)  # noqa: E731
-        return Fence(ring(doc["inclusion"]), tuple(ring(r) for r in doc["exclusions"]))
+        return Fence(ring(doc["inclusion"]), tuple(ring(r) for r in doc["exclusions"]), int(doc.get("dropped", 0)))
     except (OSError, ValueError, KeyError, TypeError) as exc:
         raise MissionInputError(f"cannot read the fence: {exc}", source=str(path)) from None

@@ -12,6 +12,7 @@ from fleet.manager.events import (
     Command,
     CommandDone,
     Event,
+    FenceBreached,
     GoTo,
     ItemReached,
     MissionCurrent,
@@ -37,6 +38,7 @@ from planner.floors.geodesy import LocalFrame
 
 _POSITION_ONLY = 0b110111111000  # SET_POSITION_TARGET type_mask: use x, y, z only
 _REPOSITION_CHANGE_MODE = 1  # MAV_DO_REPOSITION_FLAGS_CHANGE_MODE
+_GEOFENCE = 0x100000  # MAV_SYS_STATUS_GEOFENCE
 _REBOOT_MS = 1000  # the vehicle's time since boot going back more than this: it restarted
 _STILL_REPORT_S = 0.5  # an unchanged position is reported again after this long of the vehicle's time
 
@@ -59,6 +61,7 @@ class Observer:
         self._firmware: dict[str, Firmware] = {}
         self._boot_ms: dict[str, int] = {}
         self._up: dict[str, bool] = {}  # its heartbeat said it was past booting
+        self._fence_ok: dict[str, bool] = {}  # its enabled geofence's health bit
 
     def handle(self, msg: Message, now: float) -> None:
         handler = _OBSERVED.get(msg._type)
@@ -95,6 +98,11 @@ class Observer:
 
     def _sys_status(self, drone: str, m: Message) -> None:
         self._battery[drone] = None if m.battery_remaining == -1 else m.battery_remaining
+        # ArduCopter 4.8 SITL: the geofence bit is enabled with FENCE_ENABLE and unhealthy from its breach
+        ok = not m.onboard_control_sensors_enabled & _GEOFENCE or bool(m.onboard_control_sensors_health & _GEOFENCE)
+        if not ok and self._fence_ok.get(drone, True):
+            self.events.append(FenceBreached(drone))
+        self._fence_ok[drone] = ok
         s = self._status.get(drone)
         if s is not None:
             self._emit_status(drone, s.mode, s.armed)

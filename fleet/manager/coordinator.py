@@ -47,7 +47,9 @@ without RC comes down by itself) or CRASHED (disarmed in the air).
 
 The autopilot's own words (`AutopilotText`: WARNING or worse) are noted as they come; one
 saying it will not fly its mission (PX4's "Mission rejected: ...") is trouble at once
-(`mission rejected`), before the search started an abort, rather than a later "stuck".
+(`mission rejected`), before the search started an abort, rather than a later "stuck". So is
+a breach of the vehicle's geofence (`FenceBreached`: it left the building, and its autopilot
+brakes or lands).
 """
 
 from __future__ import annotations
@@ -64,6 +66,7 @@ from fleet.manager.events import (
     Command,
     CommandDone,
     Event,
+    FenceBreached,
     GoTo,
     ItemReached,
     LinkLost,
@@ -286,6 +289,9 @@ class RunCoordinator:
         self._note("autopilot", d.id, ev.text)
         if ev.mission_rejected and not d.spare:
             self._trouble(d, TroubleKind.MISSION_REJECTED, now, ev.text)
+
+    def _on_fence_breached(self, d: DroneRecord, ev: FenceBreached, now: float) -> None:
+        self._trouble(d, TroubleKind.FENCE_BREACHED, now, "its autopilot says it left the building's geofence")
 
     def _on_link_lost(self, d: DroneRecord, ev: LinkLost, now: float) -> None:
         d.lost = True
@@ -653,6 +659,7 @@ _HANDLERS: dict[type, Callable[[RunCoordinator, DroneRecord, Any, float], None]]
     ItemReached: RunCoordinator._on_item_reached,
     MissionCurrent: RunCoordinator._on_mission_current,
     AutopilotText: RunCoordinator._on_text,
+    FenceBreached: RunCoordinator._on_fence_breached,
     Rebooted: RunCoordinator._on_rebooted,
     LinkLost: RunCoordinator._on_link_lost,
     LinkRegained: RunCoordinator._on_link_regained,

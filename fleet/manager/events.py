@@ -89,6 +89,14 @@ class AutopilotText(_Json):
 
 
 @dataclass(frozen=True)
+class FenceBreached(_Json):
+    """The autopilot says the vehicle left its geofence (SYS_STATUS: the enabled geofence turned
+    unhealthy); it brakes, lands or returns as its fence action says."""
+
+    drone: str
+
+
+@dataclass(frozen=True)
 class Rebooted(_Json):
     """The vehicle restarted: its heartbeat says it is booting again, or its clock since boot went back."""
 
@@ -188,6 +196,7 @@ Event = (
     | ItemReached
     | MissionCurrent
     | AutopilotText
+    | FenceBreached
     | Rebooted
     | LinkLost
     | LinkRegained
@@ -255,6 +264,7 @@ class TroubleKind(str, Enum):
     REBOOTED = "rebooted"  # its boot clock went back while it should be flying
     LANDED = "landed"  # disarmed on the ground while it should be flying (ArduCopter LOITER without RC)
     CRASHED = "crashed"  # disarmed in the air: motors stopped, it fell
+    FENCE_BREACHED = "fence breached"  # its autopilot says it left the building's geofence
 
 
 # the troubles that leave a vehicle disarmed: it is out of the search and is not sent home
@@ -287,6 +297,7 @@ EVENT_TYPES = {
         ItemReached,
         MissionCurrent,
         AutopilotText,
+        FenceBreached,
         Rebooted,
         LinkLost,
         LinkRegained,

@@ -18,6 +18,13 @@ Faults: `stop_heartbeats`, `reboot`, `refuse_missions`, `battery_failsafe` (the 
 BATT_FS_LOW_ACT says: SITL's 0 none, the launcher's 1 land, 2 RTL); link faults are the
 transport's (see `memory.LossyWire` and `runner`).
 
+Geofence, as ArduCopter 4.8 SITL showed it: polygons uploaded as MAV_MISSION_TYPE_FENCE (the
+mission server checks them as AC_PolyFence_loader does, 70 items at most); with FENCE_ENABLE 1
+and FENCE_TYPE's polygon bit, leaving an inclusion or entering an exclusion is a breach:
+FENCE_STATUS (breach count, type 3 boundary), in the air "Polygon fence breached" (NOTICE) and
+the mode FENCE_ACTION says (1 RTL, 2 land, 4 brake), SYS_STATUS's geofence bit unhealthy until
+back inside.
+
 `CopterConfig.px4()` with `mock.px4.Px4Copter` (the subclass `mock.px4.make_copter` picks for it)
 is PX4 instead: main/sub modes on the wire, item 0 a real item, atomic uploads, PX4's take-off,
 reposition, mission check, streams and failsafes (see that module).
@@ -64,6 +71,20 @@ class _Nav:
 
 # BATT_FS_LOW_ACT: 1 land, 2 RTL, 7 brake or land (SmartRTL and terminate are not modelled).
 _BATTERY_ACTIONS = {1: CopterMode.LAND, 2: CopterMode.RTL, 7: CopterMode.BRAKE}
+# FENCE_ACTION (AC_Fence::Action): RTL_AND_LAND, ALWAYS_LAND, BRAKE (or land); SmartRTL not modelled
+_FENCE_ACTIONS = {1: CopterMode.RTL, 2: CopterMode.LAND, 4: CopterMode.BRAKE}
+_POLYGON_FENCE = 4  # FENCE_TYPE bit
+_FENCE_BREACH_BOUNDARY = 3
+
+
+def _inside(ring: list[tuple[float, float]], p: tuple[float, float]) -> bool:
+    """Whether `p` is inside the polygon `ring` (even-odd rule)."""
+    x, y = p
+    inside = False
+    for (x1, y1), (x2, y2) in zip(ring, ring[1:] + ring[:1]):
+        if (y1 > y) != (y2 > y) and x < x1 + (y - y1) * (x2 - x1) / (y2 - y1):
+            inside = not inside
+    return inside
 
 
 def _whole(param: float) -> int | None:
@@ -137,6 +158,8 @@ class MockCopter:
         self.mission_complete = False
         self.hold_target: tuple[float, float, float] | None = None
         self._failsafe = False
+        self.fence_breaches = 0  # FENCE_STATUS's breach count (a reboot starts again)
+        self.fence_breached = False
         self._pending_reboot = False
         self._idle_since: float | None = None
         self._t = now
@@ -196,6 +219,42 @@ class MockCopter:
     @property
     def mission(self) -> list[MissionItem]:
         return self.missions.items(MissionType.MISSION)
+
+    # --- geofence ---------------------------------------------------------------------------
+
+    @property
+    def fence_enabled(self) -> bool:
+        """FENCE_ENABLE with the polygon fences in FENCE_TYPE (ArduCopter's; PX4's mock has none)."""
+        return bool(self.params.get("FENCE_ENABLE")) and int(self.params.get("FENCE_TYPE") or 0) & _POLYGON_FENCE > 0
+
+    @property
+    def geofence(self) -> tuple[bool, bool, bool]:
+        """As ArduCopter 4.8 SITL's SYS_STATUS: present with a fence type, enabled, healthy until breached."""
+        return (bool(self.params.get("FENCE_TYPE")), self.fence_enabled, not self.fence_breached)
+
+    def _outside_fence(self) -> bool:
+        """Outside an inclusion polygon or inside an exclusion one (AC_PolyFence_loader::breached)."""
+        polygons: list[tuple[int, list[tuple[float, float]]]] = []
+        for it in self.missions.items(MissionType.FENCE):
+            if not polygons or len(polygons[-1][1]) == int(it.param1):
+                polygons.append((it.command, []))
+            polygons[-1][1].append(self.geo.to_ne(it.lat_deg, it.lon_deg))
+        here = (self.body.north_m, self.body.east_m)
+        return any(_inside(ring, here) != (cmd == MavCmd.NAV_FENCE_POLYGON_VERTEX_INCLUSION) for cmd, ring in polygons)
+
+    def _check_fence(self, now: float) -> None:
+        """Copter::fence_check: a new breach in the air is told and acted on (FENCE_ACTION)."""
+        breached = self.fence_enabled and self._outside_fence()
+        if breached and not self.fence_breached:
+            self.fence_breaches += 1
+            t_ms = int(self.since_boot_s * 1000)
+            self._out.append(mavlink.MAVLink_fence_status_message(1, self.fence_breaches, _FENCE_BREACH_BOUNDARY, t_ms))
+            if self.armed and not self.landed:
+                self._text("Polygon fence breached", MavSeverity.NOTICE)
+                mode = _FENCE_ACTIONS.get(int(self.params.get("FENCE_ACTION") or 0))
+                if mode is not None:
+                    self._change_mode(mode, now)
+        self.fence_breached = breached
 
     # --- faults -----------------------------------------------------------------------------
 
@@ -453,6 +512,7 @@ class MockCopter:
         if not self.armed:
             self.body.hold()
             return
+        self._check_fence(now)
         if self.landed and self.nav is None and (self.hold_target is None or self.hold_target[2] <= 0):
             if c.auto_disarm_s and self._idle_since is not None and now - self._idle_since >= c.auto_disarm_s:
                 self._disarm("Disarming motors")

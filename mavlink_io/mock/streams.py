@@ -41,6 +41,7 @@ DATA_STREAMS: Mapping[int, tuple[int, ...]] = {
 }
 _PREARM_CHECK = 0x10000000  # MAV_SYS_STATUS_PREARM_CHECK
 _SENSORS = 0x20000F  # gyro, accel, mag, baro, battery
+_GEOFENCE = 0x100000  # MAV_SYS_STATUS_GEOFENCE
 
 
 class ChannelStreams:
@@ -110,6 +111,11 @@ class Source(Protocol):
     @property
     def true_offset_m(self) -> tuple[float, float]: ...
 
+    @property
+    def geofence(self) -> tuple[bool, bool, bool]:
+        """SYS_STATUS's geofence bit: present, enabled, healthy (not breached)."""
+        ...
+
 
 def telemetry(msg_id: int, v: Source) -> Message:
     b = v.body
@@ -138,10 +144,11 @@ def telemetry(msg_id: int, v: Source) -> Message:
             t_ms, b.north_m, b.east_m, -b.up_m, b.vn_m_s, b.ve_m_s, -b.vu_m_s
         )
     if msg_id == SYS_STATUS:
-        health = _SENSORS | (_PREARM_CHECK if v.prearm_ok else 0)
+        present, enabled, healthy = (_GEOFENCE if bit else 0 for bit in v.geofence)
+        health = _SENSORS | (_PREARM_CHECK if v.prearm_ok else 0) | healthy
         return mavlink.MAVLink_sys_status_message(
-            _SENSORS | _PREARM_CHECK,
-            _SENSORS | _PREARM_CHECK,
+            _SENSORS | _PREARM_CHECK | present,
+            _SENSORS | _PREARM_CHECK | enabled,
             health,
             200,
             int(_volts(v) * 1000),
