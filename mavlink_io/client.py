@@ -57,10 +57,12 @@ class GroundSession:
         link_timeout_s: float = 3.5,
         clock: Callable[[], float] = time.monotonic,
         streams: Mapping[int, float] | None = DEFAULT_RATES_HZ,
+        transport=None,
     ):
+        """`transport`: an open one instead of `connection`'s (e.g. `memory.VirtualTransport`)."""
         self.sysid = sysid
         self.tracker = Tracker(link_timeout_s)
-        transport = open_transport(connection)
+        transport = open_transport(connection) if transport is None else transport
         codec = Codec(sysid, compid, signing=signing, signing_time_unix_s=time.time())
         self.link = Link(transport, codec, clock=clock)
         self.link.add(HeartbeatEmitter(gcs_heartbeat))

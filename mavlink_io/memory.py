@@ -142,3 +142,33 @@ class MemoryLink:
         end = self.now + seconds
         self.run_until(lambda: self.now >= end, until_s=end)
         self.now = max(self.now, end)
+
+
+class VirtualTransport:
+    """A ground link's transport (`GroundSession(..., transport=t, clock=t.clock)`) to `vehicle`
+    in virtual time: waiting for bytes advances the clock to the vehicle's next deadline."""
+
+    def __init__(self, vehicle: Node, now: float = 0.0):
+        self.vehicle = vehicle
+        self.now = now
+
+    def clock(self) -> float:
+        return self.now
+
+    def send(self, data: bytes) -> None:
+        self.vehicle.receive(data, self.now)
+
+    def receive(self, timeout_s: float) -> list[tuple[bytes, str]]:
+        end = self.now + max(0.0, timeout_s)
+        while True:
+            out = self.vehicle.poll(self.now)
+            if out:
+                return [(data, "vehicle") for data in out]
+            nxt = self.vehicle.next_deadline()
+            if nxt is None or nxt > end:
+                self.now = end
+                return []
+            self.now = nxt if nxt > self.now else min(end, self.now + 1e-3)  # a deadline past and nothing out
+
+    def close(self) -> None:
+        pass

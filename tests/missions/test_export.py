@@ -16,7 +16,7 @@ def test_write_missions_files_agree_with_the_map(plan, tmp_path):
     paths = write_missions(plan, tmp_path, firmware="px4", end="land")
     mdir = tmp_path / "missions"
     assert sorted(p.name for p in paths) == sorted(
-        ["d1.waypoints", "d1.plan", "d2.waypoints", "d2.plan", "mission_map.json"]
+        ["d1.waypoints", "d1.plan", "d2.waypoints", "d2.plan", "fence.json", "mission_map.json"]
     )
     assert all(p.parent == mdir and p.exists() for p in paths)
     mmap = read_mission_map(mdir / "mission_map.json")
