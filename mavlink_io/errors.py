@@ -73,12 +73,14 @@ class MissionAckError(MissionTransferError):
 
 
 class MissionTimeout(MissionTransferError):
-    """A mission transfer step got no answer after all retries."""
+    """A mission transfer step got no answer after all retries; `answered`: the vehicle had
+    answered an earlier step of this transfer (False: its first message went unanswered)."""
 
-    def __init__(self, operation: str, waiting_for: str, retries: int):
+    def __init__(self, operation: str, waiting_for: str, retries: int, *, answered: bool = True):
         super().__init__(operation, f"no {waiting_for} after {retries} retries")
         self.waiting_for = waiting_for
         self.retries = retries
+        self.answered = answered
 
 
 class CommandError(MavlinkIOError):

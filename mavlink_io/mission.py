@@ -42,6 +42,7 @@ from mavlink_io.mission_item import MavCmd, MavFrame, MissionItem, MissionType, 
 
 _ITEM_TYPES = ("MISSION_ITEM_INT", "MISSION_ITEM")
 _REQUEST_TYPES = ("MISSION_REQUEST_INT", "MISSION_REQUEST")
+_ANSWERS = frozenset({*_ITEM_TYPES, *_REQUEST_TYPES, "MISSION_COUNT", "MISSION_ACK"})
 
 
 @dataclass(frozen=True)
@@ -134,6 +135,7 @@ class _Transfer:
         self.error: MavlinkIOError | None = None
         self.result = None
         self._out: list[Message] = []
+        self._answered = False  # the target said anything of the mission protocol to this transfer
         self._last: Message | None = None
         self._waiting_for = ""
         self._deadline: float | None = None
@@ -176,6 +178,7 @@ class _Transfer:
 
     def handle(self, msg: Message, now: float) -> None:
         if self.phase is not Phase.NEW and self._from_target(msg):
+            self._answered |= msg._type in _ANSWERS
             self._on(msg, now)
 
     def poll(self, now: float) -> list[Message]:
@@ -184,7 +187,7 @@ class _Transfer:
         elif not self.done and self._deadline is not None and now >= self._deadline:
             if self._retries >= self.timeouts.retries:
                 self._out.append(self._ack(MavMissionResult.OPERATION_CANCELLED))
-                self._fail(MissionTimeout(self.operation, self._waiting_for, self._retries))
+                self._fail(MissionTimeout(self.operation, self._waiting_for, self._retries, answered=self._answered))
             else:
                 self._retries += 1
                 self._send(self._last, now, self._timeout_for_last(), self._waiting_for, progress=False)

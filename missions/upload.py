@@ -155,17 +155,26 @@ def _autopilot_on_link(gcs: GroundSession, timeout_s: float) -> int:
 
 
 class _Failed(Exception):
-    def __init__(self, reason: str, touched: bool):
+    """`mute`: the vehicle stopped answering the mission protocol (a clear would go unanswered too)."""
+
+    def __init__(self, reason: str, touched: bool, mute: bool = False):
         super().__init__(reason)
         self.touched = touched
+        self.mute = mute
+
+
+def _mute(exc: MavlinkIOError) -> bool:
+    """The transfer's first message went unanswered through all its retries."""
+    return isinstance(exc, MissionTimeout) and not exc.answered
 
 
 def _lost(exc: MavlinkIOError) -> bool:
     """A transfer that died of lost messages (our timeout, or the vehicle's: it cancels), worth
-    starting again from the beginning."""
+    starting again from the beginning; not one whose first message went unanswered through all
+    its retries: starting again sends that message again, to a vehicle that stopped answering."""
     if isinstance(exc, MissionAckError):
         return exc.code == MavMissionResult.OPERATION_CANCELLED
-    return isinstance(exc, (MissionTimeout, MissionTransferError))
+    return isinstance(exc, (MissionTimeout, MissionTransferError)) and not _mute(exc)
 
 
 def _tries(n: int) -> str:
@@ -204,7 +213,7 @@ def _upload_verified(
             lost += 1
         except MavlinkIOError as exc:
             if not (_lost(exc) and lost + 1 < tries):
-                raise _Failed(f"upload failed{_tries(transfers)}: {exc}", True) from None
+                raise _Failed(f"upload failed{_tries(transfers)}: {exc}", True, _mute(exc)) from None
             lost += 1
     accepted = gcs.link.clock()
     while True:
@@ -214,7 +223,7 @@ def _upload_verified(
             break
         except MavlinkIOError as exc:
             if not (_lost(exc) and reads < tries):
-                raise _Failed(f"uploaded but the read-back failed{_tries(reads)}: {exc}", True) from None
+                raise _Failed(f"uploaded but the read-back failed{_tries(reads)}: {exc}", True, _mute(exc)) from None
     diffs = mission_differences(items, back, item0_is_home=mission.firmware.has_home_item)
     if diffs:
         more = f" (+{len(diffs) - 1} more)" if len(diffs) > 1 else ""
@@ -258,7 +267,7 @@ def _upload_fence(
                 ) from None
         except MavlinkIOError as exc:
             if not (_lost(exc) and attempt < tries):
-                raise _Failed(f"fence upload failed{_tries(attempt)}: {exc}", True) from None
+                raise _Failed(f"fence upload failed{_tries(attempt)}: {exc}", True, _mute(exc)) from None
     diffs = fence_differences(items, back)
     if diffs:
         more = f" (+{len(diffs) - 1} more)" if len(diffs) > 1 else ""
@@ -335,7 +344,9 @@ def _one(
         )
     except _Failed as exc:
         reason = f"{exc} ({where})"
-        if exc.touched and sysid is not None:
+        if exc.mute:
+            reason += "; the vehicle stopped answering, so nothing was cleared: it may hold a partial mission"
+        elif exc.touched and sysid is not None:
             reason += _clear(gcs, sysid, timeouts, tries)
         else:
             reason += "; nothing uploaded"

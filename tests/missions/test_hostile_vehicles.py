@@ -197,8 +197,8 @@ def test_hostile_vehicle_fails_cleanly_and_is_cleared(outdir, server, expected):
 def test_silent_vehicle(outdir):
     with Vehicle(Silent) as v:
         result = _upload(outdir, v)
-    assert not result.ok and "upload failed after 3 tries" in result.detail
-    assert "clearing failed too" in result.detail and "may hold a partial mission" in result.detail
+    assert not result.ok and result.detail.startswith("upload failed: mission upload: no MISSION_REQUEST")
+    assert "the vehicle stopped answering, so nothing was cleared: it may hold a partial mission" in result.detail
 
 
 def test_a_cancelled_transfer_is_started_again(outdir):

@@ -90,8 +90,14 @@ def test_without_the_fence_nothing_is_fenced(outdir, origin):
 
 
 def test_a_vehicle_that_stops_asking_fails_within_20_s_in_one_line(outdir, origin):
-    """Default timeouts and tries: item 0 requested, then silence (issue 25: 32 s before)."""
+    """Default timeouts and tries: item 0 requested, then silence. It took 46.5 s (three tries,
+    the last two of 9 s each for an unanswered MISSION_COUNT, then three unanswered clears);
+    now 10.5 s: a transfer whose first message went unanswered is not started again, and a
+    vehicle that stopped answering is not sent a clear."""
     result, took_s = _upload(outdir, _copter(origin, AsksOnce))
     assert not result.ok and "\n" not in result.detail
-    assert result.detail.startswith("upload failed")
+    assert result.detail.startswith("upload failed after 2 tries: mission upload: no MISSION_REQUEST")
+    assert result.detail.endswith(
+        "the vehicle stopped answering, so nothing was cleared: it may hold a partial mission"
+    )
     assert took_s < 20.0, f"{took_s:.1f} s: {result.detail}"
