@@ -24,7 +24,9 @@ SPEEDUP = 20.0
 # The tests that expect a flawed plan to fail fly slower: at 20x a manager slowed by a loaded
 # machine releases holds late in simulated time, which can hide the flaw they look for.
 FLAW_SPEEDUP = 8.0
-OPTIONS = RunOptions(end=EndAction.RTL, cell_m=CELL_M, timeout_s=60.0, heartbeat_timeout_s=10.0)
+# --end rtl flies home straight through the ring's block: the building's fence would brake it
+# (test_live_run.py::test_rtl_through_the_block_breaches_the_fence), so these fly without
+OPTIONS = RunOptions(end=EndAction.RTL, cell_m=CELL_M, timeout_s=60.0, heartbeat_timeout_s=10.0, fence=False)
 
 
 @pytest.fixture
@@ -82,6 +84,27 @@ def test_two_drones_clear_the_ring_and_the_journal_verifies(outdir, loss):
     assert math.dist(ends["d1"], (36, 36)) <= 3.5 and math.dist(ends["d2"], (20, 4)) <= 3.5
     assert verify_tracks(flown.tracks.environment, flown.tracks.tracks, cell_m=CELL_M).cleared
     assert len(_notes(records, "landed")) == 2
+
+
+def test_rtl_through_the_block_breaches_the_fence(outdir):
+    """With the building's fence on the vehicles (the default), d1's return to launch from
+    (36, 36) straight through the block to (0, 0) is a breach: its autopilot brakes, and the
+    journal has the `FenceBreached` event and the trouble."""
+    from dataclasses import replace
+
+    lines: list[str] = []
+    with Simulation(sim_vehicles(2), speedup=SPEEDUP) as sim:
+        outcome = run_search(outdir, targets(sim), replace(OPTIONS, fence=True, timeout_s=20.0), show=lines.append)
+    assert outcome.verification.cleared, lines  # the search itself was done before the breach
+    records = read_journal(outdir / "run.jsonl")
+    breaches = [r["event"] for r in records if r["kind"] == "event" and r["event"]["type"] == "FenceBreached"]
+    assert breaches == [{"type": "FenceBreached", "drone": "d1"}]
+    troubles = [r["note"] for r in records if r["kind"] == "note" and r["note"].get("kind") == "fence breached"]
+    assert [t["drone"] for t in troubles] == ["d1"], lines
+    assert any(
+        line.endswith("d1: TROUBLE fence breached: its autopilot says it left the building's geofence")
+        for line in lines
+    )
 
 
 def test_early_release_plan_flown_live_does_not_verify(tmp_path):

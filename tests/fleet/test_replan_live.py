@@ -21,7 +21,9 @@ from planner.plan_file import DronePlan, Plan, Waypoint
 from planner.verifier import verify_tracks
 
 SPEEDUP = 20.0
-OPTIONS = RunOptions(end=EndAction.RTL, cell_m=CELL_M, timeout_s=90.0, heartbeat_timeout_s=10.0)
+# --end rtl flies home straight through the ring's block: the building's fence would brake it
+# (test_live_run.py::test_rtl_through_the_block_breaches_the_fence), so these fly without
+OPTIONS = RunOptions(end=EndAction.RTL, cell_m=CELL_M, timeout_s=90.0, heartbeat_timeout_s=10.0, fence=False)
 
 
 def three_drone_ring() -> Plan:
