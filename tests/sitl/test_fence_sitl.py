@@ -77,7 +77,7 @@ def test_fence_uploaded_read_back_equal_enabled_and_a_breach_brakes(tmp_path, si
                     raise
                 gcs.pump(1.0)
         gcs.command(sysid, MavCmd.NAV_TAKEOFF, (0, 0, 0, 0, 0, 0, 2.0))
-        gcs.pump(3.0)
+        gcs.pump(6.0)
         assert FenceBreached("d1") not in observer.drain()
 
         _params(gcs, sysid, {"FENCE_ENABLE": 0})
@@ -101,9 +101,12 @@ def test_fence_uploaded_read_back_equal_enabled_and_a_breach_brakes(tmp_path, si
             0,
             0,
         )
-        gcs.link.send([target], gcs.link.clock())
-        gcs.link.run_until(lambda: _x(gcs, sysid) > max(xs) + 6.0, 30)
-        assert _x(gcs, sysid) > max(xs) + 6.0
+        for _ in range(30):  # sent again each second until it flies off
+            gcs.link.send([target], gcs.link.clock())
+            if gcs.link.run_until(lambda: _x(gcs, sysid) > max(xs) + 6.0, 1.0):
+                break
+        state = gcs.state(sysid)
+        assert _x(gcs, sysid) > max(xs) + 6.0, (state.mode, [t.text for t in state.statustexts][-8:])
         observer.drain()
         enabled = gcs.link.clock()
         _params(gcs, sysid, {"FENCE_ENABLE": 1})
