@@ -2,11 +2,14 @@
 pillars as exclusion polygons, in MAV_MISSION_TYPE_FENCE items.
 
 ArduPilot (AC_PolyFence_loader / MissionItemProtocol_Fence) takes a polygon's vertex count in
-param1 of each of its vertices as a uint8 (3 to 255) and reads items back in frame GLOBAL with
-altitude 0, so a fence is compared on command, param1, latitude and longitude only. A polygon
-over the vertex budget is simplified by dropping vertices: only those whose removal grows the
-inclusion or shrinks an exclusion, so the simplified fence still holds all the free space, and
-every planned leg is checked inside it.
+param1 of each of its vertices as a uint8 (3 to 255; a count that disagrees is MAV_MISSION_ERROR),
+70 items in all on ArduCopter 4.8 SITL (more is NO_SPACE), and reads items back in frame GLOBAL
+with altitude 0, so a fence is compared on command, param1, latitude and longitude only. A
+polygon over its budget is simplified one step at a time, the smallest change of area first:
+the outline only grows (a concave vertex dropped, or two convex ones replaced by the point where
+their outer edges meet) and a hole only shrinks (a convex vertex dropped), so the fence still
+holds all the free space; every planned leg is checked inside the fence as the vehicle holds it
+(1e-7 degrees).
 """
 
 from __future__ import annotations
@@ -135,8 +138,8 @@ def check_legs(inclusion: Sequence[XY], exclusions: Sequence[Sequence[XY]], plan
     holes = [Polygon(r).buffer(-1e-6) for r in exclusions]
     for d in plan.drones:
         pts = [(w.x, w.y) for w in d.waypoints]
-        legs = [LineString([a, b]) for a, b in zip(pts, pts[1:]) if a != b] or [Point(pts[0])]
-        for k, leg in enumerate(legs):
+        legs = [(k, LineString([a, b]) if a != b else Point(a)) for k, (a, b) in enumerate(zip(pts, pts[1:]))]
+        for k, leg in legs or [(0, Point(pts[0]))]:
             if not inside.covers(leg) or any(leg.intersects(h) for h in holes):
                 raise MissionInputError(
                     f"the fence would cut drone {d.id}'s leg {k} (from waypoint {k}): refusing to upload it",

@@ -3,10 +3,13 @@
 For each vehicle: wait for its heartbeat, check its firmware matches the missions' flavour,
 upload (retrying while ArduPilot answers NO_SPACE just after boot), download and compare item
 by item, and give an autopilot that checks missions after accepting them (PX4) the time to
-say it rejects them. A transfer lost to timeouts (ours, or the vehicle's: it cancels) starts
-again from the beginning, `tries` times in all, and the result says how many it took. A vehicle that
-failed after the upload began gets its mission cleared, so that no vehicle is left holding a
-partial or wrong mission that looks like ours.
+say it rejects them; then, on ArduPilot, the same for the building's fence (`missions.fence`),
+which is then enabled. A transfer lost to timeouts (ours, or the vehicle's: it cancels) starts
+again from the beginning, `tries` times in all, and the result says how many it took; one whose
+first message went unanswered through its retries is not (the vehicle stopped answering: a
+vehicle that asks for item 0 and then never again fails in 10.5 s with the default timeouts).
+A vehicle that failed after the upload began gets its mission cleared, so that no vehicle is
+left holding a partial or wrong mission that looks like ours, unless it stopped answering.
 """
 
 from __future__ import annotations
