@@ -391,7 +391,7 @@ def upload_missions(
     Input problems (files, ids, connection strings) raise before anything is sent."""
     mission_map, missions = load_missions(outdir)
     fence_items = None
-    if fence:
+    if fence and mission_map.firmware is Firmware.ARDUPILOT:  # PX4's fence is not uploaded yet
         fence_path = Path(outdir) / MISSIONS_DIR / FENCE_FILENAME
         if not fence_path.exists():
             raise MissionInputError(

@@ -101,3 +101,13 @@ def test_a_vehicle_that_stops_asking_fails_within_20_s_in_one_line(outdir, origi
         "the vehicle stopped answering, so nothing was cleared: it may hold a partial mission"
     )
     assert took_s < 20.0, f"{took_s:.1f} s: {result.detail}"
+
+
+def test_missions_written_before_fences_are_refused_in_one_line(outdir, origin):
+    from missions.errors import MissionInputError
+
+    (outdir / "missions" / FILENAME).unlink()
+    with pytest.raises(MissionInputError, match=r"no fence.json: rewrite the missions with `fleet missions`, or"):
+        _upload(outdir, _copter(origin))
+    result, _ = _upload(outdir, _copter(origin), fence=False)
+    assert result.ok
