@@ -283,6 +283,17 @@ class MissionDownload(_Transfer):
             "MISSION_COUNT",
         )
 
+    def _from_target(self, msg: Message) -> bool:
+        # PX4 v1.12 SIH sends the items of a fence download as mission_type 0 (MISSION): taken
+        # for the list asked for, as they come addressed to us
+        h = msg._header
+        kind = getattr(msg, "mission_type", self.mission_type)
+        if msg._type in _ITEM_TYPES and kind == MissionType.MISSION:
+            kind = self.mission_type
+        return (
+            (h.srcSystem, h.srcComponent) == self.target and _for_us(msg, self.own_sysid) and kind == self.mission_type
+        )
+
     def _request(self, seq: int, now: float) -> None:
         cls = mavlink.MAVLink_mission_request_message if self._legacy else mavlink.MAVLink_mission_request_int_message
         self._send(cls(*self.target, seq, self.mission_type), now, self.timeouts.item_s, f"item {seq}")

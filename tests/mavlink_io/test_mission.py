@@ -80,6 +80,24 @@ def test_upload_retries_then_times_out_and_cancels():
     assert isinstance(up.error, MissionTimeout) and up.error.retries == 2
 
 
+def test_fence_download_takes_items_px4_labels_as_mission_and_no_other_list():
+    """PX4 v1.12 SIH answers a fence download's requests with items of mission_type 0."""
+    from dataclasses import replace
+
+    from mavlink_io.mission import item_to_int_msg
+    from mavlink_io.mission_item import MissionType
+
+    dn = MissionDownload(VEHICLE, MissionType.FENCE, own_sysid=255)
+    dn.poll(0.0)
+    dn.handle(from_vehicle(mavlink.MAVLink_mission_count_message(255, 190, 1, MissionType.FENCE)), 0.1)
+    dn.poll(0.1)
+    item = replace(waypoints(1)[0], command=5001, param1=4.0)
+    dn.handle(from_vehicle(item_to_int_msg(replace(item, mission_type=MissionType.RALLY), GCS)), 0.15)
+    assert not dn.done  # another list's item
+    dn.handle(from_vehicle(item_to_int_msg(item, GCS)), 0.2)  # mission_type 0, as PX4 sends it
+    assert dn.done and dn.result[0].command == 5001
+
+
 def test_download_transitions_ignore_duplicates_and_reack():
     dn = MissionDownload(VEHICLE, own_sysid=255)
     (req_list,) = dn.poll(0.0)
