@@ -435,6 +435,8 @@ class ServerQuirks:
     fence_capacity: int = 70  # ArduCopter 4.8 SITL: more is NO_SPACE ("Only 70 items are supported")
     # PX4 v1.12: MISSION_REQUEST_INT once the uploader sent a MISSION_ITEM_INT (ArduCopter never switches)
     int_requests_after_int_item: bool = False
+    # PX4 v1.12 SIH: fence items read back as mission_type 0 (MISSION), frame GLOBAL_INT, current 1
+    px4_fence_readback: bool = False
 
     @classmethod
     def none(cls) -> ServerQuirks:
@@ -499,6 +501,8 @@ class MissionServer:
                 )
                 for it in items
             ]
+        if mission_type == MissionType.FENCE and self.quirks.px4_fence_readback:
+            return [replace(it, frame=MavFrame.GLOBAL_INT, current=1, mission_type=MissionType.MISSION) for it in items]
         if mission_type != MissionType.MISSION:
             return list(items)
         q = self.quirks

@@ -9,7 +9,7 @@ from missions.build import build_missions
 from missions.dwell import DWELL_S
 from missions.errors import MissionInputError
 from missions.fence import FILENAME as FENCE_FILENAME
-from missions.fence import build_fence, write_fence
+from missions.fence import MAX_FENCE_ITEMS, build_fence, write_fence
 from missions.mission import End, Firmware
 from missions.mission_map import FILENAME as MAP_FILENAME
 from missions.mission_map import write_mission_map
@@ -65,7 +65,7 @@ def write_missions(
             )
     missions, mission_map = build_missions(plan, origin, firmware=firmware_, end=end_, dwell_s=dwell_s)
     fence = building_fence(plan, LocalFrame(origin))
-    vehicle_fence = build_fence(plan, LocalFrame(origin))
+    vehicle_fence = build_fence(plan, LocalFrame(origin), max_items=MAX_FENCE_ITEMS[firmware_])
     out = Path(outdir) / MISSIONS_DIR
     try:
         out.mkdir(parents=True, exist_ok=True)

@@ -23,13 +23,16 @@ from shapely.geometry import LineString, Point, Polygon
 
 from mavlink_io.mission_item import MavCmd, MavFrame, MissionItem, MissionType
 from missions.errors import MissionInputError
+from missions.mission import Firmware
 from planner.floors.geodesy import LocalFrame
 from planner.plan_file import Plan
 
 FILENAME = "fence.json"
 FORMAT = "labyrinth-fence/1"
 MAX_POLYGON_VERTICES = 255  # param1 is stored as a uint8; fewer than 3 is refused
-MAX_FENCE_ITEMS = 70  # ArduCopter 4.8 SITL: "Only 70 items are supported" (the fence storage, 8 bytes an item)
+# fence items a vehicle takes: ArduCopter 4.8 SITL said "Only 70 items are supported" (its fence
+# storage, 8 bytes an item); PX4 v1.12 SIH took 60 and answered 64 with NO_SPACE
+MAX_FENCE_ITEMS = {Firmware.ARDUPILOT: 70, Firmware.PX4: 60}
 MIN_POLYGON_VERTICES = 3
 INCLUSION = MavCmd.NAV_FENCE_POLYGON_VERTEX_INCLUSION
 EXCLUSION = MavCmd.NAV_FENCE_POLYGON_VERTEX_EXCLUSION
@@ -148,7 +151,11 @@ def check_legs(inclusion: Sequence[XY], exclusions: Sequence[Sequence[XY]], plan
 
 
 def build_fence(
-    plan: Plan, frame: LocalFrame, *, max_vertices: int = MAX_POLYGON_VERTICES, max_items: int = MAX_FENCE_ITEMS
+    plan: Plan,
+    frame: LocalFrame,
+    *,
+    max_vertices: int = MAX_POLYGON_VERTICES,
+    max_items: int = MAX_FENCE_ITEMS[Firmware.ARDUPILOT],
 ) -> Fence:
     """The plan's floor as a fence within `max_vertices` per polygon and `max_items` in all:
     the outline keeps its vertices if the holes fit beside it, else gets half the items; the

@@ -128,7 +128,10 @@ class MockCopter:
             config.drop_waypoint_param2,
             config.refuse_upload_after_boot_s,
             config.write_through_uploads,
+            ardupilot_fence=config.firmware != "px4",
+            fence_capacity=60 if config.firmware == "px4" else 70,  # PX4 v1.12 SIH: 64 was NO_SPACE
             int_requests_after_int_item=config.firmware == "px4",
+            px4_fence_readback=config.firmware == "px4",
         )
         self.missions = MissionServer(
             config.sysid,

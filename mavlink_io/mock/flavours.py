@@ -90,6 +90,7 @@ class Px4Flavour:
         "COM_DISARM_PRFLT": (10.0, _REAL),
         "SIM_BAT_DRAIN": (60.0, _REAL),
         "SIM_BAT_MIN_PCT": (50.0, _REAL),
+        "GF_ACTION": (2, _INT),  # geofence breach: Hold mode
     }
 
     def refusal(self, check: str, *, arming: bool) -> str:

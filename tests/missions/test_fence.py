@@ -19,6 +19,7 @@ from missions.fence import (
     read_fence,
     simplify_ring,
 )
+from missions.mission import Firmware
 from planner.floors.floorplan import floor_from_rings
 from planner.floors.geodesy import LocalFrame
 from planner.plan_file import DronePlan, Waypoint
@@ -86,7 +87,7 @@ def test_a_simplified_fence_keeps_every_leg_inside(plan, origin):
     p = _plan_in(floor_from_rings(outer, [pillar]), legs, plan)
     frame = LocalFrame(origin)
     fence = build_fence(p, frame)
-    assert len(fence.items()) == MAX_FENCE_ITEMS == 70
+    assert len(fence.items()) == MAX_FENCE_ITEMS[Firmware.ARDUPILOT] == 70
     assert len(fence.inclusion) == 35 and len(fence.exclusions[0]) == 35 and fence.dropped == 0
     assert _local(fence, frame, fence.inclusion).buffer(0.01).covers(Polygon(outer))  # all the hall inside
     assert Polygon(pillar).buffer(0.01).covers(_local(fence, frame, fence.exclusions[0]))  # within the pillar
