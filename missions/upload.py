@@ -3,8 +3,8 @@
 For each vehicle: wait for its heartbeat, check its firmware matches the missions' flavour,
 upload (retrying while ArduPilot answers NO_SPACE just after boot), download and compare item
 by item, and give an autopilot that checks missions after accepting them (PX4) the time to
-say it rejects them; then the same for the building's fence (`missions.fence`), which is then
-enabled. A transfer lost to timeouts (ours, or the vehicle's: it cancels) starts
+say it rejects them; then, on ArduPilot, the same for the building's fence (`missions.fence`),
+which is then enabled. A transfer lost to timeouts (ours, or the vehicle's: it cancels) starts
 again from the beginning, `tries` times in all, and the result says how many it took; one whose
 first message went unanswered through its retries is not (the vehicle stopped answering: a
 vehicle that asks for item 0 and then never again fails in 10.5 s with the default timeouts).
@@ -246,28 +246,20 @@ def _check_not_rejected(gcs: GroundSession, sysid: int, started: float, accepted
         raise _Failed(f"the autopilot rejected the mission after the upload: {said[-1]!r}", True)
 
 
-# What enables the fence, and its action indoors: ArduCopter (AC_Fence.cpp) FENCE_TYPE bit 2 the
-# polygon fences, FENCE_ACTION 4 "Brake or Land"; PX4 (geofence) GF_ACTION 2 Hold mode.
-FENCE_PARAMS = {
-    Firmware.ARDUPILOT: {
-        "FENCE_TYPE": (4.0, MavParamType.INT8),
-        "FENCE_ACTION": (4.0, MavParamType.INT8),
-        "FENCE_ENABLE": (1.0, MavParamType.INT8),
-    },
-    Firmware.PX4: {"GF_ACTION": (2.0, MavParamType.INT32)},
+# ArduCopter (AC_Fence.cpp): FENCE_TYPE bit 2 is the polygon fences, FENCE_ACTION 4 "Brake or Land".
+# Not PX4 yet: v1.12 SIH with the building's fence and GF_ACTION 2 refused to arm at the mission's
+# start ("Arming denied, vehicle outside geofence").
+ARDUPILOT_FENCE_PARAMS = {
+    "FENCE_TYPE": (4.0, MavParamType.INT8),
+    "FENCE_ACTION": (4.0, MavParamType.INT8),
+    "FENCE_ENABLE": (1.0, MavParamType.INT8),
 }
 
 
 def _upload_fence(
-    gcs: GroundSession,
-    sysid: int,
-    items: list[MissionItem],
-    firmware: Firmware,
-    *,
-    timeouts: MissionTimeouts,
-    tries: int,
+    gcs: GroundSession, sysid: int, items: list[MissionItem], *, timeouts: MissionTimeouts, tries: int
 ) -> None:
-    """Upload the fence, read it back, compare, and enable it (`FENCE_PARAMS`)."""
+    """Upload the fence, read it back, compare, and enable it (ArduPilot parameters)."""
     for attempt in range(1, tries + 1):
         try:
             gcs.upload_mission(sysid, items, mission_type=MissionType.FENCE, timeouts=timeouts)
@@ -287,7 +279,7 @@ def _upload_fence(
         raise _Failed(f"fence read-back differs: {diffs[0]}{more}", True)
     write = ParamWrite(
         (sysid, 1),
-        FENCE_PARAMS[firmware],
+        ARDUPILOT_FENCE_PARAMS,
         bytewise=gcs.firmware(sysid).param_bytewise,
         retries=timeouts.retries * tries,  # as many resends as a lost transfer gets in all
     )
@@ -345,8 +337,8 @@ def _one(
             tries=tries,
         )
         fenced = ""
-        if fence is not None:
-            _upload_fence(gcs, sysid, fence, mission.firmware, timeouts=timeouts, tries=tries)
+        if fence is not None and mission.firmware is Firmware.ARDUPILOT:
+            _upload_fence(gcs, sysid, fence, timeouts=timeouts, tries=tries)
             fenced = f", fence of {len(fence)} vertices uploaded, verified and enabled"
         took = "".join(f"; {what} took {k} tries" for what, k in (("upload", uploads), ("read-back", reads)) if k > 1)
         items = f"{n - 1} mission items and home" if mission.firmware.has_home_item else f"{n} mission items"
@@ -395,14 +387,13 @@ def upload_missions(
     """Upload and verify every drone's mission; one result per target, in the targets' order.
     `report` is called with each result as soon as it is known.
 
-    `fence`: also put OUTDIR/missions/fence.json on every vehicle, read it back and enable it
-    (`FENCE_PARAMS`: ArduCopter FENCE_TYPE polygon, FENCE_ACTION brake or land, FENCE_ENABLE;
-    PX4 GF_ACTION Hold).
+    `fence`: also put OUTDIR/missions/fence.json on every ArduPilot vehicle, read it back and
+    enable it (FENCE_TYPE polygon, FENCE_ACTION brake or land, FENCE_ENABLE).
 
     Input problems (files, ids, connection strings) raise before anything is sent."""
     mission_map, missions = load_missions(outdir)
     fence_items = None
-    if fence:
+    if fence and mission_map.firmware is Firmware.ARDUPILOT:  # not PX4 yet (`ARDUPILOT_FENCE_PARAMS`)
         fence_path = Path(outdir) / MISSIONS_DIR / FENCE_FILENAME
         if not fence_path.exists():
             raise MissionInputError(

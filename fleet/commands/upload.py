@@ -37,9 +37,9 @@ def add_fence_argument(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--no-fence",
         action="store_true",
-        help="do not put the building's geofence (OUTDIR/missions/fence.json) on the vehicles; by "
-        "default each gets it, read back, with ArduCopter's FENCE_ENABLE 1, FENCE_TYPE 4 (polygons), "
-        "FENCE_ACTION 4 (brake or land), or PX4's GF_ACTION 2 (Hold)",
+        help="do not put the building's geofence (OUTDIR/missions/fence.json) on the ArduPilot vehicles; "
+        "by default each gets it, read back, with FENCE_ENABLE 1, FENCE_TYPE 4 (polygons), "
+        "FENCE_ACTION 4 (brake or land)",
     )
 
 

@@ -76,7 +76,7 @@ class RunOptions:
     cell_m: float | None = None  # raster cell of the journal checks (None: from the floor)
     replan: bool = True  # re-plan when a drone of the team is in trouble (else halt)
     replan_time_limit_s: float = 60.0  # a robust re-plan of a rack hall took 17-49 s on a busy 2-core host
-    fence: bool = True  # put the building's geofence on every vehicle with its mission
+    fence: bool = True  # put the building's geofence on every ArduPilot vehicle with its mission
     verbose: bool = False  # keep the autopilots' warm-up texts (PreArm: ...) in the log and journal
     set_failsafes: bool = False  # pre-flight sets failsafes that would fly home to land (else refuses)
 

@@ -93,20 +93,12 @@ def test_one_drone_zigzag_at_1_5_m_flies_on_px4_and_verifies(px4_sitl, tmp_path,
     assert main(["verify", str(out / "run.jsonl")]) == 0
 
 
-def test_the_fence_on_px4_reads_back_equal_and_holds_the_vehicle_in(px4_sitl, tmp_path):
-    """PX4 v1.12 SIH takes the building's fence (its items read back as mission_type 0, frame 5),
-    GF_ACTION 2 (Hold); sent towards a point 10 m outside, it says "Approaching on Geofence" and
-    stays inside (its breach prediction holds it)."""
-    import math
-    import time
-
+def test_the_fence_read_back_from_px4_is_the_one_uploaded(px4_sitl, tmp_path):
+    """PX4 v1.12 SIH takes the building's fence (fence.json of `fleet missions --firmware px4`)
+    and reads its items back labelled mission_type 0, frame 5: the download takes them, equal."""
     from mavlink_io.client import GroundSession
-    from mavlink_io.errors import MavlinkIOError
     from mavlink_io.mission_item import MissionType
-    from mavlink_io.params import ParamRead
     from missions.fence import FILENAME, read_fence
-    from missions.upload import Target, upload_missions
-    from planner.floors.geodesy import LocalFrame, parse_origin
 
     run_dir, instance = px4_sitl
     floor, out = tmp_path / "zigzag.json", tmp_path / "out"
@@ -114,46 +106,19 @@ def test_the_fence_on_px4_reads_back_equal_and_holds_the_vehicle_in(px4_sitl, tm
     assert main(["plan", str(floor), "-o", str(out), "--drones", "1", "--alt", "1.5"]) == 0
     assert main(["missions", str(out / "plan.json"), "--origin", ORIGIN, "--firmware", "px4", "-o", str(out)]) == 0
     launch = subprocess.run(
-        ["bash", str(LAUNCHER), "1", "--home", ORIGIN, "--homes", str(out / "missions"), "--px4", str(PX4_DIR)]
+        ["bash", str(LAUNCHER), "1", "--home", ORIGIN, "--px4", str(PX4_DIR)]
         + ["--run-dir", str(run_dir), "--instance", str(instance)],
         capture_output=True,
         text=True,
         timeout=30,
     )
     assert launch.returncode == 0, launch.stderr
-    connection, sysid = f"udpout:127.0.0.1:{18570 + instance}", instance + 1
-    (result,) = upload_missions(out, [Target("d1", connection, sysid)], heartbeat_timeout_s=30)
-    fence = read_fence(out / "missions" / FILENAME)
-    assert result.ok, result.detail
-    assert f"fence of {len(fence.items())} vertices uploaded, verified and enabled" in result.detail
-    with GroundSession(connection) as gcs:
+    sysid = instance + 1
+    sent = read_fence(out / "missions" / FILENAME).items()
+    with GroundSession(f"udpout:127.0.0.1:{18570 + instance}") as gcs:
         gcs.wait_heartbeat(sysid, 20)
+        gcs.upload_mission(sysid, sent, mission_type=MissionType.FENCE)
         back = gcs.download_mission(sysid, mission_type=MissionType.FENCE)
-        key = lambda it: (int(it.command), it.param1, it.x, it.y)  # noqa: E731
-        assert [key(it) for it in back] == [key(it) for it in fence.items()]
-        assert {(it.frame, it.mission_type) for it in back} == {(5, 0)}  # PX4 v1.12's labels
-        read = ParamRead((sysid, 1), ("GF_ACTION",), bytewise=True)
-        gcs.link.add(read)
-        gcs.link.run_until(lambda: read.done, 10)
-        assert read.values == {"GF_ACTION": 2.0}
-        gcs.wait_for(sysid, lambda s: s.home_lat_deg is not None, 30, "home")
-        deadline = time.monotonic() + 30
-        while True:
-            try:
-                gcs.arm(sysid)
-                break
-            except MavlinkIOError:
-                if time.monotonic() > deadline:
-                    raise
-                gcs.pump(1.0)
-        gcs.command(sysid, 22, (0, 0, 0, math.nan, math.nan, math.nan, gcs.state(sysid).alt_msl_m + 2.0))
-        gcs.pump(8.0)
-        frame = LocalFrame(parse_origin(ORIGIN))
-        xs, ys = frame.to_local([lon / 1e7 for _, lon in fence.inclusion], [lat / 1e7 for lat, _ in fence.inclusion])
-        lon, lat = frame.to_geo(float(max(xs)) + 10.0, float(sum(ys) / len(ys)))
-        gcs.command(sysid, 192, (-1, 1, 0, math.nan, float(lat), float(lon), gcs.state(sysid).alt_msl_m))  # reposition
-        gcs.pump(20.0)
-        state = gcs.state(sysid)
-        x, _ = frame.to_local(state.lon_deg, state.lat_deg)
-        assert "Approaching on Geofence" in [t.text for t in state.statustexts]
-        assert float(x) < float(max(xs)) + 0.5  # held in (the outline plus half a metre)
+    key = lambda it: (int(it.command), it.param1, it.x, it.y)  # noqa: E731
+    assert [key(it) for it in back] == [key(it) for it in sent]
+    assert {(it.frame, it.mission_type) for it in back} == {(5, 0)}  # PX4 v1.12's labels

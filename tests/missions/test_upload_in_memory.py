@@ -12,7 +12,6 @@ from mavlink_io.codec import Codec
 from mavlink_io.memory import Node, VirtualTransport
 from mavlink_io.mission import MissionServer
 from mavlink_io.mission_item import MissionType
-from mavlink_io.mock.config import PX4_LAUNCHER_PARAMS
 from mavlink_io.mock.copter import CopterConfig, MockCopter
 from missions.export import write_missions
 from missions.fence import FILENAME, read_fence
@@ -114,15 +113,15 @@ def test_missions_written_before_fences_are_refused_in_one_line(outdir, origin):
     assert result.ok
 
 
-def test_px4_takes_the_fence_read_back_as_mission_items_and_its_action_set(plan, origin, tmp_path, monkeypatch):
-    """PX4 v1.12 SIH reads fence items back labelled mission_type 0: still the fence, equal; GF_ACTION 0 -> 2 (Hold)."""
+def test_px4_vehicles_get_no_fence_yet(plan, origin, tmp_path, monkeypatch):
+    """PX4 v1.12 SIH refused to arm inside the building's fence: PX4 missions go up without it."""
     from mavlink_io.mock.px4 import make_copter
     from missions import upload
 
     monkeypatch.setattr(upload, "check_targets", lambda mission_map, targets: None)
     write_missions(plan, tmp_path, firmware="px4")
     home = dict(home_lat_deg=origin.lat_deg, home_lon_deg=origin.lon_deg, home_alt_msl_m=origin.alt_m)
-    copter = make_copter(CopterConfig.px4(**home, params={**PX4_LAUNCHER_PARAMS, "GF_ACTION": 0}), 0.0)
+    copter = make_copter(CopterConfig.px4(**home), 0.0)
     result, _ = _upload(tmp_path, copter)
-    assert result.ok and "fence of 8 vertices uploaded, verified and enabled" in result.detail, result.detail
-    assert len(copter.missions.items(MissionType.FENCE)) == 8 and copter.params.get("GF_ACTION") == 2.0
+    assert result.ok and "fence" not in result.detail, result.detail
+    assert copter.missions.items(MissionType.FENCE) == []
