@@ -8,17 +8,16 @@ from pathlib import Path
 from missions.build import build_missions
 from missions.dwell import DWELL_S
 from missions.errors import MissionInputError
-from missions.fence import FILENAME as FENCE_FILENAME
 from missions.fence import MAX_FENCE_ITEMS, build_fence, write_fence
 from missions.mission import End, Firmware
 from missions.mission_map import FILENAME as MAP_FILENAME
 from missions.mission_map import write_mission_map
+from missions.outdir import Outdir
 from missions.qgc_plan import QgcPlan, Ring, write_qgc_plan
 from missions.wpl import write_wpl
 from planner.floors.geodesy import GeoOrigin, LocalFrame
 from planner.plan_file import Plan
 
-MISSIONS_DIR = "missions"
 _SAFE_ID = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
 
 
@@ -66,7 +65,7 @@ def write_missions(
     missions, mission_map = build_missions(plan, origin, firmware=firmware_, end=end_, dwell_s=dwell_s)
     fence = building_fence(plan, LocalFrame(origin))
     vehicle_fence = build_fence(plan, LocalFrame(origin), max_items=MAX_FENCE_ITEMS[firmware_])
-    out = Path(outdir) / MISSIONS_DIR
+    out = Outdir(Path(outdir)).missions
     try:
         out.mkdir(parents=True, exist_ok=True)
         written = []
@@ -74,7 +73,7 @@ def write_missions(
             written.append(write_wpl(mission, out / entry.waypoints_file))
             qgc = QgcPlan(mission, plan.speed_m_s, plan.speed_m_s, (fence,))
             written.append(write_qgc_plan(qgc, out / entry.plan_file))
-        written.append(write_fence(vehicle_fence, out / FENCE_FILENAME))
+        written.append(write_fence(vehicle_fence, Outdir(Path(outdir)).fence))
         write_mission_map(mission_map, out / MAP_FILENAME)
     except OSError as exc:
         raise MissionInputError(f"cannot write: {exc.strerror or exc}", source=str(out)) from None

@@ -29,13 +29,12 @@ from mavlink_io.params import ParamWrite
 from mavlink_io.transports import parse_connection
 from missions.compare import mission_differences
 from missions.errors import MissionInputError
-from missions.export import MISSIONS_DIR
-from missions.fence import FILENAME as FENCE_FILENAME
 from missions.fence import fence_differences, read_fence
 from missions.items import Land, LoiterUnlimited, ReturnToLaunch, Waypoint
 from missions.mission import Firmware, Mission
 from missions.mission_map import FILENAME as MAP_FILENAME
 from missions.mission_map import DroneMap, MissionMap, read_mission_map
+from missions.outdir import Outdir
 from missions.qgc_plan import read_qgc_plan
 from missions.wpl import read_wpl
 
@@ -66,7 +65,7 @@ def load_missions(outdir: str | Path) -> tuple[MissionMap, dict[str, Mission]]:
     """The mission map of OUTDIR/missions and every drone's `.waypoints`, checked against the
     map and against the drone's `.plan` when there is one (the file an operator may have
     reviewed in QGroundControl must be the mission that flies)."""
-    mdir = Path(outdir) / MISSIONS_DIR
+    mdir = Outdir(Path(outdir)).missions
     mission_map = read_mission_map(mdir / MAP_FILENAME)
     missions = {}
     for entry in mission_map.drones:
@@ -394,7 +393,7 @@ def upload_missions(
     mission_map, missions = load_missions(outdir)
     fence_items = None
     if fence and mission_map.firmware is Firmware.ARDUPILOT:  # not PX4 yet (`ARDUPILOT_FENCE_PARAMS`)
-        fence_path = Path(outdir) / MISSIONS_DIR / FENCE_FILENAME
+        fence_path = Outdir(Path(outdir)).fence
         if not fence_path.exists():
             raise MissionInputError(
                 "no fence.json: rewrite the missions with `fleet missions`, or upload with --no-fence",

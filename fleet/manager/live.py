@@ -34,6 +34,7 @@ from fleet.manager.events import (
     LinkLost,
     LinkRegained,
     Note,
+    NoteKind,
     Operator,
     OperatorAction,
     Replanned,
@@ -41,11 +42,11 @@ from fleet.manager.events import (
     Trouble,
 )
 from fleet.manager.halt import describe_contamination, halt_report
-from fleet.manager.journal import FILENAME, FORMAT, Journal, read_journal, replay
+from fleet.manager.journal import FORMAT, Journal, read_journal, replay
 from fleet.manager.preflight import PreflightLimits
-from fleet.manager.readying import await_ready
+from fleet.manager.readying import Readiness, await_ready
 from fleet.manager.replanning import ReplanContext, ReplanJob
-from fleet.manager.run_state import EndAction, RunConfig, RunPhase
+from fleet.manager.run_state import RunConfig, RunPhase
 from fleet.manager.vehicles import Borrowed, Fleet
 from mavlink_io.client import GroundSession
 from mavlink_io.command import CommandSender
@@ -53,7 +54,9 @@ from mavlink_io.heartbeat import LinkEventKind
 from mavlink_io.mission_item import MavCmd
 from mavlink_io.streams import DEFAULT_RATES_HZ, GLOBAL_POSITION_INT, SIMSTATE
 from mavlink_io.transports import parse_connection
+from missions.mission import End
 from missions.mission_map import MissionMap
+from missions.outdir import Outdir
 from missions.upload import Target, VehicleResult, check_targets, load_missions, upload_missions
 from planner.floors.geodesy import LocalFrame
 from planner.plan_file import Plan, read_plan
@@ -62,7 +65,7 @@ from planner.verifier import VerificationReport
 
 @dataclass(frozen=True)
 class RunOptions:
-    end: EndAction = EndAction.LAND  # indoors, RTL flies straight home through walls
+    end: End = End.LAND  # indoors, RTL flies straight home through walls
     accept_radius_m: float = 0.3
     heartbeat_timeout_s: float = 15.0
     preflight_timeout_s: float = 90.0  # a cold ArduCopter SITL boot needs ~42 s of its time to be ready
@@ -80,6 +83,10 @@ class RunOptions:
     verbose: bool = False  # keep the autopilots' warm-up texts (PreArm: ...) in the log and journal
     set_failsafes: bool = False  # pre-flight sets failsafes that would fly home to land (else refuses)
 
+
+# An event heard this much before it is journaled (the pre-flight stage's, kept until the journal
+# starts) says when it was heard: `heard`, on the journal's clock.
+HEARD_LATE_S = 0.5
 
 RTL_WARNING = (
     "warning: --end rtl indoors: at the end every drone returns to launch in a straight line, through "
@@ -114,7 +121,7 @@ def _header(
     spare_ids = {s.drone for s in spares}
     return dict(
         format=FORMAT,
-        plan=str(outdir / "plan.json"),
+        plan=str(Outdir(outdir).plan),
         environment=plan.environment.to_json(),
         sensor_range_m=plan.sensor_range_m,
         origin=mission_map.origin.to_json(),
@@ -148,11 +155,13 @@ def run_search(
     clock: Callable[[], float] = time.time,
     session: Callable[..., GroundSession] = GroundSession,
     spares: Sequence[Target] = (),
+    preflight: Callable[[Mapping[str, Readiness]], None] | None = None,
 ) -> Outcome:
     """Flies the search of OUTDIR (plan.json and missions/) with `targets`, `spares` idle on
-    the ground until the team needs them; see the module doc."""
+    the ground until the team needs them; see the module doc. `preflight` is given each
+    vehicle's `Readiness` while the pre-flight checks wait (the journal starts after them)."""
     outdir = Path(outdir)
-    plan = read_plan(outdir / "plan.json")
+    plan = read_plan(Outdir(outdir).plan)
     mission_map, _ = load_missions(outdir)
     check_targets(mission_map, targets)
     taken = {t.drone for t in targets}
@@ -170,9 +179,9 @@ def run_search(
         raise FleetInputError(
             f"{outdir}: plan.json and the missions name different drones ({', '.join(sorted(missing))})"
         )
-    if options.end is EndAction.RTL:
+    if options.end is End.RTL:
         show(RTL_WARNING)
-    journal_path = outdir / FILENAME
+    journal_path = Outdir(outdir).journal
     records = read_journal(journal_path) if journal_path.exists() and journal_path.stat().st_size else None
     frame = LocalFrame(mission_map.origin)
     waypoints = {d.id: [(w.x, w.y) for w in d.waypoints] for d in plan.drones}
@@ -224,7 +233,7 @@ def run_search(
                 for t in fleet.targets
                 if fleet.session(t.drone) is gcs and t.drone in fleet.sysids
             }
-            gcs.link.add(Observer(drones, frame))
+            gcs.link.add(Observer(drones, frame, clock))
             if options.position_hz > 0 and gcs.streams is not None:
                 gcs.streams.set_rate(GLOBAL_POSITION_INT, options.position_hz)
             _ask_true_positions(fleet, gcs, drones, options.position_hz or DEFAULT_RATES_HZ[GLOBAL_POSITION_INT])
@@ -245,6 +254,7 @@ def run_search(
                 accept_radius_m=options.accept_radius_m,
                 position_error_m=plan.position_error_m,
                 set_failsafes=options.set_failsafes,
+                watch=preflight,
             )
             uploaded = _upload(outdir, fleet, [t.drone for t in targets], show, fence=options.fence)
             for gcs in fleet.sessions.values():
@@ -300,8 +310,9 @@ def _ask_true_positions(fleet: Fleet, gcs: GroundSession, drones: Mapping[int, s
             gcs.link.add(CommandSender((sysid, 1), MavCmd.SET_MESSAGE_INTERVAL, params, own_sysid=gcs.sysid, retries=0))
 
 
-def _observed(fleet: Fleet) -> list[Event]:
-    events: list[Event] = []
+def _observed(fleet: Fleet) -> list[tuple[float | None, Event]]:
+    """What the vehicles said since the last call, each with when it was heard (None: now)."""
+    events: list[tuple[float | None, Event]] = []
     for gcs in fleet.sessions.values():
         for m in gcs.link.machines:
             if isinstance(m, Observer):
@@ -309,7 +320,7 @@ def _observed(fleet: Fleet) -> list[Event]:
         for e in gcs.events():
             drone = next((d for d, s in fleet.sysids.items() if s == e.sysid and fleet.session(d) is gcs), None)
             if drone is not None and e.compid == 1 and e.kind in (LinkEventKind.LOST, LinkEventKind.REGAINED):
-                events.append(LinkLost(drone) if e.kind is LinkEventKind.LOST else LinkRegained(drone))
+                events.append((None, LinkLost(drone) if e.kind is LinkEventKind.LOST else LinkRegained(drone)))
     return events
 
 
@@ -382,9 +393,10 @@ def _drive(
     started = time.monotonic()
     ending_since: float | None = None
 
-    def handle(ev: Event) -> None:
+    def handle(ev: Event, heard: float | None = None) -> None:
         now = clock()
-        journal.write("event", now, event=ev.to_json())
+        late = {} if heard is None or now - heard < HEARD_LATE_S else {"heard": heard}
+        journal.write("event", now, event=ev.to_json(), **late)
         coord.handle(ev, now)
         for item in coord.notes():
             journal.write("note", now, note=item.to_json())
@@ -392,7 +404,7 @@ def _drive(
 
     def on_note(item: Note | Trouble, now: float) -> None:
         show(_describe(item, coord.search_started_s, now))
-        if isinstance(item, Note) and item.what == "halted":
+        if isinstance(item, Note) and item.what is NoteKind.HALTED:
             report, at_s = halt_report(read_journal(journal.path), cell_m=options.cell_m)
             lines = describe_contamination(report, at_s)
             journal.write("info", clock(), what="contamination", lines=lines)
@@ -405,8 +417,8 @@ def _drive(
         settle_end = time.monotonic() + 1.5
         while time.monotonic() < settle_end:
             fleet.step(0.05)
-            for ev in _observed(fleet):
-                handle(ev)
+            for heard, ev in _observed(fleet):
+                handle(ev, heard)
         for cmd in coord.pending():
             if coord.drones[cmd.drone].lost:
                 continue
@@ -419,7 +431,9 @@ def _drive(
                     handle(res)
     while not coord.finished:
         fleet.step(0.02)
-        for ev in _observed(fleet) + executor.done() + list(operator()):
+        for heard, ev in _observed(fleet):
+            handle(ev, heard)
+        for ev in executor.done() + list(operator()):
             handle(ev)
         now = clock()
         if (

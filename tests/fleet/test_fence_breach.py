@@ -131,7 +131,7 @@ def test_pushed_out_of_the_fence_it_reacts_and_the_observer_says_so_once(action,
         )
     )
     link.run_for(10)
-    assert copter.body.east_m > 25 and not observer.drain().count(FenceBreached("d1"))
+    assert copter.body.east_m > 25 and not _events(observer).count(FenceBreached("d1"))
     assert not _run(ground, link, ParamWrite(VEHICLE, {"FENCE_ENABLE": (1, INT8)}, bytewise=False)).unconfirmed
     link.run_for(3)
     assert copter.mode == mode
@@ -139,7 +139,7 @@ def test_pushed_out_of_the_fence_it_reacts_and_the_observer_says_so_once(action,
     assert texts.count("Polygon fence breached") == 1
     (status,) = [m for m in seen.seen if m.get_type() == "FENCE_STATUS"]
     assert (status.breach_status, status.breach_count, status.breach_type) == (1, 1, 3)
-    assert observer.drain().count(FenceBreached("d1")) == 1
+    assert _events(observer).count(FenceBreached("d1")) == 1
 
 
 def test_inside_the_room_and_off_the_pillar_no_breach():
@@ -155,7 +155,7 @@ def test_inside_the_room_and_off_the_pillar_no_breach():
         _run(ground, link, CommandSender(VEHICLE, cmd, params))
     link.run_for(5)
     assert copter.mode == CopterMode.GUIDED and not copter.fence_breached
-    assert FenceBreached("d1") not in observer.drain()
+    assert FenceBreached("d1") not in _events(observer)
 
 
 @pytest.mark.parametrize(
@@ -182,3 +182,8 @@ def test_a_fence_the_firmware_refuses(change, code):
     up = _run(ground, link, MissionUpload(VEHICLE, fence, MissionType.FENCE))
     assert isinstance(up.error, MissionAckError) and up.error.code == code
     assert copter.missions.items(MissionType.FENCE) == []
+
+
+def _events(observer):
+    """What the observer heard since it was last asked, without when."""
+    return [e for _, e in observer.drain()]

@@ -16,8 +16,9 @@ from fleet.cli import main
 from fleet.manager.events import Operator, OperatorAction, TroubleKind
 from fleet.manager.journal import flown_tracks, read_journal
 from fleet.manager.live import RunOptions, run_search
-from fleet.manager.run_state import EndAction, RunPhase
+from fleet.manager.run_state import RunPhase
 from mavlink_io.mock.runner import Simulation
+from missions.mission import End
 from planner.verifier import verify_tracks
 
 SPEEDUP = 20.0
@@ -25,8 +26,8 @@ SPEEDUP = 20.0
 # machine releases holds late in simulated time, which can hide the flaw they look for.
 FLAW_SPEEDUP = 8.0
 # --end rtl flies home straight through the ring's block: the building's fence would brake it
-# (test_live_run.py::test_rtl_through_the_block_breaches_the_fence), so these fly without
-OPTIONS = RunOptions(end=EndAction.RTL, cell_m=CELL_M, timeout_s=60.0, heartbeat_timeout_s=10.0, fence=False)
+# (test_live_run.py::test_rtl_through_the_block_breaches_the_fence), so these fly without it
+OPTIONS = RunOptions(end=End.RTL, cell_m=CELL_M, timeout_s=60.0, heartbeat_timeout_s=10.0, fence=False)
 
 
 @pytest.fixture
@@ -272,7 +273,7 @@ def test_planner_office_plan_flown_live_verifies_only_with_a_tight_acceptance_ra
     out.mkdir()
     write_plan(plan, out / "plan.json")
     write_missions(plan, out, origin=plan.origin, dwell_s=0.0)
-    options = RunOptions(end=EndAction.LAND, cell_m=0.1, timeout_s=60.0, accept_radius_m=radius_m)
+    options = RunOptions(end=End.LAND, cell_m=0.1, timeout_s=60.0, accept_radius_m=radius_m)
     with Simulation(sim_vehicles(1, accept_radius_m=radius_m), speedup=FLAW_SPEEDUP) as sim:
         outcome = run_search(out, targets(sim, ("d1",)), options, show=lambda line: None)
     assert outcome.phase is RunPhase.DONE and not outcome.verification.problems

@@ -78,7 +78,7 @@ def test_fence_uploaded_read_back_equal_enabled_and_a_breach_brakes(tmp_path, si
                 gcs.pump(1.0)
         gcs.command(sysid, MavCmd.NAV_TAKEOFF, (0, 0, 0, 0, 0, 0, 2.0))
         gcs.pump(6.0)
-        assert FenceBreached("d1") not in observer.drain()
+        assert FenceBreached("d1") not in _events(observer)
 
         _params(gcs, sysid, {"FENCE_ENABLE": 0})
         xs, ys = zip(*fence_local(fence))
@@ -116,7 +116,7 @@ def test_fence_uploaded_read_back_equal_enabled_and_a_breach_brakes(tmp_path, si
         state = gcs.state(sysid)
         assert state.custom_mode == BRAKE, state.mode
         assert "Polygon fence breached" in [t.text for t in state.statustexts]
-        assert observer.drain().count(FenceBreached("d1")) == 1
+        assert _events(observer).count(FenceBreached("d1")) == 1
         assert braked - enabled < 3.0
 
 
@@ -131,3 +131,8 @@ def _x(gcs, sysid) -> float:
         return float("-inf")
     x, _ = FRAME.to_local(s.lon_deg, s.lat_deg)
     return float(x)
+
+
+def _events(observer):
+    """What the observer heard since it was last asked, without when."""
+    return [e for _, e in observer.drain()]

@@ -28,10 +28,51 @@ function setFloor(floor) {
   const xs = floor.outer.map((p) => p[0]), ys = floor.outer.map((p) => p[1]);
   const minx = Math.min(...xs), maxx = Math.max(...xs), miny = Math.min(...ys), maxy = Math.max(...ys);
   const pad = 0.04 * Math.max(maxx - minx, maxy - miny, 1);
-  frame = { minx, maxy, pad, w: maxx - minx + 2 * pad, h: maxy - miny + 2 * pad, size: Math.max(maxx - minx, maxy - miny) };
+  frame = { floor, minx, maxy, pad, w: maxx - minx + 2 * pad, h: maxy - miny + 2 * pad, size: Math.max(maxx - minx, maxy - miny) };
   const map = $("map");
   map.setAttribute("viewBox", `0 0 ${frame.w.toFixed(3)} ${frame.h.toFixed(3)}`);
   $("floor").innerHTML = `<path d="${polygonPath(floor)}" fill="#f4f1ea" fill-rule="evenodd" stroke="#333" stroke-width="${(frame.size / 300).toFixed(3)}"/>`;
+}
+
+function inRing(ring, x, y) {
+  let inside = false;
+  for (let i = 0, j = ring.length - 1; i < ring.length; j = i++) {
+    const [xi, yi] = ring[i], [xj, yj] = ring[j];
+    if (yi > y !== yj > y && x < ((xj - xi) * (y - yi)) / (yj - yi) + xi) inside = !inside;
+  }
+  return inside;
+}
+function free(x, y) {
+  const f = frame.floor;
+  return inRing(f.outer, x, y) && !(f.holes || []).some((h) => inRing(h, x, y));
+}
+
+function crosses(b, [x0, y0], [x1, y1]) {
+  // whether the segment (x0, y0)-(x1, y1) meets box b (clipped to it, Liang-Barsky)
+  let t0 = 0, t1 = 1;
+  const dx = x1 - x0, dy = y1 - y0;
+  for (const [p, q] of [[-dx, x0 - b.x0], [dx, b.x1 - x0], [-dy, y0 - b.y0], [dy, b.y1 - y0]]) {
+    if (p === 0) { if (q < 0) return false; continue; }
+    const r = q / p;
+    if (p < 0) t0 = Math.max(t0, r); else t1 = Math.min(t1, r);
+    if (t0 > t1) return false;
+  }
+  return true;
+}
+
+function labelPlace(x, y, w, h, u, taken, segments) {
+  // where a drone's label goes, in metres: of four corners around it, the first whose box lies on
+  // the free floor (not over a rack or a wall), clear of the labels placed and of the routes
+  const corners = [[1.5 * u, 1.2 * u], [-1.5 * u - w, 1.2 * u], [1.5 * u, -1.2 * u - h], [-1.5 * u - w, -1.2 * u - h]];
+  const boxes = corners.map(([dx, dy]) => ({ x0: x + dx, y0: y + dy, x1: x + dx + w, y1: y + dy + h }));
+  const cost = (b) =>
+    4 * ![[b.x0, b.y0], [b.x1, b.y0], [b.x0, b.y1], [b.x1, b.y1], [(b.x0 + b.x1) / 2, (b.y0 + b.y1) / 2]].every(([px, py]) => free(px, py)) +
+    2 * taken.some((t) => b.x0 < t.x1 && t.x0 < b.x1 && b.y0 < t.y1 && t.y0 < b.y1) +
+    segments.some(([a, c]) => crosses(b, a, c));
+  const costs = boxes.map(cost);
+  const box = boxes[costs.indexOf(Math.min(...costs))];
+  taken.push(box);
+  return box;
 }
 
 function droneColour(id) {
@@ -57,11 +98,15 @@ function draw(st) {
     return `<g class="route" data-drone="${esc(r.drone)}"><polyline points="${pts}" fill="none" stroke="${c}" stroke-opacity="0.55" stroke-width="${(u / 3).toFixed(3)}"/>${transit}${dots}</g>`;
   }).join("");
   $("posts").innerHTML = st.posts.map((p) => `<circle class="post" data-drone="${esc(p.drone)}" cx="${X(p.x_m)}" cy="${Y(p.y_m)}" r="${(1.6 * u).toFixed(3)}" fill="none" stroke="${p.held ? "#3182bd" : "#333"}" stroke-width="${(u / 3).toFixed(3)}"><title>${esc(p.drone)} guard post (waypoint ${p.waypoint})${p.wait_for.length ? ", waits for " + esc(p.wait_for.join(", ")) : ""}</title></circle>`).join("");
+  const taken = [];
+  const segments = st.routes.flatMap((r) => [r.waypoints, r.transit].flatMap((line) => line.slice(1).map((p, k) => [line[k], p])));
   $("drones").innerHTML = st.drones.filter((d) => d.x_m !== null).map((d) => {
     const c = droneColour(d.id), x = X(d.x_m), y = Y(d.y_m), r = (1.1 * u).toFixed(3);
+    const label = `${d.id} ${d.role}`, size = 2.2 * u;
+    const at = labelPlace(d.x_m, d.y_m, 0.6 * size * label.length, size, u, taken, segments);
     const fill = d.role === "spare" || d.role === "idle" ? "#fff" : c;
     const mark = d.role === "stuck" ? `<path d="M${x - r} ${y - r}L${+x + +r} ${+y + +r}M${x - r} ${+y + +r}L${+x + +r} ${y - r}" stroke="#000" stroke-width="${(u / 3).toFixed(3)}"/>` : "";
-    return `<g class="drone" data-id="${esc(d.id)}" data-role="${esc(d.role)}" data-x="${d.x_m}" data-y="${d.y_m}"><circle cx="${x}" cy="${y}" r="${r}" fill="${fill}" stroke="${c}" stroke-width="${(u / 2.5).toFixed(3)}"/>${mark}<text x="${(+x + 1.5 * u).toFixed(3)}" y="${(+y - 1.2 * u).toFixed(3)}" font-size="${(2.6 * u).toFixed(3)}" fill="#111">${esc(d.id)} ${esc(d.role)}</text></g>`;
+    return `<g class="drone" data-id="${esc(d.id)}" data-role="${esc(d.role)}" data-x="${d.x_m}" data-y="${d.y_m}"><circle cx="${x}" cy="${y}" r="${r}" fill="${fill}" stroke="${c}" stroke-width="${(u / 2.5).toFixed(3)}"/>${mark}<text class="label" x="${X(at.x0)}" y="${(+Y(at.y0) - 0.2 * size).toFixed(3)}" font-size="${size.toFixed(3)}" fill="#111" stroke="#fff" stroke-width="${(u / 2).toFixed(3)}" paint-order="stroke">${esc(label)}</text></g>`;
   }).join("");
   drawPanel(st);
 }
@@ -71,6 +116,9 @@ function drawPanel(st) {
   phase.textContent = st.phase;
   phase.className = "badge " + st.phase;
   $("clock").textContent = fmt(st.t_s, 1, " s");
+  const waiting = $("waiting");
+  waiting.hidden = !st.waiting;
+  waiting.textContent = st.waiting || "";
   $("search").textContent = fmt(st.search_s, 1, " s");
   const area = $("area");
   area.textContent = `${fmt(st.contaminated.area_m2, 1)} m²`;
@@ -82,7 +130,7 @@ function drawPanel(st) {
   const live = L.mode === "live";
   $("drones-table").querySelector("tbody").innerHTML = st.drones.map((d) => `<tr data-id="${esc(d.id)}">
     <td style="color:${droneColour(d.id)}">${esc(d.id)}</td><td class="role-${esc(d.role)}">${esc(d.role)}</td>
-    <td>${esc(d.mode ?? "-")}${d.lost ? " (LOST)" : ""}</td><td>${fmt(d.battery_pct, 0, "%")}</td><td>${d.link_age_s !== null && L.mode !== "live" ? "≤ " : ""}${fmt(d.link_age_s, 1, " s")}</td>
+    <td${d.waits_for ? ' class="waits"' : ""}>${d.waits_for ? (d.waits_for.length ? "waits for " + esc(d.waits_for.join(", ")) : "ready") : esc(d.mode ?? "-")}${d.lost ? " (LOST)" : ""}</td><td>${fmt(d.battery_pct, 0, "%")}</td><td>${d.link_age_s !== null && L.mode !== "live" ? "≤ " : ""}${fmt(d.link_age_s, 1, " s")}</td>
     <td>${d.x_m === null ? "-" : `${fmt(d.x_m)}, ${fmt(d.y_m)} @ ${fmt(d.alt_m)} m`}</td><td>${d.reached}/${d.waypoints}</td>
     <td>${live && d.holding ? `<button data-command="release ${esc(d.id)}" title="waits for ${esc(d.holding.join(", "))}">release</button>` : ""}</td></tr>`).join("");
   if (L.mode !== "export") {
@@ -93,11 +141,20 @@ function drawPanel(st) {
 }
 
 function drawChart() {
+  // area (m²) over journal time (s): the plot in [X0, 296] x [4, Y0] of a 300 x 100 box, labelled axes
   const h = L.history.filter((p) => p[0] !== null);
   if (h.length < 2) return;
-  const t0 = h[0][0], t1 = h[h.length - 1][0] || 1, amax = Math.max(...h.map((p) => p[1]), 1e-9);
-  const pts = h.map((p) => `${((300 * (p[0] - t0)) / (t1 - t0 || 1)).toFixed(1)},${(78 - (76 * p[1]) / amax).toFixed(1)}`).join(" ");
-  $("chart").innerHTML = `<polyline points="${pts}" fill="none" stroke="#d62728" stroke-width="1.5"/>`;
+  const X0 = 40, Y0 = 80, t0 = Math.min(0, h[0][0]), t1 = Math.max(h[h.length - 1][0], t0 + 1);
+  const amax = Math.max(...h.map((p) => p[1]), 1e-9);
+  const px = (t) => (X0 + ((296 - X0) * (t - t0)) / (t1 - t0)).toFixed(1);
+  const py = (a) => (Y0 - ((Y0 - 4) * a) / amax).toFixed(1);
+  const pts = h.map((p) => `${px(p[0])},${py(p[1])}`).join(" ");
+  const text = (x, y, anchor, s) => `<text x="${x}" y="${y}" text-anchor="${anchor}" font-size="9" fill="#555">${esc(s)}</text>`;
+  $("chart").innerHTML = `<path d="M${X0} 4V${Y0}H296" fill="none" stroke="#999" stroke-width="0.8"/>` +
+    text(X0 - 3, 10, "end", `${amax.toFixed(0)} m²`) + text(X0 - 3, Y0, "end", "0 m²") +
+    text(X0, Y0 + 11, "start", `${t0.toFixed(0)} s`) + text(296, Y0 + 11, "end", `${t1.toFixed(1)} s`) +
+    text((X0 + 296) / 2, Y0 + 11, "middle", "time since the run's start") +
+    `<polyline points="${pts}" fill="none" stroke="#d62728" stroke-width="1.5"/>`;
 }
 
 function addEvent(ev) {
@@ -129,11 +186,21 @@ function startLive() {
       source.close();
       L.mode = "ended";
       document.body.classList.add("replay");
-      loadTimeline(true);
+      loadTimeline();
     }
   });
   source.addEventListener("note", (e) => addEvent(JSON.parse(e.data)));
+  seedHistory();
   source.addEventListener("error", () => { $("link").textContent = "no connection to the run"; });
+}
+
+async function seedHistory() {
+  // the chart from the journal's start, not from when the page was opened
+  const tl = await (await fetch("api/timeline")).json();
+  const early = tl.frames.map((f) => [f.t_s, f.contaminated.area_m2]);
+  const last = early.length ? early[early.length - 1][0] : -Infinity;
+  L.history = early.concat(L.history.filter((p) => p[0] !== null && p[0] > last));
+  drawChart();
 }
 
 async function command(text) {
@@ -191,7 +258,7 @@ function startReplay(tl, fromServer) {
   slider.max = Math.max(0, tl.frames.length - 1);
   slider.oninput = () => { stop(); showFrame(+slider.value); };
   $("play").onclick = () => (playing ? stop() : play());
-  showFrame(L.mode === "ended" ? tl.frames.length - 1 : 0);
+  showFrame(tl.frames.length - 1); // the end, drones drawn; Play starts from the beginning
   $("link").textContent = fromServer === null ? "replay (exported)" : "replay";
 }
 
@@ -214,11 +281,10 @@ function stop() {
   $("play").textContent = "Play";
 }
 
-async function loadTimeline(atEnd) {
+async function loadTimeline() {
   const resp = await fetch("api/timeline");
   const tl = await resp.json();
   startReplay(tl, true);
-  if (atEnd) showFrame(tl.frames.length - 1);
   if (!tl.finished) setTimeout(() => growTimeline(), 1000);
 }
 
@@ -241,7 +307,7 @@ function boot() {
   }
   fetch("api/state")
     .then((r) => r.json())
-    .then((st) => (st.mode === "live" ? startLive() : loadTimeline(false)))
+    .then((st) => (st.mode === "live" ? startLive() : loadTimeline()))
     .catch((err) => { $("link").textContent = `cannot reach the server: ${err}`; });
 }
 
