@@ -158,8 +158,7 @@ def outdir(make_plan, tmp_path):
 
 def _upload(outdir, vehicle, timeouts=FAST, bound_s=BOUND_S):
     t0 = time.monotonic()
-    target = Target("d1", vehicle.connection)  # the mission alone: these vehicles have no parameters
-    (result,) = upload_missions(outdir, [target], heartbeat_timeout_s=3, timeouts=timeouts, fence=False)
+    (result,) = upload_missions(outdir, [Target("d1", vehicle.connection)], heartbeat_timeout_s=3, timeouts=timeouts)
     elapsed = time.monotonic() - t0
     assert elapsed < bound_s
     assert "\n" not in result.detail
