@@ -42,6 +42,7 @@ from mavlink_io.mission_item import MavCmd, MavFrame, MissionItem, MissionType, 
 
 _ITEM_TYPES = ("MISSION_ITEM_INT", "MISSION_ITEM")
 _REQUEST_TYPES = ("MISSION_REQUEST_INT", "MISSION_REQUEST")
+_ANSWERS = frozenset({*_ITEM_TYPES, *_REQUEST_TYPES, "MISSION_COUNT", "MISSION_ACK"})
 
 
 @dataclass(frozen=True)
@@ -134,6 +135,7 @@ class _Transfer:
         self.error: MavlinkIOError | None = None
         self.result = None
         self._out: list[Message] = []
+        self._answered = False  # the target said anything of the mission protocol to this transfer
         self._last: Message | None = None
         self._waiting_for = ""
         self._deadline: float | None = None
@@ -176,6 +178,7 @@ class _Transfer:
 
     def handle(self, msg: Message, now: float) -> None:
         if self.phase is not Phase.NEW and self._from_target(msg):
+            self._answered |= msg._type in _ANSWERS
             self._on(msg, now)
 
     def poll(self, now: float) -> list[Message]:
@@ -184,7 +187,7 @@ class _Transfer:
         elif not self.done and self._deadline is not None and now >= self._deadline:
             if self._retries >= self.timeouts.retries:
                 self._out.append(self._ack(MavMissionResult.OPERATION_CANCELLED))
-                self._fail(MissionTimeout(self.operation, self._waiting_for, self._retries))
+                self._fail(MissionTimeout(self.operation, self._waiting_for, self._retries, answered=self._answered))
             else:
                 self._retries += 1
                 self._send(self._last, now, self._timeout_for_last(), self._waiting_for, progress=False)
@@ -278,6 +281,17 @@ class MissionDownload(_Transfer):
             now,
             self.timeouts.default_s,
             "MISSION_COUNT",
+        )
+
+    def _from_target(self, msg: Message) -> bool:
+        # PX4 v1.12 SIH sends the items of a fence download as mission_type 0 (MISSION): taken
+        # for the list asked for, as they come addressed to us
+        h = msg._header
+        kind = getattr(msg, "mission_type", self.mission_type)
+        if msg._type in _ITEM_TYPES and kind == MissionType.MISSION:
+            kind = self.mission_type
+        return (
+            (h.srcSystem, h.srcComponent) == self.target and _for_us(msg, self.own_sysid) and kind == self.mission_type
         )
 
     def _request(self, seq: int, now: float) -> None:
@@ -409,16 +423,24 @@ class SetCurrent(_Transfer):
 class ServerQuirks:
     """ArduCopter behaviour ground stations notice; `ServerQuirks.none()` for plain spec."""
 
-    legacy_requests: bool = True  # MISSION_REQUEST unless the uploader used the _INT form
+    legacy_requests: bool = True  # items requested with MISSION_REQUEST (ArduCopter 4.8: always)
     item0_is_home: bool = True  # item 0 reads back as home (0/0/0 until set)
     drop_waypoint_param2: bool = True  # a waypoint's acceptance radius is not stored
     refuse_upload_after_boot_s: float = 1.0  # NO_SPACE for uploads this soon after boot
-    write_through: bool = True  # items replace stored ones as they arrive (not atomic)
+    write_through: bool = True  # mission items replace stored ones as they arrive (fences: atomic)
     capacity: int = 1000
+    # AC_PolyFence_loader: a fence is polygons of 3-255 vertices, each vertex's param1 its count
+    # (else MAV_MISSION_ERROR), read back in frame GLOBAL with only command, param1, lat and lon.
+    ardupilot_fence: bool = True
+    fence_capacity: int = 70  # ArduCopter 4.8 SITL: more is NO_SPACE ("Only 70 items are supported")
+    # PX4 v1.12: MISSION_REQUEST_INT once the uploader sent a MISSION_ITEM_INT (ArduCopter never switches)
+    int_requests_after_int_item: bool = False
+    # PX4 v1.12 SIH: fence items read back as mission_type 0 (MISSION), frame GLOBAL_INT, current 1
+    px4_fence_readback: bool = False
 
     @classmethod
     def none(cls) -> ServerQuirks:
-        return cls(False, False, False, 0.0, False)
+        return cls(False, False, False, 0.0, False, ardupilot_fence=False, fence_capacity=1000)
 
 
 @dataclass
@@ -472,6 +494,15 @@ class MissionServer:
     def readback(self, mission_type: int = MissionType.MISSION) -> list[MissionItem]:
         """The list as a download returns it."""
         items = self._lists[mission_type]
+        if mission_type == MissionType.FENCE and self.quirks.ardupilot_fence:
+            return [
+                MissionItem(
+                    it.seq, MavFrame.GLOBAL, it.command, 0, 0, it.param1, 0, 0, 0, it.x, it.y, 0, it.mission_type
+                )
+                for it in items
+            ]
+        if mission_type == MissionType.FENCE and self.quirks.px4_fence_readback:
+            return [replace(it, frame=MavFrame.GLOBAL_INT, current=1, mission_type=MissionType.MISSION) for it in items]
         if mission_type != MissionType.MISSION:
             return list(items)
         q = self.quirks
@@ -496,7 +527,8 @@ class MissionServer:
         self._reply(mavlink.MAVLink_mission_ack_message(to[0], to[1], code, mission_type))
 
     def _request(self, rx: _Receiving, seq: int, now: float) -> None:
-        legacy = self.quirks.legacy_requests and rx.partner not in self._int_partners
+        q = self.quirks
+        legacy = q.legacy_requests and not (q.int_requests_after_int_item and rx.partner in self._int_partners)
         cls = mavlink.MAVLink_mission_request_message if legacy else mavlink.MAVLink_mission_request_int_message
         self._reply(cls(rx.partner[0], rx.partner[1], seq, rx.mission_type))
         rx.deadline = now + (self.timeouts.default_s if seq == 0 else self.timeouts.item_s)
@@ -516,7 +548,7 @@ class MissionServer:
             return self._ack(src, MavMissionResult.UNSUPPORTED, mtype)
         if (
             self.refuse_uploads
-            or msg.count > self.quirks.capacity
+            or msg.count > (self.quirks.fence_capacity if mtype == MissionType.FENCE else self.quirks.capacity)
             or now - self.boot_s < self.quirks.refuse_upload_after_boot_s
         ):
             self._rx = None
@@ -554,7 +586,7 @@ class MissionServer:
             return self._ack(src, code, rx.mission_type)
         rx.items.append(item)
         rx.retries = 0
-        if self.quirks.write_through:  # a failed upload leaves a mix of old and new items
+        if self.quirks.write_through and rx.mission_type == MissionType.MISSION:  # a failed upload leaves a mix
             stored = self._lists[rx.mission_type]
             if item.seq < len(stored):
                 stored[item.seq] = item
@@ -562,6 +594,8 @@ class MissionServer:
                 stored.append(item)
         if len(rx.items) == rx.count:
             self._rx = None
+            if rx.mission_type == MissionType.FENCE and self.quirks.ardupilot_fence and not _valid_fence(rx.items):
+                return self._ack(src, MavMissionResult.ERROR, rx.mission_type)
             self._commit(src, rx.mission_type, rx.items)
         else:
             self._request(rx, len(rx.items), now)
@@ -610,6 +644,25 @@ class MissionServer:
         if self._out:
             return float("-inf")
         return self._rx.deadline if self._rx is not None else None
+
+
+_POLYGON_VERTICES = (MavCmd.NAV_FENCE_POLYGON_VERTEX_INCLUSION, MavCmd.NAV_FENCE_POLYGON_VERTEX_EXCLUSION)
+
+
+def _valid_fence(items: list[MissionItem]) -> bool:
+    """AC_PolyFence_loader::validate_fence for polygons: runs of one kind, each as long as every
+    vertex's param1 says, 3 to 255."""
+    i = 0
+    while i < len(items):
+        head = items[i]
+        n = int(head.param1)
+        if head.command not in _POLYGON_VERTICES or head.param1 != n or not 3 <= n <= 255:
+            return False
+        run = items[i : i + n]
+        if len(run) != n or any(it.command != head.command or it.param1 != head.param1 for it in run):
+            return False
+        i += n
+    return True
 
 
 _SERVER_TABLE: dict[str, Callable] = {

@@ -6,6 +6,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
+from missions.fence import FILENAME as FENCE_FILE
 from missions.mission_map import FILENAME as MISSION_MAP_FILE
 
 PLAN_FILE = "plan.json"
@@ -42,12 +43,17 @@ class Outdir:
 
     @property
     def missions(self) -> Path:
-        """The autopilot missions (.waypoints, .plan) and the mission map."""
+        """The autopilot missions (.waypoints, .plan), the mission map and the fence."""
         return self.root / MISSIONS_DIR
 
     @property
     def mission_map(self) -> Path:
         return self.missions / MISSION_MAP_FILE
+
+    @property
+    def fence(self) -> Path:
+        """The vehicles' geofence (`missions.fence`)."""
+        return self.missions / FENCE_FILE
 
     @property
     def journal(self) -> Path:

@@ -3,10 +3,13 @@
 For each vehicle: wait for its heartbeat, check its firmware matches the missions' flavour,
 upload (retrying while ArduPilot answers NO_SPACE just after boot), download and compare item
 by item, and give an autopilot that checks missions after accepting them (PX4) the time to
-say it rejects them. A transfer lost to timeouts (ours, or the vehicle's: it cancels) starts
-again from the beginning, `tries` times in all, and the result says how many it took. A vehicle that
-failed after the upload began gets its mission cleared, so that no vehicle is left holding a
-partial or wrong mission that looks like ours.
+say it rejects them; then, on ArduPilot, the same for the building's fence (`missions.fence`),
+which is then enabled. A transfer lost to timeouts (ours, or the vehicle's: it cancels) starts
+again from the beginning, `tries` times in all, and the result says how many it took; one whose
+first message went unanswered through its retries is not (the vehicle stopped answering: a
+vehicle that asks for item 0 and then never again fails in 10.5 s with the default timeouts).
+A vehicle that failed after the upload began gets its mission cleared, so that no vehicle is
+left holding a partial or wrong mission that looks like ours, unless it stopped answering.
 """
 
 from __future__ import annotations
@@ -18,12 +21,15 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from mavlink_io.client import GroundSession
-from mavlink_io.enums import MavAutopilot, MavMissionResult
+from mavlink_io.enums import MavAutopilot, MavMissionResult, MavParamType
 from mavlink_io.errors import LinkTimeout, MavlinkIOError, MissionAckError, MissionTimeout, MissionTransferError
 from mavlink_io.mission import MissionTimeouts
+from mavlink_io.mission_item import MissionItem, MissionType
+from mavlink_io.params import ParamWrite
 from mavlink_io.transports import parse_connection
 from missions.compare import mission_differences
 from missions.errors import MissionInputError
+from missions.fence import fence_differences, read_fence
 from missions.items import Land, LoiterUnlimited, ReturnToLaunch, Waypoint
 from missions.mission import Firmware, Mission
 from missions.mission_map import FILENAME as MAP_FILENAME
@@ -151,17 +157,26 @@ def _autopilot_on_link(gcs: GroundSession, timeout_s: float) -> int:
 
 
 class _Failed(Exception):
-    def __init__(self, reason: str, touched: bool):
+    """`mute`: the vehicle stopped answering the mission protocol (a clear would go unanswered too)."""
+
+    def __init__(self, reason: str, touched: bool, mute: bool = False):
         super().__init__(reason)
         self.touched = touched
+        self.mute = mute
+
+
+def _mute(exc: MavlinkIOError) -> bool:
+    """The transfer's first message went unanswered through all its retries."""
+    return isinstance(exc, MissionTimeout) and not exc.answered
 
 
 def _lost(exc: MavlinkIOError) -> bool:
     """A transfer that died of lost messages (our timeout, or the vehicle's: it cancels), worth
-    starting again from the beginning."""
+    starting again from the beginning; not one whose first message went unanswered through all
+    its retries: starting again sends that message again, to a vehicle that stopped answering."""
     if isinstance(exc, MissionAckError):
         return exc.code == MavMissionResult.OPERATION_CANCELLED
-    return isinstance(exc, (MissionTimeout, MissionTransferError))
+    return isinstance(exc, (MissionTimeout, MissionTransferError)) and not _mute(exc)
 
 
 def _tries(n: int) -> str:
@@ -200,7 +215,7 @@ def _upload_verified(
             lost += 1
         except MavlinkIOError as exc:
             if not (_lost(exc) and lost + 1 < tries):
-                raise _Failed(f"upload failed{_tries(transfers)}: {exc}", True) from None
+                raise _Failed(f"upload failed{_tries(transfers)}: {exc}", True, _mute(exc)) from None
             lost += 1
     accepted = gcs.link.clock()
     while True:
@@ -210,7 +225,7 @@ def _upload_verified(
             break
         except MavlinkIOError as exc:
             if not (_lost(exc) and reads < tries):
-                raise _Failed(f"uploaded but the read-back failed{_tries(reads)}: {exc}", True) from None
+                raise _Failed(f"uploaded but the read-back failed{_tries(reads)}: {exc}", True, _mute(exc)) from None
     diffs = mission_differences(items, back, item0_is_home=mission.firmware.has_home_item)
     if diffs:
         more = f" (+{len(diffs) - 1} more)" if len(diffs) > 1 else ""
@@ -228,6 +243,52 @@ def _check_not_rejected(gcs: GroundSession, sysid: int, started: float, accepted
     said = [t.text for t in texts if t.at_s >= started and firmware.rejects_mission(t.text)]
     if said:
         raise _Failed(f"the autopilot rejected the mission after the upload: {said[-1]!r}", True)
+
+
+# ArduCopter (AC_Fence.cpp): FENCE_TYPE bit 2 is the polygon fences, FENCE_ACTION 4 "Brake or Land".
+# Not PX4 yet: v1.12 SIH with the building's fence and GF_ACTION 2 refused to arm at the mission's
+# start ("Arming denied, vehicle outside geofence").
+ARDUPILOT_FENCE_PARAMS = {
+    "FENCE_TYPE": (4.0, MavParamType.INT8),
+    "FENCE_ACTION": (4.0, MavParamType.INT8),
+    "FENCE_ENABLE": (1.0, MavParamType.INT8),
+}
+
+
+def _upload_fence(
+    gcs: GroundSession, sysid: int, items: list[MissionItem], *, timeouts: MissionTimeouts, tries: int
+) -> None:
+    """Upload the fence, read it back, compare, and enable it (ArduPilot parameters)."""
+    for attempt in range(1, tries + 1):
+        try:
+            gcs.upload_mission(sysid, items, mission_type=MissionType.FENCE, timeouts=timeouts)
+            back = gcs.download_mission(sysid, mission_type=MissionType.FENCE, timeouts=timeouts)
+            break
+        except MissionAckError as exc:
+            if not (_lost(exc) and attempt < tries):
+                raise _Failed(
+                    f"vehicle refused the fence with {_result_name(exc.code)}{_tries(attempt)}", True
+                ) from None
+        except MavlinkIOError as exc:
+            if not (_lost(exc) and attempt < tries):
+                raise _Failed(f"fence upload failed{_tries(attempt)}: {exc}", True, _mute(exc)) from None
+    diffs = fence_differences(items, back)
+    if diffs:
+        more = f" (+{len(diffs) - 1} more)" if len(diffs) > 1 else ""
+        raise _Failed(f"fence read-back differs: {diffs[0]}{more}", True)
+    write = ParamWrite(
+        (sysid, 1),
+        ARDUPILOT_FENCE_PARAMS,
+        bytewise=gcs.firmware(sysid).param_bytewise,
+        retries=timeouts.retries * tries,  # as many resends as a lost transfer gets in all
+    )
+    gcs.link.add(write)
+    try:
+        gcs.link.run_until(lambda: write.done, (write.retries + 2) * write.timeout_s)
+    finally:
+        gcs.link.remove(write)
+    if write.unconfirmed:
+        raise _Failed(f"fence uploaded but not enabled: no echo of {', '.join(write.unconfirmed)}", True)
 
 
 def _result_name(code: int) -> str:
@@ -248,6 +309,7 @@ def _one(
     no_space_retries: int,
     retry_wait_s: float,
     tries: int,
+    fence: list[MissionItem] | None = None,
 ) -> VehicleResult:
     where = target.connection + (f" sysid {target.sysid}" if target.sysid is not None else "")
     sysid = target.sysid
@@ -273,16 +335,22 @@ def _one(
             retry_wait_s=retry_wait_s,
             tries=tries,
         )
+        fenced = ""
+        if fence is not None and mission.firmware is Firmware.ARDUPILOT:
+            _upload_fence(gcs, sysid, fence, timeouts=timeouts, tries=tries)
+            fenced = f", fence of {len(fence)} vertices uploaded, verified and enabled"
         took = "".join(f"; {what} took {k} tries" for what, k in (("upload", uploads), ("read-back", reads)) if k > 1)
         items = f"{n - 1} mission items and home" if mission.firmware.has_home_item else f"{n} mission items"
-        return VehicleResult(target.drone, True, f"{items} uploaded and verified ({where}){took}", sysid)
+        return VehicleResult(target.drone, True, f"{items} uploaded and verified{fenced} ({where}){took}", sysid)
     except LinkTimeout:
         return VehicleResult(
             target.drone, False, f"no heartbeat within {heartbeat_timeout_s:g} s ({where}); nothing uploaded", sysid
         )
     except _Failed as exc:
         reason = f"{exc} ({where})"
-        if exc.touched and sysid is not None:
+        if exc.mute:
+            reason += "; the vehicle stopped answering, so nothing was cleared: it may hold a partial mission"
+        elif exc.touched and sysid is not None:
             reason += _clear(gcs, sysid, timeouts, tries)
         else:
             reason += "; nothing uploaded"
@@ -313,12 +381,25 @@ def upload_missions(
     tries: int = TRANSFER_TRIES,
     session: Callable[[str], AbstractContextManager[GroundSession]] = GroundSession,
     report: Callable[[VehicleResult], None] = lambda result: None,
+    fence: bool = True,
 ) -> list[VehicleResult]:
     """Upload and verify every drone's mission; one result per target, in the targets' order.
     `report` is called with each result as soon as it is known.
 
+    `fence`: also put OUTDIR/missions/fence.json on every ArduPilot vehicle, read it back and
+    enable it (FENCE_TYPE polygon, FENCE_ACTION brake or land, FENCE_ENABLE).
+
     Input problems (files, ids, connection strings) raise before anything is sent."""
     mission_map, missions = load_missions(outdir)
+    fence_items = None
+    if fence and mission_map.firmware is Firmware.ARDUPILOT:  # not PX4 yet (`ARDUPILOT_FENCE_PARAMS`)
+        fence_path = Outdir(Path(outdir)).fence
+        if not fence_path.exists():
+            raise MissionInputError(
+                "no fence.json: rewrite the missions with `fleet missions`, or upload with --no-fence",
+                source=str(fence_path),
+            )
+        fence_items = read_fence(fence_path).items()
     check_targets(mission_map, targets)
     results: dict[str, VehicleResult] = {}
     by_connection: dict[str, list[Target]] = {}
@@ -350,6 +431,7 @@ def upload_missions(
                     no_space_retries=no_space_retries,
                     retry_wait_s=retry_wait_s,
                     tries=tries,
+                    fence=fence_items,
                 )
                 report(results[t.drone])
     return [results[t.drone] for t in targets]

@@ -79,6 +79,7 @@ class RunOptions:
     cell_m: float | None = None  # raster cell of the journal checks (None: from the floor)
     replan: bool = True  # re-plan when a drone of the team is in trouble (else halt)
     replan_time_limit_s: float = 60.0  # a robust re-plan of a rack hall took 17-49 s on a busy 2-core host
+    fence: bool = True  # put the building's geofence on every ArduPilot vehicle with its mission
     verbose: bool = False  # keep the autopilots' warm-up texts (PreArm: ...) in the log and journal
     set_failsafes: bool = False  # pre-flight sets failsafes that would fly home to land (else refuses)
 
@@ -255,7 +256,7 @@ def run_search(
                 set_failsafes=options.set_failsafes,
                 watch=preflight,
             )
-            uploaded = _upload(outdir, fleet, [t.drone for t in targets], show)
+            uploaded = _upload(outdir, fleet, [t.drone for t in targets], show, fence=options.fence)
             for gcs in fleet.sessions.values():
                 for m in gcs.link.machines:
                     if isinstance(m, Observer):
@@ -275,7 +276,7 @@ def run_search(
                 plan,
                 mission_map,
                 outdir,
-                lambda folder, drones: _upload(folder, fleet, drones, show, check=False),
+                lambda folder, drones: _upload(folder, fleet, drones, show, check=False, fence=options.fence),
                 options.replan_time_limit_s,
             )
             with ThreadPoolExecutor(max_workers=1, thread_name_prefix="replan") as pool:
@@ -324,7 +325,13 @@ def _observed(fleet: Fleet) -> list[tuple[float | None, Event]]:
 
 
 def _upload(
-    outdir: Path, fleet: Fleet, drones: Sequence[str], show: Callable[[str], None], *, check: bool = True
+    outdir: Path,
+    fleet: Fleet,
+    drones: Sequence[str],
+    show: Callable[[str], None],
+    *,
+    check: bool = True,
+    fence: bool = True,
 ) -> list[VehicleResult]:
     """Uploads OUTDIR's missions to `drones`. `check`: before the run, a failure or a vehicle
     silent afterwards is `RunFailed`; during it (a re-plan) the results are returned and the
@@ -334,7 +341,9 @@ def _upload(
     def report(r: VehicleResult) -> None:
         show(f"{r.drone}: upload {'OK' if r.ok else 'FAILED'}: {r.detail}")
 
-    results = upload_missions(outdir, targets, session=lambda conn: Borrowed(fleet.sessions[conn]), report=report)
+    results = upload_missions(
+        outdir, targets, session=lambda conn: Borrowed(fleet.sessions[conn]), report=report, fence=fence
+    )
     if not check:
         return results
     failed = [r.drone for r in results if not r.ok]

@@ -91,3 +91,34 @@ def test_one_drone_zigzag_at_1_5_m_flies_on_px4_and_verifies(px4_sitl, tmp_path,
     highest = max(r["event"]["alt_m"] for r in records if r["kind"] == "event" and r["event"]["type"] == "Position")
     assert highest < 2.0  # indoors: take-off and mission at about 1.5 m
     assert main(["verify", str(out / "run.jsonl")]) == 0
+
+
+def test_the_fence_read_back_from_px4_is_the_one_uploaded(px4_sitl, tmp_path):
+    """PX4 v1.12 SIH takes the building's fence (fence.json of `fleet missions --firmware px4`)
+    and reads its items back labelled mission_type 0, frame 5: the download takes them, equal."""
+    from mavlink_io.client import GroundSession
+    from mavlink_io.mission_item import MissionType
+    from missions.fence import FILENAME, read_fence
+
+    run_dir, instance = px4_sitl
+    floor, out = tmp_path / "zigzag.json", tmp_path / "out"
+    floor.write_text(json.dumps(zigzag().to_json()))
+    assert main(["plan", str(floor), "-o", str(out), "--drones", "1", "--alt", "1.5"]) == 0
+    assert main(["missions", str(out / "plan.json"), "--origin", ORIGIN, "--firmware", "px4", "-o", str(out)]) == 0
+    launch = subprocess.run(
+        ["bash", str(LAUNCHER), "1", "--home", ORIGIN, "--px4", str(PX4_DIR)]
+        + ["--run-dir", str(run_dir), "--instance", str(instance)],
+        capture_output=True,
+        text=True,
+        timeout=30,
+    )
+    assert launch.returncode == 0, launch.stderr
+    sysid = instance + 1
+    sent = read_fence(out / "missions" / FILENAME).items()
+    with GroundSession(f"udpout:127.0.0.1:{18570 + instance}") as gcs:
+        gcs.wait_heartbeat(sysid, 20)
+        gcs.upload_mission(sysid, sent, mission_type=MissionType.FENCE)
+        back = gcs.download_mission(sysid, mission_type=MissionType.FENCE)
+    key = lambda it: (int(it.command), it.param1, it.x, it.y)  # noqa: E731
+    assert [key(it) for it in back] == [key(it) for it in sent]
+    assert {(it.frame, it.mission_type) for it in back} == {(5, 0)}  # PX4 v1.12's labels
