@@ -238,9 +238,11 @@ class MockCopter:
     def _outside_fence(self) -> bool:
         """Outside an inclusion polygon or inside an exclusion one (AC_PolyFence_loader::breached)."""
         polygons: list[tuple[int, list[tuple[float, float]]]] = []
+        size = 0  # the vertex count the polygon being read gave (each vertex's param1)
         for it in self.missions.items(MissionType.FENCE):
-            if not polygons or len(polygons[-1][1]) == int(it.param1):
+            if not polygons or len(polygons[-1][1]) == size:
                 polygons.append((it.command, []))
+                size = int(it.param1)
             polygons[-1][1].append(self.geo.to_ne(it.lat_deg, it.lon_deg))
         here = (self.body.north_m, self.body.east_m)
         return any(_inside(ring, here) != (cmd == MavCmd.NAV_FENCE_POLYGON_VERTEX_INCLUSION) for cmd, ring in polygons)

@@ -142,9 +142,18 @@ def test_pushed_out_of_the_fence_it_reacts_and_the_observer_says_so_once(action,
     assert _events(observer).count(FenceBreached("d1")) == 1
 
 
-def test_inside_the_room_and_off_the_pillar_no_breach():
+def _l_room(copter):
+    """The room with a 6-vertex outline (an L) round the same 4-vertex pillar: polygons of
+    different vertex counts, as real buildings give."""
+    outline = [(-2, -2), (-2, 18), (10, 18), (10, 12), (14, 12), (14, -2)]
+    room = _polygon(copter, MavCmd.NAV_FENCE_POLYGON_VERTEX_INCLUSION, outline)
+    return room + _polygon(copter, MavCmd.NAV_FENCE_POLYGON_VERTEX_EXCLUSION, [(4, 8), (4, 10), (6, 10), (6, 8)], 6)
+
+
+@pytest.mark.parametrize("room", [_room, _l_room])
+def test_inside_the_room_and_off_the_pillar_no_breach(room):
     copter, ground, link = _setup()
-    _run(ground, link, MissionUpload(VEHICLE, _room(copter), MissionType.FENCE))
+    _run(ground, link, MissionUpload(VEHICLE, room(copter), MissionType.FENCE))
     observer = ground.add(Observer({1: "d1"}, LocalFrame(GeoOrigin(copter.geo.lat0_deg, copter.geo.lon0_deg))))
     _run(ground, link, ParamWrite(VEHICLE, {"FENCE_TYPE": (4, INT8), "FENCE_ENABLE": (1, INT8)}, bytewise=False))
     for cmd, params in [
