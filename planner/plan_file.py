@@ -1,10 +1,13 @@
-"""The `pursuit-plan/1` file: per-drone waypoints with `wait_for` synchronisation."""
+"""The `pursuit-plan/1` file: per-drone waypoints with `wait_for` synchronisation, and the
+reliefs of plans fitted to an endurance (`planner.endurance`): a spare that takes off at
+`takeoff_s`, and a relieved drone that lands once the waits of its last waypoint are met."""
 
 from __future__ import annotations
 
 import json
 import math
 from dataclasses import dataclass, field
+from enum import StrEnum
 from pathlib import Path
 
 from planner.errors import PlanFileError
@@ -32,13 +35,65 @@ class Waypoint:
 
 @dataclass(frozen=True)
 class DronePlan:
+    """A drone's route. It is on the ground at waypoint 0, seeing nothing, until `takeoff_s`
+    (nominal seconds from the search's start); with `lands` it lands on leaving its last
+    waypoint (once that waypoint's waits are met) and sees nothing after."""
+
     id: str
     waypoints: tuple[Waypoint, ...]
+    takeoff_s: float = 0.0
+    lands: bool = False
 
     @property
     def path_length_m(self) -> float:
         w = self.waypoints
         return sum(math.dist((a.x, a.y), (b.x, b.y)) for a, b in zip(w, w[1:]))
+
+
+class ReliefKind(StrEnum):
+    GUARD = "guard"  # the relief holds the post to the end of the search
+    LEG = "leg"  # the relief flies the rest of the route
+
+
+@dataclass(frozen=True)
+class Relief:
+    """Make-before-break: `relief` reaches `relieved`'s last waypoint `waypoint` as its own
+    waypoint `relief_waypoint` (the same point), and only then may `relieved` leave (land).
+    `takeoff_s` and `handover_s` are the nominal times of the relief's take-off and arrival."""
+
+    relief: str
+    relieved: str
+    waypoint: int
+    relief_waypoint: int
+    kind: ReliefKind
+    takeoff_s: float
+    handover_s: float
+
+    def to_json(self, at: Waypoint) -> dict:
+        return {
+            "relief": self.relief,
+            "relieves": self.relieved,
+            "kind": self.kind.value,
+            "waypoint": self.waypoint,
+            "relief_waypoint": self.relief_waypoint,
+            "x": at.x,
+            "y": at.y,
+            "takeoff_s": self.takeoff_s,
+            "handover_s": self.handover_s,
+        }
+
+
+@dataclass(frozen=True)
+class Endurance:
+    """Seconds of flight per battery, `reserve_s` of them kept back: a flight lasts at most
+    `budget_s`."""
+
+    endurance_s: float
+    reserve_s: float
+
+    @property
+    def budget_s(self) -> float:
+        return self.endurance_s - self.reserve_s
 
 
 @dataclass(frozen=True)
@@ -54,6 +109,8 @@ class Plan:
     altitude_m: float = 1.5
     stats: dict = field(default_factory=dict)
     extra: dict = field(default_factory=dict)
+    endurance: Endurance | None = None  # None: unlimited flights, no reliefs
+    reliefs: tuple[Relief, ...] = ()
 
     def drone(self, drone_id: str) -> DronePlan:
         for d in self.drones:
@@ -83,11 +140,19 @@ class Plan:
                         }
                         for w in d.waypoints
                     ],
+                    **({"takeoff_s": d.takeoff_s} if d.takeoff_s else {}),
+                    **({"lands": True} if d.lands else {}),
                 }
                 for d in self.drones
             ],
             "stats": self.stats,
         }
+        if self.endurance is not None:
+            out["endurance_s"] = self.endurance.endurance_s
+            out["reserve_s"] = self.endurance.reserve_s
+            out["reliefs"] = [
+                r.to_json(self.drone(r.relieved).waypoints[r.waypoint]) for r in self.reliefs
+            ]
         out.update(self.extra)
         return out
 
@@ -104,6 +169,9 @@ _KNOWN_KEYS = {
     "altitude_m",
     "drones",
     "stats",
+    "endurance_s",
+    "reserve_s",
+    "reliefs",
 }
 
 
@@ -132,7 +200,10 @@ def plan_from_json(data: dict, source: str = "plan") -> Plan:
             if d["id"] in ids:
                 raise PlanFileError(f"{source}: drone id {d['id']!r} appears twice")
             ids.add(str(d["id"]))
-            drones.append(DronePlan(str(d["id"]), tuple(wps)))
+            takeoff_s = float(d.get("takeoff_s", 0.0))
+            if not (math.isfinite(takeoff_s) and takeoff_s >= 0.0):
+                raise PlanFileError(f"{source}: drones[{i}].takeoff_s must be a finite number >= 0, not {takeoff_s}")
+            drones.append(DronePlan(str(d["id"]), tuple(wps), takeoff_s, bool(d.get("lands", False))))
         by_id = {d.id: d for d in drones}
         for d in drones:
             for k, w in enumerate(d.waypoints):
@@ -155,11 +226,42 @@ def plan_from_json(data: dict, source: str = "plan") -> Plan:
             altitude_m=float(data.get("altitude_m", 1.5)),
             stats=dict(data.get("stats", {})),
             extra={k: v for k, v in data.items() if k not in _KNOWN_KEYS},
+            endurance=_endurance_from_json(data, source),
+            reliefs=tuple(_relief_from_json(r, i, by_id, source) for i, r in enumerate(data.get("reliefs", []))),
         )
     except PlanFileError:
         raise
     except (KeyError, TypeError, ValueError) as exc:
         raise PlanFileError(f"{source}: malformed {FORMAT} file: {type(exc).__name__} {exc}") from None
+
+
+def _endurance_from_json(data: dict, source: str) -> Endurance | None:
+    if data.get("endurance_s") is None:
+        return None
+    endurance = Endurance(float(data["endurance_s"]), float(data.get("reserve_s", 0.0)))
+    if not (math.isfinite(endurance.endurance_s) and math.isfinite(endurance.reserve_s)) or not (
+        0.0 <= endurance.reserve_s < endurance.endurance_s
+    ):
+        raise PlanFileError(f"{source}: need 0 <= reserve_s < endurance_s, not {endurance}")
+    return endurance
+
+
+def _relief_from_json(r: dict, i: int, by_id: dict[str, DronePlan], source: str) -> Relief:
+    relief = Relief(
+        relief=str(r["relief"]),
+        relieved=str(r["relieves"]),
+        waypoint=int(r["waypoint"]),
+        relief_waypoint=int(r["relief_waypoint"]),
+        kind=ReliefKind(r["kind"]),
+        takeoff_s=float(r["takeoff_s"]),
+        handover_s=float(r["handover_s"]),
+    )
+    for who, k in ((relief.relieved, relief.waypoint), (relief.relief, relief.relief_waypoint)):
+        if who not in by_id or not 0 <= k < len(by_id[who].waypoints):
+            raise PlanFileError(f"{source}: reliefs[{i}] names unknown ({who}, {k})")
+    if relief.waypoint != len(by_id[relief.relieved].waypoints) - 1 or not by_id[relief.relieved].lands:
+        raise PlanFileError(f"{source}: reliefs[{i}]: {relief.relieved} must land after its last waypoint")
+    return relief
 
 
 def read_plan(path: str | Path) -> Plan:

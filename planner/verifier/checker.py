@@ -26,6 +26,7 @@ from planner.verifier.schedule import (
     timings,
 )
 from planner.verifier.separation import closest_approach
+from planner.verifier.swaps import check_swaps
 from planner.verifier.tracks import Track
 from planner.verifier.visibility import Walls, walls_of
 
@@ -57,8 +58,9 @@ def verify_plan(
     timing and one seeded timing per seed; with at most one moving drone every timing shows
     the same sequence of views, so only the nominal one is run. Each drone may be anywhere
     flyable within `position_error_m` of where the plan puts it (None: the plan's own
-    `position_error_m`; see `robust_views`). `mapper` (a pool's map) computes the views of
-    each timing's samples ahead, in parallel."""
+    `position_error_m`; see `robust_views`). Every relief must hold make-before-break
+    (`swaps`). `mapper` (a pool's map) computes the views of each timing's samples ahead, in
+    parallel."""
     if not plan.speed_m_s > 0:
         raise VerifierInputError(f"plan speed_m_s must be positive, not {plan.speed_m_s}")
     error_m = plan.position_error_m if position_error_m is None else position_error_m
@@ -83,11 +85,13 @@ def verify_plan(
     results = tuple(
         _check(space, tr, t.name, t.seed, plan.sensor_range_m, error_m, mapper) for t, tr in zip(chosen, tracks)
     )
+    swaps = check_swaps(plan, chosen)
     return VerificationReport(
-        cleared=all(r.cleared for r in results),
+        cleared=all(r.cleared for r in results) and all(s.held for s in swaps),
         timings=results,
         notes=notes,
         separation=closest_approach(tracks[0]),
+        swaps=swaps,
         **base,
     )
 

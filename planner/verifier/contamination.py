@@ -7,12 +7,13 @@ what is seen at Q' is cleared. Every drone moves at most `step_m` within a step.
 first sample, every free cell not seen is contaminated. With a position error M > 0 a
 drone's view is what it sees from anywhere within M of its sampled position
 (`robust_views`, which argues why the step rule still holds). Once nothing is contaminated it
-stays so (the evader has nowhere to be), and the sweep stops.
+stays so (the evader has nowhere to be), and the sweep stops. A drone on the ground (before its
+take-off, from its landing: `Track.airborne`) sees nothing.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -53,7 +54,14 @@ def sweep(
     anywhere within `error_m` of its track; `mapper` (a pool's map, say) computes the views
     of the samples ahead when it is not `map`."""
     follow = Sweep(
-        raster, walls, len(tracks), step_m=step_m, sensor_range_m=sensor_range_m, error_m=error_m, mapper=mapper
+        raster,
+        walls,
+        len(tracks),
+        step_m=step_m,
+        sensor_range_m=sensor_range_m,
+        error_m=error_m,
+        mapper=mapper,
+        airborne=[(t.takeoff_s, t.landing_s) for t in tracks],
     )
     for i, t in enumerate(tracks):
         for ts, xy in zip(t.t_s, t.xy):
@@ -73,7 +81,8 @@ class Sweep:
     as keep every drone within `step_m` of its last sampled position. A drone is at its first
     point before its first time and stays at its last point after its last time, so following
     needs a point of every drone. Points after the last time followed may still be replaced
-    (`add` at the same time) or dropped (`cut`)."""
+    (`add` at the same time) or dropped (`cut`). `airborne` gives each drone's take-off and
+    landing times (None: none), each a sample; on the ground a drone sees nothing."""
 
     def __init__(
         self,
@@ -85,8 +94,10 @@ class Sweep:
         sensor_range_m: float | None = None,
         error_m: float = 0.0,
         mapper: Callable = map,
+        airborne: Sequence[tuple[float | None, float | None]] = (),
     ):
         self._mapper = mapper
+        self._airborne = list(airborne) or [(None, None)] * drones
         self._n = raster.n
         self._neighbours = raster.neighbours
         self._step_m = step_m
@@ -137,7 +148,8 @@ class Sweep:
             return
         if not all(self._t):
             raise ValueError("every drone needs a track point before the sweep can follow")
-        breaks = np.unique(np.concatenate([np.asarray(t) for t in self._t]))
+        edges = [e for window in self._airborne for e in window if e is not None and e <= self.end_s]
+        breaks = np.unique(np.concatenate([np.asarray(t) for t in self._t] + [np.asarray(edges, dtype=float)]))
         lo = self._followed_s
         keep = np.ones(len(breaks), dtype=bool) if lo is None else breaks > lo
         if until_s is not None:
@@ -149,6 +161,13 @@ class Sweep:
             breaks = np.concatenate(([lo], breaks))
         times = _subdivide(breaks, np.stack([self._at(i, breaks) for i in range(len(self._t))]), self._step_m)
         positions = np.stack([self._at(i, times) for i in range(len(self._t))], axis=1)  # samples x drones x 2
+        for i, (up, down) in enumerate(self._airborne):  # on the ground: NaN, seeing nothing
+            grounded = np.zeros(len(times), dtype=bool)
+            if up is not None:
+                grounded |= times < up
+            if down is not None:
+                grounded |= times >= down
+            positions[grounded, i] = np.nan
         if self._mapper is not map:
             self._views.prefetch(positions, self._mapper)
         if lo is None:
@@ -178,7 +197,7 @@ class Sweep:
     def _step(self, t_s: float, positions: np.ndarray) -> None:
         assert self.contaminated is not None and self._seen is not None and self._positions is not None
         self.samples += 1
-        if np.array_equal(positions, self._positions):
+        if np.array_equal(positions, self._positions, equal_nan=True):
             return  # nothing moved: the contamination is already closed under spreading
         seen_next = self._views.seen(positions)
         passable = ~(self._seen & seen_next)
@@ -272,7 +291,8 @@ class _Views:
     def prefetch(self, positions: np.ndarray, mapper: Callable) -> None:
         """Compute the view of every distinct position in `positions` (samples x drones x 2) at
         once, drone by drone, in chunks run by `mapper` (views computed before are forgotten)."""
-        points = list(dict.fromkeys((float(x), float(y)) for x, y in positions.transpose(1, 0, 2).reshape(-1, 2)))
+        flat = positions.transpose(1, 0, 2).reshape(-1, 2)
+        points = list(dict.fromkeys((float(x), float(y)) for x, y in flat[np.isfinite(flat[:, 0])]))
         light = replace(self._raster, flat=_EMPTY, x=_EMPTY_F, y=_EMPTY_F, neighbours=_EMPTY_N)
         chunks = [points[k : k + PREFETCH_CHUNK] for k in range(0, len(points), PREFETCH_CHUNK)]
         jobs = [(light, self._walls, chunk, self._sight) for chunk in chunks]
@@ -282,6 +302,9 @@ class _Views:
 
     def seen(self, positions: np.ndarray) -> np.ndarray:
         for i, (x, y) in enumerate(positions):
+            if not np.isfinite(x):  # on the ground
+                self._blocks[i], self._last[i] = None, None
+                continue
             q = (float(x), float(y))
             if q != self._last[i]:
                 known = self._known.get(q)

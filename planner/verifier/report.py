@@ -9,6 +9,7 @@ import numpy as np
 from planner.verifier.contamination import SweepOutcome, components
 from planner.verifier.raster import Raster
 from planner.verifier.separation import Separation
+from planner.verifier.swaps import SwapCheck
 
 # Regions listed per timing, largest first.
 MAX_REGIONS = 5
@@ -45,7 +46,8 @@ class TimingResult:
 
 @dataclass(frozen=True)
 class VerificationReport:
-    """`cleared` iff nothing blocks the plan and every timing clears the floor."""
+    """`cleared` iff nothing blocks the plan, every timing clears the floor and every swap
+    (relief) holds make-before-break."""
 
     cleared: bool
     timings: tuple[TimingResult, ...]
@@ -59,6 +61,7 @@ class VerificationReport:
     notes: tuple[str, ...] = ()
     deadlock: tuple[tuple[str, int], ...] | None = None
     separation: Separation | None = None  # the drones' closest approach (plans: nominal timing)
+    swaps: tuple[SwapCheck, ...] = ()  # the plan's reliefs, each checked
 
     def to_json(self) -> dict:
         out = asdict(self)
@@ -118,6 +121,14 @@ def format_report(report: VerificationReport, source: str) -> list[str]:
                 f"      {r.area_m2:.2f} m2 around ({r.point[0]:.2f}, {r.point[1]:.2f}), "
                 f"box x {x0:.2f}..{x1:.2f}, y {y0:.2f}..{y1:.2f}"
             )
+    for s in report.swaps:
+        if s.held:
+            lines.append(
+                f"  swap {s.relieved} -> {s.relief} at ({s.point[0]:.2f}, {s.point[1]:.2f}): make-before-break, "
+                f"{s.relieved} leaves {s.nominal_gap_s:.2f} s after {s.relief} arrives (nominal)"
+            )
+        else:
+            lines.append(f"  problem: {s.problem()}")
     if report.separation is not None:
         sep = report.separation
         timing = "" if report.timings and report.timings[0].name == "tracks" else " (nominal timing)"
@@ -130,5 +141,7 @@ def format_report(report: VerificationReport, source: str) -> list[str]:
     else:
         failed = sum(not t.cleared for t in report.timings)
         why = f"{failed} of {len(report.timings)} timings leave contamination" if report.timings else "see problems"
+        broken = sum(not s.held for s in report.swaps)
+        why += f", {broken} swap(s) break before make" if broken else ""
         lines.append(f"NOT VERIFIED: {why}")
     return lines

@@ -1,9 +1,10 @@
 """Timings of a plan: when each drone reaches and leaves each waypoint.
 
-Each drone starts at its waypoint 0 at t = 0 and flies segment k (waypoint k to k + 1) in
+Each drone starts at its waypoint 0 at its `takeoff_s` (0 but for spares) and flies segment k (waypoint k to k + 1) in
 `length / (speed_m_s * scale[k])` seconds. It leaves waypoint k at the latest of its own
 arrival there and the arrival of every (drone, waypoint) in `waypoints[k].wait_for`.
-Waits that can never end (a cycle of waits) are a deadlock.
+Waits that can never end (a cycle of waits) are a deadlock. A drone that `lands` leaves its
+last waypoint as it would any other, and lands then.
 """
 
 from __future__ import annotations
@@ -59,6 +60,13 @@ def plan_tracks(plan: Plan, timing: Timing) -> tuple[Track, ...]:
     Seeded timings scale each segment's speed by a factor drawn uniformly in [0.5, 1.5]
     from `numpy.random.default_rng(seed)`, drone by drone, segment by segment.
     """
+    arrive, leave = event_times(plan, timing)
+    return tuple(_track(plan, d.id, arrive, leave) for d in plan.drones)
+
+
+def event_times(plan: Plan, timing: Timing) -> tuple[dict[Event, float], dict[Event, float]]:
+    """When each drone reaches and leaves each waypoint under `timing` (a last waypoint is
+    left when the drone `lands`, else never: then at its arrival)."""
     rng = None if timing.seed is None else np.random.default_rng(timing.seed)
     duration: dict[Event, float] = {}
     for d in plan.drones:
@@ -71,28 +79,31 @@ def plan_tracks(plan: Plan, timing: Timing) -> tuple[Track, ...]:
     leave: dict[Event, float] = {}
     for drone, k in _arrival_order(plan):  # each event after those it depends on
         if k == 0:
-            arrive[(drone, 0)] = 0.0
+            arrive[(drone, 0)] = plan.drone(drone).takeoff_s
             continue
         waits = plan.drone(drone).waypoints[k - 1].wait_for
         leave[(drone, k - 1)] = max([arrive[(drone, k - 1)], *(arrive[(c.drone, c.waypoint)] for c in waits)])
         arrive[(drone, k)] = leave[(drone, k - 1)] + duration[(drone, k - 1)]
-    for d in plan.drones:  # the last waypoint is never left
+    for d in plan.drones:
         last = (d.id, len(d.waypoints) - 1)
-        leave[last] = arrive[last]
-    return tuple(_track(plan, d.id, arrive, leave) for d in plan.drones)
+        waits = d.waypoints[-1].wait_for if d.lands else ()
+        leave[last] = max([arrive[last], *(arrive[(c.drone, c.waypoint)] for c in waits)])
+    return arrive, leave
 
 
 def _track(plan: Plan, drone: str, arrive: dict[Event, float], leave: dict[Event, float]) -> Track:
+    d = plan.drone(drone)
     times: list[float] = []
     points: list[tuple[float, float]] = []
-    for k, w in enumerate(plan.drone(drone).waypoints):
+    for k, w in enumerate(d.waypoints):
         for t in (arrive[(drone, k)], leave[(drone, k)]):
             if times and t <= times[-1]:
                 points[-1] = (w.x, w.y)  # zero-length segment or no wait: one point
             else:
                 times.append(t)
                 points.append((w.x, w.y))
-    return Track(drone, tuple(times), tuple(points))
+    landing_s = leave[(drone, len(d.waypoints) - 1)] if d.lands else None
+    return Track(drone, tuple(times), tuple(points), d.takeoff_s if d.takeoff_s else None, landing_s)
 
 
 def _arrival_order(plan: Plan) -> list[Event]:

@@ -2,12 +2,14 @@
 
 Tracks are straight between their points (`tracks.Track`), so between two consecutive times
 of either track both drones move at constant velocity and their distance is least either at
-an end of that interval or where the relative motion passes closest: exact, not sampled.
+an end of that interval or where the relative motion passes closest: exact, not sampled. Only
+while both are airborne (`Track.airborne`): a spare on the ground is not near anyone.
 """
 
 from __future__ import annotations
 
 import itertools
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -29,7 +31,10 @@ def closest_approach(tracks: Sequence[Track]) -> Separation | None:
     """The least separation over every pair of tracks (None with fewer than two drones)."""
     best: Separation | None = None
     for a, b in itertools.combinations(tracks, 2):
-        d, t = _pair(a, b)
+        together = _together(a, b)
+        if together is None:
+            continue
+        d, t = _pair(a, b, *together)
         if best is None or d < best.distance_m:
             best = Separation(d, t, (a.drone, b.drone))
     return best
@@ -41,9 +46,18 @@ def _positions(track: Track, times: np.ndarray) -> np.ndarray:
     return np.stack((np.interp(times, t, xy[:, 0]), np.interp(times, t, xy[:, 1])), axis=1)
 
 
-def _pair(a: Track, b: Track) -> tuple[float, float]:
-    """(least distance, when) of two tracks."""
+def _together(a: Track, b: Track) -> tuple[float, float] | None:
+    """When both are airborne, (from, until), or None when never."""
+    lo = max([-math.inf] + [t.takeoff_s for t in (a, b) if t.takeoff_s is not None])
+    hi = min([math.inf] + [t.landing_s for t in (a, b) if t.landing_s is not None])
+    return None if hi <= lo else (lo, hi)
+
+
+def _pair(a: Track, b: Track, lo: float = -math.inf, hi: float = math.inf) -> tuple[float, float]:
+    """(least distance, when) of two tracks, between `lo` and `hi`."""
     times = np.union1d(a.t_s, b.t_s)
+    inside = times[(times > lo) & (times < hi)]
+    times = np.unique(np.concatenate([inside, [t for t in (lo, hi) if math.isfinite(t)]]))
     rel = _positions(a, times) - _positions(b, times)  # b to a, at every time of either track
     if len(times) == 1:
         return float(np.hypot(*rel[0])), float(times[0])

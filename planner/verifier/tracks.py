@@ -6,7 +6,8 @@
  "drones": [{"id": "d1", "track": [[t_s, x, y], ...]}]}
 ```
 A drone flies straight between consecutive track points, is at its first point before the
-first time and stays at its last point after the last time.
+first time and stays at its last point after the last time. A track may say when the drone
+took off and landed (`takeoff_s`, `landing_s`): it sees nothing on the ground.
 """
 
 from __future__ import annotations
@@ -26,11 +27,17 @@ FORMAT = "pursuit-tracks/1"
 
 @dataclass(frozen=True)
 class Track:
-    """One drone's timed positions: strictly increasing `t_s`, points `xy` (m)."""
+    """One drone's timed positions: strictly increasing `t_s`, points `xy` (m); it sees from
+    `takeoff_s` until (not at) `landing_s` (None: all along)."""
 
     drone: str
     t_s: tuple[float, ...]
     xy: tuple[tuple[float, float], ...]
+    takeoff_s: float | None = None
+    landing_s: float | None = None
+
+    def airborne(self, t_s: float) -> bool:
+        return (self.takeoff_s is None or t_s >= self.takeoff_s) and (self.landing_s is None or t_s < self.landing_s)
 
     def __post_init__(self) -> None:
         if len(self.t_s) != len(self.xy) or not self.t_s:
