@@ -35,6 +35,10 @@ class NoPlanError(PlannerError):
     exit_code = 1
 
 
+class EnduranceError(NoPlanError):
+    """Flights cannot fit the endurance given, even with spares (`planner.endurance`)."""
+
+
 class PositionErrorError(PlannerError):
     """A nominal position lies too close to a wall for its position error (`planner.robust`)."""
 

@@ -150,9 +150,7 @@ class Plan:
         if self.endurance is not None:
             out["endurance_s"] = self.endurance.endurance_s
             out["reserve_s"] = self.endurance.reserve_s
-            out["reliefs"] = [
-                r.to_json(self.drone(r.relieved).waypoints[r.waypoint]) for r in self.reliefs
-            ]
+            out["reliefs"] = [r.to_json(self.drone(r.relieved).waypoints[r.waypoint]) for r in self.reliefs]
         out.update(self.extra)
         return out
 

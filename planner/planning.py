@@ -5,16 +5,17 @@ from __future__ import annotations
 import functools
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING
 
 import shapely.errors
 
 from planner.cooperation.team_planning import TeamPlan, plan_team
-from planner.errors import GeometryError, NoPlanError
+from planner.endurance import fit_endurance
+from planner.errors import EnduranceError, GeometryError, NoPlanError
 from planner.floors.floorplan import Floor
 from planner.floors.geodesy import GeoOrigin
-from planner.plan_file import DronePlan, Plan, Waypoint
+from planner.plan_file import DronePlan, Endurance, Plan, Waypoint
 from planner.robust import nominal_clearance_m
 from planner.single_drone import SingleDronePlan, plan_single_drone
 from planner.starts import min_gap, separate_starts
@@ -38,6 +39,8 @@ class PlanOptions:
     origin: GeoOrigin | None = None
     sensor_range_m: float | None = None  # a drone sees within this of its centre (None: unlimited)
     position_error_m: float = 0.0  # a drone may be anywhere within this of its planned position (0: points)
+    endurance: Endurance | None = None  # flights per battery (None: unlimited; `planner.endurance`)
+    spares_at: tuple[float, float] | None = None  # where spares take off (None: the first drone's start)
 
 
 @dataclass(frozen=True)
@@ -61,7 +64,7 @@ def _geometry_errors(plan_fn):
             return plan_fn(floor, *args, **kwargs)
         except NoPlanError as exc:
             error_m = args[0].position_error_m if args else 0.0
-            if error_m <= 0.0:
+            if error_m <= 0.0 or isinstance(exc, EnduranceError):
                 raise
             raise NoPlanError(f"{exc}, for drones anywhere within {error_m:g} m of their points") from None
         except shapely.errors.GEOSException as exc:
@@ -117,7 +120,20 @@ def make_plan(
             "verified": None,
         },
     )
-    return PlanOutcome(plan, route, elapsed, debug_info(route))
+    return _fitted(PlanOutcome(plan, route, elapsed, debug_info(route)), options, t0, clock)
+
+
+def _fitted(
+    outcome: PlanOutcome, options: PlanOptions, t0: float, clock: Callable[[], float] = time.perf_counter
+) -> PlanOutcome:
+    """`outcome` with its plan fitted to `options.endurance` (none: as it is), planning time
+    counted from `t0`."""
+    if options.endurance is None:
+        return outcome
+    plan = fit_endurance(outcome.plan, options.endurance, outcome.route.flyable, pad=options.spares_at)
+    elapsed = clock() - t0
+    plan.stats["planning_time_s"] = round(elapsed, 3)
+    return replace(outcome, plan=plan, planning_time_s=elapsed)
 
 
 def debug_info(route: SingleDronePlan) -> dict:
@@ -203,7 +219,8 @@ def _team_plan(
     )
     elapsed = clock() - t0
     plan.stats["planning_time_s"] = round(elapsed, 3)
-    return PlanOutcome(plan, team, elapsed, team_debug_info(team), deliberation=tuple(log), summary=tuple(summary))
+    outcome = PlanOutcome(plan, team, elapsed, team_debug_info(team), deliberation=tuple(log), summary=tuple(summary))
+    return _fitted(outcome, options, t0, clock)
 
 
 make_team_plan = _geometry_errors(_team_plan)
