@@ -10,8 +10,10 @@ from collections.abc import Callable
 from pathlib import Path
 
 from fleet.errors import FleetInputError
+from planner.endurance import RESERVE_S
 from planner.errors import OriginError
 from planner.floors.geodesy import GeoOrigin, parse_origin
+from planner.plan_file import Endurance
 
 
 def number(kind: str, *, positive: bool = True) -> Callable[[str], float]:
@@ -106,6 +108,57 @@ def position_error(value: float | None) -> float:
     if not (math.isfinite(value) and value >= 0):
         raise FleetInputError(f"--position-error must be 0 or more metres, got {value:g}")
     return value
+
+
+def add_endurance(p: argparse.ArgumentParser | argparse._ArgumentGroup) -> None:
+    """`--endurance S`, `--reserve S`, `--spares-at X,Y`: the planner's `Endurance` and spares' pad."""
+    p.add_argument(
+        "--endurance",
+        type=number("time in seconds"),
+        default=None,
+        metavar="S",
+        help="seconds of flight per battery: a drone whose flight outlasts it less the reserve is relieved "
+        "make-before-break by a spare (default: unlimited)",
+    )
+    p.add_argument(
+        "--reserve",
+        type=number("time in seconds", positive=False),
+        default=None,
+        metavar="S",
+        help=f"seconds of each battery kept back, with --endurance (default {RESERVE_S:g}: a late relief, "
+        "the waypoint dwells nominal timing leaves out, the landing)",
+    )
+    p.add_argument(
+        "--spares-at",
+        type=xy_option,
+        default=None,
+        metavar="X,Y",
+        help="where the spares take off, with --endurance (default: the first drone's start)",
+    )
+
+
+def endurance_option(args: argparse.Namespace) -> Endurance | None:
+    """`--endurance` and `--reserve` as an `Endurance` (None: unlimited); FleetInputError (one
+    line) for a reserve without an endurance or not below it."""
+    if args.endurance is None:
+        if args.reserve is not None or args.spares_at is not None:
+            raise FleetInputError("--reserve and --spares-at need --endurance S")
+        return None
+    reserve_s = RESERVE_S if args.reserve is None else args.reserve
+    if not reserve_s < args.endurance:
+        raise FleetInputError(f"--reserve {reserve_s:g} s leaves no flight of --endurance {args.endurance:g} s")
+    return Endurance(args.endurance, reserve_s)
+
+
+def xy_option(text: str) -> tuple[float, float]:
+    """`X,Y` in metres."""
+    try:
+        x, y = (float(v) for v in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected X,Y in metres, got {text!r}") from None
+    if not (math.isfinite(x) and math.isfinite(y)):
+        raise argparse.ArgumentTypeError(f"expected finite X,Y, got {text!r}")
+    return (x, y)
 
 
 class _OldSpelling(argparse.Action):

@@ -4,19 +4,21 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import sys
 from pathlib import Path
 
 from fleet.commands.arguments import (
+    add_endurance,
     add_output,
     add_position_error,
     add_sensor_range,
     add_worker_arguments,
+    endurance_option,
     note_floor_units,
     number,
     origin_option,
     position_error,
+    xy_option,
 )
 from fleet.commands.venue_options import add_venue_arguments, level_floor_of
 from fleet.progress import ProgressBars
@@ -36,16 +38,6 @@ class PlanVerificationFailed(PlannerError):
     """Our own plan failed the independent check: a planner bug."""
 
     exit_code = 4
-
-
-def _xy(text: str) -> tuple[float, float]:
-    try:
-        x, y = (float(v) for v in text.split(","))
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected X,Y in metres, got {text!r}") from None
-    if not (math.isfinite(x) and math.isfinite(y)):
-        raise argparse.ArgumentTypeError(f"expected finite X,Y, got {text!r}")
-    return (x, y)
 
 
 def _drones(text: str) -> int | None:
@@ -84,7 +76,7 @@ def register(subparsers, help_text: str) -> None:
     )
     p.add_argument(
         "--start",
-        type=_xy,
+        type=xy_option,
         action="append",
         default=[],
         metavar="X,Y",
@@ -126,6 +118,7 @@ def register(subparsers, help_text: str) -> None:
     )
     add_sensor_range(p)
     add_position_error(p)
+    add_endurance(p)
     p.add_argument(
         "--firmware",
         choices=("ardupilot", "px4"),
@@ -151,6 +144,7 @@ def _count(drones: int) -> str:
 
 def run(args: argparse.Namespace) -> int:
     position_error_m = position_error(args.position_error)  # a bad M is refused first, in one line
+    endurance = endurance_option(args)
     origin = origin_option(args.origin)
     if is_venue(args.floor):
         floor = level_floor_of(args, args.floor, origin=origin, simplify_m=args.simplify)
@@ -172,6 +166,8 @@ def run(args: argparse.Namespace) -> int:
         origin=origin,
         sensor_range_m=args.sensor_range,
         position_error_m=position_error_m,
+        endurance=endurance,
+        spares_at=args.spares_at,
     )
     bars = ProgressBars(enabled=not args.quiet)
     with Workers(args.workers, args.scheduler) as pool:
@@ -218,11 +214,22 @@ def run(args: argparse.Namespace) -> int:
     )
     sensing = "" if plan.sensor_range_m is None else f", sensor range {plan.sensor_range_m:g} m"
     sensing += f", position error {plan.position_error_m:g} m"
+    if plan.endurance is not None:
+        sensing += (
+            f", endurance {plan.endurance.endurance_s:g} s (reserve {plan.endurance.reserve_s:g} s): "
+            f"{s['spares']} spare(s), longest flight {s['longest_flight_s']:.1f} s"
+        )
     print(
         f"planned {floor.name}{sensing}: {_count(s['drones'])}{bounds}, path {s['path_length_m']:.2f} m, "
         f"makespan {s['makespan_s']:.1f} s, planning {s['planning_time_s']:.2f} s, "
         f"{len(outcome.route.critical_points)} critical points, verified {s['verified']}"
     )
+    for r in plan.reliefs:
+        at = plan.drone(r.relieved).waypoints[r.waypoint]
+        print(
+            f"relief: {r.relief} relieves {r.relieved} ({r.kind.value}) at ({at.x:.2f}, {at.y:.2f}), taking off at "
+            f"{r.takeoff_s:.1f} s, arriving at {r.handover_s:.1f} s"
+        )
     for path in written:
         print(f"wrote {path}")
     if not args.no_verify and not report.cleared:
