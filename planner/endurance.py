@@ -29,7 +29,9 @@ import itertools
 import math
 from dataclasses import replace
 
-from planner.errors import EnduranceError
+from shapely.geometry import Point
+
+from planner.errors import EnduranceError, FloorPlanError
 from planner.floors.transit import TransitGraph, route_length_m
 from planner.plan_file import DronePlan, Endurance, Plan, Relief, ReliefKind, WaitFor, Waypoint
 from planner.verifier.schedule import Timing, event_times
@@ -56,6 +58,8 @@ def fit_endurance(plan: Plan, endurance: Endurance, flyable, *, pad: tuple[float
         )
     first = plan.drones[0].waypoints[0]
     pad = pad or (first.x, first.y)
+    if not flyable.buffer(SAME_M).covers(Point(pad)):
+        raise FloorPlanError(f"the spares' pad ({pad[0]:.2f}, {pad[1]:.2f}) is outside the flyable space")
     router = TransitGraph(flyable)
     spares = (f"{SPARE_PREFIX}{i}" for i in itertools.count(1))
     taken = {d.id for d in plan.drones}
@@ -64,7 +68,12 @@ def fit_endurance(plan: Plan, endurance: Endurance, flyable, *, pad: tuple[float
         if over is None:
             break
         if len(plan.reliefs) >= MAX_SPARES:
-            raise EnduranceError(f"fitting endurance {endurance.endurance_s:g} s needs more than {MAX_SPARES} spares")
+            last = plan.reliefs[-1]
+            raise EnduranceError(
+                f"endurance {endurance.endurance_s:g} s - reserve {endurance.reserve_s:g} s needs more than "
+                f"{MAX_SPARES} spares: the last one spent {last.handover_s - last.takeoff_s:.1f} s of its "
+                f"{budget_s:g} s on the transit to {last.relieved}"
+            )
         drone, at_s = over
         relief = next(s for s in spares if s not in taken)
         taken.add(relief)

@@ -175,3 +175,33 @@ def test_a_geometry_library_failure_is_one_line_exit_4(tmp_path, capsys, monkeyp
     err = capsys.readouterr().err
     assert "the geometry library failed while planning" in err and "side location conflict" in err
     assert "Traceback" not in err and len(err.strip().splitlines()) == 1
+
+
+def test_endurance_cuts_the_route_into_legs_flown_by_spares(tmp_path, capsys):
+    house = EXAMPLES / "houseexpo" / "1dfb7bd5d9a447175a9719096fbacea7.json"  # one drone, 10.9 m at M = 0
+    out = tmp_path / "out"
+    args = ["plan", str(house), "-o", str(out), "--drones", "1", "--position-error", "0", "--workers", "1"]
+    assert main([*args, "--endurance", "7", "--reserve", "0"]) == 0
+    printed = capsys.readouterr().out
+    plan = read_plan(out / "plan.json")
+    assert plan.endurance is not None and plan.endurance.budget_s == 7.0
+    assert plan.stats["verified"] is True and plan.stats["spares"] == len(plan.reliefs) == 1
+    assert plan.stats["longest_flight_s"] <= 7.0 and plan.stats["makespan_s"] == pytest.approx(10.9, abs=0.1)
+    (relief,) = plan.reliefs
+    assert relief.relieved == "d1" and relief.relief == "s1" and relief.handover_s == pytest.approx(7.0)
+    assert "endurance 7 s (reserve 0 s): 1 spare(s)" in printed and "relief: s1 relieves d1 (leg) at" in printed
+    assert main(["verify", str(out / "plan.json")]) == 0
+    assert "swap d1 -> s1" in capsys.readouterr().out
+
+    assert main([*args, "--endurance", "2", "--reserve", "0"]) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "endurance 2 s - reserve 0 s needs more than 500 spares" in err[0]
+    assert main([*args, "--endurance", "2", "--reserve", "0", "--spares-at", "6.5,1"]) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "cannot fit the" in err[0] and "transit from the spares' pad (6.50, 1.00)" in err[0]
+    assert main([*args, "--endurance", "7", "--reserve", "0", "--spares-at", "9,1"]) == 2
+    assert "the spares' pad (9.00, 1.00) is outside the flyable space" in capsys.readouterr().err
+    assert main([*args, "--endurance", "50", "--reserve", "60"]) == 2
+    assert "--reserve 60 s leaves no flight of --endurance 50 s" in capsys.readouterr().err
+    assert main([*args, "--reserve", "10"]) == 2
+    assert "--reserve and --spares-at need --endurance S" in capsys.readouterr().err

@@ -1,0 +1,182 @@
+"""Plans fitted to an endurance: routes cut into legs, guards relieved, every swap make-before-break."""
+
+import math
+import sys
+from dataclasses import replace
+from pathlib import Path
+
+import pytest
+
+from planner.endurance import fit_endurance, flights_s
+from planner.errors import EnduranceError, PlanFileError
+from planner.floors.flyable import flyable_space
+from planner.plan_file import DronePlan, Endurance, Plan, Relief, ReliefKind, WaitFor, Waypoint, plan_from_json
+from planner.verifier import verify_plan
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "verifier"))
+from verifier_helpers import CELL_M, l_corridor, plan, ring_corridor  # noqa: E402
+
+
+def _fit(p: Plan, endurance: Endurance, pad=None) -> Plan:
+    return fit_endurance(p, endurance, flyable_space(p.environment, p.clearance_m).reachable, pad=pad)
+
+
+def _ring_team() -> Plan:
+    """d1 sweeps the ring's bottom and right legs (16 s) while d2 guards the left leg from (1, 5)."""
+    return plan(ring_corridor(), [(1, 1), (9, 1), (9, 9)], [(1, 5)])
+
+
+def _legs(p: Plan, first: str) -> list[tuple[float, float]]:
+    """The route flown by `first` and the chain of drones relieving it, hand-over points once."""
+    out = [(w.x, w.y) for w in p.drone(first).waypoints]
+    relief = next((r for r in p.reliefs if r.relieved == first), None)
+    while relief is not None:
+        out += [(w.x, w.y) for w in p.drone(relief.relief).waypoints[relief.relief_waypoint + 1 :]]
+        relief = next((r for r in p.reliefs if r.relieved == relief.relief), None)
+    return out
+
+
+def _on_route(points, route) -> bool:
+    """Every point lies on `route`'s polyline, in order."""
+    seg = 0
+    for p in points:
+        while seg < len(route) - 1:
+            a, b = route[seg], route[seg + 1]
+            if math.isclose(math.dist(a, p) + math.dist(p, b), math.dist(a, b), abs_tol=1e-6):
+                break
+            seg += 1
+        else:
+            return False
+    return True
+
+
+def test_a_long_route_is_cut_into_legs_each_fitting():
+    route = [(0.75, 9.0), (0.75, 0.75), (9.0, 0.75), (0.75, 0.75), (0.75, 9.0)]  # 33 s there and back
+    p = plan(l_corridor(), route)
+    fitted = _fit(p, Endurance(20.0, 2.0), pad=(0.75, 0.75))
+    budget = 18.0
+    flights = flights_s(fitted)
+    assert all(down - up <= budget + 1e-6 for up, down in flights.values())
+    assert len(fitted.reliefs) == fitted.stats["spares"] >= 2
+    assert all(r.kind is ReliefKind.LEG for r in fitted.reliefs[:-1])
+    # The legs fly the old route, in order, and the search ends when it did (spares arrive in time).
+    legs = _legs(fitted, "d1")
+    assert _on_route(legs, route) and legs[0] == route[0] and legs[-1] == route[-1]
+    assert max(d for _, d in flights.values()) == pytest.approx(max(d for _, d in flights_s(p).values()))
+    for r in fitted.reliefs:
+        old, new = fitted.drone(r.relieved), fitted.drone(r.relief)
+        here = old.waypoints[r.waypoint]
+        assert old.lands and r.waypoint == len(old.waypoints) - 1
+        assert (new.waypoints[r.relief_waypoint].x, new.waypoints[r.relief_waypoint].y) == (here.x, here.y)
+        assert WaitFor(r.relief, r.relief_waypoint) in here.wait_for  # the old drone waits for its relief
+        assert WaitFor(r.relieved, r.waypoint) in new.waypoints[r.relief_waypoint].wait_for  # and it for the old
+        assert new.takeoff_s == pytest.approx(r.takeoff_s) and r.takeoff_s < r.handover_s
+        assert (new.waypoints[0].x, new.waypoints[0].y) == (0.75, 0.75)  # from the spares' pad
+
+
+def test_transits_fly_flyable_space():
+    p = plan(l_corridor(), [(0.75, 0.75), (9.0, 0.75), (0.75, 0.75)])
+    fitted = _fit(p, Endurance(14.0, 0.0), pad=(0.75, 9.0))
+    flyable = flyable_space(p.environment, p.clearance_m).reachable
+    from shapely.geometry import LineString
+
+    for r in fitted.reliefs:
+        transit = [(w.x, w.y) for w in fitted.drone(r.relief).waypoints[: r.relief_waypoint + 1]]
+        assert flyable.buffer(1e-6).covers(LineString(transit))
+    assert len(fitted.drone(fitted.reliefs[0].relief).waypoints) > 3  # round the corner, not through it
+
+
+def test_guard_relieved_make_before_break_verifies():
+    p = _ring_team()
+    assert verify_plan(p, cell_m=CELL_M).cleared
+    fitted = _fit(p, Endurance(16.0, 2.0), pad=(1.0, 9.0))
+    kinds = {r.relieved: r.kind for r in fitted.reliefs}
+    assert kinds == {"d1": ReliefKind.LEG, "d2": ReliefKind.GUARD}
+    report = verify_plan(fitted, cell_m=CELL_M)
+    assert report.cleared and len(report.swaps) == 2
+    assert all(s.held and s.nominal_gap_s >= 0 for s in report.swaps)
+
+
+def _guard_relief(waits: bool) -> Plan:
+    """d2 guards the ring's left leg while d1 sweeps it; s1 takes off at 14 s from the top-left
+    corner and reaches d2's post at 18 s. Make-before-break: d2 lands only then; broken: at once."""
+    p = _ring_team()
+    d2 = DronePlan("d2", (Waypoint(1, 5, (WaitFor("s1", 1),) if waits else ()),), lands=True)
+    s1 = DronePlan("s1", (Waypoint(1, 9), Waypoint(1, 5, (WaitFor("d2", 0),))), takeoff_s=14.0)
+    return replace(
+        p,
+        drones=(p.drones[0], d2, s1),
+        endurance=Endurance(30.0, 0.0),
+        reliefs=(Relief("s1", "d2", 0, 1, ReliefKind.GUARD, 14.0, 18.0),),
+    )
+
+
+def test_make_before_break_swap_accepted():
+    report = verify_plan(_guard_relief(waits=True), cell_m=CELL_M)
+    assert report.cleared
+    (swap,) = report.swaps
+    assert swap.held and swap.nominal_gap_s == pytest.approx(0.0)
+
+
+def test_break_before_make_swap_rejected_with_the_uncovered_area():
+    report = verify_plan(_guard_relief(waits=False), cell_m=CELL_M)
+    assert not report.cleared
+    (swap,) = report.swaps
+    assert not swap.held and not swap.waits and swap.nominal_gap_s == pytest.approx(-18.0)
+    assert swap.least_gap_s <= swap.nominal_gap_s
+    assert f"d2 may leave {-swap.least_gap_s:.2f} s before s1 arrives" in swap.problem()
+    nominal = report.timings[0]
+    assert not nominal.cleared and nominal.contaminated_area_m2 > 1.0
+    # What d2 left unguarded leaked into the bottom leg, behind d1, where nobody looks again.
+    x0, y0, x1, y1 = nominal.regions[0].bbox
+    assert y1 <= 2.05 and x0 >= 1.9 and x1 <= 8.1
+
+
+def test_spare_on_the_ground_sees_nothing():
+    """s1 waits at the top-left corner until 14 s: were it watching from t = 0 the broken swap would clear."""
+    p = _guard_relief(waits=False)
+    early = replace(p, drones=(*p.drones[:2], replace(p.drones[2], takeoff_s=0.0)))
+    assert verify_plan(early, cell_m=CELL_M).timings[0].cleared
+    assert not verify_plan(p, cell_m=CELL_M).timings[0].cleared
+
+
+def test_transit_longer_than_the_budget_is_refused_in_one_line():
+    p = plan(l_corridor(), [(0.75, 9.0), (0.75, 0.75), (9.0, 0.75)])
+    with pytest.raises(EnduranceError) as err:
+        _fit(p, Endurance(10.0, 3.0), pad=(9.0, 0.75))
+    assert "cannot fit the" in str(err.value) and "transit from the spares' pad (9.00, 0.75)" in str(err.value)
+    assert "\n" not in str(err.value)
+
+
+def test_plan_file_records_who_relieves_whom_where_and_when():
+    fitted = _fit(_ring_team(), Endurance(16.0, 2.0), pad=(1.0, 9.0))
+    data = fitted.to_json()
+    assert data["endurance_s"] == 16.0 and data["reserve_s"] == 2.0
+    assert data["stats"]["spares"] == 2 and data["stats"]["longest_flight_s"] <= 14.0
+    guard = next(r for r in data["reliefs"] if r["relieves"] == "d2")
+    assert guard["kind"] == "guard" and (guard["x"], guard["y"]) == (1, 5)
+    assert guard["handover_s"] == pytest.approx(14.0) and 0 < guard["takeoff_s"] < 14.0
+    by_id = {d["id"]: d for d in data["drones"]}
+    assert by_id["d2"]["lands"] is True and by_id[guard["relief"]]["takeoff_s"] == guard["takeoff_s"]
+    assert "lands" not in by_id[guard["relief"]] and "takeoff_s" not in by_id["d1"]
+    back = plan_from_json(data)
+    assert back.reliefs == fitted.reliefs and back.endurance == fitted.endurance
+    assert [(d.id, d.takeoff_s, d.lands) for d in back.drones] == [(d.id, d.takeoff_s, d.lands) for d in fitted.drones]
+    assert verify_plan(back, cell_m=CELL_M).cleared
+
+
+def test_plan_file_refuses_a_relief_of_a_drone_that_does_not_land():
+    data = _guard_relief(waits=True).to_json()
+    data["drones"][1].pop("lands")
+    with pytest.raises(PlanFileError, match=r"reliefs\[0\]: d2 must land after its last waypoint"):
+        plan_from_json(data)
+    data = _guard_relief(waits=True).to_json()
+    data["reliefs"][0]["relief"] = "s9"
+    with pytest.raises(PlanFileError, match=r"reliefs\[0\] names unknown \(s9, 1\)"):
+        plan_from_json(data)
+
+
+def test_no_endurance_leaves_the_file_as_it_was():
+    data = _ring_team().to_json()
+    assert not {"endurance_s", "reserve_s", "reliefs"} & data.keys()
+    assert all(not {"lands", "takeoff_s"} & d.keys() for d in data["drones"])
