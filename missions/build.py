@@ -4,7 +4,10 @@ Each drone's items: (ArduPilot: home at seq 0,) NAV_TAKEOFF at its first waypoin
 altitude, DO_CHANGE_SPEED to the plan speed, then a NAV_WAYPOINT for every plan waypoint
 (waypoint 0 included, so every plan waypoint has exactly one item that reaches it), followed by
 NAV_LOITER_UNLIM at every waypoint with a non-empty `wait_for` (a guard hold), and finally the
-end: LOITER_UNLIM (hold), NAV_LAND or NAV_RETURN_TO_LAUNCH. Waypoints after the first carry a
+end: LOITER_UNLIM (hold), NAV_LAND or NAV_RETURN_TO_LAUNCH; a drone relieved by a spare
+(`DronePlan.lands`) holds its hand-over point until its relief has arrived, then lands there
+whatever the end (a spare's mission is like any other: take-off at the spares' pad, its
+transit, its hold or its legs; the map gives its `takeoff_s`). Waypoints after the first carry a
 hold time (`DWELL_S` by default): the guarantee needs each drone really at its waypoints, and
 an autopilot that turns as soon as it is inside its acceptance radius may stop short of a
 point that peeks round a corner.
@@ -66,7 +69,9 @@ def build_mission(
             items.append(LoiterUnlimited(pos))
     end_seq = base + len(items)
     last = points[-1]
-    if end is End.HOLD:
+    if drone.lands:
+        items.append(Land(Position(last.lat_e7, last.lon_e7, 0.0)))
+    elif end is End.HOLD:
         items.append(LoiterUnlimited(last))
     elif end is End.LAND:
         items.append(Land(Position(last.lat_e7, last.lon_e7, 0.0)))
@@ -74,7 +79,14 @@ def build_mission(
         items.append(ReturnToLaunch())
     mission = Mission(drone.id, firmware, home, tuple(items))
     entry = DroneMap(
-        drone.id, base + len(items), tuple(reach), tuple(holds), end_seq, f"{drone.id}.waypoints", f"{drone.id}.plan"
+        drone.id,
+        base + len(items),
+        tuple(reach),
+        tuple(holds),
+        end_seq,
+        f"{drone.id}.waypoints",
+        f"{drone.id}.plan",
+        drone.takeoff_s,
     )
     return mission, entry
 

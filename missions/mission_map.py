@@ -35,7 +35,8 @@ class Hold:
 
 @dataclass(frozen=True)
 class DroneMap:
-    """`reach_seq[k]`: the NAV_WAYPOINT item that reaches plan waypoint k."""
+    """`reach_seq[k]`: the NAV_WAYPOINT item that reaches plan waypoint k; a spare relieving
+    a teammate takes off `takeoff_s` after the search's start (nominal)."""
 
     drone: str
     mission_count: int
@@ -44,6 +45,7 @@ class DroneMap:
     end_seq: int
     waypoints_file: str
     plan_file: str
+    takeoff_s: float = 0.0
 
     def hold_at(self, waypoint: int) -> Hold | None:
         return next((h for h in self.holds if h.waypoint == waypoint), None)
@@ -95,6 +97,7 @@ class MissionMap:
                     ],
                     "end_seq": d.end_seq,
                     "files": {"waypoints": d.waypoints_file, "plan": d.plan_file},
+                    **({"takeoff_s": d.takeoff_s} if d.takeoff_s else {}),
                 }
                 for d in self.drones
             ],
@@ -140,6 +143,7 @@ def mission_map_from_json(data: dict, source: str = FILENAME, lines: dict[JsonPa
                     int(d["end_seq"]),
                     str(d["files"]["waypoints"]),
                     str(d["files"]["plan"]),
+                    float(d.get("takeoff_s", 0.0)),
                 )
             )
     except (KeyError, TypeError, ValueError) as exc:

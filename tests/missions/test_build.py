@@ -87,3 +87,31 @@ def test_holds_of_the_fixture(plan, origin):
 def test_bad_plan_parameters(make_plan, origin, kw):
     with pytest.raises(MissionInputError):
         build_missions(make_plan(**kw), origin)
+
+
+def test_relieved_drone_holds_its_hand_over_then_lands_and_the_spare_takes_off_late(origin):
+    from missions.mission_map import mission_map_from_json
+    from planner.floors.catalogue import convex_room
+    from planner.plan_file import DronePlan, Endurance, Plan, Relief, ReliefKind, WaitFor, Waypoint
+
+    guard = DronePlan("d1", (Waypoint(1, 1), Waypoint(3, 2, (WaitFor("s1", 1),))), lands=True)
+    spare = DronePlan("s1", (Waypoint(1, 3), Waypoint(3, 2, (WaitFor("d1", 1),))), takeoff_s=40.0)
+    plan = Plan(
+        convex_room(),
+        (guard, spare),
+        endurance=Endurance(100.0, 10.0),
+        reliefs=(Relief("s1", "d1", 1, 1, ReliefKind.GUARD, 40.0, 42.2),),
+    )
+    for end in End:
+        missions, mmap = build_missions(plan, origin, end=end)
+        g, s = (m.to_wire() for m in missions)
+        gmap, smap = mmap.drones
+        # d1 waits at its hand-over point for s1 (a hold the run releases), then lands there, whatever the end
+        (hold,) = gmap.holds
+        assert hold.wait_for == (WaitFor("s1", 1),) and g[hold.seq].command == MavCmd.NAV_LOITER_UNLIM
+        assert g[hold.resume_seq].command == MavCmd.NAV_LAND == g[-1].command
+        assert s[-1].command == {End.HOLD: MavCmd.NAV_LOITER_UNLIM, End.LAND: MavCmd.NAV_LAND}.get(
+            end, MavCmd.NAV_RETURN_TO_LAUNCH
+        )
+        assert (gmap.takeoff_s, smap.takeoff_s) == (0.0, 40.0)
+        assert mission_map_from_json(mmap.to_json()).drones[1].takeoff_s == 40.0
