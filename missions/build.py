@@ -87,6 +87,7 @@ def build_mission(
         f"{drone.id}.waypoints",
         f"{drone.id}.plan",
         drone.takeoff_s,
+        drone.lands,
     )
     return mission, entry
 

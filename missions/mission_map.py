@@ -36,7 +36,8 @@ class Hold:
 @dataclass(frozen=True)
 class DroneMap:
     """`reach_seq[k]`: the NAV_WAYPOINT item that reaches plan waypoint k; a spare relieving
-    a teammate takes off `takeoff_s` after the search's start (nominal)."""
+    a teammate takes off `takeoff_s` after the search's start (nominal); a drone relieved
+    (`lands`) lands once its last hold is released."""
 
     drone: str
     mission_count: int
@@ -46,6 +47,7 @@ class DroneMap:
     waypoints_file: str
     plan_file: str
     takeoff_s: float = 0.0
+    lands: bool = False
 
     def hold_at(self, waypoint: int) -> Hold | None:
         return next((h for h in self.holds if h.waypoint == waypoint), None)
@@ -98,6 +100,7 @@ class MissionMap:
                     "end_seq": d.end_seq,
                     "files": {"waypoints": d.waypoints_file, "plan": d.plan_file},
                     **({"takeoff_s": d.takeoff_s} if d.takeoff_s else {}),
+                    **({"lands": True} if d.lands else {}),
                 }
                 for d in self.drones
             ],
@@ -144,6 +147,7 @@ def mission_map_from_json(data: dict, source: str = FILENAME, lines: dict[JsonPa
                     str(d["files"]["waypoints"]),
                     str(d["files"]["plan"]),
                     float(d.get("takeoff_s", 0.0)),
+                    bool(d.get("lands", False)),
                 )
             )
     except (KeyError, TypeError, ValueError) as exc:

@@ -45,6 +45,14 @@ A drone disarmed while it should fly is in trouble: REBOOTED if it is seen booti
 (`Rebooted`) within `disarm_grace_s`, else LANDED (on the ground: ArduCopter's LOITER
 without RC comes down by itself) or CRASHED (disarmed in the air).
 
+Reliefs (plans fitted to an endurance, `planner.endurance`): a drone whose map has a
+`takeoff_s` stays on the ground when the search starts and takes off once the search has run
+that long on the vehicles' own clock (the team's first drone's, which a speed-up runs faster);
+it stages at its waypoint 0 (the spares' pad), then starts its mission ("relief started").
+A relieved drone (`lands`) holds its hand-over point until its relief has arrived there (its
+hold waits for that, released as any guard hold is: make-before-break), then lands
+("relieved"); landed, it counts as finished.
+
 The autopilot's own words (`AutopilotText`: WARNING or worse) are noted as they come; one
 saying it will not fly its mission (PX4's "Mission rejected: ...") is trouble at once
 (`mission rejected`), before the search started an abort, rather than a later "stuck".
@@ -126,6 +134,7 @@ class RunCoordinator:
         self._pending: dict[int, Command] = {}
         self._next_id = 1
         self._started = False
+        self._clock0: tuple[str, float] | None = None  # a drone and its own clock at the search's start
 
     # --- outputs ----------------------------------------------------------------------------
 
@@ -230,6 +239,9 @@ class RunCoordinator:
             d.disarmed_at = now
         if ev.battery_pct is not None and ev.battery_pct < self.config.low_battery_pct and ev.armed:
             self._trouble(d, TroubleKind.LOW_BATTERY, now, f"{ev.battery_pct}%")
+        if d.phase is DronePhase.FINISHED and d.map.lands and d.seen_armed and not ev.armed:
+            d.phase = DronePhase.LANDED
+            self._note("landed", d.id, "relieved")
         if d.phase is DronePhase.ENDING and not ev.armed:
             d.phase = DronePhase.LANDED
             self._note("landed", d.id)
@@ -310,6 +322,8 @@ class RunCoordinator:
         d.failures = 0
         if isinstance(cmd, SetCurrent) and d.releasing is not None:
             self._note("hold released", d.id, f"waypoint {d.releasing} (item {cmd.seq})")
+            if d.map.lands and d.releasing == len(d.waypoints) - 1:
+                self._note("relieved", d.id, "its relief holds its post: it lands")
             d.released.add(d.releasing)
             d.releasing = None
         elif d.phase is DronePhase.GUIDED and isinstance(cmd, SetMode):
@@ -542,7 +556,9 @@ class RunCoordinator:
 
     def _check_cleared(self, now: float) -> None:
         team = [d for d in self.drones.values() if d.active]
-        if self.phase is not RunPhase.SEARCHING or any(d.phase is not DronePhase.FINISHED for d in team):
+        if self.phase is not RunPhase.SEARCHING or any(
+            d.phase is not DronePhase.FINISHED and not (d.map.lands and d.phase is DronePhase.LANDED) for d in team
+        ):
             return
         self.search_cleared_s = now
         since = now - (self.search_started_s if self.search_started_s is not None else now)
@@ -563,7 +579,7 @@ class RunCoordinator:
         if not self._started:
             self._started = True
             for d in self.drones.values():
-                if not d.spare:
+                if not d.spare and not d.map.takeoff_s:
                     d.phase = DronePhase.GUIDED
                     self._send(SetMode(d.id, "GUIDED"))
         for d in self._live():
@@ -578,14 +594,17 @@ class RunCoordinator:
                 d.goto_due is not None
                 and now >= d.goto_due
                 and d.phase is DronePhase.STAGING
-                and self.phase in (RunPhase.STARTING, RunPhase.RESTAGING)
+                and (self.phase in (RunPhase.STARTING, RunPhase.RESTAGING) or self._late(d))
             ):
                 self._goto_start(d, now)
         if self.phase in (RunPhase.STARTING, RunPhase.RESTAGING) and all(
-            d.phase is DronePhase.READY for d in self.drones.values() if d.active
+            d.phase is DronePhase.READY or (self._late(d) and d.phase is DronePhase.IDLE)
+            for d in self.drones.values()
+            if d.active
         ):
             self._start_search(now)
         if self.phase is RunPhase.SEARCHING:
+            self._launch_reliefs(now)
             for d in self._team():
                 if now >= d.release_after:
                     d.release_after = float("-inf")  # a deadline only: decisions read the same
@@ -614,12 +633,46 @@ class RunCoordinator:
             self.search_started_s = now
         self.segment_started_s = now
         self._note("search started", None, "" if self.plan_index == 1 else f"plan {self.plan_index}")
+        clocks = [
+            (d.id, d.position.time_s)
+            for d in self.drones.values()
+            if d.active and d.position is not None and d.position.time_s is not None
+        ]
+        if self._clock0 is None and clocks:
+            self._clock0 = clocks[0]
         for d in self.drones.values():
-            if not d.active:
+            if not d.active or (self._late(d) and d.phase is not DronePhase.READY):
                 continue
             d.phase = DronePhase.STARTING
             d.reached[0] = now  # every drone is at its waypoint 0 at t = 0 (the plan's semantics)
             self._send(SetCurrent(d.id, self.config.first_seq))
+
+    def _late(self, d: DroneRecord) -> bool:
+        """A relief that takes off after the search's start."""
+        return d.active and d.map.takeoff_s > 0 and not d.reached
+
+    def _search_s(self, now: float) -> float:
+        """How long the search has run, on the vehicles' clock (wall time without one)."""
+        if self._clock0 is not None:
+            ref = self.drones[self._clock0[0]].position
+            if ref is not None and ref.time_s is not None:
+                return ref.time_s - self._clock0[1]
+        return now - (self.search_started_s if self.search_started_s is not None else now)
+
+    def _launch_reliefs(self, now: float) -> None:
+        """Reliefs due take off; those ready at their pad start their missions."""
+        for d in self._team():
+            if not self._late(d):
+                continue
+            if d.phase is DronePhase.IDLE and self._search_s(now) >= d.map.takeoff_s:
+                self._note("relief taking off", d.id, f"{self._search_s(now):.1f} s into the search")
+                d.phase = DronePhase.GUIDED
+                self._send(SetMode(d.id, "GUIDED"))
+            elif d.phase is DronePhase.READY:
+                self._note("relief started", d.id, "at waypoint 0")
+                d.phase = DronePhase.STARTING
+                d.reached[0] = now
+                self._send(SetCurrent(d.id, self.config.first_seq))
 
     def next_deadline(self) -> float | None:
         if self._out or not self._started:

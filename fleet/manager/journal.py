@@ -207,7 +207,9 @@ def flown_tracks(
     flown from its own start (see the module doc). A drone lost (until it was last heard) or
     rebooted (until its last airborne position) stops watching, which tracks cannot say (a
     track's drone stays at its last point), so every track ends there: what is checked is the
-    state at that moment, never better than the truth. Raises FleetInputError when the search
+    state at that moment, never better than the truth. A relief sees from its start ("relief
+    started"), a relieved drone until its hold was released ("relieved"): on the ground, or
+    landing, neither watches. Raises FleetInputError when the search
     never started, or when it holds no positions of the `track` kind (true ones: of any drone of
     the segment)."""
     head = records[0]
@@ -237,8 +239,12 @@ def flown_tracks(
             pts[-1] = (pts[-1][0], ev["x_m"], ev["y_m"])
         else:
             pts.append((t, ev["x_m"], ev["y_m"]))
+    up = {r["note"]["drone"]: r["t"] - t0 for r in _note_times(records, "relief started") if r["t"] >= t0}
+    down = {r["note"]["drone"]: r["t"] - t0 for r in _note_times(records, "relieved") if r["t"] >= t0}
     tracks = tuple(
-        Track(d, tuple(p[0] for p in pts), tuple((p[1], p[2]) for p in pts)) for d, pts in points.items() if pts
+        Track(d, tuple(p[0] for p in pts), tuple((p[1], p[2]) for p in pts), up.get(d), down.get(d))
+        for d, pts in points.items()
+        if pts
     )
     if not tracks and track is TrackKind.TRUE:
         raise FleetInputError("the journal holds no true positions (SIMSTATE: only ArduPilot SITL sends them)")

@@ -113,5 +113,5 @@ def test_relieved_drone_holds_its_hand_over_then_lands_and_the_spare_takes_off_l
         assert s[-1].command == {End.HOLD: MavCmd.NAV_LOITER_UNLIM, End.LAND: MavCmd.NAV_LAND}.get(
             end, MavCmd.NAV_RETURN_TO_LAUNCH
         )
-        assert (gmap.takeoff_s, smap.takeoff_s) == (0.0, 40.0)
-        assert mission_map_from_json(mmap.to_json()).drones[1].takeoff_s == 40.0
+        assert (gmap.takeoff_s, smap.takeoff_s, gmap.lands, smap.lands) == (0.0, 40.0, True, False)
+        assert mission_map_from_json(mmap.to_json()).drones == mmap.drones

@@ -1,0 +1,88 @@
+"""Plans fitted to an endurance: a floor planned, then fitted to an endurance that is a fraction
+of its longest flight (half by default), and verified.
+
+    python benchmarks/endurance.py [FLOOR] [--rooms 96] [--drones N|auto] [--fraction 0.5]
+        [--reserve 60] [--position-error 0.3] [--workers 2] [--seeds 5]
+
+FLOOR (default: the generated 96-room corridor office, `planner.floors.buildings`) is planned
+as `fleet plan` would (one drone for the generated office), then `fit_endurance` cuts it for
+endurance = fraction x its longest nominal flight, `--reserve` of it kept back. Prints the
+plan's drones and longest flight, then the fitted plan's drones, spares, reliefs by kind,
+longest flight, whether the search still ends when it did, the closest approach, verified, and
+the seconds of planning, fitting and verifying.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from collections import Counter
+
+from fleet.workers import Workers
+from planner.endurance import RESERVE_S, fit_endurance, flights_s
+from planner.floors.buildings import corridor_office
+from planner.floors.floorplan import load_floor
+from planner.plan_file import Endurance
+from planner.planning import PlanOptions, make_plan
+from planner.verifier import verify_plan
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("floor", nargs="?", help="floor file (default: the generated corridor office)")
+    ap.add_argument("--rooms", type=int, default=96, help="rooms of the generated office (default 96)")
+    ap.add_argument("--drones", default=None, help="N or auto (default: 1 for the generated office, else auto)")
+    ap.add_argument("--fraction", type=float, default=0.5, help="endurance / longest flight (default 0.5)")
+    ap.add_argument("--reserve", type=float, default=RESERVE_S, help=f"reserve in seconds (default {RESERVE_S:g})")
+    ap.add_argument("--position-error", type=float, default=0.3, help="M in metres (default 0.3)")
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--seeds", type=int, default=5, help="seeded timings verified besides the nominal one")
+    args = ap.parse_args()
+    floor = load_floor(args.floor) if args.floor else corridor_office(args.rooms)
+    drones = args.drones or ("auto" if args.floor else "1")
+    options = PlanOptions(
+        drones=None if drones == "auto" else int(drones), position_error_m=args.position_error, time_limit_s=600.0
+    )
+    with Workers(args.workers) as pool:
+        t0 = time.perf_counter()
+        outcome = make_plan(floor, options, mapper=pool.map)
+        t1 = time.perf_counter()
+        plan = outcome.plan
+        flights = flights_s(plan)
+        longest_s = max(down - up for up, down in flights.values())
+        end_s = max(down for _, down in flights.values())
+        endurance = Endurance(args.fraction * longest_s, args.reserve)
+        print(
+            f"{floor.name}: {len(plan.drones)} drone(s), route {plan.stats['path_length_m']:.1f} m, longest flight "
+            f"{longest_s:.1f} s, planned in {t1 - t0:.1f} s"
+        )
+        print(
+            f"endurance {endurance.endurance_s:.1f} s ({args.fraction:g} x), reserve {args.reserve:g} s: "
+            f"budget {endurance.budget_s:.1f} s per flight"
+        )
+        t2 = time.perf_counter()
+        fitted = fit_endurance(plan, endurance, outcome.route.flyable)
+        t3 = time.perf_counter()
+        report = verify_plan(fitted, mapper=pool.map, seeds=tuple(range(args.seeds)))
+        t4 = time.perf_counter()
+    after = flights_s(fitted)
+    kinds = Counter(r.kind.value for r in fitted.reliefs)
+    sep = report.separation
+    print(
+        f"fitted: {len(fitted.drones)} drones ({len(plan.drones)} + {len(fitted.reliefs)} spares: "
+        f"{kinds.get('guard', 0)} guard reliefs, {kinds.get('leg', 0)} legs), longest flight "
+        f"{max(d - u for u, d in after.values()):.1f} s, search ends at {max(d for _, d in after.values()):.1f} s "
+        f"(was {end_s:.1f} s), path {fitted.stats['path_length_m']:.1f} m"
+    )
+    gaps = [s.nominal_gap_s for s in report.swaps]
+    print(
+        f"verified {report.cleared} ({len(report.timings)} timings, cell {report.cell_m:g} m), swaps held "
+        f"{sum(s.held for s in report.swaps)}/{len(report.swaps)}, nominal gap "
+        f"{min(gaps, default=0):.2f}..{max(gaps, default=0):.2f} s, closest approach "
+        f"{'-' if sep is None else f'{sep.distance_m:.2f} m ({sep.drones[0]}, {sep.drones[1]})'}"
+    )
+    print(f"seconds: plan {t1 - t0:.1f}, fit {t3 - t2:.2f}, verify {t4 - t3:.1f}")
+
+
+if __name__ == "__main__":
+    main()

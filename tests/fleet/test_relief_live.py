@@ -1,0 +1,97 @@
+"""`fleet run` flies a plan fitted to an endurance against mock ArduCopters: the spares take off
+late from their pad, each relieved drone leaves only once its relief holds its point, and the
+journal verifies, reliefs included."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+from fleet_helpers import CELL_M, ORIGIN, targets, vehicles_on_starts, write_outdir
+
+from fleet.manager.journal import flown_tracks, read_journal
+from fleet.manager.live import RunOptions, run_search
+from fleet.manager.run_state import EndAction, RunPhase
+from mavlink_io.mock.runner import Simulation
+from planner.endurance import fit_endurance
+from planner.floors.floorplan import floor_from_rings
+from planner.floors.flyable import flyable_space
+from planner.plan_file import DronePlan, Endurance, Plan, Waypoint
+from planner.verifier import verify_plan, verify_tracks
+
+SPEEDUP = 8.0
+
+
+def _relief_plan() -> Plan:
+    """The 40 m ring corridor: d1 sweeps the bottom and right legs (12.8 s at 5 m/s) while d2
+    guards the left leg from (4, 20); fitted to 9 s flights, spares from (20, 4) relieve both."""
+    floor = floor_from_rings([(0, 0), (40, 0), (40, 40), (0, 40)], [[(8, 8), (32, 8), (32, 32), (8, 32)]])
+    d1 = DronePlan("d1", (Waypoint(4, 4), Waypoint(36, 4), Waypoint(36, 36)))
+    d2 = DronePlan("d2", (Waypoint(4, 20),))
+    plan = Plan(floor, (d1, d2), origin=ORIGIN, speed_m_s=5.0, altitude_m=3.0)
+    fitted = fit_endurance(plan, Endurance(9.0, 0.0), flyable_space(floor, 0.3).reachable, pad=(20.0, 4.0))
+    return replace(fitted, stats={**fitted.stats, "verified": True})
+
+
+def _t(records, what, drone):
+    return next(
+        r["t"] for r in records if r["kind"] == "note" and r["note"]["what"] == what and r["note"]["drone"] == drone
+    )
+
+
+def test_spares_relieve_a_guard_and_an_explorer_make_before_break(tmp_path):
+    plan = _relief_plan()
+    assert {r.relieved: r.relief for r in plan.reliefs} == {"d1": "s1", "d2": "s2"}
+    assert verify_plan(plan, cell_m=CELL_M).cleared
+    outdir = tmp_path / "out"
+    write_outdir(outdir, plan)
+    ids = [d.id for d in plan.drones]
+    lines: list[str] = []
+    options = RunOptions(end=EndAction.LAND, cell_m=CELL_M, timeout_s=90.0, heartbeat_timeout_s=10.0)
+    with Simulation(vehicles_on_starts(plan), speedup=SPEEDUP, seed=3) as sim:
+        outcome = run_search(outdir, targets(sim, ids), options, show=lines.append)
+    assert outcome.phase is RunPhase.DONE, lines[-20:]
+    assert outcome.verification.cleared, lines[-20:]
+    records = read_journal(outdir / "run.jsonl")
+    started = _t(records, "search started", None)
+    for r in plan.reliefs:
+        j = r.relief_waypoint
+        # the spare stayed on the ground at first, then flew to the hand-over point
+        assert _t(records, "relief taking off", r.relief) > started
+        arrived = next(
+            x["t"]
+            for x in records
+            if x["kind"] == "note"
+            and x["note"]["what"] == "reached"
+            and x["note"]["drone"] == r.relief
+            and x["note"]["detail"].startswith(f"waypoint {j} ")
+        )
+        assert arrived <= _t(records, "relieved", r.relieved)  # make-before-break
+    assert not [r for r in records if r["kind"] == "note" and r["note"].get("kind")]  # no trouble: no re-plan
+    flown = flown_tracks(records)
+    windows = {t.drone: (t.takeoff_s, t.landing_s) for t in flown.tracks.tracks}
+    assert windows["d1"][1] is not None and windows["d2"][1] is not None
+    assert windows["s1"][0] is not None and windows["s2"][0] is not None
+    assert verify_tracks(flown.tracks.environment, flown.tracks.tracks, cell_m=CELL_M).cleared
+
+
+def test_a_journal_whose_guard_left_before_its_relief_arrived_is_rejected(tmp_path):
+    """The flown tracks of such a run, but d2 landed half a second into the search and s2 was
+    still on the ground when the journal ends: the left leg, unguarded, and what it leaked into
+    stay contaminated."""
+    plan = _relief_plan()
+    outdir = tmp_path / "out"
+    write_outdir(outdir, plan)
+    ids = [d.id for d in plan.drones]
+    options = RunOptions(end=EndAction.LAND, cell_m=CELL_M, timeout_s=90.0, heartbeat_timeout_s=10.0)
+    with Simulation(vehicles_on_starts(plan), speedup=SPEEDUP, seed=3) as sim:
+        run_search(outdir, targets(sim, ids), options, show=lambda _: None)
+    flown = flown_tracks(read_journal(outdir / "run.jsonl"))
+    tracks = {t.drone: t for t in flown.tracks.tracks}
+    end_s = max(t.t_s[-1] for t in tracks.values())
+    tracks["d2"] = replace(tracks["d2"], landing_s=0.5)
+    tracks["s2"] = replace(tracks["s2"], takeoff_s=end_s + 1.0)
+    report = verify_tracks(flown.tracks.environment, list(tracks.values()), cell_m=CELL_M)
+    assert not report.cleared
+    (region,) = report.timings[0].regions
+    x0, y0, x1, y1 = region.bbox
+    assert region.area_m2 > 100.0 and x0 < 1.0 and y0 < 1.0 and y1 > 30.0  # the left leg and beyond
