@@ -8,7 +8,7 @@ first sample, every free cell not seen is contaminated. With a position error M 
 drone's view is what it sees from anywhere within M of its sampled position
 (`robust_views`, which argues why the step rule still holds). Once nothing is contaminated it
 stays so (the evader has nowhere to be), and the sweep stops. A drone on the ground (before its
-take-off, from its landing: `Track.airborne`) sees nothing.
+take-off, from its landing: `Track.takeoff_s`, `landing_s`) sees nothing.
 """
 
 from __future__ import annotations

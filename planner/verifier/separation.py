@@ -3,7 +3,7 @@
 Tracks are straight between their points (`tracks.Track`), so between two consecutive times
 of either track both drones move at constant velocity and their distance is least either at
 an end of that interval or where the relative motion passes closest: exact, not sampled. Only
-while both are airborne (`Track.airborne`): a spare on the ground is not near anyone.
+while both are airborne (`Track.takeoff_s` to `landing_s`): a spare on the ground is not near anyone.
 """
 
 from __future__ import annotations

@@ -3,7 +3,7 @@
 ```
 {"format": "pursuit-tracks/1", "units": "m", "environment": {"outer": [...], "holes": [...]},
  "sensor_range_m": null,                                   # optional
- "drones": [{"id": "d1", "track": [[t_s, x, y], ...]}]}
+ "drones": [{"id": "d1", "track": [[t_s, x, y], ...]}]}   # and "takeoff_s", "landing_s" if any
 ```
 A drone flies straight between consecutive track points, is at its first point before the
 first time and stays at its last point after the last time. A track may say when the drone
@@ -35,9 +35,6 @@ class Track:
     xy: tuple[tuple[float, float], ...]
     takeoff_s: float | None = None
     landing_s: float | None = None
-
-    def airborne(self, t_s: float) -> bool:
-        return (self.takeoff_s is None or t_s >= self.takeoff_s) and (self.landing_s is None or t_s < self.landing_s)
 
     def __post_init__(self) -> None:
         if len(self.t_s) != len(self.xy) or not self.t_s:
@@ -74,7 +71,8 @@ def tracks_from_json(data: dict, source: str = "tracks") -> TrackSet:
                 if len(row) != 3 or not all(math.isfinite(v) for v in row):
                     raise TracksFileError(f"{source}: drones[{i}].track[{k}]: expected finite [t_s, x, y]")
             try:
-                tracks.append(Track(drone, tuple(r[0] for r in rows), tuple((r[1], r[2]) for r in rows)))
+                window = tuple(None if d.get(k) is None else float(d[k]) for k in ("takeoff_s", "landing_s"))
+                tracks.append(Track(drone, tuple(r[0] for r in rows), tuple((r[1], r[2]) for r in rows), *window))
             except ValueError as exc:
                 raise TracksFileError(f"{source}: drones[{i}]: {exc}") from None
         if not tracks:
@@ -92,7 +90,14 @@ def tracks_to_json(tracks: TrackSet) -> dict:
         "units": "m",
         "environment": tracks.environment.to_json(),
         "sensor_range_m": tracks.sensor_range_m,
-        "drones": [{"id": t.drone, "track": [[ts, x, y] for ts, (x, y) in zip(t.t_s, t.xy)]} for t in tracks.tracks],
+        "drones": [
+            {
+                "id": t.drone,
+                "track": [[ts, x, y] for ts, (x, y) in zip(t.t_s, t.xy)],
+                **{k: v for k, v in (("takeoff_s", t.takeoff_s), ("landing_s", t.landing_s)) if v is not None},
+            }
+            for t in tracks.tracks
+        ],
     }
 
 

@@ -95,3 +95,13 @@ def test_a_journal_whose_guard_left_before_its_relief_arrived_is_rejected(tmp_pa
     (region,) = report.timings[0].regions
     x0, y0, x1, y1 = region.bbox
     assert region.area_m2 > 100.0 and x0 < 1.0 and y0 < 1.0 and y1 > 30.0  # the left leg and beyond
+
+
+def test_tracks_file_keeps_take_offs_and_landings():
+    from planner.verifier.tracks import Track, TrackSet, tracks_from_json, tracks_to_json
+
+    plan = _relief_plan()
+    tracks = TrackSet(
+        plan.environment, (Track("d2", (0.0, 3.0), ((4, 20), (4, 20)), None, 3.0), Track("s2", (1.0,), ((20, 4),), 1.0))
+    )
+    assert tracks_from_json(tracks_to_json(tracks)).tracks == tracks.tracks
