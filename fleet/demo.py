@@ -21,7 +21,7 @@ from mavlink_io.mock.runner import Simulation, SimVehicle
 from missions.upload import Target
 from planner.errors import NoPlanError, PlanningTimeout
 from planner.floors.geodesy import GeoOrigin, LocalFrame
-from planner.plan_file import Plan
+from planner.plan_file import Endurance, Plan
 from planner.planning import PlanOptions, PlanOutcome
 
 # the bundled floors, package data (fleet/data/README.md): found the same from a checkout and an install
@@ -58,12 +58,15 @@ def plan_demo(
     time_limit_s: float = TEAM_TIME_LIMIT_S,
     sensor_range_m: float | None = None,
     position_error_m: float = 0.0,
+    endurance: Endurance | None = None,
+    spares_at: tuple[float, float] | None = None,
     show: Callable[[str], None] = print,
 ) -> DemoPlan:
     """Plans `floor` (default DEFAULT_FLOOR) for `drones` (None: auto) seeing within
     `sensor_range_m` (None: unlimited), robust to `position_error_m`, into `outdir`. Only for
     the default floor, no plan with these drones within `time_limit_s` (NoPlanError,
-    PlanningTimeout) gives way to FALLBACK_FLOOR with one drone (and the same range and error)."""
+    PlanningTimeout) gives way to FALLBACK_FLOOR with one drone (and the same range and error).
+    With an `endurance`, spares from `spares_at` relieve the drones (`planner.endurance`)."""
     path = Path(floor) if floor is not None else DEFAULT_FLOOR
     options = PlanOptions(
         drones=drones,
@@ -71,6 +74,8 @@ def plan_demo(
         time_limit_s=time_limit_s,
         sensor_range_m=sensor_range_m,
         position_error_m=position_error_m,
+        endurance=endurance,
+        spares_at=spares_at,
     )
     sensing = "" if sensor_range_m is None else f", sensor range {sensor_range_m:g} m"
     show(f"planning {path} ({'auto' if drones is None else drones} drones{sensing}, limit {time_limit_s:g} s)")

@@ -56,6 +56,7 @@ def plan_outdir(
 def describe_plan(outcome: PlanOutcome, name: str) -> str:
     s = outcome.plan.stats
     how = f" by {s['method']}" if s.get("method") else ""
+    how += f" ({s['spares']} of them spares relieving the others)" if s.get("spares") else ""
     return (
         f"planned {name}: {s['drones']} drone(s){how}, path {s['path_length_m']:.1f} m, "
         f"makespan {s['makespan_s']:.1f} s, planning {s['planning_time_s']:.1f} s, verified {s['verified']}"

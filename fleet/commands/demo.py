@@ -9,7 +9,14 @@ import tempfile
 import time
 from pathlib import Path
 
-from fleet.commands.arguments import add_output, add_position_error, add_sensor_range, position_error
+from fleet.commands.arguments import (
+    add_endurance,
+    add_output,
+    add_position_error,
+    add_sensor_range,
+    endurance_option,
+    position_error,
+)
 from fleet.commands.plan import _drones
 from fleet.commands.run import add_verbose, add_web_options, check_web_options, print_outcome, run_hooks, start_web
 from fleet.console import Console
@@ -64,6 +71,7 @@ def register(subparsers, help_text: str) -> None:
     p.add_argument("--time-limit", type=float, default=30.0, metavar="S", help="planning time limit (default 30)")
     add_sensor_range(p)
     add_position_error(p)
+    add_endurance(p)
     p.add_argument(
         "--timeout",
         type=float,
@@ -90,6 +98,7 @@ def run(args: argparse.Namespace) -> int:
         if not getattr(args, name) > 0:
             raise FleetInputError(f"--{name.replace('_', '-')} must be positive")
     position_error_m = position_error(args.position_error)
+    endurance = endurance_option(args)
     if args.out is not None and (args.out / JOURNAL).exists():
         raise FleetInputError(f"{args.out}: holds a flown run ({JOURNAL}); give the demo a new -o OUTDIR")
     check_web_options(args)
@@ -103,6 +112,8 @@ def run(args: argparse.Namespace) -> int:
         time_limit_s=args.time_limit,
         sensor_range_m=args.sensor_range,
         position_error_m=position_error_m,
+        endurance=endurance,
+        spares_at=args.spares_at,
         show=say,
     )
     plan = choice.outcome.plan

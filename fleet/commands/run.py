@@ -10,9 +10,11 @@ import threading
 from pathlib import Path
 
 from fleet.commands.arguments import (
+    add_endurance,
     add_output,
     add_position_error,
     add_sensor_range,
+    endurance_option,
     note_floor_units,
     origin_option,
     position_error,
@@ -150,6 +152,7 @@ def register(subparsers, help_text: str) -> None:
     first.add_argument("--time-limit", type=float, default=60.0, metavar="S", help="planning time limit (default 60)")
     add_sensor_range(first)
     add_position_error(first)
+    add_endurance(first)
     p.set_defaults(run=run)
 
 
@@ -162,10 +165,11 @@ def plan_first(args: argparse.Namespace, show) -> str:
             or args.out
             or args.sensor_range is not None
             or args.position_error is not None
+            or args.endurance is not None
         ):
             raise FleetInputError(
-                f"{args.outdir}: --drones, --origin, --sensor-range, --position-error and -o plan a FLOOR file "
-                "first; this is not a file"
+                f"{args.outdir}: --drones, --origin, --sensor-range, --position-error, --endurance and -o plan a "
+                "FLOOR file first; this is not a file"
             )
         return args.outdir
     if not args.time_limit > 0:
@@ -176,6 +180,8 @@ def plan_first(args: argparse.Namespace, show) -> str:
         time_limit_s=args.time_limit,
         sensor_range_m=args.sensor_range,
         position_error_m=position_error(args.position_error),
+        endurance=endurance_option(args),
+        spares_at=args.spares_at,
     )
     note_floor_units(args.outdir)
     return str(outdir_for_run(args.outdir, args.out, options, show=show))
