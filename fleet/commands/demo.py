@@ -143,7 +143,7 @@ def run(args: argparse.Namespace) -> int:
     verified = False
     if outcome.verification is not None:  # the search started: fleet verify OUTDIR/run.jsonl, from the file alone
         flown = read_flown(outcome.journal)
-        report = verify_tracks(flown.environment, flown.tracks, sensor_range_m=flown.sensor_range_m)
+        report = verify_tracks(flown.environment, flown.tracks, sensor_range_m=flown.sensor_range_m, swaps=flown.swaps)
         for line in format_report(report, str(outcome.journal)):
             say(line)
         verified = report.cleared

@@ -92,7 +92,11 @@ def run(args: argparse.Namespace) -> int:
     started = time.perf_counter()
     if isinstance(subject, TrackSet):
         report = verify_tracks(
-            floor or subject.environment, subject.tracks, cell_m=args.cell, sensor_range_m=subject.sensor_range_m
+            floor or subject.environment,
+            subject.tracks,
+            cell_m=args.cell,
+            sensor_range_m=subject.sensor_range_m,
+            swaps=subject.swaps,
         )
     else:
         seeds = tuple(range(args.seed, args.seed + args.seeds))

@@ -30,7 +30,7 @@ from __future__ import annotations
 import json
 import math
 from collections.abc import Iterable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from enum import Enum
 from pathlib import Path
 
@@ -39,7 +39,8 @@ from fleet.manager.coordinator import RunCoordinator
 from fleet.manager.events import DISARMED, event_from_json
 from planner.floors import json_text
 from planner.floors.floorplan import floor_from_rings
-from planner.plan_file import Plan
+from planner.plan_file import Plan, read_plan
+from planner.verifier.swaps import SwapCheck, flown_swap
 from planner.verifier.tracks import Track, TrackSet
 from planner.verifier.tracks import read_checkable as read_plan_or_tracks
 
@@ -268,8 +269,39 @@ def flown_tracks(
 
 
 def read_flown(path: str | Path, track: TrackKind = TrackKind.REPORTED) -> TrackSet:
-    """The tracks flown according to the journal at `path` (what `fleet verify` checks)."""
-    return flown_tracks(read_journal(path), track=track).tracks
+    """The tracks flown according to the journal at `path` (what `fleet verify` checks), with
+    the swaps flown when the first plan (OUTDIR/plan.json beside the journal) has reliefs."""
+    records = read_journal(path)
+    flown = flown_tracks(records, track=track)
+    plan_path = Path(path).parent / "plan.json"
+    if flown.plan_index != 1 or not plan_path.exists():
+        return flown.tracks
+    return replace(flown.tracks, swaps=flown_swaps(records, read_plan(plan_path)))
+
+
+def flown_swaps(records: Sequence[dict], plan: Plan) -> tuple[SwapCheck, ...]:
+    """Each relief of `plan` whose relieved drone left ("relieved"): did its relief reach the
+    point ("reached" its waypoint) first?"""
+
+    def when(what: str, drone: str, detail: str = "") -> float | None:
+        return next(
+            (
+                r["t"]
+                for r in _note_times(records, what)
+                if r["note"]["drone"] == drone and r["note"]["detail"].startswith(detail)
+            ),
+            None,
+        )
+
+    out = []
+    for relief in plan.reliefs:
+        left = when("relieved", relief.relieved)
+        if left is None:
+            continue
+        at = plan.drone(relief.relieved).waypoints[relief.waypoint]
+        arrived = when("reached", relief.relief, f"waypoint {relief.relief_waypoint} ")
+        out.append(flown_swap(relief, (at.x, at.y), arrived, left))
+    return tuple(out)
 
 
 def read_checkable(path: str | Path, track: TrackKind = TrackKind.REPORTED) -> Plan | TrackSet:

@@ -20,13 +20,14 @@ from planner.verifier.report import TimingResult, VerificationReport, timing_res
 from planner.verifier.robust_views import min_wall_distance_m
 from planner.verifier.schedule import (
     Deadlock,
+    event_times,
     find_deadlock,
     moving_drones,
     plan_tracks,
     timings,
 )
 from planner.verifier.separation import closest_approach
-from planner.verifier.swaps import check_swaps
+from planner.verifier.swaps import SwapCheck, check_swaps
 from planner.verifier.tracks import Track
 from planner.verifier.visibility import Walls, walls_of
 
@@ -85,7 +86,7 @@ def verify_plan(
     results = tuple(
         _check(space, tr, t.name, t.seed, plan.sensor_range_m, error_m, mapper) for t, tr in zip(chosen, tracks)
     )
-    swaps = check_swaps(plan, chosen)
+    swaps = check_swaps(plan, [event_times(plan, t) for t in chosen] if plan.reliefs else [])
     return VerificationReport(
         cleared=all(r.cleared for r in results) and all(s.held for s in swaps),
         timings=results,
@@ -97,10 +98,15 @@ def verify_plan(
 
 
 def verify_tracks(
-    floor: Floor, tracks: Sequence[Track], *, cell_m: float | None = None, sensor_range_m: float | None = None
+    floor: Floor,
+    tracks: Sequence[Track],
+    *,
+    cell_m: float | None = None,
+    sensor_range_m: float | None = None,
+    swaps: Sequence[SwapCheck] = (),
 ) -> VerificationReport:
     """Check timed trajectories (e.g. flown ones) on `floor`: one timing, named "tracks",
-    on the positions themselves (no position error)."""
+    on the positions themselves (no position error); every swap flown must have held."""
     tracks = tuple(tracks)
     if not tracks:
         raise VerifierInputError("no tracks to verify")
@@ -110,7 +116,13 @@ def verify_tracks(
     if problems:
         return VerificationReport(cleared=False, timings=(), problems=problems, **base)
     result = _check(space, tracks, "tracks", None, sensor_range_m)
-    return VerificationReport(cleared=result.cleared, timings=(result,), separation=closest_approach(tracks), **base)
+    return VerificationReport(
+        cleared=result.cleared and all(s.held for s in swaps),
+        timings=(result,),
+        separation=closest_approach(tracks),
+        swaps=tuple(swaps),
+        **base,
+    )
 
 
 def _setting(space: Space, drones: int, sensor_range_m: float | None, position_error_m: float = 0.0) -> dict:

@@ -121,11 +121,13 @@ def format_report(report: VerificationReport, source: str) -> list[str]:
                 f"      {r.area_m2:.2f} m2 around ({r.point[0]:.2f}, {r.point[1]:.2f}), "
                 f"box x {x0:.2f}..{x1:.2f}, y {y0:.2f}..{y1:.2f}"
             )
+    flown = bool(report.timings) and report.timings[0].name == "tracks"
     for s in report.swaps:
         if s.held:
             lines.append(
                 f"  swap {s.relieved} -> {s.relief} at ({s.point[0]:.2f}, {s.point[1]:.2f}): make-before-break, "
-                f"{s.relieved} leaves {s.nominal_gap_s:.2f} s after {s.relief} arrives (nominal)"
+                f"{s.relieved} {'left' if flown else 'leaves'} {s.nominal_gap_s:.2f} s after {s.relief} "
+                + ("arrived" if flown else "arrives (nominal)")
             )
         else:
             lines.append(f"  problem: {s.problem()}")

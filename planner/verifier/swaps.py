@@ -3,7 +3,8 @@
 A plan's `reliefs` say who takes over from whom and where (`planner.plan_file.Relief`). A swap
 holds when the relief's waypoint is the relieved drone's last waypoint (the same point), that
 waypoint waits for the relief's arrival there (so no timing can break it), and under every
-timing checked the relief arrives no later than the relieved drone leaves.
+timing checked the relief arrives no later than the relieved drone leaves. A flown swap
+(`flown_swap`, from a run's journal) holds when the relief arrived before the relieved drone left.
 """
 
 from __future__ import annotations
@@ -13,7 +14,9 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 from planner.plan_file import Plan, Relief
-from planner.verifier.schedule import Timing, event_times
+
+Event = tuple[str, int]
+Times = tuple[dict[Event, float], dict[Event, float]]  # arrivals and departures (`schedule.event_times`)
 
 SAME_POINT_M = 1e-3
 
@@ -40,19 +43,25 @@ class SwapCheck:
         at = f"swap {self.relieved} -> {self.relief} at ({self.point[0]:.2f}, {self.point[1]:.2f})"
         if not self.same_point:
             return f"{at}: the relief's waypoint is not the relieved drone's last waypoint"
+        if math.isinf(self.least_gap_s):
+            return f"{at}: {self.relieved} left and {self.relief} never arrived"
         why = f"{self.relieved} may leave {-self.least_gap_s:.2f} s before {self.relief} arrives"
         return f"{at}: {why}" + ("" if self.waits else f" (its last waypoint does not wait for {self.relief})")
 
 
-def check_swaps(plan: Plan, timings: Sequence[Timing]) -> tuple[SwapCheck, ...]:
-    """Every relief of `plan` under `timings` (the nominal one first)."""
-    if not plan.reliefs:
-        return ()
-    times = [event_times(plan, t) for t in timings]
+def flown_swap(relief: Relief, point: tuple[float, float], arrived_s: float | None, left_s: float) -> SwapCheck:
+    """A swap as flown: the relief reached the point at `arrived_s` (None: never), the
+    relieved drone left at `left_s`."""
+    gap_s = left_s - (math.inf if arrived_s is None else arrived_s)
+    return SwapCheck(relief.relief, relief.relieved, point, gap_s, gap_s, gap_s >= 0, True)
+
+
+def check_swaps(plan: Plan, times: Sequence[Times]) -> tuple[SwapCheck, ...]:
+    """Every relief of `plan` under the timings whose event `times` are given (the nominal one first)."""
     return tuple(_check(plan, r, times) for r in plan.reliefs)
 
 
-def _check(plan: Plan, r: Relief, times: list) -> SwapCheck:
+def _check(plan: Plan, r: Relief, times: Sequence[Times]) -> SwapCheck:
     old = plan.drone(r.relieved).waypoints[r.waypoint]
     new = plan.drone(r.relief).waypoints[r.relief_waypoint]
     gaps = [leave[(r.relieved, r.waypoint)] - arrive[(r.relief, r.relief_waypoint)] for arrive, leave in times]

@@ -15,12 +15,16 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from planner.errors import PlanFileError
 from planner.floors import json_text
 from planner.floors.floorplan import Floor, floor_from_rings
 from planner.plan_file import Plan, plan_from_json
 from planner.verifier.errors import TracksFileError
+
+if TYPE_CHECKING:
+    from planner.verifier.swaps import SwapCheck
 
 FORMAT = "pursuit-tracks/1"
 
@@ -50,6 +54,7 @@ class TrackSet:
     environment: Floor
     tracks: tuple[Track, ...]
     sensor_range_m: float | None = None
+    swaps: tuple[SwapCheck, ...] = ()  # reliefs flown (a run's journal), not in the file
 
 
 def tracks_from_json(data: dict, source: str = "tracks") -> TrackSet:

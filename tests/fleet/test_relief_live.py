@@ -6,9 +6,11 @@ from __future__ import annotations
 
 from dataclasses import replace
 
+import pytest
 from fleet_helpers import CELL_M, ORIGIN, targets, vehicles_on_starts, write_outdir
 
-from fleet.manager.journal import flown_tracks, read_journal
+from fleet.cli import main
+from fleet.manager.journal import flown_swaps, flown_tracks, read_flown, read_journal
 from fleet.manager.live import RunOptions, run_search
 from fleet.manager.run_state import EndAction, RunPhase
 from mavlink_io.mock.runner import Simulation
@@ -38,59 +40,74 @@ def _t(records, what, drone):
     )
 
 
-def test_spares_relieve_a_guard_and_an_explorer_make_before_break(tmp_path):
+@pytest.fixture(scope="module")
+def flown(tmp_path_factory):
+    """The fitted ring flown on mocks: (plan, OUTDIR, the log's lines)."""
     plan = _relief_plan()
-    assert {r.relieved: r.relief for r in plan.reliefs} == {"d1": "s1", "d2": "s2"}
-    assert verify_plan(plan, cell_m=CELL_M).cleared
-    outdir = tmp_path / "out"
+    outdir = tmp_path_factory.mktemp("relief") / "out"
     write_outdir(outdir, plan)
-    ids = [d.id for d in plan.drones]
     lines: list[str] = []
     options = RunOptions(end=EndAction.LAND, cell_m=CELL_M, timeout_s=90.0, heartbeat_timeout_s=10.0)
     with Simulation(vehicles_on_starts(plan), speedup=SPEEDUP, seed=3) as sim:
-        outcome = run_search(outdir, targets(sim, ids), options, show=lines.append)
+        outcome = run_search(outdir, targets(sim, [d.id for d in plan.drones]), options, show=lines.append)
     assert outcome.phase is RunPhase.DONE, lines[-20:]
     assert outcome.verification.cleared, lines[-20:]
+    return plan, outdir, lines
+
+
+def test_spares_relieve_a_guard_and_an_explorer_make_before_break(flown, capsys):
+    plan, outdir, _ = flown
+    assert {r.relieved: r.relief for r in plan.reliefs} == {"d1": "s1", "d2": "s2"}
+    assert verify_plan(plan, cell_m=CELL_M).cleared
     records = read_journal(outdir / "run.jsonl")
     started = _t(records, "search started", None)
     for r in plan.reliefs:
-        j = r.relief_waypoint
-        # the spare stayed on the ground at first, then flew to the hand-over point
-        assert _t(records, "relief taking off", r.relief) > started
-        arrived = next(
-            x["t"]
-            for x in records
-            if x["kind"] == "note"
-            and x["note"]["what"] == "reached"
-            and x["note"]["drone"] == r.relief
-            and x["note"]["detail"].startswith(f"waypoint {j} ")
-        )
-        assert arrived <= _t(records, "relieved", r.relieved)  # make-before-break
+        assert _t(records, "relief taking off", r.relief) > started  # on the ground at first
     assert not [r for r in records if r["kind"] == "note" and r["note"].get("kind")]  # no trouble: no re-plan
-    flown = flown_tracks(records)
-    windows = {t.drone: (t.takeoff_s, t.landing_s) for t in flown.tracks.tracks}
+    tracks = flown_tracks(records).tracks
+    windows = {t.drone: (t.takeoff_s, t.landing_s) for t in tracks.tracks}
     assert windows["d1"][1] is not None and windows["d2"][1] is not None
     assert windows["s1"][0] is not None and windows["s2"][0] is not None
-    assert verify_tracks(flown.tracks.environment, flown.tracks.tracks, cell_m=CELL_M).cleared
+    swaps = read_flown(outdir / "run.jsonl").swaps
+    assert [(s.relieved, s.relief) for s in swaps] == [("d1", "s1"), ("d2", "s2")]
+    assert all(s.held and s.nominal_gap_s >= 0 for s in swaps)  # each left only after its relief arrived
+    assert main(["verify", str(outdir / "run.jsonl"), "--cell", str(CELL_M)]) == 0
+    out = capsys.readouterr().out
+    assert "swap d2 -> s2 at (4.00, 20.00): make-before-break, d2 left" in out and "VERIFIED" in out
 
 
-def test_a_journal_whose_guard_left_before_its_relief_arrived_is_rejected(tmp_path):
-    """The flown tracks of such a run, but d2 landed half a second into the search and s2 was
-    still on the ground when the journal ends: the left leg, unguarded, and what it leaked into
-    stay contaminated."""
-    plan = _relief_plan()
-    outdir = tmp_path / "out"
-    write_outdir(outdir, plan)
-    ids = [d.id for d in plan.drones]
-    options = RunOptions(end=EndAction.LAND, cell_m=CELL_M, timeout_s=90.0, heartbeat_timeout_s=10.0)
-    with Simulation(vehicles_on_starts(plan), speedup=SPEEDUP, seed=3) as sim:
-        run_search(outdir, targets(sim, ids), options, show=lambda _: None)
-    flown = flown_tracks(read_journal(outdir / "run.jsonl"))
-    tracks = {t.drone: t for t in flown.tracks.tracks}
-    end_s = max(t.t_s[-1] for t in tracks.values())
-    tracks["d2"] = replace(tracks["d2"], landing_s=0.5)
-    tracks["s2"] = replace(tracks["s2"], takeoff_s=end_s + 1.0)
-    report = verify_tracks(flown.tracks.environment, list(tracks.values()), cell_m=CELL_M)
+def test_a_journal_whose_guard_left_before_its_relief_arrived_is_rejected(flown):
+    """The journal of that run, but d2 released a second before s2 reached its post: the swap
+    is refused; and with d2 landed half a second into the search while s2 was still on the
+    ground when the journal ends, the left leg, unguarded, and what it leaked into stay
+    contaminated."""
+    plan, outdir, _ = flown
+    records = read_journal(outdir / "run.jsonl")
+    arrived = next(
+        r["t"]
+        for r in records
+        if r["kind"] == "note"
+        and r["note"]["what"] == "reached"
+        and r["note"]["drone"] == "s2"
+        and r["note"]["detail"].startswith(f"waypoint {plan.reliefs[1].relief_waypoint} ")
+    )
+    early = [
+        {**r, "t": arrived - 1.0}
+        if r["kind"] == "note" and r["note"]["what"] == "relieved" and r["note"]["drone"] == "d2"
+        else r
+        for r in records
+    ]
+    swaps = flown_swaps(early, plan)
+    assert [s.held for s in swaps] == [True, False]
+    assert "d2 may leave 1.00 s before s2 arrives" in swaps[1].problem()
+    tracks = flown_tracks(records).tracks
+    assert not verify_tracks(tracks.environment, tracks.tracks, cell_m=CELL_M, swaps=swaps).cleared
+
+    by_id = {t.drone: t for t in tracks.tracks}
+    end_s = max(t.t_s[-1] for t in by_id.values())
+    by_id["d2"] = replace(by_id["d2"], landing_s=0.5)
+    by_id["s2"] = replace(by_id["s2"], takeoff_s=end_s + 1.0)
+    report = verify_tracks(tracks.environment, list(by_id.values()), cell_m=CELL_M)
     assert not report.cleared
     (region,) = report.timings[0].regions
     x0, y0, x1, y1 = region.bbox
