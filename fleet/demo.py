@@ -19,7 +19,7 @@ from fleet.sitl import SitlFleet, find_ardupilot, find_launcher
 from mavlink_io.mock.copter import CopterConfig
 from mavlink_io.mock.runner import Simulation, SimVehicle
 from missions.upload import Target
-from planner.errors import NoPlanError, PlanningTimeout
+from planner.errors import EnduranceError, NoPlanError, PlanningTimeout
 from planner.floors.geodesy import GeoOrigin, LocalFrame
 from planner.plan_file import Endurance, Plan
 from planner.planning import PlanOptions, PlanOutcome
@@ -83,7 +83,7 @@ def plan_demo(
         outcome, written = plan_outdir(path, outdir, options)
         return DemoPlan(path, outcome, tuple(written), None)
     except (NoPlanError, PlanningTimeout) as exc:
-        if floor is not None:
+        if floor is not None or isinstance(exc, EnduranceError):  # the endurance asked for: no fallback
             raise
         reason = f"no team plan for {path.name}: {exc}"
     show(f"{reason}; falling back to the single-drone floor {FALLBACK_FLOOR}")

@@ -98,7 +98,15 @@ def _first_over(plan: Plan, budget_s: float) -> tuple[str, float] | None:
     return None
 
 
-def _relieve(plan: Plan, drone: str, at_s: float, relief: str, pad, router: TransitGraph, endurance: Endurance) -> Plan:
+def _relieve(
+    plan: Plan,
+    drone: str,
+    at_s: float,
+    relief: str,
+    pad: tuple[float, float],
+    router: TransitGraph,
+    endurance: Endurance,
+) -> Plan:
     """`plan` with `relief` taking over from `drone` where it is at `at_s`."""
     plan, k = _hand_over_point(plan, drone, at_s)
     old = plan.drone(drone)
@@ -154,7 +162,8 @@ def _hand_over_point(plan: Plan, drone: str, at_s: float) -> tuple[Plan, int]:
             a, b = w[k], w[k + 1]
             if math.dist((a.x, a.y), (b.x, b.y)) * f < SAME_M:
                 return plan, k
-            return _insert(plan, drone, k + 1, Waypoint(a.x + f * (b.x - a.x), a.y + f * (b.y - a.y))), k + 1
+            point = Waypoint(float(a.x + f * (b.x - a.x)), float(a.y + f * (b.y - a.y)))
+            return _insert(plan, drone, k + 1, point), k + 1
     raise AssertionError(f"{drone} is nowhere at {at_s} s")  # at_s lies within its flight
 
 
