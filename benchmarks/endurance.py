@@ -2,29 +2,40 @@
 of its longest flight (half by default), and verified.
 
     python benchmarks/endurance.py [FLOOR] [--rooms 96] [--drones N|auto] [--fraction 0.5]
-        [--reserve 60] [--position-error 0.3] [--workers 2] [--seeds 5]
+        [--reserve 60] [--position-error 0.3] [--workers 2] [--seeds 5] [--fly SPEEDUP]
 
 FLOOR (default: the generated 96-room corridor office, `planner.floors.buildings`) is planned
 as `fleet plan` would (one drone for the generated office), then `fit_endurance` cuts it for
 endurance = fraction x its longest nominal flight, `--reserve` of it kept back. Prints the
 plan's drones and longest flight, then the fitted plan's drones, spares, reliefs by kind,
 longest flight, whether the search still ends when it did, the closest approach, verified, and
-the seconds of planning, fitting and verifying.
+the seconds of planning, fitting and verifying. `--fly K`: then flies it live on mock
+ArduCopters (one per drone, each at home on its waypoint 0, spares on their pad) K times
+faster than real time, and prints the run's end, the journal's check and every flown swap's
+gap between the relief's arrival and the relieved drone's departure (simulated seconds).
 """
 
 from __future__ import annotations
 
 import argparse
+import tempfile
 import time
 from collections import Counter
+from dataclasses import replace
+from pathlib import Path
 
+from fleet.demo import DEMO_ORIGIN, demo_fleet
+from fleet.manager.journal import read_flown
+from fleet.manager.live import RunOptions, run_search
+from fleet.manager.run_state import EndAction
 from fleet.workers import Workers
+from missions.export import write_missions
 from planner.endurance import RESERVE_S, fit_endurance, flights_s
 from planner.floors.buildings import corridor_office
 from planner.floors.floorplan import load_floor
-from planner.plan_file import Endurance
+from planner.plan_file import Endurance, Plan, write_plan
 from planner.planning import PlanOptions, make_plan
-from planner.verifier import verify_plan
+from planner.verifier import verify_plan, verify_tracks
 
 
 def main() -> None:
@@ -37,6 +48,7 @@ def main() -> None:
     ap.add_argument("--position-error", type=float, default=0.3, help="M in metres (default 0.3)")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--seeds", type=int, default=5, help="seeded timings verified besides the nominal one")
+    ap.add_argument("--fly", type=float, metavar="K", help="then fly it on mock copters K times real time")
     args = ap.parse_args()
     floor = load_floor(args.floor) if args.floor else corridor_office(args.rooms)
     drones = args.drones or ("auto" if args.floor else "1")
@@ -82,6 +94,29 @@ def main() -> None:
         f"{'-' if sep is None else f'{sep.distance_m:.2f} m ({sep.drones[0]}, {sep.drones[1]})'}"
     )
     print(f"seconds: plan {t1 - t0:.1f}, fit {t3 - t2:.2f}, verify {t4 - t3:.1f}")
+    if args.fly:
+        fly(replace(fitted, origin=DEMO_ORIGIN, stats={**fitted.stats, "verified": report.cleared}), args.fly)
+
+
+def fly(plan: Plan, speedup: float) -> None:
+    """Flies `plan` on mocks into a new temporary OUTDIR and prints what the journal says."""
+    outdir = Path(tempfile.mkdtemp(prefix="labyrinth-endurance-"))
+    write_plan(plan, outdir / "plan.json")
+    write_missions(plan, outdir)
+    t0 = time.perf_counter()
+    with demo_fleet(plan, outdir, speedup=speedup, ardupilot=None, show=lambda _: None) as targets:
+        outcome = run_search(outdir, targets, RunOptions(end=EndAction.LAND, timeout_s=3600.0), show=lambda _: None)
+    t1 = time.perf_counter()
+    flown = read_flown(outdir / "run.jsonl")
+    report = verify_tracks(flown.environment, flown.tracks, sensor_range_m=flown.sensor_range_m, swaps=flown.swaps)
+    t2 = time.perf_counter()
+    gaps = ", ".join(f"{s.relieved}->{s.relief} {s.nominal_gap_s * speedup:.1f} s" for s in report.swaps)
+    search = "-" if outcome.search_s is None else f"{outcome.search_s * speedup:.0f} s"
+    print(
+        f"flown on mocks at {speedup:g}x: {outcome.phase.value}, search {search} (simulated), journal verified "
+        f"{report.cleared}, swaps held {sum(s.held for s in report.swaps)}/{len(report.swaps)} ({gaps}); "
+        f"seconds: flight {t1 - t0:.0f}, journal check {t2 - t1:.0f}; {outdir}"
+    )
 
 
 if __name__ == "__main__":
