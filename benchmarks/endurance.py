@@ -4,7 +4,7 @@ of its longest flight (half by default), and verified.
     python benchmarks/endurance.py [FLOOR] [--rooms 96] [--drones N|auto] [--fraction 0.5]
         [--reserve 60] [--position-error 0.3] [--workers 2] [--seeds 5] [--fly SPEEDUP]
 
-FLOOR (default: the generated 96-room corridor office, `planner.floors.buildings`) is planned
+FLOOR (default: the generated 96-room corridor office, `planner.floors.generated`) is planned
 as `fleet plan` would (one drone for the generated office), then `fit_endurance` cuts it for
 endurance = fraction x its longest nominal flight, `--reserve` of it kept back. Prints the
 plan's drones and longest flight, then the fitted plan's drones, spares, reliefs by kind,
@@ -31,8 +31,8 @@ from fleet.manager.run_state import EndAction
 from fleet.workers import Workers
 from missions.export import write_missions
 from planner.endurance import RESERVE_S, fit_endurance, flights_s
-from planner.floors.buildings import corridor_office
 from planner.floors.floorplan import load_floor
+from planner.floors.generated import corridor_office
 from planner.plan_file import Endurance, Plan, write_plan
 from planner.planning import PlanOptions, make_plan
 from planner.verifier import verify_plan, verify_tracks

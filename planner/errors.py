@@ -40,7 +40,7 @@ class EnduranceError(NoPlanError):
 
 
 class PositionErrorError(PlannerError):
-    """A nominal position lies too close to a wall for its position error (`planner.robust`)."""
+    """A nominal position lies too close to a wall for its position error (`planner.geometry.robust`)."""
 
     exit_code = 1
 

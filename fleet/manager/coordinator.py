@@ -78,6 +78,7 @@ from fleet.manager.events import (
     LinkRegained,
     MissionCurrent,
     Note,
+    NoteKind,
     Operator,
     OperatorAction,
     Position,
@@ -92,15 +93,8 @@ from fleet.manager.events import (
     TroubleKind,
     TruePosition,
 )
-from fleet.manager.run_state import (
-    DronePhase,
-    DroneRecord,
-    DroneView,
-    EndAction,
-    ReplanNeed,
-    RunConfig,
-    RunPhase,
-)
+from fleet.manager.run_state import DronePhase, DroneRecord, DroneView, ReplanNeed, RunConfig, RunPhase
+from missions.mission import End
 from missions.mission_map import DroneMap, Hold, MissionMap
 
 
@@ -145,7 +139,7 @@ class RunCoordinator:
             self._pending[cmd.command_id] = cmd
         self._out.append(cmd)
 
-    def _note(self, what: str, drone: str | None = None, detail: str = "") -> None:
+    def _note(self, what: NoteKind, drone: str | None = None, detail: str = "") -> None:
         self._notes.append(Note(what, drone, detail))
 
     def notes(self) -> list[Note | Trouble]:
@@ -214,7 +208,7 @@ class RunCoordinator:
         ):
             d.phase = DronePhase.READY
             d.goto_due = None
-            self._note("ready", d.id, "at waypoint 0")
+            self._note(NoteKind.READY, d.id, "at waypoint 0")
         elif d.phase is DronePhase.FLYING and d.current_seq is not None:
             k = d.map.waypoint_of_seq(d.current_seq)
             if k is None and d.hold is not None:  # holding at a guard post: its waypoint
@@ -241,13 +235,13 @@ class RunCoordinator:
             self._trouble(d, TroubleKind.LOW_BATTERY, now, f"{ev.battery_pct}%")
         if d.phase is DronePhase.FINISHED and d.map.lands and d.seen_armed and not ev.armed:
             d.phase = DronePhase.LANDED
-            self._note("landed", d.id, "relieved")
+            self._note(NoteKind.LANDED, d.id, "relieved")
         if d.phase is DronePhase.ENDING and not ev.armed:
             d.phase = DronePhase.LANDED
-            self._note("landed", d.id)
+            self._note(NoteKind.LANDED, d.id)
             if self.phase is RunPhase.FINISHING and not any(x.phase is DronePhase.ENDING for x in self._live()):
                 self.phase = RunPhase.DONE
-                self._note("done")
+                self._note(NoteKind.DONE)
 
     def _should_fly(self, d: DroneRecord) -> bool:
         restaging = self.phase is RunPhase.RESTAGING and d.phase in (DronePhase.STAGING, DronePhase.READY)
@@ -295,7 +289,7 @@ class RunCoordinator:
                     self._reach(d, k, now, f"MISSION_CURRENT moved on to {ev.seq}")
 
     def _on_text(self, d: DroneRecord, ev: AutopilotText, now: float) -> None:
-        self._note("autopilot", d.id, ev.text)
+        self._note(NoteKind.AUTOPILOT, d.id, ev.text)
         if ev.mission_rejected and not d.spare:
             self._trouble(d, TroubleKind.MISSION_REJECTED, now, ev.text)
 
@@ -305,7 +299,7 @@ class RunCoordinator:
 
     def _on_link_regained(self, d: DroneRecord, ev: LinkRegained, now: float) -> None:
         d.lost = False
-        self._note("link regained", d.id)
+        self._note(NoteKind.LINK_REGAINED, d.id)
 
     def _on_command_done(self, d: DroneRecord, ev: CommandDone, now: float) -> None:
         cmd = self._pending.pop(ev.command_id, None)
@@ -321,9 +315,9 @@ class RunCoordinator:
             return
         d.failures = 0
         if isinstance(cmd, SetCurrent) and d.releasing is not None:
-            self._note("hold released", d.id, f"waypoint {d.releasing} (item {cmd.seq})")
+            self._note(NoteKind.HOLD_RELEASED, d.id, f"waypoint {d.releasing} (item {cmd.seq})")
             if d.map.lands and d.releasing == len(d.waypoints) - 1:
-                self._note("relieved", d.id, "its relief holds its post: it lands")
+                self._note(NoteKind.RELIEVED, d.id, "its relief holds its post: it lands")
             d.released.add(d.releasing)
             d.releasing = None
         elif d.phase is DronePhase.GUIDED and isinstance(cmd, SetMode):
@@ -342,7 +336,7 @@ class RunCoordinator:
                 self._check_cleared(now)
 
     def _on_refused(self, d: DroneRecord, cmd: Command, ev: CommandDone, now: float) -> None:
-        self._note("command failed", d.id, f"{type(cmd).__name__}: {ev.detail}")
+        self._note(NoteKind.COMMAND_FAILED, d.id, f"{type(cmd).__name__}: {ev.detail}")
         if isinstance(cmd, SetCurrent) and d.releasing is not None:
             d.releasing = None
             d.release_after = now + self.config.retry_s
@@ -358,7 +352,9 @@ class RunCoordinator:
 
     def _on_replanned(self, ev: Replanned, now: float) -> None:
         if self.phase is not RunPhase.REPLANNING or ev.serial != self.replan_serial:
-            self._note("replan ignored", None, f"plan {ev.index} answers replan {ev.serial}, not the current one")
+            self._note(
+                NoteKind.REPLAN_IGNORED, None, f"plan {ev.index} answers replan {ev.serial}, not the current one"
+            )
             return
         self.mission_map = ev.mission_map
         self.plan_index = ev.index
@@ -382,7 +378,7 @@ class RunCoordinator:
                 d.phase = DronePhase.STAGING
                 d.goto_due = now
         self.phase = RunPhase.RESTAGING
-        self._note("replanned", None, f"plan {ev.index} ({ev.plan_file}): " + ", ".join(sorted(team)))
+        self._note(NoteKind.REPLANNED, None, f"plan {ev.index} ({ev.plan_file}): " + ", ".join(sorted(team)))
 
     def _on_replan_failed(self, ev: ReplanFailed, now: float) -> None:
         if self.phase is not RunPhase.REPLANNING or ev.serial != self.replan_serial:
@@ -390,7 +386,7 @@ class RunCoordinator:
         self._halt(self.replan_troubles[-1], ev.reason)
 
     def _on_operator(self, ev: Operator, now: float) -> None:
-        self._note(f"operator {ev.action.value}", ev.drone)
+        self._note(NoteKind.operator(ev.action), ev.drone)
         if ev.action is OperatorAction.ABORT:
             self._abort(now, "operator abort")
         elif ev.action is OperatorAction.PAUSE and self.phase in (RunPhase.STARTING, RunPhase.SEARCHING):
@@ -410,7 +406,7 @@ class RunCoordinator:
         elif ev.action is OperatorAction.RELEASE:
             held = self.drones.get(ev.drone or "")
             if held is None or held.hold is None:
-                self._note("nothing to release", ev.drone, "not at a hold")
+                self._note(NoteKind.NOTHING_TO_RELEASE, ev.drone, "not at a hold")
             elif held.releasing is None:
                 self._release(held, held.hold)
 
@@ -471,7 +467,7 @@ class RunCoordinator:
         and the flown tracks checked end when the search does."""
         if k not in d.reached:
             d.reached[k] = now
-            self._note("reached", d.id, f"waypoint {k} ({how})")
+            self._note(NoteKind.REACHED, d.id, f"waypoint {k} ({how})")
         if k == len(d.waypoints) - 1 and d.phase is DronePhase.FLYING and settled:
             d.phase = DronePhase.FINISHED
             self._check_cleared(now)
@@ -499,7 +495,7 @@ class RunCoordinator:
                 self.phase = RunPhase.REPLANNING
                 self.replan_serial += 1
                 self.replan_troubles.append(trouble)
-                self._note("replanning", d.id, f"{kind.value}: every vehicle holds while the team deliberates")
+                self._note(NoteKind.REPLANNING, d.id, f"{kind.value}: every vehicle holds while the team deliberates")
                 self._hold_all()
                 for x in self._live():  # what was still to be resent belongs to the plan given up
                     x.retry = None
@@ -511,7 +507,7 @@ class RunCoordinator:
     def _halt(self, trouble: Trouble, why: str) -> None:
         self.phase = RunPhase.HALTED
         self.halt = trouble
-        self._note("halted", trouble.drone, f"{why}: every vehicle holds; waiting for the operator")
+        self._note(NoteKind.HALTED, trouble.drone, f"{why}: every vehicle holds; waiting for the operator")
         self._hold_all()
 
     def replan_need(self) -> ReplanNeed | None:
@@ -539,15 +535,15 @@ class RunCoordinator:
                 self._send(SetMode(d.id, "HOLD"))
 
     def _end_flight(self, d: DroneRecord) -> None:
-        self._send(SetMode(d.id, "LAND" if self.config.end is EndAction.LAND else "RTL"))
+        self._send(SetMode(d.id, "LAND" if self.config.end is End.LAND else "RTL"))
         d.phase = DronePhase.ENDING
 
     def _abort(self, now: float, why: str) -> None:
         if self.phase in (RunPhase.ABORTED, RunPhase.DONE):
             return
         self.phase = RunPhase.ABORTED
-        self._note("aborted", None, why)
-        mode = "LAND" if self.config.end is EndAction.LAND else "RTL"
+        self._note(NoteKind.ABORTED, None, why)
+        mode = "LAND" if self.config.end is End.LAND else "RTL"
         for d in self._live():
             d.retry = d.goto_due = None
             if d.phase not in (DronePhase.IDLE, DronePhase.GUIDED, DronePhase.ARMING, DronePhase.LANDED):
@@ -562,9 +558,9 @@ class RunCoordinator:
             return
         self.search_cleared_s = now
         since = now - (self.search_started_s if self.search_started_s is not None else now)
-        self._note("search complete", None, f"{since:.1f} s after the start")
+        self._note(NoteKind.SEARCH_COMPLETE, None, f"{since:.1f} s after the start")
         self.phase = RunPhase.FINISHING
-        if self.config.end is EndAction.HOLD:
+        if self.config.end is End.HOLD:
             self.phase = RunPhase.DONE
             return
         for d in self._live():  # the team and whoever else is still up (left out, not needed)
@@ -632,7 +628,7 @@ class RunCoordinator:
         if self.search_started_s is None:
             self.search_started_s = now
         self.segment_started_s = now
-        self._note("search started", None, "" if self.plan_index == 1 else f"plan {self.plan_index}")
+        self._note(NoteKind.SEARCH_STARTED, None, "" if self.plan_index == 1 else f"plan {self.plan_index}")
         clocks = [
             (d.id, d.position.time_s)
             for d in self.drones.values()
@@ -665,11 +661,11 @@ class RunCoordinator:
             if not self._late(d):
                 continue
             if d.phase is DronePhase.IDLE and self._search_s(now) >= d.map.takeoff_s:
-                self._note("relief taking off", d.id, f"{self._search_s(now):.1f} s into the search")
+                self._note(NoteKind.RELIEF_TAKING_OFF, d.id, f"{self._search_s(now):.1f} s into the search")
                 d.phase = DronePhase.GUIDED
                 self._send(SetMode(d.id, "GUIDED"))
             elif d.phase is DronePhase.READY:
-                self._note("relief started", d.id, "at waypoint 0")
+                self._note(NoteKind.RELIEF_STARTED, d.id, "at waypoint 0")
                 d.phase = DronePhase.STARTING
                 d.reached[0] = now
                 self._send(SetCurrent(d.id, self.config.first_seq))

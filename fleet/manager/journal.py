@@ -36,7 +36,7 @@ from pathlib import Path
 
 from fleet.errors import FleetInputError
 from fleet.manager.coordinator import RunCoordinator
-from fleet.manager.events import DISARMED, event_from_json
+from fleet.manager.events import DISARMED, NoteKind, event_from_json
 from planner.floors import json_text
 from planner.floors.floorplan import floor_from_rings
 from planner.plan_file import Plan, read_plan
@@ -45,7 +45,6 @@ from planner.verifier.tracks import Track, TrackSet
 from planner.verifier.tracks import read_checkable as read_plan_or_tracks
 
 FORMAT = "labyrinth-run-journal/1"
-FILENAME = "run.jsonl"
 
 
 class TrackKind(str, Enum):
@@ -141,7 +140,7 @@ class Flown:
     plan_index: int = 1  # the plan of the segment checked (1: plan.json; N: replan-N)
 
 
-def _note_times(records: Sequence[dict], what: str) -> list[dict]:
+def _note_times(records: Sequence[dict], what: NoteKind) -> list[dict]:
     return [r for r in records if r["kind"] == "note" and r["note"].get("what") == what]
 
 
@@ -214,13 +213,13 @@ def flown_tracks(
     never started, or when it holds no positions of the `track` kind (true ones: of any drone of
     the segment)."""
     head = records[0]
-    started = _note_times(records, "search started")
+    started = _note_times(records, NoteKind.SEARCH_STARTED)
     if not started:
         raise FleetInputError("the journal's search never started: nothing was flown")
     t0 = started[-1]["t"]
     plan_index, drones = _segment(records, t0, head)
-    complete = _note_times(records, "search complete")
-    over = complete or _note_times(records, "aborted")
+    complete = _note_times(records, NoteKind.SEARCH_COMPLETE)
+    over = complete or _note_times(records, NoteKind.ABORTED)
     ends = _search_ends(records, t0, over[0]["t"]) if over else {}
     lost = _cut_times(records, t0, set(drones))
     if lost:
@@ -240,8 +239,8 @@ def flown_tracks(
             pts[-1] = (pts[-1][0], ev["x_m"], ev["y_m"])
         else:
             pts.append((t, ev["x_m"], ev["y_m"]))
-    up = {r["note"]["drone"]: r["t"] - t0 for r in _note_times(records, "relief started") if r["t"] >= t0}
-    down = {r["note"]["drone"]: r["t"] - t0 for r in _note_times(records, "relieved") if r["t"] >= t0}
+    up = {r["note"]["drone"]: r["t"] - t0 for r in _note_times(records, NoteKind.RELIEF_STARTED) if r["t"] >= t0}
+    down = {r["note"]["drone"]: r["t"] - t0 for r in _note_times(records, NoteKind.RELIEVED) if r["t"] >= t0}
     tracks = tuple(
         Track(d, tuple(p[0] for p in pts), tuple((p[1], p[2]) for p in pts), up.get(d), down.get(d))
         for d, pts in points.items()
@@ -283,7 +282,7 @@ def flown_swaps(records: Sequence[dict], plan: Plan) -> tuple[SwapCheck, ...]:
     """Each relief of `plan` whose relieved drone left ("relieved"): did its relief reach the
     point ("reached" its waypoint) first?"""
 
-    def when(what: str, drone: str, detail: str = "") -> float | None:
+    def when(what: NoteKind, drone: str, detail: str = "") -> float | None:
         return next(
             (
                 r["t"]
@@ -295,11 +294,11 @@ def flown_swaps(records: Sequence[dict], plan: Plan) -> tuple[SwapCheck, ...]:
 
     out = []
     for relief in plan.reliefs:
-        left = when("relieved", relief.relieved)
+        left = when(NoteKind.RELIEVED, relief.relieved)
         if left is None:
             continue
         at = plan.drone(relief.relieved).waypoints[relief.waypoint]
-        arrived = when("reached", relief.relief, f"waypoint {relief.relief_waypoint} ")
+        arrived = when(NoteKind.REACHED, relief.relief, f"waypoint {relief.relief_waypoint} ")
         out.append(flown_swap(relief, (at.x, at.y), arrived, left))
     return tuple(out)
 

@@ -34,6 +34,7 @@ from fleet.manager.events import (
     LinkLost,
     LinkRegained,
     Note,
+    NoteKind,
     Operator,
     OperatorAction,
     Replanned,
@@ -41,11 +42,11 @@ from fleet.manager.events import (
     Trouble,
 )
 from fleet.manager.halt import describe_contamination, halt_report
-from fleet.manager.journal import FILENAME, FORMAT, Journal, read_journal, replay
+from fleet.manager.journal import FORMAT, Journal, read_journal, replay
 from fleet.manager.preflight import PreflightLimits
 from fleet.manager.readying import await_ready
 from fleet.manager.replanning import ReplanContext, ReplanJob
-from fleet.manager.run_state import EndAction, RunConfig, RunPhase
+from fleet.manager.run_state import RunConfig, RunPhase
 from fleet.manager.vehicles import Borrowed, Fleet
 from mavlink_io.client import GroundSession
 from mavlink_io.command import CommandSender
@@ -53,7 +54,9 @@ from mavlink_io.heartbeat import LinkEventKind
 from mavlink_io.mission_item import MavCmd
 from mavlink_io.streams import DEFAULT_RATES_HZ, GLOBAL_POSITION_INT, SIMSTATE
 from mavlink_io.transports import parse_connection
+from missions.mission import End
 from missions.mission_map import MissionMap
+from missions.outdir import Outdir
 from missions.upload import Target, VehicleResult, check_targets, load_missions, upload_missions
 from planner.floors.geodesy import LocalFrame
 from planner.plan_file import Plan, read_plan
@@ -62,7 +65,7 @@ from planner.verifier import VerificationReport
 
 @dataclass(frozen=True)
 class RunOptions:
-    end: EndAction = EndAction.LAND  # indoors, RTL flies straight home through walls
+    end: End = End.LAND  # indoors, RTL flies straight home through walls
     accept_radius_m: float = 0.3
     heartbeat_timeout_s: float = 15.0
     preflight_timeout_s: float = 90.0  # a cold ArduCopter SITL boot needs ~42 s of its time to be ready
@@ -113,7 +116,7 @@ def _header(
     spare_ids = {s.drone for s in spares}
     return dict(
         format=FORMAT,
-        plan=str(outdir / "plan.json"),
+        plan=str(Outdir(outdir).plan),
         environment=plan.environment.to_json(),
         sensor_range_m=plan.sensor_range_m,
         origin=mission_map.origin.to_json(),
@@ -151,7 +154,7 @@ def run_search(
     """Flies the search of OUTDIR (plan.json and missions/) with `targets`, `spares` idle on
     the ground until the team needs them; see the module doc."""
     outdir = Path(outdir)
-    plan = read_plan(outdir / "plan.json")
+    plan = read_plan(Outdir(outdir).plan)
     mission_map, _ = load_missions(outdir)
     check_targets(mission_map, targets)
     taken = {t.drone for t in targets}
@@ -169,9 +172,9 @@ def run_search(
         raise FleetInputError(
             f"{outdir}: plan.json and the missions name different drones ({', '.join(sorted(missing))})"
         )
-    if options.end is EndAction.RTL:
+    if options.end is End.RTL:
         show(RTL_WARNING)
-    journal_path = outdir / FILENAME
+    journal_path = Outdir(outdir).journal
     records = read_journal(journal_path) if journal_path.exists() and journal_path.stat().st_size else None
     frame = LocalFrame(mission_map.origin)
     waypoints = {d.id: [(w.x, w.y) for w in d.waypoints] for d in plan.drones}
@@ -383,7 +386,7 @@ def _drive(
 
     def on_note(item: Note | Trouble, now: float) -> None:
         show(_describe(item, coord.search_started_s, now))
-        if isinstance(item, Note) and item.what == "halted":
+        if isinstance(item, Note) and item.what is NoteKind.HALTED:
             report, at_s = halt_report(read_journal(journal.path), cell_m=options.cell_m)
             lines = describe_contamination(report, at_s)
             journal.write("info", clock(), what="contamination", lines=lines)

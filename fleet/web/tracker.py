@@ -21,10 +21,12 @@ from shapely.geometry import Point, Polygon
 
 from fleet.manager.coordinator import RunCoordinator
 from fleet.manager.events import Replanned, event_from_json
-from fleet.manager.run_state import DronePhase, DroneRecord, EndAction, RunConfig, RunPhase
+from fleet.manager.run_state import DronePhase, DroneRecord, RunConfig, RunPhase
 from fleet.web.contamination import Contamination, LiveContamination
 from fleet.web.regions import mask_polygons, polygon_json
+from missions.mission import End
 from missions.mission_map import read_mission_map
+from missions.outdir import PLAN_FILE, Outdir
 from planner.plan_file import WaitFor, read_plan
 from planner.verifier.visibility import visibility_ring
 
@@ -41,8 +43,8 @@ def _r(v: float | None, digits: int = 2) -> float | None:
 class RunTracker:
     def __init__(self, outdir: str | Path, *, cell_m: float | None = None):
         self.outdir = Path(outdir)
-        self.plan = read_plan(self.outdir / "plan.json")
-        self.mission_map = read_mission_map(self.outdir / "missions" / "mission_map.json")
+        self.plan = read_plan(Outdir(self.outdir).plan)
+        self.mission_map = read_mission_map(Outdir(self.outdir).mission_map)
         self.floor = self.plan.environment
         self._floor_json = self.floor.to_json()
         self._cell_m = cell_m
@@ -52,7 +54,7 @@ class RunTracker:
         self.t_start: float | None = None  # the journal's first record
         self.t_last: float | None = None
         self.heard: dict[str, float] = {}  # drone -> its last Position or Status record
-        self.plan_file = "plan.json"
+        self.plan_file = PLAN_FILE
         self._regions: tuple[tuple[int, int, int], list[dict]] | None = None  # (mask version, polygons)
         self._views: dict[tuple[float, float], dict] = {}
 
@@ -95,7 +97,7 @@ class RunTracker:
             altitude_m=head["altitude_m"],
             accept_radius_m=config.get("accept_radius_m", 0.3),
             position_error_m=config.get("position_error_m", 0.0),
-            end=EndAction(config.get("end", "rtl")),
+            end=End(config.get("end", "rtl")),
             first_seq=1 if self.mission_map.firmware.has_home_item else 0,
             **tuning,
         )

@@ -14,24 +14,24 @@ from typing import TYPE_CHECKING
 
 import networkx as nx
 
-from planner.cooperation.static_cover import static_cover
-from planner.cooperation.synchronise import drone_ids, synchronised_drones
-from planner.critical_points import CriticalPoint
-from planner.errors import NoPlanError, PlanningTimeout
-from planner.floors.floorplan import Floor
-from planner.plan_file import DronePlan, Waypoint
-from planner.shadows import Space
-from planner.single_drone import MIN_ROOMS, plan_single_drone
-from planner.structures import (
+from planner.composed.structures import (
     FloorStructures,
     floor_structures,
     room_structures,
     sparse_moves,
 )
-from planner.surveillance import Budget
+from planner.cooperation.static_cover import static_cover
+from planner.cooperation.synchronise import drone_ids, synchronised_drones
+from planner.errors import NoPlanError, PlanningTimeout
+from planner.floors.floorplan import Floor
+from planner.plan_file import DronePlan, Waypoint
+from planner.search.critical_points import CriticalPoint
+from planner.search.shadows import Space
+from planner.search.surveillance import Budget
+from planner.single_drone import MIN_ROOMS, plan_single_drone
 
 if TYPE_CHECKING:  # the team methods load in `plan_team` when one drone does not do
-    from planner.composition import Progress
+    from planner.composed.composition import Progress
     from planner.cooperation.division import Division
     from planner.cooperation.sweep import Deliberation, SweepResult
     from planner.cooperation.team_search import TeamSearchResult
@@ -352,7 +352,8 @@ def _hold_posts(division: Division, deliberate: Deliberation) -> list[int]:
     part) for every other explorer's parts, then Type II help (hold a point) at each guard
     post, with what is left to clear as the contaminated area; the idle drones offer the
     flight from the explorer's start."""
-    from planner.cooperation.sweep import HelpRequest, Offer, Role, SweepFailed
+    from planner.cooperation.sweep import Bid, HelpRequest, SweepFailed
+    from planner.deliberation import Role
 
     roles = {k: Role.EXPLORER if k == 0 else Role.IDLE for k in range(division.drones)}
     start = division.explorers[0][0]
@@ -361,7 +362,7 @@ def _hold_posts(division: Division, deliberate: Deliberation) -> list[int]:
     asks += [(-1, post, False) for post in division.guards]
     drones = [0]
     for rnd, (node, point, clear_part) in enumerate(asks):
-        offers = [Offer(k, Role.IDLE, math.dist(start, point), 0.0, ()) for k, r in roles.items() if r is Role.IDLE]
+        offers = [Bid(k, Role.IDLE, math.dist(start, point), 0.0, ()) for k, r in roles.items() if r is Role.IDLE]
         chosen = deliberate(HelpRequest(0, node, point, left_m2, rnd, clear_part=clear_part), dict(roles), offers)
         if chosen is None:
             raise SweepFailed(f"no teammate takes the route from {point[0]:.2f},{point[1]:.2f}")

@@ -1,20 +1,16 @@
 """Plans fitted to an endurance: routes cut into legs, guards relieved, every swap make-before-break."""
 
 import math
-import sys
 from dataclasses import replace
-from pathlib import Path
 
 import pytest
+from verifier_helpers import CELL_M, l_corridor, plan, ring_corridor
 
 from planner.endurance import fit_endurance, flights_s
 from planner.errors import EnduranceError, PlanFileError
 from planner.floors.flyable import flyable_space
 from planner.plan_file import DronePlan, Endurance, Plan, Relief, ReliefKind, WaitFor, Waypoint, plan_from_json
 from planner.verifier import verify_plan
-
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "verifier"))
-from verifier_helpers import CELL_M, l_corridor, plan, ring_corridor  # noqa: E402
 
 
 def _fit(p: Plan, endurance: Endurance, pad=None) -> Plan:
