@@ -27,9 +27,9 @@ from pathlib import Path
 from fleet.demo import DEMO_ORIGIN, demo_fleet
 from fleet.manager.journal import read_flown
 from fleet.manager.live import RunOptions, run_search
-from fleet.manager.run_state import EndAction
 from fleet.workers import Workers
 from missions.export import write_missions
+from missions.mission import End
 from planner.endurance import RESERVE_S, fit_endurance, flights_s
 from planner.floors.floorplan import load_floor
 from planner.floors.generated import corridor_office
@@ -105,7 +105,7 @@ def fly(plan: Plan, speedup: float) -> None:
     write_missions(plan, outdir)
     t0 = time.perf_counter()
     with demo_fleet(plan, outdir, speedup=speedup, ardupilot=None, show=lambda _: None) as targets:
-        outcome = run_search(outdir, targets, RunOptions(end=EndAction.LAND, timeout_s=3600.0), show=lambda _: None)
+        outcome = run_search(outdir, targets, RunOptions(end=End.LAND, timeout_s=3600.0), show=lambda _: None)
     t1 = time.perf_counter()
     flown = read_flown(outdir / "run.jsonl")
     report = verify_tracks(flown.environment, flown.tracks, sensor_range_m=flown.sensor_range_m, swaps=flown.swaps)

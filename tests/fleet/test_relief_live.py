@@ -12,8 +12,9 @@ from fleet_helpers import CELL_M, ORIGIN, targets, vehicles_on_starts, write_out
 from fleet.cli import main
 from fleet.manager.journal import flown_swaps, flown_tracks, read_flown, read_journal
 from fleet.manager.live import RunOptions, run_search
-from fleet.manager.run_state import EndAction, RunPhase
+from fleet.manager.run_state import RunPhase
 from mavlink_io.mock.runner import Simulation
+from missions.mission import End
 from planner.endurance import fit_endurance
 from planner.floors.floorplan import floor_from_rings
 from planner.floors.flyable import flyable_space
@@ -47,7 +48,7 @@ def flown(tmp_path_factory):
     outdir = tmp_path_factory.mktemp("relief") / "out"
     write_outdir(outdir, plan)
     lines: list[str] = []
-    options = RunOptions(end=EndAction.LAND, cell_m=CELL_M, timeout_s=90.0, heartbeat_timeout_s=10.0)
+    options = RunOptions(end=End.LAND, cell_m=CELL_M, timeout_s=90.0, heartbeat_timeout_s=10.0)
     with Simulation(vehicles_on_starts(plan), speedup=SPEEDUP, seed=3) as sim:
         outcome = run_search(outdir, targets(sim, [d.id for d in plan.drones]), options, show=lines.append)
     assert outcome.phase is RunPhase.DONE, lines[-20:]
