@@ -7,7 +7,7 @@ NAV_LOITER_UNLIM at every waypoint with a non-empty `wait_for` (a guard hold), a
 end: LOITER_UNLIM (hold), NAV_LAND or NAV_RETURN_TO_LAUNCH; a drone relieved by a spare
 (`DronePlan.lands`) holds its hand-over point until its relief has arrived, then lands there
 whatever the end (a spare's mission is like any other: take-off at the spares' pad, its
-transit, its hold or its legs; the map gives its `takeoff_s`). Waypoints after the first carry a
+transit, its hold or its legs; the map gives its `launch`). Waypoints after the first carry a
 hold time (`DWELL_S` by default): the guarantee needs each drone really at its waypoints, and
 an autopilot that turns as soon as it is inside its acceptance radius may stop short of a
 point that peeks round a corner.
@@ -29,7 +29,7 @@ from missions.items import (
     Waypoint,
 )
 from missions.mission import End, Firmware, Mission
-from missions.mission_map import DroneMap, Hold, MissionMap
+from missions.mission_map import DroneMap, Hold, Launch, MissionMap
 from planner.floors.geodesy import GeoOrigin, LocalFrame
 from planner.plan_file import DronePlan, Plan
 
@@ -50,6 +50,7 @@ def build_mission(
     firmware: Firmware,
     end: End,
     dwell_s: float = 0.0,
+    launch: Launch | None = None,
 ) -> tuple[Mission, DroneMap]:
     """One drone's mission and its map entry (file names `<drone>.waypoints` / `.plan`); every
     waypoint after the first that is not a guard hold gets a hold of `dwell_s`."""
@@ -86,7 +87,7 @@ def build_mission(
         end_seq,
         f"{drone.id}.waypoints",
         f"{drone.id}.plan",
-        drone.takeoff_s,
+        launch,
         drone.lands,
     )
     return mission, entry
@@ -108,9 +109,17 @@ def build_missions(
     if not plan.speed_m_s > 0:
         raise MissionInputError(f"speed must be positive, got {plan.speed_m_s:g}", field="speed_m_s")
     frame = LocalFrame(origin)
+    launches = {r.relief: Launch(r.takeoff_s, r.relieved, r.waypoint, r.handover_s - r.takeoff_s) for r in plan.reliefs}
     built = [
         build_mission(
-            d, frame, altitude_m=plan.altitude_m, speed_m_s=plan.speed_m_s, firmware=firmware, end=end, dwell_s=dwell_s
+            d,
+            frame,
+            altitude_m=plan.altitude_m,
+            speed_m_s=plan.speed_m_s,
+            firmware=firmware,
+            end=end,
+            dwell_s=dwell_s,
+            launch=launches.get(d.id),
         )
         for d in plan.drones
     ]

@@ -34,10 +34,23 @@ class Hold:
 
 
 @dataclass(frozen=True)
+class Launch:
+    """A spare relieving `relieves` at its waypoint `waypoint`: it takes off once the search has
+    run `after_s` (nominal) and `relieves` is no more than `transit_s` (its flight there) from
+    that point along its route, so that a relieved drone running late does not keep its relief
+    waiting on its battery."""
+
+    after_s: float
+    relieves: str
+    waypoint: int
+    transit_s: float
+
+
+@dataclass(frozen=True)
 class DroneMap:
     """`reach_seq[k]`: the NAV_WAYPOINT item that reaches plan waypoint k; a spare relieving
-    a teammate takes off `takeoff_s` after the search's start (nominal); a drone relieved
-    (`lands`) lands once its last hold is released."""
+    a teammate takes off as its `launch` says; a drone relieved (`lands`) lands once its last
+    hold is released."""
 
     drone: str
     mission_count: int
@@ -46,7 +59,7 @@ class DroneMap:
     end_seq: int
     waypoints_file: str
     plan_file: str
-    takeoff_s: float = 0.0
+    launch: Launch | None = None
     lands: bool = False
 
     def hold_at(self, waypoint: int) -> Hold | None:
@@ -99,7 +112,7 @@ class MissionMap:
                     ],
                     "end_seq": d.end_seq,
                     "files": {"waypoints": d.waypoints_file, "plan": d.plan_file},
-                    **({"takeoff_s": d.takeoff_s} if d.takeoff_s else {}),
+                    **({"launch": vars(d.launch)} if d.launch else {}),
                     **({"lands": True} if d.lands else {}),
                 }
                 for d in self.drones
@@ -146,7 +159,7 @@ def mission_map_from_json(data: dict, source: str = FILENAME, lines: dict[JsonPa
                     int(d["end_seq"]),
                     str(d["files"]["waypoints"]),
                     str(d["files"]["plan"]),
-                    float(d.get("takeoff_s", 0.0)),
+                    _launch(d.get("launch")),
                     bool(d.get("lands", False)),
                 )
             )
@@ -155,6 +168,12 @@ def mission_map_from_json(data: dict, source: str = FILENAME, lines: dict[JsonPa
             f"malformed: {type(exc).__name__} {exc}", source=source, line=line_of(lines, field), field=field
         ) from None
     return MissionMap(firmware, end, origin, altitude_m, speed_m_s, tuple(drones))
+
+
+def _launch(data: dict | None) -> Launch | None:
+    if data is None:
+        return None
+    return Launch(float(data["after_s"]), str(data["relieves"]), int(data["waypoint"]), float(data["transit_s"]))
 
 
 def write_mission_map(mission_map: MissionMap, path: str | Path) -> None:

@@ -46,9 +46,11 @@ A drone disarmed while it should fly is in trouble: REBOOTED if it is seen booti
 without RC comes down by itself) or CRASHED (disarmed in the air).
 
 Reliefs (plans fitted to an endurance, `planner.endurance`): a drone whose map has a
-`takeoff_s` stays on the ground when the search starts and takes off once the search has run
-that long on the vehicles' own clock (the team's first drone's, which a speed-up runs faster);
-it stages at its waypoint 0 (the spares' pad), then starts its mission ("relief started").
+`launch` stays on the ground when the search starts and takes off once the search has run its
+`after_s` on the vehicles' own clock (the team's first drone's, which a speed-up runs faster)
+and the drone it relieves is within its transit time of the hand-over point along its route
+(at plan speed: a drone running late does not keep its relief waiting on its battery); it
+stages at its waypoint 0 (the spares' pad), then starts its mission ("relief started").
 A relieved drone (`lands`) holds its hand-over point until its relief has arrived there (its
 hold waits for that, released as any guard hold is: make-before-break), then lands
 ("relieved"); landed, it counts as finished.
@@ -95,7 +97,7 @@ from fleet.manager.events import (
 )
 from fleet.manager.run_state import DronePhase, DroneRecord, DroneView, ReplanNeed, RunConfig, RunPhase
 from missions.mission import End
-from missions.mission_map import DroneMap, Hold, MissionMap
+from missions.mission_map import DroneMap, Hold, Launch, MissionMap
 
 
 class RunCoordinator:
@@ -575,7 +577,7 @@ class RunCoordinator:
         if not self._started:
             self._started = True
             for d in self.drones.values():
-                if not d.spare and not d.map.takeoff_s:
+                if not d.spare and d.map.launch is None:
                     d.phase = DronePhase.GUIDED
                     self._send(SetMode(d.id, "GUIDED"))
         for d in self._live():
@@ -645,7 +647,7 @@ class RunCoordinator:
 
     def _late(self, d: DroneRecord) -> bool:
         """A relief that takes off after the search's start."""
-        return d.active and d.map.takeoff_s > 0 and not d.reached
+        return d.active and d.map.launch is not None and not d.reached
 
     def _search_s(self, now: float) -> float:
         """How long the search has run, on the vehicles' clock (wall time without one)."""
@@ -655,12 +657,28 @@ class RunCoordinator:
                 return ref.time_s - self._clock0[1]
         return now - (self.search_started_s if self.search_started_s is not None else now)
 
+    def _to_go_s(self, launch: Launch) -> float:
+        """How long the relieved drone still flies, at plan speed, to its hand-over point (0
+        once there, or with no position to tell)."""
+        old = self.drones[launch.relieves]
+        if launch.waypoint in old.reached or old.position is None:
+            return 0.0
+        ahead = [k for k in range(launch.waypoint + 1) if k not in old.reached]
+        points = [(old.position.x_m, old.position.y_m), *(old.waypoints[k] for k in ahead)]
+        return sum(math.dist(a, b) for a, b in zip(points, points[1:])) / self.mission_map.speed_m_s
+
     def _launch_reliefs(self, now: float) -> None:
         """Reliefs due take off; those ready at their pad start their missions."""
         for d in self._team():
             if not self._late(d):
                 continue
-            if d.phase is DronePhase.IDLE and self._search_s(now) >= d.map.takeoff_s:
+            launch = d.map.launch
+            assert launch is not None
+            if (
+                d.phase is DronePhase.IDLE
+                and self._search_s(now) >= launch.after_s
+                and self._to_go_s(launch) <= launch.transit_s
+            ):
                 self._note(NoteKind.RELIEF_TAKING_OFF, d.id, f"{self._search_s(now):.1f} s into the search")
                 d.phase = DronePhase.GUIDED
                 self._send(SetMode(d.id, "GUIDED"))

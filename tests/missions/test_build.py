@@ -90,7 +90,7 @@ def test_bad_plan_parameters(make_plan, origin, kw):
 
 
 def test_relieved_drone_holds_its_hand_over_then_lands_and_the_spare_takes_off_late(origin):
-    from missions.mission_map import mission_map_from_json
+    from missions.mission_map import Launch, mission_map_from_json
     from planner.floors.catalogue import convex_room
     from planner.plan_file import DronePlan, Endurance, Plan, Relief, ReliefKind, WaitFor, Waypoint
 
@@ -113,5 +113,6 @@ def test_relieved_drone_holds_its_hand_over_then_lands_and_the_spare_takes_off_l
         assert s[-1].command == {End.HOLD: MavCmd.NAV_LOITER_UNLIM, End.LAND: MavCmd.NAV_LAND}.get(
             end, MavCmd.NAV_RETURN_TO_LAUNCH
         )
-        assert (gmap.takeoff_s, smap.takeoff_s, gmap.lands, smap.lands) == (0.0, 40.0, True, False)
+        assert (gmap.launch, gmap.lands, smap.lands) == (None, True, False)
+        assert smap.launch == Launch(40.0, "d1", 1, pytest.approx(2.2))
         assert mission_map_from_json(mmap.to_json()).drones == mmap.drones
