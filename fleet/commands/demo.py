@@ -136,6 +136,7 @@ def run(args: argparse.Namespace) -> int:
             operator=operator,
             show=show,
             view=view,
+            preflight=web.preflight if web else None,
         )
     if console:
         console.close()

@@ -44,7 +44,7 @@ from fleet.manager.events import (
 from fleet.manager.halt import describe_contamination, halt_report
 from fleet.manager.journal import FORMAT, Journal, read_journal, replay
 from fleet.manager.preflight import PreflightLimits
-from fleet.manager.readying import await_ready
+from fleet.manager.readying import Readiness, await_ready
 from fleet.manager.replanning import ReplanContext, ReplanJob
 from fleet.manager.run_state import RunConfig, RunPhase
 from fleet.manager.vehicles import Borrowed, Fleet
@@ -82,6 +82,10 @@ class RunOptions:
     verbose: bool = False  # keep the autopilots' warm-up texts (PreArm: ...) in the log and journal
     set_failsafes: bool = False  # pre-flight sets failsafes that would fly home to land (else refuses)
 
+
+# An event heard this much before it is journaled (the pre-flight stage's, kept until the journal
+# starts) says when it was heard: `heard`, on the journal's clock.
+HEARD_LATE_S = 0.5
 
 RTL_WARNING = (
     "warning: --end rtl indoors: at the end every drone returns to launch in a straight line, through "
@@ -150,9 +154,11 @@ def run_search(
     clock: Callable[[], float] = time.time,
     session: Callable[..., GroundSession] = GroundSession,
     spares: Sequence[Target] = (),
+    preflight: Callable[[Mapping[str, Readiness]], None] | None = None,
 ) -> Outcome:
     """Flies the search of OUTDIR (plan.json and missions/) with `targets`, `spares` idle on
-    the ground until the team needs them; see the module doc."""
+    the ground until the team needs them; see the module doc. `preflight` is given each
+    vehicle's `Readiness` while the pre-flight checks wait (the journal starts after them)."""
     outdir = Path(outdir)
     plan = read_plan(Outdir(outdir).plan)
     mission_map, _ = load_missions(outdir)
@@ -226,7 +232,7 @@ def run_search(
                 for t in fleet.targets
                 if fleet.session(t.drone) is gcs and t.drone in fleet.sysids
             }
-            gcs.link.add(Observer(drones, frame))
+            gcs.link.add(Observer(drones, frame, clock))
             if options.position_hz > 0 and gcs.streams is not None:
                 gcs.streams.set_rate(GLOBAL_POSITION_INT, options.position_hz)
             _ask_true_positions(fleet, gcs, drones, options.position_hz or DEFAULT_RATES_HZ[GLOBAL_POSITION_INT])
@@ -247,6 +253,7 @@ def run_search(
                 accept_radius_m=options.accept_radius_m,
                 position_error_m=plan.position_error_m,
                 set_failsafes=options.set_failsafes,
+                watch=preflight,
             )
             uploaded = _upload(outdir, fleet, [t.drone for t in targets], show)
             for gcs in fleet.sessions.values():
@@ -302,8 +309,9 @@ def _ask_true_positions(fleet: Fleet, gcs: GroundSession, drones: Mapping[int, s
             gcs.link.add(CommandSender((sysid, 1), MavCmd.SET_MESSAGE_INTERVAL, params, own_sysid=gcs.sysid, retries=0))
 
 
-def _observed(fleet: Fleet) -> list[Event]:
-    events: list[Event] = []
+def _observed(fleet: Fleet) -> list[tuple[float | None, Event]]:
+    """What the vehicles said since the last call, each with when it was heard (None: now)."""
+    events: list[tuple[float | None, Event]] = []
     for gcs in fleet.sessions.values():
         for m in gcs.link.machines:
             if isinstance(m, Observer):
@@ -311,7 +319,7 @@ def _observed(fleet: Fleet) -> list[Event]:
         for e in gcs.events():
             drone = next((d for d, s in fleet.sysids.items() if s == e.sysid and fleet.session(d) is gcs), None)
             if drone is not None and e.compid == 1 and e.kind in (LinkEventKind.LOST, LinkEventKind.REGAINED):
-                events.append(LinkLost(drone) if e.kind is LinkEventKind.LOST else LinkRegained(drone))
+                events.append((None, LinkLost(drone) if e.kind is LinkEventKind.LOST else LinkRegained(drone)))
     return events
 
 
@@ -376,9 +384,10 @@ def _drive(
     started = time.monotonic()
     ending_since: float | None = None
 
-    def handle(ev: Event) -> None:
+    def handle(ev: Event, heard: float | None = None) -> None:
         now = clock()
-        journal.write("event", now, event=ev.to_json())
+        late = {} if heard is None or now - heard < HEARD_LATE_S else {"heard": heard}
+        journal.write("event", now, event=ev.to_json(), **late)
         coord.handle(ev, now)
         for item in coord.notes():
             journal.write("note", now, note=item.to_json())
@@ -399,8 +408,8 @@ def _drive(
         settle_end = time.monotonic() + 1.5
         while time.monotonic() < settle_end:
             fleet.step(0.05)
-            for ev in _observed(fleet):
-                handle(ev)
+            for heard, ev in _observed(fleet):
+                handle(ev, heard)
         for cmd in coord.pending():
             if coord.drones[cmd.drone].lost:
                 continue
@@ -413,7 +422,9 @@ def _drive(
                     handle(res)
     while not coord.finished:
         fleet.step(0.02)
-        for ev in _observed(fleet) + executor.done() + list(operator()):
+        for heard, ev in _observed(fleet):
+            handle(ev, heard)
+        for ev in executor.done() + list(operator()):
             handle(ev)
         now = clock()
         if (

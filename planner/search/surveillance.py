@@ -16,13 +16,18 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import networkx as nx
+from shapely.geometry import Polygon
 
 from planner.errors import NoPlanError, PlanningTimeout
-from planner.search.shadows import Relation, Shadow, Space, apply, move_relation, shadow_at, transpose
+from planner.search.shadows import Apart, Relation, Shadow, Space, apply, move_relation, shadow_at, transpose
+from planner.verifier.raster import auto_cell_m
 
 MAX_STATES = 2_000_000
 PREFETCH_CHUNK = 4  # G_v edges per task when the label maps are computed ahead
 RECONTAMINATION_M2 = 1e-4
+# Shadow components that a segment in the free space this many cells of the verifier's default
+# raster long joins count as one (see `separation_m`).
+SEPARATION_CELLS = 2.0
 
 
 @dataclass(frozen=True)
@@ -58,9 +63,20 @@ class Budget:
             raise PlanningTimeout(f"planning time limit{limit} reached; allow more with --time-limit S")
 
 
+def separation_m(free: Polygon) -> float:
+    """How wide a seen strip must be to keep a shadow clear beside a contaminated one on the
+    free space `free` (`planner.search.shadows.Apart`): SEPARATION_CELLS cells of the raster the
+    verifier checks it on by default. The worst case holds a thinner strip (it may narrow to
+    nothing just as the contaminated side vanishes), but only for a drone exactly on its
+    route; a raster of cells linked to their 8 neighbours lets the contamination across a
+    strip narrower than sqrt(2) cells, and the verifier's steps move a drone up to a cell."""
+    return SEPARATION_CELLS * auto_cell_m(free)
+
+
 @dataclass
 class SurveillanceGraph:
-    """G_s built lazily over G_v: shadows per node and label maps per edge, cached."""
+    """G_s built lazily over G_v: shadows per node and label maps per edge, cached; with
+    `apart` a map also links the components it joins across a thin seen strip."""
 
     space: Space
     gv: nx.Graph
@@ -68,6 +84,7 @@ class SurveillanceGraph:
     relations: dict[tuple[int, int], Relation] = field(default_factory=dict)
     sample_cache: dict = field(default_factory=dict)
     budget: Budget | None = None
+    apart: Apart | None = None
 
     def shadow(self, node: int) -> Shadow:
         if node not in self.shadows:
@@ -80,7 +97,9 @@ class SurveillanceGraph:
         """Label map of the move u -> v (the reverse move's map is its transpose)."""
         if (u, v) not in self.relations:
             check = self.budget.check if self.budget else None
-            rel = move_relation(self.space, self.shadow(u), self.shadow(v), cache=self.sample_cache, check=check)
+            rel = move_relation(
+                self.space, self.shadow(u), self.shadow(v), apart=self.apart, cache=self.sample_cache, check=check
+            )
             self.relations[(u, v)] = rel
             self.relations[(v, u)] = transpose(rel, len(self.shadow(v).components))
         return self.relations[(u, v)]
@@ -104,6 +123,7 @@ class SurveillanceGraph:
                 [(self.shadows[u], self.shadows[v]) for u, v in c],
                 left_s,
                 limit_s,
+                self.apart,
             )
             for c in chunks
         ]
@@ -124,12 +144,12 @@ class SurveillanceGraph:
 def _relations_of(job) -> list[Relation]:
     """A prefetch task: the label maps of moves between given shadows, within the seconds
     left on this worker's own clock (module level, so worker processes can run it)."""
-    free, sensor_range_m, position_error_m, pairs, left_s, limit_s = job
+    free, sensor_range_m, position_error_m, pairs, left_s, limit_s, apart = job
     space = Space(free, sensor_range_m, position_error_m)
     budget = Budget.on_worker(left_s, limit_s)
     check = None if budget is None else budget.check
     cache: dict = {}
-    return [move_relation(space, s0, s1, cache=cache, check=check) for s0, s1 in pairs]
+    return [move_relation(space, s0, s1, apart=apart, cache=cache, check=check) for s0, s1 in pairs]
 
 
 @dataclass(frozen=True)

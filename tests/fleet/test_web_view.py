@@ -25,6 +25,7 @@ from fleet.manager.run_state import RunPhase
 from fleet.web.contamination import LiveContamination
 from fleet.web.live import LiveWeb, parse_address
 from fleet.web.regions import mask_polygons
+from fleet.web.tracker import WARMING_UP, RunTracker
 from fleet.web.view import RunView
 from mavlink_io.mock.runner import Simulation
 from missions.mission import End
@@ -110,6 +111,67 @@ def test_a_lost_drone_leaves_what_the_halt_report_says(halted):
     assert not report.cleared and state.cut_s == pytest.approx(at_s)
     assert state.area_m2 == pytest.approx(report.timings[0].contaminated_area_m2)
     assert not state.cleared and state.area_m2 > 100  # most of the ring
+
+
+def _note(t, what, drone, detail=""):
+    return {"t": t, "kind": "note", "note": {"type": "Note", "what": what, "drone": drone, "detail": detail}}
+
+
+def test_warmup_texts_are_folded_as_the_terminal_folds_them(demo):
+    """18 "PreArm: ..." texts, as a cold autopilot repeats them, are a line per drone each time
+    the checks it waits for grow (fleet.manager.warmup's names), each at its own journal time."""
+    records = read_journal(demo / "run.jsonl")
+    t0 = records[0]["t"]
+    texts = ["PreArm: EKF attitude is bad", "PreArm: Need Position Estimate", "PreArm: Accels inconsistent"]
+    warm = [_note(t0 + 0.1 + k, "autopilot", f"d{k % 2 + 1}", texts[(k // 2) % 2 + (k >= 12)]) for k in range(18)]
+    tracker = RunTracker(demo)
+    for rec in [records[0], *warm, _note(t0 + 20, "autopilot", "d1", "Crash: Disarming")]:
+        tracker.feed(rec)
+    lines = [(e["t_s"], e["drone"], e["what"], e["detail"]) for e in tracker.events]
+    assert lines == [
+        (0.1, "d1", WARMING_UP, "waits for: EKF"),
+        (1.1, "d2", WARMING_UP, "waits for: EKF"),
+        (2.1, "d1", WARMING_UP, "waits for: EKF, position estimate"),
+        (3.1, "d2", WARMING_UP, "waits for: EKF, position estimate"),
+        (14.1, "d1", WARMING_UP, "waits for: EKF, position estimate, accelerometers"),
+        (15.1, "d2", WARMING_UP, "waits for: EKF, position estimate, accelerometers"),
+        (20.0, "d1", "autopilot", "Crash: Disarming"),  # not a warm-up text: kept as it is
+    ]
+
+
+def test_what_the_vehicles_said_before_the_journal_is_stamped_when_heard(tmp_path, demo):
+    """The pre-flight stage's telemetry is journaled once the run starts; each such event says
+    when it was heard, and the event list stamps its notes then (before the start), not all at
+    the journal's start."""
+    out = tmp_path / "out"
+    write_outdir(out, ring_plan())
+    with Simulation(sim_vehicles(2), speedup=20.0) as sim:
+        run_search(out, targets(sim), OPTIONS, show=lambda s: None)
+    records = read_journal(out / "run.jsonl")
+    late = [r for r in records if "heard" in r]
+    assert late and all(r["heard"] < records[0]["t"] < r["t"] for r in late[:3])  # heard in pre-flight
+    t0 = read_journal(demo / "run.jsonl")[0]["t"]
+    tracker = RunTracker(demo)
+    tracker.feed(read_journal(demo / "run.jsonl")[0])
+    for k, text in enumerate(["PreArm: EKF attitude is bad", "Crash: Disarming"]):
+        said = {"type": "AutopilotText", "drone": "d1", "severity": 2, "text": text, "mission_rejected": False}
+        tracker.feed({"t": t0 + 0.01, "kind": "event", "event": said, "heard": t0 - 20 + k})
+        tracker.feed(_note(t0 + 0.01, "autopilot", "d1", text))
+    assert [e["t_s"] for e in tracker.events] == [-20.0, -19.0]
+
+
+def test_link_age_is_since_the_vehicle_last_sent_anything(demo):
+    """A guard standing still sends no new position, but its MISSION_CURRENT and the rest keep
+    coming: its link is as young as the last of them."""
+    records = read_journal(demo / "run.jsonl")
+    tracker = RunTracker(demo)
+    for rec in records:
+        tracker.feed(rec)
+    t = tracker.t_last
+    tracker.feed({"t": t + 5.0, "kind": "event", "event": {"type": "MissionCurrent", "drone": "d2", "seq": 4}})
+    tracker.feed({"t": t + 6.0, "kind": "poll"})
+    ages = {d["id"]: d["link_age_s"] for d in tracker.state(t + 6.0)["drones"]}
+    assert ages["d2"] == 1.0 and ages["d1"] >= 6.0
 
 
 def test_regions_are_exactly_the_contaminated_cells(halted):
@@ -244,6 +306,42 @@ def test_page_commands_reach_a_live_run(tmp_path):
         assert set(drones) == {"d1", "d2"} and all(d["link_age_s"] is not None for d in drones.values())
     finally:
         web.linger(0)
+
+
+def test_preflight_shows_the_drones_where_they_stand_and_what_they_wait_for(tmp_path):
+    """Before the journal starts (the pre-flight checks, tens of seconds with a cold SITL), the
+    state has the drones at their positions and a line of what each vehicle waits for."""
+    out = tmp_path / "out"
+    plan = ring_plan()
+    write_outdir(out, plan)
+    view = RunView(out)
+    view.readiness = {}
+    assert "looking for the vehicles" in view.state()["waiting"]
+    seen: list[dict] = []
+
+    def watch(readiness):
+        view.readiness = readiness
+        seen.append(view.state())
+
+    with Simulation(sim_vehicles(2), speedup=20.0) as sim:
+        run_search(out, targets(sim), OPTIONS, show=lambda s: None, preflight=watch)
+    assert {s["phase"] for s in seen} == {"preflight"}
+    waiting = [s["waiting"] for s in seen]
+    assert any(re.search(r"0/2 ready: waiting for d1\b.*\bd2\b", w) for w in waiting), waiting[:3]
+    assert waiting[-1].endswith("2/2 ready: uploading the missions")
+    placed = [s for s in seen if all(d["x_m"] is not None for d in s["drones"])]
+    assert placed and [d["id"] for d in placed[-1]["drones"]] == ["d1", "d2"]
+    assert [len(r["waypoints"]) for r in placed[-1]["routes"]] == [len(d.waypoints) for d in plan.drones]
+    records = read_journal(out / "run.jsonl")
+    for d in placed[-1]["drones"]:
+        first = next(
+            r["event"]
+            for r in records
+            if r["kind"] == "event" and r["event"] == {**r["event"], "type": "Position", "drone": d["id"]}
+        )
+        assert np.hypot(d["x_m"] - first["x_m"], d["y_m"] - first["y_m"]) < 0.5  # where it stands
+    view.refresh()  # the journal has started: the run's own state
+    assert "waiting" not in view.state() and view.state()["phase"] != "preflight"
 
 
 def test_export_is_one_self_contained_file(demo, tmp_path, capsys):
