@@ -4,19 +4,21 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import sys
 from pathlib import Path
 
 from fleet.commands.arguments import (
+    add_endurance,
     add_output,
     add_position_error,
     add_sensor_range,
     add_worker_arguments,
+    endurance_option,
     note_floor_units,
     number,
     origin_option,
     position_error,
+    xy_option,
 )
 from fleet.commands.venue_options import add_venue_arguments, chosen_level_floor, opened_building
 from fleet.errors import FleetInputError
@@ -38,16 +40,6 @@ class PlanVerificationFailed(PlannerError):
     """Our own plan failed the independent check: a planner bug."""
 
     exit_code = 4
-
-
-def _xy(text: str) -> tuple[float, float]:
-    try:
-        x, y = (float(v) for v in text.split(","))
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected X,Y in metres, got {text!r}") from None
-    if not (math.isfinite(x) and math.isfinite(y)):
-        raise argparse.ArgumentTypeError(f"expected finite X,Y, got {text!r}")
-    return (x, y)
 
 
 def _drones(text: str) -> int | None:
@@ -86,7 +78,7 @@ def register(subparsers, help_text: str) -> None:
     )
     p.add_argument(
         "--start",
-        type=_xy,
+        type=xy_option,
         action="append",
         default=[],
         metavar="X,Y",
@@ -128,6 +120,7 @@ def register(subparsers, help_text: str) -> None:
     )
     add_sensor_range(p)
     add_position_error(p)
+    add_endurance(p)
     p.add_argument(
         "--firmware",
         choices=("ardupilot", "px4"),
@@ -163,6 +156,8 @@ def _options(args: argparse.Namespace, origin, position_error_m: float, start=No
         origin=origin,
         sensor_range_m=args.sensor_range,
         position_error_m=position_error_m,
+        endurance=endurance_option(args),
+        spares_at=args.spares_at,
     )
 
 
@@ -178,6 +173,7 @@ def _plan_building(args: argparse.Namespace, building, origin, position_error_m:
 
 def run(args: argparse.Namespace) -> int:
     position_error_m = position_error(args.position_error)  # a bad M is refused first, in one line
+    endurance_option(args)  # and so is a bad --reserve
     origin = origin_option(args.origin)
     if is_venue(args.floor):
         building, made = opened_building(args, read_building(args.floor, origin=origin, simplify_m=args.simplify))
@@ -238,11 +234,22 @@ def run(args: argparse.Namespace) -> int:
     )
     sensing = "" if plan.sensor_range_m is None else f", sensor range {plan.sensor_range_m:g} m"
     sensing += f", position error {plan.position_error_m:g} m"
+    if plan.endurance is not None:
+        sensing += (
+            f", endurance {plan.endurance.endurance_s:g} s (reserve {plan.endurance.reserve_s:g} s): "
+            f"{s['spares']} spare(s), longest flight {s['longest_flight_s']:.1f} s"
+        )
     print(
         f"planned {floor.name}{sensing}: {_count(s['drones'])}{bounds}, path {s['path_length_m']:.2f} m, "
         f"makespan {s['makespan_s']:.1f} s, planning {s['planning_time_s']:.2f} s, "
         f"{len(outcome.route.critical_points)} critical points, verified {s['verified']}"
     )
+    for r in plan.reliefs:
+        at = plan.drone(r.relieved).waypoints[r.waypoint]
+        print(
+            f"relief: {r.relief} relieves {r.relieved} ({r.kind.value}) at ({at.x:.2f}, {at.y:.2f}), taking off at "
+            f"{r.takeoff_s:.1f} s, arriving at {r.handover_s:.1f} s"
+        )
     for path in written:
         print(f"wrote {path}")
     if not args.no_verify and not report.cleared:

@@ -45,6 +45,16 @@ A drone disarmed while it should fly is in trouble: REBOOTED if it is seen booti
 (`Rebooted`) within `disarm_grace_s`, else LANDED (on the ground: ArduCopter's LOITER
 without RC comes down by itself) or CRASHED (disarmed in the air).
 
+Reliefs (plans fitted to an endurance, `planner.endurance`): a drone whose map has a
+`launch` stays on the ground when the search starts and takes off once the search has run its
+`after_s` on the vehicles' own clock (the team's first drone's, which a speed-up runs faster)
+and the drone it relieves is within its transit time of the hand-over point along its route
+(at plan speed: a drone running late does not keep its relief waiting on its battery); it
+stages at its waypoint 0 (the spares' pad), then starts its mission ("relief started").
+A relieved drone (`lands`) holds its hand-over point until its relief has arrived there (its
+hold waits for that, released as any guard hold is: make-before-break), then lands
+("relieved"); landed, it counts as finished.
+
 The autopilot's own words (`AutopilotText`: WARNING or worse) are noted as they come; one
 saying it will not fly its mission (PX4's "Mission rejected: ...") is trouble at once
 (`mission rejected`), before the search started an abort, rather than a later "stuck". So is
@@ -90,7 +100,7 @@ from fleet.manager.events import (
 )
 from fleet.manager.run_state import DronePhase, DroneRecord, DroneView, ReplanNeed, RunConfig, RunPhase
 from missions.mission import End
-from missions.mission_map import DroneMap, Hold, MissionMap
+from missions.mission_map import DroneMap, Hold, Launch, MissionMap
 
 
 class RunCoordinator:
@@ -123,6 +133,7 @@ class RunCoordinator:
         self._pending: dict[int, Command] = {}
         self._next_id = 1
         self._started = False
+        self._clock0: tuple[str, float] | None = None  # a drone and its own clock at the search's start
 
     # --- outputs ----------------------------------------------------------------------------
 
@@ -227,6 +238,9 @@ class RunCoordinator:
             d.disarmed_at = now
         if ev.battery_pct is not None and ev.battery_pct < self.config.low_battery_pct and ev.armed:
             self._trouble(d, TroubleKind.LOW_BATTERY, now, f"{ev.battery_pct}%")
+        if d.phase is DronePhase.FINISHED and d.map.lands and d.seen_armed and not ev.armed:
+            d.phase = DronePhase.LANDED
+            self._note(NoteKind.LANDED, d.id, "relieved")
         if d.phase is DronePhase.ENDING and not ev.armed:
             d.phase = DronePhase.LANDED
             self._note(NoteKind.LANDED, d.id)
@@ -310,6 +324,8 @@ class RunCoordinator:
         d.failures = 0
         if isinstance(cmd, SetCurrent) and d.releasing is not None:
             self._note(NoteKind.HOLD_RELEASED, d.id, f"waypoint {d.releasing} (item {cmd.seq})")
+            if d.map.lands and d.releasing == len(d.waypoints) - 1:
+                self._note(NoteKind.RELIEVED, d.id, "its relief holds its post: it lands")
             d.released.add(d.releasing)
             d.releasing = None
         elif d.phase is DronePhase.GUIDED and isinstance(cmd, SetMode):
@@ -544,7 +560,9 @@ class RunCoordinator:
 
     def _check_cleared(self, now: float) -> None:
         team = [d for d in self.drones.values() if d.active]
-        if self.phase is not RunPhase.SEARCHING or any(d.phase is not DronePhase.FINISHED for d in team):
+        if self.phase is not RunPhase.SEARCHING or any(
+            d.phase is not DronePhase.FINISHED and not (d.map.lands and d.phase is DronePhase.LANDED) for d in team
+        ):
             return
         self.search_cleared_s = now
         since = now - (self.search_started_s if self.search_started_s is not None else now)
@@ -565,7 +583,7 @@ class RunCoordinator:
         if not self._started:
             self._started = True
             for d in self.drones.values():
-                if not d.spare:
+                if not d.spare and d.map.launch is None:
                     d.phase = DronePhase.GUIDED
                     self._send(SetMode(d.id, "GUIDED"))
         for d in self._live():
@@ -580,14 +598,17 @@ class RunCoordinator:
                 d.goto_due is not None
                 and now >= d.goto_due
                 and d.phase is DronePhase.STAGING
-                and self.phase in (RunPhase.STARTING, RunPhase.RESTAGING)
+                and (self.phase in (RunPhase.STARTING, RunPhase.RESTAGING) or self._late(d))
             ):
                 self._goto_start(d, now)
         if self.phase in (RunPhase.STARTING, RunPhase.RESTAGING) and all(
-            d.phase is DronePhase.READY for d in self.drones.values() if d.active
+            d.phase is DronePhase.READY or (self._late(d) and d.phase is DronePhase.IDLE)
+            for d in self.drones.values()
+            if d.active
         ):
             self._start_search(now)
         if self.phase is RunPhase.SEARCHING:
+            self._launch_reliefs(now)
             for d in self._team():
                 if now >= d.release_after:
                     d.release_after = float("-inf")  # a deadline only: decisions read the same
@@ -616,12 +637,62 @@ class RunCoordinator:
             self.search_started_s = now
         self.segment_started_s = now
         self._note(NoteKind.SEARCH_STARTED, None, "" if self.plan_index == 1 else f"plan {self.plan_index}")
+        clocks = [
+            (d.id, d.position.time_s)
+            for d in self.drones.values()
+            if d.active and d.position is not None and d.position.time_s is not None
+        ]
+        if self._clock0 is None and clocks:
+            self._clock0 = clocks[0]
         for d in self.drones.values():
-            if not d.active:
+            if not d.active or (self._late(d) and d.phase is not DronePhase.READY):
                 continue
             d.phase = DronePhase.STARTING
             d.reached[0] = now  # every drone is at its waypoint 0 at t = 0 (the plan's semantics)
             self._send(SetCurrent(d.id, self.config.first_seq))
+
+    def _late(self, d: DroneRecord) -> bool:
+        """A relief that takes off after the search's start."""
+        return d.active and d.map.launch is not None and not d.reached
+
+    def _search_s(self, now: float) -> float:
+        """How long the search has run, on the vehicles' clock (wall time without one)."""
+        if self._clock0 is not None:
+            ref = self.drones[self._clock0[0]].position
+            if ref is not None and ref.time_s is not None:
+                return ref.time_s - self._clock0[1]
+        return now - (self.search_started_s if self.search_started_s is not None else now)
+
+    def _to_go_s(self, launch: Launch) -> float:
+        """How long the relieved drone still flies, at plan speed, to its hand-over point (0
+        once there, or with no position to tell)."""
+        old = self.drones[launch.relieves]
+        if launch.waypoint in old.reached or old.position is None:
+            return 0.0
+        ahead = [k for k in range(launch.waypoint + 1) if k not in old.reached]
+        points = [(old.position.x_m, old.position.y_m), *(old.waypoints[k] for k in ahead)]
+        return sum(math.dist(a, b) for a, b in zip(points, points[1:])) / self.mission_map.speed_m_s
+
+    def _launch_reliefs(self, now: float) -> None:
+        """Reliefs due take off; those ready at their pad start their missions."""
+        for d in self._team():
+            if not self._late(d):
+                continue
+            launch = d.map.launch
+            assert launch is not None
+            if (
+                d.phase is DronePhase.IDLE
+                and self._search_s(now) >= launch.after_s
+                and self._to_go_s(launch) <= launch.transit_s
+            ):
+                self._note(NoteKind.RELIEF_TAKING_OFF, d.id, f"{self._search_s(now):.1f} s into the search")
+                d.phase = DronePhase.GUIDED
+                self._send(SetMode(d.id, "GUIDED"))
+            elif d.phase is DronePhase.READY:
+                self._note(NoteKind.RELIEF_STARTED, d.id, "at waypoint 0")
+                d.phase = DronePhase.STARTING
+                d.reached[0] = now
+                self._send(SetCurrent(d.id, self.config.first_seq))
 
     def next_deadline(self) -> float | None:
         if self._out or not self._started:

@@ -300,6 +300,9 @@ class NoteKind(StrEnum):
     ABORTED = "aborted"
     SEARCH_COMPLETE = "search complete"
     SEARCH_STARTED = "search started"
+    RELIEF_TAKING_OFF = "relief taking off"  # a spare relieving a teammate, at its take-off time
+    RELIEF_STARTED = "relief started"  # it starts its mission at its pad: it watches from now
+    RELIEVED = "relieved"  # its relief holds its point: it leaves (lands)
 
     @classmethod
     def operator(cls, action: OperatorAction) -> NoteKind:

@@ -31,7 +31,7 @@ from __future__ import annotations
 import json
 import math
 from collections.abc import Iterable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from enum import Enum
 from pathlib import Path
 
@@ -40,7 +40,8 @@ from fleet.manager.coordinator import RunCoordinator
 from fleet.manager.events import DISARMED, NoteKind, event_from_json
 from planner.floors import json_text
 from planner.floors.floorplan import floor_from_rings
-from planner.plan_file import Plan
+from planner.plan_file import Plan, read_plan
+from planner.verifier.swaps import SwapCheck, flown_swap
 from planner.verifier.tracks import Track, TrackSet
 from planner.verifier.tracks import read_checkable as read_plan_or_tracks
 
@@ -207,7 +208,9 @@ def flown_tracks(
     flown from its own start (see the module doc). A drone lost (until it was last heard) or
     rebooted (until its last airborne position) stops watching, which tracks cannot say (a
     track's drone stays at its last point), so every track ends there: what is checked is the
-    state at that moment, never better than the truth. Raises FleetInputError when the search
+    state at that moment, never better than the truth. A relief sees from its start ("relief
+    started"), a relieved drone until its hold was released ("relieved"): on the ground, or
+    landing, neither watches. Raises FleetInputError when the search
     never started, or when it holds no positions of the `track` kind (true ones: of any drone of
     the segment)."""
     head = records[0]
@@ -237,8 +240,12 @@ def flown_tracks(
             pts[-1] = (pts[-1][0], ev["x_m"], ev["y_m"])
         else:
             pts.append((t, ev["x_m"], ev["y_m"]))
+    up = {r["note"]["drone"]: r["t"] - t0 for r in _note_times(records, NoteKind.RELIEF_STARTED) if r["t"] >= t0}
+    down = {r["note"]["drone"]: r["t"] - t0 for r in _note_times(records, NoteKind.RELIEVED) if r["t"] >= t0}
     tracks = tuple(
-        Track(d, tuple(p[0] for p in pts), tuple((p[1], p[2]) for p in pts)) for d, pts in points.items() if pts
+        Track(d, tuple(p[0] for p in pts), tuple((p[1], p[2]) for p in pts), up.get(d), down.get(d))
+        for d, pts in points.items()
+        if pts
     )
     if not tracks and track is TrackKind.TRUE:
         raise FleetInputError("the journal holds no true positions (SIMSTATE: only ArduPilot SITL sends them)")
@@ -262,8 +269,39 @@ def flown_tracks(
 
 
 def read_flown(path: str | Path, track: TrackKind = TrackKind.REPORTED) -> TrackSet:
-    """The tracks flown according to the journal at `path` (what `fleet verify` checks)."""
-    return flown_tracks(read_journal(path), track=track).tracks
+    """The tracks flown according to the journal at `path` (what `fleet verify` checks), with
+    the swaps flown when the first plan (OUTDIR/plan.json beside the journal) has reliefs."""
+    records = read_journal(path)
+    flown = flown_tracks(records, track=track)
+    plan_path = Path(path).parent / "plan.json"
+    if flown.plan_index != 1 or not plan_path.exists():
+        return flown.tracks
+    return replace(flown.tracks, swaps=flown_swaps(records, read_plan(plan_path)))
+
+
+def flown_swaps(records: Sequence[dict], plan: Plan) -> tuple[SwapCheck, ...]:
+    """Each relief of `plan` whose relieved drone left ("relieved"): did its relief reach the
+    point ("reached" its waypoint) first?"""
+
+    def when(what: NoteKind, drone: str, detail: str = "") -> float | None:
+        return next(
+            (
+                r["t"]
+                for r in _note_times(records, what)
+                if r["note"]["drone"] == drone and r["note"]["detail"].startswith(detail)
+            ),
+            None,
+        )
+
+    out = []
+    for relief in plan.reliefs:
+        left = when(NoteKind.RELIEVED, relief.relieved)
+        if left is None:
+            continue
+        at = plan.drone(relief.relieved).waypoints[relief.waypoint]
+        arrived = when(NoteKind.REACHED, relief.relief, f"waypoint {relief.relief_waypoint} ")
+        out.append(flown_swap(relief, (at.x, at.y), arrived, left))
+    return tuple(out)
 
 
 def read_checkable(path: str | Path, track: TrackKind = TrackKind.REPORTED) -> Plan | TrackSet:

@@ -20,12 +20,14 @@ from planner.verifier.report import TimingResult, VerificationReport, timing_res
 from planner.verifier.robust_views import min_wall_distance_m
 from planner.verifier.schedule import (
     Deadlock,
+    event_times,
     find_deadlock,
     moving_drones,
     plan_tracks,
     timings,
 )
 from planner.verifier.separation import closest_approach
+from planner.verifier.swaps import SwapCheck, check_swaps
 from planner.verifier.tracks import Track
 from planner.verifier.visibility import Walls, walls_of
 
@@ -57,8 +59,9 @@ def verify_plan(
     timing and one seeded timing per seed; with at most one moving drone every timing shows
     the same sequence of views, so only the nominal one is run. Each drone may be anywhere
     flyable within `position_error_m` of where the plan puts it (None: the plan's own
-    `position_error_m`; see `robust_views`). `mapper` (a pool's map) computes the views of
-    each timing's samples ahead, in parallel."""
+    `position_error_m`; see `robust_views`). Every relief must hold make-before-break
+    (`swaps`). `mapper` (a pool's map) computes the views of each timing's samples ahead, in
+    parallel."""
     if not plan.speed_m_s > 0:
         raise VerifierInputError(f"plan speed_m_s must be positive, not {plan.speed_m_s}")
     error_m = plan.position_error_m if position_error_m is None else position_error_m
@@ -83,20 +86,27 @@ def verify_plan(
     results = tuple(
         _check(space, tr, t.name, t.seed, plan.sensor_range_m, error_m, mapper) for t, tr in zip(chosen, tracks)
     )
+    swaps = check_swaps(plan, [event_times(plan, t) for t in chosen] if plan.reliefs else [])
     return VerificationReport(
-        cleared=all(r.cleared for r in results),
+        cleared=all(r.cleared for r in results) and all(s.held for s in swaps),
         timings=results,
         notes=notes,
         separation=closest_approach(tracks[0]),
+        swaps=swaps,
         **base,
     )
 
 
 def verify_tracks(
-    floor: Floor, tracks: Sequence[Track], *, cell_m: float | None = None, sensor_range_m: float | None = None
+    floor: Floor,
+    tracks: Sequence[Track],
+    *,
+    cell_m: float | None = None,
+    sensor_range_m: float | None = None,
+    swaps: Sequence[SwapCheck] = (),
 ) -> VerificationReport:
     """Check timed trajectories (e.g. flown ones) on `floor`: one timing, named "tracks",
-    on the positions themselves (no position error)."""
+    on the positions themselves (no position error); every swap flown must have held."""
     tracks = tuple(tracks)
     if not tracks:
         raise VerifierInputError("no tracks to verify")
@@ -106,7 +116,13 @@ def verify_tracks(
     if problems:
         return VerificationReport(cleared=False, timings=(), problems=problems, **base)
     result = _check(space, tracks, "tracks", None, sensor_range_m)
-    return VerificationReport(cleared=result.cleared, timings=(result,), separation=closest_approach(tracks), **base)
+    return VerificationReport(
+        cleared=result.cleared and all(s.held for s in swaps),
+        timings=(result,),
+        separation=closest_approach(tracks),
+        swaps=tuple(swaps),
+        **base,
+    )
 
 
 def _setting(space: Space, drones: int, sensor_range_m: float | None, position_error_m: float = 0.0) -> dict:

@@ -3,10 +3,11 @@
 ```
 {"format": "pursuit-tracks/1", "units": "m", "environment": {"outer": [...], "holes": [...]},
  "sensor_range_m": null,                                   # optional
- "drones": [{"id": "d1", "track": [[t_s, x, y], ...]}]}
+ "drones": [{"id": "d1", "track": [[t_s, x, y], ...]}]}   # and "takeoff_s", "landing_s" if any
 ```
 A drone flies straight between consecutive track points, is at its first point before the
-first time and stays at its last point after the last time.
+first time and stays at its last point after the last time. A track may say when the drone
+took off and landed (`takeoff_s`, `landing_s`): it sees nothing on the ground.
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from planner.errors import PlanFileError
 from planner.floors import json_text
@@ -21,16 +23,22 @@ from planner.floors.floorplan import Floor, floor_from_rings
 from planner.plan_file import Plan, plan_from_json
 from planner.verifier.errors import TracksFileError
 
+if TYPE_CHECKING:
+    from planner.verifier.swaps import SwapCheck
+
 FORMAT = "pursuit-tracks/1"
 
 
 @dataclass(frozen=True)
 class Track:
-    """One drone's timed positions: strictly increasing `t_s`, points `xy` (m)."""
+    """One drone's timed positions: strictly increasing `t_s`, points `xy` (m); it sees from
+    `takeoff_s` until (not at) `landing_s` (None: all along)."""
 
     drone: str
     t_s: tuple[float, ...]
     xy: tuple[tuple[float, float], ...]
+    takeoff_s: float | None = None
+    landing_s: float | None = None
 
     def __post_init__(self) -> None:
         if len(self.t_s) != len(self.xy) or not self.t_s:
@@ -46,6 +54,7 @@ class TrackSet:
     environment: Floor
     tracks: tuple[Track, ...]
     sensor_range_m: float | None = None
+    swaps: tuple[SwapCheck, ...] = ()  # reliefs flown (a run's journal), not in the file
 
 
 def tracks_from_json(data: dict, source: str = "tracks") -> TrackSet:
@@ -67,7 +76,8 @@ def tracks_from_json(data: dict, source: str = "tracks") -> TrackSet:
                 if len(row) != 3 or not all(math.isfinite(v) for v in row):
                     raise TracksFileError(f"{source}: drones[{i}].track[{k}]: expected finite [t_s, x, y]")
             try:
-                tracks.append(Track(drone, tuple(r[0] for r in rows), tuple((r[1], r[2]) for r in rows)))
+                window = tuple(None if d.get(k) is None else float(d[k]) for k in ("takeoff_s", "landing_s"))
+                tracks.append(Track(drone, tuple(r[0] for r in rows), tuple((r[1], r[2]) for r in rows), *window))
             except ValueError as exc:
                 raise TracksFileError(f"{source}: drones[{i}]: {exc}") from None
         if not tracks:
@@ -85,7 +95,14 @@ def tracks_to_json(tracks: TrackSet) -> dict:
         "units": "m",
         "environment": tracks.environment.to_json(),
         "sensor_range_m": tracks.sensor_range_m,
-        "drones": [{"id": t.drone, "track": [[ts, x, y] for ts, (x, y) in zip(t.t_s, t.xy)]} for t in tracks.tracks],
+        "drones": [
+            {
+                "id": t.drone,
+                "track": [[ts, x, y] for ts, (x, y) in zip(t.t_s, t.xy)],
+                **{k: v for k, v in (("takeoff_s", t.takeoff_s), ("landing_s", t.landing_s)) if v is not None},
+            }
+            for t in tracks.tracks
+        ],
     }
 
 
