@@ -6,7 +6,9 @@ The levels are checked as one space. Each level's free space is laid out beside 
 `CHANNEL_M` wide that hold no cell and let no sight through: each runs up from a level's top
 edge, across above the levels and down into the next, along grid lines between cell centres
 (a straight sight line cannot pass through a bend of a channel that narrow), so no cell of one
-level is linked to or seen from another. The portals join the landing cells of each connector
+level is linked to or seen from another; a drone's view is cast against its own level's walls
+alone (they hold it in, and every cell of its level lies inside them: the same view, found
+faster). The portals join the landing cells of each connector
 on every level through pass-through cells (`portals`). A drone of a level is checked on that
 level's part of the space; every level's plan starts at t = 0.
 """
@@ -31,7 +33,7 @@ from planner.verifier.raster import GRID_SHIFT_X, GRID_SHIFT_Y, MAX_CELL_M, MIN_
 from planner.verifier.report import ContaminatedRegion, TimingResult, VerificationReport, timing_result
 from planner.verifier.schedule import Deadlock, find_deadlock, moving_drones, plan_tracks, timings
 from planner.verifier.tracks import Track
-from planner.verifier.visibility import walls_of
+from planner.verifier.visibility import Walls, walls_of
 
 LEVEL_GAP_M = 5.0
 CHANNEL_M = 0.002
@@ -50,12 +52,13 @@ class Layout:
         return next(lv for lv, (a, b) in self.x_range.items() if a - LEVEL_GAP_M / 2 <= x <= b + LEVEL_GAP_M / 2)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class BuildingSpace:
     space: Space
     layout: Layout
     portals: np.ndarray  # mask over cells (n + 1): the pass-through cells
     landing_cells: int
+    level_walls: dict[str, Walls]  # each level's own walls, laid out: a drone there sees past no others
 
 
 @dataclass(frozen=True)
@@ -118,7 +121,10 @@ def building_space(plan: BuildingPlan, cell_m: float | None = None) -> BuildingS
         landing_cells += len(group)
         groups.append(group)
     raster, mask = with_portals(raster, groups)
-    return BuildingSpace(Space(joined, raster, walls_of(joined)), Layout(shift, x_range), mask, landing_cells)
+    level_walls = {lv: walls_of(p) for lv, p in laid.items()}
+    return BuildingSpace(
+        Space(joined, raster, walls_of(joined)), Layout(shift, x_range), mask, landing_cells, level_walls
+    )
 
 
 def _auto_cell_m(area_m2: float, width_m: float, height_m: float) -> float:
@@ -195,10 +201,9 @@ def verify_building(
         chosen, notes = chosen[:1], ("at most one drone moves: only the nominal timing is checked",)
     runs = []
     for t in chosen:
-        tracks = tuple(
-            _shifted_track(tr, bs.layout.shift[lv.id]) for lv in plan.levels for tr in plan_tracks(lv.plan, t)
-        )
-        runs.append((t.name, t.seed, tracks))
+        pairs = [(lv.id, tr) for lv in plan.levels for tr in plan_tracks(lv.plan, t)]
+        tracks = tuple(_shifted_track(tr, bs.layout.shift[lv]) for lv, tr in pairs)
+        runs.append((t.name, t.seed, tracks, [bs.level_walls[lv] for lv, _ in pairs]))
     return _judged(plan, bs, runs, sensor_range_m, error_m, notes, base, mapper)
 
 
@@ -214,7 +219,8 @@ def verify_building_tracks(
     bs = building_space(plan, cell_m)
     ranges = {lv.plan.sensor_range_m for lv in plan.levels}
     sensor_range_m = ranges.pop() if len(ranges) == 1 else None
-    tracks = tuple(_shifted_track(tr, bs.layout.shift[lv]) for lv, trs in flown.items() for tr in trs)
+    pairs = [(lv, tr) for lv, trs in flown.items() for tr in trs]
+    tracks = tuple(_shifted_track(tr, bs.layout.shift[lv]) for lv, tr in pairs)
     base: dict = {
         "cell_m": bs.space.raster.cell_m,
         "cells": bs.space.raster.n - int(bs.portals.sum()),
@@ -225,16 +231,18 @@ def verify_building_tracks(
     }
     missing = [lv.id for lv in plan.levels if lv.id not in flown]
     notes = (f"no tracks of level(s) {', '.join(missing)}: nobody watches there",) if missing else ()
-    return _judged(plan, bs, [("tracks", None, tracks)], sensor_range_m, 0.0, notes, base, map)
+    runs = [("tracks", None, tracks, [bs.level_walls[lv] for lv, _ in pairs])]
+    return _judged(plan, bs, runs, sensor_range_m, 0.0, notes, base, map)
 
 
 def _judged(plan, bs, runs, sensor_range_m, error_m, notes, base, mapper) -> BuildingReport:
-    """Each run (name, seed, tracks in the laid-out space) followed through the building."""
+    """Each run (name, seed, tracks in the laid-out space, each track's level walls) followed
+    through the building."""
     results, region_levels, worst = [], [], {lv.id: 0.0 for lv in plan.levels}
-    for name, seed, tracks in runs:
+    for name, seed, tracks, walls in runs:
         outcome = sweep(
             bs.space.raster,
-            bs.space.walls,
+            walls,
             tracks,
             step_m=bs.space.raster.cell_m,
             sensor_range_m=sensor_range_m,

@@ -42,7 +42,7 @@ class SweepOutcome:
 
 def sweep(
     raster: Raster,
-    walls: Walls,
+    walls: Walls | Sequence[Walls],
     tracks: tuple[Track, ...],
     *,
     step_m: float,
@@ -94,7 +94,7 @@ class Sweep:
     def __init__(
         self,
         raster: Raster,
-        walls: Walls,
+        walls: Walls | Sequence[Walls],
         drones: int,
         *,
         step_m: float,
@@ -110,7 +110,10 @@ class Sweep:
         self._n = raster.n
         self._neighbours = raster.neighbours
         self._step_m = step_m
-        self._views = _Views(raster, walls, drones, Sight(sensor_range_m, error_m))
+        per_drone = [walls] * drones if isinstance(walls, Walls) else list(walls)
+        if len(per_drone) != drones:
+            raise ValueError(f"walls for {len(per_drone)} drones, not {drones}")
+        self._views = _Views(raster, per_drone, Sight(sensor_range_m, error_m))
         self._t: list[list[float]] = [[] for _ in range(drones)]
         self._xy: list[list[tuple[float, float]]] = [[] for _ in range(drones)]
         self._followed_s: float | None = None  # the last sample followed
@@ -300,26 +303,37 @@ def components(mask: np.ndarray, neighbours: np.ndarray) -> list[np.ndarray]:
 
 class _Views:
     """Union of the drones' views, recomputing only the drones that moved (each from the
-    guesses its last view gives)."""
+    guesses its last view gives). Each drone sees past its own walls (a building's drone: its
+    level's, which hold it in; a level's cells lie inside them)."""
 
-    def __init__(self, raster: Raster, walls: Walls, drones: int, sight: Sight):
+    def __init__(self, raster: Raster, walls: list[Walls], sight: Sight):
         self._raster, self._walls, self._sight = raster, walls, sight
+        drones = len(walls)
         self._last: list[tuple[float, float] | None] = [None] * drones
         self._blocks: list[GridBlock | None] = [None] * drones
         self._guesses: list[list[Guess | None]] = [[] for _ in range(drones)]
-        self._known: dict[tuple[float, float], GridBlock] = {}
+        self._known: dict[tuple[int, float, float], GridBlock] = {}
 
     def prefetch(self, positions: np.ndarray, mapper: Callable) -> None:
         """Compute the view of every distinct position in `positions` (samples x drones x 2) at
-        once, drone by drone, in chunks run by `mapper` (views computed before are forgotten)."""
-        flat = positions.transpose(1, 0, 2).reshape(-1, 2)
-        points = list(dict.fromkeys((float(x), float(y)) for x, y in flat[np.isfinite(flat[:, 0])]))
+        once, drone by drone (drones with the same walls together), in chunks run by `mapper`
+        (views computed before are forgotten)."""
         light = replace(self._raster, flat=_EMPTY, x=_EMPTY_F, y=_EMPTY_F, neighbours=_EMPTY_N)
-        chunks = [points[k : k + PREFETCH_CHUNK] for k in range(0, len(points), PREFETCH_CHUNK)]
-        jobs = [(light, self._walls, chunk, self._sight) for chunk in chunks]
+        groups: dict[int, list[int]] = {}
+        for i, w in enumerate(self._walls):
+            groups.setdefault(id(w), []).append(i)
+        keys, jobs = [], []
+        for members in groups.values():
+            flat = positions[:, members].transpose(1, 0, 2).reshape(-1, 2)
+            points = list(dict.fromkeys((float(x), float(y)) for x, y in flat[np.isfinite(flat[:, 0])]))
+            walls = self._walls[members[0]]
+            for k in range(0, len(points), PREFETCH_CHUNK):
+                chunk = points[k : k + PREFETCH_CHUNK]
+                keys.append((id(walls), chunk))
+                jobs.append((light, walls, chunk, self._sight))
         self._known = {}
-        for chunk, blocks in zip(chunks, mapper(_blocks_of, jobs)):
-            self._known.update(zip(chunk, blocks))
+        for (wid, chunk), blocks in zip(keys, mapper(_blocks_of, jobs)):
+            self._known.update(((wid, x, y), b) for (x, y), b in zip(chunk, blocks))
 
     def seen(self, positions: np.ndarray) -> np.ndarray:
         for i, (x, y) in enumerate(positions):
@@ -328,9 +342,10 @@ class _Views:
                 continue
             q = (float(x), float(y))
             if q != self._last[i]:
-                known = self._known.get(q)
+                walls = self._walls[i]
+                known = self._known.get((id(walls), q[0], q[1]))
                 if known is None:
-                    known, self._guesses[i] = robust_block(self._raster, self._walls, q, self._sight, self._guesses[i])
+                    known, self._guesses[i] = robust_block(self._raster, walls, q, self._sight, self._guesses[i])
                 self._blocks[i] = known
                 self._last[i] = q
         return self._raster.cells_mask(b for b in self._blocks if b is not None)
