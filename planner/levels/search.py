@@ -24,7 +24,7 @@ from shapely.geometry import Polygon
 
 from planner.building_plan import BuildingPlan, Landing, LevelPlan, Portal
 from planner.errors import NoPlanError
-from planner.floors.building import Building, Level, level_floor
+from planner.floors.building import Building, level_floor
 from planner.floors.floorplan import Floor
 from planner.floors.geodesy import GeoOrigin
 from planner.geometry.robust import nominal_clearance_m
@@ -127,14 +127,14 @@ def plan_building(
     building: Building,
     options: PlanOptions,
     *,
-    levels: Sequence[Level] | None = None,
     mapper: Callable = map,
     clock: Callable[[], float] = time.perf_counter,
 ) -> BuildingPlan:
-    """Plan every level (or `levels`) of `building`, the levels as independent jobs on `mapper`;
-    raises NoPlanError naming the building when a level has none."""
+    """Plan every level of `building` (a level left out would leave its stairs unheld), the
+    levels as independent jobs on `mapper`; raises NoPlanError naming the building when a level
+    has none."""
     t0 = clock()
-    chosen = tuple(levels) if levels is not None else building.levels
+    chosen = building.levels
     floors = {lv.id: level_floor(building, lv).floor for lv in chosen}
     portals = portals_of(building, floors)
     jobs: list[LevelJob] = []
