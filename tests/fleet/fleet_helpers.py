@@ -45,10 +45,10 @@ def write_outdir(outdir, plan: Plan, firmware: str = "ardupilot") -> None:
 WARMUP_S = 3.0
 
 
-def sim_vehicles(n: int, *, east_m: float = 0.0, px4: bool = False, **changes):
+def sim_vehicles(n: int, *, east_m: float = 0.0, north_m: float = 0.0, px4: bool = False, **changes):
     """`n` realistic mock ArduCopters (fleet sim's defaults but a warm-up of WARMUP_S; `px4`:
     PX4's) on ephemeral TCP ports, homes 3 m apart eastward from the plan origin (plus
-    `east_m`); `changes` go to their `CopterConfig`."""
+    `east_m`, and `north_m` north of it); `changes` go to their `CopterConfig`."""
     from mavlink_io.mock.copter import CopterConfig
     from mavlink_io.mock.flight import Geo
     from mavlink_io.mock.runner import SimVehicle
@@ -56,7 +56,7 @@ def sim_vehicles(n: int, *, east_m: float = 0.0, px4: bool = False, **changes):
     geo = Geo(ORIGIN.lat_deg, ORIGIN.lon_deg)
     out = []
     for i in range(n):
-        lat, lon = geo.to_latlon(0.0, east_m + 3.0 * i)
+        lat, lon = geo.to_latlon(north_m, east_m + 3.0 * i)
         make = CopterConfig.px4 if px4 else (lambda sysid, **kw: CopterConfig(sysid=sysid, **kw))
         if not px4:
             changes.setdefault("position_ready_after_s", WARMUP_S)

@@ -109,7 +109,8 @@ def test_run_given_a_floor_plans_first_then_flies_it_against_mock_vehicles(tmp_p
     floor = _floor_file(tmp_path, pillar_room())  # one drone never clears it (a pillar), two guards do
     out = tmp_path / "planned"
     origin = f"{ORIGIN.lat_deg},{ORIGIN.lon_deg},{ORIGIN.alt_m}"
-    with Simulation(sim_vehicles(2), speedup=20.0) as sim:
+    # launched inside the room (at (1, 1) and (4, 1)): on its wall they would start outside the fence
+    with Simulation(sim_vehicles(2, east_m=1.0, north_m=1.0), speedup=20.0) as sim:
         args = [
             "run",
             str(floor),
