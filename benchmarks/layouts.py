@@ -111,7 +111,11 @@ def _summary(family: str, m: str, results: list[Result]) -> str:
     counts = {k: sum(r.outcome == k for r in results) for k in OUTCOMES}
     times = [r.plan_s for r in results if r.outcome in ("verified", "SELF-CHECK") and r.plan_s is not None]
     at_bound = sum(r.outcome == "verified" and r.drones is not None and r.drones == r.lower_bound for r in results)
-    above = [r.drones - r.lower_bound for r in results if r.outcome == "verified" and r.lower_bound is not None]
+    above = [
+        r.drones - r.lower_bound
+        for r in results
+        if r.outcome == "verified" and r.drones is not None and r.lower_bound is not None
+    ]
     t = f"{statistics.median(times):6.1f} {max(times):6.1f}" if times else f"{'-':>6s} {'-':>6s}"
     return (
         f"{family:14s} {m:>4s} {len(results):3d} {counts['verified']:4d} {counts['SELF-CHECK']:5d} "
