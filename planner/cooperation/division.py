@@ -32,7 +32,8 @@ from planner.floors.transit import TransitGraph
 from planner.geometry.visibility import sees
 from planner.plan_file import DronePlan, Waypoint
 from planner.points import Point
-from planner.search.surveillance import Budget
+from planner.search.shadows import Apart
+from planner.search.surveillance import Budget, separation_m
 from planner.search.visibility_graph import cornered_graph
 from planner.single_drone import plan_single_drone
 
@@ -129,10 +130,11 @@ def division_at(
 
 
 def clear_parts(fs, parts, clearance_m: float, budget: Budget, cache: dict) -> tuple[list[Part], Polygon | None]:
-    """How explorers clear `parts` (largest first), up to the first part with no route (the
-    largest that has none, returned second; None when every part has one)."""
+    """How explorers clear `parts` (largest first, those `joined_parts` links taken as one), up
+    to the first part with no route (the largest that has none, returned second; None when every
+    part has one)."""
     cleared: list[Part] = []
-    for p in parts:
+    for p in joined_parts(fs.space.free, parts):
         c = _clear(fs, p, clearance_m, budget, cache)
         if c is None:
             return cleared, p
@@ -154,6 +156,35 @@ def _next_guard(
         return (enclosed if target is None else 0, -sum(views[n].intersection(p).area for p in unseen), n)
 
     return min((n for n in views if n not in guards), key=score)
+
+
+def joined_parts(free: Polygon, parts: Sequence[Polygon]) -> list[Polygon]:
+    """`parts` (largest first) with those that a free segment shorter than `separation_m` links
+    across the guards' seen strip (`Apart`) closed into one part, the strip's narrow end with
+    them: the verifier's raster lets contamination across so thin a strip, so parts the
+    explorers clear one at a time must be kept farther apart than that (issue 23: a pillar room
+    whose part, cleared first, was recontaminated at 0.104 m cells from the part beside it,
+    cleared later). A group that does not close into one polygon stays a MultiPolygon, which
+    only a stop that sees it whole clears."""
+    apart = Apart(free, separation_m(free))
+    links = nx.Graph()
+    links.add_nodes_from(range(len(parts)))
+    tree = shapely.STRtree(list(parts))
+    for i, p in enumerate(parts):
+        for j in tree.query(p, predicate="dwithin", distance=apart.distance_m):
+            if i < j and apart.joins(p, parts[j]):
+                links.add_edge(i, int(j))
+    out: list[Polygon] = []
+    for group in nx.connected_components(links):
+        if len(group) == 1:
+            out.append(parts[next(iter(group))])
+            continue
+        members = shapely.union_all([parts[k] for k in group])
+        r = apart.distance_m / 2 + PINCH_M
+        closed = members.buffer(r, join_style="mitre").buffer(-r, join_style="mitre").intersection(free)
+        pieces = [g for g in shapely.get_parts(closed) if g.intersection(members).area > MIN_PART_M2]
+        out.append(shapely.union_all([members, *pieces]))
+    return sorted(out, key=lambda g: -g.area)
 
 
 def _clear(fs: FloorStructures, part: Polygon, clearance_m: float, budget: Budget, cache: dict) -> Part | None:
