@@ -158,11 +158,13 @@ def core_points(
     position_error_m: float = 0.0,
 ) -> list[CriticalPoint]:
     """Viewpoints of the core: its critical points as a floor of its own (every door shut), for
-    drones seeing within `sensor_range_m`."""
+    drones seeing within `sensor_range_m`, `clearance_m` from its walls and from the shut doors
+    (a point nearer a door line than a position error leaves the core's free space)."""
     core = regions.core
     if core.geom_type != "Polygon" or core.is_empty:
         return []
-    parts = [g for g in shapely.get_parts(flyable.intersection(core)) if g.geom_type == "Polygon" and g.area > 1e-4]
+    inside = flyable.intersection(core.buffer(-clearance_m, join_style="mitre"))
+    parts = [g for g in shapely.get_parts(inside) if g.geom_type == "Polygon" and g.area > 1e-4]
     if not parts:
         return []
     fly = max(parts, key=lambda g: g.area)

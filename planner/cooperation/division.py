@@ -20,6 +20,7 @@ from dataclasses import dataclass
 
 import networkx as nx
 import shapely
+import shapely.errors
 import shapely.ops
 from shapely.geometry import Polygon
 
@@ -212,7 +213,9 @@ def _clear_uncached(fs, part, clearance_m, budget) -> Part | None:
             sensor_range_m=fs.space.sensor_range_m,
             position_error_m=fs.space.position_error_m,
         )
-    except (NoPlanError, FloorPlanError, PlanningTimeout):
+    except (NoPlanError, FloorPlanError, PlanningTimeout, shapely.errors.GEOSException):
+        # GEOS can fail on a part's float outline (two_corridors-5 of `planner.floors.offices`:
+        # "found two shells in EdgeRing list"): no route for it, as for a part one drone cannot clear
         return None
     route = tuple(single.waypoints)
     if not all(fs.flyable.covers(shapely.Point(p)) for p in route):

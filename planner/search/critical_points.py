@@ -292,7 +292,9 @@ def unseen_from(space: Space, points, *, check: Check = None):
             break
         if check is not None:
             check()
-        rest = rest.difference(view)
+        rest = overlay(shapely.difference, rest, view)
+        if rest.geom_type == "GeometryCollection":  # with slivers of no area, which GEOS can fail on next
+            rest = shapely.union_all([g for g in shapely.get_parts(rest) if g.geom_type == "Polygon"])
     return rest
 
 
