@@ -32,6 +32,13 @@ Library API (pure functions over immutable data):
         .end_s, .samples, .contaminated_area_m2, .region_count, .regions (largest first:
         ContaminatedRegion .area_m2, .point, .bbox), .contaminated_points
 
+Whole buildings (`building`): `verify_building(building_plan, *, seeds, cell_m, mapper)` and
+`verify_building_tracks(building_plan, {level id: tracks}, *, cell_m)` -> BuildingReport
+(.cleared, .report: a VerificationReport with regions in their level's coordinates,
+.region_levels, .level_area_m2): every level checked at once, the levels laid out as one space
+and each portal's landings joined through pass-through cells (`portals`), so contamination
+flows between levels through every stair and lift.
+
 For live views: `checker.space_of(floor, cell_m)` is the space a check runs on, and
 `contamination.Sweep` follows the same contamination as tracks grow, point by point (one
 pass over whole tracks, `sweep`, is built on it, so both give the same result).
