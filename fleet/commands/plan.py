@@ -165,6 +165,11 @@ def _plan_building(args: argparse.Namespace, building, origin, position_error_m:
     """Every level of a building (no --level given): `plan_building.run_building`."""
     if args.start:
         raise FleetInputError("--start names a point on one level: give --level with it")
+    if args.endurance is not None:
+        raise FleetInputError(
+            "--endurance: a whole building's plan is not fitted to an endurance yet (its landing guards hold "
+            "to the end); give --level to plan one level with it"
+        )
     from fleet.commands.plan_building import run_building
 
     with Workers(args.workers, args.scheduler) as pool:

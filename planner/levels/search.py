@@ -212,9 +212,10 @@ def _renamed(drones: Sequence[DronePlan], prefix: str, first: int) -> list[Drone
     """Drones renamed `prefix` + 1, 2, ... from `first` + 1 on, their waits following."""
     names = {d.id: f"{prefix}{first + k + 1}" for k, d in enumerate(drones)}
     return [
-        DronePlan(
-            names[d.id],
-            tuple(
+        replace(
+            d,
+            id=names[d.id],
+            waypoints=tuple(
                 replace(w, wait_for=tuple(WaitFor(names[c.drone], c.waypoint) for c in w.wait_for)) for w in d.waypoints
             ),
         )

@@ -313,3 +313,5 @@ def test_plan_every_level_of_a_building_and_verify_it(tmp_path, capsys):
     assert "VERIFIED: every timing (2) clears every level, through the portals" in capsys.readouterr().out
     assert main(["plan", str(IMDF), "-o", str(tmp_path / "s"), "--start", "1,1"]) == 2
     assert "--start names a point on one level: give --level with it" in capsys.readouterr().err
+    assert main(["plan", str(IMDF), "-o", str(tmp_path / "e"), "--endurance", "300"]) == 2
+    assert "a whole building's plan is not fitted to an endurance yet" in capsys.readouterr().err
