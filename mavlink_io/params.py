@@ -61,7 +61,59 @@ def _name(msg: Message) -> str:
     return text.split("\0", 1)[0]
 
 
-class ParamRead:
+class _Exchange:
+    """PARAM_VALUE answers from `target`, asked again every `timeout_s` for what is still
+    `pending`, at most `retries` times more; subclasses say what is pending, what an answer
+    records and what to send."""
+
+    def __init__(self, target: tuple[int, int], *, bytewise: bool, timeout_s: float, retries: int):
+        self.target = target
+        self.bytewise = bytewise
+        self.timeout_s = timeout_s
+        self.retries = retries
+        self._tries = 0
+        self._deadline: float | None = None
+        self.done = not self.pending
+
+    @property
+    def pending(self) -> tuple[str, ...]:
+        raise NotImplementedError
+
+    def _record(self, name: str, value: float) -> bool:
+        """Keeps an answer for `name`; False when `name` is none of ours."""
+        raise NotImplementedError
+
+    def _requests(self) -> list[Message]:
+        raise NotImplementedError
+
+    def handle(self, msg: Message, now: float) -> None:
+        if self.done or msg._type != "PARAM_VALUE":
+            return
+        if (msg._header.srcSystem, msg._header.srcComponent) != self.target:
+            return
+        value = decode_value(msg.param_value, msg.param_type, bytewise=self.bytewise)
+        if self._record(_name(msg), value) and not self.pending:
+            self.done = True
+            self._deadline = None
+
+    def poll(self, now: float) -> list[Message]:
+        if self.done or (self._deadline is not None and now < self._deadline):
+            return []
+        if self._tries > self.retries:
+            self.done = True
+            self._deadline = None
+            return []
+        self._tries += 1
+        self._deadline = now + self.timeout_s
+        return self._requests()
+
+    def next_deadline(self) -> float | None:
+        if self.done:
+            return None
+        return float("-inf") if self._deadline is None else self._deadline
+
+
+class ParamRead(_Exchange):
     """Reads `names` from `target`; `values` holds what was answered, `missing` the rest once
     `done`."""
 
@@ -74,50 +126,27 @@ class ParamRead:
         timeout_s: float = 1.0,
         retries: int = 3,
     ):
-        self.target = target
         self.names = tuple(dict.fromkeys(names))
-        self.bytewise = bytewise
-        self.timeout_s = timeout_s
-        self.retries = retries
         self.values: dict[str, float] = {}
-        self.done = not self.names
-        self._tries = 0
-        self._deadline: float | None = None
+        super().__init__(target, bytewise=bytewise, timeout_s=timeout_s, retries=retries)
 
     @property
-    def missing(self) -> tuple[str, ...]:
+    def pending(self) -> tuple[str, ...]:
         return tuple(n for n in self.names if n not in self.values)
 
-    def handle(self, msg: Message, now: float) -> None:
-        if self.done or msg._type != "PARAM_VALUE":
-            return
-        if (msg._header.srcSystem, msg._header.srcComponent) != self.target:
-            return
-        name = _name(msg)
-        if name in self.names:
-            self.values[name] = decode_value(msg.param_value, msg.param_type, bytewise=self.bytewise)
-            if not self.missing:
-                self.done = True
-                self._deadline = None
+    missing = pending
 
-    def poll(self, now: float) -> list[Message]:
-        if self.done or (self._deadline is not None and now < self._deadline):
-            return []
-        if self._tries > self.retries:
-            self.done = True
-            self._deadline = None
-            return []
-        self._tries += 1
-        self._deadline = now + self.timeout_s
+    def _record(self, name: str, value: float) -> bool:
+        if name not in self.names:
+            return False
+        self.values[name] = value
+        return True
+
+    def _requests(self) -> list[Message]:
         return [mavlink.MAVLink_param_request_read_message(*self.target, n.encode(), -1) for n in self.missing]
 
-    def next_deadline(self) -> float | None:
-        if self.done:
-            return None
-        return float("-inf") if self._deadline is None else self._deadline
 
-
-class ParamWrite:
+class ParamWrite(_Exchange):
     """Sets `values` (name -> (value, MAV_PARAM_TYPE)) on `target`; `echoed` holds what the
     vehicle answered each PARAM_SET with, `unconfirmed` the names it did not confirm once `done`."""
 
@@ -130,51 +159,28 @@ class ParamWrite:
         timeout_s: float = 1.0,
         retries: int = 3,
     ):
-        self.target = target
         self.values = dict(values)
-        self.bytewise = bytewise
-        self.timeout_s = timeout_s
-        self.retries = retries
         self.echoed: dict[str, float] = {}
-        self.done = not self.values
-        self._tries = 0
-        self._deadline: float | None = None
+        super().__init__(target, bytewise=bytewise, timeout_s=timeout_s, retries=retries)
 
     @property
-    def unconfirmed(self) -> tuple[str, ...]:
+    def pending(self) -> tuple[str, ...]:
         return tuple(n for n, (v, _) in self.values.items() if self.echoed.get(n) != float(v))
 
-    def handle(self, msg: Message, now: float) -> None:
-        if self.done or msg._type != "PARAM_VALUE":
-            return
-        if (msg._header.srcSystem, msg._header.srcComponent) != self.target:
-            return
-        name = _name(msg)
-        if name in self.values:
-            self.echoed[name] = decode_value(msg.param_value, msg.param_type, bytewise=self.bytewise)
-            if not self.unconfirmed:
-                self.done = True
-                self._deadline = None
+    unconfirmed = pending
 
-    def poll(self, now: float) -> list[Message]:
-        if self.done or (self._deadline is not None and now < self._deadline):
-            return []
-        if self._tries > self.retries:
-            self.done = True
-            self._deadline = None
-            return []
-        self._tries += 1
-        self._deadline = now + self.timeout_s
+    def _record(self, name: str, value: float) -> bool:
+        if name not in self.values:
+            return False
+        self.echoed[name] = value
+        return True
+
+    def _requests(self) -> list[Message]:
         return [
             mavlink.MAVLink_param_set_message(*self.target, n.encode(), encode_value(v, t, bytewise=self.bytewise), t)
             for n in self.unconfirmed
             for v, t in (self.values[n],)
         ]
-
-    def next_deadline(self) -> float | None:
-        if self.done:
-            return None
-        return float("-inf") if self._deadline is None else self._deadline
 
 
 class ParamServer:
