@@ -5,6 +5,7 @@ fleet manager's Observer turns it into one `FenceBreached`."""
 from __future__ import annotations
 
 import pytest
+from mavlink_io_helpers import Once
 
 from fleet.manager.bridge import Observer
 from fleet.manager.events import FenceBreached
@@ -39,23 +40,6 @@ class Recorder:
 
     def next_deadline(self):
         return None
-
-
-class Once:
-    """Sends one message on the next poll."""
-
-    def __init__(self, msg):
-        self.msg = msg
-
-    def handle(self, msg, now):
-        pass
-
-    def poll(self, now):
-        out, self.msg = ([self.msg] if self.msg else []), None
-        return out
-
-    def next_deadline(self):
-        return float("-inf") if self.msg else None
 
 
 def _polygon(copter, command, ring_ne, start=0):

@@ -47,3 +47,20 @@ def from_ground(msg, sysid=255, compid=190):
 
 
 __all__ = ["GCS", "VEHICLE", "waypoints", "pair", "from_vehicle", "from_ground", "mavlink"]
+
+
+class Once:
+    """A ground machine that sends one message on the next poll."""
+
+    def __init__(self, msg):
+        self.msg = msg
+
+    def handle(self, msg, now):
+        pass
+
+    def poll(self, now):
+        out, self.msg = ([self.msg] if self.msg else []), None
+        return out
+
+    def next_deadline(self):
+        return float("-inf") if self.msg else None

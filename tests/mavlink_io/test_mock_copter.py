@@ -1,7 +1,7 @@
 """The mock ArduCopter against our ground machines, in memory, in virtual time."""
 
 import pytest
-from mavlink_io_helpers import VEHICLE, from_ground, mavlink, pair
+from mavlink_io_helpers import VEHICLE, Once, from_ground, mavlink, pair
 
 from mavlink_io.command import CommandSender
 from mavlink_io.enums import CopterMode, MavMissionResult, MavResult
@@ -306,22 +306,6 @@ def test_guided_goto_and_legacy_stream_requests():
     command(ground, link, MavCmd.NAV_TAKEOFF, 0, 0, 0, 0, 0, 0, 6)
     link.run_for(4)
     lat, lon = copter.geo.to_latlon(15.0, -5.0)
-
-    class Once:
-        """Sends one message on the next poll."""
-
-        def __init__(self, msg):
-            self.msg = msg
-
-        def handle(self, msg, now):
-            pass
-
-        def poll(self, now):
-            out, self.msg = ([self.msg] if self.msg else []), None
-            return out
-
-        def next_deadline(self):
-            return float("-inf") if self.msg else None
 
     ground.add(
         Once(
