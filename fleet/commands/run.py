@@ -23,6 +23,7 @@ from fleet.commands.plan import _drones
 from fleet.commands.upload import add_fence_argument, add_vehicle_arguments, targets_from_args
 from fleet.console import Console, parse_command
 from fleet.errors import FleetInputError
+from fleet.manager.building_run import run_building
 from fleet.manager.halt import describe_contamination
 from fleet.manager.live import Outcome, RunOptions, run_search
 from fleet.manager.preflight import PreflightLimits
@@ -30,8 +31,10 @@ from fleet.manager.run_state import RunPhase
 from fleet.plan_first import outdir_for_run
 from fleet.web.live import LiveWeb, parse_address, require_aiohttp
 from missions.mission import End
+from missions.outdir import Outdir
 from missions.upload import Target
 from planner.planning import PlanOptions
+from planner.verifier.building import format_building_report
 
 _SPARE_NAME = re.compile(r"^[A-Za-z0-9_.-]+$")
 
@@ -337,6 +340,31 @@ def print_outcome(outcome: Outcome, show=print) -> int:
     return 0 if outcome.phase is RunPhase.DONE and v is not None and v.cleared else 1
 
 
+def run_building_args(args: argparse.Namespace, targets, spares, options: RunOptions, say) -> int:
+    """`fleet run OUTDIR` of a building plan: every level's team at once (`building_run`)."""
+    given = [f"--{name}" for name, on in (("spare", spares), ("web", args.web), ("console", args.console)) if on]
+    if given:
+        raise FleetInputError(f"{args.outdir}: {', '.join(given)} not for a building's run (one team per level)")
+    if options.replan:
+        say(
+            "a building run does not re-plan (a level's re-plan would drop its landing guards): trouble halts its level"
+        )
+    outcome = run_building(args.outdir, targets, options, operator=stdin_operator(show=say), show=say)
+    for level, o in outcome.levels.items():
+        say(
+            f"[{level}] "
+            + (
+                f"search complete {o.search_s:.1f} s after the start"
+                if o.search_s is not None
+                else f"search NOT complete ({o.phase.value})"
+            )
+        )
+    if outcome.report is not None:
+        for line in format_building_report(outcome.report, str(Outdir(Path(args.outdir)).building_plan)):
+            say(line)
+    return 0 if outcome.cleared else 1
+
+
 def run(args: argparse.Namespace) -> int:
     position_error(args.position_error)  # a bad M is refused first, in one line
     targets = targets_from_args(args)
@@ -345,6 +373,8 @@ def run(args: argparse.Namespace) -> int:
     check_web_options(args)
     say = lambda line: print(line, flush=True)  # noqa: E731
     args.outdir = plan_first(args, show=say)
+    if Outdir(Path(args.outdir)).building_plan.is_file() and not Outdir(Path(args.outdir)).plan.is_file():
+        return run_building_args(args, targets, spares, options, say)
     web = start_web(args, args.outdir, say)
     console = Console(sys.stdout) if args.console else None
     show = console.log if console else say

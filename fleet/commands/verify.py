@@ -9,7 +9,7 @@ import time
 from pathlib import Path
 
 from fleet.commands.arguments import add_worker_arguments, note_floor_units
-from fleet.manager.journal import TrackKind, read_checkable
+from fleet.manager.journal import TrackKind, read_checkable, teams_on_one_clock
 from fleet.workers import Workers
 from missions.outdir import Outdir
 from planner.building_plan import FORMAT as BUILDING_FORMAT
@@ -63,7 +63,9 @@ def register(subparsers, help_text: str) -> None:
         "--flown",
         action="store_true",
         help="of a building plan: check what each level's team flew (OUTDIR/levels/N/run.jsonl, the --track "
-        "positions) together, through the stairs and lifts, instead of the plan",
+        "positions) together, through the stairs and lifts, instead of the plan; each team on the journals' "
+        "own clock (a level flown after another is judged so), watching from its start until its search was "
+        "complete",
     )
     add_worker_arguments(p)
     p.set_defaults(run=run)
@@ -155,11 +157,10 @@ def _verify_building(args: argparse.Namespace) -> int:
     if args.flown:
         folder = Outdir(Path(args.plan).parent)
         journals = {lv.id: folder.level(lv.ordinal).journal for lv in plan.levels}
-        flown = {lv: read_checkable(j, TrackKind(args.track)) for lv, j in journals.items() if j.is_file()}
+        flown = {lv: j for lv, j in journals.items() if j.is_file()}
         if not flown:
             raise VerifierInputError(f"{folder.root}: no level holds a flown run (levels/N/run.jsonl)")
-        tracks = {lv: t.tracks for lv, t in flown.items() if isinstance(t, TrackSet)}
-        report = verify_building_tracks(plan, tracks, cell_m=args.cell)
+        report = verify_building_tracks(plan, teams_on_one_clock(flown, TrackKind(args.track)), cell_m=args.cell)
     else:
         with Workers(args.workers, args.scheduler) as pool:
             report = verify_building(

@@ -8,6 +8,7 @@ coordinator fed the journal's events again reaches the same state (`fleet.manage
 
 Run phases:
     STARTING   --every drone READY at its waypoint 0-->  SEARCHING  (t = 0 of the search)
+               (gated, `RunConfig.gated`: a note TEAM_READY, then SEARCHING only on `Go`)
     SEARCHING  --every drone reached its last waypoint-->  FINISHING --all landed--> DONE
     SEARCHING  <--pause / resume-->  PAUSED
     SEARCHING  --trouble, re-planning on-->  REPLANNING  (every vehicle holds)
@@ -77,6 +78,7 @@ from fleet.manager.events import (
     CommandDone,
     Event,
     FenceBreached,
+    Go,
     GoTo,
     ItemReached,
     LinkLost,
@@ -134,6 +136,8 @@ class RunCoordinator:
         self._next_id = 1
         self._started = False
         self._clock0: tuple[str, float] | None = None  # a drone and its own clock at the search's start
+        self._go = not config.gated  # may the first plan start once the team is ready
+        self.team_ready = False  # every drone of a gated team at its waypoint 0 (TEAM_READY noted)
 
     # --- outputs ----------------------------------------------------------------------------
 
@@ -393,6 +397,9 @@ class RunCoordinator:
             return
         self._halt(self.replan_troubles[-1], ev.reason)
 
+    def _on_go(self, ev: Go, now: float) -> None:
+        self._go = True
+
     def _on_operator(self, ev: Operator, now: float) -> None:
         self._note(NoteKind.operator(ev.action), ev.drone)
         if ev.action is OperatorAction.ABORT:
@@ -606,7 +613,11 @@ class RunCoordinator:
             for d in self.drones.values()
             if d.active
         ):
-            self._start_search(now)
+            if self._go or self.phase is RunPhase.RESTAGING:
+                self._start_search(now)
+            elif not self.team_ready:
+                self.team_ready = True
+                self._note(NoteKind.TEAM_READY, None, "at waypoint 0, waiting for the other teams")
         if self.phase is RunPhase.SEARCHING:
             self._launch_reliefs(now)
             for d in self._team():
@@ -736,4 +747,5 @@ _RUN_HANDLERS: dict[type, Callable[[RunCoordinator, Any, float], None]] = {
     Operator: RunCoordinator._on_operator,
     Replanned: RunCoordinator._on_replanned,
     ReplanFailed: RunCoordinator._on_replan_failed,
+    Go: RunCoordinator._on_go,
 }

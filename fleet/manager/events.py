@@ -187,6 +187,11 @@ class ReplanFailed(_Json):
     reason: str
 
 
+@dataclass(frozen=True)
+class Go(_Json):
+    """Every team of the building is at its waypoint 0 (`RunConfig.gated`): start together."""
+
+
 Event = (
     Position
     | TruePosition
@@ -202,6 +207,7 @@ Event = (
     | Operator
     | Replanned
     | ReplanFailed
+    | Go
 )
 
 
@@ -300,6 +306,7 @@ class NoteKind(StrEnum):
     ABORTED = "aborted"
     SEARCH_COMPLETE = "search complete"
     SEARCH_STARTED = "search started"
+    TEAM_READY = "team ready"  # a gated team (`RunConfig.gated`) at its waypoints 0, waiting for `Go`
     RELIEF_TAKING_OFF = "relief taking off"  # a spare relieving a teammate, at its take-off time
     RELIEF_STARTED = "relief started"  # it starts its mission at its pad: it watches from now
     RELIEVED = "relieved"  # its relief holds its point: it leaves (lands)
@@ -334,6 +341,7 @@ EVENT_TYPES = {
         CommandDone,
         Operator,
         ReplanFailed,
+        Go,
     )
 }
 

@@ -30,7 +30,7 @@ from __future__ import annotations
 
 import json
 import math
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, replace
 from enum import Enum
 from pathlib import Path
@@ -266,6 +266,39 @@ def flown_tracks(
         lost,
         plan_index,
     )
+
+
+def teams_on_one_clock(
+    journals: Mapping[str, str | Path], track: TrackKind = TrackKind.REPORTED
+) -> dict[str, tuple[Track, ...]]:
+    """The tracks of teams flown at the same time (a building's levels, one journal each) on
+    one clock: t = 0 at the earliest search start, every team shifted by when its own search
+    really started (the journals' wall-clock times), so teams flown one after the other are
+    judged as they flew. A team watches only from its start (`takeoff_s`) until its search was
+    complete (`landing_s`: it lands then); one whose search never completed until its tracks end."""
+    flown = {team: flown_tracks(read_journal(path), track=track) for team, path in journals.items()}
+    starts = {team: f.search_started_t for team, f in flown.items() if f.search_started_t is not None}
+    t0 = min(starts.values(), default=0.0)
+    out = {}
+    for team, f in flown.items():
+        shift = starts.get(team, t0) - t0
+        moved = []
+        for tr in f.tracks.tracks:
+            end = f.search_complete_s if f.search_complete_s is not None else tr.t_s[-1]
+            if tr.landing_s is not None:  # a relieved drone left earlier
+                end = min(end, tr.landing_s)
+            takeoff = shift + (tr.takeoff_s or 0.0)
+            moved.append(
+                Track(
+                    tr.drone,
+                    tuple(t + shift for t in tr.t_s),
+                    tr.xy,
+                    takeoff if takeoff > 0 else tr.takeoff_s,
+                    shift + max(end, tr.takeoff_s or 0.0),
+                )
+            )
+        out[team] = tuple(moved)
+    return out
 
 
 def read_flown(path: str | Path, track: TrackKind = TrackKind.REPORTED) -> TrackSet:

@@ -31,6 +31,7 @@ from fleet.manager.coordinator import RunCoordinator
 from fleet.manager.events import (
     CommandDone,
     Event,
+    Go,
     LinkLost,
     LinkRegained,
     Note,
@@ -41,6 +42,7 @@ from fleet.manager.events import (
     SetCurrent,
     Trouble,
 )
+from fleet.manager.gate import StartGate
 from fleet.manager.halt import describe_contamination, halt_report
 from fleet.manager.journal import FORMAT, Journal, read_journal, replay
 from fleet.manager.preflight import PreflightLimits
@@ -156,10 +158,37 @@ def run_search(
     session: Callable[..., GroundSession] = GroundSession,
     spares: Sequence[Target] = (),
     preflight: Callable[[Mapping[str, Readiness]], None] | None = None,
+    gate: tuple[StartGate, str] | None = None,
 ) -> Outcome:
     """Flies the search of OUTDIR (plan.json and missions/) with `targets`, `spares` idle on
     the ground until the team needs them; see the module doc. `preflight` is given each
-    vehicle's `Readiness` while the pre-flight checks wait (the journal starts after them)."""
+    vehicle's `Readiness` while the pre-flight checks wait (the journal starts after them).
+    `gate` (the gate, this team's name): the search starts only when every team of the gate is
+    at its waypoints 0, and aborts if another team ends first (`StartGate`)."""
+    if gate is None:
+        return _run_search(outdir, targets, options, operator, show, view, clock, session, spares, preflight, None)
+    try:
+        outcome = _run_search(outdir, targets, options, operator, show, view, clock, session, spares, preflight, gate)
+    except BaseException as exc:
+        gate[0].leave(gate[1], str(exc) or type(exc).__name__)
+        raise
+    gate[0].leave(gate[1], f"the run ended {outcome.phase.value}")
+    return outcome
+
+
+def _run_search(
+    outdir: str | Path,
+    targets: Sequence[Target],
+    options: RunOptions,
+    operator: Callable[[], list[Operator]],
+    show: Callable[[str], None],
+    view: Callable[[RunCoordinator, Fleet, float], None] | None,
+    clock: Callable[[], float],
+    session: Callable[..., GroundSession],
+    spares: Sequence[Target],
+    preflight: Callable[[Mapping[str, Readiness]], None] | None,
+    gate: tuple[StartGate, str] | None,
+) -> Outcome:
     outdir = Path(outdir)
     plan = read_plan(Outdir(outdir).plan)
     mission_map, _ = load_missions(outdir)
@@ -193,6 +222,7 @@ def run_search(
         low_battery_pct=options.low_battery_pct,
         first_seq=1 if mission_map.firmware.has_home_item else 0,
         position_error_m=plan.position_error_m,
+        gated=gate is not None,
     )
     coord = RunCoordinator(mission_map, waypoints, config, spares=[s.drone for s in spares], replan=options.replan)
     if records is not None:
@@ -294,11 +324,30 @@ def run_search(
                         resumed=records is not None,
                         context=context,
                         pool=pool,
+                        gate=gate,
                     )
                 finally:
                     pool.shutdown(wait=False, cancel_futures=True)
     finally:
         fleet.close()
+
+
+def _at_gate(coord: RunCoordinator, gate: tuple[StartGate, str], handle, show) -> bool:
+    """One look at the start gate: this team arrives once ready; `Go` when every team has; an
+    abort when another team ended first. True once the gate no longer matters."""
+    start_gate, team = gate
+    if coord.phase not in (RunPhase.STARTING, RunPhase.PAUSED):
+        return coord.search_started_s is not None or coord.finished
+    if coord.team_ready:
+        start_gate.arrive(team)
+    if start_gate.is_open:
+        handle(Go())
+        return True
+    if start_gate.broken is not None:
+        show(f"another team will not start ({start_gate.broken}): aborting")
+        handle(Operator(OperatorAction.ABORT))
+        return True
+    return False
 
 
 def _ask_true_positions(fleet: Fleet, gcs: GroundSession, drones: Mapping[int, str], hz: float) -> None:
@@ -387,8 +436,10 @@ def _drive(
     resumed: bool,
     context: ReplanContext,
     pool,
+    gate: tuple[StartGate, str] | None = None,
 ) -> Outcome:
     executor = Executor(fleet, frame)
+    gate_passed = gate is None
     job: ReplanJob | None = None
     started = time.monotonic()
     ending_since: float | None = None
@@ -448,6 +499,8 @@ def _drive(
             if time.monotonic() - ending_since > options.land_timeout_s:
                 show(f"gave up waiting {options.land_timeout_s:g} s for the vehicles to land")
                 break
+        if not gate_passed and gate is not None:
+            gate_passed = _at_gate(coord, gate, handle, show)
         need = coord.replan_need()
         if need is None:
             job = None

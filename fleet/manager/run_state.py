@@ -57,6 +57,9 @@ class RunConfig:
     position_error_m: float = 0.0
     settle_speed_m_s: float = 0.1
     settle_s: float = 1.0
+    # One team of several started together (a building's levels): once every drone is at its
+    # waypoint 0 the coordinator notes TEAM_READY and starts only on a `Go` event.
+    gated: bool = False
 
 
 @dataclass(frozen=True)
