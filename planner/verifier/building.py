@@ -271,7 +271,7 @@ def _shifted(plan, d: tuple[float, float]):
 
 def _shifted_track(track: Track, d: tuple[float, float]) -> Track:
     dx, dy = d
-    return Track(track.drone, track.t_s, tuple((x + dx, y + dy) for x, y in track.xy))
+    return replace(track, xy=tuple((x + dx, y + dy) for x, y in track.xy))  # its take-off and landing kept
 
 
 def _local_regions(result: TimingResult, layout: Layout) -> tuple[TimingResult, tuple[str, ...]]:

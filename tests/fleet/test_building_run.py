@@ -1,12 +1,16 @@
 """A building flown live, one team per level on mock ArduCopters, and the flown journals
-checked together through the stairs (`verify_building_tracks`)."""
+checked together through the stairs, each team on the journals' own clock."""
 
+import contextlib
 from pathlib import Path
 
+import pytest
 from fleet_helpers import targets, vehicles_on_starts
 
 from fleet.cli import main
-from fleet.manager.journal import read_checkable
+from fleet.manager.building_run import run_building
+from fleet.manager.gate import StartGate
+from fleet.manager.journal import read_checkable, teams_on_one_clock
 from fleet.manager.live import RunOptions, run_search
 from fleet.manager.run_state import RunPhase
 from mavlink_io.mock.runner import Simulation
@@ -16,32 +20,87 @@ from planner.building_plan import read_building_plan
 from planner.verifier.building import verify_building_tracks
 
 IMDF = Path(__file__).resolve().parents[1] / "planner" / "floors" / "data" / "imdf-two-level"
+OPTIONS = RunOptions(end=End.LAND, cell_m=0.1, timeout_s=90.0, accept_radius_m=0.2)
 
 
-def test_each_level_flown_by_its_own_team_clears_the_building(tmp_path, capsys):
+@pytest.fixture
+def venue(tmp_path, capsys):
     out = Outdir(tmp_path / "venue")
     assert main(["plan", str(IMDF), "-o", str(out.root), "--position-error", "0", "--quiet"]) == 0
     capsys.readouterr()
-    plan = read_building_plan(out.building_plan)
+    return out, read_building_plan(out.building_plan)
+
+
+def test_levels_flown_together_clear_the_building(venue, capsys):
+    out, plan = venue
     assert plan.origin is not None
-    flown = {}
+    lines: list[str] = []
+    with contextlib.ExitStack() as stack:
+        sims = {
+            lv.id: stack.enter_context(Simulation(vehicles_on_starts(lv.plan, plan.origin), speedup=10.0))
+            for lv in plan.levels
+        }
+        every = [t for lv in plan.levels for t in targets(sims[lv.id], [d.id for d in lv.plan.drones])]
+        outcome = run_building(out.root, every, OPTIONS, show=lines.append)
+    assert outcome.cleared, lines
+    assert all(o.phase is RunPhase.DONE for o in outcome.levels.values())
+    # both teams waited for each other at their waypoints 0, then started at the same moment
+    assert sum("team ready" in line for line in lines) == len(plan.levels)
+    flown = teams_on_one_clock({lv.id: out.level(lv.ordinal).journal for lv in plan.levels})
+    firsts = [min(t.t_s[0] for t in tracks) for tracks in flown.values()]
+    assert max(firsts) - min(firsts) < 1.0
+    assert main(["verify", str(out.root), "--flown"]) == 0
+    assert "VERIFIED" in capsys.readouterr().out
+
+
+def test_levels_flown_one_after_the_other_are_judged_as_flown(venue, capsys):
+    """Each level's own journal clears its level, but the first level's team landed before the
+    second's guards held their landings: the intruder came down the stairs meanwhile."""
+    out, plan = venue
     for lv in plan.levels:
         folder = out.level(lv.ordinal)
         drones = [d.id for d in lv.plan.drones]
-        options = RunOptions(end=End.LAND, cell_m=0.1, timeout_s=90.0, accept_radius_m=0.2)
         with Simulation(vehicles_on_starts(lv.plan, plan.origin), speedup=10.0) as sim:
-            outcome = run_search(folder.root, targets(sim, drones), options, show=lambda line: None)
+            outcome = run_search(folder.root, targets(sim, drones), OPTIONS, show=lambda line: None)
         assert outcome.phase is RunPhase.DONE and outcome.verification.cleared
-        tracks = read_checkable(folder.journal)
-        assert sorted(t.drone for t in tracks.tracks) == sorted(drones)
-        flown[lv.id] = tracks.tracks
-    report = verify_building_tracks(plan, flown, cell_m=0.1)
-    assert report.cleared, report
+        assert sorted(t.drone for t in read_checkable(folder.journal).tracks) == sorted(drones)
+    journals = {lv.id: out.level(lv.ordinal).journal for lv in plan.levels}
+    report = verify_building_tracks(plan, teams_on_one_clock(journals), cell_m=0.1)
+    assert not report.cleared
     # one level's flights alone leave the other level contaminated, stairs and all
     first = plan.levels[0].id
-    alone = verify_building_tracks(plan, {first: flown[first]}, cell_m=0.1)
+    alone = verify_building_tracks(plan, teams_on_one_clock({first: journals[first]}), cell_m=0.1)
     assert not alone.cleared and set(alone.region_levels[0]) == {plan.levels[1].id}
     assert "nobody watches there" in alone.report.notes[0]
-    assert main(["verify", str(out.root), "--flown"]) == 0
-    text = capsys.readouterr().out
-    assert "tracks    cleared at" in text and "VERIFIED" in text
+    assert main(["verify", str(out.root), "--flown"]) == 1
+    assert "NOT VERIFIED" in capsys.readouterr().out
+
+
+def test_a_team_that_cannot_start_keeps_the_others_on_the_ground(venue):
+    """One level's vehicle is missing: that team is refused, and the other team, staged at its
+    waypoints 0, aborts rather than search its level alone."""
+    out, plan = venue
+    lv0, lv1 = plan.levels[:2]
+    gate = StartGate([lv0.id, lv1.id])
+    gate.leave(lv1.id, "no heartbeat")
+    with Simulation(vehicles_on_starts(lv0.plan, plan.origin), speedup=10.0) as sim:
+        outcome = run_search(
+            out.level(lv0.ordinal).root,
+            targets(sim, [d.id for d in lv0.plan.drones]),
+            OPTIONS,
+            show=lambda line: None,
+            gate=(gate, lv0.id),
+        )
+    assert outcome.phase is RunPhase.ABORTED and outcome.search_s is None
+    assert outcome.verification is None  # it never started
+
+
+def test_a_building_run_names_drones_it_has_not(venue):
+    out, plan = venue
+    from fleet.errors import FleetInputError
+    from missions.upload import Target
+
+    with pytest.raises(FleetInputError, match="no vehicle for"):
+        run_building(out.root, [Target(plan.levels[0].plan.drones[0].id, "tcp:127.0.0.1:1")])
+    with pytest.raises(FleetInputError, match="has no drone x9"):
+        run_building(out.root, [Target("x9", "tcp:127.0.0.1:1")])

@@ -1,6 +1,8 @@
 """Buildings searched as one: contamination flows through the stairs, the building plan holds
 their landings, the verifier checks the levels together."""
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 import shapely
@@ -14,9 +16,10 @@ from planner.levels.search import plan_building
 from planner.plan_file import DronePlan, Plan, Waypoint
 from planner.planning import PlanOptions
 from planner.verifier import verify_plan
-from planner.verifier.building import building_space, verify_building
+from planner.verifier.building import building_space, verify_building, verify_building_tracks
 from planner.verifier.portals import with_portals
 from planner.verifier.raster import build_raster
+from planner.verifier.tracks import Track
 
 # Two 5 x 5 m rooms joined by a 1 m door; the stairs land in the west room's south-west corner.
 TWO_ROOMS = [(0, 0), (5, 0), (5, 2), (6, 2), (6, 0), (11, 0), (11, 5), (6, 5), (6, 3), (5, 3), (5, 5), (0, 5)]
@@ -62,6 +65,17 @@ def test_holding_the_landings_makes_the_same_routes_clear_the_building():
     report = verify_building(_building_plan([ON_A, *guards[0]], [ON_B, *guards[1]]), cell_m=0.1)
     assert report.cleared and len(report.report.timings) == 6
     assert all(t.cleared_at_s is not None for t in report.report.timings)  # the portal cells hold nothing
+
+
+def test_flown_tracks_keep_their_landing_time_in_the_building():
+    """A team that landed sees nothing: B's contamination then comes down the stairs into A."""
+    plan = _building_plan([ON_A, DronePlan("a2", _route((2, 2)))], [ON_B])
+    still = {"A": tuple(Track(d, (0.0, 10.0), ((x, y), (x, y))) for d, (x, y) in (("a1", (2.5, 2.5)), ("a2", (2, 2))))}
+    watching = dict(verify_building_tracks(plan, still, cell_m=0.1).level_area_m2)
+    assert watching["A"] < 25.0  # a2 holds the landing, a1 sees A's west room (not all the east one)...
+    landed = {"A": tuple(replace(t, landing_s=5.0) for t in still["A"])}
+    report = dict(verify_building_tracks(plan, landed, cell_m=0.1).level_area_m2)
+    assert report["A"] > 49.0  # ...until they land: then all of A, through the stairs
 
 
 def test_the_levels_are_joined_by_channels_that_hold_no_cell_and_see_nothing_of_each_other():
