@@ -34,18 +34,20 @@ def venue(tmp_path, capsys):
 def test_levels_flown_together_clear_the_building(venue, capsys):
     out, plan = venue
     assert plan.origin is not None
-    lines: list[str] = []
     with contextlib.ExitStack() as stack:
         sims = {
             lv.id: stack.enter_context(Simulation(vehicles_on_starts(lv.plan, plan.origin), speedup=10.0))
             for lv in plan.levels
         }
         every = [t for lv in plan.levels for t in targets(sims[lv.id], [d.id for d in lv.plan.drones])]
-        outcome = run_building(out.root, every, OPTIONS, show=lines.append)
-    assert outcome.cleared, lines
-    assert all(o.phase is RunPhase.DONE for o in outcome.levels.values())
+        vehicles = [a for t in every for a in ("--vehicle", f"{t.drone}={t.connection}")]
+        status = main(["run", str(out.root), *vehicles, "--accept-radius", "0.2", "--cell", "0.1", "--timeout", "90"])
+    lines = capsys.readouterr().out.splitlines()
+    assert status == 0, lines
+    assert "VERIFIED" in lines[-1] or any(line.startswith("VERIFIED") for line in lines)
     # both teams waited for each other at their waypoints 0, then started at the same moment
     assert sum("team ready" in line for line in lines) == len(plan.levels)
+    assert sum("search complete" in line and line.startswith("[") for line in lines) >= len(plan.levels)
     flown = teams_on_one_clock({lv.id: out.level(lv.ordinal).journal for lv in plan.levels})
     firsts = [min(t.t_s[0] for t in tracks) for tracks in flown.values()]
     assert max(firsts) - min(firsts) < 1.0
@@ -67,10 +69,11 @@ def test_levels_flown_one_after_the_other_are_judged_as_flown(venue, capsys):
     journals = {lv.id: out.level(lv.ordinal).journal for lv in plan.levels}
     report = verify_building_tracks(plan, teams_on_one_clock(journals), cell_m=0.1)
     assert not report.cleared
-    # one level's flights alone leave the other level contaminated, stairs and all
+    assert plan.levels[0].id in report.region_levels[0]  # the level flown first, recontaminated
+    # one level's flights alone leave the other level contaminated, and then their own
     first = plan.levels[0].id
     alone = verify_building_tracks(plan, teams_on_one_clock({first: journals[first]}), cell_m=0.1)
-    assert not alone.cleared and set(alone.region_levels[0]) == {plan.levels[1].id}
+    assert not alone.cleared and set(alone.region_levels[0]) == {lv.id for lv in plan.levels}
     assert "nobody watches there" in alone.report.notes[0]
     assert main(["verify", str(out.root), "--flown"]) == 1
     assert "NOT VERIFIED" in capsys.readouterr().out

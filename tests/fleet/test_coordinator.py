@@ -10,10 +10,12 @@ from fleet.manager.coordinator import RunCoordinator
 from fleet.manager.events import (
     Arm,
     CommandDone,
+    Go,
     GoTo,
     ItemReached,
     LinkLost,
     MissionCurrent,
+    NoteKind,
     Operator,
     OperatorAction,
     Position,
@@ -24,6 +26,7 @@ from fleet.manager.events import (
     Takeoff,
     Trouble,
     TroubleKind,
+    event_from_json,
 )
 from fleet.manager.journal import Journal, read_journal, replay
 from fleet.manager.run_state import DronePhase, RunConfig, RunPhase
@@ -124,6 +127,27 @@ def test_start_up_goes_guided_arm_takeoff_then_to_waypoint_zero_and_auto():
     assert [c.mode for c in autos] == ["AUTO", "AUTO"]
     s.answer(autos)
     assert {v.drone: v.phase for v in s.coord.view()} == {"d1": DronePhase.FLYING, "d2": DronePhase.FLYING}
+
+
+def test_a_gated_team_waits_at_its_start_for_go():
+    """One team of a building: ready at its waypoints 0 it says so once and holds there; only
+    `Go` (every team ready, a journaled event) starts its search."""
+    s = Script(gated=True)
+    s.answer(s.poll())  # GUIDED
+    s.answer(s.poll())  # Arm
+    s.answer(s.poll())  # Takeoff
+    for d in s.plan.drones:
+        s.at(d.id, 0.0, 0.0)
+    s.poll()
+    for d in s.plan.drones:
+        s.at(d.id, d.waypoints[0].x, d.waypoints[0].y)
+    assert s.poll() == [] and s.poll(5.0) == []
+    assert s.coord.team_ready and s.coord.phase is RunPhase.STARTING
+    assert s.what().count(NoteKind.TEAM_READY) == 1 and NoteKind.SEARCH_STARTED not in s.what()
+    assert Go().to_json() == {"type": "Go"} and event_from_json({"type": "Go"}) == Go()
+    s.send(Go())
+    assert [(type(c), c.seq) for c in s.poll()] == [(SetCurrent, 1)] * 2
+    assert s.coord.phase is RunPhase.SEARCHING and NoteKind.SEARCH_STARTED in s.what()
 
 
 def test_hold_released_only_after_the_explorer_really_arrived():
