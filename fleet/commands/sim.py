@@ -7,6 +7,7 @@ import signal
 import sys
 import threading
 from dataclasses import replace
+from pathlib import Path
 
 from fleet.commands.arguments import add_renamed
 from mavlink_io.errors import MavlinkInputError
@@ -16,6 +17,14 @@ from mavlink_io.mock.runner import Simulation, SimVehicle, sitl_extra_ports, sit
 from mavlink_io.mock.warmup import SITL_READY_S
 from mavlink_io.signing import Signing, vehicle_signing
 from mavlink_io.transports import parse_connection
+from missions.outdir import Outdir
+from planner.building_plan import read_building_plan
+from planner.errors import PlannerError
+from planner.floors.geodesy import LocalFrame
+from planner.plan_file import read_plan
+
+HOME = "-35.363262,149.165237,584"  # CMAC, SITL's
+SPACING_M = 3.0
 
 
 def register(subparsers, help_text: str) -> None:
@@ -31,14 +40,14 @@ def register(subparsers, help_text: str) -> None:
     p.add_argument("--drones", type=int, default=1, metavar="N", help="number of vehicles (default 1)")
     p.add_argument(
         "--home",
-        default="-35.363262,149.165237,584",
+        default=HOME,
         metavar="LAT,LON,ALT",
         help="home of vehicle 1 in degrees and metres AMSL (default: CMAC, SITL's)",
     )
     p.add_argument(
         "--spacing",
         type=float,
-        default=3.0,
+        default=SPACING_M,
         metavar="M",
         help="each further vehicle's home is this many metres east (default 3)",
     )
@@ -71,6 +80,14 @@ def register(subparsers, help_text: str) -> None:
         "ArduCopter SITL's from a wiped eeprom; 0 with --fast)",
     )
     p.add_argument("--duration", type=float, metavar="SECONDS", help="stop after this many real seconds")
+    p.add_argument(
+        "--on-starts",
+        type=Path,
+        metavar="OUTDIR",
+        help="one vehicle per drone of a georeferenced plan (fleet plan --origin OUTDIR; a building's: every "
+        "level's drones), homed on its waypoint 0 at its level's height, instances and sysids in the plan's "
+        "order; prints the --vehicle arguments for fleet run OUTDIR (instead of --drones, --home, --spacing)",
+    )
     p.set_defaults(run=run)
 
 
@@ -85,7 +102,39 @@ def _home(text: str) -> tuple[float, float, float]:
     return values[0], values[1], values[2]
 
 
+def plan_starts(outdir: Path) -> list[tuple[str, float, float, float]]:
+    """Each drone of OUTDIR's plan (every level's, for a building) and its waypoint 0 as
+    (drone, lat_deg, lon_deg, alt_msl_m): on the ground of its level."""
+    files = Outdir(outdir)
+    try:
+        if files.plan.is_file():
+            plans = [read_plan(files.plan)]
+        elif files.building_plan.is_file():
+            plans = [lv.plan for lv in read_building_plan(files.building_plan).levels]
+        else:
+            raise MavlinkInputError(f"--on-starts {outdir}: no plan.json or building_plan.json there (fleet plan -o)")
+    except PlannerError as exc:
+        raise MavlinkInputError(f"--on-starts {outdir}: {exc}") from None
+    out = []
+    for plan in plans:
+        if plan.origin is None:
+            raise MavlinkInputError(f"--on-starts {outdir}: the plan has no origin (fleet plan --origin LAT,LON)")
+        frame = LocalFrame(plan.origin)
+        for d in plan.drones:
+            lon, lat = frame.to_geo(d.waypoints[0].x, d.waypoints[0].y)
+            out.append((d.id, float(lat), float(lon), plan.origin.alt_m))
+    if len(out) > 254:
+        raise MavlinkInputError(f"--on-starts {outdir}: {len(out)} drones, more than 254 sysids")
+    return out
+
+
 def vehicles_from_args(args: argparse.Namespace) -> list[SimVehicle]:
+    if args.on_starts is not None:
+        given = [f"--{n}" for n in ("instance", "sysid") if getattr(args, n) is not None]
+        if args.drones != 1 or args.home != HOME or args.spacing != SPACING_M or given:
+            raise MavlinkInputError(
+                "--on-starts places every vehicle: no --drones, --home, --spacing, --instance or --sysid"
+            )
     if args.drones < 1 or args.drones > 254:
         raise MavlinkInputError(f"--drones {args.drones}: must be 1..254")
     if args.speedup <= 0:
@@ -110,9 +159,13 @@ def vehicles_from_args(args: argparse.Namespace) -> list[SimVehicle]:
     else:
         slots = [(i, i + 1) for i in range(args.drones)]
     geo = Geo(lat, lon)
+    homes = (
+        [(i, i + 1, hlat, hlon, halt) for i, (_, hlat, hlon, halt) in enumerate(plan_starts(args.on_starts))]
+        if args.on_starts
+        else [(instance, sysid, *geo.to_latlon(0.0, instance * args.spacing), alt) for instance, sysid in slots]
+    )
     vehicles = []
-    for instance, sysid in slots:
-        hlat, hlon = geo.to_latlon(0.0, instance * args.spacing)
+    for instance, sysid, hlat, hlon, alt in homes:
         if args.firmware == "px4":
             make = CopterConfig.px4
         elif args.fast:
@@ -136,9 +189,14 @@ def run(args: argparse.Namespace) -> int:
     try:
         sim = Simulation(vehicles, speedup=args.speedup, loss=args.loss, signing=signing)
         with sim:
-            for v in vehicles:
+            names = [d for d, *_ in plan_starts(args.on_starts)] if args.on_starts is not None else []
+            for k, v in enumerate(vehicles):
                 also = f"  (also to UDP; listen with {v.connection_strings()[1]})" if v.udp_out else ""
-                print(f"sysid {v.config.sysid}: {v.connection_strings()[0]}{also}", flush=True)
+                who = f"{names[k]}, " if names else ""
+                print(f"{who}sysid {v.config.sysid}: {v.connection_strings()[0]}{also}", flush=True)
+            if names:
+                vehicle_args = " ".join(f"--vehicle {d}={v.connection_strings()[0]}" for d, v in zip(names, vehicles))
+                print(f"fly it with: fleet run {args.on_starts} {vehicle_args}", flush=True)
             print(
                 f"{len(vehicles)} mock vehicle(s) running{' (signed)' if signing else ''}; Ctrl-C to stop",
                 file=sys.stderr,

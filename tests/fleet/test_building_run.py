@@ -107,3 +107,27 @@ def test_a_building_run_names_drones_it_has_not(venue):
         run_building(out.root, [Target(plan.levels[0].plan.drones[0].id, "tcp:127.0.0.1:1")])
     with pytest.raises(FleetInputError, match="has no drone x9"):
         run_building(out.root, [Target("x9", "tcp:127.0.0.1:1")])
+
+
+def test_fleet_sim_on_starts_homes_every_drone_of_every_level_on_its_waypoint_zero(venue, capsys):
+    import argparse
+
+    from fleet.commands import sim
+    from mavlink_io.errors import MavlinkInputError
+    from planner.floors.geodesy import LocalFrame
+
+    out, plan = venue
+    parser = argparse.ArgumentParser()
+    sim.register(parser.add_subparsers(), "")
+    args = parser.parse_args(["sim", "--on-starts", str(out.root)])
+    vehicles = sim.vehicles_from_args(args)
+    drones = [(lv, d) for lv in plan.levels for d in lv.plan.drones]
+    assert [v.config.sysid for v in vehicles] == list(range(1, len(drones) + 1))
+    for v, (lv, d) in zip(vehicles, drones):
+        x, y = LocalFrame(lv.plan.origin).to_local(v.config.home_lon_deg, v.config.home_lat_deg)
+        assert abs(x - d.waypoints[0].x) < 0.01 and abs(y - d.waypoints[0].y) < 0.01
+        assert v.config.home_alt_msl_m == pytest.approx(plan.origin.alt_m + lv.elevation_m)
+    with pytest.raises(MavlinkInputError, match="places every vehicle"):
+        sim.vehicles_from_args(parser.parse_args(["sim", "--on-starts", str(out.root), "--drones", "3"]))
+    with pytest.raises(MavlinkInputError, match="no plan.json or building_plan.json"):
+        sim.vehicles_from_args(parser.parse_args(["sim", "--on-starts", str(out.root / "levels")]))
