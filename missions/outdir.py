@@ -28,6 +28,11 @@ class Outdir:
         """A building's plan: every level's, and the portals between them."""
         return self.root / BUILDING_PLAN_FILE
 
+    @property
+    def building_picture(self) -> Path:
+        """A building plan's picture: a panel per level."""
+        return self.root / "building.png"
+
     def level(self, ordinal: int) -> Outdir:
         """A building plan's folder for one level (its plan.json, plan.png, missions/)."""
         return Outdir(self.root / "levels" / str(ordinal))

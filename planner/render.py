@@ -146,10 +146,20 @@ class _Canvas:
 
 
 def render_plan(
-    plan: Plan, path: str | Path, *, critical_points=(), flyable=None, title: str = "", cuts=(), parts=()
+    plan: Plan,
+    path: str | Path,
+    *,
+    critical_points=(),
+    flyable=None,
+    title: str = "",
+    cuts=(),
+    parts=(),
+    part_labels: Sequence[str] = (),
+    part_name: str = "part",
 ) -> None:
     """Write a PNG of `plan`; `critical_points` are (x, y) pairs, `cuts` the views held at cut
-    points and `parts` the regions they cut the floor into (shapely polygons)."""
+    points and `parts` the regions they cut the floor into (shapely polygons), labelled
+    `part_labels` (default P1, P2, ...) and named `part_name` in the legend."""
     env = plan.environment
     minx, miny, maxx, maxy = env.polygon.bounds
     scale = PLAN_PX / max(maxx - minx, maxy - miny, 1e-9)
@@ -177,9 +187,9 @@ def render_plan(
             c.line(g.exterior.coords, PART, 0.9, dash_px=(2, 3))
         p = part.representative_point()
         x, y = c.px((p.x, p.y))
-        c.text((x, y), f"P{i + 1}", PART, 10, anchor="mm")
+        c.text((x, y), part_labels[i] if i < len(part_labels) else f"P{i + 1}", PART, 10, anchor="mm")
     if parts:
-        legend.append((PART, "dots", "part"))
+        legend.append((PART, "dots", part_name))
     if flyable is not None:
         for g in getattr(flyable, "geoms", [flyable]):
             c.line(g.exterior.coords, FLYABLE, 0.7, dash_px=(5, 4))
@@ -221,6 +231,30 @@ def render_plan(
     if title:
         c.text((SS * MARGIN_PX, SS * 10), title, "#000000", 14)
     c.image.reduce(SS).save(path, compress_level=PNG_COMPRESS_LEVEL)
+
+
+def render_panels(pictures: Sequence[str | Path], path: str | Path, *, title: str = "", columns: int = 2) -> None:
+    """One PNG of several pictures (a building's levels, each drawn by `render_plan`), tiled
+    `columns` to a row in the order given, each scaled to the narrowest's width."""
+    images = [Image.open(p).convert("RGB") for p in pictures]
+    if not images:
+        raise ValueError("no picture to tile")
+    width = min(im.width for im in images)
+    images = [im if im.width == width else im.resize((width, round(im.height * width / im.width))) for im in images]
+    cols = max(1, min(columns, len(images)))
+    rows = [images[k : k + cols] for k in range(0, len(images), cols)]
+    heights = [max(im.height for im in row) for row in rows]
+    sheet = Image.new(
+        "RGB", (cols * width + (cols + 1) * MARGIN_PX, sum(heights) + TITLE_PX + (len(rows) + 1) * 10), "white"
+    )
+    y = TITLE_PX
+    for row, h in zip(rows, heights):
+        for k, im in enumerate(row):
+            sheet.paste(im, (MARGIN_PX + k * (width + MARGIN_PX), y))
+        y += h + 10
+    if title:
+        ImageDraw.Draw(sheet).text((MARGIN_PX, 8), title, fill="#000000", font=ImageFont.load_default(size=16))
+    sheet.save(path, compress_level=PNG_COMPRESS_LEVEL)
 
 
 def _overlap(a: tuple[float, float, float, float], b: tuple[float, float, float, float]) -> bool:

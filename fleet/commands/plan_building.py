@@ -1,6 +1,7 @@
 """`fleet plan VENUE -o OUTDIR` without `--level`: every level of a building planned, the portals
 held, the whole verified through the stairs and lifts; OUTDIR/building_plan.json and one
-folder per level (OUTDIR/levels/ORDINAL: plan.json, plan.png, missions when georeferenced)."""
+folder per level (OUTDIR/levels/ORDINAL: plan.json, plan.png, missions when georeferenced), and
+OUTDIR/building.png, a panel per level."""
 
 from __future__ import annotations
 
@@ -34,17 +35,19 @@ def run_building(args: argparse.Namespace, building: Building, options: PlanOpti
     out.root.mkdir(parents=True, exist_ok=True)
     write_building_plan(plan, out.building_plan)
     written = [out.building_plan]
-    from planner.render import render_plan  # Pillow: only when a picture is drawn
+    from planner.render import render_panels, render_plan  # Pillow: only when a picture is drawn
 
     for lv in plan.levels:
         files = out.level(lv.ordinal)
         files.root.mkdir(parents=True, exist_ok=True)
         write_plan(lv.plan, files.plan)
-        landings = [a.footprint for p in plan.portals for a in p.landings if a.level == lv.id]
+        landings = [(p.id, a.footprint) for p in plan.portals for a in p.landings if a.level == lv.id]
         render_plan(
             lv.plan,
             files.picture,
-            parts=tuple(landings),
+            parts=tuple(f for _, f in landings),
+            part_labels=tuple(name for name, _ in landings),
+            part_name="stair or lift landing",
             title=f"{building.name} level {lv.name}: {len(lv.plan.drones)} drones "
             f"({lv.plan.stats['landing_guards']} at stair and lift landings)",
         )
@@ -53,6 +56,12 @@ def run_building(args: argparse.Namespace, building: Building, options: PlanOpti
             from missions.export import write_missions
 
             written += write_missions(lv.plan, files.root, firmware=args.firmware, dwell_s=args.dwell)
+    render_panels(
+        [out.level(lv.ordinal).picture for lv in plan.levels],
+        out.building_picture,
+        title=f"{building.name}: {len(plan.levels)} levels, {summary_line(plan)}",
+    )
+    written.append(out.building_picture)
     s = plan.stats
     print(
         f"planned {building.name}: {len(plan.levels)} levels, {len(plan.portals)} portals (stairs, lifts), "

@@ -131,3 +131,17 @@ def test_fleet_sim_on_starts_homes_every_drone_of_every_level_on_its_waypoint_ze
         sim.vehicles_from_args(parser.parse_args(["sim", "--on-starts", str(out.root), "--drones", "3"]))
     with pytest.raises(MavlinkInputError, match="no plan.json or building_plan.json"):
         sim.vehicles_from_args(parser.parse_args(["sim", "--on-starts", str(out.root / "levels")]))
+
+
+def test_the_building_picture_has_a_panel_per_level(venue):
+    from PIL import Image
+
+    out, plan = venue
+    sheet = Image.open(out.building_picture)
+    panels = [Image.open(out.level(lv.ordinal).picture) for lv in plan.levels]
+    width = min(p.width for p in panels)
+    assert sheet.width >= len(panels) * width and sheet.height >= max(p.height for p in panels)
+    # each panel is its level's picture, pasted whole
+    for k, panel in enumerate(panels):
+        box = (30 + k * (width + 30), 34, 30 + k * (width + 30) + width, 34 + panel.height)
+        assert sheet.crop(box).tobytes() == panel.convert("RGB").tobytes()
