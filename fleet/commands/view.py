@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 import time
 from pathlib import Path
 
@@ -12,6 +13,7 @@ from fleet.manager.journal import read_journal
 from fleet.web.live import parse_address, require_aiohttp
 from fleet.web.view import RunView
 from missions.outdir import Outdir
+from planner.building_plan import read_building_plan
 
 # A replay's frames: about this many over the run, each at least MIN and at most MAX apart.
 FRAMES = 1500
@@ -39,6 +41,42 @@ def register(subparsers, help_text: str) -> None:
     p.set_defaults(run=run)
 
 
+def _building(args: argparse.Namespace, address) -> int:
+    """A building's run (`fleet run` of a building plan): one page, a level selector over the
+    levels' replays."""
+    from fleet.web.export import LevelReplay, building_html
+
+    if address is not None or args.out is None:
+        raise FleetInputError(
+            f"{args.outdir}: a building's run is replayed with -o FILE.html (a level selector); "
+            "to serve one level, fleet view OUTDIR/levels/N --web PORT"
+        )
+    folder = Outdir(args.outdir)
+    plan = read_building_plan(folder.building_plan)
+    levels = []
+    for lv in plan.levels:
+        journal = folder.level(lv.ordinal).journal
+        if not journal.is_file():
+            print(f"level {lv.name}: no journal ({journal}): not flown", file=sys.stderr)
+            continue
+        view = RunView(journal.parent, frame_s=frame_s(read_journal(journal)), cell_m=args.cell)
+        view.refresh()
+        if not view.finished:
+            view.close()
+        portals = sorted({p.id for p in plan.portals for a in p.landings if a.level == lv.id})
+        guards = [d.id for d in lv.plan.drones[len(lv.plan.drones) - int(lv.plan.stats.get("landing_guards", 0)) :]]
+        held = f"landings of {', '.join(portals)}; held by {', '.join(guards)}" if portals else "no stairs or lifts"
+        levels.append(LevelReplay(f"{lv.name} ({lv.id})", held, view))
+    if not levels:
+        raise FleetInputError(f"{args.outdir}: no level was flown (levels/N/run.jsonl)")
+    try:
+        args.out.write_text(building_html(plan.name, levels), encoding="utf-8")
+    except OSError as exc:
+        raise FleetInputError(f"{args.out}: cannot write: {exc.strerror}") from None
+    print(f"wrote {args.out} ({len(levels)} level(s))")
+    return 0
+
+
 def frame_s(records: list[dict]) -> float:
     duration = records[-1]["t"] - records[0]["t"]
     return min(MAX_FRAME_S, max(MIN_FRAME_S, duration / FRAMES))
@@ -48,6 +86,8 @@ def run(args: argparse.Namespace) -> int:
     if args.web is None and args.out is None:
         raise FleetInputError("give --web [HOST:]PORT to serve the replay, or -o FILE.html to write it")
     address = parse_address(args.web) if args.web is not None else None
+    if Outdir(args.outdir).building_plan.is_file() and not Outdir(args.outdir).plan.is_file():
+        return _building(args, address)
     if address is not None:
         require_aiohttp()
     journal = Outdir(args.outdir).journal

@@ -1,9 +1,13 @@
 """`fleet view OUTDIR -o replay.html`: one self-contained file, the page with its script,
-its styles and the run's timeline inside, that opens in a browser with no server."""
+its styles and the run's timeline inside, that opens in a browser with no server. For a
+building's run, one page with a level selector, each level's replay in a frame of its own."""
 
 from __future__ import annotations
 
+import html
 import json
+from collections.abc import Sequence
+from dataclasses import dataclass
 from importlib import resources
 
 from fleet.web.view import RunView
@@ -25,3 +29,41 @@ def replay_html(view: RunView) -> str:
     return page.replace(
         _SCRIPT, f'<script id="timeline-data" type="application/json">{data}</script>\n<script>\n{script}</script>'
     )
+
+
+@dataclass(frozen=True)
+class LevelReplay:
+    """One level of a building's run: its name, what holds its stairs and lifts, its replay."""
+
+    level: str
+    portals: str  # e.g. "landings of stairs-0-1; held by L0d3"
+    view: RunView
+
+
+def building_html(title: str, levels: Sequence[LevelReplay]) -> str:
+    """A page with a level selector over each level's self-contained replay (`replay_html`)."""
+    options = "".join(f'<option value="{k}">{html.escape(lv.level)}</option>' for k, lv in enumerate(levels))
+    frames = "".join(
+        f'<iframe id="level-{k}" title="{html.escape(lv.level)}" data-portals="{html.escape(lv.portals)}"'
+        f'{"" if k == 0 else " hidden"} srcdoc="{html.escape(replay_html(lv.view))}"></iframe>'
+        for k, lv in enumerate(levels)
+    )
+    first = html.escape(levels[0].portals) if levels else ""
+    return f"""<!doctype html>
+<html lang="en">
+<head><meta charset="utf-8"><title>Labyrinth: {html.escape(title)}</title><link rel="icon" href="data:,">
+<style>body{{margin:0;font:14px system-ui,sans-serif}}
+header{{padding:6px 10px;display:flex;gap:14px;align-items:center}}
+iframe{{border:0;width:100%;height:calc(100vh - 40px)}}</style></head>
+<body><header><strong>{html.escape(title)}</strong><label>level <select id="level">{options}</select></label>
+<span id="portals">{first}</span></header>
+{frames}
+<script>
+const select = document.getElementById("level");
+select.addEventListener("change", () => {{
+  document.querySelectorAll("iframe").forEach((f) => {{ f.hidden = f.id !== "level-" + select.value; }});
+  document.getElementById("portals").textContent = document.getElementById("level-" + select.value).dataset.portals;
+}});
+</script>
+</body></html>
+"""

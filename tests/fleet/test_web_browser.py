@@ -282,3 +282,48 @@ def test_preflight_page_has_the_drones_and_what_they_wait_for(browser, tmp_path)
     finally:
         page.close()
         server.stop()
+
+
+def test_a_buildings_replay_has_a_level_selector_with_the_landings_and_their_guards(browser, tmp_path, capsys):
+    """`fleet view` of a building's run: one page, a level's replay at a time, each drawn whole."""
+    import contextlib
+
+    from fleet_helpers import targets, vehicles_on_starts
+
+    from fleet.cli import main
+    from fleet.manager.building_run import run_building
+    from fleet.manager.live import RunOptions
+    from mavlink_io.mock.runner import Simulation
+    from missions.outdir import Outdir
+    from planner.building_plan import read_building_plan
+
+    venue = Path(__file__).resolve().parents[1] / "planner" / "floors" / "data" / "imdf-two-level"
+    out = Outdir(tmp_path / "venue")
+    assert main(["plan", str(venue), "-o", str(out.root), "--position-error", "0", "--quiet"]) == 0
+    plan = read_building_plan(out.building_plan)
+    with contextlib.ExitStack() as stack:
+        sims = [
+            stack.enter_context(Simulation(vehicles_on_starts(lv.plan, plan.origin), speedup=10.0))
+            for lv in plan.levels
+        ]
+        every = [t for lv, sim in zip(plan.levels, sims) for t in targets(sim, [d.id for d in lv.plan.drones])]
+        options = RunOptions(cell_m=0.1, timeout_s=90.0, accept_radius_m=0.2)
+        assert run_building(out.root, every, options, show=lambda line: None).cleared
+    export = tmp_path / "building.html"
+    assert main(["view", str(out.root), "-o", str(export)]) == 0
+    assert main(["view", str(out.root), "--web", "127.0.0.1:0"]) == 2  # one level at a time is served
+    capsys.readouterr()
+    page = browser.new_page(viewport={"width": 1400, "height": 800})
+    page.goto(Path(export).as_uri())
+    options = page.eval_on_selector_all("#level option", "os => os.map(o => o.textContent)")
+    assert options == [f"{lv.name} ({lv.id})" for lv in plan.levels]
+    for k, lv in enumerate(plan.levels):
+        page.select_option("#level", str(k))
+        shown = page.eval_on_selector_all("iframe", "fs => fs.filter(f => !f.hidden).map(f => f.id)")
+        assert shown == [f"level-{k}"]
+        guard = lv.plan.drones[-1].id  # each level's landing guard comes last
+        assert page.inner_text("#portals") == f"landings of {plan.portals[0].id}; held by {guard}"
+        level = page.frame_locator(f"#level-{k}")
+        level.locator("#floor path").wait_for()
+        assert level.locator("#drones g.drone").count() == len(lv.plan.drones)
+    page.close()
