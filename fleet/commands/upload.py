@@ -1,13 +1,17 @@
 """`fleet upload OUTDIR --vehicle d1=tcp:127.0.0.1:5760 ...`: put every drone's mission on its
-vehicle and verify it by reading it back."""
+vehicle and verify it by reading it back (a building's OUTDIR: every level's, to its drones)."""
 
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 
+from fleet.manager.building_run import level_targets
 from mavlink_io.mission import MissionTimeouts
 from missions.errors import MissionInputError
+from missions.outdir import Outdir
 from missions.upload import TRANSFER_TRIES, Target, VehicleResult, upload_missions
+from planner.building_plan import read_building_plan
 
 
 def add_vehicle_arguments(p: argparse.ArgumentParser) -> None:
@@ -52,7 +56,11 @@ def register(subparsers, help_text: str) -> None:
         "line per vehicle; exits 1 if any vehicle failed (a vehicle that failed once its upload had "
         "begun has its mission cleared).",
     )
-    p.add_argument("outdir", metavar="OUTDIR", help="directory holding missions/mission_map.json")
+    p.add_argument(
+        "outdir",
+        metavar="OUTDIR",
+        help="directory holding missions/mission_map.json, or a building plan's (levels/N/missions/; give every drone)",
+    )
     add_vehicle_arguments(p)
     p.add_argument(
         "--heartbeat-timeout",
@@ -127,16 +135,27 @@ def run(args: argparse.Namespace) -> int:
     def report(r: VehicleResult) -> None:
         print(f"{r.drone}: {'OK' if r.ok else 'FAILED'}: {r.detail}", flush=True)
 
+    targets = targets_from_args(args)
+    folder = Outdir(Path(args.outdir))
+    if folder.building_plan.is_file() and not folder.plan.is_file():
+        # a building: each level's missions to that level's drones (`fleet run OUTDIR` flies them)
+        building = read_building_plan(folder.building_plan)
+        teams = level_targets(building, targets)
+        jobs = [(folder.level(lv.ordinal).root, teams[lv.id]) for lv in building.levels]
+    else:
+        jobs = [(Path(args.outdir), targets)]
+    results: list[VehicleResult] = []
     try:
-        results = upload_missions(
-            args.outdir,
-            targets_from_args(args),
-            heartbeat_timeout_s=args.heartbeat_timeout,
-            timeouts=MissionTimeouts(retries=args.retries),
-            tries=args.tries,
-            report=report,
-            fence=not args.no_fence,
-        )
+        for outdir, team in jobs:
+            results += upload_missions(
+                outdir,
+                team,
+                heartbeat_timeout_s=args.heartbeat_timeout,
+                timeouts=MissionTimeouts(retries=args.retries),
+                tries=args.tries,
+                report=report,
+                fence=not args.no_fence,
+            )
     except KeyboardInterrupt:
         print("upload interrupted: the fleet does not hold this plan; do not fly it", flush=True)
         raise

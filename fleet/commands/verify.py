@@ -98,7 +98,7 @@ def run(args: argparse.Namespace) -> int:
     if args.position_error is not None and not args.position_error >= 0:
         raise VerifierInputError(f"--position-error must be 0 or more metres, not {args.position_error}")
     args.plan = checked_file(args.plan)
-    if _format_of(args.plan) == BUILDING_FORMAT:
+    if file_format(args.plan) == BUILDING_FORMAT:
         return _verify_building(args)
     if args.flown:
         raise VerifierInputError(f"{args.plan}: --flown is for a building plan (building_plan.json)")
@@ -139,7 +139,7 @@ def run(args: argparse.Namespace) -> int:
     return 0 if report.cleared else 1
 
 
-def _format_of(path: str) -> str | None:
+def file_format(path: str) -> str | None:
     """The `format` a JSON file names (None: not JSON, or none named; the readers then say why)."""
     try:
         data = json.loads(Path(path).read_text())

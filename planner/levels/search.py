@@ -160,7 +160,7 @@ def plan_building(
         level_plan = Plan(
             environment=floors[lv.id],
             drones=tuple(drones),
-            origin=_on_level(options.origin or building.origin, lv.elevation_m),
+            origin=on_level(options.origin or building.origin, lv.elevation_m),
             clearance_m=options.clearance_m,
             sensor_range_m=options.sensor_range_m,
             position_error_m=options.position_error_m,
@@ -203,7 +203,7 @@ def plan_building(
     )
 
 
-def _on_level(origin: GeoOrigin | None, elevation_m: float) -> GeoOrigin | None:
+def on_level(origin: GeoOrigin | None, elevation_m: float) -> GeoOrigin | None:
     """The building's anchor raised to the level: its drones take off there (homes AMSL)."""
     return None if origin is None else replace(origin, alt_m=origin.alt_m + elevation_m)
 

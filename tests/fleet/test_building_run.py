@@ -145,3 +145,29 @@ def test_the_building_picture_has_a_panel_per_level(venue):
     for k, panel in enumerate(panels):
         box = (30 + k * (width + 30), 34, 30 + k * (width + 30) + width, 34 + panel.height)
         assert sheet.crop(box).tobytes() == panel.convert("RGB").tobytes()
+
+
+def test_fleet_missions_and_upload_take_a_building(venue, tmp_path, capsys):
+    """`fleet missions building_plan.json -o DIR` writes every level's plan and missions, its
+    drones' homes at the level's height; `fleet upload DIR` puts each on its vehicle."""
+    from missions.mission_map import read_mission_map
+
+    out, plan = venue
+    moved = Outdir(tmp_path / "moved")
+    origin = "48.4,9.95,500"
+    assert main(["missions", str(out.building_plan), "-o", str(moved.root), "--origin", origin]) == 0
+    again = read_building_plan(moved.building_plan)
+    assert again.origin.lat_deg == 48.4 and again.origin.alt_m == 500.0
+    for lv in again.levels:
+        assert lv.plan.origin.alt_m == pytest.approx(500.0 + lv.elevation_m)
+        mission_map = read_mission_map(moved.level(lv.ordinal).root / "missions" / "mission_map.json")
+        assert sorted(d.drone for d in mission_map.drones) == sorted(d.id for d in lv.plan.drones)
+    with contextlib.ExitStack() as stack:
+        sims = [stack.enter_context(Simulation(vehicles_on_starts(lv.plan, again.origin))) for lv in again.levels]
+        every = [t for lv, sim in zip(again.levels, sims) for t in targets(sim, [d.id for d in lv.plan.drones])]
+        vehicles = [a for t in every for a in ("--vehicle", f"{t.drone}={t.connection}")]
+        assert main(["upload", str(moved.root), *vehicles]) == 0
+        text = capsys.readouterr().out
+        assert f"all {len(every)} vehicles hold their missions" in text
+        assert main(["upload", str(moved.root), *vehicles[:2]]) == 2  # a level's drone without a vehicle
+    assert "no vehicle for" in capsys.readouterr().err
