@@ -24,7 +24,7 @@ Library API (pure functions over immutable data):
         returns a `TrackSet(environment, tracks, sensor_range_m)` or a `Plan`;
         `tracks_to_json(TrackSet)` writes one). Tracks are checked on their own positions.
 
-    VerificationReport: .cleared, .timings (TimingResult each), .cell_m, .cells,
+    VerificationReport: .cleared, .timings (TimingResult each), .cell_m, .cells, .refined_from,
         .free_area_m2, .drones, .sensor_range_m, .position_error_m, .problems (deadlock,
         waypoints or segments outside the free space or too near a wall for the position
         error; then no timing is run), .notes, .deadlock, .to_json()
@@ -56,8 +56,11 @@ calls seen is seen here, and here a rim of at most 2 % of the range is seen besi
 
 Resolution caveat: a cell counts as seen when its centre is seen and as free when its
 centre is in the free space, so hiding places or passages narrower than about a cell can
-be missed, and slivers thinner than a cell (raster staircase notches) may or may not show
-up as contaminated; the cell size is in every report.
+be missed, and slivers thinner than a cell (raster staircase notches, leaks through a seen
+wedge a few centimetres wide) may or may not show up as contaminated. A check that leaves
+only such slivers is run again on finer cells (`refine`: half, then a quarter of the cell)
+and the finest decides; the cell size that decided, and the coarser ones, are in every report
+(`.cell_m`, `.refined_from`).
 """
 
 from planner.verifier.checker import DEFAULT_SEEDS, verify_plan, verify_tracks

@@ -16,6 +16,7 @@ from planner.plan_file import Plan
 from planner.verifier.contamination import sweep
 from planner.verifier.errors import VerifierInputError
 from planner.verifier.raster import Raster, auto_cell_m, build_raster
+from planner.verifier.refine import refined
 from planner.verifier.report import TimingResult, VerificationReport, timing_result
 from planner.verifier.robust_views import min_wall_distance_m
 from planner.verifier.schedule import (
@@ -61,7 +62,22 @@ def verify_plan(
     flyable within `position_error_m` of where the plan puts it (None: the plan's own
     `position_error_m`; see `robust_views`). Every relief must hold make-before-break
     (`swaps`). `mapper` (a pool's map) computes the views of each timing's samples ahead, in
-    parallel."""
+    parallel. A check that leaves only slivers is run again on finer cells (`refine`)."""
+
+    def at(cell: float | None) -> VerificationReport:
+        return _verify_plan(plan, floor, seeds, cell, position_error_m, mapper)
+
+    return refined(at(cell_m), at)
+
+
+def _verify_plan(
+    plan: Plan,
+    floor: Floor | None,
+    seeds: Sequence[int],
+    cell_m: float | None,
+    position_error_m: float | None,
+    mapper: Callable,
+) -> VerificationReport:
     if not plan.speed_m_s > 0:
         raise VerifierInputError(f"plan speed_m_s must be positive, not {plan.speed_m_s}")
     error_m = plan.position_error_m if position_error_m is None else position_error_m
@@ -106,7 +122,22 @@ def verify_tracks(
     swaps: Sequence[SwapCheck] = (),
 ) -> VerificationReport:
     """Check timed trajectories (e.g. flown ones) on `floor`: one timing, named "tracks",
-    on the positions themselves (no position error); every swap flown must have held."""
+    on the positions themselves (no position error); every swap flown must have held. A
+    check that leaves only slivers is run again on finer cells (`refine`)."""
+
+    def at(cell: float | None) -> VerificationReport:
+        return _verify_tracks(floor, tracks, cell, sensor_range_m, swaps)
+
+    return refined(at(cell_m), at)
+
+
+def _verify_tracks(
+    floor: Floor,
+    tracks: Sequence[Track],
+    cell_m: float | None,
+    sensor_range_m: float | None,
+    swaps: Sequence[SwapCheck],
+) -> VerificationReport:
     tracks = tuple(tracks)
     if not tracks:
         raise VerifierInputError("no tracks to verify")

@@ -62,6 +62,8 @@ class VerificationReport:
     deadlock: tuple[tuple[str, int], ...] | None = None
     separation: Separation | None = None  # the drones' closest approach (plans: nominal timing)
     swaps: tuple[SwapCheck, ...] = ()  # the plan's reliefs, each checked
+    # coarser checks that left only slivers, run again finer (`refine`): (cell_m, m2 left)
+    refined_from: tuple[tuple[float, float], ...] = ()
 
     def to_json(self) -> dict:
         out = asdict(self)
@@ -105,6 +107,12 @@ def format_report(report: VerificationReport, source: str) -> list[str]:
         )
     ]
     lines += [f"  note: {n}" for n in report.notes]
+    lines += [
+        f"  note: on cells of {cell:g} m only slivers were left ({m2:.2f} m2): checked again on finer cells"
+        for cell, m2 in report.refined_from
+    ]
+    if report.refined_from:
+        lines.append(f"  note: decided on cells of {report.cell_m:g} m")
     lines += [f"  problem: {p}" for p in report.problems]
     for t in report.timings:
         head = f"  {t.name:<9}"
