@@ -76,8 +76,10 @@ def build_mission(
         items.append(LoiterUnlimited(last))
     elif end is End.LAND:
         items.append(Land(Position(last.lat_e7, last.lon_e7, 0.0)))
-    else:
+    elif end is End.RTL:
         items.append(ReturnToLaunch())
+    else:
+        raise MissionInputError(f"end {end.value}: flown by fleet run, not a mission's own end (hold, land or rtl)")
     mission = Mission(drone.id, firmware, home, tuple(items))
     entry = DroneMap(
         drone.id,

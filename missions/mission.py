@@ -32,11 +32,13 @@ class Firmware(str, Enum):
 
 
 class End(str, Enum):
-    """What a drone does after its last plan waypoint."""
+    """What a drone does after its last plan waypoint (HOME: `fleet run`'s end only, flown by
+    the ground station: back along a flyable route to where it took off, then land)."""
 
     HOLD = "hold"
     LAND = "land"
     RTL = "rtl"
+    HOME = "home"
 
 
 @dataclass(frozen=True)

@@ -48,7 +48,7 @@ def register(subparsers, help_text: str) -> None:
     )
     p.add_argument(
         "--end",
-        choices=[e.value for e in End],
+        choices=[e.value for e in End if e is not End.HOME],  # home is flown by fleet run
         default=End.HOLD.value,
         help="what each drone does after its last waypoint: hold (default: it stays there, as the plan "
         "requires while teammates still search, until fleet run ends the whole search, landing by "

@@ -87,7 +87,8 @@ def register(subparsers, help_text: str) -> None:
         choices=[e.value for e in End],
         default=End.LAND.value,
         help="what every vehicle does once the whole search is complete: land where it is (default "
-        f"{End.LAND.value}), rtl (flies straight home: through walls indoors) or hold",
+        f"{End.LAND.value}), home (flies back to where it took off along a flyable route, then lands), "
+        "rtl (flies straight home: through walls indoors) or hold",
     )
     p.add_argument(
         "--set-failsafes",

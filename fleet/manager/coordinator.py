@@ -18,7 +18,10 @@ Run phases:
     HALTED     --resume-->  SEARCHING;   any phase --abort-->  ABORTED
 Each drone: IDLE -> GUIDED -> ARMING -> CLIMBING -> STAGING (GoTo its transit corners, then
 waypoint 0) -> READY -> STARTING (SetCurrent first item, AUTO) -> FLYING -> FINISHED ->
-ENDING -> LANDED. A spare stays IDLE on the ground until a `Replanned` gives it a mission.
+ENDING -> LANDED. With `End.HOME`, FINISHED -> HOMING (GUIDED, GoTo each point of the flyable
+route `homing(drone, here, home)` gives, home being where it took off: its first position
+heard) -> ENDING (LAND there); with no route home, on an abort, or in trouble, it lands where
+it is. A spare stays IDLE on the ground until a `Replanned` gives it a mission.
 
 Re-planning happens outside: in REPLANNING, `replan_need()` says what the driver must plan
 for (the team still able to fly, the spares, where they are); the driver answers with a
@@ -103,6 +106,8 @@ from fleet.manager.events import (
 from fleet.manager.run_state import DronePhase, DroneRecord, DroneView, ReplanNeed, RunConfig, RunPhase
 from missions.mission import End
 from missions.mission_map import DroneMap, Hold, Launch, MissionMap
+from planner.errors import PlannerError
+from planner.points import Point
 
 
 class RunCoordinator:
@@ -114,10 +119,12 @@ class RunCoordinator:
         *,
         spares: Sequence[str] = (),
         replan: bool = False,
+        homing: Callable[[str, Point, Point], Sequence[Point]] | None = None,
     ):
         self.config = config
         self.mission_map = mission_map
         self.replan = replan
+        self.homing = homing  # End.HOME: the points of a flyable route from here to home (home last)
         self.phase = RunPhase.STARTING
         self.drones = {e.drone: DroneRecord(e, waypoints[e.drone]) for e in mission_map.drones}
         for s in spares:
@@ -192,6 +199,8 @@ class RunCoordinator:
     def _on_position(self, d: DroneRecord, ev: Position, now: float) -> None:
         prev = d.position
         d.position = ev
+        if d.home is None:
+            d.home = (ev.x_m, ev.y_m)
         self._settling(d, prev, ev)
         xy = (ev.x_m, ev.y_m)
         if d.anchor is None or math.dist(d.anchor, xy) > 0.5:
@@ -201,12 +210,20 @@ class RunCoordinator:
             d.failures = 0
             self._goto_start(d, now)
         elif (
-            d.phase is DronePhase.STAGING
+            d.phase in (DronePhase.STAGING, DronePhase.HOMING)
             and d.route
             and math.dist(xy, d.route[0]) <= max(self.config.accept_radius_m, 0.5)
         ):
             d.route.pop(0)
-            self._goto_start(d, now)
+            if d.phase is DronePhase.STAGING:
+                self._goto_start(d, now)
+            elif d.route:
+                self._goto_home(d, now)
+            else:  # home
+                d.goto_due = None
+                self._note(NoteKind.HOME, d.id, f"at ({xy[0]:.1f}, {xy[1]:.1f}): landing")
+                self._send(SetMode(d.id, "LAND"))
+                d.phase = DronePhase.ENDING
         # not `elif`: a drone that climbed over its waypoint 0 is ready on this very report (positions
         # come only when they change, so none may follow)
         if (
@@ -248,7 +265,9 @@ class RunCoordinator:
         if d.phase is DronePhase.ENDING and not ev.armed:
             d.phase = DronePhase.LANDED
             self._note(NoteKind.LANDED, d.id)
-            if self.phase is RunPhase.FINISHING and not any(x.phase is DronePhase.ENDING for x in self._live()):
+            if self.phase is RunPhase.FINISHING and not any(
+                x.phase in (DronePhase.ENDING, DronePhase.HOMING) for x in self._live()
+            ):
                 self.phase = RunPhase.DONE
                 self._note(NoteKind.DONE)
 
@@ -374,7 +393,7 @@ class RunCoordinator:
         for d in self.drones.values():
             if d.id not in team:
                 if d.active and TroubleKind.LOW_BATTERY in d.troubles and not d.lost and d.airborne:
-                    self._end_flight(d)  # it goes home now
+                    self._end_flight(d, now, home=False)  # it lands now, where it is
                 d.active = False
                 continue
             d.map, d.waypoints, d.route = team[d.id], tuple(ev.waypoints[d.id]), list(ev.routes[d.id])
@@ -475,6 +494,11 @@ class RunCoordinator:
         self._send(GoTo(d.id, x, y, self.config.altitude_m))
         d.goto_due = now + self.config.goto_resend_s
 
+    def _goto_home(self, d: DroneRecord, now: float) -> None:
+        x, y = d.route[0]
+        self._send(GoTo(d.id, x, y, self.config.altitude_m))
+        d.goto_due = now + self.config.goto_resend_s
+
     def _reach(self, d: DroneRecord, k: int, now: float, how: str, *, settled: bool = True) -> None:
         """Waypoint k reached. The last one finishes the drone only on the vehicle's word
         (`settled`: MISSION_ITEM_REACHED, after its hold, or its mission moving on): a position
@@ -549,16 +573,36 @@ class RunCoordinator:
             if d.phase in (DronePhase.STARTING, DronePhase.FLYING, DronePhase.FINISHED, DronePhase.STAGING):
                 self._send(SetMode(d.id, "HOLD"))
 
-    def _end_flight(self, d: DroneRecord) -> None:
-        self._send(SetMode(d.id, "LAND" if self.config.end is End.LAND else "RTL"))
+    def _end_flight(self, d: DroneRecord, now: float, *, home: bool = True) -> None:
+        if self.config.end is End.HOME and home:
+            route = self._route_home(d)
+            if route:
+                d.route = route
+                d.phase = DronePhase.HOMING
+                self._send(SetMode(d.id, "GUIDED"))
+                self._goto_home(d, now)
+                return
+        self._send(SetMode(d.id, "RTL" if self.config.end is End.RTL and home else "LAND"))
         d.phase = DronePhase.ENDING
+
+    def _route_home(self, d: DroneRecord) -> list[Point]:
+        """The points to fly home (home last); none (land here) without a way to tell."""
+        if self.homing is None or d.home is None or d.position is None:
+            return []
+        here = (d.position.x_m, d.position.y_m)
+        try:
+            route = list(self.homing(d.id, here, d.home))
+        except PlannerError as exc:
+            self._note(NoteKind.HOME, d.id, f"no flyable route home ({exc}): landing where it is")
+            return []
+        return route
 
     def _abort(self, now: float, why: str) -> None:
         if self.phase in (RunPhase.ABORTED, RunPhase.DONE):
             return
         self.phase = RunPhase.ABORTED
         self._note(NoteKind.ABORTED, None, why)
-        mode = "LAND" if self.config.end is End.LAND else "RTL"
+        mode = "RTL" if self.config.end is End.RTL else "LAND"  # an abort never flies a route home
         for d in self._live():
             d.retry = d.goto_due = None
             if d.phase not in (DronePhase.IDLE, DronePhase.GUIDED, DronePhase.ARMING, DronePhase.LANDED):
@@ -580,8 +624,8 @@ class RunCoordinator:
             return
         for d in self._live():  # the team and whoever else is still up (left out, not needed)
             if d.phase not in (DronePhase.IDLE, DronePhase.LANDED, DronePhase.ENDING) and not d.troubles & DISARMED:
-                self._end_flight(d)
-        if not any(d.phase is DronePhase.ENDING for d in self._live()):
+                self._end_flight(d, now)
+        if not any(d.phase in (DronePhase.ENDING, DronePhase.HOMING) for d in self._live()):
             self.phase = RunPhase.DONE
 
     # --- time -------------------------------------------------------------------------------
@@ -608,6 +652,8 @@ class RunCoordinator:
                 and (self.phase in (RunPhase.STARTING, RunPhase.RESTAGING) or self._late(d))
             ):
                 self._goto_start(d, now)
+            elif d.goto_due is not None and now >= d.goto_due and d.phase is DronePhase.HOMING and d.route:
+                self._goto_home(d, now)
         if self.phase in (RunPhase.STARTING, RunPhase.RESTAGING) and all(
             d.phase is DronePhase.READY or (self._late(d) and d.phase is DronePhase.IDLE)
             for d in self.drones.values()

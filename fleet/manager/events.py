@@ -310,6 +310,7 @@ class NoteKind(StrEnum):
     RELIEF_TAKING_OFF = "relief taking off"  # a spare relieving a teammate, at its take-off time
     RELIEF_STARTED = "relief started"  # it starts its mission at its pad: it watches from now
     RELIEVED = "relieved"  # its relief holds its point: it leaves (lands)
+    HOME = "home"  # --end home: back where it took off (or no route there), landing
 
     @classmethod
     def operator(cls, action: OperatorAction) -> NoteKind:

@@ -44,6 +44,7 @@ from fleet.manager.events import (
 )
 from fleet.manager.gate import StartGate
 from fleet.manager.halt import describe_contamination, halt_report
+from fleet.manager.homing import homing
 from fleet.manager.journal import FORMAT, Journal, read_journal, replay
 from fleet.manager.preflight import PreflightLimits
 from fleet.manager.readying import Readiness, await_ready
@@ -224,7 +225,14 @@ def _run_search(
         position_error_m=plan.position_error_m,
         gated=gate is not None,
     )
-    coord = RunCoordinator(mission_map, waypoints, config, spares=[s.drone for s in spares], replan=options.replan)
+    coord = RunCoordinator(
+        mission_map,
+        waypoints,
+        config,
+        spares=[s.drone for s in spares],
+        replan=options.replan,
+        homing=homing(plan) if options.end is End.HOME else None,
+    )
     if records is not None:
         spares_missing = sorted(set(records[0].get("spares", {})) - {s.drone for s in spares})
         if spares_missing:

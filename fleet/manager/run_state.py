@@ -34,6 +34,7 @@ class DronePhase(str, Enum):
     STARTING = "starting"
     FLYING = "flying"
     FINISHED = "finished"
+    HOMING = "homing"  # --end home: flying its route back to where it took off
     ENDING = "ending"
     LANDED = "landed"
 
@@ -84,7 +85,8 @@ class DroneRecord:
         self.waypoints = tuple(waypoints)
         self.spare = spare  # on the ground, no mission yet
         self.active = not spare  # in the plan being flown
-        self.route: list[tuple[float, float]] = []  # transit corners still to fly before waypoint 0
+        self.route: list[tuple[float, float]] = []  # transit corners still to fly (to waypoint 0, or home)
+        self.home: tuple[float, float] | None = None  # where it took off (its first position heard)
         self.phase = DronePhase.IDLE
         self.position: Position | None = None
         self.status: Status | None = None

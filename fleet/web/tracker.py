@@ -36,6 +36,7 @@ from fleet.manager.events import (
     TruePosition,
     event_from_json,
 )
+from fleet.manager.homing import homing
 from fleet.manager.run_state import DronePhase, DroneRecord, RunConfig, RunPhase
 from fleet.manager.warmup import check_names, is_warmup
 from fleet.web.contamination import Contamination, LiveContamination
@@ -135,7 +136,12 @@ class RunTracker:
         waypoints = {d.id: [(w.x, w.y) for w in d.waypoints] for d in self.plan.drones}
         spares = list(head.get("spares", {}))
         self.coord = RunCoordinator(
-            self.mission_map, waypoints, run_config, spares=spares, replan=config.get("replan", True)
+            self.mission_map,
+            waypoints,
+            run_config,
+            spares=spares,
+            replan=config.get("replan", True),
+            homing=homing(self.plan) if run_config.end is End.HOME else None,
         )
         self.contamination = LiveContamination(head, cell_m=self._cell_m)
         self.t_start = self.t_last = head["t"]

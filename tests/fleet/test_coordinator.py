@@ -286,6 +286,62 @@ def test_search_complete_then_rtl_then_done():
     assert s.coord.finished and s.coord.phase is RunPhase.DONE
 
 
+def test_search_complete_then_home_along_the_route_then_land():
+    """--end home: each drone flies the points `homing` gives (GUIDED, GoTo one after the
+    other, resent until it gets there), lands at the last, and the run is done once all landed."""
+    asked = []
+
+    def homing(drone, here, home):
+        asked.append((drone, here, home))
+        return ((40.0, 0.0), home) if drone == "d1" else (home,)
+
+    s = Script(end=End.HOME)
+    s.coord.homing = homing
+    s.to_search()
+    d1, d2 = s.map.drone("d1"), s.map.drone("d2")
+    s.send(ItemReached("d1", d1.reach_seq[2]))
+    s.at("d1", 36, 36)
+    s.send(ItemReached("d2", d2.reach_seq[1]))
+    out = s.poll()
+    assert sorted(asked) == [("d1", (36, 36), (0.0, 0.0)), ("d2", (4, 4), (0.0, 0.0))]
+    assert s.coord.phase is RunPhase.FINISHING
+    assert sorted((type(c).__name__, c.drone) for c in out) == [
+        ("GoTo", "d1"),
+        ("GoTo", "d2"),
+        ("SetMode", "d1"),
+        ("SetMode", "d2"),
+    ]
+    assert {c.mode for c in out if isinstance(c, SetMode)} == {"GUIDED"}
+    assert [(c.x_m, c.y_m) for c in out if isinstance(c, GoTo) and c.drone == "d1"] == [(40.0, 0.0)]
+    assert [(c.x_m, c.y_m) for c in s.poll(2.5) if isinstance(c, GoTo)] == [(40.0, 0.0), (0.0, 0.0)]  # resent
+    s.at("d1", 40, 0.2)
+    assert [(c.x_m, c.y_m) for c in s.poll() if isinstance(c, GoTo)] == [(0.0, 0.0)]
+    s.at("d2", 0.1, 0.0)
+    s.at("d1", 0.0, 0.1)
+    assert sorted((c.drone, c.mode) for c in s.poll()) == [("d1", "LAND"), ("d2", "LAND")]
+    assert s.what().count(NoteKind.HOME) == 2
+    s.send(Status("d1", "LAND", False, 80))
+    assert s.coord.phase is RunPhase.FINISHING
+    s.send(Status("d2", "LAND", False, 80))
+    assert s.coord.finished and s.coord.phase is RunPhase.DONE
+
+
+def test_with_no_route_home_it_lands_where_it_is():
+    from planner.errors import NoPlanError
+
+    def homing(drone, here, home):
+        raise NoPlanError("no flyable route")
+
+    s = Script(end=End.HOME)
+    s.coord.homing = homing
+    s.to_search()
+    d1, d2 = s.map.drone("d1"), s.map.drone("d2")
+    s.send(ItemReached("d1", d1.reach_seq[2]))
+    s.send(ItemReached("d2", d2.reach_seq[1]))
+    assert sorted(c.mode for c in s.poll()) == ["LAND", "LAND"]
+    assert s.what().count(NoteKind.HOME) == 2
+
+
 def test_disarm_in_flight_and_low_battery_are_troubles():
     s = Script(low_battery_pct=20)
     s.to_search()

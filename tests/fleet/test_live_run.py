@@ -278,3 +278,34 @@ def test_planner_office_plan_flown_live_verifies_only_with_a_tight_acceptance_ra
         outcome = run_search(out, targets(sim, ("d1",)), options, show=lambda line: None)
     assert outcome.phase is RunPhase.DONE and not outcome.verification.problems
     assert outcome.verification.cleared is (radius_m < 1.0)
+
+
+def test_end_home_flies_round_the_block_inside_the_fence_and_lands_where_it_took_off(outdir):
+    """--end home: where RTL would cut through the ring's block (and breach the fence), each
+    drone flies the flyable way back round it to where it took off, and lands there."""
+    from dataclasses import replace
+
+    import shapely
+
+    lines: list[str] = []
+    with Simulation(sim_vehicles(2), speedup=SPEEDUP) as sim:
+        outcome = run_search(outdir, targets(sim), replace(OPTIONS, end=End.HOME, fence=True), show=lines.append)
+    assert outcome.phase is RunPhase.DONE and outcome.verification.cleared, lines
+    records = read_journal(outdir / "run.jsonl")
+    assert not [r for r in records if r["kind"] == "event" and r["event"]["type"] == "FenceBreached"]
+    assert sorted(r["note"]["drone"] for r in _notes(records, "home")) == ["d1", "d2"]
+    floor = ring_plan().environment.polygon
+    complete = next(i for i, r in enumerate(records) if r["kind"] == "note" and r["note"]["what"] == "search complete")
+    for drone in ("d1", "d2"):
+        xy = [
+            (r["event"]["x_m"], r["event"]["y_m"])
+            for r in records
+            if r["kind"] == "event" and r["event"]["type"] == "Position" and r["event"]["drone"] == drone
+        ]
+        assert math.dist(xy[-1], xy[0]) <= 1.0  # landed where it took off (a corner of the floor)
+        after = [
+            (r["event"]["x_m"], r["event"]["y_m"])
+            for r in records[complete:]
+            if r["kind"] == "event" and r["event"]["type"] == "Position" and r["event"]["drone"] == drone
+        ]
+        assert shapely.LineString(after).within(floor.buffer(0.5))  # never across the block

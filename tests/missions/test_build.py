@@ -16,7 +16,7 @@ def _local(frame, item):
 
 
 @pytest.mark.parametrize("firmware", list(Firmware))
-@pytest.mark.parametrize("end", list(End))
+@pytest.mark.parametrize("end", [e for e in End if e is not End.HOME])
 def test_missions_follow_the_plan_and_the_map(plan, origin, firmware, end):
     missions, mmap = build_missions(plan, origin, firmware=firmware, end=end)
     frame = LocalFrame(origin)
@@ -83,6 +83,11 @@ def test_holds_of_the_fixture(plan, origin):
     assert mmap.drone("d1").waypoint_of_seq(5) is None
 
 
+def test_home_is_no_missions_own_end(plan, origin):
+    with pytest.raises(MissionInputError, match="flown by fleet run"):
+        build_missions(plan, origin, end=End.HOME)
+
+
 @pytest.mark.parametrize("kw", [{"altitude_m": 0.0}, {"speed_m_s": -1.0}])
 def test_bad_plan_parameters(make_plan, origin, kw):
     with pytest.raises(MissionInputError):
@@ -102,7 +107,7 @@ def test_relieved_drone_holds_its_hand_over_then_lands_and_the_spare_takes_off_l
         endurance=Endurance(100.0, 10.0),
         reliefs=(Relief("s1", "d1", 1, 1, ReliefKind.GUARD, 40.0, 42.2),),
     )
-    for end in End:
+    for end in (End.HOLD, End.LAND, End.RTL):
         missions, mmap = build_missions(plan, origin, end=end)
         g, s = (m.to_wire() for m in missions)
         gmap, smap = mmap.drones
