@@ -131,3 +131,25 @@ def test_demo_on_sitl(tmp_path, ardupilot, capsys, monkeypatch):
     printed = capsys.readouterr().out
     assert "ArduCopter SITL on tcp:127.0.0.1:" in printed and "demo CLEARED" in printed
     assert not list((tmp_path / "demo" / "sitl").glob("copter-*/pid"))  # every copter stopped
+
+
+def test_end_home_flies_back_round_the_walls_and_lands_where_it_took_off(tmp_path, sitl, capsys):
+    """The rack hall's team with --end home: each copter flies the flyable way back to its
+    take-off point after the search and lands there, inside the fence."""
+    import math
+
+    out = _plan(tmp_path, _rack_hall(tmp_path), "--start", "1,1")
+    fleet = sitl([d.id for d in read_plan(out / "plan.json").drones], homes_dir=out / "missions")
+    status = main(["run", str(out), *_vehicles(fleet), "--end", "home", "--timeout", RUN_TIMEOUT_S])
+    printed = capsys.readouterr().out
+    assert status == 0, printed
+    records = read_journal(out / "run.jsonl")
+    assert len(_notes(records, "home")) == len(fleet.targets)
+    assert not [r for r in records if r["kind"] == "event" and r["event"]["type"] == "FenceBreached"]
+    for t in fleet.targets:
+        xy = [
+            (r["event"]["x_m"], r["event"]["y_m"])
+            for r in records
+            if r["kind"] == "event" and r["event"]["type"] == "Position" and r["event"]["drone"] == t.drone
+        ]
+        assert math.dist(xy[0], xy[-1]) <= 1.0, (t.drone, xy[0], xy[-1])
