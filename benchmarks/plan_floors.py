@@ -33,7 +33,7 @@ from pathlib import Path
 from planner.errors import NoPlanError, PlannerError, PlanningTimeout
 from planner.floors.floorplan import load_floor
 from planner.planning import PlanOptions, PlanOutcome, make_plan
-from planner.search.shadows import Space
+from planner.search.space import Space
 from planner.search.surveillance import SurveillanceGraph, search
 from planner.verifier import verify_plan
 

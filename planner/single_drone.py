@@ -16,7 +16,8 @@ from planner.errors import NoPlanError, PlanningTimeout
 from planner.floors.floorplan import Floor
 from planner.floors.flyable import flyable_space
 from planner.search.critical_points import CriticalKind, CriticalPoint
-from planner.search.shadows import Apart, Space
+from planner.search.moves import Apart
+from planner.search.space import Space
 from planner.search.surveillance import Budget, SearchResult, SurveillanceGraph, search, separation_m
 
 if TYPE_CHECKING:  # the composed plan loads only for a large floor (`plan_composed`)

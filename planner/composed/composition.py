@@ -11,7 +11,7 @@ shortest flyable path it knows, and flies the room's local route.
 
 Soundness. The composition only proposes; what makes the plan clearing is the check it passes,
 which follows the worst-case contamination C (the region where the evader may be) along the
-whole route with the shadow-union rule of `planner.search.shadows`, on polygons (`planner.composed.route_check`
+whole route with the shadow-union rule of `planner.search.moves`, on polygons (`planner.composed.route_check`
 does it on tiles of the floor, so a step costs what it sees):
 
 * at the start, C = F minus the view from the start;
@@ -52,7 +52,7 @@ from planner.composed.views import ViewCache
 from planner.errors import FloorPlanError, NoPlanError, PlanningTimeout
 from planner.floors.floorplan import Floor, floor_from_rings
 from planner.points import Point
-from planner.search.shadows import Space
+from planner.search.space import Space
 from planner.search.surveillance import Budget
 
 Progress = Callable[[str, int, int], None]  # (phase, done, total)

@@ -24,7 +24,7 @@ from shapely.geometry import LineString, Point, Polygon
 
 from planner.geometry.visibility import Walls, visible_area
 from planner.search.critical_points import CriticalPoint, critical_points
-from planner.search.shadows import Space
+from planner.search.space import Space
 
 MAX_DOOR_M = 1.6
 MAX_ROOM_SHARE = 0.34  # a room is at most this share of the floor (bigger sides are the core)

@@ -39,7 +39,7 @@ from planner.composed.regions import Regions
 from planner.composed.views import ViewCache
 from planner.geometry.visibility import SEEN_SNAP_M
 from planner.points import Point
-from planner.search.shadows import Space
+from planner.search.space import Space
 from planner.search.surveillance import Budget
 
 MIN_AREA_M2 = 1e-4  # contamination smaller than this is a numerical sliver

@@ -23,7 +23,7 @@ from planner.search.critical_points import (
     unseen_from,
     unseen_regions,
 )
-from planner.search.shadows import Space
+from planner.search.space import Space
 from planner.search.visibility_graph import visibility_graph
 
 MITRE_MARGIN_M = 0.1

@@ -33,7 +33,7 @@ from planner.composed.regions import Regions
 from planner.geometry import robust
 from planner.geometry.visibility import SEEN_SNAP_M, Walls, WallSegments, visibility_polygon, walls_in_square
 from planner.points import Point
-from planner.search.shadows import Space
+from planner.search.space import Space
 
 SIMPLIFY_M = 1e-9
 CHUNK = 16  # views per task when they are computed ahead

@@ -33,7 +33,7 @@ from planner.floors.transit import TransitGraph
 from planner.geometry.visibility import sees
 from planner.plan_file import DronePlan, Waypoint
 from planner.points import Point
-from planner.search.shadows import Apart
+from planner.search.moves import Apart
 from planner.search.surveillance import Budget, separation_m
 from planner.search.visibility_graph import cornered_graph
 from planner.single_drone import plan_single_drone

@@ -3,7 +3,7 @@
 While drone m flies u -> v and the others hold still, an evader path that no drone sees
 (1) is unseen by m alone, so it is an evader path of m's single-drone move: it starts in a
 component M of m's shadow at u and ends in a component M' that m's single-drone map
-(`planner.search.shadows.move_relation`, sound) links to M; and (2) is never seen by the static
+(`planner.search.moves.move_relation`, sound) links to M; and (2) is never seen by the static
 guards, so it stays inside one component G of the guards' shadow. A team component lies in
 exactly one M and one G, so the map "i reaches j iff G(i) = G(j) and M(i) reaches M(j)" is a
 sound, conservative team map. It reuses one drone's maps across every guard placement, and
@@ -17,7 +17,9 @@ import shapely
 
 from planner.geometry.visibility import unseen_part
 from planner.points import Point
-from planner.search.shadows import Relation, Shadow, Space
+from planner.search.moves import Relation
+from planner.search.shadows import Shadow
+from planner.search.space import Space
 from planner.search.surveillance import SurveillanceGraph
 
 

@@ -26,7 +26,7 @@ from planner.errors import NoPlanError, PlanningTimeout
 from planner.floors.floorplan import Floor
 from planner.plan_file import DronePlan, Waypoint
 from planner.search.critical_points import CriticalPoint
-from planner.search.shadows import Space
+from planner.search.space import Space
 from planner.search.surveillance import Budget
 from planner.single_drone import MIN_ROOMS, plan_single_drone
 

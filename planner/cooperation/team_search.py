@@ -18,7 +18,8 @@ from planner.cooperation.team_shadows import (
     team_shadow,
 )
 from planner.errors import NoPlanError, PlannerError
-from planner.search.shadows import Relation, Shadow, apply, transpose
+from planner.search.moves import Relation, apply, transpose
+from planner.search.shadows import Shadow
 from planner.search.surveillance import Budget, SurveillanceGraph, settle
 
 Positions = tuple[int, ...]  # G_v node of each drone

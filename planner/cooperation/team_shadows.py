@@ -1,9 +1,9 @@
 """Label maps for a team move: one drone flies a straight segment while the others hold still.
 
-Soundness, extending `planner.search.shadows`: let U be the region unseen at q or at q' (shadows of
+Soundness, extending `planner.search.moves`: let U be the region unseen at q or at q' (shadows of
 the union of the mover's and the static guards' views). A point seen at both instants is seen
 by a guard (then during the whole step) or by the mover at both ends (then during the whole
-step once `Space.step_sound` holds for the part the guards do not see; with a sensor range,
+step once `planner.search.moves.step_sound` holds for the part the guards do not see; with a sensor range,
 a point within range of both ends is within range of the whole step). So the evader stays
 inside U during the step, and the overlap relation of `step_relation` (connectivity of U) is
 a conservative map whatever happens inside the step. Steps are bisected until sound, and
@@ -22,18 +22,9 @@ import shapely
 from planner.errors import PlannerError
 from planner.geometry.visibility import unseen_part
 from planner.points import Point
-from planner.search.shadows import (
-    MIN_COMPONENT_AREA_M2,
-    UNSOUND_STEP_M,
-    Relation,
-    Shadow,
-    Space,
-    _gap_probes,
-    apply,
-    gap_labels,
-    shadow_at,
-    step_relation,
-)
+from planner.search.moves import UNSOUND_STEP_M, Relation, apply, step_relation, step_sound
+from planner.search.shadows import Shadow, gap_labels, shadow_at
+from planner.search.space import MIN_COMPONENT_AREA_M2, Space, gap_probes
 
 TEAM_MIN_STEP_M = 0.05  # coarser than one drone's: a team move's samples cost one difference each
 
@@ -58,7 +49,7 @@ class GuardedShadows:
             unique = sorted({p for _, p in guards})
             unseen = unseen_part(self.space.free, [self.space.view(p) for p in unique])
             shapely.prepare(unseen)
-            probes = [kp for k, p in guards for kp in _gap_probes(self.space, k, np.asarray(p))]
+            probes = [kp for k, p in guards for kp in gap_probes(self.space, k, np.asarray(p))]
             self._guards[guards] = (unseen, probes)
         return self._guards[guards]
 
@@ -81,7 +72,7 @@ class GuardedShadows:
         rest = unseen_part(unseen, [self.space.view(q)])
         comps = [g for g in shapely.get_parts(rest) if g.geom_type == "Polygon" and g.area > MIN_COMPONENT_AREA_M2]
         comps.sort(key=lambda g: (round(g.centroid.x, 6), round(g.centroid.y, 6)))
-        probes = [*probes, *_gap_probes(self.space, mover, np.asarray(q))] if comps else []
+        probes = [*probes, *gap_probes(self.space, mover, np.asarray(q))] if comps else []
         return Shadow(tuple(points), tuple(comps), gap_labels(comps, probes))
 
 
@@ -147,7 +138,7 @@ def team_move_labels(
         rel, exact = step_relation(s0, s1, space.sensor_range_m, space.error_reach_m if space.position_error_m else 0.0)
         seg = (t1 - t0) * length
         precise = seg <= min_step_m or exact or _one_to_one(rel) or _settled(rel, m0, s0, s1)
-        if precise and space.step_sound(s0, s1, mover, watched):
+        if precise and step_sound(space, s0, s1, mover, watched):
             return apply(rel, m0)
         if seg <= UNSOUND_STEP_M:
             raise PlannerError(f"a step of {seg:.1e} m still passes a hole: the floor is degenerate")

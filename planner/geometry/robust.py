@@ -44,7 +44,7 @@ D(q', M) (free: x is seen from all of P(q) and P(q')). So, as for points, only a
 wholly inside conv(T + x) can hide x, and that needs every hull vertex c of the hole in
 conv(T + x): x in the intersection over c of the cones from T through c (`step_danger`,
 computed with conv(P(q) + P(q')), which holds T: a superset, so conservative). A step whose
-danger zones, outside both shadows, are empty is sound (`planner.search.shadows.Space.step_sound`).
+danger zones, outside both shadows, are empty is sound (`planner.search.moves.step_sound`).
 """
 
 from __future__ import annotations

@@ -30,7 +30,7 @@ from planner.floors.geodesy import GeoOrigin
 from planner.geometry.robust import nominal_clearance_m
 from planner.plan_file import DronePlan, Plan, WaitFor, Waypoint
 from planner.planning import PlanOptions, make_plan
-from planner.search.shadows import Space
+from planner.search.space import Space
 
 MIN_LANDING_M2 = 0.05  # a landing's part in a level's free space smaller than this is no landing
 POST_SPACING_M = 0.4  # candidate guard posts round a landing

@@ -23,7 +23,7 @@ from shapely.geometry import Point, Polygon
 from shapely.ops import nearest_points
 
 from planner.geometry.visibility import RANGE_INNER, overlay, range_disk
-from planner.search.shadows import Space
+from planner.search.space import Space
 
 OFFSET_MARGIN_M = 0.05
 MERGE_DISTANCE_M = 0.05

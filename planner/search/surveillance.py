@@ -19,7 +19,9 @@ import networkx as nx
 from shapely.geometry import Polygon
 
 from planner.errors import NoPlanError, PlanningTimeout
-from planner.search.shadows import Apart, Relation, Shadow, Space, apply, move_relation, shadow_at, transpose
+from planner.search.moves import Apart, Relation, apply, move_relation, transpose
+from planner.search.shadows import Shadow, shadow_at
+from planner.search.space import Space
 from planner.verifier.raster import auto_cell_m
 
 MAX_STATES = 2_000_000

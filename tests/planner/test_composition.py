@@ -17,7 +17,7 @@ from planner.floors.flyable import flyable_space
 from planner.floors.generated import corridor_office, warehouse
 from planner.geometry.visibility import SEEN_SNAP_M, visibility_polygon, walls_in_square
 from planner.planning import PlanOptions, make_plan
-from planner.search.shadows import Space
+from planner.search.space import Space
 from planner.single_drone import VIEW_WINDOW_M, plan_composed, plan_exact
 from planner.verifier import verify_plan
 

@@ -13,7 +13,8 @@ from planner.floors.families import FAMILIES, simple_floor
 from planner.floors.floorplan import Floor, load_floor
 from planner.geometry.robust import nominal_clearance_m
 from planner.plan_file import DronePlan, Plan, Waypoint
-from planner.search.shadows import Apart, Space
+from planner.search.moves import Apart
+from planner.search.space import Space
 from planner.single_drone import plan_exact
 from planner.verifier import verify_plan
 from planner.verifier.checker import space_of

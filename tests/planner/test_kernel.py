@@ -12,7 +12,7 @@ from planner.floors.floorplan import checked_floor, load_floor
 from planner.floors.flyable import flyable_space
 from planner.floors.generated import corridor_office
 from planner.search.critical_points import CriticalKind, _kernel, _point_in, kernel_point
-from planner.search.shadows import Space
+from planner.search.space import Space
 
 EXAMPLES = sorted((Path(__file__).resolve().parents[2] / "examples").glob("*/*.json"))
 

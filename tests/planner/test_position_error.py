@@ -14,7 +14,7 @@ from planner.geometry import robust
 from planner.geometry.robust import nominal_clearance_m
 from planner.plan_file import Plan, read_plan
 from planner.planning import PlanOptions, make_plan
-from planner.search.shadows import Space
+from planner.search.space import Space
 from planner.verifier import verify_plan
 
 # A U: two arms joined at the bottom. A point plan peeks into each arm from the exact corner of

@@ -13,7 +13,9 @@ from planner.floors.flyable import flyable_space
 from planner.geometry.visibility import RANGE_INNER, range_disk, unseen_part, visibility_polygon
 from planner.planning import PlanOptions, make_plan
 from planner.search.critical_points import CriticalKind, critical_points, unseen_from, unseen_regions
-from planner.search.shadows import Space, apply, move_relation, shadow_at
+from planner.search.moves import apply, move_relation
+from planner.search.shadows import shadow_at
+from planner.search.space import Space
 from planner.search.surveillance import SurveillanceGraph
 from planner.verifier import verify_plan
 

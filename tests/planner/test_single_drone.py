@@ -14,7 +14,9 @@ from planner.floors.floorplan import load_floor
 from planner.floors.flyable import flyable_space
 from planner.planning import PlanOptions, make_plan
 from planner.search.critical_points import CriticalKind, critical_points
-from planner.search.shadows import Space, apply, shadow_at
+from planner.search.moves import apply
+from planner.search.shadows import shadow_at
+from planner.search.space import Space
 from planner.search.surveillance import Budget, SurveillanceGraph, search
 from planner.search.visibility_graph import edges_cross_walls, visibility_graph
 from planner.single_drone import plan_single_drone

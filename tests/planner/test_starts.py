@@ -17,7 +17,8 @@ from planner.floors.catalogue import STANDARD_FLOORS, comb, pillar_room, zigzag
 from planner.floors.flyable import flyable_space
 from planner.geometry.visibility import visible_area
 from planner.planning import PlanOptions, make_plan
-from planner.search.shadows import Space, shadow_at
+from planner.search.shadows import shadow_at
+from planner.search.space import Space
 from planner.verifier import verify_plan
 
 INSET_M = 0.05  # starts this far inside the flyable space's boundary

@@ -1,10 +1,12 @@
-"""`Space.step_sound`: a step of one drone is sound unless a hole can hide, in mid-step, a
+"""`planner.search.moves.step_sound`: a step of one drone is sound unless a hole can hide, in mid-step, a
 point that both ends see."""
 
 import shapely
 
 from planner.floors.floorplan import floor_from_rings
-from planner.search.shadows import Space, shadow_at
+from planner.search.moves import step_sound
+from planner.search.shadows import shadow_at
+from planner.search.space import Space
 
 
 def room_with_pillar(x0, y0, x1, y1, size=10.0):
@@ -16,7 +18,7 @@ def room_with_pillar(x0, y0, x1, y1, size=10.0):
 
 
 def sound(space, a, b):
-    return space.step_sound(shadow_at(space, [a]), shadow_at(space, [b]))
+    return step_sound(space, shadow_at(space, [a]), shadow_at(space, [b]))
 
 
 def test_a_pillar_that_fits_beside_a_long_step_hides_a_point_both_ends_see():

@@ -10,7 +10,8 @@ from shapely.geometry import GeometryCollection, Point, Polygon, box
 from planner.floors.catalogue import STANDARD_FLOORS, convex_room, l_corridor, pillar_room
 from planner.floors.floorplan import load_floor
 from planner.geometry.visibility import Walls, overlay, ray_hits, vertex_sight, visibility_polygon, walls_in_square
-from planner.search.shadows import Space, shadow_at
+from planner.search.shadows import shadow_at
+from planner.search.space import Space
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 
@@ -173,16 +174,16 @@ def test_one_cast_gives_the_vertex_hits_and_the_view_area(name):
 def test_the_corners_gaps_in_one_cast_are_each_corners_own(path):
     """The error polygon's corners are cast at together (`Space.corner_gaps`): the same gaps,
     grazing or not, as one cast per corner."""
-    from planner.search.shadows import _gaps
+    from planner.search.space import gaps_seen
 
     free = load_floor(path).polygon
     space = Space(free, position_error_m=0.3)
     for p in _viewpoints(free.buffer(-0.35), 5):
         gaps, strict = space.corner_gaps(p)
-        per = [_gaps(space, v, grazing=True) for v in space.error_corners(p)]
+        per = [gaps_seen(space, v, grazing=True) for v in space.error_corners(p)]
         assert np.array_equal(gaps.vertex, np.concatenate([g.vertex for g in per]))
         assert np.array_equal(gaps.u, np.concatenate([g.u for g in per]))
-        proper = np.concatenate([_gaps(space, v).vertex for v in space.error_corners(p)])
+        proper = np.concatenate([gaps_seen(space, v).vertex for v in space.error_corners(p)])
         assert np.array_equal(gaps.vertex[strict], proper)
 
 

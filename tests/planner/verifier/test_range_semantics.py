@@ -10,7 +10,7 @@ from shapely.geometry import Point
 from verifier_helpers import l_corridor, pillar_room, three_room_corridor
 
 from planner.geometry.visibility import RANGE_INNER
-from planner.search.shadows import Space
+from planner.search.space import Space
 from planner.verifier.raster import build_raster
 from planner.verifier.visibility import visible_block, walls_of
 
