@@ -5,13 +5,15 @@ from __future__ import annotations
 from dataclasses import dataclass
 from enum import Enum
 
+from mavlink_io import firmware
 from mavlink_io.enums import MavAutopilot
 from mavlink_io.mission_item import MissionItem
 from missions.items import Home, Item
 
 
 class Firmware(str, Enum):
-    """Autopilot flavour: ArduPilot missions start with the home item at seq 0, PX4's do not."""
+    """The autopilot flavour missions are written for; its quirks (ArduPilot missions start
+    with the home item at seq 0, PX4's do not) are mavlink_io's strategy for it (`quirks`)."""
 
     ARDUPILOT = "ardupilot"
     PX4 = "px4"
@@ -21,14 +23,17 @@ class Firmware(str, Enum):
         return MavAutopilot.ARDUPILOTMEGA if self is Firmware.ARDUPILOT else MavAutopilot.PX4
 
     @property
+    def quirks(self) -> firmware.Firmware:
+        return firmware.firmware_for(self.autopilot)
+
+    @property
     def has_home_item(self) -> bool:
-        return self is Firmware.ARDUPILOT
+        return self.quirks.item0_is_home
 
     @classmethod
     def from_autopilot(cls, autopilot: int) -> Firmware | None:
         """The flavour for a HEARTBEAT `autopilot` value, None if neither."""
-        flavours: dict[int, Firmware] = {MavAutopilot.ARDUPILOTMEGA: cls.ARDUPILOT, MavAutopilot.PX4: cls.PX4}
-        return flavours.get(autopilot)
+        return next((f for f in cls if f.autopilot == autopilot), None)
 
 
 class End(str, Enum):

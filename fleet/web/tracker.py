@@ -41,7 +41,6 @@ from fleet.manager.run_state import DronePhase, DroneRecord, RunConfig, RunPhase
 from fleet.manager.warmup import check_names, is_warmup
 from fleet.web.contamination import Contamination, LiveContamination
 from fleet.web.regions import mask_polygons, polygon_json
-from mavlink_io.firmware import firmware_for
 from missions.mission import End
 from missions.mission_map import read_mission_map
 from missions.outdir import PLAN_FILE, Outdir
@@ -76,7 +75,7 @@ class RunTracker:
         self.t_last: float | None = None
         self.heard: dict[str, float] = {}  # drone -> the last record of something it sent
         self._warmup: dict[str, list[str]] = {}  # drone -> its warm-up texts, each once
-        self._firmware = firmware_for(self.mission_map.firmware.autopilot)
+        self._firmware = self.mission_map.firmware.quirks
         self._said: tuple[float, float] = (-math.inf, -math.inf)  # the last event's (t, heard)
         self.plan_file = PLAN_FILE
         self._regions: tuple[tuple[int, int, int], list[dict]] | None = None  # (mask version, polygons)
