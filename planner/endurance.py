@@ -1,40 +1,63 @@
 """Plans fitted to an endurance: every flight lasts at most endurance - reserve seconds.
 
-    plan = fit_endurance(plan, Endurance(600.0, RESERVE_S), flyable, pad=(1.0, 1.0))
+    plan = fit_endurance(plan, Endurance(600.0, RESERVE_S), flyable, pad=(1.0, 1.0), separation_m=1.1)
 
 Flight times are the plan's nominal timing (`planner.verifier.schedule`): a drone flies from
 its take-off (t = 0, a spare's `takeoff_s`) until it lands, which a drone that is never
 relieved does at the end of the search (the last arrival or landing of the team). A drone whose
-flight outlasts its budget B is relieved make-before-break at the moment D = take-off + B:
-- where it is at D: the waypoint it holds then (a guard's post, or a waypoint where it waits),
-  or, flying a leg, a waypoint put on that leg where it is at D (holding still on a leg keeps
-  what it sees, so the information state stays as the plan has it);
-- a fresh drone, a spare, takes off from the spares' pad at D minus its transit and flies a
-  flyable route (`planner.floors.transit`) to that point, arriving at D;
-- the old drone's last waypoint becomes the hand-over point, waiting for the relief's arrival;
-  then it lands there (`DronePlan.lands`);
-- the relief waits at the hand-over point for what the old drone waited for there and for the
-  old drone's own arrival, then flies the rest of the old route; every wait for a later
+flight outlasts its budget B is relieved make-before-break, never nearer a teammate than the
+separation s (centre to centre, airborne; default `planner.starts.min_gap`, 2 x clearance +
+0.5 m, the gap team starts keep: two drones' disks 0.5 m apart), so that it still has flight
+left at D = take-off + B - s / speed for the hand-over:
+- the post P is where it is at D: the waypoint it holds then (a guard's post, or a waypoint
+  where it waits), or, flying a leg, a waypoint put on that leg where it is at D (holding
+  still on a leg keeps what it sees);
+- a fresh drone, a spare, takes off from the spares' pad and flies a flyable route
+  (`planner.floors.transit`) to a stand-off point A, s from P, arriving at D (or earlier,
+  when taking off at D minus its transit would bring it within s of a drone, at the pad or on
+  its way: it then waits at A);
+- the old drone holds P until the relief is at A, then flies s away from A to its landing
+  point X (opposite A, or at least a right angle from it round P: never nearer A), and lands;
+- the relief leaves A only once the old drone reached X, takes P (waiting there for what the
+  old drone waited for at P), and flies the rest of the old route; every wait for a later
   waypoint of the old drone now waits for the relief's.
-The relief arrives no later than the old drone would have left, so every other event keeps its
-nominal time and the search ends when it did. Robust plans hold their views from anywhere
-within the position error of a point, so the relief at the same point sees what the old drone
-saw; the verifier checks it anyway (`planner.verifier.swaps`). The relief's own flight is
-split again when it outlasts B. `EnduranceError` in one line when B cannot fit even a transit.
+A and X are tried in DIRECTIONS directions round P, where the legs from P are flyable, until
+the relief's whole track keeps s from every other airborne drone, the old drone among them,
+and so does the old drone's flight to X (`planner.verifier.separation`, nominal timing); the
+best A first: the most of what is robustly seen from P also seen from A
+(`planner.verifier.robust_views`).
+Soundness. With s above twice the position error M no hand-over keeps a drone within M of P
+throughout: for 2 s / speed (the old drone's exit, the relief's step onto P) P is held from
+A, and then from the relief on its way to P, whose views need not hold all P holds. That
+the cleared part stays clear then is not argued but checked: the verifier follows the
+information state over the fitted plan's tracks and rejects a hand-over whose gap opens a
+hole (and checks every swap's order, `planner.verifier.swaps`); `fleet plan` refuses a plan
+it does not verify. Outside the swaps the plan is the old one: a leg relief's route is
+delayed by the swap (2 s / speed) where the old drone did not hold P that long, as a slower
+leg would be, and every wait still orders what it ordered. The relief's own flight is split
+again when it outlasts B. `EnduranceError` in one line when B cannot fit a transit and a
+swap, or no stand-off keeps the separation.
 """
 
 from __future__ import annotations
 
 import itertools
 import math
-from dataclasses import replace
+from dataclasses import dataclass, replace
 
-from shapely.geometry import Point
+import numpy as np
+from shapely.geometry import LineString, Point
+from shapely.geometry.base import BaseGeometry
 
 from planner.errors import EnduranceError, FloorPlanError
 from planner.floors.transit import TransitGraph, route_length_m
 from planner.plan_file import DronePlan, Endurance, Plan, Relief, ReliefKind, WaitFor, Waypoint
-from planner.verifier.schedule import Timing, event_times
+from planner.starts import min_gap
+from planner.verifier.checker import Space, space_of
+from planner.verifier.robust_views import Sight, robust_block
+from planner.verifier.schedule import Timing, event_times, plan_tracks
+from planner.verifier.separation import closest_approach
+from planner.verifier.tracks import Track
 
 # Kept back from each battery by default: a relief late by its take-off and climb (about 10 s),
 # the missions' dwell at each waypoint (1 s, which nominal timing leaves out), a landing, and
@@ -45,13 +68,40 @@ MAX_SPARES = 500
 SAME_M = 0.05  # a hand-over point this near a waypoint is that waypoint
 NOMINAL = Timing("nominal")
 TOLERANCE_S = 1e-6
+TOLERANCE_M = 1e-6
+DIRECTIONS = 16  # stand-offs tried round a post
+EARLIER = 6  # take-offs tried per stand-off, each s / speed before the one before
+LANDINGS = 3  # landing points tried per stand-off
 
 
-def fit_endurance(plan: Plan, endurance: Endurance, flyable, *, pad: tuple[float, float] | None = None) -> Plan:
+@dataclass(frozen=True)
+class _Setting:
+    """What every relief is fitted with."""
+
+    endurance: Endurance
+    pad: tuple[float, float]
+    separation_m: float
+    flyable: BaseGeometry
+    router: TransitGraph
+    space: Space
+    sight: Sight
+
+
+def fit_endurance(
+    plan: Plan,
+    endurance: Endurance,
+    flyable,
+    *,
+    pad: tuple[float, float] | None = None,
+    separation_m: float | None = None,
+) -> Plan:
     """`plan` with every flight within `endurance.budget_s`, relieved by spares taking off
     from `pad` (default: the first drone's waypoint 0) and flying through `flyable` (where a
-    drone's centre may be at the plan's nominal clearance)."""
+    drone's centre may be at the plan's nominal clearance), airborne drones `separation_m`
+    apart in swaps and transits (default: the plan's, else `min_gap` of its clearance)."""
     budget_s = endurance.budget_s
+    if separation_m is not None and not separation_m > 0:
+        raise EnduranceError(f"a separation of {separation_m:g} m keeps no drone from another")
     if not budget_s > 0:
         raise EnduranceError(
             f"endurance {endurance.endurance_s:g} s leaves no flight after a {endurance.reserve_s:g} s reserve"
@@ -60,7 +110,16 @@ def fit_endurance(plan: Plan, endurance: Endurance, flyable, *, pad: tuple[float
     pad = pad or (first.x, first.y)
     if not flyable.buffer(SAME_M).covers(Point(pad)):
         raise FloorPlanError(f"the spares' pad ({pad[0]:.2f}, {pad[1]:.2f}) is outside the flyable space")
-    router = TransitGraph(flyable)
+    separation_m = separation_m if separation_m is not None else plan.separation_m
+    setting = _Setting(
+        endurance,
+        pad,
+        min_gap(plan.clearance_m) if separation_m is None else separation_m,
+        flyable,
+        TransitGraph(flyable),
+        space_of(plan.environment, None),
+        Sight(plan.sensor_range_m, plan.position_error_m),
+    )
     spares = (f"{SPARE_PREFIX}{i}" for i in itertools.count(1))
     taken = {d.id for d in plan.drones}
     while True:
@@ -77,8 +136,8 @@ def fit_endurance(plan: Plan, endurance: Endurance, flyable, *, pad: tuple[float
         drone, at_s = over
         relief = next(s for s in spares if s not in taken)
         taken.add(relief)
-        plan = _relieve(plan, drone, at_s, relief, pad, router, endurance)
-    return _with_stats(replace(plan, endurance=endurance), budget_s)
+        plan = _relieve(plan, drone, at_s, relief, setting)
+    return _with_stats(replace(plan, endurance=endurance, separation_m=setting.separation_m), budget_s)
 
 
 def flights_s(plan: Plan) -> dict[str, tuple[float, float]]:
@@ -98,44 +157,119 @@ def _first_over(plan: Plan, budget_s: float) -> tuple[str, float] | None:
     return None
 
 
-def _relieve(
-    plan: Plan,
-    drone: str,
-    at_s: float,
-    relief: str,
-    pad: tuple[float, float],
-    router: TransitGraph,
-    endurance: Endurance,
-) -> Plan:
-    """`plan` with `relief` taking over from `drone` where it is at `at_s`."""
-    plan, k = _hand_over_point(plan, drone, at_s)
+def _relieve(plan: Plan, drone: str, over_s: float, relief: str, setting: _Setting) -> Plan:
+    """`plan` with `relief` taking over from `drone`, whose budget runs out at `over_s`."""
+    sep_m, budget_s = setting.separation_m, setting.endurance.budget_s
+    exit_s = sep_m / plan.speed_m_s
+    if over_s - exit_s <= plan.drone(drone).takeoff_s:
+        raise EnduranceError(f"{_budget(setting)} cannot fit {drone}'s {exit_s:.1f} s flight out of a swap")
+    plan, k = _hand_over_point(plan, drone, over_s - exit_s)
     old = plan.drone(drone)
     here = old.waypoints[k]
-    corners = router.route(pad, (here.x, here.y))
-    transit_s = route_length_m(pad, corners, (here.x, here.y)) / plan.speed_m_s
-    if transit_s >= endurance.budget_s:
-        raise EnduranceError(
-            f"endurance {endurance.endurance_s:g} s - reserve {endurance.reserve_s:g} s cannot fit the "
-            f"{transit_s:.0f} s transit from the spares' pad ({pad[0]:.2f}, {pad[1]:.2f}) to {drone}'s hand-over "
-            f"at ({here.x:.2f}, {here.y:.2f})"
+    post = (here.x, here.y)
+    at = f"{drone}'s post ({here.x:.2f}, {here.y:.2f})"
+    mine = next((r for r in plan.reliefs if r.relief == drone), None)
+    if mine is not None and k < mine.relief_waypoint:
+        raise EnduranceError(f"{_budget(setting)} runs out before {drone} took its post: a longer endurance")
+    shortest_s = math.inf
+    for stand_off, landings in _stand_offs(post, setting):
+        corners = setting.router.route(setting.pad, stand_off)
+        transit_s = route_length_m(setting.pad, corners, stand_off) / plan.speed_m_s
+        shortest_s = min(shortest_s, transit_s)
+        if transit_s + 2 * exit_s >= budget_s:
+            continue
+        for landing, early in itertools.product(landings, range(EARLIER)):
+            takeoff_s = over_s - exit_s - transit_s - early * exit_s
+            if takeoff_s < 0:
+                continue
+            swapped = _swap(plan, drone, k, relief, corners, stand_off, landing, takeoff_s, transit_s, setting)
+            if _apart(swapped, drone, relief, k, sep_m):
+                return swapped
+    if math.isinf(shortest_s):
+        why = f"no stand-off {sep_m:g} m from {at} and landing point out of its way are flyable"
+    elif shortest_s + 2 * exit_s >= budget_s:
+        why = (
+            f"{_budget(setting)} cannot fit the {shortest_s:.0f} s transit from the spares' pad "
+            f"({setting.pad[0]:.2f}, {setting.pad[1]:.2f}) to {at} and a {2 * exit_s:.1f} s swap"
         )
-    j = 1 + len(corners)
-    rest = old.waypoints[k:]
+    else:
+        why = (
+            f"no stand-off of {at}, nor take-off from the pad, keeps {sep_m:g} m from every drone: a lower --separation"
+        )
+    raise EnduranceError(why)
+
+
+def _budget(setting: _Setting) -> str:
+    e = setting.endurance
+    return f"endurance {e.endurance_s:g} s - reserve {e.reserve_s:g} s"
+
+
+def _stand_offs(
+    post: tuple[float, float], setting: _Setting
+) -> list[tuple[tuple[float, float], list[tuple[float, float]]]]:
+    """Stand-offs A, s from `post` with a flyable leg to it, the most of what is seen from
+    `post` also seen from A first, each with up to LANDINGS landing points X: s from `post`
+    with a flyable leg there, at least a right angle from A round `post` (so the old drone's
+    flight to X never nears A), the farthest from A first."""
+    sep_m = setting.separation_m
+    around = []
+    for i in range(DIRECTIONS):
+        angle = 2 * math.pi * i / DIRECTIONS
+        q = (post[0] + sep_m * math.cos(angle), post[1] + sep_m * math.sin(angle))
+        if setting.flyable.buffer(TOLERANCE_M).covers(LineString([post, q])):
+            around.append(q)
+    seen = _seen(post, setting)
+    coverage = {a: int((seen & _seen(a, setting)).sum()) for a in around}
+    out = []
+    for a in sorted(around, key=lambda a: -coverage[a]):
+        away = [x for x in around if math.dist(a, x) >= math.sqrt(2) * sep_m - TOLERANCE_M]
+        out.append((a, sorted(away, key=lambda x: -math.dist(a, x))[:LANDINGS]))
+    return [(a, xs) for a, xs in out if xs]
+
+
+def _seen(q: tuple[float, float], setting: _Setting) -> np.ndarray:
+    """The cells robustly seen from `q` (a mask over the space's raster)."""
+    raster = setting.space.raster
+    block, _ = robust_block(raster, setting.space.walls, q, setting.sight)
+    return raster.cells_mask([block])
+
+
+def _swap(
+    plan: Plan,
+    drone: str,
+    k: int,
+    relief: str,
+    corners: tuple[tuple[float, float], ...],
+    stand_off: tuple[float, float],
+    landing: tuple[float, float],
+    takeoff_s: float,
+    transit_s: float,
+    setting: _Setting,
+) -> Plan:
+    """`plan` with `relief` taking over `drone`'s waypoint k from `stand_off`, `drone` landing at `landing`."""
+    old = plan.drone(drone)
+    here = old.waypoints[k]
+    j = 1 + len(corners)  # the stand-off; the post is j + 1
     new = DronePlan(
         relief,
         (
-            Waypoint(*pad),
+            Waypoint(*setting.pad),
             *(Waypoint(x, y) for x, y in corners),
-            Waypoint(here.x, here.y, (*here.wait_for, WaitFor(drone, k))),
-            *rest[1:],
+            Waypoint(*stand_off, (WaitFor(drone, k + 1),)),
+            Waypoint(here.x, here.y, here.wait_for),
+            *old.waypoints[k + 1 :],
         ),
-        takeoff_s=float(at_s - transit_s),
+        takeoff_s=float(takeoff_s),
         lands=old.lands,
     )
-    cut = replace(old, waypoints=(*old.waypoints[:k], Waypoint(here.x, here.y, (WaitFor(relief, j),))), lands=True)
+    cut = replace(
+        old,
+        waypoints=(*old.waypoints[:k], Waypoint(here.x, here.y, (WaitFor(relief, j),)), Waypoint(*landing)),
+        lands=True,
+    )
 
     def moved(c: WaitFor) -> WaitFor:
-        return WaitFor(relief, j + c.waypoint - k) if c.drone == drone and c.waypoint > k else c
+        return WaitFor(relief, j + 1 + c.waypoint - k) if c.drone == drone and c.waypoint > k else c
 
     drones = tuple(
         cut
@@ -144,8 +278,27 @@ def _relieve(
         for d in plan.drones
     )
     kind = ReliefKind.GUARD if k == len(old.waypoints) - 1 else ReliefKind.LEG
-    record = Relief(relief, drone, k, j, kind, new.takeoff_s, float(at_s))
+    record = Relief(relief, drone, k, j + 1, kind, new.takeoff_s, float(takeoff_s + transit_s), j)
     return replace(plan, drones=(*drones, new), reliefs=(*plan.reliefs, record))
+
+
+def _apart(plan: Plan, drone: str, relief: str, k: int, sep_m: float) -> bool:
+    """Do `relief`'s track, and `drone`'s flight from its post (waypoint k) to its landing,
+    keep `sep_m` from every other airborne drone under the nominal timing?"""
+    tracks = {t.drone: t for t in plan_tracks(plan, NOMINAL)}
+    arrive, leave = event_times(plan, NOMINAL)
+    old = plan.drone(drone).waypoints
+    left_s, down_s = leave[(drone, k)], arrive[(drone, k + 1)]
+    exit_track = Track(drone, (left_s, down_s), ((old[k].x, old[k].y), (old[k + 1].x, old[k + 1].y)), left_s, down_s)
+    for mover in (tracks[relief], exit_track):
+        for other in tracks.values():
+            if other.drone in (drone, relief):
+                continue
+            near = closest_approach((mover, other))
+            if near is not None and near.distance_m < sep_m - TOLERANCE_M:
+                return False
+    near = closest_approach((tracks[relief], tracks[drone]))
+    return near is None or near.distance_m >= sep_m - TOLERANCE_M
 
 
 def _hand_over_point(plan: Plan, drone: str, at_s: float) -> tuple[Plan, int]:

@@ -57,9 +57,14 @@ class ReliefKind(StrEnum):
 
 @dataclass(frozen=True)
 class Relief:
-    """Make-before-break: `relief` reaches `relieved`'s last waypoint `waypoint` as its own
-    waypoint `relief_waypoint` (the same point), and only then may `relieved` leave (land).
-    `takeoff_s` and `handover_s` are the nominal times of the relief's take-off and arrival."""
+    """Make-before-break, kept apart: `relief` reaches its waypoint `approach_waypoint` (a
+    stand-off point, the separation away from the post), and only then may `relieved` leave
+    its waypoint `waypoint` (the post) for its last one, where it lands; the relief leaves
+    its stand-off only once `relieved` got there, and takes the post as its own waypoint
+    `relief_waypoint` (the same point). `takeoff_s` and `handover_s` are the nominal times of
+    the relief's take-off and its arrival at the stand-off. A stand-off at the post itself
+    (`approach_waypoint` = `relief_waypoint`, the post `relieved`'s last waypoint) is the
+    hand-over of plans written before stand-offs: no separation at all."""
 
     relief: str
     relieved: str
@@ -68,6 +73,7 @@ class Relief:
     kind: ReliefKind
     takeoff_s: float
     handover_s: float
+    approach_waypoint: int
 
     def to_json(self, at: Waypoint) -> dict:
         return {
@@ -76,6 +82,7 @@ class Relief:
             "kind": self.kind.value,
             "waypoint": self.waypoint,
             "relief_waypoint": self.relief_waypoint,
+            "approach_waypoint": self.approach_waypoint,
             "x": at.x,
             "y": at.y,
             "takeoff_s": self.takeoff_s,
@@ -111,6 +118,8 @@ class Plan:
     extra: dict = field(default_factory=dict)
     endurance: Endurance | None = None  # None: unlimited flights, no reliefs
     reliefs: tuple[Relief, ...] = ()
+    # the least distance between two airborne drones the plan keeps (nominal timing; None: none promised)
+    separation_m: float | None = None
 
     def drone(self, drone_id: str) -> DronePlan:
         for d in self.drones:
@@ -147,6 +156,8 @@ class Plan:
             ],
             "stats": self.stats,
         }
+        if self.separation_m is not None:
+            out["separation_m"] = self.separation_m
         if self.endurance is not None:
             out["endurance_s"] = self.endurance.endurance_s
             out["reserve_s"] = self.endurance.reserve_s
@@ -170,6 +181,7 @@ _KNOWN_KEYS = {
     "endurance_s",
     "reserve_s",
     "reliefs",
+    "separation_m",
 }
 
 
@@ -226,6 +238,7 @@ def plan_from_json(data: dict, source: str = "plan") -> Plan:
             extra={k: v for k, v in data.items() if k not in _KNOWN_KEYS},
             endurance=_endurance_from_json(data, source),
             reliefs=tuple(_relief_from_json(r, i, by_id, source) for i, r in enumerate(data.get("reliefs", []))),
+            separation_m=_separation_from_json(data, source),
         )
     except PlanFileError:
         raise
@@ -244,6 +257,15 @@ def _endurance_from_json(data: dict, source: str) -> Endurance | None:
     return endurance
 
 
+def _separation_from_json(data: dict, source: str) -> float | None:
+    if data.get("separation_m") is None:
+        return None
+    separation_m = float(data["separation_m"])
+    if not (math.isfinite(separation_m) and separation_m >= 0.0):
+        raise PlanFileError(f"{source}: separation_m must be a finite number >= 0, not {separation_m}")
+    return separation_m
+
+
 def _relief_from_json(r: dict, i: int, by_id: dict[str, DronePlan], source: str) -> Relief:
     relief = Relief(
         relief=str(r["relief"]),
@@ -253,12 +275,19 @@ def _relief_from_json(r: dict, i: int, by_id: dict[str, DronePlan], source: str)
         kind=ReliefKind(r["kind"]),
         takeoff_s=float(r["takeoff_s"]),
         handover_s=float(r["handover_s"]),
+        approach_waypoint=int(r.get("approach_waypoint", r["relief_waypoint"])),
     )
-    for who, k in ((relief.relieved, relief.waypoint), (relief.relief, relief.relief_waypoint)):
+    for who, k in (
+        (relief.relieved, relief.waypoint),
+        (relief.relief, relief.relief_waypoint),
+        (relief.relief, relief.approach_waypoint),
+    ):
         if who not in by_id or not 0 <= k < len(by_id[who].waypoints):
             raise PlanFileError(f"{source}: reliefs[{i}] names unknown ({who}, {k})")
-    if relief.waypoint != len(by_id[relief.relieved].waypoints) - 1 or not by_id[relief.relieved].lands:
+    if not by_id[relief.relieved].lands:
         raise PlanFileError(f"{source}: reliefs[{i}]: {relief.relieved} must land after its last waypoint")
+    if relief.approach_waypoint > relief.relief_waypoint:
+        raise PlanFileError(f"{source}: reliefs[{i}]: {relief.relief} reaches its stand-off after the post")
     return relief
 
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import shapely
@@ -60,8 +60,9 @@ def verify_plan(
     the same sequence of views, so only the nominal one is run. Each drone may be anywhere
     flyable within `position_error_m` of where the plan puts it (None: the plan's own
     `position_error_m`; see `robust_views`). Every relief must hold make-before-break
-    (`swaps`). `mapper` (a pool's map) computes the views of each timing's samples ahead, in
-    parallel."""
+    (`swaps`), and the drones must keep the plan's `separation_m` over the nominal timing (a
+    plan's promise, broken before anyone flies: not verified). `mapper` (a pool's map) computes
+    the views of each timing's samples ahead, in parallel."""
     if not plan.speed_m_s > 0:
         raise VerifierInputError(f"plan speed_m_s must be positive, not {plan.speed_m_s}")
     error_m = plan.position_error_m if position_error_m is None else position_error_m
@@ -87,14 +88,16 @@ def verify_plan(
         _check(space, tr, t.name, t.seed, plan.sensor_range_m, error_m, mapper) for t, tr in zip(chosen, tracks)
     )
     swaps = check_swaps(plan, [event_times(plan, t) for t in chosen] if plan.reliefs else [])
-    return VerificationReport(
+    report = VerificationReport(
         cleared=all(r.cleared for r in results) and all(s.held for s in swaps),
         timings=results,
         notes=notes,
         separation=closest_approach(tracks[0]),
         swaps=swaps,
+        separation_m=plan.separation_m,
         **base,
     )
+    return replace(report, cleared=report.cleared and report.separated)
 
 
 def verify_tracks(
@@ -104,9 +107,12 @@ def verify_tracks(
     cell_m: float | None = None,
     sensor_range_m: float | None = None,
     swaps: Sequence[SwapCheck] = (),
+    separation_m: float | None = None,
 ) -> VerificationReport:
     """Check timed trajectories (e.g. flown ones) on `floor`: one timing, named "tracks",
-    on the positions themselves (no position error); every swap flown must have held."""
+    on the positions themselves (no position error); every swap flown must have held. Drones
+    closer than `separation_m` are reported, not failed: what was flown is past, and whether it
+    cleared the floor does not depend on it."""
     tracks = tuple(tracks)
     if not tracks:
         raise VerifierInputError("no tracks to verify")
@@ -121,6 +127,7 @@ def verify_tracks(
         timings=(result,),
         separation=closest_approach(tracks),
         swaps=tuple(swaps),
+        separation_m=separation_m,
         **base,
     )
 

@@ -13,6 +13,7 @@ from planner.verifier.swaps import SwapCheck
 
 # Regions listed per timing, largest first.
 MAX_REGIONS = 5
+SEPARATION_TOLERANCE_M = 1e-6
 
 
 @dataclass(frozen=True)
@@ -62,6 +63,13 @@ class VerificationReport:
     deadlock: tuple[tuple[str, int], ...] | None = None
     separation: Separation | None = None  # the drones' closest approach (plans: nominal timing)
     swaps: tuple[SwapCheck, ...] = ()  # the plan's reliefs, each checked
+    separation_m: float | None = None  # the least distance the drones must keep (None: none asked)
+
+    @property
+    def separated(self) -> bool:
+        """The drones kept `separation_m` (to a micrometre: the plan's points are rounded)."""
+        sep, least = self.separation, self.separation_m
+        return sep is None or least is None or sep.distance_m >= least - SEPARATION_TOLERANCE_M
 
     def to_json(self) -> dict:
         out = asdict(self)
@@ -133,11 +141,16 @@ def format_report(report: VerificationReport, source: str) -> list[str]:
             lines.append(f"  problem: {s.problem()}")
     if report.separation is not None:
         sep = report.separation
-        timing = "" if report.timings and report.timings[0].name == "tracks" else " (nominal timing)"
-        lines.append(
-            f"  closest approach: {sep.drones[0]} and {sep.drones[1]} {sep.distance_m:.2f} m apart "
-            f"at t = {sep.t_s:.2f} s{timing}"
+        timing = "" if flown else " (nominal timing)"
+        least = "" if report.separation_m is None else f", separation {report.separation_m:g} m"
+        line = (
+            f"closest approach: {sep.drones[0]} and {sep.drones[1]} {sep.distance_m:.2f} m apart "
+            f"at t = {sep.t_s:.2f} s{timing}{least}"
         )
+        if report.separated:
+            lines.append(f"  {line}")
+        else:
+            lines.append(f"  {'warning' if flown else 'problem'}: {line}: closer than the separation")
     if report.cleared:
         lines.append(f"VERIFIED: every timing ({len(report.timings)}) clears the floor")
     else:
@@ -145,5 +158,6 @@ def format_report(report: VerificationReport, source: str) -> list[str]:
         why = f"{failed} of {len(report.timings)} timings leave contamination" if report.timings else "see problems"
         broken = sum(not s.held for s in report.swaps)
         why += f", {broken} swap(s) break before make" if broken else ""
+        why += "" if report.separated else ", drones closer than the separation"
         lines.append(f"NOT VERIFIED: {why}")
     return lines

@@ -10,7 +10,10 @@ from planner.endurance import fit_endurance, flights_s
 from planner.errors import EnduranceError, PlanFileError
 from planner.floors.flyable import flyable_space
 from planner.plan_file import DronePlan, Endurance, Plan, Relief, ReliefKind, WaitFor, Waypoint, plan_from_json
+from planner.starts import min_gap
 from planner.verifier import verify_plan
+
+SEPARATION_M = min_gap(0.3)  # the default: 1.1 m at the plans' 0.3 m clearance
 
 
 def _fit(p: Plan, endurance: Endurance, pad=None) -> Plan:
@@ -24,11 +27,15 @@ def _ring_team() -> Plan:
 
 def _legs(p: Plan, first: str) -> list[tuple[float, float]]:
     """The route flown by `first` and the chain of drones relieving it, hand-over points once."""
-    out = [(w.x, w.y) for w in p.drone(first).waypoints]
     relief = next((r for r in p.reliefs if r.relieved == first), None)
+    out = [(w.x, w.y) for w in p.drone(first).waypoints[: None if relief is None else relief.waypoint + 1]]
     while relief is not None:
-        out += [(w.x, w.y) for w in p.drone(relief.relief).waypoints[relief.relief_waypoint + 1 :]]
-        relief = next((r for r in p.reliefs if r.relieved == relief.relief), None)
+        after = next((r for r in p.reliefs if r.relieved == relief.relief), None)
+        rest = p.drone(relief.relief).waypoints[
+            relief.relief_waypoint + 1 : None if after is None else after.waypoint + 1
+        ]
+        out += [(w.x, w.y) for w in rest]
+        relief = after
     return out
 
 
@@ -55,17 +62,24 @@ def test_a_long_route_is_cut_into_legs_each_fitting():
     assert all(down - up <= budget + 1e-6 for up, down in flights.values())
     assert len(fitted.reliefs) == fitted.stats["spares"] >= 2
     assert all(r.kind is ReliefKind.LEG for r in fitted.reliefs[:-1])
-    # The legs fly the old route, in order, and the search ends when it did (spares arrive in time).
+    # The legs fly the old route, in order, and the search ends when it did but for each swap on a
+    # leg (the old drone's 1.1 m out of the way, the relief's 1.1 m onto its point: 2.2 s at 1 m/s).
     legs = _legs(fitted, "d1")
     assert _on_route(legs, route) and legs[0] == route[0] and legs[-1] == route[-1]
-    assert max(d for _, d in flights.values()) == pytest.approx(max(d for _, d in flights_s(p).values()))
+    swaps_s = 2 * SEPARATION_M * sum(r.kind is ReliefKind.LEG for r in fitted.reliefs)
+    assert max(d for _, d in flights.values()) <= max(d for _, d in flights_s(p).values()) + swaps_s + 1e-6
+    report = verify_plan(fitted, cell_m=CELL_M)
+    assert report.cleared and report.separation.distance_m >= SEPARATION_M - 1e-6
     for r in fitted.reliefs:
         old, new = fitted.drone(r.relieved), fitted.drone(r.relief)
-        here = old.waypoints[r.waypoint]
-        assert old.lands and r.waypoint == len(old.waypoints) - 1
+        here, landing = old.waypoints[r.waypoint], old.waypoints[-1]
+        stand_off = new.waypoints[r.approach_waypoint]
+        assert old.lands and r.waypoint == len(old.waypoints) - 2 and r.approach_waypoint == r.relief_waypoint - 1
         assert (new.waypoints[r.relief_waypoint].x, new.waypoints[r.relief_waypoint].y) == (here.x, here.y)
-        assert WaitFor(r.relief, r.relief_waypoint) in here.wait_for  # the old drone waits for its relief
-        assert WaitFor(r.relieved, r.waypoint) in new.waypoints[r.relief_waypoint].wait_for  # and it for the old
+        assert math.dist((stand_off.x, stand_off.y), (here.x, here.y)) == pytest.approx(SEPARATION_M)
+        assert math.dist((landing.x, landing.y), (here.x, here.y)) == pytest.approx(SEPARATION_M)
+        assert WaitFor(r.relief, r.approach_waypoint) in here.wait_for  # the old drone waits for its relief
+        assert WaitFor(r.relieved, r.waypoint + 1) in stand_off.wait_for  # which waits for it to be out of the way
         assert new.takeoff_s == pytest.approx(r.takeoff_s) and r.takeoff_s < r.handover_s
         assert (new.waypoints[0].x, new.waypoints[0].y) == (0.75, 0.75)  # from the spares' pad
 
@@ -87,9 +101,9 @@ def test_guard_relieved_make_before_break_verifies():
     assert verify_plan(p, cell_m=CELL_M).cleared
     fitted = _fit(p, Endurance(16.0, 2.0), pad=(1.0, 9.0))
     kinds = {r.relieved: r.kind for r in fitted.reliefs}
-    assert kinds == {"d1": ReliefKind.LEG, "d2": ReliefKind.GUARD}
+    assert kinds["d1"] is ReliefKind.LEG and kinds["d2"] is ReliefKind.GUARD
     report = verify_plan(fitted, cell_m=CELL_M)
-    assert report.cleared and len(report.swaps) == 2
+    assert report.cleared and len(report.swaps) == len(fitted.reliefs)
     assert all(s.held and s.nominal_gap_s >= 0 for s in report.swaps)
 
 
@@ -103,7 +117,7 @@ def _guard_relief(waits: bool) -> Plan:
         p,
         drones=(p.drones[0], d2, s1),
         endurance=Endurance(30.0, 0.0),
-        reliefs=(Relief("s1", "d2", 0, 1, ReliefKind.GUARD, 14.0, 18.0),),
+        reliefs=(Relief("s1", "d2", 0, 1, ReliefKind.GUARD, 14.0, 18.0, 1),),
     )
 
 
@@ -148,15 +162,19 @@ def test_plan_file_records_who_relieves_whom_where_and_when():
     fitted = _fit(_ring_team(), Endurance(16.0, 2.0), pad=(1.0, 9.0))
     data = fitted.to_json()
     assert data["endurance_s"] == 16.0 and data["reserve_s"] == 2.0
-    assert data["stats"]["spares"] == 2 and data["stats"]["longest_flight_s"] <= 14.0
+    assert data["stats"]["spares"] == len(fitted.reliefs) and data["stats"]["longest_flight_s"] <= 14.0
+    assert data["separation_m"] == SEPARATION_M
     guard = next(r for r in data["reliefs"] if r["relieves"] == "d2")
     assert guard["kind"] == "guard" and (guard["x"], guard["y"]) == (1, 5)
-    assert guard["handover_s"] == pytest.approx(14.0) and 0 < guard["takeoff_s"] < 14.0
+    assert guard["approach_waypoint"] == guard["relief_waypoint"] - 1
+    # at its stand-off 1.1 s before d2's battery would run out: d2 still flies 1.1 m out of the way
+    assert guard["handover_s"] <= 14.0 - SEPARATION_M + 1e-6 and 0 < guard["takeoff_s"] < guard["handover_s"]
     by_id = {d["id"]: d for d in data["drones"]}
     assert by_id["d2"]["lands"] is True and by_id[guard["relief"]]["takeoff_s"] == guard["takeoff_s"]
     assert "lands" not in by_id[guard["relief"]] and "takeoff_s" not in by_id["d1"]
     back = plan_from_json(data)
     assert back.reliefs == fitted.reliefs and back.endurance == fitted.endurance
+    assert back.separation_m == fitted.separation_m
     assert [(d.id, d.takeoff_s, d.lands) for d in back.drones] == [(d.id, d.takeoff_s, d.lands) for d in fitted.drones]
     assert verify_plan(back, cell_m=CELL_M).cleared
 
