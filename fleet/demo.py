@@ -61,13 +61,14 @@ def plan_demo(
     position_error_m: float = 0.0,
     endurance: Endurance | None = None,
     spares_at: tuple[float, float] | None = None,
+    separation_m: float | None = None,
     show: Callable[[str], None] = print,
 ) -> DemoPlan:
     """Plans `floor` (default DEFAULT_FLOOR) for `drones` (None: auto) seeing within
     `sensor_range_m` (None: unlimited), robust to `position_error_m`, into `outdir`. Only for
     the default floor, no plan with these drones within `time_limit_s` (NoPlanError,
     PlanningTimeout) gives way to FALLBACK_FLOOR with one drone (and the same range and error).
-    With an `endurance`, spares from `spares_at` relieve the drones (`planner.endurance`)."""
+    With an `endurance`, spares from `spares_at` relieve the drones `separation_m` apart (`planner.endurance`)."""
     path = Path(floor) if floor is not None else DEFAULT_FLOOR
     options = PlanOptions(
         drones=drones,
@@ -77,6 +78,7 @@ def plan_demo(
         position_error_m=position_error_m,
         endurance=endurance,
         spares_at=spares_at,
+        separation_m=separation_m,
     )
     sensing = "" if sensor_range_m is None else f", sensor range {sensor_range_m:g} m"
     show(f"planning {path} ({'auto' if drones is None else drones} drones{sensing}, limit {time_limit_s:g} s)")

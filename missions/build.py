@@ -5,7 +5,7 @@ altitude, DO_CHANGE_SPEED to the plan speed, then a NAV_WAYPOINT for every plan 
 (waypoint 0 included, so every plan waypoint has exactly one item that reaches it), followed by
 NAV_LOITER_UNLIM at every waypoint with a non-empty `wait_for` (a guard hold), and finally the
 end: LOITER_UNLIM (hold), NAV_LAND or NAV_RETURN_TO_LAUNCH; a drone relieved by a spare
-(`DronePlan.lands`) holds its hand-over point until its relief has arrived, then lands there
+(`DronePlan.lands`) holds its post until its relief stands by, then lands at its last waypoint
 whatever the end (a spare's mission is like any other: take-off at the spares' pad, its
 transit, its hold or its legs; the map gives its `launch`). Waypoints after the first carry a
 hold time (`DWELL_S` by default): the guarantee needs each drone really at its waypoints, and

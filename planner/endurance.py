@@ -142,11 +142,13 @@ def fit_endurance(
 
 def flights_s(plan: Plan) -> dict[str, tuple[float, float]]:
     """Each drone's (take-off, landing) under the nominal timing: a drone that does not land
-    before lands at the end of the search."""
+    before lands at the end of the search (the last arrival or landing of the team, but for a
+    guard's relief taking its post: holding it is no search event), or once at its post."""
     arrive, leave = event_times(plan, NOMINAL)
     ends = {d.id: leave[(d.id, len(d.waypoints) - 1)] for d in plan.drones}
-    end_s = max(ends.values())
-    return {d.id: (d.takeoff_s, ends[d.id] if d.lands else end_s) for d in plan.drones}
+    guards = {r.relief for r in plan.reliefs if r.kind is ReliefKind.GUARD}
+    end_s = max(t for d, t in ends.items() if d not in guards)
+    return {d.id: (d.takeoff_s, ends[d.id] if d.lands else max(end_s, ends[d.id])) for d in plan.drones}
 
 
 def _first_over(plan: Plan, budget_s: float) -> tuple[str, float] | None:
@@ -180,7 +182,7 @@ def _relieve(plan: Plan, drone: str, over_s: float, relief: str, setting: _Setti
             continue
         for landing, early in itertools.product(landings, range(EARLIER)):
             takeoff_s = over_s - exit_s - transit_s - early * exit_s
-            if takeoff_s < 0:
+            if takeoff_s < 0 or transit_s + (2 + early) * exit_s >= budget_s:
                 continue
             swapped = _swap(plan, drone, k, relief, corners, stand_off, landing, takeoff_s, transit_s, setting)
             if _apart(swapped, drone, relief, k, sep_m):

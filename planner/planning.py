@@ -41,6 +41,7 @@ class PlanOptions:
     position_error_m: float = 0.0  # a drone may be anywhere within this of its planned position (0: points)
     endurance: Endurance | None = None  # flights per battery (None: unlimited; `planner.endurance`)
     spares_at: tuple[float, float] | None = None  # where spares take off (None: the first drone's start)
+    separation_m: float | None = None  # between airborne drones (None: with an endurance `min_gap`, else unchecked)
 
 
 @dataclass(frozen=True)
@@ -126,11 +127,19 @@ def make_plan(
 def _fitted(
     outcome: PlanOutcome, options: PlanOptions, t0: float, clock: Callable[[], float] = time.perf_counter
 ) -> PlanOutcome:
-    """`outcome` with its plan fitted to `options.endurance` (none: as it is), planning time
-    counted from `t0`."""
+    """`outcome` with its plan fitted to `options.endurance` (none: as it is, but for the
+    separation asked), planning time counted from `t0`."""
     if options.endurance is None:
-        return outcome
-    plan = fit_endurance(outcome.plan, options.endurance, outcome.route.flyable, pad=options.spares_at)
+        if options.separation_m is None:
+            return outcome
+        return replace(outcome, plan=replace(outcome.plan, separation_m=options.separation_m))
+    plan = fit_endurance(
+        outcome.plan,
+        options.endurance,
+        outcome.route.flyable,
+        pad=options.spares_at,
+        separation_m=options.separation_m,
+    )
     elapsed = clock() - t0
     plan.stats["planning_time_s"] = round(elapsed, 3)
     return replace(outcome, plan=plan, planning_time_s=elapsed)
@@ -214,7 +223,7 @@ def _team_plan(
         plan,
         team.flyable,
         starts=starts if len(plan.drones) > 1 else (),
-        min_gap_m=min_gap(options.clearance_m),
+        min_gap_m=max(min_gap(options.clearance_m), options.separation_m or 0.0),
         judge=_judge,
     )
     elapsed = clock() - t0

@@ -111,7 +111,8 @@ def position_error(value: float | None) -> float:
 
 
 def add_endurance(p: argparse.ArgumentParser | argparse._ArgumentGroup) -> None:
-    """`--endurance S`, `--reserve S`, `--spares-at X,Y`: the planner's `Endurance` and spares' pad."""
+    """`--endurance S`, `--reserve S`, `--spares-at X,Y`, `--separation M`: the planner's
+    `Endurance`, spares' pad and the least distance between airborne drones."""
     p.add_argument(
         "--endurance",
         type=number("time in seconds"),
@@ -134,6 +135,15 @@ def add_endurance(p: argparse.ArgumentParser | argparse._ArgumentGroup) -> None:
         default=None,
         metavar="X,Y",
         help="where the spares take off, with --endurance (default: the first drone's start)",
+    )
+    p.add_argument(
+        "--separation",
+        type=number("distance in metres"),
+        default=None,
+        metavar="M",
+        help="least distance, centre to centre, between two airborne drones: reliefs keep it and the plan's "
+        "verification fails below it (default with --endurance: 2 x clearance + 0.5 m, the gap team starts keep; "
+        "without: unchecked)",
     )
 
 

@@ -114,6 +114,7 @@ def run(args: argparse.Namespace) -> int:
         position_error_m=position_error_m,
         endurance=endurance,
         spares_at=args.spares_at,
+        separation_m=args.separation,
         show=say,
     )
     plan = choice.outcome.plan
@@ -144,7 +145,13 @@ def run(args: argparse.Namespace) -> int:
     verified = False
     if outcome.verification is not None:  # the search started: fleet verify OUTDIR/run.jsonl, from the file alone
         flown = read_flown(outcome.journal)
-        report = verify_tracks(flown.environment, flown.tracks, sensor_range_m=flown.sensor_range_m, swaps=flown.swaps)
+        report = verify_tracks(
+            flown.environment,
+            flown.tracks,
+            sensor_range_m=flown.sensor_range_m,
+            swaps=flown.swaps,
+            separation_m=flown.separation_m,
+        )
         for line in format_report(report, str(outcome.journal)):
             say(line)
         verified = report.cleared

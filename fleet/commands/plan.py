@@ -158,6 +158,7 @@ def _options(args: argparse.Namespace, origin, position_error_m: float, start=No
         position_error_m=position_error_m,
         endurance=endurance_option(args),
         spares_at=args.spares_at,
+        separation_m=args.separation,
     )
 
 

@@ -168,10 +168,11 @@ def plan_first(args: argparse.Namespace, show) -> str:
             or args.sensor_range is not None
             or args.position_error is not None
             or args.endurance is not None
+            or args.separation is not None
         ):
             raise FleetInputError(
-                f"{args.outdir}: --drones, --origin, --sensor-range, --position-error, --endurance and -o plan a "
-                "FLOOR file first; this is not a file"
+                f"{args.outdir}: --drones, --origin, --sensor-range, --position-error, --endurance, --separation and "
+                "-o plan a FLOOR file first; this is not a file"
             )
         return args.outdir
     if not args.time_limit > 0:
@@ -184,6 +185,7 @@ def plan_first(args: argparse.Namespace, show) -> str:
         position_error_m=position_error(args.position_error),
         endurance=endurance_option(args),
         spares_at=args.spares_at,
+        separation_m=args.separation,
     )
     note_floor_units(args.outdir)
     return str(outdir_for_run(args.outdir, args.out, options, show=show))

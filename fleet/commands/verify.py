@@ -116,6 +116,7 @@ def run(args: argparse.Namespace) -> int:
             cell_m=args.cell,
             sensor_range_m=subject.sensor_range_m,
             swaps=subject.swaps,
+            separation_m=subject.separation_m,
         )
     else:
         seeds = tuple(range(args.seed, args.seed + args.seeds))

@@ -51,9 +51,10 @@ Reliefs (plans fitted to an endurance, `planner.endurance`): a drone whose map h
 and the drone it relieves is within its transit time of the hand-over point along its route
 (at plan speed: a drone running late does not keep its relief waiting on its battery); it
 stages at its waypoint 0 (the spares' pad), then starts its mission ("relief started").
-A relieved drone (`lands`) holds its hand-over point until its relief has arrived there (its
-hold waits for that, released as any guard hold is: make-before-break), then lands
-("relieved"); landed, it counts as finished.
+A relieved drone (`lands`) holds its post, its last hold, until its relief has arrived at its
+stand-off (the hold waits for that, released as any guard hold is: make-before-break), then
+leaves it ("relieved") for its landing point, out of the relief's way, and lands there
+(the relief's stand-off waits for that before it takes the post); landed, it counts as finished.
 
 The autopilot's own words (`AutopilotText`: WARNING or worse) are noted as they come; one
 saying it will not fly its mission (PX4's "Mission rejected: ...") is trouble at once
@@ -324,8 +325,8 @@ class RunCoordinator:
         d.failures = 0
         if isinstance(cmd, SetCurrent) and d.releasing is not None:
             self._note(NoteKind.HOLD_RELEASED, d.id, f"waypoint {d.releasing} (item {cmd.seq})")
-            if d.map.lands and d.releasing == len(d.waypoints) - 1:
-                self._note(NoteKind.RELIEVED, d.id, "its relief holds its post: it lands")
+            if d.map.lands and d.releasing == max(h.waypoint for h in d.map.holds):  # its post
+                self._note(NoteKind.RELIEVED, d.id, "its relief stands by: it leaves its post to land")
             d.released.add(d.releasing)
             d.releasing = None
         elif d.phase is DronePhase.GUIDED and isinstance(cmd, SetMode):

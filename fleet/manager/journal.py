@@ -270,18 +270,20 @@ def flown_tracks(
 
 def read_flown(path: str | Path, track: TrackKind = TrackKind.REPORTED) -> TrackSet:
     """The tracks flown according to the journal at `path` (what `fleet verify` checks), with
-    the swaps flown when the first plan (OUTDIR/plan.json beside the journal) has reliefs."""
+    the swaps flown and the separation asked when the first plan (OUTDIR/plan.json beside the
+    journal) has them."""
     records = read_journal(path)
     flown = flown_tracks(records, track=track)
     plan_path = Path(path).parent / "plan.json"
     if flown.plan_index != 1 or not plan_path.exists():
         return flown.tracks
-    return replace(flown.tracks, swaps=flown_swaps(records, read_plan(plan_path)))
+    plan = read_plan(plan_path)
+    return replace(flown.tracks, swaps=flown_swaps(records, plan), separation_m=plan.separation_m)
 
 
 def flown_swaps(records: Sequence[dict], plan: Plan) -> tuple[SwapCheck, ...]:
-    """Each relief of `plan` whose relieved drone left ("relieved"): did its relief reach the
-    point ("reached" its waypoint) first?"""
+    """Each relief of `plan` whose relieved drone left its post ("relieved"): did its relief
+    reach its stand-off ("reached" that waypoint) first?"""
 
     def when(what: NoteKind, drone: str, detail: str = "") -> float | None:
         return next(
@@ -299,7 +301,7 @@ def flown_swaps(records: Sequence[dict], plan: Plan) -> tuple[SwapCheck, ...]:
         if left is None:
             continue
         at = plan.drone(relief.relieved).waypoints[relief.waypoint]
-        arrived = when(NoteKind.REACHED, relief.relief, f"waypoint {relief.relief_waypoint} ")
+        arrived = when(NoteKind.REACHED, relief.relief, f"waypoint {relief.approach_waypoint} ")
         out.append(flown_swap(relief, (at.x, at.y), arrived, left))
     return tuple(out)
 

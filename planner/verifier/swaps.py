@@ -59,7 +59,7 @@ class SwapCheck:
         if math.isinf(self.least_gap_s):
             return f"{at}: {self.relieved} left and {self.relief} never arrived"
         why = f"{self.relieved} may leave {-self.least_gap_s:.2f} s before {self.relief} arrives"
-        return f"{at}: {why}" + ("" if self.waits else f" (its last waypoint does not wait for {self.relief})")
+        return f"{at}: {why}" + ("" if self.waits else f" (its post does not wait for {self.relief})")
 
 
 def flown_swap(relief: Relief, point: tuple[float, float], arrived_s: float | None, left_s: float) -> SwapCheck:

@@ -55,6 +55,7 @@ class TrackSet:
     tracks: tuple[Track, ...]
     sensor_range_m: float | None = None
     swaps: tuple[SwapCheck, ...] = ()  # reliefs flown (a run's journal), not in the file
+    separation_m: float | None = None  # the plan's, for a run's journal; not in the file
 
 
 def tracks_from_json(data: dict, source: str = "tracks") -> TrackSet:

@@ -26,12 +26,12 @@ SPEEDUP = 8.0
 
 def _relief_plan() -> Plan:
     """The 40 m ring corridor: d1 sweeps the bottom and right legs (12.8 s at 5 m/s) while d2
-    guards the left leg from (4, 20); fitted to 9 s flights, spares from (20, 4) relieve both."""
+    guards the left leg from (4, 20); fitted to 10 s flights, spares from (20, 4) relieve both, 1.1 m apart."""
     floor = floor_from_rings([(0, 0), (40, 0), (40, 40), (0, 40)], [[(8, 8), (32, 8), (32, 32), (8, 32)]])
     d1 = DronePlan("d1", (Waypoint(4, 4), Waypoint(36, 4), Waypoint(36, 36)))
     d2 = DronePlan("d2", (Waypoint(4, 20),))
     plan = Plan(floor, (d1, d2), origin=ORIGIN, speed_m_s=5.0, altitude_m=3.0)
-    fitted = fit_endurance(plan, Endurance(9.0, 0.0), flyable_space(floor, 0.3).reachable, pad=(20.0, 4.0))
+    fitted = fit_endurance(plan, Endurance(10.0, 0.0), flyable_space(floor, 0.3).reachable, pad=(20.0, 4.0))
     return replace(fitted, stats={**fitted.stats, "verified": True})
 
 
@@ -90,7 +90,7 @@ def test_a_journal_whose_guard_left_before_its_relief_arrived_is_rejected(flown)
         if r["kind"] == "note"
         and r["note"]["what"] == "reached"
         and r["note"]["drone"] == "s2"
-        and r["note"]["detail"].startswith(f"waypoint {plan.reliefs[1].relief_waypoint} ")
+        and r["note"]["detail"].startswith(f"waypoint {plan.reliefs[1].approach_waypoint} ")
     )
     early = [
         {**r, "t": arrived - 1.0}

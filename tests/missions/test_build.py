@@ -100,7 +100,7 @@ def test_relieved_drone_holds_its_hand_over_then_lands_and_the_spare_takes_off_l
         convex_room(),
         (guard, spare),
         endurance=Endurance(100.0, 10.0),
-        reliefs=(Relief("s1", "d1", 1, 1, ReliefKind.GUARD, 40.0, 42.2),),
+        reliefs=(Relief("s1", "d1", 1, 1, ReliefKind.GUARD, 40.0, 42.2, 1),),
     )
     for end in End:
         missions, mmap = build_missions(plan, origin, end=end)

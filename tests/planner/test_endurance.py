@@ -11,13 +11,14 @@ from planner.errors import EnduranceError, PlanFileError
 from planner.floors.flyable import flyable_space
 from planner.plan_file import DronePlan, Endurance, Plan, Relief, ReliefKind, WaitFor, Waypoint, plan_from_json
 from planner.starts import min_gap
-from planner.verifier import verify_plan
+from planner.verifier import format_report, verify_plan
 
 SEPARATION_M = min_gap(0.3)  # the default: 1.1 m at the plans' 0.3 m clearance
 
 
-def _fit(p: Plan, endurance: Endurance, pad=None) -> Plan:
-    return fit_endurance(p, endurance, flyable_space(p.environment, p.clearance_m).reachable, pad=pad)
+def _fit(p: Plan, endurance: Endurance, pad=None, separation_m=None) -> Plan:
+    flyable = flyable_space(p.environment, p.clearance_m).reachable
+    return fit_endurance(p, endurance, flyable, pad=pad, separation_m=separation_m)
 
 
 def _ring_team() -> Plan:
@@ -194,3 +195,52 @@ def test_no_endurance_leaves_the_file_as_it_was():
     data = _ring_team().to_json()
     assert not {"endurance_s", "reserve_s", "reliefs"} & data.keys()
     assert all(not {"lands", "takeoff_s"} & d.keys() for d in data["drones"])
+
+
+def test_fitted_plan_keeps_drones_the_separation_apart():
+    """Main's hand-over flew the relief onto the very point its guard held: 0.00 m apart."""
+    fitted = _fit(_ring_team(), Endurance(16.0, 2.0), pad=(1.0, 9.0))
+    assert fitted.separation_m == SEPARATION_M
+    report = verify_plan(fitted, cell_m=CELL_M)
+    assert report.cleared and report.separated
+    assert report.separation.distance_m >= SEPARATION_M - 1e-6
+    wider = _fit(_ring_team(), Endurance(16.0, 2.0), pad=(1.0, 9.0), separation_m=1.5)
+    assert verify_plan(wider, cell_m=CELL_M).separation.distance_m >= 1.5 - 1e-6
+
+
+def test_plan_closer_than_its_separation_is_not_verified():
+    """A hand-over at the post itself (plans before stand-offs) holds make-before-break, but
+    puts two drones on one point: a plan promising 1.1 m is refused, saying so."""
+    p = replace(_guard_relief(waits=True), separation_m=SEPARATION_M)
+    report = verify_plan(p, cell_m=CELL_M)
+    assert all(t.cleared for t in report.timings) and all(s.held for s in report.swaps)
+    assert not report.separated and not report.cleared
+    assert report.separation.distance_m == pytest.approx(0.0) and set(report.separation.drones) == {"d2", "s1"}
+    lines = format_report(report, "plan.json")
+    assert any(line.startswith("  problem: closest approach: ") and "separation 1.1 m" in line for line in lines)
+    assert lines[-1] == "NOT VERIFIED: 0 of 6 timings leave contamination, drones closer than the separation"
+
+
+def test_a_stand_off_whose_gap_opens_a_hole_is_rejected():
+    """Every swap rule holds (s1 at its stand-off before d2 leaves, d2 out of the way before s1
+    moves on), but s1 stands off down the bottom leg and takes d2's post the long way round:
+    meanwhile the top leg's contamination runs down the unguarded left leg into the bottom leg,
+    cleared before and never seen again."""
+    p = _ring_team()
+    d2 = DronePlan("d2", (Waypoint(1, 5, (WaitFor("s1", 1),)), Waypoint(1, 3.9)), lands=True)
+    route = [(9, 1), (9, 9), (1, 9), (1, 5)]
+    s1 = DronePlan("s1", (Waypoint(7, 1), Waypoint(5, 1, (WaitFor("d2", 1),)), *(Waypoint(*q) for q in route)), 10.0)
+    hole = replace(
+        p,
+        drones=(p.drones[0], d2, s1),
+        endurance=Endurance(30.0, 0.0),
+        reliefs=(Relief("s1", "d2", 0, 5, ReliefKind.GUARD, 10.0, 12.0, 1),),
+    )
+    report = verify_plan(hole, cell_m=CELL_M)
+    (swap,) = report.swaps
+    assert swap.held and swap.nominal_gap_s == pytest.approx(0.0)
+    assert not report.cleared
+    nominal = report.timings[0]
+    assert not nominal.cleared and nominal.contaminated_area_m2 > 5.0
+    x0, y0, x1, y1 = nominal.regions[0].bbox
+    assert y1 <= 2.05 and x0 >= 1.9 and x1 <= 8.1  # the bottom leg
