@@ -70,6 +70,8 @@ NOMINAL = Timing("nominal")
 TOLERANCE_S = 1e-6
 TOLERANCE_M = 1e-6
 DIRECTIONS = 16  # stand-offs tried round a post
+RADII = (1.0, 1.3)  # stand-offs tried this many separations from the post (farther: clear of a slanted approach)
+HANDOVERS = 4  # hand-over times tried, each s / speed before the one before
 EARLIER = 6  # take-offs tried per stand-off, each s / speed before the one before
 LANDINGS = 3  # landing points tried per stand-off
 
@@ -160,43 +162,48 @@ def _first_over(plan: Plan, budget_s: float) -> tuple[str, float] | None:
 
 
 def _relieve(plan: Plan, drone: str, over_s: float, relief: str, setting: _Setting) -> Plan:
-    """`plan` with `relief` taking over from `drone`, whose budget runs out at `over_s`."""
+    """`plan` with `relief` taking over from `drone`, whose budget runs out at `over_s`: the
+    latest hand-over first, then earlier ones (each s / speed before)."""
     sep_m, budget_s = setting.separation_m, setting.endurance.budget_s
-    exit_s = sep_m / plan.speed_m_s
-    if over_s - exit_s <= plan.drone(drone).takeoff_s:
-        raise EnduranceError(f"{_budget(setting)} cannot fit {drone}'s {exit_s:.1f} s flight out of a swap")
-    plan, k = _hand_over_point(plan, drone, over_s - exit_s)
-    old = plan.drone(drone)
-    here = old.waypoints[k]
-    post = (here.x, here.y)
-    at = f"{drone}'s post ({here.x:.2f}, {here.y:.2f})"
-    mine = next((r for r in plan.reliefs if r.relief == drone), None)
-    if mine is not None and k < mine.relief_waypoint:
-        raise EnduranceError(f"{_budget(setting)} runs out before {drone} took its post: a longer endurance")
-    shortest_s = math.inf
-    for stand_off, landings in _stand_offs(post, setting):
-        corners = setting.router.route(setting.pad, stand_off)
-        transit_s = route_length_m(setting.pad, corners, stand_off) / plan.speed_m_s
-        shortest_s = min(shortest_s, transit_s)
-        if transit_s + 2 * exit_s >= budget_s:
+    if over_s - sep_m / plan.speed_m_s <= plan.drone(drone).takeoff_s:
+        raise EnduranceError(f"{_budget(setting)} cannot fit {drone}'s {sep_m:g} m flight out of a swap")
+    shortest_s, at, posted = math.inf, "", False
+    for radius_m, sooner in itertools.product((sep_m * f for f in RADII), range(HANDOVERS)):
+        exit_s = radius_m / plan.speed_m_s
+        handover_s = over_s - (1 + sooner) * exit_s
+        if handover_s <= plan.drone(drone).takeoff_s:
             continue
-        for landing, early in itertools.product(landings, range(EARLIER)):
-            takeoff_s = over_s - exit_s - transit_s - early * exit_s
-            if takeoff_s < 0 or transit_s + (2 + early) * exit_s >= budget_s:
-                continue
-            swapped = _swap(plan, drone, k, relief, corners, stand_off, landing, takeoff_s, transit_s, setting)
-            if _apart(swapped, drone, relief, k, sep_m):
-                return swapped
+        moved, k = _hand_over_point(plan, drone, handover_s)
+        here = moved.drone(drone).waypoints[k]
+        at = at or f"{drone}'s post ({here.x:.2f}, {here.y:.2f})"
+        mine = next((r for r in moved.reliefs if r.relief == drone), None)
+        if mine is not None and k < mine.relief_waypoint:
+            continue  # before it took its own post
+        posted = True
+        for stand_off, landings in _stand_offs((here.x, here.y), radius_m, setting):
+            corners = setting.router.route(setting.pad, stand_off)
+            transit_s = route_length_m(setting.pad, corners, stand_off) / plan.speed_m_s
+            shortest_s = min(shortest_s, transit_s)
+            for landing, wait in itertools.product(landings, range(EARLIER)):
+                takeoff_s = handover_s - transit_s - wait * exit_s
+                if takeoff_s < 0 or transit_s + (2 + wait) * exit_s >= budget_s:
+                    continue
+                swapped = _swap(moved, drone, k, relief, corners, stand_off, landing, takeoff_s, transit_s, setting)
+                if _apart(swapped, drone, relief, k, sep_m):
+                    return swapped
+    if not posted:
+        raise EnduranceError(f"{_budget(setting)} runs out before {drone} took its post: a longer endurance")
     if math.isinf(shortest_s):
         why = f"no stand-off {sep_m:g} m from {at} and landing point out of its way are flyable"
-    elif shortest_s + 2 * exit_s >= budget_s:
+    elif shortest_s + 2 * sep_m / plan.speed_m_s >= budget_s:
         why = (
             f"{_budget(setting)} cannot fit the {shortest_s:.0f} s transit from the spares' pad "
-            f"({setting.pad[0]:.2f}, {setting.pad[1]:.2f}) to {at} and a {2 * exit_s:.1f} s swap"
+            f"({setting.pad[0]:.2f}, {setting.pad[1]:.2f}) to {at} and a {2 * sep_m / plan.speed_m_s:.1f} s swap"
         )
     else:
         why = (
-            f"no stand-off of {at}, nor take-off from the pad, keeps {sep_m:g} m from every drone: a lower --separation"
+            f"no stand-off near {at}, nor take-off from the pad, keeps {sep_m:g} m from every airborne drone: "
+            "another --spares-at or a lower --separation"
         )
     raise EnduranceError(why)
 
@@ -207,13 +214,12 @@ def _budget(setting: _Setting) -> str:
 
 
 def _stand_offs(
-    post: tuple[float, float], setting: _Setting
+    post: tuple[float, float], sep_m: float, setting: _Setting
 ) -> list[tuple[tuple[float, float], list[tuple[float, float]]]]:
-    """Stand-offs A, s from `post` with a flyable leg to it, the most of what is seen from
-    `post` also seen from A first, each with up to LANDINGS landing points X: s from `post`
-    with a flyable leg there, at least a right angle from A round `post` (so the old drone's
-    flight to X never nears A), the farthest from A first."""
-    sep_m = setting.separation_m
+    """Stand-offs A, `sep_m` from `post` with a flyable leg to it, the most of what is seen
+    from `post` also seen from A first, each with up to LANDINGS landing points X: `sep_m` from
+    `post` with a flyable leg there, at least a right angle from A round `post` (so the old
+    drone's flight to X never nears A), the farthest from A first."""
     around = []
     for i in range(DIRECTIONS):
         angle = 2 * math.pi * i / DIRECTIONS

@@ -12,6 +12,8 @@ from planner.floors.flyable import flyable_space
 from planner.plan_file import DronePlan, Endurance, Plan, Relief, ReliefKind, WaitFor, Waypoint, plan_from_json
 from planner.starts import min_gap
 from planner.verifier import format_report, verify_plan
+from planner.verifier.schedule import Timing, plan_tracks
+from planner.verifier.separation import closest_approach
 
 SEPARATION_M = min_gap(0.3)  # the default: 1.1 m at the plans' 0.3 m clearance
 
@@ -244,3 +246,16 @@ def test_a_stand_off_whose_gap_opens_a_hole_is_rejected():
     assert not nominal.cleared and nominal.contaminated_area_m2 > 5.0
     x0, y0, x1, y1 = nominal.regions[0].bbox
     assert y1 <= 2.05 and x0 >= 1.9 and x1 <= 8.1  # the bottom leg
+
+
+def test_spares_from_one_pad_take_off_apart():
+    """Two guards equally far from the pad are due at once: on main both spares took off from it
+    together (0.00 m apart). Now one takes off earlier and waits at its stand-off."""
+    p = plan(ring_corridor(), [(1, 1), (9, 1)], [(1, 5)], [(5, 9)])
+    p = replace(p, drones=(replace(p.drones[0], takeoff_s=2.0), *p.drones[1:]))  # flies 8 s of 9: no relief
+    fitted = _fit(p, Endurance(9.0, 0.0), pad=(1.0, 9.0))  # both guards 4 m from it, due at 7.9 s
+    guards = [r for r in fitted.reliefs if r.relieved in ("d2", "d3")]
+    assert len(guards) == 2
+    assert abs(guards[0].takeoff_s - guards[1].takeoff_s) >= SEPARATION_M - 1e-6  # at 1 m/s
+    tracks = plan_tracks(fitted, Timing("nominal"))
+    assert closest_approach(tracks).distance_m >= SEPARATION_M - 1e-6
