@@ -2,17 +2,20 @@
 of its longest flight (half by default), and verified.
 
     python benchmarks/endurance.py [FLOOR] [--rooms 96] [--drones N|auto] [--fraction 0.5]
-        [--reserve 60] [--position-error 0.3] [--workers 2] [--seeds 5] [--fly SPEEDUP]
+        [--reserve 60] [--separation M] [--position-error 0.3] [--workers 2] [--seeds 5] [--fly SPEEDUP]
 
 FLOOR (default: the generated 96-room corridor office, `planner.floors.generated`) is planned
 as `fleet plan` would (one drone for the generated office), then `fit_endurance` cuts it for
-endurance = fraction x its longest nominal flight, `--reserve` of it kept back. Prints the
-plan's drones and longest flight, then the fitted plan's drones, spares, reliefs by kind,
-longest flight, whether the search still ends when it did, the closest approach, verified, and
-the seconds of planning, fitting and verifying. `--fly K`: then flies it live on mock
+endurance = fraction x its longest nominal flight, `--reserve` of it kept back, drones kept
+`--separation` apart (default `planner.starts.min_gap`). Prints the plan's drones and longest
+flight, then the fitted plan's drones, spares, reliefs by kind, longest flight, when the search
+ends now (each swap on a leg delays it by 2 x separation / speed), the closest approach of any
+two airborne drones (nominal timing), verified, and the seconds of planning, fitting and
+verifying (`--seeds 0`: the nominal timing only, a sixth of the time). `--fly K`: then flies it live on mock
 ArduCopters (one per drone, each at home on its waypoint 0, spares on their pad) K times
 faster than real time, and prints the run's end, the journal's check and every flown swap's
-gap between the relief's arrival and the relieved drone's departure (simulated seconds).
+gap between the relief's arrival at its stand-off and the relieved drone's departure (simulated
+seconds), and the flown closest approach (a relieved drone counted until it leaves its post).
 """
 
 from __future__ import annotations
@@ -45,6 +48,7 @@ def main() -> None:
     ap.add_argument("--drones", default=None, help="N or auto (default: 1 for the generated office, else auto)")
     ap.add_argument("--fraction", type=float, default=0.5, help="endurance / longest flight (default 0.5)")
     ap.add_argument("--reserve", type=float, default=RESERVE_S, help=f"reserve in seconds (default {RESERVE_S:g})")
+    ap.add_argument("--separation", type=float, default=None, help="metres between airborne drones")
     ap.add_argument("--position-error", type=float, default=0.3, help="M in metres (default 0.3)")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--seeds", type=int, default=5, help="seeded timings verified besides the nominal one")
@@ -73,7 +77,7 @@ def main() -> None:
             f"budget {endurance.budget_s:.1f} s per flight"
         )
         t2 = time.perf_counter()
-        fitted = fit_endurance(plan, endurance, outcome.route.flyable)
+        fitted = fit_endurance(plan, endurance, outcome.route.flyable, separation_m=args.separation)
         t3 = time.perf_counter()
         report = verify_plan(fitted, mapper=pool.map, seeds=tuple(range(args.seeds)))
         t4 = time.perf_counter()
@@ -108,13 +112,20 @@ def fly(plan: Plan, speedup: float) -> None:
         outcome = run_search(outdir, targets, RunOptions(end=End.LAND, timeout_s=3600.0), show=lambda _: None)
     t1 = time.perf_counter()
     flown = read_flown(outdir / "run.jsonl")
-    report = verify_tracks(flown.environment, flown.tracks, sensor_range_m=flown.sensor_range_m, swaps=flown.swaps)
+    report = verify_tracks(
+        flown.environment,
+        flown.tracks,
+        sensor_range_m=flown.sensor_range_m,
+        swaps=flown.swaps,
+        separation_m=flown.separation_m,
+    )
     t2 = time.perf_counter()
     gaps = ", ".join(f"{s.relieved}->{s.relief} {s.nominal_gap_s * speedup:.1f} s" for s in report.swaps)
     search = "-" if outcome.search_s is None else f"{outcome.search_s * speedup:.0f} s"
     print(
         f"flown on mocks at {speedup:g}x: {outcome.phase.value}, search {search} (simulated), journal verified "
-        f"{report.cleared}, swaps held {sum(s.held for s in report.swaps)}/{len(report.swaps)} ({gaps}); "
+        f"{report.cleared}, swaps held {sum(s.held for s in report.swaps)}/{len(report.swaps)} ({gaps}), closest "
+        f"approach {'-' if report.separation is None else f'{report.separation.distance_m:.2f} m'}; "
         f"seconds: flight {t1 - t0:.0f}, journal check {t2 - t1:.0f}; {outdir}"
     )
 
