@@ -52,7 +52,7 @@ from shapely.geometry.base import BaseGeometry
 from planner.errors import EnduranceError, FloorPlanError
 from planner.floors.transit import TransitGraph, route_length_m
 from planner.plan_file import DronePlan, Endurance, Plan, Relief, ReliefKind, WaitFor, Waypoint
-from planner.starts import min_gap
+from planner.starts import min_gap, spots_near
 from planner.verifier.checker import Space, space_of
 from planner.verifier.robust_views import Sight, robust_block
 from planner.verifier.schedule import Timing, event_times, plan_tracks
@@ -81,7 +81,6 @@ class _Setting:
     """What every relief is fitted with."""
 
     endurance: Endurance
-    pad: tuple[float, float]
     separation_m: float
     flyable: BaseGeometry
     router: TransitGraph
@@ -97,10 +96,12 @@ def fit_endurance(
     pad: tuple[float, float] | None = None,
     separation_m: float | None = None,
 ) -> Plan:
-    """`plan` with every flight within `endurance.budget_s`, relieved by spares taking off
-    from `pad` (default: the first drone's waypoint 0) and flying through `flyable` (where a
-    drone's centre may be at the plan's nominal clearance), airborne drones `separation_m`
-    apart in swaps and transits (default: the plan's, else `min_gap` of its clearance)."""
+    """`plan` with every flight within `endurance.budget_s`, relieved by spares waiting on the
+    ground at spots round `pad` (default: the first drone's waypoint 0; `planner.starts.spots_near`,
+    `separation_m` from each other and from the team's starts) and flying through `flyable`
+    (where a drone's centre may be at the plan's nominal clearance), airborne drones
+    `separation_m` apart in swaps and transits (default: the plan's, else `min_gap` of its
+    clearance)."""
     budget_s = endurance.budget_s
     if separation_m is not None and not separation_m > 0:
         raise EnduranceError(f"a separation of {separation_m:g} m keeps no drone from another")
@@ -115,13 +116,13 @@ def fit_endurance(
     separation_m = separation_m if separation_m is not None else plan.separation_m
     setting = _Setting(
         endurance,
-        pad,
         min_gap(plan.clearance_m) if separation_m is None else separation_m,
         flyable,
         TransitGraph(flyable),
         space_of(plan.environment, None),
         Sight(plan.sensor_range_m, plan.position_error_m),
     )
+    spots = spots_near(pad, [(d.waypoints[0].x, d.waypoints[0].y) for d in plan.drones], flyable, setting.separation_m)
     spares = (f"{SPARE_PREFIX}{i}" for i in itertools.count(1))
     taken = {d.id for d in plan.drones}
     while True:
@@ -138,7 +139,12 @@ def fit_endurance(
         drone, at_s = over
         relief = next(s for s in spares if s not in taken)
         taken.add(relief)
-        plan = _relieve(plan, drone, at_s, relief, setting)
+        if len(spots) <= len(plan.reliefs):
+            raise EnduranceError(
+                f"no room for {len(plan.reliefs) + 1} spares {setting.separation_m:g} m apart on the ground near "
+                f"the spares' pad ({pad[0]:.2f}, {pad[1]:.2f})"
+            )
+        plan = _relieve(plan, drone, at_s, relief, spots[len(plan.reliefs)], setting)
     return _with_stats(replace(plan, endurance=endurance, separation_m=setting.separation_m), budget_s)
 
 
@@ -161,9 +167,10 @@ def _first_over(plan: Plan, budget_s: float) -> tuple[str, float] | None:
     return None
 
 
-def _relieve(plan: Plan, drone: str, over_s: float, relief: str, setting: _Setting) -> Plan:
-    """`plan` with `relief` taking over from `drone`, whose budget runs out at `over_s`: the
-    latest hand-over first, then earlier ones (each s / speed before)."""
+def _relieve(plan: Plan, drone: str, over_s: float, relief: str, spot: tuple[float, float], setting: _Setting) -> Plan:
+    """`plan` with `relief`, on the ground at `spot` until it takes off, taking over from
+    `drone`, whose budget runs out at `over_s`: the latest hand-over first, then earlier ones
+    (each s / speed before)."""
     sep_m, budget_s = setting.separation_m, setting.endurance.budget_s
     if over_s - sep_m / plan.speed_m_s <= plan.drone(drone).takeoff_s:
         raise EnduranceError(f"{_budget(setting)} cannot fit {drone}'s {sep_m:g} m flight out of a swap")
@@ -181,14 +188,14 @@ def _relieve(plan: Plan, drone: str, over_s: float, relief: str, setting: _Setti
             continue  # before it took its own post
         posted = True
         for stand_off, landings in _stand_offs((here.x, here.y), radius_m, setting):
-            corners = setting.router.route(setting.pad, stand_off)
-            transit_s = route_length_m(setting.pad, corners, stand_off) / plan.speed_m_s
+            corners = setting.router.route(spot, stand_off)
+            transit_s = route_length_m(spot, corners, stand_off) / plan.speed_m_s
             shortest_s = min(shortest_s, transit_s)
             for landing, wait in itertools.product(landings, range(EARLIER)):
                 takeoff_s = handover_s - transit_s - wait * exit_s
                 if takeoff_s < 0 or transit_s + (2 + wait) * exit_s >= budget_s:
                     continue
-                swapped = _swap(moved, drone, k, relief, corners, stand_off, landing, takeoff_s, transit_s, setting)
+                swapped = _swap(moved, drone, k, relief, (spot, *corners), stand_off, landing, takeoff_s, transit_s)
                 if _apart(swapped, drone, relief, k, sep_m):
                     return swapped
     if not posted:
@@ -198,7 +205,7 @@ def _relieve(plan: Plan, drone: str, over_s: float, relief: str, setting: _Setti
     elif shortest_s + 2 * sep_m / plan.speed_m_s >= budget_s:
         why = (
             f"{_budget(setting)} cannot fit the {shortest_s:.0f} s transit from the spares' pad "
-            f"({setting.pad[0]:.2f}, {setting.pad[1]:.2f}) to {at} and a {2 * sep_m / plan.speed_m_s:.1f} s swap"
+            f"({spot[0]:.2f}, {spot[1]:.2f}) to {at} and a {2 * sep_m / plan.speed_m_s:.1f} s swap"
         )
     else:
         why = (
@@ -247,22 +254,21 @@ def _swap(
     drone: str,
     k: int,
     relief: str,
-    corners: tuple[tuple[float, float], ...],
+    transit: tuple[tuple[float, float], ...],
     stand_off: tuple[float, float],
     landing: tuple[float, float],
     takeoff_s: float,
     transit_s: float,
-    setting: _Setting,
 ) -> Plan:
-    """`plan` with `relief` taking over `drone`'s waypoint k from `stand_off`, `drone` landing at `landing`."""
+    """`plan` with `relief` flying `transit` (its spot, then corners) to `stand_off` and taking
+    over `drone`'s waypoint k from there, `drone` landing at `landing`."""
     old = plan.drone(drone)
     here = old.waypoints[k]
-    j = 1 + len(corners)  # the stand-off; the post is j + 1
+    j = len(transit)  # the stand-off; the post is j + 1
     new = DronePlan(
         relief,
         (
-            Waypoint(*setting.pad),
-            *(Waypoint(x, y) for x, y in corners),
+            *(Waypoint(x, y) for x, y in transit),
             Waypoint(*stand_off, (WaitFor(drone, k + 1),)),
             Waypoint(here.x, here.y, here.wait_for),
             *old.waypoints[k + 1 :],

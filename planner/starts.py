@@ -129,6 +129,17 @@ def separate_starts(
     )
 
 
+def spots_near(anchor: Point, taken: Sequence[Point], flyable, gap: float) -> list[Point]:
+    """Where drones may wait on the ground side by side: `anchor` and the flyable points on
+    rings round it in its line of sight, nearest first, each `gap` from every `taken` point
+    and from every spot before it."""
+    out: list[Point] = []
+    for p in [anchor, *_near(anchor, taken, flyable, gap, None)]:
+        if all(math.dist(p, q) >= gap - SAME_M for q in (*taken, *out)):
+            out.append(p)
+    return out
+
+
 def _apart(points: Sequence[Point], gap: float) -> bool:
     return all(math.dist(a, b) >= gap - SAME_M for i, a in enumerate(points) for b in points[:i])
 

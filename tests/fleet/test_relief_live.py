@@ -167,3 +167,22 @@ def test_a_relief_waits_for_a_late_explorer_but_not_for_a_guard():
     poll()
     assert launches["s1"].handover_s - launches["s1"].takeoff_s > 0.4
     assert "s1" in {c.drone for c in sent if isinstance(c, SetMode) and c.mode == "GUIDED"}
+
+
+def test_flown_hand_overs_keep_the_drones_apart(flown, capsys):
+    """Main's reliefs flew onto the very point their drone held: the journal's closest approach
+    was 0.00 m. Now each stands off 1.1 m away until the relieved drone left."""
+    plan, outdir, _ = flown
+    flown_set = read_flown(outdir / "run.jsonl")
+    assert flown_set.separation_m == plan.separation_m == pytest.approx(1.1)
+    report = verify_tracks(
+        flown_set.environment,
+        flown_set.tracks,
+        cell_m=CELL_M,
+        swaps=flown_set.swaps,
+        separation_m=flown_set.separation_m,
+    )
+    assert report.cleared and report.separation.distance_m > 0.7, report.separation  # 1.07 m measured
+    assert main(["verify", str(outdir / "run.jsonl"), "--cell", str(CELL_M)]) == 0
+    out = capsys.readouterr().out
+    assert "closest approach: " in out and ", separation 1.1 m" in out

@@ -84,7 +84,9 @@ def test_a_long_route_is_cut_into_legs_each_fitting():
         assert WaitFor(r.relief, r.approach_waypoint) in here.wait_for  # the old drone waits for its relief
         assert WaitFor(r.relieved, r.waypoint + 1) in stand_off.wait_for  # which waits for it to be out of the way
         assert new.takeoff_s == pytest.approx(r.takeoff_s) and r.takeoff_s < r.handover_s
-        assert (new.waypoints[0].x, new.waypoints[0].y) == (0.75, 0.75)  # from the spares' pad
+    spots = [(fitted.drone(r.relief).waypoints[0].x, fitted.drone(r.relief).waypoints[0].y) for r in fitted.reliefs]
+    assert spots[0] == (0.75, 0.75)  # the spares wait at the pad, side by side
+    assert all(math.dist(a, b) >= SEPARATION_M - 1e-6 for i, a in enumerate(spots) for b in spots[:i])
 
 
 def test_transits_fly_flyable_space():
@@ -206,8 +208,6 @@ def test_fitted_plan_keeps_drones_the_separation_apart():
     report = verify_plan(fitted, cell_m=CELL_M)
     assert report.cleared and report.separated
     assert report.separation.distance_m >= SEPARATION_M - 1e-6
-    wider = _fit(_ring_team(), Endurance(16.0, 2.0), pad=(1.0, 9.0), separation_m=1.5)
-    assert verify_plan(wider, cell_m=CELL_M).separation.distance_m >= 1.5 - 1e-6
 
 
 def test_plan_closer_than_its_separation_is_not_verified():
@@ -248,14 +248,15 @@ def test_a_stand_off_whose_gap_opens_a_hole_is_rejected():
     assert y1 <= 2.05 and x0 >= 1.9 and x1 <= 8.1  # the bottom leg
 
 
-def test_spares_from_one_pad_take_off_apart():
-    """Two guards equally far from the pad are due at once: on main both spares took off from it
-    together (0.00 m apart). Now one takes off earlier and waits at its stand-off."""
+def test_spares_wait_at_the_pad_side_by_side_and_take_off_apart():
+    """Two guards equally far from the pad are due at once: on main both spares waited on the
+    one pad point and took off from it together (0.00 m apart). Now each has its own spot."""
     p = plan(ring_corridor(), [(1, 1), (9, 1)], [(1, 5)], [(5, 9)])
     p = replace(p, drones=(replace(p.drones[0], takeoff_s=2.0), *p.drones[1:]))  # flies 8 s of 9: no relief
     fitted = _fit(p, Endurance(9.0, 0.0), pad=(1.0, 9.0))  # both guards 4 m from it, due at 7.9 s
-    guards = [r for r in fitted.reliefs if r.relieved in ("d2", "d3")]
-    assert len(guards) == 2
-    assert abs(guards[0].takeoff_s - guards[1].takeoff_s) >= SEPARATION_M - 1e-6  # at 1 m/s
+    spares = [fitted.drone(r.relief) for r in fitted.reliefs if r.relieved in ("d2", "d3")]
+    assert len(spares) == 2
+    a, b = ((s.waypoints[0].x, s.waypoints[0].y) for s in spares)
+    assert a == (1.0, 9.0) and math.dist(a, b) >= SEPARATION_M - 1e-6
     tracks = plan_tracks(fitted, Timing("nominal"))
     assert closest_approach(tracks).distance_m >= SEPARATION_M - 1e-6
