@@ -4,28 +4,32 @@
 
 Flight times are the plan's nominal timing (`planner.verifier.schedule`): a drone flies from
 its take-off (t = 0, a spare's `takeoff_s`) until it lands, which a drone that is never
-relieved does at the end of the search (the last arrival or landing of the team). A drone whose
-flight outlasts its budget B is relieved make-before-break, never nearer a teammate than the
+relieved does at the end of the search (the last arrival or landing of the team, but for a
+guard's relief taking its post) or once at its own last waypoint. A drone whose flight
+outlasts its budget B is relieved make-before-break, never nearer a teammate than the
 separation s (centre to centre, airborne; default `planner.starts.min_gap`, 2 x clearance +
-0.5 m, the gap team starts keep: two drones' disks 0.5 m apart), so that it still has flight
-left at D = take-off + B - s / speed for the hand-over:
+0.5 m, the gap team starts keep: two drones' disks 0.5 m apart; nominal, so the position
+error is not in it), at D = take-off + B - r / speed, r = s (or 1.3 s), so that it still has
+the flight out of the way left:
 - the post P is where it is at D: the waypoint it holds then (a guard's post, or a waypoint
   where it waits), or, flying a leg, a waypoint put on that leg where it is at D (holding
   still on a leg keeps what it sees);
-- a fresh drone, a spare, takes off from the spares' pad and flies a flyable route
-  (`planner.floors.transit`) to a stand-off point A, s from P, arriving at D (or earlier,
-  when taking off at D minus its transit would bring it within s of a drone, at the pad or on
-  its way: it then waits at A);
-- the old drone holds P until the relief is at A, then flies s away from A to its landing
+- a fresh drone, a spare, waiting on the ground at its own spot near the spares' pad (spots s
+  apart and s from the team's starts: `planner.starts.spots_near`), takes off and flies a
+  flyable route (`planner.floors.transit`) to a stand-off point A, r from P, arriving at D (or
+  earlier, in steps of r / speed, when taking off at D minus its transit would bring it
+  within s of a drone on its way: it then waits at A);
+- the old drone holds P until the relief is at A, then flies r away from A to its landing
   point X (opposite A, or at least a right angle from it round P: never nearer A), and lands;
 - the relief leaves A only once the old drone reached X, takes P (waiting there for what the
   old drone waited for at P), and flies the rest of the old route; every wait for a later
   waypoint of the old drone now waits for the relief's.
-A and X are tried in DIRECTIONS directions round P, where the legs from P are flyable, until
-the relief's whole track keeps s from every other airborne drone, the old drone among them,
-and so does the old drone's flight to X (`planner.verifier.separation`, nominal timing); the
-best A first: the most of what is robustly seen from P also seen from A
-(`planner.verifier.robust_views`).
+A and X are tried in DIRECTIONS directions round P, at r = s then 1.3 s (clear of an
+approach slanted to A), and at HANDOVERS hand-over times D, D - r / speed, ..., where the legs
+from P are flyable, until the relief's whole track keeps s from every other airborne drone,
+the old drone among them, and so does the old drone's flight to X
+(`planner.verifier.separation`, nominal timing); the best A first: the most of what is
+robustly seen from P also seen from A (`planner.verifier.robust_views`).
 Soundness. With s above twice the position error M no hand-over keeps a drone within M of P
 throughout: for 2 s / speed (the old drone's exit, the relief's step onto P) P is held from
 A, and then from the relief on its way to P, whose views need not hold all P holds. That
@@ -35,8 +39,10 @@ hole (and checks every swap's order, `planner.verifier.swaps`); `fleet plan` ref
 it does not verify. Outside the swaps the plan is the old one: a leg relief's route is
 delayed by the swap (2 s / speed) where the old drone did not hold P that long, as a slower
 leg would be, and every wait still orders what it ordered. The relief's own flight is split
-again when it outlasts B. `EnduranceError` in one line when B cannot fit a transit and a
-swap, or no stand-off keeps the separation.
+again when it outlasts B. Live timing is not nominal (dwells, accelerations): that spares
+keep s when a teammate runs late is not planned for (no live separation waits yet).
+`EnduranceError` in one line when B cannot fit a transit and a swap, when no stand-off
+keeps the separation, or when the spares find no room at the pad.
 """
 
 from __future__ import annotations
