@@ -209,8 +209,9 @@ def flown_tracks(
     rebooted (until its last airborne position) stops watching, which tracks cannot say (a
     track's drone stays at its last point), so every track ends there: what is checked is the
     state at that moment, never better than the truth. A relief sees from its start ("relief
-    started"), a relieved drone until its hold was released ("relieved"): on the ground, or
-    landing, neither watches. Raises FleetInputError when the search
+    started"), a relieved drone until it left its post ("relieved"): on the ground, or on its
+    way to land, neither watches; it is airborne (`Track.down_s`, for the closest approach)
+    until it "landed". Raises FleetInputError when the search
     never started, or when it holds no positions of the `track` kind (true ones: of any drone of
     the segment)."""
     head = records[0]
@@ -242,8 +243,13 @@ def flown_tracks(
             pts.append((t, ev["x_m"], ev["y_m"]))
     up = {r["note"]["drone"]: r["t"] - t0 for r in _note_times(records, NoteKind.RELIEF_STARTED) if r["t"] >= t0}
     down = {r["note"]["drone"]: r["t"] - t0 for r in _note_times(records, NoteKind.RELIEVED) if r["t"] >= t0}
+    landed = {
+        r["note"]["drone"]: r["t"] - t0
+        for r in _note_times(records, NoteKind.LANDED)
+        if r["t"] >= t0 and r["note"]["drone"] in down
+    }
     tracks = tuple(
-        Track(d, tuple(p[0] for p in pts), tuple((p[1], p[2]) for p in pts), up.get(d), down.get(d))
+        Track(d, tuple(p[0] for p in pts), tuple((p[1], p[2]) for p in pts), up.get(d), down.get(d), landed.get(d))
         for d, pts in points.items()
         if pts
     )

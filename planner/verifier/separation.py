@@ -3,7 +3,8 @@
 Tracks are straight between their points (`tracks.Track`), so between two consecutive times
 of either track both drones move at constant velocity and their distance is least either at
 an end of that interval or where the relative motion passes closest: exact, not sampled. Only
-while both are airborne (`Track.takeoff_s` to `landing_s`): a spare on the ground is not near anyone.
+while both are airborne (`Track.takeoff_s` to `down_s`, else `landing_s`): a spare on the ground
+is not near anyone.
 """
 
 from __future__ import annotations
@@ -49,7 +50,8 @@ def _positions(track: Track, times: np.ndarray) -> np.ndarray:
 def _together(a: Track, b: Track) -> tuple[float, float] | None:
     """When both are airborne, (from, until), or None when never."""
     lo = max([-math.inf] + [t.takeoff_s for t in (a, b) if t.takeoff_s is not None])
-    hi = min([math.inf] + [t.landing_s for t in (a, b) if t.landing_s is not None])
+    downs = [t.landing_s if t.down_s is None else t.down_s for t in (a, b)]
+    hi = min([math.inf] + [t for t in downs if t is not None])
     return None if hi <= lo else (lo, hi)
 
 

@@ -32,13 +32,16 @@ FORMAT = "pursuit-tracks/1"
 @dataclass(frozen=True)
 class Track:
     """One drone's timed positions: strictly increasing `t_s`, points `xy` (m); it sees from
-    `takeoff_s` until (not at) `landing_s` (None: all along)."""
+    `takeoff_s` until (not at) `landing_s` (None: all along), and is airborne until `down_s`
+    (None: `landing_s`; a relieved drone flown stops watching when it leaves its post, and is
+    down once it landed; not in the file)."""
 
     drone: str
     t_s: tuple[float, ...]
     xy: tuple[tuple[float, float], ...]
     takeoff_s: float | None = None
     landing_s: float | None = None
+    down_s: float | None = None
 
     def __post_init__(self) -> None:
         if len(self.t_s) != len(self.xy) or not self.t_s:
