@@ -325,7 +325,7 @@ class RunCoordinator:
         d.failures = 0
         if isinstance(cmd, SetCurrent) and d.releasing is not None:
             self._note(NoteKind.HOLD_RELEASED, d.id, f"waypoint {d.releasing} (item {cmd.seq})")
-            if d.map.lands and d.releasing == max(h.waypoint for h in d.map.holds):  # its post
+            if d.map.lands and d.releasing == max((h.waypoint for h in d.map.holds), default=-1):  # its post
                 self._note(NoteKind.RELIEVED, d.id, "its relief stands by: it leaves its post to land")
             d.released.add(d.releasing)
             d.releasing = None
