@@ -9,7 +9,7 @@ import time
 from pathlib import Path
 
 from fleet.commands.arguments import add_worker_arguments, note_floor_units
-from fleet.manager.journal import TrackKind, read_checkable
+from fleet.manager.journal import TrackKind, read_checkable, teams_on_one_clock
 from fleet.workers import Workers
 from missions.outdir import Outdir
 from planner.building_plan import FORMAT as BUILDING_FORMAT
@@ -63,7 +63,9 @@ def register(subparsers, help_text: str) -> None:
         "--flown",
         action="store_true",
         help="of a building plan: check what each level's team flew (OUTDIR/levels/N/run.jsonl, the --track "
-        "positions) together, through the stairs and lifts, instead of the plan",
+        "positions) together, through the stairs and lifts, instead of the plan; each team on the journals' "
+        "own clock (a level flown after another is judged so), watching from its start until its search was "
+        "complete",
     )
     add_worker_arguments(p)
     p.set_defaults(run=run)
@@ -96,7 +98,7 @@ def run(args: argparse.Namespace) -> int:
     if args.position_error is not None and not args.position_error >= 0:
         raise VerifierInputError(f"--position-error must be 0 or more metres, not {args.position_error}")
     args.plan = checked_file(args.plan)
-    if _format_of(args.plan) == BUILDING_FORMAT:
+    if file_format(args.plan) == BUILDING_FORMAT:
         return _verify_building(args)
     if args.flown:
         raise VerifierInputError(f"{args.plan}: --flown is for a building plan (building_plan.json)")
@@ -138,7 +140,7 @@ def run(args: argparse.Namespace) -> int:
     return 0 if report.cleared else 1
 
 
-def _format_of(path: str) -> str | None:
+def file_format(path: str) -> str | None:
     """The `format` a JSON file names (None: not JSON, or none named; the readers then say why)."""
     try:
         data = json.loads(Path(path).read_text())
@@ -156,11 +158,10 @@ def _verify_building(args: argparse.Namespace) -> int:
     if args.flown:
         folder = Outdir(Path(args.plan).parent)
         journals = {lv.id: folder.level(lv.ordinal).journal for lv in plan.levels}
-        flown = {lv: read_checkable(j, TrackKind(args.track)) for lv, j in journals.items() if j.is_file()}
+        flown = {lv: j for lv, j in journals.items() if j.is_file()}
         if not flown:
             raise VerifierInputError(f"{folder.root}: no level holds a flown run (levels/N/run.jsonl)")
-        tracks = {lv: t.tracks for lv, t in flown.items() if isinstance(t, TrackSet)}
-        report = verify_building_tracks(plan, tracks, cell_m=args.cell)
+        report = verify_building_tracks(plan, teams_on_one_clock(flown, TrackKind(args.track)), cell_m=args.cell)
     else:
         with Workers(args.workers, args.scheduler) as pool:
             report = verify_building(

@@ -10,10 +10,12 @@ from fleet.manager.coordinator import RunCoordinator
 from fleet.manager.events import (
     Arm,
     CommandDone,
+    Go,
     GoTo,
     ItemReached,
     LinkLost,
     MissionCurrent,
+    NoteKind,
     Operator,
     OperatorAction,
     Position,
@@ -24,6 +26,7 @@ from fleet.manager.events import (
     Takeoff,
     Trouble,
     TroubleKind,
+    event_from_json,
 )
 from fleet.manager.journal import Journal, read_journal, replay
 from fleet.manager.run_state import DronePhase, RunConfig, RunPhase
@@ -124,6 +127,27 @@ def test_start_up_goes_guided_arm_takeoff_then_to_waypoint_zero_and_auto():
     assert [c.mode for c in autos] == ["AUTO", "AUTO"]
     s.answer(autos)
     assert {v.drone: v.phase for v in s.coord.view()} == {"d1": DronePhase.FLYING, "d2": DronePhase.FLYING}
+
+
+def test_a_gated_team_waits_at_its_start_for_go():
+    """One team of a building: ready at its waypoints 0 it says so once and holds there; only
+    `Go` (every team ready, a journaled event) starts its search."""
+    s = Script(gated=True)
+    s.answer(s.poll())  # GUIDED
+    s.answer(s.poll())  # Arm
+    s.answer(s.poll())  # Takeoff
+    for d in s.plan.drones:
+        s.at(d.id, 0.0, 0.0)
+    s.poll()
+    for d in s.plan.drones:
+        s.at(d.id, d.waypoints[0].x, d.waypoints[0].y)
+    assert s.poll() == [] and s.poll(5.0) == []
+    assert s.coord.team_ready and s.coord.phase is RunPhase.STARTING
+    assert s.what().count(NoteKind.TEAM_READY) == 1 and NoteKind.SEARCH_STARTED not in s.what()
+    assert Go().to_json() == {"type": "Go"} and event_from_json({"type": "Go"}) == Go()
+    s.send(Go())
+    assert [(type(c), c.seq) for c in s.poll()] == [(SetCurrent, 1)] * 2
+    assert s.coord.phase is RunPhase.SEARCHING and NoteKind.SEARCH_STARTED in s.what()
 
 
 def test_hold_released_only_after_the_explorer_really_arrived():
@@ -260,6 +284,62 @@ def test_search_complete_then_rtl_then_done():
     assert s.coord.phase is RunPhase.FINISHING
     s.send(Status("d2", "RTL", False, 80))
     assert s.coord.finished and s.coord.phase is RunPhase.DONE
+
+
+def test_search_complete_then_home_along_the_route_then_land():
+    """--end home: each drone flies the points `homing` gives (GUIDED, GoTo one after the
+    other, resent until it gets there), lands at the last, and the run is done once all landed."""
+    asked = []
+
+    def homing(drone, here, home):
+        asked.append((drone, here, home))
+        return ((40.0, 0.0), home) if drone == "d1" else (home,)
+
+    s = Script(end=End.HOME)
+    s.coord.homing = homing
+    s.to_search()
+    d1, d2 = s.map.drone("d1"), s.map.drone("d2")
+    s.send(ItemReached("d1", d1.reach_seq[2]))
+    s.at("d1", 36, 36)
+    s.send(ItemReached("d2", d2.reach_seq[1]))
+    out = s.poll()
+    assert sorted(asked) == [("d1", (36, 36), (0.0, 0.0)), ("d2", (4, 4), (0.0, 0.0))]
+    assert s.coord.phase is RunPhase.FINISHING
+    assert sorted((type(c).__name__, c.drone) for c in out) == [
+        ("GoTo", "d1"),
+        ("GoTo", "d2"),
+        ("SetMode", "d1"),
+        ("SetMode", "d2"),
+    ]
+    assert {c.mode for c in out if isinstance(c, SetMode)} == {"GUIDED"}
+    assert [(c.x_m, c.y_m) for c in out if isinstance(c, GoTo) and c.drone == "d1"] == [(40.0, 0.0)]
+    assert [(c.x_m, c.y_m) for c in s.poll(2.5) if isinstance(c, GoTo)] == [(40.0, 0.0), (0.0, 0.0)]  # resent
+    s.at("d1", 40, 0.2)
+    assert [(c.x_m, c.y_m) for c in s.poll() if isinstance(c, GoTo)] == [(0.0, 0.0)]
+    s.at("d2", 0.1, 0.0)
+    s.at("d1", 0.0, 0.1)
+    assert sorted((c.drone, c.mode) for c in s.poll()) == [("d1", "LAND"), ("d2", "LAND")]
+    assert s.what().count(NoteKind.HOME) == 2
+    s.send(Status("d1", "LAND", False, 80))
+    assert s.coord.phase is RunPhase.FINISHING
+    s.send(Status("d2", "LAND", False, 80))
+    assert s.coord.finished and s.coord.phase is RunPhase.DONE
+
+
+def test_with_no_route_home_it_lands_where_it_is():
+    from planner.errors import NoPlanError
+
+    def homing(drone, here, home):
+        raise NoPlanError("no flyable route")
+
+    s = Script(end=End.HOME)
+    s.coord.homing = homing
+    s.to_search()
+    d1, d2 = s.map.drone("d1"), s.map.drone("d2")
+    s.send(ItemReached("d1", d1.reach_seq[2]))
+    s.send(ItemReached("d2", d2.reach_seq[1]))
+    assert sorted(c.mode for c in s.poll()) == ["LAND", "LAND"]
+    assert s.what().count(NoteKind.HOME) == 2
 
 
 def test_disarm_in_flight_and_low_battery_are_troubles():
