@@ -109,8 +109,11 @@ def fit_endurance(
     `separation_m` apart in swaps and transits (default: the plan's, else `min_gap` of its
     clearance)."""
     budget_s = endurance.budget_s
-    if separation_m is not None and not separation_m > 0:
-        raise EnduranceError(f"a separation of {separation_m:g} m keeps no drone from another")
+    if separation_m is not None and not separation_m >= 2 * plan.clearance_m:
+        raise EnduranceError(
+            f"a separation of {separation_m:g} m is less than two clearances ({2 * plan.clearance_m:g} m): "
+            "two drones' disks would overlap"
+        )
     if not budget_s > 0:
         raise EnduranceError(
             f"endurance {endurance.endurance_s:g} s leaves no flight after a {endurance.reserve_s:g} s reserve"

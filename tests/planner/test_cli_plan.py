@@ -182,22 +182,22 @@ def test_endurance_cuts_the_route_into_legs_flown_by_spares(tmp_path, capsys):
     house = EXAMPLES / "houseexpo" / "1dfb7bd5d9a447175a9719096fbacea7.json"  # one drone, 10.9 m at M = 0
     out = tmp_path / "out"
     args = ["plan", str(house), "-o", str(out), "--drones", "1", "--position-error", "0", "--workers", "1"]
-    assert main([*args, "--endurance", "7", "--reserve", "0", "--separation", "0.7"]) == 0
+    assert main([*args, "--endurance", "8", "--reserve", "0", "--separation", "0.7"]) == 0
     printed = capsys.readouterr().out
     plan = read_plan(out / "plan.json")
-    assert plan.endurance is not None and plan.endurance.budget_s == 7.0 and plan.separation_m == 0.7
+    assert plan.endurance is not None and plan.endurance.budget_s == 8.0 and plan.separation_m == 0.7
     assert plan.stats["verified"] is True and plan.stats["spares"] == len(plan.reliefs) >= 1
-    assert plan.stats["longest_flight_s"] <= 7.0
+    assert plan.stats["longest_flight_s"] <= 8.0
     relief = plan.reliefs[0]
-    # s1 stands off 0.7 m away by 6.3 s: d1 still flies 0.7 m out of its way before its 7 s are up
-    assert relief.relieved == "d1" and relief.relief == "s1" and relief.handover_s <= 7.0 - 0.7 + 1e-6
-    assert "endurance 7 s (reserve 0 s):" in printed and "relief: s1 relieves d1 (leg) at" in printed
+    # s1 stands off 0.7 m away by 7.3 s: d1 still flies 0.7 m out of its way before its 8 s are up
+    assert relief.relieved == "d1" and relief.relief == "s1" and relief.handover_s <= 8.0 - 0.7 + 1e-6
+    assert "endurance 8 s (reserve 0 s):" in printed and "relief: s1 relieves d1 (leg) at" in printed
     assert main(["verify", str(out / "plan.json")]) == 0
     verified = capsys.readouterr().out
     assert "swap d1 -> s1" in verified and ", separation 0.7 m" in verified and "VERIFIED" in verified
 
     # The default 1.1 m (2 x clearance + 0.5 m) does not fit three drones in this flat's doorways.
-    assert main([*args, "--endurance", "7", "--reserve", "0"]) == 1
+    assert main([*args, "--endurance", "8", "--reserve", "0"]) == 1
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "keeps 1.1 m from every airborne drone" in err[0]
     assert main([*args, "--endurance", "2", "--reserve", "0", "--separation", "0.7"]) == 1

@@ -210,6 +210,11 @@ def test_fitted_plan_keeps_drones_the_separation_apart():
     assert report.separation.distance_m >= SEPARATION_M - 1e-6
 
 
+def test_separation_below_two_clearances_is_refused_in_one_line():
+    with pytest.raises(EnduranceError, match=r"^a separation of 0.5 m is less than two clearances \(0.6 m\)"):
+        _fit(_ring_team(), Endurance(16.0, 2.0), pad=(1.0, 9.0), separation_m=0.5)
+
+
 def test_plan_closer_than_its_separation_is_not_verified():
     """A hand-over at the post itself (plans before stand-offs) holds make-before-break, but
     puts two drones on one point: a plan promising 1.1 m is refused, saying so."""
