@@ -209,8 +209,9 @@ def flown_tracks(
     rebooted (until its last airborne position) stops watching, which tracks cannot say (a
     track's drone stays at its last point), so every track ends there: what is checked is the
     state at that moment, never better than the truth. A relief sees from its start ("relief
-    started"), a relieved drone until its hold was released ("relieved"): on the ground, or
-    landing, neither watches. Raises FleetInputError when the search
+    started"), a relieved drone until it left its post ("relieved"): on the ground, or on its
+    way to land, neither watches; it is airborne (`Track.down_s`, for the closest approach)
+    until it "landed". Raises FleetInputError when the search
     never started, or when it holds no positions of the `track` kind (true ones: of any drone of
     the segment)."""
     head = records[0]
@@ -242,8 +243,13 @@ def flown_tracks(
             pts.append((t, ev["x_m"], ev["y_m"]))
     up = {r["note"]["drone"]: r["t"] - t0 for r in _note_times(records, NoteKind.RELIEF_STARTED) if r["t"] >= t0}
     down = {r["note"]["drone"]: r["t"] - t0 for r in _note_times(records, NoteKind.RELIEVED) if r["t"] >= t0}
+    landed = {
+        r["note"]["drone"]: r["t"] - t0
+        for r in _note_times(records, NoteKind.LANDED)
+        if r["t"] >= t0 and r["note"]["drone"] in down
+    }
     tracks = tuple(
-        Track(d, tuple(p[0] for p in pts), tuple((p[1], p[2]) for p in pts), up.get(d), down.get(d))
+        Track(d, tuple(p[0] for p in pts), tuple((p[1], p[2]) for p in pts), up.get(d), down.get(d), landed.get(d))
         for d, pts in points.items()
         if pts
     )
@@ -303,18 +309,20 @@ def teams_on_one_clock(
 
 def read_flown(path: str | Path, track: TrackKind = TrackKind.REPORTED) -> TrackSet:
     """The tracks flown according to the journal at `path` (what `fleet verify` checks), with
-    the swaps flown when the first plan (OUTDIR/plan.json beside the journal) has reliefs."""
+    the swaps flown and the separation asked when the first plan (OUTDIR/plan.json beside the
+    journal) has them."""
     records = read_journal(path)
     flown = flown_tracks(records, track=track)
     plan_path = Path(path).parent / "plan.json"
     if flown.plan_index != 1 or not plan_path.exists():
         return flown.tracks
-    return replace(flown.tracks, swaps=flown_swaps(records, read_plan(plan_path)))
+    plan = read_plan(plan_path)
+    return replace(flown.tracks, swaps=flown_swaps(records, plan), separation_m=plan.separation_m)
 
 
 def flown_swaps(records: Sequence[dict], plan: Plan) -> tuple[SwapCheck, ...]:
-    """Each relief of `plan` whose relieved drone left ("relieved"): did its relief reach the
-    point ("reached" its waypoint) first?"""
+    """Each relief of `plan` whose relieved drone left its post ("relieved"): did its relief
+    reach its stand-off ("reached" that waypoint) first?"""
 
     def when(what: NoteKind, drone: str, detail: str = "") -> float | None:
         return next(
@@ -332,7 +340,7 @@ def flown_swaps(records: Sequence[dict], plan: Plan) -> tuple[SwapCheck, ...]:
         if left is None:
             continue
         at = plan.drone(relief.relieved).waypoints[relief.waypoint]
-        arrived = when(NoteKind.REACHED, relief.relief, f"waypoint {relief.relief_waypoint} ")
+        arrived = when(NoteKind.REACHED, relief.relief, f"waypoint {relief.approach_waypoint} ")
         out.append(flown_swap(relief, (at.x, at.y), arrived, left))
     return tuple(out)
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import shapely
@@ -61,8 +61,10 @@ def verify_plan(
     the same sequence of views, so only the nominal one is run. Each drone may be anywhere
     flyable within `position_error_m` of where the plan puts it (None: the plan's own
     `position_error_m`; see `robust_views`). Every relief must hold make-before-break
-    (`swaps`). `mapper` (a pool's map) computes the views of each timing's samples ahead, in
-    parallel. A check that leaves only slivers is run again on finer cells (`refine`)."""
+    (`swaps`), and the drones must keep the plan's `separation_m` over the nominal timing (a
+    plan's promise, broken before anyone flies: not verified). `mapper` (a pool's map) computes
+    the views of each timing's samples ahead, in parallel. A check that leaves only slivers is
+    run again on finer cells (`refine`)."""
 
     def at(cell: float | None) -> VerificationReport:
         return _verify_plan(plan, floor, seeds, cell, position_error_m, mapper)
@@ -103,14 +105,16 @@ def _verify_plan(
         _check(space, tr, t.name, t.seed, plan.sensor_range_m, error_m, mapper) for t, tr in zip(chosen, tracks)
     )
     swaps = check_swaps(plan, [event_times(plan, t) for t in chosen] if plan.reliefs else [])
-    return VerificationReport(
+    report = VerificationReport(
         cleared=all(r.cleared for r in results) and all(s.held for s in swaps),
         timings=results,
         notes=notes,
         separation=closest_approach(tracks[0]),
         swaps=swaps,
+        separation_m=plan.separation_m,
         **base,
     )
+    return replace(report, cleared=report.cleared and report.separated)
 
 
 def verify_tracks(
@@ -120,13 +124,16 @@ def verify_tracks(
     cell_m: float | None = None,
     sensor_range_m: float | None = None,
     swaps: Sequence[SwapCheck] = (),
+    separation_m: float | None = None,
 ) -> VerificationReport:
     """Check timed trajectories (e.g. flown ones) on `floor`: one timing, named "tracks",
-    on the positions themselves (no position error); every swap flown must have held. A
-    check that leaves only slivers is run again on finer cells (`refine`)."""
+    on the positions themselves (no position error); every swap flown must have held. Drones
+    closer than `separation_m` are reported, not failed: what was flown is past, and whether it
+    cleared the floor does not depend on it. A check that leaves only slivers is run again on
+    finer cells (`refine`)."""
 
     def at(cell: float | None) -> VerificationReport:
-        return _verify_tracks(floor, tracks, cell, sensor_range_m, swaps)
+        return _verify_tracks(floor, tracks, cell, sensor_range_m, swaps, separation_m)
 
     return refined(at(cell_m), at)
 
@@ -137,6 +144,7 @@ def _verify_tracks(
     cell_m: float | None,
     sensor_range_m: float | None,
     swaps: Sequence[SwapCheck],
+    separation_m: float | None,
 ) -> VerificationReport:
     tracks = tuple(tracks)
     if not tracks:
@@ -152,6 +160,7 @@ def _verify_tracks(
         timings=(result,),
         separation=closest_approach(tracks),
         swaps=tuple(swaps),
+        separation_m=separation_m,
         **base,
     )
 

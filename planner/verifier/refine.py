@@ -31,8 +31,11 @@ MAX_FINE_CELLS = 1_000_000
 
 
 def slivers_only(report: VerificationReport) -> bool:
-    """Not cleared only by small contaminated remainders: no problem, every swap held."""
+    """Not cleared only by small contaminated remainders: no problem, every swap held, the
+    drones kept their separation."""
     if report.cleared or report.problems or not report.timings or not all(s.held for s in report.swaps):
+        return False
+    if not report.separated:
         return False
     small = min(SLIVER_M2, SLIVER_SHARE * report.free_area_m2)
     return all(t.cleared or t.contaminated_area_m2 <= small for t in report.timings)

@@ -26,12 +26,12 @@ SPEEDUP = 8.0
 
 def _relief_plan() -> Plan:
     """The 40 m ring corridor: d1 sweeps the bottom and right legs (12.8 s at 5 m/s) while d2
-    guards the left leg from (4, 20); fitted to 9 s flights, spares from (20, 4) relieve both."""
+    guards the left leg from (4, 20); fitted to 10 s flights, spares from (20, 4) relieve both, 1.1 m apart."""
     floor = floor_from_rings([(0, 0), (40, 0), (40, 40), (0, 40)], [[(8, 8), (32, 8), (32, 32), (8, 32)]])
     d1 = DronePlan("d1", (Waypoint(4, 4), Waypoint(36, 4), Waypoint(36, 36)))
     d2 = DronePlan("d2", (Waypoint(4, 20),))
     plan = Plan(floor, (d1, d2), origin=ORIGIN, speed_m_s=5.0, altitude_m=3.0)
-    fitted = fit_endurance(plan, Endurance(9.0, 0.0), flyable_space(floor, 0.3).reachable, pad=(20.0, 4.0))
+    fitted = fit_endurance(plan, Endurance(10.0, 0.0), flyable_space(floor, 0.3).reachable, pad=(20.0, 4.0))
     return replace(fitted, stats={**fitted.stats, "verified": True})
 
 
@@ -90,7 +90,7 @@ def test_a_journal_whose_guard_left_before_its_relief_arrived_is_rejected(flown)
         if r["kind"] == "note"
         and r["note"]["what"] == "reached"
         and r["note"]["drone"] == "s2"
-        and r["note"]["detail"].startswith(f"waypoint {plan.reliefs[1].relief_waypoint} ")
+        and r["note"]["detail"].startswith(f"waypoint {plan.reliefs[1].approach_waypoint} ")
     )
     early = [
         {**r, "t": arrived - 1.0}
@@ -167,3 +167,22 @@ def test_a_relief_waits_for_a_late_explorer_but_not_for_a_guard():
     poll()
     assert launches["s1"].handover_s - launches["s1"].takeoff_s > 0.4
     assert "s1" in {c.drone for c in sent if isinstance(c, SetMode) and c.mode == "GUIDED"}
+
+
+def test_flown_hand_overs_keep_the_drones_apart(flown, capsys):
+    """Main's reliefs flew onto the very point their drone held: the journal's closest approach
+    was 0.00 m. Now each stands off 1.1 m away until the relieved drone left."""
+    plan, outdir, _ = flown
+    flown_set = read_flown(outdir / "run.jsonl")
+    assert flown_set.separation_m == plan.separation_m == pytest.approx(1.1)
+    report = verify_tracks(
+        flown_set.environment,
+        flown_set.tracks,
+        cell_m=CELL_M,
+        swaps=flown_set.swaps,
+        separation_m=flown_set.separation_m,
+    )
+    assert report.cleared and report.separation.distance_m > 0.7, report.separation  # 1.07 m measured
+    assert main(["verify", str(outdir / "run.jsonl"), "--cell", str(CELL_M)]) == 0
+    out = capsys.readouterr().out
+    assert "closest approach: " in out and ", separation 1.1 m" in out
