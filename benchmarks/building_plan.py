@@ -118,9 +118,8 @@ def fly(plan, speedup: float) -> None:
     if outcome.report is not None:
         for line in format_building_report(outcome.report, "flown"):
             print(line)
-    print(
-        f"flown {'CLEARED' if outcome.cleared else 'NOT cleared'}: {len(vehicles)} mocks, {wall_s:.1f} s wall at {speedup:g}x"
-    )
+    verdict = "CLEARED" if outcome.cleared else "NOT cleared"
+    print(f"flown {verdict}: {len(vehicles)} mocks, {wall_s:.1f} s wall at {speedup:g}x")
 
 
 if __name__ == "__main__":
