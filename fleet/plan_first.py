@@ -8,6 +8,7 @@ missions/ for an origin, and the team planner's deliberation log.
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import replace
 from pathlib import Path
 
 from fleet.errors import FleetError, FleetInputError
@@ -38,7 +39,8 @@ def plan_outdir(
     plan = outcome.plan
     if verify:
         report = verify_plan(plan)
-        plan.stats["verified"] = report.cleared
+        plan = plan.with_stats(verified=report.cleared)
+        outcome = replace(outcome, plan=plan)
         if not report.cleared:
             raise PlanRejected(f"{floor_path}: the plan failed its own verification; nothing was flown")
     out = Path(outdir)

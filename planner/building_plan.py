@@ -16,7 +16,7 @@ unique over the building.
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from shapely.geometry import Polygon
@@ -72,6 +72,10 @@ class BuildingPlan:
     @property
     def drones(self) -> int:
         return sum(len(lv.plan.drones) for lv in self.levels)
+
+    def with_stats(self, **changes) -> BuildingPlan:
+        """This plan with `changes` in its stats (a plan is never changed in place)."""
+        return replace(self, stats={**self.stats, **changes})
 
     def to_json(self) -> dict:
         return {

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import json
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from enum import StrEnum
 from pathlib import Path
 
@@ -126,6 +126,10 @@ class Plan:
             if d.id == drone_id:
                 return d
         raise KeyError(drone_id)
+
+    def with_stats(self, **changes) -> Plan:
+        """This plan with `changes` in its stats (a plan is never changed in place)."""
+        return replace(self, stats={**self.stats, **changes})
 
     def to_json(self) -> dict:
         out = {

@@ -141,8 +141,7 @@ def _fitted(
         separation_m=options.separation_m,
     )
     elapsed = clock() - t0
-    plan.stats["planning_time_s"] = round(elapsed, 3)
-    return replace(outcome, plan=plan, planning_time_s=elapsed)
+    return replace(outcome, plan=plan.with_stats(planning_time_s=round(elapsed, 3)), planning_time_s=elapsed)
 
 
 def debug_info(route: SingleDronePlan) -> dict:
@@ -227,7 +226,7 @@ def _team_plan(
         judge=_judge,
     )
     elapsed = clock() - t0
-    plan.stats["planning_time_s"] = round(elapsed, 3)
+    plan = plan.with_stats(planning_time_s=round(elapsed, 3))
     outcome = PlanOutcome(plan, team, elapsed, team_debug_info(team), deliberation=tuple(log), summary=tuple(summary))
     return _fitted(outcome, options, t0, clock)
 

@@ -203,7 +203,7 @@ def run(args: argparse.Namespace) -> int:
         plan = outcome.plan
         if not args.no_verify:
             report = verify_plan(plan, mapper=pool.map)
-            plan.stats["verified"] = report.cleared
+            plan = plan.with_stats(verified=report.cleared)
     out.mkdir(parents=True, exist_ok=True)
     files = Outdir(out)
     write_plan(plan, files.plan)

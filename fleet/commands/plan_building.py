@@ -31,7 +31,7 @@ def run_building(args: argparse.Namespace, building: Building, options: PlanOpti
     report = None
     if not args.no_verify:
         report = verify_building(plan, mapper=mapper)
-        plan.stats["verified"] = report.cleared
+        plan = plan.with_stats(verified=report.cleared)
     out.root.mkdir(parents=True, exist_ok=True)
     write_building_plan(plan, out.building_plan)
     written = [out.building_plan]
