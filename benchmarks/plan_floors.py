@@ -16,9 +16,10 @@ finds no more once moves that recontaminate a cleared area are pruned.
 --sensor-range plans teams (--drones, default auto) for each sensor range given in metres
 ("unlimited" for none; with no value: unlimited, 8, 4 and 2), FOLDER defaulting to
 ../shared/floorplans/houseexpo and ../shared/floorplans/generated: per floor and range the
-drones, the static cover at that range, metres flown, planning time (wall and CPU: the CPU time
-is steadier on a shared machine) and verified at that range; per floor set and range the
-medians, the floors above their static cover (there should be none) and how many verified.
+drones, the lower bound (with the range bound of `line_sweep`), the static cover at that range,
+metres flown, planning time (wall and CPU: the CPU time is steadier on a shared machine) and
+verified at that range; per floor set and range the medians, the floors above their static
+cover (there should be none) and how many verified.
 Targets on HouseExpo at 4 m: median planning time <= 3 s, every floor that has a plan verified.
 """
 
@@ -224,7 +225,7 @@ def range_main(args) -> int:
     files = floor_files(args)
     rows = []
     print(
-        f"{'floor':<36} {'range':>9} {'result':<9} {'drones':>6} {'cover':>5} {'method':<18} "
+        f"{'floor':<36} {'range':>9} {'result':<9} {'drones':>6} {'lower':>5} {'cover':>5} {'method':<18} "
         f"{'route_m':>7} {'plan_s':>7} {'cpu_s':>7} verified"
     )
     for f in files:
@@ -233,18 +234,20 @@ def range_main(args) -> int:
             cpu0 = time.process_time()
             result, outcome, plan_s = timed_plan(f, options)
             cpu_s = time.process_time() - cpu0
-            n = cover = None
+            n = cover = lower = None
             method, route_m, verified = "-", float("nan"), None
             if outcome is not None:
                 s = outcome.plan.stats
                 n, cover, route_m = s["drones"], s.get("drones_static_cover", 1), s["path_length_m"]
+                lower = s.get("drones_lower_bound", 1)
                 method = s.get("method", "single drone")
                 if not args.no_verify:
                     verified = verify_plan(outcome.plan).cleared
             name = "unlimited" if rng is None else f"{rng:g} m"
             rows.append((f.parent.name, name, result, n, cover, route_m, plan_s, cpu_s, verified))
             print(
-                f"{f.stem[:36]:<36} {name:>9} {result:<9} {n or '-':>6} {cover or '-':>5} {method[:18]:<18} "
+                f"{f.stem[:36]:<36} {name:>9} {result:<9} {n or '-':>6} {lower or '-':>5} {cover or '-':>5} "
+                f"{method[:18]:<18} "
                 f"{route_m:7.1f} {plan_s:7.2f} {cpu_s:7.2f} {verified}",
                 flush=True,
             )

@@ -203,6 +203,11 @@ def _team_plan(
             "drones_above_lower_bound": len(team.drones) - team.lower_bound,
             "smaller_team": team.smaller_team,
             "drones_static_cover": team.upper_bound,
+            **(
+                {"drones_range_lower_bound": team.range_bound.drones, "range_bound_square_m": team.range_bound.side_m}
+                if team.range_bound is not None
+                else {}
+            ),
             "method": team.method,
             "path_length_m": round(team.length_m, 3),
             "makespan_s": round(team.makespan_m / options.speed_m_s, 3),

@@ -232,7 +232,9 @@ def run(args: argparse.Namespace) -> int:
         written += write_missions(plan, out, firmware=args.firmware, dwell_s=args.dwell)
     s = plan.stats
     bounds = (
-        f" (lower bound {s['drones_lower_bound']}, static cover {s['drones_static_cover']}; "
+        f" (lower bound {s['drones_lower_bound']}"
+        + (f", range bound {s['drones_range_lower_bound']}" if s.get("drones_range_lower_bound") else "")
+        + f", static cover {s['drones_static_cover']}; "
         f"a smaller team: {s['smaller_team'].split(';')[0]})"
         if "drones_static_cover" in s
         else ""

@@ -38,6 +38,9 @@ RANGE_MARGIN_M = 0.1  # the range is shrunk by this besides the position error (
 WALL_GAP_M = 0.05  # stations and posts keep the flyable clearance plus this from the walls
 MIN_STEP_M = 1.0  # the least step between stations (sets rho)
 MAX_STEP_M = 2.5
+RETRY_REACH = (1.0, 0.85)  # the reach, then shrunk, where no candidate verifies
+MAX_VERIFIED = 4  # candidates judged at most (a verification takes seconds)
+VERIFY_SEEDS = (0,)  # the nominal timing and one seeded timing (plan_floors checks all of them)
 SQUARE_TOL_M = 0.01  # the bound's square search stops this close to the largest square
 Interval = tuple[float, float]
 XY = tuple[float, float]
@@ -109,37 +112,46 @@ def line_sweep(
     plan_clearance_m: float = 0.3,
     max_drones: float = math.inf,
     check: Callable[[], None] = lambda: None,
+    mapper: Callable = map,
 ) -> LineSweep | None:
-    """The verified line sweep of `floor` with the fewest drones over both principal axes
-    and both directions (None: none verified with at most `max_drones`). `clearance_m` is
-    the flyable clearance the posts keep from walls; `plan_clearance_m` the plan's own."""
+    """The verified line sweep of `floor` with the fewest drones we find over both principal
+    axes and both directions (None: none verified with at most `max_drones`). `clearance_m`
+    is the flyable clearance the posts keep from walls; `plan_clearance_m` the plan's own.
+    Candidates are judged fewest drones first; where one fails, the next is tried, then all
+    again with a shorter reach (more drones, shorter steps), at most `MAX_VERIFIED` in all."""
     from planner.verifier import verify_plan  # the judge, loaded only when a sweep is tried
 
     reach_m = sensor_range_m - corner_reach_m(position_error_m) - RANGE_MARGIN_M
-    if reach_m <= MIN_STEP_M:
-        return None
-    candidates = []
-    for angle in _principal_angles(floor.polygon):
-        for reverse in (False, True):
+    tried = 0
+    for shrink in RETRY_REACH:
+        if reach_m * shrink <= MIN_STEP_M:
+            return None
+        candidates = []
+        for angle in _principal_angles(floor.polygon):
+            for reverse in (False, True):
+                check()
+                turned = _turned(floor.polygon, angle, reverse)
+                configs = _sweep_configs(turned, reach_m * shrink, clearance_m + WALL_GAP_M)
+                if configs is None or len(configs[0]) > max_drones:
+                    continue
+                back = [[_turned_back(p, angle, reverse) for p in c] for c in configs]
+                candidates.append((len(configs[0]), len(configs), angle, back))
+        for _, _, angle, configs in sorted(candidates, key=lambda c: c[:2]):
+            if tried == MAX_VERIFIED:
+                return None
             check()
-            configs = _sweep_configs(_turned(floor.polygon, angle, reverse), reach_m, clearance_m + WALL_GAP_M)
-            if configs is None or len(configs[0]) > max_drones:
-                continue
-            back = [[_turned_back(p, angle, reverse) for p in c] for c in configs]
-            candidates.append((len(configs[0]), angle, back))
-    for n, angle, configs in sorted(candidates, key=lambda c: c[0]):
-        check()
-        drones = synchronised_line(configs)
-        plan = Plan(
-            floor,
-            drones,
-            clearance_m=plan_clearance_m,
-            sensor_range_m=sensor_range_m,
-            position_error_m=position_error_m,
-        )
-        if verify_plan(plan).cleared:
-            lengths = [d.path_length_m for d in drones]
-            return LineSweep(drones, math.degrees(angle), len(configs), sum(lengths), max(lengths))
+            tried += 1
+            drones = synchronised_line(configs)
+            plan = Plan(
+                floor,
+                drones,
+                clearance_m=plan_clearance_m,
+                sensor_range_m=sensor_range_m,
+                position_error_m=position_error_m,
+            )
+            if verify_plan(plan, seeds=VERIFY_SEEDS, mapper=mapper).cleared:
+                lengths = [d.path_length_m for d in drones]
+                return LineSweep(drones, math.degrees(angle), len(configs), sum(lengths), max(lengths))
     return None
 
 
@@ -379,6 +391,5 @@ def synchronised_line(configs: Sequence[Sequence[XY]]) -> tuple[DronePlan, ...]:
             points[d].append(cur[d])
             waits[d].append([])
     return tuple(
-        DronePlan(ids[d], tuple(Waypoint(x, y, tuple(w)) for (x, y), w in zip(points[d], waits[d])))
-        for d in range(n)
+        DronePlan(ids[d], tuple(Waypoint(x, y, tuple(w)) for (x, y), w in zip(points[d], waits[d]))) for d in range(n)
     )

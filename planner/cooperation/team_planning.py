@@ -33,6 +33,7 @@ from planner.single_drone import MIN_ROOMS, plan_single_drone
 if TYPE_CHECKING:  # the team methods load in `plan_team` when one drone does not do
     from planner.composed.composition import Progress
     from planner.cooperation.division import Division
+    from planner.cooperation.line_sweep import LineSweep, RangeBound
     from planner.cooperation.sweep import Deliberation, SweepResult
     from planner.cooperation.team_search import TeamSearchResult
 
@@ -43,6 +44,7 @@ SINGLE_SHARE = 0.75  # of the time limit, for the one-drone attempt
 # (team move maps, idle drones follow the explorer): fast maps first, then finer, then the convoy
 SWEEP_VARIANTS = (("factored", False), ("sampled", False), ("factored", True))
 MAX_JOINT_SEARCH_NODES = 16
+OTHERS_SHARE = 0.25  # of the time left, for methods that might beat a line sweep
 # the joint search (any drone may move next) only on small G_v; on a larger one the sweep moves on a
 # thinned G_v (`sparse_moves`)
 SPARSE_MOVES_NODES = 24
@@ -72,6 +74,8 @@ class TeamPlan:
     search: TeamSearchResult | None = None
     sweep: SweepResult | None = None
     division: Division | None = None
+    line: LineSweep | None = None
+    range_bound: RangeBound | None = None  # with a sensor range: the range lower bound (in `lower_bound`)
 
     @property
     def upper_bound(self) -> int:
@@ -79,7 +83,8 @@ class TeamPlan:
 
     @property
     def smaller_team(self) -> str:
-        return smaller_team(len(self.drones), self.lower_bound, self.attempts)
+        why = lower_why(self.lower_bound, self.range_bound)
+        return smaller_team(len(self.drones), self.lower_bound, self.attempts, why)
 
     def cut_views(self) -> tuple:
         """What the picture draws as cuts: the views held at the guard posts of a division, or
@@ -152,16 +157,48 @@ def plan_team(
     cover_nodes = static_cover(fs, check=budget.check)
     cover = tuple(fs.xy(n) for n in cover_nodes)
     lower = 2 if floor.holes else 1
+    range_bound = None
+    if sensor_range_m is not None:
+        from planner.cooperation.line_sweep import range_lower_bound
+
+        range_bound = range_lower_bound(floor, sensor_range_m)
+        lower = max(lower, range_bound.drones)
     limit = math.inf if max_drones is None else max_drones
     attempts: list[Attempt] = []
+    line = None
 
     def done(drones, method, length_m, makespan_m, search=None, sweep=None, division=None) -> TeamPlan:
         return TeamPlan(
-            tuple(drones), method, lower, cover, length_m, makespan_m, tuple(attempts), fs, search, sweep, division
+            tuple(drones),
+            method,
+            lower,
+            cover,
+            length_m,
+            makespan_m,
+            tuple(attempts),
+            fs,
+            search,
+            sweep,
+            division,
+            line if method == "line sweep" else None,
+            range_bound,
         )
 
     if limit < lower:
-        raise NoPlanError(f"{max_drones} drone(s) cannot clear {floor.name}: it has a hole, so at least 2 are needed")
+        raise NoPlanError(
+            f"{max_drones} drone(s) cannot clear {floor.name}: at least {lower} are needed "
+            f"({lower_why(lower, range_bound)})"
+        )
+    if sensor_range_m is not None and len(cover) > lower:
+        # The line sweep first: where it reaches the lower bound nothing else is tried, and
+        # elsewhere the other methods must beat it (a method that needs fewer drones wins).
+        line = _line(floor, attempts, min(limit, len(cover) - 1), clearance_m, sensor_range_m, position_error_m, budget)
+        if line is not None:
+            plan = done(line.drones, "line sweep", line.length_m, line.makespan_m)
+            if len(line.drones) <= lower:
+                return plan
+            limit = min(limit, len(line.drones) - 1)
+            budget = budget.share(OTHERS_SHARE)
     if lower == 1 and len(cover) > 1:
         t0 = clock()
         try:
@@ -280,6 +317,8 @@ def plan_team(
                     result,
                 )
         n += 1
+    if line is not None:
+        return done(line.drones, "line sweep", line.length_m, line.makespan_m)
     if len(cover) <= limit:
         attempts.append(Attempt(len(cover), "static cover", "planned", 0.0))
         if start is None:
@@ -297,7 +336,8 @@ def plan_team(
     tried = ", ".join(f"{a.drones} by {a.method} ({a.outcome})" for a in attempts)
     raise NoPlanError(
         f"found no plan for {floor.name} with at most {max_drones} drone(s) (tried {tried}); that does not "
-        f"prove {max_drones} too few: only the lower bound {lower} is proved ({LOWER_BOUND[lower]}), and the "
+        f"prove {max_drones} too few: only the lower bound {lower} is proved ({lower_why(lower, range_bound)}), "
+        "and the "
         f"static-guard cover takes {len(cover)}"
     )
 
@@ -312,19 +352,28 @@ OUTCOME = {
 LOWER_BOUND = {1: "a search needs a drone", 2: "with a hole, the shadow behind it never vanishes for one drone"}
 
 
-def smaller_team(drones: int, lower: int, attempts: Sequence[Attempt]) -> str:
+def lower_why(lower: int, range_bound: RangeBound | None) -> str:
+    """What proves the lower bound `lower`: a hole, or the range bound's square."""
+    if range_bound is not None and range_bound.drones == lower and lower > 1:
+        return (
+            f"a {range_bound.side_m:.1f} m square of free space needs ceil(side / 2r) = {lower} drones "
+            "at this range (line_sweep.range_lower_bound)"
+        )
+    return LOWER_BOUND[min(lower, 2)]
+
+
+def smaller_team(drones: int, lower: int, attempts: Sequence[Attempt], why: str | None = None) -> str:
     """Whether a team smaller than `drones` is ruled out (and by what) or only not found."""
+    why = why or LOWER_BOUND[min(lower, 2)]
     if drones <= lower:
-        return f"ruled out: {LOWER_BOUND[lower]}" if drones > 1 else "none: one drone is the fewest"
+        return f"ruled out: {why}" if drones > 1 else "none: one drone is the fewest"
     found = min(
         (a for a in attempts if a.outcome == "planned" and a.drones < drones), key=lambda a: a.drones, default=None
     )
     if found is not None:
         return f"found: {found.drones} by {found.method}; the others explore parts at the same time, to end sooner"
     tried = "; ".join(f"{a.drones} by {a.method}: {OUTCOME[a.outcome]}" for a in attempts if a.drones < drones)
-    return (
-        f"not found (not ruled out: only {lower} is proved, {LOWER_BOUND[lower]}); tried {tried or 'no smaller team'}"
-    )
+    return f"not found (not ruled out: only {lower} is proved, {why}); tried {tried or 'no smaller team'}"
 
 
 def _fewer_guards(
@@ -344,6 +393,39 @@ def _fewer_guards(
     detail = f"{found.sets_tried} guard sets of {found.posts} posts planned, guard counts {list(found.sizes)}"
     attempts.append(Attempt(n, "division by guards (posts)", outcome, budget.clock() - t0, detail))
     return found.division
+
+
+def _line(
+    floor: Floor,
+    attempts: list[Attempt],
+    max_drones: float,
+    clearance_m: float,
+    sensor_range_m: float,
+    position_error_m: float,
+    budget: Budget,
+) -> LineSweep | None:
+    """The verified line sweep with at most `max_drones` (`line_sweep`); the attempt goes to `attempts`."""
+    from planner.cooperation.line_sweep import line_sweep
+
+    t0 = budget.clock()
+    try:
+        found = line_sweep(
+            floor,
+            sensor_range_m=sensor_range_m,
+            position_error_m=position_error_m,
+            clearance_m=clearance_m,
+            max_drones=max_drones,
+            check=budget.check,
+        )
+    except PlanningTimeout as exc:
+        attempts.append(Attempt(int(max_drones), "line sweep", "timeout", budget.clock() - t0, str(exc)))
+        return None
+    if found is None:
+        attempts.append(Attempt(int(max_drones), "line sweep", "no-plan", budget.clock() - t0, "none verified"))
+        return None
+    detail = f"{found.stations} team moves, sweeping at {found.angle_deg:g} deg"
+    attempts.append(Attempt(len(found.drones), "line sweep", "planned", budget.clock() - t0, detail))
+    return found
 
 
 def _hold_posts(division: Division, deliberate: Deliberation) -> list[int]:
