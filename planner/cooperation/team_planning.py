@@ -44,7 +44,7 @@ SINGLE_SHARE = 0.75  # of the time limit, for the one-drone attempt
 # (team move maps, idle drones follow the explorer): fast maps first, then finer, then the convoy
 SWEEP_VARIANTS = (("factored", False), ("sampled", False), ("factored", True))
 MAX_JOINT_SEARCH_NODES = 16
-OTHERS_SHARE = 0.25  # of the time left, for methods that might beat a line sweep
+OTHERS_SHARE = 0.1  # of the time left, for methods that might beat a line sweep
 # the joint search (any drone may move next) only on small G_v; on a larger one the sweep moves on a
 # thinned G_v (`sparse_moves`)
 SPARSE_MOVES_NODES = 24
