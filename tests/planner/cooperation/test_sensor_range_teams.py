@@ -3,10 +3,12 @@ honour it, stay within the static cover at the same range, and verify at that ra
 the nominal and seeded random timings."""
 
 import math
+import time
 
 import shapely
 
 from planner.composed.structures import floor_structures
+from planner.cooperation.division import divide
 from planner.cooperation.static_cover import static_cover
 from planner.cooperation.sweep import sweep
 from planner.cooperation.synchronise import synchronised_drones
@@ -14,7 +16,7 @@ from planner.cooperation.team_planning import widest_view
 from planner.cooperation.team_search import TeamGraph
 from planner.floors import catalogue
 from planner.plan_file import Plan
-from planner.planning import PlanOptions, make_plan
+from planner.search.surveillance import Budget
 from planner.verifier import verify_plan
 from planner.verifier.schedule import moving_drones
 
@@ -33,16 +35,17 @@ def test_the_static_cover_at_a_range_sees_everything_within_range():
 
 
 def test_a_division_at_a_range_holds_clipped_views_and_verifies():
+    """(Called directly: `plan_team` takes the line sweep here, which also reaches 2.)"""
     floor = catalogue.pillar_room(6.0, 1.0)
-    outcome = make_plan(floor, PlanOptions(drones=None, sensor_range_m=2.5))
-    plan, team = outcome.plan, outcome.route
-    assert plan.stats["method"] == "division by guards" and plan.sensor_range_m == 2.5
-    assert plan.stats["drones"] == 2 == plan.stats["drones_lower_bound"]  # a hole: 2 at any range
-    assert plan.stats["drones"] <= plan.stats["drones_static_cover"]
-    held = team.cut_views()
+    fs = floor_structures(floor, 0.3, sensor_range_m=2.5)
+    cover = static_cover(fs)
+    division = divide(fs, max_drones=len(cover) - 1, clearance_m=0.3, budget=Budget(time.perf_counter, math.inf))
+    assert division.drones == 2 < len(cover)  # a hole: 2 at any range
+    held = [fs.space.view(g) for g in division.guards]
     assert held and all(v.area <= math.pi * 2.5**2 for v in held)
     # the parts are bounded by the guard's range: none of them meets the held views
-    assert all(p.intersection(v).area < 1e-6 for p in team.parts for v in held)
+    assert all(p.region.intersection(v).area < 1e-6 for p in division.parts for v in held)
+    plan = Plan(environment=floor, drones=division.drone_plans(), sensor_range_m=2.5)
     assert verify_plan(plan, seeds=SEEDS).cleared
 
 
