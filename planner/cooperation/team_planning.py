@@ -1,9 +1,11 @@
-"""Fewest drones for a guaranteed search: one drone if it can; else the division by guards
-(static guards cut the floor into parts that explorers clear, `division`) and, for team sizes
-below it, the team sweep (an explorer helped at delegation points by teammates that hold them)
-and, on small G_v, the joint team search (any drone may move next); else the static-guard
-cover, which always clears and bounds the count from above. In sweeps and team searches drones
-move one at a time; in a division explorers of different parts fly at the same time."""
+"""Fewest drones for a guaranteed search: at a sensor range the line sweep first (drones
+abreast, `line_sweep`; kept unless another method needs fewer); one drone if it can; else the
+division by guards (static guards cut the floor into parts that explorers clear, `division`)
+and, for team sizes below it, the team sweep (an explorer helped at delegation points by
+teammates that hold them) and, on small G_v, the joint team search (any drone may move next);
+else the static-guard cover, which always clears and bounds the count from above. In sweeps and
+team searches drones move one at a time; in a division explorers of different parts, and in a
+line sweep the whole line, fly at the same time."""
 
 from __future__ import annotations
 
