@@ -195,19 +195,30 @@ def _intervals(geom, y: float) -> list[Interval]:
     return merged
 
 
-def _stations(poly: Polygon, gap_m: float, steps: Callable[[float], float]) -> list[float]:
-    """Line positions: just inside every gap between the y's of the floor's vertices, and
-    between them no farther apart than `steps(y)` allows for the intervals at y."""
+def _stations(poly: Polygon, gap_m: float, steps: Callable[[float], float]) -> list[tuple[float, bool]]:
+    """Line positions, each with whether it is the middle of a gap narrower than 2 `gap_m`
+    between the y's of the floor's vertices (a wall's thickness, staggered rack ends): just
+    inside every wider gap, and between them no farther apart than `steps(y)` allows."""
     ys = sorted({round(y, 6) for ring in (poly.exterior, *poly.interiors) for _, y in ring.coords})
-    out: list[float] = []
+    out: list[tuple[float, bool]] = []
     for e0, e1 in zip(ys, ys[1:]):
         if e1 - e0 <= 2 * gap_m + 1e-3:
-            out.append((e0 + e1) / 2)
+            out.append(((e0 + e1) / 2, True))
             continue
         lo, hi = e0 + gap_m, e1 - gap_m
         k = max(1, math.ceil((hi - lo) / steps((lo + hi) / 2) - 1e-9))
-        out += [lo + (hi - lo) * i / k for i in range(k + 1)]
+        out += [(lo + (hi - lo) * i / k, False) for i in range(k + 1)]
     return out
+
+
+def _open_between(poly: Polygon, a, b) -> bool:
+    """Is every link between stations `a` and `b` (y, intervals, ...) open: the rectangle of
+    the two intervals' overlap between the two lines free of walls?"""
+    for i, j in _links(a[1], b[1]):
+        lo, hi = max(a[1][i][0], b[1][j][0]), min(a[1][i][1], b[1][j][1])
+        if shapely.box(lo, a[0], hi, b[0]).difference(poly).area > 1e-9:
+            return False
+    return True
 
 
 def _need(length_m: float, rho_m: float) -> int:
@@ -226,12 +237,20 @@ def _sweep_configs(poly: Polygon, reach_m: float, gap_m: float) -> list[list[XY]
         worst = min((reach_m**2 - ((b - a) / (2 * _need(b - a, rho))) ** 2 for a, b in _intervals(poly, y)), default=0)
         return min(MAX_STEP_M, 2 * math.sqrt(max(worst, MIN_STEP_M**2 / 4)))
 
-    stations = []
-    for y in _stations(poly, gap_m + WALL_GAP_M, step):
+    found = []
+    for y, middle in _stations(poly, gap_m + WALL_GAP_M, step):
         free, fly = _intervals(poly, y), _intervals(flyable, y)
         holds = [[f for f in fly if a <= f[0] and f[1] <= b] for a, b in free]
         if all(holds):
-            stations.append((y, free, holds))
+            found.append(((y, free, holds), middle))
+    # A station in a narrow gap sits next to a wall the line is about to meet, where its posts
+    # spread as if the wall were not there: it is kept only where the line cannot step over it
+    # (a door in a wall), not where it only parts staggered ends.
+    stations = [found[0][0]] if found else []
+    for k in range(1, len(found)):
+        st, middle = found[k]
+        if not (middle and k + 1 < len(found) and _open_between(poly, stations[-1], found[k + 1][0])):
+            stations.append(st)
     if not stations:
         return None
     counts = _counts(stations, rho)
