@@ -306,10 +306,10 @@ def _posts(interval: Interval, holds: Sequence[Interval], n: int) -> list[float]
 
 
 def _moves(stations, counts: dict[tuple[int, int], int]) -> list[list[XY]]:
-    """Team moves station to station; drones follow their intervals in order. A drone goes
-    sideways on the old station first where its new post is flyable there (a split), else
-    ahead first (a join); spare drones park; a drone wanted where none comes waits at its
-    post from the start."""
+    """Team moves station to station; drones follow their intervals in order. Where intervals
+    join a drone goes ahead first, elsewhere sideways on the old station first (a split) where
+    its new post is flyable there; spare drones park; a drone wanted where none comes waits at
+    its post from the start."""
     y0, free0, holds0 = stations[0]
     where: list[tuple[int, int] | None] = []  # the (station, interval) each drone holds; None: parked
     pos: list[XY] = []
@@ -333,10 +333,13 @@ def _moves(stations, counts: dict[tuple[int, int], int]) -> list[list[XY]]:
             for d, t in pairs:
                 x, j = posts[t]
                 where[d], final[d] = (k, j), (x, y)
-                if any(_within(x, old_holds[i]) for i in parents) or not _within(pos[d][0], holds[j]):
-                    side[d], ahead[d] = (x, pos[d][1]), (x, y)
-                else:
+                # a join goes ahead first (each old interval keeps its own line till the walls
+                # between them end), anything else sideways first, where it can
+                ahead_first = len(parents) > 1 or not any(_within(x, old_holds[i]) for i in parents)
+                if ahead_first and _within(pos[d][0], holds[j]):
                     ahead[d] = (pos[d][0], y)
+                else:
+                    side[d], ahead[d] = (x, pos[d][1]), (x, y)
             for d in set(drones) - {d for d, _ in pairs}:
                 where[d] = None
             for t in set(range(len(posts))) - {t for _, t in pairs}:
