@@ -277,6 +277,8 @@ def team_debug_info(team: TeamPlan) -> dict:
             "states_expanded": team.search.states_expanded,
             "move_maps_computed": team.search.relations_computed,
         }
+    if team.line is not None:
+        out["line_sweep"] = {"angle_deg": round(team.line.angle_deg, 3), "team_moves": team.line.moves}
     if team.sweep is not None:
         out["team_sweep"] = {
             "start": team.sweep.starts[0],

@@ -93,12 +93,12 @@ def _fits_square(poly: Polygon, half_m: float) -> bool:
 
 @dataclass(frozen=True)
 class LineSweep:
-    """A verified sweep: `drones` plans, the sweep direction (degrees from the x axis),
-    `stations` line positions, `length_m` flown by all, `makespan_m` of the longest flight."""
+    """A verified sweep: `drones` plans, the sweep direction (degrees from the x axis), how
+    many team `moves`, `length_m` flown by all, `makespan_m` of the longest flight."""
 
     drones: tuple[DronePlan, ...]
     angle_deg: float
-    stations: int
+    moves: int
     length_m: float
     makespan_m: float
 
@@ -151,7 +151,7 @@ def line_sweep(
             )
             if verify_plan(plan, seeds=VERIFY_SEEDS, mapper=mapper).cleared:
                 lengths = [d.path_length_m for d in drones]
-                return LineSweep(drones, math.degrees(angle), len(configs), sum(lengths), max(lengths))
+                return LineSweep(drones, math.degrees(angle), len(configs) - 1, sum(lengths), max(lengths))
     return None
 
 

@@ -191,10 +191,12 @@ def plan_team(
             f"{max_drones} drone(s) cannot clear {floor.name}: at least {lower} are needed "
             f"({lower_why(lower, range_bound)})"
         )
-    if sensor_range_m is not None and len(cover) > lower:
+    if sensor_range_m is not None and start is None and len(cover) > lower:
         # The line sweep first: where it reaches the lower bound nothing else is tried, and
         # elsewhere the other methods must beat it (a method that needs fewer drones wins).
-        line = _line(floor, attempts, min(limit, len(cover) - 1), clearance_m, sensor_range_m, position_error_m, budget)
+        line = _line(
+            floor, attempts, min(limit, len(cover) - 1), clearance_m, sensor_range_m, position_error_m, budget, mapper
+        )
         if line is not None:
             plan = done(line.drones, "line sweep", line.length_m, line.makespan_m)
             if len(line.drones) <= lower:
@@ -405,6 +407,7 @@ def _line(
     sensor_range_m: float,
     position_error_m: float,
     budget: Budget,
+    mapper: Callable,
 ) -> LineSweep | None:
     """The verified line sweep with at most `max_drones` (`line_sweep`); the attempt goes to `attempts`."""
     from planner.cooperation.line_sweep import line_sweep
@@ -418,6 +421,7 @@ def _line(
             clearance_m=clearance_m,
             max_drones=max_drones,
             check=budget.check,
+            mapper=mapper,
         )
     except PlanningTimeout as exc:
         attempts.append(Attempt(int(max_drones), "line sweep", "timeout", budget.clock() - t0, str(exc)))
@@ -425,7 +429,7 @@ def _line(
     if found is None:
         attempts.append(Attempt(int(max_drones), "line sweep", "no-plan", budget.clock() - t0, "none verified"))
         return None
-    detail = f"{found.stations} team moves, sweeping at {found.angle_deg:g} deg"
+    detail = f"{found.moves} team moves, sweeping at {found.angle_deg:g} deg"
     attempts.append(Attempt(len(found.drones), "line sweep", "planned", budget.clock() - t0, detail))
     return found
 
