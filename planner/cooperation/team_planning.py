@@ -1,5 +1,5 @@
-"""Fewest drones for a guaranteed search: at a sensor range the line sweep first (drones
-abreast, `line_sweep`; kept unless another method needs fewer); one drone if it can; else the
+"""Fewest drones for a guaranteed search: one drone if it can; at a sensor range then the line
+sweep (drones abreast, `line_sweep`; kept unless another method needs fewer); else the
 division by guards (static guards cut the floor into parts that explorers clear, `division`)
 and, for team sizes below it, the team sweep (an explorer helped at delegation points by
 teammates that hold them) and, on small G_v, the joint team search (any drone may move next);
@@ -191,18 +191,6 @@ def plan_team(
             f"{max_drones} drone(s) cannot clear {floor.name}: at least {lower} are needed "
             f"({lower_why(lower, range_bound)})"
         )
-    if sensor_range_m is not None and start is None and len(cover) > lower:
-        # The line sweep first: where it reaches the lower bound nothing else is tried, and
-        # elsewhere the other methods must beat it (a method that needs fewer drones wins).
-        line = _line(
-            floor, attempts, min(limit, len(cover) - 1), clearance_m, sensor_range_m, position_error_m, budget, mapper
-        )
-        if line is not None:
-            plan = done(line.drones, "line sweep", line.length_m, line.makespan_m)
-            if len(line.drones) <= lower:
-                return plan
-            limit = min(limit, len(line.drones) - 1)
-            budget = budget.share(OTHERS_SHARE)
     if lower == 1 and len(cover) > 1:
         t0 = clock()
         try:
@@ -223,6 +211,18 @@ def plan_team(
             return done([DronePlan("d1", wps)], "single drone", single.length_m, single.length_m)
         except (NoPlanError, PlanningTimeout) as exc:
             attempts.append(Attempt(1, "single drone", _kind(exc), clock() - t0, str(exc)))
+    if sensor_range_m is not None and start is None and len(cover) > lower:
+        # Then the line sweep: where it reaches the lower bound nothing else is tried, and
+        # elsewhere the other methods must beat it (a method that needs fewer drones wins).
+        line = _line(
+            floor, attempts, min(limit, len(cover) - 1), clearance_m, sensor_range_m, position_error_m, budget, mapper
+        )
+        if line is not None:
+            plan = done(line.drones, "line sweep", line.length_m, line.makespan_m)
+            if len(line.drones) <= lower:
+                return plan
+            limit = min(limit, len(line.drones) - 1)
+            budget = budget.share(OTHERS_SHARE)
     # One drone does not do: the team methods, loaded only now (a house's plan never needs them).
     from planner.cooperation.division import divide
     from planner.cooperation.sweep import SweepFailed, least_commitment, sweep
