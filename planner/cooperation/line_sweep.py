@@ -253,7 +253,7 @@ def _sweep_configs(poly: Polygon, reach_m: float, gap_m: float) -> list[list[XY]
             stations.append(st)
     if not stations:
         return None
-    counts = _counts(stations, rho)
+    counts = _counts(stations, rho, 2 * gap_m)
     if counts is None:
         return None
     return _moves(stations, counts)
@@ -263,19 +263,21 @@ def _links(a: Sequence[Interval], b: Sequence[Interval]) -> list[tuple[int, int]
     return [(i, j) for i, (a0, a1) in enumerate(a) for j, (b0, b1) in enumerate(b) if min(a1, b1) - max(a0, b0) > 1e-9]
 
 
-def _counts(stations, rho: float) -> dict[tuple[int, int], int] | None:
+def _counts(stations, rho: float, apart_m: float) -> dict[tuple[int, int], int] | None:
     """Drones per interval (station k, interval j): a least-cost flow with at least
-    ceil(L / 2 rho) drones in each interval, drones carried from interval to linked interval,
-    parking free only where an interval ends, a drone starting anywhere costing the most."""
+    ceil(L / 2 rho) drones in each interval and no more than fit `apart_m` apart on its
+    flyable part (a door takes one), drones carried from interval to linked interval, parking
+    free only where an interval ends, a drone starting anywhere costing the most."""
     g = nx.DiGraph()
     new_cost, park_cost = 1000, 1
-    for k, (_, free, _) in enumerate(stations):
+    for k, (_, free, holds) in enumerate(stations):
         later = _links(free, stations[k + 1][1]) if k + 1 < len(stations) else []
         for j, (a, b) in enumerate(free):
             need = _need(b - a, rho)
             g.add_node(("in", k, j), demand=need)
             g.add_node(("out", k, j), demand=-need)
-            g.add_edge(("in", k, j), ("out", k, j), weight=0)
+            room = 1 + math.floor(sum(f1 - f0 for f0, f1 in holds[j]) / apart_m)
+            g.add_edge(("in", k, j), ("out", k, j), weight=0, capacity=max(0, room - need))
             g.add_edge("s", ("in", k, j), weight=new_cost)
             ends = not any(i == j for i, _ in later)
             g.add_edge(("out", k, j), "t", weight=0 if ends else park_cost)
