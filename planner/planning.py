@@ -204,7 +204,10 @@ def _team_plan(
             "smaller_team": team.smaller_team,
             "drones_static_cover": team.upper_bound,
             **(
-                {"drones_range_lower_bound": team.range_bound.drones, "range_bound_square_m": team.range_bound.side_m}
+                {
+                    "drones_range_lower_bound": team.range_bound.drones,
+                    "range_bound_square_m": round(team.range_bound.side_m, 3),
+                }
                 if team.range_bound is not None
                 else {}
             ),
