@@ -56,8 +56,9 @@ class RangeBound:
 
 
 def range_lower_bound(floor: Floor, sensor_range_m: float) -> RangeBound:
-    """The range lower bound: ceil(s / 2r) for the largest axis-parallel square of side s in
-    the free space that we find (any such square gives a valid bound).
+    """The range lower bound: ceil(s / 2r) for the largest square of side s in the free space
+    that we find, parallel to the axes or to the floor's principal axes (any square in the free
+    space gives a valid bound).
 
     Why. A drone sees nothing beyond r, so whatever k drones see at a moment projects onto
     either side of the square in at most k intervals of length 2r. If 2kr < s, some line across
@@ -67,12 +68,14 @@ def range_lower_bound(floor: Floor, sensor_range_m: float) -> RangeBound:
     intervals meet (a line of one crosses a line of the other), so an arbitrarily fast evader
     moves from cross to cross and is never seen. Hence k >= s / 2r for any clearing plan,
     whatever the rest of the floor (the evader never leaves the square)."""
-    poly = floor.polygon
-    lo, hi = 0.0, min(poly.bounds[2] - poly.bounds[0], poly.bounds[3] - poly.bounds[1]) / 2
-    while hi - lo > SQUARE_TOL_M / 2:
-        mid = (lo + hi) / 2
-        lo, hi = (mid, hi) if _fits_square(poly, mid) else (lo, mid)
-    side = 2 * lo
+    side = 0.0
+    for angle in {0.0, _principal_angles(floor.polygon)[0]}:
+        poly = affinity.rotate(floor.polygon, -angle, origin=(0, 0), use_radians=True)
+        lo, hi = 0.0, min(poly.bounds[2] - poly.bounds[0], poly.bounds[3] - poly.bounds[1]) / 2
+        while hi - lo > SQUARE_TOL_M / 2:
+            mid = (lo + hi) / 2
+            lo, hi = (mid, hi) if _fits_square(poly, mid) else (lo, mid)
+        side = max(side, 2 * lo)
     return RangeBound(max(1, math.ceil(side / (2 * sensor_range_m) - 1e-9)), side)
 
 

@@ -5,9 +5,11 @@ range lower bound on shapes where it is known."""
 import math
 
 import pytest
+from shapely import affinity
 
 from planner.cooperation.line_sweep import line_sweep, range_lower_bound
 from planner.floors import catalogue
+from planner.floors.floorplan import floor_from_rings
 from planner.plan_file import Plan
 from planner.planning import PlanOptions, make_plan
 from planner.verifier import verify_plan
@@ -56,6 +58,14 @@ def test_the_range_bound_of_a_rectangle_is_its_short_side_over_2r(width_m, depth
     bound = range_lower_bound(catalogue.convex_room(width_m, depth_m), range_m)
     assert bound.drones == drones == math.ceil(min(width_m, depth_m) / (2 * range_m))
     assert min(width_m, depth_m) - 0.02 <= bound.side_m <= min(width_m, depth_m)
+
+
+def test_the_range_bound_finds_the_square_of_a_turned_room():
+    """A 12 x 6 m room turned by 30 degrees holds a 6 m square along its own sides."""
+    turned = affinity.rotate(catalogue.convex_room(12.0, 6.0).polygon, 30.0, origin=(0, 0))
+    floor = floor_from_rings(turned.exterior.coords[:-1])
+    bound = range_lower_bound(floor, 2.0)
+    assert bound.side_m == pytest.approx(6.0, abs=0.02) and bound.drones == 2
 
 
 def test_the_range_bound_square_keeps_off_holes():
