@@ -211,6 +211,14 @@ def _team_plan(
             "drones_above_lower_bound": len(team.drones) - team.lower_bound,
             "smaller_team": team.smaller_team,
             "drones_static_cover": team.upper_bound,
+            **(
+                {
+                    "drones_range_lower_bound": team.range_bound.drones,
+                    "range_bound_square_m": round(team.range_bound.side_m, 3),
+                }
+                if team.range_bound is not None
+                else {}
+            ),
             "method": team.method,
             "path_length_m": round(team.length_m, 3),
             "makespan_s": round(team.makespan_m / options.speed_m_s, 3),
@@ -280,6 +288,8 @@ def team_debug_info(team: TeamPlan) -> dict:
             "states_expanded": team.search.states_expanded,
             "move_maps_computed": team.search.relations_computed,
         }
+    if team.line is not None:
+        out["line_sweep"] = {"angle_deg": round(team.line.angle_deg, 3), "team_moves": team.line.moves}
     if team.sweep is not None:
         out["team_sweep"] = {
             "start": team.sweep.starts[0],
