@@ -153,3 +153,17 @@ def test_end_home_flies_back_round_the_walls_and_lands_where_it_took_off(tmp_pat
             if r["kind"] == "event" and r["event"]["type"] == "Position" and r["event"]["drone"] == t.drone
         ]
         assert math.dist(xy[0], xy[-1]) <= 1.0, (t.drone, xy[0], xy[-1])
+
+
+def test_rack_hall_at_a_4_m_range_swept_by_a_line_of_drones(tmp_path, sitl, capsys):
+    """Issue 27's hall: 20 x 14 m with two racks, cameras that see 4 m: the line sweep's two
+    drones abreast, each move synchronised, flown on SITL; cleared, and the journal verifies."""
+    hall = tmp_path / "hall.json"
+    racks = [[[6, 3], [6, 11], [7.2, 11], [7.2, 3]], [[12.8, 3], [12.8, 11], [14, 11], [14, 3]]]
+    hall.write_text(json.dumps({"units": "m", "outer": [[0, 0], [20, 0], [20, 14], [0, 14]], "holes": racks}))
+    out = _plan(tmp_path, hall, "--sensor-range", "4")
+    plan = read_plan(out / "plan.json")
+    assert plan.stats["method"] == "line sweep" and len(plan.drones) == 2
+    fleet = sitl([d.id for d in plan.drones], homes_dir=out / "missions")
+    lines = _fly(out, fleet, capsys)
+    assert "journal check: CLEARED" in lines
