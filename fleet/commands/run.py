@@ -339,6 +339,10 @@ def print_outcome(outcome: Outcome, show=print) -> int:
         show("journal check: " + ("CLEARED" if v.cleared else "NOT cleared"))
         for line in describe_contamination(v, at):
             show(line)
+        if v.separation is not None:
+            sep = v.separation
+            pair = f"{sep.drones[0]} and {sep.drones[1]}"
+            show(f"closest approach: {pair} {sep.distance_m:.2f} m apart at t = {sep.t_s:.2f} s")
     show(f"journal: {outcome.journal}")
     return 0 if outcome.phase is RunPhase.DONE and v is not None and v.cleared else 1
 

@@ -399,7 +399,7 @@ class RunCoordinator:
                 continue
             d.map, d.waypoints, d.route = team[d.id], tuple(ev.waypoints[d.id]), list(ev.routes[d.id])
             d.reached, d.released, d.releasing, d.following = {}, set(), None, False
-            d.current_seq = None
+            d.current_seq, d.waiting, d.waived = None, None, None
             d.failures, d.retry, d.release_after, d.moved_at, d.anchor = 0, None, float("-inf"), None, None
             d.active = True
             self._send(SetMode(d.id, "GUIDED"))
@@ -432,6 +432,7 @@ class RunCoordinator:
             self.phase = self._phase_before_pause if self.phase is RunPhase.PAUSED else RunPhase.SEARCHING
             self.halt = None
             for d in self._team():
+                d.waiting = None  # it flies on with the rest: kept apart again from the next poll
                 if d.phase in (DronePhase.FLYING, DronePhase.FINISHED, DronePhase.STARTING):
                     self._send(SetMode(d.id, "AUTO"))
                 elif d.phase is DronePhase.STAGING:
@@ -682,12 +683,107 @@ class RunCoordinator:
                 if (
                     d.phase is DronePhase.FLYING
                     and hold is None
+                    and d.waiting is None
                     and d.moved_at is not None
                     and now - d.moved_at >= self.config.stuck_after_s
                 ):
                     self._trouble(d, TroubleKind.STUCK, now, f"not 0.5 m further in {now - d.moved_at:.0f} s")
+            self._keep_apart(now)
         out, self._out = self._out, []
         return out
+
+    # --- separation -------------------------------------------------------------------------
+
+    def _keep_apart(self, now: float) -> None:
+        """Live separation (`RunConfig.separation_m`): a flying drone (not at a guard hold) whose
+        teammate ahead is closer than the separation holds until the teammate is the margin
+        farther, no longer ahead, or `separation_wait_s` has passed (it goes on: a stalled search
+        is worse); resumed, it flies on to the item it was flying to. It waits only for a teammate
+        that will move away (not one waiting itself, holding a guard post it is not yet released
+        from, or hovering at its end), so that of two drones closing on each other one waits (the
+        later id, `_team` order reversed: the reliefs yield to the drones they relieve), and no
+        two wait for each other. Sound for the search: the plan holds for every timing that keeps
+        its `wait_for` holds (the verifier samples such timings); a drone holding still only runs
+        late. Decided on journaled positions and the vehicles' clock (`_search_s`): a replay agrees."""
+        sep = self.config.separation_m
+        if sep <= 0:
+            return
+        t_s = self._search_s(now)
+        for d in self._team():
+            if d.waiting is None:
+                if d.waived is not None and not self._blocked(
+                    d, self.drones[d.waived], sep + self.config.separation_margin_m, 0.0
+                ):
+                    d.waived = None
+                continue
+            other = self.drones[d.waiting[0]]
+            waited_s = t_s - d.waiting[1]
+            blocked = (
+                d.phase is DronePhase.FLYING
+                and self._moves_away(other)
+                and self._blocked(d, other, sep + self.config.separation_margin_m, 0.0)
+            )
+            if blocked and waited_s < self.config.separation_wait_s:
+                continue
+            if blocked:
+                d.waived = other.id
+                why = f"waited {waited_s:.1f} s for {other.id} ({self._gap_m(d, other):.2f} m): going on"
+            elif not self._moves_away(other):
+                why = f"{other.id} no longer moves off ({self._gap_m(d, other):.2f} m)"
+            else:
+                why = f"{other.id} {self._gap_m(d, other):.2f} m away, or no longer ahead"
+            d.waiting = None
+            d.moved_at = now
+            if d.phase is DronePhase.FLYING:
+                self._note(NoteKind.SEPARATION_RESUMED, d.id, why)
+                self._send(SetMode(d.id, "AUTO"))
+        for d in reversed(self._team()):
+            if d.phase is not DronePhase.FLYING or d.hold is not None or d.waiting is not None or not d.airborne:
+                continue
+            ahead = [
+                x
+                for x in self._live()
+                if x is not d and x.id != d.waived and self._moves_away(x) and self._blocked(d, x, sep, 0.5)
+            ]
+            if ahead:
+                other = min(ahead, key=lambda x: self._gap_m(d, x))
+                d.waiting = (other.id, t_s)
+                self._note(NoteKind.SEPARATION_WAIT, d.id, f"{other.id} {self._gap_m(d, other):.2f} m ahead")
+                self._send(SetMode(d.id, "HOLD"))
+
+    def _gap_m(self, d: DroneRecord, other: DroneRecord) -> float:
+        assert d.position is not None and other.position is not None
+        return math.dist((d.position.x_m, d.position.y_m), (other.position.x_m, other.position.y_m))
+
+    def _blocked(self, d: DroneRecord, other: DroneRecord, within_m: float, cos_ahead: float) -> bool:
+        """`other` airborne, closer than `within_m` to `d`, and ahead of it: within the angle whose
+        cosine is `cos_ahead` of where `d` flies (the item it flies to)."""
+        target = self._target(d)
+        if target is None or d.position is None or other.position is None or not other.airborne:
+            return False
+        p = (d.position.x_m, d.position.y_m)
+        hx, hy = target[0] - p[0], target[1] - p[1]
+        rx, ry = other.position.x_m - p[0], other.position.y_m - p[1]
+        gap, togo = math.hypot(rx, ry), math.hypot(hx, hy)
+        return togo > 0.05 and gap < within_m and rx * hx + ry * hy > cos_ahead * gap * togo
+
+    def _target(self, d: DroneRecord) -> Point | None:
+        """Where `d`'s mission flies it now: the plan waypoint of its current item (or of the last
+        waypoint item before it: a hold, the landing)."""
+        if d.current_seq is None or not d.waypoints:
+            return None
+        k = max((k for k, seq in enumerate(d.map.reach_seq) if seq <= d.current_seq), default=None)
+        return None if k is None else d.waypoints[k]
+
+    def _moves_away(self, x: DroneRecord) -> bool:
+        """`x` will get out of the way: airborne and under way, not waiting for anyone, not at a
+        guard hold it waits at, not hovering at its end."""
+        if x.lost or not x.airborne or x.waiting is not None:
+            return False
+        if x.phase in (DronePhase.FLYING, DronePhase.STARTING):
+            hold = x.hold
+            return hold is None or self._waits_met(hold)
+        return x.phase in (DronePhase.CLIMBING, DronePhase.STAGING, DronePhase.HOMING, DronePhase.ENDING)
 
     def _start_search(self, now: float) -> None:
         self.phase = RunPhase.SEARCHING
@@ -771,6 +867,7 @@ class RunCoordinator:
                 and d.phase is DronePhase.FLYING
                 and d.moved_at is not None
                 and d.hold is None
+                and d.waiting is None
                 and TroubleKind.STUCK not in d.troubles
             ):
                 times.append(d.moved_at + self.config.stuck_after_s)

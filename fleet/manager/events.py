@@ -311,6 +311,8 @@ class NoteKind(StrEnum):
     RELIEF_STARTED = "relief started"  # it starts its mission at its pad: it watches from now
     RELIEVED = "relieved"  # its relief holds its point: it leaves (lands)
     HOME = "home"  # --end home: back where it took off (or no route there), landing
+    SEPARATION_WAIT = "separation wait"  # holds: a teammate ahead is closer than the separation
+    SEPARATION_RESUMED = "separation resumed"  # the teammate is apart, or no longer ahead, or it waited long enough
 
     @classmethod
     def operator(cls, action: OperatorAction) -> NoteKind:

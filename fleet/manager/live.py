@@ -223,6 +223,7 @@ def _run_search(
         low_battery_pct=options.low_battery_pct,
         first_seq=1 if mission_map.firmware.has_home_item else 0,
         position_error_m=plan.position_error_m,
+        separation_m=plan.separation_m or 0.0,
         gated=gate is not None,
     )
     coord = RunCoordinator(

@@ -61,6 +61,12 @@ class RunConfig:
     # One team of several started together (a building's levels): once every drone is at its
     # waypoint 0 the coordinator notes TEAM_READY and starts only on a `Go` event.
     gated: bool = False
+    # Live separation (`RunCoordinator._keep_apart`): a flying drone closer than `separation_m`
+    # (0: no waits) to a teammate ahead holds until it is `separation_margin_m` farther, or the
+    # teammate is no longer ahead, or it waited `separation_wait_s` of the vehicles' clock.
+    separation_m: float = 0.0
+    separation_margin_m: float = 0.2
+    separation_wait_s: float = 15.0
 
 
 @dataclass(frozen=True)
@@ -107,6 +113,9 @@ class DroneRecord:
         self.troubles: set[TroubleKind] = set()
         self.seen_armed = False  # a heartbeat said armed (older ones may still come)
         self.disarmed_at: float | None = None  # disarmed in flight: a landing or crash unless a reboot shows
+        # holding for a teammate too close ahead: (teammate, search seconds when it began)
+        self.waiting: tuple[str, float] | None = None
+        self.waived: str | None = None  # waited for this teammate as long as allowed: not again until apart
 
     @property
     def airborne(self) -> bool:

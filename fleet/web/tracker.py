@@ -128,6 +128,7 @@ class RunTracker:
             altitude_m=head["altitude_m"],
             accept_radius_m=config.get("accept_radius_m", 0.3),
             position_error_m=config.get("position_error_m", 0.0),
+            separation_m=self.plan.separation_m or 0.0,
             end=End(config.get("end", "rtl")),
             first_seq=1 if self.mission_map.firmware.has_home_item else 0,
             **tuning,
