@@ -4,7 +4,7 @@ arrival, refusals, lost drones, the operator, the end, and replay from the journ
 from __future__ import annotations
 
 import pytest
-from fleet_helpers import mission_map, ring_plan, waypoints
+from fleet_helpers import ORIGIN, mission_map, ring_plan, waypoints
 
 from fleet.manager.coordinator import RunCoordinator
 from fleet.manager.events import (
@@ -31,6 +31,8 @@ from fleet.manager.events import (
 from fleet.manager.journal import Journal, read_journal, replay
 from fleet.manager.run_state import DronePhase, RunConfig, RunPhase
 from missions.mission import End
+from planner.floors.floorplan import floor_from_rings
+from planner.plan_file import DronePlan, Plan, WaitFor, Waypoint
 
 ALT = 3.0
 
@@ -446,3 +448,110 @@ def test_torn_last_journal_line_is_dropped(tmp_path):
         f.write('{"t": 3.0, "kind": "ev')
     records = read_journal(path)
     assert [r["kind"] for r in records] == ["run", "event"]
+
+
+def _corridor_plan(*drones: tuple[str, tuple, ...]) -> Plan:
+    """A 40 m x 8 m corridor; each drone (id, waypoints) with (x, y) or (x, y, waits_for)."""
+    floor = floor_from_rings([(0, 0), (40, 0), (40, 8), (0, 8)])
+    plans = tuple(
+        DronePlan(d, tuple(Waypoint(p[0], p[1], tuple(WaitFor(*w) for w in p[2:])) for p in points))
+        for d, *points in drones
+    )
+    return Plan(floor, plans, origin=ORIGIN, speed_m_s=5.0, altitude_m=ALT)
+
+
+def _flying(s: Script, **items: int) -> None:
+    for d, seq in items.items():
+        s.send(MissionCurrent(d, seq))
+
+
+def _modes(cmds, drone=None):
+    return [(c.drone, c.mode) for c in cmds if isinstance(c, SetMode) and (drone is None or c.drone == drone)]
+
+
+def test_a_drone_closing_on_a_teammate_within_the_separation_waits_until_apart_and_a_guard_never_does():
+    """d2 follows d1 down the corridor and catches up (0.8 m, separation 1.1 m): it holds, and
+    flies on once d1 is 1.3 m ahead (the 0.2 m margin). d1, closing on the guard d3 at its post
+    (waiting for d1's waypoint 1), does not wait for it (d3 will not move off before d1 gets
+    there), and d3, holding its post, is never told to hold."""
+    s = Script(
+        _corridor_plan(("d1", (10, 4), (36, 4)), ("d2", (4, 4), (30, 4)), ("d3", (20, 4), (20, 6, ("d1", 1)), (25, 6))),
+        separation_m=1.1,
+    )
+    s.to_search()
+    m = {d.drone: d for d in s.map.drones}
+    _flying(s, d1=m["d1"].reach_seq[1], d2=m["d2"].reach_seq[1], d3=m["d3"].holds[0].seq)
+    s.at("d3", 20, 6)
+    s.at("d1", 12, 4)
+    s.at("d2", 11.2, 4)
+    held = s.poll()
+    assert _modes(held) == [("d2", "HOLD")]
+    assert [n.detail for n in s.notes if n.what == NoteKind.SEPARATION_WAIT] == ["d1 0.80 m ahead"]
+    s.answer(held)
+    s.at("d1", 12.2, 4)  # 1.0 m: closer than the separation and its margin
+    assert s.poll() == [] and s.coord.drones["d2"].waiting is not None
+    s.at("d1", 12.6, 4)  # 1.4 m
+    resumed = s.poll()
+    assert _modes(resumed) == [("d2", "AUTO")]
+    assert NoteKind.SEPARATION_RESUMED in s.what()
+    s.answer(resumed)
+    s.at("d2", 12, 4)
+    s.at("d1", 19.5, 5.8)  # 0.54 m from the guard at its post, flying on past it
+    for _ in range(5):
+        assert _modes(s.poll()) == []
+    assert ("d3", "HOLD") not in _modes(s.sent)  # the guard was never held
+    assert s.what().count(NoteKind.SEPARATION_WAIT) == 1
+
+
+def test_two_drones_closing_head_on_never_both_wait():
+    """Head-on in the corridor, 0.8 m apart: only d2 (the later id) holds; it flies on once d1
+    has passed it (no longer ahead), although still within the separation."""
+    s = Script(_corridor_plan(("d1", (4, 4), (36, 4)), ("d2", (36, 4), (4, 4))), separation_m=1.1)
+    s.to_search()
+    m = {d.drone: d for d in s.map.drones}
+    _flying(s, d1=m["d1"].reach_seq[1], d2=m["d2"].reach_seq[1])
+    s.at("d1", 19.5, 4)
+    s.at("d2", 20.3, 4)
+    held = s.poll()
+    assert _modes(held) == [("d2", "HOLD")]
+    s.answer(held)
+    for x in (19.8, 20.1):  # d1 flies on past the waiting d2
+        s.at("d1", x, 4.5)
+        assert _modes(s.poll()) == []
+    s.at("d1", 20.6, 4.5)  # past it: d2's way ahead is clear
+    assert _modes(s.poll()) == [("d2", "AUTO")]
+    assert ("d1", "HOLD") not in _modes(s.sent)
+
+
+def test_a_wait_that_lasts_too_long_is_let_go():
+    """d1 stops 0.8 m ahead of d2 and stays: after `separation_wait_s` d2 goes on, saying so,
+    and does not wait for d1 again until they are apart."""
+    s = Script(
+        _corridor_plan(("d1", (10, 4), (36, 4)), ("d2", (4, 4), (30, 4))), separation_m=1.1, separation_wait_s=5.0
+    )
+    s.to_search()
+    m = {d.drone: d for d in s.map.drones}
+    _flying(s, d1=m["d1"].reach_seq[1], d2=m["d2"].reach_seq[1])
+    s.at("d1", 12, 4)
+    s.at("d2", 11.2, 4)
+    s.answer(s.poll())
+    assert _modes(s.poll(4.0)) == []
+    assert _modes(s.poll(1.5)) == [("d2", "AUTO")]
+    assert [n.detail for n in s.notes if n.what == NoteKind.SEPARATION_RESUMED][0].startswith("waited 5.")
+    s.at("d2", 11.4, 4)
+    assert _modes(s.poll()) == []  # waived
+    s.at("d2", 11.4, 4)
+    s.at("d1", 13, 4)  # 1.6 m: apart, so a later approach counts again
+    s.poll()
+    s.at("d2", 12.3, 4)
+    assert _modes(s.poll()) == [("d2", "HOLD")]
+
+
+def test_no_separation_no_waits():
+    s = Script(_corridor_plan(("d1", (10, 4), (36, 4)), ("d2", (4, 4), (30, 4))))
+    s.to_search()
+    m = {d.drone: d for d in s.map.drones}
+    _flying(s, d1=m["d1"].reach_seq[1], d2=m["d2"].reach_seq[1])
+    s.at("d1", 12, 4)
+    s.at("d2", 11.8, 4)
+    assert _modes(s.poll()) == []
