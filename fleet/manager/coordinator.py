@@ -695,19 +695,24 @@ class RunCoordinator:
     # --- separation -------------------------------------------------------------------------
 
     def _keep_apart(self, now: float) -> None:
-        """Live separation (`RunConfig.separation_m`): a flying drone (not at a guard hold) whose
-        teammate ahead is closer than the separation holds until the teammate is the margin
-        farther, no longer ahead, or `separation_wait_s` has passed (it goes on: a stalled search
-        is worse); resumed, it flies on to the item it was flying to. It waits only for a teammate
-        that will move away (not one waiting itself, holding a guard post it is not yet released
-        from, or hovering at its end), so that of two drones closing on each other one waits (the
-        later id, `_team` order reversed: the reliefs yield to the drones they relieve), and no
-        two wait for each other. Sound for the search: the plan holds for every timing that keeps
-        its `wait_for` holds (the verifier samples such timings); a drone holding still only runs
-        late. Decided on journaled positions and the vehicles' clock (`_search_s`): a replay agrees."""
-        sep = self.config.separation_m
-        if sep <= 0:
+        """Live separation (`RunConfig.separation_m`): a flying drone (not at a guard hold) with a
+        teammate ahead (within 60 degrees of the way to the item it flies to) closer than the
+        separation, counted from `separation_lookahead_s` ahead at plan speed (the report's age and
+        the command's way), holds until the teammate is the margin farther, no longer ahead, or
+        `separation_wait_s` has passed (then it goes on, saying so: a stalled search is worse);
+        resumed (AUTO, as after a pause), it flies on to the item it was flying to. It waits only
+        for a teammate that will move away (not one waiting itself, holding a guard post it is not
+        yet released from, or hovering at its end), so that of two drones closing on each other
+        one waits (the later id, `_team` order reversed: the reliefs yield to the drones they
+        relieve) and none waits for a drone that waits for it. Sound for the search: the plan holds
+        for every timing that keeps its `wait_for` holds (the verifier samples such timings), and a
+        drone holding still only runs late. Decided on journaled positions and the vehicles' clock
+        (`_search_s`), in polls that send what they decide: a replay of the journal agrees."""
+        if self.config.separation_m <= 0:
             return
+        # the distance it takes to stop for a teammate: the separation, and what the drone flies
+        # at plan speed while its report and the hold command are under way
+        sep = self.config.separation_m + self.mission_map.speed_m_s * self.config.separation_lookahead_s
         t_s = self._search_s(now)
         for d in self._team():
             if d.waiting is None:

@@ -62,9 +62,12 @@ class RunConfig:
     # waypoint 0 the coordinator notes TEAM_READY and starts only on a `Go` event.
     gated: bool = False
     # Live separation (`RunCoordinator._keep_apart`): a flying drone closer than `separation_m`
-    # (0: no waits) to a teammate ahead holds until it is `separation_margin_m` farther, or the
-    # teammate is no longer ahead, or it waited `separation_wait_s` of the vehicles' clock.
+    # (0: no waits), plus what it flies at plan speed in `separation_lookahead_s` (a position
+    # report's age and the hold command's way), to a teammate ahead holds until it is
+    # `separation_margin_m` farther, or the teammate is no longer ahead, or it waited
+    # `separation_wait_s` of the vehicles' clock.
     separation_m: float = 0.0
+    separation_lookahead_s: float = 1.0
     separation_margin_m: float = 0.2
     separation_wait_s: float = 15.0
 

@@ -477,6 +477,7 @@ def test_a_drone_closing_on_a_teammate_within_the_separation_waits_until_apart_a
     s = Script(
         _corridor_plan(("d1", (10, 4), (36, 4)), ("d2", (4, 4), (30, 4)), ("d3", (20, 4), (20, 6, ("d1", 1)), (25, 6))),
         separation_m=1.1,
+        separation_lookahead_s=0.0,
     )
     s.to_search()
     m = {d.drone: d for d in s.map.drones}
@@ -506,7 +507,9 @@ def test_a_drone_closing_on_a_teammate_within_the_separation_waits_until_apart_a
 def test_two_drones_closing_head_on_never_both_wait():
     """Head-on in the corridor, 0.8 m apart: only d2 (the later id) holds; it flies on once d1
     has passed it (no longer ahead), although still within the separation."""
-    s = Script(_corridor_plan(("d1", (4, 4), (36, 4)), ("d2", (36, 4), (4, 4))), separation_m=1.1)
+    s = Script(
+        _corridor_plan(("d1", (4, 4), (36, 4)), ("d2", (36, 4), (4, 4))), separation_m=1.1, separation_lookahead_s=0.0
+    )
     s.to_search()
     m = {d.drone: d for d in s.map.drones}
     _flying(s, d1=m["d1"].reach_seq[1], d2=m["d2"].reach_seq[1])
@@ -527,7 +530,10 @@ def test_a_wait_that_lasts_too_long_is_let_go():
     """d1 stops 0.8 m ahead of d2 and stays: after `separation_wait_s` d2 goes on, saying so,
     and does not wait for d1 again until they are apart."""
     s = Script(
-        _corridor_plan(("d1", (10, 4), (36, 4)), ("d2", (4, 4), (30, 4))), separation_m=1.1, separation_wait_s=5.0
+        _corridor_plan(("d1", (10, 4), (36, 4)), ("d2", (4, 4), (30, 4))),
+        separation_m=1.1,
+        separation_wait_s=5.0,
+        separation_lookahead_s=0.0,
     )
     s.to_search()
     m = {d.drone: d for d in s.map.drones}
