@@ -701,10 +701,11 @@ class RunCoordinator:
         the command's way), holds until the teammate is the margin farther, no longer ahead, or
         `separation_wait_s` has passed (then it goes on, saying so: a stalled search is worse);
         resumed (AUTO, as after a pause), it flies on to the item it was flying to. It waits only
-        for a teammate that will move away (not one waiting itself, holding a guard post it is not
-        yet released from, or hovering at its end), so that of two drones closing on each other
-        one waits (the later id, `_team` order reversed: the reliefs yield to the drones they
-        relieve) and none waits for a drone that waits for it. Sound for the search: the plan holds
+        for a teammate that will move away (not one holding a guard post it is not yet released
+        from, or hovering at its end); of two drones closing on each other the later id waits
+        (`_team` order reversed: the reliefs yield to the drones they relieve), the other going on
+        even if it waited first: none waits for a drone that waits for it (a longer ring of waits
+        ends with `separation_wait_s`). Sound for the search: the plan holds
         for every timing that keeps its `wait_for` holds (the verifier samples such timings), and a
         drone holding still only runs late. Decided on journaled positions and the vehicles' clock
         (`_search_s`), in polls that send what they decide: a replay of the journal agrees."""
@@ -748,13 +749,21 @@ class RunCoordinator:
             ahead = [
                 x
                 for x in self._live()
-                if x is not d and x.id != d.waived and self._moves_away(x) and self._blocked(d, x, sep, 0.5)
+                if x is not d
+                and x.id != d.waived
+                and self._moves_away(x)
+                and self._blocked(d, x, sep, 0.5)
+                and (x.waiting is None or x.waiting[0] != d.id or d.id > x.id)  # of two, the later id waits
             ]
             if ahead:
                 other = min(ahead, key=lambda x: self._gap_m(d, x))
                 d.waiting = (other.id, t_s)
                 self._note(NoteKind.SEPARATION_WAIT, d.id, f"{other.id} {self._gap_m(d, other):.2f} m ahead")
                 self._send(SetMode(d.id, "HOLD"))
+                if other.waiting is not None and other.waiting[0] == d.id:  # it goes first
+                    other.waiting, other.moved_at = None, now
+                    self._note(NoteKind.SEPARATION_RESUMED, other.id, f"{d.id} waits for it instead")
+                    self._send(SetMode(other.id, "AUTO"))
 
     def _gap_m(self, d: DroneRecord, other: DroneRecord) -> float:
         assert d.position is not None and other.position is not None
@@ -781,9 +790,9 @@ class RunCoordinator:
         return None if k is None else d.waypoints[k]
 
     def _moves_away(self, x: DroneRecord) -> bool:
-        """`x` will get out of the way: airborne and under way, not waiting for anyone, not at a
-        guard hold it waits at, not hovering at its end."""
-        if x.lost or not x.airborne or x.waiting is not None:
+        """`x` will get out of the way: airborne and under way (or waiting for a teammate that
+        will), not at a guard hold it waits at, not hovering at its end."""
+        if x.lost or not x.airborne:
             return False
         if x.phase in (DronePhase.FLYING, DronePhase.STARTING):
             hold = x.hold
@@ -843,6 +852,7 @@ class RunCoordinator:
                 d.phase is DronePhase.IDLE
                 and self._search_s(now) >= launch.after_s
                 and self._to_go_s(launch) <= launch.transit_s
+                and not self._pad_taken(d, now)
             ):
                 self._note(NoteKind.RELIEF_TAKING_OFF, d.id, f"{self._search_s(now):.1f} s into the search")
                 d.phase = DronePhase.GUIDED
@@ -852,6 +862,39 @@ class RunCoordinator:
                 d.phase = DronePhase.STARTING
                 d.reached[0] = now
                 self._send(SetCurrent(d.id, self.config.first_seq))
+
+    def _pad_taken(self, d: DroneRecord, now: float) -> bool:
+        """A relief due to take off stays on the ground while an airborne teammate is within the
+        separation of where it stands (it climbs straight up), unless that one holds a post
+        waiting for this relief; for `separation_wait_s` at most, then it goes. No look-ahead: a
+        teammate flying past is gone in a moment, and a relief held back longer may take off
+        with the next one, whose path its pad is on."""
+        if self.config.separation_m <= 0 or d.position is None:
+            return False
+        sep = self.config.separation_m
+        t_s = self._search_s(now)
+        over = [
+            x
+            for x in self._live()
+            if x is not d
+            and x.airborne
+            and x.position is not None
+            and self._gap_m(d, x) < sep
+            and not (x.hold is not None and any(w.drone == d.id for w in x.hold.wait_for))
+        ]
+        if d.pad_wait is None:
+            if over:
+                x = min(over, key=lambda x: self._gap_m(d, x))
+                d.pad_wait = (x.id, t_s)
+                self._note(NoteKind.SEPARATION_WAIT, d.id, f"stays on the ground: {x.id} {self._gap_m(d, x):.2f} m off")
+            return bool(over)
+        waited_s = t_s - d.pad_wait[1]
+        if over and waited_s < self.config.separation_wait_s:
+            return True
+        why = f"waited {waited_s:.1f} s" if over else "its take-off spot is clear"
+        d.pad_wait = None
+        self._note(NoteKind.SEPARATION_RESUMED, d.id, f"{why}: taking off")
+        return False
 
     def next_deadline(self) -> float | None:
         if self._out or not self._started:

@@ -561,3 +561,25 @@ def test_no_separation_no_waits():
     s.at("d1", 12, 4)
     s.at("d2", 11.8, 4)
     assert _modes(s.poll()) == []
+
+
+def test_of_two_drones_waiting_for_each_other_the_later_id_waits():
+    """d1 waits for d2 ahead of it (d2 flying north, away from d1); d2 then turns west, onto
+    the waiting d1: d2 waits and d1 goes first, so that neither flies into a drone holding still."""
+    s = Script(
+        _corridor_plan(("d1", (4, 4), (36, 4)), ("d2", (20, 2), (20, 6), (4, 4))),
+        separation_m=1.1,
+        separation_lookahead_s=0.0,
+    )
+    s.to_search()
+    m = {d.drone: d for d in s.map.drones}
+    _flying(s, d1=m["d1"].reach_seq[1], d2=m["d2"].reach_seq[1])
+    s.at("d1", 19.2, 4)
+    s.at("d2", 20, 4.2)
+    s.answer(held := s.poll())
+    assert _modes(held) == [("d1", "HOLD")]
+    s.send(MissionCurrent("d2", m["d2"].reach_seq[2]))  # on to (4, 4): towards d1
+    s.at("d2", 19.9, 4.6)
+    swapped = s.poll()
+    assert sorted(_modes(swapped)) == [("d1", "AUTO"), ("d2", "HOLD")]
+    assert "d2 waits for it instead" in [n.detail for n in s.notes if n.what == NoteKind.SEPARATION_RESUMED]

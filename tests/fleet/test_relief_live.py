@@ -186,3 +186,51 @@ def test_flown_hand_overs_keep_the_drones_apart(flown, capsys):
     assert main(["verify", str(outdir / "run.jsonl"), "--cell", str(CELL_M)]) == 0
     out = capsys.readouterr().out
     assert "closest approach: " in out and ", separation 1.1 m" in out
+
+
+def test_a_relief_due_stays_on_the_ground_while_a_teammate_flies_over_its_spot():
+    """s2 is due, but d1 sweeps over the spares' pad: s2 takes off only once d1 is farther
+    than the separation (1.1 m), saying so both times."""
+    from fleet_helpers import mission_map, waypoints
+
+    from fleet.manager.coordinator import RunCoordinator
+    from fleet.manager.events import CommandDone, GoTo, NoteKind, Position, SetMode
+    from fleet.manager.run_state import RunConfig
+
+    plan = _relief_plan()
+    coord = RunCoordinator(mission_map(plan), waypoints(plan), RunConfig(altitude_m=3.0, separation_m=1.1))
+    now, sent, notes = 1000.0, [], []
+
+    def poll(dt=0.1):
+        nonlocal now
+        now += dt
+        out = coord.poll(now)
+        sent.extend(out)
+        notes.extend(coord.notes())
+        for c in out:
+            if not isinstance(c, GoTo):
+                coord.handle(CommandDone(c.drone, c.command_id, True, ""), now)
+        return out
+
+    for _ in range(3):
+        poll()
+    for d in ("d1", "d2"):
+        start = plan.drone(d).waypoints[0]
+        coord.handle(Position(d, start.x, start.y, 3.0), now)
+    pad = plan.drone("s2").waypoints[0]
+    coord.handle(Position("s2", pad.x, pad.y, 0.0), now)  # on the ground at its spot
+    poll()
+    poll()
+    coord.handle(Position("d1", pad.x + 0.6, pad.y + 0.5, 3.0), now)  # over the pad
+    poll(dt=next(r for r in plan.reliefs if r.relief == "s2").takeoff_s + 0.5)  # s2 is due
+    poll()
+
+    def guided():
+        return {c.drone for c in sent if isinstance(c, SetMode) and c.mode == "GUIDED"}
+
+    assert "s2" not in guided()
+    assert [n.detail for n in notes if n.what == NoteKind.SEPARATION_WAIT] == ["stays on the ground: d1 0.78 m off"]
+    coord.handle(Position("d1", pad.x + 1.2, pad.y, 3.0), now)
+    poll()
+    assert "s2" in guided()
+    assert NoteKind.SEPARATION_RESUMED in [n.what for n in notes]
