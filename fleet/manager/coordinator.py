@@ -701,8 +701,8 @@ class RunCoordinator:
         the command's way), holds until the teammate is the margin farther, no longer ahead, or
         `separation_wait_s` has passed (then it goes on, saying so: a stalled search is worse);
         resumed (AUTO, as after a pause), it flies on to the item it was flying to. It waits only
-        for a teammate that will move away (not one holding a guard post it is not yet released
-        from, or hovering at its end); of two drones closing on each other the later id waits
+        for a teammate that will move away (not one holding a guard post until this drone gets
+        somewhere, or hovering at its end); of two drones closing on each other the later id waits
         (`_team` order reversed: the reliefs yield to the drones they relieve), the other going on
         even if it waited first: none waits for a drone that waits for it (a longer ring of waits
         ends with `separation_wait_s`). Sound for the search: the plan holds
@@ -726,7 +726,7 @@ class RunCoordinator:
             waited_s = t_s - d.waiting[1]
             blocked = (
                 d.phase is DronePhase.FLYING
-                and self._moves_away(other)
+                and self._moves_away(other, d)
                 and self._blocked(d, other, sep + self.config.separation_margin_m, 0.0)
             )
             if blocked and waited_s < self.config.separation_wait_s:
@@ -734,7 +734,7 @@ class RunCoordinator:
             if blocked:
                 d.waived = other.id
                 why = f"waited {waited_s:.1f} s for {other.id} ({self._gap_m(d, other):.2f} m): going on"
-            elif not self._moves_away(other):
+            elif not self._moves_away(other, d):
                 why = f"{other.id} no longer moves off ({self._gap_m(d, other):.2f} m)"
             else:
                 why = f"{other.id} {self._gap_m(d, other):.2f} m away, or no longer ahead"
@@ -751,7 +751,7 @@ class RunCoordinator:
                 for x in self._live()
                 if x is not d
                 and x.id != d.waived
-                and self._moves_away(x)
+                and self._moves_away(x, d)
                 and self._blocked(d, x, sep, 0.5)
                 and (x.waiting is None or x.waiting[0] != d.id or d.id > x.id)  # of two, the later id waits
             ]
@@ -789,14 +789,15 @@ class RunCoordinator:
         k = max((k for k, seq in enumerate(d.map.reach_seq) if seq <= d.current_seq), default=None)
         return None if k is None else d.waypoints[k]
 
-    def _moves_away(self, x: DroneRecord) -> bool:
-        """`x` will get out of the way: airborne and under way (or waiting for a teammate that
-        will), not at a guard hold it waits at, not hovering at its end."""
+    def _moves_away(self, x: DroneRecord, d: DroneRecord) -> bool:
+        """`x` will get out of `d`'s way: airborne and under way (or waiting for a teammate that
+        will), not hovering at its end, and not at a guard hold that waits for `d` (a relief
+        arriving at its stand-off waits for no one: the guard leaves only once it is there)."""
         if x.lost or not x.airborne:
             return False
         if x.phase in (DronePhase.FLYING, DronePhase.STARTING):
             hold = x.hold
-            return hold is None or self._waits_met(hold)
+            return hold is None or self._waits_met(hold) or all(w.drone != d.id for w in hold.wait_for)
         return x.phase in (DronePhase.CLIMBING, DronePhase.STAGING, DronePhase.HOMING, DronePhase.ENDING)
 
     def _start_search(self, now: float) -> None:

@@ -583,3 +583,19 @@ def test_of_two_drones_waiting_for_each_other_the_later_id_waits():
     swapped = s.poll()
     assert sorted(_modes(swapped)) == [("d1", "AUTO"), ("d2", "HOLD")]
     assert "d2 waits for it instead" in [n.detail for n in s.notes if n.what == NoteKind.SEPARATION_RESUMED]
+
+
+def test_a_drone_waits_behind_a_teammate_holding_for_someone_else():
+    """d3 stands off at its hold until d2 gets somewhere (as a relief waits for the drone it
+    relieves to leave): d1, flying onto it, waits (it would not for a hold waiting for d1)."""
+    s = Script(
+        _corridor_plan(("d1", (10, 4), (36, 4)), ("d2", (4, 4), (2, 4)), ("d3", (20, 2), (20, 4, ("d2", 1)), (25, 6))),
+        separation_m=1.1,
+        separation_lookahead_s=0.0,
+    )
+    s.to_search()
+    m = {d.drone: d for d in s.map.drones}
+    _flying(s, d1=m["d1"].reach_seq[1], d2=m["d2"].reach_seq[1], d3=m["d3"].holds[0].seq)
+    s.at("d3", 20, 4)
+    s.at("d1", 19.2, 4)
+    assert _modes(s.poll()) == [("d1", "HOLD")]
