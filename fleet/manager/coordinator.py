@@ -791,14 +791,15 @@ class RunCoordinator:
 
     def _moves_away(self, x: DroneRecord, d: DroneRecord) -> bool:
         """`x` will get out of `d`'s way: airborne and under way (or waiting for a teammate that
-        will), not hovering at its end, and not at a guard hold that waits for `d` (a relief
-        arriving at its stand-off waits for no one: the guard leaves only once it is there)."""
+        will), not climbing (it goes up where it stands: a drone waiting for it only parks in its
+        way: a relief test's spare then flew into the one holding), not hovering at its end, and
+        not at a guard hold that waits for `d` (the guard leaves only once `d` is there)."""
         if x.lost or not x.airborne:
             return False
         if x.phase in (DronePhase.FLYING, DronePhase.STARTING):
             hold = x.hold
             return hold is None or self._waits_met(hold) or all(w.drone != d.id for w in hold.wait_for)
-        return x.phase in (DronePhase.CLIMBING, DronePhase.STAGING, DronePhase.HOMING, DronePhase.ENDING)
+        return x.phase in (DronePhase.STAGING, DronePhase.HOMING, DronePhase.ENDING)
 
     def _start_search(self, now: float) -> None:
         self.phase = RunPhase.SEARCHING
@@ -853,7 +854,6 @@ class RunCoordinator:
                 d.phase is DronePhase.IDLE
                 and self._search_s(now) >= launch.after_s
                 and self._to_go_s(launch) <= launch.transit_s
-                and not self._pad_taken(d, now)
             ):
                 self._note(NoteKind.RELIEF_TAKING_OFF, d.id, f"{self._search_s(now):.1f} s into the search")
                 d.phase = DronePhase.GUIDED
@@ -863,39 +863,6 @@ class RunCoordinator:
                 d.phase = DronePhase.STARTING
                 d.reached[0] = now
                 self._send(SetCurrent(d.id, self.config.first_seq))
-
-    def _pad_taken(self, d: DroneRecord, now: float) -> bool:
-        """A relief due to take off stays on the ground while an airborne teammate is within the
-        separation of where it stands (it climbs straight up), unless that one holds a post
-        waiting for this relief; for `separation_wait_s` at most, then it goes. No look-ahead: a
-        teammate flying past is gone in a moment, and a relief held back longer may take off
-        with the next one, whose path its pad is on."""
-        if self.config.separation_m <= 0 or d.position is None:
-            return False
-        sep = self.config.separation_m
-        t_s = self._search_s(now)
-        over = [
-            x
-            for x in self._live()
-            if x is not d
-            and x.airborne
-            and x.position is not None
-            and self._gap_m(d, x) < sep
-            and not (x.hold is not None and any(w.drone == d.id for w in x.hold.wait_for))
-        ]
-        if d.pad_wait is None:
-            if over:
-                x = min(over, key=lambda x: self._gap_m(d, x))
-                d.pad_wait = (x.id, t_s)
-                self._note(NoteKind.SEPARATION_WAIT, d.id, f"stays on the ground: {x.id} {self._gap_m(d, x):.2f} m off")
-            return bool(over)
-        waited_s = t_s - d.pad_wait[1]
-        if over and waited_s < self.config.separation_wait_s:
-            return True
-        why = f"waited {waited_s:.1f} s" if over else "its take-off spot is clear"
-        d.pad_wait = None
-        self._note(NoteKind.SEPARATION_RESUMED, d.id, f"{why}: taking off")
-        return False
 
     def next_deadline(self) -> float | None:
         if self._out or not self._started:

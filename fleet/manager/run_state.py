@@ -118,7 +118,6 @@ class DroneRecord:
         self.disarmed_at: float | None = None  # disarmed in flight: a landing or crash unless a reboot shows
         # holding for a teammate too close ahead: (teammate, search seconds when it began)
         self.waiting: tuple[str, float] | None = None
-        self.pad_wait: tuple[str, float] | None = None  # a relief kept on the ground: (teammate, since)
         self.waived: str | None = None  # waited for this teammate as long as allowed: not again until apart
 
     @property
