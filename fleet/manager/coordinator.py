@@ -779,15 +779,21 @@ class RunCoordinator:
         hx, hy = target[0] - p[0], target[1] - p[1]
         rx, ry = other.position.x_m - p[0], other.position.y_m - p[1]
         gap, togo = math.hypot(rx, ry), math.hypot(hx, hy)
-        return togo > 0.05 and gap < within_m and rx * hx + ry * hy > cos_ahead * gap * togo
+        # at its item (within the acceptance radius) it is going nowhere yet
+        return togo > self.config.accept_radius_m and gap < within_m and rx * hx + ry * hy > cos_ahead * gap * togo
 
     def _target(self, d: DroneRecord) -> Point | None:
         """Where `d`'s mission flies it now: the plan waypoint of its current item (or of the last
-        waypoint item before it: a hold, the landing)."""
+        waypoint item before it: a hold, the landing), or the first after it not yet reached (the
+        vehicle's MISSION_CURRENT comes late)."""
         if d.current_seq is None or not d.waypoints:
             return None
         k = max((k for k, seq in enumerate(d.map.reach_seq) if seq <= d.current_seq), default=None)
-        return None if k is None else d.waypoints[k]
+        if k is None:
+            return None
+        while k in d.reached and k + 1 < len(d.waypoints):  # reached: on its way to the next one
+            k += 1
+        return d.waypoints[k]
 
     def _moves_away(self, x: DroneRecord, d: DroneRecord) -> bool:
         """`x` will get out of `d`'s way: airborne and under way (or waiting for a teammate that
