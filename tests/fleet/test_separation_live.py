@@ -57,3 +57,34 @@ def test_a_follower_catching_up_waits_and_the_drones_keep_the_separation(tmp_pat
     print_outcome(outcome, show=end.append)
     assert any(line.startswith("closest approach: d1 and d2 ") for line in end), end
     assert sep.distance_m == pytest.approx(outcome.verification.separation.distance_m, abs=0.01)
+    assert _replayed_notes(records, plan) == [
+        (r["note"]["what"], r["note"]["drone"], r["note"]["detail"])
+        for r in records
+        if r["kind"] == "note" and r["note"]["what"].startswith("separation")
+    ]
+
+
+def _replayed_notes(records, plan):
+    """The separation notes a fresh coordinator decides, fed the journal's events and polls."""
+    from fleet_helpers import mission_map, waypoints
+
+    from fleet.manager.coordinator import RunCoordinator
+    from fleet.manager.events import Note, event_from_json
+    from fleet.manager.run_state import RunConfig
+
+    head = records[0]
+    config = RunConfig(
+        altitude_m=head["altitude_m"],
+        accept_radius_m=head["config"]["accept_radius_m"],
+        end=End(head["config"]["end"]),
+        separation_m=SEPARATION_M,
+    )
+    coord = RunCoordinator(mission_map(plan), waypoints(plan), config)
+    notes = []
+    for rec in records:
+        if rec["kind"] == "event":
+            coord.handle(event_from_json(rec["event"]), rec["t"])
+        elif rec["kind"] == "poll":
+            coord.poll(rec["t"])
+        notes += [n for n in coord.notes() if isinstance(n, Note) and n.what.startswith("separation")]
+    return [(n.what.value, n.drone, n.detail) for n in notes]
