@@ -345,10 +345,10 @@ def _at_gate(coord: RunCoordinator, gate: tuple[StartGate, str], handle, show) -
     """One look at the start gate: this team arrives once ready; `Go` when every team has; an
     abort when another team ended first. True once the gate no longer matters."""
     start_gate, team = gate
+    if coord.team_ready or coord.search_started_s is not None:  # a resumed run may be past it
+        start_gate.arrive(team)
     if coord.phase not in (RunPhase.STARTING, RunPhase.PAUSED):
         return coord.search_started_s is not None or coord.finished
-    if coord.team_ready:
-        start_gate.arrive(team)
     if start_gate.is_open:
         handle(Go())
         return True
