@@ -52,6 +52,7 @@ def plan_single_drone(
     sensor_range_m: float | None = None,
     structures: FloorStructures | None = None,
     position_error_m: float = 0.0,
+    exact: bool = True,
 ) -> SingleDronePlan:
     """Shortest single-drone route that clears `floor` against the worst-case evader, for a
     drone that sees within `sensor_range_m` (None: as far as its line of sight) and may be
@@ -62,7 +63,8 @@ def plan_single_drone(
     Without `start` every critical point is a candidate start (multi-source Dijkstra), which
     gives the start of the shortest plan. Raises NoPlanError when one drone cannot clear it.
     Large floors with rooms are composed from the rooms' local plans (`mapper` runs those, e.g.
-    on worker processes); where the composed tour fails, the exact search runs.
+    on worker processes); where the composed tour fails, the exact search runs (with `exact`
+    False it does not: NoPlanError, for a caller that has a team plan already).
     """
     if floor.holes:
         raise NoPlanError(
@@ -75,10 +77,11 @@ def plan_single_drone(
 
         try:
             # Half the time at most, so the exact search still gets its turn where the tour fails.
-            share = budget.share(COMPOSE_SHARE) if budget is not None else None
+            share = budget.share(COMPOSE_SHARE) if budget is not None and exact else budget
             return plan_composed(floor, space, clearance_m, start, share, mapper, progress)
-        except (CompositionFailed, PlanningTimeout):
-            pass
+        except (CompositionFailed, PlanningTimeout) as exc:
+            if not exact:
+                raise NoPlanError(f"no single-drone plan: the composed tour failed ({exc})") from None
     return plan_exact(
         floor,
         clearance_m=clearance_m,

@@ -9,7 +9,7 @@ import networkx as nx
 from shapely.geometry import Point, Polygon
 from shapely.geometry.base import BaseGeometry
 
-from planner.composed.regions import core_points, decompose
+from planner.composed.regions import Room, core_points, decompose
 from planner.composed.views import ViewCache
 from planner.errors import NoPlanError
 from planner.floors.floorplan import Floor
@@ -39,6 +39,7 @@ class FloorStructures:
     cps: tuple[CriticalPoint, ...]
     gv: nx.Graph
     view_cache: ViewCache | None = None  # views culled at the rooms' doors (`room_structures`)
+    rooms: tuple[Room, ...] = ()  # the rooms behind doors (`room_structures`; none on other floors)
 
     def xy(self, node: int) -> tuple[float, float]:
         return self.gv.nodes[node]["point"].xy
@@ -128,7 +129,7 @@ def room_structures(
     cps, gv = visibility_graph(tuple(found), flyable, check=check)
     if gv.number_of_nodes() > 1 and not nx.is_connected(gv):
         return None
-    return FloorStructures(floor, space, flyable, tuple(cps), gv, ViewCache(space, regions))
+    return FloorStructures(floor, space, flyable, tuple(cps), gv, ViewCache(space, regions), regions.rooms)
 
 
 def mitre_offsets(space: Space, flyable, clearance_m: float) -> tuple[CriticalPoint, ...]:

@@ -24,12 +24,13 @@ import shapely.errors
 import shapely.ops
 from shapely.geometry import Polygon
 
+from planner.composed.regions import Room
 from planner.composed.structures import FloorStructures
 from planner.cooperation.guard_posts import unseen_parts
 from planner.cooperation.synchronise import drone_ids
 from planner.errors import FloorPlanError, NoPlanError, PlanningTimeout
 from planner.floors.floorplan import floor_from_rings
-from planner.floors.transit import TransitGraph
+from planner.floors.transit import TransitGraph, transit_route
 from planner.geometry.visibility import sees
 from planner.plan_file import DronePlan, Waypoint
 from planner.points import Point
@@ -43,6 +44,7 @@ PINCH_M = 1e-4  # channels narrower than twice this, along a guard's view, are c
 ROUTE_TOLERANCE_M = 1e-6  # route points on the flyable boundary keep their straight flights
 HAND_OUT_NEAR = 8  # parts whose flights are compared for the next one an explorer visits
 SIGHT_STEP_M = 0.25  # a part's route must see all of it from points this far apart (a sanity check)
+ROOM_SIGHT_STEP_M = 0.05  # the same for a room's route, which may see a sliver of the part only in passing
 
 
 @dataclass(frozen=True)
@@ -131,15 +133,20 @@ def division_at(
 
 
 def clear_parts(fs, parts, clearance_m: float, budget: Budget, cache: dict) -> tuple[list[Part], Polygon | None]:
-    """How explorers clear `parts` (largest first, those `joined_parts` links taken as one), up
-    to the first part with no route (the largest that has none, returned second; None when every
-    part has one)."""
+    """How explorers clear `parts` (largest first, those `joined_parts` links taken as one, and
+    those one room's route clears), up to the first part with no route (the largest that has
+    none, returned second; None when every part has one)."""
     cleared: list[Part] = []
     for p in joined_parts(fs.space.free, parts):
         c = _clear(fs, p, clearance_m, budget, cache)
         if c is None:
             return cleared, p
-        cleared.append(c)
+        # parts of one room cleared by the room's route: one visit
+        same = next((k for k, o in enumerate(cleared) if len(o.route) > 1 and o.route == c.route), None)
+        if same is None:
+            cleared.append(c)
+        else:
+            cleared[same] = Part(shapely.union_all([cleared[same].region, c.region]), c.route, c.length_m)
     return cleared, None
 
 
@@ -193,22 +200,42 @@ def _clear(fs: FloorStructures, part: Polygon, clearance_m: float, budget: Budge
     plan of the part as a floor (None: no route found)."""
     key = part.wkb
     if key not in cache:
-        cache[key] = _clear_uncached(fs, part, clearance_m, budget)
+        cache[key] = _clear_uncached(fs, part, clearance_m, budget, cache)
     return cache[key]
 
 
-def _clear_uncached(fs, part, clearance_m, budget) -> Part | None:
+def _clear_uncached(fs, part, clearance_m, budget, cache: dict) -> Part | None:
     budget.check()
     for n, view in fs.views.items():
         if part.area - view.intersection(part).area <= MIN_PART_M2:
             return Part(part, (fs.xy(n),), 0.0)
+    room = next((r for r in fs.rooms if part.difference(r.polygon).area <= MIN_PART_M2), None)
     floor = _part_floor(part)
-    if floor is None:
+    found = _planned(fs, floor, clearance_m, budget) if floor is not None else None
+    if found is not None and _sees(fs, found[0], part, SIGHT_STEP_M, budget):
+        return Part(part, *_from_door(fs, room, found[0], found[1]))
+    # The part as a floor of its own keeps its drone off the guards' view edges, whose wedges
+    # it may then not see into (issue 23: nook rooms cut by a view through the door); the room
+    # holding it, a floor of walls and its shut door, is planned once for all its parts instead.
+    if room is None:
         return None
+    if room not in cache:
+        room_plan = _planned(fs, _room_floor(room), clearance_m, budget, room.door_point)
+        cache[room] = None if room_plan is None else _from_door(fs, room, room_plan[0], room_plan[1])
+    found = cache[room]
+    if found is not None and _sees(fs, found[0], part, ROOM_SIGHT_STEP_M, budget):
+        return Part(part, *found)
+    return None
+
+
+def _planned(fs, floor, clearance_m: float, budget: Budget, start: Point | None = None):
+    """A one-drone plan of `floor` (a part or a room) whose route is flyable on the whole floor,
+    as (route, length, the plan); None if none is found."""
     try:
         single = plan_single_drone(
             floor,
             clearance_m=clearance_m,
+            start=start,
             budget=budget.share(),
             sensor_range_m=fs.space.sensor_range_m,
             position_error_m=fs.space.position_error_m,
@@ -220,13 +247,42 @@ def _clear_uncached(fs, part, clearance_m, budget) -> Part | None:
     route = tuple(single.waypoints)
     if not all(fs.flyable.covers(shapely.Point(p)) for p in route):
         return None
+    return route, single.length_m, single
+
+
+def _room_floor(room: Room):
+    return floor_from_rings(room.polygon.exterior.coords[:-1], name="room")
+
+
+def _from_door(
+    fs: FloorStructures, room: Room | None, route: tuple[Point, ...], length_m: float
+) -> tuple[tuple[Point, ...], float]:
+    """A route in `room` from its door point (a G_v node) and back to it, so that explorers
+    come and go over G_v, not over the whole floor's corners (each flight between parts cost a
+    search of thousands of edges on offices of rooms, issue 23). Every way in passes the door,
+    so this costs little more. Without a room, the route as it is."""
+    if room is None:
+        return route, length_m
+    inside = fs.flyable.intersection(room.polygon)
+    door = room.door_point
+    try:
+        into = transit_route(inside, door, route[0]) if route[0] != door else None
+        back = transit_route(inside, route[-1], door) if route[-1] != door else None
+    except NoPlanError:
+        return route, length_m
+    full = _dedupe([*((door, *into) if into is not None else ()), *route, *((*back, door) if back is not None else ())])
+    return full, _length(full)
+
+
+def _sees(fs, route, part, step_m: float, budget: Budget) -> bool:
+    """Whether `route` sees all of `part` from its stops and points `step_m` apart along it."""
     unseen = part
-    for p in [*route, *_along(route, SIGHT_STEP_M)]:  # the stops first: they usually see it all
+    for p in [*route, *_along(route, step_m)]:  # the stops first: they usually see it all
         budget.check()
         unseen = unseen.difference(fs.view_at(p))
         if unseen.area <= MIN_PART_M2:
-            return Part(part, route, single.length_m)
-    return None
+            return True
+    return False
 
 
 def _along(route, step_m: float) -> list[Point]:
@@ -333,15 +389,20 @@ class Router:
             self.check()
         if sees(self.flyable, a, b):
             return [a, b]
-        for graph_of in (lambda: self.gv, self._cornered):  # the corners only where G_v has no path
-            g = graph_of().copy()
-            self._attach(g, a, "a")
-            self._attach(g, b, "b")
+        # The corners only where G_v has no path; that graph is ours, so a and b join it only
+        # for the search (copying it per path cost seconds on offices of rooms, issue 23).
+        for graph_of, ours in ((lambda: self.gv.copy(), False), (self._cornered, True)):
+            g = graph_of()
             try:
+                self._attach(g, a, "a")
+                self._attach(g, b, "b")
                 nodes = nx.shortest_path(g, "a", "b", weight="weight")
+                return [a, *(g.nodes[n]["point"].xy for n in nodes[1:-1]), b]
             except nx.NetworkXNoPath:
                 continue
-            return [a, *(g.nodes[n]["point"].xy for n in nodes[1:-1]), b]
+            finally:
+                if ours:
+                    g.remove_nodes_from(("a", "b"))
         # the near corners can miss a way round (a door between two rooms' corners): every corner
         if self._transit is None:
             self._transit = TransitGraph(self.fs.flyable, check=self.check)

@@ -40,6 +40,7 @@ GREED_M_PER_M2 = 3.0
 LARGE_REFLEX = 40  # floors with more reflex vertices (and MIN_ROOMS rooms) get `room_structures`
 MAX_TEAM_STATES = 200_000
 SINGLE_SHARE = 0.75  # of the time limit, for the one-drone attempt
+DIVISION_SHARE = 0.25  # of the time limit, for the division tried first on a floor of rooms
 # (team move maps, idle drones follow the explorer): fast maps first, then finer, then the convoy
 SWEEP_VARIANTS = (("factored", False), ("sampled", False), ("factored", True))
 MAX_JOINT_SEARCH_NODES = 16
@@ -162,10 +163,19 @@ def plan_team(
 
     if limit < lower:
         raise NoPlanError(f"{max_drones} drone(s) cannot clear {floor.name}: it has a hole, so at least 2 are needed")
+    division = None
+    fewest = math.inf  # drones the division needs (extra ones explore at the same time)
+    # A floor of rooms: the division first, on a share of the time (a second or two, where the
+    # exact one-drone search over the whole floor often takes all the time and finds nothing).
+    first = rooms is not None and lower == 1 and len(cover) > 1
+    if first:
+        division = _division(fs, attempts, min(limit, len(cover) - 1), clearance_m, budget.share(DIVISION_SHARE), 1)
+        fewest = division.drones if division is not None else math.inf
     if lower == 1 and len(cover) > 1:
         t0 = clock()
         try:
-            # One drone is the best outcome: it gets most of the time (a division is quick).
+            # One drone is the best outcome: it gets most of the time (a division is quick); with
+            # a division in hand, one drone only where the composed tour finds it.
             single = plan_single_drone(
                 floor,
                 clearance_m=clearance_m,
@@ -176,6 +186,7 @@ def plan_team(
                 sensor_range_m=sensor_range_m,
                 structures=None if rooms else fs,
                 position_error_m=position_error_m,
+                exact=division is None,
             )
             attempts.append(Attempt(1, "single drone", "planned", clock() - t0))
             wps = tuple(Waypoint(x, y) for x, y in single.waypoints)
@@ -183,38 +194,13 @@ def plan_team(
         except (NoPlanError, PlanningTimeout) as exc:
             attempts.append(Attempt(1, "single drone", _kind(exc), clock() - t0, str(exc)))
     # One drone does not do: the team methods, loaded only now (a house's plan never needs them).
-    from planner.cooperation.division import divide
     from planner.cooperation.sweep import SweepFailed, least_commitment, sweep
     from planner.cooperation.team_search import StateCapReached, TeamGraph, TeamSearchExhausted, team_search
 
-    division = None
-    fewest = math.inf  # drones the division needs (extra ones explore at the same time)
-    if len(cover) > 1:  # with a `start`, the drones fly to their posts from there (`planner.starts`)
-        t0 = clock()
-        try:
-            single_failed = any(a.drones == 1 and a.outcome == "no-plan" for a in attempts)
-            division = divide(
-                fs,
-                max_drones=min(limit, len(cover) - 1),
-                clearance_m=clearance_m,
-                budget=budget.share(),
-                min_guards=int(single_failed),
-            )
-        except (NoPlanError, PlanningTimeout) as exc:
-            attempts.append(
-                Attempt(int(min(limit, len(cover) - 1)), "division by guards", _kind(exc), clock() - t0, str(exc))
-            )
-        else:
-            fewest = division.drones
-            attempts.append(
-                Attempt(
-                    division.drones,
-                    "division by guards",
-                    "planned",
-                    clock() - t0,
-                    f"{len(division.guards)} guards, {len(division.parts)} parts",
-                )
-            )
+    if len(cover) > 1 and not first:  # with a `start`, the drones fly to their posts from there (`planner.starts`)
+        single_failed = any(a.drones == 1 and a.outcome == "no-plan" for a in attempts)
+        division = _division(fs, attempts, min(limit, len(cover) - 1), clearance_m, budget.share(), int(single_failed))
+        fewest = division.drones if division is not None else math.inf
     if len(cover) > 1 and start is None:
         fewer = _fewer_guards(fs, attempts, lower, min(fewest - 1, limit, len(cover) - 1), clearance_m, budget)
         if fewer is not None:
@@ -325,6 +311,23 @@ def smaller_team(drones: int, lower: int, attempts: Sequence[Attempt]) -> str:
     return (
         f"not found (not ruled out: only {lower} is proved, {LOWER_BOUND[lower]}); tried {tried or 'no smaller team'}"
     )
+
+
+def _division(
+    fs: FloorStructures, attempts: list[Attempt], drones: float, clearance_m: float, budget: Budget, min_guards: int
+) -> Division | None:
+    """`divide` with at most `drones` drones; the attempt goes to `attempts`."""
+    from planner.cooperation.division import divide
+
+    t0 = budget.clock()
+    try:
+        division = divide(fs, max_drones=drones, clearance_m=clearance_m, budget=budget, min_guards=min_guards)
+    except (NoPlanError, PlanningTimeout) as exc:
+        attempts.append(Attempt(int(drones), "division by guards", _kind(exc), budget.clock() - t0, str(exc)))
+        return None
+    detail = f"{len(division.guards)} guards, {len(division.parts)} parts"
+    attempts.append(Attempt(division.drones, "division by guards", "planned", budget.clock() - t0, detail))
+    return division
 
 
 def _fewer_guards(
