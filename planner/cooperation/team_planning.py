@@ -167,8 +167,8 @@ def plan_team(
     fewest = math.inf  # drones the division needs (extra ones explore at the same time)
     # A floor of rooms: the division first, on a share of the time (a second or two, where the
     # exact one-drone search over the whole floor often takes all the time and finds nothing).
-    first = rooms is not None and lower == 1 and len(cover) > 1
-    if first:
+    rooms_first = rooms is not None and lower == 1 and len(cover) > 1
+    if rooms_first:
         division = _division(fs, attempts, min(limit, len(cover) - 1), clearance_m, budget.share(DIVISION_SHARE), 1)
         fewest = division.drones if division is not None else math.inf
     if lower == 1 and len(cover) > 1:
@@ -197,7 +197,8 @@ def plan_team(
     from planner.cooperation.sweep import SweepFailed, least_commitment, sweep
     from planner.cooperation.team_search import StateCapReached, TeamGraph, TeamSearchExhausted, team_search
 
-    if len(cover) > 1 and not first:  # with a `start`, the drones fly to their posts from there (`planner.starts`)
+    # (with a `start`, a division's drones fly to their posts from there: `planner.starts`)
+    if len(cover) > 1 and not rooms_first:
         single_failed = any(a.drones == 1 and a.outcome == "no-plan" for a in attempts)
         division = _division(fs, attempts, min(limit, len(cover) - 1), clearance_m, budget.share(), int(single_failed))
         fewest = division.drones if division is not None else math.inf
