@@ -186,6 +186,7 @@ def _team_plan(
         progress=progress,
         sensor_range_m=options.sensor_range_m,
         position_error_m=options.position_error_m,
+        min_gap_m=min_gap(options.clearance_m),
     )
     summary.append(_team_summary(team))
     plan = Plan(

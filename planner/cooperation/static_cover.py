@@ -1,27 +1,43 @@
-"""Greedy static-guard cover: drones parked at critical points that together see the whole
-free space clear it at t = 0, so the cover size bounds the drones any floor needs."""
+"""Greedy static-guard cover: drones parked at flyable posts that together see the whole free
+space clear it at t = 0, so the cover size bounds the drones any floor needs.
+
+Posts are G_v nodes, and where those leave some of the floor unseen (a nook no door point of
+`room_structures` sees), points along the flyable space's edge (`guard_posts`). With
+`min_gap_m`, posts keep that far apart, so that the drones can take off from them
+(`planner.starts`; issue 23: a cover of door points 0.7 m apart was refused there)."""
 
 from __future__ import annotations
 
 import heapq
+import math
 
 import shapely
 
 from planner.composed.structures import FloorStructures
+from planner.cooperation.guard_posts import boundary_posts
+from planner.errors import NoPlanError
+from planner.points import Point
 from planner.search.critical_points import MIN_UNSEEN_M2, Check
 
+NEAR_M = 1.0  # edge posts this near an unseen part are tried for it
 
-def static_cover(fs: FloorStructures, *, check: Check = None) -> tuple[int, ...]:
-    """G_v nodes whose visibility polygons cover the free space, chosen greedily (largest
-    unseen area first). NoPlanError cannot occur here: `floor_structures` checked coverage.
-    `check()` is called at each step (it may raise to stop the work)."""
+
+def static_cover(fs: FloorStructures, *, check: Check = None, min_gap_m: float = 0.0) -> tuple[Point, ...]:
+    """Posts whose views cover the free space, at least `min_gap_m` apart: G_v nodes chosen
+    greedily (largest unseen area first), then for each part left unseen the nodes and edge
+    posts seeing most of it. NoPlanError if some of the floor stays unseen. `check()` is
+    called at each step (it may raise to stop the work)."""
     polys = {}
     for n in sorted(fs.gv.nodes):
         if check is not None:
             check()
         polys[n] = fs.view(n)
     unseen = fs.space.free
-    chosen: list[int] = []
+    chosen: list[Point] = []
+
+    def apart(p: Point) -> bool:
+        return all(math.dist(p, q) >= min_gap_m for q in chosen)
+
     # Lazy greedy: a node's gain only shrinks as the cover grows, so a stale gain bounds it.
     heap = [(-p.area, n) for n, p in sorted(polys.items())]
     heapq.heapify(heap)
@@ -29,19 +45,33 @@ def static_cover(fs: FloorStructures, *, check: Check = None) -> tuple[int, ...]
         if check is not None:
             check()
         _, best = heapq.heappop(heap)
+        if not apart(fs.xy(best)):
+            continue  # never apart again: the cover only grows
         gain = unseen.intersection(polys[best]).area
         if heap and gain < -heap[0][0]:
             heapq.heappush(heap, (-gain, best))
             continue
         if gain <= MIN_UNSEEN_M2:
             break
-        chosen.append(best)
+        chosen.append(fs.xy(best))
         unseen = unseen.difference(polys[best])
-    parts = [g for g in shapely.get_parts(unseen) if g.area > MIN_UNSEEN_M2]
-    if parts:
-        # Slivers left by the greedy order: cover each with the node seeing most of it.
-        for part in parts:
-            best = max(sorted(polys), key=lambda n: polys[n].intersection(part).area)
-            if best not in chosen:
-                chosen.append(best)
-    return tuple(chosen)
+    # Slivers left by the greedy order, and what no node sees: each part by the posts seeing most of it.
+    views = {fs.xy(n): v for n, v in polys.items()}
+    edge = boundary_posts(fs)
+    while True:
+        parts = sorted((g for g in shapely.get_parts(unseen) if g.area > MIN_UNSEEN_M2), key=lambda g: -g.area)
+        if not parts:
+            return tuple(chosen)
+        part = parts[0]
+        near = [p for p in edge if p not in views and part.distance(shapely.Point(p)) <= NEAR_M]
+        for p in near:
+            if check is not None:
+                check()
+            views[p] = fs.view_at(p)
+        gains = [(views[p].intersection(part).area, p) for p in sorted(views) if apart(p)]
+        gain, best = max(gains, default=(0.0, None))
+        if best is None or gain <= MIN_UNSEEN_M2:
+            c = part.representative_point()
+            raise NoPlanError(f"no static cover: no post {min_gap_m:.2f} m from the others sees {c.x:.2f},{c.y:.2f}")
+        chosen.append(best)
+        unseen = unseen.difference(views[best])

@@ -12,8 +12,6 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
-import networkx as nx
-
 from planner.composed.structures import (
     FloorStructures,
     floor_structures,
@@ -24,6 +22,7 @@ from planner.cooperation.static_cover import static_cover
 from planner.cooperation.synchronise import drone_ids, synchronised_drones
 from planner.errors import NoPlanError, PlanningTimeout
 from planner.floors.floorplan import Floor
+from planner.floors.transit import transit_route
 from planner.plan_file import DronePlan, Waypoint
 from planner.search.critical_points import CriticalPoint
 from planner.search.shadows import Space
@@ -117,10 +116,13 @@ def plan_team(
     progress: Progress | None = None,
     sensor_range_m: float | None = None,
     position_error_m: float = 0.0,
+    min_gap_m: float = 0.0,
 ) -> TeamPlan:
     """Plan with the fewest drones we reach, at most `max_drones` (None: no limit), for drones
     seeing within `sensor_range_m` (None: unlimited; every part below honours it).
 
+    The static cover's posts keep `min_gap_m` apart where they can (the team-start gap,
+    `planner.starts.min_gap`), so that its drones can take off from them.
     `deliberate(n)` gives the sweep's help policy for a team of n (default: least commitment
     directly; the offline planner passes the protocol, `ProtocolDeliberation`).
     NoPlanError when `max_drones` is below what we reach (the message gives the bounds);
@@ -150,8 +152,10 @@ def plan_team(
         sensor_range_m=sensor_range_m,
         position_error_m=position_error_m,
     )
-    cover_nodes = static_cover(fs, check=budget.check)
-    cover = tuple(fs.xy(n) for n in cover_nodes)
+    try:
+        cover = static_cover(fs, check=budget.check, min_gap_m=min_gap_m)
+    except NoPlanError:  # posts that far apart do not see it all: closer ones (the start rule decides)
+        cover = static_cover(fs, check=budget.check)
     lower = 2 if floor.holes else 1
     limit = math.inf if max_drones is None else max_drones
     attempts: list[Attempt] = []
@@ -272,15 +276,15 @@ def plan_team(
         if start is None:
             drones = [DronePlan(i, (Waypoint(x, y),)) for i, (x, y) in zip(drone_ids(len(cover)), cover)]
             return done(drones, "static cover", 0.0, 0.0)
-        # d1 flies along G_v from the given start (node 0) to the nearest post; the posts' views
-        # cover the floor once every drone holds its post.
-        dist, paths = nx.single_source_dijkstra(fs.gv, 0, weight="weight")
-        first = min(cover_nodes, key=lambda n: (dist.get(n, math.inf), n))
-        posts = [first] + [n for n in cover_nodes if n != first]
-        route = tuple(Waypoint(*fs.xy(n)) for n in paths[first])
-        drones = [DronePlan(i, (Waypoint(*fs.xy(n)),)) for i, n in zip(drone_ids(len(posts)), posts)]
-        drones[0] = DronePlan("d1", route)
-        return done(drones, "static cover", dist[first], dist[first])
+        # d1 flies from the given start to the nearest post; the posts' views cover the floor
+        # once every drone holds its post.
+        first = min(cover, key=lambda p: (math.dist(start, p), p))
+        posts = [first] + [p for p in cover if p != first]
+        route = (start, *transit_route(fs.flyable, start, first), first) if first != start else (start,)
+        drones = [DronePlan(i, (Waypoint(*p),)) for i, p in zip(drone_ids(len(posts)), posts)]
+        drones[0] = DronePlan("d1", tuple(Waypoint(*p) for p in route))
+        length_m = sum(math.dist(a, b) for a, b in zip(route, route[1:]))
+        return done(drones, "static cover", length_m, length_m)
     tried = ", ".join(f"{a.drones} by {a.method} ({a.outcome})" for a in attempts)
     raise NoPlanError(
         f"found no plan for {floor.name} with at most {max_drones} drone(s) (tried {tried}); that does not "

@@ -26,9 +26,9 @@ def test_the_static_cover_at_a_range_sees_everything_within_range():
     unlimited = len(static_cover(floor_structures(floor, 0.3)))
     fs = floor_structures(floor, 0.3, sensor_range_m=2.5)
     cover = static_cover(fs)
-    seen = shapely.union_all([fs.space.view(fs.xy(n)) for n in cover])
+    seen = shapely.union_all([fs.space.view(p) for p in cover])
     assert fs.space.free.difference(seen).area < 1e-3
-    assert all(fs.space.view(fs.xy(n)).area <= math.pi * 2.5**2 for n in cover)
+    assert all(fs.space.view(p).area <= math.pi * 2.5**2 for p in cover)
     assert len(cover) > unlimited
 
 

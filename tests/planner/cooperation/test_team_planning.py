@@ -20,6 +20,7 @@ from planner.geometry.visibility import visibility_polygon
 from planner.plan_file import Plan
 from planner.planning import PlanOptions, make_plan
 from planner.search.surveillance import Budget
+from planner.starts import min_gap
 from planner.verifier import verify_plan
 from planner.verifier.schedule import moving_drones, plan_tracks, timings
 
@@ -57,7 +58,7 @@ def one_mover_at_a_time(plan) -> bool:
 def test_static_cover_sees_everything(make_floor):
     fs = floor_structures(make_floor(), 0.3)
     cover = static_cover(fs)
-    seen = shapely.union_all([visibility_polygon(fs.space.walls, fs.xy(n)) for n in cover])
+    seen = shapely.union_all([visibility_polygon(fs.space.walls, p) for p in cover])
     assert fs.space.free.difference(seen).area < 1e-3
     assert len(set(cover)) == len(cover)
 
@@ -67,13 +68,13 @@ def test_static_cover_plan_verifies(make_floor, monkeypatch):
     """Time running out once the static cover is known: the cover itself is the plan."""
     floor = make_floor()
     fs = floor_structures(floor, 0.3)
-    n = len(static_cover(fs))
+    n = len(static_cover(fs, min_gap_m=min_gap(0.3)))
     now = [0.0]
 
     def cover_then_out_of_time(fs, **kw):
-        nodes = static_cover(fs, **kw)
+        posts = static_cover(fs, **kw)
         now[0] = 1e9
-        return nodes
+        return posts
 
     monkeypatch.setattr(team_planning, "static_cover", cover_then_out_of_time)
     outcome = make_plan(floor, PlanOptions(drones=None, time_limit_s=60.0), clock=lambda: now[0])
