@@ -63,13 +63,18 @@ def static_cover(fs: FloorStructures, *, check: Check = None, min_gap_m: float =
         if not parts:
             return tuple(chosen)
         part = parts[0]
-        near = [p for p in edge if p not in views and part.distance(shapely.Point(p)) <= NEAR_M]
-        for p in near:
+        gains = ((views[p].intersection(part).area, p) for p in sorted(views) if apart(p))
+        gain, best = max(gains, default=(0.0, None))
+        # edge posts nearest the part first, until one sees it whole (a view costs; most parts are nooks)
+        mid = part.representative_point()
+        near = [p for p in edge if p not in views and apart(p) and part.distance(shapely.Point(p)) <= NEAR_M]
+        for p in sorted(near, key=lambda p: (mid.distance(shapely.Point(p)), p)):
+            if gain >= part.area - MIN_UNSEEN_M2:
+                break
             if check is not None:
                 check()
             views[p] = fs.view_at(p)
-        gains = [(views[p].intersection(part).area, p) for p in sorted(views) if apart(p)]
-        gain, best = max(gains, default=(0.0, None))
+            gain, best = max((gain, best), (views[p].intersection(part).area, p), key=lambda g: g[0])
         if best is None or gain <= MIN_UNSEEN_M2:
             c = part.representative_point()
             raise NoPlanError(f"no static cover: no post {min_gap_m:.2f} m from the others sees {c.x:.2f},{c.y:.2f}")
