@@ -40,6 +40,7 @@ LARGE_REFLEX = 40  # floors with more reflex vertices (and MIN_ROOMS rooms) get 
 MAX_TEAM_STATES = 200_000
 SINGLE_SHARE = 0.75  # of the time limit, for the one-drone attempt
 DIVISION_SHARE = 0.25  # of the time limit, for the division tried first on a floor of rooms
+COMPOSED_SHARE = 0.25  # of the time left, for the composed one-drone plan once a division is found
 # (team move maps, idle drones follow the explorer): fast maps first, then finer, then the convoy
 SWEEP_VARIANTS = (("factored", False), ("sampled", False), ("factored", True))
 MAX_JOINT_SEARCH_NODES = 16
@@ -179,12 +180,13 @@ def plan_team(
         t0 = clock()
         try:
             # One drone is the best outcome: it gets most of the time (a division is quick); with
-            # a division in hand, one drone only where the composed tour finds it.
+            # a division in hand, a share, and one drone only where the composed tour finds it
+            # (it finds it in a second or two, or fails in ten).
             single = plan_single_drone(
                 floor,
                 clearance_m=clearance_m,
                 start=start,
-                budget=budget.share(SINGLE_SHARE),
+                budget=budget.share(SINGLE_SHARE if division is None else COMPOSED_SHARE),
                 mapper=mapper,
                 progress=progress,
                 sensor_range_m=sensor_range_m,
