@@ -19,7 +19,8 @@ from planner.errors import NoPlanError
 from planner.points import Point
 from planner.search.critical_points import MIN_UNSEEN_M2, Check
 
-NEAR_M = 1.0  # edge posts this near an unseen part are tried for it
+NEAR_M = 1.0  # edge posts this near an unseen part are tried for it,
+FAR_M = 4.0  # and this near where none of those sees any of it
 
 
 def static_cover(fs: FloorStructures, *, check: Check = None, min_gap_m: float = 0.0) -> tuple[Point, ...]:
@@ -65,16 +66,20 @@ def static_cover(fs: FloorStructures, *, check: Check = None, min_gap_m: float =
         part = parts[0]
         gains = ((views[p].intersection(part).area, p) for p in sorted(views) if apart(p))
         gain, best = max(gains, default=(0.0, None))
-        # edge posts nearest the part first, until one sees it whole (a view costs; most parts are nooks)
+        # edge posts nearest the part first, until one sees it whole (a view costs; most parts
+        # are nooks); farther ones where none near sees any of it apart from the posts chosen
         mid = part.representative_point()
-        near = [p for p in edge if p not in views and apart(p) and part.distance(shapely.Point(p)) <= NEAR_M]
-        for p in sorted(near, key=lambda p: (mid.distance(shapely.Point(p)), p)):
-            if gain >= part.area - MIN_UNSEEN_M2:
+        for reach_m in (NEAR_M, FAR_M):
+            if gain > MIN_UNSEEN_M2:
                 break
-            if check is not None:
-                check()
-            views[p] = fs.view_at(p)
-            gain, best = max((gain, best), (views[p].intersection(part).area, p), key=lambda g: g[0])
+            near = [p for p in edge if p not in views and apart(p) and part.distance(shapely.Point(p)) <= reach_m]
+            for p in sorted(near, key=lambda p: (mid.distance(shapely.Point(p)), p)):
+                if gain >= part.area - MIN_UNSEEN_M2:
+                    break
+                if check is not None:
+                    check()
+                views[p] = fs.view_at(p)
+                gain, best = max((gain, best), (views[p].intersection(part).area, p), key=lambda g: g[0])
         if best is None or gain <= MIN_UNSEEN_M2:
             c = part.representative_point()
             raise NoPlanError(f"no static cover: no post {min_gap_m:.2f} m from the others sees {c.x:.2f},{c.y:.2f}")

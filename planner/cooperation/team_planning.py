@@ -39,7 +39,7 @@ GREED_M_PER_M2 = 3.0
 LARGE_REFLEX = 40  # floors with more reflex vertices (and MIN_ROOMS rooms) get `room_structures`
 MAX_TEAM_STATES = 200_000
 SINGLE_SHARE = 0.75  # of the time limit, for the one-drone attempt
-DIVISION_SHARE = 0.25  # of the time limit, for the division tried first on a floor of rooms
+DIVISION_SHARE = 0.5  # of the time limit, for the division tried first on a floor of rooms
 COMPOSED_SHARE = 0.25  # of the time left, for the composed one-drone plan once a division is found
 # (team move maps, idle drones follow the explorer): fast maps first, then finer, then the convoy
 SWEEP_VARIANTS = (("factored", False), ("sampled", False), ("factored", True))
