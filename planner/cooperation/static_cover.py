@@ -16,11 +16,14 @@ import shapely
 from planner.composed.structures import FloorStructures
 from planner.cooperation.guard_posts import boundary_posts
 from planner.errors import NoPlanError
+from planner.floors.transit import transit_route
 from planner.points import Point
 from planner.search.critical_points import MIN_UNSEEN_M2, Check
 
 NEAR_M = 1.0  # edge posts this near an unseen part are tried for it,
 FAR_M = 4.0  # and this near where none of those sees any of it
+LAUNCH_RINGS = 4  # rings round a post searched for a take-off point,
+LAUNCH_PER_RING = 24  # this many points on the first, twice on the second, ...
 
 
 def static_cover(fs: FloorStructures, *, check: Check = None, min_gap_m: float = 0.0) -> tuple[Point, ...]:
@@ -85,3 +88,41 @@ def static_cover(fs: FloorStructures, *, check: Check = None, min_gap_m: float =
             raise NoPlanError(f"no static cover: no post {min_gap_m:.2f} m from the others sees {c.x:.2f},{c.y:.2f}")
         chosen.append(best)
         unseen = unseen.difference(views[best])
+
+
+def cover_flights(cover: tuple[Point, ...], flyable, min_gap_m: float) -> list[tuple[Point, ...]]:
+    """A route per post: the post itself, or where posts had to be closer than `min_gap_m`, a
+    flight to it from the nearest flyable take-off point that far from every other drone's (on
+    rings round the post). Sound as the cover is: once every drone holds its post, the floor is
+    seen whole, whenever that is."""
+    starts: list[Point] = []
+    routes: list[tuple[Point, ...]] = []
+    for post in cover:
+        route = (
+            (post,)
+            if all(math.dist(post, q) >= min_gap_m for q in starts)
+            else _flight(post, starts, flyable, min_gap_m)
+        )
+        starts.append(route[0])
+        routes.append(route)
+    return routes
+
+
+def _flight(post: Point, taken: list[Point], flyable, gap_m: float) -> tuple[Point, ...]:
+    """From the nearest flyable point on rings `gap_m` apart round `post`, `gap_m` from every
+    point of `taken`, to `post` (just the post if there is none)."""
+    for ring in range(1, LAUNCH_RINGS + 1):
+        r = ring * gap_m
+        n = LAUNCH_PER_RING * ring
+        pts = [
+            (post[0] + r * math.cos(2 * math.pi * k / n), post[1] + r * math.sin(2 * math.pi * k / n)) for k in range(n)
+        ]
+        pts = [p for p in pts if all(math.dist(p, q) >= gap_m for q in taken)]
+        for p, ok in zip(pts, shapely.covers(flyable, shapely.points(pts)) if pts else ()):
+            if not ok:
+                continue
+            try:
+                return (p, *transit_route(flyable, p, post), post)
+            except NoPlanError:
+                continue
+    return (post,)

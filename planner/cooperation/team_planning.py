@@ -18,7 +18,7 @@ from planner.composed.structures import (
     room_structures,
     sparse_moves,
 )
-from planner.cooperation.static_cover import static_cover
+from planner.cooperation.static_cover import cover_flights, static_cover
 from planner.cooperation.synchronise import drone_ids, synchronised_drones
 from planner.errors import NoPlanError, PlanningTimeout
 from planner.floors.floorplan import Floor
@@ -275,9 +275,11 @@ def plan_team(
         n += 1
     if len(cover) <= limit:
         attempts.append(Attempt(len(cover), "static cover", "planned", 0.0))
-        if start is None:
-            drones = [DronePlan(i, (Waypoint(x, y),)) for i, (x, y) in zip(drone_ids(len(cover)), cover)]
-            return done(drones, "static cover", 0.0, 0.0)
+        if start is None:  # posts closer than the start gap are flown to
+            routes = cover_flights(cover, fs.flyable, min_gap_m)
+            drones = [DronePlan(i, tuple(Waypoint(*p) for p in r)) for i, r in zip(drone_ids(len(cover)), routes)]
+            lengths = [sum(math.dist(a, b) for a, b in zip(r, r[1:])) for r in routes]
+            return done(drones, "static cover", sum(lengths), max(lengths))
         # d1 flies from the given start to the nearest post; the posts' views cover the floor
         # once every drone holds its post.
         first = min(cover, key=lambda p: (math.dist(start, p), p))
