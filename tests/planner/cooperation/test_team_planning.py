@@ -1,5 +1,6 @@
 """Team planning: static-cover bound, fewest drones on the oracle floors, every plan verified."""
 
+import math
 import time
 
 import pytest
@@ -7,7 +8,7 @@ import shapely
 
 from planner.composed.structures import floor_structures
 from planner.cooperation import team_planning
-from planner.cooperation.static_cover import static_cover
+from planner.cooperation.static_cover import cover_flights, static_cover
 from planner.cooperation.sweep import SweepFailed, sweep
 from planner.cooperation.synchronise import synchronised_drones
 from planner.cooperation.team_planning import plan_team
@@ -16,6 +17,8 @@ from planner.cooperation.team_shadows import team_move_labels, team_shadow
 from planner.deliberation import Role
 from planner.errors import NoPlanError, PlanningTimeout
 from planner.floors import catalogue
+from planner.floors.floorplan import floor_from_rings
+from planner.floors.flyable import flyable_space
 from planner.geometry.visibility import visibility_polygon
 from planner.plan_file import Plan
 from planner.planning import PlanOptions, make_plan
@@ -61,6 +64,17 @@ def test_static_cover_sees_everything(make_floor):
     seen = shapely.union_all([visibility_polygon(fs.space.walls, p) for p in cover])
     assert fs.space.free.difference(seen).area < 1e-3
     assert len(set(cover)) == len(cover)
+
+
+def test_cover_posts_closer_than_the_start_gap_are_flown_to_from_take_off_points_that_far_apart():
+    # issue 23: a cover's posts 0.7 m apart, each a drone's waypoint 0, were refused by the start rule
+    flyable = flyable_space(floor_from_rings([(0, 0), (6, 0), (6, 6), (0, 6)]), 0.3).reachable
+    cover = ((3.0, 3.0), (3.7, 3.0), (3.0, 3.5))
+    routes = cover_flights(cover, flyable, min_gap(0.3))
+    assert [r[-1] for r in routes] == list(cover) and routes[0] == (cover[0],)
+    starts = [r[0] for r in routes]
+    assert min(math.dist(p, q) for i, p in enumerate(starts) for q in starts[:i]) >= min_gap(0.3)
+    assert all(flyable.covers(shapely.LineString(r)) for r in routes if len(r) > 1)
 
 
 @pytest.mark.parametrize("make_floor", [catalogue.pillar_room, catalogue.rack_hall, catalogue.pinwheel])
