@@ -3,7 +3,7 @@ floors with rooms, a composed plan (`planner.composed.composition`) first."""
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from functools import partial
 from typing import TYPE_CHECKING
@@ -21,10 +21,12 @@ from planner.search.surveillance import Budget, SearchResult, SurveillanceGraph,
 
 if TYPE_CHECKING:  # the composed plan loads only for a large floor (`plan_composed`)
     from planner.composed.composition import ComposedRoute, Progress
+    from planner.composed.regions import Room
 
 COMPOSE_REFLEX = 24  # floors with more reflex vertices than this are composed from their rooms first,
 MIN_ROOMS = 8  # when they have this many rooms behind doors (a house's few rooms: the exact search)
 COMPOSE_SHARE = 0.5  # of the time left, for the composed plan
+RoomRoutes = dict[bytes, tuple[tuple[float, float], ...] | None]  # a room's local route by its outline (WKB)
 VIEW_WINDOW_M = 15.0  # the composed plan's check sees this far along either axis (conservative)
 
 
@@ -53,6 +55,7 @@ def plan_single_drone(
     structures: FloorStructures | None = None,
     position_error_m: float = 0.0,
     exact: bool = True,
+    rooms_planned: RoomRoutes | None = None,
 ) -> SingleDronePlan:
     """Shortest single-drone route that clears `floor` against the worst-case evader, for a
     drone that sees within `sensor_range_m` (None: as far as its line of sight) and may be
@@ -64,7 +67,8 @@ def plan_single_drone(
     gives the start of the shortest plan. Raises NoPlanError when one drone cannot clear it.
     Large floors with rooms are composed from the rooms' local plans (`mapper` runs those, e.g.
     on worker processes); where the composed tour fails, the exact search runs (with `exact`
-    False it does not: NoPlanError, for a caller that has a team plan already).
+    False it does not: NoPlanError, for a caller that has a team plan already); `rooms_planned`:
+    the rooms' local routes (`room_routes`), when the caller has them already.
     """
     if floor.holes:
         raise NoPlanError(
@@ -78,7 +82,7 @@ def plan_single_drone(
         try:
             # Half the time at most, so the exact search still gets its turn where the tour fails.
             share = budget.share(COMPOSE_SHARE) if budget is not None and exact else budget
-            return plan_composed(floor, space, clearance_m, start, share, mapper, progress)
+            return plan_composed(floor, space, clearance_m, start, share, mapper, progress, rooms_planned)
         except (CompositionFailed, PlanningTimeout) as exc:
             if not exact:
                 raise NoPlanError(f"no single-drone plan: the composed tour failed ({exc})") from None
@@ -143,6 +147,17 @@ def room_route(
     return plan.waypoints
 
 
+def room_routes(
+    rooms: Sequence[Room], space: Space, clearance_m: float, mapper: Callable = map, budget: Budget | None = None
+) -> RoomRoutes:
+    """Each room's local route from its door point (`local_routes`; None where none was found),
+    seen with the space's range and position error, by the room's outline (WKB)."""
+    from planner.composed.composition import local_routes
+
+    local = partial(room_route, sensor_range_m=space.sensor_range_m, position_error_m=space.position_error_m)
+    return {r.polygon.wkb: p for r, p in zip(rooms, local_routes(rooms, clearance_m, local, mapper, budget))}
+
+
 def plan_composed(
     floor: Floor,
     space: Space,
@@ -151,9 +166,11 @@ def plan_composed(
     budget: Budget | None,
     mapper: Callable = map,
     progress: Progress | None = None,
+    known: RoomRoutes | None = None,
 ) -> SingleDronePlan:
-    """The composed plan (see `planner.composed.composition`); CompositionFailed where its tour fails."""
-    from planner.composed.composition import CompositionFailed, compose, local_routes
+    """The composed plan (see `planner.composed.composition`); CompositionFailed where its tour
+    fails. `known`: the rooms' local routes (`room_routes`), when the caller has them already."""
+    from planner.composed.composition import CompositionFailed, compose
     from planner.composed.regions import Regions, decompose
     from planner.composed.views import ViewCache
 
@@ -161,9 +178,10 @@ def plan_composed(
     regions = decompose(space, flyable, clearance_m)
     if len(regions.rooms) < MIN_ROOMS:
         raise CompositionFailed(f"{len(regions.rooms)} rooms behind doors: too few to compose")
-    # rooms seen with the same range and position error
-    local = partial(room_route, sensor_range_m=space.sensor_range_m, position_error_m=space.position_error_m)
-    planned = local_routes(regions, clearance_m, local, mapper, budget)
+    if known is not None and all(r.polygon.wkb in known for r in regions.rooms):
+        planned = [known[r.polygon.wkb] for r in regions.rooms]
+    else:
+        planned = list(room_routes(regions.rooms, space, clearance_m, mapper, budget).values())
     # A room without a local plan is left in the core (whose viewpoints the tour visits).
     kept = [k for k, r in enumerate(planned) if r is not None]
     if not kept:

@@ -40,7 +40,7 @@ from __future__ import annotations
 
 import heapq
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -84,12 +84,16 @@ class _Task:
 
 
 def local_routes(
-    regions: Regions, clearance_m: float, local_plan: LocalPlan, mapper: Callable = map, budget: Budget | None = None
+    rooms: Sequence[Room],
+    clearance_m: float,
+    local_plan: LocalPlan,
+    mapper: Callable = map,
+    budget: Budget | None = None,
 ) -> list[tuple[Point, ...] | None]:
     """Each room's local route (from its door point; None where none was found in time), planned
     once per shape; `mapper` runs the distinct shapes' plans (`map`, or a pool's map)."""
     keys, frames = [], []
-    for room in regions.rooms:
+    for room in rooms:
         key, frame = _shape_key(room)
         keys.append(key)
         frames.append(frame)

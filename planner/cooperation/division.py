@@ -37,7 +37,7 @@ from planner.points import Point
 from planner.search.shadows import Apart
 from planner.search.surveillance import Budget, separation_m
 from planner.search.visibility_graph import cornered_graph
-from planner.single_drone import plan_single_drone
+from planner.single_drone import RoomRoutes, plan_single_drone
 
 MIN_PART_M2 = 1e-4  # a route leaving less of its part unseen clears it (as the verifier's raster would)
 PINCH_M = 1e-4  # channels narrower than twice this, along a guard's view, are closed
@@ -90,12 +90,24 @@ class Division:
 
 
 def divide(
-    fs: FloorStructures, *, max_drones: float, clearance_m: float, budget: Budget, min_guards: int = 0
+    fs: FloorStructures,
+    *,
+    max_drones: float,
+    clearance_m: float,
+    budget: Budget,
+    min_guards: int = 0,
+    rooms_planned: RoomRoutes | None = None,
 ) -> Division:
     """Guards and one explorer's route with at most `max_drones` drones (NoPlanError if the
-    greedy choice needs more); `min_guards` 1 when one drone is known not to clear the floor."""
+    greedy choice needs more); `min_guards` 1 when one drone is known not to clear the floor;
+    `rooms_planned`: the rooms' local routes (`single_drone.room_routes`), tried first for the
+    parts inside them."""
     guards: list[int] = []
     cache: dict = {}
+    for room in fs.rooms:
+        route = (rooms_planned or {}).get(room.polygon.wkb)
+        if route is not None and all(fs.flyable.covers(shapely.Point(p)) for p in route):
+            cache[room] = _from_door(fs, room, route, _length(route))
     while len(guards) + 1 <= max_drones:
         budget.check()
         parts = list(unseen_parts(fs.space.free, [fs.views[g] for g in guards]))
@@ -210,6 +222,9 @@ def _clear_uncached(fs, part, clearance_m, budget, cache: dict) -> Part | None:
         if part.area - view.intersection(part).area <= MIN_PART_M2:
             return Part(part, (fs.xy(n),), 0.0)
     room = next((r for r in fs.rooms if part.difference(r.polygon).area <= MIN_PART_M2), None)
+    found = cache.get(room)  # the room's route, if planned already
+    if found is not None and _sees(fs, found[0], part, ROOM_SIGHT_STEP_M, budget):
+        return Part(part, *found)
     floor = _part_floor(part)
     found = _planned(fs, floor, clearance_m, budget) if floor is not None else None
     if found is not None and _sees(fs, found[0], part, SIGHT_STEP_M, budget):
@@ -217,12 +232,10 @@ def _clear_uncached(fs, part, clearance_m, budget, cache: dict) -> Part | None:
     # The part as a floor of its own keeps its drone off the guards' view edges, whose wedges
     # it may then not see into (issue 23: nook rooms cut by a view through the door); the room
     # holding it, a floor of walls and its shut door, is planned once for all its parts instead.
-    if room is None:
+    if room is None or room in cache:  # (tried above)
         return None
-    if room not in cache:
-        room_plan = _planned(fs, _room_floor(room), clearance_m, budget, room.door_point)
-        cache[room] = None if room_plan is None else _from_door(fs, room, room_plan[0], room_plan[1])
-    found = cache[room]
+    room_plan = _planned(fs, _room_floor(room), clearance_m, budget, room.door_point)
+    cache[room] = found = None if room_plan is None else _from_door(fs, room, room_plan[0], room_plan[1])
     if found is not None and _sees(fs, found[0], part, ROOM_SIGHT_STEP_M, budget):
         return Part(part, *found)
     return None

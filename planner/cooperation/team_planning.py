@@ -27,7 +27,7 @@ from planner.plan_file import DronePlan, Waypoint
 from planner.search.critical_points import CriticalPoint
 from planner.search.shadows import Space
 from planner.search.surveillance import Budget
-from planner.single_drone import MIN_ROOMS, plan_single_drone
+from planner.single_drone import MIN_ROOMS, RoomRoutes, plan_single_drone, room_routes
 
 if TYPE_CHECKING:  # the team methods load in `plan_team` when one drone does not do
     from planner.composed.composition import Progress
@@ -173,8 +173,11 @@ def plan_team(
     # A floor of rooms: the division first, on a share of the time (a second or two, where the
     # exact one-drone search over the whole floor often takes all the time and finds nothing).
     rooms_first = rooms is not None and lower == 1 and len(cover) > 1
+    planned_rooms = None  # the rooms' local routes, for the division and the composed tour both
     if rooms_first:
-        division = _division(fs, attempts, min(limit, len(cover) - 1), clearance_m, budget.share(DIVISION_SHARE), 1)
+        t0, share = clock(), budget.share(DIVISION_SHARE)
+        planned_rooms = room_routes(fs.rooms, fs.space, clearance_m, mapper, share)
+        division = _division(fs, attempts, min(limit, len(cover) - 1), clearance_m, share, 1, planned_rooms, t0)
         fewest = division.drones if division is not None else math.inf
     if lower == 1 and len(cover) > 1:
         t0 = clock()
@@ -193,6 +196,7 @@ def plan_team(
                 structures=None if rooms else fs,
                 position_error_m=position_error_m,
                 exact=division is None,
+                rooms_planned=planned_rooms,
             )
             attempts.append(Attempt(1, "single drone", "planned", clock() - t0))
             wps = tuple(Waypoint(x, y) for x, y in single.waypoints)
@@ -323,14 +327,28 @@ def smaller_team(drones: int, lower: int, attempts: Sequence[Attempt]) -> str:
 
 
 def _division(
-    fs: FloorStructures, attempts: list[Attempt], drones: float, clearance_m: float, budget: Budget, min_guards: int
+    fs: FloorStructures,
+    attempts: list[Attempt],
+    drones: float,
+    clearance_m: float,
+    budget: Budget,
+    min_guards: int,
+    rooms_planned: RoomRoutes | None = None,
+    t0: float | None = None,
 ) -> Division | None:
-    """`divide` with at most `drones` drones; the attempt goes to `attempts`."""
+    """`divide` with at most `drones` drones; the attempt (timed from `t0`, default now) goes to `attempts`."""
     from planner.cooperation.division import divide
 
-    t0 = budget.clock()
+    t0 = budget.clock() if t0 is None else t0
     try:
-        division = divide(fs, max_drones=drones, clearance_m=clearance_m, budget=budget, min_guards=min_guards)
+        division = divide(
+            fs,
+            max_drones=drones,
+            clearance_m=clearance_m,
+            budget=budget,
+            min_guards=min_guards,
+            rooms_planned=rooms_planned,
+        )
     except (NoPlanError, PlanningTimeout) as exc:
         attempts.append(Attempt(int(drones), "division by guards", _kind(exc), budget.clock() - t0, str(exc)))
         return None
