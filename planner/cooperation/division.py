@@ -6,8 +6,11 @@ An evader inside a part P (a connected component of the floor the guards do not 
 leave P unseen: P is bounded by walls and by the guards' views, and the guards never move. So
 once P has been cleared it stays clear, whatever the explorers do next, and parts can be
 cleared in any order and at the same time by different explorers. A part is cleared either
-by a G_v node that sees it whole (one stop) or by a single-drone plan of P taken as a floor
-of its own (sound: inside P the explorer sees no more than the floor lets it). Guards are
+by a G_v node that sees it whole (one stop), or by a single-drone plan of P taken as a floor
+of its own (sound: inside P the explorer sees no more than the floor lets it), or on a floor
+of rooms (`room_structures`) by the plan of the room holding P, from its door point and back
+(sound alike: the room's walls and shut door block every sight line the floor's walls do;
+tried first where the rooms were planned already, as the composed tour plans them). Guards are
 chosen greedily until no part encloses a hole and every part has a clearing route. With a
 sensor range, views end at the range (`Space.view`): parts are also bounded by the guards'
 range polygons, and each part's plan is made for the same range."""
@@ -44,7 +47,6 @@ PINCH_M = 1e-4  # channels narrower than twice this, along a guard's view, are c
 ROUTE_TOLERANCE_M = 1e-6  # route points on the flyable boundary keep their straight flights
 HAND_OUT_NEAR = 8  # parts whose flights are compared for the next one an explorer visits
 SIGHT_STEP_M = 0.25  # a part's route must see all of it from points this far apart (a sanity check)
-ROOM_SIGHT_STEP_M = 0.05  # the same for a room's route, which may see a sliver of the part only in passing
 
 
 @dataclass(frozen=True)
@@ -222,12 +224,14 @@ def _clear_uncached(fs, part, clearance_m, budget, cache: dict) -> Part | None:
         if part.area - view.intersection(part).area <= MIN_PART_M2:
             return Part(part, (fs.xy(n),), 0.0)
     room = next((r for r in fs.rooms if part.difference(r.polygon).area <= MIN_PART_M2), None)
+    # A room's route clears the room as a floor of its own, whose walls and shut door block at
+    # least the sight lines the floor's walls do, so it clears every part inside the room.
     found = cache.get(room)  # the room's route, if planned already
-    if found is not None and _sees(fs, found[0], part, ROOM_SIGHT_STEP_M, budget):
+    if found is not None:
         return Part(part, *found)
     floor = _part_floor(part)
     found = _planned(fs, floor, clearance_m, budget) if floor is not None else None
-    if found is not None and _sees(fs, found[0], part, SIGHT_STEP_M, budget):
+    if found is not None and _sees(fs, found[0], part, budget):
         return Part(part, *_from_door(fs, room, found[0], found[1]))
     # The part as a floor of its own keeps its drone off the guards' view edges, whose wedges
     # it may then not see into (issue 23: nook rooms cut by a view through the door); the room
@@ -236,9 +240,7 @@ def _clear_uncached(fs, part, clearance_m, budget, cache: dict) -> Part | None:
         return None
     room_plan = _planned(fs, _room_floor(room), clearance_m, budget, room.door_point)
     cache[room] = found = None if room_plan is None else _from_door(fs, room, room_plan[0], room_plan[1])
-    if found is not None and _sees(fs, found[0], part, ROOM_SIGHT_STEP_M, budget):
-        return Part(part, *found)
-    return None
+    return None if found is None else Part(part, *found)
 
 
 def _planned(fs, floor, clearance_m: float, budget: Budget, start: Point | None = None):
@@ -287,10 +289,10 @@ def _from_door(
     return full, _length(full)
 
 
-def _sees(fs, route, part, step_m: float, budget: Budget) -> bool:
-    """Whether `route` sees all of `part` from its stops and points `step_m` apart along it."""
+def _sees(fs, route, part, budget: Budget) -> bool:
+    """Whether `route` sees all of `part` from its stops and points `SIGHT_STEP_M` apart along it."""
     unseen = part
-    for p in [*route, *_along(route, step_m)]:  # the stops first: they usually see it all
+    for p in [*route, *_along(route, SIGHT_STEP_M)]:  # the stops first: they usually see it all
         budget.check()
         unseen = unseen.difference(fs.view_at(p))
         if unseen.area <= MIN_PART_M2:
