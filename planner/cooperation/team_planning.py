@@ -1,4 +1,5 @@
-"""Fewest drones for a guaranteed search: one drone if it can; else the division by guards
+"""Fewest drones for a guaranteed search: one drone if it can (on a large floor of rooms the
+division comes first, and one drone only where the composed tour finds it); else the division by guards
 (static guards cut the floor into parts that explorers clear, `division`) and, for team sizes
 below it, the team sweep (an explorer helped at delegation points by teammates that hold them)
 and, on small G_v, the joint team search (any drone may move next); else the static-guard
