@@ -17,16 +17,12 @@ import shapely
 from planner.composed.structures import FloorStructures
 from planner.cooperation.guard_posts import boundary_posts
 from planner.errors import NoPlanError
-from planner.floors.transit import TransitGraph
 from planner.points import Point
 from planner.search.critical_points import MIN_UNSEEN_M2, Check
 
 NEAR_M = 1.0  # edge posts this near an unseen part are tried for it,
 FAR_M = 4.0  # and this near where none of those sees any of it
 EDGE_TRIES = 8  # edge posts whose views are computed per part, at most
-LAUNCH_RINGS = 4  # rings round a post searched for a take-off point,
-LAUNCH_PER_RING = 24  # this many points on the first, twice on the second, ...
-LAUNCH_ROUTES = 8  # take-off points out of a post's sight tried along flyable routes
 
 
 def static_cover(fs: FloorStructures, *, check: Check = None, min_gap_m: float = 0.0) -> tuple[Point, ...]:
@@ -131,49 +127,3 @@ def _best(views: dict, part, apart) -> tuple[float, Point | None]:
     areas = shapely.area(shapely.intersection(np.asarray([views[p] for p in posts], dtype=object), part))
     k = max(range(len(posts)), key=lambda i: (areas[i], posts[i]))
     return float(areas[k]), posts[k]
-
-
-def cover_flights(cover: tuple[Point, ...], flyable, min_gap_m: float) -> list[tuple[Point, ...]]:
-    """A route per post: the post itself, or where posts had to be closer than `min_gap_m`, a
-    flight to it from the nearest flyable take-off point that far from every other drone's (on
-    rings round the post; in line of sight of it, else along a flyable route). Sound as the
-    cover is: once every drone holds its post, the floor is seen whole, whenever that is."""
-    starts: list[Point] = []
-    routes: list[tuple[Point, ...]] = []
-    transit: list[TransitGraph] = []  # built once, for the first post no take-off point sees
-    for post in cover:
-        apart = all(math.dist(post, q) >= min_gap_m for q in starts)
-        route = (post,) if apart else _flight(post, starts, flyable, min_gap_m, transit)
-        starts.append(route[0])
-        routes.append(route)
-    return routes
-
-
-def _flight(post: Point, taken: list[Point], flyable, gap_m: float, transit: list[TransitGraph]) -> tuple[Point, ...]:
-    """From the nearest flyable point on rings `gap_m` apart round `post`, `gap_m` from every
-    point of `taken`, to `post` (just the post if there is none)."""
-    flyable_pts: list[Point] = []
-    for ring in range(1, LAUNCH_RINGS + 1):
-        r = ring * gap_m
-        n = LAUNCH_PER_RING * ring
-        turns = [2 * math.pi * k / n for k in range(n)]
-        pts = [(post[0] + r * math.cos(a), post[1] + r * math.sin(a)) for a in turns]
-        pts = [p for p in pts if all(math.dist(p, q) >= gap_m for q in taken)]
-        if not pts:
-            continue
-        pts = [p for p, ok in zip(pts, shapely.covers(flyable, shapely.points(pts))) if ok]
-        if not pts:
-            continue
-        sight = shapely.covers(flyable, shapely.linestrings([[p, post] for p in pts]))
-        seen = [p for p, ok in zip(pts, sight) if ok]
-        if seen:
-            return (seen[0], post)
-        flyable_pts += pts
-    if not transit:
-        transit.append(TransitGraph(flyable))
-    for p in flyable_pts[:LAUNCH_ROUTES]:
-        try:
-            return (p, *transit[0].route(p, post), post)
-        except NoPlanError:
-            continue
-    return (post,)

@@ -19,8 +19,9 @@ from planner.composed.structures import (
     room_structures,
     sparse_moves,
 )
-from planner.cooperation.static_cover import cover_flights, static_cover
+from planner.cooperation.static_cover import static_cover
 from planner.cooperation.synchronise import drone_ids, synchronised_drones
+from planner.cooperation.take_offs import take_offs
 from planner.errors import NoPlanError, PlanningTimeout
 from planner.floors.floorplan import Floor
 from planner.floors.transit import transit_route
@@ -227,6 +228,7 @@ def plan_team(
     n = max(lower, 2)
     while n < len(cover) and n <= limit:
         if division is not None and (n >= fewest or budget.expired):
+            division = _taking_off(division, fs.flyable, min_gap_m)
             assigned = _hold_posts(division, deliberate(division.drones) if deliberate else least_commitment)
             return done(
                 division.drone_plans(assigned),
@@ -281,7 +283,7 @@ def plan_team(
     if len(cover) <= limit:
         attempts.append(Attempt(len(cover), "static cover", "planned", 0.0))
         if start is None:  # posts closer than the start gap are flown to
-            routes = cover_flights(cover, fs.flyable, min_gap_m)
+            routes = take_offs([(p,) for p in cover], fs.flyable, min_gap_m)
             drones = [DronePlan(i, tuple(Waypoint(*p) for p in r)) for i, r in zip(drone_ids(len(cover)), routes)]
             lengths = [sum(math.dist(a, b) for a, b in zip(r, r[1:])) for r in routes]
             return done(drones, "static cover", sum(lengths), max(lengths))
@@ -375,6 +377,16 @@ def _fewer_guards(
     detail = f"{found.sets_tried} guard sets of {found.posts} posts planned, guard counts {list(found.sizes)}"
     attempts.append(Attempt(n, "division by guards (posts)", outcome, budget.clock() - t0, detail))
     return found.division
+
+
+def _taking_off(division: Division, flyable, min_gap_m: float) -> Division:
+    """`division` with each explorer that would start within `min_gap_m` of a guard's post or
+    another explorer's start flown to its route from a take-off point that far off (`take_offs`;
+    the start rule would otherwise judge the moved plan by verifying it, again and again)."""
+    from planner.cooperation.division import Division
+
+    routes = take_offs([*((g,) for g in division.guards), *division.explorers], flyable, min_gap_m)
+    return Division(division.guards, division.parts, tuple(routes[len(division.guards) :]))
 
 
 def _hold_posts(division: Division, deliberate: Deliberation) -> list[int]:

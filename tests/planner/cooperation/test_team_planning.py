@@ -8,9 +8,10 @@ import shapely
 
 from planner.composed.structures import floor_structures
 from planner.cooperation import team_planning
-from planner.cooperation.static_cover import cover_flights, static_cover
+from planner.cooperation.static_cover import static_cover
 from planner.cooperation.sweep import SweepFailed, sweep
 from planner.cooperation.synchronise import synchronised_drones
+from planner.cooperation.take_offs import take_offs
 from planner.cooperation.team_planning import plan_team
 from planner.cooperation.team_search import TeamGraph
 from planner.cooperation.team_shadows import team_move_labels, team_shadow
@@ -70,7 +71,7 @@ def test_cover_posts_closer_than_the_start_gap_are_flown_to_from_take_off_points
     # issue 23: a cover's posts 0.7 m apart, each a drone's waypoint 0, were refused by the start rule
     flyable = flyable_space(floor_from_rings([(0, 0), (6, 0), (6, 6), (0, 6)]), 0.3).reachable
     cover = ((3.0, 3.0), (3.7, 3.0), (3.0, 3.5))
-    routes = cover_flights(cover, flyable, min_gap(0.3))
+    routes = take_offs([(p,) for p in cover], flyable, min_gap(0.3))
     assert [r[-1] for r in routes] == list(cover) and routes[0] == (cover[0],)
     starts = [r[0] for r in routes]
     assert min(math.dist(p, q) for i, p in enumerate(starts) for q in starts[:i]) >= min_gap(0.3)
