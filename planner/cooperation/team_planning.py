@@ -125,7 +125,9 @@ def plan_team(
     seeing within `sensor_range_m` (None: unlimited; every part below honours it).
 
     The static cover's posts keep `min_gap_m` apart where they can (the team-start gap,
-    `planner.starts.min_gap`), so that its drones can take off from them.
+    `planner.starts.min_gap`), so that its drones can take off from them; a post, or a
+    division's explorer start, nearer another drone's start is flown to from a take-off point
+    that far off (`take_offs`).
     `deliberate(n)` gives the sweep's help policy for a team of n (default: least commitment
     directly; the offline planner passes the protocol, `ProtocolDeliberation`).
     NoPlanError when `max_drones` is below what we reach (the message gives the bounds);
