@@ -137,13 +137,18 @@ def division_at(
     router: Router | None = None,
 ) -> Division | None:
     """The division with guards at `guards` (flyable points) whose unseen `parts` (largest
-    first) enclose no hole; None when some part has no clearing route."""
+    first) enclose no hole; None when some part has no clearing route or the explorer no flight
+    between two."""
     if not parts:
         return None  # the guards see everything: a static cover, planned as such
     cleared, failed = clear_parts(fs, parts, clearance_m, budget, cache)
     if failed is not None:
         return None
-    return Division(tuple(guards), tuple(cleared), _hand_out(fs, cleared, 1, router or Router(fs, budget.check)))
+    try:
+        explorers = _hand_out(fs, cleared, 1, router or Router(fs, budget.check))
+    except NoPlanError:  # no flyable path between two parts' routes (HouseExpo 00922f91): no division here
+        return None
+    return Division(tuple(guards), tuple(cleared), explorers)
 
 
 def clear_parts(fs, parts, clearance_m: float, budget: Budget, cache: dict) -> tuple[list[Part], Polygon | None]:
