@@ -1,11 +1,12 @@
-"""Fewest drones for a guaranteed search: one drone if it can; at a sensor range then the line
-sweep (drones abreast, `line_sweep`; kept unless another method needs fewer); else the
-division by guards (static guards cut the floor into parts that explorers clear, `division`)
-and, for team sizes below it, the team sweep (an explorer helped at delegation points by
-teammates that hold them) and, on small G_v, the joint team search (any drone may move next);
-else the static-guard cover, which always clears and bounds the count from above. In sweeps and
-team searches drones move one at a time; in a division explorers of different parts, and in a
-line sweep the whole line, fly at the same time."""
+"""Fewest drones for a guaranteed search: one drone if it can (on a large floor of rooms the
+division comes first, and one drone only where the composed tour finds it); at a sensor range
+then the line sweep (drones abreast, `line_sweep`; kept unless another method needs fewer);
+else the division by guards (static guards cut the floor into parts that explorers clear,
+`division`) and, for team sizes below it, the team sweep (an explorer helped at delegation
+points by teammates that hold them) and, on small G_v, the joint team search (any drone may
+move next); else the static-guard cover, which always clears and bounds the count from above.
+In sweeps and team searches drones move one at a time; in a division explorers of different
+parts, and in a line sweep the whole line, fly at the same time."""
 
 from __future__ import annotations
 
@@ -13,8 +14,6 @@ import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
-
-import networkx as nx
 
 from planner.composed.structures import (
     FloorStructures,
@@ -24,13 +23,15 @@ from planner.composed.structures import (
 )
 from planner.cooperation.static_cover import static_cover
 from planner.cooperation.synchronise import drone_ids, synchronised_drones
+from planner.cooperation.take_offs import take_offs
 from planner.errors import NoPlanError, PlanningTimeout
 from planner.floors.floorplan import Floor
+from planner.floors.transit import transit_route
 from planner.plan_file import DronePlan, Waypoint
 from planner.search.critical_points import CriticalPoint
 from planner.search.space import Space
 from planner.search.surveillance import Budget
-from planner.single_drone import MIN_ROOMS, plan_single_drone
+from planner.single_drone import MIN_ROOMS, RoomRoutes, plan_single_drone, room_routes
 
 if TYPE_CHECKING:  # the team methods load in `plan_team` when one drone does not do
     from planner.composed.composition import Progress
@@ -43,6 +44,8 @@ GREED_M_PER_M2 = 3.0
 LARGE_REFLEX = 40  # floors with more reflex vertices (and MIN_ROOMS rooms) get `room_structures`
 MAX_TEAM_STATES = 200_000
 SINGLE_SHARE = 0.75  # of the time limit, for the one-drone attempt
+DIVISION_SHARE = 0.5  # of the time limit, for the division tried first on a floor of rooms
+COMPOSED_SHARE = 0.25  # of the time left, for the composed one-drone plan once a division is found
 # (team move maps, idle drones follow the explorer): fast maps first, then finer, then the convoy
 SWEEP_VARIANTS = (("factored", False), ("sampled", False), ("factored", True))
 MAX_JOINT_SEARCH_NODES = 16
@@ -123,10 +126,15 @@ def plan_team(
     progress: Progress | None = None,
     sensor_range_m: float | None = None,
     position_error_m: float = 0.0,
+    min_gap_m: float = 0.0,
 ) -> TeamPlan:
     """Plan with the fewest drones we reach, at most `max_drones` (None: no limit), for drones
     seeing within `sensor_range_m` (None: unlimited; every part below honours it).
 
+    The static cover's posts keep `min_gap_m` apart where they can (the team-start gap,
+    `planner.starts.min_gap`), so that its drones can take off from them; a post, or a
+    division's explorer start, nearer another drone's start is flown to from a take-off point
+    that far off (`take_offs`).
     `deliberate(n)` gives the sweep's help policy for a team of n (default: least commitment
     directly; the offline planner passes the protocol, `ProtocolDeliberation`).
     NoPlanError when `max_drones` is below what we reach (the message gives the bounds);
@@ -156,8 +164,10 @@ def plan_team(
         sensor_range_m=sensor_range_m,
         position_error_m=position_error_m,
     )
-    cover_nodes = static_cover(fs, check=budget.check)
-    cover = tuple(fs.xy(n) for n in cover_nodes)
+    try:
+        cover = static_cover(fs, check=budget.check, min_gap_m=min_gap_m)
+    except NoPlanError:  # posts that far apart do not see it all: closer ones (the start rule decides)
+        cover = static_cover(fs, check=budget.check)
     lower = 2 if floor.holes else 1
     range_bound = None
     if sensor_range_m is not None:
@@ -191,20 +201,35 @@ def plan_team(
             f"{max_drones} drone(s) cannot clear {floor.name}: at least {lower} are needed "
             f"({lower_why(lower, range_bound)})"
         )
+    division = None
+    fewest = math.inf  # drones the division needs (extra ones explore at the same time)
+    # A floor of rooms: the division first, on a share of the time (a second or two, where the
+    # exact one-drone search over the whole floor often takes all the time and finds nothing).
+    rooms_first = rooms is not None and lower == 1 and len(cover) > 1
+    planned_rooms = None  # the rooms' local routes, for the division and the composed tour both
+    if rooms_first:
+        t0, share = clock(), budget.share(DIVISION_SHARE)
+        planned_rooms = room_routes(fs.rooms, fs.space, clearance_m, mapper, share)
+        division = _division(fs, attempts, min(limit, len(cover) - 1), clearance_m, share, 1, planned_rooms, t0)
+        fewest = division.drones if division is not None else math.inf
     if lower == 1 and len(cover) > 1:
         t0 = clock()
         try:
-            # One drone is the best outcome: it gets most of the time (a division is quick).
+            # One drone is the best outcome: it gets most of the time (a division is quick); with
+            # a division in hand, a share, and one drone only where the composed tour finds it
+            # (it finds it in a second or two, or fails in ten).
             single = plan_single_drone(
                 floor,
                 clearance_m=clearance_m,
                 start=start,
-                budget=budget.share(SINGLE_SHARE),
+                budget=budget.share(SINGLE_SHARE if division is None else COMPOSED_SHARE),
                 mapper=mapper,
                 progress=progress,
                 sensor_range_m=sensor_range_m,
                 structures=None if rooms else fs,
                 position_error_m=position_error_m,
+                exact=division is None,
+                rooms_planned=planned_rooms,
             )
             attempts.append(Attempt(1, "single drone", "planned", clock() - t0))
             wps = tuple(Waypoint(x, y) for x, y in single.waypoints)
@@ -223,39 +248,17 @@ def plan_team(
                 return plan
             limit = min(limit, len(line.drones) - 1)
             budget = budget.share(OTHERS_SHARE)
+            if division is not None and division.drones > limit:  # the rooms' division: the line beats it
+                division, fewest = None, math.inf
     # One drone does not do: the team methods, loaded only now (a house's plan never needs them).
-    from planner.cooperation.division import divide
     from planner.cooperation.sweep import SweepFailed, least_commitment, sweep
     from planner.cooperation.team_search import StateCapReached, TeamGraph, TeamSearchExhausted, team_search
 
-    division = None
-    fewest = math.inf  # drones the division needs (extra ones explore at the same time)
-    if len(cover) > 1:  # with a `start`, the drones fly to their posts from there (`planner.starts`)
-        t0 = clock()
-        try:
-            single_failed = any(a.drones == 1 and a.outcome == "no-plan" for a in attempts)
-            division = divide(
-                fs,
-                max_drones=min(limit, len(cover) - 1),
-                clearance_m=clearance_m,
-                budget=budget.share(),
-                min_guards=int(single_failed),
-            )
-        except (NoPlanError, PlanningTimeout) as exc:
-            attempts.append(
-                Attempt(int(min(limit, len(cover) - 1)), "division by guards", _kind(exc), clock() - t0, str(exc))
-            )
-        else:
-            fewest = division.drones
-            attempts.append(
-                Attempt(
-                    division.drones,
-                    "division by guards",
-                    "planned",
-                    clock() - t0,
-                    f"{len(division.guards)} guards, {len(division.parts)} parts",
-                )
-            )
+    # (with a `start`, a division's drones fly to their posts from there: `planner.starts`)
+    if len(cover) > 1 and not rooms_first:
+        single_failed = any(a.drones == 1 and a.outcome == "no-plan" for a in attempts)
+        division = _division(fs, attempts, min(limit, len(cover) - 1), clearance_m, budget.share(), int(single_failed))
+        fewest = division.drones if division is not None else math.inf
     if len(cover) > 1 and start is None:
         fewer = _fewer_guards(fs, attempts, lower, min(fewest - 1, limit, len(cover) - 1), clearance_m, budget)
         if fewer is not None:
@@ -270,6 +273,7 @@ def plan_team(
     n = max(lower, 2)
     while n < len(cover) and n <= limit:
         if division is not None and (n >= fewest or budget.expired):
+            division = _taking_off(division, fs.flyable, min_gap_m)
             assigned = _hold_posts(division, deliberate(division.drones) if deliberate else least_commitment)
             return done(
                 division.drone_plans(assigned),
@@ -325,18 +329,20 @@ def plan_team(
         return done(line.drones, "line sweep", line.length_m, line.makespan_m)
     if len(cover) <= limit:
         attempts.append(Attempt(len(cover), "static cover", "planned", 0.0))
-        if start is None:
-            drones = [DronePlan(i, (Waypoint(x, y),)) for i, (x, y) in zip(drone_ids(len(cover)), cover)]
-            return done(drones, "static cover", 0.0, 0.0)
-        # d1 flies along G_v from the given start (node 0) to the nearest post; the posts' views
-        # cover the floor once every drone holds its post.
-        dist, paths = nx.single_source_dijkstra(fs.gv, 0, weight="weight")
-        first = min(cover_nodes, key=lambda n: (dist.get(n, math.inf), n))
-        posts = [first] + [n for n in cover_nodes if n != first]
-        route = tuple(Waypoint(*fs.xy(n)) for n in paths[first])
-        drones = [DronePlan(i, (Waypoint(*fs.xy(n)),)) for i, n in zip(drone_ids(len(posts)), posts)]
-        drones[0] = DronePlan("d1", route)
-        return done(drones, "static cover", dist[first], dist[first])
+        if start is None:  # posts closer than the start gap are flown to
+            routes = take_offs([(p,) for p in cover], fs.flyable, min_gap_m)
+            drones = [DronePlan(i, tuple(Waypoint(*p) for p in r)) for i, r in zip(drone_ids(len(cover)), routes)]
+            lengths = [sum(math.dist(a, b) for a, b in zip(r, r[1:])) for r in routes]
+            return done(drones, "static cover", sum(lengths), max(lengths))
+        # d1 flies from the given start to the nearest post; the posts' views cover the floor
+        # once every drone holds its post.
+        first = min(cover, key=lambda p: (math.dist(start, p), p))
+        posts = [first] + [p for p in cover if p != first]
+        route = (start, *transit_route(fs.flyable, start, first), first) if first != start else (start,)
+        drones = [DronePlan(i, (Waypoint(*p),)) for i, p in zip(drone_ids(len(posts)), posts)]
+        drones[0] = DronePlan("d1", tuple(Waypoint(*p) for p in route))
+        length_m = sum(math.dist(a, b) for a, b in zip(route, route[1:]))
+        return done(drones, "static cover", length_m, length_m)
     tried = ", ".join(f"{a.drones} by {a.method} ({a.outcome})" for a in attempts)
     raise NoPlanError(
         f"found no plan for {floor.name} with at most {max_drones} drone(s) (tried {tried}); that does not "
@@ -378,6 +384,37 @@ def smaller_team(drones: int, lower: int, attempts: Sequence[Attempt], why: str 
         return f"found: {found.drones} by {found.method}; the others explore parts at the same time, to end sooner"
     tried = "; ".join(f"{a.drones} by {a.method}: {OUTCOME[a.outcome]}" for a in attempts if a.drones < drones)
     return f"not found (not ruled out: only {lower} is proved, {why}); tried {tried or 'no smaller team'}"
+
+
+def _division(
+    fs: FloorStructures,
+    attempts: list[Attempt],
+    drones: float,
+    clearance_m: float,
+    budget: Budget,
+    min_guards: int,
+    rooms_planned: RoomRoutes | None = None,
+    t0: float | None = None,
+) -> Division | None:
+    """`divide` with at most `drones` drones; the attempt (timed from `t0`, default now) goes to `attempts`."""
+    from planner.cooperation.division import divide
+
+    t0 = budget.clock() if t0 is None else t0
+    try:
+        division = divide(
+            fs,
+            max_drones=drones,
+            clearance_m=clearance_m,
+            budget=budget,
+            min_guards=min_guards,
+            rooms_planned=rooms_planned,
+        )
+    except (NoPlanError, PlanningTimeout) as exc:
+        attempts.append(Attempt(int(drones), "division by guards", _kind(exc), budget.clock() - t0, str(exc)))
+        return None
+    detail = f"{len(division.guards)} guards, {len(division.parts)} parts"
+    attempts.append(Attempt(division.drones, "division by guards", "planned", budget.clock() - t0, detail))
+    return division
 
 
 def _fewer_guards(
@@ -432,6 +469,16 @@ def _line(
     detail = f"{found.moves} team moves, sweeping at {found.angle_deg:g} deg"
     attempts.append(Attempt(len(found.drones), "line sweep", "planned", budget.clock() - t0, detail))
     return found
+
+
+def _taking_off(division: Division, flyable, min_gap_m: float) -> Division:
+    """`division` with each explorer that would start within `min_gap_m` of a guard's post or
+    another explorer's start flown to its route from a take-off point that far off (`take_offs`;
+    the start rule would otherwise judge the moved plan by verifying it, again and again)."""
+    from planner.cooperation.division import Division
+
+    routes = take_offs([*((g,) for g in division.guards), *division.explorers], flyable, min_gap_m)
+    return Division(division.guards, division.parts, tuple(routes[len(division.guards) :]))
 
 
 def _hold_posts(division: Division, deliberate: Deliberation) -> list[int]:
