@@ -38,7 +38,7 @@ from planner.floors.floorplan import load_floor
 from planner.floors.generated import corridor_office
 from planner.plan_file import Endurance, Plan, write_plan
 from planner.planning import PlanOptions, make_plan
-from planner.verifier import verify_plan, verify_tracks
+from planner.verifier import verify_plan, verify_track_set
 
 
 def main() -> None:
@@ -112,13 +112,7 @@ def fly(plan: Plan, speedup: float) -> None:
         outcome = run_search(outdir, targets, RunOptions(end=End.LAND, timeout_s=3600.0), show=lambda _: None)
     t1 = time.perf_counter()
     flown = read_flown(outdir / "run.jsonl")
-    report = verify_tracks(
-        flown.environment,
-        flown.tracks,
-        sensor_range_m=flown.sensor_range_m,
-        swaps=flown.swaps,
-        separation_m=flown.separation_m,
-    )
+    report = verify_track_set(flown)
     t2 = time.perf_counter()
     gaps = ", ".join(f"{s.relieved}->{s.relief} {s.nominal_gap_s * speedup:.1f} s" for s in report.swaps)
     search = "-" if outcome.search_s is None else f"{outcome.search_s * speedup:.0f} s"

@@ -35,7 +35,7 @@ from fleet.manager.live import RunOptions, run_search
 from fleet.plan_first import describe_plan
 from missions.mission import End
 from missions.outdir import JOURNAL_FILE, Outdir
-from planner.verifier import format_report, verify_tracks
+from planner.verifier import format_report, verify_track_set
 
 
 def register(subparsers, help_text: str) -> None:
@@ -145,13 +145,7 @@ def run(args: argparse.Namespace) -> int:
     verified = False
     if outcome.verification is not None:  # the search started: fleet verify OUTDIR/run.jsonl, from the file alone
         flown = read_flown(outcome.journal)
-        report = verify_tracks(
-            flown.environment,
-            flown.tracks,
-            sensor_range_m=flown.sensor_range_m,
-            swaps=flown.swaps,
-            separation_m=flown.separation_m,
-        )
+        report = verify_track_set(flown)
         for line in format_report(report, str(outcome.journal)):
             say(line)
         verified = report.cleared

@@ -15,7 +15,7 @@ from missions.outdir import Outdir
 from planner.building_plan import FORMAT as BUILDING_FORMAT
 from planner.building_plan import read_building_plan
 from planner.floors.floorplan import load_floor
-from planner.verifier import VerifierInputError, format_report, verify_plan, verify_tracks
+from planner.verifier import VerifierInputError, format_report, verify_plan, verify_track_set
 from planner.verifier.building import format_building_report, verify_building, verify_building_tracks
 from planner.verifier.tracks import TrackSet
 
@@ -112,14 +112,7 @@ def run(args: argparse.Namespace) -> int:
         note_floor_units(args.floor)
     started = time.perf_counter()
     if isinstance(subject, TrackSet):
-        report = verify_tracks(
-            floor or subject.environment,
-            subject.tracks,
-            cell_m=args.cell,
-            sensor_range_m=subject.sensor_range_m,
-            swaps=subject.swaps,
-            separation_m=subject.separation_m,
-        )
+        report = verify_track_set(subject, floor=floor, cell_m=args.cell)
     else:
         seeds = tuple(range(args.seed, args.seed + args.seeds))
         with Workers(args.workers, args.scheduler) as pool:

@@ -219,7 +219,7 @@ class RunCoordinator:
             if d.phase is DronePhase.STAGING:
                 self._goto_start(d, now)
             elif d.route:
-                self._goto_home(d, now)
+                self._goto(d, d.route[0], now)
             else:  # home
                 d.goto_due = None
                 self._note(NoteKind.HOME, d.id, f"at ({xy[0]:.1f}, {xy[1]:.1f}): landing")
@@ -492,13 +492,11 @@ class RunCoordinator:
         return [d for d in self._live() if d.active]
 
     def _goto_start(self, d: DroneRecord, now: float) -> None:
-        x, y = d.route[0] if d.route else d.waypoints[0]
-        self._send(GoTo(d.id, x, y, self.config.altitude_m))
-        d.goto_due = now + self.config.goto_resend_s
+        self._goto(d, d.route[0] if d.route else d.waypoints[0], now)
 
-    def _goto_home(self, d: DroneRecord, now: float) -> None:
-        x, y = d.route[0]
-        self._send(GoTo(d.id, x, y, self.config.altitude_m))
+    def _goto(self, d: DroneRecord, xy: Point, now: float) -> None:
+        """Fly there in GUIDED (resent at `goto_resend_s` until it is)."""
+        self._send(GoTo(d.id, xy[0], xy[1], self.config.altitude_m))
         d.goto_due = now + self.config.goto_resend_s
 
     def _reach(self, d: DroneRecord, k: int, now: float, how: str, *, settled: bool = True) -> None:
@@ -582,7 +580,7 @@ class RunCoordinator:
                 d.route = route
                 d.phase = DronePhase.HOMING
                 self._send(SetMode(d.id, "GUIDED"))
-                self._goto_home(d, now)
+                self._goto(d, d.route[0], now)
                 return
         self._send(SetMode(d.id, "RTL" if self.config.end is End.RTL and home else "LAND"))
         d.phase = DronePhase.ENDING
@@ -655,7 +653,7 @@ class RunCoordinator:
             ):
                 self._goto_start(d, now)
             elif d.goto_due is not None and now >= d.goto_due and d.phase is DronePhase.HOMING and d.route:
-                self._goto_home(d, now)
+                self._goto(d, d.route[0], now)
         if self.phase in (RunPhase.STARTING, RunPhase.RESTAGING) and all(
             d.phase is DronePhase.READY or (self._late(d) and d.phase is DronePhase.IDLE)
             for d in self.drones.values()

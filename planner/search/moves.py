@@ -210,17 +210,8 @@ def _out_of_range(before: Shadow, after: Shadow, i: int, j: int, range_m: float,
 
 
 def compose(first: Relation, second: Relation) -> Relation:
-    out = []
-    for mask in first:
-        m = 0
-        j = 0
-        while mask:
-            if mask & 1:
-                m |= second[j]
-            mask >>= 1
-            j += 1
-        out.append(m)
-    return tuple(out)
+    """The map of `first` then `second`: each start component to what its reach reaches."""
+    return tuple(apply(second, mask) for mask in first)
 
 
 def transpose(rel: Relation, n_after: int) -> Relation:

@@ -22,6 +22,7 @@ Library API (pure functions over immutable data):
         them, a drone waiting at its first point before its first time and staying at its
         last point after (e.g. a `pursuit-tracks/1` log read with `read_checkable`, which
         returns a `TrackSet(environment, tracks, sensor_range_m)` or a `Plan`;
+        `verify_track_set(trackset, floor=None, cell_m=None)` checks one as it says;
         `tracks_to_json(TrackSet)` writes one). Tracks are checked on their own positions.
 
     VerificationReport: .cleared, .timings (TimingResult each), .cell_m, .cells, .refined_from,
@@ -63,7 +64,7 @@ and the finest decides; the cell size that decided, and the coarser ones, are in
 (`.cell_m`, `.refined_from`).
 """
 
-from planner.verifier.checker import DEFAULT_SEEDS, verify_plan, verify_tracks
+from planner.verifier.checker import DEFAULT_SEEDS, verify_plan, verify_track_set, verify_tracks
 from planner.verifier.errors import TracksFileError, VerifierInputError
 from planner.verifier.report import (
     ContaminatedRegion,
@@ -86,5 +87,6 @@ __all__ = [
     "read_checkable",
     "tracks_to_json",
     "verify_plan",
+    "verify_track_set",
     "verify_tracks",
 ]

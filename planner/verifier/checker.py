@@ -29,7 +29,7 @@ from planner.verifier.schedule import (
 )
 from planner.verifier.separation import closest_approach
 from planner.verifier.swaps import SwapCheck, check_swaps
-from planner.verifier.tracks import Track
+from planner.verifier.tracks import Track, TrackSet
 from planner.verifier.visibility import Walls, walls_of
 
 DEFAULT_SEEDS = (0, 1, 2, 3, 4)
@@ -136,6 +136,19 @@ def verify_tracks(
         return _verify_tracks(floor, tracks, cell, sensor_range_m, swaps, separation_m)
 
     return refined(at(cell_m), at)
+
+
+def verify_track_set(flown: TrackSet, *, floor: Floor | None = None, cell_m: float | None = None) -> VerificationReport:
+    """`verify_tracks` of a tracks file or a run's journal (`read_checkable`): its floor (or
+    `floor`), range, flown swaps and separation."""
+    return verify_tracks(
+        floor or flown.environment,
+        flown.tracks,
+        cell_m=cell_m,
+        sensor_range_m=flown.sensor_range_m,
+        swaps=flown.swaps,
+        separation_m=flown.separation_m,
+    )
 
 
 def _verify_tracks(
