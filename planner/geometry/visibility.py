@@ -23,6 +23,7 @@ from shapely.geometry import Polygon
 ANGLE_EPS_RAD = 1e-7
 SEEN_SNAP_M = 1e-7  # views are closed up to this (see `unseen_part`)
 END_SLACK_M = 1e-9
+HIDDEN_REL, HIDDEN_M = 1e-7, 1e-7  # a point this far behind the nearest wall counts as in sight
 RANGE_QUAD_SEGS = 4  # the range disk as an inscribed 16-gon
 RANGE_INNER = math.cos(math.pi / (4 * RANGE_QUAD_SEGS))  # its inradius over R: what it surely holds
 
@@ -170,23 +171,37 @@ def cast_rays(walls: Walls | WallSegments, origins: np.ndarray, d: np.ndarray) -
 
 
 def _vertex_rays(walls: Walls | WallSegments, viewpoint, distinct: bool = False, through: np.ndarray | None = None):
-    """The rays through each wall vertex (and each point of `through`) and either side of it:
-    the viewpoint, the angles (in three blocks: each vertex's angle less ANGLE_EPS_RAD, the
-    angle, the angle plus it), their unit directions and the distance to the nearest wall
-    along each."""
+    """The rays through each wall vertex (and each point of `through`) and, where that point is
+    in sight, either side of it: the viewpoint, the angles (in three blocks: the angles less
+    ANGLE_EPS_RAD of the points in sight, every point's angle, those plus it), their unit
+    directions and the distance to the nearest wall along each."""
     p = np.asarray(viewpoint, float)
     # A ring's wall ends are the next walls' starts; loose segments need rays at both ends.
     ends = [walls.a] if isinstance(walls, Walls) else [walls.a, walls.b]
     rel = np.concatenate(ends if through is None else [*ends, through]) - p
     base = np.arctan2(rel[:, 1], rel[:, 0])
+    reach = np.hypot(rel[:, 0], rel[:, 1])
     if distinct:  # a ray per angle: the same points less their repeats (a joint ends two segments)
-        base = np.unique(base)
-    angles = np.concatenate([base - ANGLE_EPS_RAD, base, base + ANGLE_EPS_RAD])
-    d = _directions(angles)
-    dist = cast_rays(walls, p, d)[0]
-    if not np.all(np.isfinite(dist)):
+        base, at = np.unique(base, return_inverse=True)
+        nearest = np.full(len(base), np.inf)
+        np.minimum.at(nearest, at.ravel(), reach)
+        reach = nearest  # one point at an angle in sight: the nearest is
+    d_mid = _directions(base)
+    mid = cast_rays(walls, p, d_mid)[0]
+    if not np.all(np.isfinite(mid)):
         raise ValueError(f"viewpoint {tuple(p)} is not inside the free space")
-    return p, angles, d, dist
+    # The nearest wall changes only at a point in sight; beside a hidden one it is the same
+    # wall on both sides, so rays beside it add no corner: they are cast beside points in sight.
+    seen = mid >= reach * (1.0 - HIDDEN_REL) - HIDDEN_M
+    side = np.concatenate([base[seen] - ANGLE_EPS_RAD, base[seen] + ANGLE_EPS_RAD])
+    d_side = _directions(side)
+    dist_side = cast_rays(walls, p, d_side)[0]
+    if not np.all(np.isfinite(dist_side)):
+        raise ValueError(f"viewpoint {tuple(p)} is not inside the free space")
+    k = int(seen.sum())
+    angles = np.concatenate([side[:k], base, side[k:]])
+    d = np.concatenate([d_side[:k], d_mid, d_side[k:]])
+    return p, angles, d, np.concatenate([dist_side[:k], mid, dist_side[k:]])
 
 
 def _ring_points(p: np.ndarray, angles: np.ndarray, d: np.ndarray, dist: np.ndarray) -> np.ndarray:
@@ -290,7 +305,8 @@ def vertex_sight(walls: Walls, viewpoint: tuple[float, float]) -> tuple[np.ndarr
     x, y = pts[:, 0], pts[:, 1]
     area = float(abs(x[:-1] @ y[1:] + x[-1] * y[0] - (y[:-1] @ x[1:] + y[-1] * x[0])) / 2)
     n = len(walls.a)
-    return dist[n : 2 * n], area
+    k = (len(dist) - n) // 2  # rays beside the points in sight come first
+    return dist[k : k + n], area
 
 
 def sees(free: Polygon, a, b) -> bool:

@@ -33,6 +33,7 @@ MIN_UNSEEN_M2 = 1e-4
 VIEW_SEARCH_M = 2.0  # how far from an unseen region a viewpoint is searched for
 VIEW_GRID_M = 0.2
 MAX_VIEW_CANDIDATES = 60
+BOUND_SLACK_M2 = 1e-6  # a nominal gain this far below the best robust one cannot beat it
 
 Check = Callable[[], None] | None  # called now and then; raises to stop the work (a time limit)
 
@@ -262,13 +263,23 @@ def _best_view(space: Space, inner, region: Polygon, check: Check = None) -> Poi
     x, y = xs.ravel(), ys.ravel()
     ok = shapely.contains_xy(inner, x, y)
     cands = sorted(zip(x[ok], y[ok]), key=lambda p: region.distance(Point(p)))[:MAX_VIEW_CANDIDATES]
-    best, gain = None, MIN_UNSEEN_M2
-    for p in cands:
+    if space.position_error_m > 0.0:
+        # A robust view lies in the nominal one, so the nominal gain bounds the robust gain:
+        # robust views (the costly part) are taken in order of that bound, until it is beaten.
+        bounds = [space.nominal_view((float(p[0]), float(p[1]))).intersection(region).area for p in cands]
+        order = sorted(range(len(cands)), key=lambda i: (-bounds[i], i))
+    else:
+        bounds, order = [math.inf] * len(cands), list(range(len(cands)))
+    best, best_i, gain = None, len(cands), MIN_UNSEEN_M2
+    for i in order:
+        if bounds[i] + BOUND_SLACK_M2 < gain:
+            break
         if check is not None:
             check()
+        p = cands[i]
         g = space.view((float(p[0]), float(p[1]))).intersection(region).area
-        if g > gain:
-            best, gain = Point(p), g
+        if g > gain or (best is not None and g == gain and i < best_i):
+            best, best_i, gain = Point(p), i, g
     return best
 
 

@@ -59,6 +59,12 @@ class Space:
         p = (float(viewpoint[0]), float(viewpoint[1]))
         if self.position_error_m > 0.0:
             return self._robust_view(p)
+        return self.nominal_view(p)
+
+    def nominal_view(self, viewpoint) -> Polygon:
+        """What a drone exactly at `viewpoint` sees (in sight and in range). It holds the robust
+        `view`: a point seen from everywhere within the error is seen from the nominal point."""
+        p = (float(viewpoint[0]), float(viewpoint[1]))
         return visibility_polygon(self.sight_walls(p), p, self.sensor_range_m)
 
     def error_corners(self, viewpoint) -> np.ndarray:
