@@ -282,47 +282,5 @@ def team_debug_info(team: TeamPlan) -> dict:
             for a in team.attempts
         ],
     }
-    if team.search is not None:
-        out["team_search"] = {
-            "starts": list(team.search.starts),
-            "moves": [[m.drone, m.from_node, m.to_node] for m in team.search.moves],
-            "states_expanded": team.search.states_expanded,
-            "move_maps_computed": team.search.relations_computed,
-        }
-    if team.line is not None:
-        out["line_sweep"] = {"angle_deg": round(team.line.angle_deg, 3), "team_moves": team.line.moves}
-    if team.sweep is not None:
-        out["team_sweep"] = {
-            "start": team.sweep.starts[0],
-            "moves": [[m.drone, m.from_node, m.to_node] for m in team.sweep.moves],
-            "delegation_points": [
-                {
-                    "node": d.route[-1],
-                    "route": list(d.route),
-                    "length_m": round(d.length_m, 3),
-                    "contaminated_m2": round(d.contaminated_m2, 3),
-                    "sink": d.sink,
-                    "clear": d.clear,
-                }
-                for d in team.sweep.delegations
-            ],
-            "help": [
-                {
-                    "round": h.request.round,
-                    "at": h.request.node,
-                    "helper": None if h.chosen is None else h.chosen.drone,
-                    "offers": [
-                        {
-                            "drone": o.drone,
-                            "role": o.role.value,
-                            "distance_m": round(o.distance_m, 3),
-                            "recontaminated_m2": round(o.recontaminated_m2, 4),
-                        }
-                        for o in h.offers
-                    ],
-                    "cut": {"kind": h.cut.kind.value, "parts": [sorted(p) for p in h.cut.parts]},
-                }
-                for h in team.sweep.help
-            ],
-        }
+    out.update(team.result.debug_info())
     return out

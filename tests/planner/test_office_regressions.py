@@ -7,8 +7,8 @@ from pathlib import Path
 import shapely
 
 from planner.composed.structures import room_structures
-from planner.cooperation import team_planning
 from planner.cooperation.division import divide
+from planner.cooperation.methods import one_drone
 from planner.cooperation.static_cover import static_cover
 from planner.cooperation.team_planning import plan_team
 from planner.errors import PlanningTimeout
@@ -72,7 +72,7 @@ def test_on_an_office_of_rooms_the_division_comes_before_a_one_drone_search_that
         now[0] = budget.deadline_s
         raise PlanningTimeout("planning time limit reached")
 
-    monkeypatch.setattr(team_planning, "plan_single_drone", hopeless)
+    monkeypatch.setattr(one_drone, "plan_single_drone", hopeless)
     team = plan_team(floor, budget=Budget(lambda: now[0], 60.0, 60.0), min_gap_m=min_gap(0.3))
     assert [a.method for a in team.attempts][:2] == ["division by guards", "single drone"]
     assert (team.method, len(team.drones)) == ("division by guards", 2)

@@ -54,7 +54,7 @@ def test_rack_hall_and_pillar_room_divided_by_one_guard_verify():
     for make_floor in (catalogue.rack_hall, catalogue.pinwheel):
         outcome = make_plan(make_floor(), PlanOptions(drones=None))
         assert outcome.plan.stats["method"] == "division by guards"
-        assert len(outcome.plan.drones) == 2 == len(outcome.route.division.guards) + 1
+        assert len(outcome.plan.drones) == 2 == len(outcome.route.result.division.guards) + 1
         assert verify_plan(outcome.plan, seeds=SEEDS).cleared
 
 
@@ -63,7 +63,7 @@ def test_extra_drones_explore_parts_at_the_same_time_and_finish_sooner():
     fewest = make_plan(floor, PlanOptions(drones=None))
     more = make_plan(floor, PlanOptions(drones=3))
     assert len(fewest.plan.drones) == 2 and len(more.plan.drones) == 3
-    assert len(more.route.division.explorers) == 2
+    assert len(more.route.result.division.explorers) == 2
     assert more.plan.stats["smaller_team"].startswith("found: 2 by division by guards")  # 3 by choice
     assert more.plan.stats["makespan_s"] < 0.8 * fewest.plan.stats["makespan_s"]
     helps = [e["content"]["help"] for e in more.deliberation if e.get("type") == "AssistanceRequest"]
@@ -76,7 +76,7 @@ def test_guard_posts_are_assigned_by_the_protocol():
     outcome = make_plan(load_floor(WAREHOUSE), PlanOptions(drones=None))
     requests = [e for e in outcome.deliberation if e.get("type") == "AssistanceRequest"]
     accepts = [e for e in outcome.deliberation if e.get("type") == "Accept"]
-    posts = outcome.route.division.guards
+    posts = outcome.route.result.division.guards
     assert len(requests) >= len(posts) and len(accepts) == len(posts)
     assert {tuple(r["content"]["watch"][0]) for r in requests} == {(round(x, 4), round(y, 4)) for x, y in posts}
     guards = [d for d in outcome.plan.drones if len(d.waypoints) == 1]

@@ -56,7 +56,7 @@ def test_a_guard_post_off_the_critical_points_saves_a_drone():
     assert all(posts.single(i).enclosed > 0 for i in posts.at_nodes)
     assert any(posts.single(i).enclosed == 0 for i in posts.off_nodes)
     outcome = make_plan(floor, PlanOptions(drones=2))
-    division = outcome.route.division
+    division = outcome.route.result.division
     assert len(outcome.plan.drones) == 2 and division is not None and len(division.guards) == 1
     assert min(shapely.Point(division.guards[0]).distance(shapely.Point(p.xy)) for p in fs.cps) > 0.5
     assert verify_plan(outcome.plan, seeds=SEEDS).cleared

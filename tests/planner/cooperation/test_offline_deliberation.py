@@ -7,9 +7,9 @@ import pytest
 
 from planner.composed.structures import floor_structures
 from planner.cooperation.deliberate import ProtocolDeliberation, write_deliberation
+from planner.cooperation.methods.sweeps import widest_view
 from planner.cooperation.sweep import SweepFailed, sweep
 from planner.cooperation.synchronise import synchronised_drones
-from planner.cooperation.team_planning import widest_view
 from planner.cooperation.team_search import TeamGraph
 from planner.floors import catalogue
 from planner.floors.floorplan import load_floor

@@ -9,10 +9,10 @@ import shapely
 
 from planner.composed.structures import floor_structures
 from planner.cooperation.division import divide
+from planner.cooperation.methods.sweeps import widest_view
 from planner.cooperation.static_cover import static_cover
 from planner.cooperation.sweep import sweep
 from planner.cooperation.synchronise import synchronised_drones
-from planner.cooperation.team_planning import widest_view
 from planner.cooperation.team_search import TeamGraph
 from planner.floors import catalogue
 from planner.plan_file import Plan
