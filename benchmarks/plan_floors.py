@@ -177,7 +177,7 @@ def team_main(args) -> int:
             s = outcome.plan.stats
             n, lower, cover = s["drones"], s["drones_lower_bound"], s["drones_static_cover"]
             method, path_m, makespan = s["method"], s["path_length_m"], s["makespan_s"]
-            smaller = s["smaller_team"].split(";")[0]
+            smaller = outcome.route.smaller_team.verdict
             if not args.no_verify:
                 verified = verify_plan(outcome.plan).cleared
         rows.append((f.stem, result, n, lower, cover, method, plan_s, makespan, verified, f.parent))

@@ -210,7 +210,7 @@ def _team_plan(
             "drones": len(team.drones),
             "drones_lower_bound": team.lower_bound,
             "drones_above_lower_bound": len(team.drones) - team.lower_bound,
-            "smaller_team": team.smaller_team,
+            "smaller_team": str(team.smaller_team),
             "drones_static_cover": team.upper_bound,
             **(
                 {
@@ -251,7 +251,7 @@ def _judge(plan: Plan, full: bool) -> tuple[bool, float | None]:
 
 
 def _team_summary(team: TeamPlan) -> str:
-    tried = "; ".join(f"{a.drones} drone(s) by {a.method}: {a.outcome}" for a in team.attempts)
+    tried = "; ".join(f"{a.drones} drone(s) by {a.method}: {a.outcome.value}" for a in team.attempts)
     return (
         f"result: {len(team.drones)} drone(s) by {team.method} (lower bound {team.lower_bound}, static-guard "
         f"cover {team.upper_bound}); tried {tried}; a smaller team: {team.smaller_team}"
@@ -275,7 +275,7 @@ def team_debug_info(team: TeamPlan) -> dict:
             {
                 "drones": a.drones,
                 "method": a.method,
-                "outcome": a.outcome,
+                "outcome": a.outcome.value,
                 "time_s": round(a.time_s, 3),
                 "detail": a.detail,
             }

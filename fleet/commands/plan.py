@@ -236,8 +236,8 @@ def run(args: argparse.Namespace) -> int:
         f" (lower bound {s['drones_lower_bound']}"
         + (f", range bound {s['drones_range_lower_bound']}" if s.get("drones_range_lower_bound") else "")
         + f", static cover {s['drones_static_cover']}; "
-        f"a smaller team: {s['smaller_team'].split(';')[0]})"
-        if "drones_static_cover" in s
+        f"a smaller team: {team.smaller_team.verdict})"
+        if team is not None
         else ""
     )
     sensing = "" if plan.sensor_range_m is None else f", sensor range {plan.sensor_range_m:g} m"

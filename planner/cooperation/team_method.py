@@ -6,6 +6,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from enum import StrEnum
 from typing import TYPE_CHECKING, Any, Protocol
 
 from planner.composed.structures import FloorStructures
@@ -23,13 +24,37 @@ if TYPE_CHECKING:
     from planner.single_drone import RoomRoutes
 
 
+class Outcome(StrEnum):
+    """How an attempt ended (the value is what planner_debug.json says)."""
+
+    PLANNED = "planned"
+    NO_PLAN = "no-plan"
+    NEEDS_MORE = "needs-more"
+    STATE_CAP = "state-cap"
+    TIMEOUT = "timeout"
+
+    @property
+    def text(self) -> str:
+        """In words, for a plan's account of smaller teams."""
+        return OUTCOME_TEXT[self]
+
+
+OUTCOME_TEXT = {
+    Outcome.PLANNED: "planned",
+    Outcome.NO_PLAN: "no plan found",
+    Outcome.NEEDS_MORE: "the sweep asked for one more drone",
+    Outcome.STATE_CAP: "state cap reached",
+    Outcome.TIMEOUT: "time limit reached",
+}
+
+
 @dataclass(frozen=True)
 class Attempt:
-    """One team size tried: `outcome` is planned, no-plan, state-cap or timeout."""
+    """One team size tried, by one method, and how it ended."""
 
     drones: int
     method: str
-    outcome: str
+    outcome: Outcome
     time_s: float
     detail: str = ""
 
@@ -148,7 +173,7 @@ class TeamContext:
 
         return self.deliberate(drones) if self.deliberate else least_commitment
 
-    def tried(self, drones: int, method: str, outcome: str, t0: float, detail: str = "") -> None:
+    def tried(self, drones: int, method: str, outcome: Outcome, t0: float, detail: str = "") -> None:
         """Record an attempt begun at `t0`."""
         self.attempts.append(Attempt(drones, method, outcome, self.budget.clock() - t0, detail))
 
@@ -171,15 +196,15 @@ class TeamMethod(Protocol):
     def plan(self, context: TeamContext, drones: int) -> TeamResult | None: ...
 
 
-def outcome_of(exc: Exception) -> str:
+def outcome_of(exc: Exception) -> Outcome:
     """The attempt outcome an exception from a method means."""
     from planner.cooperation.sweep import SweepFailed
     from planner.cooperation.team_search import StateCapReached
 
     if isinstance(exc, PlanningTimeout):
-        return "timeout"
+        return Outcome.TIMEOUT
     if isinstance(exc, StateCapReached):
-        return "state-cap"
+        return Outcome.STATE_CAP
     if isinstance(exc, SweepFailed):
-        return "needs-more"
-    return "no-plan"
+        return Outcome.NEEDS_MORE
+    return Outcome.NO_PLAN

@@ -20,7 +20,7 @@ from typing import TYPE_CHECKING
 from planner.composed.structures import FloorStructures, floor_structures, room_structures
 from planner.cooperation.methods import METHODS
 from planner.cooperation.static_cover import static_cover
-from planner.cooperation.team_method import Attempt, TeamContext, TeamMethod, TeamResult
+from planner.cooperation.team_method import Attempt, Outcome, TeamContext, TeamMethod, TeamResult
 from planner.errors import NoPlanError
 from planner.floors.floorplan import Floor
 from planner.plan_file import DronePlan
@@ -68,7 +68,7 @@ class TeamPlan:
         return len(self.cover)
 
     @property
-    def smaller_team(self) -> str:
+    def smaller_team(self) -> SmallerTeam:
         why = lower_why(self.lower_bound, self.range_bound)
         return smaller_team(len(self.drones), self.lower_bound, self.attempts, why)
 
@@ -237,13 +237,6 @@ def _by_size(context: TeamContext, methods: Sequence[TeamMethod]) -> TeamResult 
     return None
 
 
-OUTCOME = {
-    "planned": "planned",
-    "no-plan": "no plan found",
-    "needs-more": "the sweep asked for one more drone",
-    "state-cap": "state cap reached",
-    "timeout": "time limit reached",
-}
 LOWER_BOUND = {1: "a search needs a drone", 2: "with a hole, the shadow behind it never vanishes for one drone"}
 
 
@@ -257,15 +250,36 @@ def lower_why(lower: int, range_bound: RangeBound | None) -> str:
     return LOWER_BOUND[min(lower, 2)]
 
 
-def smaller_team(drones: int, lower: int, attempts: Sequence[Attempt], why: str | None = None) -> str:
+@dataclass(frozen=True)
+class SmallerTeam:
+    """Whether a team smaller than the plan's is ruled out (and by what), found or only not
+    found, in a `verdict` line; a `note` on it; and, not found, the smaller teams `tried`.
+    str(): all of it, as a plan's stats keep it."""
+
+    verdict: str
+    note: str = ""
+    tried: tuple[str, ...] | None = None  # not found: "N by METHOD: OUTCOME" for each smaller team tried
+
+    def __str__(self) -> str:
+        parts = [self.verdict, *([self.note] if self.note else [])]
+        if self.tried is not None:
+            parts.append(f"tried {'; '.join(self.tried) or 'no smaller team'}")
+        return "; ".join(parts)
+
+
+def smaller_team(drones: int, lower: int, attempts: Sequence[Attempt], why: str | None = None) -> SmallerTeam:
     """Whether a team smaller than `drones` is ruled out (and by what) or only not found."""
     why = why or LOWER_BOUND[min(lower, 2)]
     if drones <= lower:
-        return f"ruled out: {why}" if drones > 1 else "none: one drone is the fewest"
+        return SmallerTeam(f"ruled out: {why}" if drones > 1 else "none: one drone is the fewest")
     found = min(
-        (a for a in attempts if a.outcome == "planned" and a.drones < drones), key=lambda a: a.drones, default=None
+        (a for a in attempts if a.outcome is Outcome.PLANNED and a.drones < drones),
+        key=lambda a: a.drones,
+        default=None,
     )
     if found is not None:
-        return f"found: {found.drones} by {found.method}; the others explore parts at the same time, to end sooner"
-    tried = "; ".join(f"{a.drones} by {a.method}: {OUTCOME[a.outcome]}" for a in attempts if a.drones < drones)
-    return f"not found (not ruled out: only {lower} is proved, {why}); tried {tried or 'no smaller team'}"
+        return SmallerTeam(
+            f"found: {found.drones} by {found.method}", "the others explore parts at the same time, to end sooner"
+        )
+    tried = tuple(f"{a.drones} by {a.method}: {a.outcome.text}" for a in attempts if a.drones < drones)
+    return SmallerTeam(f"not found (not ruled out: only {lower} is proved, {why})", tried=tried)

@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 
 from fleet.cli import main
-from planner.floors.catalogue import BAD_INPUTS, convex_room, pillar_room
+from planner.floors.catalogue import BAD_INPUTS, convex_room, pillar_room, pinwheel
 from planner.plan_file import read_plan
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
@@ -88,6 +88,19 @@ def test_auto_is_the_default_and_plans_a_team_for_a_pillar_room(tmp_path, capsys
     assert len(plan.drones) == plan.stats["drones"] == 2 == plan.stats["drones_lower_bound"]
     assert plan.stats["verified"] is True
     assert "2 drones (lower bound 2, static cover" in capsys.readouterr().out
+
+
+def test_a_team_plan_says_in_a_line_whether_a_smaller_team_was_ruled_out(tmp_path, capsys):
+    """The pinwheel: one drone finds no plan, two do. The line printed gives the verdict on a
+    smaller team; the plan's stats keep the verdict with the teams tried, and the debug file
+    each attempt's outcome."""
+    out = tmp_path / "out"
+    assert main(["plan", str(_floor_file(tmp_path, pinwheel())), "-o", str(out)]) == 0
+    verdict = "not found (not ruled out: only 1 is proved, a search needs a drone)"
+    assert f"a smaller team: {verdict})," in capsys.readouterr().out
+    assert read_plan(out / "plan.json").stats["smaller_team"] == f"{verdict}; tried 1 by single drone: no plan found"
+    attempts = json.loads((out / "planner_debug.json").read_text())["attempts"]
+    assert [(a["drones"], a["outcome"]) for a in attempts] == [(1, "no-plan"), (2, "planned")]
 
 
 def test_start_outside_flyable_space_exit_2(tmp_path, capsys):

@@ -6,7 +6,7 @@ import math
 
 from planner.cooperation.synchronise import drone_ids
 from planner.cooperation.take_offs import take_offs
-from planner.cooperation.team_method import Attempt, Planned, TeamContext, TeamResult
+from planner.cooperation.team_method import Attempt, Outcome, Planned, TeamContext, TeamResult
 from planner.floors.transit import transit_route
 from planner.plan_file import DronePlan, Waypoint
 
@@ -21,7 +21,7 @@ class StaticCover:
 
     def plan(self, context: TeamContext, drones: int) -> TeamResult | None:
         cover, start, flyable = context.cover, context.start, context.structures.flyable
-        context.attempts.append(Attempt(len(cover), self.name, "planned", 0.0))
+        context.attempts.append(Attempt(len(cover), self.name, Outcome.PLANNED, 0.0))
         if start is None:  # posts closer than the start gap are flown to
             routes = take_offs([(p,) for p in cover], flyable, context.min_gap_m)
             plans = tuple(DronePlan(i, tuple(Waypoint(*p) for p in r)) for i, r in zip(drone_ids(len(cover)), routes))

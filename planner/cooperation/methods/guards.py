@@ -10,7 +10,7 @@ import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
-from planner.cooperation.team_method import Planned, TeamContext, TeamResult
+from planner.cooperation.team_method import Outcome, Planned, TeamContext, TeamResult
 from planner.errors import NoPlanError, PlanningTimeout
 from planner.single_drone import room_routes
 
@@ -84,7 +84,7 @@ class GuardDivision:
         return len(context.cover) > 1 and not context.rooms_first
 
     def plan(self, context: TeamContext, drones: int) -> TeamResult | None:
-        single_failed = any(a.drones == 1 and a.outcome == "no-plan" for a in context.attempts)
+        single_failed = any(a.drones == 1 and a.outcome == Outcome.NO_PLAN for a in context.attempts)
         return _division(context, drones, context.budget.share(), int(single_failed))
 
 
@@ -109,7 +109,7 @@ class FewerGuards:
         found = fewer_guards(
             context.structures, guards=guards, clearance_m=context.clearance_m, budget=context.budget.share()
         )
-        outcome = "planned" if found.division else "timeout" if found.timed_out else "no-plan"
+        outcome = Outcome.PLANNED if found.division else Outcome.TIMEOUT if found.timed_out else Outcome.NO_PLAN
         n = len(found.division.guards) + 1 if found.division else guards.start + 1  # the smallest team tried
         detail = f"{found.sets_tried} guard sets of {found.posts} posts planned, guard counts {list(found.sizes)}"
         context.tried(n, self.name, outcome, t0, detail)
@@ -137,7 +137,7 @@ def _division(
         context.failed(drones, NAME, exc, t0)
         return None
     detail = f"{len(division.guards)} guards, {len(division.parts)} parts"
-    context.tried(division.drones, NAME, "planned", t0, detail)
+    context.tried(division.drones, NAME, Outcome.PLANNED, t0, detail)
     return DivisionPlanned.of(division)
 
 

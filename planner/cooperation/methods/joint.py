@@ -6,7 +6,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 from planner.cooperation.synchronise import synchronised_drones
-from planner.cooperation.team_method import Planned, TeamContext, TeamResult
+from planner.cooperation.team_method import Outcome, Planned, TeamContext, TeamResult
 from planner.errors import PlanningTimeout
 
 if TYPE_CHECKING:
@@ -56,6 +56,6 @@ class JointSearch:
         except (TeamSearchExhausted, StateCapReached, PlanningTimeout) as exc:
             context.failed(drones, self.name, exc, t0)
             return None
-        context.tried(drones, self.name, "planned", t0, f"{found.states_expanded} states")
+        context.tried(drones, self.name, Outcome.PLANNED, t0, f"{found.states_expanded} states")
         plans = synchronised_drones(fs, found.starts, found.moves)
         return JointPlanned(self.name, plans, found.length_m, found.length_m, found)

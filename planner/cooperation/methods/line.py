@@ -7,7 +7,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
-from planner.cooperation.team_method import Planned, TeamContext, TeamResult
+from planner.cooperation.team_method import Outcome, Planned, TeamContext, TeamResult
 from planner.errors import PlanningTimeout
 
 if TYPE_CHECKING:
@@ -47,13 +47,13 @@ class LineSweepMethod:
                 mapper=context.mapper,
             )
         except PlanningTimeout as exc:
-            context.tried(drones, self.name, "timeout", t0, str(exc))
+            context.tried(drones, self.name, Outcome.TIMEOUT, t0, str(exc))
             return None
         if found is None:
-            context.tried(drones, self.name, "no-plan", t0, "none verified")
+            context.tried(drones, self.name, Outcome.NO_PLAN, t0, "none verified")
             return None
         detail = f"{found.moves} team moves, sweeping at {found.angle_deg:g} deg"
-        context.tried(len(found.drones), self.name, "planned", t0, detail)
+        context.tried(len(found.drones), self.name, Outcome.PLANNED, t0, detail)
         if len(found.drones) > context.lower:  # the others must beat it, quickly
             context.limit = min(context.limit, len(found.drones) - 1)
             context.budget = context.budget.share(OTHERS_SHARE)

@@ -3,7 +3,7 @@ only where the composed tour finds it (in a second or two, or it fails in ten)."
 
 from __future__ import annotations
 
-from planner.cooperation.team_method import Planned, TeamContext, TeamResult
+from planner.cooperation.team_method import Outcome, Planned, TeamContext, TeamResult
 from planner.errors import NoPlanError, PlanningTimeout
 from planner.plan_file import DronePlan, Waypoint
 from planner.single_drone import plan_single_drone
@@ -38,6 +38,6 @@ class OneDrone:
         except (NoPlanError, PlanningTimeout) as exc:
             context.failed(1, self.name, exc, t0)
             return None
-        context.tried(1, self.name, "planned", t0)
+        context.tried(1, self.name, Outcome.PLANNED, t0)
         wps = tuple(Waypoint(x, y) for x, y in single.waypoints)
         return Planned(self.name, (DronePlan("d1", wps),), single.length_m, single.length_m)

@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING, Any
 
 from planner.composed.structures import FloorStructures, sparse_moves
 from planner.cooperation.synchronise import synchronised_drones
-from planner.cooperation.team_method import Planned, TeamContext, TeamResult
+from planner.cooperation.team_method import Outcome, Planned, TeamContext, TeamResult
 from planner.errors import PlanningTimeout
 
 if TYPE_CHECKING:
@@ -95,7 +95,7 @@ class TeamSweep:
         except (SweepFailed, PlanningTimeout) as exc:
             context.failed(drones, self.name, exc, t0)
             return None
-        context.tried(drones, self.name, "planned", t0, f"{len(swept.help)} help requests")
+        context.tried(drones, self.name, Outcome.PLANNED, t0, f"{len(swept.help)} help requests")
         plans = synchronised_drones(tg.fs, swept.starts, swept.moves)
         return SweepPlanned("team sweep", plans, swept.length_m, swept.length_m, swept)
 

@@ -10,6 +10,7 @@ import shapely
 from planner.composed.structures import floor_structures, room_structures
 from planner.cooperation.fewest_guards import fewer_guards
 from planner.cooperation.guard_posts import PostViews, boundary_posts
+from planner.cooperation.team_method import Outcome
 from planner.cooperation.team_planning import plan_team
 from planner.floors import catalogue
 from planner.floors.floorplan import load_floor
@@ -104,5 +105,9 @@ def test_a_plan_above_the_lower_bound_says_a_smaller_team_was_not_found_only():
     and says that a smaller team was not found, not that it was ruled out."""
     team = plan_team(catalogue.pinwheel(), budget=budget())
     assert len(team.drones) == 2 == team.lower_bound + 1
-    assert team.smaller_team.startswith("not found (not ruled out: only 1 is proved")
-    assert "1 by single drone: no plan found" in team.smaller_team
+    smaller = team.smaller_team
+    assert smaller.verdict == "not found (not ruled out: only 1 is proved, a search needs a drone)"
+    assert smaller.tried == ("1 by single drone: no plan found",)
+    assert [a.outcome for a in team.attempts] == [Outcome.NO_PLAN, Outcome.PLANNED]
+    # the plan's stats keep it as one readable line, as plan files always had it
+    assert str(smaller) == f"{smaller.verdict}; tried 1 by single drone: no plan found"

@@ -5,7 +5,7 @@ import time
 
 from planner.cooperation.methods import METHODS
 from planner.cooperation.synchronise import drone_ids
-from planner.cooperation.team_method import Attempt, Planned, TeamContext, TeamResult
+from planner.cooperation.team_method import Attempt, Outcome, Planned, TeamContext, TeamResult
 from planner.cooperation.team_planning import plan_team
 from planner.floors import catalogue
 from planner.plan_file import DronePlan, Plan, Waypoint
@@ -30,7 +30,7 @@ class FixedPosts:
         return len(self.posts) <= context.limit
 
     def plan(self, context: TeamContext, drones: int) -> TeamResult | None:
-        context.attempts.append(Attempt(len(self.posts), self.name, "planned", 0.0))
+        context.attempts.append(Attempt(len(self.posts), self.name, Outcome.PLANNED, 0.0))
         ids = drone_ids(len(self.posts))
         return Planned(self.name, tuple(DronePlan(i, (Waypoint(*p),)) for i, p in zip(ids, self.posts)), 0.0, 0.0)
 
@@ -44,7 +44,7 @@ def test_a_method_registered_first_with_the_fewest_drones_is_the_plan():
     team = plan_team(floor, budget=budget(), methods=(FixedPosts(CORNERS), *METHODS))
     assert team.method == "fixed posts" and [a.method for a in team.attempts] == ["fixed posts"]
     assert [(d.waypoints[0].x, d.waypoints[0].y) for d in team.drones] == list(CORNERS)
-    assert team.lower_bound == 2 and team.smaller_team.startswith("ruled out: with a hole")
+    assert team.lower_bound == 2 and team.smaller_team.verdict.startswith("ruled out: with a hole")
     assert verify_plan(Plan(environment=floor, drones=team.drones), seeds=SEEDS).cleared
     assert plan_team(floor, budget=budget()).method == "static cover"  # unregistered, it is not tried
 
