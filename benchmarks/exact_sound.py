@@ -19,12 +19,12 @@ import statistics
 import time
 from pathlib import Path
 
+from planner.budget import Budget
 from planner.errors import NoPlanError, PlanningTimeout
 from planner.floors.families import FAMILIES, simple_floor
 from planner.floors.floorplan import Floor, load_floor
 from planner.geometry.robust import nominal_clearance_m
 from planner.plan_file import DronePlan, Plan, Waypoint
-from planner.search.surveillance import Budget
 from planner.single_drone import plan_exact
 from planner.verifier import verify_plan
 

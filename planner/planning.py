@@ -10,6 +10,7 @@ from typing import TYPE_CHECKING
 
 import shapely.errors
 
+from planner.budget import Budget
 from planner.cooperation.team_planning import TeamPlan, plan_team
 from planner.endurance import fit_endurance
 from planner.errors import EnduranceError, GeometryError, NoPlanError
@@ -17,7 +18,6 @@ from planner.floors.floorplan import Floor, reflex_vertices
 from planner.floors.geodesy import GeoOrigin
 from planner.geometry.robust import nominal_clearance_m
 from planner.plan_file import DronePlan, Endurance, Plan, Waypoint
-from planner.search.surveillance import Budget
 from planner.single_drone import SingleDronePlan, plan_single_drone
 from planner.starts import min_gap, separate_starts
 from planner.verifier import verify_plan

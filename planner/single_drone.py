@@ -11,6 +11,7 @@ from typing import TYPE_CHECKING
 import networkx as nx
 import shapely
 
+from planner.budget import Budget
 from planner.composed.structures import FloorStructures, floor_structures
 from planner.errors import NoPlanError, PlanningTimeout
 from planner.floors.floorplan import Floor
@@ -18,7 +19,7 @@ from planner.floors.flyable import flyable_space
 from planner.search.critical_points import CriticalKind, CriticalPoint
 from planner.search.moves import Apart
 from planner.search.space import Space
-from planner.search.surveillance import Budget, SearchResult, SurveillanceGraph, search, separation_m
+from planner.search.surveillance import SearchResult, SurveillanceGraph, search, separation_m
 
 if TYPE_CHECKING:  # the composed plan loads only for a large floor (`plan_composed`)
     from planner.composed.composition import ComposedRoute, Progress

@@ -23,9 +23,9 @@ from missions.export import write_missions
 from missions.mission_map import MissionMap
 from missions.outdir import Outdir
 from missions.upload import VehicleResult, load_missions
+from planner.budget import Budget
 from planner.errors import PlannerError, PlanningTimeout
 from planner.plan_file import Plan, write_plan
-from planner.search.surveillance import Budget
 from planner.verifier import verify_plan
 
 

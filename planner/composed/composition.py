@@ -46,6 +46,7 @@ from dataclasses import dataclass
 import numpy as np
 import shapely
 
+from planner.budget import Budget
 from planner.composed.regions import Regions, Room, core_points
 from planner.composed.route_check import MIN_AREA_M2, RouteCheck, State
 from planner.composed.views import ViewCache
@@ -53,7 +54,6 @@ from planner.errors import FloorPlanError, NoPlanError, PlanningTimeout
 from planner.floors.floorplan import Floor, floor_from_rings
 from planner.points import Point
 from planner.search.space import Space
-from planner.search.surveillance import Budget
 
 Progress = Callable[[str, int, int], None]  # (phase, done, total)
 LocalPlan = Callable[[Floor, Point, float, Budget | None], tuple[Point, ...]]

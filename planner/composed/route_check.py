@@ -35,12 +35,12 @@ import numpy as np
 import shapely
 from shapely.geometry import Polygon
 
+from planner.budget import Budget
 from planner.composed.regions import Regions
 from planner.composed.views import ViewCache
 from planner.geometry.visibility import SEEN_SNAP_M
 from planner.points import Point
 from planner.search.space import Space
-from planner.search.surveillance import Budget
 
 MIN_AREA_M2 = 1e-4  # contamination smaller than this is a numerical sliver
 MIN_STEP_M = 0.05

@@ -27,6 +27,7 @@ import shapely.errors
 import shapely.ops
 from shapely.geometry import Polygon
 
+from planner.budget import Budget
 from planner.composed.regions import Room
 from planner.composed.structures import FloorStructures
 from planner.cooperation.guard_posts import unseen_parts
@@ -38,7 +39,7 @@ from planner.geometry.visibility import sees
 from planner.plan_file import DronePlan, Waypoint
 from planner.points import Point
 from planner.search.moves import Apart
-from planner.search.surveillance import Budget, separation_m
+from planner.search.surveillance import separation_m
 from planner.search.visibility_graph import cornered_graph
 from planner.single_drone import RoomRoutes, plan_single_drone
 

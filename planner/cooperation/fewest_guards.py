@@ -26,11 +26,11 @@ from dataclasses import dataclass
 import shapely
 from shapely.geometry import Polygon
 
+from planner.budget import Budget
 from planner.composed.structures import FloorStructures
 from planner.cooperation.division import Division, Router, division_at
 from planner.cooperation.guard_posts import Point, PostViews, unseen_parts
 from planner.errors import PlanningTimeout
-from planner.search.surveillance import Budget
 
 BEAM = 4  # sets of k - 1 posts extended to size k
 EXTEND = 24  # posts tried as the k-th guard of each set in the beam

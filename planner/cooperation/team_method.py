@@ -9,11 +9,11 @@ from dataclasses import dataclass, field
 from enum import StrEnum
 from typing import TYPE_CHECKING, Any, Protocol
 
+from planner.budget import Budget
 from planner.composed.structures import FloorStructures
 from planner.errors import PlanningTimeout
 from planner.floors.floorplan import Floor
 from planner.plan_file import DronePlan
-from planner.search.surveillance import Budget
 
 if TYPE_CHECKING:
     from shapely.geometry import Polygon

@@ -17,6 +17,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
+from planner.budget import Budget
 from planner.composed.structures import FloorStructures, floor_structures, room_structures
 from planner.cooperation.methods import METHODS
 from planner.cooperation.static_cover import static_cover
@@ -26,7 +27,6 @@ from planner.floors.floorplan import Floor
 from planner.plan_file import DronePlan
 from planner.search.critical_points import CriticalPoint
 from planner.search.space import Space
-from planner.search.surveillance import Budget
 from planner.single_drone import MIN_ROOMS
 
 if TYPE_CHECKING:

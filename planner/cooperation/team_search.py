@@ -10,6 +10,7 @@ import heapq
 import itertools
 from dataclasses import dataclass, field
 
+from planner.budget import Budget
 from planner.composed.structures import FloorStructures
 from planner.cooperation.factored import FactoredMaps
 from planner.cooperation.team_shadows import (
@@ -20,7 +21,7 @@ from planner.cooperation.team_shadows import (
 from planner.errors import NoPlanError, PlannerError
 from planner.search.moves import Relation, apply, transpose
 from planner.search.shadows import Shadow
-from planner.search.surveillance import Budget, SurveillanceGraph, settle
+from planner.search.surveillance import SurveillanceGraph, settle
 
 Positions = tuple[int, ...]  # G_v node of each drone
 

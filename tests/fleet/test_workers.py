@@ -39,9 +39,10 @@ def test_label_maps_computed_ahead_on_workers_are_the_lazy_ones():
     ahead, from the shadows they are sent, and give the maps (and plan) computed here."""
     from pathlib import Path
 
+    from planner.budget import Budget
     from planner.composed.structures import floor_structures
     from planner.floors.floorplan import load_floor
-    from planner.search.surveillance import Budget, SurveillanceGraph
+    from planner.search.surveillance import SurveillanceGraph
     from planner.single_drone import plan_exact
 
     house = Path(__file__).resolve().parents[2] / "examples" / "houseexpo" / "1dfb7bd5d9a447175a9719096fbacea7.json"

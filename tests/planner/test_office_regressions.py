@@ -6,6 +6,7 @@ from pathlib import Path
 
 import shapely
 
+from planner.budget import Budget
 from planner.composed.structures import room_structures
 from planner.cooperation.division import divide
 from planner.cooperation.methods import one_drone
@@ -16,7 +17,6 @@ from planner.floors.floorplan import checked_floor, load_floor
 from planner.floors.offices import office_floor
 from planner.geometry.robust import nominal_clearance_m
 from planner.plan_file import DronePlan, Plan, Waypoint
-from planner.search.surveillance import Budget
 from planner.single_drone import MIN_ROOMS, plan_single_drone
 from planner.starts import min_gap
 from planner.verifier import verify_plan

@@ -8,6 +8,7 @@ import pytest
 import shapely
 from shapely.geometry import Point, Polygon
 
+from planner.budget import Budget
 from planner.errors import NoPlanError, PlanningTimeout
 from planner.floors.catalogue import comb, convex_room, l_corridor, pillar_room, pinwheel, zigzag
 from planner.floors.floorplan import load_floor
@@ -17,7 +18,7 @@ from planner.search.critical_points import CriticalKind, critical_points
 from planner.search.moves import apply
 from planner.search.shadows import shadow_at
 from planner.search.space import Space
-from planner.search.surveillance import Budget, SurveillanceGraph, search
+from planner.search.surveillance import SurveillanceGraph, search
 from planner.search.visibility_graph import edges_cross_walls, visibility_graph
 from planner.single_drone import plan_single_drone
 from planner.verifier import verify_plan

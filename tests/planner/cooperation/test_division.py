@@ -5,13 +5,13 @@ from pathlib import Path
 
 import shapely
 
+from planner.budget import Budget
 from planner.composed.structures import floor_structures
 from planner.cooperation.division import divide
 from planner.floors import catalogue
 from planner.floors.floorplan import load_floor
 from planner.geometry.visibility import visibility_polygon
 from planner.planning import PlanOptions, make_plan
-from planner.search.surveillance import Budget
 from planner.verifier import verify_plan
 from planner.verifier.schedule import moving_drones
 

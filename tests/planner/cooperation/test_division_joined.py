@@ -6,12 +6,12 @@ from pathlib import Path
 
 import shapely
 
+from planner.budget import Budget
 from planner.composed.structures import floor_structures
 from planner.cooperation.division import division_at, joined_parts
 from planner.cooperation.guard_posts import unseen_parts
 from planner.floors.floorplan import load_floor
 from planner.plan_file import Plan
-from planner.search.surveillance import Budget
 from planner.verifier import verify_plan
 
 DATA = Path(__file__).parents[1] / "data"

@@ -7,6 +7,7 @@ from pathlib import Path
 import pytest
 import shapely
 
+from planner.budget import Budget
 from planner.composed.structures import floor_structures, room_structures
 from planner.cooperation.fewest_guards import fewer_guards
 from planner.cooperation.guard_posts import PostViews, boundary_posts
@@ -17,7 +18,6 @@ from planner.floors.floorplan import load_floor
 from planner.floors.generated import corridor_office
 from planner.plan_file import Plan, read_plan
 from planner.planning import PlanOptions, make_plan
-from planner.search.surveillance import Budget
 from planner.verifier import verify_plan
 
 SEEDS = (0, 1, 2, 3)

@@ -7,6 +7,7 @@ import time
 
 import shapely
 
+from planner.budget import Budget
 from planner.composed.structures import floor_structures
 from planner.cooperation.division import divide
 from planner.cooperation.methods.sweeps import widest_view
@@ -16,7 +17,6 @@ from planner.cooperation.synchronise import synchronised_drones
 from planner.cooperation.team_search import TeamGraph
 from planner.floors import catalogue
 from planner.plan_file import Plan
-from planner.search.surveillance import Budget
 from planner.verifier import verify_plan
 from planner.verifier.schedule import moving_drones
 

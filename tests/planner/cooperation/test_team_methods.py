@@ -3,13 +3,13 @@ line) is tried in its turn, wins where it needs the fewest drones, and loses whe
 
 import time
 
+from planner.budget import Budget
 from planner.cooperation.methods import METHODS
 from planner.cooperation.synchronise import drone_ids
 from planner.cooperation.team_method import Attempt, Outcome, Planned, TeamContext, TeamResult
 from planner.cooperation.team_planning import plan_team
 from planner.floors import catalogue
 from planner.plan_file import DronePlan, Plan, Waypoint
-from planner.search.surveillance import Budget
 from planner.verifier import verify_plan
 
 SEEDS = (0, 1, 2, 3)

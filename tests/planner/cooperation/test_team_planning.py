@@ -6,6 +6,7 @@ import time
 import pytest
 import shapely
 
+from planner.budget import Budget
 from planner.composed.structures import floor_structures
 from planner.cooperation import team_planning
 from planner.cooperation.static_cover import static_cover
@@ -23,7 +24,6 @@ from planner.floors.flyable import flyable_space
 from planner.geometry.visibility import visibility_polygon
 from planner.plan_file import Plan
 from planner.planning import PlanOptions, make_plan
-from planner.search.surveillance import Budget
 from planner.starts import min_gap
 from planner.verifier import verify_plan
 from planner.verifier.schedule import moving_drones, plan_tracks, timings
