@@ -97,13 +97,17 @@ def load_floor(path: str | Path, *, origin: GeoOrigin | None = None, simplify_m:
     return floor_from_raw(raw, origin=origin, name=Path(path).stem, simplify_m=simplify_m)
 
 
+def reflex_mask(ring: np.ndarray) -> np.ndarray:
+    """Which vertices of `ring` (n x 2, not closed, its region on the left: an outer ring
+    counter-clockwise, a hole clockwise) are reflex: the ring turns right there."""
+    a = ring - np.roll(ring, 1, axis=0)
+    b = np.roll(ring, -1, axis=0) - ring
+    return a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0] < 0
+
+
 def reflex_vertices(floor: Floor) -> tuple[Point, ...]:
     """Vertices where the free space's interior angle exceeds pi (outer and hole rings)."""
     out: list[Point] = []
     for ring in (floor.outer, *floor.holes):
-        p = np.array(ring)
-        a = p - np.roll(p, 1, axis=0)
-        b = np.roll(p, -1, axis=0) - p
-        cross = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
-        out += [ring[i] for i in np.flatnonzero(cross < 0)]
+        out += [ring[i] for i in np.flatnonzero(reflex_mask(np.array(ring)))]
     return tuple(out)

@@ -15,6 +15,7 @@ from shapely.geometry.polygon import orient
 from shapely.ops import nearest_points
 
 from planner.errors import NoPlanError
+from planner.floors.floorplan import reflex_mask
 from planner.points import Point
 
 INSIDE_MARGIN_M = 0.02
@@ -52,10 +53,7 @@ class TransitGraph:
             for ring in (part.exterior, *part.interiors):
                 pts = np.asarray(ring.coords)[:-1]
                 prev, nxt = np.roll(pts, 1, axis=0), np.roll(pts, -1, axis=0)
-                turn = (pts[:, 0] - prev[:, 0]) * (nxt[:, 1] - pts[:, 1]) - (pts[:, 1] - prev[:, 1]) * (
-                    nxt[:, 0] - pts[:, 0]
-                )
-                reflex = turn < 0  # a right turn: a wall's corner juts into the region
+                reflex = reflex_mask(pts)  # a wall's corner juts into the region
                 corners.append(pts[reflex])
                 before.append(prev[reflex])
                 after.append(nxt[reflex])

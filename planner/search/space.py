@@ -15,6 +15,7 @@ import numpy as np
 import shapely
 from shapely.geometry import Polygon
 
+from planner.floors.floorplan import reflex_mask
 from planner.geometry import robust
 from planner.geometry.visibility import (
     Walls,
@@ -167,16 +168,9 @@ class Space:
         idx: list[int] = []
         start = 0
         for ring in [self.free.exterior, *self.free.interiors]:
-            pts = np.asarray(ring.coords)[:-1]
-            n = len(pts)
-            prev = np.roll(pts, 1, axis=0)
-            nxt = np.roll(pts, -1, axis=0)
-            cross = (pts[:, 0] - prev[:, 0]) * (nxt[:, 1] - pts[:, 1]) - (pts[:, 1] - prev[:, 1]) * (
-                nxt[:, 0] - pts[:, 0]
-            )
-            # Outer ring CCW, holes CW: the free space is on the left; a right turn is reflex.
-            idx.extend(start + int(i) for i in np.nonzero(cross < 0)[0])
-            start += n
+            pts = np.asarray(ring.coords)[:-1]  # outer ring CCW, holes CW: the free space on the left
+            idx.extend(start + int(i) for i in np.flatnonzero(reflex_mask(pts)))
+            start += len(pts)
         return np.asarray(idx, dtype=int)
 
     @cached_property
