@@ -8,7 +8,9 @@ taken out as occluders.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
+from pathlib import Path
 
 import shapely
 from shapely.geometry import LineString, Polygon
@@ -103,6 +105,16 @@ class Building:
 
     def level(self, level_id: str) -> Level:
         return next(lv for lv in self.levels if lv.id == level_id)
+
+
+@dataclass(frozen=True)
+class VenueFormat:
+    """A source of buildings of levels (`planner.floors.venues.VENUES`): `claims(path)`
+    whether it reads the file or folder, `read(path, origin=...)` the building there."""
+
+    name: str
+    claims: Callable[[Path], bool]
+    read: Callable[..., Building]
 
 
 @dataclass(frozen=True)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
@@ -11,7 +12,7 @@ import shapely
 from shapely.geometry import Polygon
 
 from planner.floors.checks import RawFloor, RawRing, validate
-from planner.floors.formats import read_floor_document
+from planner.floors.formats import FORMATS, FloorFormat, read_floor_document
 from planner.floors.geodesy import GeoOrigin
 from planner.points import Point
 
@@ -86,14 +87,21 @@ def checked_floor(
     return floor_from_raw(raw, origin=origin, name=name, simplify_m=simplify_m)
 
 
-def load_floor(path: str | Path, *, origin: GeoOrigin | None = None, simplify_m: float = SIMPLIFY_M) -> Floor:
-    """Load, validate and clean a floor plan file: local JSON (m/cm/mm), GeoJSON or WKT.
+def load_floor(
+    path: str | Path,
+    *,
+    origin: GeoOrigin | None = None,
+    simplify_m: float = SIMPLIFY_M,
+    formats: Sequence[FloorFormat] = FORMATS,
+) -> Floor:
+    """Load, validate and clean a floor plan file: local JSON (m/cm/mm), GeoJSON or WKT (the
+    first of `formats` that claims it).
 
     GeoJSON is projected around `origin` (default: the floor's centroid), recorded in
     `Floor.origin`; for local files `origin` is only recorded. Bad input raises FloorPlanError
     with one line naming file, ring and vertex.
     """
-    raw, origin = read_floor_document(path, origin=origin)
+    raw, origin = read_floor_document(path, origin=origin, formats=formats)
     return floor_from_raw(raw, origin=origin, name=Path(path).stem, simplify_m=simplify_m)
 
 

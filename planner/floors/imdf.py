@@ -23,9 +23,10 @@ from planner.floors.building import (
     Level,
     Opening,
     Unit,
+    VenueFormat,
     stacked_connectors,
 )
-from planner.floors.formats import MAX_GEO_SPAN_M
+from planner.floors.formats.geojson import MAX_GEO_SPAN_M
 from planner.floors.geodesy import GeoOrigin, LocalFrame
 
 FEATURE_TYPES = ("venue", "building", "footprint", "level", "unit", "opening", "fixture", "relationship")
@@ -232,3 +233,6 @@ def _label(value) -> str | None:
     if isinstance(value, dict):
         return next((str(v) for v in value.values() if v), None)
     return str(value) if value else None
+
+
+IMDF = VenueFormat("IMDF", is_imdf, read_imdf)

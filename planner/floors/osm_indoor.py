@@ -31,6 +31,7 @@ from planner.floors.building import (
     Level,
     Opening,
     Unit,
+    VenueFormat,
     stacked_connectors,
 )
 from planner.floors.doors import DOOR_M
@@ -217,3 +218,6 @@ def _unique(openings: Iterable[Opening]) -> tuple[Opening, ...]:
     for o in openings:
         seen.setdefault(o.id, o)
     return tuple(seen.values())
+
+
+OSM_INDOOR = VenueFormat("OSM indoor", is_osm, read_osm)
