@@ -36,6 +36,7 @@ from planner.floors.floorplan import load_floor
 from planner.planning import PlanOptions, PlanOutcome, make_plan
 from planner.search.space import Space
 from planner.search.surveillance import SurveillanceGraph, search
+from planner.single_drone import SingleDronePlan
 from planner.verifier import verify_plan
 
 
@@ -141,7 +142,11 @@ def main() -> int:
             + (f"; verify time s median {statistics.median(vts):.3f} max {max(vts):.3f}" if vts else "")
         )
     if args.recontamination:
-        counted = [needs_recontamination(o) for o in outcomes if len(o.route.waypoints) >= 3]
+        counted = [
+            needs_recontamination(o)
+            for o in outcomes
+            if isinstance(o.route, SingleDronePlan) and len(o.route.waypoints) >= 3
+        ]
         print(f"recontamination needed: {sum(counted)} of {len(counted)} one-drone plans with 3+ waypoints")
     lengths = [r[3] for r in solved]
     if lengths:

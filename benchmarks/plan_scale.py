@@ -39,7 +39,7 @@ def run_case(kind: str, size: int, workers: int, exact: bool) -> dict:
     from fleet.workers import Workers
     from planner.floors.generated import corridor_office, warehouse
     from planner.planning import PlanOptions, make_plan
-    from planner.single_drone import plan_exact
+    from planner.single_drone import ComposedPlan, plan_exact
     from planner.verifier import verify_plan
 
     floor = warehouse() if kind == "warehouse" else corridor_office(size, loop=kind == "loop")
@@ -64,7 +64,7 @@ def run_case(kind: str, size: int, workers: int, exact: bool) -> dict:
         verify_s=t2 - t1,
         drones=s["drones"],
         route_m=s["path_length_m"],
-        method=s.get("method", "composed" if getattr(outcome.route, "composed", None) else "exact"),
+        method=s.get("method", "composed" if isinstance(outcome.route, ComposedPlan) else "exact"),
         verified=report.cleared,
         tour_s=tour[-1] - tour[0] if tour else 0.0,
     )

@@ -18,7 +18,7 @@ from planner.floors.floorplan import Floor, reflex_vertices
 from planner.floors.geodesy import GeoOrigin
 from planner.geometry.robust import nominal_clearance_m
 from planner.plan_file import DronePlan, Endurance, Plan, Waypoint
-from planner.single_drone import SingleDronePlan, plan_single_drone
+from planner.single_drone import OneDronePlan, plan_single_drone, structures_json
 from planner.starts import min_gap, separate_starts
 from planner.verifier import verify_plan
 
@@ -47,7 +47,7 @@ class PlanOptions:
 @dataclass(frozen=True)
 class PlanOutcome:
     plan: Plan
-    route: SingleDronePlan | TeamPlan  # both give .critical_points and .flyable
+    route: OneDronePlan | TeamPlan  # each gives .critical_points and .flyable
     planning_time_s: float
     debug: dict = field(default_factory=dict)
     deliberation: tuple[dict, ...] = ()  # protocol log for deliberation.jsonl (team plans)
@@ -121,7 +121,7 @@ def make_plan(
             "verified": None,
         },
     )
-    return _fitted(PlanOutcome(plan, route, elapsed, debug_info(route)), options, t0, clock)
+    return _fitted(PlanOutcome(plan, route, elapsed, route.debug_info()), options, t0, clock)
 
 
 def _fitted(
@@ -142,27 +142,6 @@ def _fitted(
     )
     elapsed = clock() - t0
     return replace(outcome, plan=plan.with_stats(planning_time_s=round(elapsed, 3)), planning_time_s=elapsed)
-
-
-def debug_info(route: SingleDronePlan) -> dict:
-    """CP, G_v and the G_s search, as plain JSON."""
-    gv = route.gv
-    return {
-        "critical_points": [
-            {"id": i, "x": round(p.x, 4), "y": round(p.y, 4), "kind": p.kind.value, "vertex": p.vertex}
-            for i, p in enumerate(route.critical_points)
-        ],
-        "visibility_graph": {
-            "nodes": gv.number_of_nodes(),
-            "edges": [[i, j, round(d["weight"], 4)] for i, j, d in gv.edges(data=True)],
-        },
-        "surveillance_graph": {
-            "states_expanded": route.result.states_expanded,
-            "move_maps_computed": route.result.relations_computed,
-            "route": list(route.result.path),
-            "length_m": round(route.length_m, 4),
-        },
-    }
 
 
 def _team_plan(
@@ -262,14 +241,7 @@ def team_debug_info(team: TeamPlan) -> dict:
     """CP, G_v, the static cover and each team size tried, as plain JSON."""
     fs = team.structures
     out = {
-        "critical_points": [
-            {"id": i, "x": round(p.x, 4), "y": round(p.y, 4), "kind": p.kind.value, "vertex": p.vertex}
-            for i, p in enumerate(fs.cps)
-        ],
-        "visibility_graph": {
-            "nodes": fs.gv.number_of_nodes(),
-            "edges": [[i, j, round(d["weight"], 4)] for i, j, d in fs.gv.edges(data=True)],
-        },
+        **structures_json(fs.cps, fs.gv),
         "static_cover": [[round(x, 4), round(y, 4)] for x, y in team.cover],
         "attempts": [
             {

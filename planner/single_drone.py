@@ -42,7 +42,75 @@ class SingleDronePlan:
     gv: nx.Graph
     result: SearchResult
     flyable: object  # shapely geometry of the component flown in
-    composed: ComposedRoute | None = None
+
+    def debug_info(self) -> dict:
+        """CP, G_v and the G_s search, as plain JSON."""
+        return {
+            **structures_json(self.critical_points, self.gv),
+            "surveillance_graph": {
+                "states_expanded": self.result.states_expanded,
+                "move_maps_computed": self.result.relations_computed,
+                "route": list(self.result.path),
+                "length_m": round(self.length_m, 4),
+            },
+        }
+
+
+@dataclass(frozen=True)
+class ComposedPlan:
+    """A route composed from the rooms' local routes (`planner.composed.composition`): no G_v
+    and no G_s search, its route checked step by step instead."""
+
+    route: ComposedRoute
+    flyable: object  # shapely geometry of the component flown in
+
+    @property
+    def waypoints(self) -> tuple[tuple[float, float], ...]:
+        return self.route.waypoints
+
+    @property
+    def length_m(self) -> float:
+        return self.route.length_m
+
+    @property
+    def critical_points(self) -> tuple[CriticalPoint, ...]:
+        """The route's waypoints, as the picture marks critical points."""
+        return tuple(CriticalPoint(x, y, CriticalKind.ROUTE) for x, y in self.route.waypoints)
+
+    def debug_info(self) -> dict:
+        """The route's points and how it was composed, as plain JSON."""
+        r = self.route
+        return {
+            "critical_points": points_json(self.critical_points),
+            "composed_route": {
+                "rooms": r.rooms,
+                "room_shapes": r.shapes,
+                "steps_checked": r.steps_checked,
+                "length_m": round(r.length_m, 4),
+            },
+        }
+
+
+OneDronePlan = SingleDronePlan | ComposedPlan
+
+
+def points_json(points: Sequence[CriticalPoint]) -> list[dict]:
+    """Critical points as plain JSON (planner_debug.json)."""
+    return [
+        {"id": i, "x": round(p.x, 4), "y": round(p.y, 4), "kind": p.kind.value, "vertex": p.vertex}
+        for i, p in enumerate(points)
+    ]
+
+
+def structures_json(points: Sequence[CriticalPoint], gv: nx.Graph) -> dict:
+    """CP and G_v as plain JSON (planner_debug.json)."""
+    return {
+        "critical_points": points_json(points),
+        "visibility_graph": {
+            "nodes": gv.number_of_nodes(),
+            "edges": [[i, j, round(d["weight"], 4)] for i, j, d in gv.edges(data=True)],
+        },
+    }
 
 
 def plan_single_drone(
@@ -58,7 +126,7 @@ def plan_single_drone(
     position_error_m: float = 0.0,
     exact: bool = True,
     rooms_planned: RoomRoutes | None = None,
-) -> SingleDronePlan:
+) -> OneDronePlan:
     """Shortest single-drone route that clears `floor` against the worst-case evader, for a
     drone that sees within `sensor_range_m` (None: as far as its line of sight) and may be
     anywhere within `position_error_m` of its route (`planner.geometry.robust`; `clearance_m` is then
@@ -169,7 +237,7 @@ def plan_composed(
     mapper: Callable = map,
     progress: Progress | None = None,
     known: RoomRoutes | None = None,
-) -> SingleDronePlan:
+) -> ComposedPlan:
     """The composed plan (see `planner.composed.composition`); CompositionFailed where its tour
     fails. `known`: the rooms' local routes (`room_routes`), when the caller has them already."""
     from planner.composed.composition import CompositionFailed, compose
@@ -204,12 +272,4 @@ def plan_composed(
         mapper=mapper,
         progress=progress,
     )
-    pts = composed.waypoints
-    cps = tuple(CriticalPoint(x, y, CriticalKind.ROUTE) for x, y in pts)
-    gv = nx.Graph()
-    for i, p in enumerate(cps):
-        gv.add_node(i, point=p)
-    for i in range(len(pts) - 1):
-        gv.add_edge(i, i + 1, weight=((pts[i][0] - pts[i + 1][0]) ** 2 + (pts[i][1] - pts[i + 1][1]) ** 2) ** 0.5)
-    result = SearchResult(tuple(range(len(pts))), composed.length_m, 0, composed.steps_checked)
-    return SingleDronePlan(pts, composed.length_m, cps, gv, result, flyable, composed)
+    return ComposedPlan(composed, flyable)

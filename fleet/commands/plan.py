@@ -60,7 +60,8 @@ def register(subparsers, help_text: str) -> None:
         help=help_text,
         description="Plan how drones fly so that an evader hiding anywhere, arbitrarily fast and knowing the "
         "plan, is necessarily seen. Writes OUTDIR/plan.json (pursuit-plan/1), OUTDIR/plan.png and "
-        "OUTDIR/planner_debug.json (critical points, visibility graph G_v, surveillance-graph search G_s); "
+        "OUTDIR/planner_debug.json (critical points, visibility graph G_v, surveillance-graph search G_s, "
+        "or the composed route; a team's attempts); "
         "with an origin also the missions. Exit 0 planned and verified, 1 no plan with these drones, "
         "2 bad input, 3 time limit, 4 the plan failed its own verification (a bug).",
     )

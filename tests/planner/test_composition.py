@@ -18,7 +18,7 @@ from planner.floors.generated import corridor_office, warehouse
 from planner.geometry.visibility import SEEN_SNAP_M, visibility_polygon, walls_in_square
 from planner.planning import PlanOptions, make_plan
 from planner.search.space import Space
-from planner.single_drone import VIEW_WINDOW_M, plan_composed, plan_exact
+from planner.single_drone import VIEW_WINDOW_M, ComposedPlan, plan_composed, plan_exact
 from planner.verifier import verify_plan
 
 
@@ -194,9 +194,15 @@ def test_a_contaminated_area_cut_in_two_by_a_view_stays_contaminated_on_both_sid
 def test_composed_offices_verify_and_are_no_longer_than_the_exact_plan(rooms):
     floor = corridor_office(rooms)
     composed = plan_composed(floor, Space(floor.polygon), 0.3, None, None)
-    assert composed.composed is not None and composed.composed.rooms == rooms
+    assert isinstance(composed, ComposedPlan) and composed.route.rooms == rooms
     outcome = make_plan(floor, PlanOptions(time_limit_s=600))
     assert verify_plan(outcome.plan).cleared
+    # its own result: the route composed and checked, no stand-in G_v or G_s search
+    assert isinstance(outcome.route, ComposedPlan) and outcome.route.waypoints == composed.waypoints
+    assert outcome.debug["composed_route"]["rooms"] == rooms and "visibility_graph" not in outcome.debug
+    assert [(p["x"], p["y"]) for p in outcome.debug["critical_points"]] == [
+        (round(x, 4), round(y, 4)) for x, y in composed.waypoints
+    ]
     if rooms == 8:  # the exact search takes about 8 s here (minutes from 16 rooms on)
         exact = plan_exact(floor)
         assert composed.length_m <= 1.15 * exact.length_m
