@@ -200,8 +200,8 @@ def _team_plan(
                 else {}
             ),
             "method": team.method,
-            "path_length_m": round(team.length_m, 3),
-            "makespan_s": round(team.makespan_m / options.speed_m_s, 3),
+            "path_length_m": round(team.result.length_m, 3),
+            "makespan_s": round(team.result.makespan_m / options.speed_m_s, 3),
             "verified": None,
         },
     )

@@ -56,14 +56,6 @@ class TeamPlan:
         return self.result.method
 
     @property
-    def length_m(self) -> float:
-        return self.result.length_m
-
-    @property
-    def makespan_m(self) -> float:
-        return self.result.makespan_m
-
-    @property
     def upper_bound(self) -> int:
         return len(self.cover)
 

@@ -4,7 +4,6 @@ building of one level. A new source is a module with a `VenueFormat` and a line 
 
 from __future__ import annotations
 
-from collections.abc import Sequence
 from pathlib import Path
 
 from planner.floors.building import Building, VenueFormat, one_level_building
@@ -16,22 +15,16 @@ from planner.floors.osm_indoor import OSM_INDOOR
 VENUES: tuple[VenueFormat, ...] = (IMDF, OSM_INDOOR)
 
 
-def is_venue(path: str | Path, venues: Sequence[VenueFormat] = VENUES) -> bool:
-    """Whether `path` holds a multi-level source (one of `venues`), not a floor plan file."""
-    return any(v.claims(Path(path)) for v in venues)
+def is_venue(path: str | Path) -> bool:
+    """Whether `path` holds a multi-level source (one of `VENUES`), not a floor plan file."""
+    return any(v.claims(Path(path)) for v in VENUES)
 
 
-def read_building(
-    path: str | Path,
-    *,
-    origin: GeoOrigin | None = None,
-    simplify_m: float = SIMPLIFY_M,
-    venues: Sequence[VenueFormat] = VENUES,
-) -> Building:
-    """The building at `path` (by the first of `venues` that claims it); bad input raises
+def read_building(path: str | Path, *, origin: GeoOrigin | None = None, simplify_m: float = SIMPLIFY_M) -> Building:
+    """The building at `path` (by the first of `VENUES` that claims it); bad input raises
     FloorPlanError (VenueError) in one line."""
     p = Path(path)
-    for venue in venues:
+    for venue in VENUES:
         if venue.claims(p):
             return venue.read(p, origin=origin)
     return one_level_building(load_floor(p, origin=origin, simplify_m=simplify_m), str(p))

@@ -7,13 +7,14 @@ import json
 import pytest
 
 from planner.errors import FloorPlanError
+from planner.floors import venues
 from planner.floors.building import VenueFormat, one_level_building
 from planner.floors.catalogue import convex_room
 from planner.floors.checks import RawFloor, RawRing, check_values
 from planner.floors.floorplan import load_floor
 from planner.floors.formats import FORMATS, FloorFormat
 from planner.floors.formats.document import Document
-from planner.floors.venues import VENUES, is_venue, read_building
+from planner.floors.venues import is_venue, read_building
 
 
 def _parse_csv(document: Document, origin):
@@ -55,7 +56,8 @@ def test_each_file_is_claimed_by_the_first_format_that_reads_it(tmp_path, name, 
     assert next(f.name for f in FORMATS if f.claims(document)) == format_name
 
 
-def test_a_registered_building_source_reads_its_folders(tmp_path):
+def test_a_registered_building_source_reads_its_folders(tmp_path, monkeypatch):
     (tmp_path / "toy.venue").write_text("")
-    assert not is_venue(tmp_path) and is_venue(tmp_path, (TOY_VENUE, *VENUES))
-    assert read_building(tmp_path, venues=(TOY_VENUE, *VENUES)) is BUILDING
+    assert not is_venue(tmp_path)
+    monkeypatch.setattr(venues, "VENUES", (TOY_VENUE, *venues.VENUES))
+    assert is_venue(tmp_path) and read_building(tmp_path) is BUILDING
