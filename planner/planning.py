@@ -10,6 +10,7 @@ from typing import TYPE_CHECKING
 
 import shapely.errors
 
+from planner.budget import Budget
 from planner.cooperation.team_planning import TeamPlan, plan_team
 from planner.endurance import fit_endurance
 from planner.errors import EnduranceError, GeometryError, NoPlanError
@@ -17,8 +18,7 @@ from planner.floors.floorplan import Floor, reflex_vertices
 from planner.floors.geodesy import GeoOrigin
 from planner.geometry.robust import nominal_clearance_m
 from planner.plan_file import DronePlan, Endurance, Plan, Waypoint
-from planner.search.surveillance import Budget
-from planner.single_drone import SingleDronePlan, plan_single_drone
+from planner.single_drone import OneDronePlan, plan_single_drone, structures_json
 from planner.starts import min_gap, separate_starts
 from planner.verifier import verify_plan
 
@@ -47,7 +47,7 @@ class PlanOptions:
 @dataclass(frozen=True)
 class PlanOutcome:
     plan: Plan
-    route: SingleDronePlan | TeamPlan  # both give .critical_points and .flyable
+    route: OneDronePlan | TeamPlan  # each gives .critical_points and .flyable
     planning_time_s: float
     debug: dict = field(default_factory=dict)
     deliberation: tuple[dict, ...] = ()  # protocol log for deliberation.jsonl (team plans)
@@ -121,7 +121,7 @@ def make_plan(
             "verified": None,
         },
     )
-    return _fitted(PlanOutcome(plan, route, elapsed, debug_info(route)), options, t0, clock)
+    return _fitted(PlanOutcome(plan, route, elapsed, route.debug_info()), options, t0, clock)
 
 
 def _fitted(
@@ -142,27 +142,6 @@ def _fitted(
     )
     elapsed = clock() - t0
     return replace(outcome, plan=plan.with_stats(planning_time_s=round(elapsed, 3)), planning_time_s=elapsed)
-
-
-def debug_info(route: SingleDronePlan) -> dict:
-    """CP, G_v and the G_s search, as plain JSON."""
-    gv = route.gv
-    return {
-        "critical_points": [
-            {"id": i, "x": round(p.x, 4), "y": round(p.y, 4), "kind": p.kind.value, "vertex": p.vertex}
-            for i, p in enumerate(route.critical_points)
-        ],
-        "visibility_graph": {
-            "nodes": gv.number_of_nodes(),
-            "edges": [[i, j, round(d["weight"], 4)] for i, j, d in gv.edges(data=True)],
-        },
-        "surveillance_graph": {
-            "states_expanded": route.result.states_expanded,
-            "move_maps_computed": route.result.relations_computed,
-            "route": list(route.result.path),
-            "length_m": round(route.length_m, 4),
-        },
-    }
 
 
 def _team_plan(
@@ -210,7 +189,7 @@ def _team_plan(
             "drones": len(team.drones),
             "drones_lower_bound": team.lower_bound,
             "drones_above_lower_bound": len(team.drones) - team.lower_bound,
-            "smaller_team": team.smaller_team,
+            "smaller_team": str(team.smaller_team),
             "drones_static_cover": team.upper_bound,
             **(
                 {
@@ -221,8 +200,8 @@ def _team_plan(
                 else {}
             ),
             "method": team.method,
-            "path_length_m": round(team.length_m, 3),
-            "makespan_s": round(team.makespan_m / options.speed_m_s, 3),
+            "path_length_m": round(team.result.length_m, 3),
+            "makespan_s": round(team.result.makespan_m / options.speed_m_s, 3),
             "verified": None,
         },
     )
@@ -251,7 +230,7 @@ def _judge(plan: Plan, full: bool) -> tuple[bool, float | None]:
 
 
 def _team_summary(team: TeamPlan) -> str:
-    tried = "; ".join(f"{a.drones} drone(s) by {a.method}: {a.outcome}" for a in team.attempts)
+    tried = "; ".join(f"{a.drones} drone(s) by {a.method}: {a.outcome.value}" for a in team.attempts)
     return (
         f"result: {len(team.drones)} drone(s) by {team.method} (lower bound {team.lower_bound}, static-guard "
         f"cover {team.upper_bound}); tried {tried}; a smaller team: {team.smaller_team}"
@@ -262,67 +241,18 @@ def team_debug_info(team: TeamPlan) -> dict:
     """CP, G_v, the static cover and each team size tried, as plain JSON."""
     fs = team.structures
     out = {
-        "critical_points": [
-            {"id": i, "x": round(p.x, 4), "y": round(p.y, 4), "kind": p.kind.value, "vertex": p.vertex}
-            for i, p in enumerate(fs.cps)
-        ],
-        "visibility_graph": {
-            "nodes": fs.gv.number_of_nodes(),
-            "edges": [[i, j, round(d["weight"], 4)] for i, j, d in fs.gv.edges(data=True)],
-        },
+        **structures_json(fs.cps, fs.gv),
         "static_cover": [[round(x, 4), round(y, 4)] for x, y in team.cover],
         "attempts": [
             {
                 "drones": a.drones,
                 "method": a.method,
-                "outcome": a.outcome,
+                "outcome": a.outcome.value,
                 "time_s": round(a.time_s, 3),
                 "detail": a.detail,
             }
             for a in team.attempts
         ],
     }
-    if team.search is not None:
-        out["team_search"] = {
-            "starts": list(team.search.starts),
-            "moves": [[m.drone, m.from_node, m.to_node] for m in team.search.moves],
-            "states_expanded": team.search.states_expanded,
-            "move_maps_computed": team.search.relations_computed,
-        }
-    if team.line is not None:
-        out["line_sweep"] = {"angle_deg": round(team.line.angle_deg, 3), "team_moves": team.line.moves}
-    if team.sweep is not None:
-        out["team_sweep"] = {
-            "start": team.sweep.starts[0],
-            "moves": [[m.drone, m.from_node, m.to_node] for m in team.sweep.moves],
-            "delegation_points": [
-                {
-                    "node": d.route[-1],
-                    "route": list(d.route),
-                    "length_m": round(d.length_m, 3),
-                    "contaminated_m2": round(d.contaminated_m2, 3),
-                    "sink": d.sink,
-                    "clear": d.clear,
-                }
-                for d in team.sweep.delegations
-            ],
-            "help": [
-                {
-                    "round": h.request.round,
-                    "at": h.request.node,
-                    "helper": None if h.chosen is None else h.chosen.drone,
-                    "offers": [
-                        {
-                            "drone": o.drone,
-                            "role": o.role.value,
-                            "distance_m": round(o.distance_m, 3),
-                            "recontaminated_m2": round(o.recontaminated_m2, 4),
-                        }
-                        for o in h.offers
-                    ],
-                    "cut": {"kind": h.cut.kind.value, "parts": [sorted(p) for p in h.cut.parts]},
-                }
-                for h in team.sweep.help
-            ],
-        }
+    out.update(team.result.debug_info())
     return out

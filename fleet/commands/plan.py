@@ -60,7 +60,8 @@ def register(subparsers, help_text: str) -> None:
         help=help_text,
         description="Plan how drones fly so that an evader hiding anywhere, arbitrarily fast and knowing the "
         "plan, is necessarily seen. Writes OUTDIR/plan.json (pursuit-plan/1), OUTDIR/plan.png and "
-        "OUTDIR/planner_debug.json (critical points, visibility graph G_v, surveillance-graph search G_s); "
+        "OUTDIR/planner_debug.json (critical points, visibility graph G_v, surveillance-graph search G_s, "
+        "or the composed route; a team's attempts); "
         "with an origin also the missions. Exit 0 planned and verified, 1 no plan with these drones, "
         "2 bad input, 3 time limit, 4 the plan failed its own verification (a bug).",
     )
@@ -236,8 +237,8 @@ def run(args: argparse.Namespace) -> int:
         f" (lower bound {s['drones_lower_bound']}"
         + (f", range bound {s['drones_range_lower_bound']}" if s.get("drones_range_lower_bound") else "")
         + f", static cover {s['drones_static_cover']}; "
-        f"a smaller team: {s['smaller_team'].split(';')[0]})"
-        if "drones_static_cover" in s
+        f"a smaller team: {team.smaller_team.verdict})"
+        if team is not None
         else ""
     )
     sensing = "" if plan.sensor_range_m is None else f", sensor range {plan.sensor_range_m:g} m"

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
@@ -11,7 +12,7 @@ import shapely
 from shapely.geometry import Polygon
 
 from planner.floors.checks import RawFloor, RawRing, validate
-from planner.floors.formats import read_floor_document
+from planner.floors.formats import FORMATS, FloorFormat, read_floor_document
 from planner.floors.geodesy import GeoOrigin
 from planner.points import Point
 
@@ -86,24 +87,35 @@ def checked_floor(
     return floor_from_raw(raw, origin=origin, name=name, simplify_m=simplify_m)
 
 
-def load_floor(path: str | Path, *, origin: GeoOrigin | None = None, simplify_m: float = SIMPLIFY_M) -> Floor:
-    """Load, validate and clean a floor plan file: local JSON (m/cm/mm), GeoJSON or WKT.
+def load_floor(
+    path: str | Path,
+    *,
+    origin: GeoOrigin | None = None,
+    simplify_m: float = SIMPLIFY_M,
+    formats: Sequence[FloorFormat] = FORMATS,
+) -> Floor:
+    """Load, validate and clean a floor plan file: local JSON (m/cm/mm), GeoJSON or WKT (the
+    first of `formats` that claims it).
 
     GeoJSON is projected around `origin` (default: the floor's centroid), recorded in
     `Floor.origin`; for local files `origin` is only recorded. Bad input raises FloorPlanError
     with one line naming file, ring and vertex.
     """
-    raw, origin = read_floor_document(path, origin=origin)
+    raw, origin = read_floor_document(path, origin=origin, formats=formats)
     return floor_from_raw(raw, origin=origin, name=Path(path).stem, simplify_m=simplify_m)
+
+
+def reflex_mask(ring: np.ndarray) -> np.ndarray:
+    """Which vertices of `ring` (n x 2, not closed, its region on the left: an outer ring
+    counter-clockwise, a hole clockwise) are reflex: the ring turns right there."""
+    a = ring - np.roll(ring, 1, axis=0)
+    b = np.roll(ring, -1, axis=0) - ring
+    return a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0] < 0
 
 
 def reflex_vertices(floor: Floor) -> tuple[Point, ...]:
     """Vertices where the free space's interior angle exceeds pi (outer and hole rings)."""
     out: list[Point] = []
     for ring in (floor.outer, *floor.holes):
-        p = np.array(ring)
-        a = p - np.roll(p, 1, axis=0)
-        b = np.roll(p, -1, axis=0) - p
-        cross = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
-        out += [ring[i] for i in np.flatnonzero(cross < 0)]
+        out += [ring[i] for i in np.flatnonzero(reflex_mask(np.array(ring)))]
     return tuple(out)

@@ -7,16 +7,17 @@ from pathlib import Path
 import pytest
 import shapely
 
+from planner.budget import Budget
 from planner.composed.structures import floor_structures, room_structures
 from planner.cooperation.fewest_guards import fewer_guards
 from planner.cooperation.guard_posts import PostViews, boundary_posts
+from planner.cooperation.team_method import Outcome
 from planner.cooperation.team_planning import plan_team
 from planner.floors import catalogue
 from planner.floors.floorplan import load_floor
 from planner.floors.generated import corridor_office
 from planner.plan_file import Plan, read_plan
 from planner.planning import PlanOptions, make_plan
-from planner.search.surveillance import Budget
 from planner.verifier import verify_plan
 
 SEEDS = (0, 1, 2, 3)
@@ -56,7 +57,7 @@ def test_a_guard_post_off_the_critical_points_saves_a_drone():
     assert all(posts.single(i).enclosed > 0 for i in posts.at_nodes)
     assert any(posts.single(i).enclosed == 0 for i in posts.off_nodes)
     outcome = make_plan(floor, PlanOptions(drones=2))
-    division = outcome.route.division
+    division = outcome.route.result.division
     assert len(outcome.plan.drones) == 2 and division is not None and len(division.guards) == 1
     assert min(shapely.Point(division.guards[0]).distance(shapely.Point(p.xy)) for p in fs.cps) > 0.5
     assert verify_plan(outcome.plan, seeds=SEEDS).cleared
@@ -104,5 +105,9 @@ def test_a_plan_above_the_lower_bound_says_a_smaller_team_was_not_found_only():
     and says that a smaller team was not found, not that it was ruled out."""
     team = plan_team(catalogue.pinwheel(), budget=budget())
     assert len(team.drones) == 2 == team.lower_bound + 1
-    assert team.smaller_team.startswith("not found (not ruled out: only 1 is proved")
-    assert "1 by single drone: no plan found" in team.smaller_team
+    smaller = team.smaller_team
+    assert smaller.verdict == "not found (not ruled out: only 1 is proved, a search needs a drone)"
+    assert smaller.tried == ("1 by single drone: no plan found",)
+    assert [a.outcome for a in team.attempts] == [Outcome.NO_PLAN, Outcome.PLANNED]
+    # the plan's stats keep it as one readable line, as plan files always had it
+    assert str(smaller) == f"{smaller.verdict}; tried 1 by single drone: no plan found"
