@@ -10,10 +10,11 @@ from shapely.geometry import Point, Polygon
 
 from planner.budget import Budget
 from planner.errors import NoPlanError, PlanningTimeout
-from planner.floors.catalogue import comb, convex_room, l_corridor, pillar_room, pinwheel, zigzag
+from planner.floors.catalogue import comb, convex_room, l_corridor, narrow_door, pillar_room, pinwheel, zigzag
 from planner.floors.floorplan import load_floor
 from planner.floors.flyable import flyable_space
 from planner.planning import PlanOptions, make_plan
+from planner.search import visibility_graph as visibility_graph_module
 from planner.search.critical_points import CriticalKind, critical_points
 from planner.search.moves import apply
 from planner.search.shadows import shadow_at
@@ -172,3 +173,24 @@ def test_example_houses_planned_in_flyable_space_and_verified(path):
         assert fly.covers(shapely.LineString([a, b]))
     assert fly.covers(Point(wps[0]))
     assert verify_plan(outcome.plan).cleared
+
+
+@pytest.mark.parametrize(
+    "make", [comb, lambda: narrow_door(0.65), lambda: load_floor(sorted(EXAMPLES.glob("houseexpo/0a1b*.json"))[0])]
+)
+def test_parts_of_g_v_joined_by_transit_routes_where_corners_are_too_many(make, monkeypatch):
+    """On a floor with more points x flyable corners than are tried directly (a large building's
+    level), G_v's parts are joined through the bends of transit routes: connected, every edge a
+    flyable segment, the critical points first and unchanged."""
+    floor = make()
+    fly = flyable_space(floor, 0.3).reachable
+    cps = critical_points(Space(floor.polygon), fly, 0.3)
+    assert not nx.is_connected(visibility_graph_module._straight_graph(cps, fly))
+    monkeypatch.setattr(visibility_graph_module, "MAX_CORNER_PAIRS", 0)
+    monkeypatch.setattr(visibility_graph_module, "_near_graph", None)  # the corner pairs are not tried
+    points, gv = visibility_graph(cps, fly)
+    assert points[: len(cps)] == cps and len(points) > len(cps)
+    assert all(p.kind is CriticalKind.VIA for p in points[len(cps) :])
+    assert nx.is_connected(gv)
+    for i, j in gv.edges:
+        assert fly.covers(shapely.LineString([points[i].xy, points[j].xy]))

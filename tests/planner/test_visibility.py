@@ -200,3 +200,32 @@ def test_a_view_past_two_crossing_segments_reaches_their_crossing():
     sight = WallSegments(np.vstack([box_a, win_a]), np.vstack([np.roll(box_a, -1, axis=0), win_b]))
     view = visibility_polygon(sight, (5.0, 1.0), distinct=True, through=crossings(win_a, win_b))
     assert view.contains(Point(5.0, 5.4)) and not view.contains(Point(5.0, 5.6))
+
+
+def _every_ray_view(walls, p):
+    """The view by rays at every wall vertex and either side of it, hidden or not."""
+    from planner.geometry.visibility import ANGLE_EPS_RAD, cast_rays
+
+    rel = walls.a - np.asarray(p)
+    base = np.arctan2(rel[:, 1], rel[:, 0])
+    angles = np.concatenate([base - ANGLE_EPS_RAD, base, base + ANGLE_EPS_RAD])
+    d = np.stack([np.cos(angles), np.sin(angles)], axis=1)
+    dist = cast_rays(walls, np.asarray(p), d)[0]
+    order = np.argsort(angles, kind="stable")
+    return Polygon(np.asarray(p) + dist[order, None] * d[order])
+
+
+@pytest.mark.parametrize(
+    "path", sorted(EXAMPLES.glob("houseexpo/*.json")) + [None], ids=lambda p: "comb" if p is None else p.stem[:12]
+)
+def test_rays_beside_hidden_vertices_add_nothing(path):
+    """Rays are cast beside a wall vertex only when it is in sight: the views are those of rays
+    beside every vertex, while far fewer rays are cast on a floor of many rooms."""
+    floor = STANDARD_FLOORS["comb"]() if path is None else load_floor(path)
+    walls = Walls(floor.polygon)
+    fewer = []
+    for p in _viewpoints(floor.polygon, 12, seed=7):
+        view, every = visibility_polygon(walls, p), _every_ray_view(walls, p)
+        assert view.symmetric_difference(every).area <= 1e-9 * floor.polygon.area, p
+        fewer.append(len(view.exterior.coords) < len(every.exterior.coords))
+    assert any(fewer)  # some vertex was hidden from some viewpoint, and no ray cast beside it
