@@ -194,3 +194,19 @@ def test_parts_of_g_v_joined_by_transit_routes_where_corners_are_too_many(make, 
     assert nx.is_connected(gv)
     for i, j in gv.edges:
         assert fly.covers(shapely.LineString([points[i].xy, points[j].xy]))
+
+
+def test_best_views_bounded_by_nominal_views_are_the_exhaustive_search(monkeypatch):
+    """Within a position error, cover points for what no critical point sees are searched among
+    grid points in order of their nominal views' gain (which bounds the robust gain): the same
+    points as trying every candidate, fewer robust views."""
+    floor = narrow_door()
+    fly = flyable_space(floor, 0.3).reachable
+    robust = []
+    monkeypatch.setattr(Space, "view", lambda self, p, _view=Space.view: robust.append(p) or _view(self, p))
+    bounded = critical_points(Space(floor.polygon, None, 0.3), fly, 0.3)
+    n_bounded, robust[:] = len(robust), []
+    monkeypatch.setattr(Space, "nominal_view", lambda self, p: self.free)  # no bound: every candidate
+    assert critical_points(Space(floor.polygon, None, 0.3), fly, 0.3) == bounded
+    assert any(p.kind is CriticalKind.COVER for p in bounded)
+    assert n_bounded < len(robust)
