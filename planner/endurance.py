@@ -43,6 +43,10 @@ again when it outlasts B. Live timing is not nominal (dwells, accelerations): th
 keep s when a teammate runs late is not planned for (no live separation waits yet).
 `EnduranceError` in one line when B cannot fit a transit and a swap, when no stand-off
 keeps the separation, or when the spares find no room at the pad.
+
+Live reliefs (`StandOffs`): a guard whose battery runs low in flight gets a relief that was
+not planned; the same stand-off choice (the most of the post's robust view first, with a
+landing point out of the way) and a flyable route from where the spare stands.
 """
 
 from __future__ import annotations
@@ -55,7 +59,7 @@ import numpy as np
 from shapely.geometry import LineString, Point
 from shapely.geometry.base import BaseGeometry
 
-from planner.errors import EnduranceError, FloorPlanError
+from planner.errors import EnduranceError, FloorPlanError, NoPlanError
 from planner.floors.transit import TransitGraph, route_length_m
 from planner.plan_file import DronePlan, Endurance, Plan, Relief, ReliefKind, WaitFor, Waypoint
 from planner.starts import min_gap, spots_near
@@ -376,3 +380,59 @@ def _with_stats(plan: Plan, budget_s: float) -> Plan:
         "flight_budget_s": budget_s,
     }
     return replace(plan, stats=stats)
+
+
+@dataclass(frozen=True)
+class StandOff:
+    """A live relief's way to a post: `corners` (the flyable route from the spare, ends left
+    out) to `stand_off`, where it waits until the guard has left for `landing`; `transit_m`
+    from the spare to the stand-off."""
+
+    post: tuple[float, float]
+    stand_off: tuple[float, float]
+    landing: tuple[float, float]
+    corners: tuple[tuple[float, float], ...]
+    transit_m: float
+
+
+class StandOffs:
+    """Stand-offs for live reliefs of `plan`'s posts, through `flyable`, `separation_m` from
+    the post (default: the plan's, else `min_gap`); the floor's raster and transit graph are
+    built when first asked."""
+
+    def __init__(self, plan: Plan, flyable: BaseGeometry, separation_m: float | None = None):
+        self.plan = plan
+        self.flyable = flyable
+        self.separation_m = separation_m or plan.separation_m or min_gap(plan.clearance_m)
+        self._setting: _Setting | None = None
+
+    def _ready(self) -> _Setting:
+        if self._setting is None:
+            plan = self.plan
+            self._setting = _Setting(
+                Endurance(math.inf, 0.0),
+                self.separation_m,
+                self.flyable,
+                TransitGraph(self.flyable),
+                space_of(plan.environment, None),
+                Sight(plan.sensor_range_m, plan.position_error_m),
+            )
+        return self._setting
+
+    def relief(self, post: tuple[float, float], spare: tuple[float, float]) -> StandOff:
+        """The best stand-off round `post` (as a planned relief's: the most of what `post`
+        robustly sees also seen from it) that a flyable route joins to `spare`. EnduranceError
+        when none is flyable."""
+        setting = self._ready()
+        for radius_m in (self.separation_m * f for f in RADII):
+            for stand_off, landings in _stand_offs(post, radius_m, setting):
+                try:
+                    corners = setting.router.route(spare, stand_off)
+                except NoPlanError:
+                    continue
+                length_m = route_length_m(spare, corners, stand_off)
+                return StandOff(post, stand_off, landings[0], tuple(corners), length_m)
+        raise EnduranceError(
+            f"no stand-off {self.separation_m:g} m from the post ({post[0]:.2f}, {post[1]:.2f}) with a landing "
+            f"point out of its way is flyable from the spare at ({spare[0]:.2f}, {spare[1]:.2f})"
+        )

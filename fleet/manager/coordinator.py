@@ -59,6 +59,8 @@ A relieved drone (`lands`) holds its post, its last hold, until its relief has a
 stand-off (the hold waits for that, released as any guard hold is: make-before-break), then
 leaves it ("relieved") for its landing point, out of the relief's way, and lands there
 (the relief's stand-off waits for that before it takes the post); landed, it counts as finished.
+A drone holding its post whose battery runs low is relieved live by a spare, make-before-break,
+with no re-plan, when one can be there in time (`fleet.manager.relief`, given `relief_route`).
 
 The autopilot's own words (`AutopilotText`: WARNING or worse) are noted as they come; one
 saying it will not fly its mission (PX4's "Mission rejected: ...") is trouble at once
@@ -104,9 +106,11 @@ from fleet.manager.events import (
     TroubleKind,
     TruePosition,
 )
+from fleet.manager.relief import LiveReliefs, is_battery_failsafe
 from fleet.manager.run_state import DronePhase, DroneRecord, DroneView, ReplanNeed, RunConfig, RunPhase
 from missions.mission import End
 from missions.mission_map import DroneMap, Hold, Launch, MissionMap
+from planner.endurance import StandOff
 from planner.errors import PlannerError
 from planner.points import Point
 
@@ -121,11 +125,13 @@ class RunCoordinator:
         spares: Sequence[str] = (),
         replan: bool = False,
         homing: Callable[[str, Point, Point], Sequence[Point]] | None = None,
+        relief_route: Callable[[Point, Point], StandOff] | None = None,
     ):
         self.config = config
         self.mission_map = mission_map
         self.replan = replan
         self.homing = homing  # End.HOME: the points of a flyable route from here to home (home last)
+        self.reliefs = LiveReliefs(relief_route)  # live reliefs of guards low on battery
         self.phase = RunPhase.STARTING
         self.drones = {e.drone: DroneRecord(e, waypoints[e.drone]) for e in mission_map.drones}
         for s in spares:
@@ -220,7 +226,7 @@ class RunCoordinator:
                 self._goto_start(d, now)
             elif d.route:
                 self._goto(d, d.route[0], now)
-            else:  # home
+            elif not self.reliefs.guard_landing(self, d, now):  # home
                 d.goto_due = None
                 self._note(NoteKind.HOME, d.id, f"at ({xy[0]:.1f}, {xy[1]:.1f}): landing")
                 self._send(SetMode(d.id, "LAND"))
@@ -233,9 +239,10 @@ class RunCoordinator:
             and self._at(d, 0)
             and abs(ev.alt_m - self.config.altitude_m) < 0.5
         ):
-            d.phase = DronePhase.READY
             d.goto_due = None
-            self._note(NoteKind.READY, d.id, "at waypoint 0")
+            if not self.reliefs.arrived(self, d, now):
+                d.phase = DronePhase.READY
+                self._note(NoteKind.READY, d.id, "at waypoint 0")
         elif d.phase is DronePhase.FLYING and d.current_seq is not None:
             k = d.map.waypoint_of_seq(d.current_seq)
             if k is None and d.hold is not None:  # holding at a guard post: its waypoint
@@ -258,19 +265,28 @@ class RunCoordinator:
             d.disarmed_at = None
         elif self._should_fly(d) and d.seen_armed and d.disarmed_at is None and not d.troubles & DISARMED:
             d.disarmed_at = now
-        if ev.battery_pct is not None and ev.battery_pct < self.config.low_battery_pct and ev.armed:
-            self._trouble(d, TroubleKind.LOW_BATTERY, now, f"{ev.battery_pct}%")
+        if ev.battery_pct is not None and ev.armed:
+            self.reliefs.sample(d, ev.battery_pct, now)
+            if ev.battery_pct < self.config.low_battery_pct:
+                self._low_battery(d, f"{ev.battery_pct}%", now)
         if d.phase is DronePhase.FINISHED and d.map.lands and d.seen_armed and not ev.armed:
             d.phase = DronePhase.LANDED
             self._note(NoteKind.LANDED, d.id, "relieved")
         if d.phase is DronePhase.ENDING and not ev.armed:
             d.phase = DronePhase.LANDED
             self._note(NoteKind.LANDED, d.id)
+            self.reliefs.on_status(self, d, now)
             if self.phase is RunPhase.FINISHING and not any(
                 x.phase in (DronePhase.ENDING, DronePhase.HOMING) for x in self._live()
             ):
                 self.phase = RunPhase.DONE
                 self._note(NoteKind.DONE)
+
+    def _low_battery(self, d: DroneRecord, why: str, now: float) -> None:
+        """At its reserve: relieved live if it can be, else trouble (a re-plan)."""
+        not_relieved = self.reliefs.relieve(self, d, why, now)
+        if not_relieved is not None:
+            self._trouble(d, TroubleKind.LOW_BATTERY, now, f"{why}: {not_relieved}" if not_relieved else why)
 
     def _should_fly(self, d: DroneRecord) -> bool:
         restaging = self.phase is RunPhase.RESTAGING and d.phase in (DronePhase.STAGING, DronePhase.READY)
@@ -321,6 +337,8 @@ class RunCoordinator:
         self._note(NoteKind.AUTOPILOT, d.id, ev.text)
         if ev.mission_rejected and not d.spare:
             self._trouble(d, TroubleKind.MISSION_REJECTED, now, ev.text)
+        elif is_battery_failsafe(ev) and not d.spare and d.seen_armed:
+            self._low_battery(d, f"'{ev.text}'", now)
 
     def _on_fence_breached(self, d: DroneRecord, ev: FenceBreached, now: float) -> None:
         self._trouble(d, TroubleKind.FENCE_BREACHED, now, "its autopilot says it left the building's geofence")
@@ -352,6 +370,8 @@ class RunCoordinator:
                 self._note(NoteKind.RELIEVED, d.id, "its relief stands by: it leaves its post to land")
             d.released.add(d.releasing)
             d.releasing = None
+        elif d.phase is DronePhase.HOMING and isinstance(cmd, SetMode) and cmd.mode == "GUIDED" and d.route:
+            self._goto(d, d.route[0], now)  # in GUIDED now: a GoTo sent with the mode change may come first
         elif d.phase is DronePhase.GUIDED and isinstance(cmd, SetMode):
             d.phase = DronePhase.ARMING
             self._send(Arm(d.id))
@@ -649,7 +669,9 @@ class RunCoordinator:
                 d.goto_due is not None
                 and now >= d.goto_due
                 and d.phase is DronePhase.STAGING
-                and (self.phase in (RunPhase.STARTING, RunPhase.RESTAGING) or self._late(d))
+                and (
+                    self.phase in (RunPhase.STARTING, RunPhase.RESTAGING) or self._late(d) or self.reliefs.moving(d.id)
+                )
             ):
                 self._goto_start(d, now)
             elif d.goto_due is not None and now >= d.goto_due and d.phase is DronePhase.HOMING and d.route:

@@ -38,6 +38,7 @@ from pathlib import Path
 from fleet.errors import FleetInputError
 from fleet.manager.coordinator import RunCoordinator
 from fleet.manager.events import DISARMED, NoteKind, event_from_json
+from fleet.manager.relief import parse_started
 from planner.floors import json_text
 from planner.floors.floorplan import floor_from_rings
 from planner.plan_file import Plan, read_plan
@@ -220,6 +221,11 @@ def flown_tracks(
         raise FleetInputError("the journal's search never started: nothing was flown")
     t0 = started[-1]["t"]
     plan_index, drones = _segment(records, t0, head)
+    drones += [  # spares relieving a guard live watch from their stand-off
+        r["note"]["drone"]
+        for r in _note_times(records, NoteKind.RELIEF_STARTED)
+        if r["t"] >= t0 and r["note"]["drone"] not in drones and parse_started(r["note"]["detail"]) is not None
+    ]
     complete = _note_times(records, NoteKind.SEARCH_COMPLETE)
     over = complete or _note_times(records, NoteKind.ABORTED)
     ends = _search_ends(records, t0, over[0]["t"]) if over else {}
@@ -313,11 +319,12 @@ def read_flown(path: str | Path, track: TrackKind = TrackKind.REPORTED) -> Track
     journal) has them."""
     records = read_journal(path)
     flown = flown_tracks(records, track=track)
+    live = live_swaps(records)
     plan_path = Path(path).parent / "plan.json"
     if flown.plan_index != 1 or not plan_path.exists():
-        return flown.tracks
+        return replace(flown.tracks, swaps=live) if live else flown.tracks
     plan = read_plan(plan_path)
-    return replace(flown.tracks, swaps=flown_swaps(records, plan), separation_m=plan.separation_m)
+    return replace(flown.tracks, swaps=flown_swaps(records, plan) + live, separation_m=plan.separation_m)
 
 
 def flown_swaps(records: Sequence[dict], plan: Plan) -> tuple[SwapCheck, ...]:
@@ -341,7 +348,39 @@ def flown_swaps(records: Sequence[dict], plan: Plan) -> tuple[SwapCheck, ...]:
             continue
         at = plan.drone(relief.relieved).waypoints[relief.waypoint]
         arrived = when(NoteKind.REACHED, relief.relief, f"waypoint {relief.approach_waypoint} ")
-        out.append(flown_swap(relief, (at.x, at.y), arrived, left))
+        out.append(flown_swap(relief.relief, relief.relieved, (at.x, at.y), arrived, left))
+    return tuple(out)
+
+
+def live_swaps(records: Sequence[dict]) -> tuple[SwapCheck, ...]:
+    """Each live relief (`fleet.manager.relief`: a guard low on battery) whose guard was told
+    to leave its post ("relieved"): did its relief reach its stand-off ("relief started")
+    before the guard left, its first position reported from then on farther than the position
+    error (at least 0.1 m) from the post?"""
+    config = records[0].get("config", {})
+    away_m = max(config.get("position_error_m", 0.0), 0.1)
+    out = []
+    for r in _note_times(records, NoteKind.RELIEF_STARTED):
+        named = parse_started(r["note"]["detail"])
+        if named is None:
+            continue
+        guard, post = named
+        told = next((x["t"] for x in _note_times(records, NoteKind.RELIEVED) if x["note"]["drone"] == guard), None)
+        if told is None:
+            continue
+        left = next(
+            (
+                x["t"]
+                for x in records
+                if x["kind"] == "event"
+                and x["event"]["type"] == "Position"
+                and x["event"]["drone"] == guard
+                and x["t"] >= told
+                and math.dist((x["event"]["x_m"], x["event"]["y_m"]), post) > away_m
+            ),
+            told,
+        )
+        out.append(flown_swap(r["note"]["drone"], guard, post, r["t"], left))
     return tuple(out)
 
 

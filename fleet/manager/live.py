@@ -61,6 +61,8 @@ from missions.mission import End
 from missions.mission_map import MissionMap
 from missions.outdir import Outdir
 from missions.upload import Target, VehicleResult, check_targets, load_missions, upload_missions
+from planner.endurance import StandOffs
+from planner.floors.flyable import flyable_space
 from planner.floors.geodesy import LocalFrame
 from planner.plan_file import Plan, read_plan
 from planner.verifier import VerificationReport
@@ -233,6 +235,9 @@ def _run_search(
         spares=[s.drone for s in spares],
         replan=options.replan,
         homing=homing(plan) if options.end is End.HOME else None,
+        relief_route=StandOffs(plan, flyable_space(plan.environment, plan.clearance_m).reachable).relief
+        if spares
+        else None,
     )
     if records is not None:
         spares_missing = sorted(set(records[0].get("spares", {})) - {s.drone for s in spares})

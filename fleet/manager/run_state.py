@@ -50,7 +50,8 @@ class RunConfig:
     stuck_after_s: float = 30.0  # flying, not holding, and not 0.5 m further for this long
     disarm_grace_s: float = 3.0  # a disarm in flight is told apart from a reboot for this long
     ground_alt_m: float = 0.3  # disarmed below this above home: on the ground (landed), else in the air
-    low_battery_pct: int = 20
+    low_battery_pct: int = 20  # a battery's reserve: below it a guard is relieved live, or the team re-plans
+    battery_floor_pct: int = 10  # a relieved guard must be down before its charge falls this low
     first_seq: int = 1  # the mission's first flown item (1: ArduPilot, item 0 is home)
     # The plan holds for drones anywhere within this of their points (0: a point plan). When it
     # is positive, a drone is ready at its waypoint 0, or holding its guard post, only within it

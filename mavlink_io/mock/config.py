@@ -53,7 +53,8 @@ class CopterConfig:
     rtl_alt_m: float = 15.0
     tick_s: float = 0.1
     unasked_rates_hz: dict[int, float] = field(default_factory=dict)  # streamed on port 0 unasked
-    battery_drain_pct_per_min: float = 2.0
+    battery_drain_pct_per_min: float = 2.0  # while armed (ArduCopter: the current drawn over BATT_CAPACITY)
+    battery_start_pct: float = 100.0  # at boot (a pack not full: ArduCopter counts from BATT_CAPACITY)
     battery_failsafe_pct: int = 15
     # realism switches
     legacy_mission_requests: bool = True

@@ -154,7 +154,7 @@ class MockCopter:
         self.landed = True
         self.mode = CopterMode.STABILIZE
         self.home_set = False
-        self.battery_pct = 100.0
+        self.battery_pct = self.config.battery_start_pct
         self.speed_m_s = self.config.speed_m_s
         self.nav: _Nav | None = None
         self.current_seq = 0

@@ -62,11 +62,13 @@ class SwapCheck:
         return f"{at}: {why}" + ("" if self.waits else f" (its post does not wait for {self.relief})")
 
 
-def flown_swap(relief: Relief, point: tuple[float, float], arrived_s: float | None, left_s: float) -> SwapCheck:
-    """A swap as flown: the relief reached its stand-off at `arrived_s` (None: never), the
-    relieved drone left its post at `left_s`."""
+def flown_swap(
+    relief: str, relieved: str, point: tuple[float, float], arrived_s: float | None, left_s: float
+) -> SwapCheck:
+    """A swap as flown (planned, or live on a low battery): `relief` reached its stand-off at
+    `arrived_s` (None: never), `relieved` left its post at `left_s`."""
     gap_s = left_s - (math.inf if arrived_s is None else arrived_s)
-    return SwapCheck(relief.relief, relief.relieved, point, gap_s, gap_s, gap_s >= 0, True)
+    return SwapCheck(relief, relieved, point, gap_s, gap_s, gap_s >= 0, True)
 
 
 def check_swaps(plan: Plan, times: Sequence[Times]) -> tuple[SwapCheck, ...]:

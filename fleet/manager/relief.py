@@ -1,0 +1,241 @@
+"""Live guard relief on a low battery: make-before-break, no re-plan.
+
+A drone of the search holding its post (at its last waypoint, its hold or its end) that reports
+its battery below `RunConfig.low_battery_pct` (SYS_STATUS), or whose autopilot says its battery
+failsafe, is relieved by a spare on the ground, if one can be there in time:
+- the spare (the nearest to the post) takes off and flies the route `route(post, spare)` gives
+  (`planner.endurance.StandOffs`: a stand-off the separation from the post seeing the most of
+  what the post robustly sees, and a landing point out of its way) to the stand-off;
+- once it is there (within the position error and settled, as readiness is judged) it watches
+  ("relief started"), and only then the guard leaves ("relieved") in GUIDED for the landing
+  point, and lands there;
+- once the guard has landed (disarmed at its landing point, the separation from the post)
+  the spare takes the post and holds it until the search ends, counted in the team in
+  the guard's place: airborne, the two keep the separation but for the position error.
+In time: the spare's take-off allowance, its transit at plan speed, the settling, the guard's
+exit and its descent all fit the battery left, the time the reported charge, at its drain since
+it was first heard armed (on the vehicle's clock), takes to fall to `battery_floor_pct`. A
+drain not seen yet (the charge has not dropped) counts as in time. Otherwise, with no spare,
+or a drone that is not holding (flying its route, or before the search): the low battery is
+trouble, as before, and the team re-plans.
+
+Decisions use journaled events only (positions, statuses, texts): a replayed coordinator given
+the same `route` relieves alike. The journal's notes carry the swap: "relief started" (its
+detail says whose post, `started_detail`) and the guard's "relieved"; `fleet verify run.jsonl`
+checks it (`fleet.manager.journal.live_swaps`).
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from collections.abc import Callable
+from dataclasses import dataclass
+from enum import Enum
+from typing import Protocol
+
+from fleet.manager.events import AutopilotText, Command, NoteKind, SetMode
+from fleet.manager.run_state import DronePhase, DroneRecord, RunConfig, RunPhase
+from missions.mission_map import MissionMap
+from planner.endurance import StandOff
+from planner.errors import PlannerError
+from planner.points import Point
+
+TAKEOFF_S = 10.0  # GUIDED, arming, the take-off command and the climb start (ArduCopter SITL: 2-5 s)
+CLIMB_M_S = 1.0  # slower than ArduCopter's WPNAV_SPEED_UP (2.5 m/s)
+LAND_M_S = 0.5  # ArduCopter's LAND_SPEED (50 cm/s)
+_FAILSAFE = re.compile(r"battery.*failsafe|failsafe.*battery", re.IGNORECASE)
+_NUM = r"(-?\d+(?:\.\d+)?)"
+_STARTED = re.compile(rf"^at its stand-off \({_NUM}, {_NUM}\) for (\S+)'s post \({_NUM}, {_NUM}\)$")
+
+
+class RunCoordinator(Protocol):
+    """What a relief reads and does of `fleet.manager.coordinator.RunCoordinator`."""
+
+    phase: RunPhase
+    drones: dict[str, DroneRecord]
+    config: RunConfig
+    mission_map: MissionMap
+
+    def _note(self, what: NoteKind, drone: str | None = None, detail: str = "") -> None: ...
+
+    def _send(self, cmd: Command) -> None: ...
+
+    def _goto(self, d: DroneRecord, xy: Point, now: float) -> None: ...
+
+    def _goto_start(self, d: DroneRecord, now: float) -> None: ...
+
+
+class Step(Enum):
+    TO_STAND_OFF = "to its stand-off"
+    STANDING_BY = "standing by"  # at its stand-off; the guard is leaving
+    LANDING = "landing"  # the guard lands at its landing point
+    TO_POST = "to the post"
+    HOLDING = "holding the post"
+
+
+@dataclass
+class Relief:
+    spare: str
+    guard: str
+    stand_off: StandOff
+    step: Step = Step.TO_STAND_OFF
+
+
+def started_detail(guard: str, stand_off: Point, post: Point) -> str:
+    return (
+        f"at its stand-off ({stand_off[0]:.2f}, {stand_off[1]:.2f}) for {guard}'s post ({post[0]:.2f}, {post[1]:.2f})"
+    )
+
+
+def parse_started(detail: str) -> tuple[str, Point] | None:
+    """The guard and its post a live relief's "relief started" names (None: a planned relief's)."""
+    m = _STARTED.match(detail)
+    return None if m is None else (m.group(3), (float(m.group(4)), float(m.group(5))))
+
+
+def is_battery_failsafe(ev: AutopilotText) -> bool:
+    return bool(_FAILSAFE.search(ev.text))
+
+
+class LiveReliefs:
+    """The coordinator's live reliefs (`route`: None, no live reliefs: a low battery re-plans)."""
+
+    def __init__(self, route: Callable[[Point, Point], StandOff] | None):
+        self.route = route
+        self.reliefs: dict[str, Relief] = {}  # by spare
+        self._first: dict[str, tuple[float, int]] = {}  # drone -> (vehicle time, charge) first heard armed
+
+    def _of_guard(self, guard: str) -> Relief | None:
+        return next((r for r in self.reliefs.values() if r.guard == guard), None)
+
+    def moving(self, drone: str) -> bool:
+        """A spare on its way (its GoTo resent until it is there)."""
+        r = self.reliefs.get(drone)
+        return r is not None and r.step in (Step.TO_STAND_OFF, Step.TO_POST)
+
+    def sample(self, d: DroneRecord, pct: int, now: float) -> None:
+        self._first.setdefault(d.id, (_clock(d, now), pct))
+
+    def left_s(self, d: DroneRecord, pct: int, floor_pct: int, now: float) -> float:
+        """Seconds until the charge falls to `floor_pct` at its drain so far (inf: none seen)."""
+        t0, pct0 = self._first.get(d.id, (_clock(d, now), pct))
+        dt = _clock(d, now) - t0
+        if pct0 <= pct or dt <= 0:
+            return math.inf
+        return max(0.0, (pct - floor_pct) * dt / (pct0 - pct))
+
+    def relieve(self, c: RunCoordinator, d: DroneRecord, why: str, now: float) -> str | None:
+        """`d`'s battery is at its reserve (`why`): None if a relief is on its way (started now
+        or before, or `d` already relieved), else why not (then it is trouble)."""
+        if self._of_guard(d.id) is not None:
+            return None
+        if self.route is None or d.id in self.reliefs:
+            return ""
+        if c.phase is not RunPhase.SEARCHING or not d.active or d.phase is not DronePhase.FINISHED or not d.airborne:
+            return ""  # not holding a post of the search: the team re-plans
+        assert d.position is not None
+        post = (d.position.x_m, d.position.y_m)
+        spares = [
+            x
+            for x in c.drones.values()
+            if x.spare and not x.lost and not x.troubles and x.position is not None and not x.airborne
+        ]
+        if not spares:
+            return "no spare to relieve it"
+        spare = min(spares, key=lambda x: math.dist(post, _xy(x)))
+        try:
+            way = self.route(post, _xy(spare))
+        except PlannerError as exc:
+            return f"no relief: {exc}"
+        cfg, speed = c.config, c.mission_map.speed_m_s
+        needed_s = (
+            TAKEOFF_S
+            + cfg.altitude_m / CLIMB_M_S
+            + way.transit_m / speed
+            + cfg.settle_s
+            + math.dist(way.post, way.landing) / speed
+            + cfg.altitude_m / LAND_M_S
+        )
+        pct = d.status.battery_pct if d.status is not None and d.status.battery_pct is not None else None
+        left_s = math.inf if pct is None else self.left_s(d, pct, cfg.battery_floor_pct, now)
+        if needed_s > left_s:
+            return f"{spare.id} needs {needed_s:.0f} s to relieve it, its battery has {left_s:.0f} s left"
+        self.reliefs[spare.id] = Relief(spare.id, d.id, way)
+        spare.spare = False
+        spare.waypoints = (way.stand_off, way.post)
+        spare.route = list(way.corners)
+        spare.phase = DronePhase.GUIDED
+        left = "" if math.isinf(left_s) else f", about {left_s:.0f} s left"
+        c._note(
+            NoteKind.RELIEF_TAKING_OFF,
+            spare.id,
+            f"relieves {d.id} at its post ({post[0]:.2f}, {post[1]:.2f}), battery {why}{left}: "
+            f"to a stand-off {way.transit_m:.1f} m away, about {needed_s:.0f} s",
+        )
+        c._send(SetMode(spare.id, "GUIDED"))
+        return None
+
+    def arrived(self, c: RunCoordinator, d: DroneRecord, now: float) -> bool:
+        """`d`, staging, is at its waypoint 0: a relief's stand-off or post (True: handled here)."""
+        r = self.reliefs.get(d.id)
+        if r is None:
+            return False
+        guard = c.drones[r.guard]
+        if r.step is Step.TO_STAND_OFF:
+            r.step = Step.STANDING_BY
+            d.phase = DronePhase.READY
+            c._note(NoteKind.RELIEF_STARTED, d.id, started_detail(r.guard, r.stand_off.stand_off, r.stand_off.post))
+            if guard.lost or guard.phase is not DronePhase.FINISHED or c.phase is not RunPhase.SEARCHING:
+                return True  # the guard is gone or the search over: nothing to hand over
+            x, y = r.stand_off.landing
+            c._note(NoteKind.RELIEVED, guard.id, f"{d.id} stands by: it leaves its post to land at ({x:.2f}, {y:.2f})")
+            guard.active = False
+            guard.route = [r.stand_off.landing]
+            guard.phase = DronePhase.HOMING
+            c._send(SetMode(guard.id, "GUIDED"))
+            c._goto(guard, r.stand_off.landing, now)
+        elif r.step is Step.TO_POST:
+            r.step = Step.HOLDING
+            d.phase = DronePhase.FINISHED
+            d.active = True
+            d.reached = {0: now}
+            x, y = r.stand_off.post
+            c._note(NoteKind.REACHED, d.id, f"{r.guard}'s post ({x:.2f}, {y:.2f}): it holds it")
+        return True
+
+    def guard_landing(self, c: RunCoordinator, d: DroneRecord, now: float) -> bool:
+        """`d`, flying a route, got to its end: a relieved guard at its landing point lands
+        there (True: handled here)."""
+        r = self._of_guard(d.id)
+        if r is None or r.step is not Step.STANDING_BY or c.phase is not RunPhase.SEARCHING:
+            return False
+        r.step = Step.LANDING
+        c._send(SetMode(d.id, "LAND"))
+        d.phase = DronePhase.ENDING
+        return True
+
+    def on_status(self, c: RunCoordinator, d: DroneRecord, now: float) -> None:
+        """A relieved guard landed: its relief takes the post."""
+        r = self._of_guard(d.id)
+        if (
+            r is None
+            or r.step is not Step.LANDING
+            or d.phase is not DronePhase.LANDED
+            or c.phase is not RunPhase.SEARCHING
+        ):
+            return
+        spare = c.drones[r.spare]
+        r.step = Step.TO_POST
+        spare.waypoints = (r.stand_off.post,)
+        spare.phase = DronePhase.STAGING
+        c._goto_start(spare, now)
+
+
+def _clock(d: DroneRecord, now: float) -> float:
+    return d.position.time_s if d.position is not None and d.position.time_s is not None else now
+
+
+def _xy(d: DroneRecord) -> Point:
+    assert d.position is not None
+    return (d.position.x_m, d.position.y_m)
