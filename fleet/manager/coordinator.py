@@ -688,6 +688,7 @@ class RunCoordinator:
                 self._note(NoteKind.TEAM_READY, None, "at waypoint 0, waiting for the other teams")
         if self.phase is RunPhase.SEARCHING:
             self._launch_reliefs(now)
+            self.reliefs.poll(self, now)
             for d in self._team():
                 if now >= d.release_after:
                     d.release_after = float("-inf")  # a deadline only: decisions read the same

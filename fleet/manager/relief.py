@@ -1,17 +1,22 @@
 """Live guard relief on a low battery: make-before-break, no re-plan.
 
-A drone of the search holding its post (at its last waypoint, its hold or its end) that reports
-its battery below `RunConfig.low_battery_pct` (SYS_STATUS), or whose autopilot says its battery
-failsafe, is relieved by a spare on the ground, if one can be there in time:
+A drone of the search holding its post (its last waypoint, or a guard hold it is at, within
+the position error) that reports its battery below `RunConfig.low_battery_pct` (SYS_STATUS), or
+whose autopilot says its battery failsafe, is relieved by a spare on the ground, if one can be
+there in time:
 - the spare (the nearest to the post) takes off and flies the route `route(post, spare)` gives
   (`planner.endurance.StandOffs`: a stand-off the separation from the post seeing the most of
   what the post robustly sees, and a landing point out of its way) to the stand-off;
 - once it is there (within the position error and settled, as readiness is judged) it watches
   ("relief started"), and only then the guard leaves ("relieved") in GUIDED for the landing
   point, and lands there;
-- once the guard has landed (disarmed at its landing point, the separation from the post)
-  the spare takes the post and holds it until the search ends, counted in the team in
-  the guard's place: airborne, the two keep the separation but for the position error.
+- from the guard's departure the spare counts in the team in its place; once the guard has
+  landed (disarmed at its landing point, the separation from the post) the spare takes the
+  post (airborne, the two keep the separation but for the position error), and holds it as
+  the guard would have: to the end, or, at a hold, until what the hold waits for happened,
+  then it flies the rest of the guard's route in GUIDED, point by point, holding where the
+  guard's mission holds, each waypoint reached counted as the guard's (teammates waiting for
+  the guard's progress wait for it).
 In time: the spare's take-off allowance, its transit at plan speed, the settling, the guard's
 exit and its descent all fit the battery left, the time the reported charge, at its drain since
 it was first heard armed (on the vehicle's clock), takes to fall to `battery_floor_pct`. A
@@ -36,7 +41,7 @@ from typing import Protocol
 
 from fleet.manager.events import AutopilotText, Command, NoteKind, SetMode
 from fleet.manager.run_state import DronePhase, DroneRecord, RunConfig, RunPhase
-from missions.mission_map import MissionMap
+from missions.mission_map import Hold, MissionMap
 from planner.endurance import StandOff
 from planner.errors import PlannerError
 from planner.points import Point
@@ -65,13 +70,20 @@ class RunCoordinator(Protocol):
 
     def _goto_start(self, d: DroneRecord, now: float) -> None: ...
 
+    def _at(self, d: DroneRecord, k: int) -> bool: ...
+
+    def _waits_met(self, hold: Hold) -> bool: ...
+
+    def _check_cleared(self, now: float) -> None: ...
+
 
 class Step(Enum):
     TO_STAND_OFF = "to its stand-off"
     STANDING_BY = "standing by"  # at its stand-off; the guard is leaving
     LANDING = "landing"  # the guard lands at its landing point
     TO_POST = "to the post"
-    HOLDING = "holding the post"
+    HOLDING = "holding"  # at the guard's waypoint `at`, until its hold's waits are met (or to the end)
+    ON_ROUTE = "on the guard's route"  # flying to the guard's waypoint `at`
 
 
 @dataclass
@@ -79,6 +91,7 @@ class Relief:
     spare: str
     guard: str
     stand_off: StandOff
+    at: int  # the guard's waypoint: its post, then those of its route the relief flies
     step: Step = Step.TO_STAND_OFF
 
 
@@ -112,7 +125,7 @@ class LiveReliefs:
     def moving(self, drone: str) -> bool:
         """A spare on its way (its GoTo resent until it is there)."""
         r = self.reliefs.get(drone)
-        return r is not None and r.step in (Step.TO_STAND_OFF, Step.TO_POST)
+        return r is not None and r.step in (Step.TO_STAND_OFF, Step.TO_POST, Step.ON_ROUTE)
 
     def sample(self, d: DroneRecord, pct: int, now: float) -> None:
         self._first.setdefault(d.id, (_clock(d, now), pct))
@@ -128,14 +141,17 @@ class LiveReliefs:
     def relieve(self, c: RunCoordinator, d: DroneRecord, why: str, now: float) -> str | None:
         """`d`'s battery is at its reserve (`why`): None if a relief is on its way (started now
         or before, or `d` already relieved), else why not (then it is trouble)."""
-        if self._of_guard(d.id) is not None:
+        mine = self._of_guard(d.id)
+        if mine is not None and mine.step is Step.TO_STAND_OFF and _post(c, d) != mine.at:
+            return f"it left its post before {mine.spare} arrived"
+        if mine is not None:
             return None
         if self.route is None or d.id in self.reliefs:
             return ""
-        if c.phase is not RunPhase.SEARCHING or not d.active or d.phase is not DronePhase.FINISHED or not d.airborne:
+        k = _post(c, d)
+        if k is None:
             return ""  # not holding a post of the search: the team re-plans
-        assert d.position is not None
-        post = (d.position.x_m, d.position.y_m)
+        post = d.waypoints[k]
         spares = [
             x
             for x in c.drones.values()
@@ -161,7 +177,7 @@ class LiveReliefs:
         left_s = math.inf if pct is None else self.left_s(d, pct, cfg.battery_floor_pct, now)
         if needed_s > left_s:
             return f"{spare.id} needs {needed_s:.0f} s to relieve it, its battery has {left_s:.0f} s left"
-        self.reliefs[spare.id] = Relief(spare.id, d.id, way)
+        self.reliefs[spare.id] = Relief(spare.id, d.id, way, k)
         spare.spare = False
         spare.waypoints = (way.stand_off, way.post)
         spare.route = list(way.corners)
@@ -186,23 +202,48 @@ class LiveReliefs:
             r.step = Step.STANDING_BY
             d.phase = DronePhase.READY
             c._note(NoteKind.RELIEF_STARTED, d.id, started_detail(r.guard, r.stand_off.stand_off, r.stand_off.post))
-            if guard.lost or guard.phase is not DronePhase.FINISHED or c.phase is not RunPhase.SEARCHING:
+            if guard.lost or _post(c, guard) != r.at:
                 return True  # the guard is gone or the search over: nothing to hand over
             x, y = r.stand_off.landing
             c._note(NoteKind.RELIEVED, guard.id, f"{d.id} stands by: it leaves its post to land at ({x:.2f}, {y:.2f})")
             guard.active = False
+            d.active = True  # in the team in its place
             guard.route = [r.stand_off.landing]
             guard.phase = DronePhase.HOMING
             c._send(SetMode(guard.id, "GUIDED"))
             c._goto(guard, r.stand_off.landing, now)
-        elif r.step is Step.TO_POST:
+        elif r.step in (Step.TO_POST, Step.ON_ROUTE):
+            x, y = guard.waypoints[r.at]
+            c._note(NoteKind.REACHED, d.id, f"{r.guard}'s waypoint {r.at} ({x:.2f}, {y:.2f}): it holds it")
+            guard.reached.setdefault(r.at, now)
             r.step = Step.HOLDING
-            d.phase = DronePhase.FINISHED
-            d.active = True
-            d.reached = {0: now}
-            x, y = r.stand_off.post
-            c._note(NoteKind.REACHED, d.id, f"{r.guard}'s post ({x:.2f}, {y:.2f}): it holds it")
+            d.phase = DronePhase.READY
+            self._go_on(c, r, now)
         return True
+
+    def poll(self, c: RunCoordinator, now: float) -> None:
+        """Reliefs holding a hold of the guard's route go on once its waits are met."""
+        for r in self.reliefs.values():
+            if r.step is Step.HOLDING and c.phase is RunPhase.SEARCHING:
+                self._go_on(c, r, now)
+
+    def _go_on(self, c: RunCoordinator, r: Relief, now: float) -> None:
+        """At the guard's waypoint `r.at`: on to the next once its hold (if any) is released;
+        at the last, finished."""
+        guard, d = c.drones[r.guard], c.drones[r.spare]
+        hold = guard.map.hold_at(r.at)
+        if hold is not None and not c._waits_met(hold):
+            return
+        if r.at == len(guard.waypoints) - 1:
+            if d.phase is not DronePhase.FINISHED:
+                d.phase = DronePhase.FINISHED
+                c._check_cleared(now)
+            return
+        r.at += 1
+        r.step = Step.ON_ROUTE
+        d.waypoints = (guard.waypoints[r.at],)
+        d.phase = DronePhase.STAGING
+        c._goto_start(d, now)
 
     def guard_landing(self, c: RunCoordinator, d: DroneRecord, now: float) -> bool:
         """`d`, flying a route, got to its end: a relieved guard at its landing point lands
@@ -227,9 +268,22 @@ class LiveReliefs:
             return
         spare = c.drones[r.spare]
         r.step = Step.TO_POST
-        spare.waypoints = (r.stand_off.post,)
+        spare.waypoints = (d.waypoints[r.at],)
         spare.phase = DronePhase.STAGING
         c._goto_start(spare, now)
+
+
+def _post(c: RunCoordinator, d: DroneRecord) -> int | None:
+    """The waypoint `d` holds in the search: its last (finished there), or the guard hold it is
+    at, within the position error; None if it is not holding one."""
+    if c.phase is not RunPhase.SEARCHING or not d.active or not d.airborne:
+        return None
+    if d.phase is DronePhase.FINISHED:
+        return len(d.waypoints) - 1
+    hold = d.hold
+    if d.phase is DronePhase.FLYING and hold is not None and c._at(d, hold.waypoint):
+        return hold.waypoint
+    return None
 
 
 def _clock(d: DroneRecord, now: float) -> float:

@@ -8,7 +8,7 @@ from __future__ import annotations
 import math
 
 import pytest
-from fleet_helpers import ORIGIN, mission_map, waypoints
+from fleet_helpers import ORIGIN, mission_map, ring_plan, waypoints
 
 from fleet.manager.coordinator import RunCoordinator
 from fleet.manager.events import (
@@ -16,6 +16,7 @@ from fleet.manager.events import (
     CommandDone,
     GoTo,
     ItemReached,
+    MissionCurrent,
     NoteKind,
     Position,
     SetMode,
@@ -47,8 +48,8 @@ class Run:
     """The coordinator of `_guard_plan` (spare s1 at PAD unless `spare` is False), its fake
     clock, the vehicles' clock, and what it sent and noted."""
 
-    def __init__(self, *, spare: bool = True):
-        self.plan = _guard_plan()
+    def __init__(self, plan: Plan | None = None, *, spare: bool = True):
+        self.plan = plan or _guard_plan()
         stand_offs = StandOffs(self.plan, flyable_space(self.plan.environment, 0.3).reachable, 1.1)
         self.coord = RunCoordinator(
             mission_map(self.plan),
@@ -91,7 +92,7 @@ class Run:
             self.at(d.id, d.waypoints[0].x, d.waypoints[0].y)  # climbed at waypoint 0: ready
         self.answer(self.poll())  # search started: SetCurrent(first item)
         self.answer(self.poll())  # AUTO
-        assert self.coord.phase is RunPhase.SEARCHING and self.coord.drones["d2"].phase is DronePhase.FINISHED
+        assert self.coord.phase is RunPhase.SEARCHING
 
     def battery(self, drone: str, pct: int, after_s: float) -> None:
         """`drone` at its waypoint 0 reports `pct` %, `after_s` later on the vehicles' clock."""
@@ -117,6 +118,7 @@ class Run:
 def test_a_guard_low_on_battery_leaves_only_once_its_relief_stands_by_and_nobody_replans():
     r = Run()
     r.to_search()
+    assert r.coord.drones["d2"].phase is DronePhase.FINISHED  # at its one waypoint, to the end
     r.battery("d2", 60, 0.0)
     r.battery("d2", 19, 120.0)  # 41 % in 2 min: about 27 s to 10 %, the relief needs about 18 s
     assert not r.troubles() and r.coord.phase is RunPhase.SEARCHING
@@ -193,3 +195,42 @@ def test_an_explorer_low_on_battery_on_its_route_replans():
     r.send(Status("d1", "AUTO", True, 19))
     (trouble,) = r.troubles()
     assert trouble.drone == "d1" and r.coord.phase is RunPhase.REPLANNING
+
+
+def test_a_guard_at_a_hold_is_relieved_and_its_relief_flies_the_rest_of_its_route():
+    """ring_plan's d2 holds (4, 4) until d1 reached its waypoint 2, then flies to (20, 4): its
+    relief holds the post as long, then flies on to (20, 4), counted as d2's waypoint 1."""
+    r = Run(ring_plan(guard_waits_for=2))
+    r.to_search()
+    hold = r.coord.mission_map.drone("d2").holds[0]
+    r.send(MissionCurrent("d2", hold.seq))
+    r.battery("d2", 60, 0.0)
+    r.battery("d2", 19, 120.0)
+    assert not r.troubles() and NoteKind.RELIEF_TAKING_OFF in r.what("s1")
+    for _ in range(3):  # s1: GUIDED, arm, take-off
+        r.answer(r.poll())
+    r.at("s1", *PAD)
+    r.poll()
+    for corner in r.coord.reliefs.reliefs["s1"].stand_off.corners:
+        r.at("s1", *corner)
+        r.poll()
+    r.at("s1", *r.last_goto("s1"))  # at its stand-off: d2 leaves and lands
+    r.answer(r.poll())
+    landing = r.last_goto("d2")
+    r.at("d2", *landing)
+    r.at("d2", *landing, 0.0)
+    r.send(Status("d2", "LAND", False, 18))
+    r.poll()
+    assert r.last_goto("s1") == (4.0, 4.0)
+    r.at("s1", 4.0, 4.0)
+    r.poll()
+    assert r.last_goto("s1") == (4.0, 4.0)  # holding: d1 is not at its waypoint 2 yet
+    d1 = r.coord.mission_map.drone("d1")
+    r.send(ItemReached("d1", d1.reach_seq[1]))
+    r.send(ItemReached("d1", d1.reach_seq[2]))
+    assert NoteKind.SEARCH_COMPLETE not in r.what()  # d2's route is not flown yet
+    r.poll()
+    assert r.last_goto("s1") == (20.0, 4.0)
+    r.at("s1", 20.0, 4.0)
+    assert 1 in r.coord.reached("d2") and NoteKind.SEARCH_COMPLETE in r.what()
+    assert not r.troubles() and NoteKind.REPLANNING not in r.what()

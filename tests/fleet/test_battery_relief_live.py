@@ -79,7 +79,7 @@ def test_a_guard_low_on_battery_is_relieved_live_and_the_swap_verifies(hall, tmp
     (started,) = _notes(records, "relief started", "spare1")
     (relieved,) = _notes(records, "relieved", guard)
     (landed,) = _notes(records, "landed", guard)
-    (holds,) = [r for r in _notes(records, "reached", "spare1") if "post" in r["note"]["detail"]]
+    (holds,) = [r for r in _notes(records, "reached", "spare1") if f"{guard}'s waypoint 0" in r["note"]["detail"]]
     assert started["t"] <= relieved["t"] < landed["t"] <= holds["t"]  # make-before-break, out of the way
     assert _notes(records, "search started")[0]["t"] < started["t"] < _notes(records, "search complete")[0]["t"]
     (swap,) = read_flown(out / "run.jsonl").swaps
