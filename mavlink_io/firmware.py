@@ -31,6 +31,8 @@ class Firmware:
     name = "generic"
     # Whether mission item 0 is the vehicle's home position rather than a flown item.
     item0_is_home = False
+    # Whether NAV_LAND's param4 (yaw) is kept only as a direction, read back -1 or 1.
+    land_yaw_as_direction = False
     # The firmware's mode for each flight intent (a name not listed is taken as a mode name).
     intent_modes: dict[str, str] = {}
     # Readiness to arm, as a ground station judges it before flight:
@@ -109,6 +111,7 @@ class ArduPilot(Firmware):
 
     name = "ardupilot"
     item0_is_home = True
+    land_yaw_as_direction = True  # AP_Mission: param4 = loiter_ccw ? -1 : 1
     intent_modes = {"HOLD": "BRAKE"}
     # ArduCopter's pre-arm checks depend on the mode (STABILIZE passes without a position
     # estimate): ask them in GUIDED, the mode the fleet manager arms in.

@@ -437,10 +437,14 @@ class ServerQuirks:
     int_requests_after_int_item: bool = False
     # PX4 v1.12 SIH: fence items read back as mission_type 0 (MISSION), frame GLOBAL_INT, current 1
     px4_fence_readback: bool = False
+    # AP_Mission keeps NAV_LAND's param4 only as a yaw direction (loiter_ccw): read back -1 or 1
+    land_yaw_as_direction: bool = True
 
     @classmethod
     def none(cls) -> ServerQuirks:
-        return cls(False, False, False, 0.0, False, ardupilot_fence=False, fence_capacity=1000)
+        return cls(
+            False, False, False, 0.0, False, ardupilot_fence=False, fence_capacity=1000, land_yaw_as_direction=False
+        )
 
 
 @dataclass
@@ -508,6 +512,11 @@ class MissionServer:
         q = self.quirks
         if q.drop_waypoint_param2:
             items = [replace(it, param2=0.0) if it.command == MavCmd.NAV_WAYPOINT else it for it in items]
+        if q.land_yaw_as_direction:
+            items = [
+                replace(it, param4=-1.0 if it.param4 < 0 else 1.0) if it.command == MavCmd.NAV_LAND else it
+                for it in items
+            ]
         if q.item0_is_home:
             lat, lon, alt = self._home()
             home = MissionItem(0, MavFrame.GLOBAL, MavCmd.NAV_WAYPOINT, 0, 1, 0, 0, 0, 0, lat, lon, alt)

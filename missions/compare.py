@@ -2,7 +2,8 @@
 
 Tolerances cover what autopilots do to stored items: float32 params, altitudes kept in
 centimetres (ArduPilot), file frames vs their _INT twins, item 0 read back as the vehicle's
-own home (ArduPilot), and items without a position coming back with any frame and zeros.
+own home (ArduPilot), NAV_LAND's yaw kept only as a direction, -1 or 1 (ArduPilot), and items
+without a position coming back with any frame and zeros.
 """
 
 from __future__ import annotations
@@ -37,7 +38,9 @@ def _param_equal(a: float, b: float) -> bool:
     return abs(a - b) <= 1e-5 * max(1.0, abs(a))
 
 
-def item_differences(sent: MissionItem, got: MissionItem, *, is_home: bool = False) -> list[str]:
+def item_differences(
+    sent: MissionItem, got: MissionItem, *, is_home: bool = False, land_yaw_as_direction: bool = False
+) -> list[str]:
     """What differs between two items beyond rounding (empty: the same item)."""
     out: list[str] = []
     if got.command != sent.command:
@@ -48,6 +51,8 @@ def item_differences(sent: MissionItem, got: MissionItem, *, is_home: bool = Fal
         out.append(f"autocontinue {got.autocontinue}, expected {sent.autocontinue}")
     for i in range(1, 5):
         a, b = getattr(sent, f"param{i}"), getattr(got, f"param{i}")
+        if i == 4 and land_yaw_as_direction and sent.command == MavCmd.NAV_LAND:
+            a = -1.0 if a < 0 else 1.0
         if not _param_equal(a, b):
             out.append(f"param{i} {b:g}, expected {a:g}")
     if sent.command in _UNLOCATED:
@@ -61,12 +66,16 @@ def item_differences(sent: MissionItem, got: MissionItem, *, is_home: bool = Fal
     return out
 
 
-def mission_differences(sent: Sequence[MissionItem], got: Sequence[MissionItem], *, item0_is_home: bool) -> list[str]:
+def mission_differences(
+    sent: Sequence[MissionItem], got: Sequence[MissionItem], *, item0_is_home: bool, land_yaw_as_direction: bool = False
+) -> list[str]:
     """Every difference, as 'item SEQ (COMMAND): what', or the count mismatch."""
     if len(got) != len(sent):
         return [f"vehicle holds {len(got)} items, expected {len(sent)}"]
     out = []
     for s, g in zip(sent, got):
-        for d in item_differences(s, g, is_home=item0_is_home and s.seq == 0):
+        for d in item_differences(
+            s, g, is_home=item0_is_home and s.seq == 0, land_yaw_as_direction=land_yaw_as_direction
+        ):
             out.append(f"item {s.seq} ({_name(s.command)}): {d}")
     return out

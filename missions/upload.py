@@ -226,7 +226,12 @@ def _upload_verified(
         except MavlinkIOError as exc:
             if not (_lost(exc) and reads < tries):
                 raise _Failed(f"uploaded but the read-back failed{_tries(reads)}: {exc}", True, _mute(exc)) from None
-    diffs = mission_differences(items, back, item0_is_home=mission.firmware.has_home_item)
+    diffs = mission_differences(
+        items,
+        back,
+        item0_is_home=mission.firmware.has_home_item,
+        land_yaw_as_direction=mission.firmware.quirks.land_yaw_as_direction,
+    )
     if diffs:
         more = f" (+{len(diffs) - 1} more)" if len(diffs) > 1 else ""
         raise _Failed(f"read-back differs: {diffs[0]}{more}", True)

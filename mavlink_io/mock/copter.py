@@ -132,6 +132,7 @@ class MockCopter:
             fence_capacity=60 if config.firmware == "px4" else 70,  # PX4 v1.12 SIH: 64 was NO_SPACE
             int_requests_after_int_item=config.firmware == "px4",
             px4_fence_readback=config.firmware == "px4",
+            land_yaw_as_direction=config.firmware != "px4",
         )
         self.missions = MissionServer(
             config.sysid,

@@ -54,3 +54,15 @@ def test_count_and_home(wire):
     assert mission_differences(wire, moved_home, item0_is_home=True) == []
     assert mission_differences(wire, moved_home, item0_is_home=False)[0].startswith("item 0 (NAV_WAYPOINT): position")
     assert item_differences(wire[2], replace(wire[2], param2=2.5))[0] == "param2 2.5, expected 1.25"
+
+
+def test_arducopter_reads_a_landing_yaw_back_as_a_direction(wire):
+    """AP_Mission keeps NAV_LAND's param4 as loiter_ccw and reads back -1 or 1: a relieved
+    drone's mission (it ends with NAV_LAND, param4 0) read back from ArduCopter 4.8 SITL has
+    param4 1; that is the same mission there, and a real difference anywhere else."""
+    land = replace(wire[-1], command=MavCmd.NAV_LAND, param4=0.0)
+    sent, back = [*wire[:-1], land], [*wire[:-1], replace(land, param4=1.0)]
+    assert mission_differences(sent, back, item0_is_home=True, land_yaw_as_direction=True) == []
+    assert mission_differences(sent, back, item0_is_home=True) == [f"item {land.seq} (NAV_LAND): param4 1, expected 0"]
+    backwards = [*wire[:-1], replace(land, param4=-1.0)]
+    assert mission_differences(sent, backwards, item0_is_home=True, land_yaw_as_direction=True)

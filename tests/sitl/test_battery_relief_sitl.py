@@ -114,3 +114,41 @@ def test_rack_hall_guard_low_on_battery_relieved_live_make_before_break(tmp_path
     print(printed)
     print("live relief:", taking_off["note"]["detail"])
     print("live relief:", _gap(records, "spare1", guard, started["t"], post, plan.position_error_m))
+
+
+def test_rack_hall_planned_reliefs_endurance_shorter_than_the_search(tmp_path, sitl, capsys):
+    """`--endurance 40 --reserve 0` on the rack hall (a 43.8 s search): the explorer is relieved on
+    its leg and the guard at its post, each spare taking off late from its spot by the pad."""
+    out = _plan(tmp_path, "--endurance", "40", "--reserve", "0", "--spares-at", ",".join(map(str, SPARE_AT)))
+    plan = read_plan(out / "plan.json")
+    guard = next(r for r in plan.reliefs if r.kind.value == "guard")
+    fleet = sitl([d.id for d in plan.drones], homes_dir=out / "missions")
+    status = main(
+        [
+            "run",
+            str(out),
+            *(a for t in fleet.targets for a in ("--vehicle", f"{t.drone}={t.connection}")),
+            "--end",
+            "land",
+            "--timeout",
+            f"{RUN_TIMEOUT_S:g}",
+        ]
+    )
+    printed = capsys.readouterr().out
+    assert status == 0, printed
+    records = read_journal(out / "run.jsonl")
+    assert not _notes(records, "replanning"), printed
+    assert main(["verify", str(out / "run.jsonl")]) == 0
+    verified = capsys.readouterr().out
+    assert verified.count("make-before-break") == len(plan.reliefs), verified
+    print(verified)
+    arrived = next(
+        r["t"]
+        for r in _notes(records, "reached", guard.relief)
+        if r["note"]["detail"].startswith(f"waypoint {guard.approach_waypoint} ")
+    )
+    post = (
+        plan.drone(guard.relieved).waypoints[guard.waypoint].x,
+        plan.drone(guard.relieved).waypoints[guard.waypoint].y,
+    )
+    print("planned relief:", _gap(records, guard.relief, guard.relieved, arrived, post, plan.position_error_m))
