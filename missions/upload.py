@@ -252,7 +252,9 @@ def _check_not_rejected(gcs: GroundSession, sysid: int, started: float, accepted
 
 # ArduCopter (AC_Fence.cpp): FENCE_TYPE bit 2 is the polygon fences, FENCE_ACTION 4 "Brake or Land".
 # Not PX4 yet: v1.12 SIH with the building's fence and GF_ACTION 2 refused to arm at the mission's
-# start ("Arming denied, vehicle outside geofence").
+# start ("Arming denied, vehicle outside geofence") with PX4's default accelerations: it checks a
+# point its braking distance ahead (sitl_configs/px4/px4-rc.params, which now sets indoor ones;
+# tests/fleet/test_px4_sitl.py shows the fence taken, armed inside it, and a breach landing).
 ARDUPILOT_FENCE_PARAMS = {
     "FENCE_TYPE": (4.0, MavParamType.INT8),
     "FENCE_ACTION": (4.0, MavParamType.INT8),

@@ -122,3 +122,76 @@ def test_the_fence_read_back_from_px4_is_the_one_uploaded(px4_sitl, tmp_path):
     key = lambda it: (int(it.command), it.param1, it.x, it.y)  # noqa: E731
     assert [key(it) for it in back] == [key(it) for it in sent]
     assert {(it.frame, it.mission_type) for it in back} == {(5, 0)}  # PX4 v1.12's labels
+
+
+def test_px4_arms_inside_the_building_fence_and_lands_on_a_breach(px4_sitl, tmp_path):
+    """PX4 v1.12 SIH with the zigzag's fence and GF_ACTION 2 (hold): with PX4's default
+    accelerations it refused to arm ("Arming denied, vehicle outside geofence": it checks a point
+    its braking distance, about 5 m, ahead, out of a 1.2 m corridor); with px4-rc.params' indoor
+    ones it arms at the mission's start. Flown 3 m out of the building with GF_ACTION 0, then
+    GF_ACTION 5: it lands at once."""
+    import math
+    import time
+
+    from mavlink_io.client import GroundSession
+    from mavlink_io.command import CommandSender
+    from mavlink_io.enums import MavParamType
+    from mavlink_io.mission_item import MavCmd, MavFrame, MissionType
+    from mavlink_io.params import ParamWrite
+    from missions.fence import FILENAME, read_fence
+    from planner.floors.geodesy import GeoOrigin, LocalFrame
+
+    run_dir, instance = px4_sitl
+    floor, out = tmp_path / "zigzag.json", tmp_path / "out"
+    floor.write_text(json.dumps({"units": "m", **zigzag().to_json()}))
+    assert main(["plan", str(floor), "-o", str(out), "--drones", "1", "--alt", "1.5"]) == 0
+    assert main(["missions", str(out / "plan.json"), "--origin", ORIGIN, "--firmware", "px4", "-o", str(out)]) == 0
+    launch = subprocess.run(
+        ["bash", str(LAUNCHER), "1", "--home", ORIGIN, "--homes", str(out / "missions"), "--px4", str(PX4_DIR)]
+        + ["--run-dir", str(run_dir), "--instance", str(instance)],
+        capture_output=True,
+        text=True,
+        timeout=30,
+    )
+    assert launch.returncode == 0, launch.stderr
+    sysid = instance + 1
+    frame = LocalFrame(GeoOrigin(*(float(v) for v in ORIGIN.split(","))))
+
+    with GroundSession(f"udpout:127.0.0.1:{18570 + instance}") as gcs:
+
+        def gf_action(value: float) -> None:
+            write = ParamWrite(
+                (sysid, 1), {"GF_ACTION": (value, MavParamType.INT32)}, bytewise=gcs.firmware(sysid).param_bytewise
+            )
+            gcs.link.add(write)
+            gcs.link.run_until(lambda: write.done, 10)
+            gcs.link.remove(write)
+            assert not write.unconfirmed
+
+        def y_m(s) -> float:
+            return float(frame.to_local(s.lon_deg, s.lat_deg)[1])
+
+        home_alt = gcs.wait_for(sysid, lambda s: s.home_alt_msl_m is not None, 40).home_alt_msl_m
+        gcs.upload_mission(sysid, read_fence(out / "missions" / FILENAME).items(), mission_type=MissionType.FENCE)
+        gf_action(2)
+        gcs.pump(3)
+        gcs.arm(sysid)  # refused before the indoor accelerations
+        gcs.command(sysid, MavCmd.NAV_TAKEOFF, (0, 0, 0, math.nan, math.nan, math.nan, home_alt + 1.5))
+        gcs.wait_for(sysid, lambda s: (s.alt_rel_m or 0.0) > 1.2, 30, "the take-off")
+        gf_action(0)
+        lon, lat = frame.to_geo(2.0, -3.0)  # 3 m south of the outline's bottom edge
+        params = (-1, 1, 0, math.nan, round(float(lat) * 1e7), round(float(lon) * 1e7), home_alt + 1.5)
+        gcs.run(
+            CommandSender(
+                (sysid, 1), MavCmd.DO_REPOSITION, params, use_int=True, frame=MavFrame.GLOBAL, own_sysid=gcs.sysid
+            ),
+            10,
+        )
+        gcs.wait_for(sysid, lambda s: y_m(s) < -2.5, 60, "out of the building")
+        gf_action(5)
+        breached = time.monotonic()
+        landing = gcs.wait_for(sysid, lambda s: s.mode == "AUTO.LAND", 20, "the breach's landing")
+        after_s = time.monotonic() - breached
+        print(f"PX4 breach: {landing.mode} {after_s:.2f} s (wall) after GF_ACTION 5, at y = {y_m(landing):.1f} m")
+        texts = [t.text for t in gcs.state(sysid).statustexts]
+    assert not any("outside geofence" in t for t in texts), texts
