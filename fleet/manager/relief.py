@@ -49,7 +49,8 @@ from planner.points import Point
 TAKEOFF_S = 10.0  # GUIDED, arming, the take-off command and the climb start (ArduCopter SITL: 2-5 s)
 CLIMB_M_S = 1.0  # slower than ArduCopter's WPNAV_SPEED_UP (2.5 m/s)
 LAND_M_S = 0.5  # ArduCopter's LAND_SPEED (50 cm/s)
-_FAILSAFE = re.compile(r"battery.*failsafe|failsafe.*battery", re.IGNORECASE)
+# ArduCopter 4.8 "Battery failsafe"; PX4 v1.12 "Low battery level! Return advised", "Critical battery level!"
+_FAILSAFE = re.compile(r"battery.*failsafe|failsafe.*battery|low battery|critical battery", re.IGNORECASE)
 _NUM = r"(-?\d+(?:\.\d+)?)"
 _STARTED = re.compile(rf"^at its stand-off \({_NUM}, {_NUM}\) for (\S+)'s post \({_NUM}, {_NUM}\)$")
 

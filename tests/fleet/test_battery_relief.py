@@ -180,11 +180,14 @@ def test_a_relief_that_cannot_arrive_in_time_replans():
     assert r.coord.phase is RunPhase.REPLANNING and NoteKind.RELIEF_TAKING_OFF not in r.what()
 
 
-def test_a_battery_failsafe_text_calls_the_relief_too():
+@pytest.mark.parametrize("text", ["Battery failsafe", "Low battery level! Return advised"])  # ArduCopter 4.8, PX4 v1.12
+def test_a_battery_failsafe_text_calls_the_relief_too(text):
     r = Run()
     r.to_search()
     r.send(Status("d2", "AUTO", True, None))
-    r.send(AutopilotText("d2", 2, "Battery Failsafe"))
+    r.send(AutopilotText("d2", 2, "Battery 1 is at 11.1V"))  # a text on the battery, no failsafe
+    assert NoteKind.RELIEF_TAKING_OFF not in r.what("s1")
+    r.send(AutopilotText("d2", 2, text))
     assert NoteKind.RELIEF_TAKING_OFF in r.what("s1") and not r.troubles()
 
 
