@@ -39,7 +39,7 @@ from dataclasses import dataclass
 from enum import Enum
 from typing import Protocol
 
-from fleet.manager.events import AutopilotText, Command, NoteKind, SetMode
+from fleet.manager.events import AutopilotText, Command, NoteKind, SetMode, TroubleKind
 from fleet.manager.run_state import DronePhase, DroneRecord, RunConfig, RunPhase
 from missions.mission_map import Hold, MissionMap
 from planner.endurance import StandOff
@@ -153,10 +153,10 @@ class LiveReliefs:
         if k is None:
             return ""  # not holding a post of the search: the team re-plans
         post = d.waypoints[k]
-        spares = [
+        spares = [  # on the ground, healthy (a link lost a while and heard again will do)
             x
             for x in c.drones.values()
-            if x.spare and not x.lost and not x.troubles and x.position is not None and not x.airborne
+            if x.spare and not x.lost and x.troubles <= {TroubleKind.LOST} and x.position is not None and not x.airborne
         ]
         if not spares:
             return "no spare to relieve it"

@@ -237,3 +237,14 @@ def test_a_guard_at_a_hold_is_relieved_and_its_relief_flies_the_rest_of_its_rout
     r.at("s1", 20.0, 4.0)
     assert 1 in r.coord.reached("d2") and NoteKind.SEARCH_COMPLETE in r.what()
     assert not r.troubles() and NoteKind.REPLANNING not in r.what()
+
+
+def test_a_spare_whose_link_came_back_relieves():
+    from fleet.manager.events import LinkLost, LinkRegained
+
+    r = Run()
+    r.to_search()
+    r.send(LinkLost("s1"))
+    r.send(LinkRegained("s1"))
+    r.battery("d2", 19, 1.0)
+    assert NoteKind.RELIEF_TAKING_OFF in r.what("s1") and [t.drone for t in r.troubles()] == ["s1"]

@@ -27,7 +27,9 @@ SPEEDUP = 10.0
 SPARE_AT = (3.5, 3.0)
 # Pre-flight wants 50 % at least; the guard's pack starts at 51 % and drains 15 %/min (an
 # ArduCopter with BATT_CAPACITY above its pack's): its reserve (45 %) comes 24 s after arming.
-OPTIONS = RunOptions(low_battery_pct=45, end=End.LAND, timeout_s=90.0, heartbeat_timeout_s=10.0)
+# A link silent 10 s is lost (3.5 s by default: on a host loaded far past its cores the idle
+# spare's heartbeats were that late once, and a lost spare relieves nobody).
+OPTIONS = RunOptions(low_battery_pct=45, end=End.LAND, timeout_s=90.0, heartbeat_timeout_s=10.0, link_timeout_s=10.0)
 
 
 @pytest.fixture(scope="module")
