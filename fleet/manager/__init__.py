@@ -9,6 +9,8 @@ coordinator  `RunCoordinator(mission_map, waypoints, RunConfig, spares=(), repla
              `next_deadline()`, `notes()`, `view()`, `pending()`; on a trouble in the
              search with `replan`, every vehicle holds and `replan_need()` says what to
              plan for until a `Replanned` (new missions on the vehicles) or `ReplanFailed`
+relief       `LiveReliefs`: a guard low on battery relieved by a spare, make-before-break, with no
+             re-plan (the coordinator's hooks call it; `planner.endurance.StandOffs` routes it)
 replan       pure re-planning: `plan_floor` (a fresh team plan of the floor),
              `transit_costs` (flyable routes to the new first waypoints, `planner.floors.transit`),
              `assign` (slots to vehicles, wait_for renamed)
@@ -25,6 +27,6 @@ halt         `halt_report`: what the journal says may still be contaminated
 live         `run_search(outdir, targets, RunOptions, spares=...) -> Outcome`: the thin
              driver (links, pre-flight, upload, the coordinator on real clocks, the journal)
 
-Layers, from the bottom: events < run_state < coordinator < journal < (replan, takeover) <
+Layers, from the bottom: events < run_state < relief < coordinator < journal < (replan, takeover) <
 replanning < (vehicles, bridge, halt) < live.
 """
