@@ -11,6 +11,7 @@ from fleet.commands.arguments import add_output
 from fleet.errors import FleetInputError
 from fleet.manager.journal import read_journal
 from fleet.web.live import parse_address, require_aiohttp
+from fleet.web.regions import polygon_json
 from fleet.web.view import RunView
 from missions.outdir import Outdir
 from planner.building_plan import read_building_plan
@@ -66,6 +67,12 @@ def _building(args: argparse.Namespace, address) -> int:
         portals = sorted({p.id for p in plan.portals for a in p.landings if a.level == lv.id})
         guards = [d.id for d in lv.plan.drones[len(lv.plan.drones) - int(lv.plan.stats.get("landing_guards", 0)) :]]
         held = f"landings of {', '.join(portals)}; held by {', '.join(guards)}" if portals else "no stairs or lifts"
+        view.portals = [
+            {"id": p.id, "category": p.category, "landing": polygon_json(a.footprint), "held_by": guards}
+            for p in plan.portals
+            for a in p.landings
+            if a.level == lv.id
+        ]
         levels.append(LevelReplay(f"{lv.name} ({lv.id})", held, view))
     if not levels:
         raise FleetInputError(f"{args.outdir}: no level was flown (levels/N/run.jsonl)")

@@ -9,8 +9,10 @@ import json
 from collections.abc import Sequence
 from dataclasses import dataclass
 from importlib import resources
+from pathlib import Path
 
 from fleet.web.view import RunView
+from missions.outdir import Outdir
 
 STATIC = resources.files("fleet.web") / "static"
 _STYLE = '<link rel="stylesheet" href="static/style.css">'
@@ -18,17 +20,33 @@ _SCRIPT = '<script src="static/app.js"></script>'
 
 
 def replay_html(view: RunView) -> str:
-    """The page, its script and styles inlined, the timeline embedded (`timeline-data`)."""
+    """The page, its script and styles inlined, the timeline embedded (`timeline-data`), and
+    the journal and the plan for its download links (`files-data`)."""
     page = (STATIC / "index.html").read_text(encoding="utf-8")
     style = (STATIC / "style.css").read_text(encoding="utf-8")
     script = (STATIC / "app.js").read_text(encoding="utf-8")
-    # JSON inside a script element: "<" escaped, so no "</script>" or "<!--" can end or bend it
-    data = json.dumps(view.timeline(), separators=(",", ":")).replace("<", "\\u003c")
+    data = _script_json(view.timeline())
+    folder = Outdir(view.outdir)
+    files = _script_json({"journal": _text(folder.journal), "plan": _text(folder.plan)})
     assert _STYLE in page and _SCRIPT in page, "fleet/web/static/index.html lost its style or script line"
     page = page.replace(_STYLE, f"<style>\n{style}</style>")
     return page.replace(
-        _SCRIPT, f'<script id="timeline-data" type="application/json">{data}</script>\n<script>\n{script}</script>'
+        _SCRIPT,
+        f'<script id="timeline-data" type="application/json">{data}</script>\n'
+        f'<script id="files-data" type="application/json">{files}</script>\n<script>\n{script}</script>',
     )
+
+
+def _script_json(value: object) -> str:
+    """JSON inside a script element: "<" escaped, so no "</script>" or "<!--" can end or bend it."""
+    return json.dumps(value, separators=(",", ":")).replace("<", "\\u003c")
+
+
+def _text(path: Path) -> str | None:
+    try:
+        return path.read_text(encoding="utf-8")
+    except OSError:
+        return None
 
 
 @dataclass(frozen=True)

@@ -9,13 +9,15 @@ Routes: `GET /` the page (its script and styles are package data, `fleet/web/sta
 `GET /api/state[?t=SECONDS]`; `GET /api/timeline[?since=N]` (the frames, for replays);
 `GET /api/events`, Server-Sent Events: `state` (the state document, at `refresh_s`),
 `note` (each new entry of the event list) and `frames` (the frame count, as it grows);
-`POST /api/command` with `{"command": "pause" | "resume" | "abort" | "release DRONE"}`
-(the console's commands), the token in the `X-Labyrinth-Token` header.
+`GET /api/journal` and `GET /api/plan`, downloads of OUTDIR's run.jsonl (its complete lines)
+and plan.json; `POST /api/command` with `{"command": "pause" | "resume" | "abort" |
+"release DRONE"}` (the console's commands), the token in the `X-Labyrinth-Token` header.
 
-Commands are refused with 403, and change nothing, without the right token, from another
-origin (`Origin` or `Sec-Fetch-Site` say so), or when there is no live run to command. When
-it listens on a loopback address, only requests naming a loopback host are served (a page
-elsewhere cannot reach it by a name of its own that resolves to 127.0.0.1).
+Reads need no token (the page shows what they give). Commands are refused with 403, and
+change nothing, without the right token, from another origin (`Origin` or `Sec-Fetch-Site`
+say so), or when there is no live run to command. When it listens on a loopback address,
+only requests naming a loopback host are served, reads as commands (a page elsewhere cannot
+reach it by a name of its own that resolves to 127.0.0.1).
 """
 
 from __future__ import annotations
@@ -34,6 +36,7 @@ from fleet.console import parse_command
 from fleet.errors import FleetInputError
 from fleet.manager.events import Operator
 from fleet.web.view import RunView
+from missions.outdir import JOURNAL_FILE, PLAN_FILE, Outdir
 
 TOKEN_HEADER = "X-Labyrinth-Token"
 STATIC = resources.files("fleet.web") / "static"
@@ -50,6 +53,20 @@ def _loopback(host: str) -> bool:
 
 def _sse(event: str, data: object) -> bytes:
     return f"event: {event}\ndata: {json.dumps(data, separators=(',', ':'))}\n\n".encode()
+
+
+def _read(path) -> bytes:
+    try:
+        return path.read_bytes()
+    except OSError as exc:
+        raise web.HTTPNotFound(text=f"{path.name}: {exc.strerror}") from None
+
+
+def _download(data: bytes, filename: str, content_type: str) -> web.Response:
+    disposition = f'attachment; filename="{filename}"'
+    return web.Response(
+        body=data, content_type=content_type, headers={"Content-Disposition": disposition, "Cache-Control": "no-cache"}
+    )
 
 
 class WebServer:
@@ -110,6 +127,8 @@ class WebServer:
         app.router.add_get("/api/state", self._state)
         app.router.add_get("/api/timeline", self._timeline)
         app.router.add_get("/api/events", self._events)
+        app.router.add_get("/api/journal", self._journal)
+        app.router.add_get("/api/plan", self._plan)
         app.router.add_post("/api/command", self._command)
         self._runner = web.AppRunner(app, handle_signals=False, access_log=None, shutdown_timeout=0.5)
         await self._runner.setup()
@@ -164,6 +183,7 @@ class WebServer:
         doc = dict(self.view.state(t_s))
         doc["mode"] = "live" if self.live and not self.view.finished else "replay"
         doc["finished"] = self.view.finished
+        doc["portals"] = self.view.portals
         return doc
 
     # --- handlers --------------------------------------------------------------------------------
@@ -200,6 +220,13 @@ class WebServer:
         except ValueError:
             return web.json_response({"error": "since: expected a frame number"}, status=400)
         return web.json_response(self.view.timeline(since), dumps=lambda d: json.dumps(d, separators=(",", ":")))
+
+    async def _journal(self, request: web.Request) -> web.Response:
+        data = _read(Outdir(self.view.outdir).journal)
+        return _download(data[: data.rfind(b"\n") + 1], JOURNAL_FILE, "application/x-ndjson")  # no torn last line
+
+    async def _plan(self, request: web.Request) -> web.Response:
+        return _download(_read(Outdir(self.view.outdir).plan), PLAN_FILE, "application/json")
 
     async def _events(self, request: web.Request) -> web.StreamResponse:
         resp = web.StreamResponse(headers={"Content-Type": "text/event-stream", "Cache-Control": "no-cache"})

@@ -6,6 +6,7 @@
     view.state(t_s=12.0)                     # ... as it was 12 s after the run's start
     view.timeline(since=0)                   # the frames, shared parts written once (replays)
     view.readiness = {...}                   # a live run's pre-flight stage (before the journal)
+    view.portals = [...]                     # a building level's stair and lift landings, drawn
 
 Before the journal starts, a live run's `readiness` (`fleet.manager.readying.Readiness`) gives
 the state its drones, where they stand, and a `waiting` line: what each vehicle waits for.
@@ -78,6 +79,8 @@ class RunView:
         self.clock: Callable[[], float] = time.time
         self.finished = False  # the run is over: the journal will not grow
         self.readiness: Mapping[str, Readiness] | None = None  # a live run's pre-flight stage
+        # a building level's landings: {"id", "category", "landing": polygon, "held_by": [drone]}
+        self.portals: list[dict] = []
         self._waiting_since: float | None = None
 
     def refresh(self) -> bool:
@@ -164,6 +167,7 @@ class RunView:
             "shared": shared,
             "events": self.tracker.events,
             "floor": self.tracker.floor.to_json(),
+            "portals": self.portals,
             "finished": self.finished,
             "frame_s": self.frame_s,
         }

@@ -177,6 +177,40 @@ def test_buttons_work_with_the_token_and_fail_without_it(page, demo):
     assert ops == ["pause", "resume"]  # what was refused never reached the run
 
 
+def test_timeline_scrubs_back_during_the_live_run_and_returns_to_live(page, demo):
+    """Dragging the slider of a live run shows an earlier frame (map, table, chart, events up to
+    then) while frames keep arriving; "live" follows the run again."""
+    assert _phase(page) in ("starting", "searching"), "the demo flew too fast to scrub it live"
+    page.wait_for_function("labyrinth.mode === 'live' && labyrinth.timeline.frames.length >= 4")
+    assert page.is_visible("#slider") and page.inner_text("#live") == "● live"
+    _slide(page, "1")
+    frame = page.evaluate("labyrinth.timeline.frames[1]")
+    shown = page.evaluate("labyrinth.state")
+    assert not page.evaluate("labyrinth.following") and shown["t_s"] == frame["t_s"]
+    assert page.get_attribute("#area", "data-area-m2") == str(frame["contaminated"]["area_m2"]).removesuffix(".0")
+    assert page.locator("#events li").count() == frame["events"]
+    assert page.evaluate("labyrinth.history.length") == 2  # the chart up to that frame
+    assert "not live" in page.inner_text("#link") and page.inner_text("#live") == "go live"
+    frames = page.evaluate("labyrinth.timeline.frames.length")
+    page.wait_for_function(f"labyrinth.timeline.frames.length > {frames} && labyrinth.live.t_s > {frame['t_s'] + 1}")
+    assert page.evaluate("labyrinth.state.t_s") == frame["t_s"]  # still showing frame 1
+    assert page.locator("#drones-table button[data-command^=release]").count() == 0  # no commands on the past
+    page.click("#live")
+    assert page.evaluate("labyrinth.following") and page.inner_text("#live") == "● live"
+    page.wait_for_function(f"labyrinth.state.t_s > {frame['t_s'] + 1} && labyrinth.state === labyrinth.live")
+    assert page.inner_text("#link") == "live"
+    assert page.evaluate("labyrinth.history[0][0]") < 0.6 and page.evaluate("labyrinth.history.length") > 3
+    assert page.locator("#events li").count() > frame["events"]
+
+
+def test_guard_posts_and_held_views_are_named_on_hover(page, demo):
+    plan = json.loads((demo.out / "plan.json").read_text())
+    ids = {d["id"] for d in plan["drones"]}
+    page.wait_for_selector("#posts circle.post title", state="attached")
+    titles = page.eval_on_selector_all("#posts circle.post title", "ts => ts.map(t => t.textContent)")
+    assert titles and all(t.split("'s ")[0] in ids and "guard post at waypoint" in t for t in titles), titles
+
+
 def test_contaminated_area_shrinks_as_the_demo_flies_and_is_empty_at_the_end(page, demo):
     page.wait_for_function("document.querySelector('#phase').textContent === 'done'", timeout=180_000)
     page.wait_for_function("labyrinth.mode === 'ended' && labyrinth.timeline !== null")
@@ -191,6 +225,7 @@ def test_contaminated_area_shrinks_as_the_demo_flies_and_is_empty_at_the_end(pag
     assert page.locator("#contaminated path").count() == 0
     assert page.inner_text("#cleared") == "CLEARED"
     demo.find(r"demo CLEARED")
+    _check_downloads(page, demo.out)  # the live page's links, once the run is over
 
 
 def _slide(page, where: str) -> None:
@@ -198,6 +233,32 @@ def _slide(page, where: str) -> None:
         "(() => { const s = document.querySelector('#slider'); "
         f"s.value = {where}; s.dispatchEvent(new Event('input')); }})()"
     )
+
+
+def _check_held_views_named(page, drones: set[str]) -> None:
+    """Slid to a frame where a guard holds its post: its view and post say who holds them and
+    what for."""
+    held = page.evaluate(
+        "labyrinth.timeline.frames.findIndex((f) => labyrinth.timeline.shared.posts[f.posts].some((p) => p.held))"
+    )
+    assert held >= 0, "no guard held a post in this run"
+    _slide(page, str(held))
+    views = page.eval_on_selector_all("#views path.view title", "ts => ts.map(t => t.textContent)")
+    assert views and all(re.fullmatch(r"view held by (\S+) at its guard post at waypoint \d+, .+", t) for t in views)
+    assert {re.match(r"view held by (\S+)", t).group(1) for t in views} <= drones
+    posts = page.eval_on_selector_all("#posts circle.post title", "ts => ts.map(t => t.textContent)")
+    assert any(t.endswith(", held now") for t in posts)
+    assert any("waits there for " in t or "held for the whole search" in t for t in posts)
+
+
+def _check_downloads(page, out: Path) -> None:
+    """The journal and plan links give the files' own bytes."""
+    for link, name in (("#get-journal", "run.jsonl"), ("#get-plan", "plan.json")):
+        with page.expect_download() as got:
+            page.click(link)
+        download = got.value
+        assert download.suggested_filename == name
+        assert Path(download.path()).read_bytes() == (out / name).read_bytes(), name
 
 
 def _check_replay(page, floor_area_m2: float) -> None:
@@ -233,12 +294,15 @@ def test_fleet_view_replays_the_run_served_and_exported(browser, demo, tmp_path)
 
     floor = json.loads((demo.out / "plan.json").read_text())["environment"]
     area = shapely.Polygon(floor["outer"], floor["holes"]).area
+    drones = {d["id"] for d in json.loads((demo.out / "plan.json").read_text())["drones"]}
     view = Fleet("view", str(demo.out), "--web", "127.0.0.1:0")
     try:
         url = view.find(r"replay of .*: (http://\S+)").group(1)
         page = browser.new_page(viewport={"width": 1400, "height": 800})
         page.goto(url)
         _check_replay(page, area)
+        _check_held_views_named(page, drones)
+        _check_downloads(page, demo.out)
         page.close()
     finally:
         view.stop()
@@ -249,8 +313,60 @@ def test_fleet_view_replays_the_run_served_and_exported(browser, demo, tmp_path)
     page.on("request", lambda r: requests.append(r.url))
     page.goto(Path(export).as_uri())
     _check_replay(page, area)
-    assert all(u.startswith(("file:", "data:")) for u in requests), requests  # opens with no server
+    _check_held_views_named(page, drones)
+    _check_downloads(page, demo.out)
+    assert all(u.startswith(("file:", "data:", "blob:")) for u in requests), requests  # opens with no server
     page.close()
+
+
+def test_every_button_works_with_the_token_and_gets_403_without_it(browser, tmp_path):
+    """Each command button of the page, the per-drone release buttons included: refused (403)
+    and passed on to nothing without the token, accepted and passed on with it."""
+    from fleet_helpers import ring_plan, write_outdir
+
+    from fleet.manager.events import Operator, OperatorAction
+    from fleet.manager.readying import Readiness
+    from fleet.web.server import WebServer
+    from fleet.web.view import RunView
+
+    write_outdir(tmp_path, ring_plan())
+    view = RunView(tmp_path)
+    view.readiness = {d: Readiness(d, (1.0 + k, 1.0), 0.0, (), ()) for k, d in enumerate(("d1", "d2", "d3"))}
+    state = view.state
+
+    def holding(t_s=None):  # d1 and d3 hold their posts (the drawing of a live run's state)
+        doc = state(t_s)
+        for d in doc["drones"]:
+            d["holding"] = None if d["id"] == "d2" else ["d2#1"]
+        return doc
+
+    view.state = holding  # type: ignore[method-assign]
+    given: list[Operator] = []
+    server = WebServer(view, ("127.0.0.1", 0), token="s3cret", command=given.append)
+    page = browser.new_page(viewport={"width": 1400, "height": 800})
+    try:
+        page.goto(server.start())
+        page.wait_for_selector("#drones-table button[data-command]")
+        commands = page.eval_on_selector_all("button[data-command]", "bs => bs.map(b => b.dataset.command)")
+        assert commands == ["pause", "resume", "abort", "release d1", "release d3"]
+        for token, status in (("", 403), ("not-the-token", 403), ("s3cret", 200)):
+            for command in commands:
+                page.fill("#token", token)
+                page.evaluate("labyrinth.lastStatus = null")
+                page.click(f'button[data-command="{command}"]')
+                page.wait_for_function("labyrinth.lastStatus !== null")
+                assert page.evaluate("labyrinth.lastStatus.status") == status, (command, token)
+            assert len(given) == (len(commands) if status == 200 else 0)
+        assert given == [
+            Operator(OperatorAction.PAUSE),
+            Operator(OperatorAction.RESUME),
+            Operator(OperatorAction.ABORT),
+            Operator(OperatorAction.RELEASE, "d1"),
+            Operator(OperatorAction.RELEASE, "d3"),
+        ]
+    finally:
+        page.close()
+        server.stop()
 
 
 def test_preflight_page_has_the_drones_and_what_they_wait_for(browser, tmp_path):
@@ -326,4 +442,8 @@ def test_a_buildings_replay_has_a_level_selector_with_the_landings_and_their_gua
         level = page.frame_locator(f"#level-{k}")
         level.locator("#floor path").wait_for()
         assert level.locator("#drones g.drone").count() == len(lv.plan.drones)
+        titles = level.locator("#portals path.portal title").all_text_contents()
+        assert titles == [
+            f"{plan.portals[0].id} (stairs): its landing here, held by {guard} until the whole building is searched"
+        ]
     page.close()

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 import re
+import shutil
 import threading
 from dataclasses import replace
 
@@ -13,7 +14,7 @@ import numpy as np
 import pytest
 import shapely
 from fleet_helpers import CELL_M, ring_plan, sim_vehicles, targets, write_outdir
-from web_helpers import get, post, sse_messages, wait_for
+from web_helpers import download, get, post, sse_messages, wait_for
 
 from fleet.cli import main
 from fleet.errors import FleetInputError
@@ -389,3 +390,20 @@ def test_web_without_aiohttp_says_how_to_install_it(monkeypatch, capsys):
     monkeypatch.setattr(fleet.web.live, "have_aiohttp", lambda: False)
     assert main(["demo", "--web", "8765"]) == 2
     assert "pip install 'labyrinth[web]'" in capsys.readouterr().err
+
+
+def test_journal_and_plan_downloads_need_no_token_but_a_loopback_name(demo, tmp_path):
+    out = tmp_path / "run"
+    shutil.copytree(demo, out)
+    whole = (out / "run.jsonl").read_bytes()
+    (out / "run.jsonl").write_bytes(whole + b'{"t": 1')  # a line being written
+    server, base = _serve(RunView(out), token="s3cret", command=lambda op: None)
+    try:
+        assert download(base + "api/journal") == (200, whole, 'attachment; filename="run.jsonl"')
+        plan = (out / "plan.json").read_bytes()
+        assert download(base + "api/plan") == (200, plan, 'attachment; filename="plan.json"')
+        assert download(base + "api/journal", {"Host": f"evil.example:{server.port}"})[0] == 403
+        (out / "plan.json").unlink()
+        assert download(base + "api/plan")[0] == 404
+    finally:
+        server.stop()

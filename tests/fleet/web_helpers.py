@@ -17,6 +17,16 @@ def get(url: str, headers: dict | None = None) -> tuple[int, dict]:
         return exc.code, json.loads(exc.read())
 
 
+def download(url: str, headers: dict | None = None) -> tuple[int, bytes, str]:
+    """A GET's status, body and Content-Disposition."""
+    req = urllib.request.Request(url, headers=headers or {})
+    try:
+        with urllib.request.urlopen(req, timeout=10) as resp:
+            return resp.status, resp.read(), resp.headers.get("Content-Disposition", "")
+    except urllib.error.HTTPError as exc:
+        return exc.code, exc.read(), ""
+
+
 def post(base: str, command: str, token: str | None, headers: dict | None = None) -> tuple[int, dict]:
     h = {"Content-Type": "application/json", **(headers or {})}
     if token is not None:

@@ -5,7 +5,7 @@
 const COLOURS = ["#d62728", "#1f77b4", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#e377c2", "#17becf"];
 const SVG = "http://www.w3.org/2000/svg";
 const $ = (id) => document.getElementById(id);
-const L = { updates: 0, history: [], state: null, mode: null, timeline: null, lastStatus: null };
+const L = { updates: 0, history: [], state: null, mode: null, timeline: null, lastStatus: null, following: true, live: null, notes: [] };
 window.labyrinth = L; // what the page shows, for people in a console and for the browser tests
 
 let frame = null; // {minx, maxy, pad}: local metres to SVG units
@@ -87,8 +87,13 @@ function draw(st) {
   $("contaminated").innerHTML = st.contaminated.regions
     .map((r) => `<path d="${polygonPath(r)}" fill="#d62728" fill-opacity="0.45" fill-rule="evenodd" stroke="#d62728" stroke-width="${(u / 8).toFixed(3)}"/>`)
     .join("");
-  $("views").innerHTML = st.posts.filter((p) => p.held)
-    .map((p) => `<path d="${polygonPath(p.view)}" fill="#3182bd" fill-opacity="0.18" fill-rule="evenodd" stroke="#3182bd" stroke-dasharray="${u} ${u / 2}" stroke-width="${(u / 6).toFixed(3)}"/>`)
+  const posts = st.posts.map((p) => Object.assign({ name: postName(p) }, p));
+  $("portals").innerHTML = (st.portals || [])
+    .map((p) => `<path class="portal" data-portal="${esc(p.id)}" d="${polygonPath(p.landing)}" fill="#9467bd" fill-opacity="0.3" fill-rule="evenodd" stroke="#9467bd" stroke-width="${(u / 5).toFixed(3)}"><title>${esc(portalName(p))}</title></path>`)
+    .join("");
+  $("portal-key").hidden = !(st.portals || []).length;
+  $("views").innerHTML = posts.filter((p) => p.held)
+    .map((p) => `<path class="view" data-drone="${esc(p.drone)}" d="${polygonPath(p.view)}" fill="#3182bd" fill-opacity="0.18" fill-rule="evenodd" stroke="#3182bd" stroke-dasharray="${u} ${u / 2}" stroke-width="${(u / 6).toFixed(3)}"><title>view held by ${esc(p.drone)} at its ${esc(p.name)}</title></path>`)
     .join("");
   $("routes").innerHTML = st.routes.map((r) => {
     const c = droneColour(r.drone);
@@ -97,7 +102,7 @@ function draw(st) {
     const dots = r.waypoints.map((p, k) => `<circle cx="${X(p[0])}" cy="${Y(p[1])}" r="${(u / 2.5).toFixed(3)}" fill="${r.reached.includes(k) ? c : "#fff"}" stroke="${c}" stroke-width="${(u / 8).toFixed(3)}"/>`).join("");
     return `<g class="route" data-drone="${esc(r.drone)}"><polyline points="${pts}" fill="none" stroke="${c}" stroke-opacity="0.55" stroke-width="${(u / 3).toFixed(3)}"/>${transit}${dots}</g>`;
   }).join("");
-  $("posts").innerHTML = st.posts.map((p) => `<circle class="post" data-drone="${esc(p.drone)}" cx="${X(p.x_m)}" cy="${Y(p.y_m)}" r="${(1.6 * u).toFixed(3)}" fill="none" stroke="${p.held ? "#3182bd" : "#333"}" stroke-width="${(u / 3).toFixed(3)}"><title>${esc(p.drone)} guard post (waypoint ${p.waypoint})${p.wait_for.length ? ", waits for " + esc(p.wait_for.join(", ")) : ""}</title></circle>`).join("");
+  $("posts").innerHTML = posts.map((p) => `<circle class="post" data-drone="${esc(p.drone)}" cx="${X(p.x_m)}" cy="${Y(p.y_m)}" r="${(1.6 * u).toFixed(3)}" fill="none" stroke="${p.held ? "#3182bd" : "#333"}" stroke-width="${(u / 3).toFixed(3)}"><title>${esc(p.drone)}'s ${esc(p.name)}${p.held ? ", held now" : ""}</title></circle>`).join("");
   const taken = [];
   const segments = st.routes.flatMap((r) => [r.waypoints, r.transit].flatMap((line) => line.slice(1).map((p, k) => [line[k], p])));
   $("drones").innerHTML = st.drones.filter((d) => d.x_m !== null).map((d) => {
@@ -109,6 +114,18 @@ function draw(st) {
     return `<g class="drone" data-id="${esc(d.id)}" data-role="${esc(d.role)}" data-x="${d.x_m}" data-y="${d.y_m}"><circle cx="${x}" cy="${y}" r="${r}" fill="${fill}" stroke="${c}" stroke-width="${(u / 2.5).toFixed(3)}"/>${mark}<text class="label" x="${X(at.x0)}" y="${(+Y(at.y0) - 0.2 * size).toFixed(3)}" font-size="${size.toFixed(3)}" fill="#111" stroke="#fff" stroke-width="${(u / 2).toFixed(3)}" paint-order="stroke">${esc(label)}</text></g>`;
   }).join("");
   drawPanel(st);
+}
+
+function postName(p) {
+  // "guard post at waypoint 3, waits there for d1 at waypoint 5"
+  const waits = p.wait_for.map((w) => w.replace("#", " at waypoint "));
+  return `guard post at waypoint ${p.waypoint}, ` + (waits.length ? `waits there for ${waits.join(", ")}` : "held for the whole search");
+}
+
+function portalName(p) {
+  // "stairs-0-1 (stairs): its landing here, held by L0d3 until the whole building is searched"
+  const by = p.held_by.length ? `held by ${p.held_by.join(", ")} until the whole building is searched` : "held by no guard";
+  return `${p.id} (${p.category}): its landing here, ${by}`;
 }
 
 function drawPanel(st) {
@@ -127,13 +144,13 @@ function drawPanel(st) {
   const cleared = $("cleared");
   cleared.className = st.cleared ? "ok" : c.problem ? "bad" : "";
   cleared.textContent = st.cleared ? "CLEARED" : c.problem ? `cannot check: ${c.problem}` : c.cut_s !== null && c.cut_s !== undefined ? `as at ${fmt(c.cut_s, 1)} s, when a drone was last heard` : "";
-  const live = L.mode === "live";
+  const live = L.mode === "live" && L.following;
   $("drones-table").querySelector("tbody").innerHTML = st.drones.map((d) => `<tr data-id="${esc(d.id)}">
     <td style="color:${droneColour(d.id)}">${esc(d.id)}</td><td class="role-${esc(d.role)}">${esc(d.role)}</td>
-    <td${d.waits_for ? ' class="waits"' : ""}>${d.waits_for ? (d.waits_for.length ? "waits for " + esc(d.waits_for.join(", ")) : "ready") : esc(d.mode ?? "-")}${d.lost ? " (LOST)" : ""}</td><td>${fmt(d.battery_pct, 0, "%")}</td><td>${d.link_age_s !== null && L.mode !== "live" ? "≤ " : ""}${fmt(d.link_age_s, 1, " s")}</td>
+    <td${d.waits_for ? ' class="waits"' : ""}>${d.waits_for ? (d.waits_for.length ? "waits for " + esc(d.waits_for.join(", ")) : "ready") : esc(d.mode ?? "-")}${d.lost ? " (LOST)" : ""}</td><td>${fmt(d.battery_pct, 0, "%")}</td><td>${d.link_age_s !== null && !live ? "≤ " : ""}${fmt(d.link_age_s, 1, " s")}</td>
     <td>${d.x_m === null ? "-" : `${fmt(d.x_m)}, ${fmt(d.y_m)} @ ${fmt(d.alt_m)} m`}</td><td>${d.reached}/${d.waypoints}</td>
     <td>${live && d.holding ? `<button data-command="release ${esc(d.id)}" title="waits for ${esc(d.holding.join(", "))}">release</button>` : ""}</td></tr>`).join("");
-  if (L.mode !== "export") {
+  if (live || L.mode === "ended" || L.mode === "replay") {
     const last = L.history[L.history.length - 1];
     if (!last || last[0] !== st.t_s) L.history.push([st.t_s, st.contaminated.area_m2]);
   }
@@ -176,31 +193,106 @@ function startLive() {
     const cmd = e.target.closest("button[data-command]");
     if (cmd) command(cmd.dataset.command);
   });
+  L.timeline = { frames: [], shared: { regions: {}, routes: {}, posts: {} }, events: [], finished: false, frame_s: 0.5 };
+  $("replay").hidden = false;
+  $("live").hidden = false;
+  $("live").onclick = goLive;
+  $("play").onclick = () => (playing ? stop() : play());
+  $("slider").oninput = () => { stop(); scrub(+$("slider").value); };
   const source = new EventSource("api/events");
   source.addEventListener("state", (e) => {
     L.updates += 1;
     const st = JSON.parse(e.data);
-    draw(st);
-    $("link").textContent = "live";
+    L.live = st;
+    if (L.following) draw(st);
+    showLink();
     if (st.finished && L.mode === "live") {
       source.close();
       L.mode = "ended";
+      L.following = true;
+      $("live").hidden = true;
+      document.body.classList.remove("scrubbed");
       document.body.classList.add("replay");
       loadTimeline();
     }
   });
-  source.addEventListener("note", (e) => addEvent(JSON.parse(e.data)));
-  seedHistory();
+  source.addEventListener("note", (e) => {
+    const ev = JSON.parse(e.data);
+    L.notes.push(ev);
+    if (L.notes.length > 300) L.notes.shift();
+    if (L.following) addEvent(ev);
+  });
+  source.addEventListener("frames", () => growLive());
+  growLive();
   source.addEventListener("error", () => { $("link").textContent = "no connection to the run"; });
 }
 
-async function seedHistory() {
-  // the chart from the journal's start, not from when the page was opened
-  const tl = await (await fetch("api/timeline")).json();
-  const early = tl.frames.map((f) => [f.t_s, f.contaminated.area_m2]);
-  const last = early.length ? early[early.length - 1][0] : -Infinity;
-  L.history = early.concat(L.history.filter((p) => p[0] !== null && p[0] > last));
-  drawChart();
+function showLink() {
+  const tl = L.timeline, at = L.state ? L.state.t_s : null;
+  $("link").textContent = L.following ? "live" : `at ${fmt(at, 1)} s of ${fmt(L.live ? L.live.t_s : null, 1)} s: not live`;
+  $("live").textContent = L.following ? "● live" : "go live";
+  $("live").className = L.following ? "on" : "";
+  if (L.following && tl.frames.length) {
+    $("slider").value = tl.frames.length - 1;
+    $("replay-time").textContent = `live, ${fmt(L.live ? L.live.t_s : null, 1)} s`;
+  }
+}
+
+let growing = null;
+
+async function growLive() {
+  // the frames the run gained since the last fetch, their shared parts keyed apart from earlier ones
+  if (growing) { growing.again = true; return; }
+  growing = { again: false };
+  try {
+    const tl = L.timeline;
+    const part = await (await fetch(`api/timeline?since=${tl.frames.length}`)).json();
+    if (part.since === tl.frames.length) {
+      for (const [kind, values] of Object.entries(part.shared))
+        for (const [k, v] of Object.entries(values)) tl.shared[kind][`${part.since}.${k}`] = v;
+      for (const f of part.frames) {
+        f.routes = `${part.since}.${f.routes}`;
+        f.posts = `${part.since}.${f.posts}`;
+        f.contaminated.regions = `${part.since}.${f.contaminated.regions}`;
+        tl.frames.push(f);
+      }
+      Object.assign(tl, { events: part.events, floor: part.floor, portals: part.portals, frame_s: part.frame_s });
+      $("slider").max = Math.max(0, tl.frames.length - 1);
+      if (L.following) {
+        // the chart from the journal's start (not from when the page was opened), then live
+        const early = tl.frames.map((fr) => [fr.t_s, fr.contaminated.area_m2]);
+        const last = early.length ? early[early.length - 1][0] : -Infinity;
+        L.history = early.concat(L.history.filter((p) => p[0] !== null && p[0] > last));
+        drawChart();
+        showLink();
+      }
+    }
+  } finally {
+    const again = growing.again;
+    growing = null;
+    if (again) growLive();
+  }
+}
+
+function scrub(i) {
+  // a live run shown as it was at frame i; new frames and states keep arriving meanwhile
+  if (L.following) document.body.classList.add("scrubbed");
+  L.following = false;
+  showFrame(i);
+  showLink();
+}
+
+function goLive() {
+  stop();
+  L.following = true;
+  document.body.classList.remove("scrubbed");
+  const tl = L.timeline;
+  L.history = tl.frames.map((f) => [f.t_s, f.contaminated.area_m2]);
+  if (L.live) draw(L.live);
+  const list = $("events");
+  list.innerHTML = "";
+  L.notes.forEach(addEvent);
+  showLink();
 }
 
 async function command(text) {
@@ -226,7 +318,7 @@ async function command(text) {
 // --- replay -----------------------------------------------------------------------------------
 
 function expand(tl, f) {
-  const st = Object.assign({}, f, { floor: tl.floor, routes: tl.shared.routes[f.routes], posts: tl.shared.posts[f.posts] });
+  const st = Object.assign({}, f, { floor: tl.floor, portals: tl.portals || [], routes: tl.shared.routes[f.routes], posts: tl.shared.posts[f.posts] });
   st.contaminated = Object.assign({}, f.contaminated, { regions: tl.shared.regions[f.contaminated.regions] });
   return st;
 }
@@ -265,11 +357,12 @@ function startReplay(tl, fromServer) {
 function play() {
   const tl = L.timeline, slider = $("slider");
   if (+slider.value >= tl.frames.length - 1) slider.value = 0;
+  if (L.mode === "live") scrub(+slider.value);
   $("play").textContent = "Pause";
   const tick = () => {
     const i = +slider.value + 1;
-    if (i >= tl.frames.length) { if (tl.finished) stop(); return; }
-    showFrame(i);
+    if (i >= tl.frames.length) { if (L.mode === "live") goLive(); else if (tl.finished) stop(); return; }
+    if (L.mode === "live") scrub(i); else showFrame(i);
   };
   playing = setInterval(tick, (1000 * tl.frame_s) / +$("speed").value);
   $("speed").onchange = () => { if (playing) { stop(); play(); } };
@@ -299,12 +392,24 @@ async function growTimeline() {
   if (!tl.finished) setTimeout(growTimeline, 1000);
 }
 
+function offline(files) {
+  // an exported replay: its download links give the journal and the plan embedded in it
+  for (const [id, text, type] of [["get-journal", files.journal, "application/x-ndjson"], ["get-plan", files.plan, "application/json"]]) {
+    const a = $(id);
+    if (text === null) a.hidden = true;
+    else a.href = URL.createObjectURL(new Blob([text], { type }));
+  }
+}
+
 function boot() {
   const embedded = $("timeline-data");
   if (embedded) {
+    offline(JSON.parse($("files-data").textContent));
     startReplay(JSON.parse(embedded.textContent), null);
     return;
   }
+  $("get-journal").setAttribute("href", "api/journal"); // served: the server's downloads
+  $("get-plan").setAttribute("href", "api/plan");
   fetch("api/state")
     .then((r) => r.json())
     .then((st) => (st.mode === "live" ? startLive() : loadTimeline()))
