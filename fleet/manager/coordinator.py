@@ -36,7 +36,8 @@ vehicle got past k). Being told to go there is never evidence, and neither is wa
 ArduCopter never sends (MISSION_ITEM_REACHED for NAV_TAKEOFF, or for NAV_LOITER_UNLIM, which
 never completes). A guard hold is released (SetCurrent to `resume_seq`) when the guard's
 MISSION_CURRENT is the hold item, it is at its post, and every `wait_for` event has been
-reached. A guard at its hold is never "stuck".
+reached (the rule and the holds' bookkeeping: `fleet.manager.holds`). A guard at its hold is
+never "stuck".
 
 "At" a point, for a plan robust to a position error M > 0 (`RunConfig.position_error_m`): within
 M of it and settled (its reported speed below `settle_speed_m_s` for `settle_s` of the vehicle's
@@ -104,9 +105,10 @@ from fleet.manager.events import (
     TroubleKind,
     TruePosition,
 )
+from fleet.manager.holds import GuardHolds, Reached, waits_for, waits_met
 from fleet.manager.run_state import DronePhase, DroneRecord, DroneView, ReplanNeed, RunConfig, RunPhase
 from missions.mission import End
-from missions.mission_map import DroneMap, Hold, Launch, MissionMap
+from missions.mission_map import DroneMap, Launch, MissionMap
 from planner.errors import PlannerError
 from planner.points import Point
 
@@ -338,7 +340,7 @@ class RunCoordinator:
         if cmd is None:
             return
         if self.phase is RunPhase.REPLANNING:  # every vehicle holds: no start-up step goes on
-            d.releasing = None
+            d.holds.abandon()
             if not ev.ok and isinstance(cmd, SetMode) and cmd.mode == "HOLD":
                 d.retry = (now + self.config.retry_s, cmd)  # holding is not optional
             return
@@ -346,12 +348,11 @@ class RunCoordinator:
             self._on_refused(d, cmd, ev, now)
             return
         d.failures = 0
-        if isinstance(cmd, SetCurrent) and d.releasing is not None:
-            self._note(NoteKind.HOLD_RELEASED, d.id, f"waypoint {d.releasing} (item {cmd.seq})")
-            if d.map.lands and d.releasing == max((h.waypoint for h in d.map.holds), default=-1):  # its post
+        if isinstance(cmd, SetCurrent) and d.holds.releasing is not None:
+            k, relieved = d.holds.accepted()
+            self._note(NoteKind.HOLD_RELEASED, d.id, f"waypoint {k} (item {cmd.seq})")
+            if relieved:  # its post
                 self._note(NoteKind.RELIEVED, d.id, "its relief stands by: it leaves its post to land")
-            d.released.add(d.releasing)
-            d.releasing = None
         elif d.phase is DronePhase.GUIDED and isinstance(cmd, SetMode):
             d.phase = DronePhase.ARMING
             self._send(Arm(d.id))
@@ -369,9 +370,8 @@ class RunCoordinator:
 
     def _on_refused(self, d: DroneRecord, cmd: Command, ev: CommandDone, now: float) -> None:
         self._note(NoteKind.COMMAND_FAILED, d.id, f"{type(cmd).__name__}: {ev.detail}")
-        if isinstance(cmd, SetCurrent) and d.releasing is not None:
-            d.releasing = None
-            d.release_after = now + self.config.retry_s
+        if isinstance(cmd, SetCurrent) and d.holds.releasing is not None:
+            d.holds.refused(now, self.config.retry_s)
             return
         d.failures += 1
         if self.phase in (RunPhase.STARTING, RunPhase.RESTAGING) and d.failures > self.config.max_start_retries:
@@ -398,9 +398,9 @@ class RunCoordinator:
                 d.active = False
                 continue
             d.map, d.waypoints, d.route = team[d.id], tuple(ev.waypoints[d.id]), list(ev.routes[d.id])
-            d.reached, d.released, d.releasing, d.following = {}, set(), None, False
+            d.reached, d.holds, d.following = {}, GuardHolds(d.map), False
             d.current_seq, d.waiting, d.waived = None, None, None
-            d.failures, d.retry, d.release_after, d.moved_at, d.anchor = 0, None, float("-inf"), None, None
+            d.failures, d.retry, d.moved_at, d.anchor = 0, None, None, None
             d.active = True
             self._send(SetMode(d.id, "GUIDED"))
             d.spare = False
@@ -443,8 +443,8 @@ class RunCoordinator:
             held = self.drones.get(ev.drone or "")
             if held is None or held.hold is None:
                 self._note(NoteKind.NOTHING_TO_RELEASE, ev.drone, "not at a hold")
-            elif held.releasing is None:
-                self._release(held, held.hold)
+            elif held.holds.releasing is None:
+                self._send(held.holds.release(held.id, held.hold))
 
     # --- decisions --------------------------------------------------------------------------
 
@@ -482,7 +482,7 @@ class RunCoordinator:
 
     def _is_post(self, d: DroneRecord, k: int) -> bool:
         """Waypoint k is a guard post of a robust plan (reached only once held: `_at`)."""
-        return self.config.position_error_m > 0 and d.map.hold_at(k) is not None
+        return self.config.position_error_m > 0 and d.holds.post(k)
 
     def _live(self) -> list[DroneRecord]:
         return [d for d in self.drones.values() if not d.lost]
@@ -511,12 +511,8 @@ class RunCoordinator:
             d.phase = DronePhase.FINISHED
             self._check_cleared(now)
 
-    def _release(self, d: DroneRecord, hold: Hold) -> None:
-        d.releasing = hold.waypoint
-        self._send(SetCurrent(d.id, hold.resume_seq))
-
-    def _waits_met(self, hold: Hold) -> bool:
-        return all(w.waypoint in self.drones[w.drone].reached for w in hold.wait_for if w.drone in self.drones)
+    def _reached(self) -> Reached:
+        return {x.id: x.reached for x in self.drones.values()}
 
     def _trouble(self, d: DroneRecord, kind: TroubleKind, now: float, detail: str) -> None:
         if kind in d.troubles:
@@ -666,18 +662,12 @@ class RunCoordinator:
                 self._note(NoteKind.TEAM_READY, None, "at waypoint 0, waiting for the other teams")
         if self.phase is RunPhase.SEARCHING:
             self._launch_reliefs(now)
+            reached = self._reached()
             for d in self._team():
-                if now >= d.release_after:
-                    d.release_after = float("-inf")  # a deadline only: decisions read the same
+                d.holds.tick(now)
                 hold = d.hold
-                if (
-                    hold is not None
-                    and d.releasing is None
-                    and d.release_after == float("-inf")
-                    and self._at(d, hold.waypoint)  # at the hold item, and at its post
-                    and self._waits_met(hold)
-                ):
-                    self._release(d, hold)
+                if hold is not None and d.holds.due(hold, self._at(d, hold.waypoint), reached):
+                    self._send(d.holds.release(d.id, hold))
                 if (
                     d.phase is DronePhase.FLYING
                     and hold is None
@@ -802,7 +792,7 @@ class RunCoordinator:
             return False
         if x.phase in (DronePhase.FLYING, DronePhase.STARTING):
             hold = x.hold
-            return hold is None or self._waits_met(hold) or all(w.drone != d.id for w in hold.wait_for)
+            return hold is None or waits_met(hold, self._reached()) or not waits_for(hold, d.id)
         return x.phase in (DronePhase.STAGING, DronePhase.HOMING, DronePhase.ENDING)
 
     def _start_search(self, now: float) -> None:
@@ -877,8 +867,8 @@ class RunCoordinator:
                 times.append(d.retry[0])
             if d.disarmed_at is not None:
                 times.append(d.disarmed_at + self.config.disarm_grace_s)
-            if d.release_after > float("-inf"):
-                times.append(d.release_after)
+            if (retry := d.holds.deadline()) is not None:
+                times.append(retry)
             if d.goto_due is not None:
                 times.append(d.goto_due)
             if (

@@ -8,6 +8,7 @@ from dataclasses import dataclass
 from enum import Enum
 
 from fleet.manager.events import Command, Position, Status, Trouble, TroubleKind
+from fleet.manager.holds import GuardHolds
 from missions.mission import End
 from missions.mission_map import DroneMap, Hold
 
@@ -101,13 +102,11 @@ class DroneRecord:
         self.status: Status | None = None
         self.current_seq: int | None = None
         self.reached: dict[int, float] = {}  # plan waypoint -> when the evidence came
-        self.released: set[int] = set()  # hold waypoints released
-        self.releasing: int | None = None  # hold waypoint whose release is in flight
+        self.holds = GuardHolds(entry)  # its guard holds and their release
         self.following = False  # saw the mission restart at its first items
         self.lost = False
         self.failures = 0
         self.retry: tuple[float, Command] | None = None
-        self.release_after = float("-inf")  # a refused release is decided again from then
         self.goto_due: float | None = None
         self.moved_at: float | None = None
         self.anchor: tuple[float, float] | None = None
@@ -127,10 +126,7 @@ class DroneRecord:
     @property
     def hold(self) -> Hold | None:
         """The unreleased hold the vehicle is at (its current item), if any."""
-        for h in self.map.holds:
-            if h.seq == self.current_seq and h.waypoint not in self.released:
-                return h
-        return None
+        return self.holds.at(self.current_seq)
 
 
 @dataclass(frozen=True)
