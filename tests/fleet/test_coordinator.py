@@ -4,12 +4,12 @@ arrival, refusals, lost drones, the operator, the end, and replay from the journ
 from __future__ import annotations
 
 import pytest
-from fleet_helpers import ORIGIN, mission_map, ring_plan, waypoints
+from coordinator_harness import ALT, Script
+from fleet_helpers import ORIGIN, waypoints
 
 from fleet.manager.coordinator import RunCoordinator
 from fleet.manager.events import (
     Arm,
-    CommandDone,
     Go,
     GoTo,
     ItemReached,
@@ -33,63 +33,6 @@ from fleet.manager.run_state import DronePhase, RunConfig, RunPhase
 from missions.mission import End
 from planner.floors.floorplan import floor_from_rings
 from planner.plan_file import DronePlan, Plan, WaitFor, Waypoint
-
-ALT = 3.0
-
-
-class Script:
-    """A coordinator, a clock, and every command it sent; answers commands on request."""
-
-    def __init__(self, plan=None, **config):
-        self.plan = plan or ring_plan()
-        self.map = mission_map(self.plan)
-        self.coord = RunCoordinator(self.map, waypoints(self.plan), RunConfig(altitude_m=ALT, **config))
-        self.now = 1000.0
-        self.sent = []
-        self.notes = []
-
-    def poll(self, dt: float = 0.1):
-        self.now += dt
-        out = self.coord.poll(self.now)
-        self.sent += out
-        self.notes += self.coord.notes()
-        return out
-
-    def send(self, event):
-        self.coord.handle(event, self.now)
-        self.notes += self.coord.notes()
-
-    def answer(self, cmds, ok=True, detail=""):
-        for c in cmds:
-            if not isinstance(c, GoTo):
-                self.send(CommandDone(c.drone, c.command_id, ok, detail))
-
-    def at(self, drone, x, y, alt=ALT):
-        self.send(Position(drone, x, y, alt))
-
-    def to_search(self, restart_seen: bool = True):
-        """Every drone through GUIDED, arm, takeoff and staging to the search's start (and,
-        with `restart_seen`, the vehicles' MISSION_CURRENT of their first item)."""
-        self.answer(self.poll())  # GUIDED
-        self.answer(self.poll())  # Arm
-        self.answer(self.poll())  # Takeoff
-        for d in self.plan.drones:
-            self.at(d.id, 0.0, 0.0)  # climbed over home: off to waypoint 0
-        goto = self.poll()
-        for d in self.plan.drones:
-            self.at(d.id, d.waypoints[0].x, d.waypoints[0].y)
-        self.answer(self.poll())  # search started: SetCurrent(first item)
-        self.answer(self.poll())  # AUTO
-        if restart_seen:
-            for d in self.plan.drones:
-                self.send(MissionCurrent(d.id, 1))
-        return goto
-
-    def of(self, kind, drone=None):
-        return [c for c in self.sent if isinstance(c, kind) and (drone is None or c.drone == drone)]
-
-    def what(self):
-        return [n.what for n in self.notes if not isinstance(n, Trouble)]
 
 
 def test_start_up_goes_guided_arm_takeoff_then_to_waypoint_zero_and_auto():

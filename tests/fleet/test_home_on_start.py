@@ -8,13 +8,13 @@ from __future__ import annotations
 import dataclasses
 import math
 
-from fleet_helpers import CELL_M, mission_map, ring_plan, targets, vehicles_on_starts, waypoints, write_outdir
+from coordinator_harness import Script
+from fleet_helpers import CELL_M, ring_plan, targets, vehicles_on_starts, write_outdir
 
-from fleet.manager.coordinator import RunCoordinator
-from fleet.manager.events import CommandDone, GoTo, Position, SetCurrent
+from fleet.manager.events import GoTo, SetCurrent
 from fleet.manager.journal import flown_tracks, read_journal
 from fleet.manager.live import RunOptions, run_search
-from fleet.manager.run_state import DronePhase, RunConfig, RunPhase
+from fleet.manager.run_state import DronePhase, RunPhase
 from mavlink_io.mock.runner import Simulation
 from missions.mission import End
 from planner.verifier import verify_tracks
@@ -22,26 +22,17 @@ from planner.verifier import verify_tracks
 ALT_M = 1.5  # the plans' default altitude: the climb's report at 90 % of it is already within 0.5 m
 
 
-def _answer(coord, cmds, now):
-    for c in cmds:
-        if not isinstance(c, GoTo):
-            coord.handle(CommandDone(c.drone, c.command_id, True, ""), now)
-
-
 def test_one_report_over_waypoint_zero_at_altitude_ends_the_climb_and_the_staging():
     plan = ring_plan()
-    coord = RunCoordinator(mission_map(plan), waypoints(plan), RunConfig(altitude_m=ALT_M))
-    now = 0.0
+    s = Script(plan, altitude_m=ALT_M)
     for _ in range(3):  # GUIDED, arm, take-off
-        now += 0.1
-        _answer(coord, coord.poll(now), now)
+        s.answer(s.poll())
     for d in plan.drones:  # climbing right over waypoint 0; the last report there, nothing after
-        coord.handle(Position(d.id, d.waypoints[0].x, d.waypoints[0].y, 0.5), now)
-        coord.handle(Position(d.id, d.waypoints[0].x, d.waypoints[0].y, ALT_M), now)
-    assert {v.drone: v.phase for v in coord.view()} == {"d1": DronePhase.READY, "d2": DronePhase.READY}
-    now += 0.1
-    starts = [c for c in coord.poll(now) if not isinstance(c, GoTo)]
-    assert coord.phase is RunPhase.SEARCHING
+        s.at(d.id, d.waypoints[0].x, d.waypoints[0].y, 0.5)
+        s.at(d.id, d.waypoints[0].x, d.waypoints[0].y, ALT_M)
+    assert {v.drone: v.phase for v in s.coord.view()} == {"d1": DronePhase.READY, "d2": DronePhase.READY}
+    starts = [c for c in s.poll() if not isinstance(c, GoTo)]
+    assert s.coord.phase is RunPhase.SEARCHING
     assert [(type(c), c.drone) for c in starts] == [(SetCurrent, "d1"), (SetCurrent, "d2")]
 
 

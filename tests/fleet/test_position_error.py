@@ -8,50 +8,33 @@ from __future__ import annotations
 import dataclasses
 import math
 
+import coordinator_harness
 import pytest
-from fleet_helpers import CELL_M, mission_map, ring_plan, sim_vehicles, targets, waypoints, write_outdir
+from coordinator_harness import ALT
+from fleet_helpers import CELL_M, ring_plan, sim_vehicles, targets, write_outdir
 
 from fleet.cli import main
 from fleet.errors import PreflightRefused
-from fleet.manager.coordinator import RunCoordinator
-from fleet.manager.events import CommandDone, GoTo, MissionCurrent, Position, SetCurrent
+from fleet.manager.events import MissionCurrent, Position, SetCurrent
 from fleet.manager.journal import TrackKind, flown_tracks, read_journal
 from fleet.manager.live import RunOptions, run_search
-from fleet.manager.run_state import DronePhase, RunConfig, RunPhase
+from fleet.manager.run_state import DronePhase, RunPhase
 from mavlink_io.firmware import ArduPilot, Px4
 from mavlink_io.mock.runner import Simulation
 
-ALT = 3.0
 SPEEDUP = 20.0
 
 
-class Script:
-    """A coordinator for the ring plan at position error `m`, fed scripted telemetry with the
-    vehicle's own clock (`vt`)."""
+class Script(coordinator_harness.Script):
+    """The ring plan at position error `m`, its reports with the vehicle's own clock (`vt`)."""
 
     def __init__(self, m: float):
-        self.plan = ring_plan()
-        self.map = mission_map(self.plan)
-        self.coord = RunCoordinator(self.map, waypoints(self.plan), RunConfig(altitude_m=ALT, position_error_m=m))
-        self.now = 1000.0
+        super().__init__(position_error_m=m)
         self.vt = 50.0
-        self.sent: list = []
-
-    def poll(self, dt: float = 0.1):
-        self.now += dt
-        out = self.coord.poll(self.now)
-        self.sent += out
-        self.coord.notes()
-        return out
-
-    def answer(self, cmds):
-        for c in cmds:
-            if not isinstance(c, GoTo):
-                self.coord.handle(CommandDone(c.drone, c.command_id, True), self.now)
 
     def at(self, drone, x, y, speed=0.0, dt=0.25):
         self.vt += dt
-        self.coord.handle(Position(drone, x, y, ALT, speed, self.vt), self.now)
+        self.send(Position(drone, x, y, ALT, speed, self.vt))
 
     def airborne(self):
         for _ in range(3):  # GUIDED, Arm, Takeoff
@@ -59,9 +42,6 @@ class Script:
         for d in ("d1", "d2"):
             self.at(d, 0.0, 0.0)
         self.poll()
-
-    def phase(self, drone):
-        return {v.drone: v.phase for v in self.coord.view()}[drone]
 
 
 def test_a_drone_0_28_m_from_its_post_is_not_ready_at_m_0_2():

@@ -128,24 +128,17 @@ def test_tracks_file_keeps_take_offs_and_landings():
 def test_a_relief_waits_for_a_late_explorer_but_not_for_a_guard():
     """Past their take-off times, s2 (relieving the guard d2, at its post) takes off, while s1
     stays on the ground until d1, running late, is within s1's transit time of the hand-over."""
-    from fleet_helpers import mission_map, waypoints
+    from coordinator_harness import Script
 
-    from fleet.manager.coordinator import RunCoordinator
-    from fleet.manager.events import CommandDone, GoTo, ItemReached, Position, SetMode
-    from fleet.manager.run_state import RunConfig
+    from fleet.manager.events import ItemReached, SetMode
 
     plan = _relief_plan()
-    coord = RunCoordinator(mission_map(plan), waypoints(plan), RunConfig(altitude_m=3.0))
-    now, sent = 1000.0, []
+    s = Script(plan)
+    coord, sent = s.coord, s.sent
 
     def poll(dt=0.1):
-        nonlocal now
-        now += dt
-        out = coord.poll(now)
-        sent.extend(out)
-        for c in out:
-            if not isinstance(c, GoTo):
-                coord.handle(CommandDone(c.drone, c.command_id, True, ""), now)
+        out = s.poll(dt)
+        s.answer(out)
         return out
 
     for _ in range(3):  # GUIDED, arm, take-off: d1 and d2 only
@@ -153,7 +146,7 @@ def test_a_relief_waits_for_a_late_explorer_but_not_for_a_guard():
     assert {c.drone for c in sent} == {"d1", "d2"}
     for d in ("d1", "d2"):
         start = plan.drone(d).waypoints[0]
-        coord.handle(Position(d, start.x, start.y, 3.0), now)  # climbed, at waypoint 0: ready
+        s.at(d, start.x, start.y)  # climbed, at waypoint 0: ready
     poll()
     poll()
     assert coord.phase is RunPhase.SEARCHING
@@ -162,8 +155,8 @@ def test_a_relief_waits_for_a_late_explorer_but_not_for_a_guard():
     guided = {c.drone for c in sent if isinstance(c, SetMode) and c.mode == "GUIDED"}
     assert "s2" in guided and "s1" not in guided
     x, y = plan.drone("d1").waypoints[-1].x, plan.drone("d1").waypoints[-1].y  # d1's hand-over point
-    coord.handle(ItemReached("d1", coord.mission_map.drone("d1").reach_seq[1]), now)  # round the corner
-    coord.handle(Position("d1", x, y - 2.0, 3.0), now)  # and 2 m short of it: 0.4 s to go at 5 m/s
+    s.send(ItemReached("d1", coord.mission_map.drone("d1").reach_seq[1]))  # round the corner
+    s.at("d1", x, y - 2.0)  # and 2 m short of it: 0.4 s to go at 5 m/s
     poll()
     assert launches["s1"].handover_s - launches["s1"].takeoff_s > 0.4
     assert "s1" in {c.drone for c in sent if isinstance(c, SetMode) and c.mode == "GUIDED"}

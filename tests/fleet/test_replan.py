@@ -6,7 +6,9 @@ from __future__ import annotations
 
 import math
 
+import coordinator_harness
 import shapely
+from coordinator_harness import ALT
 from fleet_helpers import ORIGIN, mission_map, ring_plan, waypoints
 
 from fleet.manager.coordinator import RunCoordinator
@@ -17,7 +19,6 @@ from fleet.manager.events import (
     ItemReached,
     LinkLost,
     MissionCurrent,
-    Position,
     ReplanFailed,
     Replanned,
     SetCurrent,
@@ -35,55 +36,18 @@ from missions.build import build_missions
 from planner.floors.transit import transit_route
 from planner.plan_file import DronePlan, Plan, WaitFor, Waypoint
 
-ALT = 3.0
 TROUBLE = Trouble("d1", TroubleKind.LOST, 5.0)
 
 
-class Script:
+class Script(coordinator_harness.Script):
+    """The ring's team re-planning with the spare s1."""
+
     def __init__(self, spares=("s1",)):
-        self.plan = ring_plan()
-        self.coord = RunCoordinator(
-            mission_map(self.plan), waypoints(self.plan), RunConfig(altitude_m=ALT), spares=spares, replan=True
-        )
-        self.now = 1000.0
-        self.sent = []
-        self.notes = []
-        self.events = []
-
-    def poll(self, dt=0.1):
-        self.now += dt
-        self.events.append((self.now, None))
-        out = self.coord.poll(self.now)
-        self.sent += out
-        self.notes += self.coord.notes()
-        return out
-
-    def send(self, ev):
-        self.events.append((self.now, ev))
-        self.coord.handle(ev, self.now)
-        self.notes += self.coord.notes()
-
-    def answer(self, cmds):
-        for c in cmds:
-            if not isinstance(c, GoTo):
-                self.send(CommandDone(c.drone, c.command_id, True))
-
-    def at(self, drone, x, y, alt=ALT):
-        self.send(Position(drone, x, y, alt))
+        super().__init__(spares=spares, replan=True)
 
     def to_search(self):
         self.at("s1", 6.0, 0.0, 0.0)  # the spare, on the ground
-        for _ in range(3):
-            self.answer(self.poll())
-        for d in self.plan.drones:
-            self.at(d.id, d.waypoints[0].x, d.waypoints[0].y)
-        self.answer(self.poll())
-        self.answer(self.poll())
-        for d in self.plan.drones:
-            self.send(MissionCurrent(d.id, 1))
-
-    def what(self):
-        return [n.what for n in self.notes if not isinstance(n, Trouble)]
+        return super().to_search(over_home=False)
 
 
 def second_plan() -> Plan:
