@@ -14,8 +14,8 @@ from mavlink_io.errors import MavlinkIOError
 from missions.errors import MissionError
 from planner.errors import PlannerError
 
-# Each command lives in `fleet/commands/<name>.py`, whose `register(subparsers, help)` adds its
-# parser with the default `run(args) -> int`. Only the command given is imported, so `fleet --help`
+# Each command lives in `fleet/commands/<name>.py`: its `DESCRIPTION`, `arguments(parser)` adding
+# its options and `run(args) -> int`. Only the command given is imported, so `fleet --help`
 # and short commands start fast. Each package's root error carries the exit status `exit_code`.
 COMMANDS = {
     "plan": "plan a guaranteed search of a floor and verify it",
@@ -50,7 +50,10 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     for name, help_text in COMMANDS.items():
         if command is None or name == command:
-            importlib.import_module(f"fleet.commands.{name}").register(sub, help_text)
+            module = importlib.import_module(f"fleet.commands.{name}")
+            p = sub.add_parser(name, help=help_text, description=module.DESCRIPTION)
+            module.arguments(p)
+            p.set_defaults(run=module.run)
         else:
             sub.add_parser(name, help=help_text, add_help=False)
     return parser

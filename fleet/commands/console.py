@@ -24,18 +24,18 @@ from planner.floors.geodesy import LocalFrame
 _MODES = {OperatorAction.PAUSE: "HOLD", OperatorAction.RESUME: "AUTO", OperatorAction.ABORT: "RTL"}
 
 
-def register(subparsers, help_text: str) -> None:
-    p = subparsers.add_parser(
-        "console",
-        help=help_text,
-        description="Show every vehicle heard on the links (id, sysid, mode, armed, battery, position, "
-        "current item of its mission, home excluded, heartbeat age) and the event log. Named as "
-        "fleet run names them (--vehicle ID=CONNECTION, or --sysid ID=N on a --connect link) and, "
-        "given the OUTDIR being flown, placed in its plan's metres, the table reads as fleet run's. "
-        "Commands on standard input: pause (all hold where they are: ArduCopter BRAKE, PX4 Hold), "
-        "resume (all AUTO), abort (all RTL), release ID or SYSID (move that vehicle's current "
-        "mission item one past its hold).",
-    )
+DESCRIPTION = (
+    "Show every vehicle heard on the links (id, sysid, mode, armed, battery, position, "
+    "current item of its mission, home excluded, heartbeat age) and the event log. Named as "
+    "fleet run names them (--vehicle ID=CONNECTION, or --sysid ID=N on a --connect link) and, "
+    "given the OUTDIR being flown, placed in its plan's metres, the table reads as fleet run's. "
+    "Commands on standard input: pause (all hold where they are: ArduCopter BRAKE, PX4 Hold), "
+    "resume (all AUTO), abort (all RTL), release ID or SYSID (move that vehicle's current "
+    "mission item one past its hold)."
+)
+
+
+def arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "outdir",
         nargs="?",
@@ -64,7 +64,6 @@ def register(subparsers, help_text: str) -> None:
         help="the drone ids of the vehicles heard on --connect links, as fleet run takes them",
     )
     p.add_argument("--duration", type=float, metavar="S", help="stop after this many seconds")
-    p.set_defaults(run=run)
 
 
 class _Operations:

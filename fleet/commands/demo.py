@@ -37,17 +37,16 @@ from missions.mission import End
 from missions.outdir import JOURNAL_FILE, Outdir
 from planner.verifier import format_report, verify_track_set
 
+DESCRIPTION = (
+    f"Plan a bundled floor that needs a team (default {DEFAULT_FLOOR.name}; if the team "
+    f"planner finds no plan in time, the one-drone {FALLBACK_FLOOR.name}), write its missions at a "
+    "fixed origin, start one mock ArduCopter per drone on loopback TCP, fly the search live "
+    "(fleet run) faster than real time and check the journal (fleet verify). "
+    "Exit 0 only if the flown tracks verify as cleared."
+)
 
-def register(subparsers, help_text: str) -> None:
-    p = subparsers.add_parser(
-        "demo",
-        help=help_text,
-        description=f"Plan a bundled floor that needs a team (default {DEFAULT_FLOOR.name}; if the team "
-        f"planner finds no plan in time, the one-drone {FALLBACK_FLOOR.name}), write its missions at a "
-        "fixed origin, start one mock ArduCopter per drone on loopback TCP, fly the search live "
-        "(fleet run) faster than real time and check the journal (fleet verify). "
-        "Exit 0 only if the flown tracks verify as cleared.",
-    )
+
+def arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--floor", type=Path, metavar="FLOOR", help="plan this floor instead of the bundled one")
     p.add_argument(
         "--drones",
@@ -87,7 +86,6 @@ def register(subparsers, help_text: str) -> None:
     add_web_options(p)
     add_verbose(p)
     add_output(p, type=Path, help="output folder (default: a new labyrinth-demo-* folder in the temp directory)")
-    p.set_defaults(run=run)
 
 
 def run(args: argparse.Namespace) -> int:

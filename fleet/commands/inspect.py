@@ -19,16 +19,16 @@ from planner.floors.venues import is_venue, read_building
 _METRES = number("number of metres", positive=False)
 
 
-def register(subparsers, help_text: str) -> None:
-    p = subparsers.add_parser(
-        "inspect",
-        help=help_text,
-        description="Load FLOOR (local JSON in m/cm/mm, GeoJSON or WKT), clean and validate it, and print "
-        "vertices, reflex vertices, holes, area, bounding box, origin and the doors closed by the "
-        "drone clearance. A building (IMDF folder or zip, OSM indoor .osm/.xml or a folder of them): "
-        "its levels, units by category, openings and connectors. Bad input: one line naming file, "
-        "ring and vertex (or feature id); exit status 2.",
-    )
+DESCRIPTION = (
+    "Load FLOOR (local JSON in m/cm/mm, GeoJSON or WKT), clean and validate it, and print "
+    "vertices, reflex vertices, holes, area, bounding box, origin and the doors closed by the "
+    "drone clearance. A building (IMDF folder or zip, OSM indoor .osm/.xml or a folder of them): "
+    "its levels, units by category, openings and connectors. Bad input: one line naming file, "
+    "ring and vertex (or feature id); exit status 2."
+)
+
+
+def arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("floor", metavar="FLOOR", help="floor plan file, IMDF folder or zip, or OSM XML")
     add_venue_arguments(p, level=False)
     p.add_argument(
@@ -56,7 +56,6 @@ def register(subparsers, help_text: str) -> None:
         help="WGS84 origin of the local frame (GeoJSON default: the floor's centroid)",
     )
     p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
-    p.set_defaults(run=run)
 
 
 def summary(floor: Floor, unsimplified: Floor, space: FlyableSpace, simplify_m: float) -> dict:

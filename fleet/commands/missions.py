@@ -20,14 +20,13 @@ from planner.floors.geodesy import GeoOrigin
 from planner.levels.search import on_level
 from planner.plan_file import read_plan, write_plan
 
+DESCRIPTION = (
+    "Write OUTDIR/missions/<drone>.waypoints (QGC WPL 110), <drone>.plan "
+    "(QGroundControl) and mission_map.json for every drone of a pursuit-plan/1 file."
+)
 
-def register(subparsers, help_text: str) -> None:
-    p = subparsers.add_parser(
-        "missions",
-        help=help_text,
-        description="Write OUTDIR/missions/<drone>.waypoints (QGC WPL 110), <drone>.plan "
-        "(QGroundControl) and mission_map.json for every drone of a pursuit-plan/1 file.",
-    )
+
+def arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "plan",
         metavar="PLAN.json",
@@ -62,7 +61,6 @@ def register(subparsers, help_text: str) -> None:
         help=f"hold time at each waypoint after the first, so the drone settles on it (default {DWELL_S:g})",
     )
     add_output(p, required=True, old=("--outdir",), help="output folder (its missions/ subfolder)")
-    p.set_defaults(run=run)
 
 
 def run(args: argparse.Namespace) -> int:

@@ -54,16 +54,16 @@ def _drones(text: str) -> int | None:
     return n
 
 
-def register(subparsers, help_text: str) -> None:
-    p = subparsers.add_parser(
-        "plan",
-        help=help_text,
-        description="Plan how drones fly so that an evader hiding anywhere, arbitrarily fast and knowing the "
-        "plan, is necessarily seen. Writes OUTDIR/plan.json (pursuit-plan/1), OUTDIR/plan.png and "
-        "OUTDIR/planner_debug.json (critical points, visibility graph G_v, surveillance-graph search G_s); "
-        "with an origin also the missions. Exit 0 planned and verified, 1 no plan with these drones, "
-        "2 bad input, 3 time limit, 4 the plan failed its own verification (a bug).",
-    )
+DESCRIPTION = (
+    "Plan how drones fly so that an evader hiding anywhere, arbitrarily fast and knowing the "
+    "plan, is necessarily seen. Writes OUTDIR/plan.json (pursuit-plan/1), OUTDIR/plan.png and "
+    "OUTDIR/planner_debug.json (critical points, visibility graph G_v, surveillance-graph search G_s); "
+    "with an origin also the missions. Exit 0 planned and verified, 1 no plan with these drones, "
+    "2 bad input, 3 time limit, 4 the plan failed its own verification (a bug)."
+)
+
+
+def arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "floor", metavar="FLOOR", help="floor plan (local JSON metres, GeoJSON, WKT), or a building (IMDF, OSM XML)"
     )
@@ -137,7 +137,6 @@ def register(subparsers, help_text: str) -> None:
     p.add_argument("--no-verify", action="store_true", help="skip the independent verification")
     add_worker_arguments(p)
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bars on the terminal")
-    p.set_defaults(run=run)
 
 
 def _count(drones: int) -> str:

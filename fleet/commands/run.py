@@ -39,21 +39,21 @@ from planner.verifier.building import format_building_report
 _SPARE_NAME = re.compile(r"^[A-Za-z0-9_.-]+$")
 
 
-def register(subparsers, help_text: str) -> None:
-    p = subparsers.add_parser(
-        "run",
-        help=help_text,
-        description="Wait for every vehicle, run the pre-flight checks (refusing with a report if any "
-        "fails), upload and verify the missions, take off, bring every drone to its first waypoint, "
-        "start the missions together and release each guard hold once the drones it waits for have "
-        "really reached their waypoints; land or return at the end and check what was flown. "
-        "Everything goes to OUTDIR/run.jsonl; started again on the same OUTDIR, it resumes the run. "
-        "When a drone of the team is lost, rebooted, low on battery or stuck, every vehicle holds, the "
-        "team deliberates and re-plans the floor (OUTDIR/replan-N/), a --spare joining when the team is "
-        "too small; without enough drones the run halts and reports what may be contaminated. "
-        "Operator commands on standard input, one a line: pause, resume, abort, release DRONE. "
-        "Exit 0 when the search ended and the flown tracks verify as cleared, 1 if not.",
-    )
+DESCRIPTION = (
+    "Wait for every vehicle, run the pre-flight checks (refusing with a report if any "
+    "fails), upload and verify the missions, take off, bring every drone to its first waypoint, "
+    "start the missions together and release each guard hold once the drones it waits for have "
+    "really reached their waypoints; land or return at the end and check what was flown. "
+    "Everything goes to OUTDIR/run.jsonl; started again on the same OUTDIR, it resumes the run. "
+    "When a drone of the team is lost, rebooted, low on battery or stuck, every vehicle holds, the "
+    "team deliberates and re-plans the floor (OUTDIR/replan-N/), a --spare joining when the team is "
+    "too small; without enough drones the run halts and reports what may be contaminated. "
+    "Operator commands on standard input, one a line: pause, resume, abort, release DRONE. "
+    "Exit 0 when the search ended and the flown tracks verify as cleared, 1 if not."
+)
+
+
+def arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "outdir",
         metavar="OUTDIR|FLOOR",
@@ -159,7 +159,6 @@ def register(subparsers, help_text: str) -> None:
     add_sensor_range(first)
     add_position_error(first)
     add_endurance(first)
-    p.set_defaults(run=run)
 
 
 def plan_first(args: argparse.Namespace, show) -> str:

@@ -27,16 +27,16 @@ HOME = "-35.363262,149.165237,584"  # CMAC, SITL's
 SPACING_M = 3.0
 
 
-def register(subparsers, help_text: str) -> None:
-    p = subparsers.add_parser(
-        "sim",
-        help=help_text,
-        description="Start N mock vehicles (sysids 1..N) in one process, each serving MAVLink on "
-        "TCP 127.0.0.1:(5760 + 10*i) and, like SITL's SERIAL1 and SERIAL2, on 5762 + 10*i and "
-        "5763 + 10*i, optionally also sending UDP to a ground station. Like ArduCopter, they "
-        "stream telemetry on a port only once a ground station asks there, and refuse to arm "
-        "until their estimator has warmed up (--warmup). Stops cleanly on Ctrl-C or SIGTERM.",
-    )
+DESCRIPTION = (
+    "Start N mock vehicles (sysids 1..N) in one process, each serving MAVLink on "
+    "TCP 127.0.0.1:(5760 + 10*i) and, like SITL's SERIAL1 and SERIAL2, on 5762 + 10*i and "
+    "5763 + 10*i, optionally also sending UDP to a ground station. Like ArduCopter, they "
+    "stream telemetry on a port only once a ground station asks there, and refuse to arm "
+    "until their estimator has warmed up (--warmup). Stops cleanly on Ctrl-C or SIGTERM."
+)
+
+
+def arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--drones", type=int, default=1, metavar="N", help="number of vehicles (default 1)")
     p.add_argument(
         "--home",
@@ -88,7 +88,6 @@ def register(subparsers, help_text: str) -> None:
         "level's drones), homed on its waypoint 0 at its level's height, instances and sysids in the plan's "
         "order; prints the --vehicle arguments for fleet run OUTDIR (instead of --drones, --home, --spacing)",
     )
-    p.set_defaults(run=run)
 
 
 def _home(text: str) -> tuple[float, float, float]:

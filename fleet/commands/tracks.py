@@ -11,19 +11,17 @@ from fleet.errors import FleetInputError
 from fleet.manager.journal import flown_tracks, read_journal
 from planner.verifier import tracks_to_json
 
+DESCRIPTION = (
+    "Read OUTDIR/run.jsonl and write every drone's flown positions in the plan's local "
+    "metres, time in seconds from the start of the search, from the start to the end of the "
+    "search (a lost drone's until it was last heard), as a pursuit-tracks/1 file that "
+    "`fleet verify` and other tools can check."
+)
 
-def register(subparsers, help_text: str) -> None:
-    p = subparsers.add_parser(
-        "tracks",
-        help=help_text,
-        description="Read OUTDIR/run.jsonl and write every drone's flown positions in the plan's local "
-        "metres, time in seconds from the start of the search, from the start to the end of the "
-        "search (a lost drone's until it was last heard), as a pursuit-tracks/1 file that "
-        "`fleet verify` and other tools can check.",
-    )
+
+def arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("journal", metavar="RUN.jsonl", help="the journal of a `fleet run`")
     add_output(p, required=True, metavar="TRACKS.json", old=("--output",), help="file to write")
-    p.set_defaults(run=run)
 
 
 def run(args: argparse.Namespace) -> int:

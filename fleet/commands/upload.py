@@ -47,15 +47,15 @@ def add_fence_argument(p: argparse.ArgumentParser) -> None:
     )
 
 
-def register(subparsers, help_text: str) -> None:
-    p = subparsers.add_parser(
-        "upload",
-        help=help_text,
-        description="Upload each drone's OUTDIR/missions/<drone>.waypoints (as written by "
-        "`fleet missions`) to its vehicle, download it back and compare item by item. Prints one "
-        "line per vehicle; exits 1 if any vehicle failed (a vehicle that failed once its upload had "
-        "begun has its mission cleared).",
-    )
+DESCRIPTION = (
+    "Upload each drone's OUTDIR/missions/<drone>.waypoints (as written by "
+    "`fleet missions`) to its vehicle, download it back and compare item by item. Prints one "
+    "line per vehicle; exits 1 if any vehicle failed (a vehicle that failed once its upload had "
+    "begun has its mission cleared)."
+)
+
+
+def arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "outdir",
         metavar="OUTDIR",
@@ -84,7 +84,6 @@ def register(subparsers, help_text: str) -> None:
         help=f"start a transfer lost to timeouts again, N times in all (default {TRANSFER_TRIES})",
     )
     add_fence_argument(p)
-    p.set_defaults(run=run)
 
 
 def id_pairs(values: list[str], option: str) -> list[tuple[str, str]]:

@@ -19,18 +19,15 @@ from planner.verifier import VerifierInputError, format_report, verify_plan, ver
 from planner.verifier.building import format_building_report, verify_building, verify_building_tracks
 from planner.verifier.tracks import TrackSet
 
+DESCRIPTION = (
+    "Rasterise the free space and follow an arbitrarily fast evader's contamination "
+    "along the plan under the nominal timing and seeded random timings (each segment's "
+    "speed scaled in [0.5, 1.5], wait_for respected). Exit 0 only if every timing "
+    "clears the floor, 1 if not, 2 on bad input."
+)
 
-def register(subparsers, help_text: str) -> None:
-    p = subparsers.add_parser(
-        "verify",
-        help=help_text,
-        description=(
-            "Rasterise the free space and follow an arbitrarily fast evader's contamination "
-            "along the plan under the nominal timing and seeded random timings (each segment's "
-            "speed scaled in [0.5, 1.5], wait_for respected). Exit 0 only if every timing "
-            "clears the floor, 1 if not, 2 on bad input."
-        ),
-    )
+
+def arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "plan",
         help="a pursuit-plan/1, pursuit-building-plan/1 or pursuit-tracks/1 JSON file, a run's run.jsonl, "
@@ -68,7 +65,6 @@ def register(subparsers, help_text: str) -> None:
         "complete",
     )
     add_worker_arguments(p)
-    p.set_defaults(run=run)
 
 
 def checked_file(given: str) -> str:

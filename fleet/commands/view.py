@@ -22,15 +22,15 @@ MIN_FRAME_S, MAX_FRAME_S = 0.05, 2.0
 LIVE_FRAME_S = 0.5  # for a search still being flown
 
 
-def register(subparsers, help_text: str) -> None:
-    p = subparsers.add_parser(
-        "view",
-        help=help_text,
-        description="Replay the search journaled in OUTDIR/run.jsonl: the map with the drones, their "
-        "routes and guard posts, and the area that may still hide the intruder (the journal check's), "
-        "with a time slider and play/pause. --web serves it (a search still being flown keeps "
-        "growing on the page); -o/--out writes one self-contained HTML file that opens with no server.",
-    )
+DESCRIPTION = (
+    "Replay the search journaled in OUTDIR/run.jsonl: the map with the drones, their "
+    "routes and guard posts, and the area that may still hide the intruder (the journal check's), "
+    "with a time slider and play/pause. --web serves it (a search still being flown keeps "
+    "growing on the page); -o/--out writes one self-contained HTML file that opens with no server."
+)
+
+
+def arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("outdir", type=Path, metavar="OUTDIR", help="the folder of a run (plan.json, missions/, run.jsonl)")
     p.add_argument(
         "--web", metavar="[HOST:]PORT", help="serve the replay on http://HOST:PORT/ (host 127.0.0.1 unless given)"
@@ -39,7 +39,6 @@ def register(subparsers, help_text: str) -> None:
         p, old=("--export",), type=Path, metavar="FILE.html", help="write the replay as one self-contained HTML file"
     )
     p.add_argument("--cell", type=float, metavar="M", help="raster cell of the contamination (default: from the floor)")
-    p.set_defaults(run=run)
 
 
 def _building(args: argparse.Namespace, address) -> int:
