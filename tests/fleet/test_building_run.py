@@ -110,15 +110,13 @@ def test_a_building_run_names_drones_it_has_not(venue):
 
 
 def test_fleet_sim_on_starts_homes_every_drone_of_every_level_on_its_waypoint_zero(venue, capsys):
-    import argparse
-
+    from fleet.cli import build_parser
     from fleet.commands import sim
     from mavlink_io.errors import MavlinkInputError
     from planner.floors.geodesy import LocalFrame
 
     out, plan = venue
-    parser = argparse.ArgumentParser()
-    sim.register(parser.add_subparsers(), "")
+    parser = build_parser("sim")
     args = parser.parse_args(["sim", "--on-starts", str(out.root)])
     vehicles = sim.vehicles_from_args(args)
     drones = [(lv, d) for lv in plan.levels for d in lv.plan.drones]
