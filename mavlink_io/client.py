@@ -31,7 +31,7 @@ from mavlink_io.codec import Codec, Message
 from mavlink_io.command import CommandSender
 from mavlink_io.enums import MavComponent
 from mavlink_io.errors import LinkTimeout, MavlinkIOError, OperationTimeout
-from mavlink_io.firmware import Firmware
+from mavlink_io.firmware import Autopilot
 from mavlink_io.heartbeat import HeartbeatEmitter, LinkEvent, gcs_heartbeat
 from mavlink_io.link import Link
 from mavlink_io.mission import MissionClear, MissionDownload, MissionTimeouts, MissionUpload, SetCurrent
@@ -139,7 +139,7 @@ class GroundSession:
     def events(self) -> list[LinkEvent]:
         return self.tracker.events()
 
-    def firmware(self, sysid: int, compid: int = 1) -> Firmware:
+    def firmware(self, sysid: int, compid: int = 1) -> Autopilot:
         return self.tracker.firmware(sysid, compid)
 
     # --- mission ----------------------------------------------------------------------------

@@ -1,7 +1,7 @@
 """Firmware quirks as small strategies chosen from the HEARTBEAT's autopilot field.
 
 Ground code asks for what it wants a vehicle to do in *flight intents* (`INTENTS`), and
-`Firmware.mode_for(intent)` names the firmware's mode for it:
+`Autopilot.mode_for(intent)` names the firmware's mode for it:
 
     GUIDED  fly to the position targets the ground station sends (PX4: Hold, targets by
             MAV_CMD_DO_REPOSITION)
@@ -25,8 +25,9 @@ INTENTS = ("GUIDED", "AUTO", "HOLD", "RTL", "LAND")
 _PARAM_SLACK = 1e-4
 
 
-class Firmware:
-    """Generic MAVLink autopilot: item 0 is a real item, modes are not decoded."""
+class Autopilot:
+    """Generic MAVLink autopilot, the base of each firmware's strategy: item 0 is a real item,
+    modes are not decoded."""
 
     name = "generic"
     # Whether mission item 0 is the vehicle's home position rather than a flown item.
@@ -104,7 +105,7 @@ class Firmware:
         ]
 
 
-class ArduPilot(Firmware):
+class ArduPilot(Autopilot):
     """ArduPilot (Copter modes): item 0 is home, uploads are not atomic."""
 
     name = "ardupilot"
@@ -141,7 +142,7 @@ class ArduPilot(Firmware):
             ) from None
 
 
-class Px4(Firmware):
+class Px4(Autopilot):
     """PX4: item 0 is a real item; custom_mode packs main and sub mode (DO_SET_MODE takes them
     apart, in param2 and param3); GUIDED is Hold flown to points by DO_REPOSITION (OFFBOARD
     needs a setpoint stream); take-off and reposition altitudes are AMSL; it checks a
@@ -230,10 +231,10 @@ class Px4(Firmware):
         return out
 
 
-_BY_AUTOPILOT: dict[int, Firmware] = {MavAutopilot.ARDUPILOTMEGA: ArduPilot(), MavAutopilot.PX4: Px4()}
-GENERIC = Firmware()
+_BY_AUTOPILOT: dict[int, Autopilot] = {MavAutopilot.ARDUPILOTMEGA: ArduPilot(), MavAutopilot.PX4: Px4()}
+GENERIC = Autopilot()
 
 
-def firmware_for(autopilot: int) -> Firmware:
+def firmware_for(autopilot: int) -> Autopilot:
     """The strategy for the HEARTBEAT's `autopilot` value."""
     return _BY_AUTOPILOT.get(autopilot, GENERIC)

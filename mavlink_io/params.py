@@ -16,7 +16,7 @@ name or index), PARAM_REQUEST_LIST and PARAM_SET.
 Values travel in PARAM_VALUE's float field. PX4 sends integer types as their bytes in that
 field (MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE: INT32 2 arrives as the float 2.8e-45);
 ArduPilot casts them to float (2.0). `bytewise` chooses the encoding
-(`firmware.Firmware.param_bytewise`).
+(`firmware.Autopilot.param_bytewise`).
 """
 
 from __future__ import annotations

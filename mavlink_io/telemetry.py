@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 from mavlink_io.codec import Message
 from mavlink_io.enums import MavModeFlag, MavType
-from mavlink_io.firmware import Firmware, firmware_for
+from mavlink_io.firmware import Autopilot, firmware_for
 from mavlink_io.heartbeat import LinkEvent, LinkMonitor
 
 
@@ -104,7 +104,7 @@ class _Track:
 
     def __init__(self, sysid: int, compid: int):
         self.sysid, self.compid = sysid, compid
-        self.firmware: Firmware = firmware_for(0)
+        self.firmware: Autopilot = firmware_for(0)
         self.autopilot = self.vehicle_type = self.base_mode = self.custom_mode = self.system_status = 0
         self.lat_e7 = self.lon_e7 = self.alt_mm = self.rel_mm = self.hdg_cdeg = None
         self.vx = self.vy = self.vz = None
@@ -266,7 +266,7 @@ class Tracker:
     def systems(self) -> list[tuple[int, int]]:
         return sorted(self._tracks)
 
-    def firmware(self, sysid: int, compid: int = 1) -> Firmware:
+    def firmware(self, sysid: int, compid: int = 1) -> Autopilot:
         track = self._tracks.get((sysid, compid))
         return track.firmware if track else firmware_for(0)
 

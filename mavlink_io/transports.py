@@ -115,6 +115,16 @@ class _Base:
         self.close()
 
 
+def _stream_read(sock: socket.socket) -> bytes | None:
+    """What a readable stream socket holds: None if nothing after all, b"" once it closed or failed."""
+    try:
+        return sock.recv(65536)
+    except (BlockingIOError, InterruptedError):
+        return None
+    except OSError:
+        return b""
+
+
 def _bound(kind: int, scheme: str, host: str, port: int) -> socket.socket:
     """A non-blocking socket bound to `host:port` (TransportError naming the endpoint)."""
     sock = socket.socket(socket.AF_INET, kind)
@@ -233,12 +243,9 @@ class TcpClient(_Base):
             self.sock.setblocking(False)
 
     def _on_readable(self, sock) -> list[Packet]:
-        try:
-            data = sock.recv(65536)
-        except (BlockingIOError, InterruptedError):
+        data = _stream_read(sock)
+        if data is None:
             return []
-        except OSError:
-            data = b""
         if not data:
             self.connected = False
             self._unregister(sock)
@@ -286,12 +293,9 @@ class TcpServer(_Base):
             self.clients[client] = addr
             self._register(client)
             return []
-        try:
-            data = sock.recv(65536)
-        except (BlockingIOError, InterruptedError):
+        data = _stream_read(sock)
+        if data is None:
             return []
-        except OSError:
-            data = b""
         if not data:
             self._drop(sock)
             return []

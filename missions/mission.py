@@ -23,7 +23,7 @@ class Firmware(str, Enum):
         return MavAutopilot.ARDUPILOTMEGA if self is Firmware.ARDUPILOT else MavAutopilot.PX4
 
     @property
-    def quirks(self) -> firmware.Firmware:
+    def quirks(self) -> firmware.Autopilot:
         return firmware.firmware_for(self.autopilot)
 
     @property

@@ -70,21 +70,17 @@ def format_wpl(mission: Mission) -> str:
 
 
 def _parse_row(fields: list[str], source: str, line: int) -> MissionItem:
-    def integer(i: int) -> int:
+    def parsed(i: int, kind: type[int] | type[float], what: str):
         try:
-            return int(fields[i])
+            return kind(fields[i])
         except ValueError:
-            raise MissionInputError(
-                f"not an integer: {fields[i]!r}", source=source, line=line, field=COLUMNS[i]
-            ) from None
+            raise MissionInputError(f"not {what}: {fields[i]!r}", source=source, line=line, field=COLUMNS[i]) from None
+
+    def integer(i: int) -> int:
+        return parsed(i, int, "an integer")
 
     def number(i: int) -> float:
-        try:
-            return float(fields[i])
-        except ValueError:
-            raise MissionInputError(
-                f"not a number: {fields[i]!r}", source=source, line=line, field=COLUMNS[i]
-            ) from None
+        return parsed(i, float, "a number")
 
     def degrees_e7(i: int, limit: float) -> int:
         v = number(i)

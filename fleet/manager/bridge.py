@@ -33,7 +33,7 @@ from mavlink_io.codec import Message, mavlink
 from mavlink_io.command import CommandSender
 from mavlink_io.enums import MavModeFlag, MavSeverity, MavState
 from mavlink_io.errors import MavlinkIOError
-from mavlink_io.firmware import Firmware, firmware_for
+from mavlink_io.firmware import Autopilot, firmware_for
 from mavlink_io.mission import SetCurrent as SetCurrentOp
 from mavlink_io.mission_item import MavCmd, MavFrame
 from planner.floors.geodesy import LocalFrame
@@ -61,7 +61,7 @@ class Observer:
         self._position: dict[str, tuple[float, float, float, float]] = {}
         self._reported_s: dict[str, float] = {}  # vehicle time of the last Position
         self._true: dict[str, tuple[float, float]] = {}
-        self._firmware: dict[str, Firmware] = {}
+        self._firmware: dict[str, Autopilot] = {}
         self._boot_ms: dict[str, int] = {}
         self._up: dict[str, bool] = {}  # its heartbeat said it was past booting
         self._fence_ok: dict[str, bool] = {}  # its enabled geofence's health bit

@@ -21,8 +21,7 @@ from dataclasses import dataclass
 
 from mavlink_io.enums import MavState
 from mavlink_io.failsafes import returning_problems
-from mavlink_io.firmware import Firmware as Autopilot
-from mavlink_io.firmware import firmware_for
+from mavlink_io.firmware import Autopilot, firmware_for
 from mavlink_io.telemetry import VehicleState
 from missions.mission import Firmware
 

@@ -38,8 +38,7 @@ from fleet.manager.vehicles import Fleet
 from fleet.manager.warmup import WarmupLines, check_names
 from mavlink_io.command import CommandSender
 from mavlink_io.failsafes import Failsafe
-from mavlink_io.firmware import Firmware as Autopilot
-from mavlink_io.firmware import firmware_for
+from mavlink_io.firmware import Autopilot, firmware_for
 from mavlink_io.mission_item import MavCmd
 from mavlink_io.params import ParamRead, ParamWrite
 from mavlink_io.telemetry import VehicleState

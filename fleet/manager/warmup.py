@@ -13,7 +13,7 @@ import time
 from collections.abc import Callable, Mapping, Sequence
 
 from fleet.manager.events import AutopilotText, Event
-from mavlink_io.firmware import Firmware, firmware_for
+from mavlink_io.firmware import Autopilot, firmware_for
 
 # What each check a warm-up text names is called on the line (the first word found wins).
 _CHECKS: tuple[tuple[str, str], ...] = (
@@ -32,7 +32,7 @@ _CHECKS: tuple[tuple[str, str], ...] = (
 )
 
 
-def without_warmup(events: Sequence[Event], firmwares: Mapping[str, Firmware]) -> list[Event]:
+def without_warmup(events: Sequence[Event], firmwares: Mapping[str, Autopilot]) -> list[Event]:
     """`events` less the autopilots' pre-arm texts ("PreArm:", PX4's "Preflight"; `firmwares`:
     each drone's, from its heartbeat)."""
     return [
@@ -42,7 +42,7 @@ def without_warmup(events: Sequence[Event], firmwares: Mapping[str, Firmware]) -
     ]
 
 
-def is_warmup(text: str, firmware: Firmware) -> bool:
+def is_warmup(text: str, firmware: Autopilot) -> bool:
     """A pre-arm text of the autopilot's warm-up ("PreArm: ...", PX4's "Preflight ...")."""
     return text.startswith(firmware.prearm_text_prefixes)
 

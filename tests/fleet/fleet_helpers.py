@@ -96,3 +96,22 @@ def targets(sim, drones=("d1", "d2")):
     from missions.upload import Target
 
     return [Target(d, f"tcp:127.0.0.1:{r.tcp_address[1]}") for d, r in zip(drones, sim.runners)]
+
+
+def abort_when_halted(outdir, sim, options, show=lambda line: None):
+    """`run_search` on `sim`'s d1 and d2, the operator aborting as soon as the run halts and
+    waits for them; `show` sees every printed line first."""
+    import threading
+
+    from fleet.manager.events import Operator, OperatorAction
+    from fleet.manager.live import run_search
+
+    halted = threading.Event()
+
+    def watch(line: str) -> None:
+        show(line)
+        if line.startswith("waiting for the operator"):
+            halted.set()
+
+    abort = [Operator(OperatorAction.ABORT)]
+    return run_search(outdir, targets(sim), options, show=watch, operator=lambda: abort if halted.is_set() else [])

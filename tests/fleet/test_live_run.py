@@ -6,14 +6,13 @@ mid-search; a manager restarted mid-run."""
 from __future__ import annotations
 
 import math
-import threading
 from pathlib import Path
 
 import pytest
-from fleet_helpers import CELL_M, ring_plan, sim_vehicles, targets, write_outdir
+from fleet_helpers import CELL_M, abort_when_halted, ring_plan, sim_vehicles, targets, write_outdir
 
 from fleet.cli import main
-from fleet.manager.events import Operator, OperatorAction, TroubleKind
+from fleet.manager.events import TroubleKind
 from fleet.manager.journal import flown_tracks, read_journal
 from fleet.manager.live import RunOptions, run_search
 from fleet.manager.run_state import RunPhase
@@ -139,23 +138,14 @@ def _run_with_trouble(outdir, trouble) -> tuple:
     """A live run where `trouble(sim)` strikes once d1 reached waypoint 1, and the operator
     aborts as soon as the run waits for them; (outcome, printed lines)."""
     lines = []
-    halted = threading.Event()
     with Simulation(sim_vehicles(2), speedup=SPEEDUP) as sim:
 
         def show(line):
             lines.append(line)
             if "d1: reached: waypoint 1" in line:
                 trouble(sim)
-            if line.startswith("waiting for the operator"):
-                halted.set()
 
-        outcome = run_search(
-            outdir,
-            targets(sim),
-            OPTIONS,
-            show=show,
-            operator=lambda: [Operator(OperatorAction.ABORT)] if halted.is_set() else [],
-        )
+        outcome = abort_when_halted(outdir, sim, OPTIONS, show)
     return outcome, lines
 
 

@@ -61,12 +61,18 @@ def px4_sitl(tmp_path):
     subprocess.run(["bash", str(LAUNCHER), "stop", "--run-dir", str(run_dir)], capture_output=True, timeout=30)
 
 
-def test_one_drone_zigzag_at_1_5_m_flies_on_px4_and_verifies(px4_sitl, tmp_path, capsys):
-    run_dir, instance = px4_sitl
+def _zigzag_missions(tmp_path):
+    """OUTDIR of a one-drone zigzag at 1.5 m, planned and its PX4 missions written."""
     floor, out = tmp_path / "zigzag.json", tmp_path / "out"
     floor.write_text(json.dumps(zigzag().to_json()))
     assert main(["plan", str(floor), "-o", str(out), "--drones", "1", "--alt", "1.5"]) == 0
     assert main(["missions", str(out / "plan.json"), "--origin", ORIGIN, "--firmware", "px4", "-o", str(out)]) == 0
+    return out
+
+
+def test_one_drone_zigzag_at_1_5_m_flies_on_px4_and_verifies(px4_sitl, tmp_path, capsys):
+    run_dir, instance = px4_sitl
+    out = _zigzag_missions(tmp_path)
     launch = subprocess.run(
         ["bash", str(LAUNCHER), "1", "--home", ORIGIN, "--homes", str(out / "missions"), "--px4", str(PX4_DIR)]
         + ["--run-dir", str(run_dir), "--instance", str(instance)],
@@ -101,10 +107,7 @@ def test_the_fence_read_back_from_px4_is_the_one_uploaded(px4_sitl, tmp_path):
     from missions.fence import FILENAME, read_fence
 
     run_dir, instance = px4_sitl
-    floor, out = tmp_path / "zigzag.json", tmp_path / "out"
-    floor.write_text(json.dumps(zigzag().to_json()))
-    assert main(["plan", str(floor), "-o", str(out), "--drones", "1", "--alt", "1.5"]) == 0
-    assert main(["missions", str(out / "plan.json"), "--origin", ORIGIN, "--firmware", "px4", "-o", str(out)]) == 0
+    out = _zigzag_missions(tmp_path)
     launch = subprocess.run(
         ["bash", str(LAUNCHER), "1", "--home", ORIGIN, "--px4", str(PX4_DIR)]
         + ["--run-dir", str(run_dir), "--instance", str(instance)],

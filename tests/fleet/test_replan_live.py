@@ -9,10 +9,10 @@ import threading
 import time
 
 import pytest
-from fleet_helpers import CELL_M, ORIGIN, ring_plan, sim_vehicles, targets, write_outdir
+from fleet_helpers import CELL_M, ORIGIN, abort_when_halted, ring_plan, sim_vehicles, targets, write_outdir
 
 from fleet.cli import main
-from fleet.manager.events import Operator, OperatorAction, TroubleKind
+from fleet.manager.events import TroubleKind
 from fleet.manager.journal import flown_tracks, read_journal
 from fleet.manager.live import RunOptions, run_search
 from fleet.manager.run_state import RunPhase
@@ -133,22 +133,8 @@ def test_spare_joins_when_the_team_is_too_small(tmp_path, capsys):
 def test_no_spare_and_too_few_drones_halts_and_reports_contamination(tmp_path):
     out = tmp_path / "out"
     write_outdir(out, ring_plan())
-    halted = threading.Event()
     with Simulation(sim_vehicles(2), speedup=SPEEDUP) as sim:
-        kill = _kill_on(sim, 0, "d1: reached: waypoint 1")
-
-        def show(line):
-            kill(line)
-            if line.startswith("waiting for the operator"):
-                halted.set()
-
-        outcome = run_search(
-            out,
-            targets(sim),
-            OPTIONS,
-            show=show,
-            operator=lambda: [Operator(OperatorAction.ABORT)] if halted.is_set() else [],
-        )
+        outcome = abort_when_halted(out, sim, OPTIONS, _kill_on(sim, 0, "d1: reached: waypoint 1"))
     assert outcome.halt is not None and outcome.halt.kind is TroubleKind.LOST and outcome.phase is RunPhase.ABORTED
     records = read_journal(out / "run.jsonl")
     failed = next(r["event"] for r in records if r["kind"] == "event" and r["event"]["type"] == "ReplanFailed")

@@ -13,7 +13,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 import shapely
-from fleet_helpers import CELL_M, ring_plan, sim_vehicles, targets, write_outdir
+from fleet_helpers import CELL_M, abort_when_halted, ring_plan, sim_vehicles, targets, write_outdir
 from web_helpers import download, get, post, sse_messages, wait_for
 
 from fleet.cli import main
@@ -54,23 +54,14 @@ def halted(tmp_path_factory):
     re-planning) and the operator aborts."""
     out = tmp_path_factory.mktemp("web") / "halted"
     write_outdir(out, ring_plan())
-    waiting = threading.Event()
     options = RunOptions(end=End.LAND, cell_m=CELL_M, timeout_s=60.0, heartbeat_timeout_s=10.0, replan=False)
     with Simulation(sim_vehicles(2), speedup=20.0) as sim:
 
-        def show(line):
+        def kill(line):
             if "d1: reached: waypoint 1" in line:
                 sim.runners[0].stop()
-            if line.startswith("waiting for the operator"):
-                waiting.set()
 
-        outcome = run_search(
-            out,
-            targets(sim),
-            options,
-            show=show,
-            operator=lambda: [Operator(OperatorAction.ABORT)] if waiting.is_set() else [],
-        )
+        outcome = abort_when_halted(out, sim, options, kill)
     assert outcome.phase is RunPhase.ABORTED and outcome.halt is not None
     return out
 

@@ -7,17 +7,14 @@ from __future__ import annotations
 
 import math
 import os
-import threading
 import time
 
 import pytest
+from px4_vehicle import Px4Vehicle
 
-from mavlink_io.codec import Codec, mavlink
-from mavlink_io.enums import MavAutopilot, MavMissionResult, MavState, MavType
-from mavlink_io.heartbeat import HeartbeatEmitter
-from mavlink_io.link import Link
+from mavlink_io.codec import mavlink
+from mavlink_io.enums import MavMissionResult
 from mavlink_io.mission import MissionServer, MissionTimeouts, ServerQuirks, item_from_msg, item_to_float_msg
-from mavlink_io.transports import TcpServer
 from missions.export import write_missions
 from missions.upload import Target, upload_missions
 
@@ -94,59 +91,33 @@ class Silent(MissionServer):
         return None
 
 
-class Vehicle:
+class Vehicle(Px4Vehicle):
     """A PX4-flavoured vehicle on loopback TCP, served from a thread; `flood_hz` telemetry
     messages a second besides, `garbage` random bytes written between frames."""
 
+    step_s = 0.005
+
     def __init__(self, server_class=MissionServer, *, flood_hz: float = 0.0, garbage: bool = False):
-        self.transport = TcpServer("127.0.0.1", 0)
+        super().__init__(1, server_class(1, 1, quirks=ServerQuirks.none(), timeouts=FAST))
         if garbage:
             send = self.transport.send
 
             def noisy(data: bytes) -> None:  # no MAVLink start byte in the noise: it must be skipped
                 send(os.urandom(11).replace(b"\xfd", b"\x00").replace(b"\xfe", b"\x01") + data)
 
-            self.transport.send = noisy
-        self.link = Link(self.transport, Codec(1, 1), clock=time.monotonic)
-        self.link.add(
-            HeartbeatEmitter(
-                lambda: mavlink.MAVLink_heartbeat_message(
-                    MavType.QUADROTOR, MavAutopilot.PX4, 0, 0, MavState.STANDBY, 3
-                )
-            )
-        )
-        self.server = self.link.add(server_class(1, 1, quirks=ServerQuirks.none(), timeouts=FAST))
+            self.transport.send = noisy  # type: ignore[method-assign]
         self.flood_hz = flood_hz
         self.flooded = 0
-        self._stop = threading.Event()
-        self._thread = threading.Thread(target=self._run, daemon=True)
+        self._t0: float | None = None
 
-    def _run(self):
-        t0 = time.monotonic()
-        try:
-            while not self._stop.is_set():
-                self.link.step(0.005)
-                due = int((time.monotonic() - t0) * self.flood_hz) - self.flooded
-                burst = [
-                    mavlink.MAVLink_attitude_message(self.flooded + k, 0.1, 0.2, 0.3, 0, 0, 0)
-                    for k in range(min(due, 2000))
-                ]
-                self.link.send(burst, time.monotonic())
-                self.flooded += len(burst)
-        finally:
-            self.transport.close()
-
-    @property
-    def connection(self) -> str:
-        return f"tcp:127.0.0.1:{self.transport.address[1]}"
-
-    def __enter__(self):
-        self._thread.start()
-        return self
-
-    def __exit__(self, *exc):
-        self._stop.set()
-        self._thread.join(5)
+    def tick(self) -> None:
+        self._t0 = time.monotonic() if self._t0 is None else self._t0
+        due = int((time.monotonic() - self._t0) * self.flood_hz) - self.flooded
+        burst = [
+            mavlink.MAVLink_attitude_message(self.flooded + k, 0.1, 0.2, 0.3, 0, 0, 0) for k in range(min(due, 2000))
+        ]
+        self.link.send(burst, time.monotonic())
+        self.flooded += len(burst)
 
 
 @pytest.fixture

@@ -4,6 +4,7 @@ import socket
 import threading
 
 import pytest
+from px4_vehicle import Px4Vehicle
 
 from fleet.cli import main
 from mavlink_io.mock.copter import CopterConfig
@@ -219,52 +220,9 @@ def test_missing_or_inconsistent_files(outdir, tmp_path_factory, capsys):
         upload_missions(outdir, [Target("d1", "tcp:127.0.0.1:1"), Target("d2", "tcp:127.0.0.1:2")])
 
 
-class _Px4Vehicle:
-    """A PX4-flavoured vehicle from mavlink_io's own parts: PX4 heartbeat, spec mission server
-    (no home item), served on a loopback TCP socket from a thread."""
-
-    def __init__(self, sysid: int):
-        import time
-
-        from mavlink_io.codec import Codec, mavlink
-        from mavlink_io.enums import MavAutopilot, MavState, MavType
-        from mavlink_io.heartbeat import HeartbeatEmitter
-        from mavlink_io.link import Link
-        from mavlink_io.mission import MissionServer, ServerQuirks
-        from mavlink_io.transports import TcpServer
-
-        self.transport = TcpServer("127.0.0.1", 0)
-        self.link = Link(self.transport, Codec(sysid, 1), clock=time.monotonic)
-        self.link.add(
-            HeartbeatEmitter(
-                lambda: mavlink.MAVLink_heartbeat_message(
-                    MavType.QUADROTOR, MavAutopilot.PX4, 0, 0, MavState.STANDBY, 3
-                )
-            )
-        )
-        self.server = self.link.add(MissionServer(sysid, 1, quirks=ServerQuirks.none()))
-        self._stop = threading.Event()
-        self._thread = threading.Thread(target=self._run, daemon=True)
-
-    def _run(self):
-        try:
-            while not self._stop.is_set():
-                self.link.step(0.05)
-        finally:
-            self.transport.close()
-
-    def __enter__(self):
-        self._thread.start()
-        return self
-
-    def __exit__(self, *exc):
-        self._stop.set()
-        self._thread.join(5)
-
-
 def test_px4_flavour_uploads_without_home(plan, tmp_path, capsys):
     write_missions(plan, tmp_path, firmware="px4")
-    with _Px4Vehicle(1) as v1, _Px4Vehicle(2) as v2:
+    with Px4Vehicle(1) as v1, Px4Vehicle(2) as v2:
         code = main(
             [
                 "upload",
