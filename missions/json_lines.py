@@ -1,14 +1,36 @@
-"""Line numbers of the values in a JSON text, so errors in a decoded document can name a line."""
+"""Our JSON files read (`read_json`) with the line numbers of their values, so errors in a
+decoded document can name a line."""
 
 from __future__ import annotations
 
 import bisect
 import json
+import pathlib
 import re
+from typing import Any
+
+from missions.errors import MissionInputError
+from planner.floors import json_text
 
 Path = tuple[str | int, ...]
 _WS = " \t\r\n"
 _decoder = json.JSONDecoder()
+
+
+def read_json(path: pathlib.Path) -> tuple[Any, str]:
+    """A JSON file's document and its text; MissionInputError naming the file (and the line)
+    when it cannot be read, is not text or is not JSON."""
+    try:
+        text = path.read_text()
+        return json_text.loads(text), text
+    except OSError as exc:
+        raise MissionInputError(f"cannot read: {exc.strerror}", source=str(path)) from None
+    except UnicodeDecodeError as exc:
+        raise MissionInputError(f"not text: {exc}", source=str(path)) from None
+    except json.JSONDecodeError as exc:
+        raise MissionInputError(
+            f"not JSON: {exc.msg} (column {exc.colno})", source=str(path), line=exc.lineno
+        ) from None
 
 
 def value_lines(text: str) -> dict[Path, int]:

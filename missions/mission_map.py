@@ -13,9 +13,8 @@ from pathlib import Path
 
 from missions.errors import MissionInputError
 from missions.json_lines import Path as JsonPath
-from missions.json_lines import line_of, value_lines
+from missions.json_lines import line_of, read_json, value_lines
 from missions.mission import End, Firmware
-from planner.floors import json_text
 from planner.floors.geodesy import GeoOrigin
 from planner.plan_file import WaitFor
 
@@ -182,11 +181,5 @@ def write_mission_map(mission_map: MissionMap, path: str | Path) -> None:
 
 def read_mission_map(path: str | Path) -> MissionMap:
     path = Path(path)
-    try:
-        text = path.read_text()
-        data = json_text.loads(text)
-    except OSError as exc:
-        raise MissionInputError(f"cannot read: {exc.strerror}", source=str(path)) from None
-    except ValueError as exc:
-        raise MissionInputError(f"not JSON: {exc}", source=str(path), line=getattr(exc, "lineno", None)) from None
+    data, text = read_json(path)
     return mission_map_from_json(data, str(path), value_lines(text))

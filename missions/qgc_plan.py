@@ -17,9 +17,8 @@ from mavlink_io.mission_item import MissionItem
 from missions.errors import MissionInputError
 from missions.items import Home, Item, ItemError, Position, file_frame, int_frame, item_from_wire
 from missions.json_lines import Path as JsonPath
-from missions.json_lines import line_of, value_lines
+from missions.json_lines import line_of, read_json, value_lines
 from missions.mission import Firmware, Mission
-from planner.floors import json_text
 
 GROUND_STATION = "Labyrinth"
 ALTITUDE_MODE_RELATIVE = 1  # QGC AltitudeMode: relative to home
@@ -198,15 +197,5 @@ def _xy(values: list[float]) -> tuple[float, float]:
 def read_qgc_plan(path: str | Path, *, drone: str | None = None) -> QgcPlan:
     """Read a `.plan` file; the drone id defaults to the file's stem."""
     path = Path(path)
-    try:
-        text = path.read_text()
-        doc = json_text.loads(text)
-    except OSError as exc:
-        raise MissionInputError(f"cannot read: {exc.strerror}", source=str(path)) from None
-    except UnicodeDecodeError as exc:
-        raise MissionInputError(f"not text: {exc}", source=str(path)) from None
-    except json.JSONDecodeError as exc:
-        raise MissionInputError(
-            f"not JSON: {exc.msg} (column {exc.colno})", source=str(path), line=exc.lineno
-        ) from None
+    doc, text = read_json(path)
     return plan_from_document(doc, source=str(path), drone=drone or path.stem, lines=value_lines(text))
