@@ -208,3 +208,8 @@ def add_output(
 ) -> argparse.Action:
     """`-o/--out`: where a command writes (the same name in every command; `old` spellings hidden)."""
     return add_renamed(p, "-o", "--out", old=old, metavar=metavar, help=help, **kwargs)
+
+
+def add_outdir(p: argparse.ArgumentParser, help: str, *, metavar: str = "OUTDIR", **kwargs) -> argparse.Action:
+    """The OUTDIR a command reads (`missions.outdir.Outdir`): the first positional argument."""
+    return p.add_argument("outdir", metavar=metavar, help=help, **kwargs)

@@ -7,6 +7,7 @@ import sys
 import time
 from collections.abc import Mapping
 
+from fleet.commands.arguments import add_outdir
 from fleet.commands.run import stdin_operator
 from fleet.commands.upload import id_pairs
 from fleet.console import Console, row_from_state
@@ -36,11 +37,8 @@ DESCRIPTION = (
 
 
 def arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument(
-        "outdir",
-        nargs="?",
-        metavar="OUTDIR",
-        help="the plan being flown (missions/mission_map.json): positions in its local metres, not lat/lon",
+    add_outdir(
+        p, "the plan being flown (missions/mission_map.json): positions in its local metres, not lat/lon", nargs="?"
     )
     p.add_argument(
         "--connect",

@@ -11,6 +11,7 @@ from pathlib import Path
 
 from fleet.commands.arguments import (
     add_endurance,
+    add_outdir,
     add_output,
     add_position_error,
     add_sensor_range,
@@ -54,10 +55,10 @@ DESCRIPTION = (
 
 
 def arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument(
-        "outdir",
+    add_outdir(
+        p,
+        "directory with plan.json and missions/ (fleet plan --origin), or a floor file to plan first",
         metavar="OUTDIR|FLOOR",
-        help="directory with plan.json and missions/ (fleet plan --origin), or a floor file to plan first",
     )
     add_vehicle_arguments(p)
     p.add_argument(

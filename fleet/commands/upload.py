@@ -6,6 +6,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from fleet.commands.arguments import add_outdir
 from fleet.manager.building_run import level_targets
 from mavlink_io.mission import MissionTimeouts
 from missions.errors import MissionInputError
@@ -56,10 +57,8 @@ DESCRIPTION = (
 
 
 def arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument(
-        "outdir",
-        metavar="OUTDIR",
-        help="directory holding missions/mission_map.json, or a building plan's (levels/N/missions/; give every drone)",
+    add_outdir(
+        p, "directory holding missions/mission_map.json, or a building plan's (levels/N/missions/; give every drone)"
     )
     add_vehicle_arguments(p)
     p.add_argument(

@@ -7,7 +7,7 @@ import sys
 import time
 from pathlib import Path
 
-from fleet.commands.arguments import add_output
+from fleet.commands.arguments import add_outdir, add_output
 from fleet.errors import FleetInputError
 from fleet.manager.journal import read_journal
 from fleet.web.live import parse_address, require_aiohttp
@@ -31,7 +31,7 @@ DESCRIPTION = (
 
 
 def arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("outdir", type=Path, metavar="OUTDIR", help="the folder of a run (plan.json, missions/, run.jsonl)")
+    add_outdir(p, "the folder of a run (plan.json, missions/, run.jsonl)", type=Path)
     p.add_argument(
         "--web", metavar="[HOST:]PORT", help="serve the replay on http://HOST:PORT/ (host 127.0.0.1 unless given)"
     )
