@@ -403,9 +403,16 @@ def _corridor_plan(*drones: tuple[str, tuple, ...]) -> Plan:
     return Plan(floor, plans, origin=ORIGIN, speed_m_s=5.0, altitude_m=ALT)
 
 
-def _flying(s: Script, **items: int) -> None:
-    for d, seq in items.items():
-        s.send(MissionCurrent(d, seq))
+def _in_corridor(*drones: tuple[str, tuple, ...], **config):
+    """The corridor plan searching (`Script` with `config`), each drone's mission current at
+    its waypoint 1, or at the hold after it; (the script, each drone's mission map)."""
+    s = Script(_corridor_plan(*drones), **config)
+    s.to_search()
+    m = {d.drone: d for d in s.map.drones}
+    for d in m.values():
+        hold = d.hold_at(1)
+        s.send(MissionCurrent(d.drone, d.reach_seq[1] if hold is None else hold.seq))
+    return s, m
 
 
 def _modes(cmds, drone=None):
@@ -417,14 +424,13 @@ def test_a_drone_closing_on_a_teammate_within_the_separation_waits_until_apart_a
     flies on once d1 is 1.3 m ahead (the 0.2 m margin). d1, closing on the guard d3 at its post
     (waiting for d1's waypoint 1), does not wait for it (d3 will not move off before d1 gets
     there), and d3, holding its post, is never told to hold."""
-    s = Script(
-        _corridor_plan(("d1", (10, 4), (36, 4)), ("d2", (4, 4), (30, 4)), ("d3", (20, 4), (20, 6, ("d1", 1)), (25, 6))),
+    s, m = _in_corridor(
+        ("d1", (10, 4), (36, 4)),
+        ("d2", (4, 4), (30, 4)),
+        ("d3", (20, 4), (20, 6, ("d1", 1)), (25, 6)),
         separation_m=1.1,
         separation_lookahead_s=0.0,
     )
-    s.to_search()
-    m = {d.drone: d for d in s.map.drones}
-    _flying(s, d1=m["d1"].reach_seq[1], d2=m["d2"].reach_seq[1], d3=m["d3"].holds[0].seq)
     s.at("d3", 20, 6)
     s.at("d1", 12, 4)
     s.at("d2", 11.2, 4)
@@ -450,12 +456,7 @@ def test_a_drone_closing_on_a_teammate_within_the_separation_waits_until_apart_a
 def test_two_drones_closing_head_on_never_both_wait():
     """Head-on in the corridor, 0.8 m apart: only d2 (the later id) holds; it flies on once d1
     has passed it (no longer ahead), although still within the separation."""
-    s = Script(
-        _corridor_plan(("d1", (4, 4), (36, 4)), ("d2", (36, 4), (4, 4))), separation_m=1.1, separation_lookahead_s=0.0
-    )
-    s.to_search()
-    m = {d.drone: d for d in s.map.drones}
-    _flying(s, d1=m["d1"].reach_seq[1], d2=m["d2"].reach_seq[1])
+    s, m = _in_corridor(("d1", (4, 4), (36, 4)), ("d2", (36, 4), (4, 4)), separation_m=1.1, separation_lookahead_s=0.0)
     s.at("d1", 19.5, 4)
     s.at("d2", 20.3, 4)
     held = s.poll()
@@ -472,15 +473,13 @@ def test_two_drones_closing_head_on_never_both_wait():
 def test_a_wait_that_lasts_too_long_is_let_go():
     """d1 stops 0.8 m ahead of d2 and stays: after `separation_wait_s` d2 goes on, saying so,
     and does not wait for d1 again until they are apart."""
-    s = Script(
-        _corridor_plan(("d1", (10, 4), (36, 4)), ("d2", (4, 4), (30, 4))),
+    s, m = _in_corridor(
+        ("d1", (10, 4), (36, 4)),
+        ("d2", (4, 4), (30, 4)),
         separation_m=1.1,
         separation_wait_s=5.0,
         separation_lookahead_s=0.0,
     )
-    s.to_search()
-    m = {d.drone: d for d in s.map.drones}
-    _flying(s, d1=m["d1"].reach_seq[1], d2=m["d2"].reach_seq[1])
     s.at("d1", 12, 4)
     s.at("d2", 11.2, 4)
     s.answer(s.poll())
@@ -497,10 +496,7 @@ def test_a_wait_that_lasts_too_long_is_let_go():
 
 
 def test_no_separation_no_waits():
-    s = Script(_corridor_plan(("d1", (10, 4), (36, 4)), ("d2", (4, 4), (30, 4))))
-    s.to_search()
-    m = {d.drone: d for d in s.map.drones}
-    _flying(s, d1=m["d1"].reach_seq[1], d2=m["d2"].reach_seq[1])
+    s, _ = _in_corridor(("d1", (10, 4), (36, 4)), ("d2", (4, 4), (30, 4)))
     s.at("d1", 12, 4)
     s.at("d2", 11.8, 4)
     assert _modes(s.poll()) == []
@@ -509,14 +505,9 @@ def test_no_separation_no_waits():
 def test_of_two_drones_waiting_for_each_other_the_later_id_waits():
     """d1 waits for d2 ahead of it (d2 flying north, away from d1); d2 then turns west, onto
     the waiting d1: d2 waits and d1 goes first, so that neither flies into a drone holding still."""
-    s = Script(
-        _corridor_plan(("d1", (4, 4), (36, 4)), ("d2", (20, 2), (20, 6), (4, 4))),
-        separation_m=1.1,
-        separation_lookahead_s=0.0,
+    s, m = _in_corridor(
+        ("d1", (4, 4), (36, 4)), ("d2", (20, 2), (20, 6), (4, 4)), separation_m=1.1, separation_lookahead_s=0.0
     )
-    s.to_search()
-    m = {d.drone: d for d in s.map.drones}
-    _flying(s, d1=m["d1"].reach_seq[1], d2=m["d2"].reach_seq[1])
     s.at("d1", 19.2, 4)
     s.at("d2", 20, 4.2)
     s.answer(held := s.poll())
@@ -531,14 +522,13 @@ def test_of_two_drones_waiting_for_each_other_the_later_id_waits():
 def test_a_drone_waits_behind_a_teammate_holding_for_someone_else():
     """d3 stands off at its hold until d2 gets somewhere (as a relief waits for the drone it
     relieves to leave): d1, flying onto it, waits (it would not for a hold waiting for d1)."""
-    s = Script(
-        _corridor_plan(("d1", (10, 4), (36, 4)), ("d2", (4, 4), (2, 4)), ("d3", (20, 2), (20, 4, ("d2", 1)), (25, 6))),
+    s, m = _in_corridor(
+        ("d1", (10, 4), (36, 4)),
+        ("d2", (4, 4), (2, 4)),
+        ("d3", (20, 2), (20, 4, ("d2", 1)), (25, 6)),
         separation_m=1.1,
         separation_lookahead_s=0.0,
     )
-    s.to_search()
-    m = {d.drone: d for d in s.map.drones}
-    _flying(s, d1=m["d1"].reach_seq[1], d2=m["d2"].reach_seq[1], d3=m["d3"].holds[0].seq)
     s.at("d3", 20, 4)
     s.at("d1", 19.2, 4)
     assert _modes(s.poll()) == [("d1", "HOLD")]
