@@ -70,20 +70,16 @@ def test_clean_upload_of_two_vehicles(outdir, capsys):
             assert _same_items(_stored(runner), _flown(outdir, drone))
 
 
-def test_upload_through_packet_loss(outdir, capsys):
-    with _sim(loss=0.2, seed=7) as sim:
-        code = main(["upload", str(outdir), *_vehicle_args(sim), "--heartbeat-timeout", "10", "--retries", "12"])
-        out = capsys.readouterr().out
-        assert code == 0, out
-        for drone, runner in zip(("d1", "d2"), sim.runners):
-            assert _same_items(_stored(runner), _flown(outdir, drone))
-
-
-def test_upload_through_30_percent_loss_starts_lost_transfers_again(outdir, capsys):
+@pytest.mark.parametrize(
+    "loss, seed, option",
+    [(0.2, 7, ["--retries", "12"]), (0.3, 3, ["--tries", "6"])],
+    ids=["20_percent_loss_retried", "30_percent_loss_starts_lost_transfers_again"],
+)
+def test_upload_through_packet_loss(outdir, capsys, loss, seed, option):
     """At 30 % loss each way a vehicle often cancels after its own timeouts (1 two-drone upload
     in 3 failed so); each lost transfer is started again and the line says how many tries."""
-    with _sim(loss=0.3, seed=3) as sim:
-        code = main(["upload", str(outdir), *_vehicle_args(sim), "--heartbeat-timeout", "10", "--tries", "6"])
+    with _sim(loss=loss, seed=seed) as sim:
+        code = main(["upload", str(outdir), *_vehicle_args(sim), "--heartbeat-timeout", "10", *option])
         out = capsys.readouterr().out
         assert code == 0, out
         for drone, runner in zip(("d1", "d2"), sim.runners):
