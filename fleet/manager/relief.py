@@ -40,8 +40,9 @@ from enum import Enum
 from typing import Protocol
 
 from fleet.manager.events import AutopilotText, Command, NoteKind, SetMode, TroubleKind
+from fleet.manager.holds import Reached, waits_met
 from fleet.manager.run_state import DronePhase, DroneRecord, RunConfig, RunPhase
-from missions.mission_map import Hold, MissionMap
+from missions.mission_map import MissionMap
 from planner.endurance import StandOff
 from planner.errors import PlannerError
 from planner.points import Point
@@ -73,7 +74,7 @@ class RunCoordinator(Protocol):
 
     def _at(self, d: DroneRecord, k: int) -> bool: ...
 
-    def _waits_met(self, hold: Hold) -> bool: ...
+    def _reached(self) -> Reached: ...
 
     def _check_cleared(self, now: float) -> None: ...
 
@@ -233,7 +234,7 @@ class LiveReliefs:
         at the last, finished."""
         guard, d = c.drones[r.guard], c.drones[r.spare]
         hold = guard.map.hold_at(r.at)
-        if hold is not None and not c._waits_met(hold):
+        if hold is not None and not waits_met(hold, c._reached()):
             return
         if r.at == len(guard.waypoints) - 1:
             if d.phase is not DronePhase.FINISHED:

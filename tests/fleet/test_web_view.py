@@ -6,14 +6,15 @@ from __future__ import annotations
 
 import json
 import re
+import shutil
 import threading
 from dataclasses import replace
 
 import numpy as np
 import pytest
 import shapely
-from fleet_helpers import CELL_M, ring_plan, sim_vehicles, targets, write_outdir
-from web_helpers import get, post, sse_messages, wait_for
+from fleet_helpers import CELL_M, abort_when_halted, ring_plan, sim_vehicles, targets, write_outdir
+from web_helpers import download, get, post, sse_messages, wait_for
 
 from fleet.cli import main
 from fleet.errors import FleetInputError
@@ -53,23 +54,14 @@ def halted(tmp_path_factory):
     re-planning) and the operator aborts."""
     out = tmp_path_factory.mktemp("web") / "halted"
     write_outdir(out, ring_plan())
-    waiting = threading.Event()
     options = RunOptions(end=End.LAND, cell_m=CELL_M, timeout_s=60.0, heartbeat_timeout_s=10.0, replan=False)
     with Simulation(sim_vehicles(2), speedup=20.0) as sim:
 
-        def show(line):
+        def kill(line):
             if "d1: reached: waypoint 1" in line:
                 sim.runners[0].stop()
-            if line.startswith("waiting for the operator"):
-                waiting.set()
 
-        outcome = run_search(
-            out,
-            targets(sim),
-            options,
-            show=show,
-            operator=lambda: [Operator(OperatorAction.ABORT)] if waiting.is_set() else [],
-        )
+        outcome = abort_when_halted(out, sim, options, kill)
     assert outcome.phase is RunPhase.ABORTED and outcome.halt is not None
     return out
 
@@ -389,3 +381,20 @@ def test_web_without_aiohttp_says_how_to_install_it(monkeypatch, capsys):
     monkeypatch.setattr(fleet.web.live, "have_aiohttp", lambda: False)
     assert main(["demo", "--web", "8765"]) == 2
     assert "pip install 'labyrinth[web]'" in capsys.readouterr().err
+
+
+def test_journal_and_plan_downloads_need_no_token_but_a_loopback_name(demo, tmp_path):
+    out = tmp_path / "run"
+    shutil.copytree(demo, out)
+    whole = (out / "run.jsonl").read_bytes()
+    (out / "run.jsonl").write_bytes(whole + b'{"t": 1')  # a line being written
+    server, base = _serve(RunView(out), token="s3cret", command=lambda op: None)
+    try:
+        assert download(base + "api/journal") == (200, whole, 'attachment; filename="run.jsonl"')
+        plan = (out / "plan.json").read_bytes()
+        assert download(base + "api/plan") == (200, plan, 'attachment; filename="plan.json"')
+        assert download(base + "api/journal", {"Host": f"evil.example:{server.port}"})[0] == 403
+        (out / "plan.json").unlink()
+        assert download(base + "api/plan")[0] == 404
+    finally:
+        server.stop()
