@@ -6,6 +6,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from fleet.commands.arguments import add_outdir
 from fleet.manager.building_run import level_targets
 from mavlink_io.mission import MissionTimeouts
 from missions.errors import MissionInputError
@@ -47,19 +48,17 @@ def add_fence_argument(p: argparse.ArgumentParser) -> None:
     )
 
 
-def register(subparsers, help_text: str) -> None:
-    p = subparsers.add_parser(
-        "upload",
-        help=help_text,
-        description="Upload each drone's OUTDIR/missions/<drone>.waypoints (as written by "
-        "`fleet missions`) to its vehicle, download it back and compare item by item. Prints one "
-        "line per vehicle; exits 1 if any vehicle failed (a vehicle that failed once its upload had "
-        "begun has its mission cleared).",
-    )
-    p.add_argument(
-        "outdir",
-        metavar="OUTDIR",
-        help="directory holding missions/mission_map.json, or a building plan's (levels/N/missions/; give every drone)",
+DESCRIPTION = (
+    "Upload each drone's OUTDIR/missions/<drone>.waypoints (as written by "
+    "`fleet missions`) to its vehicle, download it back and compare item by item. Prints one "
+    "line per vehicle; exits 1 if any vehicle failed (a vehicle that failed once its upload had "
+    "begun has its mission cleared)."
+)
+
+
+def arguments(p: argparse.ArgumentParser) -> None:
+    add_outdir(
+        p, "directory holding missions/mission_map.json, or a building plan's (levels/N/missions/; give every drone)"
     )
     add_vehicle_arguments(p)
     p.add_argument(
@@ -84,7 +83,6 @@ def register(subparsers, help_text: str) -> None:
         help=f"start a transfer lost to timeouts again, N times in all (default {TRANSFER_TRIES})",
     )
     add_fence_argument(p)
-    p.set_defaults(run=run)
 
 
 def id_pairs(values: list[str], option: str) -> list[tuple[str, str]]:

@@ -7,10 +7,11 @@ import sys
 import time
 from pathlib import Path
 
-from fleet.commands.arguments import add_output
+from fleet.commands.arguments import add_outdir, add_output
 from fleet.errors import FleetInputError
 from fleet.manager.journal import read_journal
 from fleet.web.live import parse_address, require_aiohttp
+from fleet.web.regions import polygon_json
 from fleet.web.view import RunView
 from missions.outdir import Outdir
 from planner.building_plan import read_building_plan
@@ -21,16 +22,16 @@ MIN_FRAME_S, MAX_FRAME_S = 0.05, 2.0
 LIVE_FRAME_S = 0.5  # for a search still being flown
 
 
-def register(subparsers, help_text: str) -> None:
-    p = subparsers.add_parser(
-        "view",
-        help=help_text,
-        description="Replay the search journaled in OUTDIR/run.jsonl: the map with the drones, their "
-        "routes and guard posts, and the area that may still hide the intruder (the journal check's), "
-        "with a time slider and play/pause. --web serves it (a search still being flown keeps "
-        "growing on the page); -o/--out writes one self-contained HTML file that opens with no server.",
-    )
-    p.add_argument("outdir", type=Path, metavar="OUTDIR", help="the folder of a run (plan.json, missions/, run.jsonl)")
+DESCRIPTION = (
+    "Replay the search journaled in OUTDIR/run.jsonl: the map with the drones, their "
+    "routes and guard posts, and the area that may still hide the intruder (the journal check's), "
+    "with a time slider and play/pause. --web serves it (a search still being flown keeps "
+    "growing on the page); -o/--out writes one self-contained HTML file that opens with no server."
+)
+
+
+def arguments(p: argparse.ArgumentParser) -> None:
+    add_outdir(p, "the folder of a run (plan.json, missions/, run.jsonl)", type=Path)
     p.add_argument(
         "--web", metavar="[HOST:]PORT", help="serve the replay on http://HOST:PORT/ (host 127.0.0.1 unless given)"
     )
@@ -38,7 +39,6 @@ def register(subparsers, help_text: str) -> None:
         p, old=("--export",), type=Path, metavar="FILE.html", help="write the replay as one self-contained HTML file"
     )
     p.add_argument("--cell", type=float, metavar="M", help="raster cell of the contamination (default: from the floor)")
-    p.set_defaults(run=run)
 
 
 def _building(args: argparse.Namespace, address) -> int:
@@ -66,6 +66,12 @@ def _building(args: argparse.Namespace, address) -> int:
         portals = sorted({p.id for p in plan.portals for a in p.landings if a.level == lv.id})
         guards = [d.id for d in lv.plan.drones[len(lv.plan.drones) - int(lv.plan.stats.get("landing_guards", 0)) :]]
         held = f"landings of {', '.join(portals)}; held by {', '.join(guards)}" if portals else "no stairs or lifts"
+        view.portals = [
+            {"id": p.id, "category": p.category, "landing": polygon_json(a.footprint), "held_by": guards}
+            for p in plan.portals
+            for a in p.landings
+            if a.level == lv.id
+        ]
         levels.append(LevelReplay(f"{lv.name} ({lv.id})", held, view))
     if not levels:
         raise FleetInputError(f"{args.outdir}: no level was flown (levels/N/run.jsonl)")

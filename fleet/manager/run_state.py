@@ -8,6 +8,7 @@ from dataclasses import dataclass
 from enum import Enum
 
 from fleet.manager.events import Command, Position, Status, Trouble, TroubleKind
+from fleet.manager.holds import GuardHolds
 from missions.mission import End
 from missions.mission_map import DroneMap, Hold
 
@@ -50,7 +51,8 @@ class RunConfig:
     stuck_after_s: float = 30.0  # flying, not holding, and not 0.5 m further for this long
     disarm_grace_s: float = 3.0  # a disarm in flight is told apart from a reboot for this long
     ground_alt_m: float = 0.3  # disarmed below this above home: on the ground (landed), else in the air
-    low_battery_pct: int = 20
+    low_battery_pct: int = 20  # a battery's reserve: below it a guard is relieved live, or the team re-plans
+    battery_floor_pct: int = 10  # a relieved guard must be down before its charge falls this low
     first_seq: int = 1  # the mission's first flown item (1: ArduPilot, item 0 is home)
     # The plan holds for drones anywhere within this of their points (0: a point plan). When it
     # is positive, a drone is ready at its waypoint 0, or holding its guard post, only within it
@@ -101,13 +103,11 @@ class DroneRecord:
         self.status: Status | None = None
         self.current_seq: int | None = None
         self.reached: dict[int, float] = {}  # plan waypoint -> when the evidence came
-        self.released: set[int] = set()  # hold waypoints released
-        self.releasing: int | None = None  # hold waypoint whose release is in flight
+        self.holds = GuardHolds(entry)  # its guard holds and their release
         self.following = False  # saw the mission restart at its first items
         self.lost = False
         self.failures = 0
         self.retry: tuple[float, Command] | None = None
-        self.release_after = float("-inf")  # a refused release is decided again from then
         self.goto_due: float | None = None
         self.moved_at: float | None = None
         self.anchor: tuple[float, float] | None = None
@@ -127,10 +127,7 @@ class DroneRecord:
     @property
     def hold(self) -> Hold | None:
         """The unreleased hold the vehicle is at (its current item), if any."""
-        for h in self.map.holds:
-            if h.seq == self.current_seq and h.waypoint not in self.released:
-                return h
-        return None
+        return self.holds.at(self.current_seq)
 
 
 @dataclass(frozen=True)

@@ -132,6 +132,7 @@ class MockCopter:
             fence_capacity=60 if config.firmware == "px4" else 70,  # PX4 v1.12 SIH: 64 was NO_SPACE
             int_requests_after_int_item=config.firmware == "px4",
             px4_fence_readback=config.firmware == "px4",
+            land_yaw_as_direction=config.firmware != "px4",
         )
         self.missions = MissionServer(
             config.sysid,
@@ -154,7 +155,7 @@ class MockCopter:
         self.landed = True
         self.mode = CopterMode.STABILIZE
         self.home_set = False
-        self.battery_pct = 100.0
+        self.battery_pct = self.config.battery_start_pct
         self.speed_m_s = self.config.speed_m_s
         self.nav: _Nav | None = None
         self.current_seq = 0
