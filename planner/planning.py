@@ -15,6 +15,7 @@ from planner.cooperation.team_planning import TeamPlan, plan_team
 from planner.endurance import fit_endurance
 from planner.errors import EnduranceError, GeometryError, NoPlanError
 from planner.floors.floorplan import Floor, reflex_vertices
+from planner.floors.flyable import without_closed_parts
 from planner.floors.geodesy import GeoOrigin
 from planner.geometry.robust import nominal_clearance_m
 from planner.plan_file import DronePlan, Endurance, Plan, Waypoint
@@ -42,6 +43,8 @@ class PlanOptions:
     endurance: Endurance | None = None  # flights per battery (None: unlimited; `planner.endurance`)
     spares_at: tuple[float, float] | None = None  # where spares take off (None: the first drone's start)
     separation_m: float | None = None  # between airborne drones (None: with an endurance `min_gap`, else unchecked)
+    # leave out, unsearched, what lies behind passages no drone passes (`without_closed_parts`)
+    leave_out_closed: bool = False
 
 
 @dataclass(frozen=True)
@@ -88,7 +91,15 @@ def make_plan(
 ) -> PlanOutcome:
     """Plan a search of `floor`; raises NoPlanError / PlanningTimeout (see planner.errors).
     `mapper` runs independent tasks (a worker pool's map); `progress(phase, done, total)` hears
-    how far a long plan is."""
+    how far a long plan is. With `leave_out_closed` the floor planned (the plan's environment)
+    is `floor` less what lies behind passages no drone passes, named in the stats' `left_out`."""
+    if options.leave_out_closed:
+        floor, closed = without_closed_parts(floor, options.clearance_m, start=options.start)
+        if closed:
+            outcome = make_plan(
+                floor, replace(options, leave_out_closed=False), clock=clock, mapper=mapper, progress=progress
+            )
+            return replace(outcome, plan=outcome.plan.with_stats(left_out=[c.describe() for c in closed]))
     if options.drones != 1:
         return _team_plan(floor, options, clock=clock, mapper=mapper, progress=progress)
     t0 = clock()

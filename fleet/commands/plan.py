@@ -27,7 +27,8 @@ from fleet.workers import Workers
 from missions.dwell import DWELL_S
 from missions.outdir import Outdir
 from planner.cooperation.team_planning import TeamPlan
-from planner.errors import PlannerError
+from planner.errors import NoPlanError, PlannerError
+from planner.floors.building import level_floor
 from planner.floors.floorplan import SIMPLIFY_M, load_floor
 from planner.floors.flyable import CLEARANCE_M, flyable_space
 from planner.floors.venues import is_venue, read_building
@@ -136,6 +137,13 @@ def arguments(p: argparse.ArgumentParser) -> None:
         help=f"missions: hold time at each waypoint after the first, so the drone settles on it (default {DWELL_S:g})",
     )
     p.add_argument("--no-verify", action="store_true", help="skip the independent verification")
+    p.add_argument(
+        "--leave-out-closed",
+        action="store_true",
+        help="leave out, unsearched, what lies behind passages no drone passes (narrower than twice the "
+        "clearance): the plan clears the rest only while nobody passes them (hold or shut them); the parts "
+        "are named on the terminal and in the plan's stats (left_out)",
+    )
     add_worker_arguments(p)
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bars on the terminal")
 
@@ -159,6 +167,7 @@ def _options(args: argparse.Namespace, origin, position_error_m: float, start=No
         endurance=endurance_option(args),
         spares_at=args.spares_at,
         separation_m=args.separation,
+        leave_out_closed=args.leave_out_closed,
     )
 
 
@@ -174,7 +183,18 @@ def _plan_building(args: argparse.Namespace, building, origin, position_error_m:
     from fleet.commands.plan_building import run_building
 
     with Workers(args.workers, args.scheduler) as pool:
-        return run_building(args, building, _options(args, origin, position_error_m), pool.map)
+        try:
+            return run_building(args, building, _options(args, origin, position_error_m), pool.map)
+        except NoPlanError as exc:
+            spaces = [flyable_space(level_floor(building, lv).floor, args.clearance) for lv in building.levels]
+            raise _with_closed_hint(exc, args, spaces) from None
+
+
+def _with_closed_hint(exc: NoPlanError, args: argparse.Namespace, spaces) -> NoPlanError:
+    """`exc`, naming --leave-out-closed when some floor has parts behind passages no drone passes."""
+    if args.leave_out_closed or not any(c.components for s in spaces for c in s.closures):
+        return exc
+    return NoPlanError(f"{exc} (parts lie behind passages no drone passes: --leave-out-closed plans the rest)")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -191,13 +211,17 @@ def run(args: argparse.Namespace) -> int:
         note_floor_units(args.floor)
     out = Path(args.out)
     start = args.start[0] if args.start else None
-    for closure in flyable_space(floor, args.clearance, start=start).report():
-        print(f"note: {closure}", file=sys.stderr)
+    space = flyable_space(floor, args.clearance, start=start)
+    for closure in space.closures:
+        left = args.leave_out_closed and closure.components
+        print(f"note: {'left out, not searched: ' if left else ''}{closure.describe()}", file=sys.stderr)
     options = _options(args, origin, position_error_m, start)
     bars = ProgressBars(enabled=not args.quiet)
     with Workers(args.workers, args.scheduler) as pool:
         try:
             outcome = make_plan(floor, options, mapper=pool.map, progress=bars)
+        except NoPlanError as exc:
+            raise _with_closed_hint(exc, args, [space]) from None
         finally:
             bars.close()
         plan = outcome.plan

@@ -16,7 +16,7 @@ from shapely.geometry import MultiPolygon, Polygon
 from shapely.geometry import Point as ShapelyPoint
 
 from planner.errors import FloorPlanError
-from planner.floors.floorplan import Floor
+from planner.floors.floorplan import Floor, checked_floor
 from planner.points import Point
 
 CLEARANCE_M = 0.3
@@ -168,3 +168,34 @@ def _passages(free: Polygon, contact: list) -> tuple[Passage, ...]:
             c = patch.point_on_surface()
         out.append(Passage((round(c.x, 6), round(c.y, 6)), 2 * free.boundary.distance(c)))
     return tuple(out)
+
+
+def without_closed_parts(
+    floor: Floor, clearance_m: float = CLEARANCE_M, *, start: Point | None = None
+) -> tuple[Floor, tuple[Closure, ...]]:
+    """`floor` less each part that lies behind passages no drone passes (closures with flyable
+    space behind them), cut off where the searched part's reach ends, and those closures. What
+    is left out is not searched: a plan of the rest clears the rest only while nobody passes
+    those passages (a person holds them, or they are shut)."""
+    space = flyable_space(floor, clearance_m, start=start)
+    closed = tuple(c for c in space.closures if c.components)
+    if not closed:
+        return floor, ()
+    behind = shapely.union_all([space.components[k] for c in closed for k in c.components])
+    reach = space.reachable.buffer(clearance_m + ADJACENT_M / 10).intersection(floor.polygon)
+    # what the searched part's drones cannot cover, in pieces: those joined to the space behind
+    # (its rooms, and the passage's own slot) go
+    rest = _parts(floor.polygon.difference(reach))
+    rest_tree = shapely.STRtree(rest)
+    pieces = nx.Graph()
+    pieces.add_nodes_from(range(len(rest)))
+    a, b = rest_tree.query(rest, predicate="dwithin", distance=ADJACENT_M)
+    pieces.add_edges_from(zip(a.tolist(), b.tolist()))
+    touched = {int(k) for k in rest_tree.query(behind, predicate="intersects")}
+    gone = [rest[k] for group in nx.connected_components(pieces) if group & touched for k in group]
+    kept = floor.polygon.difference(shapely.union_all(gone))
+    part = next(g for g in _parts(kept) if g.intersects(space.reachable))
+    out = checked_floor(
+        part.exterior.coords[:-1], [r.coords[:-1] for r in part.interiors], origin=floor.origin, name=floor.name
+    )
+    return out, closed

@@ -26,6 +26,7 @@ from planner.building_plan import BuildingPlan, Landing, LevelPlan, Portal
 from planner.errors import NoPlanError
 from planner.floors.building import Building, level_floor
 from planner.floors.floorplan import Floor
+from planner.floors.flyable import without_closed_parts
 from planner.floors.geodesy import GeoOrigin
 from planner.geometry.robust import nominal_clearance_m
 from planner.plan_file import DronePlan, Plan, WaitFor, Waypoint
@@ -136,6 +137,11 @@ def plan_building(
     t0 = clock()
     chosen = building.levels
     floors = {lv.id: level_floor(building, lv).floor for lv in chosen}
+    left_out = {}
+    if options.leave_out_closed:  # before the portals: a landing behind a closed passage is left out too
+        for lv in chosen:
+            floors[lv.id], closed = without_closed_parts(floors[lv.id], options.clearance_m)
+            left_out[lv.id] = [c.describe() for c in closed]
     portals = portals_of(building, floors)
     jobs: list[LevelJob] = []
     guards: dict[str, list[tuple[float, float]]] = {}
@@ -175,6 +181,7 @@ def plan_building(
                 "method": planned[lv.id].stats.get("method", "one drone"),
                 "path_length_m": round(length, 3),
                 "verified": None,
+                **({"left_out": left_out[lv.id]} if left_out.get(lv.id) else {}),
             },
         )
         out_levels.append(LevelPlan(lv.id, lv.ordinal, lv.name, lv.elevation_m, level_plan))
