@@ -225,3 +225,19 @@ def test_endurance_cuts_the_route_into_legs_flown_by_spares(tmp_path, capsys):
     assert "--reserve 60 s leaves no flight of --endurance 50 s" in capsys.readouterr().err
     assert main([*args, "--reserve", "10"]) == 2
     assert "--reserve and --spares-at need --endurance S" in capsys.readouterr().err
+
+
+def test_a_room_behind_a_door_no_drone_passes_is_named_and_left_out_on_request(tmp_path, capsys):
+    from planner.floors.catalogue import narrow_door
+
+    floor = _floor_file(tmp_path, narrow_door(door_m=0.5))
+    assert main(["plan", str(floor), "-o", str(tmp_path / "refused"), "--drones", "auto", "-q"]) == 1
+    err = capsys.readouterr().err
+    assert "door near (4.10, 2.00), about 0.50 m wide" in err and "--leave-out-closed plans the rest" in err
+    out = tmp_path / "rest"
+    assert main(["plan", str(floor), "-o", str(out), "--drones", "auto", "-q", "--leave-out-closed"]) == 0
+    assert "note: left out, not searched: door near (4.10, 2.00)" in capsys.readouterr().err
+    plan = read_plan(out / "plan.json")
+    assert plan.stats["verified"] is True and plan.stats["left_out"][0].startswith("door near (4.10, 2.00)")
+    assert plan.environment.polygon.area == pytest.approx(32.1 - 16.05, abs=0.05)
+    assert main(["verify", str(out / "plan.json")]) == 0

@@ -4,11 +4,13 @@ import pytest
 import shapely
 from shapely import box
 
-from planner.errors import FloorPlanError
+from planner.errors import FloorPlanError, NoPlanError
 from planner.floors.catalogue import STANDARD_FLOORS, narrow_door
 from planner.floors.floorplan import checked_floor
-from planner.floors.flyable import MIN_REPORT_M2, flyable_space
+from planner.floors.flyable import MIN_REPORT_M2, flyable_space, without_closed_parts
 from planner.floors.generated import corridor_office
+from planner.planning import PlanOptions, make_plan
+from planner.verifier import verify_plan
 
 
 @pytest.mark.parametrize("wall_m", [0.1, 0.2, 0.5])
@@ -100,3 +102,27 @@ def test_flyable_invariants(name):
     assert space.geometry.area == pytest.approx(sum(c.area for c in space.components))
     if name != "narrow_door":
         assert len(space.components) == 1 and space.closures == ()
+
+
+@pytest.mark.parametrize("door_m", [0.3, 0.5])
+def test_parts_behind_closed_doors_left_out_and_the_rest_planned(door_m):
+    """--leave-out-closed: the room behind a door no drone passes is left out, cut where the
+    searched room's drones reach; the rest is planned and verified, the left-out part named."""
+    floor = narrow_door(door_m=door_m)
+    with pytest.raises(NoPlanError):  # the room behind the door is seen from nowhere flyable
+        make_plan(floor, PlanOptions(drones=None, time_limit_s=60))
+    rest, (closure,) = without_closed_parts(floor, 0.3)
+    lost = floor.polygon.area - rest.polygon.area
+    assert lost == pytest.approx(closure.unreachable_m2, rel=1e-6)  # what the report names, no more
+    assert not flyable_space(rest, 0.3).closures
+    assert rest.polygon.covers(shapely.Point(1.0, 2.0)) and not rest.polygon.covers(shapely.Point(6.0, 2.0))
+    for error_m in (0.0, 0.3):
+        outcome = make_plan(floor, PlanOptions(drones=None, position_error_m=error_m, leave_out_closed=True))
+        assert outcome.plan.environment.polygon.equals(rest.polygon)
+        assert outcome.plan.stats["left_out"] == [closure.describe()]
+        assert verify_plan(outcome.plan).cleared
+
+
+def test_a_floor_with_nothing_closed_is_left_as_it_is():
+    floor = STANDARD_FLOORS["comb"]()
+    assert without_closed_parts(floor, 0.3) == (floor, ())
