@@ -18,6 +18,7 @@ import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 
+import networkx as nx
 import numpy as np
 import shapely
 from shapely.geometry import Polygon
@@ -67,20 +68,41 @@ def portals_of(building: Building, floors: dict[str, Floor]) -> tuple[Portal, ..
 
 
 def landing_guards(floor: Floor, landings: Sequence[Polygon], options: PlanOptions) -> list[tuple[float, float]]:
-    """Posts whose robust views together cover every landing (greedily, largest gain first);
-    NoPlanError when a landing cannot be covered from within `POST_REACH_M` of it."""
+    """Posts whose robust views together cover every landing: for each group of landings near
+    enough to share candidate posts, greedily, largest gain first; NoPlanError when a landing
+    cannot be covered from within `POST_REACH_M` of it."""
     if not landings:
         return []
     clearance = nominal_clearance_m(options.clearance_m, options.position_error_m)
     flyable = floor.polygon.buffer(-clearance)
     space = Space(floor.polygon, options.sensor_range_m, options.position_error_m)
     todo = shapely.union_all([a.buffer(0) for a in landings]).intersection(floor.polygon)
-    candidates = _candidates(flyable, todo)
     views: dict[tuple[float, float], Polygon] = {}
+    posts: list[tuple[float, float]] = []
+    for group in _near_groups(todo):  # a group's own points first: one of them often sees it all
+        for q in posts:  # what the posts already chosen see of it is covered
+            group = group.difference(views[q])
+        posts += _cover(floor, space, _candidates(flyable, group), group, views)
+    return posts
+
+
+def _near_groups(todo) -> list:
+    """The parts of `todo` joined where their candidate posts may meet (within twice the reach)."""
+    parts = [g for g in shapely.get_parts(todo) if not g.is_empty]
+    near = nx.Graph()
+    near.add_nodes_from(range(len(parts)))
+    a, b = shapely.STRtree(parts).query(parts, predicate="dwithin", distance=2 * POST_REACH_M)
+    near.add_edges_from(zip(a.tolist(), b.tolist()))
+    groups = [sorted(c) for c in nx.connected_components(near)]
+    return [shapely.union_all([parts[k] for k in c]) for c in sorted(groups)]
+
+
+def _cover(floor: Floor, space: Space, candidates, todo, views) -> list[tuple[float, float]]:
+    """Posts among `candidates` whose views cover `todo`, greedily (`views`: remembered)."""
     posts: list[tuple[float, float]] = []
     while todo.area > COVER_SLACK_M2:
         best, gain = None, 0.0
-        for q in candidates:  # the landings' own points first: one of them often sees all
+        for q in candidates:
             if q not in views:
                 views[q] = space.view(q)
             g = views[q].intersection(todo).area
