@@ -1,6 +1,6 @@
 """Firmware quirks as small strategies chosen from the HEARTBEAT's autopilot field.
 
-Ground code asks for what it wants a vehicle to do in *flight intents* (`INTENTS`), and
+Ground code asks for what it wants a vehicle to do in *flight intents* (`Intent`), and
 `Autopilot.mode_for(intent)` names the firmware's mode for it:
 
     GUIDED  fly to the position targets the ground station sends (PX4: Hold, targets by
@@ -15,12 +15,23 @@ Ground code asks for what it wants a vehicle to do in *flight intents* (`INTENTS
 from __future__ import annotations
 
 from collections.abc import Mapping
+from enum import StrEnum
 
 from mavlink_io.enums import CopterMode, MavAutopilot, MavModeFlag, Px4AutoSubMode, Px4MainMode
 from mavlink_io.errors import MavlinkInputError
 from mavlink_io.failsafes import ARDUCOPTER_FAILSAFES, PX4_FAILSAFES, Failsafe
 
-INTENTS = ("GUIDED", "AUTO", "HOLD", "RTL", "LAND")
+
+class Intent(StrEnum):
+    """A flight intent (the module doc): what the ground asks, named by each firmware its way."""
+
+    GUIDED = "GUIDED"
+    AUTO = "AUTO"
+    HOLD = "HOLD"
+    RTL = "RTL"
+    LAND = "LAND"
+
+
 # float32 parameters come back a little off (NAV_ACC_RAD 0.3 reads 0.30000001).
 _PARAM_SLACK = 1e-4
 
@@ -35,10 +46,10 @@ class Autopilot:
     # Whether NAV_LAND's param4 (yaw) is kept only as a direction, read back -1 or 1.
     land_yaw_as_direction = False
     # The firmware's mode for each flight intent (a name not listed is taken as a mode name).
-    intent_modes: dict[str, str] = {}
+    intent_modes: Mapping[Intent, str] = {}
     # Readiness to arm, as a ground station judges it before flight:
     # the intent whose mode the pre-arm checks are asked in (None: leave the mode alone),
-    arming_intent: str | None = None
+    arming_intent: Intent | None = None
     # whether SYS_STATUS's pre-arm bit, GPS_RAW_INT and EKF_STATUS_REPORT must all be heard,
     reports_readiness = False
     # EKF_STATUS_REPORT flags that must be set, and flags that must not (None: not checked),
@@ -66,8 +77,8 @@ class Autopilot:
     # one flies home (`failsafes.returning_problems`).
     failsafes: tuple[Failsafe, ...] = ()
 
-    def mode_for(self, intent: str) -> str:
-        """The mode name of this firmware for a flight intent (or for a mode name itself)."""
+    def mode_for(self, intent: Intent) -> str:
+        """The mode name of this firmware for a flight intent."""
         return self.intent_modes.get(intent, intent)
 
     def mode_name(self, base_mode: int, custom_mode: int) -> str:
@@ -113,10 +124,10 @@ class ArduPilot(Autopilot):
     name = "ardupilot"
     item0_is_home = True
     land_yaw_as_direction = True  # AP_Mission: param4 = loiter_ccw ? -1 : 1
-    intent_modes = {"HOLD": "BRAKE"}
+    intent_modes = {Intent.HOLD: "BRAKE"}
     # ArduCopter's pre-arm checks depend on the mode (STABILIZE passes without a position
     # estimate): ask them in GUIDED, the mode the fleet manager arms in.
-    arming_intent = "GUIDED"
+    arming_intent = Intent.GUIDED
     reports_readiness = True
     # attitude, horizontal and vertical velocity, absolute horizontal and vertical position,
     # predicted absolute horizontal position (what ArduCopter needs to arm: 0x33f when SITL is
@@ -154,11 +165,11 @@ class Px4(Autopilot):
 
     name = "px4"
     intent_modes = {
-        "GUIDED": "AUTO.LOITER",
-        "AUTO": "AUTO.MISSION",
-        "HOLD": "AUTO.LOITER",
-        "RTL": "AUTO.RTL",
-        "LAND": "AUTO.LAND",
+        Intent.GUIDED: "AUTO.LOITER",
+        Intent.AUTO: "AUTO.MISSION",
+        Intent.HOLD: "AUTO.LOITER",
+        Intent.RTL: "AUTO.RTL",
+        Intent.LAND: "AUTO.LAND",
     }
     prearm_text_prefixes = ("Preflight", "Arming denied")
     param_bytewise = True

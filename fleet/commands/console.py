@@ -16,13 +16,14 @@ from fleet.manager.events import Operator, OperatorAction
 from fleet.manager.vehicles import Fleet
 from mavlink_io.command import CommandSender
 from mavlink_io.errors import MavlinkIOError
+from mavlink_io.firmware import Intent
 from mavlink_io.mission import SetCurrent
 from mavlink_io.mission_item import MavCmd
 from missions.upload import Target, load_missions
 from planner.floors.geodesy import LocalFrame
 
 # What each operator action asks of every vehicle (flight intents, `mavlink_io.firmware`).
-_MODES = {OperatorAction.PAUSE: "HOLD", OperatorAction.RESUME: "AUTO", OperatorAction.ABORT: "RTL"}
+_MODES = {OperatorAction.PAUSE: Intent.HOLD, OperatorAction.RESUME: Intent.AUTO, OperatorAction.ABORT: Intent.RTL}
 
 
 DESCRIPTION = (

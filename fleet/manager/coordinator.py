@@ -110,6 +110,7 @@ from fleet.manager.events import (
 from fleet.manager.holds import GuardHolds, Reached, waits_for, waits_met
 from fleet.manager.relief import LiveReliefs, is_battery_failsafe
 from fleet.manager.run_state import DronePhase, DroneRecord, DroneView, ReplanNeed, RunConfig, RunPhase
+from mavlink_io.firmware import Intent
 from missions.mission import End
 from missions.mission_map import DroneMap, Launch, MissionMap
 from planner.endurance import StandOff
@@ -231,7 +232,7 @@ class RunCoordinator:
             elif not self.reliefs.guard_landing(self, d, now):  # home
                 d.goto_due = None
                 self._note(NoteKind.HOME, d.id, f"at ({xy[0]:.1f}, {xy[1]:.1f}): landing")
-                self._send(SetMode(d.id, "LAND"))
+                self._send(SetMode(d.id, Intent.LAND))
                 d.phase = DronePhase.ENDING
         # not `elif`: a drone that climbed over its waypoint 0 is ready on this very report (positions
         # come only when they change, so none may follow)
@@ -359,7 +360,7 @@ class RunCoordinator:
             return
         if self.phase is RunPhase.REPLANNING:  # every vehicle holds: no start-up step goes on
             d.holds.abandon()
-            if not ev.ok and isinstance(cmd, SetMode) and cmd.mode == "HOLD":
+            if not ev.ok and isinstance(cmd, SetMode) and cmd.mode is Intent.HOLD:
                 d.retry = (now + self.config.retry_s, cmd)  # holding is not optional
             return
         if not ev.ok:
@@ -371,7 +372,7 @@ class RunCoordinator:
             self._note(NoteKind.HOLD_RELEASED, d.id, f"waypoint {k} (item {cmd.seq})")
             if relieved:  # its post
                 self._note(NoteKind.RELIEVED, d.id, "its relief stands by: it leaves its post to land")
-        elif d.phase is DronePhase.HOMING and isinstance(cmd, SetMode) and cmd.mode == "GUIDED" and d.route:
+        elif d.phase is DronePhase.HOMING and isinstance(cmd, SetMode) and cmd.mode is Intent.GUIDED and d.route:
             self._goto(d, d.route[0], now)  # in GUIDED now: a GoTo sent with the mode change may come first
         elif d.phase is DronePhase.GUIDED and isinstance(cmd, SetMode):
             d.phase = DronePhase.ARMING
@@ -380,8 +381,8 @@ class RunCoordinator:
             d.phase = DronePhase.CLIMBING
             self._send(Takeoff(d.id, self.config.altitude_m))
         elif d.phase is DronePhase.STARTING and isinstance(cmd, SetCurrent):
-            self._send(SetMode(d.id, "AUTO"))
-        elif d.phase is DronePhase.STARTING and isinstance(cmd, SetMode) and cmd.mode == "AUTO":
+            self._send(SetMode(d.id, Intent.AUTO))
+        elif d.phase is DronePhase.STARTING and isinstance(cmd, SetMode) and cmd.mode is Intent.AUTO:
             d.phase = DronePhase.FLYING
             d.moved_at = now
             if len(d.waypoints) - 1 in d.reached:
@@ -422,7 +423,7 @@ class RunCoordinator:
             d.current_seq, d.waiting, d.waived = None, None, None
             d.failures, d.retry, d.moved_at, d.anchor = 0, None, None, None
             d.active = True
-            self._send(SetMode(d.id, "GUIDED"))
+            self._send(SetMode(d.id, Intent.GUIDED))
             d.spare = False
             if not d.airborne:  # a spare joining (or one that had not taken off yet): from the ground
                 d.phase = DronePhase.GUIDED
@@ -454,9 +455,9 @@ class RunCoordinator:
             for d in self._team():
                 d.waiting = None  # it flies on with the rest: kept apart again from the next poll
                 if d.phase in (DronePhase.FLYING, DronePhase.FINISHED, DronePhase.STARTING):
-                    self._send(SetMode(d.id, "AUTO"))
+                    self._send(SetMode(d.id, Intent.AUTO))
                 elif d.phase is DronePhase.STAGING:
-                    self._send(SetMode(d.id, "GUIDED"))
+                    self._send(SetMode(d.id, Intent.GUIDED))
                     d.goto_due = now
             self._check_cleared(now)
         elif ev.action is OperatorAction.RELEASE:
@@ -555,7 +556,7 @@ class RunCoordinator:
                 for x in self._live():  # what was still to be resent belongs to the plan given up
                     x.retry = None
                     if x.phase is DronePhase.CLIMBING:  # a spare taking off for the plan given up
-                        self._send(SetMode(x.id, "HOLD"))
+                        self._send(SetMode(x.id, Intent.HOLD))
             else:
                 self._halt(trouble, kind.value)
 
@@ -587,7 +588,7 @@ class RunCoordinator:
         for d in self._live():
             d.goto_due = None
             if d.phase in (DronePhase.STARTING, DronePhase.FLYING, DronePhase.FINISHED, DronePhase.STAGING):
-                self._send(SetMode(d.id, "HOLD"))
+                self._send(SetMode(d.id, Intent.HOLD))
 
     def _end_flight(self, d: DroneRecord, now: float, *, home: bool = True) -> None:
         if self.config.end is End.HOME and home:
@@ -595,10 +596,10 @@ class RunCoordinator:
             if route:
                 d.route = route
                 d.phase = DronePhase.HOMING
-                self._send(SetMode(d.id, "GUIDED"))
+                self._send(SetMode(d.id, Intent.GUIDED))
                 self._goto(d, d.route[0], now)
                 return
-        self._send(SetMode(d.id, "RTL" if self.config.end is End.RTL and home else "LAND"))
+        self._send(SetMode(d.id, Intent.RTL if self.config.end is End.RTL and home else Intent.LAND))
         d.phase = DronePhase.ENDING
 
     def _route_home(self, d: DroneRecord) -> list[Point]:
@@ -618,7 +619,7 @@ class RunCoordinator:
             return
         self.phase = RunPhase.ABORTED
         self._note(NoteKind.ABORTED, None, why)
-        mode = "RTL" if self.config.end is End.RTL else "LAND"  # an abort never flies a route home
+        mode = Intent.RTL if self.config.end is End.RTL else Intent.LAND  # an abort never flies a route home
         for d in self._live():
             d.retry = d.goto_due = None
             if d.phase not in (DronePhase.IDLE, DronePhase.GUIDED, DronePhase.ARMING, DronePhase.LANDED):
@@ -652,7 +653,7 @@ class RunCoordinator:
             for d in self.drones.values():
                 if not d.spare and d.map.launch is None:
                     d.phase = DronePhase.GUIDED
-                    self._send(SetMode(d.id, "GUIDED"))
+                    self._send(SetMode(d.id, Intent.GUIDED))
         for d in self._live():
             if d.disarmed_at is not None and now >= d.disarmed_at + self.config.disarm_grace_s:
                 self._judge_disarm(d, now)
@@ -753,7 +754,7 @@ class RunCoordinator:
             d.moved_at = now
             if d.phase is DronePhase.FLYING:
                 self._note(NoteKind.SEPARATION_RESUMED, d.id, why)
-                self._send(SetMode(d.id, "AUTO"))
+                self._send(SetMode(d.id, Intent.AUTO))
         for d in reversed(self._team()):
             if d.phase is not DronePhase.FLYING or d.hold is not None or d.waiting is not None or not d.airborne:
                 continue
@@ -770,11 +771,11 @@ class RunCoordinator:
                 other = min(ahead, key=lambda x: self._gap_m(d, x))
                 d.waiting = (other.id, t_s)
                 self._note(NoteKind.SEPARATION_WAIT, d.id, f"{other.id} {self._gap_m(d, other):.2f} m ahead")
-                self._send(SetMode(d.id, "HOLD"))
+                self._send(SetMode(d.id, Intent.HOLD))
                 if other.waiting is not None and other.waiting[0] == d.id:  # it goes first
                     other.waiting, other.moved_at = None, now
                     self._note(NoteKind.SEPARATION_RESUMED, other.id, f"{d.id} waits for it instead")
-                    self._send(SetMode(other.id, "AUTO"))
+                    self._send(SetMode(other.id, Intent.AUTO))
 
     def _gap_m(self, d: DroneRecord, other: DroneRecord) -> float:
         assert d.position is not None and other.position is not None
@@ -874,7 +875,7 @@ class RunCoordinator:
             ):
                 self._note(NoteKind.RELIEF_TAKING_OFF, d.id, f"{self._search_s(now):.1f} s into the search")
                 d.phase = DronePhase.GUIDED
-                self._send(SetMode(d.id, "GUIDED"))
+                self._send(SetMode(d.id, Intent.GUIDED))
             elif d.phase is DronePhase.READY:
                 self._note(NoteKind.RELIEF_STARTED, d.id, "at waypoint 0")
                 d.phase = DronePhase.STARTING

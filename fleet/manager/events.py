@@ -12,6 +12,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, fields
 from enum import Enum, StrEnum
 
+from mavlink_io.firmware import Intent
 from missions.mission_map import MissionMap, mission_map_from_json
 from planner.points import Point
 
@@ -217,7 +218,7 @@ Event = (
 @dataclass(frozen=True)
 class SetMode(_Json):
     drone: str
-    mode: str  # a flight intent (`mavlink_io.firmware`): GUIDED, AUTO, HOLD, RTL, LAND
+    mode: Intent
     command_id: int = 0
 
 

@@ -42,6 +42,7 @@ from typing import Protocol
 from fleet.manager.events import AutopilotText, Command, NoteKind, SetMode, TroubleKind
 from fleet.manager.holds import Reached, waits_met
 from fleet.manager.run_state import DronePhase, DroneRecord, RunConfig, RunPhase
+from mavlink_io.firmware import Intent
 from missions.mission_map import MissionMap
 from planner.endurance import StandOff
 from planner.errors import PlannerError
@@ -191,7 +192,7 @@ class LiveReliefs:
             f"relieves {d.id} at its post ({post[0]:.2f}, {post[1]:.2f}), battery {why}{left}: "
             f"to a stand-off {way.transit_m:.1f} m away, about {needed_s:.0f} s",
         )
-        c._send(SetMode(spare.id, "GUIDED"))
+        c._send(SetMode(spare.id, Intent.GUIDED))
         return None
 
     def arrived(self, c: RunCoordinator, d: DroneRecord, now: float) -> bool:
@@ -212,7 +213,7 @@ class LiveReliefs:
             d.active = True  # in the team in its place
             guard.route = [r.stand_off.landing]
             guard.phase = DronePhase.HOMING
-            c._send(SetMode(guard.id, "GUIDED"))
+            c._send(SetMode(guard.id, Intent.GUIDED))
             c._goto(guard, r.stand_off.landing, now)
         elif r.step in (Step.TO_POST, Step.ON_ROUTE):
             x, y = guard.waypoints[r.at]
@@ -254,7 +255,7 @@ class LiveReliefs:
         if r is None or r.step is not Step.STANDING_BY or c.phase is not RunPhase.SEARCHING:
             return False
         r.step = Step.LANDING
-        c._send(SetMode(d.id, "LAND"))
+        c._send(SetMode(d.id, Intent.LAND))
         d.phase = DronePhase.ENDING
         return True
 

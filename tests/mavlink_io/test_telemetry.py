@@ -3,7 +3,7 @@ from mavlink_io_helpers import from_vehicle, mavlink
 
 from mavlink_io.enums import CopterMode, MavAutopilot, MavModeFlag
 from mavlink_io.errors import MavlinkInputError
-from mavlink_io.firmware import ArduPilot, Px4, firmware_for
+from mavlink_io.firmware import ArduPilot, Intent, Px4, firmware_for
 from mavlink_io.telemetry import Tracker
 
 ARMED_CUSTOM = int(MavModeFlag.SAFETY_ARMED | MavModeFlag.CUSTOM_MODE_ENABLED)
@@ -90,11 +90,11 @@ def test_tracker_link_lost_and_duplicate_sysid():
 @pytest.mark.parametrize(
     "firmware,intent,mode",
     [
-        (ArduPilot(), "HOLD", "BRAKE"),  # LOITER is a pilot mode: it descends without RC
-        (ArduPilot(), "GUIDED", "GUIDED"),
-        (Px4(), "HOLD", "AUTO.LOITER"),
-        (Px4(), "GUIDED", "AUTO.LOITER"),  # OFFBOARD needs a setpoint stream: Hold, then DO_REPOSITION
-        (Px4(), "AUTO", "AUTO.MISSION"),
+        (ArduPilot(), Intent.HOLD, "BRAKE"),  # LOITER is a pilot mode: it descends without RC
+        (ArduPilot(), Intent.GUIDED, "GUIDED"),
+        (Px4(), Intent.HOLD, "AUTO.LOITER"),
+        (Px4(), Intent.GUIDED, "AUTO.LOITER"),  # OFFBOARD needs a setpoint stream: Hold, then DO_REPOSITION
+        (Px4(), Intent.AUTO, "AUTO.MISSION"),
     ],
 )
 def test_flight_intents_name_each_firmwares_mode(firmware, intent, mode):
