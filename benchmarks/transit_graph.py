@@ -55,7 +55,7 @@ def main() -> int:
         edges = graph.graph.number_of_edges()
         print(f"{floor.name:<22} {len(graph.corners):>7} {edges:>7} {build_s:8.2f} {route_ms:8.1f}")
     if args.replan:
-        from fleet.manager.replan import plan_floor, transit_costs
+        from planner.replan import plan_floor, transit_costs
         from planner.verifier import verify_plan
 
         floor = corridor_office(48, loop=True)

@@ -16,7 +16,6 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 
 from fleet.manager.events import ReplanFailed, Replanned
-from fleet.manager.replan import TeamReplan, assign, plan_floor, transit_costs
 from fleet.manager.run_state import ReplanNeed
 from fleet.manager.takeover import Takeover
 from missions.export import write_missions
@@ -26,6 +25,7 @@ from missions.upload import VehicleResult, load_missions
 from planner.budget import Budget
 from planner.errors import PlannerError, PlanningTimeout
 from planner.plan_file import Plan, write_plan
+from planner.replan import TeamReplan, assign, plan_floor, transit_costs
 from planner.verifier import verify_plan
 
 

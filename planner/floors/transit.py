@@ -1,5 +1,5 @@
 """Flyable transit routes: the shortest way between two points that stays in the flyable space
-(a drone's flight to a new start: `fleet.manager.replan`, `planner.starts`)."""
+(a drone's flight to a new start: `planner.replan`, `planner.starts`)."""
 
 from __future__ import annotations
 

@@ -29,12 +29,12 @@ from fleet.manager.events import (
     TroubleKind,
 )
 from fleet.manager.journal import Journal, read_journal, replay
-from fleet.manager.replan import assign, plan_floor, transit_costs
 from fleet.manager.run_state import DronePhase, RunConfig, RunPhase
 from fleet.manager.takeover import Takeover
 from missions.build import build_missions
 from planner.floors.transit import transit_route
 from planner.plan_file import DronePlan, Plan, WaitFor, Waypoint
+from planner.replan import assign, plan_floor, transit_costs
 
 TROUBLE = Trouble("d1", TroubleKind.LOST, 5.0)
 

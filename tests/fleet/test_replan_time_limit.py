@@ -11,11 +11,11 @@ from pathlib import Path
 import pytest
 
 from fleet.manager.events import ReplanFailed, Trouble, TroubleKind
-from fleet.manager.replan import plan_floor, transit_costs
 from fleet.manager.replanning import ReplanContext, ReplanJob
 from fleet.manager.run_state import ReplanNeed
 from planner.budget import Budget
 from planner.errors import PlanningTimeout
+from planner.replan import plan_floor, transit_costs
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "planner"))
 from test_time_limit import SLACK, corridor_office  # noqa: E402
