@@ -38,13 +38,9 @@ floors are composed (one drone never clears a floor with a hole). The independen
 
 from __future__ import annotations
 
-import heapq
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-
-import numpy as np
-import shapely
 
 from planner.budget import Budget
 from planner.composed.regions import Regions, Room, core_points
@@ -52,6 +48,7 @@ from planner.composed.route_check import MIN_AREA_M2, RouteCheck, State
 from planner.composed.views import ViewCache
 from planner.errors import FloorPlanError, NoPlanError, PlanningTimeout
 from planner.floors.floorplan import Floor, floor_from_rings
+from planner.floors.routes import PointsStage, Router
 from planner.points import Point
 from planner.search.space import Space
 
@@ -60,6 +57,7 @@ LocalPlan = Callable[[Floor, Point, float, Budget | None], tuple[Point, ...]]
 MAX_TRIES = 8  # candidate visits simulated per tour stop
 MAX_STOPS_PER_TASK = 3
 NEAR_POINTS = 16  # transit flights are tried to this many nearest points first
+ROUTE_TOLERANCE_M = 1e-6  # route points on the flyable boundary keep their straight flights
 SHAPE_DECIMALS = 3
 
 
@@ -178,7 +176,8 @@ def compose(
     ]
     tasks = [_Task(r, k, room.outside_point) for k, (room, r) in enumerate(zip(regions.rooms, routes))]
     tasks += [_Task((p,), None, None) for p in core]
-    router = _Router(flyable, [p for t in tasks for p in t.route] + [room.outside_point for room in regions.rooms])
+    points = [p for t in tasks for p in t.route] + [room.outside_point for room in regions.rooms]
+    router = Router(flyable, [PointsStage(points, NEAR_POINTS)], tolerance_m=ROUTE_TOLERANCE_M)
     views.prefetch([p for t in tasks for p in t.route] + [room.outside_point for room in regions.rooms], mapper)
     check = RouteCheck(space, regions, views, budget)
     failed: CompositionFailed | None = None
@@ -200,9 +199,7 @@ def _tour(tasks, first: int, start, router, check, budget, progress, total: int)
     """The greedy tour from task `first` (see the module docstring); CompositionFailed if it
     cannot go on without letting a cleared room be contaminated again."""
     task = tasks[first]
-    route = (
-        list(task.route) if start is None else router.path(start, task.route[0], via=task.door) + list(task.route[1:])
-    )
+    route = list(task.route) if start is None else _leg(router, start, task.route[0], task.door) + list(task.route[1:])
     state = check.follow(route, check.start(route[0]))
     here = route[-1]
     for _stop in range(MAX_STOPS_PER_TASK * len(tasks) + 1):
@@ -218,7 +215,7 @@ def _tour(tasks, first: int, start, router, check, budget, progress, total: int)
         order = sorted(useful, key=lambda i: (tasks[i].room is None, math.dist(here, tasks[i].route[0]), i))
         chosen = None
         for i in order[:MAX_TRIES]:
-            legs = router.path(here, tasks[i].route[0], via=tasks[i].door) + list(tasks[i].route[1:])
+            legs = _leg(router, here, tasks[i].route[0], tasks[i].door) + list(tasks[i].route[1:])
             after = check.follow(legs, state)
             gained = len(after.dirty) < len(state.dirty) or (
                 tasks[i].room is None and after.area < state.area - MIN_AREA_M2
@@ -255,84 +252,16 @@ def _useful(check: RouteCheck, task: _Task, state: State) -> bool:
     return check.contaminated_area(check.views.view(task.route[0]), state) > MIN_AREA_M2
 
 
-class _Router:
-    """Shortest flyable paths among a fixed set of points, with straight flights tested lazily
-    (A* over the points, each node's flights tested at once when it is expanded)."""
-
-    def __init__(self, flyable, points: list[Point]):
-        self.flyable = flyable.buffer(1e-6)
-        shapely.prepare(self.flyable)
-        self.points = list(dict.fromkeys(points))
-        self.xy = np.asarray(self.points, dtype=float)
-        self.index = {p: i for i, p in enumerate(self.points)}
-        self._edges: dict[tuple[int, int | None], np.ndarray] = {}
-
-    def straight(self, a: Point, b: Point) -> bool:
-        return a == b or bool(self.flyable.covers(shapely.LineString([a, b])))
-
-    def path(self, a: Point, b: Point, *, via: Point | None = None) -> list[Point]:
-        if self.straight(a, b):
+def _leg(router: Router, a: Point, b: Point, via: Point | None) -> list[Point]:
+    """A flyable path from `a` to `b`, through `via` (a room's door) when `b` is in sight of it."""
+    try:
+        if router.straight(a, b):
             return [a, b]
-        if via is not None and via != a and self.straight(via, b):
-            return self._search(a, via) + [b]
-        return self._search(a, b)
-
-    def _node(self, p: Point) -> int:
-        if p not in self.index:
-            self.index[p] = len(self.points)
-            self.points.append(p)
-            self.xy = np.vstack([self.xy, np.asarray(p, dtype=float)[None, :]])
-            self._edges.clear()
-        return self.index[p]
-
-    def _flights(self, i: int, near: int | None) -> np.ndarray:
-        """The points a straight flight from point i reaches (among its `near` nearest, or all)."""
-        key = (i, near)
-        if key not in self._edges:
-            d = np.hypot(*(self.xy - self.xy[i]).T)
-            cand = np.argsort(d, kind="stable")[1 : near + 1] if near is not None else np.flatnonzero(d > 0)
-            lines = shapely.linestrings(np.stack([np.broadcast_to(self.xy[i], (len(cand), 2)), self.xy[cand]], axis=1))
-            self._edges[key] = cand[shapely.covers(self.flyable, lines)]
-        return self._edges[key]
-
-    def _search(self, a: Point, b: Point) -> list[Point]:
-        """Flights to near points first (fast); every point where that finds no path."""
-        s, t = self._node(a), self._node(b)
-        return self._astar(s, t, NEAR_POINTS) or self._astar(s, t, None) or self._no_path(a, b)
-
-    def _no_path(self, a: Point, b: Point) -> list[Point]:
-        raise CompositionFailed(f"no flyable path known from {a[0]:.2f},{a[1]:.2f} to {b[0]:.2f},{b[1]:.2f}")
-
-    def _astar(self, s: int, t: int, near: int | None) -> list[Point] | None:
-        goal = self.xy[t]
-        dist = {s: 0.0}
-        parent: dict[int, int] = {}
-        heap = [(float(np.hypot(*(self.xy[s] - goal))), s)]
-        done: set[int] = set()
-        while heap:
-            _, u = heapq.heappop(heap)
-            if u in done:
-                continue
-            if u == t:
-                out = [t]
-                while out[-1] != s:
-                    out.append(parent[out[-1]])
-                return [self.points[k] for k in reversed(out)]
-            done.add(u)
-            nbrs = self._flights(u, near)
-            if near is not None and u != t and math.dist(self.points[u], self.points[t]) > 0:
-                nbrs = np.union1d(nbrs, self._flights_to(u, t))
-            d = dist[u] + np.hypot(*(self.xy[nbrs] - self.xy[u]).T)
-            for v, dv in zip(nbrs.tolist(), d.tolist()):
-                if dv < dist.get(v, math.inf):
-                    dist[v] = dv
-                    parent[v] = u
-                    heapq.heappush(heap, (dv + float(np.hypot(*(self.xy[v] - goal))), v))
-        return None
-
-    def _flights_to(self, u: int, t: int) -> np.ndarray:
-        ok = self.straight(self.points[u], self.points[t])
-        return np.asarray([t] if ok else [], dtype=int)
+        if via is not None and via != a and router.straight(via, b):
+            return router.search(a, via) + [b]
+        return router.search(a, b)
+    except NoPlanError as exc:
+        raise CompositionFailed(str(exc)) from None
 
 
 def _dedupe(route: list[Point]) -> tuple[Point, ...]:

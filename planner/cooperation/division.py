@@ -34,8 +34,8 @@ from planner.cooperation.guard_posts import unseen_parts
 from planner.cooperation.synchronise import drone_ids
 from planner.errors import FloorPlanError, NoPlanError, PlanningTimeout
 from planner.floors.floorplan import floor_from_rings
-from planner.floors.transit import TransitGraph, transit_route
-from planner.geometry.visibility import sees
+from planner.floors.routes import GraphStage, Router, Stage, TransitStage
+from planner.floors.transit import transit_route
 from planner.plan_file import DronePlan, Waypoint
 from planner.points import Point
 from planner.search.moves import Apart
@@ -119,7 +119,9 @@ def divide(
             cleared, failed = clear_parts(fs, parts, clearance_m, budget, cache)
             if failed is None:
                 return Division(
-                    tuple(fs.xy(g) for g in guards), tuple(cleared), _hand_out(fs, cleared, 1, Router(fs, budget.check))
+                    tuple(fs.xy(g) for g in guards),
+                    tuple(cleared),
+                    _hand_out(fs, cleared, 1, floor_router(fs, budget.check)),
                 )
             target = failed
         else:
@@ -146,7 +148,7 @@ def division_at(
     if failed is not None:
         return None
     try:
-        explorers = _hand_out(fs, cleared, 1, router or Router(fs, budget.check))
+        explorers = _hand_out(fs, cleared, 1, router or floor_router(fs, budget.check))
     except NoPlanError:  # no flyable path between two parts' routes (HouseExpo 00922f91): no division here
         return None
     return Division(tuple(guards), tuple(cleared), explorers)
@@ -341,7 +343,7 @@ def _hand_out(
 ) -> tuple[tuple[Point, ...], ...]:
     """Parts handed out longest first to the explorer that would finish them soonest; each
     explorer visits its parts nearest first along G_v."""
-    router = router or Router(fs)
+    router = router or floor_router(fs)
     loads: list[list[Part]] = [[] for _ in range(explorers)]
     for part in sorted(parts, key=lambda p: -p.length_m):
         k = min(range(explorers), key=lambda e: (sum(p.length_m for p in loads[e]) + _spread(loads[e], part), e))
@@ -360,7 +362,7 @@ def _hand_out(
                 if len(rest) <= HAND_OUT_NEAR
                 else sorted(rest, key=lambda p: math.dist(route[-1], p.route[0]))[:HAND_OUT_NEAR]
             )
-            nxt = min(near, key=lambda p: router.distance(route[-1], p.route[0]))
+            nxt = min(near, key=lambda p: _distance(router, route[-1], p.route[0]))
             rest.remove(nxt)
             route += router.path(route[-1], nxt.route[0])[1:] + list(nxt.route[1:])
         routes.append(_dedupe(route))
@@ -372,74 +374,23 @@ def _spread(load: list[Part], part: Part) -> float:
     return min((math.dist(p.route[-1], part.route[0]) for p in load), default=0.0)
 
 
-class Router:
-    """Shortest flyable paths between points over G_v (each pair's path computed once)."""
+def floor_router(fs: FloorStructures, check: Callable[[], None] | None = None) -> Router:
+    """Shortest flyable paths between points over G_v (each pair's path found once); where G_v
+    has none, over G_v with the flyable space's near corners (for points in narrow passages no
+    node sees), then over every corner (a door between two rooms' corners)."""
+    cornered: list[nx.Graph] = []
 
-    def __init__(self, fs: FloorStructures, check: Callable[[], None] | None = None):
-        self.fs = fs
-        self.check = check
-        self.gv = fs.gv
-        # Route points on the flyable boundary (a part's own erosion runs along it) must not
-        # lose every straight flight to float error.
-        self.flyable = fs.flyable.buffer(ROUTE_TOLERANCE_M)
-        shapely.prepare(self.flyable)
-        self._with_corners: nx.Graph | None = None
-        self._transit: TransitGraph | None = None
-        self._paths: dict[tuple[Point, Point], list[Point]] = {}
+    def with_corners() -> nx.Graph:  # built when first needed; ours, so a and b join it only for the search
+        if not cornered:
+            cornered.append(cornered_graph(fs.cps, fs.flyable, check=check))
+        return cornered[0]
 
-    def _attach(self, g: nx.Graph, p: Point, name) -> None:
-        g.add_node(name)
-        nodes = [n for n in g.nodes if n not in ("a", "b")]
-        qs = [g.nodes[n]["point"].xy for n in nodes]
-        if not qs:
-            return
-        ok = shapely.covers(self.flyable, shapely.linestrings([[p, q] for q in qs]))
-        for n, q, good in zip(nodes, qs, ok):
-            if good:
-                g.add_edge(name, n, weight=math.dist(p, q))
+    stages: list[Stage] = [GraphStage(fs.gv.copy), GraphStage(with_corners, own=True), TransitStage(fs.flyable, check)]
+    return Router(fs.flyable, stages, tolerance_m=ROUTE_TOLERANCE_M, check=check, cache=True)
 
-    def path(self, a: Point, b: Point) -> list[Point]:
-        if (a, b) not in self._paths:
-            self._paths[(a, b)] = self._path(a, b)
-        return self._paths[(a, b)]
 
-    def _path(self, a: Point, b: Point) -> list[Point]:
-        if a == b:
-            return [a]
-        if self.check is not None:
-            self.check()
-        if sees(self.flyable, a, b):
-            return [a, b]
-        # The corners only where G_v has no path; that graph is ours, so a and b join it only
-        # for the search (copying it per path cost seconds on offices of rooms, issue 23).
-        for graph_of, ours in ((lambda: self.gv.copy(), False), (self._cornered, True)):
-            g = graph_of()
-            try:
-                self._attach(g, a, "a")
-                self._attach(g, b, "b")
-                nodes = nx.shortest_path(g, "a", "b", weight="weight")
-                return [a, *(g.nodes[n]["point"].xy for n in nodes[1:-1]), b]
-            except nx.NetworkXNoPath:
-                continue
-            finally:
-                if ours:
-                    g.remove_nodes_from(("a", "b"))
-        # the near corners can miss a way round (a door between two rooms' corners): every corner
-        if self._transit is None:
-            self._transit = TransitGraph(self.fs.flyable, check=self.check)
-        try:
-            return [a, *self._transit.route(a, b), b]
-        except NoPlanError:
-            raise NoPlanError(f"no flyable path from {a[0]:.2f},{a[1]:.2f} to {b[0]:.2f},{b[1]:.2f}") from None
-
-    def _cornered(self) -> nx.Graph:
-        """G_v with the flyable space's corners (for points in narrow passages no node sees)."""
-        if self._with_corners is None:
-            self._with_corners = cornered_graph(self.fs.cps, self.fs.flyable, check=self.check)
-        return self._with_corners
-
-    def distance(self, a: Point, b: Point) -> float:
-        return _length(self.path(a, b))
+def _distance(router: Router, a: Point, b: Point) -> float:
+    return _length(router.path(a, b))
 
 
 def _dedupe(route: list[Point]) -> tuple[Point, ...]:

@@ -28,7 +28,7 @@ from shapely.geometry import Polygon
 
 from planner.budget import Budget
 from planner.composed.structures import FloorStructures
-from planner.cooperation.division import Division, Router, division_at
+from planner.cooperation.division import Division, division_at, floor_router
 from planner.cooperation.guard_posts import Point, PostViews, unseen_parts
 from planner.errors import PlanningTimeout
 
@@ -93,7 +93,7 @@ class _Trial:
     def __init__(self, fs: FloorStructures, posts: PostViews, clearance_m: float, budget: Budget):
         self.fs, self.posts, self.clearance_m, self.budget = fs, posts, clearance_m, budget
         self.cache: dict = {}
-        self.router = Router(fs, budget.check)
+        self.router = floor_router(fs, budget.check)
         self.best: Division | None = None
         self.tried = 0
         self._working = 0

@@ -1,4 +1,7 @@
-"""The division's router: shortest flyable paths, found even where G_v and its near corners miss."""
+"""The division's router (`planner.floors.routes` stages): shortest flyable paths, found even where
+G_v and its near corners miss."""
+
+from dataclasses import replace
 
 import networkx as nx
 import shapely
@@ -6,14 +9,14 @@ from shapely.geometry import LineString
 
 from planner.composed.structures import floor_structures
 from planner.cooperation import division
-from planner.cooperation.division import Router
+from planner.cooperation.division import floor_router
 from planner.floors import catalogue
 
 
 def test_a_path_round_the_corner_follows_the_flyable_space():
     fs = floor_structures(catalogue.l_corridor(), 0.3)
     a, b = (0.75, 7.5), (7.5, 0.75)  # the two ends of the L: no straight flight
-    path = Router(fs).path(a, b)
+    path = floor_router(fs).path(a, b)
     assert path[0] == a and path[-1] == b and len(path) > 2
     assert shapely.covers(fs.flyable.buffer(1e-6), LineString(path))
 
@@ -24,8 +27,7 @@ def test_every_corner_is_tried_when_the_graphs_have_no_path(monkeypatch):
     fs = floor_structures(catalogue.l_corridor(), 0.3)
     empty = nx.Graph()
     monkeypatch.setattr(division, "cornered_graph", lambda *args, **kwargs: empty)
-    router = Router(fs)
-    router.gv = nx.Graph()
+    router = floor_router(replace(fs, gv=nx.Graph()))
     a, b = (0.75, 7.5), (7.5, 0.75)
     path = router.path(a, b)
     assert path[0] == a and path[-1] == b and len(path) > 2
