@@ -181,9 +181,12 @@ def _next_guard(
 
     def score(n: int):
         check()
+        seen_m2 = -sum(views[n].intersection(p).area for p in unseen if views[n].intersects(p))
+        if target is not None:  # only what it sees of the target counts
+            return (0, seen_m2, n)
         rest = [p.difference(views[n]) for p in parts]
         enclosed = sum(len(g.interiors) for r in rest for g in shapely.get_parts(r) if g.geom_type == "Polygon")
-        return (enclosed if target is None else 0, -sum(views[n].intersection(p).area for p in unseen), n)
+        return (enclosed, seen_m2, n)
 
     return min((n for n in views if n not in guards), key=score)
 
@@ -222,8 +225,16 @@ def _clear(fs: FloorStructures, part: Polygon, clearance_m: float, budget: Budge
     plan of the part as a floor (None: no route found)."""
     key = part.wkb
     if key not in cache:
-        cache[key] = _clear_uncached(fs, part, clearance_m, budget, cache)
+        try:
+            cache[key] = _clear_uncached(fs, part, clearance_m, budget, cache)
+        except _OutOfShare:  # not cached: a later try, on a share of its own, may find the route
+            return None
     return cache[key]
+
+
+class _OutOfShare(Exception):
+    """A part's or room's one-drone plan ran out of its share of the time: no route found, but
+    none ruled out (a set of guards tried later must not take it for the part's verdict)."""
 
 
 def _clear_uncached(fs, part, clearance_m, budget, cache: dict) -> Part | None:
@@ -253,7 +264,7 @@ def _clear_uncached(fs, part, clearance_m, budget, cache: dict) -> Part | None:
 
 def _planned(fs, floor, clearance_m: float, budget: Budget, start: Point | None = None):
     """A one-drone plan of `floor` (a part or a room) whose route is flyable on the whole floor,
-    as (route, length, the plan); None if none is found."""
+    as (route, length, the plan); None if there is none; `_OutOfShare` if its time ran out."""
     try:
         single = plan_single_drone(
             floor,
@@ -263,7 +274,9 @@ def _planned(fs, floor, clearance_m: float, budget: Budget, start: Point | None 
             sensor_range_m=fs.space.sensor_range_m,
             position_error_m=fs.space.position_error_m,
         )
-    except (NoPlanError, FloorPlanError, PlanningTimeout, shapely.errors.GEOSException):
+    except PlanningTimeout:
+        raise _OutOfShare from None
+    except (NoPlanError, FloorPlanError, shapely.errors.GEOSException):
         # GEOS can fail on a part's float outline (two_corridors-5 of `planner.floors.offices`:
         # "found two shells in EdgeRing list"): no route for it, as for a part one drone cannot clear
         return None
