@@ -18,7 +18,6 @@ import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 
-import networkx as nx
 import numpy as np
 import shapely
 from shapely.geometry import Polygon
@@ -68,9 +67,9 @@ def portals_of(building: Building, floors: dict[str, Floor]) -> tuple[Portal, ..
 
 
 def landing_guards(floor: Floor, landings: Sequence[Polygon], options: PlanOptions) -> list[tuple[float, float]]:
-    """Posts whose robust views together cover every landing: for each group of landings near
-    enough to share candidate posts, greedily, largest gain first; NoPlanError when a landing
-    cannot be covered from within `POST_REACH_M` of it."""
+    """Posts whose robust views together cover every landing: landing after landing, what the
+    posts chosen so far see taken off, greedily, largest gain first among the posts round it;
+    NoPlanError when a landing cannot be covered from within `POST_REACH_M` of it."""
     if not landings:
         return []
     clearance = nominal_clearance_m(options.clearance_m, options.position_error_m)
@@ -79,22 +78,11 @@ def landing_guards(floor: Floor, landings: Sequence[Polygon], options: PlanOptio
     todo = shapely.union_all([a.buffer(0) for a in landings]).intersection(floor.polygon)
     views: dict[tuple[float, float], Polygon] = {}
     posts: list[tuple[float, float]] = []
-    for group in _near_groups(todo):  # a group's own points first: one of them often sees it all
-        for q in posts:  # what the posts already chosen see of it is covered
-            group = group.difference(views[q])
-        posts += _cover(floor, space, _candidates(flyable, group), group, views)
+    for landing in shapely.get_parts(todo):  # its own point first: it often sees it all
+        for q in posts:
+            landing = landing.difference(views[q])
+        posts += _cover(floor, space, _candidates(flyable, landing), landing, views)
     return posts
-
-
-def _near_groups(todo) -> list:
-    """The parts of `todo` joined where their candidate posts may meet (within twice the reach)."""
-    parts = [g for g in shapely.get_parts(todo) if not g.is_empty]
-    near = nx.Graph()
-    near.add_nodes_from(range(len(parts)))
-    a, b = shapely.STRtree(parts).query(parts, predicate="dwithin", distance=2 * POST_REACH_M)
-    near.add_edges_from(zip(a.tolist(), b.tolist()))
-    groups = [sorted(c) for c in nx.connected_components(near)]
-    return [shapely.union_all([parts[k] for k in c]) for c in sorted(groups)]
 
 
 def _cover(floor: Floor, space: Space, candidates, todo, views) -> list[tuple[float, float]]:
