@@ -26,6 +26,7 @@ from planner.building_plan import BuildingPlan, Landing, LevelPlan, Portal
 from planner.errors import NoPlanError
 from planner.floors.building import Building, level_floor
 from planner.floors.floorplan import Floor
+from planner.floors.flyable import without_closed_parts
 from planner.floors.geodesy import GeoOrigin
 from planner.geometry.robust import nominal_clearance_m
 from planner.plan_file import DronePlan, Plan, WaitFor, Waypoint
@@ -66,7 +67,8 @@ def portals_of(building: Building, floors: dict[str, Floor]) -> tuple[Portal, ..
 
 
 def landing_guards(floor: Floor, landings: Sequence[Polygon], options: PlanOptions) -> list[tuple[float, float]]:
-    """Posts whose robust views together cover every landing (greedily, largest gain first);
+    """Posts whose robust views together cover every landing: landing after landing, what the
+    posts chosen so far see taken off, greedily, largest gain first among the posts round it;
     NoPlanError when a landing cannot be covered from within `POST_REACH_M` of it."""
     if not landings:
         return []
@@ -74,12 +76,21 @@ def landing_guards(floor: Floor, landings: Sequence[Polygon], options: PlanOptio
     flyable = floor.polygon.buffer(-clearance)
     space = Space(floor.polygon, options.sensor_range_m, options.position_error_m)
     todo = shapely.union_all([a.buffer(0) for a in landings]).intersection(floor.polygon)
-    candidates = _candidates(flyable, todo)
     views: dict[tuple[float, float], Polygon] = {}
+    posts: list[tuple[float, float]] = []
+    for landing in shapely.get_parts(todo):  # its own point first: it often sees it all
+        for q in posts:
+            landing = landing.difference(views[q])
+        posts += _cover(floor, space, _candidates(flyable, landing), landing, views)
+    return posts
+
+
+def _cover(floor: Floor, space: Space, candidates, todo, views) -> list[tuple[float, float]]:
+    """Posts among `candidates` whose views cover `todo`, greedily (`views`: remembered)."""
     posts: list[tuple[float, float]] = []
     while todo.area > COVER_SLACK_M2:
         best, gain = None, 0.0
-        for q in candidates:  # the landings' own points first: one of them often sees all
+        for q in candidates:
             if q not in views:
                 views[q] = space.view(q)
             g = views[q].intersection(todo).area
@@ -136,6 +147,11 @@ def plan_building(
     t0 = clock()
     chosen = building.levels
     floors = {lv.id: level_floor(building, lv).floor for lv in chosen}
+    left_out = {}
+    if options.leave_out_closed:  # before the portals: a landing behind a closed passage is left out too
+        for lv in chosen:
+            floors[lv.id], closed = without_closed_parts(floors[lv.id], options.clearance_m)
+            left_out[lv.id] = [c.describe() for c in closed]
     portals = portals_of(building, floors)
     jobs: list[LevelJob] = []
     guards: dict[str, list[tuple[float, float]]] = {}
@@ -175,6 +191,7 @@ def plan_building(
                 "method": planned[lv.id].stats.get("method", "one drone"),
                 "path_length_m": round(length, 3),
                 "verified": None,
+                **({"left_out": left_out[lv.id]} if left_out.get(lv.id) else {}),
             },
         )
         out_levels.append(LevelPlan(lv.id, lv.ordinal, lv.name, lv.elevation_m, level_plan))
