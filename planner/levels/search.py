@@ -14,6 +14,7 @@ a level not yet searched lets nothing through its held landings.
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
@@ -37,6 +38,7 @@ MIN_LANDING_M2 = 0.05  # a landing's part in a level's free space smaller than t
 POST_SPACING_M = 0.4  # candidate guard posts round a landing
 POST_REACH_M = 4.0  # ... within this of it
 COVER_SLACK_M2 = 1e-3  # a landing counts as covered with less than this unseen
+BOUND_SLACK_M2 = 1e-6  # a nominal gain this far below a robust one cannot beat it
 
 
 @dataclass(frozen=True)
@@ -86,18 +88,12 @@ def landing_guards(floor: Floor, landings: Sequence[Polygon], options: PlanOptio
 
 
 def _cover(floor: Floor, space: Space, candidates, todo, views) -> list[tuple[float, float]]:
-    """Posts among `candidates` whose views cover `todo`, greedily (`views`: remembered)."""
+    """Posts among `candidates` whose views cover `todo`, greedily (`views`: remembered): each
+    the first candidate that sees all that is left, else the first that sees the most."""
     posts: list[tuple[float, float]] = []
+    nominal: dict[tuple[float, float], Polygon] = {}
     while todo.area > COVER_SLACK_M2:
-        best, gain = None, 0.0
-        for q in candidates:
-            if q not in views:
-                views[q] = space.view(q)
-            g = views[q].intersection(todo).area
-            if g > gain:
-                best, gain = q, g
-            if gain >= todo.area - COVER_SLACK_M2:
-                break
+        best, gain = _best_post(space, candidates, todo, views, nominal)
         if best is None or gain <= COVER_SLACK_M2:
             x, y = todo.representative_point().coords[0]
             raise NoPlanError(
@@ -107,6 +103,32 @@ def _cover(floor: Floor, space: Space, candidates, todo, views) -> list[tuple[fl
         posts.append(best)
         todo = todo.difference(views[best])
     return posts
+
+
+def _best_post(space: Space, candidates, todo, views, nominal) -> tuple[tuple[float, float] | None, float]:
+    """The first of `candidates` whose view holds all of `todo` (but a slack), else the first
+    of those that see the most of it. A robust view lies in the nominal one, so nominal gains
+    bound the robust ones: robust views (the costly part) are taken only where the bound allows."""
+
+    def seen(q, of) -> float:
+        if q not in of:
+            of[q] = space.view(q) if of is views else space.nominal_view(q)
+        return of[q].intersection(todo).area
+
+    whole = todo.area - COVER_SLACK_M2
+    bound = []
+    for q in candidates:
+        bound.append(seen(q, nominal) if space.position_error_m > 0 else math.inf)
+        if bound[-1] + BOUND_SLACK_M2 >= whole and (g := seen(q, views)) >= whole:
+            return q, g
+    best, best_i, gain = None, len(candidates), 0.0
+    for i in sorted(range(len(candidates)), key=lambda i: (-bound[i], i)):
+        if bound[i] + BOUND_SLACK_M2 < gain:
+            break
+        g = seen(candidates[i], views)
+        if g > gain or (best is not None and g == gain and i < best_i):
+            best, best_i, gain = candidates[i], i, g
+    return best, gain
 
 
 def _candidates(flyable, todo) -> list[tuple[float, float]]:

@@ -149,3 +149,22 @@ def test_bad_building_plan_files_are_refused_in_one_line(broken, message):
     broken(data)
     with pytest.raises(PlanFileError, match=message):
         building_plan_from_json(data, "bp.json")
+
+
+def test_landing_posts_bounded_by_nominal_views_are_those_of_every_robust_view(monkeypatch):
+    """Landing guards at a position error: candidates' robust views are taken only where their
+    nominal views (which hold them) could beat the best so far; the posts are those of taking
+    every candidate's robust view in turn, with fewer robust views."""
+    from planner.levels.search import landing_guards
+    from planner.search.space import Space
+
+    floor = floor_from_rings(TWO_ROOMS, [], name="A")
+    landings = [STAIRS, box(3.5, 0.5, 7.5, 4.5)]  # the second round the door: no one post sees it all
+    options = PlanOptions(position_error_m=0.3)
+    robust = []
+    monkeypatch.setattr(Space, "view", lambda self, p, _view=Space.view: robust.append(p) or _view(self, p))
+    bounded = landing_guards(floor, landings, options)
+    n_bounded, robust[:] = len(robust), []
+    monkeypatch.setattr(Space, "nominal_view", lambda self, p: self.free)  # no bound: every robust view
+    assert landing_guards(floor, landings, options) == bounded and len(bounded) >= 2
+    assert n_bounded < len(robust)
