@@ -64,12 +64,18 @@ def _notes(records, what, drone=None):
     ]
 
 
-def test_a_guard_low_on_battery_is_relieved_live_and_the_swap_verifies(hall, tmp_path, capsys):
-    planned, plan, guard = hall
+def _outdir(planned, tmp_path):
+    """A fresh OUTDIR holding the planned hall's plan and missions."""
     out = tmp_path / "out"
     out.mkdir()
     for name in ("plan.json", "missions"):
         (out / name).symlink_to(planned / name)
+    return out
+
+
+def test_a_guard_low_on_battery_is_relieved_live_and_the_swap_verifies(hall, tmp_path, capsys):
+    planned, plan, guard = hall
+    out = _outdir(planned, tmp_path)
     lines: list[str] = []
     with Simulation(_vehicles(plan, guard, spare=True), speedup=SPEEDUP, seed=3) as sim:
         t = targets(sim, [*(d.id for d in plan.drones), "spare1"])
@@ -93,10 +99,7 @@ def test_a_guard_low_on_battery_is_relieved_live_and_the_swap_verifies(hall, tmp
 
 def test_a_guard_low_on_battery_without_a_spare_replans(hall, tmp_path):
     planned, plan, guard = hall
-    out = tmp_path / "out"
-    out.mkdir()
-    for name in ("plan.json", "missions"):
-        (out / name).symlink_to(planned / name)
+    out = _outdir(planned, tmp_path)
     lines: list[str] = []
     # the hall needs two drones: the re-plan finds none for the one left, and the run halts
     with Simulation(_vehicles(plan, guard, spare=False), speedup=SPEEDUP, seed=3) as sim:

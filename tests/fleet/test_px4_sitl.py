@@ -70,9 +70,8 @@ def _zigzag_missions(tmp_path):
     return out
 
 
-def test_one_drone_zigzag_at_1_5_m_flies_on_px4_and_verifies(px4_sitl, tmp_path, capsys):
-    run_dir, instance = px4_sitl
-    out = _zigzag_missions(tmp_path)
+def _launched(out, run_dir, instance):
+    """One PX4 SIH homed on the plan's first waypoint (its missions' home), launched."""
     launch = subprocess.run(
         ["bash", str(LAUNCHER), "1", "--home", ORIGIN, "--homes", str(out / "missions"), "--px4", str(PX4_DIR)]
         + ["--run-dir", str(run_dir), "--instance", str(instance)],
@@ -81,6 +80,13 @@ def test_one_drone_zigzag_at_1_5_m_flies_on_px4_and_verifies(px4_sitl, tmp_path,
         timeout=30,
     )
     assert launch.returncode == 0, launch.stderr
+    return launch
+
+
+def test_one_drone_zigzag_at_1_5_m_flies_on_px4_and_verifies(px4_sitl, tmp_path, capsys):
+    run_dir, instance = px4_sitl
+    out = _zigzag_missions(tmp_path)
+    launch = _launched(out, run_dir, instance)
     assert launch.stdout.splitlines()[-1] == f"--connect udpin:127.0.0.1:14550 --sysid d1={instance + 1}"
     capsys.readouterr()
     # One process talks to this instance, so its own port will do (PX4 answers the first
@@ -145,18 +151,8 @@ def test_px4_arms_inside_the_building_fence_and_lands_on_a_breach(px4_sitl, tmp_
     from planner.floors.geodesy import GeoOrigin, LocalFrame
 
     run_dir, instance = px4_sitl
-    floor, out = tmp_path / "zigzag.json", tmp_path / "out"
-    floor.write_text(json.dumps({"units": "m", **zigzag().to_json()}))
-    assert main(["plan", str(floor), "-o", str(out), "--drones", "1", "--alt", "1.5"]) == 0
-    assert main(["missions", str(out / "plan.json"), "--origin", ORIGIN, "--firmware", "px4", "-o", str(out)]) == 0
-    launch = subprocess.run(
-        ["bash", str(LAUNCHER), "1", "--home", ORIGIN, "--homes", str(out / "missions"), "--px4", str(PX4_DIR)]
-        + ["--run-dir", str(run_dir), "--instance", str(instance)],
-        capture_output=True,
-        text=True,
-        timeout=30,
-    )
-    assert launch.returncode == 0, launch.stderr
+    out = _zigzag_missions(tmp_path)
+    _launched(out, run_dir, instance)
     sysid = instance + 1
     frame = LocalFrame(GeoOrigin(*(float(v) for v in ORIGIN.split(","))))
 
