@@ -152,8 +152,11 @@ def _candidates(flyable, todo) -> list[tuple[float, float]]:
 
 
 def _plan_level(job: LevelJob) -> tuple[str, Plan, list[tuple[float, float]]]:
-    guards = landing_guards(job.floor, job.landings, job.options)
-    return job.level, make_plan(job.floor, job.options).plan, guards
+    guards = landing_guards(job.floor, job.landings, job.options)  # its refusals name the level's floor
+    try:
+        return job.level, make_plan(job.floor, job.options).plan, guards
+    except NoPlanError as exc:
+        raise NoPlanError(f"{job.floor.name}: {exc}") from None
 
 
 def plan_building(
@@ -164,8 +167,8 @@ def plan_building(
     clock: Callable[[], float] = time.perf_counter,
 ) -> BuildingPlan:
     """Plan every level of `building` (a level left out would leave its stairs unheld), the
-    levels as independent jobs on `mapper`; raises NoPlanError naming the building when a level
-    has none."""
+    levels as independent jobs on `mapper`; raises NoPlanError naming the building and the level
+    when a level has none."""
     t0 = clock()
     chosen = building.levels
     floors = {lv.id: level_floor(building, lv).floor for lv in chosen}
@@ -181,11 +184,8 @@ def plan_building(
         mine = [a.footprint for p in portals for a in p.landings if a.level == lv.id]
         jobs.append(LevelJob(lv.id, floors[lv.id], tuple(mine), replace(options, start=None, team_starts=())))
     planned: dict[str, Plan] = {}
-    try:
-        for level_id, plan, posts in mapper(_plan_level, jobs):
-            planned[level_id], guards[level_id] = plan, posts
-    except NoPlanError as exc:
-        raise NoPlanError(f"{building.name}: {exc}") from None
+    for level_id, plan, posts in mapper(_plan_level, jobs):
+        planned[level_id], guards[level_id] = plan, posts
     out_levels = []
     stats_levels = []
     for lv in chosen:

@@ -168,3 +168,14 @@ def test_landing_posts_bounded_by_nominal_views_are_those_of_every_robust_view(m
     monkeypatch.setattr(Space, "nominal_view", lambda self, p: self.free)  # no bound: every robust view
     assert landing_guards(floor, landings, options) == bounded and len(bounded) >= 2
     assert n_bounded < len(robust)
+
+
+def test_a_level_with_no_plan_is_named_in_the_refusal():
+    from pathlib import Path
+
+    from planner.errors import NoPlanError
+    from planner.floors.venues import read_building
+
+    venue = read_building(Path(__file__).resolve().parents[1] / "floors" / "data" / "imdf-two-level")
+    with pytest.raises(NoPlanError, match=r"^Two-level test venue level L0: no single-drone plan"):
+        plan_building(venue, PlanOptions(drones=1))
