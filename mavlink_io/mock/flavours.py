@@ -81,6 +81,9 @@ class Px4Flavour:
         "RTL_RETURN_ALT": (30.0, _REAL),
         "RTL_DESCEND_ALT": (10.0, _REAL),
         "MPC_XY_CRUISE": (5.0, _REAL),
+        "MPC_ACC_HOR": (3.0, _REAL),  # with MPC_ACC_HOR_MAX and MPC_JERK_AUTO: how far ahead the fence is checked
+        "MPC_ACC_HOR_MAX": (5.0, _REAL),
+        "MPC_JERK_AUTO": (4.0, _REAL),
         "COM_LOW_BAT_ACT": (0, _INT),
         "NAV_DLL_ACT": (0, _INT),
         "NAV_RCL_ACT": (2, _INT),

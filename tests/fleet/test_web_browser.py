@@ -140,7 +140,10 @@ def test_chart_starts_at_the_journal_start_and_has_axes(browser, demo):
     late = browser.new_page(viewport={"width": 1400, "height": 800})
     try:
         late.goto(demo.url)
-        late.wait_for_function("labyrinth.state && labyrinth.history.length >= 2 && labyrinth.state.t_s > 1.5")
+        # the journal's frames reach the chart once fetched; live states may come first
+        late.wait_for_function(
+            "labyrinth.seeded && labyrinth.state && labyrinth.history.length >= 2 && labyrinth.state.t_s > 1.5"
+        )
         assert late.evaluate("labyrinth.history[0][0]") < 0.6  # the first frame, not the page's opening
         labels = late.eval_on_selector_all("#chart text", "ts => ts.map(t => t.textContent)")
         assert "0 m²" in labels and any(x.endswith(" s") for x in labels) and len(labels) >= 4

@@ -5,7 +5,7 @@
 const COLOURS = ["#d62728", "#1f77b4", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#e377c2", "#17becf"];
 const SVG = "http://www.w3.org/2000/svg";
 const $ = (id) => document.getElementById(id);
-const L = { updates: 0, history: [], state: null, mode: null, timeline: null, lastStatus: null, following: true, live: null, notes: [] };
+const L = { updates: 0, history: [], seeded: false, state: null, mode: null, timeline: null, lastStatus: null, following: true, live: null, notes: [] };
 window.labyrinth = L; // what the page shows, for people in a console and for the browser tests
 
 let frame = null; // {minx, maxy, pad}: local metres to SVG units
@@ -263,6 +263,7 @@ async function growLive() {
         const early = tl.frames.map((fr) => [fr.t_s, fr.contaminated.area_m2]);
         const last = early.length ? early[early.length - 1][0] : -Infinity;
         L.history = early.concat(L.history.filter((p) => p[0] !== null && p[0] > last));
+        L.seeded = true;
         drawChart();
         showLink();
       }
