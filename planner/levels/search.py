@@ -32,13 +32,12 @@ from planner.floors.geodesy import GeoOrigin
 from planner.geometry.robust import nominal_clearance_m
 from planner.plan_file import DronePlan, Plan, WaitFor, Waypoint
 from planner.planning import PlanOptions, make_plan
-from planner.search.space import Space
+from planner.search.space import BOUND_SLACK_M2, Space, first_best
 
 MIN_LANDING_M2 = 0.05  # a landing's part in a level's free space smaller than this is no landing
 POST_SPACING_M = 0.4  # candidate guard posts round a landing
 POST_REACH_M = 4.0  # ... within this of it
 COVER_SLACK_M2 = 1e-3  # a landing counts as covered with less than this unseen
-BOUND_SLACK_M2 = 1e-6  # a nominal gain this far below a robust one cannot beat it
 
 
 @dataclass(frozen=True)
@@ -121,14 +120,8 @@ def _best_post(space: Space, candidates, todo, views, nominal) -> tuple[tuple[fl
         bound.append(seen(q, nominal) if space.position_error_m > 0 else math.inf)
         if bound[-1] + BOUND_SLACK_M2 >= whole and (g := seen(q, views)) >= whole:
             return q, g
-    best, best_i, gain = None, len(candidates), 0.0
-    for i in sorted(range(len(candidates)), key=lambda i: (-bound[i], i)):
-        if bound[i] + BOUND_SLACK_M2 < gain:
-            break
-        g = seen(candidates[i], views)
-        if g > gain or (best is not None and g == gain and i < best_i):
-            best, best_i, gain = candidates[i], i, g
-    return best, gain
+    best, gain = first_best(bound, lambda i: seen(candidates[i], views), 0.0)
+    return (None if best is None else candidates[best]), gain
 
 
 def _candidates(flyable, todo) -> list[tuple[float, float]]:

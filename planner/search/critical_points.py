@@ -23,7 +23,7 @@ from shapely.geometry import Point, Polygon
 from shapely.ops import nearest_points
 
 from planner.geometry.visibility import RANGE_INNER, overlay, range_disk
-from planner.search.space import Space
+from planner.search.space import Space, first_best
 
 OFFSET_MARGIN_M = 0.05
 MERGE_DISTANCE_M = 0.05
@@ -33,7 +33,6 @@ MIN_UNSEEN_M2 = 1e-4
 VIEW_SEARCH_M = 2.0  # how far from an unseen region a viewpoint is searched for
 VIEW_GRID_M = 0.2
 MAX_VIEW_CANDIDATES = 60
-BOUND_SLACK_M2 = 1e-6  # a nominal gain this far below the best robust one cannot beat it
 
 Check = Callable[[], None] | None  # called now and then; raises to stop the work (a time limit)
 
@@ -263,24 +262,20 @@ def _best_view(space: Space, inner, region: Polygon, check: Check = None) -> Poi
     x, y = xs.ravel(), ys.ravel()
     ok = shapely.contains_xy(inner, x, y)
     cands = sorted(zip(x[ok], y[ok]), key=lambda p: region.distance(Point(p)))[:MAX_VIEW_CANDIDATES]
-    if space.position_error_m > 0.0:
-        # A robust view lies in the nominal one, so the nominal gain bounds the robust gain:
-        # robust views (the costly part) are taken in order of that bound, until it is beaten.
-        bounds = [space.nominal_view((float(p[0]), float(p[1]))).intersection(region).area for p in cands]
-        order = sorted(range(len(cands)), key=lambda i: (-bounds[i], i))
-    else:
-        bounds, order = [math.inf] * len(cands), list(range(len(cands)))
-    best, best_i, gain = None, len(cands), MIN_UNSEEN_M2
-    for i in order:
-        if bounds[i] + BOUND_SLACK_M2 < gain:
-            break
+    bounds = [  # at a position error: robust views only where the nominal gain could beat the best
+        space.nominal_view((float(p[0]), float(p[1]))).intersection(region).area
+        if space.position_error_m > 0.0
+        else math.inf
+        for p in cands
+    ]
+
+    def gain(i: int) -> float:
         if check is not None:
             check()
-        p = cands[i]
-        g = space.view((float(p[0]), float(p[1]))).intersection(region).area
-        if g > gain or (best is not None and g == gain and i < best_i):
-            best, best_i, gain = Point(p), i, g
-    return best
+        return space.view((float(cands[i][0]), float(cands[i][1]))).intersection(region).area
+
+    best, _ = first_best(bounds, gain, MIN_UNSEEN_M2)
+    return None if best is None else Point(cands[best])
 
 
 def unseen_regions(rest) -> list[Polygon]:

@@ -7,7 +7,7 @@ cast) with probe points just inside each pocket, which label the shadow componen
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from functools import cached_property, lru_cache
 
@@ -32,6 +32,7 @@ MIN_COMPONENT_AREA_M2 = 1e-6
 PROBE_M = 2e-3  # how far into a pocket its gap is probed
 GapKey = tuple[int, int, int]  # (viewpoint index, wall vertex index, hidden side +1/-1)
 TANGENT_TOLERANCE_RAD = 0.05  # near-tangent bitangents count as events too
+BOUND_SLACK_M2 = 1e-6  # a nominal gain this far below a robust one cannot beat it
 
 
 @dataclass(frozen=True, eq=False)
@@ -389,3 +390,17 @@ def probes(space: Space, k: int, gaps: Gaps) -> list[tuple[GapKey, shapely.Point
     n = gaps.side[:, None] * np.stack([-u[:, 1], u[:, 0]], axis=1)
     probes = shapely.points(a[i] + PROBE_M * (np.cos(half)[:, None] * u + np.sin(half)[:, None] * n))
     return [((k, v, sd), q) for v, sd, q in zip(i.tolist(), gaps.side.tolist(), probes)]
+
+
+def first_best(bounds: Sequence[float], gain: Callable[[int], float], floor: float) -> tuple[int | None, float]:
+    """The first index of the largest `gain(i)` above `floor` and that gain (None, `floor` if
+    none), `gain` asked only where `bounds[i]`, an upper bound of it (a nominal view's gain
+    bounds the robust view's), could still beat the best so far."""
+    best, got = None, floor
+    for i in sorted(range(len(bounds)), key=lambda i: (-bounds[i], i)):
+        if bounds[i] + BOUND_SLACK_M2 < got:
+            break
+        g = gain(i)
+        if g > got or (best is not None and g == got and i < best):
+            best, got = i, g
+    return best, got
